@@ -1,0 +1,40 @@
+"""The ``airship-casadi`` command line. Each subcommand lives in its own module of this package
+and exposes ``register(subparsers)``; errors from bad options end in a one-line message and exit 2."""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from ..errors import AirshipError
+
+#: Subcommand modules, in the order ``--help`` lists them.
+SUBCOMMANDS: tuple[str, ...] = ("demo",)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The top-level parser with every subcommand registered."""
+    parser = argparse.ArgumentParser(
+        prog="airship-casadi",
+        description="Time-varying-mass airship dynamics (AIAA 2009-735) in CasADi. "
+                    "SI units; angles in degrees on the command line where labelled (deg).")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name in SUBCOMMANDS:
+        importlib.import_module(f"{__name__}.{name}").register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: parse, run the subcommand, turn library errors into one-line messages."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.run(args) or 0)
+    except (AirshipError, ValueError, OSError) as exc:
+        print(f"airship-casadi {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

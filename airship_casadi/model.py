@@ -1,0 +1,325 @@
+"""The 6-DOF time-varying-mass airship model as one CasADi SX ``Function``.
+
+The equations are derived from Newton–Euler for the system "rigid airship + fuel in the
+tanks", about the centre of volume (CV), with fuel leaving at the engines with zero velocity
+relative to the body (paper Sec. II–V; the derivation is in ``docs/model.md``).
+
+Notation (body axes, usual skew ``a × b``): ``V = U + R W`` is the ground velocity of the CV,
+``s = M c + Σ m_j ρ_j`` the first mass moment about the CV, ``J = I_M + Σ m_j (ρ_jᵀρ_j I − ρ_j ρ_jᵀ)``
+the total inertia about the CV (Eq. 17). Linear and angular momentum about the CV are
+
+    P = m V + ω × s + Σ m_j ρ̇_j
+    H = s × V + J ω + Σ m_j ρ_j × ρ̇_j
+
+and the balance laws for a body losing mass at the ports ρ_l at rates ṁ_l < 0 are
+
+    dP/dt + ω × P           = F + Σ ṁ_l (V + ω × ρ_l)                (Eqs. 5, 9)
+    dH/dt + ω × H + V × P   = M_CV + Σ ṁ_l ρ_l × (V + ω × ρ_l)       (Eq. 15)
+
+(d/dt: rate of the body-axes components). With the added-mass forces ``A1 U̇ + A2 ω̇`` and
+moments ``M1 ω̇ + M2 U̇`` (Eqs. 21, 27) the accelerations solve a symmetric 6x6 system
+(equivalent to Eqs. 31–38).
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+import casadi as ca
+import numpy as np
+
+from .conventions import (
+    CONTROL_NAMES, RIGID_STATE_NAMES, WIND_NAMES, euler_rates, fuel_state_name,
+    rotation_body_from_ned, skew,
+)
+from .errors import StateError
+from .params import AirshipParams
+
+#: Names and shapes of the derived outputs (``AirshipModel.outputs``), per tank j for the last three.
+_OUTPUT_DOC = {
+    "airspeed": "V_a = |U_A| (m/s)",
+    "alpha": "angle of attack atan2(w, u) (rad)",
+    "beta": "sideslip atan2(v, sqrt(u^2 + w^2)) (rad)",
+    "altitude": "-z (m)",
+    "total_mass": "rigid mass + fuel (kg)",
+    "cm": "system CM, body axes from the CV (m)",
+    "inertia": "total inertia about the CV, body axes (kg m^2, 3x3)",
+    "fuel_cm": "fuel CM of each tank, body axes (m, 3 x k)",
+    "fuel_cm_dot": "its rate in the body frame (m/s, 3 x k)",
+    "fuel_cm_ddot": "its second rate in the body frame (m/s^2, 3 x k)",
+    "fuel_flow": "fuel mass rate of each tank (kg/s, <= 0, 1 x k)",
+}
+
+_SPEED_FLOOR = 1e-12  # (m/s)^2: below this the flow direction is undefined and aero forces vanish
+
+
+def smooth_abs(x, eps: float):
+    """Differentiable magnitude ``sqrt(x^2 + eps^2) - eps`` (exactly 0 at x = 0)."""
+    return ca.sqrt(x * x + eps * eps) - eps
+
+
+def flow_angles(u, v, w):
+    """Airspeed, angle of attack and sideslip (Eqs. 23–24) with a hover-safe guard.
+
+    ``alpha = atan2(w, u)`` and ``beta = atan2(v, sqrt(u^2+w^2))`` (equal to the paper's
+    ``atan(v cos(alpha)/u)`` for u > 0). At zero airspeed the angles are set to 0 through an
+    ``if_else`` so that values and Jacobians stay finite (the forces, ∝ V_a^2, vanish there).
+    """
+    uw2 = u * u + w * w
+    v2 = uw2 + v * v
+    uw = ca.sqrt(ca.if_else(uw2 > _SPEED_FLOOR, uw2, 1.0))
+    u_safe = ca.if_else(uw2 > _SPEED_FLOOR, u, 1.0)
+    w_safe = ca.if_else(uw2 > _SPEED_FLOOR, w, 0.0)
+    alpha = ca.atan2(w_safe, u_safe)
+    beta = ca.if_else(v2 > _SPEED_FLOOR, ca.atan2(v, ca.if_else(uw2 > _SPEED_FLOOR, uw, 0.0)), 0.0)
+    airspeed = ca.sqrt(ca.if_else(v2 > _SPEED_FLOOR, v2, 0.0))
+    return airspeed, alpha, beta, v2
+
+
+def aerodynamics(params: AirshipParams, u, v, w, delta_e, delta_r):
+    """Aerodynamic force A0 (N) and moment M0 (N m) about the CV, body axes (Eqs. 22, 29)."""
+    c = params.aero
+    _, a, b, v2 = flow_angles(u, v, w)
+    qbar = 0.5 * params.air_density * v2
+    AX = qbar * (c.CX1 * ca.cos(a) ** 2 * ca.cos(b) ** 2 + c.CX2 * ca.sin(2 * a) * ca.sin(a / 2))
+    AY = qbar * (c.CY1 * ca.cos(b / 2) * ca.sin(2 * b) + c.CY2 * ca.sin(2 * b)
+                 + c.CY3 * ca.sin(b) * ca.fabs(ca.sin(b)) + 2 * c.CY4 * delta_r)
+    AZ = qbar * (c.CZ1 * ca.cos(a / 2) * ca.sin(2 * a) + c.CZ2 * ca.sin(2 * a)
+                 + c.CZ3 * ca.sin(a) * ca.fabs(ca.sin(a)) + 2 * c.CZ4 * delta_e)
+    ML = qbar * c.CL2 * ca.sin(b) * ca.fabs(ca.sin(b))
+    MM = qbar * (c.CM1 * ca.cos(a / 2) * ca.sin(2 * a) + c.CM2 * ca.sin(2 * a)
+                 + c.CM3 * ca.sin(a) * ca.fabs(ca.sin(a)) + 2 * c.CM4 * delta_e)
+    MN = qbar * (c.CN1 * ca.cos(b / 2) * ca.sin(2 * b) + c.CN2 * ca.sin(2 * b)
+                 + c.CN3 * ca.sin(b) * ca.fabs(ca.sin(b)) + 2 * c.CN4 * delta_r)
+    return ca.vertcat(AX, AY, AZ), ca.vertcat(ML, MM, MN)
+
+
+class AirshipModel:
+    """The airship's equations of motion, built once as ``casadi.Function`` objects.
+
+    Parameters
+    ----------
+    params : AirshipParams
+        The airship (``AirshipParams.as500()`` for the paper's).
+    time_varying_mass : bool
+        ``True``: fuel burns, its mass and CM (with their rates) enter the equations. ``False``:
+        the paper's "No burn" model — fuel masses are frozen at their state values (their
+        derivatives are zero) and no mass-rate terms appear; engines then always give thrust.
+    gravity : bool
+        ``False`` removes weight and buoyancy (force and moment).
+    aerodynamics : bool
+        ``False`` removes A0 and M0 (Eqs. 22, 29), including the control surfaces.
+    added_mass : bool
+        ``False`` removes A1, A2, M1, M2 (Eqs. 25, 30).
+
+    Attributes
+    ----------
+    f : casadi.Function
+        ``dynamics(x, u, wind) -> xdot``; see :attr:`state_names`, :attr:`control_names`,
+        :attr:`wind_names` for the vectors (SI units, radians; NED; body axes).
+    outputs : casadi.Function
+        ``outputs(x, u, wind) -> airspeed, alpha, beta, altitude, total_mass, cm, inertia,
+        fuel_cm, fuel_cm_dot, fuel_cm_ddot, fuel_flow`` (see :attr:`output_names`).
+    """
+
+    def __init__(self, params: AirshipParams, time_varying_mass: bool = True, gravity: bool = True,
+                 aerodynamics: bool = True, added_mass: bool = True):
+        if not isinstance(params, AirshipParams):
+            raise TypeError(f"params must be an AirshipParams, got {type(params).__name__}")
+        self.params = params
+        self.time_varying_mass = bool(time_varying_mass)
+        self.gravity = bool(gravity)
+        self.aerodynamics = bool(aerodynamics)
+        self.added_mass = bool(added_mass)
+        k = params.n_tanks
+        self.state_names: tuple[str, ...] = RIGID_STATE_NAMES + tuple(fuel_state_name(j) for j in range(k))
+        self.control_names: tuple[str, ...] = CONTROL_NAMES
+        self.wind_names: tuple[str, ...] = WIND_NAMES
+        self.output_names: tuple[str, ...] = tuple(_OUTPUT_DOC)
+        self.nx, self.nu, self.nw = len(self.state_names), len(self.control_names), len(self.wind_names)
+        x = ca.SX.sym("x", self.nx)
+        u = ca.SX.sym("u", self.nu)
+        wind = ca.SX.sym("wind", self.nw)
+        xdot, out = self._build(x, u, wind)
+        self.f = ca.Function("dynamics", [x, u, wind], [xdot], ["x", "u", "wind"], ["xdot"])
+        self.outputs = ca.Function("outputs", [x, u, wind], [out[n] for n in self.output_names],
+                                   ["x", "u", "wind"], list(self.output_names))
+
+    # ------------------------------------------------------------------ building blocks
+    def _fuel(self, m, controls):
+        """Per-tank fuel rate ṁ_j, per-engine flow ṁ_l (both <= 0, kg/s) and thrust forces (N, body)."""
+        prm = self.params
+        T = dict(zip(CONTROL_NAMES, ca.vertsplit(controls)))
+        gamma = T["gamma"]
+        mdot_tank = [0] * prm.n_tanks
+        ports, forces = [], []
+        for e in prm.engines:
+            j = prm.tank_index(e.tank)
+            thrust = e.share * T[e.thrust_input]
+            if self.time_varying_mass:
+                # An empty tank stops flowing and the engines it feeds fade out: flow ∝ m_j
+                # over the last `dry_threshold` kg, so fuel never goes negative.
+                thrust = thrust * ca.fmin(ca.fmax(m[j] / prm.dry_threshold, 0.0), 1.0)
+                flow = -e.burn_rate * smooth_abs(thrust, prm.thrust_smoothing)
+                mdot_tank[j] = mdot_tank[j] + flow
+                ports.append((ca.DM(e.position), flow))
+            direction = ca.vertcat(ca.cos(gamma), 0, ca.sin(gamma)) if e.axis == "tilt" else ca.DM([0, 1, 0])
+            forces.append((ca.DM(e.position), thrust * direction))     # Eqs. (39)-(41)
+        return ca.vertcat(*mdot_tank), ports, forces
+
+    def _build(self, x, controls, wind):
+        prm = self.params
+        k = prm.n_tanks
+        phi, theta, psi = x[3], x[4], x[5]
+        U, omega = x[6:9], x[9:12]
+        m = x[12:12 + k]
+        W, dW = wind[0:3], wind[3:6]
+        R = rotation_body_from_ned(phi, theta, psi)
+        RW = R @ W
+        V = U + RW                                   # ground velocity of the CV, body axes
+        Vdot_wind = R @ dW - ca.cross(omega, RW)     # d/dt(R W) in body axes: V̇ = U̇ + this
+
+        # --- fuel: masses, flows, CM positions and their body-frame rates from the tank geometry
+        mdot, ports, thrusts = self._fuel(m, controls)
+        rho = [prm.tanks[j].fuel_cm(m[j]) for j in range(k)]
+        rho_d = [ca.jtimes(rho[j], m, mdot) for j in range(k)]          # ρ̇_j = ∂ρ/∂m ṁ
+        rho_dd = [ca.jtimes(rho_d[j], m, mdot) for j in range(k)]       # ρ̈_j = ∂ρ̇/∂m ṁ (controls held)
+
+        # --- mass properties about the CV (Eqs. 16-17)
+        M, c = prm.rigid_mass, ca.DM(prm.rigid_cm)
+        I3 = ca.DM.eye(3)
+        mt = M + ca.sum1(m)
+        s = M * c
+        J = ca.DM(prm.rigid_inertia)
+        for j in range(k):
+            s = s + m[j] * rho[j]
+            J = J + m[j] * (ca.dot(rho[j], rho[j]) * I3 - rho[j] @ rho[j].T)
+
+        # --- momenta about the CV and the known (acceleration-free) parts of their rates
+        P = mt * V + ca.cross(omega, s)
+        H = ca.cross(s, V) + J @ omega
+        Pdot0 = mt * Vdot_wind
+        Hdot0 = ca.cross(s, Vdot_wind)
+        for j in range(k):
+            P = P + m[j] * rho_d[j]
+            H = H + m[j] * ca.cross(rho[j], rho_d[j])
+            s_dot_j = mdot[j] * rho[j] + m[j] * rho_d[j]                  # this tank's ṡ
+            Jdot_j_omega = (mdot[j] * (ca.dot(rho[j], rho[j]) * omega - rho[j] * ca.dot(rho[j], omega))
+                            + m[j] * (2 * ca.dot(rho[j], rho_d[j]) * omega
+                                      - rho_d[j] * ca.dot(rho[j], omega) - rho[j] * ca.dot(rho_d[j], omega)))
+            Pdot0 = Pdot0 + mdot[j] * V + ca.cross(omega, s_dot_j) + mdot[j] * rho_d[j] + m[j] * rho_dd[j]
+            Hdot0 = (Hdot0 + ca.cross(s_dot_j, V) + Jdot_j_omega
+                     + mdot[j] * ca.cross(rho[j], rho_d[j]) + m[j] * ca.cross(rho[j], rho_dd[j]))
+
+        # --- external forces and moments about the CV, body axes
+        F = ca.DM.zeros(3)
+        Mo = ca.DM.zeros(3)
+        for pos, force in thrusts:                                      # Eq. (41)
+            F = F + force
+            Mo = Mo + ca.cross(pos, force)
+        if self.gravity:                                                # Eqs. (12), (19)
+            g_b = R @ ca.DM([0, 0, prm.gravity])
+            if prm.buoyancy.mode == "neutral":
+                B = mt * prm.gravity
+            else:
+                B = (prm.air_density - prm.buoyancy.gas_density) * prm.volume * prm.gravity
+            buoy_b = -B * (R @ ca.DM([0, 0, 1]))
+            F = F + mt * g_b + buoy_b
+            Mo = Mo + ca.cross(s, g_b) + ca.cross(ca.DM(prm.buoyancy.center), buoy_b)
+        if self.aerodynamics:
+            A0, M0 = aerodynamics(prm, U[0], U[1], U[2], controls[3], controls[4])
+            F = F + A0
+            Mo = Mo + M0
+        # fuel leaving at the ports carries its momentum away (zero velocity relative to the body)
+        for pos, flow in ports:
+            v_port = V + ca.cross(omega, pos)
+            F = F + flow * v_port
+            Mo = Mo + flow * ca.cross(pos, v_port)
+
+        # --- the 6x6 system  M6 [U̇; ω̇] = rhs   (equivalent to Eqs. 26, 28, 31-38)
+        S = skew(s)
+        M6 = ca.vertcat(ca.horzcat(mt * I3, -S), ca.horzcat(S, J))
+        if self.added_mass:
+            M6 = M6 + prm.air_density * ca.DM(prm.added_mass.matrix6())
+        rhs = ca.vertcat(F - ca.cross(omega, P) - Pdot0,
+                         Mo - ca.cross(omega, H) - ca.cross(V, P) - Hdot0)
+        acc = ca.solve(M6, rhs)
+
+        pos_dot = R.T @ U + W                                           # Eq. (6)
+        att_dot = euler_rates(phi, theta, omega[0], omega[1], omega[2])
+        xdot = ca.vertcat(pos_dot, att_dot, acc, mdot if self.time_varying_mass else ca.DM.zeros(k))
+
+        airspeed, alpha, beta, _ = flow_angles(U[0], U[1], U[2])
+        out = {
+            "airspeed": airspeed, "alpha": alpha, "beta": beta, "altitude": -x[2],
+            "total_mass": mt, "cm": s / mt, "inertia": J,
+            "fuel_cm": ca.horzcat(*rho), "fuel_cm_dot": ca.horzcat(*rho_d),
+            "fuel_cm_ddot": ca.horzcat(*rho_dd),
+            "fuel_flow": (mdot if self.time_varying_mass else ca.DM.zeros(k)).T,
+        }
+        return xdot, out
+
+    # ------------------------------------------------------------------ conveniences
+    def index(self, name: str) -> int:
+        """Index of a state name in ``x``."""
+        try:
+            return self.state_names.index(name)
+        except ValueError:
+            raise StateError(f"unknown state {name!r}; states are {list(self.state_names)}") from None
+
+    def hover_state(self, altitude: float = 20.0, fuel: Sequence[float] | None = None) -> np.ndarray:
+        """Level hover at ``altitude`` (m) with the given fuel masses (kg; default nominal)."""
+        x = np.zeros(self.nx)
+        x[2] = -float(altitude)
+        x[12:] = self.params.nominal_fuel() if fuel is None else np.asarray(fuel, dtype=float)
+        return self.check_state(x)
+
+    def check_state(self, x) -> np.ndarray:
+        """Validate a state vector: length, finiteness, fuel within [0, capacity], |theta| < 90°."""
+        x = np.asarray(x, dtype=float).ravel()
+        if x.size != self.nx:
+            raise StateError(f"state must have {self.nx} entries {list(self.state_names)}, got {x.size}")
+        bad = [n for n, v in zip(self.state_names, x) if not np.isfinite(v)]
+        if bad:
+            raise StateError(f"state entries must be finite; non-finite: {bad}")
+        if abs(x[4]) >= np.pi / 2:
+            raise StateError(f"theta must lie in (-pi/2, pi/2) rad (ZYX Euler singularity), got {x[4]}")
+        for j, t in enumerate(self.params.tanks):
+            mj = x[12 + j]
+            if not (0.0 <= mj <= t.capacity * (1 + 1e-12)):
+                raise StateError(f"{self.state_names[12 + j]} must lie in [0, {t.capacity}] kg, got {mj}")
+        return x
+
+    def check_control(self, u) -> np.ndarray:
+        """Validate a control vector: length and finiteness."""
+        u = np.asarray(u, dtype=float).ravel()
+        if u.size != self.nu:
+            raise StateError(f"control must have {self.nu} entries {list(self.control_names)}, got {u.size}")
+        bad = [n for n, v in zip(self.control_names, u) if not np.isfinite(v)]
+        if bad:
+            raise StateError(f"control entries must be finite; non-finite: {bad}")
+        return u
+
+    def check_wind(self, wind) -> np.ndarray:
+        """Validate a wind vector [Wx, Wy, Wz, dWx, dWy, dWz] (NED, m/s and m/s^2)."""
+        wind = np.zeros(self.nw) if wind is None else np.asarray(wind, dtype=float).ravel()
+        if wind.size != self.nw:
+            raise StateError(f"wind must have {self.nw} entries {list(self.wind_names)}, got {wind.size}")
+        if not np.all(np.isfinite(wind)):
+            raise StateError("wind entries must be finite")
+        return wind
+
+    def xdot(self, x, u, wind=None) -> np.ndarray:
+        """Evaluate the dynamics at one point after validating the inputs (NumPy in, NumPy out)."""
+        return np.asarray(self.f(self.check_state(x), self.check_control(u), self.check_wind(wind))).ravel()
+
+    def derived(self, x, u, wind=None) -> dict[str, np.ndarray]:
+        """Derived outputs at one point, by name (see ``_OUTPUT_DOC``)."""
+        res = self.outputs(x=self.check_state(x), u=self.check_control(u), wind=self.check_wind(wind))
+        return {n: np.asarray(res[n]).squeeze() for n in self.output_names}
+
+    def controls(self, **values: float) -> np.ndarray:
+        """A control vector from keyword values (others zero), e.g. ``controls(T_main=20)``."""
+        unknown = sorted(set(values) - set(self.control_names))
+        if unknown:
+            raise StateError(f"unknown control(s) {unknown}; controls are {list(self.control_names)}")
+        return self.check_control([values.get(n, 0.0) for n in self.control_names])

@@ -1,0 +1,518 @@
+"""Airship parameters: ``AirshipParams`` and its parts, with validation and TOML I/O.
+
+Readings of the paper's App. A (AIAA 2009-735) used by :meth:`AirshipParams.as500`:
+
+* ``M = 18.375 kg`` is the rigid (empty) mass; one fuel tank of 1.97 kg capacity.
+* ``rho_CM = [0, 0, 0.4032] m`` ("fueled c.m.") is the CM of the airship with the tank
+  full; the rigid part's own CM follows from it: ``c = ((M + m_full) rho_CM - m_full rho_tank) / M``.
+* The inertia matrix ``diag(3.5976, 138.8312, 138.8312) kg m^2`` is the rigid part's, about the CV.
+* The tank is a rectangular box whose full-fuel CM is at (0.95, 0, 1.17) m; the fuel level
+  stays flat in the body frame so the fuel CM rises as the tank drains. The paper gives no
+  dimensions: footprint 0.20 m x 0.15 m and fuel density 720 kg/m^3 by default.
+* The aerodynamic coefficients of Eq. (42) are dimensional (they already contain the reference
+  area and length): with them, 20 N of thrust gives the ~20 m/s of the paper's Fig. 4.
+  ``CZ2`` is not printed; we take ``CZ2 = CY2`` (axisymmetric hull), and ``CN_i = -CM_i``.
+* Eq. (42) as printed makes the 20 m/s flight oscillate with growing amplitude; the default
+  reading ``"figures"`` flips the sign of the moment coefficients, which reproduces the paper's
+  figures (``AeroCoefficients.reading``; evidence in ``docs/sign_study.md``).
+* The air density is 1.225 kg/m^3 (then ``rho V = 18.375 kg = M``).
+* Added masses/inertias (Eqs. 25, 30) are stored as the matrices the paper prints inside
+  ``-rho [...]``; together they form a symmetric 6x6 matrix (``M2 = A2^T``), which is checked.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+
+from .errors import ParameterError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
+
+Vec3 = tuple[float, float, float]
+Mat3 = tuple[Vec3, Vec3, Vec3]
+
+AERO_NAMES: tuple[str, ...] = (
+    "CX1", "CX2", "CY1", "CY2", "CY3", "CY4", "CZ1", "CZ2", "CZ3", "CZ4",
+    "CL2", "CM1", "CM2", "CM3", "CM4", "CN1", "CN2", "CN3", "CN4",
+)
+ENGINE_AXES = ("tilt", "y")
+THRUST_INPUTS = ("T_main", "T_tail")
+BUOYANCY_MODES = ("neutral", "fixed_volume")
+AERO_READINGS = ("figures", "printed")
+
+
+# ----------------------------------------------------------------------------- checks
+def _finite(name: str, value: Any) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a real number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ParameterError(f"{name} must be finite, got {v}")
+    return v
+
+
+def _positive(name: str, value: Any) -> float:
+    v = _finite(name, value)
+    if v <= 0.0:
+        raise ParameterError(f"{name} must be > 0, got {v}")
+    return v
+
+
+def _nonneg(name: str, value: Any) -> float:
+    v = _finite(name, value)
+    if v < 0.0:
+        raise ParameterError(f"{name} must be >= 0, got {v}")
+    return v
+
+
+def _vector(name: str, value: Any, n: int) -> tuple[float, ...]:
+    try:
+        items = list(value)
+    except TypeError:
+        raise ParameterError(f"{name} must be a list of {n} numbers, got {value!r}") from None
+    if len(items) != n:
+        raise ParameterError(f"{name} must have {n} components, got {len(items)}")
+    return tuple(_finite(f"{name}[{i}]", v) for i, v in enumerate(items))
+
+
+def _matrix3(name: str, value: Any) -> Mat3:
+    try:
+        rows = list(value)
+    except TypeError:
+        raise ParameterError(f"{name} must be a 3x3 list of numbers, got {value!r}") from None
+    if len(rows) != 3:
+        raise ParameterError(f"{name} must be a 3x3 matrix, got {len(rows)} rows")
+    return tuple(_vector(f"{name}[{i}]", r, 3) for i, r in enumerate(rows))  # type: ignore[return-value]
+
+
+def _choice(name: str, value: Any, allowed: Sequence[str]) -> str:
+    if value not in allowed:
+        raise ParameterError(f"{name} must be one of {list(allowed)}, got {value!r}")
+    return str(value)
+
+
+def _no_unknown_keys(where: str, data: dict, cls) -> None:
+    known = {f.name for f in fields(cls)}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise ParameterError(f"unknown key(s) in {where}: {unknown}; allowed: {sorted(known)}")
+
+
+# ----------------------------------------------------------------------------- parts
+@dataclass(frozen=True)
+class FuelTank:
+    """A rectangular fuel tank aligned with the body axes, fuel level flat in the body frame.
+
+    The fuel is a lumped mass at its own CM: with footprint ``a x b`` (m) and density ``rho_f``
+    (kg/m^3), ``m`` kg of fuel fill a height ``h = m / (rho_f a b)`` above the tank floor, so
+    its CM is ``(x_c, y_c, z_floor - h/2)`` in body axes (z down). ``full_cm`` is the CM with
+    ``capacity`` kg in the tank; ``fuel`` is the nominal (initial) fuel mass.
+    """
+
+    name: str
+    capacity: float                   # kg
+    full_cm: Vec3                     # m, body axes, CM of a full tank
+    footprint: tuple[float, float] = (0.20, 0.15)   # m, lengths along body x and y
+    fuel_density: float = 720.0       # kg/m^3
+    fuel: float | None = None         # kg, nominal fuel mass (default: full)
+
+    def __post_init__(self) -> None:
+        where = f"tanks[{self.name!r}]"
+        if not isinstance(self.name, str) or not self.name:
+            raise ParameterError(f"tank name must be a non-empty string, got {self.name!r}")
+        object.__setattr__(self, "capacity", _positive(f"{where}.capacity", self.capacity))
+        object.__setattr__(self, "full_cm", _vector(f"{where}.full_cm", self.full_cm, 3))
+        fp = _vector(f"{where}.footprint", self.footprint, 2)
+        for i, v in enumerate(fp):
+            if v <= 0:
+                raise ParameterError(f"{where}.footprint[{i}] must be > 0 m, got {v}")
+        object.__setattr__(self, "footprint", fp)
+        object.__setattr__(self, "fuel_density", _positive(f"{where}.fuel_density", self.fuel_density))
+        fuel = self.capacity if self.fuel is None else _nonneg(f"{where}.fuel", self.fuel)
+        if fuel > self.capacity:
+            raise ParameterError(
+                f"{where}.fuel must be within [0, capacity={self.capacity}] kg, got {fuel}")
+        object.__setattr__(self, "fuel", fuel)
+
+    @property
+    def full_height(self) -> float:
+        """Height of the fuel column when full (m)."""
+        return self.capacity / (self.fuel_density * self.footprint[0] * self.footprint[1])
+
+    @property
+    def floor_z(self) -> float:
+        """Body-z of the tank floor (m, z down)."""
+        return self.full_cm[2] + 0.5 * self.full_height
+
+    def fuel_cm(self, m):
+        """CM of ``m`` kg of fuel, body axes (m). Works on floats and CasADi expressions."""
+        import casadi as ca
+
+        h = m / (self.fuel_density * self.footprint[0] * self.footprint[1])
+        return ca.vertcat(self.full_cm[0], self.full_cm[1], self.floor_z - 0.5 * h)
+
+
+@dataclass(frozen=True)
+class Engine:
+    """A propeller: thrust along ``axis`` at ``position`` (body axes, m), fed by tank ``tank``.
+
+    ``axis = "tilt"``: force ``share * T [cos gamma, 0, sin gamma]`` (Eq. 40, main propellers);
+    ``axis = "y"``: force ``share * T [0, 1, 0]`` (tail propeller). ``T`` is the control named
+    ``thrust_input``. Fuel flow is ``burn_rate * |share * T|`` kg/s (a smooth magnitude), leaving
+    the airship at ``position`` with zero velocity relative to the body.
+    """
+
+    name: str
+    position: Vec3
+    axis: str
+    thrust_input: str
+    tank: str
+    burn_rate: float = 9.563e-6       # kg/(N s)
+    share: float = 1.0
+
+    def __post_init__(self) -> None:
+        where = f"engines[{self.name!r}]"
+        if not isinstance(self.name, str) or not self.name:
+            raise ParameterError(f"engine name must be a non-empty string, got {self.name!r}")
+        object.__setattr__(self, "position", _vector(f"{where}.position", self.position, 3))
+        _choice(f"{where}.axis", self.axis, ENGINE_AXES)
+        _choice(f"{where}.thrust_input", self.thrust_input, THRUST_INPUTS)
+        if not isinstance(self.tank, str):
+            raise ParameterError(f"{where}.tank must name a tank, got {self.tank!r}")
+        object.__setattr__(self, "burn_rate", _nonneg(f"{where}.burn_rate", self.burn_rate))
+        object.__setattr__(self, "share", _finite(f"{where}.share", self.share))
+
+
+@dataclass(frozen=True)
+class AeroCoefficients:
+    """Dimensional aerodynamic coefficients of Eqs. (22) and (29) (forces in N per Pa, moments in N m per Pa)."""
+
+    CX1: float = -0.0789
+    CX2: float = -0.7769
+    CY1: float = -0.7769
+    CY2: float = -0.4154
+    CY3: float = -1.7211
+    CY4: float = -0.0899
+    CZ1: float = -0.7769
+    CZ2: float = -0.4154   # not printed in the paper: CZ2 = CY2 (axisymmetric hull)
+    CZ3: float = -1.2211
+    CZ4: float = -0.0899
+    CL2: float = 0.0
+    CM1: float = 2.2194
+    CM2: float = -1.4789
+    CM3: float = -0.4816
+    CM4: float = -0.1291
+    CN1: float = -2.2194
+    CN2: float = 1.4789
+    CN3: float = 0.4816
+    CN4: float = 0.1291
+
+    def __post_init__(self) -> None:
+        for name in AERO_NAMES:
+            object.__setattr__(self, name, _finite(f"aero.{name}", getattr(self, name)))
+
+    @classmethod
+    def reading(cls, name: str) -> "AeroCoefficients":
+        """Eq. (42)'s coefficients under a named sign reading (see ``docs/sign_study.md``).
+
+        ``"printed"``: exactly as printed (the defaults of this class). With it the longitudinal
+        oscillation at 20 m/s grows and a +10 deg elevator pitches the nose down.
+        ``"figures"``: the moment coefficients CM_i, CN_i with the opposite sign; this reading
+        reproduces the paper's figures (stable, smoothly settling responses; +10 deg elevator
+        pitches up to ~28 deg with a full tank and ~41 deg with an empty one, as in Figs. 5 and 8).
+        """
+        _choice("aero reading", name, AERO_READINGS)
+        printed = cls()
+        if name == "printed":
+            return printed
+        flipped = {n: -getattr(printed, n) for n in AERO_NAMES if n[:2] in ("CM", "CN")}
+        return dataclasses.replace(printed, **flipped)
+
+
+@dataclass(frozen=True)
+class AddedMass:
+    """Added-mass matrices per unit air density (kg per kg/m^3 …): A1 = -rho*A1, etc. (Eqs. 25, 30).
+
+    ``A1`` (force per linear acceleration), ``A2`` (force per angular acceleration),
+    ``M1`` (moment per angular acceleration), ``M2`` (moment per linear acceleration).
+    The 6x6 matrix ``[[A1, A2], [M2, M1]]`` must be symmetric positive semi-definite.
+    """
+
+    A1: Mat3 = ((1.247, 0.0, 0.0), (0.0, 17.22, 0.0), (0.0, 0.0, 16.67))
+    A2: Mat3 = ((0.0, 0.0, 0.0), (-1.231, 0.0, -56.89), (0.0, 55.27, 0.0))
+    M1: Mat3 = ((13.38, 0.0, 3.658), (0.0, 311.9, 0.0), (3.658, 0.0, 316.8))
+    M2: Mat3 = ((0.0, -1.231, 0.0), (0.0, 0.0, 55.27), (0.0, -56.89, 0.0))
+
+    def __post_init__(self) -> None:
+        for name in ("A1", "A2", "M1", "M2"):
+            object.__setattr__(self, name, _matrix3(f"added_mass.{name}", getattr(self, name)))
+        k = self.matrix6()
+        if not np.allclose(k, k.T, rtol=1e-9, atol=1e-9):
+            raise ParameterError("added_mass: [[A1, A2], [M2, M1]] must be symmetric (M2 = A2^T, A1 and M1 symmetric)")
+        if np.linalg.eigvalsh(k).min() < -1e-9:
+            raise ParameterError("added_mass: [[A1, A2], [M2, M1]] must be positive semi-definite")
+
+    def matrix6(self) -> np.ndarray:
+        """The 6x6 added-mass matrix per unit density, ``[[A1, A2], [M2, M1]]``."""
+        return np.block([[np.array(self.A1), np.array(self.A2)],
+                         [np.array(self.M2), np.array(self.M1)]])
+
+
+@dataclass(frozen=True)
+class Buoyancy:
+    """Buoyancy model. ``neutral``: equals the current total weight at all times (the paper's runs);
+    ``fixed_volume``: ``(rho_air - gas_density) * volume * g`` (Eq. 12). Acts at ``center`` (body, m)."""
+
+    mode: str = "neutral"
+    gas_density: float = 0.1786       # kg/m^3 (helium at sea level)
+    center: Vec3 = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        _choice("buoyancy.mode", self.mode, BUOYANCY_MODES)
+        object.__setattr__(self, "gas_density", _nonneg("buoyancy.gas_density", self.gas_density))
+        object.__setattr__(self, "center", _vector("buoyancy.center", self.center, 3))
+
+
+# ----------------------------------------------------------------------------- whole airship
+@dataclass(frozen=True)
+class AirshipParams:
+    """All parameters of an airship with ``k`` fuel tanks and several engines (paper Sec. II).
+
+    Frames and units: SI; vectors in body axes (x forward, y right, z down) from the CV.
+    ``rigid_inertia`` is the rigid part's inertia about the CV (kg m^2).
+    """
+
+    name: str
+    rigid_mass: float                 # kg
+    rigid_cm: Vec3                    # m, CM of the rigid part
+    rigid_inertia: Mat3               # kg m^2, about the CV
+    tanks: tuple[FuelTank, ...]
+    engines: tuple[Engine, ...]
+    aero: AeroCoefficients = field(default_factory=AeroCoefficients)
+    added_mass: AddedMass = field(default_factory=AddedMass)
+    buoyancy: Buoyancy = field(default_factory=Buoyancy)
+    volume: float = 15.0              # m^3, envelope volume
+    air_density: float = 1.225        # kg/m^3
+    gravity: float = 9.81             # m/s^2
+    ref_area: float = 2.8352          # m^2 (documentation only: coefficients are dimensional)
+    ref_length: float = 7.8           # m; tanks and engines must lie within one ref_length of the CV
+    thrust_smoothing: float = 1e-2    # N, eps of the smooth magnitude sqrt(T^2+eps^2)-eps
+    dry_threshold: float = 1e-4       # kg, fuel below which a tank's flow and engines fade out
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str):
+            raise ParameterError(f"name must be a string, got {self.name!r}")
+        object.__setattr__(self, "rigid_mass", _positive("rigid_mass", self.rigid_mass))
+        object.__setattr__(self, "rigid_cm", _vector("rigid_cm", self.rigid_cm, 3))
+        inertia = _matrix3("rigid_inertia", self.rigid_inertia)
+        arr = np.array(inertia)
+        if not np.allclose(arr, arr.T, rtol=1e-12, atol=1e-12):
+            raise ParameterError("rigid_inertia must be symmetric")
+        if np.linalg.eigvalsh(arr).min() <= 0:
+            raise ParameterError("rigid_inertia must be positive definite (all eigenvalues > 0)")
+        object.__setattr__(self, "rigid_inertia", inertia)
+        for name in ("volume", "air_density", "ref_area", "ref_length", "thrust_smoothing", "dry_threshold"):
+            object.__setattr__(self, name, _positive(name, getattr(self, name)))
+        object.__setattr__(self, "gravity", _nonneg("gravity", self.gravity))
+        for name, cls in (("aero", AeroCoefficients), ("added_mass", AddedMass), ("buoyancy", Buoyancy)):
+            if not isinstance(getattr(self, name), cls):
+                raise ParameterError(f"{name} must be an {cls.__name__}")
+        tanks = tuple(self.tanks)
+        engines = tuple(self.engines)
+        if not tanks:
+            raise ParameterError("tanks must hold at least one FuelTank")
+        if not all(isinstance(t, FuelTank) for t in tanks):
+            raise ParameterError("tanks must be FuelTank objects")
+        if not all(isinstance(e, Engine) for e in engines):
+            raise ParameterError("engines must be Engine objects")
+        names = [t.name for t in tanks]
+        if len(set(names)) != len(names):
+            raise ParameterError(f"tank names must be unique, got {names}")
+        enames = [e.name for e in engines]
+        if len(set(enames)) != len(enames):
+            raise ParameterError(f"engine names must be unique, got {enames}")
+        reach = self.ref_length
+        if np.linalg.norm(self.rigid_cm) > reach:
+            raise ParameterError(f"rigid_cm must lie within ref_length={reach} m of the CV, got {self.rigid_cm}")
+        for t in tanks:
+            lo = np.array(t.full_cm) - [0.5 * t.footprint[0], 0.5 * t.footprint[1], 0.5 * t.full_height]
+            hi = np.array(t.full_cm) + [0.5 * t.footprint[0], 0.5 * t.footprint[1], 0.5 * t.full_height]
+            if np.max(np.abs(np.concatenate([lo, hi]))) > reach:
+                raise ParameterError(
+                    f"tanks[{t.name!r}] box (full_cm {t.full_cm}, footprint {t.footprint}, height "
+                    f"{t.full_height:.3g} m) must lie within ref_length={reach} m of the CV in every axis")
+        for e in engines:
+            if e.tank not in names:
+                raise ParameterError(f"engines[{e.name!r}].tank must be one of {names}, got {e.tank!r}")
+            if np.linalg.norm(e.position) > reach:
+                raise ParameterError(
+                    f"engines[{e.name!r}].position must lie within ref_length={reach} m of the CV, got {e.position}")
+        object.__setattr__(self, "tanks", tanks)
+        object.__setattr__(self, "engines", engines)
+
+    # ------------------------------------------------------------------ the paper's airship
+    @classmethod
+    def as500(cls, aero_reading: str = "figures") -> "AirshipParams":
+        """The Airspeed Airships AS500 of the paper's App. A (see the module docstring for the readings).
+
+        ``aero_reading`` selects the sign reading of Eq. (42), see :meth:`AeroCoefficients.reading`;
+        the default ``"figures"`` is the one that reproduces the paper's plots.
+        """
+        rigid_mass = 18.375
+        capacity = 1.97
+        tank_cm = (0.95, 0.0, 1.17)
+        fueled_cm = np.array([0.0, 0.0, 0.4032])
+        rigid_cm = ((rigid_mass + capacity) * fueled_cm - capacity * np.array(tank_cm)) / rigid_mass
+        return cls(
+            name="AS500",
+            rigid_mass=rigid_mass,
+            rigid_cm=tuple(rigid_cm),
+            rigid_inertia=((3.5976, 0, 0), (0, 138.8312, 0), (0, 0, 138.8312)),
+            aero=AeroCoefficients.reading(aero_reading),
+            tanks=(FuelTank("main", capacity=capacity, full_cm=tank_cm),),
+            engines=(
+                Engine("main", position=(-0.31, 0.0, 1.1), axis="tilt", thrust_input="T_main", tank="main"),
+                Engine("tail", position=(-3.29, 0.0, 0.25), axis="y", thrust_input="T_tail", tank="main"),
+            ),
+        )
+
+    # ------------------------------------------------------------------ derived quantities
+    @property
+    def n_tanks(self) -> int:
+        """Number of fuel tanks ``k``."""
+        return len(self.tanks)
+
+    def tank_index(self, name: str) -> int:
+        """0-based index of the tank called ``name``."""
+        for j, t in enumerate(self.tanks):
+            if t.name == name:
+                return j
+        raise ParameterError(f"no tank named {name!r}; tanks are {[t.name for t in self.tanks]}")
+
+    def nominal_fuel(self) -> np.ndarray:
+        """Nominal fuel masses of the tanks (kg)."""
+        return np.array([t.fuel for t in self.tanks], dtype=float)
+
+    def capacities(self) -> np.ndarray:
+        """Tank capacities (kg)."""
+        return np.array([t.capacity for t in self.tanks], dtype=float)
+
+    def system_cm(self, fuel: Iterable[float] | None = None) -> np.ndarray:
+        """CM of rigid part + fuel (body axes, m) for the given fuel masses (default nominal)."""
+        m = self.nominal_fuel() if fuel is None else np.asarray(list(fuel), dtype=float)
+        first = self.rigid_mass * np.array(self.rigid_cm)
+        for t, mj in zip(self.tanks, m):
+            first = first + mj * np.array(t.fuel_cm(mj)).ravel()
+        return first / (self.rigid_mass + m.sum())
+
+    @property
+    def fueled_cm(self) -> np.ndarray:
+        """CM with every tank full (the paper's "fueled c.m."), body axes (m)."""
+        return self.system_cm(self.capacities())
+
+    def replace(self, **changes) -> "AirshipParams":
+        """A copy with some fields replaced (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def with_fuel(self, fuel: Iterable[float]) -> "AirshipParams":
+        """A copy whose tanks hold the given nominal fuel masses (kg)."""
+        fuel = list(fuel)
+        if len(fuel) != self.n_tanks:
+            raise ParameterError(f"fuel must have {self.n_tanks} entries (one per tank), got {len(fuel)}")
+        return self.replace(tanks=tuple(dataclasses.replace(t, fuel=f) for t, f in zip(self.tanks, fuel)))
+
+    # ------------------------------------------------------------------ TOML
+    def to_dict(self) -> dict:
+        """Plain-data form (the TOML schema)."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "AirshipParams":
+        """Build from the plain-data form; unknown keys raise ``ParameterError``."""
+        if not isinstance(data, dict):
+            raise ParameterError("parameter data must be a table (dict)")
+        data = dict(data)
+        _no_unknown_keys("airship parameters", data, cls)
+        for key in ("name", "rigid_mass", "rigid_cm", "rigid_inertia", "tanks", "engines"):
+            if key not in data:
+                raise ParameterError(f"missing required key {key!r} in airship parameters")
+        parts = {"aero": AeroCoefficients, "added_mass": AddedMass, "buoyancy": Buoyancy}
+        for key, part in parts.items():
+            if key in data:
+                if not isinstance(data[key], dict):
+                    raise ParameterError(f"{key} must be a table")
+                _no_unknown_keys(key, data[key], part)
+                data[key] = part(**data[key])
+        tanks, engines = [], []
+        for i, t in enumerate(data["tanks"]):
+            if not isinstance(t, dict):
+                raise ParameterError(f"tanks[{i}] must be a table")
+            _no_unknown_keys(f"tanks[{i}]", t, FuelTank)
+            tanks.append(FuelTank(**t))
+        for i, e in enumerate(data["engines"]):
+            if not isinstance(e, dict):
+                raise ParameterError(f"engines[{i}] must be a table")
+            _no_unknown_keys(f"engines[{i}]", e, Engine)
+            engines.append(Engine(**e))
+        data["tanks"], data["engines"] = tuple(tanks), tuple(engines)
+        try:
+            return cls(**data)
+        except TypeError as exc:  # a required field of a part is missing
+            raise ParameterError(str(exc)) from None
+
+    def save_toml(self, path: str | Path) -> None:
+        """Write the parameter set to a TOML file."""
+        Path(path).write_text(_dumps_toml(self.to_dict()))
+
+    @classmethod
+    def load_toml(cls, path: str | Path) -> "AirshipParams":
+        """Read a parameter set from a TOML file (as written by :meth:`save_toml`)."""
+        path = Path(path)
+        try:
+            data = tomllib.loads(path.read_text())
+        except FileNotFoundError:
+            raise ParameterError(f"parameter file not found: {path}") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise ParameterError(f"{path}: not valid TOML: {exc}") from None
+        return cls.from_dict(data)
+
+
+# ----------------------------------------------------------------------------- TOML writer
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(float(v))
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if v is None:
+        raise ParameterError("None cannot be written to TOML")
+    raise ParameterError(f"cannot write {type(v).__name__} to TOML")
+
+
+def _dumps_toml(data: dict) -> str:
+    """Serialise the parameter schema: scalars/arrays, sub-tables, and arrays of tables."""
+    lines: list[str] = []
+    tables = {k: v for k, v in data.items() if isinstance(v, dict)}
+    arrays = {k: v for k, v in data.items() if isinstance(v, (list, tuple)) and v and isinstance(v[0], dict)}
+    for k, v in data.items():
+        if k not in tables and k not in arrays:
+            lines.append(f"{k} = {_toml_value(v)}")
+    for k, v in tables.items():
+        lines += ["", f"[{k}]"] + [f"{kk} = {_toml_value(vv)}" for kk, vv in v.items()]
+    for k, items in arrays.items():
+        for item in items:
+            lines += ["", f"[[{k}]]"] + [f"{kk} = {_toml_value(vv)}" for kk, vv in item.items()]
+    return "\n".join(lines) + "\n"
