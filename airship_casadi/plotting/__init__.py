@@ -1,0 +1,41 @@
+"""Plotting. Each submodule draws one family of figures; this module holds the shared style.
+
+Matplotlib is imported lazily with the non-interactive Agg backend, so importing the package
+never needs a display. Angles are plotted in degrees, and every axis label carries its unit.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def pyplot():
+    """``matplotlib.pyplot`` with the Agg backend (no display needed)."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def stacked_axes(n: int, title: str, xlabel: str, width: float = 7.0, height_per_axis: float = 1.9):
+    """A figure with ``n`` vertically stacked axes sharing x, the paper's panel layout."""
+    plt = pyplot()
+    fig, axes = plt.subplots(n, 1, sharex=True, figsize=(width, height_per_axis * n + 0.8),
+                             squeeze=False)
+    axes = axes[:, 0]
+    fig.suptitle(title)
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    axes[-1].set_xlabel(xlabel)
+    return fig, axes
+
+
+def save(fig, path: str | Path, dpi: int = 120) -> Path:
+    """Save ``fig`` as PNG (parent folders created) and close it; returns the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    pyplot().close(fig)
+    return path
