@@ -1,0 +1,166 @@
+"""Direct multiple shooting: the integrator of one shooting interval, mapped over the intervals.
+
+One interval of length ``dt`` (s) is integrated from ``x`` with the control ``u`` held constant
+(zero-order hold), either by ``substeps`` fixed steps of the classical Runge–Kutta scheme (RK4),
+built once as one SX ``Function`` (``expand``-able, cheap to differentiate), or by CVODES (an
+option, about 45x slower per Ipopt iteration). ``Function.map(N)`` evaluates all intervals at
+once, so building the NLP costs the same for any N.
+
+The wind (NED, ``[Wx, Wy, Wz, dWx, dWy, dWz]``, m/s and m/s^2) is given per interval as its
+samples at the RK4 stage times ``t0 + j dt / (2 substeps)``, j = 0 … 2 substeps (a matrix
+``nw x (2 substeps + 1)``), so a previewed gust enters the plan exactly where the integrator
+looks at it.
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+import casadi as ca
+import numpy as np
+
+from ..errors import ParameterError
+from ..model import AirshipModel
+
+INTEGRATORS: tuple[str, ...] = ("rk4", "cvodes")
+
+
+def stage_times(t0: np.ndarray, dt: float, substeps: int) -> np.ndarray:
+    """RK4 stage times of intervals starting at ``t0`` (s): shape ``(len(t0), 2 substeps + 1)``."""
+    return np.asarray(t0, dtype=float)[:, None] + dt * np.arange(2 * substeps + 1) / (2 * substeps)
+
+
+class IntervalIntegrator:
+    """The map ``(x, u, wind, dt) -> x(t0 + dt)`` of one shooting interval, and its N-fold map.
+
+    Parameters
+    ----------
+    model : AirshipModel
+        The dynamics ``model.f(x, u, wind)``.
+    substeps : int
+        RK4 steps per interval (>= 1). Ignored by CVODES except for the wind sample count.
+    integrator : str
+        ``"rk4"`` (default) or ``"cvodes"``. CVODES holds the wind at the interval's first sample
+        and supports only wind that is constant within each interval.
+    free_controls, u_fixed : indices of the control inputs of ``step``; the others are the
+        constants ``u_fixed`` (nu,) built into the Function.
+    states, x_fixed : indices of the states integrated; the others are held at ``x_fixed`` (nx,).
+    """
+
+    def __init__(self, model: AirshipModel, substeps: int, integrator: str = "rk4",
+                 free_controls: Sequence[int] | None = None, u_fixed=None,
+                 states: Sequence[int] | None = None, x_fixed=None):
+        if integrator not in INTEGRATORS:
+            raise ParameterError(f"integrator must be one of {list(INTEGRATORS)}, got {integrator!r}")
+        if int(substeps) != substeps or substeps < 1:
+            raise ParameterError(f"substeps must be an integer >= 1, got {substeps!r}")
+        self.model = model
+        self.substeps = int(substeps)
+        self.integrator = integrator
+        self.n_wind_samples = 2 * self.substeps + 1
+        self.free_controls = list(range(model.nu)) if free_controls is None else list(free_controls)
+        self.states = list(range(model.nx)) if states is None else list(states)
+        self.f = self._reduced_dynamics(np.zeros(model.nu) if u_fixed is None else np.asarray(u_fixed, float),
+                                        np.zeros(model.nx) if x_fixed is None else np.asarray(x_fixed, float))
+        x = ca.SX.sym("x", len(self.states))
+        u = ca.SX.sym("u", len(self.free_controls))
+        wind = ca.SX.sym("wind", model.nw, self.n_wind_samples)
+        dt = ca.SX.sym("dt")
+        if integrator == "rk4":
+            self.step = ca.Function("rk4_interval", [x, u, wind, dt], [self._rk4(x, u, wind, dt)],
+                                    ["x0", "u", "wind", "dt"], ["xf"])
+        else:
+            self.step = self._cvodes(x, u, wind, dt)
+
+    def _reduced_dynamics(self, u_fixed: np.ndarray, x_fixed: np.ndarray) -> ca.Function:
+        """``model.f`` on the kept states and free controls, the others held at fixed values.
+
+        Holding states is exact only on an invariant subspace (e.g. the lateral states of a
+        symmetric airship in longitudinal flight, see :func:`longitudinal_states`); the caller
+        checks that their derivatives vanish.
+        """
+        m = self.model
+        xa, ua, wind = ca.SX.sym("x", len(self.states)), ca.SX.sym("u", len(self.free_controls)), ca.SX.sym("wind", m.nw)
+        x = ca.SX(ca.DM(x_fixed))
+        u = ca.SX(ca.DM(u_fixed))
+        for j, i in enumerate(self.states):
+            x[i] = xa[j]
+        for j, i in enumerate(self.free_controls):
+            u[i] = ua[j]
+        xdot = m.f(x, u, wind)
+        held = [i for i in range(m.nx) if i not in self.states]
+        return ca.Function("dynamics_reduced", [xa, ua, wind], [xdot[self.states], xdot[held]],
+                           ["x", "u", "wind"], ["xdot", "xdot_held"])
+
+    def _rk4(self, x, u, wind, dt):
+        h = dt / self.substeps
+        f = lambda x, u, w: self.f(x, u, w)[0]
+        for i in range(self.substeps):
+            w0, wm, w1 = wind[:, 2 * i], wind[:, 2 * i + 1], wind[:, 2 * i + 2]
+            k1 = f(x, u, w0)
+            k2 = f(x + h / 2 * k1, u, wm)
+            k3 = f(x + h / 2 * k2, u, wm)
+            k4 = f(x + h * k3, u, w1)
+            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        return x
+
+    def _cvodes(self, x, u, wind, dt):
+        # normalised time tau in [0, 1]: dx/dtau = dt f(x, u, wind)
+        p = ca.vertcat(u, wind[:, 0], dt)
+        ode = {"x": x, "p": p, "ode": dt * self.f(x, u, wind[:, 0])[0]}
+        integ = ca.integrator("cvodes_interval", "cvodes", ode, 0.0, 1.0,
+                              {"abstol": 1e-10, "reltol": 1e-10, "max_num_steps": 100000})
+        xm = ca.MX.sym("x", x.numel())
+        um = ca.MX.sym("u", u.numel())
+        wm = ca.MX.sym("wind", self.model.nw, self.n_wind_samples)
+        dtm = ca.MX.sym("dt")
+        xf = integ(x0=xm, p=ca.vertcat(um, wm[:, 0], dtm))["xf"]
+        return ca.Function("cvodes_interval", [xm, um, wm, dtm], [xf], ["x0", "u", "wind", "dt"], ["xf"])
+
+    def mapped(self, n_intervals: int) -> ca.Function:
+        """``step`` mapped over ``n_intervals`` (inputs as columns; serial evaluation)."""
+        return self.step.map(int(n_intervals))
+
+    def rollout(self, x0, controls, wind_samples, dt) -> np.ndarray:
+        """Integrate interval by interval: kept states at the N+1 nodes, shape ``(N+1, len(states))``.
+
+        ``x0``: kept states; ``controls``: free controls ``(N, n_free)``;
+        ``wind_samples``: ``(N, nw, 2 substeps + 1)``; ``dt`` (s).
+        """
+        xs = [np.asarray(x0, dtype=float).ravel()]
+        for k in range(len(controls)):
+            xs.append(np.asarray(self.step(xs[-1], controls[k], wind_samples[k], dt)).ravel())
+        return np.array(xs)
+
+
+#: Lateral states and controls: they stay zero in symmetric (longitudinal) flight.
+LATERAL_STATES: tuple[str, ...] = ("y", "phi", "psi", "v", "p", "r")
+LATERAL_CONTROLS: tuple[str, ...] = ("T_tail", "delta_r")
+
+
+def longitudinal_states(model: AirshipModel, x0, u0, free_controls: Sequence[str],
+                        wind_samples: np.ndarray, n_checks: int = 8, seed: int = 0) -> list[int]:
+    """Indices of the states to keep: the longitudinal ones when the flight stays symmetric, else all.
+
+    The lateral states may be held at zero when they are zero at the start, no lateral control is
+    free or non-zero, the wind has no east component, and the airship is mirror-symmetric; the last
+    is verified on the model itself: the lateral derivatives must vanish (< 1e-10) at random
+    longitudinal states and controls.
+    """
+    lat_x = [model.state_names.index(n) for n in LATERAL_STATES]
+    lat_u = [model.control_names.index(n) for n in LATERAL_CONTROLS]
+    every = list(range(model.nx))
+    if (np.any(np.asarray(x0)[lat_x] != 0) or np.any(np.asarray(u0)[lat_u] != 0)
+            or set(free_controls) & set(LATERAL_CONTROLS) or np.any(wind_samples[:, [1, 4], :] != 0)):
+        return every
+    rng = np.random.default_rng(seed)
+    for _ in range(n_checks):
+        x = np.asarray(x0, dtype=float).copy()
+        lon = [i for i in every if i not in lat_x]
+        x[lon[:-model.params.n_tanks]] += rng.normal(scale=0.3, size=len(lon) - model.params.n_tanks)
+        u = np.asarray(u0, dtype=float).copy()
+        u[[0, 2, 3]] += rng.normal(scale=0.3, size=3)
+        w = np.zeros(model.nw)
+        w[[0, 2, 3, 5]] = rng.normal(size=4)
+        if np.abs(np.asarray(model.f(x, u, w)).ravel()[lat_x]).max() > 1e-10:
+            return every
+    return [i for i in every if i not in lat_x]

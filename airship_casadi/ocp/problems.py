@@ -1,0 +1,170 @@
+"""The named optimal-control problems of issue 5: ``cruise``, ``climb`` and ``gust``.
+
+All three start from the steady flight of the paper's Normal case: 20 N main thrust, full tank,
+with the fuel frozen (the trim of :mod:`airship_casadi.trim`; theta = 15.87 deg, u = 20.34 m/s,
+w = 0, alpha = 0 with the default aero reading), at 20 m altitude. That flight climbs along its
+air-path angle gamma_0 = theta_0 - alpha_0 = 15.87 deg.
+
+Default bounds (SI, rad): T_main in [0, 25] N (a little above the paper's 20 N so that thrust can
+also be added, not only taken away), delta_e and gamma within ±30 deg. Bounds are never widened
+by the solver: an infeasible request raises :class:`~airship_casadi.errors.SolverError`.
+"""
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..model import AirshipModel
+from ..params import AirshipParams
+from .problem import OptimalControlProblem
+
+DEG = math.pi / 180.0
+START_ALTITUDE = 20.0          # m, the paper's initial altitude
+NORMAL_THRUST = 20.0           # N, the paper's Normal case
+DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
+    "T_main": (0.0, 25.0), "delta_e": (-30 * DEG, 30 * DEG), "gamma": (-30 * DEG, 30 * DEG),
+    "T_tail": (-5.0, 5.0), "delta_r": (-30 * DEG, 30 * DEG),
+}
+#: Scales of the control-effort terms (SI): 1 N of thrust weighs like 0.1 rad of a surface.
+EFFORT_SCALES: dict[str, float] = {"T_main": 1.0, "T_tail": 1.0, "gamma": 0.1, "delta_e": 0.1, "delta_r": 0.1}
+
+
+def normal_model(params: AirshipParams | None = None) -> AirshipModel:
+    """The burning (time-varying-mass) model of the AS500 (default aero reading)."""
+    return AirshipModel(params or AirshipParams.as500(), time_varying_mass=True)
+
+
+def steady_start(model: AirshipModel, T_main: float = NORMAL_THRUST,
+                 altitude: float = START_ALTITUDE) -> tuple[np.ndarray, np.ndarray]:
+    """Start state and control: the frozen-fuel steady flight at ``T_main`` (N), full tank, from
+    :class:`airship_casadi.trim.Trimmer`, placed at the origin at ``altitude`` (m)."""
+    from ..trim import Trimmer
+
+    res = Trimmer(model.params).steady_state({"T_main": float(T_main)}, fuel_fraction=1.0)
+    x0 = np.asarray(res.x, dtype=float).copy()
+    x0[[0, 1]] = 0.0
+    x0[2] = -float(altitude)
+    return x0, np.asarray(res.u, dtype=float)
+
+
+def _setup(model, start, controls, bounds):
+    model = model or normal_model()
+    x0, u0 = start if start is not None else steady_start(model)
+    x0, u0 = model.check_state(x0), model.check_control(u0)
+    merged = dict(DEFAULT_BOUNDS)
+    for name, b in (bounds or {}).items():
+        if name not in DEFAULT_BOUNDS:
+            raise ParameterError(f"bounds: unknown control {name!r}; choose among {list(DEFAULT_BOUNDS)}")
+        merged[name] = (float(b[0]), float(b[1]))
+    return model, x0, u0, merged
+
+
+def _finish(prob: OptimalControlProblem, bounds, effort_weight: float) -> OptimalControlProblem:
+    for c in prob.free_controls:
+        prob.bound_control(c, *bounds[c])
+        prob.effort(c, weight=effort_weight, scale=EFFORT_SCALES[c])
+    return prob
+
+
+def reference_path(model: AirshipModel, x0: np.ndarray):
+    """The straight flight the airship would keep if its CM did not move, as functions of time:
+    ``(north(t), altitude(t))`` in m, at the start's airspeed along its air-path angle."""
+    out = model.derived(x0, np.zeros(model.nu))
+    V, path = float(out["airspeed"]), float(x0[4] - out["alpha"])
+    x_start, h_start = float(x0[0]), float(-x0[2])
+    return (lambda t: x_start + V * math.cos(path) * np.asarray(t),
+            lambda t: h_start + V * math.sin(path) * np.asarray(t))
+
+
+def reference_guess(prob: OptimalControlProblem) -> dict:
+    """An initial guess on the reference path: the start's attitude and velocities, fuel burnt at u0."""
+    north, alt = reference_path(prob.model, prob.x0)
+    t = prob.node_times
+    x = np.tile(prob.x0, (t.size, 1))
+    x[:, 0], x[:, 2] = north(t), -alt(t)
+    flow = -np.asarray(prob.model.derived(prob.x0, prob.u0)["fuel_flow"]).ravel()
+    x[:, 12:] = np.maximum(prob.x0[12:] - np.outer(t, flow), 0.0)
+    return {"t": t, "x": x}
+
+
+def cruise(model: AirshipModel | None = None, start=None, horizon: float = 5000.0, n_intervals: int = 100,
+           controls: Sequence[str] = ("T_main", "delta_e"), bounds: dict | None = None,
+           pitch_tolerance: float = 0.5 * DEG, altitude_tolerance: float = 5.0,
+           effort_weight: float = 1e-3, max_step: float = 1.0, integrator: str = "rk4") -> OptimalControlProblem:
+    """CM-drift compensation: keep the start's pitch, air-path angle and airspeed while fuel burns.
+
+    Objective: tracking of pitch (scale 0.5 deg), altitude (5 m) and airspeed (0.1 m/s) along the
+    reference path, of the north position (50 m, weight 0.1), plus control effort. Path constraints:
+    pitch within ``pitch_tolerance`` (rad) of the start, altitude within ``altitude_tolerance`` (m)
+    of the reference path.
+    """
+    model, x0, u0, b = _setup(model, start, controls, bounds)
+    prob = OptimalControlProblem(model, x0, u0, horizon, n_intervals, controls, max_step=max_step,
+                                 integrator=integrator, name="cruise")
+    north, alt = reference_path(model, x0)
+    V0 = float(model.derived(x0, u0)["airspeed"])
+    theta0 = float(x0[4])
+    prob.track("theta", theta0, scale=0.5 * DEG).track("altitude", alt, scale=5.0)
+    prob.track("airspeed", V0, scale=0.1).track("x", north, weight=0.1, scale=50.0)
+    prob.path("theta", theta0 - pitch_tolerance, theta0 + pitch_tolerance)
+    prob.path("altitude", lambda t: alt(t) - altitude_tolerance, lambda t: alt(t) + altitude_tolerance)
+    return _finish(prob, b, effort_weight)
+
+
+def climb(model: AirshipModel | None = None, start=None, altitude_gain: float = 150.0,
+          distance: float = 2000.0, objective: str = "fuel", n_intervals: int = 40,
+          controls: Sequence[str] = ("T_main", "delta_e"), bounds: dict | None = None,
+          pitch_limit: float = 30 * DEG, max_horizon: float = 1000.0, effort_weight: float = 1e-4,
+          max_step: float = 1.0) -> OptimalControlProblem:
+    """Reach ``altitude_gain`` (m) above the start and ``distance`` (m) north of it, at the free
+    final time T <= ``max_horizon`` (s), with minimum fuel (``objective="fuel"``) or minimum time
+    (``"time"``), pitch within ±``pitch_limit`` (rad) and the control bounds."""
+    if objective not in ("fuel", "time"):
+        raise ParameterError(f"climb objective must be 'fuel' or 'time', got {objective!r}")
+    model, x0, u0, b = _setup(model, start, controls, bounds)
+    V0 = float(model.derived(x0, u0)["airspeed"])
+    guess_T = math.hypot(distance, altitude_gain) / V0
+    if not 0 < guess_T < max_horizon:
+        raise ParameterError(f"max_horizon ({max_horizon} s) must exceed the straight-line time {guess_T:.3g} s")
+    prob = OptimalControlProblem(model, x0, u0, guess_T, n_intervals, controls, max_step=max_step,
+                                 free_final_time=True, horizon_bounds=(0.2 * guess_T, max_horizon), name="climb")
+    prob.path("theta", -pitch_limit, pitch_limit)
+    prob.final("altitude", float(-x0[2]) + altitude_gain).final("x", float(x0[0]) + distance)
+    if objective == "fuel":
+        prob.minimize_fuel(1.0 / 1e-3)          # per gram
+    else:
+        prob.minimize_time(1.0)
+    return _finish(prob, b, effort_weight)
+
+
+def fig7_gust(amplitude: float = -10.0, start: float = 50.0, length: float = 20.0):
+    """The paper's Fig. 7 x-direction 1-cosine gust as ``t -> [Wx, Wy, Wz, dWx, dWy, dWz]`` (m/s, m/s^2)."""
+    def wind(t: float) -> np.ndarray:
+        s = (t - start) / length
+        inside = 0.0 <= s <= 1.0
+        Wx = 0.5 * amplitude * (1 - math.cos(2 * math.pi * s)) if inside else 0.0
+        dWx = amplitude * math.pi / length * math.sin(2 * math.pi * s) if inside else 0.0
+        return np.array([Wx, 0.0, 0.0, dWx, 0.0, 0.0])
+    return wind
+
+
+def gust(model: AirshipModel | None = None, start=None, wind=None, horizon: float = 120.0,
+         n_intervals: int = 60, controls: Sequence[str] = ("T_main", "delta_e"), bounds: dict | None = None,
+         effort_weight: float = 1e-3, max_step: float = 0.5) -> OptimalControlProblem:
+    """Reject a previewed gust (default :func:`fig7_gust`) with minimum deviation from the steady
+    flight: tracking of pitch (0.5 deg), airspeed (0.1 m/s), w (0.1 m/s) and altitude along the
+    reference path (1 m), plus control effort."""
+    model, x0, u0, b = _setup(model, start, controls, bounds)
+    prob = OptimalControlProblem(model, x0, u0, horizon, n_intervals, controls, max_step=max_step,
+                                 wind=wind or fig7_gust(), name="gust")
+    _, alt = reference_path(model, x0)
+    V0 = float(model.derived(x0, u0)["airspeed"])
+    prob.track("theta", float(x0[4]), scale=0.5 * DEG).track("airspeed", V0, scale=0.1)
+    prob.track("w", float(x0[8]), scale=0.1).track("altitude", alt, scale=1.0)
+    return _finish(prob, b, effort_weight)
+
+
+PROBLEMS = {"cruise": cruise, "climb": climb, "gust": gust}

@@ -1,0 +1,131 @@
+"""The result of an optimal-control solve: the plan (state and control schedules by name), the
+solver statistics, and exports to CSV, NPZ and JSON.
+
+Times in s; states and controls in SI units and radians (see :mod:`airship_casadi.conventions`).
+Controls are piecewise constant: ``u[k]`` acts on ``[t[k], t[k+1])``.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..conventions import unit
+from ..errors import StateError
+
+
+@dataclass(frozen=True)
+class SolveStats:
+    """Ipopt's outcome and timings: build (NLP construction, s) and solve (Ipopt, s) separately."""
+
+    status: str
+    success: bool
+    iterations: int
+    objective: float
+    build_time: float
+    solve_time: float
+    n_decision: int
+    n_constraints: int
+
+    @property
+    def time_per_iteration(self) -> float:
+        """Solve time per Ipopt iteration (s)."""
+        return self.solve_time / max(self.iterations, 1)
+
+    def as_dict(self) -> dict:
+        return {**asdict(self), "time_per_iteration": self.time_per_iteration,
+                "total_time": self.build_time + self.solve_time}
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A solved plan: node times ``t`` (N+1,), states ``x`` (N+1, nx), full controls ``u`` (N, nu).
+
+    ``decision``, ``lam_x``, ``lam_g`` are Ipopt's primal and dual solution (for warm starts).
+    ``max_constraint_violation`` is the largest violation of the (scaled) NLP constraints.
+    """
+
+    name: str
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    state_names: tuple[str, ...]
+    control_names: tuple[str, ...]
+    free_controls: tuple[str, ...]
+    stats: SolveStats
+    max_constraint_violation: float
+    decision: np.ndarray | None = field(default=None, repr=False)
+    lam_x: np.ndarray | None = field(default=None, repr=False)
+    lam_g: np.ndarray | None = field(default=None, repr=False)
+
+    @property
+    def horizon(self) -> float:
+        """Final time T (s)."""
+        return float(self.t[-1])
+
+    def state(self, name: str) -> np.ndarray:
+        """A state's values at the nodes (SI)."""
+        if name not in self.state_names:
+            raise StateError(f"unknown state {name!r}; states are {list(self.state_names)}")
+        return self.x[:, self.state_names.index(name)]
+
+    def control(self, name: str) -> np.ndarray:
+        """A control's value on each interval (SI)."""
+        if name not in self.control_names:
+            raise StateError(f"unknown control {name!r}; controls are {list(self.control_names)}")
+        return self.u[:, self.control_names.index(name)]
+
+    def control_at(self, t) -> np.ndarray:
+        """Full control vector(s) of the zero-order-hold schedule at time(s) ``t`` (s)."""
+        k = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, len(self.u) - 1)
+        return self.u[k]
+
+    def fuel_used(self) -> float:
+        """Fuel burnt over the horizon (kg, all tanks)."""
+        fuel = [i for i, n in enumerate(self.state_names) if n.startswith("m_fuel_")]
+        return float(np.sum(self.x[0, fuel] - self.x[-1, fuel]))
+
+    # ------------------------------------------------------------------ exports
+    def columns(self) -> dict[str, np.ndarray]:
+        """Node table by column: ``t``, every state, every control (the last node repeats the last control)."""
+        u_nodes = np.vstack([self.u, self.u[-1:]])
+        cols = {"t": self.t}
+        cols.update({n: self.x[:, i] for i, n in enumerate(self.state_names)})
+        cols.update({n: u_nodes[:, i] for i, n in enumerate(self.control_names)})
+        return cols
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write the node table as CSV with a unit row-free header ``name [unit]``."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        cols = self.columns()
+        header = ",".join(f"{n} [{unit(n) or 's'}]" if n != "t" else "t [s]" for n in cols)
+        np.savetxt(path, np.column_stack(list(cols.values())), delimiter=",", header=header, comments="")
+        return path
+
+    def to_npz(self, path: str | Path) -> Path:
+        """Write ``t``, ``x``, ``u``, the names and the solver's primal/dual solution as NPZ."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.savez(path, t=self.t, x=self.x, u=self.u, state_names=np.array(self.state_names),
+                 control_names=np.array(self.control_names), free_controls=np.array(self.free_controls),
+                 decision=self.decision, lam_x=self.lam_x, lam_g=self.lam_g)
+        return path
+
+    def summary(self) -> dict:
+        """JSON-ready summary: name, horizon, free controls, fuel used and the solver statistics."""
+        return {"name": self.name, "horizon_s": self.horizon, "n_intervals": len(self.u),
+                "free_controls": list(self.free_controls), "fuel_used_kg": self.fuel_used(),
+                "max_constraint_violation": self.max_constraint_violation, "solver": self.stats.as_dict()}
+
+    def to_json(self, path: str | Path, extra: dict | None = None) -> Path:
+        """Write :meth:`summary` (plus ``extra``) and the node table as JSON."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        data = {**self.summary(), **(extra or {}),
+                "units": {n: (unit(n) or "s") for n in self.columns()},
+                "nodes": {n: v.tolist() for n, v in self.columns().items()}}
+        path.write_text(json.dumps(data, indent=1))
+        return path

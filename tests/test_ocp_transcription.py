@@ -1,0 +1,84 @@
+"""The shooting-interval integrator: RK4 against an adaptive integrator, the longitudinal
+reduction against the full state, CVODES option against RK4, and the builder's input checks."""
+import numpy as np
+import pytest
+
+from airship_casadi import ParameterError
+from airship_casadi.ocp import IntervalIntegrator, OptimalControlProblem
+from airship_casadi.ocp.multiple_shooting import LATERAL_STATES, longitudinal_states
+from airship_casadi.ocp.replay import replay
+
+
+def test_rk4_interval_converges_to_dop853_at_fourth_order(burning_model, normal_start):
+    m = burning_model
+    x0, u0 = normal_start
+    u = m.controls(T_main=22.0, delta_e=np.radians(5))
+    ref = replay(m, (np.array([0.0, 20.0]), u[None, :]), x0, samples_per_interval=1).x[-1]
+    err = []
+    for n in (20, 40):
+        xf = np.asarray(IntervalIntegrator(m, substeps=n).step(x0, u, np.zeros((6, 2 * n + 1)), 20.0)).ravel()
+        err.append(np.max(np.abs(xf - ref)))
+    assert err[0] < 1e-2                      # 1 s steps: sub-centimetre over 20 s
+    assert err[1] < err[0] / 12               # 4th order: halving h divides the error by ~16
+    assert abs(ref[4] - x0[4]) > 1e-3          # the elevator really moved the pitch
+
+
+def test_longitudinal_reduction_is_exact(burning_model, normal_start):
+    m = burning_model
+    x0, u0 = normal_start
+    keep = longitudinal_states(m, x0, u0, ("T_main", "delta_e"), np.zeros((2, 6, 3)))
+    assert [m.state_names[i] for i in range(m.nx) if i not in keep] == list(LATERAL_STATES)
+    full = IntervalIntegrator(m, 5).step
+    red = IntervalIntegrator(m, 5, free_controls=[0, 3], u_fixed=u0, states=keep, x_fixed=x0).step
+    u = m.controls(T_main=18.0, delta_e=-0.1)
+    wind = np.zeros((6, 11))
+    wind[0], wind[3] = -3.0, 0.2
+    xf = np.asarray(full(x0, u, wind, 5.0)).ravel()
+    xr = np.asarray(red(x0[keep], [18.0, -0.1], wind, 5.0)).ravel()
+    np.testing.assert_allclose(xr, xf[keep], rtol=0, atol=1e-12)
+    # a lateral control or a sideslip start keeps every state
+    assert len(longitudinal_states(m, x0, u0, ("T_main", "delta_r"), np.zeros((2, 6, 3)))) == m.nx
+    x_side = x0.copy()
+    x_side[7] = 0.5
+    assert len(longitudinal_states(m, x_side, u0, ("T_main",), np.zeros((2, 6, 3)))) == m.nx
+
+
+def _small_cruise(m, x0, u0, integrator, N):
+    prob = OptimalControlProblem(m, x0, u0, 200.0, N, ("T_main", "delta_e"), integrator=integrator, max_step=1.0)
+    prob.bound_control("delta_e", -0.5, 0.5).bound_control("T_main", 0, 30)
+    prob.track("theta", float(x0[4]) + np.radians(2), scale=0.01).effort("delta_e", 1e-3, 0.1)
+    return prob.solve()
+
+
+def test_rk4_and_cvodes_transcriptions_agree(burning_model, normal_start):
+    """Rockit-style check: the same OCP with two integrators gives the same plan."""
+    m = burning_model
+    x0, u0 = normal_start
+    a = _small_cruise(m, x0, u0, "rk4", 8)
+    b = _small_cruise(m, x0, u0, "cvodes", 8)
+    assert a.stats.success and b.stats.success
+    np.testing.assert_allclose(a.control("delta_e"), b.control("delta_e"), atol=2e-4)
+    np.testing.assert_allclose(a.state("theta"), b.state("theta"), atol=1e-5)
+    assert abs(a.state("theta")[-1] - x0[4] - np.radians(2)) < np.radians(0.2)
+
+
+def test_builder_rejects_bad_input(burning_model, normal_start):
+    m = burning_model
+    x0, u0 = normal_start
+    with pytest.raises(ParameterError, match="controls must be"):
+        OptimalControlProblem(m, x0, u0, 100.0, 10, ("thrust",))
+    with pytest.raises(ParameterError, match="n_intervals"):
+        OptimalControlProblem(m, x0, u0, 100.0, 1)
+    with pytest.raises(ParameterError, match="horizon_bounds"):
+        OptimalControlProblem(m, x0, u0, 100.0, 10, free_final_time=True)
+    prob = OptimalControlProblem(m, x0, u0, 100.0, 10)
+    with pytest.raises(ParameterError, match="must contain its start value"):
+        prob.bound_control("T_main", 0.0, 10.0)
+    with pytest.raises(ParameterError, match="not a free control"):
+        prob.bound_control("gamma", -1, 1)
+    with pytest.raises(ParameterError, match="unknown quantity"):
+        prob.path("pitch", -1, 1)
+    with pytest.raises(ParameterError, match="free_final_time"):
+        prob.minimize_time()
+    with pytest.raises(ParameterError, match="cvodes"):
+        OptimalControlProblem(m, x0, u0, 100.0, 10, integrator="cvodes", wind=lambda t: [t, 0, 0, 1, 0, 0])
