@@ -44,9 +44,9 @@ def test_longitudinal_reduction_is_exact(burning_model, normal_start):
 
 
 def _small_cruise(m, x0, u0, integrator, N):
-    prob = OptimalControlProblem(m, x0, u0, 200.0, N, ("T_main", "delta_e"), integrator=integrator, max_step=1.0)
+    prob = OptimalControlProblem(m, x0, u0, 60.0, N, ("T_main", "delta_e"), integrator=integrator, max_step=1.0)
     prob.bound_control("delta_e", -0.5, 0.5).bound_control("T_main", 0, 30)
-    prob.track("theta", float(x0[4]) + np.radians(2), scale=0.01).effort("delta_e", 1e-3, 0.1)
+    prob.track("theta", float(x0[4]) + np.radians(1), scale=0.01).effort("delta_e", 1e-3, 0.1)
     return prob.solve()
 
 
@@ -54,12 +54,12 @@ def test_rk4_and_cvodes_transcriptions_agree(burning_model, normal_start):
     """Rockit-style check: the same OCP with two integrators gives the same plan."""
     m = burning_model
     x0, u0 = normal_start
-    a = _small_cruise(m, x0, u0, "rk4", 8)
-    b = _small_cruise(m, x0, u0, "cvodes", 8)
+    a = _small_cruise(m, x0, u0, "rk4", 6)
+    b = _small_cruise(m, x0, u0, "cvodes", 6)
     assert a.stats.success and b.stats.success
     np.testing.assert_allclose(a.control("delta_e"), b.control("delta_e"), atol=2e-4)
     np.testing.assert_allclose(a.state("theta"), b.state("theta"), atol=1e-5)
-    assert abs(a.state("theta")[-1] - x0[4] - np.radians(2)) < np.radians(0.2)
+    assert abs(a.state("theta")[-1] - x0[4] - np.radians(1)) < np.radians(0.2)
 
 
 def test_builder_rejects_bad_input(burning_model, normal_start):

@@ -155,14 +155,14 @@ def gust(model: AirshipModel | None = None, start=None, wind=None, horizon: floa
          n_intervals: int = 60, controls: Sequence[str] = ("T_main", "delta_e"), bounds: dict | None = None,
          effort_weight: float = 1e-3, max_step: float = 0.5) -> OptimalControlProblem:
     """Reject a previewed gust (default :func:`fig7_gust`) with minimum deviation from the steady
-    flight: tracking of pitch (0.5 deg), airspeed (0.1 m/s), w (0.1 m/s) and altitude along the
+    flight: tracking of pitch (0.5 deg), airspeed (1 m/s), w (0.1 m/s) and altitude along the
     reference path (1 m), plus control effort."""
     model, x0, u0, b = _setup(model, start, controls, bounds)
     prob = OptimalControlProblem(model, x0, u0, horizon, n_intervals, controls, max_step=max_step,
                                  wind=wind or fig7_gust(), name="gust")
     _, alt = reference_path(model, x0)
     V0 = float(model.derived(x0, u0)["airspeed"])
-    prob.track("theta", float(x0[4]), scale=0.5 * DEG).track("airspeed", V0, scale=0.1)
+    prob.track("theta", float(x0[4]), scale=0.5 * DEG).track("airspeed", V0, scale=1.0)
     prob.track("w", float(x0[8]), scale=0.1).track("altitude", alt, scale=1.0)
     return _finish(prob, b, effort_weight)
 

@@ -1,0 +1,103 @@
+"""The named problems at small N: cruise (CM-drift compensation), climb, gust; the infeasible
+request; continuity of the solution; warm start; exports."""
+import json
+
+import numpy as np
+import pytest
+
+from airship_casadi import SolverError
+from airship_casadi.ocp import problems
+from airship_casadi.ocp.replay import replay
+
+DEG = np.pi / 180
+
+
+@pytest.fixture(scope="module")
+def cruise_plan(burning_model, normal_start):
+    prob = problems.cruise(burning_model, start=normal_start, horizon=800.0, n_intervals=16)
+    return prob, prob.solve(guess=problems.reference_guess(prob))
+
+
+def test_cruise_holds_pitch_and_path_in_replay(burning_model, normal_start, cruise_plan):
+    prob, plan = cruise_plan
+    x0, u0 = normal_start
+    north, alt = problems.reference_path(burning_model, x0)
+    rep = replay(burning_model, plan, x0)
+    held = replay(burning_model, (plan.t, np.tile(u0, (len(plan.u), 1))), x0)
+    dev = lambda r: (np.abs(r.state("theta") - x0[4]).max(), np.abs(-r.state("z") - alt(r.t)).max())
+    pitch, height = dev(rep)
+    pitch_held, height_held = dev(held)
+    assert pitch < 0.5 * DEG and height < 5.0
+    assert pitch_held > 2 * pitch and height_held > 2 * height   # the uncompensated flight drifts more
+    assert plan.fuel_used() > 0.1                                   # fuel really burnt (~0.15 kg)
+    assert plan.control("delta_e")[-1] < -0.01                      # nose-down elevator as the CM moves aft-up
+
+
+def test_cruise_solution_is_continuous(cruise_plan):
+    """The plan's nodes are a trajectory of the planner's own integrator under the plan's controls."""
+    prob, plan = cruise_plan
+    free = plan.u[:, [plan.control_names.index(c) for c in plan.free_controls]]
+    x_roll = prob.rollout(free)
+    assert np.max(np.abs(x_roll[:, 4] - plan.x[:, 4])) < 1e-6
+    assert np.max(np.abs(x_roll[:, 2] - plan.x[:, 2])) < 1e-3
+    assert plan.max_constraint_violation < 1e-6
+
+
+def test_warm_start_from_previous_plan(cruise_plan):
+    prob, plan = cruise_plan
+    again = prob.solve(guess=plan)
+    assert again.stats.success and again.stats.iterations <= 3 < plan.stats.iterations
+    np.testing.assert_allclose(again.u, plan.u, atol=1e-6)
+
+
+def test_too_tight_elevator_raises_with_status_and_location(burning_model, normal_start):
+    prob = problems.cruise(burning_model, start=normal_start, horizon=400.0, n_intervals=8,
+                           pitch_tolerance=0.1 * DEG,
+                           bounds={"delta_e": (-0.1 * DEG, 0.1 * DEG), "T_main": (19.5, 20.5)})
+    with pytest.raises(SolverError) as err:
+        prob.solve(guess=problems.reference_guess(prob))
+    msg = str(err.value)
+    assert err.value.status in ("Infeasible_Problem_Detected", "Restoration_Failed")
+    assert "largest violation" in msg and "delta_e" in msg and "hint" in msg
+
+
+def test_climb_reaches_target_min_time_faster_than_min_fuel(burning_model, normal_start):
+    x0, _ = normal_start
+    plans = {}
+    for objective in ("time", "fuel"):
+        prob = problems.climb(burning_model, start=normal_start, altitude_gain=100.0, distance=800.0,
+                              objective=objective, n_intervals=12, max_horizon=200.0)
+        plans[objective] = plan = prob.solve()
+        assert abs(-plan.state("z")[-1] - (-x0[2] + 100.0)) < 1e-3
+        assert abs(plan.state("x")[-1] - 800.0) < 1e-2
+        assert np.all(np.abs(plan.state("theta")) <= 30 * DEG + 1e-6)
+        assert np.all(plan.control("T_main") <= 25.0 + 1e-6)
+    assert plans["time"].horizon < plans["fuel"].horizon
+    assert plans["fuel"].fuel_used() < plans["time"].fuel_used()
+
+
+def test_gust_plan_beats_held_controls(burning_model, normal_start):
+    x0, u0 = normal_start
+    wind = problems.fig7_gust(start=20.0, length=20.0)
+    prob = problems.gust(burning_model, start=normal_start, wind=wind, horizon=60.0, n_intervals=30)
+    plan = prob.solve()
+    rep = replay(burning_model, plan, x0, wind=wind)
+    held = replay(burning_model, (plan.t, np.tile(u0, (len(plan.u), 1))), x0, wind=wind)
+    pitch = lambda r: np.abs(r.state("theta") - x0[4]).max()
+    assert pitch(held) > 1 * DEG                  # the gust upsets the uncompensated flight
+    assert pitch(rep) < 0.5 * pitch(held)
+    assert np.ptp(plan.control("T_main")) > 0.5   # thrust used to reject the gust
+
+
+def test_exports_round_trip(cruise_plan, tmp_path):
+    _, plan = cruise_plan
+    data = np.loadtxt(plan.to_csv(tmp_path / "plan.csv"), delimiter=",", skiprows=1)
+    np.testing.assert_allclose(data[:, 0], plan.t)
+    np.testing.assert_allclose(data[:-1, 1 + len(plan.state_names) + 3], plan.control("delta_e"))
+    npz = np.load(plan.to_npz(tmp_path / "plan.npz"))
+    np.testing.assert_array_equal(npz["x"], plan.x)
+    assert tuple(npz["state_names"]) == plan.state_names
+    js = json.loads(plan.to_json(tmp_path / "plan.json").read_text())
+    assert js["solver"]["status"] == plan.stats.status and js["solver"]["iterations"] == plan.stats.iterations
+    np.testing.assert_allclose(js["nodes"]["theta"], plan.state("theta"))
+    assert js["units"]["theta"] == "rad"
