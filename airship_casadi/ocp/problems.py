@@ -16,7 +16,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import AirshipError, ParameterError
 from ..model import AirshipModel
 from ..params import AirshipParams
 from .problem import OptimalControlProblem
@@ -41,8 +41,11 @@ def steady_start(model: AirshipModel, T_main: float = NORMAL_THRUST,
                  altitude: float = START_ALTITUDE) -> tuple[np.ndarray, np.ndarray]:
     """Start state and control: the frozen-fuel steady flight at ``T_main`` (N), full tank, from
     :class:`airship_casadi.trim.Trimmer`, placed at the origin at ``altitude`` (m)."""
-    from ..trim import Trimmer
-
+    try:
+        from ..trim import Trimmer
+    except ImportError as exc:
+        raise AirshipError("the start state needs the trim package airship_casadi.trim, which is not "
+                           "installed; pass start=(x0, u0) instead") from exc
     res = Trimmer(model.params).steady_state({"T_main": float(T_main)}, fuel_fraction=1.0)
     x0 = np.asarray(res.x, dtype=float).copy()
     x0[[0, 1]] = 0.0

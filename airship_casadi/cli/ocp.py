@@ -1,0 +1,108 @@
+"""``airship-casadi ocp cruise|climb|gust``: solve a named optimal-control problem, replay the plan
+in an independent integrator next to the uncompensated flight, and write plan, replay, plot and
+summary to ``--out DIR``. Angles on the command line in degrees."""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+DEG = math.pi / 180.0
+
+
+def _positive(kind):
+    def parse(text: str):
+        value = kind(text)
+        if not value > 0:
+            raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+        return value
+    return parse
+
+
+def register(sub) -> None:
+    p = sub.add_parser("ocp", help="optimal control: plans that compensate CM drift (cruise), climb, reject a gust",
+                       description="Solve a named optimal-control problem by multiple shooting (Ipopt).")
+    p.add_argument("problem", choices=("cruise", "climb", "gust"))
+    p.add_argument("--intervals", type=_positive(int), default=None, help="shooting intervals N (default: per problem)")
+    p.add_argument("--horizon", type=_positive(float), default=None,
+                   help="horizon (s): cruise default 5000, gust 120; climb: largest final time (default 1000)")
+    p.add_argument("--controls", default=None,
+                   help="free controls, comma-separated among T_main,delta_e,gamma (default T_main,delta_e)")
+    p.add_argument("--elevator-limit", type=_positive(float), default=30.0, help="|delta_e| bound (deg), default 30")
+    p.add_argument("--gamma-limit", type=_positive(float), default=30.0, help="|gamma| bound (deg), default 30")
+    p.add_argument("--thrust-max", type=_positive(float), default=25.0, help="T_main upper bound (N), default 25")
+    p.add_argument("--effort-weight", type=_positive(float), default=None, help="weight of the control-effort terms")
+    p.add_argument("--pitch-tolerance", type=_positive(float), default=0.5, help="cruise: pitch band (deg), default 0.5")
+    p.add_argument("--altitude-tolerance", type=_positive(float), default=5.0, help="cruise: altitude band (m), default 5")
+    p.add_argument("--altitude-gain", type=_positive(float), default=150.0, help="climb: altitude gain (m), default 150")
+    p.add_argument("--distance", type=_positive(float), default=2000.0, help="climb: distance north (m), default 2000")
+    p.add_argument("--objective", choices=("fuel", "time"), default="fuel", help="climb: minimise fuel or time")
+    p.add_argument("--out", default=None, help="output folder for plan, replay, plot and summary")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..errors import ParameterError
+    from ..ocp import problems
+    from ..ocp.replay import replay
+    from ..plotting.ocp import plan_vs_uncompensated
+
+    controls = tuple(c.strip() for c in args.controls.split(",")) if args.controls else ("T_main", "delta_e")
+    allowed = ("T_main", "delta_e", "gamma")
+    if not set(controls) <= set(allowed):
+        raise ParameterError(f"--controls must be names among {list(allowed)}, got {list(controls)}")
+    bounds = {"T_main": (0.0, args.thrust_max), "delta_e": (-args.elevator_limit * DEG, args.elevator_limit * DEG),
+              "gamma": (-args.gamma_limit * DEG, args.gamma_limit * DEG)}
+    common = {"controls": controls, "bounds": bounds}
+    if args.intervals:
+        common["n_intervals"] = args.intervals
+    if args.effort_weight:
+        common["effort_weight"] = args.effort_weight
+    model = problems.normal_model()
+    common["start"] = problems.steady_start(model)
+    wind = None
+    if args.problem == "cruise":
+        prob = problems.cruise(model, horizon=args.horizon or 5000.0, pitch_tolerance=args.pitch_tolerance * DEG,
+                               altitude_tolerance=args.altitude_tolerance, **common)
+        guess = problems.reference_guess(prob)
+    elif args.problem == "climb":
+        prob = problems.climb(model, altitude_gain=args.altitude_gain, distance=args.distance,
+                              objective=args.objective, max_horizon=args.horizon or 1000.0, **common)
+        guess = None
+    else:
+        prob = problems.gust(model, horizon=args.horizon or 120.0, **common)
+        wind, guess = prob.wind, None
+    plan = prob.solve(guess=guess)
+    x0, u0 = prob.x0, prob.u0
+    rep = replay(model, plan, x0, wind=wind)
+    held = replay(model, (plan.t, np.tile(u0, (len(plan.u), 1))), x0, wind=wind)
+    _, ref_alt = problems.reference_path(model, x0)
+
+    def deviations(r) -> dict:
+        return {"max_pitch_deviation_deg": float(np.degrees(np.abs(r.state("theta") - x0[4]).max())),
+                "max_altitude_deviation_m": float(np.abs(-r.state("z") - ref_alt(r.t)).max())}
+
+    summary = {**plan.summary(), "replay": deviations(rep), "uncompensated": deviations(held)}
+    print(f"ocp {args.problem}: {plan.stats.status}, {plan.stats.iterations} iterations, objective "
+          f"{plan.stats.objective:.6g}, build {plan.stats.build_time:.2f} s, solve {plan.stats.solve_time:.2f} s")
+    print(f"  fuel used {plan.fuel_used():.4f} kg over {plan.horizon:.1f} s")
+    for key, label in (("replay", "plan (replayed)"), ("uncompensated", "uncompensated")):
+        d = summary[key]
+        print(f"  {label}: max |pitch - start| {d['max_pitch_deviation_deg']:.3f} deg, "
+              f"max |altitude - reference| {d['max_altitude_deviation_m']:.3f} m")
+    if args.out:
+        out = Path(args.out)
+        plan.to_csv(out / "plan.csv")
+        plan.to_npz(out / "plan.npz")
+        plan.to_json(out / "plan.json")
+        np.savez(out / "replay.npz", t=rep.t, x=rep.x, u=rep.u, state_names=np.array(rep.state_names))
+        np.savez(out / "uncompensated.npz", t=held.t, x=held.x, u=held.u, state_names=np.array(held.state_names))
+        plan_vs_uncompensated(rep, held, plan, ref_alt, float(x0[4]), out / "plan_vs_uncompensated.png",
+                              f"ocp {args.problem}: plan vs uncompensated flight")
+        (out / "summary.json").write_text(json.dumps(summary, indent=1))
+        print(f"  wrote {out}/: plan.csv, plan.npz, plan.json, replay.npz, uncompensated.npz, "
+              "plan_vs_uncompensated.png, summary.json")
+    return 0
