@@ -49,6 +49,7 @@ _OUTPUT_DOC = {
     "fuel_flow": "fuel mass rate of each tank (kg/s, <= 0, 1 x k)",
 }
 
+FUEL_ROUNDOFF = 1e-9  # kg: tolerated overshoot of fuel masses past [0, capacity] (integrator round-off)
 _SPEED_FLOOR = 1e-12  # (m/s)^2: below this the flow direction is undefined and aero forces vanish
 
 
@@ -156,10 +157,11 @@ class AirshipModel:
             j = prm.tank_index(e.tank)
             thrust = e.share * T[e.thrust_input]
             if self.time_varying_mass:
-                # An empty tank stops flowing and the engines it feeds fade out: flow ∝ m_j
-                # over the last `dry_threshold` kg, so fuel never goes negative.
-                thrust = thrust * ca.fmin(ca.fmax(m[j] / prm.dry_threshold, 0.0), 1.0)
-                flow = -e.burn_rate * smooth_abs(thrust, prm.thrust_smoothing)
+                # An empty tank stops flowing and the engines it feeds fade out: thrust and flow
+                # scale with m_j over the last `dry_threshold` kg, so fuel never goes negative.
+                supply = ca.fmin(ca.fmax(m[j] / prm.dry_threshold, 0.0), 1.0)
+                flow = -e.burn_rate * smooth_abs(thrust, prm.thrust_smoothing) * supply
+                thrust = thrust * supply
                 mdot_tank[j] = mdot_tank[j] + flow
                 ports.append((ca.DM(e.position), flow))
             direction = ca.vertcat(ca.cos(gamma), 0, ca.sin(gamma)) if e.axis == "tilt" else ca.DM([0, 1, 0])
@@ -274,7 +276,10 @@ class AirshipModel:
         return self.check_state(x)
 
     def check_state(self, x) -> np.ndarray:
-        """Validate a state vector: length, finiteness, fuel within [0, capacity], |theta| < 90°."""
+        """Validate a state vector: length, finiteness, fuel within [0, capacity], |theta| < 90°.
+
+        Fuel masses may overshoot the bounds by ``FUEL_ROUNDOFF`` kg (integration round-off near a
+        dry tank); the model treats a negative fuel mass as an empty tank."""
         x = np.asarray(x, dtype=float).ravel()
         if x.size != self.nx:
             raise StateError(f"state must have {self.nx} entries {list(self.state_names)}, got {x.size}")
@@ -285,7 +290,7 @@ class AirshipModel:
             raise StateError(f"theta must lie in (-pi/2, pi/2) rad (ZYX Euler singularity), got {x[4]}")
         for j, t in enumerate(self.params.tanks):
             mj = x[12 + j]
-            if not (0.0 <= mj <= t.capacity * (1 + 1e-12)):
+            if not (-FUEL_ROUNDOFF <= mj <= t.capacity + FUEL_ROUNDOFF):
                 raise StateError(f"{self.state_names[12 + j]} must lie in [0, {t.capacity}] kg, got {mj}")
         return x
 

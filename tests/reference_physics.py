@@ -1,0 +1,72 @@
+"""Independent NumPy reference physics for the tests (not product code).
+
+Written from first principles — a rigid body (mass M at c, inertia I about the CV) plus point
+masses for the fuel — with SciPy's own rotation convention, so it shares no code with the model.
+"""
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+
+def r_ib(phi, theta, psi):
+    """Body-to-NED rotation for ZYX Euler angles (intrinsic yaw, pitch, roll)."""
+    return Rotation.from_euler("ZYX", [psi, theta, phi]).as_matrix()
+
+
+def fuel_cm(tank, m):
+    """CM of m kg of fuel in a flat-level box tank (z down)."""
+    area = tank.footprint[0] * tank.footprint[1]
+    return np.array(tank.full_cm) + [0.0, 0.0, (tank.capacity - m) / (2 * tank.fuel_density * area)]
+
+
+def fuel_cm_rate(tank, mdot):
+    area = tank.footprint[0] * tank.footprint[1]
+    return np.array([0.0, 0.0, -mdot / (2 * tank.fuel_density * area)])
+
+
+def particles(params, x, mdot=None):
+    """(mass, body position, body-relative velocity) of the lumped parts; the rigid part separately."""
+    k = params.n_tanks
+    mdot = np.zeros(k) if mdot is None else mdot
+    return [(x[12 + j], fuel_cm(t, x[12 + j]), fuel_cm_rate(t, mdot[j])) for j, t in enumerate(params.tanks)]
+
+
+def momenta_inertial(params, x, wind_ned=np.zeros(3), mdot=None):
+    """Linear momentum and angular momentum about the NED origin of rigid part + fuel, NED axes."""
+    R = r_ib(*x[3:6])
+    V = x[6:9] + R.T @ wind_ned         # ground velocity of the CV, body axes
+    w = x[9:12]
+    M, c, I = params.rigid_mass, np.array(params.rigid_cm), np.array(params.rigid_inertia)
+    p_b = M * (V + np.cross(w, c))
+    h_b = I @ w + M * np.cross(c, V)     # about the CV
+    for m, rho, rho_d in particles(params, x, mdot):
+        v = V + np.cross(w, rho) + rho_d
+        p_b = p_b + m * v
+        h_b = h_b + m * np.cross(rho, v)
+    p = R @ p_b
+    h = R @ h_b + np.cross(x[0:3], p)
+    return p, h
+
+
+def kinetic_energy(params, x, wind_ned=np.zeros(3)):
+    R = r_ib(*x[3:6])
+    V = x[6:9] + R.T @ wind_ned
+    w = x[9:12]
+    M, c, I = params.rigid_mass, np.array(params.rigid_cm), np.array(params.rigid_inertia)
+    ke = 0.5 * M * V @ V + M * V @ np.cross(w, c) + 0.5 * w @ I @ w
+    for m, rho, _ in particles(params, x):
+        v = V + np.cross(w, rho)
+        ke += 0.5 * m * v @ v
+    return ke
+
+
+def rigid_mass_matrix(params, fuel):
+    """The 6x6 mass matrix of rigid part + fuel point masses about the CV (body axes)."""
+    M, c, I = params.rigid_mass, np.array(params.rigid_cm), np.array(params.rigid_inertia)
+    mt, s, J = M, M * c, I.copy()
+    for t, m in zip(params.tanks, fuel):
+        rho = fuel_cm(t, m)
+        mt += m
+        s = s + m * rho
+        J = J + m * (rho @ rho * np.eye(3) - np.outer(rho, rho))
+    S = np.array([[0, -s[2], s[1]], [s[2], 0, -s[0]], [-s[1], s[0], 0]])
+    return np.block([[mt * np.eye(3), -S], [S, J]]), mt, s, J

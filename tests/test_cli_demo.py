@@ -1,0 +1,21 @@
+import subprocess
+import sys
+
+from airship_casadi.cli import main
+
+
+def test_demo_prints_state_derivative(capsys):
+    assert main(["demo", "--thrust", "20"]) == 0
+    out = capsys.readouterr().out
+    assert "dm_fuel_1/dt = -1.9" in out and "du/dt" in out
+
+
+def test_bad_option_is_one_line_error(tmp_path):
+    missing = tmp_path / "nope.toml"
+    r = subprocess.run([sys.executable, "-m", "airship_casadi.cli", "demo", "--params", str(missing)],
+                       capture_output=True, text=True)
+    assert r.returncode == 2
+    assert r.stderr.strip().count("\n") == 0 and "parameter file not found" in r.stderr
+    r = subprocess.run([sys.executable, "-m", "airship_casadi.cli", "demo", "--thrust", "lots"],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "invalid float value" in r.stderr and "Traceback" not in r.stderr
