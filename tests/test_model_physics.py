@@ -269,10 +269,7 @@ def test_mirror_symmetry_of_lateral_motion():
     flip_x = np.ones(model.nx); flip_x[[1, 3, 5, 7, 9, 11]] = -1
     flip_u = np.array([1, -1, 1, 1, -1.0])
     flip_w = np.array([1, -1, 1, 1, -1, 1.0])
-    # with no lateral coupling terms in the added masses (A2/M2/M1 couple y and z axes), mirror
-    # symmetry holds exactly for the rigid/aero part; check on the model without added mass
-    m0 = AirshipModel(params, added_mass=False)
-    np.testing.assert_allclose(m0.xdot(flip_x * x, flip_u * u, flip_w * wind), flip_x * m0.xdot(x, u, wind),
+    np.testing.assert_allclose(model.xdot(flip_x * x, flip_u * u, flip_w * wind), flip_x * model.xdot(x, u, wind),
                                rtol=1e-11, atol=1e-11)
 
 
