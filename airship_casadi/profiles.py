@@ -1,0 +1,125 @@
+"""Time profiles: the common base of wind profiles (``wind.py``) and control schedules (``schedules.py``).
+
+A profile is a function of time ``t`` (s) with ``size`` components that the simulator evaluates
+*inside* the integrator, as a CasADi expression of the integration time, so that gusts, steps and
+ramps are resolved by the step-size control instead of being sampled. Its numbers (amplitudes,
+times, ...) are kept out of the expression as a parameter vector ``p``: two profiles with the same
+:meth:`structure` give the same expression graph, so one built integrator serves both.
+
+Every profile gives its value and its analytic time derivative (the equations of motion need the
+wind acceleration), and the times at which it is not smooth (:meth:`breakpoints`). The simulator
+puts those times on its integration grid and passes, per grid interval, a time ``tb`` inside it
+that selects the smooth piece (every ``if_else`` of a profile tests ``tb``, never ``t``): within an
+interval the right-hand side is then smooth, also where CVODES steps slightly past the interval's
+end, so a step or a gust edge costs no failed error tests.
+"""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import Hashable
+
+import casadi as ca
+import numpy as np
+
+from .errors import ParameterError
+
+_NUMERIC: dict[Hashable, ca.Function] = {}   # (class, structure) -> Function(t, p) -> (value, rate)
+
+
+def finite_float(name: str, value) -> float:
+    """``value`` as a finite float, else ``ParameterError`` naming ``name``."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a real number, got {value!r}") from None
+    if not np.isfinite(v):
+        raise ParameterError(f"{name} must be finite, got {v}")
+    return v
+
+
+def finite_vector(name: str, value, n: int) -> np.ndarray:
+    """``value`` as a finite float vector of length ``n``, else ``ParameterError``."""
+    try:
+        arr = np.asarray(value, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be {n} real numbers, got {value!r}") from None
+    if arr.size != n:
+        raise ParameterError(f"{name} must have {n} components, got {arr.size}")
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError(f"{name} must be finite, got {arr.tolist()}")
+    return arr
+
+
+class TimeProfile(ABC):
+    """A vector function of time with an analytic derivative, usable inside CasADi integrators."""
+
+    #: number of components of the value
+    size: int = 1
+
+    @abstractmethod
+    def params(self) -> np.ndarray:
+        """The numbers of this profile, in the order :meth:`expr` reads them."""
+
+    @abstractmethod
+    def structure(self) -> Hashable:
+        """A hashable key: profiles with equal keys share one expression graph (and integrator)."""
+
+    @abstractmethod
+    def expr(self, t, p, tb=None) -> tuple[ca.SX, ca.SX]:
+        """``(value, rate)``, each ``size x 1``, as CasADi expressions of time ``t`` (s) and ``p``.
+
+        ``tb`` (s, default ``t``) selects the smooth piece: the piece that holds at time ``tb``,
+        extended smoothly to ``t``.
+        """
+
+    def breakpoints(self) -> tuple[float, ...]:
+        """Times (s) at which the value or its rate is not smooth (default: none)."""
+        return ()
+
+    def _function(self) -> ca.Function:
+        key = (type(self).__qualname__, self.structure())
+        if key not in _NUMERIC:
+            t = ca.SX.sym("t")
+            p = ca.SX.sym("p", self.params().size)
+            value, rate = self.expr(t, p)
+            _NUMERIC[key] = ca.Function("profile", [t, p], [value, rate], ["t", "p"], ["value", "rate"])
+        return _NUMERIC[key]
+
+    def evaluate(self, t) -> tuple[np.ndarray, np.ndarray]:
+        """Value and rate at the times ``t`` (s), NumPy arrays of shape ``(len(t), size)``."""
+        t = np.atleast_1d(np.asarray(t, dtype=float)).ravel()
+        value, rate = self._function()(t[None, :], self.params())
+        return np.asarray(value).T.reshape(t.size, self.size), np.asarray(rate).T.reshape(t.size, self.size)
+
+    def __call__(self, t) -> np.ndarray:
+        """Value at the times ``t`` (s), shape ``(len(t), size)``."""
+        return self.evaluate(t)[0]
+
+
+def bump(t, tb, start, length):
+    """Normalised 1-cosine pulse and its rate: ``(1 - cos(2 pi s)) / 2`` for ``s = (t-start)/length`` in [0, 1].
+
+    ``tb`` selects the piece (see :meth:`TimeProfile.expr`); the same holds for the helpers below.
+    """
+    s = (t - start) / length
+    inside = ca.logic_and(tb >= start, tb <= start + length)
+    value = ca.if_else(inside, 0.5 * (1 - ca.cos(2 * np.pi * s)), 0)
+    rate = ca.if_else(inside, np.pi / length * ca.sin(2 * np.pi * s), 0)
+    return value, rate
+
+
+def smooth_rise(t, tb, start, length):
+    """Half 1-cosine rise from 0 (t <= start) to 1 (t >= start + length), and its rate."""
+    s = (t - start) / length
+    inside = ca.logic_and(tb >= start, tb <= start + length)
+    value = ca.if_else(tb <= start, 0, ca.if_else(tb >= start + length, 1, 0.5 * (1 - ca.cos(np.pi * s))))
+    rate = ca.if_else(inside, 0.5 * np.pi / length * ca.sin(np.pi * s), 0)
+    return value, rate
+
+
+def linear_rise(t, tb, start, end):
+    """0 before ``start``, 1 after ``end``, linear between; and its rate (right-continuous at the corners)."""
+    inside = ca.logic_and(tb >= start, tb < end)
+    value = ca.if_else(tb < start, 0, ca.if_else(tb >= end, 1, (t - start) / (end - start)))
+    rate = ca.if_else(inside, 1 / (end - start), 0)
+    return value, rate

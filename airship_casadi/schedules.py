@@ -1,0 +1,186 @@
+"""Control schedules: scalar time profiles for one control each (units of that control, SI, radians).
+
+* :class:`Constant` — a fixed value.
+* :class:`Step` — ``before`` until ``time`` (s), ``after`` from then on (a true discontinuity:
+  the simulator restarts the integrator there).
+* :class:`Ramp` — ``start_value`` until ``start``, linear to ``end_value`` at ``end``, constant after.
+* :class:`Table` — values at times, interpolated ``"linear"``ly or held (``"previous"``);
+  constant beyond the first and last times.
+
+:class:`ControlSchedule` puts them together: a schedule (or a number) per control name, the
+others zero; the simulator evaluates it inside the integrator as a function of time.
+"""
+from __future__ import annotations
+
+from typing import Hashable, Mapping, Sequence
+
+import casadi as ca
+import numpy as np
+
+from .conventions import CONTROL_NAMES
+from .errors import ParameterError
+from .profiles import TimeProfile, finite_float, finite_vector, linear_rise
+
+
+class Schedule(TimeProfile):
+    """A scalar control schedule."""
+
+    size = 1
+
+
+class Constant(Schedule):
+    """A constant control value."""
+
+    def __init__(self, value: float):
+        self.value = finite_float("constant value", value)
+
+    def params(self) -> np.ndarray:
+        return np.array([self.value])
+
+    def structure(self) -> Hashable:
+        return ("constant",)
+
+    def expr(self, t, p, tb=None):
+        return p[0], ca.SX(0)
+
+
+class Step(Schedule):
+    """``before`` for t < ``time`` (s), ``after`` for t >= ``time``."""
+
+    def __init__(self, time: float, after: float, before: float = 0.0):
+        self.time = finite_float("step time", time)
+        self.after = finite_float("step after", after)
+        self.before = finite_float("step before", before)
+
+    def params(self) -> np.ndarray:
+        return np.array([self.time, self.before, self.after])
+
+    def structure(self) -> Hashable:
+        return ("step",)
+
+    def expr(self, t, p, tb=None):
+        tb = t if tb is None else tb
+        return ca.if_else(tb >= p[0], p[2], p[1]), ca.SX(0)
+
+    def breakpoints(self) -> tuple[float, ...]:
+        return (self.time,)
+
+
+class Ramp(Schedule):
+    """Linear change from ``start_value`` at ``start`` (s) to ``end_value`` at ``end`` (s)."""
+
+    def __init__(self, start: float, end: float, start_value: float, end_value: float):
+        self.start = finite_float("ramp start", start)
+        self.end = finite_float("ramp end", end)
+        if self.end <= self.start:
+            raise ParameterError(f"ramp end must be > start ({self.start} s), got {self.end}")
+        self.start_value = finite_float("ramp start_value", start_value)
+        self.end_value = finite_float("ramp end_value", end_value)
+
+    def params(self) -> np.ndarray:
+        return np.array([self.start, self.end, self.start_value, self.end_value])
+
+    def structure(self) -> Hashable:
+        return ("ramp",)
+
+    def expr(self, t, p, tb=None):
+        tb = t if tb is None else tb
+        shape, rate = linear_rise(t, tb, p[0], p[1])
+        return p[2] + (p[3] - p[2]) * shape, (p[3] - p[2]) * rate
+
+    def breakpoints(self) -> tuple[float, ...]:
+        return (self.start, self.end)
+
+
+class Table(Schedule):
+    """Tabulated values at increasing ``times`` (s): ``"linear"`` interpolation or ``"previous"`` (held)."""
+
+    def __init__(self, times: Sequence[float], values: Sequence[float], interpolation: str = "linear"):
+        times = np.asarray(times, dtype=float).ravel()
+        if times.size < 1:
+            raise ParameterError("table times must hold at least one time")
+        self.times = finite_vector("table times", times, times.size)
+        self.values = finite_vector("table values", values, times.size)
+        if np.any(np.diff(self.times) <= 0):
+            raise ParameterError(f"table times must increase strictly, got {self.times.tolist()}")
+        if interpolation not in ("linear", "previous"):
+            raise ParameterError(f"table interpolation must be 'linear' or 'previous', got {interpolation!r}")
+        self.interpolation = interpolation
+
+    def params(self) -> np.ndarray:
+        return np.r_[self.times, self.values]
+
+    def structure(self) -> Hashable:
+        return ("table", self.interpolation, self.times.size)
+
+    def expr(self, t, p, tb=None):
+        tb = t if tb is None else tb
+        n = self.times.size
+        times, values = p[0:n], p[n:2 * n]
+        value, rate = values[0], ca.SX(0)
+        for k in range(n - 1):
+            jump = values[k + 1] - values[k]
+            if self.interpolation == "previous":
+                value = value + ca.if_else(tb >= times[k + 1], jump, 0)
+            else:
+                shape, r = linear_rise(t, tb, times[k], times[k + 1])
+                value, rate = value + jump * shape, rate + jump * r
+        return value, rate
+
+    def breakpoints(self) -> tuple[float, ...]:
+        return tuple(self.times)
+
+
+class ControlSchedule:
+    """A schedule per control name (a :class:`Schedule` or a number); controls not named are zero.
+
+    ``ControlSchedule(T_main=20.0, delta_e=Step(500.0, np.radians(10)))`` (SI units, radians).
+    """
+
+    def __init__(self, schedules: Mapping[str, Schedule | float] | None = None, **kwargs: Schedule | float):
+        entries = dict(schedules or {}, **kwargs)
+        unknown = sorted(set(entries) - set(CONTROL_NAMES))
+        if unknown:
+            raise ParameterError(f"unknown control(s) {unknown}; controls are {list(CONTROL_NAMES)}")
+        self.constant = np.zeros(len(CONTROL_NAMES))
+        self.schedules: dict[int, Schedule] = {}
+        for name, item in entries.items():
+            i = CONTROL_NAMES.index(name)
+            if isinstance(item, Schedule):
+                self.schedules[i] = item
+            elif isinstance(item, TimeProfile):
+                raise ParameterError(f"control {name!r} needs a scalar Schedule, got {type(item).__name__}")
+            else:
+                self.constant[i] = finite_float(f"control {name}", item)
+
+    def params(self) -> np.ndarray:
+        parts = [self.schedules[i].params() for i in sorted(self.schedules)]
+        return np.concatenate(parts) if parts else np.zeros(0)
+
+    def structure(self) -> Hashable:
+        return tuple((i, self.schedules[i].structure()) for i in sorted(self.schedules))
+
+    def expr(self, t, p, tb=None) -> ca.SX:
+        """The scheduled part of the control vector (the constants are passed separately); ``tb`` as in
+        :meth:`TimeProfile.expr`."""
+        out, j = [ca.SX(0)] * len(CONTROL_NAMES), 0
+        for i in sorted(self.schedules):
+            n = self.schedules[i].params().size
+            out[i] = self.schedules[i].expr(t, p[j:j + n], tb)[0]
+            j += n
+        return ca.vertcat(*out)
+
+    def breakpoints(self) -> tuple[float, ...]:
+        return tuple(sorted({b for s in self.schedules.values() for b in s.breakpoints()}))
+
+    def scheduled(self, t) -> np.ndarray:
+        """The scheduled part of the control vectors at the times ``t`` (s), shape ``(len(t), nu)``."""
+        t = np.atleast_1d(np.asarray(t, dtype=float)).ravel()
+        out = np.zeros((t.size, len(CONTROL_NAMES)))
+        for i, s in self.schedules.items():
+            out[:, i] = s(t)[:, 0]
+        return out
+
+    def evaluate(self, t) -> np.ndarray:
+        """The control vectors at the times ``t`` (s), shape ``(len(t), nu)``."""
+        return self.constant + self.scheduled(t)

@@ -1,0 +1,355 @@
+"""Simulation of an ``AirshipModel`` with CasADi integrators: :class:`Simulator` and :func:`simulate`.
+
+How a run is integrated:
+
+* Control schedules (steps, ramps, tables) and wind profiles are CasADi expressions of time with
+  their numbers as parameters, evaluated inside the integrator: a gust is resolved by the
+  step-size control, not sampled. Their non-smooth times (gust edges, steps, ramp corners) are
+  added to the integration grid; the result is reported on the caller's grid.
+* CVODES: one integrator call per *smooth segment* (between non-smooth input times and changes of
+  the piecewise-constant controls), in normalised time ``tau = (t - a) / L`` with the segment's
+  start ``a`` and length ``L`` as parameters. CVODES is restarted at every segment start (a
+  multistep method must not step across a jump of the right-hand side), and a segment's
+  integrator depends only on the relative positions of its output times, so equal grids reuse it.
+  Integrators are built once per (model, options, relative grid, input structure) and cached on
+  the :class:`Simulator`; :func:`simulate` keeps one ``Simulator`` per (model, options).
+* RK4: fixed steps (at most ``rk4_max_step``, evenly per interval), all intervals in one
+  ``Function.mapaccum`` call.
+* A tank running dry is handled by the model (its flow and engines fade out over the last
+  ``dry_threshold`` kg); the run simply continues with zero thrust.
+
+Failures: if the integrator fails, a state turns non-finite or theta reaches the Euler
+singularity (+-90 deg), the failed segment is repeated interval by interval to find where; a :class:`SolverError` names the time, the channels and what was tried.
+With ``allow_partial=True`` the computed part is returned instead, labelled ``partial``.
+"""
+from __future__ import annotations
+
+import re
+import weakref
+from dataclasses import dataclass
+from typing import Hashable, Sequence
+
+import casadi as ca
+import numpy as np
+
+from .errors import ParameterError, SolverError, StateError
+from .model import AirshipModel
+from .schedules import ControlSchedule
+from .trajectory import Trajectory
+from .wind import WindProfile, as_wind
+
+METHODS = ("cvodes", "rk4")
+_AXES = "xyz"
+_PER_TANK = ("fuel_cm", "fuel_cm_dot", "fuel_cm_ddot", "fuel_flow")   # one column per tank
+
+
+@dataclass(frozen=True)
+class SimOptions:
+    """Integrator options. ``rtol``/``atol``: CVODES tolerances; ``max_steps``: CVODES steps per
+    output time; ``rk4_max_step`` (s): the largest fixed RK4 step (intervals are split evenly)."""
+
+    method: str = "cvodes"
+    rtol: float = 1e-9
+    atol: float = 1e-9
+    max_steps: int = 100_000
+    rk4_max_step: float = 0.1
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ParameterError(f"method must be one of {list(METHODS)}, got {self.method!r}")
+        for name in ("rtol", "atol", "rk4_max_step"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
+                raise ParameterError(f"{name} must be a finite number > 0, got {v!r}")
+        if int(self.max_steps) != self.max_steps or self.max_steps < 1:
+            raise ParameterError(f"max_steps must be an integer >= 1, got {self.max_steps!r}")
+
+    def describe(self) -> str:
+        if self.method == "cvodes":
+            return f"CVODES (BDF) with rtol={self.rtol:g}, atol={self.atol:g}, max_steps={self.max_steps}"
+        return f"fixed-step RK4 with steps <= {self.rk4_max_step:g} s"
+
+
+def output_channels(model: AirshipModel) -> list[tuple[str, str, int, int]]:
+    """Flattened derived outputs: ``(channel, output, row, col)`` for every scalar of ``model.outputs``."""
+    out = []
+    for i, name in enumerate(model.output_names):
+        rows, cols = model.outputs.size_out(i)
+        if name == "inertia":
+            out += [(f"inertia_{_AXES[r]}{_AXES[c]}", name, r, c) for r in range(rows) for c in range(cols)]
+        elif name in _PER_TANK and rows == 1:
+            out += [(f"{name}_{c + 1}", name, 0, c) for c in range(cols)]
+        elif name in _PER_TANK:
+            out += [(f"{name}_{c + 1}_{_AXES[r]}", name, r, c) for c in range(cols) for r in range(rows)]
+        elif rows == 1:
+            out.append((name, name, 0, 0))
+        else:
+            out += [(f"{name}_{_AXES[r]}", name, r, 0) for r in range(rows)]
+    return out
+
+
+def _as_grid(t_grid) -> np.ndarray:
+    t = np.asarray(t_grid, dtype=float).ravel()
+    if t.size < 2:
+        raise StateError(f"t_grid must hold at least 2 times (s), got {t.size}")
+    if not np.all(np.isfinite(t)):
+        raise StateError("t_grid must be finite")
+    if np.any(np.diff(t) <= 0):
+        raise StateError("t_grid must increase strictly")
+    return t
+
+
+class Simulator:
+    """Integrates one :class:`AirshipModel` with fixed integrator options; reusable across runs.
+
+    ``Simulator(model).run(x0, t_grid, controls, wind)`` returns a :class:`Trajectory`.
+    ``controls``: ``None`` (all zero), a control vector (``nu``, constant), an array
+    ``(len(t_grid) - 1, nu)`` (piecewise constant per grid interval), a
+    :class:`~airship_casadi.schedules.ControlSchedule`, or a dict ``{name: number | Schedule}``.
+    ``wind``: ``None`` (calm), a :class:`~airship_casadi.wind.WindProfile`, or a steady NED
+    velocity (m/s). Units SI, angles in radians.
+    """
+
+    def __init__(self, model: AirshipModel, method: str = "cvodes", rtol: float = 1e-9, atol: float = 1e-9,
+                 max_steps: int = 100_000, rk4_max_step: float = 0.1):
+        if not isinstance(model, AirshipModel):
+            raise TypeError(f"model must be an AirshipModel, got {type(model).__name__}")
+        self.model = model
+        self.options = SimOptions(method, rtol, atol, max_steps, rk4_max_step)
+        self._integrators: dict[Hashable, ca.Function] = {}
+        self._channels = output_channels(model)
+
+    # ------------------------------------------------------------------ integrator construction
+    def _cached(self, key: Hashable, build) -> ca.Function:
+        if key not in self._integrators:
+            self._integrators[key] = build()
+        return self._integrators[key]
+
+    def _rhs(self, control: ControlSchedule, wind: WindProfile) -> ca.Function:
+        """``rhs(x, t, tb, u_pc, p_c, p_w) -> xdot``: the model with the inputs as functions of time."""
+        def build():
+            m = self.model
+            x, t, tb = ca.SX.sym("x", m.nx), ca.SX.sym("t"), ca.SX.sym("tb")
+            u_pc = ca.SX.sym("u_pc", m.nu)
+            p_c = ca.SX.sym("p_c", control.params().size)
+            p_w = ca.SX.sym("p_w", wind.params().size)
+            W, dW = wind.expr(t, p_w, tb)
+            xdot = m.f(x, u_pc + control.expr(t, p_c, tb), ca.vertcat(W, dW))
+            return ca.Function("rhs", [x, t, tb, u_pc, p_c, p_w], [xdot])
+        return self._cached(("rhs", control.structure(), wind.structure(), wind.params().size), build)
+
+    def _cvodes(self, tau: tuple[float, ...], control: ControlSchedule, wind: WindProfile) -> ca.Function:
+        """CVODES over one smooth segment ``[a, a + L]`` in normalised time ``tau = (t - a) / L``,
+        output at ``tau``; parameters ``[a, L, tb, u_pc, p_c, p_w]``."""
+        def build():
+            m, opt = self.model, self.options
+            x, tau_s = ca.SX.sym("x", m.nx), ca.SX.sym("tau")
+            a, L, tb = ca.SX.sym("a"), ca.SX.sym("L"), ca.SX.sym("tb")
+            u_pc = ca.SX.sym("u_pc", m.nu)
+            p_c = ca.SX.sym("p_c", control.params().size)
+            p_w = ca.SX.sym("p_w", wind.params().size)
+            ode = L * self._rhs(control, wind)(x, a + L * tau_s, tb, u_pc, p_c, p_w)
+            dae = {"x": x, "t": tau_s, "p": ca.vertcat(a, L, tb, u_pc, p_c, p_w), "ode": ode}
+            return ca.integrator("sim", "cvodes", dae, 0.0, list(tau),
+                                 {"abstol": opt.atol, "reltol": opt.rtol, "max_num_steps": int(opt.max_steps)})
+        return self._cached(("cvodes", tau, control.structure(), wind.structure(), wind.params().size), build)
+
+    def _rk4(self, n_intervals: int, n_sub: int, control: ControlSchedule, wind: WindProfile) -> ca.Function:
+        """Fixed-step RK4, ``n_sub`` steps per interval, all intervals in one ``mapaccum`` call:
+        ``(x0, [t_k; h_k; tb_k; u_pc_k] per interval, [p_c; p_w]) -> states at the interval ends``."""
+        def build():
+            m = self.model
+            rhs = self._rhs(control, wind)
+            nc, nw = control.params().size, wind.params().size
+            x = ca.SX.sym("x", m.nx)
+            q = ca.SX.sym("q", 3 + m.nu)
+            p = ca.SX.sym("p", nc + nw)
+            t0, h, tb, u_pc = q[0], q[1], q[2], q[3:]
+            f = lambda xx, tt: rhs(xx, tt, tb, u_pc, p[:nc], p[nc:])  # noqa: E731
+            dt, xk = h / n_sub, x
+            for i in range(n_sub):
+                ti = t0 + i * dt
+                k1 = f(xk, ti)
+                k2 = f(xk + dt / 2 * k1, ti + dt / 2)
+                k3 = f(xk + dt / 2 * k2, ti + dt / 2)
+                k4 = f(xk + dt * k3, ti + dt)
+                xk = xk + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            step = ca.Function("rk4_interval", [x, q, p], [xk])
+            return step.mapaccum("sim", n_intervals)
+        return self._cached(("rk4", n_intervals, n_sub, control.structure(), wind.structure(), wind.params().size),
+                            build)
+
+    # ------------------------------------------------------------------ inputs
+    def _controls(self, controls, t: np.ndarray) -> tuple[np.ndarray, ControlSchedule]:
+        """Piecewise-constant part per user interval ``(len(t)-1, nu)`` and the scheduled part."""
+        m = self.model
+        if isinstance(controls, dict):
+            controls = ControlSchedule(controls)
+        if isinstance(controls, ControlSchedule):
+            return np.tile(controls.constant, (t.size - 1, 1)), controls
+        if controls is None:
+            return np.zeros((t.size - 1, m.nu)), ControlSchedule()
+        arr = np.asarray(controls, dtype=float)
+        if arr.ndim == 1:
+            return np.tile(m.check_control(arr), (t.size - 1, 1)), ControlSchedule()
+        if arr.shape != (t.size - 1, m.nu):
+            raise StateError(f"controls must be a vector of {m.nu} {list(m.control_names)} or an array of shape "
+                             f"(len(t_grid) - 1, {m.nu}) = {(t.size - 1, m.nu)}, got shape {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise StateError("controls must be finite")
+        return arr, ControlSchedule()
+
+    @staticmethod
+    def _merged_grid(t: np.ndarray, breaks: Sequence[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The caller's grid with the inputs' non-smooth times added, where the caller's points are in
+        it, and which of its points are non-smooth times."""
+        tol = 1e-9 * max(1.0, float(np.max(np.abs(t))))
+        inner = [b for b in breaks if t[0] + tol < b < t[-1] - tol]
+        extra = [b for b in inner if np.min(np.abs(t - b)) > tol]
+        merged = np.unique(np.r_[t, extra])
+        is_break = np.zeros(merged.size, dtype=bool)
+        for b in inner:
+            is_break[int(np.argmin(np.abs(merged - b)))] = True
+        return merged, np.searchsorted(merged, t), is_break
+
+    # ------------------------------------------------------------------ running
+    def run(self, x0, t_grid, controls=None, wind=None, allow_partial: bool = False,
+            meta: dict | None = None) -> Trajectory:
+        """Integrate from ``x0`` (state vector, SI/rad) over ``t_grid`` (s); see the class docstring."""
+        m = self.model
+        x0 = m.check_state(x0)
+        t = _as_grid(t_grid)
+        u_user, schedule = self._controls(controls, t)
+        wind = as_wind(wind)
+        tm, where, is_break = self._merged_grid(t, schedule.breakpoints() + wind.breakpoints())
+        u_pc = u_user[np.searchsorted(t, tm[:-1], side="right") - 1]     # per merged interval
+        p_in = np.r_[schedule.params(), wind.params()]
+        meta = dict(meta or {}, method=self.options.describe())
+        if self.options.method == "cvodes":
+            # smooth segments: split where an input is not smooth or a piecewise-constant control changes
+            cut = is_break.copy()
+            cut[1:-1] |= np.any(u_pc[1:] != u_pc[:-1], axis=1)
+            cut[[0, -1]] = True
+            states, reason, status = self._run_cvodes(x0, tm, np.flatnonzero(cut), u_pc, p_in, schedule, wind)
+            meta["segments"] = int(cut.sum() - 1)
+        else:
+            states, reason, status = self._run_rk4(x0, tm, u_pc, p_in, schedule, wind)
+        if not reason:
+            return self._trajectory(t, states[where], u_user, schedule, wind, meta)
+        n_good = len(states)
+        t_fail = (tm[n_good - 1], tm[min(n_good, tm.size - 1)])
+        last = ", ".join(f"{n}={v:.6g}" for n, v in zip(m.state_names, states[-1]))
+        message = (f"simulation failed between t = {t_fail[0]:.6g} s and t = {t_fail[1]:.6g} s: {reason}; "
+                   f"tried {self.options.describe()}; last good state: {last}")
+        if not allow_partial:
+            raise SolverError(message, status=status, details={"t_fail": t_fail, "last_state": states[-1]})
+        n_user = int(np.searchsorted(where, n_good - 1, side="right"))
+        meta = dict(meta, t_fail=float(t_fail[0]), status=status)
+        return self._trajectory(t[:n_user], states[where[:n_user]], u_user, schedule, wind, meta,
+                                partial=True, message=message)
+
+    def _run_cvodes(self, x0, tm, cuts, u_pc, p_in, schedule, wind) -> tuple[np.ndarray, str, str]:
+        """One CVODES call per smooth segment. Returns the states at ``tm`` (up to a failure) and,
+        on failure, the reason and status found by repeating the failed segment interval by interval."""
+        states = [x0]
+        for i0, i1 in zip(cuts[:-1], cuts[1:]):
+            a, L = tm[i0], tm[i1] - tm[i0]
+            tb = 0.5 * (tm[i0] + tm[i1])
+            tau = tuple(np.round((tm[i0 + 1:i1 + 1] - a) / L, 12))
+            p = np.r_[a, L, tb, u_pc[i0], p_in]
+            try:
+                xs = self._cvodes(tau, schedule, wind)(x0=states[-1], p=p)["xf"].full().T
+            except RuntimeError:
+                xs = None
+            if xs is not None and not self._first_invalid(xs)[1]:
+                states += list(xs)
+                continue
+            one = self._cvodes((1.0,), schedule, wind)
+            for k in range(i0, i1):
+                p = np.r_[tm[k], tm[k + 1] - tm[k], tb, u_pc[k], p_in]
+                try:
+                    x_next = one(x0=states[-1], p=p)["xf"].full().ravel()
+                except RuntimeError as exc:
+                    found = re.search(r"returned \"?(\w+)", str(exc))
+                    status = found.group(1) if found else "integrator error"
+                    return np.array(states), f"the integrator failed ({status})", status
+                reason = self._first_invalid(x_next[None, :])[1]
+                if reason:
+                    return np.array(states), reason, "invalid state"
+                states.append(x_next)
+            reason = "the segment failed as a whole although each of its intervals succeeds alone"
+            return np.array(states), reason, "segment failure"
+        return np.array(states), "", ""
+
+    def _run_rk4(self, x0, tm, u_pc, p_in, schedule, wind) -> tuple[np.ndarray, str, str]:
+        """All intervals in one fixed-step RK4 call; stops at the first unusable state."""
+        h = np.diff(tm)
+        n_sub = max(1, int(np.ceil(np.max(h) / self.options.rk4_max_step)))
+        q = np.vstack([tm[:-1], h, 0.5 * (tm[:-1] + tm[1:]), u_pc.T])
+        xs = self._rk4(tm.size - 1, n_sub, schedule, wind)(x0, q, p_in).full().T
+        k, reason = self._first_invalid(xs)
+        return np.vstack([x0, xs[:k]]), reason, "invalid state" if reason else ""
+
+    def _first_invalid(self, xs: np.ndarray) -> tuple[int, str]:
+        """Index of the first unusable state among the rows of ``xs`` and why (non-finite entries or
+        the Euler singularity); ``(len(xs), "")`` if all are fine."""
+        names = self.model.state_names
+        theta = names.index("theta")
+        with np.errstate(invalid="ignore"):
+            bad = ~np.all(np.isfinite(xs), axis=1) | (np.abs(xs[:, theta]) >= np.pi / 2)
+        if not bad.any():
+            return len(xs), ""
+        k = int(np.argmax(bad))
+        nonfinite = [n for n, v in zip(names, xs[k]) if not np.isfinite(v)]
+        if nonfinite:
+            return k, f"state(s) {nonfinite} became non-finite"
+        return k, f"theta reached {np.degrees(xs[k, theta]):.1f} deg, the ZYX Euler singularity at +-90 deg"
+
+    def _trajectory(self, t, states, u_user, schedule, wind, meta, partial=False, message="") -> Trajectory:
+        """Assemble the named channels: states, controls, wind and flattened derived outputs."""
+        m = self.model
+        n = t.size
+        u_pc = np.vstack([u_user, u_user[-1:]])[:n]                  # interval value, held at the end
+        controls = u_pc + schedule.scheduled(t)
+        winds = wind.wind(t)
+        channels: dict[str, np.ndarray] = {}
+        for i, name in enumerate(m.state_names):
+            channels[name] = states[:, i]
+        for i, name in enumerate(m.control_names):
+            channels[name] = controls[:, i]
+        for i, name in enumerate(m.wind_names):
+            channels[name] = winds[:, i]
+        if n:
+            res = [v.full() for v in m.outputs(states.T, controls.T, winds.T)]
+            for label, name, r, c in self._channels:
+                arr = res[m.output_names.index(name)]
+                cols = m.outputs.size_out(m.output_names.index(name))[1]
+                channels[label] = arr[r, c::cols]
+        else:
+            for label, *_ in self._channels:
+                channels[label] = np.zeros(0)
+        return Trajectory(t, channels, partial=partial, message=message, meta=meta)
+
+
+_SIMULATORS: "weakref.WeakKeyDictionary[AirshipModel, dict]" = weakref.WeakKeyDictionary()
+
+
+def simulator_for(model: AirshipModel, **options) -> Simulator:
+    """The cached :class:`Simulator` of ``model`` for these options (built on first use)."""
+    key = SimOptions(**options)
+    cache = _SIMULATORS.setdefault(model, {})
+    if key not in cache:
+        cache[key] = Simulator(model, **options)
+    return cache[key]
+
+
+def simulate(model: AirshipModel, x0, t_grid, controls=None, wind=None, method: str = "cvodes",
+             rtol: float = 1e-9, atol: float = 1e-9, max_steps: int = 100_000, rk4_max_step: float = 0.1,
+             allow_partial: bool = False, meta: dict | None = None) -> Trajectory:
+    """Simulate ``model`` from ``x0`` over ``t_grid`` (s); see :class:`Simulator` for the inputs.
+
+    Integrators are built once per model and options and reused by later calls.
+    """
+    sim = simulator_for(model, method=method, rtol=rtol, atol=atol, max_steps=max_steps,
+                        rk4_max_step=rk4_max_step)
+    return sim.run(x0, t_grid, controls=controls, wind=wind, allow_partial=allow_partial, meta=meta)

@@ -1,0 +1,148 @@
+"""``Trajectory``: a simulation result as named channels on a time grid, with CSV/NPZ export.
+
+Channels (SI units, radians; see :func:`channel_unit`): every state (``x`` … ``m_fuel_k``), every
+control (``T_main`` …), every wind input (``Wx`` … ``dWz``) and every derived output of
+``AirshipModel.outputs`` flattened to scalars: vectors get ``_x/_y/_z`` suffixes (``cm_x``),
+the inertia matrix ``inertia_xx`` … ``inertia_zz`` (row-major), per-tank quantities a tank
+number (``fuel_cm_1_x``, ``fuel_flow_1``).
+
+A *partial* result (the integrator failed and the caller asked for what was computed) carries
+``partial = True`` and the reason in ``message``; both survive NPZ round trips. CSV files hold the
+numbers only: header ``t`` then the channel names.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Iterable, Mapping
+
+import numpy as np
+
+from .conventions import unit
+from .errors import StateError
+
+#: Units of the derived-output channels, by the output name they come from.
+OUTPUT_UNITS: dict[str, str] = {
+    "airspeed": "m/s", "alpha": "rad", "beta": "rad", "altitude": "m", "total_mass": "kg",
+    "cm": "m", "inertia": "kg m^2", "fuel_cm": "m", "fuel_cm_dot": "m/s", "fuel_cm_ddot": "m/s^2",
+    "fuel_flow": "kg/s",
+}
+
+
+def channel_unit(name: str) -> str:
+    """SI unit of a trajectory channel ("" if dimensionless or unknown)."""
+    if name == "t":
+        return "s"
+    base = unit(name)
+    if base:
+        return base
+    for prefix in sorted(OUTPUT_UNITS, key=len, reverse=True):
+        if name == prefix or name.startswith(prefix + "_"):
+            return OUTPUT_UNITS[prefix]
+    return ""
+
+
+class Trajectory:
+    """Named channels sampled at the times ``t`` (s).
+
+    ``traj["theta"]`` is a 1-D array (rad), ``traj.t`` the times, ``traj.names`` the channel
+    names in order, ``traj.matrix(["u", "w"])`` a ``(len(t), 2)`` array. ``meta`` holds
+    free-form labels (scenario, case, integrator statistics).
+    """
+
+    def __init__(self, t, channels: Mapping[str, Iterable[float]], partial: bool = False,
+                 message: str = "", meta: Mapping | None = None):
+        self.t = np.asarray(t, dtype=float).ravel()
+        self._data: dict[str, np.ndarray] = {}
+        for name, values in channels.items():
+            arr = np.asarray(values, dtype=float).ravel()
+            if arr.size != self.t.size:
+                raise StateError(f"channel {name!r} has {arr.size} samples, the time grid {self.t.size}")
+            if name == "t":
+                raise StateError("'t' is the time grid, not a channel name")
+            self._data[name] = arr
+        self.partial = bool(partial)
+        self.message = str(message)
+        self.meta = dict(meta or {})
+
+    # ------------------------------------------------------------------ access
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Channel names, in order."""
+        return tuple(self._data)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name == "t":
+            return self.t
+        try:
+            return self._data[name]
+        except KeyError:
+            raise KeyError(f"no channel {name!r}; channels are {list(self._data)}") from None
+
+    def __contains__(self, name: str) -> bool:
+        return name == "t" or name in self._data
+
+    def __len__(self) -> int:
+        return self.t.size
+
+    def matrix(self, names: Iterable[str]) -> np.ndarray:
+        """The named channels side by side, shape ``(len(t), len(names))``."""
+        return np.column_stack([self[n] for n in names])
+
+    def deg(self, name: str) -> np.ndarray:
+        """An angle channel in degrees (for plots and tables)."""
+        if channel_unit(name) not in ("rad", "rad/s"):
+            raise KeyError(f"channel {name!r} is not an angle or angular rate (unit {channel_unit(name)!r})")
+        return np.degrees(self[name])
+
+    def __repr__(self) -> str:
+        label = " PARTIAL" if self.partial else ""
+        span = f"{self.t[0]:g}..{self.t[-1]:g} s" if self.t.size else "empty"
+        return f"Trajectory({self.t.size} samples, {span}, {len(self._data)} channels{label})"
+
+    # ------------------------------------------------------------------ export / import
+    def to_csv(self, path: str | Path) -> Path:
+        """Write CSV: header ``t`` then the channel names; SI units, radians; full precision."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        data = np.column_stack([self.t] + [self._data[n] for n in self.names])
+        np.savetxt(path, data, delimiter=",", header=",".join(("t",) + self.names), comments="", fmt="%.17g")
+        return path
+
+    def to_npz(self, path: str | Path) -> Path:
+        """Write NPZ: ``t``, one array per channel, and ``_labels`` (JSON: order, partial, message, meta)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        labels = json.dumps({"names": list(self.names), "partial": self.partial, "message": self.message,
+                             "meta": self.meta}, default=str)
+        np.savez(path, t=self.t, _labels=np.array(labels), **self._data)
+        return path
+
+    @classmethod
+    def from_csv(cls, path: str | Path) -> "Trajectory":
+        """Read a CSV written by :meth:`to_csv`."""
+        path = Path(path)
+        with path.open() as fh:
+            header = fh.readline().strip().split(",")
+        if not header or header[0] != "t":
+            raise StateError(f"{path}: not a trajectory CSV (the header must start with 't')")
+        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+        return cls(data[:, 0], {n: data[:, i + 1] for i, n in enumerate(header[1:])})
+
+    @classmethod
+    def from_npz(cls, path: str | Path) -> "Trajectory":
+        """Read an NPZ written by :meth:`to_npz` (with its labels)."""
+        with np.load(Path(path), allow_pickle=False) as f:
+            labels = json.loads(str(f["_labels"]))
+            return cls(f["t"], {n: f[n] for n in labels["names"]}, partial=labels["partial"],
+                       message=labels["message"], meta=labels["meta"])
+
+
+def load_trajectory(path: str | Path) -> Trajectory:
+    """Load a trajectory from ``.csv`` or ``.npz`` (by extension)."""
+    suffix = Path(path).suffix.lower()
+    if suffix == ".csv":
+        return Trajectory.from_csv(path)
+    if suffix == ".npz":
+        return Trajectory.from_npz(path)
+    raise StateError(f"trajectory files must end in .csv or .npz, got {str(path)!r}")
