@@ -1,0 +1,44 @@
+"""Option helpers shared by the ``simulate`` and ``figures`` subcommands: typed values and one-line errors."""
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def one_line_errors(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """Make ``parser`` report a bad option as one line on stderr and exit with status 2 (no usage dump)."""
+    def error(message: str):
+        print(f"{parser.prog}: error: {message}", file=sys.stderr)
+        sys.exit(2)
+
+    parser.error = error  # type: ignore[method-assign]
+    return parser
+
+
+def number(text: str) -> float:
+    """A finite real number."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if value != value or value in (float("inf"), float("-inf")):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+    return value
+
+
+def positive(text: str) -> float:
+    """A finite number > 0."""
+    value = number(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
+    return value
+
+
+def numbers(count: int):
+    """A comma-separated list of exactly ``count`` finite numbers."""
+    def parse(text: str) -> list[float]:
+        parts = text.split(",")
+        if len(parts) != count:
+            raise argparse.ArgumentTypeError(f"must be {count} comma-separated numbers, got {text!r}")
+        return [number(p) for p in parts]
+    return parse

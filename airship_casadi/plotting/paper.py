@@ -1,0 +1,90 @@
+"""The paper's Figs. 2–12: the same panels, axes, units and legends (angles in deg, time in s)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Mapping
+
+import numpy as np
+
+from ..trajectory import Trajectory
+from . import save, stacked_axes
+
+_SI = lambda v: v          # noqa: E731
+_DEG = np.degrees
+
+#: Panel sets: (channel, axis label, transform) per axis, top to bottom, as in the paper.
+PANELS: dict[str, tuple[tuple[str, str, Callable], ...]] = {
+    "attitude": (("psi", "Yaw [deg]", _DEG), ("theta", "Pitch [deg]", _DEG), ("phi", "Bank [deg]", _DEG)),
+    "position": (("x", "x [m]", _SI), ("y", "y [m]", _SI), ("z", "z [m]", _SI)),
+    "velocity": (("u", "u [m/s]", _SI), ("v", "v [m/s]", _SI), ("w", "w [m/s]", _SI)),
+    "rates": (("p", "p [rad/sec]", _SI), ("q", "q [rad/sec]", _SI), ("r", "r [rad/sec]", _SI)),
+    "airspeed": (("airspeed", "Velocity Magnitude (m/s)", _SI),),
+    "wind": (("Wx", "Wind [m/s]", _SI),),
+}
+
+
+@dataclass(frozen=True)
+class FigureSpec:
+    """One of the paper's figures: which scenario, which panels, its caption."""
+
+    number: int
+    scenario: str
+    panels: str
+    caption: str
+    cases: tuple[str, ...] | None = None      # None: every case of the scenario
+
+    @property
+    def filename(self) -> str:
+        return f"fig{self.number:02d}_{self.scenario}_{self.panels}.png"
+
+
+FIGURES: tuple[FigureSpec, ...] = (
+    FigureSpec(2, "thrust", "attitude", "Time history of the airship orientation during sustained thrust"),
+    FigureSpec(3, "thrust", "position", "Time history of the airship trajectory during sustained thrust"),
+    FigureSpec(4, "thrust", "velocity", "Time history of the airship velocity components during sustained thrust"),
+    FigureSpec(5, "elevator", "attitude",
+               "Time history of airship orientation during sustained thrust with elevator deflection"),
+    FigureSpec(6, "elevator", "position",
+               "Time history of airship trajectory during sustained thrust with elevator deflection"),
+    FigureSpec(7, "gust", "wind", "Time history of airship x-direction wind gust", cases=("Normal",)),
+    FigureSpec(8, "gust", "attitude",
+               "Time history of airship orientation during sustained thrust with x-direction wind gust"),
+    FigureSpec(9, "gust", "position",
+               "Time history of airship trajectory during sustained thrust with x-direction wind gust"),
+    FigureSpec(10, "gust", "airspeed",
+               "Time history of airship velocity magnitude during sustained thrust with x-direction wind gust"),
+    FigureSpec(11, "gust", "velocity",
+               "Time history of airship velocity components during sustained thrust with x-direction wind gust"),
+    FigureSpec(12, "gust", "rates",
+               "Time history of airship angular velocity components during sustained thrust with x-direction wind gust"),
+)
+
+_STYLES = ("-", "--", "-.", ":")
+
+
+def draw(spec: FigureSpec, title: str, runs: Mapping[str, Trajectory], window: tuple[float, float],
+         path: str | Path, relative_time: bool = False) -> Path:
+    """Draw ``spec`` from ``runs`` (case name -> trajectory) over ``window`` (s) and save it as PNG.
+
+    ``relative_time``: the time axis starts at the window's start (Figs. 7–12 show a 100 s window).
+    """
+    panels = PANELS[spec.panels]
+    fig, axes = stacked_axes(len(panels), f"Fig. {spec.number}: {title}", "time [sec]")
+    names = spec.cases or tuple(runs)
+    for k, case in enumerate(names):
+        tr = runs[case]
+        keep = (tr.t >= window[0]) & (tr.t <= window[1])
+        t = tr.t[keep] - (window[0] if relative_time else 0.0)
+        for ax, (channel, label, transform) in zip(axes, panels):
+            values = transform(tr[channel][keep])
+            ax.plot(t, values, _STYLES[k % len(_STYLES)], label=case, lw=1.3)
+            ax.set_ylabel(label)
+    for ax, (channel, *_) in zip(axes, panels):
+        if max(float(np.max(np.abs(runs[c][channel]))) for c in names) < 1e-6:
+            # identically zero up to round-off: the paper's [-1, 1] axis
+            ax.set_ylim(-1.0, 1.0)
+    axes[0].legend(loc="best", fontsize=8)
+    span = (0.0, window[1] - window[0]) if relative_time else window
+    axes[-1].set_xlim(*span)
+    return save(fig, path)
