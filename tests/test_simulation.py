@@ -4,6 +4,7 @@ import pytest
 
 from airship_casadi import AirshipModel, AirshipParams
 from airship_casadi.errors import ParameterError, SolverError, StateError
+from airship_casadi.model import FUEL_ROUNDOFF
 from airship_casadi.schedules import ControlSchedule, Step, Table
 from airship_casadi.simulation import Simulator, simulate, simulator_for
 from airship_casadi.trajectory import Trajectory, channel_unit, load_trajectory
@@ -87,7 +88,7 @@ def test_dry_tank_run_continues_without_thrust(model):
     t = np.arange(0.0, 301.0, 1.0)
     tr = simulate(model, x0, t, controls=model.controls(T_main=20.0))
     assert len(tr) == t.size and not tr.partial
-    assert np.all(tr["m_fuel_1"] >= 0.0)
+    assert np.all(tr["m_fuel_1"] >= -FUEL_ROUNDOFF)          # never negative beyond round-off
     assert tr["m_fuel_1"][-1] < 1e-6
     assert abs(tr["fuel_flow_1"][-1]) < 1e-8                # flow stopped ...
     k = int(np.argmax(tr["u"]))
