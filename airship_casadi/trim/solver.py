@@ -1,0 +1,314 @@
+"""Solve a :class:`TrimSpec`: the quasi-steady trim and the steady state for fixed controls.
+
+**Quasi-steady, fuel held.** A trim is computed with the model built with
+``time_varying_mass=False`` (the paper's "No burn" equations) at the given fuel masses: the fuel
+masses and fuel CM are parameters and every mass-rate term is absent. With fuel burning the
+airship has no equilibrium at all (paper, Sec. VI.B: it "never reach[es] a trimmed steady-state");
+the frozen-fuel equilibrium is the limit of slow burn, and the terms it leaves out are
+O(ṁ V) ≈ 2e-4 kg/s × 20 m/s ≈ 4e-3 N against ~20 N of thrust and drag.
+
+**Unknowns** ``z = [phi, theta, u, v, w, p, q, r, free controls…]`` (psi, position and fuel are
+given). **Equations** (all zero at a trim): ``u̇, v̇, ẇ, ṗ, q̇, ṙ, φ̇, θ̇`` and one per target
+(:mod:`.spec`). At ``airspeed == 0`` (hover) u, v, w are not unknowns but 0.
+
+**Solvers**, each built once per :attr:`TrimSpec.structure` (the numbers — fuel, fixed controls,
+targets, wind, heading — are parameters, so a sweep reuses one solver):
+
+* equations = unknowns and no free control (the paper's "steady state for fixed controls"):
+  CasADi ``rootfinder`` (Newton), falling back to Ipopt if Newton does not converge;
+* equations <= unknowns: Ipopt with the equations as equality constraints, the free controls
+  inside their bounds, minimising the squared free controls scaled by their default ranges (this
+  only matters when the trim is not unique);
+* equations > unknowns (e.g. a zero turn rate requested of a symmetric airship, or hover, whose
+  force balance is implied by neutral buoyancy): Ipopt minimising the squared residual; the
+  result is accepted only if the residual vanishes.
+
+A solution is returned only if every equation holds to :data:`RESIDUAL_TOL`. Otherwise
+:class:`SolverError` names what cannot be met; when the control bounds are to blame, the problem
+is solved once more with them removed, *only to report* the control values it would need.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from ..conventions import CONTROL_NAMES, rotation_body_from_ned, unit
+from ..errors import SolverError
+from ..model import AirshipModel
+from ..params import AirshipParams
+from .spec import DEFAULT_BOUNDS, MAX_ATTITUDE, TARGET_NAMES, TrimSpec
+
+#: Largest equation residual (max norm, SI: m/s^2, rad/s^2, rad/s, m/s) accepted as a trim.
+RESIDUAL_TOL = 1e-7
+
+_DYNAMIC = (6, 7, 8, 9, 10, 11, 3, 4)   # indices in xdot of u̇ v̇ ẇ ṗ q̇ ṙ φ̇ θ̇ (Euler rates last)
+_STATE_UNKNOWNS = ("phi", "theta", "u", "v", "w", "p", "q", "r")
+_IPOPT = {"expand": True, "print_time": False, "error_on_fail": False,
+          "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.max_iter": 200}
+
+
+def _fmt(name: str, value: float) -> str:
+    """A control or state value for a message, angles in degrees."""
+    if unit(name) == "rad":
+        return f"{math.degrees(value):.4g} deg"
+    return f"{value:.4g} {unit(name)}"
+
+
+def _fmt_bounds(name: str, lo: float, hi: float) -> str:
+    if unit(name) == "rad":
+        return f"[{math.degrees(lo):.4g}, {math.degrees(hi):.4g}] deg"
+    return f"[{lo:.4g}, {hi:.4g}] {unit(name)}"
+
+
+@dataclass(frozen=True)
+class TrimResult:
+    """A trim: the full state ``x`` and control ``u`` (SI, radians; names in ``state_names`` and
+    ``control_names``), the largest equation residual, the solver, its status and iteration count,
+    the bounds that are active, and derived flight quantities (airspeed m/s, alpha, beta and
+    flight_path_angle rad, cm m in body axes, total_mass kg)."""
+
+    spec: TrimSpec
+    x: np.ndarray
+    u: np.ndarray
+    state_names: tuple[str, ...]
+    control_names: tuple[str, ...]
+    residual: float
+    solver: str
+    status: str
+    iterations: int
+    active_bounds: tuple[str, ...]
+    derived: dict = field(default_factory=dict)
+
+    @property
+    def fuel_fraction(self) -> float:
+        return self.spec.fuel_fraction
+
+    @property
+    def state(self) -> dict[str, float]:
+        """State by name (SI, rad)."""
+        return dict(zip(self.state_names, map(float, self.x)))
+
+    @property
+    def control(self) -> dict[str, float]:
+        """Control by name (SI, rad)."""
+        return dict(zip(self.control_names, map(float, self.u)))
+
+    def to_record(self) -> dict:
+        """Plain-data record (JSON-ready): fuel_fraction, x and u as name->value maps, residual,
+        status, solver, iterations, active_bounds, derived; SI units, radians."""
+        return {
+            "fuel_fraction": self.fuel_fraction, "x": self.state, "u": self.control,
+            "residual": self.residual, "status": self.status, "solver": self.solver,
+            "iterations": self.iterations, "active_bounds": list(self.active_bounds),
+            "derived": {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in self.derived.items()},
+        }
+
+
+class _Problem:
+    """Symbolic trim problem of one structure: unknowns, parameters, equations, solvers."""
+
+    def __init__(self, model: AirshipModel, structure: tuple):
+        free, targets, hover = structure
+        self.free, self.targets, self.hover = free, targets, hover
+        k = model.params.n_tanks
+        self.z_names = tuple(n for n in _STATE_UNKNOWNS if not (hover and n in ("u", "v", "w"))) + free
+        z = ca.SX.sym("z", len(self.z_names))
+        # parameters: fuel (k), controls (5), targets (4), wind (3), heading (1)
+        p = ca.SX.sym("p", k + len(CONTROL_NAMES) + len(TARGET_NAMES) + 4)
+        fuel, ctl = p[:k], p[k:k + 5]
+        tgt, wind, psi = p[k + 5:k + 9], p[k + 9:k + 12], p[k + 12]
+        val = dict(zip(self.z_names, ca.vertsplit(z)))
+        states = [val.get(n, 0) for n in _STATE_UNKNOWNS]
+        phi, theta, u, v, w = states[:5]
+        x = ca.vertcat(0, 0, 0, phi, theta, psi, *states[2:], fuel)
+        uc = ca.vertcat(*[val.get(n, ctl[i]) for i, n in enumerate(CONTROL_NAMES)])
+        xdot = model.f(x, uc, ca.vertcat(wind, 0, 0, 0))
+        eqs = [xdot[i] for i in _DYNAMIC]
+        speed = ca.sqrt(u * u + v * v + w * w)
+        t = dict(zip(TARGET_NAMES, ca.vertsplit(tgt)))
+        climb = -(rotation_body_from_ned(phi, theta, psi).T @ ca.vertcat(u, v, w))[2]
+        target_eq = {"airspeed": speed - t["airspeed"],
+                     "flight_path_angle": climb - speed * ca.sin(t["flight_path_angle"]),
+                     "sideslip": v - speed * ca.sin(t["sideslip"]),
+                     "turn_rate": xdot[5] - t["turn_rate"]}
+        self.eq_names = ("u_dot", "v_dot", "w_dot", "p_dot", "q_dot", "r_dot", "phi_dot", "theta_dot") + tuple(
+            n for n in targets if not (hover and n == "airspeed"))
+        eqs += [target_eq[n] for n in self.eq_names[8:]]
+        g = ca.vertcat(*eqs)
+        self.n_eq, self.n_z = g.numel(), z.numel()
+        self.residual = ca.Function("trim_residual", [z, p], [g])
+        self.assemble = ca.Function("trim_point", [z, p], [x, uc])
+        self.square = self.n_eq == self.n_z
+        self.mode = "least_squares" if self.n_eq > self.n_z else "constrained"
+        if self.mode == "least_squares":
+            nlp = {"x": z, "p": p, "f": 0.5 * ca.sumsqr(g)}
+            opts = dict(_IPOPT, **{"ipopt.tol": 1e-14, "ipopt.acceptable_tol": 1e-12})
+        else:
+            scale = [0.5 * (DEFAULT_BOUNDS[n][1] - DEFAULT_BOUNDS[n][0]) for n in free]
+            effort = sum(((val[n] / s) ** 2 for n, s in zip(free, scale)), ca.SX(0))
+            nlp = {"x": z, "p": p, "f": 0.5 * effort, "g": g}
+            opts = dict(_IPOPT, **{"ipopt.tol": 1e-10, "ipopt.constr_viol_tol": 1e-10})
+        self.nlp = ca.nlpsol("trim_ipopt", "ipopt", nlp, opts)
+        self.newton = None
+        if self.square and not free:
+            self.newton = ca.rootfinder("trim_newton", "newton", self.residual,
+                                        {"error_on_fail": False, "max_iter": 50, "abstol": 1e-12})
+
+
+class Trimmer:
+    """Trims one airship. Builds the frozen-fuel model once and one solver per spec structure.
+
+    ``Trimmer(AirshipParams.as500())`` or ``Trimmer(model)`` (a time-varying model is rebuilt with
+    ``time_varying_mass=False`` and the same gravity/aerodynamics/added-mass switches).
+    """
+
+    def __init__(self, airship: AirshipParams | AirshipModel):
+        if isinstance(airship, AirshipParams):
+            airship = AirshipModel(airship, time_varying_mass=False)
+        elif not isinstance(airship, AirshipModel):
+            raise TypeError(f"Trimmer needs AirshipParams or AirshipModel, got {type(airship).__name__}")
+        elif airship.time_varying_mass:
+            airship = AirshipModel(airship.params, time_varying_mass=False, gravity=airship.gravity,
+                                   aerodynamics=airship.aerodynamics, added_mass=airship.added_mass)
+        self.model = airship
+        self.params = airship.params
+        self._problems: dict[tuple, _Problem] = {}
+
+    def problem(self, spec: TrimSpec) -> _Problem:
+        """The (cached) problem for ``spec``'s structure."""
+        key = spec.structure
+        if key not in self._problems:
+            self._problems[key] = _Problem(self.model, key)
+        return self._problems[key]
+
+    # ------------------------------------------------------------------ numbers
+    def _parameters(self, spec: TrimSpec) -> np.ndarray:
+        return np.concatenate([spec.fuel_masses(self.params.capacities()), spec.control_vector(),
+                               spec.target_vector(), spec.wind, [spec.heading]])
+
+    def _bounds(self, prob: _Problem, spec: TrimSpec, relax_controls: bool = False):
+        lo, hi = [], []
+        for n in prob.z_names:
+            if n in ("phi", "theta"):
+                b = (-MAX_ATTITUDE, MAX_ATTITUDE)
+            elif n in CONTROL_NAMES:
+                b = (-np.inf, np.inf) if relax_controls else spec.bound(n)
+            else:
+                b = (-np.inf, np.inf)
+            lo.append(b[0])
+            hi.append(b[1])
+        return np.array(lo), np.array(hi)
+
+    def initial_guess(self, spec: TrimSpec, prob: _Problem) -> np.ndarray:
+        """A starting point: the targets where given, speed from the thrust-drag balance otherwise."""
+        drag = 0.5 * self.params.air_density * abs(self.params.aero.CX1)   # N per (m/s)^2
+        ctl = dict(zip(CONTROL_NAMES, spec.control_vector()))
+        if "T_main" in spec.free and "T_main" not in spec.controls:
+            lo, hi = spec.bound("T_main")
+            ctl["T_main"] = float(np.clip(drag * (spec.airspeed or 0.0) ** 2, lo, hi))
+        for n in spec.free:
+            lo, hi = spec.bound(n)
+            ctl[n] = float(np.clip(ctl[n], lo, hi))
+        speed = spec.airspeed if spec.airspeed is not None else math.sqrt(abs(ctl["T_main"]) / drag)
+        theta = spec.flight_path_angle or 0.0
+        beta = spec.sideslip or 0.0
+        turn = spec.turn_rate or 0.0
+        guess = {"phi": 0.0, "theta": theta, "u": speed * math.cos(beta), "v": speed * math.sin(beta),
+                 "w": 0.0, "p": -turn * math.sin(theta), "q": 0.0, "r": turn * math.cos(theta), **ctl}
+        return np.array([guess[n] for n in prob.z_names])
+
+    # ------------------------------------------------------------------ solving
+    def solve(self, spec: TrimSpec, guess: "TrimResult | np.ndarray | None" = None) -> TrimResult:
+        """Trim ``spec``; ``guess`` (a previous result or unknown vector) warm-starts the solver.
+
+        Raises ``SolverError`` if no trim satisfies the equations within the bounds (the message
+        names the bounds or equations that cannot be met and, where the control bounds are the
+        reason, the values the controls would need)."""
+        if not isinstance(spec, TrimSpec):
+            raise TypeError(f"spec must be a TrimSpec, got {type(spec).__name__}")
+        prob = self.problem(spec)
+        par = self._parameters(spec)
+        lbz, ubz = self._bounds(prob, spec)
+        if isinstance(guess, TrimResult):
+            guess = self._unknowns_from(prob, guess)
+        z0 = self.initial_guess(spec, prob) if guess is None else np.clip(np.asarray(guess, float), lbz, ubz)
+        tried = []
+        if prob.newton is not None:
+            z = np.asarray(prob.newton(z0, par)).ravel()
+            st = prob.newton.stats()
+            res = self._residual(prob, z, par)
+            tried.append(f"Newton: {st['return_status']} after {st['iter_count']} iterations, residual {res:.3g}")
+            if st["success"] and res <= RESIDUAL_TOL and np.all(z >= lbz) and np.all(z <= ubz):
+                return self._result(spec, prob, z, par, lbz, ubz, "newton", st["return_status"], st["iter_count"])
+        z, status, iters, res = self._ipopt(prob, z0, par, lbz, ubz)
+        if res <= RESIDUAL_TOL and status in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
+            return self._result(spec, prob, z, par, lbz, ubz, "ipopt", status, iters)
+        tried.append(f"Ipopt ({prob.mode}): {status} after {iters} iterations, residual {res:.3g}")
+        raise self._infeasible(spec, prob, z0, z, par, lbz, ubz, tried)
+
+    def steady_state(self, controls: dict[str, float], fuel_fraction: float = 1.0,
+                     wind=(0.0, 0.0, 0.0), guess=None) -> TrimResult:
+        """The paper's "steady state for fixed controls": the equilibrium for the given controls
+        (SI, rad; unnamed ones 0) at ``fuel_fraction``, with fuel frozen."""
+        return self.solve(TrimSpec(fuel_fraction=fuel_fraction, controls=controls, wind=wind), guess)
+
+    def _residual(self, prob: _Problem, z, par) -> float:
+        g = np.asarray(prob.residual(z, par)).ravel()
+        return float(np.max(np.abs(g))) if np.all(np.isfinite(g)) else math.inf
+
+    def _ipopt(self, prob: _Problem, z0, par, lbz, ubz):
+        kw = {"x0": z0, "p": par, "lbx": lbz, "ubx": ubz}
+        if prob.mode == "constrained":
+            kw.update(lbg=0.0, ubg=0.0)
+        sol = prob.nlp(**kw)
+        st = prob.nlp.stats()
+        z = np.asarray(sol["x"]).ravel()
+        return z, st["return_status"], int(st.get("iter_count", 0)), self._residual(prob, z, par)
+
+    def _unknowns_from(self, prob: _Problem, result: TrimResult) -> np.ndarray:
+        values = {**result.state, **result.control}
+        return np.array([values[n] for n in prob.z_names])
+
+    def _result(self, spec, prob, z, par, lbz, ubz, solver, status, iters) -> TrimResult:
+        x, u = (np.asarray(a).ravel() for a in prob.assemble(z, par))
+        x[2] = -spec.altitude
+        active = tuple(n for n, zi, lo, hi in zip(prob.z_names, z, lbz, ubz)
+                       if lo < hi and ((np.isfinite(lo) and abs(zi - lo) <= 1e-6 * max(1.0, abs(lo)))
+                                       or (np.isfinite(hi) and abs(zi - hi) <= 1e-6 * max(1.0, abs(hi)))))
+        out = self.model.derived(x, u, np.concatenate([spec.wind, np.zeros(3)]))
+        speed = float(out["airspeed"])
+        climb = -float((np.asarray(rotation_body_from_ned(*x[3:6])).T @ x[6:9])[2])
+        derived = {"airspeed": speed, "alpha": float(out["alpha"]), "beta": float(out["beta"]),
+                   "flight_path_angle": math.asin(max(-1.0, min(1.0, climb / speed))) if speed > 0 else 0.0,
+                   "cm": np.asarray(out["cm"], float), "total_mass": float(out["total_mass"])}
+        return TrimResult(spec, x, u, self.model.state_names, self.model.control_names,
+                          self._residual(prob, z, par), solver, status, iters, active, derived)
+
+    def _infeasible(self, spec, prob, z0, z, par, lbz, ubz, tried) -> SolverError:
+        what = f"no trim for {spec.describe()}"
+        attitude = [n for n, zi in zip(prob.z_names, z) if n in ("phi", "theta")
+                    and abs(abs(zi) - MAX_ATTITUDE) < 1e-3]
+        if spec.free:
+            lbr, ubr = self._bounds(prob, spec, relax_controls=True)
+            zr, st_r, it_r, res_r = self._ipopt(prob, z0, par, lbr, ubr)
+            if res_r <= RESIDUAL_TOL:
+                needed = {n: float(v) for n, v in zip(prob.z_names, zr) if n in spec.free}
+                violated = [n for n in spec.free if not spec.bound(n)[0] - 1e-9 <= needed[n] <= spec.bound(n)[1] + 1e-9]
+                if violated:
+                    reasons = "; ".join(f"{n} would need {_fmt(n, needed[n])}, outside its bound "
+                                        f"{_fmt_bounds(n, *spec.bound(n))}" for n in violated)
+                    return SolverError(
+                        f"{what}: the control bounds cannot be met: {reasons} (found by re-solving with the "
+                        f"control bounds removed, for information only; not a trim)",
+                        status="infeasible_bounds",
+                        details={"needed": needed, "violated": violated, "tried": tried})
+            tried.append(f"Ipopt without control bounds: {st_r} after {it_r} iterations, residual {res_r:.3g}")
+        g = np.asarray(prob.residual(z, par)).ravel()
+        worst = prob.eq_names[int(np.argmax(np.abs(g)))] if np.all(np.isfinite(g)) else "non-finite"
+        extra = f"; {', '.join(attitude)} at its limit +-{math.degrees(MAX_ATTITUDE):g} deg" if attitude else ""
+        return SolverError(f"{what}: the equations cannot all be met (largest residual in {worst}{extra}); "
+                           f"tried: {'; '.join(tried)}", status="infeasible",
+                           details={"tried": tried, "worst_equation": worst})

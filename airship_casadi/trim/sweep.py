@@ -1,0 +1,125 @@
+"""Trim versus fuel fraction: one spec solved on a grid of fuel fractions with warm starts,
+as a table (CSV, JSON) of states, controls and derived quantities."""
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterable
+
+import numpy as np
+
+from ..errors import ParameterError, SolverError
+from .solver import Trimmer, TrimResult
+from .spec import TrimSpec
+
+#: Derived columns of the table besides states and controls (SI, rad).
+DERIVED_COLUMNS = ("airspeed", "alpha", "beta", "flight_path_angle", "total_mass", "cm_x", "cm_y", "cm_z")
+
+
+@dataclass
+class TrimSweep:
+    """Trims along fuel fraction: ``results`` (solved, in grid order) and ``failures``
+    (``(fuel_fraction, message)`` of points with no trim)."""
+
+    spec: TrimSpec
+    results: list[TrimResult] = field(default_factory=list)
+    failures: list[tuple[float, str]] = field(default_factory=list)
+
+    @property
+    def fuel_fractions(self) -> np.ndarray:
+        return np.array([r.fuel_fraction for r in self.results])
+
+    def column(self, name: str) -> np.ndarray:
+        """One column of the table by name: a state, a control or a derived quantity (SI, rad)."""
+        if not self.results:
+            return np.array([])
+        r0 = self.results[0]
+        if name in r0.state_names:
+            return np.array([r.x[r0.state_names.index(name)] for r in self.results])
+        if name in r0.control_names:
+            return np.array([r.u[r0.control_names.index(name)] for r in self.results])
+        if name in ("cm_x", "cm_y", "cm_z"):
+            return np.array([r.derived["cm"]["xyz".index(name[-1])] for r in self.results])
+        if name in DERIVED_COLUMNS:
+            return np.array([r.derived[name] for r in self.results])
+        if name in ("residual", "iterations"):
+            return np.array([getattr(r, name) for r in self.results])
+        raise ParameterError(f"unknown column {name!r}; columns are {self.columns()}")
+
+    def columns(self) -> list[str]:
+        """Column names of :meth:`table`."""
+        if not self.results:
+            return ["fuel_fraction"]
+        r0 = self.results[0]
+        return (["fuel_fraction"] + list(r0.state_names) + list(r0.control_names)
+                + list(DERIVED_COLUMNS) + ["residual", "iterations"])
+
+    def table(self) -> np.ndarray:
+        """The table as an array, one row per solved point, columns :meth:`columns`."""
+        cols = self.columns()
+        data = [self.fuel_fractions] + [self.column(c) for c in cols[1:]]
+        return np.column_stack(data) if self.results else np.zeros((0, 1))
+
+    def records(self) -> list[dict]:
+        """JSON-ready records, one per solved point (see :meth:`TrimResult.to_record`)."""
+        return [r.to_record() for r in self.results]
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write the table as CSV; the header carries the units (``theta [rad]``)."""
+        from ..conventions import unit
+
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        units = {"alpha": "rad", "beta": "rad", "flight_path_angle": "rad", "airspeed": "m/s",
+                 "total_mass": "kg", "cm_x": "m", "cm_y": "m", "cm_z": "m"}
+        header = [f"{c} [{units.get(c) or unit(c)}]" if (units.get(c) or unit(c)) else c for c in self.columns()]
+        with path.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(header)
+            for row in self.table():
+                w.writerow([repr(float(v)) for v in row])
+        return path
+
+    def to_json(self, path: str | Path) -> Path:
+        """Write the records (and failures) as JSON."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps({"records": self.records(),
+                                    "failures": [{"fuel_fraction": f, "error": m} for f, m in self.failures]},
+                                   indent=1))
+        return path
+
+
+def fuel_grid(n: int) -> np.ndarray:
+    """``n`` fuel fractions from full (1) to empty (0), the order a flight burns them."""
+    if int(n) != n or n < 2:
+        raise ParameterError(f"a fuel-fraction grid needs an integer n >= 2 points, got {n}")
+    return np.linspace(1.0, 0.0, int(n))
+
+
+def sweep(spec: TrimSpec, fuel_fractions: Iterable[float], trimmer: Trimmer | None = None,
+          params=None, stop_on_failure: bool = False) -> TrimSweep:
+    """Solve ``spec`` at each fuel fraction (in the given order), warm-starting each solve from
+    the last solved point. Points without a trim go to ``failures`` (or raise, with
+    ``stop_on_failure``). ``trimmer`` (reused, with its solvers) or ``params`` (default AS500)."""
+    if trimmer is None:
+        from ..params import AirshipParams
+
+        trimmer = Trimmer(params if params is not None else AirshipParams.as500())
+    fractions = [float(f) for f in fuel_fractions]
+    if not fractions:
+        raise ParameterError("fuel_fractions must not be empty")
+    out = TrimSweep(spec)
+    last = None
+    for ff in fractions:
+        try:
+            last = trimmer.solve(spec.with_fuel_fraction(ff), last)
+        except SolverError as exc:
+            if stop_on_failure:
+                raise
+            out.failures.append((ff, str(exc)))
+            continue
+        out.results.append(last)
+    return out
