@@ -1,0 +1,271 @@
+"""Linearisation of the airship dynamics: A = ∂f/∂x, B = ∂f/∂u, E = ∂f/∂wind.
+
+The Jacobians are CasADi's, of the very expression ``model.f`` holds, built once per
+:class:`Linearizer` and evaluated for many operating points at once through ``Function.map``.
+Operating points are trims (:func:`linearize_trims`) or samples of a trajectory (arrays
+``t, X, U, W``: :meth:`Linearizer.along`). A trajectory sample is not an equilibrium; the
+state derivative there is kept as ``xdot0`` so that ``δẋ = A δx + B δu + E δw`` and
+``ẋ ≈ xdot0 + …`` are both available.
+
+:class:`LinearModel` holds N linearisations (arrays with a leading axis N), with names, units and
+the operating points; it drops states for reduced models, exports NPZ / MATLAB ``.mat`` / JSON
+and loads them back, and converts to a python-control ``StateSpace`` (optional extra ``control``).
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Iterable, Sequence
+
+import casadi as ca
+import numpy as np
+
+from .conventions import unit
+from .errors import ParameterError, StateError
+from .model import AirshipModel
+
+#: State groups that :meth:`LinearModel.reduce` can drop by name.
+STATE_GROUPS: dict[str, tuple[str, ...]] = {"position": ("x", "y", "z"), "heading": ("psi",)}
+EXPORT_FORMATS = (".npz", ".mat", ".json")
+
+
+@dataclass(frozen=True)
+class LinearModel:
+    """N linearisations ``δẋ = A δx + B δu + E δw`` (SI units, radians; body axes/NED as the model).
+
+    Arrays: ``A (N, nx, nx)``, ``B (N, nx, nu)``, ``E (N, nx, nw)``, operating points
+    ``x0 (N, nx)``, ``u0 (N, nu)``, ``w0 (N, nw)``, ``xdot0 (N, nx)`` (f at the point, zero at an
+    equilibrium), optional ``t (N,)`` (s) and ``fuel_fraction (N,)``.
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    E: np.ndarray
+    x0: np.ndarray
+    u0: np.ndarray
+    w0: np.ndarray
+    xdot0: np.ndarray
+    state_names: tuple[str, ...]
+    control_names: tuple[str, ...]
+    wind_names: tuple[str, ...]
+    t: np.ndarray | None = None
+    fuel_fraction: np.ndarray | None = None
+    description: str = ""
+    dropped: dict = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return self.A.shape[0]
+
+    def __getitem__(self, i) -> "LinearModel":
+        """The linearisation(s) at index/slice ``i`` (always with a leading axis)."""
+        idx = np.atleast_1d(np.arange(len(self))[i])
+        pick = (lambda a: None if a is None else a[idx])
+        return replace(self, A=self.A[idx], B=self.B[idx], E=self.E[idx], x0=self.x0[idx], u0=self.u0[idx],
+                       w0=self.w0[idx], xdot0=self.xdot0[idx], t=pick(self.t),
+                       fuel_fraction=pick(self.fuel_fraction))
+
+    @property
+    def units(self) -> dict[str, str]:
+        """SI unit of every state, control and wind channel."""
+        return {n: unit(n) for n in self.state_names + self.control_names + self.wind_names}
+
+    # ------------------------------------------------------------------ reduced models
+    def reduce(self, drop: Iterable[str] = ("position", "heading", "fuel")) -> "LinearModel":
+        """Remove states: groups ``position`` (x, y, z), ``heading`` (psi), ``fuel`` (all m_fuel_j)
+        or state names. Rows and columns go; the dropped states are held at the operating point
+        (exact for position, and for heading without wind, since f does not depend on them) and
+        their values are kept in ``dropped`` (name -> array over N)."""
+        names = []
+        for d in drop:
+            if d == "fuel":
+                names += [n for n in self.state_names if n.startswith("m_fuel_")]
+            elif d in STATE_GROUPS:
+                names += list(STATE_GROUPS[d])
+            elif d in self.state_names:
+                names.append(d)
+            else:
+                raise ParameterError(f"cannot drop {d!r}: use groups {sorted(STATE_GROUPS) + ['fuel']} "
+                                     f"or states {list(self.state_names)}")
+        keep = [i for i, n in enumerate(self.state_names) if n not in names]
+        gone = {n: self.x0[:, i] for i, n in enumerate(self.state_names) if n in names}
+        return replace(self, A=self.A[:, keep][:, :, keep], B=self.B[:, keep], E=self.E[:, keep],
+                       x0=self.x0[:, keep], xdot0=self.xdot0[:, keep],
+                       state_names=tuple(self.state_names[i] for i in keep), dropped={**self.dropped, **gone})
+
+    # ------------------------------------------------------------------ python-control
+    def to_statespace(self, i: int = 0):
+        """python-control ``StateSpace`` (A, [B E], C = I, D = 0) of linearisation ``i``: inputs are
+        the controls then the wind channels, outputs the states (names kept)."""
+        try:
+            import control
+        except ImportError:  # pragma: no cover - depends on the environment
+            raise ImportError("to_statespace needs python-control: pip install 'airship_casadi[control]'") from None
+        nx = len(self.state_names)
+        return control.ss(self.A[i], np.hstack([self.B[i], self.E[i]]), np.eye(nx),
+                          np.zeros((nx, len(self.control_names) + len(self.wind_names))),
+                          states=list(self.state_names), inputs=list(self.control_names + self.wind_names),
+                          outputs=list(self.state_names))
+
+    # ------------------------------------------------------------------ export / import
+    def _arrays(self) -> dict:
+        data = {"A": self.A, "B": self.B, "E": self.E, "x0": self.x0, "u0": self.u0, "w0": self.w0,
+                "xdot0": self.xdot0}
+        if self.t is not None:
+            data["t"] = self.t
+        if self.fuel_fraction is not None:
+            data["fuel_fraction"] = self.fuel_fraction
+        return data
+
+    def _meta(self) -> dict:
+        u = self.units
+        return {"state_names": list(self.state_names), "control_names": list(self.control_names),
+                "wind_names": list(self.wind_names),
+                "state_units": [u[n] for n in self.state_names],
+                "control_units": [u[n] for n in self.control_names],
+                "wind_units": [u[n] for n in self.wind_names],
+                "description": self.description,
+                "dropped": {k: np.asarray(v).tolist() for k, v in self.dropped.items()},
+                "layout": "A[k] = df/dx at point k (N, nx, nx); B (N, nx, nu); E (N, nx, nw); SI units, rad"}
+
+    def save(self, path: str | Path) -> Path:
+        """Write to ``.npz``, ``.mat`` (MATLAB, scipy.io) or ``.json``, chosen by the suffix; every
+        format holds the matrices, the names, the units and the operating points."""
+        path = Path(path)
+        suffix = path.suffix.lower()
+        if suffix not in EXPORT_FORMATS:
+            raise ParameterError(f"export format must be one of {list(EXPORT_FORMATS)} (by file suffix), got {path.name!r}")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        arrays, meta = self._arrays(), self._meta()
+        if suffix == ".npz":
+            np.savez(path, **arrays, meta=json.dumps(meta))
+        elif suffix == ".mat":
+            from scipy.io import savemat
+
+            mat = dict(arrays)
+            for key in ("state", "control", "wind"):
+                mat[f"{key}_names"] = np.array(meta[f"{key}_names"], dtype=object)
+                mat[f"{key}_units"] = np.array(meta[f"{key}_units"], dtype=object)
+            mat["meta_json"] = json.dumps(meta)
+            savemat(path, mat, do_compression=True)
+        else:
+            path.write_text(json.dumps({**meta, **{k: v.tolist() for k, v in arrays.items()}}))
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> "LinearModel":
+        """Read a file written by :meth:`save`."""
+        path = Path(path)
+        suffix = path.suffix.lower()
+        if suffix == ".npz":
+            with np.load(path, allow_pickle=False) as f:
+                arrays = {k: f[k] for k in f.files if k != "meta"}
+                meta = json.loads(str(f["meta"]))
+        elif suffix == ".mat":
+            from scipy.io import loadmat
+
+            f = loadmat(path)
+            meta = json.loads(str(f["meta_json"][0]))
+            arrays = {k: np.asarray(f[k]) for k in ("A", "B", "E", "x0", "u0", "w0", "xdot0", "t", "fuel_fraction")
+                      if k in f}
+            n = len(meta["state_names"])
+            N = arrays["x0"].reshape(-1, n).shape[0]
+            shapes = {"A": (N, n, -1), "B": (N, n, -1), "E": (N, n, -1), "x0": (N, -1), "u0": (N, -1),
+                      "w0": (N, -1), "xdot0": (N, -1), "t": (N,), "fuel_fraction": (N,)}
+            arrays = {k: v.reshape(shapes[k]) for k, v in arrays.items()}
+        elif suffix == ".json":
+            data = json.loads(path.read_text())
+            meta = data
+            arrays = {k: np.asarray(data[k], dtype=float) for k in
+                      ("A", "B", "E", "x0", "u0", "w0", "xdot0", "t", "fuel_fraction") if k in data}
+        else:
+            raise ParameterError(f"cannot read {path.name!r}: format must be one of {list(EXPORT_FORMATS)}")
+        return cls(state_names=tuple(meta["state_names"]), control_names=tuple(meta["control_names"]),
+                   wind_names=tuple(meta["wind_names"]), description=meta.get("description", ""),
+                   dropped={k: np.asarray(v) for k, v in meta.get("dropped", {}).items()},
+                   t=arrays.pop("t", None), fuel_fraction=arrays.pop("fuel_fraction", None), **arrays)
+
+
+class Linearizer:
+    """A, B, E of ``model.f`` as one CasADi Function (built once), batched with ``Function.map``.
+
+    The model decides what is linearised: the time-varying model (default choice of the
+    callers) has fuel-mass states with ṁ = -burn_rate |T|; the frozen one has ṁ = 0.
+    """
+
+    def __init__(self, model: AirshipModel):
+        if not isinstance(model, AirshipModel):
+            raise TypeError(f"Linearizer needs an AirshipModel, got {type(model).__name__}")
+        self.model = model
+        x = ca.SX.sym("x", model.nx)
+        u = ca.SX.sym("u", model.nu)
+        w = ca.SX.sym("wind", model.nw)
+        xdot = model.f(x, u, w)
+        self.jacobians = ca.Function(
+            "linearization", [x, u, w],
+            [xdot, ca.jacobian(xdot, x), ca.jacobian(xdot, u), ca.jacobian(xdot, w)],
+            ["x", "u", "wind"], ["xdot", "A", "B", "E"])
+        self._maps: dict[int, ca.Function] = {}
+
+    def _batched(self, n: int) -> ca.Function:
+        if n not in self._maps:
+            self._maps[n] = self.jacobians.map(n)
+        return self._maps[n]
+
+    def at(self, X, U, W=None, t=None, fuel_fraction=None, description: str = "") -> LinearModel:
+        """Linearise at N points: ``X (N, nx)``, ``U (N, nu)``, ``W (N, nw)`` (None: no wind);
+        single vectors count as N = 1. SI units, radians."""
+        m = self.model
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        N = X.shape[0]
+        U = self._rows(U, N, m.nu, "U")
+        W = self._rows(np.zeros(m.nw) if W is None else W, N, m.nw, "W")
+        if X.shape[1] != m.nx:
+            raise StateError(f"X must have {m.nx} columns {list(m.state_names)}, got {X.shape[1]}")
+        for name, arr in (("X", X), ("U", U), ("W", W)):
+            if not np.all(np.isfinite(arr)):
+                raise StateError(f"{name} must be finite")
+        xdot, A, B, E = (np.asarray(v) for v in self._batched(N)(X.T, U.T, W.T))
+        stack = (lambda M, cols: M.reshape(M.shape[0], N, cols).transpose(1, 0, 2))
+        opt = (lambda a, name: None if a is None else self._vector(a, N, name))
+        return LinearModel(A=stack(A, m.nx), B=stack(B, m.nu), E=stack(E, m.nw), x0=X, u0=U, w0=W,
+                           xdot0=xdot.T.reshape(N, m.nx), state_names=m.state_names,
+                           control_names=m.control_names, wind_names=m.wind_names,
+                           t=opt(t, "t"), fuel_fraction=opt(fuel_fraction, "fuel_fraction"),
+                           description=description)
+
+    def along(self, t, X, U, W=None, description: str = "trajectory") -> LinearModel:
+        """Linearise along a trajectory sampled at times ``t (N,)`` (s), with ``X (N, nx)``,
+        ``U (N, nu)`` and optionally ``W (N, nw)``; the fuel fraction of each sample is recorded."""
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        cap = self.model.params.capacities()
+        ff = X[:, 12:12 + cap.size].sum(axis=1) / cap.sum() if X.shape[1] == self.model.nx else None
+        return self.at(X, U, W, t=t, fuel_fraction=ff, description=description)
+
+    @staticmethod
+    def _rows(a, N: int, n: int, name: str) -> np.ndarray:
+        a = np.asarray(a, dtype=float)
+        a = np.broadcast_to(a, (N, n)) if a.ndim == 1 and a.size == n else np.atleast_2d(a)
+        if a.shape != (N, n):
+            raise StateError(f"{name} must have shape ({N}, {n}) or ({n},), got {a.shape}")
+        return np.array(a)
+
+    @staticmethod
+    def _vector(a, N: int, name: str) -> np.ndarray:
+        a = np.asarray(a, dtype=float).ravel()
+        if a.size != N:
+            raise StateError(f"{name} must have {N} entries (one per point), got {a.size}")
+        return a
+
+
+def linearize_trims(results: Sequence, linearizer: Linearizer) -> LinearModel:
+    """Linearise at trims (``TrimResult`` objects, e.g. ``sweep(...).results``) with ``linearizer``
+    (its model decides: the time-varying one is the plant a simulation integrates, the frozen one
+    the model the trims solve)."""
+    results = list(results)
+    if not results:
+        raise ParameterError("linearize_trims needs at least one trim result")
+    X = np.array([r.x for r in results])
+    U = np.array([r.u for r in results])
+    W = np.array([np.concatenate([r.spec.wind, np.zeros(3)]) for r in results])
+    return linearizer.at(X, U, W, fuel_fraction=[r.fuel_fraction for r in results], description="trim points")
