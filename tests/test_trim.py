@@ -174,7 +174,7 @@ def test_unreachable_targets_without_free_controls(trimmer):
     ({"free": ("delta_e",), "bounds": {"delta_e": (0.2, -0.2)}}, "lo <= hi"),
     ({"free": ("delta_e",), "controls": {"delta_e": 1.0}}, "outside its bounds"),
     ({"turn_rate": 0.05, "wind": (3.0, 0.0, 0.0)}, "not a steady state"),
-    ({"flight_path_angle": 2.0}, "flight_path_angle must lie in"),
+    ({"flight_path_angle": 2.0}, "flight_path_angle must lie within"),
     ({"airspeed": float("nan")}, "must be finite"),
 ])
 def test_bad_specs_raise(kwargs, match):

@@ -9,7 +9,7 @@ import sys
 from ..errors import AirshipError
 
 #: Subcommand modules, in the order ``--help`` lists them.
-SUBCOMMANDS: tuple[str, ...] = ("demo",)
+SUBCOMMANDS: tuple[str, ...] = ("demo", "trim", "linearize", "modes")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -106,7 +106,8 @@ class TrimSpec:
         for name in ("flight_path_angle", "sideslip"):
             value = getattr(self, name)
             if value is not None and abs(value) > MAX_ATTITUDE:
-                raise ParameterError(f"{name} must lie in [-{MAX_ATTITUDE:.4f}, {MAX_ATTITUDE:.4f}] rad, got {value}")
+                raise ParameterError(f"{name} must lie within +-{math.degrees(MAX_ATTITUDE):g} deg "
+                                     f"(+-{MAX_ATTITUDE:.4f} rad), got {math.degrees(value):g} deg")
 
         free = tuple(self.free)
         unknown = sorted(set(free) - set(CONTROL_NAMES))

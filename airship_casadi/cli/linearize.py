@@ -1,0 +1,71 @@
+"""``airship-casadi linearize``: A, B, E at trim points (one or a fuel sweep) or along a trajectory
+file, exported to NPZ, MATLAB .mat or JSON."""
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from .trim import add_trim_arguments, params_from_args, trims_from_args
+
+
+def _groups(text: str) -> tuple[str, ...]:
+    return tuple(n.strip() for n in text.split(",") if n.strip())
+
+
+def register(sub) -> None:
+    p = sub.add_parser("linearize", usage="airship-casadi linearize [options]", help="export linearised A/B/E matrices at trims or along a trajectory",
+                       description="Linearise the airship (CasADi Jacobians of the model) at trim points, "
+                                   "or along a trajectory given as an NPZ file with arrays t (N,), X (N, nx), "
+                                   "U (N, nu) and optionally W (N, 6). SI units, rad in the files.")
+    add_trim_arguments(p)
+    g = p.add_argument_group("linearisation")
+    g.add_argument("--trajectory", default=None, metavar="FILE.npz",
+                   help="linearise along this trajectory instead of at trims")
+    g.add_argument("--frozen", action="store_true",
+                   help="linearise the frozen-fuel model (default: the time-varying model, fuel states burning)")
+    g.add_argument("--drop", type=_groups, default=(), metavar="GROUPS",
+                   help="states to drop for a reduced model: position, heading, fuel or state names, comma-separated")
+    g.add_argument("--out", required=True, metavar="FILE", help="output file: .npz, .mat or .json")
+    p.set_defaults(run=run)
+
+
+def _trajectory(path: str, nx: int):
+    from ..errors import ParameterError
+
+    try:
+        with np.load(path) as f:
+            data = {k: f[k] for k in f.files}
+    except (OSError, ValueError) as exc:
+        raise ParameterError(f"cannot read trajectory {path!r}: {exc}") from None
+    missing = [k for k in ("t", "X", "U") if k not in data]
+    if missing:
+        raise ParameterError(f"trajectory {path!r} lacks array(s) {missing}; needs t (N,), X (N, {nx}), U (N, 5)")
+    return data["t"], data["X"], data["U"], data.get("W")
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..errors import ParameterError
+    from ..linearize import EXPORT_FORMATS, Linearizer, linearize_trims
+    from ..model import AirshipModel
+
+    if not args.out.lower().endswith(EXPORT_FORMATS):
+        raise ParameterError(f"--out must end in one of {list(EXPORT_FORMATS)}, got {args.out!r}")
+    status = 0
+    if args.trajectory:
+        params = params_from_args(args)
+        lin = Linearizer(AirshipModel(params, time_varying_mass=not args.frozen))
+        lm = lin.along(*_trajectory(args.trajectory, lin.model.nx), description=f"trajectory {args.trajectory}")
+    else:
+        params, result = trims_from_args(args)
+        if not result.results:
+            return 1
+        status = 1 if result.failures else 0
+        lin = Linearizer(AirshipModel(params, time_varying_mass=not args.frozen))
+        lm = linearize_trims(result.results, lin)
+    if args.drop:
+        lm = lm.reduce(args.drop)
+    path = lm.save(args.out)
+    print(f"wrote {len(lm)} linearisation(s), {len(lm.state_names)} states {list(lm.state_names)}, "
+          f"{len(lm.control_names)} controls, {len(lm.wind_names)} wind inputs -> {path}")
+    return status

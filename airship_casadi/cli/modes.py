@@ -1,0 +1,36 @@
+"""``airship-casadi modes``: eigenvalues, frequencies, damping, time constants and mode names at
+trim points (one or a fuel sweep), with a root-locus plot."""
+from __future__ import annotations
+
+import argparse
+import json
+
+from .trim import add_trim_arguments, trims_from_args
+
+
+def register(sub) -> None:
+    p = sub.add_parser("modes", usage="airship-casadi modes [options]", help="modal analysis at trims (e.g. vs fuel fraction)",
+                       description="Modes of the rigid-body motion (position, heading and fuel dropped) "
+                                   "of the time-varying model linearised at each trim point.")
+    add_trim_arguments(p)
+    p.add_argument("--json", action="store_true", help="print the mode table as JSON records (SI units)")
+    p.add_argument("--plot", default=None, metavar="FILE.png", help="root-locus style plot vs fuel fraction")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..linearize import Linearizer, linearize_trims
+    from ..model import AirshipModel
+    from ..modes import format_table, mode_table
+
+    params, result = trims_from_args(args)
+    if not result.results:
+        return 1
+    lm = linearize_trims(result.results, Linearizer(AirshipModel(params))).reduce(("position", "heading", "fuel"))
+    rows = mode_table(lm)
+    print(json.dumps(rows, indent=1) if args.json else format_table(rows))
+    if args.plot:
+        from ..plotting.modes import root_locus
+
+        root_locus(lm, args.plot)
+    return 1 if result.failures else 0
