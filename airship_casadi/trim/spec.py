@@ -15,6 +15,7 @@ bounded by ``bounds`` (defaults in :data:`DEFAULT_BOUNDS`); a trim never leaves 
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Mapping
@@ -183,8 +184,6 @@ class TrimSpec:
 
     def with_fuel_fraction(self, fuel_fraction: float) -> "TrimSpec":
         """The same request at another fuel fraction."""
-        import dataclasses
-
         return dataclasses.replace(self, fuel_fraction=fuel_fraction)
 
     def describe(self) -> str:

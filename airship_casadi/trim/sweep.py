@@ -10,6 +10,7 @@ from typing import Iterable
 
 import numpy as np
 
+from ..conventions import unit
 from ..errors import ParameterError, SolverError
 from .solver import Trimmer, TrimResult
 from .spec import TrimSpec
@@ -68,8 +69,6 @@ class TrimSweep:
 
     def to_csv(self, path: str | Path) -> Path:
         """Write the table as CSV; the header carries the units (``theta [rad]``)."""
-        from ..conventions import unit
-
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         units = {"alpha": "rad", "beta": "rad", "flight_path_angle": "rad", "airspeed": "m/s",
