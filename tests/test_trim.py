@@ -212,3 +212,17 @@ def test_sweep_records_infeasible_points(trimmer):
         sweep(spec, fuel_grid(5), trimmer, stop_on_failure=True)
     with pytest.raises(ParameterError):
         fuel_grid(1)
+
+
+def test_active_bounds_and_under_determined_requests(trimmer, frozen):
+    base = trimmer.solve(TrimSpec(airspeed=20.0, flight_path_angle=0.0, free=("T_main", "delta_e")))
+    need = base.control["T_main"]
+    tight = trimmer.solve(TrimSpec(airspeed=20.0, flight_path_angle=0.0, free=("T_main", "delta_e"),
+                                   bounds={"T_main": (0.0, need)}))
+    assert tight.active_bounds == ("T_main",)
+    # three free controls for two targets: the trim of least scaled control effort (solver.py)
+    r = trimmer.solve(TrimSpec(airspeed=20.0, flight_path_angle=0.0, free=("T_main", "gamma", "delta_e")))
+    assert trimmer.problem(r.spec).n_eq < trimmer.problem(r.spec).n_z
+    assert np.max(np.abs(dynamic_derivatives(frozen, r))) < 1e-8
+    effort = (lambda c: (c["T_main"] / 10) ** 2 + (c["gamma"] / (90 * DEG)) ** 2 + (c["delta_e"] / (30 * DEG)) ** 2)
+    assert effort(r.control) < effort(base.control)
