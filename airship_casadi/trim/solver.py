@@ -155,7 +155,8 @@ class _Problem:
         self.newton = None
         if self.square and not free:
             self.newton = ca.rootfinder("trim_newton", "newton", self.residual,
-                                        {"error_on_fail": False, "max_iter": 50, "abstol": 1e-12})
+                                        {"error_on_fail": False, "max_iter": 50, "abstol": 1e-12,
+                                         "show_eval_warnings": False})
 
 
 class Trimmer:
