@@ -113,7 +113,7 @@ def comparison(runs: Runs, params: AirshipParams | None = None) -> list[Check]:
         f"at 1000 s: No fuel {_deg(EF, 1000):.1f} deg, Normal {_deg(EN, 1000):.1f} deg ({gap:+.1f} deg)",
         "No fuel higher by > 5 deg", HOLDS if gap > 5 else FAILS)
     top = float(np.degrees(np.max(EF["theta"])))
-    add("Fig. 5", "pitch stays within the figure's 0-40 deg axis (No fuel included)",
+    add("Fig. 5 (axis)", "pitch stays within the figure's 0-40 deg axis (No fuel included)",
         f"max pitch: No fuel {top:.1f} deg, Normal {np.degrees(np.max(EN['theta'])):.1f} deg",
         "max <= 45 deg", HOLDS if top <= 45 else FAILS)
     dx = _at(EN, "x", 5000) - _at(EF, "x", 5000)

@@ -346,7 +346,21 @@ def simulator_for(model: AirshipModel, **options) -> Simulator:
 def simulate(model: AirshipModel, x0, t_grid, controls=None, wind=None, method: str = "cvodes",
              rtol: float = 1e-9, atol: float = 1e-9, max_steps: int = 100_000, rk4_max_step: float = 0.1,
              allow_partial: bool = False, meta: dict | None = None) -> Trajectory:
-    """Simulate ``model`` from ``x0`` over ``t_grid`` (s); see :class:`Simulator` for the inputs.
+    """Simulate ``model`` from ``x0`` over ``t_grid`` and return a :class:`~airship_casadi.trajectory.Trajectory`.
+
+    Parameters
+    ----------
+    x0 : state vector ``model.state_names`` (SI, rad), e.g. ``model.hover_state(20.0)``.
+    t_grid : increasing output times (s); the result is sampled exactly there.
+    controls : ``None`` (zero), a control vector, a ``(len(t_grid) - 1, nu)`` array (piecewise
+        constant per interval), a :class:`~airship_casadi.schedules.ControlSchedule` or a dict
+        ``{name: number | Schedule}`` (N, rad).
+    wind : ``None`` (calm), a :class:`~airship_casadi.wind.WindProfile` or a steady NED velocity (m/s).
+    method : ``"cvodes"`` (BDF, ``rtol``/``atol``, ``max_steps`` per output time) or ``"rk4"``
+        (fixed steps of at most ``rk4_max_step`` s).
+    allow_partial : on failure return the computed part (``traj.partial``, ``traj.message``)
+        instead of raising :class:`~airship_casadi.errors.SolverError`.
+    meta : labels stored in ``traj.meta``.
 
     Integrators are built once per model and options and reused by later calls.
     """
