@@ -2,9 +2,9 @@
 
 For every candidate reading of the App. A coefficients this module computes
 
-* the steady straight flight at 20 N with the tank full and frozen (``theta``, ``u``, ``w`` with
-  ``q = 0``; a Newton solve of the longitudinal equations), and the eigenvalues of the
-  Jacobian of the dynamics there (longitudinal block ``theta, u, w, q``);
+* the steady straight flight at 20 N with the tank full and frozen (the trim package's steady
+  state for fixed controls), and the eigenvalues of the Jacobian of the dynamics there
+  (longitudinal block ``theta, u, w, q``, from :mod:`airship_casadi.linearize`);
 * the steady pitch with a +10 deg elevator (Fig. 5: the nose goes *up*);
 * the paper's runs: the "thrust" Normal and No-burn cases (does the run settle smoothly, does
   Normal pitch up, by how much) and the elevator step.
@@ -18,15 +18,16 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Callable
 
-import casadi as ca
 import numpy as np
 
 from .errors import SolverError
+from .linearize import Linearizer
 from .model import AirshipModel
 from .params import AERO_NAMES, AeroCoefficients, AirshipParams
 from .scenarios import ELEVATOR, THRUST, half_tank_time
 from .schedules import ControlSchedule, Step
 from .simulation import simulate
+from .trim import Trimmer
 
 LONGITUDINAL = ("theta", "u", "w", "q")
 
@@ -78,34 +79,11 @@ class ReadingResult:
         }
 
 
-def steady_flight(model: AirshipModel, controls: np.ndarray, guess=(np.radians(15.0), 20.0, 0.0),
-                  iterations: int = 50) -> np.ndarray:
-    """Steady straight flight in the vertical plane: the state with ``u̇ = ẇ = q̇ = 0`` at ``q = 0``
-    (Newton on ``theta, u, w``; positions and fuel as at hover). Raises ``SolverError`` if not found."""
-    x = model.hover_state(20.0)
-    idx = [model.index(n) for n in ("theta", "u", "w")]
-    res = [model.index(n) for n in ("u", "w", "q")]
-    xs = ca.SX.sym("x", model.nx)
-    f = model.f(xs, controls, np.zeros(model.nw))
-    newton = ca.Function("steady", [xs], [f[res], ca.jacobian(f[res], xs)[:, idx]])
-    x[idx] = guess
-    for _ in range(iterations):
-        r, J = (np.asarray(v) for v in newton(x))
-        if np.max(np.abs(r)) < 1e-10:
-            return x
-        x[idx] -= np.linalg.solve(J, r.ravel())
-        if not np.all(np.isfinite(x)) or abs(x[idx[0]]) >= np.pi / 2:
-            break
-    raise SolverError(f"no steady flight found from theta={np.degrees(guess[0]):.0f} deg, u={guess[1]} m/s "
-                      f"(Newton, {iterations} iterations)", status="no convergence")
-
-
-def longitudinal_eigenvalues(model: AirshipModel, x: np.ndarray, controls: np.ndarray) -> np.ndarray:
-    """Eigenvalues (1/s) of the Jacobian of (theta, u, w, q) dynamics at ``x``, the other states held."""
-    idx = [model.index(n) for n in LONGITUDINAL]
-    xs = ca.SX.sym("x", model.nx)
-    J = ca.Function("J", [xs], [ca.jacobian(model.f(xs, controls, np.zeros(model.nw))[idx], xs)[:, idx]])
-    return np.linalg.eigvals(np.asarray(J(x)))
+def longitudinal_eigenvalues(linearizer: Linearizer, trim) -> tuple[complex, ...]:
+    """Eigenvalues (1/s) of the longitudinal block (theta, u, w, q) of A at a trim."""
+    lm = linearizer.at(trim.x, trim.u)
+    idx = [linearizer.model.index(n) for n in LONGITUDINAL]
+    return tuple(np.linalg.eigvals(lm.A[0][np.ix_(idx, idx)]))
 
 
 def _run(model: AirshipModel, t_grid: np.ndarray, controls: ControlSchedule):
@@ -125,15 +103,15 @@ def study(name: str, base: AirshipParams | None = None) -> ReadingResult:
     params = base.replace(aero=change(base.aero))
     frozen = AirshipModel(params, time_varying_mass=False)
     normal = AirshipModel(params)
-    u20 = frozen.controls(T_main=THRUST)
+    trimmer = Trimmer(frozen)
     try:
-        xs = steady_flight(frozen, u20)
-        theta, u, eig = np.degrees(xs[4]), xs[6], tuple(longitudinal_eigenvalues(frozen, xs, u20))
+        trim = trimmer.steady_state({"T_main": THRUST})
+        theta, u = np.degrees(trim.state["theta"]), trim.state["u"]
+        eig = longitudinal_eigenvalues(Linearizer(frozen), trim)
     except SolverError:
         theta, u, eig = np.nan, np.nan, ()
     try:
-        x_e = steady_flight(frozen, frozen.controls(T_main=THRUST, delta_e=ELEVATOR), guess=(np.radians(25.0), 20, 0))
-        elevator_theta = np.degrees(x_e[4])
+        elevator_theta = np.degrees(trimmer.steady_state({"T_main": THRUST, "delta_e": ELEVATOR}).state["theta"])
     except SolverError:
         elevator_theta = np.nan
     t_half = half_tank_time(params)

@@ -4,7 +4,7 @@ import pytest
 
 from airship_casadi import AirshipModel, AirshipParams
 from airship_casadi.errors import SolverError
-from airship_casadi.sign_study import READINGS, markdown, steady_flight, study
+from airship_casadi.sign_study import READINGS, markdown, study
 
 
 @pytest.fixture(scope="module")
@@ -38,13 +38,3 @@ def test_figures_reading_reproduces_every_observation(results):
 
 def test_default_params_use_the_figures_reading():
     assert AirshipParams.as500().aero == READINGS["figures"][1](AirshipParams.as500("printed").aero)
-
-
-def test_steady_flight_is_an_equilibrium_and_failure_is_reported():
-    m = AirshipModel(AirshipParams.as500(), time_varying_mass=False)
-    u = m.controls(T_main=20.0)
-    x = steady_flight(m, u)
-    xdot = m.xdot(x, u)
-    np.testing.assert_allclose(xdot[[m.index(n) for n in ("theta", "u", "w", "q")]], 0.0, atol=1e-9)
-    with pytest.raises(SolverError, match="no steady flight"):
-        steady_flight(m, m.controls(T_main=20.0), iterations=1)
