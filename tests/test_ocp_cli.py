@@ -24,7 +24,6 @@ def test_bad_options_exit_2_with_one_line(argv, text):
 
 
 def test_cli_cruise_writes_outputs(tmp_path, capsys):
-    pytest.importorskip("airship_casadi.trim")
     assert main(["ocp", "cruise", "--horizon", "400", "--intervals", "8", "--out", str(tmp_path)]) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["solver"]["status"] == "Solve_Succeeded"
@@ -35,7 +34,6 @@ def test_cli_cruise_writes_outputs(tmp_path, capsys):
 
 
 def test_notebook_executes():
-    pytest.importorskip("airship_casadi.trim")
     nbformat = pytest.importorskip("nbformat")
     from nbclient import NotebookClient
 

@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pytest
+from ocp_support import burning_model, normal_start  # noqa: F401 (fixtures)
 
 from airship_casadi import SolverError
 from airship_casadi.ocp import problems
@@ -24,7 +25,7 @@ def test_cruise_holds_pitch_and_path_in_replay(burning_model, normal_start, crui
     north, alt = problems.reference_path(burning_model, x0)
     rep = replay(burning_model, plan, x0)
     held = replay(burning_model, (plan.t, np.tile(u0, (len(plan.u), 1))), x0)
-    dev = lambda r: (np.abs(r.state("theta") - x0[4]).max(), np.abs(-r.state("z") - alt(r.t)).max())
+    dev = lambda r: (np.abs(r["theta"] - x0[4]).max(), np.abs(-r["z"] - alt(r.t)).max())
     pitch, height = dev(rep)
     pitch_held, height_held = dev(held)
     assert pitch < 0.5 * DEG and height < 5.0
@@ -68,9 +69,9 @@ def test_climb_reaches_target_min_time_faster_than_min_fuel(burning_model, norma
         prob = problems.climb(burning_model, start=normal_start, altitude_gain=100.0, distance=800.0,
                               objective=objective, n_intervals=12, max_horizon=200.0)
         plans[objective] = plan = prob.solve()
-        assert abs(-plan.state("z")[-1] - (-x0[2] + 100.0)) < 1e-3
+        assert abs(-plan["z"][-1] - (-x0[2] + 100.0)) < 1e-3
         assert abs(plan.state("x")[-1] - 800.0) < 1e-2
-        assert np.all(np.abs(plan.state("theta")) <= 30 * DEG + 1e-6)
+        assert np.all(np.abs(plan["theta"]) <= 30 * DEG + 1e-6)
         assert np.all(plan.control("T_main") <= 25.0 + 1e-6)
     assert plans["time"].horizon < plans["fuel"].horizon
     assert plans["fuel"].fuel_used() < plans["time"].fuel_used()
@@ -78,12 +79,12 @@ def test_climb_reaches_target_min_time_faster_than_min_fuel(burning_model, norma
 
 def test_gust_plan_beats_held_controls(burning_model, normal_start):
     x0, u0 = normal_start
-    wind = problems.fig7_gust(start=20.0, length=20.0)
+    wind = problems.fig7_gust(start=20.0)
     prob = problems.gust(burning_model, start=normal_start, wind=wind, horizon=60.0, n_intervals=30)
     plan = prob.solve()
     rep = replay(burning_model, plan, x0, wind=wind)
     held = replay(burning_model, (plan.t, np.tile(u0, (len(plan.u), 1))), x0, wind=wind)
-    pitch = lambda r: np.abs(r.state("theta") - x0[4]).max()
+    pitch = lambda r: np.abs(r["theta"] - x0[4]).max()
     assert pitch(held) > 1 * DEG                  # the gust upsets the uncompensated flight
     assert pitch(rep) < 0.5 * pitch(held)
     assert np.ptp(plan.control("T_main")) > 0.5   # thrust used to reject the gust
@@ -99,5 +100,5 @@ def test_exports_round_trip(cruise_plan, tmp_path):
     assert tuple(npz["state_names"]) == plan.state_names
     js = json.loads(plan.to_json(tmp_path / "plan.json").read_text())
     assert js["solver"]["status"] == plan.stats.status and js["solver"]["iterations"] == plan.stats.iterations
-    np.testing.assert_allclose(js["nodes"]["theta"], plan.state("theta"))
+    np.testing.assert_allclose(js["nodes"]["theta"], plan["theta"])
     assert js["units"]["theta"] == "rad"

@@ -2,18 +2,20 @@
 reduction against the full state, CVODES option against RK4, and the builder's input checks."""
 import numpy as np
 import pytest
+from ocp_support import burning_model, normal_start  # noqa: F401 (fixtures)
 
 from airship_casadi import ParameterError
 from airship_casadi.ocp import IntervalIntegrator, OptimalControlProblem
 from airship_casadi.ocp.multiple_shooting import LATERAL_STATES, longitudinal_states
 from airship_casadi.ocp.replay import replay
+from airship_casadi.wind import OneMinusCosineGust
 
 
 def test_rk4_interval_converges_to_dop853_at_fourth_order(burning_model, normal_start):
     m = burning_model
     x0, u0 = normal_start
     u = m.controls(T_main=22.0, delta_e=np.radians(5))
-    ref = replay(m, (np.array([0.0, 20.0]), u[None, :]), x0, samples_per_interval=1).x[-1]
+    ref = replay(m, (np.array([0.0, 20.0]), u[None, :]), x0, samples_per_interval=1).matrix(m.state_names)[-1]
     err = []
     for n in (20, 40):
         xf = np.asarray(IntervalIntegrator(m, substeps=n).step(x0, u, np.zeros((6, 2 * n + 1)), 20.0)).ravel()
@@ -58,8 +60,8 @@ def test_rk4_and_cvodes_transcriptions_agree(burning_model, normal_start):
     b = _small_cruise(m, x0, u0, "cvodes", 6)
     assert a.stats.success and b.stats.success
     np.testing.assert_allclose(a.control("delta_e"), b.control("delta_e"), atol=2e-4)
-    np.testing.assert_allclose(a.state("theta"), b.state("theta"), atol=1e-5)
-    assert abs(a.state("theta")[-1] - x0[4] - np.radians(1)) < np.radians(0.2)
+    np.testing.assert_allclose(a["theta"], b["theta"], atol=1e-5)
+    assert abs(a["theta"][-1] - x0[4] - np.radians(1)) < np.radians(0.2)
 
 
 def test_builder_rejects_bad_input(burning_model, normal_start):
@@ -81,4 +83,6 @@ def test_builder_rejects_bad_input(burning_model, normal_start):
     with pytest.raises(ParameterError, match="free_final_time"):
         prob.minimize_time()
     with pytest.raises(ParameterError, match="cvodes"):
-        OptimalControlProblem(m, x0, u0, 100.0, 10, integrator="cvodes", wind=lambda t: [t, 0, 0, 1, 0, 0])
+        OptimalControlProblem(m, x0, u0, 100.0, 10, integrator="cvodes", wind=OneMinusCosineGust([-5, 0, 0], 10, 20))
+    with pytest.raises(ParameterError, match="WindProfile"):
+        OptimalControlProblem(m, x0, u0, 100.0, 10, wind=lambda t: [0, 0, 0, 0, 0, 0])

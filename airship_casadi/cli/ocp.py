@@ -82,8 +82,8 @@ def run(args: argparse.Namespace) -> int:
     _, ref_alt = problems.reference_path(model, x0)
 
     def deviations(r) -> dict:
-        return {"max_pitch_deviation_deg": float(np.degrees(np.abs(r.state("theta") - x0[4]).max())),
-                "max_altitude_deviation_m": float(np.abs(-r.state("z") - ref_alt(r.t)).max())}
+        return {"max_pitch_deviation_deg": float(np.degrees(np.abs(r["theta"] - x0[4]).max())),
+                "max_altitude_deviation_m": float(np.abs(-r["z"] - ref_alt(r.t)).max())}
 
     summary = {**plan.summary(), "replay": deviations(rep), "uncompensated": deviations(held)}
     print(f"ocp {args.problem}: {plan.stats.status}, {plan.stats.iterations} iterations, objective "
@@ -98,8 +98,8 @@ def run(args: argparse.Namespace) -> int:
         plan.to_csv(out / "plan.csv")
         plan.to_npz(out / "plan.npz")
         plan.to_json(out / "plan.json")
-        np.savez(out / "replay.npz", t=rep.t, x=rep.x, u=rep.u, state_names=np.array(rep.state_names))
-        np.savez(out / "uncompensated.npz", t=held.t, x=held.x, u=held.u, state_names=np.array(held.state_names))
+        rep.to_npz(out / "replay.npz")
+        held.to_npz(out / "uncompensated.npz")
         plan_vs_uncompensated(rep, held, plan, ref_alt, float(x0[4]), out / "plan_vs_uncompensated.png",
                               f"ocp {args.problem}: plan vs uncompensated flight")
         (out / "summary.json").write_text(json.dumps(summary, indent=1))

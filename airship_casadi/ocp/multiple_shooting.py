@@ -138,19 +138,20 @@ LATERAL_CONTROLS: tuple[str, ...] = ("T_tail", "delta_r")
 
 
 def longitudinal_states(model: AirshipModel, x0, u0, free_controls: Sequence[str],
-                        wind_samples: np.ndarray, n_checks: int = 8, seed: int = 0) -> list[int]:
+                        wind_samples: np.ndarray, n_checks: int = 8, seed: int = 0, tol: float = 1e-12) -> list[int]:
     """Indices of the states to keep: the longitudinal ones when the flight stays symmetric, else all.
 
-    The lateral states may be held at zero when they are zero at the start, no lateral control is
-    free or non-zero, the wind has no east component, and the airship is mirror-symmetric; the last
+    The lateral states may be held at their start values when these are zero (|.| <= ``tol``, e.g.
+    a trim's round-off), no lateral control is free or non-zero, the wind has no east component,
+    and the airship is mirror-symmetric; the last
     is verified on the model itself: the lateral derivatives must vanish (< 1e-10) at random
     longitudinal states and controls.
     """
     lat_x = [model.state_names.index(n) for n in LATERAL_STATES]
     lat_u = [model.control_names.index(n) for n in LATERAL_CONTROLS]
     every = list(range(model.nx))
-    if (np.any(np.asarray(x0)[lat_x] != 0) or np.any(np.asarray(u0)[lat_u] != 0)
-            or set(free_controls) & set(LATERAL_CONTROLS) or np.any(wind_samples[:, [1, 4], :] != 0)):
+    if (np.abs(np.asarray(x0)[lat_x]).max() > tol or np.abs(np.asarray(u0)[lat_u]).max() > tol
+            or set(free_controls) & set(LATERAL_CONTROLS) or np.abs(wind_samples[:, [1, 4], :]).max() > tol):
         return every
     rng = np.random.default_rng(seed)
     for _ in range(n_checks):

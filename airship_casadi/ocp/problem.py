@@ -22,6 +22,7 @@ import numpy as np
 
 from ..errors import ParameterError, SolverError
 from ..model import AirshipModel
+from ..wind import WindProfile
 from .multiple_shooting import IntervalIntegrator, longitudinal_states, stage_times
 from .result import Plan, SolveStats
 
@@ -39,7 +40,6 @@ _FUEL_SCALE = 1.0  # kg
 
 #: A value given per node: a constant or a function of time (s) evaluated on the node times.
 Profile = Union[float, Callable[[np.ndarray], np.ndarray]]
-WindProfile = Callable[[float], Sequence[float]]
 
 _HINTS = {
     "Infeasible_Problem_Detected": "the constraints cannot all be met within the bounds; widen the "
@@ -106,8 +106,8 @@ class OptimalControlProblem:
         Largest RK4 step (s); ``substeps = ceil(dt / max_step)`` per interval. The default 1 s
         keeps RK4 stable on the AS500's fastest mode (eigenvalue about -2.4 1/s).
     integrator : ``"rk4"`` or ``"cvodes"``.
-    wind : callable ``t -> [Wx, Wy, Wz, dWx, dWy, dWz]`` or None
-        A previewed wind (NED, m/s, m/s^2), known to the planner; fixed final time only.
+    wind : :class:`~airship_casadi.wind.WindProfile` or None
+        A previewed wind (NED), known to the planner; fixed final time only.
     free_final_time : bool, horizon_bounds : (lo, hi) s
         Let T be a decision variable within ``horizon_bounds``.
     """
@@ -140,6 +140,8 @@ class OptimalControlProblem:
             self.horizon_bounds = (lo, hi)
             if wind is not None:
                 raise ParameterError("a previewed wind needs a fixed final time (free_final_time=False)")
+        if wind is not None and not isinstance(wind, WindProfile):
+            raise ParameterError(f"wind must be a WindProfile (airship_casadi.wind) or None, got {type(wind).__name__}")
         self.wind = wind
         self.max_step = _positive("max_step", max_step)
         hi = self.horizon_bounds[1] if self.free_final_time else self.horizon
@@ -236,7 +238,7 @@ class OptimalControlProblem:
         ts = stage_times(np.arange(self.N) * dt, dt, self.substeps)
         if self.wind is None:
             return np.zeros((self.N, self.model.nw, ts.shape[1]))
-        samples = np.array([[self.model.check_wind(self.wind(float(t))) for t in row] for row in ts])
+        samples = self.wind.wind(ts.ravel()).reshape(ts.shape + (self.model.nw,))
         if self.integrator_name == "cvodes" and np.ptp(samples, axis=1).max() > 0:
             raise ParameterError("integrator 'cvodes' holds the wind constant within an interval; "
                                  "use integrator='rk4' for a time-varying wind")

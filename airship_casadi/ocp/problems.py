@@ -19,6 +19,8 @@ import numpy as np
 from ..errors import AirshipError, ParameterError
 from ..model import AirshipModel
 from ..params import AirshipParams
+from ..scenarios import GUST_AMPLITUDE, GUST_LENGTH
+from ..wind import OneMinusCosineGust, WindProfile
 from .problem import OptimalControlProblem
 
 DEG = math.pi / 180.0
@@ -46,7 +48,7 @@ def steady_start(model: AirshipModel, T_main: float = NORMAL_THRUST,
     except ImportError as exc:
         raise AirshipError("the start state needs the trim package airship_casadi.trim, which is not "
                            "installed; pass start=(x0, u0) instead") from exc
-    res = Trimmer(model.params).steady_state({"T_main": float(T_main)}, fuel_fraction=1.0)
+    res = Trimmer(model).steady_state({"T_main": float(T_main)}, fuel_fraction=1.0)
     x0 = np.asarray(res.x, dtype=float).copy()
     x0[[0, 1]] = 0.0
     x0[2] = -float(altitude)
@@ -143,18 +145,13 @@ def climb(model: AirshipModel | None = None, start=None, altitude_gain: float = 
     return _finish(prob, b, effort_weight)
 
 
-def fig7_gust(amplitude: float = -10.0, start: float = 50.0, length: float = 20.0):
-    """The paper's Fig. 7 x-direction 1-cosine gust as ``t -> [Wx, Wy, Wz, dWx, dWy, dWz]`` (m/s, m/s^2)."""
-    def wind(t: float) -> np.ndarray:
-        s = (t - start) / length
-        inside = 0.0 <= s <= 1.0
-        Wx = 0.5 * amplitude * (1 - math.cos(2 * math.pi * s)) if inside else 0.0
-        dWx = amplitude * math.pi / length * math.sin(2 * math.pi * s) if inside else 0.0
-        return np.array([Wx, 0.0, 0.0, dWx, 0.0, 0.0])
-    return wind
+def fig7_gust(start: float = 50.0) -> OneMinusCosineGust:
+    """The paper's Fig. 7 gust (amplitude and length of :mod:`airship_casadi.scenarios`: -10 m/s
+    along north, 1-cosine over 20 s), starting at ``start`` (s)."""
+    return OneMinusCosineGust([GUST_AMPLITUDE, 0.0, 0.0], start, GUST_LENGTH)
 
 
-def gust(model: AirshipModel | None = None, start=None, wind=None, horizon: float = 120.0,
+def gust(model: AirshipModel | None = None, start=None, wind: WindProfile | None = None, horizon: float = 120.0,
          n_intervals: int = 60, controls: Sequence[str] = ("T_main", "delta_e"), bounds: dict | None = None,
          effort_weight: float = 1e-3, max_step: float = 0.5) -> OptimalControlProblem:
     """Reject a previewed gust (default :func:`fig7_gust`) with minimum deviation from the steady

@@ -1,56 +1,31 @@
-"""Replay a plan's controls open loop through an integrator other than the planner's RK4.
+"""Replay a plan's controls open loop through the simulator (CVODES), not the planner's RK4.
 
-The planned zero-order-hold controls are fed to the model and integrated interval by interval
-with SciPy's adaptive DOP853 (tolerances 1e-10), so the replay shows whether the plan holds
-without the planner's discretisation. States are returned on ``samples_per_interval`` points per
-interval (SI units, NED).
+The planned zero-order-hold controls are fed to :func:`airship_casadi.simulation.simulate` with
+tight tolerances (1e-10), so the replay shows whether the plan holds without the planner's
+discretisation. The result is a :class:`~airship_casadi.trajectory.Trajectory` sampled at
+``samples_per_interval`` points per shooting interval (SI units, NED).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Callable
-
 import numpy as np
-from scipy.integrate import solve_ivp
 
-from ..errors import SolverError
 from ..model import AirshipModel
+from ..simulation import simulate
+from ..trajectory import Trajectory
+from ..wind import WindProfile
 from .result import Plan
 
 
-@dataclass(frozen=True)
-class Replay:
-    """Replayed flight: times ``t`` (s), states ``x`` (len(t), nx), full controls ``u`` (len(t), nu)."""
-
-    t: np.ndarray
-    x: np.ndarray
-    u: np.ndarray
-    state_names: tuple[str, ...]
-
-    def state(self, name: str) -> np.ndarray:
-        return self.x[:, self.state_names.index(name)]
-
-
-def replay(model: AirshipModel, plan_or_schedule, x0, wind: Callable[[float], np.ndarray] | None = None,
-           samples_per_interval: int = 4, rtol: float = 1e-10, atol: float = 1e-10) -> Replay:
-    """Integrate ``model`` from ``x0`` under the plan's controls (or a ``(t, u)`` schedule: node
-    times (N+1,) and controls (N, nu)) with DOP853; ``wind(t)`` is the NED wind (m/s, m/s^2)."""
-    t_nodes, u = (plan_or_schedule.t, plan_or_schedule.u) if isinstance(plan_or_schedule, Plan) else plan_or_schedule
-    t_nodes, u = np.asarray(t_nodes, dtype=float), np.asarray(u, dtype=float)
-    f = model.f
-    no_wind = np.zeros(model.nw)
-    ts, xs, us = [t_nodes[:1]], [np.asarray(x0, dtype=float)[None, :]], [u[:1]]
-    x = np.asarray(x0, dtype=float)
-    for k in range(len(u)):
-        def rhs(t, xk, uk=u[k]):
-            return np.asarray(f(xk, uk, no_wind if wind is None else wind(t))).ravel()
-        grid = np.linspace(t_nodes[k], t_nodes[k + 1], samples_per_interval + 1)
-        sol = solve_ivp(rhs, (grid[0], grid[-1]), x, method="DOP853", t_eval=grid[1:], rtol=rtol, atol=atol)
-        if not sol.success:
-            raise SolverError(f"replay failed in interval {k} (t = {grid[0]:.6g} s): {sol.message}",
-                              status=str(sol.status))
-        x = sol.y[:, -1]
-        ts.append(sol.t)
-        xs.append(sol.y.T)
-        us.append(np.tile(u[k], (len(sol.t), 1)))
-    return Replay(np.concatenate(ts), np.vstack(xs), np.vstack(us), model.state_names)
+def replay(model: AirshipModel, plan_or_schedule, x0, wind: WindProfile | None = None,
+           samples_per_interval: int = 4, tol: float = 1e-10) -> Trajectory:
+    """Simulate ``model`` from ``x0`` under a plan's controls, or a schedule ``(t, u)`` of node
+    times (N+1,) and controls (N, nu); ``wind`` is the (previewed) wind profile or None (calm)."""
+    if isinstance(plan_or_schedule, Plan):
+        t_nodes, u = plan_or_schedule.t, plan_or_schedule.u
+    else:
+        t_nodes, u = (np.asarray(a, dtype=float) for a in plan_or_schedule)
+    n = int(samples_per_interval)
+    frac = np.arange(n) / n
+    t_grid = np.r_[(t_nodes[:-1, None] + np.diff(t_nodes)[:, None] * frac).ravel(), t_nodes[-1]]
+    return simulate(model, x0, t_grid, controls=np.repeat(u, n, axis=0), wind=wind,
+                    method="cvodes", rtol=tol, atol=tol, meta={"replay_of": "ocp plan"})

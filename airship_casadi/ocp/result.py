@@ -77,10 +77,9 @@ class Plan:
             raise StateError(f"unknown control {name!r}; controls are {list(self.control_names)}")
         return self.u[:, self.control_names.index(name)]
 
-    def control_at(self, t) -> np.ndarray:
-        """Full control vector(s) of the zero-order-hold schedule at time(s) ``t`` (s)."""
-        k = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, len(self.u) - 1)
-        return self.u[k]
+    def __getitem__(self, name: str) -> np.ndarray:
+        """A state at the nodes or a control per interval, by name (as ``Trajectory[name]``)."""
+        return self.control(name) if name in self.control_names else self.state(name)
 
     def fuel_used(self) -> float:
         """Fuel burnt over the horizon (kg, all tanks)."""

@@ -16,13 +16,13 @@ def plan_vs_uncompensated(replayed, held, plan, reference_altitude: Callable[[np
                           theta0: float, path: str | Path, title: str) -> Path:
     """Pitch, altitude deviation from the reference, and the free controls against time.
 
-    ``replayed``/``held``: replays (``t``, ``state(name)``) of the plan and of the held controls;
+    ``replayed``/``held``: :class:`~airship_casadi.trajectory.Trajectory` replays of the plan and of the held controls;
     ``plan``: the :class:`~airship_casadi.ocp.Plan` (for the control schedule); ``theta0`` (rad).
     """
     fig, axes = stacked_axes(2 + len(plan.free_controls), title, "time [s]")
     for r, label, style in ((held, "uncompensated (controls held)", "--"), (replayed, "plan (replayed)", "-")):
-        axes[0].plot(r.t, np.degrees(r.state("theta")), style, label=label)
-        axes[1].plot(r.t, -r.state("z") - reference_altitude(r.t), style, label=label)
+        axes[0].plot(r.t, np.degrees(r["theta"]), style, label=label)
+        axes[1].plot(r.t, -r["z"] - reference_altitude(r.t), style, label=label)
     axes[0].axhline(np.degrees(theta0), color="k", lw=0.6, label="start pitch")
     axes[0].set_ylabel("pitch [deg]")
     axes[1].set_ylabel("altitude - reference [m]")
