@@ -102,3 +102,37 @@ def test_exports_round_trip(cruise_plan, tmp_path):
     assert js["solver"]["status"] == plan.stats.status and js["solver"]["iterations"] == plan.stats.iterations
     np.testing.assert_allclose(js["nodes"]["theta"], plan["theta"])
     assert js["units"]["theta"] == "rad"
+
+
+def test_rate_limit_and_alpha_path_constraint_hold(burning_model, normal_start):
+    """A 20 s pull-up: the elevator may move at most 0.5 deg/s (from its start value) and alpha
+    must stay within ±1 deg, although the tracking term asks for a fast 3 deg pitch-up."""
+    from airship_casadi.ocp import OptimalControlProblem
+
+    x0, u0 = normal_start
+    prob = OptimalControlProblem(burning_model, x0, u0, 20.0, 20, ("T_main", "delta_e"))
+    prob.bound_control("delta_e", -0.5, 0.5).bound_control("T_main", 0.0, 25.0)
+    prob.limit_rate("delta_e", 0.5 * DEG).path("alpha", -1 * DEG, 1 * DEG)
+    prob.track("theta", float(x0[4]) + 3 * DEG, scale=0.1 * DEG)
+    plan = prob.solve()
+    de = np.r_[u0[3], plan.control("delta_e")]
+    assert np.all(np.abs(np.diff(de)) <= 0.5 * DEG * 1.0 * (1 + 1e-6))      # dt = 1 s
+    assert np.isclose(np.abs(np.diff(de)).max(), 0.5 * DEG, rtol=1e-3)        # the limit is active
+    alpha = np.arctan2(plan.state("w"), plan.state("u"))
+    assert np.all(np.abs(alpha) <= 1 * DEG + 1e-7)
+
+
+@pytest.mark.slow
+def test_cruise_acceptance_5000s(burning_model, normal_start):
+    """Issue 5 §5: over 5000 s the replayed plan keeps pitch within ±0.5 deg of the start and
+    altitude within ±5 m of the reference path; the uncompensated flight drifts > 5 deg and km."""
+    x0, u0 = normal_start
+    prob = problems.cruise(burning_model, start=normal_start)
+    plan = prob.solve(guess=problems.reference_guess(prob))
+    _, alt = problems.reference_path(burning_model, x0)
+    rep = replay(burning_model, plan, x0)
+    held = replay(burning_model, (plan.t, np.tile(u0, (len(plan.u), 1))), x0)
+    assert np.abs(rep["theta"] - x0[4]).max() < 0.5 * DEG
+    assert np.abs(-rep["z"] - alt(rep.t)).max() < 5.0
+    assert np.abs(held["theta"] - x0[4]).max() > 5 * DEG
+    assert np.abs(-held["z"] - alt(held.t)).max() > 1000.0

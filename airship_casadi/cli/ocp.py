@@ -35,7 +35,8 @@ def register(sub) -> None:
     p.add_argument("--gamma-limit", type=_positive(float), default=30.0, help="|gamma| bound (deg), default 30")
     p.add_argument("--thrust-max", type=_positive(float), default=25.0, help="T_main upper bound (N), default 25")
     p.add_argument("--effort-weight", type=_positive(float), default=None, help="weight of the control-effort terms")
-    p.add_argument("--pitch-tolerance", type=_positive(float), default=0.5, help="cruise: pitch band (deg), default 0.5")
+    p.add_argument("--pitch-tolerance", type=_positive(float), default=0.45,
+                   help="cruise: pitch band (deg) of the plan, default 0.45 (a margin inside the +-0.5 deg acceptance)")
     p.add_argument("--altitude-tolerance", type=_positive(float), default=5.0, help="cruise: altitude band (m), default 5")
     p.add_argument("--altitude-gain", type=_positive(float), default=150.0, help="climb: altitude gain (m), default 150")
     p.add_argument("--distance", type=_positive(float), default=2000.0, help="climb: distance north (m), default 2000")

@@ -97,14 +97,14 @@ def reference_guess(prob: OptimalControlProblem) -> dict:
 
 def cruise(model: AirshipModel | None = None, start=None, horizon: float = 5000.0, n_intervals: int = 100,
            controls: Sequence[str] = ("T_main", "delta_e"), bounds: dict | None = None,
-           pitch_tolerance: float = 0.5 * DEG, altitude_tolerance: float = 5.0,
+           pitch_tolerance: float = 0.45 * DEG, altitude_tolerance: float = 5.0,
            effort_weight: float = 1e-3, max_step: float = 1.0, integrator: str = "rk4") -> OptimalControlProblem:
     """CM-drift compensation: keep the start's pitch, air-path angle and airspeed while fuel burns.
 
     Objective: tracking of pitch (scale 0.5 deg), altitude (5 m) and airspeed (0.1 m/s) along the
     reference path, of the north position (50 m, weight 0.1), plus control effort. Path constraints:
-    pitch within ``pitch_tolerance`` (rad) of the start, altitude within ``altitude_tolerance`` (m)
-    of the reference path.
+    pitch within ``pitch_tolerance`` (rad; default 0.45 deg, a margin inside the ±0.5 deg that the
+    replay must meet) of the start, altitude within ``altitude_tolerance`` (m) of the reference path.
     """
     model, x0, u0, b = _setup(model, start, controls, bounds)
     prob = OptimalControlProblem(model, x0, u0, horizon, n_intervals, controls, max_step=max_step,
