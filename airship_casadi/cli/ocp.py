@@ -84,7 +84,8 @@ def run(args: argparse.Namespace) -> int:
 
     def deviations(r) -> dict:
         return {"max_pitch_deviation_deg": float(np.degrees(np.abs(r["theta"] - x0[4]).max())),
-                "max_altitude_deviation_m": float(np.abs(-r["z"] - ref_alt(r.t)).max())}
+                "max_altitude_deviation_m": float(np.abs(-r["z"] - ref_alt(r.t)).max()),
+                "final_altitude_m": float(-r["z"][-1]), "final_north_m": float(r["x"][-1])}
 
     summary = {**plan.summary(), "replay": deviations(rep), "uncompensated": deviations(held)}
     print(f"ocp {args.problem}: {plan.stats.status}, {plan.stats.iterations} iterations, objective "
@@ -93,7 +94,8 @@ def run(args: argparse.Namespace) -> int:
     for key, label in (("replay", "plan (replayed)"), ("uncompensated", "uncompensated")):
         d = summary[key]
         print(f"  {label}: max |pitch - start| {d['max_pitch_deviation_deg']:.3f} deg, "
-              f"max |altitude - reference| {d['max_altitude_deviation_m']:.3f} m")
+              f"max |altitude - reference| {d['max_altitude_deviation_m']:.3f} m, final altitude "
+              f"{d['final_altitude_m']:.2f} m, final north {d['final_north_m']:.2f} m")
     if args.out:
         out = Path(args.out)
         plan.to_csv(out / "plan.csv")
@@ -101,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
         plan.to_json(out / "plan.json")
         rep.to_npz(out / "replay.npz")
         held.to_npz(out / "uncompensated.npz")
-        plan_vs_uncompensated(rep, held, plan, ref_alt, float(x0[4]), out / "plan_vs_uncompensated.png",
+        plan_vs_uncompensated(rep, held, plan, None if args.problem == "climb" else ref_alt, float(x0[4]), out / "plan_vs_uncompensated.png",
                               f"ocp {args.problem}: plan vs uncompensated flight")
         (out / "summary.json").write_text(json.dumps(summary, indent=1))
         print(f"  wrote {out}/: plan.csv, plan.npz, plan.json, replay.npz, uncompensated.npz, "

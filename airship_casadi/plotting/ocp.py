@@ -12,9 +12,9 @@ import numpy as np
 from . import save, stacked_axes
 
 
-def plan_vs_uncompensated(replayed, held, plan, reference_altitude: Callable[[np.ndarray], np.ndarray],
+def plan_vs_uncompensated(replayed, held, plan, reference_altitude: Callable[[np.ndarray], np.ndarray] | None,
                           theta0: float, path: str | Path, title: str) -> Path:
-    """Pitch, altitude deviation from the reference, and the free controls against time.
+    """Pitch, altitude (deviation from ``reference_altitude(t)`` if given) and the free controls against time.
 
     ``replayed``/``held``: :class:`~airship_casadi.trajectory.Trajectory` replays of the plan and of the held controls;
     ``plan``: the :class:`~airship_casadi.ocp.Plan` (for the control schedule); ``theta0`` (rad).
@@ -22,11 +22,15 @@ def plan_vs_uncompensated(replayed, held, plan, reference_altitude: Callable[[np
     fig, axes = stacked_axes(2 + len(plan.free_controls), title, "time [s]")
     for r, label, style in ((held, "uncompensated (controls held)", "--"), (replayed, "plan (replayed)", "-")):
         axes[0].plot(r.t, np.degrees(r["theta"]), style, label=label)
-        axes[1].plot(r.t, -r["z"] - reference_altitude(r.t), style, label=label)
+        ref = 0.0 if reference_altitude is None else reference_altitude(r.t)
+        axes[1].plot(r.t, -r["z"] - ref, style, label=label)
     axes[0].axhline(np.degrees(theta0), color="k", lw=0.6, label="start pitch")
     axes[0].set_ylabel("pitch [deg]")
-    axes[1].set_ylabel("altitude - reference [m]")
-    axes[1].set_yscale("symlog", linthresh=1.0)
+    if reference_altitude is None:
+        axes[1].set_ylabel("altitude [m]")
+    else:
+        axes[1].set_ylabel("altitude - reference [m]")
+        axes[1].set_yscale("symlog", linthresh=1.0)
     for ax, name in zip(axes[2:], plan.free_controls):
         values = plan.control(name)
         deg = name in ("gamma", "delta_e", "delta_r")
