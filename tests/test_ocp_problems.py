@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from ocp_support import burning_model, normal_start  # noqa: F401 (fixtures)
 
-from airship_casadi import SolverError
+from airship_casadi import ParameterError, SolverError
 from airship_casadi.ocp import problems
 from airship_casadi.ocp.replay import replay
 
@@ -136,3 +136,18 @@ def test_cruise_acceptance_5000s(burning_model, normal_start):
     assert np.abs(-rep["z"] - alt(rep.t)).max() < 5.0
     assert np.abs(held["theta"] - x0[4]).max() > 5 * DEG
     assert np.abs(-held["z"] - alt(held.t)).max() > 1000.0
+
+
+def test_warm_start_from_a_simulation(burning_model, normal_start):
+    """A simulated Trajectory (here: the gust flight with held controls) is a valid initial guess."""
+    from airship_casadi.simulation import simulate
+
+    x0, u0 = normal_start
+    wind = problems.fig7_gust(start=20.0)
+    prob = problems.gust(burning_model, start=normal_start, wind=wind, horizon=60.0, n_intervals=30)
+    sim = simulate(burning_model, x0, prob.node_times, controls=u0, wind=wind)
+    plan = prob.solve(guess=sim)
+    cold = prob.solve()
+    np.testing.assert_allclose(plan.u, cold.u, atol=1e-4)
+    with pytest.raises(ParameterError, match="guess must be"):
+        prob.solve(guess=[1, 2, 3])

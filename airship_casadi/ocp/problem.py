@@ -22,6 +22,7 @@ import numpy as np
 
 from ..errors import ParameterError, SolverError
 from ..model import AirshipModel
+from ..trajectory import Trajectory
 from ..wind import WindProfile
 from .multiple_shooting import IntervalIntegrator, longitudinal_states, stage_times
 from .result import Plan, SolveStats
@@ -411,8 +412,11 @@ class OptimalControlProblem:
             if guess.decision is not None and guess.decision.size == self._n_decision():
                 return guess.decision, {"lam_x0": guess.lam_x, "lam_g0": guess.lam_g}
             guess = {"t": guess.t, "x": guess.x, "u": guess.u}
-        if not isinstance(guess, dict):
-            guess = {"t": getattr(guess, "t"), "x": getattr(guess, "x"), "u": getattr(guess, "u", None)}
+        if isinstance(guess, Trajectory):
+            guess = {"t": guess.t, "x": guess.matrix(self.model.state_names),
+                     "u": guess.matrix(self.model.control_names)}
+        if not isinstance(guess, dict) or "t" not in guess or "x" not in guess:
+            raise ParameterError("guess must be None, a Plan, a Trajectory or a dict with 't', 'x' (and 'u')")
         t_g = np.asarray(guess["t"], dtype=float).ravel()
         x_g = np.asarray(guess["x"], dtype=float)
         if x_g.shape != (t_g.size, self.model.nx):
@@ -433,8 +437,8 @@ class OptimalControlProblem:
 
         ``guess``: None (roll out the held controls ``u0``), a previous :class:`Plan` (warm start
         with its primal and dual solution when the problem has the same size; interpolated
-        otherwise), or a trajectory given as an object or dict with ``t`` (s), ``x`` ``(len(t), nx)``
-        and optionally ``u`` (full controls per sample), e.g. a simulation result.
+        otherwise), a simulated :class:`~airship_casadi.trajectory.Trajectory`, or a dict with
+        ``t`` (s), ``x`` ``(len(t), nx)`` and optionally ``u`` (full controls per sample).
         ``ipopt``: extra Ipopt options (without the ``ipopt.`` prefix). ``expand``: expand the
         whole NLP to SX (faster iterations, much slower to build for large N).
         """
