@@ -151,3 +151,19 @@ def test_warm_start_from_a_simulation(burning_model, normal_start):
     np.testing.assert_allclose(plan.u, cold.u, atol=1e-4)
     with pytest.raises(ParameterError, match="guess must be"):
         prob.solve(guess=[1, 2, 3])
+
+
+def test_smoothing_term_reduces_control_steps(burning_model, normal_start):
+    from airship_casadi.ocp import OptimalControlProblem
+
+    x0, u0 = normal_start
+    steps = []
+    for weight in (None, 10.0):
+        prob = OptimalControlProblem(burning_model, x0, u0, 20.0, 20, ("T_main", "delta_e"))
+        prob.bound_control("delta_e", -0.5, 0.5).bound_control("T_main", 0.0, 25.0)
+        prob.track("theta", float(x0[4]) + 3 * DEG, scale=0.1 * DEG)
+        if weight:
+            prob.smooth("delta_e", weight=weight, scale=1 * DEG)
+        de = np.r_[u0[3], prob.solve().control("delta_e")]
+        steps.append(np.sum(np.diff(de) ** 2))
+    assert steps[1] < 0.5 * steps[0]

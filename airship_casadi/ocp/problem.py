@@ -159,6 +159,7 @@ class OptimalControlProblem:
         self._final: list[_Bound] = []
         self._tracks: list[_Track] = []
         self._efforts: list[_Track] = []
+        self._smooths: list[_Track] = []
         self._fuel_weight = 0.0
         self._time_weight = 0.0
 
@@ -212,6 +213,11 @@ class OptimalControlProblem:
     def effort(self, name: str, weight: float = 1.0, scale: float = 1.0) -> "OptimalControlProblem":
         """Add ``weight * mean_k ((u_k - u0) / scale)^2`` for a free control."""
         self._efforts.append(_Track(self._free(name), 0.0, _positive("weight", weight), _positive("scale", scale)))
+        return self
+
+    def smooth(self, name: str, weight: float = 1.0, scale: float = 1.0) -> "OptimalControlProblem":
+        """Add ``weight * mean_k ((u_k - u_{k-1}) / scale)^2`` (u_{-1} = u0) for a free control."""
+        self._smooths.append(_Track(self._free(name), 0.0, _positive("weight", weight), _positive("scale", scale)))
         return self
 
     def minimize_fuel(self, weight: float = 1.0) -> "OptimalControlProblem":
@@ -331,8 +337,7 @@ class OptimalControlProblem:
                 lo, hi = self._control_bounds[c]
                 lbx_U[i], ubx_U[i] = lo / su[i], hi / su[i]
             if c in self._rates:
-                u_prev = ca.horzcat(ca.DM(self.u0[self._free_idx[i]]), Uf[i, :N - 1])
-                g.append(((Uf[i, :] - u_prev) / (self._rates[c] * dt)).T)
+                g.append((self._increments(Uf, i) / (self._rates[c] * dt)).T)
                 lbg.append(-np.ones(N))
                 ubg.append(np.ones(N))
                 labels += [f"rate limit of {c}, interval {k}" for k in range(N)]
@@ -346,6 +351,9 @@ class OptimalControlProblem:
         for ef in self._efforts:
             i = self.free_controls.index(ef.name)
             J += ef.weight * ca.sumsqr((Uf[i, :] - self.u0[self._free_idx[i]]) / ef.scale) / N
+        for sm in self._smooths:
+            i = self.free_controls.index(sm.name)
+            J += sm.weight * ca.sumsqr(self._increments(Uf, i) / sm.scale) / N
         fuel = [j for j, i in enumerate(st) if m.state_names[i].startswith("m_fuel_")]
         if self._fuel_weight:
             J += self._fuel_weight * ca.sum1(X[fuel, 0] - X[fuel, N])
@@ -361,6 +369,10 @@ class OptimalControlProblem:
             ubw.append([self.horizon_bounds[1] / self.horizon])
         nlp = {"x": ca.vertcat(*w), "f": J, "g": ca.vertcat(*g)}
         return nlp, (np.concatenate(lbw), np.concatenate(ubw)), (np.concatenate(lbg), np.concatenate(ubg)), labels
+
+    def _increments(self, Uf, i: int):
+        """``u_k - u_{k-1}`` of free control ``i`` on every interval (1 x N), starting from u0."""
+        return Uf[i, :] - ca.horzcat(ca.DM(self.u0[self._free_idx[i]]), Uf[i, :self.N - 1])
 
     def _select(self) -> np.ndarray:
         S = np.zeros((self.model.nu, len(self.free_controls)))

@@ -123,10 +123,12 @@ def climb(model: AirshipModel | None = None, start=None, altitude_gain: float = 
           distance: float = 2000.0, objective: str = "fuel", n_intervals: int = 40,
           controls: Sequence[str] = ("T_main", "delta_e"), bounds: dict | None = None,
           pitch_limit: float = 30 * DEG, max_horizon: float = 1000.0, effort_weight: float = 1e-4,
-          max_step: float = 1.0) -> OptimalControlProblem:
+          surface_rate: float = 2 * DEG, max_step: float = 1.0) -> OptimalControlProblem:
     """Reach ``altitude_gain`` (m) above the start and ``distance`` (m) north of it, at the free
     final time T <= ``max_horizon`` (s), with minimum fuel (``objective="fuel"``) or minimum time
-    (``"time"``), pitch within ±``pitch_limit`` (rad) and the control bounds."""
+    (``"time"``), pitch within ±``pitch_limit`` (rad) and the control bounds. The elevator and the
+    thrust tilt move at most ``surface_rate`` (rad/s), and their steps between intervals are
+    penalised (scale 1 deg): without both a minimum-time plan chatters between the elevator's bounds."""
     if objective not in ("fuel", "time"):
         raise ParameterError(f"climb objective must be 'fuel' or 'time', got {objective!r}")
     model, x0, u0, b = _setup(model, start, controls, bounds)
@@ -137,6 +139,8 @@ def climb(model: AirshipModel | None = None, start=None, altitude_gain: float = 
     prob = OptimalControlProblem(model, x0, u0, guess_T, n_intervals, controls, max_step=max_step,
                                  free_final_time=True, horizon_bounds=(0.2 * guess_T, max_horizon), name="climb")
     prob.path("theta", -pitch_limit, pitch_limit)
+    for c in set(prob.free_controls) & {"delta_e", "gamma"}:
+        prob.limit_rate(c, surface_rate).smooth(c, weight=1.0, scale=1 * DEG)
     prob.final("altitude", float(-x0[2]) + altitude_gain).final("x", float(x0[0]) + distance)
     if objective == "fuel":
         prob.minimize_fuel(1.0 / 1e-3)          # per gram
