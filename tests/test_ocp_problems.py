@@ -1,6 +1,7 @@
 """The named problems at small N: cruise (CM-drift compensation), climb, gust; the infeasible
 request; continuity of the solution; warm start; exports."""
 import json
+import re
 
 import numpy as np
 import pytest
@@ -52,14 +53,15 @@ def test_warm_start_from_previous_plan(cruise_plan):
 
 
 def test_too_tight_elevator_raises_with_status_and_location(burning_model, normal_start):
-    prob = problems.cruise(burning_model, start=normal_start, horizon=400.0, n_intervals=8,
-                           pitch_tolerance=0.1 * DEG,
-                           bounds={"delta_e": (-0.1 * DEG, 0.1 * DEG), "T_main": (19.5, 20.5)})
+    prob = problems.cruise(burning_model, start=normal_start, horizon=200.0, n_intervals=4,
+                           pitch_tolerance=0.02 * DEG,
+                           bounds={"delta_e": (-0.01 * DEG, 0.01 * DEG), "T_main": (19.9, 20.1)})
     with pytest.raises(SolverError) as err:
         prob.solve(guess=problems.reference_guess(prob))
     msg = str(err.value)
     assert err.value.status in ("Infeasible_Problem_Detected", "Restoration_Failed")
     assert "largest violation" in msg and "delta_e" in msg and "hint" in msg
+    assert re.search(r"largest violation [0-9.e+-]+ (kg|rad|m|m/s|rad/s) at ", msg)   # in SI units
 
 
 def test_climb_reaches_target_min_time_faster_than_min_fuel(burning_model, normal_start):

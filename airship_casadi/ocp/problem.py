@@ -20,6 +20,7 @@ from typing import Callable, Sequence, Union
 import casadi as ca
 import numpy as np
 
+from ..conventions import unit
 from ..errors import ParameterError, SolverError
 from ..model import AirshipModel
 from ..trajectory import Trajectory
@@ -30,6 +31,7 @@ from .result import Plan, SolveStats
 #: Controls an OCP may leave free; the others are held at their fixed values.
 FREE_CONTROL_CHOICES: tuple[str, ...] = ("T_main", "delta_e", "gamma", "T_tail", "delta_r")
 DERIVED_QUANTITIES: tuple[str, ...] = ("airspeed", "alpha", "beta", "altitude")
+_DERIVED_UNITS = {"airspeed": "m/s", "alpha": "rad", "beta": "rad", "altitude": "m"}
 
 #: Order-of-magnitude scales (SI) of states and controls, used to scale the decision variables.
 _SCALES: dict[str, float] = {
@@ -44,11 +46,11 @@ Profile = Union[float, Callable[[np.ndarray], np.ndarray]]
 
 _HINTS = {
     "Infeasible_Problem_Detected": "the constraints cannot all be met within the bounds; widen the "
-                                   "bound named above or free another control (e.g. gamma) - bounds are "
-                                   "never widened automatically",
+                                   "bounds of the controls on a bound or the constraint named above, or "
+                                   "free another control (e.g. gamma) - bounds are never widened automatically",
     "Restoration_Failed": "Ipopt could not reduce the constraint violation; the problem is probably "
-                          "infeasible within the bounds (widen the bound named above or free another "
-                          "control), or start from a better guess",
+                          "infeasible within the bounds (widen the bounds of the controls on a bound "
+                          "or free another control), or start from a better guess",
     "Maximum_Iterations_Exceeded": "raise max_iter, or warm-start from a simulation or a previous plan",
     "Maximum_CpuTime_Exceeded": "raise max_cpu_time, or warm-start from a simulation or a previous plan",
     "Invalid_Option": "an Ipopt option is invalid (this casadi build has the MUMPS linear solver only)",
@@ -76,6 +78,11 @@ def _profile(value: Profile, t: np.ndarray, what: str) -> np.ndarray:
     if np.isnan(out).any():
         raise ParameterError(f"{what} must not be NaN")
     return np.array(out)
+
+
+def _unit(name: str) -> str:
+    """SI unit of a state, control or derived quantity."""
+    return unit(name) or _DERIVED_UNITS.get(name, "")
 
 
 def _positive(name: str, value: float) -> float:
@@ -291,7 +298,8 @@ class OptimalControlProblem:
         Xnext = self.integrator.mapped(N)(X[:, :N], Uf, W, ca.repmat(dt, 1, N))
         g = [ca.vec(ca.diag(1.0 / sx) @ (Xnext - X[:, 1:]))]          # continuity, scaled
         lbg, ubg = [np.zeros(na * N)], [np.zeros(na * N)]
-        labels = [f"continuity of {n}, interval {k}" for k in range(N) for n in names]
+        # constraint labels: (where, factor to SI, unit) per row, for the failure message
+        labels = [(f"continuity of {n}, interval {k}", sx[j], _unit(n)) for k in range(N) for j, n in enumerate(names)]
 
         # named quantities at the nodes 1..N (node k uses the control of interval k-1)
         U = ca.DM(self._select()) @ Uf + ca.repmat(ca.DM(self._fixed()), 1, N)
@@ -324,12 +332,13 @@ class OptimalControlProblem:
                 g.append(Q[i, :].T)
                 lbg.append(lo)
                 ubg.append(hi)
-                labels += [f"path constraint on {b.name}, node {k} (t = {t_nodes[k]:.6g} s)" for k in range(1, N + 1)]
+                labels += [(f"path constraint on {b.name}, node {k} (t = {t_nodes[k]:.6g} s)", 1.0, _unit(b.name))
+                           for k in range(1, N + 1)]
         for b in self._final:
             g.append(Q[self.quantities.index(b.name), N - 1])
             lbg.append([b.lower])
             ubg.append([b.upper])
-            labels.append(f"final constraint on {b.name}")
+            labels.append((f"final constraint on {b.name}", 1.0, _unit(b.name)))
         lbx_U = np.full((nf, N), -np.inf)
         ubx_U = np.full((nf, N), np.inf)
         for i, c in enumerate(self.free_controls):
@@ -340,7 +349,7 @@ class OptimalControlProblem:
                 g.append((self._increments(Uf, i) / (self._rates[c] * dt)).T)
                 lbg.append(-np.ones(N))
                 ubg.append(np.ones(N))
-                labels += [f"rate limit of {c}, interval {k}" for k in range(N)]
+                labels += [(f"rate limit of {c}, interval {k}", 1.0, "x the limit") for k in range(N)]
 
         J = 0
         for tr in self._tracks:
@@ -490,7 +499,8 @@ class OptimalControlProblem:
         where = "no constraint is violated at the last iterate"
         if viol.size and viol.max() > 0:
             k = int(np.argmax(viol))
-            where = f"largest violation {viol[k]:.3g} (scaled) at {labels[k]}"
+            text, factor, unit_ = labels[k]
+            where = f"largest violation {viol[k] * factor:.3g} {unit_} at {text}"
         _, uf, _ = self._unpack(w)
         _, lo, _ = self._unpack(np.where(np.isfinite(lbw), lbw, np.nan))
         _, hi, _ = self._unpack(np.where(np.isfinite(ubw), ubw, np.nan))
