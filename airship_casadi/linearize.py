@@ -3,7 +3,7 @@
 The Jacobians are CasADi's, of the very expression ``model.f`` holds, built once per
 :class:`Linearizer` and evaluated for many operating points at once through ``Function.map``.
 Operating points are trims (:func:`linearize_trims`) or samples of a trajectory (arrays
-``t, X, U, W``: :meth:`Linearizer.along`). A trajectory sample is not an equilibrium; the
+``t, X, U, W``: :meth:`Linearizer.along`; a simulator ``Trajectory``: :meth:`Linearizer.along_trajectory`). A trajectory sample is not an equilibrium; the
 state derivative there is kept as ``xdot0`` so that ``δẋ = A δx + B δu + E δw`` and
 ``ẋ ≈ xdot0 + …`` are both available.
 
@@ -242,6 +242,20 @@ class Linearizer:
         ff = X[:, 12:12 + cap.size].sum(axis=1) / cap.sum() if X.shape[1] == self.model.nx else None
         return self.at(X, U, W, t=t, fuel_fraction=ff, description=description)
 
+    def along_trajectory(self, traj, every: int = 1) -> LinearModel:
+        """Linearise along a simulator :class:`~airship_casadi.trajectory.Trajectory` (its state,
+        control and wind channels), at every ``every``-th sample."""
+        if int(every) != every or every < 1:
+            raise ParameterError(f"every must be an integer >= 1, got {every}")
+        m = self.model
+        missing = [n for n in m.state_names + m.control_names + m.wind_names if n not in traj.names]
+        if missing:
+            raise ParameterError(f"trajectory lacks channel(s) {missing} of this model")
+        k = slice(None, None, int(every))
+        label = " / ".join(str(traj.meta[key]) for key in ("scenario", "case") if key in traj.meta)
+        return self.along(traj.t[k], traj.matrix(m.state_names)[k], traj.matrix(m.control_names)[k],
+                          traj.matrix(m.wind_names)[k], description=f"trajectory {label}".strip())
+
     @staticmethod
     def _rows(a, N: int, n: int, name: str) -> np.ndarray:
         a = np.asarray(a, dtype=float)
@@ -269,3 +283,17 @@ def linearize_trims(results: Sequence, linearizer: Linearizer) -> LinearModel:
     U = np.array([r.u for r in results])
     W = np.array([np.concatenate([r.spec.wind, np.zeros(3)]) for r in results])
     return linearizer.at(X, U, W, fuel_fraction=[r.fuel_fraction for r in results], description="trim points")
+
+
+def along_scenario(name: str, case: str = "Normal", params=None, dt: float = 1.0, every: int = 1) -> LinearModel:
+    """Simulate case ``case`` of the paper's scenario ``name`` (:mod:`airship_casadi.scenarios`,
+    with that case's own model: burning, frozen, aft tank …) and linearise it at every
+    ``every``-th output sample (output step ``dt`` s)."""
+    from .scenarios import scenario
+    from .simulation import simulate
+
+    sc = scenario(name, params, dt=dt)
+    c = sc.case(case)
+    traj = simulate(c.model, c.x0, sc.t_grid, controls=c.controls, wind=c.wind,
+                    meta={"scenario": sc.name, "case": c.name})
+    return Linearizer(c.model).along_trajectory(traj, every=every)

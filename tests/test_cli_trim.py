@@ -110,3 +110,15 @@ def test_modes_json_and_plot(tmp_path, capsys):
     pendulum = next(r for r in rows if r["name"] == "pitch pendulum" and r["fuel_fraction"] == 1.0)
     assert pendulum["real"] == pytest.approx(-0.129, abs=0.001) and pendulum["imag"] == pytest.approx(0.210, abs=0.001)
     assert png.stat().st_size > 10_000
+
+
+def test_linearize_along_a_scenario(tmp_path, capsys):
+    out = tmp_path / "thrust.npz"
+    assert main(["linearize", "--scenario", "thrust", "--case", "Aft tank", "--every", "100",
+                 "--drop", "position,heading", "--out", str(out)]) == 0
+    assert "9 states" in capsys.readouterr().out
+    lm = LinearModel.load(out)
+    assert lm.description == "trajectory thrust / Aft tank" and len(lm) == 52
+    assert np.all(np.diff(lm.fuel_fraction) < 0)
+    assert main(["linearize", "--scenario", "thrust", "--case", "Sideways", "--out", str(out)]) == 2
+    assert "has no case 'Sideways'" in capsys.readouterr().err

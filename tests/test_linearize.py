@@ -145,3 +145,37 @@ def test_bad_inputs(lin, tmp_path):
         lin.at(x, np.zeros(5)).save(tmp_path / "lin.csv")
     with pytest.raises(ParameterError):
         linearize_trims([], lin)
+
+
+def test_along_a_simulator_trajectory(model, lin):
+    from airship_casadi.simulation import simulate
+
+    t = np.linspace(0.0, 300.0, 31)
+    traj = simulate(model, model.hover_state(20.0), t, controls=model.controls(T_main=20.0),
+                    wind=(1.0, 0.5, 0.0), meta={"scenario": "test", "case": "steady wind"})
+    lm = lin.along_trajectory(traj, every=3)
+    ref = lin.along(t[::3], traj.matrix(model.state_names)[::3], traj.matrix(model.control_names)[::3],
+                    traj.matrix(model.wind_names)[::3])
+    assert len(lm) == 11 and lm.description == "trajectory test / steady wind"
+    np.testing.assert_array_equal(lm.A, ref.A)
+    np.testing.assert_array_equal(lm.w0[:, :3], np.tile([1.0, 0.5, 0.0], (11, 1)))
+    np.testing.assert_allclose(lm.fuel_fraction, traj["m_fuel_1"][::3] / 1.97)
+    with pytest.raises(ParameterError, match="every"):
+        lin.along_trajectory(traj, every=0)
+
+
+def test_along_a_named_scenario_uses_the_case_model():
+    from airship_casadi.linearize import along_scenario
+
+    normal = along_scenario("thrust", "Normal", every=500)
+    frozen = along_scenario("thrust", "No burn", every=500)
+    assert len(normal) == len(frozen) == 11
+    from airship_casadi.scenarios import main_burn_rate
+
+    burn = main_burn_rate(AirshipParams.as500()) / 1.97                 # fraction per second at 20 N
+    np.testing.assert_allclose(normal.fuel_fraction, 1.0 - burn * normal.t, atol=1e-6)
+    np.testing.assert_array_equal(frozen.fuel_fraction, 1.0)
+    fuel = normal.state_names.index("m_fuel_1")
+    assert normal.B[0, fuel, 0] < 0 and np.all(frozen.B[:, fuel] == 0)  # only the burning model burns
+    with pytest.raises(ParameterError, match="no case"):
+        along_scenario("thrust", "Sideways")

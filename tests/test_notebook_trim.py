@@ -24,4 +24,4 @@ def test_notebook_runs(monkeypatch):
     text = "\n".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.outputs)
     assert "theta =  15.87 deg" in text and "theta =  28.41 deg" in text
     assert "21 trims" in text and "delta_e would need" in text
-    assert "roll pendulum" in text and "1000 A/B/E triples" in text
+    assert "roll pendulum" in text and "1000 A/B/E triples" in text and "fuel fraction 1.000 -> 0.500" in text

@@ -1,11 +1,12 @@
-"""``airship-casadi linearize``: A, B, E at trim points (one or a fuel sweep) or along a trajectory
-file, exported to NPZ, MATLAB .mat or JSON."""
+"""``airship-casadi linearize``: A, B, E at trim points (one or a fuel sweep), along a named
+scenario of the paper or along a trajectory file, exported to NPZ, MATLAB .mat or JSON."""
 from __future__ import annotations
 
 import argparse
 
 import numpy as np
 
+from .options import one_line_errors, positive
 from .trim import add_trim_arguments, params_from_args, trims_from_args
 
 
@@ -13,17 +14,39 @@ def _groups(text: str) -> tuple[str, ...]:
     return tuple(n.strip() for n in text.split(",") if n.strip())
 
 
+def _every(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"--every needs an integer >= 1, got {text!r}")
+    return n
+
+
 def register(sub) -> None:
-    p = sub.add_parser("linearize", usage="airship-casadi linearize [options]", help="export linearised A/B/E matrices at trims or along a trajectory",
-                       description="Linearise the airship (CasADi Jacobians of the model) at trim points, "
-                                   "or along a trajectory given as an NPZ file with arrays t (N,), X (N, nx), "
-                                   "U (N, nu) and optionally W (N, 6). SI units, rad in the files.")
+    from ..scenarios import SCENARIO_NAMES
+
+    p = one_line_errors(sub.add_parser(
+        "linearize", usage="airship-casadi linearize [options]",
+        help="export linearised A/B/E matrices at trims, along a scenario or a trajectory",
+        description="Linearise the airship (CasADi Jacobians of the model) at trim points, along a "
+                    "simulated scenario of the paper, or along a trajectory given as an NPZ file with "
+                    "arrays t (N,), X (N, nx), U (N, nu) and optionally W (N, 6). SI units, rad in the files."))
     add_trim_arguments(p)
     g = p.add_argument_group("linearisation")
-    g.add_argument("--trajectory", default=None, metavar="FILE.npz",
-                   help="linearise along this trajectory instead of at trims")
+    src = g.add_mutually_exclusive_group()
+    src.add_argument("--scenario", choices=SCENARIO_NAMES, default=None,
+                     help="linearise along this scenario's simulated fuel burn (the case's own model)")
+    src.add_argument("--trajectory", default=None, metavar="FILE.npz",
+                     help="linearise along this trajectory instead of at trims")
+    g.add_argument("--case", default="Normal", help="case of --scenario (default 'Normal')")
+    g.add_argument("--dt", type=positive, default=1.0, help="--scenario output step (s), default 1")
+    g.add_argument("--every", type=_every, default=1, metavar="K",
+                   help="with --scenario: linearise at every K-th sample (default 1)")
     g.add_argument("--frozen", action="store_true",
-                   help="linearise the frozen-fuel model (default: the time-varying model, fuel states burning)")
+                   help="trims and --trajectory: linearise the frozen-fuel model "
+                        "(default: the time-varying model, fuel states burning)")
     g.add_argument("--drop", type=_groups, default=(), metavar="GROUPS",
                    help="states to drop for a reduced model: position, heading, fuel or state names, comma-separated")
     g.add_argument("--out", required=True, metavar="FILE", help="output file: .npz, .mat or .json")
@@ -46,13 +69,15 @@ def _trajectory(path: str, nx: int):
 
 def run(args: argparse.Namespace) -> int:
     from ..errors import ParameterError
-    from ..linearize import EXPORT_FORMATS, Linearizer, linearize_trims
+    from ..linearize import EXPORT_FORMATS, Linearizer, along_scenario, linearize_trims
     from ..model import AirshipModel
 
     if not args.out.lower().endswith(EXPORT_FORMATS):
         raise ParameterError(f"--out must end in one of {list(EXPORT_FORMATS)}, got {args.out!r}")
     status = 0
-    if args.trajectory:
+    if args.scenario:
+        lm = along_scenario(args.scenario, args.case, params_from_args(args), dt=args.dt, every=args.every)
+    elif args.trajectory:
         params = params_from_args(args)
         lin = Linearizer(AirshipModel(params, time_varying_mass=not args.frozen))
         lm = lin.along(*_trajectory(args.trajectory, lin.model.nx), description=f"trajectory {args.trajectory}")

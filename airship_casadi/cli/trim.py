@@ -11,6 +11,7 @@ import math
 import sys
 
 from ..conventions import CONTROL_NAMES, unit
+from .options import number, numbers, one_line_errors
 
 _CONTROL_OPTIONS = (("T_main", "--T-main", "N"), ("T_tail", "--T-tail", "N"), ("gamma", "--tilt-deg", "deg"),
                     ("delta_e", "--elevator-deg", "deg"), ("delta_r", "--rudder-deg", "deg"))
@@ -47,16 +48,6 @@ def _names(text: str) -> tuple[str, ...]:
     return names
 
 
-def _triple(text: str) -> tuple[float, float, float]:
-    try:
-        values = tuple(float(v) for v in text.split(","))
-    except ValueError:
-        values = ()
-    if len(values) != 3 or not all(map(math.isfinite, values)):
-        raise argparse.ArgumentTypeError(f"expected WX,WY,WZ (three numbers, m/s), got {text!r}")
-    return values  # type: ignore[return-value]
-
-
 def _count(text: str) -> int:
     try:
         n = int(text)
@@ -71,28 +62,30 @@ def add_trim_arguments(p: argparse.ArgumentParser) -> None:
     """The options that state a trim (shared by trim, linearize and modes)."""
     g = p.add_argument_group("trim request (angles in degrees)")
     g.add_argument("--params", default=None, help="airship parameter TOML file (default: AS500)")
+    g.add_argument("--aero-reading", choices=("figures", "printed"), default="figures",
+                   help="sign reading of Eq. (42) for the AS500 (default 'figures'; see docs/sign_study.md)")
     fuel = g.add_mutually_exclusive_group()
     fuel.add_argument("--fuel-fraction", type=_fraction_list, default=None, metavar="F[,F...]",
                       help="fuel fraction(s) of capacity in [0, 1] (default 1 = full)")
     fuel.add_argument("--sweep", type=_count, default=None, metavar="N",
                       help="sweep N fuel fractions from full (1) to empty (0), warm-started")
-    g.add_argument("--airspeed", type=float, default=None, metavar="M/S", help="airspeed target (m/s)")
-    g.add_argument("--flight-path-deg", type=float, metavar="DEG", default=None, help="flight-path angle target (deg, climb > 0)")
-    g.add_argument("--sideslip-deg", type=float, metavar="DEG", default=None, help="sideslip target (deg)")
-    g.add_argument("--turn-rate-deg", type=float, metavar="DEG/S", default=None, help="turn rate target (deg/s)")
+    g.add_argument("--airspeed", type=number, default=None, metavar="M/S", help="airspeed target (m/s)")
+    g.add_argument("--flight-path-deg", type=number, metavar="DEG", default=None, help="flight-path angle target (deg, climb > 0)")
+    g.add_argument("--sideslip-deg", type=number, metavar="DEG", default=None, help="sideslip target (deg)")
+    g.add_argument("--turn-rate-deg", type=number, metavar="DEG/S", default=None, help="turn rate target (deg/s)")
     g.add_argument("--free", type=_names, default=None, metavar="NAMES",
                    help="comma-separated free controls (default: T_main,delta_e when a target is set, "
                         "otherwise none: the steady state for fixed controls)")
     for name, flag, u in _CONTROL_OPTIONS:
-        g.add_argument(flag, dest=f"c_{name}", type=float, default=None, metavar=u.upper(),
+        g.add_argument(flag, dest=f"c_{name}", type=number, default=None, metavar=u.upper(),
                        help=f"{name} ({u}): fixed value, or the initial guess if free (default 0)")
     g.add_argument("--bound", type=_bound, action="append", default=[], metavar="NAME=LO:HI",
                    help="bounds of a free control (N for thrusts, deg for angles); repeatable. "
                         "Defaults: T_main 0:20 N, T_tail -5:5 N, gamma -90:90, delta_e/delta_r -30:30 deg")
-    g.add_argument("--wind", type=_triple, default=(0.0, 0.0, 0.0), metavar="WX,WY,WZ",
+    g.add_argument("--wind", type=numbers(3), default=(0.0, 0.0, 0.0), metavar="WX,WY,WZ",
                    help="steady wind, NED (m/s)")
-    g.add_argument("--heading-deg", type=float, metavar="DEG", default=0.0, help="heading psi (deg; matters with wind)")
-    g.add_argument("--altitude", type=float, default=20.0, metavar="M", help="altitude of the reported state (m)")
+    g.add_argument("--heading-deg", type=number, metavar="DEG", default=0.0, help="heading psi (deg; matters with wind)")
+    g.add_argument("--altitude", type=number, default=20.0, metavar="M", help="altitude of the reported state (m)")
 
 
 def _si(name: str, value: float) -> float:
@@ -126,7 +119,7 @@ def fuel_fractions_from_args(args: argparse.Namespace) -> list[float]:
 def params_from_args(args: argparse.Namespace):
     from ..params import AirshipParams
 
-    return AirshipParams.load_toml(args.params) if args.params else AirshipParams.as500()
+    return AirshipParams.load_toml(args.params) if args.params else AirshipParams.as500(args.aero_reading)
 
 
 def trims_from_args(args: argparse.Namespace):
@@ -143,9 +136,11 @@ def trims_from_args(args: argparse.Namespace):
 
 
 def register(sub) -> None:
-    p = sub.add_parser("trim", usage="airship-casadi trim [options]", help="trim (steady flight) at a fuel fraction or over a fuel-fraction sweep",
-                       description="Quasi-steady trim of the airship with fuel held (frozen-fuel model). "
-                                   "Without targets: the steady state for the given fixed controls.")
+    p = one_line_errors(sub.add_parser(
+        "trim", usage="airship-casadi trim [options]",
+        help="trim (steady flight) at a fuel fraction or over a fuel-fraction sweep",
+        description="Quasi-steady trim of the airship with fuel held (frozen-fuel model). "
+                    "Without targets: the steady state for the given fixed controls."))
     add_trim_arguments(p)
     out = p.add_argument_group("output")
     out.add_argument("--json", action="store_true",
