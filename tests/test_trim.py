@@ -6,7 +6,6 @@ import dataclasses
 import json
 import math
 
-import casadi as ca
 import numpy as np
 import pytest
 
@@ -60,19 +59,17 @@ def test_steady_state_for_fixed_controls_matches_known_values(trimmer, frozen):
     assert r.derived["alpha"] == pytest.approx(math.atan2(r.state["w"], r.state["u"]))
 
 
-def test_trim_equals_end_of_long_frozen_fuel_simulation(trimmer, frozen):
-    """Integrate the frozen model from hover with fixed controls; the stable motion settles on the trim."""
+@pytest.mark.parametrize("fuel_fraction", [1.0, 0.5, 0.0])
+def test_trim_equals_end_of_long_frozen_fuel_simulation(trimmer, frozen, fuel_fraction):
+    """Simulate the frozen model from hover with fixed controls; the stable motion settles on the trim."""
+    from airship_casadi.simulation import simulate
+
     controls = {"T_main": 15.0, "delta_e": 5 * DEG}
-    r = trimmer.steady_state(controls, fuel_fraction=0.5)
-    x = ca.SX.sym("x", frozen.nx)
-    u = ca.DM(frozen.controls(**controls))
-    ode = {"x": x, "ode": frozen.f(x, u, ca.DM.zeros(6))}
-    sim = ca.integrator("sim", "cvodes", ode, 0.0, 600.0, {"abstol": 1e-10, "reltol": 1e-10})
-    x0 = frozen.hover_state(20.0, fuel=[0.5 * 1.97])
-    x_end = np.asarray(sim(x0=x0)["xf"]).ravel()
+    r = trimmer.steady_state(controls, fuel_fraction=fuel_fraction)
+    x0 = frozen.hover_state(20.0, fuel=[fuel_fraction * 1.97])
+    traj = simulate(frozen, x0, [0.0, 300.0, 600.0], controls=frozen.controls(**controls), rtol=1e-11, atol=1e-11)
     for name in ("phi", "theta", "u", "v", "w", "p", "q", "r"):
-        i = frozen.index(name)
-        assert x_end[i] == pytest.approx(r.x[i], abs=1e-6), name
+        assert traj[name][-1] == pytest.approx(r.state[name], abs=1e-6), name
 
 
 @pytest.mark.parametrize("fuel_fraction, tank_y", [(0.5, 0.0), (0.3, 0.25)])
