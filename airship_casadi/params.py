@@ -22,15 +22,15 @@ Readings of the paper's App. A (AIAA 2009-735) used by :meth:`AirshipParams.as50
 from __future__ import annotations
 
 import dataclasses
-import math
 import sys
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any, Iterable
 
 import numpy as np
 
 from .errors import ParameterError
+from .validation import choice, finite, nonnegative, positive, vector
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -51,38 +51,8 @@ AERO_READINGS = ("figures", "printed")
 
 
 # ----------------------------------------------------------------------------- checks
-def _finite(name: str, value: Any) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a real number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ParameterError(f"{name} must be finite, got {v}")
-    return v
-
-
-def _positive(name: str, value: Any) -> float:
-    v = _finite(name, value)
-    if v <= 0.0:
-        raise ParameterError(f"{name} must be > 0, got {v}")
-    return v
-
-
-def _nonneg(name: str, value: Any) -> float:
-    v = _finite(name, value)
-    if v < 0.0:
-        raise ParameterError(f"{name} must be >= 0, got {v}")
-    return v
-
-
 def _vector(name: str, value: Any, n: int) -> tuple[float, ...]:
-    try:
-        items = list(value)
-    except TypeError:
-        raise ParameterError(f"{name} must be a list of {n} numbers, got {value!r}") from None
-    if len(items) != n:
-        raise ParameterError(f"{name} must have {n} components, got {len(items)}")
-    return tuple(_finite(f"{name}[{i}]", v) for i, v in enumerate(items))
+    return tuple(float(v) for v in vector(name, value, n))
 
 
 def _matrix3(name: str, value: Any) -> Mat3:
@@ -93,12 +63,6 @@ def _matrix3(name: str, value: Any) -> Mat3:
     if len(rows) != 3:
         raise ParameterError(f"{name} must be a 3x3 matrix, got {len(rows)} rows")
     return tuple(_vector(f"{name}[{i}]", r, 3) for i, r in enumerate(rows))  # type: ignore[return-value]
-
-
-def _choice(name: str, value: Any, allowed: Sequence[str]) -> str:
-    if value not in allowed:
-        raise ParameterError(f"{name} must be one of {list(allowed)}, got {value!r}")
-    return str(value)
 
 
 def _no_unknown_keys(where: str, data: dict, cls) -> None:
@@ -130,15 +94,15 @@ class FuelTank:
         where = f"tanks[{self.name!r}]"
         if not isinstance(self.name, str) or not self.name:
             raise ParameterError(f"tank name must be a non-empty string, got {self.name!r}")
-        object.__setattr__(self, "capacity", _positive(f"{where}.capacity", self.capacity))
+        object.__setattr__(self, "capacity", positive(f"{where}.capacity", self.capacity))
         object.__setattr__(self, "full_cm", _vector(f"{where}.full_cm", self.full_cm, 3))
         fp = _vector(f"{where}.footprint", self.footprint, 2)
         for i, v in enumerate(fp):
             if v <= 0:
                 raise ParameterError(f"{where}.footprint[{i}] must be > 0 m, got {v}")
         object.__setattr__(self, "footprint", fp)
-        object.__setattr__(self, "fuel_density", _positive(f"{where}.fuel_density", self.fuel_density))
-        fuel = self.capacity if self.fuel is None else _nonneg(f"{where}.fuel", self.fuel)
+        object.__setattr__(self, "fuel_density", positive(f"{where}.fuel_density", self.fuel_density))
+        fuel = self.capacity if self.fuel is None else nonnegative(f"{where}.fuel", self.fuel)
         if fuel > self.capacity:
             raise ParameterError(
                 f"{where}.fuel must be within [0, capacity={self.capacity}] kg, got {fuel}")
@@ -185,12 +149,12 @@ class Engine:
         if not isinstance(self.name, str) or not self.name:
             raise ParameterError(f"engine name must be a non-empty string, got {self.name!r}")
         object.__setattr__(self, "position", _vector(f"{where}.position", self.position, 3))
-        _choice(f"{where}.axis", self.axis, ENGINE_AXES)
-        _choice(f"{where}.thrust_input", self.thrust_input, THRUST_INPUTS)
+        choice(f"{where}.axis", self.axis, ENGINE_AXES)
+        choice(f"{where}.thrust_input", self.thrust_input, THRUST_INPUTS)
         if not isinstance(self.tank, str):
             raise ParameterError(f"{where}.tank must name a tank, got {self.tank!r}")
-        object.__setattr__(self, "burn_rate", _nonneg(f"{where}.burn_rate", self.burn_rate))
-        object.__setattr__(self, "share", _finite(f"{where}.share", self.share))
+        object.__setattr__(self, "burn_rate", nonnegative(f"{where}.burn_rate", self.burn_rate))
+        object.__setattr__(self, "share", finite(f"{where}.share", self.share))
 
 
 @dataclass(frozen=True)
@@ -219,7 +183,7 @@ class AeroCoefficients:
 
     def __post_init__(self) -> None:
         for name in AERO_NAMES:
-            object.__setattr__(self, name, _finite(f"aero.{name}", getattr(self, name)))
+            object.__setattr__(self, name, finite(f"aero.{name}", getattr(self, name)))
 
     @classmethod
     def reading(cls, name: str) -> "AeroCoefficients":
@@ -231,7 +195,7 @@ class AeroCoefficients:
         reproduces the paper's figures (stable, smoothly settling responses; +10 deg elevator
         pitches up to ~28 deg with a full tank and ~41 deg with an empty one, as in Figs. 5 and 8).
         """
-        _choice("aero reading", name, AERO_READINGS)
+        choice("aero reading", name, AERO_READINGS)
         printed = cls()
         if name == "printed":
             return printed
@@ -278,8 +242,8 @@ class Buoyancy:
     center: Vec3 = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
-        _choice("buoyancy.mode", self.mode, BUOYANCY_MODES)
-        object.__setattr__(self, "gas_density", _nonneg("buoyancy.gas_density", self.gas_density))
+        choice("buoyancy.mode", self.mode, BUOYANCY_MODES)
+        object.__setattr__(self, "gas_density", nonnegative("buoyancy.gas_density", self.gas_density))
         object.__setattr__(self, "center", _vector("buoyancy.center", self.center, 3))
 
 
@@ -312,7 +276,7 @@ class AirshipParams:
     def __post_init__(self) -> None:
         if not isinstance(self.name, str):
             raise ParameterError(f"name must be a string, got {self.name!r}")
-        object.__setattr__(self, "rigid_mass", _positive("rigid_mass", self.rigid_mass))
+        object.__setattr__(self, "rigid_mass", positive("rigid_mass", self.rigid_mass))
         object.__setattr__(self, "rigid_cm", _vector("rigid_cm", self.rigid_cm, 3))
         inertia = _matrix3("rigid_inertia", self.rigid_inertia)
         arr = np.array(inertia)
@@ -322,8 +286,8 @@ class AirshipParams:
             raise ParameterError("rigid_inertia must be positive definite (all eigenvalues > 0)")
         object.__setattr__(self, "rigid_inertia", inertia)
         for name in ("volume", "air_density", "ref_area", "ref_length", "thrust_smoothing", "dry_threshold"):
-            object.__setattr__(self, name, _positive(name, getattr(self, name)))
-        object.__setattr__(self, "gravity", _nonneg("gravity", self.gravity))
+            object.__setattr__(self, name, positive(name, getattr(self, name)))
+        object.__setattr__(self, "gravity", nonnegative("gravity", self.gravity))
         for name, cls in (("aero", AeroCoefficients), ("added_mass", AddedMass), ("buoyancy", Buoyancy)):
             if not isinstance(getattr(self, name), cls):
                 raise ParameterError(f"{name} must be an {cls.__name__}")

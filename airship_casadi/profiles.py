@@ -21,33 +21,8 @@ from typing import Hashable
 import casadi as ca
 import numpy as np
 
-from .errors import ParameterError
 
 _NUMERIC: dict[Hashable, ca.Function] = {}   # (class, structure) -> Function(t, p) -> (value, rate)
-
-
-def finite_float(name: str, value) -> float:
-    """``value`` as a finite float, else ``ParameterError`` naming ``name``."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a real number, got {value!r}") from None
-    if not np.isfinite(v):
-        raise ParameterError(f"{name} must be finite, got {v}")
-    return v
-
-
-def finite_vector(name: str, value, n: int) -> np.ndarray:
-    """``value`` as a finite float vector of length ``n``, else ``ParameterError``."""
-    try:
-        arr = np.asarray(value, dtype=float).ravel()
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be {n} real numbers, got {value!r}") from None
-    if arr.size != n:
-        raise ParameterError(f"{name} must have {n} components, got {arr.size}")
-    if not np.all(np.isfinite(arr)):
-        raise ParameterError(f"{name} must be finite, got {arr.tolist()}")
-    return arr
 
 
 class TimeProfile(ABC):

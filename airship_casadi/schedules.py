@@ -19,7 +19,8 @@ import numpy as np
 
 from .conventions import CONTROL_NAMES
 from .errors import ParameterError
-from .profiles import TimeProfile, finite_float, finite_vector, linear_rise
+from .validation import finite, vector
+from .profiles import TimeProfile, linear_rise
 
 
 class Schedule(TimeProfile):
@@ -32,7 +33,7 @@ class Constant(Schedule):
     """A constant control value."""
 
     def __init__(self, value: float):
-        self.value = finite_float("constant value", value)
+        self.value = finite("constant value", value)
 
     def params(self) -> np.ndarray:
         return np.array([self.value])
@@ -48,9 +49,9 @@ class Step(Schedule):
     """``before`` for t < ``time`` (s), ``after`` for t >= ``time``."""
 
     def __init__(self, time: float, after: float, before: float = 0.0):
-        self.time = finite_float("step time", time)
-        self.after = finite_float("step after", after)
-        self.before = finite_float("step before", before)
+        self.time = finite("step time", time)
+        self.after = finite("step after", after)
+        self.before = finite("step before", before)
 
     def params(self) -> np.ndarray:
         return np.array([self.time, self.before, self.after])
@@ -70,12 +71,12 @@ class Ramp(Schedule):
     """Linear change from ``start_value`` at ``start`` (s) to ``end_value`` at ``end`` (s)."""
 
     def __init__(self, start: float, end: float, start_value: float, end_value: float):
-        self.start = finite_float("ramp start", start)
-        self.end = finite_float("ramp end", end)
+        self.start = finite("ramp start", start)
+        self.end = finite("ramp end", end)
         if self.end <= self.start:
             raise ParameterError(f"ramp end must be > start ({self.start} s), got {self.end}")
-        self.start_value = finite_float("ramp start_value", start_value)
-        self.end_value = finite_float("ramp end_value", end_value)
+        self.start_value = finite("ramp start_value", start_value)
+        self.end_value = finite("ramp end_value", end_value)
 
     def params(self) -> np.ndarray:
         return np.array([self.start, self.end, self.start_value, self.end_value])
@@ -99,8 +100,8 @@ class Table(Schedule):
         times = np.asarray(times, dtype=float).ravel()
         if times.size < 1:
             raise ParameterError("table times must hold at least one time")
-        self.times = finite_vector("table times", times, times.size)
-        self.values = finite_vector("table values", values, times.size)
+        self.times = vector("table times", times, times.size)
+        self.values = vector("table values", values, times.size)
         if np.any(np.diff(self.times) <= 0):
             raise ParameterError(f"table times must increase strictly, got {self.times.tolist()}")
         if interpolation not in ("linear", "previous"):
@@ -151,7 +152,7 @@ class ControlSchedule:
             elif isinstance(item, TimeProfile):
                 raise ParameterError(f"control {name!r} needs a scalar Schedule, got {type(item).__name__}")
             else:
-                self.constant[i] = finite_float(f"control {name}", item)
+                self.constant[i] = finite(f"control {name}", item)
 
     def params(self) -> np.ndarray:
         parts = [self.schedules[i].params() for i in sorted(self.schedules)]

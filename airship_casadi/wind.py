@@ -21,7 +21,8 @@ import casadi as ca
 import numpy as np
 
 from .errors import ParameterError
-from .profiles import TimeProfile, bump, finite_float, finite_vector, linear_rise, smooth_rise
+from .validation import finite, vector
+from .profiles import TimeProfile, bump, linear_rise, smooth_rise
 
 FT = 0.3048   # m per ft (MIL-F-8785C gives its scales in feet)
 
@@ -46,7 +47,7 @@ class SteadyWind(WindProfile):
     """Constant wind ``velocity`` (NED, m/s)."""
 
     def __init__(self, velocity: Sequence[float] = (0.0, 0.0, 0.0)):
-        self.velocity = finite_vector("wind velocity", velocity, 3)
+        self.velocity = vector("wind velocity", velocity, 3)
 
     def params(self) -> np.ndarray:
         return self.velocity.copy()
@@ -62,9 +63,9 @@ class OneMinusCosineGust(WindProfile):
     """1-cosine discrete gust: amplitude vector ``amplitude`` (NED, m/s), from ``start`` (s) for ``length`` (s)."""
 
     def __init__(self, amplitude: Sequence[float], start: float, length: float):
-        self.amplitude = finite_vector("gust amplitude", amplitude, 3)
-        self.start = finite_float("gust start", start)
-        self.length = finite_float("gust length", length)
+        self.amplitude = vector("gust amplitude", amplitude, 3)
+        self.start = finite("gust start", start)
+        self.length = finite("gust length", length)
         if self.length <= 0:
             raise ParameterError(f"gust length must be > 0 s, got {self.length}")
 
@@ -87,9 +88,9 @@ class StepWind(WindProfile):
     """Wind changing by ``change`` (NED, m/s) at ``time`` (s), with a half-cosine rise over ``rise_time`` (s)."""
 
     def __init__(self, change: Sequence[float], time: float, rise_time: float = 1.0):
-        self.change = finite_vector("step change", change, 3)
-        self.time = finite_float("step time", time)
-        self.rise_time = finite_float("step rise_time", rise_time)
+        self.change = vector("step change", change, 3)
+        self.time = finite("step time", time)
+        self.rise_time = finite("step rise_time", rise_time)
         if self.rise_time <= 0:
             raise ParameterError(f"step rise_time must be > 0 s (an ideal step needs an infinite dW/dt), "
                                  f"got {self.rise_time}")
@@ -113,9 +114,9 @@ class RampWind(WindProfile):
     """Wind changing linearly by ``change`` (NED, m/s) from ``start`` to ``end`` (s), constant after."""
 
     def __init__(self, change: Sequence[float], start: float, end: float):
-        self.change = finite_vector("ramp change", change, 3)
-        self.start = finite_float("ramp start", start)
-        self.end = finite_float("ramp end", end)
+        self.change = vector("ramp change", change, 3)
+        self.start = finite("ramp start", start)
+        self.end = finite("ramp end", end)
         if self.end <= self.start:
             raise ParameterError(f"ramp end must be > start ({self.start} s), got {self.end}")
 
@@ -191,9 +192,9 @@ class DrydenTurbulence(WindProfile):
 
     def __init__(self, sigma: Sequence[float], length: Sequence[float], airspeed: float,
                  seed: int = 0, n_modes: int = 64):
-        self.sigma = finite_vector("dryden sigma", sigma, 3)
-        self.length = finite_vector("dryden length", length, 3)
-        self.airspeed = finite_float("dryden airspeed", airspeed)
+        self.sigma = vector("dryden sigma", sigma, 3)
+        self.length = vector("dryden length", length, 3)
+        self.airspeed = finite("dryden airspeed", airspeed)
         if np.any(self.sigma < 0):
             raise ParameterError(f"dryden sigma must be >= 0 m/s, got {self.sigma.tolist()}")
         if np.any(self.length <= 0):
@@ -222,10 +223,10 @@ class DrydenTurbulence(WindProfile):
         ``L_w = h``, ``L_u = L_v = h / (0.177 + 0.000823 h)^1.2`` (h in ft), ``sigma_w = 0.1 W20``,
         ``sigma_u = sigma_v = sigma_w / (0.177 + 0.000823 h)^0.4``.
         """
-        h = finite_float("altitude", altitude) / FT
+        h = finite("altitude", altitude) / FT
         if not 10.0 <= h <= 1000.0:
             raise ParameterError(f"low-altitude Dryden needs altitude in [3.05, 304.8] m, got {altitude}")
-        w20 = finite_float("wind_speed_20ft", wind_speed_20ft)
+        w20 = finite("wind_speed_20ft", wind_speed_20ft)
         if w20 < 0:
             raise ParameterError(f"wind_speed_20ft must be >= 0 m/s, got {w20}")
         c = 0.177 + 0.000823 * h

@@ -1,9 +1,7 @@
 """Sign study: the printed reading diverges and pitches down with elevator; 'figures' reproduces the paper."""
-import numpy as np
 import pytest
 
-from airship_casadi import AirshipModel, AirshipParams
-from airship_casadi.errors import SolverError
+from airship_casadi import AirshipParams
 from airship_casadi.sign_study import READINGS, markdown, study
 
 

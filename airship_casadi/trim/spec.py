@@ -24,6 +24,7 @@ import numpy as np
 
 from ..conventions import CONTROL_NAMES
 from ..errors import ParameterError
+from ..validation import finite
 
 _DEG = math.pi / 180.0
 
@@ -42,16 +43,6 @@ TARGET_NAMES: tuple[str, ...] = ("airspeed", "flight_path_angle", "sideslip", "t
 
 #: Largest |phi|, |theta| a trim may have (rad): keeps clear of the ZYX Euler singularity.
 MAX_ATTITUDE = 85 * _DEG
-
-
-def _real(name: str, value, unit: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a real number ({unit}), got {value!r}") from None
-    if not math.isfinite(v):
-        raise ParameterError(f"{name} must be finite ({unit}), got {v}")
-    return v
 
 
 @dataclass(frozen=True)
@@ -91,7 +82,7 @@ class TrimSpec:
     altitude: float = 20.0
 
     def __post_init__(self) -> None:
-        ff = _real("fuel_fraction", self.fuel_fraction, "fraction of capacity")
+        ff = finite("fuel_fraction", self.fuel_fraction, "fraction of capacity")
         if not 0.0 <= ff <= 1.0:
             raise ParameterError(f"fuel_fraction must lie in [0, 1], got {ff}")
         object.__setattr__(self, "fuel_fraction", ff)
@@ -99,7 +90,7 @@ class TrimSpec:
         for name in TARGET_NAMES:
             value = getattr(self, name)
             if value is not None:
-                object.__setattr__(self, name, _real(name, value, units[name]))
+                object.__setattr__(self, name, finite(name, value, units[name]))
         if self.airspeed is not None and self.airspeed < 0:
             raise ParameterError(f"airspeed must be >= 0 m/s, got {self.airspeed}")
         if self.airspeed == 0.0 and (self.flight_path_angle is not None or self.sideslip is not None):
@@ -122,7 +113,7 @@ class TrimSpec:
         unknown = sorted(set(controls) - set(CONTROL_NAMES))
         if unknown:
             raise ParameterError(f"unknown control(s) {unknown}; controls are {list(CONTROL_NAMES)}")
-        object.__setattr__(self, "controls", {n: _real(f"controls[{n!r}]", v, "SI") for n, v in controls.items()})
+        object.__setattr__(self, "controls", {n: finite(f"controls[{n!r}]", v, "SI") for n, v in controls.items()})
 
         bounds = dict(self.bounds)
         unknown = sorted(set(bounds) - set(CONTROL_NAMES))
@@ -146,14 +137,14 @@ class TrimSpec:
             if guess is not None and not lo <= guess <= hi:
                 raise ParameterError(f"initial value of free control {n} = {guess} is outside its bounds [{lo}, {hi}]")
 
-        wind = tuple(_real(f"wind[{i}]", w, "m/s") for i, w in enumerate(self.wind))
+        wind = tuple(finite(f"wind[{i}]", w, "m/s") for i, w in enumerate(self.wind))
         if len(wind) != 3:
             raise ParameterError(f"wind must be (Wx, Wy, Wz) in m/s (NED), got {len(wind)} values")
         object.__setattr__(self, "wind", wind)
         if self.turn_rate not in (None, 0.0) and any(wind):
             raise ParameterError("a turn in a steady wind is not a steady state: set wind to 0 or turn_rate to None/0")
-        object.__setattr__(self, "heading", _real("heading", self.heading, "rad"))
-        object.__setattr__(self, "altitude", _real("altitude", self.altitude, "m"))
+        object.__setattr__(self, "heading", finite("heading", self.heading, "rad"))
+        object.__setattr__(self, "altitude", finite("altitude", self.altitude, "m"))
 
     # ------------------------------------------------------------------ structure and numbers
     @property

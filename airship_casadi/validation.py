@@ -1,0 +1,63 @@
+"""Input checks shared by every module: each returns the cleaned value or raises
+``ParameterError`` (a ``ValueError``) naming the field, the rule and, where given, the unit."""
+from __future__ import annotations
+
+import math
+from typing import Any, Sequence
+
+import numpy as np
+
+from .errors import ParameterError
+
+
+def _with_unit(unit: str) -> str:
+    return f" ({unit})" if unit else ""
+
+
+def finite(name: str, value: Any, unit: str = "") -> float:
+    """``value`` as a finite float."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a real number{_with_unit(unit)}, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ParameterError(f"{name} must be finite{_with_unit(unit)}, got {v}")
+    return v
+
+
+def positive(name: str, value: Any, unit: str = "") -> float:
+    """``value`` as a finite float > 0."""
+    v = finite(name, value, unit)
+    if v <= 0.0:
+        raise ParameterError(f"{name} must be > 0{_with_unit(unit)}, got {v}")
+    return v
+
+
+def nonnegative(name: str, value: Any, unit: str = "") -> float:
+    """``value`` as a finite float >= 0."""
+    v = finite(name, value, unit)
+    if v < 0.0:
+        raise ParameterError(f"{name} must be >= 0{_with_unit(unit)}, got {v}")
+    return v
+
+
+def vector(name: str, value: Any, n: int) -> np.ndarray:
+    """``value`` as a finite float vector of length ``n``."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be {n} real numbers, got {value!r}") from None
+    if arr.ndim != 1:
+        raise ParameterError(f"{name} must be a list of {n} numbers, got {value!r}")
+    if arr.size != n:
+        raise ParameterError(f"{name} must have {n} components, got {arr.size}")
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError(f"{name} must be finite, got {arr.tolist()}")
+    return arr
+
+
+def choice(name: str, value: Any, allowed: Sequence[str]) -> str:
+    """``value`` if it is one of ``allowed``."""
+    if value not in allowed:
+        raise ParameterError(f"{name} must be one of {list(allowed)}, got {value!r}")
+    return str(value)
