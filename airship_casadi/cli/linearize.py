@@ -6,22 +6,13 @@ import argparse
 
 import numpy as np
 
-from .options import one_line_errors, positive
+from .options import integer_at_least, one_line_errors, positive
 from .trim import add_trim_arguments, params_from_args, trims_from_args
 
 
 def _groups(text: str) -> tuple[str, ...]:
     return tuple(n.strip() for n in text.split(",") if n.strip())
 
-
-def _every(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        n = 0
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"--every needs an integer >= 1, got {text!r}")
-    return n
 
 
 def register(sub) -> None:
@@ -42,7 +33,7 @@ def register(sub) -> None:
                      help="linearise along this trajectory instead of at trims")
     g.add_argument("--case", default="Normal", help="case of --scenario (default 'Normal')")
     g.add_argument("--dt", type=positive, default=1.0, help="--scenario output step (s), default 1")
-    g.add_argument("--every", type=_every, default=1, metavar="K",
+    g.add_argument("--every", type=integer_at_least("--every", 1), default=1, metavar="K",
                    help="with --scenario: linearise at every K-th sample (default 1)")
     g.add_argument("--frozen", action="store_true",
                    help="trims and --trajectory: linearise the frozen-fuel model "

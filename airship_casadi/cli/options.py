@@ -42,3 +42,16 @@ def numbers(count: int):
             raise argparse.ArgumentTypeError(f"must be {count} comma-separated numbers, got {text!r}")
         return [number(p) for p in parts]
     return parse
+
+
+def integer_at_least(option: str, minimum: int):
+    """An argparse type: an integer >= ``minimum`` for ``option``."""
+    def parse(text: str) -> int:
+        try:
+            n = int(text)
+        except ValueError:
+            n = minimum - 1
+        if n < minimum:
+            raise argparse.ArgumentTypeError(f"{option} needs an integer >= {minimum}, got {text!r}")
+        return n
+    return parse

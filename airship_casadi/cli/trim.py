@@ -11,7 +11,7 @@ import math
 import sys
 
 from ..conventions import CONTROL_NAMES, unit
-from .options import number, numbers, one_line_errors
+from .options import integer_at_least, number, numbers, one_line_errors
 
 _CONTROL_OPTIONS = (("T_main", "--T-main", "N"), ("T_tail", "--T-tail", "N"), ("gamma", "--tilt-deg", "deg"),
                     ("delta_e", "--elevator-deg", "deg"), ("delta_r", "--rudder-deg", "deg"))
@@ -48,15 +48,6 @@ def _names(text: str) -> tuple[str, ...]:
     return names
 
 
-def _count(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        n = 0
-    if n < 2:
-        raise argparse.ArgumentTypeError(f"--sweep needs an integer >= 2, got {text!r}")
-    return n
-
 
 def add_trim_arguments(p: argparse.ArgumentParser) -> None:
     """The options that state a trim (shared by trim, linearize and modes)."""
@@ -67,7 +58,7 @@ def add_trim_arguments(p: argparse.ArgumentParser) -> None:
     fuel = g.add_mutually_exclusive_group()
     fuel.add_argument("--fuel-fraction", type=_fraction_list, default=None, metavar="F[,F...]",
                       help="fuel fraction(s) of capacity in [0, 1] (default 1 = full)")
-    fuel.add_argument("--sweep", type=_count, default=None, metavar="N",
+    fuel.add_argument("--sweep", type=integer_at_least("--sweep", 2), default=None, metavar="N",
                       help="sweep N fuel fractions from full (1) to empty (0), warm-started")
     g.add_argument("--airspeed", type=number, default=None, metavar="M/S", help="airspeed target (m/s)")
     g.add_argument("--flight-path-deg", type=number, metavar="DEG", default=None, help="flight-path angle target (deg, climb > 0)")
