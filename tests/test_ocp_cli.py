@@ -14,6 +14,7 @@ ROOT = Path(__file__).resolve().parents[1]
 @pytest.mark.parametrize("argv, text", [
     (["ocp", "cruise", "--controls", "T_main,rudder"], "--controls must be names among"),
     (["ocp", "cruise", "--elevator-limit", "-3"], "must be > 0"),
+    (["ocp", "cruise", "--intervals", "1"], "--intervals needs an integer >= 2"),
     (["ocp", "hover"], "invalid choice"),
 ])
 def test_bad_options_exit_2_with_one_line(argv, text):
@@ -21,6 +22,7 @@ def test_bad_options_exit_2_with_one_line(argv, text):
                           cwd=ROOT, env={"PYTHONPATH": str(ROOT), "PATH": ""})
     assert proc.returncode == 2
     assert text in proc.stderr and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
 
 
 def test_cli_cruise_writes_outputs(tmp_path, capsys):

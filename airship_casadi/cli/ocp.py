@@ -10,36 +10,30 @@ from pathlib import Path
 
 import numpy as np
 
+from .options import integer_at_least, one_line_errors, positive
+
 DEG = math.pi / 180.0
 
 
-def _positive(kind):
-    def parse(text: str):
-        value = kind(text)
-        if not value > 0:
-            raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
-        return value
-    return parse
-
-
 def register(sub) -> None:
-    p = sub.add_parser("ocp", help="optimal control: plans that compensate CM drift (cruise), climb, reject a gust",
-                       description="Solve a named optimal-control problem by multiple shooting (Ipopt).")
+    p = one_line_errors(sub.add_parser(
+        "ocp", help="optimal control: plans that compensate CM drift (cruise), climb, reject a gust",
+        description="Solve a named optimal-control problem by multiple shooting (Ipopt)."))
     p.add_argument("problem", choices=("cruise", "climb", "gust"))
-    p.add_argument("--intervals", type=_positive(int), default=None, help="shooting intervals N (default: per problem)")
-    p.add_argument("--horizon", type=_positive(float), default=None,
+    p.add_argument("--intervals", type=integer_at_least("--intervals", 2), default=None, help="shooting intervals N (default: per problem)")
+    p.add_argument("--horizon", type=positive, default=None,
                    help="horizon (s): cruise default 5000, gust 120; climb: largest final time (default 1000)")
     p.add_argument("--controls", default=None,
                    help="free controls, comma-separated among T_main,delta_e,gamma (default T_main,delta_e)")
-    p.add_argument("--elevator-limit", type=_positive(float), default=30.0, help="|delta_e| bound (deg), default 30")
-    p.add_argument("--gamma-limit", type=_positive(float), default=30.0, help="|gamma| bound (deg), default 30")
-    p.add_argument("--thrust-max", type=_positive(float), default=25.0, help="T_main upper bound (N), default 25")
-    p.add_argument("--effort-weight", type=_positive(float), default=None, help="weight of the control-effort terms")
-    p.add_argument("--pitch-tolerance", type=_positive(float), default=0.45,
+    p.add_argument("--elevator-limit", type=positive, default=30.0, help="|delta_e| bound (deg), default 30")
+    p.add_argument("--gamma-limit", type=positive, default=30.0, help="|gamma| bound (deg), default 30")
+    p.add_argument("--thrust-max", type=positive, default=25.0, help="T_main upper bound (N), default 25")
+    p.add_argument("--effort-weight", type=positive, default=None, help="weight of the control-effort terms")
+    p.add_argument("--pitch-tolerance", type=positive, default=0.45,
                    help="cruise: pitch band (deg) of the plan, default 0.45 (a margin inside the +-0.5 deg acceptance)")
-    p.add_argument("--altitude-tolerance", type=_positive(float), default=5.0, help="cruise: altitude band (m), default 5")
-    p.add_argument("--altitude-gain", type=_positive(float), default=150.0, help="climb: altitude gain (m), default 150")
-    p.add_argument("--distance", type=_positive(float), default=2000.0, help="climb: distance north (m), default 2000")
+    p.add_argument("--altitude-tolerance", type=positive, default=5.0, help="cruise: altitude band (m), default 5")
+    p.add_argument("--altitude-gain", type=positive, default=150.0, help="climb: altitude gain (m), default 150")
+    p.add_argument("--distance", type=positive, default=2000.0, help="climb: distance north (m), default 2000")
     p.add_argument("--objective", choices=("fuel", "time"), default="fuel", help="climb: minimise fuel or time")
     p.add_argument("--out", default=None, help="output folder for plan, replay, plot and summary")
     p.set_defaults(run=run)

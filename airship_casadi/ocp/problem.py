@@ -24,6 +24,7 @@ from ..conventions import unit
 from ..errors import ParameterError, SolverError
 from ..model import AirshipModel
 from ..trajectory import Trajectory
+from ..validation import positive
 from ..wind import WindProfile
 from .multiple_shooting import IntervalIntegrator, longitudinal_states, stage_times
 from .result import Plan, SolveStats
@@ -85,13 +86,6 @@ def _unit(name: str) -> str:
     return unit(name) or _DERIVED_UNITS.get(name, "")
 
 
-def _positive(name: str, value: float) -> float:
-    value = float(value)
-    if not (math.isfinite(value) and value > 0):
-        raise ParameterError(f"{name} must be a finite number > 0, got {value}")
-    return value
-
-
 class OptimalControlProblem:
     """A multiple-shooting optimal-control problem for the airship (SI units, radians, NED).
 
@@ -129,7 +123,7 @@ class OptimalControlProblem:
         self.name = name
         self.x0 = model.check_state(x0)
         self.u0 = model.check_control(u0)
-        self.horizon = _positive("horizon", horizon)
+        self.horizon = positive("horizon", horizon, "s")
         if int(n_intervals) != n_intervals or n_intervals < 2:
             raise ParameterError(f"n_intervals must be an integer >= 2, got {n_intervals!r}")
         self.N = int(n_intervals)
@@ -151,7 +145,7 @@ class OptimalControlProblem:
         if wind is not None and not isinstance(wind, WindProfile):
             raise ParameterError(f"wind must be a WindProfile (airship_casadi.wind) or None, got {type(wind).__name__}")
         self.wind = wind
-        self.max_step = _positive("max_step", max_step)
+        self.max_step = positive("max_step", max_step, "s")
         hi = self.horizon_bounds[1] if self.free_final_time else self.horizon
         substeps = max(1, math.ceil(hi / self.N / self.max_step - 1e-9))
         self._free_idx = [model.control_names.index(c) for c in controls]
@@ -195,7 +189,7 @@ class OptimalControlProblem:
 
     def limit_rate(self, name: str, max_rate: float) -> "OptimalControlProblem":
         """``|du/dt| <= max_rate`` (unit/s) between successive intervals, starting from ``u0``."""
-        self._rates[self._free(name)] = _positive(f"rate limit of {name}", max_rate)
+        self._rates[self._free(name)] = positive(f"rate limit of {name}", max_rate)
         return self
 
     def path(self, name: str, lower: Profile = -np.inf, upper: Profile = np.inf) -> "OptimalControlProblem":
@@ -213,30 +207,30 @@ class OptimalControlProblem:
 
     def track(self, name: str, reference: Profile, weight: float = 1.0, scale: float = 1.0) -> "OptimalControlProblem":
         """Add ``weight * mean_k ((quantity_k - reference_k) / scale)^2`` over nodes 1 … N."""
-        self._tracks.append(_Track(self._quantity(name), reference, _positive("weight", weight),
-                                   _positive("scale", scale)))
+        self._tracks.append(_Track(self._quantity(name), reference, positive("weight", weight),
+                                   positive("scale", scale)))
         return self
 
     def effort(self, name: str, weight: float = 1.0, scale: float = 1.0) -> "OptimalControlProblem":
         """Add ``weight * mean_k ((u_k - u0) / scale)^2`` for a free control."""
-        self._efforts.append(_Track(self._free(name), 0.0, _positive("weight", weight), _positive("scale", scale)))
+        self._efforts.append(_Track(self._free(name), 0.0, positive("weight", weight), positive("scale", scale)))
         return self
 
     def smooth(self, name: str, weight: float = 1.0, scale: float = 1.0) -> "OptimalControlProblem":
         """Add ``weight * mean_k ((u_k - u_{k-1}) / scale)^2`` (u_{-1} = u0) for a free control."""
-        self._smooths.append(_Track(self._free(name), 0.0, _positive("weight", weight), _positive("scale", scale)))
+        self._smooths.append(_Track(self._free(name), 0.0, positive("weight", weight), positive("scale", scale)))
         return self
 
     def minimize_fuel(self, weight: float = 1.0) -> "OptimalControlProblem":
         """Add ``weight * (fuel burnt, kg)``."""
-        self._fuel_weight = _positive("fuel weight", weight)
+        self._fuel_weight = positive("fuel weight", weight)
         return self
 
     def minimize_time(self, weight: float = 1.0) -> "OptimalControlProblem":
         """Add ``weight * T / horizon`` (free final time only)."""
         if not self.free_final_time:
             raise ParameterError("minimize_time needs free_final_time=True")
-        self._time_weight = _positive("time weight", weight)
+        self._time_weight = positive("time weight", weight)
         return self
 
     # ------------------------------------------------------------------ helpers
