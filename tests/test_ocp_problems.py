@@ -169,3 +169,13 @@ def test_smoothing_term_reduces_control_steps(burning_model, normal_start):
         de = np.r_[u0[3], prob.solve().control("delta_e")]
         steps.append(np.sum(np.diff(de) ** 2))
     assert steps[1] < 0.5 * steps[0]
+
+
+def test_exact_and_objective_hessians_find_the_same_plan(cruise_plan):
+    """The objective-only Hessian changes Ipopt's path, not the optimum (same KKT point)."""
+    prob, plan = cruise_plan                      # default for this tracking problem: "objective"
+    exact = prob.solve(guess=problems.reference_guess(prob), hessian="exact")
+    np.testing.assert_allclose(exact.u, plan.u, atol=1e-5)
+    np.testing.assert_allclose(exact.x[:, 4], plan.x[:, 4], atol=1e-7)
+    with pytest.raises(ParameterError, match="hessian must be"):
+        prob.solve(hessian="bfgs")

@@ -32,6 +32,8 @@ from .result import Plan, SolveStats
 #: Controls an OCP may leave free; the others are held at their fixed values.
 FREE_CONTROL_CHOICES: tuple[str, ...] = ("T_main", "delta_e", "gamma", "T_tail", "delta_r")
 DERIVED_QUANTITIES: tuple[str, ...] = ("airspeed", "alpha", "beta", "altitude")
+#: Hessian choices of :meth:`OptimalControlProblem.solve`.
+HESSIANS: tuple[str, ...] = ("exact", "objective")
 _DERIVED_UNITS = {"airspeed": "m/s", "alpha": "rad", "beta": "rad", "altitude": "m"}
 
 #: Order-of-magnitude scales (SI) of states and controls, used to scale the decision variables.
@@ -447,7 +449,8 @@ class OptimalControlProblem:
         return self._pack(x_nodes, u, T), {}
 
     # ------------------------------------------------------------------ solve
-    def solve(self, guess=None, ipopt: dict | None = None, expand: bool = False, verbose: bool = False) -> Plan:
+    def solve(self, guess=None, ipopt: dict | None = None, expand: bool = False, verbose: bool = False,
+              hessian: str | None = None) -> Plan:
         """Build and solve; returns a :class:`Plan` or raises :class:`SolverError`.
 
         ``guess``: None (roll out the held controls ``u0``), a previous :class:`Plan` (warm start
@@ -456,11 +459,21 @@ class OptimalControlProblem:
         ``t`` (s), ``x`` ``(len(t), nx)`` and optionally ``u`` (full controls per sample).
         ``ipopt``: extra Ipopt options (without the ``ipopt.`` prefix). ``expand``: expand the
         whole NLP to SX (faster iterations, much slower to build for large N).
+        ``hessian``: ``"exact"`` (Hessian of the Lagrangian) or ``"objective"`` (the objective's
+        Hessian only, the constraints' curvature dropped: a Gauss-Newton-like approximation that
+        halves the cost of an iteration on tracking problems). Default: ``"objective"`` when the
+        objective has no fuel or time term (it is then a sum of squares), else ``"exact"``.
         """
+        if hessian is None:
+            hessian = "exact" if (self._fuel_weight or self._time_weight) else "objective"
+        if hessian not in HESSIANS:
+            raise ParameterError(f"hessian must be one of {list(HESSIANS)}, got {hessian!r}")
         t0 = time.perf_counter()
         nlp, (lbw, ubw), (lbg, ubg), labels = self._build()
         opts = {"ipopt.print_level": 5 if verbose else 0, "print_time": False, "ipopt.sb": "yes",
                 "ipopt.max_iter": 300, "expand": bool(expand)}
+        if hessian == "objective":
+            opts["hess_lag"] = self._objective_hessian(nlp)
         w0, warm = self._guess(guess)
         if warm:
             opts.update({"ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-9,
@@ -487,6 +500,15 @@ class OptimalControlProblem:
                     free_controls=self.free_controls, stats=stats,
                     max_constraint_violation=float(viol.max(initial=0.0)), decision=w,
                     lam_x=np.asarray(sol["lam_x"]).ravel(), lam_g=np.asarray(sol["lam_g"]).ravel())
+
+    @staticmethod
+    def _objective_hessian(nlp: dict) -> ca.Function:
+        """Ipopt's ``hess_lag`` with the objective's curvature only: ``lam_f * triu(d2f/dw2)``."""
+        w = nlp["x"]
+        lam_f, lam_g, p = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nlp["g"].shape[0]), ca.MX.sym("p", 0)
+        H = lam_f * ca.triu(ca.hessian(nlp["f"], w)[0])
+        return ca.Function("hess_lag_objective", [w, p, lam_f, lam_g], [H],
+                           ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
 
     def _failure(self, stats: SolveStats, viol, labels, w, lbw, ubw) -> SolverError:
         """A SolverError naming Ipopt's status, the largest constraint violation and a hint."""
