@@ -471,7 +471,7 @@ class OptimalControlProblem:
         t0 = time.perf_counter()
         nlp, (lbw, ubw), (lbg, ubg), labels = self._build()
         opts = {"ipopt.print_level": 5 if verbose else 0, "print_time": False, "ipopt.sb": "yes",
-                "ipopt.max_iter": 300, "expand": bool(expand)}
+                "ipopt.max_iter": 300, "ipopt.mu_strategy": "adaptive", "expand": bool(expand)}
         if hessian == "objective":
             opts["hess_lag"] = self._objective_hessian(nlp)
         w0, warm = self._guess(guess)
