@@ -140,7 +140,7 @@ def climb(model: AirshipModel | None = None, start=None, altitude_gain: float = 
                                  free_final_time=True, horizon_bounds=(0.2 * guess_T, max_horizon), name="climb")
     prob.path("theta", -pitch_limit, pitch_limit)
     for c in set(prob.free_controls) & {"delta_e", "gamma"}:
-        prob.limit_rate(c, surface_rate).smooth(c, weight=1.0, scale=1 * DEG)
+        prob.limit_rate(c, surface_rate).smooth(c, weight=0.01, scale=1 * DEG)
     prob.final("altitude", float(-x0[2]) + altitude_gain).final("x", float(x0[0]) + distance)
     if objective == "fuel":
         prob.minimize_fuel(1.0 / 1e-3)          # per gram

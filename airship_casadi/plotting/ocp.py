@@ -37,5 +37,6 @@ def plan_vs_uncompensated(replayed, held, plan, reference_altitude: Callable[[np
         axes_vals = np.degrees(values) if deg else values
         ax.step(plan.t[:-1], axes_vals, where="post")
         ax.set_ylabel(f"{name} [{'deg' if deg else 'N'}]")
+        ax.ticklabel_format(axis="y", useOffset=False)
     axes[0].legend(fontsize=8)
     return save(fig, path)
