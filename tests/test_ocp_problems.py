@@ -179,3 +179,13 @@ def test_exact_and_objective_hessians_find_the_same_plan(cruise_plan):
     np.testing.assert_allclose(exact.x[:, 4], plan.x[:, 4], atol=1e-7)
     with pytest.raises(ParameterError, match="hessian must be"):
         prob.solve(hessian="bfgs")
+
+
+def test_iteration_limit_with_controls_on_bounds_says_probably_infeasible(burning_model, normal_start):
+    prob = problems.cruise(burning_model, start=normal_start, horizon=200.0, n_intervals=4,
+                           pitch_tolerance=0.02 * DEG,
+                           bounds={"delta_e": (-0.01 * DEG, 0.01 * DEG), "T_main": (19.9, 20.1)})
+    with pytest.raises(SolverError) as err:
+        prob.solve(guess=problems.reference_guess(prob), ipopt={"max_iter": 3})
+    assert err.value.status == "Maximum_Iterations_Exceeded"
+    assert "probably infeasible within the bounds" in str(err.value)

@@ -32,6 +32,9 @@ from .result import Plan, SolveStats
 #: Controls an OCP may leave free; the others are held at their fixed values.
 FREE_CONTROL_CHOICES: tuple[str, ...] = ("T_main", "delta_e", "gamma", "T_tail", "delta_r")
 DERIVED_QUANTITIES: tuple[str, ...] = ("airspeed", "alpha", "beta", "altitude")
+#: Scaled constraint violation above which a failed solve that ended with controls on their bounds
+#: is reported as probably infeasible.
+_STILL_INFEASIBLE = 1e-3
 #: Hessian choices of :meth:`OptimalControlProblem.solve`.
 HESSIANS: tuple[str, ...] = ("exact", "objective")
 _DERIVED_UNITS = {"airspeed": "m/s", "alpha": "rad", "beta": "rad", "altitude": "m"}
@@ -525,6 +528,9 @@ class OptimalControlProblem:
                               | np.isclose(uf[:, i], hi[:, i], rtol=0, atol=1e-6 * np.abs(hi[:, i]).max(initial=1)))]
         bound = f"; controls on a bound: {on_bound}" if on_bound else ""
         hint = _HINTS.get(stats.status, "inspect the bounds and start from a better guess")
+        if on_bound and viol.max(initial=0.0) > _STILL_INFEASIBLE and "Infeasible" not in stats.status:
+            hint = (f"the constraints are still violated with {on_bound} on a bound: the request is probably "
+                    f"infeasible within the bounds (widen them or free another control, e.g. gamma); else {hint}")
         msg = (f"OCP {self.name!r} failed: Ipopt status {stats.status} after {stats.iterations} iterations; "
                f"{where}{bound}; hint: {hint}")
         return SolverError(msg, status=stats.status, details={"stats": stats, "largest_violation": where})
