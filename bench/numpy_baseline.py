@@ -1,0 +1,202 @@
+"""A plain NumPy implementation of the airship equations of motion (benchmark baseline).
+
+This is NOT product code: it is the reference that the benchmarks time ``model.f`` against, and an
+independent cross-check of ``airship_casadi/model.py`` (``tests/test_numpy_baseline.py`` compares
+the two at many random points). It is written from the physics, not translated from the CasADi
+code:
+
+* System "rigid airship + fuel lumps" about the centre of volume (CV), body axes (x fwd, y right,
+  z down); state ``[x, y, z, phi, theta, psi, u, v, w, p, q, r, m_fuel_1..k]`` where ``(u, v, w)``
+  is the CV's velocity relative to the air; wind ``[Wx, Wy, Wz, dWx, dWy, dWz]`` in NED.
+* Momenta of the system: ``P = Σ m v_point`` and ``H = Σ m r × v_point`` with the point velocity
+  ``V + ω × r + ṙ`` (``V = U + R W`` the CV's ground velocity, ``ṙ`` the fuel CM's body rate).
+* Variable-mass balance laws (fuel leaving at the engines with zero relative velocity):
+  ``Ṗ + ω × P = F + Σ ṁ_l v_port,l`` and ``Ḣ + ω × H + V × P = M + Σ ṁ_l ρ_l × v_port,l``.
+  Expanding ``Ṗ``, ``Ḣ`` by the product rule leaves a linear system in ``(U̇, ω̇)``; the added
+  mass ``ρ_air [[A1, A2], [M2, M1]]`` multiplies the same accelerations (Eqs. 21, 27).
+* Tank fuel CM from a flat fuel level in a box tank; the fuel flow of each engine is
+  ``-burn_rate * (sqrt(T^2 + eps^2) - eps)``; engines fade out (and the flow stops) over the last
+  ``dry_threshold`` kg of their tank.
+
+Units SI, angles in radians. The per-point function is :meth:`NumpyAirship.xdot`.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from airship_casadi.params import AirshipParams
+
+_SPEED_FLOOR = 1e-12      # (m/s)^2, the model's hover guard of the flow angles
+_E3 = np.array([0.0, 0.0, 1.0])
+_EY = np.array([0.0, 1.0, 0.0])
+_CONTROL_INDEX = {"T_main": 0, "T_tail": 1}
+
+
+def _rotation_body_from_ned(phi: float, theta: float, psi: float) -> np.ndarray:
+    """R_BI = Rx(phi) Ry(theta) Rz(psi) as a product of elementary rotations."""
+    c, s = np.cos, np.sin
+    rx = np.array([[1, 0, 0], [0, c(phi), s(phi)], [0, -s(phi), c(phi)]])
+    ry = np.array([[c(theta), 0, -s(theta)], [0, 1, 0], [s(theta), 0, c(theta)]])
+    rz = np.array([[c(psi), s(psi), 0], [-s(psi), c(psi), 0], [0, 0, 1]])
+    return rx @ ry @ rz
+
+
+def _inertia_of_point(r: np.ndarray) -> np.ndarray:
+    """Inertia of a unit point mass at r about the origin: |r|^2 I - r r^T."""
+    return np.dot(r, r) * np.eye(3) - np.outer(r, r)
+
+
+class NumpyAirship:
+    """The airship's ``xdot(x, u, wind)`` in NumPy for one point (see the module docstring).
+
+    The switches mirror ``AirshipModel``'s: ``time_varying_mass``, ``gravity``, ``aerodynamics``,
+    ``added_mass``.
+    """
+
+    def __init__(self, params: AirshipParams, time_varying_mass: bool = True, gravity: bool = True,
+                 aerodynamics: bool = True, added_mass: bool = True):
+        self.p = params
+        self.tvm, self.grav, self.aero_on, self.am_on = time_varying_mass, gravity, aerodynamics, added_mass
+        self.k = params.n_tanks
+        self.nx = 12 + self.k
+        self.first_moment_rigid = params.rigid_mass * np.array(params.rigid_cm)
+        self.inertia_rigid = np.array(params.rigid_inertia)
+        self.added = params.air_density * params.added_mass.matrix6()
+        # tank geometry: fuel CM = base + slope * m  (flat level in a box, z down)
+        self.tank_base = np.array([[t.full_cm[0], t.full_cm[1], t.floor_z] for t in params.tanks])
+        self.tank_slope = np.array([[0.0, 0.0, -0.5 / (t.fuel_density * t.footprint[0] * t.footprint[1])]
+                                    for t in params.tanks])
+        self.engines = [(params.tank_index(e.tank), np.array(e.position), e.axis,
+                         _CONTROL_INDEX[e.thrust_input], e.share, e.burn_rate) for e in params.engines]
+
+    # ------------------------------------------------------------------ pieces
+    def _aero(self, U: np.ndarray, de: float, dr: float) -> tuple[np.ndarray, np.ndarray]:
+        c = self.p.aero
+        u, v, w = U
+        uw2 = u * u + w * w
+        v2 = uw2 + v * v
+        alpha = np.arctan2(w, u) if uw2 > _SPEED_FLOOR else 0.0
+        beta = np.arctan2(v, np.sqrt(uw2) if uw2 > _SPEED_FLOOR else 0.0) if v2 > _SPEED_FLOOR else 0.0
+        q = 0.5 * self.p.air_density * v2
+        sa, sb = np.sin(alpha), np.sin(beta)
+        s2a, s2b = np.sin(2 * alpha), np.sin(2 * beta)
+        force = q * np.array([
+            c.CX1 * np.cos(alpha) ** 2 * np.cos(beta) ** 2 + c.CX2 * s2a * np.sin(alpha / 2),
+            c.CY1 * np.cos(beta / 2) * s2b + c.CY2 * s2b + c.CY3 * sb * abs(sb) + 2 * c.CY4 * dr,
+            c.CZ1 * np.cos(alpha / 2) * s2a + c.CZ2 * s2a + c.CZ3 * sa * abs(sa) + 2 * c.CZ4 * de,
+        ])
+        moment = q * np.array([
+            c.CL2 * sb * abs(sb),
+            c.CM1 * np.cos(alpha / 2) * s2a + c.CM2 * s2a + c.CM3 * sa * abs(sa) + 2 * c.CM4 * de,
+            c.CN1 * np.cos(beta / 2) * s2b + c.CN2 * s2b + c.CN3 * sb * abs(sb) + 2 * c.CN4 * dr,
+        ])
+        return force, moment
+
+    def _engines(self, m: np.ndarray, ctrl: np.ndarray):
+        """Thrust forces/points, port flows, and per-tank ṁ_j and ∂ṁ_j/∂m_j (for the fuel CM's ρ̈)."""
+        eps, dry = self.p.thrust_smoothing, self.p.dry_threshold
+        gamma = ctrl[2]
+        tilt = np.array([np.cos(gamma), 0.0, np.sin(gamma)])
+        mdot = np.zeros(self.k)
+        dmdot_dm = np.zeros(self.k)
+        thrusts, ports = [], []
+        for j, pos, axis, ic, share, burn in self.engines:
+            T = share * ctrl[ic]
+            if self.tvm:
+                level = m[j] / dry
+                fade = min(max(level, 0.0), 1.0)
+                fade_slope = 1.0 / dry if 0.0 < level < 1.0 else 0.0
+                Tf = T * fade
+                root = np.sqrt(Tf * Tf + eps * eps)
+                flow = -burn * (root - eps)
+                mdot[j] += flow
+                dmdot_dm[j] += -burn * Tf / root * T * fade_slope
+                ports.append((pos, flow))
+                T = Tf
+            thrusts.append((pos, T * (tilt if axis == "tilt" else _EY)))
+        return thrusts, ports, mdot, dmdot_dm
+
+    # ------------------------------------------------------------------ the dynamics
+    def xdot(self, x: np.ndarray, ctrl: np.ndarray, wind: np.ndarray) -> np.ndarray:
+        """State derivative at one point (SI, radians); same layout as ``AirshipModel.f``."""
+        x = np.asarray(x, dtype=float)
+        ctrl = np.asarray(ctrl, dtype=float)
+        wind = np.asarray(wind, dtype=float)
+        phi, theta, psi = x[3:6]
+        U, om = x[6:9], x[9:12]
+        m = x[12:]
+        R = _rotation_body_from_ned(phi, theta, psi)
+        RW = R @ wind[:3]
+        V = U + RW
+        a_wind = R @ wind[3:] - np.cross(om, RW)      # V̇ - U̇ (frame rotation of the wind)
+
+        thrusts, ports, mdot, dmdot_dm = self._engines(m, ctrl)
+        rho = self.tank_base + self.tank_slope * m[:, None]            # fuel CMs (k x 3)
+        rho_d = self.tank_slope * mdot[:, None]                         # their body rates
+        rho_dd = self.tank_slope * (dmdot_dm * mdot)[:, None]           # d/dt of rho_d along the flow
+
+        mt = self.p.rigid_mass + m.sum()
+        s = self.first_moment_rigid + m @ rho
+        s_d = mdot @ rho + m @ rho_d
+        J = self.inertia_rigid.copy()
+        J_d = np.zeros((3, 3))
+        for j in range(self.k):
+            J += m[j] * _inertia_of_point(rho[j])
+            r, rd = rho[j], rho_d[j]
+            J_d += mdot[j] * _inertia_of_point(r) + m[j] * (
+                2 * np.dot(r, rd) * np.eye(3) - np.outer(rd, r) - np.outer(r, rd))
+        rel_P = m @ rho_d                                               # Σ m_j ρ̇_j
+        rel_H = sum(m[j] * np.cross(rho[j], rho_d[j]) for j in range(self.k))
+        P = mt * V + np.cross(om, s) + rel_P
+        H = np.cross(s, V) + J @ om + rel_H
+
+        # Ṗ = mt U̇ - s × ω̇ + P_known ;  Ḣ = s × U̇ + J ω̇ + H_known
+        P_known = (mdot.sum() * V + mt * a_wind + np.cross(om, s_d)
+                   + mdot @ rho_d + m @ rho_dd)
+        H_known = (np.cross(s_d, V) + np.cross(s, a_wind) + J_d @ om
+                   + sum(mdot[j] * np.cross(rho[j], rho_d[j]) + m[j] * np.cross(rho[j], rho_dd[j])
+                         for j in range(self.k)))
+
+        F = np.zeros(3)
+        Mo = np.zeros(3)
+        for pos, force in thrusts:
+            F += force
+            Mo += np.cross(pos, force)
+        if self.grav:
+            g = self.p.gravity
+            down = R @ _E3                                              # NED "down" in body axes
+            if self.p.buoyancy.mode == "neutral":
+                lift = mt * g
+            else:
+                lift = (self.p.air_density - self.p.buoyancy.gas_density) * self.p.volume * g
+            F += (mt * g - lift) * down
+            Mo += np.cross(s, g * down) - lift * np.cross(np.array(self.p.buoyancy.center), down)
+        if self.aero_on:
+            A0, M0 = self._aero(U, ctrl[3], ctrl[4])
+            F += A0
+            Mo += M0
+        for pos, flow in ports:
+            v_port = V + np.cross(om, pos)
+            F += flow * v_port
+            Mo += flow * np.cross(pos, v_port)
+
+        Sx = np.array([[0, -s[2], s[1]], [s[2], 0, -s[0]], [-s[1], s[0], 0]])
+        A = np.block([[mt * np.eye(3), -Sx], [Sx, J]])
+        if self.am_on:
+            A = A + self.added
+        b = np.concatenate([F - np.cross(om, P) - P_known,
+                            Mo - np.cross(om, H) - np.cross(V, P) - H_known])
+        acc = np.linalg.solve(A, b)
+
+        p_, q_, r_ = om
+        cf, sf, ct, tt = np.cos(phi), np.sin(phi), np.cos(theta), np.tan(theta)
+        euler_dot = np.array([p_ + tt * (q_ * sf + r_ * cf), q_ * cf - r_ * sf, (q_ * sf + r_ * cf) / ct])
+        pos_dot = R.T @ U + wind[:3]
+        fuel_dot = mdot if self.tvm else np.zeros(self.k)
+        return np.concatenate([pos_dot, euler_dot, acc, fuel_dot])
+
+    def ode(self, ctrl: np.ndarray, wind: np.ndarray | None = None):
+        """``fun(t, x)`` for ``scipy.integrate.solve_ivp`` with constant controls and wind."""
+        ctrl = np.asarray(ctrl, dtype=float)
+        wind = np.zeros(6) if wind is None else np.asarray(wind, dtype=float)
+        return lambda t, x: self.xdot(x, ctrl, wind)
