@@ -41,6 +41,11 @@ def _rotation_body_from_ned(phi: float, theta: float, psi: float) -> np.ndarray:
     return rx @ ry @ rz
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b for 3-vectors (``np.cross`` is several times slower for a single pair)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def _inertia_of_point(r: np.ndarray) -> np.ndarray:
     """Inertia of a unit point mass at r about the origin: |r|^2 I - r r^T."""
     return np.dot(r, r) * np.eye(3) - np.outer(r, r)
@@ -128,7 +133,7 @@ class NumpyAirship:
         R = _rotation_body_from_ned(phi, theta, psi)
         RW = R @ wind[:3]
         V = U + RW
-        a_wind = R @ wind[3:] - np.cross(om, RW)      # V̇ - U̇ (frame rotation of the wind)
+        a_wind = R @ wind[3:] - _cross(om, RW)      # V̇ - U̇ (frame rotation of the wind)
 
         thrusts, ports, mdot, dmdot_dm = self._engines(m, ctrl)
         rho = self.tank_base + self.tank_slope * m[:, None]            # fuel CMs (k x 3)
@@ -146,22 +151,22 @@ class NumpyAirship:
             J_d += mdot[j] * _inertia_of_point(r) + m[j] * (
                 2 * np.dot(r, rd) * np.eye(3) - np.outer(rd, r) - np.outer(r, rd))
         rel_P = m @ rho_d                                               # Σ m_j ρ̇_j
-        rel_H = sum(m[j] * np.cross(rho[j], rho_d[j]) for j in range(self.k))
-        P = mt * V + np.cross(om, s) + rel_P
-        H = np.cross(s, V) + J @ om + rel_H
+        rel_H = sum(m[j] * _cross(rho[j], rho_d[j]) for j in range(self.k))
+        P = mt * V + _cross(om, s) + rel_P
+        H = _cross(s, V) + J @ om + rel_H
 
         # Ṗ = mt U̇ - s × ω̇ + P_known ;  Ḣ = s × U̇ + J ω̇ + H_known
-        P_known = (mdot.sum() * V + mt * a_wind + np.cross(om, s_d)
+        P_known = (mdot.sum() * V + mt * a_wind + _cross(om, s_d)
                    + mdot @ rho_d + m @ rho_dd)
-        H_known = (np.cross(s_d, V) + np.cross(s, a_wind) + J_d @ om
-                   + sum(mdot[j] * np.cross(rho[j], rho_d[j]) + m[j] * np.cross(rho[j], rho_dd[j])
+        H_known = (_cross(s_d, V) + _cross(s, a_wind) + J_d @ om
+                   + sum(mdot[j] * _cross(rho[j], rho_d[j]) + m[j] * _cross(rho[j], rho_dd[j])
                          for j in range(self.k)))
 
         F = np.zeros(3)
         Mo = np.zeros(3)
         for pos, force in thrusts:
             F += force
-            Mo += np.cross(pos, force)
+            Mo += _cross(pos, force)
         if self.grav:
             g = self.p.gravity
             down = R @ _E3                                              # NED "down" in body axes
@@ -170,22 +175,24 @@ class NumpyAirship:
             else:
                 lift = (self.p.air_density - self.p.buoyancy.gas_density) * self.p.volume * g
             F += (mt * g - lift) * down
-            Mo += np.cross(s, g * down) - lift * np.cross(np.array(self.p.buoyancy.center), down)
+            Mo += _cross(s, g * down) - lift * _cross(np.array(self.p.buoyancy.center), down)
         if self.aero_on:
             A0, M0 = self._aero(U, ctrl[3], ctrl[4])
             F += A0
             Mo += M0
         for pos, flow in ports:
-            v_port = V + np.cross(om, pos)
+            v_port = V + _cross(om, pos)
             F += flow * v_port
-            Mo += flow * np.cross(pos, v_port)
+            Mo += flow * _cross(pos, v_port)
 
         Sx = np.array([[0, -s[2], s[1]], [s[2], 0, -s[0]], [-s[1], s[0], 0]])
-        A = np.block([[mt * np.eye(3), -Sx], [Sx, J]])
-        if self.am_on:
-            A = A + self.added
-        b = np.concatenate([F - np.cross(om, P) - P_known,
-                            Mo - np.cross(om, H) - np.cross(V, P) - H_known])
+        A = self.added.copy() if self.am_on else np.zeros((6, 6))
+        A[:3, :3] += mt * np.eye(3)
+        A[:3, 3:] -= Sx
+        A[3:, :3] += Sx
+        A[3:, 3:] += J
+        b = np.concatenate([F - _cross(om, P) - P_known,
+                            Mo - _cross(om, H) - _cross(V, P) - H_known])
         acc = np.linalg.solve(A, b)
 
         p_, q_, r_ = om

@@ -1,0 +1,278 @@
+"""Optional C code generation of CasADi Functions, compiled with the system C compiler and cached.
+
+:func:`compiled` turns any code-generatable ``casadi.Function`` (the dynamics, its Jacobians, an
+integrator step, a mapped batch …) into an equivalent Function backed by a shared library;
+:func:`compiled_nlpsol` does the same for the functions an ``nlpsol`` solver calls (objective,
+constraints, their derivatives, the Lagrangian Hessian). Both return the plain SX/MX version when
+code generation is switched off or impossible.
+
+Cache. Libraries live in one directory: the ``cache_dir`` argument, else the environment variable
+``AIRSHIP_CASADI_CACHE``, else ``$XDG_CACHE_HOME/airship_casadi/codegen`` (default
+``~/.cache/airship_casadi/codegen``). An entry is keyed by the SHA-256 of the Function's serialized
+form, the CasADi version, the compiler (path and version string) and the flags. It is only used
+after checking (1) its metadata names the same key, (2) the library's SHA-256 equals the stored one
+and (3) a test evaluation at fixed pseudo-random inputs agrees with the SX/MX Function; otherwise it
+is rebuilt. Files are written under unique names and renamed into place, so concurrent processes
+never see a half-written entry.
+
+Optimisation level. ``DEFAULT_FLAGS = ("-O1",)``: measured on the dynamics and its Jacobian
+(``bench/bench_codegen.py``), -O1 compiles fastest and evaluates as fast as -O2/-O3 (within noise);
+-O0 is ~40 % slower to evaluate.
+
+``enabled``: ``False`` returns the Function unchanged; ``"auto"`` compiles when a compiler is found
+and otherwise falls back to the SX virtual machine with one warning per process (also when the
+Function cannot be code-generated or the compiler fails); ``True`` insists and raises
+:class:`CompilationError` instead of falling back.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+import uuid
+import warnings
+from functools import lru_cache
+from pathlib import Path
+from typing import Iterable, Mapping, Sequence, Union
+
+import casadi as ca
+import numpy as np
+
+CACHE_ENV = "AIRSHIP_CASADI_CACHE"
+DEFAULT_FLAGS: tuple[str, ...] = ("-O1",)
+_FORMAT = "airship_casadi-codegen-1"
+_CHECK_RTOL, _CHECK_ATOL = 1e-8, 1e-10
+#: The functions an nlpsol calls, as ``generate_dependencies`` writes them (those present are used).
+_NLP_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l", "nlp_grad")
+
+Enabled = Union[bool, str]
+_warned: set[str] = set()
+
+
+class CompilationError(OSError):
+    """C code generation or compilation failed (or no compiler was found) while it was required."""
+
+
+# ----------------------------------------------------------------------------- environment
+def default_cache_dir() -> Path:
+    """The cache directory: ``$AIRSHIP_CASADI_CACHE``, else the user cache dir (see the module doc)."""
+    env = os.environ.get(CACHE_ENV)
+    if env:
+        return Path(env).expanduser()
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "airship_casadi" / "codegen"
+
+
+def find_compiler() -> str | None:
+    """Path of the C compiler: ``$CC`` if set, else the first of ``cc``, ``gcc``, ``clang`` on PATH."""
+    candidates = [os.environ["CC"]] if os.environ.get("CC") else ["cc", "gcc", "clang"]
+    for name in candidates:
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+@lru_cache(maxsize=None)
+def _compiler_version(compiler: str) -> str:
+    try:
+        out = subprocess.run([compiler, "--version"], capture_output=True, text=True, timeout=30)
+        return out.stdout.splitlines()[0] if out.stdout else ""
+    except (OSError, subprocess.SubprocessError):
+        return ""
+
+
+def _check_enabled(enabled: Enabled) -> None:
+    if enabled not in (True, False, "auto"):
+        raise ValueError(f"enabled must be True, False or 'auto', got {enabled!r}")
+
+
+def _fallback(reason: str, enabled: Enabled) -> None:
+    """Raise when code generation was required; otherwise warn once per distinct reason."""
+    if enabled is True:
+        raise CompilationError(reason)
+    if reason not in _warned:
+        _warned.add(reason)
+        warnings.warn(f"{reason}; using the uncompiled CasADi Function (SX/MX virtual machine) instead", RuntimeWarning, stacklevel=3)
+
+
+# ----------------------------------------------------------------------------- public API
+def compiled(fn: ca.Function, enabled: Enabled = "auto", *, cache_dir: str | Path | None = None,
+             flags: Sequence[str] = DEFAULT_FLAGS, compiler: str | None = None,
+             with_jacobian: bool = False, verbose: bool = True) -> ca.Function:
+    """A compiled equivalent of ``fn`` (same name, inputs and outputs), loaded with ``casadi.external``.
+
+    ``with_jacobian=True`` also compiles ``fn.jacobian()`` into the library, so that consumers that
+    need first derivatives (CVODES, rootfinders, ``jacobian()`` calls) use compiled code for them
+    too. ``verbose`` prints one line to stderr whenever a library is compiled. See the module
+    docstring for ``enabled``, the cache and the checks that make a cache entry trusted.
+    """
+    _check_enabled(enabled)
+    if not isinstance(fn, ca.Function):
+        raise TypeError(f"fn must be a casadi.Function, got {type(fn).__name__}")
+    if enabled is False:
+        return fn
+    refs = {fn.name(): fn}
+    if with_jacobian:
+        jac = fn.jacobian()
+        refs[jac.name()] = jac
+    lib = _library(fn.name(), refs, [fn.serialize(), str(with_jacobian)], enabled, cache_dir, flags,
+                   compiler, verbose)
+    return fn if lib is None else ca.external(fn.name(), str(lib))
+
+
+def compiled_nlpsol(name: str, plugin: str, nlp: Mapping, opts: Mapping | None = None,
+                    enabled: Enabled = "auto", *, cache_dir: str | Path | None = None,
+                    flags: Sequence[str] = DEFAULT_FLAGS, compiler: str | None = None,
+                    verbose: bool = True) -> ca.Function:
+    """``casadi.nlpsol(name, plugin, nlp, opts)`` whose NLP functions run as compiled C code.
+
+    The solver is first built as usual (its options, e.g. ``expand``, apply); the functions it
+    calls (``nlp``, ``nlp_f``, ``nlp_g``, ``nlp_grad_f``, ``nlp_jac_g``, ``nlp_hess_l`` …) are
+    generated, compiled, cached and checked like :func:`compiled`, and a solver of the same
+    plugin and options is returned that loads them from the library.
+    """
+    _check_enabled(enabled)
+    opts = dict(opts or {})
+    solver = ca.nlpsol(name, plugin, dict(nlp), opts)
+    if enabled is False:
+        return solver
+    refs = {"nlp": solver.oracle()}
+    refs.update({n: solver.get_function(n) for n in _NLP_FUNCTIONS if solver.has_function(n)})
+    key_parts = [solver.oracle().serialize(), plugin, repr(sorted(opts.items(), key=lambda kv: kv[0]))]
+    lib = _library(f"{name}_nlp", refs, key_parts, enabled, cache_dir, flags, compiler, verbose)
+    return solver if lib is None else ca.nlpsol(name, plugin, str(lib), opts)
+
+
+# ----------------------------------------------------------------------------- cache entries
+def _library(stem: str, refs: Mapping[str, ca.Function], key_parts: Iterable[str], enabled: Enabled,
+             cache_dir, flags: Sequence[str], compiler: str | None, verbose: bool) -> Path | None:
+    """Path of a verified library holding ``refs`` (built if needed), or None after a fallback."""
+    flags = tuple(str(f) for f in flags)
+    compiler = compiler or find_compiler()
+    if compiler is None or shutil.which(compiler) is None:
+        _fallback("no C compiler found (set CC or install cc/gcc/clang): code generation is off", enabled)
+        return None
+    h = hashlib.sha256()
+    for part in (_FORMAT, ca.__version__, compiler, _compiler_version(compiler), " ".join(flags), *key_parts):
+        h.update(part.encode())
+        h.update(b"\0")
+    key = h.hexdigest()
+    directory = Path(cache_dir).expanduser() if cache_dir is not None else default_cache_dir()
+    meta_path = directory / f"{stem}-{key[:16]}.json"
+    lib = _trusted(meta_path, key, refs)
+    if lib is not None:
+        return lib
+    try:
+        return _build(directory, meta_path, key, refs, compiler, flags, verbose)
+    except CompilationError as exc:
+        _fallback(str(exc), enabled)
+        return None
+
+
+def _trusted(meta_path: Path, key: str, refs: Mapping[str, ca.Function]) -> Path | None:
+    """The entry's library if its key, file hash and a test evaluation all check out."""
+    try:
+        meta = json.loads(meta_path.read_text())
+        lib = meta_path.parent / meta["library"]
+        ok = (meta.get("format") == _FORMAT and meta.get("key") == key
+              and sorted(meta.get("functions", [])) == sorted(refs)
+              and _sha256(lib) == meta.get("sha256"))
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    return lib if ok and _agrees(lib, refs) else None
+
+
+def _build(directory: Path, meta_path: Path, key: str, refs: Mapping[str, ca.Function], compiler: str,
+           flags: tuple[str, ...], verbose: bool) -> Path:
+    stem = meta_path.stem
+    token = uuid.uuid4().hex[:12]
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        cname = f"{stem.replace('-', '_')}_{token}"
+        gen = ca.CodeGenerator(f"{cname}.c", {"with_header": False})
+        for fn in refs.values():
+            gen.add(fn)
+        source = Path(gen.generate(str(directory) + os.sep))
+    except RuntimeError as exc:
+        raise CompilationError(f"cannot generate C code for {sorted(refs)}: {str(exc).splitlines()[-1]}") from None
+    if "#error Code generation not supported" in source.read_text():   # e.g. CVODES inside
+        source.unlink(missing_ok=True)
+        raise CompilationError(f"cannot generate C code for {sorted(refs)}: it contains a Function type "
+                               "without code generation (e.g. a CVODES integrator)")
+    lib = directory / f"{stem}.{token}.so"
+    tmp = directory / f".{stem}.{token}.so.tmp"
+    cmd = [compiler, *flags, "-fPIC", "-shared", str(source), "-o", str(tmp), "-lm"]
+    if verbose:
+        print(f"airship_casadi: compiling {', '.join(refs)} ({Path(compiler).name} {' '.join(flags)}) "
+              f"into {directory}", file=sys.stderr, flush=True)
+    try:
+        run = subprocess.run(cmd, capture_output=True, text=True)
+    except OSError as exc:
+        raise CompilationError(f"cannot run the C compiler {compiler!r}: {exc}") from None
+    finally:
+        source.unlink(missing_ok=True)
+    if run.returncode != 0:
+        tmp.unlink(missing_ok=True)
+        tail = " | ".join(run.stderr.strip().splitlines()[-3:])
+        raise CompilationError(f"C compilation failed ({' '.join(cmd[:3])} …, exit {run.returncode}): {tail}")
+    os.replace(tmp, lib)
+    if not _agrees(lib, refs):
+        lib.unlink(missing_ok=True)
+        raise CompilationError(f"compiled {sorted(refs)} disagrees with the CasADi Function at the test point")
+    old = _old_library(meta_path)
+    meta = {"format": _FORMAT, "key": key, "functions": sorted(refs), "library": lib.name,
+            "sha256": _sha256(lib), "compiler": compiler, "flags": list(flags), "casadi": ca.__version__}
+    tmp_meta = directory / f".{meta_path.name}.{token}.tmp"
+    tmp_meta.write_text(json.dumps(meta, indent=1))
+    os.replace(tmp_meta, meta_path)
+    if old is not None and old != lib:
+        old.unlink(missing_ok=True)
+    return lib
+
+
+def _old_library(meta_path: Path) -> Path | None:
+    try:
+        return meta_path.parent / json.loads(meta_path.read_text())["library"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _agrees(lib: Path, refs: Mapping[str, ca.Function]) -> bool:
+    """Every function of the library equals its reference at fixed pseudo-random inputs."""
+    rng = np.random.default_rng(20090735)
+    for name, ref in refs.items():
+        try:
+            ext = ca.external(name, str(lib))
+        except RuntimeError:
+            return False
+        if ext.n_in() != ref.n_in() or ext.n_out() != ref.n_out():
+            return False
+        args = [ca.DM(ref.sparsity_in(i), rng.uniform(-1.0, 1.0, ref.nnz_in(i))) for i in range(ref.n_in())]
+        try:
+            got, want = ext.call(args), ref.call(args)
+        except RuntimeError:
+            return False
+        for g, w in zip(got, want):
+            if g.sparsity() != w.sparsity():
+                return False
+            if not np.allclose(np.array(g.nonzeros()), np.array(w.nonzeros()),
+                               rtol=_CHECK_RTOL, atol=_CHECK_ATOL, equal_nan=True):
+                return False
+    return True
+
+
+def clear_warnings() -> None:
+    """Forget which fallback warnings were already issued (they are issued once per process)."""
+    _warned.clear()
+
+
+__all__: list[str] = ["CACHE_ENV", "DEFAULT_FLAGS", "CompilationError", "compiled", "compiled_nlpsol",
+                      "default_cache_dir", "find_compiler", "clear_warnings"]

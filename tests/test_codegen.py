@@ -1,0 +1,172 @@
+"""Code generation: compiled == SX, cache hits, corrupt/stale entries rebuilt, no-compiler fallback."""
+from __future__ import annotations
+
+import json
+import warnings
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from airship_casadi import AirshipModel, AirshipParams
+from airship_casadi import codegen
+from airship_casadi.codegen import CompilationError, compiled, compiled_nlpsol
+
+needs_cc = pytest.mark.skipif(codegen.find_compiler() is None, reason="no C compiler on this machine")
+
+
+@pytest.fixture(scope="module")
+def model():
+    return AirshipModel(AirshipParams.as500())
+
+
+@pytest.fixture(autouse=True)
+def _fresh_warnings():
+    codegen.clear_warnings()
+    yield
+    codegen.clear_warnings()
+
+
+def _small():
+    x = ca.SX.sym("x", 3)
+    return ca.Function("small", [x], [ca.vertcat(ca.sin(x[0]) * x[1], ca.exp(x[2]) - x[0] ** 2)], ["x"], ["y"])
+
+
+def _entries(cache):
+    return sorted(p.name for p in cache.iterdir() if not p.name.startswith("."))
+
+
+def _compile_count(capsys) -> int:
+    return capsys.readouterr().err.count("airship_casadi: compiling")
+
+
+@needs_cc
+def test_compiled_dynamics_and_jacobian_equal_sx(model, tmp_path):
+    cf = compiled(model.f, cache_dir=tmp_path, with_jacobian=True, verbose=False)
+    assert cf.class_name() == "External" and cf.name() == model.f.name()
+    assert cf.name_in() == model.f.name_in() and cf.name_out() == model.f.name_out()
+    rng = np.random.default_rng(0)
+    X = np.column_stack([rng.normal(size=(50, 12)), rng.uniform(0, 1.97, 50)])
+    X[:, 4] = rng.uniform(-1.2, 1.2, 50)
+    U = rng.uniform(-20, 20, (50, 5))
+    W = rng.normal(size=(50, 6))
+    np.testing.assert_allclose(np.array(cf.map(50)(X.T, U.T, W.T)), np.array(model.f.map(50)(X.T, U.T, W.T)),
+                               rtol=1e-12, atol=1e-12)
+    # the Jacobian comes from the library too and equals the SX one
+    jac_c, jac_s = cf.jacobian(), model.f.jacobian()
+    assert jac_c.class_name() == "External"
+    zero = ca.DM.zeros(model.nx)
+    for a, b in zip(jac_c(X[0], U[0], W[0], zero), jac_s(X[0], U[0], W[0], zero)):
+        np.testing.assert_allclose(np.array(a), np.array(b), rtol=1e-12, atol=1e-12)
+
+
+@needs_cc
+def test_cache_hit_builds_once_and_key_depends_on_function_and_flags(tmp_path, capsys):
+    f = _small()
+    compiled(f, cache_dir=tmp_path)
+    assert _compile_count(capsys) == 1
+    again = compiled(f, cache_dir=tmp_path)
+    assert _compile_count(capsys) == 0                      # served from the cache
+    np.testing.assert_allclose(np.array(again([0.3, -2.0, 0.1])), np.array(f([0.3, -2.0, 0.1])), rtol=1e-14)
+    assert len([n for n in _entries(tmp_path) if n.endswith(".json")]) == 1
+    compiled(f, cache_dir=tmp_path, flags=("-O2",))            # other flags: other entry
+    x = ca.SX.sym("x", 3)
+    compiled(ca.Function("small", [x], [ca.vertcat(x[0], x[1])], ["x"], ["y"]), cache_dir=tmp_path)  # other body
+    assert _compile_count(capsys) == 2
+    assert len([n for n in _entries(tmp_path) if n.endswith(".json")]) == 3
+
+
+@needs_cc
+def test_cache_dir_from_environment(tmp_path, monkeypatch):
+    monkeypatch.setenv(codegen.CACHE_ENV, str(tmp_path / "env-cache"))
+    assert codegen.default_cache_dir() == tmp_path / "env-cache"
+    compiled(_small(), verbose=False)
+    assert any(n.endswith(".so") for n in _entries(tmp_path / "env-cache"))
+
+
+@needs_cc
+@pytest.mark.parametrize("damage", ["garbage_library", "wrong_key", "wrong_function_same_hash", "missing_library"])
+def test_damaged_cache_entry_is_rebuilt_not_trusted(tmp_path, capsys, damage):
+    f = _small()
+    compiled(f, cache_dir=tmp_path, verbose=True)
+    assert _compile_count(capsys) == 1
+    meta_path = next(tmp_path.glob("small-*.json"))
+    meta = json.loads(meta_path.read_text())
+    lib = tmp_path / meta["library"]
+    if damage == "garbage_library":
+        lib.write_bytes(b"\x7fELF not really a library")
+    elif damage == "wrong_key":
+        meta["key"] = "0" * 64
+        meta_path.write_text(json.dumps(meta))
+    elif damage == "wrong_function_same_hash":
+        # a valid library of a *different* function under the same name, with a matching stored hash
+        x = ca.SX.sym("x", 3)
+        impostor = compiled(ca.Function("small", [x], [ca.vertcat(x[0], x[1])], ["x"], ["y"]),
+                            cache_dir=tmp_path / "other", verbose=False)
+        assert impostor.class_name() == "External"
+        other_lib = next((tmp_path / "other").glob("*.so"))
+        lib.write_bytes(other_lib.read_bytes())
+        meta["sha256"] = codegen._sha256(lib)
+        meta_path.write_text(json.dumps(meta))
+    else:
+        lib.unlink()
+    capsys.readouterr()
+    rebuilt = compiled(f, cache_dir=tmp_path, verbose=True)
+    assert _compile_count(capsys) == 1
+    np.testing.assert_allclose(np.array(rebuilt([0.3, -2.0, 0.1])), np.array(f([0.3, -2.0, 0.1])), rtol=1e-14)
+    compiled(f, cache_dir=tmp_path, verbose=True)           # and the rebuilt entry is trusted again
+    assert _compile_count(capsys) == 0
+
+
+def test_no_compiler_falls_back_with_one_warning(tmp_path, monkeypatch):
+    monkeypatch.setattr(codegen, "find_compiler", lambda: None)
+    f = _small()
+    with pytest.warns(RuntimeWarning, match="no C compiler"):
+        g = compiled(f, cache_dir=tmp_path)
+    assert g is f
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")                      # a second fallback stays silent
+        assert compiled(f, cache_dir=tmp_path) is f
+    with pytest.raises(CompilationError, match="no C compiler"):
+        compiled(f, enabled=True, cache_dir=tmp_path)
+    assert not tmp_path.exists() or _entries(tmp_path) == []
+
+
+def test_disabled_and_bad_switch(tmp_path):
+    f = _small()
+    assert compiled(f, enabled=False, cache_dir=tmp_path) is f
+    with pytest.raises(ValueError, match="enabled must be True, False or 'auto'"):
+        compiled(f, enabled="yes")
+    with pytest.raises(TypeError, match="casadi.Function"):
+        compiled(lambda x: x)
+
+
+@needs_cc
+def test_function_without_code_generation_falls_back_or_raises(tmp_path):
+    x = ca.SX.sym("x")
+    cvodes = ca.integrator("I", "cvodes", {"x": x, "ode": -x}, 0, 1.0)
+    with pytest.warns(RuntimeWarning, match="cannot generate C code"):
+        assert compiled(cvodes, cache_dir=tmp_path) is cvodes
+    with pytest.raises(CompilationError, match="cannot generate C code"):
+        compiled(cvodes, enabled=True, cache_dir=tmp_path)
+
+
+@needs_cc
+def test_compiler_failure_is_reported(tmp_path):
+    with pytest.raises(CompilationError, match="C compilation failed"):
+        compiled(_small(), enabled=True, cache_dir=tmp_path, flags=("-not-a-flag-for-any-compiler",))
+
+
+@needs_cc
+def test_compiled_nlpsol_solves_like_the_sx_solver(tmp_path, capsys):
+    x = ca.SX.sym("x", 2)
+    nlp = {"x": x, "f": (x[0] - 1) ** 2 + (x[1] - 2) ** 4 + x[0] * x[1], "g": x[0] + x[1]}
+    opts = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes"}
+    ref = ca.nlpsol("s", "ipopt", nlp, opts)(x0=[0, 0], lbg=1, ubg=1)
+    fast = compiled_nlpsol("s", "ipopt", nlp, opts, cache_dir=tmp_path)
+    assert _compile_count(capsys) == 1
+    sol = fast(x0=[0, 0], lbg=1, ubg=1)
+    assert fast.stats()["success"]
+    np.testing.assert_allclose(np.array(sol["x"]), np.array(ref["x"]), rtol=1e-9, atol=1e-12)
+    compiled_nlpsol("s", "ipopt", nlp, opts, cache_dir=tmp_path)
+    assert _compile_count(capsys) == 0
