@@ -1,0 +1,81 @@
+"""Parallel scenario sweeps: same results as a serial loop, grid order, errors, progress bar."""
+from __future__ import annotations
+
+import io
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from airship_casadi import AirshipModel, AirshipParams
+from airship_casadi.sweep import ProgressBar, SweepError, grid_scenarios, sweep
+
+
+@lru_cache(maxsize=None)
+def _integrator(fuel_fraction: float):
+    model = AirshipModel(AirshipParams.as500())
+    x, w = ca.SX.sym("x", model.nx), ca.SX.sym("w", model.nw)
+    u = ca.DM(model.controls(T_main=20.0))
+    return model, ca.integrator("I", "cvodes", {"x": x, "p": w, "ode": model.f(x, u, w)}, 0.0, 20.0)
+
+
+def flight(fuel_fraction: float, wind_x: float) -> np.ndarray:
+    """20 s of flight from hover at 20 N thrust in a steady north wind (m/s); final state."""
+    model, integ = _integrator(fuel_fraction)
+    x0 = model.hover_state(20.0, fuel=[fuel_fraction * 1.97])
+    return np.array(integ(x0=x0, p=[wind_x, 0, 0, 0, 0, 0])["xf"]).ravel()
+
+
+def boom(a: int) -> int:
+    if a == 2:
+        raise ValueError("a == 2 is not allowed")
+    return 10 * a
+
+
+def test_grid_order_is_the_cartesian_product():
+    assert grid_scenarios({"a": [1, 2], "b": ["x", "y", "z"]}) == [
+        {"a": 1, "b": "x"}, {"a": 1, "b": "y"}, {"a": 1, "b": "z"},
+        {"a": 2, "b": "x"}, {"a": 2, "b": "y"}, {"a": 2, "b": "z"}]
+    with pytest.raises(ValueError, match=r"grid\['b'\] must be a non-empty list"):
+        grid_scenarios({"a": [1], "b": []})
+
+
+def test_parallel_sweep_equals_serial_loop():
+    grid = {"fuel_fraction": [0.2, 1.0], "wind_x": [-3.0, 0.0]}
+    par = sweep(flight, grid, workers=2, progress=False)
+    assert [r.scenario for r in par] == grid_scenarios(grid)
+    for r in par:
+        assert r.ok and r.seconds >= 0
+        np.testing.assert_array_equal(r.value, flight(**r.scenario))
+    # the scenarios really differ (the sweep is not returning one result four times)
+    assert np.ptp([r.value[0] for r in par]) > 1.0
+
+
+def test_errors_are_raised_after_all_or_recorded():
+    with pytest.raises(SweepError, match=r"1 of 3 scenarios failed; first: \{'a': 2\} -> ValueError") as exc:
+        sweep(boom, {"a": [1, 2, 3]}, workers=2, progress=False)
+    assert [r.value for r in exc.value.results] == [10, None, 30]
+    rec = sweep(boom, scenarios=[{"a": 2}, {"a": 5}], workers=1, progress=False, on_error="record")
+    assert rec[0].error == "ValueError: a == 2 is not allowed" and rec[1].value == 50
+
+
+def test_bad_options():
+    with pytest.raises(ValueError, match="exactly one of grid= or scenarios="):
+        sweep(boom)
+    with pytest.raises(ValueError, match="workers must be a positive integer"):
+        sweep(boom, {"a": [1]}, workers=0)
+    with pytest.raises(ValueError, match="on_error must be one of"):
+        sweep(boom, {"a": [1]}, on_error="ignore")
+
+
+def test_progress_bar_reaches_total(capsys):
+    sweep(boom, {"a": [1, 3, 4]}, workers=1, label="demo")
+    err = capsys.readouterr().err
+    assert "demo [" in err and "3/3 100%" in err
+    stream = io.StringIO()
+    bar = ProgressBar(20, "x", stream=stream)
+    for _ in range(20):
+        bar.update()
+    lines = stream.getvalue().splitlines()
+    assert len(lines) == 11 and lines[-1].startswith("x [" + "#" * 30 + "] 20/20")   # one per 10 %, not a tty
