@@ -15,8 +15,8 @@ code:
   Expanding ``Ṗ``, ``Ḣ`` by the product rule leaves a linear system in ``(U̇, ω̇)``; the added
   mass ``ρ_air [[A1, A2], [M2, M1]]`` multiplies the same accelerations (Eqs. 21, 27).
 * Tank fuel CM from a flat fuel level in a box tank; the fuel flow of each engine is
-  ``-burn_rate * (sqrt(T^2 + eps^2) - eps)``; engines fade out (and the flow stops) over the last
-  ``dry_threshold`` kg of their tank.
+  ``-burn_rate * (sqrt(T^2 + eps^2) - eps)``; thrust and flow fade out linearly over the last
+  ``dry_threshold`` kg of the feeding tank.
 
 Units SI, angles in radians. The per-point function is :meth:`NumpyAirship.xdot`.
 """
@@ -111,13 +111,12 @@ class NumpyAirship:
                 level = m[j] / dry
                 fade = min(max(level, 0.0), 1.0)
                 fade_slope = 1.0 / dry if 0.0 < level < 1.0 else 0.0
-                Tf = T * fade
-                root = np.sqrt(Tf * Tf + eps * eps)
-                flow = -burn * (root - eps)
+                magnitude = np.sqrt(T * T + eps * eps) - eps
+                flow = -burn * magnitude * fade
                 mdot[j] += flow
-                dmdot_dm[j] += -burn * Tf / root * T * fade_slope
+                dmdot_dm[j] += -burn * magnitude * fade_slope
                 ports.append((pos, flow))
-                T = Tf
+                T = T * fade
             thrusts.append((pos, T * (tilt if axis == "tilt" else _EY)))
         return thrusts, ports, mdot, dmdot_dm
 
