@@ -28,6 +28,13 @@ PARALLELIZATIONS = ("serial", "thread")
 _MAX_SIZES = 8
 
 
+def _check_parallel(parallelization: str, max_threads: int | None) -> None:
+    if parallelization not in PARALLELIZATIONS:
+        raise ValueError(f"parallelization must be one of {list(PARALLELIZATIONS)}, got {parallelization!r}")
+    if max_threads is not None and (not isinstance(max_threads, int) or max_threads < 1):
+        raise ValueError(f"max_threads must be a positive integer, got {max_threads!r}")
+
+
 class BatchEvaluator:
     """Evaluate ``fn`` at ``N`` points at once: ``evaluator(*inputs) -> list of arrays``.
 
@@ -41,10 +48,7 @@ class BatchEvaluator:
     def __init__(self, fn: ca.Function, parallelization: str = "serial", max_threads: int | None = None):
         if not isinstance(fn, ca.Function):
             raise TypeError(f"fn must be a casadi.Function, got {type(fn).__name__}")
-        if parallelization not in PARALLELIZATIONS:
-            raise ValueError(f"parallelization must be one of {list(PARALLELIZATIONS)}, got {parallelization!r}")
-        if max_threads is not None and (not isinstance(max_threads, int) or max_threads < 1):
-            raise ValueError(f"max_threads must be a positive integer, got {max_threads!r}")
+        _check_parallel(parallelization, max_threads)
         for i in range(fn.n_in()):
             sp = fn.sparsity_in(i)
             if not (sp.is_dense() and sp.is_column()):
@@ -120,10 +124,13 @@ class BatchDynamics:
 
     def __init__(self, model: AirshipModel, parallelization: str = "serial", max_threads: int | None = None,
                  codegen: Enabled = False, cache_dir=None):
+        _check_parallel(parallelization, max_threads)
+        if codegen not in (True, False, "auto"):
+            raise ValueError(f"codegen must be True, False or 'auto', got {codegen!r}")
         self.model = model
         self._opts = dict(parallelization=parallelization, max_threads=max_threads)
         self._codegen = dict(enabled=codegen, cache_dir=cache_dir)
-        self._f = BatchEvaluator(compiled(model.f, **self._codegen), **self._opts)
+        self._f: BatchEvaluator | None = None      # built on first use (compiling takes time)
         self._jac: BatchEvaluator | None = None
 
     def _inputs(self, X, U, W) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -140,6 +147,8 @@ class BatchDynamics:
 
     def xdot(self, X, U, W=None) -> np.ndarray:
         """State derivatives, shape ``(N, nx)``."""
+        if self._f is None:
+            self._f = BatchEvaluator(compiled(self.model.f, **self._codegen), **self._opts)
         return self._f(*self._inputs(X, U, W))[0]
 
     def jacobians(self, X, U, W=None) -> dict[str, np.ndarray]:

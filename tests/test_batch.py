@@ -70,9 +70,10 @@ def test_mapped_function_is_built_once_per_size(model):
     bd = BatchDynamics(model)
     X, U, W = _points(model, 8)
     bd.xdot(X, U, W)
-    first = bd._f._batch_function(8)[0]
+    evaluator = bd._f
+    first = evaluator._batch_function(8)[0]
     bd.xdot(X[::-1], U, W)
-    assert bd._f._batch_function(8)[0] is first
+    assert bd._f is evaluator and evaluator._batch_function(8)[0] is first
     assert set(bd._f._mapped) == {8}
 
 
