@@ -7,8 +7,9 @@ reads, so no per-element conversion happens in Python. One mapped Function is bu
 ``N`` and reused (a small LRU of sizes).
 
 :class:`BatchDynamics` applies it to an :class:`~airship_casadi.model.AirshipModel`: ``xdot`` and
-the Jacobians ``A = ∂f/∂x``, ``B = ∂f/∂u``, ``E = ∂f/∂wind`` at many (state, control, wind) points,
-optionally through compiled C code (:mod:`airship_casadi.codegen`). Units and frames are the
+the Jacobians ``A = ∂f/∂x``, ``B = ∂f/∂u``, ``E = ∂f/∂wind`` (the Function of
+:class:`~airship_casadi.linearize.Linearizer`) at many (state, control, wind) points, optionally
+through compiled C code (:mod:`airship_casadi.codegen`). Units and frames are the
 model's (SI, radians, NED wind, body-axes velocities).
 
 Parameter sweeps that run whole scenarios in parallel processes are in :mod:`airship_casadi.sweep`.
@@ -22,6 +23,7 @@ import numpy as np
 
 from .codegen import Enabled, compiled
 from .errors import SolverError, StateError
+from .linearize import Linearizer
 from .model import AirshipModel
 
 PARALLELIZATIONS = ("serial", "thread")
@@ -104,16 +106,6 @@ class BatchEvaluator:
         return [o[:, 0, :] if c == 1 else o.transpose(0, 2, 1) for o, (r, c) in zip(outs, self.shape_out)]
 
 
-def dynamics_jacobians(model: AirshipModel) -> ca.Function:
-    """``dynamics_jacobians(x, u, wind) -> (xdot, A, B, E)``: the model's ``f`` and its dense Jacobians
-    ``A = ∂xdot/∂x`` (nx x nx), ``B = ∂xdot/∂u`` (nx x nu), ``E = ∂xdot/∂wind`` (nx x nw), built
-    from ``model.f`` by CasADi's algorithmic differentiation (SX)."""
-    x, u, w = model.f.sx_in()
-    xdot = model.f(x, u, w)
-    outs = [xdot] + [ca.densify(ca.jacobian(xdot, v)) for v in (x, u, w)]
-    return ca.Function("dynamics_jacobians", [x, u, w], outs, ["x", "u", "wind"], ["xdot", "A", "B", "E"])
-
-
 class BatchDynamics:
     """The model's dynamics and Jacobians at many points (rows), optionally compiled.
 
@@ -154,7 +146,8 @@ class BatchDynamics:
     def jacobians(self, X, U, W=None) -> dict[str, np.ndarray]:
         """``xdot`` ``(N, nx)``, ``A`` ``(N, nx, nx)``, ``B`` ``(N, nx, nu)``, ``E`` ``(N, nx, nw)``."""
         if self._jac is None:
-            self._jac = BatchEvaluator(compiled(dynamics_jacobians(self.model), **self._codegen), **self._opts)
+            jac = Linearizer(self.model).jacobians          # the project's one A, B, E Function
+            self._jac = BatchEvaluator(compiled(jac, **self._codegen), **self._opts)
         xdot, A, B, E = self._jac(*self._inputs(X, U, W))
         return {"xdot": xdot, "A": A, "B": B, "E": E}
 

@@ -1,6 +1,6 @@
 """Code generation: compile time vs evaluation speed at -O0 … -O3 (the basis of DEFAULT_FLAGS).
 
-Functions: the dynamics ``f``; ``dynamics_jacobians`` (f, A, B, E); one RK4 interval of 10 sub-steps
+Functions: the dynamics ``f``; the Linearizer's (f, A, B, E); one RK4 interval of 10 sub-steps
 with its Jacobian (the kind of function an OCP calls), as MX calling ``f`` and as inlined SX. Each is compiled into a fresh cache (so the
 time includes generation, compilation and the verification evaluation) and evaluated in a batch
 through ``Function.map``; the baseline is the SX virtual machine on the same batch.
@@ -18,7 +18,8 @@ import numpy as np
 from common import Row, best_time, rows_table
 
 from airship_casadi import AirshipModel, AirshipParams
-from airship_casadi.batch import BatchEvaluator, dynamics_jacobians
+from airship_casadi.batch import BatchEvaluator
+from airship_casadi.linearize import Linearizer
 from airship_casadi.codegen import compiled, find_compiler
 
 LEVELS = ("-O0", "-O1", "-O2", "-O3")
@@ -56,7 +57,7 @@ def run(quick: bool = False) -> list[Row]:
     u = np.tile(model.controls(T_main=20.0), (n, 1))
     w = np.zeros((n, model.nw))
     cases = [("dynamics f", model.f, (x, u, w), levels := (("-O1", "-O2") if quick else LEVELS)),
-             ("f + A, B, E", dynamics_jacobians(model), (x, u, w), levels),
+             ("f + A, B, E (Linearizer)", Linearizer(model).jacobians, (x, u, w), levels),
              ("RK4 interval (10 sub-steps) + Jacobian, MX calling f", rk4_interval(model, ca.MX), (x, u),
               ("-O1",) if quick else ("-O1", "-O2"))]
     if not quick:   # the inlined SX interval compiles for minutes at -O1 and above

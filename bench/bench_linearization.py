@@ -1,7 +1,8 @@
 """Linearisation along the fuel-burn trajectory: 1000 (A, B, E) triples at once vs NumPy finite differences.
 
-The trajectory is the 5000 s Normal case sampled at 1000 points (CVODES). The project's figure is
-``BatchDynamics.jacobians`` (``Function.map`` of the CasADi AD Jacobians, SX VM and compiled); the
+The trajectory is the 5000 s Normal case sampled at 1000 points (``simulate``). The project's figures
+are ``Linearizer.along`` and ``BatchDynamics.jacobians`` (the same AD Jacobians through
+``Function.buffer``, SX VM and compiled); the
 baseline is central differences of the NumPy baseline (2 x (nx + nu + nw) = 48 evaluations per point),
 timed on a subset and scaled to 1000 points. Target (issue 4 §6): 1000 A/B pairs in <= 0.5 s.
 Run: ``python bench/bench_linearization.py [--quick]``.
@@ -11,7 +12,6 @@ from __future__ import annotations
 import argparse
 import tempfile
 
-import casadi as ca
 import numpy as np
 
 from common import Row, best_time, normal_case, rows_table
@@ -19,40 +19,44 @@ from common import Row, best_time, normal_case, rows_table
 from airship_casadi import AirshipModel, AirshipParams
 from airship_casadi.batch import BatchDynamics
 from airship_casadi.codegen import find_compiler
+from airship_casadi.linearize import Linearizer
+from airship_casadi.simulation import simulate
 from bench.bench_dynamics import _fd_jacobians
 from bench.numpy_baseline import NumpyAirship
 
 N_POINTS = 1000
 
 
-def trajectory(model: AirshipModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """States (N_POINTS, nx) of the Normal case at evenly spaced times, with its controls and wind."""
+def trajectory(model: AirshipModel) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Times, states (N_POINTS, nx), controls and wind of the Normal case (the project's ``simulate``)."""
     x0, u, wind, T = normal_case(model)
-    x = ca.SX.sym("x", model.nx)
     grid = np.linspace(0.0, T, N_POINTS)
-    integ = ca.integrator("normal_case", "cvodes", {"x": x, "ode": model.f(x, u, wind)}, 0.0, grid,
-                          {"reltol": 1e-8, "abstol": 1e-10})
-    return np.array(integ(x0=x0)["xf"]).T, u, wind
+    traj = simulate(model, x0, grid, controls=u, rtol=1e-8, atol=1e-10)
+    return grid, traj.matrix(model.state_names), u, wind
 
 
 def run(quick: bool = False) -> list[Row]:
     model = AirshipModel(AirshipParams.as500())
-    X, u, wind = trajectory(model)
+    t, X, u, wind = trajectory(model)
     base = NumpyAirship(model.params)
     rep = 3 if quick else 5
     n_fd = 20 if quick else 100
     t_fd = best_time(lambda: [_fd_jacobians(base, X[k], u, wind) for k in range(0, N_POINTS, N_POINTS // n_fd)],
                      repeat=2) / n_fd * N_POINTS
-    variants = [("SX AD, map", False)]
+    lin = Linearizer(model)
+    rows = [Row("linearisation", f"{N_POINTS} (A, B, E) along the Normal case", "Linearizer.along (map, SX)",
+                best_time(lambda: lin.along(t, X, u, wind), repeat=rep), "NumPy central differences", t_fd,
+                "s", "<= 0.5 s", None, note=f"baseline timed on {n_fd} points")]
+    rows[0].met = rows[0].project <= 0.5
+    variants = [("BatchDynamics.jacobians (buffer, SX)", False)]
     if find_compiler() is not None:
-        variants.append(("compiled AD, map", True))
-    rows = []
+        variants.append(("BatchDynamics.jacobians (buffer, compiled)", True))
     with tempfile.TemporaryDirectory() as cache:
         for label, cg in variants:
             bd = BatchDynamics(model, codegen=cg, cache_dir=cache)
-            t = best_time(lambda: bd.jacobians(X, u, wind), repeat=rep)
-            rows.append(Row("linearisation", f"{N_POINTS} (A, B, E) along the Normal case", label, t,
-                            "NumPy central differences", t_fd, "s", "<= 0.5 s", t <= 0.5,
+            tb = best_time(lambda: bd.jacobians(X, u, wind), repeat=rep)
+            rows.append(Row("linearisation", f"{N_POINTS} (A, B, E) along the Normal case", label, tb,
+                            "NumPy central differences", t_fd, "s", "<= 0.5 s", tb <= 0.5,
                             note=f"baseline timed on {n_fd} points"))
     return rows
 

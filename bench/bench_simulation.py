@@ -1,5 +1,6 @@
 """The 5000 s Normal case: SciPy ``solve_ivp`` on the NumPy baseline vs CasADi CVODES (SX and compiled).
 
+The project's ``simulate`` (CVODES) and CVODES built directly on ``model.f`` (SX and compiled).
 Same case (20 N main thrust from level hover at 20 m, full tank, no wind), same tolerances
 (rtol 1e-8, atol 1e-10) and the same output grid for every integrator. The baseline is the fastest
 SciPy method measured in the same run (LSODA, BDF, Radau; RK45 for information).
@@ -21,6 +22,7 @@ from common import Row, best_time, normal_case, rows_table
 
 from airship_casadi import AirshipModel, AirshipParams
 from airship_casadi.codegen import compiled, find_compiler
+from airship_casadi.simulation import simulate
 from bench.numpy_baseline import NumpyAirship
 
 RTOL, ATOL = 1e-8, 1e-10
@@ -75,6 +77,15 @@ def run(quick: bool = False) -> list[Row]:
                             f"solve_ivp {best} on NumPy", t_np if n == 1001 else None, "s", target, met,
                             note=f"{steps} steps, build {t_build * 1e3:.1f} ms, theta(T) {np.degrees(xf[4]):.4f} deg"))
     cache.cleanup()
+    for n in n_points:
+        grid = np.linspace(0.0, T, n)
+        simulate(model, x0, grid, controls=u, rtol=RTOL, atol=ATOL)            # builds and caches
+        t_sim = best_time(lambda: simulate(model, x0, grid, controls=u, rtol=RTOL, atol=ATOL), repeat=rep)
+        rows.append(Row("simulation", f"5000 s Normal case, {n} output points", "project simulate() (CVODES)",
+                        t_sim, f"solve_ivp {best} on NumPy", t_np if n == 1001 else None, "s",
+                        "<= 1 s, >= 50x" if n == 1001 else "",
+                        (t_sim <= 1.0 and t_np / t_sim >= 50) if n == 1001 else None,
+                        note="incl. the derived outputs of the Trajectory"))
     for meth in methods:
         rows.append(Row("simulation", f"SciPy solve_ivp {meth} on NumPy, 1001 output points", "–", scipy_times[meth],
                         "–", None, "s", note=f"theta(T) {np.degrees(finals[meth][4]):.4f} deg"))

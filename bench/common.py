@@ -74,7 +74,7 @@ def rows_table(rows: list[Row]) -> str:
         ratio = f"{r.ratio:,.0f}x" if r.ratio is not None and r.ratio >= 10 else (
             f"{r.ratio:.2f}x" if r.ratio is not None else "–")
         met = "" if r.met is None else ("yes" if r.met else "**no**")
-        name = r.name + (f" ({r.note})" if r.note else "")
+        name = (r.name + (f" ({r.note})" if r.note else "")).replace("|", "/")
         out.append(f"| {name} | {r.project_label} | {fmt(r.project)} | {r.baseline_label} | {fmt(r.baseline)} "
                    f"| {r.unit} | {ratio} | {r.target} | {met} |")
     return "\n".join(out)

@@ -7,7 +7,7 @@ import pytest
 
 from airship_casadi import AirshipModel, AirshipParams, StateError
 from airship_casadi import codegen
-from airship_casadi.batch import BatchDynamics, BatchEvaluator, dynamics_jacobians
+from airship_casadi.batch import BatchDynamics, BatchEvaluator
 
 
 @pytest.fixture(scope="module")
@@ -101,12 +101,6 @@ def test_sparse_outputs_are_densified():
     out = BatchEvaluator(g)(np.arange(6.0).reshape(2, 3))
     np.testing.assert_array_equal(out[0], np.array([np.diag([0.0, 1, 2]), np.diag([3.0, 4, 5])]))
     np.testing.assert_array_equal(out[1], [[0.0], [15.0]])
-
-
-def test_dynamics_jacobians_function(model):
-    f = dynamics_jacobians(model)
-    assert f.name_out() == ["xdot", "A", "B", "E"]
-    assert all(f.sparsity_out(j).is_dense() for j in range(4))
 
 
 @pytest.mark.skipif(codegen.find_compiler() is None, reason="no C compiler")
