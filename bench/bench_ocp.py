@@ -1,0 +1,142 @@
+"""Optimal control: ``cruise`` construction and solve time, iterations and time per iteration vs N,
+and the time per Ipopt iteration with and without code generation of the NLP functions.
+
+* N sweep: ``ocp.cruise(n_intervals=N)`` over the paper's 5000 s horizon (N = 50 … 800; quick:
+  500 s, N = 20, 50), solved from the default guess; writes ``bench/ocp_vs_N.png``.
+* Code generation: a small cruise (200 s, N = 20, RK4 steps <= 1 s) solved by the project's
+  ``solve()`` (SX/MX virtual machine) and by the same NLP through
+  ``airship_casadi.codegen.compiled_nlpsol`` (compiled C, -O1; the compile time is reported
+  apart). Target (issue 6): time per iteration >= 2x lower with code generation.
+Run: ``python bench/bench_ocp.py [--quick]``.
+"""
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from common import Row, rows_table
+
+from airship_casadi.codegen import compiled_nlpsol, find_compiler
+
+HERE = Path(__file__).resolve().parent
+_LAST: list[dict] = []          # the N sweep of the last run, for EXTRA_MARKDOWN
+
+
+def _ocp():
+    try:
+        from airship_casadi.ocp import problems
+    except ImportError:
+        return None
+    return problems
+
+
+def _solve_compiled(prob, cache: str) -> tuple[float, float, int, float, float]:
+    """The problem's NLP solved through compiled_nlpsol with the options ``solve()`` uses.
+    Returns (compile + build time, solve time, iterations, objective, max |x - x_project|)."""
+    t0 = time.perf_counter()
+    nlp, (lbw, ubw), (lbg, ubg), _ = prob._build()
+    opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 300}
+    solver = compiled_nlpsol(f"ocp_{prob.name}", "ipopt", nlp, opts, enabled=True, cache_dir=cache,
+                             verbose=False)
+    t_build = time.perf_counter() - t0
+    w0, _ = prob._guess(None)
+    t1 = time.perf_counter()
+    sol = solver(x0=np.clip(w0, lbw, ubw), lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg)
+    t_solve = time.perf_counter() - t1
+    st = solver.stats()
+    if not st["success"]:
+        raise RuntimeError(f"compiled OCP failed: {st['return_status']}")
+    return t_build, t_solve, int(st["iter_count"]), float(sol["f"]), np.asarray(sol["x"]).ravel()
+
+
+def run(quick: bool = False) -> list[Row]:
+    ocp = _ocp()
+    if ocp is None:
+        return []
+    horizon = 500.0 if quick else 5000.0
+    Ns = (20, 50) if quick else (50, 100, 200, 400, 800)
+    rows: list[Row] = []
+    _LAST.clear()
+    for N in Ns:
+        t0 = time.perf_counter()
+        prob = ocp.cruise(horizon=horizon, n_intervals=N)
+        t_setup = time.perf_counter() - t0
+        plan = prob.solve()
+        s = plan.stats
+        _LAST.append({"N": N, "setup": t_setup, "build": s.build_time, "solve": s.solve_time,
+                      "iterations": s.iterations, "per_iter": s.time_per_iteration})
+        target, met = "", None
+        if horizon == 5000.0 and N in (100, 500):
+            limit = 5.0 if N == 100 else 30.0
+            target, met = f"<= {limit:g} s total", t_setup + s.build_time + s.solve_time <= limit
+        rows.append(Row("ocp", f"cruise {horizon:g} s, N = {N}", "build + solve (Ipopt)",
+                        t_setup + s.build_time + s.solve_time, "–", None, "s", target, met,
+                        note=f"setup {t_setup:.2f} s, NLP build {s.build_time:.2f} s, solve {s.solve_time:.2f} s, "
+                             f"{s.iterations} iterations, {s.time_per_iteration:.3f} s/iteration"))
+    _plot(horizon)
+
+    if find_compiler() is None:
+        return rows
+    prob = ocp.cruise(horizon=200.0, n_intervals=20)
+    plan = prob.solve()
+    s = plan.stats
+    with tempfile.TemporaryDirectory() as cache:
+        t_build, t_solve, iters, obj, w = _solve_compiled(prob, cache)
+    per_c = t_solve / max(iters, 1)
+    same = float(np.max(np.abs(w - plan.decision))) if plan.decision is not None else float("nan")
+    rows.append(Row("ocp", "cruise 200 s, N = 20: time per Ipopt iteration", "compiled NLP (-O1)", per_c,
+                    "SX/MX VM (solve())", s.time_per_iteration, "s/iteration", ">= 2x", s.time_per_iteration / per_c >= 2,
+                    note=f"compile + build {t_build:.1f} s vs build {s.build_time:.2f} s; iterations {iters} vs "
+                         f"{s.iterations}; max decision difference {same:.1e}"))
+    return rows
+
+
+def _plot(horizon: float) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    N = [r["N"] for r in _LAST]
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.6))
+    axes[0].plot(N, [r["setup"] + r["build"] for r in _LAST], "o-", label="construction")
+    axes[0].plot(N, [r["solve"] for r in _LAST], "s-", label="Ipopt solve")
+    axes[0].set_ylabel("time (s)")
+    axes[0].legend()
+    axes[1].plot(N, [r["iterations"] for r in _LAST], "o-")
+    axes[1].set_ylabel("Ipopt iterations")
+    axes[2].plot(N, [r["per_iter"] for r in _LAST], "o-")
+    axes[2].set_ylabel("time per iteration (s)")
+    for ax in axes:
+        ax.set_xlabel("shooting intervals N")
+        ax.set_xscale("log")
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(f"cruise, {horizon:g} s horizon (RK4 steps <= 1 s)")
+    fig.tight_layout()
+    fig.savefig(HERE / "ocp_vs_N.png", dpi=110)
+    plt.close(fig)
+
+
+def EXTRA_MARKDOWN() -> str:
+    """The N sweep as its own table, with the plot."""
+    if not _LAST:
+        return ""
+    lines = ["| N | construction (s) | solve (s) | iterations | s / iteration |", "|---:|---:|---:|---:|---:|"]
+    lines += [f"| {r['N']} | {r['setup'] + r['build']:.2f} | {r['solve']:.2f} | {r['iterations']} | "
+              f"{r['per_iter']:.3f} |" for r in _LAST]
+    return "\n".join(lines) + "\n\n![cruise vs N](ocp_vs_N.png)"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--quick", action="store_true", help="500 s horizon, N = 20 and 50")
+    print(rows_table(run(ap.parse_args().quick)))
+    print(EXTRA_MARKDOWN())
+
+
+if __name__ == "__main__":
+    main()
