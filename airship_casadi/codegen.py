@@ -15,9 +15,11 @@ and (3) a test evaluation at fixed pseudo-random inputs agrees with the SX/MX Fu
 is rebuilt. Files are written under unique names and renamed into place, so concurrent processes
 never see a half-written entry.
 
-Optimisation level. ``DEFAULT_FLAGS = ("-O1",)``: measured on the dynamics and its Jacobian
-(``bench/bench_codegen.py``), -O1 compiles fastest and evaluates as fast as -O2/-O3 (within noise);
--O0 is ~40 % slower to evaluate.
+Optimisation level. ``DEFAULT_FLAGS = ("-O1",)``: measured with ``bench/bench_codegen.py``, for the
+dynamics and its Jacobians -O1 compiles in 0.1-0.8 s and evaluates as fast as -O2/-O3 (within
+noise), while -O0 evaluates 2-4x slower. Very large SX functions (e.g. an RK4 interval of 10
+inlined sub-steps with its Jacobian, 4e5 instructions) take minutes at -O1 (27 s at -O0): pass
+``flags=("-O0",)`` or build them from MX calling ``f`` (which compiles in seconds).
 
 ``enabled``: ``False`` returns the Function unchanged; ``"auto"`` compiles when a compiler is found
 and otherwise falls back to the SX virtual machine with one warning per process (also when the

@@ -3,10 +3,13 @@ and the time per Ipopt iteration with and without code generation of the NLP fun
 
 * N sweep: ``ocp.cruise(n_intervals=N)`` over the paper's 5000 s horizon (N = 50 … 800; quick:
   500 s, N = 20, 50), solved from the default guess; writes ``bench/ocp_vs_N.png``.
-* Code generation: a small cruise (200 s, N = 20, RK4 steps <= 1 s) solved by the project's
-  ``solve()`` (SX/MX virtual machine) and by the same NLP through
+* Code generation: a short cruise (60 s, N = 20, 3 RK4 steps per interval; quick: 20 s) solved by
+  the project's ``solve()`` (SX/MX virtual machine) and by the same NLP through
   ``airship_casadi.codegen.compiled_nlpsol`` (compiled C, -O1; the compile time is reported
-  apart). Target (issue 6): time per iteration >= 2x lower with code generation.
+  apart). The generated C grows with the RK4 steps per interval (second derivatives of the inlined
+  SX interval): 20 s / N = 20 compiles in ~17 s, 60 s in ~80 s, 200 s (88 MB of C) did not finish
+  in 12 min at -O1 with 7 GB of memory, so the 5000 s problem is benchmarked without it.
+  Target (issue 6): time per iteration >= 2x lower with code generation.
 Run: ``python bench/bench_ocp.py [--quick]``.
 """
 from __future__ import annotations
@@ -81,14 +84,15 @@ def run(quick: bool = False) -> list[Row]:
 
     if find_compiler() is None:
         return rows
-    prob = ocp.cruise(horizon=200.0, n_intervals=20)
+    cg_horizon = 20.0 if quick else 60.0          # 1 or 3 RK4 sub-steps per interval: the C code grows with them
+    prob = ocp.cruise(horizon=cg_horizon, n_intervals=20)
     plan = prob.solve()
     s = plan.stats
     with tempfile.TemporaryDirectory() as cache:
         t_build, t_solve, iters, obj, w = _solve_compiled(prob, cache)
     per_c = t_solve / max(iters, 1)
     same = float(np.max(np.abs(w - plan.decision))) if plan.decision is not None else float("nan")
-    rows.append(Row("ocp", "cruise 200 s, N = 20: time per Ipopt iteration", "compiled NLP (-O1)", per_c,
+    rows.append(Row("ocp", f"cruise {cg_horizon:g} s, N = 20: time per Ipopt iteration", "compiled NLP (-O1)", per_c,
                     "SX/MX VM (solve())", s.time_per_iteration, "s/iteration", ">= 2x", s.time_per_iteration / per_c >= 2,
                     note=f"compile + build {t_build:.1f} s vs build {s.build_time:.2f} s; iterations {iters} vs "
                          f"{s.iterations}; max decision difference {same:.1e}"))
