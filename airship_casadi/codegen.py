@@ -225,22 +225,12 @@ def _build(directory: Path, meta_path: Path, key: str, refs: Mapping[str, ca.Fun
     if not _agrees(lib, refs):
         lib.unlink(missing_ok=True)
         raise CompilationError(f"compiled {sorted(refs)} disagrees with the CasADi Function at the test point")
-    old = _old_library(meta_path)
     meta = {"format": _FORMAT, "key": key, "functions": sorted(refs), "library": lib.name,
             "sha256": _sha256(lib), "compiler": compiler, "flags": list(flags), "casadi": ca.__version__}
     tmp_meta = directory / f".{meta_path.name}.{token}.tmp"
     tmp_meta.write_text(json.dumps(meta, indent=1))
-    os.replace(tmp_meta, meta_path)
-    if old is not None and old != lib:
-        old.unlink(missing_ok=True)
+    os.replace(tmp_meta, meta_path)     # a replaced library is not deleted: another process may be loading it
     return lib
-
-
-def _old_library(meta_path: Path) -> Path | None:
-    try:
-        return meta_path.parent / json.loads(meta_path.read_text())["library"]
-    except (OSError, ValueError, KeyError, TypeError):
-        return None
 
 
 def _sha256(path: Path) -> str:

@@ -61,7 +61,7 @@ def run(quick: bool = False) -> list[Row]:
     if ocp is None:
         return []
     horizon = 500.0 if quick else 5000.0
-    Ns = (20, 50) if quick else (50, 100, 200, 400, 800)
+    Ns = (20, 50) if quick else (50, 100, 200, 400, 500, 800)
     rows: list[Row] = []
     _LAST.clear()
     for N in Ns:
@@ -118,6 +118,9 @@ def _plot(horizon: float) -> None:
     for ax in axes:
         ax.set_xlabel("shooting intervals N")
         ax.set_xscale("log")
+        ax.set_xticks(N, [str(n) for n in N])
+        ax.minorticks_off()
+        ax.set_ylim(bottom=0)
         ax.grid(True, alpha=0.3)
     fig.suptitle(f"cruise, {horizon:g} s horizon (RK4 steps <= 1 s)")
     fig.tight_layout()

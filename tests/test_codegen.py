@@ -170,3 +170,19 @@ def test_compiled_nlpsol_solves_like_the_sx_solver(tmp_path, capsys):
     np.testing.assert_allclose(np.array(sol["x"]), np.array(ref["x"]), rtol=1e-9, atol=1e-12)
     compiled_nlpsol("s", "ipopt", nlp, opts, cache_dir=tmp_path)
     assert _compile_count(capsys) == 0
+
+
+def _compile_and_eval(cache: str, point: float) -> list[float]:
+    return np.array(compiled(_small(), enabled=True, cache_dir=cache, verbose=False)([point, 1.0, 0.5])).ravel().tolist()
+
+
+@needs_cc
+def test_concurrent_processes_share_one_cache_entry(tmp_path):
+    from airship_casadi.sweep import sweep
+
+    res = sweep(_compile_and_eval, {"cache": [str(tmp_path)], "point": [0.1, 0.2, 0.3, 0.4]}, workers=2,
+                progress=False)
+    for r in res:
+        np.testing.assert_allclose(r.value, np.array(_small()([r.scenario["point"], 1.0, 0.5])).ravel(), rtol=1e-14)
+    assert len(list(tmp_path.glob("small-*.json"))) == 1
+    assert not list(tmp_path.glob(".*.tmp"))             # no half-written files left behind
