@@ -106,20 +106,19 @@ def _plot(horizon: float) -> None:
     import matplotlib.pyplot as plt
 
     N = [r["N"] for r in _LAST]
+    pos = list(range(len(N)))                          # N = 50 … 800 evenly spaced, labelled
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.6))
-    axes[0].plot(N, [r["setup"] + r["build"] for r in _LAST], "o-", label="construction")
-    axes[0].plot(N, [r["solve"] for r in _LAST], "s-", label="Ipopt solve")
+    axes[0].plot(pos, [r["setup"] + r["build"] for r in _LAST], "o-", label="construction")
+    axes[0].plot(pos, [r["solve"] for r in _LAST], "s-", label="Ipopt solve")
     axes[0].set_ylabel("time (s)")
     axes[0].legend()
-    axes[1].plot(N, [r["iterations"] for r in _LAST], "o-")
+    axes[1].plot(pos, [r["iterations"] for r in _LAST], "o-")
     axes[1].set_ylabel("Ipopt iterations")
-    axes[2].plot(N, [r["per_iter"] for r in _LAST], "o-")
+    axes[2].plot(pos, [r["per_iter"] for r in _LAST], "o-")
     axes[2].set_ylabel("time per iteration (s)")
     for ax in axes:
         ax.set_xlabel("shooting intervals N")
-        ax.set_xscale("log")
-        ax.set_xticks(N, [str(n) for n in N])
-        ax.minorticks_off()
+        ax.set_xticks(pos, [str(n) for n in N])
         ax.set_ylim(bottom=0)
         ax.grid(True, alpha=0.3)
     fig.suptitle(f"cruise, {horizon:g} s horizon (RK4 steps <= 1 s)")
