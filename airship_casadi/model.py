@@ -94,6 +94,21 @@ def aerodynamics(params: AirshipParams, u, v, w, delta_e, delta_r):
     return ca.vertcat(AX, AY, AZ), ca.vertcat(ML, MM, MN)
 
 
+def solve_block_symmetric(M6, rhs):
+    """Solve the 6x6 system ``M6 a = rhs`` by 3x3 blocks (Schur complement on the rotational block).
+
+    ``M6 = [[A, B], [Bᵀ, D]]`` is symmetric positive definite, so ``A`` and the Schur complement
+    ``D − Bᵀ A⁻¹ B`` are too and both 3x3 solves are safe; this is the paper's Eqs. (37)–(38) in
+    a cheaper form (about a third of the SX operations of a generic 6x6 symbolic solve).
+    """
+    A, B, D = M6[0:3, 0:3], M6[0:3, 3:6], M6[3:6, 3:6]
+    r1, r2 = rhs[0:3], rhs[3:6]
+    Ainv_B = ca.solve(A, B)
+    Ainv_r1 = ca.solve(A, r1)
+    omega_dot = ca.solve(D - B.T @ Ainv_B, r2 - B.T @ Ainv_r1)
+    return ca.vertcat(Ainv_r1 - Ainv_B @ omega_dot, omega_dot)
+
+
 class AirshipModel:
     """The airship's equations of motion, built once as ``casadi.Function`` objects.
 
@@ -244,7 +259,7 @@ class AirshipModel:
             M6 = M6 + prm.air_density * ca.DM(prm.added_mass.matrix6())
         rhs = ca.vertcat(F - ca.cross(omega, P) - Pdot0,
                          Mo - ca.cross(omega, H) - ca.cross(V, P) - Hdot0)
-        acc = ca.solve(M6, rhs)
+        acc = solve_block_symmetric(ca.sparsify(M6), rhs)
 
         pos_dot = R.T @ U + W                                           # Eq. (6)
         att_dot = euler_rates(phi, theta, omega[0], omega[1], omega[2])

@@ -150,8 +150,11 @@ class Simulator:
             p_w = ca.SX.sym("p_w", wind.params().size)
             ode = L * self._rhs(control, wind)(x, a + L * tau_s, tb, u_pc, p_c, p_w)
             dae = {"x": x, "t": tau_s, "p": ca.vertcat(a, L, tb, u_pc, p_c, p_w), "ode": ode}
+            # csparse: with the default dense QR, the structurally non-zero but numerically zero
+            # wind-parameter entries of the Jacobian made CVODES take ~25x more steps (bench/README.md)
             return ca.integrator("sim", "cvodes", dae, 0.0, list(tau),
-                                 {"abstol": opt.atol, "reltol": opt.rtol, "max_num_steps": int(opt.max_steps)})
+                                 {"abstol": opt.atol, "reltol": opt.rtol, "max_num_steps": int(opt.max_steps),
+                                  "linear_solver": "csparse"})
         return self._cached(("cvodes", tau, control.structure(), wind.structure(), wind.params().size), build)
 
     def _rk4(self, n_intervals: int, n_sub: int, control: ControlSchedule, wind: WindProfile) -> ca.Function:
