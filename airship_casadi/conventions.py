@@ -16,6 +16,9 @@ from __future__ import annotations
 
 import casadi as ca
 
+__all__ = ["RIGID_STATE_NAMES", "CONTROL_NAMES", "WIND_NAMES", "UNITS", "DESCRIPTIONS", "fuel_state_name",
+    "unit", "skew", "rotation_body_from_ned", "euler_rates"]
+
 #: Rigid-body states, in order; the fuel masses m_fuel_1 … m_fuel_k follow.
 RIGID_STATE_NAMES: tuple[str, ...] = (
     "x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r",
@@ -58,19 +61,51 @@ DESCRIPTIONS: dict[str, str] = {
 
 
 def fuel_state_name(j: int) -> str:
-    """Name of the fuel-mass state of tank ``j`` (0-based index → ``m_fuel_{j+1}``)."""
+    """Name of the fuel-mass state of tank ``j`` (0-based index → ``m_fuel_{j+1}``).
+
+    Parameters
+    ----------
+    j : int
+        0-based tank index.
+
+    Returns
+    -------
+    str
+        The state name, e.g. ``"m_fuel_1"`` for ``j = 0``.
+    """
     return f"m_fuel_{j + 1}"
 
 
 def unit(name: str) -> str:
-    """SI unit of a state, control, wind or output channel name."""
+    """SI unit of a state, control or wind channel.
+
+    Parameters
+    ----------
+    name : str
+        A state (``x`` … ``m_fuel_k``), control or wind name.
+
+    Returns
+    -------
+    str
+        The unit (``"m"``, ``"rad/s"``, ``"kg"`` …), ``""`` if the name is unknown.
+    """
     if name.startswith("m_fuel_"):
         return "kg"
     return UNITS.get(name, "")
 
 
 def skew(a):
-    """Skew-symmetric matrix with ``skew(a) @ b = a × b``."""
+    """Skew-symmetric matrix with ``skew(a) @ b = a × b`` (the usual convention, not the paper's S).
+
+    Parameters
+    ----------
+    a : 3-vector (CasADi SX/MX/DM or numbers)
+        Any vector, in whatever frame ``b`` is expressed.
+
+    Returns
+    -------
+    casadi 3x3 matrix
+    """
     return ca.vertcat(
         ca.horzcat(0, -a[2], a[1]),
         ca.horzcat(a[2], 0, -a[0]),
@@ -79,7 +114,18 @@ def skew(a):
 
 
 def rotation_body_from_ned(phi, theta, psi):
-    """R_BI for ZYX Euler angles: body components = R_BI @ NED components."""
+    """R_BI for ZYX Euler angles: body components = R_BI @ NED components.
+
+    Parameters
+    ----------
+    phi, theta, psi : float or CasADi expression
+        Roll, pitch and yaw (rad).
+
+    Returns
+    -------
+    casadi 3x3 matrix
+        ``R_BI = Rx(phi) Ry(theta) Rz(psi)``; its transpose maps body to NED components.
+    """
     cf, sf = ca.cos(phi), ca.sin(phi)
     ct, st = ca.cos(theta), ca.sin(theta)
     cp, sp = ca.cos(psi), ca.sin(psi)
@@ -91,7 +137,20 @@ def rotation_body_from_ned(phi, theta, psi):
 
 
 def euler_rates(phi, theta, p, q, r):
-    """ZYX Euler-angle rates (phi_dot, theta_dot, psi_dot) from body rates."""
+    """ZYX Euler-angle rates from body rates (singular at theta = ±90 deg).
+
+    Parameters
+    ----------
+    phi, theta : float or CasADi expression
+        Roll and pitch (rad).
+    p, q, r : float or CasADi expression
+        Body-axis angular rates (rad/s).
+
+    Returns
+    -------
+    casadi 3-vector
+        ``(phi_dot, theta_dot, psi_dot)`` (rad/s).
+    """
     cf, sf = ca.cos(phi), ca.sin(phi)
     ct, tt = ca.cos(theta), ca.tan(theta)
     return ca.vertcat(

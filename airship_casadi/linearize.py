@@ -25,6 +25,8 @@ from .conventions import unit
 from .errors import ParameterError, StateError
 from .model import AirshipModel
 
+__all__ = ["Linearizer", "LinearModel", "linearize_trims", "along_scenario", "STATE_GROUPS", "EXPORT_FORMATS"]
+
 #: State groups that :meth:`LinearModel.reduce` can drop by name.
 STATE_GROUPS: dict[str, tuple[str, ...]] = {"position": ("x", "y", "z"), "heading": ("psi",)}
 EXPORT_FORMATS = (".npz", ".mat", ".json")
@@ -37,6 +39,23 @@ class LinearModel:
     Arrays: ``A (N, nx, nx)``, ``B (N, nx, nu)``, ``E (N, nx, nw)``, operating points
     ``x0 (N, nx)``, ``u0 (N, nu)``, ``w0 (N, nw)``, ``xdot0 (N, nx)`` (f at the point, zero at an
     equilibrium), optional ``t (N,)`` (s) and ``fuel_fraction (N,)``.
+
+    Parameters
+    ----------
+    A, B, E : numpy.ndarray
+        ``∂f/∂x``, ``∂f/∂u``, ``∂f/∂wind`` at each point (shapes above).
+    x0, u0, w0, xdot0 : numpy.ndarray
+        Operating points and the state derivative there (shapes above).
+    state_names, control_names, wind_names : tuple of str
+        Names of the rows/columns (units from :func:`~airship_casadi.conventions.unit`).
+    t : numpy.ndarray or None
+        Time of each point (s), for points along a trajectory.
+    fuel_fraction : numpy.ndarray or None
+        Total fuel over total capacity at each point.
+    description : str
+        Free-form label (``"trim points"``, ``"trajectory thrust / Normal"`` …).
+    dropped : dict
+        States removed by :meth:`reduce`: name -> their operating values over N.
     """
 
     A: np.ndarray
@@ -72,8 +91,8 @@ class LinearModel:
 
     # ------------------------------------------------------------------ reduced models
     def reduce(self, drop: Iterable[str] = ("position", "heading", "fuel")) -> "LinearModel":
-        """Remove states: groups ``position`` (x, y, z), ``heading`` (psi), ``fuel`` (all m_fuel_j)
-        or state names. Rows and columns go; the dropped states are held at the operating point
+        """Remove the states ``drop``: groups ``position`` (x, y, z), ``heading`` (psi), ``fuel`` (all
+        m_fuel_j) or state names. Rows and columns go; the dropped states are held at the operating point
         (exact for position, and for heading without wind, since f does not depend on them) and
         their values are kept in ``dropped`` (name -> array over N)."""
         names = []
@@ -129,8 +148,9 @@ class LinearModel:
                 "layout": "A[k] = df/dx at point k (N, nx, nx); B (N, nx, nu); E (N, nx, nw); SI units, rad"}
 
     def save(self, path: str | Path) -> Path:
-        """Write to ``.npz``, ``.mat`` (MATLAB, scipy.io) or ``.json``, chosen by the suffix; every
-        format holds the matrices, the names, the units and the operating points."""
+        """Write to ``path``, a ``.npz``, ``.mat`` (MATLAB, scipy.io) or ``.json`` file chosen by the
+        suffix; every format holds the matrices, the names, the units and the operating points.
+        Returns the path."""
         path = Path(path)
         suffix = path.suffix.lower()
         if suffix not in EXPORT_FORMATS:
@@ -154,7 +174,7 @@ class LinearModel:
 
     @classmethod
     def load(cls, path: str | Path) -> "LinearModel":
-        """Read a file written by :meth:`save`."""
+        """Read the file ``path`` written by :meth:`save` (format by suffix)."""
         path = Path(path)
         suffix = path.suffix.lower()
         if suffix == ".npz":
@@ -191,6 +211,11 @@ class Linearizer:
 
     The model decides what is linearised: the time-varying model (default choice of the
     callers) has fuel-mass states with ṁ = -burn_rate |T|; the frozen one has ṁ = 0.
+
+    Parameters
+    ----------
+    model : AirshipModel
+        The model whose ``f`` is differentiated.
     """
 
     def __init__(self, model: AirshipModel):
@@ -214,7 +239,10 @@ class Linearizer:
 
     def at(self, X, U, W=None, t=None, fuel_fraction=None, description: str = "") -> LinearModel:
         """Linearise at N points: ``X (N, nx)``, ``U (N, nu)``, ``W (N, nw)`` (None: no wind);
-        single vectors count as N = 1. SI units, radians."""
+        single vectors count as N = 1. SI units, radians.
+
+        ``t`` (N times, s) and ``fuel_fraction`` (N values) are optional labels of the points, and
+        ``description`` a free-form label; all are stored in the returned :class:`LinearModel`."""
         m = self.model
         X = np.atleast_2d(np.asarray(X, dtype=float))
         N = X.shape[0]
@@ -236,15 +264,16 @@ class Linearizer:
 
     def along(self, t, X, U, W=None, description: str = "trajectory") -> LinearModel:
         """Linearise along a trajectory sampled at times ``t (N,)`` (s), with ``X (N, nx)``,
-        ``U (N, nu)`` and optionally ``W (N, nw)``; the fuel fraction of each sample is recorded."""
+        ``U (N, nu)`` and optionally ``W (N, nw)``; the fuel fraction of each sample is recorded and
+        ``description`` labels the result. Returns a :class:`LinearModel`."""
         X = np.atleast_2d(np.asarray(X, dtype=float))
         cap = self.model.params.capacities()
         ff = X[:, 12:12 + cap.size].sum(axis=1) / cap.sum() if X.shape[1] == self.model.nx else None
         return self.at(X, U, W, t=t, fuel_fraction=ff, description=description)
 
     def along_trajectory(self, traj, every: int = 1) -> LinearModel:
-        """Linearise along a simulator :class:`~airship_casadi.trajectory.Trajectory` (its state,
-        control and wind channels), at every ``every``-th sample."""
+        """Linearise along ``traj``, a simulator :class:`~airship_casadi.trajectory.Trajectory` (its
+        state, control and wind channels), at every ``every``-th sample. Returns a :class:`LinearModel`."""
         if int(every) != every or every < 1:
             raise ParameterError(f"every must be an integer >= 1, got {every}")
         m = self.model
@@ -273,7 +302,7 @@ class Linearizer:
 
 
 def linearize_trims(results: Sequence, linearizer: Linearizer) -> LinearModel:
-    """Linearise at trims (``TrimResult`` objects, e.g. ``sweep(...).results``) with ``linearizer``
+    """Linearise at the trims ``results`` (``TrimResult`` objects, e.g. ``sweep(...).results``) with ``linearizer``
     (its model decides: the time-varying one is the plant a simulation integrates, the frozen one
     the model the trims solve)."""
     results = list(results)
@@ -288,7 +317,8 @@ def linearize_trims(results: Sequence, linearizer: Linearizer) -> LinearModel:
 def along_scenario(name: str, case: str = "Normal", params=None, dt: float = 1.0, every: int = 1) -> LinearModel:
     """Simulate case ``case`` of the paper's scenario ``name`` (:mod:`airship_casadi.scenarios`,
     with that case's own model: burning, frozen, aft tank …) and linearise it at every
-    ``every``-th output sample (output step ``dt`` s)."""
+    ``every``-th output sample (output step ``dt`` s). ``params``: the airship (default AS500).
+    Returns a :class:`LinearModel`."""
     from .scenarios import scenario
     from .simulation import simulate
 

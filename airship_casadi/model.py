@@ -34,6 +34,8 @@ from .conventions import (
 from .errors import StateError
 from .params import AirshipParams
 
+__all__ = ["AirshipModel", "aerodynamics", "flow_angles", "smooth_abs", "FUEL_ROUNDOFF"]
+
 #: Names and shapes of the derived outputs (``AirshipModel.outputs``), per tank j for the last three.
 _OUTPUT_DOC = {
     "airspeed": "V_a = |U_A| (m/s)",
@@ -54,12 +56,28 @@ _SPEED_FLOOR = 1e-12  # (m/s)^2: below this the flow direction is undefined and 
 
 
 def smooth_abs(x, eps: float):
-    """Differentiable magnitude ``sqrt(x^2 + eps^2) - eps`` (exactly 0 at x = 0)."""
+    """Differentiable magnitude ``sqrt(x^2 + eps^2) - eps`` (exactly 0 at x = 0).
+
+    Parameters
+    ----------
+    x : float or CasADi expression
+        The signed quantity (here a thrust, N).
+    eps : float
+        Smoothing width, in the units of ``x`` (``AirshipParams.thrust_smoothing``).
+
+    Returns
+    -------
+    Same type as ``x``: ``|x|`` up to ``O(eps)``.
+    """
     return ca.sqrt(x * x + eps * eps) - eps
 
 
 def flow_angles(u, v, w):
     """Airspeed, angle of attack and sideslip (Eqs. 23–24) with a hover-safe guard.
+
+    ``u``, ``v``, ``w`` (m/s) are the body-axis components of the CV's velocity relative to the air.
+    Returns ``(airspeed (m/s), alpha (rad), beta (rad), airspeed^2 ((m/s)^2))`` as CasADi
+    expressions.
 
     ``alpha = atan2(w, u)`` and ``beta = atan2(v, sqrt(u^2+w^2))`` (equal to the paper's
     ``atan(v cos(alpha)/u)`` for u > 0). At zero airspeed the angles are set to 0 through an
@@ -77,7 +95,22 @@ def flow_angles(u, v, w):
 
 
 def aerodynamics(params: AirshipParams, u, v, w, delta_e, delta_r):
-    """Aerodynamic force A0 (N) and moment M0 (N m) about the CV, body axes (Eqs. 22, 29)."""
+    """Aerodynamic force A0 (N) and moment M0 (N m) about the CV, body axes (Eqs. 22, 29).
+
+    Parameters
+    ----------
+    params : AirshipParams
+        Supplies ``aero`` (the dimensional coefficients) and ``air_density``.
+    u, v, w : CasADi expression
+        Body-axis velocity of the CV relative to the air (m/s).
+    delta_e, delta_r : CasADi expression
+        Elevator and rudder deflections (rad).
+
+    Returns
+    -------
+    (A0, M0) : two casadi 3-vectors
+        Force (N) and moment about the CV (N m), body axes.
+    """
     c = params.aero
     _, a, b, v2 = flow_angles(u, v, w)
     qbar = 0.5 * params.air_density * v2
@@ -262,21 +295,27 @@ class AirshipModel:
 
     # ------------------------------------------------------------------ conveniences
     def index(self, name: str) -> int:
-        """Index of a state name in ``x``."""
+        """Index in the state vector of the state called ``name`` (one of :attr:`state_names`);
+        :class:`StateError` if there is none."""
         try:
             return self.state_names.index(name)
         except ValueError:
             raise StateError(f"unknown state {name!r}; states are {list(self.state_names)}") from None
 
     def hover_state(self, altitude: float = 20.0, fuel: Sequence[float] | None = None) -> np.ndarray:
-        """Level hover at ``altitude`` (m) with the given fuel masses (kg; default nominal)."""
+        """Level hover at rest: state with ``altitude`` (m, ``z = -altitude``) and zero attitude and rates.
+
+        ``fuel``: fuel mass per tank (kg), default the nominal ``params.nominal_fuel()``.
+        Returns the validated state vector (``nx``,)."""
         x = np.zeros(self.nx)
         x[2] = -float(altitude)
         x[12:] = self.params.nominal_fuel() if fuel is None else np.asarray(fuel, dtype=float)
         return self.check_state(x)
 
     def check_state(self, x) -> np.ndarray:
-        """Validate a state vector: length, finiteness, fuel within [0, capacity], |theta| < 90°.
+        """Validate a state vector ``x``: length, finiteness, fuel within [0, capacity], |theta| < 90°.
+
+        Returns ``x`` as a flat float array; raises :class:`StateError` naming the entry otherwise.
 
         Fuel masses may overshoot the bounds by ``FUEL_ROUNDOFF`` kg (integration round-off near a
         dry tank); the model treats a negative fuel mass as an empty tank."""
@@ -295,7 +334,8 @@ class AirshipModel:
         return x
 
     def check_control(self, u) -> np.ndarray:
-        """Validate a control vector: length and finiteness."""
+        """Validate a control vector ``u`` (``control_names``; N, rad): length and finiteness.
+        Returns it as a flat float array; :class:`StateError` otherwise."""
         u = np.asarray(u, dtype=float).ravel()
         if u.size != self.nu:
             raise StateError(f"control must have {self.nu} entries {list(self.control_names)}, got {u.size}")
@@ -305,7 +345,8 @@ class AirshipModel:
         return u
 
     def check_wind(self, wind) -> np.ndarray:
-        """Validate a wind vector [Wx, Wy, Wz, dWx, dWy, dWz] (NED, m/s and m/s^2)."""
+        """Validate a wind vector ``wind = [Wx, Wy, Wz, dWx, dWy, dWz]`` (NED, m/s and m/s^2);
+        ``None`` means calm. Returns a flat float array; :class:`StateError` otherwise."""
         wind = np.zeros(self.nw) if wind is None else np.asarray(wind, dtype=float).ravel()
         if wind.size != self.nw:
             raise StateError(f"wind must have {self.nw} entries {list(self.wind_names)}, got {wind.size}")
@@ -314,11 +355,29 @@ class AirshipModel:
         return wind
 
     def xdot(self, x, u, wind=None) -> np.ndarray:
-        """Evaluate the dynamics at one point after validating the inputs (NumPy in, NumPy out)."""
+        """Evaluate the dynamics at one point after validating the inputs (NumPy in, NumPy out).
+
+        Parameters
+        ----------
+        x : array_like
+            State (:attr:`state_names`; SI, rad).
+        u : array_like
+            Controls (:attr:`control_names`; N, rad).
+        wind : array_like, optional
+            ``[Wx, Wy, Wz, dWx, dWy, dWz]`` (NED; m/s, m/s^2); ``None``: calm.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``xdot``, shape ``(nx,)``.
+        """
         return np.asarray(self.f(self.check_state(x), self.check_control(u), self.check_wind(wind))).ravel()
 
     def derived(self, x, u, wind=None) -> dict[str, np.ndarray]:
-        """Derived outputs at one point, by name (see ``_OUTPUT_DOC``)."""
+        """Derived outputs at one point, by name (:attr:`output_names`: airspeed, alpha, beta, altitude,
+        total_mass, cm, inertia, fuel_cm, fuel_cm_dot, fuel_cm_ddot, fuel_flow; SI units, rad, body axes).
+
+        ``x``, ``u`` and ``wind`` as in :meth:`xdot`. Returns ``{name: numpy array}``."""
         res = self.outputs(x=self.check_state(x), u=self.check_control(u), wind=self.check_wind(wind))
         return {n: np.asarray(res[n]).squeeze() for n in self.output_names}
 

@@ -24,6 +24,9 @@ import numpy as np
 
 from .linearize import LinearModel
 
+__all__ = ["Mode", "modes", "modes_of", "mode_table", "format_table", "motion_shares", "name_mode",
+    "ANGLE_PREFERENCE", "SPIRAL_SHARE"]
+
 _RATE_OF = {"roll": ("phi", "p"), "pitch": ("theta", "q"), "yaw": ("psi", "r")}
 _SPEED_OF = {"surge": "u", "sway": "v", "heave": "w"}
 _REAL_NAME = {"roll": "roll subsidence", "pitch": "pitch subsidence", "yaw": "yaw subsidence",
@@ -44,7 +47,21 @@ class Mode:
 
     ``natural_frequency`` |λ| (rad/s), ``damping`` -Re λ/|λ| (1 for a stable real mode, < 0 if
     unstable), ``time_constant`` -1/Re λ (s; negative if unstable, inf if Re λ = 0),
-    ``period`` 2π/Im λ (s; inf if real), ``shares`` motion -> fraction of the eigenvector."""
+    ``period`` 2π/Im λ (s; inf if real), ``shares`` motion -> fraction of the eigenvector.
+
+    Parameters
+    ----------
+    eigenvalue : complex
+        λ (1/s), with Im λ >= 0.
+    name : str
+        Mode name (rules in the module docstring).
+    natural_frequency, damping, time_constant, period : float
+        As above.
+    shares : dict
+        Motion (roll, pitch, yaw, surge, sway, heave) -> share of the eigenvector, summing to 1.
+    eigenvector : numpy.ndarray or None
+        The (complex) eigenvector, in the state order of the linearisation.
+    """
 
     eigenvalue: complex
     name: str
@@ -57,10 +74,12 @@ class Mode:
 
     @property
     def oscillatory(self) -> bool:
+        """Whether the mode is a complex pair (Im λ > 0)."""
         return self.eigenvalue.imag > 0
 
     @property
     def stable(self) -> bool:
+        """Whether Re λ < 0."""
         return self.eigenvalue.real < 0
 
     def to_record(self) -> dict:
@@ -78,7 +97,24 @@ def _finite_or_none(v: float):
 def motion_shares(vector: np.ndarray, eigenvalue: complex, state_names: Sequence[str],
                   reference_speed: float) -> dict[str, float]:
     """Share of each rigid-body motion in an eigenvector (measures of the module docstring, summing to 1;
-    all zero for a mode without rigid-body motion, e.g. a position, heading or fuel integrator)."""
+    all zero for a mode without rigid-body motion, e.g. a position, heading or fuel integrator).
+
+    Parameters
+    ----------
+    vector : array_like
+        The eigenvector, entries in the order of ``state_names``.
+    eigenvalue : complex
+        Its eigenvalue λ (1/s); rates are divided by |λ|.
+    state_names : sequence of str
+        State names of the linearisation (reduced models allowed).
+    reference_speed : float
+        Speed (m/s, at least 1 is used) that makes velocities comparable with angles.
+
+    Returns
+    -------
+    dict
+        roll, pitch, yaw, surge, sway, heave -> share.
+    """
     mag = dict(zip(state_names, np.abs(np.asarray(vector))))
     lam = max(abs(eigenvalue), 1e-9)
     v_ref = max(float(reference_speed), 1.0)
@@ -93,7 +129,9 @@ def motion_shares(vector: np.ndarray, eigenvalue: complex, state_names: Sequence
 
 
 def name_mode(shares: dict[str, float], oscillatory: bool, vector=None, state_names=()) -> str:
-    """Mode name from its motion shares (rules in the module docstring)."""
+    """Mode name from its motion ``shares`` (:func:`motion_shares`) and whether it is ``oscillatory``
+    (rules in the module docstring). A mode without rigid-body motion is named after the largest
+    entry of ``vector`` (the eigenvector, in the order of ``state_names``)."""
     if not any(shares.values()):                     # no rigid-body motion: an integrator
         lead = state_names[int(np.argmax(np.abs(vector)))]
         return "heading" if lead == "psi" else ("fuel" if lead.startswith("m_fuel_") else "position")
@@ -109,7 +147,8 @@ def name_mode(shares: dict[str, float], oscillatory: bool, vector=None, state_na
 
 
 def modes(A: np.ndarray, state_names: Sequence[str], reference_speed: float) -> list[Mode]:
-    """Modes of one state matrix ``A`` (states ``state_names``), fastest first."""
+    """Modes of one state matrix ``A`` (states ``state_names``), fastest first; ``reference_speed``
+    (m/s) as in :func:`motion_shares`. Returns a list of :class:`Mode`."""
     lam, vec = np.linalg.eig(np.asarray(A, dtype=float))
     out = []
     for j in np.argsort(-np.abs(lam)):
@@ -129,15 +168,16 @@ def modes(A: np.ndarray, state_names: Sequence[str], reference_speed: float) -> 
 
 
 def modes_of(lm: LinearModel) -> list[list[Mode]]:
-    """Modes of every linearisation in ``lm`` (reference speed: the operating airspeed)."""
+    """Modes of every linearisation in ``lm`` (a LinearModel; reference speed: the operating
+    airspeed). Returns one list of :class:`Mode` per linearisation."""
     names = list(lm.state_names)
     speeds = [np.linalg.norm([x[names.index(n)] for n in ("u", "v", "w") if n in names]) for x in lm.x0]
     return [modes(lm.A[i], names, speeds[i]) for i in range(len(lm))]
 
 
 def mode_table(lm: LinearModel) -> list[dict]:
-    """One record per mode and linearisation: index, fuel_fraction and t where known, then
-    :meth:`Mode.to_record` (SI units)."""
+    """One record per mode and linearisation of ``lm`` (a LinearModel): index, fuel_fraction and t
+    where known, then :meth:`Mode.to_record` (SI units)."""
     rows = []
     for i, ms in enumerate(modes_of(lm)):
         for m in ms:
@@ -151,7 +191,7 @@ def mode_table(lm: LinearModel) -> list[dict]:
 
 
 def format_table(rows: list[dict]) -> str:
-    """A fixed-width text table of :func:`mode_table` rows."""
+    """A fixed-width text table of ``rows``, the records of :func:`mode_table`."""
     head = f"{'fuel':>6} {'mode':<18} {'Re (1/s)':>10} {'Im (rad/s)':>10} {'wn (rad/s)':>10} {'zeta':>7} {'tau (s)':>9} {'T (s)':>9}"
     lines = [head]
     for r in rows:

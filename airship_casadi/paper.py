@@ -20,6 +20,9 @@ from .plotting.paper import FIGURES, draw
 from .scenarios import AFT_KEPT, GUST_START, SCENARIO_NAMES, Scenario, half_tank_time, scenario
 from .trajectory import Trajectory
 
+__all__ = ["reproduce", "comparison", "Check", "table_markdown", "write_table", "draw_figures", "HOLDS",
+    "PARTLY", "FAILS"]
+
 Runs = Mapping[str, Mapping[str, Trajectory]]   # scenario -> case -> trajectory
 
 HOLDS, PARTLY, FAILS = "holds", "partly", "does not hold"
@@ -27,7 +30,21 @@ HOLDS, PARTLY, FAILS = "holds", "partly", "does not hold"
 
 @dataclass(frozen=True)
 class Check:
-    """One statement of the paper beside the simulated value."""
+    """One statement of the paper beside the simulated value.
+
+    Parameters
+    ----------
+    source : str
+        Where the paper says it (``"Fig. 2"``, ``"Sec. VI.A"`` …).
+    statement : str
+        What the paper says.
+    simulated : str
+        What the simulation gives (numbers with units).
+    criterion : str
+        How the verdict is decided.
+    verdict : str
+        :data:`HOLDS`, :data:`PARTLY` or :data:`FAILS`.
+    """
 
     source: str          # where the paper says it
     statement: str       # what the paper says
@@ -54,7 +71,11 @@ def _window(tr: Trajectory, t0: float, t1: float) -> np.ndarray:
 
 
 def comparison(runs: Runs, params: AirshipParams | None = None) -> list[Check]:
-    """The checks of Sec. VI.A–B against the runs of every scenario (see the module docstring)."""
+    """The checks of Sec. VI.A–B against the runs of every scenario (see the module docstring).
+
+    ``runs``: scenario name -> case name -> Trajectory, for every scenario of
+    :data:`~airship_casadi.scenarios.SCENARIO_NAMES`; ``params``: the airship they were run with
+    (default AS500). Returns a list of :class:`Check`."""
     params = params or AirshipParams.as500()
     t_half = half_tank_time(params)
     thrust, elev, gust = runs["thrust"], runs["elevator"], runs["gust"]
@@ -166,14 +187,15 @@ def comparison(runs: Runs, params: AirshipParams | None = None) -> list[Check]:
 
 
 def table_markdown(checks: list[Check]) -> str:
-    """The checks as a Markdown table."""
+    """The ``checks`` (a list of :class:`Check`) as a Markdown table."""
     lines = ["| Source | Paper says | Simulated | Criterion | Verdict |", "|---|---|---|---|---|"]
     lines += [f"| {c.source} | {c.statement} | {c.simulated} | {c.criterion} | **{c.verdict}** |" for c in checks]
     return "\n".join(lines) + "\n"
 
 
 def write_table(checks: list[Check], out_dir: str | Path) -> tuple[Path, Path]:
-    """Write ``comparison.md`` and ``comparison.csv`` into ``out_dir``."""
+    """Write the ``checks`` as ``comparison.md`` and ``comparison.csv`` into ``out_dir`` (created);
+    returns both paths."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     md = out / "comparison.md"
@@ -187,7 +209,8 @@ def write_table(checks: list[Check], out_dir: str | Path) -> tuple[Path, Path]:
 
 
 def draw_figures(scenarios: Mapping[str, Scenario], runs: Runs, out_dir: str | Path) -> list[Path]:
-    """Figs. 2–12 as PNG files in ``out_dir`` (titles and time windows from the scenarios)."""
+    """Figs. 2–12 as PNG files in ``out_dir`` (titles and time windows from the ``scenarios``, name ->
+    Scenario; curves from ``runs``, scenario -> case -> Trajectory). Returns the file paths."""
     return [draw(spec, scenarios[spec.scenario].title, runs[spec.scenario], scenarios[spec.scenario].window,
                  Path(out_dir) / spec.filename, relative_time=spec.scenario == "gust")
             for spec in FIGURES]
@@ -195,7 +218,8 @@ def draw_figures(scenarios: Mapping[str, Scenario], runs: Runs, out_dir: str | P
 
 def reproduce(out_dir: str | Path, params: AirshipParams | None = None, dt: float = 1.0,
               **sim_options) -> tuple[list[Path], list[Check], dict[str, float]]:
-    """Run every scenario (output every ``dt`` s), draw Figs. 2–12 and write the comparison table
+    """Run every scenario for ``params`` (default AS500; output every ``dt`` s, ``sim_options`` to
+    :func:`~airship_casadi.simulation.simulate`), draw Figs. 2–12 and write the comparison table
     into ``out_dir``; returns (figure paths, checks, wall times in s)."""
     timings: dict[str, float] = {}
     start = time.perf_counter()

@@ -37,6 +37,9 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
+__all__ = ["AirshipParams", "FuelTank", "Engine", "AeroCoefficients", "AddedMass", "Buoyancy", "AERO_NAMES",
+    "ENGINE_AXES", "THRUST_INPUTS", "BUOYANCY_MODES", "AERO_READINGS"]
+
 Vec3 = tuple[float, float, float]
 Mat3 = tuple[Vec3, Vec3, Vec3]
 
@@ -81,6 +84,21 @@ class FuelTank:
     (kg/m^3), ``m`` kg of fuel fill a height ``h = m / (rho_f a b)`` above the tank floor, so
     its CM is ``(x_c, y_c, z_floor - h/2)`` in body axes (z down). ``full_cm`` is the CM with
     ``capacity`` kg in the tank; ``fuel`` is the nominal (initial) fuel mass.
+
+    Parameters
+    ----------
+    name : str
+        Unique, non-empty tank name (engines refer to it).
+    capacity : float
+        Fuel mass of a full tank (kg, > 0).
+    full_cm : (float, float, float)
+        CM of a full tank's fuel, body axes from the CV (m).
+    footprint : (float, float)
+        Tank floor lengths along body x and y (m, > 0).
+    fuel_density : float
+        Fuel density (kg/m^3, > 0).
+    fuel : float or None
+        Nominal (initial) fuel mass (kg, in [0, capacity]); ``None``: full.
     """
 
     name: str
@@ -119,7 +137,8 @@ class FuelTank:
         return self.full_cm[2] + 0.5 * self.full_height
 
     def fuel_cm(self, m):
-        """CM of ``m`` kg of fuel, body axes (m). Works on floats and CasADi expressions."""
+        """CM of ``m`` kg of fuel in this tank, body axes from the CV (m), as a CasADi 3-vector.
+        ``m`` may be a float or a CasADi expression (the model differentiates it)."""
         import casadi as ca
 
         h = m / (self.fuel_density * self.footprint[0] * self.footprint[1])
@@ -134,6 +153,23 @@ class Engine:
     ``axis = "y"``: force ``share * T [0, 1, 0]`` (tail propeller). ``T`` is the control named
     ``thrust_input``. Fuel flow is ``burn_rate * |share * T|`` kg/s (a smooth magnitude), leaving
     the airship at ``position`` with zero velocity relative to the body.
+
+    Parameters
+    ----------
+    name : str
+        Unique, non-empty engine name.
+    position : (float, float, float)
+        Propeller location, body axes from the CV (m); also where the burnt fuel leaves.
+    axis : str
+        ``"tilt"`` (thrust in the body x-z plane, tilted by the control ``gamma``) or ``"y"`` (along body y).
+    thrust_input : str
+        The control giving the thrust: ``"T_main"`` or ``"T_tail"`` (N).
+    tank : str
+        Name of the tank that feeds it.
+    burn_rate : float
+        Fuel flow per unit thrust (kg/(N s), >= 0); the default gives the paper's 10300 s at 20 N.
+    share : float
+        Fraction of ``thrust_input`` this engine produces (e.g. 0.5 for each of two main propellers).
     """
 
     name: str
@@ -159,7 +195,27 @@ class Engine:
 
 @dataclass(frozen=True)
 class AeroCoefficients:
-    """Dimensional aerodynamic coefficients of Eqs. (22) and (29) (forces in N per Pa, moments in N m per Pa)."""
+    """Dimensional aerodynamic coefficients of Eqs. (22) and (29) (forces in N per Pa, moments in N m per Pa).
+
+    The defaults are Eq. (42) as printed (``reading("printed")``); ``CZ2`` is not printed and is
+    taken equal to ``CY2``. With ``qbar = rho V_a^2 / 2`` (Pa), alpha and beta in rad, the
+    deflections in rad:
+
+    Parameters
+    ----------
+    CX1, CX2 : float
+        Axial force: ``AX = qbar (CX1 cos^2(a) cos^2(b) + CX2 sin(2a) sin(a/2))`` (m^2).
+    CY1, CY2, CY3, CY4 : float
+        Side force: ``AY = qbar (CY1 cos(b/2) sin(2b) + CY2 sin(2b) + CY3 sin(b)|sin(b)| + 2 CY4 delta_r)`` (m^2).
+    CZ1, CZ2, CZ3, CZ4 : float
+        Normal force, as AY with alpha and ``delta_e`` (m^2).
+    CL2 : float
+        Rolling moment ``ML = qbar CL2 sin(b)|sin(b)|`` (m^3).
+    CM1, CM2, CM3, CM4 : float
+        Pitching moment, as AZ with the CM_i (m^3).
+    CN1, CN2, CN3, CN4 : float
+        Yawing moment, as AY with the CN_i (m^3).
+    """
 
     CX1: float = -0.0789
     CX2: float = -0.7769
@@ -187,7 +243,7 @@ class AeroCoefficients:
 
     @classmethod
     def reading(cls, name: str) -> "AeroCoefficients":
-        """Eq. (42)'s coefficients under a named sign reading (see ``docs/sign_study.md``).
+        """Eq. (42)'s coefficients under the sign reading ``name`` (see ``docs/sign_study.md``).
 
         ``"printed"``: exactly as printed (the defaults of this class). With it the longitudinal
         oscillation at 20 m/s grows and a +10 deg elevator pitches the nose down.
@@ -235,7 +291,17 @@ class AddedMass:
 @dataclass(frozen=True)
 class Buoyancy:
     """Buoyancy model. ``neutral``: equals the current total weight at all times (the paper's runs);
-    ``fixed_volume``: ``(rho_air - gas_density) * volume * g`` (Eq. 12). Acts at ``center`` (body, m)."""
+    ``fixed_volume``: ``(rho_air - gas_density) * volume * g`` (Eq. 12). Acts at ``center`` (body, m).
+
+    Parameters
+    ----------
+    mode : str
+        ``"neutral"`` or ``"fixed_volume"``.
+    gas_density : float
+        Lifting-gas density (kg/m^3, >= 0), used by ``"fixed_volume"``.
+    center : (float, float, float)
+        Centre of buoyancy, body axes from the CV (m).
+    """
 
     mode: str = "neutral"
     gas_density: float = 0.1786       # kg/m^3 (helium at sea level)
@@ -253,7 +319,42 @@ class AirshipParams:
     """All parameters of an airship with ``k`` fuel tanks and several engines (paper Sec. II).
 
     Frames and units: SI; vectors in body axes (x forward, y right, z down) from the CV.
-    ``rigid_inertia`` is the rigid part's inertia about the CV (kg m^2).
+    Every field is validated on construction (:class:`ParameterError` names the field and rule).
+
+    Parameters
+    ----------
+    name : str
+        Label of the airship (e.g. ``"AS500"``).
+    rigid_mass : float
+        Mass of the airship without fuel, ``M`` (kg, > 0).
+    rigid_cm : (float, float, float)
+        CM of the rigid part, body axes from the CV (m); within ``ref_length`` of the CV.
+    rigid_inertia : 3x3 nested sequence
+        Inertia of the rigid part about the CV, body axes (kg m^2, symmetric positive definite).
+    tanks : sequence of FuelTank
+        At least one tank, unique names; the fuel states follow this order.
+    engines : sequence of Engine
+        The propellers, unique names, each fed by one of ``tanks``.
+    aero : AeroCoefficients
+        Aerodynamic coefficients (default: Eq. (42) as printed).
+    added_mass : AddedMass
+        Added masses and inertias per unit air density (Eqs. 25, 30).
+    buoyancy : Buoyancy
+        Buoyancy model (default neutral).
+    volume : float
+        Envelope volume (m^3, > 0), used by ``Buoyancy("fixed_volume")``.
+    air_density : float
+        Air density rho (kg/m^3, > 0).
+    gravity : float
+        Gravitational acceleration g (m/s^2, >= 0), along NED +z.
+    ref_area : float
+        Reference area (m^2, > 0); documentation only, the coefficients are dimensional.
+    ref_length : float
+        Reference length (m, > 0); tanks, engines and ``rigid_cm`` must lie within it of the CV.
+    thrust_smoothing : float
+        ``eps`` (N) of the smooth magnitude ``sqrt(T^2 + eps^2) - eps`` in the fuel flow.
+    dry_threshold : float
+        Fuel mass (kg, > 0) over which an emptying tank's flow and its engines' thrust fade to 0.
     """
 
     name: str
@@ -329,8 +430,16 @@ class AirshipParams:
     def as500(cls, aero_reading: str = "figures") -> "AirshipParams":
         """The Airspeed Airships AS500 of the paper's App. A (see the module docstring for the readings).
 
-        ``aero_reading`` selects the sign reading of Eq. (42), see :meth:`AeroCoefficients.reading`;
-        the default ``"figures"`` is the one that reproduces the paper's plots.
+        Parameters
+        ----------
+        aero_reading : str
+            Sign reading of Eq. (42), see :meth:`AeroCoefficients.reading`; the default
+            ``"figures"`` is the one that reproduces the paper's plots.
+
+        Returns
+        -------
+        AirshipParams
+            One full 1.97 kg tank, a main (tilting) and a tail propeller.
         """
         rigid_mass = 18.375
         capacity = 1.97
@@ -357,7 +466,7 @@ class AirshipParams:
         return len(self.tanks)
 
     def tank_index(self, name: str) -> int:
-        """0-based index of the tank called ``name``."""
+        """0-based index of the tank called ``name``; :class:`ParameterError` if there is none."""
         for j, t in enumerate(self.tanks):
             if t.name == name:
                 return j
@@ -372,7 +481,9 @@ class AirshipParams:
         return np.array([t.capacity for t in self.tanks], dtype=float)
 
     def system_cm(self, fuel: Iterable[float] | None = None) -> np.ndarray:
-        """CM of rigid part + fuel (body axes, m) for the given fuel masses (default nominal)."""
+        """CM of rigid part + fuel, body axes from the CV (m, shape ``(3,)``).
+
+        ``fuel``: fuel mass per tank (kg); default the nominal masses."""
         m = self.nominal_fuel() if fuel is None else np.asarray(list(fuel), dtype=float)
         first = self.rigid_mass * np.array(self.rigid_cm)
         for t, mj in zip(self.tanks, m):
@@ -385,11 +496,11 @@ class AirshipParams:
         return self.system_cm(self.capacities())
 
     def replace(self, **changes) -> "AirshipParams":
-        """A copy with some fields replaced (validated again)."""
+        """A copy with the fields given as keyword ``changes`` replaced (validated again)."""
         return dataclasses.replace(self, **changes)
 
     def with_fuel(self, fuel: Iterable[float]) -> "AirshipParams":
-        """A copy whose tanks hold the given nominal fuel masses (kg)."""
+        """A copy whose tanks hold the nominal fuel masses ``fuel`` (kg, one per tank)."""
         fuel = list(fuel)
         if len(fuel) != self.n_tanks:
             raise ParameterError(f"fuel must have {self.n_tanks} entries (one per tank), got {len(fuel)}")
@@ -397,12 +508,13 @@ class AirshipParams:
 
     # ------------------------------------------------------------------ TOML
     def to_dict(self) -> dict:
-        """Plain-data form (the TOML schema)."""
+        """Plain-data form (the TOML schema): nested dicts and lists, SI units."""
         return dataclasses.asdict(self)
 
     @classmethod
     def from_dict(cls, data: dict) -> "AirshipParams":
-        """Build from the plain-data form; unknown keys raise ``ParameterError``."""
+        """Build from ``data``, the plain-data form of :meth:`to_dict`; unknown or missing keys raise
+        ``ParameterError``."""
         if not isinstance(data, dict):
             raise ParameterError("parameter data must be a table (dict)")
         data = dict(data)
@@ -435,12 +547,13 @@ class AirshipParams:
             raise ParameterError(str(exc)) from None
 
     def save_toml(self, path: str | Path) -> None:
-        """Write the parameter set to a TOML file."""
+        """Write the parameter set to the TOML file ``path`` (overwritten)."""
         Path(path).write_text(_dumps_toml(self.to_dict()))
 
     @classmethod
     def load_toml(cls, path: str | Path) -> "AirshipParams":
-        """Read a parameter set from a TOML file (as written by :meth:`save_toml`)."""
+        """Read a parameter set from the TOML file ``path`` (as written by :meth:`save_toml`);
+        a missing or invalid file raises ``ParameterError``."""
         path = Path(path)
         try:
             data = tomllib.loads(path.read_text())

@@ -21,6 +21,8 @@ from typing import Hashable
 import casadi as ca
 import numpy as np
 
+__all__ = ["TimeProfile", "bump", "smooth_rise", "linear_rise"]
+
 
 _NUMERIC: dict[Hashable, ca.Function] = {}   # (class, structure) -> Function(t, p) -> (value, rate)
 
@@ -74,7 +76,20 @@ class TimeProfile(ABC):
 def bump(t, tb, start, length):
     """Normalised 1-cosine pulse and its rate: ``(1 - cos(2 pi s)) / 2`` for ``s = (t-start)/length`` in [0, 1].
 
-    ``tb`` selects the piece (see :meth:`TimeProfile.expr`); the same holds for the helpers below.
+    Parameters
+    ----------
+    t : CasADi expression
+        Time (s).
+    tb : CasADi expression
+        Time (s) that selects the piece (see :meth:`TimeProfile.expr`); the same holds for the
+        helpers below.
+    start, length : float or CasADi expression
+        Start (s) and duration (s, > 0) of the pulse.
+
+    Returns
+    -------
+    (value, rate)
+        The pulse (dimensionless, peak 1 at ``start + length/2``) and its time derivative (1/s).
     """
     s = (t - start) / length
     inside = ca.logic_and(tb >= start, tb <= start + length)
@@ -84,7 +99,8 @@ def bump(t, tb, start, length):
 
 
 def smooth_rise(t, tb, start, length):
-    """Half 1-cosine rise from 0 (t <= start) to 1 (t >= start + length), and its rate."""
+    """Half 1-cosine rise from 0 (``t <= start``) to 1 (``t >= start + length``), and its rate (1/s);
+    ``t``, ``tb``, ``start`` and ``length`` (s) as in :func:`bump`."""
     s = (t - start) / length
     inside = ca.logic_and(tb >= start, tb <= start + length)
     value = ca.if_else(tb <= start, 0, ca.if_else(tb >= start + length, 1, 0.5 * (1 - ca.cos(np.pi * s))))
@@ -93,7 +109,8 @@ def smooth_rise(t, tb, start, length):
 
 
 def linear_rise(t, tb, start, end):
-    """0 before ``start``, 1 after ``end``, linear between; and its rate (right-continuous at the corners)."""
+    """0 before ``start``, 1 after ``end``, linear between; and its rate (1/s, right-continuous at the
+    corners). ``t``, ``tb`` as in :func:`bump`; ``start`` < ``end`` (s)."""
     inside = ca.logic_and(tb >= start, tb < end)
     value = ca.if_else(tb < start, 0, ca.if_else(tb >= end, 1, (t - start) / (end - start)))
     rate = ca.if_else(inside, 1 / (end - start), 0)

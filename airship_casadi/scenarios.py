@@ -39,6 +39,10 @@ from .simulation import simulate
 from .trajectory import Trajectory
 from .wind import OneMinusCosineGust, WindProfile
 
+__all__ = ["Scenario", "Case", "scenario", "run_scenario", "half_tank_time", "main_burn_rate", "aft_tank",
+    "SCENARIO_NAMES", "THRUST", "START_ALTITUDE", "ELEVATOR", "ELEVATOR_TIME", "GUST_AMPLITUDE", "GUST_LENGTH",
+    "GUST_WINDOW", "GUST_START", "AFT_KEPT"]
+
 SCENARIO_NAMES: tuple[str, ...] = ("thrust", "elevator", "gust", "empty")
 
 THRUST = 20.0                       # N, main thrust of every scenario
@@ -54,7 +58,21 @@ AFT_KEPT = "Aft tank, fueled CM kept"
 
 @dataclass(frozen=True)
 class Case:
-    """One run: a model, its initial state and inputs (SI units, radians)."""
+    """One run: a model, its initial state and inputs (SI units, radians).
+
+    Parameters
+    ----------
+    name : str
+        Case name as in the paper's legends (``"Normal"``, ``"No burn"`` …).
+    model : AirshipModel
+        The model of this case (burning, frozen, aft tank …).
+    x0 : numpy.ndarray
+        Initial state (``model.state_names``; SI, rad).
+    controls : ControlSchedule
+        The control inputs over time (N, rad).
+    wind : WindProfile or None
+        Wind (NED, m/s); ``None``: calm.
+    """
 
     name: str
     model: AirshipModel
@@ -65,7 +83,21 @@ class Case:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A named scenario: its cases on a common time grid (s), and the time window its figures show."""
+    """A named scenario: its cases on a common time grid, and the time window its figures show.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`SCENARIO_NAMES`.
+    title : str
+        Figure title (the paper's section heading).
+    t_grid : numpy.ndarray
+        Output times of every case (s).
+    cases : tuple of Case
+        The runs.
+    window : (float, float)
+        Time span the figures show (s).
+    """
 
     name: str
     title: str
@@ -74,6 +106,7 @@ class Scenario:
     window: tuple[float, float]
 
     def case(self, name: str) -> Case:
+        """The case called ``name``; :class:`ParameterError` listing the cases if there is none."""
         for c in self.cases:
             if c.name == name:
                 return c
@@ -87,14 +120,15 @@ class Scenario:
 
 
 def main_burn_rate(params: AirshipParams, thrust: float = THRUST) -> float:
-    """Fuel flow (kg/s, > 0) of the full-tank airship at main thrust ``thrust`` (N), as the model computes it."""
+    """Fuel flow (kg/s, > 0) of the airship ``params`` (a non-dry tank) at main thrust ``thrust`` (N),
+    as the model computes it (engines fed by ``T_main`` only)."""
     eps = params.thrust_smoothing
     return sum(e.burn_rate * (np.hypot(e.share * thrust, eps) - eps)
                for e in params.engines if e.thrust_input == "T_main")
 
 
 def half_tank_time(params: AirshipParams, thrust: float = THRUST) -> float:
-    """Time (s) for the main engines at ``thrust`` (N) to burn half of the nominal fuel."""
+    """Time (s) for the main engines of ``params`` at ``thrust`` (N) to burn half of the nominal fuel."""
     rate = main_burn_rate(params, thrust)
     if rate <= 0:
         raise ParameterError("the main engines burn no fuel: half_tank_time is undefined")
@@ -116,7 +150,7 @@ def aft_tank(params: AirshipParams, keep_fueled_cm: bool = False) -> AirshipPara
 
 def scenario(name: str, params: AirshipParams | None = None, dt: float = 1.0) -> Scenario:
     """The scenario ``name`` (one of :data:`SCENARIO_NAMES`) for ``params`` (default AS500), output every
-    ``dt`` s (the gust window is always sampled every 0.1 s)."""
+    ``dt`` s (the gust window is always sampled every 0.1 s). Returns a :class:`Scenario`."""
     if name not in SCENARIO_NAMES:
         raise ParameterError(f"scenario must be one of {list(SCENARIO_NAMES)}, got {name!r}")
     if not (np.isfinite(dt) and dt > 0):
@@ -157,5 +191,7 @@ def scenario(name: str, params: AirshipParams | None = None, dt: float = 1.0) ->
 
 def run_scenario(name: str, params: AirshipParams | None = None, dt: float = 1.0,
                  **sim_options) -> dict[str, Trajectory]:
-    """Build and run the scenario ``name``; returns ``{case name: Trajectory}``."""
+    """Build and run the scenario ``name`` for ``params`` (default AS500) with output step ``dt`` (s),
+    as :func:`scenario`; ``sim_options`` go to :func:`~airship_casadi.simulation.simulate`.
+    Returns ``{case name: Trajectory}``."""
     return scenario(name, params, dt).run(**sim_options)

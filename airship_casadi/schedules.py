@@ -22,6 +22,8 @@ from .errors import ParameterError
 from .validation import finite, vector
 from .profiles import TimeProfile, linear_rise
 
+__all__ = ["Schedule", "Constant", "Step", "Ramp", "Table", "ControlSchedule"]
+
 
 class Schedule(TimeProfile):
     """A scalar control schedule."""
@@ -30,7 +32,7 @@ class Schedule(TimeProfile):
 
 
 class Constant(Schedule):
-    """A constant control value."""
+    """A constant control ``value`` (units of the control: N or rad)."""
 
     def __init__(self, value: float):
         self.value = finite("constant value", value)
@@ -46,7 +48,7 @@ class Constant(Schedule):
 
 
 class Step(Schedule):
-    """``before`` for t < ``time`` (s), ``after`` for t >= ``time``."""
+    """``before`` for t < ``time`` (s), ``after`` for t >= ``time`` (units of the control: N or rad)."""
 
     def __init__(self, time: float, after: float, before: float = 0.0):
         self.time = finite("step time", time)
@@ -68,7 +70,8 @@ class Step(Schedule):
 
 
 class Ramp(Schedule):
-    """Linear change from ``start_value`` at ``start`` (s) to ``end_value`` at ``end`` (s)."""
+    """Linear change from ``start_value`` at ``start`` (s) to ``end_value`` at ``end`` (s), constant
+    outside (values in the units of the control: N or rad)."""
 
     def __init__(self, start: float, end: float, start_value: float, end_value: float):
         self.start = finite("ramp start", start)
@@ -94,7 +97,8 @@ class Ramp(Schedule):
 
 
 class Table(Schedule):
-    """Tabulated values at increasing ``times`` (s): ``"linear"`` interpolation or ``"previous"`` (held)."""
+    """Tabulated ``values`` (units of the control) at strictly increasing ``times`` (s), constant beyond
+    the ends; ``interpolation`` is ``"linear"`` or ``"previous"`` (each value held until the next time)."""
 
     def __init__(self, times: Sequence[float], values: Sequence[float], interpolation: str = "linear"):
         times = np.asarray(times, dtype=float).ravel()
@@ -136,6 +140,13 @@ class ControlSchedule:
     """A schedule per control name (a :class:`Schedule` or a number); controls not named are zero.
 
     ``ControlSchedule(T_main=20.0, delta_e=Step(500.0, np.radians(10)))`` (SI units, radians).
+
+    Parameters
+    ----------
+    schedules : mapping name -> Schedule or float, optional
+        Entries by control name (:data:`~airship_casadi.conventions.CONTROL_NAMES`).
+    **kwargs
+        More entries, by keyword.
     """
 
     def __init__(self, schedules: Mapping[str, Schedule | float] | None = None, **kwargs: Schedule | float):
@@ -155,14 +166,17 @@ class ControlSchedule:
                 self.constant[i] = finite(f"control {name}", item)
 
     def params(self) -> np.ndarray:
+        """The numbers of the scheduled controls, in control order (see :meth:`TimeProfile.params`)."""
         parts = [self.schedules[i].params() for i in sorted(self.schedules)]
         return np.concatenate(parts) if parts else np.zeros(0)
 
     def structure(self) -> Hashable:
+        """Hashable key: schedules with equal keys share one expression graph (and integrator)."""
         return tuple((i, self.schedules[i].structure()) for i in sorted(self.schedules))
 
     def expr(self, t, p, tb=None) -> ca.SX:
-        """The scheduled part of the control vector (the constants are passed separately); ``tb`` as in
+        """The scheduled part of the control vector (the constants are passed separately), a CasADi
+        ``nu``-vector of time ``t`` (s) and the numbers ``p`` (:meth:`params`); ``tb`` as in
         :meth:`TimeProfile.expr`."""
         out, j = [ca.SX(0)] * len(CONTROL_NAMES), 0
         for i in sorted(self.schedules):
@@ -172,6 +186,7 @@ class ControlSchedule:
         return ca.vertcat(*out)
 
     def breakpoints(self) -> tuple[float, ...]:
+        """Times (s) at which a scheduled control is not smooth, sorted."""
         return tuple(sorted({b for s in self.schedules.values() for b in s.breakpoints()}))
 
     def scheduled(self, t) -> np.ndarray:

@@ -29,6 +29,9 @@ from .schedules import ControlSchedule, Step
 from .simulation import simulate
 from .trim import Trimmer
 
+__all__ = ["study", "study_all", "ReadingResult", "longitudinal_eigenvalues", "markdown", "READINGS",
+    "LONGITUDINAL"]
+
 LONGITUDINAL = ("theta", "u", "w", "q")
 
 
@@ -52,7 +55,27 @@ READINGS: dict[str, tuple[str, Callable[[AeroCoefficients], AeroCoefficients]]] 
 
 @dataclass(frozen=True)
 class ReadingResult:
-    """The evidence for one reading (angles in deg, speeds in m/s, eigenvalues in 1/s)."""
+    """The evidence for one reading (angles in deg, speeds in m/s, eigenvalues in 1/s).
+
+    Parameters
+    ----------
+    name : str
+        Key of :data:`READINGS`.
+    description : str
+        What the reading changes with respect to the printed coefficients.
+    theta, u : float
+        Steady pitch (deg) and body-x speed (m/s) at 20 N, full frozen tank; nan if there is none.
+    eigenvalues : tuple of complex
+        Longitudinal eigenvalues (1/s) at that steady state (empty if none).
+    elevator_theta : float
+        Steady pitch with +10 deg elevator (deg); nan if none.
+    thrust_run : str
+        ``"settles"`` or how the thrust runs fail.
+    normal_pitch_up : float
+        Normal minus No-burn pitch at half tank (deg); nan if a run failed.
+    elevator_run : str
+        ``"settles"`` or how the Normal elevator-step run fails.
+    """
 
     name: str
     description: str
@@ -66,6 +89,7 @@ class ReadingResult:
 
     @property
     def stable(self) -> bool:
+        """Whether a steady state was found and all its longitudinal eigenvalues have Re < 0."""
         return bool(self.eigenvalues) and max(e.real for e in self.eigenvalues) < 0
 
     def reproduces(self) -> dict[str, bool]:
@@ -80,7 +104,8 @@ class ReadingResult:
 
 
 def longitudinal_eigenvalues(linearizer: Linearizer, trim) -> tuple[complex, ...]:
-    """Eigenvalues (1/s) of the longitudinal block (theta, u, w, q) of A at a trim."""
+    """Eigenvalues (1/s) of the longitudinal block (theta, u, w, q) of A at ``trim`` (a TrimResult),
+    linearised with ``linearizer`` (a :class:`~airship_casadi.linearize.Linearizer`)."""
     lm = linearizer.at(trim.x, trim.u)
     idx = [linearizer.model.index(n) for n in LONGITUDINAL]
     return tuple(np.linalg.eigvals(lm.A[0][np.ix_(idx, idx)]))
@@ -97,7 +122,8 @@ def _run(model: AirshipModel, t_grid: np.ndarray, controls: ControlSchedule):
 
 
 def study(name: str, base: AirshipParams | None = None) -> ReadingResult:
-    """The evidence for the reading ``name`` of :data:`READINGS`."""
+    """The evidence for the reading ``name`` of :data:`READINGS`, applied to ``base`` (default: the AS500
+    with the printed coefficients). Returns a :class:`ReadingResult`."""
     description, change = READINGS[name]
     base = base or AirshipParams.as500("printed")
     params = base.replace(aero=change(base.aero))
@@ -128,7 +154,7 @@ def study(name: str, base: AirshipParams | None = None) -> ReadingResult:
 
 
 def study_all(base: AirshipParams | None = None) -> list[ReadingResult]:
-    """:func:`study` for every reading of :data:`READINGS`."""
+    """:func:`study` for every reading of :data:`READINGS`, on ``base`` (default printed AS500)."""
     return [study(name, base) for name in READINGS]
 
 
@@ -146,7 +172,8 @@ def _eig_text(eig: tuple[complex, ...]) -> str:
 
 
 def markdown(results: list[ReadingResult]) -> str:
-    """Two Markdown tables: the numbers per reading, and which paper observations each reproduces."""
+    """Two Markdown tables of ``results`` (ReadingResult list): the numbers per reading, and which paper
+    observations each reproduces."""
     lines = ["| Reading | Change to Eq. (42) | theta at 20 N (deg) | u (m/s) | longitudinal eigenvalues (1/s) | "
              "theta, +10 deg elevator (deg) | thrust runs | Normal - No burn at half tank (deg) | elevator run |",
              "|---|---|---|---|---|---|---|---|---|"]

@@ -38,6 +38,8 @@ from .schedules import ControlSchedule
 from .trajectory import Trajectory
 from .wind import WindProfile, as_wind
 
+__all__ = ["simulate", "Simulator", "SimOptions", "simulator_for", "output_channels", "METHODS"]
+
 METHODS = ("cvodes", "rk4")
 _AXES = "xyz"
 _PER_TANK = ("fuel_cm", "fuel_cm_dot", "fuel_cm_ddot", "fuel_flow")   # one column per tank
@@ -45,8 +47,19 @@ _PER_TANK = ("fuel_cm", "fuel_cm_dot", "fuel_cm_ddot", "fuel_flow")   # one colu
 
 @dataclass(frozen=True)
 class SimOptions:
-    """Integrator options. ``rtol``/``atol``: CVODES tolerances; ``max_steps``: CVODES steps per
-    output time; ``rk4_max_step`` (s): the largest fixed RK4 step (intervals are split evenly)."""
+    """Integrator options (validated; hashable, so they key the integrator caches).
+
+    Parameters
+    ----------
+    method : str
+        ``"cvodes"`` (variable-step BDF) or ``"rk4"`` (fixed steps).
+    rtol, atol : float
+        CVODES relative and absolute tolerances (> 0; states in SI units, rad).
+    max_steps : int
+        CVODES steps allowed per output time (>= 1).
+    rk4_max_step : float
+        Largest fixed RK4 step (s, > 0); each output interval is split evenly.
+    """
 
     method: str = "cvodes"
     rtol: float = 1e-9
@@ -65,13 +78,15 @@ class SimOptions:
             raise ParameterError(f"max_steps must be an integer >= 1, got {self.max_steps!r}")
 
     def describe(self) -> str:
+        """One line naming the method and its settings, for messages and ``Trajectory.meta``."""
         if self.method == "cvodes":
             return f"CVODES (BDF) with rtol={self.rtol:g}, atol={self.atol:g}, max_steps={self.max_steps}"
         return f"fixed-step RK4 with steps <= {self.rk4_max_step:g} s"
 
 
 def output_channels(model: AirshipModel) -> list[tuple[str, str, int, int]]:
-    """Flattened derived outputs: ``(channel, output, row, col)`` for every scalar of ``model.outputs``."""
+    """Flattened derived outputs of ``model`` (an :class:`AirshipModel`): ``(channel, output, row, col)``
+    for every scalar of ``model.outputs``, named as in :mod:`airship_casadi.trajectory`."""
     out = []
     for i, name in enumerate(model.output_names):
         rows, cols = model.outputs.size_out(i)
@@ -108,6 +123,13 @@ class Simulator:
     :class:`~airship_casadi.schedules.ControlSchedule`, or a dict ``{name: number | Schedule}``.
     ``wind``: ``None`` (calm), a :class:`~airship_casadi.wind.WindProfile`, or a steady NED
     velocity (m/s). Units SI, angles in radians.
+
+    Parameters
+    ----------
+    model : AirshipModel
+        The model to integrate.
+    method, rtol, atol, max_steps, rk4_max_step : str, float, float, int, float
+        Integrator options, see :class:`SimOptions` (``method`` is ``"cvodes"`` or ``"rk4"``).
     """
 
     def __init__(self, model: AirshipModel, method: str = "cvodes", rtol: float = 1e-9, atol: float = 1e-9,
@@ -215,7 +237,29 @@ class Simulator:
     # ------------------------------------------------------------------ running
     def run(self, x0, t_grid, controls=None, wind=None, allow_partial: bool = False,
             meta: dict | None = None) -> Trajectory:
-        """Integrate from ``x0`` (state vector, SI/rad) over ``t_grid`` (s); see the class docstring."""
+        """Integrate from ``x0`` over ``t_grid``.
+
+        Parameters
+        ----------
+        x0 : array_like
+            Initial state (``model.state_names``; SI, rad).
+        t_grid : array_like
+            Strictly increasing output times (s), at least two.
+        controls : None, array_like, ControlSchedule or dict
+            See the class docstring (N, rad).
+        wind : None, WindProfile or 3 numbers
+            See the class docstring (NED, m/s).
+        allow_partial : bool
+            On failure return the computed part (``partial=True``, reason in ``message``) instead of
+            raising :class:`SolverError`.
+        meta : dict, optional
+            Labels stored in the result's ``meta`` (the method description is added).
+
+        Returns
+        -------
+        Trajectory
+            Every state, control, wind and derived-output channel at ``t_grid``.
+        """
         m = self.model
         x0 = m.check_state(x0)
         t = _as_grid(t_grid)
@@ -335,7 +379,8 @@ _SIMULATORS: "weakref.WeakKeyDictionary[AirshipModel, dict]" = weakref.WeakKeyDi
 
 
 def simulator_for(model: AirshipModel, **options) -> Simulator:
-    """The cached :class:`Simulator` of ``model`` for these options (built on first use)."""
+    """The cached :class:`Simulator` of ``model`` for the keyword ``options`` of :class:`SimOptions`
+    (built on first use, dropped with the model)."""
     key = SimOptions(**options)
     cache = _SIMULATORS.setdefault(model, {})
     if key not in cache:
@@ -350,6 +395,8 @@ def simulate(model: AirshipModel, x0, t_grid, controls=None, wind=None, method: 
 
     Parameters
     ----------
+    model : AirshipModel
+        The model to integrate.
     x0 : state vector ``model.state_names`` (SI, rad), e.g. ``model.hover_state(20.0)``.
     t_grid : increasing output times (s); the result is sampled exactly there.
     controls : ``None`` (zero), a control vector, a ``(len(t_grid) - 1, nu)`` array (piecewise
@@ -358,10 +405,12 @@ def simulate(model: AirshipModel, x0, t_grid, controls=None, wind=None, method: 
     wind : ``None`` (calm), a :class:`~airship_casadi.wind.WindProfile` or a steady NED velocity (m/s).
     method : ``"cvodes"`` (BDF, ``rtol``/``atol``, ``max_steps`` per output time) or ``"rk4"``
         (fixed steps of at most ``rk4_max_step`` s).
+    rtol, atol, max_steps, rk4_max_step : integrator options, see :class:`SimOptions`.
     allow_partial : on failure return the computed part (``traj.partial``, ``traj.message``)
         instead of raising :class:`~airship_casadi.errors.SolverError`.
     meta : labels stored in ``traj.meta``.
 
+    Returns a :class:`~airship_casadi.trajectory.Trajectory` sampled at ``t_grid``.
     Integrators are built once per model and options and reused by later calls.
     """
     sim = simulator_for(model, method=method, rtol=rtol, atol=atol, max_steps=max_steps,

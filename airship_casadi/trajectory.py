@@ -21,6 +21,8 @@ import numpy as np
 from .conventions import unit
 from .errors import StateError
 
+__all__ = ["Trajectory", "load_trajectory", "channel_unit", "OUTPUT_UNITS"]
+
 #: Units of the derived-output channels, by the output name they come from.
 OUTPUT_UNITS: dict[str, str] = {
     "airspeed": "m/s", "alpha": "rad", "beta": "rad", "altitude": "m", "total_mass": "kg",
@@ -30,7 +32,7 @@ OUTPUT_UNITS: dict[str, str] = {
 
 
 def channel_unit(name: str) -> str:
-    """SI unit of a trajectory channel ("" if dimensionless or unknown)."""
+    """SI unit of the trajectory channel ``name`` (``""`` if dimensionless or unknown)."""
     if name == "t":
         return "s"
     base = unit(name)
@@ -48,6 +50,19 @@ class Trajectory:
     ``traj["theta"]`` is a 1-D array (rad), ``traj.t`` the times, ``traj.names`` the channel
     names in order, ``traj.matrix(["u", "w"])`` a ``(len(t), 2)`` array. ``meta`` holds
     free-form labels (scenario, case, integrator statistics).
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times (s).
+    channels : mapping name -> array_like
+        One value per sample for every channel (SI units, rad); ``"t"`` is reserved.
+    partial : bool
+        The run failed and this is the part computed before the failure.
+    message : str
+        Why a partial run stopped (``""`` otherwise).
+    meta : mapping, optional
+        Free-form labels.
     """
 
     def __init__(self, t, channels: Mapping[str, Iterable[float]], partial: bool = False,
@@ -86,11 +101,11 @@ class Trajectory:
         return self.t.size
 
     def matrix(self, names: Iterable[str]) -> np.ndarray:
-        """The named channels side by side, shape ``(len(t), len(names))``."""
+        """The channels ``names`` side by side, shape ``(len(t), len(names))``."""
         return np.column_stack([self[n] for n in names])
 
     def deg(self, name: str) -> np.ndarray:
-        """An angle channel in degrees (for plots and tables)."""
+        """The angle or angular-rate channel ``name`` in degrees (deg or deg/s, for plots and tables)."""
         if channel_unit(name) not in ("rad", "rad/s"):
             raise KeyError(f"channel {name!r} is not an angle or angular rate (unit {channel_unit(name)!r})")
         return np.degrees(self[name])
@@ -102,7 +117,8 @@ class Trajectory:
 
     # ------------------------------------------------------------------ export / import
     def to_csv(self, path: str | Path) -> Path:
-        """Write CSV: header ``t`` then the channel names; SI units, radians; full precision."""
+        """Write CSV to ``path``: header ``t`` then the channel names; SI units, radians; full precision.
+        Returns the path."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         data = np.column_stack([self.t] + [self._data[n] for n in self.names])
@@ -110,7 +126,8 @@ class Trajectory:
         return path
 
     def to_npz(self, path: str | Path) -> Path:
-        """Write NPZ: ``t``, one array per channel, and ``_labels`` (JSON: order, partial, message, meta)."""
+        """Write NPZ to ``path``: ``t``, one array per channel, and ``_labels`` (JSON: order, partial,
+        message, meta). Returns the path."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         labels = json.dumps({"names": list(self.names), "partial": self.partial, "message": self.message,
@@ -120,7 +137,7 @@ class Trajectory:
 
     @classmethod
     def from_csv(cls, path: str | Path) -> "Trajectory":
-        """Read a CSV written by :meth:`to_csv`."""
+        """Read the CSV at ``path`` written by :meth:`to_csv`."""
         path = Path(path)
         with path.open() as fh:
             header = fh.readline().strip().split(",")
@@ -131,7 +148,7 @@ class Trajectory:
 
     @classmethod
     def from_npz(cls, path: str | Path) -> "Trajectory":
-        """Read an NPZ written by :meth:`to_npz` (with its labels)."""
+        """Read the NPZ at ``path`` written by :meth:`to_npz` (with its labels)."""
         with np.load(Path(path), allow_pickle=False) as f:
             labels = json.loads(str(f["_labels"]))
             return cls(f["t"], {n: f[n] for n in labels["names"]}, partial=labels["partial"],
@@ -139,7 +156,7 @@ class Trajectory:
 
 
 def load_trajectory(path: str | Path) -> Trajectory:
-    """Load a trajectory from ``.csv`` or ``.npz`` (by extension)."""
+    """Load a trajectory from ``path``, a ``.csv`` or ``.npz`` file (chosen by extension)."""
     suffix = Path(path).suffix.lower()
     if suffix == ".csv":
         return Trajectory.from_csv(path)

@@ -9,13 +9,34 @@ import numpy as np
 
 from .errors import ParameterError
 
+__all__ = ["finite", "positive", "nonnegative", "vector", "choice"]
+
 
 def _with_unit(unit: str) -> str:
     return f" ({unit})" if unit else ""
 
 
 def finite(name: str, value: Any, unit: str = "") -> float:
-    """``value`` as a finite float."""
+    """``value`` as a finite float.
+
+    Parameters
+    ----------
+    name : str
+        Field name used in the error message.
+    value : Any
+        The input to check.
+    unit : str
+        Unit shown in the error message (``""``: none).
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ParameterError
+        If ``value`` is not a real number or not finite.
+    """
     try:
         v = float(value)
     except (TypeError, ValueError):
@@ -26,7 +47,7 @@ def finite(name: str, value: Any, unit: str = "") -> float:
 
 
 def positive(name: str, value: Any, unit: str = "") -> float:
-    """``value`` as a finite float > 0."""
+    """``value`` as a finite float > 0; ``name``, ``unit`` and errors as :func:`finite`."""
     v = finite(name, value, unit)
     if v <= 0.0:
         raise ParameterError(f"{name} must be > 0{_with_unit(unit)}, got {v}")
@@ -34,7 +55,7 @@ def positive(name: str, value: Any, unit: str = "") -> float:
 
 
 def nonnegative(name: str, value: Any, unit: str = "") -> float:
-    """``value`` as a finite float >= 0."""
+    """``value`` as a finite float >= 0; ``name``, ``unit`` and errors as :func:`finite`."""
     v = finite(name, value, unit)
     if v < 0.0:
         raise ParameterError(f"{name} must be >= 0{_with_unit(unit)}, got {v}")
@@ -42,7 +63,22 @@ def nonnegative(name: str, value: Any, unit: str = "") -> float:
 
 
 def vector(name: str, value: Any, n: int) -> np.ndarray:
-    """``value`` as a finite float vector of length ``n``."""
+    """``value`` as a finite float vector of length ``n``.
+
+    Parameters
+    ----------
+    name : str
+        Field name used in the error message.
+    value : Any
+        A 1-D sequence of numbers.
+    n : int
+        The required length.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(n,)``, dtype float.
+    """
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
@@ -57,7 +93,21 @@ def vector(name: str, value: Any, n: int) -> np.ndarray:
 
 
 def choice(name: str, value: Any, allowed: Sequence[str]) -> str:
-    """``value`` if it is one of ``allowed``."""
+    """``value`` if it is one of ``allowed``, else :class:`ParameterError` naming ``name`` and the choices.
+
+    Parameters
+    ----------
+    name : str
+        Field name used in the error message.
+    value : Any
+        The input to check.
+    allowed : sequence of str
+        The accepted values.
+
+    Returns
+    -------
+    str
+    """
     if value not in allowed:
         raise ParameterError(f"{name} must be one of {list(allowed)}, got {value!r}")
     return str(value)

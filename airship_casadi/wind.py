@@ -24,11 +24,14 @@ from .errors import ParameterError
 from .validation import finite, vector
 from .profiles import TimeProfile, bump, linear_rise, smooth_rise
 
+__all__ = ["WindProfile", "SteadyWind", "OneMinusCosineGust", "StepWind", "RampWind", "SumWind",
+    "DrydenTurbulence", "dryden_psd", "as_wind", "FT"]
+
 FT = 0.3048   # m per ft (MIL-F-8785C gives its scales in feet)
 
 
 class WindProfile(TimeProfile):
-    """A wind velocity profile (3 NED components, m/s) with its rate (m/s^2)."""
+    """A wind velocity profile (3 NED components, m/s) with its rate (m/s^2). Profiles add with ``+``."""
 
     size = 3
 
@@ -44,7 +47,7 @@ class WindProfile(TimeProfile):
 
 
 class SteadyWind(WindProfile):
-    """Constant wind ``velocity`` (NED, m/s)."""
+    """Constant wind ``velocity`` (NED, m/s; default calm)."""
 
     def __init__(self, velocity: Sequence[float] = (0.0, 0.0, 0.0)):
         self.velocity = vector("wind velocity", velocity, 3)
@@ -136,7 +139,7 @@ class RampWind(WindProfile):
 
 
 class SumWind(WindProfile):
-    """The sum of several wind profiles."""
+    """The sum of several wind profiles: ``parts`` (WindProfile objects; nested sums are flattened)."""
 
     def __init__(self, parts: Sequence[WindProfile]):
         flat: list[WindProfile] = []
@@ -170,8 +173,9 @@ class SumWind(WindProfile):
 def dryden_psd(omega, sigma: float, length: float, airspeed: float, component: str) -> np.ndarray:
     """One-sided Dryden PSD (MIL-F-8785C) in (m/s)^2 per rad/s at temporal frequency ``omega`` (rad/s).
 
-    ``component = "u"``: ``sigma^2 2L/(pi V) / (1 + (L w / V)^2)``; ``"v"`` or ``"w"``:
-    ``sigma^2 L/(pi V) (1 + 3 (L w/V)^2) / (1 + (L w/V)^2)^2``. Each integrates to ``sigma^2`` over [0, inf).
+    ``sigma`` (m/s) is the turbulence intensity, ``length`` (m) its scale, ``airspeed`` (m/s) the
+    speed at which the frozen field is flown through. ``component = "u"``:
+    ``sigma^2 2L/(pi V) / (1 + (L w / V)^2)``; ``"v"`` or ``"w"``: ``sigma^2 L/(pi V) (1 + 3 (L w/V)^2) / (1 + (L w/V)^2)^2``. Each integrates to ``sigma^2`` over [0, inf).
     """
     a = length * np.asarray(omega, dtype=float) / airspeed
     if component == "u":
@@ -188,6 +192,19 @@ class DrydenTurbulence(WindProfile):
     amplitudes ``sqrt(2 Phi(w_k) dw_k)`` and seeded random phases, so that
     ``W_i(t) = sum_k a_k cos(w_k t + phi_k)`` has variance ~``sigma_i^2`` and the exact derivative
     ``dW_i = -sum_k a_k w_k sin(w_k t + phi_k)``. The same ``seed`` gives the same wind.
+
+    Parameters
+    ----------
+    sigma : 3 floats
+        Intensities along north, east, down (m/s, >= 0).
+    length : 3 floats
+        Scale lengths along north, east, down (m, > 0).
+    airspeed : float
+        Speed through the frozen turbulence (m/s, > 0).
+    seed : int
+        Seed of the random phases.
+    n_modes : int
+        Sinusoids per axis (>= 2).
     """
 
     def __init__(self, sigma: Sequence[float], length: Sequence[float], airspeed: float,
@@ -218,7 +235,9 @@ class DrydenTurbulence(WindProfile):
     @classmethod
     def low_altitude(cls, altitude: float, wind_speed_20ft: float, airspeed: float, seed: int = 0,
                      n_modes: int = 64) -> "DrydenTurbulence":
-        """MIL-F-8785C low-altitude model (altitude < 1000 ft): scales from altitude (m) and W20 (m/s).
+        """MIL-F-8785C low-altitude model (altitude < 1000 ft): scales from ``altitude`` (m, in
+        [3.05, 304.8]) and ``wind_speed_20ft`` W20 (m/s, wind speed at 20 ft). ``airspeed`` (m/s),
+        ``seed`` and ``n_modes`` as in the class; returns a :class:`DrydenTurbulence`.
 
         ``L_w = h``, ``L_u = L_v = h / (0.177 + 0.000823 h)^1.2`` (h in ft), ``sigma_w = 0.1 W20``,
         ``sigma_u = sigma_v = sigma_w / (0.177 + 0.000823 h)^0.4``.
@@ -253,7 +272,8 @@ class DrydenTurbulence(WindProfile):
 
 
 def as_wind(wind) -> WindProfile:
-    """``None`` (calm), a :class:`WindProfile`, or a steady velocity (3 NED numbers, m/s) as a profile."""
+    """``wind`` as a :class:`WindProfile`: ``None`` (calm), a profile (returned as is) or a steady
+    velocity (3 NED numbers, m/s); anything else raises ``ParameterError``."""
     if wind is None:
         return SteadyWind()
     if isinstance(wind, WindProfile):

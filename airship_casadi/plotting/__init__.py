@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+__all__ = ["pyplot", "stacked_axes", "save"]
+
 
 def pyplot():
     """``matplotlib.pyplot`` with the Agg backend (no display needed)."""
@@ -19,7 +21,10 @@ def pyplot():
 
 
 def stacked_axes(n: int, title: str, xlabel: str, width: float = 7.0, height_per_axis: float = 1.9):
-    """A figure with ``n`` vertically stacked axes sharing x, the paper's panel layout."""
+    """A figure with ``n`` vertically stacked axes sharing x, the paper's panel layout.
+
+    ``title`` is the figure title, ``xlabel`` the label of the bottom axis (with its unit);
+    ``width`` and ``height_per_axis`` are in inches. Returns ``(figure, array of axes)``."""
     plt = pyplot()
     fig, axes = plt.subplots(n, 1, sharex=True, figsize=(width, height_per_axis * n + 0.8),
                              squeeze=False)
@@ -32,7 +37,8 @@ def stacked_axes(n: int, title: str, xlabel: str, width: float = 7.0, height_per
 
 
 def save(fig, path: str | Path, dpi: int = 120) -> Path:
-    """Save ``fig`` as PNG (parent folders created) and close it; returns the path."""
+    """Save ``fig`` as PNG at ``path`` with ``dpi`` dots per inch (parent folders created) and close
+    it; returns the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()

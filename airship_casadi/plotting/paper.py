@@ -10,6 +10,8 @@ import numpy as np
 from ..trajectory import Trajectory
 from . import save, stacked_axes
 
+__all__ = ["draw", "FigureSpec", "FIGURES", "PANELS"]
+
 _SI = lambda v: v          # noqa: E731
 _DEG = np.degrees
 
@@ -26,7 +28,21 @@ PANELS: dict[str, tuple[tuple[str, str, Callable], ...]] = {
 
 @dataclass(frozen=True)
 class FigureSpec:
-    """One of the paper's figures: which scenario, which panels, its caption."""
+    """One of the paper's figures: which scenario, which panels, its caption.
+
+    Parameters
+    ----------
+    number : int
+        Figure number in the paper.
+    scenario : str
+        Scenario name (:data:`~airship_casadi.scenarios.SCENARIO_NAMES`).
+    panels : str
+        Key of :data:`PANELS`.
+    caption : str
+        The paper's caption.
+    cases : tuple of str or None
+        Cases drawn; ``None``: every case of the scenario.
+    """
 
     number: int
     scenario: str
@@ -36,6 +52,7 @@ class FigureSpec:
 
     @property
     def filename(self) -> str:
+        """PNG file name, e.g. ``fig02_thrust_attitude.png``."""
         return f"fig{self.number:02d}_{self.scenario}_{self.panels}.png"
 
 
@@ -65,7 +82,8 @@ _STYLES = ("-", "--", "-.", ":")
 
 def draw(spec: FigureSpec, title: str, runs: Mapping[str, Trajectory], window: tuple[float, float],
          path: str | Path, relative_time: bool = False) -> Path:
-    """Draw ``spec`` from ``runs`` (case name -> trajectory) over ``window`` (s) and save it as PNG.
+    """Draw ``spec`` from ``runs`` (case name -> trajectory) over ``window`` (s) and save it as PNG at
+    ``path`` (returned); ``title`` follows "Fig. N: " in the figure title.
 
     ``relative_time``: the time axis starts at the window's start (Figs. 7–12 show a 100 s window).
     """

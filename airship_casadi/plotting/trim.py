@@ -7,9 +7,12 @@ from pathlib import Path
 from ..trim.sweep import TrimSweep
 from . import save, stacked_axes
 
+__all__ = ["trim_sweep"]
+
 
 def trim_sweep(result: TrimSweep, path: str | Path, title: str | None = None) -> Path:
-    """Plot a :class:`TrimSweep` against fuel fraction (angles in degrees) and save it as PNG."""
+    """Plot ``result`` (a :class:`TrimSweep`) against fuel fraction (angles in degrees) and save it as
+    PNG at ``path`` (returned). ``title``: figure title (default from the spec)."""
     if not result.results:
         from ..errors import ParameterError
 

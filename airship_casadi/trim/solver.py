@@ -41,6 +41,8 @@ from ..model import AirshipModel
 from ..params import AirshipParams
 from .spec import DEFAULT_BOUNDS, MAX_ATTITUDE, TARGET_NAMES, TrimSpec
 
+__all__ = ["Trimmer", "TrimResult", "RESIDUAL_TOL"]
+
 #: Largest equation residual (max norm, SI: m/s^2, rad/s^2, rad/s, m/s) accepted as a trim.
 RESIDUAL_TOL = 1e-7
 
@@ -68,7 +70,31 @@ class TrimResult:
     """A trim: the full state ``x`` and control ``u`` (SI, radians; names in ``state_names`` and
     ``control_names``), the largest equation residual, the solver, its status and iteration count,
     the bounds that are active, and derived flight quantities (airspeed m/s, alpha, beta and
-    flight_path_angle rad, cm m in body axes, total_mass kg)."""
+    flight_path_angle rad, cm m in body axes, total_mass kg).
+
+    Parameters
+    ----------
+    spec : TrimSpec
+        The request that was solved.
+    x : numpy.ndarray
+        Full state (``nx``; SI, rad); position (0, 0, -altitude), psi = heading.
+    u : numpy.ndarray
+        Controls (``nu``; N, rad).
+    state_names, control_names : tuple of str
+        Names of the entries of ``x`` and ``u``.
+    residual : float
+        Largest equation residual (max norm, SI), at most :data:`RESIDUAL_TOL`.
+    solver : str
+        ``"newton"`` or ``"ipopt"``.
+    status : str
+        The solver's return status.
+    iterations : int
+        The solver's iteration count.
+    active_bounds : tuple of str
+        Unknowns (free controls, phi, theta) that sit on a bound.
+    derived : dict
+        ``airspeed``, ``alpha``, ``beta``, ``flight_path_angle``, ``cm`` (3,), ``total_mass`` (units above).
+    """
 
     spec: TrimSpec
     x: np.ndarray
@@ -84,6 +110,7 @@ class TrimResult:
 
     @property
     def fuel_fraction(self) -> float:
+        """Fuel as a fraction of capacity in every tank (from :attr:`spec`)."""
         return self.spec.fuel_fraction
 
     @property
@@ -164,6 +191,11 @@ class Trimmer:
 
     ``Trimmer(AirshipParams.as500())`` or ``Trimmer(model)`` (a time-varying model is rebuilt with
     ``time_varying_mass=False`` and the same gravity/aerodynamics/added-mass switches).
+
+    Parameters
+    ----------
+    airship : AirshipParams or AirshipModel
+        The airship to trim; the frozen-fuel model is kept as ``model``.
     """
 
     def __init__(self, airship: AirshipParams | AirshipModel):
@@ -179,7 +211,8 @@ class Trimmer:
         self._problems: dict[tuple, _Problem] = {}
 
     def problem(self, spec: TrimSpec) -> _Problem:
-        """The (cached) problem for ``spec``'s structure."""
+        """The (cached) symbolic problem for the structure of ``spec`` (a TrimSpec): its unknowns
+        ``z_names``, equations ``eq_names`` and solvers."""
         key = spec.structure
         if key not in self._problems:
             self._problems[key] = _Problem(self.model, key)
@@ -204,7 +237,8 @@ class Trimmer:
         return np.array(lo), np.array(hi)
 
     def initial_guess(self, spec: TrimSpec, prob: _Problem) -> np.ndarray:
-        """A starting point: the targets where given, speed from the thrust-drag balance otherwise."""
+        """A starting point for ``spec`` in the unknowns of ``prob`` (:meth:`problem`): the targets where
+        given, speed from the thrust-drag balance otherwise. Returns the unknown vector (SI, rad)."""
         drag = 0.5 * self.params.air_density * abs(self.params.aero.CX1)   # N per (m/s)^2
         ctl = dict(zip(CONTROL_NAMES, spec.control_vector()))
         if "T_main" in spec.free and "T_main" not in spec.controls:
@@ -252,8 +286,9 @@ class Trimmer:
 
     def steady_state(self, controls: dict[str, float], fuel_fraction: float = 1.0,
                      wind=(0.0, 0.0, 0.0), guess=None) -> TrimResult:
-        """The paper's "steady state for fixed controls": the equilibrium for the given controls
-        (SI, rad; unnamed ones 0) at ``fuel_fraction``, with fuel frozen."""
+        """The paper's "steady state for fixed controls": the equilibrium for ``controls`` (name ->
+        value, N or rad; unnamed ones 0) at ``fuel_fraction``, with fuel frozen, in the steady
+        ``wind`` (NED, m/s). ``guess`` warm-starts as in :meth:`solve`. Returns a :class:`TrimResult`."""
         return self.solve(TrimSpec(fuel_fraction=fuel_fraction, controls=controls, wind=wind), guess)
 
     def _residual(self, prob: _Problem, z, par) -> float:

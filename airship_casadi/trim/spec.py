@@ -26,6 +26,8 @@ from ..conventions import CONTROL_NAMES
 from ..errors import ParameterError
 from ..validation import finite
 
+__all__ = ["TrimSpec", "DEFAULT_BOUNDS", "TARGET_NAMES", "MAX_ATTITUDE"]
+
 _DEG = math.pi / 180.0
 
 #: Default bounds of each control (SI: N, rad). T_main <= 20 N: the paper's "full thrust"
@@ -174,7 +176,7 @@ class TrimSpec:
         return self.fuel_fraction * np.asarray(capacities, dtype=float)
 
     def with_fuel_fraction(self, fuel_fraction: float) -> "TrimSpec":
-        """The same request at another fuel fraction."""
+        """The same request at ``fuel_fraction`` (fraction of capacity, in [0, 1])."""
         return dataclasses.replace(self, fuel_fraction=fuel_fraction)
 
     def describe(self) -> str:

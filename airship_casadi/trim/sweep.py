@@ -15,14 +15,25 @@ from ..errors import ParameterError, SolverError
 from .solver import Trimmer, TrimResult
 from .spec import TrimSpec
 
+__all__ = ["sweep", "TrimSweep", "fuel_grid", "DERIVED_COLUMNS"]
+
 #: Derived columns of the table besides states and controls (SI, rad).
 DERIVED_COLUMNS = ("airspeed", "alpha", "beta", "flight_path_angle", "total_mass", "cm_x", "cm_y", "cm_z")
 
 
 @dataclass
 class TrimSweep:
-    """Trims along fuel fraction: ``results`` (solved, in grid order) and ``failures``
-    (``(fuel_fraction, message)`` of points with no trim)."""
+    """Trims along fuel fraction.
+
+    Parameters
+    ----------
+    spec : TrimSpec
+        The request solved at every point (its own fuel fraction is replaced).
+    results : list of TrimResult
+        The solved points, in grid order.
+    failures : list of (float, str)
+        ``(fuel_fraction, message)`` of the points with no trim.
+    """
 
     spec: TrimSpec
     results: list[TrimResult] = field(default_factory=list)
@@ -30,10 +41,12 @@ class TrimSweep:
 
     @property
     def fuel_fractions(self) -> np.ndarray:
+        """Fuel fractions of the solved points, in grid order."""
         return np.array([r.fuel_fraction for r in self.results])
 
     def column(self, name: str) -> np.ndarray:
-        """One column of the table by name: a state, a control or a derived quantity (SI, rad)."""
+        """The column ``name`` of the table (one of :meth:`columns`): a state, a control or a derived
+        quantity (SI, rad), one value per solved point."""
         if not self.results:
             return np.array([])
         r0 = self.results[0]
@@ -68,7 +81,7 @@ class TrimSweep:
         return [r.to_record() for r in self.results]
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write the table as CSV; the header carries the units (``theta [rad]``)."""
+        """Write the table as CSV to ``path``; the header carries the units (``theta [rad]``). Returns the path."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         units = {"alpha": "rad", "beta": "rad", "flight_path_angle": "rad", "airspeed": "m/s",
@@ -82,7 +95,7 @@ class TrimSweep:
         return path
 
     def to_json(self, path: str | Path) -> Path:
-        """Write the records (and failures) as JSON."""
+        """Write the records (and failures) as JSON to ``path``. Returns the path."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps({"records": self.records(),
@@ -100,9 +113,10 @@ def fuel_grid(n: int) -> np.ndarray:
 
 def sweep(spec: TrimSpec, fuel_fractions: Iterable[float], trimmer: Trimmer | None = None,
           params=None, stop_on_failure: bool = False) -> TrimSweep:
-    """Solve ``spec`` at each fuel fraction (in the given order), warm-starting each solve from
+    """Solve ``spec`` at each of ``fuel_fractions`` (in the given order), warm-starting each solve from
     the last solved point. Points without a trim go to ``failures`` (or raise, with
-    ``stop_on_failure``). ``trimmer`` (reused, with its solvers) or ``params`` (default AS500)."""
+    ``stop_on_failure``). ``trimmer`` (reused, with its solvers) or ``params`` (default AS500).
+    Returns a :class:`TrimSweep`."""
     if trimmer is None:
         from ..params import AirshipParams
 
