@@ -175,7 +175,8 @@ def dryden_psd(omega, sigma: float, length: float, airspeed: float, component: s
 
     ``sigma`` (m/s) is the turbulence intensity, ``length`` (m) its scale, ``airspeed`` (m/s) the
     speed at which the frozen field is flown through. ``component = "u"``:
-    ``sigma^2 2L/(pi V) / (1 + (L w / V)^2)``; ``"v"`` or ``"w"``: ``sigma^2 L/(pi V) (1 + 3 (L w/V)^2) / (1 + (L w/V)^2)^2``. Each integrates to ``sigma^2`` over [0, inf).
+    ``sigma^2 2L/(pi V) / (1 + (L w / V)^2)``; ``"v"`` or ``"w"``:
+    ``sigma^2 L/(pi V) (1 + 3 (L w/V)^2) / (1 + (L w/V)^2)^2``. Each integrates to ``sigma^2`` over [0, inf).
     """
     a = length * np.asarray(omega, dtype=float) / airspeed
     if component == "u":

@@ -8,6 +8,7 @@ A parameter counts as documented when the docstring has a numpydoc entry for it 
 """
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import inspect
 import re
@@ -84,10 +85,18 @@ def _defined_in(obj, package: str) -> bool:
     return module == package or module.startswith(package + ".")
 
 
+def class_docstring(cls: type) -> str:
+    """The class's own docstring: not inherited, and not the signature a dataclass puts there."""
+    doc = vars(cls).get("__doc__") or ""
+    if dataclasses.is_dataclass(cls) and doc.startswith(f"{cls.__name__}("):
+        return ""
+    return inspect.cleandoc(doc)
+
+
 def problems_of_class(label: str, cls: type, package: str = "airship_casadi") -> list[str]:
     """Class docstring, ``__init__`` parameters (in the class docstring), public methods and
     properties; members inherited from outside ``package`` (object, ValueError, ABC …) are skipped."""
-    doc = inspect.getdoc(cls) or ""
+    doc = class_docstring(cls)
     out = [] if doc else [f"{label}: no class docstring"]
     init_owner = next(b for b in cls.__mro__ if "__init__" in vars(b))
     if doc and _defined_in(init_owner, package):          # dataclass-generated __init__ included
@@ -247,3 +256,33 @@ def test_checker_flags_class_init_methods_and_properties():
     assert not any(p.startswith("C.scaled") for p in problems)
     assert not any("'a'" in p for p in problems)
     assert len(problems) == 3
+
+
+@dataclasses.dataclass
+class _DataclassWithoutDocstring:
+    speed: float
+
+
+class _SubclassWithoutDocstring(_Undocumented):
+    pass
+
+
+def test_checker_wants_each_class_its_own_docstring():
+    package = _Undocumented.__module__
+    assert problems_of_class("D", _DataclassWithoutDocstring, package) == ["D: no class docstring"]
+    assert "S: no class docstring" in problems_of_class("S", _SubclassWithoutDocstring, package)
+
+
+def test_checker_flags_missing_all_names_and_unlisted_definitions(monkeypatch):
+    import types
+
+    module = types.ModuleType("fake_public_module")
+    exec("def listed(a):\n    '''Uses ``a``.'''\n\ndef unlisted(b):\n    '''Uses ``b``.'''\n\n"
+         "def _private(c):\n    pass\n", module.__dict__)
+    module.__all__ = ["listed", "vanished"]
+    monkeypatch.setitem(sys.modules, module.__name__, module)
+    assert problems_of_module(module.__name__) == [
+        "fake_public_module.__all__ lists 'vanished', which does not exist"]
+    assert unlisted_definitions(module.__name__) == ["fake_public_module.unlisted"]
+    del module.__all__
+    assert problems_of_module(module.__name__) == ["fake_public_module: no __all__"]
