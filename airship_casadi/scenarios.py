@@ -113,7 +113,8 @@ class Scenario:
         raise ParameterError(f"scenario {self.name!r} has no case {name!r}; cases are {[c.name for c in self.cases]}")
 
     def run(self, **sim_options) -> dict[str, Trajectory]:
-        """Simulate every case (``sim_options`` go to :func:`~airship_casadi.simulation.simulate`)."""
+        """Simulate every case (``sim_options`` go to :func:`~airship_casadi.simulation.simulate`);
+        returns ``{case name: Trajectory}`` on :attr:`t_grid`."""
         return {c.name: simulate(c.model, c.x0, self.t_grid, controls=c.controls, wind=c.wind,
                                  meta={"scenario": self.name, "case": c.name}, **sim_options)
                 for c in self.cases}

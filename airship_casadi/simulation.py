@@ -397,20 +397,32 @@ def simulate(model: AirshipModel, x0, t_grid, controls=None, wind=None, method: 
     ----------
     model : AirshipModel
         The model to integrate.
-    x0 : state vector ``model.state_names`` (SI, rad), e.g. ``model.hover_state(20.0)``.
-    t_grid : increasing output times (s); the result is sampled exactly there.
-    controls : ``None`` (zero), a control vector, a ``(len(t_grid) - 1, nu)`` array (piecewise
-        constant per interval), a :class:`~airship_casadi.schedules.ControlSchedule` or a dict
+    x0 : array_like
+        Initial state, ``model.state_names`` (SI, rad), e.g. ``model.hover_state(20.0)``.
+    t_grid : array_like
+        Strictly increasing output times (s), at least two; the result is sampled exactly there.
+    controls : None, array_like, ControlSchedule or dict
+        ``None`` (zero), a control vector, a ``(len(t_grid) - 1, nu)`` array (piecewise constant
+        per interval), a :class:`~airship_casadi.schedules.ControlSchedule` or a dict
         ``{name: number | Schedule}`` (N, rad).
-    wind : ``None`` (calm), a :class:`~airship_casadi.wind.WindProfile` or a steady NED velocity (m/s).
-    method : ``"cvodes"`` (BDF, ``rtol``/``atol``, ``max_steps`` per output time) or ``"rk4"``
+    wind : None, WindProfile or 3 numbers
+        ``None`` (calm), a :class:`~airship_casadi.wind.WindProfile` or a steady NED velocity (m/s).
+    method : str
+        ``"cvodes"`` (BDF, ``rtol``/``atol``, ``max_steps`` per output time) or ``"rk4"``
         (fixed steps of at most ``rk4_max_step`` s).
-    rtol, atol, max_steps, rk4_max_step : integrator options, see :class:`SimOptions`.
-    allow_partial : on failure return the computed part (``traj.partial``, ``traj.message``)
-        instead of raising :class:`~airship_casadi.errors.SolverError`.
-    meta : labels stored in ``traj.meta``.
+    rtol, atol, max_steps, rk4_max_step : float, float, int, float
+        Integrator options, see :class:`SimOptions`.
+    allow_partial : bool
+        On failure return the computed part (``traj.partial``, ``traj.message``) instead of
+        raising :class:`~airship_casadi.errors.SolverError`.
+    meta : dict, optional
+        Labels stored in ``traj.meta``.
 
-    Returns a :class:`~airship_casadi.trajectory.Trajectory` sampled at ``t_grid``.
+    Returns
+    -------
+    Trajectory
+        Every state, control, wind and derived-output channel at ``t_grid``.
+
     Integrators are built once per model and options and reused by later calls.
     """
     sim = simulator_for(model, method=method, rtol=rtol, atol=atol, max_steps=max_steps,

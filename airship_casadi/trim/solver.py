@@ -257,7 +257,8 @@ class Trimmer:
 
     # ------------------------------------------------------------------ solving
     def solve(self, spec: TrimSpec, guess: "TrimResult | np.ndarray | None" = None) -> TrimResult:
-        """Trim ``spec``; ``guess`` (a previous result or unknown vector) warm-starts the solver.
+        """Trim ``spec`` (a :class:`TrimSpec`); ``guess`` (a previous :class:`TrimResult` or an unknown
+        vector ``z``) warm-starts the solver. Returns a :class:`TrimResult`.
 
         Raises ``SolverError`` if no trim satisfies the equations within the bounds (the message
         names the bounds or equations that cannot be met and, where the control bounds are the
