@@ -127,7 +127,7 @@ def aerodynamics(params: AirshipParams, u, v, w, delta_e, delta_r):
     return ca.vertcat(AX, AY, AZ), ca.vertcat(ML, MM, MN)
 
 
-def solve_block_symmetric(M6, rhs):
+def _solve_block_symmetric(M6, rhs):
     """Solve the 6x6 system ``M6 a = rhs`` by 3x3 blocks (Schur complement on the rotational block).
 
     ``M6 = [[A, B], [Bᵀ, D]]`` is symmetric positive definite, so ``A`` and the Schur complement
@@ -292,7 +292,7 @@ class AirshipModel:
             M6 = M6 + prm.air_density * ca.DM(prm.added_mass.matrix6())
         rhs = ca.vertcat(F - ca.cross(omega, P) - Pdot0,
                          Mo - ca.cross(omega, H) - ca.cross(V, P) - Hdot0)
-        acc = solve_block_symmetric(ca.sparsify(M6), rhs)
+        acc = _solve_block_symmetric(ca.sparsify(M6), rhs)
 
         pos_dot = R.T @ U + W                                           # Eq. (6)
         att_dot = euler_rates(phi, theta, omega[0], omega[1], omega[2])
