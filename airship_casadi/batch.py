@@ -12,7 +12,7 @@ the Jacobians ``A = ∂f/∂x``, ``B = ∂f/∂u``, ``E = ∂f/∂wind`` (the Fu
 through compiled C code (:mod:`airship_casadi.codegen`). Units and frames are the
 model's (SI, radians, NED wind, body-axes velocities).
 
-Parameter sweeps that run whole scenarios in parallel processes are in :mod:`airship_casadi.sweep`.
+Parameter sweeps that run whole scenarios in parallel processes are in :mod:`airship_casadi.parallel`.
 """
 from __future__ import annotations
 
@@ -25,6 +25,8 @@ from .codegen import Enabled, compiled
 from .errors import SolverError, StateError
 from .linearize import Linearizer
 from .model import AirshipModel
+
+__all__ = ["PARALLELIZATIONS", "BatchEvaluator", "BatchDynamics"]
 
 PARALLELIZATIONS = ("serial", "thread")
 _MAX_SIZES = 8
@@ -83,6 +85,7 @@ class BatchEvaluator:
         return self._mapped[n]
 
     def __call__(self, *inputs) -> list[np.ndarray]:
+        """Evaluate at the rows of ``inputs`` (one array per input of ``fn``); see the class docstring."""
         if len(inputs) != len(self.n_in):
             raise ValueError(f"{self.fn.name()} takes {len(self.n_in)} inputs {self.fn.name_in()}, got {len(inputs)}")
         arrays = [np.asarray(a, dtype=float) for a in inputs]
@@ -109,9 +112,13 @@ class BatchEvaluator:
 class BatchDynamics:
     """The model's dynamics and Jacobians at many points (rows), optionally compiled.
 
-    ``X``: ``(N, nx)`` states, ``U``: ``(N, nu)`` or ``(nu,)`` controls, ``W``: ``(N, nw)``,
-    ``(nw,)`` or ``None`` (no wind); SI units, radians. ``codegen`` is passed to
-    :func:`airship_casadi.codegen.compiled` (``False``, ``"auto"`` or ``True``).
+    ``model``: the :class:`~airship_casadi.model.AirshipModel`. ``parallelization`` and
+    ``max_threads``: as for :class:`BatchEvaluator`. ``codegen`` and ``cache_dir`` are passed to
+    :func:`airship_casadi.codegen.compiled` (``False``, ``"auto"`` or ``True``); the Functions are
+    built (and compiled) on first use.
+
+    The methods take ``X``: ``(N, nx)`` states, ``U``: ``(N, nu)`` or ``(nu,)`` controls and
+    ``W``: ``(N, nw)``, ``(nw,)`` or ``None`` (no wind); SI units, radians, NED wind.
     """
 
     def __init__(self, model: AirshipModel, parallelization: str = "serial", max_threads: int | None = None,
@@ -138,13 +145,14 @@ class BatchDynamics:
         return X, U, W
 
     def xdot(self, X, U, W=None) -> np.ndarray:
-        """State derivatives, shape ``(N, nx)``."""
+        """State derivatives ``(N, nx)`` at the rows of ``X``, ``U``, ``W`` (see the class docstring)."""
         if self._f is None:
             self._f = BatchEvaluator(compiled(self.model.f, **self._codegen), **self._opts)
         return self._f(*self._inputs(X, U, W))[0]
 
     def jacobians(self, X, U, W=None) -> dict[str, np.ndarray]:
-        """``xdot`` ``(N, nx)``, ``A`` ``(N, nx, nx)``, ``B`` ``(N, nx, nu)``, ``E`` ``(N, nx, nw)``."""
+        """``xdot`` ``(N, nx)``, ``A`` ``(N, nx, nx)``, ``B`` ``(N, nx, nu)``, ``E`` ``(N, nx, nw)`` at
+        the rows of ``X``, ``U``, ``W`` (see the class docstring)."""
         if self._jac is None:
             jac = Linearizer(self.model).jacobians          # the project's one A, B, E Function
             self._jac = BatchEvaluator(compiled(jac, **self._codegen), **self._opts)

@@ -107,10 +107,17 @@ def compiled(fn: ca.Function, enabled: Enabled = "auto", *, cache_dir: str | Pat
              with_jacobian: bool = False, verbose: bool = True) -> ca.Function:
     """A compiled equivalent of ``fn`` (same name, inputs and outputs), loaded with ``casadi.external``.
 
-    ``with_jacobian=True`` also compiles ``fn.jacobian()`` into the library, so that consumers that
-    need first derivatives (CVODES, rootfinders, ``jacobian()`` calls) use compiled code for them
-    too. ``verbose`` prints one line to stderr whenever a library is compiled. See the module
-    docstring for ``enabled``, the cache and the checks that make a cache entry trusted.
+    Parameters
+    ----------
+    fn : the ``casadi.Function`` to compile (SX or MX, any code-generatable content).
+    enabled : ``False`` (return ``fn``), ``"auto"`` (compile, or fall back with one warning) or
+        ``True`` (compile or raise :class:`CompilationError`); see the module docstring.
+    cache_dir : cache directory (default :func:`default_cache_dir`).
+    flags : compiler flags, part of the cache key (default :data:`DEFAULT_FLAGS`).
+    compiler : C compiler command or path (default :func:`find_compiler`).
+    with_jacobian : also compile ``fn.jacobian()`` into the library, so that consumers that need
+        first derivatives (CVODES, rootfinders, ``jacobian()`` calls) use compiled code for them too.
+    verbose : print one line to stderr whenever a library is compiled.
     """
     _check_enabled(enabled)
     if not isinstance(fn, ca.Function):
@@ -136,6 +143,12 @@ def compiled_nlpsol(name: str, plugin: str, nlp: Mapping, opts: Mapping | None =
     calls (``nlp``, ``nlp_f``, ``nlp_g``, ``nlp_grad_f``, ``nlp_jac_g``, ``nlp_hess_l`` …) are
     generated, compiled, cached and checked like :func:`compiled`, and a solver of the same
     plugin and options is returned that loads them from the library.
+
+    Parameters
+    ----------
+    name, plugin, nlp, opts : as for ``casadi.nlpsol`` (e.g. ``"ipopt"``, ``{"x": ..., "f": ...,
+        "g": ...}``, solver options); ``plugin`` and ``opts`` are part of the cache key.
+    enabled, cache_dir, flags, compiler, verbose : as for :func:`compiled`.
     """
     _check_enabled(enabled)
     opts = dict(opts or {})

@@ -2,7 +2,7 @@
 
 Each scenario builds its airship (tank forward at x = +0.95 m or mirrored aft), flies 5000 s at 20 N
 main thrust from hover, and meets a 1-cosine north gust (length 100 s, from t = 300 s); it returns
-the final pitch and altitude. The project's figure is ``airship_casadi.sweep.sweep`` on every core;
+the final pitch and altitude. The project's figure is ``airship_casadi.parallel.run_scenarios`` on every core;
 the baseline is the same scenarios in a plain serial loop in one process.
 Run: ``python bench/bench_sweep.py [--quick]``.
 """
@@ -20,7 +20,7 @@ import numpy as np
 from common import Row, rows_table
 
 from airship_casadi import AirshipModel, AirshipParams
-from airship_casadi.sweep import sweep
+from airship_casadi.parallel import run_scenarios
 
 GUST_START, GUST_LENGTH, DURATION = 300.0, 100.0, 5000.0
 
@@ -58,15 +58,15 @@ def run(quick: bool = False) -> list[Row]:
             "tank_x": [0.95, -0.95]}
     n = int(np.prod([len(v) for v in grid.values()]))
     t0 = time.perf_counter()
-    serial = sweep(scenario, grid, workers=1, progress=False)
+    serial = run_scenarios(scenario, grid, workers=1, progress=False)
     t_serial = time.perf_counter() - t0
     _integrator.cache_clear()                       # the parallel workers build their own, too
     t0 = time.perf_counter()
-    par = sweep(scenario, grid, label="bench sweep")
+    par = run_scenarios(scenario, grid, label="bench sweep")
     t_par = time.perf_counter() - t0
     same = all(a.value == b.value for a, b in zip(serial, par))
     cores = os.cpu_count() or 1
-    return [Row("sweep", f"{n} scenarios (fuel x gust x tank), 5000 s each", f"sweep() on {cores} processes", t_par,
+    return [Row("sweep", f"{n} scenarios (fuel x gust x tank), 5000 s each", f"run_scenarios() on {cores} processes", t_par,
                 "serial loop", t_serial, "s", note=f"results identical: {same}; includes model builds and "
                                                     "process start")]
 

@@ -178,9 +178,9 @@ def _compile_and_eval(cache: str, point: float) -> list[float]:
 
 @needs_cc
 def test_concurrent_processes_share_one_cache_entry(tmp_path):
-    from airship_casadi.sweep import sweep
+    from airship_casadi.parallel import run_scenarios
 
-    res = sweep(_compile_and_eval, {"cache": [str(tmp_path)], "point": [0.1, 0.2, 0.3, 0.4]}, workers=2,
+    res = run_scenarios(_compile_and_eval, {"cache": [str(tmp_path)], "point": [0.1, 0.2, 0.3, 0.4]}, workers=2,
                 progress=False)
     for r in res:
         np.testing.assert_allclose(r.value, np.array(_small()([r.scenario["point"], 1.0, 0.5])).ravel(), rtol=1e-14)

@@ -1,6 +1,6 @@
 """Run many scenarios in parallel processes, with a progress bar on stderr.
 
-``sweep(run, grid={"fuel_fraction": [0, 0.5, 1], "gust": [-10, -5, 0]})`` calls
+``run_scenarios(run, grid={"fuel_fraction": [0, 0.5, 1], "gust": [-10, -5, 0]})`` calls
 ``run(fuel_fraction=..., gust=...)`` for every combination (the Cartesian product, in the order of
 the keys) on ``workers`` processes (default: every core) and returns one :class:`ScenarioResult` per
 scenario, in scenario order. ``run`` must be picklable (a module-level function); it should build
@@ -23,7 +23,9 @@ ON_ERROR = ("raise", "record")
 
 @dataclass(frozen=True)
 class ScenarioResult:
-    """One scenario's inputs, its return value (or the error it raised) and its wall time (s)."""
+    """One scenario: ``scenario`` (its keyword arguments), ``value`` (what ``run`` returned, or
+    None), ``error`` (``"Type: message"`` of the exception it raised, or None) and ``seconds``
+    (its wall time in the worker, s)."""
 
     scenario: dict
     value: Any
@@ -32,11 +34,13 @@ class ScenarioResult:
 
     @property
     def ok(self) -> bool:
+        """True when the scenario returned without raising."""
         return self.error is None
 
 
-class SweepError(RuntimeError):
-    """Some scenarios raised; ``results`` holds every scenario's :class:`ScenarioResult`."""
+class ScenarioError(RuntimeError):
+    """Some scenarios raised: ``message`` says how many and the first; ``results`` holds every
+    scenario's :class:`ScenarioResult`."""
 
     def __init__(self, message: str, results: list[ScenarioResult]):
         super().__init__(message)
@@ -44,7 +48,8 @@ class SweepError(RuntimeError):
 
 
 def grid_scenarios(grid: Mapping[str, Iterable]) -> list[dict]:
-    """The Cartesian product of the grid's value lists as a list of keyword dicts (keys in order)."""
+    """The Cartesian product of ``grid``'s value lists (name -> values) as a list of keyword
+    dicts, the last key varying fastest."""
     if not isinstance(grid, Mapping) or not grid:
         raise ValueError("grid must be a non-empty mapping of parameter name -> list of values")
     names = list(grid)
@@ -58,10 +63,11 @@ def grid_scenarios(grid: Mapping[str, Iterable]) -> list[dict]:
 
 
 class ProgressBar:
-    """``label [#####-----] 12/40 30% 3.2 s, eta 7.4 s`` on ``stream``; redrawn in place on a terminal,
-    otherwise printed at each 10 % step."""
+    """``label [#####-----] 12/40 30% 3.2 s, eta 7.4 s`` on ``stream`` (default stderr), ``width``
+    characters of bar for ``total`` steps; redrawn in place on a terminal, otherwise printed at each
+    10 % step."""
 
-    def __init__(self, total: int, label: str = "sweep", stream: TextIO | None = None, width: int = 30):
+    def __init__(self, total: int, label: str = "scenarios", stream: TextIO | None = None, width: int = 30):
         self.total, self.label, self.width = total, label, width
         self.stream = stream if stream is not None else sys.stderr
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
@@ -70,6 +76,7 @@ class ProgressBar:
         self._last_decile = -1
 
     def update(self, n: int = 1) -> None:
+        """Count ``n`` more finished steps and redraw."""
         self.done += n
         decile = 10 * self.done // max(self.total, 1)
         if not self.tty and decile == self._last_decile and self.done < self.total:
@@ -86,25 +93,28 @@ class ProgressBar:
         self.stream.flush()
 
 
+__all__ = ["ON_ERROR", "ScenarioResult", "ScenarioError", "ProgressBar", "grid_scenarios", "run_scenarios"]
+
+
 def _timed(run: Callable[..., Any], scenario: dict) -> tuple[Any, str | None, float]:
     t0 = time.perf_counter()
     try:
         return run(**scenario), None, time.perf_counter() - t0
-    except Exception as exc:  # recorded per scenario; sweep() decides whether to raise
+    except Exception as exc:  # recorded per scenario; run_scenarios() decides whether to raise
         return None, f"{type(exc).__name__}: {exc}", time.perf_counter() - t0
 
 
-def sweep(run: Callable[..., Any], grid: Mapping[str, Iterable] | None = None,
+def run_scenarios(run: Callable[..., Any], grid: Mapping[str, Iterable] | None = None,
           scenarios: Sequence[Mapping] | None = None, *, workers: int | None = None,
-          progress: bool = True, on_error: str = "raise", label: str = "sweep",
+          progress: bool = True, on_error: str = "raise", label: str = "scenarios",
           mp_context: str | None = None) -> list[ScenarioResult]:
     """Run ``run(**scenario)`` for every scenario of ``grid`` (a Cartesian product) or ``scenarios``.
 
     ``workers``: number of processes (default ``os.cpu_count()``; 1 = in this process).
     ``progress``: draw a progress bar on stderr. ``on_error``: ``"raise"`` (default) raises
-    :class:`SweepError` after every scenario ran if any failed (``exc.results`` keeps them all);
-    ``"record"`` returns the failures with their ``error`` text. ``mp_context``: the
-    ``multiprocessing`` start method (default: the platform's).
+    :class:`ScenarioError` after every scenario ran if any failed (``exc.results`` keeps them all);
+    ``"record"`` returns the failures with their ``error`` text. ``label``: the progress bar's
+    title. ``mp_context``: the ``multiprocessing`` start method (default: the platform's).
     """
     if (grid is None) == (scenarios is None):
         raise ValueError("give exactly one of grid= or scenarios=")
@@ -136,6 +146,6 @@ def sweep(run: Callable[..., Any], grid: Mapping[str, Iterable] | None = None,
     results = [ScenarioResult(s, *o) for s, o in zip(todo, outcomes)]
     failed = [r for r in results if not r.ok]
     if failed and on_error == "raise":
-        raise SweepError(f"{len(failed)} of {len(results)} scenarios failed; first: {failed[0].scenario} -> "
+        raise ScenarioError(f"{len(failed)} of {len(results)} scenarios failed; first: {failed[0].scenario} -> "
                          f"{failed[0].error}", results)
     return results

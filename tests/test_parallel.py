@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from airship_casadi import AirshipModel, AirshipParams
-from airship_casadi.sweep import ProgressBar, SweepError, grid_scenarios, sweep
+from airship_casadi.parallel import ProgressBar, ScenarioError, grid_scenarios, run_scenarios
 
 
 @lru_cache(maxsize=None)
@@ -43,7 +43,7 @@ def test_grid_order_is_the_cartesian_product():
 
 def test_parallel_sweep_equals_serial_loop():
     grid = {"fuel_fraction": [0.2, 1.0], "wind_x": [-3.0, 0.0]}
-    par = sweep(flight, grid, workers=2, progress=False)
+    par = run_scenarios(flight, grid, workers=2, progress=False)
     assert [r.scenario for r in par] == grid_scenarios(grid)
     for r in par:
         assert r.ok and r.seconds >= 0
@@ -53,24 +53,24 @@ def test_parallel_sweep_equals_serial_loop():
 
 
 def test_errors_are_raised_after_all_or_recorded():
-    with pytest.raises(SweepError, match=r"1 of 3 scenarios failed; first: \{'a': 2\} -> ValueError") as exc:
-        sweep(boom, {"a": [1, 2, 3]}, workers=2, progress=False)
+    with pytest.raises(ScenarioError, match=r"1 of 3 scenarios failed; first: \{'a': 2\} -> ValueError") as exc:
+        run_scenarios(boom, {"a": [1, 2, 3]}, workers=2, progress=False)
     assert [r.value for r in exc.value.results] == [10, None, 30]
-    rec = sweep(boom, scenarios=[{"a": 2}, {"a": 5}], workers=1, progress=False, on_error="record")
+    rec = run_scenarios(boom, scenarios=[{"a": 2}, {"a": 5}], workers=1, progress=False, on_error="record")
     assert rec[0].error == "ValueError: a == 2 is not allowed" and rec[1].value == 50
 
 
 def test_bad_options():
     with pytest.raises(ValueError, match="exactly one of grid= or scenarios="):
-        sweep(boom)
+        run_scenarios(boom)
     with pytest.raises(ValueError, match="workers must be a positive integer"):
-        sweep(boom, {"a": [1]}, workers=0)
+        run_scenarios(boom, {"a": [1]}, workers=0)
     with pytest.raises(ValueError, match="on_error must be one of"):
-        sweep(boom, {"a": [1]}, on_error="ignore")
+        run_scenarios(boom, {"a": [1]}, on_error="ignore")
 
 
 def test_progress_bar_reaches_total(capsys):
-    sweep(boom, {"a": [1, 3, 4]}, workers=1, label="demo")
+    run_scenarios(boom, {"a": [1, 3, 4]}, workers=1, label="demo")
     err = capsys.readouterr().err
     assert "demo [" in err and "3/3 100%" in err
     stream = io.StringIO()
