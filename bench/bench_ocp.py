@@ -2,7 +2,7 @@
 and the time per Ipopt iteration with and without code generation of the NLP functions.
 
 * N sweep: ``ocp.cruise(n_intervals=N)`` over the paper's 5000 s horizon (N = 50 … 800; quick:
-  500 s, N = 20, 50), solved from the default guess; writes ``bench/ocp_vs_N.png``.
+  500 s, N = 20, 50), solved from the default guess; the full run writes ``bench/ocp_vs_N.png``.
 * Code generation: a short cruise (60 s, N = 20, 3 RK4 steps per interval; quick: 20 s) solved by
   the project's ``solve()`` (SX/MX virtual machine) and by the same NLP through
   ``airship_casadi.codegen.compiled_nlpsol`` (compiled C, -O1; the compile time is reported
@@ -27,6 +27,7 @@ from airship_casadi.codegen import compiled_nlpsol, find_compiler
 
 HERE = Path(__file__).resolve().parent
 _LAST: list[dict] = []          # the N sweep of the last run, for EXTRA_MARKDOWN
+_PLOT = HERE / "ocp_vs_N.png"
 
 
 def _ocp():
@@ -80,7 +81,9 @@ def run(quick: bool = False) -> list[Row]:
                         t_setup + s.build_time + s.solve_time, "–", None, "s", target, met,
                         note=f"setup {t_setup:.2f} s, NLP build {s.build_time:.2f} s, solve {s.solve_time:.2f} s, "
                              f"{s.iterations} iterations, {s.time_per_iteration:.3f} s/iteration"))
-    _plot(horizon)
+    if not quick:                                 # the committed plot is the full run's
+        _plot(horizon)
+        _LAST[-1]["plotted"] = True
 
     if find_compiler() is None:
         return rows
@@ -123,7 +126,7 @@ def _plot(horizon: float) -> None:
         ax.grid(True, alpha=0.3)
     fig.suptitle(f"cruise, {horizon:g} s horizon (RK4 steps <= 1 s)")
     fig.tight_layout()
-    fig.savefig(HERE / "ocp_vs_N.png", dpi=110)
+    fig.savefig(_PLOT, dpi=110)
     plt.close(fig)
 
 
@@ -134,7 +137,8 @@ def EXTRA_MARKDOWN() -> str:
     lines = ["| N | construction (s) | solve (s) | iterations | s / iteration |", "|---:|---:|---:|---:|---:|"]
     lines += [f"| {r['N']} | {r['setup'] + r['build']:.2f} | {r['solve']:.2f} | {r['iterations']} | "
               f"{r['per_iter']:.3f} |" for r in _LAST]
-    return "\n".join(lines) + "\n\n![cruise vs N](ocp_vs_N.png)"
+    plot = f"\n\n![cruise vs N]({_PLOT.name})" if _LAST[-1].get("plotted") else ""
+    return "\n".join(lines) + plot
 
 
 def main() -> None:
