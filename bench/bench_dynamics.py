@@ -6,6 +6,7 @@ Run: ``python bench/bench_dynamics.py [--quick]``.
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 
 import numpy as np
@@ -83,7 +84,7 @@ def run(quick: bool = False) -> list[Row]:
             "NumPy baseline", t_np * us, "us/eval"),
         Row("dynamics", f"batch of {n_batch}, map serial", "SX VM map", t_sx * us,
             "NumPy baseline", t_np * us, "us/eval", ">= 100x", t_np / t_sx >= 100),
-        Row("dynamics", f"batch of {n_batch}, map thread", "SX VM map (2 threads)", t_sx_thr * us,
+        Row("dynamics", f"batch of {n_batch}, map thread", f"SX VM map ({os.cpu_count()} threads)", t_sx_thr * us,
             "NumPy baseline", t_np * us, "us/eval"),
     ]
 
