@@ -467,16 +467,9 @@ class OptimalControlProblem:
         halves the cost of an iteration on tracking problems). Default: ``"objective"`` when the
         objective has no fuel or time term (it is then a sum of squares), else ``"exact"``.
         """
-        if hessian is None:
-            hessian = "exact" if (self._fuel_weight or self._time_weight) else "objective"
-        if hessian not in HESSIANS:
-            raise ParameterError(f"hessian must be one of {list(HESSIANS)}, got {hessian!r}")
         t0 = time.perf_counter()
         nlp, (lbw, ubw), (lbg, ubg), labels = self._build()
-        opts = {"ipopt.print_level": 5 if verbose else 0, "print_time": False, "ipopt.sb": "yes",
-                "ipopt.max_iter": 300, "ipopt.mu_strategy": "adaptive", "expand": bool(expand)}
-        if hessian == "objective":
-            opts["hess_lag"] = self._objective_hessian(nlp)
+        opts = self.solver_options(nlp, hessian, expand, verbose)
         w0, warm = self._guess(guess)
         if warm:
             opts.update({"ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-9,
@@ -503,6 +496,20 @@ class OptimalControlProblem:
                     free_controls=self.free_controls, stats=stats,
                     max_constraint_violation=float(viol.max(initial=0.0)), decision=w,
                     lam_x=np.asarray(sol["lam_x"]).ravel(), lam_g=np.asarray(sol["lam_g"]).ravel())
+
+    def solver_options(self, nlp: dict, hessian: str | None = None, expand: bool = False,
+                       verbose: bool = False) -> dict:
+        """The ``nlpsol("ipopt")`` options :meth:`solve` uses for ``nlp`` (see :meth:`solve` for
+        ``hessian`` and ``expand``), e.g. to pass the same NLP to another front end."""
+        if hessian is None:
+            hessian = "exact" if (self._fuel_weight or self._time_weight) else "objective"
+        if hessian not in HESSIANS:
+            raise ParameterError(f"hessian must be one of {list(HESSIANS)}, got {hessian!r}")
+        opts = {"ipopt.print_level": 5 if verbose else 0, "print_time": False, "ipopt.sb": "yes",
+                "ipopt.max_iter": 300, "ipopt.mu_strategy": "adaptive", "expand": bool(expand)}
+        if hessian == "objective":
+            opts["hess_lag"] = self._objective_hessian(nlp)
+        return opts
 
     @staticmethod
     def _objective_hessian(nlp: dict) -> ca.Function:
