@@ -44,6 +44,9 @@ PUBLIC_MODULES = (
     "airship_casadi.plotting.paper",
     "airship_casadi.plotting.trim",
     "airship_casadi.plotting.modes",
+    "airship_casadi.codegen",
+    "airship_casadi.batch",
+    "airship_casadi.parallel",
 )
 
 #: Special methods that are part of a class's public interface and so must be documented.
