@@ -147,7 +147,8 @@ def compiled_nlpsol(name: str, plugin: str, nlp: Mapping, opts: Mapping | None =
     Parameters
     ----------
     name, plugin, nlp, opts : as for ``casadi.nlpsol`` (e.g. ``"ipopt"``, ``{"x": ..., "f": ...,
-        "g": ...}``, solver options); ``plugin`` and ``opts`` are part of the cache key.
+        "g": ...}``, solver options); ``plugin`` and the options not prefixed by the plugin's
+        name (e.g. ``expand``) are part of the cache key.
     enabled, cache_dir, flags, compiler, verbose : as for :func:`compiled`.
     """
     _check_enabled(enabled)
@@ -156,10 +157,22 @@ def compiled_nlpsol(name: str, plugin: str, nlp: Mapping, opts: Mapping | None =
     if enabled is False:
         return solver
     refs = {"nlp": solver.oracle()}
-    refs.update({n: solver.get_function(n) for n in _NLP_FUNCTIONS if solver.has_function(n)})
-    key_parts = [solver.oracle().serialize(), plugin, repr(sorted(opts.items(), key=lambda kv: kv[0]))]
+    refs.update({n: _named(solver.get_function(n), n) for n in _NLP_FUNCTIONS if solver.has_function(n)})
+    # the plugin's own options (e.g. "ipopt.max_iter", warm-start settings) do not change the
+    # generated functions, so they are left out of the cache key
+    shaping = {k: v for k, v in opts.items() if not k.startswith(f"{plugin}.")}
+    key_parts = [solver.oracle().serialize(), plugin, repr(sorted(shaping.items(), key=lambda kv: kv[0]))]
     lib = _library(f"{name}_nlp", refs, key_parts, enabled, cache_dir, flags, compiler, verbose)
     return solver if lib is None else ca.nlpsol(name, plugin, str(lib), opts)
+
+
+def _named(fn: ca.Function, name: str) -> ca.Function:
+    """``fn`` under the name the solver looks for in a library (a user-given ``hess_lag``, say,
+    has its own name): an MX wrapper calling it."""
+    if fn.name() == name:
+        return fn
+    args = fn.mx_in()
+    return ca.Function(name, args, fn.call(args), fn.name_in(), fn.name_out())
 
 
 # ----------------------------------------------------------------------------- cache entries

@@ -15,6 +15,7 @@ Run: ``python bench/bench_ocp.py [--quick]``.
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -23,7 +24,7 @@ import numpy as np
 
 from common import Row, rows_table
 
-from airship_casadi.codegen import compiled_nlpsol, find_compiler
+from airship_casadi.codegen import CACHE_ENV, find_compiler
 
 HERE = Path(__file__).resolve().parent
 _LAST: list[dict] = []          # the N sweep of the last run, for EXTRA_MARKDOWN
@@ -38,23 +39,20 @@ def _ocp():
     return problems
 
 
-def _solve_compiled(prob, cache: str) -> tuple[float, float, int, float, float]:
-    """The problem's NLP solved through compiled_nlpsol with the options ``solve()`` uses.
-    Returns (compile + build time, solve time, iterations, objective, max |x - x_project|)."""
-    t0 = time.perf_counter()
-    nlp, (lbw, ubw), (lbg, ubg), _ = prob._build()
-    opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 300}
-    solver = compiled_nlpsol(f"ocp_{prob.name}", "ipopt", nlp, opts, enabled=True, cache_dir=cache,
-                             verbose=False)
-    t_build = time.perf_counter() - t0
-    w0, _ = prob._guess(None)
-    t1 = time.perf_counter()
-    sol = solver(x0=np.clip(w0, lbw, ubw), lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg)
-    t_solve = time.perf_counter() - t1
-    st = solver.stats()
-    if not st["success"]:
-        raise RuntimeError(f"compiled OCP failed: {st['return_status']}")
-    return t_build, t_solve, int(st["iter_count"]), float(sol["f"]), np.asarray(sol["x"]).ravel()
+def _solve_compiled(prob, cache: str):
+    """``prob.solve(codegen=True)`` with a fresh cache: (compile + build time, solve time,
+    iterations, objective, decision vector)."""
+    old = os.environ.get(CACHE_ENV)
+    os.environ[CACHE_ENV] = cache
+    try:
+        plan = prob.solve(codegen=True)
+    finally:
+        if old is None:
+            os.environ.pop(CACHE_ENV, None)
+        else:
+            os.environ[CACHE_ENV] = old
+    s = plan.stats
+    return s.build_time, s.solve_time, s.iterations, s.objective, plan.decision
 
 
 def run(quick: bool = False) -> list[Row]:

@@ -21,6 +21,7 @@ import casadi as ca
 import numpy as np
 
 from ..conventions import unit
+from ..codegen import compiled_nlpsol
 from ..errors import ParameterError, SolverError
 from ..model import AirshipModel
 from ..trajectory import Trajectory
@@ -453,7 +454,7 @@ class OptimalControlProblem:
 
     # ------------------------------------------------------------------ solve
     def solve(self, guess=None, ipopt: dict | None = None, expand: bool = False, verbose: bool = False,
-              hessian: str | None = None) -> Plan:
+              hessian: str | None = None, codegen: bool | str = False) -> Plan:
         """Build and solve; returns a :class:`Plan` or raises :class:`SolverError`.
 
         ``guess``: None (roll out the held controls ``u0``), a previous :class:`Plan` (warm start
@@ -466,6 +467,9 @@ class OptimalControlProblem:
         Hessian only, the constraints' curvature dropped: a Gauss-Newton-like approximation that
         halves the cost of an iteration on tracking problems). Default: ``"objective"`` when the
         objective has no fuel or time term (it is then a sum of squares), else ``"exact"``.
+        ``codegen``: ``False`` (default), ``True`` or ``"auto"``: run the NLP functions as compiled C
+        through :func:`airship_casadi.codegen.compiled_nlpsol` (cached on disk; compiling takes
+        from seconds to minutes, growing with the RK4 steps per interval).
         """
         t0 = time.perf_counter()
         nlp, (lbw, ubw), (lbg, ubg), labels = self._build()
@@ -475,7 +479,7 @@ class OptimalControlProblem:
             opts.update({"ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-9,
                          "ipopt.warm_start_mult_bound_push": 1e-9, "ipopt.mu_init": 1e-6})
         opts.update({f"ipopt.{k}": v for k, v in (ipopt or {}).items()})
-        solver = ca.nlpsol(f"ocp_{self.name}", "ipopt", nlp, opts)
+        solver = compiled_nlpsol(f"ocp_{self.name}", "ipopt", nlp, opts, enabled=codegen)
         t_build = time.perf_counter() - t0
         t1 = time.perf_counter()
         sol = solver(x0=np.clip(w0, lbw, ubw), lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg, **warm)
