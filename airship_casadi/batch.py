@@ -21,9 +21,8 @@ from collections import OrderedDict
 import casadi as ca
 import numpy as np
 
-from .codegen import Enabled, compiled
+from .codegen import Enabled, check_enabled, compiled
 from .errors import SolverError, StateError
-from .linearize import Linearizer
 from .model import AirshipModel
 
 __all__ = ["PARALLELIZATIONS", "BatchEvaluator", "BatchDynamics"]
@@ -124,8 +123,7 @@ class BatchDynamics:
     def __init__(self, model: AirshipModel, parallelization: str = "serial", max_threads: int | None = None,
                  codegen: Enabled = False, cache_dir=None):
         _check_parallel(parallelization, max_threads)
-        if codegen not in (True, False, "auto"):
-            raise ValueError(f"codegen must be True, False or 'auto', got {codegen!r}")
+        check_enabled(codegen, "codegen")
         self.model = model
         self._opts = dict(parallelization=parallelization, max_threads=max_threads)
         self._codegen = dict(enabled=codegen, cache_dir=cache_dir)
@@ -154,6 +152,8 @@ class BatchDynamics:
         """``xdot`` ``(N, nx)``, ``A`` ``(N, nx, nx)``, ``B`` ``(N, nx, nu)``, ``E`` ``(N, nx, nw)`` at
         the rows of ``X``, ``U``, ``W`` (see the class docstring)."""
         if self._jac is None:
+            from .linearize import Linearizer               # here: linearize itself uses BatchEvaluator
+
             jac = Linearizer(self.model).jacobians          # the project's one A, B, E Function
             self._jac = BatchEvaluator(compiled(jac, **self._codegen), **self._opts)
         xdot, A, B, E = self._jac(*self._inputs(X, U, W))

@@ -43,6 +43,8 @@ from typing import Iterable, Mapping, Sequence, Union
 import casadi as ca
 import numpy as np
 
+from .errors import ParameterError
+
 CACHE_ENV = "AIRSHIP_CASADI_CACHE"
 DEFAULT_FLAGS: tuple[str, ...] = ("-O1",)
 _FORMAT = "airship_casadi-codegen-1"
@@ -87,9 +89,12 @@ def _compiler_version(compiler: str) -> str:
         return ""
 
 
-def _check_enabled(enabled: Enabled) -> None:
-    if enabled not in (True, False, "auto"):
-        raise ValueError(f"enabled must be True, False or 'auto', got {enabled!r}")
+def check_enabled(enabled: Enabled, name: str = "enabled") -> Enabled:
+    """``enabled`` if it is ``True``, ``False`` or ``"auto"`` (the code-generation switch of every
+    consumer), else :class:`~airship_casadi.errors.ParameterError` naming the option ``name``."""
+    if not (enabled is True or enabled is False or (isinstance(enabled, str) and enabled == "auto")):
+        raise ParameterError(f"{name} must be True, False or 'auto', got {enabled!r}")
+    return enabled
 
 
 def _fallback(reason: str, enabled: Enabled) -> None:
@@ -119,7 +124,7 @@ def compiled(fn: ca.Function, enabled: Enabled = "auto", *, cache_dir: str | Pat
         first derivatives (CVODES, rootfinders, ``jacobian()`` calls) use compiled code for them too.
     verbose : print one line to stderr whenever a library is compiled.
     """
-    _check_enabled(enabled)
+    check_enabled(enabled)
     if not isinstance(fn, ca.Function):
         raise TypeError(f"fn must be a casadi.Function, got {type(fn).__name__}")
     if enabled is False:
@@ -150,7 +155,7 @@ def compiled_nlpsol(name: str, plugin: str, nlp: Mapping, opts: Mapping | None =
         "g": ...}``, solver options); ``plugin`` and ``opts`` are part of the cache key.
     enabled, cache_dir, flags, compiler, verbose : as for :func:`compiled`.
     """
-    _check_enabled(enabled)
+    check_enabled(enabled)
     opts = dict(opts or {})
     solver = ca.nlpsol(name, plugin, dict(nlp), opts)
     if enabled is False:
@@ -159,7 +164,12 @@ def compiled_nlpsol(name: str, plugin: str, nlp: Mapping, opts: Mapping | None =
     refs.update({n: solver.get_function(n) for n in _NLP_FUNCTIONS if solver.has_function(n)})
     key_parts = [solver.oracle().serialize(), plugin, repr(sorted(opts.items(), key=lambda kv: kv[0]))]
     lib = _library(f"{name}_nlp", refs, key_parts, enabled, cache_dir, flags, compiler, verbose)
-    return solver if lib is None else ca.nlpsol(name, plugin, str(lib), opts)
+    if lib is None:
+        return solver
+    # the library holds the (already expanded) functions; "expand" would wrap the external oracle in
+    # an SX call node and make the solver differentiate it again, which an external cannot do
+    loaded = {k: v for k, v in opts.items() if k != "expand"}
+    return ca.nlpsol(name, plugin, str(lib), loaded)
 
 
 # ----------------------------------------------------------------------------- cache entries
@@ -280,4 +290,4 @@ def clear_warnings() -> None:
 
 
 __all__: list[str] = ["CACHE_ENV", "DEFAULT_FLAGS", "CompilationError", "compiled", "compiled_nlpsol",
-                      "default_cache_dir", "find_compiler", "clear_warnings"]
+                      "default_cache_dir", "find_compiler", "clear_warnings", "check_enabled"]

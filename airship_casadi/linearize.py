@@ -21,6 +21,8 @@ from typing import Iterable, Sequence
 import casadi as ca
 import numpy as np
 
+from .batch import BatchEvaluator
+from .codegen import Enabled, check_enabled, compiled
 from .conventions import unit
 from .errors import ParameterError, StateError
 from .model import AirshipModel
@@ -212,15 +214,26 @@ class Linearizer:
     The model decides what is linearised: the time-varying model (default choice of the
     callers) has fuel-mass states with ṁ = -burn_rate |T|; the frozen one has ṁ = 0.
 
+    The points are evaluated through :class:`~airship_casadi.batch.BatchEvaluator` (``Function.map``
+    called with zero-copy NumPy buffers), optionally on compiled C code.
+
     Parameters
     ----------
     model : AirshipModel
         The model whose ``f`` is differentiated.
+    codegen : bool or str
+        ``False`` (default, SX virtual machine), ``True`` (compiled C or
+        :class:`~airship_casadi.codegen.CompilationError`) or ``"auto"`` (compiled if possible, else SX
+        with one warning); compiled on first use, cached on disk (:mod:`airship_casadi.codegen`).
+    cache_dir : str or Path, optional
+        Directory of the compiled library (default :func:`airship_casadi.codegen.default_cache_dir`).
     """
 
-    def __init__(self, model: AirshipModel):
+    def __init__(self, model: AirshipModel, codegen: Enabled = False, cache_dir=None):
         if not isinstance(model, AirshipModel):
             raise TypeError(f"Linearizer needs an AirshipModel, got {type(model).__name__}")
+        self.codegen = check_enabled(codegen, "codegen")
+        self.cache_dir = cache_dir
         self.model = model
         x = ca.SX.sym("x", model.nx)
         u = ca.SX.sym("u", model.nu)
@@ -230,12 +243,12 @@ class Linearizer:
             "linearization", [x, u, w],
             [xdot, ca.jacobian(xdot, x), ca.jacobian(xdot, u), ca.jacobian(xdot, w)],
             ["x", "u", "wind"], ["xdot", "A", "B", "E"])
-        self._maps: dict[int, ca.Function] = {}
+        self._evaluator: BatchEvaluator | None = None     # built on first use (compiling takes time)
 
-    def _batched(self, n: int) -> ca.Function:
-        if n not in self._maps:
-            self._maps[n] = self.jacobians.map(n)
-        return self._maps[n]
+    def _evaluate(self, X: np.ndarray, U: np.ndarray, W: np.ndarray) -> list[np.ndarray]:
+        if self._evaluator is None:
+            self._evaluator = BatchEvaluator(compiled(self.jacobians, self.codegen, cache_dir=self.cache_dir))
+        return self._evaluator(X, U, W)
 
     def at(self, X, U, W=None, t=None, fuel_fraction=None, description: str = "") -> LinearModel:
         """Linearise at N points: ``X (N, nx)``, ``U (N, nu)``, ``W (N, nw)`` (None: no wind);
@@ -253,11 +266,9 @@ class Linearizer:
         for name, arr in (("X", X), ("U", U), ("W", W)):
             if not np.all(np.isfinite(arr)):
                 raise StateError(f"{name} must be finite")
-        xdot, A, B, E = (np.asarray(v) for v in self._batched(N)(X.T, U.T, W.T))
-        stack = (lambda M, cols: M.reshape(M.shape[0], N, cols).transpose(1, 0, 2))
+        xdot, A, B, E = self._evaluate(X, U, W)
         opt = (lambda a, name: None if a is None else self._vector(a, N, name))
-        return LinearModel(A=stack(A, m.nx), B=stack(B, m.nu), E=stack(E, m.nw), x0=X, u0=U, w0=W,
-                           xdot0=xdot.T.reshape(N, m.nx), state_names=m.state_names,
+        return LinearModel(A=A, B=B, E=E, x0=X, u0=U, w0=W, xdot0=xdot, state_names=m.state_names,
                            control_names=m.control_names, wind_names=m.wind_names,
                            t=opt(t, "t"), fuel_fraction=opt(fuel_fraction, "fuel_fraction"),
                            description=description)
@@ -314,16 +325,18 @@ def linearize_trims(results: Sequence, linearizer: Linearizer) -> LinearModel:
     return linearizer.at(X, U, W, fuel_fraction=[r.fuel_fraction for r in results], description="trim points")
 
 
-def along_scenario(name: str, case: str = "Normal", params=None, dt: float = 1.0, every: int = 1) -> LinearModel:
+def along_scenario(name: str, case: str = "Normal", params=None, dt: float = 1.0, every: int = 1,
+                   codegen: Enabled = False) -> LinearModel:
     """Simulate case ``case`` of the paper's scenario ``name`` (:mod:`airship_casadi.scenarios`,
     with that case's own model: burning, frozen, aft tank …) and linearise it at every
     ``every``-th output sample (output step ``dt`` s). ``params``: the airship (default AS500).
-    Returns a :class:`LinearModel`."""
+    ``codegen`` (``False``, ``True`` or ``"auto"``) applies to the simulation and the
+    linearisation. Returns a :class:`LinearModel`."""
     from .scenarios import scenario
     from .simulation import simulate
 
     sc = scenario(name, params, dt=dt)
     c = sc.case(case)
     traj = simulate(c.model, c.x0, sc.t_grid, controls=c.controls, wind=c.wind,
-                    meta={"scenario": sc.name, "case": c.name})
-    return Linearizer(c.model).along_trajectory(traj, every=every)
+                    meta={"scenario": sc.name, "case": c.name}, codegen=codegen)
+    return Linearizer(c.model, codegen=codegen).along_trajectory(traj, every=every)

@@ -15,6 +15,11 @@ How a run is integrated:
   the :class:`Simulator`; :func:`simulate` keeps one ``Simulator`` per (model, options).
 * RK4: fixed steps (at most ``rk4_max_step``, evenly per interval), all intervals in one
   ``Function.mapaccum`` call.
+* Code generation (``codegen=True`` or ``"auto"``, :mod:`airship_casadi.codegen`): CVODES calls
+  the segment's right-hand side and its Jacobian as compiled C (the DAE is an MX expression
+  calling the compiled Function); RK4 calls one compiled RK4 step (four stages) per sub-step.
+  The compiled libraries are cached on disk, keyed by the Function, so only the first run of a
+  (model, input structure) compiles. The arithmetic is the same as the SX path's.
 * A tank running dry is handled by the model (its flow and engines fade out over the last
   ``dry_threshold`` kg); the run simply continues with zero thrust.
 
@@ -32,6 +37,7 @@ from typing import Hashable, Sequence
 import casadi as ca
 import numpy as np
 
+from .codegen import Enabled, check_enabled, compiled
 from .errors import ParameterError, SolverError, StateError
 from .model import AirshipModel
 from .schedules import ControlSchedule
@@ -59,6 +65,9 @@ class SimOptions:
         CVODES steps allowed per output time (>= 1).
     rk4_max_step : float
         Largest fixed RK4 step (s, > 0); each output interval is split evenly.
+    codegen : bool or str
+        ``False`` (SX virtual machine), ``True`` (compiled C, or :class:`~airship_casadi.codegen.CompilationError`)
+        or ``"auto"`` (compiled if a C compiler works, else SX with one warning); see :mod:`airship_casadi.codegen`.
     """
 
     method: str = "cvodes"
@@ -66,6 +75,7 @@ class SimOptions:
     atol: float = 1e-9
     max_steps: int = 100_000
     rk4_max_step: float = 0.1
+    codegen: Enabled = False
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -76,12 +86,14 @@ class SimOptions:
                 raise ParameterError(f"{name} must be a finite number > 0, got {v!r}")
         if int(self.max_steps) != self.max_steps or self.max_steps < 1:
             raise ParameterError(f"max_steps must be an integer >= 1, got {self.max_steps!r}")
+        check_enabled(self.codegen, "codegen")
 
     def describe(self) -> str:
         """One line naming the method and its settings, for messages and ``Trajectory.meta``."""
+        cg = "" if self.codegen is False else f", codegen={self.codegen!r}"
         if self.method == "cvodes":
-            return f"CVODES (BDF) with rtol={self.rtol:g}, atol={self.atol:g}, max_steps={self.max_steps}"
-        return f"fixed-step RK4 with steps <= {self.rk4_max_step:g} s"
+            return f"CVODES (BDF) with rtol={self.rtol:g}, atol={self.atol:g}, max_steps={self.max_steps}{cg}"
+        return f"fixed-step RK4 with steps <= {self.rk4_max_step:g} s{cg}"
 
 
 def output_channels(model: AirshipModel) -> list[tuple[str, str, int, int]]:
@@ -128,16 +140,21 @@ class Simulator:
     ----------
     model : AirshipModel
         The model to integrate.
-    method, rtol, atol, max_steps, rk4_max_step : str, float, float, int, float
-        Integrator options, see :class:`SimOptions` (``method`` is ``"cvodes"`` or ``"rk4"``).
+    method, rtol, atol, max_steps, rk4_max_step, codegen : str, float, float, int, float, bool or str
+        Integrator options, see :class:`SimOptions` (``method`` is ``"cvodes"`` or ``"rk4"``;
+        ``codegen`` is ``False``, ``True`` or ``"auto"``).
+    cache_dir : str or Path, optional
+        Directory of the compiled libraries (default :func:`airship_casadi.codegen.default_cache_dir`).
     """
 
     def __init__(self, model: AirshipModel, method: str = "cvodes", rtol: float = 1e-9, atol: float = 1e-9,
-                 max_steps: int = 100_000, rk4_max_step: float = 0.1):
+                 max_steps: int = 100_000, rk4_max_step: float = 0.1, codegen: Enabled = False,
+                 cache_dir=None):
         if not isinstance(model, AirshipModel):
             raise TypeError(f"model must be an AirshipModel, got {type(model).__name__}")
         self.model = model
-        self.options = SimOptions(method, rtol, atol, max_steps, rk4_max_step)
+        self.options = SimOptions(method, rtol, atol, max_steps, rk4_max_step, codegen)
+        self.cache_dir = cache_dir
         self._integrators: dict[Hashable, ca.Function] = {}
         self._channels = output_channels(model)
 
@@ -146,6 +163,12 @@ class Simulator:
         if key not in self._integrators:
             self._integrators[key] = build()
         return self._integrators[key]
+
+    def _compiled(self, fn: ca.Function, with_jacobian: bool) -> tuple[ca.Function, type]:
+        """``fn`` compiled as the ``codegen`` option says, and the symbol type to call it with: MX for
+        a compiled (external) Function, SX otherwise (then the call inlines ``fn``, as without codegen)."""
+        fc = compiled(fn, self.options.codegen, cache_dir=self.cache_dir, with_jacobian=with_jacobian)
+        return fc, (ca.MX if fc.class_name() == "External" else ca.SX)
 
     def _rhs(self, control: ControlSchedule, wind: WindProfile) -> ca.Function:
         """``rhs(x, t, tb, u_pc, p_c, p_w) -> xdot``: the model with the inputs as functions of time."""
@@ -171,7 +194,10 @@ class Simulator:
             p_c = ca.SX.sym("p_c", control.params().size)
             p_w = ca.SX.sym("p_w", wind.params().size)
             ode = L * self._rhs(control, wind)(x, a + L * tau_s, tb, u_pc, p_c, p_w)
-            dae = {"x": x, "t": tau_s, "p": ca.vertcat(a, L, tb, u_pc, p_c, p_w), "ode": ode}
+            p = ca.vertcat(a, L, tb, u_pc, p_c, p_w)
+            seg, sym = self._compiled(ca.Function("segment_ode", [x, tau_s, p], [ode]), with_jacobian=True)
+            xs, ts, ps = sym.sym("x", m.nx), sym.sym("tau"), sym.sym("p", p.numel())
+            dae = {"x": xs, "t": ts, "p": ps, "ode": seg(xs, ts, ps)}
             # csparse: with the default dense QR, the structurally non-zero but numerically zero
             # wind-parameter entries of the Jacobian made CVODES take ~25x more steps (bench/README.md)
             return ca.integrator("sim", "cvodes", dae, 0.0, list(tau),
@@ -186,21 +212,25 @@ class Simulator:
             m = self.model
             rhs = self._rhs(control, wind)
             nc, nw = control.params().size, wind.params().size
+            # one RK4 step (x, [t; dt; tb; u_pc], [p_c; p_w]) -> x(t + dt)
             x = ca.SX.sym("x", m.nx)
             q = ca.SX.sym("q", 3 + m.nu)
             p = ca.SX.sym("p", nc + nw)
-            t0, h, tb, u_pc = q[0], q[1], q[2], q[3:]
+            ti, dt, tb, u_pc = q[0], q[1], q[2], q[3:]
             f = lambda xx, tt: rhs(xx, tt, tb, u_pc, p[:nc], p[nc:])  # noqa: E731
-            dt, xk = h / n_sub, x
+            k1 = f(x, ti)
+            k2 = f(x + dt / 2 * k1, ti + dt / 2)
+            k3 = f(x + dt / 2 * k2, ti + dt / 2)
+            k4 = f(x + dt * k3, ti + dt)
+            step, sym = self._compiled(ca.Function("rk4_step", [x, q, p], [x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)]),
+                                       with_jacobian=False)
+            # one output interval [t0, t0 + h] of n_sub steps: SX inlines them, MX calls the compiled step
+            xs, qs, ps = sym.sym("x", m.nx), sym.sym("q", 3 + m.nu), sym.sym("p", nc + nw)
+            t0, h, rest = qs[0], qs[1] / n_sub, qs[2:]
+            xk = xs
             for i in range(n_sub):
-                ti = t0 + i * dt
-                k1 = f(xk, ti)
-                k2 = f(xk + dt / 2 * k1, ti + dt / 2)
-                k3 = f(xk + dt / 2 * k2, ti + dt / 2)
-                k4 = f(xk + dt * k3, ti + dt)
-                xk = xk + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-            step = ca.Function("rk4_interval", [x, q, p], [xk])
-            return step.mapaccum("sim", n_intervals)
+                xk = step(xk, ca.vertcat(t0 + i * h, h, rest), ps)
+            return ca.Function("rk4_interval", [xs, qs, ps], [xk]).mapaccum("sim", n_intervals)
         return self._cached(("rk4", n_intervals, n_sub, control.structure(), wind.structure(), wind.params().size),
                             build)
 
@@ -393,7 +423,7 @@ def simulator_for(model: AirshipModel, **options) -> Simulator:
 
 def simulate(model: AirshipModel, x0, t_grid, controls=None, wind=None, method: str = "cvodes",
              rtol: float = 1e-9, atol: float = 1e-9, max_steps: int = 100_000, rk4_max_step: float = 0.1,
-             allow_partial: bool = False, meta: dict | None = None) -> Trajectory:
+             allow_partial: bool = False, meta: dict | None = None, codegen: Enabled = False) -> Trajectory:
     """Simulate ``model`` from ``x0`` over ``t_grid`` and return a :class:`~airship_casadi.trajectory.Trajectory`.
 
     Parameters
@@ -420,6 +450,11 @@ def simulate(model: AirshipModel, x0, t_grid, controls=None, wind=None, method: 
         raising :class:`~airship_casadi.errors.SolverError`.
     meta : dict, optional
         Labels stored in ``traj.meta``.
+    codegen : bool or str
+        ``False`` (default, SX virtual machine), ``True`` (compiled C, cached on disk; raises
+        :class:`~airship_casadi.codegen.CompilationError` without a working C compiler) or ``"auto"``
+        (compiled if possible, else SX with one warning). The cache directory is
+        ``$AIRSHIP_CASADI_CACHE`` (see :mod:`airship_casadi.codegen`).
 
     Returns
     -------
@@ -429,5 +464,5 @@ def simulate(model: AirshipModel, x0, t_grid, controls=None, wind=None, method: 
     Integrators are built once per model and options and reused by later calls.
     """
     sim = simulator_for(model, method=method, rtol=rtol, atol=atol, max_steps=max_steps,
-                        rk4_max_step=rk4_max_step)
+                        rk4_max_step=rk4_max_step, codegen=codegen)
     return sim.run(x0, t_grid, controls=controls, wind=wind, allow_partial=allow_partial, meta=meta)

@@ -1,8 +1,8 @@
 """Linearisation along the fuel-burn trajectory: 1000 (A, B, E) triples at once vs NumPy finite differences.
 
 The trajectory is the 5000 s Normal case sampled at 1000 points (``simulate``). The project's figures
-are ``Linearizer.along`` and ``BatchDynamics.jacobians`` (the same AD Jacobians through
-``Function.buffer``, SX VM and compiled); the
+are ``Linearizer.along`` and ``BatchDynamics.jacobians`` (the same AD Jacobians, both through
+``Function.buffer``; SX VM and compiled, ``codegen=True``); the
 baseline is central differences of the NumPy baseline (2 x (nx + nu + nw) = 48 evaluations per point),
 timed on a subset and scaled to 1000 points. Target (issue 4 §6): 1000 A/B pairs in <= 0.5 s.
 Run: ``python bench/bench_linearization.py [--quick]``.
@@ -43,16 +43,19 @@ def run(quick: bool = False) -> list[Row]:
     n_fd = 20 if quick else 100
     t_fd = best_time(lambda: [_fd_jacobians(base, X[k], u, wind) for k in range(0, N_POINTS, N_POINTS // n_fd)],
                      repeat=2) / n_fd * N_POINTS
-    lin = Linearizer(model)
-    rows = [Row("linearisation", f"{N_POINTS} (A, B, E) along the Normal case", "Linearizer.along (map, SX)",
-                best_time(lambda: lin.along(t, X, u, wind), repeat=rep), "NumPy central differences", t_fd,
-                "s", "<= 0.5 s", None, note=f"baseline timed on {n_fd} points")]
-    rows[0].met = rows[0].project <= 0.5
-    variants = [("BatchDynamics.jacobians (buffer, SX)", False)]
-    if find_compiler() is not None:
-        variants.append(("BatchDynamics.jacobians (buffer, compiled)", True))
+    switches = [False] + ([True] if find_compiler() is not None else [])
+    rows = []
     with tempfile.TemporaryDirectory() as cache:
-        for label, cg in variants:
+        for cg in switches:
+            lin = Linearizer(model, codegen=cg, cache_dir=cache)
+            lin.along(t, X, u, wind)                                # builds (compiles) once
+            tl = best_time(lambda: lin.along(t, X, u, wind), repeat=rep)
+            rows.append(Row("linearisation", f"{N_POINTS} (A, B, E) along the Normal case",
+                            f"Linearizer.along (buffer, {'compiled' if cg else 'SX'})", tl,
+                            "NumPy central differences", t_fd, "s", "<= 0.5 s", tl <= 0.5,
+                            note=f"baseline timed on {n_fd} points"))
+        for cg in switches:
+            label = f"BatchDynamics.jacobians (buffer, {'compiled' if cg else 'SX'})"
             bd = BatchDynamics(model, codegen=cg, cache_dir=cache)
             tb = best_time(lambda: bd.jacobians(X, u, wind), repeat=rep)
             rows.append(Row("linearisation", f"{N_POINTS} (A, B, E) along the Normal case", label, tb,

@@ -22,7 +22,7 @@ from common import Row, best_time, normal_case, rows_table
 
 from airship_casadi import AirshipModel, AirshipParams
 from airship_casadi.codegen import compiled, find_compiler
-from airship_casadi.simulation import simulate
+from airship_casadi.simulation import Simulator, simulate
 from bench.numpy_baseline import NumpyAirship
 
 RTOL, ATOL = 1e-8, 1e-10
@@ -76,16 +76,23 @@ def run(quick: bool = False) -> list[Row]:
             rows.append(Row("simulation", f"5000 s Normal case, {n} output points", label, t_run,
                             f"solve_ivp {best} on NumPy", t_np if n == 1001 else None, "s", target, met,
                             note=f"{steps} steps, build {t_build * 1e3:.1f} ms, theta(T) {np.degrees(xf[4]):.4f} deg"))
-    cache.cleanup()
+    simulators = [("project simulate() (CVODES)", Simulator(model, rtol=RTOL, atol=ATOL))]
+    if find_compiler() is not None:
+        simulators.append(("project simulate(codegen=True) (CVODES)",
+                           Simulator(model, rtol=RTOL, atol=ATOL, codegen=True, cache_dir=cache.name)))
     for n in n_points:
         grid = np.linspace(0.0, T, n)
-        simulate(model, x0, grid, controls=u, rtol=RTOL, atol=ATOL)            # builds and caches
-        t_sim = best_time(lambda: simulate(model, x0, grid, controls=u, rtol=RTOL, atol=ATOL), repeat=rep)
-        rows.append(Row("simulation", f"5000 s Normal case, {n} output points", "project simulate() (CVODES)",
-                        t_sim, f"solve_ivp {best} on NumPy", t_np if n == 1001 else None, "s",
-                        "<= 1 s, >= 50x" if n == 1001 else "",
-                        (t_sim <= 1.0 and t_np / t_sim >= 50) if n == 1001 else None,
-                        note="incl. the derived outputs of the Trajectory"))
+        for label, sim in simulators:
+            t0 = time.perf_counter()
+            sim.run(x0, grid, controls=u)                                       # builds (compiles) and caches
+            t_first = time.perf_counter() - t0
+            t_sim = best_time(lambda: sim.run(x0, grid, controls=u), repeat=rep)
+            rows.append(Row("simulation", f"5000 s Normal case, {n} output points", label,
+                            t_sim, f"solve_ivp {best} on NumPy", t_np if n == 1001 else None, "s",
+                            "<= 1 s, >= 50x" if n == 1001 else "",
+                            (t_sim <= 1.0 and t_np / t_sim >= 50) if n == 1001 else None,
+                            note=f"incl. the derived outputs of the Trajectory; first run {t_first * 1e3:.0f} ms"))
+    cache.cleanup()
     for meth in methods:
         rows.append(Row("simulation", f"SciPy solve_ivp {meth} on NumPy, 1001 output points", "–", scipy_times[meth],
                         "–", None, "s", note=f"theta(T) {np.degrees(finals[meth][4]):.4f} deg"))

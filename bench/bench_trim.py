@@ -11,6 +11,7 @@ Target (issue 4 §6): the 101-point sweep in <= 1 s. Run: ``python bench/bench_t
 from __future__ import annotations
 
 import argparse
+import tempfile
 import time
 
 import numpy as np
@@ -19,6 +20,7 @@ from scipy.optimize import root
 from common import Row, rows_table
 
 from airship_casadi import AirshipParams
+from airship_casadi.codegen import find_compiler
 from airship_casadi.trim import Trimmer, TrimSpec
 from airship_casadi.trim.sweep import fuel_grid, sweep
 from bench.numpy_baseline import NumpyAirship
@@ -58,25 +60,29 @@ def run(quick: bool = False) -> list[Row]:
     specs = [("steady state, T_main = 20 N fixed", TrimSpec(controls={"T_main": 20.0}), 20.0, None),
              ("airspeed 15 m/s, T_main free", TrimSpec(airspeed=15.0, free=("T_main",)), 10.0, 15.0)]
     rows = []
-    for label, spec, thrust, airspeed in specs:
-        t0 = time.perf_counter()
-        trimmer = Trimmer(params)
-        sweep(spec, fractions[:2], trimmer)                     # builds the solvers of this structure
-        t_build = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        res = sweep(spec, fractions, trimmer)
-        t_proj = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        thetas, fails = scipy_sweep(base, fractions, thrust, airspeed)
-        t_np = time.perf_counter() - t0
-        proj_theta = np.array([r.x[4] for r in res.results])
-        agree = (np.nanmax(np.abs(proj_theta - thetas)) if len(proj_theta) == len(thetas) else float("nan"))
-        iters = sum(r.iterations for r in res.results)
-        rows.append(Row("trim", f"101-point fuel sweep: {label}", f"trim.sweep ({res.results[0].solver})",
-                        t_proj, "scipy root on NumPy", t_np, "s", "<= 1 s", t_proj <= 1.0,
-                        note=f"{len(res.results)} solved, {len(res.failures)} failed, {iters} iterations; "
-                             f"model + solver build {t_build:.2f} s; SciPy failed {fails}; "
-                             f"max theta difference {np.degrees(agree):.1e} deg"))
+    switches = [False] + ([True] if find_compiler() is not None and not quick else [])   # quick: no compiling
+    with tempfile.TemporaryDirectory() as cache:
+        for label, spec, thrust, airspeed in specs:
+            t0 = time.perf_counter()
+            thetas, fails = scipy_sweep(base, fractions, thrust, airspeed)
+            t_np = time.perf_counter() - t0
+            for cg in switches:
+                t0 = time.perf_counter()
+                trimmer = Trimmer(params, codegen=cg, cache_dir=cache)
+                sweep(spec, fractions[:2], trimmer)                 # builds (compiles) the solvers of this structure
+                t_build = time.perf_counter() - t0
+                t0 = time.perf_counter()
+                res = sweep(spec, fractions, trimmer)
+                t_proj = time.perf_counter() - t0
+                proj_theta = np.array([r.x[4] for r in res.results])
+                agree = (np.nanmax(np.abs(proj_theta - thetas)) if len(proj_theta) == len(thetas) else float("nan"))
+                iters = sum(r.iterations for r in res.results)
+                rows.append(Row("trim", f"101-point fuel sweep: {label}",
+                                f"trim.sweep ({res.results[0].solver}{', codegen' if cg else ''})",
+                                t_proj, "scipy root on NumPy", t_np, "s", "<= 1 s", t_proj <= 1.0,
+                                note=f"{len(res.results)} solved, {len(res.failures)} failed, {iters} iterations; "
+                                     f"model + solver build {t_build:.2f} s; SciPy failed {fails}; "
+                                     f"max theta difference {np.degrees(agree):.1e} deg"))
     return rows
 
 

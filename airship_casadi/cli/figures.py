@@ -5,7 +5,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .options import one_line_errors, positive
+from .options import add_codegen_argument, codegen_switch, one_line_errors, positive
 
 
 def register(sub) -> None:
@@ -18,6 +18,7 @@ def register(sub) -> None:
     p.add_argument("--dt", type=positive, default=1.0,
                    help="output step of the long runs (s), default 1; the gust window is always sampled at 0.1 s")
     p.add_argument("--params", default=None, help="airship parameter TOML file (default: AS500)")
+    add_codegen_argument(p)
     p.set_defaults(run=run)
 
 
@@ -26,7 +27,7 @@ def run(args: argparse.Namespace) -> int:
     from ..params import AirshipParams
 
     params = AirshipParams.load_toml(args.params) if args.params else None
-    figures, checks, timings = reproduce(args.out, params=params, dt=args.dt)
+    figures, checks, timings = reproduce(args.out, params=params, dt=args.dt, codegen=codegen_switch(args))
     print(table_markdown(checks))
     held = sum(c.verdict != FAILS for c in checks)
     print(f"{len(figures)} figures and comparison.md/.csv written to {args.out} "

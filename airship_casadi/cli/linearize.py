@@ -6,7 +6,7 @@ import argparse
 
 import numpy as np
 
-from .options import integer_at_least, one_line_errors, positive
+from .options import codegen_switch, integer_at_least, one_line_errors, positive
 from .trim import add_trim_arguments, params_from_args, trims_from_args
 
 
@@ -67,17 +67,18 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError(f"--out must end in one of {list(EXPORT_FORMATS)}, got {args.out!r}")
     status = 0
     if args.scenario:
-        lm = along_scenario(args.scenario, args.case, params_from_args(args), dt=args.dt, every=args.every)
+        lm = along_scenario(args.scenario, args.case, params_from_args(args), dt=args.dt, every=args.every,
+                            codegen=codegen_switch(args))
     elif args.trajectory:
         params = params_from_args(args)
-        lin = Linearizer(AirshipModel(params, time_varying_mass=not args.frozen))
+        lin = Linearizer(AirshipModel(params, time_varying_mass=not args.frozen), codegen=codegen_switch(args))
         lm = lin.along(*_trajectory(args.trajectory, lin.model.nx), description=f"trajectory {args.trajectory}")
     else:
         params, result = trims_from_args(args)
         if not result.results:
             return 1
         status = 1 if result.failures else 0
-        lin = Linearizer(AirshipModel(params, time_varying_mass=not args.frozen))
+        lin = Linearizer(AirshipModel(params, time_varying_mass=not args.frozen), codegen=codegen_switch(args))
         lm = linearize_trims(result.results, lin)
     if args.drop:
         lm = lm.reduce(args.drop)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from .options import one_line_errors
+from .options import codegen_switch, one_line_errors
 from .trim import add_trim_arguments, trims_from_args
 
 
@@ -28,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
     params, result = trims_from_args(args)
     if not result.results:
         return 1
-    lm = linearize_trims(result.results, Linearizer(AirshipModel(params))).reduce(("position", "heading", "fuel"))
+    lm = linearize_trims(result.results, Linearizer(AirshipModel(params), codegen=codegen_switch(args))).reduce(("position", "heading", "fuel"))
     rows = mode_table(lm)
     print(json.dumps(rows, indent=1) if args.json else format_table(rows))
     if args.plot:

@@ -1,4 +1,4 @@
-"""Option helpers shared by the ``simulate`` and ``figures`` subcommands: typed values and one-line errors."""
+"""Option helpers shared by the subcommands: typed values, the ``--codegen`` switch and one-line errors."""
 from __future__ import annotations
 
 import argparse
@@ -55,3 +55,20 @@ def integer_at_least(option: str, minimum: int):
             raise argparse.ArgumentTypeError(f"{option} needs an integer >= {minimum}, got {text!r}")
         return n
     return parse
+
+
+#: ``--codegen`` values and the :mod:`airship_casadi.codegen` switch each stands for.
+CODEGEN_CHOICES = {"off": False, "on": True, "auto": "auto"}
+
+
+def add_codegen_argument(parser) -> None:
+    """The ``--codegen {off,on,auto}`` option (``args.codegen`` is then ``False``, ``True`` or ``"auto"``)."""
+    parser.add_argument("--codegen", choices=tuple(CODEGEN_CHOICES), default="off",
+                        help="compile the model's functions to C with the system compiler (cached on disk, "
+                             "$AIRSHIP_CASADI_CACHE): off (default, CasADi's SX virtual machine), on (fail "
+                             "without a working compiler) or auto (compile if possible, else fall back)")
+
+
+def codegen_switch(args) -> bool | str:
+    """The code-generation switch the ``--codegen`` option of ``args`` selects."""
+    return CODEGEN_CHOICES[args.codegen]

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .options import number, numbers, one_line_errors, positive
+from .options import add_codegen_argument, codegen_switch, number, numbers, one_line_errors, positive
 
 _EPILOG = """\
 Examples:
@@ -60,6 +60,7 @@ def register(sub) -> None:
     num.add_argument("--rtol", type=positive, default=1e-9, help="CVODES relative tolerance, default 1e-9")
     num.add_argument("--atol", type=positive, default=1e-9, help="CVODES absolute tolerance, default 1e-9")
     num.add_argument("--rk4-step", type=positive, default=0.1, help="largest RK4 step (s), default 0.1")
+    add_codegen_argument(num)
     num.add_argument("--allow-partial", action="store_true",
                      help="if the integration fails, write what was computed (labelled) instead of failing")
     p.set_defaults(run=run_command)
@@ -110,6 +111,7 @@ def run_command(args: argparse.Namespace) -> int:
     for case in cases:
         tr = simulate(case.model, case.x0, t_grid, controls=case.controls, wind=case.wind, method=args.method,
                       rtol=args.rtol, atol=args.atol, rk4_max_step=args.rk4_step, allow_partial=args.allow_partial,
+                      codegen=codegen_switch(args),
                       meta={"scenario": args.scenario or "user", "case": case.name})
         path = args.out if len(cases) == 1 else args.out.with_name(
             f"{args.out.stem}_{case.name.replace(' ', '_').replace(',', '')}{args.out.suffix}")

@@ -11,7 +11,7 @@ import math
 import sys
 
 from ..conventions import CONTROL_NAMES, unit
-from .options import integer_at_least, number, numbers, one_line_errors
+from .options import add_codegen_argument, codegen_switch, integer_at_least, number, numbers, one_line_errors
 
 _CONTROL_OPTIONS = (("T_main", "--T-main", "N"), ("T_tail", "--T-tail", "N"), ("gamma", "--tilt-deg", "deg"),
                     ("delta_e", "--elevator-deg", "deg"), ("delta_r", "--rudder-deg", "deg"))
@@ -50,7 +50,7 @@ def _names(text: str) -> tuple[str, ...]:
 
 
 def add_trim_arguments(p: argparse.ArgumentParser) -> None:
-    """The options that state a trim (shared by trim, linearize and modes)."""
+    """The options that state a trim, and ``--codegen`` (shared by trim, linearize and modes)."""
     g = p.add_argument_group("trim request (angles in degrees)")
     g.add_argument("--params", default=None, help="airship parameter TOML file (default: AS500)")
     g.add_argument("--aero-reading", choices=("figures", "printed"), default="figures",
@@ -77,6 +77,7 @@ def add_trim_arguments(p: argparse.ArgumentParser) -> None:
                    help="steady wind, NED (m/s)")
     g.add_argument("--heading-deg", type=number, metavar="DEG", default=0.0, help="heading psi (deg; matters with wind)")
     g.add_argument("--altitude", type=number, default=20.0, metavar="M", help="altitude of the reported state (m)")
+    add_codegen_argument(p)
 
 
 def _si(name: str, value: float) -> float:
@@ -120,7 +121,7 @@ def trims_from_args(args: argparse.Namespace):
 
     params = params_from_args(args)
     spec = spec_from_args(args)
-    result = sweep(spec, fuel_fractions_from_args(args), Trimmer(params))
+    result = sweep(spec, fuel_fractions_from_args(args), Trimmer(params, codegen=codegen_switch(args)))
     for ff, message in result.failures:
         print(f"airship-casadi {args.command}: fuel fraction {ff:g}: {message}", file=sys.stderr)
     return params, result

@@ -23,6 +23,11 @@ targets, wind, heading — are parameters, so a sweep reuses one solver):
   force balance is implied by neutral buoyancy): Ipopt minimising the squared residual; the
   result is accepted only if the residual vanishes.
 
+**Code generation** (``Trimmer(..., codegen=True | "auto")``): Ipopt is built with
+:func:`~airship_casadi.codegen.compiled_nlpsol` (objective, constraints and their derivatives as
+compiled C) and Newton iterates on the compiled residual with its compiled Jacobian; the
+libraries are cached on disk per spec structure.
+
 A solution is returned only if every equation holds to :data:`RESIDUAL_TOL`. Otherwise
 :class:`SolverError` names what cannot be met; when the control bounds are to blame, the problem
 is solved once more with them removed, *only to report* the control values it would need.
@@ -35,6 +40,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from ..codegen import Enabled, check_enabled, compiled, compiled_nlpsol
 from ..conventions import CONTROL_NAMES, rotation_body_from_ned, unit
 from ..errors import SolverError
 from ..model import AirshipModel
@@ -137,7 +143,7 @@ class TrimResult:
 class _Problem:
     """Symbolic trim problem of one structure: unknowns, parameters, equations, solvers."""
 
-    def __init__(self, model: AirshipModel, structure: tuple):
+    def __init__(self, model: AirshipModel, structure: tuple, codegen: Enabled = False, cache_dir=None):
         free, targets, hover = structure
         self.free, self.targets, self.hover = free, targets, hover
         k = model.params.n_tanks
@@ -167,6 +173,7 @@ class _Problem:
         g = ca.vertcat(*eqs)
         self.n_eq, self.n_z = g.numel(), z.numel()
         self.residual = ca.Function("trim_residual", [z, p], [g])
+        cg = dict(enabled=codegen, cache_dir=cache_dir)
         self.assemble = ca.Function("trim_point", [z, p], [x, uc])
         self.square = self.n_eq == self.n_z
         self.mode = "least_squares" if self.n_eq > self.n_z else "constrained"
@@ -178,10 +185,10 @@ class _Problem:
             effort = sum(((val[n] / s) ** 2 for n, s in zip(free, scale)), ca.SX(0))
             nlp = {"x": z, "p": p, "f": 0.5 * effort, "g": g}
             opts = dict(_IPOPT, **{"ipopt.tol": 1e-10, "ipopt.constr_viol_tol": 1e-10})
-        self.nlp = ca.nlpsol("trim_ipopt", "ipopt", nlp, opts)
+        self.nlp = compiled_nlpsol("trim_ipopt", "ipopt", nlp, opts, **cg)
         self.newton = None
         if self.square and not free:
-            self.newton = ca.rootfinder("trim_newton", "newton", self.residual,
+            self.newton = ca.rootfinder("trim_newton", "newton", compiled(self.residual, with_jacobian=True, **cg),
                                         {"error_on_fail": False, "max_iter": 50, "abstol": 1e-12,
                                          "show_eval_warnings": False})
 
@@ -196,9 +203,17 @@ class Trimmer:
     ----------
     airship : AirshipParams or AirshipModel
         The airship to trim; the frozen-fuel model is kept as ``model``.
+    codegen : bool or str
+        ``False`` (default, SX virtual machine), ``True`` (compiled C or
+        :class:`~airship_casadi.codegen.CompilationError`) or ``"auto"`` (compiled if possible,
+        else SX with one warning); see the module docstring and :mod:`airship_casadi.codegen`.
+    cache_dir : str or Path, optional
+        Directory of the compiled libraries (default :func:`airship_casadi.codegen.default_cache_dir`).
     """
 
-    def __init__(self, airship: AirshipParams | AirshipModel):
+    def __init__(self, airship: AirshipParams | AirshipModel, codegen: Enabled = False, cache_dir=None):
+        self.codegen = check_enabled(codegen, "codegen")
+        self.cache_dir = cache_dir
         if isinstance(airship, AirshipParams):
             airship = AirshipModel(airship, time_varying_mass=False)
         elif not isinstance(airship, AirshipModel):
@@ -215,7 +230,7 @@ class Trimmer:
         ``z_names``, equations ``eq_names`` and solvers."""
         key = spec.structure
         if key not in self._problems:
-            self._problems[key] = _Problem(self.model, key)
+            self._problems[key] = _Problem(self.model, key, self.codegen, self.cache_dir)
         return self._problems[key]
 
     # ------------------------------------------------------------------ numbers
