@@ -18,7 +18,8 @@ How a run is integrated:
 * Code generation (``codegen=True`` or ``"auto"``, :mod:`airship_casadi.codegen`): CVODES calls
   the segment's right-hand side and its Jacobian as compiled C (the DAE is an MX expression
   calling the compiled Function); RK4 calls one compiled RK4 step (four stages) per sub-step.
-  The compiled libraries are cached on disk, keyed by the Function, so only the first run of a
+  The derived outputs of the result are evaluated compiled as well (always through
+  :class:`~airship_casadi.batch.BatchEvaluator`). The compiled libraries are cached on disk, keyed by the Function, so only the first run of a
   (model, input structure) compiles. The arithmetic is the same as the SX path's.
 * A tank running dry is handled by the model (its flow and engines fade out over the last
   ``dry_threshold`` kg); the run simply continues with zero thrust.
@@ -37,6 +38,7 @@ from typing import Hashable, Sequence
 import casadi as ca
 import numpy as np
 
+from .batch import BatchEvaluator
 from .codegen import Enabled, check_enabled, compiled
 from .errors import ParameterError, SolverError, StateError
 from .model import AirshipModel
@@ -155,11 +157,12 @@ class Simulator:
         self.model = model
         self.options = SimOptions(method, rtol, atol, max_steps, rk4_max_step, codegen)
         self.cache_dir = cache_dir
-        self._integrators: dict[Hashable, ca.Function] = {}
+        self._integrators: dict[Hashable, object] = {}   # integrators and the (compiled) Functions they call
         self._channels = output_channels(model)
+        self._outputs: BatchEvaluator | None = None         # the derived outputs, built on first use
 
     # ------------------------------------------------------------------ integrator construction
-    def _cached(self, key: Hashable, build) -> ca.Function:
+    def _cached(self, key: Hashable, build):
         if key not in self._integrators:
             self._integrators[key] = build()
         return self._integrators[key]
@@ -169,6 +172,10 @@ class Simulator:
         a compiled (external) Function, SX otherwise (then the call inlines ``fn``, as without codegen)."""
         fc = compiled(fn, self.options.codegen, cache_dir=self.cache_dir, with_jacobian=with_jacobian)
         return fc, (ca.MX if fc.class_name() == "External" else ca.SX)
+
+    @staticmethod
+    def _inputs_key(control: ControlSchedule, wind: WindProfile) -> tuple:
+        return control.structure(), wind.structure(), wind.params().size
 
     def _rhs(self, control: ControlSchedule, wind: WindProfile) -> ca.Function:
         """``rhs(x, t, tb, u_pc, p_c, p_w) -> xdot``: the model with the inputs as functions of time."""
@@ -181,58 +188,70 @@ class Simulator:
             W, dW = wind.expr(t, p_w, tb)
             xdot = m.f(x, u_pc + control.expr(t, p_c, tb), ca.vertcat(W, dW))
             return ca.Function("rhs", [x, t, tb, u_pc, p_c, p_w], [xdot])
-        return self._cached(("rhs", control.structure(), wind.structure(), wind.params().size), build)
+        return self._cached(("rhs", *self._inputs_key(control, wind)), build)
 
-    def _cvodes(self, tau: tuple[float, ...], control: ControlSchedule, wind: WindProfile) -> ca.Function:
-        """CVODES over one smooth segment ``[a, a + L]`` in normalised time ``tau = (t - a) / L``,
-        output at ``tau``; parameters ``[a, L, tb, u_pc, p_c, p_w]``."""
+    def _segment_ode(self, control: ControlSchedule, wind: WindProfile) -> tuple[ca.Function, type]:
+        """``segment_ode(x, tau, [a, L, tb, u_pc, p_c, p_w]) = L * rhs(x, a + L * tau, …)`` (possibly
+        compiled, with its Jacobian) and the symbol type to call it with (see :meth:`_compiled`)."""
         def build():
-            m, opt = self.model, self.options
-            x, tau_s = ca.SX.sym("x", m.nx), ca.SX.sym("tau")
-            a, L, tb = ca.SX.sym("a"), ca.SX.sym("L"), ca.SX.sym("tb")
+            m = self.model
+            x, tau, a, L, tb = ca.SX.sym("x", m.nx), ca.SX.sym("tau"), ca.SX.sym("a"), ca.SX.sym("L"), ca.SX.sym("tb")
             u_pc = ca.SX.sym("u_pc", m.nu)
             p_c = ca.SX.sym("p_c", control.params().size)
             p_w = ca.SX.sym("p_w", wind.params().size)
-            ode = L * self._rhs(control, wind)(x, a + L * tau_s, tb, u_pc, p_c, p_w)
-            p = ca.vertcat(a, L, tb, u_pc, p_c, p_w)
-            seg, sym = self._compiled(ca.Function("segment_ode", [x, tau_s, p], [ode]), with_jacobian=True)
-            xs, ts, ps = sym.sym("x", m.nx), sym.sym("tau"), sym.sym("p", p.numel())
-            dae = {"x": xs, "t": ts, "p": ps, "ode": seg(xs, ts, ps)}
-            # csparse: with the default dense QR, the structurally non-zero but numerically zero
-            # wind-parameter entries of the Jacobian made CVODES take ~25x more steps (bench/README.md)
-            return ca.integrator("sim", "cvodes", dae, 0.0, list(tau),
-                                 {"abstol": opt.atol, "reltol": opt.rtol, "max_num_steps": int(opt.max_steps),
-                                  "linear_solver": "csparse"})
-        return self._cached(("cvodes", tau, control.structure(), wind.structure(), wind.params().size), build)
+            ode = L * self._rhs(control, wind)(x, a + L * tau, tb, u_pc, p_c, p_w)
+            fn = ca.Function("segment_ode", [x, tau, ca.vertcat(a, L, tb, u_pc, p_c, p_w)], [ode])
+            return self._compiled(fn, with_jacobian=True)
+        return self._cached(("segment_ode", *self._inputs_key(control, wind)), build)
 
-    def _rk4(self, n_intervals: int, n_sub: int, control: ControlSchedule, wind: WindProfile) -> ca.Function:
-        """Fixed-step RK4, ``n_sub`` steps per interval, all intervals in one ``mapaccum`` call:
-        ``(x0, [t_k; h_k; tb_k; u_pc_k] per interval, [p_c; p_w]) -> states at the interval ends``."""
+    def _rk4_step(self, control: ControlSchedule, wind: WindProfile) -> tuple[ca.Function, type]:
+        """One RK4 step ``(x, [t; dt; tb; u_pc], [p_c; p_w]) -> x(t + dt)`` (possibly compiled) and the
+        symbol type to call it with (see :meth:`_compiled`)."""
         def build():
             m = self.model
             rhs = self._rhs(control, wind)
-            nc, nw = control.params().size, wind.params().size
-            # one RK4 step (x, [t; dt; tb; u_pc], [p_c; p_w]) -> x(t + dt)
+            nc = control.params().size
             x = ca.SX.sym("x", m.nx)
             q = ca.SX.sym("q", 3 + m.nu)
-            p = ca.SX.sym("p", nc + nw)
+            p = ca.SX.sym("p", nc + wind.params().size)
             ti, dt, tb, u_pc = q[0], q[1], q[2], q[3:]
             f = lambda xx, tt: rhs(xx, tt, tb, u_pc, p[:nc], p[nc:])  # noqa: E731
             k1 = f(x, ti)
             k2 = f(x + dt / 2 * k1, ti + dt / 2)
             k3 = f(x + dt / 2 * k2, ti + dt / 2)
             k4 = f(x + dt * k3, ti + dt)
-            step, sym = self._compiled(ca.Function("rk4_step", [x, q, p], [x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)]),
-                                       with_jacobian=False)
+            return self._compiled(ca.Function("rk4_step", [x, q, p], [x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)]),
+                                  with_jacobian=False)
+        return self._cached(("rk4_step", *self._inputs_key(control, wind)), build)
+
+    def _cvodes(self, tau: tuple[float, ...], control: ControlSchedule, wind: WindProfile) -> ca.Function:
+        """CVODES over one smooth segment ``[a, a + L]`` in normalised time ``tau = (t - a) / L``,
+        output at ``tau``; parameters ``[a, L, tb, u_pc, p_c, p_w]``."""
+        def build():
+            opt = self.options
+            seg, sym = self._segment_ode(control, wind)
+            xs, ts, ps = sym.sym("x", seg.size1_in(0)), sym.sym("tau"), sym.sym("p", seg.size1_in(2))
+            dae = {"x": xs, "t": ts, "p": ps, "ode": seg(xs, ts, ps)}
+            # csparse: with the default dense QR, the structurally non-zero but numerically zero
+            # wind-parameter entries of the Jacobian made CVODES take ~25x more steps (bench/README.md)
+            return ca.integrator("sim", "cvodes", dae, 0.0, list(tau),
+                                 {"abstol": opt.atol, "reltol": opt.rtol, "max_num_steps": int(opt.max_steps),
+                                  "linear_solver": "csparse"})
+        return self._cached(("cvodes", tau, *self._inputs_key(control, wind)), build)
+
+    def _rk4(self, n_intervals: int, n_sub: int, control: ControlSchedule, wind: WindProfile) -> ca.Function:
+        """Fixed-step RK4, ``n_sub`` steps per interval, all intervals in one ``mapaccum`` call:
+        ``(x0, [t_k; h_k; tb_k; u_pc_k] per interval, [p_c; p_w]) -> states at the interval ends``."""
+        def build():
+            step, sym = self._rk4_step(control, wind)
             # one output interval [t0, t0 + h] of n_sub steps: SX inlines them, MX calls the compiled step
-            xs, qs, ps = sym.sym("x", m.nx), sym.sym("q", 3 + m.nu), sym.sym("p", nc + nw)
+            xs, qs, ps = (sym.sym(step.name_in(i), step.size1_in(i)) for i in range(3))
             t0, h, rest = qs[0], qs[1] / n_sub, qs[2:]
             xk = xs
             for i in range(n_sub):
                 xk = step(xk, ca.vertcat(t0 + i * h, h, rest), ps)
             return ca.Function("rk4_interval", [xs, qs, ps], [xk]).mapaccum("sim", n_intervals)
-        return self._cached(("rk4", n_intervals, n_sub, control.structure(), wind.structure(), wind.params().size),
-                            build)
+        return self._cached(("rk4", n_intervals, n_sub, *self._inputs_key(control, wind)), build)
 
     # ------------------------------------------------------------------ inputs
     def _controls(self, controls, t: np.ndarray) -> tuple[np.ndarray, ControlSchedule]:
@@ -397,11 +416,12 @@ class Simulator:
         for i, name in enumerate(m.wind_names):
             channels[name] = winds[:, i]
         if n:
-            res = [v.full() for v in m.outputs(states.T, controls.T, winds.T)]
+            if self._outputs is None:
+                self._outputs = BatchEvaluator(compiled(m.outputs, self.options.codegen, cache_dir=self.cache_dir))
+            res = self._outputs(states, controls, winds)         # (n, rows) or (n, rows, cols) each
             for label, name, r, c in self._channels:
                 arr = res[m.output_names.index(name)]
-                cols = m.outputs.size_out(m.output_names.index(name))[1]
-                channels[label] = arr[r, c::cols]
+                channels[label] = arr[:, r] if arr.ndim == 2 else arr[:, r, c]
         else:
             for label, *_ in self._channels:
                 channels[label] = np.zeros(0)

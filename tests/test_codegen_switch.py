@@ -42,9 +42,11 @@ def _isolated(cache, monkeypatch):
 
 
 def _run(method: str, cg) -> np.ndarray:
+    """Every channel (states, controls, wind, derived outputs) of the run, one column each; theta is column 4."""
     model = AirshipModel(AirshipParams.as500())          # a fresh model: no simulator reused across switches
     tr = simulate(model, model.hover_state(20.0), T_GRID, controls=CONTROLS, wind=GUST, method=method, codegen=cg)
-    return tr.matrix(model.state_names)
+    assert tr.names[:model.nx] == tuple(model.state_names)
+    return tr.matrix(tr.names)
 
 
 def _assert_same(a, b, rtol=1e-9):
@@ -142,3 +144,20 @@ def test_cli_codegen_option(monkeypatch, capsys):
         main(argv + ["--codegen", "yes"])
     assert exc.value.code == 2
     assert "invalid choice: 'yes'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", ["simulate", "figures", "trim", "linearize", "modes"])
+def test_every_consumer_subcommand_documents_codegen(command, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main([command, "--help"])
+    assert exc.value.code == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "--codegen {off,on,auto}" in text and "auto (compile if possible, else fall back)" in text
+
+
+def test_cli_simulate_codegen_on_without_compiler_is_one_line_error(monkeypatch, tmp_path, capsys):
+    monkeypatch.setattr(codegen, "find_compiler", lambda: None)
+    out = tmp_path / "run.csv"
+    assert main(["simulate", "--duration", "5", "--out", str(out), "--codegen", "on"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no C compiler found" in err[0] and not out.exists()
