@@ -76,21 +76,21 @@ def run(quick: bool = False) -> list[Row]:
             rows.append(Row("simulation", f"5000 s Normal case, {n} output points", label, t_run,
                             f"solve_ivp {best} on NumPy", t_np if n == 1001 else None, "s", target, met,
                             note=f"{steps} steps, build {t_build * 1e3:.1f} ms, theta(T) {np.degrees(xf[4]):.4f} deg"))
-    simulators = [("project simulate() (CVODES)", Simulator(model, rtol=RTOL, atol=ATOL))]
-    if find_compiler() is not None:
+    simulators = [("project simulate() (CVODES)", Simulator(model, rtol=RTOL, atol=ATOL), 50)]
+    if find_compiler() is not None:                 # the issue 6 target for compiled code: >= 100x
         simulators.append(("project simulate(codegen=True) (CVODES)",
-                           Simulator(model, rtol=RTOL, atol=ATOL, codegen=True, cache_dir=cache.name)))
+                           Simulator(model, rtol=RTOL, atol=ATOL, codegen=True, cache_dir=cache.name), 100))
     for n in n_points:
         grid = np.linspace(0.0, T, n)
-        for label, sim in simulators:
+        for label, sim, ratio in simulators:
             t0 = time.perf_counter()
             sim.run(x0, grid, controls=u)                                       # builds (compiles) and caches
             t_first = time.perf_counter() - t0
             t_sim = best_time(lambda: sim.run(x0, grid, controls=u), repeat=rep)
             rows.append(Row("simulation", f"5000 s Normal case, {n} output points", label,
                             t_sim, f"solve_ivp {best} on NumPy", t_np if n == 1001 else None, "s",
-                            "<= 1 s, >= 50x" if n == 1001 else "",
-                            (t_sim <= 1.0 and t_np / t_sim >= 50) if n == 1001 else None,
+                            f"<= 1 s, >= {ratio}x" if n == 1001 else "",
+                            (t_sim <= 1.0 and t_np / t_sim >= ratio) if n == 1001 else None,
                             note=f"incl. the derived outputs of the Trajectory; first run {t_first * 1e3:.0f} ms"))
     cache.cleanup()
     for meth in methods:
