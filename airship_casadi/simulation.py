@@ -19,8 +19,9 @@ How a run is integrated:
   the segment's right-hand side and its Jacobian as compiled C (the DAE is an MX expression
   calling the compiled Function); RK4 calls one compiled RK4 step (four stages) per sub-step.
   The derived outputs of the result are evaluated compiled as well (always through
-  :class:`~airship_casadi.batch.BatchEvaluator`). The compiled libraries are cached on disk, keyed by the Function, so only the first run of a
-  (model, input structure) compiles. The arithmetic is the same as the SX path's.
+  :class:`~airship_casadi.batch.BatchEvaluator`). The compiled libraries are cached on disk,
+  keyed by the Function, so only the first run of a (model, input structure) compiles. The
+  arithmetic is the same as the SX path's (results agree to rounding; identical here).
 * A tank running dry is handled by the model (its flow and engines fade out over the last
   ``dry_threshold`` kg); the run simply continues with zero thrust.
 

@@ -28,7 +28,8 @@ def run(args: argparse.Namespace) -> int:
     params, result = trims_from_args(args)
     if not result.results:
         return 1
-    lm = linearize_trims(result.results, Linearizer(AirshipModel(params), codegen=codegen_switch(args))).reduce(("position", "heading", "fuel"))
+    lin = Linearizer(AirshipModel(params), codegen=codegen_switch(args))
+    lm = linearize_trims(result.results, lin).reduce(("position", "heading", "fuel"))
     rows = mode_table(lm)
     print(json.dumps(rows, indent=1) if args.json else format_table(rows))
     if args.plot:
