@@ -146,7 +146,7 @@ def test_cli_codegen_option(monkeypatch, capsys):
     assert "invalid choice: 'yes'" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("command", ["simulate", "figures", "trim", "linearize", "modes"])
+@pytest.mark.parametrize("command", ["simulate", "figures", "trim", "linearize", "modes", "ocp"])
 def test_every_consumer_subcommand_documents_codegen(command, capsys):
     with pytest.raises(SystemExit) as exc:
         main([command, "--help"])

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .options import integer_at_least, one_line_errors, positive
+from .options import add_codegen_argument, codegen_switch, integer_at_least, one_line_errors, positive
 
 DEG = math.pi / 180.0
 
@@ -36,6 +36,7 @@ def register(sub) -> None:
     p.add_argument("--distance", type=positive, default=2000.0, help="climb: distance north (m), default 2000")
     p.add_argument("--objective", choices=("fuel", "time"), default="fuel", help="climb: minimise fuel or time")
     p.add_argument("--out", default=None, help="output folder for plan, replay, plot and summary")
+    add_codegen_argument(p)
     p.set_defaults(run=run)
 
 
@@ -70,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         prob = problems.gust(model, horizon=args.horizon or 120.0, **common)
         wind, guess = prob.wind, None
-    plan = prob.solve(guess=guess)
+    plan = prob.solve(guess=guess, codegen=codegen_switch(args))
     x0, u0 = prob.x0, prob.u0
     rep = replay(model, plan, x0, wind=wind)
     held = replay(model, (plan.t, np.tile(u0, (len(plan.u), 1))), x0, wind=wind)
