@@ -47,6 +47,10 @@ PUBLIC_MODULES = (
     "airship_casadi.codegen",
     "airship_casadi.batch",
     "airship_casadi.parallel",
+    "airship_casadi.ocp.problems",
+    "airship_casadi.ocp.result",
+    "airship_casadi.ocp.replay",
+    "airship_casadi.plotting.ocp",
 )
 
 #: Special methods that are part of a class's public interface and so must be documented.

@@ -35,14 +35,14 @@ EFFORT_SCALES: dict[str, float] = {"T_main": 1.0, "T_tail": 1.0, "gamma": 0.1, "
 
 
 def normal_model(params: AirshipParams | None = None) -> AirshipModel:
-    """The burning (time-varying-mass) model of the AS500 (default aero reading)."""
+    """The burning (time-varying-mass) model of ``params`` (default: the AS500, default aero reading)."""
     return AirshipModel(params or AirshipParams.as500(), time_varying_mass=True)
 
 
 def steady_start(model: AirshipModel, T_main: float = NORMAL_THRUST,
                  altitude: float = START_ALTITUDE) -> tuple[np.ndarray, np.ndarray]:
-    """Start state and control: the frozen-fuel steady flight at ``T_main`` (N), full tank, from
-    :class:`airship_casadi.trim.Trimmer`, placed at the origin at ``altitude`` (m)."""
+    """Start state and control for ``model``: the frozen-fuel steady flight at ``T_main`` (N), full
+    tank, from :class:`airship_casadi.trim.Trimmer`, placed at the origin at ``altitude`` (m)."""
     try:
         from ..trim import Trimmer
     except ImportError as exc:
@@ -75,8 +75,8 @@ def _finish(prob: OptimalControlProblem, bounds, effort_weight: float) -> Optima
 
 
 def reference_path(model: AirshipModel, x0: np.ndarray):
-    """The straight flight the airship would keep if its CM did not move, as functions of time:
-    ``(north(t), altitude(t))`` in m, at the start's airspeed along its air-path angle."""
+    """The straight flight ``model`` would keep from state ``x0`` if its CM did not move, as functions
+    of time: ``(north(t), altitude(t))`` in m, at the start's airspeed along its air-path angle."""
     out = model.derived(x0, np.zeros(model.nu))
     V, path = float(out["airspeed"]), float(x0[4] - out["alpha"])
     x_start, h_start = float(x0[0]), float(-x0[2])
@@ -85,7 +85,8 @@ def reference_path(model: AirshipModel, x0: np.ndarray):
 
 
 def reference_guess(prob: OptimalControlProblem) -> dict:
-    """An initial guess on the reference path: the start's attitude and velocities, fuel burnt at u0."""
+    """An initial guess for problem ``prob`` on the reference path: the start's attitude and
+    velocities, fuel burnt at ``u0`` (a dict for :meth:`OptimalControlProblem.solve`)."""
     north, alt = reference_path(prob.model, prob.x0)
     t = prob.node_times
     x = np.tile(prob.x0, (t.size, 1))
@@ -104,7 +105,25 @@ def cruise(model: AirshipModel | None = None, start=None, horizon: float = 5000.
     Objective: tracking of pitch (scale 0.5 deg), altitude (5 m) and airspeed (0.1 m/s) along the
     reference path, of the north position (50 m, weight 0.1), plus control effort. Path constraints:
     pitch within ``pitch_tolerance`` (rad; default 0.45 deg, a margin inside the ±0.5 deg that the
-    replay must meet) of the start, altitude within ``altitude_tolerance`` (m) of the reference path.
+    replay must meet) of the start, altitude within ``altitude_tolerance`` (m) of the reference path,
+    over ``horizon`` (s); ``integrator`` is ``"rk4"`` or ``"cvodes"`` (see :class:`OptimalControlProblem`).
+
+    Common parameters
+    -----------------
+    model : AirshipModel or None
+        The burning model (default :func:`normal_model`).
+    start : (x0, u0) or None
+        Start state and held controls (SI, rad); default :func:`steady_start` of ``model``.
+    n_intervals : int
+        Shooting intervals N.
+    controls : sequence of str
+        The free controls (among T_main, delta_e, gamma, T_tail, delta_r); the others are held at ``u0``.
+    bounds : dict name -> (lo, hi) or None
+        Control bounds overriding :data:`DEFAULT_BOUNDS` (SI, rad); never widened by the solver.
+    effort_weight : float
+        Weight of the control-effort terms (scales :data:`EFFORT_SCALES`).
+    max_step : float
+        Largest RK4 sub-step inside an interval (s).
     """
     model, x0, u0, b = _setup(model, start, controls, bounds)
     prob = OptimalControlProblem(model, x0, u0, horizon, n_intervals, controls, max_step=max_step,
@@ -128,7 +147,25 @@ def climb(model: AirshipModel | None = None, start=None, altitude_gain: float = 
     final time T <= ``max_horizon`` (s), with minimum fuel (``objective="fuel"``) or minimum time
     (``"time"``), pitch within ±``pitch_limit`` (rad) and the control bounds. The elevator and the
     thrust tilt move at most ``surface_rate`` (rad/s), and their steps between intervals are
-    penalised (scale 1 deg): without both a minimum-time plan chatters between the elevator's bounds."""
+    penalised (scale 1 deg): without both a minimum-time plan chatters between the elevator's bounds.
+
+    Common parameters
+    -----------------
+    model : AirshipModel or None
+        The burning model (default :func:`normal_model`).
+    start : (x0, u0) or None
+        Start state and held controls (SI, rad); default :func:`steady_start` of ``model``.
+    n_intervals : int
+        Shooting intervals N.
+    controls : sequence of str
+        The free controls (among T_main, delta_e, gamma, T_tail, delta_r); the others are held at ``u0``.
+    bounds : dict name -> (lo, hi) or None
+        Control bounds overriding :data:`DEFAULT_BOUNDS` (SI, rad); never widened by the solver.
+    effort_weight : float
+        Weight of the control-effort terms (scales :data:`EFFORT_SCALES`).
+    max_step : float
+        Largest RK4 sub-step inside an interval (s).
+    """
     if objective not in ("fuel", "time"):
         raise ParameterError(f"climb objective must be 'fuel' or 'time', got {objective!r}")
     model, x0, u0, b = _setup(model, start, controls, bounds)
@@ -160,7 +197,26 @@ def gust(model: AirshipModel | None = None, start=None, wind: WindProfile | None
          effort_weight: float = 1e-3, max_step: float = 0.5) -> OptimalControlProblem:
     """Reject a previewed gust (default :func:`fig7_gust`) with minimum deviation from the steady
     flight: tracking of pitch (0.5 deg), airspeed (1 m/s), w (0.1 m/s) and altitude along the
-    reference path (1 m), plus control effort."""
+    reference path (1 m), plus control effort, over ``horizon`` (s); ``wind`` is any
+    :class:`~airship_casadi.wind.WindProfile`.
+
+    Common parameters
+    -----------------
+    model : AirshipModel or None
+        The burning model (default :func:`normal_model`).
+    start : (x0, u0) or None
+        Start state and held controls (SI, rad); default :func:`steady_start` of ``model``.
+    n_intervals : int
+        Shooting intervals N.
+    controls : sequence of str
+        The free controls (among T_main, delta_e, gamma, T_tail, delta_r); the others are held at ``u0``.
+    bounds : dict name -> (lo, hi) or None
+        Control bounds overriding :data:`DEFAULT_BOUNDS` (SI, rad); never widened by the solver.
+    effort_weight : float
+        Weight of the control-effort terms (scales :data:`EFFORT_SCALES`).
+    max_step : float
+        Largest RK4 sub-step inside an interval (s).
+    """
     model, x0, u0, b = _setup(model, start, controls, bounds)
     prob = OptimalControlProblem(model, x0, u0, horizon, n_intervals, controls, max_step=max_step,
                                  wind=wind or fig7_gust(), name="gust")
@@ -172,3 +228,4 @@ def gust(model: AirshipModel | None = None, start=None, wind: WindProfile | None
 
 
 PROBLEMS = {"cruise": cruise, "climb": climb, "gust": gust}
+__all__: list[str] = ["START_ALTITUDE", "NORMAL_THRUST", "DEFAULT_BOUNDS", "EFFORT_SCALES", "PROBLEMS", "normal_model", "steady_start", "reference_path", "reference_guess", "cruise", "climb", "fig7_gust", "gust"]

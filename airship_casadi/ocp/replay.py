@@ -18,8 +18,11 @@ from .result import Plan
 
 def replay(model: AirshipModel, plan_or_schedule, x0, wind: WindProfile | None = None,
            samples_per_interval: int = 4, tol: float = 1e-10) -> Trajectory:
-    """Simulate ``model`` from ``x0`` under a plan's controls, or a schedule ``(t, u)`` of node
-    times (N+1,) and controls (N, nu); ``wind`` is the (previewed) wind profile or None (calm)."""
+    """Simulate ``model`` from ``x0`` under ``plan_or_schedule``: a :class:`Plan`, or a schedule
+    ``(t, u)`` of node times (N+1,) in s and full controls (N, nu) in SI/rad, held on each interval.
+
+    ``wind`` is the (previewed) wind profile or None (calm); ``samples_per_interval`` output samples
+    per shooting interval; ``tol`` the CVODES relative and absolute tolerance."""
     if isinstance(plan_or_schedule, Plan):
         t_nodes, u = plan_or_schedule.t, plan_or_schedule.u
     else:
@@ -29,3 +32,4 @@ def replay(model: AirshipModel, plan_or_schedule, x0, wind: WindProfile | None =
     t_grid = np.r_[(t_nodes[:-1, None] + np.diff(t_nodes)[:, None] * frac).ravel(), t_nodes[-1]]
     return simulate(model, x0, t_grid, controls=np.repeat(u, n, axis=0), wind=wind,
                     method="cvodes", rtol=tol, atol=tol, meta={"replay_of": "ocp plan"})
+__all__: list[str] = ["replay"]

@@ -18,7 +18,27 @@ from ..errors import StateError
 
 @dataclass(frozen=True)
 class SolveStats:
-    """Ipopt's outcome and timings: build (NLP construction, s) and solve (Ipopt, s) separately."""
+    """Ipopt's outcome and timings: build (NLP construction, s) and solve (Ipopt, s) separately.
+
+    Parameters
+    ----------
+    status : str
+        Ipopt's return status (e.g. ``"Solve_Succeeded"``).
+    success : bool
+        Whether Ipopt reports success.
+    iterations : int
+        Ipopt iterations.
+    objective : float
+        Final objective value (dimensionless: the objective terms are scaled).
+    build_time : float
+        Building the NLP and the solver, including any compilation (s).
+    solve_time : float
+        The Ipopt call (s).
+    n_decision : int
+        Number of decision variables.
+    n_constraints : int
+        Number of NLP constraints.
+    """
 
     status: str
     success: bool
@@ -35,6 +55,7 @@ class SolveStats:
         return self.solve_time / max(self.iterations, 1)
 
     def as_dict(self) -> dict:
+        """The statistics as a JSON-ready dict, with ``time_per_iteration`` and ``total_time`` (s)."""
         return {**asdict(self), "time_per_iteration": self.time_per_iteration,
                 "total_time": self.build_time + self.solve_time}
 
@@ -43,8 +64,22 @@ class SolveStats:
 class Plan:
     """A solved plan: node times ``t`` (N+1,), states ``x`` (N+1, nx), full controls ``u`` (N, nu).
 
-    ``decision``, ``lam_x``, ``lam_g`` are Ipopt's primal and dual solution (for warm starts).
-    ``max_constraint_violation`` is the largest violation of the (scaled) NLP constraints.
+    Parameters
+    ----------
+    name : str
+        The problem's name (e.g. ``"cruise"``).
+    t, x, u : numpy.ndarray
+        Node times (s), states at the nodes (SI, rad) and full controls per interval (SI, rad).
+    state_names, control_names : tuple of str
+        Column names of ``x`` and ``u``.
+    free_controls : tuple of str
+        The controls the plan chose (the others were held).
+    stats : SolveStats
+        Ipopt's outcome and timings.
+    max_constraint_violation : float
+        The largest violation of the (scaled) NLP constraints.
+    decision, lam_x, lam_g : numpy.ndarray or None
+        Ipopt's primal and dual solution (for warm starts).
     """
 
     name: str
@@ -66,13 +101,13 @@ class Plan:
         return float(self.t[-1])
 
     def state(self, name: str) -> np.ndarray:
-        """A state's values at the nodes (SI)."""
+        """The values of state ``name`` at the nodes (SI)."""
         if name not in self.state_names:
             raise StateError(f"unknown state {name!r}; states are {list(self.state_names)}")
         return self.x[:, self.state_names.index(name)]
 
     def control(self, name: str) -> np.ndarray:
-        """A control's value on each interval (SI)."""
+        """The value of control ``name`` on each interval (SI)."""
         if name not in self.control_names:
             raise StateError(f"unknown control {name!r}; controls are {list(self.control_names)}")
         return self.u[:, self.control_names.index(name)]
@@ -96,7 +131,7 @@ class Plan:
         return cols
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write the node table as CSV with a unit row-free header ``name [unit]``."""
+        """Write the node table as CSV to ``path`` with a one-line header ``name [unit]``; returns the path."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         cols = self.columns()
@@ -105,7 +140,7 @@ class Plan:
         return path
 
     def to_npz(self, path: str | Path) -> Path:
-        """Write ``t``, ``x``, ``u``, the names and the solver's primal/dual solution as NPZ."""
+        """Write ``t``, ``x``, ``u``, the names and the solver's primal/dual solution as NPZ to ``path``."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         np.savez(path, t=self.t, x=self.x, u=self.u, state_names=np.array(self.state_names),
@@ -120,7 +155,7 @@ class Plan:
                 "max_constraint_violation": self.max_constraint_violation, "solver": self.stats.as_dict()}
 
     def to_json(self, path: str | Path, extra: dict | None = None) -> Path:
-        """Write :meth:`summary` (plus ``extra``) and the node table as JSON."""
+        """Write :meth:`summary` (plus the entries of ``extra``) and the node table as JSON to ``path``."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         data = {**self.summary(), **(extra or {}),
@@ -128,3 +163,6 @@ class Plan:
                 "nodes": {n: v.tolist() for n, v in self.columns().items()}}
         path.write_text(json.dumps(data, indent=1))
         return path
+
+
+__all__ = ["Plan", "SolveStats"]

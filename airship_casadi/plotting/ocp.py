@@ -17,7 +17,8 @@ def plan_vs_uncompensated(replayed, held, plan, reference_altitude: Callable[[np
     """Pitch, altitude (deviation from ``reference_altitude(t)`` if given) and the free controls against time.
 
     ``replayed``/``held``: :class:`~airship_casadi.trajectory.Trajectory` replays of the plan and of the held controls;
-    ``plan``: the :class:`~airship_casadi.ocp.Plan` (for the control schedule); ``theta0`` (rad).
+    ``plan``: the :class:`~airship_casadi.ocp.Plan` (for the control schedule); ``theta0`` (rad): the start pitch;
+    ``path``: the PNG file to write (returned); ``title``: the figure title.
     """
     fig, axes = stacked_axes(2 + len(plan.free_controls), title, "time [s]")
     for r, label, style in ((held, "uncompensated (controls held)", "--"), (replayed, "plan (replayed)", "-")):
@@ -40,3 +41,4 @@ def plan_vs_uncompensated(replayed, held, plan, reference_altitude: Callable[[np
         ax.ticklabel_format(axis="y", useOffset=False)
     axes[0].legend(fontsize=8)
     return save(fig, path)
+__all__: list[str] = ["plan_vs_uncompensated"]
