@@ -94,8 +94,10 @@ def test_gust_plan_beats_held_controls(burning_model, normal_start):
 
 def test_exports_round_trip(cruise_plan, tmp_path):
     _, plan = cruise_plan
-    data = np.loadtxt(plan.to_csv(tmp_path / "plan.csv"), delimiter=",", skiprows=1)
-    np.testing.assert_allclose(data[:, 0], plan.t)
+    csv = plan.to_csv(tmp_path / "plan.csv")
+    assert csv.read_text().splitlines()[0] == ",".join(("t",) + plan.state_names + plan.control_names)
+    data = np.loadtxt(csv, delimiter=",", skiprows=1)
+    np.testing.assert_array_equal(data[:, 0], plan.t)     # full precision
     np.testing.assert_allclose(data[:-1, 1 + len(plan.state_names) + 3], plan.control("delta_e"))
     npz = np.load(plan.to_npz(tmp_path / "plan.npz"))
     np.testing.assert_array_equal(npz["x"], plan.x)

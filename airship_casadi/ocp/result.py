@@ -131,12 +131,13 @@ class Plan:
         return cols
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write the node table as CSV to ``path`` with a one-line header ``name [unit]``; returns the path."""
+        """Write the node table as CSV to ``path``, in the simulator's format: header ``t`` then the
+        names, SI units and radians, full precision. Returns the path."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         cols = self.columns()
-        header = ",".join(f"{n} [{unit(n) or 's'}]" if n != "t" else "t [s]" for n in cols)
-        np.savetxt(path, np.column_stack(list(cols.values())), delimiter=",", header=header, comments="")
+        np.savetxt(path, np.column_stack(list(cols.values())), delimiter=",", header=",".join(cols),
+                   comments="", fmt="%.17g")
         return path
 
     def to_npz(self, path: str | Path) -> Path:
