@@ -22,3 +22,14 @@ def test_compiled_nlp_gives_the_same_plan(tmp_path, monkeypatch, capsys):
         assert plan.stats.iterations == ref.stats.iterations
         np.testing.assert_allclose(plan.decision, ref.decision, rtol=1e-8, atol=1e-10)
     assert any(tmp_path.iterdir())
+
+
+def test_codegen_defaults_to_the_calling_interval(tmp_path, monkeypatch, capsys):
+    """codegen=True compiles the MX-calling interval by default; same iterates as the VM."""
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path))
+    prob = problems.cruise(horizon=40.0, n_intervals=10)
+    ref = prob.solve()
+    plan = prob.solve(codegen=True)
+    assert "calls" in prob._integrators                    # the default form under codegen
+    assert plan.stats.iterations == ref.stats.iterations
+    np.testing.assert_allclose(plan.decision, ref.decision, rtol=1e-8, atol=1e-10)

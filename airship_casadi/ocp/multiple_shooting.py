@@ -1,10 +1,19 @@
 """Direct multiple shooting: the integrator of one shooting interval, mapped over the intervals.
 
 One interval of length ``dt`` (s) is integrated from ``x`` with the control ``u`` held constant
-(zero-order hold), either by ``substeps`` fixed steps of the classical Runge–Kutta scheme (RK4),
-built once as one SX ``Function`` (``expand``-able, cheap to differentiate), or by CVODES (an
-option, about 45x slower per Ipopt iteration). ``Function.map(N)`` evaluates all intervals at
-once, so building the NLP costs the same for any N.
+(zero-order hold), either by ``substeps`` fixed steps of the classical Runge–Kutta scheme (RK4)
+or by CVODES (an option, about 45x slower per Ipopt iteration). ``Function.map(N)`` evaluates all
+intervals at once, so building the NLP costs the same for any N.
+
+The RK4 interval comes in two equivalent forms (same arithmetic, results equal to round-off),
+both built from ONE SX Function ``rk4_step`` (one RK4 step):
+
+* ``inline=True`` (default): the ``substeps`` steps inlined into one SX Function
+  (``expand``-able; fastest in CasADi's virtual machine), whose size, and the size of the C code
+  generated from its derivatives, grows with ``substeps``;
+* ``inline=False``: an MX Function calling ``rk4_step`` ``substeps`` times
+  (``rk4_step.mapaccum``), so its derivatives call the derivatives of one step and the generated
+  C code (and its compile time) no longer grows with ``substeps``: the form to compile.
 
 The wind (NED, ``[Wx, Wy, Wz, dWx, dWy, dWz]``, m/s and m/s^2) is given per interval as its
 samples at the RK4 stage times ``t0 + j dt / (2 substeps)``, j = 0 … 2 substeps (a matrix
@@ -44,15 +53,22 @@ class IntervalIntegrator:
     free_controls, u_fixed : indices of the control inputs of ``step``; the others are the
         constants ``u_fixed`` (nu,) built into the Function.
     states, x_fixed : indices of the states integrated; the others are held at ``x_fixed`` (nx,).
+    inline : bool
+        RK4 only: ``True`` (default) inlines the ``substeps`` RK4 steps into one SX Function;
+        ``False`` builds an MX Function calling the one-step SX Function ``rk4_step``
+        ``substeps`` times (compiles in a time independent of ``substeps``; see the module doc).
     """
 
     def __init__(self, model: AirshipModel, substeps: int, integrator: str = "rk4",
                  free_controls: Sequence[int] | None = None, u_fixed=None,
-                 states: Sequence[int] | None = None, x_fixed=None):
+                 states: Sequence[int] | None = None, x_fixed=None, inline: bool = True):
         if integrator not in INTEGRATORS:
             raise ParameterError(f"integrator must be one of {list(INTEGRATORS)}, got {integrator!r}")
         if int(substeps) != substeps or substeps < 1:
             raise ParameterError(f"substeps must be an integer >= 1, got {substeps!r}")
+        if not isinstance(inline, (bool, np.bool_)):
+            raise ParameterError(f"inline must be True or False, got {inline!r}")
+        self.inline = bool(inline)
         self.model = model
         self.substeps = int(substeps)
         self.integrator = integrator
@@ -61,11 +77,13 @@ class IntervalIntegrator:
         self.states = list(range(model.nx)) if states is None else list(states)
         self.f = self._reduced_dynamics(np.zeros(model.nu) if u_fixed is None else np.asarray(u_fixed, float),
                                         np.zeros(model.nx) if x_fixed is None else np.asarray(x_fixed, float))
-        x = ca.SX.sym("x", len(self.states))
-        u = ca.SX.sym("u", len(self.free_controls))
-        wind = ca.SX.sym("wind", model.nw, self.n_wind_samples)
-        dt = ca.SX.sym("dt")
+        sym = ca.SX if integrator == "cvodes" or self.inline else ca.MX
+        x = sym.sym("x", len(self.states))
+        u = sym.sym("u", len(self.free_controls))
+        wind = sym.sym("wind", model.nw, self.n_wind_samples)
+        dt = sym.sym("dt")
         if integrator == "rk4":
+            self.rk4_step = self._rk4_step()
             self.step = ca.Function("rk4_interval", [x, u, wind, dt], [self._rk4(x, u, wind, dt)],
                                     ["x0", "u", "wind", "dt"], ["xf"])
         else:
@@ -91,16 +109,29 @@ class IntervalIntegrator:
         return ca.Function("dynamics_reduced", [xa, ua, wind], [xdot[self.states], xdot[held]],
                            ["x", "u", "wind"], ["xdot", "xdot_held"])
 
+    def _rk4_step(self) -> ca.Function:
+        """One classical RK4 step ``(x, u, w0, wm, w1, h) -> x(t + h)`` as an SX Function; ``w0``,
+        ``wm``, ``w1``: the wind (nw,) at the step's start, midpoint and end; ``h`` (s)."""
+        nw = self.model.nw
+        x, u = ca.SX.sym("x", len(self.states)), ca.SX.sym("u", len(self.free_controls))
+        w0, wm, w1, h = ca.SX.sym("w0", nw), ca.SX.sym("wm", nw), ca.SX.sym("w1", nw), ca.SX.sym("h")
+        f = lambda x, w: self.f(x, u, w)[0]
+        k1 = f(x, w0)
+        k2 = f(x + h / 2 * k1, wm)
+        k3 = f(x + h / 2 * k2, wm)
+        k4 = f(x + h * k3, w1)
+        return ca.Function("rk4_step", [x, u, w0, wm, w1, h], [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)],
+                           ["x", "u", "w0", "wm", "w1", "h"], ["xf"])
+
     def _rk4(self, x, u, wind, dt):
-        h = dt / self.substeps
-        f = lambda x, u, w: self.f(x, u, w)[0]
-        for i in range(self.substeps):
-            w0, wm, w1 = wind[:, 2 * i], wind[:, 2 * i + 1], wind[:, 2 * i + 2]
-            k1 = f(x, u, w0)
-            k2 = f(x + h / 2 * k1, u, wm)
-            k3 = f(x + h / 2 * k2, u, wm)
-            k4 = f(x + h * k3, u, w1)
-            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        """``substeps`` RK4 steps: inlined (SX symbols) or as ``rk4_step.mapaccum`` calls (MX)."""
+        n, h = self.substeps, dt / self.substeps
+        w0, wm, w1 = wind[:, 0:2 * n:2], wind[:, 1:2 * n:2], wind[:, 2:2 * n + 1:2]
+        if not self.inline:
+            steps = self.rk4_step.mapaccum("rk4_substeps", n)
+            return steps(x, ca.repmat(u, 1, n), w0, wm, w1, ca.repmat(h, 1, n))[:, -1]
+        for i in range(n):
+            x = self.rk4_step(x, u, w0[:, i], wm[:, i], w1[:, i], h)
         return x
 
     def _cvodes(self, x, u, wind, dt):

@@ -38,6 +38,9 @@ DERIVED_QUANTITIES: tuple[str, ...] = ("airspeed", "alpha", "beta", "altitude")
 _STILL_INFEASIBLE = 1e-3
 #: Hessian choices of :meth:`OptimalControlProblem.solve`.
 HESSIANS: tuple[str, ...] = ("exact", "objective")
+#: Forms of the RK4 interval Function (``solve(interval=...)``): the sub-steps inlined into one SX
+#: Function, or an MX Function calling one SX RK4 step per sub-step (see :mod:`.multiple_shooting`).
+INTERVAL_FORMS: tuple[str, ...] = ("inline", "calls")
 _DERIVED_UNITS = {"airspeed": "m/s", "alpha": "rad", "beta": "rad", "altitude": "m"}
 
 #: Order-of-magnitude scales (SI) of states and controls, used to scale the decision variables.
@@ -157,8 +160,8 @@ class OptimalControlProblem:
         self._free_idx = [model.control_names.index(c) for c in controls]
         self.substeps, self.integrator_name = substeps, integrator
         self.states = longitudinal_states(model, self.x0, self.u0, controls, self.wind_samples())
-        self.integrator = IntervalIntegrator(model, substeps, integrator, self._free_idx, self.u0,
-                                             self.states, self.x0)
+        self._integrators: dict[str, IntervalIntegrator] = {}
+        self.integrator = self._interval_integrator("inline")
         self.quantities: tuple[str, ...] = tuple(model.state_names) + DERIVED_QUANTITIES
         self._control_bounds: dict[str, tuple[float, float]] = {}
         self._rates: dict[str, float] = {}
@@ -280,9 +283,18 @@ class OptimalControlProblem:
             return xa @ E.T + held
         return ca.DM(E) @ xa + ca.repmat(ca.DM(held), 1, xa.shape[1])
 
+    def _interval_integrator(self, form: str) -> IntervalIntegrator:
+        """The interval integrator of the given form (``INTERVAL_FORMS``), built once per form."""
+        if form not in self._integrators:
+            self._integrators[form] = IntervalIntegrator(self.model, self.substeps, self.integrator_name, self._free_idx,
+                                             self.u0, self.states, self.x0, inline=form == "inline")
+        return self._integrators[form]
+
     # ------------------------------------------------------------------ transcription
-    def _build(self):
-        """Build the NLP once: the NLP dict, variable bounds, constraint bounds and constraint labels."""
+    def _build(self, interval: str = "inline"):
+        """Build the NLP once: the NLP dict, variable bounds, constraint bounds and constraint labels.
+
+        ``interval``: the form of the RK4 interval Function, one of ``INTERVAL_FORMS``."""
         m, N, st = self.model, self.N, self.states
         na, nf = len(st), len(self.free_controls)
         names = [m.state_names[i] for i in st]
@@ -295,7 +307,7 @@ class OptimalControlProblem:
         Uf = ca.diag(su) @ Us
         dt = T / N
         W = ca.DM(np.hstack(list(self.wind_samples())))   # nw x N(2s+1): interval k in its own block
-        Xnext = self.integrator.mapped(N)(X[:, :N], Uf, W, ca.repmat(dt, 1, N))
+        Xnext = self._interval_integrator(interval).mapped(N)(X[:, :N], Uf, W, ca.repmat(dt, 1, N))
         g = [ca.vec(ca.diag(1.0 / sx) @ (Xnext - X[:, 1:]))]          # continuity, scaled
         lbg, ubg = [np.zeros(na * N)], [np.zeros(na * N)]
         # constraint labels: (where, factor to SI, unit) per row, for the failure message
@@ -454,7 +466,7 @@ class OptimalControlProblem:
 
     # ------------------------------------------------------------------ solve
     def solve(self, guess=None, ipopt: dict | None = None, expand: bool = False, verbose: bool = False,
-              hessian: str | None = None, codegen: bool | str = False) -> Plan:
+              hessian: str | None = None, codegen: bool | str = False, interval: str | None = None) -> Plan:
         """Build and solve; returns a :class:`Plan` or raises :class:`SolverError`.
 
         ``guess``: None (roll out the held controls ``u0``), a previous :class:`Plan` (warm start
@@ -468,11 +480,20 @@ class OptimalControlProblem:
         halves the cost of an iteration on tracking problems). Default: ``"objective"`` when the
         objective has no fuel or time term (it is then a sum of squares), else ``"exact"``.
         ``codegen``: ``False`` (default), ``True`` or ``"auto"``: run the NLP functions as compiled C
-        through :func:`airship_casadi.codegen.compiled_nlpsol` (cached on disk; compiling takes
-        from seconds to minutes, growing with the RK4 steps per interval).
+        through :func:`airship_casadi.codegen.compiled_nlpsol` (cached on disk).
+        ``interval``: form of the RK4 interval Function, ``"inline"`` (its sub-steps inlined into
+        one SX Function: fastest in the virtual machine, but the generated C grows with the
+        sub-steps per interval) or ``"calls"`` (MX calling one SX RK4 step per sub-step: the C
+        code, and the compile time, no longer grow with the sub-steps). Default: ``"calls"`` when
+        ``codegen`` is on (True or "auto"), else ``"inline"``. Both give the same iterates (to
+        round-off); CVODES ignores it.
         """
+        if interval is None:
+            interval = "inline" if codegen is False else "calls"
+        if interval not in INTERVAL_FORMS:
+            raise ParameterError(f"interval must be one of {list(INTERVAL_FORMS)} or None, got {interval!r}")
         t0 = time.perf_counter()
-        nlp, (lbw, ubw), (lbg, ubg), labels = self._build()
+        nlp, (lbw, ubw), (lbg, ubg), labels = self._build(interval)
         opts = self.solver_options(nlp, hessian, expand, verbose)
         w0, warm = self._guess(guess)
         if warm:
