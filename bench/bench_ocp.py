@@ -4,12 +4,14 @@ and the time per Ipopt iteration with and without code generation of the NLP fun
 * N sweep: ``ocp.cruise(n_intervals=N)`` over the paper's 5000 s horizon (N = 50 … 800; quick:
   500 s, N = 20, 50), solved from the default guess; the full run writes ``bench/ocp_vs_N.png``.
 * Code generation: a short cruise (60 s, N = 20, 3 RK4 steps per interval; quick: 20 s) solved by
-  the project's ``solve()`` (SX/MX virtual machine) and by the same NLP through
-  ``airship_casadi.codegen.compiled_nlpsol`` (compiled C, -O1; the compile time is reported
-  apart). The generated C grows with the RK4 steps per interval (second derivatives of the inlined
-  SX interval): 20 s / N = 20 compiles in ~17 s, 60 s in ~80 s, 200 s (88 MB of C) did not finish
-  in 12 min at -O1 with 7 GB of memory, so the 5000 s problem is benchmarked without it.
-  Target (issue 6): time per iteration >= 2x lower with code generation.
+  the project's ``solve()`` (SX/MX virtual machine) and by ``solve(codegen=True)`` (compiled C,
+  -O1, the interval as MX calling one SX RK4 step, ``interval="calls"``; the compile time is
+  reported apart). Target (issue 6): time per iteration >= 2x lower with code generation.
+* Compiled long horizons (full run only): the 5000 s cruise at N = 100 and 500 with
+  ``codegen=True``, first solve (compiling into a fresh cache) and second solve (same cache), wall
+  time including building. Targets (issue 5): <= 5 s (N = 100), <= 30 s (N = 500). (With the
+  inlined SX interval the generated C grows with the RK4 steps per interval: 200 s / N = 20 took
+  ~70 s to compile, the 5000 s problem did not compile in a session.)
 Run: ``python bench/bench_ocp.py [--quick]``.
 """
 from __future__ import annotations
@@ -97,6 +99,30 @@ def run(quick: bool = False) -> list[Row]:
                     "SX/MX VM (solve())", s.time_per_iteration, "s/iteration", ">= 2x", s.time_per_iteration / per_c >= 2,
                     note=f"compile + build {t_build:.1f} s vs build {s.build_time:.2f} s; iterations {iters} vs "
                          f"{s.iterations}; max decision difference {same:.1e}"))
+    if not quick:
+        rows += _compiled_long_horizons(ocp, {r["N"]: r for r in _LAST})
+    return rows
+
+
+def _compiled_long_horizons(ocp, vm: dict) -> list[Row]:
+    """5000 s cruise with ``codegen=True`` at N = 100 and 500: first (compiling) and cached solve,
+    against the VM solve of the N sweep (``vm``: its rows by N)."""
+    rows: list[Row] = []
+    for N, limit in ((100, 5.0), (500, 30.0)):
+        base = vm.get(N)
+        base_total = base["setup"] + base["build"] + base["solve"] if base else None
+        with tempfile.TemporaryDirectory() as cache:
+            for run_name in ("first (compiles)", "cached"):
+                t0 = time.perf_counter()
+                prob = ocp.cruise(n_intervals=N)
+                t_setup = time.perf_counter() - t0
+                t_build, t_solve, iters, _, _ = _solve_compiled(prob, cache)
+                total = t_setup + t_build + t_solve
+                rows.append(Row("ocp", f"cruise 5000 s, N = {N}, compiled NLP, {run_name}",
+                                "build + solve (codegen=True)", total, "SX/MX VM (solve())", base_total, "s",
+                                f"<= {limit:g} s total", total <= limit,
+                                note=f"setup {t_setup:.2f} s, build (+compile) {t_build:.2f} s, solve "
+                                     f"{t_solve:.2f} s, {iters} iterations, {t_solve / max(iters, 1):.3f} s/iteration"))
     return rows
 
 
