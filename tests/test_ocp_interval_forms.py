@@ -36,9 +36,10 @@ def test_calling_interval_equals_the_inlined_one(prob):
     np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-12)
 
 
-def test_calls_gives_the_same_plan(prob):
-    ref = prob.solve()
-    plan = prob.solve(interval="calls")
+@pytest.mark.parametrize("hessian", ["objective", "exact"])   # exact: second derivatives through the calls
+def test_calls_gives_the_same_plan(prob, hessian):
+    ref = prob.solve(hessian=hessian)
+    plan = prob.solve(interval="calls", hessian=hessian)
     assert plan.stats.iterations == ref.stats.iterations
     np.testing.assert_allclose(plan.decision, ref.decision, rtol=1e-8, atol=1e-10)
 

@@ -57,6 +57,9 @@ class IntervalIntegrator:
         RK4 only: ``True`` (default) inlines the ``substeps`` RK4 steps into one SX Function;
         ``False`` builds an MX Function calling the one-step SX Function ``rk4_step``
         ``substeps`` times (compiles in a time independent of ``substeps``; see the module doc).
+
+    Attributes: ``step`` (the interval Function ``(x0, u, wind, dt) -> xf``), ``rk4_step`` (RK4
+    only: the one-step SX Function both forms are built from), ``f`` (the reduced dynamics).
     """
 
     def __init__(self, model: AirshipModel, substeps: int, integrator: str = "rk4",
