@@ -34,7 +34,8 @@ INTEGRATORS: tuple[str, ...] = ("rk4", "cvodes")
 
 
 def stage_times(t0: np.ndarray, dt: float, substeps: int) -> np.ndarray:
-    """RK4 stage times of intervals starting at ``t0`` (s): shape ``(len(t0), 2 substeps + 1)``."""
+    """RK4 stage times of intervals of length ``dt`` (s) starting at ``t0`` (s), with ``substeps``
+    RK4 steps each: shape ``(len(t0), 2 substeps + 1)`` (step ends and midpoints)."""
     return np.asarray(t0, dtype=float)[:, None] + dt * np.arange(2 * substeps + 1) / (2 * substeps)
 
 
@@ -180,6 +181,23 @@ def longitudinal_states(model: AirshipModel, x0, u0, free_controls: Sequence[str
     and the airship is mirror-symmetric; the last
     is verified on the model itself: the lateral derivatives must vanish (< 1e-10) at random
     longitudinal states and controls.
+
+    Parameters
+    ----------
+    model : AirshipModel
+        The dynamics.
+    x0, u0 : array
+        Start state and held controls (SI, rad).
+    free_controls : sequence of str
+        The controls the plan may change.
+    wind_samples : array (N, nw, stages)
+        The wind the planner will see (see :meth:`OptimalControlProblem.wind_samples`).
+    n_checks : int
+        Random longitudinal points at which the symmetry is verified; ``seed`` seeds them.
+    seed : int
+        Seed of those points.
+    tol : float
+        Largest lateral start value treated as zero.
     """
     lat_x = [model.state_names.index(n) for n in LATERAL_STATES]
     lat_u = [model.control_names.index(n) for n in LATERAL_CONTROLS]
@@ -199,3 +217,6 @@ def longitudinal_states(model: AirshipModel, x0, u0, free_controls: Sequence[str
         if np.abs(np.asarray(model.f(x, u, w)).ravel()[lat_x]).max() > 1e-10:
             return every
     return [i for i in every if i not in lat_x]
+
+
+__all__: list[str] = ["INTEGRATORS", "LATERAL_STATES", "LATERAL_CONTROLS", "stage_times", "IntervalIntegrator", "longitudinal_states"]

@@ -121,6 +121,11 @@ class OptimalControlProblem:
         A previewed wind (NED), known to the planner; fixed final time only.
     free_final_time : bool, horizon_bounds : (lo, hi) s
         Let T be a decision variable within ``horizon_bounds``.
+    name : str
+        Name of the problem (labels the solver, the plan and messages).
+
+    Quantities that constraints and objective terms take by ``name``: any state name, or
+    ``airspeed`` (m/s), ``alpha``, ``beta`` (rad) and ``altitude`` (m).
     """
 
     def __init__(self, model: AirshipModel, x0, u0, horizon: float, n_intervals: int,
@@ -185,7 +190,8 @@ class OptimalControlProblem:
         return name
 
     def bound_control(self, name: str, lower: float, upper: float) -> "OptimalControlProblem":
-        """Bounds on a free control (SI, rad). ``lower <= upper`` is required."""
+        """Bounds on the free control ``name``: ``lower`` <= ``name`` <= ``upper`` (SI, rad); they must
+        contain the start value ``u0``."""
         self._free(name)
         lo, hi = float(lower), float(upper)
         if not lo <= hi:
@@ -197,17 +203,20 @@ class OptimalControlProblem:
         return self
 
     def limit_rate(self, name: str, max_rate: float) -> "OptimalControlProblem":
-        """``|du/dt| <= max_rate`` (unit/s) between successive intervals, starting from ``u0``."""
+        """Rate limit ``|du/dt|`` <= ``max_rate`` (unit/s) for the free control ``name`` between
+        successive intervals, starting from ``u0``."""
         self._rates[self._free(name)] = positive(f"rate limit of {name}", max_rate)
         return self
 
     def path(self, name: str, lower: Profile = -np.inf, upper: Profile = np.inf) -> "OptimalControlProblem":
-        """``lower <= quantity <= upper`` at nodes 1 … N (constants or functions of time)."""
+        """Path constraint ``lower <= quantity <= upper`` at nodes 1 … N on the quantity ``name``;
+        ``lower`` and ``upper`` are constants or functions of time (SI)."""
         self._path.append(_Bound(self._quantity(name), lower, upper))
         return self
 
     def final(self, name: str, lower: float = -np.inf, upper: float | None = None) -> "OptimalControlProblem":
-        """Terminal constraint at t = T; ``upper=None`` means an equality ``quantity(T) = lower``."""
+        """Terminal constraint ``lower <= name(T) <= upper`` at t = T; ``upper=None`` means the equality
+        ``name(T) = lower`` (SI)."""
         upper = lower if upper is None else upper
         if not float(lower) <= float(upper):
             raise ParameterError(f"final bounds of {name}: lower ({lower}) must be <= upper ({upper})")
@@ -215,18 +224,20 @@ class OptimalControlProblem:
         return self
 
     def track(self, name: str, reference: Profile, weight: float = 1.0, scale: float = 1.0) -> "OptimalControlProblem":
-        """Add ``weight * mean_k ((quantity_k - reference_k) / scale)^2`` over nodes 1 … N."""
+        """Add ``weight * mean_k ((name_k - reference_k) / scale)^2`` over nodes 1 … N, for the
+        quantity ``name``; ``reference`` is a constant or a function of time, ``scale`` in its unit."""
         self._tracks.append(_Track(self._quantity(name), reference, positive("weight", weight),
                                    positive("scale", scale)))
         return self
 
     def effort(self, name: str, weight: float = 1.0, scale: float = 1.0) -> "OptimalControlProblem":
-        """Add ``weight * mean_k ((u_k - u0) / scale)^2`` for a free control."""
+        """Add ``weight * mean_k ((u_k - u0) / scale)^2`` for the free control ``name`` (``scale`` in its unit)."""
         self._efforts.append(_Track(self._free(name), 0.0, positive("weight", weight), positive("scale", scale)))
         return self
 
     def smooth(self, name: str, weight: float = 1.0, scale: float = 1.0) -> "OptimalControlProblem":
-        """Add ``weight * mean_k ((u_k - u_{k-1}) / scale)^2`` (u_{-1} = u0) for a free control."""
+        """Add ``weight * mean_k ((u_k - u_{k-1}) / scale)^2`` (u_{-1} = u0) for the free control
+        ``name`` (``scale`` in its unit)."""
         self._smooths.append(_Track(self._free(name), 0.0, positive("weight", weight), positive("scale", scale)))
         return self
 
@@ -249,7 +260,8 @@ class OptimalControlProblem:
         return np.linspace(0.0, self.horizon, self.N + 1)
 
     def wind_samples(self, horizon: float | None = None) -> np.ndarray:
-        """Wind at the RK4 stage times of every interval, shape ``(N, nw, 2 substeps + 1)``."""
+        """Wind at the RK4 stage times of every interval, shape ``(N, nw, 2 substeps + 1)``, for the
+        final time ``horizon`` (s; default the problem's)."""
         T = self.horizon if horizon is None else horizon
         dt = T / self.N
         ts = stage_times(np.arange(self.N) * dt, dt, self.substeps)
@@ -262,7 +274,7 @@ class OptimalControlProblem:
         return samples.transpose(0, 2, 1)
 
     def full_controls(self, free: np.ndarray) -> np.ndarray:
-        """Full control schedule ``(N, nu)`` from the free controls ``(N, n_free)``."""
+        """Full control schedule ``(N, nu)`` from the free controls ``free`` ``(N, n_free)``."""
         u = np.tile(self.u0, (len(free), 1))
         for i, name in enumerate(self.free_controls):
             u[:, self.model.control_names.index(name)] = free[:, i]
@@ -429,7 +441,8 @@ class OptimalControlProblem:
     def rollout(self, free_controls: np.ndarray | None = None, horizon: float | None = None) -> np.ndarray:
         """Full states at the nodes ``(N+1, nx)`` integrated with the planner's own integrator.
 
-        ``free_controls`` ``(N, n_free)``; default: held at ``u0`` (the uncompensated flight)."""
+        ``free_controls`` ``(N, n_free)``; default: held at ``u0`` (the uncompensated flight);
+        ``horizon``: final time (s; default the problem's)."""
         T = self.horizon if horizon is None else horizon
         if free_controls is None:
             free_controls = np.tile(self.u0[self._free_idx], (self.N, 1))
@@ -474,7 +487,8 @@ class OptimalControlProblem:
         otherwise), a simulated :class:`~airship_casadi.trajectory.Trajectory`, or a dict with
         ``t`` (s), ``x`` ``(len(t), nx)`` and optionally ``u`` (full controls per sample).
         ``ipopt``: extra Ipopt options (without the ``ipopt.`` prefix). ``expand``: expand the
-        whole NLP to SX (faster iterations, much slower to build for large N).
+        whole NLP to SX (faster iterations, much slower to build for large N). ``verbose``: print
+        Ipopt's iteration log.
         ``hessian``: ``"exact"`` (Hessian of the Lagrangian) or ``"objective"`` (the objective's
         Hessian only, the constraints' curvature dropped: a Gauss-Newton-like approximation that
         halves the cost of an iteration on tracking problems). Default: ``"objective"`` when the
@@ -525,7 +539,7 @@ class OptimalControlProblem:
     def solver_options(self, nlp: dict, hessian: str | None = None, expand: bool = False,
                        verbose: bool = False) -> dict:
         """The ``nlpsol("ipopt")`` options :meth:`solve` uses for ``nlp`` (see :meth:`solve` for
-        ``hessian`` and ``expand``), e.g. to pass the same NLP to another front end."""
+        ``hessian``, ``expand`` and ``verbose``), e.g. to pass the same NLP to another front end."""
         if hessian is None:
             hessian = "exact" if (self._fuel_weight or self._time_weight) else "objective"
         if hessian not in HESSIANS:
@@ -566,3 +580,6 @@ class OptimalControlProblem:
         msg = (f"OCP {self.name!r} failed: Ipopt status {stats.status} after {stats.iterations} iterations; "
                f"{where}{bound}; hint: {hint}")
         return SolverError(msg, status=stats.status, details={"stats": stats, "largest_violation": where})
+
+
+__all__: list[str] = ["FREE_CONTROL_CHOICES", "DERIVED_QUANTITIES", "HESSIANS", "INTERVAL_FORMS", "OptimalControlProblem"]
