@@ -8,14 +8,13 @@ Run: ``python bench/bench_codegen.py [--quick]``.
 """
 from __future__ import annotations
 
-import argparse
 import tempfile
 import time
 
 import casadi as ca
 import numpy as np
 
-from common import Row, best_time, rows_table
+from common import Row, best_time, cli
 
 from airship_casadi import AirshipModel, AirshipParams
 from airship_casadi.batch import BatchEvaluator
@@ -83,9 +82,7 @@ def run(quick: bool = False) -> list[Row]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--quick", action="store_true", help="only -O1 and -O2, fewer points")
-    print(rows_table(run(ap.parse_args().quick)))
+    cli(run, __doc__, "only -O1 and -O2, fewer points")
 
 
 if __name__ == "__main__":

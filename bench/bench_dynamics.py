@@ -5,13 +5,12 @@ Run: ``python bench/bench_dynamics.py [--quick]``.
 """
 from __future__ import annotations
 
-import argparse
 import os
 import tempfile
 
 import numpy as np
 
-from common import Row, best_time, rows_table
+from common import Row, best_time, cli
 
 from airship_casadi import AirshipModel, AirshipParams
 from airship_casadi.batch import BatchDynamics
@@ -120,9 +119,7 @@ def run(quick: bool = False) -> list[Row]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--quick", action="store_true", help="fewer points and repeats")
-    print(rows_table(run(ap.parse_args().quick)))
+    cli(run, __doc__, "fewer points and repeats")
 
 
 if __name__ == "__main__":

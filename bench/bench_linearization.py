@@ -9,12 +9,11 @@ Run: ``python bench/bench_linearization.py [--quick]``.
 """
 from __future__ import annotations
 
-import argparse
 import tempfile
 
 import numpy as np
 
-from common import Row, best_time, normal_case, rows_table
+from common import Row, best_time, cli, normal_case
 
 from airship_casadi import AirshipModel, AirshipParams
 from airship_casadi.batch import BatchDynamics
@@ -65,9 +64,7 @@ def run(quick: bool = False) -> list[Row]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--quick", action="store_true", help="fewer repeats and baseline points")
-    print(rows_table(run(ap.parse_args().quick)))
+    cli(run, __doc__, "fewer repeats and baseline points")
 
 
 if __name__ == "__main__":

@@ -16,7 +16,6 @@ Run: ``python bench/bench_ocp.py [--quick]``.
 """
 from __future__ import annotations
 
-import argparse
 import os
 import tempfile
 import time
@@ -24,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from common import Row, rows_table
+from common import Row, cli
 
 from airship_casadi.codegen import CACHE_ENV, find_compiler
 
@@ -166,10 +165,7 @@ def EXTRA_MARKDOWN() -> str:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--quick", action="store_true", help="500 s horizon, N = 20 and 50")
-    print(rows_table(run(ap.parse_args().quick)))
-    print(EXTRA_MARKDOWN())
+    cli(run, __doc__, "500 s horizon, N = 20 and 50", extra=EXTRA_MARKDOWN)
 
 
 if __name__ == "__main__":

@@ -10,7 +10,6 @@ Run: ``python bench/bench_simulation.py [--quick]``.
 """
 from __future__ import annotations
 
-import argparse
 import tempfile
 import time
 
@@ -18,11 +17,11 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from common import Row, best_time, normal_case, rows_table
+from common import Row, best_time, cli, normal_case
 
 from airship_casadi import AirshipModel, AirshipParams
 from airship_casadi.codegen import compiled, find_compiler
-from airship_casadi.simulation import Simulator, simulate
+from airship_casadi.simulation import Simulator
 from bench.numpy_baseline import NumpyAirship
 
 RTOL, ATOL = 1e-8, 1e-10
@@ -100,9 +99,7 @@ def run(quick: bool = False) -> list[Row]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--quick", action="store_true", help="fewer methods and repeats")
-    print(rows_table(run(ap.parse_args().quick)))
+    cli(run, __doc__, "fewer methods and repeats")
 
 
 if __name__ == "__main__":

@@ -8,7 +8,6 @@ Run: ``python bench/bench_sweep.py [--quick]``.
 """
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import os
 import time
@@ -17,7 +16,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from common import Row, rows_table
+from common import Row, cli
 
 from airship_casadi import AirshipModel, AirshipParams
 from airship_casadi.parallel import run_scenarios
@@ -72,9 +71,7 @@ def run(quick: bool = False) -> list[Row]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--quick", action="store_true", help="8 scenarios instead of 40")
-    print(rows_table(run(ap.parse_args().quick)))
+    cli(run, __doc__, "8 scenarios instead of 40")
 
 
 if __name__ == "__main__":

@@ -10,14 +10,13 @@ Target (issue 4 §6): the 101-point sweep in <= 1 s. Run: ``python bench/bench_t
 """
 from __future__ import annotations
 
-import argparse
 import tempfile
 import time
 
 import numpy as np
 from scipy.optimize import root
 
-from common import Row, rows_table
+from common import Row, cli
 
 from airship_casadi import AirshipParams
 from airship_casadi.codegen import find_compiler
@@ -87,9 +86,7 @@ def run(quick: bool = False) -> list[Row]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--quick", action="store_true", help="(same as the full run)")
-    print(rows_table(run(ap.parse_args().quick)))
+    cli(run, __doc__, "(same as the full run)")
 
 
 if __name__ == "__main__":

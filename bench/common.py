@@ -134,3 +134,15 @@ def normal_case(model, duration: float = 5000.0):
     x0 = model.hover_state(20.0)
     u = model.controls(T_main=20.0)
     return x0, u, np.zeros(model.nw), duration
+
+
+def cli(run: Callable[[bool], list], description: str, quick_help: str, extra: Callable[[], str] | None = None) -> None:
+    """The command line of one benchmark script: ``--quick`` (``quick_help``), then the table of
+    ``run(quick)`` (and ``extra()``, if given) printed as Markdown."""
+    import argparse
+
+    ap = argparse.ArgumentParser(description=description)
+    ap.add_argument("--quick", action="store_true", help=quick_help)
+    print(rows_table(run(ap.parse_args().quick)))
+    if extra is not None:
+        print(extra())

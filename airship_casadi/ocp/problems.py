@@ -5,6 +5,18 @@ with the fuel frozen (the trim of :mod:`airship_casadi.trim`; theta = 15.87 deg,
 w = 0, alpha = 0 with the default aero reading), at 20 m altitude. That flight climbs along its
 air-path angle gamma_0 = theta_0 - alpha_0 = 15.87 deg.
 
+Parameters common to the three problems:
+
+* ``model`` (AirshipModel or None): the burning model (default :func:`normal_model`);
+* ``start`` ((x0, u0) or None): start state and held controls (SI, rad); default
+  :func:`steady_start` of ``model``;
+* ``n_intervals`` (int): shooting intervals N;
+* ``controls`` (names): the free controls (among T_main, delta_e, gamma, T_tail, delta_r); the
+  others are held at ``u0``;
+* ``bounds`` (dict name -> (lo, hi) or None): control bounds overriding :data:`DEFAULT_BOUNDS`;
+* ``effort_weight`` (float): weight of the control-effort terms (scales :data:`EFFORT_SCALES`);
+* ``max_step`` (float): largest RK4 sub-step inside an interval (s).
+
 Default bounds (SI, rad): T_main in [0, 25] N (a little above the paper's 20 N so that thrust can
 also be added, not only taken away), delta_e and gamma within ±30 deg. Bounds are never widened
 by the solver: an infeasible request raises :class:`~airship_casadi.errors.SolverError`.
@@ -108,22 +120,8 @@ def cruise(model: AirshipModel | None = None, start=None, horizon: float = 5000.
     replay must meet) of the start, altitude within ``altitude_tolerance`` (m) of the reference path,
     over ``horizon`` (s); ``integrator`` is ``"rk4"`` or ``"cvodes"`` (see :class:`OptimalControlProblem`).
 
-    Common parameters
-    -----------------
-    model : AirshipModel or None
-        The burning model (default :func:`normal_model`).
-    start : (x0, u0) or None
-        Start state and held controls (SI, rad); default :func:`steady_start` of ``model``.
-    n_intervals : int
-        Shooting intervals N.
-    controls : sequence of str
-        The free controls (among T_main, delta_e, gamma, T_tail, delta_r); the others are held at ``u0``.
-    bounds : dict name -> (lo, hi) or None
-        Control bounds overriding :data:`DEFAULT_BOUNDS` (SI, rad); never widened by the solver.
-    effort_weight : float
-        Weight of the control-effort terms (scales :data:`EFFORT_SCALES`).
-    max_step : float
-        Largest RK4 sub-step inside an interval (s).
+    ``model``, ``start``, ``n_intervals``, ``controls``, ``bounds``, ``effort_weight``, ``max_step``:
+    the parameters common to the named problems (module docstring).
     """
     model, x0, u0, b = _setup(model, start, controls, bounds)
     prob = OptimalControlProblem(model, x0, u0, horizon, n_intervals, controls, max_step=max_step,
@@ -149,22 +147,8 @@ def climb(model: AirshipModel | None = None, start=None, altitude_gain: float = 
     thrust tilt move at most ``surface_rate`` (rad/s), and their steps between intervals are
     penalised (scale 1 deg): without both a minimum-time plan chatters between the elevator's bounds.
 
-    Common parameters
-    -----------------
-    model : AirshipModel or None
-        The burning model (default :func:`normal_model`).
-    start : (x0, u0) or None
-        Start state and held controls (SI, rad); default :func:`steady_start` of ``model``.
-    n_intervals : int
-        Shooting intervals N.
-    controls : sequence of str
-        The free controls (among T_main, delta_e, gamma, T_tail, delta_r); the others are held at ``u0``.
-    bounds : dict name -> (lo, hi) or None
-        Control bounds overriding :data:`DEFAULT_BOUNDS` (SI, rad); never widened by the solver.
-    effort_weight : float
-        Weight of the control-effort terms (scales :data:`EFFORT_SCALES`).
-    max_step : float
-        Largest RK4 sub-step inside an interval (s).
+    ``model``, ``start``, ``n_intervals``, ``controls``, ``bounds``, ``effort_weight``, ``max_step``:
+    the parameters common to the named problems (module docstring).
     """
     if objective not in ("fuel", "time"):
         raise ParameterError(f"climb objective must be 'fuel' or 'time', got {objective!r}")
@@ -200,22 +184,8 @@ def gust(model: AirshipModel | None = None, start=None, wind: WindProfile | None
     reference path (1 m), plus control effort, over ``horizon`` (s); ``wind`` is any
     :class:`~airship_casadi.wind.WindProfile`.
 
-    Common parameters
-    -----------------
-    model : AirshipModel or None
-        The burning model (default :func:`normal_model`).
-    start : (x0, u0) or None
-        Start state and held controls (SI, rad); default :func:`steady_start` of ``model``.
-    n_intervals : int
-        Shooting intervals N.
-    controls : sequence of str
-        The free controls (among T_main, delta_e, gamma, T_tail, delta_r); the others are held at ``u0``.
-    bounds : dict name -> (lo, hi) or None
-        Control bounds overriding :data:`DEFAULT_BOUNDS` (SI, rad); never widened by the solver.
-    effort_weight : float
-        Weight of the control-effort terms (scales :data:`EFFORT_SCALES`).
-    max_step : float
-        Largest RK4 sub-step inside an interval (s).
+    ``model``, ``start``, ``n_intervals``, ``controls``, ``bounds``, ``effort_weight``, ``max_step``:
+    the parameters common to the named problems (module docstring).
     """
     model, x0, u0, b = _setup(model, start, controls, bounds)
     prob = OptimalControlProblem(model, x0, u0, horizon, n_intervals, controls, max_step=max_step,
