@@ -354,3 +354,22 @@ def test_bad_inputs_raise_clear_errors():
         model.xdot(x, np.zeros(5), np.zeros(3))
     with pytest.raises(TypeError):
         AirshipModel({"rigid_mass": 1})
+
+
+@pytest.mark.parametrize("mode", ["neutral", "fixed_volume"])
+def test_buoyancy_acts_at_its_centre(mode):
+    """Buoyancy off the CV adds the moment rho_B x B (Eq. 19); at hover, level, full tank."""
+    base = AirshipParams.as500()
+    centre = np.array([0.3, -0.2, -0.1])
+    params = base.replace(buoyancy=dataclasses.replace(base.buoyancy, mode=mode, center=tuple(centre)))
+    model = AirshipModel(params, aerodynamics=False, added_mass=False, time_varying_mass=False)
+    mt = params.rigid_mass + params.tanks[0].fuel
+    B = mt * params.gravity if mode == "neutral" else \
+        (params.air_density - params.buoyancy.gas_density) * params.volume * params.gravity
+    M6, _, s, _ = rigid_mass_matrix(params, params.nominal_fuel())
+    g = np.array([0, 0, params.gravity])
+    buoy = np.array([0, 0, -B])
+    rhs = np.concatenate([mt * g + buoy, np.cross(s, g) + np.cross(centre, buoy)])
+    acc = model.xdot(model.hover_state(), np.zeros(5))[6:12]
+    np.testing.assert_allclose(M6 @ acc, rhs, rtol=1e-12, atol=1e-12)
+    assert abs(acc[3]) > 1e-3 and abs(acc[4]) > 1e-3     # the offset really rolls and pitches it
