@@ -19,8 +19,9 @@ The main entry points are re-exported here:
 Plotting (:mod:`airship_casadi.plotting`) and optimal control (:mod:`airship_casadi.ocp`) are
 imported on demand; ``import airship_casadi`` does not import matplotlib.
 """
+
 from .errors import AirshipError, ParameterError, SolverError, StateError
-from .linearize import LinearModel, Linearizer, linearize_trims
+from .linearize import Linearizer, LinearModel, linearize_trims
 from .model import AirshipModel
 from .modes import Mode, mode_table, modes_of
 from .params import AddedMass, AeroCoefficients, AirshipParams, Buoyancy, Engine, FuelTank
@@ -28,7 +29,7 @@ from .scenarios import SCENARIO_NAMES, Scenario, aft_tank, half_tank_time, run_s
 from .schedules import Constant, ControlSchedule, Ramp, Schedule, Step, Table
 from .simulation import Simulator, simulate
 from .trajectory import Trajectory, load_trajectory
-from .trim.solver import TrimResult, Trimmer
+from .trim.solver import Trimmer, TrimResult
 from .trim.spec import TrimSpec
 from .trim.sweep import TrimSweep, fuel_grid, sweep
 from .wind import DrydenTurbulence, OneMinusCosineGust, RampWind, SteadyWind, StepWind, WindProfile
@@ -37,18 +38,55 @@ __version__ = "0.1.0"
 
 __all__ = [
     # parameters and model
-    "AirshipParams", "FuelTank", "Engine", "AeroCoefficients", "AddedMass", "Buoyancy", "AirshipModel",
+    "AirshipParams",
+    "FuelTank",
+    "Engine",
+    "AeroCoefficients",
+    "AddedMass",
+    "Buoyancy",
+    "AirshipModel",
     # errors
-    "AirshipError", "ParameterError", "StateError", "SolverError",
+    "AirshipError",
+    "ParameterError",
+    "StateError",
+    "SolverError",
     # simulation and its inputs
-    "simulate", "Simulator", "Trajectory", "load_trajectory",
-    "WindProfile", "SteadyWind", "OneMinusCosineGust", "StepWind", "RampWind", "DrydenTurbulence",
-    "ControlSchedule", "Schedule", "Constant", "Step", "Ramp", "Table",
+    "simulate",
+    "Simulator",
+    "Trajectory",
+    "load_trajectory",
+    "WindProfile",
+    "SteadyWind",
+    "OneMinusCosineGust",
+    "StepWind",
+    "RampWind",
+    "DrydenTurbulence",
+    "ControlSchedule",
+    "Schedule",
+    "Constant",
+    "Step",
+    "Ramp",
+    "Table",
     # the paper's scenarios
-    "scenario", "run_scenario", "Scenario", "SCENARIO_NAMES", "half_tank_time", "aft_tank",
+    "scenario",
+    "run_scenario",
+    "Scenario",
+    "SCENARIO_NAMES",
+    "half_tank_time",
+    "aft_tank",
     # trim
-    "TrimSpec", "Trimmer", "TrimResult", "sweep", "TrimSweep", "fuel_grid",
+    "TrimSpec",
+    "Trimmer",
+    "TrimResult",
+    "sweep",
+    "TrimSweep",
+    "fuel_grid",
     # linearisation and modes
-    "Linearizer", "LinearModel", "linearize_trims", "Mode", "modes_of", "mode_table",
+    "Linearizer",
+    "LinearModel",
+    "linearize_trims",
+    "Mode",
+    "modes_of",
+    "mode_table",
     "__version__",
 ]

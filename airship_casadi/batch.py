@@ -14,10 +14,12 @@ model's (SI, radians, NED wind, body-axes velocities).
 
 Parameter sweeps that run whole scenarios in parallel processes are in :mod:`airship_casadi.parallel`.
 """
+
 from __future__ import annotations
 
 import os
 from collections import OrderedDict
+
 import casadi as ca
 import numpy as np
 
@@ -33,7 +35,9 @@ _MAX_SIZES = 8
 
 def _check_parallel(parallelization: str, max_threads: int | None) -> None:
     if parallelization not in PARALLELIZATIONS:
-        raise ValueError(f"parallelization must be one of {list(PARALLELIZATIONS)}, got {parallelization!r}")
+        raise ValueError(
+            f"parallelization must be one of {list(PARALLELIZATIONS)}, got {parallelization!r}"
+        )
     if max_threads is not None and (not isinstance(max_threads, int) or max_threads < 1):
         raise ValueError(f"max_threads must be a positive integer, got {max_threads!r}")
 
@@ -48,15 +52,19 @@ class BatchEvaluator:
     one evaluator per thread.
     """
 
-    def __init__(self, fn: ca.Function, parallelization: str = "serial", max_threads: int | None = None):
+    def __init__(
+        self, fn: ca.Function, parallelization: str = "serial", max_threads: int | None = None
+    ):
         if not isinstance(fn, ca.Function):
             raise TypeError(f"fn must be a casadi.Function, got {type(fn).__name__}")
         _check_parallel(parallelization, max_threads)
         for i in range(fn.n_in()):
             sp = fn.sparsity_in(i)
             if not (sp.is_dense() and sp.is_column()):
-                raise ValueError(f"input {fn.name_in(i)!r} of {fn.name()!r} must be a dense column vector, "
-                                 f"got {sp.size1()}x{sp.size2()} with {sp.nnz()} nonzeros")
+                raise ValueError(
+                    f"input {fn.name_in(i)!r} of {fn.name()!r} must be a dense column vector, "
+                    f"got {sp.size1()}x{sp.size2()} with {sp.nnz()} nonzeros"
+                )
         self.fn = fn
         self.parallelization = parallelization
         self.max_threads = max_threads
@@ -75,8 +83,13 @@ class BatchEvaluator:
             mf = self.fn.map(n, "serial")
         if not all(mf.sparsity_out(j).is_dense() for j in range(mf.n_out())):
             args = [ca.MX.sym(mf.name_in(i), mf.sparsity_in(i)) for i in range(mf.n_in())]
-            mf = ca.Function(f"{mf.name()}_dense", args, [ca.densify(o) for o in mf.call(args)],
-                             mf.name_in(), mf.name_out())
+            mf = ca.Function(
+                f"{mf.name()}_dense",
+                args,
+                [ca.densify(o) for o in mf.call(args)],
+                mf.name_in(),
+                mf.name_out(),
+            )
         buf, trigger = mf.buffer()
         self._mapped[n] = (mf, buf, trigger)
         if len(self._mapped) > _MAX_SIZES:
@@ -86,7 +99,9 @@ class BatchEvaluator:
     def __call__(self, *inputs) -> list[np.ndarray]:
         """Evaluate at the rows of ``inputs`` (one array per input of ``fn``); see the class docstring."""
         if len(inputs) != len(self.n_in):
-            raise ValueError(f"{self.fn.name()} takes {len(self.n_in)} inputs {self.fn.name_in()}, got {len(inputs)}")
+            raise ValueError(
+                f"{self.fn.name()} takes {len(self.n_in)} inputs {self.fn.name_in()}, got {len(inputs)}"
+            )
         arrays = [np.asarray(a, dtype=float) for a in inputs]
         n = max((a.shape[0] for a in arrays if a.ndim == 2), default=1)
         args = []
@@ -94,18 +109,27 @@ class BatchEvaluator:
             if a.ndim == 1 and a.size == size:
                 a = np.broadcast_to(a, (n, size))
             if a.shape != (n, size):
-                raise StateError(f"input {name!r} must have shape ({n}, {size}) or ({size},), got {a.shape}")
+                raise StateError(
+                    f"input {name!r} must have shape ({n}, {size}) or ({size},), got {a.shape}"
+                )
             args.append(np.ascontiguousarray(a))
         _, buf, trigger = self._batch_function(n)
-        outs = [np.empty((n, c, r)) for r, c in self.shape_out]   # column-major r x (c N) = C-order (N, c, r)
+        outs = [
+            np.empty((n, c, r)) for r, c in self.shape_out
+        ]  # column-major r x (c N) = C-order (N, c, r)
         for i, a in enumerate(args):
             buf.set_arg(i, memoryview(a))
         for j, o in enumerate(outs):
             buf.set_res(j, memoryview(o))
         trigger()
         if buf.ret() != 0:
-            raise SolverError(f"evaluation of {self.fn.name()} over {n} points failed", status=str(buf.ret()))
-        return [o[:, 0, :] if c == 1 else o.transpose(0, 2, 1) for o, (r, c) in zip(outs, self.shape_out)]
+            raise SolverError(
+                f"evaluation of {self.fn.name()} over {n} points failed", status=str(buf.ret())
+            )
+        return [
+            o[:, 0, :] if c == 1 else o.transpose(0, 2, 1)
+            for o, (r, c) in zip(outs, self.shape_out)
+        ]
 
 
 class BatchDynamics:
@@ -120,21 +144,29 @@ class BatchDynamics:
     ``W``: ``(N, nw)``, ``(nw,)`` or ``None`` (no wind); SI units, radians, NED wind.
     """
 
-    def __init__(self, model: AirshipModel, parallelization: str = "serial", max_threads: int | None = None,
-                 codegen: Enabled = False, cache_dir=None):
+    def __init__(
+        self,
+        model: AirshipModel,
+        parallelization: str = "serial",
+        max_threads: int | None = None,
+        codegen: Enabled = False,
+        cache_dir=None,
+    ):
         _check_parallel(parallelization, max_threads)
         check_enabled(codegen, "codegen")
         self.model = model
         self._opts = dict(parallelization=parallelization, max_threads=max_threads)
         self._codegen = dict(enabled=codegen, cache_dir=cache_dir)
-        self._f: BatchEvaluator | None = None      # built on first use (compiling takes time)
+        self._f: BatchEvaluator | None = None  # built on first use (compiling takes time)
         self._jac: BatchEvaluator | None = None
 
     def _inputs(self, X, U, W) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         m = self.model
         X = np.atleast_2d(np.asarray(X, dtype=float))
         if X.ndim != 2 or X.shape[1] != m.nx:
-            raise StateError(f"states must have shape (N, {m.nx}) with columns {list(m.state_names)}, got {X.shape}")
+            raise StateError(
+                f"states must have shape (N, {m.nx}) with columns {list(m.state_names)}, got {X.shape}"
+            )
         W = np.zeros(m.nw) if W is None else np.asarray(W, dtype=float)
         U = np.asarray(U, dtype=float)
         for name, a in (("states", X), ("controls", U), ("wind", W)):
@@ -152,10 +184,9 @@ class BatchDynamics:
         """``xdot`` ``(N, nx)``, ``A`` ``(N, nx, nx)``, ``B`` ``(N, nx, nu)``, ``E`` ``(N, nx, nw)`` at
         the rows of ``X``, ``U``, ``W`` (see the class docstring)."""
         if self._jac is None:
-            from .linearize import Linearizer               # here: linearize itself uses BatchEvaluator
+            from .linearize import Linearizer  # here: linearize itself uses BatchEvaluator
 
-            jac = Linearizer(self.model).jacobians          # the project's one A, B, E Function
+            jac = Linearizer(self.model).jacobians  # the project's one A, B, E Function
             self._jac = BatchEvaluator(compiled(jac, **self._codegen), **self._opts)
         xdot, A, B, E = self._jac(*self._inputs(X, U, W))
         return {"xdot": xdot, "A": A, "B": B, "E": E}
-

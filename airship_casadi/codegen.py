@@ -26,6 +26,7 @@ and otherwise falls back to the SX virtual machine with one warning per process 
 Function cannot be code-generated or the compiler fails); ``True`` insists and raises
 :class:`CompilationError` instead of falling back.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -36,9 +37,10 @@ import subprocess
 import sys
 import uuid
 import warnings
-from functools import lru_cache
+from collections.abc import Iterable, Mapping, Sequence
+from functools import cache
 from pathlib import Path
-from typing import Iterable, Mapping, Sequence, Union
+from typing import Union
 
 import casadi as ca
 import numpy as np
@@ -80,7 +82,7 @@ def find_compiler() -> str | None:
     return None
 
 
-@lru_cache(maxsize=None)
+@cache
 def _compiler_version(compiler: str) -> str:
     try:
         out = subprocess.run([compiler, "--version"], capture_output=True, text=True, timeout=30)
@@ -92,7 +94,9 @@ def _compiler_version(compiler: str) -> str:
 def check_enabled(enabled: Enabled, name: str = "enabled") -> Enabled:
     """``enabled`` if it is ``True``, ``False`` or ``"auto"`` (the code-generation switch of every
     consumer), else :class:`~airship_casadi.errors.ParameterError` naming the option ``name``."""
-    if not (enabled is True or enabled is False or (isinstance(enabled, str) and enabled == "auto")):
+    if not (
+        enabled is True or enabled is False or (isinstance(enabled, str) and enabled == "auto")
+    ):
         raise ParameterError(f"{name} must be True, False or 'auto', got {enabled!r}")
     return enabled
 
@@ -103,13 +107,24 @@ def _fallback(reason: str, enabled: Enabled) -> None:
         raise CompilationError(reason)
     if reason not in _warned:
         _warned.add(reason)
-        warnings.warn(f"{reason}; using the uncompiled CasADi Function (SX/MX virtual machine) instead", RuntimeWarning, stacklevel=3)
+        warnings.warn(
+            f"{reason}; using the uncompiled CasADi Function (SX/MX virtual machine) instead",
+            RuntimeWarning,
+            stacklevel=3,
+        )
 
 
 # ----------------------------------------------------------------------------- public API
-def compiled(fn: ca.Function, enabled: Enabled = "auto", *, cache_dir: str | Path | None = None,
-             flags: Sequence[str] = DEFAULT_FLAGS, compiler: str | None = None,
-             with_jacobian: bool = False, verbose: bool = True) -> ca.Function:
+def compiled(
+    fn: ca.Function,
+    enabled: Enabled = "auto",
+    *,
+    cache_dir: str | Path | None = None,
+    flags: Sequence[str] = DEFAULT_FLAGS,
+    compiler: str | None = None,
+    with_jacobian: bool = False,
+    verbose: bool = True,
+) -> ca.Function:
     """A compiled equivalent of ``fn`` (same name, inputs and outputs), loaded with ``casadi.external``.
 
     Parameters
@@ -133,15 +148,31 @@ def compiled(fn: ca.Function, enabled: Enabled = "auto", *, cache_dir: str | Pat
     if with_jacobian:
         jac = fn.jacobian()
         refs[jac.name()] = jac
-    lib = _library(fn.name(), refs, [fn.serialize(), str(with_jacobian)], enabled, cache_dir, flags,
-                   compiler, verbose)
+    lib = _library(
+        fn.name(),
+        refs,
+        [fn.serialize(), str(with_jacobian)],
+        enabled,
+        cache_dir,
+        flags,
+        compiler,
+        verbose,
+    )
     return fn if lib is None else ca.external(fn.name(), str(lib))
 
 
-def compiled_nlpsol(name: str, plugin: str, nlp: Mapping, opts: Mapping | None = None,
-                    enabled: Enabled = "auto", *, cache_dir: str | Path | None = None,
-                    flags: Sequence[str] = DEFAULT_FLAGS, compiler: str | None = None,
-                    verbose: bool = True) -> ca.Function:
+def compiled_nlpsol(
+    name: str,
+    plugin: str,
+    nlp: Mapping,
+    opts: Mapping | None = None,
+    enabled: Enabled = "auto",
+    *,
+    cache_dir: str | Path | None = None,
+    flags: Sequence[str] = DEFAULT_FLAGS,
+    compiler: str | None = None,
+    verbose: bool = True,
+) -> ca.Function:
     """``casadi.nlpsol(name, plugin, nlp, opts)`` whose NLP functions run as compiled C code.
 
     The solver is first built as usual (its options, e.g. ``expand``, apply); the functions it
@@ -162,11 +193,17 @@ def compiled_nlpsol(name: str, plugin: str, nlp: Mapping, opts: Mapping | None =
     if enabled is False:
         return solver
     refs = {"nlp": solver.oracle()}
-    refs.update({n: _named(solver.get_function(n), n) for n in _NLP_FUNCTIONS if solver.has_function(n)})
+    refs.update(
+        {n: _named(solver.get_function(n), n) for n in _NLP_FUNCTIONS if solver.has_function(n)}
+    )
     # the plugin's own options (e.g. "ipopt.max_iter", warm-start settings) do not change the
     # generated functions, so they are left out of the cache key
     shaping = {k: v for k, v in opts.items() if not k.startswith(f"{plugin}.")}
-    key_parts = [solver.oracle().serialize(), plugin, repr(sorted(shaping.items(), key=lambda kv: kv[0]))]
+    key_parts = [
+        solver.oracle().serialize(),
+        plugin,
+        repr(sorted(shaping.items(), key=lambda kv: kv[0])),
+    ]
     lib = _library(f"{name}_nlp", refs, key_parts, enabled, cache_dir, flags, compiler, verbose)
     if lib is None:
         return solver
@@ -186,16 +223,33 @@ def _named(fn: ca.Function, name: str) -> ca.Function:
 
 
 # ----------------------------------------------------------------------------- cache entries
-def _library(stem: str, refs: Mapping[str, ca.Function], key_parts: Iterable[str], enabled: Enabled,
-             cache_dir, flags: Sequence[str], compiler: str | None, verbose: bool) -> Path | None:
+def _library(
+    stem: str,
+    refs: Mapping[str, ca.Function],
+    key_parts: Iterable[str],
+    enabled: Enabled,
+    cache_dir,
+    flags: Sequence[str],
+    compiler: str | None,
+    verbose: bool,
+) -> Path | None:
     """Path of a verified library holding ``refs`` (built if needed), or None after a fallback."""
     flags = tuple(str(f) for f in flags)
     compiler = compiler or find_compiler()
     if compiler is None or shutil.which(compiler) is None:
-        _fallback("no C compiler found (set CC or install cc/gcc/clang): code generation is off", enabled)
+        _fallback(
+            "no C compiler found (set CC or install cc/gcc/clang): code generation is off", enabled
+        )
         return None
     h = hashlib.sha256()
-    for part in (_FORMAT, ca.__version__, compiler, _compiler_version(compiler), " ".join(flags), *key_parts):
+    for part in (
+        _FORMAT,
+        ca.__version__,
+        compiler,
+        _compiler_version(compiler),
+        " ".join(flags),
+        *key_parts,
+    ):
         h.update(part.encode())
         h.update(b"\0")
     key = h.hexdigest()
@@ -216,16 +270,26 @@ def _trusted(meta_path: Path, key: str, refs: Mapping[str, ca.Function]) -> Path
     try:
         meta = json.loads(meta_path.read_text())
         lib = meta_path.parent / meta["library"]
-        ok = (meta.get("format") == _FORMAT and meta.get("key") == key
-              and sorted(meta.get("functions", [])) == sorted(refs)
-              and _sha256(lib) == meta.get("sha256"))
+        ok = (
+            meta.get("format") == _FORMAT
+            and meta.get("key") == key
+            and sorted(meta.get("functions", [])) == sorted(refs)
+            and _sha256(lib) == meta.get("sha256")
+        )
     except (OSError, ValueError, KeyError, TypeError):
         return None
     return lib if ok and _agrees(lib, refs) else None
 
 
-def _build(directory: Path, meta_path: Path, key: str, refs: Mapping[str, ca.Function], compiler: str,
-           flags: tuple[str, ...], verbose: bool) -> Path:
+def _build(
+    directory: Path,
+    meta_path: Path,
+    key: str,
+    refs: Mapping[str, ca.Function],
+    compiler: str,
+    flags: tuple[str, ...],
+    verbose: bool,
+) -> Path:
     stem = meta_path.stem
     token = uuid.uuid4().hex[:12]
     try:
@@ -236,17 +300,25 @@ def _build(directory: Path, meta_path: Path, key: str, refs: Mapping[str, ca.Fun
             gen.add(fn)
         source = Path(gen.generate(str(directory) + os.sep))
     except RuntimeError as exc:
-        raise CompilationError(f"cannot generate C code for {sorted(refs)}: {str(exc).splitlines()[-1]}") from None
-    if "#error Code generation not supported" in source.read_text():   # e.g. CVODES inside
+        raise CompilationError(
+            f"cannot generate C code for {sorted(refs)}: {str(exc).splitlines()[-1]}"
+        ) from None
+    if "#error Code generation not supported" in source.read_text():  # e.g. CVODES inside
         source.unlink(missing_ok=True)
-        raise CompilationError(f"cannot generate C code for {sorted(refs)}: it contains a Function type "
-                               "without code generation (e.g. a CVODES integrator)")
+        raise CompilationError(
+            f"cannot generate C code for {sorted(refs)}: it contains a Function type "
+            "without code generation (e.g. a CVODES integrator)"
+        )
     lib = directory / f"{stem}.{token}.so"
     tmp = directory / f".{stem}.{token}.so.tmp"
     cmd = [compiler, *flags, "-fPIC", "-shared", str(source), "-o", str(tmp), "-lm"]
     if verbose:
-        print(f"airship_casadi: compiling {', '.join(refs)} ({Path(compiler).name} {' '.join(flags)}) "
-              f"into {directory}", file=sys.stderr, flush=True)
+        print(
+            f"airship_casadi: compiling {', '.join(refs)} ({Path(compiler).name} {' '.join(flags)}) "
+            f"into {directory}",
+            file=sys.stderr,
+            flush=True,
+        )
     try:
         run = subprocess.run(cmd, capture_output=True, text=True)
     except OSError as exc:
@@ -256,16 +328,30 @@ def _build(directory: Path, meta_path: Path, key: str, refs: Mapping[str, ca.Fun
     if run.returncode != 0:
         tmp.unlink(missing_ok=True)
         tail = " | ".join(run.stderr.strip().splitlines()[-3:])
-        raise CompilationError(f"C compilation failed ({' '.join(cmd[:3])} …, exit {run.returncode}): {tail}")
+        raise CompilationError(
+            f"C compilation failed ({' '.join(cmd[:3])} …, exit {run.returncode}): {tail}"
+        )
     os.replace(tmp, lib)
     if not _agrees(lib, refs):
         lib.unlink(missing_ok=True)
-        raise CompilationError(f"compiled {sorted(refs)} disagrees with the CasADi Function at the test point")
-    meta = {"format": _FORMAT, "key": key, "functions": sorted(refs), "library": lib.name,
-            "sha256": _sha256(lib), "compiler": compiler, "flags": list(flags), "casadi": ca.__version__}
+        raise CompilationError(
+            f"compiled {sorted(refs)} disagrees with the CasADi Function at the test point"
+        )
+    meta = {
+        "format": _FORMAT,
+        "key": key,
+        "functions": sorted(refs),
+        "library": lib.name,
+        "sha256": _sha256(lib),
+        "compiler": compiler,
+        "flags": list(flags),
+        "casadi": ca.__version__,
+    }
     tmp_meta = directory / f".{meta_path.name}.{token}.tmp"
     tmp_meta.write_text(json.dumps(meta, indent=1))
-    os.replace(tmp_meta, meta_path)     # a replaced library is not deleted: another process may be loading it
+    os.replace(
+        tmp_meta, meta_path
+    )  # a replaced library is not deleted: another process may be loading it
     return lib
 
 
@@ -283,7 +369,10 @@ def _agrees(lib: Path, refs: Mapping[str, ca.Function]) -> bool:
             return False
         if ext.n_in() != ref.n_in() or ext.n_out() != ref.n_out():
             return False
-        args = [ca.DM(ref.sparsity_in(i), rng.uniform(-1.0, 1.0, ref.nnz_in(i))) for i in range(ref.n_in())]
+        args = [
+            ca.DM(ref.sparsity_in(i), rng.uniform(-1.0, 1.0, ref.nnz_in(i)))
+            for i in range(ref.n_in())
+        ]
         try:
             got, want = ext.call(args), ref.call(args)
         except RuntimeError:
@@ -291,8 +380,13 @@ def _agrees(lib: Path, refs: Mapping[str, ca.Function]) -> bool:
         for g, w in zip(got, want):
             if g.sparsity() != w.sparsity():
                 return False
-            if not np.allclose(np.array(g.nonzeros()), np.array(w.nonzeros()),
-                               rtol=_CHECK_RTOL, atol=_CHECK_ATOL, equal_nan=True):
+            if not np.allclose(
+                np.array(g.nonzeros()),
+                np.array(w.nonzeros()),
+                rtol=_CHECK_RTOL,
+                atol=_CHECK_ATOL,
+                equal_nan=True,
+            ):
                 return False
     return True
 
@@ -302,5 +396,14 @@ def clear_warnings() -> None:
     _warned.clear()
 
 
-__all__: list[str] = ["CACHE_ENV", "DEFAULT_FLAGS", "CompilationError", "compiled", "compiled_nlpsol",
-                      "default_cache_dir", "find_compiler", "clear_warnings", "check_enabled"]
+__all__: list[str] = [
+    "CACHE_ENV",
+    "DEFAULT_FLAGS",
+    "CompilationError",
+    "compiled",
+    "compiled_nlpsol",
+    "default_cache_dir",
+    "find_compiler",
+    "clear_warnings",
+    "check_enabled",
+]

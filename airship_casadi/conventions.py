@@ -12,28 +12,66 @@
   re-derived with the usual convention (see ``docs/model.md``).
 * State, control and wind vectors: the names below, in this order.
 """
+
 from __future__ import annotations
 
 import casadi as ca
 
-__all__ = ["RIGID_STATE_NAMES", "CONTROL_NAMES", "WIND_NAMES", "UNITS", "DESCRIPTIONS", "fuel_state_name",
-    "unit", "skew", "rotation_body_from_ned", "euler_rates"]
+__all__ = [
+    "RIGID_STATE_NAMES",
+    "CONTROL_NAMES",
+    "WIND_NAMES",
+    "UNITS",
+    "DESCRIPTIONS",
+    "fuel_state_name",
+    "unit",
+    "skew",
+    "rotation_body_from_ned",
+    "euler_rates",
+]
 
 #: Rigid-body states, in order; the fuel masses m_fuel_1 … m_fuel_k follow.
 RIGID_STATE_NAMES: tuple[str, ...] = (
-    "x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r",
+    "x",
+    "y",
+    "z",
+    "phi",
+    "theta",
+    "psi",
+    "u",
+    "v",
+    "w",
+    "p",
+    "q",
+    "r",
 )
 CONTROL_NAMES: tuple[str, ...] = ("T_main", "T_tail", "gamma", "delta_e", "delta_r")
 WIND_NAMES: tuple[str, ...] = ("Wx", "Wy", "Wz", "dWx", "dWy", "dWz")
 
 UNITS: dict[str, str] = {
-    "x": "m", "y": "m", "z": "m",
-    "phi": "rad", "theta": "rad", "psi": "rad",
-    "u": "m/s", "v": "m/s", "w": "m/s",
-    "p": "rad/s", "q": "rad/s", "r": "rad/s",
-    "T_main": "N", "T_tail": "N", "gamma": "rad", "delta_e": "rad", "delta_r": "rad",
-    "Wx": "m/s", "Wy": "m/s", "Wz": "m/s",
-    "dWx": "m/s^2", "dWy": "m/s^2", "dWz": "m/s^2",
+    "x": "m",
+    "y": "m",
+    "z": "m",
+    "phi": "rad",
+    "theta": "rad",
+    "psi": "rad",
+    "u": "m/s",
+    "v": "m/s",
+    "w": "m/s",
+    "p": "rad/s",
+    "q": "rad/s",
+    "r": "rad/s",
+    "T_main": "N",
+    "T_tail": "N",
+    "gamma": "rad",
+    "delta_e": "rad",
+    "delta_r": "rad",
+    "Wx": "m/s",
+    "Wy": "m/s",
+    "Wz": "m/s",
+    "dWx": "m/s^2",
+    "dWy": "m/s^2",
+    "dWz": "m/s^2",
 }
 
 DESCRIPTIONS: dict[str, str] = {
@@ -54,8 +92,11 @@ DESCRIPTIONS: dict[str, str] = {
     "gamma": "tilt angle of the main propellers in the body x-z plane",
     "delta_e": "elevator deflection",
     "delta_r": "rudder deflection",
-    "Wx": "wind velocity, north", "Wy": "wind velocity, east", "Wz": "wind velocity, down",
-    "dWx": "wind acceleration, north", "dWy": "wind acceleration, east",
+    "Wx": "wind velocity, north",
+    "Wy": "wind velocity, east",
+    "Wz": "wind velocity, down",
+    "dWx": "wind acceleration, north",
+    "dWy": "wind acceleration, east",
     "dWz": "wind acceleration, down",
 }
 

@@ -1,4 +1,5 @@
 """Exception types. Every one is a ``ValueError`` subclass so callers can catch bad input uniformly."""
+
 from __future__ import annotations
 
 __all__ = ["AirshipError", "ParameterError", "StateError", "SolverError"]

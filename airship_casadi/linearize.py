@@ -11,12 +11,13 @@ state derivative there is kept as ``xdot0`` so that ``δẋ = A δx + B δu + E 
 the operating points; it drops states for reduced models, exports NPZ / MATLAB ``.mat`` / JSON
 and loads them back, and converts to a python-control ``StateSpace`` (optional extra ``control``).
 """
+
 from __future__ import annotations
 
 import json
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Iterable, Sequence
 
 import casadi as ca
 import numpy as np
@@ -27,7 +28,14 @@ from .conventions import unit
 from .errors import ParameterError, StateError
 from .model import AirshipModel
 
-__all__ = ["Linearizer", "LinearModel", "linearize_trims", "along_scenario", "STATE_GROUPS", "EXPORT_FORMATS"]
+__all__ = [
+    "Linearizer",
+    "LinearModel",
+    "linearize_trims",
+    "along_scenario",
+    "STATE_GROUPS",
+    "EXPORT_FORMATS",
+]
 
 #: State groups that :meth:`LinearModel.reduce` can drop by name.
 STATE_GROUPS: dict[str, tuple[str, ...]] = {"position": ("x", "y", "z"), "heading": ("psi",)}
@@ -78,13 +86,22 @@ class LinearModel:
     def __len__(self) -> int:
         return self.A.shape[0]
 
-    def __getitem__(self, i) -> "LinearModel":
+    def __getitem__(self, i) -> LinearModel:
         """The linearisation(s) at index/slice ``i`` (always with a leading axis)."""
         idx = np.atleast_1d(np.arange(len(self))[i])
-        pick = (lambda a: None if a is None else a[idx])
-        return replace(self, A=self.A[idx], B=self.B[idx], E=self.E[idx], x0=self.x0[idx], u0=self.u0[idx],
-                       w0=self.w0[idx], xdot0=self.xdot0[idx], t=pick(self.t),
-                       fuel_fraction=pick(self.fuel_fraction))
+        pick = lambda a: None if a is None else a[idx]
+        return replace(
+            self,
+            A=self.A[idx],
+            B=self.B[idx],
+            E=self.E[idx],
+            x0=self.x0[idx],
+            u0=self.u0[idx],
+            w0=self.w0[idx],
+            xdot0=self.xdot0[idx],
+            t=pick(self.t),
+            fuel_fraction=pick(self.fuel_fraction),
+        )
 
     @property
     def units(self) -> dict[str, str]:
@@ -92,7 +109,7 @@ class LinearModel:
         return {n: unit(n) for n in self.state_names + self.control_names + self.wind_names}
 
     # ------------------------------------------------------------------ reduced models
-    def reduce(self, drop: Iterable[str] = ("position", "heading", "fuel")) -> "LinearModel":
+    def reduce(self, drop: Iterable[str] = ("position", "heading", "fuel")) -> LinearModel:
         """Remove the states ``drop``: groups ``position`` (x, y, z), ``heading`` (psi), ``fuel`` (all
         m_fuel_j) or state names. Rows and columns go; the dropped states are held at the operating point
         (exact for position, and for heading without wind, since f does not depend on them) and
@@ -106,13 +123,22 @@ class LinearModel:
             elif d in self.state_names:
                 names.append(d)
             else:
-                raise ParameterError(f"cannot drop {d!r}: use groups {sorted(STATE_GROUPS) + ['fuel']} "
-                                     f"or states {list(self.state_names)}")
+                raise ParameterError(
+                    f"cannot drop {d!r}: use groups {sorted(STATE_GROUPS) + ['fuel']} "
+                    f"or states {list(self.state_names)}"
+                )
         keep = [i for i, n in enumerate(self.state_names) if n not in names]
         gone = {n: self.x0[:, i] for i, n in enumerate(self.state_names) if n in names}
-        return replace(self, A=self.A[:, keep][:, :, keep], B=self.B[:, keep], E=self.E[:, keep],
-                       x0=self.x0[:, keep], xdot0=self.xdot0[:, keep],
-                       state_names=tuple(self.state_names[i] for i in keep), dropped={**self.dropped, **gone})
+        return replace(
+            self,
+            A=self.A[:, keep][:, :, keep],
+            B=self.B[:, keep],
+            E=self.E[:, keep],
+            x0=self.x0[:, keep],
+            xdot0=self.xdot0[:, keep],
+            state_names=tuple(self.state_names[i] for i in keep),
+            dropped={**self.dropped, **gone},
+        )
 
     # ------------------------------------------------------------------ python-control
     def to_statespace(self, i: int = 0):
@@ -121,17 +147,31 @@ class LinearModel:
         try:
             import control
         except ImportError:  # pragma: no cover - depends on the environment
-            raise ImportError("to_statespace needs python-control: pip install 'airship_casadi[control]'") from None
+            raise ImportError(
+                "to_statespace needs python-control: pip install 'airship_casadi[control]'"
+            ) from None
         nx = len(self.state_names)
-        return control.ss(self.A[i], np.hstack([self.B[i], self.E[i]]), np.eye(nx),
-                          np.zeros((nx, len(self.control_names) + len(self.wind_names))),
-                          states=list(self.state_names), inputs=list(self.control_names + self.wind_names),
-                          outputs=list(self.state_names))
+        return control.ss(
+            self.A[i],
+            np.hstack([self.B[i], self.E[i]]),
+            np.eye(nx),
+            np.zeros((nx, len(self.control_names) + len(self.wind_names))),
+            states=list(self.state_names),
+            inputs=list(self.control_names + self.wind_names),
+            outputs=list(self.state_names),
+        )
 
     # ------------------------------------------------------------------ export / import
     def _arrays(self) -> dict:
-        data = {"A": self.A, "B": self.B, "E": self.E, "x0": self.x0, "u0": self.u0, "w0": self.w0,
-                "xdot0": self.xdot0}
+        data = {
+            "A": self.A,
+            "B": self.B,
+            "E": self.E,
+            "x0": self.x0,
+            "u0": self.u0,
+            "w0": self.w0,
+            "xdot0": self.xdot0,
+        }
         if self.t is not None:
             data["t"] = self.t
         if self.fuel_fraction is not None:
@@ -140,14 +180,17 @@ class LinearModel:
 
     def _meta(self) -> dict:
         u = self.units
-        return {"state_names": list(self.state_names), "control_names": list(self.control_names),
-                "wind_names": list(self.wind_names),
-                "state_units": [u[n] for n in self.state_names],
-                "control_units": [u[n] for n in self.control_names],
-                "wind_units": [u[n] for n in self.wind_names],
-                "description": self.description,
-                "dropped": {k: np.asarray(v).tolist() for k, v in self.dropped.items()},
-                "layout": "A[k] = df/dx at point k (N, nx, nx); B (N, nx, nu); E (N, nx, nw); SI units, rad"}
+        return {
+            "state_names": list(self.state_names),
+            "control_names": list(self.control_names),
+            "wind_names": list(self.wind_names),
+            "state_units": [u[n] for n in self.state_names],
+            "control_units": [u[n] for n in self.control_names],
+            "wind_units": [u[n] for n in self.wind_names],
+            "description": self.description,
+            "dropped": {k: np.asarray(v).tolist() for k, v in self.dropped.items()},
+            "layout": "A[k] = df/dx at point k (N, nx, nx); B (N, nx, nu); E (N, nx, nw); SI units, rad",
+        }
 
     def save(self, path: str | Path) -> Path:
         """Write to ``path``, a ``.npz``, ``.mat`` (MATLAB, scipy.io) or ``.json`` file chosen by the
@@ -156,7 +199,9 @@ class LinearModel:
         path = Path(path)
         suffix = path.suffix.lower()
         if suffix not in EXPORT_FORMATS:
-            raise ParameterError(f"export format must be one of {list(EXPORT_FORMATS)} (by file suffix), got {path.name!r}")
+            raise ParameterError(
+                f"export format must be one of {list(EXPORT_FORMATS)} (by file suffix), got {path.name!r}"
+            )
         path.parent.mkdir(parents=True, exist_ok=True)
         arrays, meta = self._arrays(), self._meta()
         if suffix == ".npz":
@@ -175,7 +220,7 @@ class LinearModel:
         return path
 
     @classmethod
-    def load(cls, path: str | Path) -> "LinearModel":
+    def load(cls, path: str | Path) -> LinearModel:
         """Read the file ``path`` written by :meth:`save` (format by suffix)."""
         path = Path(path)
         suffix = path.suffix.lower()
@@ -188,24 +233,47 @@ class LinearModel:
 
             f = loadmat(path)
             meta = json.loads(str(f["meta_json"][0]))
-            arrays = {k: np.asarray(f[k]) for k in ("A", "B", "E", "x0", "u0", "w0", "xdot0", "t", "fuel_fraction")
-                      if k in f}
+            arrays = {
+                k: np.asarray(f[k])
+                for k in ("A", "B", "E", "x0", "u0", "w0", "xdot0", "t", "fuel_fraction")
+                if k in f
+            }
             n = len(meta["state_names"])
             N = arrays["x0"].reshape(-1, n).shape[0]
-            shapes = {"A": (N, n, -1), "B": (N, n, -1), "E": (N, n, -1), "x0": (N, -1), "u0": (N, -1),
-                      "w0": (N, -1), "xdot0": (N, -1), "t": (N,), "fuel_fraction": (N,)}
+            shapes = {
+                "A": (N, n, -1),
+                "B": (N, n, -1),
+                "E": (N, n, -1),
+                "x0": (N, -1),
+                "u0": (N, -1),
+                "w0": (N, -1),
+                "xdot0": (N, -1),
+                "t": (N,),
+                "fuel_fraction": (N,),
+            }
             arrays = {k: v.reshape(shapes[k]) for k, v in arrays.items()}
         elif suffix == ".json":
             data = json.loads(path.read_text())
             meta = data
-            arrays = {k: np.asarray(data[k], dtype=float) for k in
-                      ("A", "B", "E", "x0", "u0", "w0", "xdot0", "t", "fuel_fraction") if k in data}
+            arrays = {
+                k: np.asarray(data[k], dtype=float)
+                for k in ("A", "B", "E", "x0", "u0", "w0", "xdot0", "t", "fuel_fraction")
+                if k in data
+            }
         else:
-            raise ParameterError(f"cannot read {path.name!r}: format must be one of {list(EXPORT_FORMATS)}")
-        return cls(state_names=tuple(meta["state_names"]), control_names=tuple(meta["control_names"]),
-                   wind_names=tuple(meta["wind_names"]), description=meta.get("description", ""),
-                   dropped={k: np.asarray(v) for k, v in meta.get("dropped", {}).items()},
-                   t=arrays.pop("t", None), fuel_fraction=arrays.pop("fuel_fraction", None), **arrays)
+            raise ParameterError(
+                f"cannot read {path.name!r}: format must be one of {list(EXPORT_FORMATS)}"
+            )
+        return cls(
+            state_names=tuple(meta["state_names"]),
+            control_names=tuple(meta["control_names"]),
+            wind_names=tuple(meta["wind_names"]),
+            description=meta.get("description", ""),
+            dropped={k: np.asarray(v) for k, v in meta.get("dropped", {}).items()},
+            t=arrays.pop("t", None),
+            fuel_fraction=arrays.pop("fuel_fraction", None),
+            **arrays,
+        )
 
 
 class Linearizer:
@@ -240,14 +308,19 @@ class Linearizer:
         w = ca.SX.sym("wind", model.nw)
         xdot = model.f(x, u, w)
         self.jacobians = ca.Function(
-            "linearization", [x, u, w],
+            "linearization",
+            [x, u, w],
             [xdot, ca.jacobian(xdot, x), ca.jacobian(xdot, u), ca.jacobian(xdot, w)],
-            ["x", "u", "wind"], ["xdot", "A", "B", "E"])
-        self._evaluator: BatchEvaluator | None = None     # built on first use (compiling takes time)
+            ["x", "u", "wind"],
+            ["xdot", "A", "B", "E"],
+        )
+        self._evaluator: BatchEvaluator | None = None  # built on first use (compiling takes time)
 
     def _evaluate(self, X: np.ndarray, U: np.ndarray, W: np.ndarray) -> list[np.ndarray]:
         if self._evaluator is None:
-            self._evaluator = BatchEvaluator(compiled(self.jacobians, self.codegen, cache_dir=self.cache_dir))
+            self._evaluator = BatchEvaluator(
+                compiled(self.jacobians, self.codegen, cache_dir=self.cache_dir)
+            )
         return self._evaluator(X, U, W)
 
     def at(self, X, U, W=None, t=None, fuel_fraction=None, description: str = "") -> LinearModel:
@@ -267,11 +340,22 @@ class Linearizer:
             if not np.all(np.isfinite(arr)):
                 raise StateError(f"{name} must be finite")
         xdot, A, B, E = self._evaluate(X, U, W)
-        opt = (lambda a, name: None if a is None else self._vector(a, N, name))
-        return LinearModel(A=A, B=B, E=E, x0=X, u0=U, w0=W, xdot0=xdot, state_names=m.state_names,
-                           control_names=m.control_names, wind_names=m.wind_names,
-                           t=opt(t, "t"), fuel_fraction=opt(fuel_fraction, "fuel_fraction"),
-                           description=description)
+        opt = lambda a, name: None if a is None else self._vector(a, N, name)
+        return LinearModel(
+            A=A,
+            B=B,
+            E=E,
+            x0=X,
+            u0=U,
+            w0=W,
+            xdot0=xdot,
+            state_names=m.state_names,
+            control_names=m.control_names,
+            wind_names=m.wind_names,
+            t=opt(t, "t"),
+            fuel_fraction=opt(fuel_fraction, "fuel_fraction"),
+            description=description,
+        )
 
     def along(self, t, X, U, W=None, description: str = "trajectory") -> LinearModel:
         """Linearise along a trajectory sampled at times ``t (N,)`` (s), with ``X (N, nx)``,
@@ -279,7 +363,11 @@ class Linearizer:
         ``description`` labels the result. Returns a :class:`LinearModel`."""
         X = np.atleast_2d(np.asarray(X, dtype=float))
         cap = self.model.params.capacities()
-        ff = X[:, 12:12 + cap.size].sum(axis=1) / cap.sum() if X.shape[1] == self.model.nx else None
+        ff = (
+            X[:, 12 : 12 + cap.size].sum(axis=1) / cap.sum()
+            if X.shape[1] == self.model.nx
+            else None
+        )
         return self.at(X, U, W, t=t, fuel_fraction=ff, description=description)
 
     def along_trajectory(self, traj, every: int = 1) -> LinearModel:
@@ -293,8 +381,13 @@ class Linearizer:
             raise ParameterError(f"trajectory lacks channel(s) {missing} of this model")
         k = slice(None, None, int(every))
         label = " / ".join(str(traj.meta[key]) for key in ("scenario", "case") if key in traj.meta)
-        return self.along(traj.t[k], traj.matrix(m.state_names)[k], traj.matrix(m.control_names)[k],
-                          traj.matrix(m.wind_names)[k], description=f"trajectory {label}".strip())
+        return self.along(
+            traj.t[k],
+            traj.matrix(m.state_names)[k],
+            traj.matrix(m.control_names)[k],
+            traj.matrix(m.wind_names)[k],
+            description=f"trajectory {label}".strip(),
+        )
 
     @staticmethod
     def _rows(a, N: int, n: int, name: str) -> np.ndarray:
@@ -322,11 +415,19 @@ def linearize_trims(results: Sequence, linearizer: Linearizer) -> LinearModel:
     X = np.array([r.x for r in results])
     U = np.array([r.u for r in results])
     W = np.array([np.concatenate([r.spec.wind, np.zeros(3)]) for r in results])
-    return linearizer.at(X, U, W, fuel_fraction=[r.fuel_fraction for r in results], description="trim points")
+    return linearizer.at(
+        X, U, W, fuel_fraction=[r.fuel_fraction for r in results], description="trim points"
+    )
 
 
-def along_scenario(name: str, case: str = "Normal", params=None, dt: float = 1.0, every: int = 1,
-                   codegen: Enabled = False) -> LinearModel:
+def along_scenario(
+    name: str,
+    case: str = "Normal",
+    params=None,
+    dt: float = 1.0,
+    every: int = 1,
+    codegen: Enabled = False,
+) -> LinearModel:
     """Simulate case ``case`` of the paper's scenario ``name`` (:mod:`airship_casadi.scenarios`,
     with that case's own model: burning, frozen, aft tank …) and linearise it at every
     ``every``-th output sample (output step ``dt`` s). ``params``: the airship (default AS500).
@@ -337,6 +438,13 @@ def along_scenario(name: str, case: str = "Normal", params=None, dt: float = 1.0
 
     sc = scenario(name, params, dt=dt)
     c = sc.case(case)
-    traj = simulate(c.model, c.x0, sc.t_grid, controls=c.controls, wind=c.wind,
-                    meta={"scenario": sc.name, "case": c.name}, codegen=codegen)
+    traj = simulate(
+        c.model,
+        c.x0,
+        sc.t_grid,
+        controls=c.controls,
+        wind=c.wind,
+        meta={"scenario": sc.name, "case": c.name},
+        codegen=codegen,
+    )
     return Linearizer(c.model, codegen=codegen).along_trajectory(traj, every=every)

@@ -20,16 +20,22 @@ and the balance laws for a body losing mass at the ports ρ_l at rates ṁ_l < 0
 moments ``M1 ω̇ + M2 U̇`` (Eqs. 21, 27) the accelerations solve a symmetric 6x6 system
 (equivalent to Eqs. 31–38).
 """
+
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import casadi as ca
 import numpy as np
 
 from .conventions import (
-    CONTROL_NAMES, RIGID_STATE_NAMES, WIND_NAMES, euler_rates, fuel_state_name,
-    rotation_body_from_ned, skew,
+    CONTROL_NAMES,
+    RIGID_STATE_NAMES,
+    WIND_NAMES,
+    euler_rates,
+    fuel_state_name,
+    rotation_body_from_ned,
+    skew,
 )
 from .errors import StateError
 from .params import AirshipParams
@@ -51,7 +57,9 @@ _OUTPUT_DOC = {
     "fuel_flow": "fuel mass rate of each tank (kg/s, <= 0, 1 x k)",
 }
 
-FUEL_ROUNDOFF = 1e-9  # kg: tolerated overshoot of fuel masses past [0, capacity] (integrator round-off)
+FUEL_ROUNDOFF = (
+    1e-9  # kg: tolerated overshoot of fuel masses past [0, capacity] (integrator round-off)
+)
 _SPEED_FLOOR = 1e-12  # (m/s)^2: below this the flow direction is undefined and aero forces vanish
 
 
@@ -115,15 +123,31 @@ def aerodynamics(params: AirshipParams, u, v, w, delta_e, delta_r):
     _, a, b, v2 = flow_angles(u, v, w)
     qbar = 0.5 * params.air_density * v2
     AX = qbar * (c.CX1 * ca.cos(a) ** 2 * ca.cos(b) ** 2 + c.CX2 * ca.sin(2 * a) * ca.sin(a / 2))
-    AY = qbar * (c.CY1 * ca.cos(b / 2) * ca.sin(2 * b) + c.CY2 * ca.sin(2 * b)
-                 + c.CY3 * ca.sin(b) * ca.fabs(ca.sin(b)) + 2 * c.CY4 * delta_r)
-    AZ = qbar * (c.CZ1 * ca.cos(a / 2) * ca.sin(2 * a) + c.CZ2 * ca.sin(2 * a)
-                 + c.CZ3 * ca.sin(a) * ca.fabs(ca.sin(a)) + 2 * c.CZ4 * delta_e)
+    AY = qbar * (
+        c.CY1 * ca.cos(b / 2) * ca.sin(2 * b)
+        + c.CY2 * ca.sin(2 * b)
+        + c.CY3 * ca.sin(b) * ca.fabs(ca.sin(b))
+        + 2 * c.CY4 * delta_r
+    )
+    AZ = qbar * (
+        c.CZ1 * ca.cos(a / 2) * ca.sin(2 * a)
+        + c.CZ2 * ca.sin(2 * a)
+        + c.CZ3 * ca.sin(a) * ca.fabs(ca.sin(a))
+        + 2 * c.CZ4 * delta_e
+    )
     ML = qbar * c.CL2 * ca.sin(b) * ca.fabs(ca.sin(b))
-    MM = qbar * (c.CM1 * ca.cos(a / 2) * ca.sin(2 * a) + c.CM2 * ca.sin(2 * a)
-                 + c.CM3 * ca.sin(a) * ca.fabs(ca.sin(a)) + 2 * c.CM4 * delta_e)
-    MN = qbar * (c.CN1 * ca.cos(b / 2) * ca.sin(2 * b) + c.CN2 * ca.sin(2 * b)
-                 + c.CN3 * ca.sin(b) * ca.fabs(ca.sin(b)) + 2 * c.CN4 * delta_r)
+    MM = qbar * (
+        c.CM1 * ca.cos(a / 2) * ca.sin(2 * a)
+        + c.CM2 * ca.sin(2 * a)
+        + c.CM3 * ca.sin(a) * ca.fabs(ca.sin(a))
+        + 2 * c.CM4 * delta_e
+    )
+    MN = qbar * (
+        c.CN1 * ca.cos(b / 2) * ca.sin(2 * b)
+        + c.CN2 * ca.sin(2 * b)
+        + c.CN3 * ca.sin(b) * ca.fabs(ca.sin(b))
+        + 2 * c.CN4 * delta_r
+    )
     return ca.vertcat(AX, AY, AZ), ca.vertcat(ML, MM, MN)
 
 
@@ -170,8 +194,14 @@ class AirshipModel:
         fuel_cm, fuel_cm_dot, fuel_cm_ddot, fuel_flow`` (see :attr:`output_names`).
     """
 
-    def __init__(self, params: AirshipParams, time_varying_mass: bool = True, gravity: bool = True,
-                 aerodynamics: bool = True, added_mass: bool = True):
+    def __init__(
+        self,
+        params: AirshipParams,
+        time_varying_mass: bool = True,
+        gravity: bool = True,
+        aerodynamics: bool = True,
+        added_mass: bool = True,
+    ):
         if not isinstance(params, AirshipParams):
             raise TypeError(f"params must be an AirshipParams, got {type(params).__name__}")
         self.params = params
@@ -180,18 +210,29 @@ class AirshipModel:
         self.aerodynamics = bool(aerodynamics)
         self.added_mass = bool(added_mass)
         k = params.n_tanks
-        self.state_names: tuple[str, ...] = RIGID_STATE_NAMES + tuple(fuel_state_name(j) for j in range(k))
+        self.state_names: tuple[str, ...] = RIGID_STATE_NAMES + tuple(
+            fuel_state_name(j) for j in range(k)
+        )
         self.control_names: tuple[str, ...] = CONTROL_NAMES
         self.wind_names: tuple[str, ...] = WIND_NAMES
         self.output_names: tuple[str, ...] = tuple(_OUTPUT_DOC)
-        self.nx, self.nu, self.nw = len(self.state_names), len(self.control_names), len(self.wind_names)
+        self.nx, self.nu, self.nw = (
+            len(self.state_names),
+            len(self.control_names),
+            len(self.wind_names),
+        )
         x = ca.SX.sym("x", self.nx)
         u = ca.SX.sym("u", self.nu)
         wind = ca.SX.sym("wind", self.nw)
         xdot, out = self._build(x, u, wind)
         self.f = ca.Function("dynamics", [x, u, wind], [xdot], ["x", "u", "wind"], ["xdot"])
-        self.outputs = ca.Function("outputs", [x, u, wind], [out[n] for n in self.output_names],
-                                   ["x", "u", "wind"], list(self.output_names))
+        self.outputs = ca.Function(
+            "outputs",
+            [x, u, wind],
+            [out[n] for n in self.output_names],
+            ["x", "u", "wind"],
+            list(self.output_names),
+        )
 
     # ------------------------------------------------------------------ building blocks
     def _fuel(self, m, controls):
@@ -212,8 +253,12 @@ class AirshipModel:
                 thrust = thrust * supply
                 mdot_tank[j] = mdot_tank[j] + flow
                 ports.append((ca.DM(e.position), flow))
-            direction = ca.vertcat(ca.cos(gamma), 0, ca.sin(gamma)) if e.axis == "tilt" else ca.DM([0, 1, 0])
-            forces.append((ca.DM(e.position), thrust * direction))     # Eqs. (39)-(41)
+            direction = (
+                ca.vertcat(ca.cos(gamma), 0, ca.sin(gamma))
+                if e.axis == "tilt"
+                else ca.DM([0, 1, 0])
+            )
+            forces.append((ca.DM(e.position), thrust * direction))  # Eqs. (39)-(41)
         return ca.vertcat(*mdot_tank), ports, forces
 
     def _build(self, x, controls, wind):
@@ -221,18 +266,18 @@ class AirshipModel:
         k = prm.n_tanks
         phi, theta, psi = x[3], x[4], x[5]
         U, omega = x[6:9], x[9:12]
-        m = x[12:12 + k]
+        m = x[12 : 12 + k]
         W, dW = wind[0:3], wind[3:6]
         R = rotation_body_from_ned(phi, theta, psi)
         RW = R @ W
-        V = U + RW                                   # ground velocity of the CV, body axes
-        Vdot_wind = R @ dW - ca.cross(omega, RW)     # d/dt(R W) in body axes: V̇ = U̇ + this
+        V = U + RW  # ground velocity of the CV, body axes
+        Vdot_wind = R @ dW - ca.cross(omega, RW)  # d/dt(R W) in body axes: V̇ = U̇ + this
 
         # --- fuel: masses, flows, CM positions and their body-frame rates from the tank geometry
         mdot, ports, thrusts = self._fuel(m, controls)
         rho = [prm.tanks[j].fuel_cm(m[j]) for j in range(k)]
-        rho_d = [ca.jtimes(rho[j], m, mdot) for j in range(k)]          # ρ̇_j = ∂ρ/∂m ṁ
-        rho_dd = [ca.jtimes(rho_d[j], m, mdot) for j in range(k)]       # ρ̈_j = ∂ρ̇/∂m ṁ (controls held)
+        rho_d = [ca.jtimes(rho[j], m, mdot) for j in range(k)]  # ρ̇_j = ∂ρ/∂m ṁ
+        rho_dd = [ca.jtimes(rho_d[j], m, mdot) for j in range(k)]  # ρ̈_j = ∂ρ̇/∂m ṁ (controls held)
 
         # --- mass properties about the CV (Eqs. 16-17)
         M, c = prm.rigid_mass, ca.DM(prm.rigid_cm)
@@ -252,21 +297,36 @@ class AirshipModel:
         for j in range(k):
             P = P + m[j] * rho_d[j]
             H = H + m[j] * ca.cross(rho[j], rho_d[j])
-            s_dot_j = mdot[j] * rho[j] + m[j] * rho_d[j]                  # this tank's ṡ
-            Jdot_j_omega = (mdot[j] * (ca.dot(rho[j], rho[j]) * omega - rho[j] * ca.dot(rho[j], omega))
-                            + m[j] * (2 * ca.dot(rho[j], rho_d[j]) * omega
-                                      - rho_d[j] * ca.dot(rho[j], omega) - rho[j] * ca.dot(rho_d[j], omega)))
-            Pdot0 = Pdot0 + mdot[j] * V + ca.cross(omega, s_dot_j) + mdot[j] * rho_d[j] + m[j] * rho_dd[j]
-            Hdot0 = (Hdot0 + ca.cross(s_dot_j, V) + Jdot_j_omega
-                     + mdot[j] * ca.cross(rho[j], rho_d[j]) + m[j] * ca.cross(rho[j], rho_dd[j]))
+            s_dot_j = mdot[j] * rho[j] + m[j] * rho_d[j]  # this tank's ṡ
+            Jdot_j_omega = mdot[j] * (
+                ca.dot(rho[j], rho[j]) * omega - rho[j] * ca.dot(rho[j], omega)
+            ) + m[j] * (
+                2 * ca.dot(rho[j], rho_d[j]) * omega
+                - rho_d[j] * ca.dot(rho[j], omega)
+                - rho[j] * ca.dot(rho_d[j], omega)
+            )
+            Pdot0 = (
+                Pdot0
+                + mdot[j] * V
+                + ca.cross(omega, s_dot_j)
+                + mdot[j] * rho_d[j]
+                + m[j] * rho_dd[j]
+            )
+            Hdot0 = (
+                Hdot0
+                + ca.cross(s_dot_j, V)
+                + Jdot_j_omega
+                + mdot[j] * ca.cross(rho[j], rho_d[j])
+                + m[j] * ca.cross(rho[j], rho_dd[j])
+            )
 
         # --- external forces and moments about the CV, body axes
         F = ca.DM.zeros(3)
         Mo = ca.DM.zeros(3)
-        for pos, force in thrusts:                                      # Eq. (41)
+        for pos, force in thrusts:  # Eq. (41)
             F = F + force
             Mo = Mo + ca.cross(pos, force)
-        if self.gravity:                                                # Eqs. (12), (19)
+        if self.gravity:  # Eqs. (12), (19)
             g_b = R @ ca.DM([0, 0, prm.gravity])
             if prm.buoyancy.mode == "neutral":
                 B = mt * prm.gravity
@@ -290,19 +350,26 @@ class AirshipModel:
         M6 = ca.vertcat(ca.horzcat(mt * I3, -S), ca.horzcat(S, J))
         if self.added_mass:
             M6 = M6 + prm.air_density * ca.DM(prm.added_mass.matrix6())
-        rhs = ca.vertcat(F - ca.cross(omega, P) - Pdot0,
-                         Mo - ca.cross(omega, H) - ca.cross(V, P) - Hdot0)
+        rhs = ca.vertcat(
+            F - ca.cross(omega, P) - Pdot0, Mo - ca.cross(omega, H) - ca.cross(V, P) - Hdot0
+        )
         acc = _solve_block_symmetric(ca.sparsify(M6), rhs)
 
-        pos_dot = R.T @ U + W                                           # Eq. (6)
+        pos_dot = R.T @ U + W  # Eq. (6)
         att_dot = euler_rates(phi, theta, omega[0], omega[1], omega[2])
         xdot = ca.vertcat(pos_dot, att_dot, acc, mdot if self.time_varying_mass else ca.DM.zeros(k))
 
         airspeed, alpha, beta, _ = flow_angles(U[0], U[1], U[2])
         out = {
-            "airspeed": airspeed, "alpha": alpha, "beta": beta, "altitude": -x[2],
-            "total_mass": mt, "cm": s / mt, "inertia": J,
-            "fuel_cm": ca.horzcat(*rho), "fuel_cm_dot": ca.horzcat(*rho_d),
+            "airspeed": airspeed,
+            "alpha": alpha,
+            "beta": beta,
+            "altitude": -x[2],
+            "total_mass": mt,
+            "cm": s / mt,
+            "inertia": J,
+            "fuel_cm": ca.horzcat(*rho),
+            "fuel_cm_dot": ca.horzcat(*rho_d),
             "fuel_cm_ddot": ca.horzcat(*rho_dd),
             "fuel_flow": (mdot if self.time_varying_mass else ca.DM.zeros(k)).T,
         }
@@ -315,9 +382,13 @@ class AirshipModel:
         try:
             return self.state_names.index(name)
         except ValueError:
-            raise StateError(f"unknown state {name!r}; states are {list(self.state_names)}") from None
+            raise StateError(
+                f"unknown state {name!r}; states are {list(self.state_names)}"
+            ) from None
 
-    def hover_state(self, altitude: float = 20.0, fuel: Sequence[float] | None = None) -> np.ndarray:
+    def hover_state(
+        self, altitude: float = 20.0, fuel: Sequence[float] | None = None
+    ) -> np.ndarray:
         """Level hover at rest: state with ``altitude`` (m, ``z = -altitude``) and zero attitude and rates.
 
         ``fuel``: fuel mass per tank (kg), default the nominal ``params.nominal_fuel()``.
@@ -336,16 +407,22 @@ class AirshipModel:
         dry tank); the model treats a negative fuel mass as an empty tank."""
         x = np.asarray(x, dtype=float).ravel()
         if x.size != self.nx:
-            raise StateError(f"state must have {self.nx} entries {list(self.state_names)}, got {x.size}")
+            raise StateError(
+                f"state must have {self.nx} entries {list(self.state_names)}, got {x.size}"
+            )
         bad = [n for n, v in zip(self.state_names, x) if not np.isfinite(v)]
         if bad:
             raise StateError(f"state entries must be finite; non-finite: {bad}")
         if abs(x[4]) >= np.pi / 2:
-            raise StateError(f"theta must lie in (-pi/2, pi/2) rad (ZYX Euler singularity), got {x[4]}")
+            raise StateError(
+                f"theta must lie in (-pi/2, pi/2) rad (ZYX Euler singularity), got {x[4]}"
+            )
         for j, t in enumerate(self.params.tanks):
             mj = x[12 + j]
             if not (-FUEL_ROUNDOFF <= mj <= t.capacity + FUEL_ROUNDOFF):
-                raise StateError(f"{self.state_names[12 + j]} must lie in [0, {t.capacity}] kg, got {mj}")
+                raise StateError(
+                    f"{self.state_names[12 + j]} must lie in [0, {t.capacity}] kg, got {mj}"
+                )
         return x
 
     def check_control(self, u) -> np.ndarray:
@@ -353,7 +430,9 @@ class AirshipModel:
         Returns it as a flat float array; :class:`StateError` otherwise."""
         u = np.asarray(u, dtype=float).ravel()
         if u.size != self.nu:
-            raise StateError(f"control must have {self.nu} entries {list(self.control_names)}, got {u.size}")
+            raise StateError(
+                f"control must have {self.nu} entries {list(self.control_names)}, got {u.size}"
+            )
         bad = [n for n, v in zip(self.control_names, u) if not np.isfinite(v)]
         if bad:
             raise StateError(f"control entries must be finite; non-finite: {bad}")
@@ -364,7 +443,9 @@ class AirshipModel:
         ``None`` means calm. Returns a flat float array; :class:`StateError` otherwise."""
         wind = np.zeros(self.nw) if wind is None else np.asarray(wind, dtype=float).ravel()
         if wind.size != self.nw:
-            raise StateError(f"wind must have {self.nw} entries {list(self.wind_names)}, got {wind.size}")
+            raise StateError(
+                f"wind must have {self.nw} entries {list(self.wind_names)}, got {wind.size}"
+            )
         if not np.all(np.isfinite(wind)):
             raise StateError("wind entries must be finite")
         return wind
@@ -386,19 +467,25 @@ class AirshipModel:
         numpy.ndarray
             ``xdot``, shape ``(nx,)``.
         """
-        return np.asarray(self.f(self.check_state(x), self.check_control(u), self.check_wind(wind))).ravel()
+        return np.asarray(
+            self.f(self.check_state(x), self.check_control(u), self.check_wind(wind))
+        ).ravel()
 
     def derived(self, x, u, wind=None) -> dict[str, np.ndarray]:
         """Derived outputs at one point, by name (:attr:`output_names`: airspeed, alpha, beta, altitude,
         total_mass, cm, inertia, fuel_cm, fuel_cm_dot, fuel_cm_ddot, fuel_flow; SI units, rad, body axes).
 
         ``x``, ``u`` and ``wind`` as in :meth:`xdot`. Returns ``{name: numpy array}``."""
-        res = self.outputs(x=self.check_state(x), u=self.check_control(u), wind=self.check_wind(wind))
+        res = self.outputs(
+            x=self.check_state(x), u=self.check_control(u), wind=self.check_wind(wind)
+        )
         return {n: np.asarray(res[n]).squeeze() for n in self.output_names}
 
     def controls(self, **values: float) -> np.ndarray:
         """A control vector from keyword values (others zero), e.g. ``controls(T_main=20)``."""
         unknown = sorted(set(values) - set(self.control_names))
         if unknown:
-            raise StateError(f"unknown control(s) {unknown}; controls are {list(self.control_names)}")
+            raise StateError(
+                f"unknown control(s) {unknown}; controls are {list(self.control_names)}"
+            )
         return self.check_control([values.get(n, 0.0) for n in self.control_names])

@@ -14,25 +14,46 @@ over a speed with at least 0.8 of its share (a pitching with Δα ≈ Δθ is a 
 aircraft short period). A mode without rigid-body motion is named after its state: *position*,
 *heading* or *fuel* (the integrators of a model that keeps those states).
 """
+
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 
 from .linearize import LinearModel
 
-__all__ = ["Mode", "modes", "modes_of", "mode_table", "format_table", "motion_shares", "name_mode",
-    "ANGLE_PREFERENCE", "SPIRAL_SHARE"]
+__all__ = [
+    "Mode",
+    "modes",
+    "modes_of",
+    "mode_table",
+    "format_table",
+    "motion_shares",
+    "name_mode",
+    "ANGLE_PREFERENCE",
+    "SPIRAL_SHARE",
+]
 
 _RATE_OF = {"roll": ("phi", "p"), "pitch": ("theta", "q"), "yaw": ("psi", "r")}
 _SPEED_OF = {"surge": "u", "sway": "v", "heave": "w"}
-_REAL_NAME = {"roll": "roll subsidence", "pitch": "pitch subsidence", "yaw": "yaw subsidence",
-              "surge": "surge", "sway": "sway", "heave": "heave"}
-_COMPLEX_NAME = {"roll": "roll pendulum", "pitch": "pitch pendulum", "yaw": "yaw oscillation",
-                 "surge": "surge oscillation", "sway": "sway oscillation", "heave": "heave oscillation",
+_REAL_NAME = {
+    "roll": "roll subsidence",
+    "pitch": "pitch subsidence",
+    "yaw": "yaw subsidence",
+    "surge": "surge",
+    "sway": "sway",
+    "heave": "heave",
+}
+_COMPLEX_NAME = {
+    "roll": "roll pendulum",
+    "pitch": "pitch pendulum",
+    "yaw": "yaw oscillation",
+    "surge": "surge oscillation",
+    "sway": "sway oscillation",
+    "heave": "heave oscillation",
 }
 #: An angle names the mode if its share is at least this fraction of the largest speed share
 #: (a pitch with Δα ≈ Δθ is a pitching mode, as the aircraft short period).
@@ -84,18 +105,25 @@ class Mode:
 
     def to_record(self) -> dict:
         """JSON-ready summary (SI units)."""
-        return {"name": self.name, "real": self.eigenvalue.real, "imag": self.eigenvalue.imag,
-                "natural_frequency": self.natural_frequency, "damping": self.damping,
-                "time_constant": _finite_or_none(self.time_constant), "period": _finite_or_none(self.period),
-                "shares": self.shares}
+        return {
+            "name": self.name,
+            "real": self.eigenvalue.real,
+            "imag": self.eigenvalue.imag,
+            "natural_frequency": self.natural_frequency,
+            "damping": self.damping,
+            "time_constant": _finite_or_none(self.time_constant),
+            "period": _finite_or_none(self.period),
+            "shares": self.shares,
+        }
 
 
 def _finite_or_none(v: float):
     return v if math.isfinite(v) else None
 
 
-def motion_shares(vector: np.ndarray, eigenvalue: complex, state_names: Sequence[str],
-                  reference_speed: float) -> dict[str, float]:
+def motion_shares(
+    vector: np.ndarray, eigenvalue: complex, state_names: Sequence[str], reference_speed: float
+) -> dict[str, float]:
     """Share of each rigid-body motion in an eigenvector (measures of the module docstring, summing to 1;
     all zero for a mode without rigid-body motion, e.g. a position, heading or fuel integrator).
 
@@ -118,13 +146,15 @@ def motion_shares(vector: np.ndarray, eigenvalue: complex, state_names: Sequence
     mag = dict(zip(state_names, np.abs(np.asarray(vector))))
     lam = max(abs(eigenvalue), 1e-9)
     v_ref = max(float(reference_speed), 1.0)
-    amp = {motion: max(mag.get(angle, 0.0) if angle != "psi" else 0.0, mag.get(rate, 0.0) / lam)
-           for motion, (angle, rate) in _RATE_OF.items()}
+    amp = {
+        motion: max(mag.get(angle, 0.0) if angle != "psi" else 0.0, mag.get(rate, 0.0) / lam)
+        for motion, (angle, rate) in _RATE_OF.items()
+    }
     amp.update({motion: mag.get(s, 0.0) / v_ref for motion, s in _SPEED_OF.items()})
     total = sum(amp.values())
     scale = max(mag.values()) if mag else 0.0
     if total <= 1e-9 * max(scale, 1e-300):
-        return {k: 0.0 for k in amp}
+        return dict.fromkeys(amp, 0.0)
     return {k: v / total for k, v in amp.items()}
 
 
@@ -132,16 +162,22 @@ def name_mode(shares: dict[str, float], oscillatory: bool, vector=None, state_na
     """Mode name from its motion ``shares`` (:func:`motion_shares`) and whether it is ``oscillatory``
     (rules in the module docstring). A mode without rigid-body motion is named after the largest
     entry of ``vector`` (the eigenvector, in the order of ``state_names``)."""
-    if not any(shares.values()):                     # no rigid-body motion: an integrator
+    if not any(shares.values()):  # no rigid-body motion: an integrator
         lead = state_names[int(np.argmax(np.abs(vector)))]
-        return "heading" if lead == "psi" else ("fuel" if lead.startswith("m_fuel_") else "position")
+        return (
+            "heading" if lead == "psi" else ("fuel" if lead.startswith("m_fuel_") else "position")
+        )
     angles = {k: shares[k] for k in _RATE_OF}
     speeds = {k: shares[k] for k in _SPEED_OF}
     angle = max(angles, key=angles.get)
     speed = max(speeds, key=speeds.get)
     lead = angle if angles[angle] >= ANGLE_PREFERENCE * speeds[speed] else speed
-    if (not oscillatory and lead in ("roll", "yaw") and min(shares["roll"], shares["yaw"]) >= SPIRAL_SHARE
-            and shares["sway"] < 0.5 * shares["roll"]):
+    if (
+        not oscillatory
+        and lead in ("roll", "yaw")
+        and min(shares["roll"], shares["yaw"]) >= SPIRAL_SHARE
+        and shares["sway"] < 0.5 * shares["roll"]
+    ):
         return "spiral"
     return (_COMPLEX_NAME if oscillatory else _REAL_NAME)[lead]
 
@@ -154,16 +190,22 @@ def modes(A: np.ndarray, state_names: Sequence[str], reference_speed: float) -> 
     for j in np.argsort(-np.abs(lam)):
         ev = complex(lam[j])
         if ev.imag < -1e-12 * max(1.0, abs(ev)):
-            continue                                   # the conjugate of a listed pair
+            continue  # the conjugate of a listed pair
         ev = complex(ev.real, max(ev.imag, 0.0))
         wn = abs(ev)
         shares = motion_shares(vec[:, j], ev, state_names, reference_speed)
-        out.append(Mode(
-            eigenvalue=ev, name=name_mode(shares, ev.imag > 0, vec[:, j], state_names), natural_frequency=wn,
-            damping=(-ev.real / wn) if wn > 0 else 0.0,
-            time_constant=(-1.0 / ev.real) if ev.real != 0 else math.inf,
-            period=(2 * math.pi / ev.imag) if ev.imag > 0 else math.inf,
-            shares=shares, eigenvector=vec[:, j]))
+        out.append(
+            Mode(
+                eigenvalue=ev,
+                name=name_mode(shares, ev.imag > 0, vec[:, j], state_names),
+                natural_frequency=wn,
+                damping=(-ev.real / wn) if wn > 0 else 0.0,
+                time_constant=(-1.0 / ev.real) if ev.real != 0 else math.inf,
+                period=(2 * math.pi / ev.imag) if ev.imag > 0 else math.inf,
+                shares=shares,
+                eigenvector=vec[:, j],
+            )
+        )
     return out
 
 
@@ -171,7 +213,9 @@ def modes_of(lm: LinearModel) -> list[list[Mode]]:
     """Modes of every linearisation in ``lm`` (a LinearModel; reference speed: the operating
     airspeed). Returns one list of :class:`Mode` per linearisation."""
     names = list(lm.state_names)
-    speeds = [np.linalg.norm([x[names.index(n)] for n in ("u", "v", "w") if n in names]) for x in lm.x0]
+    speeds = [
+        np.linalg.norm([x[names.index(n)] for n in ("u", "v", "w") if n in names]) for x in lm.x0
+    ]
     return [modes(lm.A[i], names, speeds[i]) for i in range(len(lm))]
 
 
@@ -198,6 +242,8 @@ def format_table(rows: list[dict]) -> str:
         tau = "inf" if r["time_constant"] is None else f"{r['time_constant']:.3g}"
         per = "-" if r["period"] is None else f"{r['period']:.3g}"
         ff = f"{r['fuel_fraction']:.3f}" if "fuel_fraction" in r else f"{r['index']:d}"
-        lines.append(f"{ff:>6} {r['name']:<18} {r['real']:>10.4f} {r['imag']:>10.4f} "
-                     f"{r['natural_frequency']:>10.4f} {r['damping']:>7.3f} {tau:>9} {per:>9}")
+        lines.append(
+            f"{ff:>6} {r['name']:<18} {r['real']:>10.4f} {r['imag']:>10.4f} "
+            f"{r['natural_frequency']:>10.4f} {r['damping']:>7.3f} {tau:>9} {per:>9}"
+        )
     return "\n".join(lines)

@@ -7,6 +7,7 @@ scenario, in scenario order. ``run`` must be picklable (a module-level function)
 or cache its own model inside the worker (e.g. with ``functools.lru_cache``), since CasADi Functions
 are rebuilt per process. ``workers=1`` runs in this process, without a pool.
 """
+
 from __future__ import annotations
 
 import concurrent.futures as cf
@@ -15,8 +16,9 @@ import multiprocessing
 import os
 import sys
 import time
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Callable, Iterable, Mapping, Sequence, TextIO
+from typing import Any, TextIO
 
 ON_ERROR = ("raise", "record")
 
@@ -57,7 +59,9 @@ def grid_scenarios(grid: Mapping[str, Iterable]) -> list[dict]:
     for name in names:
         vals = list(grid[name]) if not isinstance(grid[name], (str, bytes)) else None
         if not vals:
-            raise ValueError(f"grid[{name!r}] must be a non-empty list of values, got {grid[name]!r}")
+            raise ValueError(
+                f"grid[{name!r}] must be a non-empty list of values, got {grid[name]!r}"
+            )
         values.append(vals)
     return [dict(zip(names, combo)) for combo in itertools.product(*values)]
 
@@ -67,7 +71,9 @@ class ProgressBar:
     characters of bar for ``total`` steps; redrawn in place on a terminal, otherwise printed at each
     10 % step."""
 
-    def __init__(self, total: int, label: str = "scenarios", stream: TextIO | None = None, width: int = 30):
+    def __init__(
+        self, total: int, label: str = "scenarios", stream: TextIO | None = None, width: int = 30
+    ):
         self.total, self.label, self.width = total, label, width
         self.stream = stream if stream is not None else sys.stderr
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
@@ -86,14 +92,23 @@ class ProgressBar:
         frac = self.done / max(self.total, 1)
         eta = elapsed / frac - elapsed if frac > 0 else float("nan")
         filled = int(round(self.width * frac))
-        line = (f"{self.label} [{'#' * filled}{'-' * (self.width - filled)}] {self.done}/{self.total} "
-                f"{100 * frac:3.0f}% {elapsed:.1f} s, eta {eta:.1f} s")
+        line = (
+            f"{self.label} [{'#' * filled}{'-' * (self.width - filled)}] {self.done}/{self.total} "
+            f"{100 * frac:3.0f}% {elapsed:.1f} s, eta {eta:.1f} s"
+        )
         end = "\n" if (not self.tty or self.done >= self.total) else ""
         self.stream.write(("\r" if self.tty else "") + line + end)
         self.stream.flush()
 
 
-__all__ = ["ON_ERROR", "ScenarioResult", "ScenarioError", "ProgressBar", "grid_scenarios", "run_scenarios"]
+__all__ = [
+    "ON_ERROR",
+    "ScenarioResult",
+    "ScenarioError",
+    "ProgressBar",
+    "grid_scenarios",
+    "run_scenarios",
+]
 
 
 def _timed(run: Callable[..., Any], scenario: dict) -> tuple[Any, str | None, float]:
@@ -104,10 +119,17 @@ def _timed(run: Callable[..., Any], scenario: dict) -> tuple[Any, str | None, fl
         return None, f"{type(exc).__name__}: {exc}", time.perf_counter() - t0
 
 
-def run_scenarios(run: Callable[..., Any], grid: Mapping[str, Iterable] | None = None,
-          scenarios: Sequence[Mapping] | None = None, *, workers: int | None = None,
-          progress: bool = True, on_error: str = "raise", label: str = "scenarios",
-          mp_context: str | None = None) -> list[ScenarioResult]:
+def run_scenarios(
+    run: Callable[..., Any],
+    grid: Mapping[str, Iterable] | None = None,
+    scenarios: Sequence[Mapping] | None = None,
+    *,
+    workers: int | None = None,
+    progress: bool = True,
+    on_error: str = "raise",
+    label: str = "scenarios",
+    mp_context: str | None = None,
+) -> list[ScenarioResult]:
     """Run ``run(**scenario)`` for every scenario of ``grid`` (a Cartesian product) or ``scenarios``.
 
     ``workers``: number of processes (default ``os.cpu_count()``; 1 = in this process).
@@ -146,6 +168,9 @@ def run_scenarios(run: Callable[..., Any], grid: Mapping[str, Iterable] | None =
     results = [ScenarioResult(s, *o) for s, o in zip(todo, outcomes)]
     failed = [r for r in results if not r.ok]
     if failed and on_error == "raise":
-        raise ScenarioError(f"{len(failed)} of {len(results)} scenarios failed; first: {failed[0].scenario} -> "
-                         f"{failed[0].error}", results)
+        raise ScenarioError(
+            f"{len(failed)} of {len(results)} scenarios failed; first: {failed[0].scenario} -> "
+            f"{failed[0].error}",
+            results,
+        )
     return results

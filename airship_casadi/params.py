@@ -19,13 +19,15 @@ Readings of the paper's App. A (AIAA 2009-735) used by :meth:`AirshipParams.as50
 * Added masses/inertias (Eqs. 25, 30) are stored as the matrices the paper prints inside
   ``-rho [...]``; together they form a symmetric 6x6 matrix (``M2 = A2^T``), which is checked.
 """
+
 from __future__ import annotations
 
 import dataclasses
 import sys
+from collections.abc import Iterable
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 import numpy as np
 
@@ -37,15 +39,43 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
-__all__ = ["AirshipParams", "FuelTank", "Engine", "AeroCoefficients", "AddedMass", "Buoyancy", "AERO_NAMES",
-    "ENGINE_AXES", "THRUST_INPUTS", "BUOYANCY_MODES", "AERO_READINGS"]
+__all__ = [
+    "AirshipParams",
+    "FuelTank",
+    "Engine",
+    "AeroCoefficients",
+    "AddedMass",
+    "Buoyancy",
+    "AERO_NAMES",
+    "ENGINE_AXES",
+    "THRUST_INPUTS",
+    "BUOYANCY_MODES",
+    "AERO_READINGS",
+]
 
 Vec3 = tuple[float, float, float]
 Mat3 = tuple[Vec3, Vec3, Vec3]
 
 AERO_NAMES: tuple[str, ...] = (
-    "CX1", "CX2", "CY1", "CY2", "CY3", "CY4", "CZ1", "CZ2", "CZ3", "CZ4",
-    "CL2", "CM1", "CM2", "CM3", "CM4", "CN1", "CN2", "CN3", "CN4",
+    "CX1",
+    "CX2",
+    "CY1",
+    "CY2",
+    "CY3",
+    "CY4",
+    "CZ1",
+    "CZ2",
+    "CZ3",
+    "CZ4",
+    "CL2",
+    "CM1",
+    "CM2",
+    "CM3",
+    "CM4",
+    "CN1",
+    "CN2",
+    "CN3",
+    "CN4",
 )
 ENGINE_AXES = ("tilt", "y")
 THRUST_INPUTS = ("T_main", "T_tail")
@@ -102,11 +132,11 @@ class FuelTank:
     """
 
     name: str
-    capacity: float                   # kg
-    full_cm: Vec3                     # m, body axes, CM of a full tank
-    footprint: tuple[float, float] = (0.20, 0.15)   # m, lengths along body x and y
-    fuel_density: float = 720.0       # kg/m^3
-    fuel: float | None = None         # kg, nominal fuel mass (default: full)
+    capacity: float  # kg
+    full_cm: Vec3  # m, body axes, CM of a full tank
+    footprint: tuple[float, float] = (0.20, 0.15)  # m, lengths along body x and y
+    fuel_density: float = 720.0  # kg/m^3
+    fuel: float | None = None  # kg, nominal fuel mass (default: full)
 
     def __post_init__(self) -> None:
         where = f"tanks[{self.name!r}]"
@@ -119,11 +149,14 @@ class FuelTank:
             if v <= 0:
                 raise ParameterError(f"{where}.footprint[{i}] must be > 0 m, got {v}")
         object.__setattr__(self, "footprint", fp)
-        object.__setattr__(self, "fuel_density", positive(f"{where}.fuel_density", self.fuel_density))
+        object.__setattr__(
+            self, "fuel_density", positive(f"{where}.fuel_density", self.fuel_density)
+        )
         fuel = self.capacity if self.fuel is None else nonnegative(f"{where}.fuel", self.fuel)
         if fuel > self.capacity:
             raise ParameterError(
-                f"{where}.fuel must be within [0, capacity={self.capacity}] kg, got {fuel}")
+                f"{where}.fuel must be within [0, capacity={self.capacity}] kg, got {fuel}"
+            )
         object.__setattr__(self, "fuel", fuel)
 
     @property
@@ -177,7 +210,7 @@ class Engine:
     axis: str
     thrust_input: str
     tank: str
-    burn_rate: float = 9.563e-6       # kg/(N s)
+    burn_rate: float = 9.563e-6  # kg/(N s)
     share: float = 1.0
 
     def __post_init__(self) -> None:
@@ -224,7 +257,7 @@ class AeroCoefficients:
     CY3: float = -1.7211
     CY4: float = -0.0899
     CZ1: float = -0.7769
-    CZ2: float = -0.4154   # not printed in the paper: CZ2 = CY2 (axisymmetric hull)
+    CZ2: float = -0.4154  # not printed in the paper: CZ2 = CY2 (axisymmetric hull)
     CZ3: float = -1.2211
     CZ4: float = -0.0899
     CL2: float = 0.0
@@ -242,7 +275,7 @@ class AeroCoefficients:
             object.__setattr__(self, name, finite(f"aero.{name}", getattr(self, name)))
 
     @classmethod
-    def reading(cls, name: str) -> "AeroCoefficients":
+    def reading(cls, name: str) -> AeroCoefficients:
         """Eq. (42)'s coefficients under the sign reading ``name`` (see ``docs/sign_study.md``).
 
         ``"printed"``: exactly as printed (the defaults of this class). With it the longitudinal
@@ -278,14 +311,17 @@ class AddedMass:
             object.__setattr__(self, name, _matrix3(f"added_mass.{name}", getattr(self, name)))
         k = self.matrix6()
         if not np.allclose(k, k.T, rtol=1e-9, atol=1e-9):
-            raise ParameterError("added_mass: [[A1, A2], [M2, M1]] must be symmetric (M2 = A2^T, A1 and M1 symmetric)")
+            raise ParameterError(
+                "added_mass: [[A1, A2], [M2, M1]] must be symmetric (M2 = A2^T, A1 and M1 symmetric)"
+            )
         if np.linalg.eigvalsh(k).min() < -1e-9:
             raise ParameterError("added_mass: [[A1, A2], [M2, M1]] must be positive semi-definite")
 
     def matrix6(self) -> np.ndarray:
         """The 6x6 added-mass matrix per unit density, ``[[A1, A2], [M2, M1]]``."""
-        return np.block([[np.array(self.A1), np.array(self.A2)],
-                         [np.array(self.M2), np.array(self.M1)]])
+        return np.block(
+            [[np.array(self.A1), np.array(self.A2)], [np.array(self.M2), np.array(self.M1)]]
+        )
 
 
 @dataclass(frozen=True)
@@ -304,12 +340,14 @@ class Buoyancy:
     """
 
     mode: str = "neutral"
-    gas_density: float = 0.1786       # kg/m^3 (helium at sea level)
+    gas_density: float = 0.1786  # kg/m^3 (helium at sea level)
     center: Vec3 = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         choice("buoyancy.mode", self.mode, BUOYANCY_MODES)
-        object.__setattr__(self, "gas_density", nonnegative("buoyancy.gas_density", self.gas_density))
+        object.__setattr__(
+            self, "gas_density", nonnegative("buoyancy.gas_density", self.gas_density)
+        )
         object.__setattr__(self, "center", _vector("buoyancy.center", self.center, 3))
 
 
@@ -358,21 +396,21 @@ class AirshipParams:
     """
 
     name: str
-    rigid_mass: float                 # kg
-    rigid_cm: Vec3                    # m, CM of the rigid part
-    rigid_inertia: Mat3               # kg m^2, about the CV
+    rigid_mass: float  # kg
+    rigid_cm: Vec3  # m, CM of the rigid part
+    rigid_inertia: Mat3  # kg m^2, about the CV
     tanks: tuple[FuelTank, ...]
     engines: tuple[Engine, ...]
     aero: AeroCoefficients = field(default_factory=AeroCoefficients)
     added_mass: AddedMass = field(default_factory=AddedMass)
     buoyancy: Buoyancy = field(default_factory=Buoyancy)
-    volume: float = 15.0              # m^3, envelope volume
-    air_density: float = 1.225        # kg/m^3
-    gravity: float = 9.81             # m/s^2
-    ref_area: float = 2.8352          # m^2 (documentation only: coefficients are dimensional)
-    ref_length: float = 7.8           # m; tanks and engines must lie within one ref_length of the CV
-    thrust_smoothing: float = 1e-2    # N, eps of the smooth magnitude sqrt(T^2+eps^2)-eps
-    dry_threshold: float = 1e-4       # kg, fuel below which a tank's flow and engines fade out
+    volume: float = 15.0  # m^3, envelope volume
+    air_density: float = 1.225  # kg/m^3
+    gravity: float = 9.81  # m/s^2
+    ref_area: float = 2.8352  # m^2 (documentation only: coefficients are dimensional)
+    ref_length: float = 7.8  # m; tanks and engines must lie within one ref_length of the CV
+    thrust_smoothing: float = 1e-2  # N, eps of the smooth magnitude sqrt(T^2+eps^2)-eps
+    dry_threshold: float = 1e-4  # kg, fuel below which a tank's flow and engines fade out
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str):
@@ -386,10 +424,21 @@ class AirshipParams:
         if np.linalg.eigvalsh(arr).min() <= 0:
             raise ParameterError("rigid_inertia must be positive definite (all eigenvalues > 0)")
         object.__setattr__(self, "rigid_inertia", inertia)
-        for name in ("volume", "air_density", "ref_area", "ref_length", "thrust_smoothing", "dry_threshold"):
+        for name in (
+            "volume",
+            "air_density",
+            "ref_area",
+            "ref_length",
+            "thrust_smoothing",
+            "dry_threshold",
+        ):
             object.__setattr__(self, name, positive(name, getattr(self, name)))
         object.__setattr__(self, "gravity", nonnegative("gravity", self.gravity))
-        for name, cls in (("aero", AeroCoefficients), ("added_mass", AddedMass), ("buoyancy", Buoyancy)):
+        for name, cls in (
+            ("aero", AeroCoefficients),
+            ("added_mass", AddedMass),
+            ("buoyancy", Buoyancy),
+        ):
             if not isinstance(getattr(self, name), cls):
                 raise ParameterError(f"{name} must be an {cls.__name__}")
         tanks = tuple(self.tanks)
@@ -408,26 +457,40 @@ class AirshipParams:
             raise ParameterError(f"engine names must be unique, got {enames}")
         reach = self.ref_length
         if np.linalg.norm(self.rigid_cm) > reach:
-            raise ParameterError(f"rigid_cm must lie within ref_length={reach} m of the CV, got {self.rigid_cm}")
+            raise ParameterError(
+                f"rigid_cm must lie within ref_length={reach} m of the CV, got {self.rigid_cm}"
+            )
         for t in tanks:
-            lo = np.array(t.full_cm) - [0.5 * t.footprint[0], 0.5 * t.footprint[1], 0.5 * t.full_height]
-            hi = np.array(t.full_cm) + [0.5 * t.footprint[0], 0.5 * t.footprint[1], 0.5 * t.full_height]
+            lo = np.array(t.full_cm) - [
+                0.5 * t.footprint[0],
+                0.5 * t.footprint[1],
+                0.5 * t.full_height,
+            ]
+            hi = np.array(t.full_cm) + [
+                0.5 * t.footprint[0],
+                0.5 * t.footprint[1],
+                0.5 * t.full_height,
+            ]
             if np.max(np.abs(np.concatenate([lo, hi]))) > reach:
                 raise ParameterError(
                     f"tanks[{t.name!r}] box (full_cm {t.full_cm}, footprint {t.footprint}, height "
-                    f"{t.full_height:.3g} m) must lie within ref_length={reach} m of the CV in every axis")
+                    f"{t.full_height:.3g} m) must lie within ref_length={reach} m of the CV in every axis"
+                )
         for e in engines:
             if e.tank not in names:
-                raise ParameterError(f"engines[{e.name!r}].tank must be one of {names}, got {e.tank!r}")
+                raise ParameterError(
+                    f"engines[{e.name!r}].tank must be one of {names}, got {e.tank!r}"
+                )
             if np.linalg.norm(e.position) > reach:
                 raise ParameterError(
-                    f"engines[{e.name!r}].position must lie within ref_length={reach} m of the CV, got {e.position}")
+                    f"engines[{e.name!r}].position must lie within ref_length={reach} m of the CV, got {e.position}"
+                )
         object.__setattr__(self, "tanks", tanks)
         object.__setattr__(self, "engines", engines)
 
     # ------------------------------------------------------------------ the paper's airship
     @classmethod
-    def as500(cls, aero_reading: str = "figures") -> "AirshipParams":
+    def as500(cls, aero_reading: str = "figures") -> AirshipParams:
         """The Airspeed Airships AS500 of the paper's App. A (see the module docstring for the readings).
 
         Parameters
@@ -454,8 +517,20 @@ class AirshipParams:
             aero=AeroCoefficients.reading(aero_reading),
             tanks=(FuelTank("main", capacity=capacity, full_cm=tank_cm),),
             engines=(
-                Engine("main", position=(-0.31, 0.0, 1.1), axis="tilt", thrust_input="T_main", tank="main"),
-                Engine("tail", position=(-3.29, 0.0, 0.25), axis="y", thrust_input="T_tail", tank="main"),
+                Engine(
+                    "main",
+                    position=(-0.31, 0.0, 1.1),
+                    axis="tilt",
+                    thrust_input="T_main",
+                    tank="main",
+                ),
+                Engine(
+                    "tail",
+                    position=(-3.29, 0.0, 0.25),
+                    axis="y",
+                    thrust_input="T_tail",
+                    tank="main",
+                ),
             ),
         )
 
@@ -495,16 +570,20 @@ class AirshipParams:
         """CM with every tank full (the paper's "fueled c.m."), body axes (m)."""
         return self.system_cm(self.capacities())
 
-    def replace(self, **changes) -> "AirshipParams":
+    def replace(self, **changes) -> AirshipParams:
         """A copy with the fields given as keyword ``changes`` replaced (validated again)."""
         return dataclasses.replace(self, **changes)
 
-    def with_fuel(self, fuel: Iterable[float]) -> "AirshipParams":
+    def with_fuel(self, fuel: Iterable[float]) -> AirshipParams:
         """A copy whose tanks hold the nominal fuel masses ``fuel`` (kg, one per tank)."""
         fuel = list(fuel)
         if len(fuel) != self.n_tanks:
-            raise ParameterError(f"fuel must have {self.n_tanks} entries (one per tank), got {len(fuel)}")
-        return self.replace(tanks=tuple(dataclasses.replace(t, fuel=f) for t, f in zip(self.tanks, fuel)))
+            raise ParameterError(
+                f"fuel must have {self.n_tanks} entries (one per tank), got {len(fuel)}"
+            )
+        return self.replace(
+            tanks=tuple(dataclasses.replace(t, fuel=f) for t, f in zip(self.tanks, fuel))
+        )
 
     # ------------------------------------------------------------------ TOML
     def to_dict(self) -> dict:
@@ -512,7 +591,7 @@ class AirshipParams:
         return dataclasses.asdict(self)
 
     @classmethod
-    def from_dict(cls, data: dict) -> "AirshipParams":
+    def from_dict(cls, data: dict) -> AirshipParams:
         """Build from ``data``, the plain-data form of :meth:`to_dict`; unknown or missing keys raise
         ``ParameterError``."""
         if not isinstance(data, dict):
@@ -551,7 +630,7 @@ class AirshipParams:
         Path(path).write_text(_dumps_toml(self.to_dict()))
 
     @classmethod
-    def load_toml(cls, path: str | Path) -> "AirshipParams":
+    def load_toml(cls, path: str | Path) -> AirshipParams:
         """Read a parameter set from the TOML file ``path`` (as written by :meth:`save_toml`);
         a missing or invalid file raises ``ParameterError``."""
         path = Path(path)
@@ -583,7 +662,11 @@ def _dumps_toml(data: dict) -> str:
     """Serialise the parameter schema: scalars/arrays, sub-tables, and arrays of tables."""
     lines: list[str] = []
     tables = {k: v for k, v in data.items() if isinstance(v, dict)}
-    arrays = {k: v for k, v in data.items() if isinstance(v, (list, tuple)) and v and isinstance(v[0], dict)}
+    arrays = {
+        k: v
+        for k, v in data.items()
+        if isinstance(v, (list, tuple)) and v and isinstance(v[0], dict)
+    }
     for k, v in data.items():
         if k not in tables and k not in arrays:
             lines.append(f"{k} = {_toml_value(v)}")

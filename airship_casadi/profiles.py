@@ -13,10 +13,11 @@ that selects the smooth piece (every ``if_else`` of a profile tests ``tb``, neve
 interval the right-hand side is then smooth, also where CVODES steps slightly past the interval's
 end, so a step or a gust edge costs no failed error tests.
 """
+
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import Hashable
+from collections.abc import Hashable
 
 import casadi as ca
 import numpy as np
@@ -24,7 +25,7 @@ import numpy as np
 __all__ = ["TimeProfile", "bump", "smooth_rise", "linear_rise"]
 
 
-_NUMERIC: dict[Hashable, ca.Function] = {}   # (class, structure) -> Function(t, p) -> (value, rate)
+_NUMERIC: dict[Hashable, ca.Function] = {}  # (class, structure) -> Function(t, p) -> (value, rate)
 
 
 class TimeProfile(ABC):
@@ -59,14 +60,18 @@ class TimeProfile(ABC):
             t = ca.SX.sym("t")
             p = ca.SX.sym("p", self.params().size)
             value, rate = self.expr(t, p)
-            _NUMERIC[key] = ca.Function("profile", [t, p], [value, rate], ["t", "p"], ["value", "rate"])
+            _NUMERIC[key] = ca.Function(
+                "profile", [t, p], [value, rate], ["t", "p"], ["value", "rate"]
+            )
         return _NUMERIC[key]
 
     def evaluate(self, t) -> tuple[np.ndarray, np.ndarray]:
         """Value and rate at the times ``t`` (s), NumPy arrays of shape ``(len(t), size)``."""
         t = np.atleast_1d(np.asarray(t, dtype=float)).ravel()
         value, rate = self._function()(t[None, :], self.params())
-        return np.asarray(value).T.reshape(t.size, self.size), np.asarray(rate).T.reshape(t.size, self.size)
+        return np.asarray(value).T.reshape(t.size, self.size), np.asarray(rate).T.reshape(
+            t.size, self.size
+        )
 
     def __call__(self, t) -> np.ndarray:
         """Value at the times ``t`` (s), shape ``(len(t), size)``."""
@@ -103,7 +108,9 @@ def smooth_rise(t, tb, start, length):
     ``t``, ``tb``, ``start`` and ``length`` (s) as in :func:`bump`."""
     s = (t - start) / length
     inside = ca.logic_and(tb >= start, tb <= start + length)
-    value = ca.if_else(tb <= start, 0, ca.if_else(tb >= start + length, 1, 0.5 * (1 - ca.cos(np.pi * s))))
+    value = ca.if_else(
+        tb <= start, 0, ca.if_else(tb >= start + length, 1, 0.5 * (1 - ca.cos(np.pi * s)))
+    )
     rate = ca.if_else(inside, 0.5 * np.pi / length * ca.sin(np.pi * s), 0)
     return value, rate
 

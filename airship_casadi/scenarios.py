@@ -24,6 +24,7 @@ no tilt), and buoyancy equal to the current weight (the paper's assumption; ``Bu
 ``"empty"``: the Normal case at 20 N until past the time the tank runs dry (Sec. VI.A: "about
     10300 s"), to check that figure and the dry-tank behaviour.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -39,19 +40,35 @@ from .simulation import simulate
 from .trajectory import Trajectory
 from .wind import OneMinusCosineGust, WindProfile
 
-__all__ = ["Scenario", "Case", "scenario", "run_scenario", "half_tank_time", "main_burn_rate", "aft_tank",
-    "SCENARIO_NAMES", "THRUST", "START_ALTITUDE", "ELEVATOR", "ELEVATOR_TIME", "GUST_AMPLITUDE", "GUST_LENGTH",
-    "GUST_WINDOW", "GUST_START", "AFT_KEPT"]
+__all__ = [
+    "Scenario",
+    "Case",
+    "scenario",
+    "run_scenario",
+    "half_tank_time",
+    "main_burn_rate",
+    "aft_tank",
+    "SCENARIO_NAMES",
+    "THRUST",
+    "START_ALTITUDE",
+    "ELEVATOR",
+    "ELEVATOR_TIME",
+    "GUST_AMPLITUDE",
+    "GUST_LENGTH",
+    "GUST_WINDOW",
+    "GUST_START",
+    "AFT_KEPT",
+]
 
 SCENARIO_NAMES: tuple[str, ...] = ("thrust", "elevator", "gust", "empty")
 
-THRUST = 20.0                       # N, main thrust of every scenario
-START_ALTITUDE = 20.0               # m
-ELEVATOR = np.radians(10.0)         # rad
-ELEVATOR_TIME = 500.0               # s
-GUST_AMPLITUDE = -10.0              # m/s, along north (x)
-GUST_LENGTH = 20.0                  # s
-GUST_WINDOW = (450.0, 550.0)        # s, the 100 s shown by Figs. 7-12
+THRUST = 20.0  # N, main thrust of every scenario
+START_ALTITUDE = 20.0  # m
+ELEVATOR = np.radians(10.0)  # rad
+ELEVATOR_TIME = 500.0  # s
+GUST_AMPLITUDE = -10.0  # m/s, along north (x)
+GUST_LENGTH = 20.0  # s
+GUST_WINDOW = (450.0, 550.0)  # s, the 100 s shown by Figs. 7-12
 GUST_START = GUST_WINDOW[0] + 50.0  # s, "fifty seconds into the time range illustrated"
 AFT_KEPT = "Aft tank, fueled CM kept"
 
@@ -110,22 +127,36 @@ class Scenario:
         for c in self.cases:
             if c.name == name:
                 return c
-        raise ParameterError(f"scenario {self.name!r} has no case {name!r}; cases are {[c.name for c in self.cases]}")
+        raise ParameterError(
+            f"scenario {self.name!r} has no case {name!r}; cases are {[c.name for c in self.cases]}"
+        )
 
     def run(self, **sim_options) -> dict[str, Trajectory]:
         """Simulate every case (``sim_options`` go to :func:`~airship_casadi.simulation.simulate`);
         returns ``{case name: Trajectory}`` on :attr:`t_grid`."""
-        return {c.name: simulate(c.model, c.x0, self.t_grid, controls=c.controls, wind=c.wind,
-                                 meta={"scenario": self.name, "case": c.name}, **sim_options)
-                for c in self.cases}
+        return {
+            c.name: simulate(
+                c.model,
+                c.x0,
+                self.t_grid,
+                controls=c.controls,
+                wind=c.wind,
+                meta={"scenario": self.name, "case": c.name},
+                **sim_options,
+            )
+            for c in self.cases
+        }
 
 
 def main_burn_rate(params: AirshipParams, thrust: float = THRUST) -> float:
     """Fuel flow (kg/s, > 0) of the airship ``params`` (a non-dry tank) at main thrust ``thrust`` (N),
     as the model computes it (engines fed by ``T_main`` only)."""
     eps = params.thrust_smoothing
-    return sum(e.burn_rate * (np.hypot(e.share * thrust, eps) - eps)
-               for e in params.engines if e.thrust_input == "T_main")
+    return sum(
+        e.burn_rate * (np.hypot(e.share * thrust, eps) - eps)
+        for e in params.engines
+        if e.thrust_input == "T_main"
+    )
 
 
 def half_tank_time(params: AirshipParams, thrust: float = THRUST) -> float:
@@ -142,7 +173,10 @@ def aft_tank(params: AirshipParams, keep_fueled_cm: bool = False) -> AirshipPara
     ``keep_fueled_cm=False``: the rigid part is unchanged. ``True``: its CM is mirrored as well
     (x -> -x), which keeps the full-tank CM where it was for a tank on the x = 0 plane's other side.
     """
-    tanks = tuple(dataclasses.replace(t, full_cm=(-t.full_cm[0], t.full_cm[1], t.full_cm[2])) for t in params.tanks)
+    tanks = tuple(
+        dataclasses.replace(t, full_cm=(-t.full_cm[0], t.full_cm[1], t.full_cm[2]))
+        for t in params.tanks
+    )
     if keep_fueled_cm:
         c = params.rigid_cm
         return params.replace(tanks=tanks, rigid_cm=(-c[0], c[1], c[2]))
@@ -168,30 +202,55 @@ def scenario(name: str, params: AirshipParams | None = None, dt: float = 1.0) ->
     no_fuel = AirshipModel(empty, time_varying_mass=False)
     if name == "thrust":
         thrust = ControlSchedule(T_main=THRUST)
-        cases = (Case("Normal", normal, hover(normal), thrust),
-                 Case("No burn", frozen := AirshipModel(params, time_varying_mass=False), hover(frozen), thrust),
-                 Case("Aft tank", aft := AirshipModel(aft_tank(params)), hover(aft), thrust),
-                 Case(AFT_KEPT, kept := AirshipModel(aft_tank(params, keep_fueled_cm=True)), hover(kept), thrust))
+        cases = (
+            Case("Normal", normal, hover(normal), thrust),
+            Case(
+                "No burn",
+                frozen := AirshipModel(params, time_varying_mass=False),
+                hover(frozen),
+                thrust,
+            ),
+            Case("Aft tank", aft := AirshipModel(aft_tank(params)), hover(aft), thrust),
+            Case(
+                AFT_KEPT,
+                kept := AirshipModel(aft_tank(params, keep_fueled_cm=True)),
+                hover(kept),
+                thrust,
+            ),
+        )
         return Scenario(name, "Thrust to Steady-State", grid, cases, (0.0, t_half))
     if name == "elevator":
         ctrl = ControlSchedule(T_main=THRUST, delta_e=Step(ELEVATOR_TIME, ELEVATOR))
-        cases = (Case("Normal", normal, hover(normal), ctrl), Case("No fuel", no_fuel, hover(no_fuel), ctrl))
+        cases = (
+            Case("Normal", normal, hover(normal), ctrl),
+            Case("No fuel", no_fuel, hover(no_fuel), ctrl),
+        )
         return Scenario(name, "Deflect Elevator", grid, cases, (0.0, t_half))
     if name == "gust":
         ctrl = ControlSchedule(T_main=THRUST, delta_e=ELEVATOR)
         gust = OneMinusCosineGust([GUST_AMPLITUDE, 0.0, 0.0], GUST_START, GUST_LENGTH)
-        t_grid = np.r_[np.arange(0.0, GUST_WINDOW[0], max(dt, 5.0)), np.linspace(*GUST_WINDOW, 1001)]
-        cases = (Case("Normal", normal, hover(normal), ctrl, gust),
-                 Case("No fuel", no_fuel, hover(no_fuel), ctrl, gust))
+        t_grid = np.r_[
+            np.arange(0.0, GUST_WINDOW[0], max(dt, 5.0)), np.linspace(*GUST_WINDOW, 1001)
+        ]
+        cases = (
+            Case("Normal", normal, hover(normal), ctrl, gust),
+            Case("No fuel", no_fuel, hover(no_fuel), ctrl, gust),
+        )
         return Scenario(name, "X-Direction Wind Gust", t_grid, cases, GUST_WINDOW)
-    t_end = 2.2 * t_half                      # past the dry time (2 t_half) by 10 %
+    t_end = 2.2 * t_half  # past the dry time (2 t_half) by 10 %
     cases = (Case("Normal", normal, hover(normal), ControlSchedule(T_main=THRUST)),)
-    return Scenario(name, "Thrust until the tank is empty", np.r_[np.arange(0.0, t_end, dt), t_end],
-                    cases, (0.0, t_end))
+    return Scenario(
+        name,
+        "Thrust until the tank is empty",
+        np.r_[np.arange(0.0, t_end, dt), t_end],
+        cases,
+        (0.0, t_end),
+    )
 
 
-def run_scenario(name: str, params: AirshipParams | None = None, dt: float = 1.0,
-                 **sim_options) -> dict[str, Trajectory]:
+def run_scenario(
+    name: str, params: AirshipParams | None = None, dt: float = 1.0, **sim_options
+) -> dict[str, Trajectory]:
     """Build and run the scenario ``name`` for ``params`` (default AS500) with output step ``dt`` (s),
     as :func:`scenario`; ``sim_options`` go to :func:`~airship_casadi.simulation.simulate`.
     Returns ``{case name: Trajectory}``."""

@@ -10,17 +10,18 @@
 :class:`ControlSchedule` puts them together: a schedule (or a number) per control name, the
 others zero; the simulator evaluates it inside the integrator as a function of time.
 """
+
 from __future__ import annotations
 
-from typing import Hashable, Mapping, Sequence
+from collections.abc import Hashable, Mapping, Sequence
 
 import casadi as ca
 import numpy as np
 
 from .conventions import CONTROL_NAMES
 from .errors import ParameterError
-from .validation import finite, vector
 from .profiles import TimeProfile, linear_rise
+from .validation import finite, vector
 
 __all__ = ["Schedule", "Constant", "Step", "Ramp", "Table", "ControlSchedule"]
 
@@ -100,7 +101,9 @@ class Table(Schedule):
     """Tabulated ``values`` (units of the control) at strictly increasing ``times`` (s), constant beyond
     the ends; ``interpolation`` is ``"linear"`` or ``"previous"`` (each value held until the next time)."""
 
-    def __init__(self, times: Sequence[float], values: Sequence[float], interpolation: str = "linear"):
+    def __init__(
+        self, times: Sequence[float], values: Sequence[float], interpolation: str = "linear"
+    ):
         times = np.asarray(times, dtype=float).ravel()
         if times.size < 1:
             raise ParameterError("table times must hold at least one time")
@@ -109,7 +112,9 @@ class Table(Schedule):
         if np.any(np.diff(self.times) <= 0):
             raise ParameterError(f"table times must increase strictly, got {self.times.tolist()}")
         if interpolation not in ("linear", "previous"):
-            raise ParameterError(f"table interpolation must be 'linear' or 'previous', got {interpolation!r}")
+            raise ParameterError(
+                f"table interpolation must be 'linear' or 'previous', got {interpolation!r}"
+            )
         self.interpolation = interpolation
 
     def params(self) -> np.ndarray:
@@ -121,7 +126,7 @@ class Table(Schedule):
     def expr(self, t, p, tb=None):
         tb = t if tb is None else tb
         n = self.times.size
-        times, values = p[0:n], p[n:2 * n]
+        times, values = p[0:n], p[n : 2 * n]
         value, rate = values[0], ca.SX(0)
         for k in range(n - 1):
             jump = values[k + 1] - values[k]
@@ -149,11 +154,15 @@ class ControlSchedule:
         More entries, by keyword.
     """
 
-    def __init__(self, schedules: Mapping[str, Schedule | float] | None = None, **kwargs: Schedule | float):
+    def __init__(
+        self, schedules: Mapping[str, Schedule | float] | None = None, **kwargs: Schedule | float
+    ):
         entries = dict(schedules or {}, **kwargs)
         unknown = sorted(set(entries) - set(CONTROL_NAMES))
         if unknown:
-            raise ParameterError(f"unknown control(s) {unknown}; controls are {list(CONTROL_NAMES)}")
+            raise ParameterError(
+                f"unknown control(s) {unknown}; controls are {list(CONTROL_NAMES)}"
+            )
         self.constant = np.zeros(len(CONTROL_NAMES))
         self.schedules: dict[int, Schedule] = {}
         for name, item in entries.items():
@@ -161,7 +170,9 @@ class ControlSchedule:
             if isinstance(item, Schedule):
                 self.schedules[i] = item
             elif isinstance(item, TimeProfile):
-                raise ParameterError(f"control {name!r} needs a scalar Schedule, got {type(item).__name__}")
+                raise ParameterError(
+                    f"control {name!r} needs a scalar Schedule, got {type(item).__name__}"
+                )
             else:
                 self.constant[i] = finite(f"control {name}", item)
 
@@ -181,7 +192,7 @@ class ControlSchedule:
         out, j = [ca.SX(0)] * len(CONTROL_NAMES), 0
         for i in sorted(self.schedules):
             n = self.schedules[i].params().size
-            out[i] = self.schedules[i].expr(t, p[j:j + n], tb)[0]
+            out[i] = self.schedules[i].expr(t, p[j : j + n], tb)[0]
             j += n
         return ca.vertcat(*out)
 

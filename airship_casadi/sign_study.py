@@ -12,11 +12,12 @@ For every candidate reading of the App. A coefficients this module computes
 It adds no damping and tunes no tolerance: a reading whose flight diverges is reported as such.
 ``python -m airship_casadi.sign_study`` prints the table (the source of ``docs/sign_study.md``).
 """
+
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -29,25 +30,40 @@ from .schedules import ControlSchedule, Step
 from .simulation import simulate
 from .trim import Trimmer
 
-__all__ = ["study", "study_all", "ReadingResult", "longitudinal_eigenvalues", "markdown", "READINGS",
-    "LONGITUDINAL"]
+__all__ = [
+    "study",
+    "study_all",
+    "ReadingResult",
+    "longitudinal_eigenvalues",
+    "markdown",
+    "READINGS",
+    "LONGITUDINAL",
+]
 
 LONGITUDINAL = ("theta", "u", "w", "q")
 
 
 def _negate(*prefixes: str) -> Callable[[AeroCoefficients], AeroCoefficients]:
     def apply(c: AeroCoefficients) -> AeroCoefficients:
-        return dataclasses.replace(c, **{n: -getattr(c, n) for n in AERO_NAMES if n.startswith(prefixes)})
+        return dataclasses.replace(
+            c, **{n: -getattr(c, n) for n in AERO_NAMES if n.startswith(prefixes)}
+        )
+
     return apply
 
 
 #: Candidate readings: name -> (what changes with respect to the printed coefficients, the change).
 READINGS: dict[str, tuple[str, Callable[[AeroCoefficients], AeroCoefficients]]] = {
     "printed": ("Eq. (42) exactly as printed", lambda c: c),
-    "figures": ("all moment coefficients CM1-4, CN1-4 negated (the default of AirshipParams.as500)",
-                _negate("CM", "CN")),
+    "figures": (
+        "all moment coefficients CM1-4, CN1-4 negated (the default of AirshipParams.as500)",
+        _negate("CM", "CN"),
+    ),
     "elevator-only": ("only the control moments CM4, CN4 negated", _negate("CM4", "CN4")),
-    "munk-only": ("only the static moments CM1-3, CN1-3 negated", _negate("CM1", "CM2", "CM3", "CN1", "CN2", "CN3")),
+    "munk-only": (
+        "only the static moments CM1-3, CN1-3 negated",
+        _negate("CM1", "CM2", "CM3", "CN1", "CN2", "CN3"),
+    ),
     "forces": ("the side/normal force coefficients CY1-4, CZ1-4 negated", _negate("CY", "CZ")),
     "forces+moments": ("CY, CZ, CM and CN all negated", _negate("CY", "CZ", "CM", "CN")),
 }
@@ -79,13 +95,13 @@ class ReadingResult:
 
     name: str
     description: str
-    theta: float                       # steady pitch at 20 N, full tank (deg); nan if none found
+    theta: float  # steady pitch at 20 N, full tank (deg); nan if none found
     u: float
-    eigenvalues: tuple[complex, ...]   # longitudinal block at that steady state
-    elevator_theta: float              # steady pitch with +10 deg elevator (deg)
-    thrust_run: str                    # "settles" or the failure of the No-burn run
-    normal_pitch_up: float             # Normal minus No burn pitch at half tank (deg); nan if a run failed
-    elevator_run: str                  # the elevator-step run of the Normal case: "settles" or the failure
+    eigenvalues: tuple[complex, ...]  # longitudinal block at that steady state
+    elevator_theta: float  # steady pitch with +10 deg elevator (deg)
+    thrust_run: str  # "settles" or the failure of the No-burn run
+    normal_pitch_up: float  # Normal minus No burn pitch at half tank (deg); nan if a run failed
+    elevator_run: str  # the elevator-step run of the Normal case: "settles" or the failure
 
     @property
     def stable(self) -> bool:
@@ -95,7 +111,8 @@ class ReadingResult:
     def reproduces(self) -> dict[str, bool]:
         """Which of the paper's observations this reading reproduces."""
         return {
-            "steady 20 N flight is stable (Figs. 2-4 settle)": self.stable and self.thrust_run == "settles",
+            "steady 20 N flight is stable (Figs. 2-4 settle)": self.stable
+            and self.thrust_run == "settles",
             "u ~ 20 m/s at 20 N (Fig. 4)": abs(self.u / 20.0 - 1) < 0.05,
             "+10 deg elevator pitches up (Fig. 5)": self.elevator_theta > self.theta,
             "Normal pitches up with fuel burn (Fig. 2)": self.normal_pitch_up > 0,
@@ -137,7 +154,9 @@ def study(name: str, base: AirshipParams | None = None) -> ReadingResult:
     except SolverError:
         theta, u, eig = np.nan, np.nan, ()
     try:
-        elevator_theta = np.degrees(trimmer.steady_state({"T_main": THRUST, "delta_e": ELEVATOR}).state["theta"])
+        elevator_theta = np.degrees(
+            trimmer.steady_state({"T_main": THRUST, "delta_e": ELEVATOR}).state["theta"]
+        )
     except SolverError:
         elevator_theta = np.nan
     t_half = half_tank_time(params)
@@ -145,12 +164,27 @@ def study(name: str, base: AirshipParams | None = None) -> ReadingResult:
     thrust = ControlSchedule(T_main=THRUST)
     nb, thrust_run = _run(frozen, grid, thrust)
     nr, normal_run = _run(normal, grid, thrust)
-    pitch_up = np.degrees(nr["theta"][-1] - nb["theta"][-1]) if nb is not None and nr is not None else np.nan
+    pitch_up = (
+        np.degrees(nr["theta"][-1] - nb["theta"][-1])
+        if nb is not None and nr is not None
+        else np.nan
+    )
     if thrust_run == "settles" and normal_run != "settles":
         thrust_run = f"No burn settles; Normal {normal_run}"
-    _, elevator_run = _run(normal, grid, ControlSchedule(T_main=THRUST, delta_e=Step(500.0, ELEVATOR)))
-    return ReadingResult(name, description, float(theta), float(u), eig, float(elevator_theta), thrust_run,
-                         float(pitch_up), elevator_run)
+    _, elevator_run = _run(
+        normal, grid, ControlSchedule(T_main=THRUST, delta_e=Step(500.0, ELEVATOR))
+    )
+    return ReadingResult(
+        name,
+        description,
+        float(theta),
+        float(u),
+        eig,
+        float(elevator_theta),
+        thrust_run,
+        float(pitch_up),
+        elevator_run,
+    )
 
 
 def study_all(base: AirshipParams | None = None) -> list[ReadingResult]:
@@ -174,21 +208,28 @@ def _eig_text(eig: tuple[complex, ...]) -> str:
 def markdown(results: list[ReadingResult]) -> str:
     """Two Markdown tables of ``results`` (ReadingResult list): the numbers per reading, and which paper
     observations each reproduces."""
-    lines = ["| Reading | Change to Eq. (42) | theta at 20 N (deg) | u (m/s) | longitudinal eigenvalues (1/s) | "
-             "theta, +10 deg elevator (deg) | thrust runs | Normal - No burn at half tank (deg) | elevator run |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| Reading | Change to Eq. (42) | theta at 20 N (deg) | u (m/s) | longitudinal eigenvalues (1/s) | "
+        "theta, +10 deg elevator (deg) | thrust runs | Normal - No burn at half tank (deg) | elevator run |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+
     def num(v: float, fmt: str) -> str:
         return "-" if np.isnan(v) else format(v, fmt)
 
     for r in results:
-        lines.append(f"| {r.name} | {r.description} | {num(r.theta, '.2f')} | {num(r.u, '.2f')} | "
-                     f"{_eig_text(r.eigenvalues)} | {num(r.elevator_theta, '.2f')} | {r.thrust_run} | "
-                     f"{num(r.normal_pitch_up, '+.2f')} | {r.elevator_run} |")
+        lines.append(
+            f"| {r.name} | {r.description} | {num(r.theta, '.2f')} | {num(r.u, '.2f')} | "
+            f"{_eig_text(r.eigenvalues)} | {num(r.elevator_theta, '.2f')} | {r.thrust_run} | "
+            f"{num(r.normal_pitch_up, '+.2f')} | {r.elevator_run} |"
+        )
     keys = list(results[0].reproduces())
     lines += ["", "| Reading | " + " | ".join(keys) + " |", "|---|" + "---|" * len(keys)]
     for r in results:
         marks = r.reproduces()
-        lines.append(f"| {r.name} | " + " | ".join("yes" if marks[k] else "no" for k in keys) + " |")
+        lines.append(
+            f"| {r.name} | " + " | ".join("yes" if marks[k] else "no" for k in keys) + " |"
+        )
     return "\n".join(lines) + "\n"
 
 

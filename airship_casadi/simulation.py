@@ -29,12 +29,13 @@ Failures: if the integrator fails, a state turns non-finite or theta reaches the
 singularity (+-90 deg), the failed segment is repeated interval by interval to find where; a :class:`SolverError` names the time, the channels and what was tried.
 With ``allow_partial=True`` the computed part is returned instead, labelled ``partial``.
 """
+
 from __future__ import annotations
 
 import re
 import weakref
+from collections.abc import Hashable, Sequence
 from dataclasses import dataclass
-from typing import Hashable, Sequence
 
 import casadi as ca
 import numpy as np
@@ -51,7 +52,7 @@ __all__ = ["simulate", "Simulator", "SimOptions", "simulator_for", "output_chann
 
 METHODS = ("cvodes", "rk4")
 _AXES = "xyz"
-_PER_TANK = ("fuel_cm", "fuel_cm_dot", "fuel_cm_ddot", "fuel_flow")   # one column per tank
+_PER_TANK = ("fuel_cm", "fuel_cm_dot", "fuel_cm_ddot", "fuel_flow")  # one column per tank
 
 
 @dataclass(frozen=True)
@@ -106,11 +107,17 @@ def output_channels(model: AirshipModel) -> list[tuple[str, str, int, int]]:
     for i, name in enumerate(model.output_names):
         rows, cols = model.outputs.size_out(i)
         if name == "inertia":
-            out += [(f"inertia_{_AXES[r]}{_AXES[c]}", name, r, c) for r in range(rows) for c in range(cols)]
+            out += [
+                (f"inertia_{_AXES[r]}{_AXES[c]}", name, r, c)
+                for r in range(rows)
+                for c in range(cols)
+            ]
         elif name in _PER_TANK and rows == 1:
             out += [(f"{name}_{c + 1}", name, 0, c) for c in range(cols)]
         elif name in _PER_TANK:
-            out += [(f"{name}_{c + 1}_{_AXES[r]}", name, r, c) for c in range(cols) for r in range(rows)]
+            out += [
+                (f"{name}_{c + 1}_{_AXES[r]}", name, r, c) for c in range(cols) for r in range(rows)
+            ]
         elif rows == 1:
             out.append((name, name, 0, 0))
         else:
@@ -150,17 +157,27 @@ class Simulator:
         Directory of the compiled libraries (default :func:`airship_casadi.codegen.default_cache_dir`).
     """
 
-    def __init__(self, model: AirshipModel, method: str = "cvodes", rtol: float = 1e-9, atol: float = 1e-9,
-                 max_steps: int = 100_000, rk4_max_step: float = 0.1, codegen: Enabled = False,
-                 cache_dir=None):
+    def __init__(
+        self,
+        model: AirshipModel,
+        method: str = "cvodes",
+        rtol: float = 1e-9,
+        atol: float = 1e-9,
+        max_steps: int = 100_000,
+        rk4_max_step: float = 0.1,
+        codegen: Enabled = False,
+        cache_dir=None,
+    ):
         if not isinstance(model, AirshipModel):
             raise TypeError(f"model must be an AirshipModel, got {type(model).__name__}")
         self.model = model
         self.options = SimOptions(method, rtol, atol, max_steps, rk4_max_step, codegen)
         self.cache_dir = cache_dir
-        self._integrators: dict[Hashable, object] = {}   # integrators and the (compiled) Functions they call
+        self._integrators: dict[
+            Hashable, object
+        ] = {}  # integrators and the (compiled) Functions they call
         self._channels = output_channels(model)
-        self._outputs: BatchEvaluator | None = None         # the derived outputs, built on first use
+        self._outputs: BatchEvaluator | None = None  # the derived outputs, built on first use
 
     # ------------------------------------------------------------------ integrator construction
     def _cached(self, key: Hashable, build):
@@ -171,7 +188,9 @@ class Simulator:
     def _compiled(self, fn: ca.Function, with_jacobian: bool) -> tuple[ca.Function, type]:
         """``fn`` compiled as the ``codegen`` option says, and the symbol type to call it with: MX for
         a compiled (external) Function, SX otherwise (then the call inlines ``fn``, as without codegen)."""
-        fc = compiled(fn, self.options.codegen, cache_dir=self.cache_dir, with_jacobian=with_jacobian)
+        fc = compiled(
+            fn, self.options.codegen, cache_dir=self.cache_dir, with_jacobian=with_jacobian
+        )
         return fc, (ca.MX if fc.class_name() == "External" else ca.SX)
 
     @staticmethod
@@ -180,6 +199,7 @@ class Simulator:
 
     def _rhs(self, control: ControlSchedule, wind: WindProfile) -> ca.Function:
         """``rhs(x, t, tb, u_pc, p_c, p_w) -> xdot``: the model with the inputs as functions of time."""
+
         def build():
             m = self.model
             x, t, tb = ca.SX.sym("x", m.nx), ca.SX.sym("t"), ca.SX.sym("tb")
@@ -189,25 +209,35 @@ class Simulator:
             W, dW = wind.expr(t, p_w, tb)
             xdot = m.f(x, u_pc + control.expr(t, p_c, tb), ca.vertcat(W, dW))
             return ca.Function("rhs", [x, t, tb, u_pc, p_c, p_w], [xdot])
+
         return self._cached(("rhs", *self._inputs_key(control, wind)), build)
 
     def _segment_ode(self, control: ControlSchedule, wind: WindProfile) -> tuple[ca.Function, type]:
         """``segment_ode(x, tau, [a, L, tb, u_pc, p_c, p_w]) = L * rhs(x, a + L * tau, …)`` (possibly
         compiled, with its Jacobian) and the symbol type to call it with (see :meth:`_compiled`)."""
+
         def build():
             m = self.model
-            x, tau, a, L, tb = ca.SX.sym("x", m.nx), ca.SX.sym("tau"), ca.SX.sym("a"), ca.SX.sym("L"), ca.SX.sym("tb")
+            x, tau, a, L, tb = (
+                ca.SX.sym("x", m.nx),
+                ca.SX.sym("tau"),
+                ca.SX.sym("a"),
+                ca.SX.sym("L"),
+                ca.SX.sym("tb"),
+            )
             u_pc = ca.SX.sym("u_pc", m.nu)
             p_c = ca.SX.sym("p_c", control.params().size)
             p_w = ca.SX.sym("p_w", wind.params().size)
             ode = L * self._rhs(control, wind)(x, a + L * tau, tb, u_pc, p_c, p_w)
             fn = ca.Function("segment_ode", [x, tau, ca.vertcat(a, L, tb, u_pc, p_c, p_w)], [ode])
             return self._compiled(fn, with_jacobian=True)
+
         return self._cached(("segment_ode", *self._inputs_key(control, wind)), build)
 
     def _rk4_step(self, control: ControlSchedule, wind: WindProfile) -> tuple[ca.Function, type]:
         """One RK4 step ``(x, [t; dt; tb; u_pc], [p_c; p_w]) -> x(t + dt)`` (possibly compiled) and the
         symbol type to call it with (see :meth:`_compiled`)."""
+
         def build():
             m = self.model
             rhs = self._rhs(control, wind)
@@ -221,28 +251,52 @@ class Simulator:
             k2 = f(x + dt / 2 * k1, ti + dt / 2)
             k3 = f(x + dt / 2 * k2, ti + dt / 2)
             k4 = f(x + dt * k3, ti + dt)
-            return self._compiled(ca.Function("rk4_step", [x, q, p], [x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)]),
-                                  with_jacobian=False)
+            return self._compiled(
+                ca.Function("rk4_step", [x, q, p], [x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)]),
+                with_jacobian=False,
+            )
+
         return self._cached(("rk4_step", *self._inputs_key(control, wind)), build)
 
-    def _cvodes(self, tau: tuple[float, ...], control: ControlSchedule, wind: WindProfile) -> ca.Function:
+    def _cvodes(
+        self, tau: tuple[float, ...], control: ControlSchedule, wind: WindProfile
+    ) -> ca.Function:
         """CVODES over one smooth segment ``[a, a + L]`` in normalised time ``tau = (t - a) / L``,
         output at ``tau``; parameters ``[a, L, tb, u_pc, p_c, p_w]``."""
+
         def build():
             opt = self.options
             seg, sym = self._segment_ode(control, wind)
-            xs, ts, ps = sym.sym("x", seg.size1_in(0)), sym.sym("tau"), sym.sym("p", seg.size1_in(2))
+            xs, ts, ps = (
+                sym.sym("x", seg.size1_in(0)),
+                sym.sym("tau"),
+                sym.sym("p", seg.size1_in(2)),
+            )
             dae = {"x": xs, "t": ts, "p": ps, "ode": seg(xs, ts, ps)}
             # csparse: with the default dense QR, the structurally non-zero but numerically zero
             # wind-parameter entries of the Jacobian made CVODES take ~25x more steps (bench/README.md)
-            return ca.integrator("sim", "cvodes", dae, 0.0, list(tau),
-                                 {"abstol": opt.atol, "reltol": opt.rtol, "max_num_steps": int(opt.max_steps),
-                                  "linear_solver": "csparse"})
+            return ca.integrator(
+                "sim",
+                "cvodes",
+                dae,
+                0.0,
+                list(tau),
+                {
+                    "abstol": opt.atol,
+                    "reltol": opt.rtol,
+                    "max_num_steps": int(opt.max_steps),
+                    "linear_solver": "csparse",
+                },
+            )
+
         return self._cached(("cvodes", tau, *self._inputs_key(control, wind)), build)
 
-    def _rk4(self, n_intervals: int, n_sub: int, control: ControlSchedule, wind: WindProfile) -> ca.Function:
+    def _rk4(
+        self, n_intervals: int, n_sub: int, control: ControlSchedule, wind: WindProfile
+    ) -> ca.Function:
         """Fixed-step RK4, ``n_sub`` steps per interval, all intervals in one ``mapaccum`` call:
         ``(x0, [t_k; h_k; tb_k; u_pc_k] per interval, [p_c; p_w]) -> states at the interval ends``."""
+
         def build():
             step, sym = self._rk4_step(control, wind)
             # one output interval [t0, t0 + h] of n_sub steps: SX inlines them, MX calls the compiled step
@@ -252,6 +306,7 @@ class Simulator:
             for i in range(n_sub):
                 xk = step(xk, ca.vertcat(t0 + i * h, h, rest), ps)
             return ca.Function("rk4_interval", [xs, qs, ps], [xk]).mapaccum("sim", n_intervals)
+
         return self._cached(("rk4", n_intervals, n_sub, *self._inputs_key(control, wind)), build)
 
     # ------------------------------------------------------------------ inputs
@@ -268,14 +323,18 @@ class Simulator:
         if arr.ndim == 1:
             return np.tile(m.check_control(arr), (t.size - 1, 1)), ControlSchedule()
         if arr.shape != (t.size - 1, m.nu):
-            raise StateError(f"controls must be a vector of {m.nu} {list(m.control_names)} or an array of shape "
-                             f"(len(t_grid) - 1, {m.nu}) = {(t.size - 1, m.nu)}, got shape {arr.shape}")
+            raise StateError(
+                f"controls must be a vector of {m.nu} {list(m.control_names)} or an array of shape "
+                f"(len(t_grid) - 1, {m.nu}) = {(t.size - 1, m.nu)}, got shape {arr.shape}"
+            )
         if not np.all(np.isfinite(arr)):
             raise StateError("controls must be finite")
         return arr, ControlSchedule()
 
     @staticmethod
-    def _merged_grid(t: np.ndarray, breaks: Sequence[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _merged_grid(
+        t: np.ndarray, breaks: Sequence[float]
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The caller's grid with the inputs' non-smooth times added, where the caller's points are in
         it, and which of its points are non-smooth times."""
         tol = 1e-9 * max(1.0, float(np.max(np.abs(t))))
@@ -288,8 +347,15 @@ class Simulator:
         return merged, np.searchsorted(merged, t), is_break
 
     # ------------------------------------------------------------------ running
-    def run(self, x0, t_grid, controls=None, wind=None, allow_partial: bool = False,
-            meta: dict | None = None) -> Trajectory:
+    def run(
+        self,
+        x0,
+        t_grid,
+        controls=None,
+        wind=None,
+        allow_partial: bool = False,
+        meta: dict | None = None,
+    ) -> Trajectory:
         """Integrate from ``x0`` over ``t_grid``.
 
         Parameters
@@ -319,7 +385,7 @@ class Simulator:
         u_user, schedule = self._controls(controls, t)
         wind = as_wind(wind)
         tm, where, is_break = self._merged_grid(t, schedule.breakpoints() + wind.breakpoints())
-        u_pc = u_user[np.searchsorted(t, tm[:-1], side="right") - 1]     # per merged interval
+        u_pc = u_user[np.searchsorted(t, tm[:-1], side="right") - 1]  # per merged interval
         p_in = np.r_[schedule.params(), wind.params()]
         meta = dict(meta or {}, method=self.options.describe())
         if self.options.method == "cvodes":
@@ -327,7 +393,9 @@ class Simulator:
             cut = is_break.copy()
             cut[1:-1] |= np.any(u_pc[1:] != u_pc[:-1], axis=1)
             cut[[0, -1]] = True
-            states, reason, status = self._run_cvodes(x0, tm, np.flatnonzero(cut), u_pc, p_in, schedule, wind)
+            states, reason, status = self._run_cvodes(
+                x0, tm, np.flatnonzero(cut), u_pc, p_in, schedule, wind
+            )
             meta["segments"] = int(cut.sum() - 1)
         else:
             states, reason, status = self._run_rk4(x0, tm, u_pc, p_in, schedule, wind)
@@ -336,14 +404,26 @@ class Simulator:
         n_good = len(states)
         t_fail = (tm[n_good - 1], tm[min(n_good, tm.size - 1)])
         last = ", ".join(f"{n}={v:.6g}" for n, v in zip(m.state_names, states[-1]))
-        message = (f"simulation failed between t = {t_fail[0]:.6g} s and t = {t_fail[1]:.6g} s: {reason}; "
-                   f"tried {self.options.describe()}; last good state: {last}")
+        message = (
+            f"simulation failed between t = {t_fail[0]:.6g} s and t = {t_fail[1]:.6g} s: {reason}; "
+            f"tried {self.options.describe()}; last good state: {last}"
+        )
         if not allow_partial:
-            raise SolverError(message, status=status, details={"t_fail": t_fail, "last_state": states[-1]})
+            raise SolverError(
+                message, status=status, details={"t_fail": t_fail, "last_state": states[-1]}
+            )
         n_user = int(np.searchsorted(where, n_good - 1, side="right"))
         meta = dict(meta, t_fail=float(t_fail[0]), status=status)
-        return self._trajectory(t[:n_user], states[where[:n_user]], u_user, schedule, wind, meta,
-                                partial=True, message=message)
+        return self._trajectory(
+            t[:n_user],
+            states[where[:n_user]],
+            u_user,
+            schedule,
+            wind,
+            meta,
+            partial=True,
+            message=message,
+        )
 
     def _run_cvodes(self, x0, tm, cuts, u_pc, p_in, schedule, wind) -> tuple[np.ndarray, str, str]:
         """One CVODES call per smooth segment. Returns the states at ``tm`` (up to a failure) and,
@@ -352,7 +432,7 @@ class Simulator:
         for i0, i1 in zip(cuts[:-1], cuts[1:]):
             a, L = tm[i0], tm[i1] - tm[i0]
             tb = 0.5 * (tm[i0] + tm[i1])
-            tau = tuple(np.round((tm[i0 + 1:i1 + 1] - a) / L, 12))
+            tau = tuple(np.round((tm[i0 + 1 : i1 + 1] - a) / L, 12))
             p = np.r_[a, L, tb, u_pc[i0], p_in]
             try:
                 xs = self._cvodes(tau, schedule, wind)(x0=states[-1], p=p)["xf"].full().T
@@ -400,13 +480,18 @@ class Simulator:
         nonfinite = [n for n, v in zip(names, xs[k]) if not np.isfinite(v)]
         if nonfinite:
             return k, f"state(s) {nonfinite} became non-finite"
-        return k, f"theta reached {np.degrees(xs[k, theta]):.1f} deg, the ZYX Euler singularity at +-90 deg"
+        return (
+            k,
+            f"theta reached {np.degrees(xs[k, theta]):.1f} deg, the ZYX Euler singularity at +-90 deg",
+        )
 
-    def _trajectory(self, t, states, u_user, schedule, wind, meta, partial=False, message="") -> Trajectory:
+    def _trajectory(
+        self, t, states, u_user, schedule, wind, meta, partial=False, message=""
+    ) -> Trajectory:
         """Assemble the named channels: states, controls, wind and flattened derived outputs."""
         m = self.model
         n = t.size
-        u_pc = np.vstack([u_user, u_user[-1:]])[:n]                  # interval value, held at the end
+        u_pc = np.vstack([u_user, u_user[-1:]])[:n]  # interval value, held at the end
         controls = u_pc + schedule.scheduled(t)
         winds = wind.wind(t)
         channels: dict[str, np.ndarray] = {}
@@ -418,8 +503,10 @@ class Simulator:
             channels[name] = winds[:, i]
         if n:
             if self._outputs is None:
-                self._outputs = BatchEvaluator(compiled(m.outputs, self.options.codegen, cache_dir=self.cache_dir))
-            res = self._outputs(states, controls, winds)         # (n, rows) or (n, rows, cols) each
+                self._outputs = BatchEvaluator(
+                    compiled(m.outputs, self.options.codegen, cache_dir=self.cache_dir)
+                )
+            res = self._outputs(states, controls, winds)  # (n, rows) or (n, rows, cols) each
             for label, name, r, c in self._channels:
                 arr = res[m.output_names.index(name)]
                 channels[label] = arr[:, r] if arr.ndim == 2 else arr[:, r, c]
@@ -429,7 +516,7 @@ class Simulator:
         return Trajectory(t, channels, partial=partial, message=message, meta=meta)
 
 
-_SIMULATORS: "weakref.WeakKeyDictionary[AirshipModel, dict]" = weakref.WeakKeyDictionary()
+_SIMULATORS: weakref.WeakKeyDictionary[AirshipModel, dict] = weakref.WeakKeyDictionary()
 
 
 def simulator_for(model: AirshipModel, **options) -> Simulator:
@@ -442,9 +529,21 @@ def simulator_for(model: AirshipModel, **options) -> Simulator:
     return cache[key]
 
 
-def simulate(model: AirshipModel, x0, t_grid, controls=None, wind=None, method: str = "cvodes",
-             rtol: float = 1e-9, atol: float = 1e-9, max_steps: int = 100_000, rk4_max_step: float = 0.1,
-             allow_partial: bool = False, meta: dict | None = None, codegen: Enabled = False) -> Trajectory:
+def simulate(
+    model: AirshipModel,
+    x0,
+    t_grid,
+    controls=None,
+    wind=None,
+    method: str = "cvodes",
+    rtol: float = 1e-9,
+    atol: float = 1e-9,
+    max_steps: int = 100_000,
+    rk4_max_step: float = 0.1,
+    allow_partial: bool = False,
+    meta: dict | None = None,
+    codegen: Enabled = False,
+) -> Trajectory:
     """Simulate ``model`` from ``x0`` over ``t_grid`` and return a :class:`~airship_casadi.trajectory.Trajectory`.
 
     Parameters
@@ -484,6 +583,13 @@ def simulate(model: AirshipModel, x0, t_grid, controls=None, wind=None, method: 
 
     Integrators are built once per model and options and reused by later calls.
     """
-    sim = simulator_for(model, method=method, rtol=rtol, atol=atol, max_steps=max_steps,
-                        rk4_max_step=rk4_max_step, codegen=codegen)
+    sim = simulator_for(
+        model,
+        method=method,
+        rtol=rtol,
+        atol=atol,
+        max_steps=max_steps,
+        rk4_max_step=rk4_max_step,
+        codegen=codegen,
+    )
     return sim.run(x0, t_grid, controls=controls, wind=wind, allow_partial=allow_partial, meta=meta)

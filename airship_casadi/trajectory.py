@@ -10,11 +10,12 @@ A *partial* result (the integrator failed and the caller asked for what was comp
 ``partial = True`` and the reason in ``message``; both survive NPZ round trips. CSV files hold the
 numbers only: header ``t`` then the channel names.
 """
+
 from __future__ import annotations
 
 import json
+from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Iterable, Mapping
 
 import numpy as np
 
@@ -25,8 +26,16 @@ __all__ = ["Trajectory", "load_trajectory", "channel_unit", "OUTPUT_UNITS"]
 
 #: Units of the derived-output channels, by the output name they come from.
 OUTPUT_UNITS: dict[str, str] = {
-    "airspeed": "m/s", "alpha": "rad", "beta": "rad", "altitude": "m", "total_mass": "kg",
-    "cm": "m", "inertia": "kg m^2", "fuel_cm": "m", "fuel_cm_dot": "m/s", "fuel_cm_ddot": "m/s^2",
+    "airspeed": "m/s",
+    "alpha": "rad",
+    "beta": "rad",
+    "altitude": "m",
+    "total_mass": "kg",
+    "cm": "m",
+    "inertia": "kg m^2",
+    "fuel_cm": "m",
+    "fuel_cm_dot": "m/s",
+    "fuel_cm_ddot": "m/s^2",
     "fuel_flow": "kg/s",
 }
 
@@ -65,14 +74,22 @@ class Trajectory:
         Free-form labels.
     """
 
-    def __init__(self, t, channels: Mapping[str, Iterable[float]], partial: bool = False,
-                 message: str = "", meta: Mapping | None = None):
+    def __init__(
+        self,
+        t,
+        channels: Mapping[str, Iterable[float]],
+        partial: bool = False,
+        message: str = "",
+        meta: Mapping | None = None,
+    ):
         self.t = np.asarray(t, dtype=float).ravel()
         self._data: dict[str, np.ndarray] = {}
         for name, values in channels.items():
             arr = np.asarray(values, dtype=float).ravel()
             if arr.size != self.t.size:
-                raise StateError(f"channel {name!r} has {arr.size} samples, the time grid {self.t.size}")
+                raise StateError(
+                    f"channel {name!r} has {arr.size} samples, the time grid {self.t.size}"
+                )
             if name == "t":
                 raise StateError("'t' is the time grid, not a channel name")
             self._data[name] = arr
@@ -107,7 +124,9 @@ class Trajectory:
     def deg(self, name: str) -> np.ndarray:
         """The angle or angular-rate channel ``name`` in degrees (deg or deg/s, for plots and tables)."""
         if channel_unit(name) not in ("rad", "rad/s"):
-            raise KeyError(f"channel {name!r} is not an angle or angular rate (unit {channel_unit(name)!r})")
+            raise KeyError(
+                f"channel {name!r} is not an angle or angular rate (unit {channel_unit(name)!r})"
+            )
         return np.degrees(self[name])
 
     def __repr__(self) -> str:
@@ -122,7 +141,14 @@ class Trajectory:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         data = np.column_stack([self.t] + [self._data[n] for n in self.names])
-        np.savetxt(path, data, delimiter=",", header=",".join(("t",) + self.names), comments="", fmt="%.17g")
+        np.savetxt(
+            path,
+            data,
+            delimiter=",",
+            header=",".join(("t",) + self.names),
+            comments="",
+            fmt="%.17g",
+        )
         return path
 
     def to_npz(self, path: str | Path) -> Path:
@@ -130,13 +156,20 @@ class Trajectory:
         message, meta). Returns the path."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        labels = json.dumps({"names": list(self.names), "partial": self.partial, "message": self.message,
-                             "meta": self.meta}, default=str)
+        labels = json.dumps(
+            {
+                "names": list(self.names),
+                "partial": self.partial,
+                "message": self.message,
+                "meta": self.meta,
+            },
+            default=str,
+        )
         np.savez(path, t=self.t, _labels=np.array(labels), **self._data)
         return path
 
     @classmethod
-    def from_csv(cls, path: str | Path) -> "Trajectory":
+    def from_csv(cls, path: str | Path) -> Trajectory:
         """Read the CSV at ``path`` written by :meth:`to_csv`."""
         path = Path(path)
         with path.open() as fh:
@@ -147,12 +180,17 @@ class Trajectory:
         return cls(data[:, 0], {n: data[:, i + 1] for i, n in enumerate(header[1:])})
 
     @classmethod
-    def from_npz(cls, path: str | Path) -> "Trajectory":
+    def from_npz(cls, path: str | Path) -> Trajectory:
         """Read the NPZ at ``path`` written by :meth:`to_npz` (with its labels)."""
         with np.load(Path(path), allow_pickle=False) as f:
             labels = json.loads(str(f["_labels"]))
-            return cls(f["t"], {n: f[n] for n in labels["names"]}, partial=labels["partial"],
-                       message=labels["message"], meta=labels["meta"])
+            return cls(
+                f["t"],
+                {n: f[n] for n in labels["names"]},
+                partial=labels["partial"],
+                message=labels["message"],
+                meta=labels["meta"],
+            )
 
 
 def load_trajectory(path: str | Path) -> Trajectory:

@@ -1,9 +1,11 @@
 """Input checks shared by every module: each returns the cleaned value or raises
 ``ParameterError`` (a ``ValueError``) naming the field, the rule and, where given, the unit."""
+
 from __future__ import annotations
 
 import math
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -40,7 +42,9 @@ def finite(name: str, value: Any, unit: str = "") -> float:
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a real number{_with_unit(unit)}, got {value!r}") from None
+        raise ParameterError(
+            f"{name} must be a real number{_with_unit(unit)}, got {value!r}"
+        ) from None
     if not math.isfinite(v):
         raise ParameterError(f"{name} must be finite{_with_unit(unit)}, got {v}")
     return v

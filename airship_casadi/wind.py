@@ -13,21 +13,32 @@ and as NumPy arrays (``profile.evaluate(t)``). Profiles add: ``gust + SteadyWind
 * :class:`DrydenTurbulence` — MIL-F-8785C Dryden spectra realised as a seeded sum of sinusoids,
   so its derivative is exact and consistent with the wind.
 """
+
 from __future__ import annotations
 
-from typing import Hashable, Sequence
+from collections.abc import Hashable, Sequence
 
 import casadi as ca
 import numpy as np
 
 from .errors import ParameterError
-from .validation import finite, vector
 from .profiles import TimeProfile, bump, linear_rise, smooth_rise
+from .validation import finite, vector
 
-__all__ = ["WindProfile", "SteadyWind", "OneMinusCosineGust", "StepWind", "RampWind", "SumWind",
-    "DrydenTurbulence", "dryden_psd", "as_wind", "FT"]
+__all__ = [
+    "WindProfile",
+    "SteadyWind",
+    "OneMinusCosineGust",
+    "StepWind",
+    "RampWind",
+    "SumWind",
+    "DrydenTurbulence",
+    "dryden_psd",
+    "as_wind",
+    "FT",
+]
 
-FT = 0.3048   # m per ft (MIL-F-8785C gives its scales in feet)
+FT = 0.3048  # m per ft (MIL-F-8785C gives its scales in feet)
 
 
 class WindProfile(TimeProfile):
@@ -35,7 +46,7 @@ class WindProfile(TimeProfile):
 
     size = 3
 
-    def __add__(self, other: "WindProfile") -> "SumWind":
+    def __add__(self, other: WindProfile) -> SumWind:
         if not isinstance(other, WindProfile):
             return NotImplemented
         return SumWind([self, other])
@@ -95,8 +106,10 @@ class StepWind(WindProfile):
         self.time = finite("step time", time)
         self.rise_time = finite("step rise_time", rise_time)
         if self.rise_time <= 0:
-            raise ParameterError(f"step rise_time must be > 0 s (an ideal step needs an infinite dW/dt), "
-                                 f"got {self.rise_time}")
+            raise ParameterError(
+                f"step rise_time must be > 0 s (an ideal step needs an infinite dW/dt), "
+                f"got {self.rise_time}"
+            )
 
     def params(self) -> np.ndarray:
         return np.r_[self.change, self.time, self.rise_time]
@@ -145,7 +158,9 @@ class SumWind(WindProfile):
         flat: list[WindProfile] = []
         for part in parts:
             if not isinstance(part, WindProfile):
-                raise ParameterError(f"wind parts must be WindProfile objects, got {type(part).__name__}")
+                raise ParameterError(
+                    f"wind parts must be WindProfile objects, got {type(part).__name__}"
+                )
             flat += part.parts if isinstance(part, SumWind) else [part]
         if not flat:
             raise ParameterError("a sum of winds needs at least one profile")
@@ -162,7 +177,7 @@ class SumWind(WindProfile):
         value, rate, i = ca.SX.zeros(3), ca.SX.zeros(3), 0
         for part in self.parts:
             n = part.params().size
-            v, r = part.expr(t, p[i:i + n], tb)
+            v, r = part.expr(t, p[i : i + n], tb)
             value, rate, i = value + v, rate + r, i + n
         return value, rate
 
@@ -180,8 +195,8 @@ def dryden_psd(omega, sigma: float, length: float, airspeed: float, component: s
     """
     a = length * np.asarray(omega, dtype=float) / airspeed
     if component == "u":
-        return sigma ** 2 * 2 * length / (np.pi * airspeed) / (1 + a ** 2)
-    return sigma ** 2 * length / (np.pi * airspeed) * (1 + 3 * a ** 2) / (1 + a ** 2) ** 2
+        return sigma**2 * 2 * length / (np.pi * airspeed) / (1 + a**2)
+    return sigma**2 * length / (np.pi * airspeed) * (1 + 3 * a**2) / (1 + a**2) ** 2
 
 
 class DrydenTurbulence(WindProfile):
@@ -208,8 +223,14 @@ class DrydenTurbulence(WindProfile):
         Sinusoids per axis (>= 2).
     """
 
-    def __init__(self, sigma: Sequence[float], length: Sequence[float], airspeed: float,
-                 seed: int = 0, n_modes: int = 64):
+    def __init__(
+        self,
+        sigma: Sequence[float],
+        length: Sequence[float],
+        airspeed: float,
+        seed: int = 0,
+        n_modes: int = 64,
+    ):
         self.sigma = vector("dryden sigma", sigma, 3)
         self.length = vector("dryden length", length, 3)
         self.airspeed = finite("dryden airspeed", airspeed)
@@ -228,14 +249,23 @@ class DrydenTurbulence(WindProfile):
             scale = self.airspeed / self.length[i]
             edges = np.geomspace(1e-3 * scale, 1e2 * scale, self.n_modes + 1)
             freq[i] = np.sqrt(edges[:-1] * edges[1:])
-            amp[i] = np.sqrt(2 * dryden_psd(freq[i], self.sigma[i], self.length[i], self.airspeed, comp)
-                             * np.diff(edges))
+            amp[i] = np.sqrt(
+                2
+                * dryden_psd(freq[i], self.sigma[i], self.length[i], self.airspeed, comp)
+                * np.diff(edges)
+            )
         self._amp, self._freq = amp, freq
         self._phase = rng.uniform(0, 2 * np.pi, (3, self.n_modes))
 
     @classmethod
-    def low_altitude(cls, altitude: float, wind_speed_20ft: float, airspeed: float, seed: int = 0,
-                     n_modes: int = 64) -> "DrydenTurbulence":
+    def low_altitude(
+        cls,
+        altitude: float,
+        wind_speed_20ft: float,
+        airspeed: float,
+        seed: int = 0,
+        n_modes: int = 64,
+    ) -> DrydenTurbulence:
         """MIL-F-8785C low-altitude model (altitude < 1000 ft): scales from ``altitude`` (m, in
         [3.05, 304.8]) and ``wind_speed_20ft`` W20 (m/s, wind speed at 20 ft). ``airspeed`` (m/s),
         ``seed`` and ``n_modes`` as in the class; returns a :class:`DrydenTurbulence`.
@@ -245,15 +275,23 @@ class DrydenTurbulence(WindProfile):
         """
         h = finite("altitude", altitude) / FT
         if not 10.0 <= h <= 1000.0:
-            raise ParameterError(f"low-altitude Dryden needs altitude in [3.05, 304.8] m, got {altitude}")
+            raise ParameterError(
+                f"low-altitude Dryden needs altitude in [3.05, 304.8] m, got {altitude}"
+            )
         w20 = finite("wind_speed_20ft", wind_speed_20ft)
         if w20 < 0:
             raise ParameterError(f"wind_speed_20ft must be >= 0 m/s, got {w20}")
         c = 0.177 + 0.000823 * h
         sw = 0.1 * w20
-        su = sw / c ** 0.4
-        lu = h / c ** 1.2 * FT
-        return cls(sigma=(su, su, sw), length=(lu, lu, h * FT), airspeed=airspeed, seed=seed, n_modes=n_modes)
+        su = sw / c**0.4
+        lu = h / c**1.2 * FT
+        return cls(
+            sigma=(su, su, sw),
+            length=(lu, lu, h * FT),
+            airspeed=airspeed,
+            seed=seed,
+            n_modes=n_modes,
+        )
 
     def params(self) -> np.ndarray:
         return np.concatenate([self._amp.ravel(), self._freq.ravel(), self._phase.ravel()])
@@ -263,9 +301,9 @@ class DrydenTurbulence(WindProfile):
 
     def expr(self, t, p, tb=None):
         n = 3 * self.n_modes
-        amp = ca.reshape(p[0:n], self.n_modes, 3).T      # row-major (3, n) from the flat parameters
-        freq = ca.reshape(p[n:2 * n], self.n_modes, 3).T
-        phase = ca.reshape(p[2 * n:3 * n], self.n_modes, 3).T
+        amp = ca.reshape(p[0:n], self.n_modes, 3).T  # row-major (3, n) from the flat parameters
+        freq = ca.reshape(p[n : 2 * n], self.n_modes, 3).T
+        phase = ca.reshape(p[2 * n : 3 * n], self.n_modes, 3).T
         arg = freq * t + phase
         value = ca.sum2(amp * ca.cos(arg))
         rate = -ca.sum2(amp * freq * ca.sin(arg))
@@ -282,4 +320,6 @@ def as_wind(wind) -> WindProfile:
     try:
         return SteadyWind(wind)
     except ParameterError as exc:
-        raise ParameterError(f"wind must be None, a WindProfile or a steady NED velocity (3 numbers, m/s): {exc}") from None
+        raise ParameterError(
+            f"wind must be None, a WindProfile or a steady NED velocity (3 numbers, m/s): {exc}"
+        ) from None

@@ -6,6 +6,7 @@ time includes generation, compilation and the verification evaluation) and evalu
 through ``Function.map``; the baseline is the SX virtual machine on the same batch.
 Run: ``python bench/bench_codegen.py [--quick]``.
 """
+
 from __future__ import annotations
 
 import tempfile
@@ -13,18 +14,19 @@ import time
 
 import casadi as ca
 import numpy as np
-
 from common import Row, best_time, cli
 
 from airship_casadi import AirshipModel, AirshipParams
 from airship_casadi.batch import BatchEvaluator
-from airship_casadi.linearize import Linearizer
 from airship_casadi.codegen import compiled, find_compiler
+from airship_casadi.linearize import Linearizer
 
 LEVELS = ("-O0", "-O1", "-O2", "-O3")
 
 
-def rk4_interval(model: AirshipModel, sym=ca.MX, dt: float = 10.0, substeps: int = 10) -> ca.Function:
+def rk4_interval(
+    model: AirshipModel, sym=ca.MX, dt: float = 10.0, substeps: int = 10
+) -> ca.Function:
     """One shooting interval: ``substeps`` RK4 steps of ``dt/substeps`` s with constant u, no wind,
     and the Jacobian of the end state w.r.t. (x, u): ``(x, u) -> (xf, dxf_dx, dxf_du)``.
     ``sym=ca.MX`` calls ``model.f`` as a function (small code); ``ca.SX`` inlines every call."""
@@ -40,8 +42,13 @@ def rk4_interval(model: AirshipModel, sym=ca.MX, dt: float = 10.0, substeps: int
         k4 = model.f(xk + h * k3, u, w)
         xk = xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     name = f"rk4_interval_{sym.__name__}"
-    return ca.Function(name, [x, u], [xk, ca.densify(ca.jacobian(xk, x)), ca.densify(ca.jacobian(xk, u))],
-                       ["x", "u"], ["xf", "dxf_dx", "dxf_du"])
+    return ca.Function(
+        name,
+        [x, u],
+        [xk, ca.densify(ca.jacobian(xk, x)), ca.densify(ca.jacobian(xk, u))],
+        ["x", "u"],
+        ["xf", "dxf_dx", "dxf_du"],
+    )
 
 
 def run(quick: bool = False) -> list[Row]:
@@ -55,13 +62,25 @@ def run(quick: bool = False) -> list[Row]:
     x[:, 4] = 0.2
     u = np.tile(model.controls(T_main=20.0), (n, 1))
     w = np.zeros((n, model.nw))
-    cases = [("dynamics f", model.f, (x, u, w), levels := (("-O1", "-O2") if quick else LEVELS)),
-             ("f + A, B, E (Linearizer)", Linearizer(model).jacobians, (x, u, w), levels),
-             ("RK4 interval (10 sub-steps) + Jacobian, MX calling f", rk4_interval(model, ca.MX), (x, u),
-              ("-O1",) if quick else ("-O1", "-O2"))]
-    if not quick:   # the inlined SX interval compiles for minutes at -O1 and above
-        cases.append(("RK4 interval (10 sub-steps) + Jacobian, SX inlined", rk4_interval(model, ca.SX), (x, u),
-                      ("-O0", "-O1")))
+    cases = [
+        ("dynamics f", model.f, (x, u, w), levels := (("-O1", "-O2") if quick else LEVELS)),
+        ("f + A, B, E (Linearizer)", Linearizer(model).jacobians, (x, u, w), levels),
+        (
+            "RK4 interval (10 sub-steps) + Jacobian, MX calling f",
+            rk4_interval(model, ca.MX),
+            (x, u),
+            ("-O1",) if quick else ("-O1", "-O2"),
+        ),
+    ]
+    if not quick:  # the inlined SX interval compiles for minutes at -O1 and above
+        cases.append(
+            (
+                "RK4 interval (10 sub-steps) + Jacobian, SX inlined",
+                rk4_interval(model, ca.SX),
+                (x, u),
+                ("-O0", "-O1"),
+            )
+        )
     rows = []
     for label, fn, args, levels in cases:
         n_eval = n if not fn.name().startswith("rk4_interval") else n // 20
@@ -75,9 +94,18 @@ def run(quick: bool = False) -> list[Row]:
                 t_compile = time.perf_counter() - t0
                 ev = BatchEvaluator(cf)
                 t_c = best_time(lambda: ev(*args), repeat=rep) / n_eval
-            rows.append(Row("codegen", f"{label}, {fn.n_instructions()} {'SX' if fn.is_a('SXFunction') else 'MX'} instructions", f"compiled {flags}",
-                            t_c * 1e6, f"{'SX' if fn.is_a('SXFunction') else 'MX'} VM map", t_sx * 1e6, "us/eval",
-                            note=f"compile {t_compile:.2f} s"))
+            rows.append(
+                Row(
+                    "codegen",
+                    f"{label}, {fn.n_instructions()} {'SX' if fn.is_a('SXFunction') else 'MX'} instructions",
+                    f"compiled {flags}",
+                    t_c * 1e6,
+                    f"{'SX' if fn.is_a('SXFunction') else 'MX'} VM map",
+                    t_sx * 1e6,
+                    "us/eval",
+                    note=f"compile {t_compile:.2f} s",
+                )
+            )
     return rows
 
 

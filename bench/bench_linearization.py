@@ -7,12 +7,12 @@ baseline is central differences of the NumPy baseline (2 x (nx + nu + nw) = 48 e
 timed on a subset and scaled to 1000 points. Target (issue 4 §6): 1000 A/B pairs in <= 0.5 s.
 Run: ``python bench/bench_linearization.py [--quick]``.
 """
+
 from __future__ import annotations
 
 import tempfile
 
 import numpy as np
-
 from common import Row, best_time, cli, normal_case
 
 from airship_casadi import AirshipModel, AirshipParams
@@ -40,26 +40,55 @@ def run(quick: bool = False) -> list[Row]:
     base = NumpyAirship(model.params)
     rep = 3 if quick else 5
     n_fd = 20 if quick else 100
-    t_fd = best_time(lambda: [_fd_jacobians(base, X[k], u, wind) for k in range(0, N_POINTS, N_POINTS // n_fd)],
-                     repeat=2) / n_fd * N_POINTS
+    t_fd = (
+        best_time(
+            lambda: [
+                _fd_jacobians(base, X[k], u, wind) for k in range(0, N_POINTS, N_POINTS // n_fd)
+            ],
+            repeat=2,
+        )
+        / n_fd
+        * N_POINTS
+    )
     switches = [False] + ([True] if find_compiler() is not None else [])
     rows = []
     with tempfile.TemporaryDirectory() as cache:
         for cg in switches:
             lin = Linearizer(model, codegen=cg, cache_dir=cache)
-            lin.along(t, X, u, wind)                                # builds (compiles) once
+            lin.along(t, X, u, wind)  # builds (compiles) once
             tl = best_time(lambda: lin.along(t, X, u, wind), repeat=rep)
-            rows.append(Row("linearisation", f"{N_POINTS} (A, B, E) along the Normal case",
-                            f"Linearizer.along (buffer, {'compiled' if cg else 'SX'})", tl,
-                            "NumPy central differences", t_fd, "s", "<= 0.5 s", tl <= 0.5,
-                            note=f"baseline timed on {n_fd} points"))
+            rows.append(
+                Row(
+                    "linearisation",
+                    f"{N_POINTS} (A, B, E) along the Normal case",
+                    f"Linearizer.along (buffer, {'compiled' if cg else 'SX'})",
+                    tl,
+                    "NumPy central differences",
+                    t_fd,
+                    "s",
+                    "<= 0.5 s",
+                    tl <= 0.5,
+                    note=f"baseline timed on {n_fd} points",
+                )
+            )
         for cg in switches:
             label = f"BatchDynamics.jacobians (buffer, {'compiled' if cg else 'SX'})"
             bd = BatchDynamics(model, codegen=cg, cache_dir=cache)
             tb = best_time(lambda: bd.jacobians(X, u, wind), repeat=rep)
-            rows.append(Row("linearisation", f"{N_POINTS} (A, B, E) along the Normal case", label, tb,
-                            "NumPy central differences", t_fd, "s", "<= 0.5 s", tb <= 0.5,
-                            note=f"baseline timed on {n_fd} points"))
+            rows.append(
+                Row(
+                    "linearisation",
+                    f"{N_POINTS} (A, B, E) along the Normal case",
+                    label,
+                    tb,
+                    "NumPy central differences",
+                    t_fd,
+                    "s",
+                    "<= 0.5 s",
+                    tb <= 0.5,
+                    note=f"baseline timed on {n_fd} points",
+                )
+            )
     return rows
 
 

@@ -14,6 +14,7 @@ and the time per Ipopt iteration with and without code generation of the NLP fun
   ~70 s to compile, the 5000 s problem did not compile in a session.)
 Run: ``python bench/bench_ocp.py [--quick]``.
 """
+
 from __future__ import annotations
 
 import os
@@ -22,13 +23,12 @@ import time
 from pathlib import Path
 
 import numpy as np
-
 from common import Row, cli
 
 from airship_casadi.codegen import CACHE_ENV, find_compiler
 
 HERE = Path(__file__).resolve().parent
-_LAST: list[dict] = []          # the N sweep of the last run, for EXTRA_MARKDOWN
+_LAST: list[dict] = []  # the N sweep of the last run, for EXTRA_MARKDOWN
 _PLOT = HERE / "ocp_vs_N.png"
 
 
@@ -70,23 +70,44 @@ def run(quick: bool = False) -> list[Row]:
         t_setup = time.perf_counter() - t0
         plan = prob.solve()
         s = plan.stats
-        _LAST.append({"N": N, "setup": t_setup, "build": s.build_time, "solve": s.solve_time,
-                      "iterations": s.iterations, "per_iter": s.time_per_iteration})
+        _LAST.append(
+            {
+                "N": N,
+                "setup": t_setup,
+                "build": s.build_time,
+                "solve": s.solve_time,
+                "iterations": s.iterations,
+                "per_iter": s.time_per_iteration,
+            }
+        )
         target, met = "", None
         if horizon == 5000.0 and N in (100, 500):
             limit = 5.0 if N == 100 else 30.0
             target, met = f"<= {limit:g} s total", t_setup + s.build_time + s.solve_time <= limit
-        rows.append(Row("ocp", f"cruise {horizon:g} s, N = {N}", "build + solve (Ipopt)",
-                        t_setup + s.build_time + s.solve_time, "–", None, "s", target, met,
-                        note=f"setup {t_setup:.2f} s, NLP build {s.build_time:.2f} s, solve {s.solve_time:.2f} s, "
-                             f"{s.iterations} iterations, {s.time_per_iteration:.3f} s/iteration"))
-    if not quick:                                 # the committed plot is the full run's
+        rows.append(
+            Row(
+                "ocp",
+                f"cruise {horizon:g} s, N = {N}",
+                "build + solve (Ipopt)",
+                t_setup + s.build_time + s.solve_time,
+                "–",
+                None,
+                "s",
+                target,
+                met,
+                note=f"setup {t_setup:.2f} s, NLP build {s.build_time:.2f} s, solve {s.solve_time:.2f} s, "
+                f"{s.iterations} iterations, {s.time_per_iteration:.3f} s/iteration",
+            )
+        )
+    if not quick:  # the committed plot is the full run's
         _plot(horizon)
         _LAST[-1]["plotted"] = True
 
     if find_compiler() is None:
         return rows
-    cg_horizon = 20.0 if quick else 60.0          # 1 or 3 RK4 sub-steps per interval: the C code grows with them
+    cg_horizon = (
+        20.0 if quick else 60.0
+    )  # 1 or 3 RK4 sub-steps per interval: the C code grows with them
     prob = ocp.cruise(horizon=cg_horizon, n_intervals=20)
     plan = prob.solve()
     s = plan.stats
@@ -94,10 +115,21 @@ def run(quick: bool = False) -> list[Row]:
         t_build, t_solve, iters, obj, w = _solve_compiled(prob, cache)
     per_c = t_solve / max(iters, 1)
     same = float(np.max(np.abs(w - plan.decision))) if plan.decision is not None else float("nan")
-    rows.append(Row("ocp", f"cruise {cg_horizon:g} s, N = 20: time per Ipopt iteration", "compiled NLP (-O1)", per_c,
-                    "SX/MX VM (solve())", s.time_per_iteration, "s/iteration", ">= 2x", s.time_per_iteration / per_c >= 2,
-                    note=f"compile + build {t_build:.1f} s vs build {s.build_time:.2f} s; iterations {iters} vs "
-                         f"{s.iterations}; max decision difference {same:.1e}"))
+    rows.append(
+        Row(
+            "ocp",
+            f"cruise {cg_horizon:g} s, N = 20: time per Ipopt iteration",
+            "compiled NLP (-O1)",
+            per_c,
+            "SX/MX VM (solve())",
+            s.time_per_iteration,
+            "s/iteration",
+            ">= 2x",
+            s.time_per_iteration / per_c >= 2,
+            note=f"compile + build {t_build:.1f} s vs build {s.build_time:.2f} s; iterations {iters} vs "
+            f"{s.iterations}; max decision difference {same:.1e}",
+        )
+    )
     if not quick:
         rows += _compiled_long_horizons(ocp, {r["N"]: r for r in _LAST})
     return rows
@@ -117,11 +149,21 @@ def _compiled_long_horizons(ocp, vm: dict) -> list[Row]:
                 t_setup = time.perf_counter() - t0
                 t_build, t_solve, iters, _, _ = _solve_compiled(prob, cache)
                 total = t_setup + t_build + t_solve
-                rows.append(Row("ocp", f"cruise 5000 s, N = {N}, compiled NLP, {run_name}",
-                                "build + solve (codegen=True)", total, "SX/MX VM (solve())", base_total, "s",
-                                f"<= {limit:g} s total", total <= limit,
-                                note=f"setup {t_setup:.2f} s, build (+compile) {t_build:.2f} s, solve "
-                                     f"{t_solve:.2f} s, {iters} iterations, {t_solve / max(iters, 1):.3f} s/iteration"))
+                rows.append(
+                    Row(
+                        "ocp",
+                        f"cruise 5000 s, N = {N}, compiled NLP, {run_name}",
+                        "build + solve (codegen=True)",
+                        total,
+                        "SX/MX VM (solve())",
+                        base_total,
+                        "s",
+                        f"<= {limit:g} s total",
+                        total <= limit,
+                        note=f"setup {t_setup:.2f} s, build (+compile) {t_build:.2f} s, solve "
+                        f"{t_solve:.2f} s, {iters} iterations, {t_solve / max(iters, 1):.3f} s/iteration",
+                    )
+                )
     return rows
 
 
@@ -132,7 +174,7 @@ def _plot(horizon: float) -> None:
     import matplotlib.pyplot as plt
 
     N = [r["N"] for r in _LAST]
-    pos = list(range(len(N)))                          # N = 50 … 800 evenly spaced, labelled
+    pos = list(range(len(N)))  # N = 50 … 800 evenly spaced, labelled
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.6))
     axes[0].plot(pos, [r["setup"] + r["build"] for r in _LAST], "o-", label="construction")
     axes[0].plot(pos, [r["solve"] for r in _LAST], "s-", label="Ipopt solve")
@@ -157,9 +199,15 @@ def EXTRA_MARKDOWN() -> str:
     """The N sweep as its own table, with the plot."""
     if not _LAST:
         return ""
-    lines = ["| N | construction (s) | solve (s) | iterations | s / iteration |", "|---:|---:|---:|---:|---:|"]
-    lines += [f"| {r['N']} | {r['setup'] + r['build']:.2f} | {r['solve']:.2f} | {r['iterations']} | "
-              f"{r['per_iter']:.3f} |" for r in _LAST]
+    lines = [
+        "| N | construction (s) | solve (s) | iterations | s / iteration |",
+        "|---:|---:|---:|---:|---:|",
+    ]
+    lines += [
+        f"| {r['N']} | {r['setup'] + r['build']:.2f} | {r['solve']:.2f} | {r['iterations']} | "
+        f"{r['per_iter']:.3f} |"
+        for r in _LAST
+    ]
     plot = f"\n\n![cruise vs N]({_PLOT.name})" if _LAST[-1].get("plotted") else ""
     return "\n".join(lines) + plot
 

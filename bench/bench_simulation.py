@@ -8,6 +8,7 @@ CVODES with an output grid stops at every grid point (CasADi allows the controls
 so the grid spacing matters: 5 s (1001 points) is the main figure, 1 s (5001 points) is reported too.
 Run: ``python bench/bench_simulation.py [--quick]``.
 """
+
 from __future__ import annotations
 
 import tempfile
@@ -15,9 +16,8 @@ import time
 
 import casadi as ca
 import numpy as np
-from scipy.integrate import solve_ivp
-
 from common import Row, best_time, cli, normal_case
+from scipy.integrate import solve_ivp
 
 from airship_casadi import AirshipModel, AirshipParams
 from airship_casadi.codegen import compiled, find_compiler
@@ -31,7 +31,9 @@ def cvodes(f: ca.Function, nx: int, u, wind, tgrid) -> ca.Function:
     """CVODES (BDF, CasADi defaults otherwise) on ``xdot = f(x, u, wind)`` with constant u and wind."""
     x = ca.MX.sym("x", nx) if f.class_name() == "External" else ca.SX.sym("x", nx)
     dae = {"x": x, "ode": f(x, ca.DM(u), ca.DM(wind))}
-    return ca.integrator("normal_case", "cvodes", dae, float(tgrid[0]), tgrid, {"reltol": RTOL, "abstol": ATOL})
+    return ca.integrator(
+        "normal_case", "cvodes", dae, float(tgrid[0]), tgrid, {"reltol": RTOL, "abstol": ATOL}
+    )
 
 
 def run(quick: bool = False) -> list[Row]:
@@ -46,11 +48,29 @@ def run(quick: bool = False) -> list[Row]:
     scipy_times, finals = {}, {}
     for meth in methods:
         t0 = time.perf_counter()
-        sol = solve_ivp(base.ode(u, wind), (0.0, T), x0, method=meth, rtol=RTOL, atol=ATOL, t_eval=tg)
+        sol = solve_ivp(
+            base.ode(u, wind), (0.0, T), x0, method=meth, rtol=RTOL, atol=ATOL, t_eval=tg
+        )
         once = time.perf_counter() - t0
-        scipy_times[meth] = once if meth in ("RK45", "Radau") else min(
-            once, best_time(lambda: solve_ivp(base.ode(u, wind), (0.0, T), x0, method=meth, rtol=RTOL,
-                                              atol=ATOL, t_eval=tg), repeat=max(1, rep - 2)))
+        scipy_times[meth] = (
+            once
+            if meth in ("RK45", "Radau")
+            else min(
+                once,
+                best_time(
+                    lambda: solve_ivp(
+                        base.ode(u, wind),
+                        (0.0, T),
+                        x0,
+                        method=meth,
+                        rtol=RTOL,
+                        atol=ATOL,
+                        t_eval=tg,
+                    ),
+                    repeat=max(1, rep - 2),
+                ),
+            )
+        )
         finals[meth] = sol.y[:, -1]
     best = min(scipy_times, key=scipy_times.get)
     t_np = scipy_times[best]
@@ -58,8 +78,12 @@ def run(quick: bool = False) -> list[Row]:
     variants = [("CVODES, SX model", model.f)]
     cache = tempfile.TemporaryDirectory()
     if find_compiler() is not None:
-        variants.append(("CVODES, compiled f + Jacobian", compiled(model.f, cache_dir=cache.name,
-                                                                   with_jacobian=True, verbose=False)))
+        variants.append(
+            (
+                "CVODES, compiled f + Jacobian",
+                compiled(model.f, cache_dir=cache.name, with_jacobian=True, verbose=False),
+            )
+        )
     for n in n_points:
         grid = np.linspace(0.0, T, n)
         for label, f in variants:
@@ -68,33 +92,68 @@ def run(quick: bool = False) -> list[Row]:
             t_run = best_time(lambda: integ(x0=x0), repeat=rep)
             xf = np.array(integ(x0=x0)["xf"])[:, -1]
             steps = integ.stats().get("nsteps")
-            target = ("<= 1 s, >= 50x (issue 3) / >= 100x compiled (issue 6)" if n == 1001 else "")
+            target = "<= 1 s, >= 50x (issue 3) / >= 100x compiled (issue 6)" if n == 1001 else ""
             met = None
             if n == 1001:
                 met = t_run <= 1.0 and t_np / t_run >= (100 if "compiled" in label else 50)
-            rows.append(Row("simulation", f"5000 s Normal case, {n} output points", label, t_run,
-                            f"solve_ivp {best} on NumPy", t_np if n == 1001 else None, "s", target, met,
-                            note=f"{steps} steps, build {t_build * 1e3:.1f} ms, theta(T) {np.degrees(xf[4]):.4f} deg"))
+            rows.append(
+                Row(
+                    "simulation",
+                    f"5000 s Normal case, {n} output points",
+                    label,
+                    t_run,
+                    f"solve_ivp {best} on NumPy",
+                    t_np if n == 1001 else None,
+                    "s",
+                    target,
+                    met,
+                    note=f"{steps} steps, build {t_build * 1e3:.1f} ms, theta(T) {np.degrees(xf[4]):.4f} deg",
+                )
+            )
     simulators = [("project simulate() (CVODES)", Simulator(model, rtol=RTOL, atol=ATOL), 50)]
-    if find_compiler() is not None:                 # the issue 6 target for compiled code: >= 100x
-        simulators.append(("project simulate(codegen=True) (CVODES)",
-                           Simulator(model, rtol=RTOL, atol=ATOL, codegen=True, cache_dir=cache.name), 100))
+    if find_compiler() is not None:  # the issue 6 target for compiled code: >= 100x
+        simulators.append(
+            (
+                "project simulate(codegen=True) (CVODES)",
+                Simulator(model, rtol=RTOL, atol=ATOL, codegen=True, cache_dir=cache.name),
+                100,
+            )
+        )
     for n in n_points:
         grid = np.linspace(0.0, T, n)
         for label, sim, ratio in simulators:
             t0 = time.perf_counter()
-            sim.run(x0, grid, controls=u)                                       # builds (compiles) and caches
+            sim.run(x0, grid, controls=u)  # builds (compiles) and caches
             t_first = time.perf_counter() - t0
             t_sim = best_time(lambda: sim.run(x0, grid, controls=u), repeat=rep)
-            rows.append(Row("simulation", f"5000 s Normal case, {n} output points", label,
-                            t_sim, f"solve_ivp {best} on NumPy", t_np if n == 1001 else None, "s",
-                            f"<= 1 s, >= {ratio}x" if n == 1001 else "",
-                            (t_sim <= 1.0 and t_np / t_sim >= ratio) if n == 1001 else None,
-                            note=f"incl. the derived outputs of the Trajectory; first run {t_first * 1e3:.0f} ms"))
+            rows.append(
+                Row(
+                    "simulation",
+                    f"5000 s Normal case, {n} output points",
+                    label,
+                    t_sim,
+                    f"solve_ivp {best} on NumPy",
+                    t_np if n == 1001 else None,
+                    "s",
+                    f"<= 1 s, >= {ratio}x" if n == 1001 else "",
+                    (t_sim <= 1.0 and t_np / t_sim >= ratio) if n == 1001 else None,
+                    note=f"incl. the derived outputs of the Trajectory; first run {t_first * 1e3:.0f} ms",
+                )
+            )
     cache.cleanup()
     for meth in methods:
-        rows.append(Row("simulation", f"SciPy solve_ivp {meth} on NumPy, 1001 output points", "–", scipy_times[meth],
-                        "–", None, "s", note=f"theta(T) {np.degrees(finals[meth][4]):.4f} deg"))
+        rows.append(
+            Row(
+                "simulation",
+                f"SciPy solve_ivp {meth} on NumPy, 1001 output points",
+                "–",
+                scipy_times[meth],
+                "–",
+                None,
+                "s",
+                note=f"theta(T) {np.degrees(finals[meth][4]):.4f} deg",
+            )
+        )
     return rows
 
 

@@ -8,15 +8,15 @@ from the NumPy baseline (unknowns phi, theta, u, v, w, p, q, r [, T_main]; equat
 accelerations and the roll/pitch rates [, airspeed]), warm-started the same way.
 Target (issue 4 §6): the 101-point sweep in <= 1 s. Run: ``python bench/bench_trim.py``.
 """
+
 from __future__ import annotations
 
 import tempfile
 import time
 
 import numpy as np
-from scipy.optimize import root
-
 from common import Row, cli
+from scipy.optimize import root
 
 from airship_casadi import AirshipParams
 from airship_casadi.codegen import find_compiler
@@ -24,7 +24,7 @@ from airship_casadi.trim import Trimmer, TrimSpec
 from airship_casadi.trim.sweep import fuel_grid, sweep
 from bench.numpy_baseline import NumpyAirship
 
-_DYN = [6, 7, 8, 9, 10, 11, 3, 4]          # u..r accelerations, phi_dot, theta_dot
+_DYN = [6, 7, 8, 9, 10, 11, 3, 4]  # u..r accelerations, phi_dot, theta_dot
 
 
 def scipy_sweep(base: NumpyAirship, fractions, thrust: float, airspeed: float | None):
@@ -36,12 +36,14 @@ def scipy_sweep(base: NumpyAirship, fractions, thrust: float, airspeed: float | 
         z[8] = thrust
     thetas, fails = [], 0
     for ff in fractions:
+
         def residual(zz, ff=ff):
             x = np.zeros(13)
             x[3:5], x[6:12], x[12] = zz[0:2], zz[2:8], ff * cap
             u = np.array([zz[8] if airspeed is not None else thrust, 0, 0, 0, 0])
             r = base.xdot(x, u, np.zeros(6))[_DYN]
             return r if airspeed is None else np.r_[r, np.linalg.norm(zz[2:5]) - airspeed]
+
         sol = root(residual, z, method="hybr", tol=1e-12)
         if sol.success:
             z = sol.x
@@ -54,12 +56,18 @@ def scipy_sweep(base: NumpyAirship, fractions, thrust: float, airspeed: float | 
 
 def run(quick: bool = False) -> list[Row]:
     params = AirshipParams.as500()
-    base = NumpyAirship(params, time_varying_mass=False)      # trims hold the fuel frozen, as Trimmer does
+    base = NumpyAirship(
+        params, time_varying_mass=False
+    )  # trims hold the fuel frozen, as Trimmer does
     fractions = fuel_grid(101)
-    specs = [("steady state, T_main = 20 N fixed", TrimSpec(controls={"T_main": 20.0}), 20.0, None),
-             ("airspeed 15 m/s, T_main free", TrimSpec(airspeed=15.0, free=("T_main",)), 10.0, 15.0)]
+    specs = [
+        ("steady state, T_main = 20 N fixed", TrimSpec(controls={"T_main": 20.0}), 20.0, None),
+        ("airspeed 15 m/s, T_main free", TrimSpec(airspeed=15.0, free=("T_main",)), 10.0, 15.0),
+    ]
     rows = []
-    switches = [False] + ([True] if find_compiler() is not None and not quick else [])   # quick: no compiling
+    switches = [False] + (
+        [True] if find_compiler() is not None and not quick else []
+    )  # quick: no compiling
     with tempfile.TemporaryDirectory() as cache:
         for label, spec, thrust, airspeed in specs:
             t0 = time.perf_counter()
@@ -68,20 +76,36 @@ def run(quick: bool = False) -> list[Row]:
             for cg in switches:
                 t0 = time.perf_counter()
                 trimmer = Trimmer(params, codegen=cg, cache_dir=cache)
-                sweep(spec, fractions[:2], trimmer)                 # builds (compiles) the solvers of this structure
+                sweep(
+                    spec, fractions[:2], trimmer
+                )  # builds (compiles) the solvers of this structure
                 t_build = time.perf_counter() - t0
                 t0 = time.perf_counter()
                 res = sweep(spec, fractions, trimmer)
                 t_proj = time.perf_counter() - t0
                 proj_theta = np.array([r.x[4] for r in res.results])
-                agree = (np.nanmax(np.abs(proj_theta - thetas)) if len(proj_theta) == len(thetas) else float("nan"))
+                agree = (
+                    np.nanmax(np.abs(proj_theta - thetas))
+                    if len(proj_theta) == len(thetas)
+                    else float("nan")
+                )
                 iters = sum(r.iterations for r in res.results)
-                rows.append(Row("trim", f"101-point fuel sweep: {label}",
-                                f"trim.sweep ({res.results[0].solver}{', codegen' if cg else ''})",
-                                t_proj, "scipy root on NumPy", t_np, "s", "<= 1 s", t_proj <= 1.0,
-                                note=f"{len(res.results)} solved, {len(res.failures)} failed, {iters} iterations; "
-                                     f"model + solver build {t_build:.2f} s; SciPy failed {fails}; "
-                                     f"max theta difference {np.degrees(agree):.1e} deg"))
+                rows.append(
+                    Row(
+                        "trim",
+                        f"101-point fuel sweep: {label}",
+                        f"trim.sweep ({res.results[0].solver}{', codegen' if cg else ''})",
+                        t_proj,
+                        "scipy root on NumPy",
+                        t_np,
+                        "s",
+                        "<= 1 s",
+                        t_proj <= 1.0,
+                        note=f"{len(res.results)} solved, {len(res.failures)} failed, {iters} iterations; "
+                        f"model + solver build {t_build:.2f} s; SciPy failed {fails}; "
+                        f"max theta difference {np.degrees(agree):.1e} deg",
+                    )
+                )
     return rows
 
 

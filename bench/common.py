@@ -1,12 +1,13 @@
 """Shared pieces of the benchmark scripts: timing, result rows, machine description, tables."""
+
 from __future__ import annotations
 
 import os
 import platform
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -68,15 +69,22 @@ def fmt(v: float | None) -> str:
 
 def rows_table(rows: list[Row]) -> str:
     """Markdown table of rows."""
-    out = ["| benchmark | project | value | baseline | value | unit | ratio | target | met |",
-           "|---|---|---:|---|---:|---|---:|---|---|"]
+    out = [
+        "| benchmark | project | value | baseline | value | unit | ratio | target | met |",
+        "|---|---|---:|---|---:|---|---:|---|---|",
+    ]
     for r in rows:
-        ratio = f"{r.ratio:,.0f}x" if r.ratio is not None and r.ratio >= 10 else (
-            f"{r.ratio:.2f}x" if r.ratio is not None else "–")
+        ratio = (
+            f"{r.ratio:,.0f}x"
+            if r.ratio is not None and r.ratio >= 10
+            else (f"{r.ratio:.2f}x" if r.ratio is not None else "–")
+        )
         met = "" if r.met is None else ("yes" if r.met else "**no**")
         name = (r.name + (f" ({r.note})" if r.note else "")).replace("|", "/")
-        out.append(f"| {name} | {r.project_label} | {fmt(r.project)} | {r.baseline_label} | {fmt(r.baseline)} "
-                   f"| {r.unit} | {ratio} | {r.target} | {met} |")
+        out.append(
+            f"| {name} | {r.project_label} | {fmt(r.project)} | {r.baseline_label} | {fmt(r.baseline)} "
+            f"| {r.unit} | {ratio} | {r.target} | {met} |"
+        )
     return "\n".join(out)
 
 
@@ -106,8 +114,12 @@ def machine_info() -> dict[str, str]:
     try:
         from threadpoolctl import threadpool_info
 
-        blas = [f"{d.get('internal_api')} {d.get('version')} kernel {d.get('architecture')}, "
-                f"{d.get('num_threads')} threads" for d in threadpool_info() if d.get("user_api") == "blas"]
+        blas = [
+            f"{d.get('internal_api')} {d.get('version')} kernel {d.get('architecture')}, "
+            f"{d.get('num_threads')} threads"
+            for d in threadpool_info()
+            if d.get("user_api") == "blas"
+        ]
         info["blas (threadpoolctl)"] = "; ".join(blas) or "none found"
     except ImportError:
         info["blas (threadpoolctl)"] = "threadpoolctl not installed (pip install '.[bench]')"
@@ -117,8 +129,11 @@ def machine_info() -> dict[str, str]:
         from airship_casadi.codegen import find_compiler
 
         cc = find_compiler()
-        info["C compiler"] = (subprocess.run([cc, "--version"], capture_output=True, text=True).stdout
-                              .splitlines()[0] if cc else "none")
+        info["C compiler"] = (
+            subprocess.run([cc, "--version"], capture_output=True, text=True).stdout.splitlines()[0]
+            if cc
+            else "none"
+        )
     except (OSError, IndexError):
         info["C compiler"] = "unknown"
     try:
@@ -136,7 +151,12 @@ def normal_case(model, duration: float = 5000.0):
     return x0, u, np.zeros(model.nw), duration
 
 
-def cli(run: Callable[[bool], list], description: str, quick_help: str, extra: Callable[[], str] | None = None) -> None:
+def cli(
+    run: Callable[[bool], list],
+    description: str,
+    quick_help: str,
+    extra: Callable[[], str] | None = None,
+) -> None:
     """The command line of one benchmark script: ``--quick`` (``quick_help``), then the table of
     ``run(quick)`` (and ``extra()``, if given) printed as Markdown."""
     import argparse

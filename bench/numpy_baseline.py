@@ -20,13 +20,14 @@ code:
 
 Units SI, angles in radians. The per-point function is :meth:`NumpyAirship.xdot`.
 """
+
 from __future__ import annotations
 
 import numpy as np
 
 from airship_casadi.params import AirshipParams
 
-_SPEED_FLOOR = 1e-12      # (m/s)^2, the model's hover guard of the flow angles
+_SPEED_FLOOR = 1e-12  # (m/s)^2, the model's hover guard of the flow angles
 _E3 = np.array([0.0, 0.0, 1.0])
 _EY = np.array([0.0, 1.0, 0.0])
 _CONTROL_INDEX = {"T_main": 0, "T_tail": 1}
@@ -43,7 +44,9 @@ def _rotation_body_from_ned(phi: float, theta: float, psi: float) -> np.ndarray:
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a × b for 3-vectors (``np.cross`` is several times slower for a single pair)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
 
 
 def _inertia_of_point(r: np.ndarray) -> np.ndarray:
@@ -58,10 +61,21 @@ class NumpyAirship:
     ``added_mass``.
     """
 
-    def __init__(self, params: AirshipParams, time_varying_mass: bool = True, gravity: bool = True,
-                 aerodynamics: bool = True, added_mass: bool = True):
+    def __init__(
+        self,
+        params: AirshipParams,
+        time_varying_mass: bool = True,
+        gravity: bool = True,
+        aerodynamics: bool = True,
+        added_mass: bool = True,
+    ):
         self.p = params
-        self.tvm, self.grav, self.aero_on, self.am_on = time_varying_mass, gravity, aerodynamics, added_mass
+        self.tvm, self.grav, self.aero_on, self.am_on = (
+            time_varying_mass,
+            gravity,
+            aerodynamics,
+            added_mass,
+        )
         self.k = params.n_tanks
         self.nx = 12 + self.k
         self.first_moment_rigid = params.rigid_mass * np.array(params.rigid_cm)
@@ -69,10 +83,23 @@ class NumpyAirship:
         self.added = params.air_density * params.added_mass.matrix6()
         # tank geometry: fuel CM = base + slope * m  (flat level in a box, z down)
         self.tank_base = np.array([[t.full_cm[0], t.full_cm[1], t.floor_z] for t in params.tanks])
-        self.tank_slope = np.array([[0.0, 0.0, -0.5 / (t.fuel_density * t.footprint[0] * t.footprint[1])]
-                                    for t in params.tanks])
-        self.engines = [(params.tank_index(e.tank), np.array(e.position), e.axis,
-                         _CONTROL_INDEX[e.thrust_input], e.share, e.burn_rate) for e in params.engines]
+        self.tank_slope = np.array(
+            [
+                [0.0, 0.0, -0.5 / (t.fuel_density * t.footprint[0] * t.footprint[1])]
+                for t in params.tanks
+            ]
+        )
+        self.engines = [
+            (
+                params.tank_index(e.tank),
+                np.array(e.position),
+                e.axis,
+                _CONTROL_INDEX[e.thrust_input],
+                e.share,
+                e.burn_rate,
+            )
+            for e in params.engines
+        ]
 
     # ------------------------------------------------------------------ pieces
     def _aero(self, U: np.ndarray, de: float, dr: float) -> tuple[np.ndarray, np.ndarray]:
@@ -81,20 +108,38 @@ class NumpyAirship:
         uw2 = u * u + w * w
         v2 = uw2 + v * v
         alpha = np.arctan2(w, u) if uw2 > _SPEED_FLOOR else 0.0
-        beta = np.arctan2(v, np.sqrt(uw2) if uw2 > _SPEED_FLOOR else 0.0) if v2 > _SPEED_FLOOR else 0.0
+        beta = (
+            np.arctan2(v, np.sqrt(uw2) if uw2 > _SPEED_FLOOR else 0.0) if v2 > _SPEED_FLOOR else 0.0
+        )
         q = 0.5 * self.p.air_density * v2
         sa, sb = np.sin(alpha), np.sin(beta)
         s2a, s2b = np.sin(2 * alpha), np.sin(2 * beta)
-        force = q * np.array([
-            c.CX1 * np.cos(alpha) ** 2 * np.cos(beta) ** 2 + c.CX2 * s2a * np.sin(alpha / 2),
-            c.CY1 * np.cos(beta / 2) * s2b + c.CY2 * s2b + c.CY3 * sb * abs(sb) + 2 * c.CY4 * dr,
-            c.CZ1 * np.cos(alpha / 2) * s2a + c.CZ2 * s2a + c.CZ3 * sa * abs(sa) + 2 * c.CZ4 * de,
-        ])
-        moment = q * np.array([
-            c.CL2 * sb * abs(sb),
-            c.CM1 * np.cos(alpha / 2) * s2a + c.CM2 * s2a + c.CM3 * sa * abs(sa) + 2 * c.CM4 * de,
-            c.CN1 * np.cos(beta / 2) * s2b + c.CN2 * s2b + c.CN3 * sb * abs(sb) + 2 * c.CN4 * dr,
-        ])
+        force = q * np.array(
+            [
+                c.CX1 * np.cos(alpha) ** 2 * np.cos(beta) ** 2 + c.CX2 * s2a * np.sin(alpha / 2),
+                c.CY1 * np.cos(beta / 2) * s2b
+                + c.CY2 * s2b
+                + c.CY3 * sb * abs(sb)
+                + 2 * c.CY4 * dr,
+                c.CZ1 * np.cos(alpha / 2) * s2a
+                + c.CZ2 * s2a
+                + c.CZ3 * sa * abs(sa)
+                + 2 * c.CZ4 * de,
+            ]
+        )
+        moment = q * np.array(
+            [
+                c.CL2 * sb * abs(sb),
+                c.CM1 * np.cos(alpha / 2) * s2a
+                + c.CM2 * s2a
+                + c.CM3 * sa * abs(sa)
+                + 2 * c.CM4 * de,
+                c.CN1 * np.cos(beta / 2) * s2b
+                + c.CN2 * s2b
+                + c.CN3 * sb * abs(sb)
+                + 2 * c.CN4 * dr,
+            ]
+        )
         return force, moment
 
     def _engines(self, m: np.ndarray, ctrl: np.ndarray):
@@ -132,12 +177,12 @@ class NumpyAirship:
         R = _rotation_body_from_ned(phi, theta, psi)
         RW = R @ wind[:3]
         V = U + RW
-        a_wind = R @ wind[3:] - _cross(om, RW)      # V̇ - U̇ (frame rotation of the wind)
+        a_wind = R @ wind[3:] - _cross(om, RW)  # V̇ - U̇ (frame rotation of the wind)
 
         thrusts, ports, mdot, dmdot_dm = self._engines(m, ctrl)
-        rho = self.tank_base + self.tank_slope * m[:, None]            # fuel CMs (k x 3)
-        rho_d = self.tank_slope * mdot[:, None]                         # their body rates
-        rho_dd = self.tank_slope * (dmdot_dm * mdot)[:, None]           # d/dt of rho_d along the flow
+        rho = self.tank_base + self.tank_slope * m[:, None]  # fuel CMs (k x 3)
+        rho_d = self.tank_slope * mdot[:, None]  # their body rates
+        rho_dd = self.tank_slope * (dmdot_dm * mdot)[:, None]  # d/dt of rho_d along the flow
 
         mt = self.p.rigid_mass + m.sum()
         s = self.first_moment_rigid + m @ rho
@@ -148,18 +193,24 @@ class NumpyAirship:
             J += m[j] * _inertia_of_point(rho[j])
             r, rd = rho[j], rho_d[j]
             J_d += mdot[j] * _inertia_of_point(r) + m[j] * (
-                2 * np.dot(r, rd) * np.eye(3) - np.outer(rd, r) - np.outer(r, rd))
-        rel_P = m @ rho_d                                               # Σ m_j ρ̇_j
+                2 * np.dot(r, rd) * np.eye(3) - np.outer(rd, r) - np.outer(r, rd)
+            )
+        rel_P = m @ rho_d  # Σ m_j ρ̇_j
         rel_H = sum(m[j] * _cross(rho[j], rho_d[j]) for j in range(self.k))
         P = mt * V + _cross(om, s) + rel_P
         H = _cross(s, V) + J @ om + rel_H
 
         # Ṗ = mt U̇ - s × ω̇ + P_known ;  Ḣ = s × U̇ + J ω̇ + H_known
-        P_known = (mdot.sum() * V + mt * a_wind + _cross(om, s_d)
-                   + mdot @ rho_d + m @ rho_dd)
-        H_known = (_cross(s_d, V) + _cross(s, a_wind) + J_d @ om
-                   + sum(mdot[j] * _cross(rho[j], rho_d[j]) + m[j] * _cross(rho[j], rho_dd[j])
-                         for j in range(self.k)))
+        P_known = mdot.sum() * V + mt * a_wind + _cross(om, s_d) + mdot @ rho_d + m @ rho_dd
+        H_known = (
+            _cross(s_d, V)
+            + _cross(s, a_wind)
+            + J_d @ om
+            + sum(
+                mdot[j] * _cross(rho[j], rho_d[j]) + m[j] * _cross(rho[j], rho_dd[j])
+                for j in range(self.k)
+            )
+        )
 
         F = np.zeros(3)
         Mo = np.zeros(3)
@@ -168,7 +219,7 @@ class NumpyAirship:
             Mo += _cross(pos, force)
         if self.grav:
             g = self.p.gravity
-            down = R @ _E3                                              # NED "down" in body axes
+            down = R @ _E3  # NED "down" in body axes
             if self.p.buoyancy.mode == "neutral":
                 lift = mt * g
             else:
@@ -190,13 +241,16 @@ class NumpyAirship:
         A[:3, 3:] -= Sx
         A[3:, :3] += Sx
         A[3:, 3:] += J
-        b = np.concatenate([F - _cross(om, P) - P_known,
-                            Mo - _cross(om, H) - _cross(V, P) - H_known])
+        b = np.concatenate(
+            [F - _cross(om, P) - P_known, Mo - _cross(om, H) - _cross(V, P) - H_known]
+        )
         acc = np.linalg.solve(A, b)
 
         p_, q_, r_ = om
         cf, sf, ct, tt = np.cos(phi), np.sin(phi), np.cos(theta), np.tan(theta)
-        euler_dot = np.array([p_ + tt * (q_ * sf + r_ * cf), q_ * cf - r_ * sf, (q_ * sf + r_ * cf) / ct])
+        euler_dot = np.array(
+            [p_ + tt * (q_ * sf + r_ * cf), q_ * cf - r_ * sf, (q_ * sf + r_ * cf) / ct]
+        )
         pos_dot = R.T @ U + wind[:3]
         fuel_dot = mdot if self.tvm else np.zeros(self.k)
         return np.concatenate([pos_dot, euler_dot, acc, fuel_dot])

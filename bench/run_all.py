@@ -11,6 +11,7 @@ OpenBLAS builds); to benchmark a current NumPy, unset both in this command alone
 ``env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE python bench/run_all.py``. The table header
 records the values and the BLAS kernel in use (threadpoolctl).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -40,9 +41,15 @@ BENCHMARKS: tuple[tuple[str, str], ...] = (
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description="Run the airship_casadi benchmarks and write bench/results.md.")
-    ap.add_argument("--quick", action="store_true", help="fewer points, repeats and cases (a smoke run)")
-    ap.add_argument("--only", default="", help="comma-separated benchmark names, e.g. dynamics,simulation")
+    ap = argparse.ArgumentParser(
+        description="Run the airship_casadi benchmarks and write bench/results.md."
+    )
+    ap.add_argument(
+        "--quick", action="store_true", help="fewer points, repeats and cases (a smoke run)"
+    )
+    ap.add_argument(
+        "--only", default="", help="comma-separated benchmark names, e.g. dynamics,simulation"
+    )
     ap.add_argument("--out", default=str(HERE / "results.md"), help="output Markdown file")
     args = ap.parse_args(argv)
     known = {m.removeprefix("bench_"): (m, t) for m, t in BENCHMARKS}
@@ -51,10 +58,14 @@ def main(argv: list[str] | None = None) -> int:
     if unknown:
         ap.error(f"unknown benchmark(s) {unknown}; choose from {list(known)}")
     started = datetime.datetime.now(datetime.timezone.utc)
-    lines = ["# airship_casadi benchmark results", "",
-             f"Written by `python bench/run_all.py{' --quick' if args.quick else ''}` on "
-             f"{started:%Y-%m-%d %H:%M} UTC. Times are the best of several repeats (wall clock); "
-             "`ratio` = baseline / project (higher is better for the project).", ""]
+    lines = [
+        "# airship_casadi benchmark results",
+        "",
+        f"Written by `python bench/run_all.py{' --quick' if args.quick else ''}` on "
+        f"{started:%Y-%m-%d %H:%M} UTC. Times are the best of several repeats (wall clock); "
+        "`ratio` = baseline / project (higher is better for the project).",
+        "",
+    ]
     lines += [f"- **{k}**: {v}" for k, v in machine_info().items()]
     for name in chosen:
         module, title = known[name]
@@ -64,7 +75,9 @@ def main(argv: list[str] | None = None) -> int:
         try:
             mod = importlib.import_module(module)
             rows = mod.run(quick=args.quick)
-            lines.append(rows_table(rows) if rows else "(nothing to measure here: see the module docstring)")
+            lines.append(
+                rows_table(rows) if rows else "(nothing to measure here: see the module docstring)"
+            )
             extra = getattr(mod, "EXTRA_MARKDOWN", None)
             if extra:
                 lines += ["", extra()]

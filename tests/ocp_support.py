@@ -1,4 +1,5 @@
 """Fixtures of the OCP tests (imported by tests/test_ocp_*.py)."""
+
 import pytest
 
 from airship_casadi.ocp import problems

@@ -3,6 +3,7 @@
 Written from first principles — a rigid body (mass M at c, inertia I about the CV) plus point
 masses for the fuel — with SciPy's own rotation convention, so it shares no code with the model.
 """
+
 import numpy as np
 from scipy.spatial.transform import Rotation
 
@@ -27,17 +28,20 @@ def particles(params, x, mdot=None):
     """(mass, body position, body-relative velocity) of the lumped parts; the rigid part separately."""
     k = params.n_tanks
     mdot = np.zeros(k) if mdot is None else mdot
-    return [(x[12 + j], fuel_cm(t, x[12 + j]), fuel_cm_rate(t, mdot[j])) for j, t in enumerate(params.tanks)]
+    return [
+        (x[12 + j], fuel_cm(t, x[12 + j]), fuel_cm_rate(t, mdot[j]))
+        for j, t in enumerate(params.tanks)
+    ]
 
 
 def momenta_inertial(params, x, wind_ned=np.zeros(3), mdot=None):
     """Linear momentum and angular momentum about the NED origin of rigid part + fuel, NED axes."""
     R = r_ib(*x[3:6])
-    V = x[6:9] + R.T @ wind_ned         # ground velocity of the CV, body axes
+    V = x[6:9] + R.T @ wind_ned  # ground velocity of the CV, body axes
     w = x[9:12]
     M, c, I = params.rigid_mass, np.array(params.rigid_cm), np.array(params.rigid_inertia)
     p_b = M * (V + np.cross(w, c))
-    h_b = I @ w + M * np.cross(c, V)     # about the CV
+    h_b = I @ w + M * np.cross(c, V)  # about the CV
     for m, rho, rho_d in particles(params, x, mdot):
         v = V + np.cross(w, rho) + rho_d
         p_b = p_b + m * v

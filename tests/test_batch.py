@@ -1,12 +1,12 @@
 """Batch evaluation with Function.map (serial/thread, SX/compiled) against per-point evaluation."""
+
 from __future__ import annotations
 
 import casadi as ca
 import numpy as np
 import pytest
 
-from airship_casadi import AirshipModel, AirshipParams, StateError
-from airship_casadi import codegen
+from airship_casadi import AirshipModel, AirshipParams, StateError, codegen
 from airship_casadi.batch import BatchDynamics, BatchEvaluator
 
 
@@ -51,7 +51,7 @@ def test_jacobians_match_finite_differences(model):
     X, U, W = _points(model, 3, seed=4)
     A = BatchDynamics(model).jacobians(X, U, W)["A"]
     h = 1e-6
-    for i in (4, 6, 10, 12):                             # theta, u, q, fuel
+    for i in (4, 6, 10, 12):  # theta, u, q, fuel
         dx = np.zeros(model.nx)
         dx[i] = h
         fd = (model.xdot(X[1] + dx, U[1], W[1]) - model.xdot(X[1] - dx, U[1], W[1])) / (2 * h)
@@ -97,7 +97,7 @@ def test_bad_inputs_raise(model):
 
 def test_sparse_outputs_are_densified():
     x = ca.SX.sym("x", 3)
-    g = ca.Function("g", [x], [ca.diag(x), x[0] * x[2]])   # 3x3 with 3 nonzeros, and a scalar
+    g = ca.Function("g", [x], [ca.diag(x), x[0] * x[2]])  # 3x3 with 3 nonzeros, and a scalar
     out = BatchEvaluator(g)(np.arange(6.0).reshape(2, 3))
     np.testing.assert_array_equal(out[0], np.array([np.diag([0.0, 1, 2]), np.diag([3.0, 4, 5])]))
     np.testing.assert_array_equal(out[1], [[0.0], [15.0]])

@@ -12,10 +12,16 @@ def test_demo_prints_state_derivative(capsys):
 
 def test_bad_option_is_one_line_error(tmp_path):
     missing = tmp_path / "nope.toml"
-    r = subprocess.run([sys.executable, "-m", "airship_casadi.cli", "demo", "--params", str(missing)],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        [sys.executable, "-m", "airship_casadi.cli", "demo", "--params", str(missing)],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 2
     assert r.stderr.strip().count("\n") == 0 and "parameter file not found" in r.stderr
-    r = subprocess.run([sys.executable, "-m", "airship_casadi.cli", "demo", "--thrust", "lots"],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        [sys.executable, "-m", "airship_casadi.cli", "demo", "--thrust", "lots"],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 2 and "invalid float value" in r.stderr and "Traceback" not in r.stderr

@@ -1,4 +1,5 @@
 """The ``simulate`` and ``figures`` subcommands."""
+
 import subprocess
 import sys
 
@@ -13,8 +14,27 @@ from airship_casadi.trajectory import load_trajectory
 
 def test_simulate_user_run(tmp_path):
     out = tmp_path / "run.csv"
-    assert main(["simulate", "--duration", "60", "--dt", "2", "--thrust", "20", "--elevator", "10",
-                 "--elevator-time", "20", "--gust=-5,0,0,30,10", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--duration",
+                "60",
+                "--dt",
+                "2",
+                "--thrust",
+                "20",
+                "--elevator",
+                "10",
+                "--elevator-time",
+                "20",
+                "--gust=-5,0,0,30,10",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     tr = load_trajectory(out)
     assert tr.t[-1] == 60.0 and tr.t[1] == 2.0
     assert tr["delta_e"][9] == 0.0 and tr["delta_e"][10] == pytest.approx(np.radians(10))
@@ -31,33 +51,56 @@ def test_simulate_scenario_case(tmp_path):
 
 def test_simulate_partial_is_labelled(tmp_path):
     out = tmp_path / "p.npz"
-    assert main(["simulate", "--aero-reading", "printed", "--duration", "150", "--out", str(out),
-                 "--allow-partial"]) == 1
+    assert (
+        main(
+            [
+                "simulate",
+                "--aero-reading",
+                "printed",
+                "--duration",
+                "150",
+                "--out",
+                str(out),
+                "--allow-partial",
+            ]
+        )
+        == 1
+    )
     tr = load_trajectory(out)
     assert tr.partial and "Euler singularity" in tr.message and tr.t[-1] < 150
 
 
-@pytest.mark.parametrize("argv, match", [
-    (["--thrust", "abc"], "--thrust: must be a number"),
-    (["--gust", "1,2"], "--gust: must be 5 comma-separated"),
-    (["--dt", "-1"], "--dt: must be > 0"),
-    (["--fuel", "5"], "fuel must be within"),
-    (["--scenario", "hover"], "invalid choice"),
-    (["--scenario", "gust", "--case", "Aft tank"], "no case"),
-    (["--case", "Normal"], "--case needs --scenario"),
-    (["--method", "euler"], "invalid choice"),
-])
+@pytest.mark.parametrize(
+    "argv, match",
+    [
+        (["--thrust", "abc"], "--thrust: must be a number"),
+        (["--gust", "1,2"], "--gust: must be 5 comma-separated"),
+        (["--dt", "-1"], "--dt: must be > 0"),
+        (["--fuel", "5"], "fuel must be within"),
+        (["--scenario", "hover"], "invalid choice"),
+        (["--scenario", "gust", "--case", "Aft tank"], "no case"),
+        (["--case", "Normal"], "--case needs --scenario"),
+        (["--method", "euler"], "invalid choice"),
+    ],
+)
 def test_simulate_bad_options_one_line_exit_2(tmp_path, argv, match):
-    res = subprocess.run([sys.executable, "-m", "airship_casadi.cli", "simulate", "--out", str(tmp_path / "x.csv")]
-                         + argv, capture_output=True, text=True)
+    res = subprocess.run(
+        [sys.executable, "-m", "airship_casadi.cli", "simulate", "--out", str(tmp_path / "x.csv")]
+        + argv,
+        capture_output=True,
+        text=True,
+    )
     assert res.returncode == 2
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and match in lines[0] and "Traceback" not in res.stderr
 
 
 def test_simulate_help_explains_units():
-    res = subprocess.run([sys.executable, "-m", "airship_casadi.cli", "simulate", "--help"],
-                         capture_output=True, text=True)
+    res = subprocess.run(
+        [sys.executable, "-m", "airship_casadi.cli", "simulate", "--help"],
+        capture_output=True,
+        text=True,
+    )
     assert res.returncode == 0
     for text in ("(N)", "(deg)", "(m/s)", "(s)", "(kg)", "--scenario", "radians"):
         assert text in res.stdout
@@ -66,8 +109,12 @@ def test_simulate_help_explains_units():
 @pytest.fixture(scope="module")
 def figures_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("figures")
-    res = subprocess.run([sys.executable, "-m", "airship_casadi.cli", "figures", "--out", str(out)],
-                         capture_output=True, text=True, timeout=120)
+    res = subprocess.run(
+        [sys.executable, "-m", "airship_casadi.cli", "figures", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert res.returncode == 0, res.stderr
     return out, res.stdout
 
@@ -81,25 +128,37 @@ def test_figures_writes_every_png_and_the_table(figures_dir):
     md = (out / "comparison.md").read_text()
     assert "| Source | Paper says | Simulated | Criterion | Verdict |" in md
     assert "10300 s" in md and "Fig. 12" in md
-    assert md.split("\n", 2)[2] in stdout                    # the printed table is the written one
+    assert md.split("\n", 2)[2] in stdout  # the printed table is the written one
     rows = (out / "comparison.csv").read_text().strip().splitlines()
     assert rows[0] == "source,statement,simulated,criterion,verdict" and len(rows) >= 18
 
 
 def test_figures_table_verdicts(figures_dir):
     import csv
+
     out, _ = figures_dir
     with (out / "comparison.csv").open() as fh:
         rows = {(r["source"], r["statement"]): r for r in csv.DictReader(fh)}
     verdict = {k[1]: v["verdict"] for k, v in rows.items()}
     assert verdict["at full thrust (20 N) the tank empties in 10300 s"] == HOLDS
-    assert verdict["Aft tank: the attitude impact of fuel burn has the opposite direction to Normal"] == FAILS
-    assert verdict["Aft tank, fueled CM kept: the attitude impact of fuel burn has the opposite direction to "
-                   "Normal"] == HOLDS
+    assert (
+        verdict["Aft tank: the attitude impact of fuel burn has the opposite direction to Normal"]
+        == FAILS
+    )
+    assert (
+        verdict[
+            "Aft tank, fueled CM kept: the attitude impact of fuel burn has the opposite direction to "
+            "Normal"
+        ]
+        == HOLDS
+    )
     assert all(v in (HOLDS, "partly", FAILS) for v in verdict.values())
 
 
 def test_figures_bad_option():
-    res = subprocess.run([sys.executable, "-m", "airship_casadi.cli", "figures", "--out", "x", "--dt", "0"],
-                         capture_output=True, text=True)
+    res = subprocess.run(
+        [sys.executable, "-m", "airship_casadi.cli", "figures", "--out", "x", "--dt", "0"],
+        capture_output=True,
+        text=True,
+    )
     assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1

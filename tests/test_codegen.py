@@ -1,4 +1,5 @@
 """Code generation: compiled == SX, cache hits, corrupt/stale entries rebuilt, no-compiler fallback."""
+
 from __future__ import annotations
 
 import json
@@ -8,11 +9,12 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from airship_casadi import AirshipModel, AirshipParams
-from airship_casadi import codegen
+from airship_casadi import AirshipModel, AirshipParams, codegen
 from airship_casadi.codegen import CompilationError, compiled, compiled_nlpsol
 
-needs_cc = pytest.mark.skipif(codegen.find_compiler() is None, reason="no C compiler on this machine")
+needs_cc = pytest.mark.skipif(
+    codegen.find_compiler() is None, reason="no C compiler on this machine"
+)
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +31,9 @@ def _fresh_warnings():
 
 def _small():
     x = ca.SX.sym("x", 3)
-    return ca.Function("small", [x], [ca.vertcat(ca.sin(x[0]) * x[1], ca.exp(x[2]) - x[0] ** 2)], ["x"], ["y"])
+    return ca.Function(
+        "small", [x], [ca.vertcat(ca.sin(x[0]) * x[1], ca.exp(x[2]) - x[0] ** 2)], ["x"], ["y"]
+    )
 
 
 def _entries(cache):
@@ -50,8 +54,12 @@ def test_compiled_dynamics_and_jacobian_equal_sx(model, tmp_path):
     X[:, 4] = rng.uniform(-1.2, 1.2, 50)
     U = rng.uniform(-20, 20, (50, 5))
     W = rng.normal(size=(50, 6))
-    np.testing.assert_allclose(np.array(cf.map(50)(X.T, U.T, W.T)), np.array(model.f.map(50)(X.T, U.T, W.T)),
-                               rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(
+        np.array(cf.map(50)(X.T, U.T, W.T)),
+        np.array(model.f.map(50)(X.T, U.T, W.T)),
+        rtol=1e-12,
+        atol=1e-12,
+    )
     # the Jacobian comes from the library too and equals the SX one
     jac_c, jac_s = cf.jacobian(), model.f.jacobian()
     assert jac_c.class_name() == "External"
@@ -66,12 +74,16 @@ def test_cache_hit_builds_once_and_key_depends_on_function_and_flags(tmp_path, c
     compiled(f, cache_dir=tmp_path)
     assert _compile_count(capsys) == 1
     again = compiled(f, cache_dir=tmp_path)
-    assert _compile_count(capsys) == 0                      # served from the cache
-    np.testing.assert_allclose(np.array(again([0.3, -2.0, 0.1])), np.array(f([0.3, -2.0, 0.1])), rtol=1e-14)
+    assert _compile_count(capsys) == 0  # served from the cache
+    np.testing.assert_allclose(
+        np.array(again([0.3, -2.0, 0.1])), np.array(f([0.3, -2.0, 0.1])), rtol=1e-14
+    )
     assert len([n for n in _entries(tmp_path) if n.endswith(".json")]) == 1
-    compiled(f, cache_dir=tmp_path, flags=("-O2",))            # other flags: other entry
+    compiled(f, cache_dir=tmp_path, flags=("-O2",))  # other flags: other entry
     x = ca.SX.sym("x", 3)
-    compiled(ca.Function("small", [x], [ca.vertcat(x[0], x[1])], ["x"], ["y"]), cache_dir=tmp_path)  # other body
+    compiled(
+        ca.Function("small", [x], [ca.vertcat(x[0], x[1])], ["x"], ["y"]), cache_dir=tmp_path
+    )  # other body
     assert _compile_count(capsys) == 2
     assert len([n for n in _entries(tmp_path) if n.endswith(".json")]) == 3
 
@@ -85,7 +97,9 @@ def test_cache_dir_from_environment(tmp_path, monkeypatch):
 
 
 @needs_cc
-@pytest.mark.parametrize("damage", ["garbage_library", "wrong_key", "wrong_function_same_hash", "missing_library"])
+@pytest.mark.parametrize(
+    "damage", ["garbage_library", "wrong_key", "wrong_function_same_hash", "missing_library"]
+)
 def test_damaged_cache_entry_is_rebuilt_not_trusted(tmp_path, capsys, damage):
     f = _small()
     compiled(f, cache_dir=tmp_path, verbose=True)
@@ -101,8 +115,11 @@ def test_damaged_cache_entry_is_rebuilt_not_trusted(tmp_path, capsys, damage):
     elif damage == "wrong_function_same_hash":
         # a valid library of a *different* function under the same name, with a matching stored hash
         x = ca.SX.sym("x", 3)
-        impostor = compiled(ca.Function("small", [x], [ca.vertcat(x[0], x[1])], ["x"], ["y"]),
-                            cache_dir=tmp_path / "other", verbose=False)
+        impostor = compiled(
+            ca.Function("small", [x], [ca.vertcat(x[0], x[1])], ["x"], ["y"]),
+            cache_dir=tmp_path / "other",
+            verbose=False,
+        )
         assert impostor.class_name() == "External"
         other_lib = next((tmp_path / "other").glob("*.so"))
         lib.write_bytes(other_lib.read_bytes())
@@ -113,8 +130,10 @@ def test_damaged_cache_entry_is_rebuilt_not_trusted(tmp_path, capsys, damage):
     capsys.readouterr()
     rebuilt = compiled(f, cache_dir=tmp_path, verbose=True)
     assert _compile_count(capsys) == 1
-    np.testing.assert_allclose(np.array(rebuilt([0.3, -2.0, 0.1])), np.array(f([0.3, -2.0, 0.1])), rtol=1e-14)
-    compiled(f, cache_dir=tmp_path, verbose=True)           # and the rebuilt entry is trusted again
+    np.testing.assert_allclose(
+        np.array(rebuilt([0.3, -2.0, 0.1])), np.array(f([0.3, -2.0, 0.1])), rtol=1e-14
+    )
+    compiled(f, cache_dir=tmp_path, verbose=True)  # and the rebuilt entry is trusted again
     assert _compile_count(capsys) == 0
 
 
@@ -125,7 +144,7 @@ def test_no_compiler_falls_back_with_one_warning(tmp_path, monkeypatch):
         g = compiled(f, cache_dir=tmp_path)
     assert g is f
     with warnings.catch_warnings():
-        warnings.simplefilter("error")                      # a second fallback stays silent
+        warnings.simplefilter("error")  # a second fallback stays silent
         assert compiled(f, cache_dir=tmp_path) is f
     with pytest.raises(CompilationError, match="no C compiler"):
         compiled(f, enabled=True, cache_dir=tmp_path)
@@ -154,7 +173,9 @@ def test_function_without_code_generation_falls_back_or_raises(tmp_path):
 @needs_cc
 def test_compiler_failure_is_reported(tmp_path):
     with pytest.raises(CompilationError, match="C compilation failed"):
-        compiled(_small(), enabled=True, cache_dir=tmp_path, flags=("-not-a-flag-for-any-compiler",))
+        compiled(
+            _small(), enabled=True, cache_dir=tmp_path, flags=("-not-a-flag-for-any-compiler",)
+        )
 
 
 @needs_cc
@@ -173,16 +194,28 @@ def test_compiled_nlpsol_solves_like_the_sx_solver(tmp_path, capsys):
 
 
 def _compile_and_eval(cache: str, point: float) -> list[float]:
-    return np.array(compiled(_small(), enabled=True, cache_dir=cache, verbose=False)([point, 1.0, 0.5])).ravel().tolist()
+    return (
+        np.array(
+            compiled(_small(), enabled=True, cache_dir=cache, verbose=False)([point, 1.0, 0.5])
+        )
+        .ravel()
+        .tolist()
+    )
 
 
 @needs_cc
 def test_concurrent_processes_share_one_cache_entry(tmp_path):
     from airship_casadi.parallel import run_scenarios
 
-    res = run_scenarios(_compile_and_eval, {"cache": [str(tmp_path)], "point": [0.1, 0.2, 0.3, 0.4]}, workers=2,
-                progress=False)
+    res = run_scenarios(
+        _compile_and_eval,
+        {"cache": [str(tmp_path)], "point": [0.1, 0.2, 0.3, 0.4]},
+        workers=2,
+        progress=False,
+    )
     for r in res:
-        np.testing.assert_allclose(r.value, np.array(_small()([r.scenario["point"], 1.0, 0.5])).ravel(), rtol=1e-14)
+        np.testing.assert_allclose(
+            r.value, np.array(_small()([r.scenario["point"], 1.0, 0.5])).ravel(), rtol=1e-14
+        )
     assert len(list(tmp_path.glob("small-*.json"))) == 1
-    assert not list(tmp_path.glob(".*.tmp"))             # no half-written files left behind
+    assert not list(tmp_path.glob(".*.tmp"))  # no half-written files left behind

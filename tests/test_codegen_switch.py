@@ -1,5 +1,6 @@
 """The one ``codegen`` switch of simulate, trim and linearize (and ``--codegen`` of the CLI):
 compiled results equal the SX ones, the value is validated, ``"auto"`` falls back without a compiler."""
+
 from __future__ import annotations
 
 import json
@@ -8,8 +9,7 @@ import warnings
 import numpy as np
 import pytest
 
-from airship_casadi import AirshipModel, AirshipParams
-from airship_casadi import codegen
+from airship_casadi import AirshipModel, AirshipParams, codegen
 from airship_casadi.cli import main
 from airship_casadi.codegen import CompilationError
 from airship_casadi.errors import ParameterError
@@ -19,7 +19,9 @@ from airship_casadi.simulation import Simulator, simulate
 from airship_casadi.trim import Trimmer, TrimSpec
 from airship_casadi.wind import OneMinusCosineGust
 
-needs_cc = pytest.mark.skipif(codegen.find_compiler() is None, reason="no C compiler on this machine")
+needs_cc = pytest.mark.skipif(
+    codegen.find_compiler() is None, reason="no C compiler on this machine"
+)
 
 #: a run whose inputs are functions of time (elevator step, gust) so that the compiled
 #: right-hand side carries schedule and wind parameters
@@ -43,22 +45,35 @@ def _isolated(cache, monkeypatch):
 
 def _run(method: str, cg) -> np.ndarray:
     """Every channel (states, controls, wind, derived outputs) of the run, one column each; theta is column 4."""
-    model = AirshipModel(AirshipParams.as500())          # a fresh model: no simulator reused across switches
-    tr = simulate(model, model.hover_state(20.0), T_GRID, controls=CONTROLS, wind=GUST, method=method, codegen=cg)
-    assert tr.names[:model.nx] == tuple(model.state_names)
+    model = AirshipModel(
+        AirshipParams.as500()
+    )  # a fresh model: no simulator reused across switches
+    tr = simulate(
+        model,
+        model.hover_state(20.0),
+        T_GRID,
+        controls=CONTROLS,
+        wind=GUST,
+        method=method,
+        codegen=cg,
+    )
+    assert tr.names[: model.nx] == tuple(model.state_names)
     return tr.matrix(tr.names)
 
 
 def _assert_same(a, b, rtol=1e-9):
-    scale = np.maximum(np.max(np.abs(b), axis=0), 1e-3)      # per channel
+    scale = np.maximum(np.max(np.abs(b), axis=0), 1e-3)  # per channel
     assert np.max(np.abs(a - b) / scale) <= rtol
 
 
 @pytest.mark.parametrize("bad", ["on", "yes", 1, 0, None, "AUTO"])
 def test_switch_rejects_anything_but_true_false_auto(bad):
     model = AirshipModel(AirshipParams.as500())
-    for make in (lambda: Simulator(model, codegen=bad), lambda: Trimmer(model, codegen=bad),
-                 lambda: Linearizer(model, codegen=bad)):
+    for make in (
+        lambda: Simulator(model, codegen=bad),
+        lambda: Trimmer(model, codegen=bad),
+        lambda: Linearizer(model, codegen=bad),
+    ):
         with pytest.raises(ParameterError, match=r"codegen must be True, False or 'auto'"):
             make()
     with pytest.raises(ParameterError, match="codegen"):
@@ -72,14 +87,16 @@ def test_compiled_simulation_equals_sx(method):
     assert "codegen=True" in sim.options.describe()
     compiled_states = _run(method, True)
     _assert_same(compiled_states, _run(method, False))
-    assert np.ptp(compiled_states[:, 4]) > 0.05             # the run does move (theta changes)
+    assert np.ptp(compiled_states[:, 4]) > 0.05  # the run does move (theta changes)
 
 
 @needs_cc
 def test_compiled_trim_equals_sx(cache):
     params = AirshipParams.as500()
-    specs = [TrimSpec(fuel_fraction=0.5, controls={"T_main": 20.0}),                  # Newton
-             TrimSpec(fuel_fraction=0.3, airspeed=15.0, free=("T_main", "delta_e"))]  # Ipopt
+    specs = [
+        TrimSpec(fuel_fraction=0.5, controls={"T_main": 20.0}),  # Newton
+        TrimSpec(fuel_fraction=0.3, airspeed=15.0, free=("T_main", "delta_e")),
+    ]  # Ipopt
     sx, cg = Trimmer(params), Trimmer(params, codegen=True)
     for spec in specs:
         a, b = cg.solve(spec), sx.solve(spec)
@@ -87,7 +104,7 @@ def test_compiled_trim_equals_sx(cache):
         np.testing.assert_allclose(a.x, b.x, rtol=1e-9, atol=1e-10)
         np.testing.assert_allclose(a.u, b.u, rtol=1e-9, atol=1e-10)
     built = {p.name.split("-")[0] for p in cache.glob("*.json")}
-    assert {"trim_residual", "trim_ipopt_nlp"} <= built           # Newton and Ipopt ran compiled code
+    assert {"trim_residual", "trim_ipopt_nlp"} <= built  # Newton and Ipopt ran compiled code
 
 
 @needs_cc
@@ -118,11 +135,13 @@ def test_auto_without_compiler_falls_back_and_true_raises(monkeypatch):
         lin = Linearizer(model, codegen="auto").at(X, U)
     np.testing.assert_array_equal(lin.A, Linearizer(model).at(X, U).A)
     with warnings.catch_warnings():
-        warnings.simplefilter("error")                       # warned once per process already
+        warnings.simplefilter("error")  # warned once per process already
         fell_back = _run("rk4", "auto")
     np.testing.assert_array_equal(fell_back, _run("rk4", False))
     spec = TrimSpec(controls={"T_main": 20.0})
-    np.testing.assert_array_equal(Trimmer(model, codegen="auto").solve(spec).x, Trimmer(model).solve(spec).x)
+    np.testing.assert_array_equal(
+        Trimmer(model, codegen="auto").solve(spec).x, Trimmer(model).solve(spec).x
+    )
     with pytest.raises(CompilationError, match="no C compiler"):
         Linearizer(model, codegen=True).at(X, U)
     with pytest.raises(CompilationError):
@@ -137,7 +156,7 @@ def test_cli_codegen_option(monkeypatch, capsys):
     with pytest.warns(RuntimeWarning, match="no C compiler"):
         assert main(argv + ["--codegen", "auto"]) == 0
     assert json.loads(capsys.readouterr().out) == off
-    assert main(argv + ["--codegen", "on"]) == 2                 # required but impossible: one-line error
+    assert main(argv + ["--codegen", "on"]) == 2  # required but impossible: one-line error
     err = capsys.readouterr().err
     assert "error: no C compiler found" in err and "Traceback" not in err
     with pytest.raises(SystemExit) as exc:
@@ -152,7 +171,9 @@ def test_every_consumer_subcommand_documents_codegen(command, capsys):
         main([command, "--help"])
     assert exc.value.code == 0
     text = " ".join(capsys.readouterr().out.split())
-    assert "--codegen {off,on,auto}" in text and "auto (compile if possible, else fall back)" in text
+    assert (
+        "--codegen {off,on,auto}" in text and "auto (compile if possible, else fall back)" in text
+    )
 
 
 def test_cli_simulate_codegen_on_without_compiler_is_one_line_error(monkeypatch, tmp_path, capsys):

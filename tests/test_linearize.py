@@ -1,4 +1,5 @@
 """Linearisation: Jacobians vs finite differences, batching, reduced models, export round-trips."""
+
 from __future__ import annotations
 
 import json
@@ -8,7 +9,7 @@ import numpy as np
 import pytest
 
 from airship_casadi import AirshipModel, AirshipParams, ParameterError, StateError
-from airship_casadi.linearize import LinearModel, Linearizer, linearize_trims
+from airship_casadi.linearize import Linearizer, LinearModel, linearize_trims
 from airship_casadi.trim import Trimmer
 
 
@@ -30,7 +31,9 @@ def trajectory(model):
     wind = np.array([2.0, -1.0, 0.3, 0.01, 0.02, 0.0])
     t = np.linspace(0.0, 200.0, 21)
     sim = ca.integrator("traj", "cvodes", {"x": x, "ode": model.f(x, u, wind)}, 0.0, t[1:])
-    X = np.column_stack([model.hover_state(20.0), np.asarray(sim(x0=model.hover_state(20.0))["xf"])]).T
+    X = np.column_stack(
+        [model.hover_state(20.0), np.asarray(sim(x0=model.hover_state(20.0))["xf"])]
+    ).T
     return t, X, np.tile(u, (t.size, 1)), np.tile(wind, (t.size, 1))
 
 
@@ -54,7 +57,7 @@ def finite_differences(f, x, u, w, h=1e-6):
 
 def test_jacobians_match_finite_differences(model, lin, trajectory):
     t, X, U, W = trajectory
-    k = 12                                               # mid-flight: moving, burning, in wind
+    k = 12  # mid-flight: moving, burning, in wind
     lm = lin.at(X[k], U[k], W[k])
     fd = finite_differences(model.f, X[k], U[k], W[k])
     for key in "ABE":
@@ -74,7 +77,7 @@ def test_batch_equals_single_points(lin, trajectory):
         np.testing.assert_array_equal(one.B[0], lm.B[k])
         np.testing.assert_array_equal(one.E[0], lm.E[k])
     np.testing.assert_allclose(lm.t, t)
-    assert lm.fuel_fraction[0] == 1.0 and np.all(np.diff(lm.fuel_fraction) < 0)   # burning
+    assert lm.fuel_fraction[0] == 1.0 and np.all(np.diff(lm.fuel_fraction) < 0)  # burning
     # the fuel row: dm/dt = -burn_rate |T| -> dm_dot/dT_main = -burn_rate (tank not dry)
     assert lm.B[5, 12, 0] == pytest.approx(-9.563e-6, rel=1e-3)
     assert len(lm[3:6]) == 3 and lm[4].t[0] == t[4]
@@ -89,7 +92,17 @@ def test_reduced_model_keeps_the_sub_matrices(lin, trajectory):
     np.testing.assert_array_equal(red.A, lm.A[:, idx][:, :, idx])
     np.testing.assert_array_equal(red.B, lm.B[:, idx])
     np.testing.assert_array_equal(red.dropped["m_fuel_1"], X[:, 12])
-    assert lm.reduce(["position", "w"]).state_names == ("phi", "theta", "psi", "u", "v", "p", "q", "r", "m_fuel_1")
+    assert lm.reduce(["position", "w"]).state_names == (
+        "phi",
+        "theta",
+        "psi",
+        "u",
+        "v",
+        "p",
+        "q",
+        "r",
+        "m_fuel_1",
+    )
     # position never feeds back: its columns of A are zero
     assert np.all(lm.A[:, :, :3] == 0)
     with pytest.raises(ParameterError, match="cannot drop"):
@@ -151,11 +164,21 @@ def test_along_a_simulator_trajectory(model, lin):
     from airship_casadi.simulation import simulate
 
     t = np.linspace(0.0, 300.0, 31)
-    traj = simulate(model, model.hover_state(20.0), t, controls=model.controls(T_main=20.0),
-                    wind=(1.0, 0.5, 0.0), meta={"scenario": "test", "case": "steady wind"})
+    traj = simulate(
+        model,
+        model.hover_state(20.0),
+        t,
+        controls=model.controls(T_main=20.0),
+        wind=(1.0, 0.5, 0.0),
+        meta={"scenario": "test", "case": "steady wind"},
+    )
     lm = lin.along_trajectory(traj, every=3)
-    ref = lin.along(t[::3], traj.matrix(model.state_names)[::3], traj.matrix(model.control_names)[::3],
-                    traj.matrix(model.wind_names)[::3])
+    ref = lin.along(
+        t[::3],
+        traj.matrix(model.state_names)[::3],
+        traj.matrix(model.control_names)[::3],
+        traj.matrix(model.wind_names)[::3],
+    )
     assert len(lm) == 11 and lm.description == "trajectory test / steady wind"
     np.testing.assert_array_equal(lm.A, ref.A)
     np.testing.assert_array_equal(lm.w0[:, :3], np.tile([1.0, 0.5, 0.0], (11, 1)))
@@ -172,10 +195,12 @@ def test_along_a_named_scenario_uses_the_case_model():
     assert len(normal) == len(frozen) == 11
     from airship_casadi.scenarios import main_burn_rate
 
-    burn = main_burn_rate(AirshipParams.as500()) / 1.97                 # fraction per second at 20 N
+    burn = main_burn_rate(AirshipParams.as500()) / 1.97  # fraction per second at 20 N
     np.testing.assert_allclose(normal.fuel_fraction, 1.0 - burn * normal.t, atol=1e-6)
     np.testing.assert_array_equal(frozen.fuel_fraction, 1.0)
     fuel = normal.state_names.index("m_fuel_1")
-    assert normal.B[0, fuel, 0] < 0 and np.all(frozen.B[:, fuel] == 0)  # only the burning model burns
+    assert normal.B[0, fuel, 0] < 0 and np.all(
+        frozen.B[:, fuel] == 0
+    )  # only the burning model burns
     with pytest.raises(ParameterError, match="no case"):
         along_scenario("thrust", "Sideways")

@@ -1,15 +1,19 @@
 """Physics of AirshipModel: conservation laws, limiting cases, symmetry, force terms, AD vs FD."""
+
 import dataclasses
 
 import casadi as ca
 import numpy as np
 import pytest
+from reference_physics import (
+    kinetic_energy,
+    momenta_inertial,
+    r_ib,
+    rigid_mass_matrix,
+)
 from scipy.integrate import solve_ivp
 
 from airship_casadi import AirshipModel, AirshipParams, StateError
-from reference_physics import (
-    kinetic_energy, momenta_inertial, r_ib, rigid_mass_matrix,
-)
 
 RNG = np.random.default_rng(20090105)
 
@@ -20,7 +24,9 @@ def random_state(model, rng=RNG, speed=3.0, rate=0.3, fuel=None):
     x[3:6] = rng.uniform(-0.5, 0.5, 3)
     x[6:9] = rng.normal(0, speed, 3)
     x[9:12] = rng.normal(0, rate, 3)
-    x[12:] = model.params.capacities() * (rng.uniform(0.2, 0.9, model.params.n_tanks) if fuel is None else fuel)
+    x[12:] = model.params.capacities() * (
+        rng.uniform(0.2, 0.9, model.params.n_tanks) if fuel is None else fuel
+    )
     return x
 
 
@@ -29,12 +35,14 @@ def integrate(model, x0, u, t_end, wind=lambda t: np.zeros(6), extra=None, n_ext
     f = model.f
 
     def rhs(t, y):
-        x = y[:model.nx]
+        x = y[: model.nx]
         xd = np.asarray(f(x, u, wind(t))).ravel()
         return np.concatenate([xd, extra(t, x) if extra else []])
 
     y0 = np.concatenate([x0, np.zeros(n_extra)])
-    sol = solve_ivp(rhs, (0, t_end), y0, method="DOP853", rtol=1e-11, atol=1e-11, dense_output=False)
+    sol = solve_ivp(
+        rhs, (0, t_end), y0, method="DOP853", rtol=1e-11, atol=1e-11, dense_output=False
+    )
     assert sol.success, sol.message
     return sol
 
@@ -57,7 +65,7 @@ def test_frozen_free_space_conserves_energy_and_momenta(with_wind):
     W0, dW = np.array([3.0, -2.0, 0.5]), np.array([0.05, 0.02, -0.01])
     wind = (lambda t: np.concatenate([W0 + dW * t, dW])) if with_wind else (lambda t: np.zeros(6))
     sol = integrate(model, x0, np.zeros(5), 120.0, wind)
-    xs = sol.y[:model.nx]
+    xs = sol.y[: model.nx]
     for i in (0, xs.shape[1] // 2, -1):
         Wi = wind(sol.t[i])[:3]
         ke = kinetic_energy(params, xs[:, i], Wi)
@@ -67,7 +75,7 @@ def test_frozen_free_space_conserves_energy_and_momenta(with_wind):
         assert ke == pytest.approx(ke0, rel=1e-8)
         np.testing.assert_allclose(p, p0, rtol=0, atol=1e-8 * np.linalg.norm(p0))
         np.testing.assert_allclose(h, h0, rtol=0, atol=1e-8 * np.linalg.norm(h0))
-    assert np.ptp(xs[9:12], axis=1).max() > 1e-3   # the body really tumbles
+    assert np.ptp(xs[9:12], axis=1).max() > 1e-3  # the body really tumbles
 
 
 @pytest.mark.parametrize("dry_threshold", [1e-4, 1.5])
@@ -85,14 +93,20 @@ def test_burning_free_space_momentum_balance(dry_threshold):
     u = np.array([T_main, T_tail, gamma, 0.0, 0.0])
     eps = params.thrust_smoothing
     burn = lambda T: 2e-3 * (np.sqrt(T * T + eps * eps) - eps)
-    engines = [(np.array(params.engines[0].position), T_main * np.array([np.cos(gamma), 0, np.sin(gamma)]), burn(T_main)),
-               (np.array(params.engines[1].position), T_tail * np.array([0.0, 1.0, 0.0]), burn(T_tail))]
+    engines = [
+        (
+            np.array(params.engines[0].position),
+            T_main * np.array([np.cos(gamma), 0, np.sin(gamma)]),
+            burn(T_main),
+        ),
+        (np.array(params.engines[1].position), T_tail * np.array([0.0, 1.0, 0.0]), burn(T_tail)),
+    ]
 
     def extra(t, x):
         R = r_ib(*x[3:6])
         r_o, V, w = x[0:3], x[6:9], x[9:12]
         supply = min(max(x[12] / dry_threshold, 0.0), 1.0)
-        out = np.zeros(12)   # d/dt [ejected p, ejected h, impulse, angular impulse]
+        out = np.zeros(12)  # d/dt [ejected p, ejected h, impulse, angular impulse]
         for pos, F_full, mu_full in engines:
             F, mu = supply * F_full, supply * mu_full
             r_e = r_o + R @ pos
@@ -104,13 +118,15 @@ def test_burning_free_space_momentum_balance(dry_threshold):
         return out
 
     x0 = random_state(model, fuel=np.array([1.0]))
-    t_end = 30.0   # 1.5 kg of the 1.97 kg burnt
+    t_end = 30.0  # 1.5 kg of the 1.97 kg burnt
     sol = integrate(model, x0, u, t_end, extra=extra, n_extra=12)
-    x_end, aux = sol.y[:model.nx, -1], sol.y[model.nx:, -1]
+    x_end, aux = sol.y[: model.nx, -1], sol.y[model.nx :, -1]
     if dry_threshold < x_end[12]:
         assert x0[12] - x_end[12] == pytest.approx(t_end * (burn(T_main) + burn(T_tail)), rel=1e-9)
     else:
-        assert abs(np.asarray(model.outputs(x_end, u, np.zeros(6))[9])[2, 0]) > 1e-6   # rho_ddot active
+        assert (
+            abs(np.asarray(model.outputs(x_end, u, np.zeros(6))[9])[2, 0]) > 1e-6
+        )  # rho_ddot active
     mdot = lambda x: np.asarray(model.outputs(x, u, np.zeros(6))[10]).ravel()
     p0, h0 = momenta_inertial(params, x0, mdot=mdot(x0))
     p1, h1 = momenta_inertial(params, x_end, mdot=mdot(x_end))
@@ -128,7 +144,9 @@ def test_frozen_model_equals_time_varying_model_without_fuel_flow():
         x = random_state(tvm)
         u = np.array([0.0, 0.0, RNG.uniform(-1, 1), RNG.uniform(-0.3, 0.3), RNG.uniform(-0.3, 0.3)])
         wind = RNG.normal(0, 2, 6)
-        np.testing.assert_allclose(tvm.xdot(x, u, wind), frozen.xdot(x, u, wind), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(
+            tvm.xdot(x, u, wind), frozen.xdot(x, u, wind), rtol=1e-12, atol=1e-12
+        )
     # and with thrust they differ (the mass-rate terms are there)
     x, u = random_state(tvm), np.array([20.0, 3.0, 0.2, 0, 0])
     assert np.abs(tvm.xdot(x, u)[:12] - frozen.xdot(x, u)[:12]).max() > 1e-7
@@ -140,15 +158,19 @@ def test_hover_is_an_equilibrium_and_gravity_restores():
     x = model.hover_state()
     np.testing.assert_allclose(model.xdot(x, np.zeros(5)), 0.0, atol=1e-14)
     # nose up -> restoring nose-down pitch acceleration; right roll -> restoring roll (pendulum, Eq. 20)
-    xp = x.copy(); xp[4] = 0.1
-    xr = x.copy(); xr[3] = 0.1
+    xp = x.copy()
+    xp[4] = 0.1
+    xr = x.copy()
+    xr[3] = 0.1
     assert model.xdot(xp, np.zeros(5))[10] < 0
     assert model.xdot(xr, np.zeros(5))[9] < 0
 
 
 def test_fixed_volume_buoyancy():
     base = AirshipParams.as500()
-    params = base.replace(buoyancy=dataclasses.replace(base.buoyancy, mode="fixed_volume", gas_density=0.1786))
+    params = base.replace(
+        buoyancy=dataclasses.replace(base.buoyancy, mode="fixed_volume", gas_density=0.1786)
+    )
     model = AirshipModel(params, aerodynamics=False, added_mass=False, time_varying_mass=False)
     x = model.hover_state()
     mt = params.rigid_mass + params.tanks[0].fuel
@@ -157,8 +179,10 @@ def test_fixed_volume_buoyancy():
     M6, _, s, _ = rigid_mass_matrix(params, params.nominal_fuel())
     F = np.array([0, 0, mt * params.gravity - B])
     rhs = np.concatenate([F, np.cross(s, [0, 0, params.gravity])])
-    np.testing.assert_allclose(model.xdot(x, np.zeros(5))[6:12], np.linalg.solve(M6, rhs), atol=1e-12)
-    assert model.xdot(x, np.zeros(5))[8] > 0   # heavier than air: sinks
+    np.testing.assert_allclose(
+        model.xdot(x, np.zeros(5))[6:12], np.linalg.solve(M6, rhs), atol=1e-12
+    )
+    assert model.xdot(x, np.zeros(5))[8] > 0  # heavier than air: sinks
 
 
 def test_thrust_and_added_mass_terms_from_rest():
@@ -172,7 +196,9 @@ def test_thrust_and_added_mass_terms_from_rest():
     M6, *_ = rigid_mass_matrix(params, params.nominal_fuel())
     K = params.air_density * params.added_mass.matrix6()
     for added, mass in ((False, M6), (True, M6 + K)):
-        model = AirshipModel(params, gravity=False, aerodynamics=False, added_mass=added, time_varying_mass=False)
+        model = AirshipModel(
+            params, gravity=False, aerodynamics=False, added_mass=added, time_varying_mass=False
+        )
         acc = model.xdot(model.hover_state(), u)[6:12]
         np.testing.assert_allclose(mass @ acc, np.concatenate([F, Mo]), rtol=1e-12, atol=1e-12)
 
@@ -186,20 +212,42 @@ def test_aerodynamic_force_and_moment_eqs_22_29():
     x = model.hover_state()
     x[6:9] = [uu, Va * np.sin(b), uu * np.tan(a)]
     out = model.derived(x, np.zeros(5))
-    assert out["alpha"] == pytest.approx(a) and out["beta"] == pytest.approx(b) and out["airspeed"] == pytest.approx(Va)
-    c, qbar = params.aero, 0.5 * params.air_density * Va ** 2
-    A0 = qbar * np.array([
-        c.CX1 * np.cos(a) ** 2 * np.cos(b) ** 2 + c.CX2 * np.sin(2 * a) * np.sin(a / 2),
-        c.CY1 * np.cos(b / 2) * np.sin(2 * b) + c.CY2 * np.sin(2 * b) + c.CY3 * np.sin(b) * abs(np.sin(b)) + 2 * c.CY4 * dr,
-        c.CZ1 * np.cos(a / 2) * np.sin(2 * a) + c.CZ2 * np.sin(2 * a) + c.CZ3 * np.sin(a) * abs(np.sin(a)) + 2 * c.CZ4 * de])
-    M0 = qbar * np.array([
-        c.CL2 * np.sin(b) * abs(np.sin(b)),
-        c.CM1 * np.cos(a / 2) * np.sin(2 * a) + c.CM2 * np.sin(2 * a) + c.CM3 * np.sin(a) * abs(np.sin(a)) + 2 * c.CM4 * de,
-        c.CN1 * np.cos(b / 2) * np.sin(2 * b) + c.CN2 * np.sin(2 * b) + c.CN3 * np.sin(b) * abs(np.sin(b)) + 2 * c.CN4 * dr])
+    assert (
+        out["alpha"] == pytest.approx(a)
+        and out["beta"] == pytest.approx(b)
+        and out["airspeed"] == pytest.approx(Va)
+    )
+    c, qbar = params.aero, 0.5 * params.air_density * Va**2
+    A0 = qbar * np.array(
+        [
+            c.CX1 * np.cos(a) ** 2 * np.cos(b) ** 2 + c.CX2 * np.sin(2 * a) * np.sin(a / 2),
+            c.CY1 * np.cos(b / 2) * np.sin(2 * b)
+            + c.CY2 * np.sin(2 * b)
+            + c.CY3 * np.sin(b) * abs(np.sin(b))
+            + 2 * c.CY4 * dr,
+            c.CZ1 * np.cos(a / 2) * np.sin(2 * a)
+            + c.CZ2 * np.sin(2 * a)
+            + c.CZ3 * np.sin(a) * abs(np.sin(a))
+            + 2 * c.CZ4 * de,
+        ]
+    )
+    M0 = qbar * np.array(
+        [
+            c.CL2 * np.sin(b) * abs(np.sin(b)),
+            c.CM1 * np.cos(a / 2) * np.sin(2 * a)
+            + c.CM2 * np.sin(2 * a)
+            + c.CM3 * np.sin(a) * abs(np.sin(a))
+            + 2 * c.CM4 * de,
+            c.CN1 * np.cos(b / 2) * np.sin(2 * b)
+            + c.CN2 * np.sin(2 * b)
+            + c.CN3 * np.sin(b) * abs(np.sin(b))
+            + 2 * c.CN4 * dr,
+        ]
+    )
     M6, *_ = rigid_mass_matrix(params, params.nominal_fuel())
     acc = model.xdot(x, np.array([0, 0, 0, de, dr]))[6:12]
     np.testing.assert_allclose(M6 @ acc, np.concatenate([A0, M0]), rtol=1e-10, atol=1e-10)
-    assert A0[2] < 0 and A0[0] < 0   # lift is up (-z) for alpha > 0; drag opposes u
+    assert A0[2] < 0 and A0[0] < 0  # lift is up (-z) for alpha > 0; drag opposes u
 
 
 # --------------------------------------------------------------------------- fuel
@@ -209,7 +257,7 @@ def test_fuel_flow_and_endurance():
     x = model.hover_state()
     flow = model.derived(x, model.controls(T_main=20.0))["fuel_flow"]
     assert flow == pytest.approx(-9.563e-6 * (np.sqrt(400 + 1e-4) - 1e-2))
-    assert params.tanks[0].capacity / -flow == pytest.approx(10300, rel=1e-3)   # paper Sec. VI.A
+    assert params.tanks[0].capacity / -flow == pytest.approx(10300, rel=1e-3)  # paper Sec. VI.A
     # both engines draw on the tank, and reverse thrust burns fuel too
     f2 = model.derived(x, model.controls(T_main=-20.0, T_tail=10.0))["fuel_flow"]
     assert f2 == pytest.approx(flow * 1.5, rel=1e-3)
@@ -223,23 +271,37 @@ def test_fuel_cm_rates_follow_the_geometry():
     u = model.controls(T_main=20.0)
     d = model.derived(x, u)
     area = 0.20 * 0.15
-    np.testing.assert_allclose(d["fuel_cm"], [0.95, 0, params.tanks[0].floor_z - 0.5 * 1.0 / (720 * area)])
-    np.testing.assert_allclose(d["fuel_cm_dot"], [0, 0, -d["fuel_flow"] / (2 * 720 * area)], rtol=1e-12)
-    np.testing.assert_allclose(d["fuel_cm_ddot"], 0.0, atol=1e-15)   # linear in m, constant flow
+    np.testing.assert_allclose(
+        d["fuel_cm"], [0.95, 0, params.tanks[0].floor_z - 0.5 * 1.0 / (720 * area)]
+    )
+    np.testing.assert_allclose(
+        d["fuel_cm_dot"], [0, 0, -d["fuel_flow"] / (2 * 720 * area)], rtol=1e-12
+    )
+    np.testing.assert_allclose(d["fuel_cm_ddot"], 0.0, atol=1e-15)  # linear in m, constant flow
     assert d["total_mass"] == pytest.approx(19.375)
 
 
 def test_empty_tank_stops_flow_and_thrust():
     base = AirshipParams.as500()
-    params = base.replace(engines=tuple(dataclasses.replace(e, burn_rate=0.01) for e in base.engines))
+    params = base.replace(
+        engines=tuple(dataclasses.replace(e, burn_rate=0.01) for e in base.engines)
+    )
     model = AirshipModel(params, gravity=False, aerodynamics=False)
     x0 = model.hover_state(fuel=[0.1])
-    u = model.controls(T_main=5.0)     # 0.05 kg/s: dry after 2 s
+    u = model.controls(T_main=5.0)  # 0.05 kg/s: dry after 2 s
     X = ca.SX.sym("x", model.nx)
-    integ = ca.integrator("I", "cvodes", {"x": X, "ode": model.f(X, u, np.zeros(6))}, 0, np.linspace(0, 10, 11),
-                          {"abstol": 1e-12, "reltol": 1e-10})
+    integ = ca.integrator(
+        "I",
+        "cvodes",
+        {"x": X, "ode": model.f(X, u, np.zeros(6))},
+        0,
+        np.linspace(0, 10, 11),
+        {"abstol": 1e-12, "reltol": 1e-10},
+    )
     xs = np.array(integ(x0=x0)["xf"]).T
-    assert xs[:, 12].min() >= -1e-9     # exact solution stays > 0; the integrator may dip by its tolerance
+    assert (
+        xs[:, 12].min() >= -1e-9
+    )  # exact solution stays > 0; the integrator may dip by its tolerance
     assert xs[-1, 12] < 1e-6
     # thrust gone: no more acceleration, no more flow
     np.testing.assert_allclose(model.xdot(xs[-1], u), model.xdot(xs[-1], np.zeros(5)), atol=1e-12)
@@ -266,11 +328,16 @@ def test_mirror_symmetry_of_lateral_motion():
     x = random_state(model)
     u = np.array([20.0, 2.0, 0.1, 0.05, 0.08])
     wind = RNG.normal(0, 1, 6)
-    flip_x = np.ones(model.nx); flip_x[[1, 3, 5, 7, 9, 11]] = -1
+    flip_x = np.ones(model.nx)
+    flip_x[[1, 3, 5, 7, 9, 11]] = -1
     flip_u = np.array([1, -1, 1, 1, -1.0])
     flip_w = np.array([1, -1, 1, 1, -1, 1.0])
-    np.testing.assert_allclose(model.xdot(flip_x * x, flip_u * u, flip_w * wind), flip_x * model.xdot(x, u, wind),
-                               rtol=1e-11, atol=1e-11)
+    np.testing.assert_allclose(
+        model.xdot(flip_x * x, flip_u * u, flip_w * wind),
+        flip_x * model.xdot(x, u, wind),
+        rtol=1e-11,
+        atol=1e-11,
+    )
 
 
 # --------------------------------------------------------------------------- derivatives
@@ -286,7 +353,15 @@ def test_ad_jacobians_match_central_differences(tvm):
     jac = _jacobians(model)
     for _ in range(5):
         x = random_state(model, speed=8.0)
-        u = np.array([RNG.uniform(5, 25), RNG.uniform(-3, 3), RNG.uniform(-0.5, 0.5), RNG.uniform(-0.3, 0.3), RNG.uniform(-0.3, 0.3)])
+        u = np.array(
+            [
+                RNG.uniform(5, 25),
+                RNG.uniform(-3, 3),
+                RNG.uniform(-0.5, 0.5),
+                RNG.uniform(-0.3, 0.3),
+                RNG.uniform(-0.3, 0.3),
+            ]
+        )
         wind = RNG.normal(0, 2, 6)
         A, B, E = (np.array(J) for J in jac(x, u, wind))
         for J, arg in ((A, 0), (B, 1), (E, 2)):
@@ -298,7 +373,9 @@ def test_ad_jacobians_match_central_differences(tvm):
                 plus, minus = [a.copy() for a in args], [a.copy() for a in args]
                 plus[arg][i] += h
                 minus[arg][i] -= h
-                fd[:, i] = (np.asarray(model.f(*plus)).ravel() - np.asarray(model.f(*minus)).ravel()) / (2 * h)
+                fd[:, i] = (
+                    np.asarray(model.f(*plus)).ravel() - np.asarray(model.f(*minus)).ravel()
+                ) / (2 * h)
             np.testing.assert_allclose(J, fd, rtol=1e-5, atol=1e-6)
 
 
@@ -319,7 +396,11 @@ def test_names_and_outputs():
     assert model.state_names[-1] == "m_fuel_1" and model.nx == 13
     assert model.control_names == ("T_main", "T_tail", "gamma", "delta_e", "delta_r")
     assert model.wind_names == ("Wx", "Wy", "Wz", "dWx", "dWy", "dWz")
-    assert model.f.name() == "dynamics" and model.f.name_in() == ["x", "u", "wind"] and model.f.name_out() == ["xdot"]
+    assert (
+        model.f.name() == "dynamics"
+        and model.f.name_in() == ["x", "u", "wind"]
+        and model.f.name_out() == ["xdot"]
+    )
     assert list(model.outputs.name_out()) == list(model.output_names)
     x = random_state(model)
     d = model.derived(x, np.zeros(5))
@@ -339,13 +420,16 @@ def test_bad_inputs_raise_clear_errors():
     x = model.hover_state()
     with pytest.raises(StateError, match="13 entries"):
         model.xdot(x[:5], np.zeros(5))
-    bad = x.copy(); bad[12] = 3.0
+    bad = x.copy()
+    bad[12] = 3.0
     with pytest.raises(StateError, match=r"m_fuel_1 must lie in \[0, 1.97\] kg"):
         model.check_state(bad)
-    bad = x.copy(); bad[6] = np.nan
+    bad = x.copy()
+    bad[6] = np.nan
     with pytest.raises(StateError, match=r"non-finite: \['u'\]"):
         model.check_state(bad)
-    bad = x.copy(); bad[4] = 2.0
+    bad = x.copy()
+    bad[4] = 2.0
     with pytest.raises(StateError, match="theta must lie in"):
         model.check_state(bad)
     with pytest.raises(StateError, match="unknown control"):
@@ -361,15 +445,20 @@ def test_buoyancy_acts_at_its_centre(mode):
     """Buoyancy off the CV adds the moment rho_B x B (Eq. 19); at hover, level, full tank."""
     base = AirshipParams.as500()
     centre = np.array([0.3, -0.2, -0.1])
-    params = base.replace(buoyancy=dataclasses.replace(base.buoyancy, mode=mode, center=tuple(centre)))
+    params = base.replace(
+        buoyancy=dataclasses.replace(base.buoyancy, mode=mode, center=tuple(centre))
+    )
     model = AirshipModel(params, aerodynamics=False, added_mass=False, time_varying_mass=False)
     mt = params.rigid_mass + params.tanks[0].fuel
-    B = mt * params.gravity if mode == "neutral" else \
-        (params.air_density - params.buoyancy.gas_density) * params.volume * params.gravity
+    B = (
+        mt * params.gravity
+        if mode == "neutral"
+        else (params.air_density - params.buoyancy.gas_density) * params.volume * params.gravity
+    )
     M6, _, s, _ = rigid_mass_matrix(params, params.nominal_fuel())
     g = np.array([0, 0, params.gravity])
     buoy = np.array([0, 0, -B])
     rhs = np.concatenate([mt * g + buoy, np.cross(s, g) + np.cross(centre, buoy)])
     acc = model.xdot(model.hover_state(), np.zeros(5))[6:12]
     np.testing.assert_allclose(M6 @ acc, rhs, rtol=1e-12, atol=1e-12)
-    assert abs(acc[3]) > 1e-3 and abs(acc[4]) > 1e-3     # the offset really rolls and pitches it
+    assert abs(acc[3]) > 1e-3 and abs(acc[4]) > 1e-3  # the offset really rolls and pitches it

@@ -1,4 +1,5 @@
 """Modal analysis: known eigenvalues of the AS500, the mode measures, naming, tables and the plot."""
+
 from __future__ import annotations
 
 import math
@@ -38,18 +39,21 @@ def test_mode_names_along_the_fuel_burn(family):
         assert [m.name for m in ms] == NAMES, family.fuel_fraction[i]
         assert all(m.stable for m in ms)
     # the roll pendulum slows as the fuel (low, forward) leaves: less pendulum stiffness
-    wn = [next(m for m in ms if m.name == "roll pendulum").natural_frequency for ms in modes_of(family)]
+    wn = [
+        next(m for m in ms if m.name == "roll pendulum").natural_frequency
+        for ms in modes_of(family)
+    ]
     assert np.all(np.diff(wn) < 0)
 
 
 def test_second_order_measures():
     wn, zeta = 0.8, 0.3
-    A = np.array([[0.0, 1.0], [-wn ** 2, -2 * zeta * wn]])
+    A = np.array([[0.0, 1.0], [-(wn**2), -2 * zeta * wn]])
     (m,) = modes(A, ["theta", "q"], reference_speed=10.0)
     assert m.name == "pitch pendulum" and m.oscillatory
     assert m.natural_frequency == pytest.approx(wn) and m.damping == pytest.approx(zeta)
     assert m.time_constant == pytest.approx(1 / (zeta * wn))
-    assert m.period == pytest.approx(2 * math.pi / (wn * math.sqrt(1 - zeta ** 2)))
+    assert m.period == pytest.approx(2 * math.pi / (wn * math.sqrt(1 - zeta**2)))
     (r,) = modes(np.array([[-0.25]]), ["u"], reference_speed=10.0)
     assert r.name == "surge" and r.time_constant == pytest.approx(4.0) and r.damping == 1.0
     assert math.isinf(r.period)
@@ -58,8 +62,8 @@ def test_second_order_measures():
 
 
 def test_integrators_are_named_by_their_state():
-    A = np.diag([0.0, 0.0, 0.0, -0.5])           # x, psi, m_fuel_1 integrators; u a surge lag
-    A[0, 3] = 1.0                                # x_dot = u
+    A = np.diag([0.0, 0.0, 0.0, -0.5])  # x, psi, m_fuel_1 integrators; u a surge lag
+    A[0, 3] = 1.0  # x_dot = u
     ms = modes(A, ["x", "psi", "m_fuel_1", "u"], reference_speed=1.0)
     assert sorted(m.name for m in ms) == ["fuel", "heading", "position", "surge"]
     assert all(math.isinf(m.time_constant) for m in ms if m.name != "surge")
@@ -68,8 +72,17 @@ def test_integrators_are_named_by_their_state():
 def test_table_and_root_locus(family, tmp_path):
     rows = mode_table(family)
     assert len(rows) == 11 * 6
-    assert {"fuel_fraction", "name", "real", "imag", "natural_frequency", "damping",
-            "time_constant", "period", "shares"} <= set(rows[0])
+    assert {
+        "fuel_fraction",
+        "name",
+        "real",
+        "imag",
+        "natural_frequency",
+        "damping",
+        "time_constant",
+        "period",
+        "shares",
+    } <= set(rows[0])
     text = format_table(rows)
     assert text.count("\n") == len(rows) and "roll pendulum" in text
     png = root_locus(family, tmp_path / "modes.png")

@@ -1,4 +1,5 @@
 """The NumPy baseline of bench/ against model.f: an independent cross-check of the equations."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -10,8 +11,8 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from airship_casadi import AirshipModel, AirshipParams, Engine, FuelTank  # noqa: E402
-from bench.numpy_baseline import NumpyAirship  # noqa: E402
+from airship_casadi import AirshipModel, AirshipParams, Engine, FuelTank
+from bench.numpy_baseline import NumpyAirship
 
 TOL = 1e-10
 
@@ -26,12 +27,35 @@ def _heavy_burn(params: AirshipParams) -> AirshipParams:
 def _two_tanks() -> AirshipParams:
     """Two tanks (fore and aft, off-axis), each feeding one engine, fixed-volume buoyancy off the CV."""
     base = AirshipParams.as500()
-    tanks = (FuelTank("fore", capacity=1.2, full_cm=(0.95, 0.1, 1.17), footprint=(0.1, 0.1)),
-             FuelTank("aft", capacity=0.8, full_cm=(-0.9, -0.05, 1.1), footprint=(0.12, 0.1), fuel_density=800.0))
-    engines = (Engine("main", position=(-0.31, 0.0, 1.1), axis="tilt", thrust_input="T_main", tank="fore",
-                      burn_rate=5e-3),
-               Engine("tail", position=(-3.29, 0.0, 0.25), axis="y", thrust_input="T_tail", tank="aft",
-                      burn_rate=8e-3, share=0.7))
+    tanks = (
+        FuelTank("fore", capacity=1.2, full_cm=(0.95, 0.1, 1.17), footprint=(0.1, 0.1)),
+        FuelTank(
+            "aft",
+            capacity=0.8,
+            full_cm=(-0.9, -0.05, 1.1),
+            footprint=(0.12, 0.1),
+            fuel_density=800.0,
+        ),
+    )
+    engines = (
+        Engine(
+            "main",
+            position=(-0.31, 0.0, 1.1),
+            axis="tilt",
+            thrust_input="T_main",
+            tank="fore",
+            burn_rate=5e-3,
+        ),
+        Engine(
+            "tail",
+            position=(-3.29, 0.0, 0.25),
+            axis="y",
+            thrust_input="T_tail",
+            tank="aft",
+            burn_rate=8e-3,
+            share=0.7,
+        ),
+    )
     buoyancy = dataclasses.replace(base.buoyancy, mode="fixed_volume", center=(0.02, 0.0, -0.05))
     return base.replace(tanks=tanks, engines=engines, buoyancy=buoyancy, volume=17.0)
 
@@ -57,10 +81,17 @@ def _random_points(params: AirshipParams, n: int, seed: int):
     X[:, 6:9] = rng.normal(scale=[10.0, 3.0, 3.0], size=(n, 3))
     X[:, 9:12] = rng.normal(scale=0.3, size=(n, 3))
     X[:, 12:] = rng.uniform(0, 1, (n, k)) * caps
-    fade = rng.random(n) < 0.25                         # a quarter inside the last dry_threshold kg
+    fade = rng.random(n) < 0.25  # a quarter inside the last dry_threshold kg
     X[fade, 12:] = rng.uniform(0.05, 0.95, (fade.sum(), k)) * params.dry_threshold
-    U = np.column_stack([rng.uniform(-40, 40, n), rng.uniform(-10, 10, n), rng.uniform(-1.5, 1.5, n),
-                         rng.uniform(-0.6, 0.6, n), rng.uniform(-0.6, 0.6, n)])
+    U = np.column_stack(
+        [
+            rng.uniform(-40, 40, n),
+            rng.uniform(-10, 10, n),
+            rng.uniform(-1.5, 1.5, n),
+            rng.uniform(-0.6, 0.6, n),
+            rng.uniform(-0.6, 0.6, n),
+        ]
+    )
     W = np.column_stack([rng.normal(scale=5.0, size=(n, 3)), rng.normal(scale=1.0, size=(n, 3))])
     return X, U, W
 
@@ -76,18 +107,29 @@ def _max_rel_err(model: AirshipModel, base: NumpyAirship, X, U, W) -> float:
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_baseline_matches_model_at_random_points(case):
     params = CASES[case]
-    err = _max_rel_err(AirshipModel(params), NumpyAirship(params), *_random_points(params, 400, seed=1))
+    err = _max_rel_err(
+        AirshipModel(params), NumpyAirship(params), *_random_points(params, 400, seed=1)
+    )
     assert err < TOL, f"{case}: max relative difference {err:.3e}"
 
 
-@pytest.mark.parametrize("switches", [
-    dict(time_varying_mass=False), dict(gravity=False), dict(aerodynamics=False), dict(added_mass=False),
-    dict(time_varying_mass=False, gravity=False, aerodynamics=False, added_mass=False),
-])
+@pytest.mark.parametrize(
+    "switches",
+    [
+        dict(time_varying_mass=False),
+        dict(gravity=False),
+        dict(aerodynamics=False),
+        dict(added_mass=False),
+        dict(time_varying_mass=False, gravity=False, aerodynamics=False, added_mass=False),
+    ],
+)
 def test_baseline_matches_model_with_switches(switches):
     params = _heavy_burn(AirshipParams.as500())
-    err = _max_rel_err(AirshipModel(params, **switches), NumpyAirship(params, **switches),
-                       *_random_points(params, 100, seed=2))
+    err = _max_rel_err(
+        AirshipModel(params, **switches),
+        NumpyAirship(params, **switches),
+        *_random_points(params, 100, seed=2),
+    )
     assert err < TOL, f"{switches}: max relative difference {err:.3e}"
 
 
@@ -104,17 +146,21 @@ def test_baseline_matches_model_at_hover_and_empty_tank():
     empty = model.hover_state(20.0, fuel=[0.0])
     no_thrust = model.controls(gamma=0.2, delta_e=0.1)
     got = base.xdot(empty, u, np.zeros(6))
-    assert got[12] == 0.0                                     # an empty tank does not flow ...
-    np.testing.assert_allclose(got, base.xdot(empty, no_thrust, np.zeros(6)), rtol=0, atol=1e-15)  # ... nor push
+    assert got[12] == 0.0  # an empty tank does not flow ...
+    np.testing.assert_allclose(
+        got, base.xdot(empty, no_thrust, np.zeros(6)), rtol=0, atol=1e-15
+    )  # ... nor push
 
 
 def test_mass_rate_terms_are_visible_to_the_comparison():
     """Guard against a vacuous comparison: the heavy-burn case's mass-rate terms are far above TOL."""
     params = _heavy_burn(AirshipParams.as500())
     X, U, W = _random_points(params, 50, seed=3)
-    X[:, 12:] = 0.5 * params.capacities()               # away from the fade: same thrust in both models
+    X[:, 12:] = 0.5 * params.capacities()  # away from the fade: same thrust in both models
     burn = NumpyAirship(params)
     frozen = NumpyAirship(params, time_varying_mass=False)
-    diff = max(np.max(np.abs(burn.xdot(x, u, w)[6:12] - frozen.xdot(x, u, w)[6:12]))
-               for x, u, w in zip(X, U, W))
+    diff = max(
+        np.max(np.abs(burn.xdot(x, u, w)[6:12] - frozen.xdot(x, u, w)[6:12]))
+        for x, u, w in zip(X, U, W)
+    )
     assert diff > 1e3 * TOL

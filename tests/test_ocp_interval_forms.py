@@ -1,5 +1,6 @@
 """The RK4 interval as an MX Function calling one SX RK4 step (``inline=False`` / ``interval="calls"``)
 equals the inlined SX interval: same interval map, same plan."""
+
 import numpy as np
 import pytest
 
@@ -14,8 +15,16 @@ def prob():
 
 
 def _calls(prob, inline):
-    return IntervalIntegrator(prob.model, prob.substeps, "rk4", prob._free_idx, prob.u0, prob.states,
-                              prob.x0, inline=inline)
+    return IntervalIntegrator(
+        prob.model,
+        prob.substeps,
+        "rk4",
+        prob._free_idx,
+        prob.u0,
+        prob.states,
+        prob.x0,
+        inline=inline,
+    )
 
 
 def test_calling_interval_equals_the_inlined_one(prob):
@@ -28,15 +37,17 @@ def test_calling_interval_equals_the_inlined_one(prob):
     n = 3
     x = prob.x0[prob.states][:, None] + rng.normal(scale=0.1, size=(len(prob.states), n))
     u = prob.u0[prob._free_idx][:, None] + rng.normal(scale=0.1, size=(len(prob._free_idx), n))
-    wind = rng.normal(size=(prob.model.nw, n * inl.n_wind_samples))   # a time-varying wind
+    wind = rng.normal(size=(prob.model.nw, n * inl.n_wind_samples))  # a time-varying wind
     dt = np.array([[2.0, 4.0, 7.0]])
     a = np.array(inl.mapped(n)(x, u, wind, dt))
     b = np.array(calls.mapped(n)(x, u, wind, dt))
-    assert np.abs(a - x).max() > 1e-3                                   # it moved
+    assert np.abs(a - x).max() > 1e-3  # it moved
     np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-12)
 
 
-@pytest.mark.parametrize("hessian", ["objective", "exact"])   # exact: second derivatives through the calls
+@pytest.mark.parametrize(
+    "hessian", ["objective", "exact"]
+)  # exact: second derivatives through the calls
 def test_calls_gives_the_same_plan(prob, hessian):
     ref = prob.solve(hessian=hessian)
     plan = prob.solve(interval="calls", hessian=hessian)

@@ -1,5 +1,6 @@
 """The named problems at small N: cruise (CM-drift compensation), climb, gust; the infeasible
 request; continuity of the solution; warm start; exports."""
+
 import json
 import re
 
@@ -30,9 +31,11 @@ def test_cruise_holds_pitch_and_path_in_replay(burning_model, normal_start, crui
     pitch, height = dev(rep)
     pitch_held, height_held = dev(held)
     assert pitch < 0.5 * DEG and height < 5.0
-    assert pitch_held > 2 * pitch and height_held > 2 * height   # the uncompensated flight drifts more
-    assert plan.fuel_used() > 0.1                                   # fuel really burnt (~0.15 kg)
-    assert plan.control("delta_e")[-1] < -0.01                      # nose-down elevator as the CM moves aft-up
+    assert (
+        pitch_held > 2 * pitch and height_held > 2 * height
+    )  # the uncompensated flight drifts more
+    assert plan.fuel_used() > 0.1  # fuel really burnt (~0.15 kg)
+    assert plan.control("delta_e")[-1] < -0.01  # nose-down elevator as the CM moves aft-up
 
 
 def test_cruise_solution_is_continuous(cruise_plan):
@@ -53,23 +56,35 @@ def test_warm_start_from_previous_plan(cruise_plan):
 
 
 def test_too_tight_elevator_raises_with_status_and_location(burning_model, normal_start):
-    prob = problems.cruise(burning_model, start=normal_start, horizon=200.0, n_intervals=4,
-                           pitch_tolerance=0.02 * DEG,
-                           bounds={"delta_e": (-0.01 * DEG, 0.01 * DEG), "T_main": (19.9, 20.1)})
+    prob = problems.cruise(
+        burning_model,
+        start=normal_start,
+        horizon=200.0,
+        n_intervals=4,
+        pitch_tolerance=0.02 * DEG,
+        bounds={"delta_e": (-0.01 * DEG, 0.01 * DEG), "T_main": (19.9, 20.1)},
+    )
     with pytest.raises(SolverError) as err:
         prob.solve(guess=problems.reference_guess(prob))
     msg = str(err.value)
     assert err.value.status in ("Infeasible_Problem_Detected", "Restoration_Failed")
     assert "largest violation" in msg and "delta_e" in msg and "hint" in msg
-    assert re.search(r"largest violation [0-9.e+-]+ (kg|rad|m|m/s|rad/s) at ", msg)   # in SI units
+    assert re.search(r"largest violation [0-9.e+-]+ (kg|rad|m|m/s|rad/s) at ", msg)  # in SI units
 
 
 def test_climb_reaches_target_min_time_faster_than_min_fuel(burning_model, normal_start):
     x0, _ = normal_start
     plans = {}
     for objective in ("time", "fuel"):
-        prob = problems.climb(burning_model, start=normal_start, altitude_gain=100.0, distance=800.0,
-                              objective=objective, n_intervals=12, max_horizon=200.0)
+        prob = problems.climb(
+            burning_model,
+            start=normal_start,
+            altitude_gain=100.0,
+            distance=800.0,
+            objective=objective,
+            n_intervals=12,
+            max_horizon=200.0,
+        )
         plans[objective] = plan = prob.solve()
         assert abs(-plan["z"][-1] - (-x0[2] + 100.0)) < 1e-3
         assert abs(plan.state("x")[-1] - 800.0) < 1e-2
@@ -87,23 +102,28 @@ def test_gust_plan_beats_held_controls(burning_model, normal_start):
     rep = replay(burning_model, plan, x0, wind=wind)
     held = replay(burning_model, (plan.t, np.tile(u0, (len(plan.u), 1))), x0, wind=wind)
     pitch = lambda r: np.abs(r["theta"] - x0[4]).max()
-    assert pitch(held) > 1 * DEG                  # the gust upsets the uncompensated flight
+    assert pitch(held) > 1 * DEG  # the gust upsets the uncompensated flight
     assert pitch(rep) < 0.5 * pitch(held)
-    assert np.ptp(plan.control("T_main")) > 0.5   # thrust used to reject the gust
+    assert np.ptp(plan.control("T_main")) > 0.5  # thrust used to reject the gust
 
 
 def test_exports_round_trip(cruise_plan, tmp_path):
     _, plan = cruise_plan
     csv = plan.to_csv(tmp_path / "plan.csv")
-    assert csv.read_text().splitlines()[0] == ",".join(("t",) + plan.state_names + plan.control_names)
+    assert csv.read_text().splitlines()[0] == ",".join(
+        ("t",) + plan.state_names + plan.control_names
+    )
     data = np.loadtxt(csv, delimiter=",", skiprows=1)
-    np.testing.assert_array_equal(data[:, 0], plan.t)     # full precision
+    np.testing.assert_array_equal(data[:, 0], plan.t)  # full precision
     np.testing.assert_allclose(data[:-1, 1 + len(plan.state_names) + 3], plan.control("delta_e"))
     npz = np.load(plan.to_npz(tmp_path / "plan.npz"))
     np.testing.assert_array_equal(npz["x"], plan.x)
     assert tuple(npz["state_names"]) == plan.state_names
     js = json.loads(plan.to_json(tmp_path / "plan.json").read_text())
-    assert js["solver"]["status"] == plan.stats.status and js["solver"]["iterations"] == plan.stats.iterations
+    assert (
+        js["solver"]["status"] == plan.stats.status
+        and js["solver"]["iterations"] == plan.stats.iterations
+    )
     np.testing.assert_allclose(js["nodes"]["theta"], plan["theta"])
     assert js["units"]["theta"] == "rad"
 
@@ -120,8 +140,8 @@ def test_rate_limit_and_alpha_path_constraint_hold(burning_model, normal_start):
     prob.track("theta", float(x0[4]) + 3 * DEG, scale=0.1 * DEG)
     plan = prob.solve()
     de = np.r_[u0[3], plan.control("delta_e")]
-    assert np.all(np.abs(np.diff(de)) <= 0.5 * DEG * 1.0 * (1 + 1e-6))      # dt = 1 s
-    assert np.isclose(np.abs(np.diff(de)).max(), 0.5 * DEG, rtol=1e-3)        # the limit is active
+    assert np.all(np.abs(np.diff(de)) <= 0.5 * DEG * 1.0 * (1 + 1e-6))  # dt = 1 s
+    assert np.isclose(np.abs(np.diff(de)).max(), 0.5 * DEG, rtol=1e-3)  # the limit is active
     alpha = np.arctan2(plan.state("w"), plan.state("u"))
     assert np.all(np.abs(alpha) <= 1 * DEG + 1e-7)
 
@@ -175,7 +195,7 @@ def test_smoothing_term_reduces_control_steps(burning_model, normal_start):
 
 def test_exact_and_objective_hessians_find_the_same_plan(cruise_plan):
     """The objective-only Hessian changes Ipopt's path, not the optimum (same KKT point)."""
-    prob, plan = cruise_plan                      # default for this tracking problem: "objective"
+    prob, plan = cruise_plan  # default for this tracking problem: "objective"
     exact = prob.solve(guess=problems.reference_guess(prob), hessian="exact")
     np.testing.assert_allclose(exact.u, plan.u, atol=1e-5)
     np.testing.assert_allclose(exact.x[:, 4], plan.x[:, 4], atol=1e-7)
@@ -183,10 +203,17 @@ def test_exact_and_objective_hessians_find_the_same_plan(cruise_plan):
         prob.solve(hessian="bfgs")
 
 
-def test_iteration_limit_with_controls_on_bounds_says_probably_infeasible(burning_model, normal_start):
-    prob = problems.cruise(burning_model, start=normal_start, horizon=200.0, n_intervals=4,
-                           pitch_tolerance=0.02 * DEG,
-                           bounds={"delta_e": (-0.01 * DEG, 0.01 * DEG), "T_main": (19.9, 20.1)})
+def test_iteration_limit_with_controls_on_bounds_says_probably_infeasible(
+    burning_model, normal_start
+):
+    prob = problems.cruise(
+        burning_model,
+        start=normal_start,
+        horizon=200.0,
+        n_intervals=4,
+        pitch_tolerance=0.02 * DEG,
+        bounds={"delta_e": (-0.01 * DEG, 0.01 * DEG), "T_main": (19.9, 20.1)},
+    )
     with pytest.raises(SolverError) as err:
         prob.solve(guess=problems.reference_guess(prob), ipopt={"max_iter": 3})
     assert err.value.status == "Maximum_Iterations_Exceeded"

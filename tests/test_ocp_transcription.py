@@ -1,5 +1,6 @@
 """The shooting-interval integrator: RK4 against an adaptive integrator, the longitudinal
 reduction against the full state, CVODES option against RK4, and the builder's input checks."""
+
 import numpy as np
 import pytest
 from ocp_support import burning_model, normal_start  # noqa: F401 (fixtures)
@@ -15,14 +16,18 @@ def test_rk4_interval_converges_to_dop853_at_fourth_order(burning_model, normal_
     m = burning_model
     x0, u0 = normal_start
     u = m.controls(T_main=22.0, delta_e=np.radians(5))
-    ref = replay(m, (np.array([0.0, 20.0]), u[None, :]), x0, samples_per_interval=1).matrix(m.state_names)[-1]
+    ref = replay(m, (np.array([0.0, 20.0]), u[None, :]), x0, samples_per_interval=1).matrix(
+        m.state_names
+    )[-1]
     err = []
     for n in (20, 40):
-        xf = np.asarray(IntervalIntegrator(m, substeps=n).step(x0, u, np.zeros((6, 2 * n + 1)), 20.0)).ravel()
+        xf = np.asarray(
+            IntervalIntegrator(m, substeps=n).step(x0, u, np.zeros((6, 2 * n + 1)), 20.0)
+        ).ravel()
         err.append(np.max(np.abs(xf - ref)))
-    assert err[0] < 1e-2                      # 1 s steps: sub-centimetre over 20 s
-    assert err[1] < err[0] / 12               # 4th order: halving h divides the error by ~16
-    assert abs(ref[4] - x0[4]) > 1e-3          # the elevator really moved the pitch
+    assert err[0] < 1e-2  # 1 s steps: sub-centimetre over 20 s
+    assert err[1] < err[0] / 12  # 4th order: halving h divides the error by ~16
+    assert abs(ref[4] - x0[4]) > 1e-3  # the elevator really moved the pitch
 
 
 def test_longitudinal_reduction_is_exact(burning_model, normal_start):
@@ -46,7 +51,9 @@ def test_longitudinal_reduction_is_exact(burning_model, normal_start):
 
 
 def _small_cruise(m, x0, u0, integrator, N):
-    prob = OptimalControlProblem(m, x0, u0, 60.0, N, ("T_main", "delta_e"), integrator=integrator, max_step=1.0)
+    prob = OptimalControlProblem(
+        m, x0, u0, 60.0, N, ("T_main", "delta_e"), integrator=integrator, max_step=1.0
+    )
     prob.bound_control("delta_e", -0.5, 0.5).bound_control("T_main", 0, 30)
     prob.track("theta", float(x0[4]) + np.radians(1), scale=0.01).effort("delta_e", 1e-3, 0.1)
     return prob.solve()
@@ -83,6 +90,8 @@ def test_builder_rejects_bad_input(burning_model, normal_start):
     with pytest.raises(ParameterError, match="free_final_time"):
         prob.minimize_time()
     with pytest.raises(ParameterError, match="cvodes"):
-        OptimalControlProblem(m, x0, u0, 100.0, 10, integrator="cvodes", wind=OneMinusCosineGust([-5, 0, 0], 10, 20))
+        OptimalControlProblem(
+            m, x0, u0, 100.0, 10, integrator="cvodes", wind=OneMinusCosineGust([-5, 0, 0], 10, 20)
+        )
     with pytest.raises(ParameterError, match="WindProfile"):
         OptimalControlProblem(m, x0, u0, 100.0, 10, wind=lambda t: [0, 0, 0, 0, 0, 0])

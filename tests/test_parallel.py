@@ -1,8 +1,9 @@
 """Parallel scenario sweeps: same results as a serial loop, grid order, errors, progress bar."""
+
 from __future__ import annotations
 
 import io
-from functools import lru_cache
+from functools import cache
 
 import casadi as ca
 import numpy as np
@@ -12,7 +13,7 @@ from airship_casadi import AirshipModel, AirshipParams
 from airship_casadi.parallel import ProgressBar, ScenarioError, grid_scenarios, run_scenarios
 
 
-@lru_cache(maxsize=None)
+@cache
 def _integrator(fuel_fraction: float):
     model = AirshipModel(AirshipParams.as500())
     x, w = ca.SX.sym("x", model.nx), ca.SX.sym("w", model.nw)
@@ -35,8 +36,13 @@ def boom(a: int) -> int:
 
 def test_grid_order_is_the_cartesian_product():
     assert grid_scenarios({"a": [1, 2], "b": ["x", "y", "z"]}) == [
-        {"a": 1, "b": "x"}, {"a": 1, "b": "y"}, {"a": 1, "b": "z"},
-        {"a": 2, "b": "x"}, {"a": 2, "b": "y"}, {"a": 2, "b": "z"}]
+        {"a": 1, "b": "x"},
+        {"a": 1, "b": "y"},
+        {"a": 1, "b": "z"},
+        {"a": 2, "b": "x"},
+        {"a": 2, "b": "y"},
+        {"a": 2, "b": "z"},
+    ]
     with pytest.raises(ValueError, match=r"grid\['b'\] must be a non-empty list"):
         grid_scenarios({"a": [1], "b": []})
 
@@ -53,10 +59,14 @@ def test_parallel_sweep_equals_serial_loop():
 
 
 def test_errors_are_raised_after_all_or_recorded():
-    with pytest.raises(ScenarioError, match=r"1 of 3 scenarios failed; first: \{'a': 2\} -> ValueError") as exc:
+    with pytest.raises(
+        ScenarioError, match=r"1 of 3 scenarios failed; first: \{'a': 2\} -> ValueError"
+    ) as exc:
         run_scenarios(boom, {"a": [1, 2, 3]}, workers=2, progress=False)
     assert [r.value for r in exc.value.results] == [10, None, 30]
-    rec = run_scenarios(boom, scenarios=[{"a": 2}, {"a": 5}], workers=1, progress=False, on_error="record")
+    rec = run_scenarios(
+        boom, scenarios=[{"a": 2}, {"a": 5}], workers=1, progress=False, on_error="record"
+    )
     assert rec[0].error == "ValueError: a == 2 is not allowed" and rec[1].value == 50
 
 
@@ -78,4 +88,6 @@ def test_progress_bar_reaches_total(capsys):
     for _ in range(20):
         bar.update()
     lines = stream.getvalue().splitlines()
-    assert len(lines) == 11 and lines[-1].startswith("x [" + "#" * 30 + "] 20/20")   # one per 10 %, not a tty
+    assert len(lines) == 11 and lines[-1].startswith(
+        "x [" + "#" * 30 + "] 20/20"
+    )  # one per 10 %, not a tty

@@ -1,10 +1,19 @@
 """AirshipParams: the AS500 readings of App. A, validation rules, TOML round trip."""
+
 import dataclasses
 
 import numpy as np
 import pytest
 
-from airship_casadi import AddedMass, AeroCoefficients, AirshipParams, Buoyancy, Engine, FuelTank, ParameterError
+from airship_casadi import (
+    AddedMass,
+    AeroCoefficients,
+    AirshipParams,
+    Buoyancy,
+    Engine,
+    FuelTank,
+    ParameterError,
+)
 from airship_casadi.params import AERO_NAMES
 
 
@@ -55,20 +64,23 @@ def test_added_mass_is_symmetric_and_matches_eqs_25_30():
     assert np.linalg.eigvalsh(k).min() > 0
 
 
-@pytest.mark.parametrize("change, match", [
-    (dict(rigid_mass=-1.0), "rigid_mass must be > 0"),
-    (dict(rigid_mass=float("nan")), "rigid_mass must be finite"),
-    (dict(rigid_mass="heavy"), "rigid_mass must be a real number"),
-    (dict(rigid_inertia=((1, 0, 0), (0, -1, 0), (0, 0, 1))), "positive definite"),
-    (dict(rigid_inertia=((1, 0.5, 0), (0, 1, 0), (0, 0, 1))), "symmetric"),
-    (dict(rigid_inertia=((1, 0), (0, 1))), "rigid_inertia must be a 3x3 matrix"),
-    (dict(rigid_cm=(0, 0)), "rigid_cm must have 3 components"),
-    (dict(rigid_cm=(20.0, 0, 0)), "rigid_cm must lie within ref_length"),
-    (dict(air_density=0.0), "air_density must be > 0"),
-    (dict(gravity=-9.81), "gravity must be >= 0"),
-    (dict(tanks=()), "at least one FuelTank"),
-    (dict(dry_threshold=0.0), "dry_threshold must be > 0"),
-])
+@pytest.mark.parametrize(
+    "change, match",
+    [
+        (dict(rigid_mass=-1.0), "rigid_mass must be > 0"),
+        (dict(rigid_mass=float("nan")), "rigid_mass must be finite"),
+        (dict(rigid_mass="heavy"), "rigid_mass must be a real number"),
+        (dict(rigid_inertia=((1, 0, 0), (0, -1, 0), (0, 0, 1))), "positive definite"),
+        (dict(rigid_inertia=((1, 0.5, 0), (0, 1, 0), (0, 0, 1))), "symmetric"),
+        (dict(rigid_inertia=((1, 0), (0, 1))), "rigid_inertia must be a 3x3 matrix"),
+        (dict(rigid_cm=(0, 0)), "rigid_cm must have 3 components"),
+        (dict(rigid_cm=(20.0, 0, 0)), "rigid_cm must lie within ref_length"),
+        (dict(air_density=0.0), "air_density must be > 0"),
+        (dict(gravity=-9.81), "gravity must be >= 0"),
+        (dict(tanks=()), "at least one FuelTank"),
+        (dict(dry_threshold=0.0), "dry_threshold must be > 0"),
+    ],
+)
 def test_invalid_airship_values_raise(change, match):
     with pytest.raises(ParameterError, match=match):
         AirshipParams.as500().replace(**change)
@@ -113,7 +125,10 @@ def test_k_tanks_general_model():
     p = AirshipParams.as500()
     left = FuelTank("left", capacity=1.0, full_cm=(0.5, -0.4, 1.1))
     right = FuelTank("right", capacity=1.0, full_cm=(0.5, 0.4, 1.1), fuel=0.3)
-    engines = (dataclasses.replace(p.engines[0], tank="left"), dataclasses.replace(p.engines[1], tank="right"))
+    engines = (
+        dataclasses.replace(p.engines[0], tank="left"),
+        dataclasses.replace(p.engines[1], tank="right"),
+    )
     q = p.replace(tanks=(left, right), engines=engines)
     assert q.n_tanks == 2 and q.tank_index("right") == 1
     np.testing.assert_allclose(q.nominal_fuel(), [1.0, 0.3])
@@ -136,12 +151,14 @@ def test_toml_errors(tmp_path):
     AirshipParams.as500().save_toml(path)
     text = path.read_text()
     path.write_text(text.replace("rigid_mass = 18.375", "rigid_mass = 18.375\nwingspan = 3.0"))
-    with pytest.raises(ParameterError, match=r"unknown key\(s\) in airship parameters: \['wingspan'\]"):
+    with pytest.raises(
+        ParameterError, match=r"unknown key\(s\) in airship parameters: \['wingspan'\]"
+    ):
         AirshipParams.load_toml(path)
     path.write_text(text.replace('mode = "neutral"', 'mode = "neutral"\ncolour = "red"'))
     with pytest.raises(ParameterError, match=r"unknown key\(s\) in buoyancy"):
         AirshipParams.load_toml(path)
-    path.write_text(text.replace("capacity = 1.97", "capacity = 1.97\nshape = \"round\""))
+    path.write_text(text.replace("capacity = 1.97", 'capacity = 1.97\nshape = "round"'))
     with pytest.raises(ParameterError, match=r"unknown key\(s\) in tanks\[0\]"):
         AirshipParams.load_toml(path)
     path.write_text(text.replace("rigid_mass = 18.375", "rigid_mass = -18.375"))

@@ -6,6 +6,7 @@ A parameter counts as documented when the docstring has a numpydoc entry for it 
 ``name : ...`` or ``name1, name2 : ...``) or mentions it as a literal (````name````, also
 ````name=...````). ``self``/``cls`` and ``*args``/``**kwargs`` are exempt.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -77,8 +78,11 @@ def parameter_names(func) -> list[str]:
         sig = inspect.signature(func)
     except (TypeError, ValueError):  # builtins without a signature
         return []
-    return [p.name for p in sig.parameters.values()
-            if p.name not in ("self", "cls") and p.kind not in _SKIPPED_KINDS]
+    return [
+        p.name
+        for p in sig.parameters.values()
+        if p.name not in ("self", "cls") and p.kind not in _SKIPPED_KINDS
+    ]
 
 
 def problems_of_callable(label: str, func, doc: str | None = None) -> list[str]:
@@ -86,8 +90,11 @@ def problems_of_callable(label: str, func, doc: str | None = None) -> list[str]:
     doc = inspect.getdoc(func) if doc is None else doc
     if not doc:
         return [f"{label}: no docstring"]
-    return [f"{label}: parameter {name!r} is not documented" for name in parameter_names(func)
-            if not documents(doc, name)]
+    return [
+        f"{label}: parameter {name!r} is not documented"
+        for name in parameter_names(func)
+        if not documents(doc, name)
+    ]
 
 
 def _defined_in(obj, package: str) -> bool:
@@ -109,7 +116,7 @@ def problems_of_class(label: str, cls: type, package: str = "airship_casadi") ->
     doc = class_docstring(cls)
     out = [] if doc else [f"{label}: no class docstring"]
     init_owner = next(b for b in cls.__mro__ if "__init__" in vars(b))
-    if doc and _defined_in(init_owner, package):          # dataclass-generated __init__ included
+    if doc and _defined_in(init_owner, package):  # dataclass-generated __init__ included
         out += problems_of_callable(f"{label}.__init__", cls.__init__, doc)
     for name, raw in inspect.getmembers_static(cls):
         if name.startswith("_") and name not in DOCUMENTED_DUNDERS:
@@ -151,9 +158,14 @@ def unlisted_definitions(module_name: str) -> list[str]:
     (each should be listed, or renamed with a leading underscore)."""
     module = importlib.import_module(module_name)
     listed = set(getattr(module, "__all__", ()))
-    return [f"{module_name}.{name}" for name, obj in vars(module).items()
-            if not name.startswith("_") and (inspect.isfunction(obj) or inspect.isclass(obj))
-            and obj.__module__ == module_name and name not in listed]
+    return [
+        f"{module_name}.{name}"
+        for name, obj in vars(module).items()
+        if not name.startswith("_")
+        and (inspect.isfunction(obj) or inspect.isclass(obj))
+        and obj.__module__ == module_name
+        and name not in listed
+    ]
 
 
 # ----------------------------------------------------------------------------- the checks
@@ -166,7 +178,9 @@ def test_public_api_is_documented(module_name):
 @pytest.mark.parametrize("module_name", PUBLIC_MODULES)
 def test_public_definitions_are_listed_in_all(module_name):
     missing = unlisted_definitions(module_name)
-    assert not missing, f"public but not in __all__ (list them or add a leading underscore): {missing}"
+    assert not missing, (
+        f"public but not in __all__ (list them or add a leading underscore): {missing}"
+    )
 
 
 def test_all_has_no_duplicates():
@@ -181,16 +195,42 @@ def test_top_level_reexports_the_main_entry_points():
     from airship_casadi.trim import solver, spec, sweep
 
     expected = {
-        "AirshipParams": ac.params, "FuelTank": ac.params, "Engine": ac.params, "AeroCoefficients": ac.params,
-        "AddedMass": ac.params, "Buoyancy": ac.params, "AirshipModel": ac.model,
-        "ParameterError": ac.errors, "StateError": ac.errors, "SolverError": ac.errors,
-        "simulate": simulation, "Simulator": simulation, "Trajectory": trajectory,
-        "load_trajectory": trajectory, "SteadyWind": wind, "OneMinusCosineGust": wind, "StepWind": wind,
-        "RampWind": wind, "DrydenTurbulence": wind, "ControlSchedule": schedules, "Step": schedules,
-        "Ramp": schedules, "Table": schedules, "Constant": schedules, "scenario": scenarios,
-        "run_scenario": scenarios, "half_tank_time": scenarios, "Trimmer": solver, "TrimResult": solver,
-        "TrimSpec": spec, "sweep": sweep, "TrimSweep": sweep, "Linearizer": linearize,
-        "LinearModel": linearize, "modes_of": modes, "Mode": modes,
+        "AirshipParams": ac.params,
+        "FuelTank": ac.params,
+        "Engine": ac.params,
+        "AeroCoefficients": ac.params,
+        "AddedMass": ac.params,
+        "Buoyancy": ac.params,
+        "AirshipModel": ac.model,
+        "ParameterError": ac.errors,
+        "StateError": ac.errors,
+        "SolverError": ac.errors,
+        "simulate": simulation,
+        "Simulator": simulation,
+        "Trajectory": trajectory,
+        "load_trajectory": trajectory,
+        "SteadyWind": wind,
+        "OneMinusCosineGust": wind,
+        "StepWind": wind,
+        "RampWind": wind,
+        "DrydenTurbulence": wind,
+        "ControlSchedule": schedules,
+        "Step": schedules,
+        "Ramp": schedules,
+        "Table": schedules,
+        "Constant": schedules,
+        "scenario": scenarios,
+        "run_scenario": scenarios,
+        "half_tank_time": scenarios,
+        "Trimmer": solver,
+        "TrimResult": solver,
+        "TrimSpec": spec,
+        "sweep": sweep,
+        "TrimSweep": sweep,
+        "Linearizer": linearize,
+        "LinearModel": linearize,
+        "modes_of": modes,
+        "Mode": modes,
     }
     for name, module in expected.items():
         assert name in ac.__all__, name
@@ -198,7 +238,9 @@ def test_top_level_reexports_the_main_entry_points():
 
 
 def test_package_import_does_not_import_matplotlib():
-    code = "import airship_casadi, sys; assert 'matplotlib' not in sys.modules, 'matplotlib imported'"
+    code = (
+        "import airship_casadi, sys; assert 'matplotlib' not in sys.modules, 'matplotlib imported'"
+    )
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
@@ -253,7 +295,9 @@ def test_checker_accepts_numpydoc_and_literal_mentions():
 
 
 def test_checker_flags_an_undocumented_parameter():
-    assert problems_of_callable("f", _half_documented) == ["f: parameter 'heading' is not documented"]
+    assert problems_of_callable("f", _half_documented) == [
+        "f: parameter 'heading' is not documented"
+    ]
     assert len(problems_of_callable("f", _mentions_name_without_markup)) == 2
     assert problems_of_callable("f", lambda x: x) == ["f: no docstring"]
 
@@ -287,12 +331,16 @@ def test_checker_flags_missing_all_names_and_unlisted_definitions(monkeypatch):
     import types
 
     module = types.ModuleType("fake_public_module")
-    exec("def listed(a):\n    '''Uses ``a``.'''\n\ndef unlisted(b):\n    '''Uses ``b``.'''\n\n"
-         "def _private(c):\n    pass\n", module.__dict__)
+    exec(
+        "def listed(a):\n    '''Uses ``a``.'''\n\ndef unlisted(b):\n    '''Uses ``b``.'''\n\n"
+        "def _private(c):\n    pass\n",
+        module.__dict__,
+    )
     module.__all__ = ["listed", "vanished"]
     monkeypatch.setitem(sys.modules, module.__name__, module)
     assert problems_of_module(module.__name__) == [
-        "fake_public_module.__all__ lists 'vanished', which does not exist"]
+        "fake_public_module.__all__ lists 'vanished', which does not exist"
+    ]
     assert unlisted_definitions(module.__name__) == ["fake_public_module.unlisted"]
     del module.__all__
     assert problems_of_module(module.__name__) == ["fake_public_module: no __all__"]

@@ -1,4 +1,5 @@
 """The README's Python example runs as written (it is the first code a user copies)."""
+
 import re
 from pathlib import Path
 
@@ -15,7 +16,9 @@ def test_readme_python_example_runs(tmp_path, monkeypatch):
 
 def test_readme_first_screen_has_the_two_setup_commands():
     text = README.read_text()
-    setup = re.search(r"## Set up on a fresh machine.*?```bash\n(.*?)```", text, flags=re.S).group(1)
+    setup = re.search(r"## Set up on a fresh machine.*?```bash\n(.*?)```", text, flags=re.S).group(
+        1
+    )
     lines = [ln for ln in setup.splitlines() if ln.strip()]
     assert len(lines) == 2
     assert lines[0].endswith("airship-casadi figures --out figures")

@@ -1,11 +1,19 @@
 """The paper's scenarios: definitions, and the physics each is meant to show."""
+
 import numpy as np
 import pytest
 
 from airship_casadi import AirshipParams
 from airship_casadi.errors import ParameterError
 from airship_casadi.scenarios import (
-    AFT_KEPT, GUST_START, GUST_WINDOW, SCENARIO_NAMES, aft_tank, half_tank_time, main_burn_rate, run_scenario,
+    AFT_KEPT,
+    GUST_START,
+    GUST_WINDOW,
+    SCENARIO_NAMES,
+    aft_tank,
+    half_tank_time,
+    main_burn_rate,
+    run_scenario,
     scenario,
 )
 
@@ -24,13 +32,15 @@ def test_aft_tank_readings():
     assert rigid.tanks[0].full_cm == (-0.95, 0.0, 1.17)
     assert rigid.rigid_cm == P.rigid_cm and rigid.rigid_mass == P.rigid_mass
     np.testing.assert_allclose(kept.fueled_cm, P.fueled_cm, atol=1e-12)
-    assert rigid.fueled_cm[0] < -0.15                    # the full-tank CM moves aft
+    assert rigid.fueled_cm[0] < -0.15  # the full-tank CM moves aft
 
 
 def test_cases_and_models():
     th = scenario("thrust")
     assert [c.name for c in th.cases] == ["Normal", "No burn", "Aft tank", AFT_KEPT]
-    assert not th.case("No burn").model.time_varying_mass and th.case("Normal").model.time_varying_mass
+    assert (
+        not th.case("No burn").model.time_varying_mass and th.case("Normal").model.time_varying_mass
+    )
     assert th.t_grid[-1] == pytest.approx(half_tank_time(P))
     el = scenario("elevator")
     nf = el.case("No fuel")
@@ -40,16 +50,19 @@ def test_cases_and_models():
     g = scenario("gust")
     w = g.case("Normal").wind(np.array([GUST_START, GUST_START + 10.0]))
     assert w[0, 0] == 0.0 and w[1, 0] == pytest.approx(-10.0)
-    assert g.window == GUST_WINDOW and np.isclose(np.diff(g.t_grid[g.t_grid >= GUST_WINDOW[0]]), 0.1).all()
+    assert (
+        g.window == GUST_WINDOW
+        and np.isclose(np.diff(g.t_grid[g.t_grid >= GUST_WINDOW[0]]), 0.1).all()
+    )
     for sc in SCENARIO_NAMES:
         for c in scenario(sc).cases:
-            assert c.x0[2] == -20.0 and np.all(c.x0[3:12] == 0.0)   # level hover at 20 m
+            assert c.x0[2] == -20.0 and np.all(c.x0[3:12] == 0.0)  # level hover at 20 m
 
 
 def test_thrust_scenario_physics():
     runs = run_scenario("thrust", dt=10.0)
     n, nb = runs["Normal"], runs["No burn"]
-    assert n["m_fuel_1"][-1] == pytest.approx(0.985, rel=1e-3)          # run until half empty
+    assert n["m_fuel_1"][-1] == pytest.approx(0.985, rel=1e-3)  # run until half empty
     assert nb["m_fuel_1"][-1] == pytest.approx(1.97)
     assert np.degrees(nb["theta"][-1]) == pytest.approx(15.87, abs=0.01)  # frozen-fuel steady state
     assert nb["u"][-1] == pytest.approx(20.34, abs=0.01)

@@ -1,10 +1,18 @@
 """Wind profiles: shapes, analytic rates against finite differences, Dryden statistics and seeding."""
+
 import numpy as np
 import pytest
 
 from airship_casadi.errors import ParameterError
 from airship_casadi.wind import (
-    DrydenTurbulence, OneMinusCosineGust, RampWind, StepWind, SteadyWind, SumWind, as_wind, dryden_psd,
+    DrydenTurbulence,
+    OneMinusCosineGust,
+    RampWind,
+    SteadyWind,
+    StepWind,
+    SumWind,
+    as_wind,
+    dryden_psd,
 )
 
 PROFILES = {
@@ -12,8 +20,12 @@ PROFILES = {
     "gust": OneMinusCosineGust([-10.0, 2.0, 1.0], start=50.0, length=20.0),
     "step": StepWind([3.0, 0.0, -1.0], time=40.0, rise_time=5.0),
     "ramp": RampWind([0.0, 4.0, 0.0], start=30.0, end=70.0),
-    "sum": OneMinusCosineGust([-10.0, 0, 0], 50.0, 20.0) + SteadyWind([2.0, 0, 0]) + RampWind([0, 1, 0], 10, 90),
-    "dryden": DrydenTurbulence(sigma=(1.0, 0.8, 0.5), length=(200.0, 200.0, 20.0), airspeed=20.0, seed=3),
+    "sum": OneMinusCosineGust([-10.0, 0, 0], 50.0, 20.0)
+    + SteadyWind([2.0, 0, 0])
+    + RampWind([0, 1, 0], 10, 90),
+    "dryden": DrydenTurbulence(
+        sigma=(1.0, 0.8, 0.5), length=(200.0, 200.0, 20.0), airspeed=20.0, seed=3
+    ),
 }
 
 
@@ -21,7 +33,9 @@ PROFILES = {
 def test_rate_matches_finite_difference(name):
     prof = PROFILES[name]
     t = np.linspace(0.3, 99.7, 997)
-    t = t[np.min(np.abs(t[:, None] - np.array(prof.breakpoints() or [-1e9])[None, :]), axis=1) > 1e-3]
+    t = t[
+        np.min(np.abs(t[:, None] - np.array(prof.breakpoints() or [-1e9])[None, :]), axis=1) > 1e-3
+    ]
     h = 1e-5
     _, rate = prof.evaluate(t)
     fd = (prof(t + h) - prof(t - h)) / (2 * h)
@@ -41,7 +55,9 @@ def test_gust_shape():
 
 
 def test_step_and_ramp_end_values():
-    np.testing.assert_allclose(PROFILES["step"]([0.0, 45.0, 100.0]), [[0, 0, 0], [3, 0, -1], [3, 0, -1]])
+    np.testing.assert_allclose(
+        PROFILES["step"]([0.0, 45.0, 100.0]), [[0, 0, 0], [3, 0, -1], [3, 0, -1]]
+    )
     np.testing.assert_allclose(PROFILES["ramp"]([0.0, 50.0, 80.0])[:, 1], [0.0, 2.0, 4.0])
     np.testing.assert_allclose(PROFILES["ramp"].evaluate([50.0])[1][0], [0, 0.1, 0])
 
@@ -58,7 +74,9 @@ def test_sum_adds_and_flattens():
 def test_dryden_reproducible_and_seeded():
     kw = dict(sigma=(1.0, 1.0, 1.0), length=(100.0, 100.0, 50.0), airspeed=20.0)
     t = np.linspace(0, 100, 50)
-    np.testing.assert_array_equal(DrydenTurbulence(**kw, seed=7)(t), DrydenTurbulence(**kw, seed=7)(t))
+    np.testing.assert_array_equal(
+        DrydenTurbulence(**kw, seed=7)(t), DrydenTurbulence(**kw, seed=7)(t)
+    )
     assert not np.allclose(DrydenTurbulence(**kw, seed=7)(t), DrydenTurbulence(**kw, seed=8)(t))
 
 
@@ -67,12 +85,12 @@ def test_dryden_variance_matches_sigma():
     d = DrydenTurbulence(sigma=sigma, length=(60.0, 60.0, 20.0), airspeed=20.0, seed=1, n_modes=128)
     # the realisation's long-run variance is sum(a_k^2)/2, which approximates sigma^2 up to the
     # truncated spectrum tails (< 1% outside [1e-3, 1e2] V/L) and the binning
-    np.testing.assert_allclose((d._amp ** 2).sum(axis=1) / 2, sigma ** 2, rtol=0.03)
+    np.testing.assert_allclose((d._amp**2).sum(axis=1) / 2, sigma**2, rtol=0.03)
     t = np.linspace(0, 2e4, 20001)
-    np.testing.assert_allclose(d(t).var(axis=0), sigma ** 2, rtol=0.35)
+    np.testing.assert_allclose(d(t).var(axis=0), sigma**2, rtol=0.35)
     # and the discrete spectrum integrates to sigma^2 to within 2%
     om = np.geomspace(1e-3, 1e2, 20001) * 20.0 / 60.0
-    assert np.trapezoid(dryden_psd(om, 1.5, 60.0, 20.0, "u"), om) == pytest.approx(1.5 ** 2, rel=0.02)
+    assert np.trapezoid(dryden_psd(om, 1.5, 60.0, 20.0, "u"), om) == pytest.approx(1.5**2, rel=0.02)
     assert np.trapezoid(dryden_psd(om, 1.0, 60.0, 20.0, "v"), om) == pytest.approx(1.0, rel=0.02)
 
 
@@ -86,16 +104,19 @@ def test_dryden_low_altitude_scales():
         DrydenTurbulence.low_altitude(altitude=1000.0, wind_speed_20ft=10.0, airspeed=20.0)
 
 
-@pytest.mark.parametrize("make, match", [
-    (lambda: OneMinusCosineGust([1, 0, 0], 0.0, 0.0), "length"),
-    (lambda: OneMinusCosineGust([1, 0], 0.0, 1.0), "amplitude"),
-    (lambda: StepWind([1, 0, 0], 1.0, rise_time=0.0), "rise_time"),
-    (lambda: RampWind([1, 0, 0], 5.0, 5.0), "end"),
-    (lambda: SteadyWind([np.nan, 0, 0]), "finite"),
-    (lambda: DrydenTurbulence((1, 1, -1), (1, 1, 1), 20.0), "sigma"),
-    (lambda: DrydenTurbulence((1, 1, 1), (1, 1, 1), 0.0), "airspeed"),
-    (lambda: as_wind("north"), "wind must be"),
-])
+@pytest.mark.parametrize(
+    "make, match",
+    [
+        (lambda: OneMinusCosineGust([1, 0, 0], 0.0, 0.0), "length"),
+        (lambda: OneMinusCosineGust([1, 0], 0.0, 1.0), "amplitude"),
+        (lambda: StepWind([1, 0, 0], 1.0, rise_time=0.0), "rise_time"),
+        (lambda: RampWind([1, 0, 0], 5.0, 5.0), "end"),
+        (lambda: SteadyWind([np.nan, 0, 0]), "finite"),
+        (lambda: DrydenTurbulence((1, 1, -1), (1, 1, 1), 20.0), "sigma"),
+        (lambda: DrydenTurbulence((1, 1, 1), (1, 1, 1), 0.0), "airspeed"),
+        (lambda: as_wind("north"), "wind must be"),
+    ],
+)
 def test_bad_wind_parameters(make, match):
     with pytest.raises(ParameterError, match=match):
         make()

@@ -1,5 +1,6 @@
 """The ``airship-casadi`` command line. Each subcommand lives in its own module of this package
 and exposes ``register(subparsers)``; errors from bad options end in a one-line message and exit 2."""
+
 from __future__ import annotations
 
 import argparse
@@ -17,7 +18,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="airship-casadi",
         description="Time-varying-mass airship dynamics (AIAA 2009-735) in CasADi. "
-                    "SI units; angles in degrees on the command line where labelled (deg).")
+        "SI units; angles in degrees on the command line where labelled (deg).",
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name in SUBCOMMANDS:

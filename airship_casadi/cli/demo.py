@@ -1,4 +1,5 @@
 """``airship-casadi demo``: evaluate the model once at a point and print the state derivative."""
+
 from __future__ import annotations
 
 import argparse
@@ -7,8 +8,11 @@ import numpy as np
 
 
 def register(sub) -> None:
-    p = sub.add_parser("demo", help="evaluate the AS500 dynamics at hover with a given thrust",
-                       description="Evaluate the AS500 equations of motion once, at a level hover.")
+    p = sub.add_parser(
+        "demo",
+        help="evaluate the AS500 dynamics at hover with a given thrust",
+        description="Evaluate the AS500 equations of motion once, at a level hover.",
+    )
     p.add_argument("--thrust", type=float, default=20.0, help="main thrust T_main (N), default 20")
     p.add_argument("--altitude", type=float, default=20.0, help="altitude (m), default 20")
     p.add_argument("--params", default=None, help="airship parameter TOML file (default: AS500)")
@@ -23,7 +27,9 @@ def run(args: argparse.Namespace) -> int:
     model = AirshipModel(params)
     x = model.hover_state(args.altitude)
     xdot = model.xdot(x, model.controls(T_main=args.thrust))
-    print(f"{params.name}: state derivative at hover, altitude {args.altitude} m, T_main {args.thrust} N")
+    print(
+        f"{params.name}: state derivative at hover, altitude {args.altitude} m, T_main {args.thrust} N"
+    )
     for name, value in zip(model.state_names, xdot):
         print(f"  d{name}/dt = {value: .6e}")
     print(f"  ({model.f.n_instructions()} SX instructions in model.f)")

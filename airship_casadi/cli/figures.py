@@ -1,4 +1,5 @@
 """``airship-casadi figures``: regenerate the paper's Figs. 2–12 and the comparison table."""
+
 from __future__ import annotations
 
 import argparse
@@ -9,14 +10,22 @@ from .options import add_codegen_argument, codegen_switch, one_line_errors, posi
 
 
 def register(sub) -> None:
-    p = one_line_errors(sub.add_parser(
-        "figures", help="regenerate Figs. 2-12 of the paper and the paper-vs-simulation table",
-        description="Run the paper's scenarios (Sec. VI.B: thrust, elevator, gust; plus the tank-empty run), "
-                    "write Figs. 2-12 as PNG (angles in deg, time in s) and comparison.md / comparison.csv, "
-                    "and print the table."))
+    p = one_line_errors(
+        sub.add_parser(
+            "figures",
+            help="regenerate Figs. 2-12 of the paper and the paper-vs-simulation table",
+            description="Run the paper's scenarios (Sec. VI.B: thrust, elevator, gust; plus the tank-empty run), "
+            "write Figs. 2-12 as PNG (angles in deg, time in s) and comparison.md / comparison.csv, "
+            "and print the table.",
+        )
+    )
     p.add_argument("--out", required=True, type=Path, help="output folder (created if missing)")
-    p.add_argument("--dt", type=positive, default=1.0,
-                   help="output step of the long runs (s), default 1; the gust window is always sampled at 0.1 s")
+    p.add_argument(
+        "--dt",
+        type=positive,
+        default=1.0,
+        help="output step of the long runs (s), default 1; the gust window is always sampled at 0.1 s",
+    )
     p.add_argument("--params", default=None, help="airship parameter TOML file (default: AS500)")
     add_codegen_argument(p)
     p.set_defaults(run=run)
@@ -27,10 +36,15 @@ def run(args: argparse.Namespace) -> int:
     from ..params import AirshipParams
 
     params = AirshipParams.load_toml(args.params) if args.params else None
-    figures, checks, timings = reproduce(args.out, params=params, dt=args.dt, codegen=codegen_switch(args))
+    figures, checks, timings = reproduce(
+        args.out, params=params, dt=args.dt, codegen=codegen_switch(args)
+    )
     print(table_markdown(checks))
     held = sum(c.verdict != FAILS for c in checks)
-    print(f"{len(figures)} figures and comparison.md/.csv written to {args.out} "
-          f"(simulation {timings['simulate']:.2f} s, figures {timings['figures']:.2f} s); "
-          f"{held} of {len(checks)} statements hold at least partly", file=sys.stderr)
+    print(
+        f"{len(figures)} figures and comparison.md/.csv written to {args.out} "
+        f"(simulation {timings['simulate']:.2f} s, figures {timings['figures']:.2f} s); "
+        f"{held} of {len(checks)} statements hold at least partly",
+        file=sys.stderr,
+    )
     return 0

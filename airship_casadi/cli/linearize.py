@@ -1,5 +1,6 @@
 """``airship-casadi linearize``: A, B, E at trim points (one or a fuel sweep), along a named
 scenario of the paper or along a trajectory file, exported to NPZ, MATLAB .mat or JSON."""
+
 from __future__ import annotations
 
 import argparse
@@ -14,32 +15,56 @@ def _groups(text: str) -> tuple[str, ...]:
     return tuple(n.strip() for n in text.split(",") if n.strip())
 
 
-
 def register(sub) -> None:
     from ..scenarios import SCENARIO_NAMES
 
-    p = one_line_errors(sub.add_parser(
-        "linearize", usage="airship-casadi linearize [options]",
-        help="export linearised A/B/E matrices at trims, along a scenario or a trajectory",
-        description="Linearise the airship (CasADi Jacobians of the model) at trim points, along a "
-                    "simulated scenario of the paper, or along a trajectory given as an NPZ file with "
-                    "arrays t (N,), X (N, nx), U (N, nu) and optionally W (N, 6). SI units, rad in the files."))
+    p = one_line_errors(
+        sub.add_parser(
+            "linearize",
+            usage="airship-casadi linearize [options]",
+            help="export linearised A/B/E matrices at trims, along a scenario or a trajectory",
+            description="Linearise the airship (CasADi Jacobians of the model) at trim points, along a "
+            "simulated scenario of the paper, or along a trajectory given as an NPZ file with "
+            "arrays t (N,), X (N, nx), U (N, nu) and optionally W (N, 6). SI units, rad in the files.",
+        )
+    )
     add_trim_arguments(p)
     g = p.add_argument_group("linearisation")
     src = g.add_mutually_exclusive_group()
-    src.add_argument("--scenario", choices=SCENARIO_NAMES, default=None,
-                     help="linearise along this scenario's simulated fuel burn (the case's own model)")
-    src.add_argument("--trajectory", default=None, metavar="FILE.npz",
-                     help="linearise along this trajectory instead of at trims")
+    src.add_argument(
+        "--scenario",
+        choices=SCENARIO_NAMES,
+        default=None,
+        help="linearise along this scenario's simulated fuel burn (the case's own model)",
+    )
+    src.add_argument(
+        "--trajectory",
+        default=None,
+        metavar="FILE.npz",
+        help="linearise along this trajectory instead of at trims",
+    )
     g.add_argument("--case", default="Normal", help="case of --scenario (default 'Normal')")
     g.add_argument("--dt", type=positive, default=1.0, help="--scenario output step (s), default 1")
-    g.add_argument("--every", type=integer_at_least("--every", 1), default=1, metavar="K",
-                   help="with --scenario: linearise at every K-th sample (default 1)")
-    g.add_argument("--frozen", action="store_true",
-                   help="trims and --trajectory: linearise the frozen-fuel model "
-                        "(default: the time-varying model, fuel states burning)")
-    g.add_argument("--drop", type=_groups, default=(), metavar="GROUPS",
-                   help="states to drop for a reduced model: position, heading, fuel or state names, comma-separated")
+    g.add_argument(
+        "--every",
+        type=integer_at_least("--every", 1),
+        default=1,
+        metavar="K",
+        help="with --scenario: linearise at every K-th sample (default 1)",
+    )
+    g.add_argument(
+        "--frozen",
+        action="store_true",
+        help="trims and --trajectory: linearise the frozen-fuel model "
+        "(default: the time-varying model, fuel states burning)",
+    )
+    g.add_argument(
+        "--drop",
+        type=_groups,
+        default=(),
+        metavar="GROUPS",
+        help="states to drop for a reduced model: position, heading, fuel or state names, comma-separated",
+    )
     g.add_argument("--out", required=True, metavar="FILE", help="output file: .npz, .mat or .json")
     p.set_defaults(run=run)
 
@@ -54,7 +79,9 @@ def _trajectory(path: str, nx: int):
         raise ParameterError(f"cannot read trajectory {path!r}: {exc}") from None
     missing = [k for k in ("t", "X", "U") if k not in data]
     if missing:
-        raise ParameterError(f"trajectory {path!r} lacks array(s) {missing}; needs t (N,), X (N, {nx}), U (N, 5)")
+        raise ParameterError(
+            f"trajectory {path!r} lacks array(s) {missing}; needs t (N,), X (N, {nx}), U (N, 5)"
+        )
     return data["t"], data["X"], data["U"], data.get("W")
 
 
@@ -67,22 +94,36 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError(f"--out must end in one of {list(EXPORT_FORMATS)}, got {args.out!r}")
     status = 0
     if args.scenario:
-        lm = along_scenario(args.scenario, args.case, params_from_args(args), dt=args.dt, every=args.every,
-                            codegen=codegen_switch(args))
+        lm = along_scenario(
+            args.scenario,
+            args.case,
+            params_from_args(args),
+            dt=args.dt,
+            every=args.every,
+            codegen=codegen_switch(args),
+        )
     elif args.trajectory:
         params = params_from_args(args)
-        lin = Linearizer(AirshipModel(params, time_varying_mass=not args.frozen), codegen=codegen_switch(args))
-        lm = lin.along(*_trajectory(args.trajectory, lin.model.nx), description=f"trajectory {args.trajectory}")
+        lin = Linearizer(
+            AirshipModel(params, time_varying_mass=not args.frozen), codegen=codegen_switch(args)
+        )
+        lm = lin.along(
+            *_trajectory(args.trajectory, lin.model.nx), description=f"trajectory {args.trajectory}"
+        )
     else:
         params, result = trims_from_args(args)
         if not result.results:
             return 1
         status = 1 if result.failures else 0
-        lin = Linearizer(AirshipModel(params, time_varying_mass=not args.frozen), codegen=codegen_switch(args))
+        lin = Linearizer(
+            AirshipModel(params, time_varying_mass=not args.frozen), codegen=codegen_switch(args)
+        )
         lm = linearize_trims(result.results, lin)
     if args.drop:
         lm = lm.reduce(args.drop)
     path = lm.save(args.out)
-    print(f"wrote {len(lm)} linearisation(s), {len(lm.state_names)} states {list(lm.state_names)}, "
-          f"{len(lm.control_names)} controls, {len(lm.wind_names)} wind inputs -> {path}")
+    print(
+        f"wrote {len(lm)} linearisation(s), {len(lm.state_names)} states {list(lm.state_names)}, "
+        f"{len(lm.control_names)} controls, {len(lm.wind_names)} wind inputs -> {path}"
+    )
     return status

@@ -1,5 +1,6 @@
 """``airship-casadi modes``: eigenvalues, frequencies, damping, time constants and mode names at
 trim points (one or a fuel sweep), with a root-locus plot."""
+
 from __future__ import annotations
 
 import argparse
@@ -10,13 +11,22 @@ from .trim import add_trim_arguments, trims_from_args
 
 
 def register(sub) -> None:
-    p = one_line_errors(sub.add_parser(
-        "modes", usage="airship-casadi modes [options]", help="modal analysis at trims (e.g. vs fuel fraction)",
-        description="Modes of the rigid-body motion (position, heading and fuel dropped) "
-                    "of the time-varying model linearised at each trim point."))
+    p = one_line_errors(
+        sub.add_parser(
+            "modes",
+            usage="airship-casadi modes [options]",
+            help="modal analysis at trims (e.g. vs fuel fraction)",
+            description="Modes of the rigid-body motion (position, heading and fuel dropped) "
+            "of the time-varying model linearised at each trim point.",
+        )
+    )
     add_trim_arguments(p)
-    p.add_argument("--json", action="store_true", help="print the mode table as JSON records (SI units)")
-    p.add_argument("--plot", default=None, metavar="FILE.png", help="root-locus style plot vs fuel fraction")
+    p.add_argument(
+        "--json", action="store_true", help="print the mode table as JSON records (SI units)"
+    )
+    p.add_argument(
+        "--plot", default=None, metavar="FILE.png", help="root-locus style plot vs fuel fraction"
+    )
     p.set_defaults(run=run)
 
 

@@ -1,6 +1,7 @@
 """``airship-casadi ocp cruise|climb|gust``: solve a named optimal-control problem, replay the plan
 in an independent integrator next to the uncompensated flight, and write plan, replay, plot and
 summary to ``--out DIR``. Angles on the command line in degrees."""
+
 from __future__ import annotations
 
 import argparse
@@ -10,31 +11,79 @@ from pathlib import Path
 
 import numpy as np
 
-from .options import add_codegen_argument, codegen_switch, integer_at_least, one_line_errors, positive
+from .options import (
+    add_codegen_argument,
+    codegen_switch,
+    integer_at_least,
+    one_line_errors,
+    positive,
+)
 
 DEG = math.pi / 180.0
 
 
 def register(sub) -> None:
-    p = one_line_errors(sub.add_parser(
-        "ocp", help="optimal control: plans that compensate CM drift (cruise), climb, reject a gust",
-        description="Solve a named optimal-control problem by multiple shooting (Ipopt)."))
+    p = one_line_errors(
+        sub.add_parser(
+            "ocp",
+            help="optimal control: plans that compensate CM drift (cruise), climb, reject a gust",
+            description="Solve a named optimal-control problem by multiple shooting (Ipopt).",
+        )
+    )
     p.add_argument("problem", choices=("cruise", "climb", "gust"))
-    p.add_argument("--intervals", type=integer_at_least("--intervals", 2), default=None, help="shooting intervals N (default: per problem)")
-    p.add_argument("--horizon", type=positive, default=None,
-                   help="horizon (s): cruise default 5000, gust 120; climb: largest final time (default 1000)")
-    p.add_argument("--controls", default=None,
-                   help="free controls, comma-separated among T_main,delta_e,gamma (default T_main,delta_e)")
-    p.add_argument("--elevator-limit", type=positive, default=30.0, help="|delta_e| bound (deg), default 30")
-    p.add_argument("--gamma-limit", type=positive, default=30.0, help="|gamma| bound (deg), default 30")
-    p.add_argument("--thrust-max", type=positive, default=25.0, help="T_main upper bound (N), default 25")
-    p.add_argument("--effort-weight", type=positive, default=None, help="weight of the control-effort terms")
-    p.add_argument("--pitch-tolerance", type=positive, default=0.45,
-                   help="cruise: pitch band (deg) of the plan, default 0.45 (a margin inside the +-0.5 deg acceptance)")
-    p.add_argument("--altitude-tolerance", type=positive, default=5.0, help="cruise: altitude band (m), default 5")
-    p.add_argument("--altitude-gain", type=positive, default=150.0, help="climb: altitude gain (m), default 150")
-    p.add_argument("--distance", type=positive, default=2000.0, help="climb: distance north (m), default 2000")
-    p.add_argument("--objective", choices=("fuel", "time"), default="fuel", help="climb: minimise fuel or time")
+    p.add_argument(
+        "--intervals",
+        type=integer_at_least("--intervals", 2),
+        default=None,
+        help="shooting intervals N (default: per problem)",
+    )
+    p.add_argument(
+        "--horizon",
+        type=positive,
+        default=None,
+        help="horizon (s): cruise default 5000, gust 120; climb: largest final time (default 1000)",
+    )
+    p.add_argument(
+        "--controls",
+        default=None,
+        help="free controls, comma-separated among T_main,delta_e,gamma (default T_main,delta_e)",
+    )
+    p.add_argument(
+        "--elevator-limit", type=positive, default=30.0, help="|delta_e| bound (deg), default 30"
+    )
+    p.add_argument(
+        "--gamma-limit", type=positive, default=30.0, help="|gamma| bound (deg), default 30"
+    )
+    p.add_argument(
+        "--thrust-max", type=positive, default=25.0, help="T_main upper bound (N), default 25"
+    )
+    p.add_argument(
+        "--effort-weight", type=positive, default=None, help="weight of the control-effort terms"
+    )
+    p.add_argument(
+        "--pitch-tolerance",
+        type=positive,
+        default=0.45,
+        help="cruise: pitch band (deg) of the plan, default 0.45 (a margin inside the +-0.5 deg acceptance)",
+    )
+    p.add_argument(
+        "--altitude-tolerance",
+        type=positive,
+        default=5.0,
+        help="cruise: altitude band (m), default 5",
+    )
+    p.add_argument(
+        "--altitude-gain",
+        type=positive,
+        default=150.0,
+        help="climb: altitude gain (m), default 150",
+    )
+    p.add_argument(
+        "--distance", type=positive, default=2000.0, help="climb: distance north (m), default 2000"
+    )
+    p.add_argument(
+        "--objective", choices=("fuel", "time"), default="fuel", help="climb: minimise fuel or time"
+    )
     p.add_argument("--out", default=None, help="output folder for plan, replay, plot and summary")
     add_codegen_argument(p)
     p.set_defaults(run=run)
@@ -46,12 +95,21 @@ def run(args: argparse.Namespace) -> int:
     from ..ocp.replay import replay
     from ..plotting.ocp import plan_vs_uncompensated
 
-    controls = tuple(c.strip() for c in args.controls.split(",")) if args.controls else ("T_main", "delta_e")
+    controls = (
+        tuple(c.strip() for c in args.controls.split(","))
+        if args.controls
+        else ("T_main", "delta_e")
+    )
     allowed = ("T_main", "delta_e", "gamma")
     if not set(controls) <= set(allowed):
-        raise ParameterError(f"--controls must be names among {list(allowed)}, got {list(controls)}")
-    bounds = {"T_main": (0.0, args.thrust_max), "delta_e": (-args.elevator_limit * DEG, args.elevator_limit * DEG),
-              "gamma": (-args.gamma_limit * DEG, args.gamma_limit * DEG)}
+        raise ParameterError(
+            f"--controls must be names among {list(allowed)}, got {list(controls)}"
+        )
+    bounds = {
+        "T_main": (0.0, args.thrust_max),
+        "delta_e": (-args.elevator_limit * DEG, args.elevator_limit * DEG),
+        "gamma": (-args.gamma_limit * DEG, args.gamma_limit * DEG),
+    }
     common = {"controls": controls, "bounds": bounds}
     if args.intervals:
         common["n_intervals"] = args.intervals
@@ -61,12 +119,23 @@ def run(args: argparse.Namespace) -> int:
     common["start"] = problems.steady_start(model)
     wind = None
     if args.problem == "cruise":
-        prob = problems.cruise(model, horizon=args.horizon or 5000.0, pitch_tolerance=args.pitch_tolerance * DEG,
-                               altitude_tolerance=args.altitude_tolerance, **common)
+        prob = problems.cruise(
+            model,
+            horizon=args.horizon or 5000.0,
+            pitch_tolerance=args.pitch_tolerance * DEG,
+            altitude_tolerance=args.altitude_tolerance,
+            **common,
+        )
         guess = problems.reference_guess(prob)
     elif args.problem == "climb":
-        prob = problems.climb(model, altitude_gain=args.altitude_gain, distance=args.distance,
-                              objective=args.objective, max_horizon=args.horizon or 1000.0, **common)
+        prob = problems.climb(
+            model,
+            altitude_gain=args.altitude_gain,
+            distance=args.distance,
+            objective=args.objective,
+            max_horizon=args.horizon or 1000.0,
+            **common,
+        )
         guess = None
     else:
         prob = problems.gust(model, horizon=args.horizon or 120.0, **common)
@@ -78,19 +147,26 @@ def run(args: argparse.Namespace) -> int:
     _, ref_alt = problems.reference_path(model, x0)
 
     def deviations(r) -> dict:
-        return {"max_pitch_deviation_deg": float(np.degrees(np.abs(r["theta"] - x0[4]).max())),
-                "max_altitude_deviation_m": float(np.abs(-r["z"] - ref_alt(r.t)).max()),
-                "final_altitude_m": float(-r["z"][-1]), "final_north_m": float(r["x"][-1])}
+        return {
+            "max_pitch_deviation_deg": float(np.degrees(np.abs(r["theta"] - x0[4]).max())),
+            "max_altitude_deviation_m": float(np.abs(-r["z"] - ref_alt(r.t)).max()),
+            "final_altitude_m": float(-r["z"][-1]),
+            "final_north_m": float(r["x"][-1]),
+        }
 
     summary = {**plan.summary(), "replay": deviations(rep), "uncompensated": deviations(held)}
-    print(f"ocp {args.problem}: {plan.stats.status}, {plan.stats.iterations} iterations, objective "
-          f"{plan.stats.objective:.6g}, build {plan.stats.build_time:.2f} s, solve {plan.stats.solve_time:.2f} s")
+    print(
+        f"ocp {args.problem}: {plan.stats.status}, {plan.stats.iterations} iterations, objective "
+        f"{plan.stats.objective:.6g}, build {plan.stats.build_time:.2f} s, solve {plan.stats.solve_time:.2f} s"
+    )
     print(f"  fuel used {plan.fuel_used():.4f} kg over {plan.horizon:.1f} s")
     for key, label in (("replay", "plan (replayed)"), ("uncompensated", "uncompensated")):
         d = summary[key]
-        print(f"  {label}: max |pitch - start| {d['max_pitch_deviation_deg']:.3f} deg, "
-              f"max |altitude - reference| {d['max_altitude_deviation_m']:.3f} m, final altitude "
-              f"{d['final_altitude_m']:.2f} m, final north {d['final_north_m']:.2f} m")
+        print(
+            f"  {label}: max |pitch - start| {d['max_pitch_deviation_deg']:.3f} deg, "
+            f"max |altitude - reference| {d['max_altitude_deviation_m']:.3f} m, final altitude "
+            f"{d['final_altitude_m']:.2f} m, final north {d['final_north_m']:.2f} m"
+        )
     if args.out:
         out = Path(args.out)
         plan.to_csv(out / "plan.csv")
@@ -98,9 +174,18 @@ def run(args: argparse.Namespace) -> int:
         plan.to_json(out / "plan.json")
         rep.to_npz(out / "replay.npz")
         held.to_npz(out / "uncompensated.npz")
-        plan_vs_uncompensated(rep, held, plan, None if args.problem == "climb" else ref_alt, float(x0[4]), out / "plan_vs_uncompensated.png",
-                              f"ocp {args.problem}: plan vs uncompensated flight")
+        plan_vs_uncompensated(
+            rep,
+            held,
+            plan,
+            None if args.problem == "climb" else ref_alt,
+            float(x0[4]),
+            out / "plan_vs_uncompensated.png",
+            f"ocp {args.problem}: plan vs uncompensated flight",
+        )
         (out / "summary.json").write_text(json.dumps(summary, indent=1))
-        print(f"  wrote {out}/: plan.csv, plan.npz, plan.json, replay.npz, uncompensated.npz, "
-              "plan_vs_uncompensated.png, summary.json")
+        print(
+            f"  wrote {out}/: plan.csv, plan.npz, plan.json, replay.npz, uncompensated.npz, "
+            "plan_vs_uncompensated.png, summary.json"
+        )
     return 0

@@ -1,4 +1,5 @@
 """Option helpers shared by the subcommands: typed values, the ``--codegen`` switch and one-line errors."""
+
 from __future__ import annotations
 
 import argparse
@@ -7,6 +8,7 @@ import sys
 
 def one_line_errors(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """Make ``parser`` report a bad option as one line on stderr and exit with status 2 (no usage dump)."""
+
     def error(message: str):
         print(f"{parser.prog}: error: {message}", file=sys.stderr)
         sys.exit(2)
@@ -36,24 +38,32 @@ def positive(text: str) -> float:
 
 def numbers(count: int):
     """A comma-separated list of exactly ``count`` finite numbers."""
+
     def parse(text: str) -> list[float]:
         parts = text.split(",")
         if len(parts) != count:
-            raise argparse.ArgumentTypeError(f"must be {count} comma-separated numbers, got {text!r}")
+            raise argparse.ArgumentTypeError(
+                f"must be {count} comma-separated numbers, got {text!r}"
+            )
         return [number(p) for p in parts]
+
     return parse
 
 
 def integer_at_least(option: str, minimum: int):
     """An argparse type: an integer >= ``minimum`` for ``option``."""
+
     def parse(text: str) -> int:
         try:
             n = int(text)
         except ValueError:
             n = minimum - 1
         if n < minimum:
-            raise argparse.ArgumentTypeError(f"{option} needs an integer >= {minimum}, got {text!r}")
+            raise argparse.ArgumentTypeError(
+                f"{option} needs an integer >= {minimum}, got {text!r}"
+            )
         return n
+
     return parse
 
 
@@ -63,10 +73,14 @@ CODEGEN_CHOICES = {"off": False, "on": True, "auto": "auto"}
 
 def add_codegen_argument(parser) -> None:
     """The ``--codegen {off,on,auto}`` option (``args.codegen`` is then ``False``, ``True`` or ``"auto"``)."""
-    parser.add_argument("--codegen", choices=tuple(CODEGEN_CHOICES), default="off",
-                        help="compile the model's functions to C with the system compiler (cached on disk, "
-                             "$AIRSHIP_CASADI_CACHE): off (default, CasADi's SX virtual machine), on (fail "
-                             "without a working compiler) or auto (compile if possible, else fall back)")
+    parser.add_argument(
+        "--codegen",
+        choices=tuple(CODEGEN_CHOICES),
+        default="off",
+        help="compile the model's functions to C with the system compiler (cached on disk, "
+        "$AIRSHIP_CASADI_CACHE): off (default, CasADi's SX virtual machine), on (fail "
+        "without a working compiler) or auto (compile if possible, else fall back)",
+    )
 
 
 def codegen_switch(args) -> bool | str:

@@ -1,4 +1,5 @@
 """``airship-casadi simulate``: run a named scenario of the paper, or given controls and wind; write CSV/NPZ."""
+
 from __future__ import annotations
 
 import argparse
@@ -7,7 +8,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .options import add_codegen_argument, codegen_switch, number, numbers, one_line_errors, positive
+from .options import (
+    add_codegen_argument,
+    codegen_switch,
+    number,
+    numbers,
+    one_line_errors,
+    positive,
+)
 
 _EPILOG = """\
 Examples:
@@ -20,49 +28,111 @@ Output: header 't' then every channel (states, controls, wind, derived outputs);
 
 
 def register(sub) -> None:
-    p = one_line_errors(sub.add_parser(
-        "simulate", help="simulate a scenario of the paper or given controls/wind and write CSV",
-        description="Simulate the airship from a level hover and write the trajectory "
-                    "(.csv: header 't' then the channel names, SI units, radians; .npz also keeps labels).",
-        epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter))
-    p.add_argument("--out", required=True, type=Path,
-                   help="output file, .csv or .npz; with several cases, one file per case (<stem>_<case><ext>)")
+    p = one_line_errors(
+        sub.add_parser(
+            "simulate",
+            help="simulate a scenario of the paper or given controls/wind and write CSV",
+            description="Simulate the airship from a level hover and write the trajectory "
+            "(.csv: header 't' then the channel names, SI units, radians; .npz also keeps labels).",
+            epilog=_EPILOG,
+            formatter_class=argparse.RawDescriptionHelpFormatter,
+        )
+    )
+    p.add_argument(
+        "--out",
+        required=True,
+        type=Path,
+        help="output file, .csv or .npz; with several cases, one file per case (<stem>_<case><ext>)",
+    )
     src = p.add_argument_group("named scenario (Sec. VI.B of the paper)")
-    src.add_argument("--scenario", choices=("thrust", "elevator", "gust", "empty"),
-                     help="run this scenario instead of the options below")
-    src.add_argument("--case", help="only this case of the scenario (e.g. 'Normal', 'No burn', 'No fuel')")
+    src.add_argument(
+        "--scenario",
+        choices=("thrust", "elevator", "gust", "empty"),
+        help="run this scenario instead of the options below",
+    )
+    src.add_argument(
+        "--case", help="only this case of the scenario (e.g. 'Normal', 'No burn', 'No fuel')"
+    )
     run = p.add_argument_group("user-given run (ignored with --scenario)")
-    run.add_argument("--duration", type=positive, default=100.0, help="simulated time (s), default 100")
+    run.add_argument(
+        "--duration", type=positive, default=100.0, help="simulated time (s), default 100"
+    )
     run.add_argument("--dt", type=positive, default=1.0, help="output step (s), default 1")
-    run.add_argument("--altitude", type=number, default=20.0, help="initial hover altitude (m), default 20")
-    run.add_argument("--fuel", type=number, default=None, help="initial fuel of each tank (kg), default full")
-    run.add_argument("--no-burn", action="store_true", help="freeze the fuel mass (no time-varying mass effect)")
-    run.add_argument("--thrust", type=number, default=20.0, help="main thrust T_main (N), default 20")
-    run.add_argument("--tail-thrust", type=number, default=0.0, help="tail thrust T_tail (N), default 0")
-    run.add_argument("--tilt", type=number, default=0.0, help="main propeller tilt gamma (deg), default 0")
-    run.add_argument("--elevator", type=number, default=0.0, help="elevator deflection delta_e (deg), default 0")
-    run.add_argument("--elevator-time", type=number, default=None,
-                     help="apply the elevator from this time (s) on; default: from the start")
-    run.add_argument("--rudder", type=number, default=0.0, help="rudder deflection delta_r (deg), default 0")
-    run.add_argument("--wind", type=numbers(3), default=None, metavar="WX,WY,WZ",
-                     help="steady wind, NED (m/s)")
-    run.add_argument("--gust", type=numbers(5), default=None, metavar="AX,AY,AZ,START,LENGTH",
-                     help="1-cosine gust: amplitude NED (m/s), start (s), length (s); write as --gust=-10,0,0,50,20")
-    run.add_argument("--turbulence", type=number, default=None, metavar="W20",
-                     help="add MIL-F-8785C low-altitude Dryden turbulence for a wind speed at 20 ft W20 (m/s), "
-                          "frozen at 20 m/s airspeed")
+    run.add_argument(
+        "--altitude", type=number, default=20.0, help="initial hover altitude (m), default 20"
+    )
+    run.add_argument(
+        "--fuel", type=number, default=None, help="initial fuel of each tank (kg), default full"
+    )
+    run.add_argument(
+        "--no-burn", action="store_true", help="freeze the fuel mass (no time-varying mass effect)"
+    )
+    run.add_argument(
+        "--thrust", type=number, default=20.0, help="main thrust T_main (N), default 20"
+    )
+    run.add_argument(
+        "--tail-thrust", type=number, default=0.0, help="tail thrust T_tail (N), default 0"
+    )
+    run.add_argument(
+        "--tilt", type=number, default=0.0, help="main propeller tilt gamma (deg), default 0"
+    )
+    run.add_argument(
+        "--elevator", type=number, default=0.0, help="elevator deflection delta_e (deg), default 0"
+    )
+    run.add_argument(
+        "--elevator-time",
+        type=number,
+        default=None,
+        help="apply the elevator from this time (s) on; default: from the start",
+    )
+    run.add_argument(
+        "--rudder", type=number, default=0.0, help="rudder deflection delta_r (deg), default 0"
+    )
+    run.add_argument(
+        "--wind", type=numbers(3), default=None, metavar="WX,WY,WZ", help="steady wind, NED (m/s)"
+    )
+    run.add_argument(
+        "--gust",
+        type=numbers(5),
+        default=None,
+        metavar="AX,AY,AZ,START,LENGTH",
+        help="1-cosine gust: amplitude NED (m/s), start (s), length (s); write as --gust=-10,0,0,50,20",
+    )
+    run.add_argument(
+        "--turbulence",
+        type=number,
+        default=None,
+        metavar="W20",
+        help="add MIL-F-8785C low-altitude Dryden turbulence for a wind speed at 20 ft W20 (m/s), "
+        "frozen at 20 m/s airspeed",
+    )
     run.add_argument("--seed", type=int, default=0, help="turbulence random seed, default 0")
     num = p.add_argument_group("model and integrator")
     num.add_argument("--params", default=None, help="airship parameter TOML file (default: AS500)")
-    num.add_argument("--aero-reading", choices=("figures", "printed"), default="figures",
-                     help="sign reading of Eq. (42) for the AS500 (default 'figures'; see docs/sign_study.md)")
-    num.add_argument("--method", choices=("cvodes", "rk4"), default="cvodes", help="integrator, default cvodes")
-    num.add_argument("--rtol", type=positive, default=1e-9, help="CVODES relative tolerance, default 1e-9")
-    num.add_argument("--atol", type=positive, default=1e-9, help="CVODES absolute tolerance, default 1e-9")
-    num.add_argument("--rk4-step", type=positive, default=0.1, help="largest RK4 step (s), default 0.1")
+    num.add_argument(
+        "--aero-reading",
+        choices=("figures", "printed"),
+        default="figures",
+        help="sign reading of Eq. (42) for the AS500 (default 'figures'; see docs/sign_study.md)",
+    )
+    num.add_argument(
+        "--method", choices=("cvodes", "rk4"), default="cvodes", help="integrator, default cvodes"
+    )
+    num.add_argument(
+        "--rtol", type=positive, default=1e-9, help="CVODES relative tolerance, default 1e-9"
+    )
+    num.add_argument(
+        "--atol", type=positive, default=1e-9, help="CVODES absolute tolerance, default 1e-9"
+    )
+    num.add_argument(
+        "--rk4-step", type=positive, default=0.1, help="largest RK4 step (s), default 0.1"
+    )
     add_codegen_argument(num)
-    num.add_argument("--allow-partial", action="store_true",
-                     help="if the integration fails, write what was computed (labelled) instead of failing")
+    num.add_argument(
+        "--allow-partial",
+        action="store_true",
+        help="if the integration fails, write what was computed (labelled) instead of failing",
+    )
     p.set_defaults(run=run_command)
 
 
@@ -76,16 +146,24 @@ def _user_case(args, params):
         params = params.with_fuel([args.fuel] * params.n_tanks)
     model = AirshipModel(params, time_varying_mass=not args.no_burn)
     de = np.radians(args.elevator)
-    ctrl = ControlSchedule(T_main=args.thrust, T_tail=args.tail_thrust, gamma=np.radians(args.tilt),
-                           delta_r=np.radians(args.rudder),
-                           delta_e=de if args.elevator_time is None else Step(args.elevator_time, de))
+    ctrl = ControlSchedule(
+        T_main=args.thrust,
+        T_tail=args.tail_thrust,
+        gamma=np.radians(args.tilt),
+        delta_r=np.radians(args.rudder),
+        delta_e=de if args.elevator_time is None else Step(args.elevator_time, de),
+    )
     parts = []
     if args.wind is not None:
         parts.append(SteadyWind(args.wind))
     if args.gust is not None:
         parts.append(OneMinusCosineGust(args.gust[:3], args.gust[3], args.gust[4]))
     if args.turbulence is not None:
-        parts.append(DrydenTurbulence.low_altitude(args.altitude, args.turbulence, airspeed=20.0, seed=args.seed))
+        parts.append(
+            DrydenTurbulence.low_altitude(
+                args.altitude, args.turbulence, airspeed=20.0, seed=args.seed
+            )
+        )
     wind = SumWind(parts) if parts else None
     t_grid = np.r_[np.arange(0.0, args.duration, args.dt), args.duration]
     return t_grid, [Case("run", model, model.hover_state(args.altitude), ctrl, wind)]
@@ -98,7 +176,11 @@ def run_command(args: argparse.Namespace) -> int:
 
     if args.out.suffix.lower() not in (".csv", ".npz"):
         raise ValueError(f"--out must end in .csv or .npz, got {str(args.out)!r}")
-    params = AirshipParams.load_toml(args.params) if args.params else AirshipParams.as500(args.aero_reading)
+    params = (
+        AirshipParams.load_toml(args.params)
+        if args.params
+        else AirshipParams.as500(args.aero_reading)
+    )
     if args.scenario:
         sc = scenario(args.scenario, params, args.dt)
         cases = [sc.case(args.case)] if args.case else list(sc.cases)
@@ -109,12 +191,27 @@ def run_command(args: argparse.Namespace) -> int:
         t_grid, cases = _user_case(args, params)
     status = 0
     for case in cases:
-        tr = simulate(case.model, case.x0, t_grid, controls=case.controls, wind=case.wind, method=args.method,
-                      rtol=args.rtol, atol=args.atol, rk4_max_step=args.rk4_step, allow_partial=args.allow_partial,
-                      codegen=codegen_switch(args),
-                      meta={"scenario": args.scenario or "user", "case": case.name})
-        path = args.out if len(cases) == 1 else args.out.with_name(
-            f"{args.out.stem}_{case.name.replace(' ', '_').replace(',', '')}{args.out.suffix}")
+        tr = simulate(
+            case.model,
+            case.x0,
+            t_grid,
+            controls=case.controls,
+            wind=case.wind,
+            method=args.method,
+            rtol=args.rtol,
+            atol=args.atol,
+            rk4_max_step=args.rk4_step,
+            allow_partial=args.allow_partial,
+            codegen=codegen_switch(args),
+            meta={"scenario": args.scenario or "user", "case": case.name},
+        )
+        path = (
+            args.out
+            if len(cases) == 1
+            else args.out.with_name(
+                f"{args.out.stem}_{case.name.replace(' ', '_').replace(',', '')}{args.out.suffix}"
+            )
+        )
         if path.suffix.lower() == ".csv":
             tr.to_csv(path)
         else:

@@ -3,6 +3,7 @@
 The trim options (targets, controls, bounds, fuel) are shared with ``linearize`` and ``modes``
 through :func:`add_trim_arguments` and :func:`trims_from_args`. Angles are in degrees here.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -11,17 +12,31 @@ import math
 import sys
 
 from ..conventions import CONTROL_NAMES, unit
-from .options import add_codegen_argument, codegen_switch, integer_at_least, number, numbers, one_line_errors
+from .options import (
+    add_codegen_argument,
+    codegen_switch,
+    integer_at_least,
+    number,
+    numbers,
+    one_line_errors,
+)
 
-_CONTROL_OPTIONS = (("T_main", "--T-main", "N"), ("T_tail", "--T-tail", "N"), ("gamma", "--tilt-deg", "deg"),
-                    ("delta_e", "--elevator-deg", "deg"), ("delta_r", "--rudder-deg", "deg"))
+_CONTROL_OPTIONS = (
+    ("T_main", "--T-main", "N"),
+    ("T_tail", "--T-tail", "N"),
+    ("gamma", "--tilt-deg", "deg"),
+    ("delta_e", "--elevator-deg", "deg"),
+    ("delta_r", "--rudder-deg", "deg"),
+)
 
 
 def _fraction_list(text: str) -> list[float]:
     try:
         values = [float(v) for v in text.split(",") if v.strip()]
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated numbers in [0, 1], got {text!r}") from None
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated numbers in [0, 1], got {text!r}"
+        ) from None
     if not values or any(not 0.0 <= v <= 1.0 for v in values):
         raise argparse.ArgumentTypeError(f"fuel fractions must lie in [0, 1], got {text!r}")
     return values
@@ -32,9 +47,13 @@ def _bound(text: str) -> tuple[str, float, float]:
         name, rng = text.split("=")
         lo, hi = (float(v) for v in rng.split(":"))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected NAME=LO:HI (e.g. delta_e=-30:30), got {text!r}") from None
+        raise argparse.ArgumentTypeError(
+            f"expected NAME=LO:HI (e.g. delta_e=-30:30), got {text!r}"
+        ) from None
     if name not in CONTROL_NAMES:
-        raise argparse.ArgumentTypeError(f"unknown control {name!r} in --bound; controls are {list(CONTROL_NAMES)}")
+        raise argparse.ArgumentTypeError(
+            f"unknown control {name!r} in --bound; controls are {list(CONTROL_NAMES)}"
+        )
     if not lo <= hi:
         raise argparse.ArgumentTypeError(f"--bound {name}: LO must be <= HI, got {lo} > {hi}")
     return name, lo, hi
@@ -44,39 +63,104 @@ def _names(text: str) -> tuple[str, ...]:
     names = tuple(n.strip() for n in text.split(",") if n.strip())
     bad = [n for n in names if n not in CONTROL_NAMES]
     if bad:
-        raise argparse.ArgumentTypeError(f"unknown control(s) {bad}; controls are {list(CONTROL_NAMES)}")
+        raise argparse.ArgumentTypeError(
+            f"unknown control(s) {bad}; controls are {list(CONTROL_NAMES)}"
+        )
     return names
-
 
 
 def add_trim_arguments(p: argparse.ArgumentParser) -> None:
     """The options that state a trim, and ``--codegen`` (shared by trim, linearize and modes)."""
     g = p.add_argument_group("trim request (angles in degrees)")
     g.add_argument("--params", default=None, help="airship parameter TOML file (default: AS500)")
-    g.add_argument("--aero-reading", choices=("figures", "printed"), default="figures",
-                   help="sign reading of Eq. (42) for the AS500 (default 'figures'; see docs/sign_study.md)")
+    g.add_argument(
+        "--aero-reading",
+        choices=("figures", "printed"),
+        default="figures",
+        help="sign reading of Eq. (42) for the AS500 (default 'figures'; see docs/sign_study.md)",
+    )
     fuel = g.add_mutually_exclusive_group()
-    fuel.add_argument("--fuel-fraction", type=_fraction_list, default=None, metavar="F[,F...]",
-                      help="fuel fraction(s) of capacity in [0, 1] (default 1 = full)")
-    fuel.add_argument("--sweep", type=integer_at_least("--sweep", 2), default=None, metavar="N",
-                      help="sweep N fuel fractions from full (1) to empty (0), warm-started")
-    g.add_argument("--airspeed", type=number, default=None, metavar="M/S", help="airspeed target (m/s)")
-    g.add_argument("--flight-path-deg", type=number, metavar="DEG", default=None, help="flight-path angle target (deg, climb > 0)")
-    g.add_argument("--sideslip-deg", type=number, metavar="DEG", default=None, help="sideslip target (deg)")
-    g.add_argument("--turn-rate-deg", type=number, metavar="DEG/S", default=None, help="turn rate target (deg/s)")
-    g.add_argument("--free", type=_names, default=None, metavar="NAMES",
-                   help="comma-separated free controls (default: T_main,delta_e when a target is set, "
-                        "otherwise none: the steady state for fixed controls)")
+    fuel.add_argument(
+        "--fuel-fraction",
+        type=_fraction_list,
+        default=None,
+        metavar="F[,F...]",
+        help="fuel fraction(s) of capacity in [0, 1] (default 1 = full)",
+    )
+    fuel.add_argument(
+        "--sweep",
+        type=integer_at_least("--sweep", 2),
+        default=None,
+        metavar="N",
+        help="sweep N fuel fractions from full (1) to empty (0), warm-started",
+    )
+    g.add_argument(
+        "--airspeed", type=number, default=None, metavar="M/S", help="airspeed target (m/s)"
+    )
+    g.add_argument(
+        "--flight-path-deg",
+        type=number,
+        metavar="DEG",
+        default=None,
+        help="flight-path angle target (deg, climb > 0)",
+    )
+    g.add_argument(
+        "--sideslip-deg", type=number, metavar="DEG", default=None, help="sideslip target (deg)"
+    )
+    g.add_argument(
+        "--turn-rate-deg",
+        type=number,
+        metavar="DEG/S",
+        default=None,
+        help="turn rate target (deg/s)",
+    )
+    g.add_argument(
+        "--free",
+        type=_names,
+        default=None,
+        metavar="NAMES",
+        help="comma-separated free controls (default: T_main,delta_e when a target is set, "
+        "otherwise none: the steady state for fixed controls)",
+    )
     for name, flag, u in _CONTROL_OPTIONS:
-        g.add_argument(flag, dest=f"c_{name}", type=number, default=None, metavar=u.upper(),
-                       help=f"{name} ({u}): fixed value, or the initial guess if free (default 0)")
-    g.add_argument("--bound", type=_bound, action="append", default=[], metavar="NAME=LO:HI",
-                   help="bounds of a free control (N for thrusts, deg for angles); repeatable. "
-                        "Defaults: T_main 0:20 N, T_tail -5:5 N, gamma -90:90, delta_e/delta_r -30:30 deg")
-    g.add_argument("--wind", type=numbers(3), default=(0.0, 0.0, 0.0), metavar="WX,WY,WZ",
-                   help="steady wind, NED (m/s)")
-    g.add_argument("--heading-deg", type=number, metavar="DEG", default=0.0, help="heading psi (deg; matters with wind)")
-    g.add_argument("--altitude", type=number, default=20.0, metavar="M", help="altitude of the reported state (m)")
+        g.add_argument(
+            flag,
+            dest=f"c_{name}",
+            type=number,
+            default=None,
+            metavar=u.upper(),
+            help=f"{name} ({u}): fixed value, or the initial guess if free (default 0)",
+        )
+    g.add_argument(
+        "--bound",
+        type=_bound,
+        action="append",
+        default=[],
+        metavar="NAME=LO:HI",
+        help="bounds of a free control (N for thrusts, deg for angles); repeatable. "
+        "Defaults: T_main 0:20 N, T_tail -5:5 N, gamma -90:90, delta_e/delta_r -30:30 deg",
+    )
+    g.add_argument(
+        "--wind",
+        type=numbers(3),
+        default=(0.0, 0.0, 0.0),
+        metavar="WX,WY,WZ",
+        help="steady wind, NED (m/s)",
+    )
+    g.add_argument(
+        "--heading-deg",
+        type=number,
+        metavar="DEG",
+        default=0.0,
+        help="heading psi (deg; matters with wind)",
+    )
+    g.add_argument(
+        "--altitude",
+        type=number,
+        default=20.0,
+        metavar="M",
+        help="altitude of the reported state (m)",
+    )
     add_codegen_argument(p)
 
 
@@ -88,16 +172,31 @@ def spec_from_args(args: argparse.Namespace):
     """The ``TrimSpec`` the options describe (at the first fuel fraction)."""
     from ..trim import TrimSpec
 
-    rad = (lambda v: None if v is None else math.radians(v))
-    targets = dict(airspeed=args.airspeed, flight_path_angle=rad(args.flight_path_deg),
-                   sideslip=rad(args.sideslip_deg), turn_rate=rad(args.turn_rate_deg))
+    rad = lambda v: None if v is None else math.radians(v)
+    targets = dict(
+        airspeed=args.airspeed,
+        flight_path_angle=rad(args.flight_path_deg),
+        sideslip=rad(args.sideslip_deg),
+        turn_rate=rad(args.turn_rate_deg),
+    )
     free = args.free
     if free is None:
         free = ("T_main", "delta_e") if any(v is not None for v in targets.values()) else ()
-    controls = {n: _si(n, getattr(args, f"c_{n}")) for n in CONTROL_NAMES if getattr(args, f"c_{n}") is not None}
+    controls = {
+        n: _si(n, getattr(args, f"c_{n}"))
+        for n in CONTROL_NAMES
+        if getattr(args, f"c_{n}") is not None
+    }
     bounds = {n: (_si(n, lo), _si(n, hi)) for n, lo, hi in args.bound}
-    return TrimSpec(free=free, controls=controls, bounds=bounds, wind=args.wind,
-                    heading=math.radians(args.heading_deg), altitude=args.altitude, **targets)
+    return TrimSpec(
+        free=free,
+        controls=controls,
+        bounds=bounds,
+        wind=args.wind,
+        heading=math.radians(args.heading_deg),
+        altitude=args.altitude,
+        **targets,
+    )
 
 
 def fuel_fractions_from_args(args: argparse.Namespace) -> list[float]:
@@ -111,7 +210,11 @@ def fuel_fractions_from_args(args: argparse.Namespace) -> list[float]:
 def params_from_args(args: argparse.Namespace):
     from ..params import AirshipParams
 
-    return AirshipParams.load_toml(args.params) if args.params else AirshipParams.as500(args.aero_reading)
+    return (
+        AirshipParams.load_toml(args.params)
+        if args.params
+        else AirshipParams.as500(args.aero_reading)
+    )
 
 
 def trims_from_args(args: argparse.Namespace):
@@ -121,45 +224,71 @@ def trims_from_args(args: argparse.Namespace):
 
     params = params_from_args(args)
     spec = spec_from_args(args)
-    result = sweep(spec, fuel_fractions_from_args(args), Trimmer(params, codegen=codegen_switch(args)))
+    result = sweep(
+        spec, fuel_fractions_from_args(args), Trimmer(params, codegen=codegen_switch(args))
+    )
     for ff, message in result.failures:
         print(f"airship-casadi {args.command}: fuel fraction {ff:g}: {message}", file=sys.stderr)
     return params, result
 
 
 def register(sub) -> None:
-    p = one_line_errors(sub.add_parser(
-        "trim", usage="airship-casadi trim [options]",
-        help="trim (steady flight) at a fuel fraction or over a fuel-fraction sweep",
-        description="Quasi-steady trim of the airship with fuel held (frozen-fuel model). "
-                    "Without targets: the steady state for the given fixed controls."))
+    p = one_line_errors(
+        sub.add_parser(
+            "trim",
+            usage="airship-casadi trim [options]",
+            help="trim (steady flight) at a fuel fraction or over a fuel-fraction sweep",
+            description="Quasi-steady trim of the airship with fuel held (frozen-fuel model). "
+            "Without targets: the steady state for the given fixed controls.",
+        )
+    )
     add_trim_arguments(p)
     out = p.add_argument_group("output")
-    out.add_argument("--json", action="store_true",
-                     help="print a JSON list of records (fuel_fraction, x, u as name->value maps in SI/rad, "
-                          "residual, status); points without a trim have x = u = null")
-    out.add_argument("--csv", default=None, metavar="FILE", help="write the table as CSV (SI units, rad)")
-    out.add_argument("--plot", default=None, metavar="FILE.png", help="plot the trims against fuel fraction")
+    out.add_argument(
+        "--json",
+        action="store_true",
+        help="print a JSON list of records (fuel_fraction, x, u as name->value maps in SI/rad, "
+        "residual, status); points without a trim have x = u = null",
+    )
+    out.add_argument(
+        "--csv", default=None, metavar="FILE", help="write the table as CSV (SI units, rad)"
+    )
+    out.add_argument(
+        "--plot", default=None, metavar="FILE.png", help="plot the trims against fuel fraction"
+    )
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
     _, result = trims_from_args(args)
     if args.json:
-        records = result.records() + [{"fuel_fraction": ff, "x": None, "u": None, "residual": None,
-                                       "status": "infeasible", "error": msg} for ff, msg in result.failures]
+        records = result.records() + [
+            {
+                "fuel_fraction": ff,
+                "x": None,
+                "u": None,
+                "residual": None,
+                "status": "infeasible",
+                "error": msg,
+            }
+            for ff, msg in result.failures
+        ]
         order = fuel_fractions_from_args(args)
         records.sort(key=lambda r: order.index(r["fuel_fraction"]))
         print(json.dumps(records, indent=1))
     else:
-        print(f"{'fuel':>6} {'theta deg':>10} {'u m/s':>8} {'w m/s':>8} {'phi deg':>8} {'T_main N':>9} "
-              f"{'delta_e deg':>11} {'alpha deg':>9} {'residual':>9}  status")
+        print(
+            f"{'fuel':>6} {'theta deg':>10} {'u m/s':>8} {'w m/s':>8} {'phi deg':>8} {'T_main N':>9} "
+            f"{'delta_e deg':>11} {'alpha deg':>9} {'residual':>9}  status"
+        )
         for r in result.results:
             s, c, d = r.state, r.control, r.derived
-            print(f"{r.fuel_fraction:>6.3f} {math.degrees(s['theta']):>10.4f} {s['u']:>8.4f} {s['w']:>8.4f} "
-                  f"{math.degrees(s['phi']):>8.4f} {c['T_main']:>9.4f} {math.degrees(c['delta_e']):>11.4f} "
-                  f"{math.degrees(d['alpha']):>9.4f} {r.residual:>9.2e}  {r.status}"
-                  + (f" (active: {', '.join(r.active_bounds)})" if r.active_bounds else ""))
+            print(
+                f"{r.fuel_fraction:>6.3f} {math.degrees(s['theta']):>10.4f} {s['u']:>8.4f} {s['w']:>8.4f} "
+                f"{math.degrees(s['phi']):>8.4f} {c['T_main']:>9.4f} {math.degrees(c['delta_e']):>11.4f} "
+                f"{math.degrees(d['alpha']):>9.4f} {r.residual:>9.2e}  {r.status}"
+                + (f" (active: {', '.join(r.active_bounds)})" if r.active_bounds else "")
+            )
     if args.csv:
         result.to_csv(args.csv)
     if args.plot and result.results:

@@ -6,8 +6,15 @@ that keep the airship on its intended flight while fuel burns (issue 5).
 * :mod:`.problems` — the named problems ``cruise``, ``climb`` and ``gust``.
 * :mod:`.result` — :class:`Plan` and :class:`SolveStats` (exports CSV, NPZ, JSON).
 """
+
 from .multiple_shooting import IntervalIntegrator
 from .problem import FREE_CONTROL_CHOICES, OptimalControlProblem
 from .result import Plan, SolveStats
 
-__all__ = ["IntervalIntegrator", "OptimalControlProblem", "Plan", "SolveStats", "FREE_CONTROL_CHOICES"]
+__all__ = [
+    "IntervalIntegrator",
+    "OptimalControlProblem",
+    "Plan",
+    "SolveStats",
+    "FREE_CONTROL_CHOICES",
+]

@@ -20,9 +20,10 @@ samples at the RK4 stage times ``t0 + j dt / (2 substeps)``, j = 0 … 2 substep
 ``nw x (2 substeps + 1)``), so a previewed gust enters the plan exactly where the integrator
 looks at it.
 """
+
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import casadi as ca
 import numpy as np
@@ -63,11 +64,21 @@ class IntervalIntegrator:
     only: the one-step SX Function both forms are built from), ``f`` (the reduced dynamics).
     """
 
-    def __init__(self, model: AirshipModel, substeps: int, integrator: str = "rk4",
-                 free_controls: Sequence[int] | None = None, u_fixed=None,
-                 states: Sequence[int] | None = None, x_fixed=None, inline: bool = True):
+    def __init__(
+        self,
+        model: AirshipModel,
+        substeps: int,
+        integrator: str = "rk4",
+        free_controls: Sequence[int] | None = None,
+        u_fixed=None,
+        states: Sequence[int] | None = None,
+        x_fixed=None,
+        inline: bool = True,
+    ):
         if integrator not in INTEGRATORS:
-            raise ParameterError(f"integrator must be one of {list(INTEGRATORS)}, got {integrator!r}")
+            raise ParameterError(
+                f"integrator must be one of {list(INTEGRATORS)}, got {integrator!r}"
+            )
         if int(substeps) != substeps or substeps < 1:
             raise ParameterError(f"substeps must be an integer >= 1, got {substeps!r}")
         if not isinstance(inline, (bool, np.bool_)):
@@ -79,8 +90,10 @@ class IntervalIntegrator:
         self.n_wind_samples = 2 * self.substeps + 1
         self.free_controls = list(range(model.nu)) if free_controls is None else list(free_controls)
         self.states = list(range(model.nx)) if states is None else list(states)
-        self.f = self._reduced_dynamics(np.zeros(model.nu) if u_fixed is None else np.asarray(u_fixed, float),
-                                        np.zeros(model.nx) if x_fixed is None else np.asarray(x_fixed, float))
+        self.f = self._reduced_dynamics(
+            np.zeros(model.nu) if u_fixed is None else np.asarray(u_fixed, float),
+            np.zeros(model.nx) if x_fixed is None else np.asarray(x_fixed, float),
+        )
         sym = ca.SX if integrator == "cvodes" or self.inline else ca.MX
         x = sym.sym("x", len(self.states))
         u = sym.sym("u", len(self.free_controls))
@@ -88,8 +101,13 @@ class IntervalIntegrator:
         dt = sym.sym("dt")
         if integrator == "rk4":
             self.rk4_step = self._rk4_step()
-            self.step = ca.Function("rk4_interval", [x, u, wind, dt], [self._rk4(x, u, wind, dt)],
-                                    ["x0", "u", "wind", "dt"], ["xf"])
+            self.step = ca.Function(
+                "rk4_interval",
+                [x, u, wind, dt],
+                [self._rk4(x, u, wind, dt)],
+                ["x0", "u", "wind", "dt"],
+                ["xf"],
+            )
         else:
             self.step = self._cvodes(x, u, wind, dt)
 
@@ -101,7 +119,11 @@ class IntervalIntegrator:
         checks that their derivatives vanish.
         """
         m = self.model
-        xa, ua, wind = ca.SX.sym("x", len(self.states)), ca.SX.sym("u", len(self.free_controls)), ca.SX.sym("wind", m.nw)
+        xa, ua, wind = (
+            ca.SX.sym("x", len(self.states)),
+            ca.SX.sym("u", len(self.free_controls)),
+            ca.SX.sym("wind", m.nw),
+        )
         x = ca.SX(ca.DM(x_fixed))
         u = ca.SX(ca.DM(u_fixed))
         for j, i in enumerate(self.states):
@@ -110,27 +132,42 @@ class IntervalIntegrator:
             u[i] = ua[j]
         xdot = m.f(x, u, wind)
         held = [i for i in range(m.nx) if i not in self.states]
-        return ca.Function("dynamics_reduced", [xa, ua, wind], [xdot[self.states], xdot[held]],
-                           ["x", "u", "wind"], ["xdot", "xdot_held"])
+        return ca.Function(
+            "dynamics_reduced",
+            [xa, ua, wind],
+            [xdot[self.states], xdot[held]],
+            ["x", "u", "wind"],
+            ["xdot", "xdot_held"],
+        )
 
     def _rk4_step(self) -> ca.Function:
         """One classical RK4 step ``(x, u, w0, wm, w1, h) -> x(t + h)`` as an SX Function; ``w0``,
         ``wm``, ``w1``: the wind (nw,) at the step's start, midpoint and end; ``h`` (s)."""
         nw = self.model.nw
         x, u = ca.SX.sym("x", len(self.states)), ca.SX.sym("u", len(self.free_controls))
-        w0, wm, w1, h = ca.SX.sym("w0", nw), ca.SX.sym("wm", nw), ca.SX.sym("w1", nw), ca.SX.sym("h")
+        w0, wm, w1, h = (
+            ca.SX.sym("w0", nw),
+            ca.SX.sym("wm", nw),
+            ca.SX.sym("w1", nw),
+            ca.SX.sym("h"),
+        )
         f = lambda x, w: self.f(x, u, w)[0]
         k1 = f(x, w0)
         k2 = f(x + h / 2 * k1, wm)
         k3 = f(x + h / 2 * k2, wm)
         k4 = f(x + h * k3, w1)
-        return ca.Function("rk4_step", [x, u, w0, wm, w1, h], [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)],
-                           ["x", "u", "w0", "wm", "w1", "h"], ["xf"])
+        return ca.Function(
+            "rk4_step",
+            [x, u, w0, wm, w1, h],
+            [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)],
+            ["x", "u", "w0", "wm", "w1", "h"],
+            ["xf"],
+        )
 
     def _rk4(self, x, u, wind, dt):
         """``substeps`` RK4 steps: inlined (SX symbols) or as ``rk4_step.mapaccum`` calls (MX)."""
         n, h = self.substeps, dt / self.substeps
-        w0, wm, w1 = wind[:, 0:2 * n:2], wind[:, 1:2 * n:2], wind[:, 2:2 * n + 1:2]
+        w0, wm, w1 = wind[:, 0 : 2 * n : 2], wind[:, 1 : 2 * n : 2], wind[:, 2 : 2 * n + 1 : 2]
         if not self.inline:
             steps = self.rk4_step.mapaccum("rk4_substeps", n)
             return steps(x, ca.repmat(u, 1, n), w0, wm, w1, ca.repmat(h, 1, n))[:, -1]
@@ -142,14 +179,22 @@ class IntervalIntegrator:
         # normalised time tau in [0, 1]: dx/dtau = dt f(x, u, wind)
         p = ca.vertcat(u, wind[:, 0], dt)
         ode = {"x": x, "p": p, "ode": dt * self.f(x, u, wind[:, 0])[0]}
-        integ = ca.integrator("cvodes_interval", "cvodes", ode, 0.0, 1.0,
-                              {"abstol": 1e-10, "reltol": 1e-10, "max_num_steps": 100000})
+        integ = ca.integrator(
+            "cvodes_interval",
+            "cvodes",
+            ode,
+            0.0,
+            1.0,
+            {"abstol": 1e-10, "reltol": 1e-10, "max_num_steps": 100000},
+        )
         xm = ca.MX.sym("x", x.numel())
         um = ca.MX.sym("u", u.numel())
         wm = ca.MX.sym("wind", self.model.nw, self.n_wind_samples)
         dtm = ca.MX.sym("dt")
         xf = integ(x0=xm, p=ca.vertcat(um, wm[:, 0], dtm))["xf"]
-        return ca.Function("cvodes_interval", [xm, um, wm, dtm], [xf], ["x0", "u", "wind", "dt"], ["xf"])
+        return ca.Function(
+            "cvodes_interval", [xm, um, wm, dtm], [xf], ["x0", "u", "wind", "dt"], ["xf"]
+        )
 
     def mapped(self, n_intervals: int) -> ca.Function:
         """``step`` mapped over ``n_intervals`` (inputs as columns; serial evaluation)."""
@@ -172,8 +217,16 @@ LATERAL_STATES: tuple[str, ...] = ("y", "phi", "psi", "v", "p", "r")
 LATERAL_CONTROLS: tuple[str, ...] = ("T_tail", "delta_r")
 
 
-def longitudinal_states(model: AirshipModel, x0, u0, free_controls: Sequence[str],
-                        wind_samples: np.ndarray, n_checks: int = 8, seed: int = 0, tol: float = 1e-12) -> list[int]:
+def longitudinal_states(
+    model: AirshipModel,
+    x0,
+    u0,
+    free_controls: Sequence[str],
+    wind_samples: np.ndarray,
+    n_checks: int = 8,
+    seed: int = 0,
+    tol: float = 1e-12,
+) -> list[int]:
     """Indices of the states to keep: the longitudinal ones when the flight stays symmetric, else all.
 
     The lateral states may be held at their start values when these are zero (|.| <= ``tol``, e.g.
@@ -202,14 +255,20 @@ def longitudinal_states(model: AirshipModel, x0, u0, free_controls: Sequence[str
     lat_x = [model.state_names.index(n) for n in LATERAL_STATES]
     lat_u = [model.control_names.index(n) for n in LATERAL_CONTROLS]
     every = list(range(model.nx))
-    if (np.abs(np.asarray(x0)[lat_x]).max() > tol or np.abs(np.asarray(u0)[lat_u]).max() > tol
-            or set(free_controls) & set(LATERAL_CONTROLS) or np.abs(wind_samples[:, [1, 4], :]).max() > tol):
+    if (
+        np.abs(np.asarray(x0)[lat_x]).max() > tol
+        or np.abs(np.asarray(u0)[lat_u]).max() > tol
+        or set(free_controls) & set(LATERAL_CONTROLS)
+        or np.abs(wind_samples[:, [1, 4], :]).max() > tol
+    ):
         return every
     rng = np.random.default_rng(seed)
     for _ in range(n_checks):
         x = np.asarray(x0, dtype=float).copy()
         lon = [i for i in every if i not in lat_x]
-        x[lon[:-model.params.n_tanks]] += rng.normal(scale=0.3, size=len(lon) - model.params.n_tanks)
+        x[lon[: -model.params.n_tanks]] += rng.normal(
+            scale=0.3, size=len(lon) - model.params.n_tanks
+        )
         u = np.asarray(u0, dtype=float).copy()
         u[[0, 2, 3]] += rng.normal(scale=0.3, size=3)
         w = np.zeros(model.nw)
@@ -219,4 +278,11 @@ def longitudinal_states(model: AirshipModel, x0, u0, free_controls: Sequence[str
     return [i for i in every if i not in lat_x]
 
 
-__all__: list[str] = ["INTEGRATORS", "LATERAL_STATES", "LATERAL_CONTROLS", "stage_times", "IntervalIntegrator", "longitudinal_states"]
+__all__: list[str] = [
+    "INTEGRATORS",
+    "LATERAL_STATES",
+    "LATERAL_CONTROLS",
+    "stage_times",
+    "IntervalIntegrator",
+    "longitudinal_states",
+]

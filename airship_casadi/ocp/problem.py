@@ -10,18 +10,20 @@ Quantities that constraints and objectives can name (``QUANTITIES``): every stat
 ``airspeed`` (m/s), ``alpha`` and ``beta`` (rad) and ``altitude`` (m, = -z), at the nodes.
 Angles are radians here; degrees only at the CLI.
 """
+
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, Sequence, Union
+from typing import Union
 
 import casadi as ca
 import numpy as np
 
-from ..conventions import unit
 from ..codegen import compiled_nlpsol
+from ..conventions import unit
 from ..errors import ParameterError, SolverError
 from ..model import AirshipModel
 from ..trajectory import Trajectory
@@ -45,9 +47,23 @@ _DERIVED_UNITS = {"airspeed": "m/s", "alpha": "rad", "beta": "rad", "altitude": 
 
 #: Order-of-magnitude scales (SI) of states and controls, used to scale the decision variables.
 _SCALES: dict[str, float] = {
-    "x": 1e3, "y": 1e3, "z": 1e3, "phi": 0.1, "theta": 0.1, "psi": 0.1,
-    "u": 10.0, "v": 1.0, "w": 1.0, "p": 0.01, "q": 0.01, "r": 0.01,
-    "T_main": 10.0, "T_tail": 1.0, "gamma": 0.1, "delta_e": 0.1, "delta_r": 0.1,
+    "x": 1e3,
+    "y": 1e3,
+    "z": 1e3,
+    "phi": 0.1,
+    "theta": 0.1,
+    "psi": 0.1,
+    "u": 10.0,
+    "v": 1.0,
+    "w": 1.0,
+    "p": 0.01,
+    "q": 0.01,
+    "r": 0.01,
+    "T_main": 10.0,
+    "T_tail": 1.0,
+    "gamma": 0.1,
+    "delta_e": 0.1,
+    "delta_r": 0.1,
 }
 _FUEL_SCALE = 1.0  # kg
 
@@ -56,11 +72,11 @@ Profile = Union[float, Callable[[np.ndarray], np.ndarray]]
 
 _HINTS = {
     "Infeasible_Problem_Detected": "the constraints cannot all be met within the bounds; widen the "
-                                   "bounds of the controls on a bound or the constraint named above, or "
-                                   "free another control (e.g. gamma) - bounds are never widened automatically",
+    "bounds of the controls on a bound or the constraint named above, or "
+    "free another control (e.g. gamma) - bounds are never widened automatically",
     "Restoration_Failed": "Ipopt could not reduce the constraint violation; the problem is probably "
-                          "infeasible within the bounds (widen the bounds of the controls on a bound "
-                          "or free another control), or start from a better guess",
+    "infeasible within the bounds (widen the bounds of the controls on a bound "
+    "or free another control), or start from a better guess",
     "Maximum_Iterations_Exceeded": "raise max_iter, or warm-start from a simulation or a previous plan",
     "Maximum_CpuTime_Exceeded": "raise max_cpu_time, or warm-start from a simulation or a previous plan",
     "Invalid_Option": "an Ipopt option is invalid (this casadi build has the MUMPS linear solver only)",
@@ -128,11 +144,21 @@ class OptimalControlProblem:
     ``airspeed`` (m/s), ``alpha``, ``beta`` (rad) and ``altitude`` (m).
     """
 
-    def __init__(self, model: AirshipModel, x0, u0, horizon: float, n_intervals: int,
-                 controls: Sequence[str] = ("T_main", "delta_e"), max_step: float = 1.0,
-                 integrator: str = "rk4", wind: WindProfile | None = None,
-                 free_final_time: bool = False, horizon_bounds: tuple[float, float] | None = None,
-                 name: str = "ocp"):
+    def __init__(
+        self,
+        model: AirshipModel,
+        x0,
+        u0,
+        horizon: float,
+        n_intervals: int,
+        controls: Sequence[str] = ("T_main", "delta_e"),
+        max_step: float = 1.0,
+        integrator: str = "rk4",
+        wind: WindProfile | None = None,
+        free_final_time: bool = False,
+        horizon_bounds: tuple[float, float] | None = None,
+        name: str = "ocp",
+    ):
         self.model = model
         self.name = name
         self.x0 = model.check_state(x0)
@@ -144,7 +170,9 @@ class OptimalControlProblem:
         controls = tuple(controls)
         bad = [c for c in controls if c not in FREE_CONTROL_CHOICES]
         if bad or not controls or len(set(controls)) != len(controls):
-            raise ParameterError(f"controls must be distinct names among {list(FREE_CONTROL_CHOICES)}, got {list(controls)}")
+            raise ParameterError(
+                f"controls must be distinct names among {list(FREE_CONTROL_CHOICES)}, got {list(controls)}"
+            )
         self.free_controls = controls
         self.free_final_time = bool(free_final_time)
         if self.free_final_time:
@@ -152,12 +180,18 @@ class OptimalControlProblem:
                 raise ParameterError("free_final_time needs horizon_bounds=(lower, upper) in s")
             lo, hi = (float(v) for v in horizon_bounds)
             if not (0 < lo <= self.horizon <= hi and math.isfinite(hi)):
-                raise ParameterError(f"horizon_bounds must satisfy 0 < lower <= horizon ({self.horizon}) <= upper < inf, got {horizon_bounds}")
+                raise ParameterError(
+                    f"horizon_bounds must satisfy 0 < lower <= horizon ({self.horizon}) <= upper < inf, got {horizon_bounds}"
+                )
             self.horizon_bounds = (lo, hi)
             if wind is not None:
-                raise ParameterError("a previewed wind needs a fixed final time (free_final_time=False)")
+                raise ParameterError(
+                    "a previewed wind needs a fixed final time (free_final_time=False)"
+                )
         if wind is not None and not isinstance(wind, WindProfile):
-            raise ParameterError(f"wind must be a WindProfile (airship_casadi.wind) or None, got {type(wind).__name__}")
+            raise ParameterError(
+                f"wind must be a WindProfile (airship_casadi.wind) or None, got {type(wind).__name__}"
+            )
         self.wind = wind
         self.max_step = positive("max_step", max_step, "s")
         hi = self.horizon_bounds[1] if self.free_final_time else self.horizon
@@ -186,10 +220,12 @@ class OptimalControlProblem:
 
     def _free(self, name: str) -> str:
         if name not in self.free_controls:
-            raise ParameterError(f"{name!r} is not a free control of this problem; free controls: {list(self.free_controls)}")
+            raise ParameterError(
+                f"{name!r} is not a free control of this problem; free controls: {list(self.free_controls)}"
+            )
         return name
 
-    def bound_control(self, name: str, lower: float, upper: float) -> "OptimalControlProblem":
+    def bound_control(self, name: str, lower: float, upper: float) -> OptimalControlProblem:
         """Bounds on the free control ``name``: ``lower`` <= ``name`` <= ``upper`` (SI, rad); they must
         contain the start value ``u0``."""
         self._free(name)
@@ -197,56 +233,76 @@ class OptimalControlProblem:
         if not lo <= hi:
             raise ParameterError(f"bounds of {name}: lower ({lo}) must be <= upper ({hi})")
         if not lo <= self.u0[self.model.control_names.index(name)] <= hi:
-            raise ParameterError(f"bounds of {name} [{lo}, {hi}] must contain its start value u0 = "
-                                 f"{self.u0[self.model.control_names.index(name)]}")
+            raise ParameterError(
+                f"bounds of {name} [{lo}, {hi}] must contain its start value u0 = "
+                f"{self.u0[self.model.control_names.index(name)]}"
+            )
         self._control_bounds[name] = (lo, hi)
         return self
 
-    def limit_rate(self, name: str, max_rate: float) -> "OptimalControlProblem":
+    def limit_rate(self, name: str, max_rate: float) -> OptimalControlProblem:
         """Rate limit ``|du/dt|`` <= ``max_rate`` (unit/s) for the free control ``name`` between
         successive intervals, starting from ``u0``."""
         self._rates[self._free(name)] = positive(f"rate limit of {name}", max_rate)
         return self
 
-    def path(self, name: str, lower: Profile = -np.inf, upper: Profile = np.inf) -> "OptimalControlProblem":
+    def path(
+        self, name: str, lower: Profile = -np.inf, upper: Profile = np.inf
+    ) -> OptimalControlProblem:
         """Path constraint ``lower <= quantity <= upper`` at nodes 1 … N on the quantity ``name``;
         ``lower`` and ``upper`` are constants or functions of time (SI)."""
         self._path.append(_Bound(self._quantity(name), lower, upper))
         return self
 
-    def final(self, name: str, lower: float = -np.inf, upper: float | None = None) -> "OptimalControlProblem":
+    def final(
+        self, name: str, lower: float = -np.inf, upper: float | None = None
+    ) -> OptimalControlProblem:
         """Terminal constraint ``lower <= name(T) <= upper`` at t = T; ``upper=None`` means the equality
         ``name(T) = lower`` (SI)."""
         upper = lower if upper is None else upper
         if not float(lower) <= float(upper):
-            raise ParameterError(f"final bounds of {name}: lower ({lower}) must be <= upper ({upper})")
+            raise ParameterError(
+                f"final bounds of {name}: lower ({lower}) must be <= upper ({upper})"
+            )
         self._final.append(_Bound(self._quantity(name), float(lower), float(upper)))
         return self
 
-    def track(self, name: str, reference: Profile, weight: float = 1.0, scale: float = 1.0) -> "OptimalControlProblem":
+    def track(
+        self, name: str, reference: Profile, weight: float = 1.0, scale: float = 1.0
+    ) -> OptimalControlProblem:
         """Add ``weight * mean_k ((name_k - reference_k) / scale)^2`` over nodes 1 … N, for the
         quantity ``name``; ``reference`` is a constant or a function of time, ``scale`` in its unit."""
-        self._tracks.append(_Track(self._quantity(name), reference, positive("weight", weight),
-                                   positive("scale", scale)))
+        self._tracks.append(
+            _Track(
+                self._quantity(name),
+                reference,
+                positive("weight", weight),
+                positive("scale", scale),
+            )
+        )
         return self
 
-    def effort(self, name: str, weight: float = 1.0, scale: float = 1.0) -> "OptimalControlProblem":
+    def effort(self, name: str, weight: float = 1.0, scale: float = 1.0) -> OptimalControlProblem:
         """Add ``weight * mean_k ((u_k - u0) / scale)^2`` for the free control ``name`` (``scale`` in its unit)."""
-        self._efforts.append(_Track(self._free(name), 0.0, positive("weight", weight), positive("scale", scale)))
+        self._efforts.append(
+            _Track(self._free(name), 0.0, positive("weight", weight), positive("scale", scale))
+        )
         return self
 
-    def smooth(self, name: str, weight: float = 1.0, scale: float = 1.0) -> "OptimalControlProblem":
+    def smooth(self, name: str, weight: float = 1.0, scale: float = 1.0) -> OptimalControlProblem:
         """Add ``weight * mean_k ((u_k - u_{k-1}) / scale)^2`` (u_{-1} = u0) for the free control
         ``name`` (``scale`` in its unit)."""
-        self._smooths.append(_Track(self._free(name), 0.0, positive("weight", weight), positive("scale", scale)))
+        self._smooths.append(
+            _Track(self._free(name), 0.0, positive("weight", weight), positive("scale", scale))
+        )
         return self
 
-    def minimize_fuel(self, weight: float = 1.0) -> "OptimalControlProblem":
+    def minimize_fuel(self, weight: float = 1.0) -> OptimalControlProblem:
         """Add ``weight * (fuel burnt, kg)``."""
         self._fuel_weight = positive("fuel weight", weight)
         return self
 
-    def minimize_time(self, weight: float = 1.0) -> "OptimalControlProblem":
+    def minimize_time(self, weight: float = 1.0) -> OptimalControlProblem:
         """Add ``weight * T / horizon`` (free final time only)."""
         if not self.free_final_time:
             raise ParameterError("minimize_time needs free_final_time=True")
@@ -269,8 +325,10 @@ class OptimalControlProblem:
             return np.zeros((self.N, self.model.nw, ts.shape[1]))
         samples = self.wind.wind(ts.ravel()).reshape(ts.shape + (self.model.nw,))
         if self.integrator_name == "cvodes" and np.ptp(samples, axis=1).max() > 0:
-            raise ParameterError("integrator 'cvodes' holds the wind constant within an interval; "
-                                 "use integrator='rk4' for a time-varying wind")
+            raise ParameterError(
+                "integrator 'cvodes' holds the wind constant within an interval; "
+                "use integrator='rk4' for a time-varying wind"
+            )
         return samples.transpose(0, 2, 1)
 
     def full_controls(self, free: np.ndarray) -> np.ndarray:
@@ -298,8 +356,16 @@ class OptimalControlProblem:
     def _interval_integrator(self, form: str) -> IntervalIntegrator:
         """The interval integrator of the given form (``INTERVAL_FORMS``), built once per form."""
         if form not in self._integrators:
-            self._integrators[form] = IntervalIntegrator(self.model, self.substeps, self.integrator_name, self._free_idx,
-                                             self.u0, self.states, self.x0, inline=form == "inline")
+            self._integrators[form] = IntervalIntegrator(
+                self.model,
+                self.substeps,
+                self.integrator_name,
+                self._free_idx,
+                self.u0,
+                self.states,
+                self.x0,
+                inline=form == "inline",
+            )
         return self._integrators[form]
 
     # ------------------------------------------------------------------ transcription
@@ -318,12 +384,16 @@ class OptimalControlProblem:
         X = ca.diag(sx) @ Xs
         Uf = ca.diag(su) @ Us
         dt = T / N
-        W = ca.DM(np.hstack(list(self.wind_samples())))   # nw x N(2s+1): interval k in its own block
+        W = ca.DM(np.hstack(list(self.wind_samples())))  # nw x N(2s+1): interval k in its own block
         Xnext = self._interval_integrator(interval).mapped(N)(X[:, :N], Uf, W, ca.repmat(dt, 1, N))
-        g = [ca.vec(ca.diag(1.0 / sx) @ (Xnext - X[:, 1:]))]          # continuity, scaled
+        g = [ca.vec(ca.diag(1.0 / sx) @ (Xnext - X[:, 1:]))]  # continuity, scaled
         lbg, ubg = [np.zeros(na * N)], [np.zeros(na * N)]
         # constraint labels: (where, factor to SI, unit) per row, for the failure message
-        labels = [(f"continuity of {n}, interval {k}", sx[j], _unit(n)) for k in range(N) for j, n in enumerate(names)]
+        labels = [
+            (f"continuity of {n}, interval {k}", sx[j], _unit(n))
+            for k in range(N)
+            for j, n in enumerate(names)
+        ]
 
         # named quantities at the nodes 1..N (node k uses the control of interval k-1)
         U = ca.DM(self._select()) @ Uf + ca.repmat(ca.DM(self._fixed()), 1, N)
@@ -336,7 +406,7 @@ class OptimalControlProblem:
         ubx_X = lbx_X.copy()
         lbx_X[:, 1:], ubx_X[:, 1:] = -np.inf, np.inf
         for j, i in enumerate(st):
-            if m.state_names[i].startswith("m_fuel_"):                # fuel never below empty
+            if m.state_names[i].startswith("m_fuel_"):  # fuel never below empty
                 lbx_X[j, 1:] = 0.0
         for b in self._path:
             i = self.quantities.index(b.name)
@@ -350,14 +420,22 @@ class OptimalControlProblem:
                 ubx_X[j, 1:] = np.minimum(ubx_X[j, 1:], hi / sx[j])
             elif i < m.nx:
                 if np.any(lo > self.x0[i]) or np.any(hi < self.x0[i]):
-                    raise ParameterError(f"path bounds of {b.name} exclude its value {self.x0[i]}, which "
-                                         "stays constant in this (symmetric) flight")
+                    raise ParameterError(
+                        f"path bounds of {b.name} exclude its value {self.x0[i]}, which "
+                        "stays constant in this (symmetric) flight"
+                    )
             else:
                 g.append(Q[i, :].T)
                 lbg.append(lo)
                 ubg.append(hi)
-                labels += [(f"path constraint on {b.name}, node {k} (t = {t_nodes[k]:.6g} s)", 1.0, _unit(b.name))
-                           for k in range(1, N + 1)]
+                labels += [
+                    (
+                        f"path constraint on {b.name}, node {k} (t = {t_nodes[k]:.6g} s)",
+                        1.0,
+                        _unit(b.name),
+                    )
+                    for k in range(1, N + 1)
+                ]
         for b in self._final:
             g.append(Q[self.quantities.index(b.name), N - 1])
             lbg.append([b.lower])
@@ -373,14 +451,22 @@ class OptimalControlProblem:
                 g.append((self._increments(Uf, i) / (self._rates[c] * dt)).T)
                 lbg.append(-np.ones(N))
                 ubg.append(np.ones(N))
-                labels += [(f"rate limit of {c}, interval {k}", 1.0, "x the limit") for k in range(N)]
+                labels += [
+                    (f"rate limit of {c}, interval {k}", 1.0, "x the limit") for k in range(N)
+                ]
 
         J = 0
         for tr in self._tracks:
             if self.free_final_time and callable(tr.reference):
-                raise ParameterError(f"tracking reference of {tr.name} must be a constant with a free final time")
+                raise ParameterError(
+                    f"tracking reference of {tr.name} must be a constant with a free final time"
+                )
             ref = _profile(tr.reference, t_nodes[1:], f"reference of {tr.name}")
-            J += tr.weight * ca.sumsqr((Q[self.quantities.index(tr.name), :] - ca.DM(ref).T) / tr.scale) / N
+            J += (
+                tr.weight
+                * ca.sumsqr((Q[self.quantities.index(tr.name), :] - ca.DM(ref).T) / tr.scale)
+                / N
+            )
         for ef in self._efforts:
             i = self.free_controls.index(ef.name)
             J += ef.weight * ca.sumsqr((Uf[i, :] - self.u0[self._free_idx[i]]) / ef.scale) / N
@@ -401,11 +487,16 @@ class OptimalControlProblem:
             lbw.append([self.horizon_bounds[0] / self.horizon])
             ubw.append([self.horizon_bounds[1] / self.horizon])
         nlp = {"x": ca.vertcat(*w), "f": J, "g": ca.vertcat(*g)}
-        return nlp, (np.concatenate(lbw), np.concatenate(ubw)), (np.concatenate(lbg), np.concatenate(ubg)), labels
+        return (
+            nlp,
+            (np.concatenate(lbw), np.concatenate(ubw)),
+            (np.concatenate(lbg), np.concatenate(ubg)),
+            labels,
+        )
 
     def _increments(self, Uf, i: int):
         """``u_k - u_{k-1}`` of free control ``i`` on every interval (1 x N), starting from u0."""
-        return Uf[i, :] - ca.horzcat(ca.DM(self.u0[self._free_idx[i]]), Uf[i, :self.N - 1])
+        return Uf[i, :] - ca.horzcat(ca.DM(self.u0[self._free_idx[i]]), Uf[i, : self.N - 1])
 
     def _select(self) -> np.ndarray:
         S = np.zeros((self.model.nu, len(self.free_controls)))
@@ -419,7 +510,11 @@ class OptimalControlProblem:
 
     # ------------------------------------------------------------------ guesses
     def _n_decision(self) -> int:
-        return len(self.states) * (self.N + 1) + len(self.free_controls) * self.N + int(self.free_final_time)
+        return (
+            len(self.states) * (self.N + 1)
+            + len(self.free_controls) * self.N
+            + int(self.free_final_time)
+        )
 
     def _pack(self, x_nodes: np.ndarray, u_free: np.ndarray, T: float) -> np.ndarray:
         """Decision vector from full node states ``(N+1, nx)``, free controls ``(N, n_free)`` and T."""
@@ -433,12 +528,14 @@ class OptimalControlProblem:
         """Full node states, free controls and T from a decision vector."""
         na, nf, N = len(self.states), len(self.free_controls), self.N
         sx, su = self._scales()
-        x = self._embed(w[:na * (N + 1)].reshape(N + 1, na) * sx)
-        uf = w[na * (N + 1): na * (N + 1) + nf * N].reshape(N, nf) * su
+        x = self._embed(w[: na * (N + 1)].reshape(N + 1, na) * sx)
+        uf = w[na * (N + 1) : na * (N + 1) + nf * N].reshape(N, nf) * su
         T = float(w[-1]) * self.horizon if self.free_final_time else self.horizon
         return x, uf, T
 
-    def rollout(self, free_controls: np.ndarray | None = None, horizon: float | None = None) -> np.ndarray:
+    def rollout(
+        self, free_controls: np.ndarray | None = None, horizon: float | None = None
+    ) -> np.ndarray:
         """Full states at the nodes ``(N+1, nx)`` integrated with the planner's own integrator.
 
         ``free_controls`` ``(N, n_free)``; default: held at ``u0`` (the uncompensated flight);
@@ -446,7 +543,9 @@ class OptimalControlProblem:
         T = self.horizon if horizon is None else horizon
         if free_controls is None:
             free_controls = np.tile(self.u0[self._free_idx], (self.N, 1))
-        xa = self.integrator.rollout(self.x0[self.states], free_controls, self.wind_samples(T), T / self.N)
+        xa = self.integrator.rollout(
+            self.x0[self.states], free_controls, self.wind_samples(T), T / self.N
+        )
         return self._embed(xa)
 
     def _guess(self, guess) -> tuple[np.ndarray, dict]:
@@ -459,14 +558,21 @@ class OptimalControlProblem:
                 return guess.decision, {"lam_x0": guess.lam_x, "lam_g0": guess.lam_g}
             guess = {"t": guess.t, "x": guess.x, "u": guess.u}
         if isinstance(guess, Trajectory):
-            guess = {"t": guess.t, "x": guess.matrix(self.model.state_names),
-                     "u": guess.matrix(self.model.control_names)}
+            guess = {
+                "t": guess.t,
+                "x": guess.matrix(self.model.state_names),
+                "u": guess.matrix(self.model.control_names),
+            }
         if not isinstance(guess, dict) or "t" not in guess or "x" not in guess:
-            raise ParameterError("guess must be None, a Plan, a Trajectory or a dict with 't', 'x' (and 'u')")
+            raise ParameterError(
+                "guess must be None, a Plan, a Trajectory or a dict with 't', 'x' (and 'u')"
+            )
         t_g = np.asarray(guess["t"], dtype=float).ravel()
         x_g = np.asarray(guess["x"], dtype=float)
         if x_g.shape != (t_g.size, self.model.nx):
-            raise ParameterError(f"guess x must have shape (len(t), {self.model.nx}), got {x_g.shape}")
+            raise ParameterError(
+                f"guess x must have shape (len(t), {self.model.nx}), got {x_g.shape}"
+            )
         T = float(np.clip(t_g[-1], *self.horizon_bounds)) if self.free_final_time else self.horizon
         tn = np.linspace(0.0, T, self.N + 1)
         x_nodes = np.column_stack([np.interp(tn, t_g, x_g[:, i]) for i in range(self.model.nx)])
@@ -474,12 +580,22 @@ class OptimalControlProblem:
         u = np.tile(self.u0[self._free_idx], (self.N, 1))
         if guess.get("u") is not None:
             u_g = np.asarray(guess["u"], dtype=float)
-            u = np.column_stack([np.interp(tn[:-1], t_g[:len(u_g)], u_g[:, i]) for i in self._free_idx])
+            u = np.column_stack(
+                [np.interp(tn[:-1], t_g[: len(u_g)], u_g[:, i]) for i in self._free_idx]
+            )
         return self._pack(x_nodes, u, T), {}
 
     # ------------------------------------------------------------------ solve
-    def solve(self, guess=None, ipopt: dict | None = None, expand: bool = False, verbose: bool = False,
-              hessian: str | None = None, codegen: bool | str = False, interval: str | None = None) -> Plan:
+    def solve(
+        self,
+        guess=None,
+        ipopt: dict | None = None,
+        expand: bool = False,
+        verbose: bool = False,
+        hessian: str | None = None,
+        codegen: bool | str = False,
+        interval: str | None = None,
+    ) -> Plan:
         """Build and solve; returns a :class:`Plan` or raises :class:`SolverError`.
 
         ``guess``: None (roll out the held controls ``u0``), a previous :class:`Plan` (warm start
@@ -505,14 +621,22 @@ class OptimalControlProblem:
         if interval is None:
             interval = "inline" if codegen is False else "calls"
         if interval not in INTERVAL_FORMS:
-            raise ParameterError(f"interval must be one of {list(INTERVAL_FORMS)} or None, got {interval!r}")
+            raise ParameterError(
+                f"interval must be one of {list(INTERVAL_FORMS)} or None, got {interval!r}"
+            )
         t0 = time.perf_counter()
         nlp, (lbw, ubw), (lbg, ubg), labels = self._build(interval)
         opts = self.solver_options(nlp, hessian, expand, verbose)
         w0, warm = self._guess(guess)
         if warm:
-            opts.update({"ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-9,
-                         "ipopt.warm_start_mult_bound_push": 1e-9, "ipopt.mu_init": 1e-6})
+            opts.update(
+                {
+                    "ipopt.warm_start_init_point": "yes",
+                    "ipopt.warm_start_bound_push": 1e-9,
+                    "ipopt.warm_start_mult_bound_push": 1e-9,
+                    "ipopt.mu_init": 1e-6,
+                }
+            )
         opts.update({f"ipopt.{k}": v for k, v in (ipopt or {}).items()})
         solver = compiled_nlpsol(f"ocp_{self.name}", "ipopt", nlp, opts, enabled=codegen)
         t_build = time.perf_counter() - t0
@@ -520,32 +644,54 @@ class OptimalControlProblem:
         sol = solver(x0=np.clip(w0, lbw, ubw), lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg, **warm)
         t_solve = time.perf_counter() - t1
         st = solver.stats()
-        stats = SolveStats(status=st["return_status"], success=bool(st["success"]),
-                           iterations=int(st.get("iter_count", 0)), objective=float(sol["f"]),
-                           build_time=t_build, solve_time=t_solve, n_decision=int(lbw.size),
-                           n_constraints=int(lbg.size))
+        stats = SolveStats(
+            status=st["return_status"],
+            success=bool(st["success"]),
+            iterations=int(st.get("iter_count", 0)),
+            objective=float(sol["f"]),
+            build_time=t_build,
+            solve_time=t_solve,
+            n_decision=int(lbw.size),
+            n_constraints=int(lbg.size),
+        )
         w = np.asarray(sol["x"]).ravel()
         gval = np.asarray(sol["g"]).ravel()
         viol = np.maximum(np.maximum(lbg - gval, gval - ubg), 0.0)
         if not stats.success:
             raise self._failure(stats, viol, labels, w, lbw, ubw)
         x, uf, T = self._unpack(w)
-        return Plan(name=self.name, t=np.linspace(0.0, T, self.N + 1), x=x, u=self.full_controls(uf),
-                    state_names=self.model.state_names, control_names=self.model.control_names,
-                    free_controls=self.free_controls, stats=stats,
-                    max_constraint_violation=float(viol.max(initial=0.0)), decision=w,
-                    lam_x=np.asarray(sol["lam_x"]).ravel(), lam_g=np.asarray(sol["lam_g"]).ravel())
+        return Plan(
+            name=self.name,
+            t=np.linspace(0.0, T, self.N + 1),
+            x=x,
+            u=self.full_controls(uf),
+            state_names=self.model.state_names,
+            control_names=self.model.control_names,
+            free_controls=self.free_controls,
+            stats=stats,
+            max_constraint_violation=float(viol.max(initial=0.0)),
+            decision=w,
+            lam_x=np.asarray(sol["lam_x"]).ravel(),
+            lam_g=np.asarray(sol["lam_g"]).ravel(),
+        )
 
-    def solver_options(self, nlp: dict, hessian: str | None = None, expand: bool = False,
-                       verbose: bool = False) -> dict:
+    def solver_options(
+        self, nlp: dict, hessian: str | None = None, expand: bool = False, verbose: bool = False
+    ) -> dict:
         """The ``nlpsol("ipopt")`` options :meth:`solve` uses for ``nlp`` (see :meth:`solve` for
         ``hessian``, ``expand`` and ``verbose``), e.g. to pass the same NLP to another front end."""
         if hessian is None:
             hessian = "exact" if (self._fuel_weight or self._time_weight) else "objective"
         if hessian not in HESSIANS:
             raise ParameterError(f"hessian must be one of {list(HESSIANS)}, got {hessian!r}")
-        opts = {"ipopt.print_level": 5 if verbose else 0, "print_time": False, "ipopt.sb": "yes",
-                "ipopt.max_iter": 300, "ipopt.mu_strategy": "adaptive", "expand": bool(expand)}
+        opts = {
+            "ipopt.print_level": 5 if verbose else 0,
+            "print_time": False,
+            "ipopt.sb": "yes",
+            "ipopt.max_iter": 300,
+            "ipopt.mu_strategy": "adaptive",
+            "expand": bool(expand),
+        }
         if hessian == "objective":
             opts["hess_lag"] = self._objective_hessian(nlp)
         return opts
@@ -554,10 +700,19 @@ class OptimalControlProblem:
     def _objective_hessian(nlp: dict) -> ca.Function:
         """Ipopt's ``hess_lag`` with the objective's curvature only: ``lam_f * triu(d2f/dw2)``."""
         w = nlp["x"]
-        lam_f, lam_g, p = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nlp["g"].shape[0]), ca.MX.sym("p", 0)
+        lam_f, lam_g, p = (
+            ca.MX.sym("lam_f"),
+            ca.MX.sym("lam_g", nlp["g"].shape[0]),
+            ca.MX.sym("p", 0),
+        )
         H = lam_f * ca.triu(ca.hessian(nlp["f"], w)[0])
-        return ca.Function("hess_lag_objective", [w, p, lam_f, lam_g], [H],
-                           ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
+        return ca.Function(
+            "hess_lag_objective",
+            [w, p, lam_f, lam_g],
+            [H],
+            ["x", "p", "lam_f", "lam_g"],
+            ["triu_hess_gamma_x_x"],
+        )
 
     def _failure(self, stats: SolveStats, viol, labels, w, lbw, ubw) -> SolverError:
         """A SolverError naming Ipopt's status, the largest constraint violation and a hint."""
@@ -569,17 +724,40 @@ class OptimalControlProblem:
         _, uf, _ = self._unpack(w)
         _, lo, _ = self._unpack(np.where(np.isfinite(lbw), lbw, np.nan))
         _, hi, _ = self._unpack(np.where(np.isfinite(ubw), ubw, np.nan))
-        on_bound = [c for i, c in enumerate(self.free_controls)
-                    if np.any(np.isclose(uf[:, i], lo[:, i], rtol=0, atol=1e-6 * np.abs(lo[:, i]).max(initial=1))
-                              | np.isclose(uf[:, i], hi[:, i], rtol=0, atol=1e-6 * np.abs(hi[:, i]).max(initial=1)))]
+        on_bound = [
+            c
+            for i, c in enumerate(self.free_controls)
+            if np.any(
+                np.isclose(uf[:, i], lo[:, i], rtol=0, atol=1e-6 * np.abs(lo[:, i]).max(initial=1))
+                | np.isclose(
+                    uf[:, i], hi[:, i], rtol=0, atol=1e-6 * np.abs(hi[:, i]).max(initial=1)
+                )
+            )
+        ]
         bound = f"; controls on a bound: {on_bound}" if on_bound else ""
         hint = _HINTS.get(stats.status, "inspect the bounds and start from a better guess")
-        if on_bound and viol.max(initial=0.0) > _STILL_INFEASIBLE and "Infeasible" not in stats.status:
-            hint = (f"the constraints are still violated with {on_bound} on a bound: the request is probably "
-                    f"infeasible within the bounds (widen them or free another control, e.g. gamma); else {hint}")
-        msg = (f"OCP {self.name!r} failed: Ipopt status {stats.status} after {stats.iterations} iterations; "
-               f"{where}{bound}; hint: {hint}")
-        return SolverError(msg, status=stats.status, details={"stats": stats, "largest_violation": where})
+        if (
+            on_bound
+            and viol.max(initial=0.0) > _STILL_INFEASIBLE
+            and "Infeasible" not in stats.status
+        ):
+            hint = (
+                f"the constraints are still violated with {on_bound} on a bound: the request is probably "
+                f"infeasible within the bounds (widen them or free another control, e.g. gamma); else {hint}"
+            )
+        msg = (
+            f"OCP {self.name!r} failed: Ipopt status {stats.status} after {stats.iterations} iterations; "
+            f"{where}{bound}; hint: {hint}"
+        )
+        return SolverError(
+            msg, status=stats.status, details={"stats": stats, "largest_violation": where}
+        )
 
 
-__all__: list[str] = ["FREE_CONTROL_CHOICES", "DERIVED_QUANTITIES", "HESSIANS", "INTERVAL_FORMS", "OptimalControlProblem"]
+__all__: list[str] = [
+    "FREE_CONTROL_CHOICES",
+    "DERIVED_QUANTITIES",
+    "HESSIANS",
+    "INTERVAL_FORMS",
+    "OptimalControlProblem",
+]

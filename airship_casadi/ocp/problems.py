@@ -21,10 +21,11 @@ Default bounds (SI, rad): T_main in [0, 25] N (a little above the paper's 20 N s
 also be added, not only taken away), delta_e and gamma within ±30 deg. Bounds are never widened
 by the solver: an infeasible request raises :class:`~airship_casadi.errors.SolverError`.
 """
+
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -36,14 +37,23 @@ from ..wind import OneMinusCosineGust, WindProfile
 from .problem import OptimalControlProblem
 
 DEG = math.pi / 180.0
-START_ALTITUDE = 20.0          # m, the paper's initial altitude
-NORMAL_THRUST = 20.0           # N, the paper's Normal case
+START_ALTITUDE = 20.0  # m, the paper's initial altitude
+NORMAL_THRUST = 20.0  # N, the paper's Normal case
 DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
-    "T_main": (0.0, 25.0), "delta_e": (-30 * DEG, 30 * DEG), "gamma": (-30 * DEG, 30 * DEG),
-    "T_tail": (-5.0, 5.0), "delta_r": (-30 * DEG, 30 * DEG),
+    "T_main": (0.0, 25.0),
+    "delta_e": (-30 * DEG, 30 * DEG),
+    "gamma": (-30 * DEG, 30 * DEG),
+    "T_tail": (-5.0, 5.0),
+    "delta_r": (-30 * DEG, 30 * DEG),
 }
 #: Scales of the control-effort terms (SI): 1 N of thrust weighs like 0.1 rad of a surface.
-EFFORT_SCALES: dict[str, float] = {"T_main": 1.0, "T_tail": 1.0, "gamma": 0.1, "delta_e": 0.1, "delta_r": 0.1}
+EFFORT_SCALES: dict[str, float] = {
+    "T_main": 1.0,
+    "T_tail": 1.0,
+    "gamma": 0.1,
+    "delta_e": 0.1,
+    "delta_r": 0.1,
+}
 
 
 def normal_model(params: AirshipParams | None = None) -> AirshipModel:
@@ -51,15 +61,18 @@ def normal_model(params: AirshipParams | None = None) -> AirshipModel:
     return AirshipModel(params or AirshipParams.as500(), time_varying_mass=True)
 
 
-def steady_start(model: AirshipModel, T_main: float = NORMAL_THRUST,
-                 altitude: float = START_ALTITUDE) -> tuple[np.ndarray, np.ndarray]:
+def steady_start(
+    model: AirshipModel, T_main: float = NORMAL_THRUST, altitude: float = START_ALTITUDE
+) -> tuple[np.ndarray, np.ndarray]:
     """Start state and control for ``model``: the frozen-fuel steady flight at ``T_main`` (N), full
     tank, from :class:`airship_casadi.trim.Trimmer`, placed at the origin at ``altitude`` (m)."""
     try:
         from ..trim import Trimmer
     except ImportError as exc:
-        raise AirshipError("the start state needs the trim package airship_casadi.trim, which is not "
-                           "installed; pass start=(x0, u0) instead") from exc
+        raise AirshipError(
+            "the start state needs the trim package airship_casadi.trim, which is not "
+            "installed; pass start=(x0, u0) instead"
+        ) from exc
     res = Trimmer(model).steady_state({"T_main": float(T_main)}, fuel_fraction=1.0)
     x0 = np.asarray(res.x, dtype=float).copy()
     x0[[0, 1]] = 0.0
@@ -74,7 +87,9 @@ def _setup(model, start, controls, bounds):
     merged = dict(DEFAULT_BOUNDS)
     for name, b in (bounds or {}).items():
         if name not in DEFAULT_BOUNDS:
-            raise ParameterError(f"bounds: unknown control {name!r}; choose among {list(DEFAULT_BOUNDS)}")
+            raise ParameterError(
+                f"bounds: unknown control {name!r}; choose among {list(DEFAULT_BOUNDS)}"
+            )
         merged[name] = (float(b[0]), float(b[1]))
     return model, x0, u0, merged
 
@@ -92,8 +107,10 @@ def reference_path(model: AirshipModel, x0: np.ndarray):
     out = model.derived(x0, np.zeros(model.nu))
     V, path = float(out["airspeed"]), float(x0[4] - out["alpha"])
     x_start, h_start = float(x0[0]), float(-x0[2])
-    return (lambda t: x_start + V * math.cos(path) * np.asarray(t),
-            lambda t: h_start + V * math.sin(path) * np.asarray(t))
+    return (
+        lambda t: x_start + V * math.cos(path) * np.asarray(t),
+        lambda t: h_start + V * math.sin(path) * np.asarray(t),
+    )
 
 
 def reference_guess(prob: OptimalControlProblem) -> dict:
@@ -108,10 +125,19 @@ def reference_guess(prob: OptimalControlProblem) -> dict:
     return {"t": t, "x": x}
 
 
-def cruise(model: AirshipModel | None = None, start=None, horizon: float = 5000.0, n_intervals: int = 100,
-           controls: Sequence[str] = ("T_main", "delta_e"), bounds: dict | None = None,
-           pitch_tolerance: float = 0.45 * DEG, altitude_tolerance: float = 5.0,
-           effort_weight: float = 1e-3, max_step: float = 1.0, integrator: str = "rk4") -> OptimalControlProblem:
+def cruise(
+    model: AirshipModel | None = None,
+    start=None,
+    horizon: float = 5000.0,
+    n_intervals: int = 100,
+    controls: Sequence[str] = ("T_main", "delta_e"),
+    bounds: dict | None = None,
+    pitch_tolerance: float = 0.45 * DEG,
+    altitude_tolerance: float = 5.0,
+    effort_weight: float = 1e-3,
+    max_step: float = 1.0,
+    integrator: str = "rk4",
+) -> OptimalControlProblem:
     """CM-drift compensation: keep the start's pitch, air-path angle and airspeed while fuel burns.
 
     Objective: tracking of pitch (scale 0.5 deg), altitude (5 m) and airspeed (0.1 m/s) along the
@@ -124,23 +150,44 @@ def cruise(model: AirshipModel | None = None, start=None, horizon: float = 5000.
     the parameters common to the named problems (module docstring).
     """
     model, x0, u0, b = _setup(model, start, controls, bounds)
-    prob = OptimalControlProblem(model, x0, u0, horizon, n_intervals, controls, max_step=max_step,
-                                 integrator=integrator, name="cruise")
+    prob = OptimalControlProblem(
+        model,
+        x0,
+        u0,
+        horizon,
+        n_intervals,
+        controls,
+        max_step=max_step,
+        integrator=integrator,
+        name="cruise",
+    )
     north, alt = reference_path(model, x0)
     V0 = float(model.derived(x0, u0)["airspeed"])
     theta0 = float(x0[4])
     prob.track("theta", theta0, scale=0.5 * DEG).track("altitude", alt, scale=5.0)
     prob.track("airspeed", V0, scale=0.1).track("x", north, weight=0.1, scale=50.0)
     prob.path("theta", theta0 - pitch_tolerance, theta0 + pitch_tolerance)
-    prob.path("altitude", lambda t: alt(t) - altitude_tolerance, lambda t: alt(t) + altitude_tolerance)
+    prob.path(
+        "altitude", lambda t: alt(t) - altitude_tolerance, lambda t: alt(t) + altitude_tolerance
+    )
     return _finish(prob, b, effort_weight)
 
 
-def climb(model: AirshipModel | None = None, start=None, altitude_gain: float = 150.0,
-          distance: float = 2000.0, objective: str = "fuel", n_intervals: int = 40,
-          controls: Sequence[str] = ("T_main", "delta_e"), bounds: dict | None = None,
-          pitch_limit: float = 30 * DEG, max_horizon: float = 1000.0, effort_weight: float = 1e-4,
-          surface_rate: float = 2 * DEG, max_step: float = 1.0) -> OptimalControlProblem:
+def climb(
+    model: AirshipModel | None = None,
+    start=None,
+    altitude_gain: float = 150.0,
+    distance: float = 2000.0,
+    objective: str = "fuel",
+    n_intervals: int = 40,
+    controls: Sequence[str] = ("T_main", "delta_e"),
+    bounds: dict | None = None,
+    pitch_limit: float = 30 * DEG,
+    max_horizon: float = 1000.0,
+    effort_weight: float = 1e-4,
+    surface_rate: float = 2 * DEG,
+    max_step: float = 1.0,
+) -> OptimalControlProblem:
     """Reach ``altitude_gain`` (m) above the start and ``distance`` (m) north of it, at the free
     final time T <= ``max_horizon`` (s), with minimum fuel (``objective="fuel"``) or minimum time
     (``"time"``), pitch within ±``pitch_limit`` (rad) and the control bounds. The elevator and the
@@ -156,15 +203,27 @@ def climb(model: AirshipModel | None = None, start=None, altitude_gain: float = 
     V0 = float(model.derived(x0, u0)["airspeed"])
     guess_T = math.hypot(distance, altitude_gain) / V0
     if not 0 < guess_T < max_horizon:
-        raise ParameterError(f"max_horizon ({max_horizon} s) must exceed the straight-line time {guess_T:.3g} s")
-    prob = OptimalControlProblem(model, x0, u0, guess_T, n_intervals, controls, max_step=max_step,
-                                 free_final_time=True, horizon_bounds=(0.2 * guess_T, max_horizon), name="climb")
+        raise ParameterError(
+            f"max_horizon ({max_horizon} s) must exceed the straight-line time {guess_T:.3g} s"
+        )
+    prob = OptimalControlProblem(
+        model,
+        x0,
+        u0,
+        guess_T,
+        n_intervals,
+        controls,
+        max_step=max_step,
+        free_final_time=True,
+        horizon_bounds=(0.2 * guess_T, max_horizon),
+        name="climb",
+    )
     prob.path("theta", -pitch_limit, pitch_limit)
     for c in set(prob.free_controls) & {"delta_e", "gamma"}:
         prob.limit_rate(c, surface_rate).smooth(c, weight=0.01, scale=1 * DEG)
     prob.final("altitude", float(-x0[2]) + altitude_gain).final("x", float(x0[0]) + distance)
     if objective == "fuel":
-        prob.minimize_fuel(1.0 / 1e-3)          # per gram
+        prob.minimize_fuel(1.0 / 1e-3)  # per gram
     else:
         prob.minimize_time(1.0)
     return _finish(prob, b, effort_weight)
@@ -176,9 +235,17 @@ def fig7_gust(start: float = 50.0) -> OneMinusCosineGust:
     return OneMinusCosineGust([GUST_AMPLITUDE, 0.0, 0.0], start, GUST_LENGTH)
 
 
-def gust(model: AirshipModel | None = None, start=None, wind: WindProfile | None = None, horizon: float = 120.0,
-         n_intervals: int = 60, controls: Sequence[str] = ("T_main", "delta_e"), bounds: dict | None = None,
-         effort_weight: float = 1e-3, max_step: float = 0.5) -> OptimalControlProblem:
+def gust(
+    model: AirshipModel | None = None,
+    start=None,
+    wind: WindProfile | None = None,
+    horizon: float = 120.0,
+    n_intervals: int = 60,
+    controls: Sequence[str] = ("T_main", "delta_e"),
+    bounds: dict | None = None,
+    effort_weight: float = 1e-3,
+    max_step: float = 0.5,
+) -> OptimalControlProblem:
     """Reject a previewed gust (default :func:`fig7_gust`) with minimum deviation from the steady
     flight: tracking of pitch (0.5 deg), airspeed (1 m/s), w (0.1 m/s) and altitude along the
     reference path (1 m), plus control effort, over ``horizon`` (s); ``wind`` is any
@@ -188,8 +255,17 @@ def gust(model: AirshipModel | None = None, start=None, wind: WindProfile | None
     the parameters common to the named problems (module docstring).
     """
     model, x0, u0, b = _setup(model, start, controls, bounds)
-    prob = OptimalControlProblem(model, x0, u0, horizon, n_intervals, controls, max_step=max_step,
-                                 wind=wind or fig7_gust(), name="gust")
+    prob = OptimalControlProblem(
+        model,
+        x0,
+        u0,
+        horizon,
+        n_intervals,
+        controls,
+        max_step=max_step,
+        wind=wind or fig7_gust(),
+        name="gust",
+    )
     _, alt = reference_path(model, x0)
     V0 = float(model.derived(x0, u0)["airspeed"])
     prob.track("theta", float(x0[4]), scale=0.5 * DEG).track("airspeed", V0, scale=1.0)
@@ -198,4 +274,18 @@ def gust(model: AirshipModel | None = None, start=None, wind: WindProfile | None
 
 
 PROBLEMS = {"cruise": cruise, "climb": climb, "gust": gust}
-__all__: list[str] = ["START_ALTITUDE", "NORMAL_THRUST", "DEFAULT_BOUNDS", "EFFORT_SCALES", "PROBLEMS", "normal_model", "steady_start", "reference_path", "reference_guess", "cruise", "climb", "fig7_gust", "gust"]
+__all__: list[str] = [
+    "START_ALTITUDE",
+    "NORMAL_THRUST",
+    "DEFAULT_BOUNDS",
+    "EFFORT_SCALES",
+    "PROBLEMS",
+    "normal_model",
+    "steady_start",
+    "reference_path",
+    "reference_guess",
+    "cruise",
+    "climb",
+    "fig7_gust",
+    "gust",
+]

@@ -5,6 +5,7 @@ tight tolerances (1e-10), so the replay shows whether the plan holds without the
 discretisation. The result is a :class:`~airship_casadi.trajectory.Trajectory` sampled at
 ``samples_per_interval`` points per shooting interval (SI units, NED).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -16,8 +17,14 @@ from ..wind import WindProfile
 from .result import Plan
 
 
-def replay(model: AirshipModel, plan_or_schedule, x0, wind: WindProfile | None = None,
-           samples_per_interval: int = 4, tol: float = 1e-10) -> Trajectory:
+def replay(
+    model: AirshipModel,
+    plan_or_schedule,
+    x0,
+    wind: WindProfile | None = None,
+    samples_per_interval: int = 4,
+    tol: float = 1e-10,
+) -> Trajectory:
     """Simulate ``model`` from ``x0`` under ``plan_or_schedule``: a :class:`Plan`, or a schedule
     ``(t, u)`` of node times (N+1,) in s and full controls (N, nu) in SI/rad, held on each interval.
 
@@ -30,6 +37,17 @@ def replay(model: AirshipModel, plan_or_schedule, x0, wind: WindProfile | None =
     n = int(samples_per_interval)
     frac = np.arange(n) / n
     t_grid = np.r_[(t_nodes[:-1, None] + np.diff(t_nodes)[:, None] * frac).ravel(), t_nodes[-1]]
-    return simulate(model, x0, t_grid, controls=np.repeat(u, n, axis=0), wind=wind,
-                    method="cvodes", rtol=tol, atol=tol, meta={"replay_of": "ocp plan"})
+    return simulate(
+        model,
+        x0,
+        t_grid,
+        controls=np.repeat(u, n, axis=0),
+        wind=wind,
+        method="cvodes",
+        rtol=tol,
+        atol=tol,
+        meta={"replay_of": "ocp plan"},
+    )
+
+
 __all__: list[str] = ["replay"]

@@ -4,6 +4,7 @@ solver statistics, and exports to CSV, NPZ and JSON.
 Times in s; states and controls in SI units and radians (see :mod:`airship_casadi.conventions`).
 Controls are piecewise constant: ``u[k]`` acts on ``[t[k], t[k+1])``.
 """
+
 from __future__ import annotations
 
 import json
@@ -56,8 +57,11 @@ class SolveStats:
 
     def as_dict(self) -> dict:
         """The statistics as a JSON-ready dict, with ``time_per_iteration`` and ``total_time`` (s)."""
-        return {**asdict(self), "time_per_iteration": self.time_per_iteration,
-                "total_time": self.build_time + self.solve_time}
+        return {
+            **asdict(self),
+            "time_per_iteration": self.time_per_iteration,
+            "total_time": self.build_time + self.solve_time,
+        }
 
 
 @dataclass(frozen=True)
@@ -136,32 +140,56 @@ class Plan:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         cols = self.columns()
-        np.savetxt(path, np.column_stack(list(cols.values())), delimiter=",", header=",".join(cols),
-                   comments="", fmt="%.17g")
+        np.savetxt(
+            path,
+            np.column_stack(list(cols.values())),
+            delimiter=",",
+            header=",".join(cols),
+            comments="",
+            fmt="%.17g",
+        )
         return path
 
     def to_npz(self, path: str | Path) -> Path:
         """Write ``t``, ``x``, ``u``, the names and the solver's primal/dual solution as NPZ to ``path``."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        np.savez(path, t=self.t, x=self.x, u=self.u, state_names=np.array(self.state_names),
-                 control_names=np.array(self.control_names), free_controls=np.array(self.free_controls),
-                 decision=self.decision, lam_x=self.lam_x, lam_g=self.lam_g)
+        np.savez(
+            path,
+            t=self.t,
+            x=self.x,
+            u=self.u,
+            state_names=np.array(self.state_names),
+            control_names=np.array(self.control_names),
+            free_controls=np.array(self.free_controls),
+            decision=self.decision,
+            lam_x=self.lam_x,
+            lam_g=self.lam_g,
+        )
         return path
 
     def summary(self) -> dict:
         """JSON-ready summary: name, horizon, free controls, fuel used and the solver statistics."""
-        return {"name": self.name, "horizon_s": self.horizon, "n_intervals": len(self.u),
-                "free_controls": list(self.free_controls), "fuel_used_kg": self.fuel_used(),
-                "max_constraint_violation": self.max_constraint_violation, "solver": self.stats.as_dict()}
+        return {
+            "name": self.name,
+            "horizon_s": self.horizon,
+            "n_intervals": len(self.u),
+            "free_controls": list(self.free_controls),
+            "fuel_used_kg": self.fuel_used(),
+            "max_constraint_violation": self.max_constraint_violation,
+            "solver": self.stats.as_dict(),
+        }
 
     def to_json(self, path: str | Path, extra: dict | None = None) -> Path:
         """Write :meth:`summary` (plus the entries of ``extra``) and the node table as JSON to ``path``."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        data = {**self.summary(), **(extra or {}),
-                "units": {n: (unit(n) or "s") for n in self.columns()},
-                "nodes": {n: v.tolist() for n, v in self.columns().items()}}
+        data = {
+            **self.summary(),
+            **(extra or {}),
+            "units": {n: (unit(n) or "s") for n in self.columns()},
+            "nodes": {n: v.tolist() for n, v in self.columns().items()},
+        }
         path.write_text(json.dumps(data, indent=1))
         return path
 

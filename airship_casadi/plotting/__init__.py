@@ -3,6 +3,7 @@
 Matplotlib is imported lazily with the non-interactive Agg backend, so importing the package
 never needs a display. Angles are plotted in degrees, and every axis label carries its unit.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -26,8 +27,9 @@ def stacked_axes(n: int, title: str, xlabel: str, width: float = 7.0, height_per
     ``title`` is the figure title, ``xlabel`` the label of the bottom axis (with its unit);
     ``width`` and ``height_per_axis`` are in inches. Returns ``(figure, array of axes)``."""
     plt = pyplot()
-    fig, axes = plt.subplots(n, 1, sharex=True, figsize=(width, height_per_axis * n + 0.8),
-                             squeeze=False)
+    fig, axes = plt.subplots(
+        n, 1, sharex=True, figsize=(width, height_per_axis * n + 0.8), squeeze=False
+    )
     axes = axes[:, 0]
     fig.suptitle(title)
     for ax in axes:

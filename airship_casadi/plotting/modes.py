@@ -1,4 +1,5 @@
 """Root-locus style figure of the modes of a family of linearisations (e.g. vs fuel fraction)."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -25,14 +26,28 @@ def root_locus(lm: LinearModel, path: str | Path) -> Path:
     names = sorted({m.name for ms in all_modes for m in ms})
     sc = None
     for k, name in enumerate(names):
-        pts = [(m.eigenvalue, colour[i]) for i, ms in enumerate(all_modes) for m in ms if m.name == name]
+        pts = [
+            (m.eigenvalue, colour[i])
+            for i, ms in enumerate(all_modes)
+            for m in ms
+            if m.name == name
+        ]
         ev = np.array([p[0] for p in pts])
         c = np.array([p[1] for p in pts])
         re = np.concatenate([ev.real, ev.real[ev.imag > 0]])
         im = np.concatenate([ev.imag, -ev.imag[ev.imag > 0]])
         cc = np.concatenate([c, c[ev.imag > 0]])
-        sc = ax.scatter(re, im, c=cc, cmap="viridis", marker=markers[k % len(markers)], s=22,
-                        vmin=float(np.min(colour)), vmax=float(np.max(colour)), label=name)
+        sc = ax.scatter(
+            re,
+            im,
+            c=cc,
+            cmap="viridis",
+            marker=markers[k % len(markers)],
+            s=22,
+            vmin=float(np.min(colour)),
+            vmax=float(np.max(colour)),
+            label=name,
+        )
     ax.axvline(0.0, color="k", lw=0.8)
     ax.axhline(0.0, color="k", lw=0.5)
     ax.set_xlabel("Re(λ) (1/s)")
@@ -41,5 +56,7 @@ def root_locus(lm: LinearModel, path: str | Path) -> Path:
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, loc="best")
     if sc is not None:
-        fig.colorbar(sc, ax=ax, label="fuel fraction (-)" if lm.fuel_fraction is not None else "index")
+        fig.colorbar(
+            sc, ax=ax, label="fuel fraction (-)" if lm.fuel_fraction is not None else "index"
+        )
     return save(fig, path)

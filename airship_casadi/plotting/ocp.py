@@ -2,18 +2,26 @@
 
 Angles in degrees, altitude deviation in m from the reference path, time in s.
 """
+
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
 from . import save, stacked_axes
 
 
-def plan_vs_uncompensated(replayed, held, plan, reference_altitude: Callable[[np.ndarray], np.ndarray] | None,
-                          theta0: float, path: str | Path, title: str) -> Path:
+def plan_vs_uncompensated(
+    replayed,
+    held,
+    plan,
+    reference_altitude: Callable[[np.ndarray], np.ndarray] | None,
+    theta0: float,
+    path: str | Path,
+    title: str,
+) -> Path:
     """Pitch, altitude (deviation from ``reference_altitude(t)`` if given) and the free controls against time.
 
     ``replayed``/``held``: :class:`~airship_casadi.trajectory.Trajectory` replays of the plan and of the held controls;
@@ -21,7 +29,10 @@ def plan_vs_uncompensated(replayed, held, plan, reference_altitude: Callable[[np
     ``path``: the PNG file to write (returned); ``title``: the figure title.
     """
     fig, axes = stacked_axes(2 + len(plan.free_controls), title, "time [s]")
-    for r, label, style in ((held, "uncompensated (controls held)", "--"), (replayed, "plan (replayed)", "-")):
+    for r, label, style in (
+        (held, "uncompensated (controls held)", "--"),
+        (replayed, "plan (replayed)", "-"),
+    ):
         axes[0].plot(r.t, np.degrees(r["theta"]), style, label=label)
         ref = 0.0 if reference_altitude is None else reference_altitude(r.t)
         axes[1].plot(r.t, -r["z"] - ref, style, label=label)
@@ -41,4 +52,6 @@ def plan_vs_uncompensated(replayed, held, plan, reference_altitude: Callable[[np
         ax.ticklabel_format(axis="y", useOffset=False)
     axes[0].legend(fontsize=8)
     return save(fig, path)
+
+
 __all__: list[str] = ["plan_vs_uncompensated"]

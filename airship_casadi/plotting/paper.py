@@ -1,9 +1,10 @@
 """The paper's Figs. 2–12: the same panels, axes, units and legends (angles in deg, time in s)."""
+
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Mapping
 
 import numpy as np
 
@@ -12,12 +13,16 @@ from . import save, stacked_axes
 
 __all__ = ["draw", "FigureSpec", "FIGURES", "PANELS"]
 
-_SI = lambda v: v          # noqa: E731
+_SI = lambda v: v  # noqa: E731
 _DEG = np.degrees
 
 #: Panel sets: (channel, axis label, transform) per axis, top to bottom, as in the paper.
 PANELS: dict[str, tuple[tuple[str, str, Callable], ...]] = {
-    "attitude": (("psi", "Yaw [deg]", _DEG), ("theta", "Pitch [deg]", _DEG), ("phi", "Bank [deg]", _DEG)),
+    "attitude": (
+        ("psi", "Yaw [deg]", _DEG),
+        ("theta", "Pitch [deg]", _DEG),
+        ("phi", "Bank [deg]", _DEG),
+    ),
     "position": (("x", "x [m]", _SI), ("y", "y [m]", _SI), ("z", "z [m]", _SI)),
     "velocity": (("u", "u [m/s]", _SI), ("v", "v [m/s]", _SI), ("w", "w [m/s]", _SI)),
     "rates": (("p", "p [rad/sec]", _SI), ("q", "q [rad/sec]", _SI), ("r", "r [rad/sec]", _SI)),
@@ -48,7 +53,7 @@ class FigureSpec:
     scenario: str
     panels: str
     caption: str
-    cases: tuple[str, ...] | None = None      # None: every case of the scenario
+    cases: tuple[str, ...] | None = None  # None: every case of the scenario
 
     @property
     def filename(self) -> str:
@@ -57,31 +62,76 @@ class FigureSpec:
 
 
 FIGURES: tuple[FigureSpec, ...] = (
-    FigureSpec(2, "thrust", "attitude", "Time history of the airship orientation during sustained thrust"),
-    FigureSpec(3, "thrust", "position", "Time history of the airship trajectory during sustained thrust"),
-    FigureSpec(4, "thrust", "velocity", "Time history of the airship velocity components during sustained thrust"),
-    FigureSpec(5, "elevator", "attitude",
-               "Time history of airship orientation during sustained thrust with elevator deflection"),
-    FigureSpec(6, "elevator", "position",
-               "Time history of airship trajectory during sustained thrust with elevator deflection"),
-    FigureSpec(7, "gust", "wind", "Time history of airship x-direction wind gust", cases=("Normal",)),
-    FigureSpec(8, "gust", "attitude",
-               "Time history of airship orientation during sustained thrust with x-direction wind gust"),
-    FigureSpec(9, "gust", "position",
-               "Time history of airship trajectory during sustained thrust with x-direction wind gust"),
-    FigureSpec(10, "gust", "airspeed",
-               "Time history of airship velocity magnitude during sustained thrust with x-direction wind gust"),
-    FigureSpec(11, "gust", "velocity",
-               "Time history of airship velocity components during sustained thrust with x-direction wind gust"),
-    FigureSpec(12, "gust", "rates",
-               "Time history of airship angular velocity components during sustained thrust with x-direction wind gust"),
+    FigureSpec(
+        2, "thrust", "attitude", "Time history of the airship orientation during sustained thrust"
+    ),
+    FigureSpec(
+        3, "thrust", "position", "Time history of the airship trajectory during sustained thrust"
+    ),
+    FigureSpec(
+        4,
+        "thrust",
+        "velocity",
+        "Time history of the airship velocity components during sustained thrust",
+    ),
+    FigureSpec(
+        5,
+        "elevator",
+        "attitude",
+        "Time history of airship orientation during sustained thrust with elevator deflection",
+    ),
+    FigureSpec(
+        6,
+        "elevator",
+        "position",
+        "Time history of airship trajectory during sustained thrust with elevator deflection",
+    ),
+    FigureSpec(
+        7, "gust", "wind", "Time history of airship x-direction wind gust", cases=("Normal",)
+    ),
+    FigureSpec(
+        8,
+        "gust",
+        "attitude",
+        "Time history of airship orientation during sustained thrust with x-direction wind gust",
+    ),
+    FigureSpec(
+        9,
+        "gust",
+        "position",
+        "Time history of airship trajectory during sustained thrust with x-direction wind gust",
+    ),
+    FigureSpec(
+        10,
+        "gust",
+        "airspeed",
+        "Time history of airship velocity magnitude during sustained thrust with x-direction wind gust",
+    ),
+    FigureSpec(
+        11,
+        "gust",
+        "velocity",
+        "Time history of airship velocity components during sustained thrust with x-direction wind gust",
+    ),
+    FigureSpec(
+        12,
+        "gust",
+        "rates",
+        "Time history of airship angular velocity components during sustained thrust with x-direction wind gust",
+    ),
 )
 
 _STYLES = ("-", "--", "-.", ":")
 
 
-def draw(spec: FigureSpec, title: str, runs: Mapping[str, Trajectory], window: tuple[float, float],
-         path: str | Path, relative_time: bool = False) -> Path:
+def draw(
+    spec: FigureSpec,
+    title: str,
+    runs: Mapping[str, Trajectory],
+    window: tuple[float, float],
+    path: str | Path,
+    relative_time: bool = False,
+) -> Path:
     """Draw ``spec`` from ``runs`` (case name -> trajectory) over ``window`` (s) and save it as PNG at
     ``path`` (returned); ``title`` follows "Fig. N: " in the figure title.
 

@@ -1,4 +1,5 @@
 """Trim-versus-fuel-fraction figure: pitch, elevator, thrust, angle of attack and CM position."""
+
 from __future__ import annotations
 
 import math
@@ -18,8 +19,11 @@ def trim_sweep(result: TrimSweep, path: str | Path, title: str | None = None) ->
 
         raise ParameterError("nothing to plot: the sweep has no solved point")
     ff = result.fuel_fractions
-    fig, axes = stacked_axes(5, title or f"Trim vs fuel fraction ({result.spec.describe().split(', ', 1)[-1]})",
-                             "fuel fraction (-)")
+    fig, axes = stacked_axes(
+        5,
+        title or f"Trim vs fuel fraction ({result.spec.describe().split(', ', 1)[-1]})",
+        "fuel fraction (-)",
+    )
     deg = 180.0 / math.pi
     axes[0].plot(ff, result.column("theta") * deg, "o-", ms=3)
     axes[0].set_ylabel("pitch θ (deg)")

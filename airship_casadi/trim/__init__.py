@@ -4,7 +4,8 @@
 structure), ``sweep`` runs it over fuel fractions with warm starts. See :mod:`.solver` for the
 equations and why fuel is held frozen.
 """
-from .solver import RESIDUAL_TOL, TrimResult, Trimmer
+
+from .solver import RESIDUAL_TOL, Trimmer, TrimResult
 from .spec import DEFAULT_BOUNDS, TARGET_NAMES, TrimSpec
 
 __all__ = ["TrimSpec", "Trimmer", "TrimResult", "DEFAULT_BOUNDS", "TARGET_NAMES", "RESIDUAL_TOL"]

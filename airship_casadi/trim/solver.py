@@ -32,6 +32,7 @@ A solution is returned only if every equation holds to :data:`RESIDUAL_TOL`. Oth
 :class:`SolverError` names what cannot be met; when the control bounds are to blame, the problem
 is solved once more with them removed, *only to report* the control values it would need.
 """
+
 from __future__ import annotations
 
 import math
@@ -52,10 +53,16 @@ __all__ = ["Trimmer", "TrimResult", "RESIDUAL_TOL"]
 #: Largest equation residual (max norm, SI: m/s^2, rad/s^2, rad/s, m/s) accepted as a trim.
 RESIDUAL_TOL = 1e-7
 
-_DYNAMIC = (6, 7, 8, 9, 10, 11, 3, 4)   # indices in xdot of u̇ v̇ ẇ ṗ q̇ ṙ φ̇ θ̇ (Euler rates last)
+_DYNAMIC = (6, 7, 8, 9, 10, 11, 3, 4)  # indices in xdot of u̇ v̇ ẇ ṗ q̇ ṙ φ̇ θ̇ (Euler rates last)
 _STATE_UNKNOWNS = ("phi", "theta", "u", "v", "w", "p", "q", "r")
-_IPOPT = {"expand": True, "print_time": False, "error_on_fail": False,
-          "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.max_iter": 200}
+_IPOPT = {
+    "expand": True,
+    "print_time": False,
+    "error_on_fail": False,
+    "ipopt.print_level": 0,
+    "ipopt.sb": "yes",
+    "ipopt.max_iter": 200,
+}
 
 
 def _fmt(name: str, value: float) -> str:
@@ -133,26 +140,37 @@ class TrimResult:
         """Plain-data record (JSON-ready): fuel_fraction, x and u as name->value maps, residual,
         status, solver, iterations, active_bounds, derived; SI units, radians."""
         return {
-            "fuel_fraction": self.fuel_fraction, "x": self.state, "u": self.control,
-            "residual": self.residual, "status": self.status, "solver": self.solver,
-            "iterations": self.iterations, "active_bounds": list(self.active_bounds),
-            "derived": {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in self.derived.items()},
+            "fuel_fraction": self.fuel_fraction,
+            "x": self.state,
+            "u": self.control,
+            "residual": self.residual,
+            "status": self.status,
+            "solver": self.solver,
+            "iterations": self.iterations,
+            "active_bounds": list(self.active_bounds),
+            "derived": {
+                k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in self.derived.items()
+            },
         }
 
 
 class _Problem:
     """Symbolic trim problem of one structure: unknowns, parameters, equations, solvers."""
 
-    def __init__(self, model: AirshipModel, structure: tuple, codegen: Enabled = False, cache_dir=None):
+    def __init__(
+        self, model: AirshipModel, structure: tuple, codegen: Enabled = False, cache_dir=None
+    ):
         free, targets, hover = structure
         self.free, self.targets, self.hover = free, targets, hover
         k = model.params.n_tanks
-        self.z_names = tuple(n for n in _STATE_UNKNOWNS if not (hover and n in ("u", "v", "w"))) + free
+        self.z_names = (
+            tuple(n for n in _STATE_UNKNOWNS if not (hover and n in ("u", "v", "w"))) + free
+        )
         z = ca.SX.sym("z", len(self.z_names))
         # parameters: fuel (k), controls (5), targets (4), wind (3), heading (1)
         p = ca.SX.sym("p", k + len(CONTROL_NAMES) + len(TARGET_NAMES) + 4)
-        fuel, ctl = p[:k], p[k:k + 5]
-        tgt, wind, psi = p[k + 5:k + 9], p[k + 9:k + 12], p[k + 12]
+        fuel, ctl = p[:k], p[k : k + 5]
+        tgt, wind, psi = p[k + 5 : k + 9], p[k + 9 : k + 12], p[k + 12]
         val = dict(zip(self.z_names, ca.vertsplit(z)))
         states = [val.get(n, 0) for n in _STATE_UNKNOWNS]
         phi, theta, u, v, w = states[:5]
@@ -163,12 +181,22 @@ class _Problem:
         speed = ca.sqrt(u * u + v * v + w * w)
         t = dict(zip(TARGET_NAMES, ca.vertsplit(tgt)))
         climb = -(rotation_body_from_ned(phi, theta, psi).T @ ca.vertcat(u, v, w))[2]
-        target_eq = {"airspeed": speed - t["airspeed"],
-                     "flight_path_angle": climb - speed * ca.sin(t["flight_path_angle"]),
-                     "sideslip": v - speed * ca.sin(t["sideslip"]),
-                     "turn_rate": xdot[5] - t["turn_rate"]}
-        self.eq_names = ("u_dot", "v_dot", "w_dot", "p_dot", "q_dot", "r_dot", "phi_dot", "theta_dot") + tuple(
-            n for n in targets if not (hover and n == "airspeed"))
+        target_eq = {
+            "airspeed": speed - t["airspeed"],
+            "flight_path_angle": climb - speed * ca.sin(t["flight_path_angle"]),
+            "sideslip": v - speed * ca.sin(t["sideslip"]),
+            "turn_rate": xdot[5] - t["turn_rate"],
+        }
+        self.eq_names = (
+            "u_dot",
+            "v_dot",
+            "w_dot",
+            "p_dot",
+            "q_dot",
+            "r_dot",
+            "phi_dot",
+            "theta_dot",
+        ) + tuple(n for n in targets if not (hover and n == "airspeed"))
         eqs += [target_eq[n] for n in self.eq_names[8:]]
         g = ca.vertcat(*eqs)
         self.n_eq, self.n_z = g.numel(), z.numel()
@@ -188,9 +216,17 @@ class _Problem:
         self.nlp = compiled_nlpsol("trim_ipopt", "ipopt", nlp, opts, **cg)
         self.newton = None
         if self.square and not free:
-            self.newton = ca.rootfinder("trim_newton", "newton", compiled(self.residual, with_jacobian=True, **cg),
-                                        {"error_on_fail": False, "max_iter": 50, "abstol": 1e-12,
-                                         "show_eval_warnings": False})
+            self.newton = ca.rootfinder(
+                "trim_newton",
+                "newton",
+                compiled(self.residual, with_jacobian=True, **cg),
+                {
+                    "error_on_fail": False,
+                    "max_iter": 50,
+                    "abstol": 1e-12,
+                    "show_eval_warnings": False,
+                },
+            )
 
 
 class Trimmer:
@@ -211,16 +247,25 @@ class Trimmer:
         Directory of the compiled libraries (default :func:`airship_casadi.codegen.default_cache_dir`).
     """
 
-    def __init__(self, airship: AirshipParams | AirshipModel, codegen: Enabled = False, cache_dir=None):
+    def __init__(
+        self, airship: AirshipParams | AirshipModel, codegen: Enabled = False, cache_dir=None
+    ):
         self.codegen = check_enabled(codegen, "codegen")
         self.cache_dir = cache_dir
         if isinstance(airship, AirshipParams):
             airship = AirshipModel(airship, time_varying_mass=False)
         elif not isinstance(airship, AirshipModel):
-            raise TypeError(f"Trimmer needs AirshipParams or AirshipModel, got {type(airship).__name__}")
+            raise TypeError(
+                f"Trimmer needs AirshipParams or AirshipModel, got {type(airship).__name__}"
+            )
         elif airship.time_varying_mass:
-            airship = AirshipModel(airship.params, time_varying_mass=False, gravity=airship.gravity,
-                                   aerodynamics=airship.aerodynamics, added_mass=airship.added_mass)
+            airship = AirshipModel(
+                airship.params,
+                time_varying_mass=False,
+                gravity=airship.gravity,
+                aerodynamics=airship.aerodynamics,
+                added_mass=airship.added_mass,
+            )
         self.model = airship
         self.params = airship.params
         self._problems: dict[tuple, _Problem] = {}
@@ -235,8 +280,15 @@ class Trimmer:
 
     # ------------------------------------------------------------------ numbers
     def _parameters(self, spec: TrimSpec) -> np.ndarray:
-        return np.concatenate([spec.fuel_masses(self.params.capacities()), spec.control_vector(),
-                               spec.target_vector(), spec.wind, [spec.heading]])
+        return np.concatenate(
+            [
+                spec.fuel_masses(self.params.capacities()),
+                spec.control_vector(),
+                spec.target_vector(),
+                spec.wind,
+                [spec.heading],
+            ]
+        )
 
     def _bounds(self, prob: _Problem, spec: TrimSpec, relax_controls: bool = False):
         lo, hi = [], []
@@ -254,7 +306,7 @@ class Trimmer:
     def initial_guess(self, spec: TrimSpec, prob: _Problem) -> np.ndarray:
         """A starting point for ``spec`` in the unknowns of ``prob`` (:meth:`problem`): the targets where
         given, speed from the thrust-drag balance otherwise. Returns the unknown vector (SI, rad)."""
-        drag = 0.5 * self.params.air_density * abs(self.params.aero.CX1)   # N per (m/s)^2
+        drag = 0.5 * self.params.air_density * abs(self.params.aero.CX1)  # N per (m/s)^2
         ctl = dict(zip(CONTROL_NAMES, spec.control_vector()))
         if "T_main" in spec.free and "T_main" not in spec.controls:
             lo, hi = spec.bound("T_main")
@@ -266,12 +318,21 @@ class Trimmer:
         theta = spec.flight_path_angle or 0.0
         beta = spec.sideslip or 0.0
         turn = spec.turn_rate or 0.0
-        guess = {"phi": 0.0, "theta": theta, "u": speed * math.cos(beta), "v": speed * math.sin(beta),
-                 "w": 0.0, "p": -turn * math.sin(theta), "q": 0.0, "r": turn * math.cos(theta), **ctl}
+        guess = {
+            "phi": 0.0,
+            "theta": theta,
+            "u": speed * math.cos(beta),
+            "v": speed * math.sin(beta),
+            "w": 0.0,
+            "p": -turn * math.sin(theta),
+            "q": 0.0,
+            "r": turn * math.cos(theta),
+            **ctl,
+        }
         return np.array([guess[n] for n in prob.z_names])
 
     # ------------------------------------------------------------------ solving
-    def solve(self, spec: TrimSpec, guess: "TrimResult | np.ndarray | None" = None) -> TrimResult:
+    def solve(self, spec: TrimSpec, guess: TrimResult | np.ndarray | None = None) -> TrimResult:
         """Trim ``spec`` (a :class:`TrimSpec`); ``guess`` (a previous :class:`TrimResult` or an unknown
         vector ``z``) warm-starts the solver. Returns a :class:`TrimResult`.
 
@@ -285,27 +346,42 @@ class Trimmer:
         lbz, ubz = self._bounds(prob, spec)
         if isinstance(guess, TrimResult):
             guess = self._unknowns_from(prob, guess)
-        z0 = self.initial_guess(spec, prob) if guess is None else np.clip(np.asarray(guess, float), lbz, ubz)
+        z0 = (
+            self.initial_guess(spec, prob)
+            if guess is None
+            else np.clip(np.asarray(guess, float), lbz, ubz)
+        )
         tried = []
         if prob.newton is not None:
             z = np.asarray(prob.newton(z0, par)).ravel()
             st = prob.newton.stats()
             res = self._residual(prob, z, par)
-            tried.append(f"Newton: {st['return_status']} after {st['iter_count']} iterations, residual {res:.3g}")
+            tried.append(
+                f"Newton: {st['return_status']} after {st['iter_count']} iterations, residual {res:.3g}"
+            )
             if st["success"] and res <= RESIDUAL_TOL and np.all(z >= lbz) and np.all(z <= ubz):
-                return self._result(spec, prob, z, par, lbz, ubz, "newton", st["return_status"], st["iter_count"])
+                return self._result(
+                    spec, prob, z, par, lbz, ubz, "newton", st["return_status"], st["iter_count"]
+                )
         z, status, iters, res = self._ipopt(prob, z0, par, lbz, ubz)
         if res <= RESIDUAL_TOL and status in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
             return self._result(spec, prob, z, par, lbz, ubz, "ipopt", status, iters)
         tried.append(f"Ipopt ({prob.mode}): {status} after {iters} iterations, residual {res:.3g}")
         raise self._infeasible(spec, prob, z0, z, par, lbz, ubz, tried)
 
-    def steady_state(self, controls: dict[str, float], fuel_fraction: float = 1.0,
-                     wind=(0.0, 0.0, 0.0), guess=None) -> TrimResult:
+    def steady_state(
+        self,
+        controls: dict[str, float],
+        fuel_fraction: float = 1.0,
+        wind=(0.0, 0.0, 0.0),
+        guess=None,
+    ) -> TrimResult:
         """The paper's "steady state for fixed controls": the equilibrium for ``controls`` (name ->
         value, N or rad; unnamed ones 0) at ``fuel_fraction``, with fuel frozen, in the steady
         ``wind`` (NED, m/s). ``guess`` warm-starts as in :meth:`solve`. Returns a :class:`TrimResult`."""
-        return self.solve(TrimSpec(fuel_fraction=fuel_fraction, controls=controls, wind=wind), guess)
+        return self.solve(
+            TrimSpec(fuel_fraction=fuel_fraction, controls=controls, wind=wind), guess
+        )
 
     def _residual(self, prob: _Problem, z, par) -> float:
         g = np.asarray(prob.residual(z, par)).ravel()
@@ -327,40 +403,84 @@ class Trimmer:
     def _result(self, spec, prob, z, par, lbz, ubz, solver, status, iters) -> TrimResult:
         x, u = (np.asarray(a).ravel() for a in prob.assemble(z, par))
         x[2] = -spec.altitude
-        active = tuple(n for n, zi, lo, hi in zip(prob.z_names, z, lbz, ubz)
-                       if lo < hi and ((np.isfinite(lo) and abs(zi - lo) <= 1e-6 * max(1.0, abs(lo)))
-                                       or (np.isfinite(hi) and abs(zi - hi) <= 1e-6 * max(1.0, abs(hi)))))
+        active = tuple(
+            n
+            for n, zi, lo, hi in zip(prob.z_names, z, lbz, ubz)
+            if lo < hi
+            and (
+                (np.isfinite(lo) and abs(zi - lo) <= 1e-6 * max(1.0, abs(lo)))
+                or (np.isfinite(hi) and abs(zi - hi) <= 1e-6 * max(1.0, abs(hi)))
+            )
+        )
         out = self.model.derived(x, u, np.concatenate([spec.wind, np.zeros(3)]))
         speed = float(out["airspeed"])
         climb = -float((np.asarray(rotation_body_from_ned(*x[3:6])).T @ x[6:9])[2])
-        derived = {"airspeed": speed, "alpha": float(out["alpha"]), "beta": float(out["beta"]),
-                   "flight_path_angle": math.asin(max(-1.0, min(1.0, climb / speed))) if speed > 0 else 0.0,
-                   "cm": np.asarray(out["cm"], float), "total_mass": float(out["total_mass"])}
-        return TrimResult(spec, x, u, self.model.state_names, self.model.control_names,
-                          self._residual(prob, z, par), solver, status, iters, active, derived)
+        derived = {
+            "airspeed": speed,
+            "alpha": float(out["alpha"]),
+            "beta": float(out["beta"]),
+            "flight_path_angle": math.asin(max(-1.0, min(1.0, climb / speed)))
+            if speed > 0
+            else 0.0,
+            "cm": np.asarray(out["cm"], float),
+            "total_mass": float(out["total_mass"]),
+        }
+        return TrimResult(
+            spec,
+            x,
+            u,
+            self.model.state_names,
+            self.model.control_names,
+            self._residual(prob, z, par),
+            solver,
+            status,
+            iters,
+            active,
+            derived,
+        )
 
     def _infeasible(self, spec, prob, z0, z, par, lbz, ubz, tried) -> SolverError:
         what = f"no trim for {spec.describe()}"
-        attitude = [n for n, zi in zip(prob.z_names, z) if n in ("phi", "theta")
-                    and abs(abs(zi) - MAX_ATTITUDE) < 1e-3]
+        attitude = [
+            n
+            for n, zi in zip(prob.z_names, z)
+            if n in ("phi", "theta") and abs(abs(zi) - MAX_ATTITUDE) < 1e-3
+        ]
         if spec.free:
             lbr, ubr = self._bounds(prob, spec, relax_controls=True)
             zr, st_r, it_r, res_r = self._ipopt(prob, z0, par, lbr, ubr)
             if res_r <= RESIDUAL_TOL:
                 needed = {n: float(v) for n, v in zip(prob.z_names, zr) if n in spec.free}
-                violated = [n for n in spec.free if not spec.bound(n)[0] - 1e-9 <= needed[n] <= spec.bound(n)[1] + 1e-9]
+                violated = [
+                    n
+                    for n in spec.free
+                    if not spec.bound(n)[0] - 1e-9 <= needed[n] <= spec.bound(n)[1] + 1e-9
+                ]
                 if violated:
-                    reasons = "; ".join(f"{n} would need {_fmt(n, needed[n])}, outside its bound "
-                                        f"{_fmt_bounds(n, *spec.bound(n))}" for n in violated)
+                    reasons = "; ".join(
+                        f"{n} would need {_fmt(n, needed[n])}, outside its bound "
+                        f"{_fmt_bounds(n, *spec.bound(n))}"
+                        for n in violated
+                    )
                     return SolverError(
                         f"{what}: the control bounds cannot be met: {reasons} (found by re-solving with the "
                         f"control bounds removed, for information only; not a trim)",
                         status="infeasible_bounds",
-                        details={"needed": needed, "violated": violated, "tried": tried})
-            tried.append(f"Ipopt without control bounds: {st_r} after {it_r} iterations, residual {res_r:.3g}")
+                        details={"needed": needed, "violated": violated, "tried": tried},
+                    )
+            tried.append(
+                f"Ipopt without control bounds: {st_r} after {it_r} iterations, residual {res_r:.3g}"
+            )
         g = np.asarray(prob.residual(z, par)).ravel()
         worst = prob.eq_names[int(np.argmax(np.abs(g)))] if np.all(np.isfinite(g)) else "non-finite"
-        extra = f"; {', '.join(attitude)} at its limit +-{math.degrees(MAX_ATTITUDE):g} deg" if attitude else ""
-        return SolverError(f"{what}: the equations cannot all be met (largest residual in {worst}{extra}); "
-                           f"tried: {'; '.join(tried)}", status="infeasible",
-                           details={"tried": tried, "worst_equation": worst})
+        extra = (
+            f"; {', '.join(attitude)} at its limit +-{math.degrees(MAX_ATTITUDE):g} deg"
+            if attitude
+            else ""
+        )
+        return SolverError(
+            f"{what}: the equations cannot all be met (largest residual in {worst}{extra}); "
+            f"tried: {'; '.join(tried)}",
+            status="infeasible",
+            details={"tried": tried, "worst_equation": worst},
+        )

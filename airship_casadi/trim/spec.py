@@ -13,12 +13,13 @@ values. Targets are optional; each one given adds one equation:
 Controls not listed in ``free`` are fixed at ``controls[name]`` (default 0). Free controls are
 bounded by ``bounds`` (defaults in :data:`DEFAULT_BOUNDS`); a trim never leaves its bounds.
 """
+
 from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Mapping
 
 import numpy as np
 
@@ -88,25 +89,38 @@ class TrimSpec:
         if not 0.0 <= ff <= 1.0:
             raise ParameterError(f"fuel_fraction must lie in [0, 1], got {ff}")
         object.__setattr__(self, "fuel_fraction", ff)
-        units = {"airspeed": "m/s", "flight_path_angle": "rad", "sideslip": "rad", "turn_rate": "rad/s"}
+        units = {
+            "airspeed": "m/s",
+            "flight_path_angle": "rad",
+            "sideslip": "rad",
+            "turn_rate": "rad/s",
+        }
         for name in TARGET_NAMES:
             value = getattr(self, name)
             if value is not None:
                 object.__setattr__(self, name, finite(name, value, units[name]))
         if self.airspeed is not None and self.airspeed < 0:
             raise ParameterError(f"airspeed must be >= 0 m/s, got {self.airspeed}")
-        if self.airspeed == 0.0 and (self.flight_path_angle is not None or self.sideslip is not None):
-            raise ParameterError("flight_path_angle and sideslip are undefined at airspeed 0; leave them None")
+        if self.airspeed == 0.0 and (
+            self.flight_path_angle is not None or self.sideslip is not None
+        ):
+            raise ParameterError(
+                "flight_path_angle and sideslip are undefined at airspeed 0; leave them None"
+            )
         for name in ("flight_path_angle", "sideslip"):
             value = getattr(self, name)
             if value is not None and abs(value) > MAX_ATTITUDE:
-                raise ParameterError(f"{name} must lie within +-{math.degrees(MAX_ATTITUDE):g} deg "
-                                     f"(+-{MAX_ATTITUDE:.4f} rad), got {math.degrees(value):g} deg")
+                raise ParameterError(
+                    f"{name} must lie within +-{math.degrees(MAX_ATTITUDE):g} deg "
+                    f"(+-{MAX_ATTITUDE:.4f} rad), got {math.degrees(value):g} deg"
+                )
 
         free = tuple(self.free)
         unknown = sorted(set(free) - set(CONTROL_NAMES))
         if unknown:
-            raise ParameterError(f"unknown free control(s) {unknown}; controls are {list(CONTROL_NAMES)}")
+            raise ParameterError(
+                f"unknown free control(s) {unknown}; controls are {list(CONTROL_NAMES)}"
+            )
         if len(set(free)) != len(free):
             raise ParameterError(f"free controls must not repeat, got {list(free)}")
         object.__setattr__(self, "free", tuple(n for n in CONTROL_NAMES if n in free))
@@ -114,8 +128,12 @@ class TrimSpec:
         controls = dict(self.controls)
         unknown = sorted(set(controls) - set(CONTROL_NAMES))
         if unknown:
-            raise ParameterError(f"unknown control(s) {unknown}; controls are {list(CONTROL_NAMES)}")
-        object.__setattr__(self, "controls", {n: finite(f"controls[{n!r}]", v, "SI") for n, v in controls.items()})
+            raise ParameterError(
+                f"unknown control(s) {unknown}; controls are {list(CONTROL_NAMES)}"
+            )
+        object.__setattr__(
+            self, "controls", {n: finite(f"controls[{n!r}]", v, "SI") for n, v in controls.items()}
+        )
 
         bounds = dict(self.bounds)
         unknown = sorted(set(bounds) - set(CONTROL_NAMES))
@@ -137,14 +155,18 @@ class TrimSpec:
             lo, hi = self.bound(n)
             guess = self.controls.get(n)
             if guess is not None and not lo <= guess <= hi:
-                raise ParameterError(f"initial value of free control {n} = {guess} is outside its bounds [{lo}, {hi}]")
+                raise ParameterError(
+                    f"initial value of free control {n} = {guess} is outside its bounds [{lo}, {hi}]"
+                )
 
         wind = tuple(finite(f"wind[{i}]", w, "m/s") for i, w in enumerate(self.wind))
         if len(wind) != 3:
             raise ParameterError(f"wind must be (Wx, Wy, Wz) in m/s (NED), got {len(wind)} values")
         object.__setattr__(self, "wind", wind)
         if self.turn_rate not in (None, 0.0) and any(wind):
-            raise ParameterError("a turn in a steady wind is not a steady state: set wind to 0 or turn_rate to None/0")
+            raise ParameterError(
+                "a turn in a steady wind is not a steady state: set wind to 0 or turn_rate to None/0"
+            )
         object.__setattr__(self, "heading", finite("heading", self.heading, "rad"))
         object.__setattr__(self, "altitude", finite("altitude", self.altitude, "m"))
 
@@ -175,7 +197,7 @@ class TrimSpec:
         """Fuel masses (kg) for tank capacities ``capacities`` (kg)."""
         return self.fuel_fraction * np.asarray(capacities, dtype=float)
 
-    def with_fuel_fraction(self, fuel_fraction: float) -> "TrimSpec":
+    def with_fuel_fraction(self, fuel_fraction: float) -> TrimSpec:
         """The same request at ``fuel_fraction`` (fraction of capacity, in [0, 1])."""
         return dataclasses.replace(self, fuel_fraction=fuel_fraction)
 

@@ -1,12 +1,13 @@
 """Trim versus fuel fraction: one spec solved on a grid of fuel fractions with warm starts,
 as a table (CSV, JSON) of states, controls and derived quantities."""
+
 from __future__ import annotations
 
 import csv
 import json
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable
 
 import numpy as np
 
@@ -18,7 +19,16 @@ from .spec import TrimSpec
 __all__ = ["sweep", "TrimSweep", "fuel_grid", "DERIVED_COLUMNS"]
 
 #: Derived columns of the table besides states and controls (SI, rad).
-DERIVED_COLUMNS = ("airspeed", "alpha", "beta", "flight_path_angle", "total_mass", "cm_x", "cm_y", "cm_z")
+DERIVED_COLUMNS = (
+    "airspeed",
+    "alpha",
+    "beta",
+    "flight_path_angle",
+    "total_mass",
+    "cm_x",
+    "cm_y",
+    "cm_z",
+)
 
 
 @dataclass
@@ -67,8 +77,13 @@ class TrimSweep:
         if not self.results:
             return ["fuel_fraction"]
         r0 = self.results[0]
-        return (["fuel_fraction"] + list(r0.state_names) + list(r0.control_names)
-                + list(DERIVED_COLUMNS) + ["residual", "iterations"])
+        return (
+            ["fuel_fraction"]
+            + list(r0.state_names)
+            + list(r0.control_names)
+            + list(DERIVED_COLUMNS)
+            + ["residual", "iterations"]
+        )
 
     def table(self) -> np.ndarray:
         """The table as an array, one row per solved point, columns :meth:`columns`."""
@@ -84,9 +99,20 @@ class TrimSweep:
         """Write the table as CSV to ``path``; the header carries the units (``theta [rad]``). Returns the path."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        units = {"alpha": "rad", "beta": "rad", "flight_path_angle": "rad", "airspeed": "m/s",
-                 "total_mass": "kg", "cm_x": "m", "cm_y": "m", "cm_z": "m"}
-        header = [f"{c} [{units.get(c) or unit(c)}]" if (units.get(c) or unit(c)) else c for c in self.columns()]
+        units = {
+            "alpha": "rad",
+            "beta": "rad",
+            "flight_path_angle": "rad",
+            "airspeed": "m/s",
+            "total_mass": "kg",
+            "cm_x": "m",
+            "cm_y": "m",
+            "cm_z": "m",
+        }
+        header = [
+            f"{c} [{units.get(c) or unit(c)}]" if (units.get(c) or unit(c)) else c
+            for c in self.columns()
+        ]
         with path.open("w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(header)
@@ -98,9 +124,15 @@ class TrimSweep:
         """Write the records (and failures) as JSON to ``path``. Returns the path."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps({"records": self.records(),
-                                    "failures": [{"fuel_fraction": f, "error": m} for f, m in self.failures]},
-                                   indent=1))
+        path.write_text(
+            json.dumps(
+                {
+                    "records": self.records(),
+                    "failures": [{"fuel_fraction": f, "error": m} for f, m in self.failures],
+                },
+                indent=1,
+            )
+        )
         return path
 
 
@@ -111,8 +143,13 @@ def fuel_grid(n: int) -> np.ndarray:
     return np.linspace(1.0, 0.0, int(n))
 
 
-def sweep(spec: TrimSpec, fuel_fractions: Iterable[float], trimmer: Trimmer | None = None,
-          params=None, stop_on_failure: bool = False) -> TrimSweep:
+def sweep(
+    spec: TrimSpec,
+    fuel_fractions: Iterable[float],
+    trimmer: Trimmer | None = None,
+    params=None,
+    stop_on_failure: bool = False,
+) -> TrimSweep:
     """Solve ``spec`` at each of ``fuel_fractions`` (in the given order), warm-starting each solve from
     the last solved point. Points without a trim go to ``failures`` (or raise, with
     ``stop_on_failure``). ``trimmer`` (reused, with its solvers) or ``params`` (default AS500).
