@@ -12,9 +12,11 @@ The main entry points are re-exported here:
 * simulation: :func:`simulate`, :class:`Simulator`, :class:`Trajectory`, :func:`load_trajectory`;
 * inputs: wind profiles (:class:`SteadyWind`, :class:`OneMinusCosineGust`, …) and control
   schedules (:class:`ControlSchedule`, :class:`Step`, …);
-* the paper's scenarios: :func:`scenario`, :func:`run_scenario`, :func:`half_tank_time`, :func:`aft_tank`;
+* the paper's scenarios: :func:`scenario`, :func:`run_scenario`, :func:`half_tank_time`,
+  :func:`aft_tank`;
 * trim: :class:`TrimSpec`, :class:`Trimmer`, :func:`sweep`;
-* linearisation and modes: :class:`Linearizer`, :class:`LinearModel`, :func:`modes_of`, :func:`mode_table`.
+* linearisation and modes: :class:`Linearizer`, :class:`LinearModel`, :func:`modes_of`,
+  :func:`mode_table`.
 
 Plotting (:mod:`airship_casadi.plotting`) and optimal control (:mod:`airship_casadi.ocp`) are
 imported on demand; ``import airship_casadi`` does not import matplotlib.

@@ -12,7 +12,8 @@ the Jacobians ``A = ∂f/∂x``, ``B = ∂f/∂u``, ``E = ∂f/∂wind`` (the Fu
 through compiled C code (:mod:`airship_casadi.codegen`). Units and frames are the
 model's (SI, radians, NED wind, body-axes velocities).
 
-Parameter sweeps that run whole scenarios in parallel processes are in :mod:`airship_casadi.parallel`.
+Parameter sweeps that run whole scenarios in parallel processes are in
+:mod:`airship_casadi.parallel`.
 """
 
 from __future__ import annotations
@@ -46,8 +47,8 @@ class BatchEvaluator:
     """Evaluate ``fn`` at ``N`` points at once: ``evaluator(*inputs) -> list of arrays``.
 
     Each input is an array of shape ``(N, n_i)`` (one row per point) or ``(n_i,)`` (the same value
-    for every point); ``fn``'s inputs must be vectors. Output ``j`` of shape ``r x c`` is returned as
-    ``(N, r)`` if ``c == 1`` and ``(N, r, c)`` otherwise (sparse outputs are densified).
+    for every point); ``fn``'s inputs must be vectors. Output ``j`` of shape ``r x c`` is returned
+    as ``(N, r)`` if ``c == 1`` and ``(N, r, c)`` otherwise (sparse outputs are densified).
     ``parallelization`` is ``"serial"`` or ``"thread"`` (``max_threads`` threads). Not thread-safe:
     one evaluator per thread.
     """
@@ -97,10 +98,12 @@ class BatchEvaluator:
         return self._mapped[n]
 
     def __call__(self, *inputs) -> list[np.ndarray]:
-        """Evaluate at the rows of ``inputs`` (one array per input of ``fn``); see the class docstring."""
+        """Evaluate at the rows of ``inputs`` (one array per input of ``fn``); see the class
+        docstring."""
         if len(inputs) != len(self.n_in):
             raise ValueError(
-                f"{self.fn.name()} takes {len(self.n_in)} inputs {self.fn.name_in()}, got {len(inputs)}"
+                f"{self.fn.name()} takes {len(self.n_in)} inputs {self.fn.name_in()}, got "
+                f"{len(inputs)}"
             )
         arrays = [np.asarray(a, dtype=float) for a in inputs]
         n = max((a.shape[0] for a in arrays if a.ndim == 2), default=1)
@@ -165,7 +168,8 @@ class BatchDynamics:
         X = np.atleast_2d(np.asarray(X, dtype=float))
         if X.ndim != 2 or X.shape[1] != m.nx:
             raise StateError(
-                f"states must have shape (N, {m.nx}) with columns {list(m.state_names)}, got {X.shape}"
+                f"states must have shape (N, {m.nx}) with columns {list(m.state_names)}, got "
+                f"{X.shape}"
             )
         W = np.zeros(m.nw) if W is None else np.asarray(W, dtype=float)
         U = np.asarray(U, dtype=float)
@@ -175,14 +179,15 @@ class BatchDynamics:
         return X, U, W
 
     def xdot(self, X, U, W=None) -> np.ndarray:
-        """State derivatives ``(N, nx)`` at the rows of ``X``, ``U``, ``W`` (see the class docstring)."""
+        """State derivatives ``(N, nx)`` at the rows of ``X``, ``U``, ``W`` (see the class
+        docstring)."""
         if self._f is None:
             self._f = BatchEvaluator(compiled(self.model.f, **self._codegen), **self._opts)
         return self._f(*self._inputs(X, U, W))[0]
 
     def jacobians(self, X, U, W=None) -> dict[str, np.ndarray]:
-        """``xdot`` ``(N, nx)``, ``A`` ``(N, nx, nx)``, ``B`` ``(N, nx, nu)``, ``E`` ``(N, nx, nw)`` at
-        the rows of ``X``, ``U``, ``W`` (see the class docstring)."""
+        """``xdot`` ``(N, nx)``, ``A`` ``(N, nx, nx)``, ``B`` ``(N, nx, nu)``, ``E`` ``(N, nx, nw)``
+        at the rows of ``X``, ``U``, ``W`` (see the class docstring)."""
         if self._jac is None:
             from .linearize import Linearizer  # here: linearize itself uses BatchEvaluator
 

@@ -40,7 +40,6 @@ import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from functools import cache
 from pathlib import Path
-from typing import Union
 
 import casadi as ca
 import numpy as np
@@ -54,7 +53,7 @@ _CHECK_RTOL, _CHECK_ATOL = 1e-8, 1e-10
 #: The functions an nlpsol calls, as ``generate_dependencies`` writes them (those present are used).
 _NLP_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l", "nlp_grad")
 
-Enabled = Union[bool, str]
+Enabled = bool | str
 _warned: set[str] = set()
 
 
@@ -64,7 +63,8 @@ class CompilationError(OSError):
 
 # ----------------------------------------------------------------------------- environment
 def default_cache_dir() -> Path:
-    """The cache directory: ``$AIRSHIP_CASADI_CACHE``, else the user cache dir (see the module doc)."""
+    """The cache directory: ``$AIRSHIP_CASADI_CACHE``, else the user cache dir (see the module
+    doc)."""
     env = os.environ.get(CACHE_ENV)
     if env:
         return Path(env).expanduser()
@@ -73,7 +73,8 @@ def default_cache_dir() -> Path:
 
 
 def find_compiler() -> str | None:
-    """Path of the C compiler: ``$CC`` if set, else the first of ``cc``, ``gcc``, ``clang`` on PATH."""
+    """Path of the C compiler: ``$CC`` if set, else the first of ``cc``, ``gcc``, ``clang`` on
+    PATH."""
     candidates = [os.environ["CC"]] if os.environ.get("CC") else ["cc", "gcc", "clang"]
     for name in candidates:
         path = shutil.which(name)
@@ -125,7 +126,8 @@ def compiled(
     with_jacobian: bool = False,
     verbose: bool = True,
 ) -> ca.Function:
-    """A compiled equivalent of ``fn`` (same name, inputs and outputs), loaded with ``casadi.external``.
+    """A compiled equivalent of ``fn`` (same name, inputs and outputs), loaded with
+    ``casadi.external``.
 
     Parameters
     ----------
@@ -136,7 +138,8 @@ def compiled(
     flags : compiler flags, part of the cache key (default :data:`DEFAULT_FLAGS`).
     compiler : C compiler command or path (default :func:`find_compiler`).
     with_jacobian : also compile ``fn.jacobian()`` into the library, so that consumers that need
-        first derivatives (CVODES, rootfinders, ``jacobian()`` calls) use compiled code for them too.
+        first derivatives (CVODES, rootfinders, ``jacobian()`` calls) use compiled code for them
+        too.
     verbose : print one line to stderr whenever a library is compiled.
     """
     check_enabled(enabled)
@@ -314,8 +317,8 @@ def _build(
     cmd = [compiler, *flags, "-fPIC", "-shared", str(source), "-o", str(tmp), "-lm"]
     if verbose:
         print(
-            f"airship_casadi: compiling {', '.join(refs)} ({Path(compiler).name} {' '.join(flags)}) "
-            f"into {directory}",
+            f"airship_casadi: compiling {', '.join(refs)} ({Path(compiler).name} "
+            f"{' '.join(flags)}) into {directory}",
             file=sys.stderr,
             flush=True,
         )

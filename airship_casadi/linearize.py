@@ -3,9 +3,10 @@
 The Jacobians are CasADi's, of the very expression ``model.f`` holds, built once per
 :class:`Linearizer` and evaluated for many operating points at once through ``Function.map``.
 Operating points are trims (:func:`linearize_trims`) or samples of a trajectory (arrays
-``t, X, U, W``: :meth:`Linearizer.along`; a simulator ``Trajectory``: :meth:`Linearizer.along_trajectory`). A trajectory sample is not an equilibrium; the
-state derivative there is kept as ``xdot0`` so that ``δẋ = A δx + B δu + E δw`` and
-``ẋ ≈ xdot0 + …`` are both available.
+``t, X, U, W``: :meth:`Linearizer.along`; a simulator ``Trajectory``:
+:meth:`Linearizer.along_trajectory`). A trajectory sample is not an equilibrium; the state
+derivative there is kept as ``xdot0`` so that ``δẋ = A δx + B δu + E δw`` and ``ẋ ≈ xdot0 + …`` are
+both available.
 
 :class:`LinearModel` holds N linearisations (arrays with a leading axis N), with names, units and
 the operating points; it drops states for reduced models, exports NPZ / MATLAB ``.mat`` / JSON
@@ -89,7 +90,10 @@ class LinearModel:
     def __getitem__(self, i) -> LinearModel:
         """The linearisation(s) at index/slice ``i`` (always with a leading axis)."""
         idx = np.atleast_1d(np.arange(len(self))[i])
-        pick = lambda a: None if a is None else a[idx]
+
+        def pick(a):
+            return None if a is None else a[idx]
+
         return replace(
             self,
             A=self.A[idx],
@@ -110,10 +114,10 @@ class LinearModel:
 
     # ------------------------------------------------------------------ reduced models
     def reduce(self, drop: Iterable[str] = ("position", "heading", "fuel")) -> LinearModel:
-        """Remove the states ``drop``: groups ``position`` (x, y, z), ``heading`` (psi), ``fuel`` (all
-        m_fuel_j) or state names. Rows and columns go; the dropped states are held at the operating point
-        (exact for position, and for heading without wind, since f does not depend on them) and
-        their values are kept in ``dropped`` (name -> array over N)."""
+        """Remove the states ``drop``: groups ``position`` (x, y, z), ``heading`` (psi), ``fuel``
+        (all m_fuel_j) or state names. Rows and columns go; the dropped states are held at the
+        operating point (exact for position, and for heading without wind, since f does not depend
+        on them) and their values are kept in ``dropped`` (name -> array over N)."""
         names = []
         for d in drop:
             if d == "fuel":
@@ -189,18 +193,20 @@ class LinearModel:
             "wind_units": [u[n] for n in self.wind_names],
             "description": self.description,
             "dropped": {k: np.asarray(v).tolist() for k, v in self.dropped.items()},
-            "layout": "A[k] = df/dx at point k (N, nx, nx); B (N, nx, nu); E (N, nx, nw); SI units, rad",
+            "layout": "A[k] = df/dx at point k (N, nx, nx); B (N, nx, nu); E (N, nx, nw); SI "
+            "units, rad",
         }
 
     def save(self, path: str | Path) -> Path:
-        """Write to ``path``, a ``.npz``, ``.mat`` (MATLAB, scipy.io) or ``.json`` file chosen by the
-        suffix; every format holds the matrices, the names, the units and the operating points.
+        """Write to ``path``, a ``.npz``, ``.mat`` (MATLAB, scipy.io) or ``.json`` file chosen by
+        the suffix; every format holds the matrices, the names, the units and the operating points.
         Returns the path."""
         path = Path(path)
         suffix = path.suffix.lower()
         if suffix not in EXPORT_FORMATS:
             raise ParameterError(
-                f"export format must be one of {list(EXPORT_FORMATS)} (by file suffix), got {path.name!r}"
+                f"export format must be one of {list(EXPORT_FORMATS)} (by file suffix), got "
+                f"{path.name!r}"
             )
         path.parent.mkdir(parents=True, exist_ok=True)
         arrays, meta = self._arrays(), self._meta()
@@ -291,10 +297,11 @@ class Linearizer:
         The model whose ``f`` is differentiated.
     codegen : bool or str
         ``False`` (default, SX virtual machine), ``True`` (compiled C or
-        :class:`~airship_casadi.codegen.CompilationError`) or ``"auto"`` (compiled if possible, else SX
-        with one warning); compiled on first use, cached on disk (:mod:`airship_casadi.codegen`).
+        :class:`~airship_casadi.codegen.CompilationError`) or ``"auto"`` (compiled if possible, else
+        SX with one warning); compiled on first use, cached on disk (:mod:`airship_casadi.codegen`).
     cache_dir : str or Path, optional
-        Directory of the compiled library (default :func:`airship_casadi.codegen.default_cache_dir`).
+        Directory of the compiled library (default
+        :func:`airship_casadi.codegen.default_cache_dir`).
     """
 
     def __init__(self, model: AirshipModel, codegen: Enabled = False, cache_dir=None):
@@ -340,7 +347,10 @@ class Linearizer:
             if not np.all(np.isfinite(arr)):
                 raise StateError(f"{name} must be finite")
         xdot, A, B, E = self._evaluate(X, U, W)
-        opt = lambda a, name: None if a is None else self._vector(a, N, name)
+
+        def opt(a, name):
+            return None if a is None else self._vector(a, N, name)
+
         return LinearModel(
             A=A,
             B=B,
@@ -372,7 +382,8 @@ class Linearizer:
 
     def along_trajectory(self, traj, every: int = 1) -> LinearModel:
         """Linearise along ``traj``, a simulator :class:`~airship_casadi.trajectory.Trajectory` (its
-        state, control and wind channels), at every ``every``-th sample. Returns a :class:`LinearModel`."""
+        state, control and wind channels), at every ``every``-th sample. Returns a
+        :class:`LinearModel`."""
         if int(every) != every or every < 1:
             raise ParameterError(f"every must be an integer >= 1, got {every}")
         m = self.model
@@ -406,9 +417,9 @@ class Linearizer:
 
 
 def linearize_trims(results: Sequence, linearizer: Linearizer) -> LinearModel:
-    """Linearise at the trims ``results`` (``TrimResult`` objects, e.g. ``sweep(...).results``) with ``linearizer``
-    (its model decides: the time-varying one is the plant a simulation integrates, the frozen one
-    the model the trims solve)."""
+    """Linearise at the trims ``results`` (``TrimResult`` objects, e.g. ``sweep(...).results``) with
+    ``linearizer`` (its model decides: the time-varying one is the plant a simulation integrates,
+    the frozen one the model the trims solve)."""
     results = list(results)
     if not results:
         raise ParameterError("linearize_trims needs at least one trim result")

@@ -5,8 +5,9 @@ tanks", about the centre of volume (CV), with fuel leaving at the engines with z
 relative to the body (paper Sec. II–V; the derivation is in ``docs/model.md``).
 
 Notation (body axes, usual skew ``a × b``): ``V = U + R W`` is the ground velocity of the CV,
-``s = M c + Σ m_j ρ_j`` the first mass moment about the CV, ``J = I_M + Σ m_j (ρ_jᵀρ_j I − ρ_j ρ_jᵀ)``
-the total inertia about the CV (Eq. 17). Linear and angular momentum about the CV are
+``s = M c + Σ m_j ρ_j`` the first mass moment about the CV,
+``J = I_M + Σ m_j (ρ_jᵀρ_j I − ρ_j ρ_jᵀ)`` the total inertia about the CV (Eq. 17). Linear and
+angular momentum about the CV are
 
     P = m V + ω × s + Σ m_j ρ̇_j
     H = s × V + J ω + Σ m_j ρ_j × ρ̇_j
@@ -42,7 +43,8 @@ from .params import AirshipParams
 
 __all__ = ["AirshipModel", "aerodynamics", "flow_angles", "smooth_abs", "FUEL_ROUNDOFF"]
 
-#: Names and shapes of the derived outputs (``AirshipModel.outputs``), per tank j for the last three.
+#: Names and shapes of the derived outputs (``AirshipModel.outputs``), per tank j for the last
+#: three.
 _OUTPUT_DOC = {
     "airspeed": "V_a = |U_A| (m/s)",
     "alpha": "angle of attack atan2(w, u) (rad)",
@@ -236,7 +238,8 @@ class AirshipModel:
 
     # ------------------------------------------------------------------ building blocks
     def _fuel(self, m, controls):
-        """Per-tank fuel rate ṁ_j, per-engine flow ṁ_l (both <= 0, kg/s) and thrust forces (N, body)."""
+        """Per-tank fuel rate ṁ_j, per-engine flow ṁ_l (both <= 0, kg/s) and thrust forces (N,
+        body)."""
         prm = self.params
         T = dict(zip(CONTROL_NAMES, ca.vertsplit(controls)))
         gamma = T["gamma"]
@@ -389,7 +392,8 @@ class AirshipModel:
     def hover_state(
         self, altitude: float = 20.0, fuel: Sequence[float] | None = None
     ) -> np.ndarray:
-        """Level hover at rest: state with ``altitude`` (m, ``z = -altitude``) and zero attitude and rates.
+        """Level hover at rest: state with ``altitude`` (m, ``z = -altitude``) and zero attitude and
+        rates.
 
         ``fuel``: fuel mass per tank (kg), default the nominal ``params.nominal_fuel()``.
         Returns the validated state vector (``nx``,)."""
@@ -399,7 +403,8 @@ class AirshipModel:
         return self.check_state(x)
 
     def check_state(self, x) -> np.ndarray:
-        """Validate a state vector ``x``: length, finiteness, fuel within [0, capacity], |theta| < 90°.
+        """Validate a state vector ``x``: length, finiteness, fuel within [0, capacity], |theta| <
+        90°.
 
         Returns ``x`` as a flat float array; raises :class:`StateError` naming the entry otherwise.
 
@@ -472,8 +477,9 @@ class AirshipModel:
         ).ravel()
 
     def derived(self, x, u, wind=None) -> dict[str, np.ndarray]:
-        """Derived outputs at one point, by name (:attr:`output_names`: airspeed, alpha, beta, altitude,
-        total_mass, cm, inertia, fuel_cm, fuel_cm_dot, fuel_cm_ddot, fuel_flow; SI units, rad, body axes).
+        """Derived outputs at one point, by name (:attr:`output_names`: airspeed, alpha, beta,
+        altitude, total_mass, cm, inertia, fuel_cm, fuel_cm_dot, fuel_cm_ddot, fuel_flow; SI units,
+        rad, body axes).
 
         ``x``, ``u`` and ``wind`` as in :meth:`xdot`. Returns ``{name: numpy array}``."""
         res = self.outputs(

@@ -8,11 +8,12 @@ rad — *roll* (phi, or p/|λ|), *pitch* (theta, or q/|λ|), *yaw* (psi, or r/|�
 The largest motion names the mode:
 oscillatory roll and pitch are the *roll pendulum* and *pitch pendulum* (the CM swinging under
 the CV), real ones *roll subsidence* / *pitch subsidence* / *yaw subsidence*; a real mode in
-which roll and yaw both take part (shares >= 0.25) with little sideslip (sway share below half the roll share) is the *spiral*; oscillatory yaw is the *yaw
-oscillation*; u, v, w name *surge*, *sway*, *heave* (with *oscillation* if complex). An angle wins
-over a speed with at least 0.8 of its share (a pitching with Δα ≈ Δθ is a pitch mode, as the
-aircraft short period). A mode without rigid-body motion is named after its state: *position*,
-*heading* or *fuel* (the integrators of a model that keeps those states).
+which roll and yaw both take part (shares >= 0.25) with little sideslip (sway share below half the
+roll share) is the *spiral*; oscillatory yaw is the *yaw oscillation*; u, v, w name *surge*, *sway*,
+*heave* (with *oscillation* if complex). An angle wins over a speed with at least 0.8 of its share
+(a pitching with Δα ≈ Δθ is a pitch mode, as the aircraft short period). A mode without rigid-body
+motion is named after its state: *position*, *heading* or *fuel* (the integrators of a model that
+keeps those states).
 """
 
 from __future__ import annotations
@@ -124,8 +125,9 @@ def _finite_or_none(v: float):
 def motion_shares(
     vector: np.ndarray, eigenvalue: complex, state_names: Sequence[str], reference_speed: float
 ) -> dict[str, float]:
-    """Share of each rigid-body motion in an eigenvector (measures of the module docstring, summing to 1;
-    all zero for a mode without rigid-body motion, e.g. a position, heading or fuel integrator).
+    """Share of each rigid-body motion in an eigenvector (measures of the module docstring, summing
+    to 1; all zero for a mode without rigid-body motion, e.g. a position, heading or fuel
+    integrator).
 
     Parameters
     ----------
@@ -159,9 +161,9 @@ def motion_shares(
 
 
 def name_mode(shares: dict[str, float], oscillatory: bool, vector=None, state_names=()) -> str:
-    """Mode name from its motion ``shares`` (:func:`motion_shares`) and whether it is ``oscillatory``
-    (rules in the module docstring). A mode without rigid-body motion is named after the largest
-    entry of ``vector`` (the eigenvector, in the order of ``state_names``)."""
+    """Mode name from its motion ``shares`` (:func:`motion_shares`) and whether it is
+    ``oscillatory`` (rules in the module docstring). A mode without rigid-body motion is named after
+    the largest entry of ``vector`` (the eigenvector, in the order of ``state_names``)."""
     if not any(shares.values()):  # no rigid-body motion: an integrator
         lead = state_names[int(np.argmax(np.abs(vector)))]
         return (
@@ -236,7 +238,10 @@ def mode_table(lm: LinearModel) -> list[dict]:
 
 def format_table(rows: list[dict]) -> str:
     """A fixed-width text table of ``rows``, the records of :func:`mode_table`."""
-    head = f"{'fuel':>6} {'mode':<18} {'Re (1/s)':>10} {'Im (rad/s)':>10} {'wn (rad/s)':>10} {'zeta':>7} {'tau (s)':>9} {'T (s)':>9}"
+    head = (
+        f"{'fuel':>6} {'mode':<18} {'Re (1/s)':>10} {'Im (rad/s)':>10} {'wn (rad/s)':>10} "
+        f"{'zeta':>7} {'tau (s)':>9} {'T (s)':>9}"
+    )
     lines = [head]
     for r in rows:
         tau = "inf" if r["time_constant"] is None else f"{r['time_constant']:.3g}"

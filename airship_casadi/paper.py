@@ -1,4 +1,5 @@
-"""Does it reproduce the paper? Figs. 2–12 and a table of the statements of Sec. VI beside the simulation.
+"""Does it reproduce the paper? Figs. 2–12 and a table of the statements of Sec. VI beside the
+simulation.
 
 :func:`reproduce` runs the scenarios of :mod:`airship_casadi.scenarios`, draws the figures and
 writes ``comparison.md`` / ``comparison.csv``. Each :class:`Check` states its criterion; the
@@ -116,8 +117,8 @@ def comparison(runs: Runs, params: AirshipParams | None = None) -> list[Check]:
     add(
         "Fig. 2",
         "Normal pitches up by more than 10 deg as the tank loses half its mass",
-        f"theta {_deg(N, 300):.2f} deg (300 s) -> {_deg(N, t_half):.2f} deg ({t_half:.0f} s, half tank); "
-        f"+{dth:.2f} deg vs No burn ({_deg(NB, t_half):.2f} deg)",
+        f"theta {_deg(N, 300):.2f} deg (300 s) -> {_deg(N, t_half):.2f} deg ({t_half:.0f} s, half "
+        f"tank); +{dth:.2f} deg vs No burn ({_deg(NB, t_half):.2f} deg)",
         "> 10 deg vs No burn (partly: > 9 deg)",
         HOLDS if dth > 10 else PARTLY if dth > 9 else FAILS,
     )
@@ -125,7 +126,8 @@ def comparison(runs: Runs, params: AirshipParams | None = None) -> list[Check]:
     add(
         "Fig. 3",
         "about 1e4 m more altitude than No burn over 5000 s",
-        f"{dalt:.3g} m more at 5000 s ({_at(N, 'altitude', 5000):.3g} m vs {_at(NB, 'altitude', 5000):.3g} m)",
+        f"{dalt:.3g} m more at 5000 s ({_at(N, 'altitude', 5000):.3g} m vs "
+        f"{_at(NB, 'altitude', 5000):.3g} m)",
         "about = ±20 %",
         _about(dalt, 1e4),
     )
@@ -180,7 +182,8 @@ def comparison(runs: Runs, params: AirshipParams | None = None) -> list[Check]:
     add(
         "Fig. 5",
         "significant pitch difference: No fuel (empty forward tank) pitches higher",
-        f"at 1000 s: No fuel {_deg(EF, 1000):.1f} deg, Normal {_deg(EN, 1000):.1f} deg ({gap:+.1f} deg)",
+        f"at 1000 s: No fuel {_deg(EF, 1000):.1f} deg, Normal {_deg(EN, 1000):.1f} deg ({gap:+.1f} "
+        "deg)",
         "No fuel higher by > 5 deg",
         HOLDS if gap > 5 else FAILS,
     )
@@ -203,7 +206,8 @@ def comparison(runs: Runs, params: AirshipParams | None = None) -> list[Check]:
     add(
         "Fig. 6",
         "Normal: much lower altitude climb than No fuel",
-        f"altitude at 5000 s: Normal {_at(EN, 'altitude', 5000):.3g} m, No fuel {_at(EF, 'altitude', 5000):.3g} m",
+        f"altitude at 5000 s: Normal {_at(EN, 'altitude', 5000):.3g} m, No fuel "
+        f"{_at(EF, 'altitude', 5000):.3g} m",
         "Normal below No fuel",
         HOLDS if _at(EN, "altitude", 5000) < _at(EF, "altitude", 5000) else FAILS,
     )
@@ -244,9 +248,11 @@ def comparison(runs: Runs, params: AirshipParams | None = None) -> list[Check]:
     )
     add(
         "Figs. 8-9",
-        "the mass-distribution effect of Figs. 5-6: No fuel pitches higher, climbs more, goes less far",
-        f"at window end: pitch {_deg(GF, t1):.1f} vs {_deg(GN, t1):.1f} deg, altitude {_at(GF, 'altitude', t1):.3g} vs "
-        f"{_at(GN, 'altitude', t1):.3g} m, x {_at(GF, 'x', t1):.3g} vs {_at(GN, 'x', t1):.3g} m (No fuel vs Normal)",
+        "the mass-distribution effect of Figs. 5-6: No fuel pitches higher, climbs more, goes "
+        "less far",
+        f"at window end: pitch {_deg(GF, t1):.1f} vs {_deg(GN, t1):.1f} deg, altitude "
+        f"{_at(GF, 'altitude', t1):.3g} vs {_at(GN, 'altitude', t1):.3g} m, x "
+        f"{_at(GF, 'x', t1):.3g} vs {_at(GN, 'x', t1):.3g} m (No fuel vs Normal)",
         "all three relations",
         HOLDS if all(rel) else PARTLY if any(rel) else FAILS,
     )
@@ -254,7 +260,8 @@ def comparison(runs: Runs, params: AirshipParams | None = None) -> list[Check]:
     add(
         "Fig. 10",
         "the gust has a much greater effect on the Normal airspeed than on No fuel",
-        f"peak airspeed change: Normal {va_n:.2f} m/s, No fuel {va_f:.2f} m/s (ratio {va_n / va_f:.2f})",
+        f"peak airspeed change: Normal {va_n:.2f} m/s, No fuel {va_f:.2f} m/s (ratio "
+        f"{va_n / va_f:.2f})",
         "ratio >= 1.5 (partly: > 1)",
         HOLDS if va_n >= 1.5 * va_f else PARTLY if va_n > va_f else FAILS,
     )
@@ -305,8 +312,8 @@ def write_table(checks: list[Check], out_dir: str | Path) -> tuple[Path, Path]:
 
 
 def draw_figures(scenarios: Mapping[str, Scenario], runs: Runs, out_dir: str | Path) -> list[Path]:
-    """Figs. 2–12 as PNG files in ``out_dir`` (titles and time windows from the ``scenarios``, name ->
-    Scenario; curves from ``runs``, scenario -> case -> Trajectory). Returns the file paths."""
+    """Figs. 2–12 as PNG files in ``out_dir`` (titles and time windows from the ``scenarios``, name
+    -> Scenario; curves from ``runs``, scenario -> case -> Trajectory). Returns the file paths."""
     return [
         draw(
             spec,

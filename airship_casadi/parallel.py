@@ -91,7 +91,7 @@ class ProgressBar:
         elapsed = time.perf_counter() - self.start
         frac = self.done / max(self.total, 1)
         eta = elapsed / frac - elapsed if frac > 0 else float("nan")
-        filled = int(round(self.width * frac))
+        filled = round(self.width * frac)
         line = (
             f"{self.label} [{'#' * filled}{'-' * (self.width - filled)}] {self.done}/{self.total} "
             f"{100 * frac:3.0f}% {elapsed:.1f} s, eta {eta:.1f} s"
@@ -130,7 +130,8 @@ def run_scenarios(
     label: str = "scenarios",
     mp_context: str | None = None,
 ) -> list[ScenarioResult]:
-    """Run ``run(**scenario)`` for every scenario of ``grid`` (a Cartesian product) or ``scenarios``.
+    """Run ``run(**scenario)`` for every scenario of ``grid`` (a Cartesian product) or
+    ``scenarios``.
 
     ``workers``: number of processes (default ``os.cpu_count()``; 1 = in this process).
     ``progress``: draw a progress bar on stderr. ``on_error``: ``"raise"`` (default) raises

@@ -4,7 +4,8 @@ Readings of the paper's App. A (AIAA 2009-735) used by :meth:`AirshipParams.as50
 
 * ``M = 18.375 kg`` is the rigid (empty) mass; one fuel tank of 1.97 kg capacity.
 * ``rho_CM = [0, 0, 0.4032] m`` ("fueled c.m.") is the CM of the airship with the tank
-  full; the rigid part's own CM follows from it: ``c = ((M + m_full) rho_CM - m_full rho_tank) / M``.
+  full; the rigid part's own CM follows from it:
+  ``c = ((M + m_full) rho_CM - m_full rho_tank) / M``.
 * The inertia matrix ``diag(3.5976, 138.8312, 138.8312) kg m^2`` is the rigid part's, about the CV.
 * The tank is a rectangular box whose full-fuel CM is at (0.95, 0, 1.17) m; the fuel level
   stays flat in the body frame so the fuel CM rises as the tank drains. The paper gives no
@@ -194,7 +195,8 @@ class Engine:
     position : (float, float, float)
         Propeller location, body axes from the CV (m); also where the burnt fuel leaves.
     axis : str
-        ``"tilt"`` (thrust in the body x-z plane, tilted by the control ``gamma``) or ``"y"`` (along body y).
+        ``"tilt"`` (thrust in the body x-z plane, tilted by the control ``gamma``) or ``"y"`` (along
+        body y).
     thrust_input : str
         The control giving the thrust: ``"T_main"`` or ``"T_tail"`` (N).
     tank : str
@@ -202,7 +204,8 @@ class Engine:
     burn_rate : float
         Fuel flow per unit thrust (kg/(N s), >= 0); the default gives the paper's 10300 s at 20 N.
     share : float
-        Fraction of ``thrust_input`` this engine produces (e.g. 0.5 for each of two main propellers).
+        Fraction of ``thrust_input`` this engine produces (e.g. 0.5 for each of two main
+        propellers).
     """
 
     name: str
@@ -228,7 +231,8 @@ class Engine:
 
 @dataclass(frozen=True)
 class AeroCoefficients:
-    """Dimensional aerodynamic coefficients of Eqs. (22) and (29) (forces in N per Pa, moments in N m per Pa).
+    """Dimensional aerodynamic coefficients of Eqs. (22) and (29) (forces in N per Pa, moments
+    in N m per Pa).
 
     The defaults are Eq. (42) as printed (``reading("printed")``); ``CZ2`` is not printed and is
     taken equal to ``CY2``. With ``qbar = rho V_a^2 / 2`` (Pa), alpha and beta in rad, the
@@ -239,7 +243,9 @@ class AeroCoefficients:
     CX1, CX2 : float
         Axial force: ``AX = qbar (CX1 cos^2(a) cos^2(b) + CX2 sin(2a) sin(a/2))`` (m^2).
     CY1, CY2, CY3, CY4 : float
-        Side force: ``AY = qbar (CY1 cos(b/2) sin(2b) + CY2 sin(2b) + CY3 sin(b)|sin(b)| + 2 CY4 delta_r)`` (m^2).
+        Side force:
+        ``AY = qbar (CY1 cos(b/2) sin(2b) + CY2 sin(2b) + CY3 sin(b)|sin(b)| + 2 CY4 delta_r)``
+        (m^2).
     CZ1, CZ2, CZ3, CZ4 : float
         Normal force, as AY with alpha and ``delta_e`` (m^2).
     CL2 : float
@@ -312,7 +318,8 @@ class AddedMass:
         k = self.matrix6()
         if not np.allclose(k, k.T, rtol=1e-9, atol=1e-9):
             raise ParameterError(
-                "added_mass: [[A1, A2], [M2, M1]] must be symmetric (M2 = A2^T, A1 and M1 symmetric)"
+                "added_mass: [[A1, A2], [M2, M1]] must be symmetric (M2 = A2^T, A1 and M1 "
+                "symmetric)"
             )
         if np.linalg.eigvalsh(k).min() < -1e-9:
             raise ParameterError("added_mass: [[A1, A2], [M2, M1]] must be positive semi-definite")
@@ -327,7 +334,8 @@ class AddedMass:
 @dataclass(frozen=True)
 class Buoyancy:
     """Buoyancy model. ``neutral``: equals the current total weight at all times (the paper's runs);
-    ``fixed_volume``: ``(rho_air - gas_density) * volume * g`` (Eq. 12). Acts at ``center`` (body, m).
+    ``fixed_volume``: ``(rho_air - gas_density) * volume * g`` (Eq. 12). Acts at ``center`` (body,
+    m).
 
     Parameters
     ----------
@@ -474,7 +482,8 @@ class AirshipParams:
             if np.max(np.abs(np.concatenate([lo, hi]))) > reach:
                 raise ParameterError(
                     f"tanks[{t.name!r}] box (full_cm {t.full_cm}, footprint {t.footprint}, height "
-                    f"{t.full_height:.3g} m) must lie within ref_length={reach} m of the CV in every axis"
+                    f"{t.full_height:.3g} m) must lie within ref_length={reach} m of the CV in "
+                    "every axis"
                 )
         for e in engines:
             if e.tank not in names:
@@ -483,7 +492,8 @@ class AirshipParams:
                 )
             if np.linalg.norm(e.position) > reach:
                 raise ParameterError(
-                    f"engines[{e.name!r}].position must lie within ref_length={reach} m of the CV, got {e.position}"
+                    f"engines[{e.name!r}].position must lie within ref_length={reach} m of the CV, "
+                    f"got {e.position}"
                 )
         object.__setattr__(self, "tanks", tanks)
         object.__setattr__(self, "engines", engines)
@@ -491,7 +501,8 @@ class AirshipParams:
     # ------------------------------------------------------------------ the paper's airship
     @classmethod
     def as500(cls, aero_reading: str = "figures") -> AirshipParams:
-        """The Airspeed Airships AS500 of the paper's App. A (see the module docstring for the readings).
+        """The Airspeed Airships AS500 of the paper's App. A (see the module docstring for the
+        readings).
 
         Parameters
         ----------
@@ -592,8 +603,8 @@ class AirshipParams:
 
     @classmethod
     def from_dict(cls, data: dict) -> AirshipParams:
-        """Build from ``data``, the plain-data form of :meth:`to_dict`; unknown or missing keys raise
-        ``ParameterError``."""
+        """Build from ``data``, the plain-data form of :meth:`to_dict`; unknown or missing keys
+        raise ``ParameterError``."""
         if not isinstance(data, dict):
             raise ParameterError("parameter data must be a table (dict)")
         data = dict(data)

@@ -1,4 +1,5 @@
-"""Time profiles: the common base of wind profiles (``wind.py``) and control schedules (``schedules.py``).
+"""Time profiles: the common base of wind profiles (``wind.py``) and control schedules
+(``schedules.py``).
 
 A profile is a function of time ``t`` (s) with ``size`` components that the simulator evaluates
 *inside* the integrator, as a CasADi expression of the integration time, so that gusts, steps and
@@ -79,7 +80,8 @@ class TimeProfile(ABC):
 
 
 def bump(t, tb, start, length):
-    """Normalised 1-cosine pulse and its rate: ``(1 - cos(2 pi s)) / 2`` for ``s = (t-start)/length`` in [0, 1].
+    """Normalised 1-cosine pulse and its rate: ``(1 - cos(2 pi s)) / 2`` for
+    ``s = (t-start)/length`` in [0, 1].
 
     Parameters
     ----------
@@ -104,8 +106,8 @@ def bump(t, tb, start, length):
 
 
 def smooth_rise(t, tb, start, length):
-    """Half 1-cosine rise from 0 (``t <= start``) to 1 (``t >= start + length``), and its rate (1/s);
-    ``t``, ``tb``, ``start`` and ``length`` (s) as in :func:`bump`."""
+    """Half 1-cosine rise from 0 (``t <= start``) to 1 (``t >= start + length``), and its rate
+    (1/s); ``t``, ``tb``, ``start`` and ``length`` (s) as in :func:`bump`."""
     s = (t - start) / length
     inside = ca.logic_and(tb >= start, tb <= start + length)
     value = ca.if_else(
@@ -116,8 +118,8 @@ def smooth_rise(t, tb, start, length):
 
 
 def linear_rise(t, tb, start, end):
-    """0 before ``start``, 1 after ``end``, linear between; and its rate (1/s, right-continuous at the
-    corners). ``t``, ``tb`` as in :func:`bump`; ``start`` < ``end`` (s)."""
+    """0 before ``start``, 1 after ``end``, linear between; and its rate (1/s, right-continuous at
+    the corners). ``t``, ``tb`` as in :func:`bump`; ``start`` < ``end`` (s)."""
     inside = ca.logic_and(tb >= start, tb < end)
     value = ca.if_else(tb < start, 0, ca.if_else(tb >= end, 1, (t - start) / (end - start)))
     rate = ca.if_else(inside, 1 / (end - start), 0)

@@ -1,7 +1,8 @@
 """The paper's simulation scenarios (Sec. VI.B), by name, each with its cases.
 
 Every run starts from a level hover at 20 m altitude with 20 N of main thrust (no tail thrust,
-no tilt), and buoyancy equal to the current weight (the paper's assumption; ``Buoyancy("neutral")``).
+no tilt), and buoyancy equal to the current weight (the paper's assumption;
+``Buoyancy("neutral")``).
 
 ``"thrust"`` (Figs. 2–4), run until the tank is half empty (:func:`half_tank_time`, ~5150 s):
     * ``Normal`` — fuel burns (time-varying mass), tank at (0.95, 0, 1.17) m.
@@ -10,7 +11,8 @@ no tilt), and buoyancy equal to the current weight (the paper's assumption; ``Bu
       part (mass, CM, inertia) unchanged. The full-tank CM then moves 0.18 m aft of the CV.
     * ``Aft tank, fueled CM kept`` — the other reading of "mirrored": the rigid part's CM is
       mirrored too, so the fueled CM stays at App. A's (0, 0, 0.4032) m. This is the reading that
-      reproduces Fig. 2 and the text ("opposite-direction attitude impact"); see ``docs/scenarios.md``.
+      reproduces Fig. 2 and the text ("opposite-direction attitude impact"); see
+      ``docs/scenarios.md``.
 ``"elevator"`` (Figs. 5–6), same duration, +10 deg elevator from 500 s on:
     * ``Normal`` — as above.
     * ``No fuel`` — tank empty, no time-varying mass effect.
@@ -149,8 +151,8 @@ class Scenario:
 
 
 def main_burn_rate(params: AirshipParams, thrust: float = THRUST) -> float:
-    """Fuel flow (kg/s, > 0) of the airship ``params`` (a non-dry tank) at main thrust ``thrust`` (N),
-    as the model computes it (engines fed by ``T_main`` only)."""
+    """Fuel flow (kg/s, > 0) of the airship ``params`` (a non-dry tank) at main thrust ``thrust``
+    (N), as the model computes it (engines fed by ``T_main`` only)."""
     eps = params.thrust_smoothing
     return sum(
         e.burn_rate * (np.hypot(e.share * thrust, eps) - eps)
@@ -160,7 +162,8 @@ def main_burn_rate(params: AirshipParams, thrust: float = THRUST) -> float:
 
 
 def half_tank_time(params: AirshipParams, thrust: float = THRUST) -> float:
-    """Time (s) for the main engines of ``params`` at ``thrust`` (N) to burn half of the nominal fuel."""
+    """Time (s) for the main engines of ``params`` at ``thrust`` (N) to burn half of the nominal
+    fuel."""
     rate = main_burn_rate(params, thrust)
     if rate <= 0:
         raise ParameterError("the main engines burn no fuel: half_tank_time is undefined")
@@ -184,8 +187,8 @@ def aft_tank(params: AirshipParams, keep_fueled_cm: bool = False) -> AirshipPara
 
 
 def scenario(name: str, params: AirshipParams | None = None, dt: float = 1.0) -> Scenario:
-    """The scenario ``name`` (one of :data:`SCENARIO_NAMES`) for ``params`` (default AS500), output every
-    ``dt`` s (the gust window is always sampled every 0.1 s). Returns a :class:`Scenario`."""
+    """The scenario ``name`` (one of :data:`SCENARIO_NAMES`) for ``params`` (default AS500), output
+    every ``dt`` s (the gust window is always sampled every 0.1 s). Returns a :class:`Scenario`."""
     if name not in SCENARIO_NAMES:
         raise ParameterError(f"scenario must be one of {list(SCENARIO_NAMES)}, got {name!r}")
     if not (np.isfinite(dt) and dt > 0):
@@ -251,7 +254,7 @@ def scenario(name: str, params: AirshipParams | None = None, dt: float = 1.0) ->
 def run_scenario(
     name: str, params: AirshipParams | None = None, dt: float = 1.0, **sim_options
 ) -> dict[str, Trajectory]:
-    """Build and run the scenario ``name`` for ``params`` (default AS500) with output step ``dt`` (s),
-    as :func:`scenario`; ``sim_options`` go to :func:`~airship_casadi.simulation.simulate`.
+    """Build and run the scenario ``name`` for ``params`` (default AS500) with output step ``dt``
+    (s), as :func:`scenario`; ``sim_options`` go to :func:`~airship_casadi.simulation.simulate`.
     Returns ``{case name: Trajectory}``."""
     return scenario(name, params, dt).run(**sim_options)

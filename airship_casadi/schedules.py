@@ -1,9 +1,11 @@
-"""Control schedules: scalar time profiles for one control each (units of that control, SI, radians).
+"""Control schedules: scalar time profiles for one control each (units of that control, SI,
+radians).
 
 * :class:`Constant` — a fixed value.
 * :class:`Step` — ``before`` until ``time`` (s), ``after`` from then on (a true discontinuity:
   the simulator restarts the integrator there).
-* :class:`Ramp` — ``start_value`` until ``start``, linear to ``end_value`` at ``end``, constant after.
+* :class:`Ramp` — ``start_value`` until ``start``, linear to ``end_value`` at ``end``, constant
+  after.
 * :class:`Table` — values at times, interpolated ``"linear"``ly or held (``"previous"``);
   constant beyond the first and last times.
 
@@ -49,7 +51,8 @@ class Constant(Schedule):
 
 
 class Step(Schedule):
-    """``before`` for t < ``time`` (s), ``after`` for t >= ``time`` (units of the control: N or rad)."""
+    """``before`` for t < ``time`` (s), ``after`` for t >= ``time`` (units of the control: N or
+    rad)."""
 
     def __init__(self, time: float, after: float, before: float = 0.0):
         self.time = finite("step time", time)
@@ -98,8 +101,10 @@ class Ramp(Schedule):
 
 
 class Table(Schedule):
-    """Tabulated ``values`` (units of the control) at strictly increasing ``times`` (s), constant beyond
-    the ends; ``interpolation`` is ``"linear"`` or ``"previous"`` (each value held until the next time)."""
+    """Tabulated ``values`` (units of the control) at strictly increasing ``times`` (s), constant
+    beyond the ends; ``interpolation`` is ``"linear"`` or ``"previous"`` (each value held until the
+    next
+    time)."""
 
     def __init__(
         self, times: Sequence[float], values: Sequence[float], interpolation: str = "linear"
@@ -177,7 +182,8 @@ class ControlSchedule:
                 self.constant[i] = finite(f"control {name}", item)
 
     def params(self) -> np.ndarray:
-        """The numbers of the scheduled controls, in control order (see :meth:`TimeProfile.params`)."""
+        """The numbers of the scheduled controls, in control order (see
+        :meth:`TimeProfile.params`)."""
         parts = [self.schedules[i].params() for i in sorted(self.schedules)]
         return np.concatenate(parts) if parts else np.zeros(0)
 
@@ -201,7 +207,8 @@ class ControlSchedule:
         return tuple(sorted({b for s in self.schedules.values() for b in s.breakpoints()}))
 
     def scheduled(self, t) -> np.ndarray:
-        """The scheduled part of the control vectors at the times ``t`` (s), shape ``(len(t), nu)``."""
+        """The scheduled part of the control vectors at the times ``t`` (s), shape
+        ``(len(t), nu)``."""
         t = np.atleast_1d(np.asarray(t, dtype=float)).ravel()
         out = np.zeros((t.size, len(CONTROL_NAMES)))
         for i, s in self.schedules.items():

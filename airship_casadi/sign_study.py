@@ -139,8 +139,8 @@ def _run(model: AirshipModel, t_grid: np.ndarray, controls: ControlSchedule):
 
 
 def study(name: str, base: AirshipParams | None = None) -> ReadingResult:
-    """The evidence for the reading ``name`` of :data:`READINGS`, applied to ``base`` (default: the AS500
-    with the printed coefficients). Returns a :class:`ReadingResult`."""
+    """The evidence for the reading ``name`` of :data:`READINGS`, applied to ``base`` (default: the
+    AS500 with the printed coefficients). Returns a :class:`ReadingResult`."""
     description, change = READINGS[name]
     base = base or AirshipParams.as500("printed")
     params = base.replace(aero=change(base.aero))
@@ -206,11 +206,12 @@ def _eig_text(eig: tuple[complex, ...]) -> str:
 
 
 def markdown(results: list[ReadingResult]) -> str:
-    """Two Markdown tables of ``results`` (ReadingResult list): the numbers per reading, and which paper
-    observations each reproduces."""
+    """Two Markdown tables of ``results`` (ReadingResult list): the numbers per reading, and which
+    paper observations each reproduces."""
     lines = [
-        "| Reading | Change to Eq. (42) | theta at 20 N (deg) | u (m/s) | longitudinal eigenvalues (1/s) | "
-        "theta, +10 deg elevator (deg) | thrust runs | Normal - No burn at half tank (deg) | elevator run |",
+        "| Reading | Change to Eq. (42) | theta at 20 N (deg) | u (m/s) | longitudinal "
+        "eigenvalues (1/s) | theta, +10 deg elevator (deg) | thrust runs | Normal - No burn at "
+        "half tank (deg) | elevator run |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
 

@@ -1,4 +1,5 @@
-"""Simulation of an ``AirshipModel`` with CasADi integrators: :class:`Simulator` and :func:`simulate`.
+"""Simulation of an ``AirshipModel`` with CasADi integrators: :class:`Simulator` and
+:func:`simulate`.
 
 How a run is integrated:
 
@@ -26,12 +27,14 @@ How a run is integrated:
   ``dry_threshold`` kg); the run simply continues with zero thrust.
 
 Failures: if the integrator fails, a state turns non-finite or theta reaches the Euler
-singularity (+-90 deg), the failed segment is repeated interval by interval to find where; a :class:`SolverError` names the time, the channels and what was tried.
-With ``allow_partial=True`` the computed part is returned instead, labelled ``partial``.
+singularity (+-90 deg), the failed segment is repeated interval by interval to find where; a
+:class:`SolverError` names the time, the channels and what was tried. With ``allow_partial=True``
+the computed part is returned instead, labelled ``partial``.
 """
 
 from __future__ import annotations
 
+import itertools
 import re
 import weakref
 from collections.abc import Hashable, Sequence
@@ -70,8 +73,10 @@ class SimOptions:
     rk4_max_step : float
         Largest fixed RK4 step (s, > 0); each output interval is split evenly.
     codegen : bool or str
-        ``False`` (SX virtual machine), ``True`` (compiled C, or :class:`~airship_casadi.codegen.CompilationError`)
-        or ``"auto"`` (compiled if a C compiler works, else SX with one warning); see :mod:`airship_casadi.codegen`.
+        ``False`` (SX virtual machine), ``True`` (compiled C, or
+        :class:`~airship_casadi.codegen.CompilationError`) or ``"auto"`` (compiled if a C compiler
+        works, else SX with one warning); see
+        :mod:`airship_casadi.codegen`.
     """
 
     method: str = "cvodes"
@@ -96,13 +101,17 @@ class SimOptions:
         """One line naming the method and its settings, for messages and ``Trajectory.meta``."""
         cg = "" if self.codegen is False else f", codegen={self.codegen!r}"
         if self.method == "cvodes":
-            return f"CVODES (BDF) with rtol={self.rtol:g}, atol={self.atol:g}, max_steps={self.max_steps}{cg}"
+            return (
+                f"CVODES (BDF) with rtol={self.rtol:g}, atol={self.atol:g}, "
+                f"max_steps={self.max_steps}{cg}"
+            )
         return f"fixed-step RK4 with steps <= {self.rk4_max_step:g} s{cg}"
 
 
 def output_channels(model: AirshipModel) -> list[tuple[str, str, int, int]]:
-    """Flattened derived outputs of ``model`` (an :class:`AirshipModel`): ``(channel, output, row, col)``
-    for every scalar of ``model.outputs``, named as in :mod:`airship_casadi.trajectory`."""
+    """Flattened derived outputs of ``model`` (an :class:`AirshipModel`):
+    ``(channel, output, row, col)`` for every scalar of ``model.outputs``, named as in
+    :mod:`airship_casadi.trajectory`."""
     out = []
     for i, name in enumerate(model.output_names):
         rows, cols = model.outputs.size_out(i)
@@ -150,11 +159,12 @@ class Simulator:
     ----------
     model : AirshipModel
         The model to integrate.
-    method, rtol, atol, max_steps, rk4_max_step, codegen : str, float, float, int, float, bool or str
+    method, rtol, atol, max_steps, rk4_max_step, codegen : str, float, float, int, float, bool | str
         Integrator options, see :class:`SimOptions` (``method`` is ``"cvodes"`` or ``"rk4"``;
         ``codegen`` is ``False``, ``True`` or ``"auto"``).
     cache_dir : str or Path, optional
-        Directory of the compiled libraries (default :func:`airship_casadi.codegen.default_cache_dir`).
+        Directory of the compiled libraries (default
+        :func:`airship_casadi.codegen.default_cache_dir`).
     """
 
     def __init__(
@@ -186,8 +196,9 @@ class Simulator:
         return self._integrators[key]
 
     def _compiled(self, fn: ca.Function, with_jacobian: bool) -> tuple[ca.Function, type]:
-        """``fn`` compiled as the ``codegen`` option says, and the symbol type to call it with: MX for
-        a compiled (external) Function, SX otherwise (then the call inlines ``fn``, as without codegen)."""
+        """``fn`` compiled as the ``codegen`` option says, and the symbol type to call it with: MX
+        for a compiled (external) Function, SX otherwise (then the call inlines ``fn``, as without
+        codegen)."""
         fc = compiled(
             fn, self.options.codegen, cache_dir=self.cache_dir, with_jacobian=with_jacobian
         )
@@ -198,7 +209,8 @@ class Simulator:
         return control.structure(), wind.structure(), wind.params().size
 
     def _rhs(self, control: ControlSchedule, wind: WindProfile) -> ca.Function:
-        """``rhs(x, t, tb, u_pc, p_c, p_w) -> xdot``: the model with the inputs as functions of time."""
+        """``rhs(x, t, tb, u_pc, p_c, p_w) -> xdot``: the model with the inputs as functions of
+        time."""
 
         def build():
             m = self.model
@@ -213,8 +225,9 @@ class Simulator:
         return self._cached(("rhs", *self._inputs_key(control, wind)), build)
 
     def _segment_ode(self, control: ControlSchedule, wind: WindProfile) -> tuple[ca.Function, type]:
-        """``segment_ode(x, tau, [a, L, tb, u_pc, p_c, p_w]) = L * rhs(x, a + L * tau, …)`` (possibly
-        compiled, with its Jacobian) and the symbol type to call it with (see :meth:`_compiled`)."""
+        """``segment_ode(x, tau, [a, L, tb, u_pc, p_c, p_w]) = L * rhs(x, a + L * tau, …)``
+        (possibly compiled, with its Jacobian) and the symbol type to call it with (see
+        :meth:`_compiled`)."""
 
         def build():
             m = self.model
@@ -235,8 +248,8 @@ class Simulator:
         return self._cached(("segment_ode", *self._inputs_key(control, wind)), build)
 
     def _rk4_step(self, control: ControlSchedule, wind: WindProfile) -> tuple[ca.Function, type]:
-        """One RK4 step ``(x, [t; dt; tb; u_pc], [p_c; p_w]) -> x(t + dt)`` (possibly compiled) and the
-        symbol type to call it with (see :meth:`_compiled`)."""
+        """One RK4 step ``(x, [t; dt; tb; u_pc], [p_c; p_w]) -> x(t + dt)`` (possibly compiled) and
+        the symbol type to call it with (see :meth:`_compiled`)."""
 
         def build():
             m = self.model
@@ -274,7 +287,8 @@ class Simulator:
             )
             dae = {"x": xs, "t": ts, "p": ps, "ode": seg(xs, ts, ps)}
             # csparse: with the default dense QR, the structurally non-zero but numerically zero
-            # wind-parameter entries of the Jacobian made CVODES take ~25x more steps (bench/README.md)
+            # wind-parameter entries of the Jacobian made CVODES take ~25x more steps
+            # (bench/README.md)
             return ca.integrator(
                 "sim",
                 "cvodes",
@@ -295,11 +309,13 @@ class Simulator:
         self, n_intervals: int, n_sub: int, control: ControlSchedule, wind: WindProfile
     ) -> ca.Function:
         """Fixed-step RK4, ``n_sub`` steps per interval, all intervals in one ``mapaccum`` call:
-        ``(x0, [t_k; h_k; tb_k; u_pc_k] per interval, [p_c; p_w]) -> states at the interval ends``."""
+        ``(x0, [t_k; h_k; tb_k; u_pc_k] per interval, [p_c; p_w]) -> states at the interval
+        ends``."""
 
         def build():
             step, sym = self._rk4_step(control, wind)
-            # one output interval [t0, t0 + h] of n_sub steps: SX inlines them, MX calls the compiled step
+            # one output interval [t0, t0 + h] of n_sub steps: SX inlines them, MX calls the
+            # compiled step
             xs, qs, ps = (sym.sym(step.name_in(i), step.size1_in(i)) for i in range(3))
             t0, h, rest = qs[0], qs[1] / n_sub, qs[2:]
             xk = xs
@@ -335,8 +351,8 @@ class Simulator:
     def _merged_grid(
         t: np.ndarray, breaks: Sequence[float]
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The caller's grid with the inputs' non-smooth times added, where the caller's points are in
-        it, and which of its points are non-smooth times."""
+        """The caller's grid with the inputs' non-smooth times added, where the caller's points are
+        in it, and which of its points are non-smooth times."""
         tol = 1e-9 * max(1.0, float(np.max(np.abs(t))))
         inner = [b for b in breaks if t[0] + tol < b < t[-1] - tol]
         extra = [b for b in inner if np.min(np.abs(t - b)) > tol]
@@ -389,7 +405,8 @@ class Simulator:
         p_in = np.r_[schedule.params(), wind.params()]
         meta = dict(meta or {}, method=self.options.describe())
         if self.options.method == "cvodes":
-            # smooth segments: split where an input is not smooth or a piecewise-constant control changes
+            # smooth segments: split where an input is not smooth or a piecewise-constant control
+            # changes
             cut = is_break.copy()
             cut[1:-1] |= np.any(u_pc[1:] != u_pc[:-1], axis=1)
             cut[[0, -1]] = True
@@ -427,9 +444,10 @@ class Simulator:
 
     def _run_cvodes(self, x0, tm, cuts, u_pc, p_in, schedule, wind) -> tuple[np.ndarray, str, str]:
         """One CVODES call per smooth segment. Returns the states at ``tm`` (up to a failure) and,
-        on failure, the reason and status found by repeating the failed segment interval by interval."""
+        on failure, the reason and status found by repeating the failed segment interval by
+        interval."""
         states = [x0]
-        for i0, i1 in zip(cuts[:-1], cuts[1:]):
+        for i0, i1 in itertools.pairwise(cuts):
             a, L = tm[i0], tm[i1] - tm[i0]
             tb = 0.5 * (tm[i0] + tm[i1])
             tau = tuple(np.round((tm[i0 + 1 : i1 + 1] - a) / L, 12))
@@ -482,7 +500,8 @@ class Simulator:
             return k, f"state(s) {nonfinite} became non-finite"
         return (
             k,
-            f"theta reached {np.degrees(xs[k, theta]):.1f} deg, the ZYX Euler singularity at +-90 deg",
+            f"theta reached {np.degrees(xs[k, theta]):.1f} deg, the ZYX Euler singularity at +-90 "
+            "deg",
         )
 
     def _trajectory(
@@ -544,7 +563,8 @@ def simulate(
     meta: dict | None = None,
     codegen: Enabled = False,
 ) -> Trajectory:
-    """Simulate ``model`` from ``x0`` over ``t_grid`` and return a :class:`~airship_casadi.trajectory.Trajectory`.
+    """Simulate ``model`` from ``x0`` over ``t_grid`` and return a
+    :class:`~airship_casadi.trajectory.Trajectory`.
 
     Parameters
     ----------
@@ -572,8 +592,8 @@ def simulate(
         Labels stored in ``traj.meta``.
     codegen : bool or str
         ``False`` (default, SX virtual machine), ``True`` (compiled C, cached on disk; raises
-        :class:`~airship_casadi.codegen.CompilationError` without a working C compiler) or ``"auto"``
-        (compiled if possible, else SX with one warning). The cache directory is
+        :class:`~airship_casadi.codegen.CompilationError` without a working C compiler) or
+        ``"auto"`` (compiled if possible, else SX with one warning). The cache directory is
         ``$AIRSHIP_CASADI_CACHE`` (see :mod:`airship_casadi.codegen`).
 
     Returns

@@ -122,7 +122,8 @@ class Trajectory:
         return np.column_stack([self[n] for n in names])
 
     def deg(self, name: str) -> np.ndarray:
-        """The angle or angular-rate channel ``name`` in degrees (deg or deg/s, for plots and tables)."""
+        """The angle or angular-rate channel ``name`` in degrees (deg or deg/s, for plots and
+        tables)."""
         if channel_unit(name) not in ("rad", "rad/s"):
             raise KeyError(
                 f"channel {name!r} is not an angle or angular rate (unit {channel_unit(name)!r})"
@@ -136,8 +137,8 @@ class Trajectory:
 
     # ------------------------------------------------------------------ export / import
     def to_csv(self, path: str | Path) -> Path:
-        """Write CSV to ``path``: header ``t`` then the channel names; SI units, radians; full precision.
-        Returns the path."""
+        """Write CSV to ``path``: header ``t`` then the channel names; SI units, radians; full
+        precision. Returns the path."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         data = np.column_stack([self.t] + [self._data[n] for n in self.names])
@@ -152,8 +153,8 @@ class Trajectory:
         return path
 
     def to_npz(self, path: str | Path) -> Path:
-        """Write NPZ to ``path``: ``t``, one array per channel, and ``_labels`` (JSON: order, partial,
-        message, meta). Returns the path."""
+        """Write NPZ to ``path``: ``t``, one array per channel, and ``_labels`` (JSON: order,
+        partial, message, meta). Returns the path."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         labels = json.dumps(

@@ -97,7 +97,8 @@ def vector(name: str, value: Any, n: int) -> np.ndarray:
 
 
 def choice(name: str, value: Any, allowed: Sequence[str]) -> str:
-    """``value`` if it is one of ``allowed``, else :class:`ParameterError` naming ``name`` and the choices.
+    """``value`` if it is one of ``allowed``, else :class:`ParameterError` naming ``name`` and the
+    choices.
 
     Parameters
     ----------

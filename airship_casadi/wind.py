@@ -42,7 +42,8 @@ FT = 0.3048  # m per ft (MIL-F-8785C gives its scales in feet)
 
 
 class WindProfile(TimeProfile):
-    """A wind velocity profile (3 NED components, m/s) with its rate (m/s^2). Profiles add with ``+``."""
+    """A wind velocity profile (3 NED components, m/s) with its rate (m/s^2). Profiles add with
+    ``+``."""
 
     size = 3
 
@@ -74,7 +75,8 @@ class SteadyWind(WindProfile):
 
 
 class OneMinusCosineGust(WindProfile):
-    """1-cosine discrete gust: amplitude vector ``amplitude`` (NED, m/s), from ``start`` (s) for ``length`` (s)."""
+    """1-cosine discrete gust: amplitude vector ``amplitude`` (NED, m/s), from ``start`` (s) for
+    ``length`` (s)."""
 
     def __init__(self, amplitude: Sequence[float], start: float, length: float):
         self.amplitude = vector("gust amplitude", amplitude, 3)
@@ -99,7 +101,8 @@ class OneMinusCosineGust(WindProfile):
 
 
 class StepWind(WindProfile):
-    """Wind changing by ``change`` (NED, m/s) at ``time`` (s), with a half-cosine rise over ``rise_time`` (s)."""
+    """Wind changing by ``change`` (NED, m/s) at ``time`` (s), with a half-cosine rise over
+    ``rise_time`` (s)."""
 
     def __init__(self, change: Sequence[float], time: float, rise_time: float = 1.0):
         self.change = vector("step change", change, 3)
@@ -127,7 +130,8 @@ class StepWind(WindProfile):
 
 
 class RampWind(WindProfile):
-    """Wind changing linearly by ``change`` (NED, m/s) from ``start`` to ``end`` (s), constant after."""
+    """Wind changing linearly by ``change`` (NED, m/s) from ``start`` to ``end`` (s), constant
+    after."""
 
     def __init__(self, change: Sequence[float], start: float, end: float):
         self.change = vector("ramp change", change, 3)
@@ -152,7 +156,8 @@ class RampWind(WindProfile):
 
 
 class SumWind(WindProfile):
-    """The sum of several wind profiles: ``parts`` (WindProfile objects; nested sums are flattened)."""
+    """The sum of several wind profiles: ``parts`` (WindProfile objects; nested sums are
+    flattened)."""
 
     def __init__(self, parts: Sequence[WindProfile]):
         flat: list[WindProfile] = []
@@ -186,12 +191,14 @@ class SumWind(WindProfile):
 
 
 def dryden_psd(omega, sigma: float, length: float, airspeed: float, component: str) -> np.ndarray:
-    """One-sided Dryden PSD (MIL-F-8785C) in (m/s)^2 per rad/s at temporal frequency ``omega`` (rad/s).
+    """One-sided Dryden PSD (MIL-F-8785C) in (m/s)^2 per rad/s at temporal frequency ``omega``
+    (rad/s).
 
     ``sigma`` (m/s) is the turbulence intensity, ``length`` (m) its scale, ``airspeed`` (m/s) the
     speed at which the frozen field is flown through. ``component = "u"``:
     ``sigma^2 2L/(pi V) / (1 + (L w / V)^2)``; ``"v"`` or ``"w"``:
-    ``sigma^2 L/(pi V) (1 + 3 (L w/V)^2) / (1 + (L w/V)^2)^2``. Each integrates to ``sigma^2`` over [0, inf).
+    ``sigma^2 L/(pi V) (1 + 3 (L w/V)^2) / (1 + (L w/V)^2)^2``. Each integrates to ``sigma^2`` over
+    [0, inf).
     """
     a = length * np.asarray(omega, dtype=float) / airspeed
     if component == "u":

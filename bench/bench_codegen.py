@@ -1,10 +1,10 @@
 """Code generation: compile time vs evaluation speed at -O0 … -O3 (the basis of DEFAULT_FLAGS).
 
 Functions: the dynamics ``f``; the Linearizer's (f, A, B, E); one RK4 interval of 10 sub-steps
-with its Jacobian (the kind of function an OCP calls), as MX calling ``f`` and as inlined SX. Each is compiled into a fresh cache (so the
-time includes generation, compilation and the verification evaluation) and evaluated in a batch
-through ``Function.map``; the baseline is the SX virtual machine on the same batch.
-Run: ``python bench/bench_codegen.py [--quick]``.
+with its Jacobian (the kind of function an OCP calls), as MX calling ``f`` and as inlined SX. Each
+is compiled into a fresh cache (so the time includes generation, compilation and the verification
+evaluation) and evaluated in a batch through ``Function.map``; the baseline is the SX virtual
+machine on the same batch. Run: ``python bench/bench_codegen.py [--quick]``.
 """
 
 from __future__ import annotations
@@ -86,18 +86,19 @@ def run(quick: bool = False) -> list[Row]:
         n_eval = n if not fn.name().startswith("rk4_interval") else n // 20
         args = tuple(a[:n_eval] for a in args)
         sx = BatchEvaluator(fn)
-        t_sx = best_time(lambda: sx(*args), repeat=rep) / n_eval
+        t_sx = best_time(lambda sx=sx, args=args: sx(*args), repeat=rep) / n_eval
         for flags in levels:
             with tempfile.TemporaryDirectory() as cache:
                 t0 = time.perf_counter()
                 cf = compiled(fn, cache_dir=cache, flags=(flags,), verbose=False)
                 t_compile = time.perf_counter() - t0
                 ev = BatchEvaluator(cf)
-                t_c = best_time(lambda: ev(*args), repeat=rep) / n_eval
+                t_c = best_time(lambda ev=ev, args=args: ev(*args), repeat=rep) / n_eval
             rows.append(
                 Row(
                     "codegen",
-                    f"{label}, {fn.n_instructions()} {'SX' if fn.is_a('SXFunction') else 'MX'} instructions",
+                    f"{label}, {fn.n_instructions()} {'SX' if fn.is_a('SXFunction') else 'MX'} "
+                    "instructions",
                     f"compiled {flags}",
                     t_c * 1e6,
                     f"{'SX' if fn.is_a('SXFunction') else 'MX'} VM map",

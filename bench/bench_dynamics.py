@@ -1,4 +1,5 @@
-"""Dynamics evaluation: NumPy baseline per point vs model.f (SX VM single, SX map batch, compiled batch).
+"""Dynamics evaluation: NumPy baseline per point vs model.f (SX VM single, SX map batch, compiled
+batch).
 
 Also the Jacobians (A, B, E) per point: NumPy central differences vs batched CasADi AD.
 Run: ``python bench/bench_dynamics.py [--quick]``.
@@ -50,8 +51,9 @@ def _fd_jacobians(base: NumpyAirship, x, u, w, h: float = 1e-6):
 
 
 def _buffer_trigger(mapped, *rows: np.ndarray):
-    """A zero-argument call of ``mapped`` (inputs n x N) on the row arrays (N, n) (or single points (n,)),
-    through Function.buffer: the cost of the evaluation itself, without Python-side conversions."""
+    """A zero-argument call of ``mapped`` (inputs n x N) on the row arrays (N, n) (or single points
+    (n,)), through Function.buffer: the cost of the evaluation itself, without Python-side
+    conversions."""
     buf, trigger = mapped.buffer()
     keep = [np.ascontiguousarray(a) for a in rows] + [
         np.empty((mapped.size2_out(0), mapped.size1_out(0)))
@@ -153,7 +155,8 @@ def run(quick: bool = False) -> list[Row]:
         t_c1 = best_time(_buffer_trigger(cf, X[0], U[0], W[0]), repeat=rep, number=n_np)
         cb = BatchDynamics(model, codegen=True, cache_dir=cache)
         t_cb = best_time(lambda: cb.xdot(X, U, W), repeat=rep) / n_batch
-        # the batch loop itself in C: code generation of the mapped Function, called through its buffer
+        # the batch loop itself in C: code generation of the mapped Function, called through its
+        # buffer
         t_cm = (
             best_time(
                 _buffer_trigger(compiled(f.map(n_batch), cache_dir=cache, verbose=False), X, U, W),

@@ -1,11 +1,12 @@
-"""Linearisation along the fuel-burn trajectory: 1000 (A, B, E) triples at once vs NumPy finite differences.
+"""Linearisation along the fuel-burn trajectory: 1000 (A, B, E) triples at once vs NumPy finite
+differences.
 
-The trajectory is the 5000 s Normal case sampled at 1000 points (``simulate``). The project's figures
-are ``Linearizer.along`` and ``BatchDynamics.jacobians`` (the same AD Jacobians, both through
-``Function.buffer``; SX VM and compiled, ``codegen=True``); the
-baseline is central differences of the NumPy baseline (2 x (nx + nu + nw) = 48 evaluations per point),
-timed on a subset and scaled to 1000 points. Target (issue 4 §6): 1000 A/B pairs in <= 0.5 s.
-Run: ``python bench/bench_linearization.py [--quick]``.
+The trajectory is the 5000 s Normal case sampled at 1000 points (``simulate``). The project's
+figures are ``Linearizer.along`` and ``BatchDynamics.jacobians`` (the same AD Jacobians, both
+through ``Function.buffer``; SX VM and compiled, ``codegen=True``); the
+baseline is central differences of the NumPy baseline (2 x (nx + nu + nw) = 48 evaluations per
+point), timed on a subset and scaled to 1000 points. Target (issue 4 §6): 1000 A/B pairs in <= 0.5
+s. Run: ``python bench/bench_linearization.py [--quick]``.
 """
 
 from __future__ import annotations
@@ -27,7 +28,8 @@ N_POINTS = 1000
 
 
 def trajectory(model: AirshipModel) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Times, states (N_POINTS, nx), controls and wind of the Normal case (the project's ``simulate``)."""
+    """Times, states (N_POINTS, nx), controls and wind of the Normal case (the project's
+    ``simulate``)."""
     x0, u, wind, T = normal_case(model)
     grid = np.linspace(0.0, T, N_POINTS)
     traj = simulate(model, x0, grid, controls=u, rtol=1e-8, atol=1e-10)
@@ -56,7 +58,7 @@ def run(quick: bool = False) -> list[Row]:
         for cg in switches:
             lin = Linearizer(model, codegen=cg, cache_dir=cache)
             lin.along(t, X, u, wind)  # builds (compiles) once
-            tl = best_time(lambda: lin.along(t, X, u, wind), repeat=rep)
+            tl = best_time(lambda lin=lin: lin.along(t, X, u, wind), repeat=rep)
             rows.append(
                 Row(
                     "linearisation",
@@ -74,7 +76,7 @@ def run(quick: bool = False) -> list[Row]:
         for cg in switches:
             label = f"BatchDynamics.jacobians (buffer, {'compiled' if cg else 'SX'})"
             bd = BatchDynamics(model, codegen=cg, cache_dir=cache)
-            tb = best_time(lambda: bd.jacobians(X, u, wind), repeat=rep)
+            tb = best_time(lambda bd=bd: bd.jacobians(X, u, wind), repeat=rep)
             rows.append(
                 Row(
                     "linearisation",

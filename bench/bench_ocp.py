@@ -95,8 +95,9 @@ def run(quick: bool = False) -> list[Row]:
                 "s",
                 target,
                 met,
-                note=f"setup {t_setup:.2f} s, NLP build {s.build_time:.2f} s, solve {s.solve_time:.2f} s, "
-                f"{s.iterations} iterations, {s.time_per_iteration:.3f} s/iteration",
+                note=f"setup {t_setup:.2f} s, NLP build {s.build_time:.2f} s, solve "
+                f"{s.solve_time:.2f} s, {s.iterations} iterations, {s.time_per_iteration:.3f} "
+                "s/iteration",
             )
         )
     if not quick:  # the committed plot is the full run's
@@ -112,7 +113,7 @@ def run(quick: bool = False) -> list[Row]:
     plan = prob.solve()
     s = plan.stats
     with tempfile.TemporaryDirectory() as cache:
-        t_build, t_solve, iters, obj, w = _solve_compiled(prob, cache)
+        t_build, t_solve, iters, _obj, w = _solve_compiled(prob, cache)
     per_c = t_solve / max(iters, 1)
     same = float(np.max(np.abs(w - plan.decision))) if plan.decision is not None else float("nan")
     rows.append(
@@ -126,8 +127,8 @@ def run(quick: bool = False) -> list[Row]:
             "s/iteration",
             ">= 2x",
             s.time_per_iteration / per_c >= 2,
-            note=f"compile + build {t_build:.1f} s vs build {s.build_time:.2f} s; iterations {iters} vs "
-            f"{s.iterations}; max decision difference {same:.1e}",
+            note=f"compile + build {t_build:.1f} s vs build {s.build_time:.2f} s; iterations "
+            f"{iters} vs {s.iterations}; max decision difference {same:.1e}",
         )
     )
     if not quick:
@@ -161,7 +162,8 @@ def _compiled_long_horizons(ocp, vm: dict) -> list[Row]:
                         f"<= {limit:g} s total",
                         total <= limit,
                         note=f"setup {t_setup:.2f} s, build (+compile) {t_build:.2f} s, solve "
-                        f"{t_solve:.2f} s, {iters} iterations, {t_solve / max(iters, 1):.3f} s/iteration",
+                        f"{t_solve:.2f} s, {iters} iterations, {t_solve / max(iters, 1):.3f} "
+                        "s/iteration",
                     )
                 )
     return rows

@@ -1,12 +1,13 @@
-"""The 5000 s Normal case: SciPy ``solve_ivp`` on the NumPy baseline vs CasADi CVODES (SX and compiled).
+"""The 5000 s Normal case: SciPy ``solve_ivp`` on the NumPy baseline vs CasADi CVODES (SX and
+compiled).
 
 The project's ``simulate`` (CVODES) and CVODES built directly on ``model.f`` (SX and compiled).
 Same case (20 N main thrust from level hover at 20 m, full tank, no wind), same tolerances
 (rtol 1e-8, atol 1e-10) and the same output grid for every integrator. The baseline is the fastest
 SciPy method measured in the same run (LSODA, BDF, Radau; RK45 for information).
 CVODES with an output grid stops at every grid point (CasADi allows the controls to change there),
-so the grid spacing matters: 5 s (1001 points) is the main figure, 1 s (5001 points) is reported too.
-Run: ``python bench/bench_simulation.py [--quick]``.
+so the grid spacing matters: 5 s (1001 points) is the main figure, 1 s (5001 points) is reported
+too. Run: ``python bench/bench_simulation.py [--quick]``.
 """
 
 from __future__ import annotations
@@ -28,7 +29,8 @@ RTOL, ATOL = 1e-8, 1e-10
 
 
 def cvodes(f: ca.Function, nx: int, u, wind, tgrid) -> ca.Function:
-    """CVODES (BDF, CasADi defaults otherwise) on ``xdot = f(x, u, wind)`` with constant u and wind."""
+    """CVODES (BDF, CasADi defaults otherwise) on ``xdot = f(x, u, wind)`` with constant u and
+    wind."""
     x = ca.MX.sym("x", nx) if f.class_name() == "External" else ca.SX.sym("x", nx)
     dae = {"x": x, "ode": f(x, ca.DM(u), ca.DM(wind))}
     return ca.integrator(
@@ -58,7 +60,7 @@ def run(quick: bool = False) -> list[Row]:
             else min(
                 once,
                 best_time(
-                    lambda: solve_ivp(
+                    lambda meth=meth: solve_ivp(
                         base.ode(u, wind),
                         (0.0, T),
                         x0,
@@ -88,8 +90,10 @@ def run(quick: bool = False) -> list[Row]:
         grid = np.linspace(0.0, T, n)
         for label, f in variants:
             integ = cvodes(f, model.nx, u, wind, grid)
-            t_build = best_time(lambda: cvodes(f, model.nx, u, wind, grid), repeat=rep)
-            t_run = best_time(lambda: integ(x0=x0), repeat=rep)
+            t_build = best_time(
+                lambda f=f, grid=grid: cvodes(f, model.nx, u, wind, grid), repeat=rep
+            )
+            t_run = best_time(lambda integ=integ: integ(x0=x0), repeat=rep)
             xf = np.array(integ(x0=x0)["xf"])[:, -1]
             steps = integ.stats().get("nsteps")
             target = "<= 1 s, >= 50x (issue 3) / >= 100x compiled (issue 6)" if n == 1001 else ""
@@ -107,7 +111,8 @@ def run(quick: bool = False) -> list[Row]:
                     "s",
                     target,
                     met,
-                    note=f"{steps} steps, build {t_build * 1e3:.1f} ms, theta(T) {np.degrees(xf[4]):.4f} deg",
+                    note=f"{steps} steps, build {t_build * 1e3:.1f} ms, theta(T) "
+                    f"{np.degrees(xf[4]):.4f} deg",
                 )
             )
     simulators = [("project simulate() (CVODES)", Simulator(model, rtol=RTOL, atol=ATOL), 50)]
@@ -125,7 +130,7 @@ def run(quick: bool = False) -> list[Row]:
             t0 = time.perf_counter()
             sim.run(x0, grid, controls=u)  # builds (compiles) and caches
             t_first = time.perf_counter() - t0
-            t_sim = best_time(lambda: sim.run(x0, grid, controls=u), repeat=rep)
+            t_sim = best_time(lambda sim=sim, grid=grid: sim.run(x0, grid, controls=u), repeat=rep)
             rows.append(
                 Row(
                     "simulation",
@@ -137,7 +142,8 @@ def run(quick: bool = False) -> list[Row]:
                     "s",
                     f"<= 1 s, >= {ratio}x" if n == 1001 else "",
                     (t_sim <= 1.0 and t_np / t_sim >= ratio) if n == 1001 else None,
-                    note=f"incl. the derived outputs of the Trajectory; first run {t_first * 1e3:.0f} ms",
+                    note="incl. the derived outputs of the Trajectory; first run "
+                    f"{t_first * 1e3:.0f} ms",
                 )
             )
     cache.cleanup()

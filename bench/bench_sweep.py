@@ -2,8 +2,8 @@
 
 Each scenario builds its airship (tank forward at x = +0.95 m or mirrored aft), flies 5000 s at 20 N
 main thrust from hover, and meets a 1-cosine north gust (length 100 s, from t = 300 s); it returns
-the final pitch and altitude. The project's figure is ``airship_casadi.parallel.run_scenarios`` on every core;
-the baseline is the same scenarios in a plain serial loop in one process.
+the final pitch and altitude. The project's figure is ``airship_casadi.parallel.run_scenarios`` on
+every core; the baseline is the same scenarios in a plain serial loop in one process.
 Run: ``python bench/bench_sweep.py [--quick]``.
 """
 

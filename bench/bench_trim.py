@@ -3,10 +3,11 @@
 Two specifications, each on 101 fuel fractions from full to empty with warm starts:
 * "steady state for fixed controls" (T_main = 20 N, the rest 0; square: CasADi Newton rootfinder);
 * "airspeed 15 m/s, T_main free" (Ipopt).
-Both use the frozen-fuel model (as ``Trimmer`` does). Baseline: ``scipy.optimize.root`` (hybr, finite-difference Jacobian) on the same equations built
-from the NumPy baseline (unknowns phi, theta, u, v, w, p, q, r [, T_main]; equations the body
-accelerations and the roll/pitch rates [, airspeed]), warm-started the same way.
-Target (issue 4 §6): the 101-point sweep in <= 1 s. Run: ``python bench/bench_trim.py``.
+Both use the frozen-fuel model (as ``Trimmer`` does). Baseline: ``scipy.optimize.root`` (hybr,
+finite-difference Jacobian) on the same equations built from the NumPy baseline (unknowns phi,
+theta, u, v, w, p, q, r [, T_main]; equations the body accelerations and the roll/pitch rates [,
+airspeed]), warm-started the same way. Target (issue 4 §6): the 101-point sweep in <= 1 s. Run:
+``python bench/bench_trim.py``.
 """
 
 from __future__ import annotations
@@ -101,8 +102,8 @@ def run(quick: bool = False) -> list[Row]:
                         "s",
                         "<= 1 s",
                         t_proj <= 1.0,
-                        note=f"{len(res.results)} solved, {len(res.failures)} failed, {iters} iterations; "
-                        f"model + solver build {t_build:.2f} s; SciPy failed {fails}; "
+                        note=f"{len(res.results)} solved, {len(res.failures)} failed, {iters} "
+                        f"iterations; model + solver build {t_build:.2f} s; SciPy failed {fails}; "
                         f"max theta difference {np.degrees(agree):.1e} deg",
                     )
                 )

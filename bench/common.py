@@ -17,7 +17,8 @@ if REPO not in sys.path:
 
 
 def best_time(fn: Callable[[], object], repeat: int = 5, number: int = 1) -> float:
-    """Best wall time (s) of ``number`` calls of ``fn`` over ``repeat`` rounds, per call (after one warm-up)."""
+    """Best wall time (s) of ``number`` calls of ``fn`` over ``repeat`` rounds, per call (after one
+    warm-up)."""
     fn()
     best = float("inf")
     for _ in range(repeat):
@@ -32,8 +33,9 @@ def best_time(fn: Callable[[], object], repeat: int = 5, number: int = 1) -> flo
 class Row:
     """One benchmark line: the project's figure beside the baseline's, measured in the same run.
 
-    ``project`` and ``baseline`` are in ``unit`` (smaller is better); ``ratio = baseline / project``.
-    ``target`` is a human-readable target (e.g. ">= 100x" or "<= 1 us"), ``met`` whether it holds.
+    ``project`` and ``baseline`` are in ``unit`` (smaller is better);
+    ``ratio = baseline / project``. ``target`` is a human-readable target (e.g. ">= 100x" or "<= 1
+    us"), ``met`` whether it holds.
     """
 
     group: str
@@ -82,8 +84,8 @@ def rows_table(rows: list[Row]) -> str:
         met = "" if r.met is None else ("yes" if r.met else "**no**")
         name = (r.name + (f" ({r.note})" if r.note else "")).replace("|", "/")
         out.append(
-            f"| {name} | {r.project_label} | {fmt(r.project)} | {r.baseline_label} | {fmt(r.baseline)} "
-            f"| {r.unit} | {ratio} | {r.target} | {met} |"
+            f"| {name} | {r.project_label} | {fmt(r.project)} | {r.baseline_label} | "
+            f"{fmt(r.baseline)} | {r.unit} | {ratio} | {r.target} | {met} |"
         )
     return "\n".join(out)
 
@@ -103,7 +105,8 @@ def machine_info() -> dict[str, str]:
     except OSError:
         pass
     info = {
-        "machine": f"{platform.machine()}, {cpu}, {os.cpu_count()} cores, {platform.system()} {platform.release()}",
+        "machine": f"{platform.machine()}, {cpu}, {os.cpu_count()} cores, {platform.system()} "
+        f"{platform.release()}",
         "python": sys.version.split()[0],
         "casadi": casadi.__version__,
         "numpy": np.__version__,

@@ -143,7 +143,8 @@ class NumpyAirship:
         return force, moment
 
     def _engines(self, m: np.ndarray, ctrl: np.ndarray):
-        """Thrust forces/points, port flows, and per-tank ṁ_j and ∂ṁ_j/∂m_j (for the fuel CM's ρ̈)."""
+        """Thrust forces/points, port flows, and per-tank ṁ_j and ∂ṁ_j/∂m_j (for the fuel CM's
+        ρ̈)."""
         eps, dry = self.p.thrust_smoothing, self.p.dry_threshold
         gamma = ctrl[2]
         tilt = np.array([np.cos(gamma), 0.0, np.sin(gamma)])

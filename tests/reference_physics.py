@@ -25,7 +25,8 @@ def fuel_cm_rate(tank, mdot):
 
 
 def particles(params, x, mdot=None):
-    """(mass, body position, body-relative velocity) of the lumped parts; the rigid part separately."""
+    """(mass, body position, body-relative velocity) of the lumped parts; the rigid part
+    separately."""
     k = params.n_tanks
     mdot = np.zeros(k) if mdot is None else mdot
     return [
@@ -34,14 +35,15 @@ def particles(params, x, mdot=None):
     ]
 
 
-def momenta_inertial(params, x, wind_ned=np.zeros(3), mdot=None):
+def momenta_inertial(params, x, wind_ned=None, mdot=None):
     """Linear momentum and angular momentum about the NED origin of rigid part + fuel, NED axes."""
+    wind_ned = np.zeros(3) if wind_ned is None else wind_ned
     R = r_ib(*x[3:6])
     V = x[6:9] + R.T @ wind_ned  # ground velocity of the CV, body axes
     w = x[9:12]
-    M, c, I = params.rigid_mass, np.array(params.rigid_cm), np.array(params.rigid_inertia)
+    M, c, I_M = params.rigid_mass, np.array(params.rigid_cm), np.array(params.rigid_inertia)
     p_b = M * (V + np.cross(w, c))
-    h_b = I @ w + M * np.cross(c, V)  # about the CV
+    h_b = I_M @ w + M * np.cross(c, V)  # about the CV
     for m, rho, rho_d in particles(params, x, mdot):
         v = V + np.cross(w, rho) + rho_d
         p_b = p_b + m * v
@@ -51,12 +53,13 @@ def momenta_inertial(params, x, wind_ned=np.zeros(3), mdot=None):
     return p, h
 
 
-def kinetic_energy(params, x, wind_ned=np.zeros(3)):
+def kinetic_energy(params, x, wind_ned=None):
+    wind_ned = np.zeros(3) if wind_ned is None else wind_ned
     R = r_ib(*x[3:6])
     V = x[6:9] + R.T @ wind_ned
     w = x[9:12]
-    M, c, I = params.rigid_mass, np.array(params.rigid_cm), np.array(params.rigid_inertia)
-    ke = 0.5 * M * V @ V + M * V @ np.cross(w, c) + 0.5 * w @ I @ w
+    M, c, I_M = params.rigid_mass, np.array(params.rigid_cm), np.array(params.rigid_inertia)
+    ke = 0.5 * M * V @ V + M * V @ np.cross(w, c) + 0.5 * w @ I_M @ w
     for m, rho, _ in particles(params, x):
         v = V + np.cross(w, rho)
         ke += 0.5 * m * v @ v
@@ -65,8 +68,8 @@ def kinetic_energy(params, x, wind_ned=np.zeros(3)):
 
 def rigid_mass_matrix(params, fuel):
     """The 6x6 mass matrix of rigid part + fuel point masses about the CV (body axes)."""
-    M, c, I = params.rigid_mass, np.array(params.rigid_cm), np.array(params.rigid_inertia)
-    mt, s, J = M, M * c, I.copy()
+    M, c, I_M = params.rigid_mass, np.array(params.rigid_cm), np.array(params.rigid_inertia)
+    mt, s, J = M, M * c, I_M.copy()
     for t, m in zip(params.tanks, fuel):
         rho = fuel_cm(t, m)
         mt += m

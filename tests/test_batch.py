@@ -6,13 +6,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from airship_casadi import AirshipModel, AirshipParams, StateError, codegen
+from airship_casadi import StateError, codegen
 from airship_casadi.batch import BatchDynamics, BatchEvaluator
-
-
-@pytest.fixture(scope="module")
-def model():
-    return AirshipModel(AirshipParams.as500())
 
 
 def _points(model, n, seed=0):

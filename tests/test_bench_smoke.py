@@ -1,4 +1,5 @@
-"""The benchmark runner works end to end (a smoke run: it reports; its numbers are never asserted)."""
+"""The benchmark runner works end to end (a smoke run: it reports; its numbers are never
+asserted)."""
 
 from __future__ import annotations
 

@@ -147,8 +147,8 @@ def test_figures_table_verdicts(figures_dir):
     )
     assert (
         verdict[
-            "Aft tank, fueled CM kept: the attitude impact of fuel burn has the opposite direction to "
-            "Normal"
+            "Aft tank, fueled CM kept: the attitude impact of fuel burn has the opposite "
+            "direction to Normal"
         ]
         == HOLDS
     )

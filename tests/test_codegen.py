@@ -1,4 +1,5 @@
-"""Code generation: compiled == SX, cache hits, corrupt/stale entries rebuilt, no-compiler fallback."""
+"""Code generation: compiled == SX, cache hits, corrupt/stale entries rebuilt, no-compiler
+fallback."""
 
 from __future__ import annotations
 
@@ -9,17 +10,12 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from airship_casadi import AirshipModel, AirshipParams, codegen
+from airship_casadi import codegen
 from airship_casadi.codegen import CompilationError, compiled, compiled_nlpsol
 
 needs_cc = pytest.mark.skipif(
     codegen.find_compiler() is None, reason="no C compiler on this machine"
 )
-
-
-@pytest.fixture(scope="module")
-def model():
-    return AirshipModel(AirshipParams.as500())
 
 
 @pytest.fixture(autouse=True)
@@ -156,7 +152,7 @@ def test_disabled_and_bad_switch(tmp_path):
     assert compiled(f, enabled=False, cache_dir=tmp_path) is f
     with pytest.raises(ValueError, match="enabled must be True, False or 'auto'"):
         compiled(f, enabled="yes")
-    with pytest.raises(TypeError, match="casadi.Function"):
+    with pytest.raises(TypeError, match=r"casadi\.Function"):
         compiled(lambda x: x)
 
 

@@ -1,5 +1,6 @@
 """The one ``codegen`` switch of simulate, trim and linearize (and ``--codegen`` of the CLI):
-compiled results equal the SX ones, the value is validated, ``"auto"`` falls back without a compiler."""
+compiled results equal the SX ones, the value is validated, ``"auto"`` falls back without a
+compiler."""
 
 from __future__ import annotations
 
@@ -44,7 +45,8 @@ def _isolated(cache, monkeypatch):
 
 
 def _run(method: str, cg) -> np.ndarray:
-    """Every channel (states, controls, wind, derived outputs) of the run, one column each; theta is column 4."""
+    """Every channel (states, controls, wind, derived outputs) of the run, one column each; theta is
+    column 4."""
     model = AirshipModel(
         AirshipParams.as500()
     )  # a fresh model: no simulator reused across switches
@@ -120,7 +122,7 @@ def test_compiled_linearization_equals_sx():
     for name in ("A", "B", "E", "xdot0"):
         np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=1e-10, atol=1e-12)
     # and the batched path equals the Jacobian Function point by point
-    xdot, A, B, E = (np.asarray(v) for v in Linearizer(model).jacobians(X[7], U[7], W[7]))
+    xdot, A, _B, E = (np.asarray(v) for v in Linearizer(model).jacobians(X[7], U[7], W[7]))
     np.testing.assert_allclose(b.A[7], A, rtol=1e-13, atol=1e-13)
     np.testing.assert_allclose(b.E[7], E, rtol=1e-13, atol=1e-13)
     np.testing.assert_allclose(b.xdot0[7], xdot.ravel(), rtol=1e-13, atol=1e-13)

@@ -8,14 +8,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from airship_casadi import AirshipModel, AirshipParams, ParameterError, StateError
+from airship_casadi import AirshipParams, ParameterError, StateError
 from airship_casadi.linearize import Linearizer, LinearModel, linearize_trims
 from airship_casadi.trim import Trimmer
-
-
-@pytest.fixture(scope="module")
-def model():
-    return AirshipModel(AirshipParams.as500())
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +20,8 @@ def lin(model):
 
 @pytest.fixture(scope="module")
 def trajectory(model):
-    """A burning 20 N climb from hover with a gusty wind, sampled every 10 s (CVODES, time-varying model)."""
+    """A burning 20 N climb from hover with a gusty wind, sampled every 10 s (CVODES, time-varying
+    model)."""
     x = ca.SX.sym("x", model.nx)
     u = model.controls(T_main=20.0, delta_e=0.05, delta_r=0.02)
     wind = np.array([2.0, -1.0, 0.3, 0.01, 0.02, 0.0])
@@ -56,7 +52,7 @@ def finite_differences(f, x, u, w, h=1e-6):
 
 
 def test_jacobians_match_finite_differences(model, lin, trajectory):
-    t, X, U, W = trajectory
+    _t, X, U, W = trajectory
     k = 12  # mid-flight: moving, burning, in wind
     lm = lin.at(X[k], U[k], W[k])
     fd = finite_differences(model.f, X[k], U[k], W[k])

@@ -92,7 +92,10 @@ def test_burning_free_space_momentum_balance(dry_threshold):
     T_main, T_tail, gamma = 20.0, -5.0, 0.3
     u = np.array([T_main, T_tail, gamma, 0.0, 0.0])
     eps = params.thrust_smoothing
-    burn = lambda T: 2e-3 * (np.sqrt(T * T + eps * eps) - eps)
+
+    def burn(T):
+        return 2e-3 * (np.sqrt(T * T + eps * eps) - eps)
+
     engines = [
         (
             np.array(params.engines[0].position),
@@ -127,7 +130,10 @@ def test_burning_free_space_momentum_balance(dry_threshold):
         assert (
             abs(np.asarray(model.outputs(x_end, u, np.zeros(6))[9])[2, 0]) > 1e-6
         )  # rho_ddot active
-    mdot = lambda x: np.asarray(model.outputs(x, u, np.zeros(6))[10]).ravel()
+
+    def mdot(x):
+        return np.asarray(model.outputs(x, u, np.zeros(6))[10]).ravel()
+
     p0, h0 = momenta_inertial(params, x0, mdot=mdot(x0))
     p1, h1 = momenta_inertial(params, x_end, mdot=mdot(x_end))
     np.testing.assert_allclose(p1 + aux[0:3] - p0, aux[6:9], rtol=1e-8, atol=1e-8)
@@ -157,7 +163,8 @@ def test_hover_is_an_equilibrium_and_gravity_restores():
     model = AirshipModel(params, time_varying_mass=False)
     x = model.hover_state()
     np.testing.assert_allclose(model.xdot(x, np.zeros(5)), 0.0, atol=1e-14)
-    # nose up -> restoring nose-down pitch acceleration; right roll -> restoring roll (pendulum, Eq. 20)
+    # nose up -> restoring nose-down pitch acceleration; right roll -> restoring roll
+    # (pendulum, Eq. 20)
     xp = x.copy()
     xp[4] = 0.1
     xr = x.copy()
@@ -186,7 +193,8 @@ def test_fixed_volume_buoyancy():
 
 
 def test_thrust_and_added_mass_terms_from_rest():
-    """At rest without gravity/aero: (M_rb + rho K) [u', w'] = [F; r x F] (Eqs. 21, 25, 27, 30, 40, 41)."""
+    """At rest without gravity/aero: (M_rb + rho K) [u', w'] = [F; r x F] (Eqs. 21, 25, 27, 30, 40,
+    41)."""
     params = AirshipParams.as500()
     u = np.array([20.0, 4.0, 0.4, 0.0, 0.0])
     F_main = 20.0 * np.array([np.cos(0.4), 0, np.sin(0.4)])
@@ -322,7 +330,8 @@ def test_symmetric_flight_stays_symmetric():
 
 
 def test_mirror_symmetry_of_lateral_motion():
-    """Reflecting y -> -y maps a trajectory onto its mirror: v, p, r, phi, psi, T_tail, delta_r change sign."""
+    """Reflecting y -> -y maps a trajectory onto its mirror: v, p, r, phi, psi, T_tail, delta_r
+    change sign."""
     params = AirshipParams.as500()
     model = AirshipModel(params)
     x = random_state(model)
@@ -404,7 +413,7 @@ def test_names_and_outputs():
     assert list(model.outputs.name_out()) == list(model.output_names)
     x = random_state(model)
     d = model.derived(x, np.zeros(5))
-    M6, mt, s, J = rigid_mass_matrix(model.params, x[12:])
+    _M6, mt, s, J = rigid_mass_matrix(model.params, x[12:])
     assert d["total_mass"] == pytest.approx(mt)
     np.testing.assert_allclose(d["cm"], s / mt)
     np.testing.assert_allclose(d["inertia"], J)

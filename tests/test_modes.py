@@ -1,4 +1,5 @@
-"""Modal analysis: known eigenvalues of the AS500, the mode measures, naming, tables and the plot."""
+"""Modal analysis: known eigenvalues of the AS500, the mode measures, naming, tables and the
+plot."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""The paper-reproduction notebook runs end to end (quick variant) and its outputs are kept cleared."""
+"""The paper-reproduction notebook runs end to end (quick variant) and its outputs are kept
+cleared."""
 
 import os
 from pathlib import Path

@@ -25,7 +25,8 @@ def _heavy_burn(params: AirshipParams) -> AirshipParams:
 
 
 def _two_tanks() -> AirshipParams:
-    """Two tanks (fore and aft, off-axis), each feeding one engine, fixed-volume buoyancy off the CV."""
+    """Two tanks (fore and aft, off-axis), each feeding one engine, fixed-volume buoyancy off the
+    CV."""
     base = AirshipParams.as500()
     tanks = (
         FuelTank("fore", capacity=1.2, full_cm=(0.95, 0.1, 1.17), footprint=(0.1, 0.1)),
@@ -134,7 +135,8 @@ def test_baseline_matches_model_with_switches(switches):
 
 
 def test_baseline_matches_model_at_hover_and_empty_tank():
-    """The guarded points: zero airspeed (flow angles undefined) and an empty tank (no thrust, no flow)."""
+    """The guarded points: zero airspeed (flow angles undefined) and an empty tank (no thrust, no
+    flow)."""
     params = AirshipParams.as500()
     model, base = AirshipModel(params), NumpyAirship(params)
     u = model.controls(T_main=20.0, T_tail=3.0, gamma=0.2, delta_e=0.1)
@@ -153,7 +155,8 @@ def test_baseline_matches_model_at_hover_and_empty_tank():
 
 
 def test_mass_rate_terms_are_visible_to_the_comparison():
-    """Guard against a vacuous comparison: the heavy-burn case's mass-rate terms are far above TOL."""
+    """Guard against a vacuous comparison: the heavy-burn case's mass-rate terms are far above
+    TOL."""
     params = _heavy_burn(AirshipParams.as500())
     X, U, W = _random_points(params, 50, seed=3)
     X[:, 12:] = 0.5 * params.capacities()  # away from the fade: same thrust in both models

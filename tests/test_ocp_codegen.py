@@ -1,4 +1,5 @@
-"""The OCP with its NLP functions compiled (codegen=True) gives the same plan, from the cache too."""
+"""The OCP with its NLP functions compiled (codegen=True) gives the same plan, from the cache
+too."""
 
 import shutil
 

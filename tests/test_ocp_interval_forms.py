@@ -1,5 +1,5 @@
-"""The RK4 interval as an MX Function calling one SX RK4 step (``inline=False`` / ``interval="calls"``)
-equals the inlined SX interval: same interval map, same plan."""
+"""The RK4 interval as an MX Function calling one SX RK4 step (``inline=False`` /
+``interval="calls"``) equals the inlined SX interval: same interval map, same plan."""
 
 import numpy as np
 import pytest

@@ -6,7 +6,6 @@ import re
 
 import numpy as np
 import pytest
-from ocp_support import burning_model, normal_start  # noqa: F401 (fixtures)
 
 from airship_casadi import ParameterError, SolverError
 from airship_casadi.ocp import problems
@@ -22,12 +21,15 @@ def cruise_plan(burning_model, normal_start):
 
 
 def test_cruise_holds_pitch_and_path_in_replay(burning_model, normal_start, cruise_plan):
-    prob, plan = cruise_plan
+    _prob, plan = cruise_plan
     x0, u0 = normal_start
-    north, alt = problems.reference_path(burning_model, x0)
+    _north, alt = problems.reference_path(burning_model, x0)
     rep = replay(burning_model, plan, x0)
     held = replay(burning_model, (plan.t, np.tile(u0, (len(plan.u), 1))), x0)
-    dev = lambda r: (np.abs(r["theta"] - x0[4]).max(), np.abs(-r["z"] - alt(r.t)).max())
+
+    def dev(r):
+        return (np.abs(r["theta"] - x0[4]).max(), np.abs(-r["z"] - alt(r.t)).max())
+
     pitch, height = dev(rep)
     pitch_held, height_held = dev(held)
     assert pitch < 0.5 * DEG and height < 5.0
@@ -39,7 +41,8 @@ def test_cruise_holds_pitch_and_path_in_replay(burning_model, normal_start, crui
 
 
 def test_cruise_solution_is_continuous(cruise_plan):
-    """The plan's nodes are a trajectory of the planner's own integrator under the plan's controls."""
+    """The plan's nodes are a trajectory of the planner's own integrator under the plan's
+    controls."""
     prob, plan = cruise_plan
     free = plan.u[:, [plan.control_names.index(c) for c in plan.free_controls]]
     x_roll = prob.rollout(free)
@@ -101,7 +104,10 @@ def test_gust_plan_beats_held_controls(burning_model, normal_start):
     plan = prob.solve()
     rep = replay(burning_model, plan, x0, wind=wind)
     held = replay(burning_model, (plan.t, np.tile(u0, (len(plan.u), 1))), x0, wind=wind)
-    pitch = lambda r: np.abs(r["theta"] - x0[4]).max()
+
+    def pitch(r):
+        return np.abs(r["theta"] - x0[4]).max()
+
     assert pitch(held) > 1 * DEG  # the gust upsets the uncompensated flight
     assert pitch(rep) < 0.5 * pitch(held)
     assert np.ptp(plan.control("T_main")) > 0.5  # thrust used to reject the gust
@@ -163,7 +169,8 @@ def test_cruise_acceptance_5000s(burning_model, normal_start):
 
 
 def test_warm_start_from_a_simulation(burning_model, normal_start):
-    """A simulated Trajectory (here: the gust flight with held controls) is a valid initial guess."""
+    """A simulated Trajectory (here: the gust flight with held controls) is a valid initial
+    guess."""
     from airship_casadi.simulation import simulate
 
     x0, u0 = normal_start

@@ -3,7 +3,6 @@ reduction against the full state, CVODES option against RK4, and the builder's i
 
 import numpy as np
 import pytest
-from ocp_support import burning_model, normal_start  # noqa: F401 (fixtures)
 
 from airship_casadi import ParameterError
 from airship_casadi.ocp import IntervalIntegrator, OptimalControlProblem
@@ -14,7 +13,7 @@ from airship_casadi.wind import OneMinusCosineGust
 
 def test_rk4_interval_converges_to_dop853_at_fourth_order(burning_model, normal_start):
     m = burning_model
-    x0, u0 = normal_start
+    x0, _u0 = normal_start
     u = m.controls(T_main=22.0, delta_e=np.radians(5))
     ref = replay(m, (np.array([0.0, 20.0]), u[None, :]), x0, samples_per_interval=1).matrix(
         m.state_names

@@ -101,18 +101,18 @@ def test_invalid_parts_raise():
         Engine("e", position=(0, 0, 0), axis="y", thrust_input="T_side", tank="main")
     with pytest.raises(ParameterError, match="burn_rate must be >= 0"):
         Engine("e", position=(0, 0, 0), axis="y", thrust_input="T_tail", tank="main", burn_rate=-1)
-    with pytest.raises(ParameterError, match="buoyancy.mode must be one of"):
+    with pytest.raises(ParameterError, match=r"buoyancy\.mode must be one of"):
         Buoyancy(mode="sinking")
     with pytest.raises(ParameterError, match="symmetric"):
         AddedMass(A2=((1, 0, 0), (0, 0, 0), (0, 0, 0)))
-    with pytest.raises(ParameterError, match="aero.CX1 must be finite"):
+    with pytest.raises(ParameterError, match=r"aero\.CX1 must be finite"):
         AeroCoefficients(CX1=float("inf"))
 
 
 def test_tank_and_engine_placement_rules():
     p = AirshipParams.as500()
     far = dataclasses.replace(p.tanks[0], full_cm=(9.0, 0.0, 1.17))
-    with pytest.raises(ParameterError, match="box .* must lie within ref_length"):
+    with pytest.raises(ParameterError, match=r"box .* must lie within ref_length"):
         p.replace(tanks=(far,))
     orphan = dataclasses.replace(p.engines[0], tank="nowhere")
     with pytest.raises(ParameterError, match=r"tank must be one of \['main'\]"):

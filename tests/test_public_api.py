@@ -112,7 +112,8 @@ def class_docstring(cls: type) -> str:
 
 def problems_of_class(label: str, cls: type, package: str = "airship_casadi") -> list[str]:
     """Class docstring, ``__init__`` parameters (in the class docstring), public methods and
-    properties; members inherited from outside ``package`` (object, ValueError, ABC …) are skipped."""
+    properties; members inherited from outside ``package`` (object, ValueError, ABC …) are
+    skipped."""
     doc = class_docstring(cls)
     out = [] if doc else [f"{label}: no class docstring"]
     init_owner = next(b for b in cls.__mro__ if "__init__" in vars(b))

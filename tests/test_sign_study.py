@@ -1,4 +1,5 @@
-"""Sign study: the printed reading diverges and pitches down with elevator; 'figures' reproduces the paper."""
+"""Sign study: the printed reading diverges and pitches down with elevator; 'figures' reproduces the
+paper."""
 
 import pytest
 

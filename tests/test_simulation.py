@@ -13,11 +13,6 @@ from airship_casadi.wind import OneMinusCosineGust, SteadyWind
 
 
 @pytest.fixture(scope="module")
-def model():
-    return AirshipModel(AirshipParams.as500())
-
-
-@pytest.fixture(scope="module")
 def frozen():
     return AirshipModel(AirshipParams.as500(), time_varying_mass=False)
 
@@ -33,7 +28,8 @@ def test_cvodes_and_rk4_agree(model):
 
 
 def test_drifts_with_steady_wind_exactly(model):
-    # at rest relative to the air, with no thrust: the airship stays in equilibrium and is carried along
+    # at rest relative to the air, with no thrust: the airship stays in equilibrium and is carried
+    # along
     t = np.linspace(0.0, 100.0, 11)
     tr = simulate(model, model.hover_state(20.0), t, wind=SteadyWind([3.0, -1.0, 0.0]))
     np.testing.assert_allclose(tr["x"], 3.0 * t, atol=1e-9)
@@ -167,7 +163,7 @@ def test_csv_and_npz_round_trip(model, tmp_path):
         np.testing.assert_array_equal(back.t, tr.t)
         np.testing.assert_array_equal(back.matrix(tr.names), tr.matrix(tr.names))
     assert Trajectory.from_npz(tmp_path / "a.npz").meta["case"] == "demo"
-    with pytest.raises(StateError, match=".csv or .npz"):
+    with pytest.raises(StateError, match=r"\.csv or \.npz"):
         load_trajectory(tmp_path / "a.txt")
 
 

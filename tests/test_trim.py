@@ -62,7 +62,8 @@ def test_steady_state_for_fixed_controls_matches_known_values(trimmer, frozen):
 
 @pytest.mark.parametrize("fuel_fraction", [1.0, 0.5, 0.0])
 def test_trim_equals_end_of_long_frozen_fuel_simulation(trimmer, frozen, fuel_fraction):
-    """Simulate the frozen model from hover with fixed controls; the stable motion settles on the trim."""
+    """Simulate the frozen model from hover with fixed controls; the stable motion settles on the
+    trim."""
     from airship_casadi.simulation import simulate
 
     controls = {"T_main": 15.0, "delta_e": 5 * DEG}
@@ -259,7 +260,12 @@ def test_active_bounds_and_under_determined_requests(trimmer, frozen):
     )
     assert trimmer.problem(r.spec).n_eq < trimmer.problem(r.spec).n_z
     assert np.max(np.abs(dynamic_derivatives(frozen, r))) < 1e-8
-    effort = lambda c: (
-        (c["T_main"] / 10) ** 2 + (c["gamma"] / (90 * DEG)) ** 2 + (c["delta_e"] / (30 * DEG)) ** 2
-    )
+
+    def effort(c):
+        return (
+            (c["T_main"] / 10) ** 2
+            + (c["gamma"] / (90 * DEG)) ** 2
+            + (c["delta_e"] / (30 * DEG)) ** 2
+        )
+
     assert effort(r.control) < effort(base.control)

@@ -1,4 +1,5 @@
-"""Wind profiles: shapes, analytic rates against finite differences, Dryden statistics and seeding."""
+"""Wind profiles: shapes, analytic rates against finite differences, Dryden statistics and
+seeding."""
 
 import numpy as np
 import pytest

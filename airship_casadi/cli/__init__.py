@@ -1,5 +1,6 @@
 """The ``airship-casadi`` command line. Each subcommand lives in its own module of this package
-and exposes ``register(subparsers)``; errors from bad options end in a one-line message and exit 2."""
+and exposes ``register(subparsers)``; errors from bad options end in a one-line message and
+exit 2."""
 
 from __future__ import annotations
 

@@ -28,7 +28,8 @@ def run(args: argparse.Namespace) -> int:
     x = model.hover_state(args.altitude)
     xdot = model.xdot(x, model.controls(T_main=args.thrust))
     print(
-        f"{params.name}: state derivative at hover, altitude {args.altitude} m, T_main {args.thrust} N"
+        f"{params.name}: state derivative at hover, altitude {args.altitude} m, T_main "
+        f"{args.thrust} N"
     )
     for name, value in zip(model.state_names, xdot):
         print(f"  d{name}/dt = {value: .6e}")

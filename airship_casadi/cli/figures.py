@@ -14,9 +14,9 @@ def register(sub) -> None:
         sub.add_parser(
             "figures",
             help="regenerate Figs. 2-12 of the paper and the paper-vs-simulation table",
-            description="Run the paper's scenarios (Sec. VI.B: thrust, elevator, gust; plus the tank-empty run), "
-            "write Figs. 2-12 as PNG (angles in deg, time in s) and comparison.md / comparison.csv, "
-            "and print the table.",
+            description="Run the paper's scenarios (Sec. VI.B: thrust, elevator, gust; plus the "
+            "tank-empty run), write Figs. 2-12 as PNG (angles in deg, time in s) and "
+            "comparison.md / comparison.csv, and print the table.",
         )
     )
     p.add_argument("--out", required=True, type=Path, help="output folder (created if missing)")
@@ -24,7 +24,8 @@ def register(sub) -> None:
         "--dt",
         type=positive,
         default=1.0,
-        help="output step of the long runs (s), default 1; the gust window is always sampled at 0.1 s",
+        help="output step of the long runs (s), default 1; the gust window is always sampled at "
+        "0.1 s",
     )
     p.add_argument("--params", default=None, help="airship parameter TOML file (default: AS500)")
     add_codegen_argument(p)

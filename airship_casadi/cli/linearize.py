@@ -23,9 +23,10 @@ def register(sub) -> None:
             "linearize",
             usage="airship-casadi linearize [options]",
             help="export linearised A/B/E matrices at trims, along a scenario or a trajectory",
-            description="Linearise the airship (CasADi Jacobians of the model) at trim points, along a "
-            "simulated scenario of the paper, or along a trajectory given as an NPZ file with "
-            "arrays t (N,), X (N, nx), U (N, nu) and optionally W (N, 6). SI units, rad in the files.",
+            description="Linearise the airship (CasADi Jacobians of the model) at trim points, "
+            "along a simulated scenario of the paper, or along a trajectory given as an NPZ file "
+            "with arrays t (N,), X (N, nx), U (N, nu) and optionally W (N, 6). SI units, rad in "
+            "the files.",
         )
     )
     add_trim_arguments(p)
@@ -63,7 +64,8 @@ def register(sub) -> None:
         type=_groups,
         default=(),
         metavar="GROUPS",
-        help="states to drop for a reduced model: position, heading, fuel or state names, comma-separated",
+        help="states to drop for a reduced model: position, heading, fuel or state names, "
+        "comma-separated",
     )
     g.add_argument("--out", required=True, metavar="FILE", help="output file: .npz, .mat or .json")
     p.set_defaults(run=run)

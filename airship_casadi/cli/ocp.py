@@ -64,7 +64,8 @@ def register(sub) -> None:
         "--pitch-tolerance",
         type=positive,
         default=0.45,
-        help="cruise: pitch band (deg) of the plan, default 0.45 (a margin inside the +-0.5 deg acceptance)",
+        help="cruise: pitch band (deg) of the plan, default 0.45 (a margin inside the +-0.5 deg "
+        "acceptance)",
     )
     p.add_argument(
         "--altitude-tolerance",
@@ -157,7 +158,8 @@ def run(args: argparse.Namespace) -> int:
     summary = {**plan.summary(), "replay": deviations(rep), "uncompensated": deviations(held)}
     print(
         f"ocp {args.problem}: {plan.stats.status}, {plan.stats.iterations} iterations, objective "
-        f"{plan.stats.objective:.6g}, build {plan.stats.build_time:.2f} s, solve {plan.stats.solve_time:.2f} s"
+        f"{plan.stats.objective:.6g}, build {plan.stats.build_time:.2f} s, solve "
+        f"{plan.stats.solve_time:.2f} s"
     )
     print(f"  fuel used {plan.fuel_used():.4f} kg over {plan.horizon:.1f} s")
     for key, label in (("replay", "plan (replayed)"), ("uncompensated", "uncompensated")):

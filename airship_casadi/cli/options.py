@@ -1,4 +1,5 @@
-"""Option helpers shared by the subcommands: typed values, the ``--codegen`` switch and one-line errors."""
+"""Option helpers shared by the subcommands: typed values, the ``--codegen`` switch and one-line
+errors."""
 
 from __future__ import annotations
 
@@ -7,7 +8,8 @@ import sys
 
 
 def one_line_errors(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    """Make ``parser`` report a bad option as one line on stderr and exit with status 2 (no usage dump)."""
+    """Make ``parser`` report a bad option as one line on stderr and exit with status 2 (no usage
+    dump)."""
 
     def error(message: str):
         print(f"{parser.prog}: error: {message}", file=sys.stderr)
@@ -72,7 +74,8 @@ CODEGEN_CHOICES = {"off": False, "on": True, "auto": "auto"}
 
 
 def add_codegen_argument(parser) -> None:
-    """The ``--codegen {off,on,auto}`` option (``args.codegen`` is then ``False``, ``True`` or ``"auto"``)."""
+    """The ``--codegen {off,on,auto}`` option (``args.codegen`` is then ``False``, ``True`` or
+    ``"auto"``)."""
     parser.add_argument(
         "--codegen",
         choices=tuple(CODEGEN_CHOICES),

@@ -1,4 +1,5 @@
-"""``airship-casadi simulate``: run a named scenario of the paper, or given controls and wind; write CSV/NPZ."""
+"""``airship-casadi simulate``: run a named scenario of the paper, or given controls and wind; write
+CSV/NPZ."""
 
 from __future__ import annotations
 
@@ -42,7 +43,8 @@ def register(sub) -> None:
         "--out",
         required=True,
         type=Path,
-        help="output file, .csv or .npz; with several cases, one file per case (<stem>_<case><ext>)",
+        help="output file, .csv or .npz; with several cases, one file per case "
+        "(<stem>_<case><ext>)",
     )
     src = p.add_argument_group("named scenario (Sec. VI.B of the paper)")
     src.add_argument(
@@ -96,7 +98,8 @@ def register(sub) -> None:
         type=numbers(5),
         default=None,
         metavar="AX,AY,AZ,START,LENGTH",
-        help="1-cosine gust: amplitude NED (m/s), start (s), length (s); write as --gust=-10,0,0,50,20",
+        help="1-cosine gust: amplitude NED (m/s), start (s), length (s); write as "
+        "--gust=-10,0,0,50,20",
     )
     run.add_argument(
         "--turbulence",

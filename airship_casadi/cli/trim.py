@@ -172,7 +172,9 @@ def spec_from_args(args: argparse.Namespace):
     """The ``TrimSpec`` the options describe (at the first fuel fraction)."""
     from ..trim import TrimSpec
 
-    rad = lambda v: None if v is None else math.radians(v)
+    def rad(v):
+        return None if v is None else math.radians(v)
+
     targets = dict(
         airspeed=args.airspeed,
         flight_path_angle=rad(args.flight_path_deg),
@@ -278,15 +280,16 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(records, indent=1))
     else:
         print(
-            f"{'fuel':>6} {'theta deg':>10} {'u m/s':>8} {'w m/s':>8} {'phi deg':>8} {'T_main N':>9} "
-            f"{'delta_e deg':>11} {'alpha deg':>9} {'residual':>9}  status"
+            f"{'fuel':>6} {'theta deg':>10} {'u m/s':>8} {'w m/s':>8} {'phi deg':>8} "
+            f"{'T_main N':>9} {'delta_e deg':>11} {'alpha deg':>9} {'residual':>9}  status"
         )
         for r in result.results:
             s, c, d = r.state, r.control, r.derived
             print(
-                f"{r.fuel_fraction:>6.3f} {math.degrees(s['theta']):>10.4f} {s['u']:>8.4f} {s['w']:>8.4f} "
-                f"{math.degrees(s['phi']):>8.4f} {c['T_main']:>9.4f} {math.degrees(c['delta_e']):>11.4f} "
-                f"{math.degrees(d['alpha']):>9.4f} {r.residual:>9.2e}  {r.status}"
+                f"{r.fuel_fraction:>6.3f} {math.degrees(s['theta']):>10.4f} {s['u']:>8.4f} "
+                f"{s['w']:>8.4f} {math.degrees(s['phi']):>8.4f} {c['T_main']:>9.4f} "
+                f"{math.degrees(c['delta_e']):>11.4f} {math.degrees(d['alpha']):>9.4f} "
+                f"{r.residual:>9.2e}  {r.status}"
                 + (f" (active: {', '.join(r.active_bounds)})" if r.active_bounds else "")
             )
     if args.csv:

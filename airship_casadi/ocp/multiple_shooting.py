@@ -151,7 +151,10 @@ class IntervalIntegrator:
             ca.SX.sym("w1", nw),
             ca.SX.sym("h"),
         )
-        f = lambda x, w: self.f(x, u, w)[0]
+
+        def f(x, w):
+            return self.f(x, u, w)[0]
+
         k1 = f(x, w0)
         k2 = f(x + h / 2 * k1, wm)
         k3 = f(x + h / 2 * k2, wm)
@@ -201,7 +204,8 @@ class IntervalIntegrator:
         return self.step.map(int(n_intervals))
 
     def rollout(self, x0, controls, wind_samples, dt) -> np.ndarray:
-        """Integrate interval by interval: kept states at the N+1 nodes, shape ``(N+1, len(states))``.
+        """Integrate interval by interval: kept states at the N+1 nodes, shape
+        ``(N+1, len(states))``.
 
         ``x0``: kept states; ``controls``: free controls ``(N, n_free)``;
         ``wind_samples``: ``(N, nw, 2 substeps + 1)``; ``dt`` (s).
@@ -227,7 +231,8 @@ def longitudinal_states(
     seed: int = 0,
     tol: float = 1e-12,
 ) -> list[int]:
-    """Indices of the states to keep: the longitudinal ones when the flight stays symmetric, else all.
+    """Indices of the states to keep: the longitudinal ones when the flight stays symmetric, else
+    all.
 
     The lateral states may be held at their start values when these are zero (|.| <= ``tol``, e.g.
     a trim's round-off), no lateral control is free or non-zero, the wind has no east component,

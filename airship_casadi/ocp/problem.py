@@ -17,7 +17,6 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Union
 
 import casadi as ca
 import numpy as np
@@ -68,18 +67,21 @@ _SCALES: dict[str, float] = {
 _FUEL_SCALE = 1.0  # kg
 
 #: A value given per node: a constant or a function of time (s) evaluated on the node times.
-Profile = Union[float, Callable[[np.ndarray], np.ndarray]]
+Profile = float | Callable[[np.ndarray], np.ndarray]
 
 _HINTS = {
     "Infeasible_Problem_Detected": "the constraints cannot all be met within the bounds; widen the "
     "bounds of the controls on a bound or the constraint named above, or "
     "free another control (e.g. gamma) - bounds are never widened automatically",
-    "Restoration_Failed": "Ipopt could not reduce the constraint violation; the problem is probably "
-    "infeasible within the bounds (widen the bounds of the controls on a bound "
-    "or free another control), or start from a better guess",
-    "Maximum_Iterations_Exceeded": "raise max_iter, or warm-start from a simulation or a previous plan",
-    "Maximum_CpuTime_Exceeded": "raise max_cpu_time, or warm-start from a simulation or a previous plan",
-    "Invalid_Option": "an Ipopt option is invalid (this casadi build has the MUMPS linear solver only)",
+    "Restoration_Failed": "Ipopt could not reduce the constraint violation; the problem is "
+    "probably infeasible within the bounds (widen the bounds of the controls on a bound or free "
+    "another control), or start from a better guess",
+    "Maximum_Iterations_Exceeded": "raise max_iter, or warm-start from a simulation or a previous "
+    "plan",
+    "Maximum_CpuTime_Exceeded": "raise max_cpu_time, or warm-start from a simulation or a "
+    "previous plan",
+    "Invalid_Option": "an Ipopt option is invalid (this casadi build has the MUMPS linear solver "
+    "only)",
 }
 
 
@@ -171,7 +173,8 @@ class OptimalControlProblem:
         bad = [c for c in controls if c not in FREE_CONTROL_CHOICES]
         if bad or not controls or len(set(controls)) != len(controls):
             raise ParameterError(
-                f"controls must be distinct names among {list(FREE_CONTROL_CHOICES)}, got {list(controls)}"
+                f"controls must be distinct names among {list(FREE_CONTROL_CHOICES)}, got "
+                f"{list(controls)}"
             )
         self.free_controls = controls
         self.free_final_time = bool(free_final_time)
@@ -181,7 +184,8 @@ class OptimalControlProblem:
             lo, hi = (float(v) for v in horizon_bounds)
             if not (0 < lo <= self.horizon <= hi and math.isfinite(hi)):
                 raise ParameterError(
-                    f"horizon_bounds must satisfy 0 < lower <= horizon ({self.horizon}) <= upper < inf, got {horizon_bounds}"
+                    f"horizon_bounds must satisfy 0 < lower <= horizon ({self.horizon}) <= upper < "
+                    f"inf, got {horizon_bounds}"
                 )
             self.horizon_bounds = (lo, hi)
             if wind is not None:
@@ -190,7 +194,8 @@ class OptimalControlProblem:
                 )
         if wind is not None and not isinstance(wind, WindProfile):
             raise ParameterError(
-                f"wind must be a WindProfile (airship_casadi.wind) or None, got {type(wind).__name__}"
+                "wind must be a WindProfile (airship_casadi.wind) or None, got "
+                f"{type(wind).__name__}"
             )
         self.wind = wind
         self.max_step = positive("max_step", max_step, "s")
@@ -221,13 +226,14 @@ class OptimalControlProblem:
     def _free(self, name: str) -> str:
         if name not in self.free_controls:
             raise ParameterError(
-                f"{name!r} is not a free control of this problem; free controls: {list(self.free_controls)}"
+                f"{name!r} is not a free control of this problem; free controls: "
+                f"{list(self.free_controls)}"
             )
         return name
 
     def bound_control(self, name: str, lower: float, upper: float) -> OptimalControlProblem:
-        """Bounds on the free control ``name``: ``lower`` <= ``name`` <= ``upper`` (SI, rad); they must
-        contain the start value ``u0``."""
+        """Bounds on the free control ``name``: ``lower`` <= ``name`` <= ``upper`` (SI, rad); they
+        must contain the start value ``u0``."""
         self._free(name)
         lo, hi = float(lower), float(upper)
         if not lo <= hi:
@@ -257,8 +263,8 @@ class OptimalControlProblem:
     def final(
         self, name: str, lower: float = -np.inf, upper: float | None = None
     ) -> OptimalControlProblem:
-        """Terminal constraint ``lower <= name(T) <= upper`` at t = T; ``upper=None`` means the equality
-        ``name(T) = lower`` (SI)."""
+        """Terminal constraint ``lower <= name(T) <= upper`` at t = T; ``upper=None`` means the
+        equality ``name(T) = lower`` (SI)."""
         upper = lower if upper is None else upper
         if not float(lower) <= float(upper):
             raise ParameterError(
@@ -271,7 +277,8 @@ class OptimalControlProblem:
         self, name: str, reference: Profile, weight: float = 1.0, scale: float = 1.0
     ) -> OptimalControlProblem:
         """Add ``weight * mean_k ((name_k - reference_k) / scale)^2`` over nodes 1 … N, for the
-        quantity ``name``; ``reference`` is a constant or a function of time, ``scale`` in its unit."""
+        quantity ``name``; ``reference`` is a constant or a function of time, ``scale`` in its
+        unit."""
         self._tracks.append(
             _Track(
                 self._quantity(name),
@@ -283,7 +290,8 @@ class OptimalControlProblem:
         return self
 
     def effort(self, name: str, weight: float = 1.0, scale: float = 1.0) -> OptimalControlProblem:
-        """Add ``weight * mean_k ((u_k - u0) / scale)^2`` for the free control ``name`` (``scale`` in its unit)."""
+        """Add ``weight * mean_k ((u_k - u0) / scale)^2`` for the free control ``name`` (``scale``
+        in its unit)."""
         self._efforts.append(
             _Track(self._free(name), 0.0, positive("weight", weight), positive("scale", scale))
         )
@@ -344,7 +352,8 @@ class OptimalControlProblem:
         return sx, su
 
     def _embed(self, xa):
-        """Full states from the kept ones (held states at their start values); works on DM/MX and arrays."""
+        """Full states from the kept ones (held states at their start values); works on DM/MX and
+        arrays."""
         E = np.zeros((self.model.nx, len(self.states)))
         E[self.states, range(len(self.states))] = 1.0
         held = self.x0.copy()
@@ -370,7 +379,8 @@ class OptimalControlProblem:
 
     # ------------------------------------------------------------------ transcription
     def _build(self, interval: str = "inline"):
-        """Build the NLP once: the NLP dict, variable bounds, constraint bounds and constraint labels.
+        """Build the NLP once: the NLP dict, variable bounds, constraint bounds and constraint
+        labels.
 
         ``interval``: the form of the RK4 interval Function, one of ``INTERVAL_FORMS``."""
         m, N, st = self.model, self.N, self.states
@@ -517,7 +527,8 @@ class OptimalControlProblem:
         )
 
     def _pack(self, x_nodes: np.ndarray, u_free: np.ndarray, T: float) -> np.ndarray:
-        """Decision vector from full node states ``(N+1, nx)``, free controls ``(N, n_free)`` and T."""
+        """Decision vector from full node states ``(N+1, nx)``, free controls ``(N, n_free)`` and
+        T."""
         sx, su = self._scales()
         w = [(x_nodes[:, self.states] / sx).ravel(), (u_free / su).ravel()]
         if self.free_final_time:
@@ -609,8 +620,8 @@ class OptimalControlProblem:
         Hessian only, the constraints' curvature dropped: a Gauss-Newton-like approximation that
         halves the cost of an iteration on tracking problems). Default: ``"objective"`` when the
         objective has no fuel or time term (it is then a sum of squares), else ``"exact"``.
-        ``codegen``: ``False`` (default), ``True`` or ``"auto"``: run the NLP functions as compiled C
-        through :func:`airship_casadi.codegen.compiled_nlpsol` (cached on disk).
+        ``codegen``: ``False`` (default), ``True`` or ``"auto"``: run the NLP functions as compiled
+        C through :func:`airship_casadi.codegen.compiled_nlpsol` (cached on disk).
         ``interval``: form of the RK4 interval Function, ``"inline"`` (its sub-steps inlined into
         one SX Function: fastest in the virtual machine, but the generated C grows with the
         sub-steps per interval) or ``"calls"`` (MX calling one SX RK4 step per sub-step: the C
@@ -742,12 +753,13 @@ class OptimalControlProblem:
             and "Infeasible" not in stats.status
         ):
             hint = (
-                f"the constraints are still violated with {on_bound} on a bound: the request is probably "
-                f"infeasible within the bounds (widen them or free another control, e.g. gamma); else {hint}"
+                f"the constraints are still violated with {on_bound} on a bound: the request is "
+                "probably infeasible within the bounds (widen them or free another control, e.g. "
+                f"gamma); else {hint}"
             )
         msg = (
-            f"OCP {self.name!r} failed: Ipopt status {stats.status} after {stats.iterations} iterations; "
-            f"{where}{bound}; hint: {hint}"
+            f"OCP {self.name!r} failed: Ipopt status {stats.status} after {stats.iterations} "
+            f"iterations; {where}{bound}; hint: {hint}"
         )
         return SolverError(
             msg, status=stats.status, details={"stats": stats, "largest_violation": where}

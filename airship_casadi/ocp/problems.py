@@ -57,7 +57,8 @@ EFFORT_SCALES: dict[str, float] = {
 
 
 def normal_model(params: AirshipParams | None = None) -> AirshipModel:
-    """The burning (time-varying-mass) model of ``params`` (default: the AS500, default aero reading)."""
+    """The burning (time-varying-mass) model of ``params`` (default: the AS500, default aero
+    reading)."""
     return AirshipModel(params or AirshipParams.as500(), time_varying_mass=True)
 
 
@@ -102,8 +103,9 @@ def _finish(prob: OptimalControlProblem, bounds, effort_weight: float) -> Optima
 
 
 def reference_path(model: AirshipModel, x0: np.ndarray):
-    """The straight flight ``model`` would keep from state ``x0`` if its CM did not move, as functions
-    of time: ``(north(t), altitude(t))`` in m, at the start's airspeed along its air-path angle."""
+    """The straight flight ``model`` would keep from state ``x0`` if its CM did not move, as
+    functions of time: ``(north(t), altitude(t))`` in m, at the start's airspeed along its air-path
+    angle."""
     out = model.derived(x0, np.zeros(model.nu))
     V, path = float(out["airspeed"]), float(x0[4] - out["alpha"])
     x_start, h_start = float(x0[0]), float(-x0[2])
@@ -143,11 +145,12 @@ def cruise(
     Objective: tracking of pitch (scale 0.5 deg), altitude (5 m) and airspeed (0.1 m/s) along the
     reference path, of the north position (50 m, weight 0.1), plus control effort. Path constraints:
     pitch within ``pitch_tolerance`` (rad; default 0.45 deg, a margin inside the ±0.5 deg that the
-    replay must meet) of the start, altitude within ``altitude_tolerance`` (m) of the reference path,
-    over ``horizon`` (s); ``integrator`` is ``"rk4"`` or ``"cvodes"`` (see :class:`OptimalControlProblem`).
+    replay must meet) of the start, altitude within ``altitude_tolerance`` (m) of the reference
+    path, over ``horizon`` (s); ``integrator`` is ``"rk4"`` or ``"cvodes"`` (see
+    :class:`OptimalControlProblem`).
 
-    ``model``, ``start``, ``n_intervals``, ``controls``, ``bounds``, ``effort_weight``, ``max_step``:
-    the parameters common to the named problems (module docstring).
+    ``model``, ``start``, ``n_intervals``, ``controls``, ``bounds``, ``effort_weight``,
+    ``max_step``: the parameters common to the named problems (module docstring).
     """
     model, x0, u0, b = _setup(model, start, controls, bounds)
     prob = OptimalControlProblem(
@@ -192,10 +195,11 @@ def climb(
     final time T <= ``max_horizon`` (s), with minimum fuel (``objective="fuel"``) or minimum time
     (``"time"``), pitch within ±``pitch_limit`` (rad) and the control bounds. The elevator and the
     thrust tilt move at most ``surface_rate`` (rad/s), and their steps between intervals are
-    penalised (scale 1 deg): without both a minimum-time plan chatters between the elevator's bounds.
+    penalised (scale 1 deg): without both a minimum-time plan chatters between the elevator's
+    bounds.
 
-    ``model``, ``start``, ``n_intervals``, ``controls``, ``bounds``, ``effort_weight``, ``max_step``:
-    the parameters common to the named problems (module docstring).
+    ``model``, ``start``, ``n_intervals``, ``controls``, ``bounds``, ``effort_weight``,
+    ``max_step``: the parameters common to the named problems (module docstring).
     """
     if objective not in ("fuel", "time"):
         raise ParameterError(f"climb objective must be 'fuel' or 'time', got {objective!r}")
@@ -251,8 +255,8 @@ def gust(
     reference path (1 m), plus control effort, over ``horizon`` (s); ``wind`` is any
     :class:`~airship_casadi.wind.WindProfile`.
 
-    ``model``, ``start``, ``n_intervals``, ``controls``, ``bounds``, ``effort_weight``, ``max_step``:
-    the parameters common to the named problems (module docstring).
+    ``model``, ``start``, ``n_intervals``, ``controls``, ``bounds``, ``effort_weight``,
+    ``max_step``: the parameters common to the named problems (module docstring).
     """
     model, x0, u0, b = _setup(model, start, controls, bounds)
     prob = OptimalControlProblem(

@@ -56,7 +56,8 @@ class SolveStats:
         return self.solve_time / max(self.iterations, 1)
 
     def as_dict(self) -> dict:
-        """The statistics as a JSON-ready dict, with ``time_per_iteration`` and ``total_time`` (s)."""
+        """The statistics as a JSON-ready dict, with ``time_per_iteration`` and ``total_time``
+        (s)."""
         return {
             **asdict(self),
             "time_per_iteration": self.time_per_iteration,
@@ -127,7 +128,8 @@ class Plan:
 
     # ------------------------------------------------------------------ exports
     def columns(self) -> dict[str, np.ndarray]:
-        """Node table by column: ``t``, every state, every control (the last node repeats the last control)."""
+        """Node table by column: ``t``, every state, every control (the last node repeats the last
+        control)."""
         u_nodes = np.vstack([self.u, self.u[-1:]])
         cols = {"t": self.t}
         cols.update({n: self.x[:, i] for i, n in enumerate(self.state_names)})
@@ -151,7 +153,8 @@ class Plan:
         return path
 
     def to_npz(self, path: str | Path) -> Path:
-        """Write ``t``, ``x``, ``u``, the names and the solver's primal/dual solution as NPZ to ``path``."""
+        """Write ``t``, ``x``, ``u``, the names and the solver's primal/dual solution as NPZ to
+        ``path``."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         np.savez(
@@ -181,7 +184,8 @@ class Plan:
         }
 
     def to_json(self, path: str | Path, extra: dict | None = None) -> Path:
-        """Write :meth:`summary` (plus the entries of ``extra``) and the node table as JSON to ``path``."""
+        """Write :meth:`summary` (plus the entries of ``extra``) and the node table as JSON to
+        ``path``."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         data = {

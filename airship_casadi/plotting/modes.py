@@ -13,8 +13,8 @@ __all__ = ["root_locus"]
 
 
 def root_locus(lm: LinearModel, path: str | Path) -> Path:
-    """Eigenvalues of every linearisation of ``lm`` (a LinearModel) in the complex plane, coloured by
-    fuel fraction (or index), one marker per mode name: how the modes move as the fuel burns.
+    """Eigenvalues of every linearisation of ``lm`` (a LinearModel) in the complex plane, coloured
+    by fuel fraction (or index), one marker per mode name: how the modes move as the fuel burns.
     Saved as PNG at ``path`` (returned)."""
     from . import pyplot, save
 

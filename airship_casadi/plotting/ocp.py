@@ -22,11 +22,13 @@ def plan_vs_uncompensated(
     path: str | Path,
     title: str,
 ) -> Path:
-    """Pitch, altitude (deviation from ``reference_altitude(t)`` if given) and the free controls against time.
+    """Pitch, altitude (deviation from ``reference_altitude(t)`` if given) and the free controls
+    against time.
 
-    ``replayed``/``held``: :class:`~airship_casadi.trajectory.Trajectory` replays of the plan and of the held controls;
-    ``plan``: the :class:`~airship_casadi.ocp.Plan` (for the control schedule); ``theta0`` (rad): the start pitch;
-    ``path``: the PNG file to write (returned); ``title``: the figure title.
+    ``replayed``/``held``: :class:`~airship_casadi.trajectory.Trajectory` replays of the plan and of
+    the held controls; ``plan``: the :class:`~airship_casadi.ocp.Plan` (for the control schedule);
+    ``theta0`` (rad): the start pitch; ``path``: the PNG file to write (returned); ``title``: the
+    figure title.
     """
     fig, axes = stacked_axes(2 + len(plan.free_controls), title, "time [s]")
     for r, label, style in (

@@ -105,19 +105,22 @@ FIGURES: tuple[FigureSpec, ...] = (
         10,
         "gust",
         "airspeed",
-        "Time history of airship velocity magnitude during sustained thrust with x-direction wind gust",
+        "Time history of airship velocity magnitude during sustained thrust with x-direction wind "
+        "gust",
     ),
     FigureSpec(
         11,
         "gust",
         "velocity",
-        "Time history of airship velocity components during sustained thrust with x-direction wind gust",
+        "Time history of airship velocity components during sustained thrust with x-direction "
+        "wind gust",
     ),
     FigureSpec(
         12,
         "gust",
         "rates",
-        "Time history of airship angular velocity components during sustained thrust with x-direction wind gust",
+        "Time history of airship angular velocity components during sustained thrust with "
+        "x-direction wind gust",
     ),
 )
 
@@ -132,8 +135,8 @@ def draw(
     path: str | Path,
     relative_time: bool = False,
 ) -> Path:
-    """Draw ``spec`` from ``runs`` (case name -> trajectory) over ``window`` (s) and save it as PNG at
-    ``path`` (returned); ``title`` follows "Fig. N: " in the figure title.
+    """Draw ``spec`` from ``runs`` (case name -> trajectory) over ``window`` (s) and save it as PNG
+    at ``path`` (returned); ``title`` follows "Fig. N: " in the figure title.
 
     ``relative_time``: the time axis starts at the window's start (Figs. 7–12 show a 100 s window).
     """

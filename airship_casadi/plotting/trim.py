@@ -12,8 +12,8 @@ __all__ = ["trim_sweep"]
 
 
 def trim_sweep(result: TrimSweep, path: str | Path, title: str | None = None) -> Path:
-    """Plot ``result`` (a :class:`TrimSweep`) against fuel fraction (angles in degrees) and save it as
-    PNG at ``path`` (returned). ``title``: figure title (default from the spec)."""
+    """Plot ``result`` (a :class:`TrimSweep`) against fuel fraction (angles in degrees) and save it
+    as PNG at ``path`` (returned). ``title``: figure title (default from the spec)."""
     if not result.results:
         from ..errors import ParameterError
 

@@ -106,7 +106,8 @@ class TrimResult:
     active_bounds : tuple of str
         Unknowns (free controls, phi, theta) that sit on a bound.
     derived : dict
-        ``airspeed``, ``alpha``, ``beta``, ``flight_path_angle``, ``cm`` (3,), ``total_mass`` (units above).
+        ``airspeed``, ``alpha``, ``beta``, ``flight_path_angle``, ``cm`` (3,), ``total_mass`` (units
+        above).
     """
 
     spec: TrimSpec
@@ -244,7 +245,8 @@ class Trimmer:
         :class:`~airship_casadi.codegen.CompilationError`) or ``"auto"`` (compiled if possible,
         else SX with one warning); see the module docstring and :mod:`airship_casadi.codegen`.
     cache_dir : str or Path, optional
-        Directory of the compiled libraries (default :func:`airship_casadi.codegen.default_cache_dir`).
+        Directory of the compiled libraries (default
+        :func:`airship_casadi.codegen.default_cache_dir`).
     """
 
     def __init__(
@@ -304,8 +306,9 @@ class Trimmer:
         return np.array(lo), np.array(hi)
 
     def initial_guess(self, spec: TrimSpec, prob: _Problem) -> np.ndarray:
-        """A starting point for ``spec`` in the unknowns of ``prob`` (:meth:`problem`): the targets where
-        given, speed from the thrust-drag balance otherwise. Returns the unknown vector (SI, rad)."""
+        """A starting point for ``spec`` in the unknowns of ``prob`` (:meth:`problem`): the targets
+        where given, speed from the thrust-drag balance otherwise. Returns the unknown vector (SI,
+        rad)."""
         drag = 0.5 * self.params.air_density * abs(self.params.aero.CX1)  # N per (m/s)^2
         ctl = dict(zip(CONTROL_NAMES, spec.control_vector()))
         if "T_main" in spec.free and "T_main" not in spec.controls:
@@ -333,8 +336,8 @@ class Trimmer:
 
     # ------------------------------------------------------------------ solving
     def solve(self, spec: TrimSpec, guess: TrimResult | np.ndarray | None = None) -> TrimResult:
-        """Trim ``spec`` (a :class:`TrimSpec`); ``guess`` (a previous :class:`TrimResult` or an unknown
-        vector ``z``) warm-starts the solver. Returns a :class:`TrimResult`.
+        """Trim ``spec`` (a :class:`TrimSpec`); ``guess`` (a previous :class:`TrimResult` or an
+        unknown vector ``z``) warm-starts the solver. Returns a :class:`TrimResult`.
 
         Raises ``SolverError`` if no trim satisfies the equations within the bounds (the message
         names the bounds or equations that cannot be met and, where the control bounds are the
@@ -357,7 +360,8 @@ class Trimmer:
             st = prob.newton.stats()
             res = self._residual(prob, z, par)
             tried.append(
-                f"Newton: {st['return_status']} after {st['iter_count']} iterations, residual {res:.3g}"
+                f"Newton: {st['return_status']} after {st['iter_count']} iterations, residual "
+                f"{res:.3g}"
             )
             if st["success"] and res <= RESIDUAL_TOL and np.all(z >= lbz) and np.all(z <= ubz):
                 return self._result(
@@ -378,7 +382,8 @@ class Trimmer:
     ) -> TrimResult:
         """The paper's "steady state for fixed controls": the equilibrium for ``controls`` (name ->
         value, N or rad; unnamed ones 0) at ``fuel_fraction``, with fuel frozen, in the steady
-        ``wind`` (NED, m/s). ``guess`` warm-starts as in :meth:`solve`. Returns a :class:`TrimResult`."""
+        ``wind`` (NED, m/s). ``guess`` warm-starts as in :meth:`solve`. Returns a
+        :class:`TrimResult`."""
         return self.solve(
             TrimSpec(fuel_fraction=fuel_fraction, controls=controls, wind=wind), guess
         )
@@ -463,13 +468,14 @@ class Trimmer:
                         for n in violated
                     )
                     return SolverError(
-                        f"{what}: the control bounds cannot be met: {reasons} (found by re-solving with the "
-                        f"control bounds removed, for information only; not a trim)",
+                        f"{what}: the control bounds cannot be met: {reasons} (found by re-solving "
+                        "with the control bounds removed, for information only; not a trim)",
                         status="infeasible_bounds",
                         details={"needed": needed, "violated": violated, "tried": tried},
                     )
             tried.append(
-                f"Ipopt without control bounds: {st_r} after {it_r} iterations, residual {res_r:.3g}"
+                f"Ipopt without control bounds: {st_r} after {it_r} iterations, residual "
+                f"{res_r:.3g}"
             )
         g = np.asarray(prob.residual(z, par)).ravel()
         worst = prob.eq_names[int(np.argmax(np.abs(g)))] if np.all(np.isfinite(g)) else "non-finite"

@@ -156,7 +156,8 @@ class TrimSpec:
             guess = self.controls.get(n)
             if guess is not None and not lo <= guess <= hi:
                 raise ParameterError(
-                    f"initial value of free control {n} = {guess} is outside its bounds [{lo}, {hi}]"
+                    f"initial value of free control {n} = {guess} is outside its bounds [{lo}, "
+                    f"{hi}]"
                 )
 
         wind = tuple(finite(f"wind[{i}]", w, "m/s") for i, w in enumerate(self.wind))
@@ -165,7 +166,8 @@ class TrimSpec:
         object.__setattr__(self, "wind", wind)
         if self.turn_rate not in (None, 0.0) and any(wind):
             raise ParameterError(
-                "a turn in a steady wind is not a steady state: set wind to 0 or turn_rate to None/0"
+                "a turn in a steady wind is not a steady state: set wind to 0 or turn_rate to "
+                "None/0"
             )
         object.__setattr__(self, "heading", finite("heading", self.heading, "rad"))
         object.__setattr__(self, "altitude", finite("altitude", self.altitude, "m"))

@@ -55,8 +55,8 @@ class TrimSweep:
         return np.array([r.fuel_fraction for r in self.results])
 
     def column(self, name: str) -> np.ndarray:
-        """The column ``name`` of the table (one of :meth:`columns`): a state, a control or a derived
-        quantity (SI, rad), one value per solved point."""
+        """The column ``name`` of the table (one of :meth:`columns`): a state, a control or a
+        derived quantity (SI, rad), one value per solved point."""
         if not self.results:
             return np.array([])
         r0 = self.results[0]
@@ -96,7 +96,8 @@ class TrimSweep:
         return [r.to_record() for r in self.results]
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write the table as CSV to ``path``; the header carries the units (``theta [rad]``). Returns the path."""
+        """Write the table as CSV to ``path``; the header carries the units (``theta [rad]``).
+        Returns the path."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         units = {
@@ -150,8 +151,8 @@ def sweep(
     params=None,
     stop_on_failure: bool = False,
 ) -> TrimSweep:
-    """Solve ``spec`` at each of ``fuel_fractions`` (in the given order), warm-starting each solve from
-    the last solved point. Points without a trim go to ``failures`` (or raise, with
+    """Solve ``spec`` at each of ``fuel_fractions`` (in the given order), warm-starting each solve
+    from the last solved point. Points without a trim go to ``failures`` (or raise, with
     ``stop_on_failure``). ``trimmer`` (reused, with its solvers) or ``params`` (default AS500).
     Returns a :class:`TrimSweep`."""
     if trimmer is None:
