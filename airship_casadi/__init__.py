@@ -22,22 +22,6 @@ Plotting (:mod:`airship_casadi.plotting`) and optimal control (:mod:`airship_cas
 imported on demand; ``import airship_casadi`` does not import matplotlib.
 """
 
-from .errors import AirshipError, ParameterError, SolverError, StateError
-from .linearize import Linearizer, LinearModel, linearize_trims
-from .model import AirshipModel
-from .modes import Mode, mode_table, modes_of
-from .params import AddedMass, AeroCoefficients, AirshipParams, Buoyancy, Engine, FuelTank
-from .scenarios import SCENARIO_NAMES, Scenario, aft_tank, half_tank_time, run_scenario, scenario
-from .schedules import Constant, ControlSchedule, Ramp, Schedule, Step, Table
-from .simulation import Simulator, simulate
-from .trajectory import Trajectory, load_trajectory
-from .trim.solver import Trimmer, TrimResult
-from .trim.spec import TrimSpec
-from .trim.sweep import TrimSweep, fuel_grid, sweep
-from .wind import DrydenTurbulence, OneMinusCosineGust, RampWind, SteadyWind, StepWind, WindProfile
-
-__version__ = "0.1.0"
-
 __all__ = [
     # parameters and model
     "AirshipParams",
@@ -47,11 +31,21 @@ __all__ = [
     "AddedMass",
     "Buoyancy",
     "AirshipModel",
+    # layouts and settings
+    "Layout",
+    "SystemLayout",
+    "system_layout",
+    "CONTROL_LAYOUT",
+    "WIND_LAYOUT",
+    "IntegratorOptions",
+    "CodegenOptions",
     # errors
     "AirshipError",
+    "InputError",
     "ParameterError",
     "StateError",
     "SolverError",
+    "CompilationError",
     # simulation and its inputs
     "simulate",
     "Simulator",
@@ -72,6 +66,7 @@ __all__ = [
     # the paper's scenarios
     "scenario",
     "run_scenario",
+    "linearize_case",
     "Scenario",
     "SCENARIO_NAMES",
     "half_tank_time",
@@ -92,3 +87,36 @@ __all__ = [
     "mode_table",
     "__version__",
 ]
+
+__version__ = "0.2.0"  # the one place the version is written (pyproject.toml reads it)
+
+from .errors import (
+    AirshipError,
+    CompilationError,
+    InputError,
+    ParameterError,
+    SolverError,
+    StateError,
+)
+from .layout import CONTROL_LAYOUT, WIND_LAYOUT, Layout, SystemLayout, system_layout
+from .linearize import Linearizer, LinearModel, linearize_trims
+from .model import AirshipModel
+from .modes import Mode, mode_table, modes_of
+from .params import AddedMass, AeroCoefficients, AirshipParams, Buoyancy, Engine, FuelTank
+from .scenarios import (
+    SCENARIO_NAMES,
+    Scenario,
+    aft_tank,
+    half_tank_time,
+    linearize_case,
+    run_scenario,
+    scenario,
+)
+from .schedules import Constant, ControlSchedule, Ramp, Schedule, Step, Table
+from .settings import CodegenOptions, IntegratorOptions
+from .simulation import Simulator, simulate
+from .trajectory import Trajectory, load_trajectory
+from .trim.solver import Trimmer, TrimResult
+from .trim.spec import TrimSpec
+from .trim.sweep import TrimSweep, fuel_grid, sweep
+from .wind import DrydenTurbulence, OneMinusCosineGust, RampWind, SteadyWind, StepWind, WindProfile

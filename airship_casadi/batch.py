@@ -7,10 +7,10 @@ reads, so no per-element conversion happens in Python. One mapped Function is bu
 ``N`` and reused (a small LRU of sizes).
 
 :class:`BatchDynamics` applies it to an :class:`~airship_casadi.model.AirshipModel`: ``xdot`` and
-the Jacobians ``A = ∂f/∂x``, ``B = ∂f/∂u``, ``E = ∂f/∂wind`` (the Function of
-:class:`~airship_casadi.linearize.Linearizer`) at many (state, control, wind) points, optionally
-through compiled C code (:mod:`airship_casadi.codegen`). Units and frames are the
-model's (SI, radians, NED wind, body-axes velocities).
+the Jacobians ``A = ∂f/∂x``, ``B = ∂f/∂u``, ``E = ∂f/∂wind`` (``AirshipModel.jacobians``) at
+many (state, control, wind) points, optionally through compiled C code
+(:mod:`airship_casadi.codegen`). Units and frames are the model's (SI, radians, NED wind,
+body-axes velocities).
 
 Parameter sweeps that run whole scenarios in parallel processes are in
 :mod:`airship_casadi.parallel`.
@@ -24,9 +24,10 @@ from collections import OrderedDict
 import casadi as ca
 import numpy as np
 
-from .codegen import Enabled, check_enabled, compiled
-from .errors import SolverError, StateError
+from .codegen import compiled
+from .errors import InputError, SolverError, StateError
 from .model import AirshipModel
+from .settings import CodegenLike, CodegenOptions
 
 __all__ = ["PARALLELIZATIONS", "BatchEvaluator", "BatchDynamics"]
 
@@ -36,11 +37,11 @@ _MAX_SIZES = 8
 
 def _check_parallel(parallelization: str, max_threads: int | None) -> None:
     if parallelization not in PARALLELIZATIONS:
-        raise ValueError(
+        raise InputError(
             f"parallelization must be one of {list(PARALLELIZATIONS)}, got {parallelization!r}"
         )
     if max_threads is not None and (not isinstance(max_threads, int) or max_threads < 1):
-        raise ValueError(f"max_threads must be a positive integer, got {max_threads!r}")
+        raise InputError(f"max_threads must be a positive integer, got {max_threads!r}")
 
 
 class BatchEvaluator:
@@ -62,7 +63,7 @@ class BatchEvaluator:
         for i in range(fn.n_in()):
             sp = fn.sparsity_in(i)
             if not (sp.is_dense() and sp.is_column()):
-                raise ValueError(
+                raise InputError(
                     f"input {fn.name_in(i)!r} of {fn.name()!r} must be a dense column vector, "
                     f"got {sp.size1()}x{sp.size2()} with {sp.nnz()} nonzeros"
                 )
@@ -101,7 +102,7 @@ class BatchEvaluator:
         """Evaluate at the rows of ``inputs`` (one array per input of ``fn``); see the class
         docstring."""
         if len(inputs) != len(self.n_in):
-            raise ValueError(
+            raise InputError(
                 f"{self.fn.name()} takes {len(self.n_in)} inputs {self.fn.name_in()}, got "
                 f"{len(inputs)}"
             )
@@ -112,7 +113,7 @@ class BatchEvaluator:
             if a.ndim == 1 and a.size == size:
                 a = np.broadcast_to(a, (n, size))
             if a.shape != (n, size):
-                raise StateError(
+                raise InputError(
                     f"input {name!r} must have shape ({n}, {size}) or ({size},), got {a.shape}"
                 )
             args.append(np.ascontiguousarray(a))
@@ -139,9 +140,9 @@ class BatchDynamics:
     """The model's dynamics and Jacobians at many points (rows), optionally compiled.
 
     ``model``: the :class:`~airship_casadi.model.AirshipModel`. ``parallelization`` and
-    ``max_threads``: as for :class:`BatchEvaluator`. ``codegen`` and ``cache_dir`` are passed to
-    :func:`airship_casadi.codegen.compiled` (``False``, ``"auto"`` or ``True``); the Functions are
-    built (and compiled) on first use.
+    ``max_threads``: as for :class:`BatchEvaluator`. ``codegen`` (a
+    :class:`~airship_casadi.settings.CodegenOptions` or ``False``, ``True``, ``"auto"``) is passed
+    to :func:`airship_casadi.codegen.compiled`; the Functions are built (and compiled) on first use.
 
     The methods take ``X``: ``(N, nx)`` states, ``U``: ``(N, nu)`` or ``(nu,)`` controls and
     ``W``: ``(N, nw)``, ``(nw,)`` or ``None`` (no wind); SI units, radians, NED wind.
@@ -152,14 +153,12 @@ class BatchDynamics:
         model: AirshipModel,
         parallelization: str = "serial",
         max_threads: int | None = None,
-        codegen: Enabled = False,
-        cache_dir=None,
+        codegen: CodegenLike = False,
     ):
         _check_parallel(parallelization, max_threads)
-        check_enabled(codegen, "codegen")
         self.model = model
         self._opts = dict(parallelization=parallelization, max_threads=max_threads)
-        self._codegen = dict(enabled=codegen, cache_dir=cache_dir)
+        self._codegen = CodegenOptions.of(codegen)
         self._f: BatchEvaluator | None = None  # built on first use (compiling takes time)
         self._jac: BatchEvaluator | None = None
 
@@ -175,23 +174,21 @@ class BatchDynamics:
         U = np.asarray(U, dtype=float)
         for name, a in (("states", X), ("controls", U), ("wind", W)):
             if not np.all(np.isfinite(a)):
-                raise StateError(f"{name} must be finite")
+                raise (StateError if name == "states" else InputError)(f"{name} must be finite")
         return X, U, W
 
     def xdot(self, X, U, W=None) -> np.ndarray:
         """State derivatives ``(N, nx)`` at the rows of ``X``, ``U``, ``W`` (see the class
         docstring)."""
         if self._f is None:
-            self._f = BatchEvaluator(compiled(self.model.f, **self._codegen), **self._opts)
+            self._f = BatchEvaluator(compiled(self.model.f, self._codegen), **self._opts)
         return self._f(*self._inputs(X, U, W))[0]
 
     def jacobians(self, X, U, W=None) -> dict[str, np.ndarray]:
         """``xdot`` ``(N, nx)``, ``A`` ``(N, nx, nx)``, ``B`` ``(N, nx, nu)``, ``E`` ``(N, nx, nw)``
         at the rows of ``X``, ``U``, ``W`` (see the class docstring)."""
         if self._jac is None:
-            from .linearize import Linearizer  # here: linearize itself uses BatchEvaluator
-
-            jac = Linearizer(self.model).jacobians  # the project's one A, B, E Function
-            self._jac = BatchEvaluator(compiled(jac, **self._codegen), **self._opts)
+            jac = self.model.jacobians  # the project's one A, B, E Function
+            self._jac = BatchEvaluator(compiled(jac, self._codegen), **self._opts)
         xdot, A, B, E = self._jac(*self._inputs(X, U, W))
         return {"xdot": xdot, "A": A, "B": B, "E": E}

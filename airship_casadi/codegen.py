@@ -21,10 +21,12 @@ noise), while -O0 evaluates 2-4x slower. Very large SX functions (e.g. an RK4 in
 inlined sub-steps with its Jacobian, 4e5 instructions) take minutes at -O1 (27 s at -O0): pass
 ``flags=("-O0",)`` or build them from MX calling ``f`` (which compiles in seconds).
 
-``enabled``: ``False`` returns the Function unchanged; ``"auto"`` compiles when a compiler is found
-and otherwise falls back to the SX virtual machine with one warning per process (also when the
-Function cannot be code-generated or the compiler fails); ``True`` insists and raises
-:class:`CompilationError` instead of falling back.
+The switch is :class:`~airship_casadi.settings.CodegenOptions` (or its shorthands ``False``,
+``True``, ``"auto"``), off by default as everywhere in the package. ``enabled=False`` returns the
+Function unchanged; ``"auto"`` compiles when a compiler is found and otherwise falls back to the
+SX virtual machine with one warning per distinct reason and process (also when the Function
+cannot be code-generated or the compiler fails); ``True`` insists and raises
+:class:`~airship_casadi.errors.CompilationError` instead of falling back.
 """
 
 from __future__ import annotations
@@ -37,28 +39,37 @@ import subprocess
 import sys
 import uuid
 import warnings
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping
 from functools import cache
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
-from .errors import ParameterError
+from .errors import CompilationError
+from .settings import DEFAULT_FLAGS, CodegenLike, CodegenOptions
+
+__all__ = [
+    "CACHE_ENV",
+    "DEFAULT_FLAGS",
+    "CompilationError",
+    "compiled",
+    "compiled_nlpsol",
+    "default_cache_dir",
+    "find_compiler",
+    "clear_warnings",
+]
 
 CACHE_ENV = "AIRSHIP_CASADI_CACHE"
-DEFAULT_FLAGS: tuple[str, ...] = ("-O1",)
 _FORMAT = "airship_casadi-codegen-1"
 _CHECK_RTOL, _CHECK_ATOL = 1e-8, 1e-10
 #: The functions an nlpsol calls, as ``generate_dependencies`` writes them (those present are used).
 _NLP_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l", "nlp_grad")
 
-Enabled = bool | str
+#: The fallback reasons already warned about in this process (one warning per distinct reason:
+#: a sweep that cannot compile warns once, not per point). Bounded by the few reasons there are
+#: (no compiler, a failed compilation per Function); :func:`clear_warnings` empties it.
 _warned: set[str] = set()
-
-
-class CompilationError(OSError):
-    """C code generation or compilation failed (or no compiler was found) while it was required."""
 
 
 # ----------------------------------------------------------------------------- environment
@@ -92,17 +103,7 @@ def _compiler_version(compiler: str) -> str:
         return ""
 
 
-def check_enabled(enabled: Enabled, name: str = "enabled") -> Enabled:
-    """``enabled`` if it is ``True``, ``False`` or ``"auto"`` (the code-generation switch of every
-    consumer), else :class:`~airship_casadi.errors.ParameterError` naming the option ``name``."""
-    if not (
-        enabled is True or enabled is False or (isinstance(enabled, str) and enabled == "auto")
-    ):
-        raise ParameterError(f"{name} must be True, False or 'auto', got {enabled!r}")
-    return enabled
-
-
-def _fallback(reason: str, enabled: Enabled) -> None:
+def _fallback(reason: str, enabled: bool | str) -> None:
     """Raise when code generation was required; otherwise warn once per distinct reason."""
     if enabled is True:
         raise CompilationError(reason)
@@ -117,50 +118,37 @@ def _fallback(reason: str, enabled: Enabled) -> None:
 
 # ----------------------------------------------------------------------------- public API
 def compiled(
-    fn: ca.Function,
-    enabled: Enabled = "auto",
-    *,
-    cache_dir: str | Path | None = None,
-    flags: Sequence[str] = DEFAULT_FLAGS,
-    compiler: str | None = None,
-    with_jacobian: bool = False,
-    verbose: bool = True,
+    fn: ca.Function, codegen: CodegenLike = False, *, with_jacobian: bool = False
 ) -> ca.Function:
     """A compiled equivalent of ``fn`` (same name, inputs and outputs), loaded with
     ``casadi.external``.
 
     Parameters
     ----------
-    fn : the ``casadi.Function`` to compile (SX or MX, any code-generatable content).
-    enabled : ``False`` (return ``fn``), ``"auto"`` (compile, or fall back with one warning) or
-        ``True`` (compile or raise :class:`CompilationError`); see the module docstring.
-    cache_dir : cache directory (default :func:`default_cache_dir`).
-    flags : compiler flags, part of the cache key (default :data:`DEFAULT_FLAGS`).
-    compiler : C compiler command or path (default :func:`find_compiler`).
-    with_jacobian : also compile ``fn.jacobian()`` into the library, so that consumers that need
-        first derivatives (CVODES, rootfinders, ``jacobian()`` calls) use compiled code for them
-        too.
-    verbose : print one line to stderr whenever a library is compiled.
+    fn : casadi.Function
+        The Function to compile (SX or MX, any code-generatable content).
+    codegen : CodegenOptions, bool or "auto"
+        Whether and how (:class:`~airship_casadi.settings.CodegenOptions`: switch, cache
+        directory, flags, compiler, verbosity); ``False`` (default) returns ``fn`` itself.
+    with_jacobian : bool
+        Also compile ``fn.jacobian()`` into the library, so that consumers that need first
+        derivatives (CVODES, rootfinders, ``jacobian()`` calls) use compiled code for them too.
+
+    Returns
+    -------
+    casadi.Function
+        The compiled Function, or ``fn`` when compiling is off or fell back.
     """
-    check_enabled(enabled)
+    opts = CodegenOptions.of(codegen)
     if not isinstance(fn, ca.Function):
         raise TypeError(f"fn must be a casadi.Function, got {type(fn).__name__}")
-    if enabled is False:
+    if not opts.on:
         return fn
     refs = {fn.name(): fn}
     if with_jacobian:
         jac = fn.jacobian()
         refs[jac.name()] = jac
-    lib = _library(
-        fn.name(),
-        refs,
-        [fn.serialize(), str(with_jacobian)],
-        enabled,
-        cache_dir,
-        flags,
-        compiler,
-        verbose,
-    )
+    lib = _library(fn.name(), refs, [fn.serialize(), str(with_jacobian)], opts)
     return fn if lib is None else ca.external(fn.name(), str(lib))
 
 
@@ -169,12 +157,7 @@ def compiled_nlpsol(
     plugin: str,
     nlp: Mapping,
     opts: Mapping | None = None,
-    enabled: Enabled = "auto",
-    *,
-    cache_dir: str | Path | None = None,
-    flags: Sequence[str] = DEFAULT_FLAGS,
-    compiler: str | None = None,
-    verbose: bool = True,
+    codegen: CodegenLike = False,
 ) -> ca.Function:
     """``casadi.nlpsol(name, plugin, nlp, opts)`` whose NLP functions run as compiled C code.
 
@@ -185,15 +168,22 @@ def compiled_nlpsol(
 
     Parameters
     ----------
-    name, plugin, nlp, opts : as for ``casadi.nlpsol`` (e.g. ``"ipopt"``, ``{"x": ..., "f": ...,
-        "g": ...}``, solver options); ``plugin`` and the options not prefixed by the plugin's
-        name (e.g. ``expand``) are part of the cache key.
-    enabled, cache_dir, flags, compiler, verbose : as for :func:`compiled`.
+    name, plugin, nlp, opts : str, str, dict, dict
+        As for ``casadi.nlpsol`` (e.g. ``"ipopt"``, ``{"x": ..., "f": ..., "g": ...}``, solver
+        options); ``plugin`` and the options not prefixed by the plugin's name (e.g.
+        ``expand``) are part of the cache key.
+    codegen : CodegenOptions, bool or "auto"
+        As for :func:`compiled`; ``False`` (default) returns the plain solver.
+
+    Returns
+    -------
+    casadi.Function
+        The solver.
     """
-    check_enabled(enabled)
+    cg = CodegenOptions.of(codegen)
     opts = dict(opts or {})
     solver = ca.nlpsol(name, plugin, dict(nlp), opts)
-    if enabled is False:
+    if not cg.on:
         return solver
     refs = {"nlp": solver.oracle()}
     refs.update(
@@ -207,7 +197,7 @@ def compiled_nlpsol(
         plugin,
         repr(sorted(shaping.items(), key=lambda kv: kv[0])),
     ]
-    lib = _library(f"{name}_nlp", refs, key_parts, enabled, cache_dir, flags, compiler, verbose)
+    lib = _library(f"{name}_nlp", refs, key_parts, cg)
     if lib is None:
         return solver
     # the library holds the (already expanded) functions; "expand" would wrap the external oracle in
@@ -227,18 +217,12 @@ def _named(fn: ca.Function, name: str) -> ca.Function:
 
 # ----------------------------------------------------------------------------- cache entries
 def _library(
-    stem: str,
-    refs: Mapping[str, ca.Function],
-    key_parts: Iterable[str],
-    enabled: Enabled,
-    cache_dir,
-    flags: Sequence[str],
-    compiler: str | None,
-    verbose: bool,
+    stem: str, refs: Mapping[str, ca.Function], key_parts: Iterable[str], opts: CodegenOptions
 ) -> Path | None:
     """Path of a verified library holding ``refs`` (built if needed), or None after a fallback."""
-    flags = tuple(str(f) for f in flags)
-    compiler = compiler or find_compiler()
+    enabled, flags, verbose = opts.enabled, opts.flags, opts.verbose
+    cache_dir = opts.cache_dir
+    compiler = opts.compiler or find_compiler()
     if compiler is None or shutil.which(compiler) is None:
         _fallback(
             "no C compiler found (set CC or install cc/gcc/clang): code generation is off", enabled
@@ -397,16 +381,3 @@ def _agrees(lib: Path, refs: Mapping[str, ca.Function]) -> bool:
 def clear_warnings() -> None:
     """Forget which fallback warnings were already issued (they are issued once per process)."""
     _warned.clear()
-
-
-__all__: list[str] = [
-    "CACHE_ENV",
-    "DEFAULT_FLAGS",
-    "CompilationError",
-    "compiled",
-    "compiled_nlpsol",
-    "default_cache_dir",
-    "find_compiler",
-    "clear_warnings",
-    "check_enabled",
-]

@@ -10,129 +10,15 @@
 * Skew matrix: ``skew(a) @ b == a × b`` (the usual convention). The paper prints
   ``S(a) b = b × a``, i.e. ``S_paper(a) = -skew(a)``; every term of the model was
   re-derived with the usual convention (see ``docs/model.md``).
-* State, control and wind vectors: the names below, in this order.
+* State, control and wind vectors: their entries, units and groups are written once, in
+  :mod:`airship_casadi.layout`.
 """
 
 from __future__ import annotations
 
 import casadi as ca
 
-__all__ = [
-    "RIGID_STATE_NAMES",
-    "CONTROL_NAMES",
-    "WIND_NAMES",
-    "UNITS",
-    "DESCRIPTIONS",
-    "fuel_state_name",
-    "unit",
-    "skew",
-    "rotation_body_from_ned",
-    "euler_rates",
-]
-
-#: Rigid-body states, in order; the fuel masses m_fuel_1 … m_fuel_k follow.
-RIGID_STATE_NAMES: tuple[str, ...] = (
-    "x",
-    "y",
-    "z",
-    "phi",
-    "theta",
-    "psi",
-    "u",
-    "v",
-    "w",
-    "p",
-    "q",
-    "r",
-)
-CONTROL_NAMES: tuple[str, ...] = ("T_main", "T_tail", "gamma", "delta_e", "delta_r")
-WIND_NAMES: tuple[str, ...] = ("Wx", "Wy", "Wz", "dWx", "dWy", "dWz")
-
-UNITS: dict[str, str] = {
-    "x": "m",
-    "y": "m",
-    "z": "m",
-    "phi": "rad",
-    "theta": "rad",
-    "psi": "rad",
-    "u": "m/s",
-    "v": "m/s",
-    "w": "m/s",
-    "p": "rad/s",
-    "q": "rad/s",
-    "r": "rad/s",
-    "T_main": "N",
-    "T_tail": "N",
-    "gamma": "rad",
-    "delta_e": "rad",
-    "delta_r": "rad",
-    "Wx": "m/s",
-    "Wy": "m/s",
-    "Wz": "m/s",
-    "dWx": "m/s^2",
-    "dWy": "m/s^2",
-    "dWz": "m/s^2",
-}
-
-DESCRIPTIONS: dict[str, str] = {
-    "x": "north position of the CV (NED)",
-    "y": "east position of the CV (NED)",
-    "z": "down position of the CV (NED); altitude = -z",
-    "phi": "roll angle (ZYX Euler)",
-    "theta": "pitch angle (ZYX Euler)",
-    "psi": "yaw angle (ZYX Euler)",
-    "u": "body-x velocity of the CV relative to the air",
-    "v": "body-y velocity of the CV relative to the air",
-    "w": "body-z velocity of the CV relative to the air",
-    "p": "body-x angular rate",
-    "q": "body-y angular rate",
-    "r": "body-z angular rate",
-    "T_main": "main (gondola) propeller thrust",
-    "T_tail": "tail propeller thrust along body y",
-    "gamma": "tilt angle of the main propellers in the body x-z plane",
-    "delta_e": "elevator deflection",
-    "delta_r": "rudder deflection",
-    "Wx": "wind velocity, north",
-    "Wy": "wind velocity, east",
-    "Wz": "wind velocity, down",
-    "dWx": "wind acceleration, north",
-    "dWy": "wind acceleration, east",
-    "dWz": "wind acceleration, down",
-}
-
-
-def fuel_state_name(j: int) -> str:
-    """Name of the fuel-mass state of tank ``j`` (0-based index → ``m_fuel_{j+1}``).
-
-    Parameters
-    ----------
-    j : int
-        0-based tank index.
-
-    Returns
-    -------
-    str
-        The state name, e.g. ``"m_fuel_1"`` for ``j = 0``.
-    """
-    return f"m_fuel_{j + 1}"
-
-
-def unit(name: str) -> str:
-    """SI unit of a state, control or wind channel.
-
-    Parameters
-    ----------
-    name : str
-        A state (``x`` … ``m_fuel_k``), control or wind name.
-
-    Returns
-    -------
-    str
-        The unit (``"m"``, ``"rad/s"``, ``"kg"`` …), ``""`` if the name is unknown.
-    """
-    if name.startswith("m_fuel_"):
-        return "kg"
-    return UNITS.get(name, "")
+__all__ = ["skew", "rotation_body_from_ned", "euler_rates"]
 
 
 def skew(a):

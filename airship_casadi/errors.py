@@ -1,23 +1,54 @@
-"""Exception types. Every one is a ``ValueError`` subclass so callers can catch bad input uniformly."""
+"""The exceptions of airship_casadi, in one hierarchy.
+
+``AirshipError`` is the base of everything the package raises on purpose. Bad input is a
+``ValueError`` (``InputError`` and its subclasses): a caller's ``except ValueError`` catches a
+wrong argument, never a failed solve. A solver that fails (``SolverError``) or code that cannot
+be compiled (``CompilationError``) is a ``RuntimeError``: the input was acceptable, the
+computation did not succeed, and the exception says with what status.
+
+::
+
+    AirshipError
+    ├── InputError (ValueError)         a value outside its allowed range or of the wrong shape
+    │   ├── ParameterError              an airship parameter or a parameter file
+    │   └── StateError                  a state vector (length, finiteness, fuel, pitch)
+    ├── SolverError (RuntimeError)      a numerical solver failed; carries its status
+    └── CompilationError (RuntimeError) C code generation or compilation failed
+"""
 
 from __future__ import annotations
 
-__all__ = ["AirshipError", "ParameterError", "StateError", "SolverError"]
+__all__ = [
+    "AirshipError",
+    "InputError",
+    "ParameterError",
+    "StateError",
+    "SolverError",
+    "CompilationError",
+]
 
 
-class AirshipError(ValueError):
-    """Base class of the errors raised by airship_casadi for bad input or failed solves."""
+class AirshipError(Exception):
+    """Base class of every error airship_casadi raises on purpose."""
 
 
-class ParameterError(AirshipError):
-    """An airship parameter (or parameter file) is invalid; the message names the field and the rule."""
+class InputError(AirshipError, ValueError):
+    """An input is malformed or outside its allowed range; the message names it and the range.
+
+    Raised for controls, wind, time grids, options and files; the subclasses below single out
+    parameters and state vectors.
+    """
 
 
-class StateError(AirshipError):
-    """A state, control or wind vector is malformed or outside its allowed range."""
+class ParameterError(InputError):
+    """An airship parameter (or parameter file) is invalid; the message names the field and rule."""
 
 
-class SolverError(AirshipError):
+class StateError(InputError):
+    """A state vector is malformed or outside its range (length, finiteness, fuel, pitch)."""
+
+
+class SolverError(AirshipError, RuntimeError):
     """A numerical solver failed.
 
     Parameters
@@ -25,13 +56,18 @@ class SolverError(AirshipError):
     message : str
         What failed, where, and what was tried.
     status : str
-        The solver's own status string (e.g. ``"Infeasible_Problem_Detected"``), also the attribute ``status``.
+        The solver's own status string (e.g. ``"Infeasible_Problem_Detected"``), also the
+        attribute ``status``.
     details : dict, optional
-        Machine-readable context (failure time, last state, needed control values …), the attribute
-        ``details`` (``{}`` if not given).
+        Machine-readable context (failure time, last state, needed control values …), the
+        attribute ``details`` (``{}`` if not given).
     """
 
     def __init__(self, message: str, status: str = "", details: dict | None = None):
         super().__init__(message)
         self.status = status
         self.details = details or {}
+
+
+class CompilationError(AirshipError, RuntimeError):
+    """C code generation or compilation failed (or no compiler was found) while it was required."""

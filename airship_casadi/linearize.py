@@ -20,26 +20,17 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-import casadi as ca
 import numpy as np
 
 from .batch import BatchEvaluator
-from .codegen import Enabled, check_enabled, compiled
-from .conventions import unit
-from .errors import ParameterError, StateError
+from .codegen import compiled
+from .errors import InputError, ParameterError, StateError
+from .layout import state_group, state_layout, unit
 from .model import AirshipModel
+from .settings import CodegenLike, CodegenOptions
 
-__all__ = [
-    "Linearizer",
-    "LinearModel",
-    "linearize_trims",
-    "along_scenario",
-    "STATE_GROUPS",
-    "EXPORT_FORMATS",
-]
+__all__ = ["Linearizer", "LinearModel", "linearize_trims", "EXPORT_FORMATS"]
 
-#: State groups that :meth:`LinearModel.reduce` can drop by name.
-STATE_GROUPS: dict[str, tuple[str, ...]] = {"position": ("x", "y", "z"), "heading": ("psi",)}
 EXPORT_FORMATS = (".npz", ".mat", ".json")
 
 
@@ -114,21 +105,21 @@ class LinearModel:
 
     # ------------------------------------------------------------------ reduced models
     def reduce(self, drop: Iterable[str] = ("position", "heading", "fuel")) -> LinearModel:
-        """Remove the states ``drop``: groups ``position`` (x, y, z), ``heading`` (psi), ``fuel``
-        (all m_fuel_j) or state names. Rows and columns go; the dropped states are held at the
-        operating point (exact for position, and for heading without wind, since f does not depend
-        on them) and their values are kept in ``dropped`` (name -> array over N)."""
-        names = []
+        """Remove the states ``drop``: state groups of :mod:`airship_casadi.layout` (``position``
+        (x, y, z), ``heading`` (psi), ``fuel`` (all m_fuel_j), ``lateral`` …) or state names. Rows
+        and columns go; the dropped states are held at the operating point (exact for position,
+        and for heading without wind, since f does not depend on them) and their values are kept
+        in ``dropped`` (name -> array over N)."""
+        groups = state_layout(1).groups
+        names: list[str] = []
         for d in drop:
-            if d == "fuel":
-                names += [n for n in self.state_names if n.startswith("m_fuel_")]
-            elif d in STATE_GROUPS:
-                names += list(STATE_GROUPS[d])
+            if d in groups:
+                names += list(state_group(d, self.state_names))
             elif d in self.state_names:
                 names.append(d)
             else:
                 raise ParameterError(
-                    f"cannot drop {d!r}: use groups {sorted(STATE_GROUPS) + ['fuel']} "
+                    f"cannot drop {d!r}: use groups {sorted(groups)} "
                     f"or states {list(self.state_names)}"
                 )
         keep = [i for i, n in enumerate(self.state_names) if n not in names]
@@ -295,39 +286,35 @@ class Linearizer:
     ----------
     model : AirshipModel
         The model whose ``f`` is differentiated.
-    codegen : bool or str
-        ``False`` (default, SX virtual machine), ``True`` (compiled C or
-        :class:`~airship_casadi.codegen.CompilationError`) or ``"auto"`` (compiled if possible, else
-        SX with one warning); compiled on first use, cached on disk (:mod:`airship_casadi.codegen`).
-    cache_dir : str or Path, optional
-        Directory of the compiled library (default
-        :func:`airship_casadi.codegen.default_cache_dir`).
+    codegen : CodegenOptions, bool or "auto"
+        Compile the Jacobians (:class:`~airship_casadi.settings.CodegenOptions`; default off);
+        compiled on first use, cached on disk (:mod:`airship_casadi.codegen`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from airship_casadi import AirshipModel, AirshipParams, Linearizer, Trimmer
+    >>> params = AirshipParams.as500()
+    >>> trim = Trimmer(params).steady_state({"T_main": 20.0}, fuel_fraction=0.5)
+    >>> lm = Linearizer(AirshipModel(params, time_varying_mass=False)).at(trim.x, trim.u)
+    >>> lm.A.shape, lm.B.shape
+    ((1, 13, 13), (1, 13, 5))
+    >>> red = lm.reduce(("position", "heading", "fuel"))
+    >>> bool(np.linalg.eigvals(red.A[0]).real.max() < 0)  # stable
+    True
     """
 
-    def __init__(self, model: AirshipModel, codegen: Enabled = False, cache_dir=None):
+    def __init__(self, model: AirshipModel, codegen: CodegenLike = False):
         if not isinstance(model, AirshipModel):
             raise TypeError(f"Linearizer needs an AirshipModel, got {type(model).__name__}")
-        self.codegen = check_enabled(codegen, "codegen")
-        self.cache_dir = cache_dir
+        self.codegen = CodegenOptions.of(codegen)
         self.model = model
-        x = ca.SX.sym("x", model.nx)
-        u = ca.SX.sym("u", model.nu)
-        w = ca.SX.sym("wind", model.nw)
-        xdot = model.f(x, u, w)
-        self.jacobians = ca.Function(
-            "linearization",
-            [x, u, w],
-            [xdot, ca.jacobian(xdot, x), ca.jacobian(xdot, u), ca.jacobian(xdot, w)],
-            ["x", "u", "wind"],
-            ["xdot", "A", "B", "E"],
-        )
+        self.jacobians = model.jacobians
         self._evaluator: BatchEvaluator | None = None  # built on first use (compiling takes time)
 
     def _evaluate(self, X: np.ndarray, U: np.ndarray, W: np.ndarray) -> list[np.ndarray]:
         if self._evaluator is None:
-            self._evaluator = BatchEvaluator(
-                compiled(self.jacobians, self.codegen, cache_dir=self.cache_dir)
-            )
+            self._evaluator = BatchEvaluator(compiled(self.jacobians, self.codegen))
         return self._evaluator(X, U, W)
 
     def at(self, X, U, W=None, t=None, fuel_fraction=None, description: str = "") -> LinearModel:
@@ -345,7 +332,7 @@ class Linearizer:
             raise StateError(f"X must have {m.nx} columns {list(m.state_names)}, got {X.shape[1]}")
         for name, arr in (("X", X), ("U", U), ("W", W)):
             if not np.all(np.isfinite(arr)):
-                raise StateError(f"{name} must be finite")
+                raise (StateError if name == "X" else InputError)(f"{name} must be finite")
         xdot, A, B, E = self._evaluate(X, U, W)
 
         def opt(a, name):
@@ -373,11 +360,8 @@ class Linearizer:
         ``description`` labels the result. Returns a :class:`LinearModel`."""
         X = np.atleast_2d(np.asarray(X, dtype=float))
         cap = self.model.params.capacities()
-        ff = (
-            X[:, 12 : 12 + cap.size].sum(axis=1) / cap.sum()
-            if X.shape[1] == self.model.nx
-            else None
-        )
+        fuel = self.model.layout.state.slice("fuel")
+        ff = X[:, fuel].sum(axis=1) / cap.sum() if X.shape[1] == self.model.nx else None
         return self.at(X, U, W, t=t, fuel_fraction=ff, description=description)
 
     def along_trajectory(self, traj, every: int = 1) -> LinearModel:
@@ -405,14 +389,14 @@ class Linearizer:
         a = np.asarray(a, dtype=float)
         a = np.broadcast_to(a, (N, n)) if a.ndim == 1 and a.size == n else np.atleast_2d(a)
         if a.shape != (N, n):
-            raise StateError(f"{name} must have shape ({N}, {n}) or ({n},), got {a.shape}")
+            raise InputError(f"{name} must have shape ({N}, {n}) or ({n},), got {a.shape}")
         return np.array(a)
 
     @staticmethod
     def _vector(a, N: int, name: str) -> np.ndarray:
         a = np.asarray(a, dtype=float).ravel()
         if a.size != N:
-            raise StateError(f"{name} must have {N} entries (one per point), got {a.size}")
+            raise InputError(f"{name} must have {N} entries (one per point), got {a.size}")
         return a
 
 
@@ -429,33 +413,3 @@ def linearize_trims(results: Sequence, linearizer: Linearizer) -> LinearModel:
     return linearizer.at(
         X, U, W, fuel_fraction=[r.fuel_fraction for r in results], description="trim points"
     )
-
-
-def along_scenario(
-    name: str,
-    case: str = "Normal",
-    params=None,
-    dt: float = 1.0,
-    every: int = 1,
-    codegen: Enabled = False,
-) -> LinearModel:
-    """Simulate case ``case`` of the paper's scenario ``name`` (:mod:`airship_casadi.scenarios`,
-    with that case's own model: burning, frozen, aft tank …) and linearise it at every
-    ``every``-th output sample (output step ``dt`` s). ``params``: the airship (default AS500).
-    ``codegen`` (``False``, ``True`` or ``"auto"``) applies to the simulation and the
-    linearisation. Returns a :class:`LinearModel`."""
-    from .scenarios import scenario
-    from .simulation import simulate
-
-    sc = scenario(name, params, dt=dt)
-    c = sc.case(case)
-    traj = simulate(
-        c.model,
-        c.x0,
-        sc.t_grid,
-        controls=c.controls,
-        wind=c.wind,
-        meta={"scenario": sc.name, "case": c.name},
-        codegen=codegen,
-    )
-    return Linearizer(c.model, codegen=codegen).along_trajectory(traj, every=every)

@@ -25,20 +25,14 @@ moments ``M1 ω̇ + M2 U̇`` (Eqs. 21, 27) the accelerations solve a symmetric 6
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
 
-from .conventions import (
-    CONTROL_NAMES,
-    RIGID_STATE_NAMES,
-    WIND_NAMES,
-    euler_rates,
-    fuel_state_name,
-    rotation_body_from_ned,
-    skew,
-)
+from .conventions import euler_rates, rotation_body_from_ned, skew
 from .errors import StateError
+from .layout import SystemLayout, system_layout
 from .params import AirshipParams
 
 __all__ = ["AirshipModel", "aerodynamics", "flow_angles", "smooth_abs", "FUEL_ROUNDOFF"]
@@ -179,50 +173,56 @@ class AirshipModel:
         ``True``: fuel burns, its mass and CM (with their rates) enter the equations. ``False``:
         the paper's "No burn" model — fuel masses are frozen at their state values (their
         derivatives are zero) and no mass-rate terms appear; engines then always give thrust.
-    gravity : bool
+    with_gravity : bool
         ``False`` removes weight and buoyancy (force and moment).
-    aerodynamics : bool
+    with_aerodynamics : bool
         ``False`` removes A0 and M0 (Eqs. 22, 29), including the control surfaces.
-    added_mass : bool
+    with_added_mass : bool
         ``False`` removes A1, A2, M1, M2 (Eqs. 25, 30).
 
     Attributes
     ----------
+    layout : SystemLayout
+        The state, control and wind layouts (:mod:`airship_casadi.layout`).
     f : casadi.Function
-        ``dynamics(x, u, wind) -> xdot``; see :attr:`state_names`, :attr:`control_names`,
-        :attr:`wind_names` for the vectors (SI units, radians; NED; body axes).
+        ``dynamics(x, u, wind) -> xdot``; see :attr:`layout` for the vectors (SI units,
+        radians; NED; body axes).
     outputs : casadi.Function
         ``outputs(x, u, wind) -> airspeed, alpha, beta, altitude, total_mass, cm, inertia,
         fuel_cm, fuel_cm_dot, fuel_cm_ddot, fuel_flow`` (see :attr:`output_names`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from airship_casadi import AirshipModel, AirshipParams
+    >>> model = AirshipModel(AirshipParams.as500())
+    >>> model.state_names[model.layout.state.slice("fuel")]
+    ('m_fuel_1',)
+    >>> x0 = model.hover_state(altitude=20.0)
+    >>> xdot = model.xdot(x0, model.controls(T_main=20.0))
+    >>> bool(xdot[model.index("u")] > 0)  # the thrust accelerates it forward
+    True
+    >>> float(np.round(-xdot[model.index("m_fuel_1")] * 1e6, 1))  # fuel flow, mg/s
+    191.2
     """
 
     def __init__(
         self,
         params: AirshipParams,
         time_varying_mass: bool = True,
-        gravity: bool = True,
-        aerodynamics: bool = True,
-        added_mass: bool = True,
+        with_gravity: bool = True,
+        with_aerodynamics: bool = True,
+        with_added_mass: bool = True,
     ):
         if not isinstance(params, AirshipParams):
             raise TypeError(f"params must be an AirshipParams, got {type(params).__name__}")
         self.params = params
         self.time_varying_mass = bool(time_varying_mass)
-        self.gravity = bool(gravity)
-        self.aerodynamics = bool(aerodynamics)
-        self.added_mass = bool(added_mass)
-        k = params.n_tanks
-        self.state_names: tuple[str, ...] = RIGID_STATE_NAMES + tuple(
-            fuel_state_name(j) for j in range(k)
-        )
-        self.control_names: tuple[str, ...] = CONTROL_NAMES
-        self.wind_names: tuple[str, ...] = WIND_NAMES
+        self.with_gravity = bool(with_gravity)
+        self.with_aerodynamics = bool(with_aerodynamics)
+        self.with_added_mass = bool(with_added_mass)
+        self.layout: SystemLayout = system_layout(params)
         self.output_names: tuple[str, ...] = tuple(_OUTPUT_DOC)
-        self.nx, self.nu, self.nw = (
-            len(self.state_names),
-            len(self.control_names),
-            len(self.wind_names),
-        )
         x = ca.SX.sym("x", self.nx)
         u = ca.SX.sym("u", self.nu)
         wind = ca.SX.sym("wind", self.nw)
@@ -236,12 +236,71 @@ class AirshipModel:
             list(self.output_names),
         )
 
+    # ------------------------------------------------------------------ names and sizes
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """Names of the state entries, in order (``layout.state``)."""
+        return self.layout.state.names
+
+    @property
+    def control_names(self) -> tuple[str, ...]:
+        """Names of the control entries, in order (``layout.control``)."""
+        return self.layout.control.names
+
+    @property
+    def wind_names(self) -> tuple[str, ...]:
+        """Names of the wind entries, in order (``layout.wind``)."""
+        return self.layout.wind.names
+
+    @property
+    def nx(self) -> int:
+        """Number of states."""
+        return self.layout.state.size
+
+    @property
+    def nu(self) -> int:
+        """Number of controls."""
+        return self.layout.control.size
+
+    @property
+    def nw(self) -> int:
+        """Number of wind inputs."""
+        return self.layout.wind.size
+
+    @cached_property
+    def jacobians(self) -> ca.Function:
+        """``linearization(x, u, wind) -> xdot, A, B, E``: ``f`` and its Jacobians
+        ``A = ∂f/∂x``, ``B = ∂f/∂u``, ``E = ∂f/∂wind`` (CasADi's AD of :attr:`f`; built on first
+        use)."""
+        x, u, w = (ca.SX.sym(n, self.f.size1_in(i)) for i, n in enumerate(("x", "u", "wind")))
+        xdot = self.f(x, u, w)
+        return ca.Function(
+            "linearization",
+            [x, u, w],
+            [xdot, ca.jacobian(xdot, x), ca.jacobian(xdot, u), ca.jacobian(xdot, w)],
+            ["x", "u", "wind"],
+            ["xdot", "A", "B", "E"],
+        )
+
+    def with_frozen_fuel(self) -> AirshipModel:
+        """The same airship and term switches with the fuel frozen (``time_varying_mass=False``);
+        ``self`` if it already is."""
+        if not self.time_varying_mass:
+            return self
+        return AirshipModel(
+            self.params,
+            time_varying_mass=False,
+            with_gravity=self.with_gravity,
+            with_aerodynamics=self.with_aerodynamics,
+            with_added_mass=self.with_added_mass,
+        )
+
     # ------------------------------------------------------------------ building blocks
     def _fuel(self, m, controls):
         """Per-tank fuel rate ṁ_j, per-engine flow ṁ_l (both <= 0, kg/s) and thrust forces (N,
         body)."""
         prm = self.params
-        T = dict(zip(CONTROL_NAMES, ca.vertsplit(controls)))
+        T = self.layout.control.split(controls)
         gamma = T["gamma"]
         mdot_tank = [0] * prm.n_tanks
         ports, forces = [], []
@@ -267,10 +326,12 @@ class AirshipModel:
     def _build(self, x, controls, wind):
         prm = self.params
         k = prm.n_tanks
-        phi, theta, psi = x[3], x[4], x[5]
-        U, omega = x[6:9], x[9:12]
-        m = x[12 : 12 + k]
-        W, dW = wind[0:3], wind[3:6]
+        lay = self.layout
+        st, ctl = lay.state.split(x), lay.control.split(controls)
+        phi, theta, psi = st["phi"], st["theta"], st["psi"]
+        U, omega = x[lay.state.slice("velocity")], x[lay.state.slice("rates")]
+        m = x[lay.state.slice("fuel")]
+        W, dW = wind[lay.wind.slice("velocity")], wind[lay.wind.slice("rate")]
         R = rotation_body_from_ned(phi, theta, psi)
         RW = R @ W
         V = U + RW  # ground velocity of the CV, body axes
@@ -329,7 +390,7 @@ class AirshipModel:
         for pos, force in thrusts:  # Eq. (41)
             F = F + force
             Mo = Mo + ca.cross(pos, force)
-        if self.gravity:  # Eqs. (12), (19)
+        if self.with_gravity:  # Eqs. (12), (19)
             g_b = R @ ca.DM([0, 0, prm.gravity])
             if prm.buoyancy.mode == "neutral":
                 B = mt * prm.gravity
@@ -338,8 +399,8 @@ class AirshipModel:
             buoy_b = -B * (R @ ca.DM([0, 0, 1]))
             F = F + mt * g_b + buoy_b
             Mo = Mo + ca.cross(s, g_b) + ca.cross(ca.DM(prm.buoyancy.center), buoy_b)
-        if self.aerodynamics:
-            A0, M0 = aerodynamics(prm, U[0], U[1], U[2], controls[3], controls[4])
+        if self.with_aerodynamics:
+            A0, M0 = aerodynamics(prm, st["u"], st["v"], st["w"], ctl["delta_e"], ctl["delta_r"])
             F = F + A0
             Mo = Mo + M0
         # fuel leaving at the ports carries its momentum away (zero velocity relative to the body)
@@ -351,7 +412,7 @@ class AirshipModel:
         # --- the 6x6 system  M6 [U̇; ω̇] = rhs   (equivalent to Eqs. 26, 28, 31-38)
         S = skew(s)
         M6 = ca.vertcat(ca.horzcat(mt * I3, -S), ca.horzcat(S, J))
-        if self.added_mass:
+        if self.with_added_mass:
             M6 = M6 + prm.air_density * ca.DM(prm.added_mass.matrix6())
         rhs = ca.vertcat(
             F - ca.cross(omega, P) - Pdot0, Mo - ca.cross(omega, H) - ca.cross(V, P) - Hdot0
@@ -359,35 +420,39 @@ class AirshipModel:
         acc = _solve_block_symmetric(ca.sparsify(M6), rhs)
 
         pos_dot = R.T @ U + W  # Eq. (6)
-        att_dot = euler_rates(phi, theta, omega[0], omega[1], omega[2])
-        xdot = ca.vertcat(pos_dot, att_dot, acc, mdot if self.time_varying_mass else ca.DM.zeros(k))
+        att_dot = euler_rates(phi, theta, st["p"], st["q"], st["r"])
+        mass_dot = mdot if self.time_varying_mass else ca.DM.zeros(k)
+        xdot = lay.state.compose(
+            {
+                "position": pos_dot,
+                "attitude": att_dot,
+                "velocity": acc[0:3],
+                "rates": acc[3:6],
+                "fuel": mass_dot,
+            }
+        )
 
-        airspeed, alpha, beta, _ = flow_angles(U[0], U[1], U[2])
+        airspeed, alpha, beta, _ = flow_angles(st["u"], st["v"], st["w"])
         out = {
             "airspeed": airspeed,
             "alpha": alpha,
             "beta": beta,
-            "altitude": -x[2],
+            "altitude": -st["z"],
             "total_mass": mt,
             "cm": s / mt,
             "inertia": J,
             "fuel_cm": ca.horzcat(*rho),
             "fuel_cm_dot": ca.horzcat(*rho_d),
             "fuel_cm_ddot": ca.horzcat(*rho_dd),
-            "fuel_flow": (mdot if self.time_varying_mass else ca.DM.zeros(k)).T,
+            "fuel_flow": mass_dot.T,
         }
         return xdot, out
 
     # ------------------------------------------------------------------ conveniences
     def index(self, name: str) -> int:
         """Index in the state vector of the state called ``name`` (one of :attr:`state_names`);
-        :class:`StateError` if there is none."""
-        try:
-            return self.state_names.index(name)
-        except ValueError:
-            raise StateError(
-                f"unknown state {name!r}; states are {list(self.state_names)}"
-            ) from None
+        :class:`~airship_casadi.errors.StateError` if there is none."""
+        return self.layout.state.index(name)
 
     def hover_state(
         self, altitude: float = 20.0, fuel: Sequence[float] | None = None
@@ -397,63 +462,42 @@ class AirshipModel:
 
         ``fuel``: fuel mass per tank (kg), default the nominal ``params.nominal_fuel()``.
         Returns the validated state vector (``nx``,)."""
-        x = np.zeros(self.nx)
-        x[2] = -float(altitude)
-        x[12:] = self.params.nominal_fuel() if fuel is None else np.asarray(fuel, dtype=float)
+        x = self.layout.state.vector(z=-float(altitude))
+        fuel = self.params.nominal_fuel() if fuel is None else np.asarray(fuel, dtype=float)
+        x[self.layout.state.slice("fuel")] = fuel
         return self.check_state(x)
 
     def check_state(self, x) -> np.ndarray:
         """Validate a state vector ``x``: length, finiteness, fuel within [0, capacity], |theta| <
         90°.
 
-        Returns ``x`` as a flat float array; raises :class:`StateError` naming the entry otherwise.
+        Returns ``x`` as a flat float array; raises :class:`~airship_casadi.errors.StateError`
+        naming the entry otherwise.
 
         Fuel masses may overshoot the bounds by ``FUEL_ROUNDOFF`` kg (integration round-off near a
         dry tank); the model treats a negative fuel mass as an empty tank."""
-        x = np.asarray(x, dtype=float).ravel()
-        if x.size != self.nx:
+        lay = self.layout.state
+        x = lay.check(x)
+        theta = x[lay.index("theta")]
+        if abs(theta) >= np.pi / 2:
             raise StateError(
-                f"state must have {self.nx} entries {list(self.state_names)}, got {x.size}"
+                f"theta must lie in (-pi/2, pi/2) rad (ZYX Euler singularity), got {theta}"
             )
-        bad = [n for n, v in zip(self.state_names, x) if not np.isfinite(v)]
-        if bad:
-            raise StateError(f"state entries must be finite; non-finite: {bad}")
-        if abs(x[4]) >= np.pi / 2:
-            raise StateError(
-                f"theta must lie in (-pi/2, pi/2) rad (ZYX Euler singularity), got {x[4]}"
-            )
-        for j, t in enumerate(self.params.tanks):
-            mj = x[12 + j]
+        for name, mj, t in zip(lay.group("fuel"), x[lay.slice("fuel")], self.params.tanks):
             if not (-FUEL_ROUNDOFF <= mj <= t.capacity + FUEL_ROUNDOFF):
-                raise StateError(
-                    f"{self.state_names[12 + j]} must lie in [0, {t.capacity}] kg, got {mj}"
-                )
+                raise StateError(f"{name} must lie in [0, {t.capacity}] kg, got {mj}")
         return x
 
     def check_control(self, u) -> np.ndarray:
         """Validate a control vector ``u`` (``control_names``; N, rad): length and finiteness.
-        Returns it as a flat float array; :class:`StateError` otherwise."""
-        u = np.asarray(u, dtype=float).ravel()
-        if u.size != self.nu:
-            raise StateError(
-                f"control must have {self.nu} entries {list(self.control_names)}, got {u.size}"
-            )
-        bad = [n for n, v in zip(self.control_names, u) if not np.isfinite(v)]
-        if bad:
-            raise StateError(f"control entries must be finite; non-finite: {bad}")
-        return u
+        Returns it as a flat float array; :class:`~airship_casadi.errors.InputError` otherwise."""
+        return self.layout.control.check(u)
 
     def check_wind(self, wind) -> np.ndarray:
         """Validate a wind vector ``wind = [Wx, Wy, Wz, dWx, dWy, dWz]`` (NED, m/s and m/s^2);
-        ``None`` means calm. Returns a flat float array; :class:`StateError` otherwise."""
-        wind = np.zeros(self.nw) if wind is None else np.asarray(wind, dtype=float).ravel()
-        if wind.size != self.nw:
-            raise StateError(
-                f"wind must have {self.nw} entries {list(self.wind_names)}, got {wind.size}"
-            )
-        if not np.all(np.isfinite(wind)):
-            raise StateError("wind entries must be finite")
-        return wind
+        ``None`` means calm. Returns a flat float array; :class:`~airship_casadi.errors.InputError`
+        otherwise."""
+        return self.layout.wind.zeros() if wind is None else self.layout.wind.check(wind)
 
     def xdot(self, x, u, wind=None) -> np.ndarray:
         """Evaluate the dynamics at one point after validating the inputs (NumPy in, NumPy out).
@@ -488,10 +532,6 @@ class AirshipModel:
         return {n: np.asarray(res[n]).squeeze() for n in self.output_names}
 
     def controls(self, **values: float) -> np.ndarray:
-        """A control vector from keyword values (others zero), e.g. ``controls(T_main=20)``."""
-        unknown = sorted(set(values) - set(self.control_names))
-        if unknown:
-            raise StateError(
-                f"unknown control(s) {unknown}; controls are {list(self.control_names)}"
-            )
-        return self.check_control([values.get(n, 0.0) for n in self.control_names])
+        """A control vector from keyword values (others zero), e.g. ``controls(T_main=20)``;
+        an unknown name raises :class:`~airship_casadi.errors.InputError`."""
+        return self.check_control(self.layout.control.vector(values))

@@ -24,11 +24,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .layout import state_group
 from .linearize import LinearModel
 
 __all__ = [
     "Mode",
-    "modes",
+    "eigenmodes",
     "modes_of",
     "mode_table",
     "format_table",
@@ -166,9 +167,10 @@ def name_mode(shares: dict[str, float], oscillatory: bool, vector=None, state_na
     the largest entry of ``vector`` (the eigenvector, in the order of ``state_names``)."""
     if not any(shares.values()):  # no rigid-body motion: an integrator
         lead = state_names[int(np.argmax(np.abs(vector)))]
-        return (
-            "heading" if lead == "psi" else ("fuel" if lead.startswith("m_fuel_") else "position")
-        )
+        for group in ("heading", "fuel"):  # an integrator of heading or fuel, else of position
+            if lead in state_group(group, state_names):
+                return group
+        return "position"
     angles = {k: shares[k] for k in _RATE_OF}
     speeds = {k: shares[k] for k in _SPEED_OF}
     angle = max(angles, key=angles.get)
@@ -184,7 +186,7 @@ def name_mode(shares: dict[str, float], oscillatory: bool, vector=None, state_na
     return (_COMPLEX_NAME if oscillatory else _REAL_NAME)[lead]
 
 
-def modes(A: np.ndarray, state_names: Sequence[str], reference_speed: float) -> list[Mode]:
+def eigenmodes(A: np.ndarray, state_names: Sequence[str], reference_speed: float) -> list[Mode]:
     """Modes of one state matrix ``A`` (states ``state_names``), fastest first; ``reference_speed``
     (m/s) as in :func:`motion_shares`. Returns a list of :class:`Mode`."""
     lam, vec = np.linalg.eig(np.asarray(A, dtype=float))
@@ -218,7 +220,7 @@ def modes_of(lm: LinearModel) -> list[list[Mode]]:
     speeds = [
         np.linalg.norm([x[names.index(n)] for n in ("u", "v", "w") if n in names]) for x in lm.x0
     ]
-    return [modes(lm.A[i], names, speeds[i]) for i in range(len(lm))]
+    return [eigenmodes(lm.A[i], names, speeds[i]) for i in range(len(lm))]
 
 
 def mode_table(lm: LinearModel) -> list[dict]:

@@ -20,6 +20,7 @@ import numpy as np
 from .params import AirshipParams
 from .plotting.paper import FIGURES, draw
 from .scenarios import AFT_KEPT, GUST_START, SCENARIO_NAMES, Scenario, half_tank_time, scenario
+from .settings import CodegenLike, IntegratorLike
 from .trajectory import Trajectory
 
 __all__ = [
@@ -328,15 +329,19 @@ def draw_figures(scenarios: Mapping[str, Scenario], runs: Runs, out_dir: str | P
 
 
 def reproduce(
-    out_dir: str | Path, params: AirshipParams | None = None, dt: float = 1.0, **sim_options
+    out_dir: str | Path,
+    params: AirshipParams | None = None,
+    dt: float = 1.0,
+    integrator: IntegratorLike = None,
+    codegen: CodegenLike = False,
 ) -> tuple[list[Path], list[Check], dict[str, float]]:
-    """Run every scenario for ``params`` (default AS500; output every ``dt`` s, ``sim_options`` to
-    :func:`~airship_casadi.simulation.simulate`), draw Figs. 2–12 and write the comparison table
-    into ``out_dir``; returns (figure paths, checks, wall times in s)."""
+    """Run every scenario for ``params`` (default AS500; output every ``dt`` s; ``integrator`` and
+    ``codegen`` as for :func:`~airship_casadi.simulation.simulate`), draw Figs. 2–12 and write the
+    comparison table into ``out_dir``; returns (figure paths, checks, wall times in s)."""
     timings: dict[str, float] = {}
     start = time.perf_counter()
     scenarios = {name: scenario(name, params, dt) for name in SCENARIO_NAMES}
-    runs = {name: sc.run(**sim_options) for name, sc in scenarios.items()}
+    runs = {name: sc.run(integrator, codegen) for name, sc in scenarios.items()}
     timings["simulate"] = time.perf_counter() - start
     start = time.perf_counter()
     figures = draw_figures(scenarios, runs, out_dir)

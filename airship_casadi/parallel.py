@@ -20,6 +20,17 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, TextIO
 
+from .errors import InputError
+
+__all__ = [
+    "ON_ERROR",
+    "ScenarioResult",
+    "ScenarioError",
+    "ProgressBar",
+    "grid_scenarios",
+    "run_scenarios",
+]
+
 ON_ERROR = ("raise", "record")
 
 
@@ -53,13 +64,13 @@ def grid_scenarios(grid: Mapping[str, Iterable]) -> list[dict]:
     """The Cartesian product of ``grid``'s value lists (name -> values) as a list of keyword
     dicts, the last key varying fastest."""
     if not isinstance(grid, Mapping) or not grid:
-        raise ValueError("grid must be a non-empty mapping of parameter name -> list of values")
+        raise InputError("grid must be a non-empty mapping of parameter name -> list of values")
     names = list(grid)
     values = []
     for name in names:
         vals = list(grid[name]) if not isinstance(grid[name], (str, bytes)) else None
         if not vals:
-            raise ValueError(
+            raise InputError(
                 f"grid[{name!r}] must be a non-empty list of values, got {grid[name]!r}"
             )
         values.append(vals)
@@ -101,16 +112,6 @@ class ProgressBar:
         self.stream.flush()
 
 
-__all__ = [
-    "ON_ERROR",
-    "ScenarioResult",
-    "ScenarioError",
-    "ProgressBar",
-    "grid_scenarios",
-    "run_scenarios",
-]
-
-
 def _timed(run: Callable[..., Any], scenario: dict) -> tuple[Any, str | None, float]:
     t0 = time.perf_counter()
     try:
@@ -140,16 +141,16 @@ def run_scenarios(
     title. ``mp_context``: the ``multiprocessing`` start method (default: the platform's).
     """
     if (grid is None) == (scenarios is None):
-        raise ValueError("give exactly one of grid= or scenarios=")
+        raise InputError("give exactly one of grid= or scenarios=")
     if on_error not in ON_ERROR:
-        raise ValueError(f"on_error must be one of {list(ON_ERROR)}, got {on_error!r}")
+        raise InputError(f"on_error must be one of {list(ON_ERROR)}, got {on_error!r}")
     if workers is not None and (not isinstance(workers, int) or workers < 1):
-        raise ValueError(f"workers must be a positive integer, got {workers!r}")
+        raise InputError(f"workers must be a positive integer, got {workers!r}")
     if not callable(run):
         raise TypeError("run must be callable")
     todo = grid_scenarios(grid) if grid is not None else [dict(s) for s in scenarios]
     if not todo:
-        raise ValueError("scenarios must not be empty")
+        raise InputError("scenarios must not be empty")
     workers = min(workers or os.cpu_count() or 1, len(todo))
     bar = ProgressBar(len(todo), label) if progress else None
     outcomes: list[tuple[Any, str | None, float] | None] = [None] * len(todo)

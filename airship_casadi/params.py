@@ -35,11 +35,6 @@ import numpy as np
 from .errors import ParameterError
 from .validation import choice, finite, nonnegative, positive, vector
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - exercised on Python 3.10 only
-    import tomli as tomllib
-
 __all__ = [
     "AirshipParams",
     "FuelTank",
@@ -53,6 +48,12 @@ __all__ = [
     "BUOYANCY_MODES",
     "AERO_READINGS",
 ]
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
+
 
 Vec3 = tuple[float, float, float]
 Mat3 = tuple[Vec3, Vec3, Vec3]

@@ -19,14 +19,12 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Hashable
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
 
 __all__ = ["TimeProfile", "bump", "smooth_rise", "linear_rise"]
-
-
-_NUMERIC: dict[Hashable, ca.Function] = {}  # (class, structure) -> Function(t, p) -> (value, rate)
 
 
 class TimeProfile(ABC):
@@ -55,21 +53,18 @@ class TimeProfile(ABC):
         """Times (s) at which the value or its rate is not smooth (default: none)."""
         return ()
 
+    @cached_property
     def _function(self) -> ca.Function:
-        key = (type(self).__qualname__, self.structure())
-        if key not in _NUMERIC:
-            t = ca.SX.sym("t")
-            p = ca.SX.sym("p", self.params().size)
-            value, rate = self.expr(t, p)
-            _NUMERIC[key] = ca.Function(
-                "profile", [t, p], [value, rate], ["t", "p"], ["value", "rate"]
-            )
-        return _NUMERIC[key]
+        """``profile(t, p) -> (value, rate)`` for NumPy evaluation, built once per profile."""
+        t = ca.SX.sym("t")
+        p = ca.SX.sym("p", self.params().size)
+        value, rate = self.expr(t, p)
+        return ca.Function("profile", [t, p], [value, rate], ["t", "p"], ["value", "rate"])
 
     def evaluate(self, t) -> tuple[np.ndarray, np.ndarray]:
         """Value and rate at the times ``t`` (s), NumPy arrays of shape ``(len(t), size)``."""
         t = np.atleast_1d(np.asarray(t, dtype=float)).ravel()
-        value, rate = self._function()(t[None, :], self.params())
+        value, rate = self._function(t[None, :], self.params())
         return np.asarray(value).T.reshape(t.size, self.size), np.asarray(rate).T.reshape(
             t.size, self.size
         )

@@ -35,9 +35,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import ParameterError
+from .linearize import Linearizer, LinearModel
 from .model import AirshipModel
 from .params import AirshipParams
 from .schedules import ControlSchedule, Step
+from .settings import CodegenLike, IntegratorLike
 from .simulation import simulate
 from .trajectory import Trajectory
 from .wind import OneMinusCosineGust, WindProfile
@@ -47,6 +49,7 @@ __all__ = [
     "Case",
     "scenario",
     "run_scenario",
+    "linearize_case",
     "half_tank_time",
     "main_burn_rate",
     "aft_tank",
@@ -133,9 +136,12 @@ class Scenario:
             f"scenario {self.name!r} has no case {name!r}; cases are {[c.name for c in self.cases]}"
         )
 
-    def run(self, **sim_options) -> dict[str, Trajectory]:
-        """Simulate every case (``sim_options`` go to :func:`~airship_casadi.simulation.simulate`);
-        returns ``{case name: Trajectory}`` on :attr:`t_grid`."""
+    def run(
+        self, integrator: IntegratorLike = None, codegen: CodegenLike = False
+    ) -> dict[str, Trajectory]:
+        """Simulate every case with the settings ``integrator`` and ``codegen`` (as for
+        :func:`~airship_casadi.simulation.simulate`); returns ``{case name: Trajectory}`` on
+        :attr:`t_grid`."""
         return {
             c.name: simulate(
                 c.model,
@@ -144,7 +150,8 @@ class Scenario:
                 controls=c.controls,
                 wind=c.wind,
                 meta={"scenario": self.name, "case": c.name},
-                **sim_options,
+                integrator=integrator,
+                codegen=codegen,
             )
             for c in self.cases
         }
@@ -252,9 +259,39 @@ def scenario(name: str, params: AirshipParams | None = None, dt: float = 1.0) ->
 
 
 def run_scenario(
-    name: str, params: AirshipParams | None = None, dt: float = 1.0, **sim_options
+    name: str,
+    params: AirshipParams | None = None,
+    dt: float = 1.0,
+    integrator: IntegratorLike = None,
+    codegen: CodegenLike = False,
 ) -> dict[str, Trajectory]:
     """Build and run the scenario ``name`` for ``params`` (default AS500) with output step ``dt``
-    (s), as :func:`scenario`; ``sim_options`` go to :func:`~airship_casadi.simulation.simulate`.
-    Returns ``{case name: Trajectory}``."""
-    return scenario(name, params, dt).run(**sim_options)
+    (s), as :func:`scenario`; ``integrator`` and ``codegen`` as for
+    :func:`~airship_casadi.simulation.simulate`. Returns ``{case name: Trajectory}``."""
+    return scenario(name, params, dt).run(integrator, codegen)
+
+
+def linearize_case(
+    name: str,
+    case: str = "Normal",
+    params: AirshipParams | None = None,
+    dt: float = 1.0,
+    every: int = 1,
+    codegen: CodegenLike = False,
+) -> LinearModel:
+    """Simulate case ``case`` of the scenario ``name`` (with that case's own model: burning,
+    frozen, aft tank …) and linearise it at every ``every``-th output sample (output step ``dt``
+    s). ``params``: the airship (default AS500); ``codegen`` applies to the simulation and the
+    linearisation. Returns a :class:`~airship_casadi.linearize.LinearModel`."""
+    sc = scenario(name, params, dt=dt)
+    c = sc.case(case)
+    traj = simulate(
+        c.model,
+        c.x0,
+        sc.t_grid,
+        controls=c.controls,
+        wind=c.wind,
+        meta={"scenario": sc.name, "case": c.name},
+        codegen=codegen,
+    )
+    return Linearizer(c.model, codegen=codegen).along_trajectory(traj, every=every)

@@ -20,8 +20,8 @@ from collections.abc import Hashable, Mapping, Sequence
 import casadi as ca
 import numpy as np
 
-from .conventions import CONTROL_NAMES
 from .errors import ParameterError
+from .layout import CONTROL_LAYOUT, Layout
 from .profiles import TimeProfile, linear_rise
 from .validation import finite, vector
 
@@ -154,24 +154,31 @@ class ControlSchedule:
     Parameters
     ----------
     schedules : mapping name -> Schedule or float, optional
-        Entries by control name (:data:`~airship_casadi.conventions.CONTROL_NAMES`).
+        Entries by control name (names of ``layout``).
+    layout : Layout, keyword-only
+        The control layout the names refer to (default
+        :data:`~airship_casadi.layout.CONTROL_LAYOUT`); :meth:`bind` moves the schedule to
+        another one, e.g. a model's ``layout.control``.
     **kwargs
         More entries, by keyword.
     """
 
     def __init__(
-        self, schedules: Mapping[str, Schedule | float] | None = None, **kwargs: Schedule | float
+        self,
+        schedules: Mapping[str, Schedule | float] | None = None,
+        *,
+        layout: Layout = CONTROL_LAYOUT,
+        **kwargs: Schedule | float,
     ):
-        entries = dict(schedules or {}, **kwargs)
-        unknown = sorted(set(entries) - set(CONTROL_NAMES))
+        self.entries: dict[str, Schedule | float] = dict(schedules or {}, **kwargs)
+        self.layout = layout
+        unknown = sorted(n for n in self.entries if n not in layout)
         if unknown:
-            raise ParameterError(
-                f"unknown control(s) {unknown}; controls are {list(CONTROL_NAMES)}"
-            )
-        self.constant = np.zeros(len(CONTROL_NAMES))
+            raise ParameterError(f"unknown control(s) {unknown}; controls are {list(layout.names)}")
+        self.constant = layout.zeros()
         self.schedules: dict[int, Schedule] = {}
-        for name, item in entries.items():
-            i = CONTROL_NAMES.index(name)
+        for name, item in self.entries.items():
+            i = layout.index(name)
             if isinstance(item, Schedule):
                 self.schedules[i] = item
             elif isinstance(item, TimeProfile):
@@ -181,6 +188,12 @@ class ControlSchedule:
             else:
                 self.constant[i] = finite(f"control {name}", item)
 
+    def bind(self, layout: Layout) -> ControlSchedule:
+        """The same entries on the control layout ``layout`` (``self`` if it is already)."""
+        if layout == self.layout:
+            return self
+        return ControlSchedule(self.entries, layout=layout)
+
     def params(self) -> np.ndarray:
         """The numbers of the scheduled controls, in control order (see
         :meth:`TimeProfile.params`)."""
@@ -189,13 +202,15 @@ class ControlSchedule:
 
     def structure(self) -> Hashable:
         """Hashable key: schedules with equal keys share one expression graph (and integrator)."""
-        return tuple((i, self.schedules[i].structure()) for i in sorted(self.schedules))
+        return (self.layout.names,) + tuple(
+            (i, self.schedules[i].structure()) for i in sorted(self.schedules)
+        )
 
     def expr(self, t, p, tb=None) -> ca.SX:
         """The scheduled part of the control vector (the constants are passed separately), a CasADi
         ``nu``-vector of time ``t`` (s) and the numbers ``p`` (:meth:`params`); ``tb`` as in
         :meth:`TimeProfile.expr`."""
-        out, j = [ca.SX(0)] * len(CONTROL_NAMES), 0
+        out, j = [ca.SX(0)] * self.layout.size, 0
         for i in sorted(self.schedules):
             n = self.schedules[i].params().size
             out[i] = self.schedules[i].expr(t, p[j : j + n], tb)[0]
@@ -210,7 +225,7 @@ class ControlSchedule:
         """The scheduled part of the control vectors at the times ``t`` (s), shape
         ``(len(t), nu)``."""
         t = np.atleast_1d(np.asarray(t, dtype=float)).ravel()
-        out = np.zeros((t.size, len(CONTROL_NAMES)))
+        out = np.zeros((t.size, self.layout.size))
         for i, s in self.schedules.items():
             out[:, i] = s(t)[:, 0]
         return out

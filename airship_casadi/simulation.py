@@ -38,74 +38,23 @@ import itertools
 import re
 import weakref
 from collections.abc import Hashable, Sequence
-from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
 from .batch import BatchEvaluator
-from .codegen import Enabled, check_enabled, compiled
-from .errors import ParameterError, SolverError, StateError
+from .codegen import compiled
+from .errors import InputError, SolverError
 from .model import AirshipModel
 from .schedules import ControlSchedule
+from .settings import CodegenLike, CodegenOptions, IntegratorLike, IntegratorOptions
 from .trajectory import Trajectory
 from .wind import WindProfile, as_wind
 
-__all__ = ["simulate", "Simulator", "SimOptions", "simulator_for", "output_channels", "METHODS"]
+__all__ = ["simulate", "Simulator", "simulator_for", "output_channels"]
 
-METHODS = ("cvodes", "rk4")
 _AXES = "xyz"
 _PER_TANK = ("fuel_cm", "fuel_cm_dot", "fuel_cm_ddot", "fuel_flow")  # one column per tank
-
-
-@dataclass(frozen=True)
-class SimOptions:
-    """Integrator options (validated; hashable, so they key the integrator caches).
-
-    Parameters
-    ----------
-    method : str
-        ``"cvodes"`` (variable-step BDF) or ``"rk4"`` (fixed steps).
-    rtol, atol : float
-        CVODES relative and absolute tolerances (> 0; states in SI units, rad).
-    max_steps : int
-        CVODES steps allowed per output time (>= 1).
-    rk4_max_step : float
-        Largest fixed RK4 step (s, > 0); each output interval is split evenly.
-    codegen : bool or str
-        ``False`` (SX virtual machine), ``True`` (compiled C, or
-        :class:`~airship_casadi.codegen.CompilationError`) or ``"auto"`` (compiled if a C compiler
-        works, else SX with one warning); see
-        :mod:`airship_casadi.codegen`.
-    """
-
-    method: str = "cvodes"
-    rtol: float = 1e-9
-    atol: float = 1e-9
-    max_steps: int = 100_000
-    rk4_max_step: float = 0.1
-    codegen: Enabled = False
-
-    def __post_init__(self) -> None:
-        if self.method not in METHODS:
-            raise ParameterError(f"method must be one of {list(METHODS)}, got {self.method!r}")
-        for name in ("rtol", "atol", "rk4_max_step"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
-                raise ParameterError(f"{name} must be a finite number > 0, got {v!r}")
-        if int(self.max_steps) != self.max_steps or self.max_steps < 1:
-            raise ParameterError(f"max_steps must be an integer >= 1, got {self.max_steps!r}")
-        check_enabled(self.codegen, "codegen")
-
-    def describe(self) -> str:
-        """One line naming the method and its settings, for messages and ``Trajectory.meta``."""
-        cg = "" if self.codegen is False else f", codegen={self.codegen!r}"
-        if self.method == "cvodes":
-            return (
-                f"CVODES (BDF) with rtol={self.rtol:g}, atol={self.atol:g}, "
-                f"max_steps={self.max_steps}{cg}"
-            )
-        return f"fixed-step RK4 with steps <= {self.rk4_max_step:g} s{cg}"
 
 
 def output_channels(model: AirshipModel) -> list[tuple[str, str, int, int]]:
@@ -137,11 +86,11 @@ def output_channels(model: AirshipModel) -> list[tuple[str, str, int, int]]:
 def _as_grid(t_grid) -> np.ndarray:
     t = np.asarray(t_grid, dtype=float).ravel()
     if t.size < 2:
-        raise StateError(f"t_grid must hold at least 2 times (s), got {t.size}")
+        raise InputError(f"t_grid must hold at least 2 times (s), got {t.size}")
     if not np.all(np.isfinite(t)):
-        raise StateError("t_grid must be finite")
+        raise InputError("t_grid must be finite")
     if np.any(np.diff(t) <= 0):
-        raise StateError("t_grid must increase strictly")
+        raise InputError("t_grid must increase strictly")
     return t
 
 
@@ -159,33 +108,24 @@ class Simulator:
     ----------
     model : AirshipModel
         The model to integrate.
-    method, rtol, atol, max_steps, rk4_max_step, codegen : str, float, float, int, float, bool | str
-        Integrator options, see :class:`SimOptions` (``method`` is ``"cvodes"`` or ``"rk4"``;
-        ``codegen`` is ``False``, ``True`` or ``"auto"``).
-    cache_dir : str or Path, optional
-        Directory of the compiled libraries (default
-        :func:`airship_casadi.codegen.default_cache_dir`).
+    integrator : IntegratorOptions or mapping, optional
+        How to integrate (:class:`~airship_casadi.settings.IntegratorOptions`; default CVODES
+        with rtol = atol = 1e-9).
+    codegen : CodegenOptions, bool or "auto"
+        Compile the right-hand side, its Jacobian and the outputs
+        (:class:`~airship_casadi.settings.CodegenOptions`; default off).
     """
 
     def __init__(
-        self,
-        model: AirshipModel,
-        method: str = "cvodes",
-        rtol: float = 1e-9,
-        atol: float = 1e-9,
-        max_steps: int = 100_000,
-        rk4_max_step: float = 0.1,
-        codegen: Enabled = False,
-        cache_dir=None,
+        self, model: AirshipModel, integrator: IntegratorLike = None, codegen: CodegenLike = False
     ):
         if not isinstance(model, AirshipModel):
             raise TypeError(f"model must be an AirshipModel, got {type(model).__name__}")
         self.model = model
-        self.options = SimOptions(method, rtol, atol, max_steps, rk4_max_step, codegen)
-        self.cache_dir = cache_dir
-        self._integrators: dict[
-            Hashable, object
-        ] = {}  # integrators and the (compiled) Functions they call
+        self.options = IntegratorOptions.of(integrator)
+        self.codegen = CodegenOptions.of(codegen)
+        # integrators and the (compiled) Functions they call, by input structure
+        self._integrators: dict[Hashable, object] = {}
         self._channels = output_channels(model)
         self._outputs: BatchEvaluator | None = None  # the derived outputs, built on first use
 
@@ -199,9 +139,7 @@ class Simulator:
         """``fn`` compiled as the ``codegen`` option says, and the symbol type to call it with: MX
         for a compiled (external) Function, SX otherwise (then the call inlines ``fn``, as without
         codegen)."""
-        fc = compiled(
-            fn, self.options.codegen, cache_dir=self.cache_dir, with_jacobian=with_jacobian
-        )
+        fc = compiled(fn, self.codegen, with_jacobian=with_jacobian)
         return fc, (ca.MX if fc.class_name() == "External" else ca.SX)
 
     @staticmethod
@@ -329,23 +267,25 @@ class Simulator:
     def _controls(self, controls, t: np.ndarray) -> tuple[np.ndarray, ControlSchedule]:
         """Piecewise-constant part per user interval ``(len(t)-1, nu)`` and the scheduled part."""
         m = self.model
+        none = ControlSchedule(layout=m.layout.control)
         if isinstance(controls, dict):
-            controls = ControlSchedule(controls)
+            controls = ControlSchedule(controls, layout=m.layout.control)
         if isinstance(controls, ControlSchedule):
+            controls = controls.bind(m.layout.control)
             return np.tile(controls.constant, (t.size - 1, 1)), controls
         if controls is None:
-            return np.zeros((t.size - 1, m.nu)), ControlSchedule()
+            return np.zeros((t.size - 1, m.nu)), none
         arr = np.asarray(controls, dtype=float)
         if arr.ndim == 1:
-            return np.tile(m.check_control(arr), (t.size - 1, 1)), ControlSchedule()
+            return np.tile(m.check_control(arr), (t.size - 1, 1)), none
         if arr.shape != (t.size - 1, m.nu):
-            raise StateError(
+            raise InputError(
                 f"controls must be a vector of {m.nu} {list(m.control_names)} or an array of shape "
                 f"(len(t_grid) - 1, {m.nu}) = {(t.size - 1, m.nu)}, got shape {arr.shape}"
             )
         if not np.all(np.isfinite(arr)):
-            raise StateError("controls must be finite")
-        return arr, ControlSchedule()
+            raise InputError("controls must be finite")
+        return arr, none
 
     @staticmethod
     def _merged_grid(
@@ -361,6 +301,12 @@ class Simulator:
         for b in inner:
             is_break[int(np.argmin(np.abs(merged - b)))] = True
         return merged, np.searchsorted(merged, t), is_break
+
+    def describe(self) -> str:
+        """The integrator and, when on, the code-generation switch, in one line (for messages
+        and ``Trajectory.meta``)."""
+        cg = f", codegen={self.codegen.enabled!r}" if self.codegen.on else ""
+        return self.options.describe() + cg
 
     # ------------------------------------------------------------------ running
     def run(
@@ -403,7 +349,7 @@ class Simulator:
         tm, where, is_break = self._merged_grid(t, schedule.breakpoints() + wind.breakpoints())
         u_pc = u_user[np.searchsorted(t, tm[:-1], side="right") - 1]  # per merged interval
         p_in = np.r_[schedule.params(), wind.params()]
-        meta = dict(meta or {}, method=self.options.describe())
+        meta = dict(meta or {}, method=self.describe())
         if self.options.method == "cvodes":
             # smooth segments: split where an input is not smooth or a piecewise-constant control
             # changes
@@ -423,7 +369,7 @@ class Simulator:
         last = ", ".join(f"{n}={v:.6g}" for n, v in zip(m.state_names, states[-1]))
         message = (
             f"simulation failed between t = {t_fail[0]:.6g} s and t = {t_fail[1]:.6g} s: {reason}; "
-            f"tried {self.options.describe()}; last good state: {last}"
+            f"tried {self.describe()}; last good state: {last}"
         )
         if not allow_partial:
             raise SolverError(
@@ -489,7 +435,7 @@ class Simulator:
         """Index of the first unusable state among the rows of ``xs`` and why (non-finite entries or
         the Euler singularity); ``(len(xs), "")`` if all are fine."""
         names = self.model.state_names
-        theta = names.index("theta")
+        theta = self.model.index("theta")
         with np.errstate(invalid="ignore"):
             bad = ~np.all(np.isfinite(xs), axis=1) | (np.abs(xs[:, theta]) >= np.pi / 2)
         if not bad.any():
@@ -522,9 +468,7 @@ class Simulator:
             channels[name] = winds[:, i]
         if n:
             if self._outputs is None:
-                self._outputs = BatchEvaluator(
-                    compiled(m.outputs, self.options.codegen, cache_dir=self.cache_dir)
-                )
+                self._outputs = BatchEvaluator(compiled(m.outputs, self.codegen))
             res = self._outputs(states, controls, winds)  # (n, rows) or (n, rows, cols) each
             for label, name, r, c in self._channels:
                 arr = res[m.output_names.index(name)]
@@ -535,16 +479,22 @@ class Simulator:
         return Trajectory(t, channels, partial=partial, message=message, meta=meta)
 
 
+#: Simulators reused by :func:`simulate`, per model and settings. This is the one piece of
+#: module state of the package: building CVODES integrators costs far more than a short run, so
+#: repeated ``simulate`` calls on one model share them. It is bounded: keyed weakly by the model
+#: (dropped with it) and then by the (hashable) settings a caller uses.
 _SIMULATORS: weakref.WeakKeyDictionary[AirshipModel, dict] = weakref.WeakKeyDictionary()
 
 
-def simulator_for(model: AirshipModel, **options) -> Simulator:
-    """The cached :class:`Simulator` of ``model`` for the keyword ``options`` of :class:`SimOptions`
-    (built on first use, dropped with the model)."""
-    key = SimOptions(**options)
+def simulator_for(
+    model: AirshipModel, integrator: IntegratorLike = None, codegen: CodegenLike = False
+) -> Simulator:
+    """The shared :class:`Simulator` of ``model`` for the settings ``integrator`` and ``codegen``
+    (as for :class:`Simulator`), built on first use and dropped with the model."""
+    key = (IntegratorOptions.of(integrator), CodegenOptions.of(codegen))
     cache = _SIMULATORS.setdefault(model, {})
     if key not in cache:
-        cache[key] = Simulator(model, **options)
+        cache[key] = Simulator(model, *key)
     return cache[key]
 
 
@@ -554,14 +504,11 @@ def simulate(
     t_grid,
     controls=None,
     wind=None,
-    method: str = "cvodes",
-    rtol: float = 1e-9,
-    atol: float = 1e-9,
-    max_steps: int = 100_000,
-    rk4_max_step: float = 0.1,
+    *,
+    integrator: IntegratorLike = None,
+    codegen: CodegenLike = False,
     allow_partial: bool = False,
     meta: dict | None = None,
-    codegen: Enabled = False,
 ) -> Trajectory:
     """Simulate ``model`` from ``x0`` over ``t_grid`` and return a
     :class:`~airship_casadi.trajectory.Trajectory`.
@@ -580,36 +527,45 @@ def simulate(
         ``{name: number | Schedule}`` (N, rad).
     wind : None, WindProfile or 3 numbers
         ``None`` (calm), a :class:`~airship_casadi.wind.WindProfile` or a steady NED velocity (m/s).
-    method : str
-        ``"cvodes"`` (BDF, ``rtol``/``atol``, ``max_steps`` per output time) or ``"rk4"``
-        (fixed steps of at most ``rk4_max_step`` s).
-    rtol, atol, max_steps, rk4_max_step : float, float, int, float
-        Integrator options, see :class:`SimOptions`.
+    integrator : IntegratorOptions or mapping, optional
+        How to integrate (:class:`~airship_casadi.settings.IntegratorOptions`: CVODES with
+        rtol = atol = 1e-9 by default, or ``{"method": "rk4", "rk4_max_step": 0.05}``).
+    codegen : CodegenOptions, bool or "auto"
+        Compile the model's functions to C (:class:`~airship_casadi.settings.CodegenOptions`;
+        default off; the cache directory is ``$AIRSHIP_CASADI_CACHE``, see
+        :mod:`airship_casadi.codegen`).
     allow_partial : bool
         On failure return the computed part (``traj.partial``, ``traj.message``) instead of
         raising :class:`~airship_casadi.errors.SolverError`.
     meta : dict, optional
         Labels stored in ``traj.meta``.
-    codegen : bool or str
-        ``False`` (default, SX virtual machine), ``True`` (compiled C, cached on disk; raises
-        :class:`~airship_casadi.codegen.CompilationError` without a working C compiler) or
-        ``"auto"`` (compiled if possible, else SX with one warning). The cache directory is
-        ``$AIRSHIP_CASADI_CACHE`` (see :mod:`airship_casadi.codegen`).
 
     Returns
     -------
     Trajectory
         Every state, control, wind and derived-output channel at ``t_grid``.
 
-    Integrators are built once per model and options and reused by later calls.
+    Integrators are built once per model and settings and reused by later calls.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from airship_casadi import AirshipModel, AirshipParams, simulate
+    >>> model = AirshipModel(AirshipParams.as500())
+    >>> traj = simulate(
+    ...     model, model.hover_state(20.0), np.linspace(0.0, 600.0, 61), controls={"T_main": 20.0}
+    ... )
+    >>> round(float(traj.deg("theta")[-1]), 1), round(float(traj["u"][-1]), 1)
+    (16.9, 20.3)
+    >>> rk4 = simulate(
+    ...     model,
+    ...     model.hover_state(20.0),
+    ...     np.linspace(0.0, 600.0, 61),
+    ...     controls={"T_main": 20.0},
+    ...     integrator={"method": "rk4"},
+    ... )
+    >>> bool(abs(rk4["theta"][-1] - traj["theta"][-1]) < 1e-6)
+    True
     """
-    sim = simulator_for(
-        model,
-        method=method,
-        rtol=rtol,
-        atol=atol,
-        max_steps=max_steps,
-        rk4_max_step=rk4_max_step,
-        codegen=codegen,
-    )
+    sim = simulator_for(model, integrator, codegen)
     return sim.run(x0, t_grid, controls=controls, wind=wind, allow_partial=allow_partial, meta=meta)

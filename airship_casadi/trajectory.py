@@ -19,25 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .conventions import unit
-from .errors import StateError
+from .errors import InputError
+from .layout import OUTPUT_UNITS, unit
 
 __all__ = ["Trajectory", "load_trajectory", "channel_unit", "OUTPUT_UNITS"]
-
-#: Units of the derived-output channels, by the output name they come from.
-OUTPUT_UNITS: dict[str, str] = {
-    "airspeed": "m/s",
-    "alpha": "rad",
-    "beta": "rad",
-    "altitude": "m",
-    "total_mass": "kg",
-    "cm": "m",
-    "inertia": "kg m^2",
-    "fuel_cm": "m",
-    "fuel_cm_dot": "m/s",
-    "fuel_cm_ddot": "m/s^2",
-    "fuel_flow": "kg/s",
-}
 
 
 def channel_unit(name: str) -> str:
@@ -87,11 +72,11 @@ class Trajectory:
         for name, values in channels.items():
             arr = np.asarray(values, dtype=float).ravel()
             if arr.size != self.t.size:
-                raise StateError(
+                raise InputError(
                     f"channel {name!r} has {arr.size} samples, the time grid {self.t.size}"
                 )
             if name == "t":
-                raise StateError("'t' is the time grid, not a channel name")
+                raise InputError("'t' is the time grid, not a channel name")
             self._data[name] = arr
         self.partial = bool(partial)
         self.message = str(message)
@@ -176,7 +161,7 @@ class Trajectory:
         with path.open() as fh:
             header = fh.readline().strip().split(",")
         if not header or header[0] != "t":
-            raise StateError(f"{path}: not a trajectory CSV (the header must start with 't')")
+            raise InputError(f"{path}: not a trajectory CSV (the header must start with 't')")
         data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
         return cls(data[:, 0], {n: data[:, i + 1] for i, n in enumerate(header[1:])})
 
@@ -201,4 +186,4 @@ def load_trajectory(path: str | Path) -> Trajectory:
         return Trajectory.from_csv(path)
     if suffix == ".npz":
         return Trajectory.from_npz(path)
-    raise StateError(f"trajectory files must end in .csv or .npz, got {str(path)!r}")
+    raise InputError(f"trajectory files must end in .csv or .npz, got {str(path)!r}")

@@ -20,6 +20,7 @@ from airship_casadi import AirshipModel, AirshipParams
 from airship_casadi.batch import BatchEvaluator
 from airship_casadi.codegen import compiled, find_compiler
 from airship_casadi.linearize import Linearizer
+from airship_casadi.settings import CodegenOptions
 
 LEVELS = ("-O0", "-O1", "-O2", "-O3")
 
@@ -58,8 +59,8 @@ def run(quick: bool = False) -> list[Row]:
     n = 2000 if quick else 10000
     rep = 3 if quick else 5
     x = np.tile(model.hover_state(20.0), (n, 1))
-    x[:, 6] = np.linspace(0, 20, n)
-    x[:, 4] = 0.2
+    x[:, model.index("u")] = np.linspace(0, 20, n)
+    x[:, model.index("theta")] = 0.2
     u = np.tile(model.controls(T_main=20.0), (n, 1))
     w = np.zeros((n, model.nw))
     cases = [
@@ -90,7 +91,9 @@ def run(quick: bool = False) -> list[Row]:
         for flags in levels:
             with tempfile.TemporaryDirectory() as cache:
                 t0 = time.perf_counter()
-                cf = compiled(fn, cache_dir=cache, flags=(flags,), verbose=False)
+                cf = compiled(
+                    fn, CodegenOptions(True, cache_dir=cache, flags=(flags,), verbose=False)
+                )
                 t_compile = time.perf_counter() - t0
                 ev = BatchEvaluator(cf)
                 t_c = best_time(lambda ev=ev, args=args: ev(*args), repeat=rep) / n_eval

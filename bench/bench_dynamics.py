@@ -16,18 +16,20 @@ from common import Row, best_time, cli
 from airship_casadi import AirshipModel, AirshipParams
 from airship_casadi.batch import BatchDynamics
 from airship_casadi.codegen import compiled, find_compiler
+from airship_casadi.settings import CodegenOptions
 from bench.numpy_baseline import NumpyAirship
 
 
 def _points(model, n: int, seed: int = 0):
     """Flight-like random points: attitudes, airspeeds up to ~25 m/s, rates, fuel, wind."""
     rng = np.random.default_rng(seed)
+    st = model.layout.state
     X = np.tile(model.hover_state(20.0), (n, 1))
-    X[:, 3:6] = rng.uniform(-0.4, 0.4, (n, 3))
-    X[:, 6] = rng.uniform(0, 25, n)
-    X[:, 7:9] = rng.normal(scale=1.0, size=(n, 2))
-    X[:, 9:12] = rng.normal(scale=0.05, size=(n, 3))
-    X[:, 12] = rng.uniform(0.1, 1.97, n)
+    X[:, st.slice("attitude")] = rng.uniform(-0.4, 0.4, (n, 3))
+    X[:, st.index("u")] = rng.uniform(0, 25, n)
+    X[:, st.indices("v", "w")] = rng.normal(scale=1.0, size=(n, 2))
+    X[:, st.slice("rates")] = rng.normal(scale=0.05, size=(n, 3))
+    X[:, st.index("m_fuel_1")] = rng.uniform(0.1, 1.97, n)
     U = np.column_stack(
         [rng.uniform(0, 30, n), rng.uniform(-3, 3, n), rng.uniform(-0.3, 0.3, (n, 3))]
     )
@@ -151,15 +153,20 @@ def run(quick: bool = False) -> list[Row]:
     if find_compiler() is None:
         return rows
     with tempfile.TemporaryDirectory() as cache:
-        cf = compiled(f, cache_dir=cache, verbose=False)
+        cf = compiled(f, CodegenOptions(True, cache_dir=cache, verbose=False))
         t_c1 = best_time(_buffer_trigger(cf, X[0], U[0], W[0]), repeat=rep, number=n_np)
-        cb = BatchDynamics(model, codegen=True, cache_dir=cache)
+        cb = BatchDynamics(model, codegen=CodegenOptions(True, cache_dir=cache, verbose=False))
         t_cb = best_time(lambda: cb.xdot(X, U, W), repeat=rep) / n_batch
         # the batch loop itself in C: code generation of the mapped Function, called through its
         # buffer
         t_cm = (
             best_time(
-                _buffer_trigger(compiled(f.map(n_batch), cache_dir=cache, verbose=False), X, U, W),
+                _buffer_trigger(
+                    compiled(f.map(n_batch), CodegenOptions(True, cache_dir=cache, verbose=False)),
+                    X,
+                    U,
+                    W,
+                ),
                 repeat=rep,
             )
             / n_batch

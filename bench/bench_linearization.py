@@ -20,6 +20,7 @@ from airship_casadi import AirshipModel, AirshipParams
 from airship_casadi.batch import BatchDynamics
 from airship_casadi.codegen import find_compiler
 from airship_casadi.linearize import Linearizer
+from airship_casadi.settings import CodegenOptions
 from airship_casadi.simulation import simulate
 from bench.bench_dynamics import _fd_jacobians
 from bench.numpy_baseline import NumpyAirship
@@ -32,7 +33,7 @@ def trajectory(model: AirshipModel) -> tuple[np.ndarray, np.ndarray, np.ndarray,
     ``simulate``)."""
     x0, u, wind, T = normal_case(model)
     grid = np.linspace(0.0, T, N_POINTS)
-    traj = simulate(model, x0, grid, controls=u, rtol=1e-8, atol=1e-10)
+    traj = simulate(model, x0, grid, controls=u, integrator={"rtol": 1e-8, "atol": 1e-10})
     return grid, traj.matrix(model.state_names), u, wind
 
 
@@ -56,7 +57,7 @@ def run(quick: bool = False) -> list[Row]:
     rows = []
     with tempfile.TemporaryDirectory() as cache:
         for cg in switches:
-            lin = Linearizer(model, codegen=cg, cache_dir=cache)
+            lin = Linearizer(model, codegen=CodegenOptions(cg, cache_dir=cache, verbose=False))
             lin.along(t, X, u, wind)  # builds (compiles) once
             tl = best_time(lambda lin=lin: lin.along(t, X, u, wind), repeat=rep)
             rows.append(
@@ -75,7 +76,7 @@ def run(quick: bool = False) -> list[Row]:
             )
         for cg in switches:
             label = f"BatchDynamics.jacobians (buffer, {'compiled' if cg else 'SX'})"
-            bd = BatchDynamics(model, codegen=cg, cache_dir=cache)
+            bd = BatchDynamics(model, codegen=CodegenOptions(cg, cache_dir=cache, verbose=False))
             tb = best_time(lambda bd=bd: bd.jacobians(X, u, wind), repeat=rep)
             rows.append(
                 Row(

@@ -22,6 +22,7 @@ from scipy.integrate import solve_ivp
 
 from airship_casadi import AirshipModel, AirshipParams
 from airship_casadi.codegen import compiled, find_compiler
+from airship_casadi.settings import CodegenOptions
 from airship_casadi.simulation import Simulator
 from bench.numpy_baseline import NumpyAirship
 
@@ -83,7 +84,11 @@ def run(quick: bool = False) -> list[Row]:
         variants.append(
             (
                 "CVODES, compiled f + Jacobian",
-                compiled(model.f, cache_dir=cache.name, with_jacobian=True, verbose=False),
+                compiled(
+                    model.f,
+                    CodegenOptions(True, cache_dir=cache.name, verbose=False),
+                    with_jacobian=True,
+                ),
             )
         )
     for n in n_points:
@@ -115,12 +120,18 @@ def run(quick: bool = False) -> list[Row]:
                     f"{np.degrees(xf[4]):.4f} deg",
                 )
             )
-    simulators = [("project simulate() (CVODES)", Simulator(model, rtol=RTOL, atol=ATOL), 50)]
+    simulators = [
+        ("project simulate() (CVODES)", Simulator(model, {"rtol": RTOL, "atol": ATOL}), 50)
+    ]
     if find_compiler() is not None:  # the issue 6 target for compiled code: >= 100x
         simulators.append(
             (
                 "project simulate(codegen=True) (CVODES)",
-                Simulator(model, rtol=RTOL, atol=ATOL, codegen=True, cache_dir=cache.name),
+                Simulator(
+                    model,
+                    {"rtol": RTOL, "atol": ATOL},
+                    codegen=CodegenOptions(True, cache_dir=cache.name, verbose=False),
+                ),
                 100,
             )
         )

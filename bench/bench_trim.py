@@ -21,34 +21,39 @@ from scipy.optimize import root
 
 from airship_casadi import AirshipParams
 from airship_casadi.codegen import find_compiler
+from airship_casadi.layout import system_layout
+from airship_casadi.settings import CodegenOptions
 from airship_casadi.trim import Trimmer, TrimSpec
 from airship_casadi.trim.sweep import fuel_grid, sweep
 from bench.numpy_baseline import NumpyAirship
 
-_DYN = [6, 7, 8, 9, 10, 11, 3, 4]  # u..r accelerations, phi_dot, theta_dot
+_LAYOUT = system_layout(AirshipParams.as500())
+_ST = _LAYOUT.state
+_DYN = _ST.indices("velocity", "rates", "phi", "theta")  # u..r accelerations, phi_dot, theta_dot
+_UNKNOWNS = ("phi", "theta", "u", "v", "w", "p", "q", "r")
 
 
 def scipy_sweep(base: NumpyAirship, fractions, thrust: float, airspeed: float | None):
     """Warm-started ``root`` at each fuel fraction; returns (theta per point, failures)."""
     cap = base.p.tanks[0].capacity
-    z = np.zeros(9 if airspeed is not None else 8)
-    z[2] = 15.0 if airspeed is None else airspeed
-    if airspeed is not None:
-        z[8] = thrust
+    names = _UNKNOWNS + (("T_main",) if airspeed is not None else ())
+    start = {"u": 15.0 if airspeed is None else airspeed, "T_main": thrust}
+    z = np.array([start.get(n, 0.0) for n in names])
     thetas, fails = [], 0
     for ff in fractions:
 
         def residual(zz, ff=ff):
-            x = np.zeros(13)
-            x[3:5], x[6:12], x[12] = zz[0:2], zz[2:8], ff * cap
-            u = np.array([zz[8] if airspeed is not None else thrust, 0, 0, 0, 0])
-            r = base.xdot(x, u, np.zeros(6))[_DYN]
-            return r if airspeed is None else np.r_[r, np.linalg.norm(zz[2:5]) - airspeed]
+            val = dict(zip(names, zz))
+            x = _ST.vector({n: val[n] for n in _UNKNOWNS}, m_fuel_1=ff * cap)
+            u = _LAYOUT.control.vector(T_main=val.get("T_main", thrust))
+            r = base.xdot(x, u, _LAYOUT.wind.zeros())[_DYN]
+            speed = np.linalg.norm([val["u"], val["v"], val["w"]])
+            return r if airspeed is None else np.r_[r, speed - airspeed]
 
         sol = root(residual, z, method="hybr", tol=1e-12)
         if sol.success:
             z = sol.x
-            thetas.append(z[1])
+            thetas.append(z[names.index("theta")])
         else:
             fails += 1
             thetas.append(np.nan)
@@ -76,7 +81,9 @@ def run(quick: bool = False) -> list[Row]:
             t_np = time.perf_counter() - t0
             for cg in switches:
                 t0 = time.perf_counter()
-                trimmer = Trimmer(params, codegen=cg, cache_dir=cache)
+                trimmer = Trimmer(
+                    params, codegen=CodegenOptions(cg, cache_dir=cache, verbose=False)
+                )
                 sweep(
                     spec, fractions[:2], trimmer
                 )  # builds (compiles) the solvers of this structure

@@ -25,12 +25,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from airship_casadi.layout import system_layout
 from airship_casadi.params import AirshipParams
 
 _SPEED_FLOOR = 1e-12  # (m/s)^2, the model's hover guard of the flow angles
 _E3 = np.array([0.0, 0.0, 1.0])
 _EY = np.array([0.0, 1.0, 0.0])
-_CONTROL_INDEX = {"T_main": 0, "T_tail": 1}
 
 
 def _rotation_body_from_ned(phi: float, theta: float, psi: float) -> np.ndarray:
@@ -57,27 +57,39 @@ def _inertia_of_point(r: np.ndarray) -> np.ndarray:
 class NumpyAirship:
     """The airship's ``xdot(x, u, wind)`` in NumPy for one point (see the module docstring).
 
-    The switches mirror ``AirshipModel``'s: ``time_varying_mass``, ``gravity``, ``aerodynamics``,
-    ``added_mass``.
+    The switches mirror ``AirshipModel``'s: ``time_varying_mass``, ``with_gravity``,
+    ``with_aerodynamics``, ``with_added_mass``. The vectors are read by name through the package's
+    layout (:mod:`airship_casadi.layout`); the physics is written out here independently.
     """
 
     def __init__(
         self,
         params: AirshipParams,
         time_varying_mass: bool = True,
-        gravity: bool = True,
-        aerodynamics: bool = True,
-        added_mass: bool = True,
+        with_gravity: bool = True,
+        with_aerodynamics: bool = True,
+        with_added_mass: bool = True,
     ):
         self.p = params
         self.tvm, self.grav, self.aero_on, self.am_on = (
             time_varying_mass,
-            gravity,
-            aerodynamics,
-            added_mass,
+            with_gravity,
+            with_aerodynamics,
+            with_added_mass,
         )
         self.k = params.n_tanks
-        self.nx = 12 + self.k
+        lay = system_layout(params)
+        self.nx = lay.state.size
+        st, ct, wl = lay.state, lay.control, lay.wind
+        self._pos, self._att = st.slice("position"), st.slice("attitude")
+        self._vel, self._rates = st.slice("velocity"), st.slice("rates")
+        self._fuel = st.slice("fuel")
+        self._gamma, self._de, self._dr = (
+            ct.index("gamma"),
+            ct.index("delta_e"),
+            ct.index("delta_r"),
+        )
+        self._wv, self._wr = wl.slice("velocity"), wl.slice("rate")
         self.first_moment_rigid = params.rigid_mass * np.array(params.rigid_cm)
         self.inertia_rigid = np.array(params.rigid_inertia)
         self.added = params.air_density * params.added_mass.matrix6()
@@ -94,7 +106,7 @@ class NumpyAirship:
                 params.tank_index(e.tank),
                 np.array(e.position),
                 e.axis,
-                _CONTROL_INDEX[e.thrust_input],
+                ct.index(e.thrust_input),
                 e.share,
                 e.burn_rate,
             )
@@ -146,7 +158,7 @@ class NumpyAirship:
         """Thrust forces/points, port flows, and per-tank ṁ_j and ∂ṁ_j/∂m_j (for the fuel CM's
         ρ̈)."""
         eps, dry = self.p.thrust_smoothing, self.p.dry_threshold
-        gamma = ctrl[2]
+        gamma = ctrl[self._gamma]
         tilt = np.array([np.cos(gamma), 0.0, np.sin(gamma)])
         mdot = np.zeros(self.k)
         dmdot_dm = np.zeros(self.k)
@@ -172,13 +184,14 @@ class NumpyAirship:
         x = np.asarray(x, dtype=float)
         ctrl = np.asarray(ctrl, dtype=float)
         wind = np.asarray(wind, dtype=float)
-        phi, theta, psi = x[3:6]
-        U, om = x[6:9], x[9:12]
-        m = x[12:]
+        phi, theta, psi = x[self._att]
+        U, om = x[self._vel], x[self._rates]
+        m = x[self._fuel]
+        W, dW = wind[self._wv], wind[self._wr]
         R = _rotation_body_from_ned(phi, theta, psi)
-        RW = R @ wind[:3]
+        RW = R @ W
         V = U + RW
-        a_wind = R @ wind[3:] - _cross(om, RW)  # V̇ - U̇ (frame rotation of the wind)
+        a_wind = R @ dW - _cross(om, RW)  # V̇ - U̇ (frame rotation of the wind)
 
         thrusts, ports, mdot, dmdot_dm = self._engines(m, ctrl)
         rho = self.tank_base + self.tank_slope * m[:, None]  # fuel CMs (k x 3)
@@ -228,7 +241,7 @@ class NumpyAirship:
             F += (mt * g - lift) * down
             Mo += _cross(s, g * down) - lift * _cross(np.array(self.p.buoyancy.center), down)
         if self.aero_on:
-            A0, M0 = self._aero(U, ctrl[3], ctrl[4])
+            A0, M0 = self._aero(U, ctrl[self._de], ctrl[self._dr])
             F += A0
             Mo += M0
         for pos, flow in ports:
@@ -252,9 +265,12 @@ class NumpyAirship:
         euler_dot = np.array(
             [p_ + tt * (q_ * sf + r_ * cf), q_ * cf - r_ * sf, (q_ * sf + r_ * cf) / ct]
         )
-        pos_dot = R.T @ U + wind[:3]
-        fuel_dot = mdot if self.tvm else np.zeros(self.k)
-        return np.concatenate([pos_dot, euler_dot, acc, fuel_dot])
+        pos_dot = R.T @ U + W
+        out = np.zeros(self.nx)
+        out[self._pos], out[self._att] = pos_dot, euler_dot
+        out[self._vel], out[self._rates] = acc[:3], acc[3:]
+        out[self._fuel] = mdot if self.tvm else 0.0
+        return out
 
     def ode(self, ctrl: np.ndarray, wind: np.ndarray | None = None):
         """``fun(t, x)`` for ``scipy.integrate.solve_ivp`` with constant controls and wind."""

@@ -1,11 +1,14 @@
 """Independent NumPy reference physics for the tests (not product code).
 
 Written from first principles — a rigid body (mass M at c, inertia I about the CV) plus point
-masses for the fuel — with SciPy's own rotation convention, so it shares no code with the model.
+masses for the fuel — with SciPy's own rotation convention, so it shares no physics code with the
+model (it reads the state by name through airship_casadi.layout).
 """
 
 import numpy as np
 from scipy.spatial.transform import Rotation
+
+from airship_casadi.layout import state_layout
 
 
 def r_ib(phi, theta, psi):
@@ -29,18 +32,19 @@ def particles(params, x, mdot=None):
     separately."""
     k = params.n_tanks
     mdot = np.zeros(k) if mdot is None else mdot
+    fuel = x[state_layout(k).slice("fuel")]
     return [
-        (x[12 + j], fuel_cm(t, x[12 + j]), fuel_cm_rate(t, mdot[j]))
-        for j, t in enumerate(params.tanks)
+        (fuel[j], fuel_cm(t, fuel[j]), fuel_cm_rate(t, mdot[j])) for j, t in enumerate(params.tanks)
     ]
 
 
 def momenta_inertial(params, x, wind_ned=None, mdot=None):
     """Linear momentum and angular momentum about the NED origin of rigid part + fuel, NED axes."""
     wind_ned = np.zeros(3) if wind_ned is None else wind_ned
-    R = r_ib(*x[3:6])
-    V = x[6:9] + R.T @ wind_ned  # ground velocity of the CV, body axes
-    w = x[9:12]
+    lay = state_layout(params.n_tanks)
+    R = r_ib(*x[lay.slice("attitude")])
+    V = x[lay.slice("velocity")] + R.T @ wind_ned  # ground velocity of the CV, body axes
+    w = x[lay.slice("rates")]
     M, c, I_M = params.rigid_mass, np.array(params.rigid_cm), np.array(params.rigid_inertia)
     p_b = M * (V + np.cross(w, c))
     h_b = I_M @ w + M * np.cross(c, V)  # about the CV
@@ -49,15 +53,16 @@ def momenta_inertial(params, x, wind_ned=None, mdot=None):
         p_b = p_b + m * v
         h_b = h_b + m * np.cross(rho, v)
     p = R @ p_b
-    h = R @ h_b + np.cross(x[0:3], p)
+    h = R @ h_b + np.cross(x[lay.slice("position")], p)
     return p, h
 
 
 def kinetic_energy(params, x, wind_ned=None):
     wind_ned = np.zeros(3) if wind_ned is None else wind_ned
-    R = r_ib(*x[3:6])
-    V = x[6:9] + R.T @ wind_ned
-    w = x[9:12]
+    lay = state_layout(params.n_tanks)
+    R = r_ib(*x[lay.slice("attitude")])
+    V = x[lay.slice("velocity")] + R.T @ wind_ned
+    w = x[lay.slice("rates")]
     M, c, I_M = params.rigid_mass, np.array(params.rigid_cm), np.array(params.rigid_inertia)
     ke = 0.5 * M * V @ V + M * V @ np.cross(w, c) + 0.5 * w @ I_M @ w
     for m, rho, _ in particles(params, x):

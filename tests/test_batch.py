@@ -6,17 +6,18 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from airship_casadi import StateError, codegen
+from airship_casadi import CodegenOptions, InputError, StateError, codegen
 from airship_casadi.batch import BatchDynamics, BatchEvaluator
 
 
 def _points(model, n, seed=0):
     rng = np.random.default_rng(seed)
+    lay = model.layout.state
     X = np.tile(model.hover_state(20.0), (n, 1))
-    X[:, 3:6] = rng.uniform(-0.5, 0.5, (n, 3))
-    X[:, 6:9] = rng.normal(scale=[10, 2, 2], size=(n, 3))
-    X[:, 9:12] = rng.normal(scale=0.1, size=(n, 3))
-    X[:, 12] = rng.uniform(0, 1.97, n)
+    X[:, lay.slice("attitude")] = rng.uniform(-0.5, 0.5, (n, 3))
+    X[:, lay.slice("velocity")] = rng.normal(scale=[10, 2, 2], size=(n, 3))
+    X[:, lay.slice("rates")] = rng.normal(scale=0.1, size=(n, 3))
+    X[:, model.index("m_fuel_1")] = rng.uniform(0, 1.97, n)
     U = np.column_stack([rng.uniform(0, 30, n), rng.uniform(-5, 5, n), rng.uniform(-1, 1, (n, 3))])
     W = rng.normal(size=(n, 6))
     return X, U, W
@@ -46,7 +47,7 @@ def test_jacobians_match_finite_differences(model):
     X, U, W = _points(model, 3, seed=4)
     A = BatchDynamics(model).jacobians(X, U, W)["A"]
     h = 1e-6
-    for i in (4, 6, 10, 12):  # theta, u, q, fuel
+    for i in model.layout.state.indices("theta", "u", "q", "m_fuel_1"):
         dx = np.zeros(model.nx)
         dx[i] = h
         fd = (model.xdot(X[1] + dx, U[1], W[1]) - model.xdot(X[1] - dx, U[1], W[1])) / (2 * h)
@@ -76,11 +77,11 @@ def test_bad_inputs_raise(model):
     bd = BatchDynamics(model)
     X, U, W = _points(model, 4)
     with pytest.raises(StateError, match=r"states must have shape \(N, 13\)"):
-        bd.xdot(X[:, :12], U, W)
-    with pytest.raises(StateError, match=r"input 'u' must have shape \(4, 5\)"):
+        bd.xdot(X[:, model.layout.state.slice("rigid")], U, W)
+    with pytest.raises(InputError, match=r"input 'u' must have shape \(4, 5\)"):
         bd.xdot(X, U[:3], W)
     bad = X.copy()
-    bad[2, 6] = np.nan
+    bad[2, model.index("u")] = np.nan
     with pytest.raises(StateError, match="states must be finite"):
         bd.xdot(bad, U, W)
     with pytest.raises(ValueError, match="parallelization must be one of"):
@@ -91,8 +92,8 @@ def test_bad_inputs_raise(model):
 
 
 def test_sparse_outputs_are_densified():
-    x = ca.SX.sym("x", 3)
-    g = ca.Function("g", [x], [ca.diag(x), x[0] * x[2]])  # 3x3 with 3 nonzeros, and a scalar
+    s = ca.SX.sym("s", 3)
+    g = ca.Function("g", [s], [ca.diag(s), s[0] * s[2]])  # 3x3 with 3 nonzeros, and a scalar
     out = BatchEvaluator(g)(np.arange(6.0).reshape(2, 3))
     np.testing.assert_array_equal(out[0], np.array([np.diag([0.0, 1, 2]), np.diag([3.0, 4, 5])]))
     np.testing.assert_array_equal(out[1], [[0.0], [15.0]])
@@ -102,6 +103,6 @@ def test_sparse_outputs_are_densified():
 def test_compiled_batch_equals_sx_batch(model, tmp_path):
     X, U, W = _points(model, 20, seed=2)
     sx = BatchDynamics(model).jacobians(X, U, W)
-    cc = BatchDynamics(model, codegen=True, cache_dir=tmp_path).jacobians(X, U, W)
+    cc = BatchDynamics(model, codegen=CodegenOptions(True, cache_dir=tmp_path)).jacobians(X, U, W)
     for key in ("xdot", "A", "B", "E"):
         np.testing.assert_allclose(cc[key], sx[key], rtol=1e-12, atol=1e-12)

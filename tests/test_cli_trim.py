@@ -141,7 +141,7 @@ def test_linearize_along_a_trajectory_file(tmp_path, capsys):
 
     model = AirshipModel(AirshipParams.as500())
     X = np.tile(model.hover_state(), (4, 1))
-    X[:, 6] = [0.0, 5.0, 10.0, 15.0]
+    X[:, model.index("u")] = [0.0, 5.0, 10.0, 15.0]
     traj = tmp_path / "traj.npz"
     np.savez(traj, t=np.arange(4.0), X=X, U=np.tile(model.controls(T_main=20.0), (4, 1)))
     out = tmp_path / "lin.json"

@@ -12,6 +12,7 @@ import pytest
 
 from airship_casadi import codegen
 from airship_casadi.codegen import CompilationError, compiled, compiled_nlpsol
+from airship_casadi.settings import CodegenOptions
 
 needs_cc = pytest.mark.skipif(
     codegen.find_compiler() is None, reason="no C compiler on this machine"
@@ -25,10 +26,15 @@ def _fresh_warnings():
     codegen.clear_warnings()
 
 
+def cg(enabled="auto", **options) -> CodegenOptions:
+    """Code generation switched on (``"auto"`` unless given) with ``options``."""
+    return CodegenOptions(enabled, **options)
+
+
 def _small():
-    x = ca.SX.sym("x", 3)
+    a = ca.SX.sym("a", 3)
     return ca.Function(
-        "small", [x], [ca.vertcat(ca.sin(x[0]) * x[1], ca.exp(x[2]) - x[0] ** 2)], ["x"], ["y"]
+        "small", [a], [ca.vertcat(ca.sin(a[0]) * a[1], ca.exp(a[2]) - a[0] ** 2)], ["x"], ["y"]
     )
 
 
@@ -42,12 +48,12 @@ def _compile_count(capsys) -> int:
 
 @needs_cc
 def test_compiled_dynamics_and_jacobian_equal_sx(model, tmp_path):
-    cf = compiled(model.f, cache_dir=tmp_path, with_jacobian=True, verbose=False)
+    cf = compiled(model.f, cg(cache_dir=tmp_path, verbose=False), with_jacobian=True)
     assert cf.class_name() == "External" and cf.name() == model.f.name()
     assert cf.name_in() == model.f.name_in() and cf.name_out() == model.f.name_out()
     rng = np.random.default_rng(0)
     X = np.column_stack([rng.normal(size=(50, 12)), rng.uniform(0, 1.97, 50)])
-    X[:, 4] = rng.uniform(-1.2, 1.2, 50)
+    X[:, model.index("theta")] = rng.uniform(-1.2, 1.2, 50)
     U = rng.uniform(-20, 20, (50, 5))
     W = rng.normal(size=(50, 6))
     np.testing.assert_allclose(
@@ -67,18 +73,18 @@ def test_compiled_dynamics_and_jacobian_equal_sx(model, tmp_path):
 @needs_cc
 def test_cache_hit_builds_once_and_key_depends_on_function_and_flags(tmp_path, capsys):
     f = _small()
-    compiled(f, cache_dir=tmp_path)
+    compiled(f, cg(cache_dir=tmp_path))
     assert _compile_count(capsys) == 1
-    again = compiled(f, cache_dir=tmp_path)
+    again = compiled(f, cg(cache_dir=tmp_path))
     assert _compile_count(capsys) == 0  # served from the cache
     np.testing.assert_allclose(
         np.array(again([0.3, -2.0, 0.1])), np.array(f([0.3, -2.0, 0.1])), rtol=1e-14
     )
     assert len([n for n in _entries(tmp_path) if n.endswith(".json")]) == 1
-    compiled(f, cache_dir=tmp_path, flags=("-O2",))  # other flags: other entry
-    x = ca.SX.sym("x", 3)
+    compiled(f, cg(cache_dir=tmp_path, flags=("-O2",)))  # other flags: other entry
+    a = ca.SX.sym("a", 3)
     compiled(
-        ca.Function("small", [x], [ca.vertcat(x[0], x[1])], ["x"], ["y"]), cache_dir=tmp_path
+        ca.Function("small", [a], [ca.vertcat(a[0], a[1])], ["x"], ["y"]), cg(cache_dir=tmp_path)
     )  # other body
     assert _compile_count(capsys) == 2
     assert len([n for n in _entries(tmp_path) if n.endswith(".json")]) == 3
@@ -88,7 +94,7 @@ def test_cache_hit_builds_once_and_key_depends_on_function_and_flags(tmp_path, c
 def test_cache_dir_from_environment(tmp_path, monkeypatch):
     monkeypatch.setenv(codegen.CACHE_ENV, str(tmp_path / "env-cache"))
     assert codegen.default_cache_dir() == tmp_path / "env-cache"
-    compiled(_small(), verbose=False)
+    compiled(_small(), cg(verbose=False))
     assert any(n.endswith(".so") for n in _entries(tmp_path / "env-cache"))
 
 
@@ -98,7 +104,7 @@ def test_cache_dir_from_environment(tmp_path, monkeypatch):
 )
 def test_damaged_cache_entry_is_rebuilt_not_trusted(tmp_path, capsys, damage):
     f = _small()
-    compiled(f, cache_dir=tmp_path, verbose=True)
+    compiled(f, cg(cache_dir=tmp_path, verbose=True))
     assert _compile_count(capsys) == 1
     meta_path = next(tmp_path.glob("small-*.json"))
     meta = json.loads(meta_path.read_text())
@@ -110,11 +116,10 @@ def test_damaged_cache_entry_is_rebuilt_not_trusted(tmp_path, capsys, damage):
         meta_path.write_text(json.dumps(meta))
     elif damage == "wrong_function_same_hash":
         # a valid library of a *different* function under the same name, with a matching stored hash
-        x = ca.SX.sym("x", 3)
+        a = ca.SX.sym("a", 3)
         impostor = compiled(
-            ca.Function("small", [x], [ca.vertcat(x[0], x[1])], ["x"], ["y"]),
-            cache_dir=tmp_path / "other",
-            verbose=False,
+            ca.Function("small", [a], [ca.vertcat(a[0], a[1])], ["x"], ["y"]),
+            cg(cache_dir=tmp_path / "other", verbose=False),
         )
         assert impostor.class_name() == "External"
         other_lib = next((tmp_path / "other").glob("*.so"))
@@ -124,12 +129,12 @@ def test_damaged_cache_entry_is_rebuilt_not_trusted(tmp_path, capsys, damage):
     else:
         lib.unlink()
     capsys.readouterr()
-    rebuilt = compiled(f, cache_dir=tmp_path, verbose=True)
+    rebuilt = compiled(f, cg(cache_dir=tmp_path, verbose=True))
     assert _compile_count(capsys) == 1
     np.testing.assert_allclose(
         np.array(rebuilt([0.3, -2.0, 0.1])), np.array(f([0.3, -2.0, 0.1])), rtol=1e-14
     )
-    compiled(f, cache_dir=tmp_path, verbose=True)  # and the rebuilt entry is trusted again
+    compiled(f, cg(cache_dir=tmp_path, verbose=True))  # and the rebuilt entry is trusted again
     assert _compile_count(capsys) == 0
 
 
@@ -137,21 +142,21 @@ def test_no_compiler_falls_back_with_one_warning(tmp_path, monkeypatch):
     monkeypatch.setattr(codegen, "find_compiler", lambda: None)
     f = _small()
     with pytest.warns(RuntimeWarning, match="no C compiler"):
-        g = compiled(f, cache_dir=tmp_path)
+        g = compiled(f, cg(cache_dir=tmp_path))
     assert g is f
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # a second fallback stays silent
-        assert compiled(f, cache_dir=tmp_path) is f
+        assert compiled(f, cg(cache_dir=tmp_path)) is f
     with pytest.raises(CompilationError, match="no C compiler"):
-        compiled(f, enabled=True, cache_dir=tmp_path)
+        compiled(f, cg(True, cache_dir=tmp_path))
     assert not tmp_path.exists() or _entries(tmp_path) == []
 
 
 def test_disabled_and_bad_switch(tmp_path):
     f = _small()
-    assert compiled(f, enabled=False, cache_dir=tmp_path) is f
-    with pytest.raises(ValueError, match="enabled must be True, False or 'auto'"):
-        compiled(f, enabled="yes")
+    assert compiled(f, cg(False, cache_dir=tmp_path)) is f
+    with pytest.raises(ValueError, match="codegen must be True, False or 'auto'"):
+        compiled(f, "yes")
     with pytest.raises(TypeError, match=r"casadi\.Function"):
         compiled(lambda x: x)
 
@@ -161,39 +166,36 @@ def test_function_without_code_generation_falls_back_or_raises(tmp_path):
     x = ca.SX.sym("x")
     cvodes = ca.integrator("I", "cvodes", {"x": x, "ode": -x}, 0, 1.0)
     with pytest.warns(RuntimeWarning, match="cannot generate C code"):
-        assert compiled(cvodes, cache_dir=tmp_path) is cvodes
+        assert compiled(cvodes, cg(cache_dir=tmp_path)) is cvodes
     with pytest.raises(CompilationError, match="cannot generate C code"):
-        compiled(cvodes, enabled=True, cache_dir=tmp_path)
+        compiled(cvodes, cg(True, cache_dir=tmp_path))
 
 
 @needs_cc
 def test_compiler_failure_is_reported(tmp_path):
     with pytest.raises(CompilationError, match="C compilation failed"):
-        compiled(
-            _small(), enabled=True, cache_dir=tmp_path, flags=("-not-a-flag-for-any-compiler",)
-        )
+        compiled(_small(), cg(True, cache_dir=tmp_path, flags=("-not-a-flag-for-any-compiler",)))
 
 
 @needs_cc
 def test_compiled_nlpsol_solves_like_the_sx_solver(tmp_path, capsys):
-    x = ca.SX.sym("x", 2)
-    nlp = {"x": x, "f": (x[0] - 1) ** 2 + (x[1] - 2) ** 4 + x[0] * x[1], "g": x[0] + x[1]}
+    z = ca.SX.sym("z", 2)
+    a, b = ca.vertsplit(z)
+    nlp = {"x": z, "f": (a - 1) ** 2 + (b - 2) ** 4 + a * b, "g": a + b}
     opts = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes"}
     ref = ca.nlpsol("s", "ipopt", nlp, opts)(x0=[0, 0], lbg=1, ubg=1)
-    fast = compiled_nlpsol("s", "ipopt", nlp, opts, cache_dir=tmp_path)
+    fast = compiled_nlpsol("s", "ipopt", nlp, opts, cg(cache_dir=tmp_path))
     assert _compile_count(capsys) == 1
     sol = fast(x0=[0, 0], lbg=1, ubg=1)
     assert fast.stats()["success"]
     np.testing.assert_allclose(np.array(sol["x"]), np.array(ref["x"]), rtol=1e-9, atol=1e-12)
-    compiled_nlpsol("s", "ipopt", nlp, opts, cache_dir=tmp_path)
+    compiled_nlpsol("s", "ipopt", nlp, opts, cg(cache_dir=tmp_path))
     assert _compile_count(capsys) == 0
 
 
 def _compile_and_eval(cache: str, point: float) -> list[float]:
     return (
-        np.array(
-            compiled(_small(), enabled=True, cache_dir=cache, verbose=False)([point, 1.0, 0.5])
-        )
+        np.array(compiled(_small(), cg(True, cache_dir=cache, verbose=False))([point, 1.0, 0.5]))
         .ravel()
         .tolist()
     )

@@ -13,7 +13,7 @@ import pytest
 from airship_casadi import AirshipModel, AirshipParams, codegen
 from airship_casadi.cli import main
 from airship_casadi.codegen import CompilationError
-from airship_casadi.errors import ParameterError
+from airship_casadi.errors import InputError
 from airship_casadi.linearize import Linearizer
 from airship_casadi.schedules import ControlSchedule, Step
 from airship_casadi.simulation import Simulator, simulate
@@ -56,7 +56,7 @@ def _run(method: str, cg) -> np.ndarray:
         T_GRID,
         controls=CONTROLS,
         wind=GUST,
-        method=method,
+        integrator={"method": method},
         codegen=cg,
     )
     assert tr.names[: model.nx] == tuple(model.state_names)
@@ -76,17 +76,17 @@ def test_switch_rejects_anything_but_true_false_auto(bad):
         lambda: Trimmer(model, codegen=bad),
         lambda: Linearizer(model, codegen=bad),
     ):
-        with pytest.raises(ParameterError, match=r"codegen must be True, False or 'auto'"):
+        with pytest.raises(InputError, match=r"codegen must be True, False or 'auto'"):
             make()
-    with pytest.raises(ParameterError, match="codegen"):
+    with pytest.raises(InputError, match="codegen"):
         simulate(model, model.hover_state(20.0), [0.0, 1.0], codegen=bad)
 
 
 @needs_cc
 @pytest.mark.parametrize("method", ["cvodes", "rk4"])
 def test_compiled_simulation_equals_sx(method):
-    sim = Simulator(AirshipModel(AirshipParams.as500()), method=method, codegen=True)
-    assert "codegen=True" in sim.options.describe()
+    sim = Simulator(AirshipModel(AirshipParams.as500()), {"method": method}, codegen=True)
+    assert "codegen=True" in sim.describe()
     compiled_states = _run(method, True)
     _assert_same(compiled_states, _run(method, False))
     assert np.ptp(compiled_states[:, 4]) > 0.05  # the run does move (theta changes)
@@ -114,8 +114,10 @@ def test_compiled_linearization_equals_sx():
     model = AirshipModel(AirshipParams.as500())
     rng = np.random.default_rng(3)
     X = np.tile(model.hover_state(20.0), (40, 1))
-    X[:, 3:12] += rng.normal(scale=0.3, size=(40, 9))
-    X[:, 12] = rng.uniform(0.0, model.params.capacities()[0], 40)
+    X[:, model.layout.state.indices("attitude", "velocity", "rates")] += rng.normal(
+        scale=0.3, size=(40, 9)
+    )
+    X[:, model.index("m_fuel_1")] = rng.uniform(0.0, model.params.capacities()[0], 40)
     U = rng.uniform(-10, 20, (40, model.nu))
     W = rng.normal(size=(40, model.nw))
     a, b = Linearizer(model, codegen=True).at(X, U, W), Linearizer(model).at(X, U, W)

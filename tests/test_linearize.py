@@ -8,7 +8,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from airship_casadi import AirshipParams, ParameterError, StateError
+from airship_casadi import AirshipParams, InputError, ParameterError, StateError
 from airship_casadi.linearize import Linearizer, LinearModel, linearize_trims
 from airship_casadi.trim import Trimmer
 
@@ -63,7 +63,7 @@ def test_jacobians_match_finite_differences(model, lin, trajectory):
     np.testing.assert_allclose(lm.xdot0[0], model.xdot(X[k], U[k], W[k]), rtol=1e-12, atol=1e-14)
 
 
-def test_batch_equals_single_points(lin, trajectory):
+def test_batch_equals_single_points(model, lin, trajectory):
     t, X, U, W = trajectory
     lm = lin.along(t, X, U, W)
     assert lm.A.shape == (21, 13, 13) and lm.B.shape == (21, 13, 5) and lm.E.shape == (21, 13, 6)
@@ -75,11 +75,12 @@ def test_batch_equals_single_points(lin, trajectory):
     np.testing.assert_allclose(lm.t, t)
     assert lm.fuel_fraction[0] == 1.0 and np.all(np.diff(lm.fuel_fraction) < 0)  # burning
     # the fuel row: dm/dt = -burn_rate |T| -> dm_dot/dT_main = -burn_rate (tank not dry)
-    assert lm.B[5, 12, 0] == pytest.approx(-9.563e-6, rel=1e-3)
+    fuel, thrust = model.index("m_fuel_1"), model.layout.control.index("T_main")
+    assert lm.B[5, fuel, thrust] == pytest.approx(-9.563e-6, rel=1e-3)
     assert len(lm[3:6]) == 3 and lm[4].t[0] == t[4]
 
 
-def test_reduced_model_keeps_the_sub_matrices(lin, trajectory):
+def test_reduced_model_keeps_the_sub_matrices(model, lin, trajectory):
     t, X, U, W = trajectory
     lm = lin.along(t, X, U, W)
     red = lm.reduce()
@@ -87,7 +88,7 @@ def test_reduced_model_keeps_the_sub_matrices(lin, trajectory):
     idx = [lm.state_names.index(n) for n in red.state_names]
     np.testing.assert_array_equal(red.A, lm.A[:, idx][:, :, idx])
     np.testing.assert_array_equal(red.B, lm.B[:, idx])
-    np.testing.assert_array_equal(red.dropped["m_fuel_1"], X[:, 12])
+    np.testing.assert_array_equal(red.dropped["m_fuel_1"], X[:, model.index("m_fuel_1")])
     assert lm.reduce(["position", "w"]).state_names == (
         "phi",
         "theta",
@@ -144,10 +145,10 @@ def test_python_control_agrees_on_the_eigenvalues(lin):
 
 def test_bad_inputs(lin, tmp_path):
     x = lin.model.hover_state()
-    with pytest.raises(StateError, match="shape"):
+    with pytest.raises(InputError, match="shape"):
         lin.at(x, np.zeros(4))
     with pytest.raises(StateError, match="columns"):
-        lin.at(x[:5], np.zeros(5))
+        lin.at(x[lin.model.layout.state.indices("position", "phi", "theta")], np.zeros(5))
     with pytest.raises(StateError, match="finite"):
         lin.at(np.full(13, np.nan), np.zeros(5))
     with pytest.raises(ParameterError, match="export format"):
@@ -184,10 +185,10 @@ def test_along_a_simulator_trajectory(model, lin):
 
 
 def test_along_a_named_scenario_uses_the_case_model():
-    from airship_casadi.linearize import along_scenario
+    from airship_casadi.scenarios import linearize_case
 
-    normal = along_scenario("thrust", "Normal", every=500)
-    frozen = along_scenario("thrust", "No burn", every=500)
+    normal = linearize_case("thrust", "Normal", every=500)
+    frozen = linearize_case("thrust", "No burn", every=500)
     assert len(normal) == len(frozen) == 11
     from airship_casadi.scenarios import main_burn_rate
 
@@ -199,4 +200,4 @@ def test_along_a_named_scenario_uses_the_case_model():
         frozen.B[:, fuel] == 0
     )  # only the burning model burns
     with pytest.raises(ParameterError, match="no case"):
-        along_scenario("thrust", "Sideways")
+        linearize_case("thrust", "Sideways")

@@ -13,18 +13,23 @@ from reference_physics import (
 )
 from scipy.integrate import solve_ivp
 
-from airship_casadi import AirshipModel, AirshipParams, StateError
+from airship_casadi import AirshipModel, AirshipParams, InputError, StateError
+from airship_casadi.layout import CONTROL_LAYOUT, WIND_LAYOUT, state_layout
 
 RNG = np.random.default_rng(20090105)
+#: The rigid-body states and the entries of xdot that are the body accelerations u' v' w' p' q' r'.
+RIGID = state_layout(1).slice("rigid")
+ACC = state_layout(1).indices("velocity", "rates")
 
 
 def random_state(model, rng=RNG, speed=3.0, rate=0.3, fuel=None):
+    lay = model.layout.state
     x = np.zeros(model.nx)
-    x[0:3] = rng.normal(0, 50, 3)
-    x[3:6] = rng.uniform(-0.5, 0.5, 3)
-    x[6:9] = rng.normal(0, speed, 3)
-    x[9:12] = rng.normal(0, rate, 3)
-    x[12:] = model.params.capacities() * (
+    x[lay.slice("position")] = rng.normal(0, 50, 3)
+    x[lay.slice("attitude")] = rng.uniform(-0.5, 0.5, 3)
+    x[lay.slice("velocity")] = rng.normal(0, speed, 3)
+    x[lay.slice("rates")] = rng.normal(0, rate, 3)
+    x[lay.slice("fuel")] = model.params.capacities() * (
         rng.uniform(0.2, 0.9, model.params.n_tanks) if fuel is None else fuel
     )
     return x
@@ -48,7 +53,9 @@ def integrate(model, x0, u, t_end, wind=lambda t: np.zeros(6), extra=None, n_ext
 
 
 def free_space(params, **kw):
-    return AirshipModel(params, gravity=False, aerodynamics=False, added_mass=False, **kw)
+    return AirshipModel(
+        params, with_gravity=False, with_aerodynamics=False, with_added_mass=False, **kw
+    )
 
 
 # --------------------------------------------------------------------------- conservation laws
@@ -67,7 +74,7 @@ def test_frozen_free_space_conserves_energy_and_momenta(with_wind):
     sol = integrate(model, x0, np.zeros(5), 120.0, wind)
     xs = sol.y[: model.nx]
     for i in (0, xs.shape[1] // 2, -1):
-        Wi = wind(sol.t[i])[:3]
+        Wi = wind(sol.t[i])[WIND_LAYOUT.slice("velocity")]
         ke = kinetic_energy(params, xs[:, i], Wi)
         p, h = momenta_inertial(params, xs[:, i], Wi)
         if i == 0:
@@ -75,7 +82,7 @@ def test_frozen_free_space_conserves_energy_and_momenta(with_wind):
         assert ke == pytest.approx(ke0, rel=1e-8)
         np.testing.assert_allclose(p, p0, rtol=0, atol=1e-8 * np.linalg.norm(p0))
         np.testing.assert_allclose(h, h0, rtol=0, atol=1e-8 * np.linalg.norm(h0))
-    assert np.ptp(xs[9:12], axis=1).max() > 1e-3  # the body really tumbles
+    assert np.ptp(xs[model.layout.state.slice("rates")], axis=1).max() > 1e-3  # it really tumbles
 
 
 @pytest.mark.parametrize("dry_threshold", [1e-4, 1.5])
@@ -89,8 +96,9 @@ def test_burning_free_space_momentum_balance(dry_threshold):
     engines = tuple(dataclasses.replace(e, burn_rate=2e-3) for e in base.engines)
     params = base.replace(engines=engines, dry_threshold=dry_threshold)
     model = free_space(params)
+    lay = model.layout.state
     T_main, T_tail, gamma = 20.0, -5.0, 0.3
-    u = np.array([T_main, T_tail, gamma, 0.0, 0.0])
+    u = model.controls(T_main=T_main, T_tail=T_tail, gamma=gamma)
     eps = params.thrust_smoothing
 
     def burn(T):
@@ -106,9 +114,10 @@ def test_burning_free_space_momentum_balance(dry_threshold):
     ]
 
     def extra(t, x):
-        R = r_ib(*x[3:6])
-        r_o, V, w = x[0:3], x[6:9], x[9:12]
-        supply = min(max(x[12] / dry_threshold, 0.0), 1.0)
+        part = model.layout.state.split(x)
+        R = r_ib(part["phi"], part["theta"], part["psi"])
+        r_o, V, w = (x[lay.slice(g)] for g in ("position", "velocity", "rates"))
+        supply = min(max(part["m_fuel_1"] / dry_threshold, 0.0), 1.0)
         out = np.zeros(12)  # d/dt [ejected p, ejected h, impulse, angular impulse]
         for pos, F_full, mu_full in engines:
             F, mu = supply * F_full, supply * mu_full
@@ -124,8 +133,11 @@ def test_burning_free_space_momentum_balance(dry_threshold):
     t_end = 30.0  # 1.5 kg of the 1.97 kg burnt
     sol = integrate(model, x0, u, t_end, extra=extra, n_extra=12)
     x_end, aux = sol.y[: model.nx, -1], sol.y[model.nx :, -1]
-    if dry_threshold < x_end[12]:
-        assert x0[12] - x_end[12] == pytest.approx(t_end * (burn(T_main) + burn(T_tail)), rel=1e-9)
+    fuel = model.index("m_fuel_1")
+    if dry_threshold < x_end[fuel]:
+        assert x0[fuel] - x_end[fuel] == pytest.approx(
+            t_end * (burn(T_main) + burn(T_tail)), rel=1e-9
+        )
     else:
         assert (
             abs(np.asarray(model.outputs(x_end, u, np.zeros(6))[9])[2, 0]) > 1e-6
@@ -155,7 +167,7 @@ def test_frozen_model_equals_time_varying_model_without_fuel_flow():
         )
     # and with thrust they differ (the mass-rate terms are there)
     x, u = random_state(tvm), np.array([20.0, 3.0, 0.2, 0, 0])
-    assert np.abs(tvm.xdot(x, u)[:12] - frozen.xdot(x, u)[:12]).max() > 1e-7
+    assert np.abs(tvm.xdot(x, u)[RIGID] - frozen.xdot(x, u)[RIGID]).max() > 1e-7
 
 
 def test_hover_is_an_equilibrium_and_gravity_restores():
@@ -166,11 +178,11 @@ def test_hover_is_an_equilibrium_and_gravity_restores():
     # nose up -> restoring nose-down pitch acceleration; right roll -> restoring roll
     # (pendulum, Eq. 20)
     xp = x.copy()
-    xp[4] = 0.1
+    xp[model.index("theta")] = 0.1
     xr = x.copy()
-    xr[3] = 0.1
-    assert model.xdot(xp, np.zeros(5))[10] < 0
-    assert model.xdot(xr, np.zeros(5))[9] < 0
+    xr[model.index("phi")] = 0.1
+    assert model.xdot(xp, np.zeros(5))[model.index("q")] < 0
+    assert model.xdot(xr, np.zeros(5))[model.index("p")] < 0
 
 
 def test_fixed_volume_buoyancy():
@@ -178,7 +190,9 @@ def test_fixed_volume_buoyancy():
     params = base.replace(
         buoyancy=dataclasses.replace(base.buoyancy, mode="fixed_volume", gas_density=0.1786)
     )
-    model = AirshipModel(params, aerodynamics=False, added_mass=False, time_varying_mass=False)
+    model = AirshipModel(
+        params, with_aerodynamics=False, with_added_mass=False, time_varying_mass=False
+    )
     x = model.hover_state()
     mt = params.rigid_mass + params.tanks[0].fuel
     B = (params.air_density - 0.1786) * params.volume * params.gravity
@@ -187,9 +201,9 @@ def test_fixed_volume_buoyancy():
     F = np.array([0, 0, mt * params.gravity - B])
     rhs = np.concatenate([F, np.cross(s, [0, 0, params.gravity])])
     np.testing.assert_allclose(
-        model.xdot(x, np.zeros(5))[6:12], np.linalg.solve(M6, rhs), atol=1e-12
+        model.xdot(x, np.zeros(5))[ACC], np.linalg.solve(M6, rhs), atol=1e-12
     )
-    assert model.xdot(x, np.zeros(5))[8] > 0  # heavier than air: sinks
+    assert model.xdot(x, np.zeros(5))[model.index("w")] > 0  # heavier than air: sinks
 
 
 def test_thrust_and_added_mass_terms_from_rest():
@@ -205,20 +219,24 @@ def test_thrust_and_added_mass_terms_from_rest():
     K = params.air_density * params.added_mass.matrix6()
     for added, mass in ((False, M6), (True, M6 + K)):
         model = AirshipModel(
-            params, gravity=False, aerodynamics=False, added_mass=added, time_varying_mass=False
+            params,
+            with_gravity=False,
+            with_aerodynamics=False,
+            with_added_mass=added,
+            time_varying_mass=False,
         )
-        acc = model.xdot(model.hover_state(), u)[6:12]
+        acc = model.xdot(model.hover_state(), u)[ACC]
         np.testing.assert_allclose(mass @ acc, np.concatenate([F, Mo]), rtol=1e-12, atol=1e-12)
 
 
 def test_aerodynamic_force_and_moment_eqs_22_29():
     params = AirshipParams.as500()
-    model = AirshipModel(params, gravity=False, added_mass=False, time_varying_mass=False)
+    model = AirshipModel(params, with_gravity=False, with_added_mass=False, time_varying_mass=False)
     a, b, Va, de, dr = 0.12, -0.07, 15.0, 0.1, -0.05
     # body velocity with alpha = atan(w/u), beta = atan(v cos(alpha)/u) (Eq. 24)
     uu = Va * np.cos(a) * np.cos(b)
     x = model.hover_state()
-    x[6:9] = [uu, Va * np.sin(b), uu * np.tan(a)]
+    x[model.layout.state.slice("velocity")] = [uu, Va * np.sin(b), uu * np.tan(a)]
     out = model.derived(x, np.zeros(5))
     assert (
         out["alpha"] == pytest.approx(a)
@@ -253,7 +271,7 @@ def test_aerodynamic_force_and_moment_eqs_22_29():
         ]
     )
     M6, *_ = rigid_mass_matrix(params, params.nominal_fuel())
-    acc = model.xdot(x, np.array([0, 0, 0, de, dr]))[6:12]
+    acc = model.xdot(x, model.controls(delta_e=de, delta_r=dr))[ACC]
     np.testing.assert_allclose(M6 @ acc, np.concatenate([A0, M0]), rtol=1e-10, atol=1e-10)
     assert A0[2] < 0 and A0[0] < 0  # lift is up (-z) for alpha > 0; drag opposes u
 
@@ -294,7 +312,7 @@ def test_empty_tank_stops_flow_and_thrust():
     params = base.replace(
         engines=tuple(dataclasses.replace(e, burn_rate=0.01) for e in base.engines)
     )
-    model = AirshipModel(params, gravity=False, aerodynamics=False)
+    model = AirshipModel(params, with_gravity=False, with_aerodynamics=False)
     x0 = model.hover_state(fuel=[0.1])
     u = model.controls(T_main=5.0)  # 0.05 kg/s: dry after 2 s
     X = ca.SX.sym("x", model.nx)
@@ -308,14 +326,16 @@ def test_empty_tank_stops_flow_and_thrust():
     )
     xs = np.array(integ(x0=x0)["xf"]).T
     assert (
-        xs[:, 12].min() >= -1e-9
+        xs[:, model.index("m_fuel_1")].min() >= -1e-9
     )  # exact solution stays > 0; the integrator may dip by its tolerance
-    assert xs[-1, 12] < 1e-6
+    assert xs[-1, model.index("m_fuel_1")] < 1e-6
     # thrust gone: no more acceleration, no more flow
     np.testing.assert_allclose(model.xdot(xs[-1], u), model.xdot(xs[-1], np.zeros(5)), atol=1e-12)
     # a frozen model with an empty tank still has thrust (the paper's "No fuel" case)
-    frozen = AirshipModel(params, gravity=False, aerodynamics=False, time_varying_mass=False)
-    assert frozen.xdot(model.hover_state(fuel=[0.0]), u)[6] > 0.1
+    frozen = AirshipModel(
+        params, with_gravity=False, with_aerodynamics=False, time_varying_mass=False
+    )
+    assert frozen.xdot(model.hover_state(fuel=[0.0]), u)[model.index("u")] > 0.1
 
 
 # --------------------------------------------------------------------------- symmetry
@@ -338,9 +358,11 @@ def test_mirror_symmetry_of_lateral_motion():
     u = np.array([20.0, 2.0, 0.1, 0.05, 0.08])
     wind = RNG.normal(0, 1, 6)
     flip_x = np.ones(model.nx)
-    flip_x[[1, 3, 5, 7, 9, 11]] = -1
-    flip_u = np.array([1, -1, 1, 1, -1.0])
-    flip_w = np.array([1, -1, 1, 1, -1, 1.0])
+    flip_x[model.layout.state.indices("lateral")] = -1
+    flip_u = np.ones(model.nu)
+    flip_u[CONTROL_LAYOUT.indices("lateral")] = -1
+    flip_w = np.ones(model.nw)
+    flip_w[WIND_LAYOUT.indices("lateral")] = -1
     np.testing.assert_allclose(
         model.xdot(flip_x * x, flip_u * u, flip_w * wind),
         flip_x * model.xdot(x, u, wind),
@@ -413,37 +435,37 @@ def test_names_and_outputs():
     assert list(model.outputs.name_out()) == list(model.output_names)
     x = random_state(model)
     d = model.derived(x, np.zeros(5))
-    _M6, mt, s, J = rigid_mass_matrix(model.params, x[12:])
+    _M6, mt, s, J = rigid_mass_matrix(model.params, x[model.layout.state.slice("fuel")])
     assert d["total_mass"] == pytest.approx(mt)
     np.testing.assert_allclose(d["cm"], s / mt)
     np.testing.assert_allclose(d["inertia"], J)
-    assert d["altitude"] == -x[2]
+    assert d["altitude"] == -x[model.index("z")]
     # batched evaluation gives the same as one-by-one
-    xs = np.stack([random_state(model) for _ in range(7)], axis=1)
-    batch = np.array(model.f.map(7)(xs, np.zeros(5), np.zeros(6)))
-    np.testing.assert_allclose(batch[:, 3], model.xdot(xs[:, 3], np.zeros(5)))
+    points = np.stack([random_state(model) for _ in range(7)], axis=1)  # one column per point
+    batch = np.array(model.f.map(7)(points, np.zeros(5), np.zeros(6)))
+    np.testing.assert_allclose(batch[:, 3], model.xdot(points[:, 3], np.zeros(5)))
 
 
 def test_bad_inputs_raise_clear_errors():
     model = AirshipModel(AirshipParams.as500())
     x = model.hover_state()
     with pytest.raises(StateError, match="13 entries"):
-        model.xdot(x[:5], np.zeros(5))
+        model.xdot(x[model.layout.state.indices("position", "phi", "theta")], np.zeros(5))
     bad = x.copy()
-    bad[12] = 3.0
+    bad[model.index("m_fuel_1")] = 3.0
     with pytest.raises(StateError, match=r"m_fuel_1 must lie in \[0, 1.97\] kg"):
         model.check_state(bad)
     bad = x.copy()
-    bad[6] = np.nan
+    bad[model.index("u")] = np.nan
     with pytest.raises(StateError, match=r"non-finite: \['u'\]"):
         model.check_state(bad)
     bad = x.copy()
-    bad[4] = 2.0
+    bad[model.index("theta")] = 2.0
     with pytest.raises(StateError, match="theta must lie in"):
         model.check_state(bad)
-    with pytest.raises(StateError, match="unknown control"):
+    with pytest.raises(InputError, match="unknown control"):
         model.controls(thrust=3)
-    with pytest.raises(StateError, match="wind must have 6 entries"):
+    with pytest.raises(InputError, match="wind must have 6 entries"):
         model.xdot(x, np.zeros(5), np.zeros(3))
     with pytest.raises(TypeError):
         AirshipModel({"rigid_mass": 1})
@@ -457,7 +479,9 @@ def test_buoyancy_acts_at_its_centre(mode):
     params = base.replace(
         buoyancy=dataclasses.replace(base.buoyancy, mode=mode, center=tuple(centre))
     )
-    model = AirshipModel(params, aerodynamics=False, added_mass=False, time_varying_mass=False)
+    model = AirshipModel(
+        params, with_aerodynamics=False, with_added_mass=False, time_varying_mass=False
+    )
     mt = params.rigid_mass + params.tanks[0].fuel
     B = (
         mt * params.gravity
@@ -468,6 +492,6 @@ def test_buoyancy_acts_at_its_centre(mode):
     g = np.array([0, 0, params.gravity])
     buoy = np.array([0, 0, -B])
     rhs = np.concatenate([mt * g + buoy, np.cross(s, g) + np.cross(centre, buoy)])
-    acc = model.xdot(model.hover_state(), np.zeros(5))[6:12]
+    acc = model.xdot(model.hover_state(), np.zeros(5))[ACC]
     np.testing.assert_allclose(M6 @ acc, rhs, rtol=1e-12, atol=1e-12)
     assert abs(acc[3]) > 1e-3 and abs(acc[4]) > 1e-3  # the offset really rolls and pitches it

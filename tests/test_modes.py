@@ -10,7 +10,7 @@ import pytest
 
 from airship_casadi import AirshipModel, AirshipParams
 from airship_casadi.linearize import Linearizer, linearize_trims
-from airship_casadi.modes import format_table, mode_table, modes, modes_of
+from airship_casadi.modes import eigenmodes, format_table, mode_table, modes_of
 from airship_casadi.plotting.modes import root_locus
 from airship_casadi.trim import Trimmer, TrimSpec
 from airship_casadi.trim.sweep import fuel_grid, sweep
@@ -27,7 +27,7 @@ def family():
 
 def test_known_longitudinal_eigenvalues(family):
     lon = family[0].reduce(["phi", "v", "p", "r"])
-    ms = modes(lon.A[0], lon.state_names, reference_speed=20.34)
+    ms = eigenmodes(lon.A[0], lon.state_names, reference_speed=20.34)
     ev = sorted((m.eigenvalue for m in ms), key=lambda z: z.real)
     assert ev[0] == pytest.approx(-2.27, abs=0.01)
     assert ev[1] == pytest.approx(complex(-0.129, 0.210), abs=0.002)
@@ -50,22 +50,22 @@ def test_mode_names_along_the_fuel_burn(family):
 def test_second_order_measures():
     wn, zeta = 0.8, 0.3
     A = np.array([[0.0, 1.0], [-(wn**2), -2 * zeta * wn]])
-    (m,) = modes(A, ["theta", "q"], reference_speed=10.0)
+    (m,) = eigenmodes(A, ["theta", "q"], reference_speed=10.0)
     assert m.name == "pitch pendulum" and m.oscillatory
     assert m.natural_frequency == pytest.approx(wn) and m.damping == pytest.approx(zeta)
     assert m.time_constant == pytest.approx(1 / (zeta * wn))
     assert m.period == pytest.approx(2 * math.pi / (wn * math.sqrt(1 - zeta**2)))
-    (r,) = modes(np.array([[-0.25]]), ["u"], reference_speed=10.0)
+    (r,) = eigenmodes(np.array([[-0.25]]), ["u"], reference_speed=10.0)
     assert r.name == "surge" and r.time_constant == pytest.approx(4.0) and r.damping == 1.0
     assert math.isinf(r.period)
-    (unstable,) = modes(np.array([[0.5]]), ["phi"], reference_speed=0.0)
+    (unstable,) = eigenmodes(np.array([[0.5]]), ["phi"], reference_speed=0.0)
     assert unstable.name == "roll subsidence" and not unstable.stable and unstable.time_constant < 0
 
 
 def test_integrators_are_named_by_their_state():
     A = np.diag([0.0, 0.0, 0.0, -0.5])  # x, psi, m_fuel_1 integrators; u a surge lag
     A[0, 3] = 1.0  # x_dot = u
-    ms = modes(A, ["x", "psi", "m_fuel_1", "u"], reference_speed=1.0)
+    ms = eigenmodes(A, ["x", "psi", "m_fuel_1", "u"], reference_speed=1.0)
     assert sorted(m.name for m in ms) == ["fuel", "heading", "position", "surge"]
     assert all(math.isinf(m.time_constant) for m in ms if m.name != "surge")
 

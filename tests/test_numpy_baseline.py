@@ -12,6 +12,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from airship_casadi import AirshipModel, AirshipParams, Engine, FuelTank
+from airship_casadi.layout import state_layout
 from bench.numpy_baseline import NumpyAirship
 
 TOL = 1e-10
@@ -73,17 +74,18 @@ def _random_points(params: AirshipParams, n: int, seed: int):
     """Random states (all attitudes, fuel levels incl. the dry fade region), controls, winds."""
     rng = np.random.default_rng(seed)
     k = params.n_tanks
+    lay = state_layout(k)
     caps = params.capacities()
-    X = np.empty((n, 12 + k))
-    X[:, 0:3] = rng.normal(scale=100.0, size=(n, 3))
-    X[:, 3] = rng.uniform(-np.pi, np.pi, n)
-    X[:, 4] = rng.uniform(-1.4, 1.4, n)
-    X[:, 5] = rng.uniform(-np.pi, np.pi, n)
-    X[:, 6:9] = rng.normal(scale=[10.0, 3.0, 3.0], size=(n, 3))
-    X[:, 9:12] = rng.normal(scale=0.3, size=(n, 3))
-    X[:, 12:] = rng.uniform(0, 1, (n, k)) * caps
+    X = np.empty((n, lay.size))
+    X[:, lay.slice("position")] = rng.normal(scale=100.0, size=(n, 3))
+    X[:, lay.index("phi")] = rng.uniform(-np.pi, np.pi, n)
+    X[:, lay.index("theta")] = rng.uniform(-1.4, 1.4, n)
+    X[:, lay.index("psi")] = rng.uniform(-np.pi, np.pi, n)
+    X[:, lay.slice("velocity")] = rng.normal(scale=[10.0, 3.0, 3.0], size=(n, 3))
+    X[:, lay.slice("rates")] = rng.normal(scale=0.3, size=(n, 3))
+    X[:, lay.slice("fuel")] = rng.uniform(0, 1, (n, k)) * caps
     fade = rng.random(n) < 0.25  # a quarter inside the last dry_threshold kg
-    X[fade, 12:] = rng.uniform(0.05, 0.95, (fade.sum(), k)) * params.dry_threshold
+    X[fade, lay.slice("fuel")] = rng.uniform(0.05, 0.95, (fade.sum(), k)) * params.dry_threshold
     U = np.column_stack(
         [
             rng.uniform(-40, 40, n),
@@ -118,10 +120,15 @@ def test_baseline_matches_model_at_random_points(case):
     "switches",
     [
         dict(time_varying_mass=False),
-        dict(gravity=False),
-        dict(aerodynamics=False),
-        dict(added_mass=False),
-        dict(time_varying_mass=False, gravity=False, aerodynamics=False, added_mass=False),
+        dict(with_gravity=False),
+        dict(with_aerodynamics=False),
+        dict(with_added_mass=False),
+        dict(
+            time_varying_mass=False,
+            with_gravity=False,
+            with_aerodynamics=False,
+            with_added_mass=False,
+        ),
     ],
 )
 def test_baseline_matches_model_with_switches(switches):
@@ -148,7 +155,7 @@ def test_baseline_matches_model_at_hover_and_empty_tank():
     empty = model.hover_state(20.0, fuel=[0.0])
     no_thrust = model.controls(gamma=0.2, delta_e=0.1)
     got = base.xdot(empty, u, np.zeros(6))
-    assert got[12] == 0.0  # an empty tank does not flow ...
+    assert got[model.index("m_fuel_1")] == 0.0  # an empty tank does not flow ...
     np.testing.assert_allclose(
         got, base.xdot(empty, no_thrust, np.zeros(6)), rtol=0, atol=1e-15
     )  # ... nor push
@@ -159,11 +166,13 @@ def test_mass_rate_terms_are_visible_to_the_comparison():
     TOL."""
     params = _heavy_burn(AirshipParams.as500())
     X, U, W = _random_points(params, 50, seed=3)
-    X[:, 12:] = 0.5 * params.capacities()  # away from the fade: same thrust in both models
+    lay = state_layout(params.n_tanks)
+    X[:, lay.slice("fuel")] = 0.5 * params.capacities()  # away from the fade: same thrust in both
     burn = NumpyAirship(params)
     frozen = NumpyAirship(params, time_varying_mass=False)
+    acc = lay.indices("velocity", "rates")
     diff = max(
-        np.max(np.abs(burn.xdot(x, u, w)[6:12] - frozen.xdot(x, u, w)[6:12]))
+        np.max(np.abs(burn.xdot(x, u, w)[acc] - frozen.xdot(x, u, w)[acc]))
         for x, u, w in zip(X, U, W)
     )
     assert diff > 1e3 * TOL

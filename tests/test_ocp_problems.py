@@ -27,8 +27,10 @@ def test_cruise_holds_pitch_and_path_in_replay(burning_model, normal_start, crui
     rep = replay(burning_model, plan, x0)
     held = replay(burning_model, (plan.t, np.tile(u0, (len(plan.u), 1))), x0)
 
+    theta0 = x0[burning_model.index("theta")]
+
     def dev(r):
-        return (np.abs(r["theta"] - x0[4]).max(), np.abs(-r["z"] - alt(r.t)).max())
+        return (np.abs(r["theta"] - theta0).max(), np.abs(-r["z"] - alt(r.t)).max())
 
     pitch, height = dev(rep)
     pitch_held, height_held = dev(held)
@@ -46,8 +48,9 @@ def test_cruise_solution_is_continuous(cruise_plan):
     prob, plan = cruise_plan
     free = plan.u[:, [plan.control_names.index(c) for c in plan.free_controls]]
     x_roll = prob.rollout(free)
-    assert np.max(np.abs(x_roll[:, 4] - plan.x[:, 4])) < 1e-6
-    assert np.max(np.abs(x_roll[:, 2] - plan.x[:, 2])) < 1e-3
+    theta, z = plan.state_names.index("theta"), plan.state_names.index("z")
+    assert np.max(np.abs(x_roll[:, theta] - plan.x[:, theta])) < 1e-6
+    assert np.max(np.abs(x_roll[:, z] - plan.x[:, z])) < 1e-3
     assert plan.max_constraint_violation < 1e-6
 
 
@@ -89,7 +92,7 @@ def test_climb_reaches_target_min_time_faster_than_min_fuel(burning_model, norma
             max_horizon=200.0,
         )
         plans[objective] = plan = prob.solve()
-        assert abs(-plan["z"][-1] - (-x0[2] + 100.0)) < 1e-3
+        assert abs(-plan["z"][-1] - (-x0[burning_model.index("z")] + 100.0)) < 1e-3
         assert abs(plan.state("x")[-1] - 800.0) < 1e-2
         assert np.all(np.abs(plan["theta"]) <= 30 * DEG + 1e-6)
         assert np.all(plan.control("T_main") <= 25.0 + 1e-6)
@@ -106,7 +109,7 @@ def test_gust_plan_beats_held_controls(burning_model, normal_start):
     held = replay(burning_model, (plan.t, np.tile(u0, (len(plan.u), 1))), x0, wind=wind)
 
     def pitch(r):
-        return np.abs(r["theta"] - x0[4]).max()
+        return np.abs(r["theta"] - x0[burning_model.index("theta")]).max()
 
     assert pitch(held) > 1 * DEG  # the gust upsets the uncompensated flight
     assert pitch(rep) < 0.5 * pitch(held)
@@ -121,7 +124,8 @@ def test_exports_round_trip(cruise_plan, tmp_path):
     )
     data = np.loadtxt(csv, delimiter=",", skiprows=1)
     np.testing.assert_array_equal(data[:, 0], plan.t)  # full precision
-    np.testing.assert_allclose(data[:-1, 1 + len(plan.state_names) + 3], plan.control("delta_e"))
+    delta_e = 1 + len(plan.state_names) + plan.control_names.index("delta_e")
+    np.testing.assert_allclose(data[:-1, delta_e], plan.control("delta_e"))
     npz = np.load(plan.to_npz(tmp_path / "plan.npz"))
     np.testing.assert_array_equal(npz["x"], plan.x)
     assert tuple(npz["state_names"]) == plan.state_names
@@ -143,9 +147,9 @@ def test_rate_limit_and_alpha_path_constraint_hold(burning_model, normal_start):
     prob = OptimalControlProblem(burning_model, x0, u0, 20.0, 20, ("T_main", "delta_e"))
     prob.bound_control("delta_e", -0.5, 0.5).bound_control("T_main", 0.0, 25.0)
     prob.limit_rate("delta_e", 0.5 * DEG).path("alpha", -1 * DEG, 1 * DEG)
-    prob.track("theta", float(x0[4]) + 3 * DEG, scale=0.1 * DEG)
+    prob.track("theta", float(x0[burning_model.index("theta")]) + 3 * DEG, scale=0.1 * DEG)
     plan = prob.solve()
-    de = np.r_[u0[3], plan.control("delta_e")]
+    de = np.r_[u0[burning_model.layout.control.index("delta_e")], plan.control("delta_e")]
     assert np.all(np.abs(np.diff(de)) <= 0.5 * DEG * 1.0 * (1 + 1e-6))  # dt = 1 s
     assert np.isclose(np.abs(np.diff(de)).max(), 0.5 * DEG, rtol=1e-3)  # the limit is active
     alpha = np.arctan2(plan.state("w"), plan.state("u"))
@@ -162,9 +166,10 @@ def test_cruise_acceptance_5000s(burning_model, normal_start):
     _, alt = problems.reference_path(burning_model, x0)
     rep = replay(burning_model, plan, x0)
     held = replay(burning_model, (plan.t, np.tile(u0, (len(plan.u), 1))), x0)
-    assert np.abs(rep["theta"] - x0[4]).max() < 0.5 * DEG
+    theta0 = x0[burning_model.index("theta")]
+    assert np.abs(rep["theta"] - theta0).max() < 0.5 * DEG
     assert np.abs(-rep["z"] - alt(rep.t)).max() < 5.0
-    assert np.abs(held["theta"] - x0[4]).max() > 5 * DEG
+    assert np.abs(held["theta"] - theta0).max() > 5 * DEG
     assert np.abs(-held["z"] - alt(held.t)).max() > 1000.0
 
 
@@ -192,10 +197,12 @@ def test_smoothing_term_reduces_control_steps(burning_model, normal_start):
     for weight in (None, 10.0):
         prob = OptimalControlProblem(burning_model, x0, u0, 20.0, 20, ("T_main", "delta_e"))
         prob.bound_control("delta_e", -0.5, 0.5).bound_control("T_main", 0.0, 25.0)
-        prob.track("theta", float(x0[4]) + 3 * DEG, scale=0.1 * DEG)
+        prob.track("theta", float(x0[burning_model.index("theta")]) + 3 * DEG, scale=0.1 * DEG)
         if weight:
             prob.smooth("delta_e", weight=weight, scale=1 * DEG)
-        de = np.r_[u0[3], prob.solve().control("delta_e")]
+        de = np.r_[
+            u0[burning_model.layout.control.index("delta_e")], prob.solve().control("delta_e")
+        ]
         steps.append(np.sum(np.diff(de) ** 2))
     assert steps[1] < 0.5 * steps[0]
 
@@ -205,7 +212,8 @@ def test_exact_and_objective_hessians_find_the_same_plan(cruise_plan):
     prob, plan = cruise_plan  # default for this tracking problem: "objective"
     exact = prob.solve(guess=problems.reference_guess(prob), hessian="exact")
     np.testing.assert_allclose(exact.u, plan.u, atol=1e-5)
-    np.testing.assert_allclose(exact.x[:, 4], plan.x[:, 4], atol=1e-7)
+    theta = plan.state_names.index("theta")
+    np.testing.assert_allclose(exact.x[:, theta], plan.x[:, theta], atol=1e-7)
     with pytest.raises(ParameterError, match="hessian must be"):
         prob.solve(hessian="bfgs")
 

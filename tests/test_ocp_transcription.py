@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from airship_casadi import ParameterError
+from airship_casadi.layout import WIND_LAYOUT
 from airship_casadi.ocp import IntervalIntegrator, OptimalControlProblem
 from airship_casadi.ocp.multiple_shooting import LATERAL_STATES, longitudinal_states
 from airship_casadi.ocp.replay import replay
@@ -26,7 +27,8 @@ def test_rk4_interval_converges_to_dop853_at_fourth_order(burning_model, normal_
         err.append(np.max(np.abs(xf - ref)))
     assert err[0] < 1e-2  # 1 s steps: sub-centimetre over 20 s
     assert err[1] < err[0] / 12  # 4th order: halving h divides the error by ~16
-    assert abs(ref[4] - x0[4]) > 1e-3  # the elevator really moved the pitch
+    theta = m.index("theta")
+    assert abs(ref[theta] - x0[theta]) > 1e-3  # the elevator really moved the pitch
 
 
 def test_longitudinal_reduction_is_exact(burning_model, normal_start):
@@ -35,17 +37,18 @@ def test_longitudinal_reduction_is_exact(burning_model, normal_start):
     keep = longitudinal_states(m, x0, u0, ("T_main", "delta_e"), np.zeros((2, 6, 3)))
     assert [m.state_names[i] for i in range(m.nx) if i not in keep] == list(LATERAL_STATES)
     full = IntervalIntegrator(m, 5).step
-    red = IntervalIntegrator(m, 5, free_controls=[0, 3], u_fixed=u0, states=keep, x_fixed=x0).step
+    free = m.layout.control.indices("T_main", "delta_e")
+    red = IntervalIntegrator(m, 5, free_controls=free, u_fixed=u0, states=keep, x_fixed=x0).step
     u = m.controls(T_main=18.0, delta_e=-0.1)
     wind = np.zeros((6, 11))
-    wind[0], wind[3] = -3.0, 0.2
+    wind[WIND_LAYOUT.index("Wx")], wind[WIND_LAYOUT.index("dWx")] = -3.0, 0.2
     xf = np.asarray(full(x0, u, wind, 5.0)).ravel()
     xr = np.asarray(red(x0[keep], [18.0, -0.1], wind, 5.0)).ravel()
     np.testing.assert_allclose(xr, xf[keep], rtol=0, atol=1e-12)
     # a lateral control or a sideslip start keeps every state
     assert len(longitudinal_states(m, x0, u0, ("T_main", "delta_r"), np.zeros((2, 6, 3)))) == m.nx
     x_side = x0.copy()
-    x_side[7] = 0.5
+    x_side[m.index("v")] = 0.5
     assert len(longitudinal_states(m, x_side, u0, ("T_main",), np.zeros((2, 6, 3)))) == m.nx
 
 
@@ -54,7 +57,8 @@ def _small_cruise(m, x0, u0, integrator, N):
         m, x0, u0, 60.0, N, ("T_main", "delta_e"), integrator=integrator, max_step=1.0
     )
     prob.bound_control("delta_e", -0.5, 0.5).bound_control("T_main", 0, 30)
-    prob.track("theta", float(x0[4]) + np.radians(1), scale=0.01).effort("delta_e", 1e-3, 0.1)
+    theta0 = float(x0[m.index("theta")])
+    prob.track("theta", theta0 + np.radians(1), scale=0.01).effort("delta_e", 1e-3, 0.1)
     return prob.solve()
 
 
@@ -67,7 +71,7 @@ def test_rk4_and_cvodes_transcriptions_agree(burning_model, normal_start):
     assert a.stats.success and b.stats.success
     np.testing.assert_allclose(a.control("delta_e"), b.control("delta_e"), atol=2e-4)
     np.testing.assert_allclose(a["theta"], b["theta"], atol=1e-5)
-    assert abs(a["theta"][-1] - x0[4] - np.radians(1)) < np.radians(0.2)
+    assert abs(a["theta"][-1] - x0[m.index("theta")] - np.radians(1)) < np.radians(0.2)
 
 
 def test_builder_rejects_bad_input(burning_model, normal_start):

@@ -9,6 +9,7 @@ A parameter counts as documented when the docstring has a numpydoc entry for it 
 
 from __future__ import annotations
 
+import ast
 import dataclasses
 import importlib
 import inspect
@@ -24,6 +25,8 @@ PUBLIC_MODULES = (
     "airship_casadi",
     "airship_casadi.conventions",
     "airship_casadi.errors",
+    "airship_casadi.layout",
+    "airship_casadi.settings",
     "airship_casadi.params",
     "airship_casadi.model",
     "airship_casadi.validation",
@@ -345,3 +348,31 @@ def test_checker_flags_missing_all_names_and_unlisted_definitions(monkeypatch):
     assert unlisted_definitions(module.__name__) == ["fake_public_module.unlisted"]
     del module.__all__
     assert problems_of_module(module.__name__) == ["fake_public_module: no __all__"]
+
+
+def test_every_module_declares_all_before_its_first_definition():
+    """``__all__`` stands at the top of every module of the package (after the imports), so a
+    reader sees the module's public names first."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1] / "airship_casadi"
+    late = []
+    for path in sorted(root.rglob("*.py")):
+        body = ast.parse(path.read_text()).body
+        names = [
+            n.targets[0].id if isinstance(n, ast.Assign) else n.target.id
+            for n in body
+            if isinstance(n, (ast.Assign, ast.AnnAssign))
+            and isinstance(n.targets[0] if isinstance(n, ast.Assign) else n.target, ast.Name)
+        ]
+        if "__all__" not in names:
+            late.append(f"{path.relative_to(root)}: no __all__")
+            continue
+        for node in body:
+            if isinstance(node, (ast.FunctionDef, ast.ClassDef)):
+                late.append(f"{path.relative_to(root)}: __all__ after {node.name}")
+                break
+            target = node.targets[0] if isinstance(node, ast.Assign) else None
+            if isinstance(target, ast.Name) and target.id == "__all__":
+                break
+    assert not late, late

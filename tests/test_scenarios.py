@@ -5,6 +5,7 @@ import pytest
 
 from airship_casadi import AirshipParams
 from airship_casadi.errors import ParameterError
+from airship_casadi.layout import CONTROL_LAYOUT, WIND_LAYOUT
 from airship_casadi.scenarios import (
     AFT_KEPT,
     GUST_START,
@@ -44,19 +45,23 @@ def test_cases_and_models():
     assert th.t_grid[-1] == pytest.approx(half_tank_time(P))
     el = scenario("elevator")
     nf = el.case("No fuel")
-    assert nf.x0[12] == 0.0 and not nf.model.time_varying_mass
+    assert nf.x0[nf.model.index("m_fuel_1")] == 0.0 and not nf.model.time_varying_mass
     u = nf.controls.evaluate([499.0, 500.0])
-    assert u[0, 3] == 0.0 and u[1, 3] == pytest.approx(np.radians(10)) and np.all(u[:, 0] == 20.0)
+    de, thrust = CONTROL_LAYOUT.index("delta_e"), CONTROL_LAYOUT.index("T_main")
+    assert u[0, de] == 0.0 and u[1, de] == pytest.approx(np.radians(10))
+    assert np.all(u[:, thrust] == 20.0)
     g = scenario("gust")
-    w = g.case("Normal").wind(np.array([GUST_START, GUST_START + 10.0]))
-    assert w[0, 0] == 0.0 and w[1, 0] == pytest.approx(-10.0)
+    w = g.case("Normal").wind(np.array([GUST_START, GUST_START + 10.0]))  # velocity [Wx, Wy, Wz]
+    wx = WIND_LAYOUT.group("velocity").index("Wx")
+    assert w[0, wx] == 0.0 and w[1, wx] == pytest.approx(-10.0)
     assert (
         g.window == GUST_WINDOW
         and np.isclose(np.diff(g.t_grid[g.t_grid >= GUST_WINDOW[0]]), 0.1).all()
     )
     for sc in SCENARIO_NAMES:
         for c in scenario(sc).cases:
-            assert c.x0[2] == -20.0 and np.all(c.x0[3:12] == 0.0)  # level hover at 20 m
+            moving = c.model.layout.state.indices("attitude", "velocity", "rates")
+            assert c.x0[c.model.index("z")] == -20.0 and np.all(c.x0[moving] == 0.0)  # hover
 
 
 def test_thrust_scenario_physics():

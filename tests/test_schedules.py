@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from airship_casadi.errors import ParameterError
+from airship_casadi.layout import CONTROL_LAYOUT
 from airship_casadi.schedules import Constant, ControlSchedule, Ramp, Step, Table
 
 
@@ -26,9 +27,9 @@ def test_control_schedule_vector_and_breakpoints():
         T_main=20.0, delta_e=Step(500.0, np.radians(10)), gamma=Ramp(0, 100, 0, 0.1)
     )
     u = cs.evaluate([0.0, 50.0, 600.0])
-    np.testing.assert_allclose(u[:, 0], 20.0)
-    np.testing.assert_allclose(u[:, 2], [0.0, 0.05, 0.1])
-    np.testing.assert_allclose(u[:, 3], [0, 0, np.radians(10)])
+    np.testing.assert_allclose(u[:, CONTROL_LAYOUT.index("T_main")], 20.0)
+    np.testing.assert_allclose(u[:, CONTROL_LAYOUT.index("gamma")], [0.0, 0.05, 0.1])
+    np.testing.assert_allclose(u[:, CONTROL_LAYOUT.index("delta_e")], [0, 0, np.radians(10)])
     assert cs.breakpoints() == (0.0, 100.0, 500.0)
     assert (
         cs.structure()

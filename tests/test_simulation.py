@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from airship_casadi import AirshipModel, AirshipParams
-from airship_casadi.errors import ParameterError, SolverError, StateError
+from airship_casadi.errors import InputError, ParameterError, SolverError, StateError
 from airship_casadi.model import FUEL_ROUNDOFF
 from airship_casadi.schedules import ControlSchedule, Step, Table
 from airship_casadi.simulation import Simulator, simulate, simulator_for
@@ -21,7 +21,13 @@ def test_cvodes_and_rk4_agree(model):
     t = np.arange(0.0, 301.0, 5.0)
     u = model.controls(T_main=20.0, delta_e=np.radians(5))
     a = simulate(model, model.hover_state(20.0), t, controls=u)
-    b = simulate(model, model.hover_state(20.0), t, controls=u, method="rk4", rk4_max_step=0.25)
+    b = simulate(
+        model,
+        model.hover_state(20.0),
+        t,
+        controls=u,
+        integrator={"method": "rk4", "rk4_max_step": 0.25},
+    )
     for name in ("x", "z", "theta", "u", "w", "q", "m_fuel_1"):
         scale = max(1.0, np.max(np.abs(a[name])))
         np.testing.assert_allclose(b[name], a[name], atol=1e-6 * scale, err_msg=name)
@@ -163,7 +169,7 @@ def test_csv_and_npz_round_trip(model, tmp_path):
         np.testing.assert_array_equal(back.t, tr.t)
         np.testing.assert_array_equal(back.matrix(tr.names), tr.matrix(tr.names))
     assert Trajectory.from_npz(tmp_path / "a.npz").meta["case"] == "demo"
-    with pytest.raises(StateError, match=r"\.csv or \.npz"):
+    with pytest.raises(InputError, match=r"\.csv or \.npz"):
         load_trajectory(tmp_path / "a.txt")
 
 
@@ -193,7 +199,7 @@ def test_integrator_failure_status(model):
             model.hover_state(),
             [0.0, 100.0],
             controls=model.controls(T_main=20.0),
-            max_steps=2,
+            integrator={"max_steps": 2},
         )
     assert info.value.status == "CV_TOO_MUCH_WORK"
 
@@ -201,14 +207,15 @@ def test_integrator_failure_status(model):
 @pytest.mark.parametrize(
     "kwargs, err, match",
     [
-        (dict(t_grid=[0.0]), StateError, "at least 2"),
-        (dict(t_grid=[0.0, 2.0, 1.0]), StateError, "increase"),
-        (dict(controls=np.zeros((3, 5))), StateError, "shape"),
-        (dict(controls=[1.0, 2.0]), StateError, "5 entries"),
+        (dict(t_grid=[0.0]), InputError, "at least 2"),
+        (dict(t_grid=[0.0, 2.0, 1.0]), InputError, "increase"),
+        (dict(controls=np.zeros((3, 5))), InputError, "shape"),
+        (dict(controls=[1.0, 2.0]), InputError, "5 entries"),
         (dict(controls={"thrust": 1.0}), ParameterError, "unknown control"),
         (dict(wind=[1.0, 2.0]), ParameterError, "wind"),
-        (dict(method="euler"), ParameterError, "method"),
-        (dict(rtol=0.0), ParameterError, "rtol"),
+        (dict(integrator={"method": "euler"}), InputError, "method"),
+        (dict(integrator={"rtol": 0.0}), InputError, "rtol"),
+        (dict(integrator={"rtl": 1e-6}), InputError, "unknown integrator option"),
         (dict(x0=np.zeros(3)), StateError, "state must have"),
     ],
 )

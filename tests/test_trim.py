@@ -12,11 +12,13 @@ import pytest
 
 from airship_casadi import AirshipModel, AirshipParams, ParameterError, SolverError
 from airship_casadi.conventions import rotation_body_from_ned
+from airship_casadi.layout import state_layout
 from airship_casadi.trim import RESIDUAL_TOL, Trimmer, TrimSpec
 from airship_casadi.trim.sweep import fuel_grid, sweep
 
 DEG = math.pi / 180
-DYNAMIC = [6, 7, 8, 9, 10, 11, 3, 4]  # u v w p q r phi theta derivatives in xdot
+#: u v w p q r phi theta: their derivatives in xdot
+DYNAMIC = state_layout(1).indices("velocity", "rates", "phi", "theta")
 
 
 @pytest.fixture(scope="module")
@@ -74,8 +76,7 @@ def test_trim_equals_end_of_long_frozen_fuel_simulation(trimmer, frozen, fuel_fr
         x0,
         [0.0, 300.0, 600.0],
         controls=frozen.controls(**controls),
-        rtol=1e-11,
-        atol=1e-11,
+        integrator={"rtol": 1e-11, "atol": 1e-11},
     )
     for name in ("phi", "theta", "u", "v", "w", "p", "q", "r"):
         assert traj[name][-1] == pytest.approx(r.state[name], abs=1e-6), name
@@ -141,7 +142,7 @@ def test_coordinated_turn(trimmer, frozen):
     r = trimmer.solve(spec)
     xdot = frozen.xdot(r.x, r.u)
     assert np.max(np.abs(xdot[DYNAMIC])) < 1e-8
-    assert xdot[5] == pytest.approx(omega, abs=1e-9)
+    assert xdot[frozen.index("psi")] == pytest.approx(omega, abs=1e-9)
     assert abs(r.derived["beta"]) < 1e-8 and r.derived["airspeed"] == pytest.approx(15.0)
     assert abs(r.state["phi"]) > 1e-4  # banked: the CM pendulum swings out
 

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from airship_casadi.errors import ParameterError
+from airship_casadi.layout import WIND_LAYOUT
 from airship_casadi.wind import (
     DrydenTurbulence,
     OneMinusCosineGust,
@@ -46,13 +47,15 @@ def test_rate_matches_finite_difference(name):
 
 def test_gust_shape():
     g = PROFILES["gust"]
-    w = g([0.0, 49.9, 50.0, 60.0, 70.0, 80.0])
-    np.testing.assert_allclose(w[:, 0], [0, 0, 0, -10.0, 0, 0], atol=1e-12)
-    np.testing.assert_allclose(w[3], [-10.0, 2.0, 1.0])
+    vel = g([0.0, 49.9, 50.0, 60.0, 70.0, 80.0])  # one row per time: [Wx, Wy, Wz]
+    wx = WIND_LAYOUT.group("velocity").index("Wx")
+    np.testing.assert_allclose(vel[:, wx], [0, 0, 0, -10.0, 0, 0], atol=1e-12)
+    np.testing.assert_allclose(vel[3], [-10.0, 2.0, 1.0])
     assert g.breakpoints() == (50.0, 70.0)
     # wind input vector [W, dW]: rate is zero at the ends and extreme at the quarter points
     full = g.wind([55.0])[0]
-    assert full.shape == (6,) and full[3] == pytest.approx(-10 * np.pi / 20)
+    assert full.shape == (WIND_LAYOUT.size,)
+    assert full[WIND_LAYOUT.index("dWx")] == pytest.approx(-10 * np.pi / 20)
 
 
 def test_step_and_ramp_end_values():

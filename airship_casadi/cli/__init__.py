@@ -10,6 +10,8 @@ import sys
 
 from ..errors import AirshipError
 
+__all__ = ["main", "build_parser", "SUBCOMMANDS"]
+
 #: Subcommand modules, in the order ``--help`` lists them.
 SUBCOMMANDS: tuple[str, ...] = ("figures", "simulate", "trim", "linearize", "modes", "demo", "ocp")
 
@@ -29,7 +31,26 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point: parse, run the subcommand, turn library errors into one-line messages."""
+    """Entry point: parse, run the subcommand, turn library errors into one-line messages.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status: 0 on success, 1 for a partial result, 2 for an error.
+
+    Examples
+    --------
+    >>> main(["demo", "--thrust", "10"])  # doctest: +ELLIPSIS
+    AS500: state derivative at hover, altitude 20.0 m, T_main 10.0 N
+      dx/dt =  0.000000e+00
+    ...
+    0
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

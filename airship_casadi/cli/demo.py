@@ -6,6 +6,8 @@ import argparse
 
 import numpy as np
 
+__all__ = ["register", "run"]
+
 
 def register(sub) -> None:
     p = sub.add_parser(

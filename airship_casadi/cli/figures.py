@@ -8,6 +8,8 @@ from pathlib import Path
 
 from .options import add_codegen_argument, codegen_switch, one_line_errors, positive
 
+__all__ = ["register", "run"]
+
 
 def register(sub) -> None:
     p = one_line_errors(

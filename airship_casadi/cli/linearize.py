@@ -10,6 +10,8 @@ import numpy as np
 from .options import codegen_switch, integer_at_least, one_line_errors, positive
 from .trim import add_trim_arguments, params_from_args, trims_from_args
 
+__all__ = ["register", "run"]
+
 
 def _groups(text: str) -> tuple[str, ...]:
     return tuple(n.strip() for n in text.split(",") if n.strip())
@@ -89,14 +91,15 @@ def _trajectory(path: str, nx: int):
 
 def run(args: argparse.Namespace) -> int:
     from ..errors import ParameterError
-    from ..linearize import EXPORT_FORMATS, Linearizer, along_scenario, linearize_trims
+    from ..linearize import EXPORT_FORMATS, Linearizer, linearize_trims
     from ..model import AirshipModel
+    from ..scenarios import linearize_case
 
     if not args.out.lower().endswith(EXPORT_FORMATS):
         raise ParameterError(f"--out must end in one of {list(EXPORT_FORMATS)}, got {args.out!r}")
     status = 0
     if args.scenario:
-        lm = along_scenario(
+        lm = linearize_case(
             args.scenario,
             args.case,
             params_from_args(args),

@@ -9,6 +9,8 @@ import json
 from .options import codegen_switch, one_line_errors
 from .trim import add_trim_arguments, trims_from_args
 
+__all__ = ["register", "run"]
+
 
 def register(sub) -> None:
     p = one_line_errors(

@@ -19,6 +19,8 @@ from .options import (
     positive,
 )
 
+__all__ = ["register", "run"]
+
 DEG = math.pi / 180.0
 
 
@@ -143,13 +145,14 @@ def run(args: argparse.Namespace) -> int:
         wind, guess = prob.wind, None
     plan = prob.solve(guess=guess, codegen=codegen_switch(args))
     x0, u0 = prob.x0, prob.u0
+    theta0 = float(x0[model.index("theta")])
     rep = replay(model, plan, x0, wind=wind)
     held = replay(model, (plan.t, np.tile(u0, (len(plan.u), 1))), x0, wind=wind)
     _, ref_alt = problems.reference_path(model, x0)
 
     def deviations(r) -> dict:
         return {
-            "max_pitch_deviation_deg": float(np.degrees(np.abs(r["theta"] - x0[4]).max())),
+            "max_pitch_deviation_deg": float(np.degrees(np.abs(r["theta"] - theta0).max())),
             "max_altitude_deviation_m": float(np.abs(-r["z"] - ref_alt(r.t)).max()),
             "final_altitude_m": float(-r["z"][-1]),
             "final_north_m": float(r["x"][-1]),
@@ -181,7 +184,7 @@ def run(args: argparse.Namespace) -> int:
             held,
             plan,
             None if args.problem == "climb" else ref_alt,
-            float(x0[4]),
+            theta0,
             out / "plan_vs_uncompensated.png",
             f"ocp {args.problem}: plan vs uncompensated flight",
         )

@@ -6,6 +6,17 @@ from __future__ import annotations
 import argparse
 import sys
 
+__all__ = [
+    "one_line_errors",
+    "number",
+    "positive",
+    "numbers",
+    "integer_at_least",
+    "CODEGEN_CHOICES",
+    "add_codegen_argument",
+    "codegen_switch",
+]
+
 
 def one_line_errors(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """Make ``parser`` report a bad option as one line on stderr and exit with status 2 (no usage

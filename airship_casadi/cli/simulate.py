@@ -18,6 +18,8 @@ from .options import (
     positive,
 )
 
+__all__ = ["register", "run"]
+
 _EPILOG = """\
 Examples:
   airship-casadi simulate --scenario thrust --out thrust.csv          (one file per case)
@@ -55,45 +57,45 @@ def register(sub) -> None:
     src.add_argument(
         "--case", help="only this case of the scenario (e.g. 'Normal', 'No burn', 'No fuel')"
     )
-    run = p.add_argument_group("user-given run (ignored with --scenario)")
-    run.add_argument(
+    user = p.add_argument_group("user-given run (ignored with --scenario)")
+    user.add_argument(
         "--duration", type=positive, default=100.0, help="simulated time (s), default 100"
     )
-    run.add_argument("--dt", type=positive, default=1.0, help="output step (s), default 1")
-    run.add_argument(
+    user.add_argument("--dt", type=positive, default=1.0, help="output step (s), default 1")
+    user.add_argument(
         "--altitude", type=number, default=20.0, help="initial hover altitude (m), default 20"
     )
-    run.add_argument(
+    user.add_argument(
         "--fuel", type=number, default=None, help="initial fuel of each tank (kg), default full"
     )
-    run.add_argument(
+    user.add_argument(
         "--no-burn", action="store_true", help="freeze the fuel mass (no time-varying mass effect)"
     )
-    run.add_argument(
+    user.add_argument(
         "--thrust", type=number, default=20.0, help="main thrust T_main (N), default 20"
     )
-    run.add_argument(
+    user.add_argument(
         "--tail-thrust", type=number, default=0.0, help="tail thrust T_tail (N), default 0"
     )
-    run.add_argument(
+    user.add_argument(
         "--tilt", type=number, default=0.0, help="main propeller tilt gamma (deg), default 0"
     )
-    run.add_argument(
+    user.add_argument(
         "--elevator", type=number, default=0.0, help="elevator deflection delta_e (deg), default 0"
     )
-    run.add_argument(
+    user.add_argument(
         "--elevator-time",
         type=number,
         default=None,
         help="apply the elevator from this time (s) on; default: from the start",
     )
-    run.add_argument(
+    user.add_argument(
         "--rudder", type=number, default=0.0, help="rudder deflection delta_r (deg), default 0"
     )
-    run.add_argument(
+    user.add_argument(
         "--wind", type=numbers(3), default=None, metavar="WX,WY,WZ", help="steady wind, NED (m/s)"
     )
-    run.add_argument(
+    user.add_argument(
         "--gust",
         type=numbers(5),
         default=None,
@@ -101,7 +103,7 @@ def register(sub) -> None:
         help="1-cosine gust: amplitude NED (m/s), start (s), length (s); write as "
         "--gust=-10,0,0,50,20",
     )
-    run.add_argument(
+    user.add_argument(
         "--turbulence",
         type=number,
         default=None,
@@ -109,7 +111,7 @@ def register(sub) -> None:
         help="add MIL-F-8785C low-altitude Dryden turbulence for a wind speed at 20 ft W20 (m/s), "
         "frozen at 20 m/s airspeed",
     )
-    run.add_argument("--seed", type=int, default=0, help="turbulence random seed, default 0")
+    user.add_argument("--seed", type=int, default=0, help="turbulence random seed, default 0")
     num = p.add_argument_group("model and integrator")
     num.add_argument("--params", default=None, help="airship parameter TOML file (default: AS500)")
     num.add_argument(
@@ -136,7 +138,7 @@ def register(sub) -> None:
         action="store_true",
         help="if the integration fails, write what was computed (labelled) instead of failing",
     )
-    p.set_defaults(run=run_command)
+    p.set_defaults(run=run)
 
 
 def _user_case(args, params):
@@ -172,13 +174,15 @@ def _user_case(args, params):
     return t_grid, [Case("run", model, model.hover_state(args.altitude), ctrl, wind)]
 
 
-def run_command(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
+    from ..errors import InputError
     from ..params import AirshipParams
     from ..scenarios import scenario
+    from ..settings import IntegratorOptions
     from ..simulation import simulate
 
     if args.out.suffix.lower() not in (".csv", ".npz"):
-        raise ValueError(f"--out must end in .csv or .npz, got {str(args.out)!r}")
+        raise InputError(f"--out must end in .csv or .npz, got {str(args.out)!r}")
     params = (
         AirshipParams.load_toml(args.params)
         if args.params
@@ -190,7 +194,7 @@ def run_command(args: argparse.Namespace) -> int:
         t_grid = sc.t_grid
     else:
         if args.case:
-            raise ValueError("--case needs --scenario")
+            raise InputError("--case needs --scenario")
         t_grid, cases = _user_case(args, params)
     status = 0
     for case in cases:
@@ -200,10 +204,9 @@ def run_command(args: argparse.Namespace) -> int:
             t_grid,
             controls=case.controls,
             wind=case.wind,
-            method=args.method,
-            rtol=args.rtol,
-            atol=args.atol,
-            rk4_max_step=args.rk4_step,
+            integrator=IntegratorOptions(
+                method=args.method, rtol=args.rtol, atol=args.atol, rk4_max_step=args.rk4_step
+            ),
             allow_partial=args.allow_partial,
             codegen=codegen_switch(args),
             meta={"scenario": args.scenario or "user", "case": case.name},

@@ -11,7 +11,7 @@ import json
 import math
 import sys
 
-from ..conventions import CONTROL_NAMES, unit
+from ..layout import CONTROL_NAMES, unit
 from .options import (
     add_codegen_argument,
     codegen_switch,
@@ -20,6 +20,16 @@ from .options import (
     numbers,
     one_line_errors,
 )
+
+__all__ = [
+    "register",
+    "run",
+    "add_trim_arguments",
+    "spec_from_args",
+    "fuel_fractions_from_args",
+    "params_from_args",
+    "trims_from_args",
+]
 
 _CONTROL_OPTIONS = (
     ("T_main", "--T-main", "N"),

@@ -1,5 +1,5 @@
 """Optimal control by direct multiple shooting (Ipopt): plans of thrust, elevator and thrust tilt
-that keep the airship on its intended flight while fuel burns (issue 5).
+that keep the airship on its intended flight while fuel burns.
 
 * :mod:`.multiple_shooting` — the interval integrator (RK4 sub-steps or CVODES), mapped over N.
 * :mod:`.problem` — :class:`OptimalControlProblem`, the builder and solver.

@@ -29,7 +29,17 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ParameterError
+from ..layout import CONTROL_LAYOUT, state_layout
 from ..model import AirshipModel
+
+__all__ = [
+    "INTEGRATORS",
+    "LATERAL_STATES",
+    "LATERAL_CONTROLS",
+    "stage_times",
+    "IntervalIntegrator",
+    "longitudinal_states",
+]
 
 INTEGRATORS: tuple[str, ...] = ("rk4", "cvodes")
 
@@ -170,7 +180,9 @@ class IntervalIntegrator:
     def _rk4(self, x, u, wind, dt):
         """``substeps`` RK4 steps: inlined (SX symbols) or as ``rk4_step.mapaccum`` calls (MX)."""
         n, h = self.substeps, dt / self.substeps
-        w0, wm, w1 = wind[:, 0 : 2 * n : 2], wind[:, 1 : 2 * n : 2], wind[:, 2 : 2 * n + 1 : 2]
+        ends, mids = slice(0, 2 * n + 1, 2), slice(1, 2 * n, 2)  # samples at step ends, midpoints
+        w_ends, wm = wind[:, ends], wind[:, mids]
+        w0, w1 = w_ends[:, :n], w_ends[:, 1:]
         if not self.inline:
             steps = self.rk4_step.mapaccum("rk4_substeps", n)
             return steps(x, ca.repmat(u, 1, n), w0, wm, w1, ca.repmat(h, 1, n))[:, -1]
@@ -178,10 +190,11 @@ class IntervalIntegrator:
             x = self.rk4_step(x, u, w0[:, i], wm[:, i], w1[:, i], h)
         return x
 
-    def _cvodes(self, x, u, wind, dt):
+    def _cvodes(self, x, u, samples, dt):
         # normalised time tau in [0, 1]: dx/dtau = dt f(x, u, wind)
-        p = ca.vertcat(u, wind[:, 0], dt)
-        ode = {"x": x, "p": p, "ode": dt * self.f(x, u, wind[:, 0])[0]}
+        first = samples[:, :1]  # the wind sample at the interval's start (held by CVODES)
+        p = ca.vertcat(u, first, dt)
+        ode = {"x": x, "p": p, "ode": dt * self.f(x, u, first)[0]}
         integ = ca.integrator(
             "cvodes_interval",
             "cvodes",
@@ -217,8 +230,8 @@ class IntervalIntegrator:
 
 
 #: Lateral states and controls: they stay zero in symmetric (longitudinal) flight.
-LATERAL_STATES: tuple[str, ...] = ("y", "phi", "psi", "v", "p", "r")
-LATERAL_CONTROLS: tuple[str, ...] = ("T_tail", "delta_r")
+LATERAL_STATES: tuple[str, ...] = state_layout(1).group("lateral")
+LATERAL_CONTROLS: tuple[str, ...] = CONTROL_LAYOUT.group("lateral")
 
 
 def longitudinal_states(
@@ -257,37 +270,27 @@ def longitudinal_states(
     tol : float
         Largest lateral start value treated as zero.
     """
-    lat_x = [model.state_names.index(n) for n in LATERAL_STATES]
-    lat_u = [model.control_names.index(n) for n in LATERAL_CONTROLS]
+    lay = model.layout
+    lat_x = lay.state.indices("lateral")
+    lat_u = lay.control.indices("lateral")
     every = list(range(model.nx))
     if (
         np.abs(np.asarray(x0)[lat_x]).max() > tol
         or np.abs(np.asarray(u0)[lat_u]).max() > tol
-        or set(free_controls) & set(LATERAL_CONTROLS)
-        or np.abs(wind_samples[:, [1, 4], :]).max() > tol
+        or set(free_controls) & set(lay.control.group("lateral"))
+        or np.abs(wind_samples[:, lay.wind.indices("lateral"), :]).max() > tol
     ):
         return every
     rng = np.random.default_rng(seed)
+    lon_x = lay.state.indices("longitudinal")
+    lon_u, lon_w = lay.control.indices("longitudinal"), lay.wind.indices("longitudinal")
     for _ in range(n_checks):
         x = np.asarray(x0, dtype=float).copy()
-        lon = [i for i in every if i not in lat_x]
-        x[lon[: -model.params.n_tanks]] += rng.normal(
-            scale=0.3, size=len(lon) - model.params.n_tanks
-        )
+        x[lon_x] += rng.normal(scale=0.3, size=len(lon_x))
         u = np.asarray(u0, dtype=float).copy()
-        u[[0, 2, 3]] += rng.normal(scale=0.3, size=3)
-        w = np.zeros(model.nw)
-        w[[0, 2, 3, 5]] = rng.normal(size=4)
+        u[lon_u] += rng.normal(scale=0.3, size=len(lon_u))
+        w = lay.wind.zeros()
+        w[lon_w] = rng.normal(size=len(lon_w))
         if np.abs(np.asarray(model.f(x, u, w)).ravel()[lat_x]).max() > 1e-10:
             return every
     return [i for i in every if i not in lat_x]
-
-
-__all__: list[str] = [
-    "INTEGRATORS",
-    "LATERAL_STATES",
-    "LATERAL_CONTROLS",
-    "stage_times",
-    "IntervalIntegrator",
-    "longitudinal_states",
-]

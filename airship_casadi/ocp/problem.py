@@ -22,14 +22,22 @@ import casadi as ca
 import numpy as np
 
 from ..codegen import compiled_nlpsol
-from ..conventions import unit
 from ..errors import ParameterError, SolverError
+from ..layout import unit
 from ..model import AirshipModel
 from ..trajectory import Trajectory
 from ..validation import positive
 from ..wind import WindProfile
 from .multiple_shooting import IntervalIntegrator, longitudinal_states, stage_times
 from .result import Plan, SolveStats
+
+__all__ = [
+    "FREE_CONTROL_CHOICES",
+    "DERIVED_QUANTITIES",
+    "HESSIANS",
+    "INTERVAL_FORMS",
+    "OptimalControlProblem",
+]
 
 #: Controls an OCP may leave free; the others are held at their fixed values.
 FREE_CONTROL_CHOICES: tuple[str, ...] = ("T_main", "delta_e", "gamma", "T_tail", "delta_r")
@@ -144,6 +152,17 @@ class OptimalControlProblem:
 
     Quantities that constraints and objective terms take by ``name``: any state name, or
     ``airspeed`` (m/s), ``alpha``, ``beta`` (rad) and ``altitude`` (m).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from airship_casadi.ocp import problems
+    >>> prob = problems.cruise(horizon=100.0, n_intervals=5)  # a short cruise, 5 intervals
+    >>> plan = prob.solve()
+    >>> plan.stats.status, plan.u.shape
+    ('Solve_Succeeded', (5, 5))
+    >>> bool(np.all(np.diff(plan["delta_e"]) < 0))  # the elevator follows the CM drift
+    True
     """
 
     def __init__(
@@ -391,12 +410,12 @@ class OptimalControlProblem:
         Us = ca.MX.sym("U", nf, N)
         Ts = ca.MX.sym("T") if self.free_final_time else None
         T = Ts * self.horizon if self.free_final_time else self.horizon
-        X = ca.diag(sx) @ Xs
+        Xn = ca.diag(sx) @ Xs  # node states (SI), one column per node
         Uf = ca.diag(su) @ Us
         dt = T / N
         W = ca.DM(np.hstack(list(self.wind_samples())))  # nw x N(2s+1): interval k in its own block
-        Xnext = self._interval_integrator(interval).mapped(N)(X[:, :N], Uf, W, ca.repmat(dt, 1, N))
-        g = [ca.vec(ca.diag(1.0 / sx) @ (Xnext - X[:, 1:]))]  # continuity, scaled
+        Xnext = self._interval_integrator(interval).mapped(N)(Xn[:, :N], Uf, W, ca.repmat(dt, 1, N))
+        g = [ca.vec(ca.diag(1.0 / sx) @ (Xnext - Xn[:, 1:]))]  # continuity, scaled
         lbg, ubg = [np.zeros(na * N)], [np.zeros(na * N)]
         # constraint labels: (where, factor to SI, unit) per row, for the failure message
         labels = [
@@ -409,14 +428,16 @@ class OptimalControlProblem:
         U = ca.DM(self._select()) @ Uf + ca.repmat(ca.DM(self._fixed()), 1, N)
         xq, uq = ca.SX.sym("x", m.nx), ca.SX.sym("u", m.nu)
         out = m.outputs(xq, uq, ca.DM.zeros(m.nw))
-        qf = ca.Function("quantities", [xq, uq], [ca.vertcat(xq, *out[:4])])
-        Q = qf.map(N)(self._embed(X[:, 1:]), U)
+        derived = [out[m.output_names.index(n)] for n in DERIVED_QUANTITIES]
+        qf = ca.Function("quantities", [xq, uq], [ca.vertcat(xq, *derived)])
+        Q = qf.map(N)(self._embed(Xn[:, 1:]), U)
         t_nodes = self.node_times
         lbx_X = np.tile((self.x0[st] / sx)[:, None], (1, N + 1))
         ubx_X = lbx_X.copy()
         lbx_X[:, 1:], ubx_X[:, 1:] = -np.inf, np.inf
+        fuel_states = set(m.layout.state.indices("fuel"))
         for j, i in enumerate(st):
-            if m.state_names[i].startswith("m_fuel_"):  # fuel never below empty
+            if i in fuel_states:  # fuel never below empty
                 lbx_X[j, 1:] = 0.0
         for b in self._path:
             i = self.quantities.index(b.name)
@@ -483,9 +504,9 @@ class OptimalControlProblem:
         for sm in self._smooths:
             i = self.free_controls.index(sm.name)
             J += sm.weight * ca.sumsqr(self._increments(Uf, i) / sm.scale) / N
-        fuel = [j for j, i in enumerate(st) if m.state_names[i].startswith("m_fuel_")]
+        fuel = [j for j, i in enumerate(st) if i in fuel_states]
         if self._fuel_weight:
-            J += self._fuel_weight * ca.sum1(X[fuel, 0] - X[fuel, N])
+            J += self._fuel_weight * ca.sum1(Xn[fuel, 0] - Xn[fuel, N])
         if self._time_weight:
             J += self._time_weight * Ts
 
@@ -649,7 +670,7 @@ class OptimalControlProblem:
                 }
             )
         opts.update({f"ipopt.{k}": v for k, v in (ipopt or {}).items()})
-        solver = compiled_nlpsol(f"ocp_{self.name}", "ipopt", nlp, opts, enabled=codegen)
+        solver = compiled_nlpsol(f"ocp_{self.name}", "ipopt", nlp, opts, codegen)
         t_build = time.perf_counter() - t0
         t1 = time.perf_counter()
         sol = solver(x0=np.clip(w0, lbw, ubw), lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg, **warm)
@@ -764,12 +785,3 @@ class OptimalControlProblem:
         return SolverError(
             msg, status=stats.status, details={"stats": stats, "largest_violation": where}
         )
-
-
-__all__: list[str] = [
-    "FREE_CONTROL_CHOICES",
-    "DERIVED_QUANTITIES",
-    "HESSIANS",
-    "INTERVAL_FORMS",
-    "OptimalControlProblem",
-]

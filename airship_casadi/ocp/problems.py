@@ -1,4 +1,4 @@
-"""The named optimal-control problems of issue 5: ``cruise``, ``climb`` and ``gust``.
+"""The named optimal-control problems: ``cruise``, ``climb`` and ``gust``.
 
 All three start from the steady flight of the paper's Normal case: 20 N main thrust, full tank,
 with the fuel frozen (the trim of :mod:`airship_casadi.trim`; theta = 15.87 deg, u = 20.34 m/s,
@@ -35,6 +35,22 @@ from ..params import AirshipParams
 from ..scenarios import GUST_AMPLITUDE, GUST_LENGTH
 from ..wind import OneMinusCosineGust, WindProfile
 from .problem import OptimalControlProblem
+
+__all__ = [
+    "START_ALTITUDE",
+    "NORMAL_THRUST",
+    "DEFAULT_BOUNDS",
+    "EFFORT_SCALES",
+    "PROBLEMS",
+    "normal_model",
+    "steady_start",
+    "reference_path",
+    "reference_guess",
+    "cruise",
+    "climb",
+    "fig7_gust",
+    "gust",
+]
 
 DEG = math.pi / 180.0
 START_ALTITUDE = 20.0  # m, the paper's initial altitude
@@ -75,9 +91,10 @@ def steady_start(
             "installed; pass start=(x0, u0) instead"
         ) from exc
     res = Trimmer(model).steady_state({"T_main": float(T_main)}, fuel_fraction=1.0)
+    st = model.layout.state
     x0 = np.asarray(res.x, dtype=float).copy()
-    x0[[0, 1]] = 0.0
-    x0[2] = -float(altitude)
+    x0[st.indices("x", "y")] = 0.0
+    x0[st.index("z")] = -float(altitude)
     return x0, np.asarray(res.u, dtype=float)
 
 
@@ -107,8 +124,9 @@ def reference_path(model: AirshipModel, x0: np.ndarray):
     functions of time: ``(north(t), altitude(t))`` in m, at the start's airspeed along its air-path
     angle."""
     out = model.derived(x0, np.zeros(model.nu))
-    V, path = float(out["airspeed"]), float(x0[4] - out["alpha"])
-    x_start, h_start = float(x0[0]), float(-x0[2])
+    s = model.layout.state.split(x0)
+    V, path = float(out["airspeed"]), float(s["theta"] - out["alpha"])
+    x_start, h_start = s["x"], -s["z"]
     return (
         lambda t: x_start + V * math.cos(path) * np.asarray(t),
         lambda t: h_start + V * math.sin(path) * np.asarray(t),
@@ -120,10 +138,12 @@ def reference_guess(prob: OptimalControlProblem) -> dict:
     velocities, fuel burnt at ``u0`` (a dict for :meth:`OptimalControlProblem.solve`)."""
     north, alt = reference_path(prob.model, prob.x0)
     t = prob.node_times
+    st = prob.model.layout.state
     x = np.tile(prob.x0, (t.size, 1))
-    x[:, 0], x[:, 2] = north(t), -alt(t)
+    x[:, st.index("x")], x[:, st.index("z")] = north(t), -alt(t)
     flow = -np.asarray(prob.model.derived(prob.x0, prob.u0)["fuel_flow"]).ravel()
-    x[:, 12:] = np.maximum(prob.x0[12:] - np.outer(t, flow), 0.0)
+    fuel = st.slice("fuel")
+    x[:, fuel] = np.maximum(prob.x0[fuel] - np.outer(t, flow), 0.0)
     return {"t": t, "x": x}
 
 
@@ -166,7 +186,7 @@ def cruise(
     )
     north, alt = reference_path(model, x0)
     V0 = float(model.derived(x0, u0)["airspeed"])
-    theta0 = float(x0[4])
+    theta0 = float(x0[model.index("theta")])
     prob.track("theta", theta0, scale=0.5 * DEG).track("altitude", alt, scale=5.0)
     prob.track("airspeed", V0, scale=0.1).track("x", north, weight=0.1, scale=50.0)
     prob.path("theta", theta0 - pitch_tolerance, theta0 + pitch_tolerance)
@@ -225,7 +245,8 @@ def climb(
     prob.path("theta", -pitch_limit, pitch_limit)
     for c in set(prob.free_controls) & {"delta_e", "gamma"}:
         prob.limit_rate(c, surface_rate).smooth(c, weight=0.01, scale=1 * DEG)
-    prob.final("altitude", float(-x0[2]) + altitude_gain).final("x", float(x0[0]) + distance)
+    s = model.layout.state.split(x0)
+    prob.final("altitude", -s["z"] + altitude_gain).final("x", s["x"] + distance)
     if objective == "fuel":
         prob.minimize_fuel(1.0 / 1e-3)  # per gram
     else:
@@ -272,24 +293,10 @@ def gust(
     )
     _, alt = reference_path(model, x0)
     V0 = float(model.derived(x0, u0)["airspeed"])
-    prob.track("theta", float(x0[4]), scale=0.5 * DEG).track("airspeed", V0, scale=1.0)
-    prob.track("w", float(x0[8]), scale=0.1).track("altitude", alt, scale=1.0)
+    s = model.layout.state.split(x0)
+    prob.track("theta", s["theta"], scale=0.5 * DEG).track("airspeed", V0, scale=1.0)
+    prob.track("w", s["w"], scale=0.1).track("altitude", alt, scale=1.0)
     return _finish(prob, b, effort_weight)
 
 
 PROBLEMS = {"cruise": cruise, "climb": climb, "gust": gust}
-__all__: list[str] = [
-    "START_ALTITUDE",
-    "NORMAL_THRUST",
-    "DEFAULT_BOUNDS",
-    "EFFORT_SCALES",
-    "PROBLEMS",
-    "normal_model",
-    "steady_start",
-    "reference_path",
-    "reference_guess",
-    "cruise",
-    "climb",
-    "fig7_gust",
-    "gust",
-]

@@ -11,10 +11,13 @@ from __future__ import annotations
 import numpy as np
 
 from ..model import AirshipModel
+from ..settings import IntegratorOptions
 from ..simulation import simulate
 from ..trajectory import Trajectory
 from ..wind import WindProfile
 from .result import Plan
+
+__all__ = ["replay"]
 
 
 def replay(
@@ -43,11 +46,6 @@ def replay(
         t_grid,
         controls=np.repeat(u, n, axis=0),
         wind=wind,
-        method="cvodes",
-        rtol=tol,
-        atol=tol,
+        integrator=IntegratorOptions(method="cvodes", rtol=tol, atol=tol),
         meta={"replay_of": "ocp plan"},
     )
-
-
-__all__: list[str] = ["replay"]

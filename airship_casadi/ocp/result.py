@@ -13,8 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..conventions import unit
-from ..errors import StateError
+from ..errors import InputError, StateError
+from ..layout import state_group, unit
+
+__all__ = ["Plan", "SolveStats"]
 
 
 @dataclass(frozen=True)
@@ -114,7 +116,7 @@ class Plan:
     def control(self, name: str) -> np.ndarray:
         """The value of control ``name`` on each interval (SI)."""
         if name not in self.control_names:
-            raise StateError(f"unknown control {name!r}; controls are {list(self.control_names)}")
+            raise InputError(f"unknown control {name!r}; controls are {list(self.control_names)}")
         return self.u[:, self.control_names.index(name)]
 
     def __getitem__(self, name: str) -> np.ndarray:
@@ -123,7 +125,7 @@ class Plan:
 
     def fuel_used(self) -> float:
         """Fuel burnt over the horizon (kg, all tanks)."""
-        fuel = [i for i, n in enumerate(self.state_names) if n.startswith("m_fuel_")]
+        fuel = [self.state_names.index(n) for n in state_group("fuel", self.state_names)]
         return float(np.sum(self.x[0, fuel] - self.x[-1, fuel]))
 
     # ------------------------------------------------------------------ exports
@@ -196,6 +198,3 @@ class Plan:
         }
         path.write_text(json.dumps(data, indent=1))
         return path
-
-
-__all__ = ["Plan", "SolveStats"]

@@ -12,6 +12,8 @@ import numpy as np
 
 from . import save, stacked_axes
 
+__all__ = ["plan_vs_uncompensated"]
+
 
 def plan_vs_uncompensated(
     replayed,
@@ -54,6 +56,3 @@ def plan_vs_uncompensated(
         ax.ticklabel_format(axis="y", useOffset=False)
     axes[0].legend(fontsize=8)
     return save(fig, path)
-
-
-__all__: list[str] = ["plan_vs_uncompensated"]

@@ -41,19 +41,22 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from ..codegen import Enabled, check_enabled, compiled, compiled_nlpsol
-from ..conventions import CONTROL_NAMES, rotation_body_from_ned, unit
-from ..errors import SolverError
+from ..codegen import compiled, compiled_nlpsol
+from ..conventions import rotation_body_from_ned
+from ..errors import InputError, SolverError
+from ..layout import Layout, unit
 from ..model import AirshipModel
 from ..params import AirshipParams
+from ..settings import CodegenLike, CodegenOptions
 from .spec import DEFAULT_BOUNDS, MAX_ATTITUDE, TARGET_NAMES, TrimSpec
 
-__all__ = ["Trimmer", "TrimResult", "RESIDUAL_TOL"]
+__all__ = ["Trimmer", "TrimResult", "TrimProblem", "parameter_layout", "RESIDUAL_TOL"]
 
 #: Largest equation residual (max norm, SI: m/s^2, rad/s^2, rad/s, m/s) accepted as a trim.
 RESIDUAL_TOL = 1e-7
 
-_DYNAMIC = (6, 7, 8, 9, 10, 11, 3, 4)  # indices in xdot of u̇ v̇ ẇ ṗ q̇ ṙ φ̇ θ̇ (Euler rates last)
+#: The state derivatives that vanish at a trim, in the order of its equations (Euler rates last).
+_DYNAMIC = ("u", "v", "w", "p", "q", "r", "phi", "theta")
 _STATE_UNKNOWNS = ("phi", "theta", "u", "v", "w", "p", "q", "r")
 _IPOPT = {
     "expand": True,
@@ -155,54 +158,102 @@ class TrimResult:
         }
 
 
-class _Problem:
-    """Symbolic trim problem of one structure: unknowns, parameters, equations, solvers."""
+def parameter_layout(model: AirshipModel) -> Layout:
+    """The parameter vector of the trim problems of ``model``: the fuel masses (kg), every control
+    (fixed values and guesses; N, rad), the targets (SI), the steady wind (NED, m/s) and the
+    heading psi (rad)."""
+    lay = model.layout
+    entries = [(n, "kg", "fuel mass") for n in lay.state.group("fuel")]
+    entries += [(n, lay.control.units[n], "control") for n in lay.control]
+    entries += [(n, unit(n) or "SI", "target") for n in TARGET_NAMES]
+    entries += [(n, "m/s", "steady wind") for n in lay.wind.group("velocity")]
+    entries += [("psi", "rad", "heading")]
+    return Layout(
+        "trim parameter",
+        entries,
+        {
+            "fuel": lay.state.group("fuel"),
+            "controls": lay.control.names,
+            "targets": TARGET_NAMES,
+            "wind": lay.wind.group("velocity"),
+        },
+    )
 
-    def __init__(
-        self, model: AirshipModel, structure: tuple, codegen: Enabled = False, cache_dir=None
-    ):
+
+class TrimProblem:
+    """The symbolic trim problem of one spec structure: unknowns, parameters, equations, solvers.
+
+    Built by :meth:`Trimmer.problem`; a sweep over fuel fractions reuses one.
+
+    Parameters
+    ----------
+    model : AirshipModel
+        The frozen-fuel model.
+    structure : tuple
+        :attr:`TrimSpec.structure` (free controls, targets, hover).
+    codegen : CodegenOptions, bool or "auto"
+        Compile the residual and the NLP functions (:mod:`airship_casadi.codegen`).
+
+    Attributes
+    ----------
+    z_names : tuple of str
+        The unknowns, in order.
+    eq_names : tuple of str
+        The equations, in order.
+    parameters : Layout
+        The parameter vector (:func:`parameter_layout`).
+    residual, assemble : casadi.Function
+        ``residual(z, p) -> g`` and ``assemble(z, p) -> (x, u)``.
+    nlp, newton : casadi.Function
+        The Ipopt solver and (square problems without free controls) the Newton rootfinder.
+    """
+
+    def __init__(self, model: AirshipModel, structure: tuple, codegen: CodegenLike = False):
         free, targets, hover = structure
         self.free, self.targets, self.hover = free, targets, hover
-        k = model.params.n_tanks
+        lay = model.layout
+        self.parameters = parameter_layout(model)
         self.z_names = (
             tuple(n for n in _STATE_UNKNOWNS if not (hover and n in ("u", "v", "w"))) + free
         )
         z = ca.SX.sym("z", len(self.z_names))
-        # parameters: fuel (k), controls (5), targets (4), wind (3), heading (1)
-        p = ca.SX.sym("p", k + len(CONTROL_NAMES) + len(TARGET_NAMES) + 4)
-        fuel, ctl = p[:k], p[k : k + 5]
-        tgt, wind, psi = p[k + 5 : k + 9], p[k + 9 : k + 12], p[k + 12]
+        p = ca.SX.sym("p", self.parameters.size)
+        par = self.parameters.split(p)
         val = dict(zip(self.z_names, ca.vertsplit(z)))
-        states = [val.get(n, 0) for n in _STATE_UNKNOWNS]
-        phi, theta, u, v, w = states[:5]
-        x = ca.vertcat(0, 0, 0, phi, theta, psi, *states[2:], fuel)
-        uc = ca.vertcat(*[val.get(n, ctl[i]) for i, n in enumerate(CONTROL_NAMES)])
-        xdot = model.f(x, uc, ca.vertcat(wind, 0, 0, 0))
-        eqs = [xdot[i] for i in _DYNAMIC]
+        state = {n: val.get(n, 0) for n in _STATE_UNKNOWNS}
+        x = lay.state.compose(
+            {
+                **dict.fromkeys(lay.state.group("position"), 0),
+                **state,
+                "psi": par["psi"],
+                "fuel": p[self.parameters.slice("fuel")],
+            }
+        )
+        uc = lay.control.compose({n: val.get(n, par[n]) for n in lay.control})
+        wind = lay.wind.compose(
+            {"velocity": p[self.parameters.slice("wind")], "rate": ca.DM.zeros(3)}
+        )
+        xdot = model.f(x, uc, wind)
+        eqs = [xdot[i] for i in lay.state.indices(*_DYNAMIC)]
+        u, v, w = state["u"], state["v"], state["w"]
         speed = ca.sqrt(u * u + v * v + w * w)
-        t = dict(zip(TARGET_NAMES, ca.vertsplit(tgt)))
-        climb = -(rotation_body_from_ned(phi, theta, psi).T @ ca.vertcat(u, v, w))[2]
+        ned_velocity = rotation_body_from_ned(
+            state["phi"], state["theta"], par["psi"]
+        ).T @ ca.vertcat(u, v, w)
+        climb = -ned_velocity[2]  # NED down component, negated
         target_eq = {
-            "airspeed": speed - t["airspeed"],
-            "flight_path_angle": climb - speed * ca.sin(t["flight_path_angle"]),
-            "sideslip": v - speed * ca.sin(t["sideslip"]),
-            "turn_rate": xdot[5] - t["turn_rate"],
+            "airspeed": speed - par["airspeed"],
+            "flight_path_angle": climb - speed * ca.sin(par["flight_path_angle"]),
+            "sideslip": v - speed * ca.sin(par["sideslip"]),
+            "turn_rate": xdot[lay.state.index("psi")] - par["turn_rate"],
         }
-        self.eq_names = (
-            "u_dot",
-            "v_dot",
-            "w_dot",
-            "p_dot",
-            "q_dot",
-            "r_dot",
-            "phi_dot",
-            "theta_dot",
-        ) + tuple(n for n in targets if not (hover and n == "airspeed"))
-        eqs += [target_eq[n] for n in self.eq_names[8:]]
+        self.eq_names = tuple(f"{n}_dot" for n in _DYNAMIC) + tuple(
+            n for n in targets if not (hover and n == "airspeed")
+        )
+        eqs += [target_eq[n] for n in self.eq_names[len(_DYNAMIC) :]]
         g = ca.vertcat(*eqs)
         self.n_eq, self.n_z = g.numel(), z.numel()
         self.residual = ca.Function("trim_residual", [z, p], [g])
-        cg = dict(enabled=codegen, cache_dir=cache_dir)
         self.assemble = ca.Function("trim_point", [z, p], [x, uc])
         self.square = self.n_eq == self.n_z
         self.mode = "least_squares" if self.n_eq > self.n_z else "constrained"
@@ -214,13 +265,13 @@ class _Problem:
             effort = sum(((val[n] / s) ** 2 for n, s in zip(free, scale)), ca.SX(0))
             nlp = {"x": z, "p": p, "f": 0.5 * effort, "g": g}
             opts = dict(_IPOPT, **{"ipopt.tol": 1e-10, "ipopt.constr_viol_tol": 1e-10})
-        self.nlp = compiled_nlpsol("trim_ipopt", "ipopt", nlp, opts, **cg)
+        self.nlp = compiled_nlpsol("trim_ipopt", "ipopt", nlp, opts, codegen)
         self.newton = None
         if self.square and not free:
             self.newton = ca.rootfinder(
                 "trim_newton",
                 "newton",
-                compiled(self.residual, with_jacobian=True, **cg),
+                compiled(self.residual, codegen, with_jacobian=True),
                 {
                     "error_on_fail": False,
                     "max_iter": 50,
@@ -229,75 +280,79 @@ class _Problem:
                 },
             )
 
+    def parameter_vector(self, spec: TrimSpec, capacities) -> np.ndarray:
+        """The numbers of ``spec`` as this problem's parameter vector (``capacities``: tank
+        capacities, kg)."""
+        fuel = dict(zip(self.parameters.group("fuel"), spec.fuel_masses(capacities)))
+        targets = dict(zip(TARGET_NAMES, spec.target_vector()))
+        wind = dict(zip(self.parameters.group("wind"), spec.wind))
+        return self.parameters.vector(
+            {**fuel, **spec.controls, **targets, **wind, "psi": spec.heading}
+        )
+
 
 class Trimmer:
     """Trims one airship. Builds the frozen-fuel model once and one solver per spec structure.
 
-    ``Trimmer(AirshipParams.as500())`` or ``Trimmer(model)`` (a time-varying model is rebuilt with
-    ``time_varying_mass=False`` and the same gravity/aerodynamics/added-mass switches).
+    ``Trimmer(AirshipParams.as500())`` or ``Trimmer(model)`` (a time-varying model is replaced by
+    :meth:`~airship_casadi.model.AirshipModel.with_frozen_fuel`, with the same term switches).
 
     Parameters
     ----------
     airship : AirshipParams or AirshipModel
         The airship to trim; the frozen-fuel model is kept as ``model``.
-    codegen : bool or str
-        ``False`` (default, SX virtual machine), ``True`` (compiled C or
-        :class:`~airship_casadi.codegen.CompilationError`) or ``"auto"`` (compiled if possible,
-        else SX with one warning); see the module docstring and :mod:`airship_casadi.codegen`.
-    cache_dir : str or Path, optional
-        Directory of the compiled libraries (default
-        :func:`airship_casadi.codegen.default_cache_dir`).
+    codegen : CodegenOptions, bool or "auto"
+        Compile the trim functions (:class:`~airship_casadi.settings.CodegenOptions`; default
+        off); see the module docstring.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from airship_casadi import AirshipParams, Trimmer, TrimSpec
+    >>> trimmer = Trimmer(AirshipParams.as500())
+    >>> steady = trimmer.steady_state({"T_main": 20.0}, fuel_fraction=1.0)
+    >>> round(float(np.degrees(steady.state["theta"])), 2), round(steady.state["u"], 2)
+    (15.87, 20.34)
+    >>> level = trimmer.solve(
+    ...     TrimSpec(airspeed=20.0, flight_path_angle=0.0, free=("T_main", "delta_e"))
+    ... )
+    >>> round(float(np.degrees(level.control["delta_e"])), 1)
+    -12.7
     """
 
-    def __init__(
-        self, airship: AirshipParams | AirshipModel, codegen: Enabled = False, cache_dir=None
-    ):
-        self.codegen = check_enabled(codegen, "codegen")
-        self.cache_dir = cache_dir
+    def __init__(self, airship: AirshipParams | AirshipModel, codegen: CodegenLike = False):
+        self.codegen = CodegenOptions.of(codegen)
         if isinstance(airship, AirshipParams):
             airship = AirshipModel(airship, time_varying_mass=False)
         elif not isinstance(airship, AirshipModel):
             raise TypeError(
                 f"Trimmer needs AirshipParams or AirshipModel, got {type(airship).__name__}"
             )
-        elif airship.time_varying_mass:
-            airship = AirshipModel(
-                airship.params,
-                time_varying_mass=False,
-                gravity=airship.gravity,
-                aerodynamics=airship.aerodynamics,
-                added_mass=airship.added_mass,
-            )
-        self.model = airship
-        self.params = airship.params
-        self._problems: dict[tuple, _Problem] = {}
+        self.model = airship.with_frozen_fuel()
+        self.params = self.model.params
+        self._problems: dict[tuple, TrimProblem] = {}
 
-    def problem(self, spec: TrimSpec) -> _Problem:
+    def problem(self, spec: TrimSpec) -> TrimProblem:
         """The (cached) symbolic problem for the structure of ``spec`` (a TrimSpec): its unknowns
         ``z_names``, equations ``eq_names`` and solvers."""
+        unknown = [n for n in (*spec.free, *spec.controls) if n not in self.model.layout.control]
+        if unknown:
+            raise InputError(
+                f"unknown control(s) {sorted(set(unknown))} for this airship; controls are "
+                f"{list(self.model.control_names)}"
+            )
         key = spec.structure
         if key not in self._problems:
-            self._problems[key] = _Problem(self.model, key, self.codegen, self.cache_dir)
+            self._problems[key] = TrimProblem(self.model, key, self.codegen)
         return self._problems[key]
 
     # ------------------------------------------------------------------ numbers
-    def _parameters(self, spec: TrimSpec) -> np.ndarray:
-        return np.concatenate(
-            [
-                spec.fuel_masses(self.params.capacities()),
-                spec.control_vector(),
-                spec.target_vector(),
-                spec.wind,
-                [spec.heading],
-            ]
-        )
-
-    def _bounds(self, prob: _Problem, spec: TrimSpec, relax_controls: bool = False):
+    def _bounds(self, prob: TrimProblem, spec: TrimSpec, relax_controls: bool = False):
         lo, hi = [], []
         for n in prob.z_names:
             if n in ("phi", "theta"):
                 b = (-MAX_ATTITUDE, MAX_ATTITUDE)
-            elif n in CONTROL_NAMES:
+            elif n in self.model.layout.control:
                 b = (-np.inf, np.inf) if relax_controls else spec.bound(n)
             else:
                 b = (-np.inf, np.inf)
@@ -305,12 +360,12 @@ class Trimmer:
             hi.append(b[1])
         return np.array(lo), np.array(hi)
 
-    def initial_guess(self, spec: TrimSpec, prob: _Problem) -> np.ndarray:
+    def initial_guess(self, spec: TrimSpec, prob: TrimProblem) -> np.ndarray:
         """A starting point for ``spec`` in the unknowns of ``prob`` (:meth:`problem`): the targets
         where given, speed from the thrust-drag balance otherwise. Returns the unknown vector (SI,
         rad)."""
         drag = 0.5 * self.params.air_density * abs(self.params.aero.CX1)  # N per (m/s)^2
-        ctl = dict(zip(CONTROL_NAMES, spec.control_vector()))
+        ctl = dict(zip(self.model.control_names, spec.control_vector()))
         if "T_main" in spec.free and "T_main" not in spec.controls:
             lo, hi = spec.bound("T_main")
             ctl["T_main"] = float(np.clip(drag * (spec.airspeed or 0.0) ** 2, lo, hi))
@@ -345,7 +400,7 @@ class Trimmer:
         if not isinstance(spec, TrimSpec):
             raise TypeError(f"spec must be a TrimSpec, got {type(spec).__name__}")
         prob = self.problem(spec)
-        par = self._parameters(spec)
+        par = prob.parameter_vector(spec, self.params.capacities())
         lbz, ubz = self._bounds(prob, spec)
         if isinstance(guess, TrimResult):
             guess = self._unknowns_from(prob, guess)
@@ -388,11 +443,11 @@ class Trimmer:
             TrimSpec(fuel_fraction=fuel_fraction, controls=controls, wind=wind), guess
         )
 
-    def _residual(self, prob: _Problem, z, par) -> float:
+    def _residual(self, prob: TrimProblem, z, par) -> float:
         g = np.asarray(prob.residual(z, par)).ravel()
         return float(np.max(np.abs(g))) if np.all(np.isfinite(g)) else math.inf
 
-    def _ipopt(self, prob: _Problem, z0, par, lbz, ubz):
+    def _ipopt(self, prob: TrimProblem, z0, par, lbz, ubz):
         kw = {"x0": z0, "p": par, "lbx": lbz, "ubx": ubz}
         if prob.mode == "constrained":
             kw.update(lbg=0.0, ubg=0.0)
@@ -401,13 +456,14 @@ class Trimmer:
         z = np.asarray(sol["x"]).ravel()
         return z, st["return_status"], int(st.get("iter_count", 0)), self._residual(prob, z, par)
 
-    def _unknowns_from(self, prob: _Problem, result: TrimResult) -> np.ndarray:
+    def _unknowns_from(self, prob: TrimProblem, result: TrimResult) -> np.ndarray:
         values = {**result.state, **result.control}
         return np.array([values[n] for n in prob.z_names])
 
     def _result(self, spec, prob, z, par, lbz, ubz, solver, status, iters) -> TrimResult:
         x, u = (np.asarray(a).ravel() for a in prob.assemble(z, par))
-        x[2] = -spec.altitude
+        st = self.model.layout.state
+        x[st.index("z")] = -spec.altitude
         active = tuple(
             n
             for n, zi, lo, hi in zip(prob.z_names, z, lbz, ubz)
@@ -417,9 +473,11 @@ class Trimmer:
                 or (np.isfinite(hi) and abs(zi - hi) <= 1e-6 * max(1.0, abs(hi)))
             )
         )
-        out = self.model.derived(x, u, np.concatenate([spec.wind, np.zeros(3)]))
+        wl = self.model.layout.wind
+        out = self.model.derived(x, u, wl.vector(dict(zip(wl.group("velocity"), spec.wind))))
         speed = float(out["airspeed"])
-        climb = -float((np.asarray(rotation_body_from_ned(*x[3:6])).T @ x[6:9])[2])
+        R_BI = np.asarray(rotation_body_from_ned(*x[st.slice("attitude")]))
+        climb = -float((R_BI.T @ x[st.slice("velocity")])[2])  # minus the NED down speed
         derived = {
             "airspeed": speed,
             "alpha": float(out["alpha"]),

@@ -23,8 +23,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..conventions import CONTROL_NAMES
 from ..errors import ParameterError
+from ..layout import CONTROL_NAMES
 from ..validation import finite
 
 __all__ = ["TrimSpec", "DEFAULT_BOUNDS", "TARGET_NAMES", "MAX_ATTITUDE"]

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..conventions import unit
 from ..errors import ParameterError, SolverError
+from ..layout import unit
 from .solver import Trimmer, TrimResult
 from .spec import TrimSpec
 
