@@ -27,6 +27,7 @@ PUBLIC_MODULES = (
     "airship_casadi.errors",
     "airship_casadi.layout",
     "airship_casadi.settings",
+    "airship_casadi.outputs",
     "airship_casadi.params",
     "airship_casadi.model",
     "airship_casadi.validation",

@@ -55,6 +55,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.run(args) or 0)
+    except KeyboardInterrupt:
+        print(f"airship-casadi {args.command}: interrupted", file=sys.stderr)
+        return 130
     except (AirshipError, ValueError, OSError) as exc:
         print(f"airship-casadi {args.command}: error: {exc}", file=sys.stderr)
         return 2

@@ -1,0 +1,208 @@
+"""Outputs that are never half-written: one file, or a set of files in a folder.
+
+* :func:`atomic_file` — a context manager that yields a temporary path beside the target; the
+  file appears under its name only when the block completes (``os.replace``, atomic on POSIX), so
+  an interrupted write leaves the old file (or none) in place, never a truncated one.
+* :class:`OutputFolder` — a set of files written together (figures, a plan, a study table …).
+  The files go into a staging folder beside the target; when the block completes, a manifest
+  (``MANIFEST.json``: the files, their sizes and SHA-256, the command that wrote them) is written
+  last and the staging folder replaces the old folder. At no time does the target hold a mix of
+  two runs: it is the complete old set until the new one is complete, then the complete new
+  set. An interrupted run leaves the old folder untouched (the staging folder is removed).
+  :func:`read_manifest` checks a folder against its manifest.
+
+Both write beside the target so the final rename stays on one file system.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+import shutil
+import sys
+import uuid
+from collections.abc import Iterator
+from pathlib import Path
+
+from .errors import InputError
+
+__all__ = ["atomic_file", "OutputFolder", "read_manifest", "MANIFEST", "write_text"]
+
+#: Name of the manifest file of an :class:`OutputFolder` (written last).
+MANIFEST = "MANIFEST.json"
+
+
+def _temp_beside(path: Path, kind: str) -> Path:
+    return path.with_name(f".{path.name}.{kind}-{uuid.uuid4().hex[:12]}")
+
+
+def _writable_parent(path: Path) -> None:
+    parent = path.parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"cannot create the folder {str(parent)!r}: {exc.strerror}") from None
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise InputError(f"cannot write into the folder {str(parent)!r}: permission denied")
+
+
+@contextlib.contextmanager
+def atomic_file(path: str | Path) -> Iterator[Path]:
+    """Write the file ``path`` atomically: ``with atomic_file(p) as tmp: <write tmp>``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to write (its folder is created).
+
+    Yields
+    ------
+    Path
+        A temporary path beside ``path``; it is renamed to ``path`` when the block completes
+        and deleted when it raises (``KeyboardInterrupt`` included).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> target = pathlib.Path(tempfile.mkdtemp()) / "table.csv"
+    >>> with atomic_file(target) as tmp:
+    ...     _ = tmp.write_text("t,x\\n0,1\\n")
+    >>> target.read_text()
+    't,x\\n0,1\\n'
+    """
+    path = Path(path)
+    _writable_parent(path)
+    tmp = _temp_beside(path, "tmp")
+    try:
+        yield tmp
+        if not tmp.exists():
+            raise InputError(f"nothing was written to {str(path)!r}")
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def write_text(path: str | Path, text: str) -> Path:
+    """Write ``text`` to the file ``path`` atomically (:func:`atomic_file`); returns the path."""
+    with atomic_file(path) as tmp:
+        tmp.write_text(text)
+    return Path(path)
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with path.open("rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+class OutputFolder:
+    """A folder of outputs replaced as a whole: ``with OutputFolder(dir) as out: out / "a.csv"``.
+
+    Inside the block, ``out.path`` (or ``out / name``) is the staging folder: write every file
+    there. On success the manifest is written and the staging folder takes the place of
+    ``directory``; on any exception (``KeyboardInterrupt`` included) the staging folder is removed
+    and ``directory`` is left as it was.
+
+    Parameters
+    ----------
+    directory : str or Path
+        The output folder. If it exists it must be a folder; its old contents are replaced.
+    command : str, optional
+        What wrote the set (recorded in the manifest), default the program's arguments.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> target = pathlib.Path(tempfile.mkdtemp()) / "run"
+    >>> with OutputFolder(target) as out:
+    ...     _ = (out / "a.txt").write_text("1")
+    >>> sorted(p.name for p in target.iterdir())
+    ['MANIFEST.json', 'a.txt']
+    >>> read_manifest(target)["files"]["a.txt"]["size"]
+    1
+    """
+
+    def __init__(self, directory: str | Path, command: str | None = None):
+        self.target = Path(directory)
+        if self.target.exists() and not self.target.is_dir():
+            raise InputError(f"output folder {str(self.target)!r} exists and is not a folder")
+        self.command = command if command is not None else " ".join(sys.argv)
+        self.path: Path | None = None
+
+    def __truediv__(self, name: str) -> Path:
+        if self.path is None:
+            raise InputError("OutputFolder paths exist only inside its with-block")
+        return self.path / name
+
+    def __enter__(self) -> OutputFolder:
+        _writable_parent(self.target)
+        self.path = _temp_beside(self.target, "staging")
+        self.path.mkdir()
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        staging, self.path = self.path, None
+        if exc_type is not None:
+            shutil.rmtree(staging, ignore_errors=True)
+            return
+        try:
+            files = {
+                str(p.relative_to(staging)): {"size": p.stat().st_size, "sha256": _sha256(p)}
+                for p in sorted(staging.rglob("*"))
+                if p.is_file()
+            }
+            manifest = {"complete": True, "command": self.command, "files": files}
+            with atomic_file(staging / MANIFEST) as tmp:
+                tmp.write_text(json.dumps(manifest, indent=1))
+            old = _temp_beside(self.target, "old") if self.target.exists() else None
+            if old is not None:
+                os.replace(self.target, old)
+            try:
+                os.replace(staging, self.target)
+            except BaseException:
+                if old is not None:
+                    os.replace(old, self.target)  # put the old set back
+                raise
+        except BaseException:
+            shutil.rmtree(staging, ignore_errors=True)
+            raise
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+
+
+def read_manifest(directory: str | Path) -> dict:
+    """The manifest of an :class:`OutputFolder`, after checking that every file it lists is there
+    with its recorded size and SHA-256.
+
+    Parameters
+    ----------
+    directory : str or Path
+        The output folder.
+
+    Returns
+    -------
+    dict
+        ``complete``, ``command`` and ``files`` (name -> size, sha256).
+
+    Raises
+    ------
+    InputError
+        If the folder has no manifest or a file does not match it.
+    """
+    directory = Path(directory)
+    try:
+        manifest = json.loads((directory / MANIFEST).read_text())
+    except (OSError, ValueError):
+        raise InputError(
+            f"{str(directory)!r} has no readable {MANIFEST}: not a complete output set"
+        ) from None
+    for name, info in manifest.get("files", {}).items():
+        p = directory / name
+        if not p.is_file() or p.stat().st_size != info["size"] or _sha256(p) != info["sha256"]:
+            raise InputError(f"{str(p)!r} does not match {MANIFEST}: the set is not one run's")
+    return manifest
