@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import io
+import os
+from concurrent.futures import BrokenExecutor, ProcessPoolExecutor, ThreadPoolExecutor
 from functools import cache
 
 import casadi as ca
@@ -10,7 +12,14 @@ import numpy as np
 import pytest
 
 from airship_casadi import AirshipModel, AirshipParams
-from airship_casadi.parallel import ProgressBar, ScenarioError, grid_scenarios, run_scenarios
+from airship_casadi.parallel import (
+    MAX_LOSSES,
+    ProgressBar,
+    ScenarioError,
+    grid_scenarios,
+    run_scenarios,
+    run_unordered,
+)
 
 
 @cache
@@ -91,3 +100,53 @@ def test_progress_bar_reaches_total(capsys):
     assert len(lines) == 11 and lines[-1].startswith(
         "x [" + "#" * 30 + "] 20/20"
     )  # one per 10 %, not a tty
+
+
+def crash_once(args: tuple[str, int]) -> int:
+    """Kill the worker process the first time item 1 runs (a marker file remembers it)."""
+    marker, i = args
+    if i == 1 and not os.path.exists(marker):
+        open(marker, "w").close()
+        os._exit(1)
+    return 10 * i
+
+
+def crash_always(i: int) -> int:
+    if i == 0:
+        os._exit(1)
+    return 10 * i
+
+
+def test_a_lost_worker_gets_its_items_rerun(tmp_path):
+    marker = str(tmp_path / "crashed")
+    items = [(marker, i) for i in range(6)]
+    done = sorted(run_unordered(crash_once, items, workers=2))
+    assert os.path.exists(marker)  # the worker did die
+    assert [(f.index, f.value, f.error, f.lost) for f in done] == [
+        (i, 10 * i, None, False) for i in range(6)
+    ]
+
+
+def test_an_item_that_kills_every_worker_is_reported_lost():
+    done = sorted(run_unordered(crash_always, range(6), workers=2))
+    assert done[0].lost and done[0].value is None
+    assert f"died {MAX_LOSSES} times" in done[0].error
+    assert [(f.value, f.lost) for f in done[1:]] == [(10 * i, False) for i in range(1, 6)]
+
+
+def test_any_executor_runs_the_scenarios():
+    with ThreadPoolExecutor(2) as pool:
+        rec = run_scenarios(
+            boom, {"a": [1, 2, 3]}, executor=pool, progress=False, on_error="record"
+        )
+    assert [r.value for r in rec] == [10, None, 30]
+    assert rec[1].error == "ValueError: a == 2 is not allowed"
+    with pytest.raises(ValueError, match="either executor= or workers="):
+        list(run_unordered(abs, [1], ThreadPoolExecutor(1), workers=2))
+    with pytest.raises(ValueError, match=r"executor must be None, a concurrent\.futures\.Executor"):
+        list(run_unordered(abs, [1], executor=3))
+
+
+def test_a_broken_executor_that_is_not_ours_is_raised():
+    with ProcessPoolExecutor(1) as pool, pytest.raises(BrokenExecutor):
+        list(run_unordered(crash_always, [1, 0], pool))

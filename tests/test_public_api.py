@@ -59,6 +59,18 @@ PUBLIC_MODULES = (
     "airship_casadi.ocp.result",
     "airship_casadi.ocp.replay",
     "airship_casadi.plotting.ocp",
+    "airship_casadi.plotting.study",
+    "airship_casadi.studies",
+    "airship_casadi.studies.fields",
+    "airship_casadi.studies.job",
+    "airship_casadi.studies.job_modes",
+    "airship_casadi.studies.job_scenario",
+    "airship_casadi.studies.job_ocp",
+    "airship_casadi.studies.jobs",
+    "airship_casadi.studies.spec",
+    "airship_casadi.studies.table",
+    "airship_casadi.studies.executors",
+    "airship_casadi.studies.run",
 )
 
 #: Special methods that are part of a class's public interface and so must be documented.

@@ -1,0 +1,182 @@
+"""The ``modes`` job: trim, linearise there and name the modes — one point of a stability map.
+
+Each case solves a :class:`~airship_casadi.trim.TrimSpec` (the settings table ``[modes]`` holds
+its fields: targets, free and fixed controls, bounds, wind; the axes may set ``fuel_fraction``,
+the targets and ``controls.<name>``), linearises the burning model at the trim, drops position,
+heading and fuel, and names the modes (:mod:`airship_casadi.modes`), exactly as
+``airship-casadi modes`` does. Every case starts from the trimmer's own initial guess, never from
+another case, so a case's row does not depend on which worker ran it or in what order.
+
+Outputs: ``trim.<state>`` (phi … r), ``trim.<control>``, ``trim.airspeed``, ``trim.alpha``,
+``trim.beta``, ``trim.flight_path_angle``, ``trim.total_mass``, ``trim.cm_x|y|z``,
+``trim.solver``, ``trim.iterations``, ``trim.residual``; ``modes.stable`` (every eigenvalue in
+the left half-plane), ``modes.max_real`` (the largest real part, 1/s); and per mode name (spaces
+as underscores, e.g. ``pitch_pendulum``) its ``.damping``, ``.frequency`` (natural, rad/s),
+``.real`` (1/s) and ``.imag`` (rad/s). Where a name occurs twice in one case the least stable of
+them (largest real part) is reported.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any, ClassVar
+
+from ..errors import InputError, ParameterError
+from ..layout import CONTROL_NAMES, unit
+from ..linearize import Linearizer, linearize_trims
+from ..model import AirshipModel
+from ..modes import modes_of
+from ..params import AirshipParams
+from ..settings import CodegenLike
+from ..trim import Trimmer, TrimSpec
+from ..trim.sweep import DERIVED_COLUMNS
+from .fields import Field
+from .job import Job, settings_table
+
+__all__ = ["TrimModes", "DROPPED", "MODE_ATTRIBUTES"]
+
+#: States dropped before the modal analysis (as ``airship-casadi modes``).
+DROPPED = ("position", "heading", "fuel")
+#: The outputs of each mode and their units.
+MODE_ATTRIBUTES = {
+    "damping": "",
+    "frequency": "rad/s",
+    "real": "1/s",
+    "imag": "rad/s",
+}
+_TRIM_STATES = ("phi", "theta", "u", "v", "w", "p", "q", "r")
+_DEFAULTS = {
+    "fuel_fraction": 1.0,
+    "airspeed": None,
+    "flight_path_angle": None,
+    "sideslip": None,
+    "turn_rate": None,
+    "free": [],
+    "controls": {},
+    "bounds": {},
+    "wind": [0.0, 0.0, 0.0],
+    "heading": 0.0,
+    "altitude": 20.0,
+}
+_DERIVED_UNITS = {
+    "airspeed": "m/s",
+    "alpha": "rad",
+    "beta": "rad",
+    "flight_path_angle": "rad",
+    "total_mass": "kg",
+    "cm_x": "m",
+    "cm_y": "m",
+    "cm_z": "m",
+}
+
+
+def _trim_spec(settings: Mapping, values: Mapping[str, Any]) -> TrimSpec:
+    request = {k: v for k, v in settings.items() if k != "controls"}
+    controls = dict(settings["controls"])
+    for name, value in values.items():
+        if name.startswith("controls."):
+            controls[name.split(".", 1)[1]] = value
+        else:
+            request[name] = value
+    return TrimSpec(**request, controls=controls)
+
+
+class TrimModes(Job):
+    """Trim + modes of one airship and request per case (module docstring)."""
+
+    name = "modes"
+    description = "trim, linearise the burning model there and name its modes"
+    fields: ClassVar[dict[str, Field]] = {
+        "fuel_fraction": Field("fuel_fraction", float, "-", "fuel in every tank / capacity"),
+        "airspeed": Field("airspeed", float, "m/s", "trim target airspeed"),
+        "flight_path_angle": Field("flight_path_angle", float, "rad", "trim target, climb > 0"),
+        "sideslip": Field("sideslip", float, "rad", "trim target sideslip"),
+        "turn_rate": Field("turn_rate", float, "rad/s", "trim target turn rate"),
+        "heading": Field("heading", float, "rad", "yaw angle of the trim (matters with wind)"),
+    }
+    outputs = (
+        *(f"trim.{n}" for n in _TRIM_STATES + CONTROL_NAMES + DERIVED_COLUMNS),
+        "trim.solver",
+        "trim.iterations",
+        "trim.residual",
+        "modes.stable",
+        "modes.max_real",
+    )
+    default_plot = "pitch_pendulum.damping"
+
+    def field(self, name: str, settings: Mapping) -> Field | None:
+        """The field ``name``: a fixed control ``controls.<control>`` (N or rad) or one of
+        ``fields``; ``settings`` as for :meth:`Job.field`."""
+        if name.startswith("controls.") and name.split(".", 1)[1] in CONTROL_NAMES:
+            control = name.split(".", 1)[1]
+            return Field(name, float, unit(control), f"fixed value of the control {control}")
+        return self.fields.get(name)
+
+    def settings(self, table: Any, where: str, params: AirshipParams) -> dict:
+        """The trim request of the table ``where`` (the fields of
+        :class:`~airship_casadi.trim.TrimSpec`, SI units, rad), checked; ``table`` and
+        ``params`` as for :meth:`Job.settings`."""
+        s = settings_table(table, where, _DEFAULTS)
+        try:
+            spec = TrimSpec(**s)
+        except (ParameterError, TypeError) as exc:
+            raise InputError(f"{where}: {exc}") from None
+        return {
+            **s,
+            "free": list(spec.free),
+            "controls": dict(spec.controls),
+            "bounds": {k: list(v) for k, v in spec.bounds.items()},
+            "wind": list(spec.wind),
+        }
+
+    def check_values(self, settings: Mapping, values: Mapping[str, Any]) -> None:
+        """The trim request with ``values`` must be valid (``settings`` as for
+        :meth:`Job.check_values`)."""
+        _trim_spec(settings, values)
+
+    def prepare(
+        self, params: AirshipParams, settings: Mapping, codegen: CodegenLike, context: Mapping
+    ) -> tuple[Trimmer, Linearizer]:
+        """A :class:`~airship_casadi.trim.Trimmer` and a linearizer of the burning model of
+        ``params``; ``settings``, ``codegen`` and ``context`` as for :meth:`Job.prepare`."""
+        return Trimmer(params, codegen=codegen), Linearizer(AirshipModel(params), codegen=codegen)
+
+    def run(self, prepared: Any, settings: Mapping, values: Mapping[str, Any]) -> dict:
+        """Trim, linearise and name the modes (module docstring); ``prepared``, ``settings`` and
+        ``values`` as for :meth:`Job.run`."""
+        trimmer, linearizer = prepared
+        trim = trimmer.solve(_trim_spec(settings, values))
+        lm = linearize_trims([trim], linearizer).reduce(DROPPED)
+        out: dict[str, Any] = {f"trim.{n}": trim.state[n] for n in _TRIM_STATES}
+        out.update({f"trim.{n}": v for n, v in trim.control.items()})
+        cm = trim.derived["cm"]
+        out.update(
+            {f"trim.{n}": float(trim.derived[n]) for n in DERIVED_COLUMNS if n in trim.derived}
+        )
+        out.update({f"trim.cm_{a}": float(c) for a, c in zip("xyz", cm)})
+        out.update(
+            {
+                "trim.solver": trim.solver,
+                "trim.iterations": trim.iterations,
+                "trim.residual": trim.residual,
+            }
+        )
+        modes = modes_of(lm)[0]
+        out["modes.max_real"] = max(m.eigenvalue.real for m in modes)
+        out["modes.stable"] = out["modes.max_real"] < 0
+        for m in sorted(modes, key=lambda m: m.eigenvalue.real):  # the least stable one last
+            key = m.name.replace(" ", "_")
+            out[f"{key}.damping"] = m.damping
+            out[f"{key}.frequency"] = m.natural_frequency
+            out[f"{key}.real"] = m.eigenvalue.real
+            out[f"{key}.imag"] = m.eigenvalue.imag
+        return out
+
+    def unit(self, output: str) -> str:
+        """SI unit of ``output`` (module docstring)."""
+        group, _, name = output.partition(".")
+        if group == "trim":
+            return _DERIVED_UNITS.get(name) or unit(name)
+        if group == "modes":
+            return "1/s" if name == "max_real" else ""
+        return MODE_ATTRIBUTES.get(name, "")

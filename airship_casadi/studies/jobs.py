@@ -1,0 +1,207 @@
+"""The registry of study jobs, and what a worker runs: :func:`run_chunk`.
+
+:data:`JOBS` maps a job's name to its :class:`~airship_casadi.studies.job.Job`. Built in:
+``modes`` (trim + modes, :mod:`.job_modes`), ``scenario`` (a scenario's metrics,
+:mod:`.job_scenario`) and ``ocp`` (an optimal-control plan and its replay, :mod:`.job_ocp`).
+A new job is one module with a :class:`Job` subclass and one entry in :data:`JOBS` (or a
+:func:`register_job` call in the user's own code).
+
+**What a worker is sent.** A :class:`Chunk` is plain data: the job (a small picklable object),
+its settings, the base parameter set as a dict, the codegen switch and a few cases that share one
+airship. The worker rebuilds the airship from the parameters, runs :meth:`Job.prepare` once per
+airship — its models, trimmers, integrators and, with code generation, the compiled libraries in
+the worker machine's own cache (``$AIRSHIP_CASADI_CACHE``) — and keeps the last
+:data:`PREPARED_CACHE` of them for the chunks that follow. A case that raises becomes a row with
+its error; ``KeyboardInterrupt`` is never caught.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import time
+from collections import OrderedDict
+from dataclasses import dataclass
+from typing import Any
+
+from ..errors import InputError
+from .fields import with_parameters
+from .job import Job
+from .job_modes import TrimModes
+from .job_ocp import OcpPlans
+from .job_scenario import ScenarioMetrics
+
+__all__ = [
+    "JOBS",
+    "PREPARED_CACHE",
+    "Chunk",
+    "CaseOutcome",
+    "register_job",
+    "get_job",
+    "run_chunk",
+]
+
+#: The jobs by name.
+JOBS: dict[str, Job] = {job.name: job for job in (TrimModes(), ScenarioMetrics(), OcpPlans())}
+#: How many prepared airships a worker keeps (least recently used dropped first).
+PREPARED_CACHE = 8
+
+_prepared: OrderedDict[str, Any] = OrderedDict()
+
+
+def register_job(job: Job) -> None:
+    """Add ``job`` (a :class:`Job` instance with a new ``name``) to :data:`JOBS`. Workers get the
+    job object with every chunk, so its class must be importable (or picklable) there.
+
+    Parameters
+    ----------
+    job : Job
+        The job.
+    """
+    if not isinstance(job, Job) or not job.name:
+        raise InputError(f"a study job must be a named Job instance, got {job!r}")
+    if job.name in JOBS:
+        raise InputError(f"a job named {job.name!r} is registered already")
+    JOBS[job.name] = job
+
+
+def get_job(name: str) -> Job:
+    """The job called ``name``; :class:`~airship_casadi.errors.InputError` listing the jobs if
+    there is none.
+
+    Parameters
+    ----------
+    name : str
+        The job's name.
+
+    Returns
+    -------
+    Job
+    """
+    try:
+        return JOBS[name]
+    except (KeyError, TypeError):
+        raise InputError(f"job must be one of {sorted(JOBS)}, got {name!r}") from None
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """Cases of one airship, sent to a worker as one task.
+
+    Parameters
+    ----------
+    job : Job
+        The job that runs the cases.
+    settings : dict
+        The job's checked settings.
+    params : dict
+        The base parameter set (:meth:`AirshipParams.to_dict` form).
+    codegen : bool or str
+        The code-generation switch (``False``, ``True`` or ``"auto"``).
+    context : dict
+        Values shared by the chunk's cases: parameter paths and the job's ``context_fields``.
+    cases : tuple of (int, dict)
+        The cases: index and the values of the job's other fields.
+    """
+
+    job: Job
+    settings: dict
+    params: dict
+    codegen: bool | str
+    context: dict
+    cases: tuple[tuple[int, dict], ...]
+
+
+@dataclass(frozen=True)
+class CaseOutcome:
+    """What one case gave.
+
+    Parameters
+    ----------
+    index : int
+        The case's number in the study.
+    status : str
+        ``"ok"`` or ``"failed"``.
+    error : str or None
+        ``"Type: message"`` (one line) of a failure.
+    outputs : dict
+        The job's outputs (empty on failure).
+    seconds : float
+        Wall time of the case, its share of the airship's set-up included (s).
+    worker : str
+        ``host:pid`` of the process that ran it.
+    """
+
+    index: int
+    status: str
+    error: str | None
+    outputs: dict
+    seconds: float
+    worker: str
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(f"{type(exc).__name__}: {exc}".split())
+
+
+def _prepared_for(chunk: Chunk) -> Any:
+    job = chunk.job
+    key = json.dumps(
+        [
+            type(job).__qualname__,
+            job.name,
+            chunk.settings,
+            chunk.params,
+            chunk.codegen,
+            chunk.context,
+        ],
+        sort_keys=True,
+    )
+    if key in _prepared:
+        _prepared.move_to_end(key)
+        return _prepared[key]
+    paths = {k: v for k, v in chunk.context.items() if k not in job.context_fields}
+    own = {k: v for k, v in chunk.context.items() if k in job.context_fields}
+    params = with_parameters(chunk.params, paths)
+    prepared = job.prepare(params, chunk.settings, chunk.codegen, own)
+    _prepared[key] = prepared
+    while len(_prepared) > PREPARED_CACHE:
+        _prepared.popitem(last=False)
+    return prepared
+
+
+def run_chunk(chunk: Chunk) -> list[CaseOutcome]:
+    """Run the cases of ``chunk`` in this process (a worker); one :class:`CaseOutcome` per case,
+    in the chunk's order.
+
+    Parameters
+    ----------
+    chunk : Chunk
+        The cases, their job and airship.
+
+    Returns
+    -------
+    list of CaseOutcome
+    """
+    worker = f"{socket.gethostname()}:{os.getpid()}"
+    out = []
+    t0 = time.perf_counter()
+    try:
+        prepared = _prepared_for(chunk)
+        failure = None
+    except Exception as exc:  # the airship itself is invalid: every case of it fails
+        prepared, failure = None, _one_line(exc)
+    for index, values in chunk.cases:
+        if failure is not None:
+            out.append(CaseOutcome(index, "failed", failure, {}, 0.0, worker))
+            continue
+        try:
+            outputs = chunk.job.run(prepared, chunk.settings, values)
+            status, error = "ok", None
+        except Exception as exc:  # recorded as the case's row
+            outputs, status, error = {}, "failed", _one_line(exc)
+        t1 = time.perf_counter()
+        out.append(CaseOutcome(index, status, error, outputs, t1 - t0, worker))
+        t0 = t1
+    return out

@@ -1,0 +1,196 @@
+"""``airship-casadi study``: a run, one-line errors, Ctrl-C then ``--resume``, the Dask options."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from airship_casadi.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+STEADY = """job = "modes"
+title = "steady flight vs thrust"
+[grid]
+"controls.T_main" = [10.0, 20.0]
+fuel_fraction = [1.0, 0.5]
+"""
+
+
+def cli(*args: str) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "airship_casadi.cli", "study", *args],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def test_a_study_from_the_command_line(tmp_path, capsys):
+    (tmp_path / "steady.toml").write_text(STEADY)
+    out = tmp_path / "steady"
+    code = main(["study", str(tmp_path / "steady.toml"), "--out", str(out), "--workers", "1"])
+    err = capsys.readouterr().err
+    assert code == 0
+    assert "study modes [" in err and "4/4 100%, 0 failed, 0 left" in err
+    assert "4 cases (4 ok, 0 failed, 0 lost; 4 run now)" in err and "on 1 local process" in err
+    with (out / "table.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["controls.T_main"] for r in rows] == ["10.0", "10.0", "20.0", "20.0"]
+    assert (out / "study.png").is_file()  # a two-axis study has its picture
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        (STEADY.replace("fuel_fraction", "fuel_fracton"), "grid.fuel_fracton: unknown field"),
+        (STEADY.replace("[1.0, 0.5]", "[]"), "grid.fuel_fraction: empty axis"),
+        (STEADY.replace("[1.0, 0.5]", '["full"]'), "grid.fuel_fraction[0] must be a number"),
+        (STEADY + "[modes]\nairpseed = 3.0\n", "modes.airpseed: unknown key"),
+        ("job = 'modes'\n[grid\n", "not valid TOML"),
+    ],
+)
+def test_a_bad_spec_is_one_line_and_exit_2(tmp_path, capsys, text, message):
+    (tmp_path / "bad.toml").write_text(text)
+    code = main(["study", str(tmp_path / "bad.toml"), "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1
+    assert err.startswith("airship-casadi study: error: ") and message in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_the_dask_options_need_the_extra(tmp_path, capsys, monkeypatch):
+    (tmp_path / "steady.toml").write_text(STEADY)
+    monkeypatch.setitem(sys.modules, "distributed", None)  # as if it were not installed
+    code = main(
+        [
+            "study",
+            str(tmp_path / "steady.toml"),
+            "--out",
+            str(tmp_path / "o"),
+            "--local-cluster",
+            "2",
+        ]
+    )
+    err = capsys.readouterr().err
+    assert code == 2 and 'pip install "airship_casadi[dask]"' in err and err.count("\n") == 1
+    with pytest.raises(SystemExit) as exc:
+        main(["study", "x.toml", "--out", "o", "--workers", "2", "--scheduler", "tcp://h:1"])
+    assert exc.value.code == 2 and "not allowed with argument" in capsys.readouterr().err
+
+
+def test_ctrl_c_keeps_the_rows_and_resume_runs_the_rest(tmp_path):
+    spec = tmp_path / "map.toml"
+    spec.write_text(
+        'job = "modes"\n[grid]\n"tank.x" = {start = -0.9, stop = 0.9, num = 30}\n'
+        "fuel_fraction = [0.5]\n"
+    )
+    out = tmp_path / "map"
+    journal = tmp_path / "map.partial" / "journal.jsonl"
+    run = cli(str(spec), "--out", str(out), "--workers", "2", "--chunk", "1", "--no-progress")
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and run.poll() is None:
+        if journal.exists() and journal.read_text().count('"case"') >= 3:
+            break
+        time.sleep(0.02)
+    run.send_signal(signal.SIGINT)
+    _, err = run.communicate(timeout=60)
+    assert run.returncode == 130, err
+    assert err.splitlines()[-1] == "airship-casadi study: interrupted"
+    kept = journal.read_text().count('"case"')
+    assert f"interrupted; {kept} of 30 cases kept in" in err and 3 <= kept < 30
+    assert not out.exists()
+    again = cli(str(spec), "--out", str(out), "--resume", "--workers", "2", "--no-progress")
+    _, err = again.communicate(timeout=120)
+    assert again.returncode == 0, err
+    assert f"30 cases (30 ok, 0 failed, 0 lost; {30 - kept} run now)" in err
+    with (out / "timings.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert sorted(int(r["case"]) for r in rows) == list(range(30))  # no case ran twice
+    assert json.loads((out / "study.json").read_text())["sessions"] == 2
+
+
+@pytest.mark.slow
+def test_a_study_on_dask_workers_started_as_the_docs_say(tmp_path):
+    """``dask scheduler`` and ``dask worker`` processes, then ``--scheduler ADDRESS``; and the same
+    study on ``--local-cluster 2``: both give the table of local processes."""
+    pytest.importorskip("distributed")
+    (tmp_path / "steady.toml").write_text(STEADY)
+    local = cli(str(tmp_path / "steady.toml"), "--out", str(tmp_path / "local"), "--no-progress")
+    assert local.wait(120) == 0
+    info = tmp_path / "scheduler.json"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    procs = [
+        subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "distributed.cli.dask_scheduler",
+                "--scheduler-file",
+                str(info),
+                "--port",
+                "0",
+                "--dashboard-address",
+                ":0",
+            ],
+            env=env,
+            stderr=subprocess.DEVNULL,
+        )
+    ]
+    try:
+        deadline = time.monotonic() + 60
+        while not info.exists() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        address = json.loads(info.read_text())["address"]
+        procs.append(
+            subprocess.Popen(
+                [
+                    sys.executable,
+                    "-m",
+                    "distributed.cli.dask_worker",
+                    address,
+                    "--nworkers",
+                    "2",
+                    "--nthreads",
+                    "1",
+                ],
+                env=env,
+                stderr=subprocess.DEVNULL,
+            )
+        )
+        remote = cli(
+            str(tmp_path / "steady.toml"),
+            "--out",
+            str(tmp_path / "remote"),
+            "--scheduler",
+            address,
+            "--no-progress",
+        )
+        _, err = remote.communicate(timeout=180)
+        assert remote.returncode == 0, err
+        assert f"the Dask scheduler at {address}" in err
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+            p.wait(30)
+    lc = cli(
+        str(tmp_path / "steady.toml"),
+        "--out",
+        str(tmp_path / "lc"),
+        "--local-cluster",
+        "2",
+        "--no-progress",
+    )
+    _, err = lc.communicate(timeout=180)
+    assert lc.returncode == 0, err
+    table = (tmp_path / "local" / "table.csv").read_bytes()
+    assert (tmp_path / "remote" / "table.csv").read_bytes() == table
+    assert (tmp_path / "lc" / "table.csv").read_bytes() == table
