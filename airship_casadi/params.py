@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import sys
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ParameterError
+from .outputs import write_text
 from .validation import choice, finite, nonnegative, positive, vector
 
 __all__ = [
@@ -47,6 +48,7 @@ __all__ = [
     "THRUST_INPUTS",
     "BUOYANCY_MODES",
     "AERO_READINGS",
+    "FILE_DEFAULTS",
 ]
 
 if sys.version_info >= (3, 11):
@@ -105,6 +107,57 @@ def _no_unknown_keys(where: str, data: dict, cls) -> None:
     unknown = sorted(set(data) - known)
     if unknown:
         raise ParameterError(f"unknown key(s) in {where}: {unknown}; allowed: {sorted(known)}")
+
+
+#: The keys a parameter file may leave out, per table, and the documented value they then take
+#: (docs/model.md lists them). Every other key of the schema is required.
+FILE_DEFAULTS: dict[str, dict[str, str]] = {
+    "airship": {
+        "thrust_smoothing": "1e-2 N (smoothing of |T| in the fuel flow)",
+        "dry_threshold": "1e-4 kg (fuel over which an emptying tank fades out)",
+    },
+    "tanks": {
+        "footprint": "(0.20, 0.15) m",
+        "fuel_density": "720 kg/m^3",
+        "fuel": "the capacity (a full tank)",
+    },
+    "engines": {"share": "1 (the engine gives all of its thrust input)"},
+    "buoyancy": {
+        "center": "(0, 0, 0) m, the CV",
+        "gas_density": "0.1786 kg/m^3 (helium); required with mode 'fixed_volume'",
+    },
+}
+
+
+def _checked_table(value: Any, where: str, cls, optional: Mapping[str, str] = ()) -> dict:
+    """``value`` as a dict of the fields of ``cls``: a table with no unknown key and every key
+    given that is not in ``optional``; otherwise :class:`ParameterError` naming the keys."""
+    if not isinstance(value, dict):
+        raise ParameterError(f"{where} must be a table, got {value!r}")
+    _no_unknown_keys(where, value, cls)
+    missing = [f.name for f in fields(cls) if f.name not in optional and f.name not in value]
+    if missing:
+        extra = f" (only {sorted(optional)} may be left out)" if optional else ""
+        keys = f"key {missing[0]!r}" if len(missing) == 1 else f"keys {missing}"
+        raise ParameterError(f"missing required {keys} in {where}{extra}")
+    return dict(value)
+
+
+def _aero_from_table(value: Any) -> AeroCoefficients:
+    """``[aero]``: all nineteen coefficients, or ``reading = "<name>"`` alone."""
+    if isinstance(value, dict) and "reading" in value:
+        if set(value) != {"reading"}:
+            raise ParameterError(
+                'aero: give either reading = "figures" | "printed" alone, or all of '
+                f"{list(AERO_NAMES)}; got reading together with {sorted(set(value) - {'reading'})}"
+            )
+        return AeroCoefficients.reading(value["reading"])
+    try:
+        return AeroCoefficients(**_checked_table(value, "aero", AeroCoefficients))
+    except ParameterError as exc:
+        if "missing required" in str(exc):
+            raise ParameterError(f'{exc}; or write reading = "figures" alone') from None
+        raise
 
 
 # ----------------------------------------------------------------------------- parts
@@ -604,42 +657,40 @@ class AirshipParams:
 
     @classmethod
     def from_dict(cls, data: dict) -> AirshipParams:
-        """Build from ``data``, the plain-data form of :meth:`to_dict`; unknown or missing keys
-        raise ``ParameterError``."""
-        if not isinstance(data, dict):
-            raise ParameterError("parameter data must be a table (dict)")
-        data = dict(data)
-        _no_unknown_keys("airship parameters", data, cls)
-        for key in ("name", "rigid_mass", "rigid_cm", "rigid_inertia", "tanks", "engines"):
-            if key not in data:
-                raise ParameterError(f"missing required key {key!r} in airship parameters")
-        parts = {"aero": AeroCoefficients, "added_mass": AddedMass, "buoyancy": Buoyancy}
-        for key, part in parts.items():
-            if key in data:
-                if not isinstance(data[key], dict):
-                    raise ParameterError(f"{key} must be a table")
-                _no_unknown_keys(key, data[key], part)
-                data[key] = part(**data[key])
-        tanks, engines = [], []
-        for i, t in enumerate(data["tanks"]):
-            if not isinstance(t, dict):
-                raise ParameterError(f"tanks[{i}] must be a table")
-            _no_unknown_keys(f"tanks[{i}]", t, FuelTank)
-            tanks.append(FuelTank(**t))
-        for i, e in enumerate(data["engines"]):
-            if not isinstance(e, dict):
-                raise ParameterError(f"engines[{i}] must be a table")
-            _no_unknown_keys(f"engines[{i}]", e, Engine)
-            engines.append(Engine(**e))
-        data["tanks"], data["engines"] = tuple(tanks), tuple(engines)
-        try:
-            return cls(**data)
-        except TypeError as exc:  # a required field of a part is missing
-            raise ParameterError(str(exc)) from None
+        """Build from ``data``, the plain-data form of :meth:`to_dict` (the TOML schema).
+
+        Every field must be given except those of :data:`FILE_DEFAULTS`; ``[aero]`` holds either
+        all nineteen coefficients or ``reading = "figures"`` / ``"printed"`` alone (see
+        :meth:`AeroCoefficients.reading`). Unknown keys, missing keys and values of the wrong
+        type (a bool or a string where a number is due) raise :class:`ParameterError` naming them.
+        """
+        data = _checked_table(data, "airship parameters", cls, FILE_DEFAULTS["airship"])
+        data["aero"] = _aero_from_table(data["aero"])
+        data["added_mass"] = AddedMass(
+            **_checked_table(data["added_mass"], "added_mass", AddedMass)
+        )
+        buoy = _checked_table(data["buoyancy"], "buoyancy", Buoyancy, FILE_DEFAULTS["buoyancy"])
+        if buoy.get("mode") == "fixed_volume" and "gas_density" not in buoy:
+            raise ParameterError(
+                "missing key 'gas_density' in buoyancy: mode 'fixed_volume' needs the lifting-gas "
+                "density (kg/m^3)"
+            )
+        data["buoyancy"] = Buoyancy(**buoy)
+        for key, part in (("tanks", FuelTank), ("engines", Engine)):
+            items = data[key]
+            if not isinstance(items, (list, tuple)) or not items:
+                raise ParameterError(
+                    f"{key} must be a non-empty array of tables ([[{key}]] sections), got {items!r}"
+                )
+            data[key] = tuple(
+                part(**_checked_table(item, f"{key}[{i}]", part, FILE_DEFAULTS[key]))
+                for i, item in enumerate(items)
+            )
+        return cls(**data)
 
     def save_toml(self, path: str | Path) -> None:
-        """Write the parameter set to the TOML file ``path`` (overwritten)."""
-        Path(path).write_text(_dumps_toml(self.to_dict()))
+        """Write the parameter set to the TOML file ``path`` (replaced atomically)."""
+        write_text(path, _dumps_toml(self.to_dict()))
 
     @classmethod
     def load_toml(cls, path: str | Path) -> AirshipParams:
@@ -647,12 +698,19 @@ class AirshipParams:
         a missing or invalid file raises ``ParameterError``."""
         path = Path(path)
         try:
-            data = tomllib.loads(path.read_text())
+            data = tomllib.loads(path.read_text(encoding="utf-8"))
         except FileNotFoundError:
             raise ParameterError(f"parameter file not found: {path}") from None
+        except UnicodeDecodeError:
+            raise ParameterError(f"{path}: not a text (UTF-8) TOML file") from None
+        except OSError as exc:
+            raise ParameterError(f"cannot read parameter file {path}: {exc.strerror}") from None
         except tomllib.TOMLDecodeError as exc:
             raise ParameterError(f"{path}: not valid TOML: {exc}") from None
-        return cls.from_dict(data)
+        try:
+            return cls.from_dict(data)
+        except ParameterError as exc:
+            raise ParameterError(f"{path}: {exc}") from None
 
 
 # ----------------------------------------------------------------------------- TOML writer

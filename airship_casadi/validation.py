@@ -39,15 +39,21 @@ def finite(name: str, value: Any, unit: str = "") -> float:
     ParameterError
         If ``value`` is not a real number or not finite.
     """
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(
-            f"{name} must be a real number{_with_unit(unit)}, got {value!r}"
-        ) from None
+    if not _is_number(value):
+        raise ParameterError(f"{name} must be a real number{_with_unit(unit)}, got {value!r}")
+    v = float(value)
     if not math.isfinite(v):
         raise ParameterError(f"{name} must be finite{_with_unit(unit)}, got {v}")
     return v
+
+
+def _is_number(value: Any) -> bool:
+    """A real number: int, float or a NumPy real scalar; not a bool, not a string."""
+    if isinstance(value, (bool, np.bool_)):
+        return False
+    if isinstance(value, (int, float, np.integer, np.floating)):
+        return True
+    return isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf"
 
 
 def positive(name: str, value: Any, unit: str = "") -> float:
@@ -83,10 +89,16 @@ def vector(name: str, value: Any, n: int) -> np.ndarray:
     numpy.ndarray
         Shape ``(n,)``, dtype float.
     """
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be {n} real numbers, got {value!r}") from None
+    if isinstance(value, np.ndarray):
+        ok = value.dtype.kind in "iuf"
+    else:
+        try:
+            ok = all(_is_number(v) for v in value)
+        except TypeError:  # not a sequence
+            ok = False
+    if not ok:
+        raise ParameterError(f"{name} must be a list of {n} real numbers, got {value!r}")
+    arr = np.asarray(value, dtype=float)
     if arr.ndim != 1:
         raise ParameterError(f"{name} must be a list of {n} numbers, got {value!r}")
     if arr.size != n:

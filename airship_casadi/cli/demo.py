@@ -6,6 +6,8 @@ import argparse
 
 import numpy as np
 
+from .options import add_airship_arguments, params_from_args
+
 __all__ = ["register", "run"]
 
 
@@ -17,15 +19,14 @@ def register(sub) -> None:
     )
     p.add_argument("--thrust", type=float, default=20.0, help="main thrust T_main (N), default 20")
     p.add_argument("--altitude", type=float, default=20.0, help="altitude (m), default 20")
-    p.add_argument("--params", default=None, help="airship parameter TOML file (default: AS500)")
+    add_airship_arguments(p)
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from ..model import AirshipModel
-    from ..params import AirshipParams
 
-    params = AirshipParams.load_toml(args.params) if args.params else AirshipParams.as500()
+    params = params_from_args(args)
     model = AirshipModel(params)
     x = model.hover_state(args.altitude)
     xdot = model.xdot(x, model.controls(T_main=args.thrust))

@@ -6,7 +6,14 @@ import argparse
 import sys
 from pathlib import Path
 
-from .options import add_codegen_argument, codegen_switch, one_line_errors, positive
+from .options import (
+    add_airship_arguments,
+    add_codegen_argument,
+    codegen_switch,
+    one_line_errors,
+    params_from_args,
+    positive,
+)
 
 __all__ = ["register", "run"]
 
@@ -29,16 +36,15 @@ def register(sub) -> None:
         help="output step of the long runs (s), default 1; the gust window is always sampled at "
         "0.1 s",
     )
-    p.add_argument("--params", default=None, help="airship parameter TOML file (default: AS500)")
+    add_airship_arguments(p)
     add_codegen_argument(p)
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from ..paper import FAILS, reproduce, table_markdown
-    from ..params import AirshipParams
 
-    params = AirshipParams.load_toml(args.params) if args.params else None
+    params = params_from_args(args)
     figures, checks, timings = reproduce(
         args.out, params=params, dt=args.dt, codegen=codegen_switch(args)
     )

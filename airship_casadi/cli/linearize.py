@@ -7,8 +7,8 @@ import argparse
 
 import numpy as np
 
-from .options import codegen_switch, integer_at_least, one_line_errors, positive
-from .trim import add_trim_arguments, params_from_args, trims_from_args
+from .options import codegen_switch, integer_at_least, one_line_errors, params_from_args, positive
+from .trim import add_trim_arguments, trims_from_args
 
 __all__ = ["register", "run"]
 

@@ -7,6 +7,8 @@ import argparse
 import sys
 
 __all__ = [
+    "add_airship_arguments",
+    "params_from_args",
     "one_line_errors",
     "number",
     "positive",
@@ -78,6 +80,39 @@ def integer_at_least(option: str, minimum: int):
         return n
 
     return parse
+
+
+def add_airship_arguments(group) -> None:
+    """``--params FILE`` and ``--aero-reading {figures,printed}`` (the latter for the built-in
+    AS500 only: a parameter file states its own coefficients)."""
+    group.add_argument(
+        "--params",
+        default=None,
+        metavar="FILE.toml",
+        help="airship parameter TOML file (default: AS500)",
+    )
+    group.add_argument(
+        "--aero-reading",
+        choices=("figures", "printed"),
+        default=None,
+        help="sign reading of Eq. (42) for the built-in AS500 (default 'figures'; see "
+        "docs/sign_study.md); a --params file states its own coefficients",
+    )
+
+
+def params_from_args(args):
+    """The airship the ``--params``/``--aero-reading`` options of ``args`` select."""
+    from ..errors import InputError
+    from ..params import AirshipParams
+
+    if args.params:
+        if args.aero_reading is not None:
+            raise InputError(
+                "--aero-reading applies to the built-in AS500; a --params file states its own "
+                'coefficients (write [aero] reading = "printed" in the file instead)'
+            )
+        return AirshipParams.load_toml(args.params)
+    return AirshipParams.as500(args.aero_reading or "figures")
 
 
 #: ``--codegen`` values and the :mod:`airship_casadi.codegen` switch each stands for.

@@ -10,11 +10,13 @@ from pathlib import Path
 import numpy as np
 
 from .options import (
+    add_airship_arguments,
     add_codegen_argument,
     codegen_switch,
     number,
     numbers,
     one_line_errors,
+    params_from_args,
     positive,
 )
 
@@ -113,13 +115,7 @@ def register(sub) -> None:
     )
     user.add_argument("--seed", type=int, default=0, help="turbulence random seed, default 0")
     num = p.add_argument_group("model and integrator")
-    num.add_argument("--params", default=None, help="airship parameter TOML file (default: AS500)")
-    num.add_argument(
-        "--aero-reading",
-        choices=("figures", "printed"),
-        default="figures",
-        help="sign reading of Eq. (42) for the AS500 (default 'figures'; see docs/sign_study.md)",
-    )
+    add_airship_arguments(num)
     num.add_argument(
         "--method", choices=("cvodes", "rk4"), default="cvodes", help="integrator, default cvodes"
     )
@@ -176,18 +172,13 @@ def _user_case(args, params):
 
 def run(args: argparse.Namespace) -> int:
     from ..errors import InputError
-    from ..params import AirshipParams
     from ..scenarios import scenario
     from ..settings import IntegratorOptions
     from ..simulation import simulate
 
     if args.out.suffix.lower() not in (".csv", ".npz"):
         raise InputError(f"--out must end in .csv or .npz, got {str(args.out)!r}")
-    params = (
-        AirshipParams.load_toml(args.params)
-        if args.params
-        else AirshipParams.as500(args.aero_reading)
-    )
+    params = params_from_args(args)
     if args.scenario:
         sc = scenario(args.scenario, params, args.dt)
         cases = [sc.case(args.case)] if args.case else list(sc.cases)

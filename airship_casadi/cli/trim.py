@@ -13,12 +13,14 @@ import sys
 
 from ..layout import CONTROL_NAMES, unit
 from .options import (
+    add_airship_arguments,
     add_codegen_argument,
     codegen_switch,
     integer_at_least,
     number,
     numbers,
     one_line_errors,
+    params_from_args,
 )
 
 __all__ = [
@@ -27,7 +29,6 @@ __all__ = [
     "add_trim_arguments",
     "spec_from_args",
     "fuel_fractions_from_args",
-    "params_from_args",
     "trims_from_args",
 ]
 
@@ -82,13 +83,7 @@ def _names(text: str) -> tuple[str, ...]:
 def add_trim_arguments(p: argparse.ArgumentParser) -> None:
     """The options that state a trim, and ``--codegen`` (shared by trim, linearize and modes)."""
     g = p.add_argument_group("trim request (angles in degrees)")
-    g.add_argument("--params", default=None, help="airship parameter TOML file (default: AS500)")
-    g.add_argument(
-        "--aero-reading",
-        choices=("figures", "printed"),
-        default="figures",
-        help="sign reading of Eq. (42) for the AS500 (default 'figures'; see docs/sign_study.md)",
-    )
+    add_airship_arguments(g)
     fuel = g.add_mutually_exclusive_group()
     fuel.add_argument(
         "--fuel-fraction",
@@ -217,16 +212,6 @@ def fuel_fractions_from_args(args: argparse.Namespace) -> list[float]:
     if args.sweep is not None:
         return list(fuel_grid(args.sweep))
     return args.fuel_fraction or [1.0]
-
-
-def params_from_args(args: argparse.Namespace):
-    from ..params import AirshipParams
-
-    return (
-        AirshipParams.load_toml(args.params)
-        if args.params
-        else AirshipParams.as500(args.aero_reading)
-    )
 
 
 def trims_from_args(args: argparse.Namespace):
