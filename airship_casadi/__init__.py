@@ -88,7 +88,6 @@ __all__ = [
     "__version__",
 ]
 
-__version__ = "0.2.0"  # the one place the version is written (pyproject.toml reads it)
 
 from .errors import (
     AirshipError,
@@ -119,4 +118,5 @@ from .trajectory import Trajectory, load_trajectory
 from .trim.solver import Trimmer, TrimResult
 from .trim.spec import TrimSpec
 from .trim.sweep import TrimSweep, fuel_grid, sweep
+from .version import __version__
 from .wind import DrydenTurbulence, OneMinusCosineGust, RampWind, SteadyWind, StepWind, WindProfile

@@ -16,6 +16,7 @@ and loads them back, and converts to a python-control ``StateSpace`` (optional e
 from __future__ import annotations
 
 import json
+import zipfile
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -27,6 +28,7 @@ from .codegen import compiled
 from .errors import InputError, ParameterError, StateError
 from .layout import state_group, state_layout, unit
 from .model import AirshipModel
+from .outputs import atomic_file
 from .settings import CodegenLike, CodegenOptions
 
 __all__ = ["Linearizer", "LinearModel", "linearize_trims", "EXPORT_FORMATS"]
@@ -199,27 +201,37 @@ class LinearModel:
                 f"export format must be one of {list(EXPORT_FORMATS)} (by file suffix), got "
                 f"{path.name!r}"
             )
-        path.parent.mkdir(parents=True, exist_ok=True)
         arrays, meta = self._arrays(), self._meta()
-        if suffix == ".npz":
-            np.savez(path, **arrays, meta=json.dumps(meta))
-        elif suffix == ".mat":
-            from scipy.io import savemat
+        with atomic_file(path) as tmp, tmp.open("wb") as fh:
+            if suffix == ".npz":
+                np.savez(fh, **arrays, meta=json.dumps(meta))
+            elif suffix == ".mat":
+                from scipy.io import savemat
 
-            mat = dict(arrays)
-            for key in ("state", "control", "wind"):
-                mat[f"{key}_names"] = np.array(meta[f"{key}_names"], dtype=object)
-                mat[f"{key}_units"] = np.array(meta[f"{key}_units"], dtype=object)
-            mat["meta_json"] = json.dumps(meta)
-            savemat(path, mat, do_compression=True)
-        else:
-            path.write_text(json.dumps({**meta, **{k: v.tolist() for k, v in arrays.items()}}))
+                mat = dict(arrays)
+                for key in ("state", "control", "wind"):
+                    mat[f"{key}_names"] = np.array(meta[f"{key}_names"], dtype=object)
+                    mat[f"{key}_units"] = np.array(meta[f"{key}_units"], dtype=object)
+                mat["meta_json"] = json.dumps(meta)
+                savemat(fh, mat, do_compression=True)
+            else:
+                text = json.dumps({**meta, **{k: v.tolist() for k, v in arrays.items()}})
+                fh.write(text.encode())
         return path
 
     @classmethod
     def load(cls, path: str | Path) -> LinearModel:
-        """Read the file ``path`` written by :meth:`save` (format by suffix)."""
-        path = Path(path)
+        """Read the file ``path`` written by :meth:`save` (format by suffix); a file that cannot
+        be read as one raises :class:`~airship_casadi.errors.InputError` naming it."""
+        try:
+            return cls._load(Path(path))
+        except InputError:
+            raise
+        except (OSError, ValueError, KeyError, IndexError, zipfile.BadZipFile) as exc:
+            raise InputError(f"cannot read linearisations from {str(path)!r}: {exc}") from None
+
+    @classmethod
+    def _load(cls, path: Path) -> LinearModel:
         suffix = path.suffix.lower()
         if suffix == ".npz":
             with np.load(path, allow_pickle=False) as f:

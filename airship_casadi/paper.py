@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .outputs import atomic_file, write_text
 from .params import AirshipParams
 from .plotting.paper import FIGURES, draw
 from .scenarios import AFT_KEPT, GUST_START, SCENARIO_NAMES, Scenario, half_tank_time, scenario
@@ -299,11 +300,12 @@ def write_table(checks: list[Check], out_dir: str | Path) -> tuple[Path, Path]:
     """Write the ``checks`` as ``comparison.md`` and ``comparison.csv`` into ``out_dir`` (created);
     returns both paths."""
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    md = out / "comparison.md"
-    md.write_text("# Sec. VI of AIAA 2009-735 against the simulation\n\n" + table_markdown(checks))
+    md = write_text(
+        out / "comparison.md",
+        "# Sec. VI of AIAA 2009-735 against the simulation\n\n" + table_markdown(checks),
+    )
     path = out / "comparison.csv"
-    with path.open("w", newline="") as fh:
+    with atomic_file(path) as tmp, tmp.open("w", newline="") as fh:
         writer = csv.writer(fh)
         writer.writerow(["source", "statement", "simulated", "criterion", "verdict"])
         writer.writerows(

@@ -7,13 +7,17 @@ the inertia matrix ``inertia_xx`` … ``inertia_zz`` (row-major), per-tank quant
 number (``fuel_cm_1_x``, ``fuel_flow_1``).
 
 A *partial* result (the integrator failed and the caller asked for what was computed) carries
-``partial = True`` and the reason in ``message``; both survive NPZ round trips. CSV files hold the
-numbers only: header ``t`` then the channel names.
+``partial = True`` and the reason in ``message``; events of the run (a tank running dry) are in
+``meta["events"]``. Both survive every format: NPZ keeps them in ``_labels``; a CSV file (header
+``t`` then the channel names) carries them on a first comment line
+``# airship_casadi: {"partial": …, "message": …, "events": […]}`` whenever there is something to
+label. Files are written atomically (:mod:`airship_casadi.outputs`).
 """
 
 from __future__ import annotations
 
 import json
+import zipfile
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
@@ -21,8 +25,12 @@ import numpy as np
 
 from .errors import InputError
 from .layout import OUTPUT_UNITS, unit
+from .outputs import atomic_file
 
 __all__ = ["Trajectory", "load_trajectory", "channel_unit", "OUTPUT_UNITS"]
+
+#: The start of the comment line that labels a CSV trajectory (partial, events).
+_CSV_LABEL = "# airship_casadi: "
 
 
 def channel_unit(name: str) -> str:
@@ -125,23 +133,26 @@ class Trajectory:
         """Write CSV to ``path``: header ``t`` then the channel names; SI units, radians; full
         precision. Returns the path."""
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
         data = np.column_stack([self.t] + [self._data[n] for n in self.names])
-        np.savetxt(
-            path,
-            data,
-            delimiter=",",
-            header=",".join(("t",) + self.names),
-            comments="",
-            fmt="%.17g",
-        )
+        header = ",".join(("t",) + self.names)
+        label = self._label()
+        if label:
+            header = f"{_CSV_LABEL}{json.dumps(label, default=str)}\n{header}"
+        with atomic_file(path) as tmp:
+            np.savetxt(tmp, data, delimiter=",", header=header, comments="", fmt="%.17g")
         return path
+
+    def _label(self) -> dict:
+        """What a CSV must say besides the numbers: partial, its reason, the run's events."""
+        events = self.meta.get("events") or []
+        if not (self.partial or events):
+            return {}
+        return {"partial": self.partial, "message": self.message, "events": events}
 
     def to_npz(self, path: str | Path) -> Path:
         """Write NPZ to ``path``: ``t``, one array per channel, and ``_labels`` (JSON: order,
         partial, message, meta). Returns the path."""
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
         labels = json.dumps(
             {
                 "names": list(self.names),
@@ -151,32 +162,62 @@ class Trajectory:
             },
             default=str,
         )
-        np.savez(path, t=self.t, _labels=np.array(labels), **self._data)
+        with atomic_file(path) as tmp, tmp.open("wb") as fh:
+            np.savez(fh, t=self.t, _labels=np.array(labels), **self._data)
         return path
 
     @classmethod
     def from_csv(cls, path: str | Path) -> Trajectory:
         """Read the CSV at ``path`` written by :meth:`to_csv`."""
         path = Path(path)
-        with path.open() as fh:
-            header = fh.readline().strip().split(",")
-        if not header or header[0] != "t":
-            raise InputError(f"{path}: not a trajectory CSV (the header must start with 't')")
-        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-        return cls(data[:, 0], {n: data[:, i + 1] for i, n in enumerate(header[1:])})
+        label: dict = {}
+        try:
+            with path.open(encoding="utf-8") as fh:
+                first = fh.readline()
+                if first.startswith(_CSV_LABEL):
+                    label = json.loads(first[len(_CSV_LABEL) :])
+                    first = fh.readline()
+            header = first.strip().split(",")
+            if not header or header[0] != "t":
+                raise InputError(f"{path}: not a trajectory CSV (the header must start with 't')")
+            data = np.loadtxt(path, delimiter=",", skiprows=2 if label else 1, ndmin=2)
+        except (OSError, UnicodeDecodeError, ValueError) as exc:
+            if isinstance(exc, InputError):
+                raise
+            raise InputError(f"cannot read trajectory {str(path)!r}: {exc}") from None
+        if data.shape[1] != len(header):
+            raise InputError(f"{path}: {data.shape[1]} columns for {len(header)} header names")
+        meta = {"events": label["events"]} if label.get("events") else {}
+        return cls(
+            data[:, 0],
+            {n: data[:, i + 1] for i, n in enumerate(header[1:])},
+            partial=bool(label.get("partial", False)),
+            message=str(label.get("message", "")),
+            meta=meta,
+        )
 
     @classmethod
     def from_npz(cls, path: str | Path) -> Trajectory:
         """Read the NPZ at ``path`` written by :meth:`to_npz` (with its labels)."""
-        with np.load(Path(path), allow_pickle=False) as f:
-            labels = json.loads(str(f["_labels"]))
-            return cls(
-                f["t"],
-                {n: f[n] for n in labels["names"]},
-                partial=labels["partial"],
-                message=labels["message"],
-                meta=labels["meta"],
-            )
+        try:
+            with np.load(Path(path), allow_pickle=False) as f:
+                if "_labels" not in f.files:
+                    raise InputError(
+                        f"{path}: not a trajectory NPZ (written by Trajectory.to_npz: it has no "
+                        "_labels)"
+                    )
+                labels = json.loads(str(f["_labels"]))
+                return cls(
+                    f["t"],
+                    {n: f[n] for n in labels["names"]},
+                    partial=labels["partial"],
+                    message=labels["message"],
+                    meta=labels["meta"],
+                )
+        except InputError:
+            raise
+        except (OSError, ValueError, KeyError, zipfile.BadZipFile) as exc:
+            raise InputError(f"cannot read trajectory {str(path)!r}: {exc}") from None
 
 
 def load_trajectory(path: str | Path) -> Trajectory:

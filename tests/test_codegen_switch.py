@@ -157,9 +157,12 @@ def test_cli_codegen_option(monkeypatch, capsys):
     argv = ["trim", "--T-main", "20", "--json"]
     assert main(argv) == 0
     off = json.loads(capsys.readouterr().out)
-    with pytest.warns(RuntimeWarning, match="no C compiler"):
-        assert main(argv + ["--codegen", "auto"]) == 0
-    assert json.loads(capsys.readouterr().out) == off
+    assert main(argv + ["--codegen", "auto"]) == 0
+    captured = capsys.readouterr()
+    assert json.loads(captured.out) == off
+    # the fallback warning is one line on stderr, without Python's source line
+    warning = [ln for ln in captured.err.splitlines() if "no C compiler" in ln]
+    assert len(warning) == 1 and warning[0].startswith("airship-casadi trim: warning: ")
     assert main(argv + ["--codegen", "on"]) == 2  # required but impossible: one-line error
     err = capsys.readouterr().err
     assert "error: no C compiler found" in err and "Traceback" not in err

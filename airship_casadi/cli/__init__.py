@@ -5,10 +5,15 @@ exit 2."""
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
+import signal
 import sys
+import threading
+import warnings
 
 from ..errors import AirshipError
+from ..version import __version__
 
 __all__ = ["main", "build_parser", "SUBCOMMANDS"]
 
@@ -23,6 +28,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Time-varying-mass airship dynamics (AIAA 2009-735) in CasADi. "
         "SI units; angles in degrees on the command line where labelled (deg).",
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name in SUBCOMMANDS:
@@ -53,14 +59,53 @@ def main(argv: list[str] | None = None) -> int:
     """
     parser = build_parser()
     args = parser.parse_args(argv)
+    with _interrupts() as interrupted, _one_line_warnings(args.command):
+        try:
+            return int(args.run(args) or 0)
+        except BaseException as exc:
+            # An interrupt inside CasADi's C code can surface as another exception (a failed
+            # Ipopt status, a None result, a SystemError): once Ctrl-C was pressed, it is an
+            # interrupt, whatever it looks like.
+            if interrupted.is_set() or isinstance(exc, KeyboardInterrupt):
+                print(f"airship-casadi {args.command}: interrupted", file=sys.stderr)
+                return 130
+            if isinstance(exc, (AirshipError, ValueError, OSError)):
+                print(f"airship-casadi {args.command}: error: {exc}", file=sys.stderr)
+                return 2
+            raise
+
+
+@contextlib.contextmanager
+def _interrupts():
+    """SIGINT sets a flag (then raises KeyboardInterrupt as usual) for the duration of a command;
+    the previous handler is restored afterwards. Only in the main thread (signals go there)."""
+    flag = threading.Event()
+    if threading.current_thread() is not threading.main_thread():
+        yield flag
+        return
+
+    def handler(signum, frame):
+        flag.set()
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGINT, handler)
     try:
-        return int(args.run(args) or 0)
-    except KeyboardInterrupt:
-        print(f"airship-casadi {args.command}: interrupted", file=sys.stderr)
-        return 130
-    except (AirshipError, ValueError, OSError) as exc:
-        print(f"airship-casadi {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+        yield flag
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+@contextlib.contextmanager
+def _one_line_warnings(command: str):
+    """Warnings of the library as one line each on stderr (``airship-casadi CMD: warning: …``),
+    without the source line Python prints by default."""
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        print(f"airship-casadi {command}: warning: {message}", file=sys.stderr)
+
+    with warnings.catch_warnings():
+        warnings.showwarning = show
+        yield
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -2,6 +2,6 @@ import sys
 
 from . import main
 
-__all__ = []
+__all__: list[str] = []
 
 sys.exit(main())

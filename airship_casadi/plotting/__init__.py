@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..outputs import atomic_file
+
 __all__ = ["pyplot", "stacked_axes", "save"]
 
 
@@ -42,8 +44,10 @@ def save(fig, path: str | Path, dpi: int = 120) -> Path:
     """Save ``fig`` as PNG at ``path`` with ``dpi`` dots per inch (parent folders created) and close
     it; returns the path."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    pyplot().close(fig)
+    try:
+        with atomic_file(path) as tmp:
+            fig.savefig(tmp, dpi=dpi, format=path.suffix.lstrip(".").lower() or "png")
+    finally:
+        pyplot().close(fig)
     return path

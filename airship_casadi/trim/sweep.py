@@ -13,6 +13,7 @@ import numpy as np
 
 from ..errors import ParameterError, SolverError
 from ..layout import unit
+from ..outputs import atomic_file, write_text
 from .solver import Trimmer, TrimResult
 from .spec import TrimSpec
 
@@ -99,7 +100,6 @@ class TrimSweep:
         """Write the table as CSV to ``path``; the header carries the units (``theta [rad]``).
         Returns the path."""
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
         units = {
             "alpha": "rad",
             "beta": "rad",
@@ -114,7 +114,7 @@ class TrimSweep:
             f"{c} [{units.get(c) or unit(c)}]" if (units.get(c) or unit(c)) else c
             for c in self.columns()
         ]
-        with path.open("w", newline="") as fh:
+        with atomic_file(path) as tmp, tmp.open("w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(header)
             for row in self.table():
@@ -124,15 +124,15 @@ class TrimSweep:
     def to_json(self, path: str | Path) -> Path:
         """Write the records (and failures) as JSON to ``path``. Returns the path."""
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(
+        write_text(
+            path,
             json.dumps(
                 {
                     "records": self.records(),
                     "failures": [{"fuel_fraction": f, "error": m} for f, m in self.failures],
                 },
                 indent=1,
-            )
+            ),
         )
         return path
 
