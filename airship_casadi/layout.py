@@ -36,6 +36,7 @@ import casadi as ca
 import numpy as np
 
 from .errors import InputError, StateError
+from .validation import is_number, numeric_array
 
 __all__ = [
     "Layout",
@@ -102,6 +103,7 @@ OUTPUT_UNITS: dict[str, str] = {
     "fuel_cm_dot": "m/s",
     "fuel_cm_ddot": "m/s^2",
     "fuel_flow": "kg/s",
+    "thrust": "N",
 }
 
 _FUEL_PREFIX = "m_fuel_"
@@ -248,7 +250,11 @@ class Layout:
         merged = {**(values or {}), **named}
         out = self.zeros()
         for name, value in merged.items():
-            out[self.index(name)] = value
+            i = self.index(name)
+            if not is_number(value):
+                error = StateError if self.kind == "state" else InputError
+                raise error(f"{self.kind} {name} must be a real number, got {value!r}")
+            out[i] = value
         return out
 
     def split(self, v: Any) -> dict[str, Any]:
@@ -303,8 +309,8 @@ class Layout:
         what = what or self.kind
         error = StateError if self.kind == "state" else InputError
         try:
-            arr = np.asarray(v, dtype=float).ravel()
-        except (TypeError, ValueError):
+            arr = numeric_array(what, v).ravel()
+        except InputError:
             raise error(
                 f"{what} must be {self.size} numbers {list(self.names)}, got {v!r}"
             ) from None

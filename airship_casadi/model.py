@@ -51,6 +51,7 @@ _OUTPUT_DOC = {
     "fuel_cm_dot": "its rate in the body frame (m/s, 3 x k)",
     "fuel_cm_ddot": "its second rate in the body frame (m/s^2, 3 x k)",
     "fuel_flow": "fuel mass rate of each tank (kg/s, <= 0, 1 x k)",
+    "thrust": "thrust each engine produces along its axis (N, 1 x engines; 0 once its tank is dry)",
 }
 
 FUEL_ROUNDOFF = (
@@ -297,13 +298,13 @@ class AirshipModel:
 
     # ------------------------------------------------------------------ building blocks
     def _fuel(self, m, controls):
-        """Per-tank fuel rate ṁ_j, per-engine flow ṁ_l (both <= 0, kg/s) and thrust forces (N,
-        body)."""
+        """Per-tank fuel rate ṁ_j (<= 0, kg/s), the ports (position, flow ṁ_l <= 0), the thrust
+        forces (position, N in body axes) and the thrust each engine produces (N, 1 x engines)."""
         prm = self.params
         T = self.layout.control.split(controls)
         gamma = T["gamma"]
         mdot_tank = [0] * prm.n_tanks
-        ports, forces = [], []
+        ports, forces, produced = [], [], []
         for e in prm.engines:
             j = prm.tank_index(e.tank)
             thrust = e.share * T[e.thrust_input]
@@ -321,7 +322,9 @@ class AirshipModel:
                 else ca.DM([0, 1, 0])
             )
             forces.append((ca.DM(e.position), thrust * direction))  # Eqs. (39)-(41)
-        return ca.vertcat(*mdot_tank), ports, forces
+            produced.append(thrust)
+        produced = ca.horzcat(*produced) if produced else ca.DM.zeros(1, 0)
+        return ca.vertcat(*mdot_tank), ports, forces, produced
 
     def _build(self, x, controls, wind):
         prm = self.params
@@ -338,7 +341,7 @@ class AirshipModel:
         Vdot_wind = R @ dW - ca.cross(omega, RW)  # d/dt(R W) in body axes: V̇ = U̇ + this
 
         # --- fuel: masses, flows, CM positions and their body-frame rates from the tank geometry
-        mdot, ports, thrusts = self._fuel(m, controls)
+        mdot, ports, thrusts, produced = self._fuel(m, controls)
         rho = [prm.tanks[j].fuel_cm(m[j]) for j in range(k)]
         rho_d = [ca.jtimes(rho[j], m, mdot) for j in range(k)]  # ρ̇_j = ∂ρ/∂m ṁ
         rho_dd = [ca.jtimes(rho_d[j], m, mdot) for j in range(k)]  # ρ̈_j = ∂ρ̇/∂m ṁ (controls held)
@@ -445,6 +448,7 @@ class AirshipModel:
             "fuel_cm_dot": ca.horzcat(*rho_d),
             "fuel_cm_ddot": ca.horzcat(*rho_dd),
             "fuel_flow": mass_dot.T,
+            "thrust": produced,
         }
         return xdot, out
 

@@ -17,7 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .outputs import atomic_file, write_text
+from .errors import InputError
+from .outputs import OutputFolder, atomic_file, write_text
 from .params import AirshipParams
 from .plotting.paper import FIGURES, draw
 from .scenarios import AFT_KEPT, GUST_START, SCENARIO_NAMES, Scenario, half_tank_time, scenario
@@ -34,11 +35,17 @@ __all__ = [
     "HOLDS",
     "PARTLY",
     "FAILS",
+    "MAX_OUTPUT_STEP",
 ]
 
 Runs = Mapping[str, Mapping[str, Trajectory]]  # scenario -> case -> trajectory
 
 HOLDS, PARTLY, FAILS = "holds", "partly", "does not hold"
+
+#: Coarsest output step (s) of :func:`reproduce`. The verdicts were checked to be the same as at
+#: 1 s for steps up to 1000 s (the tank's dry time comes from the fuel flow, not the sampling);
+#: this limit keeps a margin of ten.
+MAX_OUTPUT_STEP = 100.0
 
 
 @dataclass(frozen=True)
@@ -100,11 +107,7 @@ def comparison(runs: Runs, params: AirshipParams | None = None) -> list[Check]:
 
     # --- Sec. VI.A: endurance
     e = runs["empty"]["Normal"]
-    dry = (
-        e.t[np.argmax(e["m_fuel_1"] <= params.dry_threshold)]
-        if np.any(e["m_fuel_1"] <= params.dry_threshold)
-        else np.nan
-    )
+    dry = next((ev["t"] for ev in e.meta.get("events", []) if ev["event"] == "tank dry"), np.nan)
     add(
         "Sec. VI.A",
         "at full thrust (20 N) the tank empties in 10300 s",
@@ -337,17 +340,27 @@ def reproduce(
     integrator: IntegratorLike = None,
     codegen: CodegenLike = False,
 ) -> tuple[list[Path], list[Check], dict[str, float]]:
-    """Run every scenario for ``params`` (default AS500; output every ``dt`` s; ``integrator`` and
-    ``codegen`` as for :func:`~airship_casadi.simulation.simulate`), draw Figs. 2–12 and write the
-    comparison table into ``out_dir``; returns (figure paths, checks, wall times in s)."""
+    """Run every scenario for ``params`` (default AS500; output every ``dt`` s, at most
+    :data:`MAX_OUTPUT_STEP`; ``integrator`` and ``codegen`` as for
+    :func:`~airship_casadi.simulation.simulate`), draw Figs. 2–12 and write the comparison table
+    into the folder ``out_dir``; returns (figure paths, checks, wall times in s).
+
+    The folder is written as a whole (:class:`~airship_casadi.outputs.OutputFolder`): an
+    interrupted run leaves an older set of figures untouched, never a mix of two runs."""
+    if not (np.isfinite(dt) and 0 < dt <= MAX_OUTPUT_STEP):
+        raise InputError(
+            f"dt must be in (0, {MAX_OUTPUT_STEP:g}] s: the comparison reads the runs at 300 s, "
+            f"1000 s and over 500 s windows, which a coarser output step would blur; got {dt!r}"
+        )
     timings: dict[str, float] = {}
     start = time.perf_counter()
     scenarios = {name: scenario(name, params, dt) for name in SCENARIO_NAMES}
     runs = {name: sc.run(integrator, codegen) for name, sc in scenarios.items()}
     timings["simulate"] = time.perf_counter() - start
     start = time.perf_counter()
-    figures = draw_figures(scenarios, runs, out_dir)
-    timings["figures"] = time.perf_counter() - start
     checks = comparison(runs, params)
-    write_table(checks, out_dir)
-    return figures, checks, timings
+    with OutputFolder(out_dir) as out:
+        figures = draw_figures(scenarios, runs, out.path)
+        write_table(checks, out.path)
+    timings["figures"] = time.perf_counter() - start
+    return [Path(out_dir) / p.name for p in figures], checks, timings

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ParameterError
+from .errors import ParameterError, SolverError
 from .linearize import Linearizer, LinearModel
 from .model import AirshipModel
 from .params import AirshipParams
@@ -142,19 +142,24 @@ class Scenario:
         """Simulate every case with the settings ``integrator`` and ``codegen`` (as for
         :func:`~airship_casadi.simulation.simulate`); returns ``{case name: Trajectory}`` on
         :attr:`t_grid`."""
-        return {
-            c.name: simulate(
-                c.model,
-                c.x0,
-                self.t_grid,
-                controls=c.controls,
-                wind=c.wind,
-                meta={"scenario": self.name, "case": c.name},
-                integrator=integrator,
-                codegen=codegen,
-            )
-            for c in self.cases
-        }
+        runs = {}
+        for c in self.cases:
+            try:
+                runs[c.name] = simulate(
+                    c.model,
+                    c.x0,
+                    self.t_grid,
+                    controls=c.controls,
+                    wind=c.wind,
+                    meta={"scenario": self.name, "case": c.name},
+                    integrator=integrator,
+                    codegen=codegen,
+                )
+            except SolverError as exc:
+                raise SolverError(
+                    f"scenario {self.name!r}, case {c.name!r}: {exc}", exc.status, exc.details
+                ) from None
+        return runs
 
 
 def main_burn_rate(params: AirshipParams, thrust: float = THRUST) -> float:

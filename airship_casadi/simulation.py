@@ -70,6 +70,8 @@ def output_channels(model: AirshipModel) -> list[tuple[str, str, int, int]]:
                 for r in range(rows)
                 for c in range(cols)
             ]
+        elif name == "thrust":  # one column per engine, by name
+            out += [(f"thrust_{e.name}", name, 0, c) for c, e in enumerate(model.params.engines)]
         elif name in _PER_TANK and rows == 1:
             out += [(f"{name}_{c + 1}", name, 0, c) for c in range(cols)]
         elif name in _PER_TANK:
@@ -476,7 +478,31 @@ class Simulator:
         else:
             for label, *_ in self._channels:
                 channels[label] = np.zeros(0)
+        events = self._events(t, channels)
+        if events:
+            meta = {**meta, "events": events}
         return Trajectory(t, channels, partial=partial, message=message, meta=meta)
+
+    def _events(self, t: np.ndarray, channels: dict[str, np.ndarray]) -> list[dict]:
+        """Tanks that run dry during the run: ``{"event": "tank dry", "tank", "state", "t"}``.
+        The time is found from the last sample with fuel left and its fuel flow (the flow is
+        smooth up to the dry fade-out), so it does not depend on the output step."""
+        m = self.model
+        if not m.time_varying_mass or t.size < 2:
+            return []
+        thr = m.params.dry_threshold
+        events = []
+        st = m.layout.state
+        for j, (tank, name) in enumerate(zip(m.params.tanks, st.group("fuel"))):
+            fuel, flow = channels[name], channels[f"fuel_flow_{j + 1}"]
+            below = np.flatnonzero(fuel <= thr)
+            if fuel[0] <= thr or not below.size:
+                continue
+            k = int(below[0])
+            rate = max(-flow[k - 1], (fuel[k - 1] - fuel[k]) / (t[k] - t[k - 1]))
+            t_dry = float(min(t[k], t[k - 1] + (fuel[k - 1] - thr) / rate))
+            events.append({"event": "tank dry", "tank": tank.name, "state": name, "t": t_dry})
+        return events
 
 
 #: Simulators reused by :func:`simulate`, per model and settings. This is the one piece of

@@ -9,9 +9,9 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ParameterError
+from .errors import InputError, ParameterError
 
-__all__ = ["finite", "positive", "nonnegative", "vector", "choice"]
+__all__ = ["is_number", "numeric_array", "finite", "positive", "nonnegative", "vector", "choice"]
 
 
 def _with_unit(unit: str) -> str:
@@ -39,7 +39,7 @@ def finite(name: str, value: Any, unit: str = "") -> float:
     ParameterError
         If ``value`` is not a real number or not finite.
     """
-    if not _is_number(value):
+    if not is_number(value):
         raise ParameterError(f"{name} must be a real number{_with_unit(unit)}, got {value!r}")
     v = float(value)
     if not math.isfinite(v):
@@ -47,13 +47,56 @@ def finite(name: str, value: Any, unit: str = "") -> float:
     return v
 
 
-def _is_number(value: Any) -> bool:
-    """A real number: int, float or a NumPy real scalar; not a bool, not a string."""
+def is_number(value: Any) -> bool:
+    """Whether ``value`` is a real number: an int, a float or a NumPy real scalar; a bool or a
+    string is not.
+
+    Parameters
+    ----------
+    value : Any
+        The input to test.
+
+    Returns
+    -------
+    bool
+    """
     if isinstance(value, (bool, np.bool_)):
         return False
     if isinstance(value, (int, float, np.integer, np.floating)):
         return True
     return isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf"
+
+
+def numeric_array(name: str, value: Any) -> np.ndarray:
+    """``value`` (a number, a NumPy array or a nested list of numbers) as a float array, with
+    :class:`~airship_casadi.errors.InputError` naming ``name`` if an entry is not a real number
+    (a bool, a string, ``None``) or the nesting is ragged.
+
+    Parameters
+    ----------
+    name : str
+        What the value is, for the message.
+    value : Any
+        The input.
+
+    Returns
+    -------
+    numpy.ndarray
+    """
+
+    def numeric(v: Any) -> bool:
+        if isinstance(v, np.ndarray):
+            return v.dtype.kind in "iuf"
+        if isinstance(v, (list, tuple)):
+            return all(numeric(x) for x in v)
+        return is_number(v)
+
+    if not numeric(value):
+        raise InputError(f"{name} must be real numbers, got {value!r}")
+    try:
+        return np.asarray(value, dtype=float)
+    except ValueError:
+        raise InputError(f"{name} must be a regular array of numbers, got {value!r}") from None
 
 
 def positive(name: str, value: Any, unit: str = "") -> float:
@@ -91,11 +134,10 @@ def vector(name: str, value: Any, n: int) -> np.ndarray:
     """
     if isinstance(value, np.ndarray):
         ok = value.dtype.kind in "iuf"
-    else:
-        try:
-            ok = all(_is_number(v) for v in value)
-        except TypeError:  # not a sequence
-            ok = False
+    elif isinstance(value, (list, tuple)):
+        ok = all(is_number(v) for v in value)
+    else:  # a string, a table, a scalar …
+        ok = False
     if not ok:
         raise ParameterError(f"{name} must be a list of {n} real numbers, got {value!r}")
     arr = np.asarray(value, dtype=float)
