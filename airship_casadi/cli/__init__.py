@@ -14,6 +14,7 @@ import warnings
 
 from ..errors import AirshipError
 from ..version import __version__
+from .options import record_given
 
 __all__ = ["main", "build_parser", "SUBCOMMANDS"]
 
@@ -33,6 +34,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     for name in SUBCOMMANDS:
         importlib.import_module(f"{__name__}.{name}").register(sub)
+    for subparser in sub.choices.values():
+        record_given(subparser)
     return parser
 
 

@@ -7,7 +7,14 @@ import argparse
 
 import numpy as np
 
-from .options import codegen_switch, integer_at_least, one_line_errors, params_from_args, positive
+from .options import (
+    codegen_switch,
+    integer_at_least,
+    one_line_errors,
+    params_from_args,
+    positive,
+    refuse,
+)
 from .trim import add_trim_arguments, trims_from_args
 
 __all__ = ["register", "run"]
@@ -26,9 +33,9 @@ def register(sub) -> None:
             usage="airship-casadi linearize [options]",
             help="export linearised A/B/E matrices at trims, along a scenario or a trajectory",
             description="Linearise the airship (CasADi Jacobians of the model) at trim points, "
-            "along a simulated scenario of the paper, or along a trajectory given as an NPZ file "
-            "with arrays t (N,), X (N, nx), U (N, nu) and optionally W (N, 6). SI units, rad in "
-            "the files.",
+            "along a simulated scenario of the paper, or along a trajectory file: one written by "
+            "`airship-casadi simulate` (.csv or .npz), or an NPZ with arrays t (N,), X (N, nx), "
+            "U (N, nu) and optionally W (N, 6). SI units, rad in the files.",
         )
     )
     add_trim_arguments(p)
@@ -43,8 +50,9 @@ def register(sub) -> None:
     src.add_argument(
         "--trajectory",
         default=None,
-        metavar="FILE.npz",
-        help="linearise along this trajectory instead of at trims",
+        metavar="FILE",
+        help="linearise along this trajectory (.csv/.npz from simulate, or t/X/U arrays in .npz) "
+        "instead of at trims",
     )
     g.add_argument("--case", default="Normal", help="case of --scenario (default 'Normal')")
     g.add_argument("--dt", type=positive, default=1.0, help="--scenario output step (s), default 1")
@@ -73,20 +81,35 @@ def register(sub) -> None:
     p.set_defaults(run=run)
 
 
-def _trajectory(path: str, nx: int):
-    from ..errors import ParameterError
+def _linearize_file(lin, path: str):
+    """Linearise along the trajectory file ``path``: the simulator's CSV/NPZ (a ``Trajectory``),
+    or an NPZ of arrays ``t``, ``X``, ``U`` (and ``W``)."""
+    import zipfile
 
+    from ..errors import InputError
+    from ..trajectory import load_trajectory
+
+    if path.lower().endswith(".csv"):
+        return lin.along_trajectory(load_trajectory(path))
+    if not zipfile.is_zipfile(path):
+        raise InputError(f"cannot read trajectory {path!r}: not an NPZ file (not a zip archive)")
     try:
-        with np.load(path) as f:
+        with np.load(path, allow_pickle=False) as f:
             data = {k: f[k] for k in f.files}
-    except (OSError, ValueError) as exc:
-        raise ParameterError(f"cannot read trajectory {path!r}: {exc}") from None
+    except (OSError, ValueError, zipfile.BadZipFile) as exc:
+        raise InputError(f"cannot read trajectory {path!r}: {exc}") from None
+    if "_labels" in data:  # written by simulate
+        return lin.along_trajectory(load_trajectory(path))
     missing = [k for k in ("t", "X", "U") if k not in data]
     if missing:
-        raise ParameterError(
-            f"trajectory {path!r} lacks array(s) {missing}; needs t (N,), X (N, {nx}), U (N, 5)"
+        nx, nu = lin.model.nx, lin.model.nu
+        raise InputError(
+            f"trajectory {path!r} lacks array(s) {missing}: it is neither a simulate output nor "
+            f"arrays t (N,), X (N, {nx}), U (N, {nu})"
         )
-    return data["t"], data["X"], data["U"], data.get("W")
+    return lin.along(
+        data["t"], data["X"], data["U"], data.get("W"), description=f"trajectory {path}"
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -97,6 +120,14 @@ def run(args: argparse.Namespace) -> int:
 
     if not args.out.lower().endswith(EXPORT_FORMATS):
         raise ParameterError(f"--out must end in one of {list(EXPORT_FORMATS)}, got {args.out!r}")
+    scenario_only = ("case", "dt", "every")
+    if args.scenario or args.trajectory:
+        source = "--scenario" if args.scenario else "--trajectory"
+        refuse(args, args.trim_options, f"states a trim, which {source} does not use")
+    if not args.scenario:
+        refuse(args, scenario_only, "only with --scenario")
+    else:
+        refuse(args, ("frozen",), "not with --scenario (each case has its own model)")
     status = 0
     if args.scenario:
         lm = linearize_case(
@@ -112,9 +143,7 @@ def run(args: argparse.Namespace) -> int:
         lin = Linearizer(
             AirshipModel(params, time_varying_mass=not args.frozen), codegen=codegen_switch(args)
         )
-        lm = lin.along(
-            *_trajectory(args.trajectory, lin.model.nx), description=f"trajectory {args.trajectory}"
-        )
+        lm = _linearize_file(lin, args.trajectory)
     else:
         params, result = trims_from_args(args)
         if not result.results:

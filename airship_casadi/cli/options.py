@@ -7,6 +7,8 @@ import argparse
 import sys
 
 __all__ = [
+    "record_given",
+    "refuse",
     "add_airship_arguments",
     "params_from_args",
     "one_line_errors",
@@ -80,6 +82,43 @@ def integer_at_least(option: str, minimum: int):
         return n
 
     return parse
+
+
+def record_given(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """Make ``parser`` remember which options the command line gave (not their defaults), for
+    :func:`refuse`: each option's action records its option string when argparse calls it."""
+    for action in parser._actions:  # argparse has no public hook for "was it given"
+        if action.option_strings and not isinstance(action, argparse._HelpAction):
+            action.__class__ = _recording(type(action))
+    return parser
+
+
+def _recording(cls):
+    """A subclass of the argparse action class ``cls`` that records the option it was called as."""
+    if getattr(cls, "_records", False):
+        return cls
+
+    class Recording(cls):
+        _records = True
+
+        def __call__(self, parser, namespace, values, option_string=None):
+            given = namespace.__dict__.setdefault("_given", {})
+            given[self.dest] = option_string
+            super().__call__(parser, namespace, values, option_string)
+
+    Recording.__name__ = f"Recording{cls.__name__}"
+    return Recording
+
+
+def refuse(args, dests, why: str) -> None:
+    """A one-line :class:`~airship_casadi.errors.InputError` if any option of ``dests`` (argparse
+    destinations) was given on the command line: ``"--duration, --thrust: <why>"``."""
+    from ..errors import InputError
+
+    given = getattr(args, "_given", {})
+    named = [given[d] for d in dests if d in given]
+    if named:
+        raise InputError(f"{', '.join(named)}: {why}")
 
 
 def add_airship_arguments(group) -> None:

@@ -13,11 +13,13 @@ from .options import (
     add_airship_arguments,
     add_codegen_argument,
     codegen_switch,
+    integer_at_least,
     number,
     numbers,
     one_line_errors,
     params_from_args,
     positive,
+    refuse,
 )
 
 __all__ = ["register", "run"]
@@ -59,11 +61,13 @@ def register(sub) -> None:
     src.add_argument(
         "--case", help="only this case of the scenario (e.g. 'Normal', 'No burn', 'No fuel')"
     )
-    user = p.add_argument_group("user-given run (ignored with --scenario)")
+    p.add_argument(
+        "--dt", type=positive, default=1.0, help="output step (s), default 1 (both kinds of run)"
+    )
+    user = p.add_argument_group("user-given run (refused with --scenario)")
     user.add_argument(
         "--duration", type=positive, default=100.0, help="simulated time (s), default 100"
     )
-    user.add_argument("--dt", type=positive, default=1.0, help="output step (s), default 1")
     user.add_argument(
         "--altitude", type=number, default=20.0, help="initial hover altitude (m), default 20"
     )
@@ -113,7 +117,13 @@ def register(sub) -> None:
         help="add MIL-F-8785C low-altitude Dryden turbulence for a wind speed at 20 ft W20 (m/s), "
         "frozen at 20 m/s airspeed",
     )
-    user.add_argument("--seed", type=int, default=0, help="turbulence random seed, default 0")
+    user.add_argument(
+        "--seed",
+        type=integer_at_least("--seed", 0),
+        default=0,
+        help="turbulence random seed (integer >= 0), default 0",
+    )
+    p.set_defaults(user_options=tuple(a.dest for a in user._group_actions))
     num = p.add_argument_group("model and integrator")
     add_airship_arguments(num)
     num.add_argument(
@@ -170,6 +180,26 @@ def _user_case(args, params):
     return t_grid, [Case("run", model, model.hover_state(args.altitude), ctrl, wind)]
 
 
+#: Largest output a user-given run may produce (bytes held in memory while it is written).
+_MAX_OUTPUT_BYTES = 2 * 1024**3
+#: Channels of a run's output and copies held while writing, for the size estimate.
+_CHANNELS, _COPIES = 80, 3
+
+
+def _check_size(duration: float, dt: float) -> None:
+    """Refuse a run whose output would not fit, before any memory is allocated."""
+    from ..errors import InputError
+
+    samples = duration / dt + 1
+    size = samples * _CHANNELS * 8 * _COPIES
+    if size > _MAX_OUTPUT_BYTES:
+        raise InputError(
+            f"--duration {duration:g} s at --dt {dt:g} s gives {samples:.3g} output samples, about "
+            f"{size / 1024**3:.3g} GiB in memory (limit {_MAX_OUTPUT_BYTES / 1024**3:g} GiB): "
+            "raise --dt or shorten --duration"
+        )
+
+
 def run(args: argparse.Namespace) -> int:
     from ..errors import InputError
     from ..scenarios import scenario
@@ -180,12 +210,18 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--out must end in .csv or .npz, got {str(args.out)!r}")
     params = params_from_args(args)
     if args.scenario:
+        refuse(
+            args,
+            args.user_options,
+            "only for a user-given run; --scenario runs the paper's cases as they are",
+        )
         sc = scenario(args.scenario, params, args.dt)
         cases = [sc.case(args.case)] if args.case else list(sc.cases)
         t_grid = sc.t_grid
     else:
         if args.case:
             raise InputError("--case needs --scenario")
+        _check_size(args.duration, args.dt)
         t_grid, cases = _user_case(args, params)
     status = 0
     for case in cases:
@@ -215,6 +251,13 @@ def run(args: argparse.Namespace) -> int:
             tr.to_npz(path)
         label = " (PARTIAL: " + tr.message + ")" if tr.partial else ""
         print(f"{case.name}: {len(tr)} samples, t = {tr.t[0]:g}..{tr.t[-1]:g} s -> {path}{label}")
+        for ev in tr.meta.get("events", []):
+            print(
+                f"airship-casadi simulate: {case.name}: tank {ev['tank']!r} ran dry at t = "
+                f"{ev['t']:.0f} s; its engines give no thrust after that (see the thrust_* "
+                "columns)",
+                file=sys.stderr,
+            )
         status = max(status, 1 if tr.partial else 0)
     if status:
         print("warning: some runs are partial (see above)", file=sys.stderr)

@@ -81,9 +81,10 @@ def _names(text: str) -> tuple[str, ...]:
 
 
 def add_trim_arguments(p: argparse.ArgumentParser) -> None:
-    """The options that state a trim, and ``--codegen`` (shared by trim, linearize and modes)."""
+    """The options that state a trim, and ``--codegen`` (shared by trim, linearize and modes);
+    the destinations of the trim-request options proper are kept as ``args.trim_options``."""
+    add_airship_arguments(p.add_argument_group("airship"))
     g = p.add_argument_group("trim request (angles in degrees)")
-    add_airship_arguments(g)
     fuel = g.add_mutually_exclusive_group()
     fuel.add_argument(
         "--fuel-fraction",
@@ -166,6 +167,7 @@ def add_trim_arguments(p: argparse.ArgumentParser) -> None:
         metavar="M",
         help="altitude of the reported state (m)",
     )
+    p.set_defaults(trim_options=tuple(a.dest for a in g._group_actions))
     add_codegen_argument(p)
 
 
@@ -206,10 +208,21 @@ def spec_from_args(args: argparse.Namespace):
     )
 
 
+#: Largest --sweep (points); each trim takes a few ms, so this is minutes of work at most.
+_MAX_SWEEP = 100_000
+
+
 def fuel_fractions_from_args(args: argparse.Namespace) -> list[float]:
+    from ..errors import InputError
     from ..trim.sweep import fuel_grid
 
     if args.sweep is not None:
+        if args.sweep > _MAX_SWEEP:
+            raise InputError(
+                f"--sweep {args.sweep} asks for {args.sweep} trims (about "
+                f"{args.sweep * 2e-3 / 60:.3g} min and {args.sweep * 5e-3:.3g} MB of results); "
+                f"at most {_MAX_SWEEP}: lower --sweep"
+            )
         return list(fuel_grid(args.sweep))
     return args.fuel_fraction or [1.0]
 

@@ -151,6 +151,12 @@ class TrimSpec:
                 raise ParameterError(f"bounds[{n!r}] must satisfy lo <= hi, got ({lo}, {hi})")
             checked[n] = (lo, hi)
         object.__setattr__(self, "bounds", checked)
+        fixed = sorted(n for n in checked if n not in free)
+        if fixed:
+            raise ParameterError(
+                f"bounds given for control(s) {fixed} that are not free (free: {list(free)}): a "
+                "bound applies to a free control only; add them to free"
+            )
         for n in free:
             lo, hi = self.bound(n)
             guess = self.controls.get(n)
