@@ -35,8 +35,10 @@ import hashlib
 import json
 import os
 import shutil
+import stat
 import subprocess
 import sys
+import time
 import uuid
 import warnings
 from collections.abc import Iterable, Mapping
@@ -58,6 +60,7 @@ __all__ = [
     "default_cache_dir",
     "find_compiler",
     "clear_warnings",
+    "STALE_AFTER",
 ]
 
 CACHE_ENV = "AIRSHIP_CASADI_CACHE"
@@ -241,6 +244,11 @@ def _library(
         h.update(b"\0")
     key = h.hexdigest()
     directory = Path(cache_dir).expanduser() if cache_dir is not None else default_cache_dir()
+    try:
+        _private_folder(directory)
+    except CompilationError as exc:
+        _fallback(str(exc), enabled)
+        return None
     meta_path = directory / f"{stem}-{key[:16]}.json"
     lib = _trusted(meta_path, key, refs)
     if lib is not None:
@@ -252,13 +260,52 @@ def _library(
         return None
 
 
+def _private_folder(directory: Path) -> None:
+    """Make sure the cache folder exists and is the user's alone (created with mode 0700).
+
+    A library in the cache is loaded into this process, and loading a shared library runs its
+    constructors: a folder that someone else can write to (or that another user owns) could hold
+    a planted library with a matching entry, so it is refused, not used."""
+    if directory.exists() and not directory.is_dir():
+        raise CompilationError(f"the codegen cache {str(directory)!r} is not a folder")
+    try:
+        directory.mkdir(mode=0o700, parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CompilationError(
+            f"cannot create the codegen cache {str(directory)!r}: {exc.strerror}"
+        ) from None
+    st = directory.stat()
+    if st.st_uid != os.geteuid() or st.st_mode & 0o022:
+        raise CompilationError(
+            f"the codegen cache {str(directory)!r} can be written by others (mode "
+            f"{stat.S_IMODE(st.st_mode):o}, owner uid {st.st_uid}): refusing to load or build "
+            "code there; point AIRSHIP_CASADI_CACHE (or cache_dir) at a folder of your own with "
+            "mode 700"
+        )
+    if not os.access(directory, os.W_OK | os.X_OK):
+        raise CompilationError(f"cannot write into the codegen cache {str(directory)!r}")
+
+
+def _own_file(path: Path) -> bool:
+    """Whether ``path`` is a regular file of this user that nobody else may write."""
+    try:
+        st = path.lstat()
+    except OSError:
+        return False
+    return stat.S_ISREG(st.st_mode) and st.st_uid == os.geteuid() and not st.st_mode & 0o022
+
+
 def _trusted(meta_path: Path, key: str, refs: Mapping[str, ca.Function]) -> Path | None:
     """The entry's library if its key, file hash and a test evaluation all check out."""
     try:
+        if not _own_file(meta_path):
+            return None
         meta = json.loads(meta_path.read_text())
         lib = meta_path.parent / meta["library"]
         ok = (
-            meta.get("format") == _FORMAT
+            _own_file(lib)
+            and Path(meta["library"]).name == meta["library"]  # no path outside the cache
+            and meta.get("format") == _FORMAT
             and meta.get("key") == key
             and sorted(meta.get("functions", [])) == sorted(refs)
             and _sha256(lib) == meta.get("sha256")
@@ -336,10 +383,27 @@ def _build(
     }
     tmp_meta = directory / f".{meta_path.name}.{token}.tmp"
     tmp_meta.write_text(json.dumps(meta, indent=1))
-    os.replace(
-        tmp_meta, meta_path
-    )  # a replaced library is not deleted: another process may be loading it
+    os.replace(tmp_meta, meta_path)
+    _remove_stale(directory, stem, keep=lib)
     return lib
+
+
+#: Age (s) after which a library that no entry names any more, or a leftover temporary file, is
+#: deleted. A library is never deleted when it is younger: another process may have read the old
+#: entry and be about to load its library.
+STALE_AFTER = 600.0
+
+
+def _remove_stale(directory: Path, stem: str, keep: Path) -> None:
+    """Delete this entry's replaced libraries and leftover temporaries older than
+    :data:`STALE_AFTER` (concurrent builds of one entry each leave a library; the last one wins)."""
+    now = time.time()
+    for path in list(directory.glob(f"{stem}.*.so")) + list(directory.glob(f".{stem}*.tmp")):
+        try:
+            if path != keep and now - path.lstat().st_mtime > STALE_AFTER and _own_file(path):
+                path.unlink()
+        except OSError:  # another process removed it first
+            pass
 
 
 def _sha256(path: Path) -> str:

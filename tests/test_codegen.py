@@ -217,3 +217,71 @@ def test_concurrent_processes_share_one_cache_entry(tmp_path):
         )
     assert len(list(tmp_path.glob("small-*.json"))) == 1
     assert not list(tmp_path.glob(".*.tmp"))  # no half-written files left behind
+
+
+# ----------------------------------------------------------------------------- a private cache
+def test_the_cache_folder_is_created_private(tmp_path):
+    cache = tmp_path / "new" / "cache"
+    if codegen.find_compiler() is None:
+        pytest.skip("no C compiler")
+    compiled(_small(), cg(True, cache_dir=cache, verbose=False))
+    assert cache.stat().st_mode & 0o777 == 0o700
+
+
+@needs_cc
+def test_a_cache_others_can_write_is_refused_and_nothing_is_loaded(tmp_path):
+    shared = tmp_path / "shared"
+    f = _small()
+    compiled(f, cg(True, cache_dir=shared, verbose=False))  # a valid entry …
+    shared.chmod(0o777)  # … in a folder anyone could have planted it in
+    with pytest.warns(RuntimeWarning, match=r"can be written by others .* refusing to load"):
+        g = compiled(f, cg("auto", cache_dir=shared, verbose=False))
+    assert g is f  # the SX Function, not the library
+    with pytest.raises(CompilationError, match=rf"{shared}.*mode 777"):
+        compiled(f, cg(True, cache_dir=shared))
+
+
+@needs_cc
+def test_a_planted_library_with_a_matching_entry_is_not_trusted(tmp_path):
+    """A file in the cache that is writable by others is never loaded, even with a valid hash."""
+    cache = tmp_path / "cache"
+    f = _small()
+    compiled(f, cg(True, cache_dir=cache, verbose=False))
+    (meta_path,) = cache.glob("small-*.json")
+    lib = cache / json.loads(meta_path.read_text())["library"]
+    lib.chmod(0o666)
+    assert (
+        codegen._trusted(meta_path, json.loads(meta_path.read_text())["key"], {"small": f}) is None
+    )
+
+
+@pytest.mark.parametrize("kind", ["file", "below_a_file"])
+def test_a_cache_path_that_cannot_be_a_folder_falls_back_naming_it(tmp_path, kind):
+    target = tmp_path / "plain"
+    target.write_text("")
+    cache = target if kind == "file" else target / "sub"
+    f = _small()
+    with pytest.warns(RuntimeWarning, match=rf"codegen cache '{cache}'"):
+        assert compiled(f, cg("auto", cache_dir=cache)) is f
+    with pytest.raises(CompilationError, match="codegen cache"):
+        compiled(f, cg(True, cache_dir=cache))
+
+
+@needs_cc
+def test_replaced_libraries_are_removed_once_stale(tmp_path):
+    import os
+    import time as _time
+
+    cache = tmp_path / "cache"
+    f = _small()
+    compiled(f, cg(True, cache_dir=cache, verbose=False))
+    (first,) = cache.glob("small-*.so")
+    (meta_path,) = cache.glob("small-*.json")
+    meta_path.unlink()  # force a rebuild of the same entry (as a concurrent build would)
+    compiled(f, cg(True, cache_dir=cache, verbose=False))
+    assert first.exists()  # young: another process may be about to load it
+    old = _time.time() - 2 * codegen.STALE_AFTER
+    os.utime(first, (old, old))
+    meta_path.unlink()
+    compiled(f, cg(True, cache_dir=cache, verbose=False))
+    assert not first.exists() and len(list(cache.glob("small-*.so"))) == 2
