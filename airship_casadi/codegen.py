@@ -61,6 +61,8 @@ __all__ = [
     "find_compiler",
     "clear_warnings",
     "STALE_AFTER",
+    "AUTO_COMPILE_BUDGET",
+    "compile_estimate",
 ]
 
 CACHE_ENV = "AIRSHIP_CASADI_CACHE"
@@ -254,7 +256,7 @@ def _library(
     if lib is not None:
         return lib
     try:
-        return _build(directory, meta_path, key, refs, compiler, flags, verbose)
+        return _build(directory, meta_path, key, refs, compiler, flags, verbose, enabled)
     except CompilationError as exc:
         _fallback(str(exc), enabled)
         return None
@@ -323,6 +325,7 @@ def _build(
     compiler: str,
     flags: tuple[str, ...],
     verbose: bool,
+    enabled: bool | str = True,
 ) -> Path:
     stem = meta_path.stem
     token = uuid.uuid4().hex[:12]
@@ -346,10 +349,18 @@ def _build(
     lib = directory / f"{stem}.{token}.so"
     tmp = directory / f".{stem}.{token}.so.tmp"
     cmd = [compiler, *flags, "-fPIC", "-shared", str(source), "-o", str(tmp), "-lm"]
+    seconds = compile_estimate(source.stat().st_size)
+    if enabled == "auto" and seconds > AUTO_COMPILE_BUDGET:
+        source.unlink(missing_ok=True)
+        raise CompilationError(
+            f"compiling {', '.join(refs)} would take about {seconds:.0f} s (more than the "
+            f"{AUTO_COMPILE_BUDGET:g} s that codegen 'auto' spends on one library); ask for "
+            "codegen on (True) to compile it once into the cache"
+        )
     if verbose:
         print(
             f"airship_casadi: compiling {', '.join(refs)} ({Path(compiler).name} "
-            f"{' '.join(flags)}) into {directory}",
+            f"{' '.join(flags)}, about {seconds:.1f} s, once) into {directory}",
             file=sys.stderr,
             flush=True,
         )
@@ -386,6 +397,29 @@ def _build(
     os.replace(tmp_meta, meta_path)
     _remove_stale(directory, stem, keep=lib)
     return lib
+
+
+#: Longest estimated compilation (s) that ``codegen="auto"`` starts for a library not yet in the
+#: cache; a longer one runs in the virtual machine instead (with one warning saying how long it
+#: would take). A cached library is always used.
+AUTO_COMPILE_BUDGET = 2.0
+
+
+def compile_estimate(source_bytes: int) -> float:
+    """Estimated compilation time (s) at -O1 of a generated C file of ``source_bytes`` bytes:
+    0.08 s + 6 µs per byte, measured on this project's functions (the dynamics, its Jacobian, the
+    outputs: 9–95 kB, 0.14–0.67 s on 2 cores); very large files take longer than this.
+
+    Parameters
+    ----------
+    source_bytes : int
+        Size of the generated C source (bytes).
+
+    Returns
+    -------
+    float
+    """
+    return 0.08 + 6e-6 * source_bytes
 
 
 #: Age (s) after which a library that no entry names any more, or a leftover temporary file, is

@@ -240,6 +240,8 @@ class Simulator:
                     "reltol": opt.rtol,
                     "max_num_steps": int(opt.max_steps),
                     "linear_solver": "csparse",
+                    # a failure is reported once, by SolverError, not as CVODES's own text
+                    "disable_internal_warnings": True,
                 },
             )
 

@@ -4,6 +4,7 @@ fallback."""
 from __future__ import annotations
 
 import json
+import re
 import warnings
 
 import casadi as ca
@@ -285,3 +286,22 @@ def test_replaced_libraries_are_removed_once_stale(tmp_path):
     meta_path.unlink()
     compiled(f, cg(True, cache_dir=cache, verbose=False))
     assert not first.exists() and len(list(cache.glob("small-*.so"))) == 2
+
+
+def test_auto_skips_a_long_compilation_and_says_how_long(tmp_path, monkeypatch):
+    if codegen.find_compiler() is None:
+        pytest.skip("no C compiler")
+    monkeypatch.setattr(codegen, "AUTO_COMPILE_BUDGET", 1e-6)
+    f = _small()
+    with pytest.warns(RuntimeWarning, match=r"would take about \d+ s .* codegen on"):
+        assert compiled(f, cg("auto", cache_dir=tmp_path)) is f
+    assert compiled(f, cg(True, cache_dir=tmp_path, verbose=False)).class_name() == "External"
+    # once it is in the cache, auto uses it whatever the budget
+    assert compiled(f, cg("auto", cache_dir=tmp_path)).class_name() == "External"
+
+
+def test_compile_messages_give_the_expected_time(tmp_path, capsys):
+    if codegen.find_compiler() is None:
+        pytest.skip("no C compiler")
+    compiled(_small(), cg(True, cache_dir=tmp_path, verbose=True))
+    assert re.search(r"about \d+\.\d s, once", capsys.readouterr().err)
