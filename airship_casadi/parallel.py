@@ -34,11 +34,13 @@ from __future__ import annotations
 
 import collections
 import concurrent.futures as cf
+import contextlib
 import itertools
 import multiprocessing
 import os
 import signal
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
@@ -56,6 +58,7 @@ __all__ = [
     "ProgressBar",
     "grid_scenarios",
     "process_pool",
+    "interrupted",
     "run_unordered",
     "run_scenarios",
 ]
@@ -203,6 +206,40 @@ def _timed(fn: Callable[[Any], Any], item: Any) -> tuple[Any, str | None, float]
         return None, f"{type(exc).__name__}: {exc}", time.perf_counter() - t0
 
 
+_interrupted = threading.Event()
+
+
+def interrupted() -> bool:
+    """Whether Ctrl-C was pressed while :func:`run_unordered` runs items in this process.
+
+    CasADi can turn an interrupt inside its C code into another exception (a failed solver
+    status); a function that catches exceptions per sub-item checks this to tell such a failure
+    from an interrupt and raises ``KeyboardInterrupt`` instead. Always False in worker processes
+    (they leave Ctrl-C to the parent)."""
+    return _interrupted.is_set()
+
+
+@contextlib.contextmanager
+def _watching_interrupts() -> Iterator[None]:
+    """Record SIGINT in :func:`interrupted` (then handle it as before) while in the block."""
+    previous = signal.getsignal(signal.SIGINT)
+    if threading.current_thread() is not threading.main_thread() or not callable(previous):
+        yield
+        return
+
+    def handler(signum, frame):
+        _interrupted.set()
+        previous(signum, frame)
+
+    _interrupted.clear()
+    signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        _interrupted.clear()
+
+
 def _ignore_sigint() -> None:
     """Worker initializer: Ctrl-C is the parent's to handle (it stops the workers)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -299,8 +336,12 @@ def run_unordered(
     if executor is None:
         n = min(_workers(workers), max(len(items), 1))
         if n == 1:
-            for i, item in enumerate(items):
-                yield Finished(i, *_timed(fn, item))
+            with _watching_interrupts():
+                for i, item in enumerate(items):
+                    outcome = _timed(fn, item)
+                    if interrupted():  # an interrupt CasADi turned into a failure
+                        raise KeyboardInterrupt
+                    yield Finished(i, *outcome)
             return
         max_pending = max_pending or 2 * n
         factory: Callable[[], cf.Executor] | None = lambda: process_pool(n, mp_context)  # noqa: E731
@@ -322,16 +363,22 @@ def _drive(fn, items, pool, factory, max_pending) -> Iterator[Finished]:
     losses: collections.Counter[int] = collections.Counter()
     try:
         while queue or pending:
+            broken: cf.BrokenExecutor | None = None
+            refused = []  # an item the broken pool would not take counts as lost with it
             while queue and (max_pending is None or len(pending) < max_pending):
                 suspect = losses[queue[0]] > 0
                 if suspect and pending:
                     break  # an item that was running when a worker died runs alone
-                i = queue.popleft()
-                pending[pool.submit(_timed, fn, items[i])] = i
+                try:
+                    fut = pool.submit(_timed, fn, items[queue[0]])
+                except cf.BrokenExecutor as exc:  # it broke since the last results
+                    broken = exc
+                    refused.append(queue.popleft())
+                    break
+                pending[fut] = queue.popleft()
                 if suspect:
                     break
-            done, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
-            broken: cf.BrokenExecutor | None = None
+            done = cf.wait(pending, return_when=cf.FIRST_COMPLETED)[0] if not broken else ()
             for fut in sorted(done, key=pending.__getitem__):
                 i = pending.pop(fut)
                 try:
@@ -348,7 +395,7 @@ def _drive(fn, items, pool, factory, max_pending) -> Iterator[Finished]:
                 continue
             if factory is None:
                 raise broken  # not ours to rebuild
-            lost_now = sorted(pending.values())
+            lost_now = sorted([*pending.values(), *refused])
             pending.clear()
             _stop(pool)
             for i in reversed(lost_now):

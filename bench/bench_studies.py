@@ -8,9 +8,11 @@ turbulence Monte Carlo, on local processes and on a local Dask cluster.
   and ``run_study`` on 1 process (the speed-up).
 * **Dask overhead**: the map on a ``distributed.LocalCluster`` of 2 worker processes (started and
   warmed up on another study first; the start-up time is reported apart), per case, against the
-  map on 2 local processes.
+  map on 2 local processes; with the default chunks (cases of one airship per task) and with one
+  case per task.
 * **Monte Carlo**: the ``scenario`` job, the gust case's 100 s window in Dryden turbulence
-  (RK4, 0.05 s steps, 32 sinusoids per axis), 200 seeds, on 2 local processes, beside 1 process.
+  (CVODES at its default 1e-9 tolerances, 32 sinusoids per axis), 200 seeds, on 2 local
+  processes, beside 1 process.
 
 Every variant's table is compared with the others (``tables identical``). Run:
 ``python bench/bench_studies.py [--quick]``.
@@ -50,10 +52,7 @@ def map_spec(quick: bool) -> dict:
 def mc_spec(quick: bool) -> dict:
     return {
         "job": "scenario",
-        "scenario": {
-            "integrator": {"method": "rk4", "rk4_max_step": 0.05},
-            "turbulence": {"sigma": 1.0, "length": 533.4},
-        },
+        "scenario": {"turbulence": {"sigma": 1.0, "length": 533.4}},
         "sample": {
             "n": 16 if quick else 200,
             "seed": 2024,
@@ -102,6 +101,10 @@ def run(quick: bool = False) -> list[Row]:
         t_start = time.perf_counter() - t0
         run_study(warm, tmp / "warmd", executor=ex.executor, workers=2, progress=False)
         t_dask, table_dask = _timed_study(spec, tmp / "mapd", executor=ex.executor, workers=2)
+        t_dask1, _ = _timed_study(
+            spec, tmp / "mapd1", executor=ex.executor, workers=2, chunk_size=1
+        )
+    t_two1, _ = _timed_study(spec, tmp / "map21", workers=2, chunk_size=1)
     t_one, table_one = _timed_study(spec, tmp / "map1", workers=1)
     _airship.cache_clear()
     t0 = time.perf_counter()
@@ -154,6 +157,16 @@ def run(quick: bool = False) -> list[Row]:
             met=(t_dask - t_two) / n <= 5e-3,
             note=f"dask - local = {1e3 * (t_dask - t_two) / n:.2f} ms/case; cluster start "
             f"{t_start:.1f} s not included",
+        ),
+        Row(
+            "studies",
+            "same map, one case per task",
+            "local processes, per case",
+            1e3 * t_two1 / n,
+            "LocalCluster(2), per case",
+            1e3 * t_dask1 / n,
+            "ms",
+            note=f"dask - local = {1e3 * (t_dask1 - t_two1) / n:.2f} ms/case",
         ),
     ]
     mc = StudySpec.from_dict(mc_spec(quick))

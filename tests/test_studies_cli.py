@@ -87,7 +87,8 @@ def test_the_dask_options_need_the_extra(tmp_path, capsys, monkeypatch):
     assert exc.value.code == 2 and "not allowed with argument" in capsys.readouterr().err
 
 
-def test_ctrl_c_keeps_the_rows_and_resume_runs_the_rest(tmp_path):
+@pytest.mark.parametrize("workers", ["2", "1"])
+def test_ctrl_c_keeps_the_rows_and_resume_runs_the_rest(tmp_path, workers):
     spec = tmp_path / "map.toml"
     spec.write_text(
         'job = "modes"\n[grid]\n"tank.x" = {start = -0.9, stop = 0.9, num = 30}\n'
@@ -95,7 +96,7 @@ def test_ctrl_c_keeps_the_rows_and_resume_runs_the_rest(tmp_path):
     )
     out = tmp_path / "map"
     journal = tmp_path / "map.partial" / "journal.jsonl"
-    run = cli(str(spec), "--out", str(out), "--workers", "2", "--chunk", "1", "--no-progress")
+    run = cli(str(spec), "--out", str(out), "--workers", workers, "--chunk", "1", "--no-progress")
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and run.poll() is None:
         if journal.exists() and journal.read_text().count('"case"') >= 3:
@@ -107,6 +108,7 @@ def test_ctrl_c_keeps_the_rows_and_resume_runs_the_rest(tmp_path):
     assert err.splitlines()[-1] == "airship-casadi study: interrupted"
     kept = journal.read_text().count('"case"')
     assert f"interrupted; {kept} of 30 cases kept in" in err and 3 <= kept < 30
+    assert journal.read_text().count('"status": "ok"') == kept  # no interrupt became a failure
     assert not out.exists()
     again = cli(str(spec), "--out", str(out), "--resume", "--workers", "2", "--no-progress")
     _, err = again.communicate(timeout=120)

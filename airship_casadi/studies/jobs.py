@@ -12,7 +12,8 @@ airship. The worker rebuilds the airship from the parameters, runs :meth:`Job.pr
 airship — its models, trimmers, integrators and, with code generation, the compiled libraries in
 the worker machine's own cache (``$AIRSHIP_CASADI_CACHE``) — and keeps the last
 :data:`PREPARED_CACHE` of them for the chunks that follow. A case that raises becomes a row with
-its error; ``KeyboardInterrupt`` is never caught.
+its error; ``KeyboardInterrupt`` is never caught, nor a failure that an interrupt caused inside
+CasADi (:func:`~airship_casadi.parallel.interrupted`).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..errors import InputError
+from ..parallel import interrupted
 from .fields import with_parameters
 from .job import Job
 from .job_modes import TrimModes
@@ -199,7 +201,9 @@ def run_chunk(chunk: Chunk) -> list[CaseOutcome]:
         try:
             outputs = chunk.job.run(prepared, chunk.settings, values)
             status, error = "ok", None
-        except Exception as exc:  # recorded as the case's row
+        except Exception as exc:  # recorded as the case's row, unless it was Ctrl-C in disguise
+            if interrupted():
+                raise KeyboardInterrupt from exc
             outputs, status, error = {}, "failed", _one_line(exc)
         t1 = time.perf_counter()
         out.append(CaseOutcome(index, status, error, outputs, t1 - t0, worker))

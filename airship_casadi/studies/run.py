@@ -26,6 +26,7 @@ guess) the table ends identical to a run without the fault.
 from __future__ import annotations
 
 import math
+import os
 import sys
 import time
 from collections.abc import Callable, Mapping
@@ -236,7 +237,8 @@ def run_study(
     todo = [i for i in range(n) if i not in journal.done()]
     ran = 0
     try:
-        chunks = chunk_cases(spec, todo, chunk_size or _auto_chunk(len(todo), workers or 1))
+        size = chunk_size or _auto_chunk(len(todo), workers or os.cpu_count() or 1)
+        chunks = chunk_cases(spec, todo, size)
         bar = ProgressBar(n, f"study {spec.job.name}", initial=n - len(todo)) if progress else None
         local = {"workers": workers} if executor is None else {}
         for fin in run_unordered(run_chunk, chunks, executor, **local):

@@ -153,6 +153,8 @@ class StudySpec:
         Draws of the sample axes (1 when there are none).
     seed : int or None
         Seed of the draws.
+    parameter_paths : set of str
+        The axes that are parameter paths (the others are job fields).
     plot : dict or None
         ``{"x", "y", "value"}`` of the two-axis plot, or None for none.
     """
@@ -187,6 +189,7 @@ class StudySpec:
         except InputError as exc:
             raise InputError(f"codegen: {exc}") from None
         self.settings = self.job.settings(data.get(self.job.name), self.job.name, base)
+        self.parameter_paths: set[str] = set()
         grid = _flatten(data.get("grid", {}), "grid", lambda v: set(v) <= set(_LINSPACE))
         self.grid = tuple(self._grid_axis(name, v) for name, v in grid.items())
         self.sample, self.n_samples, self.seed = self._sample(data.get("sample"))
@@ -247,18 +250,20 @@ class StudySpec:
         if job_field is not None:
             return job_field
         try:
-            return parameter_field(name, self.params)
+            field = parameter_field(name, self.params)
         except InputError as exc:
             own = sorted(self.job.fields)
             raise InputError(
                 f"{where}: unknown field (the {self.job.name} job's fields are {own}; "
                 f"a parameter path such as tank.x, rigid_cm.z, aero.CM1: {exc})"
             ) from None
+        self.parameter_paths.add(name)
+        return field
 
     def _check(self, field: Field, value: Any, where: str) -> Any:
         value = field.coerce(value, where)
         try:
-            if field.description.startswith("parameter "):
+            if field.name in self.parameter_paths:
                 with_parameters(self.params, {field.name: value})
             else:
                 self.job.check_values(self.settings, {field.name: value})
@@ -444,7 +449,7 @@ class StudySpec:
             sorted(
                 (k, v)
                 for k, v in values.items()
-                if k in self.job.context_fields or self.job.field(k, self.settings) is None
+                if k in self.job.context_fields or k in self.parameter_paths
             )
         )
 
