@@ -37,6 +37,7 @@ BENCHMARKS: tuple[tuple[str, str], ...] = (
     ("bench_ocp", "Optimal control (cruise) versus N"),
     ("bench_codegen", "Code generation: optimisation level"),
     ("bench_sweep", "Parallel scenario sweep"),
+    ("bench_studies", "Parameter studies (local processes, Dask)"),
 )
 
 

@@ -150,3 +150,14 @@ def test_any_executor_runs_the_scenarios():
 def test_a_broken_executor_that_is_not_ours_is_raised():
     with ProcessPoolExecutor(1) as pool, pytest.raises(BrokenExecutor):
         list(run_unordered(crash_always, [1, 0], pool))
+
+
+def test_progress_bar_counts_failures_and_a_resumed_start():
+    stream = io.StringIO()
+    bar = ProgressBar(10, "study", stream=stream, initial=6)
+    bar.update(2, failed=1)
+    bar.update(2)
+    first, last = stream.getvalue().splitlines()
+    assert "8/10  80%, 1 failed, 2 left" in first
+    assert last.startswith("study [" + "#" * 30 + "] 10/10 100%, 1 failed, 0 left, ")
+    assert last.endswith("eta 0.0 s")

@@ -32,12 +32,15 @@ def register(sub) -> None:
         )
     )
     p.add_argument("spec", type=Path, metavar="SPEC.toml", help="the study spec (TOML)")
-    p.add_argument("--out", required=True, type=Path, help="output folder (replaced when done)")
+    p.add_argument(
+        "--out", required=True, type=Path, metavar="DIR", help="output folder (replaced when done)"
+    )
     where = p.add_mutually_exclusive_group()
     where.add_argument(
         "--workers",
         type=integer_at_least("--workers", 1),
         default=None,
+        metavar="N",
         help="local worker processes (default: every core; 1 = in this process)",
     )
     where.add_argument(
