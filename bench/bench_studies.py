@@ -12,7 +12,8 @@ turbulence Monte Carlo, on local processes and on a local Dask cluster.
   case per task.
 * **Monte Carlo**: the ``scenario`` job, the gust case's 100 s window in Dryden turbulence
   (CVODES at its default 1e-9 tolerances, 32 sinusoids per axis), 200 seeds, on 2 local
-  processes, beside 1 process.
+  processes, beside 1 process; and with ``codegen = true`` (compiled once by a warm-up run, then
+  loaded from the disk cache by each worker).
 
 Every variant's table is compared with the others (``tables identical``). Run:
 ``python bench/bench_studies.py [--quick]``.
@@ -49,9 +50,10 @@ def map_spec(quick: bool) -> dict:
     }
 
 
-def mc_spec(quick: bool) -> dict:
+def mc_spec(quick: bool, codegen: bool = False) -> dict:
     return {
         "job": "scenario",
+        "codegen": codegen,
         "scenario": {"turbulence": {"sigma": 1.0, "length": 533.4}},
         "sample": {
             "n": 16 if quick else 200,
@@ -92,6 +94,10 @@ def run(quick: bool = False) -> list[Row]:
     # not inherit the prepared airships of the serial run
     warm = {**map_spec(True), "modes": {"controls": {"T_main": 19.0}}}
     run_study(warm, tmp / "warm", workers=1, progress=False)
+    warm_mc = mc_spec(True, codegen=True)  # compiles the turbulent flight once (disk cache)
+    warm_mc["scenario"] = {**warm_mc["scenario"], "channels": ["theta"]}
+    warm_mc["sample"] = {**warm_mc["sample"], "n": 2}
+    run_study(warm_mc, tmp / "warm_mc", workers=1, progress=False)
     t_two, table_two = _timed_study(spec, tmp / "map2", workers=2)
     t0 = time.perf_counter()
     run_scenarios(map_case, scenarios=cases_as_kwargs(cases), workers=2, progress=False)
@@ -170,9 +176,10 @@ def run(quick: bool = False) -> list[Row]:
         ),
     ]
     mc = StudySpec.from_dict(mc_spec(quick))
+    t_mcc, mc_compiled = _timed_study(mc_spec(quick, codegen=True), tmp / "mcc", workers=2)
     t_mc2, mc_two = _timed_study(mc, tmp / "mc2", workers=2)
     t_mc1, mc_one = _timed_study(mc, tmp / "mc1", workers=1)
-    rows.append(
+    rows += [
         Row(
             "studies",
             f"{mc.n_cases}-run turbulence Monte Carlo of the 100 s gust window",
@@ -184,8 +191,20 @@ def run(quick: bool = False) -> list[Row]:
             target="<= 20 s" if not quick else "",
             met=(t_mc2 <= 20.0) if not quick else None,
             note=f"tables identical: {mc_one == mc_two}; {os.cpu_count()} cores",
-        )
-    )
+        ),
+        Row(
+            "studies",
+            "same Monte Carlo, codegen = true (library cached)",
+            "run_study, 2 local processes",
+            t_mcc,
+            "the same, SX virtual machine",
+            t_mc2,
+            "s",
+            target="<= 20 s" if not quick else "",
+            met=(t_mcc <= 20.0) if not quick else None,
+            note=f"tables identical to SX: {mc_compiled == mc_two}",
+        ),
+    ]
     return rows
 
 
