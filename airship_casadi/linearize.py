@@ -49,7 +49,7 @@ class LinearModel:
     x0, u0, w0, xdot0 : numpy.ndarray
         Operating points and the state derivative there (shapes above).
     state_names, control_names, wind_names : tuple of str
-        Names of the rows/columns (units from :func:`~airship_casadi.conventions.unit`).
+        Names of the rows/columns (units from :func:`~airship_casadi.layout.unit`).
     t : numpy.ndarray or None
         Time of each point (s), for points along a trajectory.
     fuel_fraction : numpy.ndarray or None
@@ -277,7 +277,7 @@ class Linearizer:
     """A, B, E of ``model.f`` as one CasADi Function (built once), batched with ``Function.map``.
 
     The model decides what is linearised: the time-varying model (default choice of the
-    callers) has fuel-mass states with ṁ = -burn_rate |T|; the frozen one has ṁ = 0.
+    callers) has fuel-mass states with ``ṁ = -burn_rate |T|``; the frozen one has ṁ = 0.
 
     The points are evaluated through :class:`~airship_casadi.batch.BatchEvaluator` (``Function.map``
     called with zero-copy NumPy buffers), optionally on compiled C code.

@@ -468,8 +468,8 @@ class AirshipModel:
         return self.check_state(x)
 
     def check_state(self, x) -> np.ndarray:
-        """Validate a state vector ``x``: length, finiteness, fuel within [0, capacity], |theta| <
-        90°.
+        """Validate a state vector ``x``: length, finiteness, fuel within [0, capacity],
+        ``|theta| < 90°``.
 
         Returns ``x`` as a flat float array; raises :class:`~airship_casadi.errors.StateError`
         naming the entry otherwise.

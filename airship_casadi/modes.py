@@ -3,8 +3,9 @@ a mode name read off the eigenvector.
 
 **Naming.** Each eigenvector is measured per motion, in comparable units: velocities u, v, w
 divided by a reference speed (the airspeed, at least 1 m/s) — *surge*, *sway*, *heave*; angles in
-rad — *roll* (phi, or p/|λ|), *pitch* (theta, or q/|λ|), *yaw* (psi, or r/|λ|): a rate divided by
-|λ| is the angle amplitude it implies; position (x, y, z, times |λ| over the reference speed) and
+rad — *roll* (phi, or ``p/|λ|``), *pitch* (theta, or ``q/|λ|``), *yaw* (psi, or ``r/|λ|``): a rate
+divided by ``|λ|`` is the angle amplitude it implies; position (x, y, z, times ``|λ|`` over the
+reference speed) and
 The largest motion names the mode:
 oscillatory roll and pitch are the *roll pendulum* and *pitch pendulum* (the CM swinging under
 the CV), real ones *roll subsidence* / *pitch subsidence* / *yaw subsidence*; a real mode in
@@ -68,8 +69,8 @@ SPIRAL_SHARE = 0.25
 class Mode:
     """One mode (a real eigenvalue or a complex pair, listed by its Im >= 0 member).
 
-    ``natural_frequency`` |λ| (rad/s), ``damping`` -Re λ/|λ| (1 for a stable real mode, < 0 if
-    unstable), ``time_constant`` -1/Re λ (s; negative if unstable, inf if Re λ = 0),
+    ``natural_frequency`` ``|λ|`` (rad/s), ``damping`` ``-Re λ/|λ|`` (1 for a stable real mode,
+    < 0 if unstable), ``time_constant`` -1/Re λ (s; negative if unstable, inf if Re λ = 0),
     ``period`` 2π/Im λ (s; inf if real), ``shares`` motion -> fraction of the eigenvector.
 
     Parameters
@@ -135,7 +136,7 @@ def motion_shares(
     vector : array_like
         The eigenvector, entries in the order of ``state_names``.
     eigenvalue : complex
-        Its eigenvalue λ (1/s); rates are divided by |λ|.
+        Its eigenvalue λ (1/s); rates are divided by ``|λ|``.
     state_names : sequence of str
         State names of the linearisation (reduced models allowed).
     reference_speed : float

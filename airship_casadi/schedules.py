@@ -6,7 +6,7 @@ radians).
   the simulator restarts the integrator there).
 * :class:`Ramp` — ``start_value`` until ``start``, linear to ``end_value`` at ``end``, constant
   after.
-* :class:`Table` — values at times, interpolated ``"linear"``ly or held (``"previous"``);
+* :class:`Table` — values at times, interpolated linearly (``"linear"``) or held (``"previous"``);
   constant beyond the first and last times.
 
 :class:`ControlSchedule` puts them together: a schedule (or a number) per control name, the

@@ -1,9 +1,20 @@
-"""The README's Python example runs as written (it is the first code a user copies)."""
+"""The README's Python example runs as written (it is the first code a user copies), and CI
+installs and tests as the README says."""
 
 import re
 from pathlib import Path
 
 README = Path(__file__).resolve().parents[1] / "README.md"
+CI = README.parent / ".ci" / "run"
+
+
+def setup_commands() -> list[str]:
+    """The command lines of the README's "Set up on a fresh machine" block."""
+    text = README.read_text()
+    setup = re.search(r"## Set up on a fresh machine.*?```bash\n(.*?)```", text, flags=re.S).group(
+        1
+    )
+    return [ln for ln in setup.splitlines() if ln.strip()]
 
 
 def test_readme_python_example_runs(tmp_path, monkeypatch):
@@ -15,13 +26,22 @@ def test_readme_python_example_runs(tmp_path, monkeypatch):
 
 
 def test_readme_first_screen_has_the_two_setup_commands():
-    text = README.read_text()
-    setup = re.search(r"## Set up on a fresh machine.*?```bash\n(.*?)```", text, flags=re.S).group(
-        1
-    )
-    lines = [ln for ln in setup.splitlines() if ln.strip()]
+    lines = setup_commands()
     assert len(lines) == 2
     assert lines[0].endswith("airship-casadi figures --out figures")
     assert lines[1].endswith("python -m pytest -q")
-    ci = (README.parent / ".ci" / "run").read_text()
+    ci = CI.read_text()
     assert 'pip install ".[test]"' in ci and "python -m pytest -q" in ci
+
+
+def test_ci_installs_and_tests_as_the_readme_says():
+    """CI's first install of the package is the README's; after it CI only adds extras of the
+    package (the documentation build's), and it closes with the README's test command."""
+    *_, install, test = (step.strip() for step in setup_commands()[1].split("&&"))
+    commands = [ln.strip() for ln in CI.read_text().splitlines()]
+    commands = [ln for ln in commands if ln and not ln.startswith("#")]
+    installs = [ln for ln in commands if ln.startswith("python -m pip install ")]
+    installs = [ln for ln in installs if "--upgrade pip" not in ln]
+    assert installs[0] == f"python -m {install}"
+    assert all(re.fullmatch(r'python -m pip install "\.\[\w+\]"', ln) for ln in installs[1:])
+    assert commands[-1] == test

@@ -247,7 +247,7 @@ def longitudinal_states(
     """Indices of the states to keep: the longitudinal ones when the flight stays symmetric, else
     all.
 
-    The lateral states may be held at their start values when these are zero (|.| <= ``tol``, e.g.
+    The lateral states may be held at their start values when these are zero (``|.| <= tol``, e.g.
     a trim's round-off), no lateral control is free or non-zero, the wind has no east component,
     and the airship is mirror-symmetric; the last
     is verified on the model itself: the lateral derivatives must vanish (< 1e-10) at random

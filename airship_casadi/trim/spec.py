@@ -4,7 +4,7 @@ A trim is a *quasi-steady* flight condition: the body velocities and rates (u, v
 are constant and the roll and pitch angles are constant, with the fuel masses held at the given
 values. Targets are optional; each one given adds one equation:
 
-* ``airspeed`` V_a (m/s): |U| = V_a (U: velocity of the CV relative to the air, body axes);
+* ``airspeed`` V_a (m/s): ``|U| = V_a`` (U: velocity of the CV relative to the air, body axes);
 * ``flight_path_angle`` (rad, climb > 0): the air-path angle, sin(gamma_a) = -(R_BI^T U)_z / V_a;
 * ``sideslip`` beta (rad): beta = atan2(v, sqrt(u^2 + w^2)), as ``model.outputs``;
 * ``turn_rate`` (rad/s): psi_dot = turn_rate (a steady turn about the NED z axis);
@@ -44,7 +44,7 @@ DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
 #: Target names, in the order their equations enter the trim problem.
 TARGET_NAMES: tuple[str, ...] = ("airspeed", "flight_path_angle", "sideslip", "turn_rate")
 
-#: Largest |phi|, |theta| a trim may have (rad): keeps clear of the ZYX Euler singularity.
+#: Largest ``|phi|``, ``|theta|`` a trim may have (rad): keeps clear of the ZYX Euler singularity.
 MAX_ATTITUDE = 85 * _DEG
 
 
