@@ -240,8 +240,10 @@ class Simulator:
                     "reltol": opt.rtol,
                     "max_num_steps": int(opt.max_steps),
                     "linear_solver": "csparse",
-                    # a failure is reported once, by SolverError, not as CVODES's own text
+                    # a failure is reported once, by SolverError, not as CVODES's own text or a
+                    # warning per failed right-hand-side evaluation of a diverging run
                     "disable_internal_warnings": True,
+                    "show_eval_warnings": False,
                 },
             )
 

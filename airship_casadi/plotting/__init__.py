@@ -14,10 +14,15 @@ __all__ = ["pyplot", "stacked_axes", "save"]
 
 
 def pyplot():
-    """``matplotlib.pyplot`` with the Agg backend (no display needed)."""
+    """``matplotlib.pyplot``; the non-interactive Agg backend (no display needed) unless the user
+    chose one (``MPLBACKEND``, e.g. a Jupyter kernel's inline one) or imported pyplot first."""
+    import os
+    import sys
+
     import matplotlib
 
-    matplotlib.use("Agg", force=False)
+    if not os.environ.get("MPLBACKEND") and "matplotlib.pyplot" not in sys.modules:
+        matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     return plt
