@@ -9,7 +9,7 @@ O(ṁ V) ≈ 2e-4 kg/s × 20 m/s ≈ 4e-3 N against ~20 N of thrust and drag.
 
 **Unknowns** ``z = [phi, theta, u, v, w, p, q, r, free controls…]`` (psi, position and fuel are
 given). **Equations** (all zero at a trim): ``u̇, v̇, ẇ, ṗ, q̇, ṙ, φ̇, θ̇`` and one per target
-(:mod:`.spec`). At ``airspeed == 0`` (hover) u, v, w are not unknowns but 0.
+(:mod:`airship_casadi.trim.spec`). At ``airspeed == 0`` (hover) u, v, w are not unknowns but 0.
 
 **Solvers**, each built once per :attr:`TrimSpec.structure` (the numbers — fuel, fixed controls,
 targets, wind, heading — are parameters, so a sweep reuses one solver):
