@@ -129,7 +129,7 @@ def study_executor(
                 )
             try:
                 client = stack.enter_context(distributed.Client(scheduler, timeout="20s"))
-            except OSError as exc:
+            except (OSError, ValueError) as exc:  # unreachable, or not an address
                 raise InputError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
             where = f"the Dask scheduler at {scheduler}"
         try:
