@@ -7,7 +7,8 @@ radians inside) are documented once in :mod:`airship_casadi.conventions`.
 The main entry points are re-exported here:
 
 * parameters: :class:`AirshipParams` and its parts (:class:`FuelTank`, :class:`Engine`,
-  :class:`AeroCoefficients`, :class:`AddedMass`, :class:`Buoyancy`);
+  :class:`AeroCoefficients`, :class:`AddedMass`, :class:`Buoyancy`, and the mass channels
+  :class:`TransferLine` and :class:`Ballonet`);
 * the model: :class:`AirshipModel`; errors: :class:`AirshipError` and its subclasses;
 * simulation: :func:`simulate`, :class:`Simulator`, :class:`Trajectory`, :func:`load_trajectory`;
 * inputs: wind profiles (:class:`SteadyWind`, :class:`OneMinusCosineGust`, …) and control
@@ -30,6 +31,8 @@ __all__ = [
     "AeroCoefficients",
     "AddedMass",
     "Buoyancy",
+    "TransferLine",
+    "Ballonet",
     "AirshipModel",
     # layouts and settings
     "Layout",
@@ -100,6 +103,7 @@ from .errors import (
 )
 from .layout import CONTROL_LAYOUT, WIND_LAYOUT, Layout, SystemLayout, system_layout
 from .linearize import Linearizer, LinearModel, linearize_trims
+from .mass_channels import Ballonet, TransferLine
 from .model import AirshipModel
 from .modes import Mode, mode_table, modes_of
 from .params import AddedMass, AeroCoefficients, AirshipParams, Buoyancy, Engine, FuelTank

@@ -9,20 +9,30 @@ another module's indices.
 :func:`system_layout` builds the three layouts of one airship from its parameters
 (:class:`SystemLayout`):
 
-* **state** ``x = [x, y, z, phi, theta, psi, u, v, w, p, q, r, m_fuel_1 … m_fuel_k]``: position
-  of the CV (NED, m), ZYX Euler angles (rad), velocity of the CV relative to the air (body axes,
-  m/s), body rates (rad/s), then one fuel mass per tank (kg), in the order of ``params.tanks``;
-* **control** ``u = [T_main (N), T_tail (N), gamma (rad), delta_e (rad), delta_r (rad)]``;
+* **state** ``x = [x, y, z, phi, theta, psi, u, v, w, p, q, r, m_fuel_1 … m_fuel_k,
+  m_air_1 … m_air_b]``: position of the CV (NED, m), ZYX Euler angles (rad), velocity of the CV
+  relative to the air (body axes, m/s), body rates (rad/s), one fuel mass per tank (kg, in the
+  order of ``params.tanks``), then the air mass of each ballonet (kg, in the order of
+  ``params.ballonets``; none for an airship without ballonets);
+* **control** ``u = [T_main (N), T_tail (N), gamma (rad), delta_e (rad), delta_r (rad),
+  pump_1 … pump_n, blower_1, valve_1, … blower_b, valve_b]``: the five standard controls, then
+  the mass flows (kg/s) — the pump flow of each fuel transfer line (``params.transfer_lines``;
+  > 0 moves fuel from its ``from_tank`` to its ``to_tank``), the blower (air in, >= 0) and valve
+  (air out, >= 0) flows of each ballonet;
 * **wind** ``[Wx, Wy, Wz (m/s), dWx, dWy, dWz (m/s^2)]``, NED.
 
 Groups of the state: ``position``, ``attitude``, ``velocity``, ``rates`` (each three entries),
-``rigid`` (the twelve rigid-body states), ``fuel`` (the tank masses), ``heading`` (psi),
-``longitudinal`` (x, z, theta, u, w, q) and ``lateral`` (y, phi, psi, v, p, r). Groups of the
-control: ``longitudinal`` (T_main, gamma, delta_e) and ``lateral`` (T_tail, delta_r); of the
-wind: ``velocity``, ``rate``, ``longitudinal`` (Wx, Wz and their rates) and ``lateral`` (Wy, dWy).
+``rigid`` (the twelve rigid-body states), ``fuel`` (the tank masses), ``air`` (the ballonet air
+masses), ``mass`` (fuel and air), ``heading`` (psi), ``longitudinal`` (x, z, theta, u, w, q) and
+``lateral`` (y, phi, psi, v, p, r). Groups of the control: ``standard`` (the five above),
+``longitudinal`` (T_main, gamma, delta_e), ``lateral`` (T_tail, delta_r), ``pumps``,
+``blowers``, ``valves`` and ``flows`` (all mass flows); of the wind: ``velocity``, ``rate``,
+``longitudinal`` (Wx, Wz and their rates) and ``lateral`` (Wy, dWy). A group may be empty (an
+airship without ballonets has no ``air`` entries).
 
-To add a family of entries (a new mass channel, say), extend :func:`system_layout` and the
-builders below: every module that reads the vectors by name follows.
+The families of indexed entries (fuel and air masses, pump, blower and valve flows) are listed
+once, in :data:`FAMILIES`; :func:`system_layout` sizes them from the airship's parameters and every
+module that reads the vectors by name follows.
 """
 
 from __future__ import annotations
@@ -44,10 +54,14 @@ __all__ = [
     "state_layout",
     "CONTROL_LAYOUT",
     "WIND_LAYOUT",
+    "STANDARD_LAYOUT",
+    "FAMILIES",
     "RIGID_STATE_NAMES",
     "CONTROL_NAMES",
     "WIND_NAMES",
     "OUTPUT_UNITS",
+    "control_layout",
+    "family_name",
     "fuel_state_name",
     "names_in",
     "state_group",
@@ -102,9 +116,51 @@ OUTPUT_UNITS: dict[str, str] = {
     "fuel_cm_dot": "m/s",
     "fuel_cm_ddot": "m/s^2",
     "fuel_flow": "kg/s",
+    "air_flow": "kg/s",
 }
 
-_FUEL_PREFIX = "m_fuel_"
+#: The families of indexed entries: family -> (name prefix, unit, description of entry ``i``).
+#: Entry ``i`` (1-based) of a family is called ``prefix + str(i)``; ``fuel`` and ``air`` are
+#: states, the others controls.
+FAMILIES: dict[str, tuple[str, str, str]] = {
+    "fuel": ("m_fuel_", "kg", "fuel mass in tank {i}"),
+    "air": ("m_air_", "kg", "air mass in ballonet {i}"),
+    "pumps": ("pump_", "kg/s", "fuel flow of transfer line {i}, from its from_tank to its to_tank"),
+    "blowers": ("blower_", "kg/s", "air flow into ballonet {i} (blower, >= 0)"),
+    "valves": ("valve_", "kg/s", "air flow out of ballonet {i} (valve, >= 0)"),
+}
+
+
+def family_name(family: str, j: int) -> str:
+    """Name of entry ``j`` (0-based) of the indexed family ``family`` (see :data:`FAMILIES`).
+
+    Parameters
+    ----------
+    family : str
+        ``"fuel"``, ``"air"``, ``"pumps"``, ``"blowers"`` or ``"valves"``.
+    j : int
+        0-based index (tank, ballonet or transfer line).
+
+    Returns
+    -------
+    str
+        E.g. ``"m_air_2"`` for ``("air", 1)``, ``"pump_1"`` for ``("pumps", 0)``.
+    """
+    return f"{FAMILIES[family][0]}{j + 1}"
+
+
+def _family(family: str, n: int) -> tuple[tuple[str, str, str], ...]:
+    _, unit_, what = FAMILIES[family]
+    return tuple((family_name(family, j), unit_, what.format(i=j + 1)) for j in range(int(n)))
+
+
+def _family_of(name: str) -> tuple[str, int] | None:
+    """``(family, 1-based index)`` of an indexed entry name, ``None`` for any other name."""
+    for family, (prefix, _, _) in FAMILIES.items():
+        tail = name[len(prefix) :]
+        if name.startswith(prefix) and tail.isdigit() and not tail.startswith("0"):
+            return family, int(tail)
+    return None
 
 
 def fuel_state_name(j: int) -> str:
@@ -120,7 +176,7 @@ def fuel_state_name(j: int) -> str:
     str
         The state name, e.g. ``"m_fuel_1"`` for ``j = 0``.
     """
-    return f"{_FUEL_PREFIX}{j + 1}"
+    return family_name("fuel", j)
 
 
 class Layout:
@@ -329,31 +385,76 @@ def _rigid_groups() -> dict[str, tuple[str, ...]]:
     }
 
 
-@cache
-def state_layout(n_tanks: int) -> Layout:
-    """The state layout of an airship with ``n_tanks`` fuel tanks (see the module docstring).
+def _names(entries) -> tuple[str, ...]:
+    return tuple(n for n, _, _ in entries)
+
+
+def state_layout(n_tanks: int, n_ballonets: int = 0) -> Layout:
+    """The state layout of an airship with ``n_tanks`` fuel tanks and ``n_ballonets`` ballonets
+    (see the module docstring).
 
     Parameters
     ----------
     n_tanks : int
         Number of fuel tanks (>= 1).
+    n_ballonets : int
+        Number of air ballonets (>= 0).
 
     Returns
     -------
     Layout
     """
-    fuel = tuple(
-        (fuel_state_name(j), "kg", f"fuel mass in tank {j + 1}") for j in range(int(n_tanks))
+    return _state_layout(int(n_tanks), int(n_ballonets))
+
+
+@cache
+def _state_layout(n_tanks: int, n_ballonets: int) -> Layout:
+    fuel, air = _family("fuel", n_tanks), _family("air", n_ballonets)
+    groups = {**_rigid_groups(), "fuel": _names(fuel), "air": _names(air)}
+    return Layout("state", _RIGID + fuel + air, {**groups, "mass": _names(fuel + air)})
+
+
+def control_layout(n_lines: int = 0, n_ballonets: int = 0) -> Layout:
+    """The control layout of an airship with ``n_lines`` fuel transfer lines and ``n_ballonets``
+    ballonets (see the module docstring); :data:`CONTROL_LAYOUT` for none of either.
+
+    Parameters
+    ----------
+    n_lines : int
+        Number of fuel transfer lines (>= 0): one pump flow each.
+    n_ballonets : int
+        Number of ballonets (>= 0): one blower and one valve flow each.
+
+    Returns
+    -------
+    Layout
+    """
+    return _control_layout(int(n_lines), int(n_ballonets))
+
+
+@cache
+def _control_layout(n_lines: int, n_ballonets: int) -> Layout:
+    pumps = _family("pumps", n_lines)
+    blowers, valves = _family("blowers", n_ballonets), _family("valves", n_ballonets)
+    per_ballonet = tuple(e for pair in zip(blowers, valves) for e in pair)
+    flows = pumps + per_ballonet
+    return Layout(
+        "control",
+        _CONTROLS + flows,
+        {
+            "standard": CONTROL_NAMES,
+            "longitudinal": ("T_main", "gamma", "delta_e"),
+            "lateral": ("T_tail", "delta_r"),
+            "pumps": _names(pumps),
+            "blowers": _names(blowers),
+            "valves": _names(valves),
+            "flows": _names(flows),
+        },
     )
-    return Layout("state", _RIGID + fuel, {**_rigid_groups(), "fuel": tuple(n for n, _, _ in fuel)})
 
 
-#: The control layout (the same for every airship of the package).
-CONTROL_LAYOUT = Layout(
-    "control",
-    _CONTROLS,
-    {"longitudinal": ("T_main", "gamma", "delta_e"), "lateral": ("T_tail", "delta_r")},
-)
+#: The control layout of an airship without transfer lines and ballonets (the AS500's).
+CONTROL_LAYOUT = control_layout()
 #: The wind layout, NED.
 WIND_LAYOUT = Layout(
     "wind",
@@ -388,7 +489,8 @@ def system_layout(params: Any) -> SystemLayout:
     Parameters
     ----------
     params : AirshipParams
-        The airship; its tanks give the fuel states.
+        The airship; its tanks give the fuel states, its ballonets the air states and their
+        blower and valve flows, its transfer lines the pump flows.
 
     Returns
     -------
@@ -400,8 +502,19 @@ def system_layout(params: Any) -> SystemLayout:
     >>> lay = system_layout(AirshipParams.as500())
     >>> lay.state.names[-2:], lay.state.slice("fuel")
     (('r', 'm_fuel_1'), slice(12, 13, None))
+    >>> lay.control.group("flows")
+    ()
     """
-    return SystemLayout(state_layout(params.n_tanks), CONTROL_LAYOUT, WIND_LAYOUT)
+    return SystemLayout(
+        state_layout(params.n_tanks, params.n_ballonets),
+        control_layout(params.n_transfer_lines, params.n_ballonets),
+        WIND_LAYOUT,
+    )
+
+
+#: The layouts of an airship with one tank and no transfer line or ballonet (the AS500's): what
+#: names are checked against when no airship is given.
+STANDARD_LAYOUT = SystemLayout(state_layout(1), CONTROL_LAYOUT, WIND_LAYOUT)
 
 
 def unit(name: str) -> str:
@@ -410,15 +523,17 @@ def unit(name: str) -> str:
     Parameters
     ----------
     name : str
-        A state (``x`` … ``m_fuel_k``), control, wind or output name.
+        A state (``x`` … ``m_fuel_k``, ``m_air_b``), control (``T_main`` … ``valve_b``), wind or
+        output name.
 
     Returns
     -------
     str
-        The unit (``"m"``, ``"rad/s"``, ``"kg"`` …).
+        The unit (``"m"``, ``"rad/s"``, ``"kg"``, ``"kg/s"`` …).
     """
-    if name.startswith(_FUEL_PREFIX):
-        return "kg"
+    family = _family_of(name)
+    if family is not None:
+        return FAMILIES[family[0]][1]
     for layout in (state_layout(1), CONTROL_LAYOUT, WIND_LAYOUT):
         if name in layout:
             return layout.units[name]
@@ -440,8 +555,11 @@ def state_group(group: str, names: Sequence[str]) -> tuple[str, ...]:
     -------
     tuple of str
     """
-    tanks = [int(n[len(_FUEL_PREFIX) :]) for n in names if n.startswith(_FUEL_PREFIX)]
-    members = state_layout(max(tanks, default=1)).group(group)
+    counts = {"fuel": 1, "air": 0}
+    for fam in filter(None, map(_family_of, names)):
+        if fam[0] in counts:
+            counts[fam[0]] = max(counts[fam[0]], fam[1])
+    members = state_layout(counts["fuel"], counts["air"]).group(group)
     return tuple(n for n in members if n in names)
 
 

@@ -31,11 +31,18 @@ import casadi as ca
 import numpy as np
 
 from .conventions import euler_rates, rotation_body_from_ned, skew
-from .errors import StateError
-from .layout import SystemLayout, system_layout
+from .errors import InputError, StateError
+from .layout import SystemLayout, family_name, system_layout
 from .params import AirshipParams
 
-__all__ = ["AirshipModel", "aerodynamics", "flow_angles", "smooth_abs", "FUEL_ROUNDOFF"]
+__all__ = [
+    "AirshipModel",
+    "aerodynamics",
+    "flow_angles",
+    "smooth_abs",
+    "FUEL_ROUNDOFF",
+    "FLOW_ROUNDOFF",
+]
 
 #: Names and shapes of the derived outputs (``AirshipModel.outputs``), per tank j for the last
 #: three.
@@ -50,12 +57,14 @@ _OUTPUT_DOC = {
     "fuel_cm": "fuel CM of each tank, body axes (m, 3 x k)",
     "fuel_cm_dot": "its rate in the body frame (m/s, 3 x k)",
     "fuel_cm_ddot": "its second rate in the body frame (m/s^2, 3 x k)",
-    "fuel_flow": "fuel mass rate of each tank (kg/s, <= 0, 1 x k)",
+    "fuel_flow": "fuel mass rate of each tank: burn (< 0) and transfers (kg/s, 1 x k)",
+    "air_flow": "air mass rate of each ballonet (kg/s, 1 x b; only with ballonets)",
 }
 
-FUEL_ROUNDOFF = (
-    1e-9  # kg: tolerated overshoot of fuel masses past [0, capacity] (integrator round-off)
-)
+FUEL_ROUNDOFF = 1e-9  # kg: tolerated overshoot of masses past [0, capacity] (integrator round-off)
+#: Relative overshoot of a mass flow past its range tolerated by ``check_control`` (a solver's
+#: bound relaxation).
+FLOW_ROUNDOFF = 1e-8
 _SPEED_FLOOR = 1e-12  # (m/s)^2: below this the flow direction is undefined and aero forces vanish
 
 
@@ -189,7 +198,8 @@ class AirshipModel:
         radians; NED; body axes).
     outputs : casadi.Function
         ``outputs(x, u, wind) -> airspeed, alpha, beta, altitude, total_mass, cm, inertia,
-        fuel_cm, fuel_cm_dot, fuel_cm_ddot, fuel_flow`` (see :attr:`output_names`).
+        fuel_cm, fuel_cm_dot, fuel_cm_ddot, fuel_flow`` and, with ballonets, ``air_flow`` (see
+        :attr:`output_names`).
 
     Examples
     --------
@@ -222,7 +232,9 @@ class AirshipModel:
         self.with_aerodynamics = bool(with_aerodynamics)
         self.with_added_mass = bool(with_added_mass)
         self.layout: SystemLayout = system_layout(params)
-        self.output_names: tuple[str, ...] = tuple(_OUTPUT_DOC)
+        self.output_names: tuple[str, ...] = tuple(
+            n for n in _OUTPUT_DOC if n != "air_flow" or params.n_ballonets
+        )
         x = ca.SX.sym("x", self.nx)
         u = ca.SX.sym("u", self.nu)
         wind = ca.SX.sym("wind", self.nw)
@@ -296,9 +308,14 @@ class AirshipModel:
         )
 
     # ------------------------------------------------------------------ building blocks
+    def _gate(self, level):
+        """``clip(level / dry_threshold, 0, 1)``: 1 away from an end, fading to 0 over the last
+        ``dry_threshold`` kg (``level``: mass left before the end, kg)."""
+        return ca.fmin(ca.fmax(level / self.params.dry_threshold, 0.0), 1.0)
+
     def _fuel(self, m, controls):
-        """Per-tank fuel rate ṁ_j, per-engine flow ṁ_l (both <= 0, kg/s) and thrust forces (N,
-        body)."""
+        """Per-tank fuel rate ṁ_j (kg/s), the engine ports (position, ṁ_l <= 0) and the thrust
+        forces (N, body)."""
         prm = self.params
         T = self.layout.control.split(controls)
         gamma = T["gamma"]
@@ -310,7 +327,7 @@ class AirshipModel:
             if self.time_varying_mass:
                 # An empty tank stops flowing and the engines it feeds fade out: thrust and flow
                 # scale with m_j over the last `dry_threshold` kg, so fuel never goes negative.
-                supply = ca.fmin(ca.fmax(m[j] / prm.dry_threshold, 0.0), 1.0)
+                supply = self._gate(m[j])
                 flow = -e.burn_rate * smooth_abs(thrust, prm.thrust_smoothing) * supply
                 thrust = thrust * supply
                 mdot_tank[j] = mdot_tank[j] + flow
@@ -321,7 +338,38 @@ class AirshipModel:
                 else ca.DM([0, 1, 0])
             )
             forces.append((ca.DM(e.position), thrust * direction))  # Eqs. (39)-(41)
-        return ca.vertcat(*mdot_tank), ports, forces
+        for i, line in enumerate(prm.transfer_lines if self.time_varying_mass else ()):
+            # fuel moved from one lump to the other: no port, no momentum leaves the airship. The
+            # flow fades out as the tank it empties runs dry and as the one it fills gets full.
+            a, b = prm.tank_index(line.from_tank), prm.tank_index(line.to_tank)
+            room_a, room_b = (self._gate(prm.tanks[j].capacity - m[j]) for j in (a, b))
+            q = T[family_name("pumps", i)]
+            moved = (
+                ca.fmax(q, 0) * self._gate(m[a]) * room_b
+                + ca.fmin(q, 0) * self._gate(m[b]) * room_a
+            )
+            mdot_tank[a] = mdot_tank[a] - moved
+            mdot_tank[b] = mdot_tank[b] + moved
+        return mdot_tank, ports, forces
+
+    def _air(self, air, controls):
+        """Per-ballonet air rate (kg/s), the valve ports (position, rate <= 0; the air leaves with
+        the body's velocity there) and the blower intakes (position, rate >= 0; the air comes in
+        with the atmosphere's velocity)."""
+        prm = self.params
+        T = self.layout.control.split(controls)
+        rates, valves, intakes = [], [], []
+        for b, bal in enumerate(prm.ballonets):
+            if not self.time_varying_mass:
+                rates.append(0)
+                continue
+            cap = bal.capacity(prm.air_density)
+            blown = T[family_name("blowers", b)] * self._gate(cap - air[b])
+            vented = -T[family_name("valves", b)] * self._gate(air[b])
+            rates.append(blown + vented)
+            valves.append((ca.DM(bal.center), vented))
+            intakes.append((ca.DM(bal.center), blown))
+        return rates, valves, intakes
 
     def _build(self, x, controls, wind):
         prm = self.params
@@ -330,18 +378,24 @@ class AirshipModel:
         st, ctl = lay.state.split(x), lay.control.split(controls)
         phi, theta, psi = st["phi"], st["theta"], st["psi"]
         U, omega = x[lay.state.slice("velocity")], x[lay.state.slice("rates")]
-        m = x[lay.state.slice("fuel")]
+        nb = prm.n_ballonets
+        m = x[lay.state.slice("mass")]  # fuel masses, then ballonet air masses
         W, dW = wind[lay.wind.slice("velocity")], wind[lay.wind.slice("rate")]
         R = rotation_body_from_ned(phi, theta, psi)
         RW = R @ W
         V = U + RW  # ground velocity of the CV, body axes
         Vdot_wind = R @ dW - ca.cross(omega, RW)  # d/dt(R W) in body axes: V̇ = U̇ + this
 
-        # --- fuel: masses, flows, CM positions and their body-frame rates from the tank geometry
-        mdot, ports, thrusts = self._fuel(m, controls)
+        # --- lumped masses (fuel in the tanks, then air in the ballonets): masses, flows, CM
+        # positions and their body-frame rates from the tank geometry (ballonet air: fixed CM)
+        mdot_fuel, ports, thrusts = self._fuel(m, controls)
+        mdot_air, valves, intakes = self._air(m[k:], controls)
+        mdot = ca.vertcat(*mdot_fuel, *mdot_air)
+        n = k + nb
         rho = [prm.tanks[j].fuel_cm(m[j]) for j in range(k)]
-        rho_d = [ca.jtimes(rho[j], m, mdot) for j in range(k)]  # ρ̇_j = ∂ρ/∂m ṁ
-        rho_dd = [ca.jtimes(rho_d[j], m, mdot) for j in range(k)]  # ρ̈_j = ∂ρ̇/∂m ṁ (controls held)
+        rho += [ca.SX(ca.DM(bal.center)) for bal in prm.ballonets]
+        rho_d = [ca.jtimes(rho[j], m, mdot) for j in range(n)]  # ρ̇_j = ∂ρ/∂m ṁ
+        rho_dd = [ca.jtimes(rho_d[j], m, mdot) for j in range(n)]  # ρ̈_j = ∂ρ̇/∂m ṁ (controls held)
 
         # --- mass properties about the CV (Eqs. 16-17)
         M, c = prm.rigid_mass, ca.DM(prm.rigid_cm)
@@ -349,7 +403,7 @@ class AirshipModel:
         mt = M + ca.sum1(m)
         s = M * c
         J = ca.DM(prm.rigid_inertia)
-        for j in range(k):
+        for j in range(n):
             s = s + m[j] * rho[j]
             J = J + m[j] * (ca.dot(rho[j], rho[j]) * I3 - rho[j] @ rho[j].T)
 
@@ -358,7 +412,7 @@ class AirshipModel:
         H = ca.cross(s, V) + J @ omega
         Pdot0 = mt * Vdot_wind
         Hdot0 = ca.cross(s, Vdot_wind)
-        for j in range(k):
+        for j in range(n):
             P = P + m[j] * rho_d[j]
             H = H + m[j] * ca.cross(rho[j], rho_d[j])
             s_dot_j = mdot[j] * rho[j] + m[j] * rho_d[j]  # this tank's ṡ
@@ -399,15 +453,29 @@ class AirshipModel:
             buoy_b = -B * (R @ ca.DM([0, 0, 1]))
             F = F + mt * g_b + buoy_b
             Mo = Mo + ca.cross(s, g_b) + ca.cross(ca.DM(prm.buoyancy.center), buoy_b)
+            if nb and prm.buoyancy.mode == "fixed_volume":
+                # the lifting gas (mass rho_gas V, part of B) fills the envelope less the
+                # ballonets' air: its CM moves away from them by `shift` (docs/model.md)
+                c_b = ca.DM(prm.buoyancy.center)
+                air_volume = ca.sum1(m[k:]) / prm.air_density
+                shift = sum(
+                    (m[k + b] / prm.air_density * (c_b - rho[k + b]) for b in range(nb)),
+                    ca.DM.zeros(3),
+                ) / (prm.volume - air_volume)
+                Mo = Mo + prm.buoyancy.gas_density * prm.volume * ca.cross(shift, g_b)
         if self.with_aerodynamics:
             A0, M0 = aerodynamics(prm, st["u"], st["v"], st["w"], ctl["delta_e"], ctl["delta_r"])
             F = F + A0
             Mo = Mo + M0
-        # fuel leaving at the ports carries its momentum away (zero velocity relative to the body)
-        for pos, flow in ports:
+        # fuel and air leaving at the ports carry their momentum away (zero velocity relative to
+        # the body there); air drawn in brings the momentum it had in the atmosphere (velocity W)
+        for pos, flow in ports + valves:
             v_port = V + ca.cross(omega, pos)
             F = F + flow * v_port
             Mo = Mo + flow * ca.cross(pos, v_port)
+        for pos, flow in intakes:
+            F = F + flow * RW
+            Mo = Mo + flow * ca.cross(pos, RW)
 
         # --- the 6x6 system  M6 [U̇; ω̇] = rhs   (equivalent to Eqs. 26, 28, 31-38)
         S = skew(s)
@@ -421,14 +489,14 @@ class AirshipModel:
 
         pos_dot = R.T @ U + W  # Eq. (6)
         att_dot = euler_rates(phi, theta, st["p"], st["q"], st["r"])
-        mass_dot = mdot if self.time_varying_mass else ca.DM.zeros(k)
+        mass_dot = mdot if self.time_varying_mass else ca.DM.zeros(n)
         xdot = lay.state.compose(
             {
                 "position": pos_dot,
                 "attitude": att_dot,
                 "velocity": acc[0:3],
                 "rates": acc[3:6],
-                "fuel": mass_dot,
+                "mass": mass_dot,
             }
         )
 
@@ -441,10 +509,11 @@ class AirshipModel:
             "total_mass": mt,
             "cm": s / mt,
             "inertia": J,
-            "fuel_cm": ca.horzcat(*rho),
-            "fuel_cm_dot": ca.horzcat(*rho_d),
-            "fuel_cm_ddot": ca.horzcat(*rho_dd),
-            "fuel_flow": mass_dot.T,
+            "fuel_cm": ca.horzcat(*rho[:k]),
+            "fuel_cm_dot": ca.horzcat(*rho_d[:k]),
+            "fuel_cm_ddot": ca.horzcat(*rho_dd[:k]),
+            "fuel_flow": mass_dot[:k].T,
+            "air_flow": mass_dot[k:].T,
         }
         return xdot, out
 
@@ -455,27 +524,33 @@ class AirshipModel:
         return self.layout.state.index(name)
 
     def hover_state(
-        self, altitude: float = 20.0, fuel: Sequence[float] | None = None
+        self,
+        altitude: float = 20.0,
+        fuel: Sequence[float] | None = None,
+        air: Sequence[float] | None = None,
     ) -> np.ndarray:
         """Level hover at rest: state with ``altitude`` (m, ``z = -altitude``) and zero attitude and
         rates.
 
-        ``fuel``: fuel mass per tank (kg), default the nominal ``params.nominal_fuel()``.
-        Returns the validated state vector (``nx``,)."""
+        ``fuel``: fuel mass per tank (kg), default the nominal ``params.nominal_fuel()``; ``air``:
+        air mass per ballonet (kg), default ``params.nominal_air()``. Returns the validated state
+        vector (``nx``,)."""
         x = self.layout.state.vector(z=-float(altitude))
         fuel = self.params.nominal_fuel() if fuel is None else np.asarray(fuel, dtype=float)
+        air = self.params.nominal_air() if air is None else np.asarray(air, dtype=float)
         x[self.layout.state.slice("fuel")] = fuel
+        x[self.layout.state.indices("air")] = air
         return self.check_state(x)
 
     def check_state(self, x) -> np.ndarray:
-        """Validate a state vector ``x``: length, finiteness, fuel within [0, capacity], |theta| <
-        90°.
+        """Validate a state vector ``x``: length, finiteness, fuel and ballonet air within [0,
+        capacity], |theta| < 90°.
 
         Returns ``x`` as a flat float array; raises :class:`~airship_casadi.errors.StateError`
         naming the entry otherwise.
 
-        Fuel masses may overshoot the bounds by ``FUEL_ROUNDOFF`` kg (integration round-off near a
-        dry tank); the model treats a negative fuel mass as an empty tank."""
+        Masses may overshoot the bounds by ``FUEL_ROUNDOFF`` kg (integration round-off near an
+        empty or full tank or ballonet); the model treats a negative mass as empty."""
         lay = self.layout.state
         x = lay.check(x)
         theta = x[lay.index("theta")]
@@ -483,15 +558,26 @@ class AirshipModel:
             raise StateError(
                 f"theta must lie in (-pi/2, pi/2) rad (ZYX Euler singularity), got {theta}"
             )
-        for name, mj, t in zip(lay.group("fuel"), x[lay.slice("fuel")], self.params.tanks):
-            if not (-FUEL_ROUNDOFF <= mj <= t.capacity + FUEL_ROUNDOFF):
-                raise StateError(f"{name} must lie in [0, {t.capacity}] kg, got {mj}")
+        bounds = self.params.channel_bounds()
+        for name in lay.group("mass"):
+            mj, (lo, hi) = x[lay.index(name)], bounds[name]
+            if not (lo - FUEL_ROUNDOFF <= mj <= hi + FUEL_ROUNDOFF):
+                raise StateError(f"{name} must lie in [{lo:g}, {hi:.6g}] kg, got {mj}")
         return x
 
     def check_control(self, u) -> np.ndarray:
-        """Validate a control vector ``u`` (``control_names``; N, rad): length and finiteness.
-        Returns it as a flat float array; :class:`~airship_casadi.errors.InputError` otherwise."""
-        return self.layout.control.check(u)
+        """Validate a control vector ``u`` (``control_names``; N, rad, kg/s): length, finiteness,
+        and the mass flows within their ranges (``params.channel_bounds()``). Returns it as a
+        flat float array; :class:`~airship_casadi.errors.InputError` otherwise."""
+        lay = self.layout.control
+        u = lay.check(u)
+        bounds = self.params.channel_bounds()
+        for name in lay.group("flows"):
+            (lo, hi), v = bounds[name], u[lay.index(name)]
+            slack = FLOW_ROUNDOFF * (1.0 + max(abs(lo), abs(hi)))
+            if not lo - slack <= v <= hi + slack:
+                raise InputError(f"control {name} must lie in [{lo:g}, {hi:g}] kg/s, got {v}")
+        return u
 
     def check_wind(self, wind) -> np.ndarray:
         """Validate a wind vector ``wind = [Wx, Wy, Wz, dWx, dWy, dWz]`` (NED, m/s and m/s^2);
@@ -522,8 +608,8 @@ class AirshipModel:
 
     def derived(self, x, u, wind=None) -> dict[str, np.ndarray]:
         """Derived outputs at one point, by name (:attr:`output_names`: airspeed, alpha, beta,
-        altitude, total_mass, cm, inertia, fuel_cm, fuel_cm_dot, fuel_cm_ddot, fuel_flow; SI units,
-        rad, body axes).
+        altitude, total_mass, cm, inertia, fuel_cm, fuel_cm_dot, fuel_cm_ddot, fuel_flow, with
+        ballonets air_flow; SI units, rad, body axes).
 
         ``x``, ``u`` and ``wind`` as in :meth:`xdot`. Returns ``{name: numpy array}``."""
         res = self.outputs(

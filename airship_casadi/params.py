@@ -33,12 +33,16 @@ from typing import Any
 import numpy as np
 
 from .errors import ParameterError
+from .layout import family_name
+from .mass_channels import Ballonet, TransferLine, check_channels
 from .validation import choice, finite, nonnegative, positive, vector
 
 __all__ = [
     "AirshipParams",
     "FuelTank",
     "Engine",
+    "TransferLine",
+    "Ballonet",
     "AeroCoefficients",
     "AddedMass",
     "Buoyancy",
@@ -47,6 +51,7 @@ __all__ = [
     "THRUST_INPUTS",
     "BUOYANCY_MODES",
     "AERO_READINGS",
+    "EXAMPLES",
 ]
 
 if sys.version_info >= (3, 11):
@@ -83,6 +88,9 @@ ENGINE_AXES = ("tilt", "y")
 THRUST_INPUTS = ("T_main", "T_tail")
 BUOYANCY_MODES = ("neutral", "fixed_volume")
 AERO_READINGS = ("figures", "printed")
+#: The example parameter sets shipped in ``airship_casadi/data`` (:meth:`AirshipParams.example`;
+#: described in ``docs/model.md``, "Example airships").
+EXAMPLES = ("as500_two_tanks", "as500_ballonets")
 
 
 # ----------------------------------------------------------------------------- checks
@@ -401,7 +409,13 @@ class AirshipParams:
     thrust_smoothing : float
         ``eps`` (N) of the smooth magnitude ``sqrt(T^2 + eps^2) - eps`` in the fuel flow.
     dry_threshold : float
-        Fuel mass (kg, > 0) over which an emptying tank's flow and its engines' thrust fade to 0.
+        Mass (kg, > 0) over which an emptying tank's flow and its engines' thrust fade to 0; the
+        flows of transfer lines and ballonets fade out over it as well, near empty and near full.
+    transfer_lines : sequence of TransferLine
+        Fuel transfer lines between the tanks (default none); one pump flow control each.
+    ballonets : sequence of Ballonet
+        Air ballonets inside the envelope (default none); one air-mass state and a blower and a
+        valve flow control each.
     """
 
     name: str
@@ -420,6 +434,8 @@ class AirshipParams:
     ref_length: float = 7.8  # m; tanks and engines must lie within one ref_length of the CV
     thrust_smoothing: float = 1e-2  # N, eps of the smooth magnitude sqrt(T^2+eps^2)-eps
     dry_threshold: float = 1e-4  # kg, fuel below which a tank's flow and engines fade out
+    transfer_lines: tuple[TransferLine, ...] = ()
+    ballonets: tuple[Ballonet, ...] = ()
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str):
@@ -498,6 +514,10 @@ class AirshipParams:
                 )
         object.__setattr__(self, "tanks", tanks)
         object.__setattr__(self, "engines", engines)
+        lines, ballonets = tuple(self.transfer_lines), tuple(self.ballonets)
+        check_channels(lines, ballonets, names, self.air_density, self.volume, reach)
+        object.__setattr__(self, "transfer_lines", lines)
+        object.__setattr__(self, "ballonets", ballonets)
 
     # ------------------------------------------------------------------ the paper's airship
     @classmethod
@@ -546,6 +566,29 @@ class AirshipParams:
             ),
         )
 
+    @classmethod
+    def example(cls, name: str) -> AirshipParams:
+        """An example parameter set shipped with the package (one of :data:`EXAMPLES`).
+
+        Parameters
+        ----------
+        name : str
+            ``"as500_two_tanks"``: the AS500 with a forward and an aft tank and a transfer line;
+            ``"as500_ballonets"``: the AS500 with fore and aft ballonets (``docs/model.md``).
+
+        Returns
+        -------
+        AirshipParams
+
+        Examples
+        --------
+        >>> p = AirshipParams.example("as500_two_tanks")
+        >>> [t.name for t in p.tanks], p.transfer_lines[0].max_flow
+        (['fore', 'aft'], 0.001)
+        """
+        choice("example", name, EXAMPLES)
+        return cls.load_toml(Path(__file__).with_name("data") / f"{name}.toml")
+
     # ------------------------------------------------------------------ derived quantities
     @property
     def n_tanks(self) -> int:
@@ -559,6 +602,16 @@ class AirshipParams:
                 return j
         raise ParameterError(f"no tank named {name!r}; tanks are {[t.name for t in self.tanks]}")
 
+    @property
+    def n_transfer_lines(self) -> int:
+        """Number of fuel transfer lines."""
+        return len(self.transfer_lines)
+
+    @property
+    def n_ballonets(self) -> int:
+        """Number of air ballonets."""
+        return len(self.ballonets)
+
     def nominal_fuel(self) -> np.ndarray:
         """Nominal fuel masses of the tanks (kg)."""
         return np.array([t.fuel for t in self.tanks], dtype=float)
@@ -567,15 +620,43 @@ class AirshipParams:
         """Tank capacities (kg)."""
         return np.array([t.capacity for t in self.tanks], dtype=float)
 
-    def system_cm(self, fuel: Iterable[float] | None = None) -> np.ndarray:
-        """CM of rigid part + fuel, body axes from the CV (m, shape ``(3,)``).
+    def nominal_air(self) -> np.ndarray:
+        """Nominal air masses of the ballonets (kg, shape ``(n_ballonets,)``)."""
+        return np.array([b.air for b in self.ballonets], dtype=float)
 
-        ``fuel``: fuel mass per tank (kg); default the nominal masses."""
+    def air_capacities(self) -> np.ndarray:
+        """Air masses of the full ballonets, ``air_density * volume`` (kg)."""
+        return np.array([b.capacity(self.air_density) for b in self.ballonets], dtype=float)
+
+    def channel_bounds(self) -> dict[str, tuple[float, float]]:
+        """The ranges of the mass states and mass-flow controls, by layout name: fuel and air
+        masses in ``[0, capacity]`` (kg), pump flows in :attr:`TransferLine.bounds`, blower and
+        valve flows in ``[0, blower_max]`` and ``[0, valve_max]`` (kg/s)."""
+        out = {family_name("fuel", j): (0.0, float(c)) for j, c in enumerate(self.capacities())}
+        out.update(
+            {family_name("air", b): (0.0, float(c)) for b, c in enumerate(self.air_capacities())}
+        )
+        out.update({family_name("pumps", i): ln.bounds for i, ln in enumerate(self.transfer_lines)})
+        for b, bal in enumerate(self.ballonets):
+            out[family_name("blowers", b)] = (0.0, bal.blower_max)
+            out[family_name("valves", b)] = (0.0, bal.valve_max)
+        return out
+
+    def system_cm(
+        self, fuel: Iterable[float] | None = None, air: Iterable[float] | None = None
+    ) -> np.ndarray:
+        """CM of rigid part + fuel + ballonet air, body axes from the CV (m, shape ``(3,)``).
+
+        ``fuel``: fuel mass per tank (kg), ``air``: air mass per ballonet (kg); default the
+        nominal masses."""
         m = self.nominal_fuel() if fuel is None else np.asarray(list(fuel), dtype=float)
+        a = self.nominal_air() if air is None else np.asarray(list(air), dtype=float)
         first = self.rigid_mass * np.array(self.rigid_cm)
         for t, mj in zip(self.tanks, m):
             first = first + mj * np.array(t.fuel_cm(mj)).ravel()
-        return first / (self.rigid_mass + m.sum())
+        for b, ab in zip(self.ballonets, a):
+            first = first + ab * np.array(b.center)
+        return first / (self.rigid_mass + m.sum() + a.sum())
 
     @property
     def fueled_cm(self) -> np.ndarray:
@@ -595,6 +676,17 @@ class AirshipParams:
             )
         return self.replace(
             tanks=tuple(dataclasses.replace(t, fuel=f) for t, f in zip(self.tanks, fuel))
+        )
+
+    def with_air(self, air: Iterable[float]) -> AirshipParams:
+        """A copy whose ballonets hold the nominal air masses ``air`` (kg, one per ballonet)."""
+        air = list(air)
+        if len(air) != self.n_ballonets:
+            raise ParameterError(
+                f"air must have {self.n_ballonets} entries (one per ballonet), got {len(air)}"
+            )
+        return self.replace(
+            ballonets=tuple(dataclasses.replace(b, air=a) for b, a in zip(self.ballonets, air))
         )
 
     # ------------------------------------------------------------------ TOML
@@ -632,6 +724,9 @@ class AirshipParams:
             _no_unknown_keys(f"engines[{i}]", e, Engine)
             engines.append(Engine(**e))
         data["tanks"], data["engines"] = tuple(tanks), tuple(engines)
+        for key, part in (("transfer_lines", TransferLine), ("ballonets", Ballonet)):
+            if key in data:
+                data[key] = _parts(key, data[key], part)
         try:
             return cls(**data)
         except TypeError as exc:  # a required field of a part is missing
@@ -653,6 +748,28 @@ class AirshipParams:
         except tomllib.TOMLDecodeError as exc:
             raise ParameterError(f"{path}: not valid TOML: {exc}") from None
         return cls.from_dict(data)
+
+
+def _parts(key: str, items: Any, part) -> tuple:
+    """The array of tables ``key`` as ``part`` objects: each a table with the part's fields, no
+    unknown and no missing key."""
+    if not isinstance(items, list):
+        raise ParameterError(f"{key} must be an array of tables ([[{key}]]), got {items!r}")
+    out = []
+    for i, item in enumerate(items):
+        if not isinstance(item, dict):
+            raise ParameterError(f"{key}[{i}] must be a table")
+        _no_unknown_keys(f"{key}[{i}]", item, part)
+        required = [
+            f.name
+            for f in fields(part)
+            if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+        ]
+        missing = [k for k in required if k not in item]
+        if missing:
+            raise ParameterError(f"missing required key(s) {missing} in {key}[{i}]")
+        out.append(part(**item))
+    return tuple(out)
 
 
 # ----------------------------------------------------------------------------- TOML writer

@@ -45,7 +45,7 @@ import numpy as np
 from .batch import BatchEvaluator
 from .codegen import compiled
 from .errors import InputError, SolverError
-from .model import AirshipModel
+from .model import FLOW_ROUNDOFF, AirshipModel
 from .schedules import ControlSchedule
 from .settings import CodegenLike, CodegenOptions, IntegratorLike, IntegratorOptions
 from .trajectory import Trajectory
@@ -54,7 +54,8 @@ from .wind import WindProfile, as_wind
 __all__ = ["simulate", "Simulator", "simulator_for", "output_channels"]
 
 _AXES = "xyz"
-_PER_TANK = ("fuel_cm", "fuel_cm_dot", "fuel_cm_ddot", "fuel_flow")  # one column per tank
+#: Outputs with one column per tank (or per ballonet, ``air_flow``).
+_PER_TANK = ("fuel_cm", "fuel_cm_dot", "fuel_cm_ddot", "fuel_flow", "air_flow")
 
 
 def output_channels(model: AirshipModel) -> list[tuple[str, str, int, int]]:
@@ -265,7 +266,37 @@ class Simulator:
 
     # ------------------------------------------------------------------ inputs
     def _controls(self, controls, t: np.ndarray) -> tuple[np.ndarray, ControlSchedule]:
-        """Piecewise-constant part per user interval ``(len(t)-1, nu)`` and the scheduled part."""
+        """Piecewise-constant part per user interval ``(len(t)-1, nu)`` and the scheduled part;
+        the mass flows are checked against their ranges over the run."""
+        u_pc, schedule = self._control_parts(controls, t)
+        self._check_flows(u_pc, schedule, t)
+        return u_pc, schedule
+
+    def _check_flows(self, u_pc: np.ndarray, schedule: ControlSchedule, t: np.ndarray) -> None:
+        """:class:`InputError` if a mass flow leaves its range (``params.channel_bounds()``) on
+        an interval: checked at both ends of every interval and at the schedule's breakpoints
+        (between them the schedules are linear or constant)."""
+        lay = self.model.layout.control
+        if not lay.group("flows"):
+            return
+        inner = np.array([b for b in schedule.breakpoints() if t[0] < b < t[-1]], dtype=float)
+        which = np.searchsorted(t, inner, side="right") - 1
+        n = t.size - 1
+        times = np.r_[t[:-1], t[1:], inner]
+        values = u_pc[np.r_[np.arange(n), np.arange(n), which]] + schedule.scheduled(times)
+        bounds = self.model.params.channel_bounds()
+        for name in lay.group("flows"):
+            (lo, hi), col = bounds[name], values[:, lay.index(name)]
+            slack = FLOW_ROUNDOFF * (1.0 + max(abs(lo), abs(hi)))
+            bad = np.flatnonzero((col < lo - slack) | (col > hi + slack))
+            if bad.size:
+                i = bad[np.argmin(times[bad])]  # the first time it leaves its range
+                raise InputError(
+                    f"control {name} must lie in [{lo:g}, {hi:g}] kg/s, got {col[i]:g} at "
+                    f"t = {times[i]:g} s"
+                )
+
+    def _control_parts(self, controls, t: np.ndarray) -> tuple[np.ndarray, ControlSchedule]:
         m = self.model
         none = ControlSchedule(layout=m.layout.control)
         if isinstance(controls, dict):

@@ -29,6 +29,7 @@ PUBLIC_MODULES = (
     "airship_casadi.settings",
     "airship_casadi.outputs",
     "airship_casadi.params",
+    "airship_casadi.mass_channels",
     "airship_casadi.model",
     "airship_casadi.validation",
     "airship_casadi.simulation",

@@ -12,6 +12,7 @@ __all__ = [
     "positive",
     "numbers",
     "integer_at_least",
+    "named_value",
     "CODEGEN_CHOICES",
     "add_codegen_argument",
     "codegen_switch",
@@ -76,6 +77,28 @@ def integer_at_least(option: str, minimum: int):
                 f"{option} needs an integer >= {minimum}, got {text!r}"
             )
         return n
+
+    return parse
+
+
+def named_value(unit: str, timed: bool = False):
+    """An argparse type: ``NAME=VALUE`` (``VALUE`` in ``unit``) as ``(name, value)``; with
+    ``timed``, ``NAME=VALUE[@T]`` as ``(name, value, T or None)`` (``T`` in s). The name is
+    checked later, against the airship's layout."""
+    form = f"NAME={unit.upper()}" + ("[@T]" if timed else "")
+
+    def parse(text: str):
+        name, sep, rest = text.partition("=")
+        value, at, when = rest.partition("@")
+        if not sep or not name.strip() or (at and not timed):
+            raise argparse.ArgumentTypeError(f"expected {form}, got {text!r}")
+        try:
+            parsed = (name.strip(), number(value), number(when) if at else None)
+        except argparse.ArgumentTypeError:
+            raise argparse.ArgumentTypeError(
+                f"expected {form} with numbers, got {text!r}"
+            ) from None
+        return parsed if timed else parsed[:2]
 
     return parse
 

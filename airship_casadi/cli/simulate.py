@@ -12,11 +12,13 @@ import numpy as np
 from .options import (
     add_codegen_argument,
     codegen_switch,
+    named_value,
     number,
     numbers,
     one_line_errors,
     positive,
 )
+from .trim import params_from_args
 
 __all__ = ["register", "run"]
 
@@ -26,6 +28,8 @@ Examples:
   airship-casadi simulate --scenario gust --case "No fuel" --out nf.csv
   airship-casadi simulate --duration 300 --thrust 20 --elevator 10 --elevator-time 100 \\
       --gust=-10,0,0,150,20 --out run.csv
+  airship-casadi simulate --params as500_ballonets --flow blower_1=0.01@60 --flow valve_2=0.01@60 \\
+      --mass m_air_1=0.5 --duration 600 --out trim.csv
 Output: header 't' then every channel (states, controls, wind, derived outputs); SI units, radians.
 """
 
@@ -69,7 +73,19 @@ def register(sub) -> None:
         "--fuel", type=number, default=None, help="initial fuel of each tank (kg), default full"
     )
     user.add_argument(
-        "--no-burn", action="store_true", help="freeze the fuel mass (no time-varying mass effect)"
+        "--mass",
+        type=named_value("kg"),
+        action="append",
+        default=[],
+        metavar="NAME=KG",
+        help="initial mass of one tank or ballonet by state name (m_fuel_j, m_air_b), kg; "
+        "repeatable; overrides --fuel",
+    )
+    user.add_argument(
+        "--no-burn",
+        action="store_true",
+        help="freeze the masses (no time-varying mass effect: no burn, no transfer, no ballonet "
+        "flow)",
     )
     user.add_argument(
         "--thrust", type=number, default=20.0, help="main thrust T_main (N), default 20"
@@ -93,6 +109,15 @@ def register(sub) -> None:
         "--rudder", type=number, default=0.0, help="rudder deflection delta_r (deg), default 0"
     )
     user.add_argument(
+        "--flow",
+        type=named_value("kg/s", timed=True),
+        action="append",
+        default=[],
+        metavar="NAME=KG/S[@T]",
+        help="a mass-flow control of the airship (pump_i, blower_b, valve_b; kg/s), from the "
+        "start or from time T (s) on; repeatable",
+    )
+    user.add_argument(
         "--wind", type=numbers(3), default=None, metavar="WX,WY,WZ", help="steady wind, NED (m/s)"
     )
     user.add_argument(
@@ -113,7 +138,12 @@ def register(sub) -> None:
     )
     user.add_argument("--seed", type=int, default=0, help="turbulence random seed, default 0")
     num = p.add_argument_group("model and integrator")
-    num.add_argument("--params", default=None, help="airship parameter TOML file (default: AS500)")
+    num.add_argument(
+        "--params",
+        default=None,
+        help="airship parameter TOML file, or the name of an example (as500_two_tanks, "
+        "as500_ballonets); default: AS500",
+    )
     num.add_argument(
         "--aero-reading",
         choices=("figures", "printed"),
@@ -142,6 +172,7 @@ def register(sub) -> None:
 
 
 def _user_case(args, params):
+    from ..errors import InputError
     from ..model import AirshipModel
     from ..scenarios import Case
     from ..schedules import ControlSchedule, Step
@@ -150,6 +181,23 @@ def _user_case(args, params):
     if args.fuel is not None:
         params = params.with_fuel([args.fuel] * params.n_tanks)
     model = AirshipModel(params, time_varying_mass=not args.no_burn)
+    lay = model.layout
+    x0 = model.hover_state(args.altitude)
+    for name, kg in args.mass:
+        if name not in lay.state.group("mass"):
+            raise InputError(
+                f"--mass: unknown tank or ballonet {name!r}; this airship has "
+                f"{list(lay.state.group('mass'))}"
+            )
+        x0[lay.state.index(name)] = kg
+    flows = {}
+    for name, value, when in args.flow:
+        if name not in lay.control.group("flows"):
+            raise InputError(
+                f"--flow: unknown mass-flow control {name!r}; this airship has "
+                f"{list(lay.control.group('flows')) or 'none'}"
+            )
+        flows[name] = value if when is None else Step(when, value)
     de = np.radians(args.elevator)
     ctrl = ControlSchedule(
         T_main=args.thrust,
@@ -157,6 +205,8 @@ def _user_case(args, params):
         gamma=np.radians(args.tilt),
         delta_r=np.radians(args.rudder),
         delta_e=de if args.elevator_time is None else Step(args.elevator_time, de),
+        **flows,
+        layout=lay.control,
     )
     parts = []
     if args.wind is not None:
@@ -171,23 +221,18 @@ def _user_case(args, params):
         )
     wind = SumWind(parts) if parts else None
     t_grid = np.r_[np.arange(0.0, args.duration, args.dt), args.duration]
-    return t_grid, [Case("run", model, model.hover_state(args.altitude), ctrl, wind)]
+    return t_grid, [Case("run", model, model.check_state(x0), ctrl, wind)]
 
 
 def run(args: argparse.Namespace) -> int:
     from ..errors import InputError
-    from ..params import AirshipParams
     from ..scenarios import scenario
     from ..settings import IntegratorOptions
     from ..simulation import simulate
 
     if args.out.suffix.lower() not in (".csv", ".npz"):
         raise InputError(f"--out must end in .csv or .npz, got {str(args.out)!r}")
-    params = (
-        AirshipParams.load_toml(args.params)
-        if args.params
-        else AirshipParams.as500(args.aero_reading)
-    )
+    params = params_from_args(args)
     if args.scenario:
         sc = scenario(args.scenario, params, args.dt)
         cases = [sc.case(args.case)] if args.case else list(sc.cases)

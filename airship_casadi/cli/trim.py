@@ -82,7 +82,12 @@ def _names(text: str) -> tuple[str, ...]:
 def add_trim_arguments(p: argparse.ArgumentParser) -> None:
     """The options that state a trim, and ``--codegen`` (shared by trim, linearize and modes)."""
     g = p.add_argument_group("trim request (angles in degrees)")
-    g.add_argument("--params", default=None, help="airship parameter TOML file (default: AS500)")
+    g.add_argument(
+        "--params",
+        default=None,
+        help="airship parameter TOML file, or the name of an example (as500_two_tanks, "
+        "as500_ballonets); default: AS500",
+    )
     g.add_argument(
         "--aero-reading",
         choices=("figures", "printed"),
@@ -220,13 +225,17 @@ def fuel_fractions_from_args(args: argparse.Namespace) -> list[float]:
 
 
 def params_from_args(args: argparse.Namespace):
-    from ..params import AirshipParams
+    """The airship of ``--params`` (a TOML file, or the name of an example parameter set that is
+    not also a file) or, without it, the AS500 with ``--aero-reading``."""
+    from pathlib import Path
 
-    return (
-        AirshipParams.load_toml(args.params)
-        if args.params
-        else AirshipParams.as500(args.aero_reading)
-    )
+    from ..params import EXAMPLES, AirshipParams
+
+    if not args.params:
+        return AirshipParams.as500(args.aero_reading)
+    if args.params in EXAMPLES and not Path(args.params).exists():
+        return AirshipParams.example(args.params)
+    return AirshipParams.load_toml(args.params)
 
 
 def trims_from_args(args: argparse.Namespace):
