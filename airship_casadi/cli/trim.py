@@ -16,6 +16,7 @@ from .options import (
     add_codegen_argument,
     codegen_switch,
     integer_at_least,
+    named_value,
     number,
     numbers,
     one_line_errors,
@@ -60,23 +61,33 @@ def _bound(text: str) -> tuple[str, float, float]:
         raise argparse.ArgumentTypeError(
             f"expected NAME=LO:HI (e.g. delta_e=-30:30), got {text!r}"
         ) from None
-    if name not in CONTROL_NAMES:
-        raise argparse.ArgumentTypeError(
-            f"unknown control {name!r} in --bound; controls are {list(CONTROL_NAMES)}"
-        )
     if not lo <= hi:
         raise argparse.ArgumentTypeError(f"--bound {name}: LO must be <= HI, got {lo} > {hi}")
     return name, lo, hi
 
 
 def _names(text: str) -> tuple[str, ...]:
-    names = tuple(n.strip() for n in text.split(",") if n.strip())
-    bad = [n for n in names if n not in CONTROL_NAMES]
+    return tuple(n.strip() for n in text.split(",") if n.strip())
+
+
+def _check_names(args: argparse.Namespace, layout) -> None:
+    """The names in ``--free``, ``--bound`` and ``--mass`` must be the airship's (``layout``):
+    :class:`~airship_casadi.errors.InputError` naming the ones it has otherwise."""
+    from ..errors import InputError
+
+    controls, masses = layout.control.names, layout.state.group("mass")
+    known = f"controls are {list(controls)}" + (f", masses are {list(masses)}" if masses else "")
+    bad = [n for n in args.free or () if n not in controls and n not in masses]
     if bad:
-        raise argparse.ArgumentTypeError(
-            f"unknown control(s) {bad}; controls are {list(CONTROL_NAMES)}"
-        )
-    return names
+        raise InputError(f"unknown control(s) {bad} in --free; {known}")
+    for name, _, _ in args.bound:
+        if name not in controls and name not in masses:
+            raise InputError(f"unknown control {name!r} in --bound; {known}")
+    for name, _ in args.mass:
+        if name not in masses:
+            raise InputError(
+                f"unknown tank or ballonet {name!r} in --mass; masses are {list(masses)}"
+            )
 
 
 def add_trim_arguments(p: argparse.ArgumentParser) -> None:
@@ -110,6 +121,30 @@ def add_trim_arguments(p: argparse.ArgumentParser) -> None:
         help="sweep N fuel fractions from full (1) to empty (0), warm-started",
     )
     g.add_argument(
+        "--mass",
+        type=named_value("kg"),
+        action="append",
+        default=[],
+        metavar="NAME=KG",
+        help="mass of one tank or ballonet by state name (m_fuel_j, m_air_b), kg: held, or the "
+        "value a free one stays closest to; repeatable (overrides --fuel-fraction for it)",
+    )
+    g.add_argument(
+        "--air-fraction",
+        type=number,
+        default=None,
+        metavar="F",
+        help="air in every ballonet not named by --mass, fraction of capacity in [0, 1] "
+        "(default: the nominal fill)",
+    )
+    g.add_argument(
+        "--total-fuel",
+        type=number,
+        default=None,
+        metavar="KG",
+        help="target: the fuel masses add up to KG (with free fuel masses: redistribute, not add)",
+    )
+    g.add_argument(
         "--airspeed", type=number, default=None, metavar="M/S", help="airspeed target (m/s)"
     )
     g.add_argument(
@@ -134,8 +169,9 @@ def add_trim_arguments(p: argparse.ArgumentParser) -> None:
         type=_names,
         default=None,
         metavar="NAMES",
-        help="comma-separated free controls (default: T_main,delta_e when a target is set, "
-        "otherwise none: the steady state for fixed controls)",
+        help="comma-separated free controls and masses (m_fuel_j, m_air_b) (default: "
+        "T_main,delta_e when a target is set, otherwise none: the steady state for fixed "
+        "controls)",
     )
     for name, flag, u in _CONTROL_OPTIONS:
         g.add_argument(
@@ -152,8 +188,9 @@ def add_trim_arguments(p: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         metavar="NAME=LO:HI",
-        help="bounds of a free control (N for thrusts, deg for angles); repeatable. "
-        "Defaults: T_main 0:20 N, T_tail -5:5 N, gamma -90:90, delta_e/delta_r -30:30 deg",
+        help="bounds of a free control or mass (N for thrusts, deg for angles, kg for masses); "
+        "repeatable. Defaults: T_main 0:20 N, T_tail -5:5 N, gamma -90:90, delta_e/delta_r "
+        "-30:30 deg, masses 0 to capacity",
     )
     g.add_argument(
         "--wind",
@@ -183,9 +220,14 @@ def _si(name: str, value: float) -> float:
     return math.radians(value) if unit(name) == "rad" else value
 
 
-def spec_from_args(args: argparse.Namespace):
-    """The ``TrimSpec`` the options describe (at the first fuel fraction)."""
+def spec_from_args(args: argparse.Namespace, layout=None):
+    """The ``TrimSpec`` the options describe (at the first fuel fraction), on the airship's
+    ``layout`` (a :class:`~airship_casadi.layout.SystemLayout`; default the standard one)."""
+    from ..layout import STANDARD_LAYOUT
     from ..trim import TrimSpec
+
+    layout = layout or STANDARD_LAYOUT
+    _check_names(args, layout)
 
     def rad(v):
         return None if v is None else math.radians(v)
@@ -195,6 +237,7 @@ def spec_from_args(args: argparse.Namespace):
         flight_path_angle=rad(args.flight_path_deg),
         sideslip=rad(args.sideslip_deg),
         turn_rate=rad(args.turn_rate_deg),
+        total_fuel=args.total_fuel,
     )
     free = args.free
     if free is None:
@@ -212,6 +255,9 @@ def spec_from_args(args: argparse.Namespace):
         wind=args.wind,
         heading=math.radians(args.heading_deg),
         altitude=args.altitude,
+        masses=dict(args.mass),
+        air_fraction=args.air_fraction,
+        layout=layout,
         **targets,
     )
 
@@ -240,11 +286,12 @@ def params_from_args(args: argparse.Namespace):
 
 def trims_from_args(args: argparse.Namespace):
     """Solve the request: ``(params, TrimSweep)``; points without a trim are reported on stderr."""
+    from ..layout import system_layout
     from ..trim import Trimmer
     from ..trim.sweep import sweep
 
     params = params_from_args(args)
-    spec = spec_from_args(args)
+    spec = spec_from_args(args, system_layout(params))
     result = sweep(
         spec, fuel_fractions_from_args(args), Trimmer(params, codegen=codegen_switch(args))
     )
@@ -310,6 +357,11 @@ def run(args: argparse.Namespace) -> int:
                 f"{math.degrees(c['delta_e']):>11.4f} {math.degrees(d['alpha']):>9.4f} "
                 f"{r.residual:>9.2e}  {r.status}"
                 + (f" (active: {', '.join(r.active_bounds)})" if r.active_bounds else "")
+                + "".join(
+                    f"  {n} {s[n]:.4g} kg"
+                    for n in r.spec.free
+                    if n in r.spec.layout.state.group("mass")
+                )
             )
     if args.csv:
         result.to_csv(args.csv)

@@ -1,15 +1,18 @@
 """Solve a :class:`TrimSpec`: the quasi-steady trim and the steady state for fixed controls.
 
-**Quasi-steady, fuel held.** A trim is computed with the model built with
-``time_varying_mass=False`` (the paper's "No burn" equations) at the given fuel masses: the fuel
-masses and fuel CM are parameters and every mass-rate term is absent. With fuel burning the
+**Quasi-steady, masses held.** A trim is computed with the model built with
+``time_varying_mass=False`` (the paper's "No burn" equations) at the given masses (fuel in each
+tank, air in each ballonet): they are parameters, or unknowns where the spec frees them, and
+every mass-rate term is absent — so the mass-flow controls (pumps, blowers, valves) have no
+effect on a trim and cannot be freed. With fuel burning the
 airship has no equilibrium at all (paper, Sec. VI.B: it "never reach[es] a trimmed steady-state");
 the frozen-fuel equilibrium is the limit of slow burn, and the terms it leaves out are
 O(ṁ V) ≈ 2e-4 kg/s × 20 m/s ≈ 4e-3 N against ~20 N of thrust and drag.
 
-**Unknowns** ``z = [phi, theta, u, v, w, p, q, r, free controls…]`` (psi, position and fuel are
-given). **Equations** (all zero at a trim): ``u̇, v̇, ẇ, ṗ, q̇, ṙ, φ̇, θ̇`` and one per target
-(:mod:`.spec`). At ``airspeed == 0`` (hover) u, v, w are not unknowns but 0.
+**Unknowns** ``z = [phi, theta, u, v, w, p, q, r, free controls…, free masses…]`` (psi,
+position and the other masses are given). **Equations** (all zero at a trim): ``u̇, v̇, ẇ, ṗ, q̇,
+ṙ, φ̇, θ̇`` and one per target (:mod:`.spec`). At ``airspeed == 0`` (hover) u, v, w are not
+unknowns but 0.
 
 **Solvers**, each built once per :attr:`TrimSpec.structure` (the numbers — fuel, fixed controls,
 targets, wind, heading — are parameters, so a sweep reuses one solver):
@@ -17,8 +20,9 @@ targets, wind, heading — are parameters, so a sweep reuses one solver):
 * equations = unknowns and no free control (the paper's "steady state for fixed controls"):
   CasADi ``rootfinder`` (Newton), falling back to Ipopt if Newton does not converge;
 * equations <= unknowns: Ipopt with the equations as equality constraints, the free controls
-  inside their bounds, minimising the squared free controls scaled by their default ranges (this
-  only matters when the trim is not unique);
+  and masses inside their bounds, minimising the squared free controls scaled by their default
+  ranges and the squared moves of the free masses from their given values scaled by their
+  capacities (this only matters when the trim is not unique);
 * equations > unknowns (e.g. a zero turn rate requested of a symmetric airship, or hover, whose
   force balance is implied by neutral buoyancy): Ipopt minimising the squared residual; the
   result is accepted only if the residual vanishes.
@@ -48,7 +52,7 @@ from ..layout import Layout, unit
 from ..model import AirshipModel
 from ..params import AirshipParams
 from ..settings import CodegenLike, CodegenOptions
-from .spec import DEFAULT_BOUNDS, MAX_ATTITUDE, TARGET_NAMES, TrimSpec
+from .spec import _TARGET_UNITS, DEFAULT_BOUNDS, MAX_ATTITUDE, TARGET_NAMES, TrimSpec
 
 __all__ = ["Trimmer", "TrimResult", "TrimProblem", "parameter_layout", "RESIDUAL_TOL"]
 
@@ -159,13 +163,14 @@ class TrimResult:
 
 
 def parameter_layout(model: AirshipModel) -> Layout:
-    """The parameter vector of the trim problems of ``model``: the fuel masses (kg), every control
-    (fixed values and guesses; N, rad), the targets (SI), the steady wind (NED, m/s) and the
+    """The parameter vector of the trim problems of ``model``: the masses (fuel per tank, air per
+    ballonet; kg: held values, or the values free ones stay closest to), every control (fixed
+    values and guesses; N, rad, kg/s), the targets (SI), the steady wind (NED, m/s) and the
     heading psi (rad)."""
     lay = model.layout
-    entries = [(n, "kg", "fuel mass") for n in lay.state.group("fuel")]
+    entries = [(n, "kg", "mass") for n in lay.state.group("mass")]
     entries += [(n, lay.control.units[n], "control") for n in lay.control]
-    entries += [(n, unit(n) or "SI", "target") for n in TARGET_NAMES]
+    entries += [(n, _TARGET_UNITS[n], "target") for n in TARGET_NAMES]
     entries += [(n, "m/s", "steady wind") for n in lay.wind.group("velocity")]
     entries += [("psi", "rad", "heading")]
     return Layout(
@@ -173,6 +178,8 @@ def parameter_layout(model: AirshipModel) -> Layout:
         entries,
         {
             "fuel": lay.state.group("fuel"),
+            "air": lay.state.group("air"),
+            "mass": lay.state.group("mass"),
             "controls": lay.control.names,
             "targets": TARGET_NAMES,
             "wind": lay.wind.group("velocity"),
@@ -190,7 +197,7 @@ class TrimProblem:
     model : AirshipModel
         The frozen-fuel model.
     structure : tuple
-        :attr:`TrimSpec.structure` (free controls, targets, hover).
+        :attr:`TrimSpec.structure` (free controls and masses, targets, hover).
     codegen : CodegenOptions, bool or "auto"
         Compile the residual and the NLP functions (:mod:`airship_casadi.codegen`).
 
@@ -221,12 +228,13 @@ class TrimProblem:
         par = self.parameters.split(p)
         val = dict(zip(self.z_names, ca.vertsplit(z)))
         state = {n: val.get(n, 0) for n in _STATE_UNKNOWNS}
+        masses = {n: val.get(n, par[n]) for n in lay.state.group("mass")}
         x = lay.state.compose(
             {
                 **dict.fromkeys(lay.state.group("position"), 0),
                 **state,
                 "psi": par["psi"],
-                "fuel": p[self.parameters.slice("fuel")],
+                **masses,
             }
         )
         uc = lay.control.compose({n: val.get(n, par[n]) for n in lay.control})
@@ -246,6 +254,8 @@ class TrimProblem:
             "flight_path_angle": climb - speed * ca.sin(par["flight_path_angle"]),
             "sideslip": v - speed * ca.sin(par["sideslip"]),
             "turn_rate": xdot[lay.state.index("psi")] - par["turn_rate"],
+            "total_fuel": sum((masses[n] for n in lay.state.group("fuel")), ca.SX(0))
+            - par["total_fuel"],
         }
         self.eq_names = tuple(f"{n}_dot" for n in _DYNAMIC) + tuple(
             n for n in targets if not (hover and n == "airspeed")
@@ -261,8 +271,13 @@ class TrimProblem:
             nlp = {"x": z, "p": p, "f": 0.5 * ca.sumsqr(g)}
             opts = dict(_IPOPT, **{"ipopt.tol": 1e-14, "ipopt.acceptable_tol": 1e-12})
         else:
-            scale = [0.5 * (DEFAULT_BOUNDS[n][1] - DEFAULT_BOUNDS[n][0]) for n in free]
-            effort = sum(((val[n] / s) ** 2 for n, s in zip(free, scale)), ca.SX(0))
+            ranges = {**model.params.channel_bounds(), **DEFAULT_BOUNDS}
+            effort = ca.SX(0)
+            for n in free:
+                if n in masses:  # the move from the given mass, per capacity
+                    effort += ((val[n] - par[n]) / ranges[n][1]) ** 2
+                else:  # the control, per half its default range
+                    effort += (val[n] / (0.5 * (ranges[n][1] - ranges[n][0]))) ** 2
             nlp = {"x": z, "p": p, "f": 0.5 * effort, "g": g}
             opts = dict(_IPOPT, **{"ipopt.tol": 1e-10, "ipopt.constr_viol_tol": 1e-10})
         self.nlp = compiled_nlpsol("trim_ipopt", "ipopt", nlp, opts, codegen)
@@ -280,14 +295,16 @@ class TrimProblem:
                 },
             )
 
-    def parameter_vector(self, spec: TrimSpec, capacities) -> np.ndarray:
-        """The numbers of ``spec`` as this problem's parameter vector (``capacities``: tank
-        capacities, kg)."""
-        fuel = dict(zip(self.parameters.group("fuel"), spec.fuel_masses(capacities)))
+    def parameter_vector(self, spec: TrimSpec, params: AirshipParams) -> np.ndarray:
+        """The numbers of ``spec`` (bound to the layout of ``params``) as this problem's parameter
+        vector; ``params`` supplies the capacities and nominal fills."""
+        fuel = dict(zip(self.parameters.group("fuel"), spec.fuel_masses(params.capacities())))
+        air = spec.air_masses(params.air_capacities(), params.nominal_air())
+        air = dict(zip(self.parameters.group("air"), air))
         targets = dict(zip(TARGET_NAMES, spec.target_vector()))
         wind = dict(zip(self.parameters.group("wind"), spec.wind))
         return self.parameters.vector(
-            {**fuel, **spec.controls, **targets, **wind, "psi": spec.heading}
+            {**fuel, **air, **spec.controls, **targets, **wind, "psi": spec.heading}
         )
 
 
@@ -332,15 +349,39 @@ class Trimmer:
         self.params = self.model.params
         self._problems: dict[tuple, TrimProblem] = {}
 
-    def problem(self, spec: TrimSpec) -> TrimProblem:
-        """The (cached) symbolic problem for the structure of ``spec`` (a TrimSpec): its unknowns
-        ``z_names``, equations ``eq_names`` and solvers."""
-        unknown = [n for n in (*spec.free, *spec.controls) if n not in self.model.layout.control]
+    def bind(self, spec: TrimSpec) -> TrimSpec:
+        """``spec`` on this airship's layouts (:meth:`TrimSpec.bind`); its names are checked
+        against them, and mass flows cannot be free (a trim holds the masses)."""
+        if not isinstance(spec, TrimSpec):
+            raise TypeError(f"spec must be a TrimSpec, got {type(spec).__name__}")
+        lay = self.model.layout
+        unknown = [
+            n
+            for n in (*spec.free, *spec.controls, *spec.bounds)
+            if n not in lay.control and n not in lay.state.group("mass")
+        ]
         if unknown:
             raise InputError(
                 f"unknown control(s) {sorted(set(unknown))} for this airship; controls are "
-                f"{list(self.model.control_names)}"
+                f"{list(self.model.control_names)}, masses are {list(lay.state.group('mass'))}"
             )
+        spec = spec.bind(lay)
+        flows = [n for n in spec.free if n in lay.control.group("flows")]
+        if flows:
+            raise InputError(
+                f"free {flows}: a trim holds every mass (frozen-mass model), so mass flows have "
+                f"no effect on it; free the masses {list(lay.state.group('mass'))} instead"
+            )
+        for n, v in spec.masses.items():
+            lo, hi = self.params.channel_bounds()[n]
+            if not lo <= v <= hi:
+                raise InputError(f"masses[{n!r}] must lie in [{lo:g}, {hi:g}] kg, got {v:g}")
+        return spec
+
+    def problem(self, spec: TrimSpec) -> TrimProblem:
+        """The (cached) symbolic problem for the structure of ``spec`` (a TrimSpec, bound to this
+        airship by :meth:`bind`): its unknowns ``z_names``, equations ``eq_names`` and solvers."""
+        spec = self.bind(spec)
         key = spec.structure
         if key not in self._problems:
             self._problems[key] = TrimProblem(self.model, key, self.codegen)
@@ -349,11 +390,14 @@ class Trimmer:
     # ------------------------------------------------------------------ numbers
     def _bounds(self, prob: TrimProblem, spec: TrimSpec, relax_controls: bool = False):
         lo, hi = [], []
+        channels = self.params.channel_bounds()
         for n in prob.z_names:
             if n in ("phi", "theta"):
                 b = (-MAX_ATTITUDE, MAX_ATTITUDE)
             elif n in self.model.layout.control:
-                b = (-np.inf, np.inf) if relax_controls else spec.bound(n)
+                b = (-np.inf, np.inf) if relax_controls else spec.bound(n, channels)
+            elif n in channels:  # a free mass: never outside [0, capacity]
+                b = spec.bound(n, channels)
             else:
                 b = (-np.inf, np.inf)
             lo.append(b[0])
@@ -364,14 +408,20 @@ class Trimmer:
         """A starting point for ``spec`` in the unknowns of ``prob`` (:meth:`problem`): the targets
         where given, speed from the thrust-drag balance otherwise. Returns the unknown vector (SI,
         rad)."""
+        spec = self.bind(spec)
         drag = 0.5 * self.params.air_density * abs(self.params.aero.CX1)  # N per (m/s)^2
         ctl = dict(zip(self.model.control_names, spec.control_vector()))
+        numbers = prob.parameters.split(prob.parameter_vector(spec, self.params))
+        given = {n: numbers[n] for n in prob.parameters.group("mass")}
         if "T_main" in spec.free and "T_main" not in spec.controls:
             lo, hi = spec.bound("T_main")
             ctl["T_main"] = float(np.clip(drag * (spec.airspeed or 0.0) ** 2, lo, hi))
         for n in spec.free:
-            lo, hi = spec.bound(n)
-            ctl[n] = float(np.clip(ctl[n], lo, hi))
+            lo, hi = spec.bound(n, self.params.channel_bounds())
+            if n in ctl:
+                ctl[n] = float(np.clip(ctl[n], lo, hi))
+            else:
+                given[n] = float(np.clip(given[n], lo, hi))
         speed = spec.airspeed if spec.airspeed is not None else math.sqrt(abs(ctl["T_main"]) / drag)
         theta = spec.flight_path_angle or 0.0
         beta = spec.sideslip or 0.0
@@ -386,6 +436,7 @@ class Trimmer:
             "q": 0.0,
             "r": turn * math.cos(theta),
             **ctl,
+            **given,
         }
         return np.array([guess[n] for n in prob.z_names])
 
@@ -397,10 +448,9 @@ class Trimmer:
         Raises ``SolverError`` if no trim satisfies the equations within the bounds (the message
         names the bounds or equations that cannot be met and, where the control bounds are the
         reason, the values the controls would need)."""
-        if not isinstance(spec, TrimSpec):
-            raise TypeError(f"spec must be a TrimSpec, got {type(spec).__name__}")
+        spec = self.bind(spec)
         prob = self.problem(spec)
-        par = prob.parameter_vector(spec, self.params.capacities())
+        par = prob.parameter_vector(spec, self.params)
         lbz, ubz = self._bounds(prob, spec)
         if isinstance(guess, TrimResult):
             guess = self._unknowns_from(prob, guess)
@@ -436,12 +486,14 @@ class Trimmer:
         guess=None,
     ) -> TrimResult:
         """The paper's "steady state for fixed controls": the equilibrium for ``controls`` (name ->
-        value, N or rad; unnamed ones 0) at ``fuel_fraction``, with fuel frozen, in the steady
+        value, N, rad or kg/s; unnamed ones 0) at ``fuel_fraction`` (ballonets at their nominal
+        fill), with the masses frozen, in the steady
         ``wind`` (NED, m/s). ``guess`` warm-starts as in :meth:`solve`. Returns a
         :class:`TrimResult`."""
-        return self.solve(
-            TrimSpec(fuel_fraction=fuel_fraction, controls=controls, wind=wind), guess
+        spec = TrimSpec(
+            fuel_fraction=fuel_fraction, controls=controls, wind=wind, layout=self.model.layout
         )
+        return self.solve(spec, guess)
 
     def _residual(self, prob: TrimProblem, z, par) -> float:
         g = np.asarray(prob.residual(z, par)).ravel()
@@ -509,20 +561,24 @@ class Trimmer:
             for n, zi in zip(prob.z_names, z)
             if n in ("phi", "theta") and abs(abs(zi) - MAX_ATTITUDE) < 1e-3
         ]
-        if spec.free:
+        free_controls = [n for n in spec.free if n in self.model.layout.control]
+        if free_controls:
+            channels = self.params.channel_bounds()
             lbr, ubr = self._bounds(prob, spec, relax_controls=True)
             zr, st_r, it_r, res_r = self._ipopt(prob, z0, par, lbr, ubr)
             if res_r <= RESIDUAL_TOL:
-                needed = {n: float(v) for n, v in zip(prob.z_names, zr) if n in spec.free}
+                needed = {n: float(v) for n, v in zip(prob.z_names, zr) if n in free_controls}
                 violated = [
                     n
-                    for n in spec.free
-                    if not spec.bound(n)[0] - 1e-9 <= needed[n] <= spec.bound(n)[1] + 1e-9
+                    for n in free_controls
+                    if not spec.bound(n, channels)[0] - 1e-9
+                    <= needed[n]
+                    <= spec.bound(n, channels)[1] + 1e-9
                 ]
                 if violated:
                     reasons = "; ".join(
                         f"{n} would need {_fmt(n, needed[n])}, outside its bound "
-                        f"{_fmt_bounds(n, *spec.bound(n))}"
+                        f"{_fmt_bounds(n, *spec.bound(n, channels))}"
                         for n in violated
                     )
                     return SolverError(

@@ -1,17 +1,28 @@
-"""What a trim asks for: ``TrimSpec`` (targets, fuel state, free/fixed controls and their bounds).
+"""What a trim asks for: ``TrimSpec`` (targets, masses, free/fixed controls and their bounds).
 
 A trim is a *quasi-steady* flight condition: the body velocities and rates (u, v, w, p, q, r)
-are constant and the roll and pitch angles are constant, with the fuel masses held at the given
-values. Targets are optional; each one given adds one equation:
+are constant and the roll and pitch angles are constant, with the masses (fuel in each tank, air
+in each ballonet) held. Targets are optional; each one given adds one equation:
 
 * ``airspeed`` V_a (m/s): |U| = V_a (U: velocity of the CV relative to the air, body axes);
 * ``flight_path_angle`` (rad, climb > 0): the air-path angle, sin(gamma_a) = -(R_BI^T U)_z / V_a;
 * ``sideslip`` beta (rad): beta = atan2(v, sqrt(u^2 + w^2)), as ``model.outputs``;
 * ``turn_rate`` (rad/s): psi_dot = turn_rate (a steady turn about the NED z axis);
-  ``sideslip=0`` together with ``turn_rate`` is the coordinated turn.
+  ``sideslip=0`` together with ``turn_rate`` is the coordinated turn;
+* ``total_fuel`` (kg): the fuel masses add up to it (with free fuel masses: the fuel may be
+  distributed over the tanks, not added).
 
-Controls not listed in ``free`` are fixed at ``controls[name]`` (default 0). Free controls are
-bounded by ``bounds`` (defaults in :data:`DEFAULT_BOUNDS`); a trim never leaves its bounds.
+The masses are given (``masses`` by state name, kg; otherwise ``fuel_fraction`` of each tank's
+capacity and ``air_fraction`` of each ballonet's, or its nominal fill) or *free*: a mass state
+named in ``free`` is chosen by the trim within its bounds (default ``[0, capacity]``), as close
+as it can to its given value. Controls not listed in ``free`` are fixed at ``controls[name]``
+(default 0); free ones are bounded by ``bounds`` (defaults in :data:`DEFAULT_BOUNDS`, and the
+airship's flow ranges for its mass-flow controls); a trim never leaves its bounds.
+
+Names are those of a layout: ``layout`` (default
+:data:`~airship_casadi.layout.STANDARD_LAYOUT`: the standard controls, one tank) or, bound by
+:meth:`TrimSpec.bind` — the :class:`~airship_casadi.trim.Trimmer` does it — the airship's own
+(``model.layout``), with its pumps, blowers, valves, tanks and ballonets.
 """
 
 from __future__ import annotations
@@ -24,7 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ParameterError
-from ..layout import CONTROL_NAMES
+from ..layout import STANDARD_LAYOUT, SystemLayout
 from ..validation import finite
 
 __all__ = ["TrimSpec", "DEFAULT_BOUNDS", "TARGET_NAMES", "MAX_ATTITUDE"]
@@ -42,7 +53,20 @@ DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
 }
 
 #: Target names, in the order their equations enter the trim problem.
-TARGET_NAMES: tuple[str, ...] = ("airspeed", "flight_path_angle", "sideslip", "turn_rate")
+TARGET_NAMES: tuple[str, ...] = (
+    "airspeed",
+    "flight_path_angle",
+    "sideslip",
+    "turn_rate",
+    "total_fuel",
+)
+_TARGET_UNITS = {
+    "airspeed": "m/s",
+    "flight_path_angle": "rad",
+    "sideslip": "rad",
+    "turn_rate": "rad/s",
+    "total_fuel": "kg",
+}
 
 #: Largest |phi|, |theta| a trim may have (rad): keeps clear of the ZYX Euler singularity.
 MAX_ATTITUDE = 85 * _DEG
@@ -55,21 +79,34 @@ class TrimSpec:
     Parameters
     ----------
     fuel_fraction : float
-        Fuel in every tank as a fraction of its capacity, in [0, 1] (1 = full).
+        Fuel in every tank not named in ``masses``, as a fraction of its capacity, in [0, 1]
+        (1 = full).
     airspeed, flight_path_angle, sideslip, turn_rate : float or None
         Targets (m/s, rad, rad, rad/s); ``None`` leaves that quantity free.
-    free : tuple of control names
-        Controls the trim may choose, within ``bounds``; the others are fixed.
+    free : tuple of names
+        Controls and mass states (``m_fuel_j``, ``m_air_b``) the trim may choose, within
+        ``bounds``; the others are fixed.
     controls : mapping name -> value
-        Values of the fixed controls (N or rad; default 0) and the initial guess of free ones.
+        Values of the fixed controls (N, rad, kg/s; default 0) and the initial guess of free ones.
     bounds : mapping name -> (lo, hi)
-        Bounds of free controls, overriding :data:`DEFAULT_BOUNDS`.
+        Bounds of free controls and masses, overriding :data:`DEFAULT_BOUNDS` (and ``[0,
+        capacity]`` for masses, the flow ranges for mass flows).
     wind : (Wx, Wy, Wz)
         Steady wind, NED (m/s). Not allowed together with a turn (it would not be steady).
     heading : float
         Yaw angle psi of the reported state (rad); matters only with wind.
     altitude : float
         Altitude of the reported state (m); the dynamics do not depend on it.
+    masses : mapping name -> kg
+        Masses of single tanks or ballonets by state name (kg, >= 0): the held value, or for a
+        free one the value it stays closest to (and starts from).
+    air_fraction : float or None
+        Air in every ballonet not named in ``masses``, as a fraction of its capacity, in [0, 1];
+        ``None``: the airship's nominal fill (``Ballonet.air``).
+    total_fuel : float or None
+        Target (kg, >= 0): the sum of the fuel masses; needs a free fuel mass.
+    layout : SystemLayout
+        The layouts the names refer to (default the standard one; :meth:`bind`).
     """
 
     fuel_fraction: float = 1.0
@@ -83,24 +120,29 @@ class TrimSpec:
     wind: tuple[float, float, float] = (0.0, 0.0, 0.0)
     heading: float = 0.0
     altitude: float = 20.0
+    masses: Mapping[str, float] = field(default_factory=dict)
+    air_fraction: float | None = None
+    total_fuel: float | None = None
+    layout: SystemLayout = field(default=STANDARD_LAYOUT, repr=False)
 
     def __post_init__(self) -> None:
         ff = finite("fuel_fraction", self.fuel_fraction, "fraction of capacity")
         if not 0.0 <= ff <= 1.0:
             raise ParameterError(f"fuel_fraction must lie in [0, 1], got {ff}")
         object.__setattr__(self, "fuel_fraction", ff)
-        units = {
-            "airspeed": "m/s",
-            "flight_path_angle": "rad",
-            "sideslip": "rad",
-            "turn_rate": "rad/s",
-        }
+        if self.air_fraction is not None:
+            af = finite("air_fraction", self.air_fraction, "fraction of capacity")
+            if not 0.0 <= af <= 1.0:
+                raise ParameterError(f"air_fraction must lie in [0, 1], got {af}")
+            object.__setattr__(self, "air_fraction", af)
         for name in TARGET_NAMES:
             value = getattr(self, name)
             if value is not None:
-                object.__setattr__(self, name, finite(name, value, units[name]))
+                object.__setattr__(self, name, finite(name, value, _TARGET_UNITS[name]))
         if self.airspeed is not None and self.airspeed < 0:
             raise ParameterError(f"airspeed must be >= 0 m/s, got {self.airspeed}")
+        if self.total_fuel is not None and self.total_fuel < 0:
+            raise ParameterError(f"total_fuel must be >= 0 kg, got {self.total_fuel}")
         if self.airspeed == 0.0 and (
             self.flight_path_angle is not None or self.sideslip is not None
         ):
@@ -114,31 +156,51 @@ class TrimSpec:
                     f"{name} must lie within +-{math.degrees(MAX_ATTITUDE):g} deg "
                     f"(+-{MAX_ATTITUDE:.4f} rad), got {math.degrees(value):g} deg"
                 )
+        if not isinstance(self.layout, SystemLayout):
+            raise ParameterError(f"layout must be a SystemLayout, got {type(self.layout).__name__}")
+        control_names = self.layout.control.names
+        mass_names = self.layout.state.group("mass")
+        names = f"controls are {list(control_names)}, masses are {list(mass_names)}"
 
         free = tuple(self.free)
-        unknown = sorted(set(free) - set(CONTROL_NAMES))
+        unknown = sorted(set(free) - set(control_names) - set(mass_names))
         if unknown:
-            raise ParameterError(
-                f"unknown free control(s) {unknown}; controls are {list(CONTROL_NAMES)}"
-            )
+            raise ParameterError(f"unknown free control(s) or mass(es) {unknown}; {names}")
         if len(set(free)) != len(free):
             raise ParameterError(f"free controls must not repeat, got {list(free)}")
-        object.__setattr__(self, "free", tuple(n for n in CONTROL_NAMES if n in free))
+        object.__setattr__(self, "free", tuple(n for n in control_names + mass_names if n in free))
 
         controls = dict(self.controls)
-        unknown = sorted(set(controls) - set(CONTROL_NAMES))
+        unknown = sorted(set(controls) - set(control_names))
         if unknown:
             raise ParameterError(
-                f"unknown control(s) {unknown}; controls are {list(CONTROL_NAMES)}"
+                f"unknown control(s) {unknown}; controls are {list(control_names)}"
             )
         object.__setattr__(
             self, "controls", {n: finite(f"controls[{n!r}]", v, "SI") for n, v in controls.items()}
         )
+        masses = dict(self.masses)
+        unknown = sorted(set(masses) - set(mass_names))
+        if unknown:
+            raise ParameterError(
+                f"unknown mass(es) {unknown}; the tanks and ballonets are {list(mass_names)}"
+            )
+        checked_masses = {}
+        for n, v in masses.items():
+            checked_masses[n] = finite(f"masses[{n!r}]", v, "kg")
+            if checked_masses[n] < 0:
+                raise ParameterError(f"masses[{n!r}] must be >= 0 kg, got {v}")
+        object.__setattr__(self, "masses", checked_masses)
+        if self.total_fuel is not None and not set(free) & set(self.layout.state.group("fuel")):
+            raise ParameterError(
+                "total_fuel needs a free fuel mass (name one of "
+                f"{list(self.layout.state.group('fuel'))} in free)"
+            )
 
         bounds = dict(self.bounds)
-        unknown = sorted(set(bounds) - set(CONTROL_NAMES))
+        unknown = sorted(set(bounds) - set(control_names) - set(mass_names))
         if unknown:
-            raise ParameterError(f"unknown bound(s) {unknown}; controls are {list(CONTROL_NAMES)}")
+            raise ParameterError(f"unknown bound(s) {unknown}; {names}")
         checked = {}
         for n, b in bounds.items():
             try:
@@ -152,9 +214,11 @@ class TrimSpec:
             checked[n] = (lo, hi)
         object.__setattr__(self, "bounds", checked)
         for n in free:
+            guess = self.controls.get(n, self.masses.get(n))
+            if guess is None or (n not in self.bounds and n not in DEFAULT_BOUNDS):
+                continue  # default bounds of masses and mass flows are the airship's
             lo, hi = self.bound(n)
-            guess = self.controls.get(n)
-            if guess is not None and not lo <= guess <= hi:
+            if not lo <= guess <= hi:
                 raise ParameterError(
                     f"initial value of free control {n} = {guess} is outside its bounds [{lo}, "
                     f"{hi}]"
@@ -172,6 +236,11 @@ class TrimSpec:
         object.__setattr__(self, "heading", finite("heading", self.heading, "rad"))
         object.__setattr__(self, "altitude", finite("altitude", self.altitude, "m"))
 
+    def bind(self, layout: SystemLayout) -> TrimSpec:
+        """The same request on the layouts ``layout`` (e.g. ``model.layout``), its names checked
+        against them; ``self`` if it already is."""
+        return self if layout == self.layout else dataclasses.replace(self, layout=layout)
+
     # ------------------------------------------------------------------ structure and numbers
     @property
     def targets(self) -> tuple[str, ...]:
@@ -183,21 +252,49 @@ class TrimSpec:
         """What shapes the trim problem (one solver per structure; the numbers are parameters)."""
         return (self.free, self.targets, self.airspeed == 0.0)
 
-    def bound(self, name: str) -> tuple[float, float]:
-        """Bounds of control ``name`` (SI)."""
-        return self.bounds.get(name, DEFAULT_BOUNDS[name])
+    def bound(
+        self, name: str, defaults: Mapping[str, tuple[float, float]] | None = None
+    ) -> tuple[float, float]:
+        """Bounds of the control or mass ``name`` (SI): ``bounds[name]``, else ``defaults[name]``
+        (e.g. the airship's ``channel_bounds()``), else :data:`DEFAULT_BOUNDS`."""
+        if name in self.bounds:
+            return self.bounds[name]
+        if defaults is not None and name in defaults:
+            return defaults[name]
+        return DEFAULT_BOUNDS[name]
 
     def control_vector(self) -> np.ndarray:
-        """Fixed control values (and initial guesses of free ones), in ``CONTROL_NAMES`` order."""
-        return np.array([self.controls.get(n, 0.0) for n in CONTROL_NAMES])
+        """Fixed control values (and initial guesses of free ones), in the order of
+        ``layout.control``."""
+        return np.array([self.controls.get(n, 0.0) for n in self.layout.control.names])
 
     def target_vector(self) -> np.ndarray:
         """Target values in ``TARGET_NAMES`` order (0 where unset)."""
         return np.array([getattr(self, n) or 0.0 for n in TARGET_NAMES])
 
     def fuel_masses(self, capacities) -> np.ndarray:
-        """Fuel masses (kg) for tank capacities ``capacities`` (kg)."""
-        return self.fuel_fraction * np.asarray(capacities, dtype=float)
+        """Fuel masses (kg) of the tanks of capacities ``capacities`` (kg): ``masses`` where
+        named, ``fuel_fraction`` of the capacity otherwise."""
+        names = self.layout.state.group("fuel")
+        caps = np.asarray(capacities, dtype=float).ravel()
+        if len(names) != caps.size:
+            raise ParameterError(
+                f"{caps.size} tank capacities for a layout of {len(names)} tanks: bind the spec "
+                "to the airship's layout first (TrimSpec.bind)"
+            )
+        return np.array([self.masses.get(n, self.fuel_fraction * c) for n, c in zip(names, caps)])
+
+    def air_masses(self, capacities, nominal) -> np.ndarray:
+        """Air masses (kg) of the ballonets of capacities ``capacities`` and nominal fills
+        ``nominal`` (kg): ``masses`` where named, else ``air_fraction`` of the capacity, else the
+        nominal fill."""
+        names = self.layout.state.group("air")
+        return np.array(
+            [
+                self.masses.get(n, a if self.air_fraction is None else self.air_fraction * c)
+                for n, c, a in zip(names, capacities, nominal)
+            ]
+        )
 
     def with_fuel_fraction(self, fuel_fraction: float) -> TrimSpec:
         """The same request at ``fuel_fraction`` (fraction of capacity, in [0, 1])."""
@@ -206,6 +303,11 @@ class TrimSpec:
     def describe(self) -> str:
         """One line naming the request, with angles in degrees, for messages."""
         parts = [f"fuel fraction {self.fuel_fraction:g}"]
+        if self.air_fraction is not None:
+            parts.append(f"air fraction {self.air_fraction:g}")
+        parts += [f"{n} {v:g} kg" for n, v in self.masses.items()]
+        if self.total_fuel is not None:
+            parts.append(f"total fuel {self.total_fuel:g} kg")
         if self.airspeed is not None:
             parts.append(f"airspeed {self.airspeed:g} m/s")
         if self.flight_path_angle is not None:
@@ -214,5 +316,5 @@ class TrimSpec:
             parts.append(f"sideslip {math.degrees(self.sideslip):g} deg")
         if self.turn_rate is not None:
             parts.append(f"turn rate {math.degrees(self.turn_rate):g} deg/s")
-        parts.append(f"free controls {list(self.free) or 'none'}")
+        parts.append(f"free {list(self.free) or 'none'}")
         return ", ".join(parts)
