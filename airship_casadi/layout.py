@@ -46,6 +46,7 @@ import casadi as ca
 import numpy as np
 
 from .errors import InputError, StateError
+from .validation import is_number, numeric_array
 
 __all__ = [
     "Layout",
@@ -117,6 +118,7 @@ OUTPUT_UNITS: dict[str, str] = {
     "fuel_cm_ddot": "m/s^2",
     "fuel_flow": "kg/s",
     "air_flow": "kg/s",
+    "thrust": "N",
 }
 
 #: The families of indexed entries: family -> (name prefix, unit, description of entry ``i``).
@@ -304,7 +306,11 @@ class Layout:
         merged = {**(values or {}), **named}
         out = self.zeros()
         for name, value in merged.items():
-            out[self.index(name)] = value
+            i = self.index(name)
+            if not is_number(value):
+                error = StateError if self.kind == "state" else InputError
+                raise error(f"{self.kind} {name} must be a real number, got {value!r}")
+            out[i] = value
         return out
 
     def split(self, v: Any) -> dict[str, Any]:
@@ -359,8 +365,8 @@ class Layout:
         what = what or self.kind
         error = StateError if self.kind == "state" else InputError
         try:
-            arr = np.asarray(v, dtype=float).ravel()
-        except (TypeError, ValueError):
+            arr = numeric_array(what, v).ravel()
+        except InputError:
             raise error(
                 f"{what} must be {self.size} numbers {list(self.names)}, got {v!r}"
             ) from None

@@ -20,6 +20,12 @@ and the balance laws for a body losing mass at the ports ρ_l at rates ṁ_l < 0
 (d/dt: rate of the body-axes components). With the added-mass forces ``A1 U̇ + A2 ω̇`` and
 moments ``M1 ω̇ + M2 U̇`` (Eqs. 21, 27) the accelerations solve a symmetric 6x6 system
 (equivalent to Eqs. 31–38).
+
+Mass moved on purpose (:mod:`airship_casadi.mass_channels`) enters the same laws: the air in a
+ballonet is one more lump (at its centre, ``ρ̇ = 0``); a transfer line moves fuel from one tank's
+lump to another's (no port); a ballonet's valve is a port like an engine's, and its blower a port
+with inflow, ``ṁ > 0``, whose air brings the atmosphere's velocity ``R W`` instead of the body's.
+The derivation and the modelling choices are in ``docs/model.md``.
 """
 
 from __future__ import annotations
@@ -58,6 +64,7 @@ _OUTPUT_DOC = {
     "fuel_cm_dot": "its rate in the body frame (m/s, 3 x k)",
     "fuel_cm_ddot": "its second rate in the body frame (m/s^2, 3 x k)",
     "fuel_flow": "fuel mass rate of each tank: burn (< 0) and transfers (kg/s, 1 x k)",
+    "thrust": "thrust each engine produces along its axis (N, 1 x engines; 0 once its tank is dry)",
     "air_flow": "air mass rate of each ballonet (kg/s, 1 x b; only with ballonets)",
 }
 
@@ -314,13 +321,14 @@ class AirshipModel:
         return ca.fmin(ca.fmax(level / self.params.dry_threshold, 0.0), 1.0)
 
     def _fuel(self, m, controls):
-        """Per-tank fuel rate ṁ_j (kg/s), the engine ports (position, ṁ_l <= 0) and the thrust
-        forces (N, body)."""
+        """Per-tank fuel rate ṁ_j (kg/s: burn and transfers), the engine ports (position, flow
+        ṁ_l <= 0), the thrust forces (position, N in body axes) and the thrust each engine
+        produces (N, 1 x engines)."""
         prm = self.params
         T = self.layout.control.split(controls)
         gamma = T["gamma"]
         mdot_tank = [0] * prm.n_tanks
-        ports, forces = [], []
+        ports, forces, produced = [], [], []
         for e in prm.engines:
             j = prm.tank_index(e.tank)
             thrust = e.share * T[e.thrust_input]
@@ -338,6 +346,7 @@ class AirshipModel:
                 else ca.DM([0, 1, 0])
             )
             forces.append((ca.DM(e.position), thrust * direction))  # Eqs. (39)-(41)
+            produced.append(thrust)
         for i, line in enumerate(prm.transfer_lines if self.time_varying_mass else ()):
             # fuel moved from one lump to the other: no port, no momentum leaves the airship. The
             # flow fades out as the tank it empties runs dry and as the one it fills gets full.
@@ -350,7 +359,8 @@ class AirshipModel:
             )
             mdot_tank[a] = mdot_tank[a] - moved
             mdot_tank[b] = mdot_tank[b] + moved
-        return mdot_tank, ports, forces
+        produced = ca.horzcat(*produced) if produced else ca.DM.zeros(1, 0)
+        return mdot_tank, ports, forces, produced
 
     def _air(self, air, controls):
         """Per-ballonet air rate (kg/s), the valve ports (position, rate <= 0; the air leaves with
@@ -388,7 +398,7 @@ class AirshipModel:
 
         # --- lumped masses (fuel in the tanks, then air in the ballonets): masses, flows, CM
         # positions and their body-frame rates from the tank geometry (ballonet air: fixed CM)
-        mdot_fuel, ports, thrusts = self._fuel(m, controls)
+        mdot_fuel, ports, thrusts, produced = self._fuel(m, controls)
         mdot_air, valves, intakes = self._air(m[k:], controls)
         mdot = ca.vertcat(*mdot_fuel, *mdot_air)
         n = k + nb
@@ -513,6 +523,7 @@ class AirshipModel:
             "fuel_cm_dot": ca.horzcat(*rho_d[:k]),
             "fuel_cm_ddot": ca.horzcat(*rho_dd[:k]),
             "fuel_flow": mass_dot[:k].T,
+            "thrust": produced,
             "air_flow": mass_dot[k:].T,
         }
         return xdot, out

@@ -7,12 +7,13 @@ no tilt), and buoyancy equal to the current weight (the paper's assumption;
 ``"thrust"`` (Figs. 2–4), run until the tank is half empty (:func:`half_tank_time`, ~5150 s):
     * ``Normal`` — fuel burns (time-varying mass), tank at (0.95, 0, 1.17) m.
     * ``No burn`` — the same airship with the fuel frozen at full (``time_varying_mass=False``).
-    * ``Aft tank`` — the tank mirrored across the body y-z plane to (-0.95, 0, 1.17) m; the rigid
-      part (mass, CM, inertia) unchanged. The full-tank CM then moves 0.18 m aft of the CV.
-    * ``Aft tank, fueled CM kept`` — the other reading of "mirrored": the rigid part's CM is
-      mirrored too, so the fueled CM stays at App. A's (0, 0, 0.4032) m. This is the reading that
-      reproduces Fig. 2 and the text ("opposite-direction attitude impact"); see
-      ``docs/scenarios.md``.
+    * ``Aft tank`` — the airship mirrored across the body y-z plane: the tank at
+      (-0.95, 0, 1.17) m and the rigid part's CM mirrored too, so the fueled CM stays at App. A's
+      (0, 0, 0.4032) m (:func:`aft_tank`). This reading reproduces Fig. 2 and the text
+      ("opposite-direction attitude impact"); see ``docs/scenarios.md``.
+    * variant ``Aft tank, rigid part unchanged`` (:data:`AFT_RIGID`; not the paper's case, not
+      drawn and not in the comparison table): only the tank is mirrored, so the full-tank CM moves
+      0.18 m aft of the CV.
 ``"elevator"`` (Figs. 5–6), same duration, +10 deg elevator from 500 s on:
     * ``Normal`` — as above.
     * ``No fuel`` — tank empty, no time-varying mass effect.
@@ -34,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ParameterError
+from .errors import ParameterError, SolverError
 from .linearize import Linearizer, LinearModel
 from .model import AirshipModel
 from .params import AirshipParams
@@ -62,7 +63,7 @@ __all__ = [
     "GUST_LENGTH",
     "GUST_WINDOW",
     "GUST_START",
-    "AFT_KEPT",
+    "AFT_RIGID",
 ]
 
 SCENARIO_NAMES: tuple[str, ...] = ("thrust", "elevator", "gust", "empty")
@@ -75,7 +76,8 @@ GUST_AMPLITUDE = -10.0  # m/s, along north (x)
 GUST_LENGTH = 20.0  # s
 GUST_WINDOW = (450.0, 550.0)  # s, the 100 s shown by Figs. 7-12
 GUST_START = GUST_WINDOW[0] + 50.0  # s, "fifty seconds into the time range illustrated"
-AFT_KEPT = "Aft tank, fueled CM kept"
+#: The variant of the "thrust" scenario's Aft tank with the rigid part unchanged (not the paper's).
+AFT_RIGID = "Aft tank, rigid part unchanged"
 
 
 @dataclass(frozen=True)
@@ -116,9 +118,12 @@ class Scenario:
     t_grid : numpy.ndarray
         Output times of every case (s).
     cases : tuple of Case
-        The runs.
+        The paper's runs (drawn in the figures and checked in the comparison table).
     window : (float, float)
         Time span the figures show (s).
+    variants : tuple of Case
+        Other readings of a case, run only when asked for (:meth:`run` with ``variants=True``,
+        or by name through :meth:`case`); not the paper's, never drawn or tabled.
     """
 
     name: str
@@ -126,35 +131,46 @@ class Scenario:
     t_grid: np.ndarray
     cases: tuple[Case, ...]
     window: tuple[float, float]
+    variants: tuple[Case, ...] = ()
 
     def case(self, name: str) -> Case:
-        """The case called ``name``; :class:`ParameterError` listing the cases if there is none."""
-        for c in self.cases:
+        """The case or variant called ``name``; :class:`ParameterError` listing them if there is
+        none."""
+        for c in self.cases + self.variants:
             if c.name == name:
                 return c
         raise ParameterError(
-            f"scenario {self.name!r} has no case {name!r}; cases are {[c.name for c in self.cases]}"
+            f"scenario {self.name!r} has no case {name!r}; cases are "
+            f"{[c.name for c in self.cases + self.variants]}"
         )
 
     def run(
-        self, integrator: IntegratorLike = None, codegen: CodegenLike = False
+        self,
+        integrator: IntegratorLike = None,
+        codegen: CodegenLike = False,
+        variants: bool = False,
     ) -> dict[str, Trajectory]:
-        """Simulate every case with the settings ``integrator`` and ``codegen`` (as for
-        :func:`~airship_casadi.simulation.simulate`); returns ``{case name: Trajectory}`` on
-        :attr:`t_grid`."""
-        return {
-            c.name: simulate(
-                c.model,
-                c.x0,
-                self.t_grid,
-                controls=c.controls,
-                wind=c.wind,
-                meta={"scenario": self.name, "case": c.name},
-                integrator=integrator,
-                codegen=codegen,
-            )
-            for c in self.cases
-        }
+        """Simulate every case (and with ``variants``, every variant too) with the settings
+        ``integrator`` and ``codegen`` (as for :func:`~airship_casadi.simulation.simulate`);
+        returns ``{case name: Trajectory}`` on :attr:`t_grid`."""
+        runs = {}
+        for c in self.cases + (self.variants if variants else ()):
+            try:
+                runs[c.name] = simulate(
+                    c.model,
+                    c.x0,
+                    self.t_grid,
+                    controls=c.controls,
+                    wind=c.wind,
+                    meta={"scenario": self.name, "case": c.name},
+                    integrator=integrator,
+                    codegen=codegen,
+                )
+            except SolverError as exc:
+                raise SolverError(
+                    f"scenario {self.name!r}, case {c.name!r}: {exc}", exc.status, exc.details
+                ) from None
+        return runs
 
 
 def main_burn_rate(params: AirshipParams, thrust: float = THRUST) -> float:
@@ -177,11 +193,12 @@ def half_tank_time(params: AirshipParams, thrust: float = THRUST) -> float:
     return 0.5 * float(params.nominal_fuel().sum()) / rate
 
 
-def aft_tank(params: AirshipParams, keep_fueled_cm: bool = False) -> AirshipParams:
+def aft_tank(params: AirshipParams, keep_fueled_cm: bool = True) -> AirshipParams:
     """``params`` with every tank mirrored across the body y-z plane (x -> -x).
 
-    ``keep_fueled_cm=False``: the rigid part is unchanged. ``True``: its CM is mirrored as well
-    (x -> -x), which keeps the full-tank CM where it was for a tank on the x = 0 plane's other side.
+    ``keep_fueled_cm=True`` (the paper's "Aft tank" case): the rigid part's CM is mirrored as well
+    (x -> -x), which keeps the fueled CM of App. A at (0, 0, 0.4032) m when, as there, it lies on
+    the x = 0 plane. ``False`` (the variant :data:`AFT_RIGID`): the rigid part is unchanged.
     """
     tanks = tuple(
         dataclasses.replace(t, full_cm=(-t.full_cm[0], t.full_cm[1], t.full_cm[2]))
@@ -221,14 +238,10 @@ def scenario(name: str, params: AirshipParams | None = None, dt: float = 1.0) ->
                 thrust,
             ),
             Case("Aft tank", aft := AirshipModel(aft_tank(params)), hover(aft), thrust),
-            Case(
-                AFT_KEPT,
-                kept := AirshipModel(aft_tank(params, keep_fueled_cm=True)),
-                hover(kept),
-                thrust,
-            ),
         )
-        return Scenario(name, "Thrust to Steady-State", grid, cases, (0.0, t_half))
+        rigid = AirshipModel(aft_tank(params, keep_fueled_cm=False))
+        variants = (Case(AFT_RIGID, rigid, hover(rigid), thrust),)
+        return Scenario(name, "Thrust to Steady-State", grid, cases, (0.0, t_half), variants)
     if name == "elevator":
         ctrl = ControlSchedule(T_main=THRUST, delta_e=Step(ELEVATOR_TIME, ELEVATOR))
         cases = (

@@ -82,11 +82,14 @@ def test_layout_families():
         ),
         (lambda: TransferLine("t", 3, "b", 1e-3), r"from_tank must be a non-empty string"),
         (lambda: Ballonet("b", (0, 0), 1.0, 0.1, 0.1), r"ballonets\['b'\]\.center must have 3"),
-        (lambda: Ballonet("b", (0, True, 0), 1.0, 0.1, 0.1), r"center must be 3 real numbers"),
-        (lambda: Ballonet("b", (0, 0, 0), -1.0, 0.1, 0.1), r"volume must be > 0 m\^3"),
-        (lambda: Ballonet("b", (0, 0, 0), 1.0, 0.0, 0.1), r"blower_max must be > 0 kg/s"),
+        (
+            lambda: Ballonet("b", (0, True, 0), 1.0, 0.1, 0.1),
+            r"center must be a list of 3 real numbers",
+        ),
+        (lambda: Ballonet("b", (0, 0, 0), -1.0, 0.1, 0.1), r"volume must be > 0 \(m\^3\)"),
+        (lambda: Ballonet("b", (0, 0, 0), 1.0, 0.0, 0.1), r"blower_max must be > 0 \(kg/s\)"),
         (lambda: Ballonet("b", (0, 0, 0), 1.0, 0.1, float("nan")), r"valve_max must be finite"),
-        (lambda: Ballonet("b", (0, 0, 0), 1.0, 0.1, 0.1, air=-0.1), r"air must be >= 0 kg"),
+        (lambda: Ballonet("b", (0, 0, 0), 1.0, 0.1, 0.1, air=-0.1), r"air must be >= 0 \(kg\)"),
         (lambda: Ballonet("b", (0, 0, 0), 1.0, 0.1, 0.1, air=False), r"air must be a real number"),
     ],
 )
@@ -141,7 +144,7 @@ def _edited(tmp_path, name, old, new):
             "as500_two_tanks",
             "max_flow = 0.001\n",
             "",
-            r"missing required key\(s\) \['max_flow'\] in transfer_lines\[0\]",
+            r"missing required key 'max_flow' in transfer_lines\[0\]",
         ),
         ("as500_two_tanks", "reversible = true", 'reversible = "yes"', "must be true or false"),
         (

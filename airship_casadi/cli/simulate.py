@@ -10,15 +10,16 @@ from pathlib import Path
 import numpy as np
 
 from .options import (
+    add_airship_arguments,
     add_codegen_argument,
     codegen_switch,
     named_value,
     number,
     numbers,
     one_line_errors,
+    params_from_args,
     positive,
 )
-from .trim import params_from_args
 
 __all__ = ["register", "run"]
 
@@ -59,7 +60,9 @@ def register(sub) -> None:
         help="run this scenario instead of the options below",
     )
     src.add_argument(
-        "--case", help="only this case of the scenario (e.g. 'Normal', 'No burn', 'No fuel')"
+        "--case",
+        help="only this case of the scenario (e.g. 'Normal', 'No burn', 'No fuel'), or a variant "
+        "that is not the paper's ('Aft tank, rigid part unchanged'; docs/scenarios.md)",
     )
     user = p.add_argument_group("user-given run (ignored with --scenario)")
     user.add_argument(
@@ -138,18 +141,7 @@ def register(sub) -> None:
     )
     user.add_argument("--seed", type=int, default=0, help="turbulence random seed, default 0")
     num = p.add_argument_group("model and integrator")
-    num.add_argument(
-        "--params",
-        default=None,
-        help="airship parameter TOML file, or the name of an example (as500_two_tanks, "
-        "as500_ballonets); default: AS500",
-    )
-    num.add_argument(
-        "--aero-reading",
-        choices=("figures", "printed"),
-        default="figures",
-        help="sign reading of Eq. (42) for the AS500 (default 'figures'; see docs/sign_study.md)",
-    )
+    add_airship_arguments(num)
     num.add_argument(
         "--method", choices=("cvodes", "rk4"), default="cvodes", help="integrator, default cvodes"
     )

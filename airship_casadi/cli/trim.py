@@ -13,6 +13,7 @@ import sys
 
 from ..layout import CONTROL_NAMES, unit
 from .options import (
+    add_airship_arguments,
     add_codegen_argument,
     codegen_switch,
     integer_at_least,
@@ -20,6 +21,7 @@ from .options import (
     number,
     numbers,
     one_line_errors,
+    params_from_args,
 )
 
 __all__ = [
@@ -28,7 +30,6 @@ __all__ = [
     "add_trim_arguments",
     "spec_from_args",
     "fuel_fractions_from_args",
-    "params_from_args",
     "trims_from_args",
 ]
 
@@ -93,18 +94,7 @@ def _check_names(args: argparse.Namespace, layout) -> None:
 def add_trim_arguments(p: argparse.ArgumentParser) -> None:
     """The options that state a trim, and ``--codegen`` (shared by trim, linearize and modes)."""
     g = p.add_argument_group("trim request (angles in degrees)")
-    g.add_argument(
-        "--params",
-        default=None,
-        help="airship parameter TOML file, or the name of an example (as500_two_tanks, "
-        "as500_ballonets); default: AS500",
-    )
-    g.add_argument(
-        "--aero-reading",
-        choices=("figures", "printed"),
-        default="figures",
-        help="sign reading of Eq. (42) for the AS500 (default 'figures'; see docs/sign_study.md)",
-    )
+    add_airship_arguments(g)
     fuel = g.add_mutually_exclusive_group()
     fuel.add_argument(
         "--fuel-fraction",
@@ -268,20 +258,6 @@ def fuel_fractions_from_args(args: argparse.Namespace) -> list[float]:
     if args.sweep is not None:
         return list(fuel_grid(args.sweep))
     return args.fuel_fraction or [1.0]
-
-
-def params_from_args(args: argparse.Namespace):
-    """The airship of ``--params`` (a TOML file, or the name of an example parameter set that is
-    not also a file) or, without it, the AS500 with ``--aero-reading``."""
-    from pathlib import Path
-
-    from ..params import EXAMPLES, AirshipParams
-
-    if not args.params:
-        return AirshipParams.as500(args.aero_reading)
-    if args.params in EXAMPLES and not Path(args.params).exists():
-        return AirshipParams.example(args.params)
-    return AirshipParams.load_toml(args.params)
 
 
 def trims_from_args(args: argparse.Namespace):
