@@ -555,7 +555,7 @@ class AirshipModel:
 
     def check_state(self, x) -> np.ndarray:
         """Validate a state vector ``x``: length, finiteness, fuel and ballonet air within [0,
-        capacity], |theta| < 90°.
+        capacity], ``|theta| < 90°``.
 
         Returns ``x`` as a flat float array; raises :class:`~airship_casadi.errors.StateError`
         naming the entry otherwise.
