@@ -32,7 +32,8 @@ def test_codegen_defaults_to_the_calling_interval(tmp_path, monkeypatch, capsys)
     monkeypatch.setenv(CACHE_ENV, str(tmp_path))
     prob = problems.cruise(horizon=40.0, n_intervals=10)
     ref = prob.solve()
-    plan = prob.solve(codegen=True)
-    assert "calls" in prob._integrators  # the default form under codegen
+    solver = prob.solver(codegen=True)
+    plan = solver.solve()
+    assert solver.intervals.function.is_a("MXFunction")  # the calling form, default under codegen
     assert plan.stats.iterations == ref.stats.iterations
     np.testing.assert_allclose(plan.decision, ref.decision, rtol=1e-8, atol=1e-10)

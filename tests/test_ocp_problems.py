@@ -45,9 +45,11 @@ def test_cruise_holds_pitch_and_path_in_replay(burning_model, normal_start, crui
 def test_cruise_solution_is_continuous(cruise_plan):
     """The plan's nodes are a trajectory of the planner's own integrator under the plan's
     controls."""
+    from airship_casadi.ocp import MultipleShooting
+
     prob, plan = cruise_plan
     free = plan.u[:, [plan.control_names.index(c) for c in plan.free_controls]]
-    x_roll = prob.rollout(free)
+    x_roll = MultipleShooting().rollout(prob, free)
     theta, z = plan.state_names.index("theta"), plan.state_names.index("z")
     assert np.max(np.abs(x_roll[:, theta] - plan.x[:, theta])) < 1e-6
     assert np.max(np.abs(x_roll[:, z] - plan.x[:, z])) < 1e-3

@@ -6,8 +6,8 @@ import pytest
 
 from airship_casadi import ParameterError
 from airship_casadi.layout import WIND_LAYOUT
-from airship_casadi.ocp import IntervalIntegrator, OptimalControlProblem
-from airship_casadi.ocp.multiple_shooting import LATERAL_STATES, longitudinal_states
+from airship_casadi.ocp import IntervalIntegrator, MultipleShooting, OptimalControlProblem
+from airship_casadi.ocp.reduction import LATERAL_STATES, longitudinal_states
 from airship_casadi.ocp.replay import replay
 from airship_casadi.wind import OneMinusCosineGust
 
@@ -53,13 +53,11 @@ def test_longitudinal_reduction_is_exact(burning_model, normal_start):
 
 
 def _small_cruise(m, x0, u0, integrator, N):
-    prob = OptimalControlProblem(
-        m, x0, u0, 60.0, N, ("T_main", "delta_e"), integrator=integrator, max_step=1.0
-    )
+    prob = OptimalControlProblem(m, x0, u0, 60.0, N, ("T_main", "delta_e"))
     prob.bound_control("delta_e", -0.5, 0.5).bound_control("T_main", 0, 30)
     theta0 = float(x0[m.index("theta")])
     prob.track("theta", theta0 + np.radians(1), scale=0.01).effort("delta_e", 1e-3, 0.1)
-    return prob.solve()
+    return prob.solve(transcription=MultipleShooting(integrator={"method": integrator}))
 
 
 def test_rk4_and_cvodes_transcriptions_agree(burning_model, normal_start):
@@ -92,9 +90,10 @@ def test_builder_rejects_bad_input(burning_model, normal_start):
         prob.path("pitch", -1, 1)
     with pytest.raises(ParameterError, match="free_final_time"):
         prob.minimize_time()
+    gusty = OptimalControlProblem(
+        m, x0, u0, 100.0, 10, wind=OneMinusCosineGust([-5, 0, 0], 10, 20)
+    ).track("theta", float(x0[m.index("theta")]))
     with pytest.raises(ParameterError, match="cvodes"):
-        OptimalControlProblem(
-            m, x0, u0, 100.0, 10, integrator="cvodes", wind=OneMinusCosineGust([-5, 0, 0], 10, 20)
-        )
+        gusty.solver(MultipleShooting(integrator={"method": "cvodes"}))
     with pytest.raises(ParameterError, match="WindProfile"):
         OptimalControlProblem(m, x0, u0, 100.0, 10, wind=lambda t: [0, 0, 0, 0, 0, 0])

@@ -1,47 +1,59 @@
-"""Direct multiple shooting: the integrator of one shooting interval, mapped over the intervals.
+"""Direct multiple shooting: an integrator from node to node, mapped over the intervals.
 
-One interval of length ``dt`` (s) is integrated from ``x`` with the control ``u`` held constant
-(zero-order hold), either by ``substeps`` fixed steps of the classical Runge–Kutta scheme (RK4)
-or by CVODES (an option, about 45x slower per Ipopt iteration). ``Function.map(N)`` evaluates all
-intervals at once, so building the NLP costs the same for any N.
+:class:`MultipleShooting` (the transcription) integrates each control interval of length ``dt``
+(s) from its node state with the controls held (zero-order hold) and requires the result to equal
+the next node state. The interval integrator (:class:`IntervalIntegrator`) is fixed-step RK4
+(sub-steps of at most ``rk4_max_step``; explicit, so stable only for steps below 1.2 s on the
+AS500's heave mode) or CVODES (about 45x slower per Ipopt iteration). ``Function.map(N)``
+evaluates all intervals at once, so building the NLP costs the same for any N.
 
 The RK4 interval comes in two equivalent forms (same arithmetic, results equal to round-off),
 both built from ONE SX Function ``rk4_step`` (one RK4 step):
 
-* ``inline=True`` (default): the ``substeps`` steps inlined into one SX Function
-  (``expand``-able; fastest in CasADi's virtual machine), whose size, and the size of the C code
-  generated from its derivatives, grows with ``substeps``;
-* ``inline=False``: an MX Function calling ``rk4_step`` ``substeps`` times
+* ``inline=True`` (``interval="inline"``): the sub-steps inlined into one SX Function (fastest
+  in CasADi's virtual machine), whose size, and the size of the C code generated from its
+  derivatives, grows with the sub-steps;
+* ``inline=False`` (``interval="calls"``): an MX Function calling ``rk4_step`` once per sub-step
   (``rk4_step.mapaccum``), so its derivatives call the derivatives of one step and the generated
-  C code (and its compile time) no longer grows with ``substeps``: the form to compile.
+  C code (and its compile time) no longer grows with the sub-steps: the form to compile.
 
 The wind (NED, ``[Wx, Wy, Wz, dWx, dWy, dWz]``, m/s and m/s^2) is given per interval as its
 samples at the RK4 stage times ``t0 + j dt / (2 substeps)``, j = 0 … 2 substeps (a matrix
 ``nw x (2 substeps + 1)``), so a previewed gust enters the plan exactly where the integrator
-looks at it.
+looks at it. A calm preview and a fixed interval length are built into the interval Function as
+constants.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import dataclasses
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
 from ..errors import ParameterError
-from ..layout import CONTROL_LAYOUT, state_layout
 from ..model import AirshipModel
+from ..settings import IntegratorLike, IntegratorOptions
+from .reduction import reduced_dynamics
+from .transcription import Intervals, Transcription
 
 __all__ = [
-    "INTEGRATORS",
-    "LATERAL_STATES",
-    "LATERAL_CONTROLS",
+    "INTERVAL_FORMS",
+    "SHOOTING_INTEGRATOR",
     "stage_times",
     "IntervalIntegrator",
-    "longitudinal_states",
+    "MultipleShooting",
 ]
 
-INTEGRATORS: tuple[str, ...] = ("rk4", "cvodes")
+#: Forms of the RK4 interval Function (``MultipleShooting(interval=...)``): the sub-steps inlined
+#: into one SX Function, or an MX Function calling one SX RK4 step per sub-step.
+INTERVAL_FORMS: tuple[str, ...] = ("inline", "calls")
+#: The shooting integrator by default: RK4 with steps of at most 1 s (stable on the AS500's
+#: fastest mode, eigenvalue about -2.4 1/s, which bounds RK4 steps to h < 1.2 s).
+SHOOTING_INTEGRATOR = IntegratorOptions(method="rk4", rk4_max_step=1.0)
 
 
 def stage_times(t0: np.ndarray, dt: float, substeps: int) -> np.ndarray:
@@ -59,9 +71,10 @@ class IntervalIntegrator:
         The dynamics ``model.f(x, u, wind)``.
     substeps : int
         RK4 steps per interval (>= 1). Ignored by CVODES except for the wind sample count.
-    integrator : str
-        ``"rk4"`` (default) or ``"cvodes"``. CVODES holds the wind at the interval's first sample
-        and supports only wind that is constant within each interval.
+    integrator : IntegratorOptions or None
+        ``method="rk4"`` (default, ``None``) or ``"cvodes"`` (with its ``rtol``, ``atol`` and
+        ``max_steps``). CVODES holds the wind at the interval's first sample and so supports
+        only wind that is constant within each interval.
     free_controls, u_fixed : indices of the control inputs of ``step``; the others are the
         constants ``u_fixed`` (nu,) built into the Function.
     states, x_fixed : indices of the states integrated; the others are held at ``x_fixed`` (nx,).
@@ -71,23 +84,26 @@ class IntervalIntegrator:
         ``substeps`` times (compiles in a time independent of ``substeps``; see the module doc).
 
     Attributes: ``step`` (the interval Function ``(x0, u, wind, dt) -> xf``), ``rk4_step`` (RK4
-    only: the one-step SX Function both forms are built from), ``f`` (the reduced dynamics).
+    only: the one-step SX Function both forms are built from), ``f`` (the reduced dynamics,
+    :func:`~airship_casadi.ocp.reduction.reduced_dynamics`), ``method`` (``"rk4"`` or
+    ``"cvodes"``).
     """
 
     def __init__(
         self,
         model: AirshipModel,
         substeps: int,
-        integrator: str = "rk4",
+        integrator: IntegratorOptions | None = None,
         free_controls: Sequence[int] | None = None,
         u_fixed=None,
         states: Sequence[int] | None = None,
         x_fixed=None,
         inline: bool = True,
     ):
-        if integrator not in INTEGRATORS:
+        options = SHOOTING_INTEGRATOR if integrator is None else integrator
+        if not isinstance(options, IntegratorOptions):
             raise ParameterError(
-                f"integrator must be one of {list(INTEGRATORS)}, got {integrator!r}"
+                f"integrator must be an IntegratorOptions or None, got {type(options).__name__}"
             )
         if int(substeps) != substeps or substeps < 1:
             raise ParameterError(f"substeps must be an integer >= 1, got {substeps!r}")
@@ -96,20 +112,24 @@ class IntervalIntegrator:
         self.inline = bool(inline)
         self.model = model
         self.substeps = int(substeps)
-        self.integrator = integrator
+        self.options = options
+        self.method = options.method
         self.n_wind_samples = 2 * self.substeps + 1
         self.free_controls = list(range(model.nu)) if free_controls is None else list(free_controls)
         self.states = list(range(model.nx)) if states is None else list(states)
-        self.f = self._reduced_dynamics(
-            np.zeros(model.nu) if u_fixed is None else np.asarray(u_fixed, float),
-            np.zeros(model.nx) if x_fixed is None else np.asarray(x_fixed, float),
+        self.f = reduced_dynamics(
+            model,
+            self.states,
+            self.free_controls,
+            np.zeros(model.nx) if x_fixed is None else x_fixed,
+            np.zeros(model.nu) if u_fixed is None else u_fixed,
         )
-        sym = ca.SX if integrator == "cvodes" or self.inline else ca.MX
+        sym = ca.SX if self.method == "cvodes" or self.inline else ca.MX
         x = sym.sym("x", len(self.states))
         u = sym.sym("u", len(self.free_controls))
         wind = sym.sym("wind", model.nw, self.n_wind_samples)
         dt = sym.sym("dt")
-        if integrator == "rk4":
+        if self.method == "rk4":
             self.rk4_step = self._rk4_step()
             self.step = ca.Function(
                 "rk4_interval",
@@ -120,35 +140,6 @@ class IntervalIntegrator:
             )
         else:
             self.step = self._cvodes(x, u, wind, dt)
-
-    def _reduced_dynamics(self, u_fixed: np.ndarray, x_fixed: np.ndarray) -> ca.Function:
-        """``model.f`` on the kept states and free controls, the others held at fixed values.
-
-        Holding states is exact only on an invariant subspace (e.g. the lateral states of a
-        symmetric airship in longitudinal flight, see :func:`longitudinal_states`); the caller
-        checks that their derivatives vanish.
-        """
-        m = self.model
-        xa, ua, wind = (
-            ca.SX.sym("x", len(self.states)),
-            ca.SX.sym("u", len(self.free_controls)),
-            ca.SX.sym("wind", m.nw),
-        )
-        x = ca.SX(ca.DM(x_fixed))
-        u = ca.SX(ca.DM(u_fixed))
-        for j, i in enumerate(self.states):
-            x[i] = xa[j]
-        for j, i in enumerate(self.free_controls):
-            u[i] = ua[j]
-        xdot = m.f(x, u, wind)
-        held = [i for i in range(m.nx) if i not in self.states]
-        return ca.Function(
-            "dynamics_reduced",
-            [xa, ua, wind],
-            [xdot[self.states], xdot[held]],
-            ["x", "u", "wind"],
-            ["xdot", "xdot_held"],
-        )
 
     def _rk4_step(self) -> ca.Function:
         """One classical RK4 step ``(x, u, w0, wm, w1, h) -> x(t + h)`` as an SX Function; ``w0``,
@@ -201,7 +192,11 @@ class IntervalIntegrator:
             ode,
             0.0,
             1.0,
-            {"abstol": 1e-10, "reltol": 1e-10, "max_num_steps": 100000},
+            {
+                "abstol": self.options.atol,
+                "reltol": self.options.rtol,
+                "max_num_steps": self.options.max_steps,
+            },
         )
         xm = ca.MX.sym("x", x.numel())
         um = ca.MX.sym("u", u.numel())
@@ -229,68 +224,146 @@ class IntervalIntegrator:
         return np.array(xs)
 
 
-#: Lateral states and controls: they stay zero in symmetric (longitudinal) flight.
-LATERAL_STATES: tuple[str, ...] = state_layout(1).group("lateral")
-LATERAL_CONTROLS: tuple[str, ...] = CONTROL_LAYOUT.group("lateral")
+def _shooting_options(integrator: IntegratorLike) -> IntegratorOptions:
+    """``integrator`` as options: None (:data:`SHOOTING_INTEGRATOR`), an IntegratorOptions, or a
+    mapping of its fields over :data:`SHOOTING_INTEGRATOR`."""
+    if integrator is None:
+        return SHOOTING_INTEGRATOR
+    if isinstance(integrator, Mapping):
+        fields = IntegratorOptions.__dataclass_fields__
+        unknown = sorted(set(integrator) - set(fields))
+        if unknown:
+            raise ParameterError(
+                f"unknown integrator option(s) {unknown}; options are {list(fields)}"
+            )
+        return dataclasses.replace(SHOOTING_INTEGRATOR, **integrator)
+    return IntegratorOptions.of(integrator)
 
 
-def longitudinal_states(
-    model: AirshipModel,
-    x0,
-    u0,
-    free_controls: Sequence[str],
-    wind_samples: np.ndarray,
-    n_checks: int = 8,
-    seed: int = 0,
-    tol: float = 1e-12,
-) -> list[int]:
-    """Indices of the states to keep: the longitudinal ones when the flight stays symmetric, else
-    all.
-
-    The lateral states may be held at their start values when these are zero (|.| <= ``tol``, e.g.
-    a trim's round-off), no lateral control is free or non-zero, the wind has no east component,
-    and the airship is mirror-symmetric; the last
-    is verified on the model itself: the lateral derivatives must vanish (< 1e-10) at random
-    longitudinal states and controls.
+@dataclass(frozen=True)
+class MultipleShooting(Transcription):
+    """Direct multiple shooting: each control interval integrated from its node (module doc).
 
     Parameters
     ----------
-    model : AirshipModel
-        The dynamics.
-    x0, u0 : array
-        Start state and held controls (SI, rad).
-    free_controls : sequence of str
-        The controls the plan may change.
-    wind_samples : array (N, nw, stages)
-        The wind the planner will see (see :meth:`OptimalControlProblem.wind_samples`).
-    n_checks : int
-        Random longitudinal points at which the symmetry is verified; ``seed`` seeds them.
-    seed : int
-        Seed of those points.
-    tol : float
-        Largest lateral start value treated as zero.
+    integrator : IntegratorOptions, mapping or None
+        The interval integrator: ``method="rk4"`` with steps of at most ``rk4_max_step`` (s), or
+        ``"cvodes"`` with ``rtol``, ``atol``, ``max_steps``. ``None``: :data:`SHOOTING_INTEGRATOR`
+        (RK4, steps <= 1 s); a mapping of fields is applied over it, e.g. ``{"method":
+        "cvodes"}`` or ``{"rk4_max_step": 0.5}``.
+    interval : str or None
+        Form of the RK4 interval Function, one of :data:`INTERVAL_FORMS`: ``"inline"`` (fastest
+        in the virtual machine) or ``"calls"`` (the form to compile). ``None``: ``"calls"`` when
+        the NLP is compiled, else ``"inline"``. Both give the same iterates (to round-off);
+        CVODES ignores it.
+
+    Examples
+    --------
+    >>> MultipleShooting().describe()
+    'multiple shooting, RK4 steps <= 1 s'
+    >>> MultipleShooting(integrator={"method": "cvodes"}).describe()
+    'multiple shooting, CVODES (rtol 1e-09, atol 1e-09)'
     """
-    lay = model.layout
-    lat_x = lay.state.indices("lateral")
-    lat_u = lay.control.indices("lateral")
-    every = list(range(model.nx))
-    if (
-        np.abs(np.asarray(x0)[lat_x]).max() > tol
-        or np.abs(np.asarray(u0)[lat_u]).max() > tol
-        or set(free_controls) & set(lay.control.group("lateral"))
-        or np.abs(wind_samples[:, lay.wind.indices("lateral"), :]).max() > tol
-    ):
-        return every
-    rng = np.random.default_rng(seed)
-    lon_x = lay.state.indices("longitudinal")
-    lon_u, lon_w = lay.control.indices("longitudinal"), lay.wind.indices("longitudinal")
-    for _ in range(n_checks):
-        x = np.asarray(x0, dtype=float).copy()
-        x[lon_x] += rng.normal(scale=0.3, size=len(lon_x))
-        u = np.asarray(u0, dtype=float).copy()
-        u[lon_u] += rng.normal(scale=0.3, size=len(lon_u))
-        w = lay.wind.zeros()
-        w[lon_w] = rng.normal(size=len(lon_w))
-        if np.abs(np.asarray(model.f(x, u, w)).ravel()[lat_x]).max() > 1e-10:
-            return every
-    return [i for i in every if i not in lat_x]
+
+    integrator: IntegratorLike = None
+    interval: str | None = None
+    name = "shooting"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "integrator", _shooting_options(self.integrator))
+        if self.interval is not None and self.interval not in INTERVAL_FORMS:
+            raise ParameterError(
+                f"interval must be one of {list(INTERVAL_FORMS)} or None, got {self.interval!r}"
+            )
+
+    def describe(self) -> str:
+        """One line naming the integrator (e.g. ``'multiple shooting, RK4 steps <= 1 s'``)."""
+        opts = self.integrator
+        if opts.method == "rk4":
+            return f"multiple shooting, RK4 steps <= {opts.rk4_max_step:g} s"
+        return f"multiple shooting, CVODES (rtol {opts.rtol:g}, atol {opts.atol:g})"
+
+    def substeps(self, problem) -> int:
+        """RK4 steps per interval of ``problem``: ``ceil(longest interval / rk4_max_step)``
+        (1 for CVODES)."""
+        if self.integrator.method != "rk4":
+            return 1
+        return max(1, math.ceil(problem.max_interval / self.integrator.rk4_max_step - 1e-9))
+
+    def form(self, codegen: bool = False) -> str:
+        """The RK4 interval form used (``interval``, or its default for ``codegen``)."""
+        return self.interval or ("calls" if codegen else "inline")
+
+    def interval_integrator(self, problem, form: str = "inline") -> IntervalIntegrator:
+        """The :class:`IntervalIntegrator` of ``problem`` (kept states, free controls) in the
+        RK4 ``form`` (one of :data:`INTERVAL_FORMS`)."""
+        return IntervalIntegrator(
+            problem.model,
+            self.substeps(problem),
+            self.integrator,
+            problem.free_indices,
+            problem.u0,
+            problem.states,
+            problem.x0,
+            inline=form == "inline",
+        )
+
+    def wind_fractions(self, problem) -> np.ndarray:
+        """Times of the wind samples as fractions of an interval of ``problem`` (the RK4 stage
+        times)."""
+        n = self.substeps(problem)
+        return np.arange(2 * n + 1) / (2 * n)
+
+    def discretize(self, problem, codegen: bool = False) -> Intervals:
+        """The shooting intervals of ``problem`` (see
+        :class:`~airship_casadi.ocp.transcription.Intervals`); ``codegen`` picks the default
+        RK4 form."""
+        form = self.form(codegen)
+        integ = self.interval_integrator(problem, form)
+        fractions = self.wind_fractions(problem)
+        if integ.method == "cvodes" and problem.wind is not None:
+            t = stage_times(problem.node_times[:-1], problem.horizon / problem.N, integ.substeps)
+            if np.ptp(problem.wind_at(t.ravel()).reshape(t.shape + (-1,)), axis=1).max() > 0:
+                raise ParameterError(
+                    "integrator 'cvodes' holds the wind constant within an interval; "
+                    "use integrator method 'rk4' for a time-varying wind"
+                )
+        sym = ca.SX if form == "inline" and integ.method == "rk4" else ca.MX
+        na, nf = len(problem.states), len(problem.free_controls)
+        x, u, internal = sym.sym("x", na), sym.sym("u", nf), sym.sym("internal", 0)
+        inputs, names = [x, u, internal], ["x", "u", "internal"]
+        if problem.free_final_time:
+            dt = sym.sym("dt")
+            inputs.append(dt)
+            names.append("dt")
+        else:
+            dt = problem.horizon / problem.N
+        if problem.wind is not None:
+            wind = sym.sym("wind", problem.model.nw, fractions.size)
+            inputs.append(wind)
+            names.append("wind")
+        else:
+            wind = ca.DM.zeros(problem.model.nw, fractions.size)
+        sx, su = problem.state_scales, problem.control_scales
+        x_end = integ.step(x * sx, u * su, wind, dt) / sx
+        function = ca.Function(
+            "shooting_interval", inputs, [x_end, sym(0, 1)], names, ["x_end", "residual"]
+        )
+        return Intervals(function, np.zeros(0), fractions, [], [])
+
+    def rollout(
+        self, problem, free_controls: np.ndarray | None = None, horizon: float | None = None
+    ) -> np.ndarray:
+        """Full states at the nodes ``(N+1, nx)`` of ``problem`` integrated by this
+        transcription's integrator from the start, with the wind at the nominal times.
+
+        ``free_controls`` ``(N, n_free)``; default: held at ``u0`` (the uncompensated flight);
+        ``horizon``: final time (s; default the problem's)."""
+        T = problem.horizon if horizon is None else float(horizon)
+        if free_controls is None:
+            free_controls = np.tile(problem.u0[problem.free_indices], (problem.N, 1))
+        integ = self.interval_integrator(problem, "inline")
+        t = stage_times(np.linspace(0.0, T, problem.N + 1)[:-1], T / problem.N, integ.substeps)
+        wind = problem.wind_at(t.ravel()).reshape(t.shape + (-1,)).transpose(0, 2, 1)
+        xa = integ.rollout(problem.x0[problem.states], free_controls, wind, T / problem.N)
+        return problem.embed(xa)

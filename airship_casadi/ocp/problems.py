@@ -15,7 +15,8 @@ Parameters common to the three problems:
   others are held at ``u0``;
 * ``bounds`` (dict name -> (lo, hi) or None): control bounds overriding :data:`DEFAULT_BOUNDS`;
 * ``effort_weight`` (float): weight of the control-effort terms (scales :data:`EFFORT_SCALES`);
-* ``max_step`` (float): largest RK4 sub-step inside an interval (s).
+* ``transcription`` (Transcription or None): how to solve it; default the problem's own
+  (:data:`DEFAULT_TRANSCRIPTIONS`, chosen by measurement: the fastest at quality parity).
 
 Default bounds (SI, rad): T_main in [0, 25] N (a little above the paper's 20 N so that thrust can
 also be added, not only taken away), delta_e and gamma within ±30 deg. Bounds are never widened
@@ -34,7 +35,9 @@ from ..model import AirshipModel
 from ..params import AirshipParams
 from ..scenarios import GUST_AMPLITUDE, GUST_LENGTH
 from ..wind import OneMinusCosineGust, WindProfile
+from .multiple_shooting import MultipleShooting
 from .problem import OptimalControlProblem
+from .transcription import Transcription
 
 __all__ = [
     "START_ALTITUDE",
@@ -42,6 +45,7 @@ __all__ = [
     "DEFAULT_BOUNDS",
     "EFFORT_SCALES",
     "PROBLEMS",
+    "DEFAULT_TRANSCRIPTIONS",
     "normal_model",
     "steady_start",
     "reference_path",
@@ -69,6 +73,14 @@ EFFORT_SCALES: dict[str, float] = {
     "gamma": 0.1,
     "delta_e": 0.1,
     "delta_r": 0.1,
+}
+
+
+#: The transcription each named problem uses unless told otherwise.
+DEFAULT_TRANSCRIPTIONS: dict[str, Transcription] = {
+    "cruise": MultipleShooting(),
+    "climb": MultipleShooting(),
+    "gust": MultipleShooting(integrator={"rk4_max_step": 0.5}),
 }
 
 
@@ -157,8 +169,7 @@ def cruise(
     pitch_tolerance: float = 0.45 * DEG,
     altitude_tolerance: float = 5.0,
     effort_weight: float = 1e-3,
-    max_step: float = 1.0,
-    integrator: str = "rk4",
+    transcription: Transcription | None = None,
 ) -> OptimalControlProblem:
     """CM-drift compensation: keep the start's pitch, air-path angle and airspeed while fuel burns.
 
@@ -166,11 +177,10 @@ def cruise(
     reference path, of the north position (50 m, weight 0.1), plus control effort. Path constraints:
     pitch within ``pitch_tolerance`` (rad; default 0.45 deg, a margin inside the ±0.5 deg that the
     replay must meet) of the start, altitude within ``altitude_tolerance`` (m) of the reference
-    path, over ``horizon`` (s); ``integrator`` is ``"rk4"`` or ``"cvodes"`` (see
-    :class:`OptimalControlProblem`).
+    path, over ``horizon`` (s).
 
     ``model``, ``start``, ``n_intervals``, ``controls``, ``bounds``, ``effort_weight``,
-    ``max_step``: the parameters common to the named problems (module docstring).
+    ``transcription``: the parameters common to the named problems (module docstring).
     """
     model, x0, u0, b = _setup(model, start, controls, bounds)
     prob = OptimalControlProblem(
@@ -180,9 +190,8 @@ def cruise(
         horizon,
         n_intervals,
         controls,
-        max_step=max_step,
-        integrator=integrator,
         name="cruise",
+        transcription=transcription or DEFAULT_TRANSCRIPTIONS["cruise"],
     )
     north, alt = reference_path(model, x0)
     V0 = float(model.derived(x0, u0)["airspeed"])
@@ -209,7 +218,7 @@ def climb(
     max_horizon: float = 1000.0,
     effort_weight: float = 1e-4,
     surface_rate: float = 2 * DEG,
-    max_step: float = 1.0,
+    transcription: Transcription | None = None,
 ) -> OptimalControlProblem:
     """Reach ``altitude_gain`` (m) above the start and ``distance`` (m) north of it, at the free
     final time T <= ``max_horizon`` (s), with minimum fuel (``objective="fuel"``) or minimum time
@@ -219,7 +228,7 @@ def climb(
     bounds.
 
     ``model``, ``start``, ``n_intervals``, ``controls``, ``bounds``, ``effort_weight``,
-    ``max_step``: the parameters common to the named problems (module docstring).
+    ``transcription``: the parameters common to the named problems (module docstring).
     """
     if objective not in ("fuel", "time"):
         raise ParameterError(f"climb objective must be 'fuel' or 'time', got {objective!r}")
@@ -237,10 +246,10 @@ def climb(
         guess_T,
         n_intervals,
         controls,
-        max_step=max_step,
         free_final_time=True,
         horizon_bounds=(0.2 * guess_T, max_horizon),
         name="climb",
+        transcription=transcription or DEFAULT_TRANSCRIPTIONS["climb"],
     )
     prob.path("theta", -pitch_limit, pitch_limit)
     for c in set(prob.free_controls) & {"delta_e", "gamma"}:
@@ -269,7 +278,7 @@ def gust(
     controls: Sequence[str] = ("T_main", "delta_e"),
     bounds: dict | None = None,
     effort_weight: float = 1e-3,
-    max_step: float = 0.5,
+    transcription: Transcription | None = None,
 ) -> OptimalControlProblem:
     """Reject a previewed gust (default :func:`fig7_gust`) with minimum deviation from the steady
     flight: tracking of pitch (0.5 deg), airspeed (1 m/s), w (0.1 m/s) and altitude along the
@@ -277,7 +286,7 @@ def gust(
     :class:`~airship_casadi.wind.WindProfile`.
 
     ``model``, ``start``, ``n_intervals``, ``controls``, ``bounds``, ``effort_weight``,
-    ``max_step``: the parameters common to the named problems (module docstring).
+    ``transcription``: the parameters common to the named problems (module docstring).
     """
     model, x0, u0, b = _setup(model, start, controls, bounds)
     prob = OptimalControlProblem(
@@ -287,9 +296,9 @@ def gust(
         horizon,
         n_intervals,
         controls,
-        max_step=max_step,
         wind=wind or fig7_gust(),
         name="gust",
+        transcription=transcription or DEFAULT_TRANSCRIPTIONS["gust"],
     )
     _, alt = reference_path(model, x0)
     V0 = float(model.derived(x0, u0)["airspeed"])

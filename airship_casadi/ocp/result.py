@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import InputError, StateError
 from ..layout import state_group, unit
+from ..outputs import atomic_file, write_text
 
 __all__ = ["Plan", "SolveStats"]
 
@@ -87,6 +88,8 @@ class Plan:
         The largest violation of the (scaled) NLP constraints.
     decision, lam_x, lam_g : numpy.ndarray or None
         Ipopt's primal and dual solution (for warm starts).
+    transcription : str
+        How the plan was computed (the transcription's one-line description).
     """
 
     name: str
@@ -101,11 +104,12 @@ class Plan:
     decision: np.ndarray | None = field(default=None, repr=False)
     lam_x: np.ndarray | None = field(default=None, repr=False)
     lam_g: np.ndarray | None = field(default=None, repr=False)
+    transcription: str = ""
 
     @property
     def horizon(self) -> float:
-        """Final time T (s)."""
-        return float(self.t[-1])
+        """Length T of the plan (s): last node time minus the first."""
+        return float(self.t[-1] - self.t[0])
 
     def state(self, name: str) -> np.ndarray:
         """The values of state ``name`` at the nodes (SI)."""
@@ -142,41 +146,45 @@ class Plan:
         """Write the node table as CSV to ``path``, in the simulator's format: header ``t`` then the
         names, SI units and radians, full precision. Returns the path."""
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
         cols = self.columns()
-        np.savetxt(
-            path,
-            np.column_stack(list(cols.values())),
-            delimiter=",",
-            header=",".join(cols),
-            comments="",
-            fmt="%.17g",
-        )
+        with atomic_file(path) as tmp:
+            np.savetxt(
+                tmp,
+                np.column_stack(list(cols.values())),
+                delimiter=",",
+                header=",".join(cols),
+                comments="",
+                fmt="%.17g",
+            )
         return path
 
     def to_npz(self, path: str | Path) -> Path:
         """Write ``t``, ``x``, ``u``, the names and the solver's primal/dual solution as NPZ to
         ``path``."""
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        np.savez(
-            path,
-            t=self.t,
-            x=self.x,
-            u=self.u,
-            state_names=np.array(self.state_names),
-            control_names=np.array(self.control_names),
-            free_controls=np.array(self.free_controls),
-            decision=self.decision,
-            lam_x=self.lam_x,
-            lam_g=self.lam_g,
-        )
+        with atomic_file(path) as tmp, tmp.open("wb") as fh:
+            np.savez(
+                fh,
+                t=self.t,
+                x=self.x,
+                u=self.u,
+                state_names=np.array(self.state_names),
+                control_names=np.array(self.control_names),
+                free_controls=np.array(self.free_controls),
+                decision=self.decision,
+                lam_x=self.lam_x,
+                lam_g=self.lam_g,
+                transcription=np.array(self.transcription),
+            )
         return path
 
     def summary(self) -> dict:
-        """JSON-ready summary: name, horizon, free controls, fuel used and the solver statistics."""
+        """JSON-ready summary: name, transcription, start time, horizon, free controls, fuel used
+        and the solver statistics."""
         return {
             "name": self.name,
+            "transcription": self.transcription,
+            "start_time_s": float(self.t[0]),
             "horizon_s": self.horizon,
             "n_intervals": len(self.u),
             "free_controls": list(self.free_controls),
@@ -188,13 +196,10 @@ class Plan:
     def to_json(self, path: str | Path, extra: dict | None = None) -> Path:
         """Write :meth:`summary` (plus the entries of ``extra``) and the node table as JSON to
         ``path``."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
         data = {
             **self.summary(),
             **(extra or {}),
             "units": {n: (unit(n) or "s") for n in self.columns()},
             "nodes": {n: v.tolist() for n, v in self.columns().items()},
         }
-        path.write_text(json.dumps(data, indent=1))
-        return path
+        return write_text(path, json.dumps(data, indent=1))

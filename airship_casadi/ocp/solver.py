@@ -1,0 +1,738 @@
+"""The NLP of an optimal-control problem, built once and solved as often as needed.
+
+:class:`OcpSolver` assembles the problem (what:
+:class:`~airship_casadi.ocp.problem.OptimalControlProblem`) and a transcription (how:
+:mod:`.multiple_shooting`, :mod:`.collocation`) into one Ipopt NLP, in six steps: variables,
+dynamics (the transcription's intervals and the continuity of the nodes), path constraints,
+terminal constraints, rate limits, objective.
+
+Layout (all scaled to order one). Decision variables: per control interval k = 0 … N-1 one
+column ``[x_{k+1}; u_k; internal_k]`` (the node state at the interval's end, the free controls,
+the transcription's internal states), column after column, then the final time T / horizon if it
+is free. Constraints: per interval one column (continuity ``x_end(k) - x_{k+1}``, the
+transcription's residuals, the path constraints at node k+1 on derived quantities, the rate
+limits of interval k), column after column, then the terminal constraints. Shifting a plan by one
+interval (:meth:`OcpSolver.shift`) is therefore a shift of these columns.
+
+Parameters of the NLP (changed between solves without rebuilding): the start state ``x0``, the
+control held before the start ``u_prev`` (rate limits and smoothing start from it), the tracking
+references at the node times, and the previewed wind at the transcription's sample times — the
+last two evaluated at ``t0 + node time``, so the start time ``t0`` moves them. Path bounds given
+as profiles of time are solver bounds, evaluated at the same times on every solve.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+
+import casadi as ca
+import numpy as np
+
+from ..codegen import compiled_nlpsol
+from ..errors import InputError, ParameterError, SolverError
+from ..settings import CodegenLike, CodegenOptions
+from ..simulation import simulate
+from ..trajectory import Trajectory
+from .multiple_shooting import MultipleShooting
+from .result import Plan, SolveStats
+from .terms import profile_values, quantity_unit
+from .transcription import Transcription
+
+__all__ = ["HESSIANS", "OcpSolver"]
+
+#: Hessian choices (``hessian=``): of the Lagrangian, or of the objective only.
+HESSIANS: tuple[str, ...] = ("exact", "objective")
+#: Scaled constraint violation above which a failed solve that ended with controls on their bounds
+#: is reported as probably infeasible.
+_STILL_INFEASIBLE = 1e-3
+#: Largest change of a held (lateral) state that a new start may bring.
+_HELD_TOL = 1e-9
+
+_HINTS = {
+    "Infeasible_Problem_Detected": "the constraints cannot all be met within the bounds; widen the "
+    "bounds of the controls on a bound or the constraint named above, or "
+    "free another control (e.g. gamma) - bounds are never widened automatically",
+    "Restoration_Failed": "Ipopt could not reduce the constraint violation; the problem is "
+    "probably infeasible within the bounds (widen the bounds of the controls on a bound or free "
+    "another control), or start from a better guess",
+    "Maximum_Iterations_Exceeded": "raise max_iter, or warm-start from a simulation or a previous "
+    "plan",
+    "Maximum_CpuTime_Exceeded": "raise max_cpu_time, or warm-start from a simulation or a "
+    "previous plan",
+    "Invalid_Option": "an Ipopt option is invalid (this casadi build has the MUMPS linear solver "
+    "only)",
+}
+#: Ipopt options of a warm start (primal and dual solution of a previous solve).
+_WARM_OPTIONS = {
+    "ipopt.warm_start_init_point": "yes",
+    "ipopt.warm_start_bound_push": 1e-9,
+    "ipopt.warm_start_mult_bound_push": 1e-9,
+    "ipopt.mu_init": 1e-6,
+}
+
+
+@dataclass
+class _Rows:
+    """A block of per-interval constraint rows: ``expr`` (r x N), bounds (r x N arrays, or a
+    function of the node times giving them) and one label per row: (text with ``{k}`` for the
+    interval, ``{node}`` and ``{t}`` for its end node, factor to SI, unit)."""
+
+    expr: ca.MX
+    lower: object
+    upper: object
+    labels: list[tuple[str, float, str]]
+
+    def bounds(self, t_end: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        lo = self.lower(t_end) if callable(self.lower) else self.lower
+        hi = self.upper(t_end) if callable(self.upper) else self.upper
+        shape = (len(self.labels), t_end.size)
+        return np.broadcast_to(lo, shape), np.broadcast_to(hi, shape)
+
+
+class OcpSolver:
+    """An optimal-control problem transcribed into one Ipopt NLP, built once, solved many times.
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        What to solve (its constraints and objective terms as they are now; later additions to
+        the problem need a new solver).
+    transcription : Transcription or None
+        How (:class:`~airship_casadi.ocp.multiple_shooting.MultipleShooting`,
+        :class:`~airship_casadi.ocp.collocation.Collocation`); default the problem's own
+        ``transcription``, else multiple shooting.
+    codegen : CodegenOptions, bool or "auto"
+        Run the NLP functions as compiled C (:func:`airship_casadi.codegen.compiled_nlpsol`,
+        cached on disk; the cache directory and flags come with the
+        :class:`~airship_casadi.settings.CodegenOptions`).
+    hessian : str or None
+        ``"exact"`` (Hessian of the Lagrangian) or ``"objective"`` (the objective's Hessian only,
+        the constraints' curvature dropped: Gauss-Newton-like, cheaper per iteration on tracking
+        problems). Default: ``"objective"`` when the objective has no fuel or time term (it is
+        then a sum of squares), else ``"exact"``.
+    expand : bool
+        Expand the whole NLP to SX (faster iterations, slower to build).
+    verbose : bool
+        Print Ipopt's iteration log.
+    ipopt : dict or None
+        Extra Ipopt options (without the ``ipopt.`` prefix), for every solve.
+
+    Attributes
+    ----------
+    problem, transcription : the problem and the transcription.
+    intervals : Intervals
+        The transcription applied to the problem (its interval Function).
+    build_time : float
+        Building the NLP and the first solver, including any compilation (s).
+    n_decision, n_constraints : int
+        Sizes of the NLP.
+
+    Examples
+    --------
+    A receding horizon: solve, shift by one interval, re-solve from the next start warm.
+
+    >>> from airship_casadi.ocp import problems
+    >>> prob = problems.cruise(horizon=200.0, n_intervals=10)
+    >>> solver = prob.solver()  # built once
+    >>> plan = solver.solve()  # from prob.x0 at t0 = 0
+    >>> shifted = solver.shift(plan)  # the warm start for the next interval
+    >>> nxt = solver.solve(x0=plan.x[1], t0=plan.t[1], u_prev=plan.u[0], guess=shifted)
+    >>> nxt.stats.status, float(nxt.t[0])
+    ('Solve_Succeeded', 20.0)
+    """
+
+    def __init__(
+        self,
+        problem,
+        transcription: Transcription | None = None,
+        codegen: CodegenLike = False,
+        hessian: str | None = None,
+        expand: bool = False,
+        verbose: bool = False,
+        ipopt: dict | None = None,
+    ):
+        t_start = time.perf_counter()
+        self.problem = problem
+        self.transcription = transcription or problem.transcription or MultipleShooting()
+        if not isinstance(self.transcription, Transcription):
+            raise ParameterError(
+                "transcription must be a Transcription (MultipleShooting, Collocation) or None, "
+                f"got {type(self.transcription).__name__}"
+            )
+        self.codegen = CodegenOptions.of(codegen)
+        if hessian is None:
+            hessian = "exact" if (problem.fuel_weight or problem.time_weight) else "objective"
+        if hessian not in HESSIANS:
+            raise ParameterError(f"hessian must be one of {list(HESSIANS)}, got {hessian!r}")
+        self.hessian = hessian
+        self.intervals = self.transcription.discretize(problem, self.codegen.on)
+        self._rows: list[_Rows] = []
+        self._variables()
+        self._dynamics()
+        self._path()
+        self._terminal()
+        self._rates()
+        self._objective()
+        G = ca.vertcat(*[r.expr for r in self._rows])
+        self._n_rows = G.shape[0]
+        g = ca.vertcat(ca.vec(G), *[e for e, _, _ in self._final])
+        self._nlp = {"x": self._w, "p": self._p, "f": self._J, "g": g}
+        self.n_decision, self.n_constraints = self._w.shape[0], g.shape[0]
+        self._options = {
+            "ipopt.print_level": 5 if verbose else 0,
+            "print_time": False,
+            "ipopt.sb": "yes",
+            "ipopt.max_iter": 300,
+            "ipopt.mu_strategy": "adaptive",
+            "expand": bool(expand),
+            **({"hess_lag": self._objective_hessian()} if hessian == "objective" else {}),
+        }
+        self._user_ipopt = {f"ipopt.{k}": v for k, v in (ipopt or {}).items()}
+        self._objective_fn = ca.Function("objective", [self._w, self._p], [self._J])
+        self._cold = self._nlpsol({})
+        self._warm: ca.Function | None = None
+        self.build_time = time.perf_counter() - t_start
+        self._pending_build = self.build_time
+
+    # ------------------------------------------------------------------ 1. variables
+    def _variables(self) -> None:
+        prob, N = self.problem, self.problem.N
+        na, nf, ni = len(prob.states), len(prob.free_controls), self.intervals.n_internal
+        self._na, self._nf, self._ni = na, nf, ni
+        self._rows_w = na + nf + ni
+        n_w = self._rows_w * N + int(prob.free_final_time)
+        self._w = ca.MX.sym("w", n_w)
+        W = ca.reshape(self._w[: self._rows_w * N], self._rows_w, N)
+        self._X, self._U, self._I = W[:na, :], W[na : na + nf, :], W[na + nf :, :]
+        self._T = self._w[-1] * prob.horizon if prob.free_final_time else prob.horizon
+        self._dt = self._T / N
+        self._sx, self._su = prob.state_scales, prob.control_scales
+        self._w_scale = np.concatenate(
+            [self._sx, self._su, np.tile(self._sx, ni // na if na else 0)]
+        )
+        n_track = len(prob.tracking_terms)
+        n_wind = self.intervals.wind_fractions.size * N if prob.wind is not None else 0
+        sizes = {"x0": na, "u_prev": nf, "reference": n_track * N, "wind": prob.model.nw * n_wind}
+        self._p = ca.MX.sym("p", sum(sizes.values()))
+        parts, start = {}, 0
+        for key, size in sizes.items():
+            parts[key] = self._p[start : start + size]
+            start += size
+        self._x0 = parts["x0"]  # scaled
+        self._u_prev = parts["u_prev"]  # scaled
+        self._ref = ca.reshape(parts["reference"], n_track, N) if n_track else None
+        self._wind = ca.reshape(parts["wind"], prob.model.nw, n_wind) if n_wind else None
+        # physical quantities at the nodes 1..N (node k+1 uses the control of interval k)
+        self._Q = prob.quantity_function.map(N)(self._X, self._U)
+
+    # ------------------------------------------------------------------ 2. dynamics
+    def _dynamics(self) -> None:
+        prob, N, iv = self.problem, self.problem.N, self.intervals
+        start = ca.horzcat(self._x0, self._X[:, : N - 1])
+        args = [start, self._U, self._I]
+        if prob.free_final_time:
+            args.append(self._dt)
+        if self._wind is not None:
+            args.append(self._wind)
+        x_end, residual = iv.mapped(N)(*args)
+        names = [prob.model.state_names[i] for i in prob.states]
+        self._add(
+            x_end - self._X,
+            0.0,
+            0.0,
+            [
+                (f"continuity of {n}, interval {{k}}", float(s), quantity_unit(n))
+                for s, n in zip(self._sx, names)
+            ],
+        )
+        if iv.n_residual:
+            self._add(
+                residual,
+                0.0,
+                0.0,
+                [(text, f, u) for text, (f, u) in zip(iv.residual_labels, iv.residual_units)],
+            )
+
+    # ------------------------------------------------------------------ 3. path constraints
+    def _path(self) -> None:
+        prob, m = self.problem, self.problem.model
+        self._state_bounds: list[tuple[int, object]] = []
+        for b in prob.path_constraints:
+            i = prob.quantities.index(b.name)
+            if i in prob.states:
+                self._state_bounds.append((prob.states.index(i), b))
+            elif i < m.nx:
+                t = prob.node_times[1:]
+                lo = profile_values(b.lower, t, f"lower path bound of {b.name}")
+                hi = profile_values(b.upper, t, f"upper path bound of {b.name}")
+                if np.any(lo > prob.x0[i]) or np.any(hi < prob.x0[i]):
+                    raise ParameterError(
+                        f"path bounds of {b.name} exclude its value {prob.x0[i]}, which "
+                        "stays constant in this (symmetric) flight"
+                    )
+            else:
+
+                def bound(t, value, what):
+                    return profile_values(value, t, what)[None, :]
+
+                self._add(
+                    self._Q[i, :],
+                    lambda t, b=b: bound(t, b.lower, f"lower path bound of {b.name}"),
+                    lambda t, b=b: bound(t, b.upper, f"upper path bound of {b.name}"),
+                    [
+                        (
+                            f"path constraint on {b.name}, node {{node}} (t = {{t:.6g}} s)",
+                            1.0,
+                            quantity_unit(b.name),
+                        )
+                    ],
+                )
+
+    # ------------------------------------------------------------------ 4. terminal constraints
+    def _terminal(self) -> None:
+        prob = self.problem
+        self._final = [
+            (
+                self._Q[prob.quantities.index(b.name), prob.N - 1],
+                (b.lower, b.upper),
+                (f"final constraint on {b.name}", 1.0, quantity_unit(b.name)),
+            )
+            for b in prob.final_constraints
+        ]
+
+    # ------------------------------------------------------------------ 5. rate limits
+    def _increments(self, i: int):
+        """``u_k - u_{k-1}`` (SI) of free control ``i`` on every interval (1 x N), from
+        ``u_prev``."""
+        N = self.problem.N
+        now = self._U[i, :] * self._su[i]
+        return now - ca.horzcat(self._u_prev[i] * self._su[i], now[:, : N - 1])
+
+    def _rates(self) -> None:
+        prob = self.problem
+        for i, c in enumerate(prob.free_controls):
+            if c in prob.rate_limits:
+                self._add(
+                    self._increments(i) / (prob.rate_limits[c] * self._dt),
+                    -1.0,
+                    1.0,
+                    [(f"rate limit of {c}, interval {{k}}", 1.0, "x the limit")],
+                )
+
+    # ------------------------------------------------------------------ 6. objective
+    def _objective(self) -> None:
+        prob, N = self.problem, self.problem.N
+        J = 0
+        for r, tr in enumerate(prob.tracking_terms):
+            q = self._Q[prob.quantities.index(tr.name), :]
+            J += tr.weight * ca.sumsqr((q - self._ref[r, :]) / tr.scale) / N
+        for ef in prob.effort_terms:
+            i = prob.free_controls.index(ef.name)
+            u0 = prob.u0[prob.free_indices[i]]
+            J += ef.weight * ca.sumsqr((self._U[i, :] * self._su[i] - u0) / ef.scale) / N
+        for sm in prob.smoothing_terms:
+            i = prob.free_controls.index(sm.name)
+            J += sm.weight * ca.sumsqr(self._increments(i) / sm.scale) / N
+        if prob.fuel_weight:
+            tanks = prob.model.layout.state.indices("fuel")
+            fuel = [j for j, i in enumerate(prob.states) if i in tanks]
+            burnt = ca.sum1((self._x0[fuel] - self._X[fuel, N - 1]) * self._sx[fuel])
+            J += prob.fuel_weight * burnt
+        if prob.time_weight:
+            J += prob.time_weight * self._T / prob.horizon
+        self._J = J
+
+    def _add(self, expr, lower, upper, labels) -> None:
+        self._rows.append(_Rows(expr, lower, upper, labels))
+
+    def _objective_hessian(self) -> ca.Function:
+        """Ipopt's ``hess_lag`` with the objective's curvature only: ``lam_f * triu(d2f/dw2)``."""
+        lam_f = ca.MX.sym("lam_f")
+        lam_g = ca.MX.sym("lam_g", self._nlp["g"].shape[0])
+        H = lam_f * ca.triu(ca.hessian(self._J, self._w)[0])
+        return ca.Function(
+            "hess_lag_objective",
+            [self._w, self._p, lam_f, lam_g],
+            [H],
+            ["x", "p", "lam_f", "lam_g"],
+            ["triu_hess_gamma_x_x"],
+        )
+
+    def _nlpsol(self, extra: dict) -> ca.Function:
+        opts = {**self._options, **extra, **self._user_ipopt}
+        name = f"ocp_{self.problem.name}_{self.transcription.name}"
+        return compiled_nlpsol(name, "ipopt", self._nlp, opts, self.codegen)
+
+    def solver_options(self) -> dict:
+        """The ``nlpsol("ipopt")`` options of the cold solve (to pass the same NLP to another
+        front end)."""
+        return {**self._options, **self._user_ipopt}
+
+    @property
+    def nlp(self) -> dict:
+        """The NLP as a dict ``{"x", "p", "f", "g"}`` of MX expressions (scaled variables)."""
+        return dict(self._nlp)
+
+    # ------------------------------------------------------------------ per solve: data
+    def _node_times(self, t0: float) -> np.ndarray:
+        """Nominal node times from ``t0`` (s), (N+1,)."""
+        return t0 + self.problem.node_times
+
+    def _bounds(self, t0: float):
+        """Variable and constraint bounds (scaled) for a solve starting at ``t0``."""
+        prob, N, na = self.problem, self.problem.N, self._na
+        t_end = self._node_times(t0)[1:]
+        lbw = np.full((self._rows_w, N), -np.inf)
+        ubw = np.full((self._rows_w, N), np.inf)
+        fuel = set(prob.model.layout.state.indices("fuel"))
+        for j, i in enumerate(prob.states):
+            if i in fuel:  # fuel never below empty
+                lbw[j] = 0.0
+        for j, b in self._state_bounds:
+            lo = profile_values(b.lower, t_end, f"lower path bound of {b.name}")
+            hi = profile_values(b.upper, t_end, f"upper path bound of {b.name}")
+            if np.any(lo > hi):
+                raise ParameterError(f"path bounds of {b.name}: lower must be <= upper")
+            lbw[j] = np.maximum(lbw[j], lo / self._sx[j])
+            ubw[j] = np.minimum(ubw[j], hi / self._sx[j])
+        for i, c in enumerate(prob.free_controls):
+            if c in prob.control_bounds:
+                lo, hi = prob.control_bounds[c]
+                lbw[na + i], ubw[na + i] = lo / self._su[i], hi / self._su[i]
+        lbw, ubw = [lbw.ravel(order="F")], [ubw.ravel(order="F")]
+        if prob.free_final_time:
+            lbw.append([prob.horizon_bounds[0] / prob.horizon])
+            ubw.append([prob.horizon_bounds[1] / prob.horizon])
+        los, his = zip(*(r.bounds(t_end) for r in self._rows))
+        lo_g, hi_g = np.vstack(los), np.vstack(his)
+        if np.any(lo_g > hi_g):
+            raise ParameterError("path bounds: every lower bound must be <= its upper bound")
+        lbg = [lo_g.ravel(order="F"), [b[0] for _, b, _ in self._final]]
+        ubg = [hi_g.ravel(order="F"), [b[1] for _, b, _ in self._final]]
+        return np.concatenate(lbw), np.concatenate(ubw), np.concatenate(lbg), np.concatenate(ubg)
+
+    def _start(self, x0, u_prev) -> tuple[np.ndarray, np.ndarray]:
+        """The full start state and control held before it, checked against what this NLP
+        holds."""
+        prob = self.problem
+        x0 = prob.x0 if x0 is None else prob.model.check_state(x0)
+        held = [i for i in range(prob.model.nx) if i not in prob.states]
+        if held and np.abs(x0[held] - prob.x0[held]).max() > _HELD_TOL:
+            names = [prob.model.state_names[i] for i in held]
+            raise InputError(
+                f"x0 changes the states {names}, which this NLP holds at the problem's start "
+                "values (symmetric flight); build a solver from a problem that starts there"
+            )
+        u = prob.u0 if u_prev is None else prob.model.check_control(u_prev)
+        return x0, u
+
+    def _parameters(self, x0: np.ndarray, u_prev: np.ndarray, t0: float) -> np.ndarray:
+        prob = self.problem
+        t_end = self._node_times(t0)[1:]
+        p = [x0[prob.states] / self._sx, u_prev[prob.free_indices] / self._su]
+        refs = [
+            profile_values(tr.reference, t_end, f"reference of {tr.name}")
+            for tr in prob.tracking_terms
+        ]
+        if refs:  # one column per node, as the NLP's reference matrix
+            p.append(np.vstack(refs).ravel(order="F"))
+        if self._wind is not None:
+            p.append(prob.wind_at(self._sample_times(t0, self.intervals.wind_fractions)).ravel())
+        return np.concatenate(p)
+
+    def _sample_times(self, t0: float, fractions: np.ndarray, T: float | None = None):
+        """Times ``t0 + (k + fraction) dt`` of every interval k, interval after interval."""
+        T = self.problem.horizon if T is None else T
+        dt = T / self.problem.N
+        return (t0 + (np.arange(self.problem.N)[:, None] + fractions[None, :]) * dt).ravel()
+
+    # ------------------------------------------------------------------ per solve: guesses
+    def _pack(self, t0: float, T: float, states, controls) -> np.ndarray:
+        """Decision vector from ``states(t) -> (len(t), nx)`` (full states, absolute times) and
+        the free controls ``controls`` ``(N, n_free)``, for the final time ``T``."""
+        prob, N = self.problem, self.problem.N
+        t_end = t0 + np.linspace(0.0, T, N + 1)[1:]
+        cols = [states(t_end)[:, prob.states] / self._sx, controls / self._su]
+        if self._ni:
+            fr = self.intervals.internal_fractions
+            xi = states(self._sample_times(t0, fr, T))[:, prob.states] / self._sx
+            cols.append(xi.reshape(N, fr.size * self._na))
+        w = [np.hstack(cols).ravel()]
+        if prob.free_final_time:
+            w.append([T / prob.horizon])
+        return np.concatenate(w)
+
+    def _unpack(self, w: np.ndarray):
+        """Node states 1..N (kept, SI), free controls (SI) and T from a decision vector."""
+        prob, N = self.problem, self.problem.N
+        W = w[: self._rows_w * N].reshape(N, self._rows_w)
+        x = W[:, : self._na] * self._sx
+        u = W[:, self._na : self._na + self._nf] * self._su
+        T = float(w[-1]) * prob.horizon if prob.free_final_time else prob.horizon
+        return x, u, T
+
+    def _guess(self, guess, x0, t0):
+        """Initial point and warm-start multipliers from ``guess`` (see :meth:`solve`)."""
+        prob = self.problem
+        if isinstance(guess, Plan):
+            if (
+                guess.decision is not None
+                and guess.decision.size == self.n_decision
+                and guess.lam_g is not None
+                and guess.lam_g.size == self.n_constraints
+                and guess.transcription == self.transcription.describe()
+            ):
+                return guess.decision, {"lam_x0": guess.lam_x, "lam_g0": guess.lam_g}
+            guess = {"t": guess.t, "x": guess.x, "u": guess.u}
+        if isinstance(guess, Trajectory):
+            guess = {
+                "t": guess.t,
+                "x": guess.matrix(prob.model.state_names),
+                "u": guess.matrix(prob.model.control_names),
+            }
+        u_held = np.tile(prob.u0[prob.free_indices], (prob.N, 1))
+        if guess is None:  # the flight with the controls held, in the simulator
+            T = prob.horizon
+            inner = self._sample_times(t0, self.intervals.internal_fractions)
+            t = np.unique(np.r_[self._node_times(t0), inner])
+            sim = simulate(prob.model, x0, t, controls=prob.u0, wind=prob.wind)
+            x_sim = sim.matrix(prob.model.state_names)
+            return self._pack(t0, T, lambda ts: _interp(ts, t, x_sim), u_held), {}
+        if not isinstance(guess, dict) or "t" not in guess or "x" not in guess:
+            raise ParameterError(
+                "guess must be None, a Plan, a Trajectory or a dict with 't', 'x' (and 'u')"
+            )
+        t_g = np.asarray(guess["t"], dtype=float).ravel()
+        x_g = np.asarray(guess["x"], dtype=float)
+        if x_g.shape != (t_g.size, prob.model.nx):
+            raise ParameterError(
+                f"guess x must have shape (len(t), {prob.model.nx}), got {x_g.shape}"
+            )
+        T = prob.horizon
+        if prob.free_final_time:
+            T = float(np.clip(t_g[-1] - t0, *prob.horizon_bounds))
+        u = u_held
+        if guess.get("u") is not None:
+            u_g = np.asarray(guess["u"], dtype=float)
+            t_u = t0 + np.linspace(0.0, T, prob.N + 1)[:-1]
+            u = np.column_stack(
+                [np.interp(t_u, t_g[: len(u_g)], u_g[:, i]) for i in prob.free_indices]
+            )
+        return self._pack(t0, T, lambda ts: _interp(ts, t_g, x_g), u), {}
+
+    # ------------------------------------------------------------------ solve
+    def solve(self, x0=None, t0: float = 0.0, u_prev=None, guess=None) -> Plan:
+        """Solve from the start ``x0`` at ``t0``; returns a :class:`Plan` or raises
+        :class:`~airship_casadi.errors.SolverError`. Nothing is rebuilt.
+
+        Parameters
+        ----------
+        x0 : array (nx,) or None
+            Start state (SI, rad); default the problem's. States the NLP holds (the lateral ones
+            in symmetric flight) must keep the problem's start values.
+        t0 : float
+            Start time (s): the node times are ``t0 + k T / N``; the tracking references, the
+            time-varying path bounds and the previewed wind are evaluated there.
+        u_prev : array (nu,) or None
+            The control held before ``t0`` (rate limits and smoothing start from it); default the
+            problem's ``u0``.
+        guess : None, Plan, Trajectory or dict
+            The initial point. ``None``: the flight with the controls held at ``u0``, simulated
+            (CVODES). A :class:`Plan` of this solver (same transcription and size, e.g. from
+            :meth:`shift`): a warm start with its primal and dual solution; any other Plan, a
+            :class:`~airship_casadi.trajectory.Trajectory` or a dict with ``t`` (s, absolute),
+            ``x`` ``(len(t), nx)`` and optionally ``u`` (full controls per sample): interpolated
+            onto the nodes and the transcription's internal points.
+
+        Returns
+        -------
+        Plan
+            Node times from ``t0``, states, full controls, statistics (``build_time``: what was
+            built for this solve: the NLP on the first, a warm-start solver on the first warm
+            one, else 0), the primal and dual solution.
+        """
+        t0 = float(t0)
+        x0, u_prev = self._start(x0, u_prev)
+        w0, warm = self._guess(guess, x0, t0)
+        build = self._pending_build
+        if warm and self._warm is None:
+            t_b = time.perf_counter()
+            self._warm = self._nlpsol(_WARM_OPTIONS)
+            build += time.perf_counter() - t_b
+        solver = self._warm if warm else self._cold
+        self._pending_build = 0.0
+        lbw, ubw, lbg, ubg = self._bounds(t0)
+        p = self._parameters(x0, u_prev, t0)
+        t1 = time.perf_counter()
+        sol = solver(x0=np.clip(w0, lbw, ubw), p=p, lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg, **warm)
+        t_solve = time.perf_counter() - t1
+        st = solver.stats()
+        stats = SolveStats(
+            status=st["return_status"],
+            success=bool(st["success"]),
+            iterations=int(st.get("iter_count", 0)),
+            objective=float(sol["f"]),
+            build_time=build,
+            solve_time=t_solve,
+            n_decision=self.n_decision,
+            n_constraints=self.n_constraints,
+        )
+        w = np.asarray(sol["x"]).ravel()
+        if self.problem.free_final_time:  # Ipopt may leave a bound by its relaxation (1e-8)
+            w[-1] = np.clip(w[-1], lbw[-1], ubw[-1])
+        gval = np.asarray(sol["g"]).ravel()
+        viol = np.maximum(np.maximum(lbg - gval, gval - ubg), 0.0)
+        if not stats.success:
+            raise self._failure(stats, viol, w, lbw, ubw, t0)
+        return self._plan(
+            w,
+            x0,
+            t0,
+            stats,
+            float(viol.max(initial=0.0)),
+            np.asarray(sol["lam_x"]).ravel(),
+            np.asarray(sol["lam_g"]).ravel(),
+        )
+
+    def _plan(self, w, x0, t0, stats, violation, lam_x, lam_g) -> Plan:
+        prob = self.problem
+        x, u, T = self._unpack(w)
+        return Plan(
+            name=prob.name,
+            t=t0 + np.linspace(0.0, T, prob.N + 1),
+            x=np.vstack([x0, prob.embed(x)]),
+            u=prob.full_controls(u),
+            state_names=prob.model.state_names,
+            control_names=prob.model.control_names,
+            free_controls=prob.free_controls,
+            stats=stats,
+            max_constraint_violation=violation,
+            decision=w,
+            lam_x=lam_x,
+            lam_g=lam_g,
+            transcription=self.transcription.describe(),
+        )
+
+    # ------------------------------------------------------------------ receding horizon
+    def shift(self, plan: Plan, intervals: int = 1) -> Plan:
+        """``plan`` moved on by ``intervals`` control intervals: the warm start of the next solve
+        of a receding horizon.
+
+        Every per-interval block of the primal and dual solution moves ``intervals`` columns to
+        the left and the last interval is repeated; the node times start at
+        ``plan.t[intervals]`` and the states and controls of the plan move with them (the last
+        repeated), so the shifted plan is also the fallback schedule if the next solve fails.
+
+        Parameters
+        ----------
+        plan : Plan
+            A plan of this solver.
+        intervals : int
+            Intervals to move on (1 … N-1).
+
+        Returns
+        -------
+        Plan
+            The shifted plan (same statistics as ``plan``).
+        """
+        N = self.problem.N
+        if int(intervals) != intervals or not 1 <= intervals < N:
+            raise ParameterError(f"intervals must be an integer in [1, {N - 1}], got {intervals!r}")
+        if (
+            plan.decision is None
+            or plan.decision.size != self.n_decision
+            or (plan.transcription != self.transcription.describe())
+        ):
+            raise ParameterError("plan must come from this solver (same transcription and size)")
+        n = int(intervals)
+
+        def cols(v: np.ndarray, rows: int) -> np.ndarray:
+            head = v[: rows * N].reshape(N, rows)
+            head = np.vstack([head[n:], np.repeat(head[-1:], n, axis=0)])
+            return np.concatenate([head.ravel(), v[rows * N :]])
+
+        def rows_of(a: np.ndarray) -> np.ndarray:
+            return np.vstack([a[n:], np.repeat(a[-1:], n, axis=0)])
+
+        dt = plan.t[1] - plan.t[0]
+        return replace(
+            plan,
+            t=plan.t + n * dt,
+            x=rows_of(plan.x),
+            u=rows_of(plan.u),
+            decision=cols(plan.decision, self._rows_w),
+            lam_x=cols(plan.lam_x, self._rows_w),
+            lam_g=cols(plan.lam_g, self._n_rows),
+        )
+
+    # ------------------------------------------------------------------ evaluation
+    def objective(self, t: np.ndarray, x: np.ndarray, u: np.ndarray) -> float:
+        """The problem's objective for the node times ``t`` (N+1,), full node states ``x``
+        ``(N+1, nx)`` and full controls ``u`` ``(N, nu)`` (e.g. a plan's nodes replayed in the
+        simulator), with the references at those times."""
+        prob = self.problem
+        t = np.asarray(t, dtype=float)
+        nodes = np.asarray(x, dtype=float)
+        free = np.asarray(u, dtype=float)[:, prob.free_indices]
+        T = float(t[-1] - t[0])
+        w = self._pack(t[0], T, lambda ts: _interp(ts, t, nodes), free)
+        p = self._parameters(nodes[0], prob.u0, float(t[0]))
+        return float(self._objective_fn(w, p))
+
+    # ------------------------------------------------------------------ failures
+    def _label(self, row: int, t0: float) -> tuple[str, float, str]:
+        N = self.problem.N
+        if row >= self._n_rows * N:
+            return self._final[row - self._n_rows * N][2]
+        k, r = divmod(row, self._n_rows)
+        labels = [lab for block in self._rows for lab in block.labels]
+        text, factor, unit = labels[r]
+        t = self._node_times(t0)[k + 1]
+        return text.format(k=k, node=k + 1, t=t), factor, unit
+
+    def _failure(self, stats: SolveStats, viol, w, lbw, ubw, t0) -> SolverError:
+        """A SolverError naming Ipopt's status, the largest constraint violation and a hint."""
+        prob = self.problem
+        where = "no constraint is violated at the last iterate"
+        if viol.size and viol.max() > 0:
+            k = int(np.argmax(viol))
+            text, factor, unit = self._label(k, t0)
+            where = f"largest violation {viol[k] * factor:.3g} {unit} at {text}"
+        _, uf, _ = self._unpack(w)
+        _, lo, _ = self._unpack(np.where(np.isfinite(lbw), lbw, np.nan))
+        _, hi, _ = self._unpack(np.where(np.isfinite(ubw), ubw, np.nan))
+        on_bound = [
+            c
+            for i, c in enumerate(prob.free_controls)
+            if np.any(
+                np.isclose(uf[:, i], lo[:, i], rtol=0, atol=1e-6 * np.abs(lo[:, i]).max(initial=1))
+                | np.isclose(
+                    uf[:, i], hi[:, i], rtol=0, atol=1e-6 * np.abs(hi[:, i]).max(initial=1)
+                )
+            )
+        ]
+        bound = f"; controls on a bound: {on_bound}" if on_bound else ""
+        hint = _HINTS.get(stats.status, "inspect the bounds and start from a better guess")
+        if (
+            on_bound
+            and viol.max(initial=0.0) > _STILL_INFEASIBLE
+            and "Infeasible" not in stats.status
+        ):
+            hint = (
+                f"the constraints are still violated with {on_bound} on a bound: the request is "
+                "probably infeasible within the bounds (widen them or free another control, e.g. "
+                f"gamma); else {hint}"
+            )
+        msg = (
+            f"OCP {prob.name!r} ({self.transcription.describe()}) failed: Ipopt status "
+            f"{stats.status} after {stats.iterations} iterations; {where}{bound}; hint: {hint}"
+        )
+        return SolverError(
+            msg, status=stats.status, details={"stats": stats, "largest_violation": where}
+        )
+
+
+def _interp(t: np.ndarray, t_data: np.ndarray, x_data: np.ndarray) -> np.ndarray:
+    """Columns of ``x_data`` (on ``t_data``) interpolated linearly at ``t``, ``(len(t), cols)``."""
+    return np.column_stack([np.interp(t, t_data, x_data[:, i]) for i in range(x_data.shape[1])])
