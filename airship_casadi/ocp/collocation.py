@@ -15,6 +15,14 @@ control step excites (see docs/ocp.md for the measured node errors).
 
 All sub-intervals of one control interval are one SX Function, mapped over the N intervals; a
 calm preview and a fixed interval length are constants in it.
+
+Defect correction (``refine``): the polynomial's end state differs from the true flow by a small
+error that a plan riding a band turns into a band violation when replayed. With ``refine`` > 0
+the solver integrates every interval of the plan from its node with the shooting integrator
+(``integrator``, RK4 steps <= 1 s by default), adds the difference to the continuity constraint
+as a parameter and re-solves warm, until the difference stops changing: the plan's nodes are then
+a trajectory of the shooting integrator, as a multiple-shooting plan's are, while every Ipopt
+iteration still costs a collocation iteration.
 """
 
 from __future__ import annotations
@@ -25,6 +33,8 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ParameterError
+from ..settings import IntegratorLike
+from .multiple_shooting import MultipleShooting
 from .terms import quantity_unit
 from .transcription import Intervals, Transcription
 
@@ -86,6 +96,12 @@ class Collocation(Transcription):
         ``"radau"`` (Radau IIA) or ``"legendre"`` (Gauss–Legendre), see :data:`SCHEMES`.
     subintervals : int
         Sub-intervals per control interval (>= 1); the controls stay constant over them.
+    refine : int
+        Most rounds of defect correction against ``integrator`` (0: none; see the module doc).
+    integrator : IntegratorOptions, mapping or None
+        The reference of the correction, as for
+        :class:`~airship_casadi.ocp.multiple_shooting.MultipleShooting` (default RK4, steps
+        <= 1 s).
 
     Examples
     --------
@@ -96,26 +112,46 @@ class Collocation(Transcription):
     degree: int = 3
     scheme: str = "radau"
     subintervals: int = 1
+    refine: int = 0
+    integrator: IntegratorLike = None
     name = "collocation"
 
     def __post_init__(self) -> None:
         if self.scheme not in SCHEMES:
             raise ParameterError(f"scheme must be one of {list(SCHEMES)}, got {self.scheme!r}")
-        for field, top in (("degree", _MAX_DEGREE), ("subintervals", None)):
+        for field, low, top in (
+            ("degree", 1, _MAX_DEGREE),
+            ("subintervals", 1, None),
+            ("refine", 0, None),
+        ):
             v = getattr(self, field)
-            if isinstance(v, bool) or int(v) != v or v < 1 or (top is not None and v > top):
+            if isinstance(v, bool) or int(v) != v or v < low or (top is not None and v > top):
                 upper = f" and <= {top}" if top else ""
-                raise ParameterError(f"{field} must be an integer >= 1{upper}, got {v!r}")
+                raise ParameterError(f"{field} must be an integer >= {low}{upper}, got {v!r}")
             object.__setattr__(self, field, int(v))
+        object.__setattr__(self, "integrator", MultipleShooting(self.integrator).integrator)
 
     def describe(self) -> str:
         """One line naming the scheme, degree and sub-intervals."""
         scheme = "Radau IIA" if self.scheme == "radau" else "Gauss-Legendre"
         parts = "sub-interval" if self.subintervals == 1 else "sub-intervals"
-        return (
+        text = (
             f"collocation, {scheme} degree {self.degree}, {self.subintervals} {parts} per "
             "control interval"
         )
+        if self.refine:
+            reference = (
+                MultipleShooting(self.integrator).describe().removeprefix("multiple shooting, ")
+            )
+            text += f", corrected to {reference} (<= {self.refine} rounds)"
+        return text
+
+    def reference(self, problem):
+        """The shooting interval integrator of ``problem`` the plans are corrected to, or None
+        without ``refine``."""
+        if not self.refine:
+            return None
+        return MultipleShooting(self.integrator).interval_integrator(problem, "calls")
 
     def point_fractions(self) -> np.ndarray:
         """Times of the collocation points as fractions of a control interval, in the order of

@@ -23,7 +23,6 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..model import AirshipModel
-from ..settings import CodegenLike
 from ..validation import positive
 from ..wind import WindProfile
 from .reduction import longitudinal_states, reduced_dynamics
@@ -369,42 +368,23 @@ class OptimalControlProblem:
         return u
 
     # ------------------------------------------------------------------ solving
-    def solver(
-        self,
-        transcription: Transcription | None = None,
-        codegen: CodegenLike = False,
-        hessian: str | None = None,
-        expand: bool = False,
-        verbose: bool = False,
-        ipopt: dict | None = None,
-    ):
+    def solver(self, transcription: Transcription | None = None, **options) -> OcpSolver:
         """The NLP of this problem, built once: an :class:`~airship_casadi.ocp.solver.OcpSolver`
         to solve (and re-solve from new starts) without rebuilding.
 
         ``transcription``: default the problem's own (``transcription`` of the constructor);
-        ``codegen``, ``hessian``, ``expand``, ``verbose``, ``ipopt``: see
-        :class:`~airship_casadi.ocp.solver.OcpSolver`.
+        ``options``: those of :class:`~airship_casadi.ocp.solver.OcpSolver` (``codegen``,
+        ``hessian``, ``expand``, ``verbose``, ``ipopt``, ``jacobian``).
         """
-        return OcpSolver(self, transcription, codegen, hessian, expand, verbose, ipopt)
+        return OcpSolver(self, transcription, **options)
 
-    def solve(
-        self,
-        guess=None,
-        transcription: Transcription | None = None,
-        ipopt: dict | None = None,
-        expand: bool = False,
-        verbose: bool = False,
-        hessian: str | None = None,
-        codegen: CodegenLike = False,
-    ) -> Plan:
+    def solve(self, guess=None, transcription: Transcription | None = None, **options) -> Plan:
         """Build the NLP and solve it once from the problem's start; returns a :class:`Plan` or
         raises :class:`~airship_casadi.errors.SolverError`. The plan's ``stats.build_time``
         includes building the NLP.
 
         ``guess``: as :meth:`OcpSolver.solve <airship_casadi.ocp.solver.OcpSolver.solve>` (None,
-        a previous :class:`Plan`, a simulated Trajectory or a dict); ``transcription``,
-        ``ipopt``, ``expand``, ``verbose``, ``hessian``, ``codegen``: as :meth:`solver`.
+        a previous :class:`Plan`, a simulated Trajectory or a dict); ``transcription`` and
+        ``options`` as :meth:`solver`.
         """
-        return self.solver(transcription, codegen, hessian, expand, verbose, ipopt).solve(
-            guess=guess
-        )
+        return self.solver(transcription, **options).solve(guess=guess)

@@ -90,6 +90,9 @@ class Plan:
         Ipopt's primal and dual solution (for warm starts).
     transcription : str
         How the plan was computed (the transcription's one-line description).
+    offset : numpy.ndarray or None
+        Defect-correction offsets of a corrected collocation (scaled states, one column per
+        interval), carried to the next solve of a receding horizon; None otherwise.
     """
 
     name: str
@@ -105,6 +108,7 @@ class Plan:
     lam_x: np.ndarray | None = field(default=None, repr=False)
     lam_g: np.ndarray | None = field(default=None, repr=False)
     transcription: str = ""
+    offset: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def horizon(self) -> float:

@@ -32,20 +32,24 @@ import numpy as np
 from ..codegen import compiled_nlpsol
 from ..errors import InputError, ParameterError, SolverError
 from ..settings import CodegenLike, CodegenOptions
-from ..simulation import simulate
 from ..trajectory import Trajectory
 from .multiple_shooting import MultipleShooting
 from .result import Plan, SolveStats
 from .terms import profile_values, quantity_unit
 from .transcription import Transcription
 
-__all__ = ["HESSIANS", "OcpSolver"]
+__all__ = ["HESSIANS", "JACOBIANS", "OcpSolver"]
 
 #: Hessian choices (``hessian=``): of the Lagrangian, or of the objective only.
 HESSIANS: tuple[str, ...] = ("exact", "objective")
+#: Constraint Jacobian choices (``jacobian=``): assembled from the interval column's SX Jacobian,
+#: or CasADi's own algorithmic differentiation of the NLP.
+JACOBIANS: tuple[str, ...] = ("assembled", "casadi")
 #: Scaled constraint violation above which a failed solve that ended with controls on their bounds
 #: is reported as probably infeasible.
 _STILL_INFEASIBLE = 1e-3
+#: Defect correction stops when the offsets (scaled states) change by less than this.
+_REFINED = 1e-7
 #: Largest change of a held (lateral) state that a new start may bring.
 _HELD_TOL = 1e-9
 
@@ -74,11 +78,12 @@ _WARM_OPTIONS = {
 
 @dataclass
 class _Rows:
-    """A block of per-interval constraint rows: ``expr`` (r x N), bounds (r x N arrays, or a
-    function of the node times giving them) and one label per row: (text with ``{k}`` for the
-    interval, ``{node}`` and ``{t}`` for its end node, factor to SI, unit)."""
+    """A block of per-interval constraint rows: ``expr`` (r rows of one interval column), bounds
+    (r x N arrays, or a function of the column end times giving them) and one label per row:
+    (text with ``{k}`` for the interval, ``{node}`` and ``{t}`` for its end node, factor to SI,
+    unit)."""
 
-    expr: ca.MX
+    expr: ca.SX | ca.MX
     lower: object
     upper: object
     labels: list[tuple[str, float, str]]
@@ -113,6 +118,12 @@ class OcpSolver:
         then a sum of squares), else ``"exact"``.
     expand : bool
         Expand the whole NLP to SX (faster iterations, slower to build).
+    jacobian : str or None
+        ``"assembled"``: the constraint Jacobian from the SX Jacobian of one interval column,
+        mapped over the intervals and placed block by block (2-4x cheaper per Ipopt iteration
+        than CasADi's differentiation of the mapped NLP); ``"casadi"``: CasADi's own. Default
+        ``"assembled"``, except with ``codegen`` or ``expand`` (and with MX interval Functions:
+        CVODES, the RK4 ``"calls"`` form), where CasADi's is generated instead.
     verbose : bool
         Print Ipopt's iteration log.
     ipopt : dict or None
@@ -151,6 +162,7 @@ class OcpSolver:
         expand: bool = False,
         verbose: bool = False,
         ipopt: dict | None = None,
+        jacobian: str | None = None,
     ):
         t_start = time.perf_counter()
         self.problem = problem
@@ -166,6 +178,11 @@ class OcpSolver:
         if hessian not in HESSIANS:
             raise ParameterError(f"hessian must be one of {list(HESSIANS)}, got {hessian!r}")
         self.hessian = hessian
+        if jacobian is None:
+            jacobian = "casadi" if (expand or self.codegen.on) else "assembled"
+        if jacobian not in JACOBIANS:
+            raise ParameterError(f"jacobian must be one of {list(JACOBIANS)}, got {jacobian!r}")
+        self.jacobian = jacobian
         self.intervals = self.transcription.discretize(problem, self.codegen.on)
         self._rows: list[_Rows] = []
         self._variables()
@@ -174,22 +191,7 @@ class OcpSolver:
         self._terminal()
         self._rates()
         self._objective()
-        G = ca.vertcat(*[r.expr for r in self._rows])
-        self._n_rows = G.shape[0]
-        g = ca.vertcat(ca.vec(G), *[e for e, _, _ in self._final])
-        self._nlp = {"x": self._w, "p": self._p, "f": self._J, "g": g}
-        self.n_decision, self.n_constraints = self._w.shape[0], g.shape[0]
-        self._options = {
-            "ipopt.print_level": 5 if verbose else 0,
-            "print_time": False,
-            "ipopt.sb": "yes",
-            "ipopt.max_iter": 300,
-            "ipopt.mu_strategy": "adaptive",
-            "expand": bool(expand),
-            **({"hess_lag": self._objective_hessian()} if hessian == "objective" else {}),
-        }
-        self._user_ipopt = {f"ipopt.{k}": v for k, v in (ipopt or {}).items()}
-        self._objective_fn = ca.Function("objective", [self._w, self._p], [self._J])
+        self._assemble(hessian, bool(expand), bool(verbose), ipopt or {})
         self._cold = self._nlpsol({})
         self._warm: ca.Function | None = None
         self.build_time = time.perf_counter() - t_start
@@ -197,48 +199,81 @@ class OcpSolver:
 
     # ------------------------------------------------------------------ 1. variables
     def _variables(self) -> None:
+        """The decision vector ``w`` and parameters ``p`` (MX), and the SX symbols of one
+        interval column: the previous column ``prev`` (for the first interval: the start state
+        and ``u_prev``), this column ``cur``, the interval length, the wind samples and the
+        references at the column's node."""
         prob, N = self.problem, self.problem.N
         na, nf, ni = len(prob.states), len(prob.free_controls), self.intervals.n_internal
         self._na, self._nf, self._ni = na, nf, ni
-        self._rows_w = na + nf + ni
-        n_w = self._rows_w * N + int(prob.free_final_time)
-        self._w = ca.MX.sym("w", n_w)
-        W = ca.reshape(self._w[: self._rows_w * N], self._rows_w, N)
-        self._X, self._U, self._I = W[:na, :], W[na : na + nf, :], W[na + nf :, :]
+        self._rows_w = rows = na + nf + ni
+        self._w = ca.MX.sym("w", rows * N + int(prob.free_final_time))
+        self._W = ca.reshape(self._w[: rows * N], rows, N)
         self._T = self._w[-1] * prob.horizon if prob.free_final_time else prob.horizon
-        self._dt = self._T / N
         self._sx, self._su = prob.state_scales, prob.control_scales
-        self._w_scale = np.concatenate(
-            [self._sx, self._su, np.tile(self._sx, ni // na if na else 0)]
-        )
         n_track = len(prob.tracking_terms)
-        n_wind = self.intervals.wind_fractions.size * N if prob.wind is not None else 0
-        sizes = {"x0": na, "u_prev": nf, "reference": n_track * N, "wind": prob.model.nw * n_wind}
+        n_wind = self.intervals.wind_fractions.size if prob.wind is not None else 0
+        nw = prob.model.nw
+        self._reference = self.transcription.reference(prob)
+        self._ends = None  # the mapped interval Functions of the correction, built on first use
+        n_offset = na * N if self._reference is not None else 0
+        sizes = {
+            "x0": na,
+            "u_prev": nf,
+            "reference": n_track * N,
+            "wind": nw * n_wind * N,
+            "offset": n_offset,
+        }
         self._p = ca.MX.sym("p", sum(sizes.values()))
         parts, start = {}, 0
         for key, size in sizes.items():
             parts[key] = self._p[start : start + size]
             start += size
-        self._x0 = parts["x0"]  # scaled
-        self._u_prev = parts["u_prev"]  # scaled
-        self._ref = ca.reshape(parts["reference"], n_track, N) if n_track else None
-        self._wind = ca.reshape(parts["wind"], prob.model.nw, n_wind) if n_wind else None
-        # physical quantities at the nodes 1..N (node k+1 uses the control of interval k)
-        self._Q = prob.quantity_function.map(N)(self._X, self._U)
+        self._first = ca.vertcat(parts["x0"], parts["u_prev"], ca.MX.zeros(ni))  # scaled
+        self._x0, self._u_prev = parts["x0"], parts["u_prev"]
+        # the column symbols (SX unless the interval Function is MX) and the MX values they take,
+        # interval by interval
+        sym = ca.SX if self.intervals.function.is_a("SXFunction") else ca.MX
+        self.prev, self.cur = sym.sym("prev", rows), sym.sym("cur", rows)
+        self._column_in = [self.prev, self.cur]
+        self._column_mx = [ca.horzcat(self._first, self._W[:, : N - 1]), self._W]
+        self.dt = prob.horizon / N
+        if prob.free_final_time:
+            self.dt = sym.sym("dt")
+            self._column_in.append(self.dt)
+            self._column_mx.append(self._T / N)
+        self.wind = None
+        if n_wind:
+            self.wind = sym.sym("wind", nw, n_wind)
+            self._column_in.append(self.wind)
+            self._column_mx.append(ca.reshape(parts["wind"], nw, n_wind * N))
+        self.ref = None
+        if n_track:
+            self.ref = sym.sym("ref", n_track)
+            self._column_in.append(self.ref)
+            self._column_mx.append(ca.reshape(parts["reference"], n_track, N))
+        self.offset = None
+        if n_offset:
+            self.offset = sym.sym("offset", na)
+            self._column_in.append(self.offset)
+            self._column_mx.append(ca.reshape(parts["offset"], na, N))
+        # the physical quantities at this column's node (with the control of its interval)
+        self.q = prob.quantity_function(self.cur[:na], self.cur[na : na + nf])
 
     # ------------------------------------------------------------------ 2. dynamics
     def _dynamics(self) -> None:
-        prob, N, iv = self.problem, self.problem.N, self.intervals
-        start = ca.horzcat(self._x0, self._X[:, : N - 1])
-        args = [start, self._U, self._I]
+        prob, na, nf = self.problem, self._na, self._nf
+        args = [self.prev[:na], self.cur[na : na + nf], self.cur[na + nf :]]
         if prob.free_final_time:
-            args.append(self._dt)
-        if self._wind is not None:
-            args.append(self._wind)
-        x_end, residual = iv.mapped(N)(*args)
+            args.append(self.dt)
+        if self.wind is not None:
+            args.append(self.wind)
+        x_end, residual = self.intervals.function(*args)
+        if self.offset is not None:  # the defect correction (see solve)
+            x_end = x_end + self.offset
         names = [prob.model.state_names[i] for i in prob.states]
         self._add(
-            x_end - self._X,
+            x_end - self.cur[:na],
             0.0,
             0.0,
             [
@@ -246,6 +281,7 @@ class OcpSolver:
                 for s, n in zip(self._sx, names)
             ],
         )
+        iv = self.intervals
         if iv.n_residual:
             self._add(
                 residual,
@@ -277,7 +313,7 @@ class OcpSolver:
                     return profile_values(value, t, what)[None, :]
 
                 self._add(
-                    self._Q[i, :],
+                    self.q[i],
                     lambda t, b=b: bound(t, b.lower, f"lower path bound of {b.name}"),
                     lambda t, b=b: bound(t, b.upper, f"upper path bound of {b.name}"),
                     [
@@ -291,10 +327,12 @@ class OcpSolver:
 
     # ------------------------------------------------------------------ 4. terminal constraints
     def _terminal(self) -> None:
-        prob = self.problem
+        prob, na, nf = self.problem, self._na, self._nf
+        last = self._W[:, -1]
+        q_end = prob.quantity_function(last[:na], last[na : na + nf])
         self._final = [
             (
-                self._Q[prob.quantities.index(b.name), prob.N - 1],
+                q_end[prob.quantities.index(b.name)],
                 (b.lower, b.upper),
                 (f"final constraint on {b.name}", 1.0, quantity_unit(b.name)),
             )
@@ -302,19 +340,17 @@ class OcpSolver:
         ]
 
     # ------------------------------------------------------------------ 5. rate limits
-    def _increments(self, i: int):
-        """``u_k - u_{k-1}`` (SI) of free control ``i`` on every interval (1 x N), from
-        ``u_prev``."""
-        N = self.problem.N
-        now = self._U[i, :] * self._su[i]
-        return now - ca.horzcat(self._u_prev[i] * self._su[i], now[:, : N - 1])
+    def _increment(self, i: int):
+        """``u_k - u_{k-1}`` (SI) of free control ``i`` in this column (``u_{-1} = u_prev``)."""
+        j = self._na + i
+        return (self.cur[j] - self.prev[j]) * self._su[i]
 
     def _rates(self) -> None:
         prob = self.problem
         for i, c in enumerate(prob.free_controls):
             if c in prob.rate_limits:
                 self._add(
-                    self._increments(i) / (prob.rate_limits[c] * self._dt),
+                    self._increment(i) / (prob.rate_limits[c] * self.dt),
                     -1.0,
                     1.0,
                     [(f"rate limit of {c}, interval {{k}}", 1.0, "x the limit")],
@@ -322,35 +358,107 @@ class OcpSolver:
 
     # ------------------------------------------------------------------ 6. objective
     def _objective(self) -> None:
-        prob, N = self.problem, self.problem.N
-        J = 0
+        """The column's share of the objective (tracking, effort, smoothing: means over the
+        nodes and intervals) and the terms of the whole horizon (fuel, time)."""
+        prob, N, na = self.problem, self.problem.N, self._na
+        j = 0
         for r, tr in enumerate(prob.tracking_terms):
-            q = self._Q[prob.quantities.index(tr.name), :]
-            J += tr.weight * ca.sumsqr((q - self._ref[r, :]) / tr.scale) / N
+            q = self.q[prob.quantities.index(tr.name)]
+            j += tr.weight * ((q - self.ref[r]) / tr.scale) ** 2 / N
         for ef in prob.effort_terms:
             i = prob.free_controls.index(ef.name)
-            u0 = prob.u0[prob.free_indices[i]]
-            J += ef.weight * ca.sumsqr((self._U[i, :] * self._su[i] - u0) / ef.scale) / N
+            u = self.cur[na + i] * self._su[i]
+            j += ef.weight * ((u - prob.u0[prob.free_indices[i]]) / ef.scale) ** 2 / N
         for sm in prob.smoothing_terms:
             i = prob.free_controls.index(sm.name)
-            J += sm.weight * ca.sumsqr(self._increments(i) / sm.scale) / N
+            j += sm.weight * (self._increment(i) / sm.scale) ** 2 / N
+        self._j = j if isinstance(j, (ca.SX, ca.MX)) else type(self.cur)(j)
+        J = 0
         if prob.fuel_weight:
             tanks = prob.model.layout.state.indices("fuel")
-            fuel = [j for j, i in enumerate(prob.states) if i in tanks]
-            burnt = ca.sum1((self._x0[fuel] - self._X[fuel, N - 1]) * self._sx[fuel])
+            fuel = [k for k, i in enumerate(prob.states) if i in tanks]
+            burnt = ca.sum1((self._x0[fuel] - self._W[fuel, N - 1]) * self._sx[fuel])
             J += prob.fuel_weight * burnt
         if prob.time_weight:
             J += prob.time_weight * self._T / prob.horizon
-        self._J = J
+        self._J_horizon = J
 
     def _add(self, expr, lower, upper, labels) -> None:
         self._rows.append(_Rows(expr, lower, upper, labels))
 
+    # ------------------------------------------------------------------ the NLP
+    def _assemble(self, hessian: str, expand: bool, verbose: bool, ipopt: dict) -> None:
+        """The interval column as one SX Function mapped over the intervals, the NLP, and its
+        constraint Jacobian assembled from the column's SX Jacobian (block bidiagonal)."""
+        N = self.problem.N
+        g_col = ca.vertcat(*[r.expr for r in self._rows])
+        self._n_rows = g_col.shape[0]
+        column = ca.Function("interval_constraints", self._column_in, [g_col])
+        column_cost = ca.Function("interval_objective", self._column_in, [self._j])
+        G = column.map(N)(*self._column_mx)
+        finals = [e for e, _, _ in self._final]
+        g = ca.vertcat(ca.vec(G), *finals)
+        self._J = ca.sum2(column_cost.map(N)(*self._column_mx)) + self._J_horizon
+        self._nlp = {"x": self._w, "p": self._p, "f": self._J, "g": g}
+        self.n_decision, self.n_constraints = self._w.shape[0], g.shape[0]
+        self._options = {
+            "ipopt.print_level": 5 if verbose else 0,
+            "print_time": False,
+            "ipopt.sb": "yes",
+            "ipopt.max_iter": 300,
+            "ipopt.mu_strategy": "adaptive",
+            "expand": expand,
+            "calc_lam_p": False,
+        }
+        if hessian == "objective":
+            self._options["hess_lag"] = self._objective_hessian()
+        if self.jacobian == "assembled" and isinstance(g_col, ca.SX):
+            self._options["jac_g"] = self._jacobian(g_col, g, finals)
+        self._user_ipopt = {f"ipopt.{k}": v for k, v in ipopt.items()}
+        self._objective_fn = ca.Function("objective", [self._w, self._p], [self._J])
+
+    def _jacobian(self, g_col, g, finals) -> ca.Function:
+        """``nlp_jac_g(x, p) -> g, jac_g_x``: the column's SX Jacobian, mapped, placed on the
+        block diagonal (this column) and the block below it (the previous column)."""
+        prob, N, rows = self.problem, self.problem.N, self._rows_w
+        outs = [ca.jacobian(g_col, self.prev), ca.jacobian(g_col, self.cur)]
+        if prob.free_final_time:
+            outs.append(ca.jacobian(g_col, self.dt))
+        jac_col = ca.Function("interval_column_jac", self._column_in, outs)
+        J = jac_col.map(N)(*self._column_mx)
+        on = ca.diagcat(*ca.horzsplit(J[1], rows))
+        below = ca.diagcat(*ca.horzsplit(J[0], rows)[1:])
+        below = ca.vertcat(ca.MX(self._n_rows, rows * (N - 1)), below)
+        Jw = on + ca.horzcat(below, ca.MX(self._n_rows * N, rows))
+        if prob.free_final_time:  # dt = T / N, T = w[-1] * horizon
+            Jw = ca.horzcat(Jw, ca.vec(J[2]) * (prob.horizon / N))
+        if finals:
+            Jw = ca.vertcat(Jw, ca.jacobian(ca.vertcat(*finals), self._w))
+        return ca.Function("nlp_jac_g", [self._w, self._p], [g, Jw], ["x", "p"], ["g", "jac_g_x"])
+
     def _objective_hessian(self) -> ca.Function:
-        """Ipopt's ``hess_lag`` with the objective's curvature only: ``lam_f * triu(d2f/dw2)``."""
+        """Ipopt's ``hess_lag`` with the objective's curvature only: ``lam_f * triu(d2f/dw2)``.
+
+        With SX columns it is assembled from the column objective's SX Hessian (the fuel and
+        time terms are linear): block (k, k) holds this column's ``cur``-``cur`` block and the
+        next column's ``prev``-``prev`` block, block (k-1, k) the ``prev``-``cur`` block."""
         lam_f = ca.MX.sym("lam_f")
         lam_g = ca.MX.sym("lam_g", self._nlp["g"].shape[0])
-        H = lam_f * ca.triu(ca.hessian(self._J, self._w)[0])
+        if isinstance(self._j, ca.SX):
+            N, rows = self.problem.N, self._rows_w
+            H_cc = ca.triu(ca.hessian(self._j, self.cur)[0])
+            H_pp = ca.triu(ca.hessian(self._j, self.prev)[0])
+            H_pc = ca.jacobian(ca.gradient(self._j, self.prev), self.cur)
+            blocks = ca.Function("interval_objective_hessian", self._column_in, [H_cc, H_pp, H_pc])
+            cc, pp, pc = (ca.horzsplit(b, rows) for b in blocks.map(N)(*self._column_mx))
+            H = ca.diagcat(*cc) + ca.diagcat(*pp[1:], ca.MX(rows, rows))
+            upper = ca.diagcat(ca.MX(0, rows), *pc[1:])  # block (k-1, k): rows of k-1, cols of k
+            H = H + ca.vertcat(upper, ca.MX(rows, rows * N))
+            if self.problem.free_final_time:
+                H = ca.diagcat(H, ca.MX(1, 1))
+            H = lam_f * H
+        else:
+            H = lam_f * ca.triu(ca.hessian(self._J, self._w)[0])
         return ca.Function(
             "hess_lag_objective",
             [self._w, self._p, lam_f, lam_g],
@@ -427,7 +535,11 @@ class OcpSolver:
         u = prob.u0 if u_prev is None else prob.model.check_control(u_prev)
         return x0, u
 
-    def _parameters(self, x0: np.ndarray, u_prev: np.ndarray, t0: float) -> np.ndarray:
+    def _parameters(
+        self, x0: np.ndarray, u_prev: np.ndarray, t0: float, offset: np.ndarray | None = None
+    ) -> np.ndarray:
+        """The parameter vector: start, ``u_prev``, references and wind at ``t0`` + node times,
+        and the defect-correction offsets ``offset`` (na x N, scaled; default zero)."""
         prob = self.problem
         t_end = self._node_times(t0)[1:]
         p = [x0[prob.states] / self._sx, u_prev[prob.free_indices] / self._su]
@@ -437,9 +549,31 @@ class OcpSolver:
         ]
         if refs:  # one column per node, as the NLP's reference matrix
             p.append(np.vstack(refs).ravel(order="F"))
-        if self._wind is not None:
+        if self.wind is not None:
             p.append(prob.wind_at(self._sample_times(t0, self.intervals.wind_fractions)).ravel())
+        if self._reference is not None:
+            p.append(np.zeros(self._na * prob.N) if offset is None else offset.ravel(order="F"))
         return np.concatenate(p)
+
+    def _offsets(self, w: np.ndarray, x0: np.ndarray, t0: float) -> np.ndarray:
+        """Defect-correction offsets at the point ``w``: the reference integrator's end state of
+        every interval minus the transcription's (na x N, scaled)."""
+        prob, N, na, nf = self.problem, self.problem.N, self._na, self._nf
+        if self._ends is None:
+            self._ends = (self.intervals.mapped(N), self._reference.mapped(N))
+        coll, ref = self._ends
+        nodes, u, T = self._unpack(w)
+        W = w[: self._rows_w * N].reshape(N, self._rows_w).T
+        start = np.vstack([x0[prob.states], nodes[: N - 1]]).T
+        args = [start / self._sx[:, None], W[na : na + nf], W[na + nf :]]
+        if prob.free_final_time:
+            args.append(T / N)
+        if self.wind is not None:
+            args.append(prob.wind_at(self._sample_times(t0, self.intervals.wind_fractions, T)).T)
+        fractions = np.arange(self._reference.n_wind_samples) / (self._reference.n_wind_samples - 1)
+        wind = prob.wind_at(self._sample_times(t0, fractions, T)).T
+        x_ref = np.asarray(ref(start, u.T, wind, T / N)) / self._sx[:, None]
+        return x_ref - np.asarray(coll(*args)[0])
 
     def _sample_times(self, t0: float, fractions: np.ndarray, T: float | None = None):
         """Times ``t0 + (k + fraction) dt`` of every interval k, interval after interval."""
@@ -492,13 +626,19 @@ class OcpSolver:
                 "u": guess.matrix(prob.model.control_names),
             }
         u_held = np.tile(prob.u0[prob.free_indices], (prob.N, 1))
-        if guess is None:  # the flight with the controls held, in the simulator
-            T = prob.horizon
-            inner = self._sample_times(t0, self.intervals.internal_fractions)
-            t = np.unique(np.r_[self._node_times(t0), inner])
-            sim = simulate(prob.model, x0, t, controls=prob.u0, wind=prob.wind)
-            x_sim = sim.matrix(prob.model.state_names)
-            return self._pack(t0, T, lambda ts: _interp(ts, t, x_sim), u_held), {}
+        if guess is None:  # the start's flight continued: positions and fuel at their start rates
+            lay = prob.model.layout.state
+            moving = lay.indices("position") + lay.indices("fuel")
+            rate = np.zeros(prob.model.nx)
+            rate[moving] = prob.model.xdot(x0, prob.u0, prob.wind_at([t0])[0])[moving]
+            fuel = lay.slice("fuel")
+
+            def straight(ts):
+                x = x0 + np.outer(ts - t0, rate)
+                x[:, fuel] = np.maximum(x[:, fuel], 0.0)
+                return x
+
+            return self._pack(t0, prob.horizon, straight, u_held), {}
         if not isinstance(guess, dict) or "t" not in guess or "x" not in guess:
             raise ParameterError(
                 "guess must be None, a Plan, a Trajectory or a dict with 't', 'x' (and 'u')"
@@ -538,8 +678,9 @@ class OcpSolver:
             The control held before ``t0`` (rate limits and smoothing start from it); default the
             problem's ``u0``.
         guess : None, Plan, Trajectory or dict
-            The initial point. ``None``: the flight with the controls held at ``u0``, simulated
-            (CVODES). A :class:`Plan` of this solver (same transcription and size, e.g. from
+            The initial point. ``None``: the start's flight continued straight (attitude and
+            velocities held, positions and fuel moving at their start rates under ``u0``). A
+            :class:`Plan` of this solver (same transcription and size, e.g. from
             :meth:`shift`): a warm start with its primal and dual solution; any other Plan, a
             :class:`~airship_casadi.trajectory.Trajectory` or a dict with ``t`` (s, absolute),
             ``x`` ``(len(t), nx)`` and optionally ``u`` (full controls per sample): interpolated
@@ -554,31 +695,45 @@ class OcpSolver:
         """
         t0 = float(t0)
         x0, u_prev = self._start(x0, u_prev)
-        w0, warm = self._guess(guess, x0, t0)
-        build = self._pending_build
-        if warm and self._warm is None:
-            t_b = time.perf_counter()
-            self._warm = self._nlpsol(_WARM_OPTIONS)
-            build += time.perf_counter() - t_b
-        solver = self._warm if warm else self._cold
-        self._pending_build = 0.0
+        w, warm = self._guess(guess, x0, t0)
+        build, self._pending_build = self._pending_build, 0.0
         lbw, ubw, lbg, ubg = self._bounds(t0)
-        p = self._parameters(x0, u_prev, t0)
-        t1 = time.perf_counter()
-        sol = solver(x0=np.clip(w0, lbw, ubw), p=p, lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg, **warm)
-        t_solve = time.perf_counter() - t1
-        st = solver.stats()
+        refining = self._reference is not None
+        offset = guess.offset if refining and warm else None
+        elapsed, iterations = 0.0, 0
+        for round_ in range(1 + (self.transcription.refine if refining else 0)):
+            if warm and self._warm is None:
+                t_b = time.perf_counter()
+                self._warm = self._nlpsol(_WARM_OPTIONS)
+                build += time.perf_counter() - t_b
+            solver = self._warm if warm else self._cold
+            p = self._parameters(x0, u_prev, t0, offset)
+            t1 = time.perf_counter()
+            sol = solver(x0=np.clip(w, lbw, ubw), p=p, lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg, **warm)
+            st = solver.stats()
+            iterations += int(st.get("iter_count", 0))
+            w = np.asarray(sol["x"]).ravel()
+            warm = {"lam_x0": np.asarray(sol["lam_x"]).ravel(), "lam_g0": sol["lam_g"]}
+            if refining and st["success"] and round_ < self.transcription.refine:
+                new = self._offsets(w, x0, t0)
+                change = np.abs(new - (0.0 if offset is None else offset)).max()
+                offset = new
+                elapsed += time.perf_counter() - t1
+                if change <= _REFINED:
+                    break
+                continue
+            elapsed += time.perf_counter() - t1
+            break
         stats = SolveStats(
             status=st["return_status"],
             success=bool(st["success"]),
-            iterations=int(st.get("iter_count", 0)),
+            iterations=iterations,
             objective=float(sol["f"]),
             build_time=build,
-            solve_time=t_solve,
+            solve_time=elapsed,
             n_decision=self.n_decision,
             n_constraints=self.n_constraints,
         )
-        w = np.asarray(sol["x"]).ravel()
         if self.problem.free_final_time:  # Ipopt may leave a bound by its relaxation (1e-8)
             w[-1] = np.clip(w[-1], lbw[-1], ubw[-1])
         gval = np.asarray(sol["g"]).ravel()
@@ -591,11 +746,12 @@ class OcpSolver:
             t0,
             stats,
             float(viol.max(initial=0.0)),
-            np.asarray(sol["lam_x"]).ravel(),
+            warm["lam_x0"],
             np.asarray(sol["lam_g"]).ravel(),
+            offset,  # the latest: at the solution when computed there
         )
 
-    def _plan(self, w, x0, t0, stats, violation, lam_x, lam_g) -> Plan:
+    def _plan(self, w, x0, t0, stats, violation, lam_x, lam_g, offset) -> Plan:
         prob = self.problem
         x, u, T = self._unpack(w)
         return Plan(
@@ -612,6 +768,7 @@ class OcpSolver:
             lam_x=lam_x,
             lam_g=lam_g,
             transcription=self.transcription.describe(),
+            offset=offset,
         )
 
     # ------------------------------------------------------------------ receding horizon
@@ -619,10 +776,12 @@ class OcpSolver:
         """``plan`` moved on by ``intervals`` control intervals: the warm start of the next solve
         of a receding horizon.
 
-        Every per-interval block of the primal and dual solution moves ``intervals`` columns to
-        the left and the last interval is repeated; the node times start at
-        ``plan.t[intervals]`` and the states and controls of the plan move with them (the last
-        repeated), so the shifted plan is also the fallback schedule if the next solve fails.
+        Every per-interval block of the primal and dual solution (and of the defect-correction
+        offsets) moves ``intervals`` columns to the left. The new last intervals repeat the last
+        one: its controls and multipliers as they are, its states continued by the last
+        interval's change (so that positions keep moving on). The node times start at
+        ``plan.t[intervals]`` and the states and controls of the plan move with them, so the
+        shifted plan is also the fallback schedule if the next solve fails.
 
         Parameters
         ----------
@@ -646,24 +805,32 @@ class OcpSolver:
         ):
             raise ParameterError("plan must come from this solver (same transcription and size)")
         n = int(intervals)
+        na, nf = self._na, self._nf
+        states = np.r_[0:na, na + nf : self._rows_w]  # rows of W that are states
 
-        def cols(v: np.ndarray, rows: int) -> np.ndarray:
-            head = v[: rows * N].reshape(N, rows)
-            head = np.vstack([head[n:], np.repeat(head[-1:], n, axis=0)])
+        def moved(a: np.ndarray, continued=()) -> np.ndarray:
+            tail = np.repeat(a[-1:], n, axis=0)
+            continued = list(continued)
+            if continued:
+                step = a[-1, continued] - a[-2, continued]
+                tail[:, continued] += np.outer(np.arange(1, n + 1), step)
+            return np.vstack([a[n:], tail])
+
+        def cols(v: np.ndarray, rows: int, continued=()) -> np.ndarray:
+            head = moved(v[: rows * N].reshape(N, rows), continued)
             return np.concatenate([head.ravel(), v[rows * N :]])
 
-        def rows_of(a: np.ndarray) -> np.ndarray:
-            return np.vstack([a[n:], np.repeat(a[-1:], n, axis=0)])
-
         dt = plan.t[1] - plan.t[0]
+        offset = None if plan.offset is None else moved(plan.offset.T).T
         return replace(
             plan,
             t=plan.t + n * dt,
-            x=rows_of(plan.x),
-            u=rows_of(plan.u),
-            decision=cols(plan.decision, self._rows_w),
+            x=moved(plan.x, range(plan.x.shape[1])),
+            u=moved(plan.u),
+            decision=cols(plan.decision, self._rows_w, states),
             lam_x=cols(plan.lam_x, self._rows_w),
             lam_g=cols(plan.lam_g, self._n_rows),
+            offset=offset,
         )
 
     # ------------------------------------------------------------------ evaluation

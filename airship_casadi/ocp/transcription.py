@@ -48,6 +48,15 @@ class Transcription(ABC):
     def describe(self) -> str:
         """One line naming the transcription and its options (for summaries and plans)."""
 
+    #: Rounds of defect correction against :meth:`reference` (0: none).
+    refine: int = 0
+
+    def reference(self, problem):
+        """The integrator whose intervals this transcription's plans are corrected to (an
+        :class:`~airship_casadi.ocp.multiple_shooting.IntervalIntegrator` of ``problem``), or
+        None (the default: the transcription is its own reference)."""
+        return None
+
     @abstractmethod
     def discretize(self, problem, codegen: bool = False) -> Intervals:
         """The intervals of ``problem`` (an
