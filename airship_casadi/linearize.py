@@ -106,9 +106,10 @@ class LinearModel:
         return {n: unit(n) for n in self.state_names + self.control_names + self.wind_names}
 
     # ------------------------------------------------------------------ reduced models
-    def reduce(self, drop: Iterable[str] = ("position", "heading", "fuel")) -> LinearModel:
+    def reduce(self, drop: Iterable[str] = ("position", "heading", "mass")) -> LinearModel:
         """Remove the states ``drop``: state groups of :mod:`airship_casadi.layout` (``position``
-        (x, y, z), ``heading`` (psi), ``fuel`` (all m_fuel_j), ``lateral`` …) or state names. Rows
+        (x, y, z), ``heading`` (psi), ``fuel`` (all m_fuel_j), ``air`` (all m_air_b), ``mass``
+        (both), ``lateral`` …) or state names. Rows
         and columns go; the dropped states are held at the operating point (exact for position,
         and for heading without wind, since f does not depend on them) and their values are kept
         in ``dropped`` (name -> array over N)."""

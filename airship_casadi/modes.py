@@ -13,8 +13,8 @@ which roll and yaw both take part (shares >= 0.25) with little sideslip (sway sh
 roll share) is the *spiral*; oscillatory yaw is the *yaw oscillation*; u, v, w name *surge*, *sway*,
 *heave* (with *oscillation* if complex). An angle wins over a speed with at least 0.8 of its share
 (a pitching with Δα ≈ Δθ is a pitch mode, as the aircraft short period). A mode without rigid-body
-motion is named after its state: *position*, *heading* or *fuel* (the integrators of a model that
-keeps those states).
+motion is named after its state: *position*, *heading*, *fuel* or *air* (a ballonet's; the
+integrators of a model that keeps those states).
 """
 
 from __future__ import annotations
@@ -168,7 +168,7 @@ def name_mode(shares: dict[str, float], oscillatory: bool, vector=None, state_na
     the largest entry of ``vector`` (the eigenvector, in the order of ``state_names``)."""
     if not any(shares.values()):  # no rigid-body motion: an integrator
         lead = state_names[int(np.argmax(np.abs(vector)))]
-        for group in ("heading", "fuel"):  # an integrator of heading or fuel, else of position
+        for group in ("heading", "fuel", "air"):  # of heading, fuel or air, else of position
             if lead in state_group(group, state_names):
                 return group
         return "position"

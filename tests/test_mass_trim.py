@@ -145,3 +145,23 @@ def test_cli_trim_with_masses(capsys):
     assert record["x"]["m_air_1"] > 1.0 and abs(record["x"]["theta"]) < 1e-9
     assert main(["trim", "--params", "as500_two_tanks", "--mass", "m_air_1=1"]) == 2
     assert "unknown tank or ballonet 'm_air_1' in --mass" in capsys.readouterr().err
+
+
+def test_linearisation_of_a_ballonet_airship(ballonets):
+    """The ballonets' air masses are integrators: an integrator led by one is named "air", the
+    default reduction drops (holds) them like the fuel; the blower's column of B moves its
+    ballonet's mass."""
+    from airship_casadi import AirshipModel, Linearizer
+    from airship_casadi.modes import modes_of, name_mode
+
+    trim = ballonets.steady_state({"T_main": 20.0})
+    lm = Linearizer(AirshipModel(ballonets.params)).at(trim.x, trim.u)
+    still = dict.fromkeys(("roll", "pitch", "yaw", "surge", "sway", "heave"), 0.0)
+    lead = np.zeros(len(lm.state_names))
+    lead[lm.state_names.index("m_air_2")] = 1.0
+    assert name_mode(still, False, lead, lm.state_names) == "air"
+    i, j = lm.state_names.index("m_air_1"), lm.control_names.index("blower_1")
+    assert lm.B[0][i, j] == pytest.approx(1.0)
+    reduced = lm.reduce()
+    assert not {"m_fuel_1", "m_air_1", "m_air_2"} & set(reduced.state_names)
+    assert "air" not in [m.name for m in modes_of(reduced)[0]]

@@ -62,6 +62,7 @@ PUBLIC_MODULES = (
     "airship_casadi.ocp.solver",
     "airship_casadi.ocp.reduction",
     "airship_casadi.ocp.problems",
+    "airship_casadi.ocp.comparison",
     "airship_casadi.ocp.result",
     "airship_casadi.ocp.replay",
     "airship_casadi.plotting.ocp",

@@ -1,4 +1,4 @@
-"""Regenerate the pictures of the README from the project's own commands.
+"""Regenerate the pictures of the README (and of docs/model.md) from the project's own commands.
 
     python tools/readme_images.py
 
@@ -22,6 +22,7 @@ IMAGES = ROOT / "docs" / "images"
 PICTURES: dict[str, tuple[list[str], str]] = {
     "fig02_thrust_attitude.png": (["figures"], "fig02_thrust_attitude.png"),
     "ocp_cruise_plan.png": (["ocp", "cruise"], "plan_vs_uncompensated.png"),
+    "ocp_mass_trim.png": (["ocp", "mass-trim"], "mass_trim_vs_elevator.png"),  # docs/model.md
 }
 
 

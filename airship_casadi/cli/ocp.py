@@ -1,6 +1,7 @@
-"""``airship-casadi ocp cruise|climb|gust``: solve a named optimal-control problem, replay the plan
-in an independent integrator next to the uncompensated flight, and write plan, replay, plot and
-summary to ``--out DIR``. Angles on the command line in degrees."""
+"""``airship-casadi ocp cruise|climb|gust|mass-trim``: solve a named optimal-control problem, replay
+the plan in an independent integrator next to the uncompensated flight, and write plan, replay,
+plot and summary to ``--out DIR``. ``mass-trim`` solves the elevator cruise as well and compares
+the two (:mod:`airship_casadi.ocp.comparison`). Angles on the command line in degrees."""
 
 from __future__ import annotations
 
@@ -12,10 +13,12 @@ from pathlib import Path
 import numpy as np
 
 from .options import (
+    add_airship_arguments,
     add_codegen_argument,
     codegen_switch,
     integer_at_least,
     one_line_errors,
+    params_from_args,
     positive,
 )
 
@@ -28,11 +31,12 @@ def register(sub) -> None:
     p = one_line_errors(
         sub.add_parser(
             "ocp",
-            help="optimal control: plans that compensate CM drift (cruise), climb, reject a gust",
+            help="optimal control: plans that compensate CM drift (cruise, or by moving mass: "
+            "mass-trim), climb, reject a gust",
             description="Solve a named optimal-control problem by multiple shooting (Ipopt).",
         )
     )
-    p.add_argument("problem", choices=("cruise", "climb", "gust"))
+    p.add_argument("problem", choices=("cruise", "climb", "gust", "mass-trim"))
     p.add_argument(
         "--intervals",
         type=integer_at_least("--intervals", 2),
@@ -87,9 +91,60 @@ def register(sub) -> None:
     p.add_argument(
         "--objective", choices=("fuel", "time"), default="fuel", help="climb: minimise fuel or time"
     )
+    p.add_argument(
+        "--flow-limit",
+        type=positive,
+        default=None,
+        metavar="KG/S",
+        help="mass-trim: largest mass flow (kg/s), default 1e-3",
+    )
+    add_airship_arguments(
+        p.add_argument_group("airship (mass-trim only; default the AS500 with ballonets)")
+    )
     p.add_argument("--out", default=None, help="output folder for plan, replay, plot and summary")
     add_codegen_argument(p)
     p.set_defaults(run=run)
+
+
+def _mass_trim(args: argparse.Namespace) -> int:
+    """``ocp mass-trim``: the mass-trim plan and the elevator plan on one airship, compared."""
+    from ..errors import ParameterError
+    from ..ocp import problems
+    from ..ocp.comparison import compare_mass_trim
+    from ..outputs import OutputFolder
+    from ..plotting.ocp import mass_trim_vs_elevator
+
+    if args.controls:
+        raise ParameterError(
+            "--controls: mass-trim frees T_main and every mass flow of the airship; the "
+            "elevator plan it is compared with frees T_main and delta_e"
+        )
+    params = params_from_args(args) if (args.params or args.aero_reading) else None
+    model = problems.mass_trim_model(params)
+    kw = {"n_intervals": args.intervals or 50, "horizon": args.horizon or 5000.0}
+    if args.flow_limit:
+        kw["flow_limit"] = args.flow_limit
+    cmp = compare_mass_trim(model, codegen=codegen_switch(args), **kw)
+    for name, plan in cmp.plans.items():
+        print(
+            f"ocp {name} ({model.params.name}): {plan.stats.status}, {plan.stats.iterations} "
+            f"iterations, build {plan.stats.build_time:.2f} s, solve {plan.stats.solve_time:.2f} s"
+        )
+    print(cmp.table(), end="")
+    if args.out:
+        with OutputFolder(args.out) as out:
+            for name, plan in cmp.plans.items():
+                stem = name.replace("-", "_")
+                plan.to_csv(out / f"{stem}_plan.csv")
+                cmp.flights[name].to_npz(out / f"{stem}_replay.npz")
+            cmp.flights["uncompensated"].to_npz(out / "uncompensated.npz")
+            mass_trim_vs_elevator(cmp, out / "mass_trim_vs_elevator.png")
+            (out / "summary.json").write_text(json.dumps(cmp.as_dict(), indent=1))
+        print(
+            f"  wrote {args.out}/: mass_trim_plan.csv, elevator_plan.csv, their replays, "
+            "uncompensated.npz, mass_trim_vs_elevator.png, summary.json"
+        )
+    return 0
 
 
 def run(args: argparse.Namespace) -> int:
@@ -98,6 +153,13 @@ def run(args: argparse.Namespace) -> int:
     from ..ocp.replay import replay
     from ..plotting.ocp import plan_vs_uncompensated
 
+    if args.problem == "mass-trim":
+        return _mass_trim(args)
+    if args.params or args.aero_reading or args.flow_limit:
+        raise ParameterError(
+            "--params, --aero-reading and --flow-limit apply to mass-trim only (the other "
+            "problems fly the AS500)"
+        )
     controls = (
         tuple(c.strip() for c in args.controls.split(","))
         if args.controls

@@ -1,5 +1,5 @@
-"""Optimal control (Ipopt): plans of thrust, elevator and thrust tilt that keep the airship on its
-intended flight while fuel burns.
+"""Optimal control (Ipopt): plans of thrust, elevator, thrust tilt and mass flows that keep the
+airship on its intended flight while fuel burns.
 
 The problem says *what*, a transcription says *how*, the solver holds the NLP built from both:
 
@@ -12,7 +12,8 @@ The problem says *what*, a transcription says *how*, the solver holds the NLP bu
   the references as parameters; ``solve(x0=..., t0=..., guess=...)`` and ``shift(plan)`` for a
   receding horizon;
 * :mod:`.reduction` — the longitudinal reduction of symmetric flight;
-* :mod:`.problems` — the named problems ``cruise``, ``climb`` and ``gust``;
+* :mod:`.problems` — the named problems ``cruise``, ``climb``, ``gust`` and ``mass-trim``;
+* :mod:`.comparison` — the mass-trim plan against the elevator plan, replayed and measured;
 * :mod:`.result` — :class:`Plan` and :class:`SolveStats` (exports CSV, NPZ, JSON);
 * :mod:`.replay` — plans replayed in the simulator, and checked there.
 """

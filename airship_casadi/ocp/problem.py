@@ -22,6 +22,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ParameterError
+from ..layout import family_name
 from ..model import AirshipModel
 from ..validation import positive
 from ..wind import WindProfile
@@ -33,7 +34,8 @@ from .transcription import Transcription
 
 __all__ = ["FREE_CONTROL_CHOICES", "OptimalControlProblem"]
 
-#: Controls an OCP may leave free; the others are held at their fixed values.
+#: Controls an OCP may leave free (besides the airship's own mass flows, its ``flows`` group: pumps,
+#: blowers, valves); the others are held at their fixed values.
 FREE_CONTROL_CHOICES: tuple[str, ...] = ("T_main", "delta_e", "gamma", "T_tail", "delta_r")
 #: Order-of-magnitude scales (SI) of states and controls, used to scale the decision variables.
 _SCALES: dict[str, float] = {
@@ -78,7 +80,8 @@ class OptimalControlProblem:
     n_intervals : int
         Control intervals N (>= 2); the controls are held on each (zero-order hold).
     controls : names
-        Free controls, among ``FREE_CONTROL_CHOICES``.
+        Free controls, among ``FREE_CONTROL_CHOICES`` and the model's mass flows
+        (``model.layout.control.group("flows")``).
     wind : :class:`~airship_casadi.wind.WindProfile` or None
         A previewed wind (NED), known to the planner; fixed final time only.
     free_final_time : bool
@@ -145,11 +148,11 @@ class OptimalControlProblem:
             raise ParameterError(f"n_intervals must be an integer >= 2, got {n_intervals!r}")
         self.N = int(n_intervals)
         controls = tuple(controls)
-        bad = [c for c in controls if c not in FREE_CONTROL_CHOICES]
+        choices = FREE_CONTROL_CHOICES + model.layout.control.group("flows")
+        bad = [c for c in controls if c not in choices]
         if bad or not controls or len(set(controls)) != len(controls):
             raise ParameterError(
-                f"controls must be distinct names among {list(FREE_CONTROL_CHOICES)}, got "
-                f"{list(controls)}"
+                f"controls must be distinct names among {list(choices)}, got {list(controls)}"
             )
         self.free_controls: tuple[str, ...] = controls
         self.free_indices = [model.layout.control.index(c) for c in controls]
@@ -328,8 +331,28 @@ class OptimalControlProblem:
 
     @property
     def control_scales(self) -> np.ndarray:
-        """Scales (SI) of the free controls in the NLP."""
-        return np.array([_SCALES[n] for n in self.free_controls])
+        """Scales (SI) of the free controls in the NLP (a mass flow: the larger end of its range,
+        kg/s)."""
+        ranges = self.model.params.channel_bounds()
+        return np.array(
+            [_SCALES[n] if n in _SCALES else max(map(abs, ranges[n])) for n in self.free_controls]
+        )
+
+    @property
+    def mass_ranges(self) -> dict[int, tuple[float, float]]:
+        """Bounds (kg) of the mass states, by state index: never below empty, and never above full
+        where a flow can fill it (a tank at the end of a transfer line, a ballonet)."""
+        prm, lay = self.model.params, self.model.layout.state
+        ranges = prm.channel_bounds()
+        filled = {
+            family_name("fuel", prm.tank_index(t))
+            for ln in prm.transfer_lines
+            for t in (ln.from_tank, ln.to_tank)
+        }
+        filled |= set(lay.group("air"))
+        return {
+            lay.index(n): (0.0, ranges[n][1] if n in filled else np.inf) for n in lay.group("mass")
+        }
 
     @cached_property
     def dynamics(self) -> ca.Function:

@@ -1,9 +1,11 @@
-"""The named optimal-control problems: ``cruise``, ``climb`` and ``gust``.
+"""The named optimal-control problems: ``cruise``, ``climb``, ``gust`` and ``mass-trim``.
 
-All three start from the steady flight of the paper's Normal case: 20 N main thrust, full tank,
-with the fuel frozen (the trim of :mod:`airship_casadi.trim`; theta = 15.87 deg, u = 20.34 m/s,
-w = 0, alpha = 0 with the default aero reading), at 20 m altitude. That flight climbs along its
-air-path angle gamma_0 = theta_0 - alpha_0 = 15.87 deg.
+All start from the steady flight of the paper's Normal case: 20 N main thrust, the airship's
+nominal masses (the AS500: a full tank), held frozen (the trim of :mod:`airship_casadi.trim`;
+theta = 15.87 deg, u = 20.34 m/s, w = 0, alpha = 0 with the default aero reading), at 20 m
+altitude. That flight climbs along its air-path angle gamma_0 = theta_0 - alpha_0 = 15.87 deg.
+``mass-trim`` (:func:`mass_trim`) is the cruise with the elevator held at 0 and the pitch held by
+moving mass: fuel between tanks, air between ballonets.
 
 Parameters common to the three problems:
 
@@ -11,9 +13,10 @@ Parameters common to the three problems:
 * ``start`` ((x0, u0) or None): start state and held controls (SI, rad); default
   :func:`steady_start` of ``model``;
 * ``n_intervals`` (int): shooting intervals N;
-* ``controls`` (names): the free controls (among T_main, delta_e, gamma, T_tail, delta_r); the
-  others are held at ``u0``;
-* ``bounds`` (dict name -> (lo, hi) or None): control bounds overriding :data:`DEFAULT_BOUNDS`;
+* ``controls`` (names): the free controls (among T_main, delta_e, gamma, T_tail, delta_r and the
+  airship's mass flows pump_i, blower_b, valve_b); the others are held at ``u0``;
+* ``bounds`` (dict name -> (lo, hi) or None): control bounds overriding :data:`DEFAULT_BOUNDS`
+  (a mass flow: its range, ``params.channel_bounds()``);
 * ``effort_weight`` (float): weight of the control-effort terms (scales :data:`EFFORT_SCALES`);
 * ``transcription`` (Transcription or None): how to solve it; default the problem's own
   (:data:`DEFAULT_TRANSCRIPTIONS`, chosen by measurement: the fastest at quality parity).
@@ -34,6 +37,7 @@ from ..errors import AirshipError, ParameterError
 from ..model import AirshipModel
 from ..params import AirshipParams
 from ..scenarios import GUST_AMPLITUDE, GUST_LENGTH
+from ..validation import positive
 from ..wind import OneMinusCosineGust, WindProfile
 from .multiple_shooting import MultipleShooting
 from .problem import OptimalControlProblem
@@ -54,6 +58,9 @@ __all__ = [
     "climb",
     "fig7_gust",
     "gust",
+    "mass_trim",
+    "mass_trim_model",
+    "FLOW_LIMIT",
 ]
 
 DEG = math.pi / 180.0
@@ -81,7 +88,11 @@ DEFAULT_TRANSCRIPTIONS: dict[str, Transcription] = {
     "cruise": MultipleShooting(),
     "climb": MultipleShooting(),
     "gust": MultipleShooting(integrator={"rk4_max_step": 0.5}),
+    "mass-trim": MultipleShooting(),
 }
+#: Default largest mass flow of ``mass-trim`` (kg/s): holding the pitch over the paper's cruise
+#: needs about 1e-4 kg/s (docs/model.md), this leaves a factor of ten.
+FLOW_LIMIT = 1e-3
 
 
 def normal_model(params: AirshipParams | None = None) -> AirshipModel:
@@ -93,16 +104,20 @@ def normal_model(params: AirshipParams | None = None) -> AirshipModel:
 def steady_start(
     model: AirshipModel, T_main: float = NORMAL_THRUST, altitude: float = START_ALTITUDE
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Start state and control for ``model``: the frozen-fuel steady flight at ``T_main`` (N), full
-    tank, from :class:`airship_casadi.trim.Trimmer`, placed at the origin at ``altitude`` (m)."""
+    """Start state and control for ``model``: the frozen-mass steady flight at ``T_main`` (N) with
+    the airship's nominal masses (fuel per tank, air per ballonet; the AS500: a full tank), from
+    :class:`airship_casadi.trim.Trimmer`, placed at the origin at ``altitude`` (m)."""
     try:
-        from ..trim import Trimmer
+        from ..trim import Trimmer, TrimSpec
     except ImportError as exc:
         raise AirshipError(
             "the start state needs the trim package airship_casadi.trim, which is not "
             "installed; pass start=(x0, u0) instead"
         ) from exc
-    res = Trimmer(model).steady_state({"T_main": float(T_main)}, fuel_fraction=1.0)
+    lay, prm = model.layout, model.params
+    nominal = dict(zip(lay.state.group("mass"), [*prm.nominal_fuel(), *prm.nominal_air()]))
+    spec = TrimSpec(controls={"T_main": float(T_main)}, masses=nominal, layout=lay)
+    res = Trimmer(model).solve(spec)
     st = model.layout.state
     x0 = np.asarray(res.x, dtype=float).copy()
     x0[st.indices("x", "y")] = 0.0
@@ -114,12 +129,11 @@ def _setup(model, start, controls, bounds):
     model = model or normal_model()
     x0, u0 = start if start is not None else steady_start(model)
     x0, u0 = model.check_state(x0), model.check_control(u0)
-    merged = dict(DEFAULT_BOUNDS)
+    ranges = model.params.channel_bounds()
+    merged = {**DEFAULT_BOUNDS, **{n: ranges[n] for n in model.layout.control.group("flows")}}
     for name, b in (bounds or {}).items():
-        if name not in DEFAULT_BOUNDS:
-            raise ParameterError(
-                f"bounds: unknown control {name!r}; choose among {list(DEFAULT_BOUNDS)}"
-            )
+        if name not in merged:
+            raise ParameterError(f"bounds: unknown control {name!r}; choose among {list(merged)}")
         merged[name] = (float(b[0]), float(b[1]))
     return model, x0, u0, merged
 
@@ -127,7 +141,9 @@ def _setup(model, start, controls, bounds):
 def _finish(prob: OptimalControlProblem, bounds, effort_weight: float) -> OptimalControlProblem:
     for c in prob.free_controls:
         prob.bound_control(c, *bounds[c])
-        prob.effort(c, weight=effort_weight, scale=EFFORT_SCALES[c])
+        # a mass flow's effort is scaled by the larger end of its bounds (kg/s)
+        scale = EFFORT_SCALES[c] if c in EFFORT_SCALES else max(map(abs, bounds[c]))
+        prob.effort(c, weight=effort_weight, scale=scale)
     return prob
 
 
@@ -193,6 +209,16 @@ def cruise(
         name="cruise",
         transcription=transcription or DEFAULT_TRANSCRIPTIONS["cruise"],
     )
+    _hold_the_path(prob, pitch_tolerance, altitude_tolerance)
+    return _finish(prob, b, effort_weight)
+
+
+def _hold_the_path(prob: OptimalControlProblem, pitch_tolerance: float, altitude_tolerance: float):
+    """The cruise's terms: tracking of pitch (0.5 deg), altitude (5 m) and airspeed (0.1 m/s)
+    along the reference path and of the north position (50 m, weight 0.1); pitch within
+    ``pitch_tolerance`` (rad) of the start, altitude within ``altitude_tolerance`` (m) of the
+    reference path."""
+    model, x0, u0 = prob.model, prob.x0, prob.u0
     north, alt = reference_path(model, x0)
     V0 = float(model.derived(x0, u0)["airspeed"])
     theta0 = float(x0[model.index("theta")])
@@ -202,7 +228,6 @@ def cruise(
     prob.path(
         "altitude", lambda t: alt(t) - altitude_tolerance, lambda t: alt(t) + altitude_tolerance
     )
-    return _finish(prob, b, effort_weight)
 
 
 def climb(
@@ -308,4 +333,81 @@ def gust(
     return _finish(prob, b, effort_weight)
 
 
-PROBLEMS = {"cruise": cruise, "climb": climb, "gust": gust}
+def mass_trim_model(params: AirshipParams | None = None) -> AirshipModel:
+    """The burning model of ``params`` (default: the AS500 with fore and aft ballonets,
+    ``AirshipParams.example("as500_ballonets")``), for :func:`mass_trim`."""
+    return normal_model(params or AirshipParams.example("as500_ballonets"))
+
+
+def mass_trim(
+    model: AirshipModel | None = None,
+    start=None,
+    horizon: float = 5000.0,
+    n_intervals: int = 50,
+    controls: Sequence[str] | None = None,
+    bounds: dict | None = None,
+    flow_limit: float = FLOW_LIMIT,
+    pitch_tolerance: float = 0.45 * DEG,
+    altitude_tolerance: float = 5.0,
+    effort_weight: float = 1e-3,
+    transcription: Transcription | None = None,
+) -> OptimalControlProblem:
+    """The paper's cruise (:func:`cruise`: hold the no-burn path while fuel burns) with the
+    elevator held at its start value 0 and the pitch held by moving mass only: fuel pumped
+    between tanks, air blown into and let out of ballonets.
+
+    Objective and path constraints are the cruise's (``pitch_tolerance`` rad,
+    ``altitude_tolerance`` m, over ``horizon`` s). Free (``controls``; default ``T_main`` and every
+    mass flow of the airship, its ``flows`` group): ``delta_e`` and ``gamma`` may not be among
+    them. Each flow is bounded by its range and by ``±flow_limit`` (kg/s), and the masses a flow
+    can change are kept at least ``flow_limit`` times one interval away from empty and full:
+    there the flows fade out over ``dry_threshold`` kg, which the planner's 1 s RK4 steps would
+    not resolve.
+
+    ``model`` defaults to :func:`mass_trim_model` (the ballonet example; the two-tank example,
+    ``normal_model(AirshipParams.example("as500_two_tanks"))``, trims by fuel transfer);
+    ``start``, ``n_intervals``, ``bounds``, ``effort_weight``, ``transcription``: the parameters
+    common to the named problems (module docstring).
+    """
+    model = model or mass_trim_model()
+    flows = model.layout.control.group("flows")
+    if not flows:
+        raise ParameterError(
+            f"mass-trim needs an airship that can move mass (transfer lines or ballonets); "
+            f"{model.params.name!r} has none"
+        )
+    controls = ("T_main", *flows) if controls is None else tuple(controls)
+    held = sorted({"delta_e", "gamma"} & set(controls))
+    if held:
+        raise ParameterError(f"mass-trim holds the elevator and the tilt: {held} may not be free")
+    flow_limit = positive("flow_limit", flow_limit, "kg/s")
+    model, x0, u0, b = _setup(model, start, controls, bounds)
+    for c in set(controls) & set(flows):
+        b[c] = (max(b[c][0], -flow_limit), min(b[c][1], flow_limit))
+    prob = OptimalControlProblem(
+        model,
+        x0,
+        u0,
+        horizon,
+        n_intervals,
+        controls,
+        name="mass_trim",
+        transcription=transcription or DEFAULT_TRANSCRIPTIONS["mass-trim"],
+    )
+    _hold_the_path(prob, pitch_tolerance, altitude_tolerance)
+    margin = flow_limit * prob.max_interval
+    lay = model.layout.state
+    for i, (lo, hi) in prob.mass_ranges.items():
+        if np.isfinite(hi):  # a mass some flow fills and empties
+            name = lay.names[i]
+            if not lo + margin <= x0[i] <= hi - margin:
+                raise ParameterError(
+                    f"mass-trim: {name} = {x0[i]:.4g} kg at the start must be at least "
+                    f"flow_limit x interval = {margin:.3g} kg from empty and full ([{lo:g}, "
+                    f"{hi:.4g}] kg)"
+                )
+            prob.path(name, lo + margin, hi - margin)
+    return _finish(prob, b, effort_weight)
+
+
+PROBLEMS = {"cruise": cruise, "climb": climb, "gust": gust, "mass-trim": mass_trim}

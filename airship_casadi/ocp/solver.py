@@ -493,10 +493,10 @@ class OcpSolver:
         t_end = self._node_times(t0)[1:]
         lbw = np.full((self._rows_w, N), -np.inf)
         ubw = np.full((self._rows_w, N), np.inf)
-        fuel = set(prob.model.layout.state.indices("fuel"))
+        masses = prob.mass_ranges  # fuel and air never below empty, nor above full where filled
         for j, i in enumerate(prob.states):
-            if i in fuel:  # fuel never below empty
-                lbw[j] = 0.0
+            if i in masses:
+                lbw[j], ubw[j] = (v / self._sx[j] for v in masses[i])
         for j, b in self._state_bounds:
             lo = profile_values(b.lower, t_end, f"lower path bound of {b.name}")
             hi = profile_values(b.upper, t_end, f"upper path bound of {b.name}")

@@ -10,9 +10,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ..layout import unit
 from . import save, stacked_axes
 
-__all__ = ["plan_vs_uncompensated"]
+__all__ = ["plan_vs_uncompensated", "mass_trim_vs_elevator"]
 
 
 def plan_vs_uncompensated(
@@ -52,7 +53,51 @@ def plan_vs_uncompensated(
         deg = name in ("gamma", "delta_e", "delta_r")
         axes_vals = np.degrees(values) if deg else values
         ax.step(plan.t[:-1], axes_vals, where="post")
-        ax.set_ylabel(f"{name} [{'deg' if deg else 'N'}]")
+        ax.set_ylabel(f"{name} [{'deg' if deg else unit(name)}]")
         ax.ticklabel_format(axis="y", useOffset=False)
     axes[0].legend(fontsize=8)
+    return save(fig, path)
+
+
+def mass_trim_vs_elevator(comparison, path: str | Path, title: str | None = None) -> Path:
+    """Pitch and altitude deviations of the mass-trim plan, the elevator plan and the
+    uncompensated flight (all replayed), the elevator of the one and the mass flows and masses of
+    the other, against time.
+
+    ``comparison``: a :class:`~airship_casadi.ocp.comparison.MassTrimComparison`; ``path``: the
+    PNG file to write (returned); ``title``: the figure title (default names the airship).
+    """
+    model, flights = comparison.model, comparison.flights
+    flows = model.layout.control.group("flows")
+    masses = model.layout.state.group("mass")
+    fig, axes = stacked_axes(
+        5, title or f"{model.params.name}: pitch held by moving mass vs by elevator", "time [s]"
+    )
+    _, alt = comparison.reference()
+    theta0 = float(comparison.x0[model.index("theta")])
+    styles = {"uncompensated": ":", "elevator": "--", "mass-trim": "-"}
+    for key, style in styles.items():
+        r = flights[key]
+        label = {"uncompensated": "controls held", "elevator": "elevator plan"}.get(
+            key, "mass-trim plan"
+        )
+        axes[0].plot(r.t, np.degrees(r["theta"] - theta0), style, label=label)
+        axes[1].plot(r.t, r["altitude"] - alt(r.t), style, label=label)
+    axes[0].set_ylabel("pitch - start [deg]")
+    axes[0].set_yscale("symlog", linthresh=0.01)
+    axes[1].set_ylabel("altitude - reference [m]")
+    axes[1].set_yscale("symlog", linthresh=0.1)
+    elev = flights["elevator"]
+    axes[2].plot(elev.t, np.degrees(elev["delta_e"]), "--", label="elevator plan")
+    axes[2].set_ylabel("delta_e [deg]")
+    trim = flights["mass-trim"]
+    for name in flows:
+        axes[3].plot(trim.t, trim[name], label=name)
+    axes[3].set_ylabel("flows [kg/s]")
+    axes[3].ticklabel_format(axis="y", style="sci", scilimits=(-3, 3))
+    for name in masses:
+        axes[4].plot(trim.t, trim[name], label=name)
+    axes[4].set_ylabel("masses [kg]")
+    for ax in (axes[0], axes[3], axes[4]):
+        ax.legend(fontsize=8)
     return save(fig, path)
