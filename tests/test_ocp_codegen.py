@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from airship_casadi.codegen import CACHE_ENV, find_compiler
-from airship_casadi.ocp import problems
+from airship_casadi.ocp import MultipleShooting, problems
 
 pytestmark = pytest.mark.skipif(
     find_compiler() is None or shutil.which(find_compiler() or "") is None, reason="no C compiler"
@@ -30,7 +30,7 @@ def test_compiled_nlp_gives_the_same_plan(tmp_path, monkeypatch, capsys):
 def test_codegen_defaults_to_the_calling_interval(tmp_path, monkeypatch, capsys):
     """codegen=True compiles the MX-calling interval by default; same iterates as the VM."""
     monkeypatch.setenv(CACHE_ENV, str(tmp_path))
-    prob = problems.cruise(horizon=40.0, n_intervals=10)
+    prob = problems.cruise(horizon=40.0, n_intervals=10, transcription=MultipleShooting())
     ref = prob.solve()
     solver = prob.solver(codegen=True)
     plan = solver.solve()

@@ -12,7 +12,7 @@ from airship_casadi.ocp.multiple_shooting import IntervalIntegrator
 
 @pytest.fixture(scope="module")
 def prob():
-    return problems.cruise(horizon=40.0, n_intervals=10)
+    return problems.cruise(horizon=40.0, n_intervals=10, transcription=MultipleShooting())
 
 
 def test_calling_interval_equals_the_inlined_one(prob):

@@ -223,6 +223,8 @@ def test_exact_and_objective_hessians_find_the_same_plan(cruise_plan):
 def test_iteration_limit_with_controls_on_bounds_says_probably_infeasible(
     burning_model, normal_start
 ):
+    from airship_casadi.ocp import MultipleShooting
+
     prob = problems.cruise(
         burning_model,
         start=normal_start,
@@ -230,6 +232,7 @@ def test_iteration_limit_with_controls_on_bounds_says_probably_infeasible(
         n_intervals=4,
         pitch_tolerance=0.02 * DEG,
         bounds={"delta_e": (-0.01 * DEG, 0.01 * DEG), "T_main": (19.9, 20.1)},
+        transcription=MultipleShooting(),
     )
     with pytest.raises(SolverError) as err:
         prob.solve(guess=problems.reference_guess(prob), ipopt={"max_iter": 3})

@@ -1,13 +1,19 @@
 """``airship-casadi ocp cruise|climb|gust``: solve a named optimal-control problem, replay the plan
-in an independent integrator next to the uncompensated flight, and write plan, replay, plot and
-summary to ``--out DIR``. Angles on the command line in degrees."""
+in the simulator next to the flight with the controls held, measure both as the problem is
+judged, and write plan, replays, plot and summary to ``--out DIR``. Angles on the command line
+in degrees.
+
+Every problem has its own options (``ocp PROBLEM --help``); an option of another problem is
+refused with a one-line error. The options common to all (intervals, controls and bounds,
+transcription, ``--out``, ``--codegen``) may stand before or after the problem's name.
+"""
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 
@@ -22,6 +28,156 @@ from .options import (
 __all__ = ["register", "run"]
 
 DEG = math.pi / 180.0
+#: The free controls the command line offers (the longitudinal ones).
+CONTROLS = ("T_main", "delta_e", "gamma")
+#: What each named problem asks, for its ``--help``.
+DESCRIPTIONS = {
+    "cruise": "Cruise: keep the start's pitch, air-path angle and airspeed for the horizon while "
+    "fuel burns and the CM drifts (tracking, with a pitch band and an altitude band around the "
+    "straight reference path). Measured by the largest pitch and altitude deviations.",
+    "climb": "Climb: reach --altitude-gain above the start and --distance north of it at a free "
+    "final time of at most --horizon, with minimum fuel or time; pitch within +-30 deg, the "
+    "elevator and tilt rate-limited. Measured by the final errors against the targets, the "
+    "final time and the fuel used.",
+    "gust": "Gust: reject the paper's previewed 1-cosine gust (-10 m/s along north over 20 s, "
+    "from --gust-start) with minimum deviation from the steady flight. Measured by the largest "
+    "pitch, altitude and airspeed deviations.",
+}
+#: Options of one problem only: flag -> (problem, argparse keywords).
+_OWN = {
+    "--horizon": None,  # every problem has one, with its own meaning (below)
+    "--pitch-tolerance": (
+        "cruise",
+        dict(
+            type=positive,
+            default=0.45,
+            help="pitch band of the plan (deg), default 0.45 (a margin inside the +-0.5 deg "
+            "acceptance)",
+        ),
+    ),
+    "--altitude-tolerance": (
+        "cruise",
+        dict(
+            type=positive,
+            default=5.0,
+            help="altitude band around the reference path (m), default 5",
+        ),
+    ),
+    "--altitude-gain": (
+        "climb",
+        dict(type=positive, default=150.0, help="altitude gain (m), default 150"),
+    ),
+    "--distance": (
+        "climb",
+        dict(type=positive, default=2000.0, help="distance north (m), default 2000"),
+    ),
+    "--objective": (
+        "climb",
+        dict(choices=("fuel", "time"), default="fuel", help="minimise fuel (default) or time"),
+    ),
+    "--gust-start": (
+        "gust",
+        dict(type=positive, default=50.0, help="start of the gust (s), default 50"),
+    ),
+}
+_HORIZON = {
+    "cruise": dict(default=5000.0, help="horizon (s), default 5000"),
+    "climb": dict(default=1000.0, help="largest final time (s), default 1000"),
+    "gust": dict(default=120.0, help="horizon (s), default 120"),
+}
+_COLLOCATION_OPTIONS = ("degree", "scheme", "subintervals", "refine")
+
+
+class _Refused(argparse.Action):
+    """An option of another problem: refused with a one-line error naming its problem."""
+
+    def __init__(self, option_strings, dest, owner: str = "", problem: str = "", **kwargs):
+        self.owner, self.problem = owner, problem
+        super().__init__(option_strings, dest, nargs="?", help=argparse.SUPPRESS, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        parser.error(
+            f"{option_string} is an option of 'ocp {self.owner}', not of 'ocp {self.problem}'"
+        )
+
+
+def _common(p: argparse.ArgumentParser, suppress: bool) -> None:
+    """The options of every problem; ``suppress``: no defaults (given after the problem's name,
+    they must not override those given before it)."""
+
+    def add(*flags, **kw):
+        if suppress:
+            kw["default"] = argparse.SUPPRESS
+        p.add_argument(*flags, **kw)
+
+    add(
+        "--intervals",
+        type=integer_at_least("--intervals", 2),
+        default=None,
+        help="control intervals N (default: per problem: cruise 100, climb 40, gust 60)",
+    )
+    add(
+        "--controls",
+        default=None,
+        help=f"free controls, comma-separated among {','.join(CONTROLS)} (default T_main,delta_e)",
+    )
+    add("--elevator-limit", type=positive, default=30.0, help="|delta_e| bound (deg), default 30")
+    add("--gamma-limit", type=positive, default=30.0, help="|gamma| bound (deg), default 30")
+    add("--thrust-max", type=positive, default=25.0, help="T_main upper bound (N), default 25")
+    add("--effort-weight", type=positive, default=None, help="weight of the control-effort terms")
+    add(
+        "--transcription",
+        choices=("shooting", "collocation"),
+        default=None,
+        help="multiple shooting (RK4 steps <= 1 s; gust 0.5 s) or direct collocation; default: "
+        "the problem's, the fastest at quality parity (collocation, see docs/ocp.md)",
+    )
+    add(
+        "--degree",
+        type=integer_at_least("--degree", 1),
+        default=None,
+        help="collocation: points per sub-interval (default: the problem's)",
+    )
+    add(
+        "--scheme",
+        choices=("radau", "legendre"),
+        default=None,
+        help="collocation: Radau IIA or Gauss-Legendre points (default radau)",
+    )
+    add(
+        "--subintervals",
+        type=integer_at_least("--subintervals", 1),
+        default=None,
+        help="collocation: sub-intervals per control interval (default: the problem's)",
+    )
+    add(
+        "--refine",
+        type=integer_at_least("--refine", 0),
+        default=None,
+        help="collocation: most rounds of defect correction against the shooting integrator "
+        "(0: none; default: the problem's)",
+    )
+    add("--out", default=None, help="output folder for plan, replays, plot and summary")
+    add_codegen_argument(p)
+    if suppress:
+        for action in p._actions:
+            if action.dest == "codegen":
+                action.default = argparse.SUPPRESS
+
+
+def _strict(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """Unknown options after a problem's name end in the problem's one-line error (the top-level
+    parser would print its usage too)."""
+    parse = parser.parse_known_args
+
+    def parse_known_args(args=None, namespace=None):
+        namespace, extras = parse(args, namespace)
+        if extras:
+            parser.error(f"unrecognized arguments: {' '.join(extras)}")
+        return namespace, extras
+
+    parser.parse_known_args = parse_known_args  # type: ignore[method-assign]
+    return parser
 
 
 def register(sub) -> None:
@@ -29,73 +185,69 @@ def register(sub) -> None:
         sub.add_parser(
             "ocp",
             help="optimal control: plans that compensate CM drift (cruise), climb, reject a gust",
-            description="Solve a named optimal-control problem by multiple shooting (Ipopt).",
+            description="Solve a named optimal-control problem (Ipopt), replay the plan in the "
+            "simulator and measure it. 'ocp PROBLEM --help' lists the options of each problem; "
+            "the options below are common to all.",
         )
     )
-    p.add_argument("problem", choices=("cruise", "climb", "gust"))
-    p.add_argument(
-        "--intervals",
-        type=integer_at_least("--intervals", 2),
-        default=None,
-        help="shooting intervals N (default: per problem)",
-    )
-    p.add_argument(
-        "--horizon",
-        type=positive,
-        default=None,
-        help="horizon (s): cruise default 5000, gust 120; climb: largest final time (default 1000)",
-    )
-    p.add_argument(
-        "--controls",
-        default=None,
-        help="free controls, comma-separated among T_main,delta_e,gamma (default T_main,delta_e)",
-    )
-    p.add_argument(
-        "--elevator-limit", type=positive, default=30.0, help="|delta_e| bound (deg), default 30"
-    )
-    p.add_argument(
-        "--gamma-limit", type=positive, default=30.0, help="|gamma| bound (deg), default 30"
-    )
-    p.add_argument(
-        "--thrust-max", type=positive, default=25.0, help="T_main upper bound (N), default 25"
-    )
-    p.add_argument(
-        "--effort-weight", type=positive, default=None, help="weight of the control-effort terms"
-    )
-    p.add_argument(
-        "--pitch-tolerance",
-        type=positive,
-        default=0.45,
-        help="cruise: pitch band (deg) of the plan, default 0.45 (a margin inside the +-0.5 deg "
-        "acceptance)",
-    )
-    p.add_argument(
-        "--altitude-tolerance",
-        type=positive,
-        default=5.0,
-        help="cruise: altitude band (m), default 5",
-    )
-    p.add_argument(
-        "--altitude-gain",
-        type=positive,
-        default=150.0,
-        help="climb: altitude gain (m), default 150",
-    )
-    p.add_argument(
-        "--distance", type=positive, default=2000.0, help="climb: distance north (m), default 2000"
-    )
-    p.add_argument(
-        "--objective", choices=("fuel", "time"), default="fuel", help="climb: minimise fuel or time"
-    )
-    p.add_argument("--out", default=None, help="output folder for plan, replay, plot and summary")
-    add_codegen_argument(p)
-    p.set_defaults(run=run)
+    _common(p, suppress=False)
+    problems = p.add_subparsers(dest="problem", metavar="PROBLEM")
+    problems.required = True
+    for name, text in DESCRIPTIONS.items():
+        q = _strict(
+            one_line_errors(
+                problems.add_parser(
+                    name, help=text.split(":")[1].split(".")[0].strip(), description=text
+                )
+            )
+        )
+        q.add_argument("--horizon", type=positive, **_HORIZON[name])
+        for flag, spec in _OWN.items():
+            if spec is None:
+                continue
+            owner, kw = spec
+            if owner == name:
+                q.add_argument(flag, **kw)
+            else:
+                q.add_argument(flag, action=_Refused, owner=owner, problem=name, dest="refused")
+        _common(q, suppress=True)
+        q.set_defaults(run=run)
+
+
+def _transcription(args, default):
+    """The transcription the options select (``None``: the problem's default)."""
+    from ..errors import ParameterError
+    from ..ocp import Collocation
+    from ..ocp.problems import SHOOTING
+
+    given = {k: getattr(args, k) for k in _COLLOCATION_OPTIONS if getattr(args, k) is not None}
+    if args.transcription == "shooting":
+        if given:
+            flags = ", ".join(f"--{k}" for k in given)
+            raise ParameterError(f"{flags}: options of --transcription collocation, not shooting")
+        return SHOOTING[args.problem]
+    if args.transcription is None and not given:
+        return None
+    base = default if isinstance(default, Collocation) else Collocation()
+    return dataclasses.replace(base, **given)
+
+
+def _si_to_cli(values: dict) -> dict:
+    """``name -> (value, unit)`` as JSON entries with the unit in the name, angles in degrees."""
+    out = {}
+    for name, (value, unit) in values.items():
+        if unit == "rad":
+            out[f"{name}_deg"] = math.degrees(value)
+        else:
+            out[f"{name}_{unit.replace('/', '_per_')}"] = value
+    return out
 
 
 def run(args: argparse.Namespace) -> int:
     from ..errors import ParameterError
     from ..ocp import problems
-    from ..ocp.replay import replay
+    from ..ocp.replay import check, replay
+    from ..outputs import OutputFolder, write_text
     from ..plotting.ocp import plan_vs_uncompensated
 
     controls = (
@@ -103,10 +255,9 @@ def run(args: argparse.Namespace) -> int:
         if args.controls
         else ("T_main", "delta_e")
     )
-    allowed = ("T_main", "delta_e", "gamma")
-    if not set(controls) <= set(allowed):
+    if not set(controls) <= set(CONTROLS):
         raise ParameterError(
-            f"--controls must be names among {list(allowed)}, got {list(controls)}"
+            f"--controls must be names among {list(CONTROLS)}, got {list(controls)}"
         )
     bounds = {
         "T_main": (0.0, args.thrust_max),
@@ -120,11 +271,10 @@ def run(args: argparse.Namespace) -> int:
         common["effort_weight"] = args.effort_weight
     model = problems.normal_model()
     common["start"] = problems.steady_start(model)
-    wind = None
     if args.problem == "cruise":
         prob = problems.cruise(
             model,
-            horizon=args.horizon or 5000.0,
+            horizon=args.horizon,
             pitch_tolerance=args.pitch_tolerance * DEG,
             altitude_tolerance=args.altitude_tolerance,
             **common,
@@ -136,61 +286,63 @@ def run(args: argparse.Namespace) -> int:
             altitude_gain=args.altitude_gain,
             distance=args.distance,
             objective=args.objective,
-            max_horizon=args.horizon or 1000.0,
+            max_horizon=args.horizon,
             **common,
         )
         guess = None
     else:
-        prob = problems.gust(model, horizon=args.horizon or 120.0, **common)
-        wind, guess = prob.wind, None
-    plan = prob.solve(guess=guess, codegen=codegen_switch(args))
-    x0, u0 = prob.x0, prob.u0
-    theta0 = float(x0[model.index("theta")])
-    rep = replay(model, plan, x0, wind=wind)
-    held = replay(model, (plan.t, np.tile(u0, (len(plan.u), 1))), x0, wind=wind)
-    _, ref_alt = problems.reference_path(model, x0)
-
-    def deviations(r) -> dict:
-        return {
-            "max_pitch_deviation_deg": float(np.degrees(np.abs(r["theta"] - theta0).max())),
-            "max_altitude_deviation_m": float(np.abs(-r["z"] - ref_alt(r.t)).max()),
-            "final_altitude_m": float(-r["z"][-1]),
-            "final_north_m": float(r["x"][-1]),
-        }
-
-    summary = {**plan.summary(), "replay": deviations(rep), "uncompensated": deviations(held)}
+        wind = problems.fig7_gust(start=args.gust_start)
+        prob = problems.gust(model, horizon=args.horizon, wind=wind, **common)
+        guess = None
+    solver = prob.solver(_transcription(args, prob.transcription), codegen=codegen_switch(args))
+    plan = solver.solve(guess=guess)
+    checked = check(solver, plan)
+    rep = checked.trajectory
+    n = max(1, (len(rep.t) - 1) // len(plan.u))
+    held = replay(model, (plan.t, np.tile(prob.u0, (len(plan.u), 1))), prob.x0, prob.wind, n)
+    measured = {
+        "replay": _si_to_cli(problems.measures(prob, rep)),
+        "uncompensated": _si_to_cli(problems.measures(prob, held)),
+    }
+    summary = {
+        **plan.summary(),
+        "horizon_s": round(plan.horizon, 9),
+        "replay_check": checked.as_dict(),
+        **measured,
+    }
+    s = plan.stats
     print(
-        f"ocp {args.problem}: {plan.stats.status}, {plan.stats.iterations} iterations, objective "
-        f"{plan.stats.objective:.6g}, build {plan.stats.build_time:.2f} s, solve "
-        f"{plan.stats.solve_time:.2f} s"
+        f"ocp {args.problem} ({plan.transcription}): {s.status}, {s.iterations} iterations, "
+        f"objective {s.objective:.6g}, build {s.build_time:.2f} s, solve {s.solve_time:.2f} s"
     )
-    print(f"  fuel used {plan.fuel_used():.4f} kg over {plan.horizon:.1f} s")
-    for key, label in (("replay", "plan (replayed)"), ("uncompensated", "uncompensated")):
-        d = summary[key]
-        print(
-            f"  {label}: max |pitch - start| {d['max_pitch_deviation_deg']:.3f} deg, "
-            f"max |altitude - reference| {d['max_altitude_deviation_m']:.3f} m, final altitude "
-            f"{d['final_altitude_m']:.2f} m, final north {d['final_north_m']:.2f} m"
-        )
+    print(
+        f"  horizon {summary['horizon_s']:g} s, fuel used {plan.fuel_used():.4f} kg; replayed: "
+        f"objective {checked.objective:.6g}, bands {'held' if checked.bands_held else 'NOT held'}"
+    )
+    for key, label in (("replay", "plan (replayed)"), ("uncompensated", "controls held")):
+        text = ", ".join(f"{k} {v:.4g}" for k, v in measured[key].items())
+        print(f"  {label}: {text}")
     if args.out:
-        out = Path(args.out)
-        plan.to_csv(out / "plan.csv")
-        plan.to_npz(out / "plan.npz")
-        plan.to_json(out / "plan.json")
-        rep.to_npz(out / "replay.npz")
-        held.to_npz(out / "uncompensated.npz")
-        plan_vs_uncompensated(
-            rep,
-            held,
-            plan,
-            None if args.problem == "climb" else ref_alt,
-            theta0,
-            out / "plan_vs_uncompensated.png",
-            f"ocp {args.problem}: plan vs uncompensated flight",
-        )
-        (out / "summary.json").write_text(json.dumps(summary, indent=1))
+        alt = None if args.problem == "climb" else problems.reference_path(model, prob.x0)[1]
+        theta0 = float(prob.x0[model.index("theta")])
+        with OutputFolder(args.out) as out:
+            plan.to_csv(out / "plan.csv")
+            plan.to_npz(out / "plan.npz")
+            plan.to_json(out / "plan.json")
+            rep.to_npz(out / "replay.npz")
+            held.to_npz(out / "uncompensated.npz")
+            plan_vs_uncompensated(
+                rep,
+                held,
+                plan,
+                alt,
+                theta0,
+                out / "plan_vs_uncompensated.png",
+                f"ocp {args.problem}: plan vs controls held",
+            )
+            write_text(out / "summary.json", json.dumps(summary, indent=1))
         print(
-            f"  wrote {out}/: plan.csv, plan.npz, plan.json, replay.npz, uncompensated.npz, "
-            "plan_vs_uncompensated.png, summary.json"
+            f"  wrote {args.out}/: plan.csv, plan.npz, plan.json, replay.npz, "
+            "uncompensated.npz, plan_vs_uncompensated.png, summary.json"
         )
     return 0

@@ -35,6 +35,7 @@ from ..model import AirshipModel
 from ..params import AirshipParams
 from ..scenarios import GUST_AMPLITUDE, GUST_LENGTH
 from ..wind import OneMinusCosineGust, WindProfile
+from .collocation import Collocation
 from .multiple_shooting import MultipleShooting
 from .problem import OptimalControlProblem
 from .transcription import Transcription
@@ -46,6 +47,8 @@ __all__ = [
     "EFFORT_SCALES",
     "PROBLEMS",
     "DEFAULT_TRANSCRIPTIONS",
+    "SHOOTING",
+    "cruise_transcription",
     "normal_model",
     "steady_start",
     "reference_path",
@@ -54,6 +57,7 @@ __all__ = [
     "climb",
     "fig7_gust",
     "gust",
+    "measures",
 ]
 
 DEG = math.pi / 180.0
@@ -76,12 +80,32 @@ EFFORT_SCALES: dict[str, float] = {
 }
 
 
-#: The transcription each named problem uses unless told otherwise.
+#: The transcription each named problem uses unless told otherwise: the fastest at quality
+#: parity with multiple shooting (docs/ocp.md: replayed in the simulator, every band held as well
+#: as the shooting plan holds it, objective within 1 %), measured at the problems' defaults.
+#: The cruise's long intervals (>= 25 s) take implicit-Euler collocation on 3 sub-intervals,
+#: shorter ones Radau degree 2 (``cruise_transcription``); both are corrected to the shooting
+#: integrator (RK4 steps <= 1 s). The gust needs no correction (no band rides a bound).
 DEFAULT_TRANSCRIPTIONS: dict[str, Transcription] = {
+    "cruise": Collocation(degree=1, subintervals=3, refine=8),
+    "climb": Collocation(degree=2, refine=8),
+    "gust": Collocation(degree=2),
+}
+#: The shooting transcription of each named problem (the reference of the parity measurements).
+SHOOTING: dict[str, MultipleShooting] = {
     "cruise": MultipleShooting(),
     "climb": MultipleShooting(),
     "gust": MultipleShooting(integrator={"rk4_max_step": 0.5}),
 }
+_LONG_INTERVAL = 25.0  # s
+
+
+def cruise_transcription(interval: float) -> Transcription:
+    """The cruise's default transcription for control intervals of ``interval`` s (see
+    :data:`DEFAULT_TRANSCRIPTIONS`)."""
+    if interval >= _LONG_INTERVAL:
+        return DEFAULT_TRANSCRIPTIONS["cruise"]
+    return Collocation(degree=2, refine=8)
 
 
 def normal_model(params: AirshipParams | None = None) -> AirshipModel:
@@ -191,7 +215,7 @@ def cruise(
         n_intervals,
         controls,
         name="cruise",
-        transcription=transcription or DEFAULT_TRANSCRIPTIONS["cruise"],
+        transcription=transcription or cruise_transcription(horizon / n_intervals),
     )
     north, alt = reference_path(model, x0)
     V0 = float(model.derived(x0, u0)["airspeed"])
@@ -309,3 +333,63 @@ def gust(
 
 
 PROBLEMS = {"cruise": cruise, "climb": climb, "gust": gust}
+
+
+# ----------------------------------------------------------------------------- measures
+def _deviations(prob: OptimalControlProblem, traj) -> dict[str, tuple[float, str]]:
+    """Largest pitch and altitude deviations of ``traj`` from the start's pitch and the reference
+    path (rad, m)."""
+    _, alt = reference_path(prob.model, prob.x0)
+    theta0 = float(prob.x0[prob.model.index("theta")])
+    return {
+        "max_pitch_deviation": (float(np.abs(traj["theta"] - theta0).max()), "rad"),
+        "max_altitude_deviation": (float(np.abs(-traj["z"] - alt(traj.t)).max()), "m"),
+    }
+
+
+def _cruise_measures(prob: OptimalControlProblem, traj) -> dict[str, tuple[float, str]]:
+    return {
+        **_deviations(prob, traj),
+        "final_altitude": (float(-traj["z"][-1]), "m"),
+        "final_north": (float(traj["x"][-1]), "m"),
+    }
+
+
+def _climb_measures(prob: OptimalControlProblem, traj) -> dict[str, tuple[float, str]]:
+    targets = {b.name: b.lower for b in prob.final_constraints}
+    fuel = prob.model.layout.state.group("fuel")
+    return {
+        "final_altitude_error": (float(-traj["z"][-1] - targets["altitude"]), "m"),
+        "final_north_error": (float(traj["x"][-1] - targets["x"]), "m"),
+        "final_time": (float(traj.t[-1] - traj.t[0]), "s"),
+        "fuel_used": (float(sum(traj[n][0] - traj[n][-1] for n in fuel)), "kg"),
+        "max_abs_pitch": (float(np.abs(traj["theta"]).max()), "rad"),
+    }
+
+
+def _gust_measures(prob: OptimalControlProblem, traj) -> dict[str, tuple[float, str]]:
+    V0 = float(prob.model.derived(prob.x0, prob.u0)["airspeed"])
+    return {
+        **_deviations(prob, traj),
+        "max_airspeed_deviation": (float(np.abs(traj["airspeed"] - V0).max()), "m/s"),
+    }
+
+
+_MEASURES = {"cruise": _cruise_measures, "climb": _climb_measures, "gust": _gust_measures}
+
+
+def measures(prob: OptimalControlProblem, traj) -> dict[str, tuple[float, str]]:
+    """What the named problem ``prob`` is judged by, on the flight ``traj`` (a replay
+    :class:`~airship_casadi.trajectory.Trajectory`): ``name -> (value, SI unit)``.
+
+    * cruise: largest pitch deviation from the start and altitude deviation from the reference
+      path, final altitude and north position;
+    * climb: final altitude and north errors against the targets, final time, fuel used, largest
+      |pitch|;
+    * gust: largest pitch, altitude (from the reference path) and airspeed deviations.
+    """
+    if prob.name not in _MEASURES:
+        raise ParameterError(
+            f"measures are defined for the named problems {list(_MEASURES)}, not {prob.name!r}"
+        )
+    return _MEASURES[prob.name](prob, traj)

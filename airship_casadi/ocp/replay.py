@@ -25,13 +25,12 @@ from ..wind import WindProfile
 from .result import Plan
 from .terms import profile_values
 
-__all__ = ["replay", "check", "ReplayCheck", "BAND_TOLERANCE", "FINAL_TOLERANCE"]
+__all__ = ["replay", "check", "ReplayCheck", "BAND_TOLERANCE"]
 
 #: A path band counts as held on the replay when no sample leaves it by more than this fraction
-#: of its width (one-sided bands: of the bound's magnitude, at least 1 in its unit).
+#: of its width (one-sided bands: of the bound's magnitude, at least 1 in its unit); a terminal
+#: constraint is met within this fraction of its target's magnitude (at least 1 in its unit).
 BAND_TOLERANCE = 1e-4
-#: A terminal constraint counts as met on the replay within this (SI: m, rad, m/s …).
-FINAL_TOLERANCE = 1e-2
 
 
 def replay(
@@ -79,7 +78,8 @@ class ReplayCheck:
     final : dict
         Per terminal constraint: its violation at the replay's end (SI, >= 0).
     tolerance : dict
-        The excursion each path band allows (``BAND_TOLERANCE`` of its width).
+        What each path band and terminal constraint allows (keys of ``path`` and ``final``;
+        see ``BAND_TOLERANCE``).
     trajectory : Trajectory
         The dense replay.
     """
@@ -92,19 +92,16 @@ class ReplayCheck:
 
     @property
     def bands_held(self) -> bool:
-        """Every path band held within its tolerance and every terminal constraint met within
-        ``FINAL_TOLERANCE``."""
-        return all(v <= self.tolerance[k] for k, v in self.path.items()) and all(
-            v <= FINAL_TOLERANCE for v in self.final.values()
-        )
+        """Every path band held and every terminal constraint met within its tolerance."""
+        return all(v <= self.tolerance[k] for k, v in {**self.path, **self.final}.items())
 
     def as_dict(self) -> dict:
         """JSON-ready: objective, path and final violations, tolerances, ``bands_held``."""
         return {
             "objective": self.objective,
             "path_violation": dict(self.path),
-            "path_tolerance": dict(self.tolerance),
             "final_violation": dict(self.final),
+            "tolerance": dict(self.tolerance),
             "bands_held": self.bands_held,
         }
 
@@ -144,12 +141,10 @@ def check(solver, plan: Plan, output_step: float = 1.0) -> ReplayCheck:
     after = rep.t > plan.t[0]
     t = rep.t[after]
     path, tolerance = {}, {}
+    seen: dict[str, int] = {}
     for b in prob.path_constraints:
-        key = (
-            b.name
-            if b.name not in path
-            else f"{b.name}#{sum(k.startswith(b.name) for k in path) + 1}"
-        )
+        seen[b.name] = seen.get(b.name, 0) + 1
+        key = b.name if seen[b.name] == 1 else f"{b.name}#{seen[b.name]}"
         lo = profile_values(b.lower, t, f"lower path bound of {b.name}")
         hi = profile_values(b.upper, t, f"upper path bound of {b.name}")
         v = rep[b.name][after]
@@ -157,6 +152,9 @@ def check(solver, plan: Plan, output_step: float = 1.0) -> ReplayCheck:
         tolerance[key] = _tolerance(lo, hi)
     final = {}
     for b in prob.final_constraints:
+        key = f"final {b.name}"
         v = float(rep[b.name][-1])
-        final[b.name] = max(b.lower - v, v - b.upper, 0.0)
+        final[key] = max(b.lower - v, v - b.upper, 0.0)
+        target = max(abs(x) for x in (b.lower, b.upper) if np.isfinite(x))
+        tolerance[key] = BAND_TOLERANCE * max(1.0, target)
     return ReplayCheck(objective, path, final, tolerance, rep)

@@ -49,7 +49,10 @@ JACOBIANS: tuple[str, ...] = ("assembled", "casadi")
 #: is reported as probably infeasible.
 _STILL_INFEASIBLE = 1e-3
 #: Defect correction stops when the offsets (scaled states) change by less than this.
-_REFINED = 1e-7
+_REFINED = 1e-6
+#: Ipopt options of the first solve of a corrected collocation: it is corrected anyway, so it
+#: stops at a looser tolerance (the corrected rounds solve to Ipopt's default 1e-8).
+_ROUGH_OPTIONS = {"ipopt.tol": 1e-4}
 #: Largest change of a held (lateral) state that a new start may bring.
 _HELD_TOL = 1e-9
 
@@ -192,7 +195,7 @@ class OcpSolver:
         self._rates()
         self._objective()
         self._assemble(hessian, bool(expand), bool(verbose), ipopt or {})
-        self._cold = self._nlpsol({})
+        self._cold = self._nlpsol(_ROUGH_OPTIONS if self.transcription.refine else {})
         self._warm: ca.Function | None = None
         self.build_time = time.perf_counter() - t_start
         self._pending_build = self.build_time
@@ -719,7 +722,7 @@ class OcpSolver:
                 change = np.abs(new - (0.0 if offset is None else offset)).max()
                 offset = new
                 elapsed += time.perf_counter() - t1
-                if change <= _REFINED:
+                if change <= _REFINED and solver is self._warm:
                     break
                 continue
             elapsed += time.perf_counter() - t1
