@@ -104,8 +104,14 @@ def test_cli_mass_trim(tmp_path, capsys):
         summary["airship"] == "AS500 two tanks"
         and "pump_1" in summary["plans"]["mass-trim"]["free_controls"]
     )
-    assert main(["ocp", "cruise", "--params", "as500_ballonets"]) == 2
-    assert "apply to mass-trim only" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as info:
+        main(["ocp", "cruise", "--params", "as500_ballonets"])
+    assert info.value.code == 2
+    assert (
+        "--params is an option of 'ocp mass-trim', not of 'ocp cruise'" in capsys.readouterr().err
+    )
+    assert main(["ocp", "mass-trim", "--controls", "T_main,pump_1"]) == 2
+    assert "--controls: mass-trim frees T_main and every mass flow" in capsys.readouterr().err
 
 
 @pytest.mark.slow

@@ -20,6 +20,7 @@ from ..trajectory import Trajectory
 from . import problems
 from .replay import replay
 from .result import Plan
+from .transcription import Transcription
 
 __all__ = ["compare_mass_trim", "flight_metrics", "MassTrimComparison", "METRICS"]
 
@@ -118,6 +119,10 @@ def compare_mass_trim(
     horizon: float = 5000.0,
     n_intervals: int = 50,
     flow_limit: float = problems.FLOW_LIMIT,
+    pitch_tolerance: float = 0.45 * problems.DEG,
+    altitude_tolerance: float = 5.0,
+    effort_weight: float = 1e-3,
+    transcription: Transcription | None = None,
     codegen=False,
 ) -> MassTrimComparison:
     """Solve ``mass-trim`` and the elevator ``cruise`` for ``model`` (default
@@ -135,6 +140,12 @@ def compare_mass_trim(
         Control intervals of both plans.
     flow_limit : float
         Largest mass flow of the mass-trim plan (kg/s).
+    pitch_tolerance, altitude_tolerance : float
+        The bands of both plans (rad, m), as for :func:`~airship_casadi.ocp.problems.cruise`.
+    effort_weight : float
+        Weight of the control-effort terms of both plans.
+    transcription : Transcription or None
+        The transcription of both plans; ``None``: each problem's default.
     codegen : CodegenOptions, bool or "auto"
         Compile the NLPs (:mod:`airship_casadi.codegen`).
 
@@ -145,7 +156,15 @@ def compare_mass_trim(
     model = model or problems.mass_trim_model()
     start = problems.steady_start(model)
     x0, u0 = start
-    common = {"start": start, "horizon": horizon, "n_intervals": n_intervals}
+    common = {
+        "start": start,
+        "horizon": horizon,
+        "n_intervals": n_intervals,
+        "pitch_tolerance": pitch_tolerance,
+        "altitude_tolerance": altitude_tolerance,
+        "effort_weight": effort_weight,
+        "transcription": transcription,
+    }
     plans = {
         "mass-trim": problems.mass_trim(model, flow_limit=flow_limit, **common).solve(
             codegen=codegen

@@ -39,6 +39,7 @@ from ..params import AirshipParams
 from ..scenarios import GUST_AMPLITUDE, GUST_LENGTH
 from ..validation import positive
 from ..wind import OneMinusCosineGust, WindProfile
+from .collocation import Collocation
 from .multiple_shooting import MultipleShooting
 from .problem import OptimalControlProblem
 from .transcription import Transcription
@@ -50,6 +51,8 @@ __all__ = [
     "EFFORT_SCALES",
     "PROBLEMS",
     "DEFAULT_TRANSCRIPTIONS",
+    "SHOOTING",
+    "cruise_transcription",
     "normal_model",
     "steady_start",
     "reference_path",
@@ -61,6 +64,7 @@ __all__ = [
     "mass_trim",
     "mass_trim_model",
     "FLOW_LIMIT",
+    "measures",
 ]
 
 DEG = math.pi / 180.0
@@ -83,8 +87,22 @@ EFFORT_SCALES: dict[str, float] = {
 }
 
 
-#: The transcription each named problem uses unless told otherwise.
+#: The transcription each named problem uses unless told otherwise: the fastest at quality
+#: parity with multiple shooting (docs/ocp.md: replayed in the simulator, every band held as well
+#: as the shooting plan holds it, objective within 1 %), measured at the problems' defaults.
+#: The cruise's long intervals (>= 25 s) take implicit-Euler collocation on 3 sub-intervals,
+#: shorter ones Radau degree 2 (``cruise_transcription``); both are corrected to the shooting
+#: integrator (RK4 steps <= 1 s). The gust needs no correction (no band rides a bound), nor does
+#: mass-trim (its plans stay a thousand times inside their bands; Radau degree 2 solves the
+#: 5000 s, N = 50 problem 30-60 times faster than shooting, objective within 0.02 %).
 DEFAULT_TRANSCRIPTIONS: dict[str, Transcription] = {
+    "cruise": Collocation(degree=1, subintervals=3, refine=8),
+    "climb": Collocation(degree=2, refine=8),
+    "gust": Collocation(degree=2),
+    "mass-trim": Collocation(degree=2),
+}
+#: The shooting transcription of each named problem (the reference of the parity measurements).
+SHOOTING: dict[str, MultipleShooting] = {
     "cruise": MultipleShooting(),
     "climb": MultipleShooting(),
     "gust": MultipleShooting(integrator={"rk4_max_step": 0.5}),
@@ -93,6 +111,15 @@ DEFAULT_TRANSCRIPTIONS: dict[str, Transcription] = {
 #: Default largest mass flow of ``mass-trim`` (kg/s): holding the pitch over the paper's cruise
 #: needs about 1e-4 kg/s (docs/model.md), this leaves a factor of ten.
 FLOW_LIMIT = 1e-3
+_LONG_INTERVAL = 25.0  # s
+
+
+def cruise_transcription(interval: float) -> Transcription:
+    """The cruise's default transcription for control intervals of ``interval`` s (see
+    :data:`DEFAULT_TRANSCRIPTIONS`)."""
+    if interval >= _LONG_INTERVAL:
+        return DEFAULT_TRANSCRIPTIONS["cruise"]
+    return Collocation(degree=2, refine=8)
 
 
 def normal_model(params: AirshipParams | None = None) -> AirshipModel:
@@ -207,7 +234,7 @@ def cruise(
         n_intervals,
         controls,
         name="cruise",
-        transcription=transcription or DEFAULT_TRANSCRIPTIONS["cruise"],
+        transcription=transcription or cruise_transcription(horizon / n_intervals),
     )
     _hold_the_path(prob, pitch_tolerance, altitude_tolerance)
     return _finish(prob, b, effort_weight)
@@ -361,8 +388,8 @@ def mass_trim(
     mass flow of the airship, its ``flows`` group): ``delta_e`` and ``gamma`` may not be among
     them. Each flow is bounded by its range and by ``±flow_limit`` (kg/s), and the masses a flow
     can change are kept at least ``flow_limit`` times one interval away from empty and full:
-    there the flows fade out over ``dry_threshold`` kg, which the planner's 1 s RK4 steps would
-    not resolve.
+    there the flows fade out over ``dry_threshold`` kg, a kink and a time constant of
+    milliseconds that neither the planner's polynomials nor its RK4 steps resolve.
 
     ``model`` defaults to :func:`mass_trim_model` (the ballonet example; the two-tank example,
     ``normal_model(AirshipParams.example("as500_two_tanks"))``, trims by fuel transfer);
@@ -411,3 +438,68 @@ def mass_trim(
 
 
 PROBLEMS = {"cruise": cruise, "climb": climb, "gust": gust, "mass-trim": mass_trim}
+
+
+# ----------------------------------------------------------------------------- measures
+def _deviations(prob: OptimalControlProblem, traj) -> dict[str, tuple[float, str]]:
+    """Largest pitch and altitude deviations of ``traj`` from the start's pitch and the reference
+    path (rad, m)."""
+    _, alt = reference_path(prob.model, prob.x0)
+    theta0 = float(prob.x0[prob.model.index("theta")])
+    return {
+        "max_pitch_deviation": (float(np.abs(traj["theta"] - theta0).max()), "rad"),
+        "max_altitude_deviation": (float(np.abs(-traj["z"] - alt(traj.t)).max()), "m"),
+    }
+
+
+def _cruise_measures(prob: OptimalControlProblem, traj) -> dict[str, tuple[float, str]]:
+    return {
+        **_deviations(prob, traj),
+        "final_altitude": (float(-traj["z"][-1]), "m"),
+        "final_north": (float(traj["x"][-1]), "m"),
+    }
+
+
+def _climb_measures(prob: OptimalControlProblem, traj) -> dict[str, tuple[float, str]]:
+    targets = {b.name: b.lower for b in prob.final_constraints}
+    fuel = prob.model.layout.state.group("fuel")
+    return {
+        "final_altitude_error": (float(-traj["z"][-1] - targets["altitude"]), "m"),
+        "final_north_error": (float(traj["x"][-1] - targets["x"]), "m"),
+        "final_time": (float(traj.t[-1] - traj.t[0]), "s"),
+        "fuel_used": (float(sum(traj[n][0] - traj[n][-1] for n in fuel)), "kg"),
+        "max_abs_pitch": (float(np.abs(traj["theta"]).max()), "rad"),
+    }
+
+
+def _gust_measures(prob: OptimalControlProblem, traj) -> dict[str, tuple[float, str]]:
+    V0 = float(prob.model.derived(prob.x0, prob.u0)["airspeed"])
+    return {
+        **_deviations(prob, traj),
+        "max_airspeed_deviation": (float(np.abs(traj["airspeed"] - V0).max()), "m/s"),
+    }
+
+
+_MEASURES = {
+    "cruise": _cruise_measures,
+    "climb": _climb_measures,
+    "gust": _gust_measures,
+    "mass_trim": _cruise_measures,
+}
+
+
+def measures(prob: OptimalControlProblem, traj) -> dict[str, tuple[float, str]]:
+    """What the named problem ``prob`` is judged by, on the flight ``traj`` (a replay
+    :class:`~airship_casadi.trajectory.Trajectory`): ``name -> (value, SI unit)``.
+
+    * cruise and mass-trim: largest pitch deviation from the start and altitude deviation from
+      the reference path, final altitude and north position;
+    * climb: final altitude and north errors against the targets, final time, fuel used, largest
+      |pitch|;
+    * gust: largest pitch, altitude (from the reference path) and airspeed deviations.
+    """
+    if prob.name not in _MEASURES:
+        raise ParameterError(
+            f"measures are defined for the named problems {list(_MEASURES)}, not {prob.name!r}"
+        )
+    return _MEASURES[prob.name](prob, traj)
