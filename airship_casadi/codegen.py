@@ -63,6 +63,8 @@ __all__ = [
 CACHE_ENV = "AIRSHIP_CASADI_CACHE"
 _FORMAT = "airship_casadi-codegen-1"
 _CHECK_RTOL, _CHECK_ATOL = 1e-8, 1e-10
+#: nlpsol options that give a derivative Function (compiled into the library with the others).
+_DERIVATIVE_OPTIONS = ("hess_lag", "jac_g", "grad_f")
 #: The functions an nlpsol calls, as ``generate_dependencies`` writes them (those present are used).
 _NLP_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l", "nlp_grad")
 
@@ -201,8 +203,9 @@ def compiled_nlpsol(
     if lib is None:
         return solver
     # the library holds the (already expanded) functions; "expand" would wrap the external oracle in
-    # an SX call node and make the solver differentiate it again, which an external cannot do
-    loaded = {k: v for k, v in opts.items() if k != "expand"}
+    # an SX call node and make the solver differentiate it again, which an external cannot do; a
+    # user-given derivative Function (hess_lag, jac_g, grad_f) is in the library too, compiled
+    loaded = {k: v for k, v in opts.items() if k not in ("expand", *_DERIVATIVE_OPTIONS)}
     return ca.nlpsol(name, plugin, str(lib), loaded)
 
 

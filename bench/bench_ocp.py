@@ -1,171 +1,262 @@
-"""Optimal control: ``cruise`` construction and solve time, iterations and time per iteration vs N,
-and the time per Ipopt iteration with and without code generation of the NLP functions.
+"""Optimal control: each named problem by direct collocation (its default transcription) side by
+side with multiple shooting, at quality parity, in one run.
 
-* N sweep: ``ocp.cruise(n_intervals=N)`` over the paper's 5000 s horizon (N = 50 … 800; quick:
-  500 s, N = 20, 50), solved from the default guess; the full run writes ``bench/ocp_vs_N.png``.
-* Code generation: a short cruise (60 s, N = 20, 3 RK4 steps per interval; quick: 20 s) solved by
-  the project's ``solve()`` (SX/MX virtual machine) and by ``solve(codegen=True)`` (compiled C,
-  -O1, the interval as MX calling one SX RK4 step, ``interval="calls"``; the compile time is
-  reported apart). Target (issue 6): time per iteration >= 2x lower with code generation.
-* Compiled long horizons (full run only): the 5000 s cruise at N = 100 and 500 with
-  ``codegen=True``, first solve (compiling into a fresh cache) and second solve (same cache), wall
-  time including building. Targets (issue 5): <= 5 s (N = 100), <= 30 s (N = 500). (With the
-  inlined SX interval the generated C grows with the RK4 steps per interval: 200 s / N = 20 took
-  ~70 s to compile, the 5000 s problem did not compile in a session.)
+Every collocation plan is replayed in the simulator (CVODES, 1 s output) and held against the
+shooting plan: its replayed objective within 1 % of the shooting one's, and every band held as
+well as the shooting plan holds it (``ocp.replay.check``). Rows:
+
+* cruise (5000 s) versus N: build + solve of both transcriptions (N = 50 … 500; quick: 500 s,
+  N = 20, 50), and "today": multiple shooting with CasADi's own NLP derivatives
+  (``jacobian="casadi"``, the derivative path the project had before the assembled Jacobian).
+  Targets: N = 100 at parity <= 0.3 s, N = 500 <= 1.5 s.
+* compiled (``codegen`` with a fresh cache, then the same cache again): cruise N = 100, target
+  <= 0.1 s with a warm cache; the first run's compile time is reported.
+* climb and gust at their defaults against today's multiple shooting: target >= 5x.
+* a warm re-solve after a shift of one interval (primal-dual warm start, nothing rebuilt), for
+  the default cruise and for a receding-horizon cruise (600 s, N = 60): target <= 20 ms.
+
 Run: ``python bench/bench_ocp.py [--quick]``.
 """
 
 from __future__ import annotations
 
-import os
+import statistics
 import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
 from common import Row, cli
 
-from airship_casadi.codegen import CACHE_ENV, find_compiler
+from airship_casadi.codegen import find_compiler
 
 HERE = Path(__file__).resolve().parent
 _LAST: list[dict] = []  # the N sweep of the last run, for EXTRA_MARKDOWN
 _PLOT = HERE / "ocp_vs_N.png"
+_REPEAT = 3  # best of
 
 
 def _ocp():
     try:
         from airship_casadi.ocp import problems
+        from airship_casadi.ocp.replay import check
     except ImportError:
         return None
-    return problems
+    return problems, check
 
 
-def _solve_compiled(prob, cache: str):
-    """``prob.solve(codegen=True)`` with a fresh cache: (compile + build time, solve time,
-    iterations, objective, decision vector)."""
-    old = os.environ.get(CACHE_ENV)
-    os.environ[CACHE_ENV] = cache
-    try:
-        plan = prob.solve(codegen=True)
-    finally:
-        if old is None:
-            os.environ.pop(CACHE_ENV, None)
-        else:
-            os.environ[CACHE_ENV] = old
-    s = plan.stats
-    return s.build_time, s.solve_time, s.iterations, s.objective, plan.decision
+def _timed(make, transcription=None, repeat: int = _REPEAT, **options):
+    """Best of ``repeat`` runs of build + solve of the problem ``make()``: (seconds, solver,
+    plan)."""
+    problems, _ = _ocp()
+    best = None
+    for _ in range(repeat):
+        prob = make()
+        guess = problems.reference_guess(prob) if prob.name == "cruise" else None
+        t0 = time.perf_counter()
+        solver = prob.solver(transcription, **options)
+        plan = solver.solve(guess=guess)
+        elapsed = time.perf_counter() - t0
+        if best is None or elapsed < best[0]:
+            best = (elapsed, solver, plan)
+    return best
+
+
+def _parity(check, reference, solver, plan) -> tuple[bool, str]:
+    """Whether ``plan`` (of ``solver``) is at quality parity with the shooting ``reference``
+    (a ReplayCheck), and a note."""
+    mine = check(solver, plan)
+    rel = mine.objective / reference.objective - 1.0
+    bands = all(
+        v <= max(mine.tolerance[k], 1.05 * {**reference.path, **reference.final}[k])
+        for k, v in {**mine.path, **mine.final}.items()
+    )
+    worst = max({**mine.path, **mine.final}.items(), key=lambda kv: kv[1], default=("-", 0.0))
+    ok = bands and abs(rel) <= 0.01
+    note = (
+        f"replayed objective {100 * rel:+.3f} % of shooting's, bands "
+        f"{'held' if bands else 'NOT held'} (largest excursion {worst[0]} {worst[1]:.2g})"
+    )
+    return ok, note
 
 
 def run(quick: bool = False) -> list[Row]:
     ocp = _ocp()
     if ocp is None:
         return []
+    problems, check = ocp
+    from airship_casadi.ocp import MultipleShooting
+
     horizon = 500.0 if quick else 5000.0
-    Ns = (20, 50) if quick else (50, 100, 200, 400, 500, 800)
+    Ns = (20, 50) if quick else (50, 100, 200, 500)
+    repeat = 1 if quick else _REPEAT
     rows: list[Row] = []
     _LAST.clear()
     for N in Ns:
-        t0 = time.perf_counter()
-        prob = ocp.cruise(horizon=horizon, n_intervals=N)
-        t_setup = time.perf_counter() - t0
-        plan = prob.solve()
-        s = plan.stats
+
+        def make(N=N):
+            return problems.cruise(horizon=horizon, n_intervals=N)
+
+        t_ms, s_ms, p_ms = _timed(make, MultipleShooting(), repeat)
+        t_co, s_co, p_co = _timed(make, None, repeat)
+        ok, note = _parity(check, check(s_ms, p_ms), s_co, p_co)
         _LAST.append(
             {
                 "N": N,
-                "setup": t_setup,
-                "build": s.build_time,
-                "solve": s.solve_time,
-                "iterations": s.iterations,
-                "per_iter": s.time_per_iteration,
+                "shooting": t_ms,
+                "collocation": t_co,
+                "it_ms": p_ms.stats.iterations,
+                "it_co": p_co.stats.iterations,
+                "parity": ok,
+                "transcription": p_co.transcription,
             }
         )
         target, met = "", None
         if horizon == 5000.0 and N in (100, 500):
-            limit = 5.0 if N == 100 else 30.0
-            target, met = f"<= {limit:g} s total", t_setup + s.build_time + s.solve_time <= limit
+            limit = 0.3 if N == 100 else 1.5
+            target, met = f"<= {limit:g} s at parity", ok and t_co <= limit
         rows.append(
             Row(
                 "ocp",
-                f"cruise {horizon:g} s, N = {N}",
-                "build + solve (Ipopt)",
-                t_setup + s.build_time + s.solve_time,
-                "–",
-                None,
+                f"cruise {horizon:g} s, N = {N}, build + solve",
+                "collocation (default)",
+                t_co,
+                "multiple shooting",
+                t_ms,
                 "s",
                 target,
                 met,
-                note=f"setup {t_setup:.2f} s, NLP build {s.build_time:.2f} s, solve "
-                f"{s.solve_time:.2f} s, {s.iterations} iterations, {s.time_per_iteration:.3f} "
-                "s/iteration",
+                note=f"{p_co.transcription}; {p_co.stats.iterations} vs {p_ms.stats.iterations} "
+                f"iterations; {note}",
             )
         )
+        if N == 100 and not quick:
+            t_old, _, p_old = _timed(make, MultipleShooting(), 1, jacobian="casadi")
+            rows.append(
+                Row(
+                    "ocp",
+                    "cruise 5000 s, N = 100, against today's multiple shooting",
+                    "collocation (default)",
+                    t_co,
+                    "shooting, CasADi's derivatives",
+                    t_old,
+                    "s",
+                    ">= 18x",
+                    t_old / t_co >= 18,
+                    note=f"{p_old.stats.iterations} iterations; assembled-Jacobian shooting "
+                    f"{t_ms:.2f} s",
+                )
+            )
     if not quick:  # the committed plot is the full run's
         _plot(horizon)
         _LAST[-1]["plotted"] = True
-
-    if find_compiler() is None:
-        return rows
-    cg_horizon = (
-        20.0 if quick else 60.0
-    )  # 1 or 3 RK4 sub-steps per interval: the C code grows with them
-    prob = ocp.cruise(horizon=cg_horizon, n_intervals=20)
-    plan = prob.solve()
-    s = plan.stats
-    with tempfile.TemporaryDirectory() as cache:
-        t_build, t_solve, iters, _obj, w = _solve_compiled(prob, cache)
-    per_c = t_solve / max(iters, 1)
-    same = float(np.max(np.abs(w - plan.decision))) if plan.decision is not None else float("nan")
-    rows.append(
-        Row(
-            "ocp",
-            f"cruise {cg_horizon:g} s, N = 20: time per Ipopt iteration",
-            "compiled NLP (-O1)",
-            per_c,
-            "SX/MX VM (solve())",
-            s.time_per_iteration,
-            "s/iteration",
-            ">= 2x",
-            s.time_per_iteration / per_c >= 2,
-            note=f"compile + build {t_build:.1f} s vs build {s.build_time:.2f} s; iterations "
-            f"{iters} vs {s.iterations}; max decision difference {same:.1e}",
-        )
-    )
-    if not quick:
-        rows += _compiled_long_horizons(ocp, {r["N"]: r for r in _LAST})
+    rows += _others(problems, check, quick)
+    rows += _warm_resolves(problems, quick)
+    if find_compiler() is not None and not quick:
+        rows += _compiled(problems)
     return rows
 
 
-def _compiled_long_horizons(ocp, vm: dict) -> list[Row]:
-    """5000 s cruise with ``codegen=True`` at N = 100 and 500: first (compiling) and cached solve,
-    against the VM solve of the N sweep (``vm``: its rows by N)."""
-    rows: list[Row] = []
-    for N, limit in ((100, 5.0), (500, 30.0)):
-        base = vm.get(N)
-        base_total = base["setup"] + base["build"] + base["solve"] if base else None
-        with tempfile.TemporaryDirectory() as cache:
-            for run_name in ("first (compiles)", "cached"):
-                t0 = time.perf_counter()
-                prob = ocp.cruise(n_intervals=N)
-                t_setup = time.perf_counter() - t0
-                t_build, t_solve, iters, _, _ = _solve_compiled(prob, cache)
-                total = t_setup + t_build + t_solve
-                rows.append(
-                    Row(
-                        "ocp",
-                        f"cruise 5000 s, N = {N}, compiled NLP, {run_name}",
-                        "build + solve (codegen=True)",
-                        total,
-                        "SX/MX VM (solve())",
-                        base_total,
-                        "s",
-                        f"<= {limit:g} s total",
-                        total <= limit,
-                        note=f"setup {t_setup:.2f} s, build (+compile) {t_build:.2f} s, solve "
-                        f"{t_solve:.2f} s, {iters} iterations, {t_solve / max(iters, 1):.3f} "
-                        "s/iteration",
-                    )
-                )
+def _others(problems, check, quick: bool) -> list[Row]:
+    """Climb and gust at their defaults: collocation against today's multiple shooting."""
+    rows = []
+    climb = dict(altitude_gain=100.0, distance=800.0, n_intervals=12, max_horizon=200.0)
+    gust = dict(wind=problems.fig7_gust(start=20.0), horizon=60.0, n_intervals=30)
+    for name, make in (
+        ("climb", lambda: problems.climb(**(climb if quick else {}))),
+        ("gust", lambda: problems.gust(**(gust if quick else {}))),
+    ):
+        shooting = problems.SHOOTING[name]
+        repeat = 1 if quick else _REPEAT
+        t_co, s_co, p_co = _timed(make, None, repeat)
+        t_ms, s_ms, p_ms = _timed(make, shooting, repeat)
+        t_old, _, _ = _timed(make, shooting, 1, jacobian="casadi")
+        ok, note = _parity(check, check(s_ms, p_ms), s_co, p_co)
+        rows.append(
+            Row(
+                "ocp",
+                f"{name} ({'small' if quick else 'defaults'}), build + solve",
+                "collocation (default)",
+                t_co,
+                "today's shooting (CasADi's derivatives)",
+                t_old,
+                "s",
+                ">= 5x at parity",
+                ok and t_old / t_co >= 5,
+                note=f"{p_co.transcription}; {note}; shooting with the assembled Jacobian "
+                f"{t_ms:.2f} s ({shooting.describe()})",
+            )
+        )
+    return rows
+
+
+def _warm_resolves(problems, quick: bool) -> list[Row]:
+    """Median time of a warm re-solve after a one-interval shift (5 shifts)."""
+    rows = []
+    cases = [("cruise 5000 s, N = 100", dict(horizon=5000.0, n_intervals=100))]
+    cases.append(("receding-horizon cruise 600 s, N = 60", dict(horizon=600.0, n_intervals=60)))
+    if quick:
+        cases = [("cruise 200 s, N = 10", dict(horizon=200.0, n_intervals=10))]
+    for label, kw in cases:
+        prob = problems.cruise(**kw)
+        solver = prob.solver()
+        plan = solver.solve(guess=problems.reference_guess(prob))
+        cold = plan.stats.build_time + plan.stats.solve_time
+        times, iterations = [], []
+        for _ in range(2 if quick else 6):
+            shifted = solver.shift(plan)
+            t0 = time.perf_counter()
+            plan = solver.solve(
+                x0=plan.x[1], t0=plan.t[1], u_prev=plan.u[0], guess=shifted, refine=0
+            )
+            times.append(time.perf_counter() - t0)
+            iterations.append(plan.stats.iterations)
+        warm = statistics.median(times[1:])  # the first builds the warm-start solver
+        rows.append(
+            Row(
+                "ocp",
+                f"{label}: warm re-solve after a one-interval shift (median)",
+                "solve(guess=shift(plan), refine=0)",
+                warm * 1e3,
+                "cold build + solve",
+                cold * 1e3,
+                "ms",
+                "<= 20 ms",
+                warm <= 0.020,
+                note=f"{plan.transcription}; iterations {iterations}",
+            )
+        )
+    return rows
+
+
+def _compiled(problems) -> list[Row]:
+    """Cruise N = 100 with a compiled NLP: a fresh cache (compiles), then the same cache."""
+    from airship_casadi.settings import CodegenOptions
+
+    rows = []
+    with tempfile.TemporaryDirectory() as cache:
+        cg = CodegenOptions(enabled=True, cache_dir=cache, verbose=False)
+
+        def make():
+            return problems.cruise(n_intervals=100)
+
+        first, _, _ = _timed(make, None, 1, codegen=cg)
+        again, _, p2 = _timed(make, None, _REPEAT, codegen=cg)
+        vm, _, _ = _timed(make, None, _REPEAT)
+        rows.append(
+            Row(
+                "ocp",
+                "cruise 5000 s, N = 100, compiled NLP, warm cache",
+                "collocation, codegen",
+                again,
+                "collocation, VM",
+                vm,
+                "s",
+                "<= 0.1 s",
+                again <= 0.1,
+                note=f"first run (compiles into a fresh cache) {first:.2f} s; "
+                f"{p2.stats.iterations} iterations",
+            )
+        )
     return rows
 
 
@@ -176,22 +267,23 @@ def _plot(horizon: float) -> None:
     import matplotlib.pyplot as plt
 
     N = [r["N"] for r in _LAST]
-    pos = list(range(len(N)))  # N = 50 … 800 evenly spaced, labelled
-    fig, axes = plt.subplots(1, 3, figsize=(12, 3.6))
-    axes[0].plot(pos, [r["setup"] + r["build"] for r in _LAST], "o-", label="construction")
-    axes[0].plot(pos, [r["solve"] for r in _LAST], "s-", label="Ipopt solve")
-    axes[0].set_ylabel("time (s)")
+    pos = list(range(len(N)))
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    for key, style in (("shooting", "o-"), ("collocation", "s-")):
+        label = "multiple shooting" if key == "shooting" else "collocation (default)"
+        axes[0].plot(pos, [r[key] for r in _LAST], style, label=label)
+    axes[0].set_ylabel("build + solve (s)")
+    axes[0].set_yscale("log")
     axes[0].legend()
-    axes[1].plot(pos, [r["iterations"] for r in _LAST], "o-")
+    axes[1].plot(pos, [r["it_ms"] for r in _LAST], "o-", label="multiple shooting")
+    axes[1].plot(pos, [r["it_co"] for r in _LAST], "s-", label="collocation (all rounds)")
     axes[1].set_ylabel("Ipopt iterations")
-    axes[2].plot(pos, [r["per_iter"] for r in _LAST], "o-")
-    axes[2].set_ylabel("time per iteration (s)")
+    axes[1].legend()
     for ax in axes:
-        ax.set_xlabel("shooting intervals N")
+        ax.set_xlabel("control intervals N")
         ax.set_xticks(pos, [str(n) for n in N])
-        ax.set_ylim(bottom=0)
         ax.grid(True, alpha=0.3)
-    fig.suptitle(f"cruise, {horizon:g} s horizon (RK4 steps <= 1 s)")
+    fig.suptitle(f"cruise, {horizon:g} s horizon: multiple shooting vs collocation at parity")
     fig.tight_layout()
     fig.savefig(_PLOT, dpi=110)
     plt.close(fig)
@@ -202,12 +294,13 @@ def EXTRA_MARKDOWN() -> str:
     if not _LAST:
         return ""
     lines = [
-        "| N | construction (s) | solve (s) | iterations | s / iteration |",
-        "|---:|---:|---:|---:|---:|",
+        "| N | shooting (s) | iterations | collocation (s) | iterations | parity | ratio |",
+        "|---:|---:|---:|---:|---:|---|---:|",
     ]
     lines += [
-        f"| {r['N']} | {r['setup'] + r['build']:.2f} | {r['solve']:.2f} | {r['iterations']} | "
-        f"{r['per_iter']:.3f} |"
+        f"| {r['N']} | {r['shooting']:.2f} | {r['it_ms']} | {r['collocation']:.3f} | "
+        f"{r['it_co']} | {'yes' if r['parity'] else '**no**'} | "
+        f"{r['shooting'] / r['collocation']:.0f}x |"
         for r in _LAST
     ]
     plot = f"\n\n![cruise vs N]({_PLOT.name})" if _LAST[-1].get("plotted") else ""
@@ -215,7 +308,7 @@ def EXTRA_MARKDOWN() -> str:
 
 
 def main() -> None:
-    cli(run, __doc__, "500 s horizon, N = 20 and 50", extra=EXTRA_MARKDOWN)
+    cli(run, __doc__, "500 s horizon, N = 20 and 50, small climb and gust", extra=EXTRA_MARKDOWN)
 
 
 if __name__ == "__main__":

@@ -29,7 +29,7 @@ from dataclasses import dataclass, replace
 import casadi as ca
 import numpy as np
 
-from ..codegen import compiled_nlpsol
+from ..codegen import compiled, compiled_nlpsol
 from ..errors import InputError, ParameterError, SolverError
 from ..settings import CodegenLike, CodegenOptions
 from ..trajectory import Trajectory
@@ -53,6 +53,8 @@ _REFINED = 1e-6
 #: Ipopt options of the first solve of a corrected collocation: it is corrected anyway, so it
 #: stops at a looser tolerance (the corrected rounds solve to Ipopt's default 1e-8).
 _ROUGH_OPTIONS = {"ipopt.tol": 1e-4}
+#: Relative distance below which a free final time counts as on its bound (Ipopt's tolerance).
+_ON_BOUND = 1e-8
 #: Largest change of a held (lateral) state that a new start may bring.
 _HELD_TOL = 1e-9
 
@@ -70,12 +72,16 @@ _HINTS = {
     "Invalid_Option": "an Ipopt option is invalid (this casadi build has the MUMPS linear solver "
     "only)",
 }
-#: Ipopt options of a warm start (primal and dual solution of a previous solve).
+#: Ipopt options of a warm start (primal and dual solution of a previous solve): the start
+#: point is kept (bound pushes 1e-12) and the barrier starts small and decreases monotonically
+#: (measured: after a one-interval shift 5-6 iterations instead of 7-10 with the adaptive
+#: strategy on the 5000 s cruise, 2 on a 600 s receding horizon).
 _WARM_OPTIONS = {
     "ipopt.warm_start_init_point": "yes",
-    "ipopt.warm_start_bound_push": 1e-9,
-    "ipopt.warm_start_mult_bound_push": 1e-9,
-    "ipopt.mu_init": 1e-6,
+    "ipopt.warm_start_bound_push": 1e-12,
+    "ipopt.warm_start_mult_bound_push": 1e-12,
+    "ipopt.mu_strategy": "monotone",
+    "ipopt.mu_init": 1e-9,
 }
 
 
@@ -195,8 +201,9 @@ class OcpSolver:
         self._rates()
         self._objective()
         self._assemble(hessian, bool(expand), bool(verbose), ipopt or {})
-        self._cold = self._nlpsol(_ROUGH_OPTIONS if self.transcription.refine else {})
+        self._cold = self._nlpsol({})
         self._warm: ca.Function | None = None
+        self._rough: ca.Function | None = None
         self.build_time = time.perf_counter() - t_start
         self._pending_build = self.build_time
 
@@ -472,8 +479,23 @@ class OcpSolver:
 
     def _nlpsol(self, extra: dict) -> ca.Function:
         opts = {**self._options, **extra, **self._user_ipopt}
-        name = f"ocp_{self.problem.name}_{self.transcription.name}"
-        return compiled_nlpsol(name, "ipopt", self._nlp, opts, self.codegen)
+        return compiled_nlpsol(self._name, "ipopt", self._nlp, opts, self.codegen)
+
+    @property
+    def _name(self) -> str:
+        return f"ocp_{self.problem.name}_{self.transcription.name}"
+
+    def _sibling(self, extra: dict, suffix: str) -> ca.Function:
+        """Ipopt with the options ``extra`` on the cold solver's own functions (compiled ones
+        too), so nothing is derived or compiled again: the warm-start and the rough solver."""
+        shared = {
+            option: self._cold.get_function(f"nlp_{name}")
+            for option, name in (("jac_g", "jac_g"), ("grad_f", "grad_f"), ("hess_lag", "hess_l"))
+            if self._cold.has_function(f"nlp_{name}")
+        }
+        opts = {**self._options, **extra, **self._user_ipopt, **shared}
+        opts.pop("expand")  # the shared functions are already what expanding would make
+        return ca.nlpsol(f"{self._name}_{suffix}", "ipopt", self._cold.oracle(), opts)
 
     def solver_options(self) -> dict:
         """The ``nlpsol("ipopt")`` options of the cold solve (to pass the same NLP to another
@@ -562,8 +584,11 @@ class OcpSolver:
         """Defect-correction offsets at the point ``w``: the reference integrator's end state of
         every interval minus the transcription's (na x N, scaled)."""
         prob, N, na, nf = self.problem, self.problem.N, self._na, self._nf
-        if self._ends is None:
-            self._ends = (self.intervals.mapped(N), self._reference.mapped(N))
+        if self._ends is None:  # compiled along with the NLP when it is
+            self._ends = (
+                compiled(self.intervals.mapped(N), self.codegen),
+                compiled(self._reference.mapped(N), self.codegen),
+            )
         coll, ref = self._ends
         nodes, u, T = self._unpack(w)
         W = w[: self._rows_w * N].reshape(N, self._rows_w).T
@@ -665,7 +690,9 @@ class OcpSolver:
         return self._pack(t0, T, lambda ts: _interp(ts, t_g, x_g), u), {}
 
     # ------------------------------------------------------------------ solve
-    def solve(self, x0=None, t0: float = 0.0, u_prev=None, guess=None) -> Plan:
+    def solve(
+        self, x0=None, t0: float = 0.0, u_prev=None, guess=None, refine: int | None = None
+    ) -> Plan:
         """Solve from the start ``x0`` at ``t0``; returns a :class:`Plan` or raises
         :class:`~airship_casadi.errors.SolverError`. Nothing is rebuilt.
 
@@ -688,6 +715,10 @@ class OcpSolver:
             :class:`~airship_casadi.trajectory.Trajectory` or a dict with ``t`` (s, absolute),
             ``x`` ``(len(t), nx)`` and optionally ``u`` (full controls per sample): interpolated
             onto the nodes and the transcription's internal points.
+        refine : int or None
+            Most rounds of defect correction in this solve (a corrected collocation only);
+            default the transcription's ``refine``. A receding horizon may pass 0: the offsets of
+            the warm-start plan (shifted with it) are used as they are.
 
         Returns
         -------
@@ -703,13 +734,20 @@ class OcpSolver:
         lbw, ubw, lbg, ubg = self._bounds(t0)
         refining = self._reference is not None
         offset = guess.offset if refining and warm else None
+        rounds = self.transcription.refine if refine is None else int(refine)
+        if rounds < 0:
+            raise ParameterError(f"refine must be an integer >= 0 or None, got {refine!r}")
+        rounds = rounds if refining else 0
         elapsed, iterations = 0.0, 0
-        for round_ in range(1 + (self.transcription.refine if refining else 0)):
+        for round_ in range(1 + rounds):
+            t_b = time.perf_counter()
             if warm and self._warm is None:
-                t_b = time.perf_counter()
-                self._warm = self._nlpsol(_WARM_OPTIONS)
+                self._warm = self._sibling(_WARM_OPTIONS, "warm")
                 build += time.perf_counter() - t_b
-            solver = self._warm if warm else self._cold
+            if not warm and rounds and self._rough is None:
+                self._rough = self._sibling(_ROUGH_OPTIONS, "rough")
+                build += time.perf_counter() - t_b
+            solver = self._warm if warm else (self._rough if rounds else self._cold)
             p = self._parameters(x0, u_prev, t0, offset)
             t1 = time.perf_counter()
             sol = solver(x0=np.clip(w, lbw, ubw), p=p, lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg, **warm)
@@ -717,12 +755,12 @@ class OcpSolver:
             iterations += int(st.get("iter_count", 0))
             w = np.asarray(sol["x"]).ravel()
             warm = {"lam_x0": np.asarray(sol["lam_x"]).ravel(), "lam_g0": sol["lam_g"]}
-            if refining and st["success"] and round_ < self.transcription.refine:
+            if st["success"] and round_ < rounds:
                 new = self._offsets(w, x0, t0)
                 change = np.abs(new - (0.0 if offset is None else offset)).max()
                 offset = new
                 elapsed += time.perf_counter() - t1
-                if change <= _REFINED and solver is self._warm:
+                if change <= _REFINED and solver is not self._rough:
                     break
                 continue
             elapsed += time.perf_counter() - t1
@@ -737,8 +775,12 @@ class OcpSolver:
             n_decision=self.n_decision,
             n_constraints=self.n_constraints,
         )
-        if self.problem.free_final_time:  # Ipopt may leave a bound by its relaxation (1e-8)
-            w[-1] = np.clip(w[-1], lbw[-1], ubw[-1])
+        if self.problem.free_final_time:  # a final time on its bound to Ipopt's tolerance is on it
+            T = np.clip(w[-1], lbw[-1], ubw[-1])
+            for bound in (lbw[-1], ubw[-1]):
+                if abs(T - bound) <= _ON_BOUND * abs(bound):
+                    T = bound
+            w[-1] = T
         gval = np.asarray(sol["g"]).ravel()
         viol = np.maximum(np.maximum(lbg - gval, gval - ubg), 0.0)
         if not stats.success:
