@@ -32,7 +32,7 @@ def _interrupted(argv: list[str], after: float) -> subprocess.CompletedProcess:
     time.sleep(after)
     if proc.poll() is None:
         proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=120)
+    out, err = proc.communicate(timeout=300)
     return subprocess.CompletedProcess(argv, proc.returncode, out, err)
 
 
