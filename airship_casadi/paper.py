@@ -21,7 +21,7 @@ from .errors import InputError
 from .outputs import OutputFolder, atomic_file, write_text
 from .params import AirshipParams
 from .plotting.paper import FIGURES, draw
-from .scenarios import AFT_KEPT, GUST_START, SCENARIO_NAMES, Scenario, half_tank_time, scenario
+from .scenarios import GUST_START, SCENARIO_NAMES, Scenario, half_tank_time, scenario
 from .settings import CodegenLike, IntegratorLike
 from .trajectory import Trajectory
 
@@ -99,7 +99,7 @@ def comparison(runs: Runs, params: AirshipParams | None = None) -> list[Check]:
     params = params or AirshipParams.as500()
     t_half = half_tank_time(params)
     thrust, elev, gust = runs["thrust"], runs["elevator"], runs["gust"]
-    N, NB, A, AK = (thrust[c] for c in ("Normal", "No burn", "Aft tank", AFT_KEPT))
+    N, NB, A = (thrust[c] for c in ("Normal", "No burn", "Aft tank"))
     checks: list[Check] = []
 
     def add(source, statement, simulated, criterion, verdict):
@@ -136,29 +136,29 @@ def comparison(runs: Runs, params: AirshipParams | None = None) -> list[Check]:
         "about = ±20 %",
         _about(dalt, 1e4),
     )
-    for label, tr in (("Aft tank", A), (AFT_KEPT, AK)):
-        d = _deg(tr, t_half) - _deg(NB, t_half)
-        drift = _deg(tr, t_half) - _deg(tr, 300)
-        add(
-            "Fig. 2",
-            f"{label}: the attitude impact of fuel burn has the opposite direction to Normal",
-            f"theta {_deg(tr, 300):.2f} -> {_deg(tr, t_half):.2f} deg (drift {drift:+.2f} deg); "
-            f"{d:+.2f} deg vs No burn at half tank (Normal {dth:+.2f})",
-            "pitch vs No burn of opposite sign to Normal's",
-            HOLDS if d * dth < 0 else FAILS,
-        )
-        alt_gain = _at(tr, "altitude", t_half) - _at(NB, "altitude", t_half)
-        add(
-            "Fig. 3",
-            f"{label}: accompanying reduction in altitude increase (vs No burn)",
-            f"{alt_gain:+.3g} m vs No burn at half tank",
-            "altitude below No burn's",
-            HOLDS if alt_gain < 0 else FAILS,
-        )
-    drifts = {c: abs(_deg(thrust[c], t_half) - _deg(thrust[c], t_half - 500)) for c in thrust}
-    ok = (
-        all(drifts[c] > 1e-3 for c in ("Normal", "Aft tank", AFT_KEPT)) and drifts["No burn"] < 1e-6
+    d = _deg(A, t_half) - _deg(NB, t_half)
+    drift = _deg(A, t_half) - _deg(A, 300)
+    add(
+        "Fig. 2",
+        "Aft tank: the attitude impact of fuel burn has the opposite direction to Normal",
+        f"theta {_deg(A, 300):.2f} -> {_deg(A, t_half):.2f} deg (drift {drift:+.2f} deg); "
+        f"{d:+.2f} deg vs No burn at half tank (Normal {dth:+.2f})",
+        "pitch vs No burn of opposite sign to Normal's",
+        HOLDS if d * dth < 0 else FAILS,
     )
+    alt_gain = _at(A, "altitude", t_half) - _at(NB, "altitude", t_half)
+    add(
+        "Fig. 3",
+        "Aft tank: accompanying reduction in altitude increase (vs No burn)",
+        f"{alt_gain:+.3g} m vs No burn at half tank",
+        "altitude below No burn's",
+        HOLDS if alt_gain < 0 else FAILS,
+    )
+    drifts = {
+        c: abs(_deg(thrust[c], t_half) - _deg(thrust[c], t_half - 500))
+        for c in ("Normal", "No burn", "Aft tank")
+    }
+    ok = all(drifts[c] > 1e-3 for c in ("Normal", "Aft tank")) and drifts["No burn"] < 1e-6
     add(
         "Figs. 2-3",
         "Normal and Aft tank never reach a trimmed steady state; No burn does",

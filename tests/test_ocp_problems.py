@@ -45,9 +45,11 @@ def test_cruise_holds_pitch_and_path_in_replay(burning_model, normal_start, crui
 def test_cruise_solution_is_continuous(cruise_plan):
     """The plan's nodes are a trajectory of the planner's own integrator under the plan's
     controls."""
+    from airship_casadi.ocp import MultipleShooting
+
     prob, plan = cruise_plan
     free = plan.u[:, [plan.control_names.index(c) for c in plan.free_controls]]
-    x_roll = prob.rollout(free)
+    x_roll = MultipleShooting().rollout(prob, free)
     theta, z = plan.state_names.index("theta"), plan.state_names.index("z")
     assert np.max(np.abs(x_roll[:, theta] - plan.x[:, theta])) < 1e-6
     assert np.max(np.abs(x_roll[:, z] - plan.x[:, z])) < 1e-3
@@ -221,6 +223,8 @@ def test_exact_and_objective_hessians_find_the_same_plan(cruise_plan):
 def test_iteration_limit_with_controls_on_bounds_says_probably_infeasible(
     burning_model, normal_start
 ):
+    from airship_casadi.ocp import MultipleShooting
+
     prob = problems.cruise(
         burning_model,
         start=normal_start,
@@ -228,6 +232,7 @@ def test_iteration_limit_with_controls_on_bounds_says_probably_infeasible(
         n_intervals=4,
         pitch_tolerance=0.02 * DEG,
         bounds={"delta_e": (-0.01 * DEG, 0.01 * DEG), "T_main": (19.9, 20.1)},
+        transcription=MultipleShooting(),
     )
     with pytest.raises(SolverError) as err:
         prob.solve(guess=problems.reference_guess(prob), ipopt={"max_iter": 3})

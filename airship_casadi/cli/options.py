@@ -16,6 +16,7 @@ __all__ = [
     "positive",
     "numbers",
     "integer_at_least",
+    "named_value",
     "CODEGEN_CHOICES",
     "add_codegen_argument",
     "codegen_switch",
@@ -84,6 +85,28 @@ def integer_at_least(option: str, minimum: int):
     return parse
 
 
+def named_value(unit: str, timed: bool = False):
+    """An argparse type: ``NAME=VALUE`` (``VALUE`` in ``unit``) as ``(name, value)``; with
+    ``timed``, ``NAME=VALUE[@T]`` as ``(name, value, T or None)`` (``T`` in s). The name is
+    checked later, against the airship's layout."""
+    form = f"NAME={unit.upper()}" + ("[@T]" if timed else "")
+
+    def parse(text: str):
+        name, sep, rest = text.partition("=")
+        value, at, when = rest.partition("@")
+        if not sep or not name.strip() or (at and not timed):
+            raise argparse.ArgumentTypeError(f"expected {form}, got {text!r}")
+        try:
+            parsed = (name.strip(), number(value), number(when) if at else None)
+        except argparse.ArgumentTypeError:
+            raise argparse.ArgumentTypeError(
+                f"expected {form} with numbers, got {text!r}"
+            ) from None
+        return parsed if timed else parsed[:2]
+
+    return parse
+
+
 def record_given(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """Make ``parser`` remember which options the command line gave (not their defaults), for
     :func:`refuse`: each option's action records its option string when argparse calls it."""
@@ -128,7 +151,8 @@ def add_airship_arguments(group) -> None:
         "--params",
         default=None,
         metavar="FILE.toml",
-        help="airship parameter TOML file (default: AS500)",
+        help="airship parameter TOML file, or the name of an example parameter set "
+        "(as500_two_tanks, as500_ballonets; docs/model.md); default: AS500",
     )
     group.add_argument(
         "--aero-reading",
@@ -140,9 +164,12 @@ def add_airship_arguments(group) -> None:
 
 
 def params_from_args(args):
-    """The airship the ``--params``/``--aero-reading`` options of ``args`` select."""
+    """The airship the ``--params``/``--aero-reading`` options of ``args`` select (``--params``:
+    a TOML file, or the name of an example parameter set that is not also a file)."""
+    from pathlib import Path
+
     from ..errors import InputError
-    from ..params import AirshipParams
+    from ..params import EXAMPLES, AirshipParams
 
     if args.params:
         if args.aero_reading is not None:
@@ -150,6 +177,8 @@ def params_from_args(args):
                 "--aero-reading applies to the built-in AS500; a --params file states its own "
                 'coefficients (write [aero] reading = "printed" in the file instead)'
             )
+        if args.params in EXAMPLES and not Path(args.params).exists():
+            return AirshipParams.example(args.params)
         return AirshipParams.load_toml(args.params)
     return AirshipParams.as500(args.aero_reading or "figures")
 

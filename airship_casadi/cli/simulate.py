@@ -14,6 +14,7 @@ from .options import (
     add_codegen_argument,
     codegen_switch,
     integer_at_least,
+    named_value,
     number,
     numbers,
     one_line_errors,
@@ -30,6 +31,8 @@ Examples:
   airship-casadi simulate --scenario gust --case "No fuel" --out nf.csv
   airship-casadi simulate --duration 300 --thrust 20 --elevator 10 --elevator-time 100 \\
       --gust=-10,0,0,150,20 --out run.csv
+  airship-casadi simulate --params as500_ballonets --flow blower_1=0.01@60 --flow valve_2=0.01@60 \\
+      --mass m_air_1=0.5 --duration 600 --out trim.csv
 Output: header 't' then every channel (states, controls, wind, derived outputs); SI units, radians.
 """
 
@@ -59,7 +62,9 @@ def register(sub) -> None:
         help="run this scenario instead of the options below",
     )
     src.add_argument(
-        "--case", help="only this case of the scenario (e.g. 'Normal', 'No burn', 'No fuel')"
+        "--case",
+        help="only this case of the scenario (e.g. 'Normal', 'No burn', 'No fuel'), or a variant "
+        "that is not the paper's ('Aft tank, rigid part unchanged'; docs/scenarios.md)",
     )
     p.add_argument(
         "--dt", type=positive, default=1.0, help="output step (s), default 1 (both kinds of run)"
@@ -75,7 +80,19 @@ def register(sub) -> None:
         "--fuel", type=number, default=None, help="initial fuel of each tank (kg), default full"
     )
     user.add_argument(
-        "--no-burn", action="store_true", help="freeze the fuel mass (no time-varying mass effect)"
+        "--mass",
+        type=named_value("kg"),
+        action="append",
+        default=[],
+        metavar="NAME=KG",
+        help="initial mass of one tank or ballonet by state name (m_fuel_j, m_air_b), kg; "
+        "repeatable; overrides --fuel",
+    )
+    user.add_argument(
+        "--no-burn",
+        action="store_true",
+        help="freeze the masses (no time-varying mass effect: no burn, no transfer, no ballonet "
+        "flow)",
     )
     user.add_argument(
         "--thrust", type=number, default=20.0, help="main thrust T_main (N), default 20"
@@ -97,6 +114,15 @@ def register(sub) -> None:
     )
     user.add_argument(
         "--rudder", type=number, default=0.0, help="rudder deflection delta_r (deg), default 0"
+    )
+    user.add_argument(
+        "--flow",
+        type=named_value("kg/s", timed=True),
+        action="append",
+        default=[],
+        metavar="NAME=KG/S[@T]",
+        help="a mass-flow control of the airship (pump_i, blower_b, valve_b; kg/s), from the "
+        "start or from time T (s) on; repeatable",
     )
     user.add_argument(
         "--wind", type=numbers(3), default=None, metavar="WX,WY,WZ", help="steady wind, NED (m/s)"
@@ -148,6 +174,7 @@ def register(sub) -> None:
 
 
 def _user_case(args, params):
+    from ..errors import InputError
     from ..model import AirshipModel
     from ..scenarios import Case
     from ..schedules import ControlSchedule, Step
@@ -156,6 +183,23 @@ def _user_case(args, params):
     if args.fuel is not None:
         params = params.with_fuel([args.fuel] * params.n_tanks)
     model = AirshipModel(params, time_varying_mass=not args.no_burn)
+    lay = model.layout
+    x0 = model.hover_state(args.altitude)
+    for name, kg in args.mass:
+        if name not in lay.state.group("mass"):
+            raise InputError(
+                f"--mass: unknown tank or ballonet {name!r}; this airship has "
+                f"{list(lay.state.group('mass'))}"
+            )
+        x0[lay.state.index(name)] = kg
+    flows = {}
+    for name, value, when in args.flow:
+        if name not in lay.control.group("flows"):
+            raise InputError(
+                f"--flow: unknown mass-flow control {name!r}; this airship has "
+                f"{list(lay.control.group('flows')) or 'none'}"
+            )
+        flows[name] = value if when is None else Step(when, value)
     de = np.radians(args.elevator)
     ctrl = ControlSchedule(
         T_main=args.thrust,
@@ -163,6 +207,8 @@ def _user_case(args, params):
         gamma=np.radians(args.tilt),
         delta_r=np.radians(args.rudder),
         delta_e=de if args.elevator_time is None else Step(args.elevator_time, de),
+        **flows,
+        layout=lay.control,
     )
     parts = []
     if args.wind is not None:
@@ -177,7 +223,7 @@ def _user_case(args, params):
         )
     wind = SumWind(parts) if parts else None
     t_grid = np.r_[np.arange(0.0, args.duration, args.dt), args.duration]
-    return t_grid, [Case("run", model, model.hover_state(args.altitude), ctrl, wind)]
+    return t_grid, [Case("run", model, model.check_state(x0), ctrl, wind)]
 
 
 #: Largest output a user-given run may produce (bytes held in memory while it is written).
