@@ -20,6 +20,7 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "studies.md"
+DATA = Path(__file__).resolve().parents[1] / "airship_casadi" / "data"
 MAP = {
     "job": "modes",
     "modes": {"controls": {"T_main": 20.0}},
@@ -186,3 +187,7 @@ def test_parameter_paths_set_one_number():
     assert with_parameters(data2, {"tanks.aux.x": 0.5}).tanks[1].full_cm[0] == 0.5
     with pytest.raises(InputError, match="not one number"):
         parameter_field("rigid_cm", data)
+    ballonets = AirshipParams.load_toml(DATA / "as500_ballonets.toml")
+    data3 = json.loads(json.dumps(ballonets.to_dict()))
+    assert with_parameters(data3, {"ballonets.fore.x": 1.5}).ballonets[0].center[0] == 1.5
+    assert parameter_field("ballonets.aft.volume", data3).unit == "m^3"

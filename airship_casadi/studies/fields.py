@@ -4,12 +4,13 @@ A :class:`Field` is one named input of a case with its type (``float``, ``int`` 
 unit; :meth:`Field.coerce` checks a value against it.
 
 **Parameter paths** name one scalar of the parameter set (:meth:`AirshipParams.to_dict` form),
-dot-separated: ``rigid_cm.z``, ``air_density``, ``aero.CM1``, ``buoyancy.center.x``. Tanks and
-engines are named: ``tanks.main.capacity``, ``engines.tail.burn_rate``; ``tank.<field>`` is the
-only tank of a one-tank airship. The components ``x``, ``y``, ``z`` of a tank are those of its
-full-tank CM (``tank.x`` = ``tanks.main.full_cm.x``), of an engine those of its position; of any
-other 3-vector its components. Moving a tank moves only the tank (the rigid part keeps its CM);
-changing a capacity keeps the tank's fill fraction.
+dot-separated: ``rigid_cm.z``, ``air_density``, ``aero.CM1``, ``buoyancy.center.x``. Parts in
+lists are named: ``tanks.main.capacity``, ``engines.tail.burn_rate``, ``ballonets.fore.volume``;
+``tank.<field>`` is the only tank of a one-tank airship. The components ``x``, ``y``, ``z`` of a
+tank are those of its full-tank CM (``tank.x`` = ``tanks.main.full_cm.x``), of an engine those of
+its position, of a ballonet those of its centre; of any other 3-vector its components. Moving a
+tank moves only the tank (the rigid part keeps its CM); changing a capacity keeps the tank's fill
+fraction.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ __all__ = ["Field", "KINDS", "parameter_field", "with_parameters"]
 KINDS = (float, int, str)
 _AXES = ("x", "y", "z")
 #: The vector that ``x``/``y``/``z`` of a named part stand for.
-_VECTOR_OF = {"tanks": "full_cm", "engines": "position"}
+_VECTOR_OF = {"tanks": "full_cm", "engines": "position", "ballonets": "center"}
 #: Units of parameter keys (SI); other keys (aerodynamic coefficients, shares) are listed bare.
 _UNITS = {
     "full_cm": "m",
@@ -114,6 +115,11 @@ def _unit(unit: str) -> str:
     return f" ({unit})" if unit else ""
 
 
+def _named_parts(value: Any) -> bool:
+    """Whether ``value`` is a list of named tables (tanks, engines, ballonets …)."""
+    return isinstance(value, list) and all(isinstance(v, dict) and "name" in v for v in value)
+
+
 def _locate(data: dict, path: str) -> tuple[Any, Any, Any, str]:
     """(container, key, value, name of the last table key) of the scalar ``path`` names in the
     parameter data ``data``."""
@@ -129,7 +135,7 @@ def _locate(data: dict, path: str) -> tuple[Any, Any, Any, str]:
                 f"write tanks.<name>.{'.'.join(parts[1:]) or '<field>'}"
             )
         node, owner, parts = tanks[0], "tanks", parts[1:]
-    elif parts[0] in _VECTOR_OF:
+    elif _named_parts(data.get(parts[0])):
         items = {it["name"]: it for it in data[parts[0]]}
         if len(parts) < 3 or parts[1] not in items:
             raise InputError(
@@ -138,7 +144,7 @@ def _locate(data: dict, path: str) -> tuple[Any, Any, Any, str]:
         node, owner, parts = items[parts[1]], parts[0], parts[2:]
     if not parts or not all(parts):
         raise InputError(f"{path!r} does not name a parameter")
-    if owner is not None and parts[0] in _AXES:
+    if owner in _VECTOR_OF and parts[0] in _AXES:
         parts = [_VECTOR_OF[owner], *parts]
     container, key, name = None, None, ""
     for part in parts:

@@ -1,14 +1,14 @@
 """The ``modes`` job: trim, linearise there and name the modes — one point of a stability map.
 
 Each case solves a :class:`~airship_casadi.trim.TrimSpec` (the settings table ``[modes]`` holds
-its fields: targets, free and fixed controls, bounds, wind; the axes may set ``fuel_fraction``,
-the targets and ``controls.<name>``), linearises the burning model at the trim, drops position,
+its fields: targets, free and fixed controls, bounds, wind, masses; the axes may set
+``fuel_fraction``, ``air_fraction``, the targets and ``controls.<name>``), linearises the burning model at the trim, drops position,
 heading and fuel, and names the modes (:mod:`airship_casadi.modes`), exactly as
 ``airship-casadi modes`` does. Every case starts from the trimmer's own initial guess, never from
 another case, so a case's row does not depend on which worker ran it or in what order.
 
-Outputs: ``trim.<state>`` (phi … r), ``trim.<control>``, ``trim.airspeed``, ``trim.alpha``,
-``trim.beta``, ``trim.flight_path_angle``, ``trim.total_mass``, ``trim.cm_x|y|z``,
+Outputs: ``trim.<state>`` (phi … r and the masses), ``trim.<control>``, ``trim.airspeed``,
+``trim.alpha``, ``trim.beta``, ``trim.flight_path_angle``, ``trim.total_mass``, ``trim.cm_x|y|z``,
 ``trim.solver``, ``trim.iterations``, ``trim.residual``; ``modes.stable`` (every eigenvalue in
 the left half-plane), ``modes.max_real`` (the largest real part, 1/s); and per mode name (spaces
 as underscores, e.g. ``pitch_pendulum``) its ``.damping``, ``.frequency`` (natural, rad/s),
@@ -18,11 +18,13 @@ them (largest real part) is reported.
 
 from __future__ import annotations
 
+import dataclasses
+import json
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
 from ..errors import InputError, ParameterError
-from ..layout import CONTROL_NAMES, unit
+from ..layout import CONTROL_NAMES, SystemLayout, system_layout, unit
 from ..linearize import Linearizer, linearize_trims
 from ..model import AirshipModel
 from ..modes import modes_of
@@ -45,18 +47,15 @@ MODE_ATTRIBUTES = {
     "imag": "rad/s",
 }
 _TRIM_STATES = ("phi", "theta", "u", "v", "w", "p", "q", "r")
+#: The states a trim is given, not solved for (not reported).
+_GIVEN = ("x", "y", "z", "psi")
+#: The settings: every field of TrimSpec but its layout (the airship's), as plain data.
 _DEFAULTS = {
-    "fuel_fraction": 1.0,
-    "airspeed": None,
-    "flight_path_angle": None,
-    "sideslip": None,
-    "turn_rate": None,
-    "free": [],
-    "controls": {},
-    "bounds": {},
-    "wind": [0.0, 0.0, 0.0],
-    "heading": 0.0,
-    "altitude": 20.0,
+    f.name: json.loads(
+        json.dumps(f.default_factory() if callable(f.default_factory) else f.default)
+    )
+    for f in dataclasses.fields(TrimSpec)
+    if f.name != "layout"
 }
 _DERIVED_UNITS = {
     "airspeed": "m/s",
@@ -70,7 +69,7 @@ _DERIVED_UNITS = {
 }
 
 
-def _trim_spec(settings: Mapping, values: Mapping[str, Any]) -> TrimSpec:
+def _trim_spec(settings: Mapping, values: Mapping[str, Any], layout: SystemLayout) -> TrimSpec:
     request = {k: v for k, v in settings.items() if k != "controls"}
     controls = dict(settings["controls"])
     for name, value in values.items():
@@ -78,7 +77,7 @@ def _trim_spec(settings: Mapping, values: Mapping[str, Any]) -> TrimSpec:
             controls[name.split(".", 1)[1]] = value
         else:
             request[name] = value
-    return TrimSpec(**request, controls=controls)
+    return TrimSpec(**request, controls=controls, layout=layout)
 
 
 class TrimModes(Job):
@@ -93,6 +92,8 @@ class TrimModes(Job):
         "sideslip": Field("sideslip", float, "rad", "trim target sideslip"),
         "turn_rate": Field("turn_rate", float, "rad/s", "trim target turn rate"),
         "heading": Field("heading", float, "rad", "yaw angle of the trim (matters with wind)"),
+        "air_fraction": Field("air_fraction", float, "-", "air in every ballonet / capacity"),
+        "total_fuel": Field("total_fuel", float, "kg", "trim target: total fuel mass"),
     }
     outputs = (
         *(f"trim.{n}" for n in _TRIM_STATES + CONTROL_NAMES + DERIVED_COLUMNS),
@@ -118,8 +119,8 @@ class TrimModes(Job):
         ``params`` as for :meth:`Job.settings`."""
         s = settings_table(table, where, _DEFAULTS)
         try:
-            spec = TrimSpec(**s)
-        except (ParameterError, TypeError) as exc:
+            spec = Trimmer(params).bind(TrimSpec(**s, layout=system_layout(params)))
+        except (ParameterError, InputError, TypeError) as exc:
             raise InputError(f"{where}: {exc}") from None
         return {
             **s,
@@ -127,12 +128,13 @@ class TrimModes(Job):
             "controls": dict(spec.controls),
             "bounds": {k: list(v) for k, v in spec.bounds.items()},
             "wind": list(spec.wind),
+            "masses": dict(spec.masses),
         }
 
     def check_values(self, settings: Mapping, values: Mapping[str, Any]) -> None:
-        """The trim request with ``values`` must be valid (``settings`` as for
-        :meth:`Job.check_values`)."""
-        _trim_spec(settings, values)
+        """Each of ``values`` must be a valid trim field (the fuel fraction in [0, 1], the
+        targets in range); ``settings`` as for :meth:`Job.check_values`."""
+        TrimSpec(**{k: v for k, v in values.items() if not k.startswith("controls.")})
 
     def prepare(
         self, params: AirshipParams, settings: Mapping, codegen: CodegenLike, context: Mapping
@@ -145,9 +147,9 @@ class TrimModes(Job):
         """Trim, linearise and name the modes (module docstring); ``prepared``, ``settings`` and
         ``values`` as for :meth:`Job.run`."""
         trimmer, linearizer = prepared
-        trim = trimmer.solve(_trim_spec(settings, values))
+        trim = trimmer.solve(_trim_spec(settings, values, trimmer.model.layout))
         lm = linearize_trims([trim], linearizer).reduce(DROPPED)
-        out: dict[str, Any] = {f"trim.{n}": trim.state[n] for n in _TRIM_STATES}
+        out: dict[str, Any] = {f"trim.{n}": v for n, v in trim.state.items() if n not in _GIVEN}
         out.update({f"trim.{n}": v for n, v in trim.control.items()})
         cm = trim.derived["cm"]
         out.update(
