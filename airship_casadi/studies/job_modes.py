@@ -2,10 +2,11 @@
 
 Each case solves a :class:`~airship_casadi.trim.TrimSpec` (the settings table ``[modes]`` holds
 its fields: targets, free and fixed controls, bounds, wind, masses; the axes may set
-``fuel_fraction``, ``air_fraction``, the targets and ``controls.<name>``), linearises the burning model at the trim, drops position,
-heading and fuel, and names the modes (:mod:`airship_casadi.modes`), exactly as
-``airship-casadi modes`` does. Every case starts from the trimmer's own initial guess, never from
-another case, so a case's row does not depend on which worker ran it or in what order.
+``fuel_fraction``, ``air_fraction``, the targets and ``controls.<name>``), linearises the burning
+model at the trim, drops position, heading and fuel, and names the modes
+(:mod:`airship_casadi.modes`), exactly as ``airship-casadi modes`` does. Every case starts from
+the trimmer's own initial guess, never from another case, so a case's row does not depend on
+which worker ran it or in what order.
 
 Outputs: ``trim.<state>`` (phi … r and the masses), ``trim.<control>``, ``trim.airspeed``,
 ``trim.alpha``, ``trim.beta``, ``trim.flight_path_angle``, ``trim.total_mass``, ``trim.cm_x|y|z``,
