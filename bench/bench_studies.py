@@ -3,9 +3,10 @@ turbulence Monte Carlo, on local processes and on a local Dask cluster.
 
 * **Map**: the ``modes`` job (steady flight at 20 N, linearised, modes named) over 25 tank
   positions x 40 fuel fractions. The project's figure is ``run_study`` on 2 local processes
-  (pool start and the per-worker set-up included); beside it the same cases in a plain loop in
-  one process, the previous route ``parallel.run_scenarios`` (one task per case) on 2 processes,
-  and ``run_study`` on 1 process (the speed-up).
+  (pool start, the per-worker set-up and writing the table and plot included; best of 3, each
+  from cold caches); beside it the same cases in a plain loop in one process, the previous route
+  ``parallel.run_scenarios`` (one task per case) on 2 processes, and ``run_study`` on 1 process
+  (the speed-up).
 * **Dask overhead**: the map on a ``distributed.LocalCluster`` of 2 worker processes (started and
   warmed up on another study first; the start-up time is reported apart), per case, against the
   map on 2 local processes; with the default chunks (cases of one airship per task) and with one
@@ -36,6 +37,7 @@ from airship_casadi.modes import modes_of
 from airship_casadi.parallel import run_scenarios
 from airship_casadi.studies import StudySpec, run_study, study_executor
 from airship_casadi.studies.fields import with_parameters
+from airship_casadi.studies.jobs import clear_prepared
 
 
 def map_spec(quick: bool) -> dict:
@@ -77,10 +79,16 @@ def map_case(tank_x: float, fuel_fraction: float) -> float:
     return next((m.damping for m in modes_of(lm)[0] if m.name == "pitch pendulum"), np.nan)
 
 
-def _timed_study(spec, out: Path, **kw) -> tuple[float, bytes]:
-    t0 = time.perf_counter()
-    run_study(spec, out, progress=False, **kw)
-    return time.perf_counter() - t0, (out / "table.csv").read_bytes()
+def _timed_study(spec, out: Path, repeat: int = 1, **kw) -> tuple[float, bytes]:
+    """Best wall time of ``repeat`` runs of the study, each from cold caches (no airship prepared
+    in this process, so forked workers start cold too), and its table."""
+    best = float("inf")
+    for _ in range(repeat):
+        clear_prepared()
+        t0 = time.perf_counter()
+        run_study(spec, out, progress=False, **kw)
+        best = min(best, time.perf_counter() - t0)
+    return best, (out / "table.csv").read_bytes()
 
 
 def run(quick: bool = False) -> list[Row]:
@@ -90,15 +98,15 @@ def run(quick: bool = False) -> list[Row]:
     cases = spec.cases()
     rows: list[Row] = []
     # warm-up (imports, solver plugins, pyarrow, matplotlib) on other settings, so that no run
-    # below finds its airships prepared; the parallel runs then come first: forked workers must
-    # not inherit the prepared airships of the serial run
+    # below finds its airships prepared (the local runs also start from cleared caches; the Dask
+    # workers, which keep theirs, run each study once)
     warm = {**map_spec(True), "modes": {"controls": {"T_main": 19.0}}}
     run_study(warm, tmp / "warm", workers=1, progress=False)
     warm_mc = mc_spec(True, codegen=True)  # compiles the turbulent flight once (disk cache)
     warm_mc["scenario"] = {**warm_mc["scenario"], "channels": ["theta"]}
     warm_mc["sample"] = {**warm_mc["sample"], "n": 2}
     run_study(warm_mc, tmp / "warm_mc", workers=1, progress=False)
-    t_two, table_two = _timed_study(spec, tmp / "map2", workers=2)
+    t_two, table_two = _timed_study(spec, tmp / "map2", repeat=3, workers=2)
     t0 = time.perf_counter()
     run_scenarios(map_case, scenarios=cases_as_kwargs(cases), workers=2, progress=False)
     t_rs = time.perf_counter() - t0
@@ -110,8 +118,8 @@ def run(quick: bool = False) -> list[Row]:
         t_dask1, _ = _timed_study(
             spec, tmp / "mapd1", executor=ex.executor, workers=2, chunk_size=1
         )
-    t_two1, _ = _timed_study(spec, tmp / "map21", workers=2, chunk_size=1)
-    t_one, table_one = _timed_study(spec, tmp / "map1", workers=1)
+    t_two1, _ = _timed_study(spec, tmp / "map21", repeat=3, workers=2, chunk_size=1)
+    t_one, table_one = _timed_study(spec, tmp / "map1", repeat=3, workers=1)
     _airship.cache_clear()
     t0 = time.perf_counter()
     for c in cases:

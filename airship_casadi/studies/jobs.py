@@ -42,6 +42,7 @@ __all__ = [
     "register_job",
     "get_job",
     "run_chunk",
+    "clear_prepared",
 ]
 
 #: The jobs by name.
@@ -171,6 +172,12 @@ def _prepared_for(chunk: Chunk) -> Any:
     while len(_prepared) > PREPARED_CACHE:
         _prepared.popitem(last=False)
     return prepared
+
+
+def clear_prepared() -> None:
+    """Forget the airships this process has prepared (the next chunk of each sets it up again):
+    frees their models and solvers, and makes timings start cold."""
+    _prepared.clear()
 
 
 def run_chunk(chunk: Chunk) -> list[CaseOutcome]:
