@@ -47,6 +47,7 @@ range — is an :class:`~airship_casadi.errors.InputError` of one line naming th
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import json
@@ -434,7 +435,7 @@ class StudySpec:
             out["plot"] = self.plot
         return out
 
-    @property
+    @functools.cached_property
     def fingerprint(self) -> str:
         """SHA-256 of what decides the rows — job, parameters, codegen, settings and every case
         (not the title or the plot): equal for a resumable study."""
