@@ -33,6 +33,7 @@ HERE = Path(__file__).resolve().parent
 _LAST: list[dict] = []  # the N sweep of the last run, for EXTRA_MARKDOWN
 _PLOT = HERE / "ocp_vs_N.png"
 _REPEAT = 3  # best of
+_CPU: dict[int, float] = {}  # process CPU time (s) of the best runs, by id of their plan
 
 
 def _ocp():
@@ -46,18 +47,19 @@ def _ocp():
 
 def _timed(make, transcription=None, repeat: int = _REPEAT, **options):
     """Best of ``repeat`` runs of build + solve of the problem ``make()``: (seconds, solver,
-    plan)."""
+    plan); the CPU time of the best run is kept in ``_CPU[id(plan)]``."""
     problems, _ = _ocp()
     best = None
     for _ in range(repeat):
         prob = make()
         guess = problems.reference_guess(prob) if prob.name == "cruise" else None
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         solver = prob.solver(transcription, **options)
         plan = solver.solve(guess=guess)
-        elapsed = time.perf_counter() - t0
+        elapsed, cpu = time.perf_counter() - t0, time.process_time() - c0
         if best is None or elapsed < best[0]:
             best = (elapsed, solver, plan)
+            _CPU[id(plan)] = cpu
     return best
 
 
@@ -125,8 +127,8 @@ def run(quick: bool = False) -> list[Row]:
                 "s",
                 target,
                 met,
-                note=f"{p_co.transcription}; {p_co.stats.iterations} vs {p_ms.stats.iterations} "
-                f"iterations; {note}",
+                note=f"{p_co.transcription}; CPU {_CPU[id(p_co)]:.3f} vs {_CPU[id(p_ms)]:.2f} s; "
+                f"{p_co.stats.iterations} vs {p_ms.stats.iterations} iterations; {note}",
             )
         )
         if N == 100 and not quick:
@@ -182,7 +184,8 @@ def _others(problems, check, quick: bool) -> list[Row]:
                 "s",
                 ">= 5x at parity",
                 ok and t_old / t_co >= 5,
-                note=f"{p_co.transcription}; {note}; shooting with the assembled Jacobian "
+                note=f"{p_co.transcription}; CPU {_CPU[id(p_co)]:.3f} s; {note}; shooting with the "
+                "assembled Jacobian "
                 f"{t_ms:.2f} s ({shooting.describe()})",
             )
         )
