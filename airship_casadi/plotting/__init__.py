@@ -8,14 +8,21 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..outputs import atomic_file
+
 __all__ = ["pyplot", "stacked_axes", "save"]
 
 
 def pyplot():
-    """``matplotlib.pyplot`` with the Agg backend (no display needed)."""
+    """``matplotlib.pyplot``; the non-interactive Agg backend (no display needed) unless the user
+    chose one (``MPLBACKEND``, e.g. a Jupyter kernel's inline one) or imported pyplot first."""
+    import os
+    import sys
+
     import matplotlib
 
-    matplotlib.use("Agg", force=False)
+    if not os.environ.get("MPLBACKEND") and "matplotlib.pyplot" not in sys.modules:
+        matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     return plt
@@ -42,8 +49,10 @@ def save(fig, path: str | Path, dpi: int = 120) -> Path:
     """Save ``fig`` as PNG at ``path`` with ``dpi`` dots per inch (parent folders created) and close
     it; returns the path."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    pyplot().close(fig)
+    try:
+        with atomic_file(path) as tmp:
+            fig.savefig(tmp, dpi=dpi, format=path.suffix.lstrip(".").lower() or "png")
+    finally:
+        pyplot().close(fig)
     return path
