@@ -385,7 +385,7 @@ def measures(prob: OptimalControlProblem, traj) -> dict[str, tuple[float, str]]:
     * cruise: largest pitch deviation from the start and altitude deviation from the reference
       path, final altitude and north position;
     * climb: final altitude and north errors against the targets, final time, fuel used, largest
-      |pitch|;
+      absolute pitch;
     * gust: largest pitch, altitude (from the reference path) and airspeed deviations.
     """
     if prob.name not in _MEASURES:
