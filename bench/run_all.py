@@ -34,7 +34,7 @@ BENCHMARKS: tuple[tuple[str, str], ...] = (
     ("bench_simulation", "The 5000 s Normal case"),
     ("bench_trim", "Trim versus fuel fraction"),
     ("bench_linearization", "Linearisation along the trajectory"),
-    ("bench_ocp", "Optimal control (cruise) versus N"),
+    ("bench_ocp", "Optimal control: collocation versus multiple shooting"),
     ("bench_codegen", "Code generation: optimisation level"),
     ("bench_sweep", "Parallel scenario sweep"),
 )
