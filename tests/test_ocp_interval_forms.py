@@ -25,7 +25,7 @@ def test_calling_interval_equals_the_inlined_one(prob):
     assert calls.rk4_step.n_instructions() * 2 < inl.step.n_instructions()
     rng = np.random.default_rng(1)
     n = 3
-    x = prob.x0[prob.states][:, None] + rng.normal(scale=0.1, size=(len(prob.states), n))
+    x = prob.x0[prob.state_indices][:, None] + rng.normal(scale=0.1, size=(len(prob.states), n))
     u = prob.u0[prob.free_indices][:, None] + rng.normal(
         scale=0.1, size=(len(prob.free_indices), n)
     )

@@ -73,3 +73,11 @@ def test_named_problems_at_their_defaults_agree(name):
     transcription against multiple shooting."""
     plan = _agree(problems.PROBLEMS[name](), None)
     assert np.isfinite(plan.stats.objective)
+
+
+def test_correction_needs_radau():
+    from airship_casadi import ParameterError
+
+    with pytest.raises(ParameterError, match="L-stable"):
+        Collocation(scheme="legendre", refine=2)
+    assert Collocation(scheme="legendre").refine == 0

@@ -35,16 +35,17 @@ def test_longitudinal_reduction_is_exact(burning_model, normal_start):
     m = burning_model
     x0, u0 = normal_start
     keep = longitudinal_states(m, x0, u0, ("T_main", "delta_e"), np.zeros((2, 6, 3)))
-    assert [m.state_names[i] for i in range(m.nx) if i not in keep] == list(LATERAL_STATES)
+    assert [n for n in m.state_names if n not in keep] == list(LATERAL_STATES)
     full = IntervalIntegrator(m, 5).step
-    free = m.layout.control.indices("T_main", "delta_e")
+    free = ("T_main", "delta_e")
     red = IntervalIntegrator(m, 5, free_controls=free, u_fixed=u0, states=keep, x_fixed=x0).step
+    kept = m.layout.state.indices(*keep)
     u = m.controls(T_main=18.0, delta_e=-0.1)
     wind = np.zeros((6, 11))
     wind[WIND_LAYOUT.index("Wx")], wind[WIND_LAYOUT.index("dWx")] = -3.0, 0.2
     xf = np.asarray(full(x0, u, wind, 5.0)).ravel()
-    xr = np.asarray(red(x0[keep], [18.0, -0.1], wind, 5.0)).ravel()
-    np.testing.assert_allclose(xr, xf[keep], rtol=0, atol=1e-12)
+    xr = np.asarray(red(x0[kept], [18.0, -0.1], wind, 5.0)).ravel()
+    np.testing.assert_allclose(xr, xf[kept], rtol=0, atol=1e-12)
     # a lateral control or a sideslip start keeps every state
     assert len(longitudinal_states(m, x0, u0, ("T_main", "delta_r"), np.zeros((2, 6, 3)))) == m.nx
     x_side = x0.copy()

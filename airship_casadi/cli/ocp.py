@@ -229,6 +229,8 @@ def _transcription(args, default):
     if args.transcription is None and not given:
         return None
     base = default if isinstance(default, Collocation) else Collocation()
+    if given.get("scheme") == "legendre" and "refine" not in given:
+        given["refine"] = 0  # the correction needs Radau
     return dataclasses.replace(base, **given)
 
 

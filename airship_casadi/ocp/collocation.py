@@ -22,7 +22,11 @@ the solver integrates every interval of the plan from its node with the shooting
 (``integrator``, RK4 steps <= 1 s by default), adds the difference to the continuity constraint
 as a parameter and re-solves warm, until the difference stops changing: the plan's nodes are then
 a trajectory of the shooting integrator, as a multiple-shooting plan's are, while every Ipopt
-iteration still costs a collocation iteration.
+iteration still costs a collocation iteration. The correction needs Radau: Gauss–Legendre is not
+L-stable, so on long intervals its polynomial keeps the fast heave mode undamped (its stability
+function tends to 1 in magnitude, not 0), its derivatives then differ from the true flow's in
+that mode by order one, and the rounds do not converge (measured on the cruise: 379 iterations,
+no convergence).
 """
 
 from __future__ import annotations
@@ -97,7 +101,8 @@ class Collocation(Transcription):
     subintervals : int
         Sub-intervals per control interval (>= 1); the controls stay constant over them.
     refine : int
-        Most rounds of defect correction against ``integrator`` (0: none; see the module doc).
+        Most rounds of defect correction against ``integrator`` (0: none; see the module doc);
+        Radau only.
     integrator : IntegratorOptions, mapping or None
         The reference of the correction, as for
         :class:`~airship_casadi.ocp.multiple_shooting.MultipleShooting` (default RK4, steps
@@ -129,6 +134,11 @@ class Collocation(Transcription):
                 upper = f" and <= {top}" if top else ""
                 raise ParameterError(f"{field} must be an integer >= {low}{upper}, got {v!r}")
             object.__setattr__(self, field, int(v))
+        if self.refine and self.scheme != "radau":
+            raise ParameterError(
+                "refine needs the L-stable scheme 'radau': Gauss-Legendre does not damp the fast "
+                "modes on long intervals, so its derivatives cannot carry the correction"
+            )
         object.__setattr__(self, "integrator", MultipleShooting(self.integrator).integrator)
 
     def describe(self) -> str:
@@ -205,7 +215,7 @@ class Collocation(Transcription):
             names,
             ["x_end", "residual"],
         )
-        state_names = [problem.model.state_names[i] for i in problem.states]
+        state_names = list(problem.states)
         labels = [
             f"collocation defect of {n}, interval {{k}}, sub-interval {m}, point {j}"
             for m in range(M)

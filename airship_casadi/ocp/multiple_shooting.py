@@ -75,9 +75,10 @@ class IntervalIntegrator:
         ``method="rk4"`` (default, ``None``) or ``"cvodes"`` (with its ``rtol``, ``atol`` and
         ``max_steps``). CVODES holds the wind at the interval's first sample and so supports
         only wind that is constant within each interval.
-    free_controls, u_fixed : indices of the control inputs of ``step``; the others are the
-        constants ``u_fixed`` (nu,) built into the Function.
-    states, x_fixed : indices of the states integrated; the others are held at ``x_fixed`` (nx,).
+    free_controls, u_fixed : names of the control inputs of ``step`` (default all); the others
+        are the constants ``u_fixed`` (nu,) built into the Function.
+    states, x_fixed : names of the states integrated (default all); the others are held at
+        ``x_fixed`` (nx,).
     inline : bool
         RK4 only: ``True`` (default) inlines the ``substeps`` RK4 steps into one SX Function;
         ``False`` builds an MX Function calling the one-step SX Function ``rk4_step``
@@ -94,9 +95,9 @@ class IntervalIntegrator:
         model: AirshipModel,
         substeps: int,
         integrator: IntegratorOptions | None = None,
-        free_controls: Sequence[int] | None = None,
+        free_controls: Sequence[str] | None = None,
         u_fixed=None,
-        states: Sequence[int] | None = None,
+        states: Sequence[str] | None = None,
         x_fixed=None,
         inline: bool = True,
     ):
@@ -115,8 +116,8 @@ class IntervalIntegrator:
         self.options = options
         self.method = options.method
         self.n_wind_samples = 2 * self.substeps + 1
-        self.free_controls = list(range(model.nu)) if free_controls is None else list(free_controls)
-        self.states = list(range(model.nx)) if states is None else list(states)
+        self.free_controls = tuple(model.control_names if free_controls is None else free_controls)
+        self.states = tuple(model.state_names if states is None else states)
         self.f = reduced_dynamics(
             model,
             self.states,
@@ -301,7 +302,7 @@ class MultipleShooting(Transcription):
             problem.model,
             self.substeps(problem),
             self.integrator,
-            problem.free_indices,
+            problem.free_controls,
             problem.u0,
             problem.states,
             problem.x0,
@@ -365,5 +366,5 @@ class MultipleShooting(Transcription):
         integ = self.interval_integrator(problem, "inline")
         t = stage_times(np.linspace(0.0, T, problem.N + 1)[:-1], T / problem.N, integ.substeps)
         wind = problem.wind_at(t.ravel()).reshape(t.shape + (-1,)).transpose(0, 2, 1)
-        xa = integ.rollout(problem.x0[problem.states], free_controls, wind, T / problem.N)
+        xa = integ.rollout(problem.x0[problem.state_indices], free_controls, wind, T / problem.N)
         return problem.embed(xa)

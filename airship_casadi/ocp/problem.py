@@ -94,11 +94,12 @@ class OptimalControlProblem:
 
     Attributes
     ----------
-    states : list of int
-        Indices of the states the NLP keeps (all, or the longitudinal ones in symmetric flight;
+    states : tuple of str
+        Names of the states the NLP keeps (all, or the longitudinal ones in symmetric flight;
         the others are held at their start values).
-    free_indices : list of int
-        Indices of the free controls in the control vector.
+    state_indices, free_indices : list of int
+        Positions of ``states`` in the state vector and of ``free_controls`` in the control
+        vector.
     quantities : tuple of str
         The names constraints and objective terms accept.
     control_bounds, rate_limits : dict
@@ -185,7 +186,8 @@ class OptimalControlProblem:
             0.0, self.horizon, max(2 * self.N, math.ceil(self.horizon / _WIND_CHECK_STEP)) + 1
         )
         wind = self.wind_at(t_check).T
-        self.states = longitudinal_states(model, self.x0, self.u0, controls, wind)
+        self.states: tuple[str, ...] = longitudinal_states(model, self.x0, self.u0, controls, wind)
+        self.state_indices = [model.layout.state.index(n) for n in self.states]
         self.quantities: tuple[str, ...] = tuple(model.state_names) + DERIVED_QUANTITIES
         self.control_bounds: dict[str, tuple[float, float]] = {}
         self.rate_limits: dict[str, float] = {}
@@ -323,8 +325,7 @@ class OptimalControlProblem:
     @property
     def state_scales(self) -> np.ndarray:
         """Scales (SI) of the kept states (``states``) in the NLP."""
-        names = self.model.state_names
-        return np.array([_SCALES.get(names[i], _FUEL_SCALE) for i in self.states])
+        return np.array([_SCALES.get(n, _FUEL_SCALE) for n in self.states])
 
     @property
     def control_scales(self) -> np.ndarray:
@@ -335,7 +336,7 @@ class OptimalControlProblem:
     def dynamics(self) -> ca.Function:
         """The reduced dynamics ``(x, u, wind) -> xdot, xdot_held`` on the kept states and free
         controls (SI; :func:`~airship_casadi.ocp.reduction.reduced_dynamics`)."""
-        return reduced_dynamics(self.model, self.states, self.free_indices, self.x0, self.u0)
+        return reduced_dynamics(self.model, self.states, self.free_controls, self.x0, self.u0)
 
     @cached_property
     def quantity_function(self) -> ca.Function:
@@ -346,7 +347,7 @@ class OptimalControlProblem:
         x = ca.SX(ca.DM(self.x0))
         u = ca.SX(ca.DM(self.u0))
         xa, ua = xs * self.state_scales, us * self.control_scales
-        for j, i in enumerate(self.states):
+        for j, i in enumerate(self.state_indices):
             x[i] = xa[j]
         for j, i in enumerate(self.free_indices):
             u[i] = ua[j]
@@ -358,7 +359,7 @@ class OptimalControlProblem:
         """Full states ``(n, nx)`` from the kept ones ``kept`` ``(n, len(states))`` (held states
         at their start values)."""
         x = np.tile(self.x0, (len(kept), 1))
-        x[:, self.states] = kept
+        x[:, self.state_indices] = kept
         return x
 
     def full_controls(self, free: np.ndarray) -> np.ndarray:

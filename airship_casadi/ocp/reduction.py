@@ -33,8 +33,8 @@ def longitudinal_states(
     n_checks: int = 8,
     seed: int = 0,
     tol: float = 1e-12,
-) -> list[int]:
-    """Indices of the states to keep: the longitudinal ones when the flight stays symmetric, else
+) -> tuple[str, ...]:
+    """Names of the states to keep: the longitudinal ones when the flight stays symmetric, else
     all.
 
     The lateral states may be held at their start values when these are zero (``|.| <= tol``, e.g.
@@ -63,7 +63,7 @@ def longitudinal_states(
     lay = model.layout
     lat_x = lay.state.indices("lateral")
     lat_u = lay.control.indices("lateral")
-    every = list(range(model.nx))
+    every = tuple(model.state_names)
     wind = np.asarray(wind_samples, dtype=float)
     if (
         np.abs(np.asarray(x0)[lat_x]).max() > tol
@@ -84,13 +84,13 @@ def longitudinal_states(
         w[lon_w] = rng.normal(size=len(lon_w))
         if np.abs(np.asarray(model.f(x, u, w)).ravel()[lat_x]).max() > 1e-10:
             return every
-    return [i for i in every if i not in lat_x]
+    return tuple(n for n in every if n not in lay.state.group("lateral"))
 
 
 def reduced_dynamics(
     model: AirshipModel,
-    states: Sequence[int],
-    free_controls: Sequence[int],
+    states: Sequence[str],
+    free_controls: Sequence[str],
     x_fixed,
     u_fixed,
 ) -> ca.Function:
@@ -104,10 +104,10 @@ def reduced_dynamics(
     ----------
     model : AirshipModel
         The dynamics.
-    states : sequence of int
-        Indices of the kept states (the Function's ``x``).
-    free_controls : sequence of int
-        Indices of the free controls (the Function's ``u``).
+    states : sequence of str
+        Names of the kept states (the Function's ``x``, in this order).
+    free_controls : sequence of str
+        Names of the free controls (the Function's ``u``, in this order).
     x_fixed, u_fixed : array (nx,), (nu,)
         Values of the held states and controls (SI, rad).
 
@@ -116,7 +116,8 @@ def reduced_dynamics(
     casadi.Function
         ``dynamics_reduced(x, u, wind) -> xdot, xdot_held`` (SX).
     """
-    states, free = list(states), list(free_controls)
+    states = [model.layout.state.index(n) for n in states]
+    free = [model.layout.control.index(n) for n in free_controls]
     xa, ua = ca.SX.sym("x", len(states)), ca.SX.sym("u", len(free))
     wind = ca.SX.sym("wind", model.nw)
     x = ca.SX(ca.DM(np.asarray(x_fixed, dtype=float)))

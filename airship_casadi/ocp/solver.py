@@ -214,7 +214,7 @@ class OcpSolver:
         and ``u_prev``), this column ``cur``, the interval length, the wind samples and the
         references at the column's node."""
         prob, N = self.problem, self.problem.N
-        na, nf, ni = len(prob.states), len(prob.free_controls), self.intervals.n_internal
+        na, nf, ni = len(prob.state_indices), len(prob.free_controls), self.intervals.n_internal
         self._na, self._nf, self._ni = na, nf, ni
         self._rows_w = rows = na + nf + ni
         self._w = ca.MX.sym("w", rows * N + int(prob.free_final_time))
@@ -281,7 +281,7 @@ class OcpSolver:
         x_end, residual = self.intervals.function(*args)
         if self.offset is not None:  # the defect correction (see solve)
             x_end = x_end + self.offset
-        names = [prob.model.state_names[i] for i in prob.states]
+        names = [prob.model.state_names[i] for i in prob.state_indices]
         self._add(
             x_end - self.cur[:na],
             0.0,
@@ -306,8 +306,8 @@ class OcpSolver:
         self._state_bounds: list[tuple[int, object]] = []
         for b in prob.path_constraints:
             i = prob.quantities.index(b.name)
-            if i in prob.states:
-                self._state_bounds.append((prob.states.index(i), b))
+            if i in prob.state_indices:
+                self._state_bounds.append((prob.state_indices.index(i), b))
             elif i < m.nx:
                 t = prob.node_times[1:]
                 lo = profile_values(b.lower, t, f"lower path bound of {b.name}")
@@ -386,7 +386,7 @@ class OcpSolver:
         J = 0
         if prob.fuel_weight:
             tanks = prob.model.layout.state.indices("fuel")
-            fuel = [k for k, i in enumerate(prob.states) if i in tanks]
+            fuel = [k for k, i in enumerate(prob.state_indices) if i in tanks]
             burnt = ca.sum1((self._x0[fuel] - self._W[fuel, N - 1]) * self._sx[fuel])
             J += prob.fuel_weight * burnt
         if prob.time_weight:
@@ -519,7 +519,7 @@ class OcpSolver:
         lbw = np.full((self._rows_w, N), -np.inf)
         ubw = np.full((self._rows_w, N), np.inf)
         fuel = set(prob.model.layout.state.indices("fuel"))
-        for j, i in enumerate(prob.states):
+        for j, i in enumerate(prob.state_indices):
             if i in fuel:  # fuel never below empty
                 lbw[j] = 0.0
         for j, b in self._state_bounds:
@@ -550,7 +550,7 @@ class OcpSolver:
         holds."""
         prob = self.problem
         x0 = prob.x0 if x0 is None else prob.model.check_state(x0)
-        held = [i for i in range(prob.model.nx) if i not in prob.states]
+        held = [i for i in range(prob.model.nx) if i not in prob.state_indices]
         if held and np.abs(x0[held] - prob.x0[held]).max() > _HELD_TOL:
             names = [prob.model.state_names[i] for i in held]
             raise InputError(
@@ -567,7 +567,7 @@ class OcpSolver:
         and the defect-correction offsets ``offset`` (na x N, scaled; default zero)."""
         prob = self.problem
         t_end = self._node_times(t0)[1:]
-        p = [x0[prob.states] / self._sx, u_prev[prob.free_indices] / self._su]
+        p = [x0[prob.state_indices] / self._sx, u_prev[prob.free_indices] / self._su]
         refs = [
             profile_values(tr.reference, t_end, f"reference of {tr.name}")
             for tr in prob.tracking_terms
@@ -592,7 +592,7 @@ class OcpSolver:
         coll, ref = self._ends
         nodes, u, T = self._unpack(w)
         W = w[: self._rows_w * N].reshape(N, self._rows_w).T
-        start = np.vstack([x0[prob.states], nodes[: N - 1]]).T
+        start = np.vstack([x0[prob.state_indices], nodes[: N - 1]]).T
         args = [start / self._sx[:, None], W[na : na + nf], W[na + nf :]]
         if prob.free_final_time:
             args.append(T / N)
@@ -615,10 +615,10 @@ class OcpSolver:
         the free controls ``controls`` ``(N, n_free)``, for the final time ``T``."""
         prob, N = self.problem, self.problem.N
         t_end = t0 + np.linspace(0.0, T, N + 1)[1:]
-        cols = [states(t_end)[:, prob.states] / self._sx, controls / self._su]
+        cols = [states(t_end)[:, prob.state_indices] / self._sx, controls / self._su]
         if self._ni:
             fr = self.intervals.internal_fractions
-            xi = states(self._sample_times(t0, fr, T))[:, prob.states] / self._sx
+            xi = states(self._sample_times(t0, fr, T))[:, prob.state_indices] / self._sx
             cols.append(xi.reshape(N, fr.size * self._na))
         w = [np.hstack(cols).ravel()]
         if prob.free_final_time:
