@@ -130,9 +130,9 @@ class OcpSolver:
     jacobian : str or None
         ``"assembled"``: the constraint Jacobian from the SX Jacobian of one interval column,
         mapped over the intervals and placed block by block (2-4x cheaper per Ipopt iteration
-        than CasADi's differentiation of the mapped NLP); ``"casadi"``: CasADi's own. Default
-        ``"assembled"``, except with ``codegen`` or ``expand`` (and with MX interval Functions:
-        CVODES, the RK4 ``"calls"`` form), where CasADi's is generated instead.
+        than CasADi's differentiation of the mapped NLP, and its C compiles in a quarter of the
+        time); ``"casadi"``: CasADi's own. Default ``"assembled"``, except with ``expand`` (and
+        with MX interval Functions: CVODES, the RK4 ``"calls"`` form), where CasADi's is used.
     verbose : bool
         Print Ipopt's iteration log.
     ipopt : dict or None
@@ -150,16 +150,17 @@ class OcpSolver:
 
     Examples
     --------
-    A receding horizon: solve, shift by one interval, re-solve from the next start warm.
+    A receding horizon: solve, shift by one interval, re-solve from the next start warm (the
+    defect-correction offsets travel with the shifted plan; ``refine=0`` keeps them).
 
     >>> from airship_casadi.ocp import problems
     >>> prob = problems.cruise(horizon=200.0, n_intervals=10)
     >>> solver = prob.solver()  # built once
     >>> plan = solver.solve()  # from prob.x0 at t0 = 0
     >>> shifted = solver.shift(plan)  # the warm start for the next interval
-    >>> nxt = solver.solve(x0=plan.x[1], t0=plan.t[1], u_prev=plan.u[0], guess=shifted)
-    >>> nxt.stats.status, float(nxt.t[0])
-    ('Solve_Succeeded', 20.0)
+    >>> nxt = solver.solve(x0=plan.x[1], t0=plan.t[1], u_prev=plan.u[0], guess=shifted, refine=0)
+    >>> nxt.stats.status, float(nxt.t[0]), nxt.stats.iterations <= 3
+    ('Solve_Succeeded', 20.0, True)
     """
 
     def __init__(
@@ -188,7 +189,7 @@ class OcpSolver:
             raise ParameterError(f"hessian must be one of {list(HESSIANS)}, got {hessian!r}")
         self.hessian = hessian
         if jacobian is None:
-            jacobian = "casadi" if (expand or self.codegen.on) else "assembled"
+            jacobian = "casadi" if expand else "assembled"
         if jacobian not in JACOBIANS:
             raise ParameterError(f"jacobian must be one of {list(JACOBIANS)}, got {jacobian!r}")
         self.jacobian = jacobian
