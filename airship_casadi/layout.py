@@ -19,7 +19,9 @@ another module's indices.
   the mass flows (kg/s) — the pump flow of each fuel transfer line (``params.transfer_lines``;
   > 0 moves fuel from its ``from_tank`` to its ``to_tank``), the blower (air in, >= 0) and valve
   (air out, >= 0) flows of each ballonet;
-* **wind** ``[Wx, Wy, Wz (m/s), dWx, dWy, dWz (m/s^2)]``, NED.
+* **wind** ``[Wx, Wy, Wz (m/s), dWx, dWy, dWz (m/s^2)]``, NED; a model with the wind gradient
+  over the hull (``AirshipModel(..., hull_gradient=True)``) also takes the gradient
+  ``dWx_dx, dWx_dy, dWx_dz, dWy_dx, … dWz_dz`` (1/s, ``dWi_dj = ∂W_i/∂p_j``, NED, row by row).
 
 Groups of the state: ``position``, ``attitude``, ``velocity``, ``rates`` (each three entries),
 ``rigid`` (the twelve rigid-body states), ``fuel`` (the tank masses), ``air`` (the ballonet air
@@ -27,8 +29,9 @@ masses), ``mass`` (fuel and air), ``heading`` (psi), ``longitudinal`` (x, z, the
 ``lateral`` (y, phi, psi, v, p, r). Groups of the control: ``standard`` (the five above),
 ``longitudinal`` (T_main, gamma, delta_e), ``lateral`` (T_tail, delta_r), ``pumps``,
 ``blowers``, ``valves`` and ``flows`` (all mass flows); of the wind: ``velocity``, ``rate``,
-``longitudinal`` (Wx, Wz and their rates) and ``lateral`` (Wy, dWy). A group may be empty (an
-airship without ballonets has no ``air`` entries).
+``longitudinal`` (Wx, Wz and their rates), ``lateral`` (Wy, dWy) and ``gradient`` (the nine
+gradient entries, empty without the hull gradient). A group may be empty (an airship without
+ballonets has no ``air`` entries).
 
 The families of indexed entries (fuel and air masses, pump, blower and valve flows) are listed
 once, in :data:`FAMILIES`; :func:`system_layout` sizes them from the airship's parameters and every
@@ -54,6 +57,7 @@ __all__ = [
     "state_layout",
     "CONTROL_LAYOUT",
     "WIND_LAYOUT",
+    "wind_layout",
     "STANDARD_LAYOUT",
     "FAMILIES",
     "RIGID_STATE_NAMES",
@@ -97,6 +101,12 @@ _WIND = (
     ("dWx", "m/s^2", "wind acceleration, north"),
     ("dWy", "m/s^2", "wind acceleration, east"),
     ("dWz", "m/s^2", "wind acceleration, down"),
+)
+
+_NED = "xyz"
+#: The wind gradient over the hull, ∂W_i/∂p_j (NED), row by row.
+_WIND_GRADIENT = tuple(
+    (f"dW{i}_d{j}", "1/s", f"wind gradient, d W{i} / d {j} (NED)") for i in _NED for j in _NED
 )
 
 RIGID_STATE_NAMES: tuple[str, ...] = tuple(n for n, _, _ in _RIGID)
@@ -455,17 +465,42 @@ def _control_layout(n_lines: int, n_ballonets: int) -> Layout:
 
 #: The control layout of an airship without transfer lines and ballonets (the AS500's).
 CONTROL_LAYOUT = control_layout()
-#: The wind layout, NED.
-WIND_LAYOUT = Layout(
-    "wind",
-    _WIND,
-    {
-        "velocity": ("Wx", "Wy", "Wz"),
-        "rate": ("dWx", "dWy", "dWz"),
-        "longitudinal": ("Wx", "Wz", "dWx", "dWz"),
-        "lateral": ("Wy", "dWy"),
-    },
-)
+
+
+def wind_layout(gradient: bool = False) -> Layout:
+    """The wind layout (see the module docstring): :data:`WIND_LAYOUT`, or with ``gradient`` also
+    the nine entries of the wind gradient that a model with the hull-gradient term takes.
+
+    Parameters
+    ----------
+    gradient : bool
+        Whether the layout holds the gradient ``dWx_dx … dWz_dz`` (1/s).
+
+    Returns
+    -------
+    Layout
+    """
+    return _wind_layout(bool(gradient))
+
+
+@cache
+def _wind_layout(gradient: bool) -> Layout:
+    extra = _WIND_GRADIENT if gradient else ()
+    return Layout(
+        "wind",
+        _WIND + extra,
+        {
+            "velocity": ("Wx", "Wy", "Wz"),
+            "rate": ("dWx", "dWy", "dWz"),
+            "longitudinal": ("Wx", "Wz", "dWx", "dWz"),
+            "lateral": ("Wy", "dWy"),
+            "gradient": _names(extra),
+        },
+    )
+
+
+#: The wind layout, NED (without the gradient).
+WIND_LAYOUT = wind_layout()
 
 
 @dataclass(frozen=True)
@@ -483,7 +518,7 @@ class SystemLayout:
     wind: Layout
 
 
-def system_layout(params: Any) -> SystemLayout:
+def system_layout(params: Any, wind_gradient: bool = False) -> SystemLayout:
     """The layouts of the model of ``params`` (an :class:`~airship_casadi.params.AirshipParams`).
 
     Parameters
@@ -491,6 +526,8 @@ def system_layout(params: Any) -> SystemLayout:
     params : AirshipParams
         The airship; its tanks give the fuel states, its ballonets the air states and their
         blower and valve flows, its transfer lines the pump flows.
+    wind_gradient : bool
+        Whether the wind input holds the wind gradient (:func:`wind_layout`).
 
     Returns
     -------
@@ -508,7 +545,7 @@ def system_layout(params: Any) -> SystemLayout:
     return SystemLayout(
         state_layout(params.n_tanks, params.n_ballonets),
         control_layout(params.n_transfer_lines, params.n_ballonets),
-        WIND_LAYOUT,
+        wind_layout(wind_gradient),
     )
 
 
@@ -534,7 +571,7 @@ def unit(name: str) -> str:
     family = _family_of(name)
     if family is not None:
         return FAMILIES[family[0]][1]
-    for layout in (state_layout(1), CONTROL_LAYOUT, WIND_LAYOUT):
+    for layout in (state_layout(1), CONTROL_LAYOUT, wind_layout(gradient=True)):
         if name in layout:
             return layout.units[name]
     return OUTPUT_UNITS.get(name, "")

@@ -409,7 +409,18 @@ def linearize_trims(results: Sequence, linearizer: Linearizer) -> LinearModel:
         raise ParameterError("linearize_trims needs at least one trim result")
     X = np.array([r.x for r in results])
     U = np.array([r.u for r in results])
-    W = np.array([np.concatenate([r.spec.wind, np.zeros(3)]) for r in results])
+    wl = linearizer.model.layout.wind
+    W = np.array(
+        [
+            wl.vector(
+                {
+                    **dict(zip(wl.group("velocity"), r.spec.wind)),
+                    **dict(zip(wl.group("gradient"), np.ravel(r.spec.wind_gradient))),
+                }
+            )
+            for r in results
+        ]
+    )
     return linearizer.at(
         X, U, W, fuel_fraction=[r.fuel_fraction for r in results], description="trim points"
     )

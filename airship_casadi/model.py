@@ -32,6 +32,7 @@ import numpy as np
 
 from .conventions import euler_rates, rotation_body_from_ned, skew
 from .errors import InputError, StateError
+from .hull_gradient import HullGradient
 from .layout import SystemLayout, family_name, system_layout
 from .params import AirshipParams
 
@@ -188,6 +189,12 @@ class AirshipModel:
         ``False`` removes A0 and M0 (Eqs. 22, 29), including the control surfaces.
     with_added_mass : bool
         ``False`` removes A1, A2, M1, M2 (Eqs. 25, 30).
+    hull_gradient : bool or HullGradient or None
+        The wind gradient over the hull (:mod:`airship_casadi.hull_gradient`, ``docs/model.md``):
+        ``None``/``False`` (default, the paper's model), ``True`` (the default stations of
+        ``params``) or a :class:`~airship_casadi.hull_gradient.HullGradient`. When on, the wind
+        input also holds the gradient ``dWx_dx … dWz_dz`` (1/s,
+        :func:`~airship_casadi.layout.wind_layout`).
 
     Attributes
     ----------
@@ -223,6 +230,7 @@ class AirshipModel:
         with_gravity: bool = True,
         with_aerodynamics: bool = True,
         with_added_mass: bool = True,
+        hull_gradient: bool | HullGradient | None = None,
     ):
         if not isinstance(params, AirshipParams):
             raise TypeError(f"params must be an AirshipParams, got {type(params).__name__}")
@@ -231,7 +239,8 @@ class AirshipModel:
         self.with_gravity = bool(with_gravity)
         self.with_aerodynamics = bool(with_aerodynamics)
         self.with_added_mass = bool(with_added_mass)
-        self.layout: SystemLayout = system_layout(params)
+        self.hull_gradient = HullGradient.of(hull_gradient, params)
+        self.layout: SystemLayout = system_layout(params, self.hull_gradient is not None)
         self.output_names: tuple[str, ...] = tuple(
             n for n in _OUTPUT_DOC if n != "air_flow" or params.n_ballonets
         )
@@ -305,6 +314,7 @@ class AirshipModel:
             with_gravity=self.with_gravity,
             with_aerodynamics=self.with_aerodynamics,
             with_added_mass=self.with_added_mass,
+            hull_gradient=self.hull_gradient,
         )
 
     # ------------------------------------------------------------------ building blocks
@@ -465,6 +475,15 @@ class AirshipModel:
                 Mo = Mo + prm.buoyancy.gas_density * prm.volume * ca.cross(shift, g_b)
         if self.with_aerodynamics:
             A0, M0 = aerodynamics(prm, st["u"], st["v"], st["w"], ctl["delta_e"], ctl["delta_r"])
+            if self.hull_gradient is not None:  # the wind gradient over the hull (docs/model.md)
+                G = ca.reshape(wind[lay.wind.slice("gradient")], 3, 3).T  # row by row
+                dA, dM = self.hull_gradient.loads(
+                    lambda Uk: aerodynamics(prm, *ca.vertsplit(Uk), ctl["delta_e"], ctl["delta_r"]),
+                    U,
+                    omega,
+                    R @ G @ R.T,
+                )
+                A0, M0 = A0 + dA, M0 + dM
             F = F + A0
             Mo = Mo + M0
         # fuel and air leaving at the ports carry their momentum away (zero velocity relative to

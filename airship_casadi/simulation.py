@@ -7,6 +7,11 @@ How a run is integrated:
   their numbers as parameters, evaluated inside the integrator: a gust is resolved by the
   step-size control, not sampled. Their non-smooth times (gust edges, steps, ramp corners) are
   added to the integration grid; the result is reported on the caller's grid.
+* A wind field W(p, t) (:mod:`airship_casadi.wind_field`; a profile is the field that does not
+  depend on position) is evaluated at the CV position of the integrated state: the model's wind
+  input is W there and its rate along the flight ``∂W/∂t + (∂W/∂p) V_g``
+  (:mod:`airship_casadi.wind_input`), and the gradient for a model with the hull-gradient term.
+  The wind channels of the result are that input along the computed path.
 * CVODES: one integrator call per *smooth segment* (between non-smooth input times and changes of
   the piecewise-constant controls), in normalised time ``tau = (t - a) / L`` with the segment's
   start ``a`` and length ``L`` as parameters. CVODES is restarted at every segment start (a
@@ -49,7 +54,8 @@ from .model import FLOW_ROUNDOFF, AirshipModel
 from .schedules import ControlSchedule
 from .settings import CodegenLike, CodegenOptions, IntegratorLike, IntegratorOptions
 from .trajectory import Trajectory
-from .wind import WindProfile, as_wind
+from .wind_field import WindField, as_field
+from .wind_input import wind_input
 
 __all__ = ["simulate", "Simulator", "simulator_for", "output_channels"]
 
@@ -102,8 +108,9 @@ class Simulator:
     ``controls``: ``None`` (all zero), a control vector (``nu``, constant), an array
     ``(len(t_grid) - 1, nu)`` (piecewise constant per grid interval), a
     :class:`~airship_casadi.schedules.ControlSchedule`, or a dict ``{name: number | Schedule}``.
-    ``wind``: ``None`` (calm), a :class:`~airship_casadi.wind.WindProfile`, or a steady NED
-    velocity (m/s). Units SI, angles in radians.
+    ``wind``: ``None`` (calm), a :class:`~airship_casadi.wind_field.WindField`, a
+    :class:`~airship_casadi.wind.WindProfile`, or a steady NED velocity (m/s). Units SI, angles in
+    radians.
 
     Parameters
     ----------
@@ -144,12 +151,18 @@ class Simulator:
         return fc, (ca.MX if fc.class_name() == "External" else ca.SX)
 
     @staticmethod
-    def _inputs_key(control: ControlSchedule, wind: WindProfile) -> tuple:
+    def _inputs_key(control: ControlSchedule, wind: WindField) -> tuple:
         return control.structure(), wind.structure(), wind.params().size
 
-    def _rhs(self, control: ControlSchedule, wind: WindProfile) -> ca.Function:
+    def _wind_input(self, wind: WindField) -> ca.Function:
+        """``wind_input(x, t, tb, p_w) -> wind``: the model's wind input from the field at the
+        state (:func:`~airship_casadi.wind_input.wind_input`)."""
+        key = ("wind_input", wind.structure(), wind.params().size)
+        return self._cached(key, lambda: wind_input(self.model, wind))
+
+    def _rhs(self, control: ControlSchedule, wind: WindField) -> ca.Function:
         """``rhs(x, t, tb, u_pc, p_c, p_w) -> xdot``: the model with the inputs as functions of
-        time."""
+        time (the wind, of the state's position and time)."""
 
         def build():
             m = self.model
@@ -157,13 +170,13 @@ class Simulator:
             u_pc = ca.SX.sym("u_pc", m.nu)
             p_c = ca.SX.sym("p_c", control.params().size)
             p_w = ca.SX.sym("p_w", wind.params().size)
-            W, dW = wind.expr(t, p_w, tb)
-            xdot = m.f(x, u_pc + control.expr(t, p_c, tb), ca.vertcat(W, dW))
+            w_in = self._wind_input(wind)(x, t, tb, p_w)
+            xdot = m.f(x, u_pc + control.expr(t, p_c, tb), w_in)
             return ca.Function("rhs", [x, t, tb, u_pc, p_c, p_w], [xdot])
 
         return self._cached(("rhs", *self._inputs_key(control, wind)), build)
 
-    def _segment_ode(self, control: ControlSchedule, wind: WindProfile) -> tuple[ca.Function, type]:
+    def _segment_ode(self, control: ControlSchedule, wind: WindField) -> tuple[ca.Function, type]:
         """``segment_ode(x, tau, [a, L, tb, u_pc, p_c, p_w]) = L * rhs(x, a + L * tau, …)``
         (possibly compiled, with its Jacobian) and the symbol type to call it with (see
         :meth:`_compiled`)."""
@@ -186,7 +199,7 @@ class Simulator:
 
         return self._cached(("segment_ode", *self._inputs_key(control, wind)), build)
 
-    def _rk4_step(self, control: ControlSchedule, wind: WindProfile) -> tuple[ca.Function, type]:
+    def _rk4_step(self, control: ControlSchedule, wind: WindField) -> tuple[ca.Function, type]:
         """One RK4 step ``(x, [t; dt; tb; u_pc], [p_c; p_w]) -> x(t + dt)`` (possibly compiled) and
         the symbol type to call it with (see :meth:`_compiled`)."""
 
@@ -211,7 +224,7 @@ class Simulator:
         return self._cached(("rk4_step", *self._inputs_key(control, wind)), build)
 
     def _cvodes(
-        self, tau: tuple[float, ...], control: ControlSchedule, wind: WindProfile
+        self, tau: tuple[float, ...], control: ControlSchedule, wind: WindField
     ) -> ca.Function:
         """CVODES over one smooth segment ``[a, a + L]`` in normalised time ``tau = (t - a) / L``,
         output at ``tau``; parameters ``[a, L, tb, u_pc, p_c, p_w]``."""
@@ -245,7 +258,7 @@ class Simulator:
         return self._cached(("cvodes", tau, *self._inputs_key(control, wind)), build)
 
     def _rk4(
-        self, n_intervals: int, n_sub: int, control: ControlSchedule, wind: WindProfile
+        self, n_intervals: int, n_sub: int, control: ControlSchedule, wind: WindField
     ) -> ca.Function:
         """Fixed-step RK4, ``n_sub`` steps per interval, all intervals in one ``mapaccum`` call:
         ``(x0, [t_k; h_k; tb_k; u_pc_k] per interval, [p_c; p_w]) -> states at the interval
@@ -359,7 +372,7 @@ class Simulator:
             Strictly increasing output times (s), at least two.
         controls : None, array_like, ControlSchedule or dict
             See the class docstring (N, rad).
-        wind : None, WindProfile or 3 numbers
+        wind : None, WindField, WindProfile or 3 numbers
             See the class docstring (NED, m/s).
         allow_partial : bool
             On failure return the computed part (``partial=True``, reason in ``message``) instead of
@@ -376,7 +389,7 @@ class Simulator:
         x0 = m.check_state(x0)
         t = _as_grid(t_grid)
         u_user, schedule = self._controls(controls, t)
-        wind = as_wind(wind)
+        wind = as_field(wind)
         tm, where, is_break = self._merged_grid(t, schedule.breakpoints() + wind.breakpoints())
         u_pc = u_user[np.searchsorted(t, tm[:-1], side="right") - 1]  # per merged interval
         p_in = np.r_[schedule.params(), wind.params()]
@@ -481,6 +494,14 @@ class Simulator:
             "deg",
         )
 
+    def _winds(self, wind: WindField, t: np.ndarray, states: np.ndarray) -> np.ndarray:
+        """The model's wind input along the computed path, ``(len(t), nw)`` (at a non-smooth
+        time, the piece that starts there)."""
+        if not t.size:
+            return np.zeros((0, self.model.nw))
+        fn = self._wind_input(wind).map(t.size)
+        return np.asarray(fn(states.T, t[None, :], t[None, :], wind.params())).T
+
     def _trajectory(
         self, t, states, u_user, schedule, wind, meta, partial=False, message=""
     ) -> Trajectory:
@@ -489,7 +510,7 @@ class Simulator:
         n = t.size
         u_pc = np.vstack([u_user, u_user[-1:]])[:n]  # interval value, held at the end
         controls = u_pc + schedule.scheduled(t)
-        winds = wind.wind(t)
+        winds = self._winds(wind, t, states)
         channels: dict[str, np.ndarray] = {}
         for i, name in enumerate(m.state_names):
             channels[name] = states[:, i]
@@ -556,8 +577,10 @@ def simulate(
         ``None`` (zero), a control vector, a ``(len(t_grid) - 1, nu)`` array (piecewise constant
         per interval), a :class:`~airship_casadi.schedules.ControlSchedule` or a dict
         ``{name: number | Schedule}`` (N, rad).
-    wind : None, WindProfile or 3 numbers
-        ``None`` (calm), a :class:`~airship_casadi.wind.WindProfile` or a steady NED velocity (m/s).
+    wind : None, WindField, WindProfile or 3 numbers
+        ``None`` (calm), a :class:`~airship_casadi.wind_field.WindField` (evaluated at the CV
+        position along the flight), a :class:`~airship_casadi.wind.WindProfile` or a steady NED
+        velocity (m/s).
     integrator : IntegratorOptions or mapping, optional
         How to integrate (:class:`~airship_casadi.settings.IntegratorOptions`: CVODES with
         rtol = atol = 1e-9 by default, or ``{"method": "rk4", "rk4_max_step": 0.05}``).

@@ -165,13 +165,14 @@ class TrimResult:
 def parameter_layout(model: AirshipModel) -> Layout:
     """The parameter vector of the trim problems of ``model``: the masses (fuel per tank, air per
     ballonet; kg: held values, or the values free ones stay closest to), every control (fixed
-    values and guesses; N, rad, kg/s), the targets (SI), the steady wind (NED, m/s) and the
-    heading psi (rad)."""
+    values and guesses; N, rad, kg/s), the targets (SI), the steady wind (NED, m/s), its gradient
+    for a model with the hull-gradient term (1/s) and the heading psi (rad)."""
     lay = model.layout
     entries = [(n, "kg", "mass") for n in lay.state.group("mass")]
     entries += [(n, lay.control.units[n], "control") for n in lay.control]
     entries += [(n, _TARGET_UNITS[n], "target") for n in TARGET_NAMES]
     entries += [(n, "m/s", "steady wind") for n in lay.wind.group("velocity")]
+    entries += [(n, "1/s", "steady wind gradient") for n in lay.wind.group("gradient")]
     entries += [("psi", "rad", "heading")]
     return Layout(
         "trim parameter",
@@ -183,6 +184,7 @@ def parameter_layout(model: AirshipModel) -> Layout:
             "controls": lay.control.names,
             "targets": TARGET_NAMES,
             "wind": lay.wind.group("velocity"),
+            "wind_gradient": lay.wind.group("gradient"),
         },
     )
 
@@ -239,7 +241,11 @@ class TrimProblem:
         )
         uc = lay.control.compose({n: val.get(n, par[n]) for n in lay.control})
         wind = lay.wind.compose(
-            {"velocity": p[self.parameters.slice("wind")], "rate": ca.DM.zeros(3)}
+            {
+                "velocity": p[self.parameters.slice("wind")],
+                "rate": ca.DM.zeros(3),
+                **{n: par[n] for n in lay.wind.group("gradient")},
+            }
         )
         xdot = model.f(x, uc, wind)
         eqs = [xdot[i] for i in lay.state.indices(*_DYNAMIC)]
@@ -303,6 +309,8 @@ class TrimProblem:
         air = dict(zip(self.parameters.group("air"), air))
         targets = dict(zip(TARGET_NAMES, spec.target_vector()))
         wind = dict(zip(self.parameters.group("wind"), spec.wind))
+        gradient = np.ravel(spec.wind_gradient)  # row by row, as the layout
+        wind.update(zip(self.parameters.group("wind_gradient"), gradient))
         return self.parameters.vector(
             {**fuel, **air, **spec.controls, **targets, **wind, "psi": spec.heading}
         )
@@ -526,7 +534,9 @@ class Trimmer:
             )
         )
         wl = self.model.layout.wind
-        out = self.model.derived(x, u, wl.vector(dict(zip(wl.group("velocity"), spec.wind))))
+        wind = dict(zip(wl.group("velocity"), spec.wind))
+        wind.update(zip(wl.group("gradient"), np.ravel(spec.wind_gradient)))
+        out = self.model.derived(x, u, wl.vector(wind))
         speed = float(out["airspeed"])
         R_BI = np.asarray(rotation_body_from_ned(*x[st.slice("attitude")]))
         climb = -float((R_BI.T @ x[st.slice("velocity")])[2])  # minus the NED down speed

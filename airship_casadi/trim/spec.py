@@ -36,7 +36,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..layout import STANDARD_LAYOUT, SystemLayout
-from ..validation import finite
+from ..validation import finite, vector
 
 __all__ = ["TrimSpec", "DEFAULT_BOUNDS", "TARGET_NAMES", "MAX_ATTITUDE"]
 
@@ -93,6 +93,10 @@ class TrimSpec:
         capacity]`` for masses, the flow ranges for mass flows).
     wind : (Wx, Wy, Wz)
         Steady wind, NED (m/s). Not allowed together with a turn (it would not be steady).
+    wind_gradient : 3x3 nested sequence
+        Gradient of the steady wind at the trim point, ``[i][j] = ∂W_i/∂p_j`` (NED, 1/s); used
+        by a model with the hull-gradient term (``AirshipModel(..., hull_gradient=True)``).
+        Default zero.
     heading : float
         Yaw angle psi of the reported state (rad); matters only with wind.
     altitude : float
@@ -118,6 +122,7 @@ class TrimSpec:
     controls: Mapping[str, float] = field(default_factory=dict)
     bounds: Mapping[str, tuple[float, float]] = field(default_factory=dict)
     wind: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    wind_gradient: tuple = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
     heading: float = 0.0
     altitude: float = 20.0
     masses: Mapping[str, float] = field(default_factory=dict)
@@ -228,6 +233,15 @@ class TrimSpec:
         if len(wind) != 3:
             raise ParameterError(f"wind must be (Wx, Wy, Wz) in m/s (NED), got {len(wind)} values")
         object.__setattr__(self, "wind", wind)
+        try:
+            rows = [vector(f"wind_gradient[{i}]", r, 3) for i, r in enumerate(self.wind_gradient)]
+        except TypeError:
+            rows = []
+        if len(rows) != 3:
+            raise ParameterError(
+                f"wind_gradient must be a 3x3 list of numbers (1/s), got {self.wind_gradient!r}"
+            )
+        object.__setattr__(self, "wind_gradient", tuple(tuple(map(float, r)) for r in rows))
         if self.turn_rate not in (None, 0.0) and any(wind):
             raise ParameterError(
                 "a turn in a steady wind is not a steady state: set wind to 0 or turn_rate to "
