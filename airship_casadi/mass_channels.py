@@ -24,22 +24,11 @@ from typing import Any
 import numpy as np
 
 from .errors import ParameterError
-from .validation import finite, vector
+from .validation import nonnegative, positive, vector
 
 __all__ = ["TransferLine", "Ballonet", "check_channels"]
 
 Vec3 = tuple[float, float, float]
-
-
-def _real(name: str, value: Any, unit: str, low: float, strict: bool = False) -> float:
-    """``value`` as a finite float ``>= low`` (``> low`` if ``strict``); a bool is not a number."""
-    if isinstance(value, bool):
-        raise ParameterError(f"{name} must be a real number ({unit or 'SI'}), got {value!r}")
-    v = finite(name, value, unit)
-    if v <= low if strict else v < low:
-        rule = ">" if strict else ">="
-        raise ParameterError(f"{name} must be {rule} {low:g}{f' {unit}' if unit else ''}, got {v}")
-    return v
 
 
 def _flag(name: str, value: Any) -> bool:
@@ -53,12 +42,6 @@ def _text(name: str, value: Any) -> str:
     if not isinstance(value, str) or not value:
         raise ParameterError(f"{name} must be a non-empty string, got {value!r}")
     return value
-
-
-def _point(name: str, value: Any) -> Vec3:
-    if isinstance(value, (list, tuple)) and any(isinstance(v, bool) for v in value):
-        raise ParameterError(f"{name} must be 3 real numbers (m), got {value!r}")
-    return tuple(float(v) for v in vector(name, value, 3))  # type: ignore[return-value]
 
 
 @dataclass(frozen=True)
@@ -99,9 +82,7 @@ class TransferLine:
             raise ParameterError(
                 f"{where}: from_tank and to_tank must differ, both are {self.from_tank!r}"
             )
-        object.__setattr__(
-            self, "max_flow", _real(f"{where}.max_flow", self.max_flow, "kg/s", 0.0, strict=True)
-        )
+        object.__setattr__(self, "max_flow", positive(f"{where}.max_flow", self.max_flow, "kg/s"))
         _flag(f"{where}.reversible", self.reversible)
 
     @property
@@ -147,11 +128,13 @@ class Ballonet:
     def __post_init__(self) -> None:
         _text("ballonet name", self.name)
         where = f"ballonets[{self.name!r}]"
-        object.__setattr__(self, "center", _point(f"{where}.center", self.center))
+        center = tuple(float(v) for v in vector(f"{where}.center", self.center, 3))
+        object.__setattr__(self, "center", center)
         for field_, unit in (("volume", "m^3"), ("blower_max", "kg/s"), ("valve_max", "kg/s")):
-            value = _real(f"{where}.{field_}", getattr(self, field_), unit, 0.0, strict=True)
-            object.__setattr__(self, field_, value)
-        object.__setattr__(self, "air", _real(f"{where}.air", self.air, "kg", 0.0))
+            object.__setattr__(
+                self, field_, positive(f"{where}.{field_}", getattr(self, field_), unit)
+            )
+        object.__setattr__(self, "air", nonnegative(f"{where}.air", self.air, "kg"))
 
     def capacity(self, air_density: float) -> float:
         """Air mass of the full ballonet (kg) in air of density ``air_density`` (kg/m^3)."""

@@ -143,15 +143,9 @@ def test_figures_table_verdicts(figures_dir):
     assert verdict["at full thrust (20 N) the tank empties in 10300 s"] == HOLDS
     assert (
         verdict["Aft tank: the attitude impact of fuel burn has the opposite direction to Normal"]
-        == FAILS
-    )
-    assert (
-        verdict[
-            "Aft tank, fueled CM kept: the attitude impact of fuel burn has the opposite "
-            "direction to Normal"
-        ]
         == HOLDS
     )
+    assert not any("rigid part unchanged" in s for s in verdict)  # a variant, not the paper's
     assert all(v in (HOLDS, "partly", FAILS) for v in verdict.values())
 
 

@@ -7,6 +7,10 @@ import argparse
 import sys
 
 __all__ = [
+    "record_given",
+    "refuse",
+    "add_airship_arguments",
+    "params_from_args",
     "one_line_errors",
     "number",
     "positive",
@@ -101,6 +105,82 @@ def named_value(unit: str, timed: bool = False):
         return parsed if timed else parsed[:2]
 
     return parse
+
+
+def record_given(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """Make ``parser`` remember which options the command line gave (not their defaults), for
+    :func:`refuse`: each option's action records its option string when argparse calls it."""
+    for action in parser._actions:  # argparse has no public hook for "was it given"
+        if action.option_strings and not isinstance(action, argparse._HelpAction):
+            action.__class__ = _recording(type(action))
+    return parser
+
+
+def _recording(cls):
+    """A subclass of the argparse action class ``cls`` that records the option it was called as."""
+    if getattr(cls, "_records", False):
+        return cls
+
+    class Recording(cls):
+        _records = True
+
+        def __call__(self, parser, namespace, values, option_string=None):
+            given = namespace.__dict__.setdefault("_given", {})
+            given[self.dest] = option_string
+            super().__call__(parser, namespace, values, option_string)
+
+    Recording.__name__ = f"Recording{cls.__name__}"
+    return Recording
+
+
+def refuse(args, dests, why: str) -> None:
+    """A one-line :class:`~airship_casadi.errors.InputError` if any option of ``dests`` (argparse
+    destinations) was given on the command line: ``"--duration, --thrust: <why>"``."""
+    from ..errors import InputError
+
+    given = getattr(args, "_given", {})
+    named = [given[d] for d in dests if d in given]
+    if named:
+        raise InputError(f"{', '.join(named)}: {why}")
+
+
+def add_airship_arguments(group) -> None:
+    """``--params FILE`` and ``--aero-reading {figures,printed}`` (the latter for the built-in
+    AS500 only: a parameter file states its own coefficients)."""
+    group.add_argument(
+        "--params",
+        default=None,
+        metavar="FILE.toml",
+        help="airship parameter TOML file, or the name of an example parameter set "
+        "(as500_two_tanks, as500_ballonets; docs/model.md); default: AS500",
+    )
+    group.add_argument(
+        "--aero-reading",
+        choices=("figures", "printed"),
+        default=None,
+        help="sign reading of Eq. (42) for the built-in AS500 (default 'figures'; see "
+        "docs/sign_study.md); a --params file states its own coefficients",
+    )
+
+
+def params_from_args(args):
+    """The airship the ``--params``/``--aero-reading`` options of ``args`` select (``--params``:
+    a TOML file, or the name of an example parameter set that is not also a file)."""
+    from pathlib import Path
+
+    from ..errors import InputError
+    from ..params import EXAMPLES, AirshipParams
+
+    if args.params:
+        if args.aero_reading is not None:
+            raise InputError(
+                "--aero-reading applies to the built-in AS500; a --params file states its own "
+                'coefficients (write [aero] reading = "printed" in the file instead)'
+            )
+        if args.params in EXAMPLES and not Path(args.params).exists():
+            return AirshipParams.example(args.params)
+        return AirshipParams.load_toml(args.params)
+    return AirshipParams.as500(args.aero_reading or "figures")
 
 
 #: ``--codegen`` values and the :mod:`airship_casadi.codegen` switch each stands for.

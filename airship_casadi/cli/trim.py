@@ -13,6 +13,7 @@ import sys
 
 from ..layout import CONTROL_NAMES, unit
 from .options import (
+    add_airship_arguments,
     add_codegen_argument,
     codegen_switch,
     integer_at_least,
@@ -20,6 +21,7 @@ from .options import (
     number,
     numbers,
     one_line_errors,
+    params_from_args,
 )
 
 __all__ = [
@@ -28,7 +30,6 @@ __all__ = [
     "add_trim_arguments",
     "spec_from_args",
     "fuel_fractions_from_args",
-    "params_from_args",
     "trims_from_args",
 ]
 
@@ -91,20 +92,10 @@ def _check_names(args: argparse.Namespace, layout) -> None:
 
 
 def add_trim_arguments(p: argparse.ArgumentParser) -> None:
-    """The options that state a trim, and ``--codegen`` (shared by trim, linearize and modes)."""
+    """The options that state a trim, and ``--codegen`` (shared by trim, linearize and modes);
+    the destinations of the trim-request options proper are kept as ``args.trim_options``."""
+    add_airship_arguments(p.add_argument_group("airship"))
     g = p.add_argument_group("trim request (angles in degrees)")
-    g.add_argument(
-        "--params",
-        default=None,
-        help="airship parameter TOML file, or the name of an example (as500_two_tanks, "
-        "as500_ballonets); default: AS500",
-    )
-    g.add_argument(
-        "--aero-reading",
-        choices=("figures", "printed"),
-        default="figures",
-        help="sign reading of Eq. (42) for the AS500 (default 'figures'; see docs/sign_study.md)",
-    )
     fuel = g.add_mutually_exclusive_group()
     fuel.add_argument(
         "--fuel-fraction",
@@ -213,6 +204,7 @@ def add_trim_arguments(p: argparse.ArgumentParser) -> None:
         metavar="M",
         help="altitude of the reported state (m)",
     )
+    p.set_defaults(trim_options=tuple(a.dest for a in g._group_actions))
     add_codegen_argument(p)
 
 
@@ -262,26 +254,23 @@ def spec_from_args(args: argparse.Namespace, layout=None):
     )
 
 
+#: Largest --sweep (points); each trim takes a few ms, so this is minutes of work at most.
+_MAX_SWEEP = 100_000
+
+
 def fuel_fractions_from_args(args: argparse.Namespace) -> list[float]:
+    from ..errors import InputError
     from ..trim.sweep import fuel_grid
 
     if args.sweep is not None:
+        if args.sweep > _MAX_SWEEP:
+            raise InputError(
+                f"--sweep {args.sweep} asks for {args.sweep} trims (about "
+                f"{args.sweep * 2e-3 / 60:.3g} min and {args.sweep * 5e-3:.3g} MB of results); "
+                f"at most {_MAX_SWEEP}: lower --sweep"
+            )
         return list(fuel_grid(args.sweep))
     return args.fuel_fraction or [1.0]
-
-
-def params_from_args(args: argparse.Namespace):
-    """The airship of ``--params`` (a TOML file, or the name of an example parameter set that is
-    not also a file) or, without it, the AS500 with ``--aero-reading``."""
-    from pathlib import Path
-
-    from ..params import EXAMPLES, AirshipParams
-
-    if not args.params:
-        return AirshipParams.as500(args.aero_reading)
-    if args.params in EXAMPLES and not Path(args.params).exists():
-        return AirshipParams.example(args.params)
-    return AirshipParams.load_toml(args.params)
 
 
 def trims_from_args(args: argparse.Namespace):

@@ -4,7 +4,7 @@ A trim is a *quasi-steady* flight condition: the body velocities and rates (u, v
 are constant and the roll and pitch angles are constant, with the masses (fuel in each tank, air
 in each ballonet) held. Targets are optional; each one given adds one equation:
 
-* ``airspeed`` V_a (m/s): |U| = V_a (U: velocity of the CV relative to the air, body axes);
+* ``airspeed`` V_a (m/s): ``|U| = V_a`` (U: velocity of the CV relative to the air, body axes);
 * ``flight_path_angle`` (rad, climb > 0): the air-path angle, sin(gamma_a) = -(R_BI^T U)_z / V_a;
 * ``sideslip`` beta (rad): beta = atan2(v, sqrt(u^2 + w^2)), as ``model.outputs``;
 * ``turn_rate`` (rad/s): psi_dot = turn_rate (a steady turn about the NED z axis);
@@ -68,7 +68,7 @@ _TARGET_UNITS = {
     "total_fuel": "kg",
 }
 
-#: Largest |phi|, |theta| a trim may have (rad): keeps clear of the ZYX Euler singularity.
+#: Largest ``|phi|``, ``|theta|`` a trim may have (rad): keeps clear of the ZYX Euler singularity.
 MAX_ATTITUDE = 85 * _DEG
 
 
@@ -218,6 +218,12 @@ class TrimSpec:
                 raise ParameterError(f"bounds[{n!r}] must satisfy lo <= hi, got ({lo}, {hi})")
             checked[n] = (lo, hi)
         object.__setattr__(self, "bounds", checked)
+        fixed = sorted(n for n in checked if n not in free)
+        if fixed:
+            raise ParameterError(
+                f"bounds given for control(s) {fixed} that are not free (free: {list(free)}): a "
+                "bound applies to a free control only; add them to free"
+            )
         for n in free:
             guess = self.controls.get(n, self.masses.get(n))
             if guess is None or (n not in self.bounds and n not in DEFAULT_BOUNDS):
