@@ -147,13 +147,14 @@ class WindField(ABC):
         return self.evaluate(positions, t)[0]
 
     def __add__(self, other) -> SumField:
-        if isinstance(other, WindProfile):
-            other = UniformWind(other)
-        if not isinstance(other, WindField):
+        if not isinstance(other, (WindField, WindProfile)):
             return NotImplemented
         return SumField([self, other])
 
-    __radd__ = __add__
+    def __radd__(self, other) -> SumField:
+        if not isinstance(other, WindProfile):
+            return NotImplemented
+        return SumField([other, self])
 
 
 class UniformWind(WindField):

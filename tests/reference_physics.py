@@ -82,3 +82,37 @@ def rigid_mass_matrix(params, fuel):
         J = J + m * (rho @ rho * np.eye(3) - np.outer(rho, rho))
     S = np.array([[0, -s[2], s[1]], [s[2], 0, -s[0]], [-s[1], s[0], 0]])
     return np.block([[mt * np.eye(3), -S], [S, J]]), mt, s, J
+
+
+def aero_loads(params, U, de=0.0, dr=0.0):
+    """The paper's aerodynamic force and moment about the CV (Eqs. 22-24, 29) for the body air
+    velocity U (m/s), body axes."""
+    u, v, w = U
+    c = params.aero
+    a, b = np.arctan2(w, u), np.arctan2(v, np.hypot(u, w))
+    qbar = 0.5 * params.air_density * (u * u + v * v + w * w)
+
+    def side(k1, k2, k3, k4, angle, defl):
+        s = np.sin(angle)
+        return (
+            k1 * np.cos(angle / 2) * np.sin(2 * angle)
+            + k2 * np.sin(2 * angle)
+            + k3 * s * abs(s)
+            + 2 * k4 * defl
+        )
+
+    force = qbar * np.array(
+        [
+            c.CX1 * np.cos(a) ** 2 * np.cos(b) ** 2 + c.CX2 * np.sin(2 * a) * np.sin(a / 2),
+            side(c.CY1, c.CY2, c.CY3, c.CY4, b, dr),
+            side(c.CZ1, c.CZ2, c.CZ3, c.CZ4, a, de),
+        ]
+    )
+    moment = qbar * np.array(
+        [
+            c.CL2 * np.sin(b) * abs(np.sin(b)),
+            side(c.CM1, c.CM2, c.CM3, c.CM4, a, de),
+            side(c.CN1, c.CN2, c.CN3, c.CN4, b, dr),
+        ]
+    )
+    return force, moment
