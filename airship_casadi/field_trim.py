@@ -37,7 +37,7 @@ from .trim import Trimmer, TrimResult, TrimSpec
 from .wind_field import WindField, as_field
 from .wind_input import evaluate_wind_input, field_dynamics, wind_input
 
-__all__ = ["trim_in_field", "FieldLinearizer", "STEADY_TOLERANCE"]
+__all__ = ["trim_in_field", "hold_station", "FieldLinearizer", "STEADY_TOLERANCE"]
 
 #: Largest wind rate along the trim's path (m/s^2) for it to count as steady.
 STEADY_TOLERANCE = 1e-6
@@ -110,6 +110,61 @@ def trim_in_field(
             "the field's level sets (e.g. level flight in a boundary layer)"
         )
     return dataclasses.replace(result, x=x)
+
+
+def hold_station(
+    trimmer: Trimmer,
+    field: WindField,
+    north: float = 0.0,
+    east: float = 0.0,
+    altitude: float = 20.0,
+    free: tuple[str, ...] = ("T_main", "delta_e"),
+    t: float = 0.0,
+    **spec,
+) -> TrimResult:
+    """Trim for holding station (ground velocity zero) at a point of the steady field ``field``.
+
+    The airship faces the wind there: airspeed ``|W|``, heading against its horizontal part,
+    air-path angle ``asin(Wz / |W|)`` (the air passes it at the wind's slope), so its ground
+    velocity vanishes and the wind it meets does not change (``dW/dt = ∂W/∂t = 0``).
+
+    Parameters
+    ----------
+    trimmer : Trimmer
+        The trimmer of the airship.
+    field : WindField
+        The wind field, steady at ``t``; it must blow at the point.
+    north, east, altitude : float
+        The point (m; NED north and east, altitude = -z).
+    free : tuple of str
+        Controls (and masses) the trim chooses (:class:`~airship_casadi.trim.TrimSpec`).
+    t : float
+        Time at which the field is taken (s).
+    **spec
+        Further :class:`~airship_casadi.trim.TrimSpec` fields (``fuel_fraction``, ``controls``,
+        ``bounds``, ``masses`` …).
+
+    Returns
+    -------
+    TrimResult
+        As :func:`trim_in_field`.
+    """
+    field = as_field(field)
+    W = field([north, east, -altitude], t)[0]
+    speed = float(np.linalg.norm(W))
+    if speed < 1e-3 or np.hypot(W[0], W[1]) < 1e-3:
+        raise InputError(
+            f"holding station needs a horizontal wind at the point, got W = {W.tolist()} m/s"
+        )
+    request = TrimSpec(
+        airspeed=speed,
+        flight_path_angle=float(np.arcsin(W[2] / speed)),
+        heading=float(np.arctan2(-W[1], -W[0])),
+        free=free,
+        altitude=altitude,
+        **spec,
+    )
+    return trim_in_field(trimmer, request, field, north, east, t)
 
 
 class FieldLinearizer:
