@@ -11,13 +11,17 @@ The main entry points are re-exported here:
   :class:`TransferLine` and :class:`Ballonet`);
 * the model: :class:`AirshipModel`; errors: :class:`AirshipError` and its subclasses;
 * simulation: :func:`simulate`, :class:`Simulator`, :class:`Trajectory`, :func:`load_trajectory`;
-* inputs: wind profiles (:class:`SteadyWind`, :class:`OneMinusCosineGust`, …) and control
-  schedules (:class:`ControlSchedule`, :class:`Step`, …);
+* inputs: wind profiles (:class:`SteadyWind`, :class:`OneMinusCosineGust`, …), wind fields
+  (:class:`BoundaryLayer`, :class:`LinearShear`, :class:`ShearLine`, :class:`Downburst`,
+  :class:`ThermalColumn`, :class:`UniformWind`, :func:`load_field`) and control schedules
+  (:class:`ControlSchedule`, :class:`Step`, …); the wind gradient over the hull
+  (:class:`HullGradient`);
 * the paper's scenarios: :func:`scenario`, :func:`run_scenario`, :func:`half_tank_time`,
   :func:`aft_tank`;
-* trim: :class:`TrimSpec`, :class:`Trimmer`, :func:`sweep`;
+* trim: :class:`TrimSpec`, :class:`Trimmer`, :func:`sweep`; in a wind field
+  :func:`trim_in_field`, :func:`hold_station`;
 * linearisation and modes: :class:`Linearizer`, :class:`LinearModel`, :func:`modes_of`,
-  :func:`mode_table`.
+  :func:`mode_table`; in a wind field :class:`FieldLinearizer`.
 
 Plotting (:mod:`airship_casadi.plotting`) and optimal control (:mod:`airship_casadi.ocp`) are
 imported on demand; ``import airship_casadi`` does not import matplotlib.
@@ -60,6 +64,15 @@ __all__ = [
     "StepWind",
     "RampWind",
     "DrydenTurbulence",
+    "WindField",
+    "UniformWind",
+    "BoundaryLayer",
+    "LinearShear",
+    "ShearLine",
+    "Downburst",
+    "ThermalColumn",
+    "load_field",
+    "HullGradient",
     "ControlSchedule",
     "Schedule",
     "Constant",
@@ -81,6 +94,8 @@ __all__ = [
     "sweep",
     "TrimSweep",
     "fuel_grid",
+    "trim_in_field",
+    "hold_station",
     # linearisation and modes
     "Linearizer",
     "LinearModel",
@@ -88,6 +103,7 @@ __all__ = [
     "Mode",
     "modes_of",
     "mode_table",
+    "FieldLinearizer",
     "__version__",
 ]
 
@@ -100,6 +116,8 @@ from .errors import (
     SolverError,
     StateError,
 )
+from .field_trim import FieldLinearizer, hold_station, trim_in_field
+from .hull_gradient import HullGradient
 from .layout import CONTROL_LAYOUT, WIND_LAYOUT, Layout, SystemLayout, system_layout
 from .linearize import Linearizer, LinearModel, linearize_trims
 from .mass_channels import Ballonet, TransferLine
@@ -124,3 +142,13 @@ from .trim.spec import TrimSpec
 from .trim.sweep import TrimSweep, fuel_grid, sweep
 from .version import __version__
 from .wind import DrydenTurbulence, OneMinusCosineGust, RampWind, SteadyWind, StepWind, WindProfile
+from .wind_field import (
+    BoundaryLayer,
+    Downburst,
+    LinearShear,
+    ShearLine,
+    ThermalColumn,
+    UniformWind,
+    WindField,
+)
+from .wind_spec import load_field

@@ -92,7 +92,7 @@ BUOYANCY_MODES = ("neutral", "fixed_volume")
 AERO_READINGS = ("figures", "printed")
 #: The example parameter sets shipped in ``airship_casadi/data`` (:meth:`AirshipParams.example`;
 #: described in ``docs/model.md``, "Example airships").
-EXAMPLES = ("as500_two_tanks", "as500_ballonets")
+EXAMPLES = ("as500_two_tanks", "as500_ballonets", "as500_twin")
 
 
 # ----------------------------------------------------------------------------- checks
@@ -631,7 +631,8 @@ class AirshipParams:
         ----------
         name : str
             ``"as500_two_tanks"``: the AS500 with a forward and an aft tank and a transfer line;
-            ``"as500_ballonets"``: the AS500 with fore and aft ballonets (``docs/model.md``).
+            ``"as500_ballonets"``: the AS500 with fore and aft ballonets; ``"as500_twin"``: the
+            AS500 with twin engines left and right, each fed by its own tank (``docs/model.md``).
 
         Returns
         -------

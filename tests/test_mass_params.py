@@ -23,7 +23,7 @@ def test_examples_load_and_keep_app_a_readings():
     assert sum(b.volume for b in bal.ballonets) == pytest.approx(0.2 * bal.volume)
     with pytest.raises(ParameterError, match="example must be one of"):
         AirshipParams.example("zeppelin")
-    assert set(EXAMPLES) == {"as500_two_tanks", "as500_ballonets"}
+    assert set(EXAMPLES) == {"as500_two_tanks", "as500_ballonets", "as500_twin"}
 
 
 @pytest.mark.parametrize("name", EXAMPLES)

@@ -152,7 +152,7 @@ def add_airship_arguments(group) -> None:
         default=None,
         metavar="FILE.toml",
         help="airship parameter TOML file, or the name of an example parameter set "
-        "(as500_two_tanks, as500_ballonets; docs/model.md); default: AS500",
+        "(as500_two_tanks, as500_ballonets, as500_twin; docs/model.md); default: AS500",
     )
     group.add_argument(
         "--aero-reading",
