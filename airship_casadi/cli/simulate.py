@@ -33,7 +33,26 @@ Examples:
       --gust=-10,0,0,150,20 --out run.csv
   airship-casadi simulate --params as500_ballonets --flow blower_1=0.01@60 --flow valve_2=0.01@60 \\
       --mass m_air_1=0.5 --duration 600 --out trim.csv
+  airship-casadi simulate --altitude 10 --elevator -10 --duration 300 --hull-gradient \\
+      --wind-field "boundary_layer(speed=5, direction_deg=180) + gust(amplitude=[0, 3, 0], \\
+      start=100, length=20)" --out climb.csv
 Output: header 't' then every channel (states, controls, wind, derived outputs); SI units, radians.
+
+Wind fields (--wind-field SPEC, docs/wind.md): SPEC is a TOML file (FILE.toml, one [[field]] table
+per part with a 'type' key) or the inline form TYPE(key=value, ...) + TYPE(...) with TOML values.
+The wind is evaluated at the airship's position: W (NED, m/s) and its rate along the flight.
+Types and keys (SI units, NED; angles in degrees, keys *_deg; [optional]):
+  steady          velocity=[N, E, D]
+  gust            amplitude=[N, E, D], start, length          (1-cosine)
+  step            change=[N, E, D], time, [rise_time]
+  ramp            change=[N, E, D], start, end
+  dryden          sigma=[3], length=[3], airspeed, [seed, n_modes]
+  boundary_layer  speed, [height=10, direction_deg=0 (towards north), law='power'|'log',
+                  exponent=1/7, roughness=0.03, floor=1]
+  linear_shear    gradient=[[dWx/dx, dWx/dy, dWx/dz], [..Wy..], [..Wz..]] (1/s), [velocity, origin]
+  shear_line      before=[3], after=[3], [normal_deg, offset, width=50, speed]
+  downburst       [center=[N, E], radius=500, core_speed=10, outflow_depth=200, ground_layer=20]
+  thermal         [center=[N, E], radius=100, updraft=2]
 """
 
 
@@ -144,6 +163,20 @@ def register(sub) -> None:
         "frozen at 20 m/s airspeed",
     )
     user.add_argument(
+        "--wind-field",
+        type=_wind_field,
+        default=None,
+        metavar="SPEC",
+        help="a wind field W(p, t) added to the winds above: a TOML file or the inline form "
+        "TYPE(key=value, ...) + ... (types and keys below; docs/wind.md)",
+    )
+    user.add_argument(
+        "--hull-gradient",
+        action="store_true",
+        help="model the wind gradient over the hull (two stations, docs/model.md); the output "
+        "then also holds the gradient dWx_dx ... dWz_dz (1/s)",
+    )
+    user.add_argument(
         "--seed",
         type=integer_at_least("--seed", 0),
         default=0,
@@ -173,16 +206,31 @@ def register(sub) -> None:
     p.set_defaults(run=run)
 
 
+def _wind_field(text: str):
+    """``--wind-field``: the field of a TOML file or an inline form (a one-line error naming the
+    part and the key otherwise)."""
+    from ..errors import ParameterError
+    from ..wind_spec import load_field
+
+    try:
+        return load_field(text)
+    except ParameterError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def _user_case(args, params):
     from ..errors import InputError
     from ..model import AirshipModel
     from ..scenarios import Case
     from ..schedules import ControlSchedule, Step
-    from ..wind import DrydenTurbulence, OneMinusCosineGust, SteadyWind, SumWind
+    from ..wind import DrydenTurbulence, OneMinusCosineGust, SteadyWind
+    from ..wind_field import SumField
 
     if args.fuel is not None:
         params = params.with_fuel([args.fuel] * params.n_tanks)
-    model = AirshipModel(params, time_varying_mass=not args.no_burn)
+    model = AirshipModel(
+        params, time_varying_mass=not args.no_burn, hull_gradient=args.hull_gradient
+    )
     lay = model.layout
     x0 = model.hover_state(args.altitude)
     for name, kg in args.mass:
@@ -221,7 +269,9 @@ def _user_case(args, params):
                 args.altitude, args.turbulence, airspeed=20.0, seed=args.seed
             )
         )
-    wind = SumWind(parts) if parts else None
+    if args.wind_field is not None:
+        parts.append(args.wind_field)
+    wind = SumField(parts) if parts else None
     t_grid = np.r_[np.arange(0.0, args.duration, args.dt), args.duration]
     return t_grid, [Case("run", model, model.check_state(x0), ctrl, wind)]
 
