@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from airship_casadi.errors import ParameterError
+from airship_casadi.layout import WIND_LAYOUT
 from airship_casadi.wind import OneMinusCosineGust, SteadyWind, StepWind
 from airship_casadi.wind_field import (
     BoundaryLayer,
@@ -19,6 +20,7 @@ from airship_casadi.wind_field import (
 from airship_casadi.wind_spec import load_field, parse_field
 
 RNG = np.random.default_rng(7)
+NORTH, DOWN = (WIND_LAYOUT.group("velocity").index(n) for n in ("Wx", "Wz"))  # columns of W
 GRADIENT = [[0.01, -0.02, -0.05], [0.03, 0.0, 0.02], [0.0, 0.01, -0.01]]
 FIELDS = {
     "power layer": BoundaryLayer(6.0, 10.0, 0.7, exponent=0.2),
@@ -81,13 +83,13 @@ def test_downburst_and_thermal_are_divergence_free():
     assert W[1, 2] == pytest.approx(10.0, rel=1e-6)  # the core downflow high above it
     assert W[2, 0] > 0 and W[2, 1] == pytest.approx(0.0, abs=1e-12)  # radial outflow
     W = ThermalColumn((10.0, 0.0), radius=50.0, updraft=2.0)([[10.0, 0.0, -100], [60, 0, -5]], 0.0)
-    np.testing.assert_allclose(W[:, 2], [-2.0, -2.0 * np.exp(-1.0)])
+    np.testing.assert_allclose(W[:, DOWN], [-2.0, -2.0 * np.exp(-1.0)])
 
 
 def test_shear_line_and_moving_front():
     front = ShearLine((1.0, 0.0, 0.0), (4.0, 0.0, 0.0), normal=0.0, offset=100.0, width=10.0)
     W = front([[-1000.0, 0, 0], [100.0, 0, 0], [1000.0, 0, 0]], 0.0)
-    np.testing.assert_allclose(W[:, 0], [1.0, 2.5, 4.0])
+    np.testing.assert_allclose(W[:, NORTH], [1.0, 2.5, 4.0])
     moving = ShearLine((1.0, 0.0, 0.0), (4.0, 0.0, 0.0), 0.0, 100.0, 10.0, speed=5.0)
     np.testing.assert_allclose(moving([[150.0, 0, 0]], 10.0), front([[100.0, 0, 0]], 0.0))
     _, W_t, G = moving.evaluate([[120.0, 0.0, 0.0]], 3.0)
