@@ -355,7 +355,7 @@ class Downburst(WindField):
     ground (the stagnation-flow model of Oseguera & Bowles, NASA TM-100632, 1988).
 
     With ``r`` the horizontal distance from ``center``, ``s = r^2 / radius^2``, altitude ``h``
-    and ``g(h) = exp(-h / outflow_depth) - exp(-h / ground_layer)``:
+    and ``g(h) = exp(-h / outflow_depth) - exp(-h / ground_layer)``::
 
         radial outflow   u_r = (lambda radius^2 / (2 r)) (1 - exp(-s)) g(h)
         downflow         w   = lambda exp(-s) [outflow_depth (1 - exp(-h/outflow_depth))
