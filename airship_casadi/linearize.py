@@ -106,9 +106,10 @@ class LinearModel:
         return {n: unit(n) for n in self.state_names + self.control_names + self.wind_names}
 
     # ------------------------------------------------------------------ reduced models
-    def reduce(self, drop: Iterable[str] = ("position", "heading", "fuel")) -> LinearModel:
+    def reduce(self, drop: Iterable[str] = ("position", "heading", "mass")) -> LinearModel:
         """Remove the states ``drop``: state groups of :mod:`airship_casadi.layout` (``position``
-        (x, y, z), ``heading`` (psi), ``fuel`` (all m_fuel_j), ``lateral`` …) or state names. Rows
+        (x, y, z), ``heading`` (psi), ``fuel`` (all m_fuel_j), ``air`` (all m_air_b), ``mass``
+        (both), ``lateral`` …) or state names. Rows
         and columns go; the dropped states are held at the operating point (exact for position,
         and for heading without wind, since f does not depend on them) and their values are kept
         in ``dropped`` (name -> array over N)."""
@@ -421,7 +422,18 @@ def linearize_trims(results: Sequence, linearizer: Linearizer) -> LinearModel:
         raise ParameterError("linearize_trims needs at least one trim result")
     X = np.array([r.x for r in results])
     U = np.array([r.u for r in results])
-    W = np.array([np.concatenate([r.spec.wind, np.zeros(3)]) for r in results])
+    wl = linearizer.model.layout.wind
+    W = np.array(
+        [
+            wl.vector(
+                {
+                    **dict(zip(wl.group("velocity"), r.spec.wind)),
+                    **dict(zip(wl.group("gradient"), np.ravel(r.spec.wind_gradient))),
+                }
+            )
+            for r in results
+        ]
+    )
     return linearizer.at(
         X, U, W, fuel_fraction=[r.fuel_fraction for r in results], description="trim points"
     )

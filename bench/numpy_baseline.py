@@ -17,6 +17,12 @@ code:
 * Tank fuel CM from a flat fuel level in a box tank; the fuel flow of each engine is
   ``-burn_rate * (sqrt(T^2 + eps^2) - eps)``; thrust and flow fade out linearly over the last
   ``dry_threshold`` kg of the feeding tank.
+* Mass moved on purpose: a transfer line's pump moves fuel from one tank to another (no port);
+  a ballonet's air is a further lump at its centre, its blower brings air in with the
+  atmosphere's velocity ``W`` (a port with inflow), its valve lets it out with the body's
+  velocity; each flow fades out over ``dry_threshold`` kg at empty and at full. With fixed-volume
+  buoyancy the lifting gas (mass ``rho_gas V``) fills the envelope less the ballonets' air, which
+  shifts its weight's point of action.
 
 Units SI, angles in radians. The per-point function is :meth:`NumpyAirship.xdot`.
 """
@@ -84,6 +90,26 @@ class NumpyAirship:
         self._pos, self._att = st.slice("position"), st.slice("attitude")
         self._vel, self._rates = st.slice("velocity"), st.slice("rates")
         self._fuel = st.slice("fuel")
+        self._air = st.indices("air")
+        self.nb = params.n_ballonets
+        self.lines = [
+            (
+                params.tank_index(ln.from_tank),
+                params.tank_index(ln.to_tank),
+                ct.index(f"pump_{i + 1}"),
+            )
+            for i, ln in enumerate(params.transfer_lines)
+        ]
+        self.capacity = params.capacities()
+        self.ballonets = [
+            (
+                np.array(b.center),
+                b.capacity(params.air_density),
+                ct.index(f"blower_{i + 1}"),
+                ct.index(f"valve_{i + 1}"),
+            )
+            for i, b in enumerate(params.ballonets)
+        ]
         self._gamma, self._de, self._dr = (
             ct.index("gamma"),
             ct.index("delta_e"),
@@ -178,6 +204,31 @@ class NumpyAirship:
             thrusts.append((pos, T * (tilt if axis == "tilt" else _EY)))
         return thrusts, ports, mdot, dmdot_dm
 
+    def _fade(self, level: float) -> tuple[float, float]:
+        """The fade factor of a flow with ``level`` kg left before its end, and its slope."""
+        r = level / self.p.dry_threshold
+        return min(max(r, 0.0), 1.0), (1.0 / self.p.dry_threshold if 0.0 < r < 1.0 else 0.0)
+
+    def _transfers(self, m: np.ndarray, ctrl: np.ndarray):
+        """Per-tank rate of the transfer lines and its Jacobian in the tank masses (k x k)."""
+        mdot, jac = np.zeros(self.k), np.zeros((self.k, self.k))
+        for a, b, ic in self.lines if self.tvm else ():
+            q = ctrl[ic]
+            src_a, dsrc_a = self._fade(m[a])
+            src_b, dsrc_b = self._fade(m[b])
+            room_a, droom_a = self._fade(self.capacity[a] - m[a])
+            room_b, droom_b = self._fade(self.capacity[b] - m[b])
+            fwd, back = max(q, 0.0), min(q, 0.0)
+            moved = fwd * src_a * room_b + back * src_b * room_a
+            d_moved = np.zeros(self.k)
+            d_moved[a] = fwd * dsrc_a * room_b - back * src_b * droom_a
+            d_moved[b] = -fwd * src_a * droom_b + back * dsrc_b * room_a
+            mdot[a] -= moved
+            mdot[b] += moved
+            jac[a] -= d_moved
+            jac[b] += d_moved
+        return mdot, jac
+
     # ------------------------------------------------------------------ the dynamics
     def xdot(self, x: np.ndarray, ctrl: np.ndarray, wind: np.ndarray) -> np.ndarray:
         """State derivative at one point (SI, radians); same layout as ``AirshipModel.f``."""
@@ -194,9 +245,14 @@ class NumpyAirship:
         a_wind = R @ dW - _cross(om, RW)  # V̇ - U̇ (frame rotation of the wind)
 
         thrusts, ports, mdot, dmdot_dm = self._engines(m, ctrl)
+        rates = dmdot_dm * mdot  # d(mdot_j)/dt along the flow, for rho_dd
+        if self.lines:
+            moved, jac = self._transfers(m, ctrl)
+            mdot = mdot + moved
+            rates = dmdot_dm * mdot + jac @ mdot
         rho = self.tank_base + self.tank_slope * m[:, None]  # fuel CMs (k x 3)
         rho_d = self.tank_slope * mdot[:, None]  # their body rates
-        rho_dd = self.tank_slope * (dmdot_dm * mdot)[:, None]  # d/dt of rho_d along the flow
+        rho_dd = self.tank_slope * rates[:, None]  # d/dt of rho_d along the flow
 
         mt = self.p.rigid_mass + m.sum()
         s = self.first_moment_rigid + m @ rho
@@ -209,13 +265,34 @@ class NumpyAirship:
             J_d += mdot[j] * _inertia_of_point(r) + m[j] * (
                 2 * np.dot(r, rd) * np.eye(3) - np.outer(rd, r) - np.outer(r, rd)
             )
+        air = x[self._air]
+        air_dot = np.zeros(self.nb)
+        intakes = []
+        for i, (c, cap, ib, iv) in enumerate(self.ballonets):  # air: lumps fixed in the body
+            if self.tvm:
+                blown = ctrl[ib] * self._fade(cap - air[i])[0]
+                vented = -ctrl[iv] * self._fade(air[i])[0]
+                air_dot[i] = blown + vented
+                ports.append((c, vented))
+                intakes.append((c, blown))
+            mt += air[i]
+            s = s + air[i] * c
+            s_d = s_d + air_dot[i] * c
+            J += air[i] * _inertia_of_point(c)
+            J_d += air_dot[i] * _inertia_of_point(c)
         rel_P = m @ rho_d  # Σ m_j ρ̇_j
         rel_H = sum(m[j] * _cross(rho[j], rho_d[j]) for j in range(self.k))
         P = mt * V + _cross(om, s) + rel_P
         H = _cross(s, V) + J @ om + rel_H
 
         # Ṗ = mt U̇ - s × ω̇ + P_known ;  Ḣ = s × U̇ + J ω̇ + H_known
-        P_known = mdot.sum() * V + mt * a_wind + _cross(om, s_d) + mdot @ rho_d + m @ rho_dd
+        P_known = (
+            (mdot.sum() + air_dot.sum()) * V
+            + mt * a_wind
+            + _cross(om, s_d)
+            + mdot @ rho_d
+            + m @ rho_dd
+        )
         H_known = (
             _cross(s_d, V)
             + _cross(s, a_wind)
@@ -239,7 +316,16 @@ class NumpyAirship:
             else:
                 lift = (self.p.air_density - self.p.buoyancy.gas_density) * self.p.volume * g
             F += (mt * g - lift) * down
-            Mo += _cross(s, g * down) - lift * _cross(np.array(self.p.buoyancy.center), down)
+            center = np.array(self.p.buoyancy.center)
+            Mo += _cross(s, g * down) - lift * _cross(center, down)
+            if self.nb and self.p.buoyancy.mode == "fixed_volume":
+                # gas of mass rho_gas V in the envelope less the ballonets' air volume
+                vol = air / self.p.air_density
+                gas_cm = (
+                    self.p.volume * center - sum(v * c for v, (c, *_) in zip(vol, self.ballonets))
+                ) / (self.p.volume - vol.sum())
+                gas = self.p.buoyancy.gas_density * self.p.volume * g
+                Mo += gas * _cross(gas_cm - center, down)
         if self.aero_on:
             A0, M0 = self._aero(U, ctrl[self._de], ctrl[self._dr])
             F += A0
@@ -248,6 +334,9 @@ class NumpyAirship:
             v_port = V + _cross(om, pos)
             F += flow * v_port
             Mo += flow * _cross(pos, v_port)
+        for pos, flow in intakes:  # air at rest in the moving atmosphere: velocity W
+            F += flow * RW
+            Mo += flow * _cross(pos, RW)
 
         Sx = np.array([[0, -s[2], s[1]], [s[2], 0, -s[0]], [-s[1], s[0], 0]])
         A = self.added.copy() if self.am_on else np.zeros((6, 6))
@@ -270,6 +359,7 @@ class NumpyAirship:
         out[self._pos], out[self._att] = pos_dot, euler_dot
         out[self._vel], out[self._rates] = acc[:3], acc[3:]
         out[self._fuel] = mdot if self.tvm else 0.0
+        out[self._air] = air_dot
         return out
 
     def ode(self, ctrl: np.ndarray, wind: np.ndarray | None = None):

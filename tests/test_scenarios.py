@@ -7,7 +7,7 @@ from airship_casadi import AirshipParams
 from airship_casadi.errors import ParameterError
 from airship_casadi.layout import CONTROL_LAYOUT, WIND_LAYOUT
 from airship_casadi.scenarios import (
-    AFT_KEPT,
+    AFT_RIGID,
     GUST_START,
     GUST_WINDOW,
     SCENARIO_NAMES,
@@ -28,8 +28,8 @@ def test_half_tank_time_matches_burn_rate():
 
 
 def test_aft_tank_readings():
-    rigid = aft_tank(P)
-    kept = aft_tank(P, keep_fueled_cm=True)
+    rigid = aft_tank(P, keep_fueled_cm=False)
+    kept = aft_tank(P)  # the paper's case
     assert rigid.tanks[0].full_cm == (-0.95, 0.0, 1.17)
     assert rigid.rigid_cm == P.rigid_cm and rigid.rigid_mass == P.rigid_mass
     np.testing.assert_allclose(kept.fueled_cm, P.fueled_cm, atol=1e-12)
@@ -38,7 +38,10 @@ def test_aft_tank_readings():
 
 def test_cases_and_models():
     th = scenario("thrust")
-    assert [c.name for c in th.cases] == ["Normal", "No burn", "Aft tank", AFT_KEPT]
+    assert [c.name for c in th.cases] == ["Normal", "No burn", "Aft tank"]
+    assert [c.name for c in th.variants] == [AFT_RIGID]  # run on request only
+    np.testing.assert_allclose(th.case("Aft tank").model.params.fueled_cm, P.fueled_cm, atol=1e-12)
+    assert th.case(AFT_RIGID).model.params.rigid_cm == P.rigid_cm
     assert (
         not th.case("No burn").model.time_varying_mass and th.case("Normal").model.time_varying_mass
     )
@@ -59,7 +62,7 @@ def test_cases_and_models():
         and np.isclose(np.diff(g.t_grid[g.t_grid >= GUST_WINDOW[0]]), 0.1).all()
     )
     for sc in SCENARIO_NAMES:
-        for c in scenario(sc).cases:
+        for c in scenario(sc).cases + scenario(sc).variants:
             moving = c.model.layout.state.indices("attitude", "velocity", "rates")
             assert c.x0[c.model.index("z")] == -20.0 and np.all(c.x0[moving] == 0.0)  # hover
 
@@ -72,7 +75,8 @@ def test_thrust_scenario_physics():
     assert np.degrees(nb["theta"][-1]) == pytest.approx(15.87, abs=0.01)  # frozen-fuel steady state
     assert nb["u"][-1] == pytest.approx(20.34, abs=0.01)
     assert np.degrees(n["theta"][-1] - nb["theta"][-1]) == pytest.approx(9.98, abs=0.05)
-    assert np.degrees(runs[AFT_KEPT]["theta"][-1]) < np.degrees(nb["theta"][-1]) - 4
+    assert np.degrees(runs["Aft tank"]["theta"][-1]) < np.degrees(nb["theta"][-1]) - 4
+    assert AFT_RIGID not in runs
 
 
 def test_bad_scenario_options():

@@ -1,7 +1,8 @@
-"""``airship-casadi ocp cruise|climb|gust``: solve a named optimal-control problem, replay the plan
-in the simulator next to the flight with the controls held, measure both as the problem is
-judged, and write plan, replays, plot and summary to ``--out DIR``. Angles on the command line
-in degrees.
+"""``airship-casadi ocp cruise|climb|gust|mass-trim``: solve a named optimal-control problem,
+replay the plan in the simulator next to the flight with the controls held, measure both as the
+problem is judged, and write plan, replays, plot and summary to ``--out DIR``. ``mass-trim``
+solves the elevator cruise as well, on the same airship, and compares the two
+(:mod:`airship_casadi.ocp.comparison`). Angles on the command line in degrees.
 
 Every problem has its own options (``ocp PROBLEM --help``); an option of another problem is
 refused with a one-line error. The options common to all (intervals, controls and bounds,
@@ -22,6 +23,7 @@ from .options import (
     codegen_switch,
     integer_at_least,
     one_line_errors,
+    params_from_args,
     positive,
 )
 
@@ -42,12 +44,16 @@ DESCRIPTIONS = {
     "gust": "Gust: reject the paper's previewed 1-cosine gust (-10 m/s along north over 20 s, "
     "from --gust-start) with minimum deviation from the steady flight. Measured by the largest "
     "pitch, altitude and airspeed deviations.",
+    "mass-trim": "Mass-trim: the cruise with the elevator held at 0 and the pitch held by moving "
+    "mass only (fuel pumped between tanks, air blown into and let out of ballonets; --params, "
+    "default the AS500 with ballonets). Solved with the elevator cruise on the same airship and "
+    "compared: fuel, effort and tracking of the replayed flights.",
 }
-#: Options of one problem only: flag -> (problem, argparse keywords).
+#: Options of some problems only: flag -> (problem or problems, argparse keywords).
 _OWN = {
     "--horizon": None,  # every problem has one, with its own meaning (below)
     "--pitch-tolerance": (
-        "cruise",
+        ("cruise", "mass-trim"),
         dict(
             type=positive,
             default=0.45,
@@ -56,7 +62,7 @@ _OWN = {
         ),
     ),
     "--altitude-tolerance": (
-        "cruise",
+        ("cruise", "mass-trim"),
         dict(
             type=positive,
             default=5.0,
@@ -79,11 +85,32 @@ _OWN = {
         "gust",
         dict(type=positive, default=50.0, help="start of the gust (s), default 50"),
     ),
+    "--flow-limit": (
+        "mass-trim",
+        dict(type=positive, default=None, help="largest mass flow (kg/s), default 1e-3"),
+    ),
+    "--params": (
+        "mass-trim",
+        dict(
+            default=None,
+            help="airship parameter TOML file, or the name of an example parameter set "
+            "(as500_two_tanks, as500_ballonets); default as500_ballonets",
+        ),
+    ),
+    "--aero-reading": (
+        "mass-trim",
+        dict(
+            choices=("figures", "printed"),
+            default=None,
+            help="sign reading of Eq. (42) for the built-in AS500 (refused with --params)",
+        ),
+    ),
 }
 _HORIZON = {
     "cruise": dict(default=5000.0, help="horizon (s), default 5000"),
     "climb": dict(default=1000.0, help="largest final time (s), default 1000"),
     "gust": dict(default=120.0, help="horizon (s), default 120"),
+    "mass-trim": dict(default=5000.0, help="horizon (s), default 5000"),
 }
 _COLLOCATION_OPTIONS = ("degree", "scheme", "subintervals", "refine")
 
@@ -114,12 +141,14 @@ def _common(p: argparse.ArgumentParser, suppress: bool) -> None:
         "--intervals",
         type=integer_at_least("--intervals", 2),
         default=None,
-        help="control intervals N (default: per problem: cruise 100, climb 40, gust 60)",
+        help="control intervals N (default: per problem: cruise 100, climb 40, gust 60, "
+        "mass-trim 50)",
     )
     add(
         "--controls",
         default=None,
-        help=f"free controls, comma-separated among {','.join(CONTROLS)} (default T_main,delta_e)",
+        help=f"free controls, comma-separated among {','.join(CONTROLS)} (default T_main,delta_e; "
+        "mass-trim: T_main and the airship's mass flows, fixed)",
     )
     add("--elevator-limit", type=positive, default=30.0, help="|delta_e| bound (deg), default 30")
     add("--gamma-limit", type=positive, default=30.0, help="|gamma| bound (deg), default 30")
@@ -205,10 +234,12 @@ def register(sub) -> None:
         for flag, spec in _OWN.items():
             if spec is None:
                 continue
-            owner, kw = spec
-            if owner == name:
+            owners, kw = spec
+            owners = (owners,) if isinstance(owners, str) else owners
+            if name in owners:
                 q.add_argument(flag, **kw)
             else:
+                owner = "' or 'ocp ".join(owners)
                 q.add_argument(flag, action=_Refused, owner=owner, problem=name, dest="refused")
         _common(q, suppress=True)
         q.set_defaults(run=run)
@@ -252,6 +283,8 @@ def run(args: argparse.Namespace) -> int:
     from ..outputs import OutputFolder, write_text
     from ..plotting.ocp import plan_vs_uncompensated
 
+    if args.problem == "mass-trim":
+        return _mass_trim(args)
     controls = (
         tuple(c.strip() for c in args.controls.split(","))
         if args.controls
@@ -346,5 +379,55 @@ def run(args: argparse.Namespace) -> int:
         print(
             f"  wrote {args.out}/: plan.csv, plan.npz, plan.json, replay.npz, "
             "uncompensated.npz, plan_vs_uncompensated.png, summary.json"
+        )
+    return 0
+
+
+def _mass_trim(args: argparse.Namespace) -> int:
+    """``ocp mass-trim``: the mass-trim plan and the elevator plan on one airship, compared."""
+    from ..errors import ParameterError
+    from ..ocp import problems
+    from ..ocp.comparison import compare_mass_trim
+    from ..outputs import OutputFolder, write_text
+    from ..plotting.ocp import mass_trim_vs_elevator
+
+    if args.controls:
+        raise ParameterError(
+            "--controls: mass-trim frees T_main and every mass flow of the airship; the "
+            "elevator plan it is compared with frees T_main and delta_e"
+        )
+    params = params_from_args(args) if (args.params or args.aero_reading) else None
+    model = problems.mass_trim_model(params)
+    kw = {
+        "n_intervals": args.intervals or 50,
+        "horizon": args.horizon,
+        "pitch_tolerance": args.pitch_tolerance * DEG,
+        "altitude_tolerance": args.altitude_tolerance,
+        "transcription": _transcription(args, problems.DEFAULT_TRANSCRIPTIONS["mass-trim"]),
+    }
+    if args.flow_limit:
+        kw["flow_limit"] = args.flow_limit
+    if args.effort_weight:
+        kw["effort_weight"] = args.effort_weight
+    cmp = compare_mass_trim(model, codegen=codegen_switch(args), **kw)
+    for name, plan in cmp.plans.items():
+        s = plan.stats
+        print(
+            f"ocp {name} ({model.params.name}, {plan.transcription}): {s.status}, "
+            f"{s.iterations} iterations, build {s.build_time:.2f} s, solve {s.solve_time:.2f} s"
+        )
+    print(cmp.table(), end="")
+    if args.out:
+        with OutputFolder(args.out) as out:
+            for name, plan in cmp.plans.items():
+                stem = name.replace("-", "_")
+                plan.to_csv(out / f"{stem}_plan.csv")
+                cmp.flights[name].to_npz(out / f"{stem}_replay.npz")
+            cmp.flights["uncompensated"].to_npz(out / "uncompensated.npz")
+            mass_trim_vs_elevator(cmp, out / "mass_trim_vs_elevator.png")
+            write_text(out / "summary.json", json.dumps(cmp.as_dict(), indent=1))
+        print(
+            f"  wrote {args.out}/: mass_trim_plan.csv, elevator_plan.csv, their replays, "
+            "uncompensated.npz, mass_trim_vs_elevator.png, summary.json"
         )
     return 0

@@ -14,6 +14,7 @@ from .options import (
     add_codegen_argument,
     codegen_switch,
     integer_at_least,
+    named_value,
     number,
     numbers,
     one_line_errors,
@@ -30,7 +31,28 @@ Examples:
   airship-casadi simulate --scenario gust --case "No fuel" --out nf.csv
   airship-casadi simulate --duration 300 --thrust 20 --elevator 10 --elevator-time 100 \\
       --gust=-10,0,0,150,20 --out run.csv
+  airship-casadi simulate --params as500_ballonets --flow blower_1=0.01@60 --flow valve_2=0.01@60 \\
+      --mass m_air_1=0.5 --duration 600 --out trim.csv
+  airship-casadi simulate --altitude 10 --elevator -10 --duration 300 --hull-gradient \\
+      --wind-field "boundary_layer(speed=5, direction_deg=180) + gust(amplitude=[0, 3, 0], \\
+      start=100, length=20)" --out climb.csv
 Output: header 't' then every channel (states, controls, wind, derived outputs); SI units, radians.
+
+Wind fields (--wind-field SPEC, docs/wind.md): SPEC is a TOML file (FILE.toml, one [[field]] table
+per part with a 'type' key) or the inline form TYPE(key=value, ...) + TYPE(...) with TOML values.
+The wind is evaluated at the airship's position: W (NED, m/s) and its rate along the flight.
+Types and keys (SI units, NED; angles in degrees, keys *_deg; [optional]):
+  steady          velocity=[N, E, D]
+  gust            amplitude=[N, E, D], start, length          (1-cosine)
+  step            change=[N, E, D], time, [rise_time]
+  ramp            change=[N, E, D], start, end
+  dryden          sigma=[3], length=[3], airspeed, [seed, n_modes]
+  boundary_layer  speed, [height=10, direction_deg=0 (towards north), law='power'|'log',
+                  exponent=1/7, roughness=0.03, floor=1]
+  linear_shear    gradient=[[dWx/dx, dWx/dy, dWx/dz], [..Wy..], [..Wz..]] (1/s), [velocity, origin]
+  shear_line      before=[3], after=[3], [normal_deg, offset, width=50, speed]
+  downburst       [center=[N, E], radius=500, core_speed=10, outflow_depth=200, ground_layer=20]
+  thermal         [center=[N, E], radius=100, updraft=2]
 """
 
 
@@ -59,7 +81,9 @@ def register(sub) -> None:
         help="run this scenario instead of the options below",
     )
     src.add_argument(
-        "--case", help="only this case of the scenario (e.g. 'Normal', 'No burn', 'No fuel')"
+        "--case",
+        help="only this case of the scenario (e.g. 'Normal', 'No burn', 'No fuel'), or a variant "
+        "that is not the paper's ('Aft tank, rigid part unchanged'; docs/scenarios.md)",
     )
     p.add_argument(
         "--dt", type=positive, default=1.0, help="output step (s), default 1 (both kinds of run)"
@@ -75,7 +99,19 @@ def register(sub) -> None:
         "--fuel", type=number, default=None, help="initial fuel of each tank (kg), default full"
     )
     user.add_argument(
-        "--no-burn", action="store_true", help="freeze the fuel mass (no time-varying mass effect)"
+        "--mass",
+        type=named_value("kg"),
+        action="append",
+        default=[],
+        metavar="NAME=KG",
+        help="initial mass of one tank or ballonet by state name (m_fuel_j, m_air_b), kg; "
+        "repeatable; overrides --fuel",
+    )
+    user.add_argument(
+        "--no-burn",
+        action="store_true",
+        help="freeze the masses (no time-varying mass effect: no burn, no transfer, no ballonet "
+        "flow)",
     )
     user.add_argument(
         "--thrust", type=number, default=20.0, help="main thrust T_main (N), default 20"
@@ -99,6 +135,15 @@ def register(sub) -> None:
         "--rudder", type=number, default=0.0, help="rudder deflection delta_r (deg), default 0"
     )
     user.add_argument(
+        "--flow",
+        type=named_value("kg/s", timed=True),
+        action="append",
+        default=[],
+        metavar="NAME=KG/S[@T]",
+        help="a mass-flow control of the airship (pump_i, blower_b, valve_b; kg/s), from the "
+        "start or from time T (s) on; repeatable",
+    )
+    user.add_argument(
         "--wind", type=numbers(3), default=None, metavar="WX,WY,WZ", help="steady wind, NED (m/s)"
     )
     user.add_argument(
@@ -116,6 +161,20 @@ def register(sub) -> None:
         metavar="W20",
         help="add MIL-F-8785C low-altitude Dryden turbulence for a wind speed at 20 ft W20 (m/s), "
         "frozen at 20 m/s airspeed",
+    )
+    user.add_argument(
+        "--wind-field",
+        type=_wind_field,
+        default=None,
+        metavar="SPEC",
+        help="a wind field W(p, t) added to the winds above: a TOML file or the inline form "
+        "TYPE(key=value, ...) + ... (types and keys below; docs/wind.md)",
+    )
+    user.add_argument(
+        "--hull-gradient",
+        action="store_true",
+        help="model the wind gradient over the hull (two stations, docs/model.md); the output "
+        "then also holds the gradient dWx_dx ... dWz_dz (1/s)",
     )
     user.add_argument(
         "--seed",
@@ -147,15 +206,48 @@ def register(sub) -> None:
     p.set_defaults(run=run)
 
 
+def _wind_field(text: str):
+    """``--wind-field``: the field of a TOML file or an inline form (a one-line error naming the
+    part and the key otherwise)."""
+    from ..errors import ParameterError
+    from ..wind_spec import load_field
+
+    try:
+        return load_field(text)
+    except ParameterError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def _user_case(args, params):
+    from ..errors import InputError
     from ..model import AirshipModel
     from ..scenarios import Case
     from ..schedules import ControlSchedule, Step
-    from ..wind import DrydenTurbulence, OneMinusCosineGust, SteadyWind, SumWind
+    from ..wind import DrydenTurbulence, OneMinusCosineGust, SteadyWind
+    from ..wind_field import SumField
 
     if args.fuel is not None:
         params = params.with_fuel([args.fuel] * params.n_tanks)
-    model = AirshipModel(params, time_varying_mass=not args.no_burn)
+    model = AirshipModel(
+        params, time_varying_mass=not args.no_burn, hull_gradient=args.hull_gradient
+    )
+    lay = model.layout
+    x0 = model.hover_state(args.altitude)
+    for name, kg in args.mass:
+        if name not in lay.state.group("mass"):
+            raise InputError(
+                f"--mass: unknown tank or ballonet {name!r}; this airship has "
+                f"{list(lay.state.group('mass'))}"
+            )
+        x0[lay.state.index(name)] = kg
+    flows = {}
+    for name, value, when in args.flow:
+        if name not in lay.control.group("flows"):
+            raise InputError(
+                f"--flow: unknown mass-flow control {name!r}; this airship has "
+                f"{list(lay.control.group('flows')) or 'none'}"
+            )
+        flows[name] = value if when is None else Step(when, value)
     de = np.radians(args.elevator)
     ctrl = ControlSchedule(
         T_main=args.thrust,
@@ -163,6 +255,8 @@ def _user_case(args, params):
         gamma=np.radians(args.tilt),
         delta_r=np.radians(args.rudder),
         delta_e=de if args.elevator_time is None else Step(args.elevator_time, de),
+        **flows,
+        layout=lay.control,
     )
     parts = []
     if args.wind is not None:
@@ -175,9 +269,11 @@ def _user_case(args, params):
                 args.altitude, args.turbulence, airspeed=20.0, seed=args.seed
             )
         )
-    wind = SumWind(parts) if parts else None
+    if args.wind_field is not None:
+        parts.append(args.wind_field)
+    wind = SumField(parts) if parts else None
     t_grid = np.r_[np.arange(0.0, args.duration, args.dt), args.duration]
-    return t_grid, [Case("run", model, model.hover_state(args.altitude), ctrl, wind)]
+    return t_grid, [Case("run", model, model.check_state(x0), ctrl, wind)]
 
 
 #: Largest output a user-given run may produce (bytes held in memory while it is written).
