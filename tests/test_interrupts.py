@@ -42,7 +42,9 @@ def _check_interrupt_report(run: subprocess.CompletedProcess) -> None:
         assert lines[-1].endswith(": interrupted"), run.stderr
         assert "Traceback" not in run.stderr and "Ipopt status" not in run.stderr
     else:
-        assert run.returncode == 0, run.stderr  # it finished before the signal
+        # it finished before the signal, or the signal came while the interpreter was exiting
+        # after the work was done (then Python dies of SIGINT, -2, with every output in place)
+        assert run.returncode in (0, -signal.SIGINT), run.stderr
 
 
 @pytest.fixture(scope="module")

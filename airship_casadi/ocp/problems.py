@@ -495,7 +495,7 @@ def measures(prob: OptimalControlProblem, traj) -> dict[str, tuple[float, str]]:
     * cruise and mass-trim: largest pitch deviation from the start and altitude deviation from
       the reference path, final altitude and north position;
     * climb: final altitude and north errors against the targets, final time, fuel used, largest
-      |pitch|;
+      ``|pitch|``;
     * gust: largest pitch, altitude (from the reference path) and airspeed deviations.
     """
     if prob.name not in _MEASURES:
