@@ -14,7 +14,7 @@ import warnings
 
 from ..errors import AirshipError
 from ..version import __version__
-from .options import record_given
+from .options import one_line_errors, record_given
 
 __all__ = ["main", "build_parser", "SUBCOMMANDS"]
 
@@ -24,10 +24,12 @@ SUBCOMMANDS: tuple[str, ...] = ("figures", "simulate", "trim", "linearize", "mod
 
 def build_parser() -> argparse.ArgumentParser:
     """The top-level parser with every subcommand registered."""
-    parser = argparse.ArgumentParser(
-        prog="airship-casadi",
-        description="Time-varying-mass airship dynamics (AIAA 2009-735) in CasADi. "
-        "SI units; angles in degrees on the command line where labelled (deg).",
+    parser = one_line_errors(
+        argparse.ArgumentParser(
+            prog="airship-casadi",
+            description="Time-varying-mass airship dynamics (AIAA 2009-735) in CasADi. "
+            "SI units; angles in degrees on the command line where labelled (deg).",
+        )
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
