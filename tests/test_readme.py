@@ -45,3 +45,19 @@ def test_ci_installs_and_tests_as_the_readme_says():
     assert installs[0] == f"python -m {install}"
     assert all(re.fullmatch(r'python -m pip install "\.\[\w+\]"', ln) for ln in installs[1:])
     assert commands[-1] == test
+
+
+def test_every_readme_picture_is_made_by_the_image_script():
+    """The README's pictures exist and tools/readme_images.py regenerates each of them."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "readme_images", README.parent / "tools" / "readme_images.py"
+    )
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    shown = re.findall(r"!\[[^\]]*\]\(docs/images/([^)]+)\)", README.read_text())
+    assert shown, "the README shows no picture"
+    for name in shown:
+        assert name in tool.PICTURES, f"{name} is not made by tools/readme_images.py"
+        assert (README.parent / "docs" / "images" / name).is_file()
