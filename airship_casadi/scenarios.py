@@ -153,24 +153,30 @@ class Scenario:
         """Simulate every case (and with ``variants``, every variant too) with the settings
         ``integrator`` and ``codegen`` (as for :func:`~airship_casadi.simulation.simulate`);
         returns ``{case name: Trajectory}`` on :attr:`t_grid`."""
-        runs = {}
-        for c in self.cases + (self.variants if variants else ()):
-            try:
-                runs[c.name] = simulate(
-                    c.model,
-                    c.x0,
-                    self.t_grid,
-                    controls=c.controls,
-                    wind=c.wind,
-                    meta={"scenario": self.name, "case": c.name},
-                    integrator=integrator,
-                    codegen=codegen,
-                )
-            except SolverError as exc:
-                raise SolverError(
-                    f"scenario {self.name!r}, case {c.name!r}: {exc}", exc.status, exc.details
-                ) from None
-        return runs
+        cases = self.cases + (self.variants if variants else ())
+        return {c.name: self.simulate(c, integrator, codegen) for c in cases}
+
+    def simulate(
+        self, case: Case, integrator: IntegratorLike = None, codegen: CodegenLike = False
+    ) -> Trajectory:
+        """Simulate the case ``case`` of this scenario on :attr:`t_grid` (``integrator`` and
+        ``codegen`` as for :func:`~airship_casadi.simulation.simulate`); a failure names the
+        scenario and the case."""
+        try:
+            return simulate(
+                case.model,
+                case.x0,
+                self.t_grid,
+                controls=case.controls,
+                wind=case.wind,
+                meta={"scenario": self.name, "case": case.name},
+                integrator=integrator,
+                codegen=codegen,
+            )
+        except SolverError as exc:
+            raise SolverError(
+                f"scenario {self.name!r}, case {case.name!r}: {exc}", exc.status, exc.details
+            ) from None
 
 
 def main_burn_rate(params: AirshipParams, thrust: float = THRUST) -> float:
@@ -298,13 +304,5 @@ def linearize_case(
     linearisation. Returns a :class:`~airship_casadi.linearize.LinearModel`."""
     sc = scenario(name, params, dt=dt)
     c = sc.case(case)
-    traj = simulate(
-        c.model,
-        c.x0,
-        sc.t_grid,
-        controls=c.controls,
-        wind=c.wind,
-        meta={"scenario": sc.name, "case": c.name},
-        codegen=codegen,
-    )
+    traj = sc.simulate(c, codegen=codegen)
     return Linearizer(c.model, codegen=codegen).along_trajectory(traj, every=every)
