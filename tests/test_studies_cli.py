@@ -67,6 +67,15 @@ def test_a_bad_spec_is_one_line_and_exit_2(tmp_path, capsys, text, message):
     assert not (tmp_path / "o").exists()
 
 
+def test_an_output_that_cannot_be_a_folder_fails_before_any_case(tmp_path, capsys):
+    (tmp_path / "steady.toml").write_text(STEADY)
+    (tmp_path / "taken").write_text("a file")
+    code = main(["study", str(tmp_path / "steady.toml"), "--out", str(tmp_path / "taken")])
+    err = capsys.readouterr().err
+    assert code == 2 and "exists and is not a folder" in err and "study modes [" not in err
+    assert not (tmp_path / "taken.partial").exists()
+
+
 def test_the_dask_options_need_the_extra(tmp_path, capsys, monkeypatch):
     (tmp_path / "steady.toml").write_text(STEADY)
     monkeypatch.setitem(sys.modules, "distributed", None)  # as if it were not installed

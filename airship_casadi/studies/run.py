@@ -227,6 +227,7 @@ def run_study(
         isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1
     ):
         raise InputError(f"chunk_size must be a positive integer, got {chunk_size!r}")
+    OutputFolder(out)  # a target that cannot be the folder fails now, not after the cases
     n = spec.n_cases
     folder = journal_folder(out)
     if resume and not folder.exists():
