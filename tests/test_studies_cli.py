@@ -116,7 +116,7 @@ def test_ctrl_c_keeps_the_rows_and_resume_runs_the_rest(tmp_path, workers):
     assert run.returncode == 130, err
     assert err.splitlines()[-1] == "airship-casadi study: interrupted"
     kept = journal.read_text().count('"case"')
-    assert f"interrupted; {kept} of 30 cases kept in" in err and 3 <= kept < 30
+    assert f"study: {kept} of 30 cases kept in" in err and 3 <= kept < 30
     assert journal.read_text().count('"status": "ok"') == kept  # no interrupt became a failure
     assert not out.exists()
     again = cli(str(spec), "--out", str(out), "--resume", "--workers", "2", "--no-progress")

@@ -111,7 +111,7 @@ def test_interrupt_then_resume_runs_each_case_once(reference, tmp_path, capsys):
     with pytest.raises(KeyboardInterrupt):
         run_study(MAP, out, workers=2, chunk_size=1, progress=False, on_row=interrupt_after_five)
     journal = journal_folder(out) / "journal.jsonl"
-    assert "interrupted; " in capsys.readouterr().err and not out.exists()
+    assert " of 18 cases kept in " in capsys.readouterr().err and not out.exists()
     kept = [json.loads(line) for line in journal.read_text().splitlines() if '"case"' in line]
     assert len(kept) >= 5
     with journal.open("a") as fh:  # the line a kill cut short is dropped on resume

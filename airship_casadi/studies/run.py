@@ -25,6 +25,7 @@ guess) the table ends identical to a run without the fault.
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import sys
@@ -36,9 +37,9 @@ from typing import Any
 
 from ..errors import InputError
 from ..outputs import OutputFolder, write_text
-from ..parallel import ExecutorLike, ProgressBar, run_unordered
+from ..parallel import ExecutorLike, Finished, ProgressBar, run_unordered
 from .jobs import Chunk, run_chunk
-from .spec import StudySpec
+from .spec import RESERVED_COLUMNS, StudySpec
 from .table import (
     Journal,
     journal_folder,
@@ -144,17 +145,13 @@ def _auto_chunk(n: int, workers: int) -> int:
 def _units(spec: StudySpec, columns: list[str]) -> dict[str, str]:
     fields = {a.name: a.field for a in spec.axes}
     return {
-        c: fields[c].unit
-        if c in fields
-        else ("" if c in ("case", "status", "error") else spec.job.unit(c))
+        c: fields[c].unit if c in fields else ("" if c in RESERVED_COLUMNS else spec.job.unit(c))
         for c in columns
     }
 
 
 def _existing(spec: StudySpec, out: Path) -> StudyResult | None:
     """The complete study in ``out`` if it is this one, else None."""
-    import json
-
     try:
         info = json.loads((out / "study.json").read_text())
     except (OSError, ValueError):
@@ -243,32 +240,7 @@ def run_study(
         bar = ProgressBar(n, f"study {spec.job.name}", initial=n - len(todo)) if progress else None
         local = {"workers": workers} if executor is None else {}
         for fin in run_unordered(run_chunk, chunks, executor, **local):
-            chunk = chunks[fin.index]
-            if fin.error is not None:  # lost with its workers (or run_chunk itself failed)
-                status = "lost" if fin.lost else "failed"
-                rows = [
-                    {
-                        "case": i,
-                        "status": status,
-                        "error": fin.error,
-                        "outputs": {},
-                        "seconds": 0.0,
-                        "worker": "",
-                    }
-                    for i, _ in chunk.cases
-                ]
-            else:
-                rows = [
-                    {
-                        "case": o.index,
-                        "status": o.status,
-                        "error": o.error,
-                        "outputs": o.outputs,
-                        "seconds": o.seconds,
-                        "worker": o.worker,
-                    }
-                    for o in fin.value
-                ]
+            rows = _rows(fin, chunks[fin.index])
             journal.append(rows)
             ran += len(rows)
             if bar:
@@ -278,8 +250,8 @@ def run_study(
     except KeyboardInterrupt:
         journal.close()
         print(
-            f"study: interrupted; {len(journal.done())} of {n} cases kept in {folder} "
-            "(resume to run the rest)",
+            f"study: {len(journal.done())} of {n} cases kept in {folder}; resume "
+            "(--resume, resume=True) runs the rest",
             file=sys.stderr,
         )
         raise
@@ -294,9 +266,36 @@ def run_study(
     return result
 
 
-def _write(spec: StudySpec, out: Path, journal: Journal, ran: int) -> StudyResult:
-    import json
+def _rows(fin: Finished, chunk: Chunk) -> list[dict]:
+    """The journal rows of a finished chunk: its cases' outcomes, or each case lost (or failed,
+    if ``run_chunk`` itself raised) with the chunk's error."""
+    if fin.error is None:
+        return [
+            {
+                "case": o.index,
+                "status": o.status,
+                "error": o.error,
+                "outputs": o.outputs,
+                "seconds": o.seconds,
+                "worker": o.worker,
+            }
+            for o in fin.value
+        ]
+    status = "lost" if fin.lost else "failed"
+    return [
+        {
+            "case": i,
+            "status": status,
+            "error": fin.error,
+            "outputs": {},
+            "seconds": 0.0,
+            "worker": "",
+        }
+        for i, _ in chunk.cases
+    ]
 
+
+def _write(spec: StudySpec, out: Path, journal: Journal, ran: int) -> StudyResult:
     cases = spec.cases()
     rows = journal.rows
     columns = table_columns([a.name for a in spec.axes], rows.values(), spec.job.outputs)
@@ -325,9 +324,7 @@ def _write(spec: StudySpec, out: Path, journal: Journal, ran: int) -> StudyResul
             "columns": {
                 c: {
                     "unit": units[c],
-                    "role": roles.get(
-                        c, "output" if c not in ("case", "status", "error") else "row"
-                    ),
+                    "role": roles.get(c, "row" if c in RESERVED_COLUMNS else "output"),
                 }
                 for c in columns
             },
