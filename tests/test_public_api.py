@@ -59,6 +59,18 @@ PUBLIC_MODULES = (
     "airship_casadi.ocp.result",
     "airship_casadi.ocp.replay",
     "airship_casadi.plotting.ocp",
+    "airship_casadi.control",
+    "airship_casadi.control.task",
+    "airship_casadi.control.actuators",
+    "airship_casadi.control.conditions",
+    "airship_casadi.control.log",
+    "airship_casadi.control.loop",
+    "airship_casadi.control.operating_points",
+    "airship_casadi.control.gains",
+    "airship_casadi.control.lqr",
+    "airship_casadi.control.metrics",
+    "airship_casadi.control.compare",
+    "airship_casadi.plotting.control",
 )
 
 #: Special methods that are part of a class's public interface and so must be documented.

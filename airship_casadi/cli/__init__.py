@@ -13,7 +13,16 @@ from ..errors import AirshipError
 __all__ = ["main", "build_parser", "SUBCOMMANDS"]
 
 #: Subcommand modules, in the order ``--help`` lists them.
-SUBCOMMANDS: tuple[str, ...] = ("figures", "simulate", "trim", "linearize", "modes", "demo", "ocp")
+SUBCOMMANDS: tuple[str, ...] = (
+    "figures",
+    "simulate",
+    "trim",
+    "linearize",
+    "modes",
+    "demo",
+    "ocp",
+    "control",
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,308 @@
+"""``airship-casadi control fixed-lqr|scheduled-lqr|nmpc|compare``: fly the paper's cruise in closed
+loop through the fuel burn and write trajectories, controller logs, metrics, tables and figures to
+``--out DIR`` (written as a whole, with a manifest). Angles on the command line in degrees."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from .options import (
+    add_codegen_argument,
+    codegen_switch,
+    integer_at_least,
+    numbers,
+    one_line_errors,
+    positive,
+)
+
+__all__ = ["register", "run", "CONTROLLER_COMMANDS"]
+
+#: Single-controller subcommands and the controller keys of :mod:`airship_casadi.control.compare`.
+CONTROLLER_COMMANDS = {"fixed-lqr": "fixed-lqr", "scheduled-lqr": "scheduled-lqr", "nmpc": "nmpc"}
+
+_EPILOG = """\
+Examples:
+  airship-casadi control scheduled-lqr --out runs/sched           (calm air, 5000 s)
+  airship-casadi control fixed-lqr --gust --out runs/fixed_gust    (the paper's gust)
+  airship-casadi control nmpc --turbulence 10 --seeds 20 --out runs/nmpc_w20_10
+  airship-casadi control compare --seeds 20 --out runs/compare
+"""
+
+
+def _common(p) -> None:
+    p.add_argument("--out", required=True, help="output folder (replaced as a whole)")
+    p.add_argument(
+        "--ts", type=positive, default=10.0, help="sample time of the controller (s), default 10"
+    )
+    p.add_argument(
+        "--duration", type=positive, default=5000.0, help="length of the flight (s), default 5000"
+    )
+    p.add_argument(
+        "--gamma",
+        action="store_true",
+        help="free the thrust tilt gamma as well as T_main and delta_e",
+    )
+    p.add_argument(
+        "--horizon",
+        type=positive,
+        default=600.0,
+        help="NMPC prediction horizon (s), default 600",
+    )
+    p.add_argument(
+        "--workers",
+        type=integer_at_least("--workers", 1),
+        default=None,
+        help="processes for several runs (default: every core)",
+    )
+    add_codegen_argument(p)
+
+
+def register(sub) -> None:
+    p = one_line_errors(
+        sub.add_parser(
+            "control",
+            help="closed-loop control of the cruise through the fuel burn (LQR, scheduled LQR, "
+            "NMPC)",
+            description="Hold the paper's cruise (pitch, airspeed, altitude of the no-burn path) "
+            "for --duration seconds while fuel burns, with a sampled controller, actuator bounds "
+            "and rate limits, in calm air, the paper's gust or Dryden turbulence.",
+            epilog=_EPILOG,
+            formatter_class=argparse.RawDescriptionHelpFormatter,
+        )
+    )
+    which = p.add_subparsers(dest="controller", metavar="CONTROLLER")
+    which.required = True
+    for name in CONTROLLER_COMMANDS:
+        q = one_line_errors(
+            which.add_parser(name, help=f"fly the {name} controller in one condition")
+        )
+        _common(q)
+        q.add_argument(
+            "--turbulence",
+            type=positive,
+            default=None,
+            metavar="W20",
+            help="Dryden turbulence for this wind speed at 20 ft (m/s)",
+        )
+        q.add_argument(
+            "--seeds",
+            type=integer_at_least("--seeds", 1),
+            default=1,
+            help="turbulence realisations (seeds 0..N-1), default 1",
+        )
+        q.add_argument(
+            "--gust",
+            nargs="?",
+            const="paper",
+            default=None,
+            metavar="A,START,LENGTH",
+            help="a 1-cosine gust along north: alone the paper's (-10 m/s, 20 s at 500 s), or "
+            "amplitude (m/s), start (s), length (s) as --gust=-10,500,20",
+        )
+        q.set_defaults(run=run)
+    c = one_line_errors(
+        which.add_parser("compare", help="every controller on calm, gust and turbulence")
+    )
+    _common(c)
+    c.add_argument(
+        "--seeds",
+        type=integer_at_least("--seeds", 1),
+        default=20,
+        help="turbulence realisations per W20 (seeds 0..N-1), default 20",
+    )
+    c.add_argument(
+        "--turbulence",
+        default="5,10",
+        metavar="W20,...",
+        help="Dryden wind speeds at 20 ft (m/s), comma-separated, default 5,10",
+    )
+    c.add_argument(
+        "--controllers",
+        default=None,
+        help="controllers, comma-separated (default all: uncontrolled, fixed-lqr, "
+        "scheduled-lqr, nmpc)",
+    )
+    c.set_defaults(run=run)
+
+
+def _condition(args):
+    from ..control.conditions import Condition
+    from ..errors import InputError
+
+    if args.turbulence is not None and args.gust is not None:
+        raise InputError("--turbulence and --gust: choose one condition")
+    if args.turbulence is not None:
+        return Condition("turbulence", w20=args.turbulence)
+    if args.gust is None:
+        return Condition("calm")
+    if args.gust == "paper":
+        return Condition("gust")
+    try:
+        a, start, length = numbers(3)(args.gust)
+    except argparse.ArgumentTypeError as exc:
+        raise InputError(f"--gust: {exc}") from None
+    return Condition("gust", gust=(a, start, length))
+
+
+def _settings(args):
+    from ..control.compare import ControllerSettings
+
+    controls = ("T_main", "delta_e", "gamma") if args.gamma else ("T_main", "delta_e")
+    return ControllerSettings(
+        ts=args.ts,
+        duration=args.duration,
+        controls=controls,
+        horizon=args.horizon,
+        codegen=codegen_switch(args),
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..outputs import OutputFolder
+
+    settings = _settings(args)
+    settings.task()  # bad settings fail here, before any output
+    with OutputFolder(args.out) as out:
+        if args.controller == "compare":
+            status = _compare(args, settings, out)
+        else:
+            status = _single(args, settings, out)
+    print(f"  wrote {args.out}/")
+    return status
+
+
+def _single(args, settings, out) -> int:
+    from ..control.compare import compare, fly, make_controller
+    from ..control.task import ALTITUDE_BAND, PITCH_BAND
+    from ..outputs import write_text
+    from ..plotting.control import (
+        closed_loop_comparison,
+        gain_schedule_figure,
+        monte_carlo_distributions,
+        solve_time_histogram,
+    )
+
+    key = CONTROLLER_COMMANDS[args.controller]
+    cond = _condition(args)
+    seeds = args.seeds if cond.stochastic else 1
+    comp = compare(settings, [cond], [key], seeds=seeds, workers=args.workers, progress=seeds > 1)
+    if comp.errors:
+        from ..errors import SolverError
+
+        raise SolverError(f"control {key}: {comp.errors[0]}", status="run failed")
+    first = comp.runs(key, cond)[0]
+    drift = fly("uncontrolled", cond, 0, settings)
+    task = settings.task()
+    traj = first.trajectory
+    partial = traj.partial
+    stem = "trajectory_PARTIAL" if partial else "trajectory"
+    traj.to_csv(out / f"{stem}.csv")
+    traj.to_npz(out / f"{stem}.npz")
+    first.log.save(out / "log.csv")
+    first.log.save(out / "log.npz")
+    drift.trajectory.to_npz(out / "uncontrolled.npz")
+    summary = {
+        "task": task.describe(),
+        "condition": cond.describe(),
+        "controller": first.metrics["controller"],
+        "partial": partial,
+        "runs": comp.records,
+        "summary": comp.summary(),
+        "runner": {"workers": comp.workers, "wall_time_s": comp.wall_time},
+    }
+    write_text(out / "metrics.json", json.dumps(summary, indent=1))
+    if seeds > 1:
+        comp.save(out.path)
+        monte_carlo_distributions(
+            comp.records,
+            ["max_pitch_error_deg", "max_altitude_error_m", "rms_airspeed_error_m_s"],
+            out / "monte_carlo.png",
+            f"{first.metrics['controller']}: {cond.label}, {seeds} seeds",
+        )
+    label = first.metrics["controller"]
+    closed_loop_comparison(
+        {label: traj, "uncontrolled": drift.trajectory},
+        {label: task.errors(traj), "uncontrolled": task.errors(drift.trajectory)},
+        task.controls,
+        out / "closed_loop.png",
+        f"{label}: {cond.label}" + (" (PARTIAL)" if partial else ""),
+        PITCH_BAND,
+        ALTITUDE_BAND,
+    )
+    ctrl = make_controller(key, settings)
+    schedule = getattr(ctrl, "schedule", None)
+    if schedule is not None:
+        for suffix in (".npz", ".mat", ".json"):
+            schedule.save(out / f"schedule{suffix}")
+        gain_schedule_figure(schedule, out / "schedule.png", f"{label}: gains over fuel fraction")
+    if key == "nmpc":
+        solve_time_histogram(
+            {label: first.log.solve_time}, out / "solve_times.png", f"{label}: step times", 10.0
+        )
+    _report(comp.summary(), partial)
+    return 1 if partial else 0
+
+
+def _report(rows, partial: bool) -> None:
+    for r in rows:
+        print(
+            f"control {r['controller']} ({r['condition']}, {r['runs']} run(s), medians): "
+            f"max |pitch error| {r['max_pitch_error_deg']:.3f} deg, max |altitude error| "
+            f"{r['max_altitude_error_m']:.3f} m, max |airspeed error| "
+            f"{r['max_airspeed_error_m_s']:.3f} m/s, fuel {r['fuel_used_kg']:.4f} kg, "
+            f"step median {r['solve_time_median_ms']:.3g} ms, p99 {r['solve_time_p99_ms']:.3g} ms, "
+            f"fallbacks {r['fallbacks']:g}; within the band: {100 * r['within_band']:.0f} %"
+        )
+    if partial:
+        print("warning: the run is partial (the plant's integration failed)", file=sys.stderr)
+
+
+def _compare(args, settings, out) -> int:
+    from ..control.compare import CONTROLLERS, compare
+    from ..control.conditions import standard_conditions
+    from ..control.task import ALTITUDE_BAND, PITCH_BAND
+    from ..errors import InputError
+    from ..plotting.control import closed_loop_comparison, monte_carlo_distributions
+
+    try:
+        w20s = [positive(w) for w in args.turbulence.split(",")] if args.turbulence else []
+    except argparse.ArgumentTypeError as exc:
+        raise InputError(f"--turbulence: {exc}") from None
+    keys = (
+        tuple(k.strip() for k in args.controllers.split(","))
+        if args.controllers
+        else tuple(CONTROLLERS)
+    )
+    unknown = [k for k in keys if k not in CONTROLLERS]
+    if unknown:
+        raise InputError(f"--controllers: unknown {unknown}; choose among {list(CONTROLLERS)}")
+    conditions = standard_conditions(w20s)
+    comp = compare(settings, conditions, keys, seeds=args.seeds, workers=args.workers)
+    comp.save(out.path)
+    task = settings.task()
+    for cond in conditions[:2]:
+        runs = {o.metrics["controller"]: o.trajectory for k in keys for o in comp.runs(k, cond)}
+        closed_loop_comparison(
+            runs,
+            {label: task.errors(tr) for label, tr in runs.items()},
+            task.controls,
+            out / ("comparison.png" if cond.kind == "calm" else f"{cond.key}.png"),
+            f"the cruise through the fuel burn: {cond.label}",
+            PITCH_BAND,
+            ALTITUDE_BAND,
+        )
+    mc = [r for r in comp.records if r["condition"].startswith("turbulence")]
+    if mc:
+        monte_carlo_distributions(
+            mc,
+            ["max_pitch_error_deg", "max_altitude_error_m", "rms_pitch_error_deg"],
+            out / "monte_carlo.png",
+            f"Dryden turbulence, {args.seeds} seeds per condition",
+        )
+    print(comp.markdown())
+    partial = any(r["partial"] for r in comp.records)
+    if comp.errors:
+        print(f"warning: {len(comp.errors)} run(s) failed (see comparison.md)", file=sys.stderr)
+    return 1 if (partial or comp.errors) else 0

@@ -1,0 +1,512 @@
+"""The comparison: every controller on the same conditions, Monte Carlo over turbulence seeds.
+
+:func:`compare` flies each controller of :data:`CONTROLLERS` (the uncontrolled drift, the
+fixed-gain LQR, the gain-scheduled LQR and the NMPC) in each :class:`~.conditions.Condition`
+(calm, the paper's gust, Dryden turbulence at W20 = 5 and 10 m/s with ``seeds`` realisations,
+seeds 0 … seeds − 1, the same for every controller) through the project's parallel runner
+(:func:`airship_casadi.parallel.run_scenarios`, one process per core). Every controller is built
+from the task alone, with its own defaults: none is tuned on another's conditions.
+
+The :class:`Comparison` holds one metric record per run (:func:`~.metrics.run_metrics`), the
+summary per condition and controller (the median over the seeds, and the worst seed), and the
+answer to *does scheduling beat the fixed gain?* per condition: the relative change of the
+median of each headline metric and, seed by seed, how often the scheduled LQR is the better one —
+whatever the answer. Exports: ``comparison.md``/``.csv``/``.json`` and ``runs.csv``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..outputs import atomic_file, write_text
+from ..parallel import run_scenarios
+from ..settings import CodegenLike
+from ..trajectory import Trajectory
+from .conditions import Condition, standard_conditions
+from .log import ControllerLog
+from .loop import DEFAULT_TS, Controller, HeldControls, run_closed_loop
+from .lqr import fixed_gain_lqr, scheduled_lqr
+from .metrics import HEADLINE_METRICS, run_metrics
+from .task import CruiseTask, cruise_task
+
+__all__ = [
+    "CONTROLLERS",
+    "ControllerSettings",
+    "make_controller",
+    "RunOutcome",
+    "Comparison",
+    "compare",
+    "fly",
+]
+
+
+@dataclass(frozen=True)
+class ControllerSettings:
+    """How the controllers and the task of a comparison are set up (picklable, for the workers).
+
+    Parameters
+    ----------
+    ts : float
+        Sample time of every controller (s).
+    duration : float
+        Length of the flight (s).
+    controls : tuple of str
+        Free controls of the task.
+    horizon : float
+        NMPC prediction horizon (s).
+    codegen : CodegenOptions, bool or "auto"
+        Compile the plant's functions (:class:`~airship_casadi.settings.CodegenOptions`).
+    output_step : float
+        Spacing of the trajectories' samples (s).
+    """
+
+    ts: float = DEFAULT_TS
+    duration: float = 5000.0
+    controls: tuple[str, ...] = ("T_main", "delta_e")
+    horizon: float = 600.0
+    codegen: CodegenLike = False
+    output_step: float = 1.0
+
+    def task(self) -> CruiseTask:
+        """The cruise task of these settings."""
+        return _task(self.controls, self.duration)
+
+
+@lru_cache(maxsize=4)
+def _task(controls: tuple[str, ...], duration: float) -> CruiseTask:
+    return cruise_task(controls, duration)
+
+
+def _uncontrolled(task: CruiseTask, settings: ControllerSettings) -> Controller:
+    return HeldControls()
+
+
+def _fixed(task: CruiseTask, settings: ControllerSettings) -> Controller:
+    return fixed_gain_lqr(task, settings.ts)
+
+
+def _scheduled(task: CruiseTask, settings: ControllerSettings) -> Controller:
+    return scheduled_lqr(task, settings.ts)
+
+
+#: The controllers by key, each built from the task and the settings alone.
+CONTROLLERS: dict[str, Callable[[CruiseTask, ControllerSettings], Controller]] = {
+    "uncontrolled": _uncontrolled,
+    "fixed-lqr": _fixed,
+    "scheduled-lqr": _scheduled,
+}
+
+
+@lru_cache(maxsize=8)
+def make_controller(key: str, settings: ControllerSettings) -> Controller:
+    """The controller ``key`` (of :data:`CONTROLLERS`) for ``settings`` (a
+    :class:`ControllerSettings`), built once per process."""
+    if key not in CONTROLLERS:
+        raise ParameterError(f"unknown controller {key!r}; controllers are {list(CONTROLLERS)}")
+    return CONTROLLERS[key](settings.task(), settings)
+
+
+@dataclass(frozen=True)
+class RunOutcome:
+    """What one run of a comparison keeps (picklable).
+
+    Parameters
+    ----------
+    controller : str
+        Controller key (of :data:`CONTROLLERS`).
+    metrics : dict
+        :func:`~.metrics.run_metrics` of the run.
+    trajectory : Trajectory or None
+        The flight, kept for the deterministic conditions and the first seed.
+    log : ControllerLog or None
+        Its controller log, kept with the trajectory.
+    solve_time : numpy.ndarray
+        The controller call times of every sample (s).
+    """
+
+    controller: str
+    metrics: dict
+    trajectory: Trajectory | None
+    log: ControllerLog | None
+    solve_time: np.ndarray
+
+
+def fly(
+    controller: str,
+    condition: Condition,
+    seed: int = 0,
+    settings: ControllerSettings | None = None,
+    keep: bool = True,
+) -> RunOutcome:
+    """One run of a comparison (module level, so that worker processes can call it).
+
+    Parameters
+    ----------
+    controller : str
+        Controller key (of :data:`CONTROLLERS`).
+    condition : Condition
+        The atmospheric condition.
+    seed : int
+        Turbulence realisation.
+    settings : ControllerSettings, optional
+        Task and controller settings (default :class:`ControllerSettings`).
+    keep : bool
+        Keep the trajectory and the log in the outcome.
+
+    Returns
+    -------
+    RunOutcome
+    """
+    settings = settings or ControllerSettings()
+    ctrl = make_controller(controller, settings)
+    res = run_closed_loop(
+        settings.task(),
+        ctrl,
+        condition,
+        seed=seed,
+        ts=settings.ts,
+        output_step=settings.output_step,
+        codegen=settings.codegen,
+    )
+    metrics = {**run_metrics(res), "controller_key": controller}
+    return RunOutcome(
+        controller,
+        metrics,
+        res.trajectory if keep else None,
+        res.log if keep else None,
+        res.log.solve_time,
+    )
+
+
+_SUMMARY = (*HEADLINE_METRICS, "solve_time_median_ms", "solve_time_p99_ms", "fallbacks")
+
+
+@dataclass
+class Comparison:
+    """Results of :func:`compare`.
+
+    Parameters
+    ----------
+    settings : ControllerSettings
+        How the task and the controllers were set up.
+    conditions : tuple of Condition
+        The conditions flown.
+    controllers : tuple of str
+        The controller keys flown.
+    seeds : int
+        Realisations per stochastic condition.
+    outcomes : list of RunOutcome
+        One per run.
+    wall_time : float
+        Wall time of all runs (s).
+    cpu_time : float
+        Sum of the runs' own wall times in their workers (s).
+    workers : int
+        Processes used.
+    errors : list of str
+        Runs that raised (``"controller / condition / seed: error"``).
+    """
+
+    settings: ControllerSettings
+    conditions: tuple[Condition, ...]
+    controllers: tuple[str, ...]
+    seeds: int
+    outcomes: list[RunOutcome]
+    wall_time: float
+    cpu_time: float
+    workers: int
+    errors: list[str] = field(default_factory=list)
+
+    @property
+    def records(self) -> list[dict]:
+        """The metric records of every run."""
+        return [o.metrics for o in self.outcomes]
+
+    @property
+    def speedup(self) -> float:
+        """Parallel speed-up: the runs' summed time over the wall time."""
+        return self.cpu_time / self.wall_time if self.wall_time > 0 else float("nan")
+
+    def runs(self, controller: str, condition: Condition) -> list[RunOutcome]:
+        """The outcomes of ``controller`` (key) in ``condition``, by seed."""
+        return [
+            o
+            for o in self.outcomes
+            if o.controller == controller and o.metrics["condition"] == condition.key
+        ]
+
+    def summary(self) -> list[dict]:
+        """One row per condition and controller: run count, the median over the seeds and the
+        worst seed of each summary metric, and the fraction of runs within the band."""
+        rows = []
+        for cond in self.conditions:
+            for key in self.controllers:
+                ms = [o.metrics for o in self.runs(key, cond)]
+                if not ms:
+                    continue
+                row = {
+                    "condition": cond.key,
+                    "controller": ms[0]["controller"],
+                    "runs": len(ms),
+                    "within_band": float(np.mean([m["within_band"] for m in ms])),
+                    "partial": int(sum(m["partial"] for m in ms)),
+                }
+                for name in _SUMMARY:
+                    values = np.array([m[name] for m in ms], dtype=float)
+                    row[name] = float(np.median(values))
+                    if name.startswith("max_"):
+                        row[f"worst_{name}"] = float(values.max())
+                rows.append(row)
+        return rows
+
+    def scheduling_gain(self) -> list[dict]:
+        """Per condition and headline metric: the fixed gain's and the scheduled LQR's medians,
+        the relative change ``(scheduled - fixed) / fixed`` (negative: scheduling is better) and
+        the fraction of seeds on which the scheduled LQR is better."""
+        out = []
+        if not {"fixed-lqr", "scheduled-lqr"} <= set(self.controllers):
+            return out
+        for cond in self.conditions:
+            fixed = {o.metrics["seed"]: o.metrics for o in self.runs("fixed-lqr", cond)}
+            sched = {o.metrics["seed"]: o.metrics for o in self.runs("scheduled-lqr", cond)}
+            seeds = sorted(set(fixed) & set(sched))
+            if not seeds:
+                continue
+            for name in HEADLINE_METRICS:
+                if name == "fuel_used_kg":
+                    continue
+                f = np.array([fixed[s][name] for s in seeds])
+                g = np.array([sched[s][name] for s in seeds])
+                mf, mg = float(np.median(f)), float(np.median(g))
+                out.append(
+                    {
+                        "condition": cond.key,
+                        "metric": name,
+                        "fixed": mf,
+                        "scheduled": mg,
+                        "change": (mg - mf) / mf if mf else float("nan"),
+                        "scheduled_better_fraction": float(np.mean(g < f)),
+                        "seeds": len(seeds),
+                    }
+                )
+        return out
+
+    # ------------------------------------------------------------------ exports
+    def markdown(self) -> str:
+        """The comparison as Markdown: the summary table, the scheduling verdict, the runner."""
+        rows = self.summary()
+        cols = ["condition", "controller", "runs", "within_band", *_SUMMARY]
+        lines = [
+            "# Closed-loop control through the fuel burn",
+            "",
+            f"Task: the cruise, {self.settings.duration:g} s, free controls "
+            f"{', '.join(self.settings.controls)}; every controller sampled every "
+            f"{self.settings.ts:g} s. Medians over the runs of each condition "
+            f"({self.seeds} seeds in turbulence); within_band: fraction of runs with pitch within "
+            "±0.5 deg and altitude within ±5 m of the no-burn path throughout.",
+            "",
+            "| " + " | ".join(cols) + " |",
+            "|" + "---|" * len(cols),
+        ]
+        for r in rows:
+            lines.append("| " + " | ".join(_cell(r[c]) for c in cols) + " |")
+        gain = self.scheduling_gain()
+        if gain:
+            lines += [
+                "",
+                "## Does scheduling beat the fixed gain?",
+                "",
+                "change = (scheduled − fixed) / fixed of the medians (negative: scheduling is "
+                "better); better on: fraction of the runs (seed by seed) where the scheduled LQR "
+                "has the smaller value.",
+                "",
+                "| condition | metric | fixed | scheduled | change | better on |",
+                "|---|---|---|---|---|---|",
+            ]
+            for g in gain:
+                lines.append(
+                    f"| {g['condition']} | {g['metric']} | {_cell(g['fixed'])} | "
+                    f"{_cell(g['scheduled'])} | {100 * g['change']:+.1f} % | "
+                    f"{100 * g['scheduled_better_fraction']:.0f} % of {g['seeds']} |"
+                )
+            lines += ["", *self.verdict()]
+        lines += [
+            "",
+            f"Runs: {len(self.outcomes)} on {self.workers} processes, wall {self.wall_time:.1f} s, "
+            f"summed run time {self.cpu_time:.1f} s (speed-up {self.speedup:.2f}).",
+        ]
+        if self.errors:
+            lines += ["", "Runs that failed:", *(f"- {e}" for e in self.errors)]
+        return "\n".join(lines) + "\n"
+
+    def verdict(self) -> list[str]:
+        """One sentence per condition: does scheduling beat the fixed gain on the max pitch and
+        altitude errors, and by how much."""
+        out = []
+        by = {(g["condition"], g["metric"]): g for g in self.scheduling_gain()}
+        for cond in self.conditions:
+            parts = []
+            for metric, what in (
+                ("max_pitch_error_deg", "max pitch error"),
+                ("max_altitude_error_m", "max altitude error"),
+            ):
+                g = by.get((cond.key, metric))
+                if g is None:
+                    continue
+                word = "better" if g["change"] < 0 else "worse"
+                parts.append(
+                    f"{what} {_cell(g['scheduled'])} vs {_cell(g['fixed'])} "
+                    f"({abs(100 * g['change']):.1f} % {word})"
+                )
+            if parts:
+                out.append(f"- {cond.label}: scheduled vs fixed — " + "; ".join(parts) + ".")
+        return out
+
+    def save(self, directory: str | Path) -> list[Path]:
+        """Write ``comparison.md``, ``comparison.csv`` (the summary), ``comparison.json``
+        (settings, summary, scheduling gain, every run's metrics, the runner's timing) and
+        ``runs.csv`` (one row per run) into ``directory``. Returns the paths."""
+        d = Path(directory)
+        paths = [write_text(d / "comparison.md", self.markdown())]
+        paths.append(_write_csv(d / "comparison.csv", self.summary()))
+        paths.append(_write_csv(d / "runs.csv", self.records))
+        data = {
+            "settings": {
+                "ts_s": self.settings.ts,
+                "duration_s": self.settings.duration,
+                "controls": list(self.settings.controls),
+                "nmpc_horizon_s": self.settings.horizon,
+            },
+            "conditions": [c.describe() for c in self.conditions],
+            "seeds": self.seeds,
+            "summary": self.summary(),
+            "scheduling_gain": self.scheduling_gain(),
+            "runs": self.records,
+            "runner": {
+                "workers": self.workers,
+                "wall_time_s": self.wall_time,
+                "summed_run_time_s": self.cpu_time,
+                "speedup": self.speedup,
+            },
+            "errors": self.errors,
+        }
+        paths.append(write_text(d / "comparison.json", json.dumps(data, indent=1, default=_json)))
+        return paths
+
+
+def _json(value):
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"not JSON: {type(value).__name__}")
+
+
+def _cell(v) -> str:
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "–"
+        return f"{v:.4g}"
+    return str(v)
+
+
+def _write_csv(path: Path, rows: Sequence[dict]) -> Path:
+    cols = list(dict.fromkeys(k for r in rows for k in r))
+    with atomic_file(path) as tmp, tmp.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=cols)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: repr(v) if isinstance(v, float) else v for k, v in r.items()})
+    return path
+
+
+def compare(
+    settings: ControllerSettings | None = None,
+    conditions: Sequence[Condition] | None = None,
+    controllers: Sequence[str] | None = None,
+    seeds: int = 20,
+    workers: int | None = None,
+    progress: bool = True,
+) -> Comparison:
+    """Fly every controller in every condition (see the module docstring).
+
+    Parameters
+    ----------
+    settings : ControllerSettings, optional
+        Task and controller settings (default :class:`ControllerSettings`).
+    conditions : sequence of Condition, optional
+        Default :func:`~.conditions.standard_conditions` (calm, gust, W20 = 5 and 10 m/s).
+    controllers : sequence of str, optional
+        Keys of :data:`CONTROLLERS` (default all).
+    seeds : int
+        Realisations of each stochastic condition (>= 1).
+    workers : int, optional
+        Processes (default: every core; 1 runs in this process).
+    progress : bool
+        Draw a progress bar on stderr.
+
+    Returns
+    -------
+    Comparison
+    """
+    settings = settings or ControllerSettings()
+    conditions = tuple(conditions or standard_conditions())
+    controllers = tuple(controllers or CONTROLLERS)
+    unknown = [c for c in controllers if c not in CONTROLLERS]
+    if unknown:
+        raise ParameterError(f"unknown controllers {unknown}; controllers are {list(CONTROLLERS)}")
+    if int(seeds) != seeds or seeds < 1:
+        raise ParameterError(f"seeds must be an integer >= 1, got {seeds!r}")
+    scenarios = [
+        {
+            "controller": key,
+            "condition": cond,
+            "seed": seed,
+            "settings": settings,
+            "keep": seed == 0,
+        }
+        for cond in conditions
+        for seed in (range(int(seeds)) if cond.stochastic else (0,))
+        for key in controllers
+    ]
+    workers = min(workers or os.cpu_count() or 1, len(scenarios))
+    start = time.perf_counter()
+    results = run_scenarios(
+        fly,
+        scenarios=scenarios,
+        workers=workers,
+        progress=progress,
+        on_error="record",
+        label="closed loop",
+    )
+    wall = time.perf_counter() - start
+    failed = [
+        f"{r.scenario['controller']} / {r.scenario['condition'].key} / {r.scenario['seed']}: "
+        f"{r.error}"
+        for r in results
+        if not r.ok
+    ]
+    return Comparison(
+        settings,
+        conditions,
+        controllers,
+        int(seeds),
+        [r.value for r in results if r.ok],
+        wall,
+        float(sum(r.seconds for r in results)),
+        workers,
+        failed,
+    )

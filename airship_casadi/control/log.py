@@ -1,0 +1,318 @@
+"""The controller log: one record per sample of a closed-loop run.
+
+Every sample ``k`` (time ``t_k = k ts``) gets one record, whatever happened: the command the
+controller returned (:class:`Command`), the values applied after the actuator limits, which
+controls were at a bound or rate-limited, the wall time of the controller call, the controller's
+status, its solver iterations and whether it fell back (an NMPC that failed or was late flies the
+shifted previous plan). :meth:`ControllerLog.check_complete` proves that the log accounts for
+every step of a run.
+
+Exports: CSV (one row per sample, units in the header), NPZ and JSON (all fields and the labels);
+:meth:`ControllerLog.load` reads the NPZ and JSON back.
+"""
+
+from __future__ import annotations
+
+import collections
+import csv
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..layout import unit
+from ..outputs import atomic_file
+from .actuators import LimitedCommand
+
+__all__ = ["Command", "ControllerLog", "LOG_FORMATS", "STATUS_OK"]
+
+#: Export formats of :meth:`ControllerLog.save`, by suffix.
+LOG_FORMATS = (".csv", ".npz", ".json")
+#: Status of a sample on which the controller did what it is meant to do.
+STATUS_OK = "ok"
+#: The numeric fields of a log, as exported.
+_ARRAY_FIELDS = (
+    "t",
+    "commanded",
+    "applied",
+    "at_bound",
+    "rate_limited",
+    "solve_time",
+    "iterations",
+    "fallback",
+)
+
+
+@dataclass(frozen=True)
+class Command:
+    """What a controller returns at one sample.
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        The commanded free controls, in the task's order (SI, rad).
+    status : str
+        :data:`STATUS_OK`, or what went wrong (an NMPC's solver status, ``"late"`` …).
+    iterations : int
+        Solver iterations spent on this sample (0 for a control law).
+    fallback : bool
+        The command is a fallback (the shifted previous plan), not a fresh solution.
+    message : str
+        Free text for the log (why a fallback happened).
+    """
+
+    values: np.ndarray
+    status: str = STATUS_OK
+    iterations: int = 0
+    fallback: bool = False
+    message: str = ""
+
+
+class ControllerLog:
+    """The records of one closed-loop run (see the module docstring).
+
+    Parameters
+    ----------
+    controller : str
+        Name of the controller.
+    controls : tuple of str
+        The free controls, in the order of the command vectors.
+    ts : float
+        Sample time (s).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from airship_casadi.control.actuators import ActuatorLimits
+    >>> lim = ActuatorLimits(("T_main", "delta_e"))
+    >>> log = ControllerLog("demo", lim.controls, ts=10.0)
+    >>> cmd = Command(np.array([20.0, 0.0]))
+    >>> log.record(0.0, cmd, lim.apply(cmd.values, cmd.values, 10.0), solve_time=1e-4)
+    >>> len(log), log.fallbacks, log.statuses
+    (1, 0, {'ok': 1})
+    """
+
+    def __init__(self, controller: str, controls: tuple[str, ...], ts: float):
+        self.controller = str(controller)
+        self.controls = tuple(controls)
+        self.ts = float(ts)
+        self._rows: list[tuple] = []
+
+    def record(
+        self, t: float, command: Command, limited: LimitedCommand, solve_time: float
+    ) -> None:
+        """Append the record of the sample at time ``t`` (s): the controller's ``command``, the
+        result ``limited`` of the actuator limits and the wall time ``solve_time`` (s) of the
+        controller call."""
+        self._rows.append(
+            (
+                float(t),
+                np.asarray(command.values, dtype=float).copy(),
+                limited.applied.copy(),
+                limited.at_bound.copy(),
+                limited.rate_limited.copy(),
+                float(solve_time),
+                int(command.iterations),
+                bool(command.fallback),
+                str(command.status),
+                str(command.message),
+            )
+        )
+
+    def __len__(self) -> int:
+        return len(self._rows)
+
+    def _column(self, i: int, n: int | None = None, dtype=float) -> np.ndarray:
+        if not self._rows:
+            return np.zeros((0, n) if n else 0, dtype=dtype)
+        return np.array([r[i] for r in self._rows], dtype=dtype)
+
+    # ------------------------------------------------------------------ the records
+    @property
+    def t(self) -> np.ndarray:
+        """Sample times (s), shape ``(n,)``."""
+        return self._column(0)
+
+    @property
+    def commanded(self) -> np.ndarray:
+        """Commands before the limits, ``(n, n_free)`` (SI, rad)."""
+        return self._column(1, len(self.controls))
+
+    @property
+    def applied(self) -> np.ndarray:
+        """Values applied to the plant, ``(n, n_free)`` (SI, rad)."""
+        return self._column(2, len(self.controls))
+
+    @property
+    def at_bound(self) -> np.ndarray:
+        """Which controls sat on a bound, ``(n, n_free)`` bool."""
+        return self._column(3, len(self.controls), bool)
+
+    @property
+    def rate_limited(self) -> np.ndarray:
+        """Which controls the rate limit clipped, ``(n, n_free)`` bool."""
+        return self._column(4, len(self.controls), bool)
+
+    @property
+    def solve_time(self) -> np.ndarray:
+        """Wall time of each controller call (s), ``(n,)``."""
+        return self._column(5)
+
+    @property
+    def iterations(self) -> np.ndarray:
+        """Solver iterations of each sample, ``(n,)``."""
+        return self._column(6, dtype=int)
+
+    @property
+    def fallback(self) -> np.ndarray:
+        """Which samples flew a fallback, ``(n,)`` bool."""
+        return self._column(7, dtype=bool)
+
+    @property
+    def status(self) -> list[str]:
+        """The controller's status of each sample."""
+        return [r[8] for r in self._rows]
+
+    @property
+    def messages(self) -> list[str]:
+        """The controller's message of each sample (``""`` when none)."""
+        return [r[9] for r in self._rows]
+
+    @property
+    def fallbacks(self) -> int:
+        """Number of samples that flew a fallback."""
+        return int(self.fallback.sum())
+
+    @property
+    def statuses(self) -> dict[str, int]:
+        """How many samples ended with each status."""
+        return dict(collections.Counter(self.status))
+
+    def solve_time_percentiles(self, q=(50.0, 99.0)) -> dict[str, float]:
+        """Percentiles ``q`` (in %) of the controller call times, in ms, keyed ``p50`` …, plus
+        ``max``; the first call (a cold start) is included."""
+        st = self.solve_time * 1e3
+        if not st.size:
+            return {}
+        out = {f"p{v:g}": float(np.percentile(st, v)) for v in q}
+        out["max"] = float(st.max())
+        return out
+
+    def check_complete(self, t_end: float) -> None:
+        """Raise :class:`~airship_casadi.errors.InputError` unless the log has exactly one record
+        per sample ``k ts`` in ``[0, t_end)``, in order; ``t_end`` is the run's end (s)."""
+        n = round(t_end / self.ts)
+        expected = np.arange(n) * self.ts
+        if len(self) != n or not np.allclose(self.t, expected, rtol=0, atol=1e-9 * self.ts * n):
+            raise InputError(
+                f"controller log of {self.controller!r} holds {len(self)} records, the run has "
+                f"{n} samples of {self.ts:g} s"
+            )
+
+    # ------------------------------------------------------------------ export
+    def _meta(self) -> dict:
+        return {
+            "controller": self.controller,
+            "controls": list(self.controls),
+            "units": [unit(c) for c in self.controls],
+            "ts": self.ts,
+            "fallbacks": self.fallbacks,
+            "statuses": self.statuses,
+            "solve_time_ms": self.solve_time_percentiles(),
+        }
+
+    def _arrays(self) -> dict[str, np.ndarray]:
+        return {name: getattr(self, name) for name in _ARRAY_FIELDS}
+
+    def save(self, path: str | Path) -> Path:
+        """Write the log to ``path``, a ``.csv``, ``.npz`` or ``.json`` file chosen by the suffix
+        (atomically). Returns the path."""
+        path = Path(path)
+        suffix = path.suffix.lower()
+        if suffix not in LOG_FORMATS:
+            raise InputError(
+                f"log format must be one of {list(LOG_FORMATS)} (by file suffix), got {path.name!r}"
+            )
+        arrays = self._arrays()
+        with atomic_file(path) as tmp:
+            if suffix == ".npz":
+                with tmp.open("wb") as fh:
+                    np.savez(
+                        fh,
+                        **arrays,
+                        status=np.array(self.status, dtype=str),
+                        message=np.array(self.messages, dtype=str),
+                        meta=json.dumps(self._meta()),
+                    )
+            elif suffix == ".json":
+                data = {k: v.tolist() for k, v in arrays.items()}
+                tmp.write_text(
+                    json.dumps(
+                        {**self._meta(), **data, "status": self.status, "message": self.messages}
+                    )
+                )
+            else:
+                self._write_csv(tmp, arrays)
+        return path
+
+    def _write_csv(self, path: Path, arrays: dict) -> None:
+        header = ["t [s]"]
+        for kind in ("commanded", "applied"):
+            header += [f"{kind}_{c} [{unit(c)}]" for c in self.controls]
+        header += [f"at_bound_{c}" for c in self.controls]
+        header += [f"rate_limited_{c}" for c in self.controls]
+        header += ["solve_time [s]", "iterations", "fallback", "status", "message"]
+        with path.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(header)
+            for k in range(len(self)):
+                w.writerow(
+                    [repr(float(arrays["t"][k]))]
+                    + [repr(float(v)) for v in arrays["commanded"][k]]
+                    + [repr(float(v)) for v in arrays["applied"][k]]
+                    + [int(v) for v in arrays["at_bound"][k]]
+                    + [int(v) for v in arrays["rate_limited"][k]]
+                    + [
+                        repr(float(arrays["solve_time"][k])),
+                        int(arrays["iterations"][k]),
+                        int(arrays["fallback"][k]),
+                        self.status[k],
+                        self.messages[k],
+                    ]
+                )
+
+    @classmethod
+    def load(cls, path: str | Path) -> ControllerLog:
+        """Read a log written by :meth:`save` as ``.npz`` or ``.json`` from ``path``."""
+        path = Path(path)
+        suffix = path.suffix.lower()
+        if suffix == ".npz":
+            with np.load(path, allow_pickle=False) as f:
+                meta = json.loads(str(f["meta"]))
+                data = {k: f[k] for k in f.files if k != "meta"}
+        elif suffix == ".json":
+            raw = json.loads(path.read_text())
+            meta = raw
+            data = {k: np.asarray(raw[k]) for k in ("status", "message", *_ARRAY_FIELDS)}
+        else:
+            raise InputError(f"cannot read {path.name!r}: a log loads from .npz or .json")
+        log = cls(meta["controller"], tuple(meta["controls"]), meta["ts"])
+        n_free = len(log.controls)
+        for k in range(len(data["t"])):
+            values = np.asarray(data["commanded"], dtype=float).reshape(-1, n_free)[k]
+            command = Command(
+                values,
+                status=str(data["status"][k]),
+                iterations=int(data["iterations"][k]),
+                fallback=bool(data["fallback"][k]),
+                message=str(data["message"][k]),
+            )
+            limited = LimitedCommand(
+                np.asarray(data["applied"], dtype=float).reshape(-1, n_free)[k],
+                np.asarray(data["at_bound"], dtype=bool).reshape(-1, n_free)[k],
+                np.asarray(data["rate_limited"], dtype=bool).reshape(-1, n_free)[k],
+            )
+            log.record(float(data["t"][k]), command, limited, float(data["solve_time"][k]))
+        return log

@@ -1,0 +1,378 @@
+"""LQR with integral action: the fixed-gain design at the full-tank trim and the gain schedule.
+
+**Design model.** At an operating point (:mod:`.operating_points`) the frozen-fuel model is
+linearised (:class:`~airship_casadi.linearize.Linearizer`) and reduced to the longitudinal states
+without the north position (:data:`LQR_STATES`: z, theta, u, w, q — the lateral states stay zero
+in symmetric flight, the north position feeds nothing back, and the fuel is the scheduling
+variable), then discretised with a zero-order hold at the sample time ``ts`` and augmented with
+the integrals of the errors that must vanish in steady state (:func:`integrated_outputs`): pitch
+and altitude, plus airspeed when gamma is free. Without them the CM drift would leave a
+proportional offset; with them the loop settles on the operating point whatever the gain.
+
+**Weights** (:class:`LQRWeights`, Bryson's rule: each quantity divided by what it may reach):
+the acceptance band for pitch (0.5 deg) and altitude (5 m), 0.5 m/s for u and w, 0.5 deg/s for q,
+the band times 100 s for the integrals, 2 N of thrust and 5 deg of a surface. They were chosen on
+the calm-air full-tank design (closed loop stable with margin, no command near a rate limit after
+the first samples) and are the same for the fixed and the scheduled controller.
+
+**Controllers.** :func:`fixed_gain_lqr` designs once at the task's start (the full-tank trim,
+whose controls are the feedforward); :func:`scheduled_lqr` designs at the operating points over
+the fuel fractions the task burns through and interpolates on the measured fuel
+(:class:`~.gains.GainSchedule`, the law written there). Both are :class:`LQRController`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+
+from ..errors import ParameterError, SolverError
+from ..linearize import Linearizer
+from ..validation import positive
+from .gains import GainSchedule
+from .log import Command
+from .loop import DEFAULT_TS, Controller
+from .operating_points import OperatingPoints, operating_points
+from .task import CruiseTask
+
+__all__ = [
+    "LQR_STATES",
+    "LQRWeights",
+    "LQRController",
+    "integrated_outputs",
+    "discretize",
+    "augment",
+    "dlqr",
+    "design_schedule",
+    "schedule_fuel_fractions",
+    "fixed_gain_lqr",
+    "scheduled_lqr",
+]
+
+_DEG = math.pi / 180.0
+#: The design model's states.
+LQR_STATES: tuple[str, ...] = ("z", "theta", "u", "w", "q")
+
+
+def _default_states() -> dict[str, float]:
+    return {"z": 5.0, "theta": 0.5 * _DEG, "u": 0.5, "w": 0.5, "q": 0.5 * _DEG}
+
+
+def _default_integrals() -> dict[str, float]:
+    return {"pitch": 0.5 * _DEG * 100.0, "altitude": 5.0 * 100.0, "airspeed": 0.5 * 100.0}
+
+
+def _default_controls() -> dict[str, float]:
+    return {"T_main": 2.0, "delta_e": 5.0 * _DEG, "gamma": 5.0 * _DEG}
+
+
+@dataclass(frozen=True)
+class LQRWeights:
+    """Bryson scales of the LQR cost (``Q = diag(1/scale^2)``, ``R`` likewise; SI, rad).
+
+    Parameters
+    ----------
+    states : mapping name -> float
+        Scales of the design states :data:`LQR_STATES` (m, rad, m/s, rad/s).
+    integrals : mapping name -> float
+        Scales of the error integrals (``pitch`` rad s, ``altitude`` m s, ``airspeed`` m).
+    controls : mapping name -> float
+        Scales of the free controls (N, rad).
+    """
+
+    states: Mapping[str, float] = field(default_factory=_default_states)
+    integrals: Mapping[str, float] = field(default_factory=_default_integrals)
+    controls: Mapping[str, float] = field(default_factory=_default_controls)
+
+    def __post_init__(self) -> None:
+        for what in ("states", "integrals", "controls"):
+            given = dict(getattr(self, what))
+            checked = {k: positive(f"LQR {what} scale of {k}", v) for k, v in given.items()}
+            object.__setattr__(self, what, checked)
+        missing = [s for s in LQR_STATES if s not in self.states]
+        if missing:
+            raise ParameterError(f"LQR state scales missing for {missing}")
+
+    def matrices(self, outputs: Sequence[str], controls: Sequence[str]):
+        """``(Q, R)`` for the augmented state ``[LQR_STATES; outputs]`` (``outputs``: the
+        integrated errors) and the free ``controls``."""
+        missing = [o for o in outputs if o not in self.integrals] + [
+            c for c in controls if c not in self.controls
+        ]
+        if missing:
+            raise ParameterError(f"LQR weights give no scale for {missing}")
+        q = [self.states[s] for s in LQR_STATES] + [self.integrals[o] for o in outputs]
+        r = [self.controls[c] for c in controls]
+        return np.diag(1.0 / np.square(q)), np.diag(1.0 / np.square(r))
+
+    def describe(self) -> dict:
+        """The scales as a JSON-ready dict."""
+        return {k: dict(getattr(self, k)) for k in ("states", "integrals", "controls")}
+
+
+def integrated_outputs(controls: Sequence[str]) -> tuple[str, ...]:
+    """The errors integrated for the free ``controls``: pitch and altitude, and airspeed when
+    gamma is free (one integral per control)."""
+    return ("pitch", "altitude", "airspeed") if "gamma" in controls else ("pitch", "altitude")
+
+
+def _output_matrix(outputs: Sequence[str], x_op: np.ndarray) -> np.ndarray:
+    """Rows of the integrated errors in the design states at the operating point ``x_op``."""
+    i = {s: k for k, s in enumerate(LQR_STATES)}
+    C = np.zeros((len(outputs), len(LQR_STATES)))
+    for r, name in enumerate(outputs):
+        if name == "pitch":
+            C[r, i["theta"]] = 1.0
+        elif name == "altitude":
+            C[r, i["z"]] = -1.0
+        else:  # airspeed of the body velocity (v = 0 in symmetric flight)
+            u, w = x_op[i["u"]], x_op[i["w"]]
+            V = math.hypot(u, w)
+            C[r, i["u"]], C[r, i["w"]] = u / V, w / V
+    return C
+
+
+def discretize(A: np.ndarray, B: np.ndarray, ts: float) -> tuple[np.ndarray, np.ndarray]:
+    """Zero-order-hold discretisation ``(Ad, Bd)`` of ``dx/dt = A x + B u`` over ``ts`` (s), for
+    ``A`` ``(n, n)`` and ``B`` ``(n, m)``."""
+    n, m = B.shape
+    M = np.zeros((n + m, n + m))
+    M[:n, :n], M[:n, n:] = A, B
+    E = scipy.linalg.expm(M * ts)
+    return E[:n, :n], E[:n, n:]
+
+
+def augment(Ad: np.ndarray, Bd: np.ndarray, C: np.ndarray, ts: float):
+    """``(Phi, Gamma)`` of ``[x; xi]`` for the discrete model ``Ad``, ``Bd``
+    (``x_{k+1} = Ad x_k + Bd u_k``) and
+    ``xi_{k+1} = xi_k + ts C x_k`` (the integrals of the outputs ``C x`` by the rectangle rule over
+    the sample time ``ts``, s)."""
+    n, m = Bd.shape
+    p = C.shape[0]
+    Phi = np.block([[Ad, np.zeros((n, p))], [ts * C, np.eye(p)]])
+    Gamma = np.vstack([Bd, np.zeros((p, m))])
+    return Phi, Gamma
+
+
+def dlqr(Phi: np.ndarray, Gamma: np.ndarray, Q: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """The discrete LQR gain ``K`` minimising ``sum x'Qx + u'Ru`` (weights ``Q``, ``R``) for
+    ``x+ = Phi x + Gamma u`` (``Phi``, ``Gamma``; ``u = -K x``), from the discrete algebraic
+    Riccati equation."""
+    try:
+        P = scipy.linalg.solve_discrete_are(Phi, Gamma, Q, R)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        raise SolverError(f"the discrete Riccati equation has no solution: {exc}", "DARE") from None
+    return np.linalg.solve(R + Gamma.T @ P @ Gamma, Gamma.T @ P @ Phi)
+
+
+def design_schedule(
+    task: CruiseTask,
+    points: OperatingPoints,
+    ts: float = DEFAULT_TS,
+    weights: LQRWeights | None = None,
+    description: str = "",
+) -> GainSchedule:
+    """LQR gains at every operating point of ``points`` (see the module docstring).
+
+    Parameters
+    ----------
+    task : CruiseTask
+        The task (free controls, reference).
+    points : OperatingPoints
+        Where to design (frozen-fuel trims).
+    ts : float
+        Sample time (s).
+    weights : LQRWeights, optional
+        The cost (default :class:`LQRWeights`).
+    description : str
+        Label of the schedule.
+
+    Returns
+    -------
+    GainSchedule
+    """
+    ts = positive("ts", ts, "s")
+    weights = weights or LQRWeights()
+    lin = Linearizer(task.model.with_frozen_fuel()).at(
+        points.x, points.u, fuel_fraction=points.fuel_fraction
+    )
+    lm = lin.reduce(("x", "lateral", "fuel"))
+    if lm.state_names != LQR_STATES:
+        raise ParameterError(f"design states {lm.state_names} are not {LQR_STATES}")
+    outputs = integrated_outputs(task.controls)
+    Q, R = weights.matrices(outputs, task.controls)
+    B = lm.B[:, :, task.free_index]
+    x_op = lm.x0.copy()
+    x_op[:, LQR_STATES.index("z")] = 0.0  # on the reference path
+    Ks, Phis, Gammas = [], [], []
+    for A_i, B_i, x_i in zip(lm.A, B, lm.x0):
+        Phi, Gamma = augment(*discretize(A_i, B_i, ts), _output_matrix(outputs, x_i), ts)
+        Ks.append(dlqr(Phi, Gamma, Q, R))
+        Phis.append(Phi)
+        Gammas.append(Gamma)
+    return GainSchedule(
+        fuel_fraction=points.fuel_fraction,
+        K=np.array(Ks),
+        x_op=x_op,
+        u_op=points.u[:, task.free_index],
+        A=lm.A,
+        B=B,
+        Phi=np.array(Phis),
+        Gamma=np.array(Gammas),
+        states=LQR_STATES,
+        outputs=outputs,
+        controls=task.controls,
+        ts=ts,
+        reference={
+            "theta0": task.theta0,
+            "airspeed0": task.airspeed0,
+            "climb_rate": task.climb_rate,
+            "start_altitude": float(-task.x0[task.model.index("z")]),
+        },
+        weights=weights.describe(),
+        description=description,
+    )
+
+
+class LQRController(Controller):
+    """The LQR law of a :class:`~.gains.GainSchedule` (a fixed gain when it has one point).
+
+    Parameters
+    ----------
+    schedule : GainSchedule
+        Gains and trim feedforward over fuel fraction.
+    name : str
+        Name in logs and tables.
+    """
+
+    def __init__(self, schedule: GainSchedule, name: str = "LQR"):
+        self.schedule = schedule
+        self.name = name
+
+    def start(self, task: CruiseTask, ts: float) -> None:
+        """Check that the schedule fits ``task`` and the sample time ``ts`` (s); reset the
+        integrals."""
+        sch = self.schedule
+        if not math.isclose(ts, sch.ts, rel_tol=1e-12):
+            raise ParameterError(f"the gains are designed for ts = {sch.ts:g} s, not {ts:g} s")
+        if tuple(task.controls) != sch.controls:
+            raise ParameterError(
+                f"the gains are for the controls {list(sch.controls)}, the task frees "
+                f"{list(task.controls)}"
+            )
+        ref = sch.reference
+        if not (
+            math.isclose(ref["theta0"], task.theta0, abs_tol=1e-9)
+            and math.isclose(ref["airspeed0"], task.airspeed0, abs_tol=1e-9)
+        ):
+            raise ParameterError("the gains were designed for another start than the task's")
+        self._task, self._ts = task, ts
+        self._idx = [task.model.index(s) for s in sch.states]
+        self._z = sch.states.index("z")
+        self._velocity = task.model.layout.state.indices("velocity")
+        self._xi = np.zeros(len(sch.outputs))
+        self._last: tuple[np.ndarray, np.ndarray] | None = None  # (error, command)
+
+    def errors(self, t: float, x: np.ndarray) -> np.ndarray:
+        """The integrated errors at time ``t`` (s) and state ``x``, in the schedule's order of
+        outputs (rad, m, m/s)."""
+        task = self._task
+        values = {
+            "pitch": x[task.model.index("theta")] - task.theta0,
+            "altitude": -x[task.model.index("z")] - float(task.reference_altitude(t)),
+            "airspeed": float(np.linalg.norm(x[self._velocity])) - task.airspeed0,
+        }
+        return np.array([values[o] for o in self.schedule.outputs])
+
+    def __call__(self, t: float, x: np.ndarray, applied: np.ndarray) -> Command:
+        """The law of :mod:`.gains` at time ``t`` (s), state ``x``; ``applied`` tells whether
+        the last command was limited (then the integrals are not advanced)."""
+        if self._last is not None:
+            error, command = self._last
+            if np.array_equal(applied, command):
+                self._xi = self._xi + self._ts * error
+        K, x_op, u_op = self.schedule.at(self._task.fuel_fraction(x))
+        dx = x[self._idx] - x_op
+        dx[self._z] = x[self._idx[self._z]] + float(self._task.reference_altitude(t))
+        u = u_op - K @ np.r_[dx, self._xi]
+        self._last = (self.errors(t, x), u)
+        return Command(u)
+
+
+def schedule_fuel_fractions(task: CruiseTask, n: int = 21, margin: float = 0.1) -> np.ndarray:
+    """``n`` fuel fractions from full down to what ``task`` burns at its start thrust over its
+    duration, less ``margin`` (never below 0)."""
+    if int(n) != n or n < 2:
+        raise ParameterError(f"a schedule needs an integer n >= 2 points, got {n}")
+    flow = -float(np.sum(task.model.derived(task.x0, task.u0)["fuel_flow"]))
+    end = task.fuel_fraction(task.x0) - flow * task.duration / task.fuel_capacity
+    return np.linspace(task.fuel_fraction(task.x0), max(0.0, end - margin), int(n))
+
+
+def fixed_gain_lqr(
+    task: CruiseTask, ts: float = DEFAULT_TS, weights: LQRWeights | None = None
+) -> LQRController:
+    """The fixed-gain LQR of ``task``: designed once at its start (the full-tank trim), whose
+    controls are the feedforward throughout.
+
+    Parameters
+    ----------
+    task : CruiseTask
+        The task.
+    ts : float
+        Sample time (s).
+    weights : LQRWeights, optional
+        The cost (default :class:`LQRWeights`).
+
+    Returns
+    -------
+    LQRController
+
+    Examples
+    --------
+    >>> from airship_casadi.control import cruise_task
+    >>> lqr = fixed_gain_lqr(cruise_task())
+    >>> len(lqr.schedule), bool(lqr.schedule.spectral_radius()[0] < 1)
+    (1, True)
+    """
+    start = OperatingPoints(
+        np.array([task.fuel_fraction(task.x0)]), task.x0[None, :], task.u0[None, :], ()
+    )
+    schedule = design_schedule(task, start, ts, weights, "fixed gain at the full-tank trim")
+    return LQRController(schedule, "fixed-gain LQR")
+
+
+def scheduled_lqr(
+    task: CruiseTask,
+    ts: float = DEFAULT_TS,
+    weights: LQRWeights | None = None,
+    fuel_fractions: Sequence[float] | None = None,
+) -> LQRController:
+    """The gain-scheduled LQR of ``task``: gains and trim feedforward at its operating points,
+    interpolated on the measured fuel fraction.
+
+    Parameters
+    ----------
+    task : CruiseTask
+        The task.
+    ts : float
+        Sample time (s).
+    weights : LQRWeights, optional
+        The cost (default :class:`LQRWeights`).
+    fuel_fractions : sequence of float, optional
+        The schedule's points (default :func:`schedule_fuel_fractions`).
+
+    Returns
+    -------
+    LQRController
+    """
+    grid = schedule_fuel_fractions(task) if fuel_fractions is None else fuel_fractions
+    points = operating_points(task, grid)
+    schedule = design_schedule(
+        task, points, ts, weights, "gains and trim feedforward over fuel fraction"
+    )
+    return LQRController(schedule, "scheduled LQR")

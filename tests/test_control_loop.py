@@ -1,0 +1,164 @@
+"""The closed loop: actuator limits, the controller log, replay of the commands, the calm-air
+acceptance band."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from airship_casadi.control import (
+    ActuatorLimits,
+    Command,
+    Condition,
+    Controller,
+    ControllerLog,
+    HeldControls,
+    cruise_task,
+    fixed_gain_lqr,
+    replay_commands,
+    run_closed_loop,
+    run_metrics,
+    scheduled_lqr,
+)
+from airship_casadi.control.task import ALTITUDE_BAND, PITCH_BAND
+from airship_casadi.errors import InputError, ParameterError
+from airship_casadi.trajectory import Trajectory
+
+DEG = math.pi / 180
+
+
+@pytest.fixture(scope="module")
+def task():
+    return cruise_task()
+
+
+@pytest.fixture(scope="module")
+def scheduled(task):
+    return scheduled_lqr(task)
+
+
+# ----------------------------------------------------------------------------- actuator limits
+LIMITS = ActuatorLimits(("T_main", "delta_e"))
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.floats(-100, 100),
+    st.floats(-2, 2),
+    st.floats(0, 25),
+    st.floats(-30 * DEG, 30 * DEG),
+    st.floats(0.1, 20),
+)
+def test_limits_keep_every_command_within_bounds_and_rates(t_cmd, de_cmd, t_prev, de_prev, ts):
+    out = LIMITS.apply([t_cmd, de_cmd], [t_prev, de_prev], ts)
+    assert LIMITS.contains(out.applied, [t_prev, de_prev], ts)
+    unlimited = ~(out.at_bound | out.rate_limited)
+    np.testing.assert_array_equal(out.applied[unlimited], np.array([t_cmd, de_cmd])[unlimited])
+
+
+def test_limits_apply_the_rate_then_the_bounds():
+    out = LIMITS.apply([30.0, -1.0], [24.0, 0.0], ts=10.0)
+    assert out.applied[0] == 25.0 and out.at_bound[0] and out.rate_limited[0]
+    assert out.applied[1] == pytest.approx(-10 * DEG) and out.rate_limited[1]
+    assert not out.at_bound[1]
+
+
+def test_limits_reject_unknown_controls_and_bad_rates():
+    with pytest.raises(ParameterError, match="not free controls"):
+        ActuatorLimits(("T_main",), rates={"delta_e": 1.0})
+    with pytest.raises(ParameterError, match="rate limit of T_main"):
+        ActuatorLimits(("T_main",), rates={"T_main": -1.0})
+
+
+# ----------------------------------------------------------------------------- the loop
+class _Wild(Controller):
+    """Commands far outside the bounds, alternating in sign: every sample is limited."""
+
+    name = "wild"
+
+    def start(self, task, ts):
+        self.k = 0
+
+    def __call__(self, t, x, applied):
+        self.k += 1
+        return Command(np.array([20.0 + 100 * (-1) ** self.k, (-1) ** self.k]), status="wild")
+
+
+def test_every_command_is_limited_alike_and_logged(task):
+    res = run_closed_loop(task.with_duration(200.0), _Wild())
+    log = res.log
+    log.check_complete(200.0)
+    assert log.statuses == {"wild": 20}
+    prev = task.free_part(task.u0)
+    for applied in log.applied:
+        assert task.limits.contains(applied, prev, 10.0)
+        prev = applied
+    assert log.rate_limited.all()
+    # the trajectory's control channels are what the plant received
+    traj = res.trajectory
+    np.testing.assert_array_equal(traj["T_main"][::10][:-1], log.applied[:, 0])
+
+
+def test_log_accounts_for_every_step_and_round_trips(tmp_path, task, scheduled):
+    res = run_closed_loop(task.with_duration(300.0), scheduled)
+    log = res.log
+    log.check_complete(300.0)
+    with pytest.raises(InputError, match="holds 30 records, the run has 31 samples"):
+        log.check_complete(310.0)
+    for suffix in (".npz", ".json"):
+        back = ControllerLog.load(log.save(tmp_path / f"log{suffix}"))
+        np.testing.assert_array_equal(back.applied, log.applied)
+        np.testing.assert_array_equal(back.solve_time, log.solve_time)
+        assert back.status == log.status and back.controller == log.controller
+    text = log.save(tmp_path / "log.csv").read_text().splitlines()
+    assert text[0].startswith("t [s],commanded_T_main [N],commanded_delta_e [rad]")
+    assert len(text) == 31
+
+
+def test_closed_loop_agrees_with_an_open_loop_replay_of_its_commands(task, scheduled):
+    res = run_closed_loop(task.with_duration(700.0), scheduled, Condition("gust"))
+    rep = replay_commands(res)
+    names = task.model.state_names
+    closed = res.trajectory.matrix(names)[:: int(res.ts)]
+    np.testing.assert_allclose(rep.matrix(names), closed, rtol=1e-6, atol=1e-6)
+    # the gust moved the airship: the agreement is not that of a quiet flight
+    assert np.abs(res.errors()["airspeed"]).max() > 3.0
+
+
+def test_a_failing_plant_gives_a_labelled_partial_run(tmp_path, task, scheduled):
+    res = run_closed_loop(task.with_duration(100.0), scheduled, integrator={"max_steps": 3})
+    assert res.partial and "failed" in res.message
+    assert len(res.log) == 1
+    assert Trajectory.from_npz(res.trajectory.to_npz(tmp_path / "t.npz")).partial
+    m = run_metrics(res)
+    assert m["partial"] and not m["within_band"]
+
+
+def test_calm_air_scheduled_lqr_holds_the_band_1000s(task, scheduled):
+    res = run_closed_loop(task.with_duration(1000.0), scheduled)
+    m = run_metrics(res)
+    assert m["max_pitch_error_deg"] < 0.05 and m["max_altitude_error_m"] < 0.5
+    assert m["within_band"] and m["steps"] == 100
+
+
+def test_uncontrolled_drift_leaves_the_band(task):
+    m = run_metrics(run_closed_loop(task.with_duration(1000.0), HeldControls()))
+    assert m["max_pitch_error_deg"] > 1.0 and not m["within_band"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("make", [scheduled_lqr, fixed_gain_lqr])
+def test_calm_air_5000s(task, make):
+    """The scheduled LQR holds pitch within ±0.5 deg and altitude within ±5 m of the no-burn path
+    over 5000 s; the fixed gain is reported (printed), not asserted."""
+    ctrl = make(task)
+    res = run_closed_loop(task, ctrl)
+    e = res.errors()
+    pitch, alt = np.abs(e["pitch"]).max(), np.abs(e["altitude"]).max()
+    print(f"{ctrl.name}: max pitch error {math.degrees(pitch):.3f} deg, altitude {alt:.3f} m")
+    if make is scheduled_lqr:
+        assert pitch <= PITCH_BAND and alt <= ALTITUDE_BAND
