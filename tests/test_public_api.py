@@ -73,6 +73,7 @@ PUBLIC_MODULES = (
     "airship_casadi.control.operating_points",
     "airship_casadi.control.gains",
     "airship_casadi.control.lqr",
+    "airship_casadi.control.nmpc",
     "airship_casadi.control.metrics",
     "airship_casadi.control.compare",
     "airship_casadi.plotting.control",

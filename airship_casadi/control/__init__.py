@@ -9,6 +9,7 @@ the paper's cruise, in calm air, the paper's gust and Dryden turbulence.
 * :mod:`.operating_points` — the trims that hold the task along the fuel burn.
 * :mod:`.gains` — :class:`GainSchedule`: gains and feedforward over fuel, exports.
 * :mod:`.lqr` — :func:`fixed_gain_lqr`, :func:`scheduled_lqr`, :class:`LQRController`.
+* :mod:`.nmpc` — :class:`NMPC`: the project's re-solvable OCP in a receding horizon.
 * :mod:`.metrics` — :func:`run_metrics`.
 * :mod:`.compare` — :func:`compare`: every controller on every condition, Monte Carlo.
 """
@@ -21,6 +22,7 @@ from .log import Command, ControllerLog
 from .loop import ClosedLoopResult, Controller, HeldControls, replay_commands, run_closed_loop
 from .lqr import LQRController, LQRWeights, fixed_gain_lqr, scheduled_lqr
 from .metrics import run_metrics
+from .nmpc import NMPC, NMPCWeights
 from .operating_points import OperatingPoints, operating_points
 from .task import CruiseTask, cruise_task
 
@@ -44,6 +46,8 @@ __all__ = [
     "LQRController",
     "fixed_gain_lqr",
     "scheduled_lqr",
+    "NMPC",
+    "NMPCWeights",
     "run_metrics",
     "CONTROLLERS",
     "ControllerSettings",

@@ -38,6 +38,7 @@ from .log import ControllerLog
 from .loop import DEFAULT_TS, Controller, HeldControls, run_closed_loop
 from .lqr import fixed_gain_lqr, scheduled_lqr
 from .metrics import HEADLINE_METRICS, run_metrics
+from .nmpc import NMPC
 from .task import CruiseTask, cruise_task
 
 __all__ = [
@@ -100,11 +101,16 @@ def _scheduled(task: CruiseTask, settings: ControllerSettings) -> Controller:
     return scheduled_lqr(task, settings.ts)
 
 
+def _nmpc(task: CruiseTask, settings: ControllerSettings) -> Controller:
+    return NMPC(task, settings.ts, settings.horizon)
+
+
 #: The controllers by key, each built from the task and the settings alone.
 CONTROLLERS: dict[str, Callable[[CruiseTask, ControllerSettings], Controller]] = {
     "uncontrolled": _uncontrolled,
     "fixed-lqr": _fixed,
     "scheduled-lqr": _scheduled,
+    "nmpc": _nmpc,
 }
 
 
