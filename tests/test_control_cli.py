@@ -50,6 +50,16 @@ def test_fixed_lqr_in_the_paper_gust(tmp_path):
     assert json.loads((out / "schedule.json").read_text())["fuel_fraction"] == [1.0]
 
 
+def test_nmpc_writes_its_step_times(tmp_path):
+    out = tmp_path / "nmpc"
+    argv = ["control", "nmpc", "--duration", "100", "--horizon", "100", "--out", str(out)]
+    assert main(argv) == 0
+    files = set(read_manifest(out)["files"])
+    assert "solve_times.png" in files and "schedule.npz" not in files
+    run = json.loads((out / "metrics.json").read_text())["runs"][0]
+    assert run["controller"] == "NMPC" and run["steps"] == 10 and run["fallbacks"] == 0
+
+
 @pytest.mark.parametrize(
     "args, message",
     [

@@ -293,7 +293,11 @@ def _compare(args, settings, out) -> int:
             PITCH_BAND,
             ALTITUDE_BAND,
         )
-    mc = [r for r in comp.records if r["condition"].startswith("turbulence")]
+    mc = [
+        r
+        for r in comp.records
+        if r["condition"].startswith("turbulence") and r["controller_key"] != "uncontrolled"
+    ]
     if mc:
         monte_carlo_distributions(
             mc,
