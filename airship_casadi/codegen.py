@@ -35,8 +35,10 @@ import hashlib
 import json
 import os
 import shutil
+import stat
 import subprocess
 import sys
+import time
 import uuid
 import warnings
 from collections.abc import Iterable, Mapping
@@ -58,11 +60,16 @@ __all__ = [
     "default_cache_dir",
     "find_compiler",
     "clear_warnings",
+    "STALE_AFTER",
+    "AUTO_COMPILE_BUDGET",
+    "compile_estimate",
 ]
 
 CACHE_ENV = "AIRSHIP_CASADI_CACHE"
 _FORMAT = "airship_casadi-codegen-1"
 _CHECK_RTOL, _CHECK_ATOL = 1e-8, 1e-10
+#: nlpsol options that give a derivative Function (compiled into the library with the others).
+_DERIVATIVE_OPTIONS = ("hess_lag", "jac_g", "grad_f")
 #: The functions an nlpsol calls, as ``generate_dependencies`` writes them (those present are used).
 _NLP_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l", "nlp_grad")
 
@@ -201,8 +208,9 @@ def compiled_nlpsol(
     if lib is None:
         return solver
     # the library holds the (already expanded) functions; "expand" would wrap the external oracle in
-    # an SX call node and make the solver differentiate it again, which an external cannot do
-    loaded = {k: v for k, v in opts.items() if k != "expand"}
+    # an SX call node and make the solver differentiate it again, which an external cannot do; a
+    # user-given derivative Function (hess_lag, jac_g, grad_f) is in the library too, compiled
+    loaded = {k: v for k, v in opts.items() if k not in ("expand", *_DERIVATIVE_OPTIONS)}
     return ca.nlpsol(name, plugin, str(lib), loaded)
 
 
@@ -241,24 +249,68 @@ def _library(
         h.update(b"\0")
     key = h.hexdigest()
     directory = Path(cache_dir).expanduser() if cache_dir is not None else default_cache_dir()
+    try:
+        _private_folder(directory)
+    except CompilationError as exc:
+        _fallback(str(exc), enabled)
+        return None
     meta_path = directory / f"{stem}-{key[:16]}.json"
     lib = _trusted(meta_path, key, refs)
     if lib is not None:
         return lib
     try:
-        return _build(directory, meta_path, key, refs, compiler, flags, verbose)
+        return _build(directory, meta_path, key, refs, compiler, flags, verbose, enabled)
     except CompilationError as exc:
         _fallback(str(exc), enabled)
         return None
 
 
+def _private_folder(directory: Path) -> None:
+    """Make sure the cache folder exists and is the user's alone (created with mode 0700).
+
+    A library in the cache is loaded into this process, and loading a shared library runs its
+    constructors: a folder that someone else can write to (or that another user owns) could hold
+    a planted library with a matching entry, so it is refused, not used."""
+    if directory.exists() and not directory.is_dir():
+        raise CompilationError(f"the codegen cache {str(directory)!r} is not a folder")
+    try:
+        directory.mkdir(mode=0o700, parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CompilationError(
+            f"cannot create the codegen cache {str(directory)!r}: {exc.strerror}"
+        ) from None
+    st = directory.stat()
+    if st.st_uid != os.geteuid() or st.st_mode & 0o022:
+        raise CompilationError(
+            f"the codegen cache {str(directory)!r} can be written by others (mode "
+            f"{stat.S_IMODE(st.st_mode):o}, owner uid {st.st_uid}): refusing to load or build "
+            "code there; point AIRSHIP_CASADI_CACHE (or cache_dir) at a folder of your own with "
+            "mode 700"
+        )
+    if not os.access(directory, os.W_OK | os.X_OK):
+        raise CompilationError(f"cannot write into the codegen cache {str(directory)!r}")
+
+
+def _own_file(path: Path) -> bool:
+    """Whether ``path`` is a regular file of this user that nobody else may write."""
+    try:
+        st = path.lstat()
+    except OSError:
+        return False
+    return stat.S_ISREG(st.st_mode) and st.st_uid == os.geteuid() and not st.st_mode & 0o022
+
+
 def _trusted(meta_path: Path, key: str, refs: Mapping[str, ca.Function]) -> Path | None:
     """The entry's library if its key, file hash and a test evaluation all check out."""
     try:
+        if not _own_file(meta_path):
+            return None
         meta = json.loads(meta_path.read_text())
         lib = meta_path.parent / meta["library"]
         ok = (
-            meta.get("format") == _FORMAT
+            _own_file(lib)
+            and Path(meta["library"]).name == meta["library"]  # no path outside the cache
+            and meta.get("format") == _FORMAT
             and meta.get("key") == key
             and sorted(meta.get("functions", [])) == sorted(refs)
             and _sha256(lib) == meta.get("sha256")
@@ -276,6 +328,7 @@ def _build(
     compiler: str,
     flags: tuple[str, ...],
     verbose: bool,
+    enabled: bool | str = True,
 ) -> Path:
     stem = meta_path.stem
     token = uuid.uuid4().hex[:12]
@@ -299,10 +352,18 @@ def _build(
     lib = directory / f"{stem}.{token}.so"
     tmp = directory / f".{stem}.{token}.so.tmp"
     cmd = [compiler, *flags, "-fPIC", "-shared", str(source), "-o", str(tmp), "-lm"]
+    seconds = compile_estimate(source.stat().st_size)
+    if enabled == "auto" and seconds > AUTO_COMPILE_BUDGET:
+        source.unlink(missing_ok=True)
+        raise CompilationError(
+            f"compiling {', '.join(refs)} would take about {seconds:.0f} s (more than the "
+            f"{AUTO_COMPILE_BUDGET:g} s that codegen 'auto' spends on one library); ask for "
+            "codegen on (True) to compile it once into the cache"
+        )
     if verbose:
         print(
             f"airship_casadi: compiling {', '.join(refs)} ({Path(compiler).name} "
-            f"{' '.join(flags)}) into {directory}",
+            f"{' '.join(flags)}, about {seconds:.1f} s, once) into {directory}",
             file=sys.stderr,
             flush=True,
         )
@@ -336,10 +397,50 @@ def _build(
     }
     tmp_meta = directory / f".{meta_path.name}.{token}.tmp"
     tmp_meta.write_text(json.dumps(meta, indent=1))
-    os.replace(
-        tmp_meta, meta_path
-    )  # a replaced library is not deleted: another process may be loading it
+    os.replace(tmp_meta, meta_path)
+    _remove_stale(directory, stem, keep=lib)
     return lib
+
+
+#: Longest estimated compilation (s) that ``codegen="auto"`` starts for a library not yet in the
+#: cache; a longer one runs in the virtual machine instead (with one warning saying how long it
+#: would take). A cached library is always used.
+AUTO_COMPILE_BUDGET = 2.0
+
+
+def compile_estimate(source_bytes: int) -> float:
+    """Estimated compilation time (s) at -O1 of a generated C file of ``source_bytes`` bytes:
+    0.08 s + 6 µs per byte, measured on this project's functions (the dynamics, its Jacobian, the
+    outputs: 9–95 kB, 0.14–0.67 s on 2 cores); very large files take longer than this.
+
+    Parameters
+    ----------
+    source_bytes : int
+        Size of the generated C source (bytes).
+
+    Returns
+    -------
+    float
+    """
+    return 0.08 + 6e-6 * source_bytes
+
+
+#: Age (s) after which a library that no entry names any more, or a leftover temporary file, is
+#: deleted. A library is never deleted when it is younger: another process may have read the old
+#: entry and be about to load its library.
+STALE_AFTER = 600.0
+
+
+def _remove_stale(directory: Path, stem: str, keep: Path) -> None:
+    """Delete this entry's replaced libraries and leftover temporaries older than
+    :data:`STALE_AFTER` (concurrent builds of one entry each leave a library; the last one wins)."""
+    now = time.time()
+    for path in list(directory.glob(f"{stem}.*.so")) + list(directory.glob(f".{stem}*.tmp")):
+        try:
+            if path != keep and now - path.lstat().st_mtime > STALE_AFTER and _own_file(path):
+                path.unlink()
+        except OSError:  # another process removed it first
+            pass
 
 
 def _sha256(path: Path) -> str:

@@ -3,8 +3,9 @@ a mode name read off the eigenvector.
 
 **Naming.** Each eigenvector is measured per motion, in comparable units: velocities u, v, w
 divided by a reference speed (the airspeed, at least 1 m/s) — *surge*, *sway*, *heave*; angles in
-rad — *roll* (phi, or p/|λ|), *pitch* (theta, or q/|λ|), *yaw* (psi, or r/|λ|): a rate divided by
-|λ| is the angle amplitude it implies; position (x, y, z, times |λ| over the reference speed) and
+rad — *roll* (phi, or ``p/|λ|``), *pitch* (theta, or ``q/|λ|``), *yaw* (psi, or ``r/|λ|``): a rate
+divided by ``|λ|`` is the angle amplitude it implies; position (x, y, z, times ``|λ|`` over the
+reference speed) and
 The largest motion names the mode:
 oscillatory roll and pitch are the *roll pendulum* and *pitch pendulum* (the CM swinging under
 the CV), real ones *roll subsidence* / *pitch subsidence* / *yaw subsidence*; a real mode in
@@ -12,8 +13,8 @@ which roll and yaw both take part (shares >= 0.25) with little sideslip (sway sh
 roll share) is the *spiral*; oscillatory yaw is the *yaw oscillation*; u, v, w name *surge*, *sway*,
 *heave* (with *oscillation* if complex). An angle wins over a speed with at least 0.8 of its share
 (a pitching with Δα ≈ Δθ is a pitch mode, as the aircraft short period). A mode without rigid-body
-motion is named after its state: *position*, *heading* or *fuel* (the integrators of a model that
-keeps those states).
+motion is named after its state: *position*, *heading*, *fuel* or *air* (a ballonet's; the
+integrators of a model that keeps those states).
 """
 
 from __future__ import annotations
@@ -68,8 +69,8 @@ SPIRAL_SHARE = 0.25
 class Mode:
     """One mode (a real eigenvalue or a complex pair, listed by its Im >= 0 member).
 
-    ``natural_frequency`` |λ| (rad/s), ``damping`` -Re λ/|λ| (1 for a stable real mode, < 0 if
-    unstable), ``time_constant`` -1/Re λ (s; negative if unstable, inf if Re λ = 0),
+    ``natural_frequency`` ``|λ|`` (rad/s), ``damping`` ``-Re λ/|λ|`` (1 for a stable real mode,
+    < 0 if unstable), ``time_constant`` -1/Re λ (s; negative if unstable, inf if Re λ = 0),
     ``period`` 2π/Im λ (s; inf if real), ``shares`` motion -> fraction of the eigenvector.
 
     Parameters
@@ -135,7 +136,7 @@ def motion_shares(
     vector : array_like
         The eigenvector, entries in the order of ``state_names``.
     eigenvalue : complex
-        Its eigenvalue λ (1/s); rates are divided by |λ|.
+        Its eigenvalue λ (1/s); rates are divided by ``|λ|``.
     state_names : sequence of str
         State names of the linearisation (reduced models allowed).
     reference_speed : float
@@ -167,7 +168,7 @@ def name_mode(shares: dict[str, float], oscillatory: bool, vector=None, state_na
     the largest entry of ``vector`` (the eigenvector, in the order of ``state_names``)."""
     if not any(shares.values()):  # no rigid-body motion: an integrator
         lead = state_names[int(np.argmax(np.abs(vector)))]
-        for group in ("heading", "fuel"):  # an integrator of heading or fuel, else of position
+        for group in ("heading", "fuel", "air"):  # of heading, fuel or air, else of position
             if lead in state_group(group, state_names):
                 return group
         return "position"

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import sys
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -33,12 +33,17 @@ from typing import Any
 import numpy as np
 
 from .errors import ParameterError
+from .layout import family_name
+from .mass_channels import Ballonet, TransferLine, check_channels
+from .outputs import write_text
 from .validation import choice, finite, nonnegative, positive, vector
 
 __all__ = [
     "AirshipParams",
     "FuelTank",
     "Engine",
+    "TransferLine",
+    "Ballonet",
     "AeroCoefficients",
     "AddedMass",
     "Buoyancy",
@@ -47,6 +52,8 @@ __all__ = [
     "THRUST_INPUTS",
     "BUOYANCY_MODES",
     "AERO_READINGS",
+    "EXAMPLES",
+    "FILE_DEFAULTS",
 ]
 
 if sys.version_info >= (3, 11):
@@ -83,6 +90,9 @@ ENGINE_AXES = ("tilt", "y")
 THRUST_INPUTS = ("T_main", "T_tail")
 BUOYANCY_MODES = ("neutral", "fixed_volume")
 AERO_READINGS = ("figures", "printed")
+#: The example parameter sets shipped in ``airship_casadi/data`` (:meth:`AirshipParams.example`;
+#: described in ``docs/model.md``, "Example airships").
+EXAMPLES = ("as500_two_tanks", "as500_ballonets", "as500_twin")
 
 
 # ----------------------------------------------------------------------------- checks
@@ -105,6 +115,61 @@ def _no_unknown_keys(where: str, data: dict, cls) -> None:
     unknown = sorted(set(data) - known)
     if unknown:
         raise ParameterError(f"unknown key(s) in {where}: {unknown}; allowed: {sorted(known)}")
+
+
+#: The keys a parameter file may leave out, per table, and the documented value they then take
+#: (docs/model.md lists them). Every other key of the schema is required.
+FILE_DEFAULTS: dict[str, dict[str, str]] = {
+    "airship": {
+        "thrust_smoothing": "1e-2 N (smoothing of |T| in the fuel flow)",
+        "dry_threshold": "1e-4 kg (fuel over which an emptying tank fades out)",
+        "transfer_lines": "none (no [[transfer_lines]] section)",
+        "ballonets": "none (no [[ballonets]] section)",
+    },
+    "tanks": {
+        "footprint": "(0.20, 0.15) m",
+        "fuel_density": "720 kg/m^3",
+        "fuel": "the capacity (a full tank)",
+    },
+    "engines": {"share": "1 (the engine gives all of its thrust input)"},
+    "transfer_lines": {"reversible": "true (the pump runs both ways)"},
+    "ballonets": {"air": "0 kg (empty)"},
+    "buoyancy": {
+        "center": "(0, 0, 0) m, the CV",
+        "gas_density": "0.1786 kg/m^3 (helium); required with mode 'fixed_volume'",
+    },
+}
+
+
+def _checked_table(value: Any, where: str, cls, optional: Mapping[str, str] = ()) -> dict:
+    """``value`` as a dict of the fields of ``cls``: a table with no unknown key and every key
+    given that is not in ``optional``; otherwise :class:`ParameterError` naming the keys."""
+    if not isinstance(value, dict):
+        raise ParameterError(f"{where} must be a table, got {value!r}")
+    _no_unknown_keys(where, value, cls)
+    missing = [f.name for f in fields(cls) if f.name not in optional and f.name not in value]
+    if missing:
+        extra = f" (only {sorted(optional)} may be left out)" if optional else ""
+        keys = f"key {missing[0]!r}" if len(missing) == 1 else f"keys {missing}"
+        raise ParameterError(f"missing required {keys} in {where}{extra}")
+    return dict(value)
+
+
+def _aero_from_table(value: Any) -> AeroCoefficients:
+    """``[aero]``: all nineteen coefficients, or ``reading = "<name>"`` alone."""
+    if isinstance(value, dict) and "reading" in value:
+        if set(value) != {"reading"}:
+            raise ParameterError(
+                'aero: give either reading = "figures" | "printed" alone, or all of '
+                f"{list(AERO_NAMES)}; got reading together with {sorted(set(value) - {'reading'})}"
+            )
+        return AeroCoefficients.reading(value["reading"])
+    try:
+        return AeroCoefficients(**_checked_table(value, "aero", AeroCoefficients))
+    except ParameterError as exc:
+        if "missing required" in str(exc):
+            raise ParameterError(f'{exc}; or write reading = "figures" alone') from None
+        raise
 
 
 # ----------------------------------------------------------------------------- parts
@@ -401,7 +466,13 @@ class AirshipParams:
     thrust_smoothing : float
         ``eps`` (N) of the smooth magnitude ``sqrt(T^2 + eps^2) - eps`` in the fuel flow.
     dry_threshold : float
-        Fuel mass (kg, > 0) over which an emptying tank's flow and its engines' thrust fade to 0.
+        Mass (kg, > 0) over which an emptying tank's flow and its engines' thrust fade to 0; the
+        flows of transfer lines and ballonets fade out over it as well, near empty and near full.
+    transfer_lines : sequence of TransferLine
+        Fuel transfer lines between the tanks (default none); one pump flow control each.
+    ballonets : sequence of Ballonet
+        Air ballonets inside the envelope (default none); one air-mass state and a blower and a
+        valve flow control each.
     """
 
     name: str
@@ -420,6 +491,8 @@ class AirshipParams:
     ref_length: float = 7.8  # m; tanks and engines must lie within one ref_length of the CV
     thrust_smoothing: float = 1e-2  # N, eps of the smooth magnitude sqrt(T^2+eps^2)-eps
     dry_threshold: float = 1e-4  # kg, fuel below which a tank's flow and engines fade out
+    transfer_lines: tuple[TransferLine, ...] = ()
+    ballonets: tuple[Ballonet, ...] = ()
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str):
@@ -498,6 +571,10 @@ class AirshipParams:
                 )
         object.__setattr__(self, "tanks", tanks)
         object.__setattr__(self, "engines", engines)
+        lines, ballonets = tuple(self.transfer_lines), tuple(self.ballonets)
+        check_channels(lines, ballonets, names, self.air_density, self.volume, reach)
+        object.__setattr__(self, "transfer_lines", lines)
+        object.__setattr__(self, "ballonets", ballonets)
 
     # ------------------------------------------------------------------ the paper's airship
     @classmethod
@@ -546,6 +623,30 @@ class AirshipParams:
             ),
         )
 
+    @classmethod
+    def example(cls, name: str) -> AirshipParams:
+        """An example parameter set shipped with the package (one of :data:`EXAMPLES`).
+
+        Parameters
+        ----------
+        name : str
+            ``"as500_two_tanks"``: the AS500 with a forward and an aft tank and a transfer line;
+            ``"as500_ballonets"``: the AS500 with fore and aft ballonets; ``"as500_twin"``: the
+            AS500 with twin engines left and right, each fed by its own tank (``docs/model.md``).
+
+        Returns
+        -------
+        AirshipParams
+
+        Examples
+        --------
+        >>> p = AirshipParams.example("as500_two_tanks")
+        >>> [t.name for t in p.tanks], p.transfer_lines[0].max_flow
+        (['fore', 'aft'], 0.001)
+        """
+        choice("example", name, EXAMPLES)
+        return cls.load_toml(Path(__file__).with_name("data") / f"{name}.toml")
+
     # ------------------------------------------------------------------ derived quantities
     @property
     def n_tanks(self) -> int:
@@ -559,6 +660,16 @@ class AirshipParams:
                 return j
         raise ParameterError(f"no tank named {name!r}; tanks are {[t.name for t in self.tanks]}")
 
+    @property
+    def n_transfer_lines(self) -> int:
+        """Number of fuel transfer lines."""
+        return len(self.transfer_lines)
+
+    @property
+    def n_ballonets(self) -> int:
+        """Number of air ballonets."""
+        return len(self.ballonets)
+
     def nominal_fuel(self) -> np.ndarray:
         """Nominal fuel masses of the tanks (kg)."""
         return np.array([t.fuel for t in self.tanks], dtype=float)
@@ -567,15 +678,43 @@ class AirshipParams:
         """Tank capacities (kg)."""
         return np.array([t.capacity for t in self.tanks], dtype=float)
 
-    def system_cm(self, fuel: Iterable[float] | None = None) -> np.ndarray:
-        """CM of rigid part + fuel, body axes from the CV (m, shape ``(3,)``).
+    def nominal_air(self) -> np.ndarray:
+        """Nominal air masses of the ballonets (kg, shape ``(n_ballonets,)``)."""
+        return np.array([b.air for b in self.ballonets], dtype=float)
 
-        ``fuel``: fuel mass per tank (kg); default the nominal masses."""
+    def air_capacities(self) -> np.ndarray:
+        """Air masses of the full ballonets, ``air_density * volume`` (kg)."""
+        return np.array([b.capacity(self.air_density) for b in self.ballonets], dtype=float)
+
+    def channel_bounds(self) -> dict[str, tuple[float, float]]:
+        """The ranges of the mass states and mass-flow controls, by layout name: fuel and air
+        masses in ``[0, capacity]`` (kg), pump flows in :attr:`TransferLine.bounds`, blower and
+        valve flows in ``[0, blower_max]`` and ``[0, valve_max]`` (kg/s)."""
+        out = {family_name("fuel", j): (0.0, float(c)) for j, c in enumerate(self.capacities())}
+        out.update(
+            {family_name("air", b): (0.0, float(c)) for b, c in enumerate(self.air_capacities())}
+        )
+        out.update({family_name("pumps", i): ln.bounds for i, ln in enumerate(self.transfer_lines)})
+        for b, bal in enumerate(self.ballonets):
+            out[family_name("blowers", b)] = (0.0, bal.blower_max)
+            out[family_name("valves", b)] = (0.0, bal.valve_max)
+        return out
+
+    def system_cm(
+        self, fuel: Iterable[float] | None = None, air: Iterable[float] | None = None
+    ) -> np.ndarray:
+        """CM of rigid part + fuel + ballonet air, body axes from the CV (m, shape ``(3,)``).
+
+        ``fuel``: fuel mass per tank (kg), ``air``: air mass per ballonet (kg); default the
+        nominal masses."""
         m = self.nominal_fuel() if fuel is None else np.asarray(list(fuel), dtype=float)
+        a = self.nominal_air() if air is None else np.asarray(list(air), dtype=float)
         first = self.rigid_mass * np.array(self.rigid_cm)
         for t, mj in zip(self.tanks, m):
             first = first + mj * np.array(t.fuel_cm(mj)).ravel()
-        return first / (self.rigid_mass + m.sum())
+        for b, ab in zip(self.ballonets, a):
+            first = first + ab * np.array(b.center)
+        return first / (self.rigid_mass + m.sum() + a.sum())
 
     @property
     def fueled_cm(self) -> np.ndarray:
@@ -597,6 +736,17 @@ class AirshipParams:
             tanks=tuple(dataclasses.replace(t, fuel=f) for t, f in zip(self.tanks, fuel))
         )
 
+    def with_air(self, air: Iterable[float]) -> AirshipParams:
+        """A copy whose ballonets hold the nominal air masses ``air`` (kg, one per ballonet)."""
+        air = list(air)
+        if len(air) != self.n_ballonets:
+            raise ParameterError(
+                f"air must have {self.n_ballonets} entries (one per ballonet), got {len(air)}"
+            )
+        return self.replace(
+            ballonets=tuple(dataclasses.replace(b, air=a) for b, a in zip(self.ballonets, air))
+        )
+
     # ------------------------------------------------------------------ TOML
     def to_dict(self) -> dict:
         """Plain-data form (the TOML schema): nested dicts and lists, SI units."""
@@ -604,42 +754,50 @@ class AirshipParams:
 
     @classmethod
     def from_dict(cls, data: dict) -> AirshipParams:
-        """Build from ``data``, the plain-data form of :meth:`to_dict`; unknown or missing keys
-        raise ``ParameterError``."""
-        if not isinstance(data, dict):
-            raise ParameterError("parameter data must be a table (dict)")
-        data = dict(data)
-        _no_unknown_keys("airship parameters", data, cls)
-        for key in ("name", "rigid_mass", "rigid_cm", "rigid_inertia", "tanks", "engines"):
-            if key not in data:
-                raise ParameterError(f"missing required key {key!r} in airship parameters")
-        parts = {"aero": AeroCoefficients, "added_mass": AddedMass, "buoyancy": Buoyancy}
-        for key, part in parts.items():
-            if key in data:
-                if not isinstance(data[key], dict):
-                    raise ParameterError(f"{key} must be a table")
-                _no_unknown_keys(key, data[key], part)
-                data[key] = part(**data[key])
-        tanks, engines = [], []
-        for i, t in enumerate(data["tanks"]):
-            if not isinstance(t, dict):
-                raise ParameterError(f"tanks[{i}] must be a table")
-            _no_unknown_keys(f"tanks[{i}]", t, FuelTank)
-            tanks.append(FuelTank(**t))
-        for i, e in enumerate(data["engines"]):
-            if not isinstance(e, dict):
-                raise ParameterError(f"engines[{i}] must be a table")
-            _no_unknown_keys(f"engines[{i}]", e, Engine)
-            engines.append(Engine(**e))
-        data["tanks"], data["engines"] = tuple(tanks), tuple(engines)
-        try:
-            return cls(**data)
-        except TypeError as exc:  # a required field of a part is missing
-            raise ParameterError(str(exc)) from None
+        """Build from ``data``, the plain-data form of :meth:`to_dict` (the TOML schema).
+
+        Every field must be given except those of :data:`FILE_DEFAULTS`; ``[aero]`` holds either
+        all nineteen coefficients or ``reading = "figures"`` / ``"printed"`` alone (see
+        :meth:`AeroCoefficients.reading`). Unknown keys, missing keys and values of the wrong
+        type (a bool or a string where a number is due) raise :class:`ParameterError` naming them.
+        """
+        data = _checked_table(data, "airship parameters", cls, FILE_DEFAULTS["airship"])
+        data["aero"] = _aero_from_table(data["aero"])
+        data["added_mass"] = AddedMass(
+            **_checked_table(data["added_mass"], "added_mass", AddedMass)
+        )
+        buoy = _checked_table(data["buoyancy"], "buoyancy", Buoyancy, FILE_DEFAULTS["buoyancy"])
+        if buoy.get("mode") == "fixed_volume" and "gas_density" not in buoy:
+            raise ParameterError(
+                "missing key 'gas_density' in buoyancy: mode 'fixed_volume' needs the lifting-gas "
+                "density (kg/m^3)"
+            )
+        data["buoyancy"] = Buoyancy(**buoy)
+        parts = (
+            ("tanks", FuelTank),
+            ("engines", Engine),
+            ("transfer_lines", TransferLine),
+            ("ballonets", Ballonet),
+        )
+        for key, part in parts:
+            if key not in data:  # the mass channels may be left out (FILE_DEFAULTS)
+                continue
+            items = data[key]
+            required = key in ("tanks", "engines")
+            if not isinstance(items, (list, tuple)) or (required and not items):
+                what = "a non-empty array" if required else "an array"
+                raise ParameterError(
+                    f"{key} must be {what} of tables ([[{key}]] sections), got {items!r}"
+                )
+            data[key] = tuple(
+                part(**_checked_table(item, f"{key}[{i}]", part, FILE_DEFAULTS.get(key, {})))
+                for i, item in enumerate(items)
+            )
+        return cls(**data)
 
     def save_toml(self, path: str | Path) -> None:
-        """Write the parameter set to the TOML file ``path`` (overwritten)."""
-        Path(path).write_text(_dumps_toml(self.to_dict()))
+        """Write the parameter set to the TOML file ``path`` (replaced atomically)."""
+        write_text(path, _dumps_toml(self.to_dict()))
 
     @classmethod
     def load_toml(cls, path: str | Path) -> AirshipParams:
@@ -647,12 +805,19 @@ class AirshipParams:
         a missing or invalid file raises ``ParameterError``."""
         path = Path(path)
         try:
-            data = tomllib.loads(path.read_text())
+            data = tomllib.loads(path.read_text(encoding="utf-8"))
         except FileNotFoundError:
             raise ParameterError(f"parameter file not found: {path}") from None
+        except UnicodeDecodeError:
+            raise ParameterError(f"{path}: not a text (UTF-8) TOML file") from None
+        except OSError as exc:
+            raise ParameterError(f"cannot read parameter file {path}: {exc.strerror}") from None
         except tomllib.TOMLDecodeError as exc:
             raise ParameterError(f"{path}: not valid TOML: {exc}") from None
-        return cls.from_dict(data)
+        try:
+            return cls.from_dict(data)
+        except ParameterError as exc:
+            raise ParameterError(f"{path}: {exc}") from None
 
 
 # ----------------------------------------------------------------------------- TOML writer

@@ -13,12 +13,15 @@ import sys
 
 from ..layout import CONTROL_NAMES, unit
 from .options import (
+    add_airship_arguments,
     add_codegen_argument,
     codegen_switch,
     integer_at_least,
+    named_value,
     number,
     numbers,
     one_line_errors,
+    params_from_args,
 )
 
 __all__ = [
@@ -27,7 +30,6 @@ __all__ = [
     "add_trim_arguments",
     "spec_from_args",
     "fuel_fractions_from_args",
-    "params_from_args",
     "trims_from_args",
 ]
 
@@ -60,35 +62,40 @@ def _bound(text: str) -> tuple[str, float, float]:
         raise argparse.ArgumentTypeError(
             f"expected NAME=LO:HI (e.g. delta_e=-30:30), got {text!r}"
         ) from None
-    if name not in CONTROL_NAMES:
-        raise argparse.ArgumentTypeError(
-            f"unknown control {name!r} in --bound; controls are {list(CONTROL_NAMES)}"
-        )
     if not lo <= hi:
         raise argparse.ArgumentTypeError(f"--bound {name}: LO must be <= HI, got {lo} > {hi}")
     return name, lo, hi
 
 
 def _names(text: str) -> tuple[str, ...]:
-    names = tuple(n.strip() for n in text.split(",") if n.strip())
-    bad = [n for n in names if n not in CONTROL_NAMES]
+    return tuple(n.strip() for n in text.split(",") if n.strip())
+
+
+def _check_names(args: argparse.Namespace, layout) -> None:
+    """The names in ``--free``, ``--bound`` and ``--mass`` must be the airship's (``layout``):
+    :class:`~airship_casadi.errors.InputError` naming the ones it has otherwise."""
+    from ..errors import InputError
+
+    controls, masses = layout.control.names, layout.state.group("mass")
+    known = f"controls are {list(controls)}" + (f", masses are {list(masses)}" if masses else "")
+    bad = [n for n in args.free or () if n not in controls and n not in masses]
     if bad:
-        raise argparse.ArgumentTypeError(
-            f"unknown control(s) {bad}; controls are {list(CONTROL_NAMES)}"
-        )
-    return names
+        raise InputError(f"unknown control(s) {bad} in --free; {known}")
+    for name, _, _ in args.bound:
+        if name not in controls and name not in masses:
+            raise InputError(f"unknown control {name!r} in --bound; {known}")
+    for name, _ in args.mass:
+        if name not in masses:
+            raise InputError(
+                f"unknown tank or ballonet {name!r} in --mass; masses are {list(masses)}"
+            )
 
 
 def add_trim_arguments(p: argparse.ArgumentParser) -> None:
-    """The options that state a trim, and ``--codegen`` (shared by trim, linearize and modes)."""
+    """The options that state a trim, and ``--codegen`` (shared by trim, linearize and modes);
+    the destinations of the trim-request options proper are kept as ``args.trim_options``."""
+    add_airship_arguments(p.add_argument_group("airship"))
     g = p.add_argument_group("trim request (angles in degrees)")
-    g.add_argument("--params", default=None, help="airship parameter TOML file (default: AS500)")
-    g.add_argument(
-        "--aero-reading",
-        choices=("figures", "printed"),
-        default="figures",
-        help="sign reading of Eq. (42) for the AS500 (default 'figures'; see docs/sign_study.md)",
-    )
     fuel = g.add_mutually_exclusive_group()
     fuel.add_argument(
         "--fuel-fraction",
@@ -103,6 +110,30 @@ def add_trim_arguments(p: argparse.ArgumentParser) -> None:
         default=None,
         metavar="N",
         help="sweep N fuel fractions from full (1) to empty (0), warm-started",
+    )
+    g.add_argument(
+        "--mass",
+        type=named_value("kg"),
+        action="append",
+        default=[],
+        metavar="NAME=KG",
+        help="mass of one tank or ballonet by state name (m_fuel_j, m_air_b), kg: held, or the "
+        "value a free one stays closest to; repeatable (overrides --fuel-fraction for it)",
+    )
+    g.add_argument(
+        "--air-fraction",
+        type=number,
+        default=None,
+        metavar="F",
+        help="air in every ballonet not named by --mass, fraction of capacity in [0, 1] "
+        "(default: the nominal fill)",
+    )
+    g.add_argument(
+        "--total-fuel",
+        type=number,
+        default=None,
+        metavar="KG",
+        help="target: the fuel masses add up to KG (with free fuel masses: redistribute, not add)",
     )
     g.add_argument(
         "--airspeed", type=number, default=None, metavar="M/S", help="airspeed target (m/s)"
@@ -129,8 +160,9 @@ def add_trim_arguments(p: argparse.ArgumentParser) -> None:
         type=_names,
         default=None,
         metavar="NAMES",
-        help="comma-separated free controls (default: T_main,delta_e when a target is set, "
-        "otherwise none: the steady state for fixed controls)",
+        help="comma-separated free controls and masses (m_fuel_j, m_air_b) (default: "
+        "T_main,delta_e when a target is set, otherwise none: the steady state for fixed "
+        "controls)",
     )
     for name, flag, u in _CONTROL_OPTIONS:
         g.add_argument(
@@ -147,8 +179,9 @@ def add_trim_arguments(p: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         metavar="NAME=LO:HI",
-        help="bounds of a free control (N for thrusts, deg for angles); repeatable. "
-        "Defaults: T_main 0:20 N, T_tail -5:5 N, gamma -90:90, delta_e/delta_r -30:30 deg",
+        help="bounds of a free control or mass (N for thrusts, deg for angles, kg for masses); "
+        "repeatable. Defaults: T_main 0:20 N, T_tail -5:5 N, gamma -90:90, delta_e/delta_r "
+        "-30:30 deg, masses 0 to capacity",
     )
     g.add_argument(
         "--wind",
@@ -171,6 +204,7 @@ def add_trim_arguments(p: argparse.ArgumentParser) -> None:
         metavar="M",
         help="altitude of the reported state (m)",
     )
+    p.set_defaults(trim_options=tuple(a.dest for a in g._group_actions))
     add_codegen_argument(p)
 
 
@@ -178,9 +212,14 @@ def _si(name: str, value: float) -> float:
     return math.radians(value) if unit(name) == "rad" else value
 
 
-def spec_from_args(args: argparse.Namespace):
-    """The ``TrimSpec`` the options describe (at the first fuel fraction)."""
+def spec_from_args(args: argparse.Namespace, layout=None):
+    """The ``TrimSpec`` the options describe (at the first fuel fraction), on the airship's
+    ``layout`` (a :class:`~airship_casadi.layout.SystemLayout`; default the standard one)."""
+    from ..layout import STANDARD_LAYOUT
     from ..trim import TrimSpec
+
+    layout = layout or STANDARD_LAYOUT
+    _check_names(args, layout)
 
     def rad(v):
         return None if v is None else math.radians(v)
@@ -190,6 +229,7 @@ def spec_from_args(args: argparse.Namespace):
         flight_path_angle=rad(args.flight_path_deg),
         sideslip=rad(args.sideslip_deg),
         turn_rate=rad(args.turn_rate_deg),
+        total_fuel=args.total_fuel,
     )
     free = args.free
     if free is None:
@@ -207,35 +247,40 @@ def spec_from_args(args: argparse.Namespace):
         wind=args.wind,
         heading=math.radians(args.heading_deg),
         altitude=args.altitude,
+        masses=dict(args.mass),
+        air_fraction=args.air_fraction,
+        layout=layout,
         **targets,
     )
 
 
+#: Largest --sweep (points); each trim takes a few ms, so this is minutes of work at most.
+_MAX_SWEEP = 100_000
+
+
 def fuel_fractions_from_args(args: argparse.Namespace) -> list[float]:
+    from ..errors import InputError
     from ..trim.sweep import fuel_grid
 
     if args.sweep is not None:
+        if args.sweep > _MAX_SWEEP:
+            raise InputError(
+                f"--sweep {args.sweep} asks for {args.sweep} trims (about "
+                f"{args.sweep * 2e-3 / 60:.3g} min and {args.sweep * 5e-3:.3g} MB of results); "
+                f"at most {_MAX_SWEEP}: lower --sweep"
+            )
         return list(fuel_grid(args.sweep))
     return args.fuel_fraction or [1.0]
 
 
-def params_from_args(args: argparse.Namespace):
-    from ..params import AirshipParams
-
-    return (
-        AirshipParams.load_toml(args.params)
-        if args.params
-        else AirshipParams.as500(args.aero_reading)
-    )
-
-
 def trims_from_args(args: argparse.Namespace):
     """Solve the request: ``(params, TrimSweep)``; points without a trim are reported on stderr."""
+    from ..layout import system_layout
     from ..trim import Trimmer
     from ..trim.sweep import sweep
 
     params = params_from_args(args)
-    spec = spec_from_args(args)
+    spec = spec_from_args(args, system_layout(params))
     result = sweep(
         spec, fuel_fractions_from_args(args), Trimmer(params, codegen=codegen_switch(args))
     )
@@ -301,6 +346,11 @@ def run(args: argparse.Namespace) -> int:
                 f"{math.degrees(c['delta_e']):>11.4f} {math.degrees(d['alpha']):>9.4f} "
                 f"{r.residual:>9.2e}  {r.status}"
                 + (f" (active: {', '.join(r.active_bounds)})" if r.active_bounds else "")
+                + "".join(
+                    f"  {n} {s[n]:.4g} kg"
+                    for n in r.spec.free
+                    if n in r.spec.layout.state.group("mass")
+                )
             )
     if args.csv:
         result.to_csv(args.csv)

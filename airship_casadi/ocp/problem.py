@@ -22,8 +22,8 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ParameterError
+from ..layout import family_name
 from ..model import AirshipModel
-from ..settings import CodegenLike
 from ..validation import positive
 from ..wind import WindProfile
 from .reduction import longitudinal_states, reduced_dynamics
@@ -34,7 +34,8 @@ from .transcription import Transcription
 
 __all__ = ["FREE_CONTROL_CHOICES", "OptimalControlProblem"]
 
-#: Controls an OCP may leave free; the others are held at their fixed values.
+#: Controls an OCP may leave free (besides the airship's own mass flows, its ``flows`` group: pumps,
+#: blowers, valves); the others are held at their fixed values.
 FREE_CONTROL_CHOICES: tuple[str, ...] = ("T_main", "delta_e", "gamma", "T_tail", "delta_r")
 #: Order-of-magnitude scales (SI) of states and controls, used to scale the decision variables.
 _SCALES: dict[str, float] = {
@@ -79,7 +80,8 @@ class OptimalControlProblem:
     n_intervals : int
         Control intervals N (>= 2); the controls are held on each (zero-order hold).
     controls : names
-        Free controls, among ``FREE_CONTROL_CHOICES``.
+        Free controls, among ``FREE_CONTROL_CHOICES`` and the model's mass flows
+        (``model.layout.control.group("flows")``).
     wind : :class:`~airship_casadi.wind.WindProfile` or None
         A previewed wind (NED), known to the planner; fixed final time only.
     free_final_time : bool
@@ -95,11 +97,12 @@ class OptimalControlProblem:
 
     Attributes
     ----------
-    states : list of int
-        Indices of the states the NLP keeps (all, or the longitudinal ones in symmetric flight;
+    states : tuple of str
+        Names of the states the NLP keeps (all, or the longitudinal ones in symmetric flight;
         the others are held at their start values).
-    free_indices : list of int
-        Indices of the free controls in the control vector.
+    state_indices, free_indices : list of int
+        Positions of ``states`` in the state vector and of ``free_controls`` in the control
+        vector.
     quantities : tuple of str
         The names constraints and objective terms accept.
     control_bounds, rate_limits : dict
@@ -146,11 +149,11 @@ class OptimalControlProblem:
             raise ParameterError(f"n_intervals must be an integer >= 2, got {n_intervals!r}")
         self.N = int(n_intervals)
         controls = tuple(controls)
-        bad = [c for c in controls if c not in FREE_CONTROL_CHOICES]
+        choices = FREE_CONTROL_CHOICES + model.layout.control.group("flows")
+        bad = [c for c in controls if c not in choices]
         if bad or not controls or len(set(controls)) != len(controls):
             raise ParameterError(
-                f"controls must be distinct names among {list(FREE_CONTROL_CHOICES)}, got "
-                f"{list(controls)}"
+                f"controls must be distinct names among {list(choices)}, got {list(controls)}"
             )
         self.free_controls: tuple[str, ...] = controls
         self.free_indices = [model.layout.control.index(c) for c in controls]
@@ -186,7 +189,8 @@ class OptimalControlProblem:
             0.0, self.horizon, max(2 * self.N, math.ceil(self.horizon / _WIND_CHECK_STEP)) + 1
         )
         wind = self.wind_at(t_check).T
-        self.states = longitudinal_states(model, self.x0, self.u0, controls, wind)
+        self.states: tuple[str, ...] = longitudinal_states(model, self.x0, self.u0, controls, wind)
+        self.state_indices = [model.layout.state.index(n) for n in self.states]
         self.quantities: tuple[str, ...] = tuple(model.state_names) + DERIVED_QUANTITIES
         self.control_bounds: dict[str, tuple[float, float]] = {}
         self.rate_limits: dict[str, float] = {}
@@ -324,19 +328,38 @@ class OptimalControlProblem:
     @property
     def state_scales(self) -> np.ndarray:
         """Scales (SI) of the kept states (``states``) in the NLP."""
-        names = self.model.state_names
-        return np.array([_SCALES.get(names[i], _FUEL_SCALE) for i in self.states])
+        return np.array([_SCALES.get(n, _FUEL_SCALE) for n in self.states])
 
     @property
     def control_scales(self) -> np.ndarray:
-        """Scales (SI) of the free controls in the NLP."""
-        return np.array([_SCALES[n] for n in self.free_controls])
+        """Scales (SI) of the free controls in the NLP (a mass flow: the larger end of its range,
+        kg/s)."""
+        ranges = self.model.params.channel_bounds()
+        return np.array(
+            [_SCALES[n] if n in _SCALES else max(map(abs, ranges[n])) for n in self.free_controls]
+        )
+
+    @property
+    def mass_ranges(self) -> dict[int, tuple[float, float]]:
+        """Bounds (kg) of the mass states, by state index: never below empty, and never above full
+        where a flow can fill it (a tank at the end of a transfer line, a ballonet)."""
+        prm, lay = self.model.params, self.model.layout.state
+        ranges = prm.channel_bounds()
+        filled = {
+            family_name("fuel", prm.tank_index(t))
+            for ln in prm.transfer_lines
+            for t in (ln.from_tank, ln.to_tank)
+        }
+        filled |= set(lay.group("air"))
+        return {
+            lay.index(n): (0.0, ranges[n][1] if n in filled else np.inf) for n in lay.group("mass")
+        }
 
     @cached_property
     def dynamics(self) -> ca.Function:
         """The reduced dynamics ``(x, u, wind) -> xdot, xdot_held`` on the kept states and free
         controls (SI; :func:`~airship_casadi.ocp.reduction.reduced_dynamics`)."""
-        return reduced_dynamics(self.model, self.states, self.free_indices, self.x0, self.u0)
+        return reduced_dynamics(self.model, self.states, self.free_controls, self.x0, self.u0)
 
     @cached_property
     def quantity_function(self) -> ca.Function:
@@ -347,7 +370,7 @@ class OptimalControlProblem:
         x = ca.SX(ca.DM(self.x0))
         u = ca.SX(ca.DM(self.u0))
         xa, ua = xs * self.state_scales, us * self.control_scales
-        for j, i in enumerate(self.states):
+        for j, i in enumerate(self.state_indices):
             x[i] = xa[j]
         for j, i in enumerate(self.free_indices):
             u[i] = ua[j]
@@ -359,7 +382,7 @@ class OptimalControlProblem:
         """Full states ``(n, nx)`` from the kept ones ``kept`` ``(n, len(states))`` (held states
         at their start values)."""
         x = np.tile(self.x0, (len(kept), 1))
-        x[:, self.states] = kept
+        x[:, self.state_indices] = kept
         return x
 
     def full_controls(self, free: np.ndarray) -> np.ndarray:
@@ -369,42 +392,23 @@ class OptimalControlProblem:
         return u
 
     # ------------------------------------------------------------------ solving
-    def solver(
-        self,
-        transcription: Transcription | None = None,
-        codegen: CodegenLike = False,
-        hessian: str | None = None,
-        expand: bool = False,
-        verbose: bool = False,
-        ipopt: dict | None = None,
-    ):
+    def solver(self, transcription: Transcription | None = None, **options) -> OcpSolver:
         """The NLP of this problem, built once: an :class:`~airship_casadi.ocp.solver.OcpSolver`
         to solve (and re-solve from new starts) without rebuilding.
 
         ``transcription``: default the problem's own (``transcription`` of the constructor);
-        ``codegen``, ``hessian``, ``expand``, ``verbose``, ``ipopt``: see
-        :class:`~airship_casadi.ocp.solver.OcpSolver`.
+        ``options``: those of :class:`~airship_casadi.ocp.solver.OcpSolver` (``codegen``,
+        ``hessian``, ``expand``, ``verbose``, ``ipopt``, ``jacobian``).
         """
-        return OcpSolver(self, transcription, codegen, hessian, expand, verbose, ipopt)
+        return OcpSolver(self, transcription, **options)
 
-    def solve(
-        self,
-        guess=None,
-        transcription: Transcription | None = None,
-        ipopt: dict | None = None,
-        expand: bool = False,
-        verbose: bool = False,
-        hessian: str | None = None,
-        codegen: CodegenLike = False,
-    ) -> Plan:
+    def solve(self, guess=None, transcription: Transcription | None = None, **options) -> Plan:
         """Build the NLP and solve it once from the problem's start; returns a :class:`Plan` or
         raises :class:`~airship_casadi.errors.SolverError`. The plan's ``stats.build_time``
         includes building the NLP.
 
         ``guess``: as :meth:`OcpSolver.solve <airship_casadi.ocp.solver.OcpSolver.solve>` (None,
-        a previous :class:`Plan`, a simulated Trajectory or a dict); ``transcription``,
-        ``ipopt``, ``expand``, ``verbose``, ``hessian``, ``codegen``: as :meth:`solver`.
+        a previous :class:`Plan`, a simulated Trajectory or a dict); ``transcription`` and
+        ``options`` as :meth:`solver`.
         """
-        return self.solver(transcription, codegen, hessian, expand, verbose, ipopt).solve(
-            guess=guess
-        )
+        return self.solver(transcription, **options).solve(guess=guess)
