@@ -43,6 +43,17 @@ def test_the_nlp_is_the_projects_ocp(task, nmpc):
     assert [t.name for t in prob.tracking_terms] == ["theta", "altitude", "airspeed"]
 
 
+def test_the_nlp_starts_from_the_measured_longitudinal_state(task, nmpc):
+    x = task.x0.copy()
+    lay = task.model.layout.state
+    x[lay.indices("longitudinal", "fuel")] += 0.01
+    x[lay.indices("lateral")] = 0.02
+    start = nmpc.measured(x)
+    keep = lay.indices("longitudinal", "fuel")
+    np.testing.assert_array_equal(start[keep], x[keep])
+    np.testing.assert_array_equal(start[lay.indices("lateral")], task.x0[lay.indices("lateral")])
+
+
 def test_commands_respect_bounds_and_rates_in_the_gust(task, nmpc):
     """The commands themselves, before the loop's limiter, stay within the bounds and within one
     rate step of what was applied; the gust makes the rates bind."""
@@ -86,11 +97,12 @@ def test_failed_solves_fly_the_shifted_previous_plan(task, nmpc, monkeypatch):
     nmpc.start(short, nmpc.ts)
     u0 = short.free_part(short.u0)
     plans = []
+    x = short.x0.copy()
     for k in range(6):
-        x = short.x0.copy()
-        x[short.model.index("z")] -= 0.5 * k
         command = nmpc(10.0 * k, x, u0)
         plans.append((command, nmpc.plan))
+        x = nmpc.plan.x[1].copy()  # where the plan flown says the airship will be, a bit lower
+        x[short.model.index("z")] += 0.1
     failed = [c for c, _ in plans if c.fallback]
     assert len(failed) == 2 and all(c.status == "Maximum_Iterations_Exceeded" for c in failed)
     # a fallback flies the previous plan's second interval

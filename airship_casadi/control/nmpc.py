@@ -209,8 +209,10 @@ class NMPC(Controller):
             expand=expand,
             ipopt={**IPOPT_OPTIONS, **(ipopt or {})},
         )
-        held = [i for i in range(task.model.nx) if i not in self.problem.states]
-        self._held = np.array(held, dtype=int)
+        kept = set(self.problem.states)
+        self._held = np.array(
+            [i for i, n in enumerate(task.model.state_names) if n not in kept], dtype=int
+        )
         self.plan: Plan | None = None
         self._next: Plan | None = None
         self._warm_up()
