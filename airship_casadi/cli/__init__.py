@@ -27,6 +27,7 @@ SUBCOMMANDS: tuple[str, ...] = (
     "modes",
     "demo",
     "ocp",
+    "control",
     "study",
 )
 
