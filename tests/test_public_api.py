@@ -92,6 +92,7 @@ PUBLIC_MODULES = (
     "airship_casadi.studies.job_modes",
     "airship_casadi.studies.job_scenario",
     "airship_casadi.studies.job_ocp",
+    "airship_casadi.studies.job_closed_loop",
     "airship_casadi.studies.jobs",
     "airship_casadi.studies.spec",
     "airship_casadi.studies.table",

@@ -143,3 +143,34 @@ def test_ocp_case_is_the_named_problem_solved_and_replayed():
     assert out["plan.delta_e.max"] == plan.control("delta_e").max()
     # the plan holds in the independent simulator: the pitch stays near the start's
     assert 0 < out["replay.max_pitch_deviation"] < np.radians(5.0)
+
+
+def test_closed_loop_case_is_the_controller_flying_the_task():
+    from airship_casadi.control import Condition, cruise_task, run_closed_loop, run_metrics
+    from airship_casadi.control.compare import CONTROLLERS, ControllerSettings
+
+    spec = StudySpec.from_dict(
+        {
+            "job": "closed_loop",
+            "closed_loop": {"condition": "gust", "duration": 100.0, "gust": [-8.0, 40.0, 20.0]},
+            "grid": {"controller": ["fixed-lqr", "uncontrolled"], "gust.amplitude": [-10.0]},
+        }
+    )
+    got = outcomes(spec)
+    assert [got[i].status for i in (0, 1)] == ["ok", "ok"]
+    task = cruise_task(duration=100.0)
+    ctrl = CONTROLLERS["fixed-lqr"](task, ControllerSettings(duration=100.0))
+    gust = Condition("gust", gust=(-10.0, 40.0, 20.0))
+    metrics = run_metrics(run_closed_loop(task, ctrl, gust))
+    out = got[0].outputs
+    assert out["loop.max_pitch_error_deg"] == metrics["max_pitch_error_deg"]
+    assert out["loop.fuel_used_kg"] == metrics["fuel_used_kg"]
+    assert "loop.wall_time_s" not in out and "loop.solve_time_median_ms" not in out
+    # the controller holds the pitch better than the held controls do
+    assert out["loop.max_pitch_error_deg"] < got[1].outputs["loop.max_pitch_error_deg"]
+    with pytest.raises(
+        ValueError, match=r"^grid\.turbulence\.seed\[0\] = 1: turbulence\.seed needs"
+    ):
+        StudySpec.from_dict({"job": "closed_loop", "grid": {"turbulence.seed": [1]}})
+    with pytest.raises(ValueError, match=r"^grid\.controller\[0\] must be one of"):
+        StudySpec.from_dict({"job": "closed_loop", "grid": {"controller": ["pid"]}})

@@ -3,9 +3,10 @@ processes or a Dask cluster, into one tidy table.
 
 A study is a spec (:mod:`.spec`: a TOML file, or the same as a dict) naming a job (:mod:`.jobs`:
 ``modes`` — trim and modes, ``scenario`` — a scenario's metrics, ``ocp`` — an optimal-control
-plan), the base airship and the axes; :func:`run_study` runs it (:mod:`.run`) on an executor
-(:mod:`.executors`) into a folder holding the table (:mod:`.table`). The command line is
-``airship-casadi study SPEC.toml --out DIR``; ``docs/studies.md`` is the guide.
+plan, ``closed_loop`` — a controller flying the cruise), the base airship and the axes;
+:func:`run_study` runs it (:mod:`.run`) on an executor (:mod:`.executors`) into a folder holding
+the table (:mod:`.table`). The command line is ``airship-casadi study SPEC.toml --out DIR``;
+``docs/studies.md`` is the guide.
 
 Examples
 --------

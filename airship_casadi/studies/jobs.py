@@ -2,7 +2,8 @@
 
 :data:`JOBS` maps a job's name to its :class:`~airship_casadi.studies.job.Job`. Built in:
 ``modes`` (trim + modes, :mod:`.job_modes`), ``scenario`` (a scenario's metrics,
-:mod:`.job_scenario`) and ``ocp`` (an optimal-control plan and its replay, :mod:`.job_ocp`).
+:mod:`.job_scenario`), ``ocp`` (an optimal-control plan and its replay, :mod:`.job_ocp`) and
+``closed_loop`` (a controller flying the cruise task, :mod:`.job_closed_loop`).
 A new job is one module with a :class:`Job` subclass and one entry in :data:`JOBS` (or a
 :func:`register_job` call in the user's own code).
 
@@ -30,6 +31,7 @@ from ..errors import InputError
 from ..parallel import interrupted
 from .fields import with_parameters
 from .job import Job
+from .job_closed_loop import ClosedLoop
 from .job_modes import TrimModes
 from .job_ocp import OcpPlans
 from .job_scenario import ScenarioMetrics
@@ -46,7 +48,9 @@ __all__ = [
 ]
 
 #: The jobs by name.
-JOBS: dict[str, Job] = {job.name: job for job in (TrimModes(), ScenarioMetrics(), OcpPlans())}
+JOBS: dict[str, Job] = {
+    job.name: job for job in (TrimModes(), ScenarioMetrics(), OcpPlans(), ClosedLoop())
+}
 #: How many prepared airships a worker keeps (least recently used dropped first).
 PREPARED_CACHE = 8
 

@@ -1,0 +1,184 @@
+"""The ``closed_loop`` job: one controller flying the cruise task through the fuel burn.
+
+The settings table ``[closed_loop]`` names the ``controller`` (a key of
+:data:`airship_casadi.control.compare.CONTROLLERS`: ``uncontrolled``, ``fixed-lqr``,
+``scheduled-lqr``, ``nmpc``; default ``scheduled-lqr``), the ``condition`` (``calm``, ``gust`` or
+``turbulence``, :class:`~airship_casadi.control.Condition`, with ``w20`` in m/s and ``gust`` as
+[amplitude m/s, start s, length s]), the task's ``duration``, ``controls`` and the controller's
+sample time ``ts`` and NMPC ``horizon`` (s), the trajectory's ``output_step`` (s) and the
+turbulence ``seed``. Each case builds the cruise task of its own airship
+(:func:`~airship_casadi.control.cruise_task`: its steady start, its no-burn path; cached in the
+worker with the controllers built for it), flies it with
+:func:`~airship_casadi.control.run_closed_loop` and reports
+:func:`~airship_casadi.control.run_metrics`. A controller is reset at the start of every run,
+so no case depends on another — except where the NMPC misses its real-time deadline and falls
+back (``loop.fallbacks`` counts it): that depends on the machine's speed, not on the inputs.
+
+Axis fields: ``controller`` (a name), ``turbulence.seed`` and ``turbulence.w20`` (m/s; the
+``turbulence`` condition), ``gust.amplitude`` (m/s, north), ``gust.start`` and ``gust.length``
+(s; the ``gust`` condition), and the parameter paths (the airship, hence the task and the
+controllers' designs).
+
+Outputs: the metrics as ``loop.<name>``, their units in their names (``loop.max_pitch_error_deg``,
+``loop.rms_altitude_error_m``, ``loop.fuel_used_kg``, ``loop.within_band`` …), without the
+wall-clock ones (the controller's solve times, the run time): they measure the machine, not the
+flight.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any, ClassVar
+
+from ..control import Condition, cruise_task, run_closed_loop, run_metrics
+from ..control.compare import CONTROLLERS, ControllerSettings
+from ..control.conditions import CONDITION_KINDS
+from ..control.loop import DEFAULT_TS
+from ..control.metrics import HEADLINE_METRICS
+from ..control.task import CRUISE_DURATION, TASK_CONTROLS
+from ..errors import InputError, ParameterError
+from ..ocp.problems import normal_model
+from ..params import AirshipParams
+from ..scenarios import GUST_AMPLITUDE, GUST_LENGTH, GUST_START
+from ..settings import CodegenLike
+from .fields import Field
+from .job import Job, names_list, settings_table
+
+__all__ = ["ClosedLoop", "WALL_CLOCK_METRICS"]
+
+#: Metrics that measure the machine, not the flight (left out of the table), and labels that
+#: repeat the inputs.
+WALL_CLOCK_METRICS = (
+    "solve_time_median_ms",
+    "solve_time_p99_ms",
+    "solve_time_max_ms",
+    "wall_time_s",
+    "controller",
+    "controller_key",
+    "condition",
+    "seed",
+)
+_DEFAULTS = {
+    "controller": "scheduled-lqr",
+    "condition": "calm",
+    "w20": 5.0,
+    "gust": [GUST_AMPLITUDE, GUST_START, GUST_LENGTH],
+    "duration": CRUISE_DURATION,
+    "controls": ["T_main", "delta_e"],
+    "ts": DEFAULT_TS,
+    "horizon": 600.0,
+    "output_step": 1.0,
+    "seed": 0,
+}
+_GUST = ("gust.amplitude", "gust.start", "gust.length")
+
+
+def _condition(settings: Mapping, values: Mapping[str, Any]) -> Condition:
+    kind = settings["condition"]
+    if kind == "turbulence":
+        return Condition(kind, w20=values.get("turbulence.w20", settings["w20"]))
+    if kind == "gust":
+        gust = [values.get(k, v) for k, v in zip(_GUST, settings["gust"])]
+        return Condition(kind, gust=tuple(gust))
+    return Condition(kind)
+
+
+class ClosedLoop(Job):
+    """A closed-loop cruise per case (module docstring)."""
+
+    name = "closed_loop"
+    description = "fly the cruise task with a controller through the fuel burn; its metrics"
+    fields: ClassVar[dict[str, Field]] = {
+        "controller": Field("controller", str, "", "controller key", tuple(CONTROLLERS)),
+        "turbulence.seed": Field("turbulence.seed", int, "", "seed of the Dryden turbulence"),
+        "turbulence.w20": Field("turbulence.w20", float, "m/s", "wind speed at 20 ft, W20"),
+        "gust.amplitude": Field("gust.amplitude", float, "m/s", "1-cosine gust, north (NED)"),
+        "gust.start": Field("gust.start", float, "s", "start time of the 1-cosine gust"),
+        "gust.length": Field("gust.length", float, "s", "duration of the 1-cosine gust"),
+    }
+    outputs = tuple(f"loop.{m}" for m in HEADLINE_METRICS) + ("loop.within_band",)
+    default_plot = "loop.max_pitch_error_deg"
+
+    def settings(self, table: Any, where: str, params: AirshipParams) -> dict:
+        """The controller, condition, task and sample times of the table ``where`` (module
+        docstring), checked; ``table`` and ``params`` as for :meth:`Job.settings`."""
+        s = settings_table(table, where, _DEFAULTS)
+        if s["controller"] not in CONTROLLERS:
+            raise InputError(
+                f"{where}.controller must be one of {list(CONTROLLERS)}, got {s['controller']!r}"
+            )
+        if s["condition"] not in CONDITION_KINDS:
+            raise InputError(
+                f"{where}.condition must be one of {list(CONDITION_KINDS)}, got {s['condition']!r}"
+            )
+        s["controls"] = names_list(s["controls"], f"{where}.controls", TASK_CONTROLS)
+        s["gust"] = [float(v) for v in s["gust"]] if isinstance(s["gust"], list) else s["gust"]
+        try:
+            _condition(s, {})
+            ControllerSettings(s["ts"], s["duration"], tuple(s["controls"]), s["horizon"])
+            cruise_task(s["controls"], s["duration"], normal_model(params))
+        except (ParameterError, TypeError, ValueError) as exc:
+            raise InputError(f"{where}: {exc}") from None
+        return s
+
+    def check_values(self, settings: Mapping, values: Mapping[str, Any]) -> None:
+        """Turbulence fields need the ``turbulence`` condition and gust fields the ``gust``
+        condition; the values must make a valid condition (``settings`` and ``values`` as for
+        :meth:`Job.check_values`)."""
+        for name in values:
+            needs = name.split(".")[0] if name.split(".")[0] in ("turbulence", "gust") else None
+            if needs and settings["condition"] != needs:
+                raise InputError(
+                    f"{name} needs condition = {needs!r} in the job's table, not "
+                    f"{settings['condition']!r}"
+                )
+        try:
+            _condition(settings, values)
+        except ParameterError as exc:
+            raise InputError(str(exc)) from None
+
+    def prepare(
+        self, params: AirshipParams, settings: Mapping, codegen: CodegenLike, context: Mapping
+    ) -> dict:
+        """The cruise task of ``params`` and an empty cache of controllers built for it;
+        ``settings``, ``codegen`` and ``context`` as for :meth:`Job.prepare`."""
+        task = cruise_task(settings["controls"], settings["duration"], normal_model(params))
+        control = ControllerSettings(
+            settings["ts"],
+            settings["duration"],
+            tuple(settings["controls"]),
+            settings["horizon"],
+            codegen,
+            settings["output_step"],
+        )
+        return {"task": task, "settings": control, "controllers": {}}
+
+    def run(self, prepared: Any, settings: Mapping, values: Mapping[str, Any]) -> dict:
+        """Fly the case and report its metrics (module docstring); ``prepared``, ``settings``
+        and ``values`` as for :meth:`Job.run`."""
+        key = values.get("controller", settings["controller"])
+        task, control = prepared["task"], prepared["settings"]
+        if key not in prepared["controllers"]:
+            prepared["controllers"][key] = CONTROLLERS[key](task, control)
+        result = run_closed_loop(
+            task,
+            prepared["controllers"][key],
+            _condition(settings, values),
+            seed=values.get("turbulence.seed", settings["seed"]),
+            ts=control.ts,
+            output_step=control.output_step,
+            codegen=control.codegen,
+        )
+        metrics = run_metrics(result)
+        return {f"loop.{k}": v for k, v in metrics.items() if k not in WALL_CLOCK_METRICS}
+
+    def unit(self, output: str) -> str:
+        """SI unit of ``output``, read off its name (``…_deg``, ``…_m``, ``…_m_s``, ``…_kg``,
+        ``…_s``, ``…_N``)."""
+        for suffix, unit in (("_m_s", "m/s"), ("_deg", "deg"), ("_kg", "kg"), ("_N", "N")):
+            if output.endswith(suffix):
+                return unit
+        for suffix, unit in (("_m", "m"), ("_s", "s")):
+            if output.endswith(suffix):
+                return unit
+        return ""
