@@ -191,3 +191,13 @@ def test_parameter_paths_set_one_number():
     data3 = json.loads(json.dumps(ballonets.to_dict()))
     assert with_parameters(data3, {"ballonets.fore.x": 1.5}).ballonets[0].center[0] == 1.5
     assert parameter_field("ballonets.aft.volume", data3).unit == "m^3"
+
+
+def test_the_plot_draws_names_as_categories_and_angles_in_degrees():
+    from airship_casadi.plotting.study import _axis, _shown
+
+    positions, unit, names = _axis(["nmpc", "fixed-lqr", "nmpc"], "")
+    assert positions.tolist() == [0.0, 1.0, 0.0] and names == ["nmpc", "fixed-lqr"]
+    degrees, unit = _shown([0.5, None, "x"], "rad")
+    assert unit == "deg" and degrees[0] == pytest.approx(28.6479, abs=1e-4)
+    assert all(d != d for d in degrees[1:])  # no value: blank (NaN)

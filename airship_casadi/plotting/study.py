@@ -28,6 +28,18 @@ def _shown(values, unit: str) -> tuple[np.ndarray, str]:
     return arr, unit
 
 
+def _axis(values, unit: str) -> tuple[np.ndarray, str, list[str]]:
+    """An input axis as positions: numbers as shown by :func:`_shown`, names (a controller, a
+    buoyancy mode …) as 0, 1, … in the order they first appear, with those names as tick labels.
+    """
+    values = list(values)
+    if values and all(isinstance(v, str) for v in values):
+        names = list(dict.fromkeys(values))
+        return np.array([names.index(v) for v in values], dtype=float), "", names
+    shown, unit = _shown(values, unit)
+    return shown, unit, []
+
+
 def _label(name: str, unit: str) -> str:
     return f"{name} ({unit})" if unit else name
 
@@ -50,8 +62,8 @@ def study_map(
 
     Parameters
     ----------
-    x, y : sequence of float
-        The two inputs of every case.
+    x, y : sequence of float or str
+        The two inputs of every case (names, such as controllers, are drawn as categories).
     value : sequence of float or None
         The output of every case (None where it has none).
     path : str or Path
@@ -69,8 +81,8 @@ def study_map(
     """
     from . import pyplot, save
 
-    xs, ux = _shown(x, units[0])
-    ys, uy = _shown(y, units[1])
+    xs, ux, x_names = _axis(x, units[0])
+    ys, uy, y_names = _axis(y, units[1])
     vs, uv = _shown(value, units[2])
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.0, 5.2))
@@ -88,6 +100,10 @@ def study_map(
     fig.colorbar(mesh, ax=ax, label=_label(labels[2], uv))
     ax.set_xlabel(_label(labels[0], ux))
     ax.set_ylabel(_label(labels[1], uy))
+    if x_names:
+        ax.set_xticks(range(len(x_names)), x_names)
+    if y_names:
+        ax.set_yticks(range(len(y_names)), y_names)
     blank = int(np.count_nonzero(~np.isfinite(vs)))
     ax.set_title(
         title + (f"\n({blank} of {len(vs)} cases without a value: blank)" if blank else "")
