@@ -37,6 +37,7 @@ BENCHMARKS: tuple[tuple[str, str], ...] = (
     ("bench_ocp", "Optimal control: collocation versus multiple shooting"),
     ("bench_codegen", "Code generation: optimisation level"),
     ("bench_sweep", "Parallel scenario sweep"),
+    ("bench_control", "Closed-loop control through the fuel burn"),
 )
 
 
