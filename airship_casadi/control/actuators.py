@@ -29,7 +29,7 @@ __all__ = ["ActuatorLimits", "LimitedCommand", "DEFAULT_BOUNDS", "DEFAULT_RATES"
 
 _DEG = math.pi / 180.0
 
-#: Default rate limits |du/dt| (N/s, rad/s) by control name.
+#: Default rate limits ``|du/dt|`` (N/s, rad/s) by control name.
 DEFAULT_RATES: dict[str, float] = {
     "T_main": 0.5,
     "T_tail": 0.5,

@@ -4,7 +4,7 @@ times.
 Every metric is a number in a flat dict whose key carries its unit (``max_pitch_error_deg``,
 ``rms_altitude_error_m`` …): the errors are those of :meth:`~.task.CruiseTask.errors` over the
 trajectory's samples; the control effort of each free control is the RMS of its deviation from the
-start value and its total variation (sum of |steps|), in N or deg; time on a bound or at a rate
+start value and its total variation (sum of ``|steps|``), in N or deg; time on a bound or at a rate
 limit counts the samples of the controller log times the sample time; the solve times are the
 controller calls' wall times (ms), the first (cold) call included, with the count of fallbacks.
 ``within_band`` tells whether the pitch stayed within ±0.5 deg and the altitude within ±5 m.
