@@ -96,12 +96,9 @@ def test_cli_climb_reports_its_own_measures(tmp_path, capsys):
     assert "max_pitch_deviation_deg" not in capsys.readouterr().out
 
 
-def test_notebook_executes():
-    nbformat = pytest.importorskip("nbformat")
-    from nbclient import NotebookClient
+def test_notebook_executes(monkeypatch):
+    from notebooks import execute
 
-    nb = nbformat.read(ROOT / "notebooks" / "03_optimal_control.ipynb", as_version=4)
-    assert all(not c.get("outputs") for c in nb.cells if c.cell_type == "code")  # stored cleared
-    NotebookClient(
-        nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(ROOT)}}
-    ).execute()
+    run = execute("03_optimal_control.ipynb", monkeypatch, ROOT, timeout=300)
+    assert run.text.count("bands held: True") == 2  # collocation and shooting, both replayed
+    assert "t0 =   150 s" in run.text
