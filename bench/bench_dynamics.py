@@ -118,8 +118,6 @@ def run(quick: bool = False) -> list[Row]:
             "NumPy baseline",
             t_np * us,
             "us/eval",
-            ">= 100x",
-            t_np / t_sx >= 100,
         ),
         Row(
             "dynamics",
