@@ -15,25 +15,26 @@ and loads them back, and converts to a python-control ``StateSpace`` (optional e
 
 from __future__ import annotations
 
-import json
-import zipfile
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
+from .array_files import load_arrays, save_arrays
 from .batch import BatchEvaluator
 from .codegen import compiled
 from .errors import InputError, ParameterError, StateError
 from .layout import state_group, state_layout, unit
 from .model import AirshipModel
-from .outputs import atomic_file
 from .settings import CodegenLike, CodegenOptions
 
 __all__ = ["Linearizer", "LinearModel", "linearize_trims", "EXPORT_FORMATS"]
 
 EXPORT_FORMATS = (".npz", ".mat", ".json")
+#: The arrays of a :class:`LinearModel` file (``t`` and ``fuel_fraction`` when the points have
+#: them).
+_ARRAY_NAMES = ("A", "B", "E", "x0", "u0", "w0", "xdot0", "t", "fuel_fraction")
 
 
 @dataclass(frozen=True)
@@ -195,85 +196,30 @@ class LinearModel:
         """Write to ``path``, a ``.npz``, ``.mat`` (MATLAB, scipy.io) or ``.json`` file chosen by
         the suffix; every format holds the matrices, the names, the units and the operating points.
         Returns the path."""
-        path = Path(path)
-        suffix = path.suffix.lower()
-        if suffix not in EXPORT_FORMATS:
-            raise ParameterError(
-                f"export format must be one of {list(EXPORT_FORMATS)} (by file suffix), got "
-                f"{path.name!r}"
-            )
-        arrays, meta = self._arrays(), self._meta()
-        with atomic_file(path) as tmp, tmp.open("wb") as fh:
-            if suffix == ".npz":
-                np.savez(fh, **arrays, meta=json.dumps(meta))
-            elif suffix == ".mat":
-                from scipy.io import savemat
-
-                mat = dict(arrays)
-                for key in ("state", "control", "wind"):
-                    mat[f"{key}_names"] = np.array(meta[f"{key}_names"], dtype=object)
-                    mat[f"{key}_units"] = np.array(meta[f"{key}_units"], dtype=object)
-                mat["meta_json"] = json.dumps(meta)
-                savemat(fh, mat, do_compression=True)
-            else:
-                text = json.dumps({**meta, **{k: v.tolist() for k, v in arrays.items()}})
-                fh.write(text.encode())
-        return path
+        meta = self._meta()
+        mat_extra = {}
+        for key in ("state", "control", "wind"):
+            mat_extra[f"{key}_names"] = np.array(meta[f"{key}_names"], dtype=object)
+            mat_extra[f"{key}_units"] = np.array(meta[f"{key}_units"], dtype=object)
+        return save_arrays(
+            path, self._arrays(), meta, EXPORT_FORMATS, "export", mat_extra, ParameterError
+        )
 
     @classmethod
     def load(cls, path: str | Path) -> LinearModel:
         """Read the file ``path`` written by :meth:`save` (format by suffix); a file that cannot
         be read as one raises :class:`~airship_casadi.errors.InputError` naming it."""
-        try:
-            return cls._load(Path(path))
-        except InputError:
-            raise
-        except (OSError, ValueError, KeyError, IndexError, zipfile.BadZipFile) as exc:
-            raise InputError(f"cannot read linearisations from {str(path)!r}: {exc}") from None
-
-    @classmethod
-    def _load(cls, path: Path) -> LinearModel:
-        suffix = path.suffix.lower()
-        if suffix == ".npz":
-            with np.load(path, allow_pickle=False) as f:
-                arrays = {k: f[k] for k in f.files if k != "meta"}
-                meta = json.loads(str(f["meta"]))
-        elif suffix == ".mat":
-            from scipy.io import loadmat
-
-            f = loadmat(path)
-            meta = json.loads(str(f["meta_json"][0]))
-            arrays = {
-                k: np.asarray(f[k])
-                for k in ("A", "B", "E", "x0", "u0", "w0", "xdot0", "t", "fuel_fraction")
-                if k in f
-            }
+        path = Path(path)
+        arrays, meta = load_arrays(
+            path, _ARRAY_NAMES, EXPORT_FORMATS, "linearisations", ParameterError
+        )
+        if path.suffix.lower() == ".mat":  # scipy.io returns every array at least 2-D
             n = len(meta["state_names"])
             N = arrays["x0"].reshape(-1, n).shape[0]
-            shapes = {
-                "A": (N, n, -1),
-                "B": (N, n, -1),
-                "E": (N, n, -1),
-                "x0": (N, -1),
-                "u0": (N, -1),
-                "w0": (N, -1),
-                "xdot0": (N, -1),
-                "t": (N,),
-                "fuel_fraction": (N,),
-            }
-            arrays = {k: v.reshape(shapes[k]) for k, v in arrays.items()}
-        elif suffix == ".json":
-            data = json.loads(path.read_text())
-            meta = data
-            arrays = {
-                k: np.asarray(data[k], dtype=float)
-                for k in ("A", "B", "E", "x0", "u0", "w0", "xdot0", "t", "fuel_fraction")
-                if k in data
-            }
-        else:
-            raise ParameterError(
-                f"cannot read {path.name!r}: format must be one of {list(EXPORT_FORMATS)}"
-            )
+            shapes = {"A": (N, n, -1), "B": (N, n, -1), "E": (N, n, -1), "t": (N,)}
+            shapes["fuel_fraction"] = (N,)
+            arrays = {k: v.reshape(shapes.get(k, (N, -1))) for k, v in arrays.items()}
+        arrays = {k: np.asarray(v, dtype=float) for k, v in arrays.items()}
         return cls(
             state_names=tuple(meta["state_names"]),
             control_names=tuple(meta["control_names"]),

@@ -10,6 +10,7 @@ import numpy as np
 from .options import (
     codegen_switch,
     integer_at_least,
+    names,
     one_line_errors,
     params_from_args,
     positive,
@@ -18,10 +19,6 @@ from .options import (
 from .trim import add_trim_arguments, trims_from_args
 
 __all__ = ["register", "run"]
-
-
-def _groups(text: str) -> tuple[str, ...]:
-    return tuple(n.strip() for n in text.split(",") if n.strip())
 
 
 def register(sub) -> None:
@@ -71,7 +68,7 @@ def register(sub) -> None:
     )
     g.add_argument(
         "--drop",
-        type=_groups,
+        type=names,
         default=(),
         metavar="GROUPS",
         help="states to drop for a reduced model: position, heading, fuel or state names, "

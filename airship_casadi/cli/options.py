@@ -7,6 +7,7 @@ import argparse
 import sys
 
 __all__ = [
+    "names",
     "record_given",
     "refuse",
     "add_airship_arguments",
@@ -142,6 +143,11 @@ def refuse(args, dests, why: str) -> None:
     named = [given[d] for d in dests if d in given]
     if named:
         raise InputError(f"{', '.join(named)}: {why}")
+
+
+def names(text: str) -> tuple[str, ...]:
+    """A comma-separated list of names (blanks dropped); checked later against a layout."""
+    return tuple(n.strip() for n in text.split(",") if n.strip())
 
 
 def add_airship_arguments(group) -> None:

@@ -18,6 +18,7 @@ from .options import (
     codegen_switch,
     integer_at_least,
     named_value,
+    names,
     number,
     numbers,
     one_line_errors,
@@ -65,10 +66,6 @@ def _bound(text: str) -> tuple[str, float, float]:
     if not lo <= hi:
         raise argparse.ArgumentTypeError(f"--bound {name}: LO must be <= HI, got {lo} > {hi}")
     return name, lo, hi
-
-
-def _names(text: str) -> tuple[str, ...]:
-    return tuple(n.strip() for n in text.split(",") if n.strip())
 
 
 def _check_names(args: argparse.Namespace, layout) -> None:
@@ -157,7 +154,7 @@ def add_trim_arguments(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--free",
-        type=_names,
+        type=names,
         default=None,
         metavar="NAMES",
         help="comma-separated free controls and masses (m_fuel_j, m_air_b) (default: "

@@ -21,15 +21,14 @@ the reference and the law above), so the schedule can be loaded into another aut
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError, ParameterError
+from ..array_files import load_arrays, save_arrays
+from ..errors import ParameterError
 from ..layout import unit
-from ..outputs import atomic_file
 from .task import ERROR_NAMES
 
 __all__ = ["GainSchedule", "SCHEDULE_FORMATS", "CONTROL_LAW"]
@@ -181,55 +180,18 @@ class GainSchedule:
         """Write the schedule to ``path``, a ``.npz``, ``.mat`` or ``.json`` file chosen by the
         suffix (atomically); each holds the arrays, the names, the units, the reference and the
         law. Returns the path."""
-        path = Path(path)
-        suffix = path.suffix.lower()
-        if suffix not in SCHEDULE_FORMATS:
-            raise InputError(
-                f"schedule format must be one of {list(SCHEDULE_FORMATS)} (by file suffix), got "
-                f"{path.name!r}"
-            )
-        arrays = {n: getattr(self, n) for n in _ARRAYS}
         meta = self._meta()
-        with atomic_file(path) as tmp:
-            if suffix == ".npz":
-                with tmp.open("wb") as fh:
-                    np.savez(fh, **arrays, meta=json.dumps(meta))
-            elif suffix == ".mat":
-                from scipy.io import savemat
-
-                mat = dict(arrays)
-                for key in ("states", "outputs", "controls"):
-                    mat[key] = np.array(meta[key], dtype=object)
-                mat["law"] = CONTROL_LAW
-                mat["meta_json"] = json.dumps(meta)
-                with tmp.open("wb") as fh:
-                    savemat(fh, mat, do_compression=True)
-            else:
-                tmp.write_text(json.dumps({**meta, **{k: v.tolist() for k, v in arrays.items()}}))
-        return path
+        mat_extra = {
+            key: np.array(meta[key], dtype=object) for key in ("states", "outputs", "controls")
+        }
+        mat_extra["law"] = CONTROL_LAW
+        arrays = {n: getattr(self, n) for n in _ARRAYS}
+        return save_arrays(path, arrays, meta, SCHEDULE_FORMATS, "schedule", mat_extra)
 
     @classmethod
     def load(cls, path: str | Path) -> GainSchedule:
         """Read a schedule written by :meth:`save` from ``path`` (format by suffix)."""
-        path = Path(path)
-        suffix = path.suffix.lower()
-        if suffix == ".npz":
-            with np.load(path, allow_pickle=False) as f:
-                meta = json.loads(str(f["meta"]))
-                arrays = {k: f[k] for k in _ARRAYS}
-        elif suffix == ".mat":
-            from scipy.io import loadmat
-
-            f = loadmat(path)
-            meta = json.loads(str(f["meta_json"][0]))
-            arrays = {k: np.asarray(f[k]) for k in _ARRAYS}
-        elif suffix == ".json":
-            meta = json.loads(path.read_text())
-            arrays = {k: np.asarray(meta[k], dtype=float) for k in _ARRAYS}
-        else:
-            raise InputError(
-                f"cannot read {path.name!r}: format must be one of {list(SCHEDULE_FORMATS)}"
-            )
+        arrays, meta = load_arrays(path, _ARRAYS, SCHEDULE_FORMATS, "a gain schedule")
         return cls(
             **arrays,
             states=tuple(meta["states"]),

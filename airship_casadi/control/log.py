@@ -15,12 +15,12 @@ from __future__ import annotations
 
 import collections
 import csv
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ..array_files import load_arrays, save_arrays
 from ..errors import InputError
 from ..layout import unit
 from ..outputs import atomic_file
@@ -230,32 +230,14 @@ class ControllerLog:
         """Write the log to ``path``, a ``.csv``, ``.npz`` or ``.json`` file chosen by the suffix
         (atomically). Returns the path."""
         path = Path(path)
-        suffix = path.suffix.lower()
-        if suffix not in LOG_FORMATS:
-            raise InputError(
-                f"log format must be one of {list(LOG_FORMATS)} (by file suffix), got {path.name!r}"
-            )
         arrays = self._arrays()
-        with atomic_file(path) as tmp:
-            if suffix == ".npz":
-                with tmp.open("wb") as fh:
-                    np.savez(
-                        fh,
-                        **arrays,
-                        status=np.array(self.status, dtype=str),
-                        message=np.array(self.messages, dtype=str),
-                        meta=json.dumps(self._meta()),
-                    )
-            elif suffix == ".json":
-                data = {k: v.tolist() for k, v in arrays.items()}
-                tmp.write_text(
-                    json.dumps(
-                        {**self._meta(), **data, "status": self.status, "message": self.messages}
-                    )
-                )
-            else:
+        if path.suffix.lower() == ".csv":
+            with atomic_file(path) as tmp:
                 self._write_csv(tmp, arrays)
-        return path
+            return path
+        arrays["status"] = np.array(self.status, dtype=str)
+        arrays["message"] = np.array(self.messages, dtype=str)
+        return save_arrays(path, arrays, self._meta(), LOG_FORMATS, "log")
 
     def _write_csv(self, path: Path, arrays: dict) -> None:
         header = ["t [s]"]
@@ -286,18 +268,9 @@ class ControllerLog:
     @classmethod
     def load(cls, path: str | Path) -> ControllerLog:
         """Read a log written by :meth:`save` as ``.npz`` or ``.json`` from ``path``."""
-        path = Path(path)
-        suffix = path.suffix.lower()
-        if suffix == ".npz":
-            with np.load(path, allow_pickle=False) as f:
-                meta = json.loads(str(f["meta"]))
-                data = {k: f[k] for k in f.files if k != "meta"}
-        elif suffix == ".json":
-            raw = json.loads(path.read_text())
-            meta = raw
-            data = {k: np.asarray(raw[k]) for k in ("status", "message", *_ARRAY_FIELDS)}
-        else:
-            raise InputError(f"cannot read {path.name!r}: a log loads from .npz or .json")
+        data, meta = load_arrays(
+            path, ("status", "message", *_ARRAY_FIELDS), (".npz", ".json"), "a controller log"
+        )
         log = cls(meta["controller"], tuple(meta["controls"]), meta["ts"])
         n_free = len(log.controls)
         for k in range(len(data["t"])):
