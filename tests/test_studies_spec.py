@@ -201,3 +201,163 @@ def test_the_plot_draws_names_as_categories_and_angles_in_degrees():
     degrees, unit = _shown([0.5, None, "x"], "rad")
     assert unit == "deg" and degrees[0] == pytest.approx(28.6479, abs=1e-4)
     assert all(d != d for d in degrees[1:])  # no value: blank (NaN)
+
+
+@pytest.mark.parametrize(
+    ("data", "message"),
+    [
+        # two names of one parameter: the table would show one varying while the other acted
+        (
+            {"job": "modes", "grid": {"tank.x": [0.1, 0.2], "tanks.main.full_cm.x": [0.3]}},
+            r"^grid\.tanks\.main\.full_cm\.x: sets the same parameter as the axis 'tank\.x' "
+            r"\(tanks\.main\.full_cm\.0\)",
+        ),
+        (
+            {
+                "job": "modes",
+                "grid": {"tank.x": [0.1, 0.2]},
+                "sample": {
+                    "n": 2,
+                    "seed": 0,
+                    "axes": {"tanks.main.full_cm.x": {"uniform": [0, 1]}},
+                },
+            },
+            r"^sample\.axes\.tanks\.main\.full_cm\.x: sets the same parameter",
+        ),
+        # a quoted dotted name and a TOML dotted key for one axis
+        (
+            {"job": "modes", "grid": {"tank.x": [0.1], "tank": {"x": [0.2]}}},
+            r"^grid\.tank\.x: given twice",
+        ),
+        (
+            {"job": "closed_loop", "grid": {"controller": ["fixed-lqr", "fixed-lqr"]}},
+            r"^grid\.controller\[1\] = 'fixed-lqr' repeats grid\.controller\[0\]",
+        ),
+        (
+            {"job": "modes", "grid": {"fuel_fraction": {"start": 1, "stop": 1, "num": 2}}},
+            r"^grid\.fuel_fraction\[1\] = 1\.0 repeats",
+        ),
+        (
+            {"job": "modes", "grid": {"fuel_fraction": {"start": 0, "stop": 1, "num": 10**9}}},
+            r"^grid\.fuel_fraction: the study would have 1,000,000,000 cases, more than "
+            r"max_cases = 1,000,000; .* max_cases = N",
+        ),
+        (
+            {
+                "job": "modes",
+                "grid": {
+                    "fuel_fraction": {"start": 0, "stop": 1, "num": 1000},
+                    "tank.x": {"start": -0.9, "stop": 0.9, "num": 1000},
+                    "rigid_cm.z": {"start": 0.0, "stop": 0.1, "num": 1000},
+                },
+            },
+            r"^grid\.rigid_cm\.z: the study would have 1,000,000,000 cases",
+        ),
+        (
+            {
+                "job": "scenario",
+                "sample": {
+                    "n": 10**9,
+                    "seed": 0,
+                    "axes": {"turbulence.seed": {"integers": [0, 9]}},
+                },
+            },
+            r"^sample\.n: the study would have 1,000,000,000 cases",
+        ),
+        (
+            {"job": "modes", "max_cases": 3, "grid": {"fuel_fraction": [0.0, 0.5, 0.75, 1.0]}},
+            r"^grid\.fuel_fraction: the study would have 4 cases, more than max_cases = 3",
+        ),
+        (
+            {"job": "closed_loop", "closed_loop": {"ts": 0}},
+            r"^closed_loop\.ts must be > 0 s, got 0",
+        ),
+        (
+            {"job": "closed_loop", "closed_loop": {"output_step": 1e-6}},
+            r"^closed_loop: duration / output_step = 5e\+09 samples per case, more than 1e\+06",
+        ),
+        (
+            {"job": "closed_loop", "closed_loop": {"condition": "gust", "gust": ["a", 1, 2]}},
+            r"^closed_loop\.gust\[0\] must be a number, got 'a'",
+        ),
+        (
+            {"job": "closed_loop", "closed_loop": {"horizon": 300.0}},
+            r"^closed_loop\.horizon: no case uses it \(only the nmpc controller has a horizon\)",
+        ),
+        (
+            {"job": "closed_loop", "closed_loop": {"seed": 4}},
+            r"^closed_loop\.seed: no case uses it \(only the turbulence condition has a seed\)",
+        ),
+        (
+            {
+                "job": "closed_loop",
+                "closed_loop": {"controller": "nmpc"},
+                "grid": {"controller": ["nmpc"]},
+            },
+            r"^closed_loop\.controller: also the axis grid\.controller",
+        ),
+        (
+            {"job": "ocp", "ocp": {"horizon": 90.0}, "grid": {"horizon": [60.0, 120.0]}},
+            r"^ocp\.horizon: also the axis grid\.horizon",
+        ),
+        (
+            {"job": "ocp", "ocp": {"problem": "mass-trim"}},
+            r"^ocp: mass-trim needs an airship that can move mass",
+        ),
+        (
+            {"job": "ocp", "ocp": {"bounds": {"T_main": [0]}}},
+            r"^ocp\.bounds\.T_main must be \[lo, hi\]",
+        ),
+        (
+            {**MAP, "plot": {"x": "tank.x", "y": "fuel_fraction", "value": "pitch.dampin"}},
+            r"^plot\.value must be an output column of the modes job .* got 'pitch\.dampin'",
+        ),
+        ({"job": "modes", "params": 500}, r"^params must be \"AS500\", an example name"),
+    ],
+)
+def test_a_spec_that_would_be_silently_wrong_or_unbounded_is_refused(data, message):
+    with pytest.raises(InputError) as exc:
+        StudySpec.from_dict(data)
+    text = str(exc.value)
+    assert "\n" not in text and re.search(message, text), text
+
+
+def test_the_right_spellings_of_those_specs_are_accepted(tmp_path):
+    # the horizon with an NMPC among the controllers, a seed with turbulence
+    StudySpec.from_dict(
+        {
+            "job": "closed_loop",
+            "closed_loop": {"horizon": 300.0},
+            "grid": {"controller": ["nmpc", "fixed-lqr"]},
+        }
+    )
+    StudySpec.from_dict(
+        {"job": "closed_loop", "closed_loop": {"condition": "turbulence", "seed": 4}}
+    )
+    # the limit is raised in the spec; a valid plot value of each job
+    spec = StudySpec.from_dict(
+        {"job": "modes", "max_cases": 4, "grid": {"fuel_fraction": [0, 0.5, 0.75, 1]}}
+    )
+    assert spec.n_cases == 4 and StudySpec.from_dict(spec.to_dict()).fingerprint == spec.fingerprint
+    for job, value in (
+        ("modes", "heave.real"),
+        ("scenario", "airspeed.std"),
+        ("ocp", "plan.T_main.max"),
+        ("ocp", "replay.final_altitude"),
+        ("closed_loop", "loop.rms_T_main_effort_N"),
+    ):
+        data = {
+            "job": job,
+            "grid": {"tank.x": [0.5, 0.9], "rigid_cm.z": [0.1, 0.2]},
+            "plot": {"x": "tank.x", "y": "rigid_cm.z", "value": value},
+        }
+        assert StudySpec.from_dict(data).plot["value"] == value
+    # an example airship by name, as --params takes it; a spec written with a UTF-8 BOM
+    two = StudySpec.from_dict({"job": "modes", "params": "as500_two_tanks"})
+    assert [t["name"] for t in two.params["tanks"]] == [
+        t.name for t in AirshipParams.example("as500_two_tanks").tanks
+    ]
+    (tmp_path / "bom.toml").write_bytes(
+        'job = "modes"\n[grid]\nfuel_fraction = [1.0, 0.5]\n'.encode("utf-8-sig")
+    )
+    assert load_spec(tmp_path / "bom.toml").n_cases == 2

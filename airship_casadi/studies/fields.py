@@ -24,7 +24,7 @@ from typing import Any
 from ..errors import InputError
 from ..params import AirshipParams
 
-__all__ = ["Field", "KINDS", "parameter_field", "with_parameters"]
+__all__ = ["Field", "KINDS", "parameter_field", "parameter_slot", "with_parameters"]
 
 #: The value types a field may have.
 KINDS = (float, int, str)
@@ -194,6 +194,58 @@ def parameter_field(path: str, data: Mapping) -> Field:
     _, _, value, name = _locate(data, path)  # type: ignore[arg-type]
     kind = str if isinstance(value, str) else float
     return Field(path, kind, _UNITS.get(name, ""), f"parameter {path}")
+
+
+def parameter_slot(path: str, data: Mapping) -> tuple[str, ...]:
+    """Where the parameter path ``path`` points in ``data``: the keys from the top of the
+    parameter data to the scalar (list entries by their ``name``, vector components by index).
+    Two paths with equal slots name one number (``tank.x`` and ``tanks.main.full_cm.x``).
+
+    Parameters
+    ----------
+    path : str
+        A parameter path (module docstring).
+    data : mapping
+        The base parameter set, plain data.
+
+    Returns
+    -------
+    tuple of str
+
+    Examples
+    --------
+    >>> import json
+    >>> data = json.loads(json.dumps(AirshipParams.as500().to_dict()))
+    >>> parameter_slot("tank.x", data) == parameter_slot("tanks.main.full_cm.x", data)
+    True
+    """
+    container, key, _, _ = _locate(dict(data), path)
+    found = _path_to(dict(data), container)
+    if found is None:  # pragma: no cover - _locate only returns containers inside data
+        raise InputError(f"{path!r} does not name a parameter")
+    return (*found, str(key))
+
+
+def _path_to(node: Any, target: Any) -> tuple[str, ...] | None:
+    """The keys from ``node`` down to the object ``target`` (by identity), or None."""
+    if node is target:
+        return ()
+    children = (
+        node.items()
+        if isinstance(node, dict)
+        else (
+            (str(v.get("name", i)) if isinstance(v, dict) else str(i), v)
+            for i, v in enumerate(node)
+        )
+        if isinstance(node, list)
+        else ()
+    )
+    for key, child in children:
+        if isinstance(child, (dict, list)):
+            found = _path_to(child, target)
+            if found is not None:
+                return (str(key), *found)
+    return None
 
 
 def with_parameters(data: Mapping, values: Mapping[str, Any]) -> AirshipParams:

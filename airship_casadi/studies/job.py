@@ -15,14 +15,15 @@ A job defines
 * :meth:`Job.prepare`, the per-airship set-up (models, trimmers, solvers: cached in each worker
   and reused by every case with the same airship), and :meth:`Job.run`, one case;
 * ``outputs`` (the order of its output columns; others follow sorted), :meth:`Job.unit` of an
-  output, and ``default_plot``, the output a two-axis study plots.
+  output, :meth:`Job.has_output` (whether a name can be an output column, checked before a plot
+  is asked for), and ``default_plot``, the output a two-axis study plots.
 
 The registry of jobs is :mod:`airship_casadi.studies.jobs`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any, ClassVar
 
 from ..errors import InputError
@@ -115,11 +116,6 @@ class Job:
         has no such field (it may then be a parameter path)."""
         return self.fields.get(name)
 
-    def settings(self, table: Any, where: str, params: AirshipParams) -> dict:
-        """Check the job's settings ``table`` (the spec's table ``where``; None if absent) for
-        the base airship ``params``; returns them complete with defaults, as plain data."""
-        return settings_table(table, where, {})
-
     def check_values(self, settings: Mapping, values: Mapping[str, Any]) -> None:
         """Raise :class:`~airship_casadi.errors.InputError` if the job-field ``values`` (name ->
         value, one case's or one axis value) are out of range under ``settings``."""
@@ -143,3 +139,26 @@ class Job:
     def unit(self, output: str) -> str:
         """SI unit of the output column ``output`` (``""`` if dimensionless or unknown)."""
         return ""
+
+    def default_settings(self, table: Any) -> dict:
+        """The defaults of the job's settings (for the settings ``table`` as written, which may
+        choose among sets of defaults, as the ``ocp`` job's ``problem`` does)."""
+        return {}
+
+    def settings(self, table: Any, where: str, params: AirshipParams) -> dict:
+        """Check the job's settings ``table`` (the spec's table ``where``; None if absent) for
+        the base airship ``params``; returns them complete with defaults, as plain data."""
+        return settings_table(table, where, self.default_settings(table))
+
+    def unused_settings(
+        self, settings: Mapping, given: Iterable[str], axes: Mapping[str, Sequence]
+    ) -> dict[str, str]:
+        """The settings the spec gave (``given``: keys of the job's table) that no case would
+        use, with the reason (a spec naming one is refused rather than silently ignored);
+        ``axes`` maps each axis name to its values. Default: none."""
+        return {}
+
+    def has_output(self, name: str, settings: Mapping) -> bool:
+        """Whether ``name`` can be an output column of this job under ``settings`` (its checked
+        settings): the spec's ``plot.value`` is checked with it before any case runs."""
+        return name in self.outputs

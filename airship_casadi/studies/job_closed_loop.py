@@ -27,7 +27,9 @@ flight.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import json
+import re
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any, ClassVar
 
 from ..control import Condition, cruise_task, run_closed_loop, run_metrics
@@ -44,7 +46,11 @@ from ..settings import CodegenLike
 from .fields import Field
 from .job import Job, names_list, settings_table
 
-__all__ = ["ClosedLoop", "WALL_CLOCK_METRICS"]
+__all__ = ["ClosedLoop", "WALL_CLOCK_METRICS", "MAX_SAMPLES"]
+
+#: Most controller steps or trajectory samples of one case (duration / ts, duration /
+#: output_step).
+MAX_SAMPLES = 1_000_000
 
 #: Metrics that measure the machine, not the flight (left out of the table), and labels that
 #: repeat the inputs.
@@ -71,6 +77,12 @@ _DEFAULTS = {
     "seed": 0,
 }
 _GUST = ("gust.amplitude", "gust.start", "gust.length")
+#: The metric names of :func:`~airship_casadi.control.run_metrics`.
+_METRIC = re.compile(
+    r"(max|rms)_(pitch|altitude|airspeed)_error_\w+|final_north_error_m|within_band|"
+    r"fuel_used_kg|iterations_median|fallbacks|steps|ts_s|duration_s|partial|"
+    r"rms_\w+_effort_\w+|\w+_variation_\w+|\w+_time_(on_bounds|rate_limited)_s"
+)
 
 
 def _condition(settings: Mapping, values: Mapping[str, Any]) -> Condition:
@@ -99,10 +111,14 @@ class ClosedLoop(Job):
     outputs = tuple(f"loop.{m}" for m in HEADLINE_METRICS) + ("loop.within_band",)
     default_plot = "loop.max_pitch_error_deg"
 
+    def default_settings(self, table: Any) -> dict:
+        """The defaults of the settings table (module docstring)."""
+        return json.loads(json.dumps(_DEFAULTS))
+
     def settings(self, table: Any, where: str, params: AirshipParams) -> dict:
         """The controller, condition, task and sample times of the table ``where`` (module
         docstring), checked; ``table`` and ``params`` as for :meth:`Job.settings`."""
-        s = settings_table(table, where, _DEFAULTS)
+        s = settings_table(table, where, self.default_settings(table))
         if s["controller"] not in CONTROLLERS:
             raise InputError(
                 f"{where}.controller must be one of {list(CONTROLLERS)}, got {s['controller']!r}"
@@ -112,7 +128,29 @@ class ClosedLoop(Job):
                 f"{where}.condition must be one of {list(CONDITION_KINDS)}, got {s['condition']!r}"
             )
         s["controls"] = names_list(s["controls"], f"{where}.controls", TASK_CONTROLS)
-        s["gust"] = [float(v) for v in s["gust"]] if isinstance(s["gust"], list) else s["gust"]
+        if not isinstance(s["gust"], list) or len(s["gust"]) != 3:
+            raise InputError(
+                f"{where}.gust must be [amplitude m/s, start s, length s], got {s['gust']!r}"
+            )
+        s["gust"] = [
+            Field(f"{where}.gust").coerce(v, f"{where}.gust[{i}]") for i, v in enumerate(s["gust"])
+        ]
+        for key in ("ts", "duration", "horizon", "output_step"):
+            s[key] = Field(key, float, "s").coerce(s[key], f"{where}.{key}")
+            if s[key] <= 0:
+                raise InputError(f"{where}.{key} must be > 0 s, got {s[key]!r}")
+        if s["ts"] > s["duration"]:
+            raise InputError(
+                f"{where}.ts must be at most the duration ({s['duration']:g} s), got {s['ts']!r}"
+            )
+        for key in ("ts", "output_step"):
+            if s["duration"] / s[key] > MAX_SAMPLES:
+                raise InputError(
+                    f"{where}: duration / {key} = {s['duration'] / s[key]:.3g} samples per case, "
+                    f"more than {MAX_SAMPLES:g}: shorten the duration or lengthen {key}"
+                )
+        s["w20"] = Field("w20", float, "m/s").coerce(s["w20"], f"{where}.w20")
+        s["seed"] = Field("seed", int).coerce(s["seed"], f"{where}.seed")
         try:
             _condition(s, {})
             ControllerSettings(s["ts"], s["duration"], tuple(s["controls"]), s["horizon"])
@@ -120,6 +158,30 @@ class ClosedLoop(Job):
         except (ParameterError, TypeError, ValueError) as exc:
             raise InputError(f"{where}: {exc}") from None
         return s
+
+    def unused_settings(
+        self, settings: Mapping, given: Iterable[str], axes: Mapping[str, Sequence]
+    ) -> dict[str, str]:
+        """The settings in ``given`` that no case uses and why: ``horizon`` without the NMPC,
+        ``seed`` and ``w20`` without turbulence, ``gust`` without the gust condition (``axes``:
+        the study's axis values by name)."""
+        controllers = set(axes.get("controller", [settings["controller"]]))
+        kind = settings["condition"]
+        rules = {
+            "horizon": ("nmpc" in controllers, "only the nmpc controller has a horizon"),
+            "seed": (kind == "turbulence", "only the turbulence condition has a seed"),
+            "w20": (kind == "turbulence", "only the turbulence condition has w20"),
+            "gust": (kind == "gust", "only the gust condition has a gust"),
+        }
+        return {k: why for k, (used, why) in rules.items() if k in given and not used}
+
+    def has_output(self, name: str, settings: Mapping) -> bool:
+        """``loop.<metric>`` of a metric the table keeps (module docstring); ``settings`` as for
+        :meth:`Job.has_output`."""
+        metric = name.removeprefix("loop.")
+        return (
+            name != metric and metric not in WALL_CLOCK_METRICS and bool(_METRIC.fullmatch(metric))
+        )
 
     def check_values(self, settings: Mapping, values: Mapping[str, Any]) -> None:
         """Turbulence fields need the ``turbulence`` condition and gust fields the ``gust``

@@ -114,11 +114,15 @@ class TrimModes(Job):
             return Field(name, float, unit(control), f"fixed value of the control {control}")
         return self.fields.get(name)
 
+    def default_settings(self, table: Any) -> dict:
+        """The defaults of the settings table (module docstring)."""
+        return json.loads(json.dumps(_DEFAULTS))
+
     def settings(self, table: Any, where: str, params: AirshipParams) -> dict:
         """The trim request of the table ``where`` (the fields of
         :class:`~airship_casadi.trim.TrimSpec`, SI units, rad), checked; ``table`` and
         ``params`` as for :meth:`Job.settings`."""
-        s = settings_table(table, where, _DEFAULTS)
+        s = settings_table(table, where, self.default_settings(table))
         try:
             spec = Trimmer(params).bind(TrimSpec(**s, layout=system_layout(params)))
         except (ParameterError, InputError, TypeError) as exc:
@@ -174,6 +178,17 @@ class TrimModes(Job):
             out[f"{key}.real"] = m.eigenvalue.real
             out[f"{key}.imag"] = m.eigenvalue.imag
         return out
+
+    def has_output(self, name: str, settings: Mapping) -> bool:
+        """The declared outputs, any ``trim.<name>`` (every trimmed state and control) and
+        ``<mode>.<attribute>`` of a named mode (``pitch_pendulum.damping``); ``settings`` as for
+        :meth:`Job.has_output`."""
+        group, _, attribute = name.rpartition(".")
+        return (
+            name in self.outputs
+            or (group == "trim" and bool(attribute))
+            or (bool(group) and group != "trim" and attribute in MODE_ATTRIBUTES)
+        )
 
     def unit(self, output: str) -> str:
         """SI unit of ``output`` (module docstring)."""

@@ -40,11 +40,32 @@ __all__ = ["OcpPlans"]
 
 #: Keyword arguments of the problems that a spec does not set (the job sets them).
 _SET_BY_JOB = ("model", "start", "wind")
+_REPLAY_OUTPUTS = (
+    "replay.max_pitch_deviation",
+    "replay.max_altitude_deviation",
+    "replay.final_altitude",
+)
 _GUST = {
     "gust.amplitude": ("amplitude", "m/s"),
     "gust.length": ("length", "s"),
     "gust.start": ("start", "s"),
 }
+
+
+def _bounds(table: Any, where: str) -> dict[str, list[float]]:
+    """The ``bounds`` table (control -> [lo, hi]) as plain floats, or an error naming the key."""
+    if not isinstance(table, Mapping):
+        raise InputError(f"{where} must be a table control -> [lo, hi], got {table!r}")
+    out = {}
+    for key, pair in table.items():
+        if not (
+            isinstance(pair, (list, tuple))
+            and len(pair) == 2
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in pair)
+        ):
+            raise InputError(f"{where}.{key} must be [lo, hi] (two numbers), got {pair!r}")
+        out[key] = [float(pair[0]), float(pair[1])]
+    return out
 
 
 def _keywords(problem: str) -> dict[str, Any]:
@@ -78,6 +99,12 @@ class OcpPlans(Job):
             return None
         return Field(name, type(default), unit(name), f"{settings['problem']} argument {name}")
 
+    def default_settings(self, table: Any) -> dict:
+        """The problem's keyword arguments and their defaults, and ``replay = true``, for the
+        ``problem`` the table names (default ``gust``)."""
+        problem = table.get("problem", "gust") if isinstance(table, Mapping) else "gust"
+        return {"problem": problem, "replay": True, **_keywords(problem)}
+
     def settings(self, table: Any, where: str, params: AirshipParams) -> dict:
         """The problem and its keyword arguments from the table ``where`` (module docstring);
         ``table`` and ``params`` as for :meth:`Job.settings`."""
@@ -86,13 +113,13 @@ class OcpPlans(Job):
             raise InputError(
                 f"{where}.problem must be one of {list(problems.PROBLEMS)}, got {problem!r}"
             )
-        defaults = {"problem": problem, "replay": True, **_keywords(problem)}
-        s = settings_table(table, where, defaults)
+        s = settings_table(table, where, self.default_settings(table))
         if not isinstance(s["replay"], bool):
             raise InputError(f"{where}.replay must be true or false, got {s['replay']!r}")
-        s["controls"] = names_list(s["controls"], f"{where}.controls", CONTROL_NAMES)
+        if s["controls"] is not None:  # None: the problem's own free controls
+            s["controls"] = names_list(s["controls"], f"{where}.controls", CONTROL_NAMES)
         if s.get("bounds") is not None:
-            s["bounds"] = {k: [float(v[0]), float(v[1])] for k, v in dict(s["bounds"]).items()}
+            s["bounds"] = _bounds(s["bounds"], f"{where}.bounds")
         try:
             model = problems.normal_model(params)
             self._problem(model, problems.steady_start(model), s, {})
@@ -152,6 +179,21 @@ class OcpPlans(Job):
             out["replay.max_altitude_deviation"] = float(np.abs(-rep["z"] - ref_alt(rep.t)).max())
             out["replay.final_altitude"] = float(-rep["z"][-1])
         return out
+
+    def has_output(self, name: str, settings: Mapping) -> bool:
+        """The plan's outputs, ``plan.<control>.min|max`` and, with the replay, the replay's
+        (module docstring); ``settings`` as for :meth:`Job.has_output`."""
+        parts = name.split(".")
+        return (
+            name in self.outputs
+            or (settings["replay"] and name in _REPLAY_OUTPUTS)
+            or (
+                len(parts) == 3
+                and parts[:1] == ["plan"]
+                and parts[1] in CONTROL_NAMES
+                and parts[2] in ("min", "max")
+            )
+        )
 
     def unit(self, output: str) -> str:
         """SI unit of ``output`` (module docstring)."""

@@ -24,6 +24,7 @@ Outputs per channel ``c`` over the window samples: ``c.min``, ``c.max``, ``c.mea
 
 from __future__ import annotations
 
+import json
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
@@ -86,11 +87,15 @@ class ScenarioMetrics(Job):
     context_fields = ("fuel_fraction",)
     default_plot = "theta.max"
 
+    def default_settings(self, table: Any) -> dict:
+        """The defaults of the settings table (module docstring)."""
+        return json.loads(json.dumps(_DEFAULTS))
+
     def settings(self, table: Any, where: str, params: AirshipParams) -> dict:
         """The scenario, case, channels, integrator, window and turbulence of the table
         ``where`` (module docstring), checked against the channels of the model of ``params``;
         ``table`` as for :meth:`Job.settings`."""
-        s = settings_table(table, where, _DEFAULTS)
+        s = settings_table(table, where, self.default_settings(table))
         if s["name"] not in SCENARIO_NAMES:
             raise InputError(
                 f"{where}.name must be one of {list(SCENARIO_NAMES)}, got {s['name']!r}"
@@ -198,6 +203,12 @@ class ScenarioMetrics(Job):
             )
             prepared["starts"][key] = pre.matrix(case.model.state_names)[-1]
         return prepared["starts"][key]
+
+    def has_output(self, name: str, settings: Mapping) -> bool:
+        """``<channel>.<statistic>`` of a summarised channel (``theta.max``); ``settings`` as for
+        :meth:`Job.has_output`."""
+        channel, _, statistic = name.rpartition(".")
+        return channel in settings["channels"] and statistic in STATISTICS
 
     def unit(self, output: str) -> str:
         """SI unit of ``output``: the unit of its channel."""

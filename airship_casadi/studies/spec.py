@@ -61,9 +61,9 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError, ParameterError
-from ..params import AirshipParams
+from ..params import EXAMPLES, AirshipParams
 from ..settings import CodegenOptions
-from .fields import Field, parameter_field, with_parameters
+from .fields import Field, parameter_field, parameter_slot, with_parameters
 from .job import Job
 from .jobs import get_job
 
@@ -72,7 +72,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
-__all__ = ["StudySpec", "Axis", "load_spec", "DISTRIBUTIONS", "RESERVED_COLUMNS"]
+__all__ = ["StudySpec", "Axis", "load_spec", "DISTRIBUTIONS", "RESERVED_COLUMNS", "MAX_CASES"]
 
 #: The distributions of a sample axis and their arguments.
 DISTRIBUTIONS = {
@@ -84,7 +84,9 @@ DISTRIBUTIONS = {
 #: Column names of the result table that are not fields.
 RESERVED_COLUMNS = ("case", "status", "error")
 _LINSPACE = ("start", "stop", "num")
-_TOP = ("job", "title", "params", "codegen", "grid", "sample", "plot")
+_TOP = ("job", "title", "params", "codegen", "max_cases", "grid", "sample", "plot")
+#: Default largest number of cases of a study (the spec's ``max_cases`` raises it).
+MAX_CASES = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -118,11 +120,15 @@ def _flatten(table: Any, where: str, is_leaf) -> dict[str, Any]:
         raise InputError(f"{where} must be a table of axes, got {table!r}")
     out: dict[str, Any] = {}
     for key, value in table.items():
-        if isinstance(value, Mapping) and value and not is_leaf(value):
-            for sub, v in _flatten(value, f"{where}.{key}", is_leaf).items():
-                out[f"{key}.{sub}"] = v
-        else:
-            out[key] = value
+        inner = (
+            {f"{key}.{sub}": v for sub, v in _flatten(value, f"{where}.{key}", is_leaf).items()}
+            if isinstance(value, Mapping) and value and not is_leaf(value)
+            else {key: value}
+        )
+        for name, v in inner.items():
+            if name in out:  # "tank.x" = … and tank.x = … (a dotted key): one axis given twice
+                raise InputError(f"{where}.{name}: given twice; an axis appears once")
+            out[name] = v
     return out
 
 
@@ -181,23 +187,39 @@ class StudySpec:
             base = _params(lambda: AirshipParams.from_dict(dict(source)), "params")
         elif isinstance(source, str) and source.upper() != "AS500":
             path = Path(base_dir or ".") / source
-            base = _params(lambda: AirshipParams.load_toml(path), "params")
+            if source in EXAMPLES and not path.exists():  # as the command line's --params
+                base = AirshipParams.example(source)
+            else:
+                base = _params(lambda: AirshipParams.load_toml(path), "params")
         elif not isinstance(source, str):
-            raise InputError(f'params must be "AS500", a file name or a table, got {source!r}')
+            raise InputError(
+                f'params must be "AS500", an example name {list(EXAMPLES)}, a file name or a '
+                f"table, got {source!r}"
+            )
         self.params: dict = json.loads(json.dumps(base.to_dict()))
         try:
             self.codegen = CodegenOptions.of(data.get("codegen", False)).enabled
         except InputError as exc:
             raise InputError(f"codegen: {exc}") from None
         self.settings = self.job.settings(data.get(self.job.name), self.job.name, base)
+        self.max_cases = Field("max_cases", int).coerce(
+            data.get("max_cases", MAX_CASES), "max_cases"
+        )
+        if self.max_cases < 1:
+            raise InputError(f"max_cases must be >= 1, got {self.max_cases}")
         self.parameter_paths: set[str] = set()
         grid = _flatten(data.get("grid", {}), "grid", lambda v: set(v) <= set(_LINSPACE))
-        self.grid = tuple(self._grid_axis(name, v) for name, v in grid.items())
+        self.grid = ()
+        for name, v in grid.items():
+            self.grid += (self._grid_axis(name, v),)
+            self._check_size(0)
         self.sample, self.n_samples, self.seed = self._sample(data.get("sample"))
         names = [a.name for a in self.grid + self.sample]
         twice = sorted({n for n in names if names.count(n) > 1})
         if twice:
             raise InputError(f"sample.axes.{twice[0]}: also a grid axis; an axis appears once")
+        self._check_aliases()
+        self._check_settings(data.get(self.job.name))
         self.plot = self._plot(data.get("plot"))
         self._cases: list[dict] | None = None
 
@@ -261,6 +283,54 @@ class StudySpec:
         self.parameter_paths.add(name)
         return field
 
+    def _where(self, axis: Axis) -> str:
+        return f"{'grid' if axis in self.grid else 'sample.axes'}.{axis.name}"
+
+    def _check_size(self, n_samples: int, num: int = 1, where: str = "") -> None:
+        """Refuse, before anything is allocated, a study of more than ``max_cases`` cases: the
+        grid so far, times ``num`` values of a new axis, times ``n_samples`` draws."""
+        n = math.prod(len(a.values) for a in self.grid) * num * max(n_samples, 1)
+        if n > self.max_cases:
+            raise InputError(
+                f"{where or 'grid'}: the study would have {n:,} cases, more than max_cases = "
+                f"{self.max_cases:,}; shrink the axes, or raise the limit with max_cases = N "
+                "at the top of the spec (each case costs memory and a row)"
+            )
+
+    def _check_aliases(self) -> None:
+        """Two parameter axes that set one number (``tank.x`` and ``tanks.main.full_cm.x``)
+        would leave one of them without effect: refused."""
+        seen: dict[tuple, str] = {}
+        for axis in self.axes:
+            if axis.name not in self.parameter_paths:
+                continue
+            slot = parameter_slot(axis.name, self.params)
+            if slot in seen:
+                raise InputError(
+                    f"{self._where(axis)}: sets the same parameter as the axis {seen[slot]!r} "
+                    f"({'.'.join(slot)}); keep one of them"
+                )
+            seen[slot] = axis.name
+
+    def _check_settings(self, table: Any) -> None:
+        """A setting of the job's table that an axis overrides, or that no case uses, is
+        refused (it would be silently ignored)."""
+        defaults = self.job.default_settings(table)
+        given = [  # a default written out (as to_dict does) is not a choice
+            k
+            for k in (table if isinstance(table, Mapping) else {})
+            if k not in defaults or table[k] != defaults[k]
+        ]
+        for axis in self.axes:
+            if axis.name in given:
+                raise InputError(
+                    f"{self.job.name}.{axis.name}: also the axis {self._where(axis)}, which "
+                    "sets it in every case; give it once"
+                )
+        axes = {a.name: a.values for a in self.axes}
+        for key, why in self.job.unused_settings(self.settings, given, axes).items():
+            raise InputError(f"{self.job.name}.{key}: no case uses it ({why}); remove it")
+
     def _check(self, field: Field, value: Any, where: str) -> Any:
         value = field.coerce(value, where)
         try:
@@ -284,20 +354,24 @@ class StudySpec:
             num = Field("num", int).coerce(spec["num"], f"{where}.num")
             if num < 1:
                 raise InputError(f"{where}: empty axis (num = {num}); give num >= 1")
-            values = np.linspace(lo, hi, num).tolist()
-            return Axis(
-                field,
-                tuple(self._check(field, v, f"{where}[{i}]") for i, v in enumerate(values)),
-            )
-        if isinstance(spec, (str, bytes)) or not isinstance(spec, (list, tuple)):
+            self._check_size(0, num, where)
+            spec = np.linspace(lo, hi, num).tolist()
+        elif isinstance(spec, (str, bytes)) or not isinstance(spec, (list, tuple)):
             raise InputError(
                 f"{where} must be a list of values or {{start, stop, num}}, got {spec!r}"
             )
         if not spec:
             raise InputError(f"{where}: empty axis; give at least one value")
-        return Axis(
-            field, tuple(self._check(field, v, f"{where}[{i}]") for i, v in enumerate(spec))
-        )
+        self._check_size(0, len(spec), where)
+        values = tuple(self._check(field, v, f"{where}[{i}]") for i, v in enumerate(spec))
+        first: dict[Any, int] = {}
+        for i, v in enumerate(values):
+            if v in first:  # a repeated value would run (and count) the same cases twice
+                raise InputError(
+                    f"{where}[{i}] = {v!r} repeats {where}[{first[v]}]; give each value once"
+                )
+            first[v] = i
+        return Axis(field, values)
 
     def _sample(self, table: Any) -> tuple[tuple[Axis, ...], int, int | None]:
         if table is None:
@@ -316,6 +390,7 @@ class StudySpec:
             raise InputError(f"sample.n must be >= 1, got {n}")
         if seed < 0:
             raise InputError(f"sample.seed must be >= 0, got {seed}")
+        self._check_size(n, 1, "sample.n")
         axes = _flatten(  # a table of tables is a namespace, anything else an axis
             table["axes"],
             "sample.axes",
@@ -383,8 +458,13 @@ class StudySpec:
         if out["x"] == out["y"]:
             raise InputError("plot.y must differ from plot.x")
         out["value"] = out["value"] or self.job.default_plot
-        if not isinstance(out["value"], str):
-            raise InputError(f"plot.value must be an output column name, got {out['value']!r}")
+        if not isinstance(out["value"], str) or not self.job.has_output(
+            out["value"], self.settings
+        ):
+            raise InputError(
+                f"plot.value must be an output column of the {self.job.name} job (e.g. "
+                f"{self.job.default_plot!r}; docs/studies.md lists them), got {out['value']!r}"
+            )
         return out
 
     # ------------------------------------------------------------------ cases
@@ -426,6 +506,7 @@ class StudySpec:
             "title": self.title,
             "params": self.params,
             "codegen": self.codegen,
+            "max_cases": self.max_cases,
             self.job.name: self.settings,
             "grid": grid,
         }
@@ -439,7 +520,7 @@ class StudySpec:
     def fingerprint(self) -> str:
         """SHA-256 of what decides the rows — job, parameters, codegen, settings and every case
         (not the title or the plot): equal for a resumable study."""
-        data = {k: v for k, v in self.to_dict().items() if k not in ("title", "plot")}
+        data = {k: v for k, v in self.to_dict().items() if k not in ("title", "plot", "max_cases")}
         text = json.dumps({"spec": data, "cases": self.cases()}, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()
 
@@ -477,7 +558,7 @@ def load_spec(path: str | Path) -> StudySpec:
     """
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(path.read_text(encoding="utf-8-sig"))  # a BOM is not TOML's
     except FileNotFoundError:
         raise InputError(f"study spec not found: {path}") from None
     except (OSError, UnicodeDecodeError) as exc:
