@@ -36,11 +36,12 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
-from ..outputs import OutputFolder, write_text
+from ..outputs import OutputFolder, read_manifest, write_text
 from ..parallel import ExecutorLike, Finished, ProgressBar, run_unordered
 from .jobs import Chunk, run_chunk
 from .spec import RESERVED_COLUMNS, StudySpec
 from .table import (
+    STATUSES,
     Journal,
     journal_folder,
     read_table,
@@ -156,10 +157,20 @@ def _existing(spec: StudySpec, out: Path) -> StudyResult | None:
         info = json.loads((out / "study.json").read_text())
     except (OSError, ValueError):
         return None
-    if info.get("fingerprint") != spec.fingerprint or info.get("counts", {}).get("lost"):
+    if not isinstance(info, dict) or info.get("fingerprint") != spec.fingerprint:
+        return None
+    read_manifest(out)  # a table edited since it was written is not this study's
+    counts = info.get("counts")
+    if not (isinstance(counts, dict) and set(counts) == set(STATUSES)):
+        raise InputError(f"{str(out / 'study.json')!r}: no counts of {list(STATUSES)}")
+    if counts["lost"]:
         return None
     records = read_table(out)
-    return StudyResult(out, spec, list(records[0]), records, info["counts"], 0)
+    if [r.get("case") for r in records] != list(range(spec.n_cases)):
+        raise InputError(
+            f"{str(out / 'table.csv')!r} does not hold cases 0 to {spec.n_cases - 1} in order"
+        )
+    return StudyResult(out, spec, list(records[0]), records, counts, 0)
 
 
 def run_study(
@@ -231,8 +242,9 @@ def run_study(
         existing = _existing(spec, out)
         if existing is not None:
             return existing
-    journal = Journal(folder, spec.fingerprint, resume)
-    todo = [i for i in range(n) if i not in journal.done()]
+    journal = Journal(folder, spec.fingerprint, resume, n)
+    done = journal.done()  # once: a set, so that finding the rest is linear in the cases
+    todo = [i for i in range(n) if i not in done]
     ran = 0
     try:
         size = chunk_size or _auto_chunk(len(todo), workers or os.cpu_count() or 1)

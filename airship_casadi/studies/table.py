@@ -66,6 +66,55 @@ def journal_folder(out: str | Path) -> Path:
     return out.with_name(out.name + ".partial")
 
 
+#: The keys of a journal row and the types of their values.
+_ROW = {
+    "case": (int,),
+    "status": (str,),
+    "error": (str, type(None)),
+    "outputs": (dict,),
+    "seconds": (int, float),
+    "worker": (str,),
+    "session": (int,),
+}
+
+_SCALARS = (str, int, float, bool, type(None))
+
+
+def _bad_entry(entry: Any, n_cases: int | None) -> str:
+    """What is wrong with the journal line ``entry`` (a row or a session mark), or ``""``."""
+    if not isinstance(entry, dict):
+        return f"a journal line is a table, got {type(entry).__name__}"
+    if "case" not in entry:
+        if set(entry) != {"session", "started"} or not _integer(entry["session"]):
+            return "neither a row (with 'case') nor a session mark"
+        return ""
+    if entry.keys() != _ROW.keys():
+        missing = sorted(_ROW.keys() - entry.keys())
+        return (
+            f"{missing[0]!r} is missing"
+            if missing
+            else f"unknown key {sorted(entry.keys() - _ROW.keys())[0]!r}"
+        )
+    for key, kinds in _ROW.items():
+        value = entry[key]
+        if type(value) not in kinds:  # exact types: a bool is not a case number
+            return f"{key!r} must be a {'/'.join(k.__name__ for k in kinds)}, got {value!r}"
+    if entry["status"] not in STATUSES:
+        return f"status must be one of {list(STATUSES)}, got {entry['status']!r}"
+    if entry["case"] < 0 or (n_cases is not None and entry["case"] >= n_cases):
+        last = "" if n_cases is None else f" (0 to {n_cases - 1})"
+        return f"case {entry['case']} is not a case of this study{last}"
+    if not all(type(v) in _SCALARS for v in entry["outputs"].values()):
+        return "'outputs' must map names to numbers, names, booleans or null"
+    if (entry["status"] == "ok") == (entry["error"] is not None):
+        return "an ok row has no error, another row has one"
+    return ""
+
+
+def _integer(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
 def _plain(value: Any) -> Any:
     if isinstance(value, np.generic):
         return value.item()
@@ -84,6 +133,9 @@ class Journal:
     resume : bool
         Continue the journal in ``folder`` if there is one; without it an existing journal is an
         error (it holds an interrupted run's rows).
+    n_cases : int, optional
+        The study's number of cases: a row of another case number is refused when the journal
+        is read back.
 
     Attributes
     ----------
@@ -93,7 +145,9 @@ class Journal:
         This run's number (1 for a fresh study, then one more per resume).
     """
 
-    def __init__(self, folder: str | Path, fingerprint: str, resume: bool):
+    def __init__(
+        self, folder: str | Path, fingerprint: str, resume: bool, n_cases: int | None = None
+    ):
         self.folder = Path(folder)
         self.file = self.folder / "journal.jsonl"
         self.rows: dict[int, dict] = {}
@@ -104,7 +158,7 @@ class Journal:
                     f"{str(self.folder)!r} holds the rows of an interrupted study: resume it "
                     "(--resume, resume=True) or remove that folder"
                 )
-            self._read(fingerprint)
+            self._read(fingerprint, n_cases)
         else:
             self.folder.mkdir(parents=True, exist_ok=True)
             header = {"format": JOURNAL_FORMAT, "fingerprint": fingerprint}
@@ -112,31 +166,43 @@ class Journal:
         self._fh = self.file.open("a")
         self._write({"session": self.session, "started": time.strftime("%Y-%m-%dT%H:%M:%S")})
 
-    def _read(self, fingerprint: str) -> None:
-        text = self.file.read_text()
+    def _read(self, fingerprint: str, n_cases: int | None) -> None:
+        """Read the journal back, checking every line: a line that is not a row of this study
+        (a hand edit, another file) is an :class:`InputError` naming the file and the line."""
+        text = self.file.read_text(errors="replace")
         lines = text.split("\n")
         if not text.endswith("\n"):  # the last line was cut short (a killed run): drop it
             with self.file.open("r+") as fh:
-                fh.truncate(len(text) - len(lines[-1]))
-        lines = [ln for ln in lines[:-1] if ln]
-        try:
-            entries = [json.loads(ln) for ln in lines]
-        except ValueError:
-            raise InputError(
-                f"{str(self.file)!r} is not a study journal (unreadable line)"
-            ) from None
-        if not entries or entries[0].get("format") != JOURNAL_FORMAT:
-            raise InputError(f"{str(self.file)!r} is not a study journal")
-        if entries[0].get("fingerprint") != fingerprint:
+                fh.truncate(len(text.encode()) - len(lines[-1].encode()))
+        where = str(self.file)
+        entries = []
+        for number, line in enumerate(lines[:-1], start=1):
+            if not line:
+                continue
+            try:
+                entries.append((number, json.loads(line)))
+            except ValueError:
+                raise InputError(f"{where}:{number}: not a journal line (not JSON)") from None
+        if not entries or not isinstance(entries[0][1], dict):
+            raise InputError(f"{where!r} is not a study journal")
+        if entries[0][1].get("format") != JOURNAL_FORMAT:
+            raise InputError(f"{where!r} is not a study journal")
+        if entries[0][1].get("fingerprint") != fingerprint:
             raise InputError(
                 f"{str(self.folder)!r} holds the rows of a different study (its spec or cases "
                 "changed): restore the spec, or remove that folder to start again"
             )
-        for entry in entries[1:]:
-            if "session" in entry and "case" not in entry:
-                self.session = entry["session"] + 1
-            else:
+        for number, entry in entries[1:]:
+            problem = _bad_entry(entry, n_cases)
+            if problem:
+                raise InputError(
+                    f"{where}:{number}: {problem}; the journal was edited or damaged: remove "
+                    f"{str(self.folder)!r} to start the study again"
+                )
+            if "case" in entry:
                 self.rows[entry["case"]] = entry
+            else:
+                self.session = entry["session"] + 1
 
     def _write(self, entry: dict) -> None:
         self._fh.write(json.dumps(entry, default=_plain) + "\n")
@@ -309,7 +375,18 @@ def read_table(path: str | Path) -> list[dict]:
     if path.is_dir():
         path = path / "table.csv"
     try:
-        with path.open(newline="") as fh:
-            return [{k: _parse(v) for k, v in row.items()} for row in csv.DictReader(fh)]
+        with path.open(newline="", encoding="utf-8", errors="replace") as fh:
+            rows = list(csv.reader(fh))
     except FileNotFoundError:
         raise InputError(f"no study table at {str(path)!r}") from None
+    except csv.Error as exc:
+        raise InputError(f"{str(path)!r} is not a CSV table: {exc}") from None
+    if not rows or len(set(rows[0])) != len(rows[0]) or "case" not in rows[0]:
+        raise InputError(f"{str(path)!r} is not a study table (no header with 'case')")
+    header = rows[0]
+    for number, row in enumerate(rows[1:], start=2):
+        if len(row) != len(header):
+            raise InputError(
+                f"{path}:{number}: {len(row)} cells where the header has {len(header)}"
+            )
+    return [{k: _parse(v) for k, v in zip(header, row)} for row in rows[1:]]
