@@ -14,7 +14,8 @@ import sys
 import time
 from pathlib import Path
 
-from .options import integer_at_least, one_line_errors
+from ..errors import InputError
+from .options import integer_at_least, one_line_errors, positive
 
 __all__ = ["register", "run"]
 
@@ -56,6 +57,45 @@ def register(sub) -> None:
         metavar="N",
         help="start a local Dask cluster of N worker processes (needs the dask extra)",
     )
+    dask = p.add_argument_group(
+        "Dask",
+        "A Dask scheduler runs what its clients send on every worker: anyone who can connect "
+        "to its port can run code as the workers' user. Plain tcp:// has no encryption or "
+        "authentication; between machines use tls:// and certificates (docs/studies.md).",
+    )
+    dask.add_argument(
+        "--tls-ca-file",
+        type=Path,
+        default=None,
+        metavar="PEM",
+        help="certificate authority of a tls:// scheduler (with --tls-cert and --tls-key)",
+    )
+    dask.add_argument(
+        "--tls-cert", type=Path, default=None, metavar="PEM", help="this client's certificate"
+    )
+    dask.add_argument(
+        "--tls-key", type=Path, default=None, metavar="PEM", help="this client's private key"
+    )
+    dask.add_argument(
+        "--connect-timeout",
+        type=positive,
+        default=None,
+        metavar="S",
+        help="bound of reaching the scheduler and asking its workers (s, default 20)",
+    )
+    dask.add_argument(
+        "--worker-timeout",
+        type=positive,
+        default=None,
+        metavar="S",
+        help="longest wait for the scheduler's first worker (s, default 60)",
+    )
+    dask.add_argument(
+        "--dashboard",
+        action="store_true",
+        help="serve the --local-cluster dashboard (loopback only, a random port; the link is "
+        "printed)",
+    )
     p.add_argument(
         "--resume",
         action="store_true",
@@ -75,9 +115,28 @@ def register(sub) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..studies import load_spec, run_study, study_executor
 
+    tls = {"ca_file": args.tls_ca_file, "cert": args.tls_cert, "key": args.tls_key}
+    given = [
+        f"--{k.replace('_', '-')}" for k, v in vars(args).items() if k.startswith("tls_") and v
+    ]
+    if given and (len(given) < 3 or args.scheduler is None):
+        raise InputError(
+            "--tls-ca-file, --tls-cert and --tls-key go together, with a tls:// --scheduler; "
+            f"got {given}"
+        )
+    if args.dashboard and args.local_cluster is None:
+        raise InputError("--dashboard applies to --local-cluster only")
     spec = load_spec(args.spec)
     t0 = time.perf_counter()
-    with study_executor(args.workers, args.scheduler, args.local_cluster) as ex:
+    with study_executor(
+        args.workers,
+        args.scheduler,
+        args.local_cluster,
+        tls=tls if given else None,
+        connect_timeout=args.connect_timeout,
+        worker_timeout=args.worker_timeout,
+        dashboard=args.dashboard,
+    ) as ex:
         result = run_study(
             spec,
             args.out,

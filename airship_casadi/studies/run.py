@@ -30,14 +30,15 @@ import math
 import os
 import sys
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..errors import InputError
+from ..errors import AirshipError, InputError
 from ..outputs import OutputFolder, read_manifest, write_text
 from ..parallel import ExecutorLike, Finished, ProgressBar, run_unordered
+from .executors import children, reap_children
 from .jobs import Chunk, run_chunk
 from .spec import RESERVED_COLUMNS, StudySpec
 from .table import (
@@ -51,12 +52,22 @@ from .table import (
     write_parquet,
 )
 
-__all__ = ["StudyResult", "run_study", "chunk_cases", "CHUNKS_PER_WORKER", "MAX_CHUNK"]
+__all__ = [
+    "StudyResult",
+    "run_study",
+    "chunk_cases",
+    "CHUNKS_PER_WORKER",
+    "MAX_CHUNK",
+    "IN_FLIGHT_PER_WORKER",
+]
 
 #: Chunks per worker the automatic chunk size aims at (load balance vs per-task cost).
 CHUNKS_PER_WORKER = 8
 #: Largest automatic chunk (cases).
 MAX_CHUNK = 50
+#: Chunks submitted and not finished per worker on an executor (Dask): the rest wait, so that
+#: rows arrive from the start and a large study does not sit in the scheduler's memory.
+IN_FLIGHT_PER_WORKER = 4
 
 
 @dataclass(frozen=True)
@@ -246,12 +257,17 @@ def run_study(
     done = journal.done()  # once: a set, so that finding the rest is linear in the cases
     todo = [i for i in range(n) if i not in done]
     ran = 0
+    before = children()
     try:
         size = chunk_size or _auto_chunk(len(todo), workers or os.cpu_count() or 1)
         chunks = chunk_cases(spec, todo, size)
         bar = ProgressBar(n, f"study {spec.job.name}", initial=n - len(todo)) if progress else None
-        local = {"workers": workers} if executor is None else {}
-        for fin in run_unordered(run_chunk, chunks, executor, **local):
+        local = (
+            {"workers": workers}
+            if executor is None
+            else {"max_pending": IN_FLIGHT_PER_WORKER * (workers or os.cpu_count() or 1)}
+        )
+        for fin in _guarded(run_unordered(run_chunk, chunks, executor, **local), n, folder):
             rows = _rows(fin, chunks[fin.index])
             journal.append(rows)
             ran += len(rows)
@@ -261,21 +277,59 @@ def run_study(
                 on_row(row)
     except KeyboardInterrupt:
         journal.close()
-        print(
-            f"study: {len(journal.done())} of {n} cases kept in {folder}; resume "
-            "(--resume, resume=True) runs the rest",
-            file=sys.stderr,
-        )
+        print(f"study: {_kept(journal, n, folder)}", file=sys.stderr)
         raise
+    except _ExecutorLost as lost:
+        journal.close()
+        raise AirshipError(f"{lost}; {_kept(journal, n, folder)}") from None
     except BaseException:
         journal.close()
         raise
+    finally:
+        if executor is None:  # a local pool interrupted as it started may leave a worker
+            reap_children(before)
     result = _write(spec, out, journal, ran)
     if result.complete:
         journal.remove()
     else:
         journal.close()
     return result
+
+
+class _ExecutorLost(Exception):
+    """The executor itself went away (a Dask scheduler killed or unreachable)."""
+
+
+#: The errors of a task whose executor, not its worker, went away.
+_EXECUTOR_GONE = ("CancelledError", "FutureCancelledError")
+
+
+def _kept(journal: Journal, n: int, folder: Path) -> str:
+    return (
+        f"{len(journal.done())} of {n} cases kept in {folder}; resume (--resume, resume=True) "
+        "runs the rest"
+    )
+
+
+def _guarded(finished: Iterator[Finished], n: int, folder: Path) -> Iterator[Finished]:
+    """The outcomes of ``finished``; a task cancelled under it (its Dask scheduler is gone) or
+    an executor that fails stops the study with :class:`_ExecutorLost` — its cases are not
+    done, not failed, and a resume runs them."""
+    while True:
+        try:
+            fin = next(finished)
+        except StopIteration:
+            return
+        except Exception as exc:  # the executor broke (not a case: those are outcomes)
+            finished.close()
+            raise _ExecutorLost(f"the executor failed: {type(exc).__name__}: {exc}") from exc
+        if fin.lost and (fin.error or "").split(":")[0] in _EXECUTOR_GONE:
+            finished.close()
+            raise _ExecutorLost(
+                "the executor cancelled the running cases (its Dask scheduler stopped or "
+                "cannot be reached)"
+            )
+        yield fin
 
 
 def _rows(fin: Finished, chunk: Chunk) -> list[dict]:
