@@ -139,3 +139,32 @@ def test_resuming_many_cases_gives_its_first_row_in_seconds(tmp_path):
         run_study(spec(n), out, resume=True, workers=1, progress=False, on_row=on_row)
     print(f"resume of {n} cases: first row after {first[0]:.2f} s")
     assert first and first[0] < 10.0, first  # quadratic, it took minutes
+
+
+def test_an_executor_gets_a_bounded_window_of_tasks(tmp_path):
+    """On an executor (a Dask cluster's), tasks are submitted a few per worker ahead of the
+    rows, not all at once: rows come from the start, the scheduler holds a window."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from airship_casadi.studies.run import IN_FLIGHT_PER_WORKER
+
+    class Counting(ThreadPoolExecutor):
+        submitted = 0
+
+        def submit(self, *args, **kwargs):
+            Counting.submitted += 1
+            return super().submit(*args, **kwargs)
+
+    at_rows: list[int] = []
+    with Counting(2) as pool:
+        result = run_study(
+            spec(200),
+            tmp_path / "sq",
+            executor=pool,
+            workers=2,
+            chunk_size=1,
+            progress=False,
+            on_row=lambda row: at_rows.append(Counting.submitted - len(at_rows)),
+        )
+    assert result.complete and Counting.submitted == 200
+    assert max(at_rows) <= IN_FLIGHT_PER_WORKER * 2  # never more in flight than the window

@@ -241,7 +241,7 @@ def _security(distributed, tls: Mapping | None):
     )
 
 
-def _check_workers(distributed, client, where: str, timeout: float) -> None:
+def _check_workers(client, where: str, timeout: float) -> None:
     """Ask every worker, within ``timeout`` s, whether it can import :data:`WORKER_MODULES`
     (with ``eval`` of stdlib code, which runs even where the package is missing)."""
     find = "__import__('importlib.util').util.find_spec"
@@ -251,14 +251,14 @@ def _check_workers(distributed, client, where: str, timeout: float) -> None:
         client.submit(eval, expr, workers=[w], allow_other_workers=False, pure=False)
         for w in workers
     ]
-    try:
-        distributed.wait(futures, timeout=timeout)
-    except TimeoutError:
-        raise InputError(
-            f"{where}: its workers did not answer a trivial task within {timeout:g} s"
-        ) from None
+    deadline = time.monotonic() + timeout
     for w, fut in zip(workers, futures):
-        missing = fut.result()
+        try:
+            missing = fut.result(timeout=max(1e-3, deadline - time.monotonic()))
+        except TimeoutError:
+            raise InputError(
+                f"{where}: the worker {w} did not answer a trivial task within {timeout:g} s"
+            ) from None
         if missing:
             raise InputError(
                 f"{where}: the worker {w} cannot import {', '.join(missing)} "
@@ -359,7 +359,7 @@ def study_executor(
                     f"{where} has had no worker for {worker_timeout:g} s (start workers, or "
                     "wait longer: --worker-timeout)"
                 ) from None
-            _check_workers(distributed, client, where, connect_timeout)
+            _check_workers(client, where, connect_timeout)
             threads = sum(client.nthreads().values())
             yield StudyExecutor(
                 client.get_executor(), threads, f"{where} ({threads} worker threads)"
