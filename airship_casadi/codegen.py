@@ -279,16 +279,30 @@ def _private_folder(directory: Path) -> None:
         raise CompilationError(
             f"cannot create the codegen cache {str(directory)!r}: {exc.strerror}"
         ) from None
-    st = directory.stat()
-    if st.st_uid != os.geteuid() or st.st_mode & 0o022:
+    problem = _unsafe(directory, directory.stat(), parent=False)
+    for parent in directory.resolve().parents:  # whoever may replace the folder owns it too
+        problem = problem or _unsafe(parent, parent.stat(), parent=True)
+    if problem:
         raise CompilationError(
-            f"the codegen cache {str(directory)!r} can be written by others (mode "
-            f"{stat.S_IMODE(st.st_mode):o}, owner uid {st.st_uid}): refusing to load or build "
-            "code there; point AIRSHIP_CASADI_CACHE (or cache_dir) at a folder of your own with "
-            "mode 700"
+            f"the codegen cache {str(directory)!r}: {problem}: refusing to load or build code "
+            "there; point AIRSHIP_CASADI_CACHE (or cache_dir) at a folder of your own with mode "
+            "700, below folders only you (or root) can write"
         )
     if not os.access(directory, os.W_OK | os.X_OK):
         raise CompilationError(f"cannot write into the codegen cache {str(directory)!r}")
+
+
+def _unsafe(path: Path, st: os.stat_result, parent: bool) -> str:
+    """Why the folder ``path`` (with the status ``st``) cannot hold a trusted cache, or ``""``:
+    owned by another user (a parent may also be root's), or writable by group or others (a
+    parent may be, with the sticky bit, as /tmp: then nobody else can rename what is in it)."""
+    where = f"the folder above it, {str(path)!r}," if parent else "it"
+    mode = stat.S_IMODE(st.st_mode)
+    if st.st_uid != os.geteuid() and not (parent and st.st_uid == 0):
+        return f"{where} is owned by someone else (uid {st.st_uid}; you are uid {os.geteuid()})"
+    if mode & 0o022 and not (parent and mode & stat.S_ISVTX):
+        return f"{where} can be written by others (mode {mode:o})"
+    return ""
 
 
 def _own_file(path: Path) -> bool:

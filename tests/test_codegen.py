@@ -4,6 +4,7 @@ fallback."""
 from __future__ import annotations
 
 import json
+import os
 import re
 import warnings
 
@@ -240,6 +241,44 @@ def test_a_cache_others_can_write_is_refused_and_nothing_is_loaded(tmp_path):
     assert g is f  # the SX Function, not the library
     with pytest.raises(CompilationError, match=rf"{shared}.*mode 777"):
         compiled(f, cg(True, cache_dir=shared))
+
+
+def test_a_cache_below_a_folder_others_can_write_is_refused(tmp_path):
+    """Whoever can write the folder above the cache can replace the cache itself."""
+    above = tmp_path / "above"
+    cache = above / "cache"
+    cache.mkdir(parents=True, mode=0o700)
+    above.chmod(0o777)
+    with pytest.raises(
+        CompilationError,
+        match=rf"the folder above it, '{above}', can be written by others "
+        r"\(mode 777\)",
+    ):
+        codegen._private_folder(cache)
+    above.chmod(0o1777)  # sticky, as /tmp: nobody else may rename the cache
+    codegen._private_folder(cache)
+
+
+@pytest.mark.skipif(not hasattr(os, "geteuid") or os.geteuid() != 0, reason="needs root to chown")
+def test_a_cache_owned_by_someone_else_says_so(tmp_path):
+    cache = tmp_path / "theirs"
+    cache.mkdir(mode=0o700)
+    os.chown(cache, 12345, 12345)
+    with pytest.raises(
+        CompilationError,
+        match=r"'.*theirs': it is owned by someone else "
+        r"\(uid 12345; you are uid 0\)",
+    ):
+        codegen._private_folder(cache)
+    above = tmp_path / "above"
+    (above / "cache").mkdir(parents=True, mode=0o700)
+    os.chown(above, 12345, 12345)
+    with pytest.raises(
+        CompilationError,
+        match=r"the folder above it, '.*above', is owned by "
+        r"someone else",
+    ):
+        codegen._private_folder(above / "cache")
 
 
 @needs_cc

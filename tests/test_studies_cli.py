@@ -205,3 +205,49 @@ def test_a_study_on_dask_workers_started_as_the_docs_say(tmp_path):
     table = (tmp_path / "local" / "table.csv").read_bytes()
     assert (tmp_path / "remote" / "table.csv").read_bytes() == table
     assert (tmp_path / "lc" / "table.csv").read_bytes() == table
+
+
+def _processes_running(marker: str) -> list[int]:
+    """Pids of the processes whose command line holds ``marker``."""
+    pids = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                if marker in (d / "cmdline").read_bytes().decode(errors="replace"):
+                    pids.append(int(d.name))
+            except OSError:
+                continue
+    return pids
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads /proc")
+@pytest.mark.parametrize(
+    "delay",
+    [0.0, 0.02, *(pytest.param(d, marks=pytest.mark.slow) for d in (0.01, 0.03, 0.05, 0.07))],
+)
+def test_ctrl_c_as_the_pool_starts_exits_at_once_and_leaves_no_worker(tmp_path, delay):
+    """A Ctrl-C that lands while the pool forks its workers (within ~0.1 s of the journal's
+    creation) was lost, or left a worker the pool did not know of, blocked on its pipe."""
+    spec = tmp_path / "starting.toml"
+    spec.write_text('job = "modes"\n[grid]\n"tank.x" = {start = -0.9, stop = 0.9, num = 30}\n')
+    out = tmp_path / "map"
+    run = cli(str(spec), "--out", str(out), "--workers", "2", "--chunk", "1", "--no-progress")
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and run.poll() is None:
+            if (tmp_path / "map.partial" / "journal.jsonl").exists():  # the pool starts now
+                break
+            time.sleep(0.005)
+        time.sleep(delay)
+        run.send_signal(signal.SIGINT)
+        t0 = time.monotonic()
+        _, err = run.communicate(timeout=10)  # a worker left behind would hold the pipe
+        assert time.monotonic() - t0 < 5, err
+        assert run.returncode == 130, err
+        assert err.splitlines()[-1] == "airship-casadi study: interrupted"
+        time.sleep(0.2)
+        assert _processes_running(str(spec)) == []  # no orphaned worker
+    finally:
+        for pid in _processes_running(str(spec)):
+            os.kill(pid, signal.SIGKILL)
+        run.kill()

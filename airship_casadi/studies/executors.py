@@ -35,12 +35,15 @@ when asked for.
 
 from __future__ import annotations
 
+import concurrent.futures as cf
 import contextlib
 import logging
 import multiprocessing
 import os
+import signal
 import socket
 import struct
+import threading
 import time
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
@@ -48,7 +51,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
-from ..parallel import ExecutorLike
+from ..parallel import ExecutorLike, process_pool
 
 __all__ = [
     "StudyExecutor",
@@ -57,6 +60,8 @@ __all__ = [
     "probe_scheduler",
     "children",
     "reap_children",
+    "local_pool",
+    "sigint_deferred",
     "DASK_EXTRA",
     "WAIT_FOR_WORKERS",
     "CONNECT_TIMEOUT",
@@ -134,6 +139,53 @@ def reap_children(before: set[int], timeout: float = _REAP_TIMEOUT) -> None:
         if proc.is_alive():
             proc.kill()
             proc.join(timeout)
+
+
+@contextlib.contextmanager
+def sigint_deferred() -> Iterator[None]:
+    """Hold Ctrl-C back in the block (main thread only): a SIGINT in it is recorded and handed
+    to the previous handler when the block ends. Around a ``fork``: an interrupt raised inside
+    it can be lost (Python ignores an exception from an at-fork handler) or leave a child the
+    pool does not know of (raised between the fork and the pool's bookkeeping)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(frame))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        if caught:
+            if callable(previous):
+                previous(signal.SIGINT, caught[0])
+            elif previous != signal.SIG_IGN:
+                raise KeyboardInterrupt
+
+
+def local_pool(workers: int) -> cf.Executor:
+    """A pool of ``workers`` local processes (:func:`~airship_casadi.parallel.process_pool`)
+    whose ``submit`` — where the pool forks its workers — runs with Ctrl-C deferred
+    (:func:`sigint_deferred`): an interrupt lands after it, never inside a fork.
+
+    Parameters
+    ----------
+    workers : int
+        Number of processes.
+
+    Returns
+    -------
+    concurrent.futures.ProcessPoolExecutor
+    """
+    pool = process_pool(workers)
+    submit = pool.submit
+
+    def deferred_submit(*args, **kwargs):
+        with sigint_deferred():
+            return submit(*args, **kwargs)
+
+    pool.submit = deferred_submit  # type: ignore[method-assign]
+    return pool
 
 
 def children() -> set[int]:

@@ -25,6 +25,7 @@ guess) the table ends identical to a run without the fault.
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -38,7 +39,7 @@ from typing import Any
 from ..errors import AirshipError, InputError
 from ..outputs import OutputFolder, read_manifest, write_text
 from ..parallel import ExecutorLike, Finished, ProgressBar, run_unordered
-from .executors import children, reap_children
+from .executors import children, local_pool, reap_children
 from .jobs import Chunk, run_chunk
 from .spec import RESERVED_COLUMNS, StudySpec
 from .table import (
@@ -262,12 +263,8 @@ def run_study(
         size = chunk_size or _auto_chunk(len(todo), workers or os.cpu_count() or 1)
         chunks = chunk_cases(spec, todo, size)
         bar = ProgressBar(n, f"study {spec.job.name}", initial=n - len(todo)) if progress else None
-        local = (
-            {"workers": workers}
-            if executor is None
-            else {"max_pending": IN_FLIGHT_PER_WORKER * (workers or os.cpu_count() or 1)}
-        )
-        for fin in _guarded(run_unordered(run_chunk, chunks, executor, **local), n, folder):
+        where, options = _where(executor, workers, len(chunks))
+        for fin in _guarded(run_unordered(run_chunk, chunks, where, **options), n, folder):
             rows = _rows(fin, chunks[fin.index])
             journal.append(rows)
             ran += len(rows)
@@ -286,7 +283,7 @@ def run_study(
         journal.close()
         raise
     finally:
-        if executor is None:  # a local pool interrupted as it started may leave a worker
+        if executor is None:  # a worker the pool lost track of is ended, not left behind
             reap_children(before)
     result = _write(spec, out, journal, ran)
     if result.complete:
@@ -294,6 +291,18 @@ def run_study(
     else:
         journal.close()
     return result
+
+
+def _where(executor: ExecutorLike, workers: int | None, n_chunks: int) -> tuple[Any, dict]:
+    """The executor and options of :func:`run_unordered` for ``n_chunks`` tasks: local processes
+    forked with Ctrl-C held back (:func:`~.executors.local_pool`), this process for one, or the
+    given executor with :data:`IN_FLIGHT_PER_WORKER` tasks per worker in flight."""
+    if executor is not None:
+        return executor, {"max_pending": IN_FLIGHT_PER_WORKER * (workers or os.cpu_count() or 1)}
+    n = min(workers or os.cpu_count() or 1, max(n_chunks, 1))
+    if n == 1:
+        return None, {"workers": 1}
+    return functools.partial(local_pool, n), {"max_pending": 2 * n}
 
 
 class _ExecutorLost(Exception):
