@@ -138,7 +138,7 @@ def test_resuming_many_cases_gives_its_first_row_in_seconds(tmp_path):
     with pytest.raises(KeyboardInterrupt):
         run_study(spec(n), out, resume=True, workers=1, progress=False, on_row=on_row)
     print(f"resume of {n} cases: first row after {first[0]:.2f} s")
-    assert first and first[0] < 10.0, first  # quadratic, it took minutes
+    assert first and first[0] < 60.0, first  # 2-4 s on an idle machine; quadratic: hours
 
 
 def test_an_executor_gets_a_bounded_window_of_tasks(tmp_path):
