@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -74,6 +75,50 @@ def test_an_output_that_cannot_be_a_folder_fails_before_any_case(tmp_path, capsy
     err = capsys.readouterr().err
     assert code == 2 and "exists and is not a folder" in err and "study modes [" not in err
     assert not (tmp_path / "taken.partial").exists()
+
+
+@pytest.mark.parametrize("kind", ["root", "others_files"])
+def test_an_output_folder_the_study_must_not_replace_is_refused_first(tmp_path, capsys, kind):
+    (tmp_path / "steady.toml").write_text(STEADY)
+    theirs = tmp_path / "theirs"
+    theirs.mkdir()
+    (theirs / "notes.txt").write_text("keep me")
+    out, message = {
+        "root": ("/", r"output folder '/': name a folder of its own"),
+        "others_files": (str(theirs), r"holds files that are not an output set \(no MANIFEST"),
+    }[kind]
+    code = main(["study", str(tmp_path / "steady.toml"), "--out", out, "--workers", "1"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and re.search(message, err), err
+    assert (theirs / "notes.txt").read_text() == "keep me"  # nothing ran, nothing replaced
+    assert not list(tmp_path.glob("*.partial"))
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        (["--tls-cert", "c.pem"], "--tls-ca-file, --tls-cert and --tls-key go together"),
+        (
+            ["--workers", "1", "--tls-ca-file", "a", "--tls-cert", "b", "--tls-key", "c"],
+            "with a tls:// --scheduler",
+        ),
+        (["--dashboard"], "--dashboard applies to --local-cluster only"),
+        (["--scheduler", "tls://127.0.0.1:1"], "is a TLS address: give the certificate files"),
+        (["--scheduler", "tcp://127.0.0.1:1", "--connect-timeout", "0"], "must be > 0"),
+    ],
+)
+def test_the_dask_options_are_checked_before_connecting(tmp_path, capsys, options, message):
+    pytest.importorskip("distributed")
+    (tmp_path / "steady.toml").write_text(STEADY)
+    try:
+        code = main(
+            ["study", str(tmp_path / "steady.toml"), "--out", str(tmp_path / "o"), *options]
+        )
+    except SystemExit as exc:  # an option argparse refuses
+        code = exc.code
+    err = capsys.readouterr().err
+    assert code == 2 and message in err, err
+    assert not (tmp_path / "o.partial").exists()
 
 
 def test_the_dask_options_need_the_extra(tmp_path, capsys, monkeypatch):

@@ -361,3 +361,14 @@ def test_the_right_spellings_of_those_specs_are_accepted(tmp_path):
         'job = "modes"\n[grid]\nfuel_fraction = [1.0, 0.5]\n'.encode("utf-8-sig")
     )
     assert load_spec(tmp_path / "bom.toml").n_cases == 2
+
+
+@pytest.mark.parametrize("name", ["AS500", "as500", "as500_two_tanks", "as500_ballonets"])
+def test_the_command_line_and_a_spec_take_the_same_airship_names(name):
+    from argparse import Namespace
+
+    from airship_casadi.cli.options import params_from_args
+
+    from_cli = params_from_args(Namespace(params=name, aero_reading=None))
+    from_spec = StudySpec.from_dict({"job": "modes", "params": name}).params
+    assert json.loads(json.dumps(from_cli.to_dict())) == from_spec

@@ -157,8 +157,8 @@ def add_airship_arguments(group) -> None:
         "--params",
         default=None,
         metavar="FILE.toml",
-        help="airship parameter TOML file, or the name of an example parameter set "
-        "(as500_two_tanks, as500_ballonets, as500_twin; docs/model.md); default: AS500",
+        help="airship parameter TOML file, or the name of a built-in parameter set "
+        "(AS500, as500_two_tanks, as500_ballonets, as500_twin; docs/model.md); default: AS500",
     )
     group.add_argument(
         "--aero-reading",
@@ -177,6 +177,8 @@ def params_from_args(args):
     from ..errors import InputError
     from ..params import EXAMPLES, AirshipParams
 
+    if args.params and args.params.upper() == "AS500" and not Path(args.params).exists():
+        return AirshipParams.as500(args.aero_reading or "figures")  # by name, as a spec takes it
     if args.params:
         if args.aero_reading is not None:
             raise InputError(

@@ -37,7 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import AirshipError, InputError
-from ..outputs import OutputFolder, read_manifest, write_text
+from ..outputs import MANIFEST, OutputFolder, read_manifest, write_text
 from ..parallel import ExecutorLike, Finished, ProgressBar, run_unordered
 from .executors import children, local_pool, reap_children
 from .jobs import Chunk, run_chunk
@@ -247,7 +247,7 @@ def run_study(
         isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1
     ):
         raise InputError(f"chunk_size must be a positive integer, got {chunk_size!r}")
-    OutputFolder(out)  # a target that cannot be the folder fails now, not after the cases
+    _check_out(out)  # a target that cannot be the folder fails now, not after the cases
     n = spec.n_cases
     folder = journal_folder(out)
     if resume and not folder.exists():
@@ -291,6 +291,23 @@ def run_study(
     else:
         journal.close()
     return result
+
+
+def _check_out(out: Path) -> None:
+    """Refuse an output folder the study cannot (``/``, no name) or must not replace (a folder
+    of other files: the study replaces its folder as a whole)."""
+    resolved = out.resolve()
+    if out.name in ("", ".", "..") or resolved == Path(resolved.anchor):
+        raise InputError(
+            f"output folder {str(out)!r}: name a folder of its own (e.g. runs/map), not "
+            f"{str(resolved)!r}: the study replaces its folder as a whole"
+        )
+    OutputFolder(out)  # not a file
+    if out.is_dir() and any(out.iterdir()) and not (out / MANIFEST).is_file():
+        raise InputError(
+            f"output folder {str(out)!r} holds files that are not an output set (no "
+            f"{MANIFEST}); the study would replace them all: name a new folder, or empty it"
+        )
 
 
 def _where(executor: ExecutorLike, workers: int | None, n_chunks: int) -> tuple[Any, dict]:
