@@ -154,8 +154,8 @@ class Job:
         self, settings: Mapping, given: Iterable[str], axes: Mapping[str, Sequence]
     ) -> dict[str, str]:
         """The settings the spec gave (``given``: keys of the job's table) that no case would
-        use, with the reason (a spec naming one is refused rather than silently ignored);
-        ``axes`` maps each axis name to its values. Default: none."""
+        use under the checked ``settings``, with the reason (a spec naming one is refused rather
+        than silently ignored); ``axes`` maps each axis name to its values. Default: none."""
         return {}
 
     def has_output(self, name: str, settings: Mapping) -> bool:

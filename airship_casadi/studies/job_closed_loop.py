@@ -112,7 +112,7 @@ class ClosedLoop(Job):
     default_plot = "loop.max_pitch_error_deg"
 
     def default_settings(self, table: Any) -> dict:
-        """The defaults of the settings table (module docstring)."""
+        """The defaults of the settings table (module docstring), whatever the ``table``."""
         return json.loads(json.dumps(_DEFAULTS))
 
     def settings(self, table: Any, where: str, params: AirshipParams) -> dict:
@@ -163,8 +163,8 @@ class ClosedLoop(Job):
         self, settings: Mapping, given: Iterable[str], axes: Mapping[str, Sequence]
     ) -> dict[str, str]:
         """The settings in ``given`` that no case uses and why: ``horizon`` without the NMPC,
-        ``seed`` and ``w20`` without turbulence, ``gust`` without the gust condition (``axes``:
-        the study's axis values by name)."""
+        ``seed`` and ``w20`` without turbulence, ``gust`` without the gust condition
+        (``settings`` and ``axes`` as for :meth:`Job.unused_settings`)."""
         controllers = set(axes.get("controller", [settings["controller"]]))
         kind = settings["condition"]
         rules = {
@@ -176,8 +176,8 @@ class ClosedLoop(Job):
         return {k: why for k, (used, why) in rules.items() if k in given and not used}
 
     def has_output(self, name: str, settings: Mapping) -> bool:
-        """``loop.<metric>`` of a metric the table keeps (module docstring); ``settings`` as for
-        :meth:`Job.has_output`."""
+        """Whether ``name`` is an output: ``loop.<metric>`` of a metric the table keeps (module
+        docstring); ``settings`` as for :meth:`Job.has_output`."""
         metric = name.removeprefix("loop.")
         return (
             name != metric and metric not in WALL_CLOCK_METRICS and bool(_METRIC.fullmatch(metric))

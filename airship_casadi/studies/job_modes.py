@@ -115,7 +115,7 @@ class TrimModes(Job):
         return self.fields.get(name)
 
     def default_settings(self, table: Any) -> dict:
-        """The defaults of the settings table (module docstring)."""
+        """The defaults of the settings table (module docstring), whatever the ``table``."""
         return json.loads(json.dumps(_DEFAULTS))
 
     def settings(self, table: Any, where: str, params: AirshipParams) -> dict:
@@ -180,9 +180,9 @@ class TrimModes(Job):
         return out
 
     def has_output(self, name: str, settings: Mapping) -> bool:
-        """The declared outputs, any ``trim.<name>`` (every trimmed state and control) and
-        ``<mode>.<attribute>`` of a named mode (``pitch_pendulum.damping``); ``settings`` as for
-        :meth:`Job.has_output`."""
+        """Whether ``name`` is an output: the declared outputs, any ``trim.<name>`` (every trimmed
+        state and control) and ``<mode>.<attribute>`` of a named mode (``pitch_pendulum.damping``);
+        ``settings`` as for :meth:`Job.has_output`."""
         group, _, attribute = name.rpartition(".")
         return (
             name in self.outputs

@@ -101,7 +101,7 @@ class OcpPlans(Job):
 
     def default_settings(self, table: Any) -> dict:
         """The problem's keyword arguments and their defaults, and ``replay = true``, for the
-        ``problem`` the table names (default ``gust``)."""
+        ``problem`` the settings ``table`` names (default ``gust``)."""
         problem = table.get("problem", "gust") if isinstance(table, Mapping) else "gust"
         return {"problem": problem, "replay": True, **_keywords(problem)}
 
@@ -181,8 +181,8 @@ class OcpPlans(Job):
         return out
 
     def has_output(self, name: str, settings: Mapping) -> bool:
-        """The plan's outputs, ``plan.<control>.min|max`` and, with the replay, the replay's
-        (module docstring); ``settings`` as for :meth:`Job.has_output`."""
+        """Whether ``name`` is an output: the plan's outputs, ``plan.<control>.min|max`` and, with
+        the replay, the replay's (module docstring); ``settings`` as for :meth:`Job.has_output`."""
         parts = name.split(".")
         return (
             name in self.outputs

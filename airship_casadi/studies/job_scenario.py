@@ -88,7 +88,7 @@ class ScenarioMetrics(Job):
     default_plot = "theta.max"
 
     def default_settings(self, table: Any) -> dict:
-        """The defaults of the settings table (module docstring)."""
+        """The defaults of the settings table (module docstring), whatever the ``table``."""
         return json.loads(json.dumps(_DEFAULTS))
 
     def settings(self, table: Any, where: str, params: AirshipParams) -> dict:
@@ -205,8 +205,8 @@ class ScenarioMetrics(Job):
         return prepared["starts"][key]
 
     def has_output(self, name: str, settings: Mapping) -> bool:
-        """``<channel>.<statistic>`` of a summarised channel (``theta.max``); ``settings`` as for
-        :meth:`Job.has_output`."""
+        """Whether ``name`` is an output: ``<channel>.<statistic>`` of a summarised channel
+        (``theta.max``); ``settings`` as for :meth:`Job.has_output`."""
         channel, _, statistic = name.rpartition(".")
         return channel in settings["channels"] and statistic in STATISTICS
 
