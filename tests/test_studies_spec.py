@@ -281,6 +281,18 @@ def test_the_plot_draws_names_as_categories_and_angles_in_degrees():
             r"^closed_loop\.gust\[0\] must be a number, got 'a'",
         ),
         (
+            {"job": "closed_loop", "closed_loop": {"condition": "gust", "gust": [-10, 6000, 20]}},
+            r"^closed_loop\.gust: gust\.start = 6000 s is after the end of the flight",
+        ),
+        (
+            {
+                "job": "closed_loop",
+                "closed_loop": {"condition": "gust"},
+                "grid": {"gust.start": [100.0, 5000.0]},
+            },
+            r"^grid\.gust\.start\[1\] = 5000\.0: gust\.start = 5000 s is after the end",
+        ),
+        (
             {"job": "closed_loop", "closed_loop": {"horizon": 300.0}},
             r"^closed_loop\.horizon: no case uses it \(only the nmpc controller has a horizon\)",
         ),

@@ -151,6 +151,11 @@ class ClosedLoop(Job):
                 )
         s["w20"] = Field("w20", float, "m/s").coerce(s["w20"], f"{where}.w20")
         s["seed"] = Field("seed", int).coerce(s["seed"], f"{where}.seed")
+        if s["condition"] == "gust":
+            try:
+                self.check_values(s, {})
+            except InputError as exc:
+                raise InputError(f"{where}.gust: {exc}") from None
         try:
             _condition(s, {})
             ControllerSettings(s["ts"], s["duration"], tuple(s["controls"]), s["horizon"])
@@ -185,8 +190,8 @@ class ClosedLoop(Job):
 
     def check_values(self, settings: Mapping, values: Mapping[str, Any]) -> None:
         """Turbulence fields need the ``turbulence`` condition and gust fields the ``gust``
-        condition; the values must make a valid condition (``settings`` and ``values`` as for
-        :meth:`Job.check_values`)."""
+        condition; the values must make a valid condition, with the gust starting within the
+        flight (``settings`` and ``values`` as for :meth:`Job.check_values`)."""
         for name in values:
             needs = name.split(".")[0] if name.split(".")[0] in ("turbulence", "gust") else None
             if needs and settings["condition"] != needs:
@@ -198,6 +203,12 @@ class ClosedLoop(Job):
             _condition(settings, values)
         except ParameterError as exc:
             raise InputError(str(exc)) from None
+        start = values.get("gust.start", settings["gust"][1])
+        if settings["condition"] == "gust" and start >= settings["duration"]:
+            raise InputError(
+                f"gust.start = {start:g} s is after the end of the flight (duration "
+                f"{settings['duration']:g} s): the gust would never act"
+            )
 
     def prepare(
         self, params: AirshipParams, settings: Mapping, codegen: CodegenLike, context: Mapping
