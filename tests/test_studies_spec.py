@@ -293,6 +293,14 @@ def test_the_plot_draws_names_as_categories_and_angles_in_degrees():
             r"^grid\.gust\.start\[1\] = 5000\.0: gust\.start = 5000 s is after the end",
         ),
         (
+            {
+                "job": "scenario",
+                "scenario": {"turbulence": {"seed": 3}},
+                "sample": {"n": 2, "seed": 0, "axes": {"turbulence.seed": {"integers": [0, 9]}}},
+            },
+            r"^scenario\.turbulence\.seed: no case uses it \(the axis turbulence\.seed sets",
+        ),
+        (
             {"job": "closed_loop", "closed_loop": {"horizon": 300.0}},
             r"^closed_loop\.horizon: no case uses it \(only the nmpc controller has a horizon\)",
         ),

@@ -25,7 +25,7 @@ Outputs per channel ``c`` over the window samples: ``c.min``, ``c.max``, ``c.mea
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any, ClassVar
 
 import numpy as np
@@ -119,6 +119,21 @@ class ScenarioMetrics(Job):
         if s["turbulence"] is not None:
             s["turbulence"] = _turbulence(s["turbulence"], f"{where}.turbulence")
         return s
+
+    def unused_settings(
+        self, settings: Mapping, given: Iterable[str], axes: Mapping[str, Sequence]
+    ) -> dict[str, str]:
+        """A ``turbulence`` table's ``seed`` or ``sigma`` that the axis of the same name sets in
+        every case (``settings``, ``given`` and ``axes`` as for :meth:`Job.unused_settings`)."""
+        table = settings["turbulence"] if "turbulence" in given else None
+        if table is None:
+            return {}
+        defaults = _turbulence({}, "turbulence")
+        return {
+            f"turbulence.{key}": f"the axis turbulence.{key} sets it in every case"
+            for key in ("seed", "sigma")
+            if f"turbulence.{key}" in axes and table[key] != defaults[key]
+        }
 
     def check_values(self, settings: Mapping, values: Mapping[str, Any]) -> None:
         """The fuel fraction must lie in [0, 1], gust lengths be > 0, intensities >= 0
