@@ -3,8 +3,9 @@ grid or a seeded random sample — on local processes or a Dask cluster, into on
 
 The spec file is described in ``docs/studies.md`` (and :mod:`airship_casadi.studies.spec`);
 values in it are SI, angles in radians. Exit status: 0 when every case succeeded, 1 when some
-failed or were lost (their rows say why), 2 for a bad spec or option, 130 when interrupted (the
-finished rows stay in ``DIR.partial``; ``--resume`` runs the rest).
+failed or were lost (their rows say why), 2 for a bad spec or option (or a Dask scheduler that
+went away mid-study), 130 when interrupted (in both cases the finished rows stay in
+``DIR.partial``; ``--resume`` runs the rest).
 """
 
 from __future__ import annotations

@@ -18,7 +18,15 @@ TOML file) and an output folder ``DIR``:
    workers, so that ``resume`` can run it again.
 
 Interrupted (Ctrl-C, a killed process), the journal keeps every finished row; ``resume=True``
-(``--resume``) runs only the cases without one. A worker lost mid-study costs nothing but time:
+(``--resume``) runs only the cases without one — found in one pass over a set of the cases done,
+after every journal line was checked (a bad one is an :class:`~airship_casadi.errors.InputError`
+naming the file and line); a complete study already in ``DIR`` is checked against its manifest
+before it is returned. An executor that goes away (a Dask scheduler killed mid-study: its
+running tasks are cancelled) stops the study with an
+:class:`~airship_casadi.errors.AirshipError` saying so and how many cases were kept — those
+cases are not counted as failed or lost, and a resume runs them. On a local pool, worker
+processes started during the study and still running when it ends are stopped
+(:func:`~airship_casadi.studies.executors.reap_children`). A worker lost mid-study costs nothing but time:
 its cases are run again, and since no case depends on another (each starts from its own initial
 guess) the table ends identical to a run without the fault.
 """
