@@ -26,9 +26,9 @@ running tasks are cancelled) stops the study with an
 :class:`~airship_casadi.errors.AirshipError` saying so and how many cases were kept — those
 cases are not counted as failed or lost, and a resume runs them. On a local pool, worker
 processes started during the study and still running when it ends are stopped
-(:func:`~airship_casadi.studies.executors.reap_children`). A worker lost mid-study costs nothing but time:
-its cases are run again, and since no case depends on another (each starts from its own initial
-guess) the table ends identical to a run without the fault.
+(:func:`~airship_casadi.studies.executors.reap_children`). A worker lost mid-study costs
+nothing but time: its cases are run again, and since no case depends on another (each starts
+from its own initial guess) the table ends identical to a run without the fault.
 """
 
 from __future__ import annotations
