@@ -5,8 +5,11 @@ cluster's ports, and local workers left by an interrupted pool start. Loopback o
 from __future__ import annotations
 
 import contextlib
+import functools
 import multiprocessing
+import shutil
 import socket
+import subprocess
 import threading
 import time
 from collections.abc import Iterator
@@ -193,3 +196,93 @@ def test_local_workers_left_running_are_ended_in_bounded_time():
     reap_children(before, timeout=2.0)
     assert time.monotonic() - t0 < 6
     assert not any(p.is_alive() for p in procs) and not multiprocessing.active_children()
+
+
+def _certificates(folder) -> dict:
+    """A CA and one certificate it signed (for 127.0.0.1), made with the openssl command."""
+    run = functools.partial(subprocess.run, check=True, capture_output=True, cwd=folder)
+    run(
+        [
+            "openssl",
+            "req",
+            "-x509",
+            "-newkey",
+            "rsa:2048",
+            "-nodes",
+            "-days",
+            "1",
+            "-subj",
+            "/CN=test-ca",
+            "-keyout",
+            "ca.key",
+            "-out",
+            "ca.pem",
+        ]
+    )
+    run(
+        [
+            "openssl",
+            "req",
+            "-newkey",
+            "rsa:2048",
+            "-nodes",
+            "-subj",
+            "/CN=127.0.0.1",
+            "-keyout",
+            "node.key",
+            "-out",
+            "node.csr",
+        ]
+    )
+    (folder / "san.cnf").write_text("subjectAltName=IP:127.0.0.1\n")
+    run(
+        [
+            "openssl",
+            "x509",
+            "-req",
+            "-in",
+            "node.csr",
+            "-CA",
+            "ca.pem",
+            "-CAkey",
+            "ca.key",
+            "-CAcreateserial",
+            "-days",
+            "1",
+            "-extfile",
+            "san.cnf",
+            "-out",
+            "node.pem",
+        ]
+    )
+    return {"ca_file": folder / "ca.pem", "cert": folder / "node.pem", "key": folder / "node.key"}
+
+
+@pytest.mark.skipif(shutil.which("openssl") is None, reason="needs the openssl command")
+def test_a_tls_scheduler_is_reached_with_certificates_and_refused_without(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    files = _certificates(tmp_path)
+    security = executors._security(distributed, files)
+    security.tls_scheduler_cert, security.tls_scheduler_key = str(files["cert"]), str(files["key"])
+    security.tls_worker_cert, security.tls_worker_key = str(files["cert"]), str(files["key"])
+    with distributed.LocalCluster(
+        n_workers=1,
+        threads_per_worker=1,
+        processes=False,
+        protocol="tls",
+        host="127.0.0.1",
+        dashboard_address="127.0.0.1:0",
+        security=security,
+    ) as cluster:
+        address = cluster.scheduler_address
+        assert address.startswith("tls://127.0.0.1:")
+        with study_executor(scheduler=address, tls=files, connect_timeout=10.0) as ex:
+            assert ex.workers == 1 and f"the Dask scheduler at {address}" in ex.description
+            assert ex.executor.submit(abs, -3).result(timeout=30) == 3
+        with pytest.raises(InputError, match="is a TLS address: give the certificate files"):
+            enter(scheduler=address)
+        # the TLS port spoken to in plain TCP: the probe is refused, nothing hangs
+        t0 = time.monotonic()
+        with pytest.raises(InputError, match=r"Dask handshake|not as a Dask scheduler|closed"):
+            probe_scheduler(address.replace("tls://", "tcp://"), 2.0)
+        assert time.monotonic() - t0 < 6
