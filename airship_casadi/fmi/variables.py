@@ -1,0 +1,289 @@
+"""The FMU's variables and the CasADi Functions its C code is generated from.
+
+:class:`FmuInterface` describes one airship's FMU: every variable (its name, value reference,
+causality, unit, description and start value) and the two Functions compiled into the binary:
+
+* ``fmu_eval(x, v, p) -> (xdot, y)``: the dynamics :attr:`AirshipModel.f` and the derived outputs
+  :attr:`AirshipModel.outputs` (flattened), with ``v = [controls; wind]`` and ``p`` the tunable
+  parameters;
+* ``fmu_fwd(x, v, p, dx, dv) -> (dxdot, dy)``: their exact directional derivatives (forward-mode
+  AD) along the seeds ``dx``, ``dv``, behind ``fmi2GetDirectionalDerivative`` /
+  ``fmi3GetDirectionalDerivative``.
+
+Names, units and descriptions come from :mod:`airship_casadi.layout` (states, controls, wind) and
+from the model's outputs; nothing is addressed by a numeric offset: every block of value
+references is laid out in the order of its layout.
+
+Tunable parameters. The SX model holds the airship's parameters as constants. The FMU builds the
+same equations (:meth:`AirshipModel._build`, the model's one derivation) once more with a few
+scalar parameters replaced by symbols, which become the Function input ``p``: the rigid mass, the
+air density, the nineteen aerodynamic coefficients and each engine's burn rate
+(:data:`TUNABLE_SCALARS`). At their nominal values the result equals ``model.f`` exactly (a test
+checks it); every other parameter (geometry, inertia, tanks, gravity, added masses …) is fixed at
+export.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+from functools import cached_property
+
+import casadi as ca
+import numpy as np
+
+from ..errors import InputError
+from ..layout import OUTPUT_UNITS
+from ..model import _OUTPUT_DOC, AirshipModel
+from ..params import AERO_NAMES, AirshipParams
+
+__all__ = [
+    "Variable",
+    "FmuInterface",
+    "TUNABLE_SCALARS",
+    "STEP_NAME",
+    "DEFAULT_STEP",
+    "modelica_unit",
+]
+
+#: The top-level scalar parameters the FMU exposes (name, unit, description); the aerodynamic
+#: coefficients (``aero.<name>``) and each engine's burn rate (``engines[i].burn_rate``) follow.
+TUNABLE_SCALARS: tuple[tuple[str, str, str], ...] = (
+    ("rigid_mass", "kg", "mass of the airship without fuel (rigid part)"),
+    ("air_density", "kg/m^3", "air density (aerodynamics, added masses, buoyancy)"),
+)
+#: Name of the co-simulation parameter: the largest RK4 sub-step inside a communication step.
+STEP_NAME = "rk4_max_step"
+#: Its default (s): 0.05 s, the project's RK4 default step.
+DEFAULT_STEP = 0.05
+
+
+def modelica_unit(unit: str) -> str:
+    """A layout unit in the Modelica/FMI unit syntax (``m/s^2`` → ``m/s2``, ``kg m^2`` →
+    ``kg.m2``).
+
+    Parameters
+    ----------
+    unit : str
+        A unit as :mod:`airship_casadi.layout` writes it.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> modelica_unit("kg m^2"), modelica_unit("kg/(N s)")
+    ('kg.m2', 'kg/(N.s)')
+    """
+    return unit.replace("^", "").replace(" ", ".")
+
+
+@dataclass(frozen=True)
+class Variable:
+    """One variable of the FMU.
+
+    Parameters
+    ----------
+    name : str
+        FMI name (structured naming: ``der(theta)``, ``cm[2]``, ``aero.CM4``).
+    vr : int
+        Value reference.
+    kind : str
+        ``"time"``, ``"state"``, ``"derivative"``, ``"input"``, ``"output"``, ``"parameter"``.
+    unit : str
+        Unit, Modelica syntax (``""``: none).
+    description : str
+        What it is (frames, signs).
+    start : float or None
+        Start value (states, inputs, parameters), ``None`` for calculated variables.
+    state : str or None
+        For a derivative, the name of its state.
+    """
+
+    name: str
+    vr: int
+    kind: str
+    unit: str
+    description: str
+    start: float | None = None
+    state: str | None = None
+
+
+def _indexed_names(name: str, shape: tuple[int, int]) -> list[str]:
+    """Structured names of the entries of an output of ``shape``, in CasADi's (column-major)
+    order: ``name`` for a scalar, ``name[i]`` for a vector, ``name[i,j]`` for a matrix."""
+    rows, cols = shape
+    if rows * cols == 1:
+        return [name]
+    if rows == 1 or cols == 1:
+        return [f"{name}[{i + 1}]" for i in range(rows * cols)]
+    return [f"{name}[{i + 1},{j + 1}]" for j in range(cols) for i in range(rows)]
+
+
+class FmuInterface:
+    """The variables and generated Functions of one airship's FMU.
+
+    Parameters
+    ----------
+    model : AirshipModel
+        The model exported (its parameters, layout and term switches).
+    x0 : array_like, optional
+        Start values of the states (``model.state_names``; SI, rad); default
+        ``model.hover_state()`` (level hover at 20 m, nominal fuel).
+
+    Examples
+    --------
+    >>> from airship_casadi import AirshipModel, AirshipParams
+    >>> fmu = FmuInterface(AirshipModel(AirshipParams.as500()))
+    >>> [v.name for v in fmu.of_kind("state")][4:6], fmu.variable("der(theta)").unit
+    (['theta', 'psi'], 'rad/s')
+    >>> fmu.variable("aero.CM4").start
+    0.1291
+    """
+
+    def __init__(self, model: AirshipModel, x0=None):
+        if not isinstance(model, AirshipModel):
+            raise InputError(f"model must be an AirshipModel, got {type(model).__name__}")
+        self.model = model
+        self.x0 = model.hover_state() if x0 is None else model.check_state(x0)
+        lay = model.layout
+        self.parameters = self._parameter_rows(model.params)
+        out: list[Variable] = [Variable("time", 0, "time", "s", "simulation time")]
+
+        def add(kind, name, unit, description, start=None, state=None):
+            vr = len(out)
+            out.append(Variable(name, vr, kind, modelica_unit(unit), description, start, state))
+
+        for name, value in zip(lay.state.names, self.x0):
+            add("state", name, lay.state.units[name], lay.state.descriptions[name], float(value))
+        for name in lay.state.names:
+            unit = lay.state.units[name]
+            rate = f"{unit}^2" if unit.endswith("/s") else f"{unit}/s"
+            add("derivative", f"der({name})", rate, f"rate of {name}", state=name)
+        for layout in (lay.control, lay.wind):
+            for name in layout.names:
+                add("input", name, layout.units[name], layout.descriptions[name], 0.0)
+        fn = model.outputs
+        for i, name in enumerate(model.output_names):
+            shape = (fn.size1_out(i), fn.size2_out(i))
+            for entry in _indexed_names(name, shape):
+                add("output", entry, OUTPUT_UNITS[name], _OUTPUT_DOC[name])
+        for name, unit, description, value in self.parameters:
+            add("parameter", name, unit, description, value)
+        add(
+            "parameter",
+            STEP_NAME,
+            "s",
+            "co-simulation only: largest RK4 sub-step inside a communication step",
+            DEFAULT_STEP,
+        )
+        self.variables: tuple[Variable, ...] = tuple(out)
+        self._by_name = {v.name: v for v in self.variables}
+
+    # ------------------------------------------------------------------ lookup
+    def of_kind(self, kind: str) -> tuple[Variable, ...]:
+        """The variables of one ``kind`` (``"state"``, ``"input"`` …), in value-reference order."""
+        return tuple(v for v in self.variables if v.kind == kind)
+
+    def variable(self, name: str) -> Variable:
+        """The variable called ``name``; :class:`~airship_casadi.errors.InputError` if none."""
+        try:
+            return self._by_name[name]
+        except KeyError:
+            raise InputError(f"the FMU has no variable {name!r}") from None
+
+    def first_vr(self, kind: str) -> int:
+        """Value reference of the first variable of ``kind`` (the blocks are contiguous)."""
+        block = self.of_kind(kind)
+        return block[0].vr if block else len(self.variables)
+
+    @property
+    def sizes(self) -> dict[str, int]:
+        """Numbers of states, inputs (controls and wind), outputs and tunable parameters."""
+        return {
+            "nx": self.model.nx,
+            "nv": self.model.nu + self.model.nw,
+            "ny": len(self.of_kind("output")),
+            "np": len(self.parameters),
+        }
+
+    # ------------------------------------------------------------------ parameters
+    @staticmethod
+    def _parameter_rows(params: AirshipParams) -> list[tuple[str, str, str, float]]:
+        """(name, unit, description, value) of every tunable parameter, in input order."""
+        rows = [(n, u, d, float(getattr(params, n))) for n, u, d in TUNABLE_SCALARS]
+        for name in AERO_NAMES:
+            force = name[1] in "XYZ"
+            rows.append(
+                (
+                    f"aero.{name}",
+                    "m^2" if force else "m^3",
+                    f"dimensional {'force' if force else 'moment'} coefficient {name} of Eq. (42)",
+                    float(getattr(params.aero, name)),
+                )
+            )
+        for i, e in enumerate(params.engines):
+            rows.append(
+                (
+                    f"engines[{i + 1}].burn_rate",
+                    "kg/(N s)",
+                    f"fuel flow per unit thrust of engine {e.name!r}",
+                    float(e.burn_rate),
+                )
+            )
+        return [(n, modelica_unit(u), d, v) for n, u, d, v in rows]
+
+    def _symbolic_params(self) -> tuple[AirshipParams, ca.SX]:
+        """A copy of the parameters whose tunable scalars are SX symbols, and those symbols."""
+        prm = self.model.params
+        syms = {name: ca.SX.sym(name) for name, _, _, _ in self.parameters}
+        aero = copy.copy(prm.aero)
+        for name in AERO_NAMES:
+            object.__setattr__(aero, name, syms[f"aero.{name}"])
+        engines = []
+        for i, e in enumerate(prm.engines):
+            engine = copy.copy(e)
+            object.__setattr__(engine, "burn_rate", syms[f"engines[{i + 1}].burn_rate"])
+            engines.append(engine)
+        sym = copy.copy(prm)
+        for name, _, _ in TUNABLE_SCALARS:
+            object.__setattr__(sym, name, syms[name])
+        object.__setattr__(sym, "aero", aero)
+        object.__setattr__(sym, "engines", tuple(engines))
+        return sym, ca.vertcat(*syms.values())
+
+    @property
+    def parameter_values(self) -> np.ndarray:
+        """The nominal values of the tunable parameters (the model's)."""
+        return np.array([v for _, _, _, v in self.parameters])
+
+    # ------------------------------------------------------------------ Functions
+    @cached_property
+    def functions(self) -> tuple[ca.Function, ca.Function]:
+        """``(fmu_eval, fmu_fwd)``, see the module docstring."""
+        m = self.model
+        x = ca.SX.sym("x", m.nx)
+        v = ca.SX.sym("v", m.nu + m.nw)
+        sym_params, p = self._symbolic_params()
+        symbolic = copy.copy(m)
+        symbolic.params = sym_params
+        u, w = ca.vertsplit(v, [0, m.nu, m.nu + m.nw])
+        xdot, outputs = symbolic._build(x, u, w)
+        y = ca.vertcat(*(ca.vec(outputs[n]) for n in m.output_names))
+        # dense outputs: the C code reads every entry (structural zeros included)
+        fmu_eval = ca.Function(
+            "fmu_eval", [x, v, p], [ca.densify(xdot), ca.densify(y)], ["x", "v", "p"], ["xdot", "y"]
+        )
+        dx, dv = ca.SX.sym("dx", m.nx), ca.SX.sym("dv", m.nu + m.nw)
+        z, dz = ca.vertcat(x, v), ca.vertcat(dx, dv)
+        both = ca.vertcat(xdot, y)
+        d = ca.jtimes(both, z, dz)
+        fmu_fwd = ca.Function(
+            "fmu_fwd",
+            [x, v, p, dx, dv],
+            [ca.densify(d[: m.nx]), ca.densify(d[m.nx :])],
+            ["x", "v", "p", "dx", "dv"],
+            ["dxdot", "dy"],
+        )
+        return fmu_eval, fmu_fwd
