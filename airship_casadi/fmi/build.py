@@ -29,7 +29,7 @@ from pathlib import Path
 
 import casadi as ca
 
-from ..codegen import find_compiler
+from ..codegen import DEFAULT_FLAGS, find_compiler
 from ..errors import CompilationError, InputError
 from ..model import AirshipModel
 from ..outputs import atomic_file
@@ -40,8 +40,10 @@ from .variables import DEFAULT_STEP, FmuInterface
 
 __all__ = ["export_fmu", "platform_folder", "COMPILE_FLAGS", "NO_COMPILER"]
 
-#: Flags of the compilation of the binary (plus ``-o`` and ``-lm``).
-COMPILE_FLAGS = ("-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-Wno-unused-function")
+#: Flags of the compilation of the binary (plus ``-o`` and ``-lm``): the optimisation level of
+#: :mod:`airship_casadi.codegen` (-O1: as fast as -O2 for the model's functions, compiled in
+#: half the time).
+COMPILE_FLAGS = (*DEFAULT_FLAGS, "-fPIC", "-shared", "-fvisibility=hidden", "-Wno-unused-function")
 #: The message when no C compiler is found.
 NO_COMPILER = (
     "no C compiler found: the FMU's binary is compiled with the system C compiler (install "

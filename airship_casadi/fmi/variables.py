@@ -36,6 +36,7 @@ from ..errors import InputError
 from ..layout import OUTPUT_UNITS
 from ..model import _OUTPUT_DOC, AirshipModel
 from ..params import AERO_NAMES, AirshipParams
+from ..settings import IntegratorOptions
 
 __all__ = [
     "Variable",
@@ -54,8 +55,8 @@ TUNABLE_SCALARS: tuple[tuple[str, str, str], ...] = (
 )
 #: Name of the co-simulation parameter: the largest RK4 sub-step inside a communication step.
 STEP_NAME = "rk4_max_step"
-#: Its default (s): 0.05 s, the project's RK4 default step.
-DEFAULT_STEP = 0.05
+#: Its default (s): the RK4 step of the project's simulator (``IntegratorOptions``).
+DEFAULT_STEP = IntegratorOptions().rk4_max_step
 
 
 def modelica_unit(unit: str) -> str:

@@ -2,7 +2,7 @@
  * airship_config.h says). The FMI types are declared here, by their definition in the FMI 2.0
  * standard (section 2.1), so the FMU builds from these sources alone:
  *
- *     cc -O2 -fPIC -shared -fvisibility=hidden airship_fmi2.c -o <modelIdentifier>.so -lm
+ *     cc -O1 -fPIC -shared -fvisibility=hidden airship_fmi2.c -o <modelIdentifier>.so -lm
  */
 
 #include <stddef.h>
@@ -416,9 +416,9 @@ FMI2_EXPORT fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKin
 
 FMI2_EXPORT fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s,
                                             fmi2Boolean* value) {
-    (void)s;
-    (void)value;
-    return unsupported(c, "fmi2GetBooleanStatus");
+    if (s != fmi2Terminated) return unsupported(c, "fmi2GetBooleanStatus of this kind");
+    *value = 0; /* a discarded step may be retried with a shorter one */
+    return fmi2OK;
 }
 
 FMI2_EXPORT fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s,

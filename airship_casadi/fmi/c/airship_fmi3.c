@@ -2,7 +2,7 @@
  * airship_config.h says; no scheduled execution). The FMI types are declared here, by their
  * definition in the FMI 3.0 standard (section 2.2), so the FMU builds from these sources alone:
  *
- *     cc -O2 -fPIC -shared -fvisibility=hidden airship_fmi3.c -o <modelIdentifier>.so -lm
+ *     cc -O1 -fPIC -shared -fvisibility=hidden airship_fmi3.c -o <modelIdentifier>.so -lm
  */
 
 #include <stdbool.h>
