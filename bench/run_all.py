@@ -39,6 +39,7 @@ BENCHMARKS: tuple[tuple[str, str], ...] = (
     ("bench_sweep", "Parallel scenario sweep"),
     ("bench_control", "Closed-loop control through the fuel burn"),
     ("bench_studies", "Parameter studies (local processes, Dask)"),
+    ("bench_fmi", "The FMU in FMPy (model exchange, co-simulation)"),
 )
 
 

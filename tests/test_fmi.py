@@ -141,9 +141,21 @@ def test_model_description_names_every_variable_with_units(fmus, interface):
     assert {v.name for v in md3.modelVariables} == set(by_name) | {"time"}
 
 
-def test_the_generated_functions_are_the_models(interface):
+@pytest.mark.parametrize(
+    "model",
+    [
+        AirshipModel(AirshipParams.as500()),
+        AirshipModel(AirshipParams.as500(), time_varying_mass=False),
+        AirshipModel(AirshipParams.as500(), hull_gradient=True),
+        AirshipModel(AirshipParams.example("as500_two_tanks")),
+        AirshipModel(AirshipParams.example("as500_ballonets")),
+        AirshipModel(AirshipParams.example("as500_twin")),
+    ],
+    ids=["as500", "frozen-fuel", "hull-gradient", "two-tanks", "ballonets", "twin"],
+)
+def test_the_generated_functions_are_the_models(model):
     """At the nominal parameters fmu_eval is model.f and model.outputs, at random points."""
-    model = interface.model
+    interface = FmuInterface(model)
     fmu_eval, _ = interface.functions
     rng = np.random.default_rng(7)
     for _ in range(5):

@@ -10,7 +10,11 @@
 
 #include "airship_core.c"
 
+#if defined(_WIN32)
+#define FMI2_EXPORT __declspec(dllexport)
+#else
 #define FMI2_EXPORT __attribute__((visibility("default")))
+#endif
 
 typedef void* fmi2Component;
 typedef void* fmi2ComponentEnvironment;

@@ -12,7 +12,11 @@
 
 #include "airship_core.c"
 
+#if defined(_WIN32)
+#define FMI3_EXPORT __declspec(dllexport)
+#else
 #define FMI3_EXPORT __attribute__((visibility("default")))
+#endif
 
 typedef void* fmi3Instance;
 typedef void* fmi3InstanceEnvironment;
