@@ -45,6 +45,7 @@ __all__ = [
     "STEP_NAME",
     "DEFAULT_STEP",
     "modelica_unit",
+    "PER_CHANNEL",
 ]
 
 #: The top-level scalar parameters the FMU exposes (name, unit, description); the aerodynamic
@@ -111,15 +112,41 @@ class Variable:
     state: str | None = None
 
 
-def _indexed_names(name: str, shape: tuple[int, int]) -> list[str]:
-    """Structured names of the entries of an output of ``shape``, in CasADi's (column-major)
-    order: ``name`` for a scalar, ``name[i]`` for a vector, ``name[i,j]`` for a matrix."""
+#: Outputs with one column per tank, engine or ballonet (the family that names the columns):
+#: always indexed by it, ``fuel_flow[1]`` even for one tank.
+PER_CHANNEL: dict[str, str] = {
+    "fuel_cm": "tanks",
+    "fuel_cm_dot": "tanks",
+    "fuel_cm_ddot": "tanks",
+    "fuel_flow": "tanks",
+    "thrust": "engines",
+    "air_flow": "ballonets",
+}
+_AXES = ("x", "y", "z")
+
+
+def _entries(name: str, shape: tuple[int, int], params: AirshipParams) -> list[tuple[str, str]]:
+    """(structured name, what it is) of each entry of the output ``name`` of ``shape``, in
+    CasADi's column-major order: ``name`` for a scalar, ``name[i]`` for a body-axes vector
+    (i = 1, 2, 3: x, y, z) or a row of channels, ``name[i,j]`` for a matrix (row i, column j)."""
     rows, cols = shape
-    if rows * cols == 1:
-        return [name]
-    if rows == 1 or cols == 1:
-        return [f"{name}[{i + 1}]" for i in range(rows * cols)]
-    return [f"{name}[{i + 1},{j + 1}]" for j in range(cols) for i in range(rows)]
+    family = PER_CHANNEL.get(name)
+    channels = [c.name for c in getattr(params, family)] if family else []
+    if rows * cols == 1 and not family:
+        return [(name, "")]
+    out = []
+    for j in range(cols):
+        for i in range(rows):
+            if family:
+                channel = f"{family[:-1]} {channels[j]!r}"
+                label = f"{_AXES[i]} component, {channel}" if rows == 3 else channel
+                index = f"{i + 1},{j + 1}" if rows > 1 else f"{j + 1}"
+            elif cols == 1:
+                label, index = f"{_AXES[i]} component", f"{i + 1}"
+            else:
+                label, index = f"{_AXES[i]}{_AXES[j]} entry", f"{i + 1},{j + 1}"
+            out.append((f"{name}[{index}]", label))
+    return out
 
 
 class FmuInterface:
@@ -168,8 +195,9 @@ class FmuInterface:
         fn = model.outputs
         for i, name in enumerate(model.output_names):
             shape = (fn.size1_out(i), fn.size2_out(i))
-            for entry in _indexed_names(name, shape):
-                add("output", entry, OUTPUT_UNITS[name], _OUTPUT_DOC[name])
+            for entry, what in _entries(name, shape, model.params):
+                text = f"{_OUTPUT_DOC[name]}: {what}" if what else _OUTPUT_DOC[name]
+                add("output", entry, OUTPUT_UNITS[name], text)
         for name, unit, description, value in self.parameters:
             add("parameter", name, unit, description, value)
         add(
