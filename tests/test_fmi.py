@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import re
 import shutil
 import subprocess
 import zipfile
@@ -412,3 +413,34 @@ def test_bad_export_options_are_input_errors(tmp_path):
         export_fmu(
             AirshipParams.as500(), tmp_path / "a.fmu", model_identifier="a-b", sources_only=True
         )
+
+
+# ----------------------------------------------------------------------------- the user guide
+GUIDE = Path(__file__).resolve().parents[1] / "docs" / "fmi.md"
+
+
+def test_the_guides_fmpy_example_runs(fmus, tmp_path, monkeypatch):
+    (code,) = re.findall(r"```python\n(.*?)```", GUIDE.read_text(), flags=re.S)
+    shutil.copy(fmus[2], tmp_path / "as500.fmu")
+    monkeypatch.chdir(tmp_path)
+    scope: dict = {}
+    exec(compile(code, str(GUIDE), "exec"), scope)
+    assert np.degrees(scope["res"]["theta"][-1]) > 5.0  # the Normal case pitches up
+    assert np.degrees(scope["cs"]["theta"][-1]) > 20.0  # the elevator step more
+
+
+@pytest.mark.parametrize("example", [None, "as500_two_tanks", "as500_ballonets"])
+def test_the_guide_names_every_variable_and_option(example):
+    params = AirshipParams.as500() if example is None else AirshipParams.example(example)
+    text = GUIDE.read_text()
+    for v in FmuInterface(AirshipModel(params)).variables:
+        base = re.sub(r"\[\d+,\d+\]", "[i,j]", v.name)  # matrices: inertia[i,j] …
+        base = re.sub(r"\[\d+\]", "[j]", base)  # channels: thrust[j], engines[j].burn_rate
+        base = re.sub(r"_\d+$", "_1", base)  # families: m_fuel_1 … m_fuel_k
+        if base.startswith("aero."):
+            base = "aero.CX1"  # the coefficients are listed as a range
+        if base.startswith("der("):
+            base = "der(<name>)"
+        assert f"`{v.name}`" in text or f"`{base}" in text, v.name
+    for option in ("--params", "--out", "--fmi-version", "--kind", "--sources-only"):
+        assert f"`{option}" in text
