@@ -312,6 +312,23 @@ def test_directional_derivatives_match_the_linearizer(fmus, interface, tmp_path,
     fmu.freeInstance()
 
 
+def test_the_fmu_refuses_parameters_out_of_range(fmus, tmp_path):
+    """As AirshipParams: rigid_mass and air_density > 0, a burn rate >= 0, rk4_max_step > 0."""
+    from fmpy.fmi1 import FMICallException
+
+    fmu, vr = _instance(fmus[2], tmp_path, 2)
+    for name, bad in (("rigid_mass", -1.0), ("air_density", 0.0), (STEP_NAME, 0.0)):
+        with pytest.raises(FMICallException):
+            fmu.setReal([vr[name]], [bad])
+    with pytest.raises(FMICallException):
+        fmu.setReal([vr["engines[1].burn_rate"]], [-1e-6])
+    fmu.setReal([vr["engines[1].burn_rate"]], [0.0])  # no burn is allowed
+    assert fmu.getReal([vr["rigid_mass"], vr["engines[1].burn_rate"]]) == [18.375, 0.0]
+    md = fmpy.read_model_description(str(fmus[2]))
+    assert {v.name: v.min for v in md.modelVariables}["rigid_mass"] == "0.0"
+    fmu.freeInstance()
+
+
 def test_fmu_state_round_trips_and_serializes(fmus, tmp_path):
     fmu, vr = _instance(fmus[2], tmp_path, 2)
     fmu.setReal([vr["T_main"]], [20.0])

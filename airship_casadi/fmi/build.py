@@ -92,6 +92,9 @@ def _c_array(values) -> str:
 def _config(fmu: FmuInterface, kind: str, token: str) -> str:
     """``airship_config.h``: sizes, value-reference blocks, start values, work sizes."""
     fmu_eval, fmu_fwd = fmu.functions
+    params = fmu.of_kind("parameter")[: fmu.sizes["np"]]
+    low = ["-HUGE_VAL" if v.minimum is None else repr(float(v.minimum)) for v in params]
+    strict = [str(int(v.strict)) for v in params]
     lines = [
         "/* This FMU's sizes, value references and start values (written by airship_casadi"
         f" {__version__}). */",
@@ -119,6 +122,9 @@ def _config(fmu: FmuInterface, kind: str, token: str) -> str:
         f"#define AIRSHIP_DEFAULT_STEP {DEFAULT_STEP!r}",
         f"static const double AIRSHIP_START_X[NX] = {_c_array(fmu.x0)};",
         f"static const double AIRSHIP_START_P[NP] = {_c_array(fmu.parameter_values)};",
+        "/* lower bounds of the parameters (-HUGE_VAL: none) and whether they are strict */",
+        f"static const double AIRSHIP_MIN_P[NP] = {{{', '.join(low)}}};",
+        f"static const int AIRSHIP_STRICT_P[NP] = {{{', '.join(strict)}}};",
         "#endif",
         "",
     ]

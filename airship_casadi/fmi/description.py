@@ -161,6 +161,8 @@ def model_description(
         typed: dict[str, str] = {}
         if v.unit:
             typed["unit"] = v.unit
+        if v.minimum is not None:
+            typed["min"] = _number(v.minimum)
         if v.start is not None:
             typed["start"] = _number(v.start)
         if v.state is not None:

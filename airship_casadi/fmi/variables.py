@@ -48,8 +48,9 @@ __all__ = [
     "PER_CHANNEL",
 ]
 
-#: The top-level scalar parameters the FMU exposes (name, unit, description); the aerodynamic
-#: coefficients (``aero.<name>``) and each engine's burn rate (``engines[i].burn_rate``) follow.
+#: The top-level scalar parameters the FMU exposes (name, unit, description; both > 0, as
+#: ``AirshipParams`` requires); the aerodynamic coefficients (``aero.<name>``, any finite value)
+#: and each engine's burn rate (``engines[i].burn_rate``, >= 0) follow.
 TUNABLE_SCALARS: tuple[tuple[str, str, str], ...] = (
     ("rigid_mass", "kg", "mass of the airship without fuel (rigid part)"),
     ("air_density", "kg/m^3", "air density (aerodynamics, added masses, buoyancy)"),
@@ -101,6 +102,11 @@ class Variable:
         Start value (states, inputs, parameters), ``None`` for calculated variables.
     state : str or None
         For a derivative, the name of its state.
+    minimum : float or None
+        Lower bound of a parameter (``None``: any finite value); the FMU refuses a value below
+        it, or equal to it when ``strict``.
+    strict : bool
+        Whether the bound excludes ``minimum`` itself (``> 0`` rather than ``>= 0``).
     """
 
     name: str
@@ -110,6 +116,8 @@ class Variable:
     description: str
     start: float | None = None
     state: str | None = None
+    minimum: float | None = None
+    strict: bool = False
 
 
 #: Outputs with one column per tank, engine or ballonet (the family that names the columns):
@@ -179,9 +187,11 @@ class FmuInterface:
         self.parameters = self._parameter_rows(model.params)
         out: list[Variable] = [Variable("time", 0, "time", "s", "simulation time")]
 
-        def add(kind, name, unit, description, start=None, state=None):
+        def add(kind, name, unit, description, start=None, state=None, bound=(None, False)):
             vr = len(out)
-            out.append(Variable(name, vr, kind, modelica_unit(unit), description, start, state))
+            out.append(
+                Variable(name, vr, kind, modelica_unit(unit), description, start, state, *bound)
+            )
 
         for name, value in zip(lay.state.names, self.x0):
             add("state", name, lay.state.units[name], lay.state.descriptions[name], float(value))
@@ -198,14 +208,15 @@ class FmuInterface:
             for entry, what in _entries(name, shape, model.params):
                 text = f"{_OUTPUT_DOC[name]}: {what}" if what else _OUTPUT_DOC[name]
                 add("output", entry, OUTPUT_UNITS[name], text)
-        for name, unit, description, value in self.parameters:
-            add("parameter", name, unit, description, value)
+        for name, unit, description, value, bound in self.parameters:
+            add("parameter", name, unit, description, value, bound=bound)
         add(
             "parameter",
             STEP_NAME,
             "s",
             "co-simulation only: largest RK4 sub-step inside a communication step",
             DEFAULT_STEP,
+            bound=(0.0, True),
         )
         self.variables: tuple[Variable, ...] = tuple(out)
         self._by_name = {v.name: v for v in self.variables}
@@ -239,9 +250,10 @@ class FmuInterface:
 
     # ------------------------------------------------------------------ parameters
     @staticmethod
-    def _parameter_rows(params: AirshipParams) -> list[tuple[str, str, str, float]]:
-        """(name, unit, description, value) of every tunable parameter, in input order."""
-        rows = [(n, u, d, float(getattr(params, n))) for n, u, d in TUNABLE_SCALARS]
+    def _parameter_rows(params: AirshipParams) -> list[tuple]:
+        """(name, unit, description, value, (minimum, strict)) of every tunable parameter, in
+        input order; the bounds are those of :class:`~airship_casadi.params.AirshipParams`."""
+        rows = [(n, u, d, float(getattr(params, n)), (0.0, True)) for n, u, d in TUNABLE_SCALARS]
         for name in AERO_NAMES:
             force = name[1] in "XYZ"
             rows.append(
@@ -250,6 +262,7 @@ class FmuInterface:
                     "m^2" if force else "m^3",
                     f"dimensional {'force' if force else 'moment'} coefficient {name} of Eq. (42)",
                     float(getattr(params.aero, name)),
+                    (None, False),
                 )
             )
         for i, e in enumerate(params.engines):
@@ -259,14 +272,15 @@ class FmuInterface:
                     "kg/(N s)",
                     f"fuel flow per unit thrust of engine {e.name!r}",
                     float(e.burn_rate),
+                    (0.0, False),
                 )
             )
-        return [(n, modelica_unit(u), d, v) for n, u, d, v in rows]
+        return [(n, modelica_unit(u), d, v, b) for n, u, d, v, b in rows]
 
     def _symbolic_params(self) -> tuple[AirshipParams, ca.SX]:
         """A copy of the parameters whose tunable scalars are SX symbols, and those symbols."""
         prm = self.model.params
-        syms = {name: ca.SX.sym(name) for name, _, _, _ in self.parameters}
+        syms = {row[0]: ca.SX.sym(row[0]) for row in self.parameters}
         aero = copy.copy(prm.aero)
         for name in AERO_NAMES:
             object.__setattr__(aero, name, syms[f"aero.{name}"])
@@ -285,7 +299,7 @@ class FmuInterface:
     @property
     def parameter_values(self) -> np.ndarray:
         """The nominal values of the tunable parameters (the model's)."""
-        return np.array([v for _, _, _, v in self.parameters])
+        return np.array([row[3] for row in self.parameters])
 
     # ------------------------------------------------------------------ Functions
     @cached_property

@@ -110,7 +110,10 @@ static int core_set(AirshipCore* c, unsigned vr, double value) {
     } else if (in_block(vr, VR_V, NV)) {
         c->s.v[vr - VR_V] = value;
     } else if (in_block(vr, VR_P, NP)) {
-        c->s.p[vr - VR_P] = value;
+        unsigned i = vr - VR_P;
+        if (value < AIRSHIP_MIN_P[i] || (AIRSHIP_STRICT_P[i] && value == AIRSHIP_MIN_P[i]))
+            return CORE_BAD_VALUE;
+        c->s.p[i] = value;
     } else if (vr == VR_STEP) {
         if (!(value > 0.0)) return CORE_BAD_VALUE;
         c->s.step = value;
@@ -217,7 +220,9 @@ static int core_deserialize(const unsigned char* bytes, size_t size, AirshipValu
 static const char* core_message(int status) {
     switch (status) {
         case CORE_BAD_REFERENCE: return "unknown or read-only value reference";
-        case CORE_BAD_VALUE: return "value out of range (not finite, or a step size <= 0)";
+        case CORE_BAD_VALUE:
+            return "value out of range (not finite, or below the parameter's minimum: rigid_mass, "
+                   "air_density and rk4_max_step > 0, burn rates >= 0)";
         case CORE_EVAL_FAILED: return "the model evaluated to a non-finite value";
         default: return "ok";
     }
