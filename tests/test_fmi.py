@@ -421,6 +421,18 @@ def test_the_sources_rebuild_the_fmu(tmp_path, fmus):
     np.testing.assert_array_equal(a["theta"], b["theta"])
 
 
+def test_a_model_exchange_fmu_has_no_co_simulation_or_its_step(tmp_path):
+    path = export_fmu(
+        AirshipParams.as500(), tmp_path / "me.fmu", kind="model-exchange", sources_only=True
+    )
+    assert validate_fmu(str(path)) == []
+    md = fmpy.read_model_description(str(path))
+    assert md.modelExchange is not None and md.coSimulation is None
+    assert STEP_NAME not in {v.name for v in md.modelVariables}
+    config = zipfile.ZipFile(path).read("sources/airship_config.h").decode()
+    assert "#define AIRSHIP_ME 1" in config and "#define AIRSHIP_CS 0" in config
+
+
 def test_bad_export_options_are_input_errors(tmp_path):
     with pytest.raises(InputError, match="kind"):
         export_fmu(AirshipParams.as500(), tmp_path / "a.fmu", kind="hybrid", sources_only=True)
