@@ -35,7 +35,7 @@ from ..model import AirshipModel
 from ..outputs import atomic_file
 from ..params import AirshipParams
 from ..version import __version__
-from .description import KINDS, build_description, model_description
+from .description import FMI_VERSIONS, KINDS, build_description, model_description
 from .variables import DEFAULT_STEP, FmuInterface
 
 __all__ = ["export_fmu", "platform_folder", "COMPILE_FLAGS", "NO_COMPILER"]
@@ -197,8 +197,8 @@ def export_fmu(
         )
     if kind not in KINDS:
         raise InputError(f"kind must be one of {list(KINDS)}, got {kind!r}")
-    if fmi_version not in (2, 3):
-        raise InputError(f"fmi_version must be 2 or 3, got {fmi_version!r}")
+    if fmi_version not in FMI_VERSIONS:
+        raise InputError(f"fmi_version must be one of {list(FMI_VERSIONS)}, got {fmi_version!r}")
     ident = _identifier(model_identifier or model.params.name)
     if model_identifier is not None and ident != model_identifier:
         raise InputError(f"model_identifier must be a C identifier, got {model_identifier!r}")
