@@ -24,7 +24,8 @@ The main entry points are re-exported here:
   :func:`mode_table`; in a wind field :class:`FieldLinearizer`.
 
 Plotting (:mod:`airship_casadi.plotting`) and optimal control (:mod:`airship_casadi.ocp`) are
-imported on demand; ``import airship_casadi`` does not import matplotlib.
+imported on demand; ``import airship_casadi`` imports nothing heavy: each name is loaded from its
+module on first use (so ``from airship_casadi import simulate`` imports CasADi, not matplotlib).
 """
 
 __all__ = [
@@ -107,48 +108,92 @@ __all__ = [
     "__version__",
 ]
 
+#: Where each public name is defined: the modules are imported on first use of a name, so that
+#: ``import airship_casadi`` (and the command line's ``--help``) does not import CasADi or NumPy.
+_WHERE = {
+    "AirshipError": "errors",
+    "CompilationError": "errors",
+    "InputError": "errors",
+    "ParameterError": "errors",
+    "SolverError": "errors",
+    "StateError": "errors",
+    "FieldLinearizer": "field_trim",
+    "hold_station": "field_trim",
+    "trim_in_field": "field_trim",
+    "HullGradient": "hull_gradient",
+    "CONTROL_LAYOUT": "layout",
+    "WIND_LAYOUT": "layout",
+    "Layout": "layout",
+    "SystemLayout": "layout",
+    "system_layout": "layout",
+    "Linearizer": "linearize",
+    "LinearModel": "linearize",
+    "linearize_trims": "linearize",
+    "Ballonet": "mass_channels",
+    "TransferLine": "mass_channels",
+    "AirshipModel": "model",
+    "Mode": "modes",
+    "mode_table": "modes",
+    "modes_of": "modes",
+    "AddedMass": "params",
+    "AeroCoefficients": "params",
+    "AirshipParams": "params",
+    "Buoyancy": "params",
+    "Engine": "params",
+    "FuelTank": "params",
+    "SCENARIO_NAMES": "scenarios",
+    "Scenario": "scenarios",
+    "aft_tank": "scenarios",
+    "half_tank_time": "scenarios",
+    "linearize_case": "scenarios",
+    "run_scenario": "scenarios",
+    "scenario": "scenarios",
+    "Constant": "schedules",
+    "ControlSchedule": "schedules",
+    "Ramp": "schedules",
+    "Schedule": "schedules",
+    "Step": "schedules",
+    "Table": "schedules",
+    "CodegenOptions": "settings",
+    "IntegratorOptions": "settings",
+    "Simulator": "simulation",
+    "simulate": "simulation",
+    "Trajectory": "trajectory",
+    "load_trajectory": "trajectory",
+    "Trimmer": "trim.solver",
+    "TrimResult": "trim.solver",
+    "TrimSpec": "trim.spec",
+    "TrimSweep": "trim.sweep",
+    "fuel_grid": "trim.sweep",
+    "sweep": "trim.sweep",
+    "__version__": "version",
+    "DrydenTurbulence": "wind",
+    "OneMinusCosineGust": "wind",
+    "RampWind": "wind",
+    "SteadyWind": "wind",
+    "StepWind": "wind",
+    "WindProfile": "wind",
+    "BoundaryLayer": "wind_field",
+    "Downburst": "wind_field",
+    "LinearShear": "wind_field",
+    "ShearLine": "wind_field",
+    "ThermalColumn": "wind_field",
+    "UniformWind": "wind_field",
+    "WindField": "wind_field",
+    "load_field": "wind_spec",
+}
 
-from .errors import (
-    AirshipError,
-    CompilationError,
-    InputError,
-    ParameterError,
-    SolverError,
-    StateError,
-)
-from .field_trim import FieldLinearizer, hold_station, trim_in_field
-from .hull_gradient import HullGradient
-from .layout import CONTROL_LAYOUT, WIND_LAYOUT, Layout, SystemLayout, system_layout
-from .linearize import Linearizer, LinearModel, linearize_trims
-from .mass_channels import Ballonet, TransferLine
-from .model import AirshipModel
-from .modes import Mode, mode_table, modes_of
-from .params import AddedMass, AeroCoefficients, AirshipParams, Buoyancy, Engine, FuelTank
-from .scenarios import (
-    SCENARIO_NAMES,
-    Scenario,
-    aft_tank,
-    half_tank_time,
-    linearize_case,
-    run_scenario,
-    scenario,
-)
-from .schedules import Constant, ControlSchedule, Ramp, Schedule, Step, Table
-from .settings import CodegenOptions, IntegratorOptions
-from .simulation import Simulator, simulate
-from .trajectory import Trajectory, load_trajectory
-from .trim.solver import Trimmer, TrimResult
-from .trim.spec import TrimSpec
-from .trim.sweep import TrimSweep, fuel_grid, sweep
-from .version import __version__
-from .wind import DrydenTurbulence, OneMinusCosineGust, RampWind, SteadyWind, StepWind, WindProfile
-from .wind_field import (
-    BoundaryLayer,
-    Downburst,
-    LinearShear,
-    ShearLine,
-    ThermalColumn,
-    UniformWind,
-    WindField,
-)
-from .wind_spec import load_field
+
+def __getattr__(name: str):
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value  # found once
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -1,10 +1,8 @@
 """``python -m airship_casadi``: the ``airship-casadi`` command."""
 
-import sys
-
-from .cli import main
+from .cli import entry
 
 __all__: list[str] = []
 
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()

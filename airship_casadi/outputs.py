@@ -3,6 +3,8 @@
 * :func:`atomic_file` — a context manager that yields a temporary path beside the target; the
   file appears under its name only when the block completes (``os.replace``, atomic on POSIX), so
   an interrupted write leaves the old file (or none) in place, never a truncated one.
+  :func:`atomic_files` does the same for several files written together (the cases of one run):
+  all of them are put in place, or none.
 * :class:`OutputFolder` — a set of files written together (figures, a plan, a study table …).
   The files go into a staging folder beside the target; when the block completes, a manifest
   (``MANIFEST.json``: the files, their sizes and SHA-256, the command that wrote them) is written
@@ -12,6 +14,15 @@
   :func:`read_manifest` checks a folder against its manifest.
 
 Both write beside the target so the final rename stays on one file system.
+
+**Ctrl-C** (:mod:`airship_casadi.interrupts`): an output is put in place only if no interrupt is
+pending (:func:`~airship_casadi.interrupts.check` just before the rename), and the renames of a
+set and the removal of a staging folder are not cut in two by a SIGINT
+(:func:`~airship_casadi.interrupts.deferred`). A process killed outright (SIGKILL, power loss)
+cannot clean up: its temporary files and staging folders carry its host and process id in their
+names (``.NAME.staging-HOST-PID-RANDOM``), and the next output written to the same target removes
+those of processes that no longer run (or, from another host, that are older than
+:data:`STALE_AFTER`); an old set that a kill left moved aside is put back.
 """
 
 from __future__ import annotations
@@ -20,22 +31,89 @@ import contextlib
 import hashlib
 import json
 import os
+import re
 import shutil
+import socket
 import sys
+import time
 import uuid
 from collections.abc import Iterator
 from pathlib import Path
 
+from . import interrupts
 from .errors import InputError
 
-__all__ = ["atomic_file", "OutputFolder", "read_manifest", "MANIFEST", "write_text"]
+__all__ = [
+    "atomic_file",
+    "atomic_files",
+    "OutputFolder",
+    "read_manifest",
+    "MANIFEST",
+    "STALE_AFTER",
+    "write_text",
+]
 
 #: Name of the manifest file of an :class:`OutputFolder` (written last).
 MANIFEST = "MANIFEST.json"
+#: Age (s) after which a temporary file or staging folder of another host counts as left over.
+STALE_AFTER = 7 * 24 * 3600.0
+
+_KINDS = ("tmp", "staging", "old")
+
+
+def _host() -> str:
+    return re.sub(r"[^A-Za-z0-9]", "_", socket.gethostname())[:40] or "host"
 
 
 def _temp_beside(path: Path, kind: str) -> Path:
-    return path.with_name(f".{path.name}.{kind}-{uuid.uuid4().hex[:12]}")
+    return path.with_name(f".{path.name}.{kind}-{_host()}-{os.getpid()}-{uuid.uuid4().hex[:12]}")
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # it exists, owned by someone else
+        return True
+    return True
+
+
+def _remove_stale(path: Path) -> None:
+    """Remove the temporary files and staging folders of ``path`` (a target) that a killed
+    process left beside it; put back an old set that was moved aside when the target is gone."""
+    pattern = re.compile(  # (kind, host, pid); an older release wrote neither host nor pid
+        rf"^\.{re.escape(path.name)}\.({'|'.join(_KINDS)})-(?:(.+)-(\d+)-)?[0-9a-f]{{12}}$"
+    )
+    try:
+        entries = list(path.parent.iterdir())
+    except OSError:
+        return
+    host = _host()
+    for entry in entries:
+        found = pattern.match(entry.name)
+        if found is None:
+            continue
+        kind, where, pid = found.group(1), found.group(2), int(found.group(3) or 0)
+        if where == host:
+            if pid == os.getpid() or _alive(pid):
+                continue
+        else:
+            try:
+                if time.time() - entry.lstat().st_mtime < STALE_AFTER:
+                    continue
+            except OSError:
+                continue
+        with interrupts.deferred():
+            if kind == "old" and not path.exists():
+                with contextlib.suppress(OSError):
+                    os.replace(entry, path)  # the kill came between the two renames
+                continue  # put back, or left as it is when that failed
+            if entry.is_dir() and not entry.is_symlink():
+                shutil.rmtree(entry, ignore_errors=True)
+            else:
+                with contextlib.suppress(OSError):
+                    entry.unlink()
 
 
 def _writable_parent(path: Path) -> None:
@@ -72,16 +150,63 @@ def atomic_file(path: str | Path) -> Iterator[Path]:
     >>> target.read_text()
     't,x\\n0,1\\n'
     """
-    path = Path(path)
-    _writable_parent(path)
-    tmp = _temp_beside(path, "tmp")
-    try:
+    with atomic_files(path) as (tmp,):
         yield tmp
-        if not tmp.exists():
-            raise InputError(f"nothing was written to {str(path)!r}")
-        os.replace(tmp, path)
+
+
+@contextlib.contextmanager
+def atomic_files(*paths: str | Path) -> Iterator[tuple[Path, ...]]:
+    """Write the files ``paths`` as one unit: ``with atomic_files(a, b) as (ta, tb): ...``.
+
+    Each path gets a temporary path beside it; when the block completes, every file is renamed
+    into place (none if an interrupt is pending), without a SIGINT between the renames; when it
+    raises, every temporary file is deleted and the old files stay. So the set on disk is the
+    whole old one or the whole new one, never a mix — against Ctrl-C and errors; a process killed
+    outright between two renames (microseconds) is the one case this cannot cover.
+
+    Parameters
+    ----------
+    *paths : str or Path
+        The files to write (their folders are created); at least one, no two alike.
+
+    Yields
+    ------
+    tuple of Path
+        The temporary paths, in the order of ``paths``.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> with atomic_files(folder / "a.csv", folder / "b.csv") as (ta, tb):
+    ...     _ = ta.write_text("1")
+    ...     _ = tb.write_text("2")
+    >>> sorted(p.name for p in folder.iterdir())
+    ['a.csv', 'b.csv']
+    """
+    targets = [Path(p) for p in paths]
+    if not targets or len({p.resolve() for p in targets}) != len(targets):
+        raise InputError(f"atomic_files needs distinct paths, got {[str(p) for p in targets]}")
+    for path in targets:
+        _writable_parent(path)
+        if path.is_dir():
+            raise InputError(f"output file {str(path)!r} is a folder")
+        _remove_stale(path)
+    temps = tuple(_temp_beside(path, "tmp") for path in targets)
+    try:
+        yield temps
+        missing = [str(p) for p, t in zip(targets, temps) if not t.exists()]
+        if missing:
+            raise InputError(f"nothing was written to {', '.join(map(repr, missing))}")
+        with interrupts.deferred():
+            interrupts.check()  # never put a file in place once Ctrl-C was pressed
+            for tmp, path in zip(temps, targets):
+                os.replace(tmp, path)
+            interrupts.ready("commit " + " ".join(str(p) for p in targets))
     except BaseException:
-        tmp.unlink(missing_ok=True)
+        with interrupts.deferred():
+            for tmp in temps:
+                tmp.unlink(missing_ok=True)
         raise
 
 
@@ -141,6 +266,7 @@ class OutputFolder:
 
     def __enter__(self) -> OutputFolder:
         _writable_parent(self.target)
+        _remove_stale(self.target)
         self.path = _temp_beside(self.target, "staging")
         self.path.mkdir()
         return self
@@ -148,8 +274,10 @@ class OutputFolder:
     def __exit__(self, exc_type, exc, tb) -> None:
         staging, self.path = self.path, None
         if exc_type is not None:
-            shutil.rmtree(staging, ignore_errors=True)
+            with interrupts.deferred():
+                shutil.rmtree(staging, ignore_errors=True)
             return
+        old = None
         try:
             files = {
                 str(p.relative_to(staging)): {"size": p.stat().st_size, "sha256": _sha256(p)}
@@ -157,22 +285,28 @@ class OutputFolder:
                 if p.is_file()
             }
             manifest = {"complete": True, "command": self.command, "files": files}
-            with atomic_file(staging / MANIFEST) as tmp:
-                tmp.write_text(json.dumps(manifest, indent=1))
-            old = _temp_beside(self.target, "old") if self.target.exists() else None
-            if old is not None:
-                os.replace(self.target, old)
-            try:
-                os.replace(staging, self.target)
-            except BaseException:
+            (staging / MANIFEST).write_text(json.dumps(manifest, indent=1))
+            with interrupts.deferred():
+                interrupts.check()  # never put the set in place once Ctrl-C was pressed
+                old = _temp_beside(self.target, "old") if self.target.exists() else None
                 if old is not None:
-                    os.replace(old, self.target)  # put the old set back
-                raise
+                    os.replace(self.target, old)
+                try:
+                    os.replace(staging, self.target)
+                except BaseException:
+                    if old is not None:
+                        os.replace(old, self.target)  # put the old set back
+                    old = None
+                    raise
+                interrupts.ready(f"commit {self.target}")
         except BaseException:
-            shutil.rmtree(staging, ignore_errors=True)
+            with interrupts.deferred():
+                shutil.rmtree(staging, ignore_errors=True)
             raise
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
+        finally:
+            if old is not None:
+                with interrupts.deferred():
+                    shutil.rmtree(old, ignore_errors=True)
 
 
 def read_manifest(directory: str | Path) -> dict:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import csv
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -317,20 +317,30 @@ def write_table(checks: list[Check], out_dir: str | Path) -> tuple[Path, Path]:
     return md, path
 
 
-def draw_figures(scenarios: Mapping[str, Scenario], runs: Runs, out_dir: str | Path) -> list[Path]:
+def draw_figures(
+    scenarios: Mapping[str, Scenario],
+    runs: Runs,
+    out_dir: str | Path,
+    progress: Callable[[str], object] | None = None,
+) -> list[Path]:
     """Figs. 2–12 as PNG files in ``out_dir`` (titles and time windows from the ``scenarios``, name
-    -> Scenario; curves from ``runs``, scenario -> case -> Trajectory). Returns the file paths."""
-    return [
-        draw(
-            spec,
-            scenarios[spec.scenario].title,
-            runs[spec.scenario],
-            scenarios[spec.scenario].window,
-            Path(out_dir) / spec.filename,
-            relative_time=spec.scenario == "gust",
+    -> Scenario; curves from ``runs``, scenario -> case -> Trajectory). Returns the file paths.
+    ``progress``, if given, is called with a one-line message after each figure."""
+    paths = []
+    for k, spec in enumerate(FIGURES, 1):
+        paths.append(
+            draw(
+                spec,
+                scenarios[spec.scenario].title,
+                runs[spec.scenario],
+                scenarios[spec.scenario].window,
+                Path(out_dir) / spec.filename,
+                relative_time=spec.scenario == "gust",
+            )
         )
-        for spec in FIGURES
-    ]
+        if progress is not None:
+            progress(f"figure {k}/{len(FIGURES)} drawn ({spec.filename})")
+    return paths
 
 
 def reproduce(
@@ -339,11 +349,13 @@ def reproduce(
     dt: float = 1.0,
     integrator: IntegratorLike = None,
     codegen: CodegenLike = False,
+    progress: Callable[[str], object] | None = None,
 ) -> tuple[list[Path], list[Check], dict[str, float]]:
     """Run every scenario for ``params`` (default AS500; output every ``dt`` s, at most
     :data:`MAX_OUTPUT_STEP`; ``integrator`` and ``codegen`` as for
     :func:`~airship_casadi.simulation.simulate`), draw Figs. 2–12 and write the comparison table
-    into the folder ``out_dir``; returns (figure paths, checks, wall times in s).
+    into the folder ``out_dir``; returns (figure paths, checks, wall times in s). ``progress``,
+    if given, is called with a one-line message at each step (each scenario, each figure).
 
     The folder is written as a whole (:class:`~airship_casadi.outputs.OutputFolder`): an
     interrupted run leaves an older set of figures untouched, never a mix of two runs."""
@@ -354,13 +366,21 @@ def reproduce(
         )
     timings: dict[str, float] = {}
     start = time.perf_counter()
-    scenarios = {name: scenario(name, params, dt) for name in SCENARIO_NAMES}
-    runs = {name: sc.run(integrator, codegen) for name, sc in scenarios.items()}
+    say = progress or (lambda message: None)
+    scenarios, runs = {}, {}
+    for k, name in enumerate(SCENARIO_NAMES, 1):
+        scenarios[name] = scenario(name, params, dt)
+        say(
+            f"simulating the {name} scenario ({k}/{len(SCENARIO_NAMES)}, "
+            f"{len(scenarios[name].cases)} cases)"
+        )
+        runs[name] = scenarios[name].run(integrator, codegen)
     timings["simulate"] = time.perf_counter() - start
+    say(f"drawing {len(FIGURES)} figures and the comparison table")
     start = time.perf_counter()
     checks = comparison(runs, params)
     with OutputFolder(out_dir) as out:
-        figures = draw_figures(scenarios, runs, out.path)
+        figures = draw_figures(scenarios, runs, out.path, progress)
         write_table(checks, out.path)
     timings["figures"] = time.perf_counter() - start
     return [Path(out_dir) / p.name for p in figures], checks, timings

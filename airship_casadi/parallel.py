@@ -34,23 +34,24 @@ from __future__ import annotations
 
 import collections
 import concurrent.futures as cf
-import contextlib
 import itertools
 import multiprocessing
 import os
 import signal
 import sys
-import threading
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, NamedTuple, TextIO
 
+from . import interrupts
 from .errors import InputError
+from .interrupts import interrupted
 
 __all__ = [
     "ON_ERROR",
     "MAX_LOSSES",
+    "POLL",
     "ExecutorLike",
     "Finished",
     "ScenarioResult",
@@ -66,6 +67,8 @@ __all__ = [
 ON_ERROR = ("raise", "record")
 #: How many times an item may be lost with its worker before it is reported lost.
 MAX_LOSSES = 3
+#: Longest wait (s) for a result before Ctrl-C is looked at again.
+POLL = 0.1
 
 #: What an ``executor=`` argument accepts: None (local processes), an Executor, or a factory.
 ExecutorLike = cf.Executor | Callable[[], cf.Executor] | None
@@ -206,40 +209,6 @@ def _timed(fn: Callable[[Any], Any], item: Any) -> tuple[Any, str | None, float]
         return None, f"{type(exc).__name__}: {exc}", time.perf_counter() - t0
 
 
-_interrupted = threading.Event()
-
-
-def interrupted() -> bool:
-    """Whether Ctrl-C was pressed while :func:`run_unordered` runs items in this process.
-
-    CasADi can turn an interrupt inside its C code into another exception (a failed solver
-    status); a function that catches exceptions per sub-item checks this to tell such a failure
-    from an interrupt and raises ``KeyboardInterrupt`` instead. Always False in worker processes
-    (they leave Ctrl-C to the parent)."""
-    return _interrupted.is_set()
-
-
-@contextlib.contextmanager
-def _watching_interrupts() -> Iterator[None]:
-    """Record SIGINT in :func:`interrupted` (then handle it as before) while in the block."""
-    previous = signal.getsignal(signal.SIGINT)
-    if threading.current_thread() is not threading.main_thread() or not callable(previous):
-        yield
-        return
-
-    def handler(signum, frame):
-        _interrupted.set()
-        previous(signum, frame)
-
-    _interrupted.clear()
-    signal.signal(signal.SIGINT, handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
-        _interrupted.clear()
-
-
 def _ignore_sigint() -> None:
     """Worker initializer: Ctrl-C is the parent's to handle (it stops the workers)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -275,13 +244,15 @@ def _workers(workers: int | None) -> int:
 
 def _stop(pool: cf.Executor) -> None:
     """Shut an executor built here down now: pending calls cancelled, worker processes ended."""
-    pool.shutdown(wait=False, cancel_futures=True)
     terminate = getattr(pool, "terminate_workers", None)  # Python >= 3.14
     if terminate is not None:
         terminate()
         return
-    for proc in list((getattr(pool, "_processes", None) or {}).values()):
-        proc.terminate()  # the spelling before 3.14 (the pool's own process table)
+    # the spelling before 3.14: the pool's own process table, taken before shutdown() drops it
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in processes:
+        proc.terminate()
 
 
 def run_unordered(
@@ -336,11 +307,10 @@ def run_unordered(
     if executor is None:
         n = min(_workers(workers), max(len(items), 1))
         if n == 1:
-            with _watching_interrupts():
+            with interrupts.handling():
                 for i, item in enumerate(items):
                     outcome = _timed(fn, item)
-                    if interrupted():  # an interrupt CasADi turned into a failure
-                        raise KeyboardInterrupt
+                    interrupts.check()  # an interrupt CasADi turned into a failure
                     yield Finished(i, *outcome)
             return
         max_pending = max_pending or 2 * n
@@ -354,7 +324,10 @@ def run_unordered(
             f"executor must be None, a concurrent.futures.Executor or a callable returning one, "
             f"got {type(executor).__name__}"
         )
-    yield from _drive(fn, items, executor if factory is None else factory(), factory, max_pending)
+    with interrupts.handling():
+        yield from _drive(
+            fn, items, executor if factory is None else factory(), factory, max_pending
+        )
 
 
 def _drive(fn, items, pool, factory, max_pending) -> Iterator[Finished]:
@@ -378,7 +351,10 @@ def _drive(fn, items, pool, factory, max_pending) -> Iterator[Finished]:
                 pending[fut] = queue.popleft()
                 if suspect:
                     break
-            done = cf.wait(pending, return_when=cf.FIRST_COMPLETED)[0] if not broken else ()
+            done = ()
+            if not broken:  # a short wait, so that Ctrl-C is seen within POLL s
+                done = cf.wait(pending, timeout=POLL, return_when=cf.FIRST_COMPLETED)[0]
+            interrupts.check()
             for fut in sorted(done, key=pending.__getitem__):
                 i = pending.pop(fut)
                 try:

@@ -47,6 +47,7 @@ from collections.abc import Hashable, Sequence
 import casadi as ca
 import numpy as np
 
+from . import interrupts
 from .batch import BatchEvaluator
 from .codegen import compiled
 from .errors import InputError, SolverError
@@ -452,6 +453,7 @@ class Simulator:
                 xs = self._cvodes(tau, schedule, wind)(x0=states[-1], p=p)["xf"].full().T
             except RuntimeError:
                 xs = None
+            interrupts.check()  # Ctrl-C, also when CasADi turned it into a failure or lost it
             if xs is not None and not self._first_invalid(xs)[1]:
                 states += list(xs)
                 continue
@@ -461,9 +463,11 @@ class Simulator:
                 try:
                     x_next = one(x0=states[-1], p=p)["xf"].full().ravel()
                 except RuntimeError as exc:
+                    interrupts.check()
                     found = re.search(r"returned \"?(\w+)", str(exc))
                     status = found.group(1) if found else "integrator error"
                     return np.array(states), f"the integrator failed ({status})", status
+                interrupts.check()
                 reason = self._first_invalid(x_next[None, :])[1]
                 if reason:
                     return np.array(states), reason, "invalid state"
@@ -478,6 +482,7 @@ class Simulator:
         n_sub = max(1, int(np.ceil(np.max(h) / self.options.rk4_max_step)))
         q = np.vstack([tm[:-1], h, 0.5 * (tm[:-1] + tm[1:]), u_pc.T])
         xs = self._rk4(tm.size - 1, n_sub, schedule, wind)(x0, q, p_in).full().T
+        interrupts.check()
         k, reason = self._first_invalid(xs)
         return np.vstack([x0, xs[:k]]), reason, "invalid state" if reason else ""
 

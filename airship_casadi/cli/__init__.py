@@ -4,19 +4,14 @@ exit 2."""
 
 from __future__ import annotations
 
-import argparse
 import contextlib
-import importlib
+import os
 import signal
 import sys
-import threading
-import warnings
 
-from ..errors import AirshipError
-from ..version import __version__
-from .options import one_line_errors, record_given
+from .. import interrupts
 
-__all__ = ["main", "build_parser", "SUBCOMMANDS"]
+__all__ = ["main", "entry", "build_parser", "SUBCOMMANDS"]
 
 #: Subcommand modules, in the order ``--help`` lists them.
 SUBCOMMANDS: tuple[str, ...] = (
@@ -33,8 +28,16 @@ SUBCOMMANDS: tuple[str, ...] = (
 )
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The top-level parser with every subcommand registered."""
+def build_parser():
+    """The top-level parser (an ``argparse.ArgumentParser``) with every subcommand registered.
+    Building it imports the subcommand modules, none of which imports CasADi, NumPy or
+    matplotlib at the top: each imports what it needs inside its ``run``."""
+    import argparse
+    import importlib
+
+    from ..version import __version__
+    from .options import one_line_errors, record_given
+
     parser = one_line_errors(
         argparse.ArgumentParser(
             prog="airship-casadi",
@@ -73,42 +76,68 @@ def main(argv: list[str] | None = None) -> int:
     ...
     0
     """
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    with _interrupts() as interrupted, _one_line_warnings(args.command):
+    with interrupts.handling() as interrupted:
+        interrupts.ready("start")
+        command = None
         try:
-            return int(args.run(args) or 0)
+            args = build_parser().parse_args(argv)
+            command = args.command
+            with _one_line_warnings(command):
+                status = int(args.run(args) or 0)
+            interrupts.check()  # an interrupt CasADi swallowed after the last output
+            return status
         except BaseException as exc:
             # An interrupt inside CasADi's C code can surface as another exception (a failed
             # Ipopt status, a None result, a SystemError): once Ctrl-C was pressed, it is an
             # interrupt, whatever it looks like.
+            prog = f"airship-casadi {command}" if command else "airship-casadi"
             if interrupted.is_set() or isinstance(exc, KeyboardInterrupt):
-                print(f"airship-casadi {args.command}: interrupted", file=sys.stderr)
+                interrupts.settle()
+                detail = str(exc) if isinstance(exc, KeyboardInterrupt) else ""
+                print(f"{prog}: interrupted" + (f" ({detail})" if detail else ""), file=sys.stderr)
                 return 130
+            from ..errors import AirshipError
+
             if isinstance(exc, (AirshipError, ValueError, OSError)):
-                print(f"airship-casadi {args.command}: error: {exc}", file=sys.stderr)
+                print(f"{prog}: error: {exc}", file=sys.stderr)
                 return 2
             raise
 
 
-@contextlib.contextmanager
-def _interrupts():
-    """SIGINT sets a flag (then raises KeyboardInterrupt as usual) for the duration of a command;
-    the previous handler is restored afterwards. Only in the main thread (signals go there)."""
-    flag = threading.Event()
-    if threading.current_thread() is not threading.main_thread():
-        yield flag
-        return
+def entry() -> None:
+    """The process entry point (the ``airship-casadi`` script, ``python -m airship_casadi``):
+    :func:`main` on ``sys.argv``, then exit with its status.
 
-    def handler(signum, frame):
-        flag.set()
-        raise KeyboardInterrupt
+    After an interrupt the process ends with ``os._exit(130)`` once the streams are flushed and
+    any worker processes it started are terminated: every output is already safe then (an
+    interrupted set was never put in place, its staging folder is removed), and skipping the
+    interpreter's finalisation avoids its two failure modes after an aborted evaluation —
+    CasADi objects destroyed during shutdown (``Fatal Python error``, exit 134) and ``atexit``
+    joins on pool workers that never return. After a normal run the interpreter exits as usual;
+    a Ctrl-C during that shutdown is reported as an interrupt (one line, 130)."""
+    status = main()
+    if status == 130:
+        _exit_now(130)
+    signal.signal(signal.SIGINT, _late_interrupt)
+    sys.exit(status)
 
-    previous = signal.signal(signal.SIGINT, handler)
-    try:
-        yield flag
-    finally:
-        signal.signal(signal.SIGINT, previous)
+
+def _late_interrupt(signum, frame) -> None:
+    print("airship-casadi: interrupted", file=sys.stderr)
+    _exit_now(130)
+
+
+def _exit_now(status: int) -> None:
+    """Flush the streams, terminate the worker processes started here, ``os._exit(status)``."""
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    mp = sys.modules.get("multiprocessing")
+    if mp is not None:
+        for child in mp.active_children():
+            with contextlib.suppress(Exception):
+                child.terminate()
+    os._exit(status)
 
 
 @contextlib.contextmanager
@@ -119,10 +148,12 @@ def _one_line_warnings(command: str):
     def show(message, category, filename, lineno, file=None, line=None):
         print(f"airship-casadi {command}: warning: {message}", file=sys.stderr)
 
+    import warnings
+
     with warnings.catch_warnings():
         warnings.showwarning = show
         yield
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    entry()

@@ -1,7 +1,5 @@
-import sys
-
-from . import main
+from . import entry
 
 __all__: list[str] = []
 
-sys.exit(main())
+entry()

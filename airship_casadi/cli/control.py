@@ -5,7 +5,6 @@ loop through the fuel burn and write trajectories, controller logs, metrics, tab
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
 from .options import (
@@ -21,6 +20,18 @@ __all__ = ["register", "run", "CONTROLLER_COMMANDS"]
 
 #: Single-controller subcommands and the controller keys of :mod:`airship_casadi.control.compare`.
 CONTROLLER_COMMANDS = {"fixed-lqr": "fixed-lqr", "scheduled-lqr": "scheduled-lqr", "nmpc": "nmpc"}
+
+#: What each single-controller subcommand flies (its ``--help`` description).
+_DESCRIPTIONS = {
+    "fixed-lqr": "Fly the cruise with the fixed-gain LQR: one gain (with integral action on pitch "
+    "and altitude), designed once at the full-tank trim of the start and held while the fuel "
+    "burns.",
+    "scheduled-lqr": "Fly the cruise with the gain-scheduled LQR: gains and trim feedforward "
+    "designed at 21 operating points along the fuel burn, interpolated in the measured fuel "
+    "fraction.",
+    "nmpc": "Fly the cruise with the NMPC: at every sample an optimal-control problem (Ipopt) over "
+    "--horizon seconds of the model with its fuel burn, warm-started from the previous plan.",
+}
 
 _EPILOG = """\
 Examples:
@@ -76,7 +87,11 @@ def register(sub) -> None:
     which.required = True
     for name in CONTROLLER_COMMANDS:
         q = one_line_errors(
-            which.add_parser(name, help=f"fly the {name} controller in one condition")
+            which.add_parser(
+                name,
+                help=f"fly the {name} controller in one condition",
+                description=_DESCRIPTIONS[name] + " Calm air unless --gust or --turbulence.",
+            )
         )
         _common(q)
         q.add_argument(
@@ -174,6 +189,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _single(args, settings, out) -> int:
+    import json
+
     from ..control.compare import compare, fly, make_controller
     from ..control.task import ALTITUDE_BAND, PITCH_BAND
     from ..outputs import write_text

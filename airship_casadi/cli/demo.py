@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
-
-from .options import add_airship_arguments, params_from_args
+from .options import add_airship_arguments, add_codegen_argument, codegen_switch, params_from_args
 
 __all__ = ["register", "run"]
 
@@ -15,21 +13,28 @@ def register(sub) -> None:
     p = sub.add_parser(
         "demo",
         help="evaluate the AS500 dynamics at hover with a given thrust",
-        description="Evaluate the AS500 equations of motion once, at a level hover.",
+        description="Evaluate the AS500 equations of motion once, at a level hover (with "
+        "--codegen, as compiled C code).",
     )
     p.add_argument("--thrust", type=float, default=20.0, help="main thrust T_main (N), default 20")
     p.add_argument("--altitude", type=float, default=20.0, help="altitude (m), default 20")
     add_airship_arguments(p)
+    add_codegen_argument(p)
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from ..codegen import compiled
     from ..model import AirshipModel
 
     params = params_from_args(args)
     model = AirshipModel(params)
     x = model.hover_state(args.altitude)
-    xdot = model.xdot(x, model.controls(T_main=args.thrust))
+    u = model.controls(T_main=args.thrust)
+    f = compiled(model.f, codegen_switch(args))  # model.f itself when --codegen off
+    xdot = np.asarray(f(x, u, model.check_wind(None))).ravel()
     print(
         f"{params.name}: state derivative at hover, altitude {args.altitude} m, T_main "
         f"{args.thrust} N"

@@ -42,11 +42,15 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    def say(message: str) -> None:
+        print(f"airship-casadi figures: {message}", file=sys.stderr, flush=True)
+
+    say(f"the paper's scenarios, then Figs. 2-12 and the comparison table into {args.out}")
     from ..paper import FAILS, reproduce, table_markdown
 
     params = params_from_args(args)
     figures, checks, timings = reproduce(
-        args.out, params=params, dt=args.dt, codegen=codegen_switch(args)
+        args.out, params=params, dt=args.dt, codegen=codegen_switch(args), progress=say
     )
     print(table_markdown(checks))
     held = sum(c.verdict != FAILS for c in checks)

@@ -5,9 +5,8 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
-
 from .options import (
+    SCENARIO_CHOICES,
     codegen_switch,
     integer_at_least,
     names,
@@ -22,8 +21,6 @@ __all__ = ["register", "run"]
 
 
 def register(sub) -> None:
-    from ..scenarios import SCENARIO_NAMES
-
     p = one_line_errors(
         sub.add_parser(
             "linearize",
@@ -40,7 +37,7 @@ def register(sub) -> None:
     src = g.add_mutually_exclusive_group()
     src.add_argument(
         "--scenario",
-        choices=SCENARIO_NAMES,
+        choices=SCENARIO_CHOICES,
         default=None,
         help="linearise along this scenario's simulated fuel burn (the case's own model)",
     )
@@ -82,6 +79,8 @@ def _linearize_file(lin, path: str):
     """Linearise along the trajectory file ``path``: the simulator's CSV/NPZ (a ``Trajectory``),
     or an NPZ of arrays ``t``, ``X``, ``U`` (and ``W``)."""
     import zipfile
+
+    import numpy as np
 
     from ..errors import InputError
     from ..trajectory import load_trajectory

@@ -4,7 +4,6 @@ trim points (one or a fuel sweep), with a root-locus plot."""
 from __future__ import annotations
 
 import argparse
-import json
 
 from .options import codegen_switch, one_line_errors
 from .trim import add_trim_arguments, trims_from_args
@@ -33,6 +32,8 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import json
+
     from ..linearize import Linearizer, linearize_trims
     from ..model import AirshipModel
     from ..modes import format_table, mode_table

@@ -12,11 +12,7 @@ transcription, ``--out``, ``--codegen``) may stand before or after the problem's
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import json
 import math
-
-import numpy as np
 
 from .options import (
     add_codegen_argument,
@@ -247,6 +243,8 @@ def register(sub) -> None:
 
 def _transcription(args, default):
     """The transcription the options select (``None``: the problem's default)."""
+    import dataclasses
+
     from ..errors import ParameterError
     from ..ocp import Collocation
     from ..ocp.problems import SHOOTING
@@ -277,6 +275,10 @@ def _si_to_cli(values: dict) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
+    import json
+
+    import numpy as np
+
     from ..errors import ParameterError
     from ..ocp import problems
     from ..ocp.replay import check, replay
@@ -385,6 +387,8 @@ def run(args: argparse.Namespace) -> int:
 
 def _mass_trim(args: argparse.Namespace) -> int:
     """``ocp mass-trim``: the mass-trim plan and the elevator plan on one airship, compared."""
+    import json
+
     from ..errors import ParameterError
     from ..ocp import problems
     from ..ocp.comparison import compare_mass_trim

@@ -7,6 +7,7 @@ import argparse
 import sys
 
 __all__ = [
+    "SCENARIO_CHOICES",
     "names",
     "record_given",
     "refuse",
@@ -22,6 +23,11 @@ __all__ = [
     "add_codegen_argument",
     "codegen_switch",
 ]
+
+
+#: The names of :data:`airship_casadi.scenarios.SCENARIO_NAMES`, written here so that building the
+#: parser does not import the model (``tests/test_cli_startup.py`` holds the two equal).
+SCENARIO_CHOICES: tuple[str, ...] = ("thrust", "elevator", "gust", "empty")
 
 
 def one_line_errors(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:

@@ -7,9 +7,8 @@ import argparse
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from .options import (
+    SCENARIO_CHOICES,
     add_airship_arguments,
     add_codegen_argument,
     codegen_switch,
@@ -77,7 +76,7 @@ def register(sub) -> None:
     src = p.add_argument_group("named scenario (Sec. VI.B of the paper)")
     src.add_argument(
         "--scenario",
-        choices=("thrust", "elevator", "gust", "empty"),
+        choices=SCENARIO_CHOICES,
         help="run this scenario instead of the options below",
     )
     src.add_argument(
@@ -219,6 +218,8 @@ def _wind_field(text: str):
 
 
 def _user_case(args, params):
+    import numpy as np
+
     from ..errors import InputError
     from ..model import AirshipModel
     from ..scenarios import Case
@@ -298,6 +299,7 @@ def _check_size(duration: float, dt: float) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..errors import InputError
+    from ..outputs import atomic_files
     from ..scenarios import scenario
     from ..settings import IntegratorOptions
     from ..simulation import simulate
@@ -319,42 +321,47 @@ def run(args: argparse.Namespace) -> int:
             raise InputError("--case needs --scenario")
         _check_size(args.duration, args.dt)
         t_grid, cases = _user_case(args, params)
+    paths = [
+        args.out
+        if len(cases) == 1
+        else args.out.with_name(
+            f"{args.out.stem}_{case.name.replace(' ', '_').replace(',', '')}{args.out.suffix}"
+        )
+        for case in cases
+    ]
     status = 0
-    for case in cases:
-        tr = simulate(
-            case.model,
-            case.x0,
-            t_grid,
-            controls=case.controls,
-            wind=case.wind,
-            integrator=IntegratorOptions(
-                method=args.method, rtol=args.rtol, atol=args.atol, rk4_max_step=args.rk4_step
-            ),
-            allow_partial=args.allow_partial,
-            codegen=codegen_switch(args),
-            meta={"scenario": args.scenario or "user", "case": case.name},
-        )
-        path = (
-            args.out
-            if len(cases) == 1
-            else args.out.with_name(
-                f"{args.out.stem}_{case.name.replace(' ', '_').replace(',', '')}{args.out.suffix}"
+    # the cases' files are one set: all of them are put in place at the end, or none
+    with atomic_files(*paths) as temps:
+        for case, path, tmp in zip(cases, paths, temps):
+            tr = simulate(
+                case.model,
+                case.x0,
+                t_grid,
+                controls=case.controls,
+                wind=case.wind,
+                integrator=IntegratorOptions(
+                    method=args.method, rtol=args.rtol, atol=args.atol, rk4_max_step=args.rk4_step
+                ),
+                allow_partial=args.allow_partial,
+                codegen=codegen_switch(args),
+                meta={"scenario": args.scenario or "user", "case": case.name},
             )
-        )
-        if path.suffix.lower() == ".csv":
-            tr.to_csv(path)
-        else:
-            tr.to_npz(path)
-        label = " (PARTIAL: " + tr.message + ")" if tr.partial else ""
-        print(f"{case.name}: {len(tr)} samples, t = {tr.t[0]:g}..{tr.t[-1]:g} s -> {path}{label}")
-        for ev in tr.meta.get("events", []):
+            if path.suffix.lower() == ".csv":
+                tr.to_csv(tmp)
+            else:
+                tr.to_npz(tmp)
+            label = " (PARTIAL: " + tr.message + ")" if tr.partial else ""
             print(
-                f"airship-casadi simulate: {case.name}: tank {ev['tank']!r} ran dry at t = "
-                f"{ev['t']:.0f} s; its engines give no thrust after that (see the thrust_* "
-                "columns)",
-                file=sys.stderr,
+                f"{case.name}: {len(tr)} samples, t = {tr.t[0]:g}..{tr.t[-1]:g} s -> {path}{label}"
             )
-        status = max(status, 1 if tr.partial else 0)
+            for ev in tr.meta.get("events", []):
+                print(
+                    f"airship-casadi simulate: {case.name}: tank {ev['tank']!r} ran dry at t = "
+                    f"{ev['t']:.0f} s; its engines give no thrust after that (see the thrust_* "
+                    "columns)",
+                    file=sys.stderr,
+                )
+            status = max(status, 1 if tr.partial else 0)
     if status:
         print("warning: some runs are partial (see above)", file=sys.stderr)
     return status

@@ -7,11 +7,9 @@ through :func:`add_trim_arguments` and :func:`trims_from_args`. Angles are in de
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 
-from ..layout import CONTROL_NAMES, unit
 from .options import (
     add_airship_arguments,
     add_codegen_argument,
@@ -206,13 +204,15 @@ def add_trim_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _si(name: str, value: float) -> float:
+    from ..layout import unit
+
     return math.radians(value) if unit(name) == "rad" else value
 
 
 def spec_from_args(args: argparse.Namespace, layout=None):
     """The ``TrimSpec`` the options describe (at the first fuel fraction), on the airship's
     ``layout`` (a :class:`~airship_casadi.layout.SystemLayout`; default the standard one)."""
-    from ..layout import STANDARD_LAYOUT
+    from ..layout import CONTROL_NAMES, STANDARD_LAYOUT
     from ..trim import TrimSpec
 
     layout = layout or STANDARD_LAYOUT
@@ -314,6 +314,8 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import json
+
     _, result = trims_from_args(args)
     if args.json:
         records = result.records() + [
