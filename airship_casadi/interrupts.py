@@ -136,8 +136,10 @@ def handling() -> Iterator[threading.Event]:
     _flag.clear()
     _state.update(defer=0, quiet=False, installed=True, stop=threading.Event(), thread=None)
     previous = signal.signal(signal.SIGINT, _handler)
-    if hasattr(signal, "pthread_sigmask"):
+    if hasattr(signal, "pthread_sigmask"):  # a pending SIGINT only sets the flag here
+        _state["defer"] = 1
         signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+        _state["defer"] = 0
     try:
         yield _flag
     finally:

@@ -28,6 +28,7 @@ PUBLIC_MODULES = (
     "airship_casadi.layout",
     "airship_casadi.settings",
     "airship_casadi.outputs",
+    "airship_casadi.interrupts",
     "airship_casadi.array_files",
     "airship_casadi.params",
     "airship_casadi.mass_channels",

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import signal
 import sys
 
@@ -80,9 +81,10 @@ def main(argv: list[str] | None = None) -> int:
         interrupts.ready("start")
         command = None
         try:
+            interrupts.check()  # a SIGINT that was pending when the handler came
             args = build_parser().parse_args(argv)
             command = args.command
-            with _one_line_warnings(command):
+            with _one_line_warnings(command), _without_interrupt_echoes():
                 status = int(args.run(args) or 0)
             interrupts.check()  # an interrupt CasADi swallowed after the last output
             return status
@@ -93,8 +95,7 @@ def main(argv: list[str] | None = None) -> int:
             prog = f"airship-casadi {command}" if command else "airship-casadi"
             if interrupted.is_set() or isinstance(exc, KeyboardInterrupt):
                 interrupts.settle()
-                detail = str(exc) if isinstance(exc, KeyboardInterrupt) else ""
-                print(f"{prog}: interrupted" + (f" ({detail})" if detail else ""), file=sys.stderr)
+                print(f"{prog}: interrupted", file=sys.stderr)
                 return 130
             from ..errors import AirshipError
 
@@ -138,6 +139,50 @@ def _exit_now(status: int) -> None:
             with contextlib.suppress(Exception):
                 child.terminate()
     os._exit(status)
+
+
+#: What CasADi and SUNDIALS write on stderr when an interrupt aborts an evaluation (the Python
+#: stream is theirs too); dropped once Ctrl-C was pressed, so that the interrupt is one line.
+_ECHOES = re.compile(r"KeyboardInterrupt|^At t = .* failed|^CasADi - .*(WARNING|ERROR)")
+
+
+class _EchoFilter:
+    """``sys.stderr`` for the duration of a command: written through as it is, except that once
+    Ctrl-C was pressed whole lines are collected and CasADi's echoes of the interrupt
+    (:data:`_ECHOES`) dropped."""
+
+    def __init__(self, stream):
+        self._stream, self._partial = stream, ""
+
+    def write(self, text: str) -> int:
+        if not interrupts.interrupted() and not self._partial:
+            return self._stream.write(text)
+        lines = (self._partial + text).split("\n")
+        self._partial = lines.pop()
+        for line in lines:
+            if not _ECHOES.search(line):
+                self._stream.write(line + "\n")
+        return len(text)
+
+    def flush(self) -> None:
+        if self._partial and not interrupts.interrupted():
+            self._stream.write(self._partial)
+            self._partial = ""
+        self._stream.flush()
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
+@contextlib.contextmanager
+def _without_interrupt_echoes():
+    """Install :class:`_EchoFilter` on ``sys.stderr`` for the block."""
+    stream = sys.stderr
+    sys.stderr = _EchoFilter(stream)
+    try:
+        yield
+    finally:
+        sys.stderr = stream
 
 
 @contextlib.contextmanager
