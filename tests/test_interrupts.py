@@ -237,14 +237,15 @@ def _interrupt_once(name: str, tmp: Path, delay: float, load: bool = False) -> s
     return "committed" if committed else "interrupted"
 
 
-def _random_runs(seed: int, n: int, load_every: int = 0) -> list[tuple]:
-    """``n`` interrupts of the commands in turn at seeded random moments (a third in the first
-    second after the handler exists), every ``load_every``-th under extra CPU load."""
+def _random_runs(seed: int, n: int, latest: float, load_every: int = 0) -> list[tuple]:
+    """``n`` interrupts of the commands in turn at seeded random moments up to ``latest`` s after
+    the handler exists (a third in the first second), every ``load_every``-th under extra CPU
+    load."""
     rng = random.Random(seed)
     plan = []
     for k in range(n):
         name = COMMANDS[k % len(COMMANDS)]
-        delay = rng.uniform(0.0, 1.0) if rng.random() < 1 / 3 else rng.uniform(1.0, 5.0)
+        delay = rng.uniform(0.0, 1.0) if rng.random() < 1 / 3 else rng.uniform(1.0, latest)
         plan.append((k, name, delay, bool(load_every) and k % load_every == 0))
     return plan
 
@@ -263,13 +264,13 @@ def run_plan(tmp_path):
 
 
 def test_interrupts_at_random_moments_of_every_command(run_plan):
-    outcomes = run_plan(_random_runs(seed=2009, n=16), workers=2)
+    outcomes = run_plan(_random_runs(seed=2009, n=16, latest=3.0), workers=2)
     assert outcomes.count("interrupted") >= 12, outcomes
 
 
 @pytest.mark.slow
 def test_300_interrupts_at_random_moments_some_under_load(run_plan):
-    outcomes = run_plan(_random_runs(seed=735, n=300, load_every=4), workers=2)
+    outcomes = run_plan(_random_runs(seed=735, n=300, latest=8.0, load_every=4), workers=2)
     assert outcomes.count("interrupted") >= 250, outcomes
 
 

@@ -118,7 +118,14 @@ def register(sub) -> None:
         )
         q.set_defaults(run=run)
     c = one_line_errors(
-        which.add_parser("compare", help="every controller on calm, gust and turbulence")
+        which.add_parser(
+            "compare",
+            help="every controller on calm, gust and turbulence",
+            description="Fly every controller (the uncontrolled drift, fixed-gain LQR, "
+            "gain-scheduled LQR, NMPC) on the same conditions — calm air, the paper's gust and "
+            "Dryden turbulence with --seeds realisations per wind speed — and compare the "
+            "median and worst seed of each metric (comparison.md/.csv/.json, runs.csv).",
+        )
     )
     _common(c)
     c.add_argument(
