@@ -40,6 +40,7 @@ BENCHMARKS: tuple[tuple[str, str], ...] = (
     ("bench_control", "Closed-loop control through the fuel burn"),
     ("bench_studies", "Parameter studies (local processes, Dask)"),
     ("bench_fmi", "The FMU in FMPy (model exchange, co-simulation)"),
+    ("bench_startup", "Start-up of the command line"),
 )
 
 

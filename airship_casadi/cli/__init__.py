@@ -9,30 +9,38 @@ import os
 import re
 import signal
 import sys
+from collections.abc import Collection
 
 from .. import interrupts
 
 __all__ = ["main", "entry", "build_parser", "SUBCOMMANDS"]
 
-#: Subcommand modules, in the order ``--help`` lists them.
-SUBCOMMANDS: tuple[str, ...] = (
-    "figures",
-    "simulate",
-    "trim",
-    "linearize",
-    "modes",
-    "demo",
-    "ocp",
-    "control",
-    "study",
-    "export",
-)
+#: Subcommand modules, in the order ``--help`` lists them, and their one-line help.
+SUBCOMMANDS: dict[str, str] = {
+    "figures": "regenerate Figs. 2-12 of the paper and the paper-vs-simulation table",
+    "simulate": "simulate a scenario of the paper or given controls/wind and write CSV",
+    "trim": "trim (steady flight) at a fuel fraction or over a fuel-fraction sweep",
+    "linearize": "export linearised A/B/E matrices at trims, along a scenario or a trajectory",
+    "modes": "modal analysis at trims (e.g. vs fuel fraction)",
+    "demo": "evaluate the AS500 dynamics at hover with a given thrust",
+    "ocp": "optimal control: plans that compensate CM drift (cruise), climb, reject a gust",
+    "control": "closed-loop control of the cruise through the fuel burn (LQR, scheduled LQR, NMPC)",
+    "study": "parameter study over a grid or a random sample (local processes or Dask)",
+    "export": "export the airship for other tools (an FMU)",
+}
 
 
-def build_parser():
-    """The top-level parser (an ``argparse.ArgumentParser``) with every subcommand registered.
-    Building it imports the subcommand modules, none of which imports CasADi, NumPy or
-    matplotlib at the top: each imports what it needs inside its ``run``."""
+def build_parser(commands: Collection[str] | None = None):
+    """The top-level parser (an ``argparse.ArgumentParser``) with the subcommands registered.
+
+    Parameters
+    ----------
+    commands : collection of str, optional
+        The subcommands to build in full, with all their options (default: every one); the
+        others get only their name and one-line help (:data:`SUBCOMMANDS`), which is all that
+        ``--help`` lists. Building a subcommand imports its module, none of which imports
+        CasADi, NumPy or matplotlib at the top: each imports what it needs inside its ``run``.
+    """
     import argparse
     import importlib
 
@@ -49,8 +57,11 @@ def build_parser():
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    for name in SUBCOMMANDS:
-        importlib.import_module(f"{__name__}.{name}").register(sub)
+    for name, summary in SUBCOMMANDS.items():
+        if commands is None or name in commands:
+            importlib.import_module(f"{__name__}.{name}").register(sub)
+        else:
+            sub.add_parser(name, help=summary, add_help=False)  # never parsed: listed only
     for subparser in sub.choices.values():
         record_given(subparser)
     return parser
@@ -82,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
         command = None
         try:
             interrupts.check()  # a SIGINT that was pending when the handler came
-            args = build_parser().parse_args(argv)
+            args = build_parser(_named(sys.argv[1:] if argv is None else argv)).parse_args(argv)
             command = args.command
             with _one_line_warnings(command), _without_interrupt_echoes():
                 status = int(args.run(args) or 0)
@@ -103,6 +114,13 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"{prog}: error: {exc}", file=sys.stderr)
                 return 2
             raise
+
+
+def _named(argv: list[str]) -> set[str]:
+    """The subcommand ``argv`` names (its first word that is not an option: the top-level
+    options take no value), as a set of at most one name."""
+    first = next((a for a in argv if not a.startswith("-")), None)
+    return {first} if first in SUBCOMMANDS else set()
 
 
 def entry() -> None:

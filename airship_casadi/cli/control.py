@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from . import SUBCOMMANDS
 from .options import (
     add_codegen_argument,
     codegen_switch,
@@ -74,8 +75,7 @@ def register(sub) -> None:
     p = one_line_errors(
         sub.add_parser(
             "control",
-            help="closed-loop control of the cruise through the fuel burn (LQR, scheduled LQR, "
-            "NMPC)",
+            help=SUBCOMMANDS["control"],
             description="Hold the paper's cruise (pitch, airspeed, altitude of the no-burn path) "
             "for --duration seconds while fuel burns, with a sampled controller, actuator bounds "
             "and rate limits, in calm air, the paper's gust or Dryden turbulence.",

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from . import SUBCOMMANDS
 from .options import add_airship_arguments, add_codegen_argument, codegen_switch, params_from_args
 
 __all__ = ["register", "run"]
@@ -12,7 +13,7 @@ __all__ = ["register", "run"]
 def register(sub) -> None:
     p = sub.add_parser(
         "demo",
-        help="evaluate the AS500 dynamics at hover with a given thrust",
+        help=SUBCOMMANDS["demo"],
         description="Evaluate the AS500 equations of motion once, at a level hover (with "
         "--codegen, as compiled C code).",
     )

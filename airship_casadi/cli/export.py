@@ -13,6 +13,7 @@ import argparse
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from . import SUBCOMMANDS
 from .options import add_airship_arguments, one_line_errors, params_from_args
 
 __all__ = ["register", "Exporter", "EXPORTERS", "run_fmu"]
@@ -117,7 +118,7 @@ def register(sub) -> None:
     p = one_line_errors(
         sub.add_parser(
             "export",
-            help="export the airship for other tools (an FMU)",
+            help=SUBCOMMANDS["export"],
             description="Export the airship for other tools; 'export TARGET --help' lists "
             "the options of each target.",
         )

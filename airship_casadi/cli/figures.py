@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from . import SUBCOMMANDS
 from .options import (
     add_airship_arguments,
     add_codegen_argument,
@@ -22,7 +23,7 @@ def register(sub) -> None:
     p = one_line_errors(
         sub.add_parser(
             "figures",
-            help="regenerate Figs. 2-12 of the paper and the paper-vs-simulation table",
+            help=SUBCOMMANDS["figures"],
             description="Run the paper's scenarios (Sec. VI.B: thrust, elevator, gust; plus the "
             "tank-empty run), write Figs. 2-12 as PNG (angles in deg, time in s) and "
             "comparison.md / comparison.csv, and print the table.",

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 
+from . import SUBCOMMANDS
 from .options import (
     SCENARIO_CHOICES,
     codegen_switch,
@@ -25,7 +26,7 @@ def register(sub) -> None:
         sub.add_parser(
             "linearize",
             usage="airship-casadi linearize [options]",
-            help="export linearised A/B/E matrices at trims, along a scenario or a trajectory",
+            help=SUBCOMMANDS["linearize"],
             description="Linearise the airship (CasADi Jacobians of the model) at trim points, "
             "along a simulated scenario of the paper, or along a trajectory file: one written by "
             "`airship-casadi simulate` (.csv or .npz), or an NPZ with arrays t (N,), X (N, nx), "

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 
+from . import SUBCOMMANDS
 from .options import codegen_switch, one_line_errors
 from .trim import add_trim_arguments, trims_from_args
 
@@ -16,7 +17,7 @@ def register(sub) -> None:
         sub.add_parser(
             "modes",
             usage="airship-casadi modes [options]",
-            help="modal analysis at trims (e.g. vs fuel fraction)",
+            help=SUBCOMMANDS["modes"],
             description="Modes of the rigid-body motion (position, heading and fuel dropped) "
             "of the time-varying model linearised at each trim point.",
         )

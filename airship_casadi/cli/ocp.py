@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import math
 
+from . import SUBCOMMANDS
 from .options import (
     add_codegen_argument,
     codegen_switch,
@@ -209,7 +210,7 @@ def register(sub) -> None:
     p = one_line_errors(
         sub.add_parser(
             "ocp",
-            help="optimal control: plans that compensate CM drift (cruise), climb, reject a gust",
+            help=SUBCOMMANDS["ocp"],
             description="Solve a named optimal-control problem (Ipopt), replay the plan in the "
             "simulator and measure it. 'ocp PROBLEM --help' lists the options of each problem; "
             "the options below are common to all.",

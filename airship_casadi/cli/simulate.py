@@ -7,6 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from . import SUBCOMMANDS
 from .options import (
     SCENARIO_CHOICES,
     add_airship_arguments,
@@ -59,7 +60,7 @@ def register(sub) -> None:
     p = one_line_errors(
         sub.add_parser(
             "simulate",
-            help="simulate a scenario of the paper or given controls/wind and write CSV",
+            help=SUBCOMMANDS["simulate"],
             description="Simulate the airship from a level hover and write the trajectory "
             "(.csv: header 't' then the channel names, SI units, radians; .npz also keeps labels).",
             epilog=_EPILOG,

@@ -14,6 +14,7 @@ import sys
 import time
 from pathlib import Path
 
+from . import SUBCOMMANDS
 from .options import integer_at_least, one_line_errors
 
 __all__ = ["register", "run"]
@@ -25,7 +26,7 @@ def register(sub) -> None:
             "study",
             usage="airship-casadi study SPEC.toml --out DIR [--workers N | --scheduler ADDRESS | "
             "--local-cluster N] [--resume]",
-            help="parameter study over a grid or a random sample (local processes or Dask)",
+            help=SUBCOMMANDS["study"],
             description="Run the study of SPEC.toml (job, base airship, axes; docs/studies.md) "
             "into DIR: table.csv, table.parquet (with pyarrow), timings.csv, study.json and, "
             "for a two-axis study, study.png. Rows are kept as they finish in DIR.partial.",

@@ -10,6 +10,7 @@ import argparse
 import math
 import sys
 
+from . import SUBCOMMANDS
 from .options import (
     add_airship_arguments,
     add_codegen_argument,
@@ -291,7 +292,7 @@ def register(sub) -> None:
         sub.add_parser(
             "trim",
             usage="airship-casadi trim [options]",
-            help="trim (steady flight) at a fuel fraction or over a fuel-fraction sweep",
+            help=SUBCOMMANDS["trim"],
             description="Quasi-steady trim of the airship with fuel held (frozen-fuel model). "
             "Without targets: the steady state for the given fixed controls.",
         )
