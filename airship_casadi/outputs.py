@@ -62,7 +62,7 @@ _KINDS = ("tmp", "staging", "old")
 
 
 def _host() -> str:
-    return re.sub(r"[^A-Za-z0-9]", "_", socket.gethostname())[:40] or "host"
+    return re.sub(r"[^A-Za-z0-9]", "_", socket.gethostname())[:16] or "host"
 
 
 def _temp_beside(path: Path, kind: str) -> Path:

@@ -385,10 +385,11 @@ def _drive(fn, items, pool, factory, max_pending) -> Iterator[Finished]:
                     )
             pool = factory()
     finally:
-        for fut in pending:
-            fut.cancel()
-        if factory is not None:
-            _stop(pool)
+        with interrupts.deferred():  # the workers are ended even if Ctrl-C comes again
+            for fut in pending:
+                fut.cancel()
+            if factory is not None:
+                _stop(pool)
 
 
 def _call(args: tuple[Callable[..., Any], dict]) -> Any:

@@ -11,6 +11,7 @@ beside them.
 
 from __future__ import annotations
 
+import collections
 import concurrent.futures as cf
 import contextlib
 import os
@@ -187,9 +188,10 @@ def _prepare(outputs: list[Path]) -> dict:
     return old
 
 
-def _interrupt_once(name: str, tmp: Path, delay: float, load: bool = False) -> str:
+def _interrupt_once(name: str, tmp: Path, delay: float, load: bool = False) -> tuple[str, float]:
     """Run ``name`` in ``tmp``, SIGINT ``delay`` s after its ready line; check everything; return
-    what happened (``"interrupted"``, ``"committed"`` or ``"finished"``)."""
+    what happened (``"interrupted"``, ``"committed"`` or ``"finished"``) and the seconds from the
+    signal to the exit."""
     tmp.mkdir(parents=True, exist_ok=True)
     argv, outputs, allowed = _command(name, tmp)
     old = _prepare(outputs)
@@ -210,7 +212,7 @@ def _interrupt_once(name: str, tmp: Path, delay: float, load: bool = False) -> s
     what = f"{name} after {delay:.3f} s: rc {child.proc.returncode}, stderr {text[-5:]}"
     if took is None:  # it had finished: then it succeeded
         assert child.proc.returncode == 0, what
-        return "finished"
+        return "finished", 0.0
     assert took <= EXIT_WITHIN, f"{what}; exit {took:.2f} s after SIGINT"
     assert not [s for s in text if any(w in s for w in FORBIDDEN)], what
     committed = [p for p in outputs if child.committed(p)]
@@ -234,7 +236,7 @@ def _interrupt_once(name: str, tmp: Path, delay: float, load: bool = False) -> s
     expected = {p.name for p in outputs} | set(allowed)
     left = sorted(p.name for p in tmp.iterdir() if p.name not in expected)
     assert not left, f"{what}; left over: {left}"
-    return "committed" if committed else "interrupted"
+    return ("committed" if committed else "interrupted"), took
 
 
 def _random_runs(seed: int, n: int, latest: float, load_every: int = 0) -> list[tuple]:
@@ -264,13 +266,16 @@ def run_plan(tmp_path):
 
 
 def test_interrupts_at_random_moments_of_every_command(run_plan):
-    outcomes = run_plan(_random_runs(seed=2009, n=16, latest=3.0), workers=2)
+    outcomes = [what for what, _ in run_plan(_random_runs(seed=2009, n=16, latest=3.0), 2)]
     assert outcomes.count("interrupted") >= 12, outcomes
 
 
 @pytest.mark.slow
 def test_300_interrupts_at_random_moments_some_under_load(run_plan):
-    outcomes = run_plan(_random_runs(seed=735, n=300, latest=8.0, load_every=4), workers=2)
+    results = run_plan(_random_runs(seed=735, n=300, latest=8.0, load_every=4), 2)
+    outcomes = [what for what, _ in results]
+    slowest = max(took for _, took in results)
+    print(f"\n300 interrupts: {dict(collections.Counter(outcomes))}, slowest exit {slowest:.2f} s")
     assert outcomes.count("interrupted") >= 250, outcomes
 
 

@@ -35,6 +35,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from .. import interrupts
 from ..errors import InputError
 from ..outputs import OutputFolder, write_text
 from ..parallel import ExecutorLike, Finished, ProgressBar, run_unordered
@@ -248,12 +249,13 @@ def run_study(
             for row in rows if on_row else ():
                 on_row(row)
     except KeyboardInterrupt:
-        journal.close()
-        print(
-            f"study: {len(journal.done())} of {n} cases kept in {folder}; resume "
-            "(--resume, resume=True) runs the rest",
-            file=sys.stderr,
-        )
+        with interrupts.deferred():  # not cut short by Ctrl-C again
+            journal.close()
+            print(
+                f"study: {len(journal.done())} of {n} cases kept in {folder}; resume "
+                "(--resume, resume=True) runs the rest",
+                file=sys.stderr,
+            )
         raise
     except BaseException:
         journal.close()
