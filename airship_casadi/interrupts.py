@@ -72,12 +72,15 @@ def check() -> None:
 @contextlib.contextmanager
 def deferred() -> Iterator[None]:
     """A block that a SIGINT does not cut in two: inside it an interrupt only sets the flag; the
-    block ends with :func:`check` (unless it raised already)."""
-    _state["defer"] += 1
+    block ends with :func:`check` (unless it raised already). Signals are handled in the main
+    thread, so only the main thread's blocks count; in another thread this is :func:`check` at
+    the end."""
+    main = threading.current_thread() is threading.main_thread()
+    _state["defer"] += main
     try:
         yield
     finally:
-        _state["defer"] -= 1
+        _state["defer"] -= main
     if not _state["defer"]:
         check()
 
@@ -126,16 +129,31 @@ def _handler(signum, frame) -> None:
 
 @contextlib.contextmanager
 def handling() -> Iterator[threading.Event]:
-    """Install the SIGINT handler for the block (main thread only; elsewhere a no-op) and yield
-    the flag (set from the first SIGINT in the block; cleared on entry and exit). The previous
-    handler is restored on exit. A SIGINT that was blocked until now (pending) is delivered on
-    entry."""
-    if threading.current_thread() is not threading.main_thread() or _state["installed"]:
+    """Install the SIGINT handler for the block and yield the flag (set from the first SIGINT in
+    the block; cleared on entry and exit). The previous handler is restored on exit. A SIGINT
+    that was blocked until now (pending) is delivered on entry.
+
+    A no-op outside the main thread, inside another ``handling`` block, and when SIGINT is not
+    Python's default handler: ignored (a background job, a pool worker) or the user's own."""
+    if (
+        threading.current_thread() is not threading.main_thread()
+        or _state["installed"]
+        or signal.getsignal(signal.SIGINT) is not signal.default_int_handler
+    ):
         yield _flag
         return
     _flag.clear()
     _state.update(defer=0, quiet=False, installed=True, stop=threading.Event(), thread=None)
     previous = signal.signal(signal.SIGINT, _handler)
+    previous_hook = sys.unraisablehook
+
+    def unraisable(info) -> None:
+        # an interrupt raised where Python cannot propagate it (a weakref callback, __del__) is
+        # not printed: the flag is set and the redelivery raises it again where it can go
+        if not isinstance(info.exc_value, KeyboardInterrupt):
+            previous_hook(info)
+
+    sys.unraisablehook = unraisable
     if hasattr(signal, "pthread_sigmask"):  # a pending SIGINT only sets the flag here
         _state["defer"] = 1
         signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
@@ -145,6 +163,7 @@ def handling() -> Iterator[threading.Event]:
     finally:
         _end_redelivery()
         signal.signal(signal.SIGINT, previous)
+        sys.unraisablehook = previous_hook
         _flag.clear()
         _state.update(defer=0, quiet=False, installed=False, stop=None, thread=None)
 

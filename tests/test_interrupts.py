@@ -260,7 +260,14 @@ def run_plan(tmp_path):
                 pool.submit(_interrupt_once, name, tmp_path / f"{k:03d}-{name}", delay, load)
                 for k, name, delay, load in plan
             ]
-            return [f.result() for f in futures]
+            results, failures = [], []
+            for (k, *_), f in zip(plan, futures):
+                try:
+                    results.append(f.result())
+                except AssertionError as exc:
+                    failures.append(f"#{k} {str(exc).splitlines()[0]}")
+            assert not failures, f"{len(failures)} of {len(plan)} failed:\n" + "\n".join(failures)
+            return results
 
     return run
 

@@ -78,7 +78,8 @@ def main(argv: list[str] | None = None) -> int:
     Returns
     -------
     int
-        The exit status: 0 on success, 1 for a partial result, 2 for an error.
+        The exit status: 0 on success, 1 for a partial result, 2 for an error, 130 when
+        interrupted (Ctrl-C: one line, no output replaced; :mod:`airship_casadi.interrupts`).
 
     Examples
     --------
@@ -137,7 +138,8 @@ def entry() -> None:
     status = main()
     if status == 130:
         _exit_now(130)
-    signal.signal(signal.SIGINT, _late_interrupt)
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        signal.signal(signal.SIGINT, _late_interrupt)
     sys.exit(status)
 
 
