@@ -101,20 +101,29 @@ def main(argv: list[str] | None = None) -> int:
             interrupts.check()  # an interrupt CasADi swallowed after the last output
             return status
         except BaseException as exc:
-            # An interrupt inside CasADi's C code can surface as another exception (a failed
-            # Ipopt status, a None result, a SystemError): once Ctrl-C was pressed, it is an
-            # interrupt, whatever it looks like.
             prog = f"airship-casadi {command}" if command else "airship-casadi"
-            if interrupted.is_set() or isinstance(exc, KeyboardInterrupt):
-                interrupts.settle()
-                print(f"{prog}: interrupted", file=sys.stderr)
-                return 130
-            from ..errors import AirshipError
+            try:
+                return _report(exc, prog, interrupted.is_set())
+            except KeyboardInterrupt:  # Ctrl-C again, while reporting
+                return _report(KeyboardInterrupt(), prog, True)
 
-            if isinstance(exc, (AirshipError, ValueError, OSError)):
-                print(f"{prog}: error: {exc}", file=sys.stderr)
-                return 2
-            raise
+
+def _report(exc: BaseException, prog: str, interrupted: bool) -> int:
+    """The one line and the exit status of a command that raised ``exc``; re-raises what is not
+    an interrupt or a user error."""
+    # An interrupt inside CasADi's C code can surface as another exception (a failed Ipopt
+    # status, a None result, a SystemError): once Ctrl-C was pressed, it is an interrupt,
+    # whatever it looks like.
+    if interrupted or isinstance(exc, KeyboardInterrupt):
+        interrupts.settle()
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return 130
+    from ..errors import AirshipError
+
+    if isinstance(exc, (AirshipError, ValueError, OSError)):
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 2
+    raise exc
 
 
 def _named(argv: list[str]) -> set[str]:
