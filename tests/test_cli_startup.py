@@ -67,3 +67,41 @@ def test_every_subcommand_has_a_description():
 def test_demo_offers_codegen(capsys):
     args = build_parser().parse_args(["demo", "--codegen", "auto"])
     assert args.codegen == "auto"
+
+
+def test_figures_says_what_it_does_before_the_work(tmp_path):
+    """Its first line comes at once, before the work (which here stops at once: no such parameter
+    file)."""
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "airship_casadi",
+            "figures",
+            "--out",
+            str(tmp_path / "f"),
+            "--params",
+            str(tmp_path / "missing.toml"),
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    lines = run.stderr.splitlines()
+    assert run.returncode == 2 and lines[0].startswith("airship-casadi figures: the paper's")
+    assert lines[-1].startswith("airship-casadi figures: error:") and not (tmp_path / "f").exists()
+
+
+@pytest.mark.slow
+def test_demo_compiled_prints_what_the_virtual_machine_prints(capsys, tmp_path, monkeypatch):
+    from airship_casadi.cli import main
+    from airship_casadi.codegen import find_compiler
+
+    if find_compiler() is None:
+        pytest.skip("no C compiler")
+    monkeypatch.setenv("AIRSHIP_CASADI_CACHE", str(tmp_path))
+    assert main(["demo", "--thrust", "15"]) == 0
+    plain = capsys.readouterr().out
+    assert main(["demo", "--thrust", "15", "--codegen", "on"]) == 0
+    assert capsys.readouterr().out == plain
