@@ -28,7 +28,14 @@ from pathlib import Path
 
 from .errors import InputError
 
-__all__ = ["atomic_file", "OutputFolder", "read_manifest", "MANIFEST", "write_text"]
+__all__ = [
+    "atomic_file",
+    "OutputFolder",
+    "read_manifest",
+    "MANIFEST",
+    "write_text",
+    "check_output",
+]
 
 #: Name of the manifest file of an :class:`OutputFolder` (written last).
 MANIFEST = "MANIFEST.json"
@@ -36,6 +43,71 @@ MANIFEST = "MANIFEST.json"
 
 def _temp_beside(path: Path, kind: str) -> Path:
     return path.with_name(f".{path.name}.{kind}-{uuid.uuid4().hex[:12]}")
+
+
+def check_output(path: str | Path, folder: bool = False) -> Path:
+    """Refuse, before anything is computed, an output path that could not be written: a file
+    where a folder is asked for or the reverse, the root, a folder that holds the working
+    directory (an :class:`OutputFolder` replaces its target as a whole), or a parent that is a
+    file or cannot be written into. Nothing is created.
+
+    Parameters
+    ----------
+    path : str or Path
+        The output file, or with ``folder`` the output folder.
+    folder : bool
+        Whether ``path`` is to be an output folder.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    InputError
+        Naming the path and what is wrong with it.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> here = pathlib.Path(tempfile.mkdtemp())
+    >>> check_output(here / "new" / "run.csv").name
+    'run.csv'
+    >>> check_output(here)
+    Traceback (most recent call last):
+    ...
+    airship_casadi.errors.InputError: output file '...' is a folder: give a file name
+    """
+    text = str(path)
+    if not text.strip():
+        raise InputError("the output path is empty")
+    path = Path(path)
+    full = Path(os.path.abspath(path))  # normalised without following links
+    kind = "folder" if folder else "file"
+    if full == Path(full.anchor):
+        raise InputError(f"output {kind} {text!r} is the root folder: give a path below it")
+    if folder:
+        if path.exists() and not path.is_dir():
+            raise InputError(f"output folder {text!r} exists and is not a folder")
+        cwd = Path(os.path.abspath(os.getcwd()))
+        if cwd == full or full in cwd.parents:
+            raise InputError(
+                f"output folder {text!r} holds the working directory; it is replaced as a whole, "
+                "so give a new or a sub-folder"
+            )
+    elif path.is_dir():
+        raise InputError(f"output file {text!r} is a folder: give a file name")
+    parent = full.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise InputError(
+            f"cannot create the folder {str(full.parent)!r}: {str(parent)!r} is a file"
+        )
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise InputError(f"cannot write into the folder {str(parent)!r}: permission denied")
+    return path
 
 
 def _writable_parent(path: Path) -> None:
@@ -72,7 +144,7 @@ def atomic_file(path: str | Path) -> Iterator[Path]:
     >>> target.read_text()
     't,x\\n0,1\\n'
     """
-    path = Path(path)
+    path = check_output(path)
     _writable_parent(path)
     tmp = _temp_beside(path, "tmp")
     try:
@@ -128,9 +200,7 @@ class OutputFolder:
     """
 
     def __init__(self, directory: str | Path, command: str | None = None):
-        self.target = Path(directory)
-        if self.target.exists() and not self.target.is_dir():
-            raise InputError(f"output folder {str(self.target)!r} exists and is not a folder")
+        self.target = check_output(directory, folder=True)
         self.command = command if command is not None else " ".join(sys.argv)
         self.path: Path | None = None
 

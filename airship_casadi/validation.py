@@ -11,7 +11,21 @@ import numpy as np
 
 from .errors import InputError, ParameterError
 
-__all__ = ["is_number", "numeric_array", "finite", "positive", "nonnegative", "vector", "choice"]
+__all__ = [
+    "is_number",
+    "numeric_array",
+    "finite",
+    "positive",
+    "nonnegative",
+    "vector",
+    "choice",
+    "MEMORY_LIMIT",
+    "within_memory",
+]
+
+#: Largest memory one request may need (bytes): beyond it, :func:`within_memory` refuses the
+#: request before anything is allocated.
+MEMORY_LIMIT = 2 * 1024**3
 
 
 def _with_unit(unit: str) -> str:
@@ -170,3 +184,49 @@ def choice(name: str, value: Any, allowed: Sequence[str]) -> str:
     if value not in allowed:
         raise ParameterError(f"{name} must be one of {list(allowed)}, got {value!r}")
     return str(value)
+
+
+def within_memory(what: str, count: float, items: str, item_bytes: float, advice: str) -> float:
+    """Refuse a request of ``count`` ``items`` of ``item_bytes`` bytes each that would need more
+    than :data:`MEMORY_LIMIT`, before any of it is allocated (the estimate is the caller's).
+
+    Parameters
+    ----------
+    what : str
+        What asked for it, as the user wrote it (e.g. ``"--duration 1e+12 s at --dt 1 s"``).
+    count : float
+        How many items the request makes.
+    items : str
+        What an item is, plural (e.g. ``"output samples"``).
+    item_bytes : float
+        Estimated bytes held per item.
+    advice : str
+        How to ask for less.
+
+    Returns
+    -------
+    float
+        The estimated size (bytes).
+
+    Raises
+    ------
+    InputError
+        ``"<what>: <count> <items>, about <size> GiB in memory (limit 2 GiB): <advice>"``.
+
+    Examples
+    --------
+    >>> within_memory("--n 10", 10, "points", 8, "lower --n")
+    80.0
+    >>> within_memory("--n 1e9", 1e9, "points", 8, "lower --n")
+    Traceback (most recent call last):
+    ...
+    airship_casadi.errors.InputError: --n 1e9: 1e+09 points, about 7.45 GiB in memory \
+(limit 2 GiB): lower --n
+    """
+    size = float(count) * float(item_bytes)
+    if not size <= MEMORY_LIMIT:  # NaN too
+        raise InputError(
+            f"{what}: {count:.3g} {items}, about {size / 1024**3:.3g} GiB in memory "
+            f"(limit {MEMORY_LIMIT / 1024**3:g} GiB): {advice}"
+        )
+    return size

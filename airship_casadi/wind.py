@@ -16,6 +16,7 @@ and as NumPy arrays (``profile.evaluate(t)``). Profiles add: ``gust + SteadyWind
 
 from __future__ import annotations
 
+import math
 from collections.abc import Hashable, Sequence
 
 import casadi as ca
@@ -23,7 +24,7 @@ import numpy as np
 
 from .errors import ParameterError
 from .profiles import TimeProfile, bump, linear_rise, smooth_rise
-from .validation import finite, vector
+from .validation import finite, is_number, vector
 
 __all__ = [
     "WindProfile",
@@ -36,6 +37,7 @@ __all__ = [
     "dryden_psd",
     "as_wind",
     "FT",
+    "DRYDEN_MAX_MODES",
 ]
 
 FT = 0.3048  # m per ft (MIL-F-8785C gives its scales in feet)
@@ -206,6 +208,20 @@ def dryden_psd(omega, sigma: float, length: float, airspeed: float, component: s
     return sigma**2 * length / (np.pi * airspeed) * (1 + 3 * a**2) / (1 + a**2) ** 2
 
 
+#: Most sinusoids per axis of :class:`DrydenTurbulence` (64 times the default): the wind is
+#: evaluated as a sum over them at every step of a simulation.
+DRYDEN_MAX_MODES = 4096
+
+
+def _integer(name: str, value, lowest: int, highest: int | None = None) -> int:
+    """``value`` as an int in ``[lowest, highest]``, else :class:`ParameterError` naming it."""
+    ok = is_number(value) and math.isfinite(value) and int(value) == value
+    if not ok or value < lowest or (highest is not None and value > highest):
+        rng = f">= {lowest}" if highest is None else f"in [{lowest}, {highest}]"
+        raise ParameterError(f"{name} must be an integer {rng}, got {value!r}")
+    return int(value)
+
+
 class DrydenTurbulence(WindProfile):
     """Dryden turbulence (MIL-F-8785C) as a seeded sum of ``n_modes`` sinusoids per NED axis.
 
@@ -225,9 +241,9 @@ class DrydenTurbulence(WindProfile):
     airspeed : float
         Speed through the frozen turbulence (m/s, > 0).
     seed : int
-        Seed of the random phases.
+        Seed of the random phases (>= 0).
     n_modes : int
-        Sinusoids per axis (>= 2).
+        Sinusoids per axis, in [2, :data:`DRYDEN_MAX_MODES`].
     """
 
     def __init__(
@@ -247,9 +263,8 @@ class DrydenTurbulence(WindProfile):
             raise ParameterError(f"dryden length must be > 0 m, got {self.length.tolist()}")
         if self.airspeed <= 0:
             raise ParameterError(f"dryden airspeed must be > 0 m/s, got {self.airspeed}")
-        if int(n_modes) != n_modes or n_modes < 2:
-            raise ParameterError(f"dryden n_modes must be an integer >= 2, got {n_modes}")
-        self.seed, self.n_modes = int(seed), int(n_modes)
+        self.seed = _integer("dryden seed", seed, 0)
+        self.n_modes = _integer("dryden n_modes", n_modes, 2, DRYDEN_MAX_MODES)
         rng = np.random.default_rng(self.seed)
         amp, freq = np.zeros((3, self.n_modes)), np.zeros((3, self.n_modes))
         for i, comp in enumerate("uvw"):

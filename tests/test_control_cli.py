@@ -89,6 +89,7 @@ def test_compare_reports_whether_scheduling_beats_the_fixed_gain(tmp_path):
         "compare",
         "--duration",
         "100",
+        "--gust=-10,50,20",
         "--seeds",
         "2",
         "--turbulence",

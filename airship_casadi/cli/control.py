@@ -12,9 +12,14 @@ from .options import (
     add_codegen_argument,
     codegen_switch,
     integer_at_least,
+    names,
     numbers,
     one_line_errors,
+    output_folder,
     positive,
+    refuse,
+    trajectory_fits,
+    within_run,
 )
 
 __all__ = ["register", "run", "CONTROLLER_COMMANDS"]
@@ -32,7 +37,9 @@ Examples:
 
 
 def _common(p) -> None:
-    p.add_argument("--out", required=True, help="output folder (replaced as a whole)")
+    p.add_argument(
+        "--out", required=True, type=output_folder, help="output folder (replaced as a whole)"
+    )
     p.add_argument(
         "--ts", type=positive, default=10.0, help="sample time of the controller (s), default 10"
     )
@@ -116,15 +123,47 @@ def register(sub) -> None:
         "--turbulence",
         default="5,10",
         metavar="W20,...",
-        help="Dryden wind speeds at 20 ft (m/s), comma-separated, default 5,10",
+        help="Dryden wind speeds at 20 ft (m/s), comma-separated, default 5,10; '' for none",
+    )
+    c.add_argument(
+        "--gust",
+        type=numbers(3),
+        default=None,
+        metavar="A,START,LENGTH",
+        help="the gust condition's 1-cosine gust along north: amplitude (m/s), start (s), "
+        "length (s) as --gust=-10,500,20; default the paper's (-10 m/s, 20 s at 500 s)",
     )
     c.add_argument(
         "--controllers",
+        type=names,
         default=None,
         help="controllers, comma-separated (default all: uncontrolled, fixed-lqr, "
         "scheduled-lqr, nmpc)",
     )
     c.set_defaults(run=run)
+
+
+def _gust(text: str | None):
+    """The ``(amplitude, start, length)`` of ``--gust`` (``None``: the paper's)."""
+    from ..errors import InputError
+
+    if text is None or text == "paper":
+        return None
+    try:
+        return tuple(numbers(3)(text))
+    except argparse.ArgumentTypeError as exc:
+        raise InputError(f"--gust: {exc}") from None
+
+
+def _gust_condition(gust, duration: float):
+    """The gust condition of ``gust`` (``None``: the paper's), refused if the gust starts outside
+    the flight."""
+    from ..control.conditions import Condition
+
+    cond = Condition("gust") if gust is None else Condition("gust", gust=tuple(gust))
+    what = "the gust's start" if gust is not None else "the start of the paper's gust"
+    within_run("--gust", what, cond.gust[1], duration, "--duration", end_open=True)
+    return cond
 
 
 def _condition(args):
@@ -135,15 +174,70 @@ def _condition(args):
         raise InputError("--turbulence and --gust: choose one condition")
     if args.turbulence is not None:
         return Condition("turbulence", w20=args.turbulence)
+    refuse(args, ("seeds",), "turbulence realisations, only with --turbulence")
     if args.gust is None:
         return Condition("calm")
-    if args.gust == "paper":
-        return Condition("gust")
+    return _gust_condition(_gust(args.gust), args.duration)
+
+
+def _compare_plan(args):
+    """The controllers and conditions of ``control compare``, checked."""
+    from ..control.compare import CONTROLLERS
+    from ..control.conditions import Condition
+    from ..errors import InputError
+
     try:
-        a, start, length = numbers(3)(args.gust)
+        w20s = [positive(w) for w in args.turbulence.split(",")] if args.turbulence else []
     except argparse.ArgumentTypeError as exc:
-        raise InputError(f"--gust: {exc}") from None
-    return Condition("gust", gust=(a, start, length))
+        raise InputError(f"--turbulence: {exc}") from None
+    _distinct("--turbulence", [f"{w:g}" for w in w20s])
+    if not w20s:
+        refuse(args, ("seeds",), "turbulence realisations, and --turbulence gives none")
+    keys = tuple(CONTROLLERS) if args.controllers is None else args.controllers
+    if not keys:
+        raise InputError(f"--controllers: empty; name some among {list(CONTROLLERS)}")
+    unknown = [k for k in keys if k not in CONTROLLERS]
+    if unknown:
+        raise InputError(f"--controllers: unknown {unknown}; choose among {list(CONTROLLERS)}")
+    _distinct("--controllers", keys)
+    conditions = (
+        Condition("calm"),
+        _gust_condition(args.gust, args.duration),
+        *(Condition("turbulence", w20=w) for w in w20s),
+    )
+    return keys, conditions
+
+
+def _distinct(option: str, values) -> None:
+    """Refuse a value given twice in ``option`` (it would be run and counted twice)."""
+    from ..errors import InputError
+
+    twice = sorted({v for v in values if list(values).count(v) > 1})
+    if twice:
+        raise InputError(f"{option}: {', '.join(twice)} given twice; name each once")
+
+
+def _check(args, settings, keys) -> None:
+    """Refuse what does not apply to the controllers ``keys`` and what would not fit, before any
+    run."""
+    from ..control.nmpc import horizon_intervals, nmpc_problem
+    from ..errors import InputError
+
+    if "nmpc" not in keys:
+        refuse(args, ("horizon",), "the NMPC's prediction horizon; no NMPC is flown")
+    task = settings.task()
+    try:
+        task.sample_time(settings.ts)
+    except InputError as exc:
+        raise InputError(f"--ts {settings.ts:g} s: {exc}") from None
+    if "nmpc" in keys:
+        try:
+            horizon_intervals(settings.ts, settings.horizon)
+            nmpc_problem(task, settings.ts, settings.horizon)  # an NLP too large fails here
+        except InputError as exc:
+            raise InputError(
+                f"--horizon {settings.horizon:g} s at --ts {settings.ts:g} s: {exc}"
+            ) from None
 
 
 def _settings(args):
@@ -163,17 +257,28 @@ def run(args: argparse.Namespace) -> int:
     from ..outputs import OutputFolder
 
     settings = _settings(args)
-    settings.task()  # bad settings fail here, before any output
+    if args.controller == "compare":
+        keys, conditions = _compare_plan(args)
+        flights = len(keys) * len(conditions)
+    else:
+        keys, conditions = (CONTROLLER_COMMANDS[args.controller],), (_condition(args),)
+        flights = 2  # the controlled flight and the drift without control
+    trajectory_fits(
+        f"--duration {args.duration:g} s, {flights} flights kept",
+        flights * (args.duration / settings.output_step + 1),
+        "shorten --duration",
+    )
+    _check(args, settings, keys)  # bad settings fail here, before any output
     with OutputFolder(args.out) as out:
         if args.controller == "compare":
-            status = _compare(args, settings, out)
+            status = _compare(args, settings, out, keys, conditions)
         else:
-            status = _single(args, settings, out)
+            status = _single(args, settings, out, conditions[0])
     print(f"  wrote {args.out}/")
     return status
 
 
-def _single(args, settings, out) -> int:
+def _single(args, settings, out, cond) -> int:
     from ..control.compare import compare, fly, make_controller
     from ..control.task import ALTITUDE_BAND, PITCH_BAND
     from ..outputs import write_text
@@ -185,7 +290,6 @@ def _single(args, settings, out) -> int:
     )
 
     key = CONTROLLER_COMMANDS[args.controller]
-    cond = _condition(args)
     seeds = args.seeds if cond.stochastic else 1
     comp = compare(settings, [cond], [key], seeds=seeds, workers=args.workers, progress=seeds > 1)
     if comp.errors:
@@ -259,26 +363,11 @@ def _report(rows, partial: bool) -> None:
         print("warning: the run is partial (the plant's integration failed)", file=sys.stderr)
 
 
-def _compare(args, settings, out) -> int:
-    from ..control.compare import CONTROLLERS, compare
-    from ..control.conditions import standard_conditions
+def _compare(args, settings, out, keys, conditions) -> int:
+    from ..control.compare import compare
     from ..control.task import ALTITUDE_BAND, PITCH_BAND
-    from ..errors import InputError
     from ..plotting.control import closed_loop_comparison, monte_carlo_distributions
 
-    try:
-        w20s = [positive(w) for w in args.turbulence.split(",")] if args.turbulence else []
-    except argparse.ArgumentTypeError as exc:
-        raise InputError(f"--turbulence: {exc}") from None
-    keys = (
-        tuple(k.strip() for k in args.controllers.split(","))
-        if args.controllers
-        else tuple(CONTROLLERS)
-    )
-    unknown = [k for k in keys if k not in CONTROLLERS]
-    if unknown:
-        raise InputError(f"--controllers: unknown {unknown}; choose among {list(CONTROLLERS)}")
-    conditions = standard_conditions(w20s)
     comp = compare(settings, conditions, keys, seeds=args.seeds, workers=args.workers)
     comp.save(out.path)
     task = settings.task()

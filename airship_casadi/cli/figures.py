@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from .options import (
     add_airship_arguments,
     add_codegen_argument,
     codegen_switch,
     one_line_errors,
+    output_folder,
     params_from_args,
     positive,
 )
@@ -28,7 +28,9 @@ def register(sub) -> None:
             "comparison.md / comparison.csv, and print the table.",
         )
     )
-    p.add_argument("--out", required=True, type=Path, help="output folder (created if missing)")
+    p.add_argument(
+        "--out", required=True, type=output_folder, help="output folder (replaced as a whole)"
+    )
     p.add_argument(
         "--dt",
         type=positive,

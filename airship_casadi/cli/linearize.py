@@ -12,6 +12,7 @@ from .options import (
     integer_at_least,
     names,
     one_line_errors,
+    output_file,
     params_from_args,
     positive,
     refuse,
@@ -74,7 +75,13 @@ def register(sub) -> None:
         help="states to drop for a reduced model: position, heading, fuel or state names, "
         "comma-separated",
     )
-    g.add_argument("--out", required=True, metavar="FILE", help="output file: .npz, .mat or .json")
+    g.add_argument(
+        "--out",
+        required=True,
+        type=output_file(),
+        metavar="FILE",
+        help="output file: .npz, .mat or .json",
+    )
     p.set_defaults(run=run)
 
 
@@ -115,8 +122,10 @@ def run(args: argparse.Namespace) -> int:
     from ..model import AirshipModel
     from ..scenarios import linearize_case
 
-    if not args.out.lower().endswith(EXPORT_FORMATS):
-        raise ParameterError(f"--out must end in one of {list(EXPORT_FORMATS)}, got {args.out!r}")
+    if args.out.suffix.lower() not in EXPORT_FORMATS:
+        raise ParameterError(
+            f"--out must end in one of {list(EXPORT_FORMATS)}, got {str(args.out)!r}"
+        )
     scenario_only = ("case", "dt", "every")
     if args.scenario or args.trajectory:
         source = "--scenario" if args.scenario else "--trajectory"

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from .options import codegen_switch, one_line_errors
+from .options import PLOT_SUFFIXES, codegen_switch, one_line_errors, output_file
 from .trim import add_trim_arguments, trims_from_args
 
 __all__ = ["register", "run"]
@@ -27,7 +27,11 @@ def register(sub) -> None:
         "--json", action="store_true", help="print the mode table as JSON records (SI units)"
     )
     p.add_argument(
-        "--plot", default=None, metavar="FILE.png", help="root-locus style plot vs fuel fraction"
+        "--plot",
+        type=output_file(*PLOT_SUFFIXES, optional_suffix=True),
+        default=None,
+        metavar="FILE.png",
+        help="root-locus style plot vs fuel fraction",
     )
     p.set_defaults(run=run)
 

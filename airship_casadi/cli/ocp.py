@@ -23,6 +23,7 @@ from .options import (
     codegen_switch,
     integer_at_least,
     one_line_errors,
+    output_folder,
     params_from_args,
     positive,
 )
@@ -186,7 +187,12 @@ def _common(p: argparse.ArgumentParser, suppress: bool) -> None:
         help="collocation: most rounds of defect correction against the shooting integrator "
         "(0: none; default: the problem's)",
     )
-    add("--out", default=None, help="output folder for plan, replays, plot and summary")
+    add(
+        "--out",
+        type=output_folder,
+        default=None,
+        help="output folder for plan, replays, plot and summary (replaced as a whole)",
+    )
     add_codegen_argument(p)
     if suppress:
         for action in p._actions:

@@ -21,6 +21,11 @@ __all__ = [
     "CODEGEN_CHOICES",
     "add_codegen_argument",
     "codegen_switch",
+    "trajectory_fits",
+    "within_run",
+    "output_file",
+    "output_folder",
+    "PLOT_SUFFIXES",
 ]
 
 
@@ -109,10 +114,14 @@ def named_value(unit: str, timed: bool = False):
 
 
 def record_given(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    """Make ``parser`` remember which options the command line gave (not their defaults), for
-    :func:`refuse`: each option's action records its option string when argparse calls it."""
+    """Make ``parser`` and its subcommands' parsers remember which options the command line gave
+    (not their defaults), for :func:`refuse`: each option's action records its option string
+    when argparse calls it."""
     for action in parser._actions:  # argparse has no public hook for "was it given"
-        if action.option_strings and not isinstance(action, argparse._HelpAction):
+        if isinstance(action, argparse._SubParsersAction):
+            for subparser in set(action.choices.values()):
+                record_given(subparser)
+        elif action.option_strings and not isinstance(action, argparse._HelpAction):
             action.__class__ = _recording(type(action))
     return parser
 
@@ -209,3 +218,73 @@ def add_codegen_argument(parser) -> None:
 def codegen_switch(args) -> bool | str:
     """The code-generation switch the ``--codegen`` option of ``args`` selects."""
     return CODEGEN_CHOICES[args.codegen]
+
+
+#: Channels of a trajectory (states, controls, wind, derived outputs) and the copies of it held
+#: while it is written, for the size estimate of :func:`trajectory_fits`.
+_CHANNELS, _COPIES = 80, 3
+
+
+def trajectory_fits(what: str, samples: float, advice: str) -> None:
+    """Refuse a run whose trajectory of ``samples`` output samples would not fit in memory
+    (:func:`~airship_casadi.validation.within_memory`), before any of it is allocated."""
+    from ..validation import within_memory
+
+    within_memory(what, samples, "output samples", _CHANNELS * 8 * _COPIES, advice)
+
+
+def within_run(
+    option: str, what: str, t: float, end: float, end_option: str, end_open: bool = False
+) -> None:
+    """Refuse a time ``t`` (s) given by ``option`` outside the run ``[0, end]`` (``end_open``:
+    ``[0, end)``, for an event that would begin as the run ends), naming the option that sets
+    the end: ``"--gust: the gust's start (600 s) lies outside the run [0, 100) s (--duration)"``."""
+    from ..errors import InputError
+
+    if not (0.0 <= t < end if end_open else 0.0 <= t <= end):
+        raise InputError(
+            f"{option}: {what} ({t:g} s) lies outside the run [0, {end:g}"
+            f"{')' if end_open else ']'} s ({end_option})"
+        )
+
+
+#: File name endings a figure may be written with (Matplotlib's formats); none means PNG.
+PLOT_SUFFIXES = (".png", ".pdf", ".svg", ".svgz", ".eps", ".ps", ".jpg", ".jpeg", ".tif", ".tiff")
+
+
+def output_file(*suffixes: str, optional_suffix: bool = False):
+    """An argparse type: an output file path, checked before anything runs
+    (:func:`~airship_casadi.outputs.check_output`): not a folder, its parent a writable folder,
+    and ending in one of ``suffixes`` (any case; none allowed with ``optional_suffix``)."""
+    from pathlib import Path
+
+    def parse(text: str) -> Path:
+        from ..errors import InputError
+        from ..outputs import check_output
+
+        path = Path(text)
+        ending = path.suffix.lower()
+        if suffixes and ending not in suffixes and not (optional_suffix and not ending):
+            raise argparse.ArgumentTypeError(
+                f"must end in one of {', '.join(suffixes)}, got {text!r}"
+            )
+        try:
+            return check_output(path)
+        except InputError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    return parse
+
+
+def output_folder(text: str):
+    """An argparse type: an output folder (replaced as a whole), checked before anything runs
+    (:func:`~airship_casadi.outputs.check_output`)."""
+    from pathlib import Path
+
+    from ..errors import InputError
+    from ..outputs import check_output
+
+    try:
+        return check_output(Path(text), folder=True)
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None

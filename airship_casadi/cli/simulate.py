@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 import numpy as np
 
@@ -18,9 +17,11 @@ from .options import (
     number,
     numbers,
     one_line_errors,
+    output_file,
     params_from_args,
     positive,
     refuse,
+    trajectory_fits,
 )
 
 __all__ = ["register", "run"]
@@ -70,7 +71,7 @@ def register(sub) -> None:
     p.add_argument(
         "--out",
         required=True,
-        type=Path,
+        type=output_file(".csv", ".npz"),
         help="output file, .csv or .npz; with several cases, one file per case "
         "(<stem>_<case><ext>)",
     )
@@ -276,34 +277,13 @@ def _user_case(args, params):
     return t_grid, [Case("run", model, model.check_state(x0), ctrl, wind)]
 
 
-#: Largest output a user-given run may produce (bytes held in memory while it is written).
-_MAX_OUTPUT_BYTES = 2 * 1024**3
-#: Channels of a run's output and copies held while writing, for the size estimate.
-_CHANNELS, _COPIES = 80, 3
-
-
-def _check_size(duration: float, dt: float) -> None:
-    """Refuse a run whose output would not fit, before any memory is allocated."""
-    from ..errors import InputError
-
-    samples = duration / dt + 1
-    size = samples * _CHANNELS * 8 * _COPIES
-    if size > _MAX_OUTPUT_BYTES:
-        raise InputError(
-            f"--duration {duration:g} s at --dt {dt:g} s gives {samples:.3g} output samples, about "
-            f"{size / 1024**3:.3g} GiB in memory (limit {_MAX_OUTPUT_BYTES / 1024**3:g} GiB): "
-            "raise --dt or shorten --duration"
-        )
-
-
 def run(args: argparse.Namespace) -> int:
     from ..errors import InputError
+    from ..outputs import check_output
     from ..scenarios import scenario
     from ..settings import IntegratorOptions
     from ..simulation import simulate
 
-    if args.out.suffix.lower() not in (".csv", ".npz"):
-        raise InputError(f"--out must end in .csv or .npz, got {str(args.out)!r}")
     params = params_from_args(args)
     if args.scenario:
         refuse(
@@ -317,10 +297,24 @@ def run(args: argparse.Namespace) -> int:
     else:
         if args.case:
             raise InputError("--case needs --scenario")
-        _check_size(args.duration, args.dt)
+        trajectory_fits(
+            f"--duration {args.duration:g} s at --dt {args.dt:g} s",
+            args.duration / args.dt + 1,
+            "raise --dt or shorten --duration",
+        )
         t_grid, cases = _user_case(args, params)
+    paths = [
+        args.out
+        if len(cases) == 1
+        else args.out.with_name(
+            f"{args.out.stem}_{case.name.replace(' ', '_').replace(',', '')}{args.out.suffix}"
+        )
+        for case in cases
+    ]
+    for path in paths:
+        check_output(path)  # every case's file, before the first case runs
     status = 0
-    for case in cases:
+    for case, path in zip(cases, paths):
         tr = simulate(
             case.model,
             case.x0,
@@ -333,13 +327,6 @@ def run(args: argparse.Namespace) -> int:
             allow_partial=args.allow_partial,
             codegen=codegen_switch(args),
             meta={"scenario": args.scenario or "user", "case": case.name},
-        )
-        path = (
-            args.out
-            if len(cases) == 1
-            else args.out.with_name(
-                f"{args.out.stem}_{case.name.replace(' ', '_').replace(',', '')}{args.out.suffix}"
-            )
         )
         if path.suffix.lower() == ".csv":
             tr.to_csv(path)

@@ -13,6 +13,7 @@ import sys
 
 from ..layout import CONTROL_NAMES, unit
 from .options import (
+    PLOT_SUFFIXES,
     add_airship_arguments,
     add_codegen_argument,
     codegen_switch,
@@ -22,6 +23,7 @@ from .options import (
     number,
     numbers,
     one_line_errors,
+    output_file,
     params_from_args,
 )
 
@@ -305,10 +307,18 @@ def register(sub) -> None:
         "residual, status); points without a trim have x = u = null",
     )
     out.add_argument(
-        "--csv", default=None, metavar="FILE", help="write the table as CSV (SI units, rad)"
+        "--csv",
+        type=output_file(".csv"),
+        default=None,
+        metavar="FILE",
+        help="write the table as CSV (SI units, rad)",
     )
     out.add_argument(
-        "--plot", default=None, metavar="FILE.png", help="plot the trims against fuel fraction"
+        "--plot",
+        type=output_file(*PLOT_SUFFIXES, optional_suffix=True),
+        default=None,
+        metavar="FILE.png",
+        help="plot the trims against fuel fraction",
     )
     p.set_defaults(run=run)
 

@@ -195,7 +195,7 @@ def design_schedule(
     -------
     GainSchedule
     """
-    ts = positive("ts", ts, "s")
+    ts = task.sample_time(ts)
     weights = weights or LQRWeights()
     lin = Linearizer(task.model.with_frozen_fuel()).at(
         points.x, points.u, fuel_fraction=points.fuel_fraction

@@ -59,6 +59,7 @@ __all__ = [
     "IPOPT_OPTIONS",
     "STATUS_LATE",
     "nmpc_problem",
+    "horizon_intervals",
 ]
 
 _DEG = math.pi / 180.0
@@ -110,6 +111,24 @@ class NMPCWeights:
             positive(f"NMPC {name}", getattr(self, name))
 
 
+def horizon_intervals(ts: float, horizon: float) -> int:
+    """The number of control intervals of an NMPC horizon of ``horizon`` seconds at the sample
+    time ``ts`` (s): a whole number >= 2, else :class:`~airship_casadi.errors.ParameterError`.
+
+    Examples
+    --------
+    >>> horizon_intervals(10.0, 600.0)
+    60
+    """
+    ts = positive("ts", ts, "s")
+    n = round(positive("horizon", horizon, "s") / ts)
+    if n < 2 or not math.isclose(n * ts, horizon, rel_tol=1e-9):
+        raise ParameterError(
+            f"horizon ({horizon:g} s) must be a whole number >= 2 of the sample time {ts:g} s"
+        )
+    return n
+
+
 def nmpc_problem(
     task: CruiseTask,
     ts: float = DEFAULT_TS,
@@ -133,12 +152,7 @@ def nmpc_problem(
     -------
     OptimalControlProblem
     """
-    ts = positive("ts", ts, "s")
-    n = round(positive("horizon", horizon, "s") / ts)
-    if n < 2 or not math.isclose(n * ts, horizon, rel_tol=1e-9):
-        raise ParameterError(
-            f"horizon ({horizon:g} s) must be a whole number >= 2 of the sample time {ts:g} s"
-        )
+    n = horizon_intervals(task.sample_time(ts), horizon)
     w = weights or NMPCWeights()
     prob = OptimalControlProblem(
         task.model, task.x0, task.u0, horizon, n, task.controls, name="nmpc"

@@ -179,6 +179,25 @@ class CruiseTask:
             "north": traj["x"] - self.reference_north(traj.t),
         }
 
+    def sample_time(self, ts: float) -> float:
+        """``ts`` checked as a controller's sample time for this task: > 0 and at most the
+        duration (a controller acts at least once after the start), in s.
+
+        Examples
+        --------
+        >>> cruise_task(duration=100.0).sample_time(1e9)
+        Traceback (most recent call last):
+        ...
+        airship_casadi.errors.ParameterError: ts (s) must lie in (0, 100] s (the task's duration), \
+got 1e+09
+        """
+        ts = positive("ts", ts, "s")
+        if ts > self.duration:
+            raise ParameterError(
+                f"ts (s) must lie in (0, {self.duration:g}] s (the task's duration), got {ts:g}"
+            )
+        return ts
+
     def with_duration(self, duration: float) -> CruiseTask:
         """The same task flown for ``duration`` seconds."""
         return CruiseTask(self.model, self.x0, self.u0, self.controls, duration, self.limits)

@@ -24,8 +24,9 @@ import numpy as np
 from ..errors import ParameterError
 from ..layout import family_name
 from ..model import AirshipModel
-from ..validation import positive
+from ..validation import positive, within_memory
 from ..wind import WindProfile
+from .collocation import Collocation
 from .reduction import longitudinal_states, reduced_dynamics
 from .result import Plan
 from .solver import OcpSolver
@@ -60,6 +61,34 @@ _SCALES: dict[str, float] = {
 _FUEL_SCALE = 1.0  # kg
 #: Spacing (s) of the wind samples on which the longitudinal reduction is checked.
 _WIND_CHECK_STEP = 0.5
+#: Estimated memory (bytes) per unit of :func:`_nlp_units` while the NLP is built and solved:
+#: measured 1.05 kB for ``ocp gust`` at 2000 intervals (90 000 units, 95 MB above the start).
+_NLP_UNIT_BYTES = 1100
+#: Estimated memory (bytes) per wind sample of the reduction's check (six components, copies).
+_WIND_SAMPLE_BYTES = 200
+
+
+def _nlp_units(problem, transcription) -> int:
+    """An upper bound of the NLP's unknowns: per interval, every state (not only those the
+    reduction keeps) and free control, at the node and at each collocation point."""
+    points = 0
+    if isinstance(transcription, Collocation):
+        points = transcription.degree * transcription.subintervals
+    per_interval = (problem.model.nx + len(problem.free_controls)) * (1 + points)
+    return problem.N * per_interval
+
+
+def _check_size(problem, transcription) -> None:
+    """Refuse a problem whose NLP would not fit in memory, before it is built
+    (:func:`~airship_casadi.validation.within_memory`)."""
+    advice = "fewer intervals or collocation points"
+    within_memory(
+        f"{problem.name}: {problem.N} intervals",
+        _nlp_units(problem, transcription),
+        "NLP unknowns (at most)",
+        _NLP_UNIT_BYTES,
+        advice,
+    )
 
 
 class OptimalControlProblem:
@@ -156,6 +185,14 @@ class OptimalControlProblem:
                 f"controls must be distinct names among {list(choices)}, got {list(controls)}"
             )
         self.free_controls: tuple[str, ...] = controls
+        _check_size(self, transcription)
+        within_memory(
+            f"{name}: a horizon of {self.horizon:g} s",
+            max(2 * self.N, math.ceil(self.horizon / _WIND_CHECK_STEP)) + 1,
+            "wind samples to check",
+            _WIND_SAMPLE_BYTES,
+            "shorten the horizon",
+        )
         self.free_indices = [model.layout.control.index(c) for c in controls]
         self.free_final_time = bool(free_final_time)
         self.horizon_bounds = (self.horizon, self.horizon)
@@ -400,6 +437,7 @@ class OptimalControlProblem:
         ``options``: those of :class:`~airship_casadi.ocp.solver.OcpSolver` (``codegen``,
         ``hessian``, ``expand``, ``verbose``, ``ipopt``, ``jacobian``).
         """
+        _check_size(self, transcription or self.transcription)
         return OcpSolver(self, transcription, **options)
 
     def solve(self, guess=None, transcription: Transcription | None = None, **options) -> Plan:
