@@ -24,7 +24,6 @@ Readings of the paper's App. A (AIAA 2009-735) used by :meth:`AirshipParams.as50
 from __future__ import annotations
 
 import dataclasses
-import sys
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -36,7 +35,7 @@ from .errors import ParameterError
 from .layout import family_name
 from .mass_channels import Ballonet, TransferLine, check_channels
 from .outputs import write_text
-from .validation import choice, finite, nonnegative, positive, vector
+from .validation import choice, finite, nonnegative, positive, read_toml, vector
 
 __all__ = [
     "AirshipParams",
@@ -55,11 +54,6 @@ __all__ = [
     "EXAMPLES",
     "FILE_DEFAULTS",
 ]
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - exercised on Python 3.10 only
-    import tomli as tomllib
 
 
 Vec3 = tuple[float, float, float]
@@ -804,16 +798,7 @@ class AirshipParams:
         """Read a parameter set from the TOML file ``path`` (as written by :meth:`save_toml`);
         a missing or invalid file raises ``ParameterError``."""
         path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise ParameterError(f"parameter file not found: {path}") from None
-        except UnicodeDecodeError:
-            raise ParameterError(f"{path}: not a text (UTF-8) TOML file") from None
-        except OSError as exc:
-            raise ParameterError(f"cannot read parameter file {path}: {exc.strerror}") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ParameterError(f"{path}: not valid TOML: {exc}") from None
+        data = read_toml(path, "parameter file")
         try:
             return cls.from_dict(data)
         except ParameterError as exc:

@@ -42,7 +42,7 @@ from .params import AirshipParams
 from .schedules import ControlSchedule, Step
 from .settings import CodegenLike, IntegratorLike
 from .simulation import simulate
-from .trajectory import Trajectory
+from .trajectory import Trajectory, trajectory_fits
 from .wind import OneMinusCosineGust, WindProfile
 
 __all__ = [
@@ -225,6 +225,11 @@ def scenario(name: str, params: AirshipParams | None = None, dt: float = 1.0) ->
         raise ParameterError(f"dt must be a finite number > 0 s, got {dt!r}")
     params = params or AirshipParams.as500()
     t_half = half_tank_time(params)
+    t_end = 2.2 * t_half if name == "empty" else t_half  # past the dry time (2 t_half) by 10 %
+    if name != "gust":  # the gust's output step is at least 5 s
+        trajectory_fits(
+            f"scenario {name}: dt = {dt:g} s over {t_end:g} s", t_end / dt + 1, "raise dt (--dt)"
+        )
     grid = np.r_[np.arange(0.0, t_half, dt), t_half]
 
     def hover(model: AirshipModel) -> np.ndarray:
@@ -266,7 +271,6 @@ def scenario(name: str, params: AirshipParams | None = None, dt: float = 1.0) ->
             Case("No fuel", no_fuel, hover(no_fuel), ctrl, gust),
         )
         return Scenario(name, "X-Direction Wind Gust", t_grid, cases, GUST_WINDOW)
-    t_end = 2.2 * t_half  # past the dry time (2 t_half) by 10 %
     cases = (Case("Normal", normal, hover(normal), ControlSchedule(T_main=THRUST)),)
     return Scenario(
         name,

@@ -26,11 +26,46 @@ import numpy as np
 from .errors import InputError
 from .layout import OUTPUT_UNITS, unit
 from .outputs import atomic_file
+from .validation import within_memory
 
-__all__ = ["Trajectory", "load_trajectory", "channel_unit", "OUTPUT_UNITS"]
+__all__ = ["Trajectory", "load_trajectory", "channel_unit", "OUTPUT_UNITS", "trajectory_fits"]
 
 #: The start of the comment line that labels a CSV trajectory (partial, events).
 _CSV_LABEL = "# airship_casadi: "
+
+
+#: Channels of a trajectory (states, controls, wind, derived outputs) and the copies of it held
+#: while it is computed and written, for the size estimate of :func:`trajectory_fits`.
+_CHANNELS, _COPIES = 80, 3
+
+
+def trajectory_fits(what: str, samples: float, advice: str) -> None:
+    """Refuse a run whose trajectories of ``samples`` output samples in all would not fit in
+    memory (:func:`~airship_casadi.validation.within_memory`), before any of it is allocated.
+
+    Parameters
+    ----------
+    what : str
+        What asks for the samples, as the user wrote it (options and values).
+    samples : float
+        Output samples of every trajectory the run keeps, in all.
+    advice : str
+        How to ask for fewer.
+
+    Raises
+    ------
+    InputError
+        If the estimate exceeds :data:`~airship_casadi.validation.MEMORY_LIMIT`.
+
+    Examples
+    --------
+    >>> trajectory_fits("dt = 1e-06 s over 5000 s", 5e9, "raise dt")
+    Traceback (most recent call last):
+    ...
+    airship_casadi.errors.InputError: dt = 1e-06 s over 5000 s: 5e+09 output samples, about \
+8.94e+03 GiB in memory (limit 2 GiB): raise dt
+    """
+    within_memory(what, samples, "output samples", _CHANNELS * 8 * _COPIES, advice)
 
 
 def channel_unit(name: str) -> str:

@@ -4,7 +4,9 @@
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -21,6 +23,7 @@ __all__ = [
     "choice",
     "MEMORY_LIMIT",
     "within_memory",
+    "read_toml",
 ]
 
 #: Largest memory one request may need (bytes): beyond it, :func:`within_memory` refuses the
@@ -230,3 +233,47 @@ def within_memory(what: str, count: float, items: str, item_bytes: float, advice
             f"(limit {MEMORY_LIMIT / 1024**3:g} GiB): {advice}"
         )
     return size
+
+
+def read_toml(path: str | Path, what: str) -> dict:
+    """The table of the TOML file ``path`` (UTF-8, with or without a byte-order mark), or a
+    :class:`ParameterError` saying, in one line, why the ``what`` (e.g. ``"parameter file"``)
+    cannot be read: not found, a folder, not text, not valid TOML, unreadable.
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file.
+    what : str
+        What the file holds, for the messages.
+
+    Returns
+    -------
+    dict
+        The file's top-level table.
+
+    Examples
+    --------
+    >>> read_toml("no/such.toml", "parameter file")
+    Traceback (most recent call last):
+    ...
+    airship_casadi.errors.ParameterError: parameter file not found: no/such.toml
+    """
+    if sys.version_info >= (3, 11):
+        import tomllib
+    else:  # pragma: no cover - exercised on Python 3.10 only
+        import tomli as tomllib
+
+    path = Path(path)
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8-sig"))
+    except FileNotFoundError:
+        raise ParameterError(f"{what} not found: {path}") from None
+    except IsADirectoryError:
+        raise ParameterError(f"{what} {path} is a folder, not a TOML file") from None
+    except UnicodeDecodeError:
+        raise ParameterError(f"{path}: not a text (UTF-8) TOML file") from None
+    except OSError as exc:
+        raise ParameterError(f"cannot read {what} {path}: {exc.strerror}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{path}: not valid TOML: {exc}") from None

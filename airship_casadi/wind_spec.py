@@ -37,6 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import ParameterError
+from .validation import read_toml
 from .wind import DrydenTurbulence, OneMinusCosineGust, RampWind, SteadyWind, StepWind
 from .wind_field import (
     BoundaryLayer,
@@ -202,13 +203,8 @@ def load_field(spec: str | Path) -> WindField:
     """The field of ``spec``: a TOML file (a path ending in ``.toml``, or an existing file) with
     ``[[field]]`` tables, or else the inline form (:func:`parse_field`)."""
     path = Path(spec)
-    if str(spec).endswith(".toml") or path.is_file():
-        try:
-            data = tomllib.loads(path.read_text())
-        except FileNotFoundError:
-            raise ParameterError(f"wind field file not found: {path}") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ParameterError(f"{path}: not valid TOML: {exc}") from None
+    if str(spec).endswith(".toml") or ("(" not in str(spec) and _is_file(path)):
+        data = read_toml(path, "wind field file")
         unknown = sorted(set(data) - {"field"})
         if unknown:
             raise ParameterError(
@@ -219,3 +215,11 @@ def load_field(spec: str | Path) -> WindField:
         except ParameterError as exc:
             raise ParameterError(f"{path}: {exc}") from None
     return parse_field(str(spec))
+
+
+def _is_file(path: Path) -> bool:
+    """Whether ``path`` names an existing file (a text too long for a file name does not)."""
+    try:
+        return path.is_file()
+    except OSError:
+        return False

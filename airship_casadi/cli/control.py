@@ -14,11 +14,11 @@ from .options import (
     integer_at_least,
     names,
     numbers,
+    once,
     one_line_errors,
     output_folder,
     positive,
     refuse,
-    trajectory_fits,
     within_run,
 )
 
@@ -190,7 +190,7 @@ def _compare_plan(args):
         w20s = [positive(w) for w in args.turbulence.split(",")] if args.turbulence else []
     except argparse.ArgumentTypeError as exc:
         raise InputError(f"--turbulence: {exc}") from None
-    _distinct("--turbulence", [f"{w:g}" for w in w20s])
+    once("--turbulence", [f"{w:g}" for w in w20s])
     if not w20s:
         refuse(args, ("seeds",), "turbulence realisations, and --turbulence gives none")
     keys = tuple(CONTROLLERS) if args.controllers is None else args.controllers
@@ -199,22 +199,13 @@ def _compare_plan(args):
     unknown = [k for k in keys if k not in CONTROLLERS]
     if unknown:
         raise InputError(f"--controllers: unknown {unknown}; choose among {list(CONTROLLERS)}")
-    _distinct("--controllers", keys)
+    once("--controllers", keys)
     conditions = (
         Condition("calm"),
         _gust_condition(args.gust, args.duration),
         *(Condition("turbulence", w20=w) for w in w20s),
     )
     return keys, conditions
-
-
-def _distinct(option: str, values) -> None:
-    """Refuse a value given twice in ``option`` (it would be run and counted twice)."""
-    from ..errors import InputError
-
-    twice = sorted({v for v in values if list(values).count(v) > 1})
-    if twice:
-        raise InputError(f"{option}: {', '.join(twice)} given twice; name each once")
 
 
 def _check(args, settings, keys) -> None:
@@ -255,6 +246,7 @@ def _settings(args):
 
 def run(args: argparse.Namespace) -> int:
     from ..outputs import OutputFolder
+    from ..trajectory import trajectory_fits
 
     settings = _settings(args)
     if args.controller == "compare":

@@ -22,10 +22,12 @@ from .options import (
     add_codegen_argument,
     codegen_switch,
     integer_at_least,
+    names,
     one_line_errors,
     output_folder,
     params_from_args,
     positive,
+    within_run,
 )
 
 __all__ = ["register", "run"]
@@ -291,14 +293,14 @@ def run(args: argparse.Namespace) -> int:
 
     if args.problem == "mass-trim":
         return _mass_trim(args)
-    controls = (
-        tuple(c.strip() for c in args.controls.split(","))
-        if args.controls
-        else ("T_main", "delta_e")
-    )
-    if not set(controls) <= set(CONTROLS):
+    controls = ("T_main", "delta_e") if args.controls is None else names(args.controls)
+    if not controls or not set(controls) <= set(CONTROLS) or len(set(controls)) < len(controls):
         raise ParameterError(
-            f"--controls must be names among {list(CONTROLS)}, got {list(controls)}"
+            f"--controls must be distinct names among {list(CONTROLS)}, got {args.controls!r}"
+        )
+    if args.problem == "gust":
+        within_run(
+            "--gust-start", "the gust's start", args.gust_start, args.horizon, "--horizon", True
         )
     bounds = {
         "T_main": (0.0, args.thrust_max),
@@ -397,7 +399,7 @@ def _mass_trim(args: argparse.Namespace) -> int:
     from ..outputs import OutputFolder, write_text
     from ..plotting.ocp import mass_trim_vs_elevator
 
-    if args.controls:
+    if args.controls is not None:
         raise ParameterError(
             "--controls: mass-trim frees T_main and every mass flow of the airship; the "
             "elevator plan it is compared with frees T_main and delta_e"

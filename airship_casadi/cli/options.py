@@ -21,8 +21,8 @@ __all__ = [
     "CODEGEN_CHOICES",
     "add_codegen_argument",
     "codegen_switch",
-    "trajectory_fits",
     "within_run",
+    "once",
     "output_file",
     "output_folder",
     "PLOT_SUFFIXES",
@@ -166,8 +166,9 @@ def add_airship_arguments(group) -> None:
         "--params",
         default=None,
         metavar="FILE.toml",
-        help="airship parameter TOML file, or the name of an example parameter set "
-        "(as500_two_tanks, as500_ballonets, as500_twin; docs/model.md); default: AS500",
+        help="airship parameter TOML file, or a built-in airship by name, in any case: AS500 "
+        "(the default) or an example parameter set (as500_two_tanks, as500_ballonets, "
+        "as500_twin; docs/model.md)",
     )
     group.add_argument(
         "--aero-reading",
@@ -178,24 +179,38 @@ def add_airship_arguments(group) -> None:
     )
 
 
+#: The name of the built-in airship (:meth:`~airship_casadi.params.AirshipParams.as500`) for
+#: ``--params``.
+_BUILT_IN = "AS500"
+
+
 def params_from_args(args):
     """The airship the ``--params``/``--aero-reading`` options of ``args`` select (``--params``:
-    a TOML file, or the name of an example parameter set that is not also a file)."""
+    a TOML file, or, when no such file exists, a built-in name in any case: ``AS500`` or one of
+    :data:`~airship_casadi.params.EXAMPLES`)."""
     from pathlib import Path
 
     from ..errors import InputError
     from ..params import EXAMPLES, AirshipParams
 
-    if args.params:
-        if args.aero_reading is not None:
-            raise InputError(
-                "--aero-reading applies to the built-in AS500; a --params file states its own "
-                'coefficients (write [aero] reading = "printed" in the file instead)'
-            )
-        if args.params in EXAMPLES and not Path(args.params).exists():
-            return AirshipParams.example(args.params)
-        return AirshipParams.load_toml(args.params)
-    return AirshipParams.as500(args.aero_reading or "figures")
+    name = (args.params or _BUILT_IN).lower()
+    if args.params and Path(args.params).exists():
+        name = None  # a file, even one named like a built-in airship
+    if name == _BUILT_IN.lower():
+        return AirshipParams.as500(args.aero_reading or "figures")
+    if args.aero_reading is not None:
+        raise InputError(
+            "--aero-reading applies to the built-in AS500; a --params file states its own "
+            'coefficients (write [aero] reading = "printed" in the file instead)'
+        )
+    if name in EXAMPLES:
+        return AirshipParams.example(name)
+    if not args.params.lower().endswith(".toml") and not Path(args.params).exists():
+        raise InputError(
+            f"--params {args.params!r}: no such file, nor a built-in airship "
+            f"({', '.join((_BUILT_IN, *EXAMPLES))})"
+        )
+    return AirshipParams.load_toml(args.params)
 
 
 #: ``--codegen`` values and the :mod:`airship_casadi.codegen` switch each stands for.
@@ -218,19 +233,6 @@ def add_codegen_argument(parser) -> None:
 def codegen_switch(args) -> bool | str:
     """The code-generation switch the ``--codegen`` option of ``args`` selects."""
     return CODEGEN_CHOICES[args.codegen]
-
-
-#: Channels of a trajectory (states, controls, wind, derived outputs) and the copies of it held
-#: while it is written, for the size estimate of :func:`trajectory_fits`.
-_CHANNELS, _COPIES = 80, 3
-
-
-def trajectory_fits(what: str, samples: float, advice: str) -> None:
-    """Refuse a run whose trajectory of ``samples`` output samples would not fit in memory
-    (:func:`~airship_casadi.validation.within_memory`), before any of it is allocated."""
-    from ..validation import within_memory
-
-    within_memory(what, samples, "output samples", _CHANNELS * 8 * _COPIES, advice)
 
 
 def within_run(
@@ -288,3 +290,14 @@ def output_folder(text: str):
         return check_output(Path(text), folder=True)
     except InputError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def once(option: str, values) -> None:
+    """Refuse a value given twice to ``option`` (a repeated option or a list): it would be run
+    and counted twice, or the last would silently win."""
+    from ..errors import InputError
+
+    values = list(values)
+    twice = sorted({str(v) for v in values if values.count(v) > 1})
+    if twice:
+        raise InputError(f"{option}: {', '.join(twice)} given twice; name each once")

@@ -16,12 +16,13 @@ from .options import (
     named_value,
     number,
     numbers,
+    once,
     one_line_errors,
     output_file,
     params_from_args,
     positive,
     refuse,
-    trajectory_fits,
+    within_run,
 )
 
 __all__ = ["register", "run"]
@@ -241,14 +242,26 @@ def _user_case(args, params):
                 f"{list(lay.state.group('mass'))}"
             )
         x0[lay.state.index(name)] = kg
+    once("--mass", [name for name, _ in args.mass])
+    once("--flow", [name for name, _, _ in args.flow])
     flows = {}
     for name, value, when in args.flow:
+        if when is not None:
+            within_run("--flow", f"the start of {name}", when, args.duration, "--duration")
         if name not in lay.control.group("flows"):
             raise InputError(
                 f"--flow: unknown mass-flow control {name!r}; this airship has "
                 f"{list(lay.control.group('flows')) or 'none'}"
             )
         flows[name] = value if when is None else Step(when, value)
+    if args.elevator_time is not None:
+        within_run(
+            "--elevator-time",
+            "the elevator's step",
+            args.elevator_time,
+            args.duration,
+            "--duration",
+        )
     de = np.radians(args.elevator)
     ctrl = ControlSchedule(
         T_main=args.thrust,
@@ -263,6 +276,7 @@ def _user_case(args, params):
     if args.wind is not None:
         parts.append(SteadyWind(args.wind))
     if args.gust is not None:
+        within_run("--gust", "the gust's start", args.gust[3], args.duration, "--duration", True)
         parts.append(OneMinusCosineGust(args.gust[:3], args.gust[3], args.gust[4]))
     if args.turbulence is not None:
         parts.append(
@@ -283,6 +297,7 @@ def run(args: argparse.Namespace) -> int:
     from ..scenarios import scenario
     from ..settings import IntegratorOptions
     from ..simulation import simulate
+    from ..trajectory import trajectory_fits
 
     params = params_from_args(args)
     if args.scenario:

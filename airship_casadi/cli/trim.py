@@ -22,6 +22,7 @@ from .options import (
     names,
     number,
     numbers,
+    once,
     one_line_errors,
     output_file,
     params_from_args,
@@ -80,6 +81,9 @@ def _check_names(args: argparse.Namespace, layout) -> None:
     bad = [n for n in args.free or () if n not in controls and n not in masses]
     if bad:
         raise InputError(f"unknown control(s) {bad} in --free; {known}")
+    once("--mass", [name for name, _ in args.mass])
+    once("--bound", [name for name, _, _ in args.bound])
+    once("--free", args.free or ())
     for name, _, _ in args.bound:
         if name not in controls and name not in masses:
             raise InputError(f"unknown control {name!r} in --bound; {known}")

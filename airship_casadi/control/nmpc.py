@@ -115,6 +115,17 @@ def horizon_intervals(ts: float, horizon: float) -> int:
     """The number of control intervals of an NMPC horizon of ``horizon`` seconds at the sample
     time ``ts`` (s): a whole number >= 2, else :class:`~airship_casadi.errors.ParameterError`.
 
+    Parameters
+    ----------
+    ts : float
+        Sample time = control interval (s).
+    horizon : float
+        Prediction horizon (s).
+
+    Returns
+    -------
+    int
+
     Examples
     --------
     >>> horizon_intervals(10.0, 600.0)

@@ -183,6 +183,15 @@ class CruiseTask:
         """``ts`` checked as a controller's sample time for this task: > 0 and at most the
         duration (a controller acts at least once after the start), in s.
 
+        Parameters
+        ----------
+        ts : float
+            The sample time (s).
+
+        Returns
+        -------
+        float
+
         Examples
         --------
         >>> cruise_task(duration=100.0).sample_time(1e9)
