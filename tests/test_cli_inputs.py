@@ -136,3 +136,163 @@ def test_version_and_module_entry(capsys):
         [sys.executable, "-m", "airship_casadi", "--version"], capture_output=True, text=True
     )
     assert run.returncode == 0 and __version__ in run.stdout
+
+
+_DRYDEN = "dryden(sigma=[1, 1, 1], length=[100, 100, 100], airspeed=20, n_modes=100000000)"
+
+
+@pytest.mark.parametrize(
+    "argv, match",
+    [
+        # options that do not apply, or that would be counted twice or silently replaced
+        (["control", "fixed-lqr", "--horizon", "100"], "--horizon: the NMPC's prediction horizon"),
+        (["control", "scheduled-lqr", "--seeds", "3"], "--seeds: turbulence realisations"),
+        (["control", "compare", "--turbulence", "", "--seeds", "3"], "--turbulence gives none"),
+        (["control", "compare", "--controllers", "fixed-lqr", "--horizon", "9"], "no NMPC is"),
+        (["control", "compare", "--controllers", "nmpc,nmpc"], "nmpc given twice"),
+        (["control", "compare", "--controllers", ""], "--controllers: empty"),
+        (["control", "compare", "--turbulence", "5,5"], "--turbulence: 5 given twice"),
+        (["ocp", "cruise", "--controls", ""], "--controls must be distinct names"),
+        (["ocp", "cruise", "--controls", "T_main,T_main"], "--controls must be distinct names"),
+        (["ocp", "mass-trim", "--controls", ""], "--controls: mass-trim frees T_main"),
+        (["simulate", "--flow", "pump_1=1e-3", "--flow", "pump_1=5e-4"], "pump_1 given twice"),
+        (["simulate", "--mass", "m_fuel_1=1", "--mass", "m_fuel_1=0.5"], "m_fuel_1 given twice"),
+        (["trim", "--free", "T_main,T_main", "--airspeed", "10"], "--free: T_main given twice"),
+        (["trim", "--bound", "T_main=0:9", "--bound", "T_main=0:5"], "--bound: T_main given"),
+        # times outside the flight or the horizon
+        (
+            ["control", "fixed-lqr", "--gust=-10,6000,20", "--duration", "100"],
+            "--gust: the gust's start (6000 s) lies outside the run [0, 100) s (--duration)",
+        ),
+        (
+            ["control", "fixed-lqr", "--gust", "--duration", "100"],
+            "the start of the paper's gust (500 s) lies outside the run [0, 100) s",
+        ),
+        (["control", "compare", "--duration", "100"], "the start of the paper's gust (500 s)"),
+        (
+            ["ocp", "gust", "--gust-start", "500"],
+            "--gust-start: the gust's start (500 s) lies outside the run [0, 120) s (--horizon)",
+        ),
+        (
+            ["simulate", "--params", "as500_two_tanks", "--flow", "pump_1=1e-3@-5"],
+            "--flow: the start of pump_1 (-5 s) lies outside the run [0, 100] s (--duration)",
+        ),
+        (
+            ["simulate", "--params", "as500_two_tanks", "--flow", "pump_1=1e-3@1e9"],
+            "the start of pump_1 (1e+09 s) lies outside the run",
+        ),
+        (["simulate", "--gust=-10,0,0,500,20"], "--gust: the gust's start (500 s) lies outside"),
+        (["simulate", "--elevator-time", "500"], "--elevator-time: the elevator's step (500 s)"),
+        # sizes estimated and refused before anything is allocated
+        (["ocp", "gust", "--intervals", "10000000"], "gust: 10000000 intervals: "),
+        (["ocp", "cruise", "--horizon", "1e9"], "wind samples to check"),
+        (["control", "nmpc", "--horizon", "1e9"], "--horizon 1e+09 s at --ts 10 s: nmpc: "),
+        (["control", "fixed-lqr", "--duration", "1e12"], "shorten --duration"),
+        (["control", "compare", "--duration", "1e7"], "16 flights kept"),
+        (["simulate", "--scenario", "thrust", "--dt", "1e-6"], "scenario thrust: dt = 1e-06 s"),
+        (["figures", "--dt", "1e-6"], "raise dt (--dt)"),
+        (["simulate", "--wind-field", _DRYDEN.replace("100000000", "10**8")], "--wind-field"),
+        (["simulate", "--wind-field", _DRYDEN], "dryden n_modes must be an integer in [2, 4096]"),
+        # a sample time the flight cannot hold
+        (["control", "fixed-lqr", "--ts", "1e9"], "--ts 1e+09 s: ts (s) must lie in (0, 5000] s"),
+        (["control", "nmpc", "--ts", "7"], "must be a whole number >= 2 of the sample time 7 s"),
+        # unclear before
+        (["demo", "--params", "AS5OO"], "no such file, nor a built-in airship (AS500, "),
+        (["simulate", "--altitude", "-1e3"], "write a value that starts with '-' as --altitude="),
+        (
+            ["linearize", "--trajectory", "nosuch.npz"],
+            "cannot read trajectory 'nosuch.npz': no such",
+        ),
+    ],
+)
+def test_bad_inputs_are_refused_in_one_line_before_any_work(argv, match, tmp_path, capsys):
+    out = tmp_path / "out"
+    if argv[0] in ("simulate", "linearize"):
+        argv = argv + ["--out", str(out) + (".csv" if argv[0] == "simulate" else ".npz")]
+    elif argv[0] in ("control", "ocp", "figures"):
+        argv = argv + ["--out", str(out)]
+    assert _code(argv) == 2
+    assert match in _error(capsys)
+    assert list(tmp_path.iterdir()) == []  # nothing written, not even a staging folder
+
+
+@pytest.mark.parametrize(
+    "argv, match",
+    [
+        (["ocp", "cruise", "--out", "{file}"], "argument --out: output folder '{file}' exists and"),
+        (["ocp", "cruise", "--out", "/"], "output folder '/' is the root folder"),
+        (["control", "fixed-lqr", "--out", "{file}"], "exists and is not a folder"),
+        (["figures", "--out", "{file}"], "exists and is not a folder"),
+        (["figures", "--out", "{tmp}"], "holds the working directory"),
+        (["simulate", "--out", "{dir}.csv"], "output file '{dir}.csv' is a folder"),
+        (["simulate", "--out", "{file}/x.csv"], "is a file"),
+        (["simulate", "--out", "/"], "must end in one of .csv, .npz"),
+        (["linearize", "--out", "{dir}.npz"], "is a folder: give a file name"),
+        (["trim", "--csv", "{dir}.csv"], "is a folder: give a file name"),
+        (["trim", "--plot", "{tmp}/t.xyz"], "argument --plot: must end in one of .png, .pdf"),
+        (["modes", "--plot", "{dir}.png"], "is a folder: give a file name"),
+    ],
+)
+def test_an_output_that_cannot_be_written_fails_before_anything_runs(
+    argv, match, tmp_path, capsys, monkeypatch
+):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "taken").write_text("kept")
+    for name in ("dir.csv", "dir.npz", "dir.png"):
+        (tmp_path / name).mkdir()
+    names = {"file": str(tmp_path / "taken"), "dir": str(tmp_path / "dir"), "tmp": str(tmp_path)}
+    before = sorted(p.name for p in tmp_path.iterdir())
+    assert _code([a.format(**names) for a in argv]) == 2
+    assert match.format(**names) in _error(capsys)
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
+    assert (tmp_path / "taken").read_text() == "kept"
+
+
+@pytest.mark.parametrize(
+    "given, name",
+    [
+        ("AS500", "AS500"),
+        ("as500", "AS500"),
+        ("As500_Twin", "AS500 twin"),
+        ("AS500_BALLONETS", "AS500 ballonets"),
+    ],
+)
+def test_params_takes_the_built_in_names_in_any_case(given, name):
+    from argparse import Namespace
+
+    from airship_casadi.cli.options import params_from_args
+
+    assert params_from_args(Namespace(params=given, aero_reading=None)).name == name
+
+
+def test_the_built_in_as500_by_name_takes_an_aero_reading(capsys):
+    from argparse import Namespace
+
+    from airship_casadi import AirshipParams
+    from airship_casadi.cli.options import params_from_args
+
+    printed = params_from_args(Namespace(params="as500", aero_reading="printed"))
+    assert printed == AirshipParams.as500("printed") != AirshipParams.as500()
+    assert main(["trim", "--params", "AS500", "--json"]) == 0
+    capsys.readouterr()
+
+
+def test_a_parameter_file_with_a_byte_order_mark_runs(tmp_path, capsys):
+    from airship_casadi import AirshipParams
+
+    path = tmp_path / "bom.toml"
+    AirshipParams.example("as500_twin").save_toml(path)
+    path.write_bytes(b"\xef\xbb\xbf" + path.read_bytes())
+    assert main(["demo", "--params", str(path)]) == 0
+    assert capsys.readouterr().out.startswith("AS500 twin: state derivative")
+
+
+def test_an_inline_wind_field_longer_than_a_file_name_is_parsed(tmp_path, capsys):
+    field = " + ".join(["gust(amplitude=[0, 1, 0], start=0.5, length=2)"] * 8)
+    assert len(field) > 255  # longer than a file name may be
+    out = tmp_path / "w.csv"
+    assert main(["simulate", "--duration", "2", "--wind-field", field, "--out", str(out)]) == 0
+    capsys.readouterr()
+    tr = load_trajectory(out)
+    # eight 1-cosine gusts of 1 m/s over 2 s from 0.5 s, each half-way up at t = 1 s: 8 x 0.5
+    assert tr.t[1] == 1.0 and tr["Wy"][1] == pytest.approx(4.0, abs=1e-12)

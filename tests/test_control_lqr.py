@@ -145,3 +145,11 @@ def test_schedule_export_rejects_an_unknown_format(tmp_path, scheduled):
 def test_controller_refuses_another_sample_time(task, fixed):
     with pytest.raises(ParameterError, match="ts = 10 s"):
         fixed.start(task, 5.0)
+
+
+def test_a_sample_time_longer_than_the_task_is_refused():
+    """The Riccati equation of a 1e9 s sample has no solution; the rule says why first."""
+    short = cruise_task(duration=100.0)
+    assert short.sample_time(100.0) == 100.0
+    with pytest.raises(ParameterError, match=r"ts \(s\) must lie in \(0, 100\] s"):
+        fixed_gain_lqr(short, 1e9)

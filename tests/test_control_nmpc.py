@@ -17,7 +17,7 @@ from airship_casadi.control import (
     run_closed_loop,
     run_metrics,
 )
-from airship_casadi.control.nmpc import STATUS_LATE, nmpc_problem
+from airship_casadi.control.nmpc import STATUS_LATE, horizon_intervals, nmpc_problem
 from airship_casadi.control.task import ALTITUDE_BAND, PITCH_BAND
 from airship_casadi.errors import ParameterError, SolverError
 from airship_casadi.ocp.solver import OcpSolver
@@ -138,3 +138,18 @@ def test_calm_air_5000s_nmpc_holds_the_band():
     print(f"NMPC: max pitch error {math.degrees(pitch):.3f} deg, altitude {alt:.3f} m")
     assert pitch <= PITCH_BAND and alt <= ALTITUDE_BAND
     assert res.log.fallbacks == 0
+
+
+def test_the_horizon_is_a_whole_number_of_samples():
+    assert horizon_intervals(10.0, 600.0) == 60
+    for ts, horizon in ((10.0, 5.0), (7.0, 600.0), (10.0, 10.0)):
+        with pytest.raises(ParameterError, match="whole number >= 2 of the sample time"):
+            horizon_intervals(ts, horizon)
+
+
+def test_a_horizon_too_large_for_memory_is_refused_before_it_is_built():
+    from airship_casadi.control import cruise_task
+    from airship_casadi.errors import InputError
+
+    with pytest.raises(InputError, match=r"100000000 intervals: .* GiB in memory"):
+        nmpc_problem(cruise_task(), 10.0, 1e9)

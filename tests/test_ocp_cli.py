@@ -15,7 +15,10 @@ ROOT = Path(__file__).resolve().parents[1]
 @pytest.mark.parametrize(
     "argv, text",
     [
-        (["ocp", "cruise", "--controls", "T_main,rudder"], "--controls must be names among"),
+        (
+            ["ocp", "cruise", "--controls", "T_main,rudder"],
+            "--controls must be distinct names among",
+        ),
         (["ocp", "cruise", "--elevator-limit", "-3"], "must be > 0"),
         (["ocp", "cruise", "--intervals", "1"], "--intervals needs an integer >= 2"),
         (["ocp", "hover"], "invalid choice"),

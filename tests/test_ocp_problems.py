@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from airship_casadi import ParameterError, SolverError
-from airship_casadi.ocp import problems
+from airship_casadi.errors import InputError
+from airship_casadi.ocp import Collocation, problems
 from airship_casadi.ocp.replay import replay
 
 DEG = np.pi / 180
@@ -238,3 +239,31 @@ def test_iteration_limit_with_controls_on_bounds_says_probably_infeasible(
         prob.solve(guess=problems.reference_guess(prob), ipopt={"max_iter": 3})
     assert err.value.status == "Maximum_Iterations_Exceeded"
     assert "probably infeasible within the bounds" in str(err.value)
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        (dict(n_intervals=10**7), "10000000 intervals: .* NLP unknowns"),
+        (dict(transcription=Collocation(degree=2, subintervals=10**6)), "NLP unknowns"),
+        (dict(horizon=1e9), "a horizon of 1e\\+09 s: .* wind samples"),
+    ],
+)
+def test_a_problem_too_large_for_memory_is_refused_before_it_is_built(
+    burning_model, normal_start, kw, match
+):
+    """Estimated and refused in well under a second (building 10^7 intervals took minutes, then
+    std::bad_alloc)."""
+    import time
+
+    t0 = time.perf_counter()
+    with pytest.raises(InputError, match=match) as err:
+        problems.gust(burning_model, start=normal_start, **kw)
+    assert "GiB in memory (limit 2 GiB)" in str(err.value)
+    assert time.perf_counter() - t0 < 5.0
+
+
+def test_a_solver_too_large_for_memory_is_refused(burning_model, normal_start):
+    prob = problems.gust(burning_model, start=normal_start, n_intervals=2000)
+    with pytest.raises(InputError, match="NLP unknowns"):
+        prob.solver(Collocation(degree=9, subintervals=20))

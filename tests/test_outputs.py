@@ -7,7 +7,14 @@ import os
 import pytest
 
 from airship_casadi.errors import InputError
-from airship_casadi.outputs import MANIFEST, OutputFolder, atomic_file, read_manifest, write_text
+from airship_casadi.outputs import (
+    MANIFEST,
+    OutputFolder,
+    atomic_file,
+    check_output,
+    read_manifest,
+    write_text,
+)
 
 
 def test_atomic_file_keeps_the_old_file_when_interrupted(tmp_path):
@@ -76,3 +83,39 @@ def test_read_only_folder_is_a_one_line_error(tmp_path):
             pass
     finally:
         ro.chmod(0o700)
+
+
+@pytest.mark.parametrize(
+    "make, folder, match",
+    [
+        (lambda d: d / "taken", True, "exists and is not a folder"),
+        (lambda d: d / "sub", False, "is a folder: give a file name"),
+        (lambda d: d / "taken" / "x.csv", False, "is a file"),
+        (lambda d: d / "taken" / "deeper" / "run", True, "is a file"),
+        (lambda d: "/", True, "the root folder"),
+        (lambda d: "/", False, "the root folder"),
+        (lambda d: "", False, "empty"),
+        (lambda d: d, True, "holds the working directory"),
+        (lambda d: d / "sub" / "..", True, "holds the working directory"),
+    ],
+)
+def test_an_output_that_cannot_be_written_is_refused_before_any_work(
+    tmp_path, monkeypatch, make, folder, match
+):
+    (tmp_path / "taken").write_text("a file")
+    (tmp_path / "sub").mkdir()
+    monkeypatch.chdir(tmp_path)
+    before = sorted(p.name for p in tmp_path.iterdir())
+    with pytest.raises(InputError, match=match):
+        check_output(make(tmp_path), folder=folder)
+    assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing was created
+
+
+def test_atomic_file_and_output_folder_refuse_what_check_output_refuses(tmp_path):
+    (tmp_path / "sub").mkdir()
+    with pytest.raises(InputError, match="is a folder"), atomic_file(tmp_path / "sub"):
+        pass
+    with pytest.raises(InputError, match="root folder"):
+        OutputFolder("/")
+    assert check_output(tmp_path / "new" / "deeper" / "x.csv").name == "x.csv"
+    assert not (tmp_path / "new").exists()  # a check creates nothing

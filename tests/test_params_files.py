@@ -225,3 +225,16 @@ def test_a_damaged_file_loads_exactly_or_fails_with_a_parameter_error(tmp_path, 
         return
     assert parsed is not None
     _loaded_matches_file(parsed, params)
+
+
+def test_a_byte_order_mark_is_accepted(tmp_path):
+    """Editors on Windows write UTF-8 with a byte-order mark; the file loads as without it."""
+    plain, bom = tmp_path / "plain.toml", tmp_path / "bom.toml"
+    AirshipParams.example("as500_two_tanks").save_toml(plain)
+    bom.write_bytes(b"\xef\xbb\xbf" + plain.read_bytes())
+    assert AirshipParams.load_toml(bom) == AirshipParams.load_toml(plain)
+
+
+def test_a_folder_is_not_a_parameter_file(tmp_path):
+    with pytest.raises(ParameterError, match="is a folder, not a TOML file"):
+        AirshipParams.load_toml(tmp_path)

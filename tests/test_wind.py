@@ -7,6 +7,7 @@ import pytest
 from airship_casadi.errors import ParameterError
 from airship_casadi.layout import WIND_LAYOUT
 from airship_casadi.wind import (
+    DRYDEN_MAX_MODES,
     DrydenTurbulence,
     OneMinusCosineGust,
     RampWind,
@@ -118,9 +119,17 @@ def test_dryden_low_altitude_scales():
         (lambda: SteadyWind([np.nan, 0, 0]), "finite"),
         (lambda: DrydenTurbulence((1, 1, -1), (1, 1, 1), 20.0), "sigma"),
         (lambda: DrydenTurbulence((1, 1, 1), (1, 1, 1), 0.0), "airspeed"),
+        (lambda: DrydenTurbulence((1, 1, 1), (1, 1, 1), 20.0, n_modes=10**8), r"\[2, 4096\]"),
+        (lambda: DrydenTurbulence((1, 1, 1), (1, 1, 1), 20.0, n_modes=np.inf), "n_modes"),
+        (lambda: DrydenTurbulence((1, 1, 1), (1, 1, 1), 20.0, n_modes="64"), "n_modes"),
+        (lambda: DrydenTurbulence((1, 1, 1), (1, 1, 1), 20.0, seed=-1), "seed must be"),
         (lambda: as_wind("north"), "wind must be"),
     ],
 )
 def test_bad_wind_parameters(make, match):
     with pytest.raises(ParameterError, match=match):
         make()
+
+
+def test_dryden_takes_as_many_modes_as_its_bound():
+    assert DrydenTurbulence((1, 1, 1), (1, 1, 1), 20.0, n_modes=DRYDEN_MAX_MODES).n_modes == 4096

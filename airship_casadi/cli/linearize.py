@@ -88,11 +88,15 @@ def register(sub) -> None:
 def _linearize_file(lin, path: str):
     """Linearise along the trajectory file ``path``: the simulator's CSV/NPZ (a ``Trajectory``),
     or an NPZ of arrays ``t``, ``X``, ``U`` (and ``W``)."""
+    import os
     import zipfile
 
     from ..errors import InputError
     from ..trajectory import load_trajectory
 
+    if not os.path.isfile(path):
+        what = "a folder" if os.path.isdir(path) else "no such file"
+        raise InputError(f"cannot read trajectory {path!r}: {what}")
     if path.lower().endswith(".csv"):
         return lin.along_trajectory(load_trajectory(path))
     if not zipfile.is_zipfile(path):

@@ -34,6 +34,9 @@ def one_line_errors(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     dump)."""
 
     def error(message: str):
+        if message.endswith("expected one argument"):  # e.g. --altitude -1e3: read as an option
+            option = message.split()[1].rstrip(":")
+            message += f" (none given; write a value that starts with '-' as {option}=VALUE)"
         print(f"{parser.prog}: error: {message}", file=sys.stderr)
         sys.exit(2)
 
