@@ -20,6 +20,7 @@ from .options import (
     positive,
     refuse,
     within_run,
+    workers_option,
 )
 
 __all__ = ["register", "run", "CONTROLLER_COMMANDS"]
@@ -59,7 +60,7 @@ def _common(p) -> None:
     )
     p.add_argument(
         "--workers",
-        type=integer_at_least("--workers", 1),
+        type=workers_option(),
         default=None,
         help="processes for several runs (default: every core)",
     )
@@ -155,13 +156,10 @@ def _gust(text: str | None):
         raise InputError(f"--gust: {exc}") from None
 
 
-def _gust_condition(gust, duration: float):
-    """The gust condition of ``gust`` (``None``: the paper's), refused if the gust starts outside
-    the flight."""
-    from ..control.conditions import Condition
-
-    cond = Condition("gust") if gust is None else Condition("gust", gust=tuple(gust))
-    what = "the gust's start" if gust is not None else "the start of the paper's gust"
+def _within_flight(cond, paper: bool, duration: float):
+    """Refuse the gust condition ``cond`` (``paper``: the paper's gust, by default) if its gust
+    starts outside the flight; returns ``cond``."""
+    what = "the start of the paper's gust" if paper else "the gust's start"
     within_run("--gust", what, cond.gust[1], duration, "--duration", end_open=True)
     return cond
 
@@ -177,13 +175,15 @@ def _condition(args):
     refuse(args, ("seeds",), "turbulence realisations, only with --turbulence")
     if args.gust is None:
         return Condition("calm")
-    return _gust_condition(_gust(args.gust), args.duration)
+    gust = _gust(args.gust)
+    cond = Condition("gust") if gust is None else Condition("gust", gust=gust)
+    return _within_flight(cond, gust is None, args.duration)
 
 
 def _compare_plan(args):
     """The controllers and conditions of ``control compare``, checked."""
     from ..control.compare import CONTROLLERS
-    from ..control.conditions import Condition
+    from ..control.conditions import standard_conditions
     from ..errors import InputError
 
     try:
@@ -200,11 +200,8 @@ def _compare_plan(args):
     if unknown:
         raise InputError(f"--controllers: unknown {unknown}; choose among {list(CONTROLLERS)}")
     once("--controllers", keys)
-    conditions = (
-        Condition("calm"),
-        _gust_condition(args.gust, args.duration),
-        *(Condition("turbulence", w20=w) for w in w20s),
-    )
+    conditions = standard_conditions(w20s, args.gust)
+    _within_flight(conditions[1], args.gust is None, args.duration)
     return keys, conditions
 
 

@@ -10,6 +10,7 @@ __all__ = [
     "names",
     "record_given",
     "refuse",
+    "given",
     "add_airship_arguments",
     "params_from_args",
     "one_line_errors",
@@ -17,6 +18,7 @@ __all__ = [
     "positive",
     "numbers",
     "integer_at_least",
+    "workers_option",
     "named_value",
     "CODEGEN_CHOICES",
     "add_codegen_argument",
@@ -77,21 +79,30 @@ def numbers(count: int):
     return parse
 
 
-def integer_at_least(option: str, minimum: int):
-    """An argparse type: an integer >= ``minimum`` for ``option``."""
+def integer_at_least(option: str, minimum: int, maximum: int | None = None, why: str = ""):
+    """An argparse type: an integer >= ``minimum`` (and <= ``maximum``, ``why`` saying why) for
+    ``option``."""
 
     def parse(text: str) -> int:
         try:
             n = int(text)
         except ValueError:
             n = minimum - 1
-        if n < minimum:
-            raise argparse.ArgumentTypeError(
-                f"{option} needs an integer >= {minimum}, got {text!r}"
-            )
+        if n < minimum or (maximum is not None and n > maximum):
+            rng = f">= {minimum}" if maximum is None else f"in [{minimum}, {maximum}]{why}"
+            raise argparse.ArgumentTypeError(f"{option} needs an integer {rng}, got {text!r}")
         return n
 
     return parse
+
+
+def workers_option(option: str = "--workers"):
+    """An argparse type: a number of worker processes, 1 to four per core (each holds a model
+    and its solver: more would only share the cores and fill the memory)."""
+    import os
+
+    cores = os.cpu_count() or 1
+    return integer_at_least(option, 1, 4 * cores, f" (four per core, {cores} cores)")
 
 
 def named_value(unit: str, timed: bool = False):
@@ -146,13 +157,19 @@ def _recording(cls):
     return Recording
 
 
+def given(args, dest: str) -> bool:
+    """Whether the option of the argparse destination ``dest`` was given on the command line
+    (:func:`record_given`), not left at its default."""
+    return dest in getattr(args, "_given", {})
+
+
 def refuse(args, dests, why: str) -> None:
     """A one-line :class:`~airship_casadi.errors.InputError` if any option of ``dests`` (argparse
     destinations) was given on the command line: ``"--duration, --thrust: <why>"``."""
     from ..errors import InputError
 
-    given = getattr(args, "_given", {})
-    named = [given[d] for d in dests if d in given]
+    recorded = getattr(args, "_given", {})
+    named = [recorded[d] for d in dests if d in recorded]
     if named:
         raise InputError(f"{', '.join(named)}: {why}")
 

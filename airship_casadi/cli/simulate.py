@@ -12,6 +12,7 @@ from .options import (
     add_airship_arguments,
     add_codegen_argument,
     codegen_switch,
+    given,
     integer_at_least,
     named_value,
     number,
@@ -299,6 +300,10 @@ def run(args: argparse.Namespace) -> int:
     from ..simulation import simulate
     from ..trajectory import trajectory_fits
 
+    if args.method == "rk4":
+        refuse(args, ("rtol", "atol"), "CVODES tolerances; --method rk4 takes --rk4-step")
+    else:
+        refuse(args, ("rk4_step",), "the RK4 step; only with --method rk4")
     params = params_from_args(args)
     if args.scenario:
         refuse(
@@ -312,6 +317,10 @@ def run(args: argparse.Namespace) -> int:
     else:
         if args.case:
             raise InputError("--case needs --scenario")
+        if args.turbulence is None:
+            refuse(args, ("seed",), "the seed of --turbulence, which is not given")
+        if not given(args, "elevator"):
+            refuse(args, ("elevator_time",), "the time of the --elevator step; give --elevator")
         trajectory_fits(
             f"--duration {args.duration:g} s at --dt {args.dt:g} s",
             args.duration / args.dt + 1,

@@ -140,10 +140,11 @@ class Condition:
         return out
 
 
-def standard_conditions(w20s=(5.0, 10.0)) -> tuple[Condition, ...]:
-    """Calm, the paper's gust and Dryden turbulence at each W20 of ``w20s`` (m/s)."""
+def standard_conditions(w20s=(5.0, 10.0), gust=None) -> tuple[Condition, ...]:
+    """Calm, a gust (``gust``: amplitude m/s, start s, length s; default the paper's) and Dryden
+    turbulence at each W20 of ``w20s`` (m/s)."""
     return (
         Condition("calm"),
-        Condition("gust"),
+        Condition("gust") if gust is None else Condition("gust", gust=tuple(gust)),
         *(Condition("turbulence", w20=float(w)) for w in w20s),
     )
