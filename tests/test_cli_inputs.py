@@ -159,6 +159,8 @@ _DRYDEN = "dryden(sigma=[1, 1, 1], length=[100, 100, 100], airspeed=20, n_modes=
         (["simulate", "--mass", "m_fuel_1=1", "--mass", "m_fuel_1=0.5"], "m_fuel_1 given twice"),
         (["trim", "--free", "T_main,T_main", "--airspeed", "10"], "--free: T_main given twice"),
         (["trim", "--bound", "T_main=0:9", "--bound", "T_main=0:5"], "--bound: T_main given"),
+        (["modes", "--fuel-fraction", "0.5,1,0.50"], "--fuel-fraction: 0.5 given twice"),
+        (["trim", "--params", ""], "--params: empty; give a TOML file or a built-in airship"),
         # times outside the flight or the horizon
         (
             ["control", "fixed-lqr", "--gust=-10,6000,20", "--duration", "100"],
@@ -203,7 +205,15 @@ _DRYDEN = "dryden(sigma=[1, 1, 1], length=[100, 100, 100], airspeed=20, n_modes=
         (["simulate", "--wind-field", _DRYDEN], "dryden n_modes must be an integer in [2, 4096]"),
         # a sample time the flight cannot hold
         (["control", "fixed-lqr", "--ts", "1e9"], "--ts 1e+09 s: ts (s) must lie in (0, 5000] s"),
-        (["control", "nmpc", "--ts", "7"], "must be a whole number >= 2 of the sample time 7 s"),
+        (["control", "fixed-lqr", "--ts", "1e-9"], "ts (1e-09 s) must be a whole number >= 1 of 1"),
+        (
+            ["control", "scheduled-lqr", "--duration", "105"],
+            "--duration 105 s, --ts 10 s: duration (105 s) must be a whole number >= 1 of 10 s",
+        ),
+        (
+            ["control", "nmpc", "--ts", "20", "--horizon", "30"],
+            "horizon (30 s) must be a whole number >= 2 of the sample time 20 s",
+        ),
         # unclear before
         (["demo", "--params", "AS5OO"], "no such file, nor a built-in airship (AS500, "),
         (["simulate", "--altitude", "-1e3"], "write a value that starts with '-' as --altitude="),

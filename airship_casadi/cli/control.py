@@ -215,9 +215,9 @@ def _check(args, settings, keys) -> None:
         refuse(args, ("horizon",), "the NMPC's prediction horizon; no NMPC is flown")
     task = settings.task()
     try:
-        task.sample_time(settings.ts)
+        task.samples(settings.ts, settings.output_step)
     except InputError as exc:
-        raise InputError(f"--ts {settings.ts:g} s: {exc}") from None
+        raise InputError(f"--duration {args.duration:g} s, --ts {settings.ts:g} s: {exc}") from None
     if "nmpc" in keys:
         try:
             horizon_intervals(settings.ts, settings.horizon)

@@ -213,6 +213,11 @@ def params_from_args(args):
     from ..errors import InputError
     from ..params import EXAMPLES, AirshipParams
 
+    if args.params is not None and not args.params.strip():
+        raise InputError(
+            f"--params: empty; give a TOML file or a built-in airship ({_BUILT_IN}, "
+            f"{', '.join(EXAMPLES)})"
+        )
     name = (args.params or _BUILT_IN).lower()
     if args.params and Path(args.params).exists():
         name = None  # a file, even one named like a built-in airship

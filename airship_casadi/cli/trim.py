@@ -273,6 +273,7 @@ def fuel_fractions_from_args(args: argparse.Namespace) -> list[float]:
                 f"at most {_MAX_SWEEP}: lower --sweep"
             )
         return list(fuel_grid(args.sweep))
+    once("--fuel-fraction", [f"{f:g}" for f in args.fuel_fraction or ()])
     return args.fuel_fraction or [1.0]
 
 

@@ -19,17 +19,14 @@ open loop: a closed-loop trajectory must agree with it.
 from __future__ import annotations
 
 import abc
-import math
 import time
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ParameterError
 from ..settings import CodegenLike, IntegratorLike, IntegratorOptions
 from ..simulation import simulate, simulator_for
 from ..trajectory import Trajectory
-from ..validation import positive
 from ..wind import WindProfile
 from .conditions import Condition
 from .log import Command, ControllerLog
@@ -183,9 +180,7 @@ def run_closed_loop(
     (10, 100.0, False)
     """
     condition = condition or Condition("calm")
-    ts = positive("ts", ts, "s")
-    n = _whole("duration", task.duration, ts)
-    m = _whole("ts", ts, positive("output_step", output_step, "s"))
+    n, m = task.samples(ts, output_step)
     options = IntegratorOptions.of(integrator) if integrator is not None else condition.integrator
     sim = simulator_for(task.model, options, codegen)
     altitude = float(-task.x0[task.model.index("z")])
@@ -226,13 +221,6 @@ def run_closed_loop(
         wind,
         time.perf_counter() - start,
     )
-
-
-def _whole(name: str, value: float, step: float) -> int:
-    n = round(value / step)
-    if n < 1 or not math.isclose(n * step, value, rel_tol=1e-9):
-        raise ParameterError(f"{name} ({value:g} s) must be a whole number >= 1 of {step:g} s")
-    return n
 
 
 def _joined(pieces: list[Trajectory], meta: dict) -> Trajectory:

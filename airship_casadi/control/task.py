@@ -207,6 +207,34 @@ got 1e+09
             )
         return ts
 
+    def samples(self, ts: float, output_step: float) -> tuple[int, int]:
+        """The samples of a closed-loop flight of this task at the sample time ``ts`` with
+        trajectory samples every ``output_step`` (s): ``(controller samples, output samples per
+        controller sample)``; the duration must be a whole number of ``ts`` and ``ts`` one of
+        ``output_step``.
+
+        Parameters
+        ----------
+        ts : float
+            The controller's sample time (s), as :meth:`sample_time`.
+        output_step : float
+            The trajectory's sample spacing (s).
+
+        Returns
+        -------
+        (int, int)
+
+        Examples
+        --------
+        >>> cruise_task(duration=100.0).samples(10.0, 1.0)
+        (10, 10)
+        """
+        ts = self.sample_time(ts)
+        return (
+            _whole("duration", self.duration, ts),
+            _whole("ts", ts, positive("output_step", output_step, "s")),
+        )
+
     def with_duration(self, duration: float) -> CruiseTask:
         """The same task flown for ``duration`` seconds."""
         return CruiseTask(self.model, self.x0, self.u0, self.controls, duration, self.limits)
@@ -224,6 +252,13 @@ got 1e+09
             "bounds": {c: list(b) for c, b in self.limits.bounds.items()},
             "rate_limits": dict(self.limits.rates),
         }
+
+
+def _whole(name: str, value: float, step: float) -> int:
+    n = round(value / step)
+    if n < 1 or not math.isclose(n * step, value, rel_tol=1e-9):
+        raise ParameterError(f"{name} ({value:g} s) must be a whole number >= 1 of {step:g} s")
+    return n
 
 
 def cruise_task(
