@@ -249,6 +249,8 @@ def test_bad_inputs_are_refused_in_one_line_before_any_work(argv, match, tmp_pat
         (["trim", "--csv", "{dir}.csv"], "is a folder: give a file name"),
         (["trim", "--plot", "{tmp}/t.xyz"], "argument --plot: must end in one of .png, .pdf"),
         (["modes", "--plot", "{dir}.png"], "is a folder: give a file name"),
+        (["export", "fmu", "--out", "{dir}.fmu"], "is a folder: give a file name"),
+        (["export", "fmu", "--out", "{tmp}/as500.zip"], "argument --out: must end in one of .fmu"),
     ],
 )
 def test_an_output_that_cannot_be_written_fails_before_anything_runs(
@@ -256,7 +258,7 @@ def test_an_output_that_cannot_be_written_fails_before_anything_runs(
 ):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "taken").write_text("kept")
-    for name in ("dir.csv", "dir.npz", "dir.png"):
+    for name in ("dir.csv", "dir.npz", "dir.png", "dir.fmu"):
         (tmp_path / name).mkdir()
     names = {"file": str(tmp_path / "taken"), "dir": str(tmp_path / "dir"), "tmp": str(tmp_path)}
     before = sorted(p.name for p in tmp_path.iterdir())

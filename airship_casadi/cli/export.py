@@ -13,7 +13,7 @@ import argparse
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from .options import add_airship_arguments, one_line_errors, params_from_args
+from .options import add_airship_arguments, one_line_errors, output_file, params_from_args
 
 __all__ = ["register", "Exporter", "EXPORTERS", "run_fmu"]
 
@@ -42,7 +42,13 @@ class Exporter:
 
 def _fmu_arguments(p: argparse.ArgumentParser) -> None:
     add_airship_arguments(p)
-    p.add_argument("--out", required=True, metavar="FILE.fmu", help="the FMU to write")
+    p.add_argument(
+        "--out",
+        required=True,
+        type=output_file(".fmu"),
+        metavar="FILE.fmu",
+        help="the FMU to write",
+    )
     p.add_argument(
         "--fmi-version",
         type=int,
