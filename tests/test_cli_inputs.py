@@ -198,6 +198,7 @@ _DRYDEN = "dryden(sigma=[1, 1, 1], length=[100, 100, 100], airspeed=20, n_modes=
         (["control", "nmpc", "--horizon", "1e9"], "--horizon 1e+09 s at --ts 10 s: nmpc: "),
         (["control", "fixed-lqr", "--duration", "1e12"], "shorten --duration"),
         (["control", "compare", "--duration", "1e7"], "16 flights kept"),
+        (["control", "compare", "--seeds", "10000000"], "--seeds 10000000, 80000008 runs: "),
         (["control", "compare", "--workers", "100000"], "--workers needs an integer in [1, "),
         (["simulate", "--scenario", "thrust", "--dt", "1e-6"], "scenario thrust: dt = 1e-06 s"),
         (["figures", "--dt", "1e-6"], "raise dt (--dt)"),

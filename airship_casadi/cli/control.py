@@ -42,7 +42,11 @@ def _common(p) -> None:
         "--out", required=True, type=output_folder, help="output folder (replaced as a whole)"
     )
     p.add_argument(
-        "--ts", type=positive, default=10.0, help="sample time of the controller (s), default 10"
+        "--ts",
+        type=positive,
+        default=10.0,
+        help="sample time of the controller (s), default 10: a whole number of seconds "
+        "that divides --duration",
     )
     p.add_argument(
         "--duration", type=positive, default=5000.0, help="length of the flight (s), default 5000"
@@ -56,13 +60,14 @@ def _common(p) -> None:
         "--horizon",
         type=positive,
         default=600.0,
-        help="NMPC prediction horizon (s), default 600",
+        help="NMPC prediction horizon (s), default 600: a whole number >= 2 of --ts; only "
+        "where an NMPC flies",
     )
     p.add_argument(
         "--workers",
         type=workers_option(),
         default=None,
-        help="processes for several runs (default: every core)",
+        help="processes for several runs (default: every core; at most four per core)",
     )
     add_codegen_argument(p)
 
@@ -98,7 +103,7 @@ def register(sub) -> None:
             "--seeds",
             type=integer_at_least("--seeds", 1),
             default=1,
-            help="turbulence realisations (seeds 0..N-1), default 1",
+            help="turbulence realisations (seeds 0..N-1), default 1; only with --turbulence",
         )
         q.add_argument(
             "--gust",
@@ -228,6 +233,10 @@ def _check(args, settings, keys) -> None:
             ) from None
 
 
+#: Estimated bytes of one run's record beside its step times (its metrics: a few dozen numbers).
+_RUN_RECORD_BYTES = 4096
+
+
 def _settings(args):
     from ..control.compare import ControllerSettings
 
@@ -244,6 +253,7 @@ def _settings(args):
 def run(args: argparse.Namespace) -> int:
     from ..outputs import OutputFolder
     from ..trajectory import trajectory_fits
+    from ..validation import within_memory
 
     settings = _settings(args)
     if args.controller == "compare":
@@ -256,6 +266,14 @@ def run(args: argparse.Namespace) -> int:
         f"--duration {args.duration:g} s, {flights} flights kept",
         flights * (args.duration / settings.output_step + 1),
         "shorten --duration",
+    )
+    runs = sum(args.seeds if c.stochastic else 1 for c in conditions) * len(keys)
+    within_memory(
+        f"--seeds {args.seeds}, {runs} runs",
+        runs,
+        "runs recorded",
+        _RUN_RECORD_BYTES + 8 * args.duration / args.ts,  # metrics, and every step's time
+        "lower --seeds",
     )
     _check(args, settings, keys)  # bad settings fail here, before any output
     with OutputFolder(args.out) as out:

@@ -132,7 +132,7 @@ def register(sub) -> None:
         "--elevator-time",
         type=number,
         default=None,
-        help="apply the elevator from this time (s) on; default: from the start",
+        help="apply --elevator from this time (s) on, within the run; default: from the start",
     )
     user.add_argument(
         "--rudder", type=number, default=0.0, help="rudder deflection delta_r (deg), default 0"
@@ -183,7 +183,7 @@ def register(sub) -> None:
         "--seed",
         type=integer_at_least("--seed", 0),
         default=0,
-        help="turbulence random seed (integer >= 0), default 0",
+        help="--turbulence random seed (integer >= 0), default 0",
     )
     p.set_defaults(user_options=tuple(a.dest for a in user._group_actions))
     num = p.add_argument_group("model and integrator")
