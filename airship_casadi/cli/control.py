@@ -267,6 +267,7 @@ def run(args: argparse.Namespace) -> int:
         flights * (args.duration / settings.output_step + 1),
         "shorten --duration",
     )
+    _check(args, settings, keys)  # bad settings fail here, before any output
     runs = sum(args.seeds if c.stochastic else 1 for c in conditions) * len(keys)
     within_memory(
         f"--seeds {args.seeds}, {runs} runs",
@@ -275,7 +276,6 @@ def run(args: argparse.Namespace) -> int:
         _RUN_RECORD_BYTES + 8 * args.duration / args.ts,  # metrics, and every step's time
         "lower --seeds",
     )
-    _check(args, settings, keys)  # bad settings fail here, before any output
     with OutputFolder(args.out) as out:
         if args.controller == "compare":
             status = _compare(args, settings, out, keys, conditions)
