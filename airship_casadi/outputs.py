@@ -83,6 +83,16 @@ def check_output(path: str | Path, folder: bool = False) -> Path:
     if not text.strip():
         raise InputError("the output path is empty")
     path = Path(path)
+    try:
+        _check_target(path, text, folder)
+    except OSError as exc:  # e.g. a name longer than the file system allows
+        kind = "folder" if folder else "file"
+        raise InputError(f"cannot write the output {kind} {text!r}: {exc.strerror}") from None
+    return path
+
+
+def _check_target(path: Path, text: str, folder: bool) -> None:
+    """The checks of :func:`check_output` (may raise ``OSError`` from the file system)."""
     full = Path(os.path.abspath(path))  # normalised without following links
     kind = "folder" if folder else "file"
     if full == Path(full.anchor):
@@ -107,7 +117,6 @@ def check_output(path: str | Path, folder: bool = False) -> Path:
         )
     if not os.access(parent, os.W_OK | os.X_OK):
         raise InputError(f"cannot write into the folder {str(parent)!r}: permission denied")
-    return path
 
 
 def _writable_parent(path: Path) -> None:

@@ -24,4 +24,5 @@ def test_bad_option_is_one_line_error(tmp_path):
         capture_output=True,
         text=True,
     )
-    assert r.returncode == 2 and "invalid float value" in r.stderr and "Traceback" not in r.stderr
+    assert r.returncode == 2 and "--thrust: must be a number, got 'lots'" in r.stderr
+    assert r.stderr.strip().count("\n") == 0  # one line, no usage dump

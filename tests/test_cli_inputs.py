@@ -317,3 +317,77 @@ def test_an_inline_wind_field_longer_than_a_file_name_is_parsed(tmp_path, capsys
     tr = load_trajectory(out)
     # eight 1-cosine gusts of 1 m/s over 2 s from 0.5 s, each half-way up at t = 1 s: 8 x 0.5
     assert tr.t[1] == 1.0 and tr["Wy"][1] == pytest.approx(4.0, abs=1e-12)
+
+
+def _typed_options():
+    """Every option of every (sub)command that converts its value (argparse ``type``)."""
+    import argparse
+
+    from airship_casadi.cli import build_parser
+
+    found = []
+
+    def walk(parser, prefix):
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for name, sub in action.choices.items():
+                    walk(sub, prefix + [name])
+            elif action.option_strings and action.type is not None:
+                found.append((tuple(prefix), action.option_strings[-1]))
+
+    walk(build_parser(), [])
+    return sorted(set(found))
+
+
+_TYPED = _typed_options()
+
+
+#: Texts a user may type for a value: empty, blank, non-finite, huge, negative, zero, wrong type,
+#: the separators of the structured values, a long word.
+_NASTY = [
+    "",
+    " ",
+    "nan",
+    "inf",
+    "-inf",
+    "1e999",
+    "-1",
+    "0",
+    "1.5",
+    "1e9",
+    "x",
+    "a=b",
+    "@",
+    ",",
+    "é" * 300,
+]
+
+
+def test_any_text_for_a_typed_option_is_taken_or_refused_in_one_line(tmp_path, capsys):
+    """No value a user may type makes the parser raise: each is converted or refused (exit 2)
+    in one line naming the option, for every option of every command that converts its value."""
+    from airship_casadi.cli import build_parser
+
+    parser = build_parser()
+    required = {  # what each command needs besides the option under test
+        "simulate": ["--out", str(tmp_path / "x.csv")],
+        "linearize": ["--out", str(tmp_path / "x.npz")],
+        "control": ["--out", str(tmp_path / "d")],
+        "figures": ["--out", str(tmp_path / "d")],
+        "export": ["--out", str(tmp_path / "x.fmu")],
+        "study": [str(tmp_path / "s.toml"), "--out", str(tmp_path / "d")],
+    }
+    refused = 0
+    for command, option in _TYPED:
+        for text in _NASTY:
+            try:
+                after = ["cruise"] if command == ("ocp",) else []  # options before the problem
+                argv = [*command, *required.get(command[0], []), f"{option}={text}", *after]
+                parser.parse_args(argv)
+            except SystemExit as exc:
+                refused += 1
+                err = capsys.readouterr().err.strip().splitlines()
+                assert exc.code == 2, (command, option, text)
+                assert len(err) == 1 and option in err[0], (command, option, text, err)
+    assert len(_TYPED) > 100 and refused > len(_TYPED) * 5  # the check saw many refusals
+    assert list(tmp_path.iterdir()) == []

@@ -6,7 +6,7 @@ import argparse
 
 import numpy as np
 
-from .options import add_airship_arguments, params_from_args
+from .options import add_airship_arguments, number, one_line_errors, params_from_args
 
 __all__ = ["register", "run"]
 
@@ -17,8 +17,9 @@ def register(sub) -> None:
         help="evaluate the AS500 dynamics at hover with a given thrust",
         description="Evaluate the AS500 equations of motion once, at a level hover.",
     )
-    p.add_argument("--thrust", type=float, default=20.0, help="main thrust T_main (N), default 20")
-    p.add_argument("--altitude", type=float, default=20.0, help="altitude (m), default 20")
+    one_line_errors(p)
+    p.add_argument("--thrust", type=number, default=20.0, help="main thrust T_main (N), default 20")
+    p.add_argument("--altitude", type=number, default=20.0, help="altitude (m), default 20")
     add_airship_arguments(p)
     p.set_defaults(run=run)
 

@@ -208,7 +208,7 @@ def params_from_args(args):
     """The airship the ``--params``/``--aero-reading`` options of ``args`` select (``--params``:
     a TOML file, or, when no such file exists, a built-in name in any case: ``AS500`` or one of
     :data:`~airship_casadi.params.EXAMPLES`)."""
-    from pathlib import Path
+    import os
 
     from ..errors import InputError
     from ..params import EXAMPLES, AirshipParams
@@ -219,7 +219,7 @@ def params_from_args(args):
             f"{', '.join(EXAMPLES)})"
         )
     name = (args.params or _BUILT_IN).lower()
-    if args.params and Path(args.params).exists():
+    if args.params and os.path.exists(args.params):
         name = None  # a file, even one named like a built-in airship
     if name == _BUILT_IN.lower():
         return AirshipParams.as500(args.aero_reading or "figures")
@@ -230,7 +230,7 @@ def params_from_args(args):
         )
     if name in EXAMPLES:
         return AirshipParams.example(name)
-    if not args.params.lower().endswith(".toml") and not Path(args.params).exists():
+    if not args.params.lower().endswith(".toml"):
         raise InputError(
             f"--params {args.params!r}: no such file, nor a built-in airship "
             f"({', '.join((_BUILT_IN, *EXAMPLES))})"
