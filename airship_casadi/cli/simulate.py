@@ -236,6 +236,7 @@ def _user_case(args, params):
     )
     lay = model.layout
     x0 = model.hover_state(args.altitude)
+    once("--mass", [name for name, _ in args.mass])
     for name, kg in args.mass:
         if name not in lay.state.group("mass"):
             raise InputError(
@@ -243,7 +244,6 @@ def _user_case(args, params):
                 f"{list(lay.state.group('mass'))}"
             )
         x0[lay.state.index(name)] = kg
-    once("--mass", [name for name, _ in args.mass])
     once("--flow", [name for name, _, _ in args.flow])
     flows = {}
     for name, value, when in args.flow:
@@ -294,7 +294,6 @@ def _user_case(args, params):
 
 def run(args: argparse.Namespace) -> int:
     from ..errors import InputError
-    from ..outputs import check_output
     from ..scenarios import scenario
     from ..settings import IntegratorOptions
     from ..simulation import simulate
@@ -327,18 +326,8 @@ def run(args: argparse.Namespace) -> int:
             "raise --dt or shorten --duration",
         )
         t_grid, cases = _user_case(args, params)
-    paths = [
-        args.out
-        if len(cases) == 1
-        else args.out.with_name(
-            f"{args.out.stem}_{case.name.replace(' ', '_').replace(',', '')}{args.out.suffix}"
-        )
-        for case in cases
-    ]
-    for path in paths:
-        check_output(path)  # every case's file, before the first case runs
     status = 0
-    for case, path in zip(cases, paths):
+    for case in cases:
         tr = simulate(
             case.model,
             case.x0,
@@ -351,6 +340,13 @@ def run(args: argparse.Namespace) -> int:
             allow_partial=args.allow_partial,
             codegen=codegen_switch(args),
             meta={"scenario": args.scenario or "user", "case": case.name},
+        )
+        path = (
+            args.out
+            if len(cases) == 1
+            else args.out.with_name(
+                f"{args.out.stem}_{case.name.replace(' ', '_').replace(',', '')}{args.out.suffix}"
+            )
         )
         if path.suffix.lower() == ".csv":
             tr.to_csv(path)
