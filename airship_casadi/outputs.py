@@ -51,6 +51,7 @@ __all__ = [
     "MANIFEST",
     "STALE_AFTER",
     "write_text",
+    "check_output",
 ]
 
 #: Name of the manifest file of an :class:`OutputFolder` (written last).
@@ -114,6 +115,80 @@ def _remove_stale(path: Path) -> None:
             else:
                 with contextlib.suppress(OSError):
                     entry.unlink()
+
+
+def check_output(path: str | Path, folder: bool = False) -> Path:
+    """Refuse, before anything is computed, an output path that could not be written: a file
+    where a folder is asked for or the reverse, the root, a folder that holds the working
+    directory (an :class:`OutputFolder` replaces its target as a whole), or a parent that is a
+    file or cannot be written into. Nothing is created.
+
+    Parameters
+    ----------
+    path : str or Path
+        The output file, or with ``folder`` the output folder.
+    folder : bool
+        Whether ``path`` is to be an output folder.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    InputError
+        Naming the path and what is wrong with it.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> here = pathlib.Path(tempfile.mkdtemp())
+    >>> check_output(here / "new" / "run.csv").name
+    'run.csv'
+    >>> check_output(here)
+    Traceback (most recent call last):
+    ...
+    airship_casadi.errors.InputError: output file '...' is a folder: give a file name
+    """
+    text = str(path)
+    if not text.strip():
+        raise InputError("the output path is empty")
+    path = Path(path)
+    try:
+        _check_target(path, text, folder)
+    except OSError as exc:  # e.g. a name longer than the file system allows
+        kind = "folder" if folder else "file"
+        raise InputError(f"cannot write the output {kind} {text!r}: {exc.strerror}") from None
+    return path
+
+
+def _check_target(path: Path, text: str, folder: bool) -> None:
+    """The checks of :func:`check_output` (may raise ``OSError`` from the file system)."""
+    full = Path(os.path.abspath(path))  # normalised without following links
+    kind = "folder" if folder else "file"
+    if full == Path(full.anchor):
+        raise InputError(f"output {kind} {text!r} is the root folder: give a path below it")
+    if folder:
+        if path.exists() and not path.is_dir():
+            raise InputError(f"output folder {text!r} exists and is not a folder")
+        cwd = Path(os.path.abspath(os.getcwd()))
+        if cwd == full or full in cwd.parents:
+            raise InputError(
+                f"output folder {text!r} holds the working directory; it is replaced as a whole, "
+                "so give a new or a sub-folder"
+            )
+    elif path.is_dir():
+        raise InputError(f"output file {text!r} is a folder: give a file name")
+    parent = full.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise InputError(
+            f"cannot create the folder {str(full.parent)!r}: {str(parent)!r} is a file"
+        )
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise InputError(f"cannot write into the folder {str(parent)!r}: permission denied")
 
 
 def _writable_parent(path: Path) -> None:
@@ -184,13 +259,11 @@ def atomic_files(*paths: str | Path) -> Iterator[tuple[Path, ...]]:
     >>> sorted(p.name for p in folder.iterdir())
     ['a.csv', 'b.csv']
     """
-    targets = [Path(p) for p in paths]
+    targets = [check_output(p) for p in paths]
     if not targets or len({p.resolve() for p in targets}) != len(targets):
         raise InputError(f"atomic_files needs distinct paths, got {[str(p) for p in targets]}")
     for path in targets:
         _writable_parent(path)
-        if path.is_dir():
-            raise InputError(f"output file {str(path)!r} is a folder")
         _remove_stale(path)
     temps = tuple(_temp_beside(path, "tmp") for path in targets)
     try:
@@ -253,9 +326,7 @@ class OutputFolder:
     """
 
     def __init__(self, directory: str | Path, command: str | None = None):
-        self.target = Path(directory)
-        if self.target.exists() and not self.target.is_dir():
-            raise InputError(f"output folder {str(self.target)!r} exists and is not a folder")
+        self.target = check_output(directory, folder=True)
         self.command = command if command is not None else " ".join(sys.argv)
         self.path: Path | None = None
 

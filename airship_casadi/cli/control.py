@@ -12,9 +12,15 @@ from .options import (
     add_codegen_argument,
     codegen_switch,
     integer_at_least,
+    names,
     numbers,
+    once,
     one_line_errors,
+    output_folder,
     positive,
+    refuse,
+    within_run,
+    workers_option,
 )
 
 __all__ = ["register", "run", "CONTROLLER_COMMANDS"]
@@ -44,9 +50,15 @@ Examples:
 
 
 def _common(p) -> None:
-    p.add_argument("--out", required=True, help="output folder (replaced as a whole)")
     p.add_argument(
-        "--ts", type=positive, default=10.0, help="sample time of the controller (s), default 10"
+        "--out", required=True, type=output_folder, help="output folder (replaced as a whole)"
+    )
+    p.add_argument(
+        "--ts",
+        type=positive,
+        default=10.0,
+        help="sample time of the controller (s), default 10: a whole number of seconds "
+        "that divides --duration",
     )
     p.add_argument(
         "--duration", type=positive, default=5000.0, help="length of the flight (s), default 5000"
@@ -60,13 +72,14 @@ def _common(p) -> None:
         "--horizon",
         type=positive,
         default=600.0,
-        help="NMPC prediction horizon (s), default 600",
+        help="NMPC prediction horizon (s), default 600: a whole number >= 2 of --ts; only "
+        "where an NMPC flies",
     )
     p.add_argument(
         "--workers",
-        type=integer_at_least("--workers", 1),
+        type=workers_option(),
         default=None,
-        help="processes for several runs (default: every core)",
+        help="processes for several runs (default: every core; at most four per core)",
     )
     add_codegen_argument(p)
 
@@ -105,7 +118,7 @@ def register(sub) -> None:
             "--seeds",
             type=integer_at_least("--seeds", 1),
             default=1,
-            help="turbulence realisations (seeds 0..N-1), default 1",
+            help="turbulence realisations (seeds 0..N-1), default 1; only with --turbulence",
         )
         q.add_argument(
             "--gust",
@@ -138,15 +151,44 @@ def register(sub) -> None:
         "--turbulence",
         default="5,10",
         metavar="W20,...",
-        help="Dryden wind speeds at 20 ft (m/s), comma-separated, default 5,10",
+        help="Dryden wind speeds at 20 ft (m/s), comma-separated, default 5,10; '' for none",
+    )
+    c.add_argument(
+        "--gust",
+        type=numbers(3),
+        default=None,
+        metavar="A,START,LENGTH",
+        help="the gust condition's 1-cosine gust along north: amplitude (m/s), start (s), "
+        "length (s) as --gust=-10,500,20; default the paper's (-10 m/s, 20 s at 500 s)",
     )
     c.add_argument(
         "--controllers",
+        type=names,
         default=None,
         help="controllers, comma-separated (default all: uncontrolled, fixed-lqr, "
         "scheduled-lqr, nmpc)",
     )
     c.set_defaults(run=run)
+
+
+def _gust(text: str | None):
+    """The ``(amplitude, start, length)`` of ``--gust`` (``None``: the paper's)."""
+    from ..errors import InputError
+
+    if text is None or text == "paper":
+        return None
+    try:
+        return tuple(numbers(3)(text))
+    except argparse.ArgumentTypeError as exc:
+        raise InputError(f"--gust: {exc}") from None
+
+
+def _within_flight(cond, paper: bool, duration: float):
+    """Refuse the gust condition ``cond`` (``paper``: the paper's gust, by default) if its gust
+    starts outside the flight; returns ``cond``."""
+    what = "the start of the paper's gust" if paper else "the gust's start"
+    within_run("--gust", what, cond.gust[1], duration, "--duration", end_open=True)
+    return cond
 
 
 def _condition(args):
@@ -157,15 +199,64 @@ def _condition(args):
         raise InputError("--turbulence and --gust: choose one condition")
     if args.turbulence is not None:
         return Condition("turbulence", w20=args.turbulence)
+    refuse(args, ("seeds",), "turbulence realisations, only with --turbulence")
     if args.gust is None:
         return Condition("calm")
-    if args.gust == "paper":
-        return Condition("gust")
+    gust = _gust(args.gust)
+    cond = Condition("gust") if gust is None else Condition("gust", gust=gust)
+    return _within_flight(cond, gust is None, args.duration)
+
+
+def _compare_plan(args):
+    """The controllers and conditions of ``control compare``, checked."""
+    from ..control.compare import CONTROLLERS
+    from ..control.conditions import standard_conditions
+    from ..errors import InputError
+
     try:
-        a, start, length = numbers(3)(args.gust)
+        w20s = [positive(w) for w in args.turbulence.split(",")] if args.turbulence else []
     except argparse.ArgumentTypeError as exc:
-        raise InputError(f"--gust: {exc}") from None
-    return Condition("gust", gust=(a, start, length))
+        raise InputError(f"--turbulence: {exc}") from None
+    once("--turbulence", [f"{w:g}" for w in w20s])
+    if not w20s:
+        refuse(args, ("seeds",), "turbulence realisations, and --turbulence gives none")
+    keys = tuple(CONTROLLERS) if args.controllers is None else args.controllers
+    if not keys:
+        raise InputError(f"--controllers: empty; name some among {list(CONTROLLERS)}")
+    unknown = [k for k in keys if k not in CONTROLLERS]
+    if unknown:
+        raise InputError(f"--controllers: unknown {unknown}; choose among {list(CONTROLLERS)}")
+    once("--controllers", keys)
+    conditions = standard_conditions(w20s, args.gust)
+    _within_flight(conditions[1], args.gust is None, args.duration)
+    return keys, conditions
+
+
+def _check(args, settings, keys) -> None:
+    """Refuse what does not apply to the controllers ``keys`` and what would not fit, before any
+    run."""
+    from ..control.nmpc import horizon_intervals, nmpc_problem
+    from ..errors import InputError
+
+    if "nmpc" not in keys:
+        refuse(args, ("horizon",), "the NMPC's prediction horizon; no NMPC is flown")
+    task = settings.task()
+    try:
+        task.samples(settings.ts, settings.output_step)
+    except InputError as exc:
+        raise InputError(f"--duration {args.duration:g} s, --ts {settings.ts:g} s: {exc}") from None
+    if "nmpc" in keys:
+        try:
+            horizon_intervals(settings.ts, settings.horizon)
+            nmpc_problem(task, settings.ts, settings.horizon)  # an NLP too large fails here
+        except InputError as exc:
+            raise InputError(
+                f"--horizon {settings.horizon:g} s at --ts {settings.ts:g} s: {exc}"
+            ) from None
+
+
+#: Estimated bytes of one run's record beside its step times (its metrics: a few dozen numbers).
+_RUN_RECORD_BYTES = 4096
 
 
 def _settings(args):
@@ -183,19 +274,40 @@ def _settings(args):
 
 def run(args: argparse.Namespace) -> int:
     from ..outputs import OutputFolder
+    from ..trajectory import trajectory_fits
+    from ..validation import within_memory
 
     settings = _settings(args)
-    settings.task()  # bad settings fail here, before any output
+    if args.controller == "compare":
+        keys, conditions = _compare_plan(args)
+        flights = len(keys) * len(conditions)
+    else:
+        keys, conditions = (CONTROLLER_COMMANDS[args.controller],), (_condition(args),)
+        flights = 2  # the controlled flight and the drift without control
+    trajectory_fits(
+        f"--duration {args.duration:g} s, {flights} flights kept",
+        flights * (args.duration / settings.output_step + 1),
+        "shorten --duration",
+    )
+    _check(args, settings, keys)  # bad settings fail here, before any output
+    runs = sum(args.seeds if c.stochastic else 1 for c in conditions) * len(keys)
+    within_memory(
+        f"--seeds {args.seeds}, {runs} runs",
+        runs,
+        "runs recorded",
+        _RUN_RECORD_BYTES + 8 * args.duration / args.ts,  # metrics, and every step's time
+        "lower --seeds",
+    )
     with OutputFolder(args.out) as out:
         if args.controller == "compare":
-            status = _compare(args, settings, out)
+            status = _compare(args, settings, out, keys, conditions)
         else:
-            status = _single(args, settings, out)
+            status = _single(args, settings, out, conditions[0])
     print(f"  wrote {args.out}/")
     return status
 
 
-def _single(args, settings, out) -> int:
+def _single(args, settings, out, cond) -> int:
     import json
 
     from ..control.compare import compare, fly, make_controller
@@ -209,7 +321,6 @@ def _single(args, settings, out) -> int:
     )
 
     key = CONTROLLER_COMMANDS[args.controller]
-    cond = _condition(args)
     seeds = args.seeds if cond.stochastic else 1
     comp = compare(settings, [cond], [key], seeds=seeds, workers=args.workers, progress=seeds > 1)
     if comp.errors:
@@ -283,26 +394,11 @@ def _report(rows, partial: bool) -> None:
         print("warning: the run is partial (the plant's integration failed)", file=sys.stderr)
 
 
-def _compare(args, settings, out) -> int:
-    from ..control.compare import CONTROLLERS, compare
-    from ..control.conditions import standard_conditions
+def _compare(args, settings, out, keys, conditions) -> int:
+    from ..control.compare import compare
     from ..control.task import ALTITUDE_BAND, PITCH_BAND
-    from ..errors import InputError
     from ..plotting.control import closed_loop_comparison, monte_carlo_distributions
 
-    try:
-        w20s = [positive(w) for w in args.turbulence.split(",")] if args.turbulence else []
-    except argparse.ArgumentTypeError as exc:
-        raise InputError(f"--turbulence: {exc}") from None
-    keys = (
-        tuple(k.strip() for k in args.controllers.split(","))
-        if args.controllers
-        else tuple(CONTROLLERS)
-    )
-    unknown = [k for k in keys if k not in CONTROLLERS]
-    if unknown:
-        raise InputError(f"--controllers: unknown {unknown}; choose among {list(CONTROLLERS)}")
-    conditions = standard_conditions(w20s)
     comp = compare(settings, conditions, keys, seeds=args.seeds, workers=args.workers)
     comp.save(out.path)
     task = settings.task()

@@ -5,7 +5,14 @@ from __future__ import annotations
 import argparse
 
 from . import SUBCOMMANDS
-from .options import add_airship_arguments, add_codegen_argument, codegen_switch, params_from_args
+from .options import (
+    add_airship_arguments,
+    add_codegen_argument,
+    codegen_switch,
+    number,
+    one_line_errors,
+    params_from_args,
+)
 
 __all__ = ["register", "run"]
 
@@ -17,8 +24,9 @@ def register(sub) -> None:
         description="Evaluate the AS500 equations of motion once, at a level hover (with "
         "--codegen, as compiled C code).",
     )
-    p.add_argument("--thrust", type=float, default=20.0, help="main thrust T_main (N), default 20")
-    p.add_argument("--altitude", type=float, default=20.0, help="altitude (m), default 20")
+    one_line_errors(p)
+    p.add_argument("--thrust", type=number, default=20.0, help="main thrust T_main (N), default 20")
+    p.add_argument("--altitude", type=number, default=20.0, help="altitude (m), default 20")
     add_airship_arguments(p)
     add_codegen_argument(p)
     p.set_defaults(run=run)

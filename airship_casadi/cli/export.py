@@ -14,7 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from . import SUBCOMMANDS
-from .options import add_airship_arguments, one_line_errors, params_from_args
+from .options import add_airship_arguments, one_line_errors, output_file, params_from_args
 
 __all__ = ["register", "Exporter", "EXPORTERS", "run_fmu"]
 
@@ -43,7 +43,13 @@ class Exporter:
 
 def _fmu_arguments(p: argparse.ArgumentParser) -> None:
     add_airship_arguments(p)
-    p.add_argument("--out", required=True, metavar="FILE.fmu", help="the FMU to write")
+    p.add_argument(
+        "--out",
+        required=True,
+        type=output_file(".fmu"),
+        metavar="FILE.fmu",
+        help="the FMU to write",
+    )
     p.add_argument(
         "--fmi-version",
         type=int,

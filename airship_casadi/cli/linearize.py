@@ -12,6 +12,7 @@ from .options import (
     integer_at_least,
     names,
     one_line_errors,
+    output_file,
     params_from_args,
     positive,
     refuse,
@@ -72,13 +73,20 @@ def register(sub) -> None:
         help="states to drop for a reduced model: position, heading, fuel or state names, "
         "comma-separated",
     )
-    g.add_argument("--out", required=True, metavar="FILE", help="output file: .npz, .mat or .json")
+    g.add_argument(
+        "--out",
+        required=True,
+        type=output_file(),
+        metavar="FILE",
+        help="output file: .npz, .mat or .json",
+    )
     p.set_defaults(run=run)
 
 
 def _linearize_file(lin, path: str):
     """Linearise along the trajectory file ``path``: the simulator's CSV/NPZ (a ``Trajectory``),
     or an NPZ of arrays ``t``, ``X``, ``U`` (and ``W``)."""
+    import os
     import zipfile
 
     import numpy as np
@@ -86,6 +94,9 @@ def _linearize_file(lin, path: str):
     from ..errors import InputError
     from ..trajectory import load_trajectory
 
+    if not os.path.isfile(path):
+        what = "a folder" if os.path.isdir(path) else "no such file"
+        raise InputError(f"cannot read trajectory {path!r}: {what}")
     if path.lower().endswith(".csv"):
         return lin.along_trajectory(load_trajectory(path))
     if not zipfile.is_zipfile(path):
@@ -115,8 +126,10 @@ def run(args: argparse.Namespace) -> int:
     from ..model import AirshipModel
     from ..scenarios import linearize_case
 
-    if not args.out.lower().endswith(EXPORT_FORMATS):
-        raise ParameterError(f"--out must end in one of {list(EXPORT_FORMATS)}, got {args.out!r}")
+    if args.out.suffix.lower() not in EXPORT_FORMATS:
+        raise ParameterError(
+            f"--out must end in one of {list(EXPORT_FORMATS)}, got {str(args.out)!r}"
+        )
     scenario_only = ("case", "dt", "every")
     if args.scenario or args.trajectory:
         source = "--scenario" if args.scenario else "--trajectory"

@@ -11,6 +11,7 @@ __all__ = [
     "names",
     "record_given",
     "refuse",
+    "given",
     "add_airship_arguments",
     "params_from_args",
     "one_line_errors",
@@ -18,10 +19,16 @@ __all__ = [
     "positive",
     "numbers",
     "integer_at_least",
+    "workers_option",
     "named_value",
     "CODEGEN_CHOICES",
     "add_codegen_argument",
     "codegen_switch",
+    "within_run",
+    "once",
+    "output_file",
+    "output_folder",
+    "PLOT_SUFFIXES",
 ]
 
 
@@ -35,6 +42,9 @@ def one_line_errors(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     dump)."""
 
     def error(message: str):
+        if message.endswith("expected one argument"):  # e.g. --altitude -1e3: read as an option
+            option = message.split()[1].rstrip(":")
+            message += f" (none given; write a value that starts with '-' as {option}=VALUE)"
         print(f"{parser.prog}: error: {message}", file=sys.stderr)
         sys.exit(2)
 
@@ -75,21 +85,30 @@ def numbers(count: int):
     return parse
 
 
-def integer_at_least(option: str, minimum: int):
-    """An argparse type: an integer >= ``minimum`` for ``option``."""
+def integer_at_least(option: str, minimum: int, maximum: int | None = None, why: str = ""):
+    """An argparse type: an integer >= ``minimum`` (and <= ``maximum``, ``why`` saying why) for
+    ``option``."""
 
     def parse(text: str) -> int:
         try:
             n = int(text)
         except ValueError:
             n = minimum - 1
-        if n < minimum:
-            raise argparse.ArgumentTypeError(
-                f"{option} needs an integer >= {minimum}, got {text!r}"
-            )
+        if n < minimum or (maximum is not None and n > maximum):
+            rng = f">= {minimum}" if maximum is None else f"in [{minimum}, {maximum}]{why}"
+            raise argparse.ArgumentTypeError(f"{option} needs an integer {rng}, got {text!r}")
         return n
 
     return parse
+
+
+def workers_option(option: str = "--workers"):
+    """An argparse type: a number of worker processes, 1 to four per core (each holds a model
+    and its solver: more would only share the cores and fill the memory)."""
+    import os
+
+    cores = os.cpu_count() or 1
+    return integer_at_least(option, 1, 4 * cores, f" (four per core, {cores} cores)")
 
 
 def named_value(unit: str, timed: bool = False):
@@ -115,10 +134,14 @@ def named_value(unit: str, timed: bool = False):
 
 
 def record_given(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    """Make ``parser`` remember which options the command line gave (not their defaults), for
-    :func:`refuse`: each option's action records its option string when argparse calls it."""
+    """Make ``parser`` and its subcommands' parsers remember which options the command line gave
+    (not their defaults), for :func:`refuse`: each option's action records its option string
+    when argparse calls it."""
     for action in parser._actions:  # argparse has no public hook for "was it given"
-        if action.option_strings and not isinstance(action, argparse._HelpAction):
+        if isinstance(action, argparse._SubParsersAction):
+            for subparser in set(action.choices.values()):
+                record_given(subparser)
+        elif action.option_strings and not isinstance(action, argparse._HelpAction):
             action.__class__ = _recording(type(action))
     return parser
 
@@ -140,13 +163,19 @@ def _recording(cls):
     return Recording
 
 
+def given(args, dest: str) -> bool:
+    """Whether the option of the argparse destination ``dest`` was given on the command line
+    (:func:`record_given`), not left at its default."""
+    return dest in getattr(args, "_given", {})
+
+
 def refuse(args, dests, why: str) -> None:
     """A one-line :class:`~airship_casadi.errors.InputError` if any option of ``dests`` (argparse
     destinations) was given on the command line: ``"--duration, --thrust: <why>"``."""
     from ..errors import InputError
 
-    given = getattr(args, "_given", {})
-    named = [given[d] for d in dests if d in given]
+    recorded = getattr(args, "_given", {})
+    named = [recorded[d] for d in dests if d in recorded]
     if named:
         raise InputError(f"{', '.join(named)}: {why}")
 
@@ -163,8 +192,9 @@ def add_airship_arguments(group) -> None:
         "--params",
         default=None,
         metavar="FILE.toml",
-        help="airship parameter TOML file, or the name of an example parameter set "
-        "(as500_two_tanks, as500_ballonets, as500_twin; docs/model.md); default: AS500",
+        help="airship parameter TOML file, or a built-in airship by name, in any case: AS500 "
+        "(the default) or an example parameter set (as500_two_tanks, as500_ballonets, "
+        "as500_twin; docs/model.md)",
     )
     group.add_argument(
         "--aero-reading",
@@ -175,24 +205,43 @@ def add_airship_arguments(group) -> None:
     )
 
 
+#: The name of the built-in airship (:meth:`~airship_casadi.params.AirshipParams.as500`) for
+#: ``--params``.
+_BUILT_IN = "AS500"
+
+
 def params_from_args(args):
     """The airship the ``--params``/``--aero-reading`` options of ``args`` select (``--params``:
-    a TOML file, or the name of an example parameter set that is not also a file)."""
-    from pathlib import Path
+    a TOML file, or, when no such file exists, a built-in name in any case: ``AS500`` or one of
+    :data:`~airship_casadi.params.EXAMPLES`)."""
+    import os
 
     from ..errors import InputError
     from ..params import EXAMPLES, AirshipParams
 
-    if args.params:
-        if args.aero_reading is not None:
-            raise InputError(
-                "--aero-reading applies to the built-in AS500; a --params file states its own "
-                'coefficients (write [aero] reading = "printed" in the file instead)'
-            )
-        if args.params in EXAMPLES and not Path(args.params).exists():
-            return AirshipParams.example(args.params)
-        return AirshipParams.load_toml(args.params)
-    return AirshipParams.as500(args.aero_reading or "figures")
+    if args.params is not None and not args.params.strip():
+        raise InputError(
+            f"--params: empty; give a TOML file or a built-in airship ({_BUILT_IN}, "
+            f"{', '.join(EXAMPLES)})"
+        )
+    name = (args.params or _BUILT_IN).lower()
+    if args.params and os.path.exists(args.params):
+        name = None  # a file, even one named like a built-in airship
+    if name == _BUILT_IN.lower():
+        return AirshipParams.as500(args.aero_reading or "figures")
+    if args.aero_reading is not None:
+        raise InputError(
+            "--aero-reading applies to the built-in AS500; a --params file states its own "
+            'coefficients (write [aero] reading = "printed" in the file instead)'
+        )
+    if name in EXAMPLES:
+        return AirshipParams.example(name)
+    if not args.params.lower().endswith(".toml"):
+        raise InputError(
+            f"--params {args.params!r}: no such file, nor a built-in airship "
+            f"({', '.join((_BUILT_IN, *EXAMPLES))})"
+        )
+    return AirshipParams.load_toml(args.params)
 
 
 #: ``--codegen`` values and the :mod:`airship_casadi.codegen` switch each stands for.
@@ -215,3 +264,71 @@ def add_codegen_argument(parser) -> None:
 def codegen_switch(args) -> bool | str:
     """The code-generation switch the ``--codegen`` option of ``args`` selects."""
     return CODEGEN_CHOICES[args.codegen]
+
+
+def within_run(
+    option: str, what: str, t: float, end: float, end_option: str, end_open: bool = False
+) -> None:
+    """Refuse a time ``t`` (s) given by ``option`` outside the run ``[0, end]`` (``end_open``:
+    ``[0, end)``, for an event that would begin as the run ends), naming the option that sets
+    the end: ``"--gust: the gust's start (600 s) lies outside the run [0, 100) s (--duration)"``."""
+    from ..errors import InputError
+
+    if not (0.0 <= t < end if end_open else 0.0 <= t <= end):
+        raise InputError(
+            f"{option}: {what} ({t:g} s) lies outside the run [0, {end:g}"
+            f"{')' if end_open else ']'} s ({end_option})"
+        )
+
+
+#: File name endings a figure may be written with (Matplotlib's formats); none means PNG.
+PLOT_SUFFIXES = (".png", ".pdf", ".svg", ".svgz", ".eps", ".ps", ".jpg", ".jpeg", ".tif", ".tiff")
+
+
+def output_file(*suffixes: str, optional_suffix: bool = False):
+    """An argparse type: an output file path, checked before anything runs
+    (:func:`~airship_casadi.outputs.check_output`): not a folder, its parent a writable folder,
+    and ending in one of ``suffixes`` (any case; none allowed with ``optional_suffix``)."""
+    from pathlib import Path
+
+    def parse(text: str) -> Path:
+        from ..errors import InputError
+        from ..outputs import check_output
+
+        path = Path(text)
+        ending = path.suffix.lower()
+        if suffixes and ending not in suffixes and not (optional_suffix and not ending):
+            raise argparse.ArgumentTypeError(
+                f"must end in one of {', '.join(suffixes)}, got {text!r}"
+            )
+        try:
+            return check_output(path)
+        except InputError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    return parse
+
+
+def output_folder(text: str):
+    """An argparse type: an output folder (replaced as a whole), checked before anything runs
+    (:func:`~airship_casadi.outputs.check_output`)."""
+    from pathlib import Path
+
+    from ..errors import InputError
+    from ..outputs import check_output
+
+    try:
+        return check_output(Path(text), folder=True)
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def once(option: str, values) -> None:
+    """Refuse a value given twice to ``option`` (a repeated option or a list): it would be run
+    and counted twice, or the last would silently win."""
+    from ..errors import InputError
+
+    values = list(values)
+    twice = sorted({str(v) for v in values if values.count(v) > 1})
+    if twice:
+        raise InputError(f"{option}: {', '.join(twice)} given twice; name each once")

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from . import SUBCOMMANDS
 from .options import (
@@ -13,14 +12,18 @@ from .options import (
     add_airship_arguments,
     add_codegen_argument,
     codegen_switch,
+    given,
     integer_at_least,
     named_value,
     number,
     numbers,
+    once,
     one_line_errors,
+    output_file,
     params_from_args,
     positive,
     refuse,
+    within_run,
 )
 
 __all__ = ["register", "run"]
@@ -70,7 +73,7 @@ def register(sub) -> None:
     p.add_argument(
         "--out",
         required=True,
-        type=Path,
+        type=output_file(".csv", ".npz"),
         help="output file, .csv or .npz; with several cases, one file per case "
         "(<stem>_<case><ext>)",
     )
@@ -129,7 +132,7 @@ def register(sub) -> None:
         "--elevator-time",
         type=number,
         default=None,
-        help="apply the elevator from this time (s) on; default: from the start",
+        help="apply --elevator from this time (s) on, within the run; default: from the start",
     )
     user.add_argument(
         "--rudder", type=number, default=0.0, help="rudder deflection delta_r (deg), default 0"
@@ -180,7 +183,7 @@ def register(sub) -> None:
         "--seed",
         type=integer_at_least("--seed", 0),
         default=0,
-        help="turbulence random seed (integer >= 0), default 0",
+        help="--turbulence random seed (integer >= 0), default 0",
     )
     p.set_defaults(user_options=tuple(a.dest for a in user._group_actions))
     num = p.add_argument_group("model and integrator")
@@ -235,6 +238,7 @@ def _user_case(args, params):
     )
     lay = model.layout
     x0 = model.hover_state(args.altitude)
+    once("--mass", [name for name, _ in args.mass])
     for name, kg in args.mass:
         if name not in lay.state.group("mass"):
             raise InputError(
@@ -242,14 +246,25 @@ def _user_case(args, params):
                 f"{list(lay.state.group('mass'))}"
             )
         x0[lay.state.index(name)] = kg
+    once("--flow", [name for name, _, _ in args.flow])
     flows = {}
     for name, value, when in args.flow:
+        if when is not None:
+            within_run("--flow", f"the start of {name}", when, args.duration, "--duration")
         if name not in lay.control.group("flows"):
             raise InputError(
                 f"--flow: unknown mass-flow control {name!r}; this airship has "
                 f"{list(lay.control.group('flows')) or 'none'}"
             )
         flows[name] = value if when is None else Step(when, value)
+    if args.elevator_time is not None:
+        within_run(
+            "--elevator-time",
+            "the elevator's step",
+            args.elevator_time,
+            args.duration,
+            "--duration",
+        )
     de = np.radians(args.elevator)
     ctrl = ControlSchedule(
         T_main=args.thrust,
@@ -264,6 +279,7 @@ def _user_case(args, params):
     if args.wind is not None:
         parts.append(SteadyWind(args.wind))
     if args.gust is not None:
+        within_run("--gust", "the gust's start", args.gust[3], args.duration, "--duration", True)
         parts.append(OneMinusCosineGust(args.gust[:3], args.gust[3], args.gust[4]))
     if args.turbulence is not None:
         parts.append(
@@ -278,35 +294,18 @@ def _user_case(args, params):
     return t_grid, [Case("run", model, model.check_state(x0), ctrl, wind)]
 
 
-#: Largest output a user-given run may produce (bytes held in memory while it is written).
-_MAX_OUTPUT_BYTES = 2 * 1024**3
-#: Channels of a run's output and copies held while writing, for the size estimate.
-_CHANNELS, _COPIES = 80, 3
-
-
-def _check_size(duration: float, dt: float) -> None:
-    """Refuse a run whose output would not fit, before any memory is allocated."""
-    from ..errors import InputError
-
-    samples = duration / dt + 1
-    size = samples * _CHANNELS * 8 * _COPIES
-    if size > _MAX_OUTPUT_BYTES:
-        raise InputError(
-            f"--duration {duration:g} s at --dt {dt:g} s gives {samples:.3g} output samples, about "
-            f"{size / 1024**3:.3g} GiB in memory (limit {_MAX_OUTPUT_BYTES / 1024**3:g} GiB): "
-            "raise --dt or shorten --duration"
-        )
-
-
 def run(args: argparse.Namespace) -> int:
     from ..errors import InputError
     from ..outputs import atomic_files
     from ..scenarios import scenario
     from ..settings import IntegratorOptions
     from ..simulation import simulate
+    from ..trajectory import trajectory_fits
 
-    if args.out.suffix.lower() not in (".csv", ".npz"):
-        raise InputError(f"--out must end in .csv or .npz, got {str(args.out)!r}")
+    if args.method == "rk4":
+        refuse(args, ("rtol", "atol"), "CVODES tolerances; --method rk4 takes --rk4-step")
+    else:
+        refuse(args, ("rk4_step",), "the RK4 step; only with --method rk4")
     params = params_from_args(args)
     if args.scenario:
         refuse(
@@ -320,7 +319,15 @@ def run(args: argparse.Namespace) -> int:
     else:
         if args.case:
             raise InputError("--case needs --scenario")
-        _check_size(args.duration, args.dt)
+        if args.turbulence is None:
+            refuse(args, ("seed",), "the seed of --turbulence, which is not given")
+        if not given(args, "elevator"):
+            refuse(args, ("elevator_time",), "the time of the --elevator step; give --elevator")
+        trajectory_fits(
+            f"--duration {args.duration:g} s at --dt {args.dt:g} s",
+            args.duration / args.dt + 1,
+            "raise --dt or shorten --duration",
+        )
         t_grid, cases = _user_case(args, params)
     paths = [
         args.out

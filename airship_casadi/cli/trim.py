@@ -12,6 +12,7 @@ import sys
 
 from . import SUBCOMMANDS
 from .options import (
+    PLOT_SUFFIXES,
     add_airship_arguments,
     add_codegen_argument,
     codegen_switch,
@@ -20,7 +21,9 @@ from .options import (
     names,
     number,
     numbers,
+    once,
     one_line_errors,
+    output_file,
     params_from_args,
 )
 
@@ -77,6 +80,9 @@ def _check_names(args: argparse.Namespace, layout) -> None:
     bad = [n for n in args.free or () if n not in controls and n not in masses]
     if bad:
         raise InputError(f"unknown control(s) {bad} in --free; {known}")
+    once("--mass", [name for name, _ in args.mass])
+    once("--bound", [name for name, _, _ in args.bound])
+    once("--free", args.free or ())
     for name, _, _ in args.bound:
         if name not in controls and name not in masses:
             raise InputError(f"unknown control {name!r} in --bound; {known}")
@@ -268,6 +274,7 @@ def fuel_fractions_from_args(args: argparse.Namespace) -> list[float]:
                 f"at most {_MAX_SWEEP}: lower --sweep"
             )
         return list(fuel_grid(args.sweep))
+    once("--fuel-fraction", [f"{f:g}" for f in args.fuel_fraction or ()])
     return args.fuel_fraction or [1.0]
 
 
@@ -306,10 +313,18 @@ def register(sub) -> None:
         "residual, status); points without a trim have x = u = null",
     )
     out.add_argument(
-        "--csv", default=None, metavar="FILE", help="write the table as CSV (SI units, rad)"
+        "--csv",
+        type=output_file(".csv"),
+        default=None,
+        metavar="FILE",
+        help="write the table as CSV (SI units, rad)",
     )
     out.add_argument(
-        "--plot", default=None, metavar="FILE.png", help="plot the trims against fuel fraction"
+        "--plot",
+        type=output_file(*PLOT_SUFFIXES, optional_suffix=True),
+        default=None,
+        metavar="FILE.png",
+        help="plot the trims against fuel fraction",
     )
     p.set_defaults(run=run)
 
