@@ -4,36 +4,49 @@ exit 2."""
 
 from __future__ import annotations
 
-import argparse
 import contextlib
-import importlib
+import os
+import re
 import signal
 import sys
-import threading
-import warnings
+from collections.abc import Collection
 
-from ..errors import AirshipError
-from ..version import __version__
-from .options import one_line_errors, record_given
+from .. import interrupts
 
-__all__ = ["main", "build_parser", "SUBCOMMANDS"]
+__all__ = ["main", "entry", "build_parser", "SUBCOMMANDS"]
 
-#: Subcommand modules, in the order ``--help`` lists them.
-SUBCOMMANDS: tuple[str, ...] = (
-    "figures",
-    "simulate",
-    "trim",
-    "linearize",
-    "modes",
-    "demo",
-    "ocp",
-    "control",
-    "study",
-)
+#: Subcommand modules, in the order ``--help`` lists them, and their one-line help.
+SUBCOMMANDS: dict[str, str] = {
+    "figures": "regenerate Figs. 2-12 of the paper and the paper-vs-simulation table",
+    "simulate": "simulate a scenario of the paper or given controls/wind and write CSV",
+    "trim": "trim (steady flight) at a fuel fraction or over a fuel-fraction sweep",
+    "linearize": "export linearised A/B/E matrices at trims, along a scenario or a trajectory",
+    "modes": "modal analysis at trims (e.g. vs fuel fraction)",
+    "demo": "evaluate the AS500 dynamics at hover with a given thrust",
+    "ocp": "optimal control: plans that compensate CM drift (cruise), climb, reject a gust",
+    "control": "closed-loop control of the cruise through the fuel burn (LQR, scheduled LQR, NMPC)",
+    "study": "parameter study over a grid or a random sample (local processes or Dask)",
+    "export": "export the airship for other tools (an FMU)",
+}
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The top-level parser with every subcommand registered."""
+def build_parser(commands: Collection[str] | None = None):
+    """The top-level parser (an ``argparse.ArgumentParser``) with the subcommands registered.
+
+    Parameters
+    ----------
+    commands : collection of str, optional
+        The subcommands to build in full, with all their options (default: every one); the
+        others get only their name and one-line help (:data:`SUBCOMMANDS`), which is all that
+        ``--help`` lists. Building a subcommand imports its module, none of which imports
+        CasADi, NumPy or matplotlib at the top: each imports what it needs inside its ``run``.
+    """
+    import argparse
+    import importlib
+
+    from ..version import __version__
+    from .options import one_line_errors, record_given
+
     parser = one_line_errors(
         argparse.ArgumentParser(
             prog="airship-casadi",
@@ -44,8 +57,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    for name in SUBCOMMANDS:
-        importlib.import_module(f"{__name__}.{name}").register(sub)
+    for name, summary in SUBCOMMANDS.items():
+        if commands is None or name in commands:
+            importlib.import_module(f"{__name__}.{name}").register(sub)
+        else:
+            sub.add_parser(name, help=summary, add_help=False)  # never parsed: listed only
     for subparser in sub.choices.values():
         record_given(subparser)
     return parser
@@ -62,7 +78,8 @@ def main(argv: list[str] | None = None) -> int:
     Returns
     -------
     int
-        The exit status: 0 on success, 1 for a partial result, 2 for an error.
+        The exit status: 0 on success, 1 for a partial result, 2 for an error, 130 when
+        interrupted (Ctrl-C: one line, no output replaced; :mod:`airship_casadi.interrupts`).
 
     Examples
     --------
@@ -72,42 +89,129 @@ def main(argv: list[str] | None = None) -> int:
     ...
     0
     """
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    with _interrupts() as interrupted, _one_line_warnings(args.command):
+    with interrupts.handling() as interrupted:
+        interrupts.ready("start")
+        command = None
         try:
-            return int(args.run(args) or 0)
+            interrupts.check()  # a SIGINT that was pending when the handler came
+            args = build_parser(_named(sys.argv[1:] if argv is None else argv)).parse_args(argv)
+            command = args.command
+            with _one_line_warnings(command), _without_interrupt_echoes():
+                status = int(args.run(args) or 0)
+            interrupts.check()  # an interrupt CasADi swallowed after the last output
+            return status
         except BaseException as exc:
-            # An interrupt inside CasADi's C code can surface as another exception (a failed
-            # Ipopt status, a None result, a SystemError): once Ctrl-C was pressed, it is an
-            # interrupt, whatever it looks like.
-            if interrupted.is_set() or isinstance(exc, KeyboardInterrupt):
-                print(f"airship-casadi {args.command}: interrupted", file=sys.stderr)
-                return 130
-            if isinstance(exc, (AirshipError, ValueError, OSError)):
-                print(f"airship-casadi {args.command}: error: {exc}", file=sys.stderr)
-                return 2
-            raise
+            prog = f"airship-casadi {command}" if command else "airship-casadi"
+            try:
+                return _report(exc, prog, interrupted.is_set())
+            except KeyboardInterrupt:  # Ctrl-C again, while reporting
+                return _report(KeyboardInterrupt(), prog, True)
+
+
+def _report(exc: BaseException, prog: str, interrupted: bool) -> int:
+    """The one line and the exit status of a command that raised ``exc``; re-raises what is not
+    an interrupt or a user error."""
+    # An interrupt inside CasADi's C code can surface as another exception (a failed Ipopt
+    # status, a None result, a SystemError): once Ctrl-C was pressed, it is an interrupt,
+    # whatever it looks like.
+    if interrupted or isinstance(exc, KeyboardInterrupt):
+        interrupts.settle()
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return 130
+    from ..errors import AirshipError
+
+    if isinstance(exc, (AirshipError, ValueError, OSError)):
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 2
+    raise exc
+
+
+def _named(argv: list[str]) -> set[str]:
+    """The subcommand ``argv`` names (its first word that is not an option: the top-level
+    options take no value), as a set of at most one name."""
+    first = next((a for a in argv if not a.startswith("-")), None)
+    return {first} if first in SUBCOMMANDS else set()
+
+
+def entry() -> None:
+    """The process entry point (the ``airship-casadi`` script, ``python -m airship_casadi``):
+    :func:`main` on ``sys.argv``, then exit with its status.
+
+    After an interrupt the process ends with ``os._exit(130)`` once the streams are flushed and
+    any worker processes it started are terminated: every output is already safe then (an
+    interrupted set was never put in place, its staging folder is removed), and skipping the
+    interpreter's finalisation avoids its two failure modes after an aborted evaluation —
+    CasADi objects destroyed during shutdown (``Fatal Python error``, exit 134) and ``atexit``
+    joins on pool workers that never return. After a normal run the interpreter exits as usual;
+    a Ctrl-C during that shutdown is reported as an interrupt (one line, 130)."""
+    status = main()
+    if status == 130:
+        _exit_now(130)
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        signal.signal(signal.SIGINT, _late_interrupt)
+    sys.exit(status)
+
+
+def _late_interrupt(signum, frame) -> None:
+    print("airship-casadi: interrupted", file=sys.stderr)
+    _exit_now(130)
+
+
+def _exit_now(status: int) -> None:
+    """Flush the streams, terminate the worker processes started here, ``os._exit(status)``."""
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    mp = sys.modules.get("multiprocessing")
+    if mp is not None:
+        for child in mp.active_children():
+            with contextlib.suppress(Exception):
+                child.terminate()
+    os._exit(status)
+
+
+#: What CasADi and SUNDIALS write on stderr when an interrupt aborts an evaluation (the Python
+#: stream is theirs too); dropped once Ctrl-C was pressed, so that the interrupt is one line.
+_ECHOES = re.compile(r"KeyboardInterrupt|^At t = .* failed|^CasADi - .*(WARNING|ERROR)")
+
+
+class _EchoFilter:
+    """``sys.stderr`` for the duration of a command: written through as it is, except that once
+    Ctrl-C was pressed whole lines are collected and CasADi's echoes of the interrupt
+    (:data:`_ECHOES`) dropped."""
+
+    def __init__(self, stream):
+        self._stream, self._partial = stream, ""
+
+    def write(self, text: str) -> int:
+        if not interrupts.interrupted() and not self._partial:
+            return self._stream.write(text)
+        lines = (self._partial + text).split("\n")
+        self._partial = lines.pop()
+        for line in lines:
+            if not _ECHOES.search(line):
+                self._stream.write(line + "\n")
+        return len(text)
+
+    def flush(self) -> None:
+        if self._partial and not interrupts.interrupted():
+            self._stream.write(self._partial)
+            self._partial = ""
+        self._stream.flush()
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
 
 
 @contextlib.contextmanager
-def _interrupts():
-    """SIGINT sets a flag (then raises KeyboardInterrupt as usual) for the duration of a command;
-    the previous handler is restored afterwards. Only in the main thread (signals go there)."""
-    flag = threading.Event()
-    if threading.current_thread() is not threading.main_thread():
-        yield flag
-        return
-
-    def handler(signum, frame):
-        flag.set()
-        raise KeyboardInterrupt
-
-    previous = signal.signal(signal.SIGINT, handler)
+def _without_interrupt_echoes():
+    """Install :class:`_EchoFilter` on ``sys.stderr`` for the block."""
+    stream = sys.stderr
+    sys.stderr = _EchoFilter(stream)
     try:
-        yield flag
+        yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        sys.stderr = stream
 
 
 @contextlib.contextmanager
@@ -118,10 +222,12 @@ def _one_line_warnings(command: str):
     def show(message, category, filename, lineno, file=None, line=None):
         print(f"airship-casadi {command}: warning: {message}", file=sys.stderr)
 
+    import warnings
+
     with warnings.catch_warnings():
         warnings.showwarning = show
         yield
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    entry()

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
+from . import SUBCOMMANDS
 from .options import (
     add_airship_arguments,
     add_codegen_argument,
     codegen_switch,
     one_line_errors,
+    output_folder,
     params_from_args,
     positive,
 )
@@ -22,13 +23,15 @@ def register(sub) -> None:
     p = one_line_errors(
         sub.add_parser(
             "figures",
-            help="regenerate Figs. 2-12 of the paper and the paper-vs-simulation table",
+            help=SUBCOMMANDS["figures"],
             description="Run the paper's scenarios (Sec. VI.B: thrust, elevator, gust; plus the "
             "tank-empty run), write Figs. 2-12 as PNG (angles in deg, time in s) and "
             "comparison.md / comparison.csv, and print the table.",
         )
     )
-    p.add_argument("--out", required=True, type=Path, help="output folder (created if missing)")
+    p.add_argument(
+        "--out", required=True, type=output_folder, help="output folder (replaced as a whole)"
+    )
     p.add_argument(
         "--dt",
         type=positive,
@@ -42,11 +45,15 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    def say(message: str) -> None:
+        print(f"airship-casadi figures: {message}", file=sys.stderr, flush=True)
+
+    say(f"the paper's scenarios, then Figs. 2-12 and the comparison table into {args.out}")
     from ..paper import FAILS, reproduce, table_markdown
 
     params = params_from_args(args)
     figures, checks, timings = reproduce(
-        args.out, params=params, dt=args.dt, codegen=codegen_switch(args)
+        args.out, params=params, dt=args.dt, codegen=codegen_switch(args), progress=say
     )
     print(table_markdown(checks))
     held = sum(c.verdict != FAILS for c in checks)

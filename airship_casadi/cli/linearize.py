@@ -5,13 +5,14 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
-
+from . import SUBCOMMANDS
 from .options import (
+    SCENARIO_CHOICES,
     codegen_switch,
     integer_at_least,
     names,
     one_line_errors,
+    output_file,
     params_from_args,
     positive,
     refuse,
@@ -22,13 +23,11 @@ __all__ = ["register", "run"]
 
 
 def register(sub) -> None:
-    from ..scenarios import SCENARIO_NAMES
-
     p = one_line_errors(
         sub.add_parser(
             "linearize",
             usage="airship-casadi linearize [options]",
-            help="export linearised A/B/E matrices at trims, along a scenario or a trajectory",
+            help=SUBCOMMANDS["linearize"],
             description="Linearise the airship (CasADi Jacobians of the model) at trim points, "
             "along a simulated scenario of the paper, or along a trajectory file: one written by "
             "`airship-casadi simulate` (.csv or .npz), or an NPZ with arrays t (N,), X (N, nx), "
@@ -40,7 +39,7 @@ def register(sub) -> None:
     src = g.add_mutually_exclusive_group()
     src.add_argument(
         "--scenario",
-        choices=SCENARIO_NAMES,
+        choices=SCENARIO_CHOICES,
         default=None,
         help="linearise along this scenario's simulated fuel burn (the case's own model)",
     )
@@ -74,18 +73,30 @@ def register(sub) -> None:
         help="states to drop for a reduced model: position, heading, fuel or state names, "
         "comma-separated",
     )
-    g.add_argument("--out", required=True, metavar="FILE", help="output file: .npz, .mat or .json")
+    g.add_argument(
+        "--out",
+        required=True,
+        type=output_file(),
+        metavar="FILE",
+        help="output file: .npz, .mat or .json",
+    )
     p.set_defaults(run=run)
 
 
 def _linearize_file(lin, path: str):
     """Linearise along the trajectory file ``path``: the simulator's CSV/NPZ (a ``Trajectory``),
     or an NPZ of arrays ``t``, ``X``, ``U`` (and ``W``)."""
+    import os
     import zipfile
+
+    import numpy as np
 
     from ..errors import InputError
     from ..trajectory import load_trajectory
 
+    if not os.path.isfile(path):
+        what = "a folder" if os.path.isdir(path) else "no such file"
+        raise InputError(f"cannot read trajectory {path!r}: {what}")
     if path.lower().endswith(".csv"):
         return lin.along_trajectory(load_trajectory(path))
     if not zipfile.is_zipfile(path):
@@ -115,8 +126,10 @@ def run(args: argparse.Namespace) -> int:
     from ..model import AirshipModel
     from ..scenarios import linearize_case
 
-    if not args.out.lower().endswith(EXPORT_FORMATS):
-        raise ParameterError(f"--out must end in one of {list(EXPORT_FORMATS)}, got {args.out!r}")
+    if args.out.suffix.lower() not in EXPORT_FORMATS:
+        raise ParameterError(
+            f"--out must end in one of {list(EXPORT_FORMATS)}, got {str(args.out)!r}"
+        )
     scenario_only = ("case", "dt", "every")
     if args.scenario or args.trajectory:
         source = "--scenario" if args.scenario else "--trajectory"

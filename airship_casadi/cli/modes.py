@@ -4,9 +4,9 @@ trim points (one or a fuel sweep), with a root-locus plot."""
 from __future__ import annotations
 
 import argparse
-import json
 
-from .options import codegen_switch, one_line_errors
+from . import SUBCOMMANDS
+from .options import PLOT_SUFFIXES, codegen_switch, one_line_errors, output_file
 from .trim import add_trim_arguments, trims_from_args
 
 __all__ = ["register", "run"]
@@ -17,7 +17,7 @@ def register(sub) -> None:
         sub.add_parser(
             "modes",
             usage="airship-casadi modes [options]",
-            help="modal analysis at trims (e.g. vs fuel fraction)",
+            help=SUBCOMMANDS["modes"],
             description="Modes of the rigid-body motion (position, heading and fuel dropped) "
             "of the time-varying model linearised at each trim point.",
         )
@@ -27,12 +27,18 @@ def register(sub) -> None:
         "--json", action="store_true", help="print the mode table as JSON records (SI units)"
     )
     p.add_argument(
-        "--plot", default=None, metavar="FILE.png", help="root-locus style plot vs fuel fraction"
+        "--plot",
+        type=output_file(*PLOT_SUFFIXES, optional_suffix=True),
+        default=None,
+        metavar="FILE.png",
+        help="root-locus style plot vs fuel fraction",
     )
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    import json
+
     from ..linearize import Linearizer, linearize_trims
     from ..model import AirshipModel
     from ..modes import format_table, mode_table

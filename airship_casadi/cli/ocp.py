@@ -12,19 +12,19 @@ transcription, ``--out``, ``--codegen``) may stand before or after the problem's
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import json
 import math
 
-import numpy as np
-
+from . import SUBCOMMANDS
 from .options import (
     add_codegen_argument,
     codegen_switch,
     integer_at_least,
+    names,
     one_line_errors,
+    output_folder,
     params_from_args,
     positive,
+    within_run,
 )
 
 __all__ = ["register", "run"]
@@ -186,7 +186,12 @@ def _common(p: argparse.ArgumentParser, suppress: bool) -> None:
         help="collocation: most rounds of defect correction against the shooting integrator "
         "(0: none; default: the problem's)",
     )
-    add("--out", default=None, help="output folder for plan, replays, plot and summary")
+    add(
+        "--out",
+        type=output_folder,
+        default=None,
+        help="output folder for plan, replays, plot and summary (replaced as a whole)",
+    )
     add_codegen_argument(p)
     if suppress:
         for action in p._actions:
@@ -213,7 +218,7 @@ def register(sub) -> None:
     p = one_line_errors(
         sub.add_parser(
             "ocp",
-            help="optimal control: plans that compensate CM drift (cruise), climb, reject a gust",
+            help=SUBCOMMANDS["ocp"],
             description="Solve a named optimal-control problem (Ipopt), replay the plan in the "
             "simulator and measure it. 'ocp PROBLEM --help' lists the options of each problem; "
             "the options below are common to all.",
@@ -247,6 +252,8 @@ def register(sub) -> None:
 
 def _transcription(args, default):
     """The transcription the options select (``None``: the problem's default)."""
+    import dataclasses
+
     from ..errors import ParameterError
     from ..ocp import Collocation
     from ..ocp.problems import SHOOTING
@@ -277,6 +284,10 @@ def _si_to_cli(values: dict) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
+    import json
+
+    import numpy as np
+
     from ..errors import ParameterError
     from ..ocp import problems
     from ..ocp.replay import check, replay
@@ -285,14 +296,14 @@ def run(args: argparse.Namespace) -> int:
 
     if args.problem == "mass-trim":
         return _mass_trim(args)
-    controls = (
-        tuple(c.strip() for c in args.controls.split(","))
-        if args.controls
-        else ("T_main", "delta_e")
-    )
-    if not set(controls) <= set(CONTROLS):
+    controls = ("T_main", "delta_e") if args.controls is None else names(args.controls)
+    if not controls or not set(controls) <= set(CONTROLS) or len(set(controls)) < len(controls):
         raise ParameterError(
-            f"--controls must be names among {list(CONTROLS)}, got {list(controls)}"
+            f"--controls must be distinct names among {list(CONTROLS)}, got {args.controls!r}"
+        )
+    if args.problem == "gust":
+        within_run(
+            "--gust-start", "the gust's start", args.gust_start, args.horizon, "--horizon", True
         )
     bounds = {
         "T_main": (0.0, args.thrust_max),
@@ -385,13 +396,15 @@ def run(args: argparse.Namespace) -> int:
 
 def _mass_trim(args: argparse.Namespace) -> int:
     """``ocp mass-trim``: the mass-trim plan and the elevator plan on one airship, compared."""
+    import json
+
     from ..errors import ParameterError
     from ..ocp import problems
     from ..ocp.comparison import compare_mass_trim
     from ..outputs import OutputFolder, write_text
     from ..plotting.ocp import mass_trim_vs_elevator
 
-    if args.controls:
+    if args.controls is not None:
         raise ParameterError(
             "--controls: mass-trim frees T_main and every mass flow of the airship; the "
             "elevator plan it is compared with frees T_main and delta_e"

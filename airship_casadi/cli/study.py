@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 
 from ..errors import InputError
+from . import SUBCOMMANDS
 from .options import integer_at_least, one_line_errors, positive
 
 __all__ = ["register", "run"]
@@ -27,7 +28,7 @@ def register(sub) -> None:
             "study",
             usage="airship-casadi study SPEC.toml --out DIR [--workers N | --scheduler ADDRESS | "
             "--local-cluster N] [--resume]",
-            help="parameter study over a grid or a random sample (local processes or Dask)",
+            help=SUBCOMMANDS["study"],
             description="Run the study of SPEC.toml (job, base airship, axes; docs/studies.md) "
             "into DIR: table.csv, table.parquet (with pyarrow), timings.csv, study.json and, "
             "for a two-axis study, study.png. Rows are kept as they finish in DIR.partial.",

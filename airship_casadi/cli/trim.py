@@ -7,12 +7,12 @@ through :func:`add_trim_arguments` and :func:`trims_from_args`. Angles are in de
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 
-from ..layout import CONTROL_NAMES, unit
+from . import SUBCOMMANDS
 from .options import (
+    PLOT_SUFFIXES,
     add_airship_arguments,
     add_codegen_argument,
     codegen_switch,
@@ -21,7 +21,9 @@ from .options import (
     names,
     number,
     numbers,
+    once,
     one_line_errors,
+    output_file,
     params_from_args,
 )
 
@@ -78,6 +80,9 @@ def _check_names(args: argparse.Namespace, layout) -> None:
     bad = [n for n in args.free or () if n not in controls and n not in masses]
     if bad:
         raise InputError(f"unknown control(s) {bad} in --free; {known}")
+    once("--mass", [name for name, _ in args.mass])
+    once("--bound", [name for name, _, _ in args.bound])
+    once("--free", args.free or ())
     for name, _, _ in args.bound:
         if name not in controls and name not in masses:
             raise InputError(f"unknown control {name!r} in --bound; {known}")
@@ -206,13 +211,15 @@ def add_trim_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _si(name: str, value: float) -> float:
+    from ..layout import unit
+
     return math.radians(value) if unit(name) == "rad" else value
 
 
 def spec_from_args(args: argparse.Namespace, layout=None):
     """The ``TrimSpec`` the options describe (at the first fuel fraction), on the airship's
     ``layout`` (a :class:`~airship_casadi.layout.SystemLayout`; default the standard one)."""
-    from ..layout import STANDARD_LAYOUT
+    from ..layout import CONTROL_NAMES, STANDARD_LAYOUT
     from ..trim import TrimSpec
 
     layout = layout or STANDARD_LAYOUT
@@ -267,6 +274,7 @@ def fuel_fractions_from_args(args: argparse.Namespace) -> list[float]:
                 f"at most {_MAX_SWEEP}: lower --sweep"
             )
         return list(fuel_grid(args.sweep))
+    once("--fuel-fraction", [f"{f:g}" for f in args.fuel_fraction or ()])
     return args.fuel_fraction or [1.0]
 
 
@@ -291,7 +299,7 @@ def register(sub) -> None:
         sub.add_parser(
             "trim",
             usage="airship-casadi trim [options]",
-            help="trim (steady flight) at a fuel fraction or over a fuel-fraction sweep",
+            help=SUBCOMMANDS["trim"],
             description="Quasi-steady trim of the airship with fuel held (frozen-fuel model). "
             "Without targets: the steady state for the given fixed controls.",
         )
@@ -305,15 +313,25 @@ def register(sub) -> None:
         "residual, status); points without a trim have x = u = null",
     )
     out.add_argument(
-        "--csv", default=None, metavar="FILE", help="write the table as CSV (SI units, rad)"
+        "--csv",
+        type=output_file(".csv"),
+        default=None,
+        metavar="FILE",
+        help="write the table as CSV (SI units, rad)",
     )
     out.add_argument(
-        "--plot", default=None, metavar="FILE.png", help="plot the trims against fuel fraction"
+        "--plot",
+        type=output_file(*PLOT_SUFFIXES, optional_suffix=True),
+        default=None,
+        metavar="FILE.png",
+        help="plot the trims against fuel fraction",
     )
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    import json
+
     _, result = trims_from_args(args)
     if args.json:
         records = result.records() + [

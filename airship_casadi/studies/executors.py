@@ -40,16 +40,15 @@ import contextlib
 import logging
 import multiprocessing
 import os
-import signal
 import socket
 import struct
-import threading
 import time
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from .. import interrupts
 from ..errors import InputError
 from ..parallel import ExecutorLike, process_pool
 
@@ -61,7 +60,6 @@ __all__ = [
     "children",
     "reap_children",
     "local_pool",
-    "sigint_deferred",
     "DASK_EXTRA",
     "WAIT_FOR_WORKERS",
     "CONNECT_TIMEOUT",
@@ -141,32 +139,12 @@ def reap_children(before: set[int], timeout: float = _REAP_TIMEOUT) -> None:
             proc.join(timeout)
 
 
-@contextlib.contextmanager
-def sigint_deferred() -> Iterator[None]:
-    """Hold Ctrl-C back in the block (main thread only): a SIGINT in it is recorded and handed
-    to the previous handler when the block ends. Around a ``fork``: an interrupt raised inside
-    it can be lost (Python ignores an exception from an at-fork handler) or leave a child the
-    pool does not know of (raised between the fork and the pool's bookkeeping)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    caught: list = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(frame))
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
-        if caught:
-            if callable(previous):
-                previous(signal.SIGINT, caught[0])
-            elif previous != signal.SIG_IGN:
-                raise KeyboardInterrupt
-
-
 def local_pool(workers: int) -> cf.Executor:
     """A pool of ``workers`` local processes (:func:`~airship_casadi.parallel.process_pool`)
-    whose ``submit`` — where the pool forks its workers — runs with Ctrl-C deferred
-    (:func:`sigint_deferred`): an interrupt lands after it, never inside a fork.
+    whose ``submit`` — where the pool forks its workers — is a block Ctrl-C does not cut in two
+    (:func:`airship_casadi.interrupts.deferred`): an interrupt raised between a fork and the
+    pool's bookkeeping would leave a worker the pool does not know of, blocked on its pipe, and
+    Python's exit waiting for it.
 
     Parameters
     ----------
@@ -181,7 +159,7 @@ def local_pool(workers: int) -> cf.Executor:
     submit = pool.submit
 
     def deferred_submit(*args, **kwargs):
-        with sigint_deferred():
+        with interrupts.deferred():
             return submit(*args, **kwargs)
 
     pool.submit = deferred_submit  # type: ignore[method-assign]

@@ -44,6 +44,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from .. import interrupts
 from ..errors import AirshipError, InputError
 from ..outputs import MANIFEST, OutputFolder, read_manifest, write_text
 from ..parallel import ExecutorLike, Finished, ProgressBar, run_unordered
@@ -281,8 +282,9 @@ def run_study(
             for row in rows if on_row else ():
                 on_row(row)
     except KeyboardInterrupt:
-        journal.close()
-        print(f"study: {_kept(journal, n, folder)}", file=sys.stderr)
+        with interrupts.deferred():  # not cut short by Ctrl-C again
+            journal.close()
+            print(f"study: {_kept(journal, n, folder)}", file=sys.stderr)
         raise
     except _ExecutorLost as lost:
         journal.close()

@@ -187,8 +187,8 @@ class StudySpec:
             base = _params(lambda: AirshipParams.from_dict(dict(source)), "params")
         elif isinstance(source, str) and source.upper() != "AS500":
             path = Path(base_dir or ".") / source
-            if source in EXAMPLES and not path.exists():  # as the command line's --params
-                base = AirshipParams.example(source)
+            if source.lower() in EXAMPLES and not path.exists():  # as the command line's --params
+                base = AirshipParams.example(source.lower())
             else:
                 base = _params(lambda: AirshipParams.load_toml(path), "params")
         elif not isinstance(source, str):
