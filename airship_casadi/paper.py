@@ -339,11 +339,13 @@ def reproduce(
     dt: float = 1.0,
     integrator: IntegratorLike = None,
     codegen: CodegenLike = False,
+    plots: bool = True,
 ) -> tuple[list[Path], list[Check], dict[str, float]]:
     """Run every scenario for ``params`` (default AS500; output every ``dt`` s, at most
     :data:`MAX_OUTPUT_STEP`; ``integrator`` and ``codegen`` as for
-    :func:`~airship_casadi.simulation.simulate`), draw Figs. 2–12 and write the comparison table
-    into the folder ``out_dir``; returns (figure paths, checks, wall times in s).
+    :func:`~airship_casadi.simulation.simulate`), draw Figs. 2–12 (unless ``plots`` is false:
+    the numbers only, no figure and no Matplotlib) and write the comparison table into the
+    folder ``out_dir``; returns (figure paths, checks, wall times in s).
 
     The folder is written as a whole (:class:`~airship_casadi.outputs.OutputFolder`): an
     interrupted run leaves an older set of figures untouched, never a mix of two runs."""
@@ -360,7 +362,7 @@ def reproduce(
     start = time.perf_counter()
     checks = comparison(runs, params)
     with OutputFolder(out_dir) as out:
-        figures = draw_figures(scenarios, runs, out.path)
+        figures = draw_figures(scenarios, runs, out.path) if plots else []
         write_table(checks, out.path)
     timings["figures"] = time.perf_counter() - start
     return [Path(out_dir) / p.name for p in figures], checks, timings

@@ -36,6 +36,12 @@ def register(sub) -> None:
         help="output step of the long runs (s), default 1; the gust window is always sampled at "
         "0.1 s",
     )
+    p.add_argument(
+        "--no-plots",
+        dest="plots",
+        action="store_false",
+        help="write and print the comparison table only (no figure is drawn)",
+    )
     add_airship_arguments(p)
     add_codegen_argument(p)
     p.set_defaults(run=run)
@@ -46,12 +52,13 @@ def run(args: argparse.Namespace) -> int:
 
     params = params_from_args(args)
     figures, checks, timings = reproduce(
-        args.out, params=params, dt=args.dt, codegen=codegen_switch(args)
+        args.out, params=params, dt=args.dt, codegen=codegen_switch(args), plots=args.plots
     )
     print(table_markdown(checks))
     held = sum(c.verdict != FAILS for c in checks)
+    drawn = f"{len(figures)} figures and " if args.plots else ""
     print(
-        f"{len(figures)} figures and comparison.md/.csv written to {args.out} "
+        f"{drawn}comparison.md/.csv written to {args.out} "
         f"(simulation {timings['simulate']:.2f} s, figures {timings['figures']:.2f} s); "
         f"{held} of {len(checks)} statements hold at least partly",
         file=sys.stderr,

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..layout import unit
-from . import pyplot, save, stacked_axes
+from . import figure, save, stacked_axes
 
 __all__ = [
     "closed_loop_comparison",
@@ -105,13 +105,8 @@ def monte_carlo_distributions(
     """
     conditions = list(dict.fromkeys(str(r["condition"]) for r in records))
     controllers = list(dict.fromkeys(str(r["controller"]) for r in records))
-    plt = pyplot()
-    fig, axes = plt.subplots(
-        len(metrics),
-        len(conditions),
-        figsize=(3.2 * len(conditions) + 0.8, 2.4 * len(metrics) + 0.8),
-        squeeze=False,
-    )
+    fig = figure(3.2 * len(conditions) + 0.8, 2.4 * len(metrics) + 0.8, constrained=True)
+    axes = fig.subplots(len(metrics), len(conditions), squeeze=False)
     fig.suptitle(title)
     for j, cond in enumerate(conditions):
         for i, metric in enumerate(metrics):
@@ -186,8 +181,8 @@ def solve_time_histogram(
     target_ms : float, optional
         A target drawn as a vertical line (ms).
     """
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(7.0, 3.5))
+    fig = figure(7.0, 3.5, constrained=True)
+    ax = fig.subplots()
     fig.suptitle(title)
     all_ms = np.concatenate([np.asarray(v) * 1e3 for v in times.values()])
     bins = np.geomspace(max(all_ms.min(), 1e-3), max(all_ms.max(), 1e-2), 40)

@@ -16,10 +16,10 @@ def root_locus(lm: LinearModel, path: str | Path) -> Path:
     """Eigenvalues of every linearisation of ``lm`` (a LinearModel) in the complex plane, coloured
     by fuel fraction (or index), one marker per mode name: how the modes move as the fuel burns.
     Saved as PNG at ``path`` (returned)."""
-    from . import pyplot, save
+    from . import figure, save
 
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(7.5, 5.5))
+    fig = figure(7.5, 5.5, constrained=True)
+    ax = fig.subplots()
     colour = lm.fuel_fraction if lm.fuel_fraction is not None else np.arange(len(lm), dtype=float)
     markers = "os^vD<>ph*xP"
     all_modes = modes_of(lm)

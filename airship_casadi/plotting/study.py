@@ -79,13 +79,13 @@ def study_map(
     -------
     Path
     """
-    from . import pyplot, save
+    from . import figure, save
 
     xs, ux, x_names = _axis(x, units[0])
     ys, uy, y_names = _axis(y, units[1])
     vs, uv = _shown(value, units[2])
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(7.0, 5.2))
+    fig = figure(7.0, 5.2, constrained=True)
+    ax = fig.subplots()
     gx, gy = np.unique(xs), np.unique(ys)
     cells = len(gx) * len(gy) == len(vs) and len(set(zip(xs, ys))) == len(vs)
     if cells and len(gx) > 1 and len(gy) > 1:
