@@ -35,6 +35,10 @@ def test_calling_interval_equals_the_inlined_one(prob):
     b = np.array(calls.mapped(n)(x, u, wind, dt))
     assert np.abs(a - x).max() > 1e-3  # it moved
     np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-12)
+    # on two threads (the correction's reference integration): the same numbers
+    threaded = calls.mapped(n, threads=2)
+    assert threaded.class_name() != calls.mapped(n).class_name()  # not the serial Map
+    np.testing.assert_array_equal(np.array(threaded(x, u, wind, dt)), b)
 
 
 @pytest.mark.parametrize(

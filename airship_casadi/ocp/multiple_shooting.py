@@ -208,8 +208,11 @@ class IntervalIntegrator:
             "cvodes_interval", [xm, um, wm, dtm], [xf], ["x0", "u", "wind", "dt"], ["xf"]
         )
 
-    def mapped(self, n_intervals: int) -> ca.Function:
-        """``step`` mapped over ``n_intervals`` (inputs as columns; serial evaluation)."""
+    def mapped(self, n_intervals: int, threads: int = 1) -> ca.Function:
+        """``step`` mapped over ``n_intervals`` (inputs as columns), evaluated serially or, with
+        ``threads`` > 1, on that many threads (the intervals are independent)."""
+        if threads > 1:
+            return self.step.map(int(n_intervals), "thread", int(threads))
         return self.step.map(int(n_intervals))
 
     def rollout(self, x0, controls, wind_samples, dt) -> np.ndarray:

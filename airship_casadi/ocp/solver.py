@@ -23,6 +23,7 @@ as profiles of time are solver bounds, evaluated at the same times on every solv
 
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import dataclass, replace
 
@@ -52,11 +53,14 @@ _STILL_INFEASIBLE = 1e-3
 _REFINED = 1e-6
 #: Ipopt options of the first solve of a corrected collocation: it is corrected anyway, so it
 #: stops at a looser tolerance (the corrected rounds solve to Ipopt's default 1e-8).
-_ROUGH_OPTIONS = {"ipopt.tol": 1e-4}
+_ROUGH_OPTIONS = {"ipopt.tol": 1e-3}
 #: Relative distance below which a free final time counts as on its bound (Ipopt's tolerance).
 _ON_BOUND = 1e-8
 #: Largest change of a held (lateral) state that a new start may bring.
 _HELD_TOL = 1e-9
+#: Threads of the correction's reference integration in the virtual machine (its intervals are
+#: independent): the cores this process may run on.
+_CORES = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 _HINTS = {
     "Infeasible_Problem_Detected": "the constraints cannot all be met within the bounds; widen the "
@@ -83,6 +87,9 @@ _WARM_OPTIONS = {
     "ipopt.mu_strategy": "monotone",
     "ipopt.mu_init": 1e-9,
 }
+#: The three Ipopt solvers of one NLP (sharing its functions): a cold start, the rough first
+#: round of a corrected collocation, a primal-dual warm start.
+_KINDS = {"cold": {}, "rough": _ROUGH_OPTIONS, "warm": _WARM_OPTIONS}
 
 
 @dataclass
@@ -202,9 +209,11 @@ class OcpSolver:
         self._rates()
         self._objective()
         self._assemble(hessian, bool(expand), bool(verbose), ipopt or {})
-        self._cold = self._nlpsol({})
-        self._warm: ca.Function | None = None
-        self._rough: ca.Function | None = None
+        # the solver of the first solve from a guess (the rough one of a corrected collocation)
+        # holds the NLP's functions; the others are built from them when first needed
+        first = "rough" if self._reference is not None and self.transcription.refine else "cold"
+        self._base = self._nlpsol(_KINDS[first])
+        self._solvers: dict[str, ca.Function] = {first: self._base}
         self.build_time = time.perf_counter() - t_start
         self._pending_build = self.build_time
 
@@ -490,13 +499,22 @@ class OcpSolver:
         """Ipopt with the options ``extra`` on the cold solver's own functions (compiled ones
         too), so nothing is derived or compiled again: the warm-start and the rough solver."""
         shared = {
-            option: self._cold.get_function(f"nlp_{name}")
+            option: self._base.get_function(f"nlp_{name}")
             for option, name in (("jac_g", "jac_g"), ("grad_f", "grad_f"), ("hess_lag", "hess_l"))
-            if self._cold.has_function(f"nlp_{name}")
+            if self._base.has_function(f"nlp_{name}")
         }
         opts = {**self._options, **extra, **self._user_ipopt, **shared}
         opts.pop("expand")  # the shared functions are already what expanding would make
-        return ca.nlpsol(f"{self._name}_{suffix}", "ipopt", self._cold.oracle(), opts)
+        return ca.nlpsol(f"{self._name}_{suffix}", "ipopt", self._base.oracle(), opts)
+
+    def _solver(self, kind: str) -> tuple[ca.Function, float]:
+        """The Ipopt solver of ``kind`` (one of ``_KINDS``) and the time spent building it now
+        (s; 0 once built)."""
+        if kind in self._solvers:
+            return self._solvers[kind], 0.0
+        t = time.perf_counter()
+        self._solvers[kind] = self._sibling(_KINDS[kind], kind)
+        return self._solvers[kind], time.perf_counter() - t
 
     def solver_options(self) -> dict:
         """The ``nlpsol("ipopt")`` options of the cold solve (to pass the same NLP to another
@@ -585,10 +603,11 @@ class OcpSolver:
         """Defect-correction offsets at the point ``w``: the reference integrator's end state of
         every interval minus the transcription's (na x N, scaled)."""
         prob, N, na, nf = self.problem, self.problem.N, self._na, self._nf
-        if self._ends is None:  # compiled along with the NLP when it is
+        if self._ends is None:  # compiled along with the NLP when it is; else on the cores
+            threads = 1 if self.codegen.on else _CORES
             self._ends = (
                 compiled(self.intervals.mapped(N), self.codegen),
-                compiled(self._reference.mapped(N), self.codegen),
+                compiled(self._reference.mapped(N, threads), self.codegen),
             )
         coll, ref = self._ends
         nodes, u, T = self._unpack(w)
@@ -741,14 +760,9 @@ class OcpSolver:
         rounds = rounds if refining else 0
         elapsed, iterations = 0.0, 0
         for round_ in range(1 + rounds):
-            t_b = time.perf_counter()
-            if warm and self._warm is None:
-                self._warm = self._sibling(_WARM_OPTIONS, "warm")
-                build += time.perf_counter() - t_b
-            if not warm and rounds and self._rough is None:
-                self._rough = self._sibling(_ROUGH_OPTIONS, "rough")
-                build += time.perf_counter() - t_b
-            solver = self._warm if warm else (self._rough if rounds else self._cold)
+            kind = "warm" if warm else ("rough" if rounds else "cold")
+            solver, built = self._solver(kind)
+            build += built
             p = self._parameters(x0, u_prev, t0, offset)
             t1 = time.perf_counter()
             sol = solver(x0=np.clip(w, lbw, ubw), p=p, lbx=lbw, ubx=ubw, lbg=lbg, ubg=ubg, **warm)
@@ -761,7 +775,7 @@ class OcpSolver:
                 change = np.abs(new - (0.0 if offset is None else offset)).max()
                 offset = new
                 elapsed += time.perf_counter() - t1
-                if change <= _REFINED and solver is not self._rough:
+                if change <= _REFINED and kind != "rough":
                     break
                 continue
             elapsed += time.perf_counter() - t1
