@@ -8,7 +8,11 @@ well as the shooting plan holds it (``ocp.replay.check``). Rows:
 * cruise (5000 s) versus N: build + solve of both transcriptions (N = 50 … 500; quick: 500 s,
   N = 20, 50), and "today": multiple shooting with CasADi's own NLP derivatives
   (``jacobian="casadi"``, the derivative path the project had before the assembled Jacobian).
-  Targets: N = 100 at parity <= 0.3 s, N = 500 <= 1.5 s.
+  Targets: N = 100 at parity <= 0.1 s, N = 500 <= 0.4 s.
+* cruise against a plain CasADi Radau-3 collocation (``plain_collocation.py``: the problem
+  written as in CasADi's ``direct_collocation`` example, timed with its build), N = 100 and 500
+  (quick: 500 s, N = 20): target >= 3x faster, the project's plan at parity with the shooting
+  plan (replayed objective within 0.1 %, every band held on the 1 s replay).
 * compiled (``codegen`` with a fresh cache, then the same cache again): cruise N = 100, target
   <= 0.1 s with a warm cache; the first run's compile time is reported.
 * climb and gust at their defaults against today's multiple shooting: target >= 5x.
@@ -63,9 +67,10 @@ def _timed(make, transcription=None, repeat: int = _REPEAT, **options):
     return best
 
 
-def _parity(check, reference, solver, plan) -> tuple[bool, str]:
-    """Whether ``plan`` (of ``solver``) is at quality parity with the shooting ``reference``
-    (a ReplayCheck), and a note."""
+def _parity(check, reference, solver, plan, objective_tolerance: float = 0.01) -> tuple[bool, str]:
+    """Whether ``plan`` (of ``solver``'s problem) is at quality parity with the shooting
+    ``reference`` (a ReplayCheck): bands held, replayed objective within
+    ``objective_tolerance`` (relative); and a note."""
     mine = check(solver, plan)
     rel = mine.objective / reference.objective - 1.0
     bands = all(
@@ -73,7 +78,7 @@ def _parity(check, reference, solver, plan) -> tuple[bool, str]:
         for k, v in {**mine.path, **mine.final}.items()
     )
     worst = max({**mine.path, **mine.final}.items(), key=lambda kv: kv[1], default=("-", 0.0))
-    ok = bands and abs(rel) <= 0.01
+    ok = bands and abs(rel) <= objective_tolerance
     note = (
         f"replayed objective {100 * rel:+.3f} % of shooting's, bands "
         f"{'held' if bands else 'NOT held'} (largest excursion {worst[0]} {worst[1]:.2g})"
@@ -114,7 +119,7 @@ def run(quick: bool = False) -> list[Row]:
         )
         target, met = "", None
         if horizon == 5000.0 and N in (100, 500):
-            limit = 0.3 if N == 100 else 1.5
+            limit = 0.1 if N == 100 else 0.4
             target, met = f"<= {limit:g} s at parity", ok and t_co <= limit
         rows.append(
             Row(
@@ -151,10 +156,53 @@ def run(quick: bool = False) -> list[Row]:
     if not quick:  # the committed plot is the full run's
         _plot(horizon)
         _LAST[-1]["plotted"] = True
+    rows += _plain(problems, check, quick)
     rows += _others(problems, check, quick)
     rows += _warm_resolves(problems, quick)
     if find_compiler() is not None and not quick:
         rows += _compiled(problems)
+    return rows
+
+
+def _plain(problems, check, quick: bool) -> list[Row]:
+    """The default cruise against a plain CasADi Radau-3 collocation of the same problem (build +
+    solve of both, best of the repeats), both replayed against the shooting plan."""
+    import plain_collocation
+
+    from airship_casadi.ocp import MultipleShooting
+
+    rows = []
+    cases = ((500.0, 20),) if quick else ((5000.0, 100), (5000.0, 500))
+    for horizon, N in cases:
+
+        def make(horizon=horizon, N=N):
+            return problems.cruise(horizon=horizon, n_intervals=N)
+
+        t_co, s_co, p_co = _timed(make, None, 1 if quick else _REPEAT)
+        prob = make()  # the plain collocation once: it takes seconds
+        c0 = time.process_time()
+        p_plain, t_plain = plain_collocation.solve(prob, problems.reference_guess(prob))
+        cpu_plain = time.process_time() - c0
+        t_ms, s_ms, p_ms = _timed(make, MultipleShooting(), 1)
+        ref = check(s_ms, p_ms)
+        ok, note = _parity(check, ref, s_co, p_co, objective_tolerance=0.001)
+        _, plain_note = _parity(check, ref, s_ms, p_plain, objective_tolerance=0.001)
+        rows.append(
+            Row(
+                "ocp",
+                f"cruise {horizon:g} s, N = {N}, build + solve, against a plain collocation",
+                "collocation (default)",
+                t_co,
+                "plain CasADi Radau 3 (direct_collocation example)",
+                t_plain,
+                "s",
+                ">= 3x, at parity (0.1 %)",
+                ok and t_plain / t_co >= 3,
+                note=f"{p_co.transcription}; CPU {_CPU[id(p_co)]:.3f} vs {cpu_plain:.2f} s; "
+                f"{p_co.stats.iterations} vs {p_plain.stats.iterations} iterations; project: "
+                f"{note}; plain: {plain_note}; shooting {t_ms:.2f} s",
+            )
+        )
     return rows
 
 
