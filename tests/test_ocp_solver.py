@@ -116,3 +116,19 @@ def test_assembled_objective_hessian_equals_casadis(burning_model, normal_start)
     lam_g = np.zeros(nlp["g"].shape[0])
     H = solver.solver_options()["hess_lag"](w, p, 1.0, lam_g)
     np.testing.assert_allclose(ca.densify(H), ca.densify(reference(w, p)), rtol=1e-10, atol=1e-9)
+
+
+def _threads_in_a_worker():
+    from airship_casadi.ocp.solver import _reference_threads
+
+    return _reference_threads()
+
+
+def test_reference_integration_threads_only_outside_a_process_pool():
+    from concurrent.futures import ProcessPoolExecutor
+
+    from airship_casadi.ocp.solver import _MAX_THREADS, _reference_threads
+
+    assert 1 <= _reference_threads() <= _MAX_THREADS
+    with ProcessPoolExecutor(1) as pool:  # a study's worker: the pool already uses the cores
+        assert pool.submit(_threads_in_a_worker).result(timeout=60) == 1

@@ -23,6 +23,7 @@ as profiles of time are solver bounds, evaluated at the same times on every solv
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 import time
 from dataclasses import dataclass, replace
@@ -58,9 +59,8 @@ _ROUGH_OPTIONS = {"ipopt.tol": 1e-3}
 _ON_BOUND = 1e-8
 #: Largest change of a held (lateral) state that a new start may bring.
 _HELD_TOL = 1e-9
-#: Threads of the correction's reference integration in the virtual machine (its intervals are
-#: independent): the cores this process may run on.
-_CORES = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+#: Most threads of the correction's reference integration in the virtual machine.
+_MAX_THREADS = 4
 
 _HINTS = {
     "Infeasible_Problem_Detected": "the constraints cannot all be met within the bounds; widen the "
@@ -604,7 +604,7 @@ class OcpSolver:
         every interval minus the transcription's (na x N, scaled)."""
         prob, N, na, nf = self.problem, self.problem.N, self._na, self._nf
         if self._ends is None:  # compiled along with the NLP when it is; else on the cores
-            threads = 1 if self.codegen.on else _CORES
+            threads = 1 if self.codegen.on else _reference_threads()
             self._ends = (
                 compiled(self.intervals.mapped(N), self.codegen),
                 compiled(self._reference.mapped(N, threads), self.codegen),
@@ -958,6 +958,16 @@ class OcpSolver:
         return SolverError(
             msg, status=stats.status, details={"stats": stats, "largest_violation": where}
         )
+
+
+def _reference_threads() -> int:
+    """Threads for the correction's reference integration (its intervals are independent): the
+    cores this process may run on, at most :data:`_MAX_THREADS`; one in a worker process (a
+    pool of processes, e.g. a study, already uses the cores)."""
+    if multiprocessing.parent_process() is not None:
+        return 1
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return max(1, min(cores or 1, _MAX_THREADS))
 
 
 def _interp(t: np.ndarray, t_data: np.ndarray, x_data: np.ndarray) -> np.ndarray:
