@@ -22,15 +22,16 @@ from ..outputs import atomic_file
 
 __all__ = ["X_TICKS", "Y_TICKS", "figure", "stacked_axes", "save"]
 
-#: Largest number of intervals between the major ticks of a stacked panel's y axis, and of the
-#: shared x axis.
+#: Largest number of intervals between the major ticks of a stacked panel's y axis.
 Y_TICKS = 5
+#: Largest number of intervals between the major ticks of the stacked panels' shared x axis.
 X_TICKS = 6
 _STEPS = (1, 2, 2.5, 5, 10)  # tick spacings (times a power of ten), those of Matplotlib's default
-#: Fixed margins of the stacked panels (inches): left (tick labels and the axis label), right,
-#: top (the figure title), bottom (tick labels and the time label), and the gap between panels.
-#: zlib level of the PNG files: 1 encodes 5x faster than PIL's default 6, files ~1.3x larger.
+# zlib level of the PNG files: 1 encodes twice as fast as PIL's default 6 (a figure: 31 ms
+# instead of 61 ms), files 1.2x larger
 _PNG_COMPRESSION = 1
+# fixed margins of the stacked panels (inches): left (tick labels and the axis label), right,
+# top (the figure title), bottom (tick labels and the time label), and the gap between panels
 _MARGINS = {"left": 1.0, "right": 0.25, "top": 0.5, "bottom": 0.55, "gap": 0.2}
 
 
