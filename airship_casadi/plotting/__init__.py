@@ -32,7 +32,7 @@ _STEPS = (1, 2, 2.5, 5, 10)  # tick spacings (times a power of ten), those of Ma
 _PNG_COMPRESSION = 1
 # fixed margins of the stacked panels (inches): left (tick labels and the axis label), right,
 # top (the figure title), bottom (tick labels and the time label), and the gap between panels
-_MARGINS = {"left": 1.0, "right": 0.25, "top": 0.5, "bottom": 0.55, "gap": 0.2}
+_MARGINS = {"left": 1.0, "right": 0.35, "top": 0.5, "bottom": 0.55, "gap": 0.2}
 
 
 def figure(width: float, height: float, constrained: bool = False):
