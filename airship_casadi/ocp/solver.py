@@ -50,8 +50,12 @@ JACOBIANS: tuple[str, ...] = ("assembled", "casadi")
 #: Scaled constraint violation above which a failed solve that ended with controls on their bounds
 #: is reported as probably infeasible.
 _STILL_INFEASIBLE = 1e-3
-#: Defect correction stops when the offsets (scaled states) change by less than this.
-_REFINED = 1e-6
+#: Defect correction stops when the offsets (scaled states) change by less than this. The rounds
+#: contract by 0.07-0.2 (measured on the cruise), so the offsets are then within about 2e-6 of
+#: their fixed point: 2e-7 rad in pitch, 8x inside the replay's band tolerance on the cruise's
+#: 0.9 deg pitch band (1e-4 of it, 1.6e-6 rad). 1e-5 instead of 1e-6 saves one round (an Ipopt
+#: call and an integration of the horizon) of the six at N = 500 and of the five at N = 200.
+_REFINED = 1e-5
 #: Ipopt options of the first solve of a corrected collocation: it is corrected anyway, so it
 #: stops at a looser tolerance (the corrected rounds solve to Ipopt's default 1e-8).
 _ROUGH_OPTIONS = {"ipopt.tol": 1e-3}
