@@ -500,8 +500,8 @@ class OcpSolver:
         return f"ocp_{self.problem.name}_{self.transcription.name}"
 
     def _sibling(self, extra: dict, suffix: str) -> ca.Function:
-        """Ipopt with the options ``extra`` on the cold solver's own functions (compiled ones
-        too), so nothing is derived or compiled again: the warm-start and the rough solver."""
+        """Ipopt with the options ``extra`` on the first solver's own functions (compiled ones
+        too), so nothing is derived or compiled again: the other kinds of ``_KINDS``."""
         shared = {
             option: self._base.get_function(f"nlp_{name}")
             for option, name in (("jac_g", "jac_g"), ("grad_f", "grad_f"), ("hess_lag", "hess_l"))
@@ -966,7 +966,7 @@ class OcpSolver:
 
 def _reference_threads() -> int:
     """Threads for the correction's reference integration (its intervals are independent): the
-    cores this process may run on, at most :data:`_MAX_THREADS`; one in a worker process (a
+    cores this process may run on, at most ``_MAX_THREADS``; one in a worker process (a
     pool of processes, e.g. a study, already uses the cores)."""
     if multiprocessing.parent_process() is not None:
         return 1
