@@ -76,21 +76,36 @@ FLOW_ROUNDOFF = 1e-8
 _SPEED_FLOOR = 1e-12  # (m/s)^2: below this the flow direction is undefined and aero forces vanish
 
 
-def smooth_abs(x, eps: float):
-    """Differentiable magnitude ``sqrt(x^2 + eps^2) - eps`` (exactly 0 at x = 0).
+def smooth_abs(x, delta: float):
+    """Differentiable magnitude: exactly ``|x|`` for ``|x| >= delta``, a C² even polynomial inside.
+
+    Inside the zone, with ``s = x / delta``, ``p = delta (15/8 s² − 5/4 s⁴ + 3/8 s⁶)``:
+    ``p(0) = 0``, and value, slope and curvature meet those of ``|x|`` at ``|s| = 1``
+    (``p = delta``, ``p' = ±1``, ``p'' = 0``); ``p`` increases with ``|x|``
+    (``p'(s)/s = 15/4 − 5 s² + 9/4 s⁴ > 0``).
+    The fuel flow ``burn_rate · smooth_abs(T, delta)`` is therefore the exact ``burn_rate · |T|``
+    wherever an engine gives at least ``delta`` newtons, with no bias (docs/model.md).
 
     Parameters
     ----------
     x : float or CasADi expression
         The signed quantity (here a thrust, N).
-    eps : float
-        Smoothing width, in the units of ``x`` (``AirshipParams.thrust_smoothing``).
+    delta : float
+        Half-width of the smoothed zone, in the units of ``x`` (> 0;
+        ``AirshipParams.thrust_smoothing``).
 
     Returns
     -------
-    Same type as ``x``: ``|x|`` up to ``O(eps)``.
+    Same type as ``x`` (a float gives a ``casadi.DM``): ``|x|`` outside ``(-delta, delta)``.
+
+    Examples
+    --------
+    >>> float(smooth_abs(-3.0, 0.01)), float(smooth_abs(0.0, 0.01)), float(smooth_abs(0.01, 0.01))
+    (3.0, 0.0, 0.01)
     """
-    return ca.sqrt(x * x + eps * eps) - eps
+    s2 = (x / delta) ** 2
+    inside = delta * s2 * (15.0 / 8.0 - s2 * (5.0 / 4.0 - 3.0 / 8.0 * s2))
+    return ca.if_else(s2 < 1.0, inside, ca.fabs(x))
 
 
 def flow_angles(u, v, w):

@@ -121,7 +121,7 @@ def _no_unknown_keys(where: str, data: dict, cls) -> None:
 #: (docs/model.md lists them). Every other key of the schema is required.
 FILE_DEFAULTS: dict[str, dict[str, str]] = {
     "airship": {
-        "thrust_smoothing": "1e-2 N (smoothing of |T| in the fuel flow)",
+        "thrust_smoothing": "1e-2 N (|T| of the fuel flow is exact above it, smoothed below)",
         "dry_threshold": "1e-4 kg (fuel over which an emptying tank fades out)",
         "transfer_lines": "none (no [[transfer_lines]] section)",
         "ballonets": "none (no [[ballonets]] section)",
@@ -464,7 +464,9 @@ class AirshipParams:
     ref_length : float
         Reference length (m, > 0); tanks, engines and ``rigid_cm`` must lie within it of the CV.
     thrust_smoothing : float
-        ``eps`` (N) of the smooth magnitude ``sqrt(T^2 + eps^2) - eps`` in the fuel flow.
+        Half-width ``delta`` (N, > 0) of the zone ``|T| < delta`` where the fuel flow's ``|T|`` is
+        rounded off by a C² even polynomial (``model.smooth_abs``); the flow is exactly
+        ``burn_rate |T|`` for ``|T| >= delta``.
     dry_threshold : float
         Mass (kg, > 0) over which an emptying tank's flow and its engines' thrust fade to 0; the
         flows of transfer lines and ballonets fade out over it as well, near empty and near full.
@@ -489,7 +491,7 @@ class AirshipParams:
     gravity: float = 9.81  # m/s^2
     ref_area: float = 2.8352  # m^2 (documentation only: coefficients are dimensional)
     ref_length: float = 7.8  # m; tanks and engines must lie within one ref_length of the CV
-    thrust_smoothing: float = 1e-2  # N, eps of the smooth magnitude sqrt(T^2+eps^2)-eps
+    thrust_smoothing: float = 1e-2  # N, |T| of the fuel flow exact above it, smoothed below
     dry_threshold: float = 1e-4  # kg, fuel below which a tank's flow and engines fade out
     transfer_lines: tuple[TransferLine, ...] = ()
     ballonets: tuple[Ballonet, ...] = ()

@@ -37,7 +37,7 @@ import numpy as np
 
 from .errors import ParameterError, SolverError
 from .linearize import Linearizer, LinearModel
-from .model import AirshipModel
+from .model import AirshipModel, smooth_abs
 from .params import AirshipParams
 from .schedules import ControlSchedule, Step
 from .settings import CodegenLike, IntegratorLike
@@ -182,9 +182,8 @@ class Scenario:
 def main_burn_rate(params: AirshipParams, thrust: float = THRUST) -> float:
     """Fuel flow (kg/s, > 0) of the airship ``params`` (a non-dry tank) at main thrust ``thrust``
     (N), as the model computes it (engines fed by ``T_main`` only)."""
-    eps = params.thrust_smoothing
     return sum(
-        e.burn_rate * (np.hypot(e.share * thrust, eps) - eps)
+        e.burn_rate * float(smooth_abs(e.share * thrust, params.thrust_smoothing))
         for e in params.engines
         if e.thrust_input == "T_main"
     )

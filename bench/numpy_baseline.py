@@ -15,8 +15,9 @@ code:
   Expanding ``Ṗ``, ``Ḣ`` by the product rule leaves a linear system in ``(U̇, ω̇)``; the added
   mass ``ρ_air [[A1, A2], [M2, M1]]`` multiplies the same accelerations (Eqs. 21, 27).
 * Tank fuel CM from a flat fuel level in a box tank; the fuel flow of each engine is
-  ``-burn_rate * (sqrt(T^2 + eps^2) - eps)``; thrust and flow fade out linearly over the last
-  ``dry_threshold`` kg of the feeding tank.
+  ``-burn_rate * |T|``, with ``|T|`` rounded off only for ``|T| < delta`` (``thrust_smoothing``)
+  by the C² even polynomial ``delta (15/8 s^2 - 5/4 s^4 + 3/8 s^6)``, ``s = T / delta``; thrust
+  and flow fade out linearly over the last ``dry_threshold`` kg of the feeding tank.
 * Mass moved on purpose: a transfer line's pump moves fuel from one tank to another (no port);
   a ballonet's air is a further lump at its centre, its blower brings air in with the
   atmosphere's velocity ``W`` (a port with inflow), its valve lets it out with the body's
@@ -183,7 +184,7 @@ class NumpyAirship:
     def _engines(self, m: np.ndarray, ctrl: np.ndarray):
         """Thrust forces/points, port flows, and per-tank ṁ_j and ∂ṁ_j/∂m_j (for the fuel CM's
         ρ̈)."""
-        eps, dry = self.p.thrust_smoothing, self.p.dry_threshold
+        delta, dry = self.p.thrust_smoothing, self.p.dry_threshold
         gamma = ctrl[self._gamma]
         tilt = np.array([np.cos(gamma), 0.0, np.sin(gamma)])
         mdot = np.zeros(self.k)
@@ -195,7 +196,10 @@ class NumpyAirship:
                 level = m[j] / dry
                 fade = min(max(level, 0.0), 1.0)
                 fade_slope = 1.0 / dry if 0.0 < level < 1.0 else 0.0
-                magnitude = np.sqrt(T * T + eps * eps) - eps
+                s = T / delta
+                magnitude = (
+                    abs(T) if abs(s) >= 1.0 else delta * (1.875 * s**2 - 1.25 * s**4 + 0.375 * s**6)
+                )
                 flow = -burn * magnitude * fade
                 mdot[j] += flow
                 dmdot_dm[j] += -burn * magnitude * fade_slope

@@ -16,6 +16,12 @@ def r_ib(phi, theta, psi):
     return Rotation.from_euler("ZYX", [psi, theta, phi]).as_matrix()
 
 
+def burn(burn_rate, thrust):
+    """Fuel flow (kg/s, > 0) of an engine giving ``thrust`` N: the exact law ``b |T|`` (the
+    model rounds ``|T|`` off only below ``thrust_smoothing``, where no test runs an engine)."""
+    return burn_rate * abs(thrust)
+
+
 def fuel_cm(tank, m):
     """CM of m kg of fuel in a flat-level box tank (z down)."""
     area = tank.footprint[0] * tank.footprint[1]

@@ -6,6 +6,7 @@ import casadi as ca
 import numpy as np
 import pytest
 from reference_physics import (
+    burn,
     kinetic_energy,
     momenta_inertial,
     r_ib,
@@ -15,6 +16,7 @@ from scipy.integrate import solve_ivp
 
 from airship_casadi import AirshipModel, AirshipParams, InputError, StateError
 from airship_casadi.layout import CONTROL_LAYOUT, WIND_LAYOUT, state_layout
+from airship_casadi.model import smooth_abs
 
 RNG = np.random.default_rng(20090105)
 #: The rigid-body states and the entries of xdot that are the body accelerations u' v' w' p' q' r'.
@@ -99,18 +101,17 @@ def test_burning_free_space_momentum_balance(dry_threshold):
     lay = model.layout.state
     T_main, T_tail, gamma = 20.0, -5.0, 0.3
     u = model.controls(T_main=T_main, T_tail=T_tail, gamma=gamma)
-    eps = params.thrust_smoothing
-
-    def burn(T):
-        return 2e-3 * (np.sqrt(T * T + eps * eps) - eps)
-
     engines = [
         (
             np.array(params.engines[0].position),
             T_main * np.array([np.cos(gamma), 0, np.sin(gamma)]),
-            burn(T_main),
+            burn(2e-3, T_main),
         ),
-        (np.array(params.engines[1].position), T_tail * np.array([0.0, 1.0, 0.0]), burn(T_tail)),
+        (
+            np.array(params.engines[1].position),
+            T_tail * np.array([0.0, 1.0, 0.0]),
+            burn(2e-3, T_tail),
+        ),
     ]
 
     def extra(t, x):
@@ -136,7 +137,7 @@ def test_burning_free_space_momentum_balance(dry_threshold):
     fuel = model.index("m_fuel_1")
     if dry_threshold < x_end[fuel]:
         assert x0[fuel] - x_end[fuel] == pytest.approx(
-            t_end * (burn(T_main) + burn(T_tail)), rel=1e-9
+            t_end * (burn(2e-3, T_main) + burn(2e-3, T_tail)), rel=1e-9
         )
     else:
         assert (
@@ -282,12 +283,54 @@ def test_fuel_flow_and_endurance():
     model = AirshipModel(params)
     x = model.hover_state()
     flow = model.derived(x, model.controls(T_main=20.0))["fuel_flow"]
-    assert flow == pytest.approx(-9.563e-6 * (np.sqrt(400 + 1e-4) - 1e-2))
+    assert flow == pytest.approx(-burn(9.563e-6, 20.0), rel=1e-12)
     assert params.tanks[0].capacity / -flow == pytest.approx(10300, rel=1e-3)  # paper Sec. VI.A
     # both engines draw on the tank, and reverse thrust burns fuel too
     f2 = model.derived(x, model.controls(T_main=-20.0, T_tail=10.0))["fuel_flow"]
-    assert f2 == pytest.approx(flow * 1.5, rel=1e-3)
+    assert f2 == pytest.approx(flow * 1.5, rel=1e-12)
     assert model.derived(x, np.zeros(5))["fuel_flow"] == 0.0
+
+
+def test_burn_is_exactly_proportional_to_thrust_where_engines_run():
+    """The fuel flow is b |T| with no bias for |T| >= 0.5 N (a smooth magnitude such as
+    sqrt(T² + eps²) − eps would burn eps/|T| less: 2e-2 at 0.5 N for eps = 1e-2 N), for either
+    engine and sign, and for a larger smoothing width as long as it stays below |T|."""
+    for delta in (1e-2, 0.5):
+        params = AirshipParams.as500().replace(thrust_smoothing=delta)
+        model = AirshipModel(params)
+        x = model.hover_state()
+        b = [e.burn_rate for e in params.engines]
+        for T in np.r_[0.5, np.geomspace(0.5, 200.0, 25), 1e4] * RNG.choice([-1, 1], 27):
+            main = -model.derived(x, model.controls(T_main=T))["fuel_flow"]
+            tail = -model.derived(x, model.controls(T_tail=T))["fuel_flow"]
+            assert main == pytest.approx(burn(b[0], T), rel=1e-9, abs=0)
+            assert tail == pytest.approx(burn(b[1], T), rel=1e-9, abs=0)
+
+
+def test_smoothed_magnitude_is_even_monotone_and_c2_at_its_joint():
+    """Inside |T| < delta the rounding is 0 at 0, even, below |T|, increasing in |T| and joins
+    |T| at ±delta with equal value, slope and curvature (one-sided, from CasADi's derivatives)."""
+    delta = 0.3
+    t = ca.SX.sym("t")
+    p = smooth_abs(t, delta)
+    dp = ca.jacobian(p, t)
+    fn = ca.Function("p", [t], [p, dp, ca.jacobian(dp, t)])
+    half = np.linspace(0.0, 1.5, 1501)[1:] * delta
+    s = np.r_[-half[::-1], 0.0, half]
+    v, d1, d2 = (np.asarray(a).ravel() for a in fn.map(s.size)(s))
+    assert v[s.size // 2] == 0.0 and d1[s.size // 2] == 0.0
+    np.testing.assert_array_equal(v, v[::-1])
+    assert np.all(v <= np.abs(s) + 1e-15)
+    assert np.all(np.sign(s) * d1 >= 0) and np.all(np.diff(v[s.size // 2 :]) > 0)
+    outside = np.abs(s) >= delta
+    np.testing.assert_array_equal(v[outside], np.abs(s[outside]))
+    assert np.all(d2[outside] == 0.0) and np.abs(d2).max() == pytest.approx(3.75 / delta)
+    for edge in (-delta, delta):
+        for side in (-1e-9, 1e-9):
+            val, slope, curv = (float(a) for a in fn(edge + side))
+            assert val == pytest.approx(abs(edge), abs=2e-9)
+            assert slope == pytest.approx(np.sign(edge), abs=1e-7)
+            assert curv == pytest.approx(0.0, abs=1e-6)
 
 
 def test_fuel_cm_rates_follow_the_geometry():
