@@ -241,8 +241,8 @@ class AirshipModel:
     >>> xdot = model.xdot(x0, model.controls(T_main=20.0))
     >>> bool(xdot[model.index("u")] > 0)  # the thrust accelerates it forward
     True
-    >>> float(np.round(-xdot[model.index("m_fuel_1")] * 1e6, 1))  # fuel flow, mg/s
-    191.2
+    >>> float(np.round(-xdot[model.index("m_fuel_1")] * 1e6, 2))  # fuel flow b T, mg/s
+    191.26
     """
 
     def __init__(

@@ -23,7 +23,7 @@ from .params import AirshipParams
 from .plotting.paper import FIGURES, draw
 from .scenarios import GUST_START, SCENARIO_NAMES, Scenario, half_tank_time, scenario
 from .settings import CodegenLike, IntegratorLike
-from .trajectory import Trajectory
+from .trajectory import DENSE_STEP, Trajectory
 
 __all__ = [
     "reproduce",
@@ -44,7 +44,8 @@ HOLDS, PARTLY, FAILS = "holds", "partly", "does not hold"
 
 #: Coarsest output step (s) of :func:`reproduce`. The verdicts were checked to be the same as at
 #: 1 s for steps up to 1000 s (the tank's dry time comes from the fuel flow, not the sampling);
-#: this limit keeps a margin of ten.
+#: this limit keeps a margin of ten. The documented numbers are measured at the default 1 s
+#: (:data:`~airship_casadi.trajectory.DENSE_STEP`); a coarser table says so.
 MAX_OUTPUT_STEP = 100.0
 
 
@@ -299,13 +300,23 @@ def table_markdown(checks: list[Check]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_table(checks: list[Check], out_dir: str | Path) -> tuple[Path, Path]:
+def write_table(
+    checks: list[Check], out_dir: str | Path, output_step: float = DENSE_STEP
+) -> tuple[Path, Path]:
     """Write the ``checks`` as ``comparison.md`` and ``comparison.csv`` into ``out_dir`` (created);
-    returns both paths."""
+    returns both paths. ``output_step`` (s) is the runs' output step: coarser than
+    :data:`~airship_casadi.trajectory.DENSE_STEP`, the Markdown file says that its maxima and
+    windows were read off coarse samples."""
     out = Path(out_dir)
+    note = (
+        f"Measured on an output every {output_step:g} s, coarser than the {DENSE_STEP:g} s on "
+        "which the documented verdicts are measured: peaks between samples may be missed.\n\n"
+        if output_step > DENSE_STEP
+        else ""
+    )
     md = write_text(
         out / "comparison.md",
-        "# Sec. VI of AIAA 2009-735 against the simulation\n\n" + table_markdown(checks),
+        "# Sec. VI of AIAA 2009-735 against the simulation\n\n" + note + table_markdown(checks),
     )
     path = out / "comparison.csv"
     with atomic_file(path) as tmp, tmp.open("w", newline="") as fh:
@@ -361,6 +372,6 @@ def reproduce(
     checks = comparison(runs, params)
     with OutputFolder(out_dir) as out:
         figures = draw_figures(scenarios, runs, out.path)
-        write_table(checks, out.path)
+        write_table(checks, out.path, dt)
     timings["figures"] = time.perf_counter() - start
     return [Path(out_dir) / p.name for p in figures], checks, timings

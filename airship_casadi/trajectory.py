@@ -27,7 +27,19 @@ from .errors import InputError
 from .layout import OUTPUT_UNITS, unit
 from .outputs import atomic_file
 
-__all__ = ["Trajectory", "load_trajectory", "channel_unit", "OUTPUT_UNITS"]
+__all__ = [
+    "Trajectory",
+    "load_trajectory",
+    "channel_unit",
+    "dense_times",
+    "OUTPUT_UNITS",
+    "DENSE_STEP",
+]
+
+#: Largest spacing (s) of the samples an acceptance metric is measured on (largest deviations,
+#: band excursions, peaks): replays of plans, closed-loop runs and the paper's comparison are
+#: sampled at least this densely, so a peak between two control samples is not missed.
+DENSE_STEP = 1.0
 
 #: The start of the comment line that labels a CSV trajectory (partial, events).
 _CSV_LABEL = "# airship_casadi: "
@@ -44,6 +56,42 @@ def channel_unit(name: str) -> str:
         if name == prefix or name.startswith(prefix + "_"):
             return OUTPUT_UNITS[prefix]
     return ""
+
+
+def dense_times(t_nodes, step: float = DENSE_STEP) -> tuple[np.ndarray, np.ndarray]:
+    """Output times that split every interval of ``t_nodes`` into equal parts of at most ``step``.
+
+    Parameters
+    ----------
+    t_nodes : array_like
+        Strictly increasing node times (s), at least two (e.g. a plan's control intervals).
+    step : float
+        Largest spacing of the output times (s, > 0).
+
+    Returns
+    -------
+    times : numpy.ndarray
+        The output times (s), the nodes among them.
+    nodes : numpy.ndarray
+        Index of each node in ``times``.
+
+    Examples
+    --------
+    >>> times, nodes = dense_times([0.0, 2.0, 2.5])
+    >>> times.tolist(), nodes.tolist()
+    ([0.0, 1.0, 2.0, 2.5], [0, 2, 3])
+    """
+    t = np.asarray(t_nodes, dtype=float).ravel()
+    if t.size < 2 or not np.all(np.diff(t) > 0) or not np.all(np.isfinite(t)):
+        raise InputError("t_nodes must be at least two finite, strictly increasing times (s)")
+    if not (np.isfinite(step) and step > 0):
+        raise InputError(f"step must be a finite number > 0 s, got {step!r}")
+    dt = np.diff(t)
+    parts = np.maximum(1, np.ceil(dt / step - 1e-9).astype(int))
+    times = np.concatenate(
+        [t[k] + dt[k] * np.arange(n) / n for k, n in enumerate(parts)] + [t[-1:]]
+    )
+    return times, np.r_[0, np.cumsum(parts)]
 
 
 class Trajectory:

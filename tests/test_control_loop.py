@@ -123,7 +123,8 @@ def test_closed_loop_agrees_with_an_open_loop_replay_of_its_commands(task, sched
     res = run_closed_loop(task.with_duration(700.0), scheduled, Condition("gust"))
     rep = replay_commands(res)
     names = task.model.state_names
-    closed = res.trajectory.matrix(names)[:: int(res.ts)]
+    closed = res.trajectory.matrix(names)  # sample for sample, every output step (1 s)
+    assert np.array_equal(rep.t, res.trajectory.t) and np.diff(rep.t).max() <= 1.0
     np.testing.assert_allclose(rep.matrix(names), closed, rtol=1e-6, atol=1e-6)
     # the gust moved the airship: the agreement is not that of a quiet flight
     assert np.abs(res.errors()["airspeed"]).max() > 3.0

@@ -71,8 +71,9 @@ def test_commands_respect_bounds_and_rates_in_the_gust(task, nmpc):
     assert steps.max() == pytest.approx(task.limits.rates["T_main"] * res.ts, rel=1e-4)
     rep = replay_commands(res)
     names = task.model.state_names
+    assert np.array_equal(rep.t, res.trajectory.t)
     np.testing.assert_allclose(
-        rep.matrix(names), res.trajectory.matrix(names)[:: int(res.ts)], rtol=1e-6, atol=1e-6
+        rep.matrix(names), res.trajectory.matrix(names), rtol=1e-6, atol=1e-6
     )
 
 

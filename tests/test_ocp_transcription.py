@@ -16,9 +16,7 @@ def test_rk4_interval_converges_to_dop853_at_fourth_order(burning_model, normal_
     m = burning_model
     x0, _u0 = normal_start
     u = m.controls(T_main=22.0, delta_e=np.radians(5))
-    ref = replay(m, (np.array([0.0, 20.0]), u[None, :]), x0, samples_per_interval=1).matrix(
-        m.state_names
-    )[-1]
+    ref = replay(m, (np.array([0.0, 20.0]), u[None, :]), x0, tol=1e-10).matrix(m.state_names)[-1]
     err = []
     for n in (20, 40):
         xf = np.asarray(

@@ -333,8 +333,7 @@ def run(args: argparse.Namespace) -> int:
     plan = solver.solve(guess=guess)
     checked = check(solver, plan)
     rep = checked.trajectory
-    n = max(1, (len(rep.t) - 1) // len(plan.u))
-    held = replay(model, (plan.t, np.tile(prob.u0, (len(plan.u), 1))), prob.x0, prob.wind, n)
+    held = replay(model, (plan.t, np.tile(prob.u0, (len(plan.u), 1))), prob.x0, prob.wind)
     measured = {
         "replay": _si_to_cli(problems.measures(prob, rep)),
         "uncompensated": _si_to_cli(problems.measures(prob, held)),

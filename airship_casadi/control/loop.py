@@ -25,10 +25,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import InputError, ParameterError
 from ..settings import CodegenLike, IntegratorLike, IntegratorOptions
 from ..simulation import simulate, simulator_for
-from ..trajectory import Trajectory
+from ..trajectory import DENSE_STEP, Trajectory
 from ..validation import positive
 from ..wind import WindProfile
 from .conditions import Condition
@@ -165,7 +165,9 @@ def run_closed_loop(
     ts : float
         Sample time (s); the duration must be a whole number of samples.
     output_step : float
-        Spacing of the trajectory's samples (s); ``ts`` must be a whole number of them.
+        Spacing of the trajectory's samples (s, at most
+        :data:`~airship_casadi.trajectory.DENSE_STEP`: the metrics are measured on them); ``ts``
+        must be a whole number of them.
     integrator : IntegratorOptions or mapping, optional
         The plant's integrator (default: the condition's, :attr:`.Condition.integrator`).
     codegen : CodegenOptions, bool or "auto"
@@ -185,7 +187,12 @@ def run_closed_loop(
     condition = condition or Condition("calm")
     ts = positive("ts", ts, "s")
     n = _whole("duration", task.duration, ts)
-    m = _whole("ts", ts, positive("output_step", output_step, "s"))
+    if not 0 < positive("output_step", output_step, "s") <= DENSE_STEP:
+        raise InputError(
+            f"output_step must be in (0, {DENSE_STEP:g}] s: the run's metrics are measured on "
+            f"its samples; got {output_step!r}"
+        )
+    m = _whole("ts", ts, output_step)
     options = IntegratorOptions.of(integrator) if integrator is not None else condition.integrator
     sim = simulator_for(task.model, options, codegen)
     altitude = float(-task.x0[task.model.index("z")])
@@ -265,19 +272,21 @@ def replay_commands(result: ClosedLoopResult, integrator: IntegratorLike = None)
     Returns
     -------
     Trajectory
-        Sampled at the controller's sample times and the end of the run.
+        Sampled at the closed-loop trajectory's times (every ``output_step``, at most
+        :data:`~airship_casadi.trajectory.DENSE_STEP`), up to the start of the sample on which
+        the plant failed for a partial run.
     """
     task, log = result.task, result.log
     controls = np.array([task.full_controls(a) for a in log.applied])
+    grid = result.trajectory.t
     if result.partial:  # up to the start of the sample on which the plant failed
-        grid, controls = log.t, controls[:-1]
-    else:
-        grid = np.r_[log.t, log.t[-1] + result.ts]
+        grid = grid[grid <= log.t[-1] * (1 + 1e-12)]
+    sample = np.searchsorted(log.t, grid[:-1] * (1 + 1e-12), side="right") - 1
     return simulate(
         task.model,
         task.x0,
         grid,
-        controls=controls,
+        controls=controls[sample],
         wind=result.wind,
         integrator=integrator if integrator is not None else result.condition.integrator,
         allow_partial=True,

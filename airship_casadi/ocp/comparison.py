@@ -3,8 +3,9 @@
 :func:`compare_mass_trim` solves the named problems ``mass-trim`` (elevator held at 0, the pitch
 held by pumping fuel or moving ballonet air) and ``cruise`` (thrust and elevator free) from the
 same start, replays both plans and the uncompensated flight (controls held) in the simulator
-(CVODES, 1e-10), and measures each replay the same way (:func:`flight_metrics`): fuel burnt,
-control effort and how well the no-burn path is held.
+(:func:`~airship_casadi.ocp.replay.replay`: CVODES, outputs at least every second), and measures
+each replay the same way (:func:`flight_metrics`) on those dense samples: fuel burnt, control
+effort and how well the no-burn path is held.
 """
 
 from __future__ import annotations

@@ -2,9 +2,10 @@
 checked there.
 
 :func:`replay` feeds a plan's zero-order-hold controls to
-:func:`airship_casadi.simulation.simulate` with tight tolerances (1e-10), so the replay shows
-whether the plan holds without the transcription's approximation (RK4 steps, collocation
-polynomials). :func:`check` replays a plan densely (1 s output by default) and measures it
+:func:`airship_casadi.simulation.simulate` (CVODES at :data:`REPLAY_TOL`), sampled at least every
+:data:`~airship_casadi.trajectory.DENSE_STEP` (1 s), so the replay shows whether the plan holds
+without the transcription's approximation (RK4 steps, collocation polynomials) and between its
+control samples. :func:`check` replays a plan once, densely, and measures it
 against its problem: the violation of every path band on the dense replay, of every terminal
 constraint at its end, and the problem's objective on the replayed nodes — the same measures for
 every transcription, so plans of different transcriptions compare on equal terms.
@@ -12,20 +13,26 @@ every transcription, so plans of different transcriptions compare on equal terms
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import InputError
 from ..model import AirshipModel
 from ..settings import IntegratorOptions
 from ..simulation import simulate
-from ..trajectory import Trajectory
+from ..trajectory import DENSE_STEP, Trajectory, dense_times
 from ..wind import WindProfile
 from .result import Plan
 from .terms import profile_values
 
-__all__ = ["replay", "check", "ReplayCheck", "BAND_TOLERANCE"]
+__all__ = ["replay", "check", "ReplayCheck", "BAND_TOLERANCE", "REPLAY_TOL"]
+
+#: CVODES tolerance (relative and absolute) of the replays: against 1e-10 it moves no band or
+#: terminal violation of the named problems by more than 1e-3 of its tolerance, nor a replayed
+#: objective by more than 1e-5 of itself (1e-8 moves the mass-trim objectives, ~1e-5, by 2e-4);
+#: measured by ``bench/bench_replay.py`` (docs/ocp.md).
+REPLAY_TOL = 1e-9
 
 #: A path band counts as held on the replay when no sample leaves it by more than this fraction
 #: of its width (one-sided bands: of the bound's magnitude, at least 1 in its unit); a terminal
@@ -38,26 +45,44 @@ def replay(
     plan_or_schedule,
     x0,
     wind: WindProfile | None = None,
-    samples_per_interval: int = 4,
-    tol: float = 1e-10,
+    output_step: float = DENSE_STEP,
+    tol: float = REPLAY_TOL,
 ) -> Trajectory:
     """Simulate ``model`` from ``x0`` under ``plan_or_schedule``: a :class:`Plan`, or a schedule
     ``(t, u)`` of node times (N+1,) in s and full controls (N, nu) in SI/rad, held on each interval.
 
-    ``wind`` is the (previewed) wind profile or None (calm); ``samples_per_interval`` output samples
-    per control interval; ``tol`` the CVODES relative and absolute tolerance."""
+    Parameters
+    ----------
+    model : AirshipModel
+        The airship.
+    plan_or_schedule : Plan or tuple
+        The controls, held on each interval (zero-order hold).
+    x0 : array_like
+        Start state (SI, rad).
+    wind : WindProfile or None
+        The (previewed) wind profile; None: calm.
+    output_step : float
+        Largest spacing of the output samples (s; default :data:`DENSE_STEP`); every node time
+        is a sample.
+    tol : float
+        CVODES relative and absolute tolerance (default :data:`REPLAY_TOL`).
+
+    Returns
+    -------
+    Trajectory
+        The replay; CVODES restarts only where the controls change (consecutive equal controls
+        are one smooth segment, :class:`~airship_casadi.simulation.Simulator`).
+    """
     if isinstance(plan_or_schedule, Plan):
         t_nodes, u = plan_or_schedule.t, plan_or_schedule.u
     else:
         t_nodes, u = (np.asarray(a, dtype=float) for a in plan_or_schedule)
-    n = int(samples_per_interval)
-    frac = np.arange(n) / n
-    t_grid = np.r_[(t_nodes[:-1, None] + np.diff(t_nodes)[:, None] * frac).ravel(), t_nodes[-1]]
+    t_grid, nodes = dense_times(t_nodes, output_step)
     return simulate(
         model,
         x0,
         t_grid,
-        controls=np.repeat(u, n, axis=0),
+        controls=np.repeat(u, np.diff(nodes), axis=0),
         wind=wind,
         integrator=IntegratorOptions(method="cvodes", rtol=tol, atol=tol),
         meta={"replay_of": "ocp plan"},
@@ -114,7 +139,9 @@ def _tolerance(lo: np.ndarray, hi: np.ndarray) -> float:
     return BAND_TOLERANCE * max(1.0, float(finite.max(initial=0.0)))
 
 
-def check(solver, plan: Plan, output_step: float = 1.0) -> ReplayCheck:
+def check(
+    solver, plan: Plan, output_step: float = DENSE_STEP, tol: float = REPLAY_TOL
+) -> ReplayCheck:
     """Replay ``plan`` (from its first node state, at its node times) with outputs every
     ``output_step`` s or finer, and measure it against the problem of ``solver`` (an
     :class:`~airship_casadi.ocp.solver.OcpSolver`, which also gives the objective).
@@ -126,17 +153,23 @@ def check(solver, plan: Plan, output_step: float = 1.0) -> ReplayCheck:
     plan : Plan
         The plan.
     output_step : float
-        Largest spacing of the replay's output samples (s).
+        Largest spacing of the replay's output samples (s; at most :data:`DENSE_STEP`: the
+        bands are measured on them).
+    tol : float
+        CVODES tolerance of the replay.
 
     Returns
     -------
     ReplayCheck
     """
+    if not 0 < output_step <= DENSE_STEP:
+        raise InputError(
+            f"output_step must be in (0, {DENSE_STEP:g}] s: the bands are measured on the "
+            f"replay's samples; got {output_step!r}"
+        )
     prob = solver.problem
-    dt = float(np.max(np.diff(plan.t)))
-    n = max(1, math.ceil(dt / output_step - 1e-9))
-    rep = replay(prob.model, plan, plan.x[0], wind=prob.wind, samples_per_interval=n)
-    x_nodes = rep.matrix(prob.model.state_names)[::n]
+    rep = replay(prob.model, plan, plan.x[0], wind=prob.wind, output_step=output_step, tol=tol)
+    x_nodes = rep.matrix(prob.model.state_names)[dense_times(plan.t, output_step)[1]]
     objective = solver.objective(plan.t, x_nodes, plan.u)
     after = rep.t > plan.t[0]
     t = rep.t[after]

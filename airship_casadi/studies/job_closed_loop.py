@@ -41,6 +41,8 @@ from ..ocp.problems import normal_model
 from ..params import AirshipParams
 from ..scenarios import GUST_AMPLITUDE, GUST_LENGTH, GUST_START
 from ..settings import CodegenLike
+from ..trajectory import DENSE_STEP
+from ..validation import is_number
 from .fields import Field
 from .job import Job, names_list, settings_table
 
@@ -113,6 +115,12 @@ class ClosedLoop(Job):
             )
         s["controls"] = names_list(s["controls"], f"{where}.controls", TASK_CONTROLS)
         s["gust"] = [float(v) for v in s["gust"]] if isinstance(s["gust"], list) else s["gust"]
+        step = s["output_step"]
+        if not (is_number(step) and 0 < step <= DENSE_STEP):
+            raise InputError(
+                f"{where}.output_step must be a number in (0, {DENSE_STEP:g}] s: the run's "
+                f"metrics are measured on its samples; got {step!r}"
+            )
         try:
             _condition(s, {})
             ControllerSettings(s["ts"], s["duration"], tuple(s["controls"]), s["horizon"])

@@ -6,7 +6,7 @@ The settings table ``[ocp]`` names the ``problem`` (``cruise``, ``climb`` or ``g
 starts from the steady flight of its own airship (:func:`~airship_casadi.ocp.problems.steady_start`,
 cached per airship in the worker), solves with Ipopt and replays the plan open loop in the
 independent simulator (CVODES, :func:`~airship_casadi.ocp.replay.replay`), as ``airship-casadi
-ocp`` does.
+ocp`` does; the replay's maxima are taken on its dense samples (at least one a second).
 
 Axis fields: every numeric keyword argument of the problem (e.g. ``horizon``, ``effort_weight``,
 ``altitude_gain``) and, for the ``gust`` problem, ``gust.amplitude`` (m/s, north),

@@ -18,7 +18,8 @@ the scenario's duration), ``gust.amplitude`` (m/s, north), ``gust.length`` (s) a
 ``gust.start`` (s) of a 1-cosine gust that replaces the case's wind (defaults: the paper's
 -10 m/s, 20 s, 500 s), ``turbulence.seed`` and ``turbulence.sigma`` (m/s, on all three axes).
 
-Outputs per channel ``c`` over the window samples: ``c.min``, ``c.max``, ``c.mean``, ``c.std``,
+Outputs per channel ``c`` over the window samples (output step ``dt`` at most 1 s, the gust window
+every 0.1 s): ``c.min``, ``c.max``, ``c.mean``, ``c.std``,
 ``c.final`` (SI units, rad).
 """
 
@@ -35,7 +36,8 @@ from ..params import AirshipParams
 from ..scenarios import GUST_AMPLITUDE, GUST_LENGTH, GUST_START, SCENARIO_NAMES, scenario
 from ..settings import CodegenLike, IntegratorOptions
 from ..simulation import output_channels, simulate
-from ..trajectory import channel_unit
+from ..trajectory import DENSE_STEP, channel_unit
+from ..validation import is_number
 from ..wind import DrydenTurbulence, OneMinusCosineGust, SteadyWind
 from .fields import Field
 from .job import Job, names_list, settings_table
@@ -94,6 +96,12 @@ class ScenarioMetrics(Job):
         if s["name"] not in SCENARIO_NAMES:
             raise InputError(
                 f"{where}.name must be one of {list(SCENARIO_NAMES)}, got {s['name']!r}"
+            )
+        dt = s["dt"]
+        if not (is_number(dt) and 0 < dt <= DENSE_STEP):
+            raise InputError(
+                f"{where}.dt must be a number in (0, {DENSE_STEP:g}] s: the window's extremes are "
+                f"taken on the output samples; got {dt!r}"
             )
         try:
             sc = scenario(s["name"], params, dt=s["dt"])
