@@ -257,9 +257,7 @@ def scenario(name: str, params: AirshipParams | None = None, dt: float = 1.0) ->
     if name == "gust":
         ctrl = ControlSchedule(T_main=THRUST, delta_e=ELEVATOR)
         gust = OneMinusCosineGust([GUST_AMPLITUDE, 0.0, 0.0], GUST_START, GUST_LENGTH)
-        t_grid = np.r_[
-            np.arange(0.0, GUST_WINDOW[0], max(dt, 5.0)), np.linspace(*GUST_WINDOW, 1001)
-        ]
+        t_grid = np.r_[np.arange(0.0, GUST_WINDOW[0], dt), np.linspace(*GUST_WINDOW, 1001)]
         cases = (
             Case("Normal", normal, hover(normal), ctrl, gust),
             Case("No fuel", no_fuel, hover(no_fuel), ctrl, gust),

@@ -75,7 +75,35 @@ def run(quick: bool = False) -> list[Row]:
                 f"{new.bands_held}/{old.bands_held}",
             )
         )
+        if name == "cruise":
+            rows.append(_cli_replays(solver, plan, prob))
     return rows
+
+
+def _cli_replays(solver, plan, prob) -> Row:
+    """The two replays ``airship-casadi ocp cruise --out DIR`` runs after its solve: the check
+    of the plan and the flight with the start controls held."""
+    import numpy as np
+
+    from airship_casadi.ocp.replay import REPLAY_TOL, check, replay
+
+    held = (plan.t, np.tile(prob.u0, (len(plan.u), 1)))
+
+    def both(tol):
+        check(solver, plan, tol=tol)
+        replay(prob.model, held, prob.x0, prob.wind, tol=tol)
+
+    old, new = (best_time(lambda t=tol: both(t), repeat=3) for tol in (OLD_TOL, REPLAY_TOL))
+    return Row(
+        "replay",
+        "ocp cruise --out DIR: its replays (plan check + controls held)",
+        f"rtol=atol={REPLAY_TOL:g}",
+        new,
+        f"rtol=atol={OLD_TOL:g} (before)",
+        old,
+        "s",
+        note="5001 samples each",
+    )
 
 
 if __name__ == "__main__":
