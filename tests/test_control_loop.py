@@ -130,6 +130,15 @@ def test_closed_loop_agrees_with_an_open_loop_replay_of_its_commands(task, sched
     assert np.abs(res.errors()["airspeed"]).max() > 3.0
 
 
+def test_metrics_are_measured_on_a_dense_output(task):
+    """The trajectory the metrics read is sampled at least every second; a coarser output step
+    is refused before the run."""
+    res = run_closed_loop(task.with_duration(100.0), HeldControls(), output_step=0.5)
+    assert np.diff(res.trajectory.t).max() == pytest.approx(0.5)
+    with pytest.raises(InputError, match=r"output_step must be in \(0, 1\] s"):
+        run_closed_loop(task.with_duration(100.0), HeldControls(), output_step=2.0)
+
+
 def test_a_failing_plant_gives_a_labelled_partial_run(tmp_path, task, scheduled):
     res = run_closed_loop(task.with_duration(100.0), scheduled, integrator={"max_steps": 3})
     assert res.partial and "failed" in res.message

@@ -20,6 +20,32 @@ def cruise_plan(burning_model, normal_start):
     return prob, prob.solve(guess=problems.reference_guess(prob))
 
 
+def test_replay_is_dense_and_restarts_only_where_the_controls_jump(burning_model, cruise_plan):
+    """A replay samples every node and at least every second between them; CVODES is restarted
+    where the controls change, not at nodes where they stay the same; `check` replays once, at
+    the density its bands need, and refuses a coarser one."""
+    from airship_casadi.errors import InputError
+    from airship_casadi.ocp.replay import check
+
+    prob, plan = cruise_plan
+    rep = replay(burning_model, plan, plan.x[0])
+    assert np.diff(rep.t).max() <= 1.0 + 1e-9 and set(plan.t) <= set(rep.t)
+    assert rep.meta["segments"] == len(plan.u)  # a plan changes its controls at every node
+    u = np.repeat(plan.u[::4], 4, axis=0)  # each control held over four intervals
+    assert replay(burning_model, (plan.t, u), plan.x[0]).meta["segments"] == len(plan.u) // 4
+    solver = prob.solver()
+    checked = check(solver, plan)
+    np.testing.assert_array_equal(checked.trajectory.t, rep.t)
+    np.testing.assert_allclose(
+        checked.trajectory.matrix(burning_model.state_names),
+        rep.matrix(burning_model.state_names),
+        rtol=0,
+        atol=1e-12,
+    )
+    with pytest.raises(InputError, match=r"output_step must be in \(0, 1\] s"):
+        check(solver, plan, output_step=50.0)
+
+
 def test_cruise_holds_pitch_and_path_in_replay(burning_model, normal_start, cruise_plan):
     _prob, plan = cruise_plan
     x0, u0 = normal_start

@@ -96,3 +96,18 @@ def test_builder_rejects_bad_input(burning_model, normal_start):
         gusty.solver(MultipleShooting(integrator={"method": "cvodes"}))
     with pytest.raises(ParameterError, match="WindProfile"):
         OptimalControlProblem(m, x0, u0, 100.0, 10, wind=lambda t: [0, 0, 0, 0, 0, 0])
+
+
+def test_dense_times_split_every_interval_and_keep_the_nodes():
+    from airship_casadi.errors import InputError
+    from airship_casadi.trajectory import dense_times
+
+    times, nodes = dense_times([0.0, 2.5, 3.0, 10.0], step=1.0)
+    np.testing.assert_allclose(times[nodes], [0.0, 2.5, 3.0, 10.0])
+    assert np.diff(times).max() <= 1.0 and np.diff(times).min() > 0
+    assert len(times) == 1 + 3 + 1 + 7  # ceil(2.5) + ceil(0.5) + ceil(7) parts, plus the end
+    for bad in ([0.0], [0.0, 0.0], [0.0, np.nan]):
+        with pytest.raises(InputError, match="t_nodes must be"):
+            dense_times(bad)
+    with pytest.raises(InputError, match="step must be"):
+        dense_times([0.0, 1.0], step=0.0)

@@ -174,3 +174,18 @@ def test_closed_loop_case_is_the_controller_flying_the_task():
         StudySpec.from_dict({"job": "closed_loop", "grid": {"turbulence.seed": [1]}})
     with pytest.raises(ValueError, match=r"^grid\.controller\[0\] must be one of"):
         StudySpec.from_dict({"job": "closed_loop", "grid": {"controller": ["pid"]}})
+
+
+@pytest.mark.parametrize(
+    ("job", "table", "message"),
+    [
+        ("scenario", {"dt": 5.0}, r"^scenario\.dt must be a number in \(0, 1\] s"),
+        ("scenario", {"dt": True}, r"^scenario\.dt must be a number in \(0, 1\] s"),
+        ("closed_loop", {"output_step": 2.0}, r"^closed_loop\.output_step must be a number in"),
+    ],
+)
+def test_job_metrics_need_a_dense_output(job, table, message):
+    """Extremes and errors are measured on the output samples: a step over 1 s is refused when
+    the spec is read, before any case runs."""
+    with pytest.raises(ValueError, match=message):
+        StudySpec.from_dict({"job": job, job: table, "grid": {}})
