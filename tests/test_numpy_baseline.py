@@ -12,7 +12,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from airship_casadi import AirshipModel, AirshipParams, Engine, FuelTank
-from airship_casadi.layout import state_layout
+from airship_casadi.layout import CONTROL_LAYOUT, state_layout
 from bench.numpy_baseline import NumpyAirship
 
 TOL = 1e-10
@@ -95,6 +95,12 @@ def _random_points(params: AirshipParams, n: int, seed: int):
             rng.uniform(-0.6, 0.6, n),
         ]
     )
+    # a fifth of the thrusts inside the rounded zone |T| < thrust_smoothing of the burn law
+    small = rng.random(n) < 0.2
+    for name in ("T_main", "T_tail"):
+        U[small, CONTROL_LAYOUT.index(name)] = (
+            rng.uniform(-1.2, 1.2, small.sum()) * params.thrust_smoothing
+        )
     W = np.column_stack([rng.normal(scale=5.0, size=(n, 3)), rng.normal(scale=1.0, size=(n, 3))])
     return X, U, W
 
