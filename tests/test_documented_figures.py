@@ -155,6 +155,34 @@ def test_cruise_and_gust_results_of_the_ocp_docs():
     assert mismatches(pairs) == []
 
 
+@pytest.mark.slow
+def test_closed_loop_rows_of_the_control_docs():
+    """docs/control.md's calm and gust rows of the uncontrolled flight and the two LQRs (the
+    deterministic runs; the NMPC and turbulence rows are medians of a 168-run comparison): max
+    pitch, altitude and airspeed errors and fuel, measured on the runs' 1 s output."""
+    from airship_casadi.control import Condition, cruise_task, run_closed_loop, run_metrics
+    from airship_casadi.control.compare import CONTROLLERS, ControllerSettings
+
+    _, *rows = table(DOCS / "control.md", "| condition | controller | max pitch error |")
+    cells = {(r[0], r[1]): r[2:6] for r in rows}
+    task = cruise_task()
+    keys = ("max_pitch_error_deg", "max_altitude_error_m", "max_airspeed_error_m_s", "fuel_used_kg")
+    pairs = []
+    for key, label in (
+        ("uncontrolled", "uncontrolled"),
+        ("fixed-lqr", "fixed-gain LQR"),
+        ("scheduled-lqr", "scheduled LQR"),
+    ):
+        ctrl = CONTROLLERS[key](task, ControllerSettings())
+        for condition in ("calm",) if key == "uncontrolled" else ("calm", "gust"):
+            res = run_closed_loop(task, ctrl, Condition(condition))
+            _dense(res.trajectory)
+            metrics = run_metrics(res)
+            for cell, k in zip(cells[(condition, label)], keys):
+                pairs.append((f"{condition} {label} {k}", numbers(cell)[0], metrics[k]))
+    assert mismatches(pairs) == []
+
+
 def test_printed_precision_reading():
     """The comparison rule itself: a number holds what rounds to it, not its neighbours."""
     assert agrees("2.3", 2.34) and not agrees("2.3", 2.36)
