@@ -1,9 +1,11 @@
-"""Every documented figure of a run or a replay, held to its measurement on a dense output.
+"""The documented figures of runs and replays, held to their measurement on a dense output.
 
 Each test reads the numbers from the Markdown file itself (``doc_numbers``), measures them as the
 docs say (simulator replays sampled at least every ``DENSE_STEP`` = 1 s, the paper's runs at 1 s)
 and compares them to their printed precision: a stale number, or one measured at coarse samples,
-fails here.
+fails here. Held: the paper comparison (docs/scenarios.md), the mass-trim table (docs/model.md),
+the cruise and gust results (docs/ocp.md), the deterministic closed-loop rows (docs/control.md).
+Not held here: medians over turbulence seeds, the transcription parity tables, timings.
 """
 
 from __future__ import annotations
@@ -181,6 +183,15 @@ def test_closed_loop_rows_of_the_control_docs():
             for cell, k in zip(cells[(condition, label)], keys):
                 pairs.append((f"{condition} {label} {k}", numbers(cell)[0], metrics[k]))
     assert mismatches(pairs) == []
+
+
+def test_a_coarse_paper_table_says_so(tmp_path):
+    from airship_casadi.paper import write_table
+
+    md, _ = write_table([], tmp_path / "coarse", output_step=10.0)
+    assert "Measured on an output every 10 s, coarser than the 1 s" in md.read_text()
+    md, _ = write_table([], tmp_path / "dense")
+    assert "coarser" not in md.read_text()
 
 
 def test_printed_precision_reading():
