@@ -123,10 +123,20 @@ def test_closed_loop_agrees_with_an_open_loop_replay_of_its_commands(task, sched
     res = run_closed_loop(task.with_duration(700.0), scheduled, Condition("gust"))
     rep = replay_commands(res)
     names = task.model.state_names
-    closed = res.trajectory.matrix(names)[:: int(res.ts)]
+    closed = res.trajectory.matrix(names)  # sample for sample, every output step (1 s)
+    assert np.array_equal(rep.t, res.trajectory.t) and np.diff(rep.t).max() <= 1.0
     np.testing.assert_allclose(rep.matrix(names), closed, rtol=1e-6, atol=1e-6)
     # the gust moved the airship: the agreement is not that of a quiet flight
     assert np.abs(res.errors()["airspeed"]).max() > 3.0
+
+
+def test_metrics_are_measured_on_a_dense_output(task):
+    """The trajectory the metrics read is sampled at least every second; a coarser output step
+    is refused before the run."""
+    res = run_closed_loop(task.with_duration(100.0), HeldControls(), output_step=0.5)
+    assert np.diff(res.trajectory.t).max() == pytest.approx(0.5)
+    with pytest.raises(InputError, match=r"output_step must be in \(0, 1\] s"):
+        run_closed_loop(task.with_duration(100.0), HeldControls(), output_step=2.0)
 
 
 def test_a_failing_plant_gives_a_labelled_partial_run(tmp_path, task, scheduled):
