@@ -23,7 +23,7 @@ from .params import AirshipParams
 from .plotting.paper import FIGURES, draw
 from .scenarios import GUST_START, SCENARIO_NAMES, Scenario, half_tank_time, scenario
 from .settings import CodegenLike, IntegratorLike
-from .trajectory import Trajectory
+from .trajectory import DENSE_STEP, Trajectory
 
 __all__ = [
     "reproduce",
@@ -44,7 +44,8 @@ HOLDS, PARTLY, FAILS = "holds", "partly", "does not hold"
 
 #: Coarsest output step (s) of :func:`reproduce`. The verdicts were checked to be the same as at
 #: 1 s for steps up to 1000 s (the tank's dry time comes from the fuel flow, not the sampling);
-#: this limit keeps a margin of ten.
+#: this limit keeps a margin of ten. The documented numbers are measured at the default 1 s
+#: (:data:`~airship_casadi.trajectory.DENSE_STEP`); a coarser table says so.
 MAX_OUTPUT_STEP = 100.0
 
 
@@ -299,13 +300,23 @@ def table_markdown(checks: list[Check]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_table(checks: list[Check], out_dir: str | Path) -> tuple[Path, Path]:
+def write_table(
+    checks: list[Check], out_dir: str | Path, output_step: float = DENSE_STEP
+) -> tuple[Path, Path]:
     """Write the ``checks`` as ``comparison.md`` and ``comparison.csv`` into ``out_dir`` (created);
-    returns both paths."""
+    returns both paths. ``output_step`` (s) is the runs' output step: coarser than
+    :data:`~airship_casadi.trajectory.DENSE_STEP`, the Markdown file says that its maxima and
+    windows were read off coarse samples."""
     out = Path(out_dir)
+    note = (
+        f"Measured on an output every {output_step:g} s, coarser than the {DENSE_STEP:g} s on "
+        "which the documented verdicts are measured: peaks between samples may be missed.\n\n"
+        if output_step > DENSE_STEP
+        else ""
+    )
     md = write_text(
         out / "comparison.md",
-        "# Sec. VI of AIAA 2009-735 against the simulation\n\n" + table_markdown(checks),
+        "# Sec. VI of AIAA 2009-735 against the simulation\n\n" + note + table_markdown(checks),
     )
     path = out / "comparison.csv"
     with atomic_file(path) as tmp, tmp.open("w", newline="") as fh:
@@ -349,13 +360,15 @@ def reproduce(
     dt: float = 1.0,
     integrator: IntegratorLike = None,
     codegen: CodegenLike = False,
+    plots: bool = True,
     progress: Callable[[str], object] | None = None,
 ) -> tuple[list[Path], list[Check], dict[str, float]]:
     """Run every scenario for ``params`` (default AS500; output every ``dt`` s, at most
     :data:`MAX_OUTPUT_STEP`; ``integrator`` and ``codegen`` as for
-    :func:`~airship_casadi.simulation.simulate`), draw Figs. 2–12 and write the comparison table
-    into the folder ``out_dir``; returns (figure paths, checks, wall times in s). ``progress``,
-    if given, is called with a one-line message at each step (each scenario, each figure).
+    :func:`~airship_casadi.simulation.simulate`), draw Figs. 2–12 (unless ``plots`` is false:
+    the numbers only, no figure and no Matplotlib) and write the comparison table into the
+    folder ``out_dir``; returns (figure paths, checks, wall times in s). ``progress``, if given,
+    is called with a one-line message at each step (each scenario, each figure).
 
     The folder is written as a whole (:class:`~airship_casadi.outputs.OutputFolder`): an
     interrupted run leaves an older set of figures untouched, never a mix of two runs."""
@@ -376,11 +389,15 @@ def reproduce(
         )
         runs[name] = scenarios[name].run(integrator, codegen)
     timings["simulate"] = time.perf_counter() - start
-    say(f"drawing {len(FIGURES)} figures and the comparison table")
+    say(
+        f"drawing {len(FIGURES)} figures, writing the comparison table"
+        if plots
+        else "writing the comparison table"
+    )
     start = time.perf_counter()
     checks = comparison(runs, params)
     with OutputFolder(out_dir) as out:
-        figures = draw_figures(scenarios, runs, out.path, progress)
-        write_table(checks, out.path)
+        figures = draw_figures(scenarios, runs, out.path, progress) if plots else []
+        write_table(checks, out.path, dt)
     timings["figures"] = time.perf_counter() - start
     return [Path(out_dir) / p.name for p in figures], checks, timings

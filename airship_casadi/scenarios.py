@@ -37,7 +37,7 @@ import numpy as np
 
 from .errors import ParameterError, SolverError
 from .linearize import Linearizer, LinearModel
-from .model import AirshipModel
+from .model import AirshipModel, smooth_abs
 from .params import AirshipParams
 from .schedules import ControlSchedule, Step
 from .settings import CodegenLike, IntegratorLike
@@ -182,9 +182,8 @@ class Scenario:
 def main_burn_rate(params: AirshipParams, thrust: float = THRUST) -> float:
     """Fuel flow (kg/s, > 0) of the airship ``params`` (a non-dry tank) at main thrust ``thrust``
     (N), as the model computes it (engines fed by ``T_main`` only)."""
-    eps = params.thrust_smoothing
     return sum(
-        e.burn_rate * (np.hypot(e.share * thrust, eps) - eps)
+        e.burn_rate * float(smooth_abs(e.share * thrust, params.thrust_smoothing))
         for e in params.engines
         if e.thrust_input == "T_main"
     )
@@ -263,9 +262,7 @@ def scenario(name: str, params: AirshipParams | None = None, dt: float = 1.0) ->
     if name == "gust":
         ctrl = ControlSchedule(T_main=THRUST, delta_e=ELEVATOR)
         gust = OneMinusCosineGust([GUST_AMPLITUDE, 0.0, 0.0], GUST_START, GUST_LENGTH)
-        t_grid = np.r_[
-            np.arange(0.0, GUST_WINDOW[0], max(dt, 5.0)), np.linspace(*GUST_WINDOW, 1001)
-        ]
+        t_grid = np.r_[np.arange(0.0, GUST_WINDOW[0], dt), np.linspace(*GUST_WINDOW, 1001)]
         cases = (
             Case("Normal", normal, hover(normal), ctrl, gust),
             Case("No fuel", no_fuel, hover(no_fuel), ctrl, gust),

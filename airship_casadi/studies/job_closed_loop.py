@@ -43,6 +43,8 @@ from ..ocp.problems import normal_model
 from ..params import AirshipParams
 from ..scenarios import GUST_AMPLITUDE, GUST_LENGTH, GUST_START
 from ..settings import CodegenLike
+from ..trajectory import DENSE_STEP
+from ..validation import is_number
 from .fields import Field
 from .job import Job, names_list, settings_table
 
@@ -128,6 +130,12 @@ class ClosedLoop(Job):
                 f"{where}.condition must be one of {list(CONDITION_KINDS)}, got {s['condition']!r}"
             )
         s["controls"] = names_list(s["controls"], f"{where}.controls", TASK_CONTROLS)
+        step = s["output_step"]
+        if not (is_number(step) and 0 < step <= DENSE_STEP):
+            raise InputError(
+                f"{where}.output_step must be a number in (0, {DENSE_STEP:g}] s: the run's "
+                f"metrics are measured on its samples; got {step!r}"
+            )
         if not isinstance(s["gust"], list) or len(s["gust"]) != 3:
             raise InputError(
                 f"{where}.gust must be [amplitude m/s, start s, length s], got {s['gust']!r}"
