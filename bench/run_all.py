@@ -35,6 +35,7 @@ BENCHMARKS: tuple[tuple[str, str], ...] = (
     ("bench_trim", "Trim versus fuel fraction"),
     ("bench_linearization", "Linearisation along the trajectory"),
     ("bench_ocp", "Optimal control: collocation versus multiple shooting"),
+    ("bench_replay", "The replay check of a plan: tolerance 1e-9 versus 1e-10"),
     ("bench_codegen", "Code generation: optimisation level"),
     ("bench_sweep", "Parallel scenario sweep"),
     ("bench_control", "Closed-loop control through the fuel burn"),
