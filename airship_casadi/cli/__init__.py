@@ -26,7 +26,7 @@ SUBCOMMANDS: dict[str, str] = {
     "ocp": "optimal control: plans that compensate CM drift (cruise), climb, reject a gust",
     "control": "closed-loop control of the cruise through the fuel burn (LQR, scheduled LQR, NMPC)",
     "study": "parameter study over a grid or a random sample (local processes or Dask)",
-    "export": "export the airship for other tools (an FMU)",
+    "export": "export the airship for other tools (an FMU, a controller in C)",
 }
 
 

@@ -3,6 +3,9 @@
 ``export fmu``: a Functional Mock-up Unit (FMI 2.0 or 3.0; model exchange, co-simulation or
 both) with the model's C code and a binary for this platform (``docs/fmi.md``).
 
+``export controller --kind KIND``: a controller of the cruise as dependency-free C with the plant
+and a closed-loop harness (:mod:`airship_casadi.control.c_export`, ``docs/control.md``).
+
 Each target is one :class:`Exporter` in :data:`EXPORTERS` (its options and its run function);
 a new target is one more entry there.
 """
@@ -14,9 +17,15 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from . import SUBCOMMANDS
-from .options import add_airship_arguments, one_line_errors, output_file, params_from_args
+from .options import (
+    add_airship_arguments,
+    one_line_errors,
+    output_file,
+    params_from_args,
+    positive,
+)
 
-__all__ = ["register", "Exporter", "EXPORTERS", "run_fmu"]
+__all__ = ["register", "Exporter", "EXPORTERS", "run_fmu", "run_controller"]
 
 
 @dataclass(frozen=True)
@@ -107,6 +116,58 @@ def run_fmu(args: argparse.Namespace) -> int:
     return 0
 
 
+#: ``export controller --kind`` choices and the default plant step (s): those of
+#: :mod:`airship_casadi.control.c_export` (a test keeps them equal), written here so that
+#: ``--help`` imports nothing heavy.
+CONTROLLER_KINDS = ("scheduled-lqr",)
+PLANT_STEP = 0.5
+
+
+def _controller_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--kind", required=True, choices=CONTROLLER_KINDS, help="the controller")
+    p.add_argument("--out", required=True, metavar="DIR", help="the folder to write (replaced)")
+    p.add_argument(
+        "--ts", type=positive, default=10.0, help="sample time of the controller (s), default 10"
+    )
+    p.add_argument(
+        "--duration",
+        type=positive,
+        default=5000.0,
+        help="length of the harness's flight (s), default 5000",
+    )
+    p.add_argument(
+        "--plant-step",
+        type=positive,
+        default=PLANT_STEP,
+        help=f"largest RK4 step of the harness's plant (s), default {PLANT_STEP:g}",
+    )
+
+
+def run_controller(args: argparse.Namespace) -> int:
+    """Write the C export of the controller ``args.kind`` of the cruise task and print one line.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``kind``, ``out``, ``ts``, ``duration``, ``plant_step``.
+
+    Returns
+    -------
+    int
+        0.
+    """
+    from ..control import cruise_task
+    from ..control.c_export import export_controller
+
+    task = cruise_task(duration=args.duration)
+    path = export_controller(task, args.kind, args.out, ts=args.ts, plant_step=args.plant_step)
+    print(
+        f"wrote {path}: the {args.kind} step in C with the RK4 plant and a closed-loop harness "
+        f"({round(args.duration / args.ts)} samples); build with 'make -C {path}'"
+    )
+    return 0
+
+
 #: The export targets, by sub-command name.
 EXPORTERS: dict[str, Exporter] = {
     "fmu": Exporter(
@@ -116,6 +177,15 @@ EXPORTERS: dict[str, Exporter] = {
         "system C compiler ($CC or cc) and the sources to rebuild it (docs/fmi.md).",
         arguments=_fmu_arguments,
         run=run_fmu,
+    ),
+    "controller": Exporter(
+        help="a controller of the cruise as dependency-free C, with the plant and a harness",
+        description="Write a controller of the cruise as C99 sources needing only libm: the "
+        "controller step (state estimate and time in, commands out, no allocation), the burning "
+        "model's RK4 step for software-in-the-loop, a closed-loop harness and a Makefile "
+        "(docs/control.md).",
+        arguments=_controller_arguments,
+        run=run_controller,
     ),
 }
 

@@ -10,11 +10,15 @@ the paper's cruise, in calm air, the paper's gust and Dryden turbulence.
 * :mod:`.gains` — :class:`GainSchedule`: gains and feedforward over fuel, exports.
 * :mod:`.lqr` — :func:`fixed_gain_lqr`, :func:`scheduled_lqr`, :class:`LQRController`.
 * :mod:`.nmpc` — :class:`NMPC`: the project's re-solvable OCP in a receding horizon.
+* :mod:`.rti` — :class:`RTI`: the real-time iteration (one Gauss-Newton SQP step per sample,
+  preparation and feedback apart).
+* :mod:`.c_export` — :func:`export_controller`: a controller as dependency-free C with the plant.
 * :mod:`.metrics` — :func:`run_metrics`.
 * :mod:`.compare` — :func:`compare`: every controller on every condition, Monte Carlo.
 """
 
 from .actuators import ActuatorLimits
+from .c_export import export_controller
 from .compare import CONTROLLERS, Comparison, ControllerSettings, compare
 from .conditions import Condition, standard_conditions
 from .gains import GainSchedule
@@ -24,6 +28,7 @@ from .lqr import LQRController, LQRWeights, fixed_gain_lqr, scheduled_lqr
 from .metrics import run_metrics
 from .nmpc import NMPC, NMPCWeights
 from .operating_points import OperatingPoints, operating_points
+from .rti import RTI
 from .task import CruiseTask, cruise_task
 
 __all__ = [
@@ -48,6 +53,8 @@ __all__ = [
     "scheduled_lqr",
     "NMPC",
     "NMPCWeights",
+    "RTI",
+    "export_controller",
     "run_metrics",
     "CONTROLLERS",
     "ControllerSettings",

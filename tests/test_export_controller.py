@@ -1,0 +1,127 @@
+"""The controllers exported as C (``airship_casadi.control.c_export``): the C closed loop flies
+the same commands as the Python loop, with no allocation in the step and libm only."""
+
+from __future__ import annotations
+
+import subprocess
+
+import numpy as np
+import pytest
+
+from airship_casadi.cli import export as cli_export
+from airship_casadi.codegen import find_compiler
+from airship_casadi.control import cruise_task, run_closed_loop, scheduled_lqr
+from airship_casadi.control.c_export import (
+    CONTROLLER_KINDS,
+    PLANT_STEP,
+    export_controller,
+    plant_integrator,
+)
+from airship_casadi.errors import InputError
+
+needs_cc = pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
+ALLOCATORS = {"malloc", "calloc", "realloc", "free"}
+
+
+def _build(folder):
+    run = subprocess.run(["make", "-s"], cwd=folder, capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+
+
+def _fly(folder) -> tuple[np.ndarray, str]:
+    run = subprocess.run(["./closed_loop"], cwd=folder, capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0, run.stderr
+    return np.loadtxt(run.stdout.splitlines(), delimiter=",", ndmin=2), run.stderr
+
+
+def _compare(tmp_path, duration):
+    task = cruise_task(duration=duration)
+    ctrl = scheduled_lqr(task)
+    folder = export_controller(task, "scheduled-lqr", tmp_path / "lqr", controller=ctrl)
+    _build(folder)
+    rows, timing = _fly(folder)
+    ref = run_closed_loop(task, ctrl, integrator=plant_integrator())
+    assert rows.shape == (len(ref.log), 1 + 2 * len(task.controls))
+    np.testing.assert_array_equal(rows[:, 0], ref.log.t)
+    nf = len(task.controls)
+    np.testing.assert_allclose(rows[:, 1 : 1 + nf], ref.log.commanded, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(rows[:, 1 + nf :], ref.log.applied, rtol=0, atol=1e-9)
+    # the commands move: the comparison is not of constants
+    assert np.ptp(ref.log.commanded[:, 0]) > 0.1
+    return folder, timing
+
+
+@needs_cc
+def test_scheduled_lqr_in_c_matches_the_python_loop(tmp_path):
+    folder, _ = _compare(tmp_path, 500.0)
+    for obj in ("airship_controller.o", "airship_plant.o"):
+        nm = subprocess.run(["nm", "-u", obj], cwd=folder, capture_output=True, text=True)
+        assert nm.returncode == 0
+        undefined = {line.split()[-1] for line in nm.stdout.splitlines() if line.strip()}
+        assert not undefined & ALLOCATORS, f"{obj} allocates: {undefined & ALLOCATORS}"
+        # libm only (no libc beyond it, no CasADi)
+        assert undefined <= {
+            "atan2",
+            "cos",
+            "sin",
+            "sincos",
+            "sqrt",
+            "tan",
+            "fmin",
+            "fmax",
+            "exp",
+            "log",
+            "pow",
+            "fabs",
+            "tanh",
+            "asin",
+            "acos",
+            "atan",
+        }
+
+
+@pytest.mark.slow
+@needs_cc
+def test_scheduled_lqr_in_c_5000_s(tmp_path):
+    _, timing = _compare(tmp_path, 5000.0)
+    loop = float(timing.split()[1])
+    assert loop <= 0.5, timing
+
+
+def test_bad_kind_and_controller(tmp_path):
+    task = cruise_task(duration=100.0)
+    with pytest.raises(InputError, match="kind must be one of"):
+        export_controller(task, "pid", tmp_path / "x")
+    with pytest.raises(InputError, match="LQRController"):
+        export_controller(task, "scheduled-lqr", tmp_path / "x", controller=object())
+    assert not (tmp_path / "x").exists()
+
+
+def test_cli_choices_are_the_exporters():
+    assert cli_export.CONTROLLER_KINDS == CONTROLLER_KINDS
+    assert cli_export.PLANT_STEP == PLANT_STEP
+    assert "controller" in cli_export.EXPORTERS
+
+
+def test_cli_export_controller(tmp_path, capsys):
+    from airship_casadi.cli import main
+
+    out = tmp_path / "c"
+    assert (
+        main(
+            [
+                "export",
+                "controller",
+                "--kind",
+                "scheduled-lqr",
+                "--duration",
+                "100",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    assert "10 samples" in capsys.readouterr().out
+    assert (out / "airship_controller.h").read_text().count("typedef struct") == 1
+    assert "#define AIRSHIP_N_SAMPLES 10" in (out / "airship_task.h").read_text()
