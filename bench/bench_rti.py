@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 from common import Row, cli
-from dompc_baseline import DoMpcController, available
+from dompc_baseline import USER_IPOPT, DoMpcController, available
 
 from airship_casadi.control import NMPC, Condition, cruise_task, run_closed_loop, run_metrics
 from airship_casadi.control.rti import QP_SOLVERS, RTI
@@ -74,7 +74,7 @@ def run(quick: bool = False) -> list[Row]:
     t0 = time.perf_counter()
     nmpc = NMPC(task, TS, HORIZON)
     nmpc_build = time.perf_counter() - t0
-    dompc = DoMpcController(task, TS, HORIZON) if available() else None
+    dompc = DoMpcController(task, TS, HORIZON, ipopt=USER_IPOPT) if available() else None
     for kind in ("calm", "gust"):
         cond = Condition(kind)
         r_res, r_m = _flight(task, rti, cond)

@@ -10,6 +10,11 @@ collocation, Radau, degree 2, one finite element per step, Ipopt (MUMPS), warm s
 previous solution. do-mpc cannot express rate limits as constraints: the closed loop applies
 the task's rate limits to its commands, as to every controller's.
 
+:data:`USER_IPOPT` is what a do-mpc user adds to make the warm start work (do-mpc passes Ipopt the
+previous primal and dual solution, but without these options Ipopt restarts its barrier at 0.1
+every step): the benchmarks of the real-time iteration use it, and report do-mpc's iteration
+counts (first step, then the median).
+
 Differences that remain: do-mpc's stage cost is evaluated at the start of each interval
 (k = 0 … N-1), the project's tracking terms at the nodes 1 … N (do-mpc's Meyer term cannot depend
 on the time-varying altitude reference).
@@ -26,6 +31,9 @@ from airship_casadi.control.log import STATUS_OK, Command
 from airship_casadi.control.loop import Controller
 from airship_casadi.control.nmpc import NMPCWeights
 from airship_casadi.ocp.problems import EFFORT_SCALES
+
+#: Ipopt options of do-mpc "as a user would": Ipopt told to use the warm start it is given.
+USER_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-4}
 
 
 def available() -> bool:
@@ -94,6 +102,12 @@ class DoMpcController(Controller):
             stage += w.effort_weight * ((us[i] - u0[i]) / EFFORT_SCALES[c]) ** 2
         mpc = do_mpc.controller.MPC(model)
         mpc.settings.n_horizon = n
+        # orthogonal collocation as in do-mpc's examples (Radau, degree 2); one finite element
+        # per step, the project's discretisation (the examples' two would only make it slower)
+        mpc.settings.state_discretization = "collocation"
+        mpc.settings.collocation_type = "radau"
+        mpc.settings.collocation_deg = 2
+        mpc.settings.collocation_ni = 1
         mpc.settings.t_step = ts
         mpc.settings.store_full_solution = False
         mpc.settings.nlpsol_opts = {

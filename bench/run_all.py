@@ -41,6 +41,7 @@ BENCHMARKS: tuple[tuple[str, str], ...] = (
     ("bench_studies", "Parameter studies (local processes, Dask)"),
     ("bench_fmi", "The FMU in FMPy (model exchange, co-simulation)"),
     ("bench_startup", "Start-up of the command line"),
+    ("bench_rti", "Real-time-iteration NMPC against the converged NMPC and do-mpc"),
 )
 
 

@@ -32,7 +32,7 @@ def test_gauss_newton_objective_is_the_nlp_objective(rti, task):
     x0 = task.x0.copy()
     x0[task.model.index("theta")] += 0.01
     p = s._parameters(x0, task.u0, 30.0)
-    ours = float(rti._objective_sx(w, p))
+    ours = float(rti._gauss_newton_objective(w, p))
     assert ours == pytest.approx(float(s._objective_fn(w, p)), rel=1e-12)
     assert ours > 0
 

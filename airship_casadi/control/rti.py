@@ -35,8 +35,14 @@ loop's per-sample time (``ControllerLog.solve_time``) is the whole step.
 **Start.** The first sample's guess is the converged NLP (Ipopt) at the task's start, solved
 when the controller is built (offline, as the real-time iteration's initialisation is).
 
-**QP solver by measurement** (``bench/bench_rti.py``, docs/control.md): CasADi's QP plugins on
-the sparse QP of the default horizon; :data:`DEFAULT_QP_SOLVER`.
+**Condensing** (default, ``condensed=True``): the continuity and collocation equations are
+solved for the state steps (sparse LU of their block), ``dw = Z du + z0 + Z_p dp_f``, leaving a
+dense QP in the free controls' steps with the rate limits and the states' finite bounds (the fuel
+masses) as its rows; ``condensed=False`` gives the QP solver the sparse QP in every variable.
+
+**QP solver by measurement** (``python bench/bench_rti.py --qp``, docs/control.md): every CasADi
+QP plugin on both forms; :data:`DEFAULT_QP_SOLVER`, DAQP on the condensed QP, has the shortest
+feedback with qpOASES (which prints a banner on first use).
 
 **Failure.** A QP that fails (its status) is not used: the command is the shifted previous
 plan's first control and the log records the QP's status, as the NMPC's fallback does.
@@ -69,7 +75,7 @@ __all__ = ["RTI", "QP_SOLVERS", "DEFAULT_QP_SOLVER", "QP_OPTIONS"]
 #: CasADi QP plugins the controller accepts (``qp_solver=``).
 QP_SOLVERS: tuple[str, ...] = ("qrqp", "osqp", "hpipm", "daqp", "proxqp", "qpoases", "highs")
 #: The QP solver chosen by measurement (docs/control.md).
-DEFAULT_QP_SOLVER = "qrqp"
+DEFAULT_QP_SOLVER = "daqp"
 #: Options of each QP plugin: silent, and tolerances fine enough that the command is the QP's
 #: solution to well below the actuators' resolution.
 QP_OPTIONS: dict[str, dict] = {
@@ -212,10 +218,11 @@ class RTI(Controller):
         H = 2 * ca.mtimes(Jr.T, Jr)
         outs = [g, ca.jacobian(g, w), ca.jacobian(g, pf), grad, H, ca.jacobian(grad, pf)]
         names = ["g", "J_w", "J_p", "grad", "H", "H_wp"]
+        # the first entries of p (x0, u_prev) are replaced by pf, whatever their values
         fn = ca.Function("rti_prepare", [w, pf, p], outs, ["w", "pf", "p"], names).expand()
-        # p's first entries are overridden by pf: pass them as zeros
         self._prepare_fn = compiled(fn, self.codegen)
-        self._objective_sx = ca.Function("rti_objective", [w, p], [ca.sumsqr(self.residuals(w, p))])
+        gn = ca.sumsqr(self.residuals(w, p))
+        self._gauss_newton_objective = ca.Function("rti_objective", [w, p], [gn])
         self._H_sp, self._A_sp = fn.sparsity_out("H"), fn.sparsity_out("J_w")
 
     def _partition(self) -> None:
