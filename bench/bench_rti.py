@@ -21,7 +21,7 @@ from common import Row, cli
 from dompc_baseline import USER_IPOPT, DoMpcController, available
 
 from airship_casadi.control import NMPC, Condition, cruise_task, run_closed_loop, run_metrics
-from airship_casadi.control.rti import QP_SOLVERS, RTI
+from airship_casadi.control.rti import DEFINITE_ONLY, QP_SOLVERS, RTI
 
 TS = 10.0
 HORIZON = 600.0
@@ -39,8 +39,8 @@ def qp_solver_table(duration: float = 200.0) -> list[dict]:
     out = []
     for condensed in (True, False):
         for qp in QP_SOLVERS:
-            if not condensed and qp in ("daqp", "qpoases"):
-                continue  # dense solvers
+            if not condensed and qp in (*DEFINITE_ONLY, "qpoases"):
+                continue  # dense solvers (DAQP: positive definite Hessians only)
             row = {"qp_solver": qp, "condensed": condensed}
             try:
                 rti = RTI(task, TS, HORIZON, qp_solver=qp, condensed=condensed)

@@ -38,7 +38,7 @@ def test_gauss_newton_objective_is_the_nlp_objective(rti, task):
 
 
 def test_condensed_and_sparse_qp_give_the_same_commands(task, rti):
-    sparse = RTI(task, horizon=HORIZON, condensed=False)
+    sparse = RTI(task, horizon=HORIZON, condensed=False, qp_solver="qrqp")
     a = run_closed_loop(task, rti)
     b = run_closed_loop(task, sparse)
     np.testing.assert_allclose(a.log.commanded, b.log.commanded, rtol=0, atol=1e-7)
@@ -84,6 +84,8 @@ def test_rti_follows_the_converged_nmpc(task, rti):
 def test_bad_inputs(task, rti):
     with pytest.raises(ParameterError, match="qp_solver must be one of"):
         RTI(task, horizon=HORIZON, qp_solver="gurobi")
+    with pytest.raises(ParameterError, match="positive definite"):
+        RTI(task, horizon=HORIZON, qp_solver="daqp", condensed=False)
     rti.start(task, rti.ts)
     with pytest.raises(ParameterError, match="prepared for t = 0"):
         rti(10.0, task.x0, task.free_part(task.u0))

@@ -70,7 +70,7 @@ from .loop import DEFAULT_TS, Controller
 from .nmpc import DEFAULT_HORIZON, DEFAULT_TRANSCRIPTION, IPOPT_OPTIONS, NMPCWeights, nmpc_problem
 from .task import CruiseTask
 
-__all__ = ["RTI", "QP_SOLVERS", "DEFAULT_QP_SOLVER", "QP_OPTIONS"]
+__all__ = ["RTI", "QP_SOLVERS", "DEFAULT_QP_SOLVER", "QP_OPTIONS", "DEFINITE_ONLY"]
 
 #: CasADi QP plugins the controller accepts (``qp_solver=``).
 QP_SOLVERS: tuple[str, ...] = ("qrqp", "osqp", "hpipm", "daqp", "proxqp", "qpoases", "highs")
@@ -87,6 +87,9 @@ QP_OPTIONS: dict[str, dict] = {
     "qpoases": {"printLevel": "none"},
     "highs": {"highs": {"output_flag": False}},
 }
+#: QP plugins that need a positive definite Hessian: the condensed QP's only (the sparse QP's
+#: Gauss-Newton Hessian is singular in the collocation's internal states).
+DEFINITE_ONLY: tuple[str, ...] = ("daqp",)
 #: Log status of a sample whose QP failed (the QP solver's own status follows it).
 STATUS_QP_FAILED = "qp failed"
 
@@ -150,6 +153,11 @@ class RTI(Controller):
     ):
         if qp_solver not in QP_SOLVERS:
             raise ParameterError(f"qp_solver must be one of {list(QP_SOLVERS)}, got {qp_solver!r}")
+        if not condensed and qp_solver in DEFINITE_ONLY:
+            raise ParameterError(
+                f"qp_solver {qp_solver!r} needs a positive definite Hessian: use it with "
+                "condensed=True (the sparse QP's Hessian is singular)"
+            )
         self.task, self.ts = task, positive("ts", ts, "s")
         self.problem = nmpc_problem(task, ts, horizon, weights)
         self.qp_solver = qp_solver
