@@ -21,6 +21,7 @@ from .options import (
     add_airship_arguments,
     one_line_errors,
     output_file,
+    output_folder,
     params_from_args,
     positive,
 )
@@ -124,8 +125,19 @@ PLANT_STEP = 0.5
 
 
 def _controller_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--kind", required=True, choices=CONTROLLER_KINDS, help="the controller")
-    p.add_argument("--out", required=True, metavar="DIR", help="the folder to write (replaced)")
+    p.add_argument(
+        "--kind",
+        choices=CONTROLLER_KINDS,
+        default=CONTROLLER_KINDS[0],
+        help=f"the controller (default {CONTROLLER_KINDS[0]})",
+    )
+    p.add_argument(
+        "--out",
+        required=True,
+        type=output_folder,
+        metavar="DIR",
+        help="the folder to write (replaced as a whole)",
+    )
     p.add_argument(
         "--ts", type=positive, default=10.0, help="sample time of the controller (s), default 10"
     )

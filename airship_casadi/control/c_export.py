@@ -37,7 +37,7 @@ from ..outputs import OutputFolder
 from ..settings import IntegratorOptions
 from ..validation import positive
 from ..version import __version__
-from .loop import DEFAULT_TS, _whole
+from .loop import DEFAULT_TS
 from .lqr import LQRController, scheduled_lqr
 from .task import CruiseTask
 
@@ -366,8 +366,7 @@ def export_controller(
     if kind not in CONTROLLER_KINDS:
         raise InputError(f"kind must be one of {list(CONTROLLER_KINDS)}, got {kind!r}")
     ts = positive("ts", ts, "s")
-    _whole("duration", task.duration, ts)
-    _whole("ts", ts, positive("output_step", output_step, "s"))
+    task.samples(ts, output_step)  # whole numbers of samples and of output steps
     n_sub = max(1, math.ceil(output_step / positive("plant_step", plant_step, "s")))
     if controller is None:
         controller = scheduled_lqr(task, ts)
