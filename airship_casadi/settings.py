@@ -49,7 +49,8 @@ class IntegratorOptions:
     rtol, atol : float
         CVODES relative and absolute tolerances (> 0; states in SI units, rad).
     max_steps : int
-        CVODES steps allowed per output time (>= 1).
+        Steps allowed per output time (>= 1): CVODES's, and the RK4 steps an output interval is
+        split into (a smaller ``rk4_max_step`` than that allows is refused before the run).
     rk4_max_step : float
         Largest fixed RK4 step (s, > 0); each output interval is split evenly.
 

@@ -480,6 +480,12 @@ class Simulator:
         """All intervals in one fixed-step RK4 call; stops at the first unusable state."""
         h = np.diff(tm)
         n_sub = max(1, int(np.ceil(np.max(h) / self.options.rk4_max_step)))
+        if n_sub > self.options.max_steps:
+            raise InputError(
+                f"rk4_max_step = {self.options.rk4_max_step:g} s splits an output interval of "
+                f"{np.max(h):g} s into {n_sub:.3g} RK4 steps, more than max_steps = "
+                f"{self.options.max_steps}: raise rk4_max_step (--rk4-step) or max_steps"
+            )
         q = np.vstack([tm[:-1], h, 0.5 * (tm[:-1] + tm[1:]), u_pc.T])
         xs = self._rk4(tm.size - 1, n_sub, schedule, wind)(x0, q, p_in).full().T
         interrupts.check()

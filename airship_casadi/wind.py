@@ -38,6 +38,7 @@ __all__ = [
     "as_wind",
     "FT",
     "DRYDEN_MAX_MODES",
+    "DRYDEN_MAX_W20",
 ]
 
 FT = 0.3048  # m per ft (MIL-F-8785C gives its scales in feet)
@@ -211,6 +212,9 @@ def dryden_psd(omega, sigma: float, length: float, airspeed: float, component: s
 #: Most sinusoids per axis of :class:`DrydenTurbulence` (64 times the default): the wind is
 #: evaluated as a sum over them at every step of a simulation.
 DRYDEN_MAX_MODES = 4096
+#: Largest W20 (m/s) of the low-altitude model: above MIL-F-8785C's severe 23.2 m/s (45 kt), with a
+#: margin; beyond it the model's scales mean nothing and a run would grind to tiny steps.
+DRYDEN_MAX_W20 = 30.0
 
 
 def _integer(name: str, value, lowest: int, highest: int | None = None) -> int:
@@ -301,8 +305,11 @@ class DrydenTurbulence(WindProfile):
                 f"low-altitude Dryden needs altitude in [3.05, 304.8] m, got {altitude}"
             )
         w20 = finite("wind_speed_20ft", wind_speed_20ft)
-        if w20 < 0:
-            raise ParameterError(f"wind_speed_20ft must be >= 0 m/s, got {w20}")
+        if not 0 <= w20 <= DRYDEN_MAX_W20:
+            raise ParameterError(
+                f"wind_speed_20ft (W20) must be in [0, {DRYDEN_MAX_W20:g}] m/s (MIL-F-8785C: light "
+                f"7.7, moderate 15.4, severe 23.2 m/s), got {w20}"
+            )
         c = 0.177 + 0.000823 * h
         sw = 0.1 * w20
         su = sw / c**0.4

@@ -396,3 +396,20 @@ def test_any_text_for_a_typed_option_is_taken_or_refused_in_one_line(tmp_path, c
                 assert len(err) == 1 and option in err[0], (command, option, text, err)
     assert len(_TYPED) > 100 and refused > len(_TYPED) * 5  # the check saw many refusals
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "argv, match",
+    [
+        (["simulate", "--duration", "10", "--turbulence", "1e9"], "W20) must be in [0, 30]"),
+        (
+            ["simulate", "--duration", "10", "--method", "rk4", "--rk4-step", "1e-12"],
+            "raise rk4_max_step (--rk4-step)",
+        ),
+    ],
+    ids=["turbulence beyond the model", "an RK4 step that would never finish"],
+)
+def test_runs_that_would_not_end_are_refused_in_one_line(argv, match, capsys, tmp_path):
+    assert _code([*argv, "--out", str(tmp_path / "run.csv")]) == 2
+    assert match in _error(capsys)
+    assert not (tmp_path / "run.csv").exists()
