@@ -10,6 +10,7 @@ pytest.importorskip("matplotlib")
 
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 
+from airship_casadi.outputs import read_manifest
 from airship_casadi.plotting import X_TICKS, Y_TICKS, figure, save, stacked_axes
 
 
@@ -89,3 +90,30 @@ def test_figures_no_plots_writes_the_table_only(tmp_path):
     ]
     assert "| Source | Paper says |" in res.stdout
     assert "figures and" not in res.stderr
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["ocp", "cruise", "--horizon", "400", "--intervals", "8"],
+        ["control", "scheduled-lqr", "--duration", "100"],
+    ],
+    ids=["ocp", "control"],
+)
+def test_no_plots_writes_every_number_and_no_figure(argv, tmp_path):
+    """``--no-plots``: the same folder as with figures, less the PNG files, and no Matplotlib."""
+    code = (
+        "import sys; from airship_casadi.cli import main; rc = main(sys.argv[1:]); "
+        "assert 'matplotlib' not in sys.modules, 'matplotlib imported'; sys.exit(rc)"
+    )
+    out = tmp_path / "out"
+    res = subprocess.run(
+        [sys.executable, "-c", code, *argv, "--out", str(out), "--no-plots"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert res.returncode == 0, res.stderr
+    files = set(read_manifest(out)["files"])
+    assert files and not any(f.endswith(".png") for f in files)
+    assert any(f.endswith(".npz") for f in files) and ".png" not in res.stdout

@@ -10,6 +10,7 @@ import sys
 from . import SUBCOMMANDS
 from .options import (
     add_codegen_argument,
+    add_plots_argument,
     codegen_switch,
     integer_at_least,
     names,
@@ -81,6 +82,7 @@ def _common(p) -> None:
         default=None,
         help="processes for several runs (default: every core; at most four per core)",
     )
+    add_plots_argument(p, "the trajectories, logs and metrics")
     add_codegen_argument(p)
 
 
@@ -311,14 +313,7 @@ def _single(args, settings, out, cond) -> int:
     import json
 
     from ..control.compare import compare, fly, make_controller
-    from ..control.task import ALTITUDE_BAND, PITCH_BAND
     from ..outputs import write_text
-    from ..plotting.control import (
-        closed_loop_comparison,
-        gain_schedule_figure,
-        monte_carlo_distributions,
-        solve_time_histogram,
-    )
 
     key = CONTROLLER_COMMANDS[args.controller]
     seeds = args.seeds if cond.stochastic else 1
@@ -350,6 +345,29 @@ def _single(args, settings, out, cond) -> int:
     write_text(out / "metrics.json", json.dumps(summary, indent=1))
     if seeds > 1:
         comp.save(out.path)
+    ctrl = make_controller(key, settings)
+    schedule = getattr(ctrl, "schedule", None)
+    if schedule is not None:
+        for suffix in (".npz", ".mat", ".json"):
+            schedule.save(out / f"schedule{suffix}")
+    if args.plots:
+        _single_figures(out, comp, first, drift, task, cond, key, schedule, seeds)
+    _report(comp.summary(), partial)
+    return 1 if partial else 0
+
+
+def _single_figures(out, comp, first, drift, task, cond, key, schedule, seeds) -> None:
+    """The figures of a single controller's run (``control … --out DIR`` without --no-plots)."""
+    from ..control.task import ALTITUDE_BAND, PITCH_BAND
+    from ..plotting.control import (
+        closed_loop_comparison,
+        gain_schedule_figure,
+        monte_carlo_distributions,
+        solve_time_histogram,
+    )
+
+    traj = first.trajectory
+    if seeds > 1:
         monte_carlo_distributions(
             comp.records,
             ["max_pitch_error_deg", "max_altitude_error_m", "rms_airspeed_error_m_s"],
@@ -362,22 +380,16 @@ def _single(args, settings, out, cond) -> int:
         {label: task.errors(traj), "uncontrolled": task.errors(drift.trajectory)},
         task.controls,
         out / "closed_loop.png",
-        f"{label}: {cond.label}" + (" (PARTIAL)" if partial else ""),
+        f"{label}: {cond.label}" + (" (PARTIAL)" if traj.partial else ""),
         PITCH_BAND,
         ALTITUDE_BAND,
     )
-    ctrl = make_controller(key, settings)
-    schedule = getattr(ctrl, "schedule", None)
     if schedule is not None:
-        for suffix in (".npz", ".mat", ".json"):
-            schedule.save(out / f"schedule{suffix}")
         gain_schedule_figure(schedule, out / "schedule.png", f"{label}: gains over fuel fraction")
     if key == "nmpc":
         solve_time_histogram(
             {label: first.log.solve_time}, out / "solve_times.png", f"{label}: step times", 10.0
         )
-    _report(comp.summary(), partial)
-    return 1 if partial else 0
 
 
 def _report(rows, partial: bool) -> None:
@@ -396,12 +408,23 @@ def _report(rows, partial: bool) -> None:
 
 def _compare(args, settings, out, keys, conditions) -> int:
     from ..control.compare import compare
-    from ..control.task import ALTITUDE_BAND, PITCH_BAND
-    from ..plotting.control import closed_loop_comparison, monte_carlo_distributions
 
     comp = compare(settings, conditions, keys, seeds=args.seeds, workers=args.workers)
     comp.save(out.path)
-    task = settings.task()
+    if args.plots:
+        _compare_figures(out, comp, settings.task(), keys, conditions, args.seeds)
+    print(comp.markdown())
+    partial = any(r["partial"] for r in comp.records)
+    if comp.errors:
+        print(f"warning: {len(comp.errors)} run(s) failed (see comparison.md)", file=sys.stderr)
+    return 1 if (partial or comp.errors) else 0
+
+
+def _compare_figures(out, comp, task, keys, conditions, seeds: int) -> None:
+    """The figures of ``control compare`` (without --no-plots)."""
+    from ..control.task import ALTITUDE_BAND, PITCH_BAND
+    from ..plotting.control import closed_loop_comparison, monte_carlo_distributions
+
     for cond in conditions[:2]:
         runs = {o.metrics["controller"]: o.trajectory for k in keys for o in comp.runs(k, cond)}
         closed_loop_comparison(
@@ -423,10 +446,5 @@ def _compare(args, settings, out, keys, conditions) -> int:
             mc,
             ["max_pitch_error_deg", "max_altitude_error_m", "rms_pitch_error_deg"],
             out / "monte_carlo.png",
-            f"Dryden turbulence, {args.seeds} seeds per condition",
+            f"Dryden turbulence, {seeds} seeds per condition",
         )
-    print(comp.markdown())
-    partial = any(r["partial"] for r in comp.records)
-    if comp.errors:
-        print(f"warning: {len(comp.errors)} run(s) failed (see comparison.md)", file=sys.stderr)
-    return 1 if (partial or comp.errors) else 0

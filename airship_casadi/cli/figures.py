@@ -9,6 +9,7 @@ from . import SUBCOMMANDS
 from .options import (
     add_airship_arguments,
     add_codegen_argument,
+    add_plots_argument,
     codegen_switch,
     one_line_errors,
     output_folder,
@@ -39,12 +40,7 @@ def register(sub) -> None:
         help="output step of the long runs (s), default 1; the gust window is always sampled at "
         "0.1 s",
     )
-    p.add_argument(
-        "--no-plots",
-        dest="plots",
-        action="store_false",
-        help="write and print the comparison table only (no figure is drawn)",
-    )
+    add_plots_argument(p, "and print the comparison table")
     add_airship_arguments(p)
     add_codegen_argument(p)
     p.set_defaults(run=run)

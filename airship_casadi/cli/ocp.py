@@ -17,6 +17,7 @@ import math
 from . import SUBCOMMANDS
 from .options import (
     add_codegen_argument,
+    add_plots_argument,
     codegen_switch,
     integer_at_least,
     names,
@@ -192,6 +193,7 @@ def _common(p: argparse.ArgumentParser, suppress: bool) -> None:
         default=None,
         help="output folder for plan, replays, plot and summary (replaced as a whole)",
     )
+    add_plots_argument(p, "the plan, the replays and the summary")
     add_codegen_argument(p)
     if suppress:
         for action in p._actions:
@@ -292,7 +294,6 @@ def run(args: argparse.Namespace) -> int:
     from ..ocp import problems
     from ..ocp.replay import check, replay
     from ..outputs import OutputFolder, write_text
-    from ..plotting.ocp import plan_vs_uncompensated
 
     if args.problem == "mass-trim":
         return _mass_trim(args)
@@ -376,19 +377,23 @@ def run(args: argparse.Namespace) -> int:
             plan.to_json(out / "plan.json")
             rep.to_npz(out / "replay.npz")
             held.to_npz(out / "uncompensated.npz")
-            plan_vs_uncompensated(
-                rep,
-                held,
-                plan,
-                alt,
-                theta0,
-                out / "plan_vs_uncompensated.png",
-                f"ocp {args.problem}: plan vs controls held",
-            )
+            if args.plots:
+                from ..plotting.ocp import plan_vs_uncompensated
+
+                plan_vs_uncompensated(
+                    rep,
+                    held,
+                    plan,
+                    alt,
+                    theta0,
+                    out / "plan_vs_uncompensated.png",
+                    f"ocp {args.problem}: plan vs controls held",
+                )
             write_text(out / "summary.json", json.dumps(summary, indent=1))
+        plot = "plan_vs_uncompensated.png, " if args.plots else ""
         print(
             f"  wrote {args.out}/: plan.csv, plan.npz, plan.json, replay.npz, "
-            "uncompensated.npz, plan_vs_uncompensated.png, summary.json"
+            f"uncompensated.npz, {plot}summary.json"
         )
     return 0
 
@@ -401,7 +406,6 @@ def _mass_trim(args: argparse.Namespace) -> int:
     from ..ocp import problems
     from ..ocp.comparison import compare_mass_trim
     from ..outputs import OutputFolder, write_text
-    from ..plotting.ocp import mass_trim_vs_elevator
 
     if args.controls is not None:
         raise ParameterError(
@@ -436,10 +440,14 @@ def _mass_trim(args: argparse.Namespace) -> int:
                 plan.to_csv(out / f"{stem}_plan.csv")
                 cmp.flights[name].to_npz(out / f"{stem}_replay.npz")
             cmp.flights["uncompensated"].to_npz(out / "uncompensated.npz")
-            mass_trim_vs_elevator(cmp, out / "mass_trim_vs_elevator.png")
+            if args.plots:
+                from ..plotting.ocp import mass_trim_vs_elevator
+
+                mass_trim_vs_elevator(cmp, out / "mass_trim_vs_elevator.png")
             write_text(out / "summary.json", json.dumps(cmp.as_dict(), indent=1))
+        plot = "mass_trim_vs_elevator.png, " if args.plots else ""
         print(
             f"  wrote {args.out}/: mass_trim_plan.csv, elevator_plan.csv, their replays, "
-            "uncompensated.npz, mass_trim_vs_elevator.png, summary.json"
+            f"uncompensated.npz, {plot}summary.json"
         )
     return 0

@@ -185,6 +185,17 @@ def names(text: str) -> tuple[str, ...]:
     return tuple(n.strip() for n in text.split(",") if n.strip())
 
 
+def add_plots_argument(p, what: str) -> None:
+    """``--no-plots`` (``args.plots`` false): ``what`` is written without drawing a figure (and
+    without importing Matplotlib)."""
+    p.add_argument(
+        "--no-plots",
+        dest="plots",
+        action="store_false",
+        help=f"write {what} only: no figure is drawn",
+    )
+
+
 def add_airship_arguments(group) -> None:
     """``--params FILE`` and ``--aero-reading {figures,printed}`` (the latter for the built-in
     AS500 only: a parameter file states its own coefficients)."""
