@@ -35,8 +35,9 @@ def test_twin_is_the_as500_split_left_and_right(start):
     assert start.state["u"] == pytest.approx(ref.state["u"], abs=1e-9)
     model = AirshipModel(TWIN)
     flow = model.derived(start.x, start.u)["fuel_flow"]
-    # App. A's burn rate, less the smooth |T| offset of 0.01 N per engine
-    assert flow[0] == pytest.approx(flow[1]) and flow.sum() == pytest.approx(-19.98 * 9.563e-6)
+    # App. A's burn rate times |T| exactly (10 N per engine, far above the rounding at 0.01 N)
+    assert flow[0] == pytest.approx(flow[1], rel=1e-12)
+    assert flow.sum() == pytest.approx(-20.0 * 9.563e-6, rel=1e-9)
 
 
 def run(params, start, t_end=600.0, **kw):
