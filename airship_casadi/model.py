@@ -30,6 +30,7 @@ The derivation and the modelling choices are in ``docs/model.md``.
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Sequence
 from functools import cached_property
 
@@ -47,6 +48,7 @@ __all__ = [
     "aerodynamics",
     "flow_angles",
     "smooth_abs",
+    "parameter_value",
     "FUEL_ROUNDOFF",
     "FLOW_ROUNDOFF",
 ]
@@ -179,6 +181,77 @@ def _solve_block_symmetric(M6, rhs):
     return ca.vertcat(Ainv_r1 - Ainv_B @ omega_dot, omega_dot)
 
 
+def _path_keys(path: str) -> list[str]:
+    keys = path.split(".")
+    if not path or not all(keys):
+        raise InputError(f"parameter path must be dot-separated keys, got {path!r}")
+    return keys
+
+
+def _child(obj, key: str, path: str):
+    """``obj``'s field ``key`` (an index for a tuple); :class:`InputError` naming ``path``."""
+    if isinstance(obj, tuple):
+        if not key.isdigit() or int(key) >= len(obj):
+            raise InputError(f"parameter path {path!r}: {key!r} is not an index below {len(obj)}")
+        return obj[int(key)]
+    if key.startswith("_") or not hasattr(obj, "__dataclass_fields__") or not hasattr(obj, key):
+        raise InputError(f"parameter path {path!r}: {type(obj).__name__} has no field {key!r}")
+    return getattr(obj, key)
+
+
+def parameter_value(params: AirshipParams, path: str) -> float:
+    """The number at ``path`` in ``params``: dot-separated field names and tuple indices, e.g.
+    ``"aero.CM1"``, ``"rigid_cm.0"``, ``"tanks.0.full_cm.2"``, ``"engines.1.burn_rate"``,
+    ``"added_mass.M1.1.1"`` (SI units of that field).
+
+    Raises :class:`~airship_casadi.errors.InputError` naming the path if it does not lead to a
+    number.
+
+    Examples
+    --------
+    >>> parameter_value(AirshipParams.as500(), "aero.CM4")
+    0.1291
+    """
+    obj = params
+    for key in _path_keys(path):
+        obj = _child(obj, key, path)
+    if isinstance(obj, bool) or not isinstance(obj, (int, float)):
+        raise InputError(f"parameter path {path!r} leads to a {type(obj).__name__}, not a number")
+    return float(obj)
+
+
+def _with_symbols(params: AirshipParams, paths: Sequence[str], p) -> AirshipParams:
+    """A stand-in copy of ``params`` whose numbers at ``paths`` are the entries of the SX vector
+    ``p`` (not validated: only the model's build reads it)."""
+
+    def put(obj, keys, value, path):
+        if not keys:
+            return value
+        old = _child(obj, keys[0], path)
+        new = put(old, keys[1:], value, path)
+        if isinstance(obj, tuple):
+            return obj[: int(keys[0])] + (new,) + obj[int(keys[0]) + 1 :]
+        clone = copy.copy(obj)
+        object.__setattr__(clone, keys[0], new)
+        return clone
+
+    out = params
+    for i, path in enumerate(paths):
+        parameter_value(params, path)  # a number is there
+        out = put(out, _path_keys(path), p[i], path)
+    return out
+
+
+def _constant(value):
+    """``ca.DM(value)`` for numbers; an SX matrix where some entries are symbols (a model built
+    with ``symbolic=``)."""
+    arr = np.asarray(value, dtype=object)
+    if all(isinstance(v, (int, float, np.number)) for v in arr.flat):
+        return ca.DM(value)
+    arr = arr.reshape(arr.shape[0], -1)
+    return ca.vertcat(*(ca.horzcat(*row) for row in arr))
+
+
 class AirshipModel:
     """The airship's equations of motion, built once as ``casadi.Function`` objects.
 
@@ -202,6 +275,13 @@ class AirshipModel:
         ``params``) or a :class:`~airship_casadi.hull_gradient.HullGradient`. When on, the wind
         input also holds the gradient ``dWx_dx … dWz_dz`` (1/s,
         :func:`~airship_casadi.layout.wind_layout`).
+    symbolic : sequence of str
+        Parameters left symbolic, by path (:func:`parameter_value`: ``"aero.CM1"``,
+        ``"rigid_cm.0"``, ``"tanks.0.full_cm.0"``, ``"engines.0.burn_rate"``,
+        ``"added_mass.A1.0.0"``, …). Then :attr:`f` and :attr:`outputs` take a fourth input ``p``
+        (their values, in this order; :attr:`parameter_values` holds those of ``params``) — the
+        form parameter estimation differentiates. Empty (default): the Functions are exactly
+        those of the numeric model.
 
     Attributes
     ----------
@@ -214,6 +294,10 @@ class AirshipModel:
         ``outputs(x, u, wind) -> airspeed, alpha, beta, altitude, total_mass, cm, inertia,
         fuel_cm, fuel_cm_dot, fuel_cm_ddot, fuel_flow`` and, with ballonets, ``air_flow`` (see
         :attr:`output_names`).
+    parameter_names : tuple of str
+        The symbolic parameters' paths (``symbolic``; empty for the numeric model).
+    parameter_values : numpy.ndarray
+        Their values in ``params``.
 
     Examples
     --------
@@ -238,6 +322,7 @@ class AirshipModel:
         with_aerodynamics: bool = True,
         with_added_mass: bool = True,
         hull_gradient: bool | HullGradient | None = None,
+        symbolic: Sequence[str] = (),
     ):
         if not isinstance(params, AirshipParams):
             raise TypeError(f"params must be an AirshipParams, got {type(params).__name__}")
@@ -251,17 +336,25 @@ class AirshipModel:
         self.output_names: tuple[str, ...] = tuple(
             n for n in _OUTPUT_DOC if n != "air_flow" or params.n_ballonets
         )
+        self.parameter_names: tuple[str, ...] = tuple(symbolic)
+        if len(set(self.parameter_names)) != len(self.parameter_names):
+            raise InputError(f"symbolic parameters must be distinct, got {list(symbolic)}")
+        self.parameter_values = np.array(
+            [parameter_value(params, n) for n in self.parameter_names], dtype=float
+        )
         x = ca.SX.sym("x", self.nx)
         u = ca.SX.sym("u", self.nu)
         wind = ca.SX.sym("wind", self.nw)
+        ins, names = [x, u, wind], ["x", "u", "wind"]
+        self._prm = params  # what the build reads: params, or a stand-in with symbols in it
+        if self.parameter_names:
+            p = ca.SX.sym("p", len(self.parameter_names))
+            self._prm = _with_symbols(params, self.parameter_names, p)
+            ins, names = ins + [p], names + ["p"]
         xdot, out = self._build(x, u, wind)
-        self.f = ca.Function("dynamics", [x, u, wind], [xdot], ["x", "u", "wind"], ["xdot"])
+        self.f = ca.Function("dynamics", ins, [xdot], names, ["xdot"])
         self.outputs = ca.Function(
-            "outputs",
-            [x, u, wind],
-            [out[n] for n in self.output_names],
-            ["x", "u", "wind"],
-            list(self.output_names),
+            "outputs", ins, [out[n] for n in self.output_names], names, list(self.output_names)
         )
 
     # ------------------------------------------------------------------ names and sizes
@@ -322,19 +415,20 @@ class AirshipModel:
             with_aerodynamics=self.with_aerodynamics,
             with_added_mass=self.with_added_mass,
             hull_gradient=self.hull_gradient,
+            symbolic=self.parameter_names,
         )
 
     # ------------------------------------------------------------------ building blocks
     def _gate(self, level):
         """``clip(level / dry_threshold, 0, 1)``: 1 away from an end, fading to 0 over the last
         ``dry_threshold`` kg (``level``: mass left before the end, kg)."""
-        return ca.fmin(ca.fmax(level / self.params.dry_threshold, 0.0), 1.0)
+        return ca.fmin(ca.fmax(level / self._prm.dry_threshold, 0.0), 1.0)
 
     def _fuel(self, m, controls):
         """Per-tank fuel rate ṁ_j (kg/s: burn and transfers), the engine ports (position, flow
         ṁ_l <= 0), the thrust forces (position, N in body axes) and the thrust each engine
         produces (N, 1 x engines)."""
-        prm = self.params
+        prm = self._prm
         T = self.layout.control.split(controls)
         gamma = T["gamma"]
         mdot_tank = [0] * prm.n_tanks
@@ -349,13 +443,13 @@ class AirshipModel:
                 flow = -e.burn_rate * smooth_abs(thrust, prm.thrust_smoothing) * supply
                 thrust = thrust * supply
                 mdot_tank[j] = mdot_tank[j] + flow
-                ports.append((ca.DM(e.position), flow))
+                ports.append((_constant(e.position), flow))
             direction = (
                 ca.vertcat(ca.cos(gamma), 0, ca.sin(gamma))
                 if e.axis == "tilt"
                 else ca.DM([0, 1, 0])
             )
-            forces.append((ca.DM(e.position), thrust * direction))  # Eqs. (39)-(41)
+            forces.append((_constant(e.position), thrust * direction))  # Eqs. (39)-(41)
             produced.append(thrust)
         for i, line in enumerate(prm.transfer_lines if self.time_varying_mass else ()):
             # fuel moved from one lump to the other: no port, no momentum leaves the airship. The
@@ -376,7 +470,7 @@ class AirshipModel:
         """Per-ballonet air rate (kg/s), the valve ports (position, rate <= 0; the air leaves with
         the body's velocity there) and the blower intakes (position, rate >= 0; the air comes in
         with the atmosphere's velocity)."""
-        prm = self.params
+        prm = self._prm
         T = self.layout.control.split(controls)
         rates, valves, intakes = [], [], []
         for b, bal in enumerate(prm.ballonets):
@@ -392,7 +486,7 @@ class AirshipModel:
         return rates, valves, intakes
 
     def _build(self, x, controls, wind):
-        prm = self.params
+        prm = self._prm
         k = prm.n_tanks
         lay = self.layout
         st, ctl = lay.state.split(x), lay.control.split(controls)
@@ -418,7 +512,7 @@ class AirshipModel:
         rho_dd = [ca.jtimes(rho_d[j], m, mdot) for j in range(n)]  # ρ̈_j = ∂ρ̇/∂m ṁ (controls held)
 
         # --- mass properties about the CV (Eqs. 16-17)
-        M, c = prm.rigid_mass, ca.DM(prm.rigid_cm)
+        M, c = prm.rigid_mass, _constant(prm.rigid_cm)
         I3 = ca.DM.eye(3)
         mt = M + ca.sum1(m)
         s = M * c
@@ -510,7 +604,7 @@ class AirshipModel:
         S = skew(s)
         M6 = ca.vertcat(ca.horzcat(mt * I3, -S), ca.horzcat(S, J))
         if self.with_added_mass:
-            M6 = M6 + prm.air_density * ca.DM(prm.added_mass.matrix6())
+            M6 = M6 + prm.air_density * _constant(prm.added_mass.matrix6())
         rhs = ca.vertcat(
             F - ca.cross(omega, P) - Pdot0, Mo - ca.cross(omega, H) - ca.cross(V, P) - Hdot0
         )
@@ -632,9 +726,8 @@ class AirshipModel:
         numpy.ndarray
             ``xdot``, shape ``(nx,)``.
         """
-        return np.asarray(
-            self.f(self.check_state(x), self.check_control(u), self.check_wind(wind))
-        ).ravel()
+        args = (self.check_state(x), self.check_control(u), self.check_wind(wind))
+        return np.asarray(self.f(*args, *self._nominal())).ravel()
 
     def derived(self, x, u, wind=None) -> dict[str, np.ndarray]:
         """Derived outputs at one point, by name (:attr:`output_names`: airspeed, alpha, beta,
@@ -642,10 +735,13 @@ class AirshipModel:
         ballonets air_flow; SI units, rad, body axes).
 
         ``x``, ``u`` and ``wind`` as in :meth:`xdot`. Returns ``{name: numpy array}``."""
-        res = self.outputs(
-            x=self.check_state(x), u=self.check_control(u), wind=self.check_wind(wind)
-        )
+        args = (self.check_state(x), self.check_control(u), self.check_wind(wind))
+        res = dict(zip(self.output_names, self.outputs(*args, *self._nominal())))
         return {n: np.asarray(res[n]).squeeze() for n in self.output_names}
+
+    def _nominal(self) -> tuple:
+        """The fourth input of :attr:`f` and :attr:`outputs` at ``params`` (none if numeric)."""
+        return (self.parameter_values,) if self.parameter_names else ()
 
     def controls(self, **values: float) -> np.ndarray:
         """A control vector from keyword values (others zero), e.g. ``controls(T_main=20)``;

@@ -29,6 +29,7 @@ SUBCOMMANDS: tuple[str, ...] = (
     "ocp",
     "control",
     "study",
+    "identify",
 )
 
 

@@ -1,0 +1,291 @@
+"""Identification: the symbolic-parameter model, flight logs, the output-error fit, its
+uncertainty and identifiability report, failures, and the command line."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from airship_casadi import AirshipModel, AirshipParams, simulate
+from airship_casadi.errors import InputError, SolverError
+from airship_casadi.identify import (
+    FlightLog,
+    OutputErrorProblem,
+    free_parameters,
+    identify,
+    load_log,
+    log_from_trajectory,
+    with_values,
+)
+from airship_casadi.identify.report import FITTED, NOT_CONVERGED, write_report
+from airship_casadi.identify.uncertainty import identifiability
+from airship_casadi.model import parameter_value
+from airship_casadi.schedules import Table
+
+PARAMS = AirshipParams.as500()
+
+
+# ----------------------------------------------------------------------------- the model
+def test_default_model_is_unchanged_by_the_symbolic_mechanism():
+    model = AirshipModel(PARAMS)
+    assert model.f.n_instructions() == 691 and model.outputs.n_instructions() == 156
+    assert model.f.n_in() == 3 and model.parameter_names == ()
+
+
+PATHS = [
+    "aero.CM1",
+    "aero.CZ4",
+    "rigid_cm.0",
+    "rigid_cm.2",
+    "tanks.0.full_cm.0",
+    "engines.0.burn_rate",
+    "added_mass.M1.1.1",
+    "added_mass.A1.2.2",
+]
+
+
+@pytest.fixture(scope="module")
+def moving_state():
+    model = AirshipModel(PARAMS)
+    x = model.hover_state()
+    x[model.index("u")], x[model.index("w")], x[model.index("q")] = 15.0, 1.0, 0.05
+    return x, model.controls(T_main=20.0, delta_e=0.1)
+
+
+def test_symbolic_model_equals_the_numeric_one_at_the_values(moving_state):
+    x, u = moving_state
+    sym = AirshipModel(PARAMS, symbolic=PATHS)
+    assert sym.f.n_in() == 4 and sym.f.name_in(3) == "p"
+    np.testing.assert_array_equal(sym.xdot(x, u), AirshipModel(PARAMS).xdot(x, u))
+    np.testing.assert_array_equal(sym.parameter_values, [parameter_value(PARAMS, p) for p in PATHS])
+
+
+@pytest.mark.parametrize("name", ["CM4", "rigid_cm_z", "added_mass_q", "burn_rate_main"])
+def test_symbolic_parameter_derivative_matches_a_rebuilt_model(moving_state, name):
+    """d xdot / d p by AD of the symbolic model against a finite difference of numeric models
+    rebuilt with the parameter changed (with_values)."""
+    x, u = moving_state
+    (fp,) = free_parameters(PARAMS, [name])
+    sym = AirshipModel(PARAMS, symbolic=[fp.path])
+    p = ca.MX.sym("p")
+    jac = ca.Function("j", [p], [ca.jacobian(sym.f(x, u, np.zeros(6), p), p)])
+    ad = np.asarray(jac(fp.value)).ravel()
+    h = 1e-6 * max(abs(fp.value), 1e-3)
+    up = AirshipModel(with_values(PARAMS, {name: fp.value + h})).xdot(x, u)
+    dn = AirshipModel(with_values(PARAMS, {name: fp.value - h})).xdot(x, u)
+    fd = (up - dn) / (2 * h)
+    assert np.max(np.abs(ad)) > 0
+    np.testing.assert_allclose(ad, fd, rtol=1e-5, atol=1e-7 * np.max(np.abs(fd)))
+
+
+@pytest.mark.parametrize(
+    "path, match",
+    [("aero.CQ1", "no field 'CQ1'"), ("tanks.3.capacity", "index below 1"), ("aero", "not a")],
+)
+def test_bad_symbolic_paths_name_the_path(path, match):
+    with pytest.raises(InputError, match=match):
+        AirshipModel(PARAMS, symbolic=[path])
+
+
+def test_unknown_free_parameter_lists_the_names():
+    with pytest.raises(InputError, match="unknown parameter 'CM9'.*'CM1'"):
+        free_parameters(PARAMS, ["CM9"])
+
+
+# ----------------------------------------------------------------------------- logs
+@pytest.fixture(scope="module")
+def cruise():
+    """20 s of cruise with an elevator and a rudder doublet (10 Hz)."""
+    model = AirshipModel(PARAMS)
+    x0 = model.hover_state()
+    x0[model.index("u")] = 20.0
+    t = np.linspace(0.0, 20.0, 201)
+    controls = {
+        "T_main": 20.0,
+        "delta_e": Table([0, 2, 4], [0.1, -0.1, 0.0], "previous"),
+        "delta_r": Table([8, 10, 12], [0.1, -0.1, 0.0], "previous"),
+    }
+    return model, simulate(model, x0, t, controls)
+
+
+def test_log_from_trajectory_adds_seeded_noise_of_the_stated_std(cruise):
+    model, traj = cruise
+    a = log_from_trajectory(traj, model, seed=3)
+    b = log_from_trajectory(traj, model, seed=3)
+    np.testing.assert_array_equal(a.measured["q"], b.measured["q"])
+    err = a.measured["u"] - traj["u"]
+    assert 0.8 * 0.05 < np.std(err) < 1.2 * 0.05
+    np.testing.assert_array_equal(a.commands["delta_e"], traj["delta_e"])
+    assert a.meta["initial_state"]["m_fuel_1"] == pytest.approx(1.97)
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".npz", ".parquet"])
+def test_log_files_round_trip(cruise, tmp_path, suffix):
+    if suffix == ".parquet":
+        pytest.importorskip("pyarrow")
+    model, traj = cruise
+    log = log_from_trajectory(traj, model, channels=("theta", "q", "alpha"), seed=1)
+    back = load_log(log.write(tmp_path / f"f{suffix}"))
+    np.testing.assert_array_equal(back.t, log.t)
+    np.testing.assert_array_equal(back.measured["alpha"], log.measured["alpha"])
+    assert back.noise_std == log.noise_std and back.commands.keys() == log.commands.keys()
+    assert back.meta["initial_state"] == log.meta["initial_state"]
+
+
+def test_csv_header_states_units(cruise, tmp_path):
+    model, traj = cruise
+    path = log_from_trajectory(traj, model, channels=("theta",)).write(tmp_path / "f.csv")
+    header = path.read_text().splitlines()[1]
+    assert header.startswith("t [s],T_main [N],") and header.endswith("theta [rad]")
+
+
+def _edit_csv(path, edit):
+    lines = path.read_text().splitlines()
+    edit(lines)
+    path.write_text("\n".join(lines) + "\n")
+
+
+@pytest.mark.parametrize(
+    "edit, match",
+    [
+        (lambda ls: ls.__setitem__(1, ls[1].replace("theta [rad]", "theta")), "'theta' has no unit"),
+        (lambda ls: ls.__setitem__(1, ls[1].replace("theta [rad]", "theta [deg]")), "in 'deg'"),
+        (lambda ls: ls.__setitem__(20, ",".join(ls[20].split(",")[:-1] + ["nan"])), "nan at"),
+        (lambda ls: ls.__setitem__(12, ls[11]), "time must increase"),
+        (lambda ls: ls.__delitem__(slice(30, 35)), "gap in time after t = 2.7"),
+    ],
+    ids=["unit missing", "wrong unit", "NaN", "time not increasing", "gap"],
+)
+def test_bad_log_files_are_one_line_errors(cruise, tmp_path, edit, match):
+    model, traj = cruise
+    path = log_from_trajectory(traj, model, channels=("theta",)).write(tmp_path / "f.csv")
+    _edit_csv(path, edit)
+    with pytest.raises(InputError, match=match) as exc:
+        load_log(path)
+    assert "\n" not in str(exc.value) and "f.csv" in str(exc.value)
+
+
+def test_channels_a_parameter_needs_must_be_measured(cruise):
+    model, traj = cruise
+    log = log_from_trajectory(traj, model, channels=("theta", "q"))
+    with pytest.raises(InputError, match="'CN4' needs a measured channel among"):
+        OutputErrorProblem(PARAMS, [log], ["CN4"])
+    with pytest.raises(InputError, match="'bias_r' needs a measured channel among \\['r'\\]"):
+        OutputErrorProblem(PARAMS, [log], ["bias_r"])
+    no_rudder = FlightLog(log.t, {"T_main": log.commands["T_main"]}, log.measured, log.noise_std)
+    with pytest.raises(InputError, match="lacks the command 'T_tail'"):
+        OutputErrorProblem(PARAMS, [no_rudder], ["CM4"])
+
+
+# ----------------------------------------------------------------------------- the fit
+@pytest.fixture(scope="module")
+def fit(cruise):
+    model, traj = cruise
+    log = log_from_trajectory(traj, model, seed=5)
+    start = with_values(PARAMS, {"CZ4": -0.07, "CM4": 0.16, "CN4": -0.1})
+    return identify([log], start, ["CZ4", "CM4", "CN4", "bias_q"])
+
+
+def test_fit_recovers_the_truth_within_its_intervals(fit):
+    assert fit.converged and fit.status == "Solve_Succeeded"
+    truth = {"CZ4": PARAMS.aero.CZ4, "CM4": PARAMS.aero.CM4, "CN4": PARAMS.aero.CN4, "bias_q": 0}
+    for name, value in truth.items():  # one seed: within 3 σ (99.7%); coverage: bench/
+        assert abs(fit.value(name) - value) < 3 * fit.std[fit.names.index(name)], name
+    assert fit.params.aero.CM4 == fit.value("CM4")
+    # the replay is within the noise: every channel's weighted RMS residual is about 1
+    assert all(0.85 < v < 1.15 for v in fit.rms[0].values())
+    np.testing.assert_allclose(np.diag(fit.corr), 1.0)
+
+
+def test_covariance_matches_the_scatter_of_the_normal_equations(fit):
+    """σ from (JᵀJ)⁻¹ agrees with a finite-difference sensitivity of the replay (the single-
+    shooting residuals) — an independent path to the same information."""
+    prob = fit.problem
+    w = fit.w
+    j = fit.names.index("CM4")
+    h = 1e-4
+    wp = w.copy()
+    wp[j] += h
+    wm = w.copy()
+    wm[j] -= h
+    # dependent node states follow the parameter only through continuity: re-solve it
+    sp = prob.solve(start=wp, fix={"CM4": (w[j] + h) * prob.scale[j]})
+    sm = prob.solve(start=wm, fix={"CM4": (w[j] - h) * prob.scale[j]})
+    curvature = (sp["cost"] + sm["cost"] - 2 * fit.cost) / (h * prob.scale[j]) ** 2
+    # profile curvature of the cost (½χ²) = 1/σ² of the parameter
+    assert curvature == pytest.approx(1 / fit.std[j] ** 2, rel=0.05)
+
+
+def test_parameter_the_flight_does_not_excite_is_reported(cruise):
+    """CL2 multiplies sin(beta)|sin(beta)|, a second-order term: with a small sideslip the data
+    cannot determine it, and the report says so."""
+    model, traj = cruise
+    log = log_from_trajectory(traj, model, seed=2)
+    res = identify([log], PARAMS, ["CM4", "CL2"])
+    rep = res.identifiability
+    assert "CL2" not in rep.identifiable and "CM4" in rep.identifiable
+    assert any("CL2" in comp for _, comp in rep.poorly_determined)
+    assert "CL2" in rep.report() and "does not determine" in rep.report()
+
+
+def test_identifiability_of_a_known_information_matrix():
+    F = np.diag([1e6, 1e4, 1.0])  # relative std 1e-3, 1e-2, 1
+    rep = identifiability(["a", "b", "c"], F, rel_tol=0.1)
+    assert rep.rank == 3 and rep.condition == pytest.approx(1e3)
+    assert rep.identifiable == ("a", "b") and rep.poorly_determined[0][0] == pytest.approx(1.0)
+    with pytest.raises(InputError, match="rel_tol"):
+        identifiability(["a"], np.eye(1), rel_tol=0)
+
+
+def test_a_fit_that_does_not_converge_raises_with_the_status(cruise, tmp_path):
+    model, traj = cruise
+    log = log_from_trajectory(traj, model, seed=5)
+    start = with_values(PARAMS, {"CM4": 0.2})
+    with pytest.raises(SolverError, match="Maximum_Iterations_Exceeded") as exc:
+        identify([log], start, ["CM4"], ipopt={"max_iter": 1})
+    assert exc.value.status == "Maximum_Iterations_Exceeded"
+    res = identify([log], start, ["CM4"], ipopt={"max_iter": 1}, allow_partial=True)
+    assert not res.converged and "NOT CONVERGED" in res.table()
+    write_report(res, tmp_path, plots=False)
+    assert (tmp_path / NOT_CONVERGED).exists() and not (tmp_path / FITTED).exists()
+    assert json.loads((tmp_path / "summary.json").read_text())["converged"] is False
+
+
+# ----------------------------------------------------------------------------- CLI
+def _cli(*args):
+    return subprocess.run(
+        [sys.executable, "-m", "airship_casadi", "identify", *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+def test_cli_fits_and_writes_the_report(cruise, tmp_path):
+    model, traj = cruise
+    log = log_from_trajectory(traj, model, channels=("theta", "q", "u", "w", "z"), seed=4)
+    path = log.write(tmp_path / "flight.npz")
+    out = tmp_path / "fit"
+    run = _cli(str(path), "--free", "CM4,CZ4", "--out", str(out), "--no-plots")
+    assert run.returncode == 0, run.stderr
+    assert "| CM4 |" in run.stdout and "Identifiability" in run.stdout
+    fitted = AirshipParams.load_toml(out / FITTED)
+    assert fitted.aero.CM4 == pytest.approx(PARAMS.aero.CM4, rel=0.05)
+    assert {"estimates.csv", "identifiability.md", "MANIFEST.json"} <= {
+        p.name for p in out.iterdir()
+    }
+
+
+def test_cli_bad_input_is_one_line(tmp_path):
+    bad = tmp_path / "x.csv"
+    bad.write_text("t,theta\n0,1\n")
+    run = _cli(str(bad), "--free", "CM4", "--out", str(tmp_path / "o"))
+    assert run.returncode == 2 and run.stderr.count("\n") == 1, run.stderr
+    assert "not a flight log" in run.stderr
+    run = _cli(str(bad), "--free", "CM4,XX", "--out", str(tmp_path / "o"))
+    assert run.returncode == 2 and run.stderr.count("\n") == 1
