@@ -93,7 +93,7 @@ def test_bad_symbolic_paths_name_the_path(path, match):
 
 
 def test_unknown_free_parameter_lists_the_names():
-    with pytest.raises(InputError, match="unknown parameter 'CM9'.*'CM1'"):
+    with pytest.raises(InputError, match=r"unknown parameter 'CM9'.*'CM1'"):
         free_parameters(PARAMS, ["CM9"])
 
 
@@ -153,7 +153,7 @@ def _edit_csv(path, edit):
 @pytest.mark.parametrize(
     "edit, match",
     [
-        (lambda ls: ls.__setitem__(1, ls[1].replace("theta [rad]", "theta")), "'theta' has no unit"),
+        (lambda ls: ls.__setitem__(1, ls[1].replace("theta [rad]", "theta")), "'theta' has no"),
         (lambda ls: ls.__setitem__(1, ls[1].replace("theta [rad]", "theta [deg]")), "in 'deg'"),
         (lambda ls: ls.__setitem__(20, ",".join(ls[20].split(",")[:-1] + ["nan"])), "nan at"),
         (lambda ls: ls.__setitem__(12, ls[11]), "time must increase"),
@@ -196,7 +196,7 @@ def test_fit_recovers_the_truth_within_its_intervals(fit):
     truth = {"CZ4": PARAMS.aero.CZ4, "CM4": PARAMS.aero.CM4, "CN4": PARAMS.aero.CN4, "bias_q": 0}
     for name, value in truth.items():  # one seed: within 3 σ (99.7%); coverage: bench/
         assert abs(fit.value(name) - value) < 3 * fit.std[fit.names.index(name)], name
-    assert fit.params.aero.CM4 == fit.value("CM4")
+    assert fit.value("CM4") == fit.params.aero.CM4
     # the replay is within the noise: every channel's weighted RMS residual is about 1
     assert all(0.85 < v < 1.15 for v in fit.rms[0].values())
     np.testing.assert_allclose(np.diag(fit.corr), 1.0)
@@ -275,7 +275,7 @@ def test_cli_fits_and_writes_the_report(cruise, tmp_path):
     assert run.returncode == 0, run.stderr
     assert "| CM4 |" in run.stdout and "Identifiability" in run.stdout
     fitted = AirshipParams.load_toml(out / FITTED)
-    assert fitted.aero.CM4 == pytest.approx(PARAMS.aero.CM4, rel=0.05)
+    assert abs(fitted.aero.CM4 / PARAMS.aero.CM4 - 1) < 0.05
     assert {"estimates.csv", "identifiability.md", "MANIFEST.json"} <= {
         p.name for p in out.iterdir()
     }

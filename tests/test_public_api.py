@@ -99,6 +99,15 @@ PUBLIC_MODULES = (
     "airship_casadi.studies.table",
     "airship_casadi.studies.executors",
     "airship_casadi.studies.run",
+    "airship_casadi.identify",
+    "airship_casadi.identify.log",
+    "airship_casadi.identify.parameters",
+    "airship_casadi.identify.problem",
+    "airship_casadi.identify.fit",
+    "airship_casadi.identify.uncertainty",
+    "airship_casadi.identify.design",
+    "airship_casadi.identify.sign",
+    "airship_casadi.identify.report",
 )
 
 #: Special methods that are part of a class's public interface and so must be documented.

@@ -49,6 +49,9 @@ class IdentificationResult:
         Start values, estimates and standard deviations (their units).
     cov, corr : numpy.ndarray
         Covariance and correlation matrices of the estimates.
+    information : numpy.ndarray
+        Fisher information of the estimates (their units, initial states eliminated, divided by
+        ``sigma2``): the inverse of ``cov`` where the data determines the parameters.
     units : tuple of str
         The parameters' units.
     sigma2 : float
@@ -85,6 +88,7 @@ class IdentificationResult:
     std: np.ndarray
     cov: np.ndarray
     corr: np.ndarray
+    information: np.ndarray
     units: tuple[str, ...]
     sigma2: float
     status: str
@@ -119,7 +123,7 @@ class IdentificationResult:
 
     def profile(self, name: str, points: int = 9, span: float = 3.0) -> Profile:
         """The profile likelihood of ``name`` (:func:`~airship_casadi.identify.uncertainty.profile`;
-        ``points`` values over ``± span`` standard deviations)."""
+        ``points`` values over ``span`` standard deviations either side)."""
         i = self._index(name)
         return profile(
             self.problem, self.w, self.cost, name, float(self.std[i]), self.sigma2, points, span
@@ -216,7 +220,7 @@ def identify(
     >>> t = np.arange(0.0, 20.05, 0.1)
     >>> log = log_from_trajectory(simulate(model, x0, t, {"T_main": 20.0}), model, seed=0)
     >>> fit = identify([log], with_values(truth, {"CX1": -0.1}), ["CX1"])
-    >>> fit.converged, abs(fit.value("CX1") - truth.aero.CX1) < 3 * fit.std[0]
+    >>> fit.converged, bool(abs(fit.value("CX1") - truth.aero.CX1) < 3 * fit.std[0])
     (True, True)
     """
     if noise not in NOISE_MODES:
@@ -254,6 +258,7 @@ def _result(problem: OutputErrorProblem, sol: dict, noise: str, rel_tol: float):
         std=std,
         cov=cov,
         corr=corr,
+        information=Fth / (sigma2 * np.outer(problem.scale, problem.scale)),
         units=tuple(p.unit for p in problem.free),
         sigma2=float(sigma2),
         status=sol["status"],

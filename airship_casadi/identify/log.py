@@ -414,7 +414,7 @@ def log_from_trajectory(
     >>> model = AirshipModel(AirshipParams.as500())
     >>> traj = simulate(model, model.hover_state(), np.linspace(0, 10, 101), {"T_main": 20.0})
     >>> log = log_from_trajectory(traj, model, channels=("theta", "q"), seed=1)
-    >>> log.period, log.noise_std["q"], sorted(log.commands)[:2]
+    >>> round(log.period, 9), log.noise_std["q"], sorted(log.commands)[:2]
     (0.1, 0.002, ['T_main', 'T_tail'])
     """
     if traj.partial:

@@ -272,12 +272,12 @@ class OutputErrorProblem:
             step = self._step(lg.period, channels, sigma, self._bias_matrix(list(channels)))
             S = ca.MX.sym(f"S_{len(flights)}", m.nx, K + 1)
             blocks.append(ca.vec(S))
-            U = np.vstack([lg.commands[n] for n in m.control_names])  # nu x (N+1)
+            cmd = np.vstack([lg.commands[n] for n in m.control_names])  # nu x (N+1), by sample
             Y = np.vstack([lg.measured[c] for c in channels])  # ny x (N+1)
             # the residual of sample 0 from the first node, then interval by interval
             meas = self._measure(channels)
             B = ca.DM(self._bias_matrix(list(channels)))
-            y0 = meas(S[:, 0], U[:, 0], self._model_params(th)) + B @ (th * ca.DM(self.scale))
+            y0 = meas(S[:, 0], cmd[:, 0], self._model_params(th)) + B @ (th * ca.DM(self.scale))
             # full intervals of M samples, then the rest (the last interval): in time order
             X_end, R_parts, first = [], [], 0
             for length, count in ((M, N // M), (N % M, 1)):
@@ -285,8 +285,10 @@ class OutputErrorProblem:
                     continue
                 F = step.mapaccum(f"interval{length}", length).map(count)
                 cols = np.arange(first, first + length * count)
-                X, R = F(S[:, first // M : first // M + count], U[:, cols], th, Y[:, cols + 1])
-                X_end.append(X[:, length - 1 :: length])
+                steps, R = F(
+                    S[:, first // M : first // M + count], cmd[:, cols], th, Y[:, cols + 1]
+                )
+                X_end.append(steps[:, length - 1 :: length])  # each interval's last step
                 R_parts.append(R)
                 first += length * count
             res_blocks.append(ca.vec(ca.horzcat((y0 - Y[:, 0]) / ca.DM(sigma), *R_parts)))
@@ -362,12 +364,20 @@ class OutputErrorProblem:
         ----------
         options : mapping, optional
             Ipopt options (without the ``ipopt.`` prefix) replacing the defaults
-            (``tol = 1e-8``, ``max_iter = 100``, silent).
+            (``tol = 1e-8``; ``acceptable_tol = 1e-5`` for 5 iterations in a row, which ends a
+            crawl along a direction the data hardly determines; ``max_iter = 100``; silent).
         """
         key = tuple(sorted((options or {}).items()))
         cache = self.__dict__.setdefault("_solvers", {})
         if key not in cache:
-            ipopt = {"tol": 1e-8, "max_iter": 100, "print_level": 0, "sb": "yes"}
+            ipopt = {
+                "tol": 1e-8,
+                "acceptable_tol": 1e-5,
+                "acceptable_iter": 5,
+                "max_iter": 100,
+                "print_level": 0,
+                "sb": "yes",
+            }
             ipopt.update(options or {})
             cache[key] = ca.nlpsol(
                 "output_error",
@@ -419,12 +429,14 @@ class OutputErrorProblem:
         return np.asarray(w[: self.n_free]) * self.scale
 
     def node_states(self, w: np.ndarray, flight: int) -> np.ndarray:
-        """The node states of flight ``flight`` in ``w``, shape ``(nx, nodes)``."""
+        """The node states of flight ``flight`` (index) in the decision vector ``w``, shape
+        ``(nx, nodes)``."""
         fl = self.flights[flight]
         return np.asarray(w[fl.var]).reshape((self.model.nx, -1), order="F")
 
     def weighted_residuals(self, w: np.ndarray, flight: int) -> np.ndarray:
-        """The residuals ``(h + b − y) / σ`` of flight ``flight``, shape ``(channels, samples)``."""
+        """The residuals ``(h + b − y) / σ`` of flight ``flight`` at the decision vector ``w``,
+        shape ``(channels, samples)``."""
         fl = self.flights[flight]
         r = np.asarray(self.residuals(w)).ravel()[fl.res]
         return r.reshape((len(fl.channels), -1), order="F")

@@ -92,8 +92,9 @@ def fisher_information(problem: OutputErrorProblem, w: np.ndarray) -> tuple[np.n
 
 def covariance(Fth: np.ndarray, sigma2: float, scale: np.ndarray) -> np.ndarray:
     """The covariance of the parameters (their units) from the scaled information ``Fth`` and the
-    residual variance ``sigma2``: ``σ² D F⁺ D`` (pseudo-inverse; a direction without information
-    makes its parameters' variances infinite).
+    residual variance ``sigma2``: ``σ² D F⁺ D`` (pseudo-inverse below ``1e-14`` of the largest
+    eigenvalue; a direction without information makes the variances of the parameters with a
+    component above 0.05 in it infinite).
 
     Parameters
     ----------
@@ -105,11 +106,12 @@ def covariance(Fth: np.ndarray, sigma2: float, scale: np.ndarray) -> np.ndarray:
         The parameters' scales.
     """
     lam, V = np.linalg.eigh(Fth)
-    keep = lam > 1e-12 * max(lam.max(), 1e-300)
+    keep = lam > 1e-14 * max(lam.max(), 1e-300)  # below: round-off of the information
     C = (V[:, keep] / lam[keep]) @ V[:, keep].T
     C = sigma2 * C * np.outer(scale, scale)
-    for v in V[:, ~keep].T:  # no information along v: its parameters are undetermined
-        C[np.abs(v) > 1e-6, np.abs(v) > 1e-6] = np.inf
+    for v in V[:, ~keep].T:  # no information along v: the parameters in it are undetermined
+        big = np.abs(v) > 0.05
+        C[np.ix_(big, big)] = np.inf
     return C
 
 
