@@ -2,7 +2,8 @@
 
 * **time** — 8 coefficients (:data:`FREE`) fitted to three flights (an elevator 3-2-1-1, a rudder
   doublet, both of them) of ``--duration`` seconds (600 s by default) at 10 Hz; target: <= 10 s.
-  Reported: the problem build and the Ipopt solve, separately.
+  Reported: the problem build and the Ipopt solve, separately, wall-clock and CPU time of this
+  process (on a shared machine the CPU time is the figure to compare with the target).
 * **coverage** — ``--seeds`` hidden truths, each free coefficient of the AS500 scaled by
   ``1 + U(−0.3, 0.3)`` (seeded), flown (the ``combined`` manoeuvre, ``--coverage-duration``
   seconds) with the default sensor noise, fitted from the nominal AS500; counted: the truth
@@ -49,13 +50,16 @@ def bench_time(duration: float) -> dict:
     nominal = AirshipParams.as500()
     truth = perturbed(nominal, 0)
     logs = [manoeuvre_flight(truth, name, duration, seed=k) for k, name in enumerate(FLIGHTS)]
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     prob = OutputErrorProblem(nominal, logs, FREE)
-    build = time.perf_counter() - t0
+    build, build_cpu = time.perf_counter() - t0, time.process_time() - c0
+    c0 = time.process_time()
     sol = prob.solve()
     return {
         "samples": sum(lg.t.size for lg in logs),
         "build_s": build,
+        "build_cpu": build_cpu,
+        "solve_cpu": time.process_time() - c0,
         "solve_s": sol["seconds"],
         "iterations": sol["iterations"],
         "status": sol["status"],
@@ -80,6 +84,7 @@ def bench_coverage(seeds: int, duration: float) -> dict:
             if not ok:
                 misses[name] = misses.get(name, 0) + 1
         rms.append(max(fit.rms[0].values()))
+        print(f"coverage: seed {seed}: {inside}/{total} so far ({fit.status})", flush=True)
     return {"inside": inside, "total": total, "misses": misses, "worst_rms": max(rms)}
 
 
@@ -106,9 +111,10 @@ def main() -> None:
         r = bench_time(args.duration)
         print(
             f"time: 8 coefficients, 3 x {args.duration:g} s at 10 Hz ({r['samples']} samples): "
-            f"build {r['build_s']:.1f} s, solve {r['solve_s']:.1f} s ({r['iterations']} "
+            f"build {r['build_s']:.1f} s wall ({r['build_cpu']:.1f} s CPU), solve "
+            f"{r['solve_s']:.1f} s wall ({r['solve_cpu']:.1f} s CPU; {r['iterations']} "
             f"iterations, {r['status']}); target solve <= 10 s: "
-            f"{'met' if r['solve_s'] <= 10 else 'NOT met'}",
+            f"{'met' if r['solve_cpu'] <= 10 else 'NOT met'} (CPU time: the machine is shared)",
             flush=True,
         )
     if args.only in (None, "coverage"):

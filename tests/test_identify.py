@@ -289,3 +289,46 @@ def test_cli_bad_input_is_one_line(tmp_path):
     assert "not a flight log" in run.stderr
     run = _cli(str(bad), "--free", "CM4,XX", "--out", str(tmp_path / "o"))
     assert run.returncode == 2 and run.stderr.count("\n") == 1
+
+
+# ----------------------------------------------------------------------------- experiments
+def test_rudder_doublet_is_the_manoeuvre_that_determines_the_rudder_moment():
+    from airship_casadi.identify.design import compare_manoeuvres, format_design
+
+    rows = compare_manoeuvres(PARAMS, ["CN4"], ("elevator_doublet", "rudder_doublet"), 20.0)
+    assert [r.manoeuvre for r in rows] == ["rudder_doublet", "elevator_doublet"]
+    assert rows[0].rel_std["CN4"] < 0.05 < rows[1].rel_std["CN4"]
+    assert "Fly: rudder_doublet" in format_design(rows)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("generating", ["figures", "printed"])
+def test_sign_experiment_recovers_the_generating_reading(generating):
+    from airship_casadi.identify.sign import sign_experiment
+
+    out = sign_experiment(generating, seed=1, duration=40.0)
+    assert out.correct and out.log10_odds > 10
+    # the rudder: 1.44 m ahead of the CV under "figures", aft under "printed"
+    x, s = out.rudder_cp
+    assert abs(abs(x) - 1.436) < 3 * s and (x > 0) == (generating == "figures")
+
+
+@pytest.mark.slow
+def test_intervals_cover_a_perturbed_truth():
+    """A few seeds of the coverage study (bench/bench_identify.py runs 50): the hidden truth,
+    every free coefficient scaled by 1 + U(-0.3, 0.3), inside the 95% intervals."""
+    from airship_casadi.identify.design import manoeuvre_flight
+
+    free = ("CZ4", "CM4", "CY4", "CN4")
+    inside = total = 0
+    for seed in range(4):
+        rng = np.random.default_rng(seed)
+        truth = with_values(
+            PARAMS, {n: getattr(PARAMS.aero, n) * (1 + rng.uniform(-0.3, 0.3)) for n in free}
+        )
+        fit = identify([manoeuvre_flight(truth, "combined", 30.0, seed=seed)], PARAMS, free)
+        for n in fit.identifiability.identifiable:
+            lo, hi = fit.interval(n)
+            inside += lo <= getattr(truth.aero, n) <= hi
+            total += 1
+    assert total == 16 and inside >= 14

@@ -35,7 +35,7 @@ from ..simulation import simulate
 from ..trim import Trimmer
 from .log import DEFAULT_CHANNELS, FlightLog, log_from_trajectory
 from .problem import OutputErrorProblem
-from .uncertainty import fisher_information
+from .uncertainty import covariance, fisher_information
 
 __all__ = [
     "MANOEUVRES",
@@ -157,7 +157,8 @@ class DesignRow:
     min_eig : float
         Smallest eigenvalue of ``F`` (E-criterion).
     rel_std : dict
-        Relative standard deviation of each parameter (``sqrt(diag F⁻¹)``).
+        Relative standard deviation of each parameter (``sqrt(diag F⁻¹)``; ``inf`` where the
+        manoeuvre gives no information on it).
     """
 
     manoeuvre: str
@@ -203,7 +204,7 @@ def compare_manoeuvres(
         lam = np.linalg.eigvalsh(F)
         with np.errstate(divide="ignore"):
             det = float(np.sum(np.log10(np.clip(lam, 1e-300, None))))
-        rel = np.sqrt(np.diag(np.linalg.pinv(F, hermitian=True)))
+        rel = np.sqrt(np.diag(covariance(F, 1.0, np.ones(len(free)))))  # inf: no information
         rows.append(DesignRow(name, det, float(lam.min()), dict(zip(prob.names, rel))))
     rows.sort(key=lambda r: (r.log10_det, r.min_eig), reverse=True)
     return rows
