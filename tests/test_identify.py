@@ -202,9 +202,9 @@ def test_fit_recovers_the_truth_within_its_intervals(fit):
     np.testing.assert_allclose(np.diag(fit.corr), 1.0)
 
 
-def test_covariance_matches_the_scatter_of_the_normal_equations(fit):
-    """σ from (JᵀJ)⁻¹ agrees with a finite-difference sensitivity of the replay (the single-
-    shooting residuals) — an independent path to the same information."""
+def test_sigma_matches_the_curvature_of_the_profile_cost(fit):
+    """σ from the Gauss–Newton information agrees with the curvature of the cost re-minimised
+    with CM4 held either side of its estimate — an independent path to the same number."""
     prob = fit.problem
     w = fit.w
     j = fit.names.index("CM4")
@@ -213,7 +213,7 @@ def test_covariance_matches_the_scatter_of_the_normal_equations(fit):
     wp[j] += h
     wm = w.copy()
     wm[j] -= h
-    # dependent node states follow the parameter only through continuity: re-solve it
+    # everything else (other parameters, initial and node states) re-fitted at each value
     sp = prob.solve(start=wp, fix={"CM4": (w[j] + h) * prob.scale[j]})
     sm = prob.solve(start=wm, fix={"CM4": (w[j] - h) * prob.scale[j]})
     curvature = (sp["cost"] + sm["cost"] - 2 * fit.cost) / (h * prob.scale[j]) ** 2
