@@ -364,7 +364,7 @@ class OutputErrorProblem:
         ----------
         options : mapping, optional
             Ipopt options (without the ``ipopt.`` prefix) replacing the defaults
-            (``tol = 1e-8``; ``acceptable_tol = 1e-5`` for 5 iterations in a row, which ends a
+            (``tol = 1e-8``; ``acceptable_tol = 1e-4`` for 5 iterations in a row, which ends a
             crawl along a direction the data hardly determines; ``max_iter = 100``; silent).
         """
         key = tuple(sorted((options or {}).items()))
@@ -372,7 +372,7 @@ class OutputErrorProblem:
         if key not in cache:
             ipopt = {
                 "tol": 1e-8,
-                "acceptable_tol": 1e-5,
+                "acceptable_tol": 1e-4,
                 "acceptable_iter": 5,
                 "max_iter": 100,
                 "print_level": 0,
