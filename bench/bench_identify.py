@@ -93,7 +93,17 @@ def bench_sign(seeds: int, duration: float) -> dict:
     for gen in ("figures", "printed"):
         for seed in range(seeds):
             out = sign_experiment(gen, seed=seed, duration=duration)
-            rows.append((gen, seed, out.recovered, out.log10_odds, out.elevator_cp, out.rudder_cp))
+            rows.append(
+                (
+                    gen,
+                    seed,
+                    out.recovered,
+                    out.log10_odds,
+                    out.elevator_cp,
+                    out.rudder_cp,
+                    out.fit.status,
+                )
+            )
     return {"rows": rows, "all": all(r[0] == r[2] for r in rows)}
 
 
@@ -129,10 +139,10 @@ def main() -> None:
         )
     if args.only in (None, "sign"):
         r = bench_sign(args.seeds, 40.0)
-        for gen, seed, rec, odds, e, ru in r["rows"]:
+        for gen, seed, rec, odds, e, ru, status in r["rows"]:
             print(
                 f"sign: {gen} seed {seed}: recovered {rec}, log10 odds {odds:.4g}, elevator cp "
-                f"{e[0]:+.3f} ± {e[1]:.3f} m, rudder cp {ru[0]:+.3f} ± {ru[1]:.3f} m"
+                f"{e[0]:+.3f} ± {e[1]:.3f} m, rudder cp {ru[0]:+.3f} ± {ru[1]:.3f} m ({status})"
             )
         print(f"sign: generating reading recovered in every seed: {r['all']}", flush=True)
 
