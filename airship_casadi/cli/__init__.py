@@ -27,6 +27,7 @@ SUBCOMMANDS: dict[str, str] = {
     "control": "closed-loop control of the cruise through the fuel burn (LQR, scheduled LQR, NMPC)",
     "study": "parameter study over a grid or a random sample (local processes or Dask)",
     "export": "export the airship for other tools (an FMU, a controller in C)",
+    "identify": "fit model parameters to flight logs, with their uncertainty",
 }
 
 
