@@ -131,7 +131,7 @@ class Identifiability:
         Largest over smallest singular value (``inf`` if rank-deficient).
     poorly_determined : tuple of (float, dict)
         Each direction whose relative standard deviation exceeds ``rel_tol``: that deviation and
-        the parameters in it (name -> component, |component| >= 0.2).
+        the parameters in it (name -> component, components of magnitude >= 0.2).
     rel_tol : float
         The threshold used.
     """
