@@ -49,13 +49,15 @@ __all__ = [
     "flow_angles",
     "smooth_abs",
     "parameter_value",
+    "OUTPUT_DESCRIPTIONS",
     "FUEL_ROUNDOFF",
     "FLOW_ROUNDOFF",
 ]
 
-#: Names and shapes of the derived outputs (``AirshipModel.outputs``), per tank j for the last
-#: three.
-_OUTPUT_DOC = {
+#: What each derived output is (``AirshipModel.outputs``), with its unit and shape, in the
+#: order of :attr:`AirshipModel.output_names` (``air_flow`` only with ballonets; k tanks);
+#: their units alone are :data:`~airship_casadi.layout.OUTPUT_UNITS`.
+OUTPUT_DESCRIPTIONS: dict[str, str] = {
     "airspeed": "V_a = |U_A| (m/s)",
     "alpha": "angle of attack atan2(w, u) (rad)",
     "beta": "sideslip atan2(v, sqrt(u^2 + w^2)) (rad)",
@@ -349,7 +351,7 @@ class AirshipModel:
         self.hull_gradient = HullGradient.of(hull_gradient, params)
         self.layout: SystemLayout = system_layout(params, self.hull_gradient is not None)
         self.output_names: tuple[str, ...] = tuple(
-            n for n in _OUTPUT_DOC if n != "air_flow" or params.n_ballonets
+            n for n in OUTPUT_DESCRIPTIONS if n != "air_flow" or params.n_ballonets
         )
         self.parameter_names: tuple[str, ...] = tuple(symbolic)
         if len(set(self.parameter_names)) != len(self.parameter_names):
@@ -423,15 +425,25 @@ class AirshipModel:
         ``self`` if it already is."""
         if not self.time_varying_mass:
             return self
-        return AirshipModel(
-            self.params,
-            time_varying_mass=False,
+        return self._variant(time_varying_mass=False)
+
+    def with_symbolic(self, symbolic: Sequence[str]) -> AirshipModel:
+        """The same airship and term switches with the parameters at the paths ``symbolic``
+        left symbolic (see the ``symbolic`` parameter of the class; ``()``: the numeric
+        model)."""
+        return self._variant(symbolic=tuple(symbolic))
+
+    def _variant(self, **changes) -> AirshipModel:
+        """A model with this one's parameters and options, ``changes`` applied."""
+        options = dict(
+            time_varying_mass=self.time_varying_mass,
             with_gravity=self.with_gravity,
             with_aerodynamics=self.with_aerodynamics,
             with_added_mass=self.with_added_mass,
             hull_gradient=self.hull_gradient,
             symbolic=self.parameter_names,
         )
+        return AirshipModel(self.params, **{**options, **changes})
 
     # ------------------------------------------------------------------ building blocks
     def _gate(self, level):

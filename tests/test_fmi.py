@@ -155,7 +155,8 @@ def test_model_description_names_every_variable_with_units(fmus, interface):
     ids=["as500", "frozen-fuel", "hull-gradient", "two-tanks", "ballonets", "twin"],
 )
 def test_the_generated_functions_are_the_models(model):
-    """At the nominal parameters fmu_eval is model.f and model.outputs, at random points."""
+    """At the nominal parameters fmu_eval is model.f and model.outputs at random points, to
+    round-off (its graph merges their common terms), and it reads the parameters."""
     interface = FmuInterface(model)
     fmu_eval, _ = interface.functions
     rng = np.random.default_rng(7)
@@ -163,12 +164,15 @@ def test_the_generated_functions_are_the_models(model):
         x = model.hover_state() + rng.normal(0.0, 0.3, model.nx)
         u, w = rng.normal(0.0, 1.0, model.nu), rng.normal(0.0, 1.0, model.nw)
         xdot, y = fmu_eval(x, np.r_[u, w], interface.parameter_values)
-        np.testing.assert_array_equal(
-            np.asarray(xdot).ravel(), np.asarray(model.f(x, u, w)).ravel()
-        )
+        exact = np.asarray(model.f(x, u, w)).ravel()
+        np.testing.assert_allclose(np.asarray(xdot).ravel(), exact, rtol=1e-14, atol=1e-16)
         out = model.outputs(x, u, w)
         flat = np.concatenate([np.asarray(o).ravel(order="F") for o in out])
-        np.testing.assert_array_equal(np.asarray(y).ravel(), flat)
+        np.testing.assert_allclose(np.asarray(y).ravel(), flat, rtol=1e-14, atol=1e-16)
+    heavier = interface.parameter_values.copy()
+    heavier[[v.name for v in interface.of_kind("parameter")].index("rigid_mass")] *= 1.1
+    xdot, y = fmu_eval(x, np.r_[u, w], heavier)
+    assert not np.allclose(np.asarray(xdot).ravel(), exact)
 
 
 # ----------------------------------------------------------------------------- simulation

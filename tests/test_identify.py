@@ -66,6 +66,21 @@ def test_symbolic_model_equals_the_numeric_one_at_the_values(moving_state):
     np.testing.assert_array_equal(sym.parameter_values, [parameter_value(PARAMS, p) for p in PATHS])
 
 
+def test_with_symbolic_keeps_the_term_switches(moving_state):
+    """The variant the FMU export builds its Functions from: same airship and switches, the
+    given paths symbolic (top-level scalars too); ``()`` gives back the numeric model."""
+    x, u = moving_state
+    base = AirshipModel(PARAMS, with_aerodynamics=False, time_varying_mass=False)
+    sym = base.with_symbolic(["rigid_mass", "air_density", "engines.0.burn_rate"])
+    assert (sym.with_aerodynamics, sym.time_varying_mass) == (False, False)
+    assert sym.parameter_names == ("rigid_mass", "air_density", "engines.0.burn_rate")
+    np.testing.assert_allclose(sym.xdot(x, u), base.xdot(x, u), rtol=1e-13, atol=1e-15)
+    heavier = sym.f(x, u, np.zeros(sym.nw), sym.parameter_values * [1.1, 1.0, 1.0])
+    assert not np.allclose(np.asarray(heavier).ravel(), base.xdot(x, u))  # the symbol is read
+    numeric = sym.with_symbolic(())
+    assert numeric.f.n_in() == 3 and numeric.f.n_instructions() == base.f.n_instructions()
+
+
 @pytest.mark.parametrize("name", ["CM4", "rigid_cm_z", "added_mass_q", "burn_rate_main"])
 def test_symbolic_parameter_derivative_matches_a_rebuilt_model(moving_state, name):
     """d xdot / d p by AD of the symbolic model against a finite difference of numeric models

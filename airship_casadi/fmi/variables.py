@@ -14,18 +14,18 @@ Names, units and descriptions come from :mod:`airship_casadi.layout` (states, co
 from the model's outputs; nothing is addressed by a numeric offset: every block of value
 references is laid out in the order of its layout.
 
-Tunable parameters. The SX model holds the airship's parameters as constants. The FMU builds the
-same equations (:meth:`AirshipModel._build`, the model's one derivation) once more with a few
-scalar parameters replaced by symbols, which become the Function input ``p``: the rigid mass, the
-air density, the nineteen aerodynamic coefficients and each engine's burn rate
-(:data:`TUNABLE_SCALARS`). At their nominal values the result equals ``model.f`` exactly (a test
-checks it); every other parameter (geometry, inertia, tanks, gravity, added masses …) is fixed at
-export.
+Tunable parameters. The SX model holds the airship's parameters as constants. The FMU takes the
+same model with a few scalar parameters left symbolic (:meth:`AirshipModel.with_symbolic`, the
+mechanism parameter estimation uses too), whose input ``p`` becomes the Function input ``p``: the
+rigid mass, the air density (:data:`TUNABLE_SCALARS`), the nineteen aerodynamic coefficients and
+each engine's burn rate (:attr:`FmuInterface.parameter_paths`). ``fmu_eval`` merges the terms the
+dynamics and the outputs share (706 SX instructions for the AS500, the dynamics alone 744). At
+the nominal values the result equals ``model.f`` to round-off (a test checks it); every other
+parameter (geometry, inertia, tanks, gravity, added masses …) is fixed at export.
 """
 
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -34,7 +34,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..layout import OUTPUT_UNITS
-from ..model import _OUTPUT_DOC, AirshipModel
+from ..model import OUTPUT_DESCRIPTIONS, AirshipModel, parameter_value
 from ..params import AERO_NAMES, AirshipParams
 from ..settings import IntegratorOptions
 
@@ -184,7 +184,12 @@ class FmuInterface:
         self.model = model
         self.x0 = model.hover_state() if x0 is None else model.check_state(x0)
         lay = model.layout
-        self.parameters = self._parameter_rows(model.params)
+        rows = self._parameter_rows(model.params)
+        #: (FMI name, unit, description, (minimum, strict)) of each tunable parameter.
+        self.parameters: tuple[tuple, ...] = tuple(r[:2] + r[3:] for r in rows)
+        #: Their paths in the parameters (:func:`~airship_casadi.model.parameter_value`), in
+        #: input order: the ``symbolic`` of the model the Functions are built from.
+        self.parameter_paths: tuple[str, ...] = tuple(r[2] for r in rows)
         out: list[Variable] = [Variable("time", 0, "time", "s", "simulation time")]
 
         def add(kind, name, unit, description, start=None, state=None, bound=(None, False)):
@@ -206,10 +211,11 @@ class FmuInterface:
         for i, name in enumerate(model.output_names):
             shape = (fn.size1_out(i), fn.size2_out(i))
             for entry, what in _entries(name, shape, model.params):
-                text = f"{_OUTPUT_DOC[name]}: {what}" if what else _OUTPUT_DOC[name]
+                doc = OUTPUT_DESCRIPTIONS[name]
+                text = f"{doc}: {what}" if what else doc
                 add("output", entry, OUTPUT_UNITS[name], text)
-        for name, unit, description, value, bound in self.parameters:
-            add("parameter", name, unit, description, value, bound=bound)
+        for (name, unit, description, bound), value in zip(self.parameters, self.parameter_values):
+            add("parameter", name, unit, description, float(value), bound=bound)
         add(
             "parameter",
             STEP_NAME,
@@ -251,55 +257,30 @@ class FmuInterface:
     # ------------------------------------------------------------------ parameters
     @staticmethod
     def _parameter_rows(params: AirshipParams) -> list[tuple]:
-        """(name, unit, description, value, (minimum, strict)) of every tunable parameter, in
+        """(FMI name, unit, path, description, (minimum, strict)) of every tunable parameter, in
         input order; the bounds are those of :class:`~airship_casadi.params.AirshipParams`."""
-        rows = [(n, u, d, float(getattr(params, n)), (0.0, True)) for n, u, d in TUNABLE_SCALARS]
+        rows = [(n, u, n, d, (0.0, True)) for n, u, d in TUNABLE_SCALARS]
         for name in AERO_NAMES:
             force = name[1] in "XYZ"
-            rows.append(
-                (
-                    f"aero.{name}",
-                    "m^2" if force else "m^3",
-                    f"dimensional {'force' if force else 'moment'} coefficient {name} of Eq. (42)",
-                    float(getattr(params.aero, name)),
-                    (None, False),
-                )
-            )
+            what = f"dimensional {'force' if force else 'moment'} coefficient {name} of Eq. (42)"
+            unit = "m^2" if force else "m^3"
+            rows.append((f"aero.{name}", unit, f"aero.{name}", what, (None, False)))
         for i, e in enumerate(params.engines):
             rows.append(
                 (
                     f"engines[{i + 1}].burn_rate",
                     "kg/(N s)",
+                    f"engines.{i}.burn_rate",
                     f"fuel flow per unit thrust of engine {e.name!r}",
-                    float(e.burn_rate),
                     (0.0, False),
                 )
             )
-        return [(n, modelica_unit(u), d, v, b) for n, u, d, v, b in rows]
-
-    def _symbolic_params(self) -> tuple[AirshipParams, ca.SX]:
-        """A copy of the parameters whose tunable scalars are SX symbols, and those symbols."""
-        prm = self.model.params
-        syms = {row[0]: ca.SX.sym(row[0]) for row in self.parameters}
-        aero = copy.copy(prm.aero)
-        for name in AERO_NAMES:
-            object.__setattr__(aero, name, syms[f"aero.{name}"])
-        engines = []
-        for i, e in enumerate(prm.engines):
-            engine = copy.copy(e)
-            object.__setattr__(engine, "burn_rate", syms[f"engines[{i + 1}].burn_rate"])
-            engines.append(engine)
-        sym = copy.copy(prm)
-        for name, _, _ in TUNABLE_SCALARS:
-            object.__setattr__(sym, name, syms[name])
-        object.__setattr__(sym, "aero", aero)
-        object.__setattr__(sym, "engines", tuple(engines))
-        return sym, ca.vertcat(*syms.values())
+        return [(n, modelica_unit(u), *rest) for n, u, *rest in rows]
 
     @property
     def parameter_values(self) -> np.ndarray:
         """The nominal values of the tunable parameters (the model's)."""
-        return np.array([row[3] for row in self.parameters])
+        return np.array([parameter_value(self.model.params, p) for p in self.parameter_paths])
 
     # ------------------------------------------------------------------ Functions
     @cached_property
@@ -308,12 +289,12 @@ class FmuInterface:
         m = self.model
         x = ca.SX.sym("x", m.nx)
         v = ca.SX.sym("v", m.nu + m.nw)
-        sym_params, p = self._symbolic_params()
-        symbolic = copy.copy(m)
-        symbolic.params = sym_params
+        p = ca.SX.sym("p", len(self.parameter_paths))
+        symbolic = m.with_symbolic(self.parameter_paths)
         u, w = ca.vertsplit(v, [0, m.nu, m.nu + m.nw])
-        xdot, outputs = symbolic._build(x, u, w)
-        y = ca.vertcat(*(ca.vec(outputs[n]) for n in m.output_names))
+        y = ca.vertcat(*(ca.vec(o) for o in symbolic.outputs(x, u, w, p)))
+        # one graph: the two Functions' shared terms (flow angles, masses, CM ...) merged
+        xdot, y = ca.cse([symbolic.f(x, u, w, p), y])
         # dense outputs: the C code reads every entry (structural zeros included)
         fmu_eval = ca.Function(
             "fmu_eval", [x, v, p], [ca.densify(xdot), ca.densify(y)], ["x", "v", "p"], ["xdot", "y"]
