@@ -53,6 +53,14 @@ class Child:
     lines: list[tuple[float, str]] = field(default_factory=list)
     out_bytes: int = 0
 
+    def _start(self):
+        """In the child before it runs: SIGINT handled as at a terminal (a parent that ignores
+        it, e.g. a shell running this suite in the background, would pass SIG_IGN on, and the
+        command rightly leaves an ignored SIGINT ignored), then the test's own ``preexec``."""
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+        if self.preexec is not None:
+            self.preexec()
+
     def __post_init__(self):
         env = dict(os.environ, AIRSHIP_CASADI_READY_LINES="1", PYTHONPATH=str(ROOT))
         self.t0 = time.monotonic()
@@ -62,7 +70,7 @@ class Child:
             env=env,
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
-            preexec_fn=self.preexec,
+            preexec_fn=self._start,
         )
         self._readers = [
             threading.Thread(target=self._read_err, daemon=True),
@@ -304,6 +312,15 @@ def test_a_signal_pending_before_the_handler_exists_is_obeyed(tmp_path):
 
 
 # ----------------------------------------------------------------------------- in this process
+@pytest.fixture(autouse=True)
+def python_sigint_handler():
+    """This process with Python's own SIGINT handler, as at a terminal, whatever the parent left
+    (a SIGINT ignored by the parent stays ignored, and the command line then installs nothing)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
 @contextlib.contextmanager
 def pending_interrupt():
     """The command line's handler installed and a SIGINT already received (inside a deferred
@@ -428,10 +445,27 @@ def test_a_stopped_pool_ends_its_workers_at_once():
 
     pool = process_pool(2)
     futures = [pool.submit(time.sleep, 30) for _ in range(2)]
-    procs = list(pool._processes.values())
+    pids = [p.pid for p in pool._processes.values()]
     start = time.monotonic()
     _stop(pool)
-    for p in procs:
-        p.join(timeout=5)
-    assert not any(p.is_alive() for p in procs) and time.monotonic() - start < 5
+    # asked of the system, not of the Process objects: the pool's own thread reaps its workers,
+    # and a Process whose child someone else reaped reports itself alive
+    while any(_running(pid) for pid in pids) and time.monotonic() - start < 5:
+        time.sleep(0.02)
+    assert not any(_running(pid) for pid in pids) and time.monotonic() - start < 5
     assert all(f.done() for f in futures)
+
+
+def _running(pid: int) -> bool:
+    """Whether the process ``pid`` exists and is no zombie (Linux ``/proc``; elsewhere: exists)."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+    except OSError:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        return True
