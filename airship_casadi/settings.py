@@ -25,6 +25,7 @@ from .errors import InputError
 
 __all__ = [
     "IntegratorOptions",
+    "rk4_step",
     "CodegenOptions",
     "METHODS",
     "DEFAULT_FLAGS",
@@ -170,3 +171,36 @@ class CodegenOptions:
 CodegenLike = CodegenOptions | bool | str
 #: What an ``integrator=`` argument accepts.
 IntegratorLike = IntegratorOptions | Mapping[str, Any] | None
+
+
+def rk4_step(f, x, h):
+    """One classical RK4 step of ``ẋ = f(x, s)`` over ``h``: the state after the step.
+
+    The one RK4 formula of the package (the simulator's ``"rk4"`` method, multiple shooting,
+    identification, the exported plant). ``s`` is the fraction of the step at which ``f`` is
+    evaluated (0, 1/2 or 1), for right-hand sides that depend on the time or the wind there.
+
+    Parameters
+    ----------
+    f : callable
+        ``f(x, s)``, the state derivative (same type as ``x``).
+    x : float, numpy.ndarray or CasADi expression
+        The state at the start of the step.
+    h : float or CasADi expression
+        The step (s).
+
+    Returns
+    -------
+    Same type as ``x``
+        The state at the end of the step.
+
+    Examples
+    --------
+    >>> rk4_step(lambda x, s: -x, 1.0, 0.1)  # exp(-0.1) = 0.904837418...
+    0.9048375
+    """
+    k1 = f(x, 0.0)
+    k2 = f(x + h / 2 * k1, 0.5)
+    k3 = f(x + h / 2 * k2, 0.5)
+    k4 = f(x + h * k3, 1.0)
+    return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)

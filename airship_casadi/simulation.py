@@ -53,7 +53,7 @@ from .codegen import compiled
 from .errors import InputError, SolverError
 from .model import FLOW_ROUNDOFF, AirshipModel
 from .schedules import ControlSchedule
-from .settings import CodegenLike, CodegenOptions, IntegratorLike, IntegratorOptions
+from .settings import CodegenLike, CodegenOptions, IntegratorLike, IntegratorOptions, rk4_step
 from .trajectory import Trajectory
 from .wind_field import WindField, as_field
 from .wind_input import wind_input
@@ -214,13 +214,9 @@ class Simulator:
             q = ca.SX.sym("q", 3 + m.nu)
             p = ca.SX.sym("p", nc + wind.params().size)
             ti, dt, tb, u_pc = q[0], q[1], q[2], q[3:]
-            f = lambda xx, tt: rhs(xx, tt, tb, u_pc, p[:nc], p[nc:])  # noqa: E731
-            k1 = f(x, ti)
-            k2 = f(x + dt / 2 * k1, ti + dt / 2)
-            k3 = f(x + dt / 2 * k2, ti + dt / 2)
-            k4 = f(x + dt * k3, ti + dt)
+            f = lambda xx, s: rhs(xx, ti + s * dt, tb, u_pc, p[:nc], p[nc:])  # noqa: E731
             return self._compiled(
-                ca.Function("rk4_step", [x, q, p], [x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)]),
+                ca.Function("rk4_step", [x, q, p], [rk4_step(f, x, dt)]),
                 with_jacobian=False,
             )
 

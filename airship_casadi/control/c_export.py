@@ -34,7 +34,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..outputs import OutputFolder
-from ..settings import IntegratorOptions
+from ..settings import IntegratorOptions, rk4_step
 from ..validation import positive
 from ..version import __version__
 from .loop import DEFAULT_TS
@@ -61,14 +61,9 @@ def _plant_source(task: CruiseTask, folder: Path) -> dict[str, int]:
     x, u, h = ca.SX.sym("x", m.nx), ca.SX.sym("u", m.nu), ca.SX.sym("h")
     w = ca.DM.zeros(m.nw)
 
-    def f(xx):
-        return m.f(xx, u, w)
-
-    k1 = f(x)
-    k2 = f(x + h / 2 * k1)
-    k3 = f(x + h / 2 * k2)
-    k4 = f(x + h * k3)
-    step = ca.Function("airship_plant_step", [x, u, h], [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
+    step = ca.Function(
+        "airship_plant_step", [x, u, h], [rk4_step(lambda xx, _s: m.f(xx, u, w), x, h)]
+    )
     gen = ca.CodeGenerator("airship_plant.c", {"with_header": True, "casadi_real": "double"})
     gen.add(step)
     gen.generate(str(folder) + "/")

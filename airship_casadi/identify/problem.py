@@ -34,6 +34,7 @@ import numpy as np
 from ..errors import InputError, SolverError
 from ..model import AirshipModel
 from ..params import AirshipParams
+from ..settings import rk4_step
 from .log import OUTPUT_CHANNELS, FlightLog
 from .parameters import FreeParameter, free_parameters
 
@@ -233,11 +234,7 @@ class OutputErrorProblem:
         dt = h / self.substeps
         xk = x
         for _ in range(self.substeps):
-            k1 = m.f(xk, u, w0, *extra)
-            k2 = m.f(xk + dt / 2 * k1, u, w0, *extra)
-            k3 = m.f(xk + dt / 2 * k2, u, w0, *extra)
-            k4 = m.f(xk + dt * k3, u, w0, *extra)
-            xk = xk + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            xk = rk4_step(lambda xx, _s: m.f(xx, u, w0, *extra), xk, dt)
         meas = self._measure(channels)
         r = (meas(xk, u, pm) + ca.DM(bias) @ p_all - y) / ca.DM(sigma)
         return ca.Function("step", [x, u, th, y], [xk, r], ["x", "u", "th", "y"], ["x_next", "r"])

@@ -36,7 +36,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..model import AirshipModel
-from ..settings import IntegratorLike, IntegratorOptions
+from ..settings import IntegratorLike, IntegratorOptions, rk4_step
 from .reduction import reduced_dynamics
 from .transcription import Intervals, Transcription
 
@@ -154,17 +154,15 @@ class IntervalIntegrator:
             ca.SX.sym("h"),
         )
 
-        def f(x, w):
-            return self.f(x, u, w)[0]
+        wind = {0.0: w0, 0.5: wm, 1.0: w1}
 
-        k1 = f(x, w0)
-        k2 = f(x + h / 2 * k1, wm)
-        k3 = f(x + h / 2 * k2, wm)
-        k4 = f(x + h * k3, w1)
+        def f(x, s):
+            return self.f(x, u, wind[s])[0]
+
         return ca.Function(
             "rk4_step",
             [x, u, w0, wm, w1, h],
-            [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)],
+            [rk4_step(f, x, h)],
             ["x", "u", "w0", "wm", "w1", "h"],
             ["xf"],
         )
