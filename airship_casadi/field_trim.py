@@ -34,7 +34,7 @@ from .linearize import LinearModel
 from .model import AirshipModel
 from .settings import CodegenLike, CodegenOptions
 from .trim import Trimmer, TrimResult, TrimSpec
-from .wind_field import WindField, as_field
+from .wind.fields import WindField, as_field
 from .wind_input import evaluate_wind_input, field_dynamics, wind_input
 
 __all__ = ["trim_in_field", "hold_station", "FieldLinearizer", "STEADY_TOLERANCE"]
@@ -61,7 +61,8 @@ def trim_in_field(
     spec : TrimSpec
         The request; its ``wind`` and ``wind_gradient`` are replaced by the field's at the point.
     field : WindField
-        The wind field (or a profile or steady velocity: :func:`~airship_casadi.wind_field.as_field`
+        The wind field (or a profile or steady velocity:
+        :func:`~airship_casadi.wind.fields.as_field`
         takes them).
     north, east : float
         Horizontal position of the trim point (NED, m); the altitude is ``spec.altitude``.
@@ -84,7 +85,7 @@ def trim_in_field(
     Examples
     --------
     >>> from airship_casadi import AirshipParams, Trimmer, TrimSpec
-    >>> from airship_casadi.wind_field import BoundaryLayer
+    >>> from airship_casadi.wind.fields import BoundaryLayer
     >>> layer = BoundaryLayer(speed=4.0, height=10.0, direction=0.0)  # towards north
     >>> spec = TrimSpec(
     ...     airspeed=12.0, flight_path_angle=0.0, free=("T_main", "delta_e"), altitude=40.0
@@ -183,7 +184,7 @@ class FieldLinearizer:
     --------
     >>> import numpy as np
     >>> from airship_casadi import AirshipModel, AirshipParams
-    >>> from airship_casadi.wind_field import BoundaryLayer
+    >>> from airship_casadi.wind.fields import BoundaryLayer
     >>> model = AirshipModel(AirshipParams.as500())
     >>> x = model.hover_state(40.0)
     >>> x[model.index("u")] = 10.0

@@ -39,9 +39,9 @@ import numpy as np
 
 from .conventions import euler_rates, rotation_body_from_ned, skew
 from .errors import InputError, StateError
-from .hull_gradient import HullGradient
 from .layout import SystemLayout, family_name, system_layout
 from .params import AirshipParams
+from .wind.hull_gradient import HullGradient
 
 __all__ = [
     "AirshipModel",
@@ -287,9 +287,10 @@ class AirshipModel:
     with_added_mass : bool
         ``False`` removes A1, A2, M1, M2 (Eqs. 25, 30).
     hull_gradient : bool or HullGradient or None
-        The wind gradient over the hull (:mod:`airship_casadi.hull_gradient`, ``docs/model.md``):
+        The wind gradient over the hull (:mod:`airship_casadi.wind.hull_gradient`,
+        ``docs/model.md``):
         ``None``/``False`` (default, the paper's model), ``True`` (the default stations of
-        ``params``) or a :class:`~airship_casadi.hull_gradient.HullGradient`. When on, the wind
+        ``params``) or a :class:`~airship_casadi.wind.hull_gradient.HullGradient`. When on, the wind
         input also holds the gradient ``dWx_dx … dWz_dz`` (1/s,
         :func:`~airship_casadi.layout.wind_layout`).
     symbolic : sequence of str

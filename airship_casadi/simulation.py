@@ -7,7 +7,7 @@ How a run is integrated:
   their numbers as parameters, evaluated inside the integrator: a gust is resolved by the
   step-size control, not sampled. Their non-smooth times (gust edges, steps, ramp corners) are
   added to the integration grid; the result is reported on the caller's grid.
-* A wind field W(p, t) (:mod:`airship_casadi.wind_field`; a profile is the field that does not
+* A wind field W(p, t) (:mod:`airship_casadi.wind.fields`; a profile is the field that does not
   depend on position) is evaluated at the CV position of the integrated state: the model's wind
   input is W there and its rate along the flight ``∂W/∂t + (∂W/∂p) V_g``
   (:mod:`airship_casadi.wind_input`), and the gradient for a model with the hull-gradient term.
@@ -55,7 +55,7 @@ from .model import FLOW_ROUNDOFF, AirshipModel
 from .schedules import ControlSchedule
 from .settings import CodegenLike, CodegenOptions, IntegratorLike, IntegratorOptions, rk4_step
 from .trajectory import Trajectory
-from .wind_field import WindField, as_field
+from .wind.fields import WindField, as_field
 from .wind_input import wind_input
 
 __all__ = ["simulate", "Simulator", "simulator_for", "output_channels"]
@@ -111,7 +111,7 @@ class Simulator:
     ``controls``: ``None`` (all zero), a control vector (``nu``, constant), an array
     ``(len(t_grid) - 1, nu)`` (piecewise constant per grid interval), a
     :class:`~airship_casadi.schedules.ControlSchedule`, or a dict ``{name: number | Schedule}``.
-    ``wind``: ``None`` (calm), a :class:`~airship_casadi.wind_field.WindField`, a
+    ``wind``: ``None`` (calm), a :class:`~airship_casadi.wind.fields.WindField`, a
     :class:`~airship_casadi.wind.WindProfile`, or a steady NED velocity (m/s). Units SI, angles in
     radians.
 
@@ -615,7 +615,7 @@ def simulate(
         per interval), a :class:`~airship_casadi.schedules.ControlSchedule` or a dict
         ``{name: number | Schedule}`` (N, rad).
     wind : None, WindField, WindProfile or 3 numbers
-        ``None`` (calm), a :class:`~airship_casadi.wind_field.WindField` (evaluated at the CV
+        ``None`` (calm), a :class:`~airship_casadi.wind.fields.WindField` (evaluated at the CV
         position along the flight), a :class:`~airship_casadi.wind.WindProfile` or a steady NED
         velocity (m/s).
     integrator : IntegratorOptions or mapping, optional

@@ -3,7 +3,7 @@ flight and, for a model with the hull-gradient term, its gradient.
 
 The model's equations take the wind ``W`` at the CV and its rate ``dW/dt`` (the paper's W and Ẇ,
 Eqs. 26, 28) as the input ``wind`` of ``f(x, u, wind)``; a field W(p, t)
-(:mod:`airship_casadi.wind_field`) is evaluated around the model, at the CV position ``p`` of
+(:mod:`airship_casadi.wind.fields`) is evaluated around the model, at the CV position ``p`` of
 the state:
 
     W     = W(p, t)
@@ -21,7 +21,7 @@ import casadi as ca
 import numpy as np
 
 from .model import AirshipModel
-from .wind_field import WindField, as_field
+from .wind.fields import WindField, as_field
 
 __all__ = ["wind_input", "field_dynamics", "evaluate_wind_input"]
 
@@ -44,7 +44,7 @@ def wind_input(model: AirshipModel, field: WindField) -> ca.Function:
     model : AirshipModel
         The model that takes the input.
     field : WindField
-        The wind field (or anything :func:`~airship_casadi.wind_field.as_field` takes).
+        The wind field (or anything :func:`~airship_casadi.wind.fields.as_field` takes).
 
     Returns
     -------

@@ -42,7 +42,7 @@ _CPU: dict[int, float] = {}  # process CPU time (s) of the best runs, by id of t
 
 def _ocp():
     try:
-        from airship_casadi.ocp import problems
+        from airship_casadi.cases import problems
         from airship_casadi.ocp.replay import check
     except ImportError:
         return None

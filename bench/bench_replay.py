@@ -21,7 +21,7 @@ OLD_TOL = 1e-10
 
 
 def _problems(quick: bool):
-    from airship_casadi.ocp import problems
+    from airship_casadi.cases import problems
     from airship_casadi.params import AirshipParams
 
     model = problems.normal_model()
@@ -44,7 +44,7 @@ def _moved(old, new) -> float:
 
 
 def run(quick: bool = False) -> list[Row]:
-    from airship_casadi.ocp import problems
+    from airship_casadi.cases import problems
     from airship_casadi.ocp.replay import REPLAY_TOL, check
 
     rows = []

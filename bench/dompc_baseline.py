@@ -27,10 +27,10 @@ import warnings
 import casadi as ca
 import numpy as np
 
+from airship_casadi.cases.problems import EFFORT_SCALES
 from airship_casadi.control.log import STATUS_OK, Command
 from airship_casadi.control.loop import Controller
 from airship_casadi.control.nmpc import NMPCWeights
-from airship_casadi.ocp.problems import EFFORT_SCALES
 
 #: Ipopt options of do-mpc "as a user would": Ipopt told to use the warm start it is given.
 USER_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-4}

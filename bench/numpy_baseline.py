@@ -1,7 +1,8 @@
 """A plain NumPy implementation of the airship equations of motion (benchmark baseline).
 
 This is NOT product code: it is the reference that the benchmarks time ``model.f`` against, and an
-independent cross-check of ``airship_casadi/model.py`` (``tests/test_numpy_baseline.py`` compares
+independent cross-check of ``airship_casadi/model.py``
+(``tests/model/test_numpy_baseline.py`` compares
 the two at many random points). It is written from the physics, not translated from the CasADi
 code:
 

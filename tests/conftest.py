@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from airship_casadi import AirshipModel, AirshipParams
-from airship_casadi.ocp import problems
+from airship_casadi.cases import problems
 
 # the helper modules of the tests (reference_physics) import as top-level modules
 sys.path.insert(0, str(Path(__file__).parent))

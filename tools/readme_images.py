@@ -3,7 +3,7 @@
     python tools/readme_images.py
 
 runs ``airship-casadi figures`` and ``airship-casadi ocp cruise`` into temporary folders and
-copies the figures the README shows into ``docs/images/``. ``tests/test_readme.py`` checks that
+copies the figures the README shows into ``docs/images/``. ``tests/docs/test_readme.py`` checks that
 every picture the README shows is listed here and exists, so the two stay in step.
 """
 

@@ -51,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"airship-casadi figures: {message}", file=sys.stderr, flush=True)
 
     say(f"the paper's scenarios, then Figs. 2-12 and the comparison table into {args.out}")
-    from ..paper import FAILS, reproduce, table_markdown
+    from ..cases.paper import FAILS, reproduce, table_markdown
 
     params = params_from_args(args)
     figures, checks, timings = reproduce(

@@ -121,10 +121,10 @@ def _linearize_file(lin, path: str):
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..cases.scenarios import linearize_case
     from ..errors import ParameterError
     from ..linearize import EXPORT_FORMATS, Linearizer, linearize_trims
     from ..model import AirshipModel
-    from ..scenarios import linearize_case
 
     if args.out.suffix.lower() not in EXPORT_FORMATS:
         raise ParameterError(

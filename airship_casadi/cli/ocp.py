@@ -2,7 +2,7 @@
 replay the plan in the simulator next to the flight with the controls held, measure both as the
 problem is judged, and write plan, replays, plot and summary to ``--out DIR``. ``mass-trim``
 solves the elevator cruise as well, on the same airship, and compares the two
-(:mod:`airship_casadi.ocp.comparison`). Angles on the command line in degrees.
+(:mod:`airship_casadi.cases.plan_comparison`). Angles on the command line in degrees.
 
 Every problem has its own options (``ocp PROBLEM --help``); an option of another problem is
 refused with a one-line error. The options common to all (intervals, controls and bounds,
@@ -256,9 +256,9 @@ def _transcription(args, default):
     """The transcription the options select (``None``: the problem's default)."""
     import dataclasses
 
+    from ..cases.problems import SHOOTING
     from ..errors import ParameterError
     from ..ocp import Collocation
-    from ..ocp.problems import SHOOTING
 
     given = {k: getattr(args, k) for k in _COLLOCATION_OPTIONS if getattr(args, k) is not None}
     if args.transcription == "shooting":
@@ -290,8 +290,8 @@ def run(args: argparse.Namespace) -> int:
 
     import numpy as np
 
+    from ..cases import problems
     from ..errors import ParameterError
-    from ..ocp import problems
     from ..ocp.replay import check, replay
     from ..outputs import OutputFolder, write_text
 
@@ -402,9 +402,9 @@ def _mass_trim(args: argparse.Namespace) -> int:
     """``ocp mass-trim``: the mass-trim plan and the elevator plan on one airship, compared."""
     import json
 
+    from ..cases import problems
+    from ..cases.plan_comparison import compare_mass_trim
     from ..errors import ParameterError
-    from ..ocp import problems
-    from ..ocp.comparison import compare_mass_trim
     from ..outputs import OutputFolder, write_text
 
     if args.controls is not None:

@@ -32,8 +32,9 @@ __all__ = [
 ]
 
 
-#: The names of :data:`airship_casadi.scenarios.SCENARIO_NAMES`, written here so that building the
-#: parser does not import the model (``tests/test_cli_startup.py`` holds the two equal).
+#: The names of :data:`airship_casadi.cases.scenarios.SCENARIO_NAMES`, written here so that
+#: building the
+#: parser does not import the model (``tests/cli/test_cli_startup.py`` holds the two equal).
 SCENARIO_CHOICES: tuple[str, ...] = ("thrust", "elevator", "gust", "empty")
 
 

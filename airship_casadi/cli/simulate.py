@@ -213,7 +213,7 @@ def _wind_field(text: str):
     """``--wind-field``: the field of a TOML file or an inline form (a one-line error naming the
     part and the key otherwise)."""
     from ..errors import ParameterError
-    from ..wind_spec import load_field
+    from ..wind.spec import load_field
 
     try:
         return load_field(text)
@@ -224,12 +224,12 @@ def _wind_field(text: str):
 def _user_case(args, params):
     import numpy as np
 
+    from ..cases.scenarios import Case
     from ..errors import InputError
     from ..model import AirshipModel
-    from ..scenarios import Case
     from ..schedules import ControlSchedule, Step
-    from ..wind import DrydenTurbulence, OneMinusCosineGust, SteadyWind
-    from ..wind_field import SumField
+    from ..wind.fields import SumField
+    from ..wind.profiles import DrydenTurbulence, OneMinusCosineGust, SteadyWind
 
     if args.fuel is not None:
         params = params.with_fuel([args.fuel] * params.n_tanks)
@@ -295,9 +295,9 @@ def _user_case(args, params):
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..cases.scenarios import scenario
     from ..errors import InputError
     from ..outputs import atomic_files
-    from ..scenarios import scenario
     from ..settings import IntegratorOptions
     from ..simulation import simulate
     from ..trajectory import trajectory_fits

@@ -7,7 +7,7 @@ rate limit (the change from the previously applied value is at most ``rate * ts`
 shows every step at a bound or at a rate limit.
 
 Defaults (SI, rad): the bounds of the optimal-control problems (:data:`DEFAULT_BOUNDS`, from
-:mod:`airship_casadi.ocp.problems`: T_main in [0, 25] N, delta_e and gamma within ±30 deg) and the
+:mod:`airship_casadi.cases.problems`: T_main in [0, 25] N, delta_e and gamma within ±30 deg) and the
 rates :data:`DEFAULT_RATES` (T_main 0.5 N/s, delta_e and gamma 1 deg/s): a slow autopilot loop,
 5 N and 10 deg per 10 s sample.
 """
@@ -20,9 +20,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..cases.problems import DEFAULT_BOUNDS
 from ..errors import ParameterError
 from ..layout import CONTROL_LAYOUT
-from ..ocp.problems import DEFAULT_BOUNDS
 from ..validation import positive
 
 __all__ = ["ActuatorLimits", "LimitedCommand", "DEFAULT_BOUNDS", "DEFAULT_RATES"]

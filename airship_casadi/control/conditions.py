@@ -1,7 +1,7 @@
 """The atmospheric conditions a controller is flown in: calm, the paper's gust, Dryden turbulence.
 
 * ``calm`` — no wind.
-* ``gust`` — the paper's 1-cosine gust along north (:mod:`airship_casadi.scenarios`:
+* ``gust`` — the paper's 1-cosine gust along north (:mod:`airship_casadi.cases.scenarios`:
   −10 m/s over 20 s, starting at 500 s), or one given by amplitude, start and length.
 * ``turbulence`` — MIL-F-8785C low-altitude Dryden turbulence
   (:meth:`~airship_casadi.wind.DrydenTurbulence.low_altitude`) for a wind speed at 20 ft W20, with
@@ -19,11 +19,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ..cases.scenarios import GUST_AMPLITUDE, GUST_LENGTH, GUST_START
 from ..errors import ParameterError
-from ..scenarios import GUST_AMPLITUDE, GUST_LENGTH, GUST_START
 from ..settings import IntegratorOptions
 from ..validation import finite, nonnegative, positive
-from ..wind import DrydenTurbulence, OneMinusCosineGust, WindProfile
+from ..wind.profiles import DrydenTurbulence, OneMinusCosineGust, WindProfile
 
 __all__ = ["Condition", "CONDITION_KINDS", "TURBULENCE_TOLERANCE", "standard_conditions"]
 

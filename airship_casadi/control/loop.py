@@ -29,7 +29,7 @@ from ..settings import CodegenLike, IntegratorLike, IntegratorOptions
 from ..simulation import simulate, simulator_for
 from ..trajectory import DENSE_STEP, Trajectory
 from ..validation import positive
-from ..wind import WindProfile
+from ..wind.profiles import WindProfile
 from .conditions import Condition
 from .log import Command, ControllerLog
 from .task import CruiseTask

@@ -39,10 +39,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..cases.problems import EFFORT_SCALES
 from ..errors import ParameterError, SolverError
 from ..ocp.collocation import Collocation
 from ..ocp.problem import OptimalControlProblem
-from ..ocp.problems import EFFORT_SCALES
 from ..ocp.result import Plan
 from ..ocp.transcription import Transcription
 from ..settings import CodegenLike
@@ -96,7 +96,7 @@ class NMPCWeights:
     airspeed_weight : float
         Weight of the airspeed term.
     effort_weight : float
-        Weight of the control-effort terms (scales of :data:`~airship_casadi.ocp.problems.
+        Weight of the control-effort terms (scales of :data:`~airship_casadi.cases.problems.
         EFFORT_SCALES`).
     """
 

@@ -1,9 +1,10 @@
 """The flight-control task: the paper's cruise held while fuel burns.
 
 :class:`CruiseTask` starts from the frozen-fuel steady flight at 20 N with a full tank
-(:func:`airship_casadi.ocp.problems.steady_start`: theta = 15.87 deg, airspeed 20.34 m/s, alpha = 0,
+(:func:`airship_casadi.cases.problems.steady_start`: theta = 15.87 deg, airspeed 20.34 m/s,
+alpha = 0,
 at 20 m) on the burning model, and asks a controller to hold the *no-burn path* — the straight
-flight the airship would keep if its CM did not move (:func:`~airship_casadi.ocp.problems.
+flight the airship would keep if its CM did not move (:func:`~airship_casadi.cases.problems.
 reference_path`): the start's pitch theta_0, its airspeed V_0, and the altitude along the path,
 ``h_ref(t) = h_0 + V_0 sin(gamma_0) t`` — for ``duration`` seconds (5000 s: about half the tank).
 
@@ -26,10 +27,10 @@ from functools import cached_property
 
 import numpy as np
 
+from ..cases.problems import normal_model, reference_path, steady_start
 from ..errors import ParameterError
 from ..layout import names_in
 from ..model import AirshipModel
-from ..ocp.problems import normal_model, reference_path, steady_start
 from ..trajectory import Trajectory
 from ..validation import positive
 from .actuators import ActuatorLimits
@@ -277,7 +278,7 @@ def cruise_task(
     duration : float
         Length of the flight (s), default :data:`CRUISE_DURATION`.
     model : AirshipModel, optional
-        The burning plant (default :func:`~airship_casadi.ocp.problems.normal_model`, the AS500).
+        The burning plant (default :func:`~airship_casadi.cases.problems.normal_model`, the AS500).
     bounds, rates : mapping, optional
         Actuator bounds (N, rad) and rate limits (N/s, rad/s) overriding the defaults of
         :mod:`.actuators`.

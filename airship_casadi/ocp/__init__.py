@@ -12,10 +12,11 @@ The problem says *what*, a transcription says *how*, the solver holds the NLP bu
   the references as parameters; ``solve(x0=..., t0=..., guess=...)`` and ``shift(plan)`` for a
   receding horizon;
 * :mod:`.reduction` — the longitudinal reduction of symmetric flight;
-* :mod:`.problems` — the named problems ``cruise``, ``climb``, ``gust`` and ``mass-trim``;
-* :mod:`.comparison` — the mass-trim plan against the elevator plan, replayed and measured;
 * :mod:`.result` — :class:`Plan` and :class:`SolveStats` (exports CSV, NPZ, JSON);
 * :mod:`.replay` — plans replayed in the simulator, and checked there.
+
+The named problems (``cruise``, ``climb``, ``gust``, ``mass-trim``) are cases built on this
+package: :mod:`airship_casadi.cases.problems`.
 """
 
 from .collocation import Collocation

@@ -25,7 +25,7 @@ from ..errors import ParameterError
 from ..layout import family_name
 from ..model import AirshipModel
 from ..validation import positive, within_memory
-from ..wind import WindProfile
+from ..wind.profiles import WindProfile
 from .collocation import Collocation
 from .reduction import longitudinal_states, reduced_dynamics
 from .result import Plan
@@ -146,7 +146,7 @@ class OptimalControlProblem:
     Examples
     --------
     >>> import numpy as np
-    >>> from airship_casadi.ocp import problems
+    >>> from airship_casadi.cases import problems
     >>> prob = problems.cruise(horizon=100.0, n_intervals=5)  # a short cruise, 5 intervals
     >>> plan = prob.solve()
     >>> plan.stats.status, plan.u.shape

@@ -22,7 +22,7 @@ from ..model import AirshipModel
 from ..settings import IntegratorOptions
 from ..simulation import simulate
 from ..trajectory import DENSE_STEP, Trajectory, dense_times
-from ..wind import WindProfile
+from ..wind.profiles import WindProfile
 from .result import Plan
 from .terms import profile_values
 

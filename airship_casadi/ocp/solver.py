@@ -164,7 +164,7 @@ class OcpSolver:
     A receding horizon: solve, shift by one interval, re-solve from the next start warm (the
     defect-correction offsets travel with the shifted plan; ``refine=0`` keeps them).
 
-    >>> from airship_casadi.ocp import problems
+    >>> from airship_casadi.cases import problems
     >>> prob = problems.cruise(horizon=200.0, n_intervals=10)
     >>> solver = prob.solver()  # built once
     >>> plan = solver.solve()  # from prob.x0 at t0 = 0

@@ -64,7 +64,8 @@ def mass_trim_vs_elevator(comparison, path: str | Path, title: str | None = None
     uncompensated flight (all replayed), the elevator of the one and the mass flows and masses of
     the other, against time.
 
-    ``comparison``: a :class:`~airship_casadi.ocp.comparison.MassTrimComparison`; ``path``: the
+    ``comparison``: a :class:`~airship_casadi.cases.plan_comparison.MassTrimComparison`;
+    ``path``: the
     PNG file to write (returned); ``title``: the figure title (default names the airship).
     """
     model, flights = comparison.model, comparison.flights

@@ -40,7 +40,7 @@ class FigureSpec:
     number : int
         Figure number in the paper.
     scenario : str
-        Scenario name (:data:`~airship_casadi.scenarios.SCENARIO_NAMES`).
+        Scenario name (:data:`~airship_casadi.cases.scenarios.SCENARIO_NAMES`).
     panels : str
         Key of :data:`PANELS`.
     caption : str

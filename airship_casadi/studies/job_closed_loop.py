@@ -32,6 +32,8 @@ import re
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any, ClassVar
 
+from ..cases.problems import normal_model
+from ..cases.scenarios import GUST_AMPLITUDE, GUST_LENGTH, GUST_START
 from ..control import Condition, cruise_task, run_closed_loop, run_metrics
 from ..control.compare import CONTROLLERS, ControllerSettings
 from ..control.conditions import CONDITION_KINDS
@@ -39,9 +41,7 @@ from ..control.loop import DEFAULT_TS
 from ..control.metrics import HEADLINE_METRICS
 from ..control.task import CRUISE_DURATION, TASK_CONTROLS
 from ..errors import InputError, ParameterError
-from ..ocp.problems import normal_model
 from ..params import AirshipParams
-from ..scenarios import GUST_AMPLITUDE, GUST_LENGTH, GUST_START
 from ..settings import CodegenLike
 from ..trajectory import DENSE_STEP
 from ..validation import is_number

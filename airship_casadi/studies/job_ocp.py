@@ -1,9 +1,10 @@
 """The ``ocp`` job: solve one of the named optimal-control problems, replay the plan.
 
 The settings table ``[ocp]`` names the ``problem`` (``cruise``, ``climb`` or ``gust``,
-:mod:`airship_casadi.ocp.problems`) and any of its keyword arguments (``n_intervals``,
+:mod:`airship_casadi.cases.problems`) and any of its keyword arguments (``n_intervals``,
 ``horizon``, ``controls``, ``bounds`` …; SI units, rad), and ``replay`` (default true). Each case
-starts from the steady flight of its own airship (:func:`~airship_casadi.ocp.problems.steady_start`,
+starts from the steady flight of its own airship
+(:func:`~airship_casadi.cases.problems.steady_start`,
 cached per airship in the worker), solves with Ipopt and replays the plan open loop in the
 independent simulator (CVODES, :func:`~airship_casadi.ocp.replay.replay`), as ``airship-casadi
 ocp`` does; the replay's maxima are taken on its dense samples (at least one a second).
@@ -26,13 +27,13 @@ from typing import Any
 
 import numpy as np
 
+from ..cases import problems
 from ..errors import InputError, ParameterError
 from ..layout import CONTROL_NAMES, unit
-from ..ocp import problems
 from ..ocp.replay import replay
 from ..params import AirshipParams
 from ..settings import CodegenLike
-from ..wind import OneMinusCosineGust
+from ..wind.profiles import OneMinusCosineGust
 from .fields import Field
 from .job import Job, names_list, settings_table
 

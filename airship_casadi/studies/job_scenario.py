@@ -1,7 +1,7 @@
 """The ``scenario`` job: one case of one of the paper's scenarios, summarised over its window.
 
 The settings table ``[scenario]`` names the scenario and case (default ``"gust"``, ``"Normal"``:
-:mod:`airship_casadi.scenarios`), the ``channels`` to summarise (default theta, airspeed,
+:mod:`airship_casadi.cases.scenarios`), the ``channels`` to summarise (default theta, airspeed,
 altitude), the ``integrator`` (:class:`~airship_casadi.settings.IntegratorOptions` fields) and
 optionally the time ``window`` (s; default the scenario's, e.g. the 100 s gust window) and a
 ``[scenario.turbulence]`` table (Dryden turbulence, :class:`~airship_casadi.wind.DrydenTurbulence`:
@@ -31,15 +31,15 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from ..cases.scenarios import GUST_AMPLITUDE, GUST_LENGTH, GUST_START, SCENARIO_NAMES, scenario
 from ..errors import InputError, ParameterError
 from ..model import AirshipModel
 from ..params import AirshipParams
-from ..scenarios import GUST_AMPLITUDE, GUST_LENGTH, GUST_START, SCENARIO_NAMES, scenario
 from ..settings import CodegenLike, IntegratorOptions
 from ..simulation import output_channels, simulate
 from ..trajectory import DENSE_STEP, channel_unit
 from ..validation import is_number
-from ..wind import DrydenTurbulence, OneMinusCosineGust, SteadyWind
+from ..wind.profiles import DrydenTurbulence, OneMinusCosineGust, SteadyWind
 from .fields import Field
 from .job import Job, names_list, settings_table
 

@@ -1,0 +1,15 @@
+"""The paper's cases and the named examples, built on the library below.
+
+Nothing in the library imports this package (``tests/test_architecture.py`` checks it); the
+command line and the user do.
+
+* :mod:`.scenarios` — the paper's scenarios (Figs. 2–12) and their linearisation;
+* :mod:`.paper` — Figs. 2–12 and the comparison table;
+* :mod:`.sign_study` — the evidence for the sign reading of Eq. (42);
+* :mod:`.asymmetric_burn` — the twin-engine airship's asymmetric burn;
+* :mod:`.problems` — the named optimal-control problems ``cruise``, ``climb``, ``gust`` and
+  ``mass-trim``;
+* :mod:`.plan_comparison` — the mass-trim plan against the elevator plan, replayed and measured.
+"""
+
+__all__: list[str] = []

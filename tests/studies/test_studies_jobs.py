@@ -1,0 +1,191 @@
+"""The study jobs compute what the library computes directly, case by case."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from airship_casadi import AirshipModel, AirshipParams, Linearizer, Trimmer, TrimSpec, simulate
+from airship_casadi.cases import problems
+from airship_casadi.cases.scenarios import scenario
+from airship_casadi.linearize import linearize_trims
+from airship_casadi.modes import modes_of
+from airship_casadi.studies import StudySpec
+from airship_casadi.studies.fields import with_parameters
+from airship_casadi.studies.jobs import run_chunk
+from airship_casadi.studies.run import chunk_cases
+from airship_casadi.wind import DrydenTurbulence, OneMinusCosineGust, SteadyWind
+
+
+def outcomes(spec: StudySpec, size: int = 50) -> dict[int, object]:
+    return {
+        o.index: o for c in chunk_cases(spec, list(range(spec.n_cases)), size) for o in run_chunk(c)
+    }
+
+
+def test_modes_case_is_trim_then_modes_of_the_burning_model():
+    spec = StudySpec.from_dict(
+        {
+            "job": "modes",
+            "modes": {"airspeed": 15.0, "flight_path_angle": 0.0, "free": ["T_main", "delta_e"]},
+            "grid": {"tank.x": [0.9], "fuel_fraction": [0.8, 0.0]},
+        }
+    )
+    got = outcomes(spec)
+    assert got[0].status == "ok" and got[0].error is None
+    # the same case, computed directly
+    params = with_parameters(spec.params, {"tank.x": 0.9})
+    trim = Trimmer(params).solve(
+        TrimSpec(0.8, airspeed=15.0, flight_path_angle=0.0, free=("T_main", "delta_e"))
+    )
+    lm = linearize_trims([trim], Linearizer(AirshipModel(params))).reduce(
+        ("position", "heading", "fuel")
+    )
+    modes = modes_of(lm)[0]
+    pendulum = next(m for m in modes if m.name == "pitch pendulum")
+    out = got[0].outputs
+    assert (
+        out["trim.theta"] == trim.state["theta"] and out["trim.delta_e"] == trim.control["delta_e"]
+    )
+    assert out["pitch_pendulum.damping"] == pendulum.damping
+    assert out["pitch_pendulum.frequency"] == pendulum.natural_frequency
+    assert out["modes.max_real"] == max(m.eigenvalue.real for m in modes)
+    assert out["modes.stable"] is (out["modes.max_real"] < 0)
+    # an empty tank cannot be trimmed at 15 m/s within the elevator's bounds: a row with the error
+    assert got[1].status == "failed" and got[1].outputs == {}
+    assert (
+        got[1].error.startswith("SolverError: no trim for fuel fraction 0")
+        and "\n" not in got[1].error
+    )
+
+
+def test_scenario_case_flies_the_window_in_shifted_turbulence():
+    spec = StudySpec.from_dict(
+        {
+            "job": "scenario",
+            "scenario": {
+                "integrator": {"method": "rk4", "rk4_max_step": 0.1},
+                "turbulence": {"n_modes": 8},
+            },
+            "grid": {"turbulence.seed": [3, 4], "gust.amplitude": [-6.0]},
+        }
+    )
+    got = outcomes(spec)
+    assert [got[i].status for i in (0, 1)] == ["ok", "ok"]
+    # directly: the gust case to the window start, then the window in gust + turbulence
+    sc = scenario("gust", AirshipParams.as500())
+    case = sc.case("Normal")
+    rk4 = {"method": "rk4", "rk4_max_step": 0.1}
+    before = sc.t_grid[sc.t_grid <= 450.0]
+    pre = simulate(case.model, case.x0, before, controls=case.controls, integrator=rk4)
+    window = sc.t_grid[(sc.t_grid >= 450.0) & (sc.t_grid <= 550.0)]
+    dryden = DrydenTurbulence([1.0] * 3, [533.4] * 3, 20.0, seed=3, n_modes=8)
+    shift = SteadyWind(-dryden.evaluate([450.0])[0][0])
+    gust = OneMinusCosineGust([-6.0, 0.0, 0.0], 500.0, 20.0)
+    traj = simulate(
+        case.model,
+        pre.matrix(case.model.state_names)[-1],
+        window,
+        controls=case.controls,
+        wind=gust + dryden + shift,
+        integrator=rk4,
+    )
+    out = got[0].outputs
+    assert out["theta.max"] == traj["theta"].max() and out["airspeed.std"] == traj["airspeed"].std()
+    assert out["altitude.final"] == traj["altitude"][-1]
+    assert traj["Wx"][0] == pytest.approx(0.0, abs=1e-12)  # calm at the window start
+    assert got[1].outputs["theta.max"] != out["theta.max"]  # another seed, another flight
+
+
+def test_cases_of_one_airship_share_a_chunk():
+    spec = StudySpec.from_dict(
+        {"job": "scenario", "grid": {"fuel_fraction": [1.0, 0.5], "gust.amplitude": [-5.0, -10.0]}}
+    )
+    chunks = chunk_cases(spec, list(range(4)), 10)
+    assert [c.context for c in chunks] == [{"fuel_fraction": 1.0}, {"fuel_fraction": 0.5}]
+    assert [[i for i, _ in c.cases] for c in chunks] == [[0, 1], [2, 3]]
+    assert chunks[0].cases[1][1] == {"gust.amplitude": -10.0}
+    smaller = chunk_cases(spec, [0, 1, 3], 1)
+    assert [c.cases[0][0] for c in smaller] == [0, 1, 3]
+
+
+def test_an_airship_that_cannot_be_built_fails_every_case_of_it():
+    spec = StudySpec.from_dict(
+        {"job": "modes", "grid": {"tank.z": [1.17, 7.0], "tank.capacity": [1.97, 40.0]}}
+    )
+    got = outcomes(spec)
+    # each value alone is valid (the spec checks that), but a 40 kg tank at z = 7 m is too tall
+    assert [got[i].status for i in range(4)] == ["ok", "ok", "ok", "failed"]
+    assert got[3].error.startswith("ParameterError: tanks['main'] box")
+
+
+def test_ocp_case_is_the_named_problem_solved_and_replayed():
+    spec = StudySpec.from_dict(
+        {
+            "job": "ocp",
+            "ocp": {"problem": "gust", "n_intervals": 12, "horizon": 60.0},
+            "grid": {"gust.start": [20.0]},
+        }
+    )
+    out = outcomes(spec)[0].outputs
+    model = problems.normal_model()
+    prob = problems.gust(
+        model,
+        start=problems.steady_start(model),
+        n_intervals=12,
+        horizon=60.0,
+        wind=OneMinusCosineGust([-10.0, 0.0, 0.0], 20.0, 20.0),
+    )
+    plan = prob.solve()
+    assert out["plan.status"] == "Solve_Succeeded"
+    assert out["plan.objective"] == plan.stats.objective
+    assert out["plan.iterations"] == plan.stats.iterations
+    assert out["plan.delta_e.max"] == plan.control("delta_e").max()
+    # the plan holds in the independent simulator: the pitch stays near the start's
+    assert 0 < out["replay.max_pitch_deviation"] < np.radians(5.0)
+
+
+def test_closed_loop_case_is_the_controller_flying_the_task():
+    from airship_casadi.control import Condition, cruise_task, run_closed_loop, run_metrics
+    from airship_casadi.control.compare import CONTROLLERS, ControllerSettings
+
+    spec = StudySpec.from_dict(
+        {
+            "job": "closed_loop",
+            "closed_loop": {"condition": "gust", "duration": 100.0, "gust": [-8.0, 40.0, 20.0]},
+            "grid": {"controller": ["fixed-lqr", "uncontrolled"], "gust.amplitude": [-10.0]},
+        }
+    )
+    got = outcomes(spec)
+    assert [got[i].status for i in (0, 1)] == ["ok", "ok"]
+    task = cruise_task(duration=100.0)
+    ctrl = CONTROLLERS["fixed-lqr"](task, ControllerSettings(duration=100.0))
+    gust = Condition("gust", gust=(-10.0, 40.0, 20.0))
+    metrics = run_metrics(run_closed_loop(task, ctrl, gust))
+    out = got[0].outputs
+    assert out["loop.max_pitch_error_deg"] == metrics["max_pitch_error_deg"]
+    assert out["loop.fuel_used_kg"] == metrics["fuel_used_kg"]
+    assert "loop.wall_time_s" not in out and "loop.solve_time_median_ms" not in out
+    # the controller holds the pitch better than the held controls do
+    assert out["loop.max_pitch_error_deg"] < got[1].outputs["loop.max_pitch_error_deg"]
+    with pytest.raises(
+        ValueError, match=r"^grid\.turbulence\.seed\[0\] = 1: turbulence\.seed needs"
+    ):
+        StudySpec.from_dict({"job": "closed_loop", "grid": {"turbulence.seed": [1]}})
+    with pytest.raises(ValueError, match=r"^grid\.controller\[0\] must be one of"):
+        StudySpec.from_dict({"job": "closed_loop", "grid": {"controller": ["pid"]}})
+
+
+@pytest.mark.parametrize(
+    ("job", "table", "message"),
+    [
+        ("scenario", {"dt": 5.0}, r"^scenario\.dt must be a number in \(0, 1\] s"),
+        ("scenario", {"dt": True}, r"^scenario\.dt must be a number in \(0, 1\] s"),
+        ("closed_loop", {"output_step": 2.0}, r"^closed_loop\.output_step must be a number in"),
+    ],
+)
+def test_job_metrics_need_a_dense_output(job, table, message):
+    """Extremes and errors are measured on the output samples: a step over 1 s is refused when
+    the spec is read, before any case runs."""
+    with pytest.raises(ValueError, match=message):
+        StudySpec.from_dict({"job": job, job: table, "grid": {}})
