@@ -1,7 +1,8 @@
-"""Shared fixtures: the models and start states several test modules use, built once per session.
+"""Shared fixtures: the models several test folders use, built once per session.
 
 The models are immutable once built (their CasADi Functions are shared read-only), so one
-instance serves every module that asks for it.
+instance serves every test that asks for it. A test about the constructor itself builds its
+own. Fixtures of one domain live in that folder's ``conftest.py``.
 """
 
 import sys
@@ -10,25 +11,58 @@ from pathlib import Path
 import pytest
 
 from airship_casadi import AirshipModel, AirshipParams
-from airship_casadi.cases import problems
 
 # the helper modules of the tests (reference_physics) import as top-level modules
 sys.path.insert(0, str(Path(__file__).parent))
 
 
 @pytest.fixture(scope="session")
-def model():
+def airship():
+    """A factory of shared models, cached by its arguments: ``airship()`` is the AS500 (figures
+    reading) with the burning model, ``airship("as500_twin", time_varying_mass=False)`` a
+    frozen-fuel twin; the first argument is an :class:`AirshipParams` or the name of an example
+    (``"as500"``, ``"as500_printed"``: the printed aero reading, or one of
+    :data:`airship_casadi.params.EXAMPLES`), the keywords are :class:`AirshipModel`'s switches."""
+    built: dict = {}
+
+    def build(params: AirshipParams | str = "as500", **switches) -> AirshipModel:
+        key = (params, tuple(sorted(switches.items())))
+        if key not in built:
+            if params == "as500":
+                params = AirshipParams.as500()
+            elif params == "as500_printed":
+                params = AirshipParams.as500("printed")
+            elif isinstance(params, str):
+                params = AirshipParams.example(params)
+            built[key] = AirshipModel(params, **switches)
+        return built[key]
+
+    return build
+
+
+@pytest.fixture(scope="session")
+def model(airship):
     """The AS500 (default aero reading) with the time-varying-mass (burning) model."""
-    return AirshipModel(AirshipParams.as500())
+    return airship()
+
+
+@pytest.fixture(scope="session")
+def frozen_model(airship):
+    """The AS500 with its fuel frozen (no time-varying mass)."""
+    return airship(time_varying_mass=False)
 
 
 @pytest.fixture(scope="session")
 def burning_model():
     """The Normal case's burning model of the OCP problems (:func:`problems.normal_model`)."""
+    from airship_casadi.cases import problems
+
     return problems.normal_model()
 
 
 @pytest.fixture(scope="session")
 def normal_start(burning_model):
     """The Normal case's frozen-fuel steady flight at 20 N, full tank, 20 m altitude (from trim)."""
+    from airship_casadi.cases import problems
+
     return problems.steady_start(burning_model)

@@ -69,8 +69,8 @@ def _assert_same(a, b, rtol=1e-9):
 
 
 @pytest.mark.parametrize("bad", ["on", "yes", 1, 0, None, "AUTO"])
-def test_switch_rejects_anything_but_true_false_auto(bad):
-    model = AirshipModel(AirshipParams.as500())
+def test_switch_rejects_anything_but_true_false_auto(airship, bad):
+    model = airship(AirshipParams.as500())
     for make in (
         lambda: Simulator(model, codegen=bad),
         lambda: Trimmer(model, codegen=bad),

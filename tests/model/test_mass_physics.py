@@ -151,16 +151,16 @@ def test_transfer_keeps_momenta_and_moves_the_cm_as_the_masses_say(dry_threshold
     assert np.linalg.norm(pipe) > 1e-3 * np.linalg.norm(first1 - first0 - p0 * t_end) + 0.1
 
 
-def test_transfer_is_reversible_and_signed():
+def test_transfer_is_reversible_and_signed(airship):
     """A negative pump flow moves fuel back (to -> from); a one-way pump is refused it."""
-    model = AirshipModel(two_tanks())
+    model = airship(two_tanks())
     x = model.hover_state()
     fwd = model.derived(x, model.controls(pump_1=0.02))["fuel_flow"]
     back = model.derived(x, model.controls(pump_1=-0.02))["fuel_flow"]
     fore, aft = model.params.tank_index("fore"), model.params.tank_index("aft")
     assert fwd[fore] == pytest.approx(0.02) and fwd[aft] == pytest.approx(-0.02)
     np.testing.assert_allclose(back, -fwd)
-    one_way = AirshipModel(two_tanks(reversible=False))
+    one_way = airship(two_tanks(reversible=False))
     with pytest.raises(ValueError, match=r"control pump_1 must lie in \[0, 0.1\] kg/s"):
         one_way.check_control(one_way.controls(pump_1=-0.02))
     with pytest.raises(ValueError, match=r"pump_1 must lie in \[-0.1, 0.1\] kg/s, got 0.2"):
@@ -189,15 +189,15 @@ def test_pump_stops_at_an_empty_source_and_a_full_destination():
     assert model.derived(half, u)["fuel_flow"][fore] == pytest.approx(0.025)
 
 
-def test_zero_pump_flow_is_the_airship_without_the_line():
+def test_zero_pump_flow_is_the_airship_without_the_line(airship):
     """Frozen transfer: with the pump at zero the model is the same airship without the line,
     burning fuel or not, at random states."""
     params = two_tanks()
     without = params.replace(transfer_lines=())
     for tvm in (True, False):
         a, b = (
-            AirshipModel(params, time_varying_mass=tvm),
-            AirshipModel(without, time_varying_mass=tvm),
+            airship(params, time_varying_mass=tvm),
+            airship(without, time_varying_mass=tvm),
         )
         for _ in range(5):
             x = tumbling(a)
@@ -208,7 +208,7 @@ def test_zero_pump_flow_is_the_airship_without_the_line():
                 a.xdot(x, u, wind), b.xdot(x, u[: b.nu], wind), rtol=1e-13, atol=1e-13
             )
     # and the frozen model ignores the pump
-    frozen = AirshipModel(params, time_varying_mass=False)
+    frozen = airship(params, time_varying_mass=False)
     x = frozen.hover_state()
     np.testing.assert_array_equal(
         frozen.xdot(x, frozen.controls(pump_1=0.05)), frozen.xdot(x, frozen.controls())
@@ -313,7 +313,7 @@ def _folded(params: AirshipParams, air) -> AirshipParams:
 
 
 @pytest.mark.parametrize("mode", ["neutral", "fixed_volume"])
-def test_frozen_ballonets_are_a_heavier_rigid_airship(mode):
+def test_frozen_ballonets_are_a_heavier_rigid_airship(airship, mode):
     """Frozen flows: with blowers and valves at zero the burning model equals the frozen one, and
     both equal the constant-mass airship whose rigid part holds the ballonets' air (with
     fixed-volume buoyancy: ballonets at the centre of buoyancy, so that the lifting gas does not
@@ -325,7 +325,7 @@ def test_frozen_ballonets_are_a_heavier_rigid_airship(mode):
             buoyancy=dataclasses.replace(base.buoyancy, mode=mode, center=c),
             ballonets=tuple(dataclasses.replace(b, center=c) for b in base.ballonets),
         )
-    tvm, frozen = AirshipModel(base), AirshipModel(base, time_varying_mass=False)
+    tvm, frozen = airship(base), airship(base, time_varying_mass=False)
     for _ in range(5):
         air = RNG.uniform(0.0, 1.8, 2)
         folded = AirshipModel(_folded(base, air), time_varying_mass=False)

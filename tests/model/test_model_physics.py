@@ -156,9 +156,9 @@ def test_burning_free_space_momentum_balance(dry_threshold):
 
 
 # --------------------------------------------------------------------------- limiting cases
-def test_frozen_model_equals_time_varying_model_without_fuel_flow():
+def test_frozen_model_equals_time_varying_model_without_fuel_flow(airship):
     params = AirshipParams.as500()
-    tvm, frozen = AirshipModel(params), AirshipModel(params, time_varying_mass=False)
+    tvm, frozen = airship(params), airship(params, time_varying_mass=False)
     for _ in range(20):
         x = random_state(tvm)
         u = np.array([0.0, 0.0, RNG.uniform(-1, 1), RNG.uniform(-0.3, 0.3), RNG.uniform(-0.3, 0.3)])
@@ -171,9 +171,9 @@ def test_frozen_model_equals_time_varying_model_without_fuel_flow():
     assert np.abs(tvm.xdot(x, u)[RIGID] - frozen.xdot(x, u)[RIGID]).max() > 1e-7
 
 
-def test_hover_is_an_equilibrium_and_gravity_restores():
+def test_hover_is_an_equilibrium_and_gravity_restores(airship):
     params = AirshipParams.as500()
-    model = AirshipModel(params, time_varying_mass=False)
+    model = airship(params, time_varying_mass=False)
     x = model.hover_state()
     np.testing.assert_allclose(model.xdot(x, np.zeros(5)), 0.0, atol=1e-14)
     # nose up -> restoring nose-down pitch acceleration; right roll -> restoring roll
@@ -207,7 +207,7 @@ def test_fixed_volume_buoyancy():
     assert model.xdot(x, np.zeros(5))[model.index("w")] > 0  # heavier than air: sinks
 
 
-def test_thrust_and_added_mass_terms_from_rest():
+def test_thrust_and_added_mass_terms_from_rest(airship):
     """At rest without gravity/aero: (M_rb + rho K) [u', w'] = [F; r x F] (Eqs. 21, 25, 27, 30, 40,
     41)."""
     params = AirshipParams.as500()
@@ -219,7 +219,7 @@ def test_thrust_and_added_mass_terms_from_rest():
     M6, *_ = rigid_mass_matrix(params, params.nominal_fuel())
     K = params.air_density * params.added_mass.matrix6()
     for added, mass in ((False, M6), (True, M6 + K)):
-        model = AirshipModel(
+        model = airship(
             params,
             with_gravity=False,
             with_aerodynamics=False,
@@ -230,9 +230,9 @@ def test_thrust_and_added_mass_terms_from_rest():
         np.testing.assert_allclose(mass @ acc, np.concatenate([F, Mo]), rtol=1e-12, atol=1e-12)
 
 
-def test_aerodynamic_force_and_moment_eqs_22_29():
+def test_aerodynamic_force_and_moment_eqs_22_29(airship):
     params = AirshipParams.as500()
-    model = AirshipModel(params, with_gravity=False, with_added_mass=False, time_varying_mass=False)
+    model = airship(params, with_gravity=False, with_added_mass=False, time_varying_mass=False)
     a, b, Va, de, dr = 0.12, -0.07, 15.0, 0.1, -0.05
     # body velocity with alpha = atan(w/u), beta = atan(v cos(alpha)/u) (Eq. 24)
     uu = Va * np.cos(a) * np.cos(b)
@@ -278,9 +278,9 @@ def test_aerodynamic_force_and_moment_eqs_22_29():
 
 
 # --------------------------------------------------------------------------- fuel
-def test_fuel_flow_and_endurance():
+def test_fuel_flow_and_endurance(airship):
     params = AirshipParams.as500()
-    model = AirshipModel(params)
+    model = airship(params)
     x = model.hover_state()
     flow = model.derived(x, model.controls(T_main=20.0))["fuel_flow"]
     assert flow == pytest.approx(-burn(9.563e-6, 20.0), rel=1e-12)
@@ -333,9 +333,9 @@ def test_smoothed_magnitude_is_even_monotone_and_c2_at_its_joint():
             assert curv == pytest.approx(0.0, abs=1e-6)
 
 
-def test_fuel_cm_rates_follow_the_geometry():
+def test_fuel_cm_rates_follow_the_geometry(airship):
     params = AirshipParams.as500()
-    model = AirshipModel(params)
+    model = airship(params)
     x = model.hover_state(fuel=[1.0])
     u = model.controls(T_main=20.0)
     d = model.derived(x, u)
@@ -382,9 +382,9 @@ def test_empty_tank_stops_flow_and_thrust():
 
 
 # --------------------------------------------------------------------------- symmetry
-def test_symmetric_flight_stays_symmetric():
+def test_symmetric_flight_stays_symmetric(airship):
     params = AirshipParams.as500()
-    model = AirshipModel(params)
+    model = airship(params)
     u = model.controls(T_main=20.0, delta_e=np.radians(5), gamma=0.1)
     sol = integrate(model, model.hover_state(), u, 200.0)
     lateral = [model.index(n) for n in ("y", "phi", "psi", "v", "p", "r")]
@@ -392,11 +392,11 @@ def test_symmetric_flight_stays_symmetric():
     assert np.abs(sol.y[model.index("theta")]).max() > 0.1
 
 
-def test_mirror_symmetry_of_lateral_motion():
+def test_mirror_symmetry_of_lateral_motion(airship):
     """Reflecting y -> -y maps a trajectory onto its mirror: v, p, r, phi, psi, T_tail, delta_r
     change sign."""
     params = AirshipParams.as500()
-    model = AirshipModel(params)
+    model = airship(params)
     x = random_state(model)
     u = np.array([20.0, 2.0, 0.1, 0.05, 0.08])
     wind = RNG.normal(0, 1, 6)
@@ -422,8 +422,8 @@ def _jacobians(model):
 
 
 @pytest.mark.parametrize("tvm", [True, False])
-def test_ad_jacobians_match_central_differences(tvm):
-    model = AirshipModel(AirshipParams.as500(), time_varying_mass=tvm)
+def test_ad_jacobians_match_central_differences(airship, tvm):
+    model = airship(AirshipParams.as500(), time_varying_mass=tvm)
     jac = _jacobians(model)
     for _ in range(5):
         x = random_state(model, speed=8.0)
@@ -454,8 +454,8 @@ def test_ad_jacobians_match_central_differences(tvm):
 
 
 @pytest.mark.parametrize("tvm", [True, False])
-def test_hover_values_and_jacobians_are_finite(tvm):
-    model = AirshipModel(AirshipParams.as500(), time_varying_mass=tvm)
+def test_hover_values_and_jacobians_are_finite(airship, tvm):
+    model = airship(AirshipParams.as500(), time_varying_mass=tvm)
     x = model.hover_state()
     for u in (np.zeros(5), model.controls(T_main=20.0, delta_e=0.1)):
         for wind in (np.zeros(6), np.array([0, 0, 0, 0.1, 0, 0])):
@@ -465,8 +465,8 @@ def test_hover_values_and_jacobians_are_finite(tvm):
 
 
 # --------------------------------------------------------------------------- interface
-def test_names_and_outputs():
-    model = AirshipModel(AirshipParams.as500())
+def test_names_and_outputs(airship):
+    model = airship(AirshipParams.as500())
     assert model.state_names[-1] == "m_fuel_1" and model.nx == 13
     assert model.control_names == ("T_main", "T_tail", "gamma", "delta_e", "delta_r")
     assert model.wind_names == ("Wx", "Wy", "Wz", "dWx", "dWy", "dWz")
@@ -489,8 +489,8 @@ def test_names_and_outputs():
     np.testing.assert_allclose(batch[:, 3], model.xdot(points[:, 3], np.zeros(5)))
 
 
-def test_bad_inputs_raise_clear_errors():
-    model = AirshipModel(AirshipParams.as500())
+def test_bad_inputs_raise_clear_errors(airship):
+    model = airship(AirshipParams.as500())
     x = model.hover_state()
     with pytest.raises(StateError, match="13 entries"):
         model.xdot(x[model.layout.state.indices("position", "phi", "theta")], np.zeros(5))

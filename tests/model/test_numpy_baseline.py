@@ -114,11 +114,9 @@ def _max_rel_err(model: AirshipModel, base: NumpyAirship, X, U, W) -> float:
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
-def test_baseline_matches_model_at_random_points(case):
+def test_baseline_matches_model_at_random_points(airship, case):
     params = CASES[case]
-    err = _max_rel_err(
-        AirshipModel(params), NumpyAirship(params), *_random_points(params, 400, seed=1)
-    )
+    err = _max_rel_err(airship(params), NumpyAirship(params), *_random_points(params, 400, seed=1))
     assert err < TOL, f"{case}: max relative difference {err:.3e}"
 
 
@@ -147,11 +145,11 @@ def test_baseline_matches_model_with_switches(switches):
     assert err < TOL, f"{switches}: max relative difference {err:.3e}"
 
 
-def test_baseline_matches_model_at_hover_and_empty_tank():
+def test_baseline_matches_model_at_hover_and_empty_tank(airship):
     """The guarded points: zero airspeed (flow angles undefined) and an empty tank (no thrust, no
     flow)."""
     params = AirshipParams.as500()
-    model, base = AirshipModel(params), NumpyAirship(params)
+    model, base = airship(params), NumpyAirship(params)
     u = model.controls(T_main=20.0, T_tail=3.0, gamma=0.2, delta_e=0.1)
     for fuel in (1.97, 0.0):
         x = model.hover_state(20.0, fuel=[fuel])
