@@ -26,14 +26,14 @@ def airship():
     built: dict = {}
 
     def build(params: AirshipParams | str = "as500", **switches) -> AirshipModel:
+        if params == "as500":
+            params = AirshipParams.as500()
+        elif params == "as500_printed":
+            params = AirshipParams.as500("printed")
+        elif isinstance(params, str):
+            params = AirshipParams.example(params)
         key = (params, tuple(sorted(switches.items())))
         if key not in built:
-            if params == "as500":
-                params = AirshipParams.as500()
-            elif params == "as500_printed":
-                params = AirshipParams.as500("printed")
-            elif isinstance(params, str):
-                params = AirshipParams.example(params)
             built[key] = AirshipModel(params, **switches)
         return built[key]
 

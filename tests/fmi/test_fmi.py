@@ -46,8 +46,8 @@ def fmus(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
-def interface():
-    return FmuInterface(AirshipModel(AirshipParams.as500()))
+def interface(airship):
+    return FmuInterface(airship(AirshipParams.as500()))
 
 
 def _start(case) -> dict[str, float]:
@@ -351,9 +351,9 @@ def test_fmu_state_round_trips_and_serializes(fmus, tmp_path):
 @pytest.mark.parametrize(
     "example", ["as500_two_tanks", pytest.param("as500_ballonets", marks=pytest.mark.slow)]
 )
-def test_mass_flows_are_inputs_and_drive_the_masses(example, tmp_path):
+def test_mass_flows_are_inputs_and_drive_the_masses(airship, example, tmp_path):
     params = AirshipParams.example(example)
-    model = AirshipModel(params)
+    model = airship(params)
     path = export_fmu(params, tmp_path / f"{example}.fmu", kind="model-exchange")
     assert validate_fmu(str(path)) == []
     md = fmpy.read_model_description(str(path))
@@ -464,10 +464,10 @@ def test_the_guides_fmpy_example_runs(fmus, tmp_path, monkeypatch):
 
 
 @pytest.mark.parametrize("example", [None, "as500_two_tanks", "as500_ballonets"])
-def test_the_guide_names_every_variable_and_option(example):
+def test_the_guide_names_every_variable_and_option(airship, example):
     params = AirshipParams.as500() if example is None else AirshipParams.example(example)
     text = GUIDE.read_text()
-    for v in FmuInterface(AirshipModel(params)).variables:
+    for v in FmuInterface(airship(params)).variables:
         base = re.sub(r"\[\d+,\d+\]", "[i,j]", v.name)  # matrices: inertia[i,j] …
         base = re.sub(r"\[\d+\]", "[j]", base)  # channels: thrust[j], engines[j].burn_rate
         base = re.sub(r"_\d+$", "_1", base)  # families: m_fuel_1 … m_fuel_k

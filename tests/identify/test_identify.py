@@ -51,26 +51,26 @@ PATHS = [
 
 
 @pytest.fixture(scope="module")
-def moving_state():
-    model = AirshipModel(PARAMS)
+def moving_state(airship):
+    model = airship(PARAMS)
     x = model.hover_state()
     x[model.index("u")], x[model.index("w")], x[model.index("q")] = 15.0, 1.0, 0.05
     return x, model.controls(T_main=20.0, delta_e=0.1)
 
 
-def test_symbolic_model_equals_the_numeric_one_at_the_values(moving_state):
+def test_symbolic_model_equals_the_numeric_one_at_the_values(airship, moving_state):
     x, u = moving_state
     sym = AirshipModel(PARAMS, symbolic=PATHS)
     assert sym.f.n_in() == 4 and sym.f.name_in(3) == "p"
-    np.testing.assert_array_equal(sym.xdot(x, u), AirshipModel(PARAMS).xdot(x, u))
+    np.testing.assert_array_equal(sym.xdot(x, u), airship(PARAMS).xdot(x, u))
     np.testing.assert_array_equal(sym.parameter_values, [parameter_value(PARAMS, p) for p in PATHS])
 
 
-def test_with_symbolic_keeps_the_term_switches(moving_state):
+def test_with_symbolic_keeps_the_term_switches(airship, moving_state):
     """The variant the FMU export builds its Functions from: same airship and switches, the
     given paths symbolic (top-level scalars too); ``()`` gives back the numeric model."""
     x, u = moving_state
-    base = AirshipModel(PARAMS, with_aerodynamics=False, time_varying_mass=False)
+    base = airship(PARAMS, with_aerodynamics=False, time_varying_mass=False)
     sym = base.with_symbolic(["rigid_mass", "air_density", "engines.0.burn_rate"])
     assert (sym.with_aerodynamics, sym.time_varying_mass) == (False, False)
     assert sym.parameter_names == ("rigid_mass", "air_density", "engines.0.burn_rate")
@@ -115,9 +115,9 @@ def test_unknown_free_parameter_lists_the_names():
 
 # ----------------------------------------------------------------------------- logs
 @pytest.fixture(scope="module")
-def cruise():
+def cruise(airship):
     """20 s of cruise with an elevator and a rudder doublet (10 Hz)."""
-    model = AirshipModel(PARAMS)
+    model = airship(PARAMS)
     x0 = model.hover_state()
     x0[model.index("u")] = 20.0
     t = np.linspace(0.0, 20.0, 201)

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from airship_casadi import AirshipModel, AirshipParams, simulate
+from airship_casadi import AirshipParams, simulate
 from airship_casadi.errors import (
     AirshipError,
     CompilationError,
@@ -31,9 +31,9 @@ def test_the_hierarchy():
     assert not issubclass(AirshipError, ValueError)
 
 
-def test_except_valueerror_does_not_swallow_a_failed_solve():
+def test_except_valueerror_does_not_swallow_a_failed_solve(airship):
     """A run that fails numerically (too few CVODES steps) is not reported as bad input."""
-    model = AirshipModel(AirshipParams.as500())
+    model = airship(AirshipParams.as500())
     with pytest.raises(SolverError) as info:
         try:
             simulate(
@@ -48,8 +48,8 @@ def test_except_valueerror_does_not_swallow_a_failed_solve():
     assert info.value.status == "CV_TOO_MUCH_WORK"
 
 
-def test_bad_control_is_an_input_error_not_a_state_error():
-    model = AirshipModel(AirshipParams.as500())
+def test_bad_control_is_an_input_error_not_a_state_error(airship):
+    model = airship(AirshipParams.as500())
     with pytest.raises(InputError) as info:
         model.xdot(model.hover_state(), [np.nan, 0, 0, 0, 0])
     assert not isinstance(info.value, StateError)

@@ -7,20 +7,20 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from airship_casadi import AirshipModel, AirshipParams, ControlSchedule, InputError, Ramp, Step
+from airship_casadi import AirshipParams, ControlSchedule, InputError, Ramp, Step
 from airship_casadi.cases.scenarios import main_burn_rate
 from airship_casadi.simulation import simulate
 from airship_casadi.trajectory import load_trajectory
 
 
 @pytest.fixture(scope="module")
-def two_tanks():
-    return AirshipModel(AirshipParams.example("as500_two_tanks"))
+def two_tanks(airship):
+    return airship(AirshipParams.example("as500_two_tanks"))
 
 
 @pytest.fixture(scope="module")
-def ballonets():
-    return AirshipModel(AirshipParams.example("as500_ballonets"))
+def ballonets(airship):
+    return airship(AirshipParams.example("as500_ballonets"))
 
 
 @pytest.mark.parametrize("method", ["cvodes", "rk4"])

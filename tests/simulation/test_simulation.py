@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from airship_casadi import AirshipModel, AirshipParams
+from airship_casadi import AirshipParams
 from airship_casadi.errors import InputError, ParameterError, SolverError, StateError
 from airship_casadi.model import FUEL_ROUNDOFF
 from airship_casadi.schedules import ControlSchedule, Step, Table
@@ -13,8 +13,8 @@ from airship_casadi.wind import OneMinusCosineGust, SteadyWind
 
 
 @pytest.fixture(scope="module")
-def frozen():
-    return AirshipModel(AirshipParams.as500(), time_varying_mass=False)
+def frozen(airship):
+    return airship(AirshipParams.as500(), time_varying_mass=False)
 
 
 def test_cvodes_and_rk4_agree(model):
@@ -173,8 +173,8 @@ def test_csv_and_npz_round_trip(model, tmp_path):
         load_trajectory(tmp_path / "a.txt")
 
 
-def test_failure_names_time_and_what_was_tried():
-    printed = AirshipModel(AirshipParams.as500("printed"))
+def test_failure_names_time_and_what_was_tried(airship):
+    printed = airship(AirshipParams.as500("printed"))
     t = np.arange(0.0, 201.0, 1.0)
     with pytest.raises(
         SolverError, match=r"between t = \d+ s and t = \d+ s: theta reached .*tried CVODES"

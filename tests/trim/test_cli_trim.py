@@ -136,10 +136,10 @@ def test_linearize_at_trims(tmp_path, capsys):
     assert np.sort(np.linalg.eigvals(lm.A[0]).real)[-1] < 0  # stable trims
 
 
-def test_linearize_along_a_trajectory_file(tmp_path, capsys):
-    from airship_casadi import AirshipModel, AirshipParams
+def test_linearize_along_a_trajectory_file(airship, tmp_path, capsys):
+    from airship_casadi import AirshipParams
 
-    model = AirshipModel(AirshipParams.as500())
+    model = airship(AirshipParams.as500())
     X = np.tile(model.hover_state(), (4, 1))
     X[:, model.index("u")] = [0.0, 5.0, 10.0, 15.0]
     traj = tmp_path / "traj.npz"

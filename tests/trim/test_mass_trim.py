@@ -147,15 +147,15 @@ def test_cli_trim_with_masses(capsys):
     assert "unknown tank or ballonet 'm_air_1' in --mass" in capsys.readouterr().err
 
 
-def test_linearisation_of_a_ballonet_airship(ballonets):
+def test_linearisation_of_a_ballonet_airship(airship, ballonets):
     """The ballonets' air masses are integrators: an integrator led by one is named "air", the
     default reduction drops (holds) them like the fuel; the blower's column of B moves its
     ballonet's mass."""
-    from airship_casadi import AirshipModel, Linearizer
+    from airship_casadi import Linearizer
     from airship_casadi.modes import modes_of, name_mode
 
     trim = ballonets.steady_state({"T_main": 20.0})
-    lm = Linearizer(AirshipModel(ballonets.params)).at(trim.x, trim.u)
+    lm = Linearizer(airship(ballonets.params)).at(trim.x, trim.u)
     still = dict.fromkeys(("roll", "pitch", "yaw", "surge", "sway", "heave"), 0.0)
     lead = np.zeros(len(lm.state_names))
     lead[lm.state_names.index("m_air_2")] = 1.0

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from airship_casadi import AirshipModel, AirshipParams
+from airship_casadi import AirshipParams
 from airship_casadi.linearize import Linearizer, linearize_trims
 from airship_casadi.modes import eigenmodes, format_table, mode_table, modes_of
 from airship_casadi.plotting.modes import root_locus
@@ -19,10 +19,10 @@ NAMES = ["yaw subsidence", "pitch subsidence", "roll pendulum", "pitch pendulum"
 
 
 @pytest.fixture(scope="module")
-def family():
+def family(airship):
     params = AirshipParams.as500()
     result = sweep(TrimSpec(controls={"T_main": 20.0}), fuel_grid(11), Trimmer(params))
-    return linearize_trims(result.results, Linearizer(AirshipModel(params))).reduce()
+    return linearize_trims(result.results, Linearizer(airship(params))).reduce()
 
 
 def test_known_longitudinal_eigenvalues(family):

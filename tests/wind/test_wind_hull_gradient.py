@@ -19,10 +19,10 @@ PITCH, YAW = 4, 5  # rows of the loads [force; moment] (N, N m)
 
 
 @pytest.fixture(scope="module")
-def bare():
+def bare(airship):
     """Aerodynamics only (no gravity, no added mass, frozen fuel): M6 xdot = the loads."""
     kw = dict(with_gravity=False, with_added_mass=False, time_varying_mass=False)
-    return AirshipModel(P, **kw), AirshipModel(P, hull_gradient=True, **kw)
+    return airship(P, **kw), airship(P, hull_gradient=True, **kw)
 
 
 def level_state(model, speed=10.0, alpha=0.05, theta=0.0):

@@ -30,7 +30,7 @@ def start():
     return Trimmer(TWIN).steady_state({"T_main": 20.0})
 
 
-def test_twin_is_the_as500_split_left_and_right(start):
+def test_twin_is_the_as500_split_left_and_right(airship, start):
     assert [t.name for t in TWIN.tanks] == ["port", "starboard"]
     assert sum(t.capacity for t in TWIN.tanks) == pytest.approx(AS500.tanks[0].capacity)
     np.testing.assert_allclose(TWIN.fueled_cm, AS500.fueled_cm, atol=1e-12)
@@ -38,7 +38,7 @@ def test_twin_is_the_as500_split_left_and_right(start):
     ref = Trimmer(AS500).steady_state({"T_main": 20.0})
     assert start.state["theta"] == pytest.approx(ref.state["theta"], abs=1e-9)
     assert start.state["u"] == pytest.approx(ref.state["u"], abs=1e-9)
-    model = AirshipModel(TWIN)
+    model = airship(TWIN)
     flow = model.derived(start.x, start.u)["fuel_flow"]
     # App. A's burn rate times |T| exactly (10 N per engine, far above the rounding at 0.01 N)
     assert flow[0] == pytest.approx(flow[1], rel=1e-12)

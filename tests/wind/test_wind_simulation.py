@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from reference_physics import r_ib
 
-from airship_casadi import AirshipModel, AirshipParams
+from airship_casadi import AirshipParams
 from airship_casadi.schedules import ControlSchedule, Step
 from airship_casadi.simulation import Simulator, simulate
 from airship_casadi.wind import DrydenTurbulence, OneMinusCosineGust, SteadyWind, StepWind
@@ -67,8 +67,8 @@ def climb(model, field, t):
 
 
 @pytest.mark.parametrize("hull_gradient", [False, True])
-def test_wind_and_its_rate_along_the_flight(hull_gradient):
-    model = AirshipModel(P, hull_gradient=hull_gradient)
+def test_wind_and_its_rate_along_the_flight(airship, hull_gradient):
+    model = airship(P, hull_gradient=hull_gradient)
     field = CLIMB + FRONT
     t = np.arange(0.0, 60.0, 0.01)
     tr = climb(model, field, t)

@@ -5,7 +5,7 @@ the field's gradient (against finite differences of f(x, u, wind(x)))."""
 import numpy as np
 import pytest
 
-from airship_casadi import AirshipModel, AirshipParams, Linearizer, Trimmer, TrimSpec
+from airship_casadi import AirshipParams, Linearizer, Trimmer, TrimSpec
 from airship_casadi.errors import InputError
 from airship_casadi.field_trim import FieldLinearizer, hold_station, trim_in_field
 from airship_casadi.linearize import linearize_trims
@@ -19,8 +19,8 @@ LEVEL = TrimSpec(airspeed=12.0, flight_path_angle=0.0, free=("T_main", "delta_e"
 
 
 @pytest.fixture(scope="module")
-def trimmers():
-    return Trimmer(P), Trimmer(AirshipModel(P, hull_gradient=True))
+def trimmers(airship):
+    return Trimmer(P), Trimmer(airship(P, hull_gradient=True))
 
 
 def test_level_flight_in_a_boundary_layer_is_the_trim_in_its_wind(trimmers):
@@ -69,9 +69,9 @@ def test_holding_station_in_the_outflow_of_a_downburst(trimmers):
 
 
 @pytest.mark.parametrize("hull_gradient", [False, True])
-def test_state_matrix_includes_the_field_gradient(trimmers, hull_gradient):
+def test_state_matrix_includes_the_field_gradient(airship, trimmers, hull_gradient):
     trimmer = trimmers[hull_gradient]
-    model = AirshipModel(P, hull_gradient=hull_gradient)  # burning: fuel states move too
+    model = airship(P, hull_gradient=hull_gradient)  # burning: fuel states move too
     field = LAYER + Downburst((150.0, 0.0), 200.0, 4.0)
     trim = trim_in_field(trimmer, LEVEL, LAYER)
     x, u = trim.x.copy(), trim.u
