@@ -28,6 +28,16 @@ def test_compiled_nlp_gives_the_same_plan(tmp_path, monkeypatch, capsys):
     assert any(tmp_path.iterdir())
 
 
+def test_codegen_picks_the_calling_interval_form():
+    """Shooting's default interval under codegen is the MX-calling form (the form to compile),
+    in the virtual machine the inlined SX one; the compiled run is the slow test below."""
+    prob = problems.cruise(horizon=40.0, n_intervals=10, transcription=MultipleShooting())
+    assert MultipleShooting().discretize(prob, True).function.is_a("MXFunction")
+    assert MultipleShooting().discretize(prob, False).function.is_a("SXFunction")
+
+
+@pytest.mark.slow  # minutes of compiling; the form is checked above, the VM iterates of the
+# calling form by test_ocp_interval_forms, a compiled plan by test_compiled_nlp_gives_the_same_plan
 def test_codegen_defaults_to_the_calling_interval(tmp_path, monkeypatch, capsys):
     """codegen=True compiles the MX-calling interval by default; same iterates as the VM."""
     monkeypatch.setenv(CACHE_ENV, str(tmp_path))

@@ -24,11 +24,21 @@ SMALL = {
 }
 
 
-def _agree(prob, transcription):
-    """Solve ``prob`` by shooting and by ``transcription`` (None: its default); assert parity."""
-    guess = problems.reference_guess(prob) if prob.name == "cruise" else None
+def _guess(prob):
+    return problems.reference_guess(prob) if prob.name == "cruise" else None
+
+
+def _reference(prob):
+    """The multiple-shooting plan of ``prob``, replayed and checked."""
     reference = prob.solver(problems.SHOOTING[prob.name])
-    ref = check(reference, reference.solve(guess=guess))
+    return check(reference, reference.solve(guess=_guess(prob)))
+
+
+def _agree(prob, transcription, ref=None):
+    """Solve ``prob`` by ``transcription`` (None: its default); assert parity with the shooting
+    plan ``ref`` (None: solved here)."""
+    guess = _guess(prob)
+    ref = _reference(prob) if ref is None else ref
     solver = prob.solver(transcription)
     plan = solver.solve(guess=guess)
     mine = check(solver, plan)
@@ -40,16 +50,30 @@ def _agree(prob, transcription):
     return plan
 
 
+@pytest.fixture(scope="module")
+def small(burning_model, normal_start):
+    """``small(name)``: the small problem and its shooting reference, solved once for every
+    transcription it is compared with."""
+    solved = {}
+
+    def get(name):
+        if name not in solved:
+            prob = SMALL[name](burning_model, normal_start)
+            solved[name] = prob, _reference(prob)
+        return solved[name]
+
+    return get
+
+
 @pytest.mark.parametrize("name", list(SMALL))
 @pytest.mark.parametrize(
     "transcription",
     [None, Collocation(degree=3, subintervals=2, refine=8)],
     ids=["default", "radau3x2-corrected"],
 )
-def test_small_problems_agree_across_transcriptions(
-    burning_model, normal_start, name, transcription
-):
-    plan = _agree(SMALL[name](burning_model, normal_start), transcription)
+def test_small_problems_agree_across_transcriptions(small, name, transcription):
+    prob, ref = small(name)
+    plan = _agree(prob, transcription, ref)
     assert plan.transcription.startswith("collocation")
 
 

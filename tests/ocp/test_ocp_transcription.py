@@ -63,8 +63,8 @@ def test_rk4_and_cvodes_transcriptions_agree(burning_model, normal_start):
     """Rockit-style check: the same OCP with two integrators gives the same plan."""
     m = burning_model
     x0, u0 = normal_start
-    a = _small_cruise(m, x0, u0, "rk4", 6)
-    b = _small_cruise(m, x0, u0, "cvodes", 6)
+    a = _small_cruise(m, x0, u0, "rk4", 3)  # 3 intervals: CVODES's sensitivities cost per interval
+    b = _small_cruise(m, x0, u0, "cvodes", 3)
     assert a.stats.success and b.stats.success
     np.testing.assert_allclose(a.control("delta_e"), b.control("delta_e"), atol=2e-4)
     np.testing.assert_allclose(a["theta"], b["theta"], atol=1e-5)
