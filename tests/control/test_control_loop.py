@@ -17,7 +17,6 @@ from airship_casadi.control import (
     Controller,
     ControllerLog,
     HeldControls,
-    cruise_task,
     fixed_gain_lqr,
     replay_commands,
     run_closed_loop,
@@ -29,16 +28,6 @@ from airship_casadi.errors import InputError, ParameterError
 from airship_casadi.trajectory import Trajectory
 
 DEG = math.pi / 180
-
-
-@pytest.fixture(scope="module")
-def task():
-    return cruise_task()
-
-
-@pytest.fixture(scope="module")
-def scheduled(task):
-    return scheduled_lqr(task)
 
 
 # ----------------------------------------------------------------------------- actuator limits

@@ -13,20 +13,9 @@ from airship_casadi.control import (
     cruise_task,
     fixed_gain_lqr,
     operating_points,
-    scheduled_lqr,
 )
 from airship_casadi.control.lqr import LQR_STATES, LQRWeights, integrated_outputs
 from airship_casadi.errors import InputError, ParameterError
-
-
-@pytest.fixture(scope="module")
-def task():
-    return cruise_task()
-
-
-@pytest.fixture(scope="module")
-def scheduled(task):
-    return scheduled_lqr(task)
 
 
 @pytest.fixture(scope="module")
