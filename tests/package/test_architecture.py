@@ -204,19 +204,31 @@ class Tree:
         return any(Row(0, n, "", 0).covers(dep) for n in allowed.names)
 
 
-def suggested_row(tree: Tree, module: str) -> str:
-    """A row for ``module`` that its imports fit: the highest layer it imports, its imports named
-    (a package's modules by ``pkg.*``)."""
-    deps = sorted(tree.imports.get(module, ()))
+def suggested_row(tree: Tree, key: str) -> str:
+    """A row for ``key`` (a module, or ``pkg.*``) that its imports fit: the highest layer it
+    imports, its imports named (a listed package's modules by ``pkg.*``)."""
+    row = Row(0, key, "", 0)
+    deps = sorted({d for m in tree.modules if row.covers(m) for d in tree.imports[m]})
+    deps = [d for d in deps if not row.covers(d)]
     layer = max((tree.layer_of(d) for d in deps if tree.row_of(d) is not None), default=0)
     names = []
     for d in deps:
-        row = tree.row_of(d)
-        short = (row.key if row is not None else d).removeprefix(PACKAGE_NAME + ".")
+        dep_row = tree.row_of(d)
+        short = (dep_row.key if dep_row is not None else d).removeprefix(PACKAGE_NAME + ".")
         if short not in names:
             names.append(short)
-    short = module.removeprefix(PACKAGE_NAME + ".")
+    short = key.removeprefix(PACKAGE_NAME + ".")
     return f"| {layer} | `{short}` | <what it holds> | {', '.join(names) or '—'} |"
+
+
+def missing_key(tree: Tree, module: str) -> str:
+    """The row ``module`` lacks: its outermost package without a row (``pkg.*``), else itself."""
+    parts = module.split(".")
+    for k in range(2, len(parts) + 1):
+        pkg = ".".join(parts[:k])
+        if pkg in tree.packages and tree.row_of(pkg) is None:
+            return f"{pkg}.*"
+    return module
 
 
 # ---------------------------------------------------------------- the checks (messages, [] if fine)
@@ -238,10 +250,11 @@ def rows_without_module(tree: Tree) -> list[str]:
 
 
 def modules_without_row(tree: Tree) -> list[str]:
+    """Modules no row covers, each with the row to add (one per unlisted package)."""
+    keys = sorted({missing_key(tree, m) for m in tree.modules if tree.row_of(m) is None})
     return [
-        f"{m} has no row in docs/architecture.md; add one, e.g.  {suggested_row(tree, m)}"
-        for m in sorted(tree.modules)
-        if tree.row_of(m) is None
+        f"`{k}` has no row in docs/architecture.md; add one, e.g.  {suggested_row(tree, k)}"
+        for k in keys
     ]
 
 
@@ -436,6 +449,8 @@ def planted(tmp_path) -> Tree:
         "lib/b.py": "from .a import z\n",  # its own package
         "cli/__init__.py": "from ..cases import c\nfrom ..lib import b\n",
         "new.py": "from .mid import y\n",  # no row
+        "newpkg/__init__.py": "from .leaf import z\n",  # a package without a row
+        "newpkg/leaf.py": "from ..top import y\nfrom ..cases import c\n",
     }
     for name, text in files.items():
         path = tmp_path / PACKAGE_NAME / name
@@ -446,8 +461,10 @@ def planted(tmp_path) -> Tree:
 
 def test_the_checks_find_planted_violations(planted):
     assert modules_without_row(planted) == [
-        "airship_casadi.new has no row in docs/architecture.md; add one, e.g.  "
-        "| 1 | `new` | <what it holds> | mid |"
+        "`airship_casadi.new` has no row in docs/architecture.md; add one, e.g.  "
+        "| 1 | `new` | <what it holds> | mid |",
+        "`airship_casadi.newpkg.*` has no row in docs/architecture.md; add one, e.g.  "
+        "| 3 | `newpkg.*` | <what it holds> | cases.*, top |",
     ]
     stale = rows_without_module(planted)
     assert len(stale) == 2 and "`airship_casadi.gone` names no module" in stale[0]
@@ -459,7 +476,10 @@ def test_the_checks_find_planted_violations(planted):
     assert upward_imports(planted) == [
         "airship_casadi.mid (layer 1) imports airship_casadi.top (layer 2)"
     ]
-    assert imports_of_cases(planted) == ["airship_casadi.lib.a imports airship_casadi.cases.c"]
+    assert imports_of_cases(planted) == [
+        "airship_casadi.lib.a imports airship_casadi.cases.c",
+        "airship_casadi.newpkg.leaf imports airship_casadi.cases.c",
+    ]
     (cycle,) = import_cycles(planted)
     assert set(cycle.split(" -> ")) == {"airship_casadi.mid", "airship_casadi.top"}
     assert cells_out_of_grammar(planted) == []
