@@ -23,7 +23,13 @@ import numpy as np
 from .model import AirshipModel
 from .wind.fields import WindField, as_field
 
-__all__ = ["wind_input", "field_dynamics", "evaluate_wind_input"]
+__all__ = [
+    "wind_input",
+    "field_dynamics",
+    "evaluate_wind_input",
+    "lateral_wind_free",
+    "held_wind_input",
+]
 
 
 def _compose(model: AirshipModel, W, dW, G):
@@ -108,3 +114,59 @@ def evaluate_wind_input(model: AirshipModel, field: WindField, X, t) -> np.ndarr
     t = np.broadcast_to(np.asarray(t, dtype=float).ravel(), (n,))
     out = wind_input(model, field).map(n)(X.T, t[None, :], t[None, :], field.params())
     return np.asarray(out).T
+
+
+def held_wind_input(model: AirshipModel, field: WindField, states, x_fixed) -> ca.Function:
+    """``held_wind_input(x, t) -> wind``: :func:`wind_input` of ``field`` (its own parameters
+    built in, ``tb = t``) as a function of the states ``states`` (names, the Function's ``x`` in
+    this order; SI, rad) with the others held at ``x_fixed`` (nx,) and of the time ``t`` (s).
+
+    This is the wind a planner meets at a node or collocation point whose position is a decision
+    variable (:mod:`airship_casadi.ocp`).
+
+    Parameters
+    ----------
+    model : AirshipModel
+        The model that takes the input.
+    field : WindField
+        The wind field (or anything :func:`~airship_casadi.wind.fields.as_field` takes).
+    states : sequence of str
+        The states the Function takes.
+    x_fixed : array (nx,)
+        Values of the other states.
+
+    Returns
+    -------
+    casadi.Function
+        SX, inputs ``x`` (len(states)) and ``t``, output ``wind`` (``model.nw``).
+    """
+    field = as_field(field)
+    kept = [model.layout.state.index(n) for n in states]
+    xa, t = ca.SX.sym("x", len(kept)), ca.SX.sym("t")
+    x = ca.SX(ca.DM(np.asarray(x_fixed, dtype=float)))
+    for j, i in enumerate(kept):
+        x[i] = xa[j]
+    wind = wind_input(model, field)(x, t, t, ca.DM(field.params()))
+    return ca.Function("held_wind_input", [xa, t], [wind], ["x", "t"], ["wind"])
+
+
+def lateral_wind_free(model: AirshipModel, field: WindField) -> bool:
+    """Whether the lateral entries of ``model``'s wind input (``layout.wind`` group
+    ``lateral``: the east wind and its rate) from ``field`` are structurally zero in symmetric
+    flight (lateral states zero, the others and the time free), with the field's numbers built
+    in: e.g. a boundary layer blowing towards north (``direction=0``) passes, one towards east
+    does not (nor one towards south, whose ``sin(pi)`` is not exactly zero).
+
+    Parameters
+    ----------
+    model : AirshipModel
+        The model.
+    field : WindField
+        The wind field.
+    """
+    lay = model.layout
+    lateral_states = lay.state.group("lateral")
+    kept = [n for n in model.state_names if n not in lateral_states]
+    wind = held_wind_input(model, field, kept, np.zeros(model.nx))
+    lateral = wind(ca.SX.sym("x", len(kept)), ca.SX.sym("t"))[lay.wind.indices("lateral")]
+    return all(e.is_zero() for e in lateral.nonzeros())

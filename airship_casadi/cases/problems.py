@@ -41,6 +41,7 @@ from ..ocp.problem import OptimalControlProblem
 from ..ocp.transcription import Transcription
 from ..params import AirshipParams
 from ..validation import positive
+from ..wind.fields import WindField
 from ..wind.profiles import OneMinusCosineGust, WindProfile
 from .scenarios import GUST_AMPLITUDE, GUST_LENGTH
 
@@ -213,6 +214,7 @@ def cruise(
     altitude_tolerance: float = 5.0,
     effort_weight: float = 1e-3,
     transcription: Transcription | None = None,
+    wind=None,
 ) -> OptimalControlProblem:
     """CM-drift compensation: keep the start's pitch, air-path angle and airspeed while fuel burns.
 
@@ -223,7 +225,8 @@ def cruise(
     path, over ``horizon`` (s).
 
     ``model``, ``start``, ``n_intervals``, ``controls``, ``bounds``, ``effort_weight``,
-    ``transcription``: the parameters common to the named problems (module docstring).
+    ``transcription``: the parameters common to the named problems (module docstring);
+    ``wind``: a previewed wind, any profile or field (default calm).
     """
     model, x0, u0, b = _setup(model, start, controls, bounds)
     prob = OptimalControlProblem(
@@ -233,6 +236,7 @@ def cruise(
         horizon,
         n_intervals,
         controls,
+        wind=wind,
         name="cruise",
         transcription=transcription or cruise_transcription(horizon / n_intervals),
     )
@@ -325,7 +329,7 @@ def fig7_gust(start: float = 50.0) -> OneMinusCosineGust:
 def gust(
     model: AirshipModel | None = None,
     start=None,
-    wind: WindProfile | None = None,
+    wind: WindProfile | WindField | None = None,
     horizon: float = 120.0,
     n_intervals: int = 60,
     controls: Sequence[str] = ("T_main", "delta_e"),
@@ -336,7 +340,7 @@ def gust(
     """Reject a previewed gust (default :func:`fig7_gust`) with minimum deviation from the steady
     flight: tracking of pitch (0.5 deg), airspeed (1 m/s), w (0.1 m/s) and altitude along the
     reference path (1 m), plus control effort, over ``horizon`` (s); ``wind`` is any
-    :class:`~airship_casadi.wind.WindProfile`.
+    :class:`~airship_casadi.wind.WindProfile` or :class:`~airship_casadi.wind.WindField`.
 
     ``model``, ``start``, ``n_intervals``, ``controls``, ``bounds``, ``effort_weight``,
     ``transcription``: the parameters common to the named problems (module docstring).

@@ -177,7 +177,7 @@ class Collocation(Transcription):
         _, C, D = collocation_coefficients(self.degree, self.scheme)
         d, M = self.degree, self.subintervals
         na, nf = len(problem.states), len(problem.free_controls)
-        nw = problem.model.nw
+        nw = problem.wind_rows
         fractions = self.point_fractions()
         x, u = ca.SX.sym("x", na), ca.SX.sym("u", nf)
         internal = ca.SX.sym("internal", na * d * M)

@@ -21,7 +21,9 @@ The wind (NED, ``[Wx, Wy, Wz, dWx, dWy, dWz]``, m/s and m/s^2) is given per inte
 samples at the RK4 stage times ``t0 + j dt / (2 substeps)``, j = 0 … 2 substeps (a matrix
 ``nw x (2 substeps + 1)``), so a previewed gust enters the plan exactly where the integrator
 looks at it. A calm preview and a fixed interval length are built into the interval Function as
-constants.
+constants. A wind field that depends on position is evaluated inside the dynamics at each stage's
+state (:func:`in_field`); the interval then takes the stage *times* (``1 x (2 substeps + 1)``,
+s) as its ``wind`` input, and CVODES integrates the field in time too.
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..model import AirshipModel
 from ..settings import IntegratorLike, IntegratorOptions, rk4_step
+from ..wind_input import held_wind_input
 from .reduction import reduced_dynamics
 from .transcription import Intervals, Transcription
 
@@ -46,6 +49,7 @@ __all__ = [
     "stage_times",
     "IntervalIntegrator",
     "MultipleShooting",
+    "in_field",
 ]
 
 #: Forms of the RK4 interval Function (``MultipleShooting(interval=...)``): the sub-steps inlined
@@ -54,6 +58,23 @@ INTERVAL_FORMS: tuple[str, ...] = ("inline", "calls")
 #: The shooting integrator by default: RK4 with steps of at most 1 s (stable on the AS500's
 #: fastest mode, eigenvalue about -2.4 1/s, which bounds RK4 steps to h < 1.2 s).
 SHOOTING_INTEGRATOR = IntegratorOptions(method="rk4", rk4_max_step=1.0)
+
+
+def in_field(dynamics: ca.Function, held_wind: ca.Function) -> ca.Function:
+    """``(x, u, t) -> outputs`` of ``dynamics(x, u, wind)`` with the wind input
+    ``held_wind(x, t)`` (a field at the state; :func:`~airship_casadi.wind_input.held_wind_input`),
+    ``t`` in s (SX)."""
+    x = ca.SX.sym("x", dynamics.size1_in(0))
+    u = ca.SX.sym("u", dynamics.size1_in(1))
+    t = ca.SX.sym("t")
+    out = dynamics(x, u, held_wind(x, t))
+    return ca.Function(
+        f"{dynamics.name()}_in_field",
+        [x, u, t],
+        list(out),
+        ["x", "u", "t"],
+        dynamics.name_out(),
+    )
 
 
 def stage_times(t0: np.ndarray, dt: float, substeps: int) -> np.ndarray:
@@ -83,6 +104,10 @@ class IntervalIntegrator:
         RK4 only: ``True`` (default) inlines the ``substeps`` RK4 steps into one SX Function;
         ``False`` builds an MX Function calling the one-step SX Function ``rk4_step``
         ``substeps`` times (compiles in a time independent of ``substeps``; see the module doc).
+    field : WindField or None
+        A wind field that depends on position, evaluated at each stage's state; the ``wind``
+        input of ``step`` is then the stage times (``1 x (2 substeps + 1)``, s). None: the wind
+        input is the model's wind input at the stage times (``nw x (2 substeps + 1)``).
 
     Attributes: ``step`` (the interval Function ``(x0, u, wind, dt) -> xf``), ``rk4_step`` (RK4
     only: the one-step SX Function both forms are built from), ``f`` (the reduced dynamics,
@@ -100,6 +125,7 @@ class IntervalIntegrator:
         states: Sequence[str] | None = None,
         x_fixed=None,
         inline: bool = True,
+        field=None,
     ):
         options = SHOOTING_INTEGRATOR if integrator is None else integrator
         if not isinstance(options, IntegratorOptions):
@@ -118,17 +144,23 @@ class IntervalIntegrator:
         self.n_wind_samples = 2 * self.substeps + 1
         self.free_controls = tuple(model.control_names if free_controls is None else free_controls)
         self.states = tuple(model.state_names if states is None else states)
+        x_fixed = np.zeros(model.nx) if x_fixed is None else x_fixed
         self.f = reduced_dynamics(
             model,
             self.states,
             self.free_controls,
-            np.zeros(model.nx) if x_fixed is None else x_fixed,
+            x_fixed,
             np.zeros(model.nu) if u_fixed is None else u_fixed,
         )
+        self.spatial = field is not None
+        #: rows of one wind sample: the wind input, or the time with a field
+        self.wind_rows = 1 if self.spatial else model.nw
+        if self.spatial:
+            self.f = in_field(self.f, held_wind_input(model, field, self.states, x_fixed))
         sym = ca.SX if self.method == "cvodes" or self.inline else ca.MX
         x = sym.sym("x", len(self.states))
         u = sym.sym("u", len(self.free_controls))
-        wind = sym.sym("wind", model.nw, self.n_wind_samples)
+        wind = sym.sym("wind", self.wind_rows, self.n_wind_samples)
         dt = sym.sym("dt")
         if self.method == "rk4":
             self.rk4_step = self._rk4_step()
@@ -145,7 +177,7 @@ class IntervalIntegrator:
     def _rk4_step(self) -> ca.Function:
         """One classical RK4 step ``(x, u, w0, wm, w1, h) -> x(t + h)`` as an SX Function; ``w0``,
         ``wm``, ``w1``: the wind (nw,) at the step's start, midpoint and end; ``h`` (s)."""
-        nw = self.model.nw
+        nw = self.wind_rows
         x, u = ca.SX.sym("x", len(self.states)), ca.SX.sym("u", len(self.free_controls))
         w0, wm, w1, h = (
             ca.SX.sym("w0", nw),
@@ -185,6 +217,9 @@ class IntervalIntegrator:
         first = samples[:, :1]  # the wind sample at the interval's start (held by CVODES)
         p = ca.vertcat(u, first, dt)
         ode = {"x": x, "p": p, "ode": dt * self.f(x, u, first)[0]}
+        if self.spatial:  # the field at the state and the time t0 + tau dt
+            tau = ca.SX.sym("tau")
+            ode = {"x": x, "p": p, "t": tau, "ode": dt * self.f(x, u, first + tau * dt)[0]}
         integ = ca.integrator(
             "cvodes_interval",
             "cvodes",
@@ -199,7 +234,7 @@ class IntervalIntegrator:
         )
         xm = ca.MX.sym("x", x.numel())
         um = ca.MX.sym("u", u.numel())
-        wm = ca.MX.sym("wind", self.model.nw, self.n_wind_samples)
+        wm = ca.MX.sym("wind", self.wind_rows, self.n_wind_samples)
         dtm = ca.MX.sym("dt")
         xf = integ(x0=xm, p=ca.vertcat(um, wm[:, 0], dtm))["xf"]
         return ca.Function(
@@ -218,7 +253,7 @@ class IntervalIntegrator:
         ``(N+1, len(states))``.
 
         ``x0``: kept states; ``controls``: free controls ``(N, n_free)``;
-        ``wind_samples``: ``(N, nw, 2 substeps + 1)``; ``dt`` (s).
+        ``wind_samples``: ``(N, wind_rows, 2 substeps + 1)``; ``dt`` (s).
         """
         xs = [np.asarray(x0, dtype=float).ravel()]
         for k in range(len(controls)):
@@ -308,6 +343,7 @@ class MultipleShooting(Transcription):
             problem.states,
             problem.x0,
             inline=form == "inline",
+            field=problem.field if problem.spatial_wind else None,
         )
 
     def wind_fractions(self, problem) -> np.ndarray:
@@ -323,7 +359,7 @@ class MultipleShooting(Transcription):
         form = self.form(codegen)
         integ = self.interval_integrator(problem, form)
         fractions = self.wind_fractions(problem)
-        if integ.method == "cvodes" and problem.wind is not None:
+        if integ.method == "cvodes" and problem.wind is not None and not problem.spatial_wind:
             t = stage_times(problem.node_times[:-1], problem.horizon / problem.N, integ.substeps)
             if np.ptp(problem.wind_at(t.ravel()).reshape(t.shape + (-1,)), axis=1).max() > 0:
                 raise ParameterError(
@@ -341,7 +377,7 @@ class MultipleShooting(Transcription):
         else:
             dt = problem.horizon / problem.N
         if problem.wind is not None:
-            wind = sym.sym("wind", problem.model.nw, fractions.size)
+            wind = sym.sym("wind", problem.wind_rows, fractions.size)
             inputs.append(wind)
             names.append("wind")
         else:
@@ -366,6 +402,6 @@ class MultipleShooting(Transcription):
             free_controls = np.tile(problem.u0[problem.free_indices], (problem.N, 1))
         integ = self.interval_integrator(problem, "inline")
         t = stage_times(np.linspace(0.0, T, problem.N + 1)[:-1], T / problem.N, integ.substeps)
-        wind = problem.wind_at(t.ravel()).reshape(t.shape + (-1,)).transpose(0, 2, 1)
+        wind = problem.wind_samples(t.ravel()).reshape(t.shape + (-1,)).transpose(0, 2, 1)
         xa = integ.rollout(problem.x0[problem.state_indices], free_controls, wind, T / problem.N)
         return problem.embed(xa)

@@ -25,8 +25,11 @@ from ..errors import ParameterError
 from ..layout import family_name
 from ..model import AirshipModel
 from ..validation import positive, within_memory
+from ..wind.fields import UniformWind, WindField, as_field
 from ..wind.profiles import WindProfile
+from ..wind_input import evaluate_wind_input, held_wind_input, lateral_wind_free
 from .collocation import Collocation
+from .multiple_shooting import in_field
 from .reduction import longitudinal_states, reduced_dynamics
 from .result import Plan
 from .solver import OcpSolver
@@ -111,8 +114,13 @@ class OptimalControlProblem:
     controls : names
         Free controls, among ``FREE_CONTROL_CHOICES`` and the model's mass flows
         (``model.layout.control.group("flows")``).
-    wind : :class:`~airship_casadi.wind.WindProfile` or None
-        A previewed wind (NED), known to the planner; fixed final time only.
+    wind : WindProfile, WindField or None
+        A previewed wind (NED), known to the planner; fixed final time only. A field that
+        depends on position is evaluated at the (symbolic) position of every node, RK4 stage
+        and collocation point, with its rate along the flight
+        (:func:`~airship_casadi.wind_input.wind_input`); a time profile, or a field that does
+        not depend on position, is sampled at the transcription's times (the same numbers:
+        a uniform field gives the profile's plan bit for bit).
     free_final_time : bool
         Let T be a decision variable within ``horizon_bounds``.
     horizon_bounds : (lo, hi) s
@@ -142,6 +150,11 @@ class OptimalControlProblem:
         The objective terms, in the order given.
     fuel_weight, time_weight : float
         Weights of the fuel and time terms (0: absent).
+    field : WindField or None
+        ``wind`` as a field (:func:`~airship_casadi.wind.fields.as_field`).
+    spatial_wind : bool
+        Whether the wind depends on the position (then the transcriptions take the sample
+        times as their ``wind`` input and evaluate the field at the state).
 
     Examples
     --------
@@ -210,9 +223,9 @@ class OptimalControlProblem:
                 raise ParameterError(
                     "a previewed wind needs a fixed final time (free_final_time=False)"
                 )
-        if wind is not None and not isinstance(wind, WindProfile):
+        if wind is not None and not isinstance(wind, (WindProfile, WindField)):
             raise ParameterError(
-                "wind must be a WindProfile (airship_casadi.wind) or None, got "
+                "wind must be a WindProfile or a WindField (airship_casadi.wind) or None, got "
                 f"{type(wind).__name__}"
             )
         if transcription is not None and not isinstance(transcription, Transcription):
@@ -221,11 +234,17 @@ class OptimalControlProblem:
                 f"got {type(transcription).__name__}"
             )
         self.wind = wind
+        self.field: WindField | None = None if wind is None else as_field(wind)
+        self.spatial_wind = self.field is not None and not self.field.uniform
         self.transcription = transcription
-        t_check = np.linspace(
-            0.0, self.horizon, max(2 * self.N, math.ceil(self.horizon / _WIND_CHECK_STEP)) + 1
-        )
-        wind = self.wind_at(t_check).T
+        if self.spatial_wind:  # the lateral wind checked on the field's expression
+            lateral_free = lateral_wind_free(model, self.field)
+            wind = np.full((model.nw, 1), 0.0 if lateral_free else np.inf)
+        else:
+            t_check = np.linspace(
+                0.0, self.horizon, max(2 * self.N, math.ceil(self.horizon / _WIND_CHECK_STEP)) + 1
+            )
+            wind = self.wind_at(t_check).T
         self.states: tuple[str, ...] = longitudinal_states(model, self.x0, self.u0, controls, wind)
         self.state_indices = [model.layout.state.index(n) for n in self.states]
         self.quantities: tuple[str, ...] = tuple(model.state_names) + DERIVED_QUANTITIES
@@ -355,12 +374,43 @@ class OptimalControlProblem:
         return self.horizon_bounds[1] / self.N
 
     def wind_at(self, t) -> np.ndarray:
-        """The previewed wind ``[Wx, Wy, Wz, dWx, dWy, dWz]`` (NED, m/s and m/s^2) at the times
-        ``t`` (s), shape ``(len(t), nw)``; zeros when calm."""
+        """The previewed wind input (``model.wind_names``: ``[Wx, Wy, Wz, dWx, dWy, dWz]``, NED,
+        m/s and m/s^2) at the times ``t`` (s), shape ``(len(t), nw)``; zeros when calm. Only for
+        a wind that does not depend on position (else :meth:`wind_input`)."""
         t = np.asarray(t, dtype=float).ravel()
         if self.wind is None:
             return np.zeros((t.size, self.model.nw))
-        return self.wind.wind(t)
+        if self.spatial_wind:
+            raise ParameterError(
+                f"{self.name}: the wind depends on the position; use wind_input(states, t)"
+            )
+        profile = self.field.profile if isinstance(self.field, UniformWind) else None
+        if profile is not None and not self.model.layout.wind.group("gradient"):
+            return profile.wind(t)  # the profile's own numbers
+        return evaluate_wind_input(self.model, self.field, np.tile(self.x0, (t.size, 1)), t)
+
+    def wind_input(self, states, t) -> np.ndarray:
+        """The model's wind input at the full states ``states`` ``(n, nx)`` (SI, rad) and times
+        ``t`` (``n`` or one, s), shape ``(n, nw)``: :meth:`wind_at` for a wind that does not
+        depend on position, else the field at the states
+        (:func:`~airship_casadi.wind_input.evaluate_wind_input`)."""
+        states = np.atleast_2d(np.asarray(states, dtype=float))
+        if not self.spatial_wind:
+            return self.wind_at(np.broadcast_to(np.asarray(t, dtype=float).ravel(), len(states)))
+        return evaluate_wind_input(self.model, self.field, states, t)
+
+    @property
+    def wind_rows(self) -> int:
+        """Rows of the transcriptions' ``wind`` input per sample: the wind input (``nw``), or 1
+        (the sample's time, s) for a wind that depends on position."""
+        return 1 if self.spatial_wind else self.model.nw
+
+    def wind_samples(self, t) -> np.ndarray:
+        """The transcriptions' ``wind`` input at the times ``t`` (s), shape
+        ``(len(t), wind_rows)``: :meth:`wind_at`, or the times themselves for a wind that
+        depends on position (evaluated at the state inside the dynamics)."""
+        t = np.asarray(t, dtype=float).ravel()
+        return t[:, None] if self.spatial_wind else self.wind_at(t)
 
     @property
     def state_scales(self) -> np.ndarray:
@@ -395,8 +445,21 @@ class OptimalControlProblem:
     @cached_property
     def dynamics(self) -> ca.Function:
         """The reduced dynamics ``(x, u, wind) -> xdot, xdot_held`` on the kept states and free
-        controls (SI; :func:`~airship_casadi.ocp.reduction.reduced_dynamics`)."""
-        return reduced_dynamics(self.model, self.states, self.free_controls, self.x0, self.u0)
+        controls (SI; :func:`~airship_casadi.ocp.reduction.reduced_dynamics`); for a wind that
+        depends on position ``(x, u, t) -> xdot, xdot_held`` with the field at the state
+        (:meth:`held_wind`)."""
+        f = reduced_dynamics(self.model, self.states, self.free_controls, self.x0, self.u0)
+        return in_field(f, self.held_wind) if self.spatial_wind else f
+
+    @cached_property
+    def held_wind(self) -> ca.Function | None:
+        """``(x, t) -> wind``: the wind input from the field at the kept states ``x`` (SI; the
+        others at their start values) and time ``t`` (s)
+        (:func:`~airship_casadi.wind_input.held_wind_input`); None unless the wind depends on
+        position."""
+        if not self.spatial_wind:
+            return None
+        return held_wind_input(self.model, self.field, self.states, self.x0)
 
     @cached_property
     def quantity_function(self) -> ca.Function:

@@ -237,7 +237,7 @@ class OcpSolver:
         self._sx, self._su = prob.state_scales, prob.control_scales
         n_track = len(prob.tracking_terms)
         n_wind = self.intervals.wind_fractions.size if prob.wind is not None else 0
-        nw = prob.model.nw
+        nw = prob.wind_rows
         self._reference = self.transcription.reference(prob)
         self._ends = None  # the mapped interval Functions of the correction, built on first use
         n_offset = na * N if self._reference is not None else 0
@@ -598,7 +598,9 @@ class OcpSolver:
         if refs:  # one column per node, as the NLP's reference matrix
             p.append(np.vstack(refs).ravel(order="F"))
         if self.wind is not None:
-            p.append(prob.wind_at(self._sample_times(t0, self.intervals.wind_fractions)).ravel())
+            p.append(
+                prob.wind_samples(self._sample_times(t0, self.intervals.wind_fractions)).ravel()
+            )
         if self._reference is not None:
             p.append(np.zeros(self._na * prob.N) if offset is None else offset.ravel(order="F"))
         return np.concatenate(p)
@@ -621,9 +623,11 @@ class OcpSolver:
         if prob.free_final_time:
             args.append(T / N)
         if self.wind is not None:
-            args.append(prob.wind_at(self._sample_times(t0, self.intervals.wind_fractions, T)).T)
+            args.append(
+                prob.wind_samples(self._sample_times(t0, self.intervals.wind_fractions, T)).T
+            )
         fractions = np.arange(self._reference.n_wind_samples) / (self._reference.n_wind_samples - 1)
-        wind = prob.wind_at(self._sample_times(t0, fractions, T)).T
+        wind = prob.wind_samples(self._sample_times(t0, fractions, T)).T
         x_ref = np.asarray(ref(start, u.T, wind, T / N)) / self._sx[:, None]
         return x_ref - np.asarray(coll(*args)[0])
 
@@ -682,7 +686,7 @@ class OcpSolver:
             lay = prob.model.layout.state
             moving = lay.indices("position") + lay.indices("fuel")
             rate = np.zeros(prob.model.nx)
-            rate[moving] = prob.model.xdot(x0, prob.u0, prob.wind_at([t0])[0])[moving]
+            rate[moving] = prob.model.xdot(x0, prob.u0, prob.wind_input(x0, t0)[0])[moving]
             fuel = lay.slice("fuel")
 
             def straight(ts):
