@@ -1,46 +1,28 @@
-"""Operating points in a steady wind field: the trim at a point of the field, and the
-linearisation with the field's gradient included.
+"""Operating points in a steady wind field: the trim at a point of the field, holding station,
+and the linearisation with the field's gradient included.
 
-**Trim** (:func:`trim_in_field`). In a field that varies in space a flight condition is steady
-only if the wind the airship meets does not change along its path: ``dW/dt = ∂W/∂t + G V_g = 0``
-(e.g. level flight in a boundary layer, whose wind varies with height only). The trim is then the
-ordinary trim (:class:`~airship_casadi.trim.Trimmer`) in the wind ``W(p)`` at the trim point, with
-the gradient ``G(p)`` for a model with the hull-gradient term; :func:`trim_in_field` solves it
-and checks that condition.
-
-**Linearisation** (:class:`FieldLinearizer`). The wind input depends on the state through the
-position and, by ``dW/dt = ∂W/∂t + G V_g``, the velocity, so the state matrix of the flight in
-the field is the total derivative
-
-    A = ∂f/∂x + ∂f/∂wind · ∂wind/∂x
-
-(CasADi's AD of ``f(x, u, wind(x, t))``, :func:`~airship_casadi.wind_input.field_dynamics`): a
-climb or a descent in a shear feels the wind change with altitude. ``B`` is ``∂f/∂u`` and ``E``
-the response to the wind input itself, ``∂f/∂wind``, as for :class:`~airship_casadi.linearize.
-Linearizer`.
+These are the wind-field forms of the plain API, which takes any field itself:
+:func:`trim_in_field` is :meth:`Trimmer.solve(spec, wind=field, north=, east=, t=)
+<airship_casadi.trim.Trimmer.solve>` (the trim in the wind at the point, checked steady along
+its path: ``dW/dt = ∂W/∂t + G V_g = 0``), and :class:`FieldLinearizer` is
+:class:`Linearizer(model, wind=field) <airship_casadi.linearize.Linearizer>` (the state matrix
+``A = ∂f/∂x + ∂f/∂wind · ∂wind/∂x`` of ``f(x, u, wind(x, t))``). :func:`hold_station` builds
+the request of a zero ground velocity in the field.
 """
 
 from __future__ import annotations
 
-import dataclasses
-
-import casadi as ca
 import numpy as np
 
-from .batch import BatchEvaluator
-from .codegen import compiled
-from .errors import InputError, StateError
-from .linearize import LinearModel
+from .errors import InputError
+from .linearize import Linearizer, LinearModel
 from .model import AirshipModel
-from .settings import CodegenLike, CodegenOptions
+from .settings import CodegenLike
 from .trim import Trimmer, TrimResult, TrimSpec
+from .trim.solver import STEADY_TOLERANCE
 from .wind.fields import WindField, as_field
-from .wind_input import evaluate_wind_input, field_dynamics, wind_input
 
 __all__ = ["trim_in_field", "hold_station", "FieldLinearizer", "STEADY_TOLERANCE"]
-
-#: Largest wind rate along the trim's path (m/s^2) for it to count as steady.
-STEADY_TOLERANCE = 1e-6
 
 
 def trim_in_field(
@@ -94,23 +76,7 @@ def trim_in_field(
     >>> round(trim.spec.wind[0], 3)  # the boundary layer's wind at 40 m (m/s)
     4.876
     """
-    field = as_field(field)
-    point = np.array([north, east, -spec.altitude], dtype=float)
-    W, _, G = field.evaluate(point, t)
-    spec = dataclasses.replace(spec, wind=tuple(W[0]), wind_gradient=tuple(map(tuple, G[0])))
-    result = trimmer.solve(spec, guess)
-    model = trimmer.model
-    x = result.x.copy()
-    x[model.layout.state.slice("position")] = point
-    wind = evaluate_wind_input(model, field, x, t)[0]
-    rate = wind[model.layout.wind.slice("rate")]
-    if np.max(np.abs(rate)) > STEADY_TOLERANCE:
-        raise InputError(
-            f"not a steady state in this wind field: along the trimmed path the wind changes at "
-            f"dW/dt = {np.round(rate, 6).tolist()} m/s^2 (NED) at {point.tolist()} m; fly along "
-            "the field's level sets (e.g. level flight in a boundary layer)"
-        )
-    return dataclasses.replace(result, x=x)
+    return trimmer.solve(spec, guess, wind=field, north=north, east=east, t=t)
 
 
 def hold_station(
@@ -168,8 +134,10 @@ def hold_station(
     return trim_in_field(trimmer, request, field, north, east, t)
 
 
-class FieldLinearizer:
-    """A, B, E of ``f(x, u, wind(x, t))`` in the wind field ``field`` (module docstring), batched.
+class FieldLinearizer(Linearizer):
+    """A, B, E of ``f(x, u, wind(x, t))`` in the wind field ``field``, batched:
+    :class:`~airship_casadi.linearize.Linearizer` with ``wind=field``, whose :meth:`at` takes the
+    times of the points in third place.
 
     Parameters
     ----------
@@ -194,27 +162,7 @@ class FieldLinearizer:
     """
 
     def __init__(self, model: AirshipModel, field: WindField, codegen: CodegenLike = False):
-        if not isinstance(model, AirshipModel):
-            raise TypeError(f"FieldLinearizer needs an AirshipModel, got {type(model).__name__}")
-        self.model = model
-        self.field = as_field(field)
-        self.codegen = CodegenOptions.of(codegen)
-        self._evaluator: BatchEvaluator | None = None
-
-    def _function(self) -> ca.Function:
-        m, field = self.model, self.field
-        x, u, t = ca.SX.sym("x", m.nx), ca.SX.sym("u", m.nu), ca.SX.sym("t")
-        p = ca.SX.sym("p", field.params().size)
-        xdot = field_dynamics(m, field)(x, u, t, t, p)
-        w = wind_input(m, field)(x, t, t, p)
-        _, _, _, E = m.jacobians(x, u, w)
-        return ca.Function(
-            "field_linearization",
-            [x, u, t, p],
-            [xdot, ca.jacobian(xdot, x), ca.jacobian(xdot, u), E, w],
-            ["x", "u", "t", "p"],
-            ["xdot", "A", "B", "E", "wind"],
-        )
+        super().__init__(model, codegen, wind=as_field(field))
 
     def at(self, X, U, t=0.0, fuel_fraction=None, description: str = "") -> LinearModel:
         """Linearise at N points ``X (N, nx)``, ``U (N, nu)`` at times ``t`` (N or one, s); single
@@ -226,34 +174,10 @@ class FieldLinearizer:
         LinearModel
             ``A`` with the field's gradient included; ``w0`` is the wind input at each point.
         """
-        m = self.model
-        X = np.atleast_2d(np.asarray(X, dtype=float))
-        N = X.shape[0]
-        if X.shape[1] != m.nx:
-            raise StateError(f"X must have {m.nx} columns {list(m.state_names)}, got {X.shape[1]}")
-        U = np.atleast_2d(np.asarray(U, dtype=float))
-        U = np.broadcast_to(U, (N, m.nu)) if U.shape == (1, m.nu) else U
-        if U.shape != (N, m.nu):
-            raise InputError(f"U must have shape ({N}, {m.nu}) or ({m.nu},), got {U.shape}")
-        times = np.broadcast_to(np.asarray(t, dtype=float).ravel(), (N,))
-        for name, arr in (("X", X), ("U", U), ("t", times)):
-            if not np.all(np.isfinite(arr)):
-                raise (StateError if name == "X" else InputError)(f"{name} must be finite")
-        if self._evaluator is None:
-            self._evaluator = BatchEvaluator(compiled(self._function(), self.codegen))
-        xdot, A, B, E, w = self._evaluator(X, U, times[:, None], self.field.params())
-        return LinearModel(
-            A=A.reshape(N, m.nx, m.nx),
-            B=B.reshape(N, m.nx, m.nu),
-            E=E.reshape(N, m.nx, m.nw),
-            x0=X,
-            u0=np.array(U),
-            w0=w,
-            xdot0=xdot,
-            state_names=m.state_names,
-            control_names=m.control_names,
-            wind_names=m.wind_names,
-            t=times.copy(),
-            fuel_fraction=None if fuel_fraction is None else np.ravel(fuel_fraction),
+        return super().at(
+            X,
+            U,
+            t=t,
+            fuel_fraction=fuel_fraction,
             description=description or "points in a wind field",
         )

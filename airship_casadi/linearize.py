@@ -8,6 +8,18 @@ Operating points are trims (:func:`linearize_trims`) or samples of a trajectory 
 derivative there is kept as ``xdot0`` so that ``δẋ = A δx + B δu + E δw`` and ``ẋ ≈ xdot0 + …`` are
 both available.
 
+**In a wind field** (``Linearizer(model, wind=field)``) the wind input is the field's at each
+point's state and time (:func:`~airship_casadi.wind_input.wind_input`). It depends on the state
+through the position and, by ``dW/dt = ∂W/∂t + G V_g``, the velocity, so the state matrix of the
+flight in the field is the total derivative
+
+    A = ∂f/∂x + ∂f/∂wind · ∂wind/∂x
+
+(CasADi's AD of ``f(x, u, wind(x, t))``): a climb in a shear feels the wind change with
+altitude. ``B`` is ``∂f/∂u`` and ``E`` the response to the wind input itself, ``∂f/∂wind``. A
+field that does not depend on position (a time profile) has ``∂wind/∂x = 0``: its points are
+linearised by the plain route with the field's wind input, bit for bit as passing ``W``.
+
 :class:`LinearModel` holds N linearisations (arrays with a leading axis N), with names, units and
 the operating points; it drops states for reduced models, exports NPZ / MATLAB ``.mat`` / JSON
 and loads them back, and converts to a python-control ``StateSpace`` (optional extra ``control``).
@@ -19,6 +31,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 
 from .array_files import load_arrays, save_arrays
@@ -28,6 +41,8 @@ from .errors import InputError, ParameterError, StateError
 from .layout import state_group, state_layout, unit
 from .model import AirshipModel
 from .settings import CodegenLike, CodegenOptions
+from .wind.fields import WindField, as_field
+from .wind_input import evaluate_wind_input, field_dynamics, wind_input
 
 __all__ = ["Linearizer", "LinearModel", "linearize_trims", "EXPORT_FORMATS"]
 
@@ -248,6 +263,10 @@ class Linearizer:
     codegen : CodegenOptions, bool or "auto"
         Compile the Jacobians (:class:`~airship_casadi.settings.CodegenOptions`; default off);
         compiled on first use, cached on disk (:mod:`airship_casadi.codegen`).
+    wind : WindField, WindProfile or None
+        A wind field (or anything :func:`~airship_casadi.wind.fields.as_field` takes) whose
+        wind input the points meet at their states (module docstring, "In a wind field"); then
+        :meth:`at` takes times ``t`` instead of ``W``. None: ``W`` given per point.
 
     Examples
     --------
@@ -261,38 +280,86 @@ class Linearizer:
     >>> red = lm.reduce(("position", "heading", "fuel"))
     >>> bool(np.linalg.eigvals(red.A[0]).real.max() < 0)  # stable
     True
+
+    In a boundary layer the wind changes with height, and so does the flight:
+
+    >>> from airship_casadi.wind.fields import BoundaryLayer
+    >>> model = AirshipModel(params)
+    >>> x = trim.x.copy()
+    >>> x[model.index("z")] = -40.0  # 40 m up
+    >>> lm = Linearizer(model, wind=BoundaryLayer(4.0)).at(x, trim.u)
+    >>> bool(lm.A[0, model.index("u"), model.index("z")] != 0)  # du/dt depends on z
+    True
     """
 
-    def __init__(self, model: AirshipModel, codegen: CodegenLike = False):
+    def __init__(self, model: AirshipModel, codegen: CodegenLike = False, wind=None):
         if not isinstance(model, AirshipModel):
             raise TypeError(f"Linearizer needs an AirshipModel, got {type(model).__name__}")
         self.codegen = CodegenOptions.of(codegen)
         self.model = model
         self.jacobians = model.jacobians
+        #: the wind field of the points (None: ``W`` per point)
+        self.field: WindField | None = None if wind is None else as_field(wind)
+        self._spatial = self.field is not None and not self.field.uniform
         self._evaluator: BatchEvaluator | None = None  # built on first use (compiling takes time)
+
+    def _field_function(self) -> ca.Function:
+        """``(x, u, t, p) -> xdot, A, B, E, wind`` of ``f(x, u, wind(x, t))`` in the field."""
+        m, wind = self.model, self.field
+        x, u, t = ca.SX.sym("x", m.nx), ca.SX.sym("u", m.nu), ca.SX.sym("t")
+        p = ca.SX.sym("p", wind.params().size)
+        xdot = field_dynamics(m, wind)(x, u, t, t, p)
+        w = wind_input(m, wind)(x, t, t, p)
+        _, _, _, E = m.jacobians(x, u, w)
+        return ca.Function(
+            "field_linearization",
+            [x, u, t, p],
+            [xdot, ca.jacobian(xdot, x), ca.jacobian(xdot, u), E, w],
+            ["x", "u", "t", "p"],
+            ["xdot", "A", "B", "E", "wind"],
+        )
 
     def _evaluate(self, X: np.ndarray, U: np.ndarray, W: np.ndarray) -> list[np.ndarray]:
         if self._evaluator is None:
             self._evaluator = BatchEvaluator(compiled(self.jacobians, self.codegen))
         return self._evaluator(X, U, W)
 
+    def _evaluate_in_field(self, X, U, times) -> list[np.ndarray]:
+        if self._evaluator is None:
+            self._evaluator = BatchEvaluator(compiled(self._field_function(), self.codegen))
+        return self._evaluator(X, U, times[:, None], self.field.params())
+
     def at(self, X, U, W=None, t=None, fuel_fraction=None, description: str = "") -> LinearModel:
         """Linearise at N points: ``X (N, nx)``, ``U (N, nu)``, ``W (N, nw)`` (None: no wind);
         single vectors count as N = 1. SI units, radians.
 
         ``t`` (N times, s) and ``fuel_fraction`` (N values) are optional labels of the points, and
-        ``description`` a free-form label; all are stored in the returned :class:`LinearModel`."""
+        ``description`` a free-form label; all are stored in the returned :class:`LinearModel`.
+        With the linearizer's ``wind`` field, ``W`` must be None (the field gives it, at the
+        states and the times ``t``, default 0 s)."""
         m = self.model
         X = np.atleast_2d(np.asarray(X, dtype=float))
         N = X.shape[0]
         U = self._rows(U, N, m.nu, "U")
-        W = self._rows(np.zeros(m.nw) if W is None else W, N, m.nw, "W")
         if X.shape[1] != m.nx:
             raise StateError(f"X must have {m.nx} columns {list(m.state_names)}, got {X.shape[1]}")
-        for name, arr in (("X", X), ("U", U), ("W", W)):
+        if self.field is not None:
+            if W is not None:
+                raise InputError("W: this Linearizer takes the wind from its field; pass t")
+            t = np.zeros(N) if t is None else self._vector(np.broadcast_to(t, N), N, "t")
+        for name, arr in (("X", X), ("U", U), ("t", np.zeros(0) if t is None else t)):
             if not np.all(np.isfinite(arr)):
                 raise (StateError if name == "X" else InputError)(f"{name} must be finite")
-        xdot, A, B, E = self._evaluate(X, U, W)
+        if self._spatial:
+            xdot, A, B, E, W = self._evaluate_in_field(X, U, t)
+            A, B, E = (a.reshape(N, m.nx, -1) for a in (A, B, E))
+        else:
+            if self.field is not None:  # position-independent: the plain route, W from it
+                W = evaluate_wind_input(m, self.field, X, t)
+            W = self._rows(np.zeros(m.nw) if W is None else W, N, m.nw, "W")
+            if not np.all(np.isfinite(W)):
+                raise InputError("W must be finite")
+            xdot, A, B, E = self._evaluate(X, U, W)
 
         def opt(a, name):
             return None if a is None else self._vector(a, N, name)
@@ -362,12 +429,16 @@ class Linearizer:
 def linearize_trims(results: Sequence, linearizer: Linearizer) -> LinearModel:
     """Linearise at the trims ``results`` (``TrimResult`` objects, e.g. ``sweep(...).results``) with
     ``linearizer`` (its model decides: the time-varying one is the plant a simulation integrates,
-    the frozen one the model the trims solve)."""
+    the frozen one the model the trims solve; with a ``wind`` field, the trims' wind is the
+    field's at their states, at 0 s)."""
     results = list(results)
     if not results:
         raise ParameterError("linearize_trims needs at least one trim result")
     X = np.array([r.x for r in results])
     U = np.array([r.u for r in results])
+    fuel = [r.fuel_fraction for r in results]
+    if linearizer.field is not None:
+        return linearizer.at(X, U, fuel_fraction=fuel, description="trim points in a wind field")
     wl = linearizer.model.layout.wind
     W = np.array(
         [
@@ -380,6 +451,4 @@ def linearize_trims(results: Sequence, linearizer: Linearizer) -> LinearModel:
             for r in results
         ]
     )
-    return linearizer.at(
-        X, U, W, fuel_fraction=[r.fuel_fraction for r in results], description="trim points"
-    )
+    return linearizer.at(X, U, W, fuel_fraction=fuel, description="trim points")

@@ -22,6 +22,7 @@ from ..model import AirshipModel
 from ..settings import IntegratorOptions
 from ..simulation import simulate
 from ..trajectory import DENSE_STEP, Trajectory, dense_times
+from ..wind.fields import WindField
 from ..wind.profiles import WindProfile
 from .result import Plan
 from .terms import profile_values
@@ -44,7 +45,7 @@ def replay(
     model: AirshipModel,
     plan_or_schedule,
     x0,
-    wind: WindProfile | None = None,
+    wind: WindProfile | WindField | None = None,
     output_step: float = DENSE_STEP,
     tol: float = REPLAY_TOL,
 ) -> Trajectory:
@@ -59,8 +60,10 @@ def replay(
         The controls, held on each interval (zero-order hold).
     x0 : array_like
         Start state (SI, rad).
-    wind : WindProfile or None
-        The (previewed) wind profile; None: calm.
+    wind : WindProfile, WindField or None
+        The (previewed) wind: a profile, or a field evaluated at the CV along the flight (as
+        :func:`~airship_casadi.simulation.simulate` takes it; the problem's own wind in
+        :func:`check`); None: calm.
     output_step : float
         Largest spacing of the output samples (s; default :data:`DENSE_STEP`); every node time
         is a sample.

@@ -32,6 +32,14 @@ targets, wind, heading — are parameters, so a sweep reuses one solver):
 compiled C) and Newton iterates on the compiled residual with its compiled Jacobian; the
 libraries are cached on disk per spec structure.
 
+**In a wind field** (``Trimmer.solve(spec, wind=field, north=, east=, t=)``): a flight in a field
+that varies in space is steady only if the wind it meets does not change along its path,
+``dW/dt = ∂W/∂t + G V_g = 0`` (e.g. level flight in a boundary layer, whose wind varies with
+height only). The trim is then the ordinary one in the wind ``W(p)`` at the trim point
+``p = (north, east, -altitude)``, with the gradient ``G(p)`` for a model with the hull-gradient
+term; the condition is checked (:data:`STEADY_TOLERANCE`). A uniform steady field gives the
+plain trim in its wind, bit for bit.
+
 A solution is returned only if every equation holds to :data:`RESIDUAL_TOL`. Otherwise
 :class:`SolverError` names what cannot be met; when the control bounds are to blame, the problem
 is solved once more with them removed, *only to report* the control values it would need.
@@ -40,7 +48,7 @@ is solved once more with them removed, *only to report* the control values it wo
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
@@ -52,12 +60,23 @@ from ..layout import Layout, unit
 from ..model import AirshipModel
 from ..params import AirshipParams
 from ..settings import CodegenLike, CodegenOptions
+from ..wind.fields import as_field
+from ..wind_input import evaluate_wind_input
 from .spec import _TARGET_UNITS, DEFAULT_BOUNDS, MAX_ATTITUDE, TARGET_NAMES, TrimSpec
 
-__all__ = ["Trimmer", "TrimResult", "TrimProblem", "parameter_layout", "RESIDUAL_TOL"]
+__all__ = [
+    "Trimmer",
+    "TrimResult",
+    "TrimProblem",
+    "parameter_layout",
+    "RESIDUAL_TOL",
+    "STEADY_TOLERANCE",
+]
 
 #: Largest equation residual (max norm, SI: m/s^2, rad/s^2, rad/s, m/s) accepted as a trim.
 RESIDUAL_TOL = 1e-7
+#: Largest wind rate along a trim's path in a wind field (m/s^2) for it to count as steady.
+STEADY_TOLERANCE = 1e-6
 
 #: The state derivatives that vanish at a trim, in the order of its equations (Euler rates last).
 _DYNAMIC = ("u", "v", "w", "p", "q", "r", "phi", "theta")
@@ -449,13 +468,30 @@ class Trimmer:
         return np.array([guess[n] for n in prob.z_names])
 
     # ------------------------------------------------------------------ solving
-    def solve(self, spec: TrimSpec, guess: TrimResult | np.ndarray | None = None) -> TrimResult:
+    def solve(
+        self,
+        spec: TrimSpec,
+        guess: TrimResult | np.ndarray | None = None,
+        wind=None,
+        north: float = 0.0,
+        east: float = 0.0,
+        t: float = 0.0,
+    ) -> TrimResult:
         """Trim ``spec`` (a :class:`TrimSpec`); ``guess`` (a previous :class:`TrimResult` or an
         unknown vector ``z``) warm-starts the solver. Returns a :class:`TrimResult`.
 
+        ``wind``: None (the spec's own steady ``wind`` and ``wind_gradient``), or a wind field
+        or time profile (anything :func:`~airship_casadi.wind.fields.as_field` takes), taken at
+        the point ``(north, east, -spec.altitude)`` (NED, m) and time ``t`` (s): its wind and
+        gradient there replace the spec's, the result's state is at that point and its ``spec``
+        holds them (module docstring, "In a wind field").
+
         Raises ``SolverError`` if no trim satisfies the equations within the bounds (the message
         names the bounds or equations that cannot be met and, where the control bounds are the
-        reason, the values the controls would need)."""
+        reason, the values the controls would need); ``InputError`` if the trim is not steady in
+        the field ``wind`` (the message gives the wind's rate along the path)."""
+        if wind is not None:
+            return self._solve_in_field(spec, guess, as_field(wind), north, east, t)
         spec = self.bind(spec)
         prob = self.problem(spec)
         par = prob.parameter_vector(spec, self.params)
@@ -485,6 +521,22 @@ class Trimmer:
             return self._result(spec, prob, z, par, lbz, ubz, "ipopt", status, iters)
         tried.append(f"Ipopt ({prob.mode}): {status} after {iters} iterations, residual {res:.3g}")
         raise self._infeasible(spec, prob, z0, z, par, lbz, ubz, tried)
+
+    def _solve_in_field(self, spec, guess, wind, north, east, t) -> TrimResult:
+        point = np.array([north, east, -spec.altitude], dtype=float)
+        W, _, G = wind.evaluate(point, t)
+        spec = replace(spec, wind=tuple(W[0]), wind_gradient=tuple(map(tuple, G[0])))
+        result = self.solve(spec, guess)
+        x = result.x.copy()
+        x[self.model.layout.state.slice("position")] = point
+        rate = evaluate_wind_input(self.model, wind, x, t)[0][self.model.layout.wind.slice("rate")]
+        if np.max(np.abs(rate)) > STEADY_TOLERANCE:
+            raise InputError(
+                "not a steady state in this wind field: along the trimmed path the wind changes "
+                f"at dW/dt = {np.round(rate, 6).tolist()} m/s^2 (NED) at {point.tolist()} m; fly "
+                "along the field's level sets (e.g. level flight in a boundary layer)"
+            )
+        return replace(result, x=x)
 
     def steady_state(
         self,

@@ -150,11 +150,16 @@ def sweep(
     trimmer: Trimmer | None = None,
     params=None,
     stop_on_failure: bool = False,
+    wind=None,
+    north: float = 0.0,
+    east: float = 0.0,
 ) -> TrimSweep:
     """Solve ``spec`` at each of ``fuel_fractions`` (in the given order), warm-starting each solve
     from the last solved point. Points without a trim go to ``failures`` (or raise, with
     ``stop_on_failure``). ``trimmer`` (reused, with its solvers) or ``params`` (default AS500).
-    Returns a :class:`TrimSweep`."""
+    ``wind``, ``north``, ``east``: a wind field (or profile) and the horizontal trim point in it
+    (m), as :meth:`Trimmer.solve <airship_casadi.trim.Trimmer.solve>` takes them (default: the
+    spec's steady wind). Returns a :class:`TrimSweep`."""
     if trimmer is None:
         from ..params import AirshipParams
 
@@ -166,7 +171,7 @@ def sweep(
     last = None
     for ff in fractions:
         try:
-            last = trimmer.solve(spec.with_fuel_fraction(ff), last)
+            last = trimmer.solve(spec.with_fuel_fraction(ff), last, wind, north, east)
         except SolverError as exc:
             if stop_on_failure:
                 raise
