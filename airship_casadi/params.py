@@ -46,6 +46,7 @@ __all__ = [
     "AeroCoefficients",
     "AddedMass",
     "Buoyancy",
+    "ControlLimits",
     "AERO_NAMES",
     "ENGINE_AXES",
     "THRUST_INPUTS",
@@ -119,6 +120,15 @@ FILE_DEFAULTS: dict[str, dict[str, str]] = {
         "dry_threshold": "1e-4 kg (fuel over which an emptying tank fades out)",
         "transfer_lines": "none (no [[transfer_lines]] section)",
         "ballonets": "none (no [[ballonets]] section)",
+        "limits": "the AS500's ([limits] section left out): T_main 0 to 20 N, T_tail -5 to 5 N, "
+        "gamma -90 to 90 deg, delta_e and delta_r -30 to 30 deg (given in rad)",
+    },
+    "limits": {
+        "T_main": "(0, 20) N",
+        "T_tail": "(-5, 5) N",
+        "gamma": "(-pi/2, pi/2) rad",
+        "delta_e": "(-pi/6, pi/6) rad",
+        "delta_r": "(-pi/6, pi/6) rad",
     },
     "tanks": {
         "footprint": "(0.20, 0.15) m",
@@ -419,6 +429,66 @@ class Buoyancy:
         object.__setattr__(self, "center", _vector("buoyancy.center", self.center, 3))
 
 
+# ----------------------------------------------------------------------------- control limits
+_DEG = np.pi / 180.0
+
+
+@dataclass(frozen=True)
+class ControlLimits:
+    """The ranges of the airship's standard controls (SI: N, rad): what its actuators can do.
+
+    Every consumer that needs a control's range and is not told otherwise takes it from here:
+    the trim (its free controls stay inside), the optimal-control problems (which may add an
+    explicit headroom, :func:`~airship_casadi.ocp.bounds.planning_bounds`) and the controllers'
+    actuator limits. The mass-flow controls' ranges belong to their channels
+    (:class:`~airship_casadi.mass_channels.TransferLine`,
+    :class:`~airship_casadi.mass_channels.Ballonet`); :meth:`AirshipParams.channel_bounds` lists
+    them all.
+
+    Parameters
+    ----------
+    T_main : (float, float)
+        Main thrust (N). Default ``(0, 20)``: 20 N is the paper's full thrust (Sec. VI.A).
+    T_tail : (float, float)
+        Tail thrust (N), default ``(-5, 5)``.
+    gamma : (float, float)
+        Thrust tilt (rad), default ``(-pi/2, pi/2)``.
+    delta_e : (float, float)
+        Elevator deflection (rad), default +-30 deg.
+    delta_r : (float, float)
+        Rudder deflection (rad), default +-30 deg.
+
+    Examples
+    --------
+    >>> from airship_casadi.params import ControlLimits
+    >>> ControlLimits().bounds()["T_main"]
+    (0.0, 20.0)
+    >>> ControlLimits(T_main=(5.0, 1.0))  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    airship_casadi.errors.ParameterError: limits.T_main must be (low, high) with low < high, ...
+    """
+
+    T_main: tuple[float, float] = (0.0, 20.0)
+    T_tail: tuple[float, float] = (-5.0, 5.0)
+    gamma: tuple[float, float] = (-90 * _DEG, 90 * _DEG)
+    delta_e: tuple[float, float] = (-30 * _DEG, 30 * _DEG)
+    delta_r: tuple[float, float] = (-30 * _DEG, 30 * _DEG)
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            name = f"limits.{f.name}"
+            value = getattr(self, f.name)
+            lo, hi = (float(v) for v in _vector(name, value, 2))
+            if not lo < hi:
+                raise ParameterError(f"{name} must be (low, high) with low < high, got {value}")
+            object.__setattr__(self, f.name, (lo, hi))
+
+    def bounds(self) -> dict[str, tuple[float, float]]:
+        """The ranges by control name (SI)."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
 # ----------------------------------------------------------------------------- whole airship
 @dataclass(frozen=True)
 class AirshipParams:
@@ -469,6 +539,8 @@ class AirshipParams:
     ballonets : sequence of Ballonet
         Air ballonets inside the envelope (default none); one air-mass state and a blower and a
         valve flow control each.
+    limits : ControlLimits
+        The ranges of the standard controls (default :class:`ControlLimits`: the AS500's).
     """
 
     name: str
@@ -489,6 +561,7 @@ class AirshipParams:
     dry_threshold: float = 1e-4  # kg, fuel below which a tank's flow and engines fade out
     transfer_lines: tuple[TransferLine, ...] = ()
     ballonets: tuple[Ballonet, ...] = ()
+    limits: ControlLimits = field(default_factory=ControlLimits)
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str):
@@ -516,6 +589,7 @@ class AirshipParams:
             ("aero", AeroCoefficients),
             ("added_mass", AddedMass),
             ("buoyancy", Buoyancy),
+            ("limits", ControlLimits),
         ):
             if not isinstance(getattr(self, name), cls):
                 raise ParameterError(f"{name} must be an {cls.__name__}")
@@ -683,10 +757,14 @@ class AirshipParams:
         return np.array([b.capacity(self.air_density) for b in self.ballonets], dtype=float)
 
     def channel_bounds(self) -> dict[str, tuple[float, float]]:
-        """The ranges of the mass states and mass-flow controls, by layout name: fuel and air
-        masses in ``[0, capacity]`` (kg), pump flows in :attr:`TransferLine.bounds`, blower and
-        valve flows in ``[0, blower_max]`` and ``[0, valve_max]`` (kg/s)."""
-        out = {family_name("fuel", j): (0.0, float(c)) for j, c in enumerate(self.capacities())}
+        """The ranges of the controls and mass states, by layout name: the standard controls in
+        :attr:`limits` (N, rad), fuel and air masses in ``[0, capacity]`` (kg), pump flows in
+        :attr:`TransferLine.bounds`, blower and valve flows in ``[0, blower_max]`` and
+        ``[0, valve_max]`` (kg/s)."""
+        out = self.limits.bounds()
+        out.update(
+            {family_name("fuel", j): (0.0, float(c)) for j, c in enumerate(self.capacities())}
+        )
         out.update(
             {family_name("air", b): (0.0, float(c)) for b, c in enumerate(self.air_capacities())}
         )
@@ -769,6 +847,10 @@ class AirshipParams:
                 "density (kg/m^3)"
             )
         data["buoyancy"] = Buoyancy(**buoy)
+        if "limits" in data:
+            data["limits"] = ControlLimits(
+                **_checked_table(data["limits"], "limits", ControlLimits, FILE_DEFAULTS["limits"])
+            )
         parts = (
             ("tanks", FuelTank),
             ("engines", Engine),

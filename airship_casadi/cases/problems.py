@@ -15,15 +15,17 @@ Parameters common to the three problems:
 * ``n_intervals`` (int): shooting intervals N;
 * ``controls`` (names): the free controls (among T_main, delta_e, gamma, T_tail, delta_r and the
   airship's mass flows pump_i, blower_b, valve_b); the others are held at ``u0``;
-* ``bounds`` (dict name -> (lo, hi) or None): control bounds overriding :data:`DEFAULT_BOUNDS`
-  (a mass flow: its range, ``params.channel_bounds()``);
+* ``bounds`` (dict name -> (lo, hi) or None): control bounds overriding the defaults below;
 * ``effort_weight`` (float): weight of the control-effort terms (scales :data:`EFFORT_SCALES`);
 * ``transcription`` (Transcription or None): how to solve it; default the problem's own
   (:data:`DEFAULT_TRANSCRIPTIONS`, chosen by measurement: the fastest at quality parity).
 
-Default bounds (SI, rad): T_main in [0, 25] N (a little above the paper's 20 N so that thrust can
-also be added, not only taken away), delta_e and gamma within ±30 deg. Bounds are never widened
-by the solver: an infeasible request raises :class:`~airship_casadi.errors.SolverError`.
+Default bounds (SI, rad): the airship's limits (:class:`~airship_casadi.params.ControlLimits`,
+its mass-flow ranges) with the explicit planning headroom :data:`THRUST_HEADROOM` and
+:data:`TILT_LIMIT` (:func:`~airship_casadi.ocp.bounds.planning_bounds`): for the AS500, T_main in
+[0, 25] N (a little above the paper's 20 N so that thrust can also be added, not only taken
+away), delta_e and gamma within ±30 deg. Bounds are never widened by the solver: an infeasible
+request raises :class:`~airship_casadi.errors.SolverError`.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ import numpy as np
 
 from ..errors import AirshipError, ParameterError
 from ..model import AirshipModel
+from ..ocp.bounds import planning_bounds
 from ..ocp.collocation import Collocation
 from ..ocp.multiple_shooting import MultipleShooting
 from ..ocp.problem import OptimalControlProblem
@@ -47,7 +50,8 @@ from .scenarios import GUST_AMPLITUDE, GUST_LENGTH
 __all__ = [
     "START_ALTITUDE",
     "NORMAL_THRUST",
-    "DEFAULT_BOUNDS",
+    "THRUST_HEADROOM",
+    "TILT_LIMIT",
     "EFFORT_SCALES",
     "PROBLEMS",
     "DEFAULT_TRANSCRIPTIONS",
@@ -70,13 +74,12 @@ __all__ = [
 DEG = math.pi / 180.0
 START_ALTITUDE = 20.0  # m, the paper's initial altitude
 NORMAL_THRUST = 20.0  # N, the paper's Normal case
-DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
-    "T_main": (0.0, 25.0),
-    "delta_e": (-30 * DEG, 30 * DEG),
-    "gamma": (-30 * DEG, 30 * DEG),
-    "T_tail": (-5.0, 5.0),
-    "delta_r": (-30 * DEG, 30 * DEG),
-}
+#: The named problems' planning headroom on the airship's limits
+#: (:func:`~airship_casadi.ocp.bounds.planning_bounds`): the main thrust may rise 25 % above the
+#: rated 20 N (so a plan can add thrust, not only take it away), the thrust tilt stays within
+#: ±30 deg.
+THRUST_HEADROOM = 1.25
+TILT_LIMIT = 30 * DEG
 #: Scales of the control-effort terms (SI): 1 N of thrust weighs like 0.1 rad of a surface.
 EFFORT_SCALES: dict[str, float] = {
     "T_main": 1.0,
@@ -156,8 +159,8 @@ def _setup(model, start, controls, bounds):
     model = model or normal_model()
     x0, u0 = start if start is not None else steady_start(model)
     x0, u0 = model.check_state(x0), model.check_control(u0)
-    ranges = model.params.channel_bounds()
-    merged = {**DEFAULT_BOUNDS, **{n: ranges[n] for n in model.layout.control.group("flows")}}
+    merged = planning_bounds(model.params, thrust_headroom=THRUST_HEADROOM, tilt_limit=TILT_LIMIT)
+    merged = {n: merged[n] for n in model.layout.control.names}
     for name, b in (bounds or {}).items():
         if name not in merged:
             raise ParameterError(f"bounds: unknown control {name!r}; choose among {list(merged)}")

@@ -151,9 +151,22 @@ def _common(p: argparse.ArgumentParser, suppress: bool) -> None:
         help=f"free controls, comma-separated among {','.join(CONTROLS)} (default T_main,delta_e; "
         "mass-trim: T_main and the airship's mass flows, fixed)",
     )
-    add("--elevator-limit", type=positive, default=30.0, help="|delta_e| bound (deg), default 30")
-    add("--gamma-limit", type=positive, default=30.0, help="|gamma| bound (deg), default 30")
-    add("--thrust-max", type=positive, default=25.0, help="T_main upper bound (N), default 25")
+    add(
+        "--elevator-limit",
+        type=positive,
+        help="|delta_e| bound (deg); default the airship's limit (30 for the AS500)",
+    )
+    add(
+        "--gamma-limit",
+        type=positive,
+        help="|gamma| bound (deg); default the problems' planning tilt limit, 30",
+    )
+    add(
+        "--thrust-max",
+        type=positive,
+        help="T_main upper bound (N); default the airship's limit times the problems' planning "
+        "headroom 1.25 (25 for the AS500)",
+    )
     add("--effort-weight", type=positive, default=None, help="weight of the control-effort terms")
     add(
         "--transcription",
@@ -306,11 +319,13 @@ def run(args: argparse.Namespace) -> int:
         within_run(
             "--gust-start", "the gust's start", args.gust_start, args.horizon, "--horizon", True
         )
-    bounds = {
-        "T_main": (0.0, args.thrust_max),
-        "delta_e": (-args.elevator_limit * DEG, args.elevator_limit * DEG),
-        "gamma": (-args.gamma_limit * DEG, args.gamma_limit * DEG),
-    }
+    bounds = {}  # what is not given is the problem's default (cases.problems)
+    if args.thrust_max is not None:
+        bounds["T_main"] = (0.0, args.thrust_max)
+    if args.elevator_limit is not None:
+        bounds["delta_e"] = (-args.elevator_limit * DEG, args.elevator_limit * DEG)
+    if args.gamma_limit is not None:
+        bounds["gamma"] = (-args.gamma_limit * DEG, args.gamma_limit * DEG)
     common = {"controls": controls, "bounds": bounds}
     if args.intervals:
         common["n_intervals"] = args.intervals

@@ -20,14 +20,26 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..cases.problems import DEFAULT_BOUNDS
+from ..cases.problems import THRUST_HEADROOM, TILT_LIMIT
 from ..errors import ParameterError
 from ..layout import CONTROL_LAYOUT
+from ..ocp.bounds import planning_bounds
+from ..params import AirshipParams
 from ..validation import positive
 
 __all__ = ["ActuatorLimits", "LimitedCommand", "DEFAULT_BOUNDS", "DEFAULT_RATES"]
 
 _DEG = math.pi / 180.0
+
+#: Default bounds (N, rad) by control name: the optimal-control problems' (the AS500's limits with
+#: the planning headroom of :mod:`airship_casadi.cases.problems`).
+DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
+    n: b
+    for n, b in planning_bounds(
+        AirshipParams.as500(), thrust_headroom=THRUST_HEADROOM, tilt_limit=TILT_LIMIT
+    ).items()
+    if n in CONTROL_LAYOUT
+}
 
 #: Default rate limits ``|du/dt|`` (N/s, rad/s) by control name.
 DEFAULT_RATES: dict[str, float] = {

@@ -6,6 +6,6 @@ equations and why fuel is held frozen.
 """
 
 from .solver import RESIDUAL_TOL, Trimmer, TrimResult
-from .spec import DEFAULT_BOUNDS, TARGET_NAMES, TrimSpec
+from .spec import TARGET_NAMES, TrimSpec
 
-__all__ = ["TrimSpec", "Trimmer", "TrimResult", "DEFAULT_BOUNDS", "TARGET_NAMES", "RESIDUAL_TOL"]
+__all__ = ["TrimSpec", "Trimmer", "TrimResult", "TARGET_NAMES", "RESIDUAL_TOL"]

@@ -52,7 +52,7 @@ from ..layout import Layout, unit
 from ..model import AirshipModel
 from ..params import AirshipParams
 from ..settings import CodegenLike, CodegenOptions
-from .spec import _TARGET_UNITS, DEFAULT_BOUNDS, MAX_ATTITUDE, TARGET_NAMES, TrimSpec
+from .spec import _TARGET_UNITS, MAX_ATTITUDE, TARGET_NAMES, TrimSpec
 
 __all__ = ["Trimmer", "TrimResult", "TrimProblem", "parameter_layout", "RESIDUAL_TOL"]
 
@@ -277,7 +277,7 @@ class TrimProblem:
             nlp = {"x": z, "p": p, "f": 0.5 * ca.sumsqr(g)}
             opts = dict(_IPOPT, **{"ipopt.tol": 1e-14, "ipopt.acceptable_tol": 1e-12})
         else:
-            ranges = {**model.params.channel_bounds(), **DEFAULT_BOUNDS}
+            ranges = model.params.channel_bounds()
             effort = ca.SX(0)
             for n in free:
                 if n in masses:  # the move from the given mass, per capacity
@@ -422,7 +422,7 @@ class Trimmer:
         numbers = prob.parameters.split(prob.parameter_vector(spec, self.params))
         given = {n: numbers[n] for n in prob.parameters.group("mass")}
         if "T_main" in spec.free and "T_main" not in spec.controls:
-            lo, hi = spec.bound("T_main")
+            lo, hi = spec.bound("T_main", self.params.channel_bounds())
             ctl["T_main"] = float(np.clip(drag * (spec.airspeed or 0.0) ** 2, lo, hi))
         for n in spec.free:
             lo, hi = spec.bound(n, self.params.channel_bounds())

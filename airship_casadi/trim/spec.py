@@ -16,8 +16,9 @@ The masses are given (``masses`` by state name, kg; otherwise ``fuel_fraction`` 
 capacity and ``air_fraction`` of each ballonet's, or its nominal fill) or *free*: a mass state
 named in ``free`` is chosen by the trim within its bounds (default ``[0, capacity]``), as close
 as it can to its given value. Controls not listed in ``free`` are fixed at ``controls[name]``
-(default 0); free ones are bounded by ``bounds`` (defaults in :data:`DEFAULT_BOUNDS`, and the
-airship's flow ranges for its mass-flow controls); a trim never leaves its bounds.
+(default 0); free ones are bounded by ``bounds`` (defaults: the airship's ranges,
+:meth:`~airship_casadi.params.AirshipParams.channel_bounds` — its control limits and its
+flow ranges); a trim never leaves its bounds.
 
 Names are those of a layout: ``layout`` (default
 :data:`~airship_casadi.layout.STANDARD_LAYOUT`: the standard controls, one tank) or, bound by
@@ -36,21 +37,15 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..layout import STANDARD_LAYOUT, SystemLayout
+from ..params import ControlLimits
 from ..validation import finite, vector
 
-__all__ = ["TrimSpec", "DEFAULT_BOUNDS", "TARGET_NAMES", "MAX_ATTITUDE"]
+__all__ = ["TrimSpec", "TARGET_NAMES", "MAX_ATTITUDE"]
 
 _DEG = math.pi / 180.0
-
-#: Default bounds of each control (SI: N, rad). T_main <= 20 N: the paper's "full thrust"
-#: (burn rate 9.563e-6 kg/(N s) empties the 1.97 kg tank in 10300 s at 20 N, Sec. VI.A).
-DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
-    "T_main": (0.0, 20.0),
-    "T_tail": (-5.0, 5.0),
-    "gamma": (-90 * _DEG, 90 * _DEG),
-    "delta_e": (-30 * _DEG, 30 * _DEG),
-    "delta_r": (-30 * _DEG, 30 * _DEG),
-}
+#: The standard controls' limits of an airship that does not say otherwise (the bound of a spec
+#: not yet bound to an airship).
+_STANDARD_BOUNDS = ControlLimits().bounds()
 
 #: Target names, in the order their equations enter the trim problem.
 TARGET_NAMES: tuple[str, ...] = (
@@ -89,7 +84,7 @@ class TrimSpec:
     controls : mapping name -> value
         Values of the fixed controls (N, rad, kg/s; default 0) and the initial guess of free ones.
     bounds : mapping name -> (lo, hi)
-        Bounds of free controls and masses, overriding :data:`DEFAULT_BOUNDS` (and ``[0,
+        Bounds of free controls and masses, overriding the airship's (and ``[0,
         capacity]`` for masses, the flow ranges for mass flows).
     wind : (Wx, Wy, Wz)
         Steady wind, NED (m/s). Not allowed together with a turn (it would not be steady).
@@ -226,7 +221,7 @@ class TrimSpec:
             )
         for n in free:
             guess = self.controls.get(n, self.masses.get(n))
-            if guess is None or (n not in self.bounds and n not in DEFAULT_BOUNDS):
+            if guess is None or (n not in self.bounds and n not in _STANDARD_BOUNDS):
                 continue  # default bounds of masses and mass flows are the airship's
             lo, hi = self.bound(n)
             if not lo <= guess <= hi:
@@ -276,12 +271,13 @@ class TrimSpec:
         self, name: str, defaults: Mapping[str, tuple[float, float]] | None = None
     ) -> tuple[float, float]:
         """Bounds of the control or mass ``name`` (SI): ``bounds[name]``, else ``defaults[name]``
-        (e.g. the airship's ``channel_bounds()``), else :data:`DEFAULT_BOUNDS`."""
+        (the airship's ``channel_bounds()``), else the standard controls' default limits
+        (:class:`~airship_casadi.params.ControlLimits`)."""
         if name in self.bounds:
             return self.bounds[name]
         if defaults is not None and name in defaults:
             return defaults[name]
-        return DEFAULT_BOUNDS[name]
+        return _STANDARD_BOUNDS[name]
 
     def control_vector(self) -> np.ndarray:
         """Fixed control values (and initial guesses of free ones), in the order of

@@ -172,3 +172,56 @@ def test_toml_errors(tmp_path):
         AirshipParams.load_toml(path)
     with pytest.raises(ParameterError, match="not found"):
         AirshipParams.load_toml(tmp_path / "missing.toml")
+
+
+# ----------------------------------------------------------------------------- control limits
+def test_control_limits_are_the_airships_and_reach_every_default():
+    """The standard controls' ranges have one home, AirshipParams.limits: the trim, the
+    planning bounds and channel_bounds() read them, and a file's [limits] changes them all."""
+    import math
+
+    from airship_casadi.ocp.bounds import planning_bounds
+    from airship_casadi.params import ControlLimits
+    from airship_casadi.trim import TrimSpec
+
+    params = AirshipParams.as500()
+    assert params.limits == ControlLimits()
+    bounds = params.channel_bounds()
+    assert bounds["T_main"] == (0.0, 20.0) and bounds["gamma"] == (-math.pi / 2, math.pi / 2)
+    assert bounds["m_fuel_1"] == (0.0, params.tanks[0].capacity)
+    plan = planning_bounds(params, thrust_headroom=1.25, tilt_limit=math.radians(30))
+    assert plan["T_main"] == (0.0, 25.0) and plan["gamma"] == (-math.radians(30), math.radians(30))
+    assert plan["delta_e"] == bounds["delta_e"]
+
+    narrow = params.replace(limits=ControlLimits(T_main=(0.0, 12.0)))
+    assert narrow.channel_bounds()["T_main"] == (0.0, 12.0)
+    assert planning_bounds(narrow, thrust_headroom=1.25)["T_main"] == (0.0, 15.0)
+    spec = TrimSpec(free=("T_main", "delta_e"), airspeed=10.0)
+    assert spec.bound("T_main", narrow.channel_bounds()) == (0.0, 12.0)
+    again = AirshipParams.from_dict(narrow.to_dict())
+    assert again.limits == narrow.limits
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"T_main": (5.0, 1.0)}, r"limits\.T_main must be \(low, high\) with low < high"),
+        ({"gamma": (0.0,)}, r"limits\.gamma"),
+        ({"delta_e": (float("nan"), 1.0)}, r"limits\.delta_e"),
+    ],
+)
+def test_bad_control_limits_name_the_field(kwargs, match):
+    from airship_casadi.params import ControlLimits
+
+    with pytest.raises(ParameterError, match=match):
+        ControlLimits(**kwargs)
+
+
+def test_planning_headroom_is_checked():
+    from airship_casadi.errors import InputError
+    from airship_casadi.ocp.bounds import planning_bounds
+
+    with pytest.raises(InputError, match="thrust_headroom must be >= 1"):
+        planning_bounds(AirshipParams.as500(), thrust_headroom=0.5)
+    with pytest.raises(InputError, match="tilt_limit must be within"):
+        planning_bounds(AirshipParams.as500(), tilt_limit=2.0)
