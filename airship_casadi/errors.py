@@ -10,10 +10,18 @@ computation did not succeed, and the exception says with what status.
 
     AirshipError
     ├── InputError (ValueError)         a value outside its allowed range or of the wrong shape
-    │   ├── ParameterError              an airship parameter or a parameter file
+    │   ├── ParameterError              an airship parameter (AirshipParams or its parts) or a
+    │   │                               parameter file; raised by params and mass_channels only
     │   └── StateError                  a state vector (length, finiteness, fuel, pitch)
     ├── SolverError (RuntimeError)      a numerical solver failed; carries its status
-    └── CompilationError (RuntimeError) C code generation or compilation failed
+    ├── CompilationError (RuntimeError) C code generation or compilation failed
+    └── ScenarioError (RuntimeError)    some runs of airship_casadi.parallel.run_scenarios failed
+
+Outside it only Python's protocols: ``AttributeError`` from a module ``__getattr__``,
+``KeyError`` from ``Trajectory[name]``, ``TypeError`` for an argument of the wrong class,
+``ImportError`` for a missing optional dependency, ``KeyboardInterrupt`` for Ctrl-C,
+``NotImplementedError`` from an abstract method and argparse's ``ArgumentTypeError`` in the CLI
+(the list, with the reasons, is checked by ``tests/package/test_errors.py``).
 """
 
 from __future__ import annotations
@@ -35,13 +43,15 @@ class AirshipError(Exception):
 class InputError(AirshipError, ValueError):
     """An input is malformed or outside its allowed range; the message names it and the range.
 
-    Raised for controls, wind, time grids, options and files; the subclasses below single out
-    parameters and state vectors.
+    Raised for controls, wind, time grids, options, settings and files (everything that is not
+    an airship parameter or a state vector, which the subclasses below single out).
     """
 
 
 class ParameterError(InputError):
-    """An airship parameter (or parameter file) is invalid; the message names the field and rule."""
+    """An airship parameter (a field of ``AirshipParams`` or of its tanks, engines, aerodynamics,
+    buoyancy, transfer lines, ballonets) or a parameter file is invalid; the message names the
+    field and the rule. A request that does not fit a valid airship is an :class:`InputError`."""
 
 
 class StateError(InputError):

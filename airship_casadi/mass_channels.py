@@ -19,12 +19,18 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
 import numpy as np
 
+from . import validation
 from .errors import ParameterError
-from .validation import nonnegative, positive, vector
+
+# The shared checks, raising ParameterError: every value they check here is an airship parameter.
+nonnegative = partial(validation.nonnegative, error=ParameterError)
+positive = partial(validation.positive, error=ParameterError)
+vector = partial(validation.vector, error=ParameterError)
 
 __all__ = ["TransferLine", "Ballonet", "check_channels"]
 

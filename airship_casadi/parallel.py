@@ -45,7 +45,7 @@ from dataclasses import dataclass
 from typing import Any, NamedTuple, TextIO
 
 from . import interrupts
-from .errors import InputError
+from .errors import AirshipError, InputError
 from .interrupts import interrupted
 
 __all__ = [
@@ -116,9 +116,10 @@ class ScenarioResult:
         return self.error is None
 
 
-class ScenarioError(RuntimeError):
+class ScenarioError(AirshipError, RuntimeError):
     """Some scenarios raised: ``message`` says how many and the first; ``results`` holds every
-    scenario's :class:`ScenarioResult`."""
+    scenario's :class:`ScenarioResult`. An :class:`~airship_casadi.errors.AirshipError` and a
+    ``RuntimeError`` (the inputs were accepted, some runs failed)."""
 
     def __init__(self, message: str, results: list[ScenarioResult]):
         super().__init__(message)

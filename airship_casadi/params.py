@@ -26,16 +26,26 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, fields
+from functools import partial
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .errors import ParameterError
+from . import validation
+from .errors import InputError, ParameterError
 from .layout import family_name
 from .mass_channels import Ballonet, TransferLine, check_channels
 from .outputs import write_text
-from .validation import choice, finite, nonnegative, positive, read_toml, vector
+
+# The shared checks, raising ParameterError: every value they check here is an airship parameter
+# (or a parameter file).
+choice = partial(validation.choice, error=ParameterError)
+finite = partial(validation.finite, error=ParameterError)
+nonnegative = partial(validation.nonnegative, error=ParameterError)
+positive = partial(validation.positive, error=ParameterError)
+read_toml = partial(validation.read_toml, error=ParameterError)
+vector = partial(validation.vector, error=ParameterError)
 
 __all__ = [
     "AirshipParams",
@@ -650,11 +660,11 @@ class AirshipParams:
         return len(self.tanks)
 
     def tank_index(self, name: str) -> int:
-        """0-based index of the tank called ``name``; :class:`ParameterError` if there is none."""
+        """0-based index of the tank called ``name``; :class:`InputError` if there is none."""
         for j, t in enumerate(self.tanks):
             if t.name == name:
                 return j
-        raise ParameterError(f"no tank named {name!r}; tanks are {[t.name for t in self.tanks]}")
+        raise InputError(f"no tank named {name!r}; tanks are {[t.name for t in self.tanks]}")
 
     @property
     def n_transfer_lines(self) -> int:

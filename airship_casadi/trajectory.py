@@ -202,8 +202,9 @@ class Trajectory:
         """The angle or angular-rate channel ``name`` in degrees (deg or deg/s, for plots and
         tables)."""
         if channel_unit(name) not in ("rad", "rad/s"):
-            raise KeyError(
-                f"channel {name!r} is not an angle or angular rate (unit {channel_unit(name)!r})"
+            raise InputError(
+                f"channel {name!r} is not an angle or angular rate (unit {channel_unit(name)!r}): "
+                "deg() takes a channel in rad or rad/s"
             )
         return np.degrees(self[name])
 

@@ -1,5 +1,7 @@
-"""Input checks shared by every module: each returns the cleaned value or raises
-``ParameterError`` (a ``ValueError``) naming the field, the rule and, where given, the unit."""
+"""Input checks shared by every module: each returns the cleaned value or raises ``error``
+(default :class:`~airship_casadi.errors.InputError`, a ``ValueError``; the airship's parameters
+pass :class:`~airship_casadi.errors.ParameterError`) naming the field, the rule and, where
+given, the unit."""
 
 from __future__ import annotations
 
@@ -11,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InputError, ParameterError
+from .errors import InputError
 
 __all__ = [
     "is_number",
@@ -35,7 +37,7 @@ def _with_unit(unit: str) -> str:
     return f" ({unit})" if unit else ""
 
 
-def finite(name: str, value: Any, unit: str = "") -> float:
+def finite(name: str, value: Any, unit: str = "", *, error: type[InputError] = InputError) -> float:
     """``value`` as a finite float.
 
     Parameters
@@ -46,6 +48,9 @@ def finite(name: str, value: Any, unit: str = "") -> float:
         The input to check.
     unit : str
         Unit shown in the error message (``""``: none).
+    error : type[InputError]
+        The class raised (:class:`~airship_casadi.errors.ParameterError` for an airship
+        parameter).
 
     Returns
     -------
@@ -53,14 +58,14 @@ def finite(name: str, value: Any, unit: str = "") -> float:
 
     Raises
     ------
-    ParameterError
-        If ``value`` is not a real number or not finite.
+    InputError
+        ``error``, if ``value`` is not a real number or not finite.
     """
     if not is_number(value):
-        raise ParameterError(f"{name} must be a real number{_with_unit(unit)}, got {value!r}")
+        raise error(f"{name} must be a real number{_with_unit(unit)}, got {value!r}")
     v = float(value)
     if not math.isfinite(v):
-        raise ParameterError(f"{name} must be finite{_with_unit(unit)}, got {v}")
+        raise error(f"{name} must be finite{_with_unit(unit)}, got {v}")
     return v
 
 
@@ -116,23 +121,27 @@ def numeric_array(name: str, value: Any) -> np.ndarray:
         raise InputError(f"{name} must be a regular array of numbers, got {value!r}") from None
 
 
-def positive(name: str, value: Any, unit: str = "") -> float:
-    """``value`` as a finite float > 0; ``name``, ``unit`` and errors as :func:`finite`."""
-    v = finite(name, value, unit)
+def positive(
+    name: str, value: Any, unit: str = "", *, error: type[InputError] = InputError
+) -> float:
+    """``value`` as a finite float > 0; ``name``, ``unit`` and ``error`` as :func:`finite`."""
+    v = finite(name, value, unit, error=error)
     if v <= 0.0:
-        raise ParameterError(f"{name} must be > 0{_with_unit(unit)}, got {v}")
+        raise error(f"{name} must be > 0{_with_unit(unit)}, got {v}")
     return v
 
 
-def nonnegative(name: str, value: Any, unit: str = "") -> float:
-    """``value`` as a finite float >= 0; ``name``, ``unit`` and errors as :func:`finite`."""
-    v = finite(name, value, unit)
+def nonnegative(
+    name: str, value: Any, unit: str = "", *, error: type[InputError] = InputError
+) -> float:
+    """``value`` as a finite float >= 0; ``name``, ``unit`` and ``error`` as :func:`finite`."""
+    v = finite(name, value, unit, error=error)
     if v < 0.0:
-        raise ParameterError(f"{name} must be >= 0{_with_unit(unit)}, got {v}")
+        raise error(f"{name} must be >= 0{_with_unit(unit)}, got {v}")
     return v
 
 
-def vector(name: str, value: Any, n: int) -> np.ndarray:
+def vector(name: str, value: Any, n: int, *, error: type[InputError] = InputError) -> np.ndarray:
     """``value`` as a finite float vector of length ``n``.
 
     Parameters
@@ -143,6 +152,8 @@ def vector(name: str, value: Any, n: int) -> np.ndarray:
         A 1-D sequence of numbers.
     n : int
         The required length.
+    error : type[InputError]
+        The class raised, as for :func:`finite`.
 
     Returns
     -------
@@ -156,20 +167,22 @@ def vector(name: str, value: Any, n: int) -> np.ndarray:
     else:  # a string, a table, a scalar …
         ok = False
     if not ok:
-        raise ParameterError(f"{name} must be a list of {n} real numbers, got {value!r}")
+        raise error(f"{name} must be a list of {n} real numbers, got {value!r}")
     arr = np.asarray(value, dtype=float)
     if arr.ndim != 1:
-        raise ParameterError(f"{name} must be a list of {n} numbers, got {value!r}")
+        raise error(f"{name} must be a list of {n} numbers, got {value!r}")
     if arr.size != n:
-        raise ParameterError(f"{name} must have {n} components, got {arr.size}")
+        raise error(f"{name} must have {n} components, got {arr.size}")
     if not np.all(np.isfinite(arr)):
-        raise ParameterError(f"{name} must be finite, got {arr.tolist()}")
+        raise error(f"{name} must be finite, got {arr.tolist()}")
     return arr
 
 
-def choice(name: str, value: Any, allowed: Sequence[str]) -> str:
-    """``value`` if it is one of ``allowed``, else :class:`ParameterError` naming ``name`` and the
-    choices.
+def choice(
+    name: str, value: Any, allowed: Sequence[str], *, error: type[InputError] = InputError
+) -> str:
+    """``value`` if it is one of ``allowed``, else ``error`` (as for :func:`finite`) naming
+    ``name`` and the choices.
 
     Parameters
     ----------
@@ -185,7 +198,7 @@ def choice(name: str, value: Any, allowed: Sequence[str]) -> str:
     str
     """
     if value not in allowed:
-        raise ParameterError(f"{name} must be one of {list(allowed)}, got {value!r}")
+        raise error(f"{name} must be one of {list(allowed)}, got {value!r}")
     return str(value)
 
 
@@ -235,10 +248,10 @@ def within_memory(what: str, count: float, items: str, item_bytes: float, advice
     return size
 
 
-def read_toml(path: str | Path, what: str) -> dict:
-    """The table of the TOML file ``path`` (UTF-8, with or without a byte-order mark), or a
-    :class:`ParameterError` saying, in one line, why the ``what`` (e.g. ``"parameter file"``)
-    cannot be read: not found, a folder, not text, not valid TOML, unreadable.
+def read_toml(path: str | Path, what: str, *, error: type[InputError] = InputError) -> dict:
+    """The table of the TOML file ``path`` (UTF-8, with or without a byte-order mark), or
+    ``error`` (as for :func:`finite`) saying, in one line, why the ``what`` (e.g. ``"wind field
+    file"``) cannot be read: not found, a folder, not text, not valid TOML, unreadable.
 
     Parameters
     ----------
@@ -246,6 +259,8 @@ def read_toml(path: str | Path, what: str) -> dict:
         The TOML file.
     what : str
         What the file holds, for the messages.
+    error : type[InputError]
+        The class raised (:class:`~airship_casadi.errors.ParameterError` for a parameter file).
 
     Returns
     -------
@@ -254,10 +269,10 @@ def read_toml(path: str | Path, what: str) -> dict:
 
     Examples
     --------
-    >>> read_toml("no/such.toml", "parameter file")
+    >>> read_toml("no/such.toml", "wind field file")
     Traceback (most recent call last):
     ...
-    airship_casadi.errors.ParameterError: parameter file not found: no/such.toml
+    airship_casadi.errors.InputError: wind field file not found: no/such.toml
     """
     if sys.version_info >= (3, 11):
         import tomllib
@@ -268,12 +283,12 @@ def read_toml(path: str | Path, what: str) -> dict:
     try:
         return tomllib.loads(path.read_text(encoding="utf-8-sig"))
     except FileNotFoundError:
-        raise ParameterError(f"{what} not found: {path}") from None
+        raise error(f"{what} not found: {path}") from None
     except IsADirectoryError:
-        raise ParameterError(f"{what} {path} is a folder, not a TOML file") from None
+        raise error(f"{what} {path} is a folder, not a TOML file") from None
     except UnicodeDecodeError:
-        raise ParameterError(f"{path}: not a text (UTF-8) TOML file") from None
+        raise error(f"{path}: not a text (UTF-8) TOML file") from None
     except OSError as exc:
-        raise ParameterError(f"cannot read {what} {path}: {exc.strerror}") from None
+        raise error(f"cannot read {what} {path}: {exc.strerror}") from None
     except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"{path}: not valid TOML: {exc}") from None
+        raise error(f"{path}: not valid TOML: {exc}") from None

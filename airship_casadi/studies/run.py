@@ -332,7 +332,7 @@ def _where(executor: ExecutorLike, workers: int | None, n_chunks: int) -> tuple[
     return functools.partial(local_pool, n), {"max_pending": 2 * n}
 
 
-class _ExecutorLost(Exception):
+class _ExecutorLost(AirshipError):
     """The executor itself went away (a Dask scheduler killed or unreachable)."""
 
 

@@ -12,6 +12,7 @@ from airship_casadi import (
     Buoyancy,
     Engine,
     FuelTank,
+    InputError,
     ParameterError,
 )
 from airship_casadi.params import AERO_NAMES
@@ -132,8 +133,9 @@ def test_k_tanks_general_model():
     q = p.replace(tanks=(left, right), engines=engines)
     assert q.n_tanks == 2 and q.tank_index("right") == 1
     np.testing.assert_allclose(q.nominal_fuel(), [1.0, 0.3])
-    with pytest.raises(ParameterError, match="no tank named"):
+    with pytest.raises(InputError, match="no tank named") as info:
         q.tank_index("centre")
+    assert not isinstance(info.value, ParameterError)  # a lookup, not a parameter
     with pytest.raises(ParameterError, match="2 entries"):
         q.with_fuel([1.0])
 
