@@ -43,7 +43,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import InputError
 from ..validation import choice, finite, nonnegative, positive, vector
 from .profiles import WindProfile, as_wind
 
@@ -133,9 +133,7 @@ class WindField(ABC):
         """
         pos = np.atleast_2d(np.asarray(positions, dtype=float))
         if pos.shape[1] != 3:
-            raise ParameterError(
-                f"positions must have 3 columns (north, east, down), got {pos.shape}"
-            )
+            raise InputError(f"positions must have 3 columns (north, east, down), got {pos.shape}")
         t = np.broadcast_to(np.asarray(t, dtype=float).ravel(), (pos.shape[0],))
         n = pos.shape[0]
         W, Wt, G = self.function.map(n)(pos.T, t[None, :], t[None, :], self.params())
@@ -163,7 +161,7 @@ class UniformWind(WindField):
 
     def __init__(self, profile: WindProfile):
         if not isinstance(profile, WindProfile):
-            raise ParameterError(f"UniformWind needs a WindProfile, got {type(profile).__name__}")
+            raise InputError(f"UniformWind needs a WindProfile, got {type(profile).__name__}")
         self.profile = profile
 
     def params(self) -> np.ndarray:
@@ -227,7 +225,7 @@ class BoundaryLayer(WindField):
         self.roughness = positive("boundary_layer roughness", roughness, "m")
         self.floor = positive("boundary_layer floor", floor, "m")
         if self.law == "log" and not (self.floor > self.roughness and self.height > self.roughness):
-            raise ParameterError(
+            raise InputError(
                 f"boundary_layer floor ({self.floor} m) and height ({self.height} m) must exceed "
                 f"the roughness length ({self.roughness} m) for the log law"
             )
@@ -273,11 +271,11 @@ class LinearShear(WindField):
         try:
             rows = [vector(f"linear_shear gradient[{i}]", r, 3) for i, r in enumerate(gradient)]
         except TypeError:
-            raise ParameterError(
+            raise InputError(
                 f"linear_shear gradient must be a 3x3 list of numbers (1/s), got {gradient!r}"
             ) from None
         if len(rows) != 3:
-            raise ParameterError(f"linear_shear gradient must have 3 rows, got {len(rows)}")
+            raise InputError(f"linear_shear gradient must have 3 rows, got {len(rows)}")
         self.gradient = np.array(rows)
         self.velocity0 = vector("linear_shear velocity", velocity, 3)
         self.origin = vector("linear_shear origin", origin, 3)
@@ -393,7 +391,7 @@ class Downburst(WindField):
         self.outflow_depth = positive("downburst outflow_depth", outflow_depth, "m")
         self.ground_layer = positive("downburst ground_layer", ground_layer, "m")
         if self.outflow_depth <= self.ground_layer:
-            raise ParameterError(
+            raise InputError(
                 f"downburst outflow_depth must be > ground_layer ({self.ground_layer} m), got "
                 f"{self.outflow_depth}"
             )
@@ -461,13 +459,13 @@ class SumField(WindField):
             if isinstance(part, WindProfile):
                 part = UniformWind(part)
             if not isinstance(part, WindField):
-                raise ParameterError(
+                raise InputError(
                     f"wind field parts must be WindField or WindProfile objects, got "
                     f"{type(part).__name__}"
                 )
             flat += part.parts if isinstance(part, SumField) else [part]
         if not flat:
-            raise ParameterError("a sum of wind fields needs at least one part")
+            raise InputError("a sum of wind fields needs at least one part")
         self.parts = flat
 
     def params(self) -> np.ndarray:
@@ -500,10 +498,10 @@ class SumField(WindField):
 def as_field(wind) -> WindField:
     """``wind`` as a :class:`WindField`: a field (returned as is), or anything
     :func:`~airship_casadi.wind.as_wind` takes (``None``: calm, a profile, a steady NED velocity
-    of 3 numbers, m/s) as a :class:`UniformWind`; anything else raises ``ParameterError``."""
+    of 3 numbers, m/s) as a :class:`UniformWind`; anything else raises ``InputError``."""
     if isinstance(wind, WindField):
         return wind
     try:
         return UniformWind(as_wind(wind))
-    except ParameterError as exc:
-        raise ParameterError(f"{exc}; or a WindField") from None
+    except InputError as exc:
+        raise InputError(f"{exc}; or a WindField") from None

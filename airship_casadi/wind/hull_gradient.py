@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from ..errors import ParameterError
+from ..errors import InputError
 from ..validation import finite
 
 __all__ = ["HullGradient", "NOSE_FRACTION", "TAIL_FRACTION"]
@@ -73,13 +73,11 @@ class HullGradient:
         object.__setattr__(self, "nose", finite("hull_gradient nose", self.nose, "m"))
         object.__setattr__(self, "tail", finite("hull_gradient tail", self.tail, "m"))
         if not self.nose > self.tail:
-            raise ParameterError(
+            raise InputError(
                 f"hull_gradient nose must lie ahead of tail ({self.tail} m), got {self.nose}"
             )
         if not isinstance(self.body_rates, bool):
-            raise ParameterError(
-                f"hull_gradient body_rates must be a bool, got {self.body_rates!r}"
-            )
+            raise InputError(f"hull_gradient body_rates must be a bool, got {self.body_rates!r}")
 
     @classmethod
     def default(cls, params) -> HullGradient:
@@ -99,7 +97,7 @@ class HullGradient:
             return cls.default(params)
         if isinstance(value, cls):
             return value
-        raise ParameterError(
+        raise InputError(
             f"hull_gradient must be None, True, False or a HullGradient, got {value!r}"
         )
 

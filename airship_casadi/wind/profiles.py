@@ -22,7 +22,7 @@ from collections.abc import Hashable, Sequence
 import casadi as ca
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import InputError
 from ..profiles import TimeProfile, bump, linear_rise, smooth_rise
 from ..validation import finite, is_number, vector
 
@@ -86,7 +86,7 @@ class OneMinusCosineGust(WindProfile):
         self.start = finite("gust start", start)
         self.length = finite("gust length", length)
         if self.length <= 0:
-            raise ParameterError(f"gust length must be > 0 s, got {self.length}")
+            raise InputError(f"gust length must be > 0 s, got {self.length}")
 
     def params(self) -> np.ndarray:
         return np.r_[self.amplitude, self.start, self.length]
@@ -112,7 +112,7 @@ class StepWind(WindProfile):
         self.time = finite("step time", time)
         self.rise_time = finite("step rise_time", rise_time)
         if self.rise_time <= 0:
-            raise ParameterError(
+            raise InputError(
                 f"step rise_time must be > 0 s (an ideal step needs an infinite dW/dt), "
                 f"got {self.rise_time}"
             )
@@ -141,7 +141,7 @@ class RampWind(WindProfile):
         self.start = finite("ramp start", start)
         self.end = finite("ramp end", end)
         if self.end <= self.start:
-            raise ParameterError(f"ramp end must be > start ({self.start} s), got {self.end}")
+            raise InputError(f"ramp end must be > start ({self.start} s), got {self.end}")
 
     def params(self) -> np.ndarray:
         return np.r_[self.change, self.start, self.end]
@@ -166,12 +166,12 @@ class SumWind(WindProfile):
         flat: list[WindProfile] = []
         for part in parts:
             if not isinstance(part, WindProfile):
-                raise ParameterError(
+                raise InputError(
                     f"wind parts must be WindProfile objects, got {type(part).__name__}"
                 )
             flat += part.parts if isinstance(part, SumWind) else [part]
         if not flat:
-            raise ParameterError("a sum of winds needs at least one profile")
+            raise InputError("a sum of winds needs at least one profile")
         self.parts = flat
 
     def params(self) -> np.ndarray:
@@ -218,11 +218,11 @@ DRYDEN_MAX_W20 = 30.0
 
 
 def _integer(name: str, value, lowest: int, highest: int | None = None) -> int:
-    """``value`` as an int in ``[lowest, highest]``, else :class:`ParameterError` naming it."""
+    """``value`` as an int in ``[lowest, highest]``, else :class:`InputError` naming it."""
     ok = is_number(value) and math.isfinite(value) and int(value) == value
     if not ok or value < lowest or (highest is not None and value > highest):
         rng = f">= {lowest}" if highest is None else f"in [{lowest}, {highest}]"
-        raise ParameterError(f"{name} must be an integer {rng}, got {value!r}")
+        raise InputError(f"{name} must be an integer {rng}, got {value!r}")
     return int(value)
 
 
@@ -262,11 +262,11 @@ class DrydenTurbulence(WindProfile):
         self.length = vector("dryden length", length, 3)
         self.airspeed = finite("dryden airspeed", airspeed)
         if np.any(self.sigma < 0):
-            raise ParameterError(f"dryden sigma must be >= 0 m/s, got {self.sigma.tolist()}")
+            raise InputError(f"dryden sigma must be >= 0 m/s, got {self.sigma.tolist()}")
         if np.any(self.length <= 0):
-            raise ParameterError(f"dryden length must be > 0 m, got {self.length.tolist()}")
+            raise InputError(f"dryden length must be > 0 m, got {self.length.tolist()}")
         if self.airspeed <= 0:
-            raise ParameterError(f"dryden airspeed must be > 0 m/s, got {self.airspeed}")
+            raise InputError(f"dryden airspeed must be > 0 m/s, got {self.airspeed}")
         self.seed = _integer("dryden seed", seed, 0)
         self.n_modes = _integer("dryden n_modes", n_modes, 2, DRYDEN_MAX_MODES)
         rng = np.random.default_rng(self.seed)
@@ -301,12 +301,12 @@ class DrydenTurbulence(WindProfile):
         """
         h = finite("altitude", altitude) / FT
         if not 10.0 <= h <= 1000.0:
-            raise ParameterError(
+            raise InputError(
                 f"low-altitude Dryden needs altitude in [3.05, 304.8] m, got {altitude}"
             )
         w20 = finite("wind_speed_20ft", wind_speed_20ft)
         if not 0 <= w20 <= DRYDEN_MAX_W20:
-            raise ParameterError(
+            raise InputError(
                 f"wind_speed_20ft (W20) must be in [0, {DRYDEN_MAX_W20:g}] m/s (MIL-F-8785C: light "
                 f"7.7, moderate 15.4, severe 23.2 m/s), got {w20}"
             )
@@ -341,14 +341,14 @@ class DrydenTurbulence(WindProfile):
 
 def as_wind(wind) -> WindProfile:
     """``wind`` as a :class:`WindProfile`: ``None`` (calm), a profile (returned as is) or a steady
-    velocity (3 NED numbers, m/s); anything else raises ``ParameterError``."""
+    velocity (3 NED numbers, m/s); anything else raises ``InputError``."""
     if wind is None:
         return SteadyWind()
     if isinstance(wind, WindProfile):
         return wind
     try:
         return SteadyWind(wind)
-    except ParameterError as exc:
-        raise ParameterError(
+    except InputError as exc:
+        raise InputError(
             f"wind must be None, a WindProfile or a steady NED velocity (3 numbers, m/s): {exc}"
         ) from None

@@ -24,7 +24,7 @@ are given in degrees (keys ending in ``_deg``), everything else in SI units, NED
         amplitude=[0, 3, 0], start=50, length=20
     )
 
-Every error is one :class:`~airship_casadi.errors.ParameterError` line naming the part and the
+Every error is one :class:`~airship_casadi.errors.InputError` line naming the part and the
 key.
 """
 
@@ -36,7 +36,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from ..errors import ParameterError
+from ..errors import InputError
 from ..validation import read_toml
 from .fields import (
     BoundaryLayer,
@@ -105,23 +105,19 @@ def _number_like(value) -> bool:
 def _part(i: int, table: Any) -> WindField:
     where = f"wind field part {i + 1}"
     if not isinstance(table, dict):
-        raise ParameterError(f"{where} must be a table of keys, got {table!r}")
+        raise InputError(f"{where} must be a table of keys, got {table!r}")
     kind = table.get("type")
     if kind not in FIELD_TYPES:
-        raise ParameterError(
-            f"{where}: key 'type' must be one of {sorted(FIELD_TYPES)}, got {kind!r}"
-        )
+        raise InputError(f"{where}: key 'type' must be one of {sorted(FIELD_TYPES)}, got {kind!r}")
     where = f"{where} ({kind})"
     build, required, optional = FIELD_TYPES[kind]
     keys = {k: v for k, v in table.items() if k != "type"}
     unknown = sorted(set(keys) - set(required) - set(optional))
     if unknown:
-        raise ParameterError(
-            f"{where}: unknown key(s) {unknown}; keys are {list(required + optional)}"
-        )
+        raise InputError(f"{where}: unknown key(s) {unknown}; keys are {list(required + optional)}")
     missing = [k for k in required if k not in keys]
     if missing:
-        raise ParameterError(f"{where}: missing key(s) {missing}")
+        raise InputError(f"{where}: missing key(s) {missing}")
     args = {}
     for key, value in keys.items():
         if key == "law":
@@ -129,24 +125,24 @@ def _part(i: int, table: Any) -> WindField:
             continue
         if key in ("seed", "n_modes"):
             if isinstance(value, bool) or not isinstance(value, int):
-                raise ParameterError(f"{where}: key {key!r} must be an integer, got {value!r}")
+                raise InputError(f"{where}: key {key!r} must be an integer, got {value!r}")
         elif not _number_like(value):
-            raise ParameterError(f"{where}: key {key!r} must be numbers, got {value!r}")
+            raise InputError(f"{where}: key {key!r} must be numbers, got {value!r}")
         if key.endswith("_deg"):
             args[key[: -len("_deg")]] = math.radians(value)
         else:
             args[key] = value
     try:
         return build(**args)
-    except ParameterError as exc:
-        raise ParameterError(f"{where}: {exc}") from None
+    except InputError as exc:
+        raise InputError(f"{where}: {exc}") from None
 
 
 def field_from_parts(parts: list) -> WindField:
     """The field of the parts ``parts`` (a list of tables, each with a ``type`` and its keys, as
     in the TOML form): one part as itself, several as their :class:`SumField`."""
     if not isinstance(parts, list) or not parts:
-        raise ParameterError("a wind field needs at least one part ([[field]] tables)")
+        raise InputError("a wind field needs at least one part ([[field]] tables)")
     fields = [_part(i, t) for i, t in enumerate(parts)]
     return fields[0] if len(fields) == 1 else SumField(fields)
 
@@ -182,19 +178,19 @@ def parse_field(text: str) -> WindField:
     for i, chunk in enumerate(_split_parts(text)):
         found = _INLINE.match(chunk)
         if not found:
-            raise ParameterError(
+            raise InputError(
                 f"wind field part {i + 1}: expected TYPE(key=value, ...), got {chunk.strip()!r}"
             )
         kind, body = found.groups()
         try:
             table = tomllib.loads(f"part = {{{body.strip()}}}")["part"]
         except tomllib.TOMLDecodeError as exc:
-            raise ParameterError(
+            raise InputError(
                 f"wind field part {i + 1} ({kind}): the keys must read key=value, ... with TOML "
                 f"values: {exc}"
             ) from None
         if "type" in table:
-            raise ParameterError(f"wind field part {i + 1} ({kind}): 'type' is the name before (")
+            raise InputError(f"wind field part {i + 1} ({kind}): 'type' is the name before (")
         tables.append({"type": kind, **table})
     return field_from_parts(tables)
 
@@ -207,13 +203,11 @@ def load_field(spec: str | Path) -> WindField:
         data = read_toml(path, "wind field file")
         unknown = sorted(set(data) - {"field"})
         if unknown:
-            raise ParameterError(
-                f"{path}: unknown key(s) {unknown}; the parts are [[field]] tables"
-            )
+            raise InputError(f"{path}: unknown key(s) {unknown}; the parts are [[field]] tables")
         try:
             return field_from_parts(data.get("field"))
-        except ParameterError as exc:
-            raise ParameterError(f"{path}: {exc}") from None
+        except InputError as exc:
+            raise InputError(f"{path}: {exc}") from None
     return parse_field(str(spec))
 
 

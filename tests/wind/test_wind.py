@@ -4,7 +4,7 @@ seeding."""
 import numpy as np
 import pytest
 
-from airship_casadi.errors import ParameterError
+from airship_casadi.errors import InputError
 from airship_casadi.layout import WIND_LAYOUT
 from airship_casadi.wind import (
     DRYDEN_MAX_MODES,
@@ -105,7 +105,7 @@ def test_dryden_low_altitude_scales():
     assert d.length[2] == pytest.approx(20.0)
     assert d.sigma[2] == pytest.approx(1.0)
     assert d.sigma[0] == pytest.approx(1.0 / (0.177 + 0.000823 * h_ft) ** 0.4)
-    with pytest.raises(ParameterError, match="altitude"):
+    with pytest.raises(InputError, match="altitude"):
         DrydenTurbulence.low_altitude(altitude=1000.0, wind_speed_20ft=10.0, airspeed=20.0)
 
 
@@ -127,7 +127,7 @@ def test_dryden_low_altitude_scales():
     ],
 )
 def test_bad_wind_parameters(make, match):
-    with pytest.raises(ParameterError, match=match):
+    with pytest.raises(InputError, match=match):
         make()
 
 

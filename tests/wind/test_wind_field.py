@@ -4,7 +4,7 @@ downburst and the thermal, sums, and the written specification (TOML and inline)
 import numpy as np
 import pytest
 
-from airship_casadi.errors import ParameterError
+from airship_casadi.errors import InputError
 from airship_casadi.layout import WIND_LAYOUT
 from airship_casadi.wind import OneMinusCosineGust, SteadyWind, StepWind
 from airship_casadi.wind.fields import (
@@ -68,7 +68,7 @@ def test_boundary_layer_profiles():
     )
     G = log.evaluate(down[1], 0.0)[2][0]
     assert G[0, 2] == pytest.approx(5.0 / (40.0 * np.log(10 / 0.05)))  # d/dz = -d/dh of -W
-    with pytest.raises(ParameterError, match="roughness"):
+    with pytest.raises(InputError, match="roughness"):
         BoundaryLayer(5.0, law="log", roughness=2.0)
 
 
@@ -111,7 +111,7 @@ def test_uniform_fields_and_sums():
     pos = [[0.0, 0.0, -10.0]]
     np.testing.assert_allclose(total(pos, 60.0), [[5.0 - 10.0, 1.0, 0.0]])
     assert isinstance(as_field(None), UniformWind) and as_field([1, 2, 3])(pos, 0.0)[0, 1] == 2
-    with pytest.raises(ParameterError, match="WindField"):
+    with pytest.raises(InputError, match="WindField"):
         as_field("north")
     assert (gust + BoundaryLayer(5.0)).parts[0].profile is gust  # a profile plus a field
 
@@ -158,18 +158,18 @@ def test_inline_and_toml_specifications(tmp_path):
     ],
 )
 def test_specification_errors_are_one_line_naming_the_key(text, message):
-    with pytest.raises(ParameterError, match=message) as err:
+    with pytest.raises(InputError, match=message) as err:
         parse_field(text)
     assert "\n" not in str(err.value)
 
 
 def test_toml_file_errors(tmp_path):
-    with pytest.raises(ParameterError, match="not found"):
+    with pytest.raises(InputError, match="not found"):
         load_field(tmp_path / "none.toml")
     bad = tmp_path / "bad.toml"
     bad.write_text("[[fields]]\ntype = 'steady'\n")
-    with pytest.raises(ParameterError, match=r"unknown key\(s\) \['fields'\]"):
+    with pytest.raises(InputError, match=r"unknown key\(s\) \['fields'\]"):
         load_field(bad)
     bad.write_text("[[field]]\ntype = 'steady'\nvelocity = [1, 2]\n")
-    with pytest.raises(ParameterError, match=r"bad.toml: wind field part 1 \(steady\)"):
+    with pytest.raises(InputError, match=r"bad.toml: wind field part 1 \(steady\)"):
         load_field(bad)

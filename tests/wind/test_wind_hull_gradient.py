@@ -8,7 +8,7 @@ import pytest
 from reference_physics import aero_loads, r_ib, rigid_mass_matrix
 
 from airship_casadi import AirshipModel, AirshipParams
-from airship_casadi.errors import ParameterError
+from airship_casadi.errors import InputError
 from airship_casadi.layout import WIND_LAYOUT, state_layout, wind_layout
 from airship_casadi.wind.hull_gradient import HullGradient
 
@@ -185,7 +185,7 @@ def test_switch_values():
         HullGradient.of(custom, P) is custom
         and AirshipModel(P, hull_gradient=custom).hull_gradient is custom
     )
-    with pytest.raises(ParameterError, match="nose must lie ahead of tail"):
+    with pytest.raises(InputError, match="nose must lie ahead of tail"):
         HullGradient(-1.0, 1.0)
-    with pytest.raises(ParameterError, match="hull_gradient must be"):
+    with pytest.raises(InputError, match="hull_gradient must be"):
         HullGradient.of("on", P)

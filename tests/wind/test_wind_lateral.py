@@ -12,7 +12,7 @@ from airship_casadi.cases.asymmetric_burn import (
     lateral_modes,
     trims_along,
 )
-from airship_casadi.errors import ParameterError
+from airship_casadi.errors import InputError
 from airship_casadi.wind import OneMinusCosineGust
 
 TWIN = AirshipParams.example("as500_twin")
@@ -130,8 +130,8 @@ def test_crosswind_gust_response_mirrors(start):
 
 
 def test_variant_errors():
-    with pytest.raises(ParameterError, match=r"no engine named 'left'.*'port'"):
+    with pytest.raises(InputError, match=r"no engine named 'left'.*'port'"):
         engine_out(TWIN, "left")
-    with pytest.raises(ParameterError, match="factor must be > 0"):
+    with pytest.raises(InputError, match="factor must be > 0"):
         feeding_faster(TWIN, "port", 0.0)
     assert feeding_faster(TWIN, "port", 2.0).engines[0].burn_rate == pytest.approx(2 * 9.563e-6)
