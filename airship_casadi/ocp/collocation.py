@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import InputError
 from ..settings import IntegratorLike
 from .multiple_shooting import MultipleShooting
 from .terms import quantity_unit
@@ -123,7 +123,7 @@ class Collocation(Transcription):
 
     def __post_init__(self) -> None:
         if self.scheme not in SCHEMES:
-            raise ParameterError(f"scheme must be one of {list(SCHEMES)}, got {self.scheme!r}")
+            raise InputError(f"scheme must be one of {list(SCHEMES)}, got {self.scheme!r}")
         for field, low, top in (
             ("degree", 1, _MAX_DEGREE),
             ("subintervals", 1, None),
@@ -132,10 +132,10 @@ class Collocation(Transcription):
             v = getattr(self, field)
             if isinstance(v, bool) or int(v) != v or v < low or (top is not None and v > top):
                 upper = f" and <= {top}" if top else ""
-                raise ParameterError(f"{field} must be an integer >= {low}{upper}, got {v!r}")
+                raise InputError(f"{field} must be an integer >= {low}{upper}, got {v!r}")
             object.__setattr__(self, field, int(v))
         if self.refine and self.scheme != "radau":
-            raise ParameterError(
+            raise InputError(
                 "refine needs the L-stable scheme 'radau': Gauss-Legendre does not damp the fast "
                 "modes on long intervals, so its derivatives cannot carry the correction"
             )

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import InputError
 from ..model import AirshipModel
 from ..settings import IntegratorLike, IntegratorOptions, rk4_step
 from .reduction import reduced_dynamics
@@ -103,13 +103,13 @@ class IntervalIntegrator:
     ):
         options = SHOOTING_INTEGRATOR if integrator is None else integrator
         if not isinstance(options, IntegratorOptions):
-            raise ParameterError(
+            raise InputError(
                 f"integrator must be an IntegratorOptions or None, got {type(options).__name__}"
             )
         if int(substeps) != substeps or substeps < 1:
-            raise ParameterError(f"substeps must be an integer >= 1, got {substeps!r}")
+            raise InputError(f"substeps must be an integer >= 1, got {substeps!r}")
         if not isinstance(inline, (bool, np.bool_)):
-            raise ParameterError(f"inline must be True or False, got {inline!r}")
+            raise InputError(f"inline must be True or False, got {inline!r}")
         self.inline = bool(inline)
         self.model = model
         self.substeps = int(substeps)
@@ -235,9 +235,7 @@ def _shooting_options(integrator: IntegratorLike) -> IntegratorOptions:
         fields = IntegratorOptions.__dataclass_fields__
         unknown = sorted(set(integrator) - set(fields))
         if unknown:
-            raise ParameterError(
-                f"unknown integrator option(s) {unknown}; options are {list(fields)}"
-            )
+            raise InputError(f"unknown integrator option(s) {unknown}; options are {list(fields)}")
         return dataclasses.replace(SHOOTING_INTEGRATOR, **integrator)
     return IntegratorOptions.of(integrator)
 
@@ -274,7 +272,7 @@ class MultipleShooting(Transcription):
     def __post_init__(self) -> None:
         object.__setattr__(self, "integrator", _shooting_options(self.integrator))
         if self.interval is not None and self.interval not in INTERVAL_FORMS:
-            raise ParameterError(
+            raise InputError(
                 f"interval must be one of {list(INTERVAL_FORMS)} or None, got {self.interval!r}"
             )
 
@@ -326,7 +324,7 @@ class MultipleShooting(Transcription):
         if integ.method == "cvodes" and problem.wind is not None:
             t = stage_times(problem.node_times[:-1], problem.horizon / problem.N, integ.substeps)
             if np.ptp(problem.wind_at(t.ravel()).reshape(t.shape + (-1,)), axis=1).max() > 0:
-                raise ParameterError(
+                raise InputError(
                     "integrator 'cvodes' holds the wind constant within an interval; "
                     "use integrator method 'rk4' for a time-varying wind"
                 )

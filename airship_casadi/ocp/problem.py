@@ -21,7 +21,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import InputError
 from ..layout import family_name
 from ..model import AirshipModel
 from ..validation import positive, within_memory
@@ -175,13 +175,13 @@ class OptimalControlProblem:
         self.u0 = model.check_control(u0)
         self.horizon = positive("horizon", horizon, "s")
         if int(n_intervals) != n_intervals or n_intervals < 2:
-            raise ParameterError(f"n_intervals must be an integer >= 2, got {n_intervals!r}")
+            raise InputError(f"n_intervals must be an integer >= 2, got {n_intervals!r}")
         self.N = int(n_intervals)
         controls = tuple(controls)
         choices = FREE_CONTROL_CHOICES + model.layout.control.group("flows")
         bad = [c for c in controls if c not in choices]
         if bad or not controls or len(set(controls)) != len(controls):
-            raise ParameterError(
+            raise InputError(
                 f"controls must be distinct names among {list(choices)}, got {list(controls)}"
             )
         self.free_controls: tuple[str, ...] = controls
@@ -198,25 +198,25 @@ class OptimalControlProblem:
         self.horizon_bounds = (self.horizon, self.horizon)
         if self.free_final_time:
             if horizon_bounds is None:
-                raise ParameterError("free_final_time needs horizon_bounds=(lower, upper) in s")
+                raise InputError("free_final_time needs horizon_bounds=(lower, upper) in s")
             lo, hi = (float(v) for v in horizon_bounds)
             if not (0 < lo <= self.horizon <= hi and math.isfinite(hi)):
-                raise ParameterError(
+                raise InputError(
                     f"horizon_bounds must satisfy 0 < lower <= horizon ({self.horizon}) <= upper < "
                     f"inf, got {horizon_bounds}"
                 )
             self.horizon_bounds = (lo, hi)
             if wind is not None:
-                raise ParameterError(
+                raise InputError(
                     "a previewed wind needs a fixed final time (free_final_time=False)"
                 )
         if wind is not None and not isinstance(wind, WindProfile):
-            raise ParameterError(
+            raise InputError(
                 "wind must be a WindProfile (airship_casadi.wind) or None, got "
                 f"{type(wind).__name__}"
             )
         if transcription is not None and not isinstance(transcription, Transcription):
-            raise ParameterError(
+            raise InputError(
                 "transcription must be a Transcription (MultipleShooting, Collocation) or None, "
                 f"got {type(transcription).__name__}"
             )
@@ -242,12 +242,12 @@ class OptimalControlProblem:
     # ------------------------------------------------------------------ specification
     def _quantity(self, name: str) -> str:
         if name not in self.quantities:
-            raise ParameterError(f"unknown quantity {name!r}; choose among {list(self.quantities)}")
+            raise InputError(f"unknown quantity {name!r}; choose among {list(self.quantities)}")
         return name
 
     def _free(self, name: str) -> str:
         if name not in self.free_controls:
-            raise ParameterError(
+            raise InputError(
                 f"{name!r} is not a free control of this problem; free controls: "
                 f"{list(self.free_controls)}"
             )
@@ -259,10 +259,10 @@ class OptimalControlProblem:
         self._free(name)
         lo, hi = float(lower), float(upper)
         if not lo <= hi:
-            raise ParameterError(f"bounds of {name}: lower ({lo}) must be <= upper ({hi})")
+            raise InputError(f"bounds of {name}: lower ({lo}) must be <= upper ({hi})")
         start = self.u0[self.model.layout.control.index(name)]
         if not lo <= start <= hi:
-            raise ParameterError(
+            raise InputError(
                 f"bounds of {name} [{lo}, {hi}] must contain its start value u0 = {start}"
             )
         self.control_bounds[name] = (lo, hi)
@@ -289,9 +289,7 @@ class OptimalControlProblem:
         equality ``name(T) = lower`` (SI)."""
         upper = lower if upper is None else upper
         if not float(lower) <= float(upper):
-            raise ParameterError(
-                f"final bounds of {name}: lower ({lower}) must be <= upper ({upper})"
-            )
+            raise InputError(f"final bounds of {name}: lower ({lower}) must be <= upper ({upper})")
         self.final_constraints.append(Bound(self._quantity(name), float(lower), float(upper)))
         return self
 
@@ -302,7 +300,7 @@ class OptimalControlProblem:
         quantity ``name``; ``reference`` is a constant or a function of time, ``scale`` in its
         unit."""
         if self.free_final_time and callable(reference):
-            raise ParameterError(
+            raise InputError(
                 f"tracking reference of {name} must be a constant with a free final time"
             )
         self.tracking_terms.append(
@@ -339,7 +337,7 @@ class OptimalControlProblem:
     def minimize_time(self, weight: float = 1.0) -> OptimalControlProblem:
         """Add ``weight * T / horizon`` (free final time only)."""
         if not self.free_final_time:
-            raise ParameterError("minimize_time needs free_final_time=True")
+            raise InputError("minimize_time needs free_final_time=True")
         self.time_weight = positive("time weight", weight)
         return self
 

@@ -32,7 +32,7 @@ import casadi as ca
 import numpy as np
 
 from ..codegen import compiled, compiled_nlpsol
-from ..errors import InputError, ParameterError, SolverError
+from ..errors import InputError, SolverError
 from ..settings import CodegenLike, CodegenOptions
 from ..trajectory import Trajectory
 from .multiple_shooting import MultipleShooting
@@ -189,7 +189,7 @@ class OcpSolver:
         self.problem = problem
         self.transcription = transcription or problem.transcription or MultipleShooting()
         if not isinstance(self.transcription, Transcription):
-            raise ParameterError(
+            raise InputError(
                 "transcription must be a Transcription (MultipleShooting, Collocation) or None, "
                 f"got {type(self.transcription).__name__}"
             )
@@ -197,12 +197,12 @@ class OcpSolver:
         if hessian is None:
             hessian = "exact" if (problem.fuel_weight or problem.time_weight) else "objective"
         if hessian not in HESSIANS:
-            raise ParameterError(f"hessian must be one of {list(HESSIANS)}, got {hessian!r}")
+            raise InputError(f"hessian must be one of {list(HESSIANS)}, got {hessian!r}")
         self.hessian = hessian
         if jacobian is None:
             jacobian = "casadi" if expand else "assembled"
         if jacobian not in JACOBIANS:
-            raise ParameterError(f"jacobian must be one of {list(JACOBIANS)}, got {jacobian!r}")
+            raise InputError(f"jacobian must be one of {list(JACOBIANS)}, got {jacobian!r}")
         self.jacobian = jacobian
         self.intervals = self.transcription.discretize(problem, self.codegen.on)
         self._rows: list[_Rows] = []
@@ -327,7 +327,7 @@ class OcpSolver:
                 lo = profile_values(b.lower, t, f"lower path bound of {b.name}")
                 hi = profile_values(b.upper, t, f"upper path bound of {b.name}")
                 if np.any(lo > prob.x0[i]) or np.any(hi < prob.x0[i]):
-                    raise ParameterError(
+                    raise InputError(
                         f"path bounds of {b.name} exclude its value {prob.x0[i]}, which "
                         "stays constant in this (symmetric) flight"
                     )
@@ -549,7 +549,10 @@ class OcpSolver:
             lo = profile_values(b.lower, t_end, f"lower path bound of {b.name}")
             hi = profile_values(b.upper, t_end, f"upper path bound of {b.name}")
             if np.any(lo > hi):
-                raise ParameterError(f"path bounds of {b.name}: lower must be <= upper")
+                raise InputError(
+                    f"path bounds of {b.name}: lower must be <= upper, got lower > upper at "
+                    f"{int(np.sum(lo > hi))} of {np.size(lo > hi)} times"
+                )
             lbw[j] = np.maximum(lbw[j], lo / self._sx[j])
             ubw[j] = np.minimum(ubw[j], hi / self._sx[j])
         for i, c in enumerate(prob.free_controls):
@@ -563,7 +566,7 @@ class OcpSolver:
         los, his = zip(*(r.bounds(t_end) for r in self._rows))
         lo_g, hi_g = np.vstack(los), np.vstack(his)
         if np.any(lo_g > hi_g):
-            raise ParameterError("path bounds: every lower bound must be <= its upper bound")
+            raise InputError("path bounds: every lower bound must be <= its upper bound")
         lbg = [lo_g.ravel(order="F"), [b[0] for _, b, _ in self._final]]
         ubg = [hi_g.ravel(order="F"), [b[1] for _, b, _ in self._final]]
         return np.concatenate(lbw), np.concatenate(ubw), np.concatenate(lbg), np.concatenate(ubg)
@@ -692,15 +695,13 @@ class OcpSolver:
 
             return self._pack(t0, prob.horizon, straight, u_held), {}
         if not isinstance(guess, dict) or "t" not in guess or "x" not in guess:
-            raise ParameterError(
+            raise InputError(
                 "guess must be None, a Plan, a Trajectory or a dict with 't', 'x' (and 'u')"
             )
         t_g = np.asarray(guess["t"], dtype=float).ravel()
         x_g = np.asarray(guess["x"], dtype=float)
         if x_g.shape != (t_g.size, prob.model.nx):
-            raise ParameterError(
-                f"guess x must have shape (len(t), {prob.model.nx}), got {x_g.shape}"
-            )
+            raise InputError(f"guess x must have shape (len(t), {prob.model.nx}), got {x_g.shape}")
         T = prob.horizon
         if prob.free_final_time:
             T = float(np.clip(t_g[-1] - t0, *prob.horizon_bounds))
@@ -760,7 +761,7 @@ class OcpSolver:
         offset = guess.offset if refining and warm else None
         rounds = self.transcription.refine if refine is None else int(refine)
         if rounds < 0:
-            raise ParameterError(f"refine must be an integer >= 0 or None, got {refine!r}")
+            raise InputError(f"refine must be an integer >= 0 or None, got {refine!r}")
         rounds = rounds if refining else 0
         elapsed, iterations = 0.0, 0
         for round_ in range(1 + rounds):
@@ -861,13 +862,13 @@ class OcpSolver:
         """
         N = self.problem.N
         if int(intervals) != intervals or not 1 <= intervals < N:
-            raise ParameterError(f"intervals must be an integer in [1, {N - 1}], got {intervals!r}")
+            raise InputError(f"intervals must be an integer in [1, {N - 1}], got {intervals!r}")
         if (
             plan.decision is None
             or plan.decision.size != self.n_decision
             or (plan.transcription != self.transcription.describe())
         ):
-            raise ParameterError("plan must come from this solver (same transcription and size)")
+            raise InputError("plan must come from this solver (same transcription and size)")
         n = int(intervals)
         na, nf = self._na, self._nf
         states = np.r_[0:na, na + nf : self._rows_w]  # rows of W that are states

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import InputError
 from ..layout import unit
 
 __all__ = [
@@ -75,10 +75,10 @@ class Term:
 
 def profile_values(value: Profile, t: np.ndarray, what: str) -> np.ndarray:
     """The profile ``value`` (a constant or a function of time) evaluated on the times ``t``
-    (s); NaN raises :class:`~airship_casadi.errors.ParameterError` naming ``what``."""
+    (s); NaN raises :class:`~airship_casadi.errors.InputError` naming ``what``."""
     out = np.broadcast_to(np.asarray(value(t) if callable(value) else value, dtype=float), t.shape)
     if np.isnan(out).any():
-        raise ParameterError(f"{what} must not be NaN")
+        raise InputError(f"{what} must not be NaN")
     return np.array(out)
 
 

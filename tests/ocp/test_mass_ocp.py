@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from airship_casadi import AirshipParams, ParameterError
+from airship_casadi import AirshipParams, InputError
 from airship_casadi.cases import problems
 from airship_casadi.cases.plan_comparison import METRICS, compare_mass_trim
 from airship_casadi.cli import main
@@ -58,17 +58,17 @@ def test_mass_trim_holds_the_pitch_with_the_elevator_at_zero(short):
 
 
 def test_mass_trim_requests_are_checked():
-    with pytest.raises(ParameterError, match="needs an airship that can move mass"):
+    with pytest.raises(InputError, match="needs an airship that can move mass"):
         problems.mass_trim(problems.normal_model())
     model = _model("as500_ballonets")
-    with pytest.raises(ParameterError, match=r"\['delta_e'\] may not be free"):
+    with pytest.raises(InputError, match=r"\['delta_e'\] may not be free"):
         problems.mass_trim(model, controls=("T_main", "delta_e", "blower_1"))
     # a ballonet too full to be trimmed with the flows allowed
     x0, u0 = problems.steady_start(model)
     x0[model.index("m_air_1")] = 1.8
-    with pytest.raises(ParameterError, match=r"m_air_1 = 1.8 kg at the start must be at least"):
+    with pytest.raises(InputError, match=r"m_air_1 = 1.8 kg at the start must be at least"):
         problems.mass_trim(model, start=(x0, u0))
-    with pytest.raises(ParameterError, match="flow_limit must be > 0"):
+    with pytest.raises(InputError, match="flow_limit must be > 0"):
         problems.mass_trim(model, flow_limit=0.0)
 
 
@@ -83,12 +83,12 @@ def test_problems_accept_the_airships_mass_flows():
         lay.index("m_fuel_1"): (0.0, 1.2),
         lay.index("m_fuel_2"): (0.0, 1.2),
     }
-    with pytest.raises(ParameterError, match=r"among \[.*'pump_1'\]"):
+    with pytest.raises(InputError, match=r"among \[.*'pump_1'\]"):
         OptimalControlProblem(model, x0, u0, 100.0, 4, ("T_main", "blower_1"))
     as500 = problems.normal_model()
     plain = OptimalControlProblem(as500, *problems.steady_start(as500), 100.0, 4)
     assert plain.mass_ranges == {as500.index("m_fuel_1"): (0.0, np.inf)}  # only burns: no cap
-    with pytest.raises(ParameterError, match=r"bounds: unknown control 'pump_1'"):
+    with pytest.raises(InputError, match=r"bounds: unknown control 'pump_1'"):
         problems.cruise(as500, bounds={"pump_1": (0, 1)}, horizon=100.0, n_intervals=4)
 
 

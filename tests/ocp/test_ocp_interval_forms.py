@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from airship_casadi.cases import problems
-from airship_casadi.errors import ParameterError
+from airship_casadi.errors import InputError
 from airship_casadi.ocp import MultipleShooting
 from airship_casadi.ocp.multiple_shooting import IntervalIntegrator
 
@@ -53,7 +53,7 @@ def test_calls_gives_the_same_plan(prob, hessian):
 
 
 def test_interval_form_is_validated(prob):
-    with pytest.raises(ParameterError, match="interval must be one of"):
+    with pytest.raises(InputError, match="interval must be one of"):
         MultipleShooting(interval="unrolled")
-    with pytest.raises(ParameterError, match="inline must be True or False"):
+    with pytest.raises(InputError, match="inline must be True or False"):
         IntervalIntegrator(prob.model, 2, inline="no")

@@ -77,8 +77,8 @@ def test_named_problems_at_their_defaults_agree(name):
 
 
 def test_correction_needs_radau():
-    from airship_casadi import ParameterError
+    from airship_casadi import InputError
 
-    with pytest.raises(ParameterError, match="L-stable"):
+    with pytest.raises(InputError, match="L-stable"):
         Collocation(scheme="legendre", refine=2)
     assert Collocation(scheme="legendre").refine == 0

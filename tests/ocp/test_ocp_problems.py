@@ -7,9 +7,8 @@ import re
 import numpy as np
 import pytest
 
-from airship_casadi import ParameterError, SolverError
+from airship_casadi import InputError, SolverError
 from airship_casadi.cases import problems
-from airship_casadi.errors import InputError
 from airship_casadi.ocp import Collocation
 from airship_casadi.ocp.replay import replay
 
@@ -215,7 +214,7 @@ def test_warm_start_from_a_simulation(burning_model, normal_start):
     plan = prob.solve(guess=sim)
     cold = prob.solve()
     np.testing.assert_allclose(plan.u, cold.u, atol=1e-4)
-    with pytest.raises(ParameterError, match="guess must be"):
+    with pytest.raises(InputError, match="guess must be"):
         prob.solve(guess=[1, 2, 3])
 
 
@@ -244,7 +243,7 @@ def test_exact_and_objective_hessians_find_the_same_plan(cruise_plan):
     np.testing.assert_allclose(exact.u, plan.u, atol=1e-5)
     theta = plan.state_names.index("theta")
     np.testing.assert_allclose(exact.x[:, theta], plan.x[:, theta], atol=1e-7)
-    with pytest.raises(ParameterError, match="hessian must be"):
+    with pytest.raises(InputError, match="hessian must be"):
         prob.solve(hessian="bfgs")
 
 

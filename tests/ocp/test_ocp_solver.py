@@ -4,7 +4,7 @@ warm start after a shift, for every transcription; the shift itself; bad starts.
 import numpy as np
 import pytest
 
-from airship_casadi import InputError, ParameterError
+from airship_casadi import InputError
 from airship_casadi.cases import problems
 from airship_casadi.ocp import Collocation, MultipleShooting
 
@@ -39,7 +39,7 @@ def test_shift_moves_every_interval_block_by_one(solved):
     assert sh.lam_g.size == plan.lam_g.size and sh.lam_x.size == plan.lam_x.size
     lam = plan.lam_x.reshape(-1, rows)
     np.testing.assert_array_equal(sh.lam_x.reshape(-1, rows)[-1], lam[-1])  # duals held on
-    with pytest.raises(ParameterError, match="intervals must be"):
+    with pytest.raises(InputError, match="intervals must be"):
         solver.shift(plan, intervals=10)
 
 

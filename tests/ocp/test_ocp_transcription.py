@@ -4,7 +4,7 @@ reduction against the full state, CVODES option against RK4, and the builder's i
 import numpy as np
 import pytest
 
-from airship_casadi import ParameterError
+from airship_casadi import InputError
 from airship_casadi.layout import WIND_LAYOUT
 from airship_casadi.ocp import IntervalIntegrator, MultipleShooting, OptimalControlProblem
 from airship_casadi.ocp.reduction import LATERAL_STATES, longitudinal_states
@@ -74,27 +74,27 @@ def test_rk4_and_cvodes_transcriptions_agree(burning_model, normal_start):
 def test_builder_rejects_bad_input(burning_model, normal_start):
     m = burning_model
     x0, u0 = normal_start
-    with pytest.raises(ParameterError, match="controls must be"):
+    with pytest.raises(InputError, match="controls must be"):
         OptimalControlProblem(m, x0, u0, 100.0, 10, ("thrust",))
-    with pytest.raises(ParameterError, match="n_intervals"):
+    with pytest.raises(InputError, match="n_intervals"):
         OptimalControlProblem(m, x0, u0, 100.0, 1)
-    with pytest.raises(ParameterError, match="horizon_bounds"):
+    with pytest.raises(InputError, match="horizon_bounds"):
         OptimalControlProblem(m, x0, u0, 100.0, 10, free_final_time=True)
     prob = OptimalControlProblem(m, x0, u0, 100.0, 10)
-    with pytest.raises(ParameterError, match="must contain its start value"):
+    with pytest.raises(InputError, match="must contain its start value"):
         prob.bound_control("T_main", 0.0, 10.0)
-    with pytest.raises(ParameterError, match="not a free control"):
+    with pytest.raises(InputError, match="not a free control"):
         prob.bound_control("gamma", -1, 1)
-    with pytest.raises(ParameterError, match="unknown quantity"):
+    with pytest.raises(InputError, match="unknown quantity"):
         prob.path("pitch", -1, 1)
-    with pytest.raises(ParameterError, match="free_final_time"):
+    with pytest.raises(InputError, match="free_final_time"):
         prob.minimize_time()
     gusty = OptimalControlProblem(
         m, x0, u0, 100.0, 10, wind=OneMinusCosineGust([-5, 0, 0], 10, 20)
     ).track("theta", float(x0[m.index("theta")]))
-    with pytest.raises(ParameterError, match="cvodes"):
+    with pytest.raises(InputError, match="cvodes"):
         gusty.solver(MultipleShooting(integrator={"method": "cvodes"}))
-    with pytest.raises(ParameterError, match="WindProfile"):
+    with pytest.raises(InputError, match="WindProfile"):
         OptimalControlProblem(m, x0, u0, 100.0, 10, wind=lambda t: [0, 0, 0, 0, 0, 0])
 
 
