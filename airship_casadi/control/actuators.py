@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..cases.problems import DEFAULT_BOUNDS
-from ..errors import ParameterError
+from ..errors import InputError
 from ..layout import CONTROL_LAYOUT
 from ..validation import positive
 
@@ -94,19 +94,19 @@ class ActuatorLimits:
         for c in controls:
             CONTROL_LAYOUT.index(c)
         if not controls or len(set(controls)) != len(controls):
-            raise ParameterError(f"controls must be distinct control names, got {list(controls)}")
+            raise InputError(f"controls must be distinct control names, got {list(controls)}")
         object.__setattr__(self, "controls", controls)
         for what, given in (("bounds", self.bounds), ("rates", self.rates)):
             unknown = sorted(set(given) - set(controls))
             if unknown:
-                raise ParameterError(
+                raise InputError(
                     f"{what}: {unknown} are not free controls; free controls are {list(controls)}"
                 )
         bounds = {}
         for c in controls:
             lo, hi = (float(v) for v in self.bounds.get(c, DEFAULT_BOUNDS[c]))
             if not lo <= hi:
-                raise ParameterError(f"bounds of {c} must satisfy lo <= hi, got ({lo}, {hi})")
+                raise InputError(f"bounds of {c} must satisfy lo <= hi, got ({lo}, {hi})")
             bounds[c] = (lo, hi)
         object.__setattr__(self, "bounds", bounds)
         rates = {}
@@ -151,12 +151,12 @@ class ActuatorLimits:
         prev = np.asarray(previous, dtype=float).ravel()
         n = len(self.controls)
         if cmd.size != n or prev.size != n:
-            raise ParameterError(
+            raise InputError(
                 f"command and previous must have {n} entries {list(self.controls)}, got "
                 f"{cmd.size} and {prev.size}"
             )
         if not np.all(np.isfinite(cmd)):
-            raise ParameterError(f"command must be finite, got {cmd.tolist()}")
+            raise InputError(f"command must be finite, got {cmd.tolist()}")
         step = self.rate * positive("ts", ts, "s")
         rated = np.clip(cmd, prev - step, prev + step)
         applied = np.clip(rated, self.lower, self.upper)

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import InputError
 from ..outputs import atomic_file, write_text
 from ..parallel import run_scenarios
 from ..settings import CodegenLike
@@ -119,7 +119,7 @@ def make_controller(key: str, settings: ControllerSettings) -> Controller:
     """The controller ``key`` (of :data:`CONTROLLERS`) for ``settings`` (a
     :class:`ControllerSettings`), built once per process."""
     if key not in CONTROLLERS:
-        raise ParameterError(f"unknown controller {key!r}; controllers are {list(CONTROLLERS)}")
+        raise InputError(f"unknown controller {key!r}; controllers are {list(CONTROLLERS)}")
     return CONTROLLERS[key](settings.task(), settings)
 
 
@@ -473,9 +473,9 @@ def compare(
     controllers = tuple(controllers or CONTROLLERS)
     unknown = [c for c in controllers if c not in CONTROLLERS]
     if unknown:
-        raise ParameterError(f"unknown controllers {unknown}; controllers are {list(CONTROLLERS)}")
+        raise InputError(f"unknown controllers {unknown}; controllers are {list(CONTROLLERS)}")
     if int(seeds) != seeds or seeds < 1:
-        raise ParameterError(f"seeds must be an integer >= 1, got {seeds!r}")
+        raise InputError(f"seeds must be an integer >= 1, got {seeds!r}")
     scenarios = [
         {
             "controller": key,

@@ -20,7 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..cases.scenarios import GUST_AMPLITUDE, GUST_LENGTH, GUST_START
-from ..errors import ParameterError
+from ..errors import InputError
 from ..settings import IntegratorOptions
 from ..validation import finite, nonnegative, positive
 from ..wind.profiles import DrydenTurbulence, OneMinusCosineGust, WindProfile
@@ -59,17 +59,19 @@ class Condition:
 
     def __post_init__(self) -> None:
         if self.kind not in CONDITION_KINDS:
-            raise ParameterError(
+            raise InputError(
                 f"condition kind must be one of {list(CONDITION_KINDS)}, got {self.kind!r}"
             )
         w20 = nonnegative("w20", self.w20, "m/s")
         if (self.kind == "turbulence") != (w20 > 0):
-            raise ParameterError("w20 (m/s) must be > 0 for turbulence and 0 otherwise")
+            raise InputError(
+                f"w20 (m/s) must be > 0 for turbulence and 0 otherwise, got {w20} for {self.kind!r}"
+            )
         object.__setattr__(self, "w20", w20)
         try:
             a, start, length = self.gust
         except (TypeError, ValueError):
-            raise ParameterError(
+            raise InputError(
                 f"gust must be (amplitude m/s, start s, length s), got {self.gust!r}"
             ) from None
         object.__setattr__(

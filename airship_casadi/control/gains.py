@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from ..array_files import load_arrays, save_arrays
-from ..errors import ParameterError
+from ..errors import InputError
 from ..layout import unit
 from .task import ERROR_NAMES
 
@@ -113,15 +113,17 @@ class GainSchedule:
         for name, shape in shapes.items():
             arr = arrays[name].reshape(shape) if arrays[name].size == np.prod(shape) else None
             if arr is None:
-                raise ParameterError(
+                raise InputError(
                     f"gain schedule {name} must have shape {shape}, got {arrays[name].shape}"
                 )
             object.__setattr__(self, name, arr)
         if n < 1 or len(set(self.fuel_fraction.tolist())) != n:
-            raise ParameterError("a gain schedule needs distinct fuel fractions (at least one)")
+            raise InputError("a gain schedule needs distinct fuel fractions (at least one)")
         unknown = sorted(set(self.outputs) - set(ERROR_NAMES))
         if unknown:
-            raise ParameterError(f"unknown integrated outputs {unknown}")
+            raise InputError(
+                f"unknown integrated outputs {unknown}; outputs are {list(ERROR_NAMES)}"
+            )
         for attr in ("states", "outputs", "controls"):
             object.__setattr__(self, attr, tuple(getattr(self, attr)))
 

@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
-from ..errors import ParameterError, SolverError
+from ..errors import InputError, SolverError
 from ..linearize import Linearizer
 from ..validation import positive
 from .gains import GainSchedule
@@ -95,7 +95,7 @@ class LQRWeights:
             object.__setattr__(self, what, checked)
         missing = [s for s in LQR_STATES if s not in self.states]
         if missing:
-            raise ParameterError(f"LQR state scales missing for {missing}")
+            raise InputError(f"LQR state scales missing for {missing}")
 
     def matrices(self, outputs: Sequence[str], controls: Sequence[str]):
         """``(Q, R)`` for the augmented state ``[LQR_STATES; outputs]`` (``outputs``: the
@@ -104,7 +104,7 @@ class LQRWeights:
             c for c in controls if c not in self.controls
         ]
         if missing:
-            raise ParameterError(f"LQR weights give no scale for {missing}")
+            raise InputError(f"LQR weights give no scale for {missing}")
         q = [self.states[s] for s in LQR_STATES] + [self.integrals[o] for o in outputs]
         r = [self.controls[c] for c in controls]
         return np.diag(1.0 / np.square(q)), np.diag(1.0 / np.square(r))
@@ -202,7 +202,7 @@ def design_schedule(
     )
     lm = lin.reduce(("x", "lateral", "fuel"))
     if lm.state_names != LQR_STATES:
-        raise ParameterError(f"design states {lm.state_names} are not {LQR_STATES}")
+        raise InputError(f"design states {lm.state_names} are not {LQR_STATES}")
     outputs = integrated_outputs(task.controls)
     Q, R = weights.matrices(outputs, task.controls)
     B = lm.B[:, :, task.free_index]
@@ -258,9 +258,9 @@ class LQRController(Controller):
         integrals."""
         sch = self.schedule
         if not math.isclose(ts, sch.ts, rel_tol=1e-12):
-            raise ParameterError(f"the gains are designed for ts = {sch.ts:g} s, not {ts:g} s")
+            raise InputError(f"the gains are designed for ts = {sch.ts:g} s, not {ts:g} s")
         if tuple(task.controls) != sch.controls:
-            raise ParameterError(
+            raise InputError(
                 f"the gains are for the controls {list(sch.controls)}, the task frees "
                 f"{list(task.controls)}"
             )
@@ -269,7 +269,7 @@ class LQRController(Controller):
             math.isclose(ref["theta0"], task.theta0, abs_tol=1e-9)
             and math.isclose(ref["airspeed0"], task.airspeed0, abs_tol=1e-9)
         ):
-            raise ParameterError("the gains were designed for another start than the task's")
+            raise InputError("the gains were designed for another start than the task's")
         self._task, self._ts = task, ts
         self._idx = [task.model.index(s) for s in sch.states]
         self._z = sch.states.index("z")
@@ -307,7 +307,7 @@ def schedule_fuel_fractions(task: CruiseTask, n: int = 21, margin: float = 0.1) 
     """``n`` fuel fractions from full down to what ``task`` burns at its start thrust over its
     duration, less ``margin`` (never below 0)."""
     if int(n) != n or n < 2:
-        raise ParameterError(f"a schedule needs an integer n >= 2 points, got {n}")
+        raise InputError(f"a schedule needs an integer n >= 2 points, got {n}")
     flow = -float(np.sum(task.model.derived(task.x0, task.u0)["fuel_flow"]))
     end = task.fuel_fraction(task.x0) - flow * task.duration / task.fuel_capacity
     return np.linspace(task.fuel_fraction(task.x0), max(0.0, end - margin), int(n))

@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..cases.problems import EFFORT_SCALES
-from ..errors import ParameterError, SolverError
+from ..errors import InputError, SolverError
 from ..ocp.collocation import Collocation
 from ..ocp.problem import OptimalControlProblem
 from ..ocp.result import Plan
@@ -113,7 +113,7 @@ class NMPCWeights:
 
 def horizon_intervals(ts: float, horizon: float) -> int:
     """The number of control intervals of an NMPC horizon of ``horizon`` seconds at the sample
-    time ``ts`` (s): a whole number >= 2, else :class:`~airship_casadi.errors.ParameterError`.
+    time ``ts`` (s): a whole number >= 2, else :class:`~airship_casadi.errors.InputError`.
 
     Parameters
     ----------
@@ -134,7 +134,7 @@ def horizon_intervals(ts: float, horizon: float) -> int:
     ts = positive("ts", ts, "s")
     n = round(positive("horizon", horizon, "s") / ts)
     if n < 2 or not math.isclose(n * ts, horizon, rel_tol=1e-9):
-        raise ParameterError(
+        raise InputError(
             f"horizon ({horizon:g} s) must be a whole number >= 2 of the sample time {ts:g} s"
         )
     return n
@@ -268,9 +268,9 @@ class NMPC(Controller):
             and np.array_equal(task.u0, self.task.u0)
             and task.controls == self.task.controls
         ):
-            raise ParameterError("the NMPC was built for another task (start or controls)")
+            raise InputError("the NMPC was built for another task (start or controls)")
         if not math.isclose(ts, self.ts, rel_tol=1e-12):
-            raise ParameterError(f"the NMPC is built for ts = {self.ts:g} s, not {ts:g} s")
+            raise InputError(f"the NMPC is built for ts = {self.ts:g} s, not {ts:g} s")
         self.plan, self._next = None, None
 
     def __call__(self, t: float, x: np.ndarray, applied: np.ndarray) -> Command:

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ParameterError, SolverError
+from ..errors import InputError, SolverError
 from ..trim import Trimmer, TrimResult, TrimSpec
 from .task import CruiseTask
 
@@ -123,7 +123,7 @@ def operating_points(
     """
     fractions = [float(f) for f in fuel_fractions]
     if not fractions:
-        raise ParameterError("fuel_fractions must not be empty")
+        raise InputError("fuel_fractions must not be empty")
     trimmer = trimmer or Trimmer(task.model)
     theta = task.model.index("theta")
     fixed = dict(zip(task.model.control_names, task.u0.tolist()))

@@ -59,7 +59,7 @@ import numpy as np
 import scipy.sparse.linalg
 
 from ..codegen import compiled
-from ..errors import ParameterError
+from ..errors import InputError
 from ..ocp.result import Plan
 from ..ocp.solver import OcpSolver
 from ..ocp.transcription import Transcription
@@ -152,9 +152,9 @@ class RTI(Controller):
         codegen: CodegenLike = False,
     ):
         if qp_solver not in QP_SOLVERS:
-            raise ParameterError(f"qp_solver must be one of {list(QP_SOLVERS)}, got {qp_solver!r}")
+            raise InputError(f"qp_solver must be one of {list(QP_SOLVERS)}, got {qp_solver!r}")
         if not condensed and qp_solver in DEFINITE_ONLY:
-            raise ParameterError(
+            raise InputError(
                 f"qp_solver {qp_solver!r} needs a positive definite Hessian: use it with "
                 "condensed=True (the sparse QP's Hessian is singular)"
             )
@@ -249,7 +249,7 @@ class RTI(Controller):
         finite = np.isfinite(lbw) | np.isfinite(ubw)
         self._bounded = self._cs[finite[self._cs]]
         if self._eq.size != self._cs.size:
-            raise ParameterError(
+            raise InputError(
                 f"condensing needs one equality row per state variable, the NLP has "
                 f"{self._eq.size} for {self._cs.size}"
             )
@@ -263,9 +263,9 @@ class RTI(Controller):
             and np.array_equal(task.u0, self.task.u0)
             and task.controls == self.task.controls
         ):
-            raise ParameterError("the RTI NMPC was built for another task (start or controls)")
+            raise InputError("the RTI NMPC was built for another task (start or controls)")
         if not math.isclose(ts, self.ts, rel_tol=1e-12):
-            raise ParameterError(f"the RTI NMPC is built for ts = {self.ts:g} s, not {ts:g} s")
+            raise InputError(f"the RTI NMPC is built for ts = {self.ts:g} s, not {ts:g} s")
         self.feedback_times, self.preparation_times = [], []
         self.plan = None
         plan = self._start_plan
@@ -345,7 +345,7 @@ class RTI(Controller):
         ``applied`` over the last sample, then the preparation of the next sample."""
         task, s, prep = self.task, self.solver, self._prepared
         if prep is None or not math.isclose(prep["t"], t, abs_tol=1e-9 * self.ts):
-            raise ParameterError(
+            raise InputError(
                 f"the RTI NMPC was prepared for t = {prep['t'] if prep else None} s, called at "
                 f"t = {t:g} s: call it once per sample, in order, after start()"
             )

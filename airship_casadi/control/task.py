@@ -28,7 +28,7 @@ from functools import cached_property
 import numpy as np
 
 from ..cases.problems import normal_model, reference_path, steady_start
-from ..errors import ParameterError
+from ..errors import InputError
 from ..layout import names_in
 from ..model import AirshipModel
 from ..trajectory import Trajectory
@@ -86,7 +86,7 @@ class CruiseTask:
 
     def __post_init__(self) -> None:
         if not isinstance(self.model, AirshipModel) or not self.model.time_varying_mass:
-            raise ParameterError("the task's model must be an AirshipModel with burning fuel")
+            raise InputError("the task's model must be an AirshipModel with burning fuel")
         object.__setattr__(self, "x0", self.model.check_state(self.x0))
         object.__setattr__(self, "u0", self.model.check_control(self.u0))
         controls = tuple(self.controls)
@@ -95,7 +95,7 @@ class CruiseTask:
             or not set(controls) <= set(TASK_CONTROLS)
             or len(set(controls)) != len(controls)
         ):
-            raise ParameterError(
+            raise InputError(
                 f"controls must be distinct names among {list(TASK_CONTROLS)}, got {list(controls)}"
             )
         controls = tuple(c for c in self.model.control_names if c in controls)
@@ -103,11 +103,11 @@ class CruiseTask:
         object.__setattr__(self, "duration", positive("duration", self.duration, "s"))
         limits = self.limits if self.limits is not None else ActuatorLimits(controls)
         if tuple(limits.controls) != controls:
-            raise ParameterError(
+            raise InputError(
                 f"limits are for {list(limits.controls)}, the task frees {list(controls)}"
             )
         if not limits.contains(self.free_part(self.u0), self.free_part(self.u0), 1.0):
-            raise ParameterError("the start controls u0 lie outside the actuator bounds")
+            raise InputError("the start controls u0 lie outside the actuator bounds")
         object.__setattr__(self, "limits", limits)
 
     # ------------------------------------------------------------------ controls
@@ -198,12 +198,12 @@ class CruiseTask:
         >>> cruise_task(duration=100.0).sample_time(1e9)
         Traceback (most recent call last):
         ...
-        airship_casadi.errors.ParameterError: ts (s) must lie in (0, 100] s (the task's duration), \
+        airship_casadi.errors.InputError: ts (s) must lie in (0, 100] s (the task's duration), \
 got 1e+09
         """
         ts = positive("ts", ts, "s")
         if ts > self.duration:
-            raise ParameterError(
+            raise InputError(
                 f"ts (s) must lie in (0, {self.duration:g}] s (the task's duration), got {ts:g}"
             )
         return ts
@@ -258,7 +258,7 @@ got 1e+09
 def _whole(name: str, value: float, step: float) -> int:
     n = round(value / step)
     if n < 1 or not math.isclose(n * step, value, rel_tol=1e-9):
-        raise ParameterError(f"{name} ({value:g} s) must be a whole number >= 1 of {step:g} s")
+        raise InputError(f"{name} ({value:g} s) must be a whole number >= 1 of {step:g} s")
     return n
 
 

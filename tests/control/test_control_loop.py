@@ -25,7 +25,7 @@ from airship_casadi.control import (
     scheduled_lqr,
 )
 from airship_casadi.control.task import ALTITUDE_BAND, PITCH_BAND
-from airship_casadi.errors import InputError, ParameterError
+from airship_casadi.errors import InputError
 from airship_casadi.trajectory import Trajectory
 
 DEG = math.pi / 180
@@ -68,9 +68,9 @@ def test_limits_apply_the_rate_then_the_bounds():
 
 
 def test_limits_reject_unknown_controls_and_bad_rates():
-    with pytest.raises(ParameterError, match="not free controls"):
+    with pytest.raises(InputError, match="not free controls"):
         ActuatorLimits(("T_main",), rates={"delta_e": 1.0})
-    with pytest.raises(ParameterError, match="rate limit of T_main"):
+    with pytest.raises(InputError, match="rate limit of T_main"):
         ActuatorLimits(("T_main",), rates={"T_main": -1.0})
 
 

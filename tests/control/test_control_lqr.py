@@ -16,7 +16,7 @@ from airship_casadi.control import (
     scheduled_lqr,
 )
 from airship_casadi.control.lqr import LQR_STATES, LQRWeights, integrated_outputs
-from airship_casadi.errors import InputError, ParameterError
+from airship_casadi.errors import InputError
 
 
 @pytest.fixture(scope="module")
@@ -143,7 +143,7 @@ def test_schedule_export_rejects_an_unknown_format(tmp_path, scheduled):
 
 
 def test_controller_refuses_another_sample_time(task, fixed):
-    with pytest.raises(ParameterError, match="ts = 10 s"):
+    with pytest.raises(InputError, match="ts = 10 s"):
         fixed.start(task, 5.0)
 
 
@@ -151,5 +151,5 @@ def test_a_sample_time_longer_than_the_task_is_refused():
     """The Riccati equation of a 1e9 s sample has no solution; the rule says why first."""
     short = cruise_task(duration=100.0)
     assert short.sample_time(100.0) == 100.0
-    with pytest.raises(ParameterError, match=r"ts \(s\) must lie in \(0, 100\] s"):
+    with pytest.raises(InputError, match=r"ts \(s\) must lie in \(0, 100\] s"):
         fixed_gain_lqr(short, 1e9)

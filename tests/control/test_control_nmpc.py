@@ -19,7 +19,7 @@ from airship_casadi.control import (
 )
 from airship_casadi.control.nmpc import STATUS_LATE, horizon_intervals, nmpc_problem
 from airship_casadi.control.task import ALTITUDE_BAND, PITCH_BAND
-from airship_casadi.errors import ParameterError, SolverError
+from airship_casadi.errors import InputError, SolverError
 from airship_casadi.ocp.solver import OcpSolver
 
 HORIZON = 300.0  # s: shorter than the default 600 s, to keep the suite fast
@@ -124,9 +124,9 @@ def test_late_solves_fall_back_and_are_counted(task):
 
 
 def test_the_horizon_must_be_whole_samples(task):
-    with pytest.raises(ParameterError, match="whole number"):
+    with pytest.raises(InputError, match="whole number"):
         nmpc_problem(task, ts=10.0, horizon=95.0)
-    with pytest.raises(ParameterError, match="ts = 10 s"):
+    with pytest.raises(InputError, match="ts = 10 s"):
         NMPC(task, horizon=HORIZON).start(task, 5.0)
 
 
@@ -144,7 +144,7 @@ def test_calm_air_5000s_nmpc_holds_the_band():
 def test_the_horizon_is_a_whole_number_of_samples():
     assert horizon_intervals(10.0, 600.0) == 60
     for ts, horizon in ((10.0, 5.0), (7.0, 600.0), (10.0, 10.0)):
-        with pytest.raises(ParameterError, match="whole number >= 2 of the sample time"):
+        with pytest.raises(InputError, match="whole number >= 2 of the sample time"):
             horizon_intervals(ts, horizon)
 
 

@@ -9,7 +9,7 @@ import pytest
 
 from airship_casadi.control import NMPC, cruise_task, run_closed_loop
 from airship_casadi.control.rti import RTI
-from airship_casadi.errors import ParameterError
+from airship_casadi.errors import InputError
 
 HORIZON = 100.0
 
@@ -82,12 +82,12 @@ def test_rti_follows_the_converged_nmpc(task, rti):
 
 
 def test_bad_inputs(task, rti):
-    with pytest.raises(ParameterError, match="qp_solver must be one of"):
+    with pytest.raises(InputError, match="qp_solver must be one of"):
         RTI(task, horizon=HORIZON, qp_solver="gurobi")
-    with pytest.raises(ParameterError, match="positive definite"):
+    with pytest.raises(InputError, match="positive definite"):
         RTI(task, horizon=HORIZON, qp_solver="daqp", condensed=False)
     rti.start(task, rti.ts)
-    with pytest.raises(ParameterError, match="prepared for t = 0"):
+    with pytest.raises(InputError, match="prepared for t = 0"):
         rti(10.0, task.x0, task.free_part(task.u0))
-    with pytest.raises(ParameterError, match="built for ts"):
+    with pytest.raises(InputError, match="built for ts"):
         rti.start(task, 5.0)
