@@ -24,7 +24,7 @@ import numpy as np
 from .array_files import load_arrays, save_arrays
 from .batch import BatchEvaluator
 from .codegen import compiled
-from .errors import InputError, ParameterError, StateError
+from .errors import InputError, StateError
 from .layout import state_group, state_layout, unit
 from .model import AirshipModel
 from .settings import CodegenLike, CodegenOptions
@@ -122,7 +122,7 @@ class LinearModel:
             elif d in self.state_names:
                 names.append(d)
             else:
-                raise ParameterError(
+                raise InputError(
                     f"cannot drop {d!r}: use groups {sorted(groups)} "
                     f"or states {list(self.state_names)}"
                 )
@@ -202,7 +202,7 @@ class LinearModel:
             mat_extra[f"{key}_names"] = np.array(meta[f"{key}_names"], dtype=object)
             mat_extra[f"{key}_units"] = np.array(meta[f"{key}_units"], dtype=object)
         return save_arrays(
-            path, self._arrays(), meta, EXPORT_FORMATS, "export", mat_extra, ParameterError
+            path, self._arrays(), meta, EXPORT_FORMATS, "export", mat_extra, InputError
         )
 
     @classmethod
@@ -210,9 +210,7 @@ class LinearModel:
         """Read the file ``path`` written by :meth:`save` (format by suffix); a file that cannot
         be read as one raises :class:`~airship_casadi.errors.InputError` naming it."""
         path = Path(path)
-        arrays, meta = load_arrays(
-            path, _ARRAY_NAMES, EXPORT_FORMATS, "linearisations", ParameterError
-        )
+        arrays, meta = load_arrays(path, _ARRAY_NAMES, EXPORT_FORMATS, "linearisations", InputError)
         if path.suffix.lower() == ".mat":  # scipy.io returns every array at least 2-D
             n = len(meta["state_names"])
             N = arrays["x0"].reshape(-1, n).shape[0]
@@ -328,11 +326,11 @@ class Linearizer:
         state, control and wind channels), at every ``every``-th sample. Returns a
         :class:`LinearModel`."""
         if int(every) != every or every < 1:
-            raise ParameterError(f"every must be an integer >= 1, got {every}")
+            raise InputError(f"every must be an integer >= 1, got {every}")
         m = self.model
         missing = [n for n in m.state_names + m.control_names + m.wind_names if n not in traj.names]
         if missing:
-            raise ParameterError(f"trajectory lacks channel(s) {missing} of this model")
+            raise InputError(f"trajectory lacks channel(s) {missing} of this model")
         k = slice(None, None, int(every))
         label = " / ".join(str(traj.meta[key]) for key in ("scenario", "case") if key in traj.meta)
         return self.along(
@@ -365,7 +363,7 @@ def linearize_trims(results: Sequence, linearizer: Linearizer) -> LinearModel:
     the frozen one the model the trims solve)."""
     results = list(results)
     if not results:
-        raise ParameterError("linearize_trims needs at least one trim result")
+        raise InputError("linearize_trims needs at least one trim result")
     X = np.array([r.x for r in results])
     U = np.array([r.u for r in results])
     wl = linearizer.model.layout.wind

@@ -20,7 +20,7 @@ from collections.abc import Hashable, Mapping, Sequence
 import casadi as ca
 import numpy as np
 
-from .errors import ParameterError
+from .errors import InputError
 from .layout import CONTROL_LAYOUT, Layout
 from .profiles import TimeProfile, linear_rise
 from .validation import finite, vector
@@ -81,7 +81,7 @@ class Ramp(Schedule):
         self.start = finite("ramp start", start)
         self.end = finite("ramp end", end)
         if self.end <= self.start:
-            raise ParameterError(f"ramp end must be > start ({self.start} s), got {self.end}")
+            raise InputError(f"ramp end must be > start ({self.start} s), got {self.end}")
         self.start_value = finite("ramp start_value", start_value)
         self.end_value = finite("ramp end_value", end_value)
 
@@ -111,13 +111,13 @@ class Table(Schedule):
     ):
         times = np.asarray(times, dtype=float).ravel()
         if times.size < 1:
-            raise ParameterError("table times must hold at least one time")
+            raise InputError("table times must hold at least one time")
         self.times = vector("table times", times, times.size)
         self.values = vector("table values", values, times.size)
         if np.any(np.diff(self.times) <= 0):
-            raise ParameterError(f"table times must increase strictly, got {self.times.tolist()}")
+            raise InputError(f"table times must increase strictly, got {self.times.tolist()}")
         if interpolation not in ("linear", "previous"):
-            raise ParameterError(
+            raise InputError(
                 f"table interpolation must be 'linear' or 'previous', got {interpolation!r}"
             )
         self.interpolation = interpolation
@@ -174,7 +174,7 @@ class ControlSchedule:
         self.layout = layout
         unknown = sorted(n for n in self.entries if n not in layout)
         if unknown:
-            raise ParameterError(f"unknown control(s) {unknown}; controls are {list(layout.names)}")
+            raise InputError(f"unknown control(s) {unknown}; controls are {list(layout.names)}")
         self.constant = layout.zeros()
         self.schedules: dict[int, Schedule] = {}
         for name, item in self.entries.items():
@@ -182,7 +182,7 @@ class ControlSchedule:
             if isinstance(item, Schedule):
                 self.schedules[i] = item
             elif isinstance(item, TimeProfile):
-                raise ParameterError(
+                raise InputError(
                     f"control {name!r} needs a scalar Schedule, got {type(item).__name__}"
                 )
             else:

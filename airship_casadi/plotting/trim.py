@@ -15,9 +15,9 @@ def trim_sweep(result: TrimSweep, path: str | Path, title: str | None = None) ->
     """Plot ``result`` (a :class:`TrimSweep`) against fuel fraction (angles in degrees) and save it
     as PNG at ``path`` (returned). ``title``: figure title (default from the spec)."""
     if not result.results:
-        from ..errors import ParameterError
+        from ..errors import InputError
 
-        raise ParameterError("nothing to plot: the sweep has no solved point")
+        raise InputError("nothing to plot: the sweep has no solved point")
     ff = result.fuel_fractions
     fig, axes = stacked_axes(
         5,

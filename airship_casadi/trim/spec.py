@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import InputError
 from ..layout import STANDARD_LAYOUT, SystemLayout
 from ..validation import finite, vector
 
@@ -133,36 +133,36 @@ class TrimSpec:
     def __post_init__(self) -> None:
         ff = finite("fuel_fraction", self.fuel_fraction, "fraction of capacity")
         if not 0.0 <= ff <= 1.0:
-            raise ParameterError(f"fuel_fraction must lie in [0, 1], got {ff}")
+            raise InputError(f"fuel_fraction must lie in [0, 1], got {ff}")
         object.__setattr__(self, "fuel_fraction", ff)
         if self.air_fraction is not None:
             af = finite("air_fraction", self.air_fraction, "fraction of capacity")
             if not 0.0 <= af <= 1.0:
-                raise ParameterError(f"air_fraction must lie in [0, 1], got {af}")
+                raise InputError(f"air_fraction must lie in [0, 1], got {af}")
             object.__setattr__(self, "air_fraction", af)
         for name in TARGET_NAMES:
             value = getattr(self, name)
             if value is not None:
                 object.__setattr__(self, name, finite(name, value, _TARGET_UNITS[name]))
         if self.airspeed is not None and self.airspeed < 0:
-            raise ParameterError(f"airspeed must be >= 0 m/s, got {self.airspeed}")
+            raise InputError(f"airspeed must be >= 0 m/s, got {self.airspeed}")
         if self.total_fuel is not None and self.total_fuel < 0:
-            raise ParameterError(f"total_fuel must be >= 0 kg, got {self.total_fuel}")
+            raise InputError(f"total_fuel must be >= 0 kg, got {self.total_fuel}")
         if self.airspeed == 0.0 and (
             self.flight_path_angle is not None or self.sideslip is not None
         ):
-            raise ParameterError(
+            raise InputError(
                 "flight_path_angle and sideslip are undefined at airspeed 0; leave them None"
             )
         for name in ("flight_path_angle", "sideslip"):
             value = getattr(self, name)
             if value is not None and abs(value) > MAX_ATTITUDE:
-                raise ParameterError(
+                raise InputError(
                     f"{name} must lie within +-{math.degrees(MAX_ATTITUDE):g} deg "
                     f"(+-{MAX_ATTITUDE:.4f} rad), got {math.degrees(value):g} deg"
                 )
         if not isinstance(self.layout, SystemLayout):
-            raise ParameterError(f"layout must be a SystemLayout, got {type(self.layout).__name__}")
+            raise InputError(f"layout must be a SystemLayout, got {type(self.layout).__name__}")
         control_names = self.layout.control.names
         mass_names = self.layout.state.group("mass")
         names = f"controls are {list(control_names)}, masses are {list(mass_names)}"
@@ -170,34 +170,32 @@ class TrimSpec:
         free = tuple(self.free)
         unknown = sorted(set(free) - set(control_names) - set(mass_names))
         if unknown:
-            raise ParameterError(f"unknown free control(s) or mass(es) {unknown}; {names}")
+            raise InputError(f"unknown free control(s) or mass(es) {unknown}; {names}")
         if len(set(free)) != len(free):
-            raise ParameterError(f"free controls must not repeat, got {list(free)}")
+            raise InputError(f"free controls must not repeat, got {list(free)}")
         object.__setattr__(self, "free", tuple(n for n in control_names + mass_names if n in free))
 
         controls = dict(self.controls)
         unknown = sorted(set(controls) - set(control_names))
         if unknown:
-            raise ParameterError(
-                f"unknown control(s) {unknown}; controls are {list(control_names)}"
-            )
+            raise InputError(f"unknown control(s) {unknown}; controls are {list(control_names)}")
         object.__setattr__(
             self, "controls", {n: finite(f"controls[{n!r}]", v, "SI") for n, v in controls.items()}
         )
         masses = dict(self.masses)
         unknown = sorted(set(masses) - set(mass_names))
         if unknown:
-            raise ParameterError(
+            raise InputError(
                 f"unknown mass(es) {unknown}; the tanks and ballonets are {list(mass_names)}"
             )
         checked_masses = {}
         for n, v in masses.items():
             checked_masses[n] = finite(f"masses[{n!r}]", v, "kg")
             if checked_masses[n] < 0:
-                raise ParameterError(f"masses[{n!r}] must be >= 0 kg, got {v}")
+                raise InputError(f"masses[{n!r}] must be >= 0 kg, got {v}")
         object.__setattr__(self, "masses", checked_masses)
         if self.total_fuel is not None and not set(free) & set(self.layout.state.group("fuel")):
-            raise ParameterError(
+            raise InputError(
                 "total_fuel needs a free fuel mass (name one of "
                 f"{list(self.layout.state.group('fuel'))} in free)"
             )
@@ -205,22 +203,22 @@ class TrimSpec:
         bounds = dict(self.bounds)
         unknown = sorted(set(bounds) - set(control_names) - set(mass_names))
         if unknown:
-            raise ParameterError(f"unknown bound(s) {unknown}; {names}")
+            raise InputError(f"unknown bound(s) {unknown}; {names}")
         checked = {}
         for n, b in bounds.items():
             try:
                 lo, hi = b
             except (TypeError, ValueError):
-                raise ParameterError(f"bounds[{n!r}] must be a pair (lo, hi), got {b!r}") from None
+                raise InputError(f"bounds[{n!r}] must be a pair (lo, hi), got {b!r}") from None
             lo = float(lo)
             hi = float(hi)
             if math.isnan(lo) or math.isnan(hi) or lo > hi:
-                raise ParameterError(f"bounds[{n!r}] must satisfy lo <= hi, got ({lo}, {hi})")
+                raise InputError(f"bounds[{n!r}] must satisfy lo <= hi, got ({lo}, {hi})")
             checked[n] = (lo, hi)
         object.__setattr__(self, "bounds", checked)
         fixed = sorted(n for n in checked if n not in free)
         if fixed:
-            raise ParameterError(
+            raise InputError(
                 f"bounds given for control(s) {fixed} that are not free (free: {list(free)}): a "
                 "bound applies to a free control only; add them to free"
             )
@@ -230,26 +228,26 @@ class TrimSpec:
                 continue  # default bounds of masses and mass flows are the airship's
             lo, hi = self.bound(n)
             if not lo <= guess <= hi:
-                raise ParameterError(
+                raise InputError(
                     f"initial value of free control {n} = {guess} is outside its bounds [{lo}, "
                     f"{hi}]"
                 )
 
         wind = tuple(finite(f"wind[{i}]", w, "m/s") for i, w in enumerate(self.wind))
         if len(wind) != 3:
-            raise ParameterError(f"wind must be (Wx, Wy, Wz) in m/s (NED), got {len(wind)} values")
+            raise InputError(f"wind must be (Wx, Wy, Wz) in m/s (NED), got {len(wind)} values")
         object.__setattr__(self, "wind", wind)
         try:
             rows = [vector(f"wind_gradient[{i}]", r, 3) for i, r in enumerate(self.wind_gradient)]
         except TypeError:
             rows = []
         if len(rows) != 3:
-            raise ParameterError(
+            raise InputError(
                 f"wind_gradient must be a 3x3 list of numbers (1/s), got {self.wind_gradient!r}"
             )
         object.__setattr__(self, "wind_gradient", tuple(tuple(map(float, r)) for r in rows))
         if self.turn_rate not in (None, 0.0) and any(wind):
-            raise ParameterError(
+            raise InputError(
                 "a turn in a steady wind is not a steady state: set wind to 0 or turn_rate to "
                 "None/0"
             )
@@ -298,7 +296,7 @@ class TrimSpec:
         names = self.layout.state.group("fuel")
         caps = np.asarray(capacities, dtype=float).ravel()
         if len(names) != caps.size:
-            raise ParameterError(
+            raise InputError(
                 f"{caps.size} tank capacities for a layout of {len(names)} tanks: bind the spec "
                 "to the airship's layout first (TrimSpec.bind)"
             )

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ParameterError, SolverError
+from ..errors import InputError, SolverError
 from ..layout import unit
 from ..outputs import atomic_file, write_text
 from .solver import Trimmer, TrimResult
@@ -71,7 +71,7 @@ class TrimSweep:
             return np.array([r.derived[name] for r in self.results])
         if name in ("residual", "iterations"):
             return np.array([getattr(r, name) for r in self.results])
-        raise ParameterError(f"unknown column {name!r}; columns are {self.columns()}")
+        raise InputError(f"unknown column {name!r}; columns are {self.columns()}")
 
     def columns(self) -> list[str]:
         """Column names of :meth:`table`."""
@@ -140,7 +140,7 @@ class TrimSweep:
 def fuel_grid(n: int) -> np.ndarray:
     """``n`` fuel fractions from full (1) to empty (0), the order a flight burns them."""
     if int(n) != n or n < 2:
-        raise ParameterError(f"a fuel-fraction grid needs an integer n >= 2 points, got {n}")
+        raise InputError(f"a fuel-fraction grid needs an integer n >= 2 points, got {n}")
     return np.linspace(1.0, 0.0, int(n))
 
 
@@ -161,7 +161,7 @@ def sweep(
         trimmer = Trimmer(params if params is not None else AirshipParams.as500())
     fractions = [float(f) for f in fuel_fractions]
     if not fractions:
-        raise ParameterError("fuel_fractions must not be empty")
+        raise InputError("fuel_fractions must not be empty")
     out = TrimSweep(spec)
     last = None
     for ff in fractions:

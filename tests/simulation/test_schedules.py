@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from airship_casadi.errors import ParameterError
+from airship_casadi.errors import InputError
 from airship_casadi.layout import CONTROL_LAYOUT
 from airship_casadi.schedules import Constant, ControlSchedule, Ramp, Step, Table
 
@@ -49,5 +49,5 @@ def test_control_schedule_vector_and_breakpoints():
     ],
 )
 def test_bad_schedules(make, match):
-    with pytest.raises(ParameterError, match=match):
+    with pytest.raises(InputError, match=match):
         make()

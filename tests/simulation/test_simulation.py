@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from airship_casadi import AirshipModel, AirshipParams
-from airship_casadi.errors import InputError, ParameterError, SolverError, StateError
+from airship_casadi.errors import InputError, SolverError, StateError
 from airship_casadi.model import FUEL_ROUNDOFF
 from airship_casadi.schedules import ControlSchedule, Step, Table
 from airship_casadi.simulation import Simulator, simulate, simulator_for
@@ -211,8 +211,8 @@ def test_integrator_failure_status(model):
         (dict(t_grid=[0.0, 2.0, 1.0]), InputError, "increase"),
         (dict(controls=np.zeros((3, 5))), InputError, "shape"),
         (dict(controls=[1.0, 2.0]), InputError, "5 entries"),
-        (dict(controls={"thrust": 1.0}), ParameterError, "unknown control"),
-        (dict(wind=[1.0, 2.0]), ParameterError, "wind"),
+        (dict(controls={"thrust": 1.0}), InputError, "unknown control"),
+        (dict(wind=[1.0, 2.0]), InputError, "wind"),
         (dict(integrator={"method": "euler"}), InputError, "method"),
         (dict(integrator={"rtol": 0.0}), InputError, "rtol"),
         (dict(integrator={"rtl": 1e-6}), InputError, "unknown integrator option"),

@@ -8,7 +8,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from airship_casadi import AirshipParams, InputError, ParameterError, StateError
+from airship_casadi import AirshipParams, InputError, StateError
 from airship_casadi.linearize import Linearizer, LinearModel, linearize_trims
 from airship_casadi.trim import Trimmer
 
@@ -102,7 +102,7 @@ def test_reduced_model_keeps_the_sub_matrices(model, lin, trajectory):
     )
     # position never feeds back: its columns of A are zero
     assert np.all(lm.A[:, :, :3] == 0)
-    with pytest.raises(ParameterError, match="cannot drop"):
+    with pytest.raises(InputError, match="cannot drop"):
         lm.reduce(["altitude"])
 
 
@@ -151,9 +151,9 @@ def test_bad_inputs(lin, tmp_path):
         lin.at(x[lin.model.layout.state.indices("position", "phi", "theta")], np.zeros(5))
     with pytest.raises(StateError, match="finite"):
         lin.at(np.full(13, np.nan), np.zeros(5))
-    with pytest.raises(ParameterError, match="export format"):
+    with pytest.raises(InputError, match="export format"):
         lin.at(x, np.zeros(5)).save(tmp_path / "lin.csv")
-    with pytest.raises(ParameterError):
+    with pytest.raises(InputError):
         linearize_trims([], lin)
 
 
@@ -180,7 +180,7 @@ def test_along_a_simulator_trajectory(model, lin):
     np.testing.assert_array_equal(lm.A, ref.A)
     np.testing.assert_array_equal(lm.w0[:, :3], np.tile([1.0, 0.5, 0.0], (11, 1)))
     np.testing.assert_allclose(lm.fuel_fraction, traj["m_fuel_1"][::3] / 1.97)
-    with pytest.raises(ParameterError, match="every"):
+    with pytest.raises(InputError, match="every"):
         lin.along_trajectory(traj, every=0)
 
 
@@ -199,5 +199,5 @@ def test_along_a_named_scenario_uses_the_case_model():
     assert normal.B[0, fuel, 0] < 0 and np.all(
         frozen.B[:, fuel] == 0
     )  # only the burning model burns
-    with pytest.raises(ParameterError, match="no case"):
+    with pytest.raises(InputError, match="no case"):
         linearize_case("thrust", "Sideways")

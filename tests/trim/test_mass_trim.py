@@ -10,7 +10,6 @@ import pytest
 from airship_casadi import (
     AirshipParams,
     InputError,
-    ParameterError,
     SolverError,
     Trimmer,
     TrimSpec,
@@ -107,7 +106,7 @@ def test_ballonet_air_trims_level_flight_without_elevator(ballonets):
 
 
 def test_names_through_the_models_layout(two_tanks, ballonets):
-    with pytest.raises(ParameterError, match=r"unknown control\(s\) \['pump_1'\]"):
+    with pytest.raises(InputError, match=r"unknown control\(s\) \['pump_1'\]"):
         TrimSpec(controls={"pump_1": 0.0})  # the standard layout has no pump
     spec = TrimSpec(controls={"T_main": 20.0, "pump_1": 0.0}, layout=two_tanks.model.layout)
     r = two_tanks.solve(spec)
@@ -119,11 +118,11 @@ def test_names_through_the_models_layout(two_tanks, ballonets):
         two_tanks.solve(TrimSpec(free=("m_air_1",), layout=ballonets.model.layout))
     with pytest.raises(InputError, match=r"masses\['m_fuel_1'\] must lie in \[0, 1.2\] kg"):
         two_tanks.solve(TrimSpec(masses={"m_fuel_1": 1.5}))
-    with pytest.raises(ParameterError, match=r"unknown mass\(es\) \['m_fuel_2'\]"):
+    with pytest.raises(InputError, match=r"unknown mass\(es\) \['m_fuel_2'\]"):
         TrimSpec(masses={"m_fuel_2": 1.0})  # the standard layout has one tank
-    with pytest.raises(ParameterError, match="total_fuel needs a free fuel mass"):
+    with pytest.raises(InputError, match="total_fuel needs a free fuel mass"):
         TrimSpec(total_fuel=1.0)
-    with pytest.raises(ParameterError, match="air_fraction must lie in"):
+    with pytest.raises(InputError, match="air_fraction must lie in"):
         TrimSpec(air_fraction=1.5)
 
 

@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from airship_casadi import AirshipModel, AirshipParams, ParameterError, SolverError
+from airship_casadi import AirshipModel, AirshipParams, InputError, SolverError
 from airship_casadi.conventions import rotation_body_from_ned
 from airship_casadi.layout import state_layout
 from airship_casadi.trim import RESIDUAL_TOL, Trimmer, TrimSpec
@@ -205,7 +205,7 @@ def test_unreachable_targets_without_free_controls(trimmer):
     ],
 )
 def test_bad_specs_raise(kwargs, match):
-    with pytest.raises(ParameterError, match=match):
+    with pytest.raises(InputError, match=match):
         TrimSpec(**kwargs)
 
 
@@ -239,7 +239,7 @@ def test_sweep_records_infeasible_points(trimmer):
     assert all("delta_e would need" in m for _, m in result.failures)
     with pytest.raises(SolverError):
         sweep(spec, fuel_grid(5), trimmer, stop_on_failure=True)
-    with pytest.raises(ParameterError):
+    with pytest.raises(InputError):
         fuel_grid(1)
 
 
