@@ -20,7 +20,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import InputError
 from ..linearize import Linearizer, linearize_trims
 from ..model import AirshipModel
 from ..modes import modes_of
@@ -40,7 +40,7 @@ def _with_engine(params: AirshipParams, engine: str, label: str, **changes) -> A
     ``"<name>, <engine> <label>"``."""
     names = [e.name for e in params.engines]
     if engine not in names:
-        raise ParameterError(f"no engine named {engine!r}; engines are {names}")
+        raise InputError(f"no engine named {engine!r}; engines are {names}")
     engines = tuple(
         dataclasses.replace(e, **changes) if e.name == engine else e for e in params.engines
     )
@@ -119,10 +119,10 @@ def trims_along(
     fuel = trimmer.model.layout.state.group("fuel")
     missing = [n for n in fuel if n not in trajectory.names]
     if missing:
-        raise ParameterError(f"trajectory lacks the fuel channel(s) {missing} of this airship")
+        raise InputError(f"trajectory lacks the fuel channel(s) {missing} of this airship")
     times = np.asarray(times, dtype=float).ravel()
     if times.size and (times.min() < trajectory.t[0] or times.max() > trajectory.t[-1]):
-        raise ParameterError(
+        raise InputError(
             f"times must lie within the run [{trajectory.t[0]:g}, {trajectory.t[-1]:g}] s"
         )
     spec = dataclasses.replace(spec, layout=trimmer.model.layout)

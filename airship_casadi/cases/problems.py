@@ -33,7 +33,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..errors import AirshipError, ParameterError
+from ..errors import AirshipError, InputError
 from ..model import AirshipModel
 from ..ocp.collocation import Collocation
 from ..ocp.multiple_shooting import MultipleShooting
@@ -160,7 +160,7 @@ def _setup(model, start, controls, bounds):
     merged = {**DEFAULT_BOUNDS, **{n: ranges[n] for n in model.layout.control.group("flows")}}
     for name, b in (bounds or {}).items():
         if name not in merged:
-            raise ParameterError(f"bounds: unknown control {name!r}; choose among {list(merged)}")
+            raise InputError(f"bounds: unknown control {name!r}; choose among {list(merged)}")
         merged[name] = (float(b[0]), float(b[1]))
     return model, x0, u0, merged
 
@@ -283,12 +283,12 @@ def climb(
     ``transcription``: the parameters common to the named problems (module docstring).
     """
     if objective not in ("fuel", "time"):
-        raise ParameterError(f"climb objective must be 'fuel' or 'time', got {objective!r}")
+        raise InputError(f"climb objective must be 'fuel' or 'time', got {objective!r}")
     model, x0, u0, b = _setup(model, start, controls, bounds)
     V0 = float(model.derived(x0, u0)["airspeed"])
     guess_T = math.hypot(distance, altitude_gain) / V0
     if not 0 < guess_T < max_horizon:
-        raise ParameterError(
+        raise InputError(
             f"max_horizon ({max_horizon} s) must exceed the straight-line time {guess_T:.3g} s"
         )
     prob = OptimalControlProblem(
@@ -400,14 +400,14 @@ def mass_trim(
     model = model or mass_trim_model()
     flows = model.layout.control.group("flows")
     if not flows:
-        raise ParameterError(
+        raise InputError(
             f"mass-trim needs an airship that can move mass (transfer lines or ballonets); "
             f"{model.params.name!r} has none"
         )
     controls = ("T_main", *flows) if controls is None else tuple(controls)
     held = sorted({"delta_e", "gamma"} & set(controls))
     if held:
-        raise ParameterError(f"mass-trim holds the elevator and the tilt: {held} may not be free")
+        raise InputError(f"mass-trim holds the elevator and the tilt: {held} may not be free")
     flow_limit = positive("flow_limit", flow_limit, "kg/s")
     model, x0, u0, b = _setup(model, start, controls, bounds)
     for c in set(controls) & set(flows):
@@ -429,7 +429,7 @@ def mass_trim(
         if np.isfinite(hi):  # a mass some flow fills and empties
             name = lay.names[i]
             if not lo + margin <= x0[i] <= hi - margin:
-                raise ParameterError(
+                raise InputError(
                     f"mass-trim: {name} = {x0[i]:.4g} kg at the start must be at least "
                     f"flow_limit x interval = {margin:.3g} kg from empty and full ([{lo:g}, "
                     f"{hi:.4g}] kg)"
@@ -500,7 +500,7 @@ def measures(prob: OptimalControlProblem, traj) -> dict[str, tuple[float, str]]:
     * gust: largest pitch, altitude (from the reference path) and airspeed deviations.
     """
     if prob.name not in _MEASURES:
-        raise ParameterError(
+        raise InputError(
             f"measures are defined for the named problems {list(_MEASURES)}, not {prob.name!r}"
         )
     return _MEASURES[prob.name](prob, traj)

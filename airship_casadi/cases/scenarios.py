@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ParameterError, SolverError
+from ..errors import InputError, SolverError
 from ..linearize import Linearizer, LinearModel
 from ..model import AirshipModel, smooth_abs
 from ..params import AirshipParams
@@ -134,12 +134,12 @@ class Scenario:
     variants: tuple[Case, ...] = ()
 
     def case(self, name: str) -> Case:
-        """The case or variant called ``name``; :class:`ParameterError` listing them if there is
+        """The case or variant called ``name``; :class:`InputError` listing them if there is
         none."""
         for c in self.cases + self.variants:
             if c.name == name:
                 return c
-        raise ParameterError(
+        raise InputError(
             f"scenario {self.name!r} has no case {name!r}; cases are "
             f"{[c.name for c in self.cases + self.variants]}"
         )
@@ -194,7 +194,7 @@ def half_tank_time(params: AirshipParams, thrust: float = THRUST) -> float:
     fuel."""
     rate = main_burn_rate(params, thrust)
     if rate <= 0:
-        raise ParameterError("the main engines burn no fuel: half_tank_time is undefined")
+        raise InputError("the main engines burn no fuel: half_tank_time is undefined")
     return 0.5 * float(params.nominal_fuel().sum()) / rate
 
 
@@ -219,9 +219,9 @@ def scenario(name: str, params: AirshipParams | None = None, dt: float = 1.0) ->
     """The scenario ``name`` (one of :data:`SCENARIO_NAMES`) for ``params`` (default AS500), output
     every ``dt`` s (the gust window is always sampled every 0.1 s). Returns a :class:`Scenario`."""
     if name not in SCENARIO_NAMES:
-        raise ParameterError(f"scenario must be one of {list(SCENARIO_NAMES)}, got {name!r}")
+        raise InputError(f"scenario must be one of {list(SCENARIO_NAMES)}, got {name!r}")
     if not (np.isfinite(dt) and dt > 0):
-        raise ParameterError(f"dt must be a finite number > 0 s, got {dt!r}")
+        raise InputError(f"dt must be a finite number > 0 s, got {dt!r}")
     params = params or AirshipParams.as500()
     t_half = half_tank_time(params)
     t_end = 2.2 * t_half if name == "empty" else t_half  # past the dry time (2 t_half) by 10 %

@@ -15,7 +15,7 @@ from airship_casadi.cases.scenarios import (
     run_scenario,
     scenario,
 )
-from airship_casadi.errors import ParameterError
+from airship_casadi.errors import InputError
 from airship_casadi.layout import CONTROL_LAYOUT, WIND_LAYOUT
 
 P = AirshipParams.as500()
@@ -80,9 +80,9 @@ def test_thrust_scenario_physics():
 
 
 def test_bad_scenario_options():
-    with pytest.raises(ParameterError, match="scenario must be one of"):
+    with pytest.raises(InputError, match="scenario must be one of"):
         scenario("hover")
-    with pytest.raises(ParameterError, match="dt"):
+    with pytest.raises(InputError, match="dt"):
         scenario("thrust", dt=0.0)
-    with pytest.raises(ParameterError, match="no case"):
+    with pytest.raises(InputError, match="no case"):
         scenario("gust").case("Aft tank")
