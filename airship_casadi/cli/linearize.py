@@ -122,14 +122,12 @@ def _linearize_file(lin, path: str):
 
 def run(args: argparse.Namespace) -> int:
     from ..cases.scenarios import linearize_case
-    from ..errors import ParameterError
+    from ..errors import InputError
     from ..linearize import EXPORT_FORMATS, Linearizer, linearize_trims
     from ..model import AirshipModel
 
     if args.out.suffix.lower() not in EXPORT_FORMATS:
-        raise ParameterError(
-            f"--out must end in one of {list(EXPORT_FORMATS)}, got {str(args.out)!r}"
-        )
+        raise InputError(f"--out must end in one of {list(EXPORT_FORMATS)}, got {str(args.out)!r}")
     scenario_only = ("case", "dt", "every")
     if args.scenario or args.trajectory:
         source = "--scenario" if args.scenario else "--trajectory"

@@ -257,14 +257,14 @@ def _transcription(args, default):
     import dataclasses
 
     from ..cases.problems import SHOOTING
-    from ..errors import ParameterError
+    from ..errors import InputError
     from ..ocp import Collocation
 
     given = {k: getattr(args, k) for k in _COLLOCATION_OPTIONS if getattr(args, k) is not None}
     if args.transcription == "shooting":
         if given:
             flags = ", ".join(f"--{k}" for k in given)
-            raise ParameterError(f"{flags}: options of --transcription collocation, not shooting")
+            raise InputError(f"{flags}: options of --transcription collocation, not shooting")
         return SHOOTING[args.problem]
     if args.transcription is None and not given:
         return None
@@ -291,7 +291,7 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from ..cases import problems
-    from ..errors import ParameterError
+    from ..errors import InputError
     from ..ocp.replay import check, replay
     from ..outputs import OutputFolder, write_text
 
@@ -299,7 +299,7 @@ def run(args: argparse.Namespace) -> int:
         return _mass_trim(args)
     controls = ("T_main", "delta_e") if args.controls is None else names(args.controls)
     if not controls or not set(controls) <= set(CONTROLS) or len(set(controls)) < len(controls):
-        raise ParameterError(
+        raise InputError(
             f"--controls must be distinct names among {list(CONTROLS)}, got {args.controls!r}"
         )
     if args.problem == "gust":
@@ -404,11 +404,11 @@ def _mass_trim(args: argparse.Namespace) -> int:
 
     from ..cases import problems
     from ..cases.plan_comparison import compare_mass_trim
-    from ..errors import ParameterError
+    from ..errors import InputError
     from ..outputs import OutputFolder, write_text
 
     if args.controls is not None:
-        raise ParameterError(
+        raise InputError(
             "--controls: mass-trim frees T_main and every mass flow of the airship; the "
             "elevator plan it is compared with frees T_main and delta_e"
         )

@@ -212,12 +212,12 @@ def register(sub) -> None:
 def _wind_field(text: str):
     """``--wind-field``: the field of a TOML file or an inline form (a one-line error naming the
     part and the key otherwise)."""
-    from ..errors import ParameterError
+    from ..errors import InputError
     from ..wind.spec import load_field
 
     try:
         return load_field(text)
-    except ParameterError as exc:
+    except InputError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 

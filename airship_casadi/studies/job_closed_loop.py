@@ -40,7 +40,7 @@ from ..control.conditions import CONDITION_KINDS
 from ..control.loop import DEFAULT_TS
 from ..control.metrics import HEADLINE_METRICS
 from ..control.task import CRUISE_DURATION, TASK_CONTROLS
-from ..errors import InputError, ParameterError
+from ..errors import InputError
 from ..params import AirshipParams
 from ..settings import CodegenLike
 from ..trajectory import DENSE_STEP
@@ -168,7 +168,7 @@ class ClosedLoop(Job):
             _condition(s, {})
             ControllerSettings(s["ts"], s["duration"], tuple(s["controls"]), s["horizon"])
             cruise_task(s["controls"], s["duration"], normal_model(params))
-        except (ParameterError, TypeError, ValueError) as exc:
+        except (InputError, TypeError, ValueError) as exc:
             raise InputError(f"{where}: {exc}") from None
         return s
 
@@ -207,10 +207,7 @@ class ClosedLoop(Job):
                     f"{name} needs condition = {needs!r} in the job's table, not "
                     f"{settings['condition']!r}"
                 )
-        try:
-            _condition(settings, values)
-        except ParameterError as exc:
-            raise InputError(str(exc)) from None
+        _condition(settings, values)
         start = values.get("gust.start", settings["gust"][1])
         if settings["condition"] == "gust" and start >= settings["duration"]:
             raise InputError(

@@ -24,7 +24,7 @@ import json
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
-from ..errors import InputError, ParameterError
+from ..errors import InputError
 from ..layout import CONTROL_NAMES, SystemLayout, system_layout, unit
 from ..linearize import Linearizer, linearize_trims
 from ..model import AirshipModel
@@ -125,7 +125,7 @@ class TrimModes(Job):
         s = settings_table(table, where, self.default_settings(table))
         try:
             spec = Trimmer(params).bind(TrimSpec(**s, layout=system_layout(params)))
-        except (ParameterError, InputError, TypeError) as exc:
+        except (InputError, TypeError) as exc:
             raise InputError(f"{where}: {exc}") from None
         return {
             **s,

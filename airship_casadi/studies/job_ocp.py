@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from ..cases import problems
-from ..errors import InputError, ParameterError
+from ..errors import InputError
 from ..layout import CONTROL_NAMES, unit
 from ..ocp.replay import replay
 from ..params import AirshipParams
@@ -124,7 +124,7 @@ class OcpPlans(Job):
         try:
             model = problems.normal_model(params)
             self._problem(model, problems.steady_start(model), s, {})
-        except (ParameterError, TypeError, ValueError) as exc:
+        except (InputError, TypeError, ValueError) as exc:
             raise InputError(f"{where}: {exc}") from None
         return s
 

@@ -32,7 +32,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ..cases.scenarios import GUST_AMPLITUDE, GUST_LENGTH, GUST_START, SCENARIO_NAMES, scenario
-from ..errors import InputError, ParameterError
+from ..errors import InputError
 from ..model import AirshipModel
 from ..params import AirshipParams
 from ..settings import CodegenLike, IntegratorOptions
@@ -112,7 +112,7 @@ class ScenarioMetrics(Job):
             sc = scenario(s["name"], params, dt=s["dt"])
             sc.case(s["case"])
             s["integrator"] = dict(IntegratorOptions.of(s["integrator"]).__dict__)
-        except (ParameterError, TypeError) as exc:
+        except (InputError, TypeError) as exc:
             raise InputError(f"{where}: {exc}") from None
         known = ("t", *AirshipModel(params).state_names, *_channels(params))
         s["channels"] = names_list(s["channels"], f"{where}.channels", known)
@@ -246,7 +246,7 @@ def _turbulence(table: Any, where: str) -> dict:
     t["length"] = _three(t["length"], f"{where}.length")
     try:
         DrydenTurbulence(t["sigma"], t["length"], t["airspeed"], t["seed"], t["n_modes"])
-    except (ParameterError, TypeError) as exc:
+    except (InputError, TypeError) as exc:
         raise InputError(f"{where}: {exc}") from None
     return t
 
