@@ -151,9 +151,22 @@ def _common(p: argparse.ArgumentParser, suppress: bool) -> None:
         help=f"free controls, comma-separated among {','.join(CONTROLS)} (default T_main,delta_e; "
         "mass-trim: T_main and the airship's mass flows, fixed)",
     )
-    add("--elevator-limit", type=positive, default=30.0, help="|delta_e| bound (deg), default 30")
-    add("--gamma-limit", type=positive, default=30.0, help="|gamma| bound (deg), default 30")
-    add("--thrust-max", type=positive, default=25.0, help="T_main upper bound (N), default 25")
+    add(
+        "--elevator-limit",
+        type=positive,
+        help="|delta_e| bound (deg); default the airship's limit (30 for the AS500)",
+    )
+    add(
+        "--gamma-limit",
+        type=positive,
+        help="|gamma| bound (deg); default the problems' planning tilt limit, 30",
+    )
+    add(
+        "--thrust-max",
+        type=positive,
+        help="T_main upper bound (N); default the airship's limit times the problems' planning "
+        "headroom 1.25 (25 for the AS500)",
+    )
     add("--effort-weight", type=positive, default=None, help="weight of the control-effort terms")
     add(
         "--transcription",
@@ -257,14 +270,14 @@ def _transcription(args, default):
     import dataclasses
 
     from ..cases.problems import SHOOTING
-    from ..errors import ParameterError
+    from ..errors import InputError
     from ..ocp import Collocation
 
     given = {k: getattr(args, k) for k in _COLLOCATION_OPTIONS if getattr(args, k) is not None}
     if args.transcription == "shooting":
         if given:
             flags = ", ".join(f"--{k}" for k in given)
-            raise ParameterError(f"{flags}: options of --transcription collocation, not shooting")
+            raise InputError(f"{flags}: options of --transcription collocation, not shooting")
         return SHOOTING[args.problem]
     if args.transcription is None and not given:
         return None
@@ -291,7 +304,7 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from ..cases import problems
-    from ..errors import ParameterError
+    from ..errors import InputError
     from ..ocp.replay import check, replay
     from ..outputs import OutputFolder, write_text
 
@@ -299,18 +312,20 @@ def run(args: argparse.Namespace) -> int:
         return _mass_trim(args)
     controls = ("T_main", "delta_e") if args.controls is None else names(args.controls)
     if not controls or not set(controls) <= set(CONTROLS) or len(set(controls)) < len(controls):
-        raise ParameterError(
+        raise InputError(
             f"--controls must be distinct names among {list(CONTROLS)}, got {args.controls!r}"
         )
     if args.problem == "gust":
         within_run(
             "--gust-start", "the gust's start", args.gust_start, args.horizon, "--horizon", True
         )
-    bounds = {
-        "T_main": (0.0, args.thrust_max),
-        "delta_e": (-args.elevator_limit * DEG, args.elevator_limit * DEG),
-        "gamma": (-args.gamma_limit * DEG, args.gamma_limit * DEG),
-    }
+    bounds = {}  # what is not given is the problem's default (cases.problems)
+    if args.thrust_max is not None:
+        bounds["T_main"] = (0.0, args.thrust_max)
+    if args.elevator_limit is not None:
+        bounds["delta_e"] = (-args.elevator_limit * DEG, args.elevator_limit * DEG)
+    if args.gamma_limit is not None:
+        bounds["gamma"] = (-args.gamma_limit * DEG, args.gamma_limit * DEG)
     common = {"controls": controls, "bounds": bounds}
     if args.intervals:
         common["n_intervals"] = args.intervals
@@ -404,11 +419,11 @@ def _mass_trim(args: argparse.Namespace) -> int:
 
     from ..cases import problems
     from ..cases.plan_comparison import compare_mass_trim
-    from ..errors import ParameterError
+    from ..errors import InputError
     from ..outputs import OutputFolder, write_text
 
     if args.controls is not None:
-        raise ParameterError(
+        raise InputError(
             "--controls: mass-trim frees T_main and every mass flow of the airship; the "
             "elevator plan it is compared with frees T_main and delta_e"
         )

@@ -20,14 +20,26 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..cases.problems import DEFAULT_BOUNDS
-from ..errors import ParameterError
+from ..cases.problems import THRUST_HEADROOM, TILT_LIMIT
+from ..errors import InputError
 from ..layout import CONTROL_LAYOUT
+from ..ocp.bounds import planning_bounds
+from ..params import AirshipParams
 from ..validation import positive
 
 __all__ = ["ActuatorLimits", "LimitedCommand", "DEFAULT_BOUNDS", "DEFAULT_RATES"]
 
 _DEG = math.pi / 180.0
+
+#: Default bounds (N, rad) by control name: the optimal-control problems' (the AS500's limits with
+#: the planning headroom of :mod:`airship_casadi.cases.problems`).
+DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
+    n: b
+    for n, b in planning_bounds(
+        AirshipParams.as500(), thrust_headroom=THRUST_HEADROOM, tilt_limit=TILT_LIMIT
+    ).items()
+    if n in CONTROL_LAYOUT
+}
 
 #: Default rate limits ``|du/dt|`` (N/s, rad/s) by control name.
 DEFAULT_RATES: dict[str, float] = {
@@ -94,19 +106,19 @@ class ActuatorLimits:
         for c in controls:
             CONTROL_LAYOUT.index(c)
         if not controls or len(set(controls)) != len(controls):
-            raise ParameterError(f"controls must be distinct control names, got {list(controls)}")
+            raise InputError(f"controls must be distinct control names, got {list(controls)}")
         object.__setattr__(self, "controls", controls)
         for what, given in (("bounds", self.bounds), ("rates", self.rates)):
             unknown = sorted(set(given) - set(controls))
             if unknown:
-                raise ParameterError(
+                raise InputError(
                     f"{what}: {unknown} are not free controls; free controls are {list(controls)}"
                 )
         bounds = {}
         for c in controls:
             lo, hi = (float(v) for v in self.bounds.get(c, DEFAULT_BOUNDS[c]))
             if not lo <= hi:
-                raise ParameterError(f"bounds of {c} must satisfy lo <= hi, got ({lo}, {hi})")
+                raise InputError(f"bounds of {c} must satisfy lo <= hi, got ({lo}, {hi})")
             bounds[c] = (lo, hi)
         object.__setattr__(self, "bounds", bounds)
         rates = {}
@@ -151,12 +163,12 @@ class ActuatorLimits:
         prev = np.asarray(previous, dtype=float).ravel()
         n = len(self.controls)
         if cmd.size != n or prev.size != n:
-            raise ParameterError(
+            raise InputError(
                 f"command and previous must have {n} entries {list(self.controls)}, got "
                 f"{cmd.size} and {prev.size}"
             )
         if not np.all(np.isfinite(cmd)):
-            raise ParameterError(f"command must be finite, got {cmd.tolist()}")
+            raise InputError(f"command must be finite, got {cmd.tolist()}")
         step = self.rate * positive("ts", ts, "s")
         rated = np.clip(cmd, prev - step, prev + step)
         applied = np.clip(rated, self.lower, self.upper)

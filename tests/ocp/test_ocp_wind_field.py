@@ -5,8 +5,8 @@ every transcription, and its plan holds when replayed in the simulator in the sa
 import numpy as np
 import pytest
 
-from airship_casadi import ParameterError
 from airship_casadi.cases import problems
+from airship_casadi.errors import InputError
 from airship_casadi.ocp import Collocation, MultipleShooting
 from airship_casadi.ocp.replay import check, replay
 from airship_casadi.wind.fields import BoundaryLayer, LinearShear, UniformWind, as_field
@@ -93,7 +93,7 @@ def test_a_field_is_evaluated_at_the_state_inside_the_dynamics(burning_model, no
     expected = np.asarray(burning_model.f(x, prob.u0, wind)).ravel()[prob.state_indices]
     got = np.asarray(prob.dynamics(x[prob.state_indices], prob.u0[prob.free_indices], t)[0])
     np.testing.assert_allclose(got.ravel(), expected, rtol=1e-12, atol=1e-15)
-    with pytest.raises(ParameterError, match="depends on the position"):
+    with pytest.raises(InputError, match="depends on the position"):
         prob.wind_at([0.0])
 
 
@@ -108,7 +108,7 @@ def test_an_east_wind_field_keeps_the_lateral_states(burning_model, normal_start
 
 
 def test_the_ocp_refuses_a_wind_of_another_type(burning_model, normal_start):
-    with pytest.raises(ParameterError, match="wind must be a WindProfile or a WindField"):
+    with pytest.raises(InputError, match="wind must be a WindProfile or a WindField"):
         problems.cruise(burning_model, normal_start, horizon=400.0, n_intervals=8, wind=3.0)
 
 
