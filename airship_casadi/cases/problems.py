@@ -44,7 +44,7 @@ from ..ocp.problem import OptimalControlProblem
 from ..ocp.transcription import Transcription
 from ..params import AirshipParams
 from ..validation import positive
-from ..wind.fields import WindField
+from ..wind.fields import WindField, as_field
 from ..wind.profiles import OneMinusCosineGust, WindProfile
 from .scenarios import GUST_AMPLITUDE, GUST_LENGTH
 
@@ -133,11 +133,16 @@ def normal_model(params: AirshipParams | None = None) -> AirshipModel:
 
 
 def steady_start(
-    model: AirshipModel, T_main: float = NORMAL_THRUST, altitude: float = START_ALTITUDE
+    model: AirshipModel,
+    T_main: float = NORMAL_THRUST,
+    altitude: float = START_ALTITUDE,
+    wind=None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Start state and control for ``model``: the frozen-mass steady flight at ``T_main`` (N) with
     the airship's nominal masses (fuel per tank, air per ballonet; the AS500: a full tank), from
-    :class:`airship_casadi.trim.Trimmer`, placed at the origin at ``altitude`` (m)."""
+    :class:`airship_casadi.trim.Trimmer`, placed at the origin at ``altitude`` (m); in the wind
+    field (or profile) ``wind`` there at 0 s when given (the trim must be steady in it:
+    :meth:`Trimmer.solve <airship_casadi.trim.Trimmer.solve>` raises ``InputError`` if not)."""
     try:
         from ..trim import Trimmer, TrimSpec
     except ImportError as exc:
@@ -147,8 +152,10 @@ def steady_start(
         ) from exc
     lay, prm = model.layout, model.params
     nominal = dict(zip(lay.state.group("mass"), [*prm.nominal_fuel(), *prm.nominal_air()]))
-    spec = TrimSpec(controls={"T_main": float(T_main)}, masses=nominal, layout=lay)
-    res = Trimmer(model).solve(spec)
+    spec = TrimSpec(
+        controls={"T_main": float(T_main)}, masses=nominal, altitude=float(altitude), layout=lay
+    )
+    res = Trimmer(model).solve(spec, wind=wind)
     st = model.layout.state
     x0 = np.asarray(res.x, dtype=float).copy()
     x0[st.indices("x", "y")] = 0.0
@@ -178,24 +185,31 @@ def _finish(prob: OptimalControlProblem, bounds, effort_weight: float) -> Optima
     return prob
 
 
-def reference_path(model: AirshipModel, x0: np.ndarray):
+def reference_path(model: AirshipModel, x0: np.ndarray, wind=None):
     """The straight flight ``model`` would keep from state ``x0`` if its CM did not move, as
     functions of time: ``(north(t), altitude(t))`` in m, at the start's airspeed along its air-path
-    angle."""
+    angle, carried by the wind ``wind`` (a field or profile; default calm) as it blows at the
+    start (0 s)."""
     out = model.derived(x0, np.zeros(model.nu))
     s = model.layout.state.split(x0)
     V, path = float(out["airspeed"]), float(s["theta"] - out["alpha"])
     x_start, h_start = s["x"], -s["z"]
+    W = (
+        np.zeros(3)
+        if wind is None
+        else as_field(wind)(x0[model.layout.state.slice("position")], 0.0)[0]
+    )
+    north_speed, climb_speed = V * math.cos(path) + W[0], V * math.sin(path) - W[2]
     return (
-        lambda t: x_start + V * math.cos(path) * np.asarray(t),
-        lambda t: h_start + V * math.sin(path) * np.asarray(t),
+        lambda t: x_start + north_speed * np.asarray(t),
+        lambda t: h_start + climb_speed * np.asarray(t),
     )
 
 
 def reference_guess(prob: OptimalControlProblem) -> dict:
     """An initial guess for problem ``prob`` on the reference path: the start's attitude and
     velocities, fuel burnt at ``u0`` (a dict for :meth:`OptimalControlProblem.solve`)."""
-    north, alt = reference_path(prob.model, prob.x0)
+    north, alt = reference_path(prob.model, prob.x0, prob.wind)
     t = prob.node_times
     st = prob.model.layout.state
     x = np.tile(prob.x0, (t.size, 1))
@@ -253,7 +267,7 @@ def _hold_the_path(prob: OptimalControlProblem, pitch_tolerance: float, altitude
     ``pitch_tolerance`` (rad) of the start, altitude within ``altitude_tolerance`` (m) of the
     reference path."""
     model, x0, u0 = prob.model, prob.x0, prob.u0
-    north, alt = reference_path(model, x0)
+    north, alt = reference_path(model, x0, prob.wind)
     V0 = float(model.derived(x0, u0)["airspeed"])
     theta0 = float(x0[model.index("theta")])
     prob.track("theta", theta0, scale=0.5 * DEG).track("altitude", alt, scale=5.0)
@@ -360,7 +374,7 @@ def gust(
         name="gust",
         transcription=transcription or DEFAULT_TRANSCRIPTIONS["gust"],
     )
-    _, alt = reference_path(model, x0)
+    _, alt = reference_path(model, x0, prob.wind)
     V0 = float(model.derived(x0, u0)["airspeed"])
     s = model.layout.state.split(x0)
     prob.track("theta", s["theta"], scale=0.5 * DEG).track("airspeed", V0, scale=1.0)
@@ -452,7 +466,7 @@ PROBLEMS = {"cruise": cruise, "climb": climb, "gust": gust, "mass-trim": mass_tr
 def _deviations(prob: OptimalControlProblem, traj) -> dict[str, tuple[float, str]]:
     """Largest pitch and altitude deviations of ``traj`` from the start's pitch and the reference
     path (rad, m)."""
-    _, alt = reference_path(prob.model, prob.x0)
+    _, alt = reference_path(prob.model, prob.x0, prob.wind)
     theta0 = float(prob.x0[prob.model.index("theta")])
     return {
         "max_pitch_deviation": (float(np.abs(traj["theta"] - theta0).max()), "rad"),

@@ -17,7 +17,7 @@ from .options import (
     positive,
     refuse,
 )
-from .trim import add_trim_arguments, trims_from_args
+from .trim import add_trim_arguments, trims_from_args, wind_from_args
 
 __all__ = ["register", "run"]
 
@@ -158,7 +158,9 @@ def run(args: argparse.Namespace) -> int:
             return 1
         status = 1 if result.failures else 0
         lin = Linearizer(
-            AirshipModel(params, time_varying_mass=not args.frozen), codegen=codegen_switch(args)
+            AirshipModel(params, time_varying_mass=not args.frozen),
+            codegen=codegen_switch(args),
+            wind=wind_from_args(args),
         )
         lm = linearize_trims(result.results, lin)
     if args.drop:

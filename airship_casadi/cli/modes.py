@@ -7,7 +7,7 @@ import argparse
 
 from . import SUBCOMMANDS
 from .options import PLOT_SUFFIXES, codegen_switch, one_line_errors, output_file
-from .trim import add_trim_arguments, trims_from_args
+from .trim import add_trim_arguments, trims_from_args, wind_from_args
 
 __all__ = ["register", "run"]
 
@@ -46,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
     params, result = trims_from_args(args)
     if not result.results:
         return 1
-    lin = Linearizer(AirshipModel(params), codegen=codegen_switch(args))
+    lin = Linearizer(AirshipModel(params), codegen=codegen_switch(args), wind=wind_from_args(args))
     lm = linearize_trims(result.results, lin).reduce(("position", "heading", "fuel"))
     rows = mode_table(lm)
     print(json.dumps(rows, indent=1) if args.json else format_table(rows))

@@ -16,6 +16,7 @@ import math
 
 from . import SUBCOMMANDS
 from .options import (
+    WIND_FIELD_HELP,
     add_codegen_argument,
     add_plots_argument,
     codegen_switch,
@@ -25,6 +26,7 @@ from .options import (
     output_folder,
     params_from_args,
     positive,
+    wind_field,
     within_run,
 )
 
@@ -81,6 +83,16 @@ _OWN = {
     "--objective": (
         "climb",
         dict(choices=("fuel", "time"), default="fuel", help="minimise fuel (default) or time"),
+    ),
+    "--wind-field": (
+        ("cruise", "gust"),
+        dict(
+            type=wind_field,
+            default=None,
+            metavar="SPEC",
+            help=WIND_FIELD_HELP + "; previewed by the plan (gust: added to the gust), evaluated "
+            "at the airship's position; the start is the steady flight in it",
+        ),
     ),
     "--gust-start": (
         "gust",
@@ -332,11 +344,17 @@ def run(args: argparse.Namespace) -> int:
     if args.effort_weight:
         common["effort_weight"] = args.effort_weight
     model = problems.normal_model()
-    common["start"] = problems.steady_start(model)
+    field = getattr(args, "wind_field", None)  # climb has none (free final time)
+    wind = field
+    if args.problem == "gust":
+        gust = problems.fig7_gust(start=args.gust_start)
+        wind = gust if field is None else gust + field
+    common["start"] = problems.steady_start(model, wind=None if field is None else wind)
     if args.problem == "cruise":
         prob = problems.cruise(
             model,
             horizon=args.horizon,
+            wind=wind,
             pitch_tolerance=args.pitch_tolerance * DEG,
             altitude_tolerance=args.altitude_tolerance,
             **common,
@@ -353,7 +371,6 @@ def run(args: argparse.Namespace) -> int:
         )
         guess = None
     else:
-        wind = problems.fig7_gust(start=args.gust_start)
         prob = problems.gust(model, horizon=args.horizon, wind=wind, **common)
         guess = None
     solver = prob.solver(_transcription(args, prob.transcription), codegen=codegen_switch(args))
@@ -384,7 +401,11 @@ def run(args: argparse.Namespace) -> int:
         text = ", ".join(f"{k} {v:.4g}" for k, v in measured[key].items())
         print(f"  {label}: {text}")
     if args.out:
-        alt = None if args.problem == "climb" else problems.reference_path(model, prob.x0)[1]
+        alt = (
+            None
+            if args.problem == "climb"
+            else problems.reference_path(model, prob.x0, prob.wind)[1]
+        )
         theta0 = float(prob.x0[model.index("theta")])
         with OutputFolder(args.out) as out:
             plan.to_csv(out / "plan.csv")

@@ -29,6 +29,9 @@ __all__ = [
     "output_file",
     "output_folder",
     "PLOT_SUFFIXES",
+    "wind_field",
+    "add_wind_field_argument",
+    "WIND_FIELD_HELP",
 ]
 
 
@@ -214,6 +217,38 @@ def add_airship_arguments(group) -> None:
         default=None,
         help="sign reading of Eq. (42) for the built-in AS500 (default 'figures'; see "
         "docs/sign_study.md); a --params file states its own coefficients",
+    )
+
+
+def wind_field(text: str):
+    """``--wind-field SPEC``: the field of a TOML file or of the inline form
+    ``TYPE(key=value, ...) + ...`` (:func:`~airship_casadi.wind.spec.load_field`; a one-line
+    error naming the part and the key otherwise)."""
+    from ..errors import InputError
+    from ..wind.spec import load_field
+
+    try:
+        return load_field(text)
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+#: What ``--wind-field`` takes (the types and keys are listed by ``simulate --help``).
+WIND_FIELD_HELP = (
+    "a wind field W(p, t): a TOML file or the inline form TYPE(key=value, ...) + ... "
+    "(types and keys: 'airship-casadi simulate --help'; docs/wind.md)"
+)
+
+
+def add_wind_field_argument(group, what: str = "") -> None:
+    """``--wind-field SPEC`` (:func:`wind_field`; dest ``wind_field``, default None), its help
+    :data:`WIND_FIELD_HELP` followed by ``what`` (how the command uses the field)."""
+    group.add_argument(
+        "--wind-field",
+        type=wind_field,
+        default=None,
+        metavar="SPEC",
+        help=WIND_FIELD_HELP + (f"; {what}" if what else ""),
     )
 
 

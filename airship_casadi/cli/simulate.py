@@ -11,6 +11,7 @@ from .options import (
     SCENARIO_CHOICES,
     add_airship_arguments,
     add_codegen_argument,
+    add_wind_field_argument,
     codegen_switch,
     given,
     integer_at_least,
@@ -165,14 +166,7 @@ def register(sub) -> None:
         help="add MIL-F-8785C low-altitude Dryden turbulence for a wind speed at 20 ft W20 (m/s), "
         "frozen at 20 m/s airspeed",
     )
-    user.add_argument(
-        "--wind-field",
-        type=_wind_field,
-        default=None,
-        metavar="SPEC",
-        help="a wind field W(p, t) added to the winds above: a TOML file or the inline form "
-        "TYPE(key=value, ...) + ... (types and keys below; docs/wind.md)",
-    )
+    add_wind_field_argument(user, "added to the winds above (types and keys below)")
     user.add_argument(
         "--hull-gradient",
         action="store_true",
@@ -207,18 +201,6 @@ def register(sub) -> None:
         help="if the integration fails, write what was computed (labelled) instead of failing",
     )
     p.set_defaults(run=run)
-
-
-def _wind_field(text: str):
-    """``--wind-field``: the field of a TOML file or an inline form (a one-line error naming the
-    part and the key otherwise)."""
-    from ..errors import InputError
-    from ..wind.spec import load_field
-
-    try:
-        return load_field(text)
-    except InputError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _user_case(args, params):

@@ -15,6 +15,7 @@ from .options import (
     PLOT_SUFFIXES,
     add_airship_arguments,
     add_codegen_argument,
+    add_wind_field_argument,
     codegen_switch,
     integer_at_least,
     named_value,
@@ -34,6 +35,7 @@ __all__ = [
     "spec_from_args",
     "fuel_fractions_from_args",
     "trims_from_args",
+    "wind_from_args",
 ]
 
 _CONTROL_OPTIONS = (
@@ -192,6 +194,11 @@ def add_trim_arguments(p: argparse.ArgumentParser) -> None:
         metavar="WX,WY,WZ",
         help="steady wind, NED (m/s)",
     )
+    add_wind_field_argument(
+        g,
+        "added to --wind; the trim is taken in it at north = east = 0 and --altitude, and must "
+        "be steady there (the wind it meets along its path constant)",
+    )
     g.add_argument(
         "--heading-deg",
         type=number,
@@ -278,6 +285,19 @@ def fuel_fractions_from_args(args: argparse.Namespace) -> list[float]:
     return args.fuel_fraction or [1.0]
 
 
+def wind_from_args(args: argparse.Namespace):
+    """The wind field of ``--wind-field`` plus the steady ``--wind`` (NED, m/s), or None without
+    ``--wind-field`` (the trims then take ``--wind`` alone, as their spec's steady wind)."""
+    if args.wind_field is None:
+        return None
+    if not any(args.wind):
+        return args.wind_field
+    from ..wind.fields import SumField
+    from ..wind.profiles import SteadyWind
+
+    return SumField([SteadyWind(args.wind), args.wind_field])
+
+
 def trims_from_args(args: argparse.Namespace):
     """Solve the request: ``(params, TrimSweep)``; points without a trim are reported on stderr."""
     from ..layout import system_layout
@@ -287,7 +307,10 @@ def trims_from_args(args: argparse.Namespace):
     params = params_from_args(args)
     spec = spec_from_args(args, system_layout(params))
     result = sweep(
-        spec, fuel_fractions_from_args(args), Trimmer(params, codegen=codegen_switch(args))
+        spec,
+        fuel_fractions_from_args(args),
+        Trimmer(params, codegen=codegen_switch(args)),
+        wind=wind_from_args(args),
     )
     for ff, message in result.failures:
         print(f"airship-casadi {args.command}: fuel fraction {ff:g}: {message}", file=sys.stderr)
