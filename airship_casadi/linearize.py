@@ -341,19 +341,20 @@ class Linearizer:
         U = self._rows(U, N, m.nu, "U")
         if X.shape[1] != m.nx:
             raise StateError(f"X must have {m.nx} columns {list(m.state_names)}, got {X.shape[1]}")
-        if self.field is not None:
-            if W is not None:
-                raise InputError("W: this Linearizer takes the wind from its field; pass t")
-            t = np.zeros(N) if t is None else self._vector(np.broadcast_to(t, N), N, "t")
-        for name, arr in (("X", X), ("U", U), ("t", np.zeros(0) if t is None else t)):
+        if t is not None and np.size(t) == 1:
+            t = np.full(N, float(np.ravel(t)[0]))
+        times = np.zeros(N) if t is None else self._vector(t, N, "t")
+        if self.field is not None and W is not None:
+            raise InputError("W: this Linearizer takes the wind from its field; pass t")
+        for name, arr in (("X", X), ("U", U), ("t", times)):
             if not np.all(np.isfinite(arr)):
                 raise (StateError if name == "X" else InputError)(f"{name} must be finite")
         if self._spatial:
-            xdot, A, B, E, W = self._evaluate_in_field(X, U, t)
+            xdot, A, B, E, W = self._evaluate_in_field(X, U, times)
             A, B, E = (a.reshape(N, m.nx, -1) for a in (A, B, E))
         else:
             if self.field is not None:  # position-independent: the plain route, W from it
-                W = evaluate_wind_input(m, self.field, X, t)
+                W = evaluate_wind_input(m, self.field, X, times)
             W = self._rows(np.zeros(m.nw) if W is None else W, N, m.nw, "W")
             if not np.all(np.isfinite(W)):
                 raise InputError("W must be finite")

@@ -133,16 +133,11 @@ def normal_model(params: AirshipParams | None = None) -> AirshipModel:
 
 
 def steady_start(
-    model: AirshipModel,
-    T_main: float = NORMAL_THRUST,
-    altitude: float = START_ALTITUDE,
-    wind=None,
+    model: AirshipModel, T_main: float = NORMAL_THRUST, altitude: float = START_ALTITUDE
 ) -> tuple[np.ndarray, np.ndarray]:
     """Start state and control for ``model``: the frozen-mass steady flight at ``T_main`` (N) with
     the airship's nominal masses (fuel per tank, air per ballonet; the AS500: a full tank), from
-    :class:`airship_casadi.trim.Trimmer`, placed at the origin at ``altitude`` (m); in the wind
-    field (or profile) ``wind`` there at 0 s when given (the trim must be steady in it:
-    :meth:`Trimmer.solve <airship_casadi.trim.Trimmer.solve>` raises ``InputError`` if not)."""
+    :class:`airship_casadi.trim.Trimmer`, placed at the origin at ``altitude`` (m)."""
     try:
         from ..trim import Trimmer, TrimSpec
     except ImportError as exc:
@@ -152,10 +147,8 @@ def steady_start(
         ) from exc
     lay, prm = model.layout, model.params
     nominal = dict(zip(lay.state.group("mass"), [*prm.nominal_fuel(), *prm.nominal_air()]))
-    spec = TrimSpec(
-        controls={"T_main": float(T_main)}, masses=nominal, altitude=float(altitude), layout=lay
-    )
-    res = Trimmer(model).solve(spec, wind=wind)
+    spec = TrimSpec(controls={"T_main": float(T_main)}, masses=nominal, layout=lay)
+    res = Trimmer(model).solve(spec)
     st = model.layout.state
     x0 = np.asarray(res.x, dtype=float).copy()
     x0[st.indices("x", "y")] = 0.0

@@ -91,7 +91,8 @@ _OWN = {
             default=None,
             metavar="SPEC",
             help=WIND_FIELD_HELP + "; previewed by the plan (gust: added to the gust), evaluated "
-            "at the airship's position; the start is the steady flight in it",
+            "at the airship's position; the start is the calm trim (the steady flight relative to "
+            "the air it meets at the start)",
         ),
     ),
     "--gust-start": (
@@ -349,7 +350,7 @@ def run(args: argparse.Namespace) -> int:
     if args.problem == "gust":
         gust = problems.fig7_gust(start=args.gust_start)
         wind = gust if field is None else gust + field
-    common["start"] = problems.steady_start(model, wind=None if field is None else wind)
+    common["start"] = problems.steady_start(model)
     if args.problem == "cruise":
         prob = problems.cruise(
             model,

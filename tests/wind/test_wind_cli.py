@@ -82,3 +82,105 @@ def test_help_lists_every_field_type_and_key():
         assert line, kind
         for key in required + optional:
             assert re.search(rf"\b{key}\b", line.group(1)), (kind, key)
+
+
+LEVEL = ["--airspeed", "12", "--flight-path-deg", "0", "--free", "T_main,delta_e"]
+
+
+def _run(capsys, *args):
+    assert main(list(args)) == 0
+    return capsys.readouterr().out
+
+
+def test_trim_and_modes_take_a_wind_field(capsys):
+    """``trim`` and ``modes`` in a uniform steady field print what they print with ``--wind``
+    (the same numbers); in a boundary layer the trim meets the layer's wind at --altitude."""
+    import json
+
+    steady = ("--wind-field", "steady(velocity=[3, 0, 0])")
+    for command in ("trim", "modes"):
+        args = (command, *LEVEL, "--json")
+        assert _run(capsys, *args, *steady) == _run(capsys, *args, "--wind", "3,0,0")
+    layered = json.loads(
+        _run(
+            capsys,
+            "trim",
+            *LEVEL,
+            "--altitude",
+            "40",
+            "--json",
+            "--wind-field",
+            "boundary_layer(speed=4)",
+        )
+    )[0]
+    wind = load_field("boundary_layer(speed=4)")([0.0, 0.0, -40.0], 0.0)[0]
+    calm = json.loads(_run(capsys, "trim", *LEVEL, "--altitude", "40", "--json"))[0]
+    assert wind[0] > 4.8 and layered["x"]["z"] == -40.0
+    assert layered["u"] != calm["u"]  # the trim is in the layer's wind
+
+
+def test_linearize_in_a_wind_field_has_the_gradient(tmp_path, capsys):
+    from airship_casadi.linearize import LinearModel
+
+    outs = []
+    for extra in (("--wind-field", "boundary_layer(speed=4)"), ("--wind", "4.876131944,0,0")):
+        out = tmp_path / f"lin{len(outs)}.npz"
+        _run(capsys, "linearize", *LEVEL, "--altitude", "40", *extra, "--out", str(out))
+        outs.append(LinearModel.load(out))
+    field, flat = outs
+    names = list(field.state_names)
+    coupling = field.A[0] - flat.A[0]
+    assert abs(coupling[names.index("x"), names.index("z")]) > 1e-3  # dW/dz enters A
+
+
+@pytest.mark.parametrize("command", ["trim", "linearize", "modes", "ocp"])
+def test_bad_field_specifications_are_one_line_errors_everywhere(tmp_path, capsys, command):
+    args = [command] + (["cruise"] if command == "ocp" else [])
+    args += ["--wind-field", "boundary_layer(sped=4)"]
+    if command == "linearize":
+        args += ["--out", str(tmp_path / "x.npz")]
+    with pytest.raises(SystemExit) as exit_:
+        main(args)
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "--wind-field" in err and "boundary_layer" in err
+    assert "unknown key(s) ['sped']" in err
+
+
+def test_a_trim_not_steady_in_the_field_is_a_one_line_error(capsys):
+    """The steady state at 20 N climbs: in a boundary layer the wind it meets changes."""
+    assert main(["trim", "--T-main", "20", "--wind-field", "boundary_layer(speed=4)"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "not a steady state in this wind field" in err
+
+
+def test_ocp_climb_refuses_a_wind_field(capsys):
+    with pytest.raises(SystemExit):
+        main(["ocp", "climb", "--wind-field", "boundary_layer(speed=4)"])
+    assert "--wind-field is an option of 'ocp cruise' or 'ocp gust'" in capsys.readouterr().err
+
+
+def test_ocp_cruise_through_a_wind_field(tmp_path, capsys):
+    """``ocp cruise --wind-field``: planned through a shear, the replay in the same field holds
+    the bands."""
+    import json
+
+    out = tmp_path / "plan"
+    field = "linear_shear(gradient=[[1e-4, 0, 0], [0, 0, 0], [0, 0, 0]])"
+    text = _run(
+        capsys,
+        "ocp",
+        "cruise",
+        "--horizon",
+        "500",
+        "--intervals",
+        "10",
+        "--wind-field",
+        field,
+        "--out",
+        str(out),
+        "--no-plots",
+    )
+    assert "bands held" in text
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["replay_check"]["bands_held"]

@@ -100,3 +100,37 @@ def test_state_matrix_includes_the_field_gradient(trimmers, hull_gradient):
     np.testing.assert_allclose(
         uniform.A[0], Linearizer(model).at(x, u, uniform.w0[0]).A[0], atol=1e-12
     )
+
+
+def test_the_plain_api_takes_a_field_and_a_uniform_one_is_the_plain_route(trimmers):
+    """Trimmer.solve, sweep and Linearizer take the wind as a field; in a uniform steady field
+    the trims, their linearisations and modes equal (every bit) the plain ones in its wind."""
+    from airship_casadi.modes import mode_table
+    from airship_casadi.trim.sweep import sweep
+
+    plain, _ = trimmers
+    W = (3.0, 0.0, -0.5)
+    calm_spec = TrimSpec(**{**LEVEL.__dict__, "wind": W})
+    steady = SteadyWind(list(W))
+    a, b = plain.solve(calm_spec), plain.solve(LEVEL, wind=steady)
+    assert np.array_equal(a.x, b.x) and np.array_equal(a.u, b.u) and b.spec.wind == W
+    fractions = [1.0, 0.5]
+    swept = [sweep(calm_spec, fractions, plain), sweep(LEVEL, fractions, plain, wind=steady)]
+    model = AirshipModel(P)
+    lms = [
+        linearize_trims(swept[0].results, Linearizer(model)),
+        linearize_trims(swept[1].results, Linearizer(model, wind=steady)),
+    ]
+    for key in ("A", "B", "E", "w0", "xdot0"):
+        assert np.array_equal(getattr(lms[0], key), getattr(lms[1], key)), key
+    drop = ("position", "heading", "fuel")
+    assert mode_table(lms[0].reduce(drop)) == mode_table(lms[1].reduce(drop))
+    # a field that varies in space: the trim is the field's at the point, A has its gradient
+    layered = plain.solve(LEVEL, wind=LAYER, north=100.0)
+    assert layered.x[model.index("x")] == 100.0
+    assert layered.spec.wind == pytest.approx(tuple(LAYER([100.0, 0.0, -30.0], 0.0)[0]))
+    lm = Linearizer(model, wind=LAYER).at(layered.x, layered.u)
+    flat = Linearizer(model).at(layered.x, layered.u, lm.w0[0])
+    assert abs(lm.A[0, model.index("x"), model.index("z")] - flat.A[0, 0, 2]) > 1e-3
+    with pytest.raises(InputError, match="W: this Linearizer takes the wind from its field"):
+        Linearizer(model, wind=LAYER).at(layered.x, layered.u, lm.w0[0])
