@@ -482,9 +482,9 @@ class Trimmer:
 
         ``wind``: None (the spec's own steady ``wind`` and ``wind_gradient``), or a wind field
         or time profile (anything :func:`~airship_casadi.wind.fields.as_field` takes), taken at
-        the point ``(north, east, -spec.altitude)`` (NED, m) and time ``t`` (s): its wind and
-        gradient there replace the spec's, the result's state is at that point and its ``spec``
-        holds them (module docstring, "In a wind field").
+        the trim point (``north``, ``east`` in m, NED, and ``-spec.altitude``) at the time ``t``
+        (s): its wind and gradient there replace the spec's, the result's state is at that point
+        and its ``spec`` holds them (module docstring, "In a wind field").
 
         Raises ``SolverError`` if no trim satisfies the equations within the bounds (the message
         names the bounds or equations that cannot be met and, where the control bounds are the

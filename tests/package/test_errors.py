@@ -74,7 +74,6 @@ ALLOWED: dict[str, tuple[str, tuple[str, ...]]] = {
             "airship_casadi.batch:BatchEvaluator.__init__",
             "airship_casadi.codegen:*",
             "airship_casadi.control.compare:_json",
-            "airship_casadi.field_trim:FieldLinearizer.__init__",
             "airship_casadi.linearize:Linearizer.__init__",
             "airship_casadi.model:AirshipModel.__init__",
             "airship_casadi.parallel:run_scenarios",

@@ -101,22 +101,16 @@ def test_trim_and_modes_take_a_wind_field(capsys):
     for command in ("trim", "modes"):
         args = (command, *LEVEL, "--json")
         assert _run(capsys, *args, *steady) == _run(capsys, *args, "--wind", "3,0,0")
-    layered = json.loads(
-        _run(
-            capsys,
-            "trim",
-            *LEVEL,
-            "--altitude",
-            "40",
-            "--json",
-            "--wind-field",
-            "boundary_layer(speed=4)",
-        )
-    )[0]
-    wind = load_field("boundary_layer(speed=4)")([0.0, 0.0, -40.0], 0.0)[0]
-    calm = json.loads(_run(capsys, "trim", *LEVEL, "--altitude", "40", "--json"))[0]
-    assert wind[0] > 4.8 and layered["x"]["z"] == -40.0
-    assert layered["u"] != calm["u"]  # the trim is in the layer's wind
+    # in a boundary layer: the trim in the layer's wind at --altitude, as --wind gives it
+    layer = "boundary_layer(speed=4)"
+    north, east, down = load_field(layer)([0.0, 0.0, -40.0], 0.0)[0]
+    assert north > 4.8 and east == down == 0.0
+    layered = _run(capsys, "trim", *LEVEL, "--altitude", "40", "--json", "--wind-field", layer)
+    given = _run(
+        capsys, "trim", *LEVEL, "--altitude", "40", "--json", "--wind", f"{float(north)!r},0,0"
+    )
+    assert layered == given
+    assert json.loads(layered)[0]["x"]["z"] == -40.0
 
 
 def test_linearize_in_a_wind_field_has_the_gradient(tmp_path, capsys):
