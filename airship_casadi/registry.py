@@ -16,6 +16,11 @@ registries load the plug-ins once, on their first lookup:
   :data:`os.pathsep`), which child processes inherit (the study workers see the same plug-ins);
 * the files given to :func:`load_plugin` (the command line's ``--plugin FILE``).
 
+A plug-in file is imported as the module ``airship_casadi_plugin_<stem>``, the same name in every
+process, so the objects it defines pickle by reference: a worker process (a spawned one, a Dask
+worker) that unpickles one imports that module from the files of :data:`PLUGIN_VARIABLE` (a
+finder on :data:`sys.meta_path` knows them), and fork-started workers have it already.
+
 Examples
 --------
 >>> from airship_casadi.registry import Registry
@@ -36,6 +41,7 @@ airship_casadi.errors.InputError: shape must be one of ['square'], got 'circle'
 from __future__ import annotations
 
 import importlib
+import importlib.abc
 import importlib.util
 import os
 import sys
@@ -59,6 +65,8 @@ ENTRY_POINT_GROUP = "airship_casadi.plugins"
 #: The environment variable naming plug-in files (separated by ``os.pathsep``).
 PLUGIN_VARIABLE = "AIRSHIP_CASADI_PLUGINS"
 
+#: The prefix of the module names of plug-in files.
+_PREFIX = "airship_casadi_plugin_"
 _loaded = False  # the entry points and the variable's files are loaded once per process
 _files: dict[Path, str] = {}  # plug-in file -> its module name
 
@@ -170,6 +178,15 @@ class Registry:
         return f"Registry({self.kind!r}, names={list(self._entries)})"
 
 
+def _module_name(file: Path) -> str:
+    return _PREFIX + "".join(c if c.isalnum() else "_" for c in file.stem)
+
+
+def _variable_files() -> list[Path]:
+    items = os.environ.get(PLUGIN_VARIABLE, "").split(os.pathsep)
+    return [Path(item.strip()).expanduser().resolve() for item in items if item.strip()]
+
+
 def load_plugin(path: str | os.PathLike) -> str:
     """Import the plug-in file ``path`` (once per process) and return its module name.
 
@@ -180,14 +197,24 @@ def load_plugin(path: str | os.PathLike) -> str:
     Raises
     ------
     InputError
-        If the file does not exist or is not a ``.py`` file.
+        If the file does not exist or is not a ``.py`` file, or another plug-in file of the same
+        module name is loaded.
     """
     file = Path(path).expanduser().resolve()
     if file in _files:
         return _files[file]
     if file.suffix != ".py" or not file.is_file():
         raise InputError(f"plugin must be an existing .py file, got {str(path)!r}")
-    name = "airship_casadi_plugin_" + "".join(c if c.isalnum() else "_" for c in file.stem)
+    name = _module_name(file)
+    loaded = sys.modules.get(name)
+    if loaded is not None:  # imported already, by the finder while unpickling
+        if Path(getattr(loaded, "__file__", "")).resolve() != file:
+            raise InputError(
+                f"plugin {str(path)!r}: the plug-in {loaded.__file__!r} has its module name "
+                f"{name!r}; rename one of the files"
+            )
+        _files[file] = name
+        return name
     spec = importlib.util.spec_from_file_location(name, file)
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
@@ -212,6 +239,22 @@ def load_plugins(*, entry_points: Callable[..., Any] | None = None) -> None:
         from importlib.metadata import entry_points
     for point in entry_points(group=ENTRY_POINT_GROUP):
         point.load()
-    for item in os.environ.get(PLUGIN_VARIABLE, "").split(os.pathsep):
-        if item.strip():
-            load_plugin(item.strip())
+    for file in _variable_files():
+        load_plugin(file)
+
+
+class _PluginFinder(importlib.abc.MetaPathFinder):
+    """Finds ``airship_casadi_plugin_<stem>`` among the files of :data:`PLUGIN_VARIABLE` (a
+    worker unpickling a plug-in's object imports its module by that name)."""
+
+    def find_spec(self, name, path=None, target=None):
+        if not name.startswith(_PREFIX):
+            return None
+        for file in _variable_files():
+            if _module_name(file) == name and file.is_file():
+                return importlib.util.spec_from_file_location(name, file)
+        return None
+
+
+if not any(isinstance(f, _PluginFinder) for f in sys.meta_path):
+    sys.meta_path.append(_PluginFinder())

@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 
+from ..ocp.transcription import TRANSCRIPTIONS
 from . import SUBCOMMANDS
 from .options import (
     add_codegen_argument,
@@ -113,7 +115,18 @@ _HORIZON = {
     "gust": dict(default=120.0, help="horizon (s), default 120"),
     "mass-trim": dict(default=5000.0, help="horizon (s), default 5000"),
 }
-_COLLOCATION_OPTIONS = ("degree", "scheme", "subintervals", "refine")
+#: The options of some transcriptions that have a flag of their own (collocation's): the others
+#: are given as ``--transcription-option KEY=VALUE``.
+_TRANSCRIPTION_FLAGS = ("degree", "scheme", "subintervals", "refine")
+
+
+def _key_value(text: str) -> tuple[str, str]:
+    """``KEY=VALUE`` as ``(key, value text)``; the value is read as TOML when the option is
+    used."""
+    key, sep, value = text.partition("=")
+    if not sep or not key.strip().isidentifier() or not value.strip():
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {text!r}")
+    return key.strip(), value.strip()
 
 
 class _Refused(argparse.Action):
@@ -157,10 +170,21 @@ def _common(p: argparse.ArgumentParser, suppress: bool) -> None:
     add("--effort-weight", type=positive, default=None, help="weight of the control-effort terms")
     add(
         "--transcription",
-        choices=("shooting", "collocation"),
+        choices=TRANSCRIPTIONS.names(),
         default=None,
-        help="multiple shooting (RK4 steps <= 1 s; gust 0.5 s) or direct collocation; default: "
-        "the problem's, the fastest at quality parity (collocation, see docs/ocp.md)",
+        help="how the dynamics are enforced, one of: "
+        + ", ".join(f"{n} ({h})" for n, h in TRANSCRIPTIONS.items()).replace("%", "%%")
+        + "; shooting takes RK4 steps <= 1 s (gust 0.5 s); default: the problem's, the fastest "
+        "at quality parity (collocation, see docs/ocp.md)",
+    )
+    add(
+        "--transcription-option",
+        action="append",
+        type=_key_value,
+        default=None,
+        metavar="KEY=VALUE",
+        help='a keyword option of the transcription (VALUE in TOML: 3, 0.5, "radau", '
+        "{rk4_max_step = 0.5}); repeatable",
     )
     add(
         "--degree",
@@ -253,25 +277,45 @@ def register(sub) -> None:
 
 
 def _transcription(args, default):
-    """The transcription the options select (``None``: the problem's default)."""
+    """The transcription the options select (``None``: the problem's default ``default``).
+
+    A transcription the problem has a setting of (its default, its shooting reference) starts
+    from that setting, with the options given replacing its fields; any other is built from
+    the registry with the options given."""
     import dataclasses
 
-    from ..cases.problems import SHOOTING
-    from ..errors import ParameterError
-    from ..ocp import Collocation
+    if sys.version_info >= (3, 11):
+        import tomllib
+    else:  # pragma: no cover - exercised on Python 3.10 only
+        import tomli as tomllib
 
-    given = {k: getattr(args, k) for k in _COLLOCATION_OPTIONS if getattr(args, k) is not None}
-    if args.transcription == "shooting":
-        if given:
-            flags = ", ".join(f"--{k}" for k in given)
-            raise ParameterError(f"{flags}: options of --transcription collocation, not shooting")
-        return SHOOTING[args.problem]
-    if args.transcription is None and not given:
+    from ..cases.problems import SHOOTING
+    from ..errors import InputError
+    from ..ocp.transcription import make_transcription, transcription_options
+
+    given = {k: getattr(args, k) for k in _TRANSCRIPTION_FLAGS if getattr(args, k) is not None}
+    for key, text in args.transcription_option or ():
+        try:
+            given[key] = tomllib.loads(f"value = {text}")["value"]
+        except tomllib.TOMLDecodeError:
+            raise InputError(
+                f'--transcription-option {key}: the value must be TOML (3, 0.5, "radau", '
+                f"{{rk4_max_step = 0.5}}), got {text!r}"
+            ) from None
+    name = args.transcription or (default.name if given else None)
+    if name is None:
         return None
-    base = default if isinstance(default, Collocation) else Collocation()
+    known = transcription_options(name)
+    unknown = [k for k in given if k not in known]
+    if unknown:
+        flags = ", ".join(f"--{k}" if k in _TRANSCRIPTION_FLAGS else k for k in unknown)
+        raise InputError(f"{flags}: not an option of --transcription {name} (its: {list(known)})")
+    setting = {t.name: t for t in (SHOOTING[args.problem], default)}.get(name)
+    if setting is None or type(setting) is not TRANSCRIPTIONS.get(name):
+        return make_transcription(name, **given)
     if given.get("scheme") == "legendre" and "refine" not in given:
         given["refine"] = 0  # the correction needs Radau
-    return dataclasses.replace(base, **given)
+    return dataclasses.replace(setting, **given)
 
 
 def _si_to_cli(values: dict) -> dict:

@@ -17,14 +17,10 @@ The problem says *what*, a transcription says *how*, the solver holds the NLP bu
 
 The named problems (``cruise``, ``climb``, ``gust``, ``mass-trim``) are cases built on this
 package: :mod:`airship_casadi.cases.problems`.
-"""
 
-from .collocation import Collocation
-from .multiple_shooting import IntervalIntegrator, MultipleShooting
-from .problem import FREE_CONTROL_CHOICES, OptimalControlProblem
-from .result import Plan, SolveStats
-from .solver import OcpSolver
-from .transcription import TRANSCRIPTIONS, Transcription
+The names below are loaded from their modules on first use, so that importing
+:mod:`.transcription` (the registry the command line lists) does not import CasADi.
+"""
 
 __all__ = [
     "OptimalControlProblem",
@@ -37,4 +33,35 @@ __all__ = [
     "SolveStats",
     "FREE_CONTROL_CHOICES",
     "TRANSCRIPTIONS",
+    "make_transcription",
 ]
+
+#: Where each public name is defined (imported on first use).
+_WHERE = {
+    "OptimalControlProblem": "problem",
+    "OcpSolver": "solver",
+    "Transcription": "transcription",
+    "MultipleShooting": "multiple_shooting",
+    "Collocation": "collocation",
+    "IntervalIntegrator": "multiple_shooting",
+    "Plan": "result",
+    "SolveStats": "result",
+    "FREE_CONTROL_CHOICES": "problem",
+    "TRANSCRIPTIONS": "transcription",
+    "make_transcription": "transcription",
+}
+
+
+def __getattr__(name: str):
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value  # found once
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

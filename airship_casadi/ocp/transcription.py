@@ -2,7 +2,7 @@
 
 The problem (:class:`~airship_casadi.ocp.problem.OptimalControlProblem`) says *what*: controls,
 bounds, rate limits, path and terminal constraints, objective terms. A transcription says *how*
-the dynamics between the N+1 nodes are enforced. Two are implemented, one module each:
+the dynamics between the N+1 nodes are enforced. Two are built in, one module each:
 
 * :class:`~airship_casadi.ocp.multiple_shooting.MultipleShooting` — an integrator (RK4 sub-steps
   or CVODES) from node to node;
@@ -18,20 +18,106 @@ controls, identically for every transcription.
 An :class:`Intervals` is a transcription applied to one problem: the SX Function of one interval
 (scaled node state, controls and internal states in; scaled end state and the transcription's own
 residuals out), mapped over the N intervals.
+
+**The registry.** :data:`TRANSCRIPTIONS` holds the transcriptions by name (the command line's
+``--transcription`` choices): each entry is a class (or factory) that builds the transcription from
+keyword options, :func:`make_transcription` builds one by name. A plug-in adds its own
+(:mod:`airship_casadi.registry`)::
+
+    from airship_casadi.ocp.transcription import TRANSCRIPTIONS
+
+    TRANSCRIPTIONS.register("euler", EulerShooting, help="explicit Euler multiple shooting")
+
+Listing the names imports no transcription module (nor CasADi): the built-ins are registered by
+their paths.
+
+Examples
+--------
+>>> TRANSCRIPTIONS.names()[:2]
+('shooting', 'collocation')
+>>> make_transcription("collocation", degree=2).describe()
+'collocation, Radau IIA degree 2, 1 sub-interval per control interval'
+>>> make_transcription("shooting", degree=2)  # doctest: +ELLIPSIS
+Traceback (most recent call last):
+...
+airship_casadi.errors.InputError: transcription 'shooting' has no option 'degree'; its options ...
 """
 
 from __future__ import annotations
 
+import inspect
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
-import casadi as ca
-import numpy as np
+from ..errors import InputError
+from ..registry import Registry
 
-__all__ = ["Transcription", "Intervals", "TRANSCRIPTIONS"]
+if TYPE_CHECKING:
+    import casadi as ca
+    import numpy as np
 
-#: Names of the transcriptions (``--transcription`` on the command line).
-TRANSCRIPTIONS: tuple[str, ...] = ("shooting", "collocation")
+__all__ = [
+    "Transcription",
+    "Intervals",
+    "TRANSCRIPTIONS",
+    "make_transcription",
+    "transcription_options",
+]
+
+#: The transcriptions by name (``--transcription`` on the command line): classes or factories
+#: that build a :class:`Transcription` from keyword options.
+TRANSCRIPTIONS = Registry("transcription")
+TRANSCRIPTIONS.register_lazy(
+    "shooting",
+    "airship_casadi.ocp.multiple_shooting:MultipleShooting",
+    help="direct multiple shooting: RK4 steps (or CVODES) from node to node",
+)
+TRANSCRIPTIONS.register_lazy(
+    "collocation",
+    "airship_casadi.ocp.collocation:Collocation",
+    help="direct collocation: Radau IIA or Gauss-Legendre polynomials on sub-intervals",
+)
+
+
+def transcription_options(name: str) -> tuple[str, ...]:
+    """The keyword options the transcription ``name`` takes (its builder's keyword
+    parameters).
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`TRANSCRIPTIONS`.
+
+    Returns
+    -------
+    tuple of str
+    """
+    kinds = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+    parameters = inspect.signature(TRANSCRIPTIONS.get(name)).parameters.values()
+    return tuple(p.name for p in parameters if p.kind in kinds)
+
+
+def make_transcription(name: str, **options: Any) -> Transcription:
+    """The transcription ``name`` (one of :data:`TRANSCRIPTIONS`) built with the keyword
+    ``options``.
+
+    Raises
+    ------
+    InputError
+        If ``name`` is not registered, or it takes no option of that name (the message lists
+        its options).
+    """
+    known = transcription_options(name)
+    unknown = [key for key in options if key not in known]
+    if unknown:
+        raise InputError(
+            f"transcription {name!r} has no option {unknown[0]!r}; its options are {list(known)}"
+        )
+    made = TRANSCRIPTIONS.get(name)(**options)
+    if not isinstance(made, Transcription):
+        raise InputError(f"transcription {name!r} built {made!r}, not a Transcription")
+    return made
 
 
 class Transcription(ABC):
@@ -41,7 +127,7 @@ class Transcription(ABC):
     :class:`~airship_casadi.ocp.collocation.Collocation`.
     """
 
-    #: Short name (one of :data:`TRANSCRIPTIONS`).
+    #: Short name (its name in :data:`TRANSCRIPTIONS`).
     name: str = ""
 
     @abstractmethod

@@ -38,7 +38,7 @@ from .profiles import (
     as_wind,
     dryden_psd,
 )
-from .spec import FIELD_TYPES, field_from_parts, load_field, parse_field
+from .spec import FIELD_TYPES, FieldType, field_from_parts, load_field, parse_field
 
 __all__ = [
     "WindProfile",
@@ -65,6 +65,7 @@ __all__ = [
     "BOUNDARY_LAWS",
     "HullGradient",
     "FIELD_TYPES",
+    "FieldType",
     "field_from_parts",
     "parse_field",
     "load_field",

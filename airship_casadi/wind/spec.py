@@ -1,8 +1,9 @@
 """Wind fields from a written specification: a small TOML file or an inline form (the command
 line's ``--wind-field``; the forms are documented in ``docs/wind.md``).
 
-A specification is a sum of *parts*, each of a type (:data:`FIELD_TYPES`) with its keys; angles
-are given in degrees (keys ending in ``_deg``), everything else in SI units, NED.
+A specification is a sum of *parts*, each of a type (:data:`FIELD_TYPES`, a registry that
+plug-ins add types to: :class:`FieldType`) with its keys; angles are given in degrees (keys
+ending in ``_deg``), everything else in SI units, NED.
 
 **TOML file** — one ``[[field]]`` table per part::
 
@@ -33,10 +34,12 @@ from __future__ import annotations
 import math
 import re
 import sys
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 from ..errors import ParameterError
+from ..registry import Registry
 from ..validation import read_toml
 from .fields import (
     BoundaryLayer,
@@ -55,43 +58,101 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
-__all__ = ["FIELD_TYPES", "field_from_parts", "parse_field", "load_field"]
+__all__ = ["FIELD_TYPES", "FieldType", "field_from_parts", "parse_field", "load_field"]
+
+
+class FieldType(NamedTuple):
+    """A type of wind-field part: how the parser builds it from its keys.
+
+    Parameters
+    ----------
+    build : callable
+        Builds the part (a :class:`~airship_casadi.wind.fields.WindField`) from the keys as
+        keyword arguments; keys ending in ``_deg`` are angles in degrees, passed in radians
+        without the suffix.
+    required : tuple of str
+        The keys a part must give.
+    optional : tuple of str
+        The keys it may give.
+    integers : tuple of str
+        Keys whose values are integers (the others are numbers or lists of numbers).
+    texts : tuple of str
+        Keys whose values are strings.
+    """
+
+    build: Callable[..., WindField]
+    required: tuple[str, ...] = ()
+    optional: tuple[str, ...] = ()
+    integers: tuple[str, ...] = ()
+    texts: tuple[str, ...] = ()
 
 
 def _uniform(profile):
     return lambda **kw: UniformWind(profile(**kw))
 
 
-#: Part type -> (builder, required keys, optional keys). Keys ending in ``_deg`` are angles in
-#: degrees, passed to the builder in radians without the suffix.
-FIELD_TYPES: dict[str, tuple[Any, tuple[str, ...], tuple[str, ...]]] = {
-    "steady": (_uniform(SteadyWind), ("velocity",), ()),
-    "gust": (_uniform(OneMinusCosineGust), ("amplitude", "start", "length"), ()),
-    "step": (_uniform(StepWind), ("change", "time"), ("rise_time",)),
-    "ramp": (_uniform(RampWind), ("change", "start", "end"), ()),
-    "dryden": (
-        _uniform(DrydenTurbulence),
-        ("sigma", "length", "airspeed"),
-        ("seed", "n_modes"),
+#: The types of wind-field parts by name (:class:`FieldType` entries): the ``type`` of a
+#: ``[[field]]`` table, the ``TYPE`` of the inline form. A plug-in registers its own with
+#: ``FIELD_TYPES.register("name", FieldType(build, required, optional), help="...")``.
+FIELD_TYPES = Registry("wind field type")
+for _name, _type, _help in (
+    ("steady", FieldType(_uniform(SteadyWind), ("velocity",)), "steady uniform wind"),
+    (
+        "gust",
+        FieldType(_uniform(OneMinusCosineGust), ("amplitude", "start", "length")),
+        "uniform 1-cosine gust",
     ),
-    "boundary_layer": (
-        BoundaryLayer,
-        ("speed",),
-        ("height", "direction_deg", "law", "exponent", "roughness", "floor"),
+    (
+        "step",
+        FieldType(_uniform(StepWind), ("change", "time"), ("rise_time",)),
+        "uniform step of the wind",
     ),
-    "linear_shear": (LinearShear, ("gradient",), ("velocity", "origin")),
-    "shear_line": (
-        ShearLine,
-        ("before", "after"),
-        ("normal_deg", "offset", "width", "speed"),
+    ("ramp", FieldType(_uniform(RampWind), ("change", "start", "end")), "uniform wind ramp"),
+    (
+        "dryden",
+        FieldType(
+            _uniform(DrydenTurbulence),
+            ("sigma", "length", "airspeed"),
+            ("seed", "n_modes"),
+            integers=("seed", "n_modes"),
+        ),
+        "uniform Dryden turbulence (frozen field flown through)",
     ),
-    "downburst": (
-        Downburst,
-        (),
-        ("center", "radius", "core_speed", "outflow_depth", "ground_layer"),
+    (
+        "boundary_layer",
+        FieldType(
+            BoundaryLayer,
+            ("speed",),
+            ("height", "direction_deg", "law", "exponent", "roughness", "floor"),
+            texts=("law",),
+        ),
+        "wind speed growing with height above the ground (power or log law)",
     ),
-    "thermal": (ThermalColumn, (), ("center", "radius", "updraft")),
-}
+    (
+        "linear_shear",
+        FieldType(LinearShear, ("gradient",), ("velocity", "origin")),
+        "wind changing linearly with position",
+    ),
+    (
+        "shear_line",
+        FieldType(ShearLine, ("before", "after"), ("normal_deg", "offset", "width", "speed")),
+        "a front: one wind before a line, another after it",
+    ),
+    (
+        "downburst",
+        FieldType(
+            Downburst, (), ("center", "radius", "core_speed", "outflow_depth", "ground_layer")
+        ),
+        "a downburst: a column of sinking air spreading out near the ground",
+    ),
+    (
+        "thermal",
+        FieldType(ThermalColumn, (), ("center", "radius", "updraft")),
+        "a thermal: a column of rising air",
+    ),
+):
+    FIELD_TYPES.register(_name, _type, help=_help)
+del _name, _type, _help
 
 
 def _number_like(value) -> bool:
@@ -112,22 +173,24 @@ def _part(i: int, table: Any) -> WindField:
             f"{where}: key 'type' must be one of {sorted(FIELD_TYPES)}, got {kind!r}"
         )
     where = f"{where} ({kind})"
-    build, required, optional = FIELD_TYPES[kind]
+    part = FIELD_TYPES.get(kind)
     keys = {k: v for k, v in table.items() if k != "type"}
-    unknown = sorted(set(keys) - set(required) - set(optional))
+    unknown = sorted(set(keys) - set(part.required) - set(part.optional))
     if unknown:
         raise ParameterError(
-            f"{where}: unknown key(s) {unknown}; keys are {list(required + optional)}"
+            f"{where}: unknown key(s) {unknown}; keys are {list(part.required + part.optional)}"
         )
-    missing = [k for k in required if k not in keys]
+    missing = [k for k in part.required if k not in keys]
     if missing:
         raise ParameterError(f"{where}: missing key(s) {missing}")
     args = {}
     for key, value in keys.items():
-        if key == "law":
+        if key in part.texts:
+            if not isinstance(value, str):
+                raise ParameterError(f"{where}: key {key!r} must be a string, got {value!r}")
             args[key] = value
             continue
-        if key in ("seed", "n_modes"):
+        if key in part.integers:
             if isinstance(value, bool) or not isinstance(value, int):
                 raise ParameterError(f"{where}: key {key!r} must be an integer, got {value!r}")
         elif not _number_like(value):
@@ -137,7 +200,7 @@ def _part(i: int, table: Any) -> WindField:
         else:
             args[key] = value
     try:
-        return build(**args)
+        return part.build(**args)
     except ParameterError as exc:
         raise ParameterError(f"{where}: {exc}") from None
 

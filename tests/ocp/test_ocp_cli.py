@@ -29,7 +29,10 @@ ROOT = Path(__file__).resolve().parents[2]
         ),
         (["ocp", "climb", "--gust-start", "3"], "--gust-start is an option of 'ocp gust'"),
         (["ocp", "cruise", "--no-such-option"], "unrecognized arguments: --no-such-option"),
-        (["ocp", "cruise", "--transcription", "shooting", "--degree", "2"], "not shooting"),
+        (
+            ["ocp", "cruise", "--transcription", "shooting", "--degree", "2"],
+            "--degree: not an option of --transcription shooting",
+        ),
         (["ocp", "cruise", "--transcription", "spline"], "invalid choice"),
     ],
 )

@@ -77,7 +77,8 @@ def test_help_lists_every_field_type_and_key():
         check=True,
     ).stdout
     block = text[text.index("Types and keys") :]
-    for kind, (_, required, optional) in FIELD_TYPES.items():
+    for kind in FIELD_TYPES:
+        required, optional = FIELD_TYPES.get(kind).required, FIELD_TYPES.get(kind).optional
         line = re.search(rf"^  {kind} +(.*(?:\n {{18}}.*)*)", block, re.M)
         assert line, kind
         for key in required + optional:
