@@ -1,29 +1,24 @@
 """Parameter studies: many cases of one job over a grid or a seeded random sample, on local
 processes or a Dask cluster, into one tidy table.
 
-A study is a spec (:mod:`.spec`: a TOML file, or the same as a dict) naming a job (:mod:`.jobs`:
-``modes`` — trim and modes, ``scenario`` — a scenario's metrics, ``ocp`` — an optimal-control
-plan, ``closed_loop`` — a controller flying the cruise), the base airship and the axes;
+A study is a spec (:mod:`.spec`: a TOML file, or the same as a dict) naming a job (the registry
+:mod:`.jobs`; the package's cases register ``modes`` — trim and modes, ``scenario`` — a
+scenario's metrics, ``ocp`` — an optimal-control plan, ``closed_loop`` — a controller flying the
+cruise: :mod:`airship_casadi.cases.jobs`), the base airship and the axes;
 :func:`run_study` runs it (:mod:`.run`) on an executor (:mod:`.executors`) into a folder holding
 the table (:mod:`.table`). The command line is ``airship-casadi study SPEC.toml --out DIR``;
-``docs/studies.md`` is the guide.
+``docs/studies.md`` is the guide. The names below are loaded from their modules on first use
+(registering a job imports nothing heavy).
 
 Examples
 --------
+>>> from airship_casadi.studies import StudySpec
 >>> spec = StudySpec.from_dict(
 ...     {"job": "modes", "grid": {"tank.x": [0.95, -0.95], "fuel_fraction": [1.0, 0.5, 0.0]}}
 ... )
 >>> spec.n_cases, spec.plot["value"]
 (6, 'pitch_pendulum.damping')
 """
-
-from .executors import StudyExecutor, study_executor
-from .fields import Field
-from .job import Job
-from .jobs import JOBS, get_job, register_job
-from .run import StudyResult, run_study
-from .spec import StudySpec, load_spec
-from .table import read_table
 
 __all__ = [
     "StudySpec",
@@ -39,3 +34,34 @@ __all__ = [
     "get_job",
     "register_job",
 ]
+
+#: Where each public name is defined (imported on first use).
+_WHERE = {
+    "StudySpec": "spec",
+    "load_spec": "spec",
+    "run_study": "run",
+    "StudyResult": "run",
+    "study_executor": "executors",
+    "StudyExecutor": "executors",
+    "read_table": "table",
+    "Job": "job",
+    "Field": "fields",
+    "JOBS": "jobs",
+    "get_job": "jobs",
+    "register_job": "jobs",
+}
+
+
+def __getattr__(name: str):
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value  # found once
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

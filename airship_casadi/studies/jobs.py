@@ -1,11 +1,11 @@
 """The registry of study jobs, and what a worker runs: :func:`run_chunk`.
 
-:data:`JOBS` maps a job's name to its :class:`~airship_casadi.studies.job.Job`. Built in:
-``modes`` (trim + modes, :mod:`.job_modes`), ``scenario`` (a scenario's metrics,
-:mod:`.job_scenario`), ``ocp`` (an optimal-control plan and its replay, :mod:`.job_ocp`) and
-``closed_loop`` (a controller flying the cruise task, :mod:`.job_closed_loop`).
-A new job is one module with a :class:`Job` subclass and one entry in :data:`JOBS` (or a
-:func:`register_job` call in the user's own code).
+:data:`JOBS` (a :class:`~airship_casadi.registry.Registry`) maps a job's name to its
+:class:`~airship_casadi.studies.job.Job` instance. This package has none of its own: the
+package's cases register theirs (``modes``, ``scenario``, ``ocp``, ``closed_loop``:
+:mod:`airship_casadi.cases.jobs`), and a plug-in adds its own the same way, with
+:func:`register_job` or ``JOBS.register(name, job, help=...)`` (:mod:`airship_casadi.registry`).
+A new job is one file: a :class:`Job` subclass and its registration.
 
 **What a worker is sent.** A :class:`Chunk` is plain data: the job (a small picklable object),
 its settings, the base parameter set as a dict, the codegen switch and a few cases that share one
@@ -25,16 +25,14 @@ import socket
 import time
 from collections import OrderedDict
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..errors import InputError
 from ..parallel import interrupted
-from .fields import with_parameters
-from .job import Job
-from .job_closed_loop import ClosedLoop
-from .job_modes import TrimModes
-from .job_ocp import OcpPlans
-from .job_scenario import ScenarioMetrics
+from ..registry import Registry
+
+if TYPE_CHECKING:
+    from .job import Job
 
 __all__ = [
     "JOBS",
@@ -47,30 +45,39 @@ __all__ = [
     "clear_prepared",
 ]
 
-#: The jobs by name.
-JOBS: dict[str, Job] = {
-    job.name: job for job in (TrimModes(), ScenarioMetrics(), OcpPlans(), ClosedLoop())
-}
+#: The study jobs by name: :class:`Job` instances, or ``"module:attribute"`` paths of a
+#: :class:`Job` subclass (imported and instantiated on first use by :func:`get_job`). Importing this module imports neither CasADi nor NumPy, so that a
+#: plug-in registers its jobs cheaply.
+JOBS = Registry("study job")
 #: How many prepared airships a worker keeps (least recently used dropped first).
 PREPARED_CACHE = 8
 
 _prepared: OrderedDict[str, Any] = OrderedDict()
 
 
-def register_job(job: Job) -> None:
-    """Add ``job`` (a :class:`Job` instance with a new ``name``) to :data:`JOBS`. Workers get the
-    job object with every chunk, so its class must be importable (or picklable) there.
+def register_job(job: Job, *, replace: bool = False) -> Job:
+    """Add ``job`` (a :class:`Job` instance with a new ``name``) to :data:`JOBS`, its
+    ``description`` as the help. Workers get the job object with every chunk, so its class must
+    be importable there (a module, or a plug-in file the workers load:
+    :mod:`airship_casadi.registry`).
 
     Parameters
     ----------
     job : Job
         The job.
+    replace : bool
+        Allow replacing a job of the same name.
+
+    Returns
+    -------
+    Job
+        ``job``.
     """
+    from .job import Job
+
     if not isinstance(job, Job) or not job.name:
         raise InputError(f"a study job must be a named Job instance, got {job!r}")
-    if job.name in JOBS:
-        raise InputError(f"a job named {job.name!r} is registered already")
-    JOBS[job.name] = job
+    return JOBS.register(job.name, job, help=job.description, replace=replace)
 
 
 def get_job(name: str) -> Job:
@@ -86,10 +93,14 @@ def get_job(name: str) -> Job:
     -------
     Job
     """
-    try:
-        return JOBS[name]
-    except (KeyError, TypeError):
-        raise InputError(f"job must be one of {sorted(JOBS)}, got {name!r}") from None
+    from .job import Job
+
+    job = JOBS.get(name)
+    if isinstance(job, type) and issubclass(job, Job):  # a class registered by its path
+        job = JOBS.register(name, job(), help=JOBS.help(name), replace=True)
+    if not isinstance(job, Job):
+        raise InputError(f"the study job {name!r} is {job!r}, not a Job instance")
+    return job
 
 
 @dataclass(frozen=True)
@@ -153,6 +164,8 @@ def _one_line(exc: BaseException) -> str:
 
 
 def _prepared_for(chunk: Chunk) -> Any:
+    from .fields import with_parameters
+
     job = chunk.job
     key = json.dumps(
         [

@@ -170,4 +170,4 @@ def test_a_case_that_kills_its_worker_every_time_is_lost_and_resumable(tmp_path)
         assert again.ran == 1 and again.complete
         assert [r["y"] for r in read_table(out)] == [0.0, 2.0, 4.0, 6.0, 8.0, 10.0]
     finally:
-        JOBS.pop("test_flaky")
+        JOBS.unregister("test_flaky")

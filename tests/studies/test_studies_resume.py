@@ -31,7 +31,7 @@ class Square(Job):
 def square_job():
     register_job(Square())
     yield
-    JOBS.pop("test_square")
+    JOBS.unregister("test_square")
 
 
 def spec(n: int) -> dict:

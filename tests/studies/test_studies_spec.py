@@ -81,7 +81,10 @@ def test_fingerprint_covers_what_decides_the_rows():
     ("change", "message"),
     [
         ({"jbo": 1}, r"^jbo: unknown key"),
-        ({"job": "nope"}, r"^job must be one of \['closed_loop', 'modes', 'ocp', 'scenario'\]"),
+        (
+            {"job": "nope"},
+            r"^study job must be one of \['modes', 'scenario', 'ocp', 'closed_loop'\]",
+        ),
         ({"grid": {"tank.q": [1.0]}}, r"^grid\.tank\.q: unknown field"),
         ({"grid": {"fuel_fracton": [1.0]}}, r"^grid\.fuel_fracton: unknown field"),
         ({"grid": {"fuel_fraction": []}}, r"^grid\.fuel_fraction: empty axis"),

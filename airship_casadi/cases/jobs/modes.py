@@ -24,17 +24,17 @@ import json
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
-from ..errors import InputError, ParameterError
-from ..layout import CONTROL_NAMES, SystemLayout, system_layout, unit
-from ..linearize import Linearizer, linearize_trims
-from ..model import AirshipModel
-from ..modes import modes_of
-from ..params import AirshipParams
-from ..settings import CodegenLike
-from ..trim import Trimmer, TrimSpec
-from ..trim.sweep import DERIVED_COLUMNS
-from .fields import Field
-from .job import Job, settings_table
+from ...errors import InputError, ParameterError
+from ...layout import CONTROL_NAMES, SystemLayout, system_layout, unit
+from ...linearize import Linearizer, linearize_trims
+from ...model import AirshipModel
+from ...modes import modes_of
+from ...params import AirshipParams
+from ...settings import CodegenLike
+from ...trim import Trimmer, TrimSpec
+from ...trim.sweep import DERIVED_COLUMNS
+from ...studies.fields import Field
+from ...studies.job import Job, settings_table
 
 __all__ = ["TrimModes", "DROPPED", "MODE_ATTRIBUTES"]
 

@@ -27,15 +27,15 @@ from typing import Any
 
 import numpy as np
 
-from ..cases import problems
-from ..errors import InputError, ParameterError
-from ..layout import CONTROL_NAMES, unit
-from ..ocp.replay import replay
-from ..params import AirshipParams
-from ..settings import CodegenLike
-from ..wind.profiles import OneMinusCosineGust
-from .fields import Field
-from .job import Job, names_list, settings_table
+from .. import problems
+from ...errors import InputError, ParameterError
+from ...layout import CONTROL_NAMES, unit
+from ...ocp.replay import replay
+from ...params import AirshipParams
+from ...settings import CodegenLike
+from ...wind.profiles import OneMinusCosineGust
+from ...studies.fields import Field
+from ...studies.job import Job, names_list, settings_table
 
 __all__ = ["OcpPlans"]
 
