@@ -46,8 +46,8 @@ __all__ = [
 ]
 
 #: The study jobs by name: :class:`Job` instances, or ``"module:attribute"`` paths of a
-#: :class:`Job` subclass (imported and instantiated on first use by :func:`get_job`). Importing this module imports neither CasADi nor NumPy, so that a
-#: plug-in registers its jobs cheaply.
+#: :class:`Job` subclass (imported and instantiated on first use by :func:`get_job`).
+#: Importing this module imports neither CasADi nor NumPy: a plug-in registers its jobs cheaply.
 JOBS = Registry("study job")
 #: How many prepared airships a worker keeps (least recently used dropped first).
 PREPARED_CACHE = 8

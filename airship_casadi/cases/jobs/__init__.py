@@ -1,5 +1,6 @@
 """The study jobs of the package's cases (:mod:`airship_casadi.studies`), registered by
-:mod:`airship_casadi.cases.registrations`: each module holds one :class:`~airship_casadi.studies.Job`.
+:mod:`airship_casadi.cases.registrations`: each module holds one
+:class:`~airship_casadi.studies.job.Job`.
 
 * :mod:`.modes` — ``modes``: trim, linearise and name the modes;
 * :mod:`.scenario` — ``scenario``: a case of one of the paper's scenarios, summarised over its

@@ -31,10 +31,10 @@ from ...model import AirshipModel
 from ...modes import modes_of
 from ...params import AirshipParams
 from ...settings import CodegenLike
-from ...trim import Trimmer, TrimSpec
-from ...trim.sweep import DERIVED_COLUMNS
 from ...studies.fields import Field
 from ...studies.job import Job, settings_table
+from ...trim import Trimmer, TrimSpec
+from ...trim.sweep import DERIVED_COLUMNS
 
 __all__ = ["TrimModes", "DROPPED", "MODE_ATTRIBUTES"]
 

@@ -27,15 +27,15 @@ from typing import Any
 
 import numpy as np
 
-from .. import problems
 from ...errors import InputError, ParameterError
 from ...layout import CONTROL_NAMES, unit
 from ...ocp.replay import replay
 from ...params import AirshipParams
 from ...settings import CodegenLike
-from ...wind.profiles import OneMinusCosineGust
 from ...studies.fields import Field
 from ...studies.job import Job, names_list, settings_table
+from ...wind.profiles import OneMinusCosineGust
+from .. import problems
 
 __all__ = ["OcpPlans"]
 

@@ -31,17 +31,17 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ..scenarios import GUST_AMPLITUDE, GUST_LENGTH, GUST_START, SCENARIO_NAMES, scenario
 from ...errors import InputError, ParameterError
 from ...model import AirshipModel
 from ...params import AirshipParams
 from ...settings import CodegenLike, IntegratorOptions
 from ...simulation import output_channels, simulate
+from ...studies.fields import Field
+from ...studies.job import Job, names_list, settings_table
 from ...trajectory import DENSE_STEP, channel_unit
 from ...validation import is_number
 from ...wind.profiles import DrydenTurbulence, OneMinusCosineGust, SteadyWind
-from ...studies.fields import Field
-from ...studies.job import Job, names_list, settings_table
+from ..scenarios import GUST_AMPLITUDE, GUST_LENGTH, GUST_START, SCENARIO_NAMES, scenario
 
 __all__ = ["ScenarioMetrics", "STATISTICS", "TURBULENCE_DEFAULTS"]
 
