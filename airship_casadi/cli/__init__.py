@@ -1,6 +1,11 @@
 """The ``airship-casadi`` command line. Each subcommand lives in its own module of this package
 and exposes ``register(subparsers)``; errors from bad options end in a one-line message and
-exit 2."""
+exit 2.
+
+``--plugin FILE`` (before the subcommand, repeatable) loads a plug-in file
+(:func:`airship_casadi.registry.load_plugin`) before the subcommands' parsers are built, so that
+their choices and help list what it registers; the file is also named in
+``AIRSHIP_CASADI_PLUGINS`` for the processes the command starts (a study's workers)."""
 
 from __future__ import annotations
 
@@ -56,6 +61,15 @@ def build_parser(commands: Collection[str] | None = None):
         )
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    parser.add_argument(
+        "--plugin",
+        action="append",
+        default=[],
+        metavar="FILE",
+        help="a plug-in: a Python file that registers transcriptions, wind-field types, study "
+        "jobs or controllers (docs/plugins.md); loaded first, repeatable, passed on to worker "
+        "processes",
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name, summary in SUBCOMMANDS.items():
@@ -95,10 +109,12 @@ def main(argv: list[str] | None = None) -> int:
         command = None
         try:
             interrupts.check()  # a SIGINT that was pending when the handler came
-            args = build_parser(_named(sys.argv[1:] if argv is None else argv)).parse_args(argv)
-            command = args.command
-            with _one_line_warnings(command), _without_interrupt_echoes():
-                status = int(args.run(args) or 0)
+            files, named = _global(sys.argv[1:] if argv is None else argv)
+            with _plugins(files):
+                args = build_parser(named).parse_args(argv)
+                command = args.command
+                with _one_line_warnings(command), _without_interrupt_echoes():
+                    status = int(args.run(args) or 0)
             interrupts.check()  # an interrupt CasADi swallowed after the last output
             return status
         except BaseException as exc:
@@ -127,11 +143,50 @@ def _report(exc: BaseException, prog: str, interrupted: bool) -> int:
     raise exc
 
 
-def _named(argv: list[str]) -> set[str]:
-    """The subcommand ``argv`` names (its first word that is not an option: the top-level
-    options take no value), as a set of at most one name."""
-    first = next((a for a in argv if not a.startswith("-")), None)
-    return {first} if first in SUBCOMMANDS else set()
+def _global(argv: list[str]) -> tuple[list[str], set[str]]:
+    """The ``--plugin`` files before the subcommand in ``argv``, and the subcommand ``argv``
+    names (its first word that is neither an option nor a ``--plugin`` value; the other
+    top-level options take no value), as a set of at most one name."""
+    files: list[str] = []
+    words = iter(argv)
+    for word in words:
+        if word == "--plugin":
+            files.append(next(words, ""))
+        elif word.startswith("--plugin="):
+            files.append(word.partition("=")[2])
+        elif not word.startswith("-"):
+            return files, ({word} if word in SUBCOMMANDS else set())
+    return files, set()
+
+
+@contextlib.contextmanager
+def _plugins(files: list[str]):
+    """Load the plug-in ``files`` and name them in ``AIRSHIP_CASADI_PLUGINS`` (for the processes
+    started in the block; the variable is restored after it). A plug-in that fails to load is
+    an :class:`~airship_casadi.errors.InputError` naming it."""
+    if not files:
+        yield
+        return
+    from ..errors import InputError
+    from ..registry import PLUGIN_VARIABLE, load_plugin
+
+    for file in files:
+        try:
+            load_plugin(file)
+        except InputError:
+            raise
+        except Exception as exc:
+            raise InputError(f"--plugin {file}: {type(exc).__name__}: {exc}") from exc
+    before = os.environ.get(PLUGIN_VARIABLE)
+    paths = [os.path.abspath(f) for f in files]
+    os.environ[PLUGIN_VARIABLE] = os.pathsep.join([*filter(None, [before]), *paths])
+    try:
+        yield
+    finally:
+        if before is None:
+            del os.environ[PLUGIN_VARIABLE]
+        else:
+            os.environ[PLUGIN_VARIABLE] = before
 
 
 def entry() -> None:

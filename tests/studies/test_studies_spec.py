@@ -83,7 +83,7 @@ def test_fingerprint_covers_what_decides_the_rows():
         ({"jbo": 1}, r"^jbo: unknown key"),
         (
             {"job": "nope"},
-            r"^study job must be one of \['modes', 'scenario', 'ocp', 'closed_loop'\]",
+            r"^study job must be one of \['modes', 'scenario', 'ocp', 'closed_loop'",
         ),
         ({"grid": {"tank.q": [1.0]}}, r"^grid\.tank\.q: unknown field"),
         ({"grid": {"fuel_fracton": [1.0]}}, r"^grid\.fuel_fracton: unknown field"),
