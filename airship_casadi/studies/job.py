@@ -26,12 +26,13 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any, ClassVar
 
-from ..errors import InputError
+from ..errors import InputError, ParameterError
 from ..params import AirshipParams
 from ..settings import CodegenLike
+from ..wind.spec import field_from_parts, load_field
 from .fields import Field
 
-__all__ = ["Job", "settings_table", "names_list"]
+__all__ = ["Job", "settings_table", "names_list", "wind_field_setting", "wind_field_of"]
 
 
 def settings_table(table: Any, where: str, defaults: Mapping[str, Any]) -> dict:
@@ -83,6 +84,44 @@ def names_list(value: Any, where: str, allowed: tuple[str, ...]) -> list[str]:
     if bad:
         raise InputError(f"{where}: {bad[0]!r} is not one of {list(allowed)}")
     return list(value)
+
+
+def wind_field_setting(value: Any, where: str) -> Any:
+    """The wind-field setting ``value`` checked (parsed once, kept as written): None (none), a
+    string — the inline form or a TOML file (:func:`airship_casadi.wind.spec.load_field`; the
+    workers read the file too) — or a list of part tables as ``[[field]]`` holds them
+    (:func:`~airship_casadi.wind.spec.field_from_parts`); an
+    :class:`~airship_casadi.errors.InputError` naming ``where`` otherwise.
+
+    Parameters
+    ----------
+    value : Any
+        The setting as written in the spec.
+    where : str
+        The spec key, for messages.
+
+    Returns
+    -------
+    None, str or list of dict
+    """
+    if value is not None and not isinstance(value, (str, list)):
+        raise InputError(
+            f"{where} must be a wind field: the inline form (a string), a TOML file name or a "
+            f"list of part tables, got {value!r}"
+        )
+    try:
+        wind_field_of(value)
+    except ParameterError as exc:
+        raise InputError(f"{where}: {exc}") from None
+    return value
+
+
+def wind_field_of(value: Any):
+    """The wind field (:class:`~airship_casadi.wind.WindField`) of a setting checked by
+    :func:`wind_field_setting`, or None."""
+    if value is None:
+        return None
+    return load_field(value) if isinstance(value, str) else field_from_parts(value)
 
 
 class Job:

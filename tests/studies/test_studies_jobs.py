@@ -189,3 +189,100 @@ def test_job_metrics_need_a_dense_output(job, table, message):
     the spec is read, before any case runs."""
     with pytest.raises(ValueError, match=message):
         StudySpec.from_dict({"job": job, job: table, "grid": {}})
+
+
+def test_scenario_case_in_a_wind_field():
+    """A field replaces the case's wind (a gust axis adds to it); the case's own gust written as
+    a uniform field flies as the case does."""
+    from airship_casadi.wind import load_field
+
+    rk4 = {"method": "rk4", "rk4_max_step": 0.2}
+    layer = "boundary_layer(speed=4, height=10, direction_deg=90)"
+    spec = StudySpec.from_dict(
+        {
+            "job": "scenario",
+            "scenario": {"integrator": rk4, "wind_field": layer},
+            "grid": {"gust.amplitude": [-6.0]},
+        }
+    )
+    out = outcomes(spec)[0].outputs
+    sc = scenario("gust", AirshipParams.as500())
+    case = sc.case("Normal")
+    wind = load_field(layer) + OneMinusCosineGust([-6.0, 0.0, 0.0], 500.0, 20.0)
+    before = sc.t_grid[sc.t_grid <= 450.0]
+    pre = simulate(case.model, case.x0, before, controls=case.controls, wind=wind, integrator=rk4)
+    window = sc.t_grid[(sc.t_grid >= 450.0) & (sc.t_grid <= 550.0)]
+    x_start = pre.matrix(case.model.state_names)[-1]
+    traj = simulate(case.model, x_start, window, controls=case.controls, wind=wind, integrator=rk4)
+    assert out["theta.max"] == traj["theta"].max() and out["altitude.final"] == traj["altitude"][-1]
+    assert abs(traj["Wy"]).min() > 3.0  # the crosswind of the layer, at the airship's height
+
+    def case_outputs(settings: dict) -> dict:
+        return outcomes(StudySpec.from_dict({"job": "scenario", "scenario": settings}))[0].outputs
+
+    uniform = "gust(amplitude=[-10, 0, 0], start=500, length=20)"
+    own, as_field = (
+        case_outputs({"integrator": rk4}),
+        case_outputs({"integrator": rk4, "wind_field": uniform}),
+    )
+    assert set(own) == set(as_field)
+    for key, value in own.items():
+        assert as_field[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
+
+
+def test_modes_case_in_a_wind_field():
+    """The trim in the field's wind at the trim point, linearised with its gradient; a steady
+    uniform field trims as the constant wind does."""
+    from airship_casadi.field_trim import FieldLinearizer, trim_in_field
+    from airship_casadi.wind import load_field
+
+    request = {"airspeed": 12.0, "flight_path_angle": 0.0, "free": ["T_main", "delta_e"]}
+    layer = "boundary_layer(speed=3, height=10)"
+
+    def case_outputs(settings: dict) -> dict:
+        spec = StudySpec.from_dict({"job": "modes", "modes": {**request, **settings}})
+        got = outcomes(spec)[0]
+        assert got.status == "ok", got.error
+        return got.outputs
+
+    out = case_outputs({"wind_field": layer})
+    params = AirshipParams.as500()
+    trim = trim_in_field(Trimmer(params), TrimSpec(**request), load_field(layer))
+    lm = FieldLinearizer(AirshipModel(params), load_field(layer)).at(trim.x, trim.u)
+    modes = modes_of(lm.reduce(("position", "heading", "fuel")))[0]
+    assert out["trim.theta"] == trim.state["theta"] and out["trim.T_main"] == trim.control["T_main"]
+    assert out["modes.max_real"] == max(m.eigenvalue.real for m in modes)
+    steady = case_outputs({"wind": [-3.0, 0.0, 0.0]})
+    as_field = case_outputs({"wind_field": "steady(velocity=[-3, 0, 0])"})
+    assert out["trim.theta"] != steady["trim.theta"]  # the layer's wind at 20 m is not 3 m/s
+    for key in ("trim.theta", "trim.T_main", "trim.delta_e", "modes.max_real"):
+        assert as_field[key] == pytest.approx(steady[key], rel=1e-9, abs=1e-12), key
+
+
+@pytest.mark.parametrize(
+    ("job", "table", "message"),
+    [
+        (
+            "modes",
+            {"wind_field": "gale(speed=3)"},
+            "modes.wind_field: wind field part 1: key 'type'",
+        ),
+        ("modes", {"wind_field": 3}, "modes.wind_field must be a wind field"),
+        (
+            "modes",
+            {"wind_field": "steady(velocity=[1, 0, 0])", "wind": [1.0, 0.0, 0.0]},
+            "modes: give the wind or the wind_field, not both",
+        ),
+        ("scenario", {"wind_field": "steady(speed=1)"}, "scenario.wind_field: wind field part 1"),
+        (
+            "ocp",
+            {"problem": "cruise", "wind_field": "steady(velocity=[1, 0, 0])"},
+            "ocp.wind_field: the cruise problem takes no wind",
+        ),
+    ],
+)
+def test_a_bad_wind_field_setting_is_refused_naming_the_key(job, table, message):
+    from airship_casadi.errors import InputError
+
+    with pytest.raises(InputError, match="^" + message.replace("(", r"\(").replace("[", r"\[")):
+        StudySpec.from_dict({"job": job, job: table})

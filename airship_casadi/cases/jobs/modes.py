@@ -8,6 +8,11 @@ model at the trim, drops position, heading and fuel, and names the modes
 the trimmer's own initial guess, never from another case, so a case's row does not depend on
 which worker ran it or in what order.
 
+A ``wind_field`` setting (the inline form, a TOML file name or a list of part tables,
+:mod:`airship_casadi.wind.spec`) trims in that steady field instead of the constant ``wind``
+(:func:`~airship_casadi.field_trim.trim_in_field`, at north = east = 0 and t = 0) and
+linearises with the field's gradient (:class:`~airship_casadi.field_trim.FieldLinearizer`).
+
 Outputs: ``trim.<state>`` (phi … r and the masses), ``trim.<control>``, ``trim.airspeed``,
 ``trim.alpha``, ``trim.beta``, ``trim.flight_path_angle``, ``trim.total_mass``, ``trim.cm_x|y|z``,
 ``trim.solver``, ``trim.iterations``, ``trim.residual``; ``modes.stable`` (every eigenvalue in
@@ -25,6 +30,7 @@ from collections.abc import Mapping
 from typing import Any, ClassVar
 
 from ...errors import InputError, ParameterError
+from ...field_trim import FieldLinearizer, trim_in_field
 from ...layout import CONTROL_NAMES, SystemLayout, system_layout, unit
 from ...linearize import Linearizer, linearize_trims
 from ...model import AirshipModel
@@ -32,7 +38,7 @@ from ...modes import modes_of
 from ...params import AirshipParams
 from ...settings import CodegenLike
 from ...studies.fields import Field
-from ...studies.job import Job, settings_table
+from ...studies.job import Job, settings_table, wind_field_of, wind_field_setting
 from ...trim import Trimmer, TrimSpec
 from ...trim.sweep import DERIVED_COLUMNS
 
@@ -58,6 +64,7 @@ _DEFAULTS = {
     for f in dataclasses.fields(TrimSpec)
     if f.name != "layout"
 }
+_DEFAULTS["wind_field"] = None
 _DERIVED_UNITS = {
     "airspeed": "m/s",
     "alpha": "rad",
@@ -71,7 +78,7 @@ _DERIVED_UNITS = {
 
 
 def _trim_spec(settings: Mapping, values: Mapping[str, Any], layout: SystemLayout) -> TrimSpec:
-    request = {k: v for k, v in settings.items() if k != "controls"}
+    request = {k: v for k, v in settings.items() if k not in ("controls", "wind_field")}
     controls = dict(settings["controls"])
     for name, value in values.items():
         if name.startswith("controls."):
@@ -123,12 +130,16 @@ class TrimModes(Job):
         :class:`~airship_casadi.trim.TrimSpec`, SI units, rad), checked; ``table`` and
         ``params`` as for :meth:`Job.settings`."""
         s = settings_table(table, where, self.default_settings(table))
+        field = wind_field_setting(s.pop("wind_field"), f"{where}.wind_field")
+        if field is not None and "wind" in (table or {}):
+            raise InputError(f"{where}: give the wind or the wind_field, not both")
         try:
             spec = Trimmer(params).bind(TrimSpec(**s, layout=system_layout(params)))
         except (ParameterError, InputError, TypeError) as exc:
             raise InputError(f"{where}: {exc}") from None
         return {
             **s,
+            "wind_field": field,
             "free": list(spec.free),
             "controls": dict(spec.controls),
             "bounds": {k: list(v) for k, v in spec.bounds.items()},
@@ -143,17 +154,28 @@ class TrimModes(Job):
 
     def prepare(
         self, params: AirshipParams, settings: Mapping, codegen: CodegenLike, context: Mapping
-    ) -> tuple[Trimmer, Linearizer]:
+    ) -> tuple[Trimmer, Linearizer | FieldLinearizer]:
         """A :class:`~airship_casadi.trim.Trimmer` and a linearizer of the burning model of
-        ``params``; ``settings``, ``codegen`` and ``context`` as for :meth:`Job.prepare`."""
-        return Trimmer(params, codegen=codegen), Linearizer(AirshipModel(params), codegen=codegen)
+        ``params`` (in the ``wind_field`` if one is set); ``settings``, ``codegen`` and
+        ``context`` as for :meth:`Job.prepare`."""
+        model = AirshipModel(params)
+        field = wind_field_of(settings["wind_field"])
+        if field is None:
+            return Trimmer(params, codegen=codegen), Linearizer(model, codegen=codegen)
+        return Trimmer(params, codegen=codegen), FieldLinearizer(model, field, codegen=codegen)
 
     def run(self, prepared: Any, settings: Mapping, values: Mapping[str, Any]) -> dict:
         """Trim, linearise and name the modes (module docstring); ``prepared``, ``settings`` and
         ``values`` as for :meth:`Job.run`."""
         trimmer, linearizer = prepared
-        trim = trimmer.solve(_trim_spec(settings, values, trimmer.model.layout))
-        lm = linearize_trims([trim], linearizer).reduce(DROPPED)
+        spec = _trim_spec(settings, values, trimmer.model.layout)
+        if isinstance(linearizer, FieldLinearizer):
+            trim = trim_in_field(trimmer, spec, linearizer.field)
+            lm = linearizer.at(trim.x, trim.u, fuel_fraction=[trim.fuel_fraction])
+        else:
+            trim = trimmer.solve(spec)
+            lm = linearize_trims([trim], linearizer)
+        lm = lm.reduce(DROPPED)
         out: dict[str, Any] = {f"trim.{n}": v for n, v in trim.state.items() if n not in _GIVEN}
         out.update({f"trim.{n}": v for n, v in trim.control.items()})
         cm = trim.derived["cm"]

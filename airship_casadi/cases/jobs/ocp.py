@@ -2,7 +2,10 @@
 
 The settings table ``[ocp]`` names the ``problem`` (``cruise``, ``climb`` or ``gust``,
 :mod:`airship_casadi.cases.problems`) and any of its keyword arguments (``n_intervals``,
-``horizon``, ``controls``, ``bounds`` …; SI units, rad), and ``replay`` (default true). Each case
+``horizon``, ``controls``, ``bounds`` …; SI units, rad), ``replay`` (default true) and, for a
+problem that takes a previewed wind (``gust``), ``wind_field``: the wind as a field, which
+replaces the problem's (the inline form, a TOML file name or a list of part tables,
+:mod:`airship_casadi.wind.spec`; a time profile is a uniform field). Each case
 starts from the steady flight of its own airship
 (:func:`~airship_casadi.cases.problems.steady_start`,
 cached per airship in the worker), solves with Ipopt and replays the plan open loop in the
@@ -11,7 +14,8 @@ ocp`` does; the replay's maxima are taken on its dense samples (at least one a s
 
 Axis fields: every numeric keyword argument of the problem (e.g. ``horizon``, ``effort_weight``,
 ``altitude_gain``) and, for the ``gust`` problem, ``gust.amplitude`` (m/s, north),
-``gust.length`` (s) and ``gust.start`` (s) of its 1-cosine gust.
+``gust.length`` (s) and ``gust.start`` (s) of its 1-cosine gust (added to the ``wind_field``
+if one is given).
 
 Outputs: ``plan.status``, ``plan.iterations``, ``plan.objective``, ``plan.horizon`` (s),
 ``plan.fuel_used`` (kg), ``plan.max_constraint_violation``, ``plan.<control>.min|max`` of the free
@@ -33,7 +37,7 @@ from ...ocp.replay import replay
 from ...params import AirshipParams
 from ...settings import CodegenLike
 from ...studies.fields import Field
-from ...studies.job import Job, names_list, settings_table
+from ...studies.job import Job, names_list, settings_table, wind_field_of, wind_field_setting
 from ...wind.profiles import OneMinusCosineGust
 from .. import problems
 
@@ -104,7 +108,7 @@ class OcpPlans(Job):
         """The problem's keyword arguments and their defaults, and ``replay = true``, for the
         ``problem`` the settings ``table`` names (default ``gust``)."""
         problem = table.get("problem", "gust") if isinstance(table, Mapping) else "gust"
-        return {"problem": problem, "replay": True, **_keywords(problem)}
+        return {"problem": problem, "replay": True, "wind_field": None, **_keywords(problem)}
 
     def settings(self, table: Any, where: str, params: AirshipParams) -> dict:
         """The problem and its keyword arguments from the table ``where`` (module docstring);
@@ -121,6 +125,10 @@ class OcpPlans(Job):
             s["controls"] = names_list(s["controls"], f"{where}.controls", CONTROL_NAMES)
         if s.get("bounds") is not None:
             s["bounds"] = _bounds(s["bounds"], f"{where}.bounds")
+        s["wind_field"] = wind_field_setting(s["wind_field"], f"{where}.wind_field")
+        takes_wind = "wind" in inspect.signature(problems.PROBLEMS[problem]).parameters
+        if s["wind_field"] is not None and not takes_wind:
+            raise InputError(f"{where}.wind_field: the {problem} problem takes no wind")
         try:
             model = problems.normal_model(params)
             self._problem(model, problems.steady_start(model), s, {})
@@ -143,15 +151,17 @@ class OcpPlans(Job):
 
     @staticmethod
     def _problem(model, start, settings: Mapping, values: Mapping):
-        kwargs = {k: v for k, v in settings.items() if k not in ("problem", "replay")}
+        kwargs = {k: v for k, v in settings.items() if k not in ("problem", "replay", "wind_field")}
         kwargs.update({k: v for k, v in values.items() if k not in _GUST})
+        field = wind_field_of(settings["wind_field"])
+        if field is not None:
+            kwargs["wind"] = field
         if any(k in values for k in _GUST):
             g = problems.fig7_gust()
             gust = {"amplitude": g.amplitude[0], "start": g.start, "length": g.length}
             gust.update({_GUST[k][0]: v for k, v in values.items() if k in _GUST})
-            kwargs["wind"] = OneMinusCosineGust(
-                [gust["amplitude"], 0.0, 0.0], gust["start"], gust["length"]
-            )
+            gust = OneMinusCosineGust([gust["amplitude"], 0.0, 0.0], gust["start"], gust["length"])
+            kwargs["wind"] = gust if field is None else field + gust
         return problems.PROBLEMS[settings["problem"]](model, start=start, **kwargs)
 
     def run(self, prepared: Any, settings: Mapping, values: Mapping[str, Any]) -> dict:

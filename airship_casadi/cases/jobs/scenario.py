@@ -6,7 +6,10 @@ altitude), the ``integrator`` (:class:`~airship_casadi.settings.IntegratorOption
 optionally the time ``window`` (s; default the scenario's, e.g. the 100 s gust window) and a
 ``[scenario.turbulence]`` table (Dryden turbulence, :class:`~airship_casadi.wind.DrydenTurbulence`:
 ``sigma`` m/s and ``length`` m, one number or three NED values, ``airspeed`` m/s of the flight
-through the frozen field, ``n_modes`` sinusoids per axis (default 32), ``seed``).
+through the frozen field, ``n_modes`` sinusoids per axis (default 32), ``seed``) and a
+``wind_field`` (a wind field that replaces the case's wind: the inline form, e.g.
+``"boundary_layer(speed=5, direction_deg=90)"``, a TOML file name or a list of part tables,
+:mod:`airship_casadi.wind.spec`; the airship meets it at its position).
 
 A case flies the scenario's case up to the window start in the case's deterministic wind (that
 part is cached in the worker: a Monte Carlo over turbulence seeds flies it once), then through the
@@ -16,7 +19,8 @@ start, ``W(t) - W(t_0)``, so the airship enters it without a jump of the wind.
 Axis fields: ``fuel_fraction`` (the tanks' fill at the start; it changes the airship, and with it
 the scenario's duration), ``gust.amplitude`` (m/s, north), ``gust.length`` (s) and
 ``gust.start`` (s) of a 1-cosine gust that replaces the case's wind (defaults: the paper's
--10 m/s, 20 s, 500 s), ``turbulence.seed`` and ``turbulence.sigma`` (m/s, on all three axes).
+-10 m/s, 20 s, 500 s; with a ``wind_field``, the gust adds to the field),
+``turbulence.seed`` and ``turbulence.sigma`` (m/s, on all three axes).
 
 Outputs per channel ``c`` over the window samples (output step ``dt`` at most 1 s, the gust window
 every 0.1 s): ``c.min``, ``c.max``, ``c.mean``, ``c.std``,
@@ -37,7 +41,7 @@ from ...params import AirshipParams
 from ...settings import CodegenLike, IntegratorOptions
 from ...simulation import output_channels, simulate
 from ...studies.fields import Field
-from ...studies.job import Job, names_list, settings_table
+from ...studies.job import Job, names_list, settings_table, wind_field_of, wind_field_setting
 from ...trajectory import DENSE_STEP, channel_unit
 from ...validation import is_number
 from ...wind.profiles import DrydenTurbulence, OneMinusCosineGust, SteadyWind
@@ -58,6 +62,7 @@ _DEFAULTS = {
     "integrator": {},
     "window": None,
     "turbulence": None,
+    "wind_field": None,
 }
 _GUST = {"gust.amplitude": GUST_AMPLITUDE, "gust.length": GUST_LENGTH, "gust.start": GUST_START}
 
@@ -126,6 +131,7 @@ class ScenarioMetrics(Job):
             s["window"] = [lo, hi]
         if s["turbulence"] is not None:
             s["turbulence"] = _turbulence(s["turbulence"], f"{where}.turbulence")
+        s["wind_field"] = wind_field_setting(s["wind_field"], f"{where}.wind_field")
         return s
 
     def unused_settings(
@@ -166,7 +172,13 @@ class ScenarioMetrics(Job):
             ff = context["fuel_fraction"]
             params = params.with_fuel(ff * params.capacities())
         sc = scenario(settings["name"], params, dt=settings["dt"])
-        return {"scenario": sc, "case": sc.case(settings["case"]), "codegen": codegen, "starts": {}}
+        return {
+            "scenario": sc,
+            "case": sc.case(settings["case"]),
+            "codegen": codegen,
+            "starts": {},
+            "field": wind_field_of(settings["wind_field"]),
+        }
 
     def run(self, prepared: Any, settings: Mapping, values: Mapping[str, Any]) -> dict:
         """Fly the case and summarise the window (module docstring); ``prepared``, ``settings``
@@ -175,12 +187,14 @@ class ScenarioMetrics(Job):
         lo, hi = settings["window"] or sc.window
         inside = (sc.t_grid >= lo) & (sc.t_grid <= hi)
         t_window = sc.t_grid[inside]
-        wind = case.wind
+        field = prepared["field"]
+        wind = case.wind if field is None else field
         if any(k in values for k in _GUST):
             g = {k: values.get(k, v) for k, v in _GUST.items()}
-            wind = OneMinusCosineGust(
+            gust = OneMinusCosineGust(
                 [g["gust.amplitude"], 0.0, 0.0], g["gust.start"], g["gust.length"]
             )
+            wind = gust if field is None else field + gust
         options = {"integrator": settings["integrator"], "codegen": prepared["codegen"]}
         x_start = self._window_start(prepared, wind, t_window[0], options)
         turbulence = settings["turbulence"]
