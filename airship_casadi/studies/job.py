@@ -117,8 +117,18 @@ def wind_field_setting(value: Any, where: str) -> Any:
 
 
 def wind_field_of(value: Any):
-    """The wind field (:class:`~airship_casadi.wind.WindField`) of a setting checked by
-    :func:`wind_field_setting`, or None."""
+    """The wind field of a setting checked by :func:`wind_field_setting`.
+
+    Parameters
+    ----------
+    value : None, str or list of dict
+        The setting.
+
+    Returns
+    -------
+    WindField or None
+        The field (:class:`~airship_casadi.wind.WindField`), None for None.
+    """
     if value is None:
         return None
     return load_field(value) if isinstance(value, str) else field_from_parts(value)
