@@ -192,7 +192,9 @@ def load_plugin(path: str | os.PathLike) -> str:
 
     The module is named ``airship_casadi_plugin_<stem>`` in :data:`sys.modules`, the same in
     every process, so objects it defines pickle to the study workers (which load the same files
-    from :data:`PLUGIN_VARIABLE`).
+    from :data:`PLUGIN_VARIABLE`). The entry points and the variable's files are loaded first
+    (:func:`load_plugins`), so a plug-in comes after the package's own entries and may replace
+    one.
 
     Raises
     ------
@@ -200,6 +202,7 @@ def load_plugin(path: str | os.PathLike) -> str:
         If the file does not exist or is not a ``.py`` file, or another plug-in file of the same
         module name is loaded.
     """
+    load_plugins()
     file = Path(path).expanduser().resolve()
     if file in _files:
         return _files[file]

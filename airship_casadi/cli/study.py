@@ -23,6 +23,9 @@ __all__ = ["register", "run"]
 
 
 def register(sub) -> None:
+    from ..studies.jobs import JOBS
+
+    jobs = "; ".join(f"{name}: {text}" for name, text in JOBS.items()).replace("%", "%%")
     p = one_line_errors(
         sub.add_parser(
             "study",
@@ -31,7 +34,8 @@ def register(sub) -> None:
             help=SUBCOMMANDS["study"],
             description="Run the study of SPEC.toml (job, base airship, axes; docs/studies.md) "
             "into DIR: table.csv, table.parquet (with pyarrow), timings.csv, study.json and, "
-            "for a two-axis study, study.png. Rows are kept as they finish in DIR.partial.",
+            "for a two-axis study, study.png. Rows are kept as they finish in DIR.partial. "
+            f"The jobs (the spec's job = NAME; --plugin adds others): {jobs}.",
         )
     )
     p.add_argument("spec", type=Path, metavar="SPEC.toml", help="the study spec (TOML)")

@@ -189,3 +189,31 @@ CM_SPEC_DICT = {
     "job": "toy_cm",
     "grid": {"fuel_fraction": [1.0, 0.5, 0.0], "tank.x": [0.95, -0.95]},
 }
+
+
+def test_plugin_files_load_once_under_a_stable_name(tmp_path):
+    """The variable's files load in a fresh process on the first lookup; a second file of the
+    same module name is refused, naming both; a plug-in that fails is one line naming it."""
+    import os
+
+    env = {**os.environ, PLUGIN_VARIABLE: str(PLUGIN)}
+    probe = (
+        "from airship_casadi.ocp.transcription import TRANSCRIPTIONS\n"
+        "import sys\n"
+        "print(TRANSCRIPTIONS.names(), 'airship_casadi_plugin_toy_plugin' in sys.modules)\n"
+    )
+    run = subprocess.run(
+        [sys.executable, "-c", probe], cwd=ROOT, env=env, capture_output=True, text=True
+    )
+    assert run.stdout.strip() == "('shooting', 'collocation', 'toy') True", run.stderr
+    (tmp_path / "toy_plugin.py").write_text("raise ZeroDivisionError('on purpose')\n")
+    same = subprocess.run(
+        [sys.executable, "-c", f"from airship_casadi.registry import load_plugin\n"
+         f"load_plugin({str(PLUGIN)!r})\nload_plugin({str(tmp_path / 'toy_plugin.py')!r})"],
+        cwd=ROOT, capture_output=True, text=True,
+    )  # fmt: skip
+    assert "has its module name 'airship_casadi_plugin_toy_plugin'; rename one" in same.stderr
+    broken = cli("--plugin", str(tmp_path / "toy_plugin.py"), "demo", plugin=False)
+    assert broken.returncode == 2
+    assert broken.stderr.strip().endswith("toy_plugin.py: ZeroDivisionError: on purpose")
+    assert len(broken.stderr.strip().splitlines()) == 1
