@@ -15,15 +15,17 @@ Parameters common to the three problems:
 * ``n_intervals`` (int): shooting intervals N;
 * ``controls`` (names): the free controls (among T_main, delta_e, gamma, T_tail, delta_r and the
   airship's mass flows pump_i, blower_b, valve_b); the others are held at ``u0``;
-* ``bounds`` (dict name -> (lo, hi) or None): control bounds overriding :data:`DEFAULT_BOUNDS`
-  (a mass flow: its range, ``params.channel_bounds()``);
+* ``bounds`` (dict name -> (lo, hi) or None): control bounds overriding the defaults below;
 * ``effort_weight`` (float): weight of the control-effort terms (scales :data:`EFFORT_SCALES`);
 * ``transcription`` (Transcription or None): how to solve it; default the problem's own
   (:data:`DEFAULT_TRANSCRIPTIONS`, chosen by measurement: the fastest at quality parity).
 
-Default bounds (SI, rad): T_main in [0, 25] N (a little above the paper's 20 N so that thrust can
-also be added, not only taken away), delta_e and gamma within ±30 deg. Bounds are never widened
-by the solver: an infeasible request raises :class:`~airship_casadi.errors.SolverError`.
+Default bounds (SI, rad): the airship's limits (:class:`~airship_casadi.params.ControlLimits`,
+its mass-flow ranges) with the explicit planning headroom :data:`THRUST_HEADROOM` and
+:data:`TILT_LIMIT` (:func:`~airship_casadi.ocp.bounds.planning_bounds`): for the AS500, T_main in
+[0, 25] N (a little above the paper's 20 N so that thrust can also be added, not only taken
+away), delta_e and gamma within ±30 deg. Bounds are never widened by the solver: an infeasible
+request raises :class:`~airship_casadi.errors.SolverError`.
 """
 
 from __future__ import annotations
@@ -33,8 +35,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..errors import AirshipError, ParameterError
+from ..errors import AirshipError, InputError
 from ..model import AirshipModel
+from ..ocp.bounds import planning_bounds
 from ..ocp.collocation import Collocation
 from ..ocp.multiple_shooting import MultipleShooting
 from ..ocp.problem import OptimalControlProblem
@@ -47,7 +50,8 @@ from .scenarios import GUST_AMPLITUDE, GUST_LENGTH
 __all__ = [
     "START_ALTITUDE",
     "NORMAL_THRUST",
-    "DEFAULT_BOUNDS",
+    "THRUST_HEADROOM",
+    "TILT_LIMIT",
     "EFFORT_SCALES",
     "PROBLEMS",
     "DEFAULT_TRANSCRIPTIONS",
@@ -70,13 +74,12 @@ __all__ = [
 DEG = math.pi / 180.0
 START_ALTITUDE = 20.0  # m, the paper's initial altitude
 NORMAL_THRUST = 20.0  # N, the paper's Normal case
-DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
-    "T_main": (0.0, 25.0),
-    "delta_e": (-30 * DEG, 30 * DEG),
-    "gamma": (-30 * DEG, 30 * DEG),
-    "T_tail": (-5.0, 5.0),
-    "delta_r": (-30 * DEG, 30 * DEG),
-}
+#: The named problems' planning headroom on the airship's limits
+#: (:func:`~airship_casadi.ocp.bounds.planning_bounds`): the main thrust may rise 25 % above the
+#: rated 20 N (so a plan can add thrust, not only take it away), the thrust tilt stays within
+#: ±30 deg.
+THRUST_HEADROOM = 1.25
+TILT_LIMIT = 30 * DEG
 #: Scales of the control-effort terms (SI): 1 N of thrust weighs like 0.1 rad of a surface.
 EFFORT_SCALES: dict[str, float] = {
     "T_main": 1.0,
@@ -156,11 +159,11 @@ def _setup(model, start, controls, bounds):
     model = model or normal_model()
     x0, u0 = start if start is not None else steady_start(model)
     x0, u0 = model.check_state(x0), model.check_control(u0)
-    ranges = model.params.channel_bounds()
-    merged = {**DEFAULT_BOUNDS, **{n: ranges[n] for n in model.layout.control.group("flows")}}
+    merged = planning_bounds(model.params, thrust_headroom=THRUST_HEADROOM, tilt_limit=TILT_LIMIT)
+    merged = {n: merged[n] for n in model.layout.control.names}
     for name, b in (bounds or {}).items():
         if name not in merged:
-            raise ParameterError(f"bounds: unknown control {name!r}; choose among {list(merged)}")
+            raise InputError(f"bounds: unknown control {name!r}; choose among {list(merged)}")
         merged[name] = (float(b[0]), float(b[1]))
     return model, x0, u0, merged
 
@@ -283,12 +286,12 @@ def climb(
     ``transcription``: the parameters common to the named problems (module docstring).
     """
     if objective not in ("fuel", "time"):
-        raise ParameterError(f"climb objective must be 'fuel' or 'time', got {objective!r}")
+        raise InputError(f"climb objective must be 'fuel' or 'time', got {objective!r}")
     model, x0, u0, b = _setup(model, start, controls, bounds)
     V0 = float(model.derived(x0, u0)["airspeed"])
     guess_T = math.hypot(distance, altitude_gain) / V0
     if not 0 < guess_T < max_horizon:
-        raise ParameterError(
+        raise InputError(
             f"max_horizon ({max_horizon} s) must exceed the straight-line time {guess_T:.3g} s"
         )
     prob = OptimalControlProblem(
@@ -400,14 +403,14 @@ def mass_trim(
     model = model or mass_trim_model()
     flows = model.layout.control.group("flows")
     if not flows:
-        raise ParameterError(
+        raise InputError(
             f"mass-trim needs an airship that can move mass (transfer lines or ballonets); "
             f"{model.params.name!r} has none"
         )
     controls = ("T_main", *flows) if controls is None else tuple(controls)
     held = sorted({"delta_e", "gamma"} & set(controls))
     if held:
-        raise ParameterError(f"mass-trim holds the elevator and the tilt: {held} may not be free")
+        raise InputError(f"mass-trim holds the elevator and the tilt: {held} may not be free")
     flow_limit = positive("flow_limit", flow_limit, "kg/s")
     model, x0, u0, b = _setup(model, start, controls, bounds)
     for c in set(controls) & set(flows):
@@ -429,7 +432,7 @@ def mass_trim(
         if np.isfinite(hi):  # a mass some flow fills and empties
             name = lay.names[i]
             if not lo + margin <= x0[i] <= hi - margin:
-                raise ParameterError(
+                raise InputError(
                     f"mass-trim: {name} = {x0[i]:.4g} kg at the start must be at least "
                     f"flow_limit x interval = {margin:.3g} kg from empty and full ([{lo:g}, "
                     f"{hi:.4g}] kg)"
@@ -500,7 +503,7 @@ def measures(prob: OptimalControlProblem, traj) -> dict[str, tuple[float, str]]:
     * gust: largest pitch, altitude (from the reference path) and airspeed deviations.
     """
     if prob.name not in _MEASURES:
-        raise ParameterError(
+        raise InputError(
             f"measures are defined for the named problems {list(_MEASURES)}, not {prob.name!r}"
         )
     return _MEASURES[prob.name](prob, traj)

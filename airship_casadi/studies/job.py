@@ -26,7 +26,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any, ClassVar
 
-from ..errors import InputError, ParameterError
+from ..errors import InputError
 from ..params import AirshipParams
 from ..settings import CodegenLike
 from ..wind.spec import field_from_parts, load_field
@@ -111,7 +111,7 @@ def wind_field_setting(value: Any, where: str) -> Any:
         )
     try:
         wind_field_of(value)
-    except ParameterError as exc:
+    except InputError as exc:
         raise InputError(f"{where}: {exc}") from None
     return value
 

@@ -29,7 +29,7 @@ import json
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
-from ...errors import InputError, ParameterError
+from ...errors import InputError
 from ...field_trim import FieldLinearizer, trim_in_field
 from ...layout import CONTROL_NAMES, SystemLayout, system_layout, unit
 from ...linearize import Linearizer, linearize_trims
@@ -135,7 +135,7 @@ class TrimModes(Job):
             raise InputError(f"{where}: give the wind or the wind_field, not both")
         try:
             spec = Trimmer(params).bind(TrimSpec(**s, layout=system_layout(params)))
-        except (ParameterError, InputError, TypeError) as exc:
+        except (InputError, TypeError) as exc:
             raise InputError(f"{where}: {exc}") from None
         return {
             **s,
