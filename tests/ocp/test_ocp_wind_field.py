@@ -97,6 +97,27 @@ def test_a_field_is_evaluated_at_the_state_inside_the_dynamics(burning_model, no
         prob.wind_at([0.0])
 
 
+def test_uniform_fields_that_are_not_one_profile_are_sampled_in_time(burning_model, normal_start):
+    """A sum of profiles as a field (uniform, not a UniformWind) is sampled like the profile of
+    the sum (to round-off); a hull-gradient model gets the full wind input (gradient zero)."""
+    from airship_casadi import AirshipModel
+    from airship_casadi.ocp import OptimalControlProblem
+
+    gust, steady = problems.fig7_gust(10.0), SteadyWind([1.0, 0.0, 0.5])
+    x0, u0 = normal_start
+    t = np.linspace(0.0, 40.0, 81)
+    summed = OptimalControlProblem(burning_model, x0, u0, 40.0, 4, wind=UniformWind(gust) + steady)
+    single = OptimalControlProblem(burning_model, x0, u0, 40.0, 4, wind=gust + steady)
+    assert not summed.spatial_wind and summed.wind_rows == burning_model.nw
+    np.testing.assert_allclose(summed.wind_at(t), single.wind_at(t), rtol=0, atol=1e-14)
+    hull = AirshipModel(burning_model.params, time_varying_mass=True, hull_gradient=True)
+    prob = OptimalControlProblem(hull, x0, u0, 40.0, 4, wind=gust)
+    w = prob.wind_at(t)
+    lay = hull.layout.wind
+    assert w.shape == (t.size, hull.nw) and not w[:, lay.slice("gradient")].any()
+    np.testing.assert_array_equal(w[:, lay.slice("velocity")], gust.wind(t)[:, :3])
+
+
 def test_an_east_wind_field_keeps_the_lateral_states(burning_model, normal_start):
     """A boundary layer blowing towards east pushes the flight sideways: all states kept; one
     towards north keeps the longitudinal reduction."""
