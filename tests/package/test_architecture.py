@@ -37,10 +37,11 @@ def module_name(path: Path, root: Path = ROOT) -> str:
     return ".".join(parts)
 
 
-def imports_of(path: Path, root: Path, modules: set[str]) -> set[str]:
+def imports_of(path: Path, root: Path, modules: set[str], strings: bool = True) -> set[str]:
     """Every package module that ``path`` imports (absolute names; ``from . import x`` counts as
-    importing the submodule ``x`` when it is one; a string constant that is a module's full path,
-    optionally ``:attribute``, counts too); ``modules``: the package's modules."""
+    importing the submodule ``x`` when it is one; with ``strings``, a string constant that is a
+    module's full path, optionally ``:attribute``, counts too); ``modules``: the package's
+    modules."""
     name = module_name(path, root)
     package = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
     found: set[str] = set()
@@ -57,7 +58,7 @@ def imports_of(path: Path, root: Path, modules: set[str]) -> set[str]:
             found |= {s for s in subs if s in modules} or {target}
         elif isinstance(node, ast.Import):
             found |= {a.name for a in node.names if _in_package(a.name)}
-        elif isinstance(node, ast.Constant) and isinstance(node.value, str):
+        elif strings and isinstance(node, ast.Constant) and isinstance(node.value, str):
             m = re.fullmatch(rf"({PACKAGE_NAME}(?:\.\w+)+)(?::[\w.]+)?", node.value)
             if m and _owner(m.group(1), modules) != PACKAGE_NAME:
                 found.add(m.group(1))
@@ -164,6 +165,7 @@ class Tree:
     modules: set[str] = field(init=False)
     packages: set[str] = field(init=False)
     imports: dict[str, set[str]] = field(init=False)
+    code_imports: dict[str, set[str]] = field(init=False)  # import statements only
     rows: list[Row] = field(init=False)
 
     def __post_init__(self) -> None:
@@ -172,6 +174,10 @@ class Tree:
         self.packages = {module_name(p, self.root) for p in paths if p.name == "__init__.py"}
         self.imports = {
             module_name(p, self.root): imports_of(p, self.root, self.modules) for p in paths
+        }
+        self.code_imports = {
+            module_name(p, self.root): imports_of(p, self.root, self.modules, strings=False)
+            for p in paths
         }
         self.rows = read_table(self.table)
 
@@ -332,21 +338,23 @@ def imports_of_cases(tree: Tree) -> list[str]:
 
 
 def import_cycles(tree: Tree) -> list[str]:
-    # a package imports its submodules to re-export them: that edge is not a dependency cycle
-    # as long as no submodule imports its own package's __init__ back
+    """Cycles of import statements. A registry entry by path (a module registering the modules
+    that implement its entries, imported on first lookup) is a dependency for the layers, not
+    an import cycle. A package importing its submodules to re-export them is not a cycle as
+    long as no submodule imports its own package's ``__init__`` back."""
     state: dict[str, int] = {}
     cycles: list[list[str]] = []
 
     def visit(node: str, stack: list[str]) -> None:
         state[node] = 1
-        for dep in sorted(tree.imports.get(node, ())):
+        for dep in sorted(tree.code_imports.get(node, ())):
             if state.get(dep) == 1:
                 cycles.append(stack[stack.index(dep) :] + [dep] if dep in stack else [node, dep])
             elif dep not in state:
                 visit(dep, stack + [dep])
         state[node] = 2
 
-    for node in sorted(tree.imports):
+    for node in sorted(tree.code_imports):
         if node not in state:
             visit(node, [node])
     return [" -> ".join(c) for c in cycles]
@@ -439,14 +447,15 @@ PLANTED_TABLE = """
 def planted(tmp_path) -> Tree:
     files = {
         "__init__.py": "",
-        "base.py": "",
+        "base.py": "LAZY = 'airship_casadi.mid:y'\n",  # by path: upward, not a cycle
         "mid.py": "from .base import x\n\ndef f():\n    from . import top\n",  # top: upward
         "top.py": "from .mid import y\n",
         "cases/__init__.py": "",
         "cases/c.py": "from ..top import y\n",
         "lib/__init__.py": "",
         "lib/a.py": "from ..cases.c import z\n",  # allowed by the table, not by the cases rule
-        "lib/b.py": "from .a import z\n",  # its own package
+        "lib/b.py": "from .a import z\nLAZY = 'airship_casadi.lib.c:C'\n",  # own package
+        "lib/c.py": "from .b import z\n",  # b names c by path only: no cycle
         "cli/__init__.py": "from ..cases import c\nfrom ..lib import b\n",
         "new.py": "from .mid import y\n",  # no row
         "newpkg/__init__.py": "from .leaf import z\n",  # a package without a row
@@ -470,11 +479,14 @@ def test_the_checks_find_planted_violations(planted):
     assert len(stale) == 2 and "`airship_casadi.gone` names no module" in stale[0]
     assert "line 10: `airship_casadi.lib.*` has a row already (line 8)" in stale[1]
     assert imports_not_allowed(planted) == [
+        "airship_casadi.base imports airship_casadi.mid: its row `airship_casadi.base` (line 4) "
+        "may import only '—'",
         "airship_casadi.mid imports airship_casadi.top: its row `airship_casadi.mid` (line 5) "
-        "may import only 'base'"
+        "may import only 'base'",
     ]
     assert upward_imports(planted) == [
-        "airship_casadi.mid (layer 1) imports airship_casadi.top (layer 2)"
+        "airship_casadi.base (layer 0) imports airship_casadi.mid (layer 1)",
+        "airship_casadi.mid (layer 1) imports airship_casadi.top (layer 2)",
     ]
     assert imports_of_cases(planted) == [
         "airship_casadi.lib.a imports airship_casadi.cases.c",
