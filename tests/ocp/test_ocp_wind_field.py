@@ -97,10 +97,11 @@ def test_a_field_is_evaluated_at_the_state_inside_the_dynamics(burning_model, no
         prob.wind_at([0.0])
 
 
-def test_uniform_fields_that_are_not_one_profile_are_sampled_in_time(burning_model, normal_start):
+def test_uniform_fields_that_are_not_one_profile_are_sampled_in_time(
+    airship, burning_model, normal_start
+):
     """A sum of profiles as a field (uniform, not a UniformWind) is sampled like the profile of
     the sum (to round-off); a hull-gradient model gets the full wind input (gradient zero)."""
-    from airship_casadi import AirshipModel
     from airship_casadi.ocp import OptimalControlProblem
 
     gust, steady = problems.fig7_gust(10.0), SteadyWind([1.0, 0.0, 0.5])
@@ -110,7 +111,7 @@ def test_uniform_fields_that_are_not_one_profile_are_sampled_in_time(burning_mod
     single = OptimalControlProblem(burning_model, x0, u0, 40.0, 4, wind=gust + steady)
     assert not summed.spatial_wind and summed.wind_rows == burning_model.nw
     np.testing.assert_allclose(summed.wind_at(t), single.wind_at(t), rtol=0, atol=1e-14)
-    hull = AirshipModel(burning_model.params, time_varying_mass=True, hull_gradient=True)
+    hull = airship(burning_model.params, time_varying_mass=True, hull_gradient=True)
     prob = OptimalControlProblem(hull, x0, u0, 40.0, 4, wind=gust)
     w = prob.wind_at(t)
     lay = hull.layout.wind

@@ -230,7 +230,7 @@ def test_scenario_case_in_a_wind_field():
         assert as_field[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
 
 
-def test_modes_case_in_a_wind_field():
+def test_modes_case_in_a_wind_field(airship):
     """The trim in the field's wind at the trim point, linearised with its gradient; a steady
     uniform field trims as the constant wind does."""
     from airship_casadi.field_trim import FieldLinearizer, trim_in_field
@@ -248,7 +248,7 @@ def test_modes_case_in_a_wind_field():
     out = case_outputs({"wind_field": layer})
     params = AirshipParams.as500()
     trim = trim_in_field(Trimmer(params), TrimSpec(**request), load_field(layer))
-    lm = FieldLinearizer(AirshipModel(params), load_field(layer)).at(trim.x, trim.u)
+    lm = FieldLinearizer(airship(params), load_field(layer)).at(trim.x, trim.u)
     modes = modes_of(lm.reduce(("position", "heading", "fuel")))[0]
     assert out["trim.theta"] == trim.state["theta"] and out["trim.T_main"] == trim.control["T_main"]
     assert out["modes.max_real"] == max(m.eigenvalue.real for m in modes)
