@@ -19,19 +19,13 @@ sys.path.insert(0, str(Path(__file__).parent))
 @pytest.fixture(scope="session")
 def airship():
     """A factory of shared models, cached by its arguments: ``airship()`` is the AS500 (figures
-    reading) with the burning model, ``airship("as500_twin", time_varying_mass=False)`` a
-    frozen-fuel twin; the first argument is an :class:`AirshipParams` or the name of an example
-    (``"as500"``, ``"as500_printed"``: the printed aero reading, or one of
-    :data:`airship_casadi.params.EXAMPLES`), the keywords are :class:`AirshipModel`'s switches."""
+    reading) with the burning model, ``airship(AirshipParams.example("as500_twin"),
+    time_varying_mass=False)`` a frozen-fuel twin; the keywords are :class:`AirshipModel`'s
+    switches. Equal parameters give the same model."""
     built: dict = {}
 
-    def build(params: AirshipParams | str = "as500", **switches) -> AirshipModel:
-        if params == "as500":
-            params = AirshipParams.as500()
-        elif params == "as500_printed":
-            params = AirshipParams.as500("printed")
-        elif isinstance(params, str):
-            params = AirshipParams.example(params)
+    def build(params: AirshipParams | None = None, **switches) -> AirshipModel:
+        params = AirshipParams.as500() if params is None else params
         key = (params, tuple(sorted(switches.items())))
         if key not in built:
             built[key] = AirshipModel(params, **switches)
@@ -44,12 +38,6 @@ def airship():
 def model(airship):
     """The AS500 (default aero reading) with the time-varying-mass (burning) model."""
     return airship()
-
-
-@pytest.fixture(scope="session")
-def frozen_model(airship):
-    """The AS500 with its fuel frozen (no time-varying mass)."""
-    return airship(time_varying_mass=False)
 
 
 @pytest.fixture(scope="session")
