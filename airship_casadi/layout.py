@@ -129,6 +129,7 @@ OUTPUT_UNITS: dict[str, str] = {
     "fuel_flow": "kg/s",
     "air_flow": "kg/s",
     "thrust": "N",
+    "air_density": "kg/m^3",
 }
 
 #: The families of indexed entries: family -> (name prefix, unit, description of entry ``i``).

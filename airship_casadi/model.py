@@ -71,6 +71,7 @@ OUTPUT_DESCRIPTIONS: dict[str, str] = {
     "fuel_flow": "fuel mass rate of each tank: burn (< 0) and transfers (kg/s, 1 x k)",
     "thrust": "thrust each engine produces along its axis (N, 1 x engines; 0 once its tank is dry)",
     "air_flow": "air mass rate of each ballonet (kg/s, 1 x b; only with ballonets)",
+    "air_density": "air density at the altitude (kg/m^3; only with an atmosphere that varies)",
 }
 
 FUEL_ROUNDOFF = 1e-9  # kg: tolerated overshoot of masses past [0, capacity] (integrator round-off)
@@ -134,7 +135,7 @@ def flow_angles(u, v, w):
     return airspeed, alpha, beta, v2
 
 
-def aerodynamics(params: AirshipParams, u, v, w, delta_e, delta_r):
+def aerodynamics(params: AirshipParams, u, v, w, delta_e, delta_r, air_density=None):
     """Aerodynamic force A0 (N) and moment M0 (N m) about the CV, body axes (Eqs. 22, 29).
 
     Parameters
@@ -145,6 +146,9 @@ def aerodynamics(params: AirshipParams, u, v, w, delta_e, delta_r):
         Body-axis velocity of the CV relative to the air (m/s).
     delta_e, delta_r : CasADi expression
         Elevator and rudder deflections (rad).
+    air_density : float or CasADi expression, optional
+        The density of the dynamic pressure (kg/m^3; the atmosphere's at the altitude);
+        default ``params.air_density``.
 
     Returns
     -------
@@ -153,7 +157,8 @@ def aerodynamics(params: AirshipParams, u, v, w, delta_e, delta_r):
     """
     c = params.aero
     _, a, b, v2 = flow_angles(u, v, w)
-    qbar = 0.5 * params.air_density * v2
+    rho = params.air_density if air_density is None else air_density
+    qbar = 0.5 * rho * v2
     AX = qbar * (c.CX1 * ca.cos(a) ** 2 * ca.cos(b) ** 2 + c.CX2 * ca.sin(2 * a) * ca.sin(a / 2))
     AY = qbar * (
         c.CY1 * ca.cos(b / 2) * ca.sin(2 * b)
@@ -350,9 +355,13 @@ class AirshipModel:
         self.with_aerodynamics = bool(with_aerodynamics)
         self.with_added_mass = bool(with_added_mass)
         self.hull_gradient = HullGradient.of(hull_gradient, params)
+        self.atmosphere = params.atmosphere.build(params.air_density)
         self.layout: SystemLayout = system_layout(params, self.hull_gradient is not None)
         self.output_names: tuple[str, ...] = tuple(
-            n for n in OUTPUT_DESCRIPTIONS if n != "air_flow" or params.n_ballonets
+            n
+            for n in OUTPUT_DESCRIPTIONS
+            if (n != "air_flow" or params.n_ballonets)
+            and (n != "air_density" or not params.atmosphere.is_constant)
         )
         self.parameter_names: tuple[str, ...] = tuple(symbolic)
         if len(set(self.parameter_names)) != len(self.parameter_names):
@@ -447,6 +456,33 @@ class AirshipModel:
         return AirshipModel(self.params, **{**options, **changes})
 
     # ------------------------------------------------------------------ building blocks
+    def _air_density(self, z):
+        """The air density (kg/m^3) at the altitude ``-z`` (m): ``params.air_density`` itself (a
+        number or the symbol of a symbolic model) with the constant atmosphere."""
+        if self._prm.atmosphere.is_constant:
+            return self._prm.air_density
+        return self.atmosphere.density_at(-z)
+
+    def _buoyancy_at_altitude(self, mt, rho_air):
+        """Buoyancy (N) and lifting-gas mass (kg) at the air density ``rho_air`` by the envelope
+        rule (docs/model.md, "Atmosphere"): the gas keeps its mass below the pressure height,
+        where it fills the envelope (density ``rho_p``); above it the gas is valved and what stays
+        fills the envelope at the ambient density."""
+        prm = self._prm
+        rho_p = float(self.atmosphere.density_at(prm.atmosphere.pressure_height))
+        kept = ca.fmin(1.0, rho_air / rho_p)  # fraction of the gas kept (1 below the height)
+        ratio = prm.buoyancy.gas_density / prm.air_density  # gas to air, same p and T
+        gas_mass = ratio * prm.volume * rho_p * kept
+        if prm.buoyancy.mode == "neutral":  # neutral below the pressure height (the paper's)
+            return mt * prm.gravity * kept, gas_mass
+        return (rho_air * prm.volume - gas_mass) * prm.gravity, gas_mass
+
+    @property
+    def altitude_range(self) -> tuple[float, float]:
+        """Geometric altitudes ``-z`` (m) where the model's atmosphere is defined (all for the
+        constant one); :meth:`check_state` and the simulator refuse to leave it."""
+        return tuple(float(v) for v in self.atmosphere.altitude_range)  # type: ignore[return-value]
+
     def _gate(self, level):
         """``clip(level / dry_threshold, 0, 1)``: 1 away from an end, fading to 0 over the last
         ``dry_threshold`` kg (``level``: mass left before the end, kg)."""
@@ -494,7 +530,7 @@ class AirshipModel:
         produced = ca.horzcat(*produced) if produced else ca.DM.zeros(1, 0)
         return mdot_tank, ports, forces, produced
 
-    def _air(self, air, controls):
+    def _air(self, air, controls, rho):
         """Per-ballonet air rate (kg/s), the valve ports (position, rate <= 0; the air leaves with
         the body's velocity there) and the blower intakes (position, rate >= 0; the air comes in
         with the atmosphere's velocity)."""
@@ -505,7 +541,7 @@ class AirshipModel:
             if not self.time_varying_mass:
                 rates.append(0)
                 continue
-            cap = bal.capacity(prm.air_density)
+            cap = bal.capacity(rho)  # the full ballonet's air at the ambient density
             blown = T[family_name("blowers", b)] * self._gate(cap - air[b])
             vented = -T[family_name("valves", b)] * self._gate(air[b])
             rates.append(blown + vented)
@@ -531,7 +567,8 @@ class AirshipModel:
         # --- lumped masses (fuel in the tanks, then air in the ballonets): masses, flows, CM
         # positions and their body-frame rates from the tank geometry (ballonet air: fixed CM)
         mdot_fuel, ports, thrusts, produced = self._fuel(m, controls)
-        mdot_air, valves, intakes = self._air(m[k:], controls)
+        rho_air = self._air_density(st["z"])  # at the altitude -z (a float if constant)
+        mdot_air, valves, intakes = self._air(m[k:], controls, rho_air)
         mdot = ca.vertcat(*mdot_fuel, *mdot_air)
         n = k + nb
         rho = [prm.tanks[j].fuel_cm(m[j]) for j in range(k)]
@@ -588,10 +625,13 @@ class AirshipModel:
             Mo = Mo + ca.cross(pos, force)
         if self.with_gravity:  # Eqs. (12), (19)
             g_b = R @ ca.DM([0, 0, prm.gravity])
+            gas_mass = prm.buoyancy.gas_density * prm.volume  # the lifting gas (fixed volume)
             if prm.buoyancy.mode == "neutral":
                 B = mt * prm.gravity
             else:
                 B = (prm.air_density - prm.buoyancy.gas_density) * prm.volume * prm.gravity
+            if not prm.atmosphere.is_constant:  # the envelope rule (docs/model.md, Atmosphere)
+                B, gas_mass = self._buoyancy_at_altitude(mt, rho_air)
             buoy_b = -B * (R @ ca.DM([0, 0, 1]))
             F = F + mt * g_b + buoy_b
             Mo = Mo + ca.cross(s, g_b) + ca.cross(ca.DM(prm.buoyancy.center), buoy_b)
@@ -599,18 +639,22 @@ class AirshipModel:
                 # the lifting gas (mass rho_gas V, part of B) fills the envelope less the
                 # ballonets' air: its CM moves away from them by `shift` (docs/model.md)
                 c_b = ca.DM(prm.buoyancy.center)
-                air_volume = ca.sum1(m[k:]) / prm.air_density
+                air_volume = ca.sum1(m[k:]) / rho_air
                 shift = sum(
-                    (m[k + b] / prm.air_density * (c_b - rho[k + b]) for b in range(nb)),
+                    (m[k + b] / rho_air * (c_b - rho[k + b]) for b in range(nb)),
                     ca.DM.zeros(3),
                 ) / (prm.volume - air_volume)
-                Mo = Mo + prm.buoyancy.gas_density * prm.volume * ca.cross(shift, g_b)
+                Mo = Mo + gas_mass * ca.cross(shift, g_b)
         if self.with_aerodynamics:
-            A0, M0 = aerodynamics(prm, st["u"], st["v"], st["w"], ctl["delta_e"], ctl["delta_r"])
+            A0, M0 = aerodynamics(
+                prm, st["u"], st["v"], st["w"], ctl["delta_e"], ctl["delta_r"], rho_air
+            )
             if self.hull_gradient is not None:  # the wind gradient over the hull (docs/model.md)
                 G = ca.reshape(wind[lay.wind.slice("gradient")], 3, 3).T  # row by row
                 dA, dM = self.hull_gradient.loads(
-                    lambda Uk: aerodynamics(prm, *ca.vertsplit(Uk), ctl["delta_e"], ctl["delta_r"]),
+                    lambda Uk: aerodynamics(
+                        prm, *ca.vertsplit(Uk), ctl["delta_e"], ctl["delta_r"], rho_air
+                    ),
                     U,
                     omega,
                     R @ G @ R.T,
@@ -632,7 +676,9 @@ class AirshipModel:
         S = skew(s)
         M6 = ca.vertcat(ca.horzcat(mt * I3, -S), ca.horzcat(S, J))
         if self.with_added_mass:
-            M6 = M6 + prm.air_density * _constant(prm.added_mass.matrix6())
+            # the paper's acceleration reaction -rho A [U̇; ω̇] at the local density; no
+            # rhȯ A [U; ω] term (docs/model.md, "Atmosphere": the density rate)
+            M6 = M6 + rho_air * _constant(prm.added_mass.matrix6())
         rhs = ca.vertcat(
             F - ca.cross(omega, P) - Pdot0, Mo - ca.cross(omega, H) - ca.cross(V, P) - Hdot0
         )
@@ -666,6 +712,7 @@ class AirshipModel:
             "fuel_flow": mass_dot[:k].T,
             "thrust": produced,
             "air_flow": mass_dot[k:].T,
+            "air_density": rho_air,
         }
         return xdot, out
 
@@ -695,8 +742,8 @@ class AirshipModel:
         return self.check_state(x)
 
     def check_state(self, x) -> np.ndarray:
-        """Validate a state vector ``x``: length, finiteness, fuel and ballonet air within [0,
-        capacity], ``|theta| < 90°``.
+        """Validate a state vector ``x``: length, finiteness, the altitude ``-z`` within the
+        atmosphere's range, fuel and ballonet air within [0, capacity], ``|theta| < 90°``.
 
         Returns ``x`` as a flat float array; raises :class:`~airship_casadi.errors.StateError`
         naming the entry otherwise.
@@ -709,6 +756,12 @@ class AirshipModel:
         if abs(theta) >= np.pi / 2:
             raise StateError(
                 f"theta must lie in (-pi/2, pi/2) rad (ZYX Euler singularity), got {theta}"
+            )
+        lo, hi = self.altitude_range
+        altitude = -x[lay.index("z")]
+        if not lo <= altitude <= hi:
+            raise StateError(
+                f"altitude -z = {altitude:g} m is outside the atmosphere's range [{lo:g}, {hi:g}] m"
             )
         bounds = self.params.channel_bounds()
         for name in lay.group("mass"):

@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from .atmosphere import AtmosphereSpec
 from .errors import ParameterError
 from .layout import family_name
 from .mass_channels import Ballonet, TransferLine, check_channels
@@ -53,6 +54,7 @@ __all__ = [
     "AERO_READINGS",
     "EXAMPLES",
     "FILE_DEFAULTS",
+    "AtmosphereSpec",
 ]
 
 
@@ -119,6 +121,7 @@ FILE_DEFAULTS: dict[str, dict[str, str]] = {
         "dry_threshold": "1e-4 kg (fuel over which an emptying tank fades out)",
         "transfer_lines": "none (no [[transfer_lines]] section)",
         "ballonets": "none (no [[ballonets]] section)",
+        "atmosphere": "model 'constant': air_density at every altitude (no [atmosphere] section)",
     },
     "tanks": {
         "footprint": "(0.20, 0.15) m",
@@ -128,6 +131,11 @@ FILE_DEFAULTS: dict[str, dict[str, str]] = {
     "engines": {"share": "1 (the engine gives all of its thrust input)"},
     "transfer_lines": {"reversible": "true (the pump runs both ways)"},
     "ballonets": {"air": "0 kg (empty)"},
+    "atmosphere": {
+        "isa_offset": "0 K (the standard day)",
+        "table": "none (model 'table' needs it)",
+        "pressure_height": "0 m (the lifting gas fills the envelope at sea level)",
+    },
     "buoyancy": {
         "center": "(0, 0, 0) m, the CV",
         "gas_density": "0.1786 kg/m^3 (helium); required with mode 'fixed_volume'",
@@ -164,6 +172,21 @@ def _aero_from_table(value: Any) -> AeroCoefficients:
         if "missing required" in str(exc):
             raise ParameterError(f'{exc}; or write reading = "figures" alone') from None
         raise
+
+
+def _atmosphere_from_table(value: Any) -> AtmosphereSpec:
+    """``[atmosphere]``: ``model`` and the keys of :data:`FILE_DEFAULTS` that it needs."""
+    if not isinstance(value, dict):
+        raise ParameterError(f"atmosphere must be a table, got {value!r}")
+    keys = ("model", "isa_offset", "table", "pressure_height")
+    unknown = sorted(set(value) - set(keys))
+    if unknown:
+        raise ParameterError(f"unknown key(s) in atmosphere: {unknown}; allowed: {list(keys)}")
+    if "model" not in value:
+        raise ParameterError(
+            'missing required key \'model\' in atmosphere ("constant", "isa" or "table")'
+        )
+    return AtmosphereSpec(**value)
 
 
 # ----------------------------------------------------------------------------- parts
@@ -469,6 +492,9 @@ class AirshipParams:
     ballonets : sequence of Ballonet
         Air ballonets inside the envelope (default none); one air-mass state and a blower and a
         valve flow control each.
+    atmosphere : AtmosphereSpec
+        The air density with altitude and the envelope's pressure height (default: the constant
+        ``air_density``, the paper's; :mod:`airship_casadi.atmosphere`, ``docs/model.md``).
     """
 
     name: str
@@ -489,6 +515,7 @@ class AirshipParams:
     dry_threshold: float = 1e-4  # kg, fuel below which a tank's flow and engines fade out
     transfer_lines: tuple[TransferLine, ...] = ()
     ballonets: tuple[Ballonet, ...] = ()
+    atmosphere: AtmosphereSpec = field(default_factory=AtmosphereSpec)
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str):
@@ -516,6 +543,7 @@ class AirshipParams:
             ("aero", AeroCoefficients),
             ("added_mass", AddedMass),
             ("buoyancy", Buoyancy),
+            ("atmosphere", AtmosphereSpec),
         ):
             if not isinstance(getattr(self, name), cls):
                 raise ParameterError(f"{name} must be an {cls.__name__}")
@@ -746,7 +774,9 @@ class AirshipParams:
     # ------------------------------------------------------------------ TOML
     def to_dict(self) -> dict:
         """Plain-data form (the TOML schema): nested dicts and lists, SI units."""
-        return dataclasses.asdict(self)
+        data = dataclasses.asdict(self)
+        data["atmosphere"] = self.atmosphere.to_dict()
+        return data
 
     @classmethod
     def from_dict(cls, data: dict) -> AirshipParams:
@@ -769,6 +799,8 @@ class AirshipParams:
                 "density (kg/m^3)"
             )
         data["buoyancy"] = Buoyancy(**buoy)
+        if "atmosphere" in data:
+            data["atmosphere"] = _atmosphere_from_table(data["atmosphere"])
         parts = (
             ("tanks", FuelTank),
             ("engines", Engine),
@@ -801,6 +833,10 @@ class AirshipParams:
         a missing or invalid file raises ``ParameterError``."""
         path = Path(path)
         data = read_toml(path, "parameter file")
+        atmosphere = data.get("atmosphere") if isinstance(data, dict) else None
+        table = atmosphere.get("table") if isinstance(atmosphere, dict) else None
+        if isinstance(table, str) and table:  # a relative table path is relative to the file
+            atmosphere["table"] = str(path.parent / table)
         try:
             return cls.from_dict(data)
         except ParameterError as exc:

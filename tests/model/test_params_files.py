@@ -110,9 +110,8 @@ def test_only_the_documented_defaults_may_be_left_out():
     for path in LEAF_PATHS:
         data = copy.deepcopy(BASE_DICT)
         _delete(data, path)
-        table = {"tanks": "tanks", "engines": "engines", "buoyancy": "buoyancy"}.get(
-            path[0], "airship"
-        )
+        tables = {"tanks", "engines", "buoyancy", "atmosphere"}
+        table = path[0] if path[0] in tables else "airship"
         optional = path[-1] in FILE_DEFAULTS.get(table, {}) and (
             table != "airship" or len(path) == 1
         )
