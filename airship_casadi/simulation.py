@@ -35,6 +35,13 @@ Failures: if the integrator fails, a state turns non-finite or theta reaches the
 singularity (+-90 deg), the failed segment is repeated interval by interval to find where; a
 :class:`SolverError` names the time, the channels and what was tried. With ``allow_partial=True``
 the computed part is returned instead, labelled ``partial``.
+
+Altitude out of range: with an atmosphere that is defined on a range of altitudes (the standard
+atmosphere to 32 km, a table between its rows; ``model.altitude_range``), a state whose altitude
+leaves it is an *event*: the run stops at the last output time inside the range and is returned
+labelled ``partial`` (whatever ``allow_partial`` says), with the event
+``{"event": "altitude out of range", "t", "t_next", "why"}`` in ``meta["events"]``; no output
+beyond the range, where the atmosphere would be extrapolated, is reported.
 """
 
 from __future__ import annotations
@@ -61,6 +68,11 @@ from .wind_input import wind_input
 __all__ = ["simulate", "Simulator", "simulator_for", "output_channels"]
 
 _AXES = "xyz"
+#: Why a run stopped when its altitude left the atmosphere's range (an event, not a failure).
+_OUT_OF_RANGE = (
+    "the altitude left the atmosphere's range: -z = {altitude:.6g} m outside [{lo:g}, {hi:g}] m "
+    "(no number is extrapolated)"
+)
 #: Outputs with one column per tank (or per ballonet, ``air_flow``).
 _PER_TANK = ("fuel_cm", "fuel_cm_dot", "fuel_cm_ddot", "fuel_flow", "air_flow")
 
@@ -418,12 +430,18 @@ class Simulator:
             f"simulation failed between t = {t_fail[0]:.6g} s and t = {t_fail[1]:.6g} s: {reason}; "
             f"tried {self.describe()}; last good state: {last}"
         )
-        if not allow_partial:
+        if status == "altitude out of range":  # an event: the run stops there, labelled partial
+            message = f"stopped between t = {t_fail[0]:.6g} s and t = {t_fail[1]:.6g} s: {reason}"
+        elif not allow_partial:
             raise SolverError(
                 message, status=status, details={"t_fail": t_fail, "last_state": states[-1]}
             )
         n_user = int(np.searchsorted(where, n_good - 1, side="right"))
         meta = dict(meta, t_fail=float(t_fail[0]), status=status)
+        if status == "altitude out of range":
+            meta["events"] = [
+                {"event": status, "t": float(t_fail[0]), "t_next": float(t_fail[1]), "why": reason}
+            ]
         return self._trajectory(
             t[:n_user],
             states[where[:n_user]],
@@ -466,7 +484,7 @@ class Simulator:
                 interrupts.check()
                 reason = self._first_invalid(x_next[None, :])[1]
                 if reason:
-                    return np.array(states), reason, "invalid state"
+                    return np.array(states), reason, self._stop_reason(reason)
                 states.append(x_next)
             reason = "the segment failed as a whole although each of its intervals succeeds alone"
             return np.array(states), reason, "segment failure"
@@ -486,26 +504,35 @@ class Simulator:
         xs = self._rk4(tm.size - 1, n_sub, schedule, wind)(x0, q, p_in).full().T
         interrupts.check()
         k, reason = self._first_invalid(xs)
-        return np.vstack([x0, xs[:k]]), reason, "invalid state" if reason else ""
+        return np.vstack([x0, xs[:k]]), reason, self._stop_reason(reason) if reason else ""
 
     def _first_invalid(self, xs: np.ndarray) -> tuple[int, str]:
         """Index of the first unusable state among the rows of ``xs`` and why (non-finite entries or
         the Euler singularity); ``(len(xs), "")`` if all are fine."""
         names = self.model.state_names
         theta = self.model.index("theta")
+        lo, hi = self.model.altitude_range
+        altitude = -xs[:, self.model.index("z")]
         with np.errstate(invalid="ignore"):
-            bad = ~np.all(np.isfinite(xs), axis=1) | (np.abs(xs[:, theta]) >= np.pi / 2)
+            outside = (altitude < lo) | (altitude > hi)
+            bad = ~np.all(np.isfinite(xs), axis=1) | (np.abs(xs[:, theta]) >= np.pi / 2) | outside
         if not bad.any():
             return len(xs), ""
         k = int(np.argmax(bad))
         nonfinite = [n for n, v in zip(names, xs[k]) if not np.isfinite(v)]
         if nonfinite:
             return k, f"state(s) {nonfinite} became non-finite"
+        if outside[k]:
+            return k, _OUT_OF_RANGE.format(altitude=altitude[k], lo=lo, hi=hi)
         return (
             k,
             f"theta reached {np.degrees(xs[k, theta]):.1f} deg, the ZYX Euler singularity at +-90 "
             "deg",
         )
+
+    def _stop_reason(self, reason: str) -> str:
+        """The status of a run stopped by ``reason`` (from :meth:`_first_invalid`)."""
+        return "altitude out of range" if reason.startswith(_OUT_OF_RANGE[:20]) else "invalid state"
 
     def _winds(self, wind: WindField, t: np.ndarray, states: np.ndarray) -> np.ndarray:
         """The model's wind input along the computed path, ``(len(t), nw)`` (at a non-smooth
@@ -541,7 +568,7 @@ class Simulator:
         else:
             for label, *_ in self._channels:
                 channels[label] = np.zeros(0)
-        events = self._events(t, channels)
+        events = self._events(t, channels) + list(meta.get("events", ()))
         if events:
             meta = {**meta, "events": events}
         return Trajectory(t, channels, partial=partial, message=message, meta=meta)

@@ -14,6 +14,7 @@ __all__ = [
     "given",
     "add_airship_arguments",
     "params_from_args",
+    "add_atmosphere_arguments",
     "one_line_errors",
     "number",
     "positive",
@@ -222,10 +223,56 @@ def add_airship_arguments(group) -> None:
 _BUILT_IN = "AS500"
 
 
+def add_atmosphere_arguments(group) -> None:
+    """``--atmosphere {constant,isa}`` and ``--isa-offset K``: the air the airship flies in,
+    replacing its parameter file's ``[atmosphere]`` (:func:`params_from_args` applies them)."""
+    group.add_argument(
+        "--atmosphere",
+        choices=("constant", "isa"),
+        default=None,
+        help="air density with altitude: 'constant' (the airship's air_density everywhere, the "
+        "paper's) or 'isa' (the standard atmosphere to 32 km; buoyancy, dynamic pressure, added "
+        "mass and ballonet air follow it; docs/model.md); default: the parameter file's",
+    )
+    group.add_argument(
+        "--isa-offset",
+        type=number,
+        default=None,
+        metavar="K",
+        help="temperature offset of a hot (> 0) or cold (< 0) day for the standard atmosphere (K)",
+    )
+
+
+def _with_atmosphere(args, params):
+    """``params`` with the ``--atmosphere``/``--isa-offset`` of ``args`` (if the command has
+    them and they are given)."""
+    import dataclasses
+
+    from ..errors import InputError
+
+    model, offset = getattr(args, "atmosphere", None), getattr(args, "isa_offset", None)
+    if model is None and offset is None:
+        return params
+    spec = params.atmosphere
+    model = model or spec.model
+    if offset is not None and model != "isa":
+        raise InputError(f"--isa-offset applies to --atmosphere isa, not to {model!r}")
+    kept = spec.isa_offset if model == spec.model else 0.0
+    changes = {"model": model, "isa_offset": kept if offset is None else offset}
+    if model != spec.model:
+        changes["table"] = ""
+    return params.replace(atmosphere=dataclasses.replace(spec, **changes))
+
+
 def params_from_args(args):
     """The airship the ``--params``/``--aero-reading`` options of ``args`` select (``--params``:
     a TOML file, or, when no such file exists, a built-in name in any case: ``AS500`` or one of
-    :data:`~airship_casadi.params.EXAMPLES`)."""
+    :data:`~airship_casadi.params.EXAMPLES`), in the atmosphere of ``--atmosphere`` and
+    ``--isa-offset`` where the command has them."""
+    return _with_atmosphere(args, _named_params(args))
+
+
+def _named_params(args):
     import os
 
     from ..errors import InputError

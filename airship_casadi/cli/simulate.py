@@ -10,6 +10,7 @@ from . import SUBCOMMANDS
 from .options import (
     SCENARIO_CHOICES,
     add_airship_arguments,
+    add_atmosphere_arguments,
     add_codegen_argument,
     codegen_switch,
     given,
@@ -188,6 +189,7 @@ def register(sub) -> None:
     p.set_defaults(user_options=tuple(a.dest for a in user._group_actions))
     num = p.add_argument_group("model and integrator")
     add_airship_arguments(num)
+    add_atmosphere_arguments(num)
     num.add_argument(
         "--method", choices=("cvodes", "rk4"), default="cvodes", help="integrator, default cvodes"
     )
@@ -363,6 +365,8 @@ def run(args: argparse.Namespace) -> int:
                 f"{case.name}: {len(tr)} samples, t = {tr.t[0]:g}..{tr.t[-1]:g} s -> {path}{label}"
             )
             for ev in tr.meta.get("events", []):
+                if ev["event"] != "tank dry":  # the altitude event is the PARTIAL line above
+                    continue
                 print(
                     f"airship-casadi simulate: {case.name}: tank {ev['tank']!r} ran dry at t = "
                     f"{ev['t']:.0f} s; its engines give no thrust after that (see the thrust_* "

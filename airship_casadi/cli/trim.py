@@ -14,6 +14,7 @@ from . import SUBCOMMANDS
 from .options import (
     PLOT_SUFFIXES,
     add_airship_arguments,
+    add_atmosphere_arguments,
     add_codegen_argument,
     codegen_switch,
     integer_at_least,
@@ -96,7 +97,9 @@ def _check_names(args: argparse.Namespace, layout) -> None:
 def add_trim_arguments(p: argparse.ArgumentParser) -> None:
     """The options that state a trim, and ``--codegen`` (shared by trim, linearize and modes);
     the destinations of the trim-request options proper are kept as ``args.trim_options``."""
-    add_airship_arguments(p.add_argument_group("airship"))
+    airship = p.add_argument_group("airship")
+    add_airship_arguments(airship)
+    add_atmosphere_arguments(airship)
     g = p.add_argument_group("trim request (angles in degrees)")
     fuel = g.add_mutually_exclusive_group()
     fuel.add_argument(

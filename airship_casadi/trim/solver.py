@@ -166,14 +166,15 @@ def parameter_layout(model: AirshipModel) -> Layout:
     """The parameter vector of the trim problems of ``model``: the masses (fuel per tank, air per
     ballonet; kg: held values, or the values free ones stay closest to), every control (fixed
     values and guesses; N, rad, kg/s), the targets (SI), the steady wind (NED, m/s), its gradient
-    for a model with the hull-gradient term (1/s) and the heading psi (rad)."""
+    for a model with the hull-gradient term (1/s), the heading psi (rad) and the altitude (m; the
+    air density's, for an atmosphere that varies)."""
     lay = model.layout
     entries = [(n, "kg", "mass") for n in lay.state.group("mass")]
     entries += [(n, lay.control.units[n], "control") for n in lay.control]
     entries += [(n, _TARGET_UNITS[n], "target") for n in TARGET_NAMES]
     entries += [(n, "m/s", "steady wind") for n in lay.wind.group("velocity")]
     entries += [(n, "1/s", "steady wind gradient") for n in lay.wind.group("gradient")]
-    entries += [("psi", "rad", "heading")]
+    entries += [("psi", "rad", "heading"), ("altitude", "m", "altitude")]
     return Layout(
         "trim parameter",
         entries,
@@ -234,6 +235,7 @@ class TrimProblem:
         x = lay.state.compose(
             {
                 **dict.fromkeys(lay.state.group("position"), 0),
+                "z": -par["altitude"],
                 **state,
                 "psi": par["psi"],
                 **masses,
@@ -312,7 +314,15 @@ class TrimProblem:
         gradient = np.ravel(spec.wind_gradient)  # row by row, as the layout
         wind.update(zip(self.parameters.group("wind_gradient"), gradient))
         return self.parameters.vector(
-            {**fuel, **air, **spec.controls, **targets, **wind, "psi": spec.heading}
+            {
+                **fuel,
+                **air,
+                **spec.controls,
+                **targets,
+                **wind,
+                "psi": spec.heading,
+                "altitude": spec.altitude,
+            }
         )
 
 

@@ -100,7 +100,8 @@ class TrimSpec:
     heading : float
         Yaw angle psi of the reported state (rad); matters only with wind.
     altitude : float
-        Altitude of the reported state (m); the dynamics do not depend on it.
+        Altitude of the trim (m): the air density there with an atmosphere that varies
+        (``AirshipParams.atmosphere``); with the constant one the dynamics do not depend on it.
     masses : mapping name -> kg
         Masses of single tanks or ballonets by state name (kg, >= 0): the held value, or for a
         free one the value it stays closest to (and starts from).
