@@ -190,6 +190,19 @@ def parameter_layout(model: AirshipModel) -> Layout:
     )
 
 
+def _active_bounds(prob: TrimProblem, z, lbz, ubz) -> tuple[str, ...]:
+    """The unknowns of ``prob`` at one of their (non-trivial) bounds in the solution ``z``."""
+    return tuple(
+        n
+        for n, zi, lo, hi in zip(prob.z_names, z, lbz, ubz)
+        if lo < hi
+        and (
+            (np.isfinite(lo) and abs(zi - lo) <= 1e-6 * max(1.0, abs(lo)))
+            or (np.isfinite(hi) and abs(zi - hi) <= 1e-6 * max(1.0, abs(hi)))
+        )
+    )
+
+
 class TrimProblem:
     """The symbolic trim problem of one spec structure: unknowns, parameters, equations, solvers.
 
@@ -530,35 +543,36 @@ class Trimmer:
         values = {**result.state, **result.control}
         return np.array([values[n] for n in prob.z_names])
 
-    def _result(self, spec, prob, z, par, lbz, ubz, solver, status, iters) -> TrimResult:
-        x, u = (np.asarray(a).ravel() for a in prob.assemble(z, par))
-        st = self.model.layout.state
-        x[st.index("z")] = -spec.altitude
-        active = tuple(
-            n
-            for n, zi, lo, hi in zip(prob.z_names, z, lbz, ubz)
-            if lo < hi
-            and (
-                (np.isfinite(lo) and abs(zi - lo) <= 1e-6 * max(1.0, abs(lo)))
-                or (np.isfinite(hi) and abs(zi - hi) <= 1e-6 * max(1.0, abs(hi)))
-            )
-        )
-        wl = self.model.layout.wind
-        wind = dict(zip(wl.group("velocity"), spec.wind))
-        wind.update(zip(wl.group("gradient"), np.ravel(spec.wind_gradient)))
-        out = self.model.derived(x, u, wl.vector(wind))
-        speed = float(out["airspeed"])
-        R_BI = np.asarray(rotation_body_from_ned(*x[st.slice("attitude")]))
-        climb = -float((R_BI.T @ x[st.slice("velocity")])[2])  # minus the NED down speed
+    def _result(
+        self, spec, prob, z, par, lbz, ubz, solver, status, iters, known=None
+    ) -> TrimResult:
+        """The :class:`TrimResult` of the solution ``z``; ``known``: its ``(x, u, numbers,
+        residual)`` computed already (a batch of trims, :mod:`.grid`), with ``numbers`` the
+        airspeed, alpha, beta, climb rate, CM and total mass."""
+        if known is None:
+            x, u = (np.asarray(a).ravel() for a in prob.assemble(z, par))
+            st = self.model.layout.state
+            x[st.index("z")] = -spec.altitude
+            wl = self.model.layout.wind
+            wind = dict(zip(wl.group("velocity"), spec.wind))
+            wind.update(zip(wl.group("gradient"), np.ravel(spec.wind_gradient)))
+            out = self.model.derived(x, u, wl.vector(wind))
+            R_BI = np.asarray(rotation_body_from_ned(*x[st.slice("attitude")]))
+            climb = -float((R_BI.T @ x[st.slice("velocity")])[2])  # minus the NED down speed
+            numbers = (out["airspeed"], out["alpha"], out["beta"], climb, out["cm"])
+            numbers += (out["total_mass"],)
+            known = (x, u, numbers, self._residual(prob, z, par))
+        x, u, (speed, alpha, beta, climb, cm, mass), residual = known
+        speed = float(speed)
         derived = {
             "airspeed": speed,
-            "alpha": float(out["alpha"]),
-            "beta": float(out["beta"]),
-            "flight_path_angle": math.asin(max(-1.0, min(1.0, climb / speed)))
+            "alpha": float(alpha),
+            "beta": float(beta),
+            "flight_path_angle": math.asin(max(-1.0, min(1.0, float(climb) / speed)))
             if speed > 0
             else 0.0,
-            "cm": np.asarray(out["cm"], float),
-            "total_mass": float(out["total_mass"]),
+            "cm": np.asarray(cm, float).ravel(),
+            "total_mass": float(mass),
         }
         return TrimResult(
             spec,
@@ -566,11 +580,11 @@ class Trimmer:
             u,
             self.model.state_names,
             self.model.control_names,
-            self._residual(prob, z, par),
+            residual,
             solver,
             status,
             iters,
-            active,
+            _active_bounds(prob, z, lbz, ubz),
             derived,
         )
 
