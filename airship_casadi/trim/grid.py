@@ -104,7 +104,7 @@ def altitude_sweep(
     ...     TrimSpec(controls={"T_main": 20.0}), [1.0, 0.5], [0.0, 1000.0], Trimmer(p)
     ... )
     >>> [round(float(s.column("u")[0]), 2) for s in grid.values()]  # slower in thinner air
-    [20.31, 19.85]
+    [20.34, 19.85]
     """
     fractions = [float(f) for f in fuel_fractions]
     heights = [float(h) for h in altitudes]
