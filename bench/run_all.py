@@ -33,6 +33,7 @@ BENCHMARKS: tuple[tuple[str, str], ...] = (
     ("bench_dynamics", "Dynamics evaluation and Jacobians"),
     ("bench_simulation", "The 5000 s Normal case"),
     ("bench_trim", "Trim versus fuel fraction"),
+    ("bench_atmosphere_trim", "Trim versus fuel fraction at five altitudes (ISA)"),
     ("bench_linearization", "Linearisation along the trajectory"),
     ("bench_ocp", "Optimal control: collocation versus multiple shooting"),
     ("bench_replay", "The replay check of a plan: tolerance 1e-9 versus 1e-10"),
