@@ -485,3 +485,33 @@ def test_neutral_buoyancy_default_keeps_fixed_volume_numbers():
         xdot[m.layout.state.slice("rates")], p.system_cm()
     )
     assert acc[2] == pytest.approx((mass * p.gravity - B) / mass, rel=1e-14)
+
+
+@pytest.mark.parametrize("example", ["as500", "as500_ballonets"])
+@pytest.mark.parametrize("mode", ["neutral", "fixed_volume"])
+def test_at_the_pressure_height_the_model_is_the_paper_model_in_that_air(example, mode):
+    """Limiting case: at its pressure height h_p the ISA airship is the constant-density airship
+    in air of density rho(h_p) with the gas at r rho(h_p) — every term (dynamic pressure, added
+    mass, buoyancy, the gas's moment, the ballonets' capacity) at once, at random states, controls
+    and winds at that altitude, with the hull-gradient term on."""
+    base = AirshipParams.as500() if example == "as500" else AirshipParams.example(example)
+    base = base.replace(buoyancy=dataclasses.replace(base.buoyancy, mode=mode))
+    h = 1500.0
+    rho = ISA.density_at(h)
+    isa = AirshipModel(_isa(base, pressure_height=h), hull_gradient=True)
+    r = base.buoyancy.gas_density / base.air_density
+    same = base.replace(
+        air_density=rho,
+        buoyancy=dataclasses.replace(base.buoyancy, gas_density=r * rho),
+        ballonets=tuple(dataclasses.replace(b, air=0.0) for b in base.ballonets),
+    )
+    flat = AirshipModel(same, hull_gradient=True)
+    X, U, W = _random_points(isa, 30, np.random.default_rng(5), altitudes=(h, h))
+    for b in range(base.n_ballonets):  # keep the air within the capacity at h_p
+        X[isa.index(f"m_air_{b + 1}")] *= rho / base.air_density
+    np.testing.assert_allclose(
+        np.asarray(isa.f.map(30)(X, U, W)),
+        np.asarray(flat.f.map(30)(X, U, W)),
+        rtol=1e-12,
+        atol=1e-12,
+    )
