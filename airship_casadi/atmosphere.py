@@ -46,15 +46,15 @@ import csv
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, partial
 from pathlib import Path
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
+from . import validation
 from .errors import ParameterError
-from .validation import choice, finite
 
 __all__ = [
     "ConstantAtmosphere",
@@ -71,6 +71,9 @@ __all__ = [
     "ISA_LAYERS",
     "MAX_OFFSET",
 ]
+
+choice = partial(validation.choice, error=ParameterError)  # the airship's parameters
+finite = partial(validation.finite, error=ParameterError)
 
 #: The ``model`` values of :class:`AtmosphereSpec`.
 ATMOSPHERE_MODELS = ("constant", "isa", "table")

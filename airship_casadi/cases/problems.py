@@ -15,15 +15,17 @@ Parameters common to the three problems:
 * ``n_intervals`` (int): shooting intervals N;
 * ``controls`` (names): the free controls (among T_main, delta_e, gamma, T_tail, delta_r and the
   airship's mass flows pump_i, blower_b, valve_b); the others are held at ``u0``;
-* ``bounds`` (dict name -> (lo, hi) or None): control bounds overriding :data:`DEFAULT_BOUNDS`
-  (a mass flow: its range, ``params.channel_bounds()``);
+* ``bounds`` (dict name -> (lo, hi) or None): control bounds overriding the defaults below;
 * ``effort_weight`` (float): weight of the control-effort terms (scales :data:`EFFORT_SCALES`);
 * ``transcription`` (Transcription or None): how to solve it; default the problem's own
   (:data:`DEFAULT_TRANSCRIPTIONS`, chosen by measurement: the fastest at quality parity).
 
-Default bounds (SI, rad): T_main in [0, 25] N (a little above the paper's 20 N so that thrust can
-also be added, not only taken away), delta_e and gamma within ±30 deg. Bounds are never widened
-by the solver: an infeasible request raises :class:`~airship_casadi.errors.SolverError`.
+Default bounds (SI, rad): the airship's limits (:class:`~airship_casadi.params.ControlLimits`,
+its mass-flow ranges) with the explicit planning headroom :data:`THRUST_HEADROOM` and
+:data:`TILT_LIMIT` (:func:`~airship_casadi.ocp.bounds.planning_bounds`): for the AS500, T_main in
+[0, 25] N (a little above the paper's 20 N so that thrust can also be added, not only taken
+away), delta_e and gamma within ±30 deg. Bounds are never widened by the solver: an infeasible
+request raises :class:`~airship_casadi.errors.SolverError`.
 """
 
 from __future__ import annotations
@@ -33,21 +35,24 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..errors import AirshipError, ParameterError
+from ..errors import AirshipError, InputError
 from ..model import AirshipModel
+from ..ocp.bounds import planning_bounds
 from ..ocp.collocation import Collocation
 from ..ocp.multiple_shooting import MultipleShooting
 from ..ocp.problem import OptimalControlProblem
 from ..ocp.transcription import Transcription
 from ..params import AirshipParams
 from ..validation import positive
+from ..wind.fields import WindField, as_field
 from ..wind.profiles import OneMinusCosineGust, WindProfile
 from .scenarios import GUST_AMPLITUDE, GUST_LENGTH
 
 __all__ = [
     "START_ALTITUDE",
     "NORMAL_THRUST",
-    "DEFAULT_BOUNDS",
+    "THRUST_HEADROOM",
+    "TILT_LIMIT",
     "EFFORT_SCALES",
     "PROBLEMS",
     "DEFAULT_TRANSCRIPTIONS",
@@ -70,13 +75,12 @@ __all__ = [
 DEG = math.pi / 180.0
 START_ALTITUDE = 20.0  # m, the paper's initial altitude
 NORMAL_THRUST = 20.0  # N, the paper's Normal case
-DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
-    "T_main": (0.0, 25.0),
-    "delta_e": (-30 * DEG, 30 * DEG),
-    "gamma": (-30 * DEG, 30 * DEG),
-    "T_tail": (-5.0, 5.0),
-    "delta_r": (-30 * DEG, 30 * DEG),
-}
+#: The named problems' planning headroom on the airship's limits
+#: (:func:`~airship_casadi.ocp.bounds.planning_bounds`): the main thrust may rise 25 % above the
+#: rated 20 N (so a plan can add thrust, not only take it away), the thrust tilt stays within
+#: ±30 deg.
+THRUST_HEADROOM = 1.25
+TILT_LIMIT = 30 * DEG
 #: Scales of the control-effort terms (SI): 1 N of thrust weighs like 0.1 rad of a surface.
 EFFORT_SCALES: dict[str, float] = {
     "T_main": 1.0,
@@ -156,11 +160,11 @@ def _setup(model, start, controls, bounds):
     model = model or normal_model()
     x0, u0 = start if start is not None else steady_start(model)
     x0, u0 = model.check_state(x0), model.check_control(u0)
-    ranges = model.params.channel_bounds()
-    merged = {**DEFAULT_BOUNDS, **{n: ranges[n] for n in model.layout.control.group("flows")}}
+    merged = planning_bounds(model.params, thrust_headroom=THRUST_HEADROOM, tilt_limit=TILT_LIMIT)
+    merged = {n: merged[n] for n in model.layout.control.names}
     for name, b in (bounds or {}).items():
         if name not in merged:
-            raise ParameterError(f"bounds: unknown control {name!r}; choose among {list(merged)}")
+            raise InputError(f"bounds: unknown control {name!r}; choose among {list(merged)}")
         merged[name] = (float(b[0]), float(b[1]))
     return model, x0, u0, merged
 
@@ -174,24 +178,31 @@ def _finish(prob: OptimalControlProblem, bounds, effort_weight: float) -> Optima
     return prob
 
 
-def reference_path(model: AirshipModel, x0: np.ndarray):
+def reference_path(model: AirshipModel, x0: np.ndarray, wind=None):
     """The straight flight ``model`` would keep from state ``x0`` if its CM did not move, as
     functions of time: ``(north(t), altitude(t))`` in m, at the start's airspeed along its air-path
-    angle."""
+    angle, carried by the wind ``wind`` (a field or profile; default calm) as it blows at the
+    start (0 s)."""
     out = model.derived(x0, np.zeros(model.nu))
     s = model.layout.state.split(x0)
     V, path = float(out["airspeed"]), float(s["theta"] - out["alpha"])
     x_start, h_start = s["x"], -s["z"]
+    W = (
+        np.zeros(3)
+        if wind is None
+        else as_field(wind)(x0[model.layout.state.slice("position")], 0.0)[0]
+    )
+    north_speed, climb_speed = V * math.cos(path) + W[0], V * math.sin(path) - W[2]
     return (
-        lambda t: x_start + V * math.cos(path) * np.asarray(t),
-        lambda t: h_start + V * math.sin(path) * np.asarray(t),
+        lambda t: x_start + north_speed * np.asarray(t),
+        lambda t: h_start + climb_speed * np.asarray(t),
     )
 
 
 def reference_guess(prob: OptimalControlProblem) -> dict:
     """An initial guess for problem ``prob`` on the reference path: the start's attitude and
     velocities, fuel burnt at ``u0`` (a dict for :meth:`OptimalControlProblem.solve`)."""
-    north, alt = reference_path(prob.model, prob.x0)
+    north, alt = reference_path(prob.model, prob.x0, prob.wind)
     t = prob.node_times
     st = prob.model.layout.state
     x = np.tile(prob.x0, (t.size, 1))
@@ -213,6 +224,7 @@ def cruise(
     altitude_tolerance: float = 5.0,
     effort_weight: float = 1e-3,
     transcription: Transcription | None = None,
+    wind=None,
 ) -> OptimalControlProblem:
     """CM-drift compensation: keep the start's pitch, air-path angle and airspeed while fuel burns.
 
@@ -223,7 +235,8 @@ def cruise(
     path, over ``horizon`` (s).
 
     ``model``, ``start``, ``n_intervals``, ``controls``, ``bounds``, ``effort_weight``,
-    ``transcription``: the parameters common to the named problems (module docstring).
+    ``transcription``: the parameters common to the named problems (module docstring);
+    ``wind``: a previewed wind, any profile or field (default calm).
     """
     model, x0, u0, b = _setup(model, start, controls, bounds)
     prob = OptimalControlProblem(
@@ -233,6 +246,7 @@ def cruise(
         horizon,
         n_intervals,
         controls,
+        wind=wind,
         name="cruise",
         transcription=transcription or cruise_transcription(horizon / n_intervals),
     )
@@ -246,7 +260,7 @@ def _hold_the_path(prob: OptimalControlProblem, pitch_tolerance: float, altitude
     ``pitch_tolerance`` (rad) of the start, altitude within ``altitude_tolerance`` (m) of the
     reference path."""
     model, x0, u0 = prob.model, prob.x0, prob.u0
-    north, alt = reference_path(model, x0)
+    north, alt = reference_path(model, x0, prob.wind)
     V0 = float(model.derived(x0, u0)["airspeed"])
     theta0 = float(x0[model.index("theta")])
     prob.track("theta", theta0, scale=0.5 * DEG).track("altitude", alt, scale=5.0)
@@ -283,12 +297,12 @@ def climb(
     ``transcription``: the parameters common to the named problems (module docstring).
     """
     if objective not in ("fuel", "time"):
-        raise ParameterError(f"climb objective must be 'fuel' or 'time', got {objective!r}")
+        raise InputError(f"climb objective must be 'fuel' or 'time', got {objective!r}")
     model, x0, u0, b = _setup(model, start, controls, bounds)
     V0 = float(model.derived(x0, u0)["airspeed"])
     guess_T = math.hypot(distance, altitude_gain) / V0
     if not 0 < guess_T < max_horizon:
-        raise ParameterError(
+        raise InputError(
             f"max_horizon ({max_horizon} s) must exceed the straight-line time {guess_T:.3g} s"
         )
     prob = OptimalControlProblem(
@@ -325,7 +339,7 @@ def fig7_gust(start: float = 50.0) -> OneMinusCosineGust:
 def gust(
     model: AirshipModel | None = None,
     start=None,
-    wind: WindProfile | None = None,
+    wind: WindProfile | WindField | None = None,
     horizon: float = 120.0,
     n_intervals: int = 60,
     controls: Sequence[str] = ("T_main", "delta_e"),
@@ -336,7 +350,7 @@ def gust(
     """Reject a previewed gust (default :func:`fig7_gust`) with minimum deviation from the steady
     flight: tracking of pitch (0.5 deg), airspeed (1 m/s), w (0.1 m/s) and altitude along the
     reference path (1 m), plus control effort, over ``horizon`` (s); ``wind`` is any
-    :class:`~airship_casadi.wind.WindProfile`.
+    :class:`~airship_casadi.wind.WindProfile` or :class:`~airship_casadi.wind.WindField`.
 
     ``model``, ``start``, ``n_intervals``, ``controls``, ``bounds``, ``effort_weight``,
     ``transcription``: the parameters common to the named problems (module docstring).
@@ -353,7 +367,7 @@ def gust(
         name="gust",
         transcription=transcription or DEFAULT_TRANSCRIPTIONS["gust"],
     )
-    _, alt = reference_path(model, x0)
+    _, alt = reference_path(model, x0, prob.wind)
     V0 = float(model.derived(x0, u0)["airspeed"])
     s = model.layout.state.split(x0)
     prob.track("theta", s["theta"], scale=0.5 * DEG).track("airspeed", V0, scale=1.0)
@@ -400,14 +414,14 @@ def mass_trim(
     model = model or mass_trim_model()
     flows = model.layout.control.group("flows")
     if not flows:
-        raise ParameterError(
+        raise InputError(
             f"mass-trim needs an airship that can move mass (transfer lines or ballonets); "
             f"{model.params.name!r} has none"
         )
     controls = ("T_main", *flows) if controls is None else tuple(controls)
     held = sorted({"delta_e", "gamma"} & set(controls))
     if held:
-        raise ParameterError(f"mass-trim holds the elevator and the tilt: {held} may not be free")
+        raise InputError(f"mass-trim holds the elevator and the tilt: {held} may not be free")
     flow_limit = positive("flow_limit", flow_limit, "kg/s")
     model, x0, u0, b = _setup(model, start, controls, bounds)
     for c in set(controls) & set(flows):
@@ -429,7 +443,7 @@ def mass_trim(
         if np.isfinite(hi):  # a mass some flow fills and empties
             name = lay.names[i]
             if not lo + margin <= x0[i] <= hi - margin:
-                raise ParameterError(
+                raise InputError(
                     f"mass-trim: {name} = {x0[i]:.4g} kg at the start must be at least "
                     f"flow_limit x interval = {margin:.3g} kg from empty and full ([{lo:g}, "
                     f"{hi:.4g}] kg)"
@@ -445,7 +459,7 @@ PROBLEMS = {"cruise": cruise, "climb": climb, "gust": gust, "mass-trim": mass_tr
 def _deviations(prob: OptimalControlProblem, traj) -> dict[str, tuple[float, str]]:
     """Largest pitch and altitude deviations of ``traj`` from the start's pitch and the reference
     path (rad, m)."""
-    _, alt = reference_path(prob.model, prob.x0)
+    _, alt = reference_path(prob.model, prob.x0, prob.wind)
     theta0 = float(prob.x0[prob.model.index("theta")])
     return {
         "max_pitch_deviation": (float(np.abs(traj["theta"] - theta0).max()), "rad"),
@@ -500,7 +514,7 @@ def measures(prob: OptimalControlProblem, traj) -> dict[str, tuple[float, str]]:
     * gust: largest pitch, altitude (from the reference path) and airspeed deviations.
     """
     if prob.name not in _MEASURES:
-        raise ParameterError(
+        raise InputError(
             f"measures are defined for the named problems {list(_MEASURES)}, not {prob.name!r}"
         )
     return _MEASURES[prob.name](prob, traj)

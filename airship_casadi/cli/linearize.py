@@ -17,7 +17,7 @@ from .options import (
     positive,
     refuse,
 )
-from .trim import add_trim_arguments, trims_from_args
+from .trim import add_trim_arguments, trims_from_args, wind_from_args
 
 __all__ = ["register", "run"]
 
@@ -122,14 +122,12 @@ def _linearize_file(lin, path: str):
 
 def run(args: argparse.Namespace) -> int:
     from ..cases.scenarios import linearize_case
-    from ..errors import ParameterError
+    from ..errors import InputError
     from ..linearize import EXPORT_FORMATS, Linearizer, linearize_trims
     from ..model import AirshipModel
 
     if args.out.suffix.lower() not in EXPORT_FORMATS:
-        raise ParameterError(
-            f"--out must end in one of {list(EXPORT_FORMATS)}, got {str(args.out)!r}"
-        )
+        raise InputError(f"--out must end in one of {list(EXPORT_FORMATS)}, got {str(args.out)!r}")
     scenario_only = ("case", "dt", "every")
     if args.scenario or args.trajectory:
         source = "--scenario" if args.scenario else "--trajectory"
@@ -160,7 +158,9 @@ def run(args: argparse.Namespace) -> int:
             return 1
         status = 1 if result.failures else 0
         lin = Linearizer(
-            AirshipModel(params, time_varying_mass=not args.frozen), codegen=codegen_switch(args)
+            AirshipModel(params, time_varying_mass=not args.frozen),
+            codegen=codegen_switch(args),
+            wind=wind_from_args(args),
         )
         lm = linearize_trims(result.results, lin)
     if args.drop:

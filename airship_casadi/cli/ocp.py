@@ -13,9 +13,12 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 
+from ..ocp.transcription import TRANSCRIPTIONS
 from . import SUBCOMMANDS
 from .options import (
+    WIND_FIELD_HELP,
     add_codegen_argument,
     add_plots_argument,
     codegen_switch,
@@ -25,6 +28,7 @@ from .options import (
     output_folder,
     params_from_args,
     positive,
+    wind_field,
     within_run,
 )
 
@@ -82,6 +86,17 @@ _OWN = {
         "climb",
         dict(choices=("fuel", "time"), default="fuel", help="minimise fuel (default) or time"),
     ),
+    "--wind-field": (
+        ("cruise", "gust"),
+        dict(
+            type=wind_field,
+            default=None,
+            metavar="SPEC",
+            help=WIND_FIELD_HELP + "; previewed by the plan (gust: added to the gust), evaluated "
+            "at the airship's position; the start is the calm trim (the steady flight relative to "
+            "the air it meets at the start)",
+        ),
+    ),
     "--gust-start": (
         "gust",
         dict(type=positive, default=50.0, help="start of the gust (s), default 50"),
@@ -113,7 +128,18 @@ _HORIZON = {
     "gust": dict(default=120.0, help="horizon (s), default 120"),
     "mass-trim": dict(default=5000.0, help="horizon (s), default 5000"),
 }
-_COLLOCATION_OPTIONS = ("degree", "scheme", "subintervals", "refine")
+#: The options of some transcriptions that have a flag of their own (collocation's): the others
+#: are given as ``--transcription-option KEY=VALUE``.
+_TRANSCRIPTION_FLAGS = ("degree", "scheme", "subintervals", "refine")
+
+
+def _key_value(text: str) -> tuple[str, str]:
+    """``KEY=VALUE`` as ``(key, value text)``; the value is read as TOML when the option is
+    used."""
+    key, sep, value = text.partition("=")
+    if not sep or not key.strip().isidentifier() or not value.strip():
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {text!r}")
+    return key.strip(), value.strip()
 
 
 class _Refused(argparse.Action):
@@ -151,16 +177,40 @@ def _common(p: argparse.ArgumentParser, suppress: bool) -> None:
         help=f"free controls, comma-separated among {','.join(CONTROLS)} (default T_main,delta_e; "
         "mass-trim: T_main and the airship's mass flows, fixed)",
     )
-    add("--elevator-limit", type=positive, default=30.0, help="|delta_e| bound (deg), default 30")
-    add("--gamma-limit", type=positive, default=30.0, help="|gamma| bound (deg), default 30")
-    add("--thrust-max", type=positive, default=25.0, help="T_main upper bound (N), default 25")
+    add(
+        "--elevator-limit",
+        type=positive,
+        help="|delta_e| bound (deg); default the airship's limit (30 for the AS500)",
+    )
+    add(
+        "--gamma-limit",
+        type=positive,
+        help="|gamma| bound (deg); default the problems' planning tilt limit, 30",
+    )
+    add(
+        "--thrust-max",
+        type=positive,
+        help="T_main upper bound (N); default the airship's limit times the problems' planning "
+        "headroom 1.25 (25 for the AS500)",
+    )
     add("--effort-weight", type=positive, default=None, help="weight of the control-effort terms")
     add(
         "--transcription",
-        choices=("shooting", "collocation"),
+        choices=TRANSCRIPTIONS.names(),
         default=None,
-        help="multiple shooting (RK4 steps <= 1 s; gust 0.5 s) or direct collocation; default: "
-        "the problem's, the fastest at quality parity (collocation, see docs/ocp.md)",
+        help="how the dynamics are enforced, one of: "
+        + ", ".join(f"{n} ({h})" for n, h in TRANSCRIPTIONS.items()).replace("%", "%%")
+        + "; shooting takes RK4 steps <= 1 s (gust 0.5 s); default: the problem's, the fastest "
+        "at quality parity (collocation, see docs/ocp.md)",
+    )
+    add(
+        "--transcription-option",
+        action="append",
+        type=_key_value,
+        default=None,
+        metavar="KEY=VALUE",
+        help='a keyword option of the transcription (VALUE in TOML: 3, 0.5, "radau", '
+        "{rk4_max_step = 0.5}); repeatable",
     )
     add(
         "--degree",
@@ -253,25 +303,45 @@ def register(sub) -> None:
 
 
 def _transcription(args, default):
-    """The transcription the options select (``None``: the problem's default)."""
+    """The transcription the options select (``None``: the problem's default ``default``).
+
+    A transcription the problem has a setting of (its default, its shooting reference) starts
+    from that setting, with the options given replacing its fields; any other is built from
+    the registry with the options given."""
     import dataclasses
 
-    from ..cases.problems import SHOOTING
-    from ..errors import ParameterError
-    from ..ocp import Collocation
+    if sys.version_info >= (3, 11):
+        import tomllib
+    else:  # pragma: no cover - exercised on Python 3.10 only
+        import tomli as tomllib
 
-    given = {k: getattr(args, k) for k in _COLLOCATION_OPTIONS if getattr(args, k) is not None}
-    if args.transcription == "shooting":
-        if given:
-            flags = ", ".join(f"--{k}" for k in given)
-            raise ParameterError(f"{flags}: options of --transcription collocation, not shooting")
-        return SHOOTING[args.problem]
-    if args.transcription is None and not given:
+    from ..cases.problems import SHOOTING
+    from ..errors import InputError
+    from ..ocp.transcription import make_transcription, transcription_options
+
+    given = {k: getattr(args, k) for k in _TRANSCRIPTION_FLAGS if getattr(args, k) is not None}
+    for key, text in args.transcription_option or ():
+        try:
+            given[key] = tomllib.loads(f"value = {text}")["value"]
+        except tomllib.TOMLDecodeError:
+            raise InputError(
+                f'--transcription-option {key}: the value must be TOML (3, 0.5, "radau", '
+                f"{{rk4_max_step = 0.5}}), got {text!r}"
+            ) from None
+    name = args.transcription or (default.name if given else None)
+    if name is None:
         return None
-    base = default if isinstance(default, Collocation) else Collocation()
+    known = transcription_options(name)
+    unknown = [k for k in given if k not in known]
+    if unknown:
+        flags = ", ".join(f"--{k}" if k in _TRANSCRIPTION_FLAGS else k for k in unknown)
+        raise InputError(f"{flags}: not an option of --transcription {name} (its: {list(known)})")
+    setting = {t.name: t for t in (SHOOTING[args.problem], default)}.get(name)
+    if setting is None or type(setting) is not TRANSCRIPTIONS.get(name):
+        return make_transcription(name, **given)
     if given.get("scheme") == "legendre" and "refine" not in given:
         given["refine"] = 0  # the correction needs Radau
-    return dataclasses.replace(base, **given)
+    return dataclasses.replace(setting, **given)
 
 
 def _si_to_cli(values: dict) -> dict:
@@ -291,7 +361,7 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from ..cases import problems
-    from ..errors import ParameterError
+    from ..errors import InputError
     from ..ocp.replay import check, replay
     from ..outputs import OutputFolder, write_text
 
@@ -299,29 +369,37 @@ def run(args: argparse.Namespace) -> int:
         return _mass_trim(args)
     controls = ("T_main", "delta_e") if args.controls is None else names(args.controls)
     if not controls or not set(controls) <= set(CONTROLS) or len(set(controls)) < len(controls):
-        raise ParameterError(
+        raise InputError(
             f"--controls must be distinct names among {list(CONTROLS)}, got {args.controls!r}"
         )
     if args.problem == "gust":
         within_run(
             "--gust-start", "the gust's start", args.gust_start, args.horizon, "--horizon", True
         )
-    bounds = {
-        "T_main": (0.0, args.thrust_max),
-        "delta_e": (-args.elevator_limit * DEG, args.elevator_limit * DEG),
-        "gamma": (-args.gamma_limit * DEG, args.gamma_limit * DEG),
-    }
+    bounds = {}  # what is not given is the problem's default (cases.problems)
+    if args.thrust_max is not None:
+        bounds["T_main"] = (0.0, args.thrust_max)
+    if args.elevator_limit is not None:
+        bounds["delta_e"] = (-args.elevator_limit * DEG, args.elevator_limit * DEG)
+    if args.gamma_limit is not None:
+        bounds["gamma"] = (-args.gamma_limit * DEG, args.gamma_limit * DEG)
     common = {"controls": controls, "bounds": bounds}
     if args.intervals:
         common["n_intervals"] = args.intervals
     if args.effort_weight:
         common["effort_weight"] = args.effort_weight
     model = problems.normal_model()
+    field = getattr(args, "wind_field", None)  # climb has none (free final time)
+    wind = field
+    if args.problem == "gust":
+        gust = problems.fig7_gust(start=args.gust_start)
+        wind = gust if field is None else gust + field
     common["start"] = problems.steady_start(model)
     if args.problem == "cruise":
         prob = problems.cruise(
             model,
             horizon=args.horizon,
+            wind=wind,
             pitch_tolerance=args.pitch_tolerance * DEG,
             altitude_tolerance=args.altitude_tolerance,
             **common,
@@ -338,7 +416,6 @@ def run(args: argparse.Namespace) -> int:
         )
         guess = None
     else:
-        wind = problems.fig7_gust(start=args.gust_start)
         prob = problems.gust(model, horizon=args.horizon, wind=wind, **common)
         guess = None
     solver = prob.solver(_transcription(args, prob.transcription), codegen=codegen_switch(args))
@@ -369,7 +446,11 @@ def run(args: argparse.Namespace) -> int:
         text = ", ".join(f"{k} {v:.4g}" for k, v in measured[key].items())
         print(f"  {label}: {text}")
     if args.out:
-        alt = None if args.problem == "climb" else problems.reference_path(model, prob.x0)[1]
+        alt = (
+            None
+            if args.problem == "climb"
+            else problems.reference_path(model, prob.x0, prob.wind)[1]
+        )
         theta0 = float(prob.x0[model.index("theta")])
         with OutputFolder(args.out) as out:
             plan.to_csv(out / "plan.csv")
@@ -404,11 +485,11 @@ def _mass_trim(args: argparse.Namespace) -> int:
 
     from ..cases import problems
     from ..cases.plan_comparison import compare_mass_trim
-    from ..errors import ParameterError
+    from ..errors import InputError
     from ..outputs import OutputFolder, write_text
 
     if args.controls is not None:
-        raise ParameterError(
+        raise InputError(
             "--controls: mass-trim frees T_main and every mass flow of the airship; the "
             "elevator plan it is compared with frees T_main and delta_e"
         )

@@ -21,12 +21,15 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import InputError
 from ..layout import family_name
 from ..model import AirshipModel
 from ..validation import positive, within_memory
+from ..wind.fields import UniformWind, WindField, as_field
 from ..wind.profiles import WindProfile
+from ..wind_input import evaluate_wind_input, held_wind_input, lateral_wind_free
 from .collocation import Collocation
+from .multiple_shooting import in_field
 from .reduction import longitudinal_states, reduced_dynamics
 from .result import Plan
 from .solver import OcpSolver
@@ -111,8 +114,13 @@ class OptimalControlProblem:
     controls : names
         Free controls, among ``FREE_CONTROL_CHOICES`` and the model's mass flows
         (``model.layout.control.group("flows")``).
-    wind : :class:`~airship_casadi.wind.WindProfile` or None
-        A previewed wind (NED), known to the planner; fixed final time only.
+    wind : WindProfile, WindField or None
+        A previewed wind (NED), known to the planner; fixed final time only. A field that
+        depends on position is evaluated at the (symbolic) position of every node, RK4 stage
+        and collocation point, with its rate along the flight
+        (:func:`~airship_casadi.wind_input.wind_input`); a time profile, or a field that does
+        not depend on position, is sampled at the transcription's times (the same numbers:
+        a uniform field gives the profile's plan bit for bit).
     free_final_time : bool
         Let T be a decision variable within ``horizon_bounds``.
     horizon_bounds : (lo, hi) s
@@ -142,6 +150,11 @@ class OptimalControlProblem:
         The objective terms, in the order given.
     fuel_weight, time_weight : float
         Weights of the fuel and time terms (0: absent).
+    field : WindField or None
+        ``wind`` as a field (:func:`~airship_casadi.wind.fields.as_field`).
+    spatial_wind : bool
+        Whether the wind depends on the position (then the transcriptions take the sample
+        times as their ``wind`` input and evaluate the field at the state).
 
     Examples
     --------
@@ -175,13 +188,13 @@ class OptimalControlProblem:
         self.u0 = model.check_control(u0)
         self.horizon = positive("horizon", horizon, "s")
         if int(n_intervals) != n_intervals or n_intervals < 2:
-            raise ParameterError(f"n_intervals must be an integer >= 2, got {n_intervals!r}")
+            raise InputError(f"n_intervals must be an integer >= 2, got {n_intervals!r}")
         self.N = int(n_intervals)
         controls = tuple(controls)
         choices = FREE_CONTROL_CHOICES + model.layout.control.group("flows")
         bad = [c for c in controls if c not in choices]
         if bad or not controls or len(set(controls)) != len(controls):
-            raise ParameterError(
+            raise InputError(
                 f"controls must be distinct names among {list(choices)}, got {list(controls)}"
             )
         self.free_controls: tuple[str, ...] = controls
@@ -198,34 +211,40 @@ class OptimalControlProblem:
         self.horizon_bounds = (self.horizon, self.horizon)
         if self.free_final_time:
             if horizon_bounds is None:
-                raise ParameterError("free_final_time needs horizon_bounds=(lower, upper) in s")
+                raise InputError("free_final_time needs horizon_bounds=(lower, upper) in s")
             lo, hi = (float(v) for v in horizon_bounds)
             if not (0 < lo <= self.horizon <= hi and math.isfinite(hi)):
-                raise ParameterError(
+                raise InputError(
                     f"horizon_bounds must satisfy 0 < lower <= horizon ({self.horizon}) <= upper < "
                     f"inf, got {horizon_bounds}"
                 )
             self.horizon_bounds = (lo, hi)
             if wind is not None:
-                raise ParameterError(
+                raise InputError(
                     "a previewed wind needs a fixed final time (free_final_time=False)"
                 )
-        if wind is not None and not isinstance(wind, WindProfile):
-            raise ParameterError(
-                "wind must be a WindProfile (airship_casadi.wind) or None, got "
+        if wind is not None and not isinstance(wind, (WindProfile, WindField)):
+            raise InputError(
+                "wind must be a WindProfile or a WindField (airship_casadi.wind) or None, got "
                 f"{type(wind).__name__}"
             )
         if transcription is not None and not isinstance(transcription, Transcription):
-            raise ParameterError(
+            raise InputError(
                 "transcription must be a Transcription (MultipleShooting, Collocation) or None, "
                 f"got {type(transcription).__name__}"
             )
         self.wind = wind
+        self.field: WindField | None = None if wind is None else as_field(wind)
+        self.spatial_wind = self.field is not None and not self.field.uniform
         self.transcription = transcription
-        t_check = np.linspace(
-            0.0, self.horizon, max(2 * self.N, math.ceil(self.horizon / _WIND_CHECK_STEP)) + 1
-        )
-        wind = self.wind_at(t_check).T
+        if self.spatial_wind:  # the lateral wind checked on the field's expression
+            lateral_free = lateral_wind_free(model, self.field)
+            wind = np.full((model.nw, 1), 0.0 if lateral_free else np.inf)
+        else:
+            t_check = np.linspace(
+                0.0, self.horizon, max(2 * self.N, math.ceil(self.horizon / _WIND_CHECK_STEP)) + 1
+            )
+            wind = self.wind_at(t_check).T
         self.states: tuple[str, ...] = longitudinal_states(model, self.x0, self.u0, controls, wind)
         self.state_indices = [model.layout.state.index(n) for n in self.states]
         self.quantities: tuple[str, ...] = tuple(model.state_names) + DERIVED_QUANTITIES
@@ -242,12 +261,12 @@ class OptimalControlProblem:
     # ------------------------------------------------------------------ specification
     def _quantity(self, name: str) -> str:
         if name not in self.quantities:
-            raise ParameterError(f"unknown quantity {name!r}; choose among {list(self.quantities)}")
+            raise InputError(f"unknown quantity {name!r}; choose among {list(self.quantities)}")
         return name
 
     def _free(self, name: str) -> str:
         if name not in self.free_controls:
-            raise ParameterError(
+            raise InputError(
                 f"{name!r} is not a free control of this problem; free controls: "
                 f"{list(self.free_controls)}"
             )
@@ -259,10 +278,10 @@ class OptimalControlProblem:
         self._free(name)
         lo, hi = float(lower), float(upper)
         if not lo <= hi:
-            raise ParameterError(f"bounds of {name}: lower ({lo}) must be <= upper ({hi})")
+            raise InputError(f"bounds of {name}: lower ({lo}) must be <= upper ({hi})")
         start = self.u0[self.model.layout.control.index(name)]
         if not lo <= start <= hi:
-            raise ParameterError(
+            raise InputError(
                 f"bounds of {name} [{lo}, {hi}] must contain its start value u0 = {start}"
             )
         self.control_bounds[name] = (lo, hi)
@@ -289,9 +308,7 @@ class OptimalControlProblem:
         equality ``name(T) = lower`` (SI)."""
         upper = lower if upper is None else upper
         if not float(lower) <= float(upper):
-            raise ParameterError(
-                f"final bounds of {name}: lower ({lower}) must be <= upper ({upper})"
-            )
+            raise InputError(f"final bounds of {name}: lower ({lower}) must be <= upper ({upper})")
         self.final_constraints.append(Bound(self._quantity(name), float(lower), float(upper)))
         return self
 
@@ -302,7 +319,7 @@ class OptimalControlProblem:
         quantity ``name``; ``reference`` is a constant or a function of time, ``scale`` in its
         unit."""
         if self.free_final_time and callable(reference):
-            raise ParameterError(
+            raise InputError(
                 f"tracking reference of {name} must be a constant with a free final time"
             )
         self.tracking_terms.append(
@@ -339,7 +356,7 @@ class OptimalControlProblem:
     def minimize_time(self, weight: float = 1.0) -> OptimalControlProblem:
         """Add ``weight * T / horizon`` (free final time only)."""
         if not self.free_final_time:
-            raise ParameterError("minimize_time needs free_final_time=True")
+            raise InputError("minimize_time needs free_final_time=True")
         self.time_weight = positive("time weight", weight)
         return self
 
@@ -355,12 +372,43 @@ class OptimalControlProblem:
         return self.horizon_bounds[1] / self.N
 
     def wind_at(self, t) -> np.ndarray:
-        """The previewed wind ``[Wx, Wy, Wz, dWx, dWy, dWz]`` (NED, m/s and m/s^2) at the times
-        ``t`` (s), shape ``(len(t), nw)``; zeros when calm."""
+        """The previewed wind input (``model.wind_names``: ``[Wx, Wy, Wz, dWx, dWy, dWz]``, NED,
+        m/s and m/s^2) at the times ``t`` (s), shape ``(len(t), nw)``; zeros when calm. Only for
+        a wind that does not depend on position (else :meth:`wind_input`)."""
         t = np.asarray(t, dtype=float).ravel()
         if self.wind is None:
             return np.zeros((t.size, self.model.nw))
-        return self.wind.wind(t)
+        if self.spatial_wind:
+            raise InputError(
+                f"{self.name}: the wind depends on the position; use wind_input(states, t)"
+            )
+        profile = self.field.profile if isinstance(self.field, UniformWind) else None
+        if profile is not None and not self.model.layout.wind.group("gradient"):
+            return profile.wind(t)  # the profile's own numbers
+        return evaluate_wind_input(self.model, self.field, np.tile(self.x0, (t.size, 1)), t)
+
+    def wind_input(self, states, t) -> np.ndarray:
+        """The model's wind input at the full states ``states`` ``(n, nx)`` (SI, rad) and times
+        ``t`` (``n`` or one, s), shape ``(n, nw)``: :meth:`wind_at` for a wind that does not
+        depend on position, else the field at the states
+        (:func:`~airship_casadi.wind_input.evaluate_wind_input`)."""
+        states = np.atleast_2d(np.asarray(states, dtype=float))
+        if not self.spatial_wind:
+            return self.wind_at(np.broadcast_to(np.asarray(t, dtype=float).ravel(), len(states)))
+        return evaluate_wind_input(self.model, self.field, states, t)
+
+    @property
+    def wind_rows(self) -> int:
+        """Rows of the transcriptions' ``wind`` input per sample: the wind input (``nw``), or 1
+        (the sample's time, s) for a wind that depends on position."""
+        return 1 if self.spatial_wind else self.model.nw
+
+    def wind_samples(self, t) -> np.ndarray:
+        """The transcriptions' ``wind`` input at the times ``t`` (s), shape
+        ``(len(t), wind_rows)``: :meth:`wind_at`, or the times themselves for a wind that
+        depends on position (evaluated at the state inside the dynamics)."""
+        t = np.asarray(t, dtype=float).ravel()
+        return t[:, None] if self.spatial_wind else self.wind_at(t)
 
     @property
     def state_scales(self) -> np.ndarray:
@@ -395,8 +443,21 @@ class OptimalControlProblem:
     @cached_property
     def dynamics(self) -> ca.Function:
         """The reduced dynamics ``(x, u, wind) -> xdot, xdot_held`` on the kept states and free
-        controls (SI; :func:`~airship_casadi.ocp.reduction.reduced_dynamics`)."""
-        return reduced_dynamics(self.model, self.states, self.free_controls, self.x0, self.u0)
+        controls (SI; :func:`~airship_casadi.ocp.reduction.reduced_dynamics`); for a wind that
+        depends on position ``(x, u, t) -> xdot, xdot_held`` with the field at the state
+        (:meth:`held_wind`)."""
+        f = reduced_dynamics(self.model, self.states, self.free_controls, self.x0, self.u0)
+        return in_field(f, self.held_wind) if self.spatial_wind else f
+
+    @cached_property
+    def held_wind(self) -> ca.Function | None:
+        """``(x, t) -> wind``: the wind input from the field at the kept states ``x`` (SI; the
+        others at their start values) and time ``t`` (s)
+        (:func:`~airship_casadi.wind_input.held_wind_input`); None unless the wind depends on
+        position."""
+        if not self.spatial_wind:
+            return None
+        return held_wind_input(self.model, self.field, self.states, self.x0)
 
     @cached_property
     def quantity_function(self) -> ca.Function:
