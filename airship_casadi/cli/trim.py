@@ -211,10 +211,11 @@ def add_trim_arguments(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--altitude",
-        type=number,
-        default=20.0,
-        metavar="M",
-        help="altitude of the reported state (m)",
+        type=_altitudes,
+        default=(20.0,),
+        metavar="M[,M...]",
+        help="altitude of the trim (m; the air density's there with --atmosphere isa); several, "
+        "comma-separated: the trims at each altitude (solved together), one table",
     )
     p.set_defaults(trim_options=tuple(a.dest for a in g._group_actions))
     add_codegen_argument(p)
@@ -260,7 +261,7 @@ def spec_from_args(args: argparse.Namespace, layout=None):
         bounds=bounds,
         wind=args.wind,
         heading=math.radians(args.heading_deg),
-        altitude=args.altitude,
+        altitude=args.altitude[0],
         masses=dict(args.mass),
         air_fraction=args.air_fraction,
         layout=layout,
@@ -301,6 +302,28 @@ def wind_from_args(args: argparse.Namespace):
     return SumField([SteadyWind(args.wind), args.wind_field])
 
 
+def _altitudes(text: str) -> tuple[float, ...]:
+    """``--altitude M[,M...]``: one altitude or several (m), each once."""
+    return tuple(number(v) for v in text.split(","))
+
+
+def _at_altitudes(args, spec, trimmer):
+    """The trims at every ``--altitude`` (more than one), solved together
+    (:func:`~airship_casadi.trim.grid.altitude_sweep`), as one sweep, altitude by altitude."""
+    from ..errors import InputError
+    from ..trim.grid import altitude_sweep
+    from ..trim.sweep import TrimSweep
+
+    if args.wind_field is not None:
+        raise InputError("several --altitude values take --wind, not --wind-field")
+    grid = altitude_sweep(spec, fuel_fractions_from_args(args), args.altitude, trimmer)
+    out = TrimSweep(spec)
+    for h, part in grid.items():
+        out.results += part.results
+        out.failures += [(ff, f"altitude {h:g} m: {msg}") for ff, msg in part.failures]
+    return out
+
+
 def trims_from_args(args: argparse.Namespace):
     """Solve the request: ``(params, TrimSweep)``; points without a trim are reported on stderr."""
     from ..layout import system_layout
@@ -309,12 +332,13 @@ def trims_from_args(args: argparse.Namespace):
 
     params = params_from_args(args)
     spec = spec_from_args(args, system_layout(params))
-    result = sweep(
-        spec,
-        fuel_fractions_from_args(args),
-        Trimmer(params, codegen=codegen_switch(args)),
-        wind=wind_from_args(args),
-    )
+    trimmer = Trimmer(params, codegen=codegen_switch(args))
+    once("--altitude", [f"{v:g}" for v in args.altitude])
+    if len(args.altitude) > 1:
+        result = _at_altitudes(args, spec, trimmer)
+    else:
+        fractions = fuel_fractions_from_args(args)
+        result = sweep(spec, fractions, trimmer, wind=wind_from_args(args))
     for ff, message in result.failures:
         print(f"airship-casadi {args.command}: fuel fraction {ff:g}: {message}", file=sys.stderr)
     return params, result
@@ -375,14 +399,17 @@ def run(args: argparse.Namespace) -> int:
         records.sort(key=lambda r: order.index(r["fuel_fraction"]))
         print(json.dumps(records, indent=1))
     else:
+        several = len(args.altitude) > 1
         print(
-            f"{'fuel':>6} {'theta deg':>10} {'u m/s':>8} {'w m/s':>8} {'phi deg':>8} "
+            ("  alt m " if several else "")
+            + f"{'fuel':>6} {'theta deg':>10} {'u m/s':>8} {'w m/s':>8} {'phi deg':>8} "
             f"{'T_main N':>9} {'delta_e deg':>11} {'alpha deg':>9} {'residual':>9}  status"
         )
         for r in result.results:
             s, c, d = r.state, r.control, r.derived
             print(
-                f"{r.fuel_fraction:>6.3f} {math.degrees(s['theta']):>10.4f} {s['u']:>8.4f} "
+                (f"{-s['z']:>7g} " if several else "")
+                + f"{r.fuel_fraction:>6.3f} {math.degrees(s['theta']):>10.4f} {s['u']:>8.4f} "
                 f"{s['w']:>8.4f} {math.degrees(s['phi']):>8.4f} {c['T_main']:>9.4f} "
                 f"{math.degrees(c['delta_e']):>11.4f} {math.degrees(d['alpha']):>9.4f} "
                 f"{r.residual:>9.2e}  {r.status}"

@@ -167,7 +167,7 @@ def altitude_sweep(
             try:
                 result = (
                     trimmer._result(
-                        s, prob, zi, par[:, i], lbz, ubz, "batched newton", "", iters, known
+                        s, prob, zi, par[:, i], lbz, ubz, "batched newton", "success", iters, known
                     )
                     if ok
                     else trimmer.solve(s, last[i])

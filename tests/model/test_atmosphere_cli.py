@@ -105,3 +105,20 @@ def test_simulate_stops_at_the_atmospheres_edge_in_one_line(tmp_path, capsys):
     text = run.read_text().splitlines()
     assert "altitude out of range" in text[0]
     assert main([*argv, "--atmosphere", "isa", "--duration", "5", "--out", str(run)]) == 0
+
+
+def test_trim_at_several_altitudes_is_one_table(tmp_path, capsys):
+    out = tmp_path / "t.csv"
+    argv = ["trim", "--atmosphere", "isa", "--altitude", "0,1000,2000", "--T-main", "20"]
+    assert main([*argv, "--sweep", "3", "--csv", str(out)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].split()[:2] == ["alt", "m"] and len(lines) == 1 + 9
+    table = np.genfromtxt(out, delimiter=",", names=True)
+    assert sorted(set(-table["z_m"])) == [0.0, 1000.0, 2000.0] and table.size == 9
+    theta = {
+        h: table["theta_rad"][(-table["z_m"] == h) & (table["fuel_fraction"] == 1.0)]
+        for h in (0, 1000, 2000)
+    }
+    assert [round(math.degrees(float(v[0])), 2) for v in theta.values()] == [15.87, 7.83, 0.72]
+    assert _code(["trim", "--altitude", "10,10"]) == 2
+    assert "given twice" in capsys.readouterr().err
