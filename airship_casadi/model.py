@@ -366,6 +366,12 @@ class AirshipModel:
         self.parameter_names: tuple[str, ...] = tuple(symbolic)
         if len(set(self.parameter_names)) != len(self.parameter_names):
             raise InputError(f"symbolic parameters must be distinct, got {list(symbolic)}")
+        fixed = [n for n in self.parameter_names if n.split(".")[0] == "atmosphere"]
+        if fixed:
+            raise InputError(
+                f"symbolic parameters {fixed}: the atmosphere's numbers are built into the model "
+                "and cannot be symbolic"
+            )
         self.parameter_values = np.array(
             [parameter_value(params, n) for n in self.parameter_names], dtype=float
         )

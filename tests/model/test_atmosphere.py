@@ -515,3 +515,14 @@ def test_at_the_pressure_height_the_model_is_the_paper_model_in_that_air(example
         rtol=1e-12,
         atol=1e-12,
     )
+
+
+def test_the_atmospheres_numbers_cannot_be_symbolic():
+    from airship_casadi.errors import InputError
+
+    p = _isa(AirshipParams.as500(), offset=5.0)
+    with pytest.raises(InputError, match="cannot be symbolic"):
+        AirshipModel(p, symbolic=("atmosphere.isa_offset",))
+    m = AirshipModel(p, symbolic=("aero.CM4",))  # others still can
+    x = m.hover_state(1000.0)
+    assert np.array_equal(m.xdot(x, m.controls()), AirshipModel(p).xdot(x, m.controls()))
