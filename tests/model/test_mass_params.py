@@ -62,7 +62,7 @@ def test_layout_families():
     model = AirshipModel(p)
     assert model.params.channel_bounds()["pump_1"] == (-1e-3, 1e-3)
     assert set(model.params.channel_bounds()) == set(
-        lay.state.group("mass") + lay.control.group("flows")
+        lay.state.group("mass") + lay.control.names
     )
 
 
