@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from . import validation
+from .atmosphere import AtmosphereSpec
 from .errors import InputError, ParameterError
 from .layout import family_name
 from .mass_channels import Ballonet, TransferLine, check_channels
@@ -64,6 +65,7 @@ __all__ = [
     "AERO_READINGS",
     "EXAMPLES",
     "FILE_DEFAULTS",
+    "AtmosphereSpec",
 ]
 
 
@@ -130,6 +132,7 @@ FILE_DEFAULTS: dict[str, dict[str, str]] = {
         "dry_threshold": "1e-4 kg (fuel over which an emptying tank fades out)",
         "transfer_lines": "none (no [[transfer_lines]] section)",
         "ballonets": "none (no [[ballonets]] section)",
+        "atmosphere": "model 'constant': air_density at every altitude (no [atmosphere] section)",
         "limits": "the AS500's ([limits] section left out): T_main 0 to 20 N, T_tail -5 to 5 N, "
         "gamma -90 to 90 deg, delta_e and delta_r -30 to 30 deg (given in rad)",
     },
@@ -148,6 +151,11 @@ FILE_DEFAULTS: dict[str, dict[str, str]] = {
     "engines": {"share": "1 (the engine gives all of its thrust input)"},
     "transfer_lines": {"reversible": "true (the pump runs both ways)"},
     "ballonets": {"air": "0 kg (empty)"},
+    "atmosphere": {
+        "isa_offset": "0 K (the standard day)",
+        "table": "none (model 'table' needs it)",
+        "pressure_height": "0 m (the lifting gas fills the envelope at sea level)",
+    },
     "buoyancy": {
         "center": "(0, 0, 0) m, the CV",
         "gas_density": "0.1786 kg/m^3 (helium); required with mode 'fixed_volume'",
@@ -184,6 +192,21 @@ def _aero_from_table(value: Any) -> AeroCoefficients:
         if "missing required" in str(exc):
             raise ParameterError(f'{exc}; or write reading = "figures" alone') from None
         raise
+
+
+def _atmosphere_from_table(value: Any) -> AtmosphereSpec:
+    """``[atmosphere]``: ``model`` and the keys of :data:`FILE_DEFAULTS` that it needs."""
+    if not isinstance(value, dict):
+        raise ParameterError(f"atmosphere must be a table, got {value!r}")
+    keys = ("model", "isa_offset", "table", "pressure_height")
+    unknown = sorted(set(value) - set(keys))
+    if unknown:
+        raise ParameterError(f"unknown key(s) in atmosphere: {unknown}; allowed: {list(keys)}")
+    if "model" not in value:
+        raise ParameterError(
+            'missing required key \'model\' in atmosphere ("constant", "isa" or "table")'
+        )
+    return AtmosphereSpec(**value)
 
 
 # ----------------------------------------------------------------------------- parts
@@ -549,6 +572,9 @@ class AirshipParams:
     ballonets : sequence of Ballonet
         Air ballonets inside the envelope (default none); one air-mass state and a blower and a
         valve flow control each.
+    atmosphere : AtmosphereSpec
+        The air density with altitude and the envelope's pressure height (default: the constant
+        ``air_density``, the paper's; :mod:`airship_casadi.atmosphere`, ``docs/model.md``).
     limits : ControlLimits
         The ranges of the standard controls (default :class:`ControlLimits`: the AS500's).
     """
@@ -571,6 +597,7 @@ class AirshipParams:
     dry_threshold: float = 1e-4  # kg, fuel below which a tank's flow and engines fade out
     transfer_lines: tuple[TransferLine, ...] = ()
     ballonets: tuple[Ballonet, ...] = ()
+    atmosphere: AtmosphereSpec = field(default_factory=AtmosphereSpec)
     limits: ControlLimits = field(default_factory=ControlLimits)
 
     def __post_init__(self) -> None:
@@ -599,6 +626,7 @@ class AirshipParams:
             ("aero", AeroCoefficients),
             ("added_mass", AddedMass),
             ("buoyancy", Buoyancy),
+            ("atmosphere", AtmosphereSpec),
             ("limits", ControlLimits),
         ):
             if not isinstance(getattr(self, name), cls):
@@ -834,7 +862,9 @@ class AirshipParams:
     # ------------------------------------------------------------------ TOML
     def to_dict(self) -> dict:
         """Plain-data form (the TOML schema): nested dicts and lists, SI units."""
-        return dataclasses.asdict(self)
+        data = dataclasses.asdict(self)
+        data["atmosphere"] = self.atmosphere.to_dict()
+        return data
 
     @classmethod
     def from_dict(cls, data: dict) -> AirshipParams:
@@ -857,6 +887,8 @@ class AirshipParams:
                 "density (kg/m^3)"
             )
         data["buoyancy"] = Buoyancy(**buoy)
+        if "atmosphere" in data:
+            data["atmosphere"] = _atmosphere_from_table(data["atmosphere"])
         if "limits" in data:
             data["limits"] = ControlLimits(
                 **_checked_table(data["limits"], "limits", ControlLimits, FILE_DEFAULTS["limits"])
@@ -893,6 +925,10 @@ class AirshipParams:
         a missing or invalid file raises ``ParameterError``."""
         path = Path(path)
         data = read_toml(path, "parameter file")
+        atmosphere = data.get("atmosphere") if isinstance(data, dict) else None
+        table = atmosphere.get("table") if isinstance(atmosphere, dict) else None
+        if isinstance(table, str) and table:  # a relative table path is relative to the file
+            atmosphere["table"] = str(path.parent / table)
         try:
             return cls.from_dict(data)
         except ParameterError as exc:

@@ -185,14 +185,15 @@ def parameter_layout(model: AirshipModel) -> Layout:
     """The parameter vector of the trim problems of ``model``: the masses (fuel per tank, air per
     ballonet; kg: held values, or the values free ones stay closest to), every control (fixed
     values and guesses; N, rad, kg/s), the targets (SI), the steady wind (NED, m/s), its gradient
-    for a model with the hull-gradient term (1/s) and the heading psi (rad)."""
+    for a model with the hull-gradient term (1/s), the heading psi (rad) and the altitude (m; the
+    air density's, for an atmosphere that varies)."""
     lay = model.layout
     entries = [(n, "kg", "mass") for n in lay.state.group("mass")]
     entries += [(n, lay.control.units[n], "control") for n in lay.control]
     entries += [(n, _TARGET_UNITS[n], "target") for n in TARGET_NAMES]
     entries += [(n, "m/s", "steady wind") for n in lay.wind.group("velocity")]
     entries += [(n, "1/s", "steady wind gradient") for n in lay.wind.group("gradient")]
-    entries += [("psi", "rad", "heading")]
+    entries += [("psi", "rad", "heading"), ("altitude", "m", "altitude")]
     return Layout(
         "trim parameter",
         entries,
@@ -205,6 +206,19 @@ def parameter_layout(model: AirshipModel) -> Layout:
             "wind": lay.wind.group("velocity"),
             "wind_gradient": lay.wind.group("gradient"),
         },
+    )
+
+
+def _active_bounds(prob: TrimProblem, z, lbz, ubz) -> tuple[str, ...]:
+    """The unknowns of ``prob`` at one of their (non-trivial) bounds in the solution ``z``."""
+    return tuple(
+        n
+        for n, zi, lo, hi in zip(prob.z_names, z, lbz, ubz)
+        if lo < hi
+        and (
+            (np.isfinite(lo) and abs(zi - lo) <= 1e-6 * max(1.0, abs(lo)))
+            or (np.isfinite(hi) and abs(zi - hi) <= 1e-6 * max(1.0, abs(hi)))
+        )
     )
 
 
@@ -253,6 +267,7 @@ class TrimProblem:
         x = lay.state.compose(
             {
                 **dict.fromkeys(lay.state.group("position"), 0),
+                "z": -par["altitude"],
                 **state,
                 "psi": par["psi"],
                 **masses,
@@ -331,7 +346,15 @@ class TrimProblem:
         gradient = np.ravel(spec.wind_gradient)  # row by row, as the layout
         wind.update(zip(self.parameters.group("wind_gradient"), gradient))
         return self.parameters.vector(
-            {**fuel, **air, **spec.controls, **targets, **wind, "psi": spec.heading}
+            {
+                **fuel,
+                **air,
+                **spec.controls,
+                **targets,
+                **wind,
+                "psi": spec.heading,
+                "altitude": spec.altitude,
+            }
         )
 
 
@@ -572,35 +595,36 @@ class Trimmer:
         values = {**result.state, **result.control}
         return np.array([values[n] for n in prob.z_names])
 
-    def _result(self, spec, prob, z, par, lbz, ubz, solver, status, iters) -> TrimResult:
-        x, u = (np.asarray(a).ravel() for a in prob.assemble(z, par))
-        st = self.model.layout.state
-        x[st.index("z")] = -spec.altitude
-        active = tuple(
-            n
-            for n, zi, lo, hi in zip(prob.z_names, z, lbz, ubz)
-            if lo < hi
-            and (
-                (np.isfinite(lo) and abs(zi - lo) <= 1e-6 * max(1.0, abs(lo)))
-                or (np.isfinite(hi) and abs(zi - hi) <= 1e-6 * max(1.0, abs(hi)))
-            )
-        )
-        wl = self.model.layout.wind
-        wind = dict(zip(wl.group("velocity"), spec.wind))
-        wind.update(zip(wl.group("gradient"), np.ravel(spec.wind_gradient)))
-        out = self.model.derived(x, u, wl.vector(wind))
-        speed = float(out["airspeed"])
-        R_BI = np.asarray(rotation_body_from_ned(*x[st.slice("attitude")]))
-        climb = -float((R_BI.T @ x[st.slice("velocity")])[2])  # minus the NED down speed
+    def _result(
+        self, spec, prob, z, par, lbz, ubz, solver, status, iters, known=None
+    ) -> TrimResult:
+        """The :class:`TrimResult` of the solution ``z``; ``known``: its ``(x, u, numbers,
+        residual)`` computed already (a batch of trims, :mod:`.grid`), with ``numbers`` the
+        airspeed, alpha, beta, climb rate, CM and total mass."""
+        if known is None:
+            x, u = (np.asarray(a).ravel() for a in prob.assemble(z, par))
+            st = self.model.layout.state
+            x[st.index("z")] = -spec.altitude
+            wl = self.model.layout.wind
+            wind = dict(zip(wl.group("velocity"), spec.wind))
+            wind.update(zip(wl.group("gradient"), np.ravel(spec.wind_gradient)))
+            out = self.model.derived(x, u, wl.vector(wind))
+            R_BI = np.asarray(rotation_body_from_ned(*x[st.slice("attitude")]))
+            climb = -float((R_BI.T @ x[st.slice("velocity")])[2])  # minus the NED down speed
+            numbers = (out["airspeed"], out["alpha"], out["beta"], climb, out["cm"])
+            numbers += (out["total_mass"],)
+            known = (x, u, numbers, self._residual(prob, z, par))
+        x, u, (speed, alpha, beta, climb, cm, mass), residual = known
+        speed = float(speed)
         derived = {
             "airspeed": speed,
-            "alpha": float(out["alpha"]),
-            "beta": float(out["beta"]),
-            "flight_path_angle": math.asin(max(-1.0, min(1.0, climb / speed)))
+            "alpha": float(alpha),
+            "beta": float(beta),
+            "flight_path_angle": math.asin(max(-1.0, min(1.0, float(climb) / speed)))
             if speed > 0
             else 0.0,
-            "cm": np.asarray(out["cm"], float),
-            "total_mass": float(out["total_mass"]),
+            "cm": np.asarray(cm, float).ravel(),
+            "total_mass": float(mass),
         }
         return TrimResult(
             spec,
@@ -608,11 +632,11 @@ class Trimmer:
             u,
             self.model.state_names,
             self.model.control_names,
-            self._residual(prob, z, par),
+            residual,
             solver,
             status,
             iters,
-            active,
+            _active_bounds(prob, z, lbz, ubz),
             derived,
         )
 

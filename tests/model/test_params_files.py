@@ -115,6 +115,7 @@ def test_only_the_documented_defaults_may_be_left_out():
             "engines": "engines",
             "buoyancy": "buoyancy",
             "limits": "limits",
+            "atmosphere": "atmosphere",
         }.get(path[0], "airship")
         optional = path[-1] in FILE_DEFAULTS.get(table, {}) and (
             table != "airship" or len(path) == 1

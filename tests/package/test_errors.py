@@ -107,6 +107,7 @@ ALLOWED: dict[str, tuple[str, tuple[str, ...]]] = {
 PARAMETER_MODULES = {
     "airship_casadi.params": "AirshipParams and its parts, the parameter files (TOML)",
     "airship_casadi.mass_channels": "the transfer lines and ballonets of AirshipParams",
+    "airship_casadi.atmosphere": "the [atmosphere] of AirshipParams and its table files",
 }
 
 
