@@ -26,18 +26,18 @@ import time
 from common import Row, cli
 from dompc_baseline import DoMpcController, available
 
+from airship_casadi.cases.controller_comparison import ComparisonSettings, compare
+from airship_casadi.cases.cruise import cruise_task
 from airship_casadi.control import (
     NMPC,
     Condition,
-    ControllerSettings,
     HeldControls,
-    compare,
-    cruise_task,
     fixed_gain_lqr,
     run_closed_loop,
     run_metrics,
     scheduled_lqr,
 )
+from airship_casadi.control.defaults import DEFAULT_HORIZON
 
 TS = 10.0
 
@@ -94,7 +94,7 @@ def _nmpc_rows(duration: float, horizon: float) -> list[Row]:
     def get(m, key):
         return None if m is None else m[key]
 
-    full = duration == 5000 and horizon == 600
+    full = duration == 5000 and horizon == DEFAULT_HORIZON
     h = f"{horizon:g} s horizon"
     rows = [
         Row(
@@ -105,8 +105,8 @@ def _nmpc_rows(duration: float, horizon: float) -> list[Row]:
             "do-mpc",
             get(theirs, "solve_time_median_ms"),
             "ms",
-            "<= 10 ms" if horizon == 600 else "",
-            ours["solve_time_median_ms"] <= 10 if horizon == 600 else None,
+            "<= 10 ms" if horizon == DEFAULT_HORIZON else "",
+            ours["solve_time_median_ms"] <= 10 if horizon == DEFAULT_HORIZON else None,
             note,
         ),
         Row(
@@ -117,8 +117,8 @@ def _nmpc_rows(duration: float, horizon: float) -> list[Row]:
             "do-mpc",
             get(theirs, "solve_time_p99_ms"),
             "ms",
-            "<= 50 ms" if horizon == 600 else "",
-            ours["solve_time_p99_ms"] <= 50 if horizon == 600 else None,
+            "<= 50 ms" if horizon == DEFAULT_HORIZON else "",
+            ours["solve_time_p99_ms"] <= 50 if horizon == DEFAULT_HORIZON else None,
         ),
         Row(
             "control",
@@ -175,7 +175,7 @@ def _nmpc_rows(duration: float, horizon: float) -> list[Row]:
 
 
 def _monte_carlo_rows(duration: float, runs: int) -> list[Row]:
-    settings = ControllerSettings(ts=TS, duration=duration)
+    settings = ComparisonSettings(ts=TS, duration=duration)
     cond = [Condition("turbulence", w20=10.0)]
     kw = {"controllers": ["fixed-lqr"], "seeds": runs, "progress": False}
     serial = compare(settings, cond, workers=1, **kw)
@@ -201,7 +201,7 @@ def _monte_carlo_rows(duration: float, runs: int) -> list[Row]:
 def run(quick: bool = False) -> list[Row]:
     duration = 500.0 if quick else 5000.0
     rows = _lqr_rows(duration)
-    rows += _nmpc_rows(duration, 600.0)
+    rows += _nmpc_rows(duration, DEFAULT_HORIZON)
     if not quick:
         rows += _nmpc_rows(duration, 300.0)
     rows += _monte_carlo_rows(200.0 if quick else 1000.0, 4 if quick else 8)

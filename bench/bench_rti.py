@@ -20,11 +20,13 @@ import numpy as np
 from common import Row, cli
 from dompc_baseline import USER_IPOPT, DoMpcController, available
 
-from airship_casadi.control import NMPC, Condition, cruise_task, run_closed_loop, run_metrics
+from airship_casadi.cases.cruise import PAPER_GUST, cruise_task
+from airship_casadi.control import NMPC, Condition, run_closed_loop, run_metrics
+from airship_casadi.control.defaults import DEFAULT_HORIZON
 from airship_casadi.control.rti import DEFINITE_ONLY, QP_SOLVERS, RTI
 
 TS = 10.0
-HORIZON = 600.0
+HORIZON = DEFAULT_HORIZON
 
 
 def _stats(times_s) -> dict[str, float]:
@@ -76,7 +78,7 @@ def run(quick: bool = False) -> list[Row]:
     nmpc_build = time.perf_counter() - t0
     dompc = DoMpcController(task, TS, HORIZON, ipopt=USER_IPOPT) if available() else None
     for kind in ("calm", "gust"):
-        cond = Condition(kind)
+        cond = Condition(kind, gust=PAPER_GUST if kind == "gust" else None)
         r_res, r_m = _flight(task, rti, cond)
         fb, prep = _stats(rti.feedback_times), _stats(rti.preparation_times)
         whole = _stats(r_res.log.solve_time)

@@ -27,7 +27,7 @@ import warnings
 import casadi as ca
 import numpy as np
 
-from airship_casadi.cases.problems import EFFORT_SCALES
+from airship_casadi.control.defaults import EFFORT_SCALES
 from airship_casadi.control.log import STATUS_OK, Command
 from airship_casadi.control.loop import Controller
 from airship_casadi.control.nmpc import NMPCWeights
@@ -92,10 +92,11 @@ class DoMpcController(Controller):
         s = st.split(longitudinal(xs, us)[0])
         airspeed = ca.sqrt(s["u"] ** 2 + s["w"] ** 2)
         n = round(horizon / ts)
+        pitch, alt, speed = (task.channels[k] for k in ("pitch", "altitude", "airspeed"))
         stage = (
-            ((s["theta"] - task.theta0) / w.pitch_scale) ** 2
-            + ((-s["z"] - h_ref) / w.altitude_scale) ** 2
-            + w.airspeed_weight * ((airspeed - task.airspeed0) / w.airspeed_scale) ** 2
+            ((s["theta"] - task.theta0) / pitch.scale) ** 2
+            + ((-s["z"] - h_ref) / alt.scale) ** 2
+            + speed.weight * ((airspeed - task.airspeed0) / speed.scale) ** 2
         )
         u0 = task.free_part(task.u0)
         for i, c in enumerate(task.controls):

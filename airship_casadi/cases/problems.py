@@ -33,6 +33,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..control.defaults import EFFORT_SCALES
 from ..errors import AirshipError, ParameterError
 from ..model import AirshipModel
 from ..ocp.collocation import Collocation
@@ -76,14 +77,6 @@ DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
     "gamma": (-30 * DEG, 30 * DEG),
     "T_tail": (-5.0, 5.0),
     "delta_r": (-30 * DEG, 30 * DEG),
-}
-#: Scales of the control-effort terms (SI): 1 N of thrust weighs like 0.1 rad of a surface.
-EFFORT_SCALES: dict[str, float] = {
-    "T_main": 1.0,
-    "T_tail": 1.0,
-    "gamma": 0.1,
-    "delta_e": 0.1,
-    "delta_r": 0.1,
 }
 
 

@@ -1,6 +1,8 @@
-"""``airship-casadi control fixed-lqr|scheduled-lqr|nmpc|compare``: fly the paper's cruise in closed
-loop through the fuel burn and write trajectories, controller logs, metrics, tables and figures to
-``--out DIR`` (written as a whole, with a manifest). Angles on the command line in degrees."""
+"""``airship-casadi control CONTROLLER|compare``: fly the paper's cruise in closed loop through the
+fuel burn and write trajectories, controller logs, metrics, tables and figures to ``--out DIR``
+(written as a whole, with a manifest). The controllers are those of
+:data:`airship_casadi.control.registry.CONTROLLERS` (the built-ins and the plug-ins'), one
+subcommand each. Angles on the command line in degrees."""
 
 from __future__ import annotations
 
@@ -24,45 +26,45 @@ from .options import (
     workers_option,
 )
 
-__all__ = ["register", "run", "CONTROLLER_COMMANDS"]
+__all__ = ["register", "run", "controller_commands"]
 
-#: Single-controller subcommands and the controller keys of :mod:`airship_casadi.control.compare`.
-CONTROLLER_COMMANDS = {"fixed-lqr": "fixed-lqr", "scheduled-lqr": "scheduled-lqr", "nmpc": "nmpc"}
 
-#: What each single-controller subcommand flies (its ``--help`` description).
-_DESCRIPTIONS = {
-    "fixed-lqr": "Fly the cruise with the fixed-gain LQR: one gain (with integral action on pitch "
-    "and altitude), designed once at the full-tank trim of the start and held while the fuel "
-    "burns.",
-    "scheduled-lqr": "Fly the cruise with the gain-scheduled LQR: gains and trim feedforward "
-    "designed at 21 operating points along the fuel burn, interpolated in the measured fuel "
-    "fraction.",
-    "nmpc": "Fly the cruise with the NMPC: at every sample an optimal-control problem (Ipopt) over "
-    "--horizon seconds of the model with its fuel burn, warm-started from the previous plan.",
-}
+def controller_commands() -> tuple[str, ...]:
+    """The single-controller subcommands: every registered controller but the drift
+    (``uncontrolled`` is flown beside each of them)."""
+    from ..control.registry import CONTROLLERS
+
+    return tuple(n for n in CONTROLLERS.names() if n != "uncontrolled")
+
 
 _EPILOG = """\
 Examples:
   airship-casadi control scheduled-lqr --out runs/sched           (calm air, 5000 s)
   airship-casadi control fixed-lqr --gust --out runs/fixed_gust    (the paper's gust)
   airship-casadi control nmpc --turbulence 10 --seeds 20 --out runs/nmpc_w20_10
+  airship-casadi control scheduled-lqr --wind-field "boundary_layer(speed=3)" --out runs/bl
   airship-casadi control compare --seeds 20 --out runs/compare
 """
 
 
 def _common(p) -> None:
+    from ..control.defaults import DEFAULT_HORIZON, DEFAULT_TS
+
     p.add_argument(
         "--out", required=True, type=output_folder, help="output folder (replaced as a whole)"
     )
     p.add_argument(
         "--ts",
         type=positive,
-        default=10.0,
-        help="sample time of the controller (s), default 10: a whole number of seconds "
-        "that divides --duration",
+        default=DEFAULT_TS,
+        help=f"sample time of the controller (s), default {DEFAULT_TS:g}: a whole number of "
+        "seconds that divides --duration",
     )
     p.add_argument(
-        "--duration", type=positive, default=5000.0, help="length of the flight (s), default 5000"
+        "--duration",
+        type=positive,
+        default=None,
+        help="length of the flight (s), default the cruise's (about half the tank)",
     )
     p.add_argument(
         "--gamma",
@@ -72,9 +74,9 @@ def _common(p) -> None:
     p.add_argument(
         "--horizon",
         type=positive,
-        default=600.0,
-        help="NMPC prediction horizon (s), default 600: a whole number >= 2 of --ts; only "
-        "where an NMPC flies",
+        default=DEFAULT_HORIZON,
+        help=f"prediction horizon of the predictive controllers (nmpc, rti; s), default "
+        f"{DEFAULT_HORIZON:g}: a whole number >= 2 of --ts; only where one flies",
     )
     p.add_argument(
         "--workers",
@@ -98,14 +100,18 @@ def register(sub) -> None:
             formatter_class=argparse.RawDescriptionHelpFormatter,
         )
     )
+    from ..control.registry import CONTROLLERS
+    from .simulate import _wind_field
+
     which = p.add_subparsers(dest="controller", metavar="CONTROLLER")
     which.required = True
-    for name in CONTROLLER_COMMANDS:
+    for name in controller_commands():
         q = one_line_errors(
             which.add_parser(
                 name,
-                help=f"fly the {name} controller in one condition",
-                description=_DESCRIPTIONS[name] + " Calm air unless --gust or --turbulence.",
+                help=CONTROLLERS.help(name),
+                description=f"Fly the cruise with {name}: {CONTROLLERS.help(name)}. Calm air "
+                "unless --gust, --turbulence or --wind-field.",
             )
         )
         _common(q)
@@ -130,6 +136,14 @@ def register(sub) -> None:
             metavar="A,START,LENGTH",
             help="a 1-cosine gust along north: alone the paper's (-10 m/s, 20 s at 500 s), or "
             "amplitude (m/s), start (s), length (s) as --gust=-10,500,20",
+        )
+        q.add_argument(
+            "--wind-field",
+            type=_wind_field,
+            default=None,
+            metavar="SPEC",
+            help="fly in a wind field W(p, t), met at the airship's position: a TOML file or the "
+            "inline form TYPE(key=value, ...) + ... as in 'simulate --wind-field' (docs/wind.md)",
         )
         q.set_defaults(run=run)
     c = one_line_errors(
@@ -167,18 +181,20 @@ def register(sub) -> None:
         "--controllers",
         type=names,
         default=None,
-        help="controllers, comma-separated (default all: uncontrolled, fixed-lqr, "
-        "scheduled-lqr, nmpc)",
+        help="controllers, comma-separated, among the registered ones "
+        f"({', '.join(CONTROLLERS.names())}); default uncontrolled, fixed-lqr, scheduled-lqr, "
+        "nmpc",
     )
     c.set_defaults(run=run)
 
 
 def _gust(text: str | None):
-    """The ``(amplitude, start, length)`` of ``--gust`` (``None``: the paper's)."""
+    """The ``(amplitude, start, length)`` of ``--gust`` (``None`` or ``paper``: the paper's)."""
+    from ..cases.cruise import PAPER_GUST
     from ..errors import InputError
 
     if text is None or text == "paper":
-        return None
+        return PAPER_GUST
     try:
         return tuple(numbers(3)(text))
     except argparse.ArgumentTypeError as exc:
@@ -197,22 +213,32 @@ def _condition(args):
     from ..control.conditions import Condition
     from ..errors import InputError
 
-    if args.turbulence is not None and args.gust is not None:
-        raise InputError("--turbulence and --gust: choose one condition")
+    given = [
+        o
+        for o, v in (
+            ("--turbulence", args.turbulence),
+            ("--gust", args.gust),
+            ("--wind-field", args.wind_field),
+        )
+        if v is not None
+    ]
+    if len(given) > 1:
+        raise InputError(f"{' and '.join(given)}: choose one condition")
     if args.turbulence is not None:
         return Condition("turbulence", w20=args.turbulence)
     refuse(args, ("seeds",), "turbulence realisations, only with --turbulence")
+    if args.wind_field is not None:
+        return Condition("field", field=args.wind_field)
     if args.gust is None:
         return Condition("calm")
-    gust = _gust(args.gust)
-    cond = Condition("gust") if gust is None else Condition("gust", gust=gust)
-    return _within_flight(cond, gust is None, args.duration)
+    cond = Condition("gust", gust=_gust(args.gust))
+    return _within_flight(cond, args.gust == "paper", args.duration)
 
 
 def _compare_plan(args):
     """The controllers and conditions of ``control compare``, checked."""
-    from ..control.compare import CONTROLLERS
-    from ..control.conditions import standard_conditions
+    from ..cases.controller_comparison import COMPARED, comparison_conditions
+    from ..control.registry import CONTROLLERS
     from ..errors import InputError
 
     try:
@@ -222,14 +248,15 @@ def _compare_plan(args):
     once("--turbulence", [f"{w:g}" for w in w20s])
     if not w20s:
         refuse(args, ("seeds",), "turbulence realisations, and --turbulence gives none")
-    keys = tuple(CONTROLLERS) if args.controllers is None else args.controllers
+    names = list(CONTROLLERS.names())
+    keys = COMPARED if args.controllers is None else args.controllers
     if not keys:
-        raise InputError(f"--controllers: empty; name some among {list(CONTROLLERS)}")
+        raise InputError(f"--controllers: empty; name some among {names}")
     unknown = [k for k in keys if k not in CONTROLLERS]
     if unknown:
-        raise InputError(f"--controllers: unknown {unknown}; choose among {list(CONTROLLERS)}")
+        raise InputError(f"--controllers: unknown {unknown}; choose among {names}")
     once("--controllers", keys)
-    conditions = standard_conditions(w20s, args.gust)
+    conditions = comparison_conditions(w20s, args.gust)
     _within_flight(conditions[1], args.gust is None, args.duration)
     return keys, conditions
 
@@ -240,14 +267,17 @@ def _check(args, settings, keys) -> None:
     from ..control.nmpc import horizon_intervals, nmpc_problem
     from ..errors import InputError
 
-    if "nmpc" not in keys:
-        refuse(args, ("horizon",), "the NMPC's prediction horizon; no NMPC is flown")
+    predictive = {"nmpc", "rti"} & set(keys)
+    if not predictive:
+        refuse(args, ("horizon",), "the prediction horizon; no nmpc or rti is flown")
     task = settings.task()
     try:
         task.samples(settings.ts, settings.output_step)
     except InputError as exc:
-        raise InputError(f"--duration {args.duration:g} s, --ts {settings.ts:g} s: {exc}") from None
-    if "nmpc" in keys:
+        raise InputError(
+            f"--duration {settings.duration:g} s, --ts {settings.ts:g} s: {exc}"
+        ) from None
+    if predictive:
         try:
             horizon_intervals(settings.ts, settings.horizon)
             nmpc_problem(task, settings.ts, settings.horizon)  # an NLP too large fails here
@@ -262,10 +292,13 @@ _RUN_RECORD_BYTES = 4096
 
 
 def _settings(args):
-    from ..control.compare import ControllerSettings
+    from ..cases.controller_comparison import ComparisonSettings
+    from ..cases.cruise import CRUISE_DURATION
 
+    if args.duration is None:
+        args.duration = CRUISE_DURATION
     controls = ("T_main", "delta_e", "gamma") if args.gamma else ("T_main", "delta_e")
-    return ControllerSettings(
+    return ComparisonSettings(
         ts=args.ts,
         duration=args.duration,
         controls=controls,
@@ -284,7 +317,7 @@ def run(args: argparse.Namespace) -> int:
         keys, conditions = _compare_plan(args)
         flights = len(keys) * len(conditions)
     else:
-        keys, conditions = (CONTROLLER_COMMANDS[args.controller],), (_condition(args),)
+        keys, conditions = (args.controller,), (_condition(args),)
         flights = 2  # the controlled flight and the drift without control
     trajectory_fits(
         f"--duration {args.duration:g} s, {flights} flights kept",
@@ -312,10 +345,10 @@ def run(args: argparse.Namespace) -> int:
 def _single(args, settings, out, cond) -> int:
     import json
 
-    from ..control.compare import compare, fly, make_controller
+    from ..cases.controller_comparison import compare, fly, make_controller
     from ..outputs import write_text
 
-    key = CONTROLLER_COMMANDS[args.controller]
+    key = args.controller
     seeds = args.seeds if cond.stochastic else 1
     comp = compare(settings, [cond], [key], seeds=seeds, workers=args.workers, progress=seeds > 1)
     if comp.errors:
@@ -358,7 +391,7 @@ def _single(args, settings, out, cond) -> int:
 
 def _single_figures(out, comp, first, drift, task, cond, key, schedule, seeds) -> None:
     """The figures of a single controller's run (``control … --out DIR`` without --no-plots)."""
-    from ..control.task import ALTITUDE_BAND, PITCH_BAND
+    from ..cases.cruise import ALTITUDE_BAND, PITCH_BAND
     from ..plotting.control import (
         closed_loop_comparison,
         gain_schedule_figure,
@@ -386,7 +419,7 @@ def _single_figures(out, comp, first, drift, task, cond, key, schedule, seeds) -
     )
     if schedule is not None:
         gain_schedule_figure(schedule, out / "schedule.png", f"{label}: gains over fuel fraction")
-    if key == "nmpc":
+    if key in ("nmpc", "rti"):
         solve_time_histogram(
             {label: first.log.solve_time}, out / "solve_times.png", f"{label}: step times", 10.0
         )
@@ -407,7 +440,7 @@ def _report(rows, partial: bool) -> None:
 
 
 def _compare(args, settings, out, keys, conditions) -> int:
-    from ..control.compare import compare
+    from ..cases.controller_comparison import compare
 
     comp = compare(settings, conditions, keys, seeds=args.seeds, workers=args.workers)
     comp.save(out.path)
@@ -422,7 +455,7 @@ def _compare(args, settings, out, keys, conditions) -> int:
 
 def _compare_figures(out, comp, task, keys, conditions, seeds: int) -> None:
     """The figures of ``control compare`` (without --no-plots)."""
-    from ..control.task import ALTITUDE_BAND, PITCH_BAND
+    from ..cases.cruise import ALTITUDE_BAND, PITCH_BAND
     from ..plotting.control import closed_loop_comparison, monte_carlo_distributions
 
     for cond in conditions[:2]:

@@ -168,7 +168,7 @@ def run_controller(args: argparse.Namespace) -> int:
     int
         0.
     """
-    from ..control import cruise_task
+    from ..cases.cruise import cruise_task
     from ..control.c_export import export_controller
 
     task = cruise_task(duration=args.duration)

@@ -1,9 +1,12 @@
-"""Closed-loop flight control through the fuel burn: fixed-gain LQR, gain-scheduled LQR and NMPC on
-the paper's cruise, in calm air, the paper's gust and Dryden turbulence.
+"""Closed-loop flight control through the fuel burn: fixed-gain LQR, gain-scheduled LQR, NMPC and
+real-time-iteration NMPC on any tracking task, in calm air, a gust, Dryden turbulence or any wind
+field.
 
-* :mod:`.task` — :class:`CruiseTask`: the start, the no-burn path to hold, the free controls.
+* :mod:`.defaults` — every default of control, written once (sample time, NMPC horizon, rates).
+* :mod:`.task` — :class:`TrackingTask`: the start, the references over named channels, the bands,
+  the free controls.
 * :mod:`.actuators` — :class:`ActuatorLimits`: bounds and rate limits, applied to every controller.
-* :mod:`.conditions` — :class:`Condition`: calm, gust, turbulence.
+* :mod:`.conditions` — :class:`Condition`: calm, gust, turbulence, a wind field.
 * :mod:`.loop` — :func:`run_closed_loop`: sampled controller, zero-order hold, CVODES plant.
 * :mod:`.log` — :class:`ControllerLog`: one record per sample.
 * :mod:`.operating_points` — the trims that hold the task along the fuel burn.
@@ -14,26 +17,22 @@ the paper's cruise, in calm air, the paper's gust and Dryden turbulence.
   preparation and feedback apart).
 * :mod:`.c_export` — :func:`export_controller`: a controller as dependency-free C with the plant.
 * :mod:`.metrics` — :func:`run_metrics`.
-* :mod:`.compare` — :func:`compare`: every controller on every condition, Monte Carlo.
+* :mod:`.registry` — :data:`CONTROLLERS`: the controllers by name (built-ins and plug-ins);
+  :mod:`.controllers` — the built-in factories.
+
+The names below are imported on first use (:func:`.operating_points.operating_points` from its
+module: the module has its name), so that ``import airship_casadi.control.registry``
+(the command line's choices) imports nothing heavy. The paper's cruise and the controller
+comparison are cases (:mod:`airship_casadi.cases.cruise`,
+:mod:`airship_casadi.cases.controller_comparison`).
 """
 
-from .actuators import ActuatorLimits
-from .c_export import export_controller
-from .compare import CONTROLLERS, Comparison, ControllerSettings, compare
-from .conditions import Condition, standard_conditions
-from .gains import GainSchedule
-from .log import Command, ControllerLog
-from .loop import ClosedLoopResult, Controller, HeldControls, replay_commands, run_closed_loop
-from .lqr import LQRController, LQRWeights, fixed_gain_lqr, scheduled_lqr
-from .metrics import run_metrics
-from .nmpc import NMPC, NMPCWeights
-from .operating_points import OperatingPoints, operating_points
-from .rti import RTI
-from .task import CruiseTask, cruise_task
+from __future__ import annotations
 
 __all__ = [
-    "CruiseTask",
-    "cruise_task",
+    "TrackingTask",
+    "Channel",
+    "Reference",
     "ActuatorLimits",
     "Condition",
     "standard_conditions",
@@ -45,7 +44,6 @@ __all__ = [
     "run_closed_loop",
     "replay_commands",
     "OperatingPoints",
-    "operating_points",
     "GainSchedule",
     "LQRWeights",
     "LQRController",
@@ -58,6 +56,51 @@ __all__ = [
     "run_metrics",
     "CONTROLLERS",
     "ControllerSettings",
-    "Comparison",
-    "compare",
+    "build_controller",
 ]
+
+#: Where each public name is defined (imported on first use).
+_WHERE = {
+    "TrackingTask": "task",
+    "Channel": "task",
+    "Reference": "task",
+    "ActuatorLimits": "actuators",
+    "Condition": "conditions",
+    "standard_conditions": "conditions",
+    "Controller": "loop",
+    "HeldControls": "loop",
+    "ClosedLoopResult": "loop",
+    "run_closed_loop": "loop",
+    "replay_commands": "loop",
+    "Command": "log",
+    "ControllerLog": "log",
+    "OperatingPoints": "operating_points",
+    "GainSchedule": "gains",
+    "LQRWeights": "lqr",
+    "LQRController": "lqr",
+    "fixed_gain_lqr": "lqr",
+    "scheduled_lqr": "lqr",
+    "NMPC": "nmpc",
+    "NMPCWeights": "nmpc",
+    "RTI": "rti",
+    "export_controller": "c_export",
+    "run_metrics": "metrics",
+    "CONTROLLERS": "registry",
+    "ControllerSettings": "registry",
+    "build_controller": "registry",
+}
+
+
+def __getattr__(name: str):
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value  # found once
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -24,19 +24,9 @@ from ..cases.problems import DEFAULT_BOUNDS
 from ..errors import ParameterError
 from ..layout import CONTROL_LAYOUT
 from ..validation import positive
+from .defaults import DEFAULT_RATES
 
 __all__ = ["ActuatorLimits", "LimitedCommand", "DEFAULT_BOUNDS", "DEFAULT_RATES"]
-
-_DEG = math.pi / 180.0
-
-#: Default rate limits ``|du/dt|`` (N/s, rad/s) by control name.
-DEFAULT_RATES: dict[str, float] = {
-    "T_main": 0.5,
-    "T_tail": 0.5,
-    "gamma": 1.0 * _DEG,
-    "delta_e": 1.0 * _DEG,
-    "delta_r": 1.0 * _DEG,
-}
 
 
 @dataclass(frozen=True)

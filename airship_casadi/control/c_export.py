@@ -37,9 +37,9 @@ from ..outputs import OutputFolder
 from ..settings import IntegratorOptions, rk4_step
 from ..validation import positive
 from ..version import __version__
-from .loop import DEFAULT_TS
+from .defaults import DEFAULT_OUTPUT_STEP, DEFAULT_TS
 from .lqr import LQRController, scheduled_lqr
-from .task import CruiseTask
+from .task import TrackingTask
 
 __all__ = ["export_controller", "plant_integrator", "CONTROLLER_KINDS", "PLANT_STEP"]
 
@@ -54,7 +54,7 @@ def _array(values) -> str:
     return "{" + ", ".join(f"{float(v)!r}" for v in np.asarray(values, dtype=float).ravel()) + "}"
 
 
-def _plant_source(task: CruiseTask, folder: Path) -> dict[str, int]:
+def _plant_source(task: TrackingTask, folder: Path) -> dict[str, int]:
     """``airship_plant.c``: one RK4 step of the task's model in calm air; returns the work
     sizes of the generated function."""
     m = task.model
@@ -70,7 +70,7 @@ def _plant_source(task: CruiseTask, folder: Path) -> dict[str, int]:
     return {k: int(getattr(step, f"sz_{k}")()) for k in ("arg", "res", "iw", "w")}
 
 
-def _task_header(task: CruiseTask, ts: float, n_sub: int, output_step: float, plant) -> str:
+def _task_header(task: TrackingTask, ts: float, n_sub: int, output_step: float, plant) -> str:
     lim = task.limits
     free = ", ".join(map(str, task.free_index))
     rate = ", ".join("HUGE_VAL" if math.isinf(r) else repr(float(r)) for r in lim.rate)
@@ -104,7 +104,7 @@ def _task_header(task: CruiseTask, ts: float, n_sub: int, output_step: float, pl
     return "\n".join(lines)
 
 
-def _lqr_sources(task: CruiseTask, controller: LQRController) -> tuple[str, str]:
+def _lqr_sources(task: TrackingTask, controller: LQRController) -> tuple[str, str]:
     sch = controller.schedule
     order = np.argsort(sch.fuel_fraction)
     m = task.model
@@ -113,9 +113,7 @@ def _lqr_sources(task: CruiseTask, controller: LQRController) -> tuple[str, str]
     idx = [m.index(s) for s in sch.states]
     fuel = m.layout.state.indices("fuel")
     velocity = m.layout.state.indices("velocity")
-    derived = m.derived(task.x0, np.zeros(m.nu))
-    start = m.layout.state.split(task.x0)
-    V, path = float(derived["airspeed"]), float(start["theta"] - derived["alpha"])
+    h0, climb = sch.reference["altitude"]
     header = "\n".join(
         [
             f"/* The scheduled LQR's step (written by airship_casadi {__version__}). */",
@@ -142,13 +140,14 @@ def _lqr_sources(task: CruiseTask, controller: LQRController) -> tuple[str, str]
     )
     error_lines = []
     for r, name in enumerate(sch.outputs):
-        if name == "pitch":
-            expr = f"x[{m.index('theta')}] - THETA0"
-        elif name == "altitude":
-            expr = f"-x[{m.index('z')}] - href"
+        channel, value, rate = sch.reference["outputs"][name]
+        if channel == "altitude":
+            y = f"-x[{m.index('z')}]"
+        elif channel == "airspeed":
+            y = "sqrt(" + " + ".join(f"x[{i}] * x[{i}]" for i in velocity) + ")"
         else:
-            expr = "sqrt(" + " + ".join(f"x[{i}] * x[{i}]" for i in velocity) + ") - AIRSPEED0"
-        error_lines.append(f"  e[{r}] = {expr};")
+            y = f"x[{m.index(channel)}]"
+        error_lines.append(f"  e[{r}] = {y} - ({float(value)!r} + {float(rate)!r} * t);")
     source = f"""/* The scheduled LQR (airship_casadi {__version__}): the law of GainSchedule,
    f = total fuel / capacity; dx = x_lin - x_op(f), dz = z + h_ref(t);
    u = u_op(f) - K(f) [dx; xi]; xi += ts e after each sample whose command was not limited;
@@ -169,10 +168,8 @@ static const int FUEL[{len(fuel)}] = {{{", ".join(map(str, fuel))}}};
 #define Z_ROW {sch.states.index("z")}
 #define CAPACITY {task.fuel_capacity!r}
 #define TS {sch.ts!r}
-#define THETA0 {task.theta0!r}
-#define AIRSPEED0 {task.airspeed0!r}
-#define H0 {float(-start["z"])!r}
-#define CLIMB {V * math.sin(path)!r}
+#define H0 {float(h0)!r}
+#define CLIMB {float(climb)!r}
 
 void airship_controller_init(airship_controller_state *s) {{
   int i;
@@ -315,20 +312,20 @@ clean:
 
 
 def export_controller(
-    task: CruiseTask,
+    task: TrackingTask,
     kind: str,
     out: str | Path,
     *,
     controller: LQRController | None = None,
     ts: float = DEFAULT_TS,
     plant_step: float = PLANT_STEP,
-    output_step: float = 1.0,
+    output_step: float = DEFAULT_OUTPUT_STEP,
 ) -> Path:
     """Write the C export of a controller of ``task`` to the folder ``out`` (module docstring).
 
     Parameters
     ----------
-    task : CruiseTask
+    task : TrackingTask
         The task (start, reference, actuator limits, duration of the harness's flight).
     kind : str
         One of :data:`CONTROLLER_KINDS`.
@@ -352,7 +349,7 @@ def export_controller(
     Examples
     --------
     >>> import tempfile, pathlib
-    >>> from airship_casadi.control import cruise_task
+    >>> from airship_casadi.cases.cruise import cruise_task
     >>> folder = pathlib.Path(tempfile.mkdtemp()) / "lqr"
     >>> _ = export_controller(cruise_task(), "scheduled-lqr", folder)
     >>> sorted(p.name for p in folder.iterdir())[:4]

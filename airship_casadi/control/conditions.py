@@ -1,13 +1,17 @@
-"""The atmospheric conditions a controller is flown in: calm, the paper's gust, Dryden turbulence.
+"""The atmospheric conditions a controller is flown in: calm, a gust, Dryden turbulence, any wind
+field.
 
 * ``calm`` — no wind.
-* ``gust`` — the paper's 1-cosine gust along north (:mod:`airship_casadi.cases.scenarios`:
-  −10 m/s over 20 s, starting at 500 s), or one given by amplitude, start and length.
+* ``gust`` — a 1-cosine gust along north given by amplitude, start and length (the paper's is
+  :data:`airship_casadi.cases.cruise.PAPER_GUST`: −10 m/s over 20 s, starting at 500 s).
 * ``turbulence`` — MIL-F-8785C low-altitude Dryden turbulence
   (:meth:`~airship_casadi.wind.DrydenTurbulence.low_altitude`) for a wind speed at 20 ft W20, with
   its scales taken at the start altitude (20 m; the low-altitude model is not defined for the
   altitudes the cruise climbs to, so the turbulence is the one met at the start) and frozen at the
   start airspeed; one realisation per ``seed``.
+* ``field`` — any wind field W(p, t) (:class:`~airship_casadi.wind.fields.WindField`; a time
+  profile is the uniform field, :func:`~airship_casadi.wind.fields.as_field`), which the plant
+  meets at the airship's position (:mod:`airship_casadi.simulation`).
 
 The plant is integrated by CVODES with the simulator's default tolerances (1e-9), except in
 turbulence: its sum of sinusoids reaches 93 rad/s, and CVODES at 1e-9 takes about three times as
@@ -19,16 +23,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..cases.scenarios import GUST_AMPLITUDE, GUST_LENGTH, GUST_START
 from ..errors import ParameterError
 from ..settings import IntegratorOptions
 from ..validation import finite, nonnegative, positive
+from ..wind.fields import WindField, as_field
 from ..wind.profiles import DrydenTurbulence, OneMinusCosineGust, WindProfile
 
 __all__ = ["Condition", "CONDITION_KINDS", "TURBULENCE_TOLERANCE", "standard_conditions"]
 
 #: The kinds of condition.
-CONDITION_KINDS: tuple[str, ...] = ("calm", "gust", "turbulence")
+CONDITION_KINDS: tuple[str, ...] = ("calm", "gust", "turbulence", "field")
 #: CVODES tolerance (relative and absolute) of the plant in turbulence.
 TURBULENCE_TOLERANCE = 1e-6
 
@@ -44,18 +48,24 @@ class Condition:
     w20 : float
         Turbulence only: the wind speed at 20 ft, W20 (m/s, > 0).
     gust : (float, float, float)
-        Gust only: amplitude along north (m/s), start (s) and length (s, > 0); default the
-        paper's.
+        Gust only (required): amplitude along north (m/s), start (s) and length (s, > 0).
+    field : WindField, WindProfile or 3 numbers
+        Field only (required): the wind (NED, m/s), as :func:`~airship_casadi.wind.fields.as_field`
+        takes it.
+    name : str
+        Field only: its short name in tables and file names (default ``field``).
 
     Examples
     --------
-    >>> Condition("turbulence", w20=5.0).key, Condition("gust").label
+    >>> Condition("turbulence", w20=5.0).key, Condition("gust", gust=(-10, 500, 20)).label
     ('turbulence-5', 'gust -10 m/s, 20 s at 500 s')
     """
 
     kind: str
     w20: float = 0.0
-    gust: tuple[float, float, float] = (GUST_AMPLITUDE, GUST_START, GUST_LENGTH)
+    gust: tuple[float, float, float] | None = None
+    field: WindField | None = None
+    name: str = "field"
 
     def __post_init__(self) -> None:
         if self.kind not in CONDITION_KINDS:
@@ -66,6 +76,14 @@ class Condition:
         if (self.kind == "turbulence") != (w20 > 0):
             raise ParameterError("w20 (m/s) must be > 0 for turbulence and 0 otherwise")
         object.__setattr__(self, "w20", w20)
+        if (self.kind == "field") != (self.field is not None):
+            raise ParameterError("field (a wind field) is required for the field condition only")
+        if self.field is not None:
+            object.__setattr__(self, "field", as_field(self.field))
+        if self.kind != "gust":
+            if self.gust is not None:
+                raise ParameterError("gust (amplitude, start, length) is for the gust condition")
+            return
         try:
             a, start, length = self.gust
         except (TypeError, ValueError):
@@ -92,6 +110,8 @@ class Condition:
         """A short name for tables and file names (``calm``, ``gust``, ``turbulence-5`` …)."""
         if self.kind == "turbulence":
             return f"turbulence-{self.w20:g}"
+        if self.kind == "field":
+            return self.name
         return self.kind
 
     @property
@@ -102,6 +122,8 @@ class Condition:
         if self.kind == "gust":
             a, start, length = self.gust
             return f"gust {a:g} m/s, {length:g} s at {start:g} s"
+        if self.kind == "field":
+            return f"wind field {self.name}"
         return "calm"
 
     @property
@@ -111,8 +133,10 @@ class Condition:
             return IntegratorOptions(rtol=TURBULENCE_TOLERANCE, atol=TURBULENCE_TOLERANCE)
         return IntegratorOptions()
 
-    def wind(self, altitude: float, airspeed: float, seed: int = 0) -> WindProfile | None:
-        """The wind of this condition (NED, m/s): ``None`` in calm air.
+    def wind(
+        self, altitude: float, airspeed: float, seed: int = 0
+    ) -> WindProfile | WindField | None:
+        """The wind of this condition (NED, m/s): ``None`` in calm air, a profile or a field.
 
         Parameters
         ----------
@@ -125,6 +149,8 @@ class Condition:
         """
         if self.kind == "calm":
             return None
+        if self.kind == "field":
+            return self.field
         if self.kind == "gust":
             a, start, length = self.gust
             return OneMinusCosineGust([a, 0.0, 0.0], start, length)
@@ -140,11 +166,25 @@ class Condition:
         return out
 
 
-def standard_conditions(w20s=(5.0, 10.0), gust=None) -> tuple[Condition, ...]:
-    """Calm, a gust (``gust``: amplitude m/s, start s, length s; default the paper's) and Dryden
-    turbulence at each W20 of ``w20s`` (m/s)."""
+def standard_conditions(
+    gust: tuple[float, float, float], w20s=(5.0, 10.0)
+) -> tuple[Condition, ...]:
+    """Calm, the gust ``gust`` (amplitude m/s, start s, length s) and Dryden turbulence at each
+    W20 of ``w20s`` (m/s).
+
+    Parameters
+    ----------
+    gust : (float, float, float)
+        The gust condition's gust.
+    w20s : sequence of float
+        Wind speeds at 20 ft (m/s), one turbulence condition each.
+
+    Returns
+    -------
+    tuple of Condition
+    """
     return (
         Condition("calm"),
-        Condition("gust") if gust is None else Condition("gust", gust=tuple(gust)),
+        Condition("gust", gust=tuple(gust)),
         *(Condition("turbulence", w20=float(w)) for w in w20s),
     )

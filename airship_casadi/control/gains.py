@@ -6,8 +6,8 @@ linearisation (A, B) and its zero-order-hold discretisation augmented with the e
 (Phi, Gamma). The control law, at every sample ``t_k = k ts``::
 
     f   = total fuel / total capacity                (measured)
-    dx  = x_lin - x_op(f),   the z entry relative to the no-burn path: z + h_ref(t_k)
-    e_k = [theta - theta_0, h - h_ref(t_k) (, V - V_0 with gamma free)]
+    dx  = x_lin - x_op(f),   the z entry relative to the altitude reference: z + h_ref(t_k)
+    e_k = [y_i - r_i(t_k)]   the held channels y_i and their references r_i(t) = r_i0 + rate_i t
     u   = u_op(f) - K(f) [dx; xi_k]
     xi_{k+1} = xi_k + ts e_k        (not integrated on a sample whose command was limited)
 
@@ -29,7 +29,6 @@ import numpy as np
 from ..array_files import load_arrays, save_arrays
 from ..errors import ParameterError
 from ..layout import unit
-from .task import ERROR_NAMES
 
 __all__ = ["GainSchedule", "SCHEDULE_FORMATS", "CONTROL_LAW"]
 
@@ -38,10 +37,11 @@ SCHEDULE_FORMATS = (".npz", ".mat", ".json")
 #: The control law of a schedule, as written into its exports.
 CONTROL_LAW = (
     "f = total fuel / capacity; dx = x_lin - x_op(f) with dz = z + h_ref(t); "
-    "e = [outputs] - reference (theta - theta0, h - h_ref(t), V - V0); "
+    "e = [y - r(t) for each output]: y the output's channel (a state, altitude = -z or airspeed = "
+    "|v|), r(t) = value + rate * t from reference['outputs'][output] = [channel, value, rate]; "
     "u = u_op(f) - K(f) @ [dx; xi]; xi += ts * e after each sample whose command was not limited; "
-    "K, x_op, u_op linear in f, held beyond the grid; h_ref(t) = start_altitude + climb_rate * t; "
-    "SI units, rad"
+    "K, x_op, u_op linear in f, held beyond the grid; h_ref(t) = value + rate * t from "
+    "reference['altitude'] = [value, rate]; SI units, rad"
 )
 _ARRAYS = ("fuel_fraction", "K", "x_op", "u_op", "A", "B", "Phi", "Gamma")
 
@@ -67,13 +67,15 @@ class GainSchedule:
     states : tuple of str
         The linear states.
     outputs : tuple of str
-        The integrated errors (among ``pitch``, ``altitude``, ``airspeed``).
+        The integrated errors (channel names of the task).
     controls : tuple of str
         The free controls.
     ts : float
         Sample time the gains are designed for (s).
     reference : dict
-        ``theta0`` (rad), ``airspeed0`` (m/s), ``climb_rate`` (m/s), ``start_altitude`` (m).
+        ``outputs``: per integrated error ``[channel, value, rate]`` of its reference
+        ``value + rate * t`` (SI, rad); ``altitude``: ``[value, rate]`` of the altitude reference
+        (m, m/s).
     weights : dict
         The design's weights (documentation only).
     description : str
@@ -119,9 +121,13 @@ class GainSchedule:
             object.__setattr__(self, name, arr)
         if n < 1 or len(set(self.fuel_fraction.tolist())) != n:
             raise ParameterError("a gain schedule needs distinct fuel fractions (at least one)")
-        unknown = sorted(set(self.outputs) - set(ERROR_NAMES))
-        if unknown:
-            raise ParameterError(f"unknown integrated outputs {unknown}")
+        refs = self.reference.get("outputs", {}) if isinstance(self.reference, dict) else {}
+        missing = sorted(set(self.outputs) - set(refs))
+        if missing or "altitude" not in self.reference:
+            raise ParameterError(
+                f"a gain schedule's reference needs 'outputs' for {list(self.outputs)} and "
+                f"'altitude'; missing {missing or ['altitude']}"
+            )
         for attr in ("states", "outputs", "controls"):
             object.__setattr__(self, attr, tuple(getattr(self, attr)))
 
@@ -163,7 +169,7 @@ class GainSchedule:
             "states": list(self.states),
             "state_units": [unit(s) for s in self.states],
             "outputs": list(self.outputs),
-            "output_units": [ERROR_NAMES[o] for o in self.outputs],
+            "output_units": [unit(self.reference["outputs"][o][0]) for o in self.outputs],
             "controls": list(self.controls),
             "control_units": [unit(c) for c in self.controls],
             "ts": self.ts,

@@ -6,7 +6,8 @@ for the free controls. The command passes through the task's actuator limits
 (:class:`~.actuators.ActuatorLimits`: rate, then bounds — the same for every controller), is held
 for one sample (zero-order hold), and the plant — the task's fuel-burning model — is integrated
 over the sample by the project's simulator (:class:`~airship_casadi.simulation.Simulator`, CVODES)
-with the condition's wind (calm, gust, Dryden). The result is a
+with the condition's wind (calm, gust, Dryden, or any wind field met at the airship's position).
+The result is a
 :class:`~airship_casadi.trajectory.Trajectory` sampled every ``output_step`` seconds, plus the
 :class:`~.log.ControllerLog` of every sample.
 
@@ -29,10 +30,12 @@ from ..settings import CodegenLike, IntegratorLike, IntegratorOptions
 from ..simulation import simulate, simulator_for
 from ..trajectory import DENSE_STEP, Trajectory
 from ..validation import positive
+from ..wind.fields import WindField
 from ..wind.profiles import WindProfile
 from .conditions import Condition
+from .defaults import DEFAULT_OUTPUT_STEP, DEFAULT_TS
 from .log import Command, ControllerLog
-from .task import CruiseTask
+from .task import TrackingTask
 
 __all__ = [
     "Controller",
@@ -43,12 +46,9 @@ __all__ = [
     "DEFAULT_TS",
 ]
 
-#: Default sample time (s) of every controller.
-DEFAULT_TS = 10.0
-
 
 class Controller(abc.ABC):
-    """A discrete-time controller of a :class:`~.task.CruiseTask`.
+    """A discrete-time controller of a :class:`~.task.TrackingTask`.
 
     Subclasses set :attr:`name` and implement :meth:`start` (called once per run, before the first
     sample) and :meth:`__call__` (once per sample).
@@ -58,8 +58,8 @@ class Controller(abc.ABC):
     name: str = "controller"
 
     @abc.abstractmethod
-    def start(self, task: CruiseTask, ts: float) -> None:
-        """Prepare a run of ``task`` (a :class:`~.task.CruiseTask`) sampled every ``ts`` seconds:
+    def start(self, task: TrackingTask, ts: float) -> None:
+        """Prepare a run of ``task`` (a :class:`~.task.TrackingTask`) sampled every ``ts`` seconds:
         reset every internal state."""
 
     @abc.abstractmethod
@@ -73,7 +73,7 @@ class HeldControls(Controller):
 
     name = "uncontrolled"
 
-    def start(self, task: CruiseTask, ts: float) -> None:
+    def start(self, task: TrackingTask, ts: float) -> None:
         """Remember the start controls of ``task`` (``ts`` is not needed)."""
         self._u0 = task.free_part(task.u0)
 
@@ -88,7 +88,7 @@ class ClosedLoopResult:
 
     Parameters
     ----------
-    task : CruiseTask
+    task : TrackingTask
         What was flown.
     controller : str
         Name of the controller.
@@ -103,20 +103,20 @@ class ClosedLoopResult:
         applied (limited) controls.
     log : ControllerLog
         One record per sample.
-    wind : WindProfile or None
+    wind : WindProfile, WindField or None
         The wind flown through (NED, m/s).
     wall_time : float
         Wall time of the whole run (s), plant and controller.
     """
 
-    task: CruiseTask
+    task: TrackingTask
     controller: str
     condition: Condition
     seed: int
     ts: float
     trajectory: Trajectory
     log: ControllerLog
-    wind: WindProfile | None
+    wind: WindProfile | WindField | None
     wall_time: float
 
     @property
@@ -130,7 +130,7 @@ class ClosedLoopResult:
         return self.trajectory.message
 
     def errors(self) -> dict[str, np.ndarray]:
-        """The flight's errors from the no-burn path (:meth:`~.task.CruiseTask.errors`)."""
+        """The flight's errors from the task's references (:meth:`~.task.TrackingTask.errors`)."""
         return self.task.errors(self.trajectory)
 
     def label(self) -> str:
@@ -140,12 +140,12 @@ class ClosedLoopResult:
 
 
 def run_closed_loop(
-    task: CruiseTask,
+    task: TrackingTask,
     controller: Controller,
     condition: Condition | None = None,
     seed: int = 0,
     ts: float = DEFAULT_TS,
-    output_step: float = 1.0,
+    output_step: float = DEFAULT_OUTPUT_STEP,
     integrator: IntegratorLike = None,
     codegen: CodegenLike = False,
 ) -> ClosedLoopResult:
@@ -153,12 +153,12 @@ def run_closed_loop(
 
     Parameters
     ----------
-    task : CruiseTask
+    task : TrackingTask
         The task (start, reference, duration, actuator limits).
     controller : Controller
         The controller; :meth:`Controller.start` is called first.
     condition : Condition, optional
-        Calm (default), gust or turbulence.
+        Calm (default), gust, turbulence or a wind field.
     seed : int
         Turbulence realisation.
     ts : float
@@ -178,7 +178,7 @@ def run_closed_loop(
 
     Examples
     --------
-    >>> from airship_casadi.control import cruise_task
+    >>> from airship_casadi.cases.cruise import cruise_task
     >>> res = run_closed_loop(cruise_task(duration=100.0), HeldControls())
     >>> len(res.log), float(res.trajectory.t[-1]), res.partial
     (10, 100.0, False)
@@ -192,8 +192,7 @@ def run_closed_loop(
     n, m = task.samples(ts, output_step)
     options = IntegratorOptions.of(integrator) if integrator is not None else condition.integrator
     sim = simulator_for(task.model, options, codegen)
-    altitude = float(-task.x0[task.model.index("z")])
-    wind = condition.wind(altitude, task.airspeed0, seed)
+    wind = condition.wind(task.start_altitude, task.start_airspeed, seed)
     log = ControllerLog(controller.name, task.controls, ts)
     start = time.perf_counter()
     controller.start(task, ts)

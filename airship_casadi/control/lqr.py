@@ -5,15 +5,19 @@ linearised (:class:`~airship_casadi.linearize.Linearizer`) and reduced to the lo
 without the north position (:data:`LQR_STATES`: z, theta, u, w, q — the lateral states stay zero
 in symmetric flight, the north position feeds nothing back, and the fuel is the scheduling
 variable), then discretised with a zero-order hold at the sample time ``ts`` and augmented with
-the integrals of the errors that must vanish in steady state (:func:`integrated_outputs`): pitch
-and altitude, plus airspeed when gamma is free. Without them the CM drift would leave a
-proportional offset; with them the loop settles on the operating point whatever the gain.
+the integrals of the errors that must vanish in steady state: the task's held channels
+(:attr:`~.task.TrackingTask.hold`, one per free control; the cruise: pitch and altitude, plus
+airspeed when gamma is free). Without them the CM drift would leave a proportional offset; with
+them the loop settles on the operating point whatever the gain. The altitude enters as its error
+from the task's altitude reference (the z entry of the design state), so the task needs a channel
+on ``altitude``.
 
 **Weights** (:class:`LQRWeights`, Bryson's rule: each quantity divided by what it may reach):
-the acceptance band for pitch (0.5 deg) and altitude (5 m), 0.5 m/s for u and w, 0.5 deg/s for q,
-the band times 100 s for the integrals, 2 N of thrust and 5 deg of a surface. They were chosen on
-the calm-air full-tank design (closed loop stable with margin, no command near a rate limit after
-the first samples) and are the same for the fixed and the scheduled controller.
+5 m for z, 0.5 deg for theta, 0.5 m/s for u and w, 0.5 deg/s for q, each held channel's
+integral scale (:attr:`~.task.Channel.lqr_integral_scale`: its band times 100 s unless the task
+says otherwise), 2 N of thrust and 5 deg of a surface. They were chosen on the calm-air full-tank
+design of the cruise (closed loop stable with margin, no command near a rate limit after the
+first samples) and are the same for the fixed and the scheduled controller.
 
 **Controllers.** :func:`fixed_gain_lqr` designs once at the task's start (the full-tank trim,
 whose controls are the feedforward); :func:`scheduled_lqr` designs at the operating points over
@@ -33,17 +37,17 @@ import scipy.linalg
 from ..errors import ParameterError, SolverError
 from ..linearize import Linearizer
 from ..validation import positive
+from .defaults import DEFAULT_TS
 from .gains import GainSchedule
 from .log import Command
-from .loop import DEFAULT_TS, Controller
+from .loop import Controller
 from .operating_points import OperatingPoints, operating_points
-from .task import CruiseTask
+from .task import MEASURED, Reference, TrackingTask
 
 __all__ = [
     "LQR_STATES",
     "LQRWeights",
     "LQRController",
-    "integrated_outputs",
     "discretize",
     "augment",
     "dlqr",
@@ -62,10 +66,6 @@ def _default_states() -> dict[str, float]:
     return {"z": 5.0, "theta": 0.5 * _DEG, "u": 0.5, "w": 0.5, "q": 0.5 * _DEG}
 
 
-def _default_integrals() -> dict[str, float]:
-    return {"pitch": 0.5 * _DEG * 100.0, "altitude": 5.0 * 100.0, "airspeed": 0.5 * 100.0}
-
-
 def _default_controls() -> dict[str, float]:
     return {"T_main": 2.0, "delta_e": 5.0 * _DEG, "gamma": 5.0 * _DEG}
 
@@ -79,13 +79,14 @@ class LQRWeights:
     states : mapping name -> float
         Scales of the design states :data:`LQR_STATES` (m, rad, m/s, rad/s).
     integrals : mapping name -> float
-        Scales of the error integrals (``pitch`` rad s, ``altitude`` m s, ``airspeed`` m).
+        Scales of the error integrals by channel name (unit s), overriding the task's
+        (:attr:`~.task.Channel.lqr_integral_scale`).
     controls : mapping name -> float
         Scales of the free controls (N, rad).
     """
 
     states: Mapping[str, float] = field(default_factory=_default_states)
-    integrals: Mapping[str, float] = field(default_factory=_default_integrals)
+    integrals: Mapping[str, float] = field(default_factory=dict)
     controls: Mapping[str, float] = field(default_factory=_default_controls)
 
     def __post_init__(self) -> None:
@@ -109,31 +110,60 @@ class LQRWeights:
         r = [self.controls[c] for c in controls]
         return np.diag(1.0 / np.square(q)), np.diag(1.0 / np.square(r))
 
+    def for_task(self, task: TrackingTask) -> LQRWeights:
+        """These weights with the integral scales of ``task``'s held channels where not given."""
+        scales = {n: task.channels[n].lqr_integral_scale for n in task.hold}
+        return LQRWeights(self.states, {**scales, **self.integrals}, self.controls)
+
     def describe(self) -> dict:
         """The scales as a JSON-ready dict."""
         return {k: dict(getattr(self, k)) for k in ("states", "integrals", "controls")}
 
 
-def integrated_outputs(controls: Sequence[str]) -> tuple[str, ...]:
-    """The errors integrated for the free ``controls``: pitch and altitude, and airspeed when
-    gamma is free (one integral per control)."""
-    return ("pitch", "altitude", "airspeed") if "gamma" in controls else ("pitch", "altitude")
-
-
-def _output_matrix(outputs: Sequence[str], x_op: np.ndarray) -> np.ndarray:
-    """Rows of the integrated errors in the design states at the operating point ``x_op``."""
+def _output_matrix(task: TrackingTask, outputs: Sequence[str], x_op: np.ndarray) -> np.ndarray:
+    """Rows of the integrated errors ``outputs`` (channel names of ``task``) in the design states
+    at the operating point ``x_op``."""
     i = {s: k for k, s in enumerate(LQR_STATES)}
     C = np.zeros((len(outputs), len(LQR_STATES)))
     for r, name in enumerate(outputs):
-        if name == "pitch":
-            C[r, i["theta"]] = 1.0
-        elif name == "altitude":
+        channel = task.channels[name].channel
+        if channel == "altitude":
             C[r, i["z"]] = -1.0
-        else:  # airspeed of the body velocity (v = 0 in symmetric flight)
+        elif channel == "airspeed":  # of the body velocity (v = 0 in symmetric flight)
             u, w = x_op[i["u"]], x_op[i["w"]]
             V = math.hypot(u, w)
             C[r, i["u"]], C[r, i["w"]] = u / V, w / V
+        elif channel in i:
+            C[r, i[channel]] = 1.0
+        else:
+            raise ParameterError(
+                f"the LQR integrates channels on {list(MEASURED)} or the design states "
+                f"{list(LQR_STATES)}; {name} measures {channel}"
+            )
     return C
+
+
+def _altitude_reference(task: TrackingTask) -> Reference:
+    """The reference of ``task``'s altitude channel (the z entry of the design state)."""
+    name = task.channel_on("altitude")
+    ref = task.channels[name].reference if name is not None else None
+    if not isinstance(ref, Reference):
+        raise ParameterError(
+            "the LQR needs a channel on altitude with a constant or constant-rate reference"
+        )
+    return ref
+
+
+def _references(task: TrackingTask, outputs: Sequence[str]) -> dict:
+    """The schedule's record of the references it was designed for (JSON-ready)."""
+    refs = {}
+    for name in outputs:
+        c = task.channels[name]
+        if not isinstance(c.reference, Reference):
+            raise ParameterError(f"the LQR needs a constant or constant-rate reference of {name}")
+        refs[name] = [c.channel, c.reference.value, c.reference.rate]
+    alt = _altitude_reference(task)
+    return {"outputs": refs, "altitude": [alt.value, alt.rate]}
 
 
 def discretize(A: np.ndarray, B: np.ndarray, ts: float) -> tuple[np.ndarray, np.ndarray]:
@@ -170,7 +200,7 @@ def dlqr(Phi: np.ndarray, Gamma: np.ndarray, Q: np.ndarray, R: np.ndarray) -> np
 
 
 def design_schedule(
-    task: CruiseTask,
+    task: TrackingTask,
     points: OperatingPoints,
     ts: float = DEFAULT_TS,
     weights: LQRWeights | None = None,
@@ -180,8 +210,8 @@ def design_schedule(
 
     Parameters
     ----------
-    task : CruiseTask
-        The task (free controls, reference).
+    task : TrackingTask
+        The task (free controls, held channels, references).
     points : OperatingPoints
         Where to design (frozen-fuel trims).
     ts : float
@@ -196,21 +226,22 @@ def design_schedule(
     GainSchedule
     """
     ts = task.sample_time(ts)
-    weights = weights or LQRWeights()
+    weights = (weights or LQRWeights()).for_task(task)
     lin = Linearizer(task.model.with_frozen_fuel()).at(
         points.x, points.u, fuel_fraction=points.fuel_fraction
     )
     lm = lin.reduce(("x", "lateral", "fuel"))
     if lm.state_names != LQR_STATES:
         raise ParameterError(f"design states {lm.state_names} are not {LQR_STATES}")
-    outputs = integrated_outputs(task.controls)
+    outputs = task.hold
+    reference = _references(task, outputs)
     Q, R = weights.matrices(outputs, task.controls)
     B = lm.B[:, :, task.free_index]
     x_op = lm.x0.copy()
     x_op[:, LQR_STATES.index("z")] = 0.0  # on the reference path
     Ks, Phis, Gammas = [], [], []
     for A_i, B_i, x_i in zip(lm.A, B, lm.x0):
-        Phi, Gamma = augment(*discretize(A_i, B_i, ts), _output_matrix(outputs, x_i), ts)
+        Phi, Gamma = augment(*discretize(A_i, B_i, ts), _output_matrix(task, outputs, x_i), ts)
         Ks.append(dlqr(Phi, Gamma, Q, R))
         Phis.append(Phi)
         Gammas.append(Gamma)
@@ -227,12 +258,7 @@ def design_schedule(
         outputs=outputs,
         controls=task.controls,
         ts=ts,
-        reference={
-            "theta0": task.theta0,
-            "airspeed0": task.airspeed0,
-            "climb_rate": task.climb_rate,
-            "start_altitude": float(-task.x0[task.model.index("z")]),
-        },
+        reference=reference,
         weights=weights.describe(),
         description=description,
     )
@@ -253,7 +279,7 @@ class LQRController(Controller):
         self.schedule = schedule
         self.name = name
 
-    def start(self, task: CruiseTask, ts: float) -> None:
+    def start(self, task: TrackingTask, ts: float) -> None:
         """Check that the schedule fits ``task`` and the sample time ``ts`` (s); reset the
         integrals."""
         sch = self.schedule
@@ -264,29 +290,20 @@ class LQRController(Controller):
                 f"the gains are for the controls {list(sch.controls)}, the task frees "
                 f"{list(task.controls)}"
             )
-        ref = sch.reference
-        if not (
-            math.isclose(ref["theta0"], task.theta0, abs_tol=1e-9)
-            and math.isclose(ref["airspeed0"], task.airspeed0, abs_tol=1e-9)
-        ):
-            raise ParameterError("the gains were designed for another start than the task's")
+        if sch.reference != _references(task, sch.outputs):
+            raise ParameterError("the gains were designed for other references than the task's")
         self._task, self._ts = task, ts
         self._idx = [task.model.index(s) for s in sch.states]
         self._z = sch.states.index("z")
-        self._velocity = task.model.layout.state.indices("velocity")
+        self._altitude = _altitude_reference(task)
         self._xi = np.zeros(len(sch.outputs))
         self._last: tuple[np.ndarray, np.ndarray] | None = None  # (error, command)
 
     def errors(self, t: float, x: np.ndarray) -> np.ndarray:
         """The integrated errors at time ``t`` (s) and state ``x``, in the schedule's order of
-        outputs (rad, m, m/s)."""
+        outputs (the channels' units)."""
         task = self._task
-        values = {
-            "pitch": x[task.model.index("theta")] - task.theta0,
-            "altitude": -x[task.model.index("z")] - float(task.reference_altitude(t)),
-            "airspeed": float(np.linalg.norm(x[self._velocity])) - task.airspeed0,
-        }
-        return np.array([values[o] for o in self.schedule.outputs])
+        return np.array([task.error_at(o, t, x) for o in self.schedule.outputs])
 
     def __call__(self, t: float, x: np.ndarray, applied: np.ndarray) -> Command:
         """The law of :mod:`.gains` at time ``t`` (s), state ``x``; ``applied`` tells whether
@@ -297,13 +314,13 @@ class LQRController(Controller):
                 self._xi = self._xi + self._ts * error
         K, x_op, u_op = self.schedule.at(self._task.fuel_fraction(x))
         dx = x[self._idx] - x_op
-        dx[self._z] = x[self._idx[self._z]] + float(self._task.reference_altitude(t))
+        dx[self._z] = x[self._idx[self._z]] + float(self._altitude(t))
         u = u_op - K @ np.r_[dx, self._xi]
         self._last = (self.errors(t, x), u)
         return Command(u)
 
 
-def schedule_fuel_fractions(task: CruiseTask, n: int = 21, margin: float = 0.1) -> np.ndarray:
+def schedule_fuel_fractions(task: TrackingTask, n: int = 21, margin: float = 0.1) -> np.ndarray:
     """``n`` fuel fractions from full down to what ``task`` burns at its start thrust over its
     duration, less ``margin`` (never below 0)."""
     if int(n) != n or n < 2:
@@ -314,14 +331,14 @@ def schedule_fuel_fractions(task: CruiseTask, n: int = 21, margin: float = 0.1) 
 
 
 def fixed_gain_lqr(
-    task: CruiseTask, ts: float = DEFAULT_TS, weights: LQRWeights | None = None
+    task: TrackingTask, ts: float = DEFAULT_TS, weights: LQRWeights | None = None
 ) -> LQRController:
     """The fixed-gain LQR of ``task``: designed once at its start (the full-tank trim), whose
     controls are the feedforward throughout.
 
     Parameters
     ----------
-    task : CruiseTask
+    task : TrackingTask
         The task.
     ts : float
         Sample time (s).
@@ -334,7 +351,7 @@ def fixed_gain_lqr(
 
     Examples
     --------
-    >>> from airship_casadi.control import cruise_task
+    >>> from airship_casadi.cases.cruise import cruise_task
     >>> lqr = fixed_gain_lqr(cruise_task())
     >>> len(lqr.schedule), bool(lqr.schedule.spectral_radius()[0] < 1)
     (1, True)
@@ -347,7 +364,7 @@ def fixed_gain_lqr(
 
 
 def scheduled_lqr(
-    task: CruiseTask,
+    task: TrackingTask,
     ts: float = DEFAULT_TS,
     weights: LQRWeights | None = None,
     fuel_fractions: Sequence[float] | None = None,
@@ -357,7 +374,7 @@ def scheduled_lqr(
 
     Parameters
     ----------
-    task : CruiseTask
+    task : TrackingTask
         The task.
     ts : float
         Sample time (s).

@@ -2,12 +2,15 @@
 times.
 
 Every metric is a number in a flat dict whose key carries its unit (``max_pitch_error_deg``,
-``rms_altitude_error_m`` …): the errors are those of :meth:`~.task.CruiseTask.errors` over the
-trajectory's samples; the control effort of each free control is the RMS of its deviation from the
-start value and its total variation (sum of ``|steps|``), in N or deg; time on a bound or at a rate
-limit counts the samples of the controller log times the sample time; the solve times are the
-controller calls' wall times (ms), the first (cold) call included, with the count of fallbacks.
-``within_band`` tells whether the pitch stayed within ±0.5 deg and the altitude within ±5 m.
+``rms_altitude_error_m`` …): the errors are those of :meth:`~.task.TrackingTask.errors` over the
+trajectory's samples — the maximum and RMS of each tracked channel, the final error of the others
+(``final_north_error_m``), angles in degrees, ``m/s`` written ``m_s``; the control effort of each
+free control is the RMS of its deviation from the start value and its total variation (sum of
+``|steps|``), in N or deg; time on a bound or at a rate limit counts the samples of the controller
+log times the sample time; the solve times are the controller calls' wall times (ms), the first
+(cold) call included, with the count of fallbacks.
+``within_band`` tells whether every banded channel stayed within its band
+(:meth:`~.task.TrackingTask.within_band`) and the run is complete.
 """
 
 from __future__ import annotations
@@ -18,30 +21,29 @@ import numpy as np
 
 from ..layout import unit
 from .loop import ClosedLoopResult
-from .task import ALTITUDE_BAND, PITCH_BAND
+from .task import TrackingTask
 
-__all__ = ["run_metrics", "METRIC_UNITS", "HEADLINE_METRICS"]
-
-#: Units of the tracked errors in the metric names.
-METRIC_UNITS: dict[str, tuple[str, float]] = {
-    "pitch": ("deg", 180.0 / math.pi),
-    "altitude": ("m", 1.0),
-    "airspeed": ("m_s", 1.0),
-}
-#: The metrics the comparison tables show first.
-HEADLINE_METRICS: tuple[str, ...] = (
-    "max_pitch_error_deg",
-    "rms_pitch_error_deg",
-    "max_altitude_error_m",
-    "rms_altitude_error_m",
-    "max_airspeed_error_m_s",
-    "rms_airspeed_error_m_s",
-    "fuel_used_kg",
-)
+__all__ = ["run_metrics", "metric_label", "headline_metrics"]
 
 
-def _control_label(name: str) -> tuple[str, float]:
-    return ("deg", 180.0 / math.pi) if unit(name) == "rad" else (unit(name), 1.0)
+def metric_label(name: str) -> tuple[str, float]:
+    """The unit label of the quantity ``name`` (a state, control or output) in metric names and
+    the factor from SI to it: rad -> ``deg``, ``m/s`` -> ``m_s``, else the SI unit."""
+    u = unit(name)
+    if u == "rad":
+        return "deg", 180.0 / math.pi
+    return u.replace("/", "_"), 1.0
+
+
+def headline_metrics(task: TrackingTask) -> tuple[str, ...]:
+    """The metrics tables of ``task`` show first: the maximum and RMS error of each tracked
+    channel, and the fuel used."""
+    out = []
+    for name, c in task.channels.items():
+        if c.tracked:
+            label = metric_label(c.channel)[0]
+            out += [f"max_{name}_error_{label}", f"rms_{name}_error_{label}"]
+    return (*out, "fuel_used_kg")
 
 
 def run_metrics(result: ClosedLoopResult) -> dict:
@@ -67,19 +69,20 @@ def run_metrics(result: ClosedLoopResult) -> dict:
         "duration_s": float(traj.t[-1] - traj.t[0]),
         "partial": result.partial,
     }
-    for name, (label, factor) in METRIC_UNITS.items():
-        e = errors[name] * factor
-        out[f"max_{name}_error_{label}"] = float(np.abs(e).max())
-        out[f"rms_{name}_error_{label}"] = float(np.sqrt(np.mean(e**2)))
-    out["final_north_error_m"] = float(errors["north"][-1])
-    out["within_band"] = bool(
-        np.abs(errors["pitch"]).max() <= PITCH_BAND
-        and np.abs(errors["altitude"]).max() <= ALTITUDE_BAND
-        and not result.partial
-    )
+    for name, c in task.channels.items():
+        if c.tracked:
+            label, factor = metric_label(c.channel)
+            e = errors[name] * factor
+            out[f"max_{name}_error_{label}"] = float(np.abs(e).max())
+            out[f"rms_{name}_error_{label}"] = float(np.sqrt(np.mean(e**2)))
+    for name, c in task.channels.items():
+        if not c.tracked:
+            label, factor = metric_label(c.channel)
+            out[f"final_{name}_error_{label}"] = float(errors[name][-1] * factor)
+    out["within_band"] = bool(task.within_band(errors) and not result.partial)
     u0 = task.free_part(task.u0)
     for i, c in enumerate(task.controls):
-        label, factor = _control_label(c)
+        label, factor = metric_label(c)
         applied = log.applied[:, i]
         out[f"rms_{c}_effort_{label}"] = float(np.sqrt(np.mean((applied - u0[i]) ** 2)) * factor)
         out[f"{c}_variation_{label}"] = float(np.abs(np.diff(np.r_[u0[i], applied])).sum() * factor)

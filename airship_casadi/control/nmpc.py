@@ -1,13 +1,14 @@
-"""Nonlinear model-predictive control of the cruise on the fuel-burning model.
+"""Nonlinear model-predictive control of a tracking task on the fuel-burning model.
 
 **The problem** (built once with the project's optimal-control code,
 :class:`~airship_casadi.ocp.problem.OptimalControlProblem`, and transcribed once into a
 re-solvable NLP, :class:`~airship_casadi.ocp.solver.OcpSolver`): over a horizon of ``horizon``
 seconds in control intervals of the sample time ``ts``, the burning model predicts the flight in
-calm air (the controller does not know the wind); the objective (:class:`NMPCWeights`) tracks the
-pitch theta_0 (scale 0.5 deg), the altitude of the no-burn path (5 m) and the airspeed V_0
-(1 m/s, weight 0.1: the airspeed must give way, see :mod:`.operating_points`), plus a small
-control effort; the free controls have the task's bounds and rate limits (the rates as
+calm air (the controller does not know the wind); the objective (:class:`NMPCWeights`) tracks
+every tracked channel of the task to its reference (:class:`~.task.Channel`: its scale and weight;
+the cruise: the pitch theta_0 at 0.5 deg, the altitude of the no-burn path at 5 m and the airspeed
+V_0 at 1 m/s with weight 0.1), plus a small control effort (:data:`~.defaults.EFFORT_SCALES`);
+the free controls have the task's bounds and rate limits (the rates as
 constraints between intervals, from the control applied before the sample). There are no state
 constraints, so every sample's NLP is feasible.
 
@@ -24,7 +25,7 @@ the fallback, and the next warm start is that plan shifted again. If there is no
 a fallback: it stops the run.
 
 **Horizon and transcription by measurement** (docs/control.md): 600 s in 60 intervals of 10 s
-(:data:`DEFAULT_HORIZON`), Radau IIA collocation of degree 2 expanded to SX
+(:data:`~.defaults.DEFAULT_HORIZON`), Radau IIA collocation of degree 2 expanded to SX
 (:data:`DEFAULT_TRANSCRIPTION`): multiple shooting needs RK4 steps below 1.2 s for the fastest
 mode (-2.3 1/s), ten per interval, and its Jacobians made a warm solve ten times slower; Ipopt's
 options in :data:`IPOPT_OPTIONS`. Both Ipopt instances of the solver (cold and warm) are built
@@ -35,21 +36,22 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..cases.problems import EFFORT_SCALES
 from ..errors import ParameterError, SolverError
 from ..ocp.collocation import Collocation
 from ..ocp.problem import OptimalControlProblem
 from ..ocp.result import Plan
 from ..ocp.transcription import Transcription
 from ..settings import CodegenLike
-from ..validation import positive
+from ..validation import nonnegative, positive
+from .defaults import DEFAULT_HORIZON, DEFAULT_TS, EFFORT_SCALES
 from .log import STATUS_OK, Command
-from .loop import DEFAULT_TS, Controller
-from .task import CruiseTask
+from .loop import Controller
+from .task import Reference, TrackingTask
 
 __all__ = [
     "NMPC",
@@ -62,9 +64,6 @@ __all__ = [
     "horizon_intervals",
 ]
 
-_DEG = math.pi / 180.0
-#: Default prediction horizon (s).
-DEFAULT_HORIZON = 600.0
 #: Default transcription of the NMPC's NLP: Radau IIA collocation of degree 2, one sub-interval.
 DEFAULT_TRANSCRIPTION = Collocation(degree=2)
 #: Ipopt options of every NMPC solve (besides the warm-start options of the solver): the
@@ -83,32 +82,30 @@ STATUS_LATE = "late"
 
 @dataclass(frozen=True)
 class NMPCWeights:
-    """The NMPC objective: tracking scales and weights, control effort (SI, rad).
+    """The NMPC objective: tracking scales and weights by channel, control effort (SI, rad).
 
     Parameters
     ----------
-    pitch_scale : float
-        Pitch error that costs 1 (rad).
-    altitude_scale : float
-        Altitude error that costs 1 (m).
-    airspeed_scale : float
-        Airspeed error that costs ``airspeed_weight`` (m/s).
-    airspeed_weight : float
-        Weight of the airspeed term.
+    scales : mapping name -> float
+        The error of a channel (by the task's channel name) that costs 1, overriding the
+        channel's own :attr:`~.task.Channel.scale`.
+    weights : mapping name -> float
+        Weights of the channels' terms (>= 0; 0 leaves a channel out), overriding the
+        channels' own.
     effort_weight : float
-        Weight of the control-effort terms (scales of :data:`~airship_casadi.cases.problems.
-        EFFORT_SCALES`).
+        Weight of the control-effort terms (scales of :data:`~.defaults.EFFORT_SCALES`).
     """
 
-    pitch_scale: float = 0.5 * _DEG
-    altitude_scale: float = 5.0
-    airspeed_scale: float = 1.0
-    airspeed_weight: float = 0.1
+    scales: Mapping[str, float] = field(default_factory=dict)
+    weights: Mapping[str, float] = field(default_factory=dict)
     effort_weight: float = 1e-3
 
     def __post_init__(self) -> None:
-        for name in self.__dataclass_fields__:
-            positive(f"NMPC {name}", getattr(self, name))
+        scales = {k: positive(f"NMPC scale of {k}", v) for k, v in self.scales.items()}
+        weights = {k: nonnegative(f"NMPC weight of {k}", v) for k, v in self.weights.items()}
+        object.__setattr__(self, "scales", scales)
+        object.__setattr__(self, "weights", weights)
+        positive("NMPC effort_weight", self.effort_weight)
 
 
 def horizon_intervals(ts: float, horizon: float) -> int:
@@ -141,7 +138,7 @@ def horizon_intervals(ts: float, horizon: float) -> int:
 
 
 def nmpc_problem(
-    task: CruiseTask,
+    task: TrackingTask,
     ts: float = DEFAULT_TS,
     horizon: float = DEFAULT_HORIZON,
     weights: NMPCWeights | None = None,
@@ -150,8 +147,8 @@ def nmpc_problem(
 
     Parameters
     ----------
-    task : CruiseTask
-        The task: start, reference, free controls, actuator limits.
+    task : TrackingTask
+        The task: start, references, free controls, actuator limits.
     ts : float
         Sample time = control interval (s).
     horizon : float
@@ -168,9 +165,16 @@ def nmpc_problem(
     prob = OptimalControlProblem(
         task.model, task.x0, task.u0, horizon, n, task.controls, name="nmpc"
     )
-    prob.track("theta", task.theta0, scale=w.pitch_scale)
-    prob.track("altitude", task.reference_altitude, scale=w.altitude_scale)
-    prob.track("airspeed", task.airspeed0, weight=w.airspeed_weight, scale=w.airspeed_scale)
+    for name, c in task.channels.items():
+        weight = w.weights.get(name, c.weight)
+        if not c.tracked or weight == 0.0:
+            continue
+        ref = c.reference
+        if isinstance(ref, Reference) and ref.constant:
+            ref = ref.value
+        prob.track(
+            c.channel, ref, weight=w.weights.get(name, c.weight), scale=w.scales.get(name, c.scale)
+        )
     for c in task.controls:
         prob.bound_control(c, *task.limits.bounds[c])
         if math.isfinite(task.limits.rates[c]):
@@ -184,8 +188,8 @@ class NMPC(Controller):
 
     Parameters
     ----------
-    task : CruiseTask
-        The task; the NLP is built for it (its start, reference and limits).
+    task : TrackingTask
+        The task; the NLP is built for it (its start, references and limits).
     ts : float
         Sample time (s).
     horizon : float
@@ -215,7 +219,7 @@ class NMPC(Controller):
 
     def __init__(
         self,
-        task: CruiseTask,
+        task: TrackingTask,
         ts: float = DEFAULT_TS,
         horizon: float = DEFAULT_HORIZON,
         weights: NMPCWeights | None = None,
@@ -260,7 +264,7 @@ class NMPC(Controller):
         out[self._held] = self.problem.x0[self._held]
         return out
 
-    def start(self, task: CruiseTask, ts: float) -> None:
+    def start(self, task: TrackingTask, ts: float) -> None:
         """Check that ``task`` and ``ts`` (s) are those the NLP was built for; forget the last
         plan (the first sample starts cold)."""
         if task is not self.task and not (

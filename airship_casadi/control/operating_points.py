@@ -1,19 +1,25 @@
-"""The operating points of the cruise task along the fuel burn: the trims that hold the task.
+"""The operating points of a tracking task along the fuel burn: the trims that hold the task.
 
-With two free controls (T_main, delta_e) a frozen-fuel trim has two degrees of freedom, airspeed
-and air-path angle; the task asks for three things (pitch theta_0, airspeed V_0, the no-burn
-path's climb rate). At the start all three hold; as the CM moves they cannot: the trim at V_0 on
-the no-burn path pitches up by alpha (0.52 deg at half tank), outside the ±0.5 deg band. The
-operating point of fuel fraction f is therefore the trim that keeps the *pitch* and the *climb
-rate* ``V sin(gamma_a) = V_0 sin(gamma_0)`` (the altitude of the path), and lets the airspeed
-go (21.09 m/s at half tank, 20.34 at full) — the steady state a controller with integral action on
-pitch and altitude settles to. With the thrust tilt gamma free as well, the three requests can
-all be met: the operating point is the trim at V_0 on the no-burn path whose gamma keeps the
-pitch.
+An operating point at fuel fraction f is the frozen-fuel trim (:class:`~airship_casadi.trim.
+Trimmer`, frozen fuel at f, the task's actuator bounds, the start altitude) on which the task's
+*held* channels (:attr:`~.task.TrackingTask.hold`, one per free control) have no error in steady
+state — the steady state a controller with integral action on them settles to. The held channels
+a trim can meet are
 
-Each point is a :class:`~airship_casadi.trim.Trimmer` trim (frozen fuel at fraction f, bounds of
-the task's actuators) inside a one-dimensional secant search on the airspeed (two controls) or on
-gamma (three), warm-started from the previous point; the pitch is matched to 1e-10 rad.
+* ``altitude`` (required): its reference's rate is the climb rate ``V sin(gamma_a)`` (0 for
+  level flight);
+* ``airspeed``: the trim's airspeed is the reference (else the airspeed is free);
+* ``theta`` (pitch): not a trim request, so it is met by a one-dimensional secant search on the
+  free airspeed (airspeed not held) or on the thrust tilt gamma (a free control; airspeed held),
+  warm-started from the previous point; the pitch is matched to 1e-10 rad.
+
+The cruise (pitch and altitude held, T_main and delta_e free) cannot keep all of pitch theta_0,
+airspeed V_0 and the no-burn path's climb rate as the CM moves: the trim at V_0 on the path pitches
+up by alpha (0.52 deg at half tank), outside the ±0.5 deg band, so its operating point keeps the
+pitch and the climb rate and lets the airspeed go (21.09 m/s at half tank, 20.34 at full); with
+gamma free as well the trim at V_0 whose gamma keeps the pitch meets all three. Level flight
+(altitude and airspeed held) is a trim at each fuel fraction: thrust and elevator hold the
+altitude as the CM moves, and the pitch goes where the trim puts it.
 """
 
 from __future__ import annotations
@@ -25,7 +31,7 @@ import numpy as np
 
 from ..errors import ParameterError, SolverError
 from ..trim import Trimmer, TrimResult, TrimSpec
-from .task import CruiseTask
+from .task import Reference, TrackingTask
 
 __all__ = ["OperatingPoints", "operating_points", "PITCH_TOLERANCE"]
 
@@ -59,25 +65,68 @@ class OperatingPoints:
         return len(self.fuel_fraction)
 
 
-def _spec(task: CruiseTask, fuel_fraction: float, s: float, controls: dict) -> TrimSpec:
-    """The trim request of the search variable ``s``: the airspeed (m/s) with two free controls,
-    gamma (rad) with three."""
-    if "gamma" in task.controls:
+@dataclass(frozen=True)
+class _Request:
+    """What the trims of a task hold: the climb rate (m/s), the airspeed (m/s, or ``None``: the
+    search variable), the pitch (rad, or ``None``: no search) and the search variable."""
+
+    climb_rate: float
+    airspeed: float | None
+    pitch: float | None
+    search: str | None  # "airspeed", "gamma" or None
+
+    @classmethod
+    def of(cls, task: TrackingTask) -> _Request:
+        held = {task.channels[n].channel: task.channels[n].reference for n in task.hold}
+        if len(held) != len(task.hold) or not set(held) <= {"altitude", "airspeed", "theta"}:
+            raise ParameterError(
+                "the operating points hold distinct altitude, airspeed and theta channels; the "
+                f"task holds {[task.channels[n].channel for n in task.hold]}"
+            )
+        if "altitude" not in held:
+            raise ParameterError("the operating points need the altitude among the held channels")
+        if len(task.hold) != len(task.controls):
+            raise ParameterError(
+                f"the task holds {len(task.hold)} channels {list(task.hold)} with "
+                f"{len(task.controls)} free controls {list(task.controls)}: one per control"
+            )
+        for name, ref in held.items():
+            if not isinstance(ref, Reference) or (name != "altitude" and not ref.constant):
+                raise ParameterError(
+                    f"the operating points need a constant reference of {name} (a constant rate "
+                    "for the altitude)"
+                )
+        airspeed = held["airspeed"].value if "airspeed" in held else None
+        pitch = held["theta"].value if "theta" in held else None
+        search = None
+        if pitch is not None:
+            search = "airspeed" if airspeed is None else "gamma"
+            if search == "gamma" and "gamma" not in task.controls:
+                raise ParameterError("holding pitch and airspeed needs gamma among the controls")
+        return cls(held["altitude"].rate, airspeed, pitch, search)
+
+
+def _spec(
+    task: TrackingTask, req: _Request, fuel_fraction: float, s: float, controls: dict
+) -> TrimSpec:
+    """The trim request of the search variable ``s``: the airspeed (m/s) or gamma (rad); without
+    a search, the held airspeed."""
+    if req.search == "gamma":
         free = tuple(c for c in task.controls if c != "gamma")
         return TrimSpec(
             fuel_fraction=fuel_fraction,
-            airspeed=task.airspeed0,
-            flight_path_angle=task.path_angle,
+            airspeed=req.airspeed,
+            flight_path_angle=math.asin(req.climb_rate / req.airspeed),
             free=free,
             controls={**controls, "gamma": s},
             bounds={c: task.limits.bounds[c] for c in free},
-            altitude=float(-task.x0[task.model.index("z")]),
+            altitude=task.start_altitude,
         )
-    ratio = task.climb_rate / s
+    ratio = req.climb_rate / s
     if not abs(ratio) < 1:
         raise SolverError(
             f"no operating point at fuel fraction {fuel_fraction:g}: airspeed {s:.4g} m/s cannot "
-            f"climb at {task.climb_rate:.4g} m/s",
+            f"climb at {req.climb_rate:.4g} m/s",
             status="airspeed too low",
         )
     return TrimSpec(
@@ -87,19 +136,19 @@ def _spec(task: CruiseTask, fuel_fraction: float, s: float, controls: dict) -> T
         free=task.controls,
         controls=controls,
         bounds=dict(task.limits.bounds),
-        altitude=float(-task.x0[task.model.index("z")]),
+        altitude=task.start_altitude,
     )
 
 
 def operating_points(
-    task: CruiseTask, fuel_fractions, trimmer: Trimmer | None = None
+    task: TrackingTask, fuel_fractions, trimmer: Trimmer | None = None
 ) -> OperatingPoints:
     """The operating points of ``task`` at ``fuel_fractions`` (see the module docstring).
 
     Parameters
     ----------
-    task : CruiseTask
-        The task: its pitch, climb rate, free controls and actuator bounds.
+    task : TrackingTask
+        The task: its held channels, free controls and actuator bounds.
     fuel_fractions : sequence of float
         Fuel fractions in [0, 1], solved in the order given (each warm-starts the next).
     trimmer : Trimmer, optional
@@ -116,7 +165,7 @@ def operating_points(
 
     Examples
     --------
-    >>> from airship_casadi.control import cruise_task
+    >>> from airship_casadi.cases.cruise import cruise_task
     >>> ops = operating_points(cruise_task(), [1.0, 0.5])
     >>> [round(float(v), 2) for v in ops.x[:, 6]]  # u (m/s): the airspeed goes up
     [20.34, 21.09]
@@ -125,17 +174,21 @@ def operating_points(
     if not fractions:
         raise ParameterError("fuel_fractions must not be empty")
     trimmer = trimmer or Trimmer(task.model)
+    req = _Request.of(task)
     theta = task.model.index("theta")
     fixed = dict(zip(task.model.control_names, task.u0.tolist()))
-    s = 0.0 if "gamma" in task.controls else task.airspeed0
-    ds = 1e-3 if "gamma" in task.controls else 0.05
+    if req.search == "gamma":
+        s, ds = 0.0, 1e-3
+    else:
+        s, ds = (task.start_airspeed if req.airspeed is None else req.airspeed), 0.05
     last: TrimResult | None = None
     trims = []
     for ff in fractions:
-        last = _solve_point(task, trimmer, ff, s, ds, fixed, last, theta)
-        _check_bounds(task, last)
+        last = _solve_point(task, req, trimmer, ff, s, ds, fixed, last, theta)
+        _check_bounds(task, req, last)
         trims.append(last)
-        s = last.control["gamma"] if "gamma" in task.controls else last.derived["airspeed"]
+        if req.search is not None:
+            s = last.control["gamma"] if req.search == "gamma" else last.derived["airspeed"]
     return OperatingPoints(
         np.array(fractions),
         np.array([r.x for r in trims]),
@@ -144,9 +197,9 @@ def operating_points(
     )
 
 
-def _check_bounds(task: CruiseTask, trim: TrimResult) -> None:
+def _check_bounds(task: TrackingTask, req: _Request, trim: TrimResult) -> None:
     """The search variable gamma is a fixed control of the trim: check it against its bounds."""
-    if "gamma" not in task.controls:
+    if req.search != "gamma":
         return
     lo, hi = task.limits.bounds["gamma"]
     g = trim.control["gamma"]
@@ -159,12 +212,15 @@ def _check_bounds(task: CruiseTask, trim: TrimResult) -> None:
         )
 
 
-def _solve_point(task, trimmer, ff, s, ds, fixed, guess, theta) -> TrimResult:
-    """Secant search on ``s`` for the trim at fuel fraction ``ff`` with the task's pitch."""
+def _solve_point(task, req, trimmer, ff, s, ds, fixed, guess, theta) -> TrimResult:
+    """Secant search on ``s`` for the trim at fuel fraction ``ff`` with the held pitch (the trim
+    itself when the pitch is not held)."""
+    if req.search is None:
+        return trimmer.solve(_spec(task, req, ff, s, fixed), guess)
 
     def mismatch(value, warm):
-        res = trimmer.solve(_spec(task, ff, value, fixed), warm)
-        return res, float(res.x[theta] - task.theta0)
+        res = trimmer.solve(_spec(task, req, ff, value, fixed), warm)
+        return res, float(res.x[theta] - req.pitch)
 
     r0, e0 = mismatch(s, guess)
     if abs(e0) <= PITCH_TOLERANCE:
@@ -180,6 +236,6 @@ def _solve_point(task, trimmer, ff, s, ds, fixed, guess, theta) -> TrimResult:
         r1, e1 = mismatch(s1, r1)
     raise SolverError(
         f"no operating point at fuel fraction {ff:g}: the pitch stays {math.degrees(e1):.3g} deg "
-        f"from {math.degrees(task.theta0):.4g} deg after {_MAX_SECANT} secant steps",
+        f"from {math.degrees(req.pitch):.4g} deg after {_MAX_SECANT} secant steps",
         status="pitch not matched",
     )

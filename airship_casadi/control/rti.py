@@ -65,10 +65,11 @@ from ..ocp.solver import OcpSolver
 from ..ocp.transcription import Transcription
 from ..settings import CodegenLike, CodegenOptions
 from ..validation import positive
+from .defaults import DEFAULT_HORIZON, DEFAULT_TS
 from .log import STATUS_OK, Command
-from .loop import DEFAULT_TS, Controller
-from .nmpc import DEFAULT_HORIZON, DEFAULT_TRANSCRIPTION, IPOPT_OPTIONS, NMPCWeights, nmpc_problem
-from .task import CruiseTask
+from .loop import Controller
+from .nmpc import DEFAULT_TRANSCRIPTION, IPOPT_OPTIONS, NMPCWeights, nmpc_problem
+from .task import TrackingTask
 
 __all__ = ["RTI", "QP_SOLVERS", "DEFAULT_QP_SOLVER", "QP_OPTIONS", "DEFINITE_ONLY"]
 
@@ -95,11 +96,11 @@ STATUS_QP_FAILED = "qp failed"
 
 
 class RTI(Controller):
-    """Real-time-iteration NMPC of a :class:`~.task.CruiseTask` (see the module docstring).
+    """Real-time-iteration NMPC of a :class:`~.task.TrackingTask` (see the module docstring).
 
     Parameters
     ----------
-    task : CruiseTask
+    task : TrackingTask
         The task; the NLP is built for it.
     ts : float
         Sample time (s).
@@ -129,7 +130,8 @@ class RTI(Controller):
 
     Examples
     --------
-    >>> from airship_casadi.control import cruise_task, run_closed_loop
+    >>> from airship_casadi.cases.cruise import cruise_task
+    >>> from airship_casadi.control import run_closed_loop
     >>> task = cruise_task(duration=100.0)
     >>> rti = RTI(task, horizon=100.0)
     >>> res = run_closed_loop(task, rti)
@@ -141,7 +143,7 @@ class RTI(Controller):
 
     def __init__(
         self,
-        task: CruiseTask,
+        task: TrackingTask,
         ts: float = DEFAULT_TS,
         horizon: float = DEFAULT_HORIZON,
         weights: NMPCWeights | None = None,
@@ -255,7 +257,7 @@ class RTI(Controller):
             )
 
     # ------------------------------------------------------------------ the controller
-    def start(self, task: CruiseTask, ts: float) -> None:
+    def start(self, task: TrackingTask, ts: float) -> None:
         """Check that ``task`` and ``ts`` (s) are those the NLP was built for; prepare the
         first sample from the converged start plan."""
         if task is not self.task and not (

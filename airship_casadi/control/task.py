@@ -1,88 +1,226 @@
-"""The flight-control task: the paper's cruise held while fuel burns.
+"""The flight-control task: follow a reference over named channels while fuel burns.
 
-:class:`CruiseTask` starts from the frozen-fuel steady flight at 20 N with a full tank
-(:func:`airship_casadi.cases.problems.steady_start`: theta = 15.87 deg, airspeed 20.34 m/s,
-alpha = 0,
-at 20 m) on the burning model, and asks a controller to hold the *no-burn path* — the straight
-flight the airship would keep if its CM did not move (:func:`~airship_casadi.cases.problems.
-reference_path`): the start's pitch theta_0, its airspeed V_0, and the altitude along the path,
-``h_ref(t) = h_0 + V_0 sin(gamma_0) t`` — for ``duration`` seconds (5000 s: about half the tank).
+A :class:`TrackingTask` is everything a controller is given and measured on:
 
-The free controls are T_main and delta_e (``controls``), optionally with the thrust tilt gamma; the
-others are held at the start's values. The actuators' bounds and rate limits
-(:class:`~.actuators.ActuatorLimits`) belong to the task, so every controller flies with the same.
+* the plant — a burning :class:`~airship_casadi.model.AirshipModel` — and its start ``(x0, u0)``;
+* the free controls (the others are held at ``u0``) and their actuator limits
+  (:class:`~.actuators.ActuatorLimits`: every controller flies with the same);
+* the error channels (:class:`Channel`, by name): each one a quantity of the flight — a state by its
+  layout name (``theta``, ``x``, …) or one of the measured outputs :data:`MEASURED` (``altitude``
+  = −z, ``airspeed`` = |v|) — with its reference r(t) (:class:`Reference`: a constant or a constant
+  rate), its acceptance band (SI, rad; optional) and its scales in the controllers' costs;
+* the channels that must vanish in steady state (``hold``: one per free control; the LQR integrates
+  them, its operating points hold them);
+* the duration.
 
-The errors of a flight (:meth:`CruiseTask.errors`) are pitch − theta_0 (rad), altitude − h_ref(t)
-(m), airspeed − V_0 (m/s) and north − north_ref(t) (m). The acceptance band of the optimal-control
-cruise applies: pitch within ±0.5 deg and altitude within ±5 m (:data:`PITCH_BAND`,
-:data:`ALTITUDE_BAND`).
+The errors of a flight are ``channel − r(t)`` (:meth:`TrackingTask.errors`); it is *within the
+band* when every banded channel stays within its band. The named tasks (the paper's cruise, level
+flight through the burn) are built in :mod:`airship_casadi.cases`.
+
+Examples
+--------
+>>> import math
+>>> from airship_casadi.model import AirshipModel
+>>> from airship_casadi.params import AirshipParams
+>>> model = AirshipModel(AirshipParams.as500(), time_varying_mass=True)
+>>> x0 = model.hover_state(altitude=20.0)
+>>> u0 = model.layout.control.vector(T_main=0.0)
+>>> task = TrackingTask(
+...     model,
+...     x0,
+...     u0,
+...     ("T_main", "delta_e"),
+...     ActuatorLimits(("T_main", "delta_e"), {"T_main": (0, 25), "delta_e": (-0.5, 0.5)}),
+...     {
+...         "altitude": Channel("altitude", Reference(20.0), band=5.0),
+...         "pitch": Channel("theta", Reference(0.0), band=math.radians(2)),
+...     },
+...     hold=("altitude", "pitch"),
+...     duration=100.0,
+... )
+>>> task.error_units
+{'altitude': 'm', 'pitch': 'rad'}
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 
-from ..cases.problems import normal_model, reference_path, steady_start
 from ..errors import ParameterError
-from ..layout import names_in
+from ..layout import unit
 from ..model import AirshipModel
 from ..trajectory import Trajectory
-from ..validation import positive
+from ..validation import finite, nonnegative, positive
 from .actuators import ActuatorLimits
 
 __all__ = [
-    "CruiseTask",
-    "cruise_task",
-    "TASK_CONTROLS",
-    "PITCH_BAND",
-    "ALTITUDE_BAND",
-    "CRUISE_DURATION",
-    "ERROR_NAMES",
+    "TrackingTask",
+    "Channel",
+    "Reference",
+    "MEASURED",
+    "INTEGRAL_TIME",
+    "channel_value",
 ]
 
-#: Controls a cruise task may free (the others are held at the start's values).
-TASK_CONTROLS: tuple[str, ...] = ("T_main", "delta_e", "gamma")
-#: Acceptance band of the pitch error (rad): ±0.5 deg.
-PITCH_BAND = 0.5 * math.pi / 180.0
-#: Acceptance band of the altitude error (m).
-ALTITUDE_BAND = 5.0
-#: The task's duration (s): 5000 s, about half the tank at 20 N.
-CRUISE_DURATION = 5000.0
-#: Names of :meth:`CruiseTask.errors`, with their units.
-ERROR_NAMES: dict[str, str] = {"pitch": "rad", "altitude": "m", "airspeed": "m/s", "north": "m"}
+#: Channels measured from the state besides the states themselves: altitude = −z (m) and
+#: airspeed = |v| (m/s, the body velocity's norm: the controller does not know the wind).
+MEASURED: tuple[str, ...] = ("altitude", "airspeed")
+#: Default time (s) over which an error integral reaches its channel's scale: the LQR's integral
+#: scale is ``scale * INTEGRAL_TIME``.
+INTEGRAL_TIME = 100.0
+
+
+@dataclass(frozen=True)
+class Reference:
+    """The reference ``r(t) = value + rate * t`` of a channel (its unit, per s).
+
+    Parameters
+    ----------
+    value : float
+        The reference at t = 0.
+    rate : float
+        Its constant rate (unit/s); 0 for a constant reference.
+
+    Examples
+    --------
+    >>> Reference(20.0, 0.5)([0.0, 10.0]).tolist()
+    [20.0, 25.0]
+    """
+
+    value: float
+    rate: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "value", finite("reference value", self.value))
+        object.__setattr__(self, "rate", finite("reference rate", self.rate))
+
+    def __call__(self, t) -> np.ndarray:
+        """The reference at the times ``t`` (s)."""
+        return self.value + self.rate * np.asarray(t, dtype=float)
+
+    @property
+    def constant(self) -> bool:
+        """Whether the reference does not change in time."""
+        return self.rate == 0.0
+
+
+@dataclass(frozen=True)
+class Channel:
+    """One error channel of a :class:`TrackingTask` (SI units, rad).
+
+    Parameters
+    ----------
+    channel : str
+        What is measured: a state name (``theta``, ``x`` …) or one of :data:`MEASURED`.
+    reference : Reference, float or callable
+        Its reference r(t): a :class:`Reference`, a constant, or any function of time (s) — the
+        LQR's operating points need a :class:`Reference`.
+    band : float, optional
+        Acceptance band: ``|error| <= band`` throughout (the channel's unit).
+    scale : float, optional
+        The error that costs 1 in the controllers' costs (default ``band``).
+    weight : float
+        Weight of the channel in the NMPC's cost (>= 0; 0: measured and banded, not tracked by
+        the NMPC — e.g. a pitch left free within its band).
+    integral_scale : float, optional
+        The LQR's scale of the error integral (unit s; default ``scale * INTEGRAL_TIME``).
+    tracked : bool
+        Whether the controllers track it (the NMPC's cost; the max and RMS metrics); an untracked
+        channel is measured by its final error only.
+    """
+
+    channel: str
+    reference: Reference | float | Callable = 0.0
+    band: float | None = None
+    scale: float | None = None
+    weight: float = 1.0
+    integral_scale: float | None = None
+    tracked: bool = True
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.channel, str) or not self.channel:
+            raise ParameterError(f"a channel must be a state name or one of {list(MEASURED)}")
+        if not isinstance(self.reference, Reference) and not callable(self.reference):
+            object.__setattr__(self, "reference", Reference(self.reference))
+        if self.band is not None:
+            object.__setattr__(self, "band", positive(f"band of {self.channel}", self.band))
+        scale = (
+            self.band if self.scale is None else positive(f"scale of {self.channel}", self.scale)
+        )
+        if self.tracked and scale is None:
+            raise ParameterError(f"the tracked channel {self.channel} needs a band or a scale")
+        object.__setattr__(self, "scale", scale)
+        object.__setattr__(self, "weight", nonnegative(f"weight of {self.channel}", self.weight))
+        if self.integral_scale is not None:
+            value = positive(f"integral scale of {self.channel}", self.integral_scale)
+            object.__setattr__(self, "integral_scale", value)
+
+    def reference_at(self, t) -> np.ndarray:
+        """The reference at the times ``t`` (s)."""
+        return np.asarray(self.reference(np.asarray(t, dtype=float)), dtype=float)
+
+    @property
+    def lqr_integral_scale(self) -> float:
+        """The LQR's scale of this channel's error integral (unit s)."""
+        if self.integral_scale is not None:
+            return self.integral_scale
+        if self.scale is None:
+            raise ParameterError(f"the channel {self.channel} has no scale for its integral")
+        return self.scale * INTEGRAL_TIME
+
+
+def channel_value(model: AirshipModel, channel: str, x: np.ndarray) -> float:
+    """The channel ``channel`` (a state name or one of :data:`MEASURED`) of the state ``x`` of
+    ``model`` (SI, rad)."""
+    if channel == "altitude":
+        return -x[model.index("z")]
+    if channel == "airspeed":
+        return float(np.linalg.norm(x[model.layout.state.indices("velocity")]))
+    return x[model.index(channel)]
 
 
 @dataclass(frozen=True, eq=False)
-class CruiseTask:
-    """Hold the no-burn path from ``x0`` for ``duration`` seconds (see the module docstring).
+class TrackingTask:
+    """Follow the references of ``channels`` from ``(x0, u0)`` for ``duration`` seconds with the
+    free ``controls`` (see the module docstring).
 
     Parameters
     ----------
     model : AirshipModel
         The plant, with fuel burning (``time_varying_mass=True``).
     x0 : numpy.ndarray
-        Start state (``model.state_names``; SI, rad): a steady flight.
+        Start state (``model.state_names``; SI, rad).
     u0 : numpy.ndarray
         Start controls (N, rad); the controls not in ``controls`` stay at these values.
     controls : tuple of str
-        The free controls, among :data:`TASK_CONTROLS`.
-    duration : float
-        Length of the flight (s).
+        The free controls (sorted into the model's control order).
     limits : ActuatorLimits
         Bounds and rate limits of the free controls.
+    channels : mapping name -> Channel
+        The error channels, by the names of the errors and the metrics.
+    hold : tuple of str
+        The channels (names of ``channels``) that vanish in steady state, one per free control.
+    duration : float
+        Length of the flight (s).
+    name : str
+        What the task is, for titles and tables.
     """
 
     model: AirshipModel
     x0: np.ndarray
     u0: np.ndarray
     controls: tuple[str, ...]
-    duration: float = CRUISE_DURATION
-    limits: ActuatorLimits = field(default=None)  # type: ignore[assignment]
+    limits: ActuatorLimits
+    channels: Mapping[str, Channel]
+    hold: tuple[str, ...]
+    duration: float
+    name: str = "tracking task"
 
     def __post_init__(self) -> None:
         if not isinstance(self.model, AirshipModel) or not self.model.time_varying_mass:
@@ -90,25 +228,35 @@ class CruiseTask:
         object.__setattr__(self, "x0", self.model.check_state(self.x0))
         object.__setattr__(self, "u0", self.model.check_control(self.u0))
         controls = tuple(self.controls)
-        if (
-            not controls
-            or not set(controls) <= set(TASK_CONTROLS)
-            or len(set(controls)) != len(controls)
-        ):
+        names = self.model.control_names
+        if not controls or not set(controls) <= set(names) or len(set(controls)) != len(controls):
             raise ParameterError(
-                f"controls must be distinct names among {list(TASK_CONTROLS)}, got {list(controls)}"
+                f"controls must be distinct control names among {list(names)}, got {list(controls)}"
             )
-        controls = tuple(c for c in self.model.control_names if c in controls)
+        controls = tuple(c for c in names if c in controls)
         object.__setattr__(self, "controls", controls)
         object.__setattr__(self, "duration", positive("duration", self.duration, "s"))
-        limits = self.limits if self.limits is not None else ActuatorLimits(controls)
-        if tuple(limits.controls) != controls:
-            raise ParameterError(
-                f"limits are for {list(limits.controls)}, the task frees {list(controls)}"
-            )
-        if not limits.contains(self.free_part(self.u0), self.free_part(self.u0), 1.0):
+        if not isinstance(self.limits, ActuatorLimits) or tuple(self.limits.controls) != controls:
+            given = getattr(self.limits, "controls", self.limits)
+            raise ParameterError(f"limits must be ActuatorLimits of {list(controls)}, got {given}")
+        if not self.limits.contains(self.free_part(self.u0), self.free_part(self.u0), 1.0):
             raise ParameterError("the start controls u0 lie outside the actuator bounds")
-        object.__setattr__(self, "limits", limits)
+        channels = dict(self.channels)
+        if not channels or not all(isinstance(c, Channel) for c in channels.values()):
+            raise ParameterError("channels must map error names to Channel objects (one at least)")
+        known = set(self.model.state_names) | set(MEASURED)
+        unknown = sorted(c.channel for c in channels.values() if c.channel not in known)
+        if unknown:
+            raise ParameterError(
+                f"channels {unknown} are neither states nor among {list(MEASURED)}"
+            )
+        object.__setattr__(self, "channels", channels)
+        hold = tuple(self.hold)
+        if not set(hold) <= set(channels) or len(set(hold)) != len(hold):
+            raise ParameterError(
+                f"hold must name distinct channels among {list(channels)}, got {list(hold)}"
+            )
+        object.__setattr__(self, "hold", hold)
 
     # ------------------------------------------------------------------ controls
     @cached_property
@@ -127,38 +275,16 @@ class CruiseTask:
         u[self.free_index] = np.asarray(free, dtype=float).ravel()
         return u
 
-    # ------------------------------------------------------------------ the reference
+    # ------------------------------------------------------------------ the start
     @cached_property
-    def theta0(self) -> float:
-        """Start (and reference) pitch (rad)."""
-        return float(self.x0[self.model.index("theta")])
-
-    @cached_property
-    def airspeed0(self) -> float:
-        """Start (and reference) airspeed (m/s)."""
+    def start_airspeed(self) -> float:
+        """Airspeed of the start (m/s)."""
         return float(self.model.derived(self.x0, self.u0)["airspeed"])
 
-    @cached_property
-    def path_angle(self) -> float:
-        """Air-path angle of the no-burn path, theta_0 − alpha_0 (rad, climb > 0)."""
-        return self.theta0 - float(self.model.derived(self.x0, self.u0)["alpha"])
-
     @property
-    def climb_rate(self) -> float:
-        """Climb rate of the no-burn path, V_0 sin(gamma_0) (m/s)."""
-        return self.airspeed0 * math.sin(self.path_angle)
-
-    @cached_property
-    def _path(self):
-        return reference_path(self.model, self.x0)
-
-    def reference_altitude(self, t) -> np.ndarray:
-        """Altitude of the no-burn path at the times ``t`` (s), in m."""
-        return np.asarray(self._path[1](np.asarray(t, dtype=float)), dtype=float)
-
-    def reference_north(self, t) -> np.ndarray:
-        """North position of the no-burn path at the times ``t`` (s), in m."""
-        return np.asarray(self._path[0](np.asarray(t, dtype=float)), dtype=float)
+    def start_altitude(self) -> float:
+        """Altitude of the start (m)."""
+        return float(-self.x0[self.model.index("z")])
 
     @cached_property
     def fuel_capacity(self) -> float:
@@ -170,16 +296,36 @@ class CruiseTask:
         fuel = np.asarray(x, dtype=float)[self.model.layout.state.slice("fuel")]
         return float(np.sum(fuel) / self.fuel_capacity)
 
-    def errors(self, traj: Trajectory) -> dict[str, np.ndarray]:
-        """The errors of the flight ``traj`` from the no-burn path, by name (:data:`ERROR_NAMES`):
-        ``pitch`` (rad), ``altitude`` (m), ``airspeed`` (m/s), ``north`` (m), one per sample."""
-        return {
-            "pitch": traj["theta"] - self.theta0,
-            "altitude": -traj["z"] - self.reference_altitude(traj.t),
-            "airspeed": traj["airspeed"] - self.airspeed0,
-            "north": traj["x"] - self.reference_north(traj.t),
-        }
+    # ------------------------------------------------------------------ the errors
+    @property
+    def error_units(self) -> dict[str, str]:
+        """The SI unit of each error channel, by name."""
+        return {name: unit(c.channel) for name, c in self.channels.items()}
 
+    def channel_on(self, quantity: str) -> str | None:
+        """The name of the first error channel measuring ``quantity`` (``None`` if none)."""
+        return next((n for n, c in self.channels.items() if c.channel == quantity), None)
+
+    def errors(self, traj: Trajectory) -> dict[str, np.ndarray]:
+        """The errors of the flight ``traj`` from the references, by channel name, one per
+        sample (the channels' units)."""
+        return {name: traj[c.channel] - c.reference_at(traj.t) for name, c in self.channels.items()}
+
+    def error_at(self, name: str, t: float, x: np.ndarray) -> float:
+        """The error of the channel ``name`` at time ``t`` (s) for the state ``x``."""
+        c = self.channels[name]
+        return channel_value(self.model, c.channel, x) - float(c.reference_at(t))
+
+    def within_band(self, errors: Mapping[str, np.ndarray]) -> bool:
+        """Whether every banded channel of ``errors`` (as :meth:`errors`) stays within its
+        band."""
+        return all(
+            np.abs(errors[name]).max() <= c.band
+            for name, c in self.channels.items()
+            if c.band is not None
+        )
+
+    # ------------------------------------------------------------------ samples
     def sample_time(self, ts: float) -> float:
         """``ts`` checked as a controller's sample time for this task: > 0 and at most the
         duration (a controller acts at least once after the start), in s.
@@ -192,14 +338,6 @@ class CruiseTask:
         Returns
         -------
         float
-
-        Examples
-        --------
-        >>> cruise_task(duration=100.0).sample_time(1e9)
-        Traceback (most recent call last):
-        ...
-        airship_casadi.errors.ParameterError: ts (s) must lie in (0, 100] s (the task's duration), \
-got 1e+09
         """
         ts = positive("ts", ts, "s")
         if ts > self.duration:
@@ -224,11 +362,6 @@ got 1e+09
         Returns
         -------
         (int, int)
-
-        Examples
-        --------
-        >>> cruise_task(duration=100.0).samples(10.0, 1.0)
-        (10, 10)
         """
         ts = self.sample_time(ts)
         return (
@@ -236,20 +369,31 @@ got 1e+09
             _whole("ts", ts, positive("output_step", output_step, "s")),
         )
 
-    def with_duration(self, duration: float) -> CruiseTask:
+    def with_duration(self, duration: float) -> TrackingTask:
         """The same task flown for ``duration`` seconds."""
-        return CruiseTask(self.model, self.x0, self.u0, self.controls, duration, self.limits)
+        return dataclasses.replace(self, duration=duration)
 
-    def describe(self) -> Mapping[str, object]:
+    def describe(self) -> dict:
         """The task in JSON-ready numbers (SI, with the angles also in degrees)."""
+        channels = {}
+        for name, c in self.channels.items():
+            entry: dict = {"channel": c.channel, "unit": unit(c.channel)}
+            if isinstance(c.reference, Reference):
+                entry["reference"] = c.reference.value
+                entry["reference_rate"] = c.reference.rate
+            if c.band is not None:
+                entry["band"] = c.band
+                if unit(c.channel) == "rad":
+                    entry["band_deg"] = math.degrees(c.band)
+            channels[name] = entry
         return {
+            "task": self.name,
             "controls": list(self.controls),
             "duration_s": self.duration,
-            "theta0_deg": math.degrees(self.theta0),
-            "airspeed0_m_s": self.airspeed0,
-            "path_angle_deg": math.degrees(self.path_angle),
-            "climb_rate_m_s": self.climb_rate,
-            "start_altitude_m": float(-self.x0[self.model.index("z")]),
+            "start_airspeed_m_s": self.start_airspeed,
+            "start_altitude_m": self.start_altitude,
+            "channels": channels,
+            "hold": list(self.hold),
             "bounds": {c: list(b) for c, b in self.limits.bounds.items()},
             "rate_limits": dict(self.limits.rates),
         }
@@ -260,41 +404,3 @@ def _whole(name: str, value: float, step: float) -> int:
     if n < 1 or not math.isclose(n * step, value, rel_tol=1e-9):
         raise ParameterError(f"{name} ({value:g} s) must be a whole number >= 1 of {step:g} s")
     return n
-
-
-def cruise_task(
-    controls: Sequence[str] = ("T_main", "delta_e"),
-    duration: float = CRUISE_DURATION,
-    model: AirshipModel | None = None,
-    bounds: Mapping[str, tuple[float, float]] | None = None,
-    rates: Mapping[str, float] | None = None,
-) -> CruiseTask:
-    """The paper's cruise as a :class:`CruiseTask`.
-
-    Parameters
-    ----------
-    controls : sequence of str
-        Free controls among :data:`TASK_CONTROLS` (default T_main and delta_e).
-    duration : float
-        Length of the flight (s), default :data:`CRUISE_DURATION`.
-    model : AirshipModel, optional
-        The burning plant (default :func:`~airship_casadi.cases.problems.normal_model`, the AS500).
-    bounds, rates : mapping, optional
-        Actuator bounds (N, rad) and rate limits (N/s, rad/s) overriding the defaults of
-        :mod:`.actuators`.
-
-    Returns
-    -------
-    CruiseTask
-
-    Examples
-    --------
-    >>> task = cruise_task()
-    >>> round(math.degrees(task.theta0), 2), round(task.airspeed0, 2), task.controls
-    (15.87, 20.34, ('T_main', 'delta_e'))
-    """
-    model = model or normal_model()
-    x0, u0 = steady_start(model)
-    controls = names_in(model.layout.control, controls)
-    limits = ActuatorLimits(controls, bounds or {}, rates or {})
-    return CruiseTask(model, x0, u0, limits.controls, duration, limits)

@@ -3,7 +3,7 @@
 :data:`JOBS` maps a job's name to its :class:`~airship_casadi.studies.job.Job`. Built in:
 ``modes`` (trim + modes, :mod:`.job_modes`), ``scenario`` (a scenario's metrics,
 :mod:`.job_scenario`), ``ocp`` (an optimal-control plan and its replay, :mod:`.job_ocp`) and
-``closed_loop`` (a controller flying the cruise task, :mod:`.job_closed_loop`).
+``closed_loop`` (a controller flying the cruise task, :mod:`airship_casadi.cases.jobs.closed_loop`).
 A new job is one module with a :class:`Job` subclass and one entry in :data:`JOBS` (or a
 :func:`register_job` call in the user's own code).
 
@@ -27,11 +27,11 @@ from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Any
 
+from ..cases.jobs.closed_loop import ClosedLoop  # until the jobs are registered by path
 from ..errors import InputError
 from ..parallel import interrupted
 from .fields import with_parameters
 from .job import Job
-from .job_closed_loop import ClosedLoop
 from .job_modes import TrimModes
 from .job_ocp import OcpPlans
 from .job_scenario import ScenarioMetrics

@@ -162,8 +162,8 @@ def test_closed_loop_rows_of_the_control_docs():
     """docs/control.md's calm and gust rows of the uncontrolled flight and the two LQRs (the
     deterministic runs; the NMPC and turbulence rows are medians of a 168-run comparison): max
     pitch, altitude and airspeed errors and fuel, measured on the runs' 1 s output."""
-    from airship_casadi.control import Condition, cruise_task, run_closed_loop, run_metrics
-    from airship_casadi.control.compare import CONTROLLERS, ControllerSettings
+    from airship_casadi.cases.cruise import PAPER_GUST, cruise_task
+    from airship_casadi.control import Condition, build_controller, run_closed_loop, run_metrics
 
     _, *rows = table(DOCS / "control.md", "| condition | controller | max pitch error |")
     cells = {(r[0], r[1]): r[2:6] for r in rows}
@@ -175,9 +175,10 @@ def test_closed_loop_rows_of_the_control_docs():
         ("fixed-lqr", "fixed-gain LQR"),
         ("scheduled-lqr", "scheduled LQR"),
     ):
-        ctrl = CONTROLLERS[key](task, ControllerSettings())
+        ctrl = build_controller(key, task)
         for condition in ("calm",) if key == "uncontrolled" else ("calm", "gust"):
-            res = run_closed_loop(task, ctrl, Condition(condition))
+            gust = PAPER_GUST if condition == "gust" else None
+            res = run_closed_loop(task, ctrl, Condition(condition, gust=gust))
             _dense(res.trajectory)
             metrics = run_metrics(res)
             for cell, k in zip(cells[(condition, label)], keys):

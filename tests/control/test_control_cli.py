@@ -9,8 +9,9 @@ from pathlib import Path
 
 import pytest
 
+from airship_casadi.cases.cruise import cruise_task
 from airship_casadi.cli import main
-from airship_casadi.control import GainSchedule, cruise_task
+from airship_casadi.control import GainSchedule
 from airship_casadi.outputs import read_manifest
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -10,6 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from airship_casadi.cases.cruise import ALTITUDE_BAND, PAPER_GUST, PITCH_BAND, cruise_task
 from airship_casadi.control import (
     ActuatorLimits,
     Command,
@@ -17,14 +18,12 @@ from airship_casadi.control import (
     Controller,
     ControllerLog,
     HeldControls,
-    cruise_task,
     fixed_gain_lqr,
     replay_commands,
     run_closed_loop,
     run_metrics,
     scheduled_lqr,
 )
-from airship_casadi.control.task import ALTITUDE_BAND, PITCH_BAND
 from airship_casadi.errors import InputError, ParameterError
 from airship_casadi.trajectory import Trajectory
 
@@ -120,7 +119,7 @@ def test_log_accounts_for_every_step_and_round_trips(tmp_path, task, scheduled):
 
 
 def test_closed_loop_agrees_with_an_open_loop_replay_of_its_commands(task, scheduled):
-    res = run_closed_loop(task.with_duration(700.0), scheduled, Condition("gust"))
+    res = run_closed_loop(task.with_duration(700.0), scheduled, Condition("gust", gust=PAPER_GUST))
     rep = replay_commands(res)
     names = task.model.state_names
     closed = res.trajectory.matrix(names)  # sample for sample, every output step (1 s)

@@ -8,14 +8,14 @@ import numpy as np
 import pytest
 import scipy.linalg
 
+from airship_casadi.cases.cruise import cruise_task, held_channels
 from airship_casadi.control import (
     GainSchedule,
-    cruise_task,
     fixed_gain_lqr,
-    operating_points,
     scheduled_lqr,
 )
-from airship_casadi.control.lqr import LQR_STATES, LQRWeights, integrated_outputs
+from airship_casadi.control.lqr import LQR_STATES, LQRWeights
+from airship_casadi.control.operating_points import operating_points
 from airship_casadi.errors import InputError, ParameterError
 
 
@@ -101,14 +101,14 @@ def test_schedule_and_fixed_gain_differ_away_from_full_tank(scheduled, fixed):
 def test_dlqr_agrees_with_python_control(fixed):
     control = pytest.importorskip("control")
     sch = fixed.schedule
-    Q, R = LQRWeights().matrices(sch.outputs, sch.controls)
+    Q, R = LQRWeights().for_task(cruise_task()).matrices(sch.outputs, sch.controls)
     K, _, _ = control.dlqr(sch.Phi[0], sch.Gamma[0], Q, R)
     np.testing.assert_allclose(sch.K[0], K, rtol=1e-6)
 
 
 def test_integral_action_follows_the_free_controls():
-    assert integrated_outputs(("T_main", "delta_e")) == ("pitch", "altitude")
-    assert integrated_outputs(("T_main", "delta_e", "gamma"))[-1] == "airspeed"
+    assert held_channels(("T_main", "delta_e")) == ("pitch", "altitude")
+    assert held_channels(("T_main", "delta_e", "gamma"))[-1] == "airspeed"
     assert LQR_STATES == ("z", "theta", "u", "w", "q")
 
 

@@ -9,16 +9,15 @@ import math
 import numpy as np
 import pytest
 
+from airship_casadi.cases.cruise import ALTITUDE_BAND, PAPER_GUST, PITCH_BAND, cruise_task
 from airship_casadi.control import (
     NMPC,
     Condition,
-    cruise_task,
     replay_commands,
     run_closed_loop,
     run_metrics,
 )
 from airship_casadi.control.nmpc import STATUS_LATE, horizon_intervals, nmpc_problem
-from airship_casadi.control.task import ALTITUDE_BAND, PITCH_BAND
 from airship_casadi.errors import ParameterError, SolverError
 from airship_casadi.ocp.solver import OcpSolver
 
@@ -57,7 +56,7 @@ def test_the_nlp_starts_from_the_measured_longitudinal_state(task, nmpc):
 def test_commands_respect_bounds_and_rates_in_the_gust(task, nmpc):
     """The commands themselves, before the loop's limiter, stay within the bounds and within one
     rate step of what was applied; the gust makes the rates bind."""
-    res = run_closed_loop(task, nmpc, Condition("gust"))
+    res = run_closed_loop(task, nmpc, Condition("gust", gust=PAPER_GUST))
     log = res.log
     log.check_complete(task.duration)
     assert log.fallbacks == 0 and set(log.status) == {"ok"}
@@ -149,7 +148,6 @@ def test_the_horizon_is_a_whole_number_of_samples():
 
 
 def test_a_horizon_too_large_for_memory_is_refused_before_it_is_built():
-    from airship_casadi.control import cruise_task
     from airship_casadi.errors import InputError
 
     with pytest.raises(InputError, match=r"100000000 intervals: .* GiB in memory"):

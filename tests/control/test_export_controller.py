@@ -8,9 +8,10 @@ import subprocess
 import numpy as np
 import pytest
 
+from airship_casadi.cases.cruise import cruise_task
 from airship_casadi.cli import export as cli_export
 from airship_casadi.codegen import find_compiler
-from airship_casadi.control import cruise_task, run_closed_loop, scheduled_lqr
+from airship_casadi.control import run_closed_loop, scheduled_lqr
 from airship_casadi.control.c_export import (
     CONTROLLER_KINDS,
     PLANT_STEP,

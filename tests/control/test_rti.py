@@ -7,7 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from airship_casadi.control import NMPC, cruise_task, run_closed_loop
+from airship_casadi.cases.cruise import cruise_task
+from airship_casadi.control import NMPC, run_closed_loop
 from airship_casadi.control.rti import RTI
 from airship_casadi.errors import ParameterError
 

@@ -146,8 +146,8 @@ def test_ocp_case_is_the_named_problem_solved_and_replayed():
 
 
 def test_closed_loop_case_is_the_controller_flying_the_task():
-    from airship_casadi.control import Condition, cruise_task, run_closed_loop, run_metrics
-    from airship_casadi.control.compare import CONTROLLERS, ControllerSettings
+    from airship_casadi.cases.cruise import cruise_task
+    from airship_casadi.control import Condition, build_controller, run_closed_loop, run_metrics
 
     spec = StudySpec.from_dict(
         {
@@ -159,7 +159,7 @@ def test_closed_loop_case_is_the_controller_flying_the_task():
     got = outcomes(spec)
     assert [got[i].status for i in (0, 1)] == ["ok", "ok"]
     task = cruise_task(duration=100.0)
-    ctrl = CONTROLLERS["fixed-lqr"](task, ControllerSettings(duration=100.0))
+    ctrl = build_controller("fixed-lqr", task)
     gust = Condition("gust", gust=(-10.0, 40.0, 20.0))
     metrics = run_metrics(run_closed_loop(task, ctrl, gust))
     out = got[0].outputs

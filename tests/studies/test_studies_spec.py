@@ -302,7 +302,8 @@ def test_the_plot_draws_names_as_categories_and_angles_in_degrees():
         ),
         (
             {"job": "closed_loop", "closed_loop": {"horizon": 300.0}},
-            r"^closed_loop\.horizon: no case uses it \(only the nmpc controller has a horizon\)",
+            r"^closed_loop\.horizon: no case uses it \(only the predictive controllers nmpc and "
+            r"rti have a horizon\)",
         ),
         (
             {"job": "closed_loop", "closed_loop": {"seed": 4}},

@@ -1,13 +1,14 @@
 """The ``closed_loop`` job: one controller flying the cruise task through the fuel burn.
 
-The settings table ``[closed_loop]`` names the ``controller`` (a key of
-:data:`airship_casadi.control.compare.CONTROLLERS`: ``uncontrolled``, ``fixed-lqr``,
-``scheduled-lqr``, ``nmpc``; default ``scheduled-lqr``), the ``condition`` (``calm``, ``gust`` or
-``turbulence``, :class:`~airship_casadi.control.Condition`, with ``w20`` in m/s and ``gust`` as
-[amplitude m/s, start s, length s]), the task's ``duration``, ``controls`` and the controller's
+The settings table ``[closed_loop]`` names the ``controller`` (a name of
+:data:`airship_casadi.control.registry.CONTROLLERS`: ``uncontrolled``, ``fixed-lqr``,
+``scheduled-lqr``, ``nmpc``, ``rti`` or a plug-in's; default ``scheduled-lqr``), the
+``condition`` (``calm``, ``gust`` or ``turbulence``, :class:`~airship_casadi.control.Condition`,
+with ``w20`` in m/s and ``gust`` as [amplitude m/s, start s, length s], default the paper's), the
+task's ``duration``, ``controls`` and the controller's
 sample time ``ts`` and NMPC ``horizon`` (s), the trajectory's ``output_step`` (s) and the
 turbulence ``seed``. Each case builds the cruise task of its own airship
-(:func:`~airship_casadi.control.cruise_task`: its steady start, its no-burn path; cached in the
+(:func:`~airship_casadi.cases.cruise.cruise_task`: its steady start, its no-burn path; cached in the
 worker with the controllers built for it), flies it with
 :func:`~airship_casadi.control.run_closed_loop` and reports
 :func:`~airship_casadi.control.run_metrics`. A controller is reset at the start of every run,
@@ -32,23 +33,27 @@ import re
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any, ClassVar
 
-from ..cases.problems import normal_model
-from ..cases.scenarios import GUST_AMPLITUDE, GUST_LENGTH, GUST_START
-from ..control import Condition, cruise_task, run_closed_loop, run_metrics
-from ..control.compare import CONTROLLERS, ControllerSettings
-from ..control.conditions import CONDITION_KINDS
-from ..control.loop import DEFAULT_TS
-from ..control.metrics import HEADLINE_METRICS
-from ..control.task import CRUISE_DURATION, TASK_CONTROLS
-from ..errors import InputError, ParameterError
-from ..params import AirshipParams
-from ..settings import CodegenLike
-from ..trajectory import DENSE_STEP
-from ..validation import is_number
-from .fields import Field
-from .job import Job, names_list, settings_table
+from ...control.conditions import Condition
+from ...control.defaults import (
+    DEFAULT_CONTROLLER,
+    DEFAULT_HORIZON,
+    DEFAULT_OUTPUT_STEP,
+    DEFAULT_TS,
+)
+from ...control.loop import run_closed_loop
+from ...control.metrics import run_metrics
+from ...control.registry import CONTROLLERS, ControllerSettings, build_controller
+from ...errors import InputError, ParameterError
+from ...params import AirshipParams
+from ...settings import CodegenLike
+from ...studies.fields import Field
+from ...studies.job import Job, names_list, settings_table
+from ...trajectory import DENSE_STEP
+from ...validation import is_number
+from ..cruise import CRUISE_DURATION, HEADLINE_METRICS, PAPER_GUST, TASK_CONTROLS, cruise_task
+from ..problems import normal_model
 
-__all__ = ["ClosedLoop", "WALL_CLOCK_METRICS", "MAX_SAMPLES"]
+__all__ = ["ClosedLoop", "WALL_CLOCK_METRICS", "MAX_SAMPLES", "CONDITION_KINDS"]
 
 #: Most controller steps or trajectory samples of one case (duration / ts, duration /
 #: output_step).
@@ -66,16 +71,18 @@ WALL_CLOCK_METRICS = (
     "condition",
     "seed",
 )
+#: The conditions a case may fly (a wind field is for the command line and the API).
+CONDITION_KINDS = ("calm", "gust", "turbulence")
 _DEFAULTS = {
-    "controller": "scheduled-lqr",
+    "controller": DEFAULT_CONTROLLER,
     "condition": "calm",
     "w20": 5.0,
-    "gust": [GUST_AMPLITUDE, GUST_START, GUST_LENGTH],
+    "gust": list(PAPER_GUST),
     "duration": CRUISE_DURATION,
     "controls": ["T_main", "delta_e"],
     "ts": DEFAULT_TS,
-    "horizon": 600.0,
-    "output_step": 1.0,
+    "horizon": DEFAULT_HORIZON,
+    "output_step": DEFAULT_OUTPUT_STEP,
     "seed": 0,
 }
 _GUST = ("gust.amplitude", "gust.start", "gust.length")
@@ -103,7 +110,7 @@ class ClosedLoop(Job):
     name = "closed_loop"
     description = "fly the cruise task with a controller through the fuel burn; its metrics"
     fields: ClassVar[dict[str, Field]] = {
-        "controller": Field("controller", str, "", "controller key", tuple(CONTROLLERS)),
+        "controller": Field("controller", str, "", "controller name (registered controllers)"),
         "turbulence.seed": Field("turbulence.seed", int, "", "seed of the Dryden turbulence"),
         "turbulence.w20": Field("turbulence.w20", float, "m/s", "wind speed at 20 ft, W20"),
         "gust.amplitude": Field("gust.amplitude", float, "m/s", "1-cosine gust, north (NED)"),
@@ -123,7 +130,8 @@ class ClosedLoop(Job):
         s = settings_table(table, where, self.default_settings(table))
         if s["controller"] not in CONTROLLERS:
             raise InputError(
-                f"{where}.controller must be one of {list(CONTROLLERS)}, got {s['controller']!r}"
+                f"{where}.controller must be one of {list(CONTROLLERS.names())}, got "
+                f"{s['controller']!r}"
             )
         if s["condition"] not in CONDITION_KINDS:
             raise InputError(
@@ -166,7 +174,7 @@ class ClosedLoop(Job):
                 raise InputError(f"{where}.gust: {exc}") from None
         try:
             _condition(s, {})
-            ControllerSettings(s["ts"], s["duration"], tuple(s["controls"]), s["horizon"])
+            ControllerSettings(ts=s["ts"], horizon=s["horizon"])
             cruise_task(s["controls"], s["duration"], normal_model(params))
         except (ParameterError, TypeError, ValueError) as exc:
             raise InputError(f"{where}: {exc}") from None
@@ -175,13 +183,16 @@ class ClosedLoop(Job):
     def unused_settings(
         self, settings: Mapping, given: Iterable[str], axes: Mapping[str, Sequence]
     ) -> dict[str, str]:
-        """The settings in ``given`` that no case uses and why: ``horizon`` without the NMPC,
-        ``seed`` and ``w20`` without turbulence, ``gust`` without the gust condition
-        (``settings`` and ``axes`` as for :meth:`Job.unused_settings`)."""
+        """The settings in ``given`` that no case uses and why: ``horizon`` without a predictive
+        controller (nmpc, rti), ``seed`` and ``w20`` without turbulence, ``gust`` without the gust
+        condition (``settings`` and ``axes`` as for :meth:`Job.unused_settings`)."""
         controllers = set(axes.get("controller", [settings["controller"]]))
         kind = settings["condition"]
         rules = {
-            "horizon": ("nmpc" in controllers, "only the nmpc controller has a horizon"),
+            "horizon": (
+                bool({"nmpc", "rti"} & controllers),
+                "only the predictive controllers nmpc and rti have a horizon",
+            ),
             "seed": (kind == "turbulence", "only the turbulence condition has a seed"),
             "w20": (kind == "turbulence", "only the turbulence condition has w20"),
             "gust": (kind == "gust", "only the gust condition has a gust"),
@@ -199,7 +210,13 @@ class ClosedLoop(Job):
     def check_values(self, settings: Mapping, values: Mapping[str, Any]) -> None:
         """Turbulence fields need the ``turbulence`` condition and gust fields the ``gust``
         condition; the values must make a valid condition, with the gust starting within the
-        flight (``settings`` and ``values`` as for :meth:`Job.check_values`)."""
+        flight; a controller must be registered (``settings`` and ``values`` as for
+        :meth:`Job.check_values`)."""
+        if "controller" in values and values["controller"] not in CONTROLLERS:
+            raise InputError(
+                f"controller must be one of {list(CONTROLLERS.names())}, got "
+                f"{values['controller']!r}"
+            )
         for name in values:
             needs = name.split(".")[0] if name.split(".")[0] in ("turbulence", "gust") else None
             if needs and settings["condition"] != needs:
@@ -224,15 +241,8 @@ class ClosedLoop(Job):
         """The cruise task of ``params`` and an empty cache of controllers built for it;
         ``settings``, ``codegen`` and ``context`` as for :meth:`Job.prepare`."""
         task = cruise_task(settings["controls"], settings["duration"], normal_model(params))
-        control = ControllerSettings(
-            settings["ts"],
-            settings["duration"],
-            tuple(settings["controls"]),
-            settings["horizon"],
-            codegen,
-            settings["output_step"],
-        )
-        return {"task": task, "settings": control, "controllers": {}}
+        control = ControllerSettings(ts=settings["ts"], horizon=settings["horizon"])
+        return {"task": task, "settings": control, "codegen": codegen, "controllers": {}}
 
     def run(self, prepared: Any, settings: Mapping, values: Mapping[str, Any]) -> dict:
         """Fly the case and report its metrics (module docstring); ``prepared``, ``settings``
@@ -240,15 +250,15 @@ class ClosedLoop(Job):
         key = values.get("controller", settings["controller"])
         task, control = prepared["task"], prepared["settings"]
         if key not in prepared["controllers"]:
-            prepared["controllers"][key] = CONTROLLERS[key](task, control)
+            prepared["controllers"][key] = build_controller(key, task, control)
         result = run_closed_loop(
             task,
             prepared["controllers"][key],
             _condition(settings, values),
             seed=values.get("turbulence.seed", settings["seed"]),
             ts=control.ts,
-            output_step=control.output_step,
-            codegen=control.codegen,
+            output_step=settings["output_step"],
+            codegen=prepared["codegen"],
         )
         metrics = run_metrics(result)
         return {f"loop.{k}": v for k, v in metrics.items() if k not in WALL_CLOCK_METRICS}

@@ -1,17 +1,21 @@
-"""The comparison: every controller on the same conditions, Monte Carlo over turbulence seeds.
+"""The controller comparison on the paper's cruise: every controller on the same conditions,
+Monte Carlo over turbulence seeds.
 
-:func:`compare` flies each controller of :data:`CONTROLLERS` (the uncontrolled drift, the
-fixed-gain LQR, the gain-scheduled LQR and the NMPC) in each :class:`~.conditions.Condition`
-(calm, the paper's gust, Dryden turbulence at W20 = 5 and 10 m/s with ``seeds`` realisations,
-seeds 0 … seeds − 1, the same for every controller) through the project's parallel runner
+:func:`compare` flies each controller (by name, of :data:`~airship_casadi.control.registry.
+CONTROLLERS`; default :data:`COMPARED`: the uncontrolled drift, the fixed-gain LQR, the
+gain-scheduled LQR and the NMPC) in each :class:`~airship_casadi.control.conditions.Condition`
+(default :func:`comparison_conditions`: calm, the paper's gust, Dryden turbulence at W20 = 5 and
+10 m/s with ``seeds`` realisations, seeds 0 … seeds − 1, the same for every controller) on the
+cruise (:func:`~airship_casadi.cases.cruise.cruise_task`) through the project's parallel runner
 (:func:`airship_casadi.parallel.run_scenarios`, one process per core). Every controller is built
 from the task alone, with its own defaults: none is tuned on another's conditions.
 
-The :class:`Comparison` holds one metric record per run (:func:`~.metrics.run_metrics`), the
-summary per condition and controller (the median over the seeds, and the worst seed), and the
-answer to *does scheduling beat the fixed gain?* per condition: the relative change of the
-median of each headline metric and, seed by seed, how often the scheduled LQR is the better one —
-whatever the answer. Exports: ``comparison.md``/``.csv``/``.json`` and ``runs.csv``.
+The :class:`Comparison` holds one metric record per run
+(:func:`~airship_casadi.control.metrics.run_metrics`), the summary per condition and controller
+(the median over the seeds, and the worst seed), and the answer to *does scheduling beat the fixed
+gain?* per condition: the relative change of the median of each headline metric and, seed by
+seed, how often the scheduled LQR is the better one — whatever the answer. Exports:
+``comparison.md``/``.csv``/``.json`` and ``runs.csv``.
 """
 
 from __future__ import annotations
@@ -21,29 +25,30 @@ import json
 import math
 import os
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
+from ..control.conditions import Condition, standard_conditions
+from ..control.defaults import DEFAULT_HORIZON, DEFAULT_OUTPUT_STEP, DEFAULT_TS
+from ..control.log import ControllerLog
+from ..control.loop import Controller, run_closed_loop
+from ..control.metrics import run_metrics
+from ..control.registry import CONTROLLERS, ControllerSettings, build_controller
 from ..errors import ParameterError
 from ..outputs import atomic_file, write_text
 from ..parallel import run_scenarios
 from ..settings import CodegenLike
 from ..trajectory import Trajectory
-from .conditions import Condition, standard_conditions
-from .log import ControllerLog
-from .loop import DEFAULT_TS, Controller, HeldControls, run_closed_loop
-from .lqr import fixed_gain_lqr, scheduled_lqr
-from .metrics import HEADLINE_METRICS, run_metrics
-from .nmpc import NMPC
-from .task import CruiseTask, cruise_task
+from .cruise import CRUISE_DURATION, HEADLINE_METRICS, PAPER_GUST, CruiseTask, cruise_task
 
 __all__ = [
-    "CONTROLLERS",
-    "ControllerSettings",
+    "COMPARED",
+    "ComparisonSettings",
+    "comparison_conditions",
     "make_controller",
     "RunOutcome",
     "Comparison",
@@ -51,10 +56,14 @@ __all__ = [
     "fly",
 ]
 
+#: The controllers a comparison flies by default.
+COMPARED: tuple[str, ...] = ("uncontrolled", "fixed-lqr", "scheduled-lqr", "nmpc")
+
 
 @dataclass(frozen=True)
-class ControllerSettings:
-    """How the controllers and the task of a comparison are set up (picklable, for the workers).
+class ComparisonSettings:
+    """How the controllers and the cruise task of a comparison are set up (picklable, for the
+    workers).
 
     Parameters
     ----------
@@ -65,7 +74,7 @@ class ControllerSettings:
     controls : tuple of str
         Free controls of the task.
     horizon : float
-        NMPC prediction horizon (s).
+        Prediction horizon of the predictive controllers (s).
     codegen : CodegenOptions, bool or "auto"
         Compile the plant's functions (:class:`~airship_casadi.settings.CodegenOptions`).
     output_step : float
@@ -73,15 +82,19 @@ class ControllerSettings:
     """
 
     ts: float = DEFAULT_TS
-    duration: float = 5000.0
+    duration: float = CRUISE_DURATION
     controls: tuple[str, ...] = ("T_main", "delta_e")
-    horizon: float = 600.0
+    horizon: float = DEFAULT_HORIZON
     codegen: CodegenLike = False
-    output_step: float = 1.0
+    output_step: float = DEFAULT_OUTPUT_STEP
 
     def task(self) -> CruiseTask:
         """The cruise task of these settings."""
         return _task(self.controls, self.duration)
+
+    def controller(self) -> ControllerSettings:
+        """What the controller factories are given."""
+        return ControllerSettings(ts=self.ts, horizon=self.horizon)
 
 
 @lru_cache(maxsize=4)
@@ -89,38 +102,18 @@ def _task(controls: tuple[str, ...], duration: float) -> CruiseTask:
     return cruise_task(controls, duration)
 
 
-def _uncontrolled(task: CruiseTask, settings: ControllerSettings) -> Controller:
-    return HeldControls()
-
-
-def _fixed(task: CruiseTask, settings: ControllerSettings) -> Controller:
-    return fixed_gain_lqr(task, settings.ts)
-
-
-def _scheduled(task: CruiseTask, settings: ControllerSettings) -> Controller:
-    return scheduled_lqr(task, settings.ts)
-
-
-def _nmpc(task: CruiseTask, settings: ControllerSettings) -> Controller:
-    return NMPC(task, settings.ts, settings.horizon)
-
-
-#: The controllers by key, each built from the task and the settings alone.
-CONTROLLERS: dict[str, Callable[[CruiseTask, ControllerSettings], Controller]] = {
-    "uncontrolled": _uncontrolled,
-    "fixed-lqr": _fixed,
-    "scheduled-lqr": _scheduled,
-    "nmpc": _nmpc,
-}
+def comparison_conditions(w20s=(5.0, 10.0), gust=None) -> tuple[Condition, ...]:
+    """Calm, a gust (``gust``: amplitude m/s, start s, length s; default the paper's,
+    :data:`~airship_casadi.cases.cruise.PAPER_GUST`) and Dryden turbulence at each W20 of ``w20s``
+    (m/s)."""
+    return standard_conditions(PAPER_GUST if gust is None else tuple(gust), w20s)
 
 
 @lru_cache(maxsize=8)
-def make_controller(key: str, settings: ControllerSettings) -> Controller:
-    """The controller ``key`` (of :data:`CONTROLLERS`) for ``settings`` (a
-    :class:`ControllerSettings`), built once per process."""
-    if key not in CONTROLLERS:
-        raise ParameterError(f"unknown controller {key!r}; controllers are {list(CONTROLLERS)}")
-    return CONTROLLERS[key](settings.task(), settings)
+def make_controller(key: str, settings: ComparisonSettings) -> Controller:
+    """The controller ``key`` (a name of :data:`~airship_casadi.control.registry.CONTROLLERS`)
+    for ``settings`` (a :class:`ComparisonSettings`), built once per process."""
+    return build_controller(key, settings.task(), settings.controller())
 
 
 @dataclass(frozen=True)
@@ -130,9 +123,9 @@ class RunOutcome:
     Parameters
     ----------
     controller : str
-        Controller key (of :data:`CONTROLLERS`).
+        Controller name (of :data:`~airship_casadi.control.registry.CONTROLLERS`).
     metrics : dict
-        :func:`~.metrics.run_metrics` of the run.
+        :func:`~airship_casadi.control.metrics.run_metrics` of the run.
     trajectory : Trajectory or None
         The flight, kept for the deterministic conditions and the first seed.
     log : ControllerLog or None
@@ -152,7 +145,7 @@ def fly(
     controller: str,
     condition: Condition,
     seed: int = 0,
-    settings: ControllerSettings | None = None,
+    settings: ComparisonSettings | None = None,
     keep: bool = True,
 ) -> RunOutcome:
     """One run of a comparison (module level, so that worker processes can call it).
@@ -160,13 +153,13 @@ def fly(
     Parameters
     ----------
     controller : str
-        Controller key (of :data:`CONTROLLERS`).
+        Controller name (of :data:`~airship_casadi.control.registry.CONTROLLERS`).
     condition : Condition
         The atmospheric condition.
     seed : int
         Turbulence realisation.
-    settings : ControllerSettings, optional
-        Task and controller settings (default :class:`ControllerSettings`).
+    settings : ComparisonSettings, optional
+        Task and controller settings (default :class:`ComparisonSettings`).
     keep : bool
         Keep the trajectory and the log in the outcome.
 
@@ -174,7 +167,7 @@ def fly(
     -------
     RunOutcome
     """
-    settings = settings or ControllerSettings()
+    settings = settings or ComparisonSettings()
     ctrl = make_controller(controller, settings)
     res = run_closed_loop(
         settings.task(),
@@ -204,7 +197,7 @@ class Comparison:
 
     Parameters
     ----------
-    settings : ControllerSettings
+    settings : ComparisonSettings
         How the task and the controllers were set up.
     conditions : tuple of Condition
         The conditions flown.
@@ -224,7 +217,7 @@ class Comparison:
         Runs that raised (``"controller / condition / seed: error"``).
     """
 
-    settings: ControllerSettings
+    settings: ComparisonSettings
     conditions: tuple[Condition, ...]
     controllers: tuple[str, ...]
     seeds: int
@@ -440,7 +433,7 @@ def _write_csv(path: Path, rows: Sequence[dict]) -> Path:
 
 
 def compare(
-    settings: ControllerSettings | None = None,
+    settings: ComparisonSettings | None = None,
     conditions: Sequence[Condition] | None = None,
     controllers: Sequence[str] | None = None,
     seeds: int = 20,
@@ -451,12 +444,13 @@ def compare(
 
     Parameters
     ----------
-    settings : ControllerSettings, optional
-        Task and controller settings (default :class:`ControllerSettings`).
+    settings : ComparisonSettings, optional
+        Task and controller settings (default :class:`ComparisonSettings`).
     conditions : sequence of Condition, optional
-        Default :func:`~.conditions.standard_conditions` (calm, gust, W20 = 5 and 10 m/s).
+        Default :func:`comparison_conditions` (calm, the paper's gust, W20 = 5 and 10 m/s).
     controllers : sequence of str, optional
-        Keys of :data:`CONTROLLERS` (default all).
+        Names of :data:`~airship_casadi.control.registry.CONTROLLERS` (default
+        :data:`COMPARED`).
     seeds : int
         Realisations of each stochastic condition (>= 1).
     workers : int, optional
@@ -468,12 +462,14 @@ def compare(
     -------
     Comparison
     """
-    settings = settings or ControllerSettings()
-    conditions = tuple(conditions or standard_conditions())
-    controllers = tuple(controllers or CONTROLLERS)
+    settings = settings or ComparisonSettings()
+    conditions = tuple(conditions or comparison_conditions())
+    controllers = tuple(controllers or COMPARED)
     unknown = [c for c in controllers if c not in CONTROLLERS]
     if unknown:
-        raise ParameterError(f"unknown controllers {unknown}; controllers are {list(CONTROLLERS)}")
+        raise ParameterError(
+            f"unknown controllers {unknown}; controllers are {list(CONTROLLERS.names())}"
+        )
     if int(seeds) != seeds or seeds < 1:
         raise ParameterError(f"seeds must be an integer >= 1, got {seeds!r}")
     scenarios = [
