@@ -31,6 +31,7 @@ from __future__ import annotations
 import json
 import re
 from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 from ...control.conditions import Condition
@@ -94,6 +95,19 @@ _METRIC = re.compile(
 )
 
 
+@dataclass(frozen=True)
+class _ControllerField(Field):
+    """The ``controller`` field: a name of the controller registry, read when a value is checked
+    (so that a plug-in's controllers count)."""
+
+    def coerce(self, value: Any, where: str) -> str:
+        """``value`` checked as a registered controller's name (``where``: the spec key)."""
+        value = super().coerce(value, where)
+        if value not in CONTROLLERS:
+            raise InputError(f"{where} must be one of {list(CONTROLLERS.names())}, got {value!r}")
+        return value
+
+
 def _condition(settings: Mapping, values: Mapping[str, Any]) -> Condition:
     kind = settings["condition"]
     if kind == "turbulence":
@@ -110,7 +124,7 @@ class ClosedLoop(Job):
     name = "closed_loop"
     description = "fly the cruise task with a controller through the fuel burn; its metrics"
     fields: ClassVar[dict[str, Field]] = {
-        "controller": Field("controller", str, "", "controller name (registered controllers)"),
+        "controller": _ControllerField("controller", str, "", "controller name"),
         "turbulence.seed": Field("turbulence.seed", int, "", "seed of the Dryden turbulence"),
         "turbulence.w20": Field("turbulence.w20", float, "m/s", "wind speed at 20 ft, W20"),
         "gust.amplitude": Field("gust.amplitude", float, "m/s", "1-cosine gust, north (NED)"),
@@ -210,13 +224,7 @@ class ClosedLoop(Job):
     def check_values(self, settings: Mapping, values: Mapping[str, Any]) -> None:
         """Turbulence fields need the ``turbulence`` condition and gust fields the ``gust``
         condition; the values must make a valid condition, with the gust starting within the
-        flight; a controller must be registered (``settings`` and ``values`` as for
-        :meth:`Job.check_values`)."""
-        if "controller" in values and values["controller"] not in CONTROLLERS:
-            raise InputError(
-                f"controller must be one of {list(CONTROLLERS.names())}, got "
-                f"{values['controller']!r}"
-            )
+        flight (``settings`` and ``values`` as for :meth:`Job.check_values`)."""
         for name in values:
             needs = name.split(".")[0] if name.split(".")[0] in ("turbulence", "gust") else None
             if needs and settings["condition"] != needs:
