@@ -38,7 +38,7 @@ from ..control.log import ControllerLog
 from ..control.loop import Controller, run_closed_loop
 from ..control.metrics import run_metrics
 from ..control.registry import CONTROLLERS, ControllerSettings, build_controller
-from ..errors import ParameterError
+from ..errors import InputError
 from ..outputs import atomic_file, write_text
 from ..parallel import run_scenarios
 from ..settings import CodegenLike
@@ -467,11 +467,11 @@ def compare(
     controllers = tuple(controllers or COMPARED)
     unknown = [c for c in controllers if c not in CONTROLLERS]
     if unknown:
-        raise ParameterError(
+        raise InputError(
             f"unknown controllers {unknown}; controllers are {list(CONTROLLERS.names())}"
         )
     if int(seeds) != seeds or seeds < 1:
-        raise ParameterError(f"seeds must be an integer >= 1, got {seeds!r}")
+        raise InputError(f"seeds must be an integer >= 1, got {seeds!r}")
     scenarios = [
         {
             "controller": key,

@@ -28,10 +28,11 @@ import numpy as np
 
 from ..control.actuators import ActuatorLimits
 from ..control.task import Channel, Reference, TrackingTask
-from ..errors import ParameterError
+from ..errors import InputError
 from ..layout import names_in
 from ..model import AirshipModel
-from .problems import normal_model, steady_start
+from ..ocp.bounds import planning_bounds
+from .problems import THRUST_HEADROOM, TILT_LIMIT, normal_model, steady_start
 from .scenarios import GUST_AMPLITUDE, GUST_LENGTH, GUST_START
 
 __all__ = [
@@ -158,8 +159,12 @@ def cruise_task(
     model : AirshipModel, optional
         The burning plant (default :func:`~airship_casadi.cases.problems.normal_model`, the AS500).
     bounds, rates : mapping, optional
-        Actuator bounds (N, rad) and rate limits (N/s, rad/s) overriding the defaults of
-        :mod:`airship_casadi.control.actuators`.
+        Actuator bounds (N, rad) and rate limits (N/s, rad/s) overriding the defaults: the
+        bounds of the named optimal-control problems (the airship's limits with the planning
+        headroom :data:`~airship_casadi.cases.problems.THRUST_HEADROOM` and
+        :data:`~airship_casadi.cases.problems.TILT_LIMIT`: for the AS500 T_main in [0, 25] N,
+        delta_e and gamma within ±30 deg) and :data:`~airship_casadi.control.defaults.
+        DEFAULT_RATES`.
 
     Returns
     -------
@@ -175,10 +180,13 @@ def cruise_task(
     x0, u0 = steady_start(model)
     controls = names_in(model.layout.control, controls)
     if not set(controls) <= set(TASK_CONTROLS):
-        raise ParameterError(
+        raise InputError(
             f"controls must be distinct names among {list(TASK_CONTROLS)}, got {list(controls)}"
         )
-    limits = ActuatorLimits(controls, bounds or {}, rates or {})
+    planning = planning_bounds(model.params, thrust_headroom=THRUST_HEADROOM, tilt_limit=TILT_LIMIT)
+    limits = ActuatorLimits.of(
+        model.params, controls, {c: planning[c] for c in controls} | dict(bounds or {}), rates
+    )
     # the no-burn path (cases.problems.reference_path): the start's airspeed along its air-path
     # angle, written as references with a constant rate
     out = model.derived(x0, np.zeros(model.nu))

@@ -17,7 +17,9 @@ It is a :class:`~airship_casadi.control.task.TrackingTask` with the channels
   pitch swing by 4.6 deg and the altitude by 4.1 m over 5000 s, measured);
 * ``north`` − V_0 t (m, measured at the end only).
 
-The free controls are T_main and delta_e. Its operating points (the trims that hold it along the
+The free controls are T_main and delta_e, within the airship's own ranges
+(:meth:`~airship_casadi.control.actuators.ActuatorLimits.of`: the AS500's T_main up to its rated
+20 N, delta_e within ±30 deg). Its operating points (the trims that hold it along the
 fuel burn, :mod:`airship_casadi.control.operating_points`) are level trims at V_0: each a thrust
 and an elevator for the fuel fraction, no search.
 
@@ -132,7 +134,7 @@ def level_flight_task(
     TrackingTask
     """
     model = model or normal_model()
-    limits = ActuatorLimits(LEVEL_CONTROLS)
+    limits = ActuatorLimits.of(model.params, LEVEL_CONTROLS)
     x0, u0 = level_start(model, limits, airspeed, altitude)
     theta0 = float(x0[model.index("theta")])
     V0 = float(model.derived(x0, u0)["airspeed"])

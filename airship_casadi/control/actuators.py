@@ -6,10 +6,11 @@ rate limit (the change from the previously applied value is at most ``rate * ts`
 ``ts`` seconds), then the bounds. What was limited is reported per control, so the controller log
 shows every step at a bound or at a rate limit.
 
-Defaults (SI, rad): the bounds of the optimal-control problems (:data:`DEFAULT_BOUNDS`, from
-:mod:`airship_casadi.cases.problems`: T_main in [0, 25] N, delta_e and gamma within ±30 deg) and the
-rates :data:`DEFAULT_RATES` (T_main 0.5 N/s, delta_e and gamma 1 deg/s): a slow autopilot loop,
-5 N and 10 deg per 10 s sample.
+Bounds (SI, rad): given for every free control, or the airship's own ranges
+(:meth:`ActuatorLimits.of`: :meth:`~airship_casadi.params.AirshipParams.channel_bounds`, its
+:class:`~airship_casadi.params.ControlLimits`). Rates: :data:`~.defaults.DEFAULT_RATES`
+(T_main 0.5 N/s, delta_e and gamma 1 deg/s) unless given: a slow autopilot loop, 5 N and 10 deg
+per 10 s sample.
 """
 
 from __future__ import annotations
@@ -20,13 +21,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..cases.problems import DEFAULT_BOUNDS
-from ..errors import ParameterError
+from ..errors import InputError
 from ..layout import CONTROL_LAYOUT
 from ..validation import positive
 from .defaults import DEFAULT_RATES
 
-__all__ = ["ActuatorLimits", "LimitedCommand", "DEFAULT_BOUNDS", "DEFAULT_RATES"]
+__all__ = ["ActuatorLimits", "LimitedCommand", "DEFAULT_RATES"]
 
 
 @dataclass(frozen=True)
@@ -62,14 +62,14 @@ class ActuatorLimits:
     controls : sequence of str
         The free controls, in the order of the command vectors.
     bounds : mapping name -> (lo, hi)
-        Bounds overriding :data:`DEFAULT_BOUNDS` (N, rad).
+        Bounds of every free control (N, rad); :meth:`of` takes the airship's where not given.
     rates : mapping name -> float
         Rate limits overriding :data:`DEFAULT_RATES` (N/s, rad/s, > 0); ``math.inf`` for none.
 
     Examples
     --------
     >>> import numpy as np
-    >>> lim = ActuatorLimits(("T_main", "delta_e"))
+    >>> lim = ActuatorLimits(("T_main", "delta_e"), {"T_main": (0.0, 25.0), "delta_e": (-0.5, 0.5)})
     >>> out = lim.apply(np.array([30.0, 0.01]), np.array([20.0, 0.0]), ts=10.0)
     >>> out.applied.tolist(), out.rate_limited.tolist(), out.at_bound.tolist()
     ([25.0, 0.01], [True, False], [True, False])
@@ -84,19 +84,25 @@ class ActuatorLimits:
         for c in controls:
             CONTROL_LAYOUT.index(c)
         if not controls or len(set(controls)) != len(controls):
-            raise ParameterError(f"controls must be distinct control names, got {list(controls)}")
+            raise InputError(f"controls must be distinct control names, got {list(controls)}")
         object.__setattr__(self, "controls", controls)
         for what, given in (("bounds", self.bounds), ("rates", self.rates)):
             unknown = sorted(set(given) - set(controls))
             if unknown:
-                raise ParameterError(
+                raise InputError(
                     f"{what}: {unknown} are not free controls; free controls are {list(controls)}"
                 )
+        missing = [c for c in controls if c not in self.bounds]
+        if missing:
+            raise InputError(
+                f"bounds: none given for {missing}; give them, or take the airship's with "
+                "ActuatorLimits.of(params, controls)"
+            )
         bounds = {}
         for c in controls:
-            lo, hi = (float(v) for v in self.bounds.get(c, DEFAULT_BOUNDS[c]))
+            lo, hi = (float(v) for v in self.bounds[c])
             if not lo <= hi:
-                raise ParameterError(f"bounds of {c} must satisfy lo <= hi, got ({lo}, {hi})")
+                raise InputError(f"bounds of {c} must satisfy lo <= hi, got ({lo}, {hi})")
             bounds[c] = (lo, hi)
         object.__setattr__(self, "bounds", bounds)
         rates = {}
@@ -104,6 +110,45 @@ class ActuatorLimits:
             r = self.rates.get(c, DEFAULT_RATES[c])
             rates[c] = math.inf if r == math.inf else positive(f"rate limit of {c}", r)
         object.__setattr__(self, "rates", rates)
+
+    @classmethod
+    def of(
+        cls,
+        params,
+        controls: Sequence[str],
+        bounds: Mapping[str, tuple[float, float]] | None = None,
+        rates: Mapping[str, float] | None = None,
+    ) -> ActuatorLimits:
+        """The limits of the free ``controls`` of the airship ``params`` (an
+        :class:`~airship_casadi.params.AirshipParams`): its ranges
+        (:meth:`~airship_casadi.params.AirshipParams.channel_bounds`) where ``bounds`` gives none,
+        the ``rates`` over :data:`~.defaults.DEFAULT_RATES`.
+
+        Parameters
+        ----------
+        params : AirshipParams
+            The airship.
+        controls : sequence of str
+            The free controls.
+        bounds : mapping name -> (lo, hi), optional
+            Bounds overriding the airship's (N, rad).
+        rates : mapping name -> float, optional
+            Rate limits (N/s, rad/s).
+
+        Returns
+        -------
+        ActuatorLimits
+
+        Examples
+        --------
+        >>> from airship_casadi.params import AirshipParams
+        >>> ActuatorLimits.of(AirshipParams.as500(), ("T_main",)).bounds
+        {'T_main': (0.0, 20.0)}
+        """
+        ranges = params.channel_bounds()
+        given = dict(bounds or {})
+        merged = {c: given.pop(c) if c in given else ranges[c] for c in controls}
+        return cls(controls, {**merged, **given}, rates or {})
 
     @property
     def lower(self) -> np.ndarray:
@@ -141,12 +186,12 @@ class ActuatorLimits:
         prev = np.asarray(previous, dtype=float).ravel()
         n = len(self.controls)
         if cmd.size != n or prev.size != n:
-            raise ParameterError(
+            raise InputError(
                 f"command and previous must have {n} entries {list(self.controls)}, got "
                 f"{cmd.size} and {prev.size}"
             )
         if not np.all(np.isfinite(cmd)):
-            raise ParameterError(f"command must be finite, got {cmd.tolist()}")
+            raise InputError(f"command must be finite, got {cmd.tolist()}")
         step = self.rate * positive("ts", ts, "s")
         rated = np.clip(cmd, prev - step, prev + step)
         applied = np.clip(rated, self.lower, self.upper)

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..errors import ParameterError
+from ..errors import InputError
 from ..settings import IntegratorOptions
 from ..validation import finite, nonnegative, positive
 from ..wind.fields import WindField, as_field
@@ -69,25 +69,27 @@ class Condition:
 
     def __post_init__(self) -> None:
         if self.kind not in CONDITION_KINDS:
-            raise ParameterError(
+            raise InputError(
                 f"condition kind must be one of {list(CONDITION_KINDS)}, got {self.kind!r}"
             )
         w20 = nonnegative("w20", self.w20, "m/s")
         if (self.kind == "turbulence") != (w20 > 0):
-            raise ParameterError("w20 (m/s) must be > 0 for turbulence and 0 otherwise")
+            raise InputError(
+                f"w20 (m/s) must be > 0 for turbulence and 0 otherwise, got {w20} for {self.kind!r}"
+            )
         object.__setattr__(self, "w20", w20)
         if (self.kind == "field") != (self.field is not None):
-            raise ParameterError("field (a wind field) is required for the field condition only")
+            raise InputError("field (a wind field) is required for the field condition only")
         if self.field is not None:
             object.__setattr__(self, "field", as_field(self.field))
         if self.kind != "gust":
             if self.gust is not None:
-                raise ParameterError("gust (amplitude, start, length) is for the gust condition")
+                raise InputError("gust (amplitude, start, length) is for the gust condition")
             return
         try:
             a, start, length = self.gust
         except (TypeError, ValueError):
-            raise ParameterError(
+            raise InputError(
                 f"gust must be (amplitude m/s, start s, length s), got {self.gust!r}"
             ) from None
         object.__setattr__(

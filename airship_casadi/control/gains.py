@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from ..array_files import load_arrays, save_arrays
-from ..errors import ParameterError
+from ..errors import InputError
 from ..layout import unit
 
 __all__ = ["GainSchedule", "SCHEDULE_FORMATS", "CONTROL_LAW"]
@@ -115,16 +115,16 @@ class GainSchedule:
         for name, shape in shapes.items():
             arr = arrays[name].reshape(shape) if arrays[name].size == np.prod(shape) else None
             if arr is None:
-                raise ParameterError(
+                raise InputError(
                     f"gain schedule {name} must have shape {shape}, got {arrays[name].shape}"
                 )
             object.__setattr__(self, name, arr)
         if n < 1 or len(set(self.fuel_fraction.tolist())) != n:
-            raise ParameterError("a gain schedule needs distinct fuel fractions (at least one)")
+            raise InputError("a gain schedule needs distinct fuel fractions (at least one)")
         refs = self.reference.get("outputs", {}) if isinstance(self.reference, dict) else {}
         missing = sorted(set(self.outputs) - set(refs))
         if missing or "altitude" not in self.reference:
-            raise ParameterError(
+            raise InputError(
                 f"a gain schedule's reference needs 'outputs' for {list(self.outputs)} and "
                 f"'altitude'; missing {missing or ['altitude']}"
             )

@@ -86,7 +86,7 @@ class ControllerLog:
     --------
     >>> import numpy as np
     >>> from airship_casadi.control.actuators import ActuatorLimits
-    >>> lim = ActuatorLimits(("T_main", "delta_e"))
+    >>> lim = ActuatorLimits(("T_main", "delta_e"), {"T_main": (0.0, 25.0), "delta_e": (-0.5, 0.5)})
     >>> log = ControllerLog("demo", lim.controls, ts=10.0)
     >>> cmd = Command(np.array([20.0, 0.0]))
     >>> log.record(0.0, cmd, lim.apply(cmd.values, cmd.values, 10.0), solve_time=1e-4)

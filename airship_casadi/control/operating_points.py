@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ParameterError, SolverError
+from ..errors import InputError, SolverError
 from ..trim import Trimmer, TrimResult, TrimSpec
 from .task import Reference, TrackingTask
 
@@ -79,20 +79,20 @@ class _Request:
     def of(cls, task: TrackingTask) -> _Request:
         held = {task.channels[n].channel: task.channels[n].reference for n in task.hold}
         if len(held) != len(task.hold) or not set(held) <= {"altitude", "airspeed", "theta"}:
-            raise ParameterError(
+            raise InputError(
                 "the operating points hold distinct altitude, airspeed and theta channels; the "
                 f"task holds {[task.channels[n].channel for n in task.hold]}"
             )
         if "altitude" not in held:
-            raise ParameterError("the operating points need the altitude among the held channels")
+            raise InputError("the operating points need the altitude among the held channels")
         if len(task.hold) != len(task.controls):
-            raise ParameterError(
+            raise InputError(
                 f"the task holds {len(task.hold)} channels {list(task.hold)} with "
                 f"{len(task.controls)} free controls {list(task.controls)}: one per control"
             )
         for name, ref in held.items():
             if not isinstance(ref, Reference) or (name != "altitude" and not ref.constant):
-                raise ParameterError(
+                raise InputError(
                     f"the operating points need a constant reference of {name} (a constant rate "
                     "for the altitude)"
                 )
@@ -102,7 +102,7 @@ class _Request:
         if pitch is not None:
             search = "airspeed" if airspeed is None else "gamma"
             if search == "gamma" and "gamma" not in task.controls:
-                raise ParameterError("holding pitch and airspeed needs gamma among the controls")
+                raise InputError("holding pitch and airspeed needs gamma among the controls")
         return cls(held["altitude"].rate, airspeed, pitch, search)
 
 
@@ -172,7 +172,7 @@ def operating_points(
     """
     fractions = [float(f) for f in fuel_fractions]
     if not fractions:
-        raise ParameterError("fuel_fractions must not be empty")
+        raise InputError("fuel_fractions must not be empty")
     trimmer = trimmer or Trimmer(task.model)
     req = _Request.of(task)
     theta = task.model.index("theta")

@@ -52,7 +52,7 @@ from functools import cached_property
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import InputError
 from ..layout import unit
 from ..model import AirshipModel
 from ..trajectory import Trajectory
@@ -145,7 +145,7 @@ class Channel:
 
     def __post_init__(self) -> None:
         if not isinstance(self.channel, str) or not self.channel:
-            raise ParameterError(f"a channel must be a state name or one of {list(MEASURED)}")
+            raise InputError(f"a channel must be a state name or one of {list(MEASURED)}")
         if not isinstance(self.reference, Reference) and not callable(self.reference):
             object.__setattr__(self, "reference", Reference(self.reference))
         if self.band is not None:
@@ -154,7 +154,7 @@ class Channel:
             self.band if self.scale is None else positive(f"scale of {self.channel}", self.scale)
         )
         if self.tracked and scale is None:
-            raise ParameterError(f"the tracked channel {self.channel} needs a band or a scale")
+            raise InputError(f"the tracked channel {self.channel} needs a band or a scale")
         object.__setattr__(self, "scale", scale)
         object.__setattr__(self, "weight", nonnegative(f"weight of {self.channel}", self.weight))
         if self.integral_scale is not None:
@@ -171,7 +171,7 @@ class Channel:
         if self.integral_scale is not None:
             return self.integral_scale
         if self.scale is None:
-            raise ParameterError(f"the channel {self.channel} has no scale for its integral")
+            raise InputError(f"the channel {self.channel} has no scale for its integral")
         return self.scale * INTEGRAL_TIME
 
 
@@ -224,13 +224,13 @@ class TrackingTask:
 
     def __post_init__(self) -> None:
         if not isinstance(self.model, AirshipModel) or not self.model.time_varying_mass:
-            raise ParameterError("the task's model must be an AirshipModel with burning fuel")
+            raise InputError("the task's model must be an AirshipModel with burning fuel")
         object.__setattr__(self, "x0", self.model.check_state(self.x0))
         object.__setattr__(self, "u0", self.model.check_control(self.u0))
         controls = tuple(self.controls)
         names = self.model.control_names
         if not controls or not set(controls) <= set(names) or len(set(controls)) != len(controls):
-            raise ParameterError(
+            raise InputError(
                 f"controls must be distinct control names among {list(names)}, got {list(controls)}"
             )
         controls = tuple(c for c in names if c in controls)
@@ -238,22 +238,20 @@ class TrackingTask:
         object.__setattr__(self, "duration", positive("duration", self.duration, "s"))
         if not isinstance(self.limits, ActuatorLimits) or tuple(self.limits.controls) != controls:
             given = getattr(self.limits, "controls", self.limits)
-            raise ParameterError(f"limits must be ActuatorLimits of {list(controls)}, got {given}")
+            raise InputError(f"limits must be ActuatorLimits of {list(controls)}, got {given}")
         if not self.limits.contains(self.free_part(self.u0), self.free_part(self.u0), 1.0):
-            raise ParameterError("the start controls u0 lie outside the actuator bounds")
+            raise InputError("the start controls u0 lie outside the actuator bounds")
         channels = dict(self.channels)
         if not channels or not all(isinstance(c, Channel) for c in channels.values()):
-            raise ParameterError("channels must map error names to Channel objects (one at least)")
+            raise InputError("channels must map error names to Channel objects (one at least)")
         known = set(self.model.state_names) | set(MEASURED)
         unknown = sorted(c.channel for c in channels.values() if c.channel not in known)
         if unknown:
-            raise ParameterError(
-                f"channels {unknown} are neither states nor among {list(MEASURED)}"
-            )
+            raise InputError(f"channels {unknown} are neither states nor among {list(MEASURED)}")
         object.__setattr__(self, "channels", channels)
         hold = tuple(self.hold)
         if not set(hold) <= set(channels) or len(set(hold)) != len(hold):
-            raise ParameterError(
+            raise InputError(
                 f"hold must name distinct channels among {list(channels)}, got {list(hold)}"
             )
         object.__setattr__(self, "hold", hold)
@@ -341,7 +339,7 @@ class TrackingTask:
         """
         ts = positive("ts", ts, "s")
         if ts > self.duration:
-            raise ParameterError(
+            raise InputError(
                 f"ts (s) must lie in (0, {self.duration:g}] s (the task's duration), got {ts:g}"
             )
         return ts
@@ -402,5 +400,5 @@ class TrackingTask:
 def _whole(name: str, value: float, step: float) -> int:
     n = round(value / step)
     if n < 1 or not math.isclose(n * step, value, rel_tol=1e-9):
-        raise ParameterError(f"{name} ({value:g} s) must be a whole number >= 1 of {step:g} s")
+        raise InputError(f"{name} ({value:g} s) must be a whole number >= 1 of {step:g} s")
     return n

@@ -24,7 +24,8 @@ from airship_casadi.control import (
     run_metrics,
     scheduled_lqr,
 )
-from airship_casadi.errors import InputError, ParameterError
+from airship_casadi.errors import InputError
+from airship_casadi.params import AirshipParams
 from airship_casadi.trajectory import Trajectory
 
 DEG = math.pi / 180
@@ -41,7 +42,9 @@ def scheduled(task):
 
 
 # ----------------------------------------------------------------------------- actuator limits
-LIMITS = ActuatorLimits(("T_main", "delta_e"))
+LIMITS = ActuatorLimits(
+    ("T_main", "delta_e"), {"T_main": (0.0, 25.0), "delta_e": (-30 * DEG, 30 * DEG)}
+)
 
 
 @settings(max_examples=60, deadline=None)
@@ -67,10 +70,22 @@ def test_limits_apply_the_rate_then_the_bounds():
 
 
 def test_limits_reject_unknown_controls_and_bad_rates():
-    with pytest.raises(ParameterError, match="not free controls"):
-        ActuatorLimits(("T_main",), rates={"delta_e": 1.0})
-    with pytest.raises(ParameterError, match="rate limit of T_main"):
-        ActuatorLimits(("T_main",), rates={"T_main": -1.0})
+    thrust = {"T_main": (0.0, 25.0)}
+    with pytest.raises(InputError, match="not free controls"):
+        ActuatorLimits(("T_main",), thrust, rates={"delta_e": 1.0})
+    with pytest.raises(InputError, match="rate limit of T_main"):
+        ActuatorLimits(("T_main",), thrust, rates={"T_main": -1.0})
+    with pytest.raises(InputError, match=r"bounds: none given for \['T_main'\]"):
+        ActuatorLimits(("T_main",))
+
+
+def test_default_limits_are_the_airships():
+    """Without bounds, the actuators can do what the airship's ControlLimits say; the cruise adds
+    the planning headroom of the optimal-control problems."""
+    params = AirshipParams.as500()
+    lim = ActuatorLimits.of(params, ("T_main", "gamma"), {"gamma": (-0.1, 0.1)})
+    assert lim.bounds == {"T_main": params.limits.T_main, "gamma": (-0.1, 0.1)}
+    assert cruise_task().limits.bounds["T_main"] == (0.0, 1.25 * params.limits.T_main[1])
 
 
 # ----------------------------------------------------------------------------- the loop

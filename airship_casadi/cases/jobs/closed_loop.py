@@ -44,7 +44,7 @@ from ...control.defaults import (
 from ...control.loop import run_closed_loop
 from ...control.metrics import run_metrics
 from ...control.registry import CONTROLLERS, ControllerSettings, build_controller
-from ...errors import InputError, ParameterError
+from ...errors import InputError
 from ...params import AirshipParams
 from ...settings import CodegenLike
 from ...studies.fields import Field
@@ -190,7 +190,7 @@ class ClosedLoop(Job):
             _condition(s, {})
             ControllerSettings(ts=s["ts"], horizon=s["horizon"])
             cruise_task(s["controls"], s["duration"], normal_model(params))
-        except (ParameterError, TypeError, ValueError) as exc:
+        except (InputError, TypeError, ValueError) as exc:
             raise InputError(f"{where}: {exc}") from None
         return s
 
@@ -232,10 +232,7 @@ class ClosedLoop(Job):
                     f"{name} needs condition = {needs!r} in the job's table, not "
                     f"{settings['condition']!r}"
                 )
-        try:
-            _condition(settings, values)
-        except ParameterError as exc:
-            raise InputError(str(exc)) from None
+        _condition(settings, values)
         start = values.get("gust.start", settings["gust"][1])
         if settings["condition"] == "gust" and start >= settings["duration"]:
             raise InputError(
