@@ -27,7 +27,6 @@ from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Any
 
-from ..cases.jobs.closed_loop import ClosedLoop  # until the jobs are registered by path
 from ..errors import InputError
 from ..parallel import interrupted
 from .fields import with_parameters
@@ -49,7 +48,7 @@ __all__ = [
 
 #: The jobs by name.
 JOBS: dict[str, Job] = {
-    job.name: job for job in (TrimModes(), ScenarioMetrics(), OcpPlans(), ClosedLoop())
+    job.name: job for job in (TrimModes(), ScenarioMetrics(), OcpPlans())
 }
 #: How many prepared airships a worker keeps (least recently used dropped first).
 PREPARED_CACHE = 8
@@ -86,6 +85,10 @@ def get_job(name: str) -> Job:
     -------
     Job
     """
+    if "closed_loop" not in JOBS:  # until the cases' jobs are registered by path
+        from ..cases.jobs.closed_loop import ClosedLoop
+
+        JOBS["closed_loop"] = ClosedLoop()
     try:
         return JOBS[name]
     except (KeyError, TypeError):
