@@ -47,9 +47,7 @@ __all__ = [
 ]
 
 #: The jobs by name.
-JOBS: dict[str, Job] = {
-    job.name: job for job in (TrimModes(), ScenarioMetrics(), OcpPlans())
-}
+JOBS: dict[str, Job] = {job.name: job for job in (TrimModes(), ScenarioMetrics(), OcpPlans())}
 #: How many prepared airships a worker keeps (least recently used dropped first).
 PREPARED_CACHE = 8
 
