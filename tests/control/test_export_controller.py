@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from airship_casadi.cases.cruise import cruise_task
+from airship_casadi.cases.level_flight import level_flight_task
 from airship_casadi.cli import export as cli_export
 from airship_casadi.codegen import find_compiler
 from airship_casadi.control import run_closed_loop, scheduled_lqr
@@ -35,8 +36,8 @@ def _fly(folder) -> tuple[np.ndarray, str]:
     return np.loadtxt(run.stdout.splitlines(), delimiter=",", ndmin=2), run.stderr
 
 
-def _compare(tmp_path, duration):
-    task = cruise_task(duration=duration)
+def _compare(tmp_path, duration, task=None):
+    task = task or cruise_task(duration=duration)
     ctrl = scheduled_lqr(task)
     folder = export_controller(task, "scheduled-lqr", tmp_path / "lqr", controller=ctrl)
     _build(folder)
@@ -48,7 +49,7 @@ def _compare(tmp_path, duration):
     np.testing.assert_allclose(rows[:, 1 : 1 + nf], ref.log.commanded, rtol=0, atol=1e-9)
     np.testing.assert_allclose(rows[:, 1 + nf :], ref.log.applied, rtol=0, atol=1e-9)
     # the commands move: the comparison is not of constants
-    assert np.ptp(ref.log.commanded[:, 0]) > 0.1
+    assert np.ptp(ref.log.commanded, axis=0).max() > 1e-3
     return folder, timing
 
 
@@ -79,6 +80,15 @@ def test_scheduled_lqr_in_c_matches_the_python_loop(tmp_path):
             "acos",
             "atan",
         }
+
+
+@needs_cc
+def test_the_c_export_flies_any_tracking_task(tmp_path):
+    """Level flight (altitude and airspeed held, a constant reference): the C step computes the
+    errors of the task's own channels and matches the Python loop."""
+    folder, _ = _compare(tmp_path, 500.0, level_flight_task(duration=500.0))
+    source = (folder / "airship_controller.c").read_text()
+    assert "sqrt(" in source  # the airspeed channel, integrated
 
 
 @pytest.mark.slow
