@@ -16,6 +16,8 @@ import argparse
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from ..control.defaults import EXPORT_KINDS as CONTROLLER_KINDS
+from ..control.defaults import PLANT_STEP
 from . import SUBCOMMANDS
 from .options import (
     add_airship_arguments,
@@ -117,13 +119,6 @@ def run_fmu(args: argparse.Namespace) -> int:
     return 0
 
 
-#: ``export controller --kind`` choices and the default plant step (s): those of
-#: :mod:`airship_casadi.control.c_export` (a test keeps them equal), written here so that
-#: ``--help`` imports nothing heavy.
-CONTROLLER_KINDS = ("scheduled-lqr",)
-PLANT_STEP = 0.5
-
-
 def _controller_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--kind",
@@ -138,14 +133,19 @@ def _controller_arguments(p: argparse.ArgumentParser) -> None:
         metavar="DIR",
         help="the folder to write (replaced as a whole)",
     )
+    from ..control.defaults import DEFAULT_TS
+
     p.add_argument(
-        "--ts", type=positive, default=10.0, help="sample time of the controller (s), default 10"
+        "--ts",
+        type=positive,
+        default=DEFAULT_TS,
+        help=f"sample time of the controller (s), default {DEFAULT_TS:g}",
     )
     p.add_argument(
         "--duration",
         type=positive,
-        default=5000.0,
-        help="length of the harness's flight (s), default 5000",
+        default=None,
+        help="length of the harness's flight (s), default the cruise's (about half the tank)",
     )
     p.add_argument(
         "--plant-step",
@@ -168,9 +168,11 @@ def run_controller(args: argparse.Namespace) -> int:
     int
         0.
     """
-    from ..cases.cruise import cruise_task
+    from ..cases.cruise import CRUISE_DURATION, cruise_task
     from ..control.c_export import export_controller
 
+    if args.duration is None:
+        args.duration = CRUISE_DURATION
     task = cruise_task(duration=args.duration)
     path = export_controller(task, args.kind, args.out, ts=args.ts, plant_step=args.plant_step)
     print(

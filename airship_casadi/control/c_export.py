@@ -17,7 +17,9 @@
   sample's time, command and applied controls (``%.17g``), then the wall times to stderr;
 * ``Makefile``: ``make`` builds ``closed_loop``; ``make run`` runs it.
 
-Kinds (:data:`CONTROLLER_KINDS`):
+Kinds (:data:`CONTROLLER_KINDS`, that is :data:`.defaults.EXPORT_KINDS`; the plant's largest
+RK4 step :data:`.defaults.PLANT_STEP`, 0.5 s: stable for the fastest mode, −2.3 1/s, with a wide
+margin, and the Python loop it is compared with flies the same steps):
 
 * ``scheduled-lqr``: the law of :class:`~.gains.GainSchedule` (:mod:`.gains`: gains and trim
   feedforward interpolated on the measured fuel fraction, error integrals advanced on samples
@@ -37,17 +39,12 @@ from ..outputs import OutputFolder
 from ..settings import IntegratorOptions, rk4_step
 from ..validation import positive
 from ..version import __version__
-from .defaults import DEFAULT_OUTPUT_STEP, DEFAULT_TS
+from .defaults import DEFAULT_OUTPUT_STEP, DEFAULT_TS, PLANT_STEP
+from .defaults import EXPORT_KINDS as CONTROLLER_KINDS
 from .lqr import LQRController, scheduled_lqr
 from .task import TrackingTask
 
 __all__ = ["export_controller", "plant_integrator", "CONTROLLER_KINDS", "PLANT_STEP"]
-
-#: The controllers :func:`export_controller` writes.
-CONTROLLER_KINDS: tuple[str, ...] = ("scheduled-lqr",)
-#: Default largest RK4 step of the exported plant (s): stable for the fastest mode (-2.3 1/s)
-#: with a wide margin; the Python loop it is compared with flies the same steps.
-PLANT_STEP = 0.5
 
 
 def _array(values) -> str:

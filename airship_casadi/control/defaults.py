@@ -13,6 +13,8 @@ This module imports nothing, so the command line's ``--help`` reads it without N
   (5 N and 10 deg per 10 s sample).
 * :data:`EFFORT_SCALES` — the control-effort scales (SI): 1 N of thrust weighs like 0.1 rad of a
   surface.
+* :data:`EXPORT_KINDS`, :data:`PLANT_STEP` — the controllers :mod:`.c_export` writes as C, and the
+  largest RK4 step of the exported plant (0.5 s).
 """
 
 from __future__ import annotations
@@ -26,6 +28,8 @@ __all__ = [
     "DEFAULT_RATES",
     "EFFORT_SCALES",
     "DEFAULT_CONTROLLER",
+    "EXPORT_KINDS",
+    "PLANT_STEP",
 ]
 
 _DEG = math.pi / 180.0
@@ -54,3 +58,7 @@ EFFORT_SCALES: dict[str, float] = {
     "delta_e": 0.1,
     "delta_r": 0.1,
 }
+#: The controllers :func:`~.c_export.export_controller` writes as C.
+EXPORT_KINDS: tuple[str, ...] = ("scheduled-lqr",)
+#: Largest RK4 step (s) of the exported plant.
+PLANT_STEP = 0.5

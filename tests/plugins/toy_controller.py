@@ -25,12 +25,13 @@ class ToyController(Controller):
         """Remember ``task`` (``ts`` is not needed)."""
         self.task = task
         self.channel = task.hold[0]
+        self.acting = task.model.layout.control.index(task.controls[0])
 
     def __call__(self, t, x, applied):
         """The law at time ``t`` (s) and state ``x``; ``applied`` is not needed."""
-        u = self.task.free_part(self.task.u0)
-        u[0] = u[0] - GAIN * self.task.error_at(self.channel, t, x)
-        return Command(u)
+        full = self.task.u0.copy()
+        full[self.acting] -= GAIN * self.task.error_at(self.channel, t, x)
+        return Command(self.task.free_part(full))
 
 
 def toy(task, settings):
