@@ -21,9 +21,8 @@ import numpy as np
 
 from ..layout import unit
 from .loop import ClosedLoopResult
-from .task import TrackingTask
 
-__all__ = ["run_metrics", "metric_label", "headline_metrics"]
+__all__ = ["run_metrics", "metric_label"]
 
 
 def metric_label(name: str) -> tuple[str, float]:
@@ -33,17 +32,6 @@ def metric_label(name: str) -> tuple[str, float]:
     if u == "rad":
         return "deg", 180.0 / math.pi
     return u.replace("/", "_"), 1.0
-
-
-def headline_metrics(task: TrackingTask) -> tuple[str, ...]:
-    """The metrics tables of ``task`` show first: the maximum and RMS error of each tracked
-    channel, and the fuel used."""
-    out = []
-    for name, c in task.channels.items():
-        if c.tracked:
-            label = metric_label(c.channel)[0]
-            out += [f"max_{name}_error_{label}", f"rms_{name}_error_{label}"]
-    return (*out, "fuel_used_kg")
 
 
 def run_metrics(result: ClosedLoopResult) -> dict:

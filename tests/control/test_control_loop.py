@@ -186,3 +186,19 @@ def test_calm_air_5000s(task, make):
     print(f"{ctrl.name}: max pitch error {math.degrees(pitch):.3f} deg, altitude {alt:.3f} m")
     if make is scheduled_lqr:
         assert pitch <= PITCH_BAND and alt <= ALTITUDE_BAND
+
+
+def test_the_cruise_is_a_tracking_task_of_named_channels(task):
+    """The cruise's channels, their units and bands (the errors and metrics are by these
+    names); the no-burn path is the start's airspeed along its air-path angle."""
+    from airship_casadi.cases.cruise import ERROR_NAMES
+
+    assert task.error_units == ERROR_NAMES
+    assert task.hold == ("pitch", "altitude")
+    assert task.channels["pitch"].band == PITCH_BAND
+    assert task.channels["altitude"].band == ALTITUDE_BAND
+    assert task.channels["north"].tracked is False
+    path = task.path_angle
+    assert task.climb_rate == pytest.approx(task.airspeed0 * math.sin(path), rel=1e-12)
+    north = task.channels["north"].reference
+    assert north.rate == pytest.approx(task.airspeed0 * math.cos(path), rel=1e-12)
