@@ -36,14 +36,16 @@ from ..control.conditions import Condition, standard_conditions
 from ..control.defaults import DEFAULT_HORIZON, DEFAULT_OUTPUT_STEP, DEFAULT_TS
 from ..control.log import ControllerLog
 from ..control.loop import Controller, run_closed_loop
-from ..control.metrics import run_metrics
+from ..control.metrics import metric_label, run_metrics
 from ..control.registry import CONTROLLERS, ControllerSettings, build_controller
+from ..control.task import TrackingTask
 from ..errors import InputError
 from ..outputs import atomic_file, write_text
 from ..parallel import run_scenarios
 from ..settings import CodegenLike
 from ..trajectory import Trajectory
-from .cruise import CRUISE_DURATION, HEADLINE_METRICS, PAPER_GUST, CruiseTask, cruise_task
+from .cruise import CRUISE_DURATION, HEADLINE_METRICS, PAPER_GUST
+from .tasks import TASKS
 
 __all__ = [
     "COMPARED",
@@ -79,6 +81,8 @@ class ComparisonSettings:
         Compile the plant's functions (:class:`~airship_casadi.settings.CodegenOptions`).
     output_step : float
         Spacing of the trajectories' samples (s).
+    task_name : str
+        The task (a name of :data:`~airship_casadi.cases.tasks.TASKS`; default the cruise).
     """
 
     ts: float = DEFAULT_TS
@@ -87,10 +91,11 @@ class ComparisonSettings:
     horizon: float = DEFAULT_HORIZON
     codegen: CodegenLike = False
     output_step: float = DEFAULT_OUTPUT_STEP
+    task_name: str = "cruise"
 
-    def task(self) -> CruiseTask:
-        """The cruise task of these settings."""
-        return _task(self.controls, self.duration)
+    def task(self) -> TrackingTask:
+        """The task of these settings."""
+        return _task(self.task_name, self.controls, self.duration)
 
     def controller(self) -> ControllerSettings:
         """What the controller factories are given."""
@@ -98,8 +103,8 @@ class ComparisonSettings:
 
 
 @lru_cache(maxsize=4)
-def _task(controls: tuple[str, ...], duration: float) -> CruiseTask:
-    return cruise_task(controls, duration)
+def _task(name: str, controls: tuple[str, ...], duration: float) -> TrackingTask:
+    return TASKS.get(name)(controls, duration)
 
 
 def comparison_conditions(w20s=(5.0, 10.0), gust=None) -> tuple[Condition, ...]:
@@ -309,11 +314,11 @@ class Comparison:
         lines = [
             "# Closed-loop control through the fuel burn",
             "",
-            f"Task: the cruise, {self.settings.duration:g} s, free controls "
+            f"Task: {self.settings.task().name}, {self.settings.duration:g} s, free controls "
             f"{', '.join(self.settings.controls)}; every controller sampled every "
             f"{self.settings.ts:g} s. Medians over the runs of each condition "
-            f"({self.seeds} seeds in turbulence); within_band: fraction of runs with pitch within "
-            "±0.5 deg and altitude within ±5 m of the no-burn path throughout.",
+            f"({self.seeds} seeds in turbulence); within_band: fraction of runs with "
+            f"{_bands(self.settings.task())} of their references throughout.",
             "",
             "| " + " | ".join(cols) + " |",
             "|" + "---|" * len(cols),
@@ -402,6 +407,16 @@ class Comparison:
         }
         paths.append(write_text(d / "comparison.json", json.dumps(data, indent=1, default=_json)))
         return paths
+
+
+def _bands(task: TrackingTask) -> str:
+    """``pitch within ±0.5 deg and altitude within ±5 m``: the banded channels of ``task``."""
+    parts = []
+    for name, c in task.channels.items():
+        if c.band is not None:
+            label, factor = metric_label(c.channel)
+            parts.append(f"{name} within ±{c.band * factor:.3g} {label.replace('_', '/')}")
+    return " and ".join(parts)
 
 
 def _json(value):

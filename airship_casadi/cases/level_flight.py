@@ -38,6 +38,7 @@ import numpy as np
 
 from ..control.actuators import ActuatorLimits
 from ..control.task import Channel, Reference, TrackingTask
+from ..errors import InputError
 from ..model import AirshipModel
 from ..trim import Trimmer, TrimSpec
 from ..validation import positive
@@ -46,6 +47,7 @@ from .problems import START_ALTITUDE, normal_model
 
 __all__ = [
     "level_flight_task",
+    "level_task",
     "level_start",
     "LEVEL_AIRSPEED",
     "LEVEL_PITCH_BAND",
@@ -157,3 +159,26 @@ def level_flight_task(
         duration,
         "level flight",
     )
+
+
+def level_task(controls=LEVEL_CONTROLS, duration: float = CRUISE_DURATION) -> TrackingTask:
+    """:func:`level_flight_task` at its defaults for ``duration`` seconds: the builder of the
+    task registry (:data:`airship_casadi.cases.tasks.TASKS`), whose ``controls`` must be
+    :data:`LEVEL_CONTROLS`.
+
+    Parameters
+    ----------
+    controls : sequence of str
+        The free controls: T_main and delta_e.
+    duration : float
+        Length of the flight (s).
+
+    Returns
+    -------
+    TrackingTask
+    """
+    if tuple(controls) != LEVEL_CONTROLS:
+        raise InputError(
+            f"level flight frees {list(LEVEL_CONTROLS)}, got {list(controls)} (no --gamma)"
+        )
+    return level_flight_task(duration=duration)

@@ -1,8 +1,8 @@
-"""``airship-casadi control CONTROLLER|compare``: fly the paper's cruise in closed loop through the
-fuel burn and write trajectories, controller logs, metrics, tables and figures to ``--out DIR``
-(written as a whole, with a manifest). The controllers are those of
-:data:`airship_casadi.control.registry.CONTROLLERS` (the built-ins and the plug-ins'), one
-subcommand each. Angles on the command line in degrees."""
+"""``airship-casadi control CONTROLLER|compare``: fly a tracking task (the paper's cruise, level
+flight: ``--task``) in closed loop through the fuel burn and write trajectories, controller logs,
+metrics, tables and figures to ``--out DIR`` (written as a whole, with a manifest). The
+controllers are those of :data:`airship_casadi.control.registry.CONTROLLERS` (the built-ins and
+the plug-ins'), one subcommand each. Angles on the command line in degrees."""
 
 from __future__ import annotations
 
@@ -43,11 +43,13 @@ Examples:
   airship-casadi control fixed-lqr --gust --out runs/fixed_gust    (the paper's gust)
   airship-casadi control nmpc --turbulence 10 --seeds 20 --out runs/nmpc_w20_10
   airship-casadi control scheduled-lqr --wind-field "boundary_layer(speed=3)" --out runs/bl
+  airship-casadi control nmpc --task level-flight --out runs/level
   airship-casadi control compare --seeds 20 --out runs/compare
 """
 
 
 def _common(p) -> None:
+    from ..cases.tasks import TASKS
     from ..control.defaults import DEFAULT_HORIZON, DEFAULT_TS
 
     p.add_argument(
@@ -67,9 +69,17 @@ def _common(p) -> None:
         help="length of the flight (s), default the cruise's (about half the tank)",
     )
     p.add_argument(
+        "--task",
+        choices=TASKS.names(),
+        default="cruise",
+        help="the tracking task: "
+        + "; ".join(f"{n} — {TASKS.help(n)}" for n in TASKS.names())
+        + " (default cruise)",
+    )
+    p.add_argument(
         "--gamma",
         action="store_true",
-        help="free the thrust tilt gamma as well as T_main and delta_e",
+        help="free the thrust tilt gamma as well as T_main and delta_e (the cruise)",
     )
     p.add_argument(
         "--horizon",
@@ -93,9 +103,10 @@ def register(sub) -> None:
         sub.add_parser(
             "control",
             help=SUBCOMMANDS["control"],
-            description="Hold the paper's cruise (pitch, airspeed, altitude of the no-burn path) "
-            "for --duration seconds while fuel burns, with a sampled controller, actuator bounds "
-            "and rate limits, in calm air, the paper's gust or Dryden turbulence.",
+            description="Fly a tracking task — the paper's cruise (pitch, airspeed, altitude of "
+            "the no-burn path) unless --task says otherwise — for --duration seconds while fuel "
+            "burns, with a sampled controller, actuator bounds and rate limits, in calm air, a "
+            "gust, Dryden turbulence or a wind field.",
             epilog=_EPILOG,
             formatter_class=argparse.RawDescriptionHelpFormatter,
         )
@@ -110,7 +121,7 @@ def register(sub) -> None:
             which.add_parser(
                 name,
                 help=CONTROLLERS.help(name),
-                description=f"Fly the cruise with {name}: {CONTROLLERS.help(name)}. Calm air "
+                description=f"Fly the task with {name}: {CONTROLLERS.help(name)}. Calm air "
                 "unless --gust, --turbulence or --wind-field.",
             )
         )
@@ -304,6 +315,7 @@ def _settings(args):
         controls=controls,
         horizon=args.horizon,
         codegen=codegen_switch(args),
+        task_name=args.task,
     )
 
 
@@ -391,7 +403,6 @@ def _single(args, settings, out, cond) -> int:
 
 def _single_figures(out, comp, first, drift, task, cond, key, schedule, seeds) -> None:
     """The figures of a single controller's run (``control … --out DIR`` without --no-plots)."""
-    from ..cases.cruise import ALTITUDE_BAND, PITCH_BAND
     from ..plotting.control import (
         closed_loop_comparison,
         gain_schedule_figure,
@@ -414,8 +425,8 @@ def _single_figures(out, comp, first, drift, task, cond, key, schedule, seeds) -
         task.controls,
         out / "closed_loop.png",
         f"{label}: {cond.label}" + (" (PARTIAL)" if traj.partial else ""),
-        PITCH_BAND,
-        ALTITUDE_BAND,
+        task.channels["pitch"].band,
+        task.channels["altitude"].band,
     )
     if schedule is not None:
         gain_schedule_figure(schedule, out / "schedule.png", f"{label}: gains over fuel fraction")
@@ -455,7 +466,6 @@ def _compare(args, settings, out, keys, conditions) -> int:
 
 def _compare_figures(out, comp, task, keys, conditions, seeds: int) -> None:
     """The figures of ``control compare`` (without --no-plots)."""
-    from ..cases.cruise import ALTITUDE_BAND, PITCH_BAND
     from ..plotting.control import closed_loop_comparison, monte_carlo_distributions
 
     for cond in conditions[:2]:
@@ -465,9 +475,9 @@ def _compare_figures(out, comp, task, keys, conditions, seeds: int) -> None:
             {label: task.errors(tr) for label, tr in runs.items()},
             task.controls,
             out / ("comparison.png" if cond.kind == "calm" else f"{cond.key}.png"),
-            f"the cruise through the fuel burn: {cond.label}",
-            PITCH_BAND,
-            ALTITUDE_BAND,
+            f"{task.name} through the fuel burn: {cond.label}",
+            task.channels["pitch"].band,
+            task.channels["altitude"].band,
         )
     mc = [
         r
