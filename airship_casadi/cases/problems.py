@@ -45,6 +45,7 @@ from ..ocp.problem import OptimalControlProblem
 from ..ocp.transcription import Transcription
 from ..params import AirshipParams
 from ..validation import positive
+from ..wind.fields import WindField, as_field
 from ..wind.profiles import OneMinusCosineGust, WindProfile
 from .scenarios import GUST_AMPLITUDE, GUST_LENGTH
 
@@ -170,24 +171,31 @@ def _finish(prob: OptimalControlProblem, bounds, effort_weight: float) -> Optima
     return prob
 
 
-def reference_path(model: AirshipModel, x0: np.ndarray):
+def reference_path(model: AirshipModel, x0: np.ndarray, wind=None):
     """The straight flight ``model`` would keep from state ``x0`` if its CM did not move, as
     functions of time: ``(north(t), altitude(t))`` in m, at the start's airspeed along its air-path
-    angle."""
+    angle, carried by the wind ``wind`` (a field or profile; default calm) as it blows at the
+    start (0 s)."""
     out = model.derived(x0, np.zeros(model.nu))
     s = model.layout.state.split(x0)
     V, path = float(out["airspeed"]), float(s["theta"] - out["alpha"])
     x_start, h_start = s["x"], -s["z"]
+    W = (
+        np.zeros(3)
+        if wind is None
+        else as_field(wind)(x0[model.layout.state.slice("position")], 0.0)[0]
+    )
+    north_speed, climb_speed = V * math.cos(path) + W[0], V * math.sin(path) - W[2]
     return (
-        lambda t: x_start + V * math.cos(path) * np.asarray(t),
-        lambda t: h_start + V * math.sin(path) * np.asarray(t),
+        lambda t: x_start + north_speed * np.asarray(t),
+        lambda t: h_start + climb_speed * np.asarray(t),
     )
 
 
 def reference_guess(prob: OptimalControlProblem) -> dict:
     """An initial guess for problem ``prob`` on the reference path: the start's attitude and
     velocities, fuel burnt at ``u0`` (a dict for :meth:`OptimalControlProblem.solve`)."""
-    north, alt = reference_path(prob.model, prob.x0)
+    north, alt = reference_path(prob.model, prob.x0, prob.wind)
     t = prob.node_times
     st = prob.model.layout.state
     x = np.tile(prob.x0, (t.size, 1))
@@ -209,6 +217,7 @@ def cruise(
     altitude_tolerance: float = 5.0,
     effort_weight: float = 1e-3,
     transcription: Transcription | None = None,
+    wind=None,
 ) -> OptimalControlProblem:
     """CM-drift compensation: keep the start's pitch, air-path angle and airspeed while fuel burns.
 
@@ -219,7 +228,8 @@ def cruise(
     path, over ``horizon`` (s).
 
     ``model``, ``start``, ``n_intervals``, ``controls``, ``bounds``, ``effort_weight``,
-    ``transcription``: the parameters common to the named problems (module docstring).
+    ``transcription``: the parameters common to the named problems (module docstring);
+    ``wind``: a previewed wind, any profile or field (default calm).
     """
     model, x0, u0, b = _setup(model, start, controls, bounds)
     prob = OptimalControlProblem(
@@ -229,6 +239,7 @@ def cruise(
         horizon,
         n_intervals,
         controls,
+        wind=wind,
         name="cruise",
         transcription=transcription or cruise_transcription(horizon / n_intervals),
     )
@@ -242,7 +253,7 @@ def _hold_the_path(prob: OptimalControlProblem, pitch_tolerance: float, altitude
     ``pitch_tolerance`` (rad) of the start, altitude within ``altitude_tolerance`` (m) of the
     reference path."""
     model, x0, u0 = prob.model, prob.x0, prob.u0
-    north, alt = reference_path(model, x0)
+    north, alt = reference_path(model, x0, prob.wind)
     V0 = float(model.derived(x0, u0)["airspeed"])
     theta0 = float(x0[model.index("theta")])
     prob.track("theta", theta0, scale=0.5 * DEG).track("altitude", alt, scale=5.0)
@@ -321,7 +332,7 @@ def fig7_gust(start: float = 50.0) -> OneMinusCosineGust:
 def gust(
     model: AirshipModel | None = None,
     start=None,
-    wind: WindProfile | None = None,
+    wind: WindProfile | WindField | None = None,
     horizon: float = 120.0,
     n_intervals: int = 60,
     controls: Sequence[str] = ("T_main", "delta_e"),
@@ -332,7 +343,7 @@ def gust(
     """Reject a previewed gust (default :func:`fig7_gust`) with minimum deviation from the steady
     flight: tracking of pitch (0.5 deg), airspeed (1 m/s), w (0.1 m/s) and altitude along the
     reference path (1 m), plus control effort, over ``horizon`` (s); ``wind`` is any
-    :class:`~airship_casadi.wind.WindProfile`.
+    :class:`~airship_casadi.wind.WindProfile` or :class:`~airship_casadi.wind.WindField`.
 
     ``model``, ``start``, ``n_intervals``, ``controls``, ``bounds``, ``effort_weight``,
     ``transcription``: the parameters common to the named problems (module docstring).
@@ -349,7 +360,7 @@ def gust(
         name="gust",
         transcription=transcription or DEFAULT_TRANSCRIPTIONS["gust"],
     )
-    _, alt = reference_path(model, x0)
+    _, alt = reference_path(model, x0, prob.wind)
     V0 = float(model.derived(x0, u0)["airspeed"])
     s = model.layout.state.split(x0)
     prob.track("theta", s["theta"], scale=0.5 * DEG).track("airspeed", V0, scale=1.0)
@@ -441,7 +452,7 @@ PROBLEMS = {"cruise": cruise, "climb": climb, "gust": gust, "mass-trim": mass_tr
 def _deviations(prob: OptimalControlProblem, traj) -> dict[str, tuple[float, str]]:
     """Largest pitch and altitude deviations of ``traj`` from the start's pitch and the reference
     path (rad, m)."""
-    _, alt = reference_path(prob.model, prob.x0)
+    _, alt = reference_path(prob.model, prob.x0, prob.wind)
     theta0 = float(prob.x0[prob.model.index("theta")])
     return {
         "max_pitch_deviation": (float(np.abs(traj["theta"] - theta0).max()), "rad"),

@@ -13,6 +13,7 @@ from . import SUBCOMMANDS
 from .options import (
     add_codegen_argument,
     add_plots_argument,
+    add_wind_field_argument,
     codegen_switch,
     integer_at_least,
     names,
@@ -112,7 +113,6 @@ def register(sub) -> None:
         )
     )
     from ..control.registry import CONTROLLERS
-    from .simulate import _wind_field
 
     which = p.add_subparsers(dest="controller", metavar="CONTROLLER")
     which.required = True
@@ -148,14 +148,7 @@ def register(sub) -> None:
             help="a 1-cosine gust along north: alone the paper's (-10 m/s, 20 s at 500 s), or "
             "amplitude (m/s), start (s), length (s) as --gust=-10,500,20",
         )
-        q.add_argument(
-            "--wind-field",
-            type=_wind_field,
-            default=None,
-            metavar="SPEC",
-            help="fly in a wind field W(p, t), met at the airship's position: a TOML file or the "
-            "inline form TYPE(key=value, ...) + ... as in 'simulate --wind-field' (docs/wind.md)",
-        )
+        add_wind_field_argument(q, "the plant meets it at the airship's position")
         q.set_defaults(run=run)
     c = one_line_errors(
         which.add_parser(

@@ -42,7 +42,12 @@ ALLOWED: dict[str, tuple[str, tuple[str, ...]]] = {
     "builtins:AttributeError": (
         "a module __getattr__ (PEP 562) must raise AttributeError: hasattr() and getattr(m, n, "
         "default) rely on it",
-        ("airship_casadi:__getattr__", "airship_casadi.control:__getattr__"),
+        (
+            "airship_casadi:__getattr__",
+            "airship_casadi.control:__getattr__",
+            "airship_casadi.ocp:__getattr__",
+            "airship_casadi.studies:__getattr__",
+        ),
     ),
     "builtins:KeyError": (
         "the mapping protocol of Trajectory[name]: `in`, .get-style code and dict(...) expect "
@@ -74,7 +79,6 @@ ALLOWED: dict[str, tuple[str, tuple[str, ...]]] = {
             "airship_casadi.batch:BatchEvaluator.__init__",
             "airship_casadi.codegen:*",
             "airship_casadi.cases.controller_comparison:_json",
-            "airship_casadi.field_trim:FieldLinearizer.__init__",
             "airship_casadi.linearize:Linearizer.__init__",
             "airship_casadi.model:AirshipModel.__init__",
             "airship_casadi.parallel:run_scenarios",
