@@ -21,6 +21,7 @@ from airship_casadi.cases.level_flight import (
 )
 from airship_casadi.control import (
     NMPC,
+    RTI,
     HeldControls,
     NMPCWeights,
     replay_commands,
@@ -110,3 +111,8 @@ def test_the_cli_flies_level_flight(tmp_path):
         cwd=root, capture_output=True, text=True, timeout=120,
     )  # fmt: skip
     assert bad.returncode == 2 and "level flight frees ['T_main', 'delta_e']" in bad.stderr
+
+
+def test_the_rti_nmpc_flies_level_flight_too():
+    short = level_flight_task(duration=300.0)
+    _check(short, run_closed_loop(short, RTI(short, horizon=100.0)))
