@@ -76,3 +76,23 @@ def test_a_task_is_any_airship_and_any_reference():
     ops = operating_points(task, [1.0, 0.8])
     for trim in ops.trims:
         assert trim.derived["airspeed"] == pytest.approx(15.0, abs=1e-6)
+
+
+def test_any_function_of_time_is_a_reference_for_the_nmpc_not_the_lqr(cruise):
+    from airship_casadi.control.nmpc import nmpc_problem
+
+    def wave(t):
+        return 20.0 + np.sin(np.asarray(t) / 50.0)
+
+    channels = {**cruise.channels, "altitude": Channel("altitude", wave, band=5.0)}
+    task = dataclasses.replace(cruise, channels=channels)
+    errors = task.errors(
+        Trajectory(
+            np.array([0.0]), {n: np.zeros(1) for n in ("theta", "altitude", "airspeed", "x")}
+        )
+    )
+    assert errors["altitude"].tolist() == [-20.0]
+    prob = nmpc_problem(task, horizon=100.0)
+    assert [t.name for t in prob.tracking_terms] == ["theta", "altitude", "airspeed"]
+    with pytest.raises(InputError, match="need a constant reference of altitude"):
+        scheduled_lqr(task)
