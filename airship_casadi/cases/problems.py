@@ -35,6 +35,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..control.defaults import EFFORT_SCALES
 from ..errors import AirshipError, InputError
 from ..model import AirshipModel
 from ..ocp.bounds import planning_bounds
@@ -81,14 +82,6 @@ NORMAL_THRUST = 20.0  # N, the paper's Normal case
 #: ±30 deg.
 THRUST_HEADROOM = 1.25
 TILT_LIMIT = 30 * DEG
-#: Scales of the control-effort terms (SI): 1 N of thrust weighs like 0.1 rad of a surface.
-EFFORT_SCALES: dict[str, float] = {
-    "T_main": 1.0,
-    "T_tail": 1.0,
-    "gamma": 0.1,
-    "delta_e": 0.1,
-    "delta_r": 0.1,
-}
 
 
 #: The transcription each named problem uses unless told otherwise: the fastest at quality

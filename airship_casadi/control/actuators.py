@@ -6,10 +6,11 @@ rate limit (the change from the previously applied value is at most ``rate * ts`
 ``ts`` seconds), then the bounds. What was limited is reported per control, so the controller log
 shows every step at a bound or at a rate limit.
 
-Defaults (SI, rad): the bounds of the optimal-control problems (:data:`DEFAULT_BOUNDS`, from
-:mod:`airship_casadi.cases.problems`: T_main in [0, 25] N, delta_e and gamma within ±30 deg) and the
-rates :data:`DEFAULT_RATES` (T_main 0.5 N/s, delta_e and gamma 1 deg/s): a slow autopilot loop,
-5 N and 10 deg per 10 s sample.
+Bounds (SI, rad): given for every free control, or the airship's own ranges
+(:meth:`ActuatorLimits.of`: :meth:`~airship_casadi.params.AirshipParams.channel_bounds`, its
+:class:`~airship_casadi.params.ControlLimits`). Rates: :data:`~.defaults.DEFAULT_RATES`
+(T_main 0.5 N/s, delta_e and gamma 1 deg/s) unless given: a slow autopilot loop, 5 N and 10 deg
+per 10 s sample.
 """
 
 from __future__ import annotations
@@ -20,35 +21,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..cases.problems import THRUST_HEADROOM, TILT_LIMIT
 from ..errors import InputError
 from ..layout import CONTROL_LAYOUT
-from ..ocp.bounds import planning_bounds
-from ..params import AirshipParams
 from ..validation import positive
+from .defaults import DEFAULT_RATES
 
-__all__ = ["ActuatorLimits", "LimitedCommand", "DEFAULT_BOUNDS", "DEFAULT_RATES"]
-
-_DEG = math.pi / 180.0
-
-#: Default bounds (N, rad) by control name: the optimal-control problems' (the AS500's limits with
-#: the planning headroom of :mod:`airship_casadi.cases.problems`).
-DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
-    n: b
-    for n, b in planning_bounds(
-        AirshipParams.as500(), thrust_headroom=THRUST_HEADROOM, tilt_limit=TILT_LIMIT
-    ).items()
-    if n in CONTROL_LAYOUT
-}
-
-#: Default rate limits ``|du/dt|`` (N/s, rad/s) by control name.
-DEFAULT_RATES: dict[str, float] = {
-    "T_main": 0.5,
-    "T_tail": 0.5,
-    "gamma": 1.0 * _DEG,
-    "delta_e": 1.0 * _DEG,
-    "delta_r": 1.0 * _DEG,
-}
+__all__ = ["ActuatorLimits", "LimitedCommand", "DEFAULT_RATES"]
 
 
 @dataclass(frozen=True)
@@ -84,14 +62,14 @@ class ActuatorLimits:
     controls : sequence of str
         The free controls, in the order of the command vectors.
     bounds : mapping name -> (lo, hi)
-        Bounds overriding :data:`DEFAULT_BOUNDS` (N, rad).
+        Bounds of every free control (N, rad); :meth:`of` takes the airship's where not given.
     rates : mapping name -> float
         Rate limits overriding :data:`DEFAULT_RATES` (N/s, rad/s, > 0); ``math.inf`` for none.
 
     Examples
     --------
     >>> import numpy as np
-    >>> lim = ActuatorLimits(("T_main", "delta_e"))
+    >>> lim = ActuatorLimits(("T_main", "delta_e"), {"T_main": (0.0, 25.0), "delta_e": (-0.5, 0.5)})
     >>> out = lim.apply(np.array([30.0, 0.01]), np.array([20.0, 0.0]), ts=10.0)
     >>> out.applied.tolist(), out.rate_limited.tolist(), out.at_bound.tolist()
     ([25.0, 0.01], [True, False], [True, False])
@@ -114,9 +92,15 @@ class ActuatorLimits:
                 raise InputError(
                     f"{what}: {unknown} are not free controls; free controls are {list(controls)}"
                 )
+        missing = [c for c in controls if c not in self.bounds]
+        if missing:
+            raise InputError(
+                f"bounds: none given for {missing}; give them, or take the airship's with "
+                "ActuatorLimits.of(params, controls)"
+            )
         bounds = {}
         for c in controls:
-            lo, hi = (float(v) for v in self.bounds.get(c, DEFAULT_BOUNDS[c]))
+            lo, hi = (float(v) for v in self.bounds[c])
             if not lo <= hi:
                 raise InputError(f"bounds of {c} must satisfy lo <= hi, got ({lo}, {hi})")
             bounds[c] = (lo, hi)
@@ -126,6 +110,45 @@ class ActuatorLimits:
             r = self.rates.get(c, DEFAULT_RATES[c])
             rates[c] = math.inf if r == math.inf else positive(f"rate limit of {c}", r)
         object.__setattr__(self, "rates", rates)
+
+    @classmethod
+    def of(
+        cls,
+        params,
+        controls: Sequence[str],
+        bounds: Mapping[str, tuple[float, float]] | None = None,
+        rates: Mapping[str, float] | None = None,
+    ) -> ActuatorLimits:
+        """The limits of the free ``controls`` of the airship ``params`` (an
+        :class:`~airship_casadi.params.AirshipParams`): its ranges
+        (:meth:`~airship_casadi.params.AirshipParams.channel_bounds`) where ``bounds`` gives none,
+        the ``rates`` over :data:`~.defaults.DEFAULT_RATES`.
+
+        Parameters
+        ----------
+        params : AirshipParams
+            The airship.
+        controls : sequence of str
+            The free controls.
+        bounds : mapping name -> (lo, hi), optional
+            Bounds overriding the airship's (N, rad).
+        rates : mapping name -> float, optional
+            Rate limits (N/s, rad/s).
+
+        Returns
+        -------
+        ActuatorLimits
+
+        Examples
+        --------
+        >>> from airship_casadi.params import AirshipParams
+        >>> ActuatorLimits.of(AirshipParams.as500(), ("T_main",)).bounds
+        {'T_main': (0.0, 20.0)}
+        """
+        ranges = params.channel_bounds()
+        given = dict(bounds or {})
+        merged = {c: given.pop(c) if c in given else ranges[c] for c in controls}
+        return cls(controls, {**merged, **given}, rates or {})
 
     @property
     def lower(self) -> np.ndarray:
