@@ -61,9 +61,7 @@ def test_layout_families():
     assert as500.state.group("air") == () and as500.control.group("flows") == ()
     model = AirshipModel(p)
     assert model.params.channel_bounds()["pump_1"] == (-1e-3, 1e-3)
-    assert set(model.params.channel_bounds()) == set(
-        lay.state.group("mass") + lay.control.names
-    )
+    assert set(model.params.channel_bounds()) == set(lay.state.group("mass") + lay.control.names)
 
 
 @pytest.mark.parametrize(
