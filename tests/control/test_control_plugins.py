@@ -1,4 +1,4 @@
-"""A controller added from one file outside the package (tests/plugins/toy_controller.py) flies
+"""A controller added from one file outside the package (tests/plugins/toy_plugin.py) flies
 through ``airship-casadi control`` and through the closed-loop study job, without touching the
 package."""
 
@@ -23,7 +23,7 @@ from airship_casadi.errors import InputError
 from airship_casadi.params import AirshipParams
 
 ROOT = Path(__file__).resolve().parents[2]
-PLUGIN = ROOT / "tests" / "plugins" / "toy_controller.py"
+PLUGIN = ROOT / "tests" / "plugins" / "toy_plugin.py"
 DURATION = 100.0
 
 

@@ -1,5 +1,6 @@
-"""A plug-in from outside the package: one file that adds a transcription, a wind-field type and
-a study job (``tests/package/test_plugins.py`` runs each through the command line and the API).
+"""A plug-in from outside the package: one file that adds a transcription, a wind-field type, a
+study job and a controller (``tests/package/test_plugins.py`` and
+``tests/control/test_control_plugins.py`` run each through the command line and the API).
 
 Loaded with ``airship-casadi --plugin tests/plugins/toy_plugin.py ...``, through the variable
 ``AIRSHIP_CASADI_PLUGINS`` or with :func:`airship_casadi.registry.load_plugin`.
@@ -14,6 +15,9 @@ from typing import Any, ClassVar
 import casadi as ca
 import numpy as np
 
+from airship_casadi.control.log import Command
+from airship_casadi.control.loop import Controller
+from airship_casadi.control.registry import CONTROLLERS
 from airship_casadi.errors import InputError, ParameterError
 from airship_casadi.ocp.multiple_shooting import MultipleShooting
 from airship_casadi.ocp.transcription import TRANSCRIPTIONS
@@ -95,3 +99,37 @@ class CentreOfMass(Job):
 
 
 register_job(CentreOfMass())
+
+
+# ----------------------------------------------------------------------------- a controller
+# The toy law is a proportional one on the task's first held channel, acting on the first free
+# control: u = u0 - GAIN * error (the others held at the start's). It knows nothing of the
+# cruise: it reads the task.
+#: Thrust per metre of the held channel's error (N/m for an altitude).
+GAIN = 0.05
+
+
+class ToyController(Controller):
+    """``u = u0 - GAIN * error`` of the task's first held channel on its first free control."""
+
+    name = "toy"
+
+    def start(self, task, ts):
+        """Remember ``task`` (``ts`` is not needed)."""
+        self.task = task
+        self.channel = task.hold[0]
+        self.acting = task.model.layout.control.index(task.controls[0])
+
+    def __call__(self, t, x, applied):
+        """The law at time ``t`` (s) and state ``x``; ``applied`` is not needed."""
+        full = self.task.u0.copy()
+        full[self.acting] -= GAIN * self.task.error_at(self.channel, t, x)
+        return Command(self.task.free_part(full))
+
+
+def toy(task, settings):
+    """The factory of the registry: a :class:`ToyController` (``task`` and ``settings`` unused)."""
+    return ToyController()
+
+
+CONTROLLERS.register("toy", toy, help="a toy proportional law from a plug-in file")
