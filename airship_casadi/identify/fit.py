@@ -4,7 +4,7 @@ The result holds the estimates with their standard deviations, covariance and co
 (:mod:`airship_casadi.identify.uncertainty`), the identifiability report, the fitted initial
 states, the residuals per log and channel, and the fitted
 :class:`~airship_casadi.params.AirshipParams`.
-A fit Ipopt does not finish raises :class:`~airship_casadi.errors.SolverError` with its status;
+A fit the solver does not finish raises :class:`~airship_casadi.errors.SolverError` with its status;
 with ``allow_partial=True`` the result is returned instead, ``converged = False``, and its
 parameters are labelled as not converged wherever they are written.
 """
@@ -18,6 +18,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..params import AirshipParams
+from ..settings import CodegenLike
 from .log import FlightLog
 from .parameters import with_values
 from .problem import OutputErrorProblem, _solver_error
@@ -57,15 +58,15 @@ class IdentificationResult:
     sigma2 : float
         Residual variance used for the covariance (1: the logged noise taken as known).
     status : str
-        Ipopt's return status.
+        The solver's status (:data:`~airship_casadi.identify.gauss_newton.STATUSES`).
     converged : bool
-        Whether Ipopt succeeded.
+        Whether the solver converged.
     cost : float
         ``½ Σ r²`` at the end (weighted residuals).
     n_residuals : int
         Number of residuals.
     iterations : int
-        Ipopt iterations.
+        Gauss–Newton iterations.
     seconds : float
         Solve time (s, problem build excluded).
     params : AirshipParams
@@ -159,12 +160,13 @@ def identify(
     interval: float = 5.0,
     substeps: int = 1,
     rel_tol: float = 0.1,
-    ipopt: Mapping | None = None,
+    options: Mapping | None = None,
     allow_partial: bool = False,
     model_options: Mapping | None = None,
+    codegen: CodegenLike = False,
 ) -> IdentificationResult:
     """Fit the parameters ``free`` of ``params`` to the flight ``logs`` (output error, multiple
-    shooting, Ipopt with the Gauss–Newton Hessian; ``docs/identification.md``).
+    shooting, constrained Gauss–Newton; ``docs/identification.md``).
 
     Parameters
     ----------
@@ -189,12 +191,15 @@ def identify(
         RK4 steps per sample.
     rel_tol : float
         Relative standard deviation above which the report calls a direction undetermined.
-    ipopt : mapping, optional
-        Ipopt options.
+    options : mapping, optional
+        Solver options (:func:`~airship_casadi.identify.gauss_newton.gauss_newton`:
+        ``max_iter``, ``tol``, ``constraint_tol``).
     allow_partial : bool
         Return an unconverged fit (``converged = False``) instead of raising.
     model_options : mapping, optional
         :class:`~airship_casadi.model.AirshipModel` switches.
+    codegen : CodegenOptions, bool or "auto"
+        Compile the residual and sensitivity functions to C (:mod:`airship_casadi.codegen`).
 
     Returns
     -------
@@ -206,7 +211,7 @@ def identify(
         Bad logs, names or options
         (:class:`~airship_casadi.identify.problem.OutputErrorProblem`).
     SolverError
-        Ipopt did not converge (its status in ``status``), unless ``allow_partial``.
+        The solver did not converge (its status in ``status``), unless ``allow_partial``.
 
     Examples
     --------
@@ -226,9 +231,9 @@ def identify(
     if noise not in NOISE_MODES:
         raise InputError(f"noise must be one of {list(NOISE_MODES)}, got {noise!r}")
     problem = OutputErrorProblem(
-        params, logs, free, bounds, fixed_initial, interval, substeps, model_options
+        params, logs, free, bounds, fixed_initial, interval, substeps, model_options, codegen
     )
-    sol = problem.solve(options=ipopt)
+    sol = problem.solve(options=options)
     if not sol["success"] and not allow_partial:
         raise _solver_error(sol)
     return _result(problem, sol, noise, rel_tol)
@@ -236,8 +241,8 @@ def identify(
 
 def _result(problem: OutputErrorProblem, sol: dict, noise: str, rel_tol: float):
     w = sol["w"]
-    Fth, n_ind = fisher_information(problem, w)
-    n_res = problem.r.numel()
+    Fth, n_ind = fisher_information(problem, w, sol["linearization"])
+    n_res = problem.n_residuals
     sigma2 = 1.0 if noise == "known" else 2.0 * sol["cost"] / max(n_res - n_ind, 1)
     cov = covariance(Fth, sigma2, problem.scale)
     std = np.sqrt(np.diag(cov))

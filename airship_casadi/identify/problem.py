@@ -24,17 +24,19 @@ magnitude of their start values (a bias by its channel's noise).
 
 from __future__ import annotations
 
-import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+import scipy.sparse as sps
 
+from ..codegen import compiled
 from ..errors import InputError, SolverError
 from ..model import AirshipModel
 from ..params import AirshipParams
-from ..settings import rk4_step
+from ..settings import CodegenLike, CodegenOptions, rk4_step
+from .gauss_newton import Linearization, gauss_newton
 from .log import OUTPUT_CHANNELS, FlightLog
 from .parameters import FreeParameter, free_parameters
 
@@ -44,9 +46,6 @@ __all__ = ["OutputErrorProblem", "Flight", "LONGITUDINAL_CHANNELS", "LATERAL_CHA
 LONGITUDINAL_CHANNELS = ("x", "z", "theta", "u", "w", "q", "alpha", "airspeed", "altitude")
 #: Channels that see the lateral coefficients (CY, CL, CN).
 LATERAL_CHANNELS = ("y", "phi", "psi", "v", "p", "r", "beta")
-#: Added to the Gauss–Newton Hessian's diagonal: a direction no residual sees (an initial state
-#: no channel measures) keeps a positive curvature and stays where it starts.
-_LM_FLOOR = 1e-8
 
 
 @dataclass(frozen=True)
@@ -70,6 +69,8 @@ class Flight:
     res : slice
         Where its residuals sit in the residual vector (``len(channels) × samples``, sample by
         sample).
+    con : slice
+        Where its continuity defects sit in the defect vector (``nx × intervals``).
     """
 
     log: FlightLog
@@ -79,6 +80,20 @@ class Flight:
     fixed: tuple[str, ...]
     var: slice
     res: slice
+    con: slice
+
+
+@dataclass(frozen=True)
+class _Group:
+    """Shooting intervals of one length in one flight (or a flight's first sample, ``length``
+    1 without defects): where their variables, residuals, defects and sensitivity blocks sit."""
+
+    length: int
+    nodes: np.ndarray  # (count, nx) indices of each interval's node state in w
+    rows: np.ndarray  # (count, length * ny) indices of its residuals in r
+    defects: np.ndarray | None  # (count, nx) indices of its defects in g
+    R: slice  # its residual Jacobians in the output R
+    E: slice | None  # its end-state Jacobians in the output E
 
 
 def _needs(name: str) -> tuple[str, ...] | None:
@@ -117,6 +132,9 @@ class OutputErrorProblem:
         RK4 steps per sample period (>= 1).
     model_options : mapping, optional
         Further :class:`~airship_casadi.model.AirshipModel` switches (``time_varying_mass`` …).
+    codegen : CodegenOptions, bool or "auto"
+        Compile the shooting intervals (with and without their sensitivities) to C
+        (:mod:`airship_casadi.codegen`; off by default).
 
     Raises
     ------
@@ -135,6 +153,7 @@ class OutputErrorProblem:
         interval: float = 5.0,
         substeps: int = 1,
         model_options: Mapping | None = None,
+        codegen: CodegenLike = False,
     ):
         logs = list(logs)
         if not logs or not all(isinstance(lg, FlightLog) for lg in logs):
@@ -188,6 +207,7 @@ class OutputErrorProblem:
         self._fixed_initial = None if fixed_initial is None else tuple(fixed_initial)
         self.substeps = int(substeps)
         self.interval = float(interval)
+        self.codegen = CodegenOptions.of(codegen)
         self._build(logs)
 
     # ------------------------------------------------------------------ construction
@@ -220,24 +240,101 @@ class OutputErrorProblem:
         y = [x[m.index(c)] if c in m.state_names else outs[c] for c in channels]
         return ca.Function("measure", [x, u, p], [ca.vertcat(*y)])
 
-    def _step(self, h: float, channels: Sequence[str], sigma: np.ndarray, bias: np.ndarray):
-        """``step(x, u, θ̃, y_next) -> (x_next, r_next)``: RK4 over one sample, the weighted
-        residual of the next sample."""
+    def _steps(self, h: float, channels: Sequence[str], sigma: np.ndarray):
+        """The one-sample steps of a log's channels, built once per (period, channels, noise):
+
+        * ``step(x, u, θ̃, y_next) -> (x_next, r_next)``: RK4 over one sample, the weighted
+          residual of the next sample;
+        * ``sens_step(x, S, u, θ̃, y_next) -> (x_next, S_next, r_next, R_next)``: the same with
+          the sensitivities ``S = ∂x/∂(s_dyn, θ̃)`` carried along (RK4 on the variational
+          equation ``Ṡ = f_x S + [0 f_θ]``, which is the exact derivative of the RK4 map) and
+          ``R = ∂r/∂(s, θ̃)`` over every node state and parameter;
+        * ``resid(x, u, θ̃, y) -> (r, R)``: the residual of a sample at a node and its Jacobian.
+        """
+        key = (float(h), tuple(channels), tuple(map(float, sigma)))
+        cache = self.__dict__.setdefault("_step_cache", {})
+        if key in cache:
+            return cache[key]
         m = self.model
         x, u = ca.SX.sym("x", m.nx), ca.SX.sym("u", m.nu)
         th = ca.SX.sym("th", self.n_free)
         y = ca.SX.sym("y", len(channels))
-        p_all = th * ca.DM(self.scale)
+        S = ca.SX.sym("S", m.nx, self._P.shape[0])
         pm = self._model_params(th)
         extra = [pm] if self.model_free else []
-        w0 = ca.DM.zeros(m.nw)
-        dt = h / self.substeps
-        xk = x
+        xdot = m.f(x, u, ca.DM.zeros(m.nw), *extra)
+        rhs = ca.Function("rhs", [x, u, th], [xdot, ca.jacobian(xdot, x), ca.jacobian(xdot, th)])
+        zero = ca.DM.zeros(m.nx, len(self._dynamic))
+
+        def variational(z, _s):
+            fx, A, B = rhs(z[:, 0], u, th)
+            return ca.horzcat(fx, ca.mtimes(A, z[:, 1:]) + ca.horzcat(zero, B))
+
+        z = ca.horzcat(x, S)
         for _ in range(self.substeps):
-            xk = rk4_step(lambda xx, _s: m.f(xx, u, w0, *extra), xk, dt)
-        meas = self._measure(channels)
-        r = (meas(xk, u, pm) + ca.DM(bias) @ p_all - y) / ca.DM(sigma)
-        return ca.Function("step", [x, u, th, y], [xk, r], ["x", "u", "th", "y"], ["x_next", "r"])
+            z = rk4_step(variational, z, h / self.substeps)
+        xs = ca.SX.sym("xs", m.nx)
+        p_all = th * ca.DM(self.scale)
+        B = ca.DM(self._bias_matrix(list(channels)))
+        r = (self._measure(channels)(xs, u, pm) + ca.mtimes(B, p_all) - y) / ca.DM(np.array(sigma))
+        resid = ca.Function(
+            "resid", [xs, u, th, y], [r, ca.horzcat(ca.jacobian(r, xs), ca.jacobian(r, th))]
+        )
+        x1, S1 = z[:, 0], z[:, 1:]
+        r1, R1 = resid(x1, u, th, y)
+        S1_full = ca.mtimes(S1, ca.DM(self._P)) + ca.DM(self._Q)
+        R1 = ca.mtimes(R1[:, : m.nx], S1_full) + ca.horzcat(
+            ca.DM.zeros(len(channels), m.nx), R1[:, m.nx :]
+        )
+        names = ["x", "u", "th", "y"]
+        step = ca.Function("step", [x, u, th, y], [x1, r1], names, ["x_next", "r"])
+        sens = ca.Function(
+            "sens_step",
+            [x, S, u, th, y],
+            [x1, S1, r1, R1],
+            ["x", "S", "u", "th", "y"],
+            ["x_next", "S_next", "r", "R"],
+        )
+        cache[key] = (step, sens, resid)
+        return cache[key]
+
+    def _interval(self, key, length: int, sensitivities: bool) -> ca.Function:
+        """One shooting interval of ``length`` samples from its node state ``s`` (the RK4 steps
+        chained by ``mapaccum``), compiled when code generation is on:
+        ``(s, U, θ̃, Y) -> (x_end, r)``, or with ``sensitivities``
+        ``-> (x_end, E, r, R)`` with ``E = ∂x_end/∂(s, θ̃)`` and ``R`` the residuals' Jacobian
+        (``ny × (nx + n_free)`` per sample, side by side)."""
+        cache = self.__dict__.setdefault("_interval_cache", {})
+        ckey = (key, length, sensitivities)
+        if ckey in cache:
+            return cache[ckey]
+        step, sens, _ = self._steps(*key)
+        m = self.model
+        ny = len(key[1])
+        s, th = ca.MX.sym("s", m.nx), ca.MX.sym("th", self.n_free)
+        U, Y = ca.MX.sym("U", m.nu, length), ca.MX.sym("Y", ny, length)
+        if sensitivities:
+            S0 = ca.DM(self._P.T[: m.nx])  # ∂s/∂(s_dyn, θ̃) at the node: unit columns
+            X, SS, r, R = sens.mapaccum(f"sens{length}", length, 2)(s, S0, U, th, Y)
+            E = ca.mtimes(SS[:, -self._P.shape[0] :], ca.DM(self._P)) + ca.DM(self._Q)
+            fn = ca.Function(
+                f"interval_sens{length}",
+                [s, U, th, Y],
+                [X[:, -1], E, r, R],
+                ["s", "U", "th", "Y"],
+                ["x_end", "E", "r", "R"],
+            )
+        else:
+            X, r = step.mapaccum(f"steps{length}", length)(s, U, th, Y)
+            fn = ca.Function(
+                f"interval{length}",
+                [s, U, th, Y],
+                [X[:, -1], r],
+                ["s", "U", "th", "Y"],
+                ["x_end", "r"],
+            )
+        cache[ckey] = compiled(fn, self.codegen)
+        return cache[ckey]
 
     def _bias_matrix(self, channels: Sequence[str]) -> np.ndarray:
         """``B`` with ``y = h(x) + B p``: 1 where a free bias belongs to a channel."""
@@ -247,49 +344,105 @@ class OutputErrorProblem:
                 B[channels.index(p.channel), j] = 1.0
         return B
 
+    def _sensitivity_layout(self) -> None:
+        """Which state directions the dynamics depend on (``_dynamic``), and the matrices
+        ``P``, ``Q`` with ``∂x/∂(s, θ̃) = S P + Q`` from the carried sensitivities ``S`` (the
+        dynamic directions and the parameters): a direction the state derivative does not depend
+        on (the position) keeps its unit sensitivity exactly (``Ṡ_j = f_x e_j = 0``)."""
+        m = self.model
+        x, u = ca.SX.sym("x", m.nx), ca.SX.sym("u", m.nu)
+        p = ca.SX.sym("p", len(self.model_free))
+        args = [x, u, ca.DM.zeros(m.nw)] + ([p] if self.model_free else [])
+        sp = ca.jacobian(m.f(*args), x).sparsity()
+        colind = np.asarray(sp.colind())
+        self._dynamic = tuple(int(j) for j in np.flatnonzero(np.diff(colind)))
+        nd, nc = len(self._dynamic), m.nx + self.n_free
+        P = np.zeros((nd + self.n_free, nc))
+        P[np.arange(nd), list(self._dynamic)] = 1.0
+        P[nd + np.arange(self.n_free), m.nx + np.arange(self.n_free)] = 1.0
+        Q = np.zeros((m.nx, nc))
+        for j in sorted(set(range(m.nx)) - set(self._dynamic)):
+            Q[j, j] = 1.0
+        self._P, self._Q = P, Q
+
     def _build(self, logs: list[FlightLog]) -> None:
         m = self.model
         lay = m.layout.state
+        self._sensitivity_layout()
+        nc = m.nx + self.n_free
         th = ca.MX.sym("th", self.n_free)
-        blocks, res_blocks, g_blocks = [th], [], []
+        blocks, res_blocks, g_blocks, R_out, E_out = [th], [], [], [], []
+        res_s, g_s = [], []
         lbw, ubw, w0 = [], [], []
         for p, s in zip(self.free, self.scale):
             lbw.append(p.lower / s)
             ubw.append(p.upper / s)
             w0.append(p.value / s)
-        flights = []
-        n_w, n_r = self.n_free, 0
+        flights, groups = [], []
+        n_w, n_r, n_g, n_R, n_E = self.n_free, 0, 0, 0, 0
         for lg in logs:
             N = lg.t.size - 1
             M = max(1, round(self.interval / lg.period))
             nodes = np.unique(np.r_[np.arange(0, N, M), N])
             K = nodes.size - 1
             channels = lg.channels
+            ny = len(channels)
             sigma = np.array([lg.noise_std[c] for c in channels])
-            step = self._step(lg.period, channels, sigma, self._bias_matrix(list(channels)))
+            key = (float(lg.period), tuple(channels), tuple(map(float, sigma)))
+            _, _, resid = self._steps(*key)
             S = ca.MX.sym(f"S_{len(flights)}", m.nx, K + 1)
             blocks.append(ca.vec(S))
             cmd = np.vstack([lg.commands[n] for n in m.control_names])  # nu x (N+1), by sample
             Y = np.vstack([lg.measured[c] for c in channels])  # ny x (N+1)
-            # the residual of sample 0 from the first node, then interval by interval
-            meas = self._measure(channels)
-            B = ca.DM(self._bias_matrix(list(channels)))
-            y0 = meas(S[:, 0], cmd[:, 0], self._model_params(th)) + B @ (th * ca.DM(self.scale))
+            # the residual of sample 0 at the first node, then interval by interval
+            r0, R0 = resid(S[:, 0], cmd[:, 0], th, Y[:, 0])
+            R_out.append(ca.vec(R0))
+            groups.append(
+                _Group(
+                    length=1,
+                    nodes=n_w + np.arange(m.nx)[None, :],
+                    rows=n_r + np.arange(ny)[None, :],
+                    defects=None,
+                    R=slice(n_R, n_R + ny * nc),
+                    E=None,
+                )
+            )
+            n_R += ny * nc
             # full intervals of M samples, then the rest (the last interval): in time order
-            X_end, R_parts, first = [], [], 0
+            X_end, R_parts, Xs_end, Rs_parts, first = [], [], [], [], 0
             for length, count in ((M, N // M), (N % M, 1)):
                 if not (length and count):
                     continue
-                F = step.mapaccum(f"interval{length}", length).map(count)
                 cols = np.arange(first, first + length * count)
-                steps, R = F(
-                    S[:, first // M : first // M + count], cmd[:, cols], th, Y[:, cols + 1]
+                args = (S[:, first // M : first // M + count], cmd[:, cols], th, Y[:, cols + 1])
+                x_end, r = self._interval(key, length, False).map(count)(*args)
+                xs_end, E, rs, R = self._interval(key, length, True).map(count)(*args)
+                X_end.append(x_end)
+                R_parts.append(r)
+                Xs_end.append(xs_end)
+                Rs_parts.append(rs)
+                R_out.append(ca.vec(R))
+                E_out.append(ca.vec(E))
+                iv = first // M + np.arange(count)
+                groups.append(
+                    _Group(
+                        length=length,
+                        nodes=n_w + m.nx * iv[:, None] + np.arange(m.nx),
+                        rows=n_r
+                        + ny * (first + 1 + length * np.arange(count)[:, None])
+                        + np.arange(length * ny),
+                        defects=n_g + m.nx * iv[:, None] + np.arange(m.nx),
+                        R=slice(n_R, n_R + ny * nc * length * count),
+                        E=slice(n_E, n_E + m.nx * nc * count),
+                    )
                 )
-                X_end.append(steps[:, length - 1 :: length])  # each interval's last step
-                R_parts.append(R)
+                n_R += ny * nc * length * count
+                n_E += m.nx * nc * count
                 first += length * count
-            res_blocks.append(ca.vec(ca.horzcat((y0 - Y[:, 0]) / ca.DM(sigma), *R_parts)))
+            res_blocks.append(ca.vec(ca.horzcat(r0, *R_parts)))
             g_blocks.append(ca.vec(ca.horzcat(*X_end) - S[:, 1:]))
+            res_s.append(ca.vec(ca.horzcat(r0, *Rs_parts)))
+            g_s.append(ca.vec(ca.horzcat(*Xs_end) - S[:, 1:]))
             # bounds and the initial guess of the node states
             start = lg.meta.get("initial_state", {})
             guess = np.zeros((m.nx, K + 1))
@@ -313,7 +466,6 @@ class OutputErrorProblem:
             lbw += list(lo.ravel(order="F"))
             ubw += list(hi.ravel(order="F"))
             w0 += list(guess.ravel(order="F"))
-            ny = len(channels)
             flights.append(
                 Flight(
                     lg,
@@ -323,28 +475,31 @@ class OutputErrorProblem:
                     fixed,
                     slice(n_w, n_w + m.nx * (K + 1)),
                     slice(n_r, n_r + ny * (N + 1)),
+                    slice(n_g, n_g + m.nx * K),
                 )
             )
             n_w += m.nx * (K + 1)
             n_r += ny * (N + 1)
+            n_g += m.nx * K
         self.flights: tuple[Flight, ...] = tuple(flights)
+        self._groups: tuple[_Group, ...] = tuple(groups)
         self.w = ca.vertcat(*blocks)
         self.r = ca.vertcat(*res_blocks)
         self.g = ca.vertcat(*g_blocks)
         self.lbw, self.ubw, self.w0 = np.array(lbw), np.array(ubw), np.array(w0)
-        self.residuals = ca.Function("residuals", [self.w], [self.r])
-        J = ca.jacobian(self.r, self.w)
-        self.jacobians = ca.Function(
-            "sensitivities", [self.w], [J, ca.jacobian(self.g, self.w)], ["w"], ["J", "G"]
+        #: ``w -> (r, g)``: the weighted residuals and the continuity defects.
+        self.residuals = ca.Function("residuals", [self.w], [self.r, self.g], ["w"], ["r", "g"])
+        #: ``w -> (r, g, R, E)``: the same with every interval's residual Jacobian ``R`` and
+        #: end-state Jacobian ``E`` (with respect to its node state and the parameters), in one
+        #: call; :meth:`linearize` assembles them.
+        self.sensitivities = ca.Function(
+            "sensitivities",
+            [self.w],
+            [ca.vertcat(*res_s), ca.vertcat(*g_s), ca.vertcat(*R_out), ca.vertcat(*E_out)],
+            ["w"],
+            ["r", "g", "R", "E"],
         )
-        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", self.g.numel())
-        self._hess = ca.Function(
-            "nlp_hess_l",
-            [self.w, ca.MX(0, 1), lam_f, lam_g],
-            [ca.triu(lam_f * (ca.mtimes(J.T, J) + _LM_FLOOR * ca.MX.eye(self.w.numel())))],
-            ["x", "p", "lam_f", "lam_g"],
-            ["triu_hess_gamma_x_x"],
-        )
+        self._pattern()
 
     def _model_params(self, th):
         """The airship parameters (their units) from the scaled decision variables ``th``."""
@@ -353,44 +508,78 @@ class OutputErrorProblem:
             return ca.DM.zeros(0)
         return ca.vertcat(*(th[i] * self.scale[i] for i in idx))
 
+    def _pattern(self) -> None:
+        """Row and column indices of the Hessian and constraint-Jacobian entries
+        :meth:`linearize` fills, in the order it computes them (built once)."""
+        th = np.arange(self.n_free)
+        Hr, Hc, Gr, Gc = [], [], [], []
+        for grp in self._groups:
+            cols = np.hstack([grp.nodes, np.broadcast_to(th, (grp.nodes.shape[0], th.size))])
+            self.__dict__.setdefault("_cols", []).append(cols)
+            nc = cols.shape[1]
+            Hr.append(np.broadcast_to(cols[:, :, None], (cols.shape[0], nc, nc)).ravel())
+            Hc.append(np.broadcast_to(cols[:, None, :], (cols.shape[0], nc, nc)).ravel())
+            if grp.defects is not None:
+                d = grp.defects
+                Gr.append(np.broadcast_to(d[:, :, None], (d.shape[0], d.shape[1], nc)).ravel())
+                Gc.append(np.broadcast_to(cols[:, None, :], (d.shape[0], d.shape[1], nc)).ravel())
+        for grp in self._groups:  # −I at the next node
+            if grp.defects is not None:
+                Gr.append(grp.defects.ravel())
+                Gc.append((grp.nodes + self.model.nx).ravel())
+        self._H_index = (np.concatenate(Hr), np.concatenate(Hc))
+        self._G_index = (
+            (np.concatenate(Gr), np.concatenate(Gc)) if Gr else (np.zeros(0, int), np.zeros(0, int))
+        )
+
+    @property
+    def n_residuals(self) -> int:
+        """Number of weighted residuals."""
+        return self.r.numel()
+
+    def evaluate(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The weighted residuals ``r`` and continuity defects ``g`` at ``w``."""
+        r, g = self.residuals(w)
+        return np.asarray(r).ravel(), np.asarray(g).ravel()
+
+    def linearize(self, w: np.ndarray) -> Linearization:
+        """Residuals, defects, the Gauss–Newton Hessian ``JᵀJ``, the gradient ``Jᵀr`` and the
+        constraint Jacobian at ``w``: one call of :attr:`sensitivities`, then each interval's
+        blocks (its node state and the parameters) assembled sparse."""
+        w = np.asarray(w, dtype=float).ravel()
+        r, g, R, E = (np.asarray(v).ravel() for v in self.sensitivities(w))
+        nx, nc = self.model.nx, self.model.nx + self.n_free
+        grad = np.zeros(w.size)
+        Hd, Gd = [], []
+        for grp, cols in zip(self._groups, self._cols):
+            count = cols.shape[0]
+            ny = grp.rows.shape[1] // grp.length
+            Rg = R[grp.R].reshape(count, grp.length, nc, ny).transpose(0, 1, 3, 2)
+            Rg = Rg.reshape(count, grp.length * ny, nc)
+            rg = r[grp.rows]
+            Rt = Rg.transpose(0, 2, 1)
+            Hd.append(np.matmul(Rt, Rg).ravel())
+            np.add.at(grad, cols, np.matmul(Rt, rg[:, :, None])[:, :, 0])
+            if grp.E is not None:
+                Gd.append(E[grp.E].reshape(count, nc, nx).transpose(0, 2, 1).ravel())
+        Gd += [-np.ones(grp.defects.size) for grp in self._groups if grp.defects is not None]
+        n = w.size
+        H = sps.csc_matrix((np.concatenate(Hd), self._H_index), shape=(n, n))
+        G = sps.csc_matrix(
+            (np.concatenate(Gd) if Gd else np.zeros(0), self._G_index), shape=(g.size, n)
+        )
+        return Linearization(w=w, r=r, g=g, grad=grad, H=H, G=G)
+
     # ------------------------------------------------------------------ solving
-    def solver(self, options: Mapping | None = None) -> ca.Function:
-        """The Ipopt solver of the problem with the Gauss–Newton Hessian (built once).
-
-        Parameters
-        ----------
-        options : mapping, optional
-            Ipopt options (without the ``ipopt.`` prefix) replacing the defaults
-            (``tol = 1e-8``; ``acceptable_tol = 1e-4`` for 5 iterations in a row, which ends a
-            crawl along a direction the data hardly determines; ``max_iter = 100``; silent).
-        """
-        key = tuple(sorted((options or {}).items()))
-        cache = self.__dict__.setdefault("_solvers", {})
-        if key not in cache:
-            ipopt = {
-                "tol": 1e-8,
-                "acceptable_tol": 1e-4,
-                "acceptable_iter": 5,
-                "max_iter": 100,
-                "print_level": 0,
-                "sb": "yes",
-            }
-            ipopt.update(options or {})
-            cache[key] = ca.nlpsol(
-                "output_error",
-                "ipopt",
-                {"x": self.w, "f": 0.5 * ca.sumsqr(self.r), "g": self.g},
-                {"hess_lag": self._hess, "print_time": False, "ipopt": ipopt},
-            )
-        return cache[key]
-
     def solve(
         self,
         start: np.ndarray | None = None,
         fix: Mapping[str, float] | None = None,
         options: Mapping | None = None,
     ) -> dict:
-        """Solve; returns ``{"w", "cost", "status", "success", "iterations", "seconds"}``.
+        """Solve by Gauss–Newton (:func:`~airship_casadi.identify.gauss_newton.gauss_newton`);
+        returns ``{"w", "cost", "status", "success", "iterations", "evaluations", "seconds",
+        "linearization"}``.
 
         Parameters
         ----------
@@ -399,26 +588,22 @@ class OutputErrorProblem:
         fix : mapping name -> value, optional
             Free parameters held at a value (their units) for this solve (profiles).
         options : mapping, optional
-            Ipopt options (:meth:`solver`).
+            Solver options (``max_iter``, ``tol``, ``constraint_tol``).
         """
         lbw, ubw = self.lbw.copy(), self.ubw.copy()
         for name, v in (fix or {}).items():
             j = self.names.index(name)
             lbw[j] = ubw[j] = v / self.scale[j]
-        w0 = np.clip(self.w0 if start is None else start, lbw, ubw)
-        solver = self.solver(options)
-        tic = time.perf_counter()
-        sol = solver(x0=w0, lbx=lbw, ubx=ubw, lbg=0.0, ubg=0.0)
-        seconds = time.perf_counter() - tic
-        stats = solver.stats()
-        status = str(stats.get("return_status", "unknown"))
+        res = gauss_newton(self, self.w0 if start is None else start, lbw, ubw, options)
         return {
-            "w": np.asarray(sol["x"]).ravel(),
-            "cost": float(sol["f"]),
-            "status": status,
-            "success": status in ("Solve_Succeeded", "Solved_To_Acceptable_Level"),
-            "iterations": int(stats.get("iter_count", -1)),
-            "seconds": seconds,
+            "w": res.w,
+            "cost": res.cost,
+            "status": res.status,
+            "success": res.success,
+            "iterations": res.iterations,
+            "evaluations": res.evaluations,
+            "seconds": res.seconds,
+            "linearization": res.linearization,
         }
 
     def values(self, w: np.ndarray) -> np.ndarray:
@@ -435,13 +620,13 @@ class OutputErrorProblem:
         """The residuals ``(h + b − y) / σ`` of flight ``flight`` at the decision vector ``w``,
         shape ``(channels, samples)``."""
         fl = self.flights[flight]
-        r = np.asarray(self.residuals(w)).ravel()[fl.res]
+        r = self.evaluate(w)[0][fl.res]
         return r.reshape((len(fl.channels), -1), order="F")
 
 
 def _solver_error(result: dict) -> SolverError:
     return SolverError(
-        f"identification did not converge: Ipopt {result['status']} after "
+        f"identification did not converge: Gauss-Newton {result['status']} after "
         f"{result['iterations']} iterations (cost {result['cost']:.6g})",
         status=result["status"],
     )

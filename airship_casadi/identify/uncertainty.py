@@ -5,7 +5,7 @@ At the optimum the continuity constraints hold, so every node state is a functio
 independent variables ``z = (θ, the estimated initial states of each flight)``: with the
 constraint Jacobian ``G = [G_ind, G_dep]`` (``G_dep`` square, one block row per node),
 ``dw/dz = Z = [I; −G_dep⁻¹ G_ind]``. The sensitivity of the weighted residuals to ``z`` is
-``S = J Z`` and the Fisher information ``F = Sᵀ S`` (per unit residual variance). The initial
+``S = J Z`` and the Fisher information ``F = Sᵀ S = Zᵀ (JᵀJ) Z`` (per unit residual variance). The initial
 states are nuisance parameters: the information on ``θ`` is the Schur complement
 ``F_θ = F_θθ − F_θx F_xx⁻¹ F_xθ`` and the covariance ``Σ_θ = σ² F_θ⁻¹``, with ``σ² = 1`` when
 the logged noise levels are taken as known (the residuals are already divided by them) or
@@ -29,6 +29,7 @@ import scipy.sparse as sps
 import scipy.sparse.linalg as spla
 
 from ..errors import InputError
+from .gauss_newton import Linearization
 from .problem import OutputErrorProblem
 
 __all__ = [
@@ -57,7 +58,9 @@ def _independent(problem: OutputErrorProblem) -> tuple[np.ndarray, list[str]]:
     return np.array(idx), names
 
 
-def fisher_information(problem: OutputErrorProblem, w: np.ndarray) -> tuple[np.ndarray, int]:
+def fisher_information(
+    problem: OutputErrorProblem, w: np.ndarray, linearization: Linearization | None = None
+) -> tuple[np.ndarray, int]:
     """The Fisher information ``F_θ`` of the free parameters (scaled by :attr:`problem.scale`,
     initial states eliminated) at the decision vector ``w``, per unit residual variance, and the
     number of independent variables.
@@ -68,8 +71,11 @@ def fisher_information(problem: OutputErrorProblem, w: np.ndarray) -> tuple[np.n
         The problem.
     w : numpy.ndarray
         A decision vector (the optimum, or a simulated truth for experiment design).
+    linearization : Linearization, optional
+        The problem already linearized at ``w`` (the solver's last one), else computed.
     """
-    J, G = (sps.csc_matrix(m.sparse()) for m in problem.jacobians(w))
+    lin = problem.linearize(w) if linearization is None else linearization
+    H, G = lin.H, lin.G
     ind, _ = _independent(problem)
     # held initial states are neither independent nor dependent: constant (zero rows of Z)
     held = [
@@ -81,8 +87,7 @@ def fisher_information(problem: OutputErrorProblem, w: np.ndarray) -> tuple[np.n
     Z = np.zeros((problem.w.numel(), ind.size))
     Z[ind, np.arange(ind.size)] = 1.0
     Z[dep] = -spla.splu(sps.csc_matrix(G[:, dep])).solve(G[:, ind].toarray())
-    JZ = J @ Z
-    F = JZ.T @ JZ
+    F = Z.T @ (H @ Z)
     n = problem.n_free
     Fxx = F[n:, n:]
     # an initial state no channel sees has no information: pseudo-inverse
@@ -222,7 +227,7 @@ class Profile:
         Where ``delta_chi2`` crosses :data:`CHI2_95` on either side (linear interpolation);
         ``nan`` on a side the grid does not reach.
     statuses : tuple of str
-        Ipopt's status at each value.
+        The solver's status at each value.
     """
 
     name: str

@@ -208,7 +208,7 @@ def fit(cruise):
 
 
 def test_fit_recovers_the_truth_within_its_intervals(fit):
-    assert fit.converged and fit.status == "Solve_Succeeded"
+    assert fit.converged and fit.status == "converged"
     truth = {"CZ4": PARAMS.aero.CZ4, "CM4": PARAMS.aero.CM4, "CN4": PARAMS.aero.CN4, "bias_q": 0}
     for name, value in truth.items():  # one seed: within 3 σ (99.7%); coverage: bench/
         assert abs(fit.value(name) - value) < 3 * fit.std[fit.names.index(name)], name
@@ -262,10 +262,10 @@ def test_a_fit_that_does_not_converge_raises_with_the_status(cruise, tmp_path):
     model, traj = cruise
     log = log_from_trajectory(traj, model, seed=5)
     start = with_values(PARAMS, {"CM4": 0.2})
-    with pytest.raises(SolverError, match="Maximum_Iterations_Exceeded") as exc:
-        identify([log], start, ["CM4"], ipopt={"max_iter": 1})
-    assert exc.value.status == "Maximum_Iterations_Exceeded"
-    res = identify([log], start, ["CM4"], ipopt={"max_iter": 1}, allow_partial=True)
+    with pytest.raises(SolverError, match="max_iterations") as exc:
+        identify([log], start, ["CM4"], options={"max_iter": 1})
+    assert exc.value.status == "max_iterations"
+    res = identify([log], start, ["CM4"], options={"max_iter": 1}, allow_partial=True)
     assert not res.converged and "NOT CONVERGED" in res.table()
     write_report(res, tmp_path, plots=False)
     assert (tmp_path / NOT_CONVERGED).exists() and not (tmp_path / FITTED).exists()
