@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import time
 
+import casadi as ca
 import numpy as np
 from common import REPO  # noqa: F401  (puts the repository on sys.path)
 
@@ -46,24 +47,73 @@ def perturbed(params: AirshipParams, seed: int, spread: float = 0.3) -> AirshipP
     )
 
 
-def bench_time(duration: float) -> dict:
+def previous_route(prob: OutputErrorProblem):
+    """The route this fit replaced, for comparison: Ipopt on the same multiple-shooting NLP
+    with the Gauss–Newton Hessian ``JᵀJ`` from CasADi's AD of the residual graph (``jacobian``
+    of the mapped intervals, separate Functions for Ipopt's constraint Jacobian and Hessian)."""
+    J = ca.jacobian(prob.r, prob.w)
+    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", prob.g.numel())
+    hess = ca.Function(
+        "nlp_hess_l",
+        [prob.w, ca.MX(0, 1), lam_f, lam_g],
+        [ca.triu(lam_f * (ca.mtimes(J.T, J) + 1e-8 * ca.MX.eye(prob.w.numel())))],
+        ["x", "p", "lam_f", "lam_g"],
+        ["triu_hess_gamma_x_x"],
+    )
+    ipopt = {"tol": 1e-8, "acceptable_tol": 1e-4, "acceptable_iter": 5, "max_iter": 100}
+    ipopt.update(print_level=0, sb="yes")
+    return ca.nlpsol(
+        "previous",
+        "ipopt",
+        {"x": prob.w, "f": 0.5 * ca.sumsqr(prob.r), "g": prob.g},
+        {"hess_lag": hess, "print_time": False, "ipopt": ipopt},
+    )
+
+
+def _timed(fn):
+    t0, c0 = time.perf_counter(), time.process_time()
+    out = fn()
+    return out, time.perf_counter() - t0, time.process_time() - c0
+
+
+def bench_time(duration: float, codegen: bool, previous: bool) -> dict:
+    """Build and solve times (wall, CPU) of the fit, compiled or not, and of the previous route
+    on the same problem; the estimates of the routes compared."""
     nominal = AirshipParams.as500()
     truth = perturbed(nominal, 0)
     logs = [manoeuvre_flight(truth, name, duration, seed=k) for k, name in enumerate(FLIGHTS)]
-    t0, c0 = time.perf_counter(), time.process_time()
-    prob = OutputErrorProblem(nominal, logs, FREE)
-    build, build_cpu = time.perf_counter() - t0, time.process_time() - c0
-    c0 = time.process_time()
-    sol = prob.solve()
-    return {
-        "samples": sum(lg.t.size for lg in logs),
-        "build_s": build,
-        "build_cpu": build_cpu,
-        "solve_cpu": time.process_time() - c0,
-        "solve_s": sol["seconds"],
-        "iterations": sol["iterations"],
-        "status": sol["status"],
-    }
+    out = {"samples": sum(lg.t.size for lg in logs)}
+    routes = [("gauss-newton", False)] + ([("gauss-newton, compiled", True)] if codegen else [])
+    for label, cg in routes:
+        prob, b_wall, b_cpu = _timed(
+            lambda cg=cg: OutputErrorProblem(nominal, logs, FREE, codegen=cg)
+        )
+        sol, s_wall, s_cpu = _timed(prob.solve)
+        out[label] = {
+            "build": (b_wall, b_cpu),
+            "solve": (s_wall, s_cpu),
+            "iterations": sol["iterations"],
+            "evaluations": sol["evaluations"],
+            "status": sol["status"],
+            "estimate": prob.values(sol["w"]),
+            "cost": sol["cost"],
+        }
+    if previous:
+        prob = OutputErrorProblem(nominal, logs, FREE)
+        solver, b_wall, b_cpu = _timed(lambda: previous_route(prob))
+        sol, s_wall, s_cpu = _timed(
+            lambda: solver(x0=prob.w0, lbx=prob.lbw, ubx=prob.ubw, lbg=0.0, ubg=0.0)
+        )
+        out["previous (Ipopt, AD Jacobian)"] = {
+            "build": (b_wall, b_cpu),
+            "solve": (s_wall, s_cpu),
+            "iterations": solver.stats()["iter_count"],
+            "evaluations": None,
+            "status": solver.stats()["return_status"],
+            "estimate": prob.values(np.asarray(sol["x"]).ravel()),
+            "cost": float(sol["f"]),
+        }
+    return out
 
 
 def bench_coverage(seeds: int, duration: float) -> dict:
@@ -114,19 +164,37 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=50, help="coverage and sign seeds")
     ap.add_argument("--coverage-duration", type=float, default=60.0, help="coverage flights (s)")
     ap.add_argument("--only", choices=("time", "coverage", "sign"), default=None)
+    ap.add_argument(
+        "--previous",
+        action="store_true",
+        help="also time the previous route (Ipopt, AD Jacobian): slow beyond 60 s flights",
+    )
+    ap.add_argument("--no-codegen", action="store_true", help="skip the compiled fit")
     args = ap.parse_args()
     if args.quick:
         args.duration, args.seeds = 60.0, 3
     if args.only in (None, "time"):
-        r = bench_time(args.duration)
+        r = bench_time(args.duration, not args.no_codegen, args.previous)
         print(
-            f"time: 8 coefficients, 3 x {args.duration:g} s at 10 Hz ({r['samples']} samples): "
-            f"build {r['build_s']:.1f} s wall ({r['build_cpu']:.1f} s CPU), solve "
-            f"{r['solve_s']:.1f} s wall ({r['solve_cpu']:.1f} s CPU; {r['iterations']} "
-            f"iterations, {r['status']}); target solve <= 10 s: "
-            f"{'met' if r['solve_cpu'] <= 10 else 'NOT met'} (CPU time: the machine is shared)",
-            flush=True,
+            f"time: {len(FREE)} coefficients, 3 x {args.duration:g} s at 10 Hz "
+            f"({r.pop('samples')} samples); wall / CPU seconds of this process:"
         )
+        ref = r["gauss-newton"]["estimate"]
+        for label, v in r.items():
+            diff = np.max(np.abs(v["estimate"] - ref) / np.abs(ref))
+            print(
+                f"  {label}: build {v['build'][0]:.1f} / {v['build'][1]:.1f} s, solve "
+                f"{v['solve'][0]:.2f} / {v['solve'][1]:.2f} s ({v['iterations']} iterations, "
+                f"{v['evaluations']} Jacobian evaluations, {v['status']}); cost "
+                f"{v['cost']:.6f}; largest relative difference of the estimates from the "
+                f"uncompiled Gauss-Newton {diff:.1e}",
+                flush=True,
+            )
+        best = min(v["solve"][1] for k, v in r.items() if k.startswith("gauss"))
+        print(f"  target solve <= 10 s: {'met' if best <= 10 else 'NOT met'} (CPU {best:.2f} s)")
+        if args.previous:
+            prev = r["previous (Ipopt, AD Jacobian)"]["solve"][1]
+            print(f"  previous / fastest new solve (CPU): {prev / best:.1f}x", flush=True)
     if args.only in (None, "coverage"):
         r = bench_coverage(args.seeds, args.coverage_duration)
         frac = r["inside"] / max(r["total"], 1)

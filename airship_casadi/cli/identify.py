@@ -8,7 +8,9 @@ import argparse
 from . import SUBCOMMANDS
 from .options import (
     add_airship_arguments,
+    add_codegen_argument,
     add_plots_argument,
+    codegen_switch,
     names,
     one_line_errors,
     output_folder,
@@ -25,8 +27,8 @@ def register(sub) -> None:
             "identify",
             usage="airship-casadi identify LOG... --free NAMES --out DIR [options]",
             help=SUBCOMMANDS["identify"],
-            description="Output-error fit (multiple shooting, Ipopt with the Gauss-Newton "
-            "Hessian) of the free parameters to one or more flight logs (.csv, .npz, .parquet; "
+            description="Output-error fit (multiple shooting, constrained Gauss-Newton) of "
+            "the free parameters to one or more flight logs (.csv, .npz, .parquet; "
             "docs/identification.md). Writes fitted.toml (fitted_NOT_CONVERGED.toml if the fit "
             "did not converge), estimates.md/.csv, correlation.csv, identifiability.md, "
             "summary.json and residual plots. Exit 0 converged, 1 not converged (with "
@@ -80,6 +82,7 @@ def register(sub) -> None:
         action="store_true",
         help="write the result of a fit that did not converge (labelled NOT_CONVERGED)",
     )
+    add_codegen_argument(p)
     add_plots_argument(p, "the fitted parameters, the estimates and the reports")
     p.set_defaults(run=run)
 
@@ -104,6 +107,7 @@ def run(args: argparse.Namespace) -> int:
         noise=args.noise,
         interval=args.interval,
         allow_partial=args.allow_partial,
+        codegen=codegen_switch(args),
     )
     profiles = [result.profile(n) for n in args.profile]
     with OutputFolder(args.out) as out:

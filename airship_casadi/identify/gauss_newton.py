@@ -4,14 +4,16 @@ Jacobian evaluation per iteration.
 The problem (:class:`~airship_casadi.identify.problem.OutputErrorProblem`) is
 ``min ½‖r(w)‖²`` subject to the continuity defects ``g(w) = 0`` and bounds on ``w``. At an
 iterate ``w`` one call gives ``r``, ``g``, the Gauss–Newton Hessian ``H = JᵀJ``, the gradient
-``Jᵀr`` and the constraint Jacobian ``G`` (:meth:`~airship_casadi.identify.problem.OutputErrorProblem.linearize`);
-the step solves the equality-constrained quadratic model
+``Jᵀr`` and the constraint Jacobian ``G``
+(:meth:`~airship_casadi.identify.problem.OutputErrorProblem.linearize`); the step solves the
+equality-constrained quadratic model
 
     [H + εI  Gᵀ] [Δ]   [−Jᵀr]
     [G       0 ] [λ] = [−g  ],
 
-sparse (each shooting interval's block touches only its own node states and the parameters), by
-sparse LU. ``ε = 1e-8`` keeps a direction no residual sees (an initial state no channel measures)
+sparse (each shooting interval's block touches only its own node states and the parameters):
+banded LU after a reverse Cuthill–McKee ordering, the parameters by their Schur complement.
+``ε = 1e-8`` keeps a direction no residual sees (an initial state no channel measures)
 from making the system singular. Variables held (``lower = upper``) are left out; a step that
 would cross a bound holds that variable at the bound and is solved again, and a variable at a
 bound whose gradient pushes it outwards stays there. The step length comes from a backtracking
@@ -33,7 +35,8 @@ from typing import Protocol
 
 import numpy as np
 import scipy.sparse as sps
-import scipy.sparse.linalg as spla
+from scipy.linalg import solve_banded
+from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from ..errors import InputError
 
@@ -76,7 +79,7 @@ class Linearization:
     @property
     def cost(self) -> float:
         """``½‖r‖²``."""
-        return 0.5 * float(self.r @ self.r)
+        return 0.5 * float(np.dot(self.r, self.r))
 
     @property
     def finite(self) -> bool:
@@ -140,25 +143,54 @@ def _options(options) -> dict:
     return opts
 
 
-def _step(lin: Linearization, w, lbw, ubw, held):
+def _kkt_solve(K: sps.csc_matrix, rhs: np.ndarray, border: np.ndarray) -> np.ndarray:
+    """Solve ``K x = rhs`` where ``K`` is banded after a reordering except for the few
+    ``border`` rows and columns (the parameters, coupled to every interval): the rest reordered
+    by reverse Cuthill–McKee into a band (each shooting interval touches only its node states,
+    its defects and the next node), solved by banded LU with partial pivoting for the right-hand
+    side and the border columns, then the border from its small Schur complement. Sparse LU of
+    the whole system fills in far more (measured: 10⁷ factor entries for 9404 unknowns)."""
+    n = K.shape[0]
+    inner = np.setdiff1d(np.arange(n), border)
+    Kb = K[inner][:, inner].tocsr()
+    perm = inner[reverse_cuthill_mckee(Kb, symmetric_mode=True)]
+    Kp = K[perm][:, perm].tocoo()
+    lower = int(max(np.max(Kp.row - Kp.col, initial=0), 0))
+    upper = int(max(np.max(Kp.col - Kp.row, initial=0), 0))
+    ab = np.zeros((lower + upper + 1, perm.size))
+    ab[upper + Kp.row - Kp.col, Kp.col] = Kp.data
+    C = K[perm][:, border].toarray()
+    X = solve_banded((lower, upper), ab, np.column_stack([rhs[perm], C]), check_finite=False)
+    x = np.zeros(n)
+    if border.size:
+        Ct = K[border][:, perm].toarray()
+        D = K[border][:, border].toarray()
+        xb = np.linalg.solve(D - Ct @ X[:, 1:], rhs[border] - Ct @ X[:, 0])
+        x[border] = xb
+        x[perm] = X[:, 0] - X[:, 1:] @ xb
+    else:
+        x[perm] = X[:, 0]
+    return x
+
+
+def _step(lin: Linearization, w, lbw, ubw, held, border):
     """The Gauss–Newton step (bounds respected) and the multipliers."""
     n = w.size
     at_lo = (w <= lbw) & (lin.grad > 0)
     at_hi = (w >= ubw) & (lin.grad < 0)
     hold = held | at_lo | at_hi
     target = np.zeros(n)  # the step of held variables
+    H = (lin.H + _FLOOR * sps.identity(n, format="csc")).tocsc()
     for _ in range(n + 1):
         free = np.flatnonzero(~hold)
         fixed = np.flatnonzero(hold)
-        H = lin.H + _FLOOR * sps.identity(n, format="csc")
-        Hff = H[free][:, free]
         Gf = lin.G[:, free]
-        K = sps.bmat([[Hff, Gf.T], [Gf, None]], format="csc")
+        K = sps.bmat([[H[free][:, free], Gf.T], [Gf, None]], format="csc")
         rhs = np.r_[
             -lin.grad[free] - H[free][:, fixed] @ target[fixed],
             -lin.g - lin.G[:, fixed] @ target[fixed],
         ]
-        sol = spla.splu(K).solve(rhs)
+        sol = _kkt_solve(K, rhs, np.flatnonzero(np.isin(free, border)))
         step = target.copy()
         step[free] = sol[: free.size]
         lam = sol[free.size :]
@@ -177,6 +209,7 @@ def gauss_newton(
     lbw: np.ndarray,
     ubw: np.ndarray,
     options: dict | None = None,
+    border: np.ndarray | None = None,
 ) -> GaussNewtonResult:
     """Solve ``min ½‖r‖²`` s.t. ``g = 0``, ``lbw <= w <= ubw`` from ``w0`` (module docstring).
 
@@ -190,6 +223,9 @@ def gauss_newton(
     options : mapping, optional
         ``max_iter`` (default 50), ``tol`` (the decrement ``ΔᵀHΔ``, default 1e-10),
         ``constraint_tol`` (largest defect, default 1e-8).
+    border : numpy.ndarray, optional
+        Indices of the variables coupled to all others (the parameters): the rest of the step's
+        system is solved as a band.
 
     Returns
     -------
@@ -198,13 +234,14 @@ def gauss_newton(
     opts = _options(options)
     tic = time.perf_counter()
     held = lbw >= ubw
+    border = np.zeros(0, int) if border is None else np.asarray(border, dtype=int)
     w = np.clip(np.asarray(w0, dtype=float), lbw, ubw)
     lin = problem.linearize(w)
     evaluations, nu, status, it = 1, 0.0, "max_iterations", 0
     if not lin.finite:
         status = "not_finite"
     while lin.finite:
-        step, lam = _step(lin, w, lbw, ubw, held)
+        step, lam = _step(lin, w, lbw, ubw, held, border)
         decrement = float(step @ (lin.H @ step))
         if np.max(np.abs(lin.g), initial=0.0) <= opts["constraint_tol"] and (
             decrement <= opts["tol"]

@@ -96,6 +96,24 @@ class _Group:
     E: slice | None  # its end-state Jacobians in the output E
 
 
+class _Buffered:
+    """A one-input Function evaluated into preallocated arrays (``Function.buffer``): no
+    conversion through ``DM``, which costs more than a compiled interval sweep. The outputs are
+    overwritten by the next call."""
+
+    def __init__(self, fn: ca.Function):
+        self._buf, self._eval = fn.buffer()
+        self._out = [np.zeros(fn.nnz_out(i)) for i in range(fn.n_out())]
+        for i, o in enumerate(self._out):
+            self._buf.set_res(i, memoryview(o))
+
+    def __call__(self, w: np.ndarray) -> list[np.ndarray]:
+        self._w = np.ascontiguousarray(w, dtype=float)  # kept alive while the buffer points at it
+        self._buf.set_arg(0, memoryview(self._w))
+        self._eval()
+        return self._out
+
+
 def _needs(name: str) -> tuple[str, ...] | None:
     """The channels of which one must be measured to free ``name`` (``None``: any)."""
     if name[:2] in ("CX", "CZ", "CM") and name[2:].isdigit():
@@ -488,17 +506,21 @@ class OutputErrorProblem:
         self.g = ca.vertcat(*g_blocks)
         self.lbw, self.ubw, self.w0 = np.array(lbw), np.array(ubw), np.array(w0)
         #: ``w -> (r, g)``: the weighted residuals and the continuity defects.
-        self.residuals = ca.Function("residuals", [self.w], [self.r, self.g], ["w"], ["r", "g"])
+        self.residuals = ca.Function(
+            "residuals", [self.w], [ca.densify(self.r), ca.densify(self.g)], ["w"], ["r", "g"]
+        )
         #: ``w -> (r, g, R, E)``: the same with every interval's residual Jacobian ``R`` and
         #: end-state Jacobian ``E`` (with respect to its node state and the parameters), in one
         #: call; :meth:`linearize` assembles them.
         self.sensitivities = ca.Function(
             "sensitivities",
             [self.w],
-            [ca.vertcat(*res_s), ca.vertcat(*g_s), ca.vertcat(*R_out), ca.vertcat(*E_out)],
+            [ca.densify(ca.vertcat(*v)) for v in (res_s, g_s, R_out, E_out)],
             ["w"],
             ["r", "g", "R", "E"],
         )
+        self._eval_residuals = _Buffered(self.residuals)
+        self._eval_sensitivities = _Buffered(self.sensitivities)
         self._pattern()
 
     def _model_params(self, th):
@@ -539,15 +561,16 @@ class OutputErrorProblem:
 
     def evaluate(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The weighted residuals ``r`` and continuity defects ``g`` at ``w``."""
-        r, g = self.residuals(w)
-        return np.asarray(r).ravel(), np.asarray(g).ravel()
+        r, g = self._eval_residuals(w)
+        return r.copy(), g.copy()
 
     def linearize(self, w: np.ndarray) -> Linearization:
         """Residuals, defects, the Gauss–Newton Hessian ``JᵀJ``, the gradient ``Jᵀr`` and the
         constraint Jacobian at ``w``: one call of :attr:`sensitivities`, then each interval's
         blocks (its node state and the parameters) assembled sparse."""
-        w = np.asarray(w, dtype=float).ravel()
-        r, g, R, E = (np.asarray(v).ravel() for v in self.sensitivities(w))
+        w = np.array(w, dtype=float).ravel()
+        r, g, R, E = self._eval_sensitivities(w)
+        r, g = r.copy(), g.copy()
         nx, nc = self.model.nx, self.model.nx + self.n_free
         grad = np.zeros(w.size)
         Hd, Gd = [], []
@@ -594,7 +617,8 @@ class OutputErrorProblem:
         for name, v in (fix or {}).items():
             j = self.names.index(name)
             lbw[j] = ubw[j] = v / self.scale[j]
-        res = gauss_newton(self, self.w0 if start is None else start, lbw, ubw, options)
+        w0 = self.w0 if start is None else start
+        res = gauss_newton(self, w0, lbw, ubw, options, border=np.arange(self.n_free))
         return {
             "w": res.w,
             "cost": res.cost,

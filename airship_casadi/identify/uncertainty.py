@@ -5,8 +5,9 @@ At the optimum the continuity constraints hold, so every node state is a functio
 independent variables ``z = (θ, the estimated initial states of each flight)``: with the
 constraint Jacobian ``G = [G_ind, G_dep]`` (``G_dep`` square, one block row per node),
 ``dw/dz = Z = [I; −G_dep⁻¹ G_ind]``. The sensitivity of the weighted residuals to ``z`` is
-``S = J Z`` and the Fisher information ``F = Sᵀ S = Zᵀ (JᵀJ) Z`` (per unit residual variance). The initial
-states are nuisance parameters: the information on ``θ`` is the Schur complement
+``S = J Z`` and the Fisher information ``F = Sᵀ S = Zᵀ (JᵀJ) Z`` (per unit residual variance;
+``JᵀJ`` assembled from each shooting interval's block). The initial states are nuisance
+parameters: the information on ``θ`` is the Schur complement
 ``F_θ = F_θθ − F_θx F_xx⁻¹ F_xθ`` and the covariance ``Σ_θ = σ² F_θ⁻¹``, with ``σ² = 1`` when
 the logged noise levels are taken as known (the residuals are already divided by them) or
 ``σ² = 2 cost / (n_residuals − n_z)`` when estimated.
