@@ -121,6 +121,7 @@ def bench_coverage(seeds: int, duration: float) -> dict:
     inside = total = 0
     rms = []
     misses: dict[str, int] = {}
+    statuses: dict[str, int] = {}
     for seed in range(seeds):
         truth = perturbed(nominal, seed)
         log = manoeuvre_flight(truth, "combined", duration, seed=seed)
@@ -134,8 +135,19 @@ def bench_coverage(seeds: int, duration: float) -> dict:
             if not ok:
                 misses[name] = misses.get(name, 0) + 1
         rms.append(max(fit.rms[0].values()))
-        print(f"coverage: seed {seed}: {inside}/{total} so far ({fit.status})", flush=True)
-    return {"inside": inside, "total": total, "misses": misses, "worst_rms": max(rms)}
+        statuses[fit.status] = statuses.get(fit.status, 0) + 1
+        print(
+            f"coverage: seed {seed}: {inside}/{total} so far ({fit.status}, "
+            f"{fit.iterations} iterations, {fit.seconds:.1f} s)",
+            flush=True,
+        )
+    return {
+        "inside": inside,
+        "total": total,
+        "misses": misses,
+        "worst_rms": max(rms),
+        "statuses": statuses,
+    }
 
 
 def bench_sign(seeds: int, duration: float) -> dict:
@@ -153,6 +165,12 @@ def bench_sign(seeds: int, duration: float) -> dict:
                     out.rudder_cp,
                     out.fit.status,
                 )
+            )
+            gen, seed, rec, odds, e, ru, status = rows[-1]
+            print(
+                f"sign: {gen} seed {seed}: recovered {rec}, log10 odds {odds:.4g}, elevator cp "
+                f"{e[0]:+.3f} ± {e[1]:.3f} m, rudder cp {ru[0]:+.3f} ± {ru[1]:.3f} m ({status})",
+                flush=True,
             )
     return {"rows": rows, "all": all(r[0] == r[2] for r in rows)}
 
@@ -202,15 +220,24 @@ def main() -> None:
             f"coverage: {args.seeds} seeds, {r['inside']}/{r['total']} = {frac:.1%} of the "
             f"determined parameters' truths inside their 95% intervals (target >= 90%: "
             f"{'met' if frac >= 0.9 else 'NOT met'}); misses {r['misses']}; worst channel RMS "
-            f"weighted residual {r['worst_rms']:.3f}",
+            f"weighted residual {r['worst_rms']:.3f}; solver statuses {r['statuses']}",
             flush=True,
         )
     if args.only in (None, "sign"):
         r = bench_sign(args.seeds, 40.0)
-        for gen, seed, rec, odds, e, ru, status in r["rows"]:
+        rows = r["rows"]
+        for gen in ("figures", "printed"):
+            mine = [row for row in rows if row[0] == gen]
+            ok = sum(row[2] == gen for row in mine)
+            statuses = {st: sum(row[6] == st for row in mine) for st in {row[6] for row in mine}}
+            ru = [row[5][0] for row in mine]
+            el = [row[4][0] for row in mine]
             print(
-                f"sign: {gen} seed {seed}: recovered {rec}, log10 odds {odds:.4g}, elevator cp "
-                f"{e[0]:+.3f} ± {e[1]:.3f} m, rudder cp {ru[0]:+.3f} ± {ru[1]:.3f} m ({status})"
+                f"sign: {gen}: recovered in {ok} of {len(mine)} seeds; log10 odds "
+                f"{min(row[3] for row in mine):.4g} … {max(row[3] for row in mine):.4g}; rudder "
+                f"cp {min(ru):+.3f} … {max(ru):+.3f} m, elevator cp {min(el):+.3f} … "
+                f"{max(el):+.3f} m; statuses {statuses}",
+                flush=True,
             )
         print(f"sign: generating reading recovered in every seed: {r['all']}", flush=True)
 

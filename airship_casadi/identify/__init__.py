@@ -3,7 +3,9 @@
 * :mod:`~airship_casadi.identify.log` — the flight-log format (CSV, NPZ, Parquet), reading with
   checks, and logs written from simulations with seeded sensor noise;
 * :mod:`~airship_casadi.identify.parameters` — the parameters a fit may free, by name;
-* :mod:`~airship_casadi.identify.problem` — the output-error problem by multiple shooting;
+* :mod:`~airship_casadi.identify.problem` — the output-error problem by multiple shooting, its
+  residuals and sensitivities in one call;
+* :mod:`~airship_casadi.identify.gauss_newton` — the constrained Gauss–Newton solver;
 * :mod:`~airship_casadi.identify.fit` — :func:`identify` and its result;
 * :mod:`~airship_casadi.identify.uncertainty` — covariance, identifiability, profiles;
 * :mod:`~airship_casadi.identify.design` — manoeuvres compared by the information they give;

@@ -192,8 +192,7 @@ def identify(
     rel_tol : float
         Relative standard deviation above which the report calls a direction undetermined.
     options : mapping, optional
-        Solver options (:func:`~airship_casadi.identify.gauss_newton.gauss_newton`:
-        ``max_iter``, ``tol``, ``constraint_tol``).
+        Solver options (:data:`~airship_casadi.identify.gauss_newton.DEFAULTS`).
     allow_partial : bool
         Return an unconverged fit (``converged = False``) instead of raising.
     model_options : mapping, optional

@@ -23,8 +23,11 @@ costs one call, and shorter ones are tried with residuals only. A trial where th
 (an unstable reading within an interval) counts as rejected.
 
 Stop: the defects below ``constraint_tol`` and the step's Gauss–Newton decrement ``ΔᵀHΔ`` (its
-``Δχ²`` size) below ``tol`` — ``"converged"``; else ``"max_iterations"``, or
-``"line_search_failed"`` when no step length down to ``1e-8`` decreases the merit.
+``Δχ²`` size) below ``tol`` — ``"converged"``; or below ``acceptable_tol`` in
+``acceptable_iter`` iterations in a row — ``"acceptable"`` (a crawl along a direction the data
+hardly determines, e.g. CM1 against CM2, where each step moves the estimate by less than 0.3%
+of its σ); else ``"max_iterations"``, or ``"line_search_failed"`` when no step length down to
+``1e-8`` decreases the merit.
 """
 
 from __future__ import annotations
@@ -42,10 +45,17 @@ from ..errors import InputError
 
 __all__ = ["Linearization", "GaussNewtonResult", "gauss_newton", "STATUSES", "DEFAULTS"]
 
-#: The statuses :func:`gauss_newton` returns; only ``"converged"`` is a success.
-STATUSES = ("converged", "max_iterations", "line_search_failed", "not_finite")
-#: Default options: iteration limit, decrement and defect tolerances.
-DEFAULTS = {"max_iter": 50, "tol": 1e-10, "constraint_tol": 1e-8}
+#: The statuses :func:`gauss_newton` returns; ``"converged"`` and ``"acceptable"`` are successes.
+STATUSES = ("converged", "acceptable", "max_iterations", "line_search_failed", "not_finite")
+#: Default options: iteration limit, decrement and defect tolerances, the acceptable decrement
+#: and how many iterations in a row it must hold.
+DEFAULTS = {
+    "max_iter": 50,
+    "tol": 1e-10,
+    "constraint_tol": 1e-8,
+    "acceptable_tol": 1e-5,
+    "acceptable_iter": 5,
+}
 _FLOOR = 1e-8
 _ARMIJO = 1e-4
 _MIN_STEP = 1e-8
@@ -126,7 +136,7 @@ class GaussNewtonResult:
     @property
     def success(self) -> bool:
         """Whether the method converged."""
-        return self.status == "converged"
+        return self.status in ("converged", "acceptable")
 
 
 def _options(options) -> dict:
@@ -135,9 +145,10 @@ def _options(options) -> dict:
     if unknown:
         raise InputError(f"unknown solver option(s) {unknown}; options are {list(DEFAULTS)}")
     opts.update(options or {})
-    if int(opts["max_iter"]) != opts["max_iter"] or opts["max_iter"] < 0:
-        raise InputError(f"max_iter must be an integer >= 0, got {opts['max_iter']!r}")
-    for name in ("tol", "constraint_tol"):
+    for name in ("max_iter", "acceptable_iter"):
+        if int(opts[name]) != opts[name] or opts[name] < 0:
+            raise InputError(f"{name} must be an integer >= 0, got {opts[name]!r}")
+    for name in ("tol", "constraint_tol", "acceptable_tol"):
         if not opts[name] > 0:
             raise InputError(f"{name} must be > 0, got {opts[name]!r}")
     return opts
@@ -160,16 +171,16 @@ def _kkt_solve(K: sps.csc_matrix, rhs: np.ndarray, border: np.ndarray) -> np.nda
     ab = np.zeros((lower + upper + 1, perm.size))
     ab[upper + Kp.row - Kp.col, Kp.col] = Kp.data
     C = K[perm][:, border].toarray()
-    X = solve_banded((lower, upper), ab, np.column_stack([rhs[perm], C]), check_finite=False)
+    sol = solve_banded((lower, upper), ab, np.column_stack([rhs[perm], C]), check_finite=False)
     x = np.zeros(n)
     if border.size:
         Ct = K[border][:, perm].toarray()
         D = K[border][:, border].toarray()
-        xb = np.linalg.solve(D - Ct @ X[:, 1:], rhs[border] - Ct @ X[:, 0])
+        xb = np.linalg.solve(D - Ct @ sol[:, 1:], rhs[border] - Ct @ sol[:, 0])
         x[border] = xb
-        x[perm] = X[:, 0] - X[:, 1:] @ xb
+        x[perm] = sol[:, 0] - sol[:, 1:] @ xb
     else:
-        x[perm] = X[:, 0]
+        x[perm] = sol[:, 0]
     return x
 
 
@@ -222,7 +233,8 @@ def gauss_newton(
         Start and bounds (``lbw == ubw`` holds a variable).
     options : mapping, optional
         ``max_iter`` (default 50), ``tol`` (the decrement ``ΔᵀHΔ``, default 1e-10),
-        ``constraint_tol`` (largest defect, default 1e-8).
+        ``constraint_tol`` (largest defect, default 1e-8), ``acceptable_tol`` (default 1e-5)
+        and ``acceptable_iter`` (default 5).
     border : numpy.ndarray, optional
         Indices of the variables coupled to all others (the parameters): the rest of the step's
         system is solved as a band.
@@ -237,16 +249,19 @@ def gauss_newton(
     border = np.zeros(0, int) if border is None else np.asarray(border, dtype=int)
     w = np.clip(np.asarray(w0, dtype=float), lbw, ubw)
     lin = problem.linearize(w)
-    evaluations, nu, status, it = 1, 0.0, "max_iterations", 0
+    evaluations, nu, status, it, small = 1, 0.0, "max_iterations", 0, 0
     if not lin.finite:
         status = "not_finite"
     while lin.finite:
         step, lam = _step(lin, w, lbw, ubw, held, border)
         decrement = float(step @ (lin.H @ step))
-        if np.max(np.abs(lin.g), initial=0.0) <= opts["constraint_tol"] and (
-            decrement <= opts["tol"]
-        ):
+        feasible = np.max(np.abs(lin.g), initial=0.0) <= opts["constraint_tol"]
+        small = small + 1 if feasible and decrement <= opts["acceptable_tol"] else 0
+        if feasible and decrement <= opts["tol"]:
             status = "converged"
+            break
+        if small >= opts["acceptable_iter"]:
+            status = "acceptable"
             break
         if it >= opts["max_iter"]:
             break

@@ -1,5 +1,5 @@
-"""The output-error problem over one or several flight logs, by multiple shooting, and its
-Gauss–Newton solution with Ipopt.
+"""The output-error problem over one or several flight logs, by multiple shooting: its residuals,
+their sensitivities in one call, and its Gauss–Newton solution.
 
 For flight ``f`` with samples ``t_0 … t_N`` at period ``h``, commands ``u_k`` held over
 ``[t_k, t_k+1)`` and measurements ``y_k`` (sensor noise ``σ_c`` per channel ``c``), the model
@@ -11,15 +11,24 @@ decision variable, and continuity ``Φ(s_i; θ) = s_{i+1}`` is a constraint. The
     min_{θ, b, s}  ½ Σ_f Σ_k Σ_c ((h_c(x_k; θ) + b_c − y_{k,c}) / σ_c)²
     s.t.           continuity at every node,  bounds on θ,  fixed initial states held,
 
-(the node states are not bounded: a full tank sits at its capacity, and a bound there would push
-the interior-point iterates off it; without bounds on the states the interior point has no
-barrier to drive down), with ``h`` the measured
-channels (states, or airspeed/alpha/beta/altitude) and ``b`` the sensor
-biases that are free. Ipopt solves it with the Gauss–Newton Hessian ``JᵀJ`` of the weighted
-residuals ``r`` (passed as ``hess_lag``: the constraints' curvature is left out), which is exact at
-a zero-residual optimum and positive semi-definite everywhere; ``1e-8`` on its diagonal keeps a
-direction no residual sees from making the steps singular. Free parameters are scaled by the
-magnitude of their start values (a bias by its channel's noise).
+(the node states are not bounded: a full tank sits at its capacity), with ``h`` the measured
+channels (states, or airspeed/alpha/beta/altitude) and ``b`` the sensor biases that are free.
+
+Sensitivities. Each sample step carries, besides the state, its sensitivity ``S = ∂x/∂(s_i, θ̃)``
+to the interval's node state and the parameters, by RK4 (:func:`~airship_casadi.settings.rk4_step`)
+on the variational equation ``Ṡ = f_x S + [0 f_θ]`` — the exact derivative of the RK4 map, with
+``f_x``, ``f_θ`` from CasADi's AD of the model (about a third of the operations of forward AD
+through the step in 21 directions). The state directions the dynamics do not depend on (the
+position) keep their unit sensitivity exactly and are not carried. An interval is one
+``mapaccum`` of that step, all intervals of a length one ``map``; :attr:`sensitivities` gives, in
+one call, the residuals, the defects and each interval's residual Jacobian (``ny × (nx + n_free)``
+per sample) and end-state Jacobian: an interval's defect depends only on its own node state and
+the parameters, so :meth:`linearize` assembles ``JᵀJ``, ``Jᵀr`` and ``∂g/∂w`` sparse from those
+blocks. With code generation on, the interval Functions (with and without sensitivities) are
+compiled to C (:func:`~airship_casadi.codegen.compiled`; the data are inputs, so one library
+serves every log of the same layout). Free parameters are scaled by the magnitude of their start
+values (a bias by its channel's noise). The solver is
+:func:`~airship_casadi.identify.gauss_newton.gauss_newton`.
 """
 
 from __future__ import annotations
@@ -333,21 +342,21 @@ class OutputErrorProblem:
         U, Y = ca.MX.sym("U", m.nu, length), ca.MX.sym("Y", ny, length)
         if sensitivities:
             S0 = ca.DM(self._P.T[: m.nx])  # ∂s/∂(s_dyn, θ̃) at the node: unit columns
-            X, SS, r, R = sens.mapaccum(f"sens{length}", length, 2)(s, S0, U, th, Y)
+            path, SS, r, R = sens.mapaccum(f"sens{length}", length, 2)(s, S0, U, th, Y)
             E = ca.mtimes(SS[:, -self._P.shape[0] :], ca.DM(self._P)) + ca.DM(self._Q)
             fn = ca.Function(
                 f"interval_sens{length}",
                 [s, U, th, Y],
-                [X[:, -1], E, r, R],
+                [path[:, -1], E, r, R],
                 ["s", "U", "th", "Y"],
                 ["x_end", "E", "r", "R"],
             )
         else:
-            X, r = step.mapaccum(f"steps{length}", length)(s, U, th, Y)
+            path, r = step.mapaccum(f"steps{length}", length)(s, U, th, Y)
             fn = ca.Function(
                 f"interval{length}",
                 [s, U, th, Y],
-                [X[:, -1], r],
+                [path[:, -1], r],
                 ["s", "U", "th", "Y"],
                 ["x_end", "r"],
             )
@@ -611,7 +620,7 @@ class OutputErrorProblem:
         fix : mapping name -> value, optional
             Free parameters held at a value (their units) for this solve (profiles).
         options : mapping, optional
-            Solver options (``max_iter``, ``tol``, ``constraint_tol``).
+            Solver options (:data:`~airship_casadi.identify.gauss_newton.DEFAULTS`).
         """
         lbw, ubw = self.lbw.copy(), self.ubw.copy()
         for name, v in (fix or {}).items():

@@ -65,7 +65,8 @@ class SignOutcome:
 
     @property
     def converged(self) -> bool:
-        """Whether Ipopt finished the fit (otherwise the verdict is read at its last iterate)."""
+        """Whether the solver finished the fit (otherwise the verdict is read at its last
+        iterate)."""
         return self.fit.converged
 
     @property
@@ -97,16 +98,17 @@ def sign_experiment(
         The coefficients fitted (must include CM4 and CN4).
     interval : float
         Shooting interval (s). Shorter than the fit's default: started from the stable reading,
-        the unstable one's data left a 5 s-interval fit in a wrong minimum (measured: printed
-        data, seed 2, cost 4248 against 2397 with 2 s intervals).
+        the unstable one's data left a 5 s-interval fit in a wrong minimum (measured with the
+        Ipopt solver used before: printed data, seed 2, cost 4248 against 2397 with 2 s
+        intervals).
 
     Returns
     -------
     SignOutcome
-        Read even when Ipopt stops at its iteration limit (``converged`` is then ``False``): the
-        near-null CM1 − CM2 and CN1 − CN2 directions can keep it crawling after the determined
-        combinations have converged. Measured results: ``docs/identification.md``; run
-        ``python bench/bench_identify.py --only sign``.
+        Read even when the solver stops at its iteration limit (``converged`` is then
+        ``False``): the near-null CM1 − CM2 and CN1 − CN2 directions can keep it crawling after
+        the determined combinations have converged. Measured results:
+        ``docs/identification.md``; run ``python bench/bench_identify.py --only sign``.
     """
     if generating not in AERO_READINGS:
         raise InputError(f"generating must be one of {list(AERO_READINGS)}, got {generating!r}")
@@ -117,7 +119,7 @@ def sign_experiment(
     other = next(r for r in AERO_READINGS if r != generating)
     truth = AirshipParams.as500(generating)
     log = manoeuvre_flight(truth, "combined", duration, seed, amplitude=0.05)
-    # a fit that stops on Ipopt's iteration limit while crawling along the undetermined
+    # a fit that stops on the iteration limit while crawling along the undetermined
     # CM1 - CM2 valley is still read (its status is in fit.status and fit.converged)
     fit = identify([log], AirshipParams.as500(other), free, interval=interval, allow_partial=True)
     chi2 = {}

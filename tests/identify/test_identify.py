@@ -249,6 +249,54 @@ def test_parameter_the_flight_does_not_excite_is_reported(cruise):
     assert "CL2" in rep.report() and "does not determine" in rep.report()
 
 
+def test_sensitivities_equal_casadi_ad_of_the_residual_graph(cruise):
+    """The one-call sensitivities (RK4 on the variational equation, constant position
+    directions, blocks assembled per interval) against CasADi's AD Jacobian of the plain
+    residual and defect graph, at a point off the optimum."""
+    model, traj = cruise
+    log = log_from_trajectory(traj, model, seed=5)
+    prob = OutputErrorProblem(PARAMS, [log], ["CZ4", "CM4", "CN4", "bias_q"], interval=3.0)
+    rng = np.random.default_rng(0)
+    w = prob.w0 * (1 + 0.01 * rng.standard_normal(prob.w0.size))
+    lin = prob.linearize(w)
+    jac = ca.Function("j", [prob.w], [ca.jacobian(prob.r, prob.w), ca.jacobian(prob.g, prob.w)])
+    J, G = (np.asarray(m) for m in jac(w))
+    r, g = prob.evaluate(w)
+    np.testing.assert_allclose(lin.r, r, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(lin.g, g, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(lin.G.toarray(), G, rtol=1e-9, atol=1e-9 * np.abs(G).max())
+    JtJ = J.T @ J
+    np.testing.assert_allclose(lin.H.toarray(), JtJ, rtol=1e-8, atol=1e-9 * np.abs(JtJ).max())
+    np.testing.assert_allclose(lin.grad, J.T @ r, rtol=1e-8, atol=1e-9 * np.abs(J.T @ r).max())
+
+
+def test_a_bound_holds_the_estimate_at_it(fit, cruise):
+    """CM4's upper bound set below its estimate: the fit ends on the bound, converged, and the
+    others re-fit (the bound is an active constraint, not a clipped result)."""
+    model, traj = cruise
+    log = log_from_trajectory(traj, model, seed=5)
+    top = fit.value("CM4") - 5 * fit.std[fit.names.index("CM4")]
+    start = with_values(PARAMS, {"CZ4": -0.07, "CM4": 0.9 * top, "CN4": -0.1})
+    held = identify([log], start, fit.names, bounds={"CM4": (0.0, top)})
+    assert held.converged and held.value("CM4") == pytest.approx(top, rel=1e-12)
+    assert held.cost > fit.cost + 10  # 5 σ off: Δχ² ≈ 25 less what the others take up
+    assert held.value("CZ4") != pytest.approx(fit.value("CZ4"), rel=1e-6)
+
+
+@pytest.mark.slow
+def test_compiled_fit_equals_the_uncompiled_one(cruise, tmp_path):
+    from airship_casadi.settings import CodegenOptions
+
+    model, traj = cruise
+    log = log_from_trajectory(traj, model, seed=5)
+    start = with_values(PARAMS, {"CM4": 0.16})
+    plain = identify([log], start, ["CM4"])
+    cg = identify([log], start, ["CM4"], codegen=CodegenOptions(True, cache_dir=tmp_path))
+    assert cg.converged and cg.iterations == plain.iterations
+    np.testing.assert_allclose(cg.estimate, plain.estimate, rtol=1e-10)
+    np.testing.assert_allclose(cg.std, plain.std, rtol=1e-8)
+
+
 def test_identifiability_of_a_known_information_matrix():
     F = np.diag([1e6, 1e4, 1.0])  # relative std 1e-3, 1e-2, 1
     rep = identifiability(["a", "b", "c"], F, rel_tol=0.1)
