@@ -122,6 +122,7 @@ def bench_coverage(seeds: int, duration: float) -> dict:
     rms = []
     misses: dict[str, int] = {}
     statuses: dict[str, int] = {}
+    per: dict[str, int] = {}  # seeds in which each parameter was reported determined
     for seed in range(seeds):
         truth = perturbed(nominal, seed)
         log = manoeuvre_flight(truth, "combined", duration, seed=seed)
@@ -132,6 +133,7 @@ def bench_coverage(seeds: int, duration: float) -> dict:
             ok = lo <= values[name] <= hi
             inside += ok
             total += 1
+            per[name] = per.get(name, 0) + 1
             if not ok:
                 misses[name] = misses.get(name, 0) + 1
         rms.append(max(fit.rms[0].values()))
@@ -147,6 +149,7 @@ def bench_coverage(seeds: int, duration: float) -> dict:
         "misses": misses,
         "worst_rms": max(rms),
         "statuses": statuses,
+        "per": per,
     }
 
 
@@ -223,6 +226,13 @@ def main() -> None:
             f"weighted residual {r['worst_rms']:.3f}; solver statuses {r['statuses']}",
             flush=True,
         )
+        for name in FREE:
+            n, miss = r["per"].get(name, 0), r["misses"].get(name, 0)
+            print(
+                f"coverage: {name}: determined in {n} of {args.seeds} seeds, truth inside the "
+                f"95% interval in {n - miss} of them ({(n - miss) / max(n, 1):.0%})",
+                flush=True,
+            )
     if args.only in (None, "sign"):
         r = bench_sign(args.seeds, 40.0)
         rows = r["rows"]
