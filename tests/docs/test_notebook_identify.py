@@ -1,4 +1,4 @@
-"""Execute notebooks/06_identification.ipynb (outputs are stored cleared)."""
+"""Execute notebooks/07_identification.ipynb (outputs are stored cleared)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from notebooks import execute
 
 
 def test_notebook_runs(monkeypatch, tmp_path):
-    run = execute("06_identification.ipynb", monkeypatch, tmp_path, timeout=300)
+    run = execute("07_identification.ipynb", monkeypatch, tmp_path, timeout=300)
     assert run.images == 2  # the replay, the profile
     assert "| CM4 |" in run.text and "converged" in run.text
     assert "# Identifiability" in run.text
