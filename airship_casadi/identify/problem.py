@@ -17,9 +17,10 @@ channels (states, or airspeed/alpha/beta/altitude) and ``b`` the sensor biases t
 Sensitivities. Each sample step carries, besides the state, its sensitivity ``S = ∂x/∂(s_i, θ̃)``
 to the interval's node state and the parameters, by RK4 (:func:`~airship_casadi.settings.rk4_step`)
 on the variational equation ``Ṡ = f_x S + [0 f_θ]`` — the exact derivative of the RK4 map, with
-``f_x``, ``f_θ`` from CasADi's AD of the model (about a third of the operations of forward AD
-through the step in 21 directions). The state directions the dynamics do not depend on (the
-position) keep their unit sensitivity exactly and are not carried. An interval is one
+``f_x``, ``f_θ`` from CasADi's AD of the model (measured: 22.7k operations per sample with eight
+parameters, against 83.2k for forward AD through the step in the 21 directions). The state
+directions the dynamics do not depend on (the position) keep their unit sensitivity exactly and
+are not carried. An interval is one
 ``mapaccum`` of that step, all intervals of a length one ``map``; :attr:`sensitivities` gives, in
 one call, the residuals, the defects and each interval's residual Jacobian (``ny × (nx + n_free)``
 per sample) and end-state Jacobian: an interval's defect depends only on its own node state and
