@@ -1,0 +1,145 @@
+"""Extended Kalman filter on the one CasADi model: one compiled-able Function per step.
+
+Each step (filter period ``dt``, the IMU's) is a single CasADi SX Function of
+``(xa, P, u, wind, y)``:
+
+* predict: ``x⁻ = F(x)`` (RK4 on the model,
+  :class:`~airship_casadi.estimation.filter_model.FilterModel`),
+  ``P⁻ = Φ P Φᵀ + Q`` with ``Φ = ∂F/∂x`` by CasADi's AD (exact, not finite differences);
+* update with the sensors that gave a sample: ``ν = y − h(x⁻)`` (angles wrapped),
+  ``H = ∂h/∂x`` (AD), ``S = H P⁻ Hᵀ + R``, ``K = P⁻ Hᵀ S⁻¹``, ``x = x⁻ + K ν`` and the Joseph form
+  ``P = (I − K H) P⁻ (I − K H)ᵀ + K R Kᵀ`` (symmetric, positive semi-definite for any gain);
+  the NIS ``νᵀ S⁻¹ ν`` is an output.
+
+One Function per set of sensors present (IMU alone, IMU + GNSS, …), built on first use and, with
+``codegen``, compiled to C (:func:`airship_casadi.codegen.compiled`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import casadi as ca
+import numpy as np
+
+from ..codegen import compiled
+from ..settings import CodegenLike, CodegenOptions
+from .filter_model import FilterModel, FilterResult, run_steps
+from .sensors import Measurements
+
+__all__ = ["EKF"]
+
+
+class EKF:
+    """Discrete extended Kalman filter at the sensors' rate.
+
+    Parameters
+    ----------
+    fm : FilterModel
+        The augmented model.
+    dt : float, optional
+        The step (s); default the suite's (the IMU's period).
+    wind : array_like, optional
+        The wind input the filter assumes (``model.layout.wind``; default calm).
+    codegen : CodegenOptions, bool or "auto"
+        Compile the step Functions to C.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from airship_casadi import AirshipModel, AirshipParams, simulate
+    >>> from airship_casadi.estimation import FilterModel, SensorSuite
+    >>> model = AirshipModel(AirshipParams.as500())
+    >>> truth = simulate(
+    ...     model,
+    ...     model.hover_state(20.0),
+    ...     np.arange(0, 20.05, 0.1),
+    ...     controls={"T_main": 20.0},
+    ...     integrator={"method": "rk4"},
+    ... )
+    >>> fm = FilterModel(model, SensorSuite.default())
+    >>> meas = fm.suite.measure(model, truth, seed=1)
+    >>> guess = model.hover_state(20.0, fuel=[1.5])
+    >>> res = EKF(fm).run(meas, *fm.prior(guess, fuel_std=0.5))
+    >>> bool(res.sigma("m_fuel_1")[-1] < 0.5), res.partial
+    (True, False)
+    """
+
+    def __init__(
+        self, fm: FilterModel, dt: float | None = None, wind=None, codegen: CodegenLike = False
+    ):
+        self.fm = fm
+        self.dt = fm.suite.dt if dt is None else float(dt)
+        model = fm.model
+        self.wind = model.layout.wind.zeros() if wind is None else model.layout.wind.check(wind)
+        self.codegen = CodegenOptions.of(codegen)
+        self.Q = fm.process_covariance(self.dt)
+        self._steps: dict[tuple[str, ...], ca.Function] = {}
+
+    def step_function(self, kinds: Sequence[str]) -> ca.Function:
+        """``ekf_step(xa, P, u, wind, y) -> (xa, P, nis)`` with the sensors ``kinds`` (in the
+        suite's order; ``()``: predict only)."""
+        kinds = tuple(kinds)
+        if kinds not in self._steps:
+            self._steps[kinds] = compiled(self._build(kinds), self.codegen)
+        return self._steps[kinds]
+
+    def _build(self, kinds: tuple[str, ...]) -> ca.Function:
+        fm = self.fm
+        xa, u, wind = fm.symbols()
+        P = ca.SX.sym("P", fm.n, fm.n)
+        x_next = fm.step_expression(xa, u, wind, self.dt)
+        Phi = ca.jacobian(x_next, xa)
+        P_pred = Phi @ P @ Phi.T + ca.DM(self.Q)
+        # evaluate h and H at the predicted state: substitute x⁻ into a fresh symbol's expression
+        xp = ca.SX.sym("xp", fm.n)
+        hp = fm.measurement_expression(kinds, xp, u, wind)
+        m = hp.numel()
+        y = ca.SX.sym("y", m)
+        if m == 0:
+            f = ca.Function(
+                "ekf_step",
+                [xa, P, u, wind, y],
+                [x_next, P_pred, ca.SX(np.nan)],
+                ["xa", "P", "u", "wind", "y"],
+                ["xa_next", "P_next", "nis"],
+            )
+            return f
+        Hp = ca.jacobian(hp, xp)
+        h_fun = ca.Function("h", [xp, u, wind], [hp, Hp])
+        h, H = h_fun(x_next, u, wind)
+        nu = y - h
+        angle = fm.angle_mask(kinds)
+        nu = ca.vertcat(
+            *(ca.atan2(ca.sin(nu[i]), ca.cos(nu[i])) if angle[i] else nu[i] for i in range(m))
+        )
+        R = ca.diag(ca.DM(fm.measurement_variance(kinds)))
+        PHt = P_pred @ H.T
+        S = H @ PHt + R
+        K = ca.solve(S, PHt.T).T
+        A = ca.DM.eye(fm.n) - K @ H
+        P_new = A @ P_pred @ A.T + K @ R @ K.T
+        nis = ca.dot(nu, ca.solve(S, nu))
+        return ca.Function(
+            "ekf_step",
+            [xa, P, u, wind, y],
+            [x_next + K @ nu, 0.5 * (P_new + P_new.T), nis],
+            ["xa", "P", "u", "wind", "y"],
+            ["xa_next", "P_next", "nis"],
+        )
+
+    def run(self, meas: Measurements, mean0, cov0) -> FilterResult:
+        """Filter ``meas`` from the prior ``(mean0, cov0)`` at ``meas.t[0]``
+        (:meth:`FilterModel.prior` builds one); returns a :class:`FilterResult` (partial if the
+        covariance stopped being positive definite)."""
+        fm = self.fm
+        if abs(meas.dt - self.dt) > 1e-9 * self.dt:
+            from ..errors import InputError
+
+            raise InputError(f"measurements: step {meas.dt:g} s, the filter's is {self.dt:g} s")
+
+        def step(k, mean, cov, kinds, y):
+            out = self.step_function(kinds)(mean, cov, meas.controls[k - 1], self.wind, y)
+            return (np.asarray(out[0]).ravel(), np.asarray(out[1]), float(out[2]))
+
+        return run_steps(fm, meas, mean0, cov0, step, "ekf")

@@ -1,0 +1,367 @@
+"""The filters' model: the airship's state augmented with the sensor biases and chosen parameters,
+its discrete step on the one CasADi model, the process noise, and the result of a filter run.
+
+Augmented state ``xa = [model state, sensor biases, parameters]``: the model's states
+(:mod:`airship_casadi.layout` names, the fuel masses included, so the CM follows from them
+through the model's tank geometry), the bias states of the suite's sensors
+(:attr:`~airship_casadi.estimation.sensors.Sensor.bias_names`: IMU biases walk, gauge offsets are
+constant) and, optionally, model parameters left symbolic by path (``"engines.0.burn_rate"``:
+constant, estimated). The step over ``dt`` is the package's RK4 formula
+(:func:`~airship_casadi.settings.rk4_step`) on the model's
+:attr:`~airship_casadi.model.AirshipModel.f` in sub-steps of at most ``rk4_max_step``; biases and
+parameters are held.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from ..errors import InputError
+from ..model import AirshipModel
+from ..settings import IntegratorLike, IntegratorOptions, rk4_step
+from ..trajectory import Trajectory
+from .sensors import Measurements, SensorSuite
+
+__all__ = ["FilterModel", "FilterResult", "PROCESS_NOISE", "run_steps"]
+
+#: Default process-noise intensities of the model's state groups (unit of the state per
+#: sqrt(s)): what the model may miss between two steps (unmodelled forces, turbulence). The
+#: discrete covariance over ``dt`` is ``q² dt``.
+PROCESS_NOISE: dict[str, float] = {
+    "position": 1e-3,
+    "attitude": 1e-4,
+    "velocity": 2e-3,
+    "rates": 2e-4,
+    "mass": 1e-6,
+}
+
+
+class FilterModel:
+    """The augmented model the EKF, UKF and MHE run on.
+
+    Parameters
+    ----------
+    model : AirshipModel
+        The airship (numeric: without symbolic parameters).
+    suite : SensorSuite
+        The sensors read; their bias states are appended to the model's.
+    parameters : sequence of str
+        Model parameters estimated as constant states, by path
+        (:func:`~airship_casadi.model.parameter_value`, e.g. ``"engines.0.burn_rate"``).
+    process_noise : mapping, optional
+        Intensities by state group or state name, overriding :data:`PROCESS_NOISE`
+        (unit per sqrt(s), >= 0).
+    integrator : IntegratorOptions or mapping, optional
+        Its ``rk4_max_step`` bounds the RK4 sub-steps of one filter step.
+
+    Examples
+    --------
+    >>> from airship_casadi import AirshipModel, AirshipParams
+    >>> from airship_casadi.estimation import SensorSuite
+    >>> fm = FilterModel(AirshipModel(AirshipParams.as500()), SensorSuite.default())
+    >>> fm.names[12:15], fm.names[-1], fm.n
+    (('m_fuel_1', 'bias_imu_fx', 'bias_imu_fy'), 'bias_gauge_1', 20)
+    """
+
+    def __init__(
+        self,
+        model: AirshipModel,
+        suite: SensorSuite,
+        parameters: Sequence[str] = (),
+        process_noise: Mapping[str, float] | None = None,
+        integrator: IntegratorLike = None,
+    ):
+        if model.parameter_names:
+            raise InputError("model: give the numeric model; name estimated parameters instead")
+        self.truth_model = model
+        self.model = model.with_symbolic(parameters) if parameters else model
+        self.suite = suite
+        self.parameters = tuple(parameters)
+        self.integrator = IntegratorOptions.of(integrator)
+        lay = model.layout.state
+        bias_names = [b for s in suite.sensors for b in s.bias_names]
+        self.names: tuple[str, ...] = tuple(lay.names) + tuple(bias_names) + self.parameters
+        self.n = len(self.names)
+        self._index = {name: i for i, name in enumerate(self.names)}
+        self.model_slice = slice(0, model.nx)
+        offsets, start = {}, model.nx
+        for s in suite.sensors:
+            offsets[s.kind] = slice(start, start + len(s.bias_names))
+            start += len(s.bias_names)
+        self.bias_slices = offsets
+        self.parameter_slice = slice(start, self.n)
+        noise = dict(PROCESS_NOISE)
+        for key, value in (process_noise or {}).items():
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise InputError(
+                    f"process_noise[{key!r}] must be a finite number >= 0, got {value!r}"
+                )
+            if key not in noise and key not in lay.names:
+                raise InputError(
+                    f"process_noise: {key!r} is neither a state group {list(PROCESS_NOISE)} "
+                    "nor a state name"
+                )
+            noise[key] = float(value)
+        q = np.zeros(self.n)
+        for group in PROCESS_NOISE:
+            q[lay.indices(*lay.group(group))] = noise[group]
+        for key, value in noise.items():
+            if key in lay.names:
+                q[lay.index(key)] = value
+        for s in suite.sensors:
+            q[self.bias_slices[s.kind]] = s.bias_walk
+        self.process_intensity = q
+
+    def index(self, name: str) -> int:
+        """Index of the augmented state ``name``; :class:`InputError` naming the states if none."""
+        if name not in self._index:
+            raise InputError(f"no augmented state {name!r}; states are {list(self.names)}")
+        return self._index[name]
+
+    # ------------------------------------------------------------------ symbolic pieces
+    def split(self, xa):
+        """``(model state, {kind: bias}, parameters)`` of an augmented state (SX or array)."""
+        biases = {k: xa[sl] for k, sl in self.bias_slices.items()}
+        return xa[self.model_slice], biases, xa[self.parameter_slice]
+
+    def _args(self, xm, u, wind, p):
+        return (xm, u, wind) + ((p,) if self.parameters else ())
+
+    def step_expression(self, xa, u, wind, dt: float, max_step: float | None = None):
+        """The augmented state after one step of ``dt`` s (SX): RK4 sub-steps of the model of
+        at most ``max_step`` s (default the integrator's ``rk4_max_step``), biases and
+        parameters held."""
+        xm, _, p = self.split(xa)
+        max_step = self.integrator.rk4_max_step if max_step is None else max_step
+        n_sub = max(1, math.ceil(dt / max_step - 1e-9))
+        h = dt / n_sub
+        for _ in range(n_sub):
+            xm = rk4_step(lambda xs, s: self.model.f(*self._args(xs, u, wind, p)), xm, h)
+        return ca.vertcat(xm, xa[self.model_slice.stop :])
+
+    def measurement_expression(self, kinds: Sequence[str], xa, u, wind):
+        """The stacked noiseless outputs of the sensors ``kinds`` (SX), latency compensated."""
+        xm, biases, p = self.split(xa)
+        parts = []
+        for kind in kinds:
+            s = self.suite[kind]
+            h = self.suite.function(self.model, s, latency=True)
+            extra = (p,) if self.parameters else ()
+            parts.append(h(xm, u, wind, biases[kind], *extra))
+        return ca.vertcat(*parts)
+
+    def step_function(self, dt: float) -> ca.Function:
+        """``step(xa, u, wind) -> xa_next`` over ``dt`` s."""
+        xa, u, wind = self.symbols()
+        return ca.Function("filter_step", [xa, u, wind], [self.step_expression(xa, u, wind, dt)])
+
+    def measurement_function(self, kinds: Sequence[str]) -> ca.Function:
+        """``h(xa, u, wind) -> y`` of the sensors ``kinds``, stacked in that order."""
+        xa, u, wind = self.symbols()
+        y = self.measurement_expression(kinds, xa, u, wind)
+        return ca.Function("filter_h_" + "_".join(kinds), [xa, u, wind], [y])
+
+    def symbols(self):
+        """Fresh SX symbols ``(xa, u, wind)``."""
+        m = self.model
+        return ca.SX.sym("xa", self.n), ca.SX.sym("u", m.nu), ca.SX.sym("wind", m.nw)
+
+    # ------------------------------------------------------------------ numbers
+    def process_covariance(self, dt: float) -> np.ndarray:
+        """Discrete process-noise covariance over ``dt`` s: ``diag(q² dt)``."""
+        return np.diag(self.process_intensity**2 * dt)
+
+    def measurement_variance(self, kinds: Sequence[str]) -> np.ndarray:
+        """Stacked measurement-noise variances of the sensors ``kinds``."""
+        return np.concatenate([self.suite[k].variance for k in kinds])
+
+    def angle_mask(self, kinds: Sequence[str]) -> np.ndarray:
+        """Stacked: whether each channel is an angle (its innovation wraps)."""
+        return np.concatenate([np.asarray(self.suite[k].angles, dtype=bool) for k in kinds])
+
+    def prior(
+        self, x0, fuel_std: float | Sequence[float], state_std: Mapping[str, float] | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """A starting mean and covariance: the model state ``x0`` (fuel masses as guessed),
+        biases 0 with their take-off spread, parameters at their values (2 % spread).
+
+        ``fuel_std``: the fuel guess's standard deviation (kg, one or per tank); ``state_std``:
+        standard deviations of other model states by name (default: small, the start is
+        known from GNSS and a level hover)."""
+        lay = self.truth_model.layout.state
+        mean = np.zeros(self.n)
+        mean[self.model_slice] = lay.check(x0)
+        std = np.full(self.n, 0.0)
+        base = {"position": 3.0, "attitude": 0.02, "velocity": 0.1, "rates": 0.005}
+        for group, value in base.items():
+            std[lay.indices(*lay.group(group))] = value
+        std[lay.slice("fuel")] = fuel_std
+        for name, value in (state_std or {}).items():
+            std[self.index(name)] = value
+        for s in self.suite.sensors:
+            std[self.bias_slices[s.kind]] = s.bias_std
+        values = self.model.parameter_values
+        mean[self.parameter_slice] = values
+        std[self.parameter_slice] = 0.02 * np.abs(values)
+        std[self.model_slice] = np.maximum(std[self.model_slice], 1e-6)
+        return mean, np.diag(std**2)
+
+    def truth(self, meas: Measurements) -> np.ndarray:
+        """The true augmented state on ``meas.t`` (``(len(t), n)``), from the flight and the
+        biases the measurements were drawn with."""
+        if meas.truth is None:
+            raise InputError("measurements: no true flight (a recorded log has none)")
+        lay = self.truth_model.layout.state
+        dense = meas.truth
+        cols = [np.interp(meas.t, dense.t, dense[name]) for name in lay.names]
+        out = np.column_stack(cols)
+        parts = [out] + [meas.biases[s.kind] for s in self.suite.sensors]
+        if self.parameters:
+            parts.append(np.tile(self.model.parameter_values, (meas.t.size, 1)))
+        return np.hstack(parts)
+
+
+@dataclass
+class FilterResult:
+    """A filter run: estimates and their standard deviations on the filter's grid.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Times (s).
+    names : tuple of str
+        The augmented states (:attr:`FilterModel.names`).
+    mean : numpy.ndarray
+        ``(len(t), n)`` estimates (state units).
+    std : numpy.ndarray
+        ``(len(t), n)`` their standard deviations (square roots of the covariance's diagonal).
+    nis : numpy.ndarray
+        Normalised innovation squared of each step's update (``NaN``: no update).
+    nis_dof : numpy.ndarray
+        Its degrees of freedom (channels in the update).
+    nees : numpy.ndarray or None
+        Normalised estimation error squared against the truth (``n`` degrees of freedom), when
+        the measurements came with a truth.
+    filter : str
+        ``"ekf"``, ``"ukf"`` or ``"mhe"``.
+    partial : bool
+        The run stopped early (:attr:`message` says why); the arrays end there.
+    message : str
+        Why it stopped, or ``""``.
+    covariance : numpy.ndarray or None
+        The last covariance (``n x n``).
+    """
+
+    t: np.ndarray
+    names: tuple[str, ...]
+    mean: np.ndarray
+    std: np.ndarray
+    nis: np.ndarray
+    nis_dof: np.ndarray
+    nees: np.ndarray | None = None
+    filter: str = ""
+    partial: bool = False
+    message: str = ""
+    covariance: np.ndarray | None = field(default=None, repr=False)
+
+    def estimate(self, name: str) -> np.ndarray:
+        """The estimate of the augmented state ``name`` over time."""
+        return self.mean[:, self._col(name)]
+
+    def sigma(self, name: str) -> np.ndarray:
+        """Its standard deviation over time."""
+        return self.std[:, self._col(name)]
+
+    def _col(self, name: str) -> int:
+        if name not in self.names:
+            raise InputError(f"no estimated state {name!r}; states are {list(self.names)}")
+        return self.names.index(name)
+
+    def to_trajectory(self) -> Trajectory:
+        """The estimates as a :class:`~airship_casadi.trajectory.Trajectory`: channels
+        ``<name>`` and ``std_<name>``, and ``nis``; labelled partial when the run was."""
+        channels = {n: self.mean[:, i] for i, n in enumerate(self.names)}
+        channels |= {f"std_{n}": self.std[:, i] for i, n in enumerate(self.names)}
+        channels["nis"] = self.nis
+        meta = {"filter": self.filter}
+        return Trajectory(self.t, channels, self.partial, self.message, meta)
+
+
+def run_steps(
+    fm: FilterModel,
+    meas: Measurements,
+    mean0,
+    cov0,
+    step,
+    name: str,
+) -> FilterResult:
+    """The loop every recursive filter shares: from ``(mean0, cov0)`` at ``meas.t[0]``, one
+    ``step(k, mean, cov, kinds, y) -> (mean, cov, nis)`` per later time (predict over the step,
+    update with the sensors ``kinds`` that gave a sample at ``t[k]``, stacked in ``y``).
+
+    The covariance is checked positive definite (Cholesky) after every step; when it is not, or
+    the estimate turns non-finite, the run stops there, labelled partial. With a truth in
+    ``meas`` the NEES is recorded."""
+    mean = np.asarray(mean0, dtype=float).copy()
+    cov = np.asarray(cov0, dtype=float).copy()
+    if mean.shape != (fm.n,) or cov.shape != (fm.n, fm.n):
+        raise InputError(f"prior: mean must have {fm.n} entries and covariance be {fm.n}x{fm.n}")
+    _require_pd(cov, "prior covariance")
+    n_t = meas.t.size
+    truth = fm.truth(meas) if meas.truth is not None else None
+    means, stds = np.full((n_t, fm.n), np.nan), np.full((n_t, fm.n), np.nan)
+    nis, dof = np.full(n_t, np.nan), np.zeros(n_t, dtype=int)
+    nees = np.full(n_t, np.nan) if truth is not None else None
+    kinds_all = fm.suite.kinds
+    partial, message, last = False, "", 0
+    for k in range(n_t):
+        if k:
+            kinds = tuple(q for q in kinds_all if np.all(np.isfinite(meas.values[q][k])))
+            y = np.concatenate([meas.values[q][k] for q in kinds]) if kinds else np.zeros(0)
+            mean, cov, nis[k] = step(k, mean, cov, kinds, y)
+            dof[k] = y.size
+            cov = 0.5 * (cov + cov.T)
+            problem = _problem(mean, cov)
+            if problem:
+                partial = True
+                message = f"{name}: {problem} at t = {meas.t[k]:g} s; the run stops there (partial)"
+                break
+        means[k], stds[k] = mean, np.sqrt(np.diag(cov))
+        if truth is not None:
+            err = mean - truth[k]
+            nees[k] = float(err @ np.linalg.solve(cov, err))
+        last = k
+    keep = slice(0, last + 1)
+    return FilterResult(
+        meas.t[keep],
+        fm.names,
+        means[keep],
+        stds[keep],
+        nis[keep],
+        dof[keep],
+        None if nees is None else nees[keep],
+        name,
+        partial,
+        message,
+        cov,
+    )
+
+
+def _problem(mean: np.ndarray, cov: np.ndarray) -> str:
+    if not (np.all(np.isfinite(mean)) and np.all(np.isfinite(cov))):
+        return "the estimate or its covariance is not finite"
+    try:
+        np.linalg.cholesky(cov)
+    except np.linalg.LinAlgError:
+        return "the covariance is not positive definite"
+    return ""
+
+
+def _require_pd(cov: np.ndarray, what: str) -> None:
+    if _problem(np.zeros(1), cov):
+        raise InputError(f"{what} must be finite, symmetric and positive definite")

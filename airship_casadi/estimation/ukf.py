@@ -1,0 +1,109 @@
+"""Unscented Kalman filter on the one CasADi model: sigma points through the model's RK4 step.
+
+Scaled unscented transform with ``alpha = 1``, ``beta = 2``, ``kappa = 0`` (``2n + 1`` points at
+``mean ± sqrt(n) · columns of chol(P)``, all mean weights ``1 / 2n`` but the centre's 0, its
+covariance weight 2). Predict: every point through the model's step
+(:meth:`~airship_casadi.estimation.filter_model.FilterModel.step_function`, mapped over the
+points in one call), ``P⁻ = Σ Wc (χ − x⁻)(χ − x⁻)ᵀ + Q``. Update: fresh points from ``(x⁻, P⁻)``
+through the sensors' expressions, angles' residuals wrapped, ``K = C S⁻¹``,
+``P = P⁻ − K S Kᵀ`` symmetrised; the run stops, labelled partial, when it is not positive
+definite (:func:`~airship_casadi.estimation.filter_model.run_steps`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import casadi as ca
+import numpy as np
+
+from ..codegen import compiled
+from ..errors import InputError
+from ..settings import CodegenLike, CodegenOptions
+from .filter_model import FilterModel, FilterResult, run_steps
+from .sensors import Measurements, wrap_angle
+
+__all__ = ["UKF"]
+
+
+class UKF:
+    """Discrete unscented Kalman filter at the sensors' rate.
+
+    Parameters
+    ----------
+    fm : FilterModel
+        The augmented model.
+    dt : float, optional
+        The step (s); default the suite's.
+    wind : array_like, optional
+        The wind input the filter assumes (default calm).
+    codegen : CodegenOptions, bool or "auto"
+        Compile the mapped step and measurement Functions to C.
+    """
+
+    def __init__(
+        self, fm: FilterModel, dt: float | None = None, wind=None, codegen: CodegenLike = False
+    ):
+        self.fm = fm
+        self.dt = fm.suite.dt if dt is None else float(dt)
+        lay = fm.model.layout
+        self.wind = lay.wind.zeros() if wind is None else lay.wind.check(wind)
+        self.codegen = CodegenOptions.of(codegen)
+        n = fm.n
+        self.points = 2 * n + 1
+        self.spread = np.sqrt(n)
+        self.wm = np.r_[0.0, np.full(2 * n, 1.0 / (2 * n))]
+        self.wc = self.wm.copy()
+        self.wc[0] = 2.0
+        self.Q = fm.process_covariance(self.dt)
+        self._step = compiled(fm.step_function(self.dt).map(self.points), self.codegen)
+        self._h: dict[tuple[str, ...], ca.Function] = {}
+
+    def _sigma(self, mean: np.ndarray, cov: np.ndarray) -> np.ndarray:
+        L = np.linalg.cholesky(cov) * self.spread
+        return np.column_stack([mean, mean[:, None] + L, mean[:, None] - L])
+
+    def _measurement(self, kinds: Sequence[str]) -> ca.Function:
+        kinds = tuple(kinds)
+        if kinds not in self._h:
+            h = self.fm.measurement_function(kinds).map(self.points)
+            self._h[kinds] = compiled(h, self.codegen)
+        return self._h[kinds]
+
+    def step(self, mean, cov, u, kinds: Sequence[str], y) -> tuple[np.ndarray, np.ndarray, float]:
+        """One predict (controls ``u`` over the step) and update (sensors ``kinds``, samples
+        ``y``); returns ``(mean, covariance, NIS)``."""
+        chi = np.asarray(self._step(self._sigma(mean, cov), u, self.wind))
+        x_pred = chi @ self.wm
+        d = chi - x_pred[:, None]
+        P_pred = (d * self.wc) @ d.T + self.Q
+        P_pred = 0.5 * (P_pred + P_pred.T)
+        if not kinds:
+            return x_pred, P_pred, float("nan")
+        chi = self._sigma(x_pred, P_pred)
+        Y = np.asarray(self._measurement(kinds)(chi, u, self.wind))
+        angle = self.fm.angle_mask(kinds)
+        y_pred = Y @ self.wm
+        dy = Y - y_pred[:, None]
+        dy[angle] = wrap_angle(dy[angle])
+        dx = chi - x_pred[:, None]
+        S = (dy * self.wc) @ dy.T + np.diag(self.fm.measurement_variance(kinds))
+        C = (dx * self.wc) @ dy.T
+        nu = np.asarray(y, dtype=float) - y_pred
+        nu[angle] = wrap_angle(nu[angle])
+        K = np.linalg.solve(S, C.T).T
+        return x_pred + K @ nu, P_pred - K @ S @ K.T, float(nu @ np.linalg.solve(S, nu))
+
+    def run(self, meas: Measurements, mean0, cov0) -> FilterResult:
+        """Filter ``meas`` from the prior ``(mean0, cov0)``; returns a
+        :class:`~airship_casadi.estimation.filter_model.FilterResult`."""
+        if abs(meas.dt - self.dt) > 1e-9 * self.dt:
+            raise InputError(f"measurements: step {meas.dt:g} s, the filter's is {self.dt:g} s")
+
+        def step(k, mean, cov, kinds, y):
+            try:
+                return self.step(mean, cov, meas.controls[k - 1], kinds, y)
+            except np.linalg.LinAlgError:
+                return mean, np.full_like(cov, np.nan), float("nan")
+
+        return run_steps(self.fm, meas, mean0, cov0, step, "ukf")
