@@ -8,7 +8,8 @@ Each step (filter period ``dt``, the IMU's) is a single CasADi SX Function of
   ``P⁻ = Φ P Φᵀ + Q`` with ``Φ = ∂F/∂x`` by CasADi's AD (exact, not finite differences);
 * update with the sensors that gave a sample: ``ν = y − h(x⁻)`` (angles wrapped),
   ``H = ∂h/∂x`` (AD), ``S = H P⁻ Hᵀ + R``, ``K = P⁻ Hᵀ S⁻¹``, ``x = x⁻ + K ν`` and the Joseph form
-  ``P = (I − K H) P⁻ (I − K H)ᵀ + K R Kᵀ`` (symmetric, positive semi-definite for any gain);
+  ``P = (I − K H) P⁻ (I − K H)ᵀ + K R Kᵀ`` (positive semi-definite for any gain), multiplied out
+  as ``P⁻ − K H P⁻ − (K H P⁻)ᵀ + K S Kᵀ`` and symmetrised;
   the NIS ``νᵀ S⁻¹ ν`` is an output.
 
 One Function per set of sensors present (IMU alone, IMU + GNSS, …), built on first use and, with
@@ -75,6 +76,7 @@ class EKF:
         self.codegen = CodegenOptions.of(codegen)
         self.Q = fm.process_covariance(self.dt)
         self._steps: dict[tuple[str, ...], ca.Function] = {}
+        self._buffers: dict[tuple[str, ...], tuple] = {}
 
     def step_function(self, kinds: Sequence[str]) -> ca.Function:
         """``ekf_step(xa, P, u, wind, y) -> (xa, P, nis)`` with the sensors ``kinds`` (in the
@@ -117,8 +119,10 @@ class EKF:
         PHt = P_pred @ H.T
         S = H @ PHt + R
         K = ca.solve(S, PHt.T).T
-        A = ca.DM.eye(fm.n) - K @ H
-        P_new = A @ P_pred @ A.T + K @ R @ K.T
+        # the Joseph form (I − K H) P⁻ (I − K H)ᵀ + K R Kᵀ, multiplied out (valid for any gain;
+        # m·n² operations instead of n³): P⁻ − K (H P⁻) − (H P⁻)ᵀ Kᵀ + K S Kᵀ
+        KHP = K @ PHt.T
+        P_new = P_pred - KHP - KHP.T + K @ S @ K.T
         nis = ca.dot(nu, ca.solve(S, nu))
         return ca.Function(
             "ekf_step",
@@ -127,6 +131,28 @@ class EKF:
             ["xa", "P", "u", "wind", "y"],
             ["xa_next", "P_next", "nis"],
         )
+
+    def step(self, mean, cov, u, kinds: Sequence[str], y) -> tuple[np.ndarray, np.ndarray, float]:
+        """One predict (controls ``u``) and update (sensors ``kinds``, samples ``y``):
+        ``(mean, covariance, NIS)`` as new arrays. Evaluated through the Function's buffer (no
+        conversion of the covariance to a ``casadi.DM``)."""
+        kinds = tuple(kinds)
+        if kinds not in self._buffers:
+            f = self.step_function(kinds)
+            ins = [np.zeros(f.numel_in(i)) for i in range(f.n_in())]
+            outs = [np.zeros(f.numel_out(i)) for i in range(f.n_out())]
+            buf, evaluate = f.buffer()
+            for i, a in enumerate(ins):
+                buf.set_arg(i, memoryview(a))
+            for i, a in enumerate(outs):
+                buf.set_res(i, memoryview(a))
+            self._buffers[kinds] = (ins, outs, evaluate, buf)
+        ins, outs, evaluate, _ = self._buffers[kinds]
+        for a, v in zip(ins, (mean, cov, u, self.wind, y)):
+            a[:] = np.ravel(v, order="F")
+        evaluate()
+        n = self.fm.n
+        return outs[0].copy(), outs[1].reshape(n, n, order="F").copy(), float(outs[2][0])
 
     def run(self, meas: Measurements, mean0, cov0) -> FilterResult:
         """Filter ``meas`` from the prior ``(mean0, cov0)`` at ``meas.t[0]``
@@ -139,7 +165,6 @@ class EKF:
             raise InputError(f"measurements: step {meas.dt:g} s, the filter's is {self.dt:g} s")
 
         def step(k, mean, cov, kinds, y):
-            out = self.step_function(kinds)(mean, cov, meas.controls[k - 1], self.wind, y)
-            return (np.asarray(out[0]).ravel(), np.asarray(out[1]), float(out[2]))
+            return self.step(mean, cov, meas.controls[k - 1], kinds, y)
 
         return run_steps(fm, meas, mean0, cov0, step, "ekf")

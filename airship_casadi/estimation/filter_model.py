@@ -30,14 +30,16 @@ from .sensors import Measurements, SensorSuite
 __all__ = ["FilterModel", "FilterResult", "PROCESS_NOISE", "run_steps"]
 
 #: Default process-noise intensities of the model's state groups (unit of the state per
-#: sqrt(s)): what the model may miss between two steps (unmodelled forces, turbulence). The
-#: discrete covariance over ``dt`` is ``q² dt``.
+#: sqrt(s)): what the model may miss between two steps. The filter's model is the flight's in
+#: calm air, so these are small (larger ones make the filter conservative: NEES below its
+#: bounds, ``docs/estimation.md``); raise them for wind and turbulence the filter does not
+#: model. The discrete covariance over ``dt`` is ``q² dt``.
 PROCESS_NOISE: dict[str, float] = {
-    "position": 1e-3,
-    "attitude": 1e-4,
-    "velocity": 2e-3,
-    "rates": 2e-4,
-    "mass": 1e-6,
+    "position": 1e-5,
+    "attitude": 1e-6,
+    "velocity": 1e-5,
+    "rates": 1e-6,
+    "mass": 1e-8,
 }
 
 
@@ -210,6 +212,16 @@ class FilterModel:
         std[self.parameter_slice] = 0.02 * np.abs(values)
         std[self.model_slice] = np.maximum(std[self.model_slice], 1e-6)
         return mean, np.diag(std**2)
+
+    def draw(self, mean, cov, seed: int) -> np.ndarray:
+        """A start drawn from ``N(mean, cov)`` with ``seed`` (a Monte Carlo run's initial
+        estimate around the truth ``mean``), fuel clipped to its tanks."""
+        rng = np.random.default_rng(seed)
+        out = np.asarray(mean, float) + np.linalg.cholesky(cov) @ rng.standard_normal(self.n)
+        lay = self.truth_model.layout.state
+        caps = [t.capacity for t in self.truth_model.params.tanks]
+        out[lay.slice("fuel")] = np.clip(out[lay.slice("fuel")], 0.0, caps)
+        return out
 
     def truth(self, meas: Measurements) -> np.ndarray:
         """The true augmented state on ``meas.t`` (``(len(t), n)``), from the flight and the

@@ -371,6 +371,7 @@ class SensorSuite:
             raise InputError(f"sensors: each kind at most once, got {kinds}")
         order = {k: i for i, k in enumerate(SENSOR_KINDS)}
         self.sensors: tuple[Sensor, ...] = tuple(sorted(sensors, key=lambda s: order[s.kind]))
+        self._functions: dict[tuple, ca.Function] = {}
         if "imu" not in kinds:
             raise InputError("sensors: an imu section is required (it sets the filter's rate)")
         fastest = max(s.rate for s in self.sensors)
@@ -492,6 +493,13 @@ class SensorSuite:
 
         With ``latency=True`` the output is that of ``latency`` seconds ago, to first order:
         ``h − L (∂h/∂x) f`` (the model's state rate; controls and wind held)."""
+        key = (model, sensor.kind, latency)
+        if key not in self._functions:
+            self._functions[key] = self._function(model, sensor, latency)
+        return self._functions[key]
+
+    @staticmethod
+    def _function(model: AirshipModel, sensor: Sensor, latency: bool) -> ca.Function:
         x = ca.SX.sym("x", model.nx)
         u = ca.SX.sym("u", model.nu)
         wind = ca.SX.sym("wind", model.nw)
