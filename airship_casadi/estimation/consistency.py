@@ -15,7 +15,8 @@ __all__ = ["nees", "nis", "chi2_bounds", "consistency_summary"]
 
 
 def nees(error, cov) -> float:
-    """Normalised estimation error squared ``eᵀ P⁻¹ e`` (``error``: estimate − truth).
+    """Normalised estimation error squared ``eᵀ P⁻¹ e`` (``error``: estimate − truth; ``cov``:
+    its covariance ``P``).
 
     Examples
     --------
@@ -27,12 +28,14 @@ def nees(error, cov) -> float:
 
 
 def nis(innovation, cov) -> float:
-    """Normalised innovation squared ``νᵀ S⁻¹ ν`` (``cov``: the innovation covariance ``S``)."""
+    """Normalised innovation squared ``νᵀ S⁻¹ ν`` (``innovation``: ``ν``; ``cov``: its
+    covariance ``S``)."""
     return nees(innovation, cov)
 
 
 def chi2_bounds(dof: int, runs: int = 1, alpha: float = 0.05) -> tuple[float, float]:
-    """Two-sided ``1 − alpha`` bounds of the average of ``runs`` independent ``χ²(dof)`` values.
+    """Two-sided ``1 − alpha`` bounds of the average of ``runs`` independent ``χ²(dof)`` values
+    (``dof`` >= 1 degrees of freedom, ``alpha`` in (0, 1)).
 
     Examples
     --------

@@ -133,7 +133,8 @@ class EKF:
         )
 
     def step(self, mean, cov, u, kinds: Sequence[str], y) -> tuple[np.ndarray, np.ndarray, float]:
-        """One predict (controls ``u``) and update (sensors ``kinds``, samples ``y``):
+        """One predict from ``mean`` and ``cov`` (controls ``u``) and update (sensors
+        ``kinds``, samples ``y``):
         ``(mean, covariance, NIS)`` as new arrays. Evaluated through the Function's buffer (no
         conversion of the covariance to a ``casadi.DM``)."""
         kinds = tuple(kinds)
@@ -155,7 +156,7 @@ class EKF:
         return outs[0].copy(), outs[1].reshape(n, n, order="F").copy(), float(outs[2][0])
 
     def run(self, meas: Measurements, mean0, cov0) -> FilterResult:
-        """Filter ``meas`` from the prior ``(mean0, cov0)`` at ``meas.t[0]``
+        """Filter ``meas`` from the prior mean ``mean0`` and covariance ``cov0`` at ``meas.t[0]``
         (:meth:`FilterModel.prior` builds one); returns a :class:`FilterResult` (partial if the
         covariance stopped being positive definite)."""
         fm = self.fm

@@ -127,7 +127,8 @@ class FilterModel:
 
     # ------------------------------------------------------------------ symbolic pieces
     def split(self, xa):
-        """``(model state, {kind: bias}, parameters)`` of an augmented state (SX or array)."""
+        """``(model state, {kind: bias}, parameters)`` of the augmented state ``xa`` (SX or
+        array)."""
         biases = {k: xa[sl] for k, sl in self.bias_slices.items()}
         return xa[self.model_slice], biases, xa[self.parameter_slice]
 
@@ -135,7 +136,8 @@ class FilterModel:
         return (xm, u, wind) + ((p,) if self.parameters else ())
 
     def step_expression(self, xa, u, wind, dt: float, max_step: float | None = None):
-        """The augmented state after one step of ``dt`` s (SX): RK4 sub-steps of the model of
+        """The augmented state after one step of ``dt`` s from ``xa`` with controls ``u`` and
+        wind input ``wind`` (SX): RK4 sub-steps of the model of
         at most ``max_step`` s (default the integrator's ``rk4_max_step``), biases and
         parameters held."""
         xm, _, p = self.split(xa)
@@ -147,7 +149,8 @@ class FilterModel:
         return ca.vertcat(xm, xa[self.model_slice.stop :])
 
     def measurement_expression(self, kinds: Sequence[str], xa, u, wind):
-        """The stacked noiseless outputs of the sensors ``kinds`` (SX), latency compensated."""
+        """The stacked noiseless outputs of the sensors ``kinds`` at ``xa``, ``u``, ``wind``
+        (SX), latency compensated."""
         xm, biases, p = self.split(xa)
         parts = []
         for kind in kinds:
@@ -183,7 +186,8 @@ class FilterModel:
         return np.concatenate([self.suite[k].variance for k in kinds])
 
     def angle_mask(self, kinds: Sequence[str]) -> np.ndarray:
-        """Stacked: whether each channel is an angle (its innovation wraps)."""
+        """Stacked over the sensors ``kinds``: whether each channel is an angle (its innovation
+        wraps)."""
         return np.concatenate([np.asarray(self.suite[k].angles, dtype=bool) for k in kinds])
 
     def prior(
@@ -214,14 +218,11 @@ class FilterModel:
         return mean, np.diag(std**2)
 
     def draw(self, mean, cov, seed: int) -> np.ndarray:
-        """A start drawn from ``N(mean, cov)`` with ``seed`` (a Monte Carlo run's initial
-        estimate around the truth ``mean``), fuel clipped to its tanks."""
+        """A start drawn from ``N(mean, cov)`` (``cov``: covariance) with ``seed``: a Monte
+        Carlo run's initial estimate around the truth ``mean``. Not clipped to the tanks (a
+        clipped draw would be closer to a full tank's truth than its covariance says)."""
         rng = np.random.default_rng(seed)
-        out = np.asarray(mean, float) + np.linalg.cholesky(cov) @ rng.standard_normal(self.n)
-        lay = self.truth_model.layout.state
-        caps = [t.capacity for t in self.truth_model.params.tanks]
-        out[lay.slice("fuel")] = np.clip(out[lay.slice("fuel")], 0.0, caps)
-        return out
+        return np.asarray(mean, float) + np.linalg.cholesky(cov) @ rng.standard_normal(self.n)
 
     def truth(self, meas: Measurements) -> np.ndarray:
         """The true augmented state on ``meas.t`` (``(len(t), n)``), from the flight and the
@@ -286,7 +287,7 @@ class FilterResult:
         return self.mean[:, self._col(name)]
 
     def sigma(self, name: str) -> np.ndarray:
-        """Its standard deviation over time."""
+        """The standard deviation of the augmented state ``name`` over time."""
         return self.std[:, self._col(name)]
 
     def _col(self, name: str) -> int:
@@ -312,7 +313,8 @@ def run_steps(
     step,
     name: str,
 ) -> FilterResult:
-    """The loop every recursive filter shares: from ``(mean0, cov0)`` at ``meas.t[0]``, one
+    """The loop every recursive filter ``name`` on ``fm`` shares: from the prior mean ``mean0``
+    and covariance ``cov0`` at ``meas.t[0]``, one
     ``step(k, mean, cov, kinds, y) -> (mean, cov, nis)`` per later time (predict over the step,
     update with the sensors ``kinds`` that gave a sample at ``t[k]``, stacked in ``y``).
 

@@ -24,7 +24,9 @@ import math
 import casadi as ca
 import numpy as np
 
+from ..codegen import compiled, compiled_nlpsol
 from ..errors import InputError, SolverError
+from ..settings import CodegenLike, CodegenOptions
 from .filter_model import FilterModel, FilterResult, _problem
 from .sensors import Measurements
 
@@ -49,6 +51,8 @@ class MHE:
         is within 1e-5 rad of CVODES on the AS500's motions, ``docs/estimation.md``).
     ipopt : dict, optional
         Extra Ipopt options.
+    codegen : CodegenOptions, bool or "auto"
+        Compile the NLP's functions to C (:func:`airship_casadi.codegen.compiled_nlpsol`).
     """
 
     def __init__(
@@ -59,6 +63,7 @@ class MHE:
         wind=None,
         max_step: float = 0.5,
         ipopt: dict | None = None,
+        codegen: CodegenLike = False,
     ):
         if not (isinstance(window, (int, float)) and math.isfinite(window) and window > 0):
             raise InputError(f"window must be a finite number > 0 s, got {window!r}")
@@ -76,6 +81,7 @@ class MHE:
         self.kinds = fm.suite.kinds
         self.sigma = np.sqrt(fm.measurement_variance(self.kinds))
         self.angle = fm.angle_mask(self.kinds)
+        self.codegen = CodegenOptions.of(codegen)
         self._build(ipopt or {})
         self._warm: np.ndarray | None = None
 
@@ -150,13 +156,10 @@ class MHE:
             "mhe_grad_f", [z, p], [fval, Jr.T @ r], ["x", "p"], ["f", "grad_f_x"]
         )
         r_light = ca.vertcat(*res_light)
-        self.solver = ca.nlpsol(
-            "mhe", "ipopt", {"x": z, "p": p, "f": 0.5 * ca.dot(r_light, r_light)}, opts
-        )
-        self._post = ca.Function(
-            "mhe_post",
-            [z, p],
-            [Jr, xs[1], sens[1], xs[-1], sens[-1]],
+        nlp = {"x": z, "p": p, "f": 0.5 * ca.dot(r_light, r_light)}
+        self.solver = compiled_nlpsol("mhe", "ipopt", nlp, opts, self.codegen)
+        self._post = compiled(
+            ca.Function("mhe_post", [z, p], [Jr, xs[1], sens[1], xs[-1], sens[-1]]), self.codegen
         )
 
     def solve(self, prior, prior_cov, Y, M, U) -> dict:
@@ -210,7 +213,8 @@ class MHE:
         }
 
     def run(self, meas: Measurements, mean0, cov0) -> FilterResult:
-        """Run over ``meas`` from the arrival prior ``(mean0, cov0)`` at ``meas.t[0]``: one solve
+        """Run over ``meas`` from the arrival prior mean ``mean0`` and covariance ``cov0`` at
+        ``meas.t[0]``: one solve
         per node once the first window is full; the estimate is each window's last state.
         A failed solve or a covariance that is not positive definite stops the run, labelled
         partial."""

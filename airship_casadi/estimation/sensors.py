@@ -391,7 +391,8 @@ class SensorSuite:
 
     @classmethod
     def from_mapping(cls, table: Mapping[str, Any], n_tanks: int = 1) -> SensorSuite:
-        """A suite from the ``sensors`` table of a TOML file: one section per sensor fitted;
+        """A suite from ``table``, a TOML file's top level (its ``sensors`` table: one section
+        per sensor fitted, ``n_tanks`` gauge channels);
         in each, every noise field (rule ``"noise"`` in :data:`SENSOR_FIELDS`) must be given,
         the others default; ``enabled = false`` leaves a section's sensor out."""
         sensors = table.get("sensors") if isinstance(table, Mapping) else None
@@ -418,7 +419,8 @@ class SensorSuite:
 
     @classmethod
     def from_toml(cls, path: str | Path, n_tanks: int = 1) -> SensorSuite:
-        """A suite from a TOML file (:meth:`from_mapping`)."""
+        """A suite from the TOML file ``path`` with ``n_tanks`` gauge channels
+        (:meth:`from_mapping`)."""
         return cls.from_mapping(read_toml(path, "sensor file"), n_tanks)
 
     def to_toml(self) -> str:
@@ -489,7 +491,8 @@ class SensorSuite:
 
     # ------------------------------------------------------------------ functions
     def function(self, model: AirshipModel, sensor: Sensor, latency: bool = False) -> ca.Function:
-        """``h(x, u, wind, bias[, p]) -> y``: the sensor's noiseless output as a Function.
+        """``h(x, u, wind, bias[, p]) -> y``: the noiseless output of ``sensor`` on ``model``
+        as a Function (built once per model and sensor).
 
         With ``latency=True`` the output is that of ``latency`` seconds ago, to first order:
         ``h − L (∂h/∂x) f`` (the model's state rate; controls and wind held)."""

@@ -71,8 +71,8 @@ class UKF:
         return self._h[kinds]
 
     def step(self, mean, cov, u, kinds: Sequence[str], y) -> tuple[np.ndarray, np.ndarray, float]:
-        """One predict (controls ``u`` over the step) and update (sensors ``kinds``, samples
-        ``y``); returns ``(mean, covariance, NIS)``."""
+        """One predict from ``mean`` and ``cov`` (controls ``u`` over the step) and update
+        (sensors ``kinds``, samples ``y``); returns ``(mean, covariance, NIS)``."""
         chi = np.asarray(self._step(self._sigma(mean, cov), u, self.wind))
         x_pred = chi @ self.wm
         d = chi - x_pred[:, None]
@@ -95,7 +95,7 @@ class UKF:
         return x_pred + K @ nu, P_pred - K @ S @ K.T, float(nu @ np.linalg.solve(S, nu))
 
     def run(self, meas: Measurements, mean0, cov0) -> FilterResult:
-        """Filter ``meas`` from the prior ``(mean0, cov0)``; returns a
+        """Filter ``meas`` from the prior mean ``mean0`` and covariance ``cov0``; returns a
         :class:`~airship_casadi.estimation.filter_model.FilterResult`."""
         if abs(meas.dt - self.dt) > 1e-9 * self.dt:
             raise InputError(f"measurements: step {meas.dt:g} s, the filter's is {self.dt:g} s")
