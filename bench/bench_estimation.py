@@ -7,7 +7,8 @@ best of several rounds, measured side by side in one process.
 
     python bench/bench_estimation.py [--quick] [--seeds N] [--t-end S]
 
-``--seeds 0`` skips the Monte Carlo (default 50 seeds over 1000 s; ``--quick``: 5 over 200 s).
+``--seeds 0`` skips the Monte Carlo, ``--no-timing`` the timings (default 50 seeds over 1000 s;
+``--quick``: 5 over 200 s).
 """
 
 from __future__ import annotations
@@ -189,11 +190,12 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="5 seeds over 200 s")
     ap.add_argument("--seeds", type=int, default=None, help="Monte Carlo seeds (0: skip)")
     ap.add_argument("--t-end", type=float, default=None, help="flight length (s)")
+    ap.add_argument("--no-timing", action="store_true", help="only the Monte Carlo")
     args = ap.parse_args()
     seeds = args.seeds if args.seeds is not None else (5 if args.quick else 50)
     t_end = args.t_end if args.t_end is not None else (200.0 if args.quick else 1000.0)
     model = AirshipModel(AirshipParams.as500())
-    rows = timings(model, args.quick)
+    rows = [] if args.no_timing else timings(model, args.quick)
     note = ""
     if seeds:
         mc, note = monte_carlo(model, seeds, t_end)

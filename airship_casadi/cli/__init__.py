@@ -28,6 +28,7 @@ SUBCOMMANDS: dict[str, str] = {
     "study": "parameter study over a grid or a random sample (local processes or Dask)",
     "export": "export the airship for other tools (an FMU, a controller in C)",
     "identify": "fit model parameters to flight logs, with their uncertainty",
+    "estimate": "estimate the state and the fuel burn of a recorded flight (EKF, UKF, MHE)",
 }
 
 

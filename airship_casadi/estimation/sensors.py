@@ -347,6 +347,19 @@ class Measurements:
         """The filter's step (s)."""
         return float(self.t[1] - self.t[0])
 
+    def to_trajectory(self, suite: SensorSuite, control_names) -> Trajectory:
+        """The samples as a recorded flight log: channels of every sensor of ``suite``
+        (:attr:`Sensor.channels`, ``NaN`` where none) and the controls ``control_names``
+        (the model's ``control_names``), on :attr:`t` (what :meth:`SensorSuite.from_log`
+        reads back)."""
+        channels = {}
+        for s in suite.sensors:
+            for c, name in enumerate(s.channels):
+                channels[name] = self.values[s.kind][:, c]
+        for c, name in enumerate(control_names):
+            channels[name] = self.controls[:, c]
+        return Trajectory(self.t, channels, meta={"log": "sensor samples and controls"})
+
 
 class SensorSuite:
     """The sensors a flight computer reads: :class:`Sensor` objects by kind.
@@ -512,6 +525,55 @@ class SensorSuite:
         if latency and sensor.latency > 0:
             y = y - sensor.latency * ca.jtimes(y, x, model.f(x, u, wind, *extra))
         return ca.Function(f"sensor_{sensor.kind}", [x, u, wind, b, *extra], [y])
+
+    def from_log(self, model: AirshipModel, log: Trajectory) -> Measurements:
+        """The measurements of a recorded flight ``log`` of ``model``: a channel per sensor
+        channel of the suite (``NaN`` where that sensor gave no sample) and per control.
+
+        The times must be finite, strictly increasing and one IMU period apart (no gaps); a
+        sensor channel may be ``NaN`` between its samples but nowhere else infinite; every
+        control must be finite. Each fault is a one-line :class:`InputError` naming the channel
+        or the time."""
+        t = np.asarray(log.t, dtype=float)
+        if t.size < 2 or not np.all(np.isfinite(t)):
+            raise InputError("log: the time column t must hold at least two finite times")
+        step = np.diff(t)
+        if np.any(step <= 0):
+            k = int(np.argmax(step <= 0)) + 1
+            raise InputError(f"log: time is not increasing at row {k} (t = {t[k]:g} s)")
+        gap = np.abs(step - self.dt) > 1e-6 * self.dt
+        if np.any(gap):
+            k = int(np.argmax(gap))
+            raise InputError(
+                f"log: step {step[k]:g} s after t = {t[k]:g} s; the samples must be one IMU "
+                f"period ({self.dt:g} s) apart, without gaps"
+            )
+        values = {}
+        for s in self.sensors:
+            cols = []
+            for name in s.channels:
+                if name not in log:
+                    raise InputError(f"log: no channel {name!r} (sensors.{s.kind})")
+                col = log[name]
+                if np.any(np.isinf(col)):
+                    raise InputError(f"log: channel {name!r} holds an infinite value")
+                cols.append(col)
+            block = np.column_stack(cols)
+            ragged = np.isnan(block).any(axis=1) & ~np.isnan(block).all(axis=1)
+            if ragged.any():
+                k = int(np.argmax(ragged))
+                raise InputError(
+                    f"log: sensors.{s.kind} has NaN in some channels only at t = {t[k]:g} s"
+                )
+            values[s.kind] = block
+        controls = []
+        for name in model.control_names:
+            if name not in log:
+                raise InputError(f"log: no control channel {name!r}")
+            if not np.all(np.isfinite(log[name])):
+                raise InputError(f"log: control channel {name!r} holds NaN or inf")
+            controls.append(log[name])
+        return Measurements(t, values, np.column_stack(controls))
 
     # ------------------------------------------------------------------ noise
     def measure(self, model: AirshipModel, truth: Trajectory, seed: int = 0) -> Measurements:

@@ -382,6 +382,7 @@ def test_any_text_for_a_typed_option_is_taken_or_refused_in_one_line(tmp_path, c
         "export": ["--out", str(tmp_path / "x.fmu")],
         "study": [str(tmp_path / "s.toml"), "--out", str(tmp_path / "d")],
         "identify": [str(tmp_path / "log.csv"), "--free", "CM4", "--out", str(tmp_path / "d")],
+        "estimate": [str(tmp_path / "log.csv"), "--out", str(tmp_path / "x.csv")],
     }
     refused = 0
     for command, option in _TYPED:
