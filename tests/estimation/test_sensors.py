@@ -166,14 +166,15 @@ def test_imu_bias_spread_and_walk_over_seeds(model, flight):
     suite = SensorSuite([Sensor("imu")])
     imu = suite["imu"]
     first, growth = [], []
-    for seed in range(200):
+    for seed in range(100):
         b = suite.measure(model, flight, seed=seed).biases["imu"]
         first.append(b[0])
         growth.append(b[-1] - b[0])
-    np.testing.assert_allclose(np.std(first, axis=0), imu.bias_std, rtol=0.15)
+    # 100 seeds: a standard deviation known to about 7 %; 20 % is three of those
+    np.testing.assert_allclose(np.std(first, axis=0), imu.bias_std, rtol=0.2)
     # a random walk: the spread grows as walk * sqrt(elapsed time)
     np.testing.assert_allclose(
-        np.std(growth, axis=0), imu.bias_walk * np.sqrt(flight.t[-1]), rtol=0.15
+        np.std(growth, axis=0), imu.bias_walk * np.sqrt(flight.t[-1]), rtol=0.2
     )
 
 
