@@ -27,7 +27,11 @@ from ..settings import IntegratorLike, IntegratorOptions, rk4_step
 from ..trajectory import Trajectory
 from .sensors import Measurements, SensorSuite
 
-__all__ = ["FilterModel", "FilterResult", "PROCESS_NOISE", "run_steps"]
+__all__ = ["FilterModel", "FilterResult", "PROCESS_NOISE", "DIVERGED_STEPS", "run_steps"]
+
+#: Steps in a row with the NEES beyond its ``1 − 1e-9`` chi-square quantile after which a run
+#: with a known truth stops as diverged (:func:`run_steps`).
+DIVERGED_STEPS = 50
 
 #: Default process-noise intensities of the model's state groups (unit of the state per
 #: sqrt(s)): what the model may miss between two steps. The filter's model is the flight's in
@@ -320,7 +324,8 @@ def run_steps(
 
     The covariance is checked positive definite (Cholesky) after every step; when it is not, or
     the estimate turns non-finite, the run stops there, labelled partial. With a truth in
-    ``meas`` the NEES is recorded."""
+    ``meas`` the NEES is recorded, and a run whose NEES stays beyond the ``1 − 1e-9`` quantile
+    of ``χ²(n)`` for :data:`DIVERGED_STEPS` steps in a row stops too (diverged), labelled."""
     mean = np.asarray(mean0, dtype=float).copy()
     cov = np.asarray(cov0, dtype=float).copy()
     if mean.shape != (fm.n,) or cov.shape != (fm.n, fm.n):
@@ -332,7 +337,8 @@ def run_steps(
     nis, dof = np.full(n_t, np.nan), np.zeros(n_t, dtype=int)
     nees = np.full(n_t, np.nan) if truth is not None else None
     kinds_all = fm.suite.kinds
-    partial, message, last = False, "", 0
+    partial, message, last, beyond = False, "", 0, 0
+    limit = _nees_limit(fm.n) if truth is not None else np.inf
     for k in range(n_t):
         if k:
             kinds = tuple(q for q in kinds_all if np.all(np.isfinite(meas.values[q][k])))
@@ -349,6 +355,15 @@ def run_steps(
         if truth is not None:
             err = mean - truth[k]
             nees[k] = float(err @ np.linalg.solve(cov, err))
+            beyond = beyond + 1 if nees[k] > limit else 0
+            if beyond >= DIVERGED_STEPS:
+                partial = True
+                message = (
+                    f"{name}: diverged, NEES above {limit:.0f} (chi-square {fm.n} dof, 1 - 1e-9) "
+                    f"for {DIVERGED_STEPS} steps up to t = {meas.t[k]:g} s; stopped (partial)"
+                )
+                last = k
+                break
         last = k
     keep = slice(0, last + 1)
     return FilterResult(
@@ -364,6 +379,12 @@ def run_steps(
         message,
         cov,
     )
+
+
+def _nees_limit(n: int) -> float:
+    from scipy.stats import chi2
+
+    return float(chi2.ppf(1 - 1e-9, n))
 
 
 def _problem(mean: np.ndarray, cov: np.ndarray) -> str:

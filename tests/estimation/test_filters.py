@@ -17,7 +17,7 @@ from airship_casadi.estimation import (
     consistency_summary,
     nees,
 )
-from airship_casadi.estimation.filter_model import run_steps
+from airship_casadi.estimation.filter_model import DIVERGED_STEPS, run_steps
 
 FUEL = "m_fuel_1"
 
@@ -166,6 +166,14 @@ def test_bad_inputs_and_a_diverging_filter_are_labelled(model, no_gauge):
     assert res.partial and res.t[-1] == pytest.approx(0.4)
     assert "covariance is not positive definite at t = 0.5 s" in res.message
     assert res.to_trajectory().partial
+
+    # an estimate that drifts away from the truth with a confident covariance: diverged
+    def drifting(k, m, P, kinds, y):
+        return m + 1.0, 1e-6 * np.eye(no_gauge.n), 1.0
+
+    res = run_steps(no_gauge, meas, mean, cov, drifting, "ekf")
+    assert res.partial and "diverged, NEES above" in res.message
+    assert res.t.size == DIVERGED_STEPS + 1 and np.all(res.nees[1:] > 1e6)
 
 
 def test_estimated_burn_coefficient(model, flight):
