@@ -185,6 +185,14 @@ def monte_carlo(model: AirshipModel, seeds: int, t_end: float) -> tuple[list[Row
     return rows, f"Monte Carlo: {seeds} seeds x {t_end:g} s in {wall:.0f} s (compiled EKF)"
 
 
+def run(quick: bool) -> list[Row]:
+    """The rows for ``bench/run_all.py``: the timings and the Monte Carlo (50 seeds over 1000 s;
+    ``quick``: 5 over 200 s)."""
+    model = AirshipModel(AirshipParams.as500())
+    seeds, t_end = (5, 200.0) if quick else (50, 1000.0)
+    return timings(model, quick) + monte_carlo(model, seeds, t_end)[0]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="5 seeds over 200 s")
