@@ -20,7 +20,7 @@ import numpy as np
 from common import Row, best_time, rows_table
 
 from airship_casadi import AirshipModel, AirshipParams, simulate
-from airship_casadi.estimation import EKF, MHE, FilterModel, SensorSuite, consistency_summary
+from airship_casadi.estimation import EKF, MHE, UKF, FilterModel, SensorSuite, consistency_summary
 
 FUEL = "m_fuel_1"
 
@@ -111,10 +111,13 @@ def timings(model: AirshipModel, quick: bool) -> list[Row]:
     return rows
 
 
-def monte_carlo(model: AirshipModel, seeds: int, t_end: float) -> tuple[list[Row], str]:
+def monte_carlo(
+    model: AirshipModel, seeds: int, t_end: float, kind: str = "ekf"
+) -> tuple[list[Row], str]:
     fm = FilterModel(model, SensorSuite.default().without("fuel_gauge"))
     truth = flight(model, t_end)
-    ekf = EKF(fm, codegen=True)
+    ekf = EKF(fm, codegen=True) if kind == "ekf" else UKF(fm)
+    label = kind.upper()
     cap = model.params.tanks[0].capacity
     errs, sds, nees_runs, nis_runs, dof = [], [], [], [], None
     t0 = time.perf_counter()
@@ -137,7 +140,7 @@ def monte_carlo(model: AirshipModel, seeds: int, t_end: float) -> tuple[list[Row
         Row(
             "estimation",
             f"fuel error after {t_end:g} s, gauge failed (max over {seeds} seeds)",
-            "EKF",
+            label,
             float(errs.max()),
             "2 % of tank",
             0.02 * cap,
@@ -149,7 +152,7 @@ def monte_carlo(model: AirshipModel, seeds: int, t_end: float) -> tuple[list[Row
         Row(
             "estimation",
             "seeds with |error| <= 3 sigma",
-            "EKF",
+            label,
             in3 * 100,
             "",
             None,
@@ -160,7 +163,7 @@ def monte_carlo(model: AirshipModel, seeds: int, t_end: float) -> tuple[list[Row
         Row(
             "estimation",
             "times with the seed-averaged NEES inside 95 % bounds",
-            "EKF",
+            label,
             n["inside"] * 100,
             "",
             None,
@@ -172,7 +175,7 @@ def monte_carlo(model: AirshipModel, seeds: int, t_end: float) -> tuple[list[Row
         Row(
             "estimation",
             "times with the seed-averaged NIS inside 95 % bounds",
-            "EKF",
+            label,
             s["inside"] * 100,
             "",
             None,
@@ -182,7 +185,8 @@ def monte_carlo(model: AirshipModel, seeds: int, t_end: float) -> tuple[list[Row
             f"mean NIS / dof = {s['mean_normalised']:.2f}",
         ),
     ]
-    return rows, f"Monte Carlo: {seeds} seeds x {t_end:g} s in {wall:.0f} s (compiled EKF)"
+    how = "compiled EKF" if kind == "ekf" else "UKF in the VM"
+    return rows, f"Monte Carlo: {seeds} seeds x {t_end:g} s in {wall:.0f} s ({how})"
 
 
 def run(quick: bool) -> list[Row]:
@@ -199,6 +203,7 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=None, help="Monte Carlo seeds (0: skip)")
     ap.add_argument("--t-end", type=float, default=None, help="flight length (s)")
     ap.add_argument("--no-timing", action="store_true", help="only the Monte Carlo")
+    ap.add_argument("--filter", choices=("ekf", "ukf"), default="ekf", help="Monte Carlo filter")
     args = ap.parse_args()
     seeds = args.seeds if args.seeds is not None else (5 if args.quick else 50)
     t_end = args.t_end if args.t_end is not None else (200.0 if args.quick else 1000.0)
@@ -206,7 +211,7 @@ def main() -> None:
     rows = [] if args.no_timing else timings(model, args.quick)
     note = ""
     if seeds:
-        mc, note = monte_carlo(model, seeds, t_end)
+        mc, note = monte_carlo(model, seeds, t_end, args.filter)
         rows += mc
     print(rows_table(rows))
     if note:
