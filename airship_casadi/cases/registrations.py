@@ -27,6 +27,6 @@ JOBS.register_lazy(
 )
 JOBS.register_lazy(
     "closed_loop",
-    "airship_casadi.studies.job_closed_loop:ClosedLoop",
+    "airship_casadi.cases.jobs.closed_loop:ClosedLoop",
     help="fly the cruise task with a controller through the fuel burn; its metrics",
 )

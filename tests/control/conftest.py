@@ -3,7 +3,8 @@ LQR (a module that flies another task, e.g. a shorter one, defines its own ``tas
 
 import pytest
 
-from airship_casadi.control import cruise_task, scheduled_lqr
+from airship_casadi.cases.cruise import cruise_task
+from airship_casadi.control import scheduled_lqr
 
 
 @pytest.fixture(scope="session")

@@ -10,6 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from airship_casadi.cases.cruise import ALTITUDE_BAND, PAPER_GUST, PITCH_BAND, cruise_task
 from airship_casadi.control import (
     ActuatorLimits,
     Command,
@@ -23,15 +24,17 @@ from airship_casadi.control import (
     run_metrics,
     scheduled_lqr,
 )
-from airship_casadi.control.task import ALTITUDE_BAND, PITCH_BAND
 from airship_casadi.errors import InputError
+from airship_casadi.params import AirshipParams
 from airship_casadi.trajectory import Trajectory
 
 DEG = math.pi / 180
 
 
 # ----------------------------------------------------------------------------- actuator limits
-LIMITS = ActuatorLimits(("T_main", "delta_e"))
+LIMITS = ActuatorLimits(
+    ("T_main", "delta_e"), {"T_main": (0.0, 25.0), "delta_e": (-30 * DEG, 30 * DEG)}
+)
 
 
 @settings(max_examples=60, deadline=None)
@@ -57,10 +60,22 @@ def test_limits_apply_the_rate_then_the_bounds():
 
 
 def test_limits_reject_unknown_controls_and_bad_rates():
+    thrust = {"T_main": (0.0, 25.0)}
     with pytest.raises(InputError, match="not free controls"):
-        ActuatorLimits(("T_main",), rates={"delta_e": 1.0})
+        ActuatorLimits(("T_main",), thrust, rates={"delta_e": 1.0})
     with pytest.raises(InputError, match="rate limit of T_main"):
-        ActuatorLimits(("T_main",), rates={"T_main": -1.0})
+        ActuatorLimits(("T_main",), thrust, rates={"T_main": -1.0})
+    with pytest.raises(InputError, match=r"bounds: none given for \['T_main'\]"):
+        ActuatorLimits(("T_main",))
+
+
+def test_default_limits_are_the_airships():
+    """Without bounds, the actuators can do what the airship's ControlLimits say; the cruise adds
+    the planning headroom of the optimal-control problems."""
+    params = AirshipParams.as500()
+    lim = ActuatorLimits.of(params, ("T_main", "gamma"), {"gamma": (-0.1, 0.1)})
+    assert lim.bounds == {"T_main": params.limits.T_main, "gamma": (-0.1, 0.1)}
+    assert cruise_task().limits.bounds["T_main"] == (0.0, 1.25 * params.limits.T_main[1])
 
 
 # ----------------------------------------------------------------------------- the loop
@@ -109,7 +124,7 @@ def test_log_accounts_for_every_step_and_round_trips(tmp_path, task, scheduled):
 
 
 def test_closed_loop_agrees_with_an_open_loop_replay_of_its_commands(task, scheduled):
-    res = run_closed_loop(task.with_duration(700.0), scheduled, Condition("gust"))
+    res = run_closed_loop(task.with_duration(700.0), scheduled, Condition("gust", gust=PAPER_GUST))
     rep = replay_commands(res)
     names = task.model.state_names
     closed = res.trajectory.matrix(names)  # sample for sample, every output step (1 s)
@@ -161,3 +176,19 @@ def test_calm_air_5000s(task, make):
     print(f"{ctrl.name}: max pitch error {math.degrees(pitch):.3f} deg, altitude {alt:.3f} m")
     if make is scheduled_lqr:
         assert pitch <= PITCH_BAND and alt <= ALTITUDE_BAND
+
+
+def test_the_cruise_is_a_tracking_task_of_named_channels(task):
+    """The cruise's channels, their units and bands (the errors and metrics are by these
+    names); the no-burn path is the start's airspeed along its air-path angle."""
+    from airship_casadi.cases.cruise import ERROR_NAMES
+
+    assert task.error_units == ERROR_NAMES
+    assert task.hold == ("pitch", "altitude")
+    assert task.channels["pitch"].band == PITCH_BAND
+    assert task.channels["altitude"].band == ALTITUDE_BAND
+    assert task.channels["north"].tracked is False
+    path = task.path_angle
+    assert task.climb_rate == pytest.approx(task.airspeed0 * math.sin(path), rel=1e-12)
+    north = task.channels["north"].reference
+    assert north.rate == pytest.approx(task.airspeed0 * math.cos(path), rel=1e-12)

@@ -393,10 +393,6 @@ def test_no_module_imports_a_layer_above_it(tree):
     assert not problems, "upward imports:\n" + "\n".join(problems)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="control/ and studies/ still import airship_casadi.cases (being moved out in issue 19)",
-)
 def test_nothing_below_the_cases_imports_them(tree):
     problems = imports_of_cases(tree)
     assert not problems, "only the cases, the CLI and the top package import cases:\n" + "\n".join(

@@ -44,6 +44,7 @@ ALLOWED: dict[str, tuple[str, tuple[str, ...]]] = {
         "default) rely on it",
         (
             "airship_casadi:__getattr__",
+            "airship_casadi.control:__getattr__",
             "airship_casadi.ocp:__getattr__",
             "airship_casadi.studies:__getattr__",
         ),
@@ -77,7 +78,7 @@ ALLOWED: dict[str, tuple[str, tuple[str, ...]]] = {
         (
             "airship_casadi.batch:BatchEvaluator.__init__",
             "airship_casadi.codegen:*",
-            "airship_casadi.control.compare:_json",
+            "airship_casadi.cases.controller_comparison:_json",
             "airship_casadi.linearize:Linearizer.__init__",
             "airship_casadi.model:AirshipModel.__init__",
             "airship_casadi.parallel:run_scenarios",

@@ -5,7 +5,8 @@
 * :mod:`.modes` — ``modes``: trim, linearise and name the modes;
 * :mod:`.scenario` — ``scenario``: a case of one of the paper's scenarios, summarised over its
   window;
-* :mod:`.ocp` — ``ocp``: a named optimal-control problem solved and replayed.
+* :mod:`.ocp` — ``ocp``: a named optimal-control problem solved and replayed;
+* :mod:`.closed_loop` — ``closed_loop``: a controller flying the cruise through the fuel burn.
 """
 
 __all__: list[str] = []
