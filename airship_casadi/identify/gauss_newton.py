@@ -41,7 +41,7 @@ import scipy.sparse as sps
 from scipy.linalg import solve_banded
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
-from ..errors import InputError
+from ..errors import InputError, SolverError
 
 __all__ = ["Linearization", "GaussNewtonResult", "gauss_newton", "STATUSES", "DEFAULTS"]
 
@@ -211,7 +211,10 @@ def _step(lin: Linearization, w, lbw, ubw, held, border):
             return step, lam
         hold |= over
         target[over] = np.clip(new[over], lbw[over], ubw[over]) - w[over]
-    raise AssertionError("unreachable: every variable held")
+    raise SolverError(
+        "Gauss-Newton step: every variable is held at a bound (the active set is exhausted)",
+        "active_set_exhausted",
+    )
 
 
 def gauss_newton(

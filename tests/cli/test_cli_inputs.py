@@ -150,7 +150,10 @@ _DRYDEN = "dryden(sigma=[1, 1, 1], length=[100, 100, 100], airspeed=20, n_modes=
     "argv, match",
     [
         # options that do not apply, or that would be counted twice or silently replaced
-        (["control", "fixed-lqr", "--horizon", "100"], "--horizon: the NMPC's prediction horizon"),
+        (
+            ["control", "fixed-lqr", "--horizon", "100"],
+            "--horizon: the prediction horizon; no nmpc or rti is flown",
+        ),
         (["control", "scheduled-lqr", "--seeds", "3"], "--seeds: turbulence realisations"),
         (["control", "compare", "--turbulence", "", "--seeds", "3"], "--turbulence gives none"),
         (["control", "compare", "--controllers", "fixed-lqr", "--horizon", "9"], "no NMPC is"),
