@@ -1,6 +1,6 @@
 """The paper's cases and the named examples, built on the library below.
 
-Nothing in the library imports this package (``tests/test_architecture.py`` checks it); the
+Nothing in the library imports this package (``tests/package/test_architecture.py`` checks it); the
 command line and the user do.
 
 * :mod:`.scenarios` — the paper's scenarios (Figs. 2–12) and their linearisation;

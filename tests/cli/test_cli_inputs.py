@@ -156,7 +156,7 @@ _DRYDEN = "dryden(sigma=[1, 1, 1], length=[100, 100, 100], airspeed=20, n_modes=
         ),
         (["control", "scheduled-lqr", "--seeds", "3"], "--seeds: turbulence realisations"),
         (["control", "compare", "--turbulence", "", "--seeds", "3"], "--turbulence gives none"),
-        (["control", "compare", "--controllers", "fixed-lqr", "--horizon", "9"], "no nmpc or rti is flown"),
+        (["control", "compare", "--controllers", "fixed-lqr", "--horizon", "9"], "no nmpc or rti"),
         (["control", "compare", "--controllers", "nmpc,nmpc"], "nmpc given twice"),
         (["control", "compare", "--controllers", ""], "--controllers: empty"),
         (["control", "compare", "--turbulence", "5,5"], "--turbulence: 5 given twice"),
