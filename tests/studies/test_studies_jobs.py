@@ -145,6 +145,42 @@ def test_ocp_case_is_the_named_problem_solved_and_replayed():
     assert 0 < out["replay.max_pitch_deviation"] < np.radians(5.0)
 
 
+def test_ocp_case_plans_through_a_wind_field():
+    """A study's ocp job takes a wind field: the plan is the named problem solved in that field
+    (a linear shear, which depends on position), and it holds on the replay in the same field."""
+    from airship_casadi.wind import load_field
+
+    shear = "linear_shear(gradient=[[1e-4, 0, 0], [0, 0, 0], [0, 0, 0]])"
+    spec = StudySpec.from_dict(
+        {
+            "job": "ocp",
+            "ocp": {"problem": "cruise", "n_intervals": 8, "horizon": 200.0, "wind_field": shear},
+            "grid": {"effort_weight": [1.0]},
+        }
+    )
+    out = outcomes(spec)[0].outputs
+    model = problems.normal_model()
+    field = load_field(shear)
+    prob = problems.cruise(
+        model,
+        start=problems.steady_start(model),
+        n_intervals=8,
+        horizon=200.0,
+        effort_weight=1.0,
+        wind=field,
+    )
+    plan = prob.solve()
+    calm = problems.cruise(
+        model, start=problems.steady_start(model), n_intervals=8, horizon=200.0, effort_weight=1.0
+    ).solve()
+    assert out["plan.status"] == "Solve_Succeeded"
+    # the worker's NLP is built in its own process order: equal to round-off, not bit for bit
+    assert out["plan.objective"] == pytest.approx(plan.stats.objective, rel=1e-9)
+    # the field changed the plan
+    assert abs(plan.stats.objective - calm.stats.objective) > 1e-3 * calm.stats.objective
+    assert 0 < out["replay.max_pitch_deviation"] < np.radians(5.0)
+
+
 def test_closed_loop_case_is_the_controller_flying_the_task():
     from airship_casadi.cases.cruise import cruise_task
     from airship_casadi.control import Condition, build_controller, run_closed_loop, run_metrics
@@ -276,8 +312,8 @@ def test_modes_case_in_a_wind_field(airship):
         ("scenario", {"wind_field": "steady(speed=1)"}, "scenario.wind_field: wind field part 1"),
         (
             "ocp",
-            {"problem": "cruise", "wind_field": "steady(velocity=[1, 0, 0])"},
-            "ocp.wind_field: the cruise problem takes no wind",
+            {"problem": "climb", "wind_field": "steady(velocity=[1, 0, 0])"},
+            "ocp.wind_field: the climb problem takes no wind",
         ),
     ],
 )
