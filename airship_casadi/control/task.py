@@ -7,8 +7,8 @@ A :class:`TrackingTask` is everything a controller is given and measured on:
   (:class:`~.actuators.ActuatorLimits`: every controller flies with the same);
 * the error channels (:class:`Channel`, by name): each one a quantity of the flight — a state by its
   layout name (``theta``, ``x``, …) or one of the measured outputs :data:`MEASURED` (``altitude``
-  = −z, ``airspeed`` = |v|) — with its reference r(t) (:class:`Reference`: a constant or a constant
-  rate), its acceptance band (SI, rad; optional) and its scales in the controllers' costs;
+  = −z, ``airspeed`` = ``|v|``) — with its reference r(t) (:class:`Reference`: a constant or a
+  constant rate), its acceptance band (SI, rad; optional) and its scales in the controllers' costs;
 * the channels that must vanish in steady state (``hold``: one per free control; the LQR integrates
   them, its operating points hold them);
 * the duration.
@@ -69,7 +69,7 @@ __all__ = [
 ]
 
 #: Channels measured from the state besides the states themselves: altitude = −z (m) and
-#: airspeed = |v| (m/s, the body velocity's norm: the controller does not know the wind).
+#: airspeed = ``|v|`` (m/s, the body velocity's norm: the controller does not know the wind).
 MEASURED: tuple[str, ...] = ("altitude", "airspeed")
 #: Default time (s) over which an error integral reaches its channel's scale: the LQR's integral
 #: scale is ``scale * INTEGRAL_TIME``.

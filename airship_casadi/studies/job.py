@@ -9,7 +9,8 @@ A job defines
 
 * ``name`` (the spec's ``job = "..."`` and the name of its settings table), ``description``;
 * its own axis fields (:meth:`Job.field`; parameter paths such as ``tank.x`` are common to all
-  jobs, :mod:`.fields`), and which of them change the airship (``context_fields``);
+  jobs, :mod:`~airship_casadi.studies.fields`), and which of them change the airship
+  (``context_fields``);
 * :meth:`Job.settings`, which checks its settings table; :meth:`Job.check_values`, which checks
   axis values before anything runs;
 * :meth:`Job.prepare`, the per-airship set-up (models, trimmers, solvers: cached in each worker

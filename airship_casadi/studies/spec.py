@@ -26,11 +26,12 @@
     value = "pitch_pendulum.damping"
 
 An axis names a field: a job field (``fuel_fraction``, ``airspeed``, ``turbulence.seed`` …; see
-the job) or a parameter path (``tank.x``, ``rigid_cm.z``, ``aero.CM1``: :mod:`.fields`). Dotted
-names may be quoted (``"tank.x" = …``) or written as TOML dotted keys (``tank.x = …``). A grid
-axis is a list of values or ``{start, stop, num}`` (``num`` evenly spaced values, ends
-included). A sample axis is one distribution: ``{uniform = [lo, hi]}``, ``{normal = [mean,
-std]}``, ``{integers = [lo, hi]}`` (``lo <= k < hi``) or ``{choice = [v1, v2, …]}``.
+the job) or a parameter path (``tank.x``, ``rigid_cm.z``, ``aero.CM1``:
+:mod:`~airship_casadi.studies.fields`). Dotted names may be quoted (``"tank.x" = …``) or written
+as TOML dotted keys (``tank.x = …``). A grid axis is a list of values or ``{start, stop, num}``
+(``num`` evenly spaced values, ends included). A sample axis is one distribution:
+``{uniform = [lo, hi]}``, ``{normal = [mean, std]}``, ``{integers = [lo, hi]}`` (``lo <= k < hi``)
+or ``{choice = [v1, v2, …]}``.
 
 **Cases** are the grid's product crossed with the ``n`` draws (every grid point sees the same
 draws: common random numbers), numbered from 0 in that order. The draws come from
