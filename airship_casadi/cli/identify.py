@@ -18,7 +18,10 @@ from .options import (
     positive,
 )
 
-__all__ = ["register", "run"]
+__all__ = ["register", "run", "SOLVERS"]
+
+#: The ``--solver`` choices (those of ``identify.problem.SOLVERS``, not imported at ``--help``).
+SOLVERS = ("gauss-newton", "ipopt")
 
 
 def register(sub) -> None:
@@ -27,8 +30,8 @@ def register(sub) -> None:
             "identify",
             usage="airship-casadi identify LOG... --free NAMES --out DIR [options]",
             help=SUBCOMMANDS["identify"],
-            description="Output-error fit (multiple shooting, constrained Gauss-Newton) of "
-            "the free parameters to one or more flight logs (.csv, .npz, .parquet; "
+            description="Output-error fit (multiple shooting, constrained Gauss-Newton or "
+            "Ipopt) of the free parameters to one or more flight logs (.csv, .npz, .parquet; "
             "docs/identification.md). Writes fitted.toml (fitted_NOT_CONVERGED.toml if the fit "
             "did not converge), estimates.md/.csv, correlation.csv, identifiability.md, "
             "summary.json and residual plots. Exit 0 converged, 1 not converged (with "
@@ -66,6 +69,13 @@ def register(sub) -> None:
         metavar="STATES",
         help="initial states held at the logs' initial_state (default the fuel/air masses; "
         "'all' for every state; 'none' to estimate all)",
+    )
+    p.add_argument(
+        "--solver",
+        choices=SOLVERS,
+        default=SOLVERS[0],
+        help="gauss-newton (default, the faster) or ipopt (Ipopt with the same Gauss-Newton "
+        "Hessian and sensitivities; the same optimum)",
     )
     p.add_argument(
         "--interval", type=positive, default=5.0, metavar="S", help="shooting interval (s)"
@@ -108,6 +118,7 @@ def run(args: argparse.Namespace) -> int:
         interval=args.interval,
         allow_partial=args.allow_partial,
         codegen=codegen_switch(args),
+        solver=args.solver,
     )
     profiles = [result.profile(n) for n in args.profile]
     with OutputFolder(args.out) as out:

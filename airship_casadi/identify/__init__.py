@@ -6,6 +6,7 @@
 * :mod:`~airship_casadi.identify.problem` — the output-error problem by multiple shooting, its
   residuals and sensitivities in one call;
 * :mod:`~airship_casadi.identify.gauss_newton` — the constrained Gauss–Newton solver;
+* :mod:`~airship_casadi.identify.ipopt` — Ipopt on the same problem and sensitivities;
 * :mod:`~airship_casadi.identify.fit` — :func:`identify` and its result;
 * :mod:`~airship_casadi.identify.uncertainty` — covariance, identifiability, profiles;
 * :mod:`~airship_casadi.identify.design` — manoeuvres compared by the information they give;

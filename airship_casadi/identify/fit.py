@@ -21,7 +21,7 @@ from ..params import AirshipParams
 from ..settings import CodegenLike
 from .log import FlightLog
 from .parameters import with_values
-from .problem import OutputErrorProblem, _solver_error
+from .problem import SOLVERS, OutputErrorProblem, _solver_error
 from .uncertainty import (
     Identifiability,
     Profile,
@@ -58,7 +58,8 @@ class IdentificationResult:
     sigma2 : float
         Residual variance used for the covariance (1: the logged noise taken as known).
     status : str
-        The solver's status (:data:`~airship_casadi.identify.gauss_newton.STATUSES`).
+        The solver's status (:data:`~airship_casadi.identify.gauss_newton.STATUSES`; Ipopt's
+        mapped to them by :data:`~airship_casadi.identify.ipopt.STATUS`).
     converged : bool
         Whether the solver converged.
     cost : float
@@ -66,7 +67,7 @@ class IdentificationResult:
     n_residuals : int
         Number of residuals.
     iterations : int
-        Gauss–Newton iterations.
+        Solver iterations.
     seconds : float
         Solve time (s, problem build excluded).
     params : AirshipParams
@@ -81,6 +82,9 @@ class IdentificationResult:
         The problem solved (for profiles and replays).
     w : numpy.ndarray
         The final decision vector.
+    solver : str
+        The solver used (:data:`~airship_casadi.identify.problem.SOLVERS`); profiles re-fit with
+        it.
     """
 
     names: tuple[str, ...]
@@ -104,6 +108,7 @@ class IdentificationResult:
     identifiability: Identifiability
     problem: OutputErrorProblem = field(repr=False)
     w: np.ndarray = field(repr=False)
+    solver: str = "gauss-newton"
 
     def value(self, name: str) -> float:
         """The estimate of ``name``."""
@@ -127,7 +132,15 @@ class IdentificationResult:
         ``points`` values over ``span`` standard deviations either side)."""
         i = self._index(name)
         return profile(
-            self.problem, self.w, self.cost, name, float(self.std[i]), self.sigma2, points, span
+            self.problem,
+            self.w,
+            self.cost,
+            name,
+            float(self.std[i]),
+            self.sigma2,
+            points,
+            span,
+            self.solver,
         )
 
     def table(self) -> str:
@@ -164,9 +177,10 @@ def identify(
     allow_partial: bool = False,
     model_options: Mapping | None = None,
     codegen: CodegenLike = False,
+    solver: str = "gauss-newton",
 ) -> IdentificationResult:
     """Fit the parameters ``free`` of ``params`` to the flight ``logs`` (output error, multiple
-    shooting, constrained Gauss–Newton; ``docs/identification.md``).
+    shooting, constrained Gauss–Newton or Ipopt; ``docs/identification.md``).
 
     Parameters
     ----------
@@ -192,13 +206,18 @@ def identify(
     rel_tol : float
         Relative standard deviation above which the report calls a direction undetermined.
     options : mapping, optional
-        Solver options (:data:`~airship_casadi.identify.gauss_newton.DEFAULTS`).
+        Solver options (:data:`~airship_casadi.identify.gauss_newton.DEFAULTS`; for Ipopt any
+        Ipopt option, :data:`~airship_casadi.identify.ipopt.DEFAULTS`).
     allow_partial : bool
         Return an unconverged fit (``converged = False``) instead of raising.
     model_options : mapping, optional
         :class:`~airship_casadi.model.AirshipModel` switches.
     codegen : CodegenOptions, bool or "auto"
         Compile the residual and sensitivity functions to C (:mod:`airship_casadi.codegen`).
+    solver : str
+        ``"gauss-newton"`` (default, the faster: ``docs/identification.md``) or ``"ipopt"``
+        (:mod:`~airship_casadi.identify.ipopt`: Ipopt with the Gauss–Newton Hessian from the same
+        sensitivities; the same optimum).
 
     Returns
     -------
@@ -229,16 +248,18 @@ def identify(
     """
     if noise not in NOISE_MODES:
         raise InputError(f"noise must be one of {list(NOISE_MODES)}, got {noise!r}")
+    if solver not in SOLVERS:
+        raise InputError(f"solver must be one of {list(SOLVERS)}, got {solver!r}")
     problem = OutputErrorProblem(
         params, logs, free, bounds, fixed_initial, interval, substeps, model_options, codegen
     )
-    sol = problem.solve(options=options)
+    sol = problem.solve(options=options, solver=solver)
     if not sol["success"] and not allow_partial:
-        raise _solver_error(sol)
-    return _result(problem, sol, noise, rel_tol)
+        raise _solver_error(sol, solver)
+    return _result(problem, sol, noise, rel_tol, solver)
 
 
-def _result(problem: OutputErrorProblem, sol: dict, noise: str, rel_tol: float):
+def _result(problem: OutputErrorProblem, sol: dict, noise: str, rel_tol: float, solver: str):
     w = sol["w"]
     Fth, n_ind = fisher_information(problem, w, sol["linearization"])
     n_res = problem.n_residuals
@@ -277,4 +298,5 @@ def _result(problem: OutputErrorProblem, sol: dict, noise: str, rel_tol: float):
         identifiability=identifiability(problem.names, Fth, rel_tol),
         problem=problem,
         w=w,
+        solver=solver,
     )

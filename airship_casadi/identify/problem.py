@@ -29,7 +29,8 @@ blocks. With code generation on, the interval Functions (with and without sensit
 compiled to C (:func:`~airship_casadi.codegen.compiled`; the data are inputs, so one library
 serves every log of the same layout). Free parameters are scaled by the magnitude of their start
 values (a bias by its channel's noise). The solver is
-:func:`~airship_casadi.identify.gauss_newton.gauss_newton`.
+:func:`~airship_casadi.identify.gauss_newton.gauss_newton` or, on the same sensitivities,
+Ipopt (:mod:`~airship_casadi.identify.ipopt`).
 """
 
 from __future__ import annotations
@@ -47,10 +48,15 @@ from ..model import AirshipModel
 from ..params import AirshipParams
 from ..settings import CodegenLike, CodegenOptions, rk4_step
 from .gauss_newton import Linearization, gauss_newton
+from .ipopt import ipopt_solve
 from .log import OUTPUT_CHANNELS, FlightLog
 from .parameters import FreeParameter, free_parameters
 
-__all__ = ["OutputErrorProblem", "Flight", "LONGITUDINAL_CHANNELS", "LATERAL_CHANNELS"]
+__all__ = ["OutputErrorProblem", "Flight", "LONGITUDINAL_CHANNELS", "LATERAL_CHANNELS", "SOLVERS"]
+
+#: The solvers of the problem: the constrained Gauss–Newton method (the default: faster, measured
+#: in ``docs/identification.md``) and Ipopt with the same Gauss–Newton Hessian.
+SOLVERS = ("gauss-newton", "ipopt")
 
 #: Channels that see the longitudinal coefficients (CX, CZ, CM): one must be measured to free them.
 LONGITUDINAL_CHANNELS = ("x", "z", "theta", "u", "w", "q", "alpha", "airspeed", "altitude")
@@ -609,8 +615,10 @@ class OutputErrorProblem:
         start: np.ndarray | None = None,
         fix: Mapping[str, float] | None = None,
         options: Mapping | None = None,
+        solver: str = "gauss-newton",
     ) -> dict:
-        """Solve by Gauss–Newton (:func:`~airship_casadi.identify.gauss_newton.gauss_newton`);
+        """Solve by Gauss–Newton (:func:`~airship_casadi.identify.gauss_newton.gauss_newton`)
+        or Ipopt (:func:`~airship_casadi.identify.ipopt.ipopt_solve`, the same sensitivities);
         returns ``{"w", "cost", "status", "success", "iterations", "evaluations", "seconds",
         "linearization"}``.
 
@@ -621,13 +629,20 @@ class OutputErrorProblem:
         fix : mapping name -> value, optional
             Free parameters held at a value (their units) for this solve (profiles).
         options : mapping, optional
-            Solver options (:data:`~airship_casadi.identify.gauss_newton.DEFAULTS`).
+            Solver options (:data:`~airship_casadi.identify.gauss_newton.DEFAULTS`; for Ipopt
+            any Ipopt option, :data:`~airship_casadi.identify.ipopt.DEFAULTS`).
+        solver : str
+            One of :data:`SOLVERS`.
         """
+        if solver not in SOLVERS:
+            raise InputError(f"solver must be one of {list(SOLVERS)}, got {solver!r}")
         lbw, ubw = self.lbw.copy(), self.ubw.copy()
         for name, v in (fix or {}).items():
             j = self.names.index(name)
             lbw[j] = ubw[j] = v / self.scale[j]
         w0 = self.w0 if start is None else start
+        if solver == "ipopt":
+            return ipopt_solve(self, np.clip(w0, lbw, ubw), lbw, ubw, options)
         res = gauss_newton(self, w0, lbw, ubw, options, border=np.arange(self.n_free))
         return {
             "w": res.w,
@@ -658,9 +673,10 @@ class OutputErrorProblem:
         return r.reshape((len(fl.channels), -1), order="F")
 
 
-def _solver_error(result: dict) -> SolverError:
+def _solver_error(result: dict, solver: str = "gauss-newton") -> SolverError:
+    name = "Gauss-Newton" if solver == "gauss-newton" else "Ipopt"
     return SolverError(
-        f"identification did not converge: Gauss-Newton {result['status']} after "
+        f"identification did not converge: {name} {result['status']} after "
         f"{result['iterations']} iterations (cost {result['cost']:.6g})",
         status=result["status"],
     )

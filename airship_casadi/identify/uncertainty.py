@@ -257,6 +257,7 @@ def profile(
     sigma2: float = 1.0,
     points: int = 9,
     span: float = 3.0,
+    solver: str = "gauss-newton",
 ) -> Profile:
     """The profile likelihood of the free parameter ``name`` around the optimum.
 
@@ -281,6 +282,8 @@ def profile(
         Number of values (odd, >= 3).
     span : float
         Half-width of the grid in standard deviations (> 0).
+    solver : str
+        The solver of the re-fits (:data:`~airship_casadi.identify.problem.SOLVERS`).
     """
     if name not in problem.names:
         raise InputError(f"no free parameter {name!r} to profile; free are {list(problem.names)}")
@@ -296,7 +299,7 @@ def profile(
         if k == points // 2:
             statuses.append("optimum")
             continue
-        sol = problem.solve(start=w_opt, fix={name: v})
+        sol = problem.solve(start=w_opt, fix={name: v}, solver=solver)
         d[k] = 2.0 * (sol["cost"] - cost_opt) / sigma2
         statuses.append(sol["status"])
     mid = points // 2

@@ -218,6 +218,28 @@ def test_fit_recovers_the_truth_within_its_intervals(fit):
     np.testing.assert_allclose(np.diag(fit.corr), 1.0)
 
 
+def test_ipopt_and_gauss_newton_give_the_same_fit(fit, cruise):
+    """Every solver, the same answer: Ipopt with the Gauss–Newton Hessian (nlpsol, the same
+    sensitivities) and the constrained Gauss–Newton method reach the same optimum. Both stop
+    when the remaining Gauss–Newton step is below 1e-5 σ of the estimates (decrement 1e-10;
+    Ipopt's tol 1e-10), so 1e-4 σ and 1e-6 relative are bounds far below the statistical
+    precision that a wrong optimum or a wrong derivative would break (measured: 1.4e-8 σ)."""
+    from airship_casadi.cli.identify import SOLVERS as CLI_SOLVERS
+    from airship_casadi.identify.problem import SOLVERS
+
+    assert CLI_SOLVERS == SOLVERS == ("gauss-newton", "ipopt")
+    model, traj = cruise
+    log = log_from_trajectory(traj, model, seed=5)
+    start = with_values(PARAMS, {"CZ4": -0.07, "CM4": 0.16, "CN4": -0.1})
+    ip = identify([log], start, fit.names, solver="ipopt")
+    assert ip.converged and ip.status == "converged" and ip.solver == "ipopt"
+    assert fit.solver == "gauss-newton"
+    assert np.all(np.abs(ip.estimate - fit.estimate) < 1e-4 * fit.std)
+    np.testing.assert_allclose(ip.estimate, fit.estimate, rtol=1e-6)
+    np.testing.assert_allclose(ip.cov, fit.cov, rtol=1e-6)
+    assert ip.cost == pytest.approx(fit.cost, rel=1e-9)
+
+
 def test_sigma_matches_the_curvature_of_the_profile_cost(fit):
     """σ from the Gauss–Newton information agrees with the curvature of the cost re-minimised
     with CM4 held either side of its estimate — an independent path to the same number."""
@@ -297,6 +319,16 @@ def test_compiled_fit_equals_the_uncompiled_one(cruise, tmp_path):
     np.testing.assert_allclose(cg.std, plain.std, rtol=1e-8)
 
 
+def test_bad_solver_choices_are_one_line_errors(cruise):
+    model, traj = cruise
+    log = log_from_trajectory(traj, model, channels=("theta", "q"), seed=5)
+    with pytest.raises(InputError, match=r"solver must be one of \['gauss-newton', 'ipopt'\]"):
+        identify([log], PARAMS, ["CM4"], solver="bfgs")
+    with pytest.raises(InputError, match="No such IPOPT option: no_such_option") as exc:
+        identify([log], PARAMS, ["CM4"], solver="ipopt", options={"no_such_option": 1})
+    assert "\n" not in str(exc.value)
+
+
 def test_identifiability_of_a_known_information_matrix():
     F = np.diag([1e6, 1e4, 1.0])  # relative std 1e-3, 1e-2, 1
     rep = identifiability(["a", "b", "c"], F, rel_tol=0.1)
@@ -306,14 +338,18 @@ def test_identifiability_of_a_known_information_matrix():
         identifiability(["a"], np.eye(1), rel_tol=0)
 
 
-def test_a_fit_that_does_not_converge_raises_with_the_status(cruise, tmp_path):
+@pytest.mark.parametrize("solver", ["gauss-newton", "ipopt"])
+def test_a_fit_that_does_not_converge_raises_with_the_status(cruise, tmp_path, solver):
     model, traj = cruise
     log = log_from_trajectory(traj, model, seed=5)
     start = with_values(PARAMS, {"CM4": 0.2})
-    with pytest.raises(SolverError, match="max_iterations") as exc:
-        identify([log], start, ["CM4"], options={"max_iter": 1})
+    name = {"gauss-newton": "Gauss-Newton", "ipopt": "Ipopt"}[solver]
+    with pytest.raises(SolverError, match=f"{name} max_iterations") as exc:
+        identify([log], start, ["CM4"], options={"max_iter": 1}, solver=solver)
     assert exc.value.status == "max_iterations"
-    res = identify([log], start, ["CM4"], options={"max_iter": 1}, allow_partial=True)
+    res = identify(
+        [log], start, ["CM4"], options={"max_iter": 1}, allow_partial=True, solver=solver
+    )
     assert not res.converged and "NOT CONVERGED" in res.table()
     write_report(res, tmp_path, plots=False)
     assert (tmp_path / NOT_CONVERGED).exists() and not (tmp_path / FITTED).exists()
@@ -353,6 +389,8 @@ def test_cli_bad_input_is_one_line(tmp_path):
     assert "not a flight log" in run.stderr
     run = _cli(str(bad), "--free", "CM4,XX", "--out", str(tmp_path / "o"))
     assert run.returncode == 2 and run.stderr.count("\n") == 1
+    run = _cli(str(bad), "--free", "CM4", "--out", str(tmp_path / "o"), "--solver", "bfgs")
+    assert run.returncode == 2 and run.stderr.count("\n") == 1 and "--solver" in run.stderr
 
 
 # ----------------------------------------------------------------------------- experiments
