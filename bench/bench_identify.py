@@ -2,8 +2,11 @@
 
 * **time** — 8 coefficients (:data:`FREE`) fitted to three flights (an elevator 3-2-1-1, a rudder
   doublet, both of them) of ``--duration`` seconds (600 s by default) at 10 Hz; target: <= 10 s.
-  Reported: the problem build and the Ipopt solve, separately, wall-clock and CPU time of this
-  process (on a shared machine the CPU time is the figure to compare with the target).
+  Both solvers (the constrained Gauss–Newton method and Ipopt with the same Gauss–Newton
+  Hessian and sensitivities) on the same problem object, uncompiled and compiled. Reported: the
+  problem build and each solve (Ipopt's first solve includes building its ``nlpsol``, also timed
+  alone), wall-clock and CPU time of this process (on a shared machine the CPU time is the
+  figure to compare with the target).
 * **coverage** — ``--seeds`` hidden truths, each free coefficient of the AS500 scaled by
   ``1 + U(−0.3, 0.3)`` (seeded), flown (the ``combined`` manoeuvre, ``--coverage-duration``
   seconds) with the default sensor noise, fitted from the nominal AS500; counted: the truth
@@ -28,6 +31,7 @@ from common import REPO  # noqa: F401  (puts the repository on sys.path)
 from airship_casadi import AirshipParams
 from airship_casadi.identify import free_parameters, identify, with_values
 from airship_casadi.identify.design import manoeuvre_flight
+from airship_casadi.identify.ipopt import ipopt_solver
 from airship_casadi.identify.problem import OutputErrorProblem
 from airship_casadi.identify.sign import sign_experiment
 
@@ -76,28 +80,32 @@ def _timed(fn):
     return out, time.perf_counter() - t0, time.process_time() - c0
 
 
-def bench_time(duration: float, codegen: bool, previous: bool) -> dict:
-    """Build and solve times (wall, CPU) of the fit, compiled or not, and of the previous route
-    on the same problem; the estimates of the routes compared."""
+def bench_time(duration: float, codegen: bool, previous: bool, solvers) -> dict:
+    """Build and solve times (wall, CPU) of the fit by each of ``solvers``, compiled or not, on
+    the same problem object, and of the previous route; the estimates of the routes compared."""
     nominal = AirshipParams.as500()
     truth = perturbed(nominal, 0)
     logs = [manoeuvre_flight(truth, name, duration, seed=k) for k, name in enumerate(FLIGHTS)]
     out = {"samples": sum(lg.t.size for lg in logs)}
-    routes = [("gauss-newton", False)] + ([("gauss-newton, compiled", True)] if codegen else [])
-    for label, cg in routes:
+    for cg in (False, True) if codegen else (False,):
         prob, b_wall, b_cpu = _timed(
             lambda cg=cg: OutputErrorProblem(nominal, logs, FREE, codegen=cg)
         )
-        sol, s_wall, s_cpu = _timed(prob.solve)
-        out[label] = {
-            "build": (b_wall, b_cpu),
-            "solve": (s_wall, s_cpu),
-            "iterations": sol["iterations"],
-            "evaluations": sol["evaluations"],
-            "status": sol["status"],
-            "estimate": prob.values(sol["w"]),
-            "cost": sol["cost"],
-        }
+        for solver in solvers:
+            label = solver + (", compiled" if cg else "")
+            if solver == "ipopt":
+                _, n_wall, n_cpu = _timed(lambda prob=prob: ipopt_solver(prob))
+                label += f" (nlpsol build {n_wall:.1f} / {n_cpu:.1f} s)"
+            sol, s_wall, s_cpu = _timed(lambda prob=prob, s=solver: prob.solve(solver=s))
+            out[label] = {
+                "build": (b_wall, b_cpu),
+                "solve": (s_wall, s_cpu),
+                "iterations": sol["iterations"],
+                "evaluations": sol["evaluations"],
+                "status": sol["status"],
+                "estimate": prob.values(sol["w"]),
+                "cost": sol["cost"],
+            }
     if previous:
         prob = OutputErrorProblem(nominal, logs, FREE)
         solver, b_wall, b_cpu = _timed(lambda: previous_route(prob))
@@ -191,16 +199,22 @@ def main() -> None:
         help="also time the previous route (Ipopt, AD Jacobian): slow beyond 60 s flights",
     )
     ap.add_argument("--no-codegen", action="store_true", help="skip the compiled fit")
+    ap.add_argument(
+        "--solvers",
+        default="gauss-newton,ipopt",
+        help="comma-separated solvers to time side by side (default both)",
+    )
     args = ap.parse_args()
     if args.quick:
         args.duration, args.seeds = 60.0, 3
     if args.only in (None, "time"):
-        r = bench_time(args.duration, not args.no_codegen, args.previous)
+        solvers = tuple(args.solvers.split(","))
+        r = bench_time(args.duration, not args.no_codegen, args.previous, solvers)
         print(
             f"time: {len(FREE)} coefficients, 3 x {args.duration:g} s at 10 Hz "
             f"({r.pop('samples')} samples); wall / CPU seconds of this process:"
         )
-        ref = r["gauss-newton"]["estimate"]
+        ref = r[next(iter(r))]["estimate"]
         for label, v in r.items():
             diff = np.max(np.abs(v["estimate"] - ref) / np.abs(ref))
             print(
@@ -208,11 +222,20 @@ def main() -> None:
                 f"{v['solve'][0]:.2f} / {v['solve'][1]:.2f} s ({v['iterations']} iterations, "
                 f"{v['evaluations']} Jacobian evaluations, {v['status']}); cost "
                 f"{v['cost']:.6f}; largest relative difference of the estimates from the "
-                f"uncompiled Gauss-Newton {diff:.1e}",
+                f"first route {diff:.1e}",
                 flush=True,
             )
-        best = min(v["solve"][1] for k, v in r.items() if k.startswith("gauss"))
+        best = min(v["solve"][1] for k, v in r.items() if not k.startswith("previous"))
         print(f"  target solve <= 10 s: {'met' if best <= 10 else 'NOT met'} (CPU {best:.2f} s)")
+        for cg in ("", ", compiled"):
+            gn = r.get("gauss-newton" + cg)
+            ip = [v for k, v in r.items() if k.startswith("ipopt" + cg + " (")]
+            if gn and ip:
+                print(
+                    f"  ipopt / gauss-newton solve{cg or ', uncompiled'} (CPU): "
+                    f"{ip[0]['solve'][1] / gn['solve'][1]:.2f}x",
+                    flush=True,
+                )
         if args.previous:
             prev = r["previous (Ipopt, AD Jacobian)"]["solve"][1]
             print(f"  previous / fastest new solve (CPU): {prev / best:.1f}x", flush=True)

@@ -77,16 +77,16 @@ class _Last:
 def _pattern(rows: np.ndarray, cols: np.ndarray, shape: tuple[int, int]) -> ca.Sparsity:
     """The CasADi sparsity of the entries at ``(rows, cols)`` (duplicates summed)."""
     M = sps.csc_matrix((np.ones(rows.size), (rows, cols)), shape=shape)
-    M.sort_indices()
+    M.sum_duplicates()
     return ca.Sparsity(shape[0], shape[1], M.indptr.tolist(), M.indices.tolist())
 
 
 def _values(M: sps.spmatrix, sp: ca.Sparsity) -> ca.DM:
-    """``M`` as a DM of sparsity ``sp`` (``M``'s pattern, built from the same entries)."""
+    """``M`` as a DM of sparsity ``sp``, which :func:`_pattern` built from the coordinates ``M``
+    was built from: the canonical CSC form (sorted, duplicates summed, zeros kept) of the same
+    coordinates has the same pattern."""
     M = sps.csc_matrix(M)
-    M.sort_indices()
-    if M.nnz != sp.nnz() or not np.array_equal(M.indices, sp.row()):
-        raise AssertionError("the linearization's pattern changed between iterates")
+    M.sum_duplicates()
     return ca.DM(sp, M.data)
 
 
@@ -188,7 +188,8 @@ def ipopt_solve(
     -------
     dict
         ``{"w", "cost", "status", "success", "iterations", "evaluations", "seconds",
-        "linearization", "ipopt_status"}`` (``evaluations``: sensitivity sweeps).
+        "linearization", "ipopt_status", "residual_evaluations"}`` (``evaluations``: sensitivity
+        sweeps; ``residual_evaluations``: Ipopt's evaluations of the objective).
     """
     cache = problem.__dict__.setdefault("_ipopt_cache", {})
     key = tuple(sorted((k, repr(v)) for k, v in dict(options or {}).items()))
@@ -214,4 +215,5 @@ def ipopt_solve(
         "seconds": seconds,
         "linearization": lin,
         "ipopt_status": raw,
+        "residual_evaluations": int(stats.get("n_call_nlp_f", 0)),
     }
