@@ -165,6 +165,9 @@ def ipopt_solver(problem: OutputErrorProblem, options: Mapping | None = None):
     ipopt = {**DEFAULTS, **dict(options or {}), "print_level": 0, "sb": "yes"}
     nlp = {"x": problem.w, "f": 0.5 * ca.sumsqr(problem.r), "g": problem.g}
     opts = {"grad_f": grad, "jac_g": jac, "hess_lag": hess, "print_time": False, "ipopt": ipopt}
+    # no AD of the residual graph at all (compiled intervals have none): the multipliers are
+    # Ipopt's, not recomputed from a Lagrangian gradient
+    opts.update(no_nlp_grad=True, calc_lam_p=False)
     try:
         solver = ca.nlpsol("identify_ipopt", "ipopt", nlp, opts)
     except RuntimeError as exc:  # CasADi's message ends with Ipopt's reason

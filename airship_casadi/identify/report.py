@@ -106,6 +106,7 @@ def write_report(
     out.append(write_text(folder / "identifiability.md", result.identifiability.report()))
     summary = {
         "converged": result.converged,
+        "solver": result.solver,
         "status": result.status,
         "iterations": result.iterations,
         "seconds": result.seconds,

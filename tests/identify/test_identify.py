@@ -317,6 +317,12 @@ def test_compiled_fit_equals_the_uncompiled_one(cruise, tmp_path):
     assert cg.converged and cg.iterations == plain.iterations
     np.testing.assert_allclose(cg.estimate, plain.estimate, rtol=1e-10)
     np.testing.assert_allclose(cg.std, plain.std, rtol=1e-8)
+    # Ipopt on the compiled intervals (which have no AD derivatives: nlpsol must not ask them)
+    ip = identify(
+        [log], start, ["CM4"], codegen=CodegenOptions(True, cache_dir=tmp_path), solver="ipopt"
+    )
+    assert ip.converged
+    np.testing.assert_allclose(ip.estimate, plain.estimate, rtol=1e-6)
 
 
 def test_bad_solver_choices_are_one_line_errors(cruise):
@@ -371,8 +377,9 @@ def test_cli_fits_and_writes_the_report(cruise, tmp_path):
     log = log_from_trajectory(traj, model, channels=("theta", "q", "u", "w", "z"), seed=4)
     path = log.write(tmp_path / "flight.npz")
     out = tmp_path / "fit"
-    run = _cli(str(path), "--free", "CM4,CZ4", "--out", str(out), "--no-plots")
+    run = _cli(str(path), "--free", "CM4,CZ4", "--out", str(out), "--no-plots", "--solver", "ipopt")
     assert run.returncode == 0, run.stderr
+    assert json.loads((out / "summary.json").read_text())["solver"] == "ipopt"
     assert "| CM4 |" in run.stdout and "Identifiability" in run.stdout
     fitted = AirshipParams.load_toml(out / FITTED)
     assert abs(fitted.aero.CM4 / PARAMS.aero.CM4 - 1) < 0.05
