@@ -4,9 +4,10 @@ same one-call sensitivities the Gauss–Newton solver uses.
 The NLP is the one of :class:`~airship_casadi.identify.problem.OutputErrorProblem`: the decision
 vector ``w`` (scaled parameters and node states), the objective ``½‖r(w)‖²``, the continuity
 defects ``g(w) = 0`` as equality constraints and the bounds on ``w``. CasADi's ``nlpsol("ipopt")``
-evaluates the objective and the defects from the problem's residual graph (the shooting
-intervals without sensitivities); its derivatives are given by the ``grad_f``, ``jac_g`` and
-``hess_lag`` options, three Functions that read one
+evaluates the objective and the defects by one residual sweep
+(:meth:`~airship_casadi.identify.problem.OutputErrorProblem.evaluate`: the shooting intervals
+without sensitivities); its derivatives are given by the ``grad_f``, ``jac_g`` and ``hess_lag``
+options, three Functions that read one
 :meth:`~airship_casadi.identify.problem.OutputErrorProblem.linearize` (one call of the
 sensitivities Function, the blocks assembled sparse):
 
@@ -17,8 +18,10 @@ sensitivities Function, the blocks assembled sparse):
   defects' second derivatives dropped.
 
 Ipopt asks for the three at the same accepted iterate, so the linearization at the last point
-asked is kept: one sensitivity sweep per iteration, as for Gauss–Newton; the line search
-evaluates only the residual graph. No second derivation: the Jacobians are those
+asked is kept: one sensitivity sweep per iteration, as for Gauss–Newton; the objective and the
+defects at a trial point share one residual sweep. These are CasADi callbacks (Python), so
+nlpsol never differentiates the model's graph (``no_nlp_grad``; compiled intervals have no
+derivatives). No second derivation: the Jacobians are those
 :meth:`~airship_casadi.identify.problem.OutputErrorProblem.linearize` gives (a test checks them
 against CasADi's AD of the residual graph).
 
@@ -58,12 +61,15 @@ DEFAULTS = {"tol": 1e-10, "acceptable_tol": 1e-6, "acceptable_iter": 5, "max_ite
 
 
 class _Last:
-    """The problem's linearization at the last point asked: Ipopt asks the gradient, the
-    constraint Jacobian and the Hessian at the same iterate, one sensitivity sweep serves all."""
+    """The problem's linearization and residuals at the last point asked: Ipopt asks the
+    gradient, the constraint Jacobian and the Hessian at the same iterate (one sensitivity sweep
+    serves all), and the objective and the defects at the same trial point (one residual sweep
+    serves both)."""
 
     def __init__(self, problem: OutputErrorProblem):
         self.problem = problem
         self.lin: Linearization | None = None
+        self._rg: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self.evaluations = 0
         self.callbacks: tuple = ()
 
@@ -72,6 +78,13 @@ class _Last:
             self.lin = self.problem.linearize(w)
             self.evaluations += 1
         return self.lin
+
+    def residuals(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if self.lin is not None and np.array_equal(self.lin.w, w):
+            return self.lin.r, self.lin.g
+        if self._rg is None or not np.array_equal(self._rg[0], w):
+            self._rg = (w.copy(), *self.problem.evaluate(w))
+        return self._rg[1], self._rg[2]
 
 
 def _pattern(rows: np.ndarray, cols: np.ndarray, shape: tuple[int, int]) -> ca.Sparsity:
@@ -91,7 +104,8 @@ def _values(M: sps.spmatrix, sp: ca.Sparsity) -> ca.DM:
 
 
 class _Derivative(ca.Callback):
-    """One of ``grad_f``, ``jac_g``, ``hess_lag`` for nlpsol, read off the last linearization."""
+    """The objective and defects, or one of ``grad_f``, ``jac_g``, ``hess_lag``, for nlpsol:
+    ``out(w, arg)`` reads them off the kept residuals or linearization."""
 
     def __init__(self, name: str, last: _Last, n_in: int, out, outs: list[ca.Sparsity]):
         ca.Callback.__init__(self)
@@ -118,8 +132,7 @@ class _Derivative(ca.Callback):
         return self._outs[i]
 
     def eval(self, arg):
-        lin = self._last.at(np.asarray(arg[0].full()).ravel())
-        return self._outfn(lin, arg)
+        return self._outfn(np.asarray(arg[0].full()).ravel(), arg)
 
 
 def ipopt_solver(problem: OutputErrorProblem, options: Mapping | None = None):
@@ -145,25 +158,30 @@ def ipopt_solver(problem: OutputErrorProblem, options: Mapping | None = None):
     Hsp = _pattern(Hr[up], Hc[up], (nw, nw))
     Gsp = _pattern(*problem._G_index, (ng, nw))
     dense = ca.Sparsity.dense
-    grad = _Derivative(
-        "nlp_grad_f",
-        last,
-        2,
-        lambda lin, arg: [lin.cost, lin.grad],
-        [dense(1, 1), dense(nw, 1)],
-    )
-    jac = _Derivative(
-        "nlp_jac_g", last, 2, lambda lin, arg: [lin.g, _values(lin.G, Gsp)], [dense(ng, 1), Gsp]
-    )
-    hess = _Derivative(
-        "nlp_hess_l",
-        last,
-        4,
-        lambda lin, arg: [float(arg[2]) * _values(sps.triu(lin.H), Hsp)],
-        [Hsp],
-    )
+
+    def fg(w, arg):
+        r, g = last.residuals(w)
+        return [0.5 * float(r @ r), g]
+
+    def grad_f(w, arg):
+        lin = last.at(w)
+        return [lin.cost, lin.grad]
+
+    def jac_g(w, arg):
+        lin = last.at(w)
+        return [lin.g, _values(lin.G, Gsp)]
+
+    def hess_lag(w, arg):
+        return [float(arg[2]) * _values(sps.triu(last.at(w).H), Hsp)]
+
+    residuals = _Derivative("nlp_fg", last, 1, fg, [dense(1, 1), dense(ng, 1)])
+    grad = _Derivative("nlp_grad_f", last, 2, grad_f, [dense(1, 1), dense(nw, 1)])
+    jac = _Derivative("nlp_jac_g", last, 2, jac_g, [dense(ng, 1), Gsp])
+    hess = _Derivative("nlp_hess_l", last, 4, hess_lag, [Hsp])
     ipopt = {**DEFAULTS, **dict(options or {}), "print_level": 0, "sb": "yes"}
-    nlp = {"x": problem.w, "f": 0.5 * ca.sumsqr(problem.r), "g": problem.g}
+    w = ca.MX.sym("w", nw)
+    f, g = residuals(w)
+    nlp = {"x": w, "f": f, "g": g}
     opts = {"grad_f": grad, "jac_g": jac, "hess_lag": hess, "print_time": False, "ipopt": ipopt}
     # no AD of the residual graph at all (compiled intervals have none): the multipliers are
     # Ipopt's, not recomputed from a Lagrangian gradient
@@ -173,7 +191,7 @@ def ipopt_solver(problem: OutputErrorProblem, options: Mapping | None = None):
     except RuntimeError as exc:  # CasADi's message ends with Ipopt's reason
         reason = str(exc).strip().splitlines()[-1].split(": ", 1)[-1]
         raise InputError(f"Ipopt refused the options {dict(options or {})}: {reason}") from None
-    last.callbacks = (grad, jac, hess)  # the Python callbacks live as long as the solver
+    last.callbacks = (residuals, grad, jac, hess)  # the callbacks live as long as the solver
     return solver, last
 
 
