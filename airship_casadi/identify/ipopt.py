@@ -56,8 +56,10 @@ STATUS = {
     "Maximum_Iterations_Exceeded": "max_iterations",
     "Invalid_Number_Detected": "not_finite",
 }
-#: Default Ipopt options (any Ipopt option may be given; these are overridden by name).
-DEFAULTS = {"tol": 1e-10, "acceptable_tol": 1e-6, "acceptable_iter": 5, "max_iter": 100}
+#: Default Ipopt options (any Ipopt option may be given; these are overridden by name): Ipopt's
+#: own ``tol`` (its scaled dual infeasibility; at 1e-8 the remaining step is about 1e-8 of each
+#: parameter's magnitude, measured), 100 iterations, silent.
+DEFAULTS = {"tol": 1e-8, "acceptable_tol": 1e-6, "acceptable_iter": 5, "max_iter": 100}
 
 
 class _Last:
@@ -178,7 +180,7 @@ def ipopt_solver(problem: OutputErrorProblem, options: Mapping | None = None):
     grad = _Derivative("nlp_grad_f", last, 2, grad_f, [dense(1, 1), dense(nw, 1)])
     jac = _Derivative("nlp_jac_g", last, 2, jac_g, [dense(ng, 1), Gsp])
     hess = _Derivative("nlp_hess_l", last, 4, hess_lag, [Hsp])
-    ipopt = {**DEFAULTS, **dict(options or {}), "print_level": 0, "sb": "yes"}
+    ipopt = {"print_level": 0, "sb": "yes", **DEFAULTS, **dict(options or {})}
     w = ca.MX.sym("w", nw)
     f, g = residuals(w)
     nlp = {"x": w, "f": f, "g": g}

@@ -220,10 +220,11 @@ def test_fit_recovers_the_truth_within_its_intervals(fit):
 
 def test_ipopt_and_gauss_newton_give_the_same_fit(fit, cruise):
     """Every solver, the same answer: Ipopt with the Gauss–Newton Hessian (nlpsol, the same
-    sensitivities) and the constrained Gauss–Newton method reach the same optimum. Both stop
-    when the remaining Gauss–Newton step is below 1e-5 σ of the estimates (decrement 1e-10;
-    Ipopt's tol 1e-10), so 1e-4 σ and 1e-6 relative are bounds far below the statistical
-    precision that a wrong optimum or a wrong derivative would break (measured: 1.4e-8 σ)."""
+    sensitivities) and the constrained Gauss–Newton method reach the same optimum. Gauss–Newton
+    stops when its remaining step is below 1e-5 σ (decrement 1e-10), Ipopt at a scaled dual
+    infeasibility of 1e-8 (steps of about 1e-8 relative), so 1e-4 σ and 1e-6 relative are
+    bounds far below the statistical precision that a wrong optimum or a wrong derivative would
+    break (measured: 1e-8 σ, 6e-9 relative)."""
     from airship_casadi.cli.identify import SOLVERS as CLI_SOLVERS
     from airship_casadi.identify.problem import SOLVERS
 
