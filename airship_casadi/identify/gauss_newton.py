@@ -192,7 +192,7 @@ def _step(lin: Linearization, w, lbw, ubw, held, border):
     hold = held | at_lo | at_hi
     target = np.zeros(n)  # the step of held variables
     H = (lin.H + _FLOOR * sps.identity(n, format="csc")).tocsc()
-    while True:  # each pass holds one more variable: at most n + 1 passes
+    for _ in range(n + 1):
         free = np.flatnonzero(~hold)
         fixed = np.flatnonzero(hold)
         Gf = lin.G[:, free]
@@ -211,6 +211,7 @@ def _step(lin: Linearization, w, lbw, ubw, held, border):
             return step, lam
         hold |= over
         target[over] = np.clip(new[over], lbw[over], ubw[over]) - w[over]
+    raise AssertionError("unreachable: every variable held")
 
 
 def gauss_newton(
