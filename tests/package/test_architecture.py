@@ -41,11 +41,22 @@ def imports_of(path: Path, root: Path, modules: set[str], strings: bool = True) 
     """Every package module that ``path`` imports (absolute names; ``from . import x`` counts as
     importing the submodule ``x`` when it is one; with ``strings``, a string constant that is a
     module's full path, optionally ``:attribute``, counts too); ``modules``: the package's
-    modules."""
+    modules. Without ``strings`` (the imports that run: the graph of cycles), an import under
+    ``if TYPE_CHECKING:`` does not count either: it is read by type checkers only."""
     name = module_name(path, root)
     package = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
     found: set[str] = set()
-    for node in ast.walk(ast.parse(path.read_text())):
+    module = ast.parse(path.read_text())
+    typing_only = {
+        id(inner)
+        for node in ast.walk(module)
+        if isinstance(node, ast.If) and ast.unparse(node.test).endswith("TYPE_CHECKING")
+        for stmt in node.body
+        for inner in ast.walk(stmt)
+    }
+    for node in ast.walk(module):
+        if not strings and id(node) in typing_only:
+            continue
         if isinstance(node, ast.ImportFrom):
             if node.level:
                 base = package[: len(package) - node.level + 1]
@@ -422,6 +433,12 @@ def test_the_walker_sees_lazy_attribute_and_path_imports(tmp_path):
     modules = {module_name(p, tmp_path) for p in pkg.rglob("*.py")}
     found = imports_of(pkg / "low.py", tmp_path, modules)
     assert found == {"airship_casadi.high", "airship_casadi.sub.leaf", "airship_casadi.other"}
+    # an import for type checkers only counts for the layers, not for the cycles
+    (pkg / "other.py").write_text(
+        "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from .high import thing\n"
+    )
+    assert imports_of(pkg / "other.py", tmp_path, modules) == {"airship_casadi.high"}
+    assert imports_of(pkg / "other.py", tmp_path, modules, strings=False) == set()
 
 
 PLANTED_TABLE = """
