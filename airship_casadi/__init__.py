@@ -28,6 +28,8 @@ imported on demand; ``import airship_casadi`` imports nothing heavy: each name i
 module on first use (so ``from airship_casadi import simulate`` imports CasADi, not matplotlib).
 """
 
+from .lazy import lazy_names
+
 __all__ = [
     # parameters and model
     "AirshipParams",
@@ -183,17 +185,4 @@ _WHERE = {
     "load_field": "wind.spec",
 }
 
-
-def __getattr__(name: str):
-    module = _WHERE.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    import importlib
-
-    value = getattr(importlib.import_module(f".{module}", __name__), name)
-    globals()[name] = value  # found once
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_names(__name__, _WHERE, __all__)

@@ -29,6 +29,8 @@ comparison are cases (:mod:`airship_casadi.cases.cruise`,
 
 from __future__ import annotations
 
+from ..lazy import lazy_names
+
 __all__ = [
     "TrackingTask",
     "Channel",
@@ -90,17 +92,4 @@ _WHERE = {
     "build_controller": "registry",
 }
 
-
-def __getattr__(name: str):
-    module = _WHERE.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    import importlib
-
-    value = getattr(importlib.import_module(f".{module}", __name__), name)
-    globals()[name] = value  # found once
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_names(__name__, _WHERE, __all__)

@@ -22,6 +22,8 @@ The names below are loaded from their modules on first use, so that importing
 :mod:`.transcription` (the registry the command line lists) does not import CasADi.
 """
 
+from ..lazy import lazy_names
+
 __all__ = [
     "OptimalControlProblem",
     "OcpSolver",
@@ -51,17 +53,4 @@ _WHERE = {
     "make_transcription": "transcription",
 }
 
-
-def __getattr__(name: str):
-    module = _WHERE.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    import importlib
-
-    value = getattr(importlib.import_module(f".{module}", __name__), name)
-    globals()[name] = value  # found once
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_names(__name__, _WHERE, __all__)

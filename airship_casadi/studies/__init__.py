@@ -20,6 +20,8 @@ Examples
 (6, 'pitch_pendulum.damping')
 """
 
+from ..lazy import lazy_names
+
 __all__ = [
     "StudySpec",
     "load_spec",
@@ -51,17 +53,4 @@ _WHERE = {
     "register_job": "jobs",
 }
 
-
-def __getattr__(name: str):
-    module = _WHERE.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    import importlib
-
-    value = getattr(importlib.import_module(f".{module}", __name__), name)
-    globals()[name] = value  # found once
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_names(__name__, _WHERE, __all__)

@@ -42,12 +42,7 @@ ALLOWED: dict[str, tuple[str, tuple[str, ...]]] = {
     "builtins:AttributeError": (
         "a module __getattr__ (PEP 562) must raise AttributeError: hasattr() and getattr(m, n, "
         "default) rely on it",
-        (
-            "airship_casadi:__getattr__",
-            "airship_casadi.control:__getattr__",
-            "airship_casadi.ocp:__getattr__",
-            "airship_casadi.studies:__getattr__",
-        ),
+        ("airship_casadi.lazy:lazy_names.__getattr__",),
     ),
     "builtins:KeyError": (
         "the mapping protocol of Trajectory[name]: `in`, .get-style code and dict(...) expect "
