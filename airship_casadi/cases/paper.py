@@ -20,7 +20,8 @@ import numpy as np
 from ..errors import InputError
 from ..outputs import OutputFolder, atomic_file, write_text
 from ..params import AirshipParams
-from ..plotting.paper import FIGURES, draw
+from ..plotting.paper import FIGURES, draw_all, shown
+from ..plotting.render import Renderer
 from ..settings import CodegenLike, IntegratorLike
 from ..trajectory import DENSE_STEP, Trajectory
 from .scenarios import GUST_START, SCENARIO_NAMES, Scenario, half_tank_time, scenario
@@ -329,30 +330,70 @@ def write_table(
     return md, path
 
 
+#: Most figures handed to a plot worker at once: drawn on one Matplotlib figure
+#: (:func:`~airship_casadi.plotting.paper.draw_all`), the gust's six in two parts.
+_CHUNK = 3
+
+
+def _submit(renderer: Renderer, scenarios, runs, name: str, out_dir: Path) -> list:
+    """Hand the figures of scenario ``name`` to ``renderer``, at most :data:`_CHUNK` at a time:
+    ``[(specs, drawing), ...]``."""
+    specs = [spec for spec in FIGURES if spec.scenario == name]
+    sc = scenarios[name]
+    chunks = [specs[i : i + _CHUNK] for i in range(0, len(specs), _CHUNK)]
+    return [
+        (
+            chunk,
+            renderer.submit(
+                draw_all,
+                [
+                    (
+                        s,
+                        sc.title,
+                        shown(s, runs[name]),
+                        sc.window,
+                        out_dir / s.filename,
+                        name == "gust",
+                    )
+                    for s in chunk
+                ],
+            ),
+        )
+        for chunk in chunks
+    ]
+
+
+def _collect(drawings: list, progress: Callable[[str], object] | None) -> list[Path]:
+    """The paths of the submitted figures, in the order of :data:`FIGURES`, as they are done."""
+    paths: dict[int, Path] = {}
+    total = sum(len(specs) for specs, _ in drawings)
+    for specs, drawing in drawings:
+        for spec, path in zip(specs, drawing.result()):
+            paths[spec.number] = path
+            if progress is not None:
+                progress(f"figure {len(paths)}/{total} drawn ({spec.filename})")
+    return [paths[spec.number] for spec in FIGURES if spec.number in paths]
+
+
 def draw_figures(
     scenarios: Mapping[str, Scenario],
     runs: Runs,
     out_dir: str | Path,
     progress: Callable[[str], object] | None = None,
+    workers: int | None = None,
 ) -> list[Path]:
     """Figs. 2–12 as PNG files in ``out_dir`` (titles and time windows from the ``scenarios``, name
     -> Scenario; curves from ``runs``, scenario -> case -> Trajectory). Returns the file paths.
-    ``progress``, if given, is called with a one-line message after each figure."""
-    paths = []
-    for k, spec in enumerate(FIGURES, 1):
-        paths.append(
-            draw(
-                spec,
-                scenarios[spec.scenario].title,
-                runs[spec.scenario],
-                scenarios[spec.scenario].window,
-                Path(out_dir) / spec.filename,
-                relative_time=spec.scenario == "gust",
-            )
-        )
-        if progress is not None:
-            progress(f"figure {k}/{len(FIGURES)} drawn ({spec.filename})")
-    return paths
+    ``progress``, if given, is called with a one-line message after each figure. ``workers``:
+    plot worker processes (default the cores, 0: in this process;
+    :class:`~airship_casadi.plotting.render.Renderer`)."""
+    with Renderer(workers) as renderer:
+        drawings = [
+            d
+            for name in dict.fromkeys(s.scenario for s in FIGURES)
+            for d in _submit(renderer, scenarios, runs, name, Path(out_dir))
+        ]
+        return _collect(drawings, progress)
 
 
 def reproduce(
@@ -363,13 +404,20 @@ def reproduce(
     codegen: CodegenLike = False,
     plots: bool = True,
     progress: Callable[[str], object] | None = None,
+    workers: int | None = None,
 ) -> tuple[list[Path], list[Check], dict[str, float]]:
     """Run every scenario for ``params`` (default AS500; output every ``dt`` s, at most
     :data:`MAX_OUTPUT_STEP`; ``integrator`` and ``codegen`` as for
     :func:`~airship_casadi.simulation.simulate`), draw Figs. 2–12 (unless ``plots`` is false:
     the numbers only, no figure and no Matplotlib) and write the comparison table into the
-    folder ``out_dir``; returns (figure paths, checks, wall times in s). ``progress``, if given,
-    is called with a one-line message at each step (each scenario, each figure).
+    folder ``out_dir``; returns (figure paths, checks, wall times in s: ``simulate`` until the
+    last scenario is run, ``figures`` from then until the figures and the table are written).
+    ``progress``, if given, is called with a one-line message at each step (each scenario, each
+    figure).
+
+    The figures are drawn by ``workers`` plot worker processes (default the cores; 0: in this
+    process; :class:`~airship_casadi.plotting.render.Renderer`), each scenario's as soon as it
+    is run, while the next one is simulated.
 
     The folder is written as a whole (:class:`~airship_casadi.outputs.OutputFolder`): an
     interrupted run leaves an older set of figures untouched, never a mix of two runs."""
@@ -381,24 +429,26 @@ def reproduce(
     timings: dict[str, float] = {}
     start = time.perf_counter()
     say = progress or (lambda message: None)
-    scenarios, runs = {}, {}
-    for k, name in enumerate(SCENARIO_NAMES, 1):
-        scenarios[name] = scenario(name, params, dt)
+    scenarios, runs, drawings = {}, {}, []
+    with OutputFolder(out_dir) as out, Renderer(workers if plots else 0) as renderer:
+        for k, name in enumerate(SCENARIO_NAMES, 1):
+            scenarios[name] = scenario(name, params, dt)
+            say(
+                f"simulating the {name} scenario ({k}/{len(SCENARIO_NAMES)}, "
+                f"{len(scenarios[name].cases)} cases)"
+            )
+            runs[name] = scenarios[name].run(integrator, codegen)
+            if plots:
+                drawings += _submit(renderer, scenarios, runs, name, out.path)
+        timings["simulate"] = time.perf_counter() - start
         say(
-            f"simulating the {name} scenario ({k}/{len(SCENARIO_NAMES)}, "
-            f"{len(scenarios[name].cases)} cases)"
+            f"drawing {len(FIGURES)} figures, writing the comparison table"
+            if plots
+            else "writing the comparison table"
         )
-        runs[name] = scenarios[name].run(integrator, codegen)
-    timings["simulate"] = time.perf_counter() - start
-    say(
-        f"drawing {len(FIGURES)} figures, writing the comparison table"
-        if plots
-        else "writing the comparison table"
-    )
-    start = time.perf_counter()
-    checks = comparison(runs, params)
-    with OutputFolder(out_dir) as out:
-        figures = draw_figures(scenarios, runs, out.path, progress) if plots else []
+        start = time.perf_counter()
+        checks = comparison(runs, params)
         write_table(checks, out.path, dt)
+        figures = _collect(drawings, progress)
     timings["figures"] = time.perf_counter() - start
     return [Path(out_dir) / p.name for p in figures], checks, timings

@@ -356,14 +356,9 @@ def _si_to_cli(values: dict) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
-    import json
-
-    import numpy as np
-
     from ..cases import problems
     from ..errors import InputError
-    from ..ocp.replay import check, replay
-    from ..outputs import OutputFolder, write_text
+    from ..plotting.render import Renderer, plot_workers
 
     if args.problem == "mass-trim":
         return _mass_trim(args)
@@ -418,6 +413,23 @@ def run(args: argparse.Namespace) -> int:
     else:
         prob = problems.gust(model, horizon=args.horizon, wind=wind, **common)
         guess = None
+    # the plot's worker forks now and imports Matplotlib while this process solves
+    with Renderer(min(1, plot_workers()) if args.out and args.plots else 0) as renderer:
+        return _solve_and_write(args, prob, model, guess, renderer)
+
+
+def _solve_and_write(args, prob, model, guess, renderer) -> int:
+    """Solve ``prob``, replay and measure the plan and the flight with the controls held, print
+    the summary and write the output folder (the plot drawn by ``renderer``)."""
+    import functools
+    import json
+
+    import numpy as np
+
+    from ..cases import problems
+    from ..ocp.replay import check, replay
+    from ..outputs import OutputFolder, write_text
+
     solver = prob.solver(_transcription(args, prob.transcription), codegen=codegen_switch(args))
     plan = solver.solve(guess=guess)
     checked = check(solver, plan)
@@ -446,31 +458,34 @@ def run(args: argparse.Namespace) -> int:
         text = ", ".join(f"{k} {v:.4g}" for k, v in measured[key].items())
         print(f"  {label}: {text}")
     if args.out:
-        alt = (
-            None
-            if args.problem == "climb"
-            else problems.reference_path(model, prob.x0, prob.wind)[1]
-        )
         theta0 = float(prob.x0[model.index("theta")])
         with OutputFolder(args.out) as out:
-            plan.to_csv(out / "plan.csv")
-            plan.to_npz(out / "plan.npz")
-            plan.to_json(out / "plan.json")
-            rep.to_npz(out / "replay.npz")
-            held.to_npz(out / "uncompensated.npz")
+            drawing = None
             if args.plots:
-                from ..plotting.ocp import plan_vs_uncompensated
+                from ..plotting.ocp import plan_vs_uncompensated, shown
 
-                plan_vs_uncompensated(
-                    rep,
-                    held,
+                alt = None
+                if args.problem != "climb":  # the reference path's altitude at the samples
+                    at = problems.reference_path(model, prob.x0, prob.wind)[1](rep.t)
+                    alt = functools.partial(np.interp, xp=rep.t, fp=at)
+                drawing = renderer.submit(
+                    plan_vs_uncompensated,
+                    shown(rep),
+                    shown(held),
                     plan,
                     alt,
                     theta0,
                     out / "plan_vs_uncompensated.png",
                     f"ocp {args.problem}: plan vs controls held",
                 )
+            plan.to_csv(out / "plan.csv")
+            plan.to_npz(out / "plan.npz")
+            plan.to_json(out / "plan.json")
+            rep.to_npz(out / "replay.npz")
+            held.to_npz(out / "uncompensated.npz")
             write_text(out / "summary.json", json.dumps(summary, indent=1))
+            if drawing is not None:
+                drawing.result()
         plot = "plan_vs_uncompensated.png, " if args.plots else ""
         print(
             f"  wrote {args.out}/: plan.csv, plan.npz, plan.json, replay.npz, "

@@ -20,7 +20,7 @@ from pathlib import Path
 
 from ..outputs import atomic_file
 
-__all__ = ["X_TICKS", "Y_TICKS", "figure", "stacked_axes", "save"]
+__all__ = ["X_TICKS", "Y_TICKS", "figure", "stacked_axes", "symlog", "save"]
 
 #: Largest number of intervals between the major ticks of a stacked panel's y axis.
 Y_TICKS = 5
@@ -73,6 +73,18 @@ def stacked_axes(n: int, title: str, xlabel: str, width: float = 7.0, height_per
     axes[-1].xaxis.set_major_locator(MaxNLocator(nbins=X_TICKS, steps=_STEPS))
     axes[-1].set_xlabel(xlabel)
     return fig, axes
+
+
+def symlog(ax, linthresh: float) -> None:
+    """Put the y axis of ``ax`` on a symmetric log scale, linear within +-``linthresh`` (in the
+    axis unit): major ticks at the decades labelled as plain numbers (``1000``, not the
+    mathtext ``10^3``, whose parsing was a fifth of a plan figure's drawing), no minor ticks (up
+    to eight per decade, each one drawn)."""
+    from matplotlib.ticker import FormatStrFormatter, NullLocator
+
+    ax.set_yscale("symlog", linthresh=linthresh)
+    ax.yaxis.set_major_formatter(FormatStrFormatter("%g"))
+    ax.yaxis.set_minor_locator(NullLocator())
 
 
 def save(fig, path: str | Path, dpi: int = 120) -> Path:

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..layout import unit
-from . import figure, save, stacked_axes
+from . import figure, save, stacked_axes, symlog
 
 __all__ = [
     "closed_loop_comparison",
@@ -71,8 +71,8 @@ def closed_loop_comparison(
             ax.step(traj.t, traj[c] * _control_axis(c)[1], style, where="post", lw=1.0)
     for ax, (_, ylabel, _) in zip(axes, _ERRORS):
         ax.set_ylabel(ylabel)
-    axes[1].set_yscale("symlog", linthresh=max(altitude_band or 1.0, 1.0))
-    axes[0].set_yscale("symlog", linthresh=math.degrees(pitch_band or math.radians(0.5)))
+    symlog(axes[1], max(altitude_band or 1.0, 1.0))
+    symlog(axes[0], math.degrees(pitch_band or math.radians(0.5)))
     for ax, band, factor in ((axes[0], pitch_band, 180 / math.pi), (axes[1], altitude_band, 1.0)):
         if band is not None:
             for sign in (-1, 1):

@@ -11,9 +11,19 @@ from pathlib import Path
 import numpy as np
 
 from ..layout import unit
-from . import save, stacked_axes
+from ..trajectory import Trajectory
+from . import save, stacked_axes, symlog
 
-__all__ = ["plan_vs_uncompensated", "mass_trim_vs_elevator"]
+__all__ = ["plan_vs_uncompensated", "mass_trim_vs_elevator", "shown"]
+
+#: The channels :func:`plan_vs_uncompensated` draws of a replay.
+_PLAN_CHANNELS = ("theta", "z")
+
+
+def shown(replayed: Trajectory) -> Trajectory:
+    """``replayed`` with only the channels :func:`plan_vs_uncompensated` draws: small enough to
+    hand to a plot worker (:class:`~airship_casadi.plotting.render.Renderer`)."""
+    return Trajectory(replayed.t, {c: replayed[c] for c in _PLAN_CHANNELS})
 
 
 def plan_vs_uncompensated(
@@ -47,7 +57,7 @@ def plan_vs_uncompensated(
         axes[1].set_ylabel("altitude [m]")
     else:
         axes[1].set_ylabel("altitude - reference [m]")
-        axes[1].set_yscale("symlog", linthresh=1.0)
+        symlog(axes[1], 1.0)
     for ax, name in zip(axes[2:], plan.free_controls):
         values = plan.control(name)
         deg = name in ("gamma", "delta_e", "delta_r")
@@ -85,9 +95,9 @@ def mass_trim_vs_elevator(comparison, path: str | Path, title: str | None = None
         axes[0].plot(r.t, np.degrees(r["theta"] - theta0), style, label=label)
         axes[1].plot(r.t, r["altitude"] - alt(r.t), style, label=label)
     axes[0].set_ylabel("pitch - start [deg]")
-    axes[0].set_yscale("symlog", linthresh=0.01)
+    symlog(axes[0], 0.01)
     axes[1].set_ylabel("altitude - reference [m]")
-    axes[1].set_yscale("symlog", linthresh=0.1)
+    symlog(axes[1], 0.1)
     elev = flights["elevator"]
     axes[2].plot(elev.t, np.degrees(elev["delta_e"]), "--", label="elevator plan")
     axes[2].set_ylabel("delta_e [deg]")

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -11,7 +11,7 @@ import numpy as np
 from ..trajectory import Trajectory
 from . import save, stacked_axes
 
-__all__ = ["draw", "FigureSpec", "FIGURES", "PANELS"]
+__all__ = ["draw", "draw_all", "shown", "FigureSpec", "FIGURES", "PANELS"]
 
 _SI = lambda v: v  # noqa: E731
 _DEG = np.degrees
@@ -127,6 +127,17 @@ FIGURES: tuple[FigureSpec, ...] = (
 _STYLES = ("-", "--", "-.", ":")
 
 
+def shown(spec: FigureSpec, runs: Mapping[str, Trajectory]) -> dict[str, Trajectory]:
+    """The runs ``spec`` draws of ``runs`` (case name -> trajectory), each with only the
+    channels its panels show: what :func:`draw` needs, small enough to hand to a plot worker
+    (:class:`~airship_casadi.plotting.render.Renderer`)."""
+    channels = [channel for channel, *_ in PANELS[spec.panels]]
+    return {
+        case: Trajectory(runs[case].t, {c: runs[case][c] for c in channels})
+        for case in spec.cases or tuple(runs)
+    }
+
+
 def draw(
     spec: FigureSpec,
     title: str,
@@ -140,22 +151,49 @@ def draw(
 
     ``relative_time``: the time axis starts at the window's start (Figs. 7–12 show a 100 s window).
     """
-    panels = PANELS[spec.panels]
-    fig, axes = stacked_axes(len(panels), f"Fig. {spec.number}: {title}", "time [sec]")
-    names = spec.cases or tuple(runs)
-    for k, case in enumerate(names):
-        tr = runs[case]
-        keep = (tr.t >= window[0]) & (tr.t <= window[1])
-        t = tr.t[keep] - (window[0] if relative_time else 0.0)
-        for ax, (channel, label, transform) in zip(axes, panels):
-            values = transform(tr[channel][keep])
-            ax.plot(t, values, _STYLES[k % len(_STYLES)], label=case, lw=1.3)
-            ax.set_ylabel(label)
-    for ax, (channel, *_) in zip(axes, panels):
-        if max(float(np.max(np.abs(runs[c][channel]))) for c in names) < 1e-6:
-            # identically zero up to round-off: the paper's [-1, 1] axis
-            ax.set_ylim(-1.0, 1.0)
-    axes[0].legend(loc="best", fontsize=8)
-    span = (0.0, window[1] - window[0]) if relative_time else window
-    axes[-1].set_xlim(*span)
-    return save(fig, path)
+    return draw_all([(spec, title, runs, window, path, relative_time)])[0]
+
+
+def draw_all(figures: Sequence[tuple]) -> list[Path]:
+    """Draw several figures: ``figures`` holds for each ``(spec, title, runs, window, path,
+    relative_time)``, the arguments of :func:`draw`; returns their paths.
+
+    Figures with the same number of panels are drawn on one Matplotlib figure, its curves,
+    legend, labels and limits replaced between them: the axes and their ticks are made once
+    (a third of the drawing time of a figure made anew), the pictures are those :func:`draw`
+    makes one by one."""
+    made: dict[int, tuple] = {}
+    paths = []
+    for spec, title, runs, window, path, relative_time in figures:
+        panels = PANELS[spec.panels]
+        full_title = f"Fig. {spec.number}: {title}"
+        if len(panels) in made:
+            fig, axes = made[len(panels)]
+            fig.suptitle(full_title)
+            for ax in axes:
+                for artist in (*ax.lines, ax.get_legend()):
+                    if artist is not None:
+                        artist.remove()
+                ax.set_prop_cycle(None)  # the colours start again
+                ax.ignore_existing_data_limits = True  # the limits of the new curves only
+                ax.autoscale(True)
+        else:
+            fig, axes = made[len(panels)] = stacked_axes(len(panels), full_title, "time [sec]")
+        names = spec.cases or tuple(runs)
+        for k, case in enumerate(names):
+            tr = runs[case]
+            keep = (tr.t >= window[0]) & (tr.t <= window[1])
+            t = tr.t[keep] - (window[0] if relative_time else 0.0)
+            for ax, (channel, label, transform) in zip(axes, panels):
+                values = transform(tr[channel][keep])
+                ax.plot(t, values, _STYLES[k % len(_STYLES)], label=case, lw=1.3)
+                ax.set_ylabel(label)
+        for ax, (channel, *_) in zip(axes, panels):
+            if max(float(np.max(np.abs(runs[c][channel]))) for c in names) < 1e-6:
+                # identically zero up to round-off: the paper's [-1, 1] axis
+                ax.set_ylim(-1.0, 1.0)
+        axes[0].legend(loc="best", fontsize=8)
+        span = (0.0, window[1] - window[0]) if relative_time else window
+        axes[-1].set_xlim(*span)
+        paths.append(save(fig, path))
+    return paths

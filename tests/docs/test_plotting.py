@@ -1,7 +1,9 @@
 """The plotting layer: one rendering per figure, no pyplot, bounded ticks, no plots on request."""
 
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,6 +14,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 
 from airship_casadi.outputs import read_manifest
 from airship_casadi.plotting import X_TICKS, Y_TICKS, figure, save, stacked_axes
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _count_draws(monkeypatch) -> list:
@@ -117,3 +121,86 @@ def test_no_plots_writes_every_number_and_no_figure(argv, tmp_path):
     files = set(read_manifest(out)["files"])
     assert files and not any(f.endswith(".png") for f in files)
     assert any(f.endswith(".npz") for f in files) and ".png" not in res.stdout
+
+
+def _synthetic_runs(scale: float) -> dict:
+    """Two cases of every channel Figs. 2-4 draw (psi, phi identically zero: the [-1, 1] axis)."""
+    from airship_casadi.trajectory import Trajectory
+
+    t = np.linspace(0.0, 5000.0, 501)
+    runs = {}
+    for k, case in enumerate(("Normal", "No burn")):
+        wave = scale * (k + 1) * np.sin(t / 700.0)
+        channels = {c: wave * (i + 1) for i, c in enumerate(("theta", "x", "z", "u", "v", "w"))}
+        channels.update(psi=np.zeros_like(t), phi=np.zeros_like(t), y=np.zeros_like(t))
+        runs[case] = Trajectory(t, channels)
+    return runs
+
+
+def test_draw_all_on_one_figure_draws_what_draw_draws_one_by_one(tmp_path):
+    """Reusing the figure (curves, legend, labels and limits replaced) changes no pixel, and the
+    second figure's limits come from its own curves, not from the first's."""
+    from matplotlib.image import imread
+
+    from airship_casadi.plotting.paper import FIGURES, draw, draw_all, shown
+
+    specs = [s for s in FIGURES if s.number in (2, 3)]  # three panels each: one figure
+    args = [
+        (s, "Thrust", shown(s, _synthetic_runs(10.0**s.number)), (0.0, 5000.0), s.filename)
+        for s in specs
+    ]
+    (tmp_path / "one").mkdir()
+    (tmp_path / "all").mkdir()
+    for spec, title, runs, window, name in args:
+        draw(spec, title, runs, window, tmp_path / "one" / name)
+    draw_all([(s, t, r, w, tmp_path / "all" / n, False) for s, t, r, w, n in args])
+    for *_, name in args:
+        assert np.array_equal(imread(tmp_path / "one" / name), imread(tmp_path / "all" / name))
+
+
+def _pid(parent: int) -> int:
+    return os.getpid()
+
+
+def _dies_in_a_worker(parent: int) -> str:
+    if os.getpid() != parent:
+        os._exit(3)  # a worker that dies: the drawing is made in the parent instead
+    return "drawn here"
+
+
+def test_renderer_draws_in_a_worker_or_here():
+    from airship_casadi.errors import InputError
+    from airship_casadi.plotting.render import Renderer
+
+    me = os.getpid()
+    with Renderer(workers=1) as r:
+        elsewhere = r.submit(_pid, me)
+        assert elsewhere.result() != me
+    with Renderer(workers=1) as r:
+        assert r.submit(_dies_in_a_worker, me).result() == "drawn here"
+    with Renderer(workers=0) as r:
+        assert r.submit(_pid, me).result() == me
+    with pytest.raises(InputError, match="workers"):
+        Renderer(workers=1.5)
+
+
+def test_a_worker_draws_without_matplotlib_in_the_parent(tmp_path):
+    """The parent hands the figure over and never imports Matplotlib; the PNG is written."""
+    code = (
+        "import sys\n"
+        "import numpy as np\n"
+        "from airship_casadi.plotting.paper import FIGURES, draw\n"
+        "from airship_casadi.plotting.render import Renderer\n"
+        "from airship_casadi.trajectory import Trajectory\n"
+        "t = np.linspace(0, 5000, 51)\n"
+        "runs = {'Normal': Trajectory(t, {c: np.sin(t) for c in ('psi', 'theta', 'phi')})}\n"
+        "with Renderer(workers=1) as r:\n"
+        f"    d = r.submit(draw, FIGURES[0], 'T', runs, (0, 5000), {str(tmp_path / 'f.png')!r})\n"
+        "    print(d.result().name, 'matplotlib' in sys.modules)\n"
+    )
+    res = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, cwd=ROOT
+    )
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.split() == ["f.png", "False"]
+    assert (tmp_path / "f.png").read_bytes()[:4] == b"\x89PNG"

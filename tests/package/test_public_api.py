@@ -105,6 +105,7 @@ PUBLIC_MODULES = (
     "airship_casadi.cases.controller_comparison",
     "airship_casadi.plotting.control",
     "airship_casadi.plotting.study",
+    "airship_casadi.plotting.render",
     "airship_casadi.studies",
     "airship_casadi.studies.fields",
     "airship_casadi.studies.job",
