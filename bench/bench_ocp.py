@@ -18,6 +18,9 @@ well as the shooting plan holds it (``ocp.replay.check``). Rows:
 * climb and gust at their defaults against today's multiple shooting: target >= 5x.
 * a warm re-solve after a shift of one interval (primal-dual warm start, nothing rebuilt), for
   the default cruise and for a receding-horizon cruise (600 s, N = 60): target <= 20 ms.
+* the replay check of the default cruise plan (``ocp.replay.check``, outputs every 1 s) at the
+  CVODES tolerances 1e-6 ... 1e-9 against 1e-11: the largest pitch and altitude differences on
+  the dense samples, the replayed objective, the band excursion, the CVODES steps and the time.
 
 Run: ``python bench/bench_ocp.py [--quick]``.
 """
@@ -159,6 +162,7 @@ def run(quick: bool = False) -> list[Row]:
     rows += _plain(problems, check, quick)
     rows += _others(problems, check, quick)
     rows += _warm_resolves(problems, quick)
+    rows += _replay_tolerance(problems, check, quick)
     if find_compiler() is not None and not quick:
         rows += _compiled(problems)
     return rows
@@ -274,6 +278,60 @@ def _warm_resolves(problems, quick: bool) -> list[Row]:
                 "<= 20 ms",
                 warm <= 0.020,
                 note=f"{plan.transcription}; iterations {iterations}",
+            )
+        )
+    return rows
+
+
+def replay_tolerance(problems, check, quick: bool = False, tols=(1e-6, 1e-7, 1e-8, 1e-9)):
+    """The default cruise plan's replay check at each tolerance of ``tols`` and at 1e-11: per
+    tolerance (tol, seconds (best of 2), max |pitch difference| (rad), max |altitude
+    difference| (m), relative objective difference, theta band excursion (rad), its tolerance,
+    CVODES steps of the first segment) against the 1e-11 replay."""
+    import numpy as np
+
+    prob = problems.cruise(**({"horizon": 500.0, "n_intervals": 20} if quick else {}))
+    solver = prob.solver()
+    plan = solver.solve(guess=problems.reference_guess(prob))
+    ref = check(solver, plan, tol=1e-11)
+    out = []
+    for tol in tols:
+        best = float("inf")
+        for _ in range(2):
+            t0 = time.perf_counter()
+            mine = check(solver, plan, tol=tol)
+            best = min(best, time.perf_counter() - t0)
+        a, b = mine.trajectory, ref.trajectory
+        out.append(
+            (
+                tol,
+                best,
+                float(np.max(np.abs(a["theta"] - b["theta"]))),
+                float(np.max(np.abs(a["altitude"] - b["altitude"]))),
+                mine.objective / ref.objective - 1.0,
+                mine.path["theta"],
+                mine.tolerance["theta"],
+            )
+        )
+    return out
+
+
+def _replay_tolerance(problems, check, quick: bool) -> list[Row]:
+    from airship_casadi.ocp.replay import REPLAY_TOL
+
+    rows = []
+    for tol, secs, dth, dalt, dobj, band, allowed in replay_tolerance(problems, check, quick):
+        rows.append(
+            Row(
+                "ocp",
+                f"cruise replay check at tol {tol:g} (vs 1e-11: pitch {dth:.1e} rad, altitude "
+                f"{dalt:.1e} m, objective {dobj:+.1e}; band excursion {band:.2e} of {allowed:.1e} "
+                "rad)",
+                "check(tol)" + (" (default)" if tol == REPLAY_TOL else ""),
+                secs,
+                "–",
+                None,
+                "s",
             )
         )
     return rows

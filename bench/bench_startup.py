@@ -1,15 +1,19 @@
 """Start-up of the command line: ``--help``, ``--version`` and a subcommand's ``--help`` against
 the interpreter importing CasADi alone (what any answer cost when the package was imported before
-argparse), and how soon ``figures`` says something.
+argparse), how soon ``figures`` says something, and the whole commands the user waits for.
 
 Each command runs as a fresh process (``python -m airship_casadi ...``), best of several repeats
-(wall clock, spawn to exit). Target (issue 23): ``airship-casadi --help`` <= 0.2 s; ``figures``
-says what it does within 1 s. Run: ``python bench/bench_startup.py``.
+(wall clock, spawn to exit; the CPU time of the process and its plot workers in the note).
+Targets: ``airship-casadi --help`` <= 0.2 s; ``figures`` says what it does within 1 s;
+``figures --out DIR`` <= 4 s, against the same run drawing its figures in its own process
+(``reproduce(workers=0)``); ``ocp cruise --out DIR`` <= 1.5 s. Run:
+``python bench/bench_startup.py``.
 """
 
 from __future__ import annotations
 
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -29,6 +33,68 @@ def _wall(argv: list[str], repeats: int) -> float:
         subprocess.run([sys.executable, *argv], env=ENV, capture_output=True, timeout=120)
         best = min(best, time.perf_counter() - t0)
     return best
+
+
+def _whole(argv: list[str], repeats: int) -> tuple[float, float]:
+    """Best wall time (s) of ``python argv`` into a fresh output folder, and the CPU time (s,
+    user + system of the process and its children) of that run."""
+    best = (float("inf"), 0.0)
+    for _ in range(repeats):
+        with tempfile.TemporaryDirectory() as tmp:
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
+            t0 = time.perf_counter()
+            run = subprocess.run(
+                [sys.executable, *argv, f"{tmp}/out"], env=ENV, capture_output=True, timeout=600
+            )
+            wall = time.perf_counter() - t0
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        if run.returncode:
+            raise RuntimeError(run.stderr.decode()[-2000:])
+        cpu = sum(getattr(after, f) - getattr(before, f) for f in ("ru_utime", "ru_stime"))
+        best = min(best, (wall, cpu))
+    return best
+
+
+_HERE_DRAWN = (
+    "-c",
+    "import sys; from airship_casadi.cases.paper import reproduce; "
+    "reproduce(sys.argv[1], workers=0)",
+)
+
+
+def _commands(repeats: int) -> list[Row]:
+    """``figures --out DIR`` (against its figures drawn in its own process) and ``ocp cruise
+    --out DIR``, whole."""
+    fig, fig_cpu = _whole(["-m", "airship_casadi", "figures", "--out"], repeats)
+    here, here_cpu = _whole(list(_HERE_DRAWN), repeats)
+    ocp, ocp_cpu = _whole(["-m", "airship_casadi", "ocp", "cruise", "--out"], repeats)
+    load = os.getloadavg()[0]
+    return [
+        Row(
+            "startup",
+            "figures --out DIR (8 runs, 11 figures, the table)",
+            "plot workers",
+            fig,
+            "drawn in the process",
+            here,
+            "s",
+            "<= 4 s",
+            fig <= 4.0,
+            note=f"CPU {fig_cpu:.2f} s vs {here_cpu:.2f} s; load average {load:.1f}",
+        ),
+        Row(
+            "startup",
+            "ocp cruise --out DIR (solve, replays, plot, files)",
+            "python -m airship_casadi",
+            ocp,
+            "–",
+            None,
+            "s",
+            "<= 1.5 s",
+            ocp <= 1.5,
+            note=f"CPU {ocp_cpu:.2f} s; load average {load:.1f}",
+        ),
+    ]
 
 
 def _first_line(repeats: int) -> float:
@@ -92,7 +158,7 @@ def run(quick: bool = False) -> list[Row]:
             first <= 1.0,
         )
     )
-    return rows
+    return rows + _commands(1 if quick else 2)
 
 
 def main() -> None:
