@@ -23,6 +23,8 @@ as profiles of time are solver bounds, evaluated at the same times on every solv
 
 from __future__ import annotations
 
+import itertools
+import math
 import multiprocessing
 import os
 import time
@@ -56,6 +58,13 @@ _STILL_INFEASIBLE = 1e-3
 #: 0.9 deg pitch band (1e-4 of it, 1.6e-6 rad). 1e-5 instead of 1e-6 saves one round (an Ipopt
 #: call and an integration of the horizon) of the six at N = 500 and of the five at N = 200.
 _REFINED = 1e-5
+#: The correction also stops, without integrating the horizon once more, when the change that
+#: integration would measure is predicted below ``_MARGIN * _REFINED``: the last change times
+#: the slowest contraction seen so far (two changes needed). On the cruise the prediction was
+#: 1.6e-6 where the integration then measured 8.5e-7 (N = 100); it saves the last of the three
+#: integrations of the horizon at N = 100, of the five at N = 500 (the plan is the same: it is
+#: the solve with the latest offsets either way).
+_MARGIN = 0.5
 #: Ipopt options of the first solve of a corrected collocation: it is corrected anyway, so it
 #: stops at a looser tolerance (the corrected rounds solve to Ipopt's default 1e-8).
 _ROUGH_OPTIONS = {"ipopt.tol": 1e-3}
@@ -768,6 +777,7 @@ class OcpSolver:
             raise InputError(f"refine must be an integer >= 0 or None, got {refine!r}")
         rounds = rounds if refining else 0
         elapsed, iterations = 0.0, 0
+        changes: list[float] = []  # of the offsets, round by round
         for round_ in range(1 + rounds):
             kind = "warm" if warm else ("rough" if rounds else "cold")
             solver, built = self._solver(kind)
@@ -779,12 +789,12 @@ class OcpSolver:
             iterations += int(st.get("iter_count", 0))
             w = np.asarray(sol["x"]).ravel()
             warm = {"lam_x0": np.asarray(sol["lam_x"]).ravel(), "lam_g0": sol["lam_g"]}
-            if st["success"] and round_ < rounds:
+            if st["success"] and round_ < rounds and _predicted(changes) > _REFINED * _MARGIN:
                 new = self._offsets(w, x0, t0)
-                change = np.abs(new - (0.0 if offset is None else offset)).max()
+                changes.append(float(np.abs(new - (0.0 if offset is None else offset)).max()))
                 offset = new
                 elapsed += time.perf_counter() - t1
-                if change <= _REFINED and kind != "rough":
+                if changes[-1] <= _REFINED and kind != "rough":
                     break
                 continue
             elapsed += time.perf_counter() - t1
@@ -967,6 +977,15 @@ class OcpSolver:
         return SolverError(
             msg, status=stats.status, details={"stats": stats, "largest_violation": where}
         )
+
+
+def _predicted(changes: list[float]) -> float:
+    """The next change of the correction's offsets predicted from ``changes`` (round by round):
+    the last one times the slowest contraction between two consecutive ones; infinite with
+    fewer than two (or a first one of zero)."""
+    if len(changes) < 2 or not all(changes[:-1]):
+        return math.inf
+    return changes[-1] * max(b / a for a, b in itertools.pairwise(changes))
 
 
 def _reference_threads() -> int:

@@ -133,3 +133,12 @@ def test_reference_integration_threads_only_outside_a_process_pool():
     assert 1 <= _reference_threads() <= _MAX_THREADS
     with ProcessPoolExecutor(1) as pool:  # a study's worker: the pool already uses the cores
         assert pool.submit(_threads_in_a_worker).result(timeout=60) == 1
+
+
+def test_the_correction_predicts_its_next_change_from_the_slowest_contraction():
+    """The last change times the slowest contraction seen; unknown (infinite) before two."""
+    from airship_casadi.ocp.solver import _predicted
+
+    assert _predicted([]) == _predicted([2.8e-4]) == _predicted([0.0, 1e-6]) == float("inf")
+    assert _predicted([2.8e-4, 2.1e-5]) == pytest.approx(2.1e-5 * 2.1e-5 / 2.8e-4)
+    assert _predicted([1e-2, 1e-4, 5e-5]) == pytest.approx(5e-5 * 0.5)  # the slowest: 0.5
