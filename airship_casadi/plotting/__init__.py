@@ -11,7 +11,12 @@ figures (colour bars, grids of box plots, whose margins depend on their labels) 
 Matplotlib's constrained layout, which ``savefig`` solves in one pass that lays out the text
 without rasterising it. Nothing calls ``tight_layout`` (a full extra pass). The stacked panels
 carry at most :data:`Y_TICKS` intervals of major ticks on y and :data:`X_TICKS` on the shared x.
-Angles are plotted in degrees, and every axis label carries its unit.
+Symmetric-log axes (:func:`symlog`) label their decades as plain numbers and carry no minor
+ticks. Angles are plotted in degrees, and every axis label carries its unit.
+
+The commands draw their figures in plot worker processes beside the work
+(:class:`~airship_casadi.plotting.render.Renderer`): forked at the start, they import Matplotlib
+while the command simulates or solves, so the command itself never imports it.
 """
 
 from __future__ import annotations
