@@ -21,7 +21,7 @@ from ..errors import InputError
 from ..outputs import OutputFolder, atomic_file, write_text
 from ..params import AirshipParams
 from ..plotting.paper import FIGURES, draw_all, shown
-from ..plotting.render import Renderer
+from ..plotting.render import Renderer, plot_workers
 from ..settings import CodegenLike, IntegratorLike
 from ..trajectory import DENSE_STEP, Trajectory
 from .scenarios import GUST_START, SCENARIO_NAMES, Scenario, half_tank_time, scenario
@@ -335,6 +335,15 @@ def write_table(
 _CHUNK = 3
 
 
+def _workers(workers: int | None) -> int:
+    """Plot workers for Figs. 2-12: ``workers``, default the cores, at most one per chunk."""
+    chunks = sum(
+        -(-sum(s.scenario == name for s in FIGURES) // _CHUNK)
+        for name in dict.fromkeys(s.scenario for s in FIGURES)
+    )
+    return min(plot_workers() if workers is None else workers, chunks)
+
+
 def _submit(renderer: Renderer, scenarios, runs, name: str, out_dir: Path) -> list:
     """Hand the figures of scenario ``name`` to ``renderer``, at most :data:`_CHUNK` at a time:
     ``[(specs, drawing), ...]``."""
@@ -387,7 +396,7 @@ def draw_figures(
     ``progress``, if given, is called with a one-line message after each figure. ``workers``:
     plot worker processes (default the cores, 0: in this process;
     :class:`~airship_casadi.plotting.render.Renderer`)."""
-    with Renderer(workers) as renderer:
+    with Renderer(_workers(workers)) as renderer:
         drawings = [
             d
             for name in dict.fromkeys(s.scenario for s in FIGURES)
@@ -430,7 +439,7 @@ def reproduce(
     start = time.perf_counter()
     say = progress or (lambda message: None)
     scenarios, runs, drawings = {}, {}, []
-    with OutputFolder(out_dir) as out, Renderer(workers if plots else 0) as renderer:
+    with OutputFolder(out_dir) as out, Renderer(_workers(workers) if plots else 0) as renderer:
         for k, name in enumerate(SCENARIO_NAMES, 1):
             scenarios[name] = scenario(name, params, dt)
             say(
