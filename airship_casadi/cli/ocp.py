@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from typing import TYPE_CHECKING
 
 from ..ocp.transcription import TRANSCRIPTIONS
 from . import SUBCOMMANDS
@@ -31,6 +32,11 @@ from .options import (
     wind_field,
     within_run,
 )
+
+if TYPE_CHECKING:
+    from ..model import AirshipModel
+    from ..ocp.problem import OptimalControlProblem
+    from ..plotting.render import Renderer
 
 __all__ = ["register", "run"]
 
@@ -418,7 +424,13 @@ def run(args: argparse.Namespace) -> int:
         return _solve_and_write(args, prob, model, guess, renderer)
 
 
-def _solve_and_write(args, prob, model, guess, renderer) -> int:
+def _solve_and_write(
+    args: argparse.Namespace,
+    prob: OptimalControlProblem,
+    model: AirshipModel,
+    guess: dict | None,
+    renderer: Renderer,
+) -> int:
     """Solve ``prob``, replay and measure the plan and the flight with the controls held, print
     the summary and write the output folder (the plot drawn by ``renderer``)."""
     import functools
