@@ -34,6 +34,7 @@ print("heavy:", ",".join(m for m in {heavy!r} if m in sys.modules))
         ["--version"],
         ["study", "--help"],
         ["control", "nmpc", "--help"],
+        ["ocp", "--help"],
         ["ocp", "cruise", "--help"],
         ["figures", "--help"],
     ],
