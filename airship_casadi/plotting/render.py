@@ -9,7 +9,7 @@ caller's work, the import and the drawing overlap, and the caller never imports 
 
 The drawing functions and their arguments cross to the workers by pickling: module-level
 functions, and arrays or :class:`~airship_casadi.trajectory.Trajectory` objects reduced to the
-channels the figure shows. Without the ``fork`` start method (Windows), on one core, in a worker
+channels the figure shows. Without the ``fork`` start method (Windows, macOS), on one core, in a worker
 process already (a study) or with ``workers=0`` the figures are drawn in this process, when
 submitted. A worker that dies makes its figure be drawn here instead. Ctrl-C is the caller's:
 the workers ignore SIGINT, and leaving the renderer on an exception ends them.
@@ -21,6 +21,7 @@ import concurrent.futures as cf
 import multiprocessing
 import os
 import signal
+import sys
 from collections.abc import Callable
 from typing import Any
 
@@ -31,10 +32,11 @@ __all__ = ["Renderer", "Drawing", "plot_workers"]
 
 def plot_workers() -> int:
     """Worker processes a :class:`Renderer` uses by default: the cores this process may run on;
-    0 (draw here) on one core, without ``fork``, or inside a worker process."""
+    0 (draw here) on one core, without ``fork`` (Windows; macOS, where forking a process that
+    loaded system frameworks is unsafe), or inside a worker process."""
     if multiprocessing.parent_process() is not None:
         return 0
-    if "fork" not in multiprocessing.get_all_start_methods():
+    if sys.platform == "darwin" or "fork" not in multiprocessing.get_all_start_methods():
         return 0
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     return cores if (cores or 1) > 1 else 0
