@@ -9,9 +9,9 @@ caller's work, the import and the drawing overlap, and the caller never imports 
 
 The drawing functions and their arguments cross to the workers by pickling: module-level
 functions, and arrays or :class:`~airship_casadi.trajectory.Trajectory` objects reduced to the
-channels the figure shows. Without the ``fork`` start method (Windows, macOS), on one core, in a worker
-process already (a study) or with ``workers=0`` the figures are drawn in this process, when
-submitted. A worker that dies makes its figure be drawn here instead. Ctrl-C is the caller's:
+channels the figure shows. Without the ``fork`` start method (Windows, macOS), on one core, in
+a worker process already (a study) or with ``workers=0`` the figures are drawn in this process,
+when submitted. A worker that dies makes its figure be drawn here instead. Ctrl-C is the caller's:
 the workers ignore SIGINT, and leaving the renderer on an exception ends them.
 """
 
