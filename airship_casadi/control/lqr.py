@@ -46,6 +46,8 @@ from .task import MEASURED, Reference, TrackingTask
 
 __all__ = [
     "LQR_STATES",
+    "LATERAL_LQR_STATES",
+    "design_states",
     "LQRWeights",
     "LQRController",
     "discretize",
@@ -58,16 +60,64 @@ __all__ = [
 ]
 
 _DEG = math.pi / 180.0
-#: The design model's states.
+#: The design model's states of a task that frees longitudinal controls only.
 LQR_STATES: tuple[str, ...] = ("z", "theta", "u", "w", "q")
+#: The states added to them when the task frees a lateral control (T_tail, delta_r); the east
+#: position y is added too when a held channel measures it (a ground track along north).
+LATERAL_LQR_STATES: tuple[str, ...] = ("phi", "psi", "v", "p", "r")
 
 
 def _default_states() -> dict[str, float]:
-    return {"z": 5.0, "theta": 0.5 * _DEG, "u": 0.5, "w": 0.5, "q": 0.5 * _DEG}
+    return {
+        "z": 5.0,
+        "theta": 0.5 * _DEG,
+        "u": 0.5,
+        "w": 0.5,
+        "q": 0.5 * _DEG,
+        "y": 5.0,
+        "phi": 2.0 * _DEG,
+        "psi": 2.0 * _DEG,
+        "v": 0.5,
+        "p": 0.5 * _DEG,
+        "r": 0.5 * _DEG,
+    }
 
 
 def _default_controls() -> dict[str, float]:
-    return {"T_main": 2.0, "delta_e": 5.0 * _DEG, "gamma": 5.0 * _DEG}
+    return {
+        "T_main": 2.0,
+        "delta_e": 5.0 * _DEG,
+        "gamma": 5.0 * _DEG,
+        "T_tail": 0.5,
+        "delta_r": 5.0 * _DEG,
+    }
+
+
+def design_states(task: TrackingTask) -> tuple[str, ...]:
+    """The design model's states of ``task``, in the model's order: :data:`LQR_STATES`, and
+    with a lateral control free (the control group ``lateral``: T_tail, delta_r) also
+    :data:`LATERAL_LQR_STATES` and, if a held channel measures it, the east position y.
+
+    Parameters
+    ----------
+    task : TrackingTask
+        The task.
+
+    Returns
+    -------
+    tuple of str
+
+    Examples
+    --------
+    >>> from airship_casadi.cases.cruise import cruise_task
+    >>> design_states(cruise_task())
+    ('z', 'theta', 'u', 'w', 'q')
+    """
+    if not set(task.controls) & set(task.model.layout.control.group("lateral")):
+        return LQR_STATES
+    held = {task.channels[n].channel for n in task.hold}
+    keep = set(LQR_STATES) | set(LATERAL_LQR_STATES) | ({"y"} & held)
+    return tuple(n for n in task.model.state_names if n in keep)
 
 
 @dataclass(frozen=True)
@@ -77,7 +127,8 @@ class LQRWeights:
     Parameters
     ----------
     states : mapping name -> float
-        Scales of the design states :data:`LQR_STATES` (m, rad, m/s, rad/s).
+        Scales of the design states (m, rad, m/s, rad/s): at least :data:`LQR_STATES`, and
+        those of :func:`design_states` for a task with a lateral control free.
     integrals : mapping name -> float
         Scales of the error integrals by channel name (unit s), overriding the task's
         (:attr:`~.task.Channel.lqr_integral_scale`).
@@ -98,15 +149,23 @@ class LQRWeights:
         if missing:
             raise InputError(f"LQR state scales missing for {missing}")
 
-    def matrices(self, outputs: Sequence[str], controls: Sequence[str]):
-        """``(Q, R)`` for the augmented state ``[LQR_STATES; outputs]`` (``outputs``: the
-        integrated errors) and the free ``controls``."""
-        missing = [o for o in outputs if o not in self.integrals] + [
-            c for c in controls if c not in self.controls
-        ]
+    def matrices(
+        self,
+        outputs: Sequence[str],
+        controls: Sequence[str],
+        states: Sequence[str] = LQR_STATES,
+    ):
+        """``(Q, R)`` for the augmented state ``[states; outputs]`` (``states``: the design
+        states, default :data:`LQR_STATES`; ``outputs``: the integrated errors) and the free
+        ``controls``."""
+        missing = (
+            [s for s in states if s not in self.states]
+            + [o for o in outputs if o not in self.integrals]
+            + [c for c in controls if c not in self.controls]
+        )
         if missing:
             raise InputError(f"LQR weights give no scale for {missing}")
-        q = [self.states[s] for s in LQR_STATES] + [self.integrals[o] for o in outputs]
+        q = [self.states[s] for s in states] + [self.integrals[o] for o in outputs]
         r = [self.controls[c] for c in controls]
         return np.diag(1.0 / np.square(q)), np.diag(1.0 / np.square(r))
 
@@ -120,25 +179,31 @@ class LQRWeights:
         return {k: dict(getattr(self, k)) for k in ("states", "integrals", "controls")}
 
 
-def _output_matrix(task: TrackingTask, outputs: Sequence[str], x_op: np.ndarray) -> np.ndarray:
+def _output_matrix(
+    task: TrackingTask, outputs: Sequence[str], x_op: np.ndarray, states: Sequence[str]
+) -> np.ndarray:
     """Rows of the integrated errors ``outputs`` (channel names of ``task``) in the design states
-    at the operating point ``x_op``."""
-    i = {s: k for k, s in enumerate(LQR_STATES)}
-    C = np.zeros((len(outputs), len(LQR_STATES)))
+    ``states`` at the operating point ``x_op``."""
+    i = {s: k for k, s in enumerate(states)}
+    C = np.zeros((len(outputs), len(states)))
     for r, name in enumerate(outputs):
         channel = task.channels[name].channel
         if channel == "altitude":
             C[r, i["z"]] = -1.0
-        elif channel == "airspeed":  # of the body velocity (v = 0 in symmetric flight)
+        elif channel == "airspeed" and "v" not in i:  # v = 0 in symmetric flight
             u, w = x_op[i["u"]], x_op[i["w"]]
             V = math.hypot(u, w)
             C[r, i["u"]], C[r, i["w"]] = u / V, w / V
+        elif channel == "airspeed":
+            u, v, w = x_op[i["u"]], x_op[i["v"]], x_op[i["w"]]
+            V = math.hypot(u, v, w)
+            C[r, i["u"]], C[r, i["v"]], C[r, i["w"]] = u / V, v / V, w / V
         elif channel in i:
             C[r, i[channel]] = 1.0
         else:
             raise InputError(
                 f"the LQR integrates channels on {list(MEASURED)} or the design states "
-                f"{list(LQR_STATES)}; {name} measures {channel}"
+                f"{list(states)}; {name} measures {channel}"
             )
     return C
 
@@ -152,6 +217,15 @@ def _altitude_reference(task: TrackingTask) -> Reference:
             "the LQR needs a channel on altitude with a constant or constant-rate reference"
         )
     return ref
+
+
+def _track_reference(task: TrackingTask) -> float:
+    """The constant east position (m) of ``task``'s held channel on y (its ground track)."""
+    name = next(n for n in task.hold if task.channels[n].channel == "y")
+    ref = task.channels[name].reference
+    if not isinstance(ref, Reference) or not ref.constant:
+        raise InputError(f"the LQR needs a constant reference of {name} (a track along north)")
+    return ref.value
 
 
 def _references(task: TrackingTask, outputs: Sequence[str]) -> dict:
@@ -230,18 +304,22 @@ def design_schedule(
     lin = Linearizer(task.model.with_frozen_fuel()).at(
         points.x, points.u, fuel_fraction=points.fuel_fraction
     )
-    lm = lin.reduce(("x", "lateral", "fuel"))
-    if lm.state_names != LQR_STATES:
-        raise InputError(f"design states {lm.state_names} are not {LQR_STATES}")
+    states = design_states(task)
+    lm = lin.reduce([n for n in lin.state_names if n not in states])
+    if lm.state_names != states:
+        raise InputError(f"design states {lm.state_names} are not {states}")
     outputs = task.hold
     reference = _references(task, outputs)
-    Q, R = weights.matrices(outputs, task.controls)
+    Q, R = weights.matrices(outputs, task.controls, states)
     B = lm.B[:, :, task.free_index]
     x_op = lm.x0.copy()
-    x_op[:, LQR_STATES.index("z")] = 0.0  # on the reference path
+    x_op[:, states.index("z")] = 0.0  # on the reference path
+    if "y" in states:  # on the held ground track
+        x_op[:, states.index("y")] = _track_reference(task)
     Ks, Phis, Gammas = [], [], []
     for A_i, B_i, x_i in zip(lm.A, B, lm.x0):
-        Phi, Gamma = augment(*discretize(A_i, B_i, ts), _output_matrix(task, outputs, x_i), ts)
+        C = _output_matrix(task, outputs, x_i, states)
+        Phi, Gamma = augment(*discretize(A_i, B_i, ts), C, ts)
         Ks.append(dlqr(Phi, Gamma, Q, R))
         Phis.append(Phi)
         Gammas.append(Gamma)
@@ -254,7 +332,7 @@ def design_schedule(
         B=B,
         Phi=np.array(Phis),
         Gamma=np.array(Gammas),
-        states=LQR_STATES,
+        states=states,
         outputs=outputs,
         controls=task.controls,
         ts=ts,

@@ -20,6 +20,13 @@ pitch and the climb rate and lets the airspeed go (21.09 m/s at half tank, 20.34
 gamma free as well the trim at V_0 whose gamma keeps the pitch meets all three. Level flight
 (altitude and airspeed held) is a trim at each fuel fraction: thrust and elevator hold the
 altitude as the CM moves, and the pitch goes where the trim puts it.
+
+With a lateral control free (T_tail, delta_r) the operating point is a straight flight (turn rate
+0, :data:`LATERAL_HELD`): a held heading ``psi`` is the trim's heading, a held side velocity
+``v`` its sideslip ``asin(v / V)``, a held east position ``y`` (a ground track along north) needs
+no request of its own; the roll angle, the sideslip (unless held) and the lateral controls are the
+trim's unknowns — the bank and the rudder or tail thrust that hold a CM moved sideways (the
+twin-engine airship with an uneven burn). A longitudinal task's trims are unchanged.
 """
 
 from __future__ import annotations
@@ -33,7 +40,7 @@ from ..errors import InputError, SolverError
 from ..trim import Trimmer, TrimResult, TrimSpec
 from .task import Reference, TrackingTask
 
-__all__ = ["OperatingPoints", "operating_points", "PITCH_TOLERANCE"]
+__all__ = ["OperatingPoints", "operating_points", "PITCH_TOLERANCE", "LATERAL_HELD"]
 
 #: Largest pitch mismatch (rad) of an operating point.
 PITCH_TOLERANCE = 1e-10
@@ -65,22 +72,34 @@ class OperatingPoints:
         return len(self.fuel_fraction)
 
 
+#: The lateral channels an operating point can hold: the heading psi, the sideslip velocity v
+#: and the east position y (a ground track along north).
+LATERAL_HELD: tuple[str, ...] = ("psi", "v", "y")
+
+
 @dataclass(frozen=True)
 class _Request:
     """What the trims of a task hold: the climb rate (m/s), the airspeed (m/s, or ``None``: the
-    search variable), the pitch (rad, or ``None``: no search) and the search variable."""
+    search variable), the pitch (rad, or ``None``: no search) and the search variable; and,
+    with a lateral control free or a lateral channel held, the lateral targets
+    (``lateral``: straight flight at the heading ``heading`` (rad) with the body side velocity
+    ``side`` (m/s, or ``None``: free))."""
 
     climb_rate: float
     airspeed: float | None
     pitch: float | None
     search: str | None  # "airspeed", "gamma" or None
+    lateral: bool = False
+    heading: float = 0.0
+    side: float | None = None
 
     @classmethod
     def of(cls, task: TrackingTask) -> _Request:
         held = {task.channels[n].channel: task.channels[n].reference for n in task.hold}
-        if len(held) != len(task.hold) or not set(held) <= {"altitude", "airspeed", "theta"}:
+        allowed = {"altitude", "airspeed", "theta", *LATERAL_HELD}
+        if len(held) != len(task.hold) or not set(held) <= allowed:
             raise InputError(
-                "the operating points hold distinct altitude, airspeed and theta channels; the "
+                f"the operating points hold distinct channels among {sorted(allowed)}; the "
                 f"task holds {[task.channels[n].channel for n in task.hold]}"
             )
         if "altitude" not in held:
@@ -103,7 +122,28 @@ class _Request:
             search = "airspeed" if airspeed is None else "gamma"
             if search == "gamma" and "gamma" not in task.controls:
                 raise InputError("holding pitch and airspeed needs gamma among the controls")
-        return cls(held["altitude"].rate, airspeed, pitch, search)
+        lateral = bool(
+            set(held) & set(LATERAL_HELD)
+            or set(task.controls) & set(task.model.layout.control.group("lateral"))
+        )
+        heading = held["psi"].value if "psi" in held else 0.0
+        side = held["v"].value if "v" in held else None
+        return cls(held["altitude"].rate, airspeed, pitch, search, lateral, heading, side)
+
+    def lateral_targets(self, airspeed: float) -> dict:
+        """The trim's lateral targets at ``airspeed`` (m/s): none for a longitudinal task;
+        otherwise no turn, the heading, and the sideslip of the held side velocity."""
+        if not self.lateral:
+            return {}
+        out = {"turn_rate": 0.0, "heading": self.heading}
+        if self.side is not None:
+            if not abs(self.side) < airspeed:
+                raise InputError(
+                    f"a side velocity of {self.side:g} m/s needs an airspeed above it, not "
+                    f"{airspeed:g} m/s"
+                )
+            out["sideslip"] = math.asin(self.side / airspeed)
+        return out
 
 
 def _spec(
@@ -121,6 +161,7 @@ def _spec(
             controls={**controls, "gamma": s},
             bounds={c: task.limits.bounds[c] for c in free},
             altitude=task.start_altitude,
+            **req.lateral_targets(req.airspeed),
         )
     ratio = req.climb_rate / s
     if not abs(ratio) < 1:
@@ -137,6 +178,7 @@ def _spec(
         controls=controls,
         bounds=dict(task.limits.bounds),
         altitude=task.start_altitude,
+        **req.lateral_targets(s),
     )
 
 
