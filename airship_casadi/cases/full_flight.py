@@ -24,8 +24,10 @@ integral is over 30 s (:data:`CROSS_TRACK_INTEGRAL`).
 The channels, with the level flight's pitch (free within ±1 deg), altitude, airspeed and north:
 ``heading`` (psi), ``cross_track`` (y), ``sideslip`` (v) and ``roll`` (phi, measured with the scale
 :data:`ROLL_SCALE`; no band: the roll is not controlled, the airship's pendulum stability holds
-it). Every operating point is the straight-flight trim at the fuel fraction (no turn, zero
-sideslip, the held heading; :mod:`airship_casadi.control.operating_points`).
+it). The channel not held (the cross track of the heading hold, the heading of the track hold)
+and the roll have weight 0 in the NMPC's cost: measured, not requested. Every operating point is
+the straight-flight trim at the fuel fraction (no turn, zero sideslip, the held heading;
+:mod:`airship_casadi.control.operating_points`).
 
 The named tasks (:data:`~airship_casadi.cases.tasks.TASKS`):
 
@@ -146,12 +148,14 @@ def full_flight_task(
             Reference(0.0),
             band=HEADING_BAND if hold == "heading" else None,
             scale=HEADING_BAND,
+            weight=float(hold == "heading"),
         ),
         "cross_track": Channel(
             "y",
             Reference(0.0),
             band=CROSS_TRACK_BAND if hold == "track" else None,
             scale=CROSS_TRACK_BAND,
+            weight=float(hold == "track"),
             integral_scale=CROSS_TRACK_INTEGRAL,
         ),
         "sideslip": Channel(

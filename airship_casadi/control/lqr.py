@@ -4,8 +4,11 @@
 linearised (:class:`~airship_casadi.linearize.Linearizer`) and reduced to the longitudinal states
 without the north position (:data:`LQR_STATES`: z, theta, u, w, q — the lateral states stay zero
 in symmetric flight, the north position feeds nothing back, and the fuel is the scheduling
-variable), then discretised with a zero-order hold at the sample time ``ts`` and augmented with
-the integrals of the errors that must vanish in steady state: the task's held channels
+variable) or, when the task frees a lateral control (T_tail, delta_r), to the coupled 6-DOF
+states (:func:`design_states`: also phi, psi, v, p, r, and the east position y when a held
+channel measures it — a ground track along north), then discretised with a zero-order hold at
+the sample time ``ts`` and augmented with the integrals of the errors that must vanish in steady
+state: the task's held channels
 (:attr:`~.task.TrackingTask.hold`, one per free control; the cruise: pitch and altitude, plus
 airspeed when gamma is free). Without them the CM drift would leave a proportional offset; with
 them the loop settles on the operating point whatever the gain. The altitude enters as its error
@@ -13,11 +16,15 @@ from the task's altitude reference (the z entry of the design state), so the tas
 on ``altitude``.
 
 **Weights** (:class:`LQRWeights`, Bryson's rule: each quantity divided by what it may reach):
-5 m for z, 0.5 deg for theta, 0.5 m/s for u and w, 0.5 deg/s for q, each held channel's
+5 m for z, 0.5 deg for theta, 0.5 m/s for u and w, 0.5 deg/s for q (and for the lateral states
+5 m for y, 2 deg for phi and psi, 0.5 m/s for v, 0.5 deg/s for p and r), each held channel's
 integral scale (:attr:`~.task.Channel.lqr_integral_scale`: its band times 100 s unless the task
-says otherwise), 2 N of thrust and 5 deg of a surface. They were chosen on the calm-air full-tank
-design of the cruise (closed loop stable with margin, no command near a rate limit after the
-first samples) and are the same for the fixed and the scheduled controller.
+says otherwise), 2 N of main thrust, 0.5 N of tail thrust and 5 deg of a surface. They were
+chosen on the calm-air full-tank design of the cruise (closed loop stable with margin, no command
+near a rate limit after the first samples; the lateral ones on the level flight in all axes,
+:mod:`airship_casadi.cases.full_flight`) and are the same for the fixed and the scheduled
+controller. In symmetric flight the linearisation has no coupling between the longitudinal and
+the lateral motion, so the 6-DOF gain is the longitudinal one with a lateral block beside it.
 
 **Controllers.** :func:`fixed_gain_lqr` designs once at the task's start (the full-tank trim,
 whose controls are the feedforward); :func:`scheduled_lqr` designs at the operating points over

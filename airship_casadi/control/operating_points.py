@@ -99,8 +99,9 @@ class _Request:
         allowed = {"altitude", "airspeed", "theta", *LATERAL_HELD}
         if len(held) != len(task.hold) or not set(held) <= allowed:
             raise InputError(
-                f"the operating points hold distinct channels among {sorted(allowed)}; the "
-                f"task holds {[task.channels[n].channel for n in task.hold]}"
+                "the operating points hold distinct altitude, airspeed and theta channels, and "
+                f"{list(LATERAL_HELD)} in straight flight; the task holds "
+                f"{[task.channels[n].channel for n in task.hold]}"
             )
         if "altitude" not in held:
             raise InputError("the operating points need the altitude among the held channels")

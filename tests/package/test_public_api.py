@@ -101,6 +101,7 @@ PUBLIC_MODULES = (
     "airship_casadi.control.controllers",
     "airship_casadi.cases.cruise",
     "airship_casadi.cases.level_flight",
+    "airship_casadi.cases.full_flight",
     "airship_casadi.cases.tasks",
     "airship_casadi.cases.controller_comparison",
     "airship_casadi.plotting.control",

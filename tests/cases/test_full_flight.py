@@ -1,0 +1,77 @@
+"""The full-flight tasks: registered by name, built right, flown from the command line in a
+crosswind."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from airship_casadi.cases import full_flight
+from airship_casadi.cases.tasks import TASKS
+from airship_casadi.cli import main
+from airship_casadi.control import GainSchedule
+from airship_casadi.errors import InputError
+
+ROOT = Path(__file__).resolve().parents[2]
+NAMES = ("heading-hold", "crosswind-track", "uneven-burn")
+
+
+def test_the_tasks_are_registered_by_name():
+    assert set(NAMES) <= set(TASKS.names())
+    for name in NAMES:
+        assert "sideslip" in TASKS.help(name)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_the_builders_free_the_lateral_controls(name):
+    task = TASKS.get(name)(("T_main", "delta_e"), 100.0)
+    assert task.controls == full_flight.FULL_CONTROLS and task.duration == 100.0
+    lateral = "cross_track" if name == "crosswind-track" else "heading"
+    assert task.hold == ("altitude", "airspeed", lateral, "sideslip")
+    assert task.channels[lateral].band is not None and task.channels[lateral].weight == 1.0
+    other = "heading" if lateral == "cross_track" else "cross_track"
+    assert task.channels[other].band is None and task.channels[other].weight == 0.0
+    # the start is the symmetric level trim: no bank, no sideslip, lateral controls at zero
+    lay = task.model.layout
+    assert np.abs(task.x0[lay.state.indices("lateral")]).max() == 0.0
+    assert np.abs(task.u0[lay.control.indices("lateral")]).max() == 0.0
+    with pytest.raises(InputError, match="no --gamma"):
+        TASKS.get(name)(("T_main", "delta_e", "gamma"), 100.0)
+
+
+def test_the_uneven_burn_drains_the_port_tank_first():
+    task = full_flight.uneven_burn_task(duration=100.0)
+    assert task.model.params.name.endswith("port burn x2")
+    flow = task.model.derived(task.x0, task.u0)["fuel_flow"]
+    assert flow[0] == pytest.approx(full_flight.UNEVEN_BURN_FACTOR * flow[1], rel=1e-12)
+
+
+def test_the_cli_flies_the_track_hold_in_a_crosswind(tmp_path):
+    out = tmp_path / "track"
+    argv = ["control", "fixed-lqr", "--task", "crosswind-track", "--duration", "200",
+            "--wind-field", "step(change=[0, 3, 0], time=20, rise_time=10)", "--no-plots",
+            "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    run = metrics["runs"][0]
+    assert metrics["task"]["hold"] == ["altitude", "airspeed", "cross_track", "sideslip"]
+    assert run["max_cross_track_error_m"] > 10.0 and run["max_roll_error_deg"] > 0.0
+    assert run["max_heading_error_deg"] > math.degrees(math.asin(3.0 / 20.0)) * 0.8  # the crab
+    sch = GainSchedule.load(out / "schedule.json")
+    assert sch.controls == full_flight.FULL_CONTROLS and sch.states[0] == "y"
+
+
+def test_the_cli_refuses_gamma_with_a_full_flight_task(tmp_path):
+    bad = subprocess.run(
+        [sys.executable, "-m", "airship_casadi", "control", "fixed-lqr", "--task",
+         "heading-hold", "--gamma", "--out", str(tmp_path / "x")],
+        cwd=ROOT, capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert bad.returncode == 2 and "no --gamma" in bad.stderr
+    assert len(bad.stderr.strip().splitlines()) == 1
