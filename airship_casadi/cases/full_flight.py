@@ -91,7 +91,7 @@ HEADING_BAND = math.radians(2.0)
 #: Band of the cross-track error (m).
 CROSS_TRACK_BAND = 10.0
 #: The LQR's scale of the cross-track integral (m s): the band over 30 s (over 100 s the track
-#: came back into its band after a 3 m/s crosswind step in 370 s instead of 130 s, measured).
+#: came back into its band about 370 s after a 3 m/s crosswind step instead of 140 s, measured).
 CROSS_TRACK_INTEGRAL = CROSS_TRACK_BAND * 30.0
 #: Scale of the sideslip velocity (m/s).
 SIDESLIP_SCALE = 0.5

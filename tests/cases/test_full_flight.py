@@ -75,3 +75,54 @@ def test_the_cli_refuses_gamma_with_a_full_flight_task(tmp_path):
     )  # fmt: skip
     assert bad.returncode == 2 and "no --gamma" in bad.stderr
     assert len(bad.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.slow
+def test_the_deterministic_rows_of_the_full_flight_docs():
+    """docs/control.md, "The full 6-DOF loop": the calm, crosswind-step, boundary-layer and
+    uneven-burn rows (the turbulence rows are over seeds), measured on the runs' 1 s output."""
+    from doc_numbers import DOCS, mismatches, numbers, table
+
+    from airship_casadi.cases.level_flight import level_flight_task
+    from airship_casadi.control import Condition, run_closed_loop, scheduled_lqr
+    from airship_casadi.wind.spec import parse_field
+
+    fields = {
+        "crosswind step": "step(change=[0, 3, 0], time=500, rise_time=10)",
+        "boundary layer": "boundary_layer(speed=5, direction_deg=90)",
+    }
+    _, *rows = table(DOCS / "control.md", "| task | condition | max heading error |")
+    pairs = []
+    for row in rows:
+        name, condition = row[0], row[1]
+        if condition not in ("calm", *fields):
+            continue
+        if name.endswith("longitudinal LQR only"):
+            task = level_flight_task(model=full_flight.uneven_burn_task(100.0).model)
+        else:
+            task = TASKS.get(name)(("T_main", "delta_e"), 5000.0)
+        cond = (
+            Condition("calm")
+            if condition == "calm"
+            else Condition("field", field=parse_field(fields[condition]))
+        )
+        traj = run_closed_loop(task, scheduled_lqr(task), cond).trajectory
+        e = task.errors(traj)
+        measured = {
+            2: np.degrees(np.abs(traj["psi"]).max()),
+            3: np.abs(traj["y"]).max(),
+            4: np.degrees(np.abs(traj["phi"]).max()),
+            5: np.degrees(np.abs(e["pitch"]).max()),
+            6: np.abs(e["altitude"]).max(),
+        }
+        for col, value in measured.items():
+            pairs.append((f"{name} {condition} column {col}", numbers(row[col])[0], value))
+        if numbers(row[7]):
+            lateral = "cross_track" if name == "crosswind-track" else "heading"
+            band = task.channels[lateral].band
+            out = np.nonzero(np.abs(e[lateral]) > band)[0]
+            pairs.append(
+                (f"{name} {condition} back in band", numbers(row[7])[-1], traj.t[out[-1] + 1])
+            )
+    assert len(pairs) >= 30
+    assert mismatches(pairs) == []

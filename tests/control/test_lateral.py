@@ -60,9 +60,11 @@ def _lateral_max(model, traj) -> float:
 
 
 def _back_in_band(t, error, band) -> float:
-    """The time after which ``|error|`` stays within ``band`` (s)."""
+    """The time after which ``|error|`` stays within ``band`` (s; infinite if it ends out)."""
     out = np.nonzero(np.abs(error) > band)[0]
-    return float(t[out[-1] + 1]) if out.size else float(t[0])
+    if not out.size:
+        return float(t[0])
+    return float(t[out[-1] + 1]) if out[-1] + 1 < t.size else math.inf
 
 
 def test_design_states_follow_the_free_controls(heading, track, level):
