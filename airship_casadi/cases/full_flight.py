@@ -36,7 +36,7 @@ The named tasks (:data:`~airship_casadi.cases.tasks.TASKS`):
 * ``uneven-burn`` — the twin-engine airship (``AirshipParams.example("as500_twin")``) with the
   port engine burning :data:`UNEVEN_BURN_FACTOR` times its fuel per newton
   (:func:`~airship_casadi.cases.asymmetric_burn.feeding_faster`): the port tank drains first and
-  the CM moves to starboard (about 11 mm in 5000 s), heading held. The gain schedule is on the
+  the CM moves to starboard (12 mm in 5000 s), heading held. The gain schedule is on the
   total fuel fraction and its trims are symmetric: the lateral CM offset is a disturbance the
   integrals hold.
 
