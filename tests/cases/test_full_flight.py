@@ -5,9 +5,6 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,7 +15,6 @@ from airship_casadi.cli import main
 from airship_casadi.control import GainSchedule
 from airship_casadi.errors import InputError
 
-ROOT = Path(__file__).resolve().parents[2]
 NAMES = ("heading-hold", "crosswind-track", "uneven-burn")
 
 
@@ -67,14 +63,11 @@ def test_the_cli_flies_the_track_hold_in_a_crosswind(tmp_path):
     assert sch.controls == full_flight.FULL_CONTROLS and sch.states[0] == "y"
 
 
-def test_the_cli_refuses_gamma_with_a_full_flight_task(tmp_path):
-    bad = subprocess.run(
-        [sys.executable, "-m", "airship_casadi", "control", "fixed-lqr", "--task",
-         "heading-hold", "--gamma", "--out", str(tmp_path / "x")],
-        cwd=ROOT, capture_output=True, text=True, timeout=120,
-    )  # fmt: skip
-    assert bad.returncode == 2 and "no --gamma" in bad.stderr
-    assert len(bad.stderr.strip().splitlines()) == 1
+def test_the_cli_refuses_gamma_with_a_full_flight_task(tmp_path, capsys):
+    argv = ["control", "fixed-lqr", "--task", "heading-hold", "--gamma", "--out", str(tmp_path)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "no --gamma" in err and len(err.strip().splitlines()) == 1
 
 
 @pytest.mark.slow
