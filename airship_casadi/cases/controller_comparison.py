@@ -83,6 +83,9 @@ class ComparisonSettings:
         Spacing of the trajectories' samples (s).
     task_name : str
         The task (a name of :data:`~airship_casadi.cases.tasks.TASKS`; default the cruise).
+    task_options : tuple of (str, float)
+        Options of the task's builder (:func:`~airship_casadi.cases.tasks.parse_task_options`);
+        default none.
     """
 
     ts: float = DEFAULT_TS
@@ -92,10 +95,11 @@ class ComparisonSettings:
     codegen: CodegenLike = False
     output_step: float = DEFAULT_OUTPUT_STEP
     task_name: str = "cruise"
+    task_options: tuple[tuple[str, float], ...] = ()
 
     def task(self) -> TrackingTask:
         """The task of these settings."""
-        return _task(self.task_name, self.controls, self.duration)
+        return _task(self.task_name, self.controls, self.duration, self.task_options)
 
     def controller(self) -> ControllerSettings:
         """What the controller factories are given."""
@@ -103,8 +107,8 @@ class ComparisonSettings:
 
 
 @lru_cache(maxsize=4)
-def _task(name: str, controls: tuple[str, ...], duration: float) -> TrackingTask:
-    return TASKS.get(name)(controls, duration)
+def _task(name: str, controls: tuple[str, ...], duration: float, options=()) -> TrackingTask:
+    return TASKS.get(name)(controls, duration, **dict(options))
 
 
 def comparison_conditions(w20s=(5.0, 10.0), gust=None) -> tuple[Condition, ...]:

@@ -33,6 +33,7 @@ Examples
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -74,10 +75,11 @@ def level_start(
     limits: ActuatorLimits,
     airspeed: float = LEVEL_AIRSPEED,
     altitude: float = START_ALTITUDE,
+    climb_rate: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The level trim of ``model`` at ``airspeed`` (m/s) with its nominal masses (the AS500: a
     full tank), thrust and elevator free within ``limits``, placed at the origin at ``altitude``
-    (m): ``(x0, u0)``.
+    (m): ``(x0, u0)``; with ``climb_rate`` the steady climb at that rate instead.
 
     Parameters
     ----------
@@ -89,16 +91,24 @@ def level_start(
         Airspeed (m/s, > 0).
     altitude : float
         Altitude (m).
+    climb_rate : float
+        Rate of climb ``V sin(gamma_a)`` (m/s, below ``airspeed`` in size; 0: level).
 
     Returns
     -------
     (numpy.ndarray, numpy.ndarray)
     """
+    airspeed = positive("airspeed", airspeed, "m/s")
+    if not abs(climb_rate) < airspeed:
+        raise InputError(
+            f"climb_rate must lie within (-{airspeed:g}, {airspeed:g}) m/s (the airspeed), got "
+            f"{climb_rate:g}"
+        )
     lay, prm = model.layout, model.params
     nominal = dict(zip(lay.state.group("mass"), [*prm.nominal_fuel(), *prm.nominal_air()]))
     spec = TrimSpec(
-        airspeed=positive("airspeed", airspeed, "m/s"),
-        flight_path_angle=0.0,
+        airspeed=airspeed,
+        flight_path_angle=math.asin(climb_rate / airspeed),
         free=tuple(limits.controls),
         bounds=dict(limits.bounds),
         masses=nominal,
@@ -117,6 +127,10 @@ def level_flight_task(
     duration: float = CRUISE_DURATION,
     model: AirshipModel | None = None,
     altitude: float = START_ALTITUDE,
+    *,
+    pitch_band: float = LEVEL_PITCH_BAND,
+    bounds: Mapping[str, tuple[float, float]] | None = None,
+    name: str = "level flight",
 ) -> TrackingTask:
     """Level flight at ``altitude`` and ``airspeed`` through the fuel burn (module docstring).
 
@@ -130,20 +144,24 @@ def level_flight_task(
         The burning plant (default :func:`~airship_casadi.cases.problems.normal_model`).
     altitude : float
         Altitude to hold (m), default 20 m.
+    pitch_band : float
+        Band of the free pitch around the start's (rad), default :data:`LEVEL_PITCH_BAND`.
+    bounds : mapping name -> (lo, hi), optional
+        Actuator bounds (N, rad) overriding the airship's own ranges.
+    name : str
+        The task's name.
 
     Returns
     -------
     TrackingTask
     """
     model = model or normal_model()
-    limits = ActuatorLimits.of(model.params, LEVEL_CONTROLS)
+    limits = ActuatorLimits.of(model.params, LEVEL_CONTROLS, bounds)
     x0, u0 = level_start(model, limits, airspeed, altitude)
     theta0 = float(x0[model.index("theta")])
     V0 = float(model.derived(x0, u0)["airspeed"])
     channels = {
-        "pitch": Channel(
-            "theta", Reference(theta0), band=LEVEL_PITCH_BAND, weight=LEVEL_PITCH_WEIGHT
-        ),
+        "pitch": Channel("theta", Reference(theta0), band=pitch_band, weight=LEVEL_PITCH_WEIGHT),
         "altitude": Channel("altitude", Reference(float(altitude)), band=LEVEL_ALTITUDE_BAND),
         "airspeed": Channel("airspeed", Reference(V0), scale=_AIRSPEED_SCALE),
         "north": Channel("x", Reference(0.0, V0), tracked=False),
@@ -157,7 +175,7 @@ def level_flight_task(
         channels,
         ("altitude", "airspeed"),
         duration,
-        "level flight",
+        name,
     )
 
 

@@ -45,6 +45,8 @@ Examples:
   airship-casadi control nmpc --turbulence 10 --seeds 20 --out runs/nmpc_w20_10
   airship-casadi control scheduled-lqr --wind-field "boundary_layer(speed=3)" --out runs/bl
   airship-casadi control nmpc --task level-flight --out runs/level
+  airship-casadi control scheduled-lqr --task level-cruise --task-option altitude=1000 --out runs/lc
+  airship-casadi control nmpc --task station-keeping --gust --out runs/station
   airship-casadi control compare --seeds 20 --out runs/compare
 """
 
@@ -76,6 +78,14 @@ def _common(p) -> None:
         help="the tracking task: "
         + "; ".join(f"{n} — {TASKS.help(n)}" for n in TASKS.names())
         + " (default cruise)",
+    )
+    p.add_argument(
+        "--task-option",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="an option of the task's builder, SI units (repeatable), e.g. altitude=1000; the "
+        "missions' options and ranges are in docs/control.md, Missions",
     )
     p.add_argument(
         "--gamma",
@@ -239,6 +249,14 @@ def _condition(args):
     return _within_flight(cond, args.gust == "paper", args.duration)
 
 
+def _in_task_wind(settings, conditions) -> tuple:
+    """``conditions`` with the task's own wind added (a mission's boundary layer)."""
+    from ..cases.missions import in_mission_wind
+
+    task = settings.task()
+    return tuple(in_mission_wind(task, c) for c in conditions)
+
+
 def _compare_plan(args):
     """The controllers and conditions of ``control compare``, checked."""
     from ..cases.controller_comparison import COMPARED, comparison_conditions
@@ -298,6 +316,7 @@ _RUN_RECORD_BYTES = 4096
 def _settings(args):
     from ..cases.controller_comparison import ComparisonSettings
     from ..cases.cruise import CRUISE_DURATION
+    from ..cases.tasks import parse_task_options
 
     if args.duration is None:
         args.duration = CRUISE_DURATION
@@ -309,6 +328,7 @@ def _settings(args):
         horizon=args.horizon,
         codegen=codegen_switch(args),
         task_name=args.task,
+        task_options=parse_task_options(args.task, args.task_option),
     )
 
 
@@ -324,6 +344,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         keys, conditions = (args.controller,), (_condition(args),)
         flights = 2  # the controlled flight and the drift without control
+    conditions = _in_task_wind(settings, conditions)
     trajectory_fits(
         f"--duration {args.duration:g} s, {flights} flights kept",
         flights * (args.duration / settings.output_step + 1),

@@ -5,7 +5,9 @@ A plan's controls stay inside the airship's ranges
 :class:`~airship_casadi.params.ControlLimits` and its mass-flow ranges) unless the problem says
 otherwise, in the open: ``thrust_headroom`` scales the main thrust's upper limit (a plan that may
 add thrust above the rated value, not only take it away) and ``tilt_limit`` narrows the thrust
-tilt.
+tilt. ``altitude`` adds an altitude band (or, with the atmosphere's lower end as its low, a
+ceiling) under the name ``"altitude"``, for a plan's path constraint: within the atmosphere's
+range, so a plan never asks for a density the atmosphere does not define.
 
 Examples
 --------
@@ -14,19 +16,25 @@ Examples
 >>> b = planning_bounds(AirshipParams.as500(), thrust_headroom=1.25)
 >>> b["T_main"]
 (0.0, 25.0)
+>>> planning_bounds(AirshipParams.as500(), altitude=(995.0, 1005.0))["altitude"]
+(995.0, 1005.0)
 """
 
 from __future__ import annotations
 
 from ..errors import InputError
 from ..params import AirshipParams
-from ..validation import positive
+from ..validation import finite, positive
 
 __all__ = ["planning_bounds"]
 
 
 def planning_bounds(
-    params: AirshipParams, *, thrust_headroom: float = 1.0, tilt_limit: float | None = None
+    params: AirshipParams,
+    *,
+    thrust_headroom: float = 1.0,
+    tilt_limit: float | None = None,
+    altitude: tuple[float, float] | None = None,
 ) -> dict[str, tuple[float, float]]:
     """The bounds of every control of ``params`` (SI, rad), by layout name.
 
@@ -39,11 +47,14 @@ def planning_bounds(
         Factor (>= 1) on the upper limit of ``T_main`` (default 1: the airship's).
     tilt_limit : float or None
         Largest ``|gamma|`` (rad, > 0, within the airship's range); None keeps the airship's.
+    altitude : (float, float) or None
+        An altitude band (low < high, m, within the range of the airship's atmosphere), returned
+        under ``"altitude"``; None (default) adds none.
 
     Returns
     -------
     dict
-        name -> (low, high).
+        name -> (low, high): every control, and ``"altitude"`` if asked for.
     """
     headroom = positive("thrust_headroom", thrust_headroom)
     if headroom < 1.0:
@@ -60,4 +71,22 @@ def planning_bounds(
                 f"{limit}"
             )
         bounds["gamma"] = (-limit, limit)
+    if altitude is not None:
+        bounds["altitude"] = _altitude_band(params, altitude)
     return bounds
+
+
+def _altitude_band(params: AirshipParams, band) -> tuple[float, float]:
+    """The altitude band ``band`` (m) checked: two numbers, low < high, within the range of the
+    atmosphere of ``params``."""
+    try:
+        lo, hi = (finite("altitude band", v, "m") for v in band)
+    except (TypeError, ValueError):
+        raise InputError(f"altitude must be a band (low, high) in m, got {band!r}") from None
+    bottom, top = params.atmosphere.build(params.air_density).altitude_range
+    if not bottom <= lo < hi <= top:
+        raise InputError(
+            f"altitude band (m) must satisfy {bottom:g} <= low < high <= {top:g} (the "
+            f"atmosphere's range), got ({lo:g}, {hi:g})"
+        )
+    return (lo, hi)
