@@ -309,14 +309,16 @@ def _controls(mission: str, controls) -> None:
         )
 
 
-def _check_envelope(mission: str, params: AirshipParams, low: float, high: float) -> None:
-    """The pressure height must be one the ballonets can give at every altitude in [low, high]
-    (m) they fly at below it."""
+def _check_envelope(
+    mission: str, params: AirshipParams, low: float, envelope: EnvelopeRule | None = None
+) -> None:
+    """The pressure height must be one the ballonets (of ``envelope``, default the missions')
+    can give at the lowest altitude ``low`` (m) flown below it."""
     atm = params.atmosphere.build(params.air_density)
     hp = params.atmosphere.pressure_height
     if hp <= low:
         return  # at or above the pressure height throughout: no ballonet air needed
-    top = _envelope().highest_pressure_height(atm, low)
+    top = (envelope or _envelope()).highest_pressure_height(atm, low)
     if hp > top:
         raise InputError(
             f"{mission} option pressure_height (m) must lie in [0, {top:.0f}] (the ballonets "
@@ -350,7 +352,7 @@ def level_cruise_task(
     _controls("level-cruise", controls)
     o = _options("level-cruise", level_cruise_task.options, options)
     params = mission_params(o["isa_offset"], o["pressure_height"])
-    _check_envelope("level-cruise", params, o["altitude"], o["altitude"])
+    _check_envelope("level-cruise", params, o["altitude"])
     task = level_flight_task(
         o["airspeed"],
         duration,
@@ -416,7 +418,7 @@ def station_keeping_task(
     _controls("station-keeping", controls)
     o = _options("station-keeping", station_keeping_task.options, options)
     params = mission_params(o["isa_offset"], o["pressure_height"])
-    _check_envelope("station-keeping", params, o["altitude"], o["altitude"])
+    _check_envelope("station-keeping", params, o["altitude"])
     wind = station_wind(o)
     W = float(np.linalg.norm(wind([0.0, 0.0, -o["altitude"]], 0.0)[0]))
     task = level_flight_task(
@@ -459,7 +461,10 @@ def station_distance(task: TrackingTask, traj: Trajectory) -> np.ndarray:
 
 
 def climb_task(
-    controls: Sequence[str] = MISSION_CONTROLS, duration: float = MISSION_DURATION, **options
+    controls: Sequence[str] = MISSION_CONTROLS,
+    duration: float = MISSION_DURATION,
+    envelope: EnvelopeRule | None = None,
+    **options,
 ) -> MissionTask:
     """Climb to a ceiling at a rate the envelope allows, then hold it (module docstring).
 
@@ -477,6 +482,8 @@ def climb_task(
         The free controls: :data:`MISSION_CONTROLS`.
     duration : float
         Length of the flight (s).
+    envelope : EnvelopeRule, optional
+        The envelope's ballonets (default: those of :data:`ENVELOPE_AIRSHIP`).
     **options : float
         ``start_altitude``, ``ceiling`` (m), ``climb_rate``, ``airspeed`` (m/s), ``isa_offset``
         (K), ``pressure_height`` (m); ranges in ``climb_task.options``.
@@ -495,9 +502,10 @@ def climb_task(
             f"climb option ceiling (m) must lie in ({h0:g}, {hp:g}) (above start_altitude, below "
             f"pressure_height), got {ceiling:g}"
         )
-    _check_envelope("climb", params, h0, ceiling)
+    envelope = envelope or _envelope()
+    _check_envelope("climb", params, h0, envelope)
     atm = params.atmosphere.build(params.air_density)
-    limit = _envelope().max_climb_rate(atm, h0, ceiling)
+    limit = envelope.max_climb_rate(atm, h0, ceiling)
     if rate > limit:
         raise InputError(
             f"climb option climb_rate (m/s) must lie in (0, {limit:.3g}] (what the ballonets' "

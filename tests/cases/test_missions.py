@@ -1,0 +1,260 @@
+"""The missions at altitude (``airship_casadi.cases.missions``): their physics, options, wind,
+envelope rule and OCP; the full-duration targets are ``slow``."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from airship_casadi.atmosphere import EARTH_RADIUS, G0, R_AIR, StandardAtmosphere
+from airship_casadi.cases import missions
+from airship_casadi.cases.cruise import PAPER_GUST
+from airship_casadi.cases.level_flight import level_start
+from airship_casadi.cases.missions import (
+    EnvelopeRule,
+    MissionCondition,
+    Ramp,
+    climb_task,
+    in_mission_wind,
+    level_cruise_problem,
+    level_cruise_task,
+    station_distance,
+    station_keeping_task,
+)
+from airship_casadi.cases.problems import normal_model
+from airship_casadi.cases.tasks import TASKS, parse_task_options, task_options
+from airship_casadi.control import fixed_gain_lqr, scheduled_lqr
+from airship_casadi.control.conditions import Condition
+from airship_casadi.control.loop import replay_commands, run_closed_loop
+from airship_casadi.conventions import rotation_body_from_ned
+from airship_casadi.errors import InputError
+from airship_casadi.ocp.bounds import planning_bounds
+from airship_casadi.ocp.replay import replay
+from airship_casadi.params import AirshipParams
+from airship_casadi.wind.fields import as_field
+
+DEG = math.pi / 180
+
+
+@pytest.fixture(scope="module")
+def cruise():
+    return level_cruise_task(duration=100.0)
+
+
+@pytest.fixture(scope="module")
+def station():
+    return station_keeping_task(duration=100.0)
+
+
+def _level_trim(model, task, altitude):
+    return level_start(model, task.limits, task.start_airspeed, altitude)
+
+
+def test_level_cruise_starts_in_the_isa_density_at_its_altitude(cruise):
+    rho = float(cruise.model.derived(cruise.x0, cruise.u0)["air_density"])
+    assert rho == pytest.approx(float(StandardAtmosphere().density_at(1000.0)), rel=1e-12)
+    assert rho == pytest.approx(1.1117, abs=5e-5)  # US 1976 Table I at 1000 m
+    assert cruise.start_altitude == 1000.0 and cruise.start_airspeed == pytest.approx(20.0)
+
+
+def test_trim_at_altitude_is_the_constant_density_trim_in_that_air(cruise):
+    # below the pressure height (1500 m) the net lift is the weight, so the ISA airship at
+    # 1000 m is the paper's airship in air of density rho(1000 m): the same trim, and not the
+    # sea-level one
+    rho = float(StandardAtmosphere().density_at(1000.0))
+    thin = normal_model(AirshipParams.as500().replace(air_density=rho))
+    x, u = _level_trim(thin, cruise, 1000.0)
+    np.testing.assert_allclose(cruise.x0, x, atol=1e-8)
+    np.testing.assert_allclose(cruise.u0, u, atol=1e-8)
+    sea = normal_model(AirshipParams.as500())
+    _, u_sea = _level_trim(sea, cruise, 1000.0)
+    assert abs(u_sea[0] - cruise.u0[0]) > 0.5  # thrust, N: the drag follows the density
+
+
+def test_level_cruise_is_steady_at_its_start(cruise):
+    frozen = cruise.model.with_frozen_fuel()
+    xdot = frozen.xdot(cruise.x0, cruise.u0, np.zeros(6))
+    lay = frozen.layout.state
+    assert np.abs(xdot[lay.indices("velocity", "rates")]).max() < 1e-8
+    assert abs(xdot[lay.index("z")]) < 1e-8  # level
+    assert cruise.hold == ("altitude", "airspeed")
+    assert cruise.channels["pitch"].band == pytest.approx(0.5 * DEG)
+    assert cruise.channels["altitude"].band == 5.0
+
+
+def test_above_the_pressure_height_the_cruise_carries_the_buoyancy_deficit(cruise):
+    # gas filling the envelope at sea level: at 1000 m the airship is m g (1 - 0.9075) heavy
+    # and the trim pitches up by a degree to carry it by lift
+    low = level_cruise_task(duration=100.0, pressure_height=0.0)
+    assert low.model.params.atmosphere.pressure_height == 0.0
+    assert low.x0[low.model.index("theta")] > cruise.x0[cruise.model.index("theta")] + DEG
+    frozen = low.model.with_frozen_fuel()
+    xdot = frozen.xdot(low.x0, low.u0, np.zeros(6))
+    assert np.abs(xdot[frozen.layout.state.indices("velocity", "rates")]).max() < 1e-8
+
+
+def test_station_keeping_starts_at_rest_over_its_point_in_its_wind(station):
+    lay = station.model.layout.state
+    W = station.wind(station.x0[lay.slice("position")], 0.0)[0]
+    # power law: 5 m/s at 10 m, exponent 1/7, at 50 m, from the north
+    np.testing.assert_allclose(W, [-5.0 * 5.0 ** (1 / 7), 0.0, 0.0], atol=1e-12)
+    s = lay.split(station.x0)
+    R = np.asarray(rotation_body_from_ned(s["phi"], s["theta"], s["psi"]), dtype=float)
+    ground = R.T @ station.x0[lay.slice("velocity")] + W  # NED, m/s
+    np.testing.assert_allclose(ground, 0.0, atol=1e-9)
+    for name in ("north", "east", "altitude"):
+        ref = station.channels[name].reference
+        assert ref.rate == 0.0
+    assert station.channels["north"].reference.value == 0.0
+    assert station.channels["altitude"].reference.value == 50.0
+    assert station.start_altitude == 50.0
+
+
+def test_station_keeping_holds_its_point_in_its_wind_for_a_short_flight(station):
+    res = run_closed_loop(
+        station, fixed_gain_lqr(station), in_mission_wind(station, Condition("calm"))
+    )
+    d = station_distance(station, res.trajectory)
+    assert d.max() < 0.05  # m: the trim flies at ground speed 0 in the mean wind
+    # without the mission's wind the same airship flies off north at its airspeed
+    calm = run_closed_loop(station, fixed_gain_lqr(station), Condition("calm"))
+    assert station_distance(station, calm.trajectory)[-1] > 300.0
+    np.testing.assert_allclose(
+        replay_commands(res).matrix(station.model.state_names),
+        res.trajectory.matrix(station.model.state_names),
+        atol=1e-6,
+    )
+
+
+def test_mission_condition_adds_the_ambient_wind_to_the_gust(station):
+    gust = in_mission_wind(station, Condition("gust", gust=PAPER_GUST))
+    assert isinstance(gust, MissionCondition) and gust.key == "mission-wind+gust"
+    pos = [0.0, 0.0, -50.0]
+    ambient = station.wind(pos, 510.0)[0]
+    W = as_field(gust.wind(50.0, 6.0))(pos, 510.0)[0]
+    assert W[0] == pytest.approx(ambient[0] - 10.0, abs=1e-12)  # the gust's peak at 510 s
+    calm = in_mission_wind(station, Condition("calm"))
+    assert calm.wind(50.0, 6.0) is station.wind and calm.key == "mission-wind"
+    plain = Condition("calm")
+    assert in_mission_wind(level_cruise_task(duration=100.0), plain) is plain
+
+
+def _rho_slope(h):
+    """dρ/dh of the ISA troposphere by hand: ρ' = −ρ (g0/(R T) + L/T) (dH/dh)."""
+    isa = StandardAtmosphere()
+    H = EARTH_RADIUS * h / (EARTH_RADIUS + h)
+    T = 288.15 - 0.0065 * H
+    rho = float(isa.density(H))
+    return -rho * (G0 / (R_AIR * T) - 0.0065 / T) * (EARTH_RADIUS / (EARTH_RADIUS + h)) ** 2
+
+
+def test_the_envelope_allows_the_climb_rate_its_valves_can_vent():
+    rule = EnvelopeRule.of(AirshipParams.example("as500_ballonets"))
+    isa = StandardAtmosphere()
+    limit = rule.max_climb_rate(isa, 20.0, 1000.0)
+    assert limit == pytest.approx(0.06 / (15.0 * abs(_rho_slope(20.0))), rel=1e-9)
+    assert rule.max_descent_rate(isa, 20.0, 1000.0) == pytest.approx(limit * 0.04 / 0.06)
+    hp = rule.highest_pressure_height(isa, 20.0)  # full ballonets: the gas fills 80 %
+    assert float(isa.density_at(hp)) == pytest.approx(0.8 * float(isa.density_at(20.0)))
+    task = climb_task(duration=100.0)
+    ref = task.channels["altitude"].reference
+    assert isinstance(ref, Ramp) and 0 < ref.rate <= task.options["max_climb_rate"]
+    assert task.options["max_climb_rate"] == pytest.approx(limit, rel=1e-12)
+    assert ref([0.0, ref.end, 4000.0]).tolist() == pytest.approx([20.0, 1000.0, 1000.0])
+    out = task.model.derived(task.x0, task.u0)
+    climb = out["airspeed"] * math.sin(float(task.x0[task.model.index("theta")] - out["alpha"]))
+    assert float(climb) == pytest.approx(2.0, rel=1e-8)  # the start is the steady climb
+    # valves of 2 g/s in all allow 0.002 / (15 |rho'(20 m)|) = 1.14 m/s: 2 m/s is refused
+    slow = EnvelopeRule(15.0, 3.0, 0.002, 0.002)
+    with pytest.raises(InputError, match=r"climb_rate \(m/s\) must lie in \(0, 1.14\]"):
+        climb_task(duration=100.0, envelope=slow)
+    assert climb_task(duration=100.0, envelope=slow, climb_rate=1.0).options["climb_rate"] == 1.0
+
+
+def test_the_envelope_refuses_a_ceiling_or_pressure_height_it_cannot_give():
+    with pytest.raises(InputError, match=r"ceiling .* below pressure_height"):
+        climb_task(duration=100.0, ceiling=1600.0)
+    with pytest.raises(InputError, match=r"pressure_height \(m\) must lie in \[0, 2"):
+        climb_task(duration=100.0, pressure_height=3000.0, ceiling=2500.0)
+    with pytest.raises(InputError, match="needs ballonets"):
+        EnvelopeRule.of(AirshipParams.as500())
+
+
+@pytest.mark.parametrize(
+    "call, message",
+    [
+        (lambda: level_cruise_task(altitude=5000.0), r"level-cruise option altitude \(m\) must "),
+        (lambda: level_cruise_task(speed=3.0), r"unknown option\(s\) \['speed'\]"),
+        (lambda: station_keeping_task(wind_speed=-1.0), r"wind_speed \(m/s\) must lie in \[1, 10"),
+        (lambda: level_cruise_task(("T_main", "delta_e", "gamma")), "no --gamma"),
+        (lambda: parse_task_options("cruise", ["altitude=3"]), "takes no options"),
+        (lambda: parse_task_options("climb", ["ceiling"]), "NAME=VALUE"),
+        (lambda: parse_task_options("climb", ["ceiling=a"]), r"ceiling \(m\) must lie in"),
+        (lambda: parse_task_options("climb", ["ceiling=5", "ceiling=6"]), "given twice"),
+        (lambda: parse_task_options("climb", ["roof=5"]), "no option 'roof'"),
+    ],
+)
+def test_bad_task_options_are_one_line_input_errors(call, message):
+    with pytest.raises(InputError, match=message) as info:
+        call()
+    assert "\n" not in str(info.value)
+
+
+def test_every_named_task_builds_with_the_registry_signature():
+    for name in TASKS.names():
+        task = TASKS.get(name)(("T_main", "delta_e"), 100.0)
+        assert task.duration == 100.0 and {"pitch", "altitude", "airspeed"} <= set(task.channels)
+    assert set(task_options("station-keeping")) >= {"altitude", "wind_speed", "radius"}
+    assert parse_task_options("level-cruise", ["altitude=500", "airspeed=15"]) == (
+        ("altitude", 500.0),
+        ("airspeed", 15.0),
+    )
+
+
+def test_planning_bounds_take_an_altitude_band_and_keep_their_default():
+    params = missions.mission_params()
+    plain = planning_bounds(params, thrust_headroom=1.25)
+    assert "altitude" not in plain
+    banded = planning_bounds(params, thrust_headroom=1.25, altitude=(995.0, 1005.0))
+    assert banded.pop("altitude") == (995.0, 1005.0) and banded == plain
+    with pytest.raises(InputError, match="atmosphere's range"):
+        planning_bounds(params, altitude=(0.0, 40000.0))
+    with pytest.raises(InputError, match="low < high"):
+        planning_bounds(params, altitude=(1005.0, 995.0))
+
+
+def test_the_level_cruise_plan_holds_its_altitude_band_in_the_simulator():
+    prob = level_cruise_problem(horizon=300.0, n_intervals=10)
+    assert [(p.name, p.lower, p.upper) for p in prob.path_constraints] == [
+        ("altitude", 995.0, 1005.0)
+    ]
+    plan = prob.solve()
+    assert plan.stats.success
+    flown = replay(prob.model, plan, prob.x0, output_step=1.0)
+    assert np.abs(-flown["z"] - 1000.0).max() < 5.0
+    assert np.abs(flown["airspeed"] - 20.0).max() < 0.5
+
+
+def test_scheduled_lqr_designs_on_the_climb_trims():
+    task = climb_task(duration=100.0)
+    lqr = scheduled_lqr(task, fuel_fractions=[1.0, 0.9])
+    assert lqr.schedule.reference["altitude"] == [20.0, 2.0]
+    assert (lqr.schedule.spectral_radius() < 1).all()
+
+
+# ----------------------------------------------------------------------------- the targets
+@pytest.mark.slow
+def test_scheduled_lqr_holds_the_level_cruise_at_1000_m_through_the_burn():
+    task = level_cruise_task()
+    res = run_closed_loop(task, scheduled_lqr(task), output_step=1.0)
+    e = task.errors(res.trajectory)
+    late = res.trajectory.t >= 1000.0
+    assert np.abs(e["pitch"][late]).max() <= 0.5 * DEG
+    assert np.abs(e["altitude"][late]).max() <= 5.0
+    assert task.within_band(e)
+    states = task.model.state_names
+    np.testing.assert_allclose(
+        replay_commands(res).matrix(states), res.trajectory.matrix(states), atol=1e-6
+    )
