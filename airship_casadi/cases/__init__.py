@@ -9,7 +9,8 @@ command line and the user do.
 * :mod:`.asymmetric_burn` — the twin-engine airship's asymmetric burn;
 * :mod:`.problems` — the named optimal-control problems ``cruise``, ``climb``, ``gust`` and
   ``mass-trim``;
-* :mod:`.plan_comparison` — the mass-trim plan against the elevator plan, replayed and measured.
+* :mod:`.plan_comparison` — the mass-trim plan against the elevator plan, replayed and measured;
+* :mod:`.missions` — level cruise, station keeping and a climb in the standard atmosphere.
 """
 
 __all__: list[str] = []

@@ -89,7 +89,21 @@ class TaskOption:
 
     def check(self, task: str, name: str, value) -> float:
         """``value`` as a float within the range, else :class:`~airship_casadi.errors.
-        InputError` naming the task, the option and the range."""
+        InputError` naming the task, the option and the range.
+
+        Parameters
+        ----------
+        task : str
+            The task's name (for the message).
+        name : str
+            The option's name.
+        value : float or str
+            The value given.
+
+        Returns
+        -------
+        float
+        """
         unit = f" ({self.unit})" if self.unit else ""
         try:
             v = float(value)

@@ -1,0 +1,66 @@
+"""``airship-casadi control --task level-cruise|station-keeping|climb`` and ``--task-option``."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from airship_casadi.cli import main
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_level_cruise_at_a_chosen_altitude_from_the_command_line(tmp_path):
+    out = tmp_path / "lc"
+    argv = ["control", "fixed-lqr", "--task", "level-cruise", "--task-option", "altitude=500"]
+    argv += ["--task-option", "airspeed=18", "--duration", "50", "--no-plots", "--out", str(out)]
+    assert main(argv) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    task = metrics["task"]
+    assert task["options"]["altitude"] == 500.0 and task["options"]["airspeed"] == 18.0
+    assert task["start_altitude_m"] == 500.0 and task["start_airspeed_m_s"] == pytest.approx(18.0)
+    assert metrics["runs"][0]["within_band"]
+
+
+def test_station_keeping_flies_in_its_own_wind(tmp_path):
+    out = tmp_path / "sk"
+    argv = ["control", "fixed-lqr", "--task", "station-keeping", "--duration", "50"]
+    assert main([*argv, "--no-plots", "--out", str(out)]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["condition"]["key"] == "mission-wind"
+    run = metrics["runs"][0]
+    assert run["max_north_error_m"] < 0.05 and run["within_band"]  # at rest over the point
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--task", "level-cruise", "--task-option", "altitude=9000"], "altitude (m) must lie in"),
+        (["--task", "cruise", "--task-option", "altitude=100"], "takes no options"),
+        (["--task", "climb", "--task-option", "ceiling=2000"], "below pressure_height"),
+        (["--task", "station-keeping", "--task-option", "gusts=1"], "no option 'gusts'"),
+    ],
+)
+def test_bad_task_options_end_in_one_line_with_status_2(tmp_path, capsys, args, message):
+    argv = ["control", "fixed-lqr", *args, "--duration", "50", "--out", str(tmp_path / "x")]
+    assert main(argv) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], lines
+    assert not (tmp_path / "x").exists()
+
+
+def test_a_bad_task_option_is_one_line_from_the_process(tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "airship_casadi.cli", "control", "nmpc", "--task", "climb"]
+        + ["--task-option", "climb_rate=50", "--out", str(tmp_path / "x")],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "climb_rate (m/s) must lie in [0.01, 10]" in lines[0], lines
