@@ -2,6 +2,7 @@
 in the simulator and print the numbers of docs/control.md, "Missions".
 
     python tools/measure_missions.py [--duration S] [--only NAME ...] [--controllers K ...]
+    python tools/measure_missions.py --gust-scale    # held controls, NMPC knowing the gust
 
 Every run is sampled every 1 s (the loop's dense output); the replay re-simulates the applied
 commands open loop from the start in the same wind and must give the same states.
@@ -10,6 +11,7 @@ commands open loop from the start in the same wind and must give the same states
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import time
 
@@ -19,8 +21,9 @@ from airship_casadi.cases.cruise import PAPER_GUST
 from airship_casadi.cases.missions import in_mission_wind, station_distance
 from airship_casadi.cases.tasks import TASKS
 from airship_casadi.control.conditions import Condition
-from airship_casadi.control.loop import replay_commands, run_closed_loop
+from airship_casadi.control.loop import HeldControls, replay_commands, run_closed_loop
 from airship_casadi.control.registry import ControllerSettings, build_controller
+from airship_casadi.wind.profiles import OneMinusCosineGust
 
 #: (task, condition) flown: the acceptance targets' conditions.
 RUNS = {
@@ -71,12 +74,32 @@ def measure(name: str, controller: str, duration: float) -> dict:
     return out
 
 
+def gust_scale(duration: float = 1000.0) -> None:
+    """The station keeping's gust for scale: the controls held, and an NMPC whose forecast is
+    the mean wind plus the gust (it knows the gust in advance)."""
+    task = TASKS.get("station-keeping")(("T_main", "delta_e"), duration)
+    cond = in_mission_wind(task, RUNS["station-keeping"])
+    held = station_distance(task, run_closed_loop(task, HeldControls(), cond).trajectory)
+    print(f"held controls: max distance {held.max():.4g} m, at 600 s {held[600]:.4g} m")
+    a, start, length = PAPER_GUST
+    known = dataclasses.replace(
+        task, forecast=task.wind + OneMinusCosineGust([a, 0.0, 0.0], start, length)
+    )
+    ctrl = build_controller("nmpc", known, ControllerSettings())
+    d = station_distance(task, run_closed_loop(known, ctrl, cond).trajectory)
+    print(f"NMPC knowing the gust: max distance {d.max():.4g} m", flush=True)
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--duration", type=float, default=5000.0)
     p.add_argument("--only", nargs="*", default=list(RUNS))
     p.add_argument("--controllers", nargs="*", default=["scheduled-lqr"])
+    p.add_argument("--gust-scale", action="store_true", help="the station keeping's gust scale")
     args = p.parse_args()
+    if args.gust_scale:
+        gust_scale()
+        return
     for name in args.only:
         for key in args.controllers:
             out = measure(name, key, args.duration)

@@ -21,7 +21,9 @@ by keyword (``docs/control.md``, "Missions"; their ranges in the builders' ``opt
   (:class:`~airship_casadi.wind.fields.BoundaryLayer`, power law: ``wind_speed`` 5 m/s at
   ``reference_height`` 10 m, exponent 1/7, from the north), flying at the wind's speed there. The
   wind is the task's own (:attr:`MissionTask.wind`): :func:`in_mission_wind` adds it to any
-  condition (calm, the paper's gust, turbulence, a field).
+  condition (calm, the paper's gust, turbulence, a field); the predictive controllers know it
+  (the task's :attr:`~airship_casadi.control.task.TrackingTask.forecast`; ``forecast=0``: they
+  predict calm air), not the gusts or turbulence on top of it.
 * :func:`climb_task` (``climb``) — from the steady climb at ``start_altitude`` climb at
   ``climb_rate`` to ``ceiling`` (below the pressure height), then hold it; the rate must be one
   the envelope allows (:class:`EnvelopeRule`).
@@ -408,7 +410,7 @@ def station_keeping_task(
         Length of the flight (s).
     **options : float
         ``altitude`` (m), ``radius`` (m), ``wind_speed`` (m/s), ``reference_height`` (m),
-        ``exponent``, ``isa_offset`` (K), ``pressure_height`` (m); ranges in
+        ``exponent``, ``forecast`` (1 or 0), ``isa_offset`` (K), ``pressure_height`` (m); ranges in
         ``station_keeping_task.options``.
 
     Returns
@@ -429,6 +431,8 @@ def station_keeping_task(
         bounds=_control_bounds(params),
         name=f"station keeping at {o['altitude']:g} m in {o['wind_speed']:g} m/s wind",
     )
+    if o["forecast"] not in (0.0, 1.0):
+        raise InputError(f"station-keeping option forecast must be 0 or 1, got {o['forecast']:g}")
     r = o["radius"]
     ch = task.channels
     channels = {
@@ -440,7 +444,8 @@ def station_keeping_task(
         "north": Channel("x", Reference(0.0), band=r),
         "east": Channel("y", Reference(0.0), band=r, tracked=False),
     }
-    return _mission(task, wind, o, channels=channels)
+    forecast = wind if o["forecast"] else None
+    return _mission(task, wind, o, channels=channels, forecast=forecast)
 
 
 station_keeping_task.options = {
@@ -449,6 +454,7 @@ station_keeping_task.options = {
     "wind_speed": TaskOption(5.0, 1.0, 10.0, "m/s", "mean wind at the reference height"),
     "reference_height": TaskOption(10.0, 1.0, 1000.0, "m", "reference height of the wind"),
     "exponent": TaskOption(1.0 / 7.0, 0.0, 0.5, "", "power-law exponent of the wind profile"),
+    "forecast": TaskOption(1.0, 0.0, 1.0, "", "1: the predictive controllers know the wind"),
     **_atmosphere_options(),
 }
 

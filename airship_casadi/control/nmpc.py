@@ -4,13 +4,14 @@
 :class:`~airship_casadi.ocp.problem.OptimalControlProblem`, and transcribed once into a
 re-solvable NLP, :class:`~airship_casadi.ocp.solver.OcpSolver`): over a horizon of ``horizon``
 seconds in control intervals of the sample time ``ts``, the burning model predicts the flight in
-calm air (the controller does not know the wind); the objective (:class:`NMPCWeights`) tracks
-every tracked channel of the task to its reference (:class:`~.task.Channel`: its scale and weight;
-the cruise: the pitch theta_0 at 0.5 deg, the altitude of the no-burn path at 5 m and the airspeed
-V_0 at 1 m/s with weight 0.1), plus a small control effort (:data:`~.defaults.EFFORT_SCALES`);
-the free controls have the task's bounds and rate limits (the rates as
-constraints between intervals, from the control applied before the sample). There are no state
-constraints, so every sample's NLP is feasible.
+calm air (the controller does not know the wind), or in the task's wind forecast
+(:attr:`~.task.TrackingTask.forecast`, e.g. a mission's mean wind) if it has one; the objective
+(:class:`NMPCWeights`) tracks every tracked channel of the task to its reference
+(:class:`~.task.Channel`: its scale and weight; the cruise: the pitch theta_0 at 0.5 deg, the
+altitude of the no-burn path at 5 m and the airspeed V_0 at 1 m/s with weight 0.1), plus a small
+control effort (:data:`~.defaults.EFFORT_SCALES`); the free controls have the task's bounds and
+rate limits (the rates as constraints between intervals, from the control applied before the
+sample). There are no state constraints, so every sample's NLP is feasible.
 
 **Every sample** the NLP is re-solved from the measured state at the sample time (the references
 move with it), warm-started with the previous solution shifted by one interval (primal and dual,
@@ -163,7 +164,7 @@ def nmpc_problem(
     n = horizon_intervals(task.sample_time(ts), horizon)
     w = weights or NMPCWeights()
     prob = OptimalControlProblem(
-        task.model, task.x0, task.u0, horizon, n, task.controls, name="nmpc"
+        task.model, task.x0, task.u0, horizon, n, task.controls, wind=task.forecast, name="nmpc"
     )
     for name, c in task.channels.items():
         weight = w.weights.get(name, c.weight)

@@ -11,7 +11,11 @@ A :class:`TrackingTask` is everything a controller is given and measured on:
   constant rate), its acceptance band (SI, rad; optional) and its scales in the controllers' costs;
 * the channels that must vanish in steady state (``hold``: one per free control; the LQR integrates
   them, its operating points hold them);
-* the duration.
+* the duration;
+* optionally a wind ``forecast``: the wind the predictive controllers (NMPC, RTI) predict the
+  flight in — e.g. a mission's mean wind (default none: they predict calm air). It is what the
+  controllers know, not what the plant meets: that is the condition's
+  (:class:`~.conditions.Condition`).
 
 The errors of a flight are ``channel − r(t)`` (:meth:`TrackingTask.errors`); it is *within the
 band* when every banded channel stays within its band. The named tasks (the paper's cruise, level
@@ -57,6 +61,8 @@ from ..layout import unit
 from ..model import AirshipModel
 from ..trajectory import Trajectory
 from ..validation import finite, nonnegative, positive
+from ..wind.fields import WindField
+from ..wind.profiles import WindProfile
 from .actuators import ActuatorLimits
 
 __all__ = [
@@ -210,6 +216,8 @@ class TrackingTask:
         Length of the flight (s).
     name : str
         What the task is, for titles and tables.
+    forecast : WindField or WindProfile, optional
+        The wind the predictive controllers predict with (NED, m/s; default None: calm air).
     """
 
     model: AirshipModel
@@ -221,6 +229,7 @@ class TrackingTask:
     hold: tuple[str, ...]
     duration: float
     name: str = "tracking task"
+    forecast: WindField | WindProfile | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.model, AirshipModel) or not self.model.time_varying_mass:
@@ -255,6 +264,11 @@ class TrackingTask:
                 f"hold must name distinct channels among {list(channels)}, got {list(hold)}"
             )
         object.__setattr__(self, "hold", hold)
+        if self.forecast is not None and not isinstance(self.forecast, (WindField, WindProfile)):
+            raise InputError(
+                "forecast must be a WindField or a WindProfile (airship_casadi.wind) or None, "
+                f"got {type(self.forecast).__name__}"
+            )
 
     # ------------------------------------------------------------------ controls
     @cached_property
@@ -394,6 +408,7 @@ class TrackingTask:
             "hold": list(self.hold),
             "bounds": {c: list(b) for c, b in self.limits.bounds.items()},
             "rate_limits": dict(self.limits.rates),
+            "forecast": None if self.forecast is None else type(self.forecast).__name__,
         }
 
 

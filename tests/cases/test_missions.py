@@ -3,10 +3,13 @@ envelope rule and OCP; the full-duration targets are ``slow``."""
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import math
 
 import numpy as np
 import pytest
+from doc_numbers import DOCS, mismatches, numbers, table
 
 from airship_casadi.atmosphere import EARTH_RADIUS, G0, R_AIR, StandardAtmosphere
 from airship_casadi.cases import missions
@@ -25,9 +28,10 @@ from airship_casadi.cases.missions import (
 )
 from airship_casadi.cases.problems import normal_model
 from airship_casadi.cases.tasks import TASKS, parse_task_options, task_options
-from airship_casadi.control import fixed_gain_lqr, scheduled_lqr
+from airship_casadi.control import build_controller, fixed_gain_lqr, scheduled_lqr
 from airship_casadi.control.conditions import Condition
 from airship_casadi.control.loop import replay_commands, run_closed_loop
+from airship_casadi.control.nmpc import nmpc_problem
 from airship_casadi.conventions import rotation_body_from_ned
 from airship_casadi.errors import InputError
 from airship_casadi.ocp.bounds import planning_bounds
@@ -126,6 +130,19 @@ def test_station_keeping_holds_its_point_in_its_wind_for_a_short_flight(station)
         res.trajectory.matrix(station.model.state_names),
         atol=1e-6,
     )
+
+
+def test_the_predictive_controllers_know_the_mean_wind_not_the_gust(station):
+    assert station.forecast is station.wind
+    assert nmpc_problem(station, 10.0, 100.0).wind is station.wind
+    blind = station_keeping_task(duration=100.0, forecast=0.0)
+    assert blind.forecast is None and blind.wind is not None
+    assert nmpc_problem(blind, 10.0, 100.0).wind is None
+    assert level_cruise_task(duration=100.0).forecast is None
+    with pytest.raises(InputError, match="forecast must be 0 or 1"):
+        station_keeping_task(duration=100.0, forecast=0.5)
+    with pytest.raises(InputError, match="forecast must be a WindField or a WindProfile"):
+        dataclasses.replace(station, forecast=3.0)
 
 
 def test_mission_condition_adds_the_ambient_wind_to_the_gust(station):
@@ -245,16 +262,113 @@ def test_scheduled_lqr_designs_on_the_climb_trims():
 
 
 # ----------------------------------------------------------------------------- the targets
-@pytest.mark.slow
-def test_scheduled_lqr_holds_the_level_cruise_at_1000_m_through_the_burn():
-    task = level_cruise_task()
-    res = run_closed_loop(task, scheduled_lqr(task), output_step=1.0)
-    e = task.errors(res.trajectory)
-    late = res.trajectory.t >= 1000.0
-    assert np.abs(e["pitch"][late]).max() <= 0.5 * DEG
-    assert np.abs(e["altitude"][late]).max() <= 5.0
-    assert task.within_band(e)
+@functools.cache
+def _flight(task_name: str, controller: str, condition: str):
+    """A full-duration closed loop of a mission on 1 s samples, checked against the replay of
+    its logged commands: ``(task, result)``."""
+    task = TASKS.get(task_name)(("T_main", "delta_e"), 5000.0)
+    gust = PAPER_GUST if condition == "gust" else None
+    cond = in_mission_wind(task, Condition(condition, gust=gust))
+    res = run_closed_loop(task, build_controller(controller, task), cond, output_step=1.0)
+    assert np.diff(res.trajectory.t).max() <= 1.0 + 1e-9
     states = task.model.state_names
     np.testing.assert_allclose(
         replay_commands(res).matrix(states), res.trajectory.matrix(states), atol=1e-6
     )
+    return task, res
+
+
+#: The rows of the Missions table of docs/control.md: (mission, controller) -> the flight.
+_ROWS = {
+    ("level cruise at 1000 m", "scheduled LQR"): ("level-cruise", "scheduled-lqr", "calm"),
+    ("level cruise at 1000 m", "NMPC"): ("level-cruise", "nmpc", "calm"),
+    ("station keeping, mean wind", "scheduled LQR"): ("station-keeping", "scheduled-lqr", "calm"),
+    ("station keeping, mean wind + the paper's gust", "scheduled LQR"): (
+        "station-keeping",
+        "scheduled-lqr",
+        "gust",
+    ),
+    ("station keeping, mean wind + the paper's gust", "NMPC"): ("station-keeping", "nmpc", "gust"),
+    ("climb to 1000 m", "scheduled LQR"): ("climb", "scheduled-lqr", "calm"),
+    ("climb to 1000 m", "NMPC"): ("climb", "nmpc", "calm"),
+}
+
+
+@pytest.mark.slow
+def test_the_missions_table_of_the_control_docs():
+    """Every number of docs/control.md's Missions table, measured on the 1 s samples."""
+    _, *rows = table(DOCS / "control.md", "| mission, condition | controller | max pitch error |")
+    assert {(r[0], r[1]) for r in rows} == set(_ROWS)
+    pairs = []
+    for row in rows:
+        task, res = _flight(*_ROWS[(row[0], row[1])])
+        traj, e = res.trajectory, task.errors(res.trajectory)
+        late = traj.t >= 1000.0
+        pitch, alt = np.degrees(np.abs(e["pitch"])), np.abs(e["altitude"])
+        fuel = traj["m_fuel_1"][0] - traj["m_fuel_1"][-1]
+        measured = [(row[2], pitch.max()), (row[3], alt.max()), (row[6], fuel)]
+        if "east" in e:
+            d = station_distance(task, traj)
+            measured += [(row[4], d.max()), (row[5], d[late].max())]
+        else:
+            after = numbers(row[5])
+            pairs.append((f"{row[:2]} late pitch", after[0], pitch[late].max(), 1e-3))
+            pairs.append((f"{row[:2]} late altitude", after[1], alt[late].max(), 1e-3))
+        pairs += [(f"{row[:2]} {c}", numbers(c)[0], v, 1e-3) for c, v in measured]
+        assert (row[7] == "yes") == task.within_band(e), row
+    assert mismatches(pairs) == []
+
+
+@pytest.mark.slow
+def test_scheduled_lqr_holds_the_level_cruise_at_1000_m_through_the_burn():
+    task, res = _flight("level-cruise", "scheduled-lqr", "calm")
+    e = task.errors(res.trajectory)
+    late = res.trajectory.t >= 1000.0
+    assert np.abs(e["pitch"][late]).max() <= 0.5 * DEG
+    assert np.abs(e["altitude"][late]).max() <= 5.0
+    assert task.within_band(e)  # from the start
+    fuel = res.trajectory["m_fuel_1"]
+    assert fuel[0] - fuel[-1] > 0.8  # kg: through the burn
+
+
+@pytest.mark.slow
+def test_station_keeping_nmpc_returns_to_its_point_after_the_paper_gust():
+    task, res = _flight("station-keeping", "nmpc", "gust")
+    d = station_distance(task, res.trajectory)
+    t = res.trajectory.t
+    assert d[t < 500.0].max() < 0.01  # at rest over the point in the mean wind
+    assert d[t >= 600.0].max() < task.options["radius"]
+    assert d[t >= 1000.0].max() < 0.01
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    reason="the paper's gust blows the airship 50 m back (NMPC; 76 m with the scheduled LQR): "
+    "the thrust answers at 0.5 N/s after a 10 s sample, docs/control.md, Missions",
+)
+def test_station_keeping_within_its_radius_through_the_paper_gust():
+    task, res = _flight("station-keeping", "nmpc", "gust")
+    assert station_distance(task, res.trajectory).max() <= task.options["radius"]
+
+
+@pytest.mark.slow
+def test_scheduled_lqr_keeps_the_station_in_the_mean_wind_and_loses_it_in_the_gust():
+    task, calm = _flight("station-keeping", "scheduled-lqr", "calm")
+    assert station_distance(task, calm.trajectory).max() < 0.05
+    _, gust = _flight("station-keeping", "scheduled-lqr", "gust")
+    d = station_distance(task, gust.trajectory)
+    assert d.max() > 50.0 and d[-1] > 40.0  # no position feedback: it does not come back
+
+
+@pytest.mark.slow
+def test_the_climb_reaches_its_ceiling_and_holds_it():
+    task, nmpc = _flight("climb", "nmpc", "calm")
+    assert task.within_band(task.errors(nmpc.trajectory))  # within ±5 m throughout
+    _, lqr = _flight("climb", "scheduled-lqr", "calm")
+    e = task.errors(lqr.trajectory)["altitude"]
+    t = lqr.trajectory.t
+    assert np.abs(e[t < 480.0]).max() < 1.5  # on the ramp
+    assert 30.0 < np.abs(e).max() < 80.0  # the level-off overshoot (docs/control.md)
+    assert np.abs(e[t >= 1000.0]).max() < 1.0
+    assert -lqr.trajectory["z"][-1] == pytest.approx(1000.0, abs=1.0)
