@@ -3,6 +3,7 @@ in the simulator and print the numbers of docs/control.md, "Missions".
 
     python tools/measure_missions.py [--duration S] [--only NAME ...] [--controllers K ...]
     python tools/measure_missions.py --gust-scale    # held controls, NMPC knowing the gust
+    python tools/measure_missions.py --ocp           # the level cruise planned, replayed
 
 Every run is sampled every 1 s (the loop's dense output); the replay re-simulates the applied
 commands open loop from the start in the same wind and must give the same states.
@@ -18,11 +19,12 @@ import time
 import numpy as np
 
 from airship_casadi.cases.cruise import PAPER_GUST
-from airship_casadi.cases.missions import in_mission_wind, station_distance
+from airship_casadi.cases.missions import in_mission_wind, level_cruise_problem, station_distance
 from airship_casadi.cases.tasks import TASKS
 from airship_casadi.control.conditions import Condition
 from airship_casadi.control.loop import HeldControls, replay_commands, run_closed_loop
 from airship_casadi.control.registry import ControllerSettings, build_controller
+from airship_casadi.ocp.replay import replay
 from airship_casadi.wind.profiles import OneMinusCosineGust
 
 #: (task, condition) flown: the acceptance targets' conditions.
@@ -90,13 +92,35 @@ def gust_scale(duration: float = 1000.0) -> None:
     print(f"NMPC knowing the gust: max distance {d.max():.4g} m", flush=True)
 
 
+def ocp() -> None:
+    """The level cruise at 1000 m planned over 5000 s (100 intervals) and replayed every 1 s."""
+    prob = level_cruise_problem()
+    start = time.perf_counter()
+    plan = prob.solve()
+    wall = time.perf_counter() - start
+    flown = replay(prob.model, plan, prob.x0, output_step=1.0)
+    theta0 = prob.x0[prob.model.index("theta")]
+    print(
+        f"OCP level cruise: {plan.stats.status}, {plan.stats.iterations} iterations, "
+        f"{wall:.1f} s; replay: max altitude error {np.abs(-flown['z'] - 1000.0).max():.4g} m, "
+        f"max pitch from the start's {np.degrees(np.abs(flown['theta'] - theta0)).max():.4g} deg, "
+        f"max airspeed error {np.abs(flown['airspeed'] - 20.0).max():.4g} m/s, "
+        f"fuel {flown['m_fuel_1'][0] - flown['m_fuel_1'][-1]:.4g} kg",
+        flush=True,
+    )
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--duration", type=float, default=5000.0)
     p.add_argument("--only", nargs="*", default=list(RUNS))
     p.add_argument("--controllers", nargs="*", default=["scheduled-lqr"])
     p.add_argument("--gust-scale", action="store_true", help="the station keeping's gust scale")
+    p.add_argument("--ocp", action="store_true", help="the level cruise as a plan")
     args = p.parse_args()
+    if args.ocp:
+        ocp()
+        return
     if args.gust_scale:
         gust_scale()
         return

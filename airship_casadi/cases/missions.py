@@ -57,7 +57,6 @@ from ..atmosphere import MAX_OFFSET, AtmosphereSpec
 from ..control.conditions import Condition
 from ..control.task import Channel, Reference, TrackingTask
 from ..errors import InputError
-from ..model import AirshipModel
 from ..ocp.bounds import planning_bounds
 from ..ocp.problem import OptimalControlProblem
 from ..params import AirshipParams
@@ -74,7 +73,6 @@ __all__ = [
     "Ramp",
     "EnvelopeRule",
     "mission_params",
-    "mission_model",
     "level_cruise_task",
     "station_keeping_task",
     "climb_task",
@@ -106,17 +104,17 @@ LEVEL_CRUISE_PITCH_BAND = 0.5 * _DEG
 LEVEL_CRUISE_ALTITUDE_BAND = 5.0
 #: Band of the climb's altitude around its reference (m).
 CLIMB_ALTITUDE_BAND = 5.0
-_AIRSPEED_SCALE = 0.5  # m/s, the held airspeed's scale (as level flight's)
 _FREE_PITCH_SCALE = 5.0 * _DEG  # the NMPC's soft pull on a pitch without band
 
 
-def _atmosphere_options(pressure_height: float = MISSION_PRESSURE_HEIGHT) -> dict:
+def _atmosphere_options() -> dict[str, TaskOption]:
+    """The options every mission takes: the day and the envelope's pressure height."""
     return {
         "isa_offset": TaskOption(
             0.0, -MAX_OFFSET, MAX_OFFSET, "K", "temperature offset of the day"
         ),
         "pressure_height": TaskOption(
-            pressure_height, 0.0, 20000.0, "m", "altitude where the gas fills the envelope"
+            MISSION_PRESSURE_HEIGHT, 0.0, 20000.0, "m", "altitude where the gas fills the envelope"
         ),
     }
 
@@ -129,13 +127,6 @@ def mission_params(
     envelope's pressure height ``pressure_height`` (m)."""
     spec = AtmosphereSpec("isa", isa_offset=isa_offset, pressure_height=pressure_height)
     return AirshipParams.as500().replace(atmosphere=spec)
-
-
-def mission_model(
-    isa_offset: float = 0.0, pressure_height: float = MISSION_PRESSURE_HEIGHT
-) -> AirshipModel:
-    """The burning model of :func:`mission_params`."""
-    return normal_model(mission_params(isa_offset, pressure_height))
 
 
 def mission_bounds(params: AirshipParams, altitude=None) -> dict[str, tuple[float, float]]:
