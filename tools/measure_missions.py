@@ -19,7 +19,12 @@ import time
 import numpy as np
 
 from airship_casadi.cases.cruise import PAPER_GUST
-from airship_casadi.cases.missions import in_mission_wind, level_cruise_problem, station_distance
+from airship_casadi.cases.missions import (
+    climb_problem,
+    in_mission_wind,
+    level_cruise_problem,
+    station_distance,
+)
 from airship_casadi.cases.tasks import TASKS
 from airship_casadi.control.conditions import Condition
 from airship_casadi.control.loop import HeldControls, replay_commands, run_closed_loop
@@ -93,21 +98,26 @@ def gust_scale(duration: float = 1000.0) -> None:
 
 
 def ocp() -> None:
-    """The level cruise at 1000 m planned over 5000 s (100 intervals) and replayed every 1 s."""
-    prob = level_cruise_problem()
-    start = time.perf_counter()
-    plan = prob.solve()
-    wall = time.perf_counter() - start
-    flown = replay(prob.model, plan, prob.x0, output_step=1.0)
-    theta0 = prob.x0[prob.model.index("theta")]
-    print(
-        f"OCP level cruise: {plan.stats.status}, {plan.stats.iterations} iterations, "
-        f"{wall:.1f} s; replay: max altitude error {np.abs(-flown['z'] - 1000.0).max():.4g} m, "
-        f"max pitch from the start's {np.degrees(np.abs(flown['theta'] - theta0)).max():.4g} deg, "
-        f"max airspeed error {np.abs(flown['airspeed'] - 20.0).max():.4g} m/s, "
-        f"fuel {flown['m_fuel_1'][0] - flown['m_fuel_1'][-1]:.4g} kg",
-        flush=True,
-    )
+    """The level cruise at 1000 m and the climb to 1000 m planned over 5000 s (100 intervals)
+    and replayed every 1 s."""
+    for name, build in (("level cruise", level_cruise_problem), ("climb", climb_problem)):
+        prob = build()
+        ref = prob.tracking_terms[0].reference  # the altitude's
+        start = time.perf_counter()
+        plan = prob.solve()
+        wall = time.perf_counter() - start
+        flown = replay(prob.model, plan, prob.x0, output_step=1.0)
+        target = ref(flown.t) if callable(ref) else ref
+        theta0 = prob.x0[prob.model.index("theta")]
+        print(
+            f"OCP {name}: {plan.stats.status}, {plan.stats.iterations} iterations, {wall:.1f} s; "
+            f"replay: max altitude error {np.abs(-flown['z'] - target).max():.4g} m, highest "
+            f"{(-flown['z']).max():.5g} m, max pitch from the start's "
+            f"{np.degrees(np.abs(flown['theta'] - theta0)).max():.4g} deg, max airspeed error "
+            f"{np.abs(flown['airspeed'] - 20.0).max():.4g} m/s, "
+            f"fuel {flown['m_fuel_1'][0] - flown['m_fuel_1'][-1]:.4g} kg",
+            flush=True,
+        )
 
 
 def main() -> None:

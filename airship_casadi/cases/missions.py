@@ -79,6 +79,7 @@ __all__ = [
     "in_mission_wind",
     "station_distance",
     "level_cruise_problem",
+    "climb_problem",
     "mission_bounds",
     "MISSION_CONTROLS",
     "MISSION_DURATION",
@@ -622,5 +623,45 @@ def level_cruise_problem(
     theta0 = float(task.x0[task.model.index("theta")])
     prob.track("altitude", h, scale=5.0).track("airspeed", task.start_airspeed, scale=0.1)
     prob.track("theta", theta0, weight=0.1, scale=0.5 * _DEG)
+    prob.path("altitude", *bounds["altitude"])
+    return _finish(prob, bounds, effort_weight)
+
+
+def climb_problem(
+    horizon: float = MISSION_DURATION,
+    n_intervals: int = 100,
+    altitude_band: float = CLIMB_ALTITUDE_BAND,
+    effort_weight: float = 1e-3,
+    transcription=None,
+    **options,
+) -> OptimalControlProblem:
+    """The climb (:func:`climb_task`, its options) as an optimal-control problem: from its start
+    (the steady climb), track its altitude reference (the ramp to the ceiling, scale 5 m) and
+    the airspeed (0.1 m/s) plus the control effort, the altitude never more than
+    ``altitude_band`` (m) above the ceiling nor below the start (:func:`mission_bounds`: the
+    ceiling as a path constraint), over ``horizon`` (s) in ``n_intervals`` intervals, by the
+    cruise's transcription unless ``transcription`` says otherwise.
+
+    Returns
+    -------
+    OptimalControlProblem
+    """
+    task = climb_task(MISSION_CONTROLS, horizon, **options)
+    ref = task.channels["altitude"].reference
+    ceiling = float(ref(ref.end))
+    bounds = mission_bounds(
+        task.model.params, (task.start_altitude - altitude_band, ceiling + altitude_band)
+    )
+    prob = OptimalControlProblem(
+        task.model,
+        task.x0,
+        task.u0,
+        horizon,
+        n_intervals,
+        task.controls,
+        name="climb_to_ceiling",
+        transcription=transcription or cruise_transcription(horizon / n_intervals),
+    )
+    prob.track("altitude", ref, scale=5.0).track("airspeed", task.start_airspeed, scale=0.1)
     prob.path("altitude", *bounds["altitude"])
     return _finish(prob, bounds, effort_weight)

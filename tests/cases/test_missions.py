@@ -19,6 +19,7 @@ from airship_casadi.cases.missions import (
     EnvelopeRule,
     MissionCondition,
     Ramp,
+    climb_problem,
     climb_task,
     in_mission_wind,
     level_cruise_problem,
@@ -252,6 +253,18 @@ def test_the_level_cruise_plan_holds_its_altitude_band_in_the_simulator():
     flown = replay(prob.model, plan, prob.x0, output_step=1.0)
     assert np.abs(-flown["z"] - 1000.0).max() < 5.0
     assert np.abs(flown["airspeed"] - 20.0).max() < 0.5
+
+
+def test_the_climb_plan_stays_under_its_ceiling_in_the_simulator():
+    prob = climb_problem(horizon=300.0, n_intervals=15, ceiling=200.0)
+    assert [(p.name, p.lower, p.upper) for p in prob.path_constraints] == [
+        ("altitude", 15.0, 205.0)
+    ]
+    plan = prob.solve()
+    assert plan.stats.success
+    flown = replay(prob.model, plan, prob.x0, output_step=1.0)
+    h = -flown["z"]
+    assert h.max() < 205.0 and h[-1] == pytest.approx(200.0, abs=5.0)
 
 
 def test_scheduled_lqr_designs_on_the_climb_trims():
