@@ -98,8 +98,8 @@ def gust_scale(duration: float = 1000.0) -> None:
 
 
 def ocp() -> None:
-    """The level cruise at 1000 m and the climb to 1000 m planned over 5000 s (100 intervals)
-    and replayed every 1 s."""
+    """The level cruise at 1000 m and the climb to 1000 m planned over 5000 s (their default
+    intervals: 100 and 250) and replayed every 1 s."""
     for name, build in (("level cruise", level_cruise_problem), ("climb", climb_problem)):
         prob = build()
         ref = prob.tracking_terms[0].reference  # the altitude's

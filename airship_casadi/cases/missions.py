@@ -629,7 +629,7 @@ def level_cruise_problem(
 
 def climb_problem(
     horizon: float = MISSION_DURATION,
-    n_intervals: int = 100,
+    n_intervals: int = 250,
     altitude_band: float = CLIMB_ALTITUDE_BAND,
     effort_weight: float = 1e-3,
     transcription=None,
@@ -639,8 +639,9 @@ def climb_problem(
     (the steady climb), track its altitude reference (the ramp to the ceiling, scale 5 m) and
     the airspeed (0.1 m/s) plus the control effort, the altitude never more than
     ``altitude_band`` (m) above the ceiling nor below the start (:func:`mission_bounds`: the
-    ceiling as a path constraint), over ``horizon`` (s) in ``n_intervals`` intervals, by the
-    cruise's transcription unless ``transcription`` says otherwise.
+    ceiling as a path constraint), over ``horizon`` (s) in ``n_intervals`` intervals (default
+    250: with 50 s intervals the replay overshot the ceiling's bound by 1.2 m between the
+    nodes, measured), by the cruise's transcription unless ``transcription`` says otherwise.
 
     Returns
     -------
