@@ -77,6 +77,7 @@ __all__ = [
     "station_keeping_task",
     "climb_task",
     "in_mission_wind",
+    "station_wind",
     "station_distance",
     "level_cruise_problem",
     "climb_problem",
@@ -205,11 +206,13 @@ class EnvelopeRule:
         return self.valve_capacity / (self.volume * self._steepest(atmosphere, low, high))
 
     def max_descent_rate(self, atmosphere, low: float, high: float) -> float:
-        """The fastest descent (m/s) the blowers allow between ``low`` and ``high`` (m)."""
+        """The fastest descent (m/s) the blowers allow between the altitudes ``low`` and
+        ``high`` (m) in ``atmosphere``."""
         return self.blower_capacity / (self.volume * self._steepest(atmosphere, low, high))
 
     def highest_pressure_height(self, atmosphere, altitude: float) -> float:
-        """The highest pressure height (m) that full ballonets give at ``altitude`` (m)."""
+        """The highest pressure height (m) that full ballonets give at ``altitude`` (m) in
+        ``atmosphere``."""
         target = (1.0 - self.ballonet_volume / self.volume) * float(atmosphere.density_at(altitude))
         lo, hi = float(altitude), float(atmosphere.altitude_range[1])
         if float(atmosphere.density_at(hi)) > target:
@@ -263,8 +266,9 @@ class MissionTask(TrackingTask):
 
     Parameters
     ----------
-    model, x0, u0, controls, limits, channels, hold, duration, name : see TrackingTask
-        As for :class:`~airship_casadi.control.task.TrackingTask`.
+    model, x0, u0, controls, limits, channels, hold, duration, name, forecast : see TrackingTask
+        As for :class:`~airship_casadi.control.task.TrackingTask` (``forecast``: the wind the
+        predictive controllers know).
     wind : WindField, optional
         The mission's ambient wind (NED, m/s; None: calm), added to every condition it is
         flown in (:func:`in_mission_wind`).
@@ -558,8 +562,13 @@ class MissionCondition(Condition):
     ambient: WindField | None = None
 
     def wind(self, altitude: float, airspeed: float, seed: int = 0):
-        """The ambient wind plus the condition's (see
-        :meth:`~airship_casadi.control.conditions.Condition.wind`)."""
+        """The ambient wind plus the condition's.
+
+        Parameters
+        ----------
+        altitude, airspeed, seed : float, float, int
+            As :meth:`~airship_casadi.control.conditions.Condition.wind` (m, m/s, realisation).
+        """
         own = super().wind(altitude, airspeed, seed)
         return self.ambient if own is None else self.ambient + own
 
@@ -603,6 +612,22 @@ def level_cruise_problem(
     ``n_intervals`` intervals, by the cruise's transcription unless ``transcription`` says
     otherwise.
 
+    Parameters
+    ----------
+    horizon : float
+        Length of the plan (s).
+    n_intervals : int
+        Control intervals.
+    altitude_band : float
+        The altitude band (m), see above.
+    effort_weight : float
+        Weight of the control-effort terms (scales :data:`~airship_casadi.control.defaults.
+        EFFORT_SCALES`).
+    transcription : Transcription, optional
+        How to solve it.
+    **options : float
+        The mission's options.
+
     Returns
     -------
     OptimalControlProblem
@@ -642,6 +667,22 @@ def climb_problem(
     ceiling as a path constraint), over ``horizon`` (s) in ``n_intervals`` intervals (default
     250: with 50 s intervals the replay overshot the ceiling's bound by 1.2 m between the
     nodes, measured), by the cruise's transcription unless ``transcription`` says otherwise.
+
+    Parameters
+    ----------
+    horizon : float
+        Length of the plan (s).
+    n_intervals : int
+        Control intervals.
+    altitude_band : float
+        The altitude band (m), see above.
+    effort_weight : float
+        Weight of the control-effort terms (scales :data:`~airship_casadi.control.defaults.
+        EFFORT_SCALES`).
+    transcription : Transcription, optional
+        How to solve it.
+    **options : float
+        The mission's options.
 
     Returns
     -------

@@ -102,6 +102,7 @@ PUBLIC_MODULES = (
     "airship_casadi.cases.cruise",
     "airship_casadi.cases.level_flight",
     "airship_casadi.cases.tasks",
+    "airship_casadi.cases.missions",
     "airship_casadi.cases.controller_comparison",
     "airship_casadi.plotting.control",
     "airship_casadi.plotting.study",
