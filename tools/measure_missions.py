@@ -19,12 +19,8 @@ import time
 import numpy as np
 
 from airship_casadi.cases.cruise import PAPER_GUST
-from airship_casadi.cases.missions import (
-    climb_problem,
-    in_mission_wind,
-    level_cruise_problem,
-    station_distance,
-)
+from airship_casadi.cases.mission_problems import climb_problem, level_cruise_problem
+from airship_casadi.cases.missions import in_mission_wind, station_distance
 from airship_casadi.cases.tasks import TASKS
 from airship_casadi.control.conditions import Condition
 from airship_casadi.control.loop import HeldControls, replay_commands, run_closed_loop

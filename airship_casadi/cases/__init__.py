@@ -10,7 +10,9 @@ command line and the user do.
 * :mod:`.problems` — the named optimal-control problems ``cruise``, ``climb``, ``gust`` and
   ``mass-trim``;
 * :mod:`.plan_comparison` — the mass-trim plan against the elevator plan, replayed and measured;
-* :mod:`.missions` — level cruise, station keeping and a climb in the standard atmosphere.
+* :mod:`.missions` — level cruise, station keeping and a climb in the standard atmosphere;
+  :mod:`.envelope` — the envelope rule of their climb rate; :mod:`.mission_problems` — the
+  missions as optimal-control problems.
 """
 
 __all__: list[str] = []

@@ -1,7 +1,6 @@
 """Missions at altitude: level cruise, station keeping and a climb to a ceiling, in the standard
 atmosphere, as tracking tasks (:class:`~airship_casadi.control.task.TrackingTask`) the
-controllers fly by name (:data:`airship_casadi.cases.tasks.TASKS`) and as optimal-control
-problems.
+controllers fly by name (:data:`airship_casadi.cases.tasks.TASKS`).
 
 Every mission flies the AS500 of the paper (:func:`mission_params`) in the International
 Standard Atmosphere (``isa_offset`` for a hot or cold day) with its envelope's pressure height
@@ -26,13 +25,14 @@ by keyword (``docs/control.md``, "Missions"; their ranges in the builders' ``opt
   predict calm air), not the gusts or turbulence on top of it.
 * :func:`climb_task` (``climb``) — from the steady climb at ``start_altitude`` climb at
   ``climb_rate`` to ``ceiling`` (below the pressure height), then hold it; the rate must be one
-  the envelope allows (:class:`EnvelopeRule`).
+  the envelope allows (:class:`~airship_casadi.cases.envelope.EnvelopeRule`).
 
 The AS500 has no ballonets; the envelope rule is evaluated with the ballonets of the example
-airship ``as500_ballonets`` (:data:`ENVELOPE_AIRSHIP`: the same airship with two ballonets of
-1.5 m^3, valves of 0.03 kg/s and blowers of 0.02 kg/s each), while the flight itself is the
-AS500's (neutral buoyancy below the pressure height; the ballonet air's mass and its moment are
-not states of the AS500 model).
+airship ``as500_ballonets`` (:mod:`airship_casadi.cases.envelope`: the same airship with two
+ballonets of 1.5 m^3, valves of 0.03 kg/s and blowers of 0.02 kg/s each), while the flight
+itself is the AS500's (neutral buoyancy below the pressure height; the ballonet air's mass and
+its moment are not states of the AS500 model). The missions as optimal-control problems are in
+:mod:`airship_casadi.cases.mission_problems`.
 
 Examples
 --------
@@ -47,10 +47,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
-import casadi as ca
 import numpy as np
 
 from ..atmosphere import MAX_OFFSET, AtmosphereSpec
@@ -58,20 +57,19 @@ from ..control.conditions import Condition
 from ..control.task import Channel, Reference, TrackingTask
 from ..errors import InputError
 from ..ocp.bounds import planning_bounds
-from ..ocp.problem import OptimalControlProblem
 from ..params import AirshipParams
 from ..trajectory import Trajectory
 from ..wind.fields import BoundaryLayer, WindField
 from .cruise import CRUISE_DURATION
+from .envelope import EnvelopeRule, mission_envelope
 from .level_flight import LEVEL_CONTROLS, LEVEL_PITCH_WEIGHT, level_flight_task, level_start
-from .problems import THRUST_HEADROOM, TILT_LIMIT, _finish, cruise_transcription, normal_model
+from .problems import THRUST_HEADROOM, TILT_LIMIT, normal_model
 from .tasks import TaskOption
 
 __all__ = [
     "MissionTask",
     "MissionCondition",
     "Ramp",
-    "EnvelopeRule",
     "mission_params",
     "level_cruise_task",
     "station_keeping_task",
@@ -79,13 +77,10 @@ __all__ = [
     "in_mission_wind",
     "station_wind",
     "station_distance",
-    "level_cruise_problem",
-    "climb_problem",
     "mission_bounds",
     "MISSION_CONTROLS",
     "MISSION_DURATION",
     "MISSION_PRESSURE_HEIGHT",
-    "ENVELOPE_AIRSHIP",
     "LEVEL_CRUISE_PITCH_BAND",
     "LEVEL_CRUISE_ALTITUDE_BAND",
     "CLIMB_ALTITUDE_BAND",
@@ -98,8 +93,6 @@ MISSION_CONTROLS: tuple[str, ...] = LEVEL_CONTROLS
 MISSION_DURATION = CRUISE_DURATION
 #: Default pressure height of the missions' envelope (m): the gas fills it at 1500 m.
 MISSION_PRESSURE_HEIGHT = 1500.0
-#: The example airship whose ballonets set the envelope rule of the missions.
-ENVELOPE_AIRSHIP = "as500_ballonets"
 #: Band of the level cruise's pitch around the start's (rad): ±0.5 deg.
 LEVEL_CRUISE_PITCH_BAND = 0.5 * _DEG
 #: Band of the level cruise's altitude (m).
@@ -138,93 +131,6 @@ def mission_bounds(params: AirshipParams, altitude=None) -> dict[str, tuple[floa
     return planning_bounds(
         params, thrust_headroom=THRUST_HEADROOM, tilt_limit=TILT_LIMIT, altitude=altitude
     )
-
-
-# ----------------------------------------------------------------------------- the envelope
-@dataclass(frozen=True)
-class EnvelopeRule:
-    """What the envelope's ballonets allow (``docs/model.md``, "The envelope rule"): below the
-    pressure height ``h_p`` the ballonets hold the air ``(rho(h) - rho(h_p)) V`` (kg), so
-
-    * ``h_p`` can be at most where ``rho(h_p) = (1 - V_b / V) rho(h)`` (the ballonets, of total
-      volume ``V_b``, full at the altitude ``h``): :meth:`highest_pressure_height`;
-    * climbing at ``dh/dt`` the valves must let out ``|rho'(h)| V dh/dt`` (kg/s), at most their
-      capacity: the climb rate is at most ``valve_capacity / (V |rho'(h)|)``
-      (:meth:`max_climb_rate`; a descent likewise with the blowers, :meth:`max_descent_rate`).
-
-    Parameters
-    ----------
-    volume : float
-        Envelope volume V (m^3).
-    ballonet_volume : float
-        Total volume of the ballonets V_b (m^3).
-    valve_capacity : float
-        Largest total air flow out of the ballonets (kg/s).
-    blower_capacity : float
-        Largest total air flow into them (kg/s).
-
-    Examples
-    --------
-    >>> rule = EnvelopeRule.of(AirshipParams.example("as500_ballonets"))
-    >>> rule.volume, rule.ballonet_volume, rule.valve_capacity
-    (15.0, 3.0, 0.06)
-    """
-
-    volume: float
-    ballonet_volume: float
-    valve_capacity: float
-    blower_capacity: float
-
-    @classmethod
-    def of(cls, params: AirshipParams) -> EnvelopeRule:
-        """The rule of the airship ``params`` from its ballonets (it must have some)."""
-        if not params.ballonets:
-            raise InputError(f"the envelope rule needs ballonets; {params.name!r} has none")
-        return cls(
-            float(params.volume),
-            float(sum(b.volume for b in params.ballonets)),
-            float(sum(b.valve_max for b in params.ballonets)),
-            float(sum(b.blower_max for b in params.ballonets)),
-        )
-
-    @staticmethod
-    def _density(atmosphere) -> Callable:
-        """``h -> (rho, rho')`` of ``atmosphere`` (kg/m^3, kg/m^4) by CasADi's AD."""
-        h = ca.SX.sym("h")
-        rho = atmosphere.density_at(h)
-        f = ca.Function("density", [h], [rho, ca.jacobian(rho, h)])
-        return lambda a: tuple(np.asarray(v, dtype=float).ravel() for v in f.map(a.size)(a))
-
-    def _steepest(self, atmosphere, low: float, high: float) -> float:
-        """The largest ``|rho'(h)|`` over [low, high] (m), on 201 altitudes."""
-        _, slope = self._density(atmosphere)(np.linspace(low, high, 201)[None, :])
-        return float(np.abs(slope).max())
-
-    def max_climb_rate(self, atmosphere, low: float, high: float) -> float:
-        """The fastest climb (m/s) the valves allow everywhere between the altitudes ``low``
-        and ``high`` (m) in ``atmosphere`` (its ``density_at``)."""
-        return self.valve_capacity / (self.volume * self._steepest(atmosphere, low, high))
-
-    def max_descent_rate(self, atmosphere, low: float, high: float) -> float:
-        """The fastest descent (m/s) the blowers allow between the altitudes ``low`` and
-        ``high`` (m) in ``atmosphere``."""
-        return self.blower_capacity / (self.volume * self._steepest(atmosphere, low, high))
-
-    def highest_pressure_height(self, atmosphere, altitude: float) -> float:
-        """The highest pressure height (m) that full ballonets give at ``altitude`` (m) in
-        ``atmosphere``."""
-        target = (1.0 - self.ballonet_volume / self.volume) * float(atmosphere.density_at(altitude))
-        lo, hi = float(altitude), float(atmosphere.altitude_range[1])
-        if float(atmosphere.density_at(hi)) > target:
-            return hi
-        for _ in range(80):  # bisection: the density falls with altitude
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if float(atmosphere.density_at(mid)) > target else (lo, mid)
-        return lo
-
-
-def _envelope() -> EnvelopeRule:
-    return EnvelopeRule.of(AirshipParams.example(ENVELOPE_AIRSHIP))
 
 
 # ----------------------------------------------------------------------------- references
@@ -316,7 +222,7 @@ def _check_envelope(
     hp = params.atmosphere.pressure_height
     if hp <= low:
         return  # at or above the pressure height throughout: no ballonet air needed
-    top = (envelope or _envelope()).highest_pressure_height(atm, low)
+    top = (envelope or mission_envelope()).highest_pressure_height(atm, low)
     if hp > top:
         raise InputError(
             f"{mission} option pressure_height (m) must lie in [0, {top:.0f}] (the ballonets "
@@ -476,7 +382,7 @@ def climb_task(
     pitch is free (it changes by the climb's path angle at the ceiling; weight 0.1 at a 5 deg
     scale in the NMPC). The ceiling must lie below the pressure height, the pressure height be
     one the ballonets give at the start, and the climb rate at most the valves' limit over the
-    climb (:meth:`EnvelopeRule.max_climb_rate`).
+    climb (:meth:`~airship_casadi.cases.envelope.EnvelopeRule.max_climb_rate`).
 
     Parameters
     ----------
@@ -485,7 +391,8 @@ def climb_task(
     duration : float
         Length of the flight (s).
     envelope : EnvelopeRule, optional
-        The envelope's ballonets (default: those of :data:`ENVELOPE_AIRSHIP`).
+        The envelope's ballonets (default:
+        :func:`~airship_casadi.cases.envelope.mission_envelope`).
     **options : float
         ``start_altitude``, ``ceiling`` (m), ``climb_rate``, ``airspeed`` (m/s), ``isa_offset``
         (K), ``pressure_height`` (m); ranges in ``climb_task.options``.
@@ -504,7 +411,7 @@ def climb_task(
             f"climb option ceiling (m) must lie in ({h0:g}, {hp:g}) (above start_altitude, below "
             f"pressure_height), got {ceiling:g}"
         )
-    envelope = envelope or _envelope()
+    envelope = envelope or mission_envelope()
     _check_envelope("climb", params, h0, envelope)
     atm = params.atmosphere.build(params.air_density)
     limit = envelope.max_climb_rate(atm, h0, ceiling)
@@ -594,116 +501,3 @@ def in_mission_wind(task: TrackingTask, condition: Condition) -> Condition:
     return MissionCondition(
         condition.kind, condition.w20, condition.gust, condition.field, condition.name, wind
     )
-
-
-# ----------------------------------------------------------------------------- optimal control
-def level_cruise_problem(
-    horizon: float = MISSION_DURATION,
-    n_intervals: int = 100,
-    altitude_band: float = LEVEL_CRUISE_ALTITUDE_BAND,
-    effort_weight: float = 1e-3,
-    transcription=None,
-    **options,
-) -> OptimalControlProblem:
-    """The level cruise (:func:`level_cruise_task`, its options) as an optimal-control problem:
-    from its start, track the altitude (scale 5 m), the airspeed (0.1 m/s) and the start's pitch
-    (0.5 deg, weight 0.1) plus the control effort, with the altitude within ``altitude_band``
-    (m) of the cruise's as a path constraint (:func:`mission_bounds`), over ``horizon`` (s) in
-    ``n_intervals`` intervals, by the cruise's transcription unless ``transcription`` says
-    otherwise.
-
-    Parameters
-    ----------
-    horizon : float
-        Length of the plan (s).
-    n_intervals : int
-        Control intervals.
-    altitude_band : float
-        The altitude band (m), see above.
-    effort_weight : float
-        Weight of the control-effort terms (scales :data:`~airship_casadi.control.defaults.
-        EFFORT_SCALES`).
-    transcription : Transcription, optional
-        How to solve it.
-    **options : float
-        The mission's options.
-
-    Returns
-    -------
-    OptimalControlProblem
-    """
-    task = level_cruise_task(MISSION_CONTROLS, horizon, **options)
-    h = task.start_altitude
-    bounds = mission_bounds(task.model.params, (h - altitude_band, h + altitude_band))
-    prob = OptimalControlProblem(
-        task.model,
-        task.x0,
-        task.u0,
-        horizon,
-        n_intervals,
-        task.controls,
-        name="level_cruise",
-        transcription=transcription or cruise_transcription(horizon / n_intervals),
-    )
-    theta0 = float(task.x0[task.model.index("theta")])
-    prob.track("altitude", h, scale=5.0).track("airspeed", task.start_airspeed, scale=0.1)
-    prob.track("theta", theta0, weight=0.1, scale=0.5 * _DEG)
-    prob.path("altitude", *bounds["altitude"])
-    return _finish(prob, bounds, effort_weight)
-
-
-def climb_problem(
-    horizon: float = MISSION_DURATION,
-    n_intervals: int = 250,
-    altitude_band: float = CLIMB_ALTITUDE_BAND,
-    effort_weight: float = 1e-3,
-    transcription=None,
-    **options,
-) -> OptimalControlProblem:
-    """The climb (:func:`climb_task`, its options) as an optimal-control problem: from its start
-    (the steady climb), track its altitude reference (the ramp to the ceiling, scale 5 m) and
-    the airspeed (0.1 m/s) plus the control effort, the altitude never more than
-    ``altitude_band`` (m) above the ceiling nor below the start (:func:`mission_bounds`: the
-    ceiling as a path constraint), over ``horizon`` (s) in ``n_intervals`` intervals (default
-    250: with 50 s intervals the replay overshot the ceiling's bound by 1.2 m between the
-    nodes, measured), by the cruise's transcription unless ``transcription`` says otherwise.
-
-    Parameters
-    ----------
-    horizon : float
-        Length of the plan (s).
-    n_intervals : int
-        Control intervals.
-    altitude_band : float
-        The altitude band (m), see above.
-    effort_weight : float
-        Weight of the control-effort terms (scales :data:`~airship_casadi.control.defaults.
-        EFFORT_SCALES`).
-    transcription : Transcription, optional
-        How to solve it.
-    **options : float
-        The mission's options.
-
-    Returns
-    -------
-    OptimalControlProblem
-    """
-    task = climb_task(MISSION_CONTROLS, horizon, **options)
-    ref = task.channels["altitude"].reference
-    ceiling = float(ref(ref.end))
-    bounds = mission_bounds(
-        task.model.params, (task.start_altitude - altitude_band, ceiling + altitude_band)
-    )
-    prob = OptimalControlProblem(
-        task.model,
-        task.x0,
-        task.u0,
-        horizon,
-        n_intervals,
-        task.controls,
-        name="climb_to_ceiling",
-        transcription=transcription or cruise_transcription(horizon / n_intervals),
-    )
-    prob.track("altitude", ref, scale=5.0).track("airspeed", task.start_airspeed, scale=0.1)
-    prob.path("altitude", *bounds["altitude"])
-    return _finish(prob, bounds, effort_weight)

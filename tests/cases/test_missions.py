@@ -14,15 +14,14 @@ from doc_numbers import DOCS, mismatches, numbers, table
 from airship_casadi.atmosphere import EARTH_RADIUS, G0, R_AIR, StandardAtmosphere
 from airship_casadi.cases import missions
 from airship_casadi.cases.cruise import PAPER_GUST
+from airship_casadi.cases.envelope import EnvelopeRule
 from airship_casadi.cases.level_flight import level_start
+from airship_casadi.cases.mission_problems import climb_problem, level_cruise_problem
 from airship_casadi.cases.missions import (
-    EnvelopeRule,
     MissionCondition,
     Ramp,
-    climb_problem,
     climb_task,
     in_mission_wind,
-    level_cruise_problem,
     level_cruise_task,
     station_distance,
     station_keeping_task,

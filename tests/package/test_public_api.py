@@ -103,6 +103,8 @@ PUBLIC_MODULES = (
     "airship_casadi.cases.level_flight",
     "airship_casadi.cases.tasks",
     "airship_casadi.cases.missions",
+    "airship_casadi.cases.envelope",
+    "airship_casadi.cases.mission_problems",
     "airship_casadi.cases.controller_comparison",
     "airship_casadi.plotting.control",
     "airship_casadi.plotting.study",
