@@ -71,6 +71,7 @@ TASKS.register_lazy(
     help="the twin-engine airship, port engine burning twice its fuel per newton: heading and "
     "zero sideslip held as the CM moves to starboard",
 )
+TASKS.register_lazy(
     "level-cruise",
     "airship_casadi.cases.missions:level_cruise_task",
     help="level cruise at an altitude (default 1000 m) and airspeed in the standard atmosphere",
