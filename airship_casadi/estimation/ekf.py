@@ -87,47 +87,37 @@ class EKF:
         return self._steps[kinds]
 
     def _build(self, kinds: tuple[str, ...]) -> ca.Function:
-        fm = self.fm
+        fm, n = self.fm, self.fm.n
         xa, u, wind = fm.symbols()
-        P = ca.SX.sym("P", fm.n, fm.n)
-        x_next = fm.step_expression(xa, u, wind, self.dt)
-        Phi = ca.jacobian(x_next, xa)
-        P_pred = Phi @ P @ Phi.T + ca.DM(self.Q)
-        # evaluate h and H at the predicted state: substitute x⁻ into a fresh symbol's expression
-        xp = ca.SX.sym("xp", fm.n)
+        P = ca.SX.sym("P", n, n)
+        x_pred = fm.step_expression(xa, u, wind, self.dt)
+        Phi = ca.jacobian(x_pred, xa)  # the exact discrete Jacobian of the RK4 step (AD)
+        # P is symmetric: only its lower triangle is read, and only lower triangles are formed
+        # (an SX Function holds just the operations its outputs need)
+        P_pred = _symmetric(Phi @ _symmetric(P) @ Phi.T + ca.DM(self.Q))
+        # h and H at the predicted state: a fresh symbol's expression called at x⁻
+        xp = ca.SX.sym("xp", n)
         hp = fm.measurement_expression(kinds, xp, u, wind)
         m = hp.numel()
         y = ca.SX.sym("y", m)
-        if m == 0:
-            f = ca.Function(
-                "ekf_step",
-                [xa, P, u, wind, y],
-                [x_next, P_pred, ca.SX(np.nan)],
-                ["xa", "P", "u", "wind", "y"],
-                ["xa_next", "P_next", "nis"],
-            )
-            return f
-        Hp = ca.jacobian(hp, xp)
-        h_fun = ca.Function("h", [xp, u, wind], [hp, Hp])
-        h, H = h_fun(x_next, u, wind)
-        nu = y - h
+        h, H = ca.Function("h", [xp, u, wind], [hp, ca.jacobian(hp, xp)])(x_pred, u, wind)
+        r = fm.measurement_variance(kinds)
         angle = fm.angle_mask(kinds)
-        nu = ca.vertcat(
-            *(ca.atan2(ca.sin(nu[i]), ca.cos(nu[i])) if angle[i] else nu[i] for i in range(m))
-        )
-        R = ca.diag(ca.DM(fm.measurement_variance(kinds)))
-        PHt = P_pred @ H.T
-        S = H @ PHt + R
-        K = ca.solve(S, PHt.T).T
-        # the Joseph form (I − K H) P⁻ (I − K H)ᵀ + K R Kᵀ, multiplied out (valid for any gain;
-        # m·n² operations instead of n³): P⁻ − K (H P⁻) − (H P⁻)ᵀ Kᵀ + K S Kᵀ
-        KHP = K @ PHt.T
-        P_new = P_pred - KHP - KHP.T + K @ S @ K.T
-        nis = ca.dot(nu, ca.solve(S, nu))
+        dx, nis = ca.SX(n, 1), ca.SX(0.0) if m else ca.SX(np.nan)
+        for c in range(m):  # one scalar update per channel (R is diagonal), H linearised at x⁻
+            hc = H[c, :]
+            b = P_pred @ hc.T
+            s = hc @ b + r[c]
+            nu = y[c] - h[c] - hc @ dx
+            if angle[c]:
+                nu = ca.atan2(ca.sin(nu), ca.cos(nu))
+            dx = dx + b * (nu / s)
+            nis = nis + nu * nu / s
+            P_pred = _symmetric(P_pred - b @ (b.T / s))
         return ca.Function(
             "ekf_step",
             [xa, P, u, wind, y],
-            [x_next + K @ nu, 0.5 * (P_new + P_new.T), nis],
+            [x_pred + dx, ca.densify(P_pred), nis],
             ["xa", "P", "u", "wind", "y"],
             ["xa_next", "P_next", "nis"],
         )
@@ -169,3 +159,8 @@ class EKF:
             return self.step(mean, cov, meas.controls[k - 1], kinds, y)
 
         return run_steps(fm, meas, mean0, cov0, step, "ekf")
+
+
+def _symmetric(M):
+    """The symmetric matrix of ``M``'s lower triangle (its upper one is never evaluated)."""
+    return ca.tril2symm(ca.tril(M))

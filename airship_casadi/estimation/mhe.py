@@ -9,12 +9,17 @@ the model's RK4 step (:class:`~airship_casadi.estimation.filter_model.FilterMode
     ½ ‖L (z − x̄)‖² + ½ Σₖ Σᵢ mₖᵢ ((yₖᵢ − hᵢ(xₖ)) / σᵢ)²
 
 with the arrival prior ``(x̄, P)`` (``Lᵀ L = P⁻¹``), the samples ``y`` at the nodes, their mask
-``m`` (0 where a sensor gave none) and the sensors' noise ``σ``; angle residuals wrap. It is one
-``casadi.nlpsol`` (Ipopt) whose parameters are the prior, the samples, the mask and the controls
-— built once, like the OCP's re-solvable NLP (:mod:`airship_casadi.ocp.solver`), and warm-started
-from the previous window. After each solve the window moves one node: the new prior is the
-solution's state at the next node, its covariance the Gauss–Newton covariance ``(JᵀJ)⁻¹``
-carried there plus the process noise.
+``m`` (0 where a sensor gave none) and the sensors' noise ``σ``; angle residuals wrap. The
+residual ``r(z)`` and its exact Jacobian ``J`` (each step's Jacobian by AD, multiplied along the
+window) are one CasADi Function of ``z`` and the parameters (the prior, the samples, the mask and
+the controls), built once and, with ``codegen``, compiled. The default solver is Gauss–Newton on
+that least-squares structure: ``(JᵀJ) Δz = −Jᵀr``, a backtracking line search on ``½‖r‖²``,
+warm-started from the previous window, stopped when the Newton decrement ``−Jᵀr · Δz`` is below
+``tol`` (once warm, one step and the evaluation that confirms it). ``method="ipopt"`` solves the
+same problem with ``casadi.nlpsol`` (Ipopt, the Gauss–Newton Hessian and gradient given), built
+once like the OCP's re-solvable NLP (:mod:`airship_casadi.ocp.solver`). After each solve the
+window moves one node: the new prior is the solution's state at the next node, its covariance
+the Gauss–Newton covariance ``(JᵀJ)⁻¹`` carried there plus the process noise.
 """
 
 from __future__ import annotations
@@ -30,11 +35,14 @@ from ..settings import CodegenLike, CodegenOptions
 from .filter_model import FilterModel, FilterResult, _problem
 from .sensors import Measurements
 
-__all__ = ["MHE"]
+__all__ = ["MHE", "METHODS"]
+
+#: The MHE's solvers.
+METHODS: tuple[str, ...] = ("gauss-newton", "ipopt")
 
 
 class MHE:
-    """Moving-horizon estimator (least squares, Ipopt, built once).
+    """Moving-horizon estimator (least squares, Gauss–Newton or Ipopt, built once).
 
     Parameters
     ----------
@@ -50,9 +58,17 @@ class MHE:
         Largest RK4 sub-step inside the window (s; the default 0.5 s, one RK4 step per node,
         is within 1e-5 rad of CVODES on the AS500's motions, ``docs/estimation.md``).
     ipopt : dict, optional
-        Extra Ipopt options.
+        Extra Ipopt options (``method="ipopt"``).
     codegen : CodegenOptions, bool or "auto"
-        Compile the NLP's functions to C (:func:`airship_casadi.codegen.compiled_nlpsol`).
+        Compile the residual and its Jacobian (and, with Ipopt, the NLP's functions:
+        :func:`airship_casadi.codegen.compiled_nlpsol`) to C.
+    method : {"gauss-newton", "ipopt"}
+        The solver: Gauss–Newton on the least squares (default) or Ipopt.
+    max_iter : int
+        Gauss–Newton steps allowed per window (>= 1); more is a :class:`SolverError`.
+    tol : float
+        Gauss–Newton stops when the Newton decrement (the cost decrease the step predicts, in
+        units of the normalised residual squared) is below ``tol`` (> 0).
     """
 
     def __init__(
@@ -64,7 +80,16 @@ class MHE:
         max_step: float = 0.5,
         ipopt: dict | None = None,
         codegen: CodegenLike = False,
+        method: str = "gauss-newton",
+        max_iter: int = 20,
+        tol: float = 1e-6,
     ):
+        if method not in METHODS:
+            raise InputError(f"method must be one of {list(METHODS)}, got {method!r}")
+        if isinstance(max_iter, bool) or not isinstance(max_iter, int) or max_iter < 1:
+            raise InputError(f"max_iter must be an integer >= 1, got {max_iter!r}")
+        if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
+            raise InputError(f"tol must be a finite number > 0, got {tol!r}")
         if not (isinstance(window, (int, float)) and math.isfinite(window) and window > 0):
             raise InputError(f"window must be a finite number > 0 s, got {window!r}")
         if isinstance(every, bool) or not isinstance(every, int) or every < 1:
@@ -82,6 +107,7 @@ class MHE:
         self.sigma = np.sqrt(fm.measurement_variance(self.kinds))
         self.angle = fm.angle_mask(self.kinds)
         self.codegen = CodegenOptions.of(codegen)
+        self.method, self.max_iter, self.tol = method, max_iter, float(tol)
         self._build(ipopt or {})
         self._warm: np.ndarray | None = None
 
@@ -130,6 +156,20 @@ class MHE:
             jac.append(-ca.diag(M[:, k] * scale) @ Hk @ sens[k])
         r = ca.vertcat(*res)
         p = ca.vertcat(prior, ca.vec(L), ca.vec(Y), ca.vec(M), ca.vec(U))
+        Jr = ca.vertcat(*jac)
+        r_light = ca.vertcat(*res_light)
+        # at z: the residual and its Jacobian, the next node's state and sensitivity (the next
+        # prior), the last node's (the estimate)
+        self._eval = compiled(
+            ca.Function("mhe_eval", [z, p], [r, Jr, xs[1], sens[1], xs[-1], sens[-1]]),
+            self.codegen,
+        )
+        self._residual = compiled(ca.Function("mhe_residual", [z, p], [r_light]), self.codegen)
+        self.solver = None
+        if self.method == "ipopt":
+            self.solver = self._ipopt(z, p, r, Jr, r_light, extra)
+
+    def _ipopt(self, z, p, r, Jr, r_light, extra: dict) -> ca.Function:
         opts = {
             "ipopt.print_level": 0,
             "print_time": False,
@@ -142,7 +182,6 @@ class MHE:
         opts.update({k if k.startswith("ipopt.") else f"ipopt.{k}": v for k, v in extra.items()})
         # Gauss-Newton Hessian J^T J of the least squares (positive semi-definite, no second
         # derivatives of the model through the window)
-        Jr = ca.vertcat(*jac)
         lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", 0)
         opts["hess_lag"] = ca.Function(
             "mhe_gauss_newton",
@@ -155,12 +194,41 @@ class MHE:
         opts["grad_f"] = ca.Function(
             "mhe_grad_f", [z, p], [fval, Jr.T @ r], ["x", "p"], ["f", "grad_f_x"]
         )
-        r_light = ca.vertcat(*res_light)
         nlp = {"x": z, "p": p, "f": 0.5 * ca.dot(r_light, r_light)}
-        self.solver = compiled_nlpsol("mhe", "ipopt", nlp, opts, self.codegen)
-        self._post = compiled(
-            ca.Function("mhe_post", [z, p], [Jr, xs[1], sens[1], xs[-1], sens[-1]]), self.codegen
+        return compiled_nlpsol("mhe", "ipopt", nlp, opts, self.codegen)
+
+    def _gauss_newton(self, z: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, tuple, str, int]:
+        """Gauss–Newton from ``z``: the solution, the evaluation there, the status, the steps."""
+        out = self._evaluate(z, p)
+        for it in range(self.max_iter + 1):
+            r, J = out[0].ravel(), out[1]
+            g = J.T @ r
+            dz = -np.linalg.solve(J.T @ J, g)
+            decrement = -float(g @ dz)
+            if not np.isfinite(decrement):
+                raise SolverError("mhe: Gauss-Newton step is not finite")
+            if decrement < self.tol:
+                return z, out, "converged", it
+            if it == self.max_iter:
+                break
+            cost = 0.5 * float(r @ r)
+            trial = self._evaluate(z + dz, p)  # the full step, evaluated with its Jacobian
+            t, res = 1.0, trial[0].ravel()
+            while 0.5 * float(res @ res) > cost - 1e-4 * t * decrement:  # backtracking (Armijo)
+                t *= 0.5
+                if t < 1e-8:
+                    raise SolverError("mhe: Gauss-Newton line search failed (no decrease)")
+                res = np.asarray(self._residual(z + t * dz, p)).ravel()
+                trial = None
+            z = z + t * dz
+            out = trial if trial is not None else self._evaluate(z, p)
+        raise SolverError(
+            f"mhe: Gauss-Newton did not converge in {self.max_iter} steps "
+            f"(Newton decrement {decrement:.3g} > tol {self.tol:g})"
         )
+
+    def _evaluate(self, z, p) -> tuple:
+        return tuple(np.asarray(v) for v in self._eval(z, p))
 
     def solve(self, prior, prior_cov, Y, M, U) -> dict:
         """Solve one window.
@@ -194,12 +262,16 @@ class MHE:
             ]
         )
         x0 = np.asarray(prior, float) if self._warm is None else self._warm
-        sol = self.solver(x0=x0, p=p)
-        st = self.solver.stats()
-        if not st["success"]:
-            raise SolverError(f"mhe: Ipopt failed ({st['return_status']})")
-        z = np.asarray(sol["x"]).ravel()
-        Jr, x1, J1, xe, Je = (np.asarray(v) for v in self._post(z, p))
+        if self.solver is None:
+            z, out, status, iterations = self._gauss_newton(x0, p)
+        else:
+            sol = self.solver(x0=x0, p=p)
+            st = self.solver.stats()
+            if not st["success"]:
+                raise SolverError(f"mhe: Ipopt failed ({st['return_status']})")
+            z = np.asarray(sol["x"]).ravel()
+            out, status, iterations = self._evaluate(z, p), st["return_status"], st["iter_count"]
+        _, Jr, x1, J1, xe, Je = out
         C = np.linalg.inv(Jr.T @ Jr)
         Q = self.fm.process_covariance(self.h)
         return {
@@ -208,8 +280,8 @@ class MHE:
             "end_cov": Je @ C @ Je.T + Q * self.N,
             "next": x1.ravel(),
             "next_cov": J1 @ C @ J1.T + Q,
-            "status": st["return_status"],
-            "iterations": int(st["iter_count"]),
+            "status": status,
+            "iterations": int(iterations),
         }
 
     def run(self, meas: Measurements, mean0, cov0) -> FilterResult:
