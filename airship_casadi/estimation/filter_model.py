@@ -187,12 +187,13 @@ class FilterModel:
 
     def measurement_variance(self, kinds: Sequence[str]) -> np.ndarray:
         """Stacked measurement-noise variances of the sensors ``kinds``."""
-        return np.concatenate([self.suite[k].variance for k in kinds])
+        return np.concatenate([np.zeros(0)] + [self.suite[k].variance for k in kinds])
 
     def angle_mask(self, kinds: Sequence[str]) -> np.ndarray:
         """Stacked over the sensors ``kinds``: whether each channel is an angle (its innovation
         wraps)."""
-        return np.concatenate([np.asarray(self.suite[k].angles, dtype=bool) for k in kinds])
+        parts = [np.asarray(self.suite[k].angles, dtype=bool) for k in kinds]
+        return np.concatenate([np.zeros(0, dtype=bool)] + parts)
 
     def prior(
         self, x0, fuel_std: float | Sequence[float], state_std: Mapping[str, float] | None = None
