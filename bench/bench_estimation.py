@@ -1,26 +1,38 @@
-"""Estimation: the EKF step compiled vs the CasADi VM, the MHE step (10 s window) compiled vs the
-VM, and the fuel mass from motion alone (gauge failed) over seeds with NEES/NIS.
+"""Estimation: the EKF step (one fused Function, sequential scalar updates) beside the previous
+route (batch update in the Joseph form, kept here as the baseline), compiled and in the CasADi
+VM; the MHE window solve (10 s window) by Gauss–Newton beside Ipopt on the same problem; and the
+fuel mass from motion alone (gauge failed) over seeds with NEES/NIS.
 
 The filters run on the AS500's open-loop thrust run (20 N from hover, RK4 every 0.1 s) with the
 default sensors (``airship_casadi.estimation.SensorSuite.default()``). Timings are per step, the
-best of several rounds, measured side by side in one process.
+best of several rounds, measured side by side in one process; the load average is printed.
 
-    python bench/bench_estimation.py [--quick] [--seeds N] [--t-end S]
+    python bench/bench_estimation.py [--quick] [--seeds N] [--t-end S] [--q-scale S]
 
 ``--seeds 0`` skips the Monte Carlo, ``--no-timing`` the timings (default 50 seeds over 1000 s;
-``--quick``: 5 over 200 s).
+``--quick``: 5 over 200 s); ``--q-scale`` multiplies the model states' process noise.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
+import casadi as ca
 import numpy as np
 from common import Row, best_time, rows_table
 
 from airship_casadi import AirshipModel, AirshipParams, simulate
-from airship_casadi.estimation import EKF, MHE, UKF, FilterModel, SensorSuite, consistency_summary
+from airship_casadi.estimation import (
+    EKF,
+    MHE,
+    PROCESS_NOISE,
+    UKF,
+    FilterModel,
+    SensorSuite,
+    consistency_summary,
+)
 
 FUEL = "m_fuel_1"
 
@@ -41,6 +53,46 @@ def start(fm: FilterModel, meas, seed: int, fuel_std: float = 0.3):
     return fm.draw(truth0, cov, seed), cov
 
 
+class BatchEKF(EKF):
+    """The previous route, the baseline: the same predict, then one batch update of all channels
+    in the Joseph form multiplied out, ``P⁻ − K H P⁻ − (K H P⁻)ᵀ + K S Kᵀ``, on a dense
+    symbolic ``P`` (``S⁻¹`` by CasADi's symbolic solve)."""
+
+    def _build(self, kinds):
+        fm = self.fm
+        xa, u, wind = fm.symbols()
+        P = ca.SX.sym("P", fm.n, fm.n)
+        x_next = fm.step_expression(xa, u, wind, self.dt)
+        Phi = ca.jacobian(x_next, xa)
+        P_pred = Phi @ P @ Phi.T + ca.DM(self.Q)
+        xp = ca.SX.sym("xp", fm.n)
+        hp = fm.measurement_expression(kinds, xp, u, wind)
+        y = ca.SX.sym("y", hp.numel())
+        h, H = ca.Function("h", [xp, u, wind], [hp, ca.jacobian(hp, xp)])(x_next, u, wind)
+        nu = y - h
+        angle = fm.angle_mask(kinds)
+        nu = ca.vertcat(
+            *(ca.atan2(ca.sin(nu[i]), ca.cos(nu[i])) if a else nu[i] for i, a in enumerate(angle))
+        )
+        R = ca.diag(ca.DM(fm.measurement_variance(kinds)))
+        PHt = P_pred @ H.T
+        S = H @ PHt + R
+        K = ca.solve(S, PHt.T).T
+        KHP = K @ PHt.T
+        P_new = P_pred - KHP - KHP.T + K @ S @ K.T
+        return ca.Function(
+            "ekf_batch_step",
+            [xa, P, u, wind, y],
+            [x_next + K @ nu, 0.5 * (P_new + P_new.T), ca.dot(nu, ca.solve(S, nu))],
+        )
+
+
+def load() -> str:
+    return "load average {:.1f} / {:.1f} / {:.1f} (1 / 5 / 15 min), {} cores".format(
+        *os.getloadavg(), os.cpu_count()
+    )
+
+
 def timings(model: AirshipModel, quick: bool) -> list[Row]:
     fm = FilterModel(model, SensorSuite.default())
     meas = fm.suite.measure(model, flight(model, 20.0), seed=0)
@@ -49,81 +101,102 @@ def timings(model: AirshipModel, quick: bool) -> list[Row]:
     k = 10  # every sensor gives a sample at t = 1 s
     y = np.concatenate([meas.values[q][k] for q in kinds])
     u = meas.controls[k - 1]
-    per = {}
-    for label, cg in (("VM", False), ("compiled", True)):
-        ekf = EKF(fm, codegen=cg)
+    filters = {
+        (route, label): cls(fm, codegen=cg)
+        for route, cls in (("fused", EKF), ("batch", BatchEKF))
+        for label, cg in (("VM", False), ("compiled", True))
+    }
+    build = {}
+    for key, ekf in filters.items():
         t0 = time.perf_counter()
         ekf.step(mean, cov, u, kinds, y)
-        build = time.perf_counter() - t0
-        per[label] = (best_time(lambda e=ekf: e.step(mean, cov, u, kinds, y), 5, 20), build)
-    n_instr = EKF(fm).step_function(kinds).n_instructions()
-    rows = [
-        Row(
-            "estimation",
-            "EKF step, all sensors (20 states, 16 channels)",
-            "compiled",
-            per["compiled"][0] * 1e6,
-            "VM",
-            per["VM"][0] * 1e6,
-            "us",
-            "<= 50 us compiled",
-            per["compiled"][0] <= 50e-6,
-            f"{n_instr} SX instructions; compile {per['compiled'][1]:.0f} s (cached after)",
-        ),
-        Row(
-            "estimation",
-            "EKF step in the VM",
-            "VM",
-            per["VM"][0] * 1e6,
-            "",
-            None,
-            "us",
-            "<= 500 us VM",
-            per["VM"][0] <= 500e-6,
-        ),
-    ]
+        build[key] = time.perf_counter() - t0
+    same = filters["fused", "VM"].step(mean, cov, u, kinds, y)
+    ref = filters["batch", "VM"].step(mean, cov, u, kinds, y)
+    diff = max(float(np.max(np.abs(a - b)) / np.max(np.abs(b))) for a, b in zip(same[:2], ref[:2]))
+    per = {key: float("inf") for key in filters}
+    for _ in range(5):  # interleaved rounds: the load hits every variant alike
+        for key, ekf in filters.items():
+            n = 50 if key[1] == "compiled" else 10
+            per[key] = min(per[key], best_time(lambda e=ekf: e.step(mean, cov, u, kinds, y), 1, n))
+    instr = {
+        r: cls(fm).step_function(kinds).n_instructions()
+        for r, cls in (("fused", EKF), ("batch", BatchEKF))
+    }
+    rows = []
+    for label, target, limit in (("compiled", "<= 50 us", 50e-6), ("VM", "<= 500 us", 500e-6)):
+        rows.append(
+            Row(
+                "estimation",
+                f"EKF step, all sensors (20 states, 16 channels), {label}",
+                "fused",
+                per["fused", label] * 1e6,
+                "batch (previous)",
+                per["batch", label] * 1e6,
+                "us",
+                target,
+                per["fused", label] <= limit,
+                f"{instr['fused']} vs {instr['batch']} SX instructions; build "
+                f"{build['fused', label]:.1f} s vs {build['batch', label]:.1f} s"
+                + (f"; largest relative difference {diff:.1e}" if label == "VM" else ""),
+            )
+        )
     no_gauge = FilterModel(model, SensorSuite.default().without("fuel_gauge"))
     meas = no_gauge.suite.measure(model, flight(model, 20.0), seed=0)
-    mhe_times = {}
-    for label, cg in (("VM", False), ("compiled", True)):
-        try:
-            mhe = MHE(no_gauge, window=10.0, codegen=cg)
-        except Exception as exc:  # reported in the table, not hidden
-            mhe_times[label] = (float("nan"), f"{type(exc).__name__}: {exc}"[:80])
-            continue
+    mhe_times, iters = {}, {}
+    for method in ("gauss-newton", "ipopt"):
+        mhe = MHE(no_gauge, window=10.0, codegen=True, method=method)
+        steps = []
+        solve = mhe.solve
+
+        def counted(*a, solve=solve, steps=steps):
+            out = solve(*a)
+            steps.append(out["iterations"])
+            return out
+
+        mhe.solve = counted
+        prior = start(no_gauge, meas, 2)
+        mhe.run(meas, *prior)  # warm-up (and compilation, cached)
+        steps.clear()
         run_t0 = time.perf_counter()
-        res = mhe.run(meas, *start(no_gauge, meas, 2))
-        mhe_times[label] = ((time.perf_counter() - run_t0) / max(res.t.size, 1), "")
+        res = mhe.run(meas, *prior)
+        mhe_times[method] = (time.perf_counter() - run_t0) / max(res.t.size, 1)
+        iters[method] = f"{np.mean(steps):.1f} ({min(steps)}-{max(steps)})"
     rows.append(
         Row(
             "estimation",
-            "MHE step, 10 s window (20 nodes, 19 states; warm)",
-            "compiled",
-            mhe_times["compiled"][0] * 1e3,
-            "VM",
-            mhe_times["VM"][0] * 1e3,
+            "MHE window solve, 10 s window (20 nodes, 19 states), compiled",
+            "Gauss-Newton",
+            mhe_times["gauss-newton"] * 1e3,
+            "Ipopt",
+            mhe_times["ipopt"] * 1e3,
             "ms",
             "<= 10 ms",
-            mhe_times["compiled"][0] <= 10e-3,
-            "per window solve incl. covariance; " + mhe_times["compiled"][1],
+            mhe_times["gauss-newton"] <= 10e-3,
+            f"mean over the 21 windows of a 20 s run (warm start, covariance included); steps "
+            f"per window {iters['gauss-newton']} vs Ipopt iterations {iters['ipopt']}",
         )
     )
     return rows
 
 
 def monte_carlo(
-    model: AirshipModel, seeds: int, t_end: float, kind: str = "ekf"
+    model: AirshipModel, seeds: int, t_end: float, kind: str = "ekf", q_scale: float = 1.0
 ) -> tuple[list[Row], str]:
-    fm = FilterModel(model, SensorSuite.default().without("fuel_gauge"))
+    noise = {group: q * q_scale for group, q in PROCESS_NOISE.items()}
+    fm = FilterModel(model, SensorSuite.default().without("fuel_gauge"), process_noise=noise)
     truth = flight(model, t_end)
     ekf = EKF(fm, codegen=True) if kind == "ekf" else UKF(fm)
     label = kind.upper()
     cap = model.params.tanks[0].capacity
-    errs, sds, nees_runs, nis_runs, dof = [], [], [], [], None
+    errs, sds, nees_runs, nis_runs, dof, stopped = [], [], [], [], None, []
     t0 = time.perf_counter()
     for seed in range(seeds):
         meas = fm.suite.measure(model, truth, seed=seed)
         res = ekf.run(meas, *start(fm, meas, 1000 + seed))
+        if res.partial:  # reported, not averaged
+            stopped.append(res.message)
+            continue
         true = fm.truth(meas)[-1, fm.index(FUEL)]
         errs.append(res.estimate(FUEL)[-1] - true)
         sds.append(res.sigma(FUEL)[-1])
@@ -131,6 +204,8 @@ def monte_carlo(
         nis_runs.append(res.nis[1:])
         dof = res.nis_dof[1:]
     wall = time.perf_counter() - t0
+    if not errs:
+        return [], f"Monte Carlo: all {seeds} runs stopped (first: {stopped[0]})"
     errs, sds = np.abs(errs), np.asarray(sds)
     within = float(np.mean(errs < 0.02 * cap))
     in3 = float(np.mean(errs <= 3 * sds))
@@ -186,7 +261,12 @@ def monte_carlo(
         ),
     ]
     how = "compiled EKF" if kind == "ekf" else "UKF in the VM"
-    return rows, f"Monte Carlo: {seeds} seeds x {t_end:g} s in {wall:.0f} s ({how})"
+    note = (
+        f"Monte Carlo: {seeds} seeds x {t_end:g} s in {wall:.0f} s ({how}, process noise of the "
+        f"model states x {q_scale:g}); {len(stopped)} runs stopped"
+        + (f" (first: {stopped[0]})" if stopped else "")
+    )
+    return rows, note
 
 
 def run(quick: bool) -> list[Row]:
@@ -204,6 +284,9 @@ def main() -> None:
     ap.add_argument("--t-end", type=float, default=None, help="flight length (s)")
     ap.add_argument("--no-timing", action="store_true", help="only the Monte Carlo")
     ap.add_argument("--filter", choices=("ekf", "ukf"), default="ekf", help="Monte Carlo filter")
+    ap.add_argument(
+        "--q-scale", type=float, default=1.0, help="factor on the model states' process noise"
+    )
     args = ap.parse_args()
     seeds = args.seeds if args.seeds is not None else (5 if args.quick else 50)
     t_end = args.t_end if args.t_end is not None else (200.0 if args.quick else 1000.0)
@@ -211,9 +294,10 @@ def main() -> None:
     rows = [] if args.no_timing else timings(model, args.quick)
     note = ""
     if seeds:
-        mc, note = monte_carlo(model, seeds, t_end, args.filter)
+        mc, note = monte_carlo(model, seeds, t_end, args.filter, args.q_scale)
         rows += mc
     print(rows_table(rows))
+    print(load())
     if note:
         print(note)
 

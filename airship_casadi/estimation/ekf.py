@@ -1,19 +1,23 @@
 """Extended Kalman filter on the one CasADi model: one compiled-able Function per step.
 
 Each step (filter period ``dt``, the IMU's) is a single CasADi SX Function of
-``(xa, P, u, wind, y)``:
+``(xa, P, u, wind, y)``, predict and update together:
 
 * predict: ``x⁻ = F(x)`` (RK4 on the model,
   :class:`~airship_casadi.estimation.filter_model.FilterModel`),
-  ``P⁻ = Φ P Φᵀ + Q`` with ``Φ = ∂F/∂x`` by CasADi's AD (exact, not finite differences);
-* update with the sensors that gave a sample: ``ν = y − h(x⁻)`` (angles wrapped),
-  ``H = ∂h/∂x`` (AD), ``S = H P⁻ Hᵀ + R``, ``K = P⁻ Hᵀ S⁻¹``, ``x = x⁻ + K ν`` and the Joseph form
-  ``P = (I − K H) P⁻ (I − K H)ᵀ + K R Kᵀ`` (positive semi-definite for any gain), multiplied out
-  as ``P⁻ − K H P⁻ − (K H P⁻)ᵀ + K S Kᵀ`` and symmetrised;
-  the NIS ``νᵀ S⁻¹ ν`` is an output.
+  ``P⁻ = Φ P Φᵀ + Q`` with ``Φ = ∂F/∂x`` by CasADi's AD through the RK4 step (the exact discrete
+  Jacobian, not finite differences);
+* update with the sensors that gave a sample, one channel at a time (``R`` is diagonal), ``h``
+  and ``H = ∂h/∂x`` (AD) linearised once at ``x⁻``: ``ν = y_c − h_c − H_c (x − x⁻)`` (angles
+  wrapped), ``b = P H_cᵀ``, ``s = H_c b + r_c``, ``x += b ν / s``, ``P −= b bᵀ / s`` — the batch
+  update ``K = P⁻Hᵀ S⁻¹`` without an inverse; for a scalar channel with this gain the Joseph
+  form ``(I − k h) P (I − k h)ᵀ + k r kᵀ`` is exactly ``P − b bᵀ / s``. The NIS
+  ``νᵀ S⁻¹ ν`` is the sum of the channels' ``ν² / s``.
 
-One Function per set of sensors present (IMU alone, IMU + GNSS, …), built on first use and, with
-``codegen``, compiled to C (:func:`airship_casadi.codegen.compiled`).
+``P`` is symmetric: only its lower triangle is read and only lower triangles are formed (the
+SX Function keeps just the operations its outputs need). One Function per set of sensors present
+(IMU alone, IMU + GNSS, …), built on first use and, with ``codegen``, compiled to C
+(:func:`airship_casadi.codegen.compiled`).
 """
 
 from __future__ import annotations

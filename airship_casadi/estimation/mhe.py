@@ -15,9 +15,11 @@ window) are one CasADi Function of ``z`` and the parameters (the prior, the samp
 the controls), built once and, with ``codegen``, compiled. The default solver is Gauss–Newton on
 that least-squares structure: ``(JᵀJ) Δz = −Jᵀr``, a backtracking line search on ``½‖r‖²``,
 warm-started from the previous window, stopped when the Newton decrement ``−Jᵀr · Δz`` is below
-``tol`` (once warm, one step and the evaluation that confirms it). ``method="ipopt"`` solves the
-same problem with ``casadi.nlpsol`` (Ipopt, the Gauss–Newton Hessian and gradient given), built
-once like the OCP's re-solvable NLP (:mod:`airship_casadi.ocp.solver`). After each solve the
+``tol``; a full step from a point whose decrement is already below ``tol_step`` is accepted with
+the residual's evaluation alone (once warm: one evaluation with the Jacobian, one without).
+``method="ipopt"`` solves the same problem with ``casadi.nlpsol`` (Ipopt, the Gauss–Newton
+Hessian and gradient given), built once like the OCP's re-solvable NLP
+(:mod:`airship_casadi.ocp.solver`). After each solve the
 window moves one node: the new prior is the solution's state at the next node, its covariance
 the Gauss–Newton covariance ``(JᵀJ)⁻¹`` carried there plus the process noise.
 """
@@ -69,6 +71,12 @@ class MHE:
     tol : float
         Gauss–Newton stops when the Newton decrement (the cost decrease the step predicts, in
         units of the normalised residual squared) is below ``tol`` (> 0).
+    tol_step : float
+        A full Gauss–Newton step taken from a point whose decrement is below ``tol_step`` (> 0)
+        is accepted without evaluating the Jacobian at the new point (the states come from the
+        residual's evaluation there, the covariance from the step's start; the error left is
+        the step's next correction, the contraction rate times a step of at most
+        ``sqrt(tol_step)`` standard deviations). ``tol_step = tol`` always confirms.
     """
 
     def __init__(
@@ -83,13 +91,15 @@ class MHE:
         method: str = "gauss-newton",
         max_iter: int = 20,
         tol: float = 1e-6,
+        tol_step: float = 1e-2,
     ):
         if method not in METHODS:
             raise InputError(f"method must be one of {list(METHODS)}, got {method!r}")
         if isinstance(max_iter, bool) or not isinstance(max_iter, int) or max_iter < 1:
             raise InputError(f"max_iter must be an integer >= 1, got {max_iter!r}")
-        if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
-            raise InputError(f"tol must be a finite number > 0, got {tol!r}")
+        for name, value in (("tol", tol), ("tol_step", tol_step)):
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise InputError(f"{name} must be a finite number > 0, got {value!r}")
         if not (isinstance(window, (int, float)) and math.isfinite(window) and window > 0):
             raise InputError(f"window must be a finite number > 0 s, got {window!r}")
         if isinstance(every, bool) or not isinstance(every, int) or every < 1:
@@ -107,7 +117,8 @@ class MHE:
         self.sigma = np.sqrt(fm.measurement_variance(self.kinds))
         self.angle = fm.angle_mask(self.kinds)
         self.codegen = CodegenOptions.of(codegen)
-        self.method, self.max_iter, self.tol = method, max_iter, float(tol)
+        self.method, self.max_iter = method, max_iter
+        self.tol, self.tol_step = float(tol), float(tol_step)
         self._build(ipopt or {})
         self._warm: np.ndarray | None = None
 
@@ -137,11 +148,12 @@ class MHE:
             return M[:, k] * scale * e
 
         # the residual alone (what the line search evaluates) ...
-        x_k, res_light = z, [L @ (z - prior)]
+        x_k, res_light, nodes = z, [L @ (z - prior)], [z]
         for k in range(N + 1):
             res_light.append(residual(Y[:, k] - h_only(x_k, U[:, min(k, N - 1)], wind), k))
             if k < N:
                 x_k = step_only(x_k, U[:, k], wind)
+                nodes.append(x_k)
         # ... and with its Jacobian: the nodes' sensitivities to z by the chain rule (exact: each
         # step's Jacobian by AD, multiplied along the window)
         xs, sens = [z], [ca.MX.eye(n)]
@@ -164,7 +176,10 @@ class MHE:
             ca.Function("mhe_eval", [z, p], [r, Jr, xs[1], sens[1], xs[-1], sens[-1]]),
             self.codegen,
         )
-        self._residual = compiled(ca.Function("mhe_residual", [z, p], [r_light]), self.codegen)
+        # the residual with the next and the last node's states, without derivatives
+        self._residual = compiled(
+            ca.Function("mhe_residual", [z, p], [r_light, nodes[1], nodes[-1]]), self.codegen
+        )
         self.solver = None
         if self.method == "ipopt":
             self.solver = self._ipopt(z, p, r, Jr, r_light, extra)
@@ -198,7 +213,8 @@ class MHE:
         return compiled_nlpsol("mhe", "ipopt", nlp, opts, self.codegen)
 
     def _gauss_newton(self, z: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, tuple, str, int]:
-        """Gauss–Newton from ``z``: the solution, the evaluation there, the status, the steps."""
+        """Gauss–Newton from ``z``: the solution, the evaluation there (residual, Jacobian, the
+        next and the last node's states and sensitivities), the status and the steps taken."""
         out = self._evaluate(z, p)
         for it in range(self.max_iter + 1):
             r, J = out[0].ravel(), out[1]
@@ -211,17 +227,22 @@ class MHE:
                 return z, out, "converged", it
             if it == self.max_iter:
                 break
-            cost = 0.5 * float(r @ r)
-            trial = self._evaluate(z + dz, p)  # the full step, evaluated with its Jacobian
-            t, res = 1.0, trial[0].ravel()
-            while 0.5 * float(res @ res) > cost - 1e-4 * t * decrement:  # backtracking (Armijo)
+            cost, t = 0.5 * float(r @ r), 1.0
+            while True:  # backtracking (Armijo) on the cost, the residual alone
+                light = [np.asarray(v) for v in self._residual(z + t * dz, p)]
+                res = light[0].ravel()
+                if 0.5 * float(res @ res) <= cost - 1e-4 * t * decrement:
+                    break
                 t *= 0.5
                 if t < 1e-8:
                     raise SolverError("mhe: Gauss-Newton line search failed (no decrease)")
-                res = np.asarray(self._residual(z + t * dz, p)).ravel()
-                trial = None
             z = z + t * dz
-            out = trial if trial is not None else self._evaluate(z, p)
+            if t == 1.0 and decrement < self.tol_step:
+                # a full step from this close to the solution: accepted, its states from the
+                # residual's evaluation, the Jacobian and sensitivities (the covariance) from
+                # the step's start
+                return z, (res, J, light[1], out[3], light[2], out[5]), "converged", it + 1
+            out = self._evaluate(z, p)
         raise SolverError(
             f"mhe: Gauss-Newton did not converge in {self.max_iter} steps "
             f"(Newton decrement {decrement:.3g} > tol {self.tol:g})"

@@ -92,7 +92,7 @@ def test_the_fused_ekf_step_equals_the_batch_joseph_update(model, fm):
     np.testing.assert_array_equal(got[1], got[1].T)  # symmetric by construction
     # predict only: no update, NIS not a number
     x_pred, P_pred, nis = ekf.step(x, P, u, (), np.zeros(0))
-    np.testing.assert_allclose(x_pred, np.ravel(fm.step_function(ekf.dt)(x, u, ekf.wind)))
+    np.testing.assert_allclose(x_pred, np.asarray(fm.step_function(ekf.dt)(x, u, ekf.wind)).ravel())
     np.testing.assert_allclose(P_pred, Phi @ P @ Phi.T + ekf.Q, rtol=1e-12, atol=1e-15)
     assert np.isnan(nis)
 
@@ -143,7 +143,9 @@ def test_mhe_gauss_newton_solves_the_problem_ipopt_solves(window_data):
     assert a["status"] == "converged" and a["iterations"] >= 1
     sd = np.sqrt(np.diag(a["end_cov"]))
     assert np.all(np.abs(a["end"] - b["end"]) < 1e-3 * sd)
-    np.testing.assert_allclose(a["end_cov"], b["end_cov"], rtol=1e-3, atol=1e-12)
+    # the covariances agree relative to the standard deviations (Gauss-Newton's is taken at its
+    # last step's start)
+    assert np.all(np.abs(a["end_cov"] - b["end_cov"]) < 1e-3 * np.outer(sd, sd))
     # from the solution, the next solve takes no step
     gn._warm = a["start"]
     again = gn.solve(mean, cov, Y, M, U)
