@@ -16,6 +16,7 @@ best of several rounds, measured side by side in one process; the load average i
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import time
 
@@ -186,6 +187,7 @@ def monte_carlo(
     noise = {group: q * q_scale for group, q in PROCESS_NOISE.items()}
     fm = FilterModel(model, SensorSuite.default().without("fuel_gauge"), process_noise=noise)
     truth = flight(model, t_end)
+    dt = fm.suite.dt
     ekf = EKF(fm, codegen=True) if kind == "ekf" else UKF(fm)
     label = kind.upper()
     cap = model.params.tanks[0].capacity
@@ -261,10 +263,17 @@ def monte_carlo(
         ),
     ]
     how = "compiled EKF" if kind == "ekf" else "UKF in the VM"
+    runs = np.asarray(nees_runs) / fm.n
+    edges = np.round(np.array([0.0, 0.05, 0.25, 0.5, 1.0]) * runs.shape[1]).astype(int)
+    by_time = ", ".join(
+        f"{a * dt:g}-{b * dt:g} s: {runs[:, a:b].mean():.2f}"
+        for a, b in itertools.pairwise(edges)
+        if b > a
+    )
     note = (
         f"Monte Carlo: {seeds} seeds x {t_end:g} s in {wall:.0f} s ({how}, process noise of the "
-        f"model states x {q_scale:g}); {len(stopped)} runs stopped"
-        + (f" (first: {stopped[0]})" if stopped else "")
+        f"model states x {q_scale:g}); seed-averaged NEES / n by time, {by_time}; "
+        f"{len(stopped)} runs stopped" + (f" (first: {stopped[0]})" if stopped else "")
     )
     return rows, note
 

@@ -29,7 +29,7 @@ import numpy as np
 
 from ..codegen import compiled
 from ..settings import CodegenLike, CodegenOptions
-from .filter_model import FilterModel, FilterResult, run_steps
+from .filter_model import FilterModel, FilterResult, NumericFunction, run_steps
 from .sensors import Measurements
 
 __all__ = ["EKF"]
@@ -80,7 +80,7 @@ class EKF:
         self.codegen = CodegenOptions.of(codegen)
         self.Q = fm.process_covariance(self.dt)
         self._steps: dict[tuple[str, ...], ca.Function] = {}
-        self._buffers: dict[tuple[str, ...], tuple] = {}
+        self._buffers: dict[tuple[str, ...], NumericFunction] = {}
 
     def step_function(self, kinds: Sequence[str]) -> ca.Function:
         """``ekf_step(xa, P, u, wind, y) -> (xa, P, nis)`` with the sensors ``kinds`` (in the
@@ -133,21 +133,10 @@ class EKF:
         conversion of the covariance to a ``casadi.DM``)."""
         kinds = tuple(kinds)
         if kinds not in self._buffers:
-            f = self.step_function(kinds)
-            ins = [np.zeros(f.numel_in(i)) for i in range(f.n_in())]
-            outs = [np.zeros(f.numel_out(i)) for i in range(f.n_out())]
-            buf, evaluate = f.buffer()
-            for i, a in enumerate(ins):
-                buf.set_arg(i, memoryview(a))
-            for i, a in enumerate(outs):
-                buf.set_res(i, memoryview(a))
-            self._buffers[kinds] = (ins, outs, evaluate, buf)
-        ins, outs, evaluate, _ = self._buffers[kinds]
-        for a, v in zip(ins, (mean, cov, u, self.wind, y)):
-            a[:] = np.ravel(v, order="F")
-        evaluate()
+            self._buffers[kinds] = NumericFunction(self.step_function(kinds))
+        x, P, nis = self._buffers[kinds](mean, cov, u, self.wind, y)
         n = self.fm.n
-        return outs[0].copy(), outs[1].reshape(n, n, order="F").copy(), float(outs[2][0])
+        return x.copy(), P.reshape(n, n, order="F").copy(), float(nis[0])
 
     def run(self, meas: Measurements, mean0, cov0) -> FilterResult:
         """Filter ``meas`` from the prior mean ``mean0`` and covariance ``cov0`` at ``meas.t[0]``

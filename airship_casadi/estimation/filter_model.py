@@ -27,7 +27,14 @@ from ..settings import IntegratorLike, IntegratorOptions, rk4_step
 from ..trajectory import Trajectory
 from .sensors import Measurements, SensorSuite
 
-__all__ = ["FilterModel", "FilterResult", "PROCESS_NOISE", "DIVERGED_STEPS", "run_steps"]
+__all__ = [
+    "FilterModel",
+    "FilterResult",
+    "PROCESS_NOISE",
+    "DIVERGED_STEPS",
+    "run_steps",
+    "NumericFunction",
+]
 
 #: Steps in a row with the NEES beyond its ``1 − 1e-9`` chi-square quantile after which a run
 #: with a known truth stops as diverged (:func:`run_steps`).
@@ -401,3 +408,45 @@ def _problem(mean: np.ndarray, cov: np.ndarray) -> str:
 def _require_pd(cov: np.ndarray, what: str) -> None:
     if _problem(np.zeros(1), cov):
         raise InputError(f"{what} must be finite, symmetric and positive definite")
+
+
+class NumericFunction:
+    """A CasADi Function evaluated on NumPy arrays through its buffer: inputs copied into
+    pre-allocated arrays, outputs written into others (no ``casadi.DM`` conversion, which costs
+    more than a small Function's arithmetic).
+
+    Parameters
+    ----------
+    fn : casadi.Function
+        Dense outputs (wrap sparse ones in ``casadi.densify``); inputs are read in column-major
+        order (a matrix input as ``numpy.ravel(a, order="F")``).
+
+    Examples
+    --------
+    >>> import casadi as ca
+    >>> x = ca.SX.sym("x", 2)
+    >>> f = NumericFunction(ca.Function("f", [x], [2 * x, ca.dot(x, x)]))
+    >>> [out.tolist() for out in f([1.0, 2.0])]
+    [[2.0, 4.0], [5.0]]
+    """
+
+    def __init__(self, fn: ca.Function):
+        for i in range(fn.n_out()):
+            if not fn.sparsity_out(i).is_dense():
+                raise InputError(f"{fn.name()}: output {fn.name_out(i)} must be dense")
+        self.function = fn
+        self._ins = [np.zeros(fn.numel_in(i)) for i in range(fn.n_in())]
+        self._outs = [np.zeros(fn.numel_out(i)) for i in range(fn.n_out())]
+        self._buffer, self._evaluate = fn.buffer()
+        for i, a in enumerate(self._ins):
+            self._buffer.set_arg(i, memoryview(a))
+        for i, a in enumerate(self._outs):
+            self._buffer.set_res(i, memoryview(a))
+
+    def __call__(self, *args) -> list[np.ndarray]:
+        """Evaluate at ``args`` (array-likes, one per input); returns the outputs, flat in
+        column-major order, as views of the buffer that the next call overwrites."""
+        for a, v in zip(self._ins, args, strict=True):
+            a[:] = np.ravel(v, order="F")
+        self._evaluate()
+        return self._outs

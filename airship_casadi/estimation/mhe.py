@@ -34,7 +34,7 @@ import numpy as np
 from ..codegen import compiled, compiled_nlpsol
 from ..errors import InputError, SolverError
 from ..settings import CodegenLike, CodegenOptions
-from .filter_model import FilterModel, FilterResult, _problem
+from .filter_model import FilterModel, FilterResult, NumericFunction, _problem
 from .sensors import Measurements
 
 __all__ = ["MHE", "METHODS"]
@@ -172,13 +172,15 @@ class MHE:
         r_light = ca.vertcat(*res_light)
         # at z: the residual and its Jacobian, the next node's state and sensitivity (the next
         # prior), the last node's (the estimate)
-        self._eval = compiled(
-            ca.Function("mhe_eval", [z, p], [r, Jr, xs[1], sens[1], xs[-1], sens[-1]]),
-            self.codegen,
+        outs = [r, Jr, xs[1], sens[1], xs[-1], sens[-1]]
+        self._eval = NumericFunction(
+            compiled(ca.Function("mhe_eval", [z, p], [ca.densify(o) for o in outs]), self.codegen)
         )
+        self._shapes = [o.shape for o in outs]
         # the residual with the next and the last node's states, without derivatives
-        self._residual = compiled(
-            ca.Function("mhe_residual", [z, p], [r_light, nodes[1], nodes[-1]]), self.codegen
+        light = [ca.densify(o) for o in (r_light, nodes[1], nodes[-1])]
+        self._residual = NumericFunction(
+            compiled(ca.Function("mhe_residual", [z, p], light), self.codegen)
         )
         self.solver = None
         if self.method == "ipopt":
@@ -229,8 +231,8 @@ class MHE:
                 break
             cost, t = 0.5 * float(r @ r), 1.0
             while True:  # backtracking (Armijo) on the cost, the residual alone
-                light = [np.asarray(v) for v in self._residual(z + t * dz, p)]
-                res = light[0].ravel()
+                light = [v.copy() for v in self._residual(z + t * dz, p)]
+                res = light[0]
                 if 0.5 * float(res @ res) <= cost - 1e-4 * t * decrement:
                     break
                 t *= 0.5
@@ -249,7 +251,9 @@ class MHE:
         )
 
     def _evaluate(self, z, p) -> tuple:
-        return tuple(np.asarray(v) for v in self._eval(z, p))
+        """``(r, J, x_1, S_1, x_N, S_N)`` at ``z`` (arrays of their own)."""
+        outs = self._eval(z, p)
+        return tuple(v.reshape(shape, order="F").copy() for v, shape in zip(outs, self._shapes))
 
     def solve(self, prior, prior_cov, Y, M, U) -> dict:
         """Solve one window.
