@@ -116,10 +116,13 @@ def timings(model: AirshipModel, quick: bool) -> list[Row]:
     ref = filters["batch", "VM"].step(mean, cov, u, kinds, y)
     diff = max(float(np.max(np.abs(a - b)) / np.max(np.abs(b))) for a, b in zip(same[:2], ref[:2]))
     per = {key: float("inf") for key in filters}
-    for _ in range(5):  # interleaved rounds: the load hits every variant alike
+    cpu = dict(per)  # the process's CPU time per step: what the load's waiting leaves out
+    for _ in range(10):  # interleaved rounds: the load hits every variant alike
         for key, ekf in filters.items():
             n = 50 if key[1] == "compiled" else 10
+            c0 = time.process_time()
             per[key] = min(per[key], best_time(lambda e=ekf: e.step(mean, cov, u, kinds, y), 1, n))
+            cpu[key] = min(cpu[key], (time.process_time() - c0) / (n + 1))
     instr = {
         r: cls(fm).step_function(kinds).n_instructions()
         for r, cls in (("fused", EKF), ("batch", BatchEKF))
@@ -137,6 +140,7 @@ def timings(model: AirshipModel, quick: bool) -> list[Row]:
                 "us",
                 target,
                 per["fused", label] <= limit,
+                f"CPU time {cpu['fused', label] * 1e6:.0f} vs {cpu['batch', label] * 1e6:.0f} us; "
                 f"{instr['fused']} vs {instr['batch']} SX instructions; build "
                 f"{build['fused', label]:.1f} s vs {build['batch', label]:.1f} s"
                 + (f"; largest relative difference {diff:.1e}" if label == "VM" else ""),
@@ -144,25 +148,32 @@ def timings(model: AirshipModel, quick: bool) -> list[Row]:
         )
     no_gauge = FilterModel(model, SensorSuite.default().without("fuel_gauge"))
     meas = no_gauge.suite.measure(model, flight(model, 20.0), seed=0)
-    mhe_times, iters = {}, {}
+    prior = start(no_gauge, meas, 2)
+    solvers, steps = {}, {}
     for method in ("gauss-newton", "ipopt"):
         mhe = MHE(no_gauge, window=10.0, codegen=True, method=method)
-        steps = []
+        counts: list[int] = []
         solve = mhe.solve
 
-        def counted(*a, solve=solve, steps=steps):
+        def counted(*a, solve=solve, counts=counts):
             out = solve(*a)
-            steps.append(out["iterations"])
+            counts.append(out["iterations"])
             return out
 
         mhe.solve = counted
-        prior = start(no_gauge, meas, 2)
         mhe.run(meas, *prior)  # warm-up (and compilation, cached)
-        steps.clear()
-        run_t0 = time.perf_counter()
-        res = mhe.run(meas, *prior)
-        mhe_times[method] = (time.perf_counter() - run_t0) / max(res.t.size, 1)
-        iters[method] = f"{np.mean(steps):.1f} ({min(steps)}-{max(steps)})"
+        solvers[method], steps[method] = mhe, counts
+    mhe_times = {method: float("inf") for method in solvers}
+    mhe_cpu = dict(mhe_times)
+    for _ in range(3):  # interleaved rounds, the best of each
+        for method, mhe in solvers.items():
+            steps[method].clear()
+            run_t0, c0 = time.perf_counter(), time.process_time()
+            res = mhe.run(meas, *prior)
+            per = (time.perf_counter() - run_t0) / max(res.t.size, 1)
+            mhe_times[method] = min(mhe_times[method], per)
+            mhe_cpu[method] = min(mhe_cpu[method], (time.process_time() - c0) / res.t.size)
+    iters = {m: f"{np.mean(c):.1f} ({min(c)}-{max(c)})" for m, c in steps.items()}
     rows.append(
         Row(
             "estimation",
@@ -174,6 +185,7 @@ def timings(model: AirshipModel, quick: bool) -> list[Row]:
             "ms",
             "<= 10 ms",
             mhe_times["gauss-newton"] <= 10e-3,
+            f"CPU time {mhe_cpu['gauss-newton'] * 1e3:.1f} vs {mhe_cpu['ipopt'] * 1e3:.1f} ms; "
             f"mean over the 21 windows of a 20 s run (warm start, covariance included); steps "
             f"per window {iters['gauss-newton']} vs Ipopt iterations {iters['ipopt']}",
         )

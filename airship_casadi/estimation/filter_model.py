@@ -418,8 +418,9 @@ class NumericFunction:
     Parameters
     ----------
     fn : casadi.Function
-        Dense outputs (wrap sparse ones in ``casadi.densify``); inputs are read in column-major
-        order (a matrix input as ``numpy.ravel(a, order="F")``).
+        Its inputs are read in column-major order (a matrix input as
+        ``numpy.ravel(a, order="F")``); sparse outputs are returned dense (an MX wrapper
+        densifies them).
 
     Examples
     --------
@@ -431,9 +432,9 @@ class NumericFunction:
     """
 
     def __init__(self, fn: ca.Function):
-        for i in range(fn.n_out()):
-            if not fn.sparsity_out(i).is_dense():
-                raise InputError(f"{fn.name()}: output {fn.name_out(i)} must be dense")
+        if not all(fn.sparsity_out(i).is_dense() for i in range(fn.n_out())):
+            args = fn.mx_in()
+            fn = ca.Function(fn.name(), args, [ca.densify(o) for o in fn.call(args)])
         self.function = fn
         self._ins = [np.zeros(fn.numel_in(i)) for i in range(fn.n_in())]
         self._outs = [np.zeros(fn.numel_out(i)) for i in range(fn.n_out())]

@@ -173,14 +173,13 @@ class MHE:
         # at z: the residual and its Jacobian, the next node's state and sensitivity (the next
         # prior), the last node's (the estimate)
         outs = [r, Jr, xs[1], sens[1], xs[-1], sens[-1]]
-        self._eval = NumericFunction(
-            compiled(ca.Function("mhe_eval", [z, p], [ca.densify(o) for o in outs]), self.codegen)
-        )
+        self._eval = NumericFunction(compiled(ca.Function("mhe_eval", [z, p], outs), self.codegen))
         self._shapes = [o.shape for o in outs]
         # the residual with the next and the last node's states, without derivatives
-        light = [ca.densify(o) for o in (r_light, nodes[1], nodes[-1])]
         self._residual = NumericFunction(
-            compiled(ca.Function("mhe_residual", [z, p], light), self.codegen)
+            compiled(
+                ca.Function("mhe_residual", [z, p], [r_light, nodes[1], nodes[-1]]), self.codegen
+            )
         )
         self.solver = None
         if self.method == "ipopt":

@@ -14,13 +14,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-import casadi as ca
 import numpy as np
 
 from ..codegen import compiled
 from ..errors import InputError
 from ..settings import CodegenLike, CodegenOptions
-from .filter_model import FilterModel, FilterResult, run_steps
+from .filter_model import FilterModel, FilterResult, NumericFunction, run_steps
 from .sensors import Measurements, wrap_angle
 
 __all__ = ["UKF"]
@@ -56,24 +55,27 @@ class UKF:
         self.wc = self.wm.copy()
         self.wc[0] = 2.0
         self.Q = fm.process_covariance(self.dt)
-        self._step = compiled(fm.step_function(self.dt).map(self.points), self.codegen)
-        self._h: dict[tuple[str, ...], ca.Function] = {}
+        self._step = NumericFunction(
+            compiled(_over_points(fm.step_function(self.dt), self.points), self.codegen)
+        )
+        self._h: dict[tuple[str, ...], NumericFunction] = {}
 
     def _sigma(self, mean: np.ndarray, cov: np.ndarray) -> np.ndarray:
         L = np.linalg.cholesky(cov) * self.spread
         return np.column_stack([mean, mean[:, None] + L, mean[:, None] - L])
 
-    def _measurement(self, kinds: Sequence[str]) -> ca.Function:
+    def _measurement(self, kinds: Sequence[str]) -> NumericFunction:
         kinds = tuple(kinds)
         if kinds not in self._h:
-            h = self.fm.measurement_function(kinds).map(self.points)
-            self._h[kinds] = compiled(h, self.codegen)
+            h = _over_points(self.fm.measurement_function(kinds), self.points)
+            self._h[kinds] = NumericFunction(compiled(h, self.codegen))
         return self._h[kinds]
 
     def step(self, mean, cov, u, kinds: Sequence[str], y) -> tuple[np.ndarray, np.ndarray, float]:
         """One predict from ``mean`` and ``cov`` (controls ``u`` over the step) and update
         (sensors ``kinds``, samples ``y``); returns ``(mean, covariance, NIS)``."""
-        chi = np.asarray(self._step(self._sigma(mean, cov), u, self.wind))
+        n = self.fm.n
+        chi = self._step(self._sigma(mean, cov), u, self.wind)[0].reshape(n, -1, order="F")
         x_pred = chi @ self.wm
         d = chi - x_pred[:, None]
         P_pred = (d * self.wc) @ d.T + self.Q
@@ -81,7 +83,7 @@ class UKF:
         if not kinds:
             return x_pred, P_pred, float("nan")
         chi = self._sigma(x_pred, P_pred)
-        Y = np.asarray(self._measurement(kinds)(chi, u, self.wind))
+        Y = self._measurement(kinds)(chi, u, self.wind)[0].reshape(-1, self.points, order="F")
         angle = self.fm.angle_mask(kinds)
         y_pred = Y @ self.wm
         dy = Y - y_pred[:, None]
@@ -107,3 +109,8 @@ class UKF:
                 return mean, np.full_like(cov, np.nan), float("nan")
 
         return run_steps(self.fm, meas, mean0, cov0, step, "ukf")
+
+
+def _over_points(fn, points: int):
+    """``fn(x, u, wind)`` mapped over ``points`` columns of ``x``, ``u`` and ``wind`` shared."""
+    return fn.map(f"{fn.name()}_points", "serial", points, [1, 2], [])
