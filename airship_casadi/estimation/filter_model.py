@@ -41,10 +41,12 @@ __all__ = [
 DIVERGED_STEPS = 50
 
 #: Default process-noise intensities of the model's state groups (unit of the state per
-#: sqrt(s)): what the model may miss between two steps. The filter's model is the flight's in
-#: calm air, so these are small (larger ones make the filter conservative: NEES below its
-#: bounds, ``docs/estimation.md``); raise them for wind and turbulence the filter does not
-#: model. The discrete covariance over ``dt`` is ``q² dt``.
+#: sqrt(s)): what the model may miss between two steps. A calm flight integrated like the
+#: filter's step has none, but with 0 the EKF's covariance collapses in the damped lateral
+#: directions within about 20 s (the run stops); these small values are a floor against that,
+#: and they make the filter conservative over long runs (NEES below its bounds, measured in
+#: ``docs/estimation.md``). Raise them for wind and turbulence the filter does not model. The
+#: discrete covariance over ``dt`` is ``q² dt``.
 PROCESS_NOISE: dict[str, float] = {
     "position": 1e-5,
     "attitude": 1e-6,
