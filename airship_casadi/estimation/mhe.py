@@ -67,7 +67,8 @@ class MHE:
     method : {"gauss-newton", "ipopt"}
         The solver: Gauss–Newton on the least squares (default) or Ipopt.
     max_iter : int
-        Gauss–Newton steps allowed per window (>= 1); more is a :class:`SolverError`.
+        Gauss–Newton steps allowed per window (>= 1); more is a
+        :class:`~airship_casadi.errors.SolverError`.
     tol : float
         Gauss–Newton stops when the Newton decrement (the cost decrease the step predicts, in
         units of the normalised residual squared) is below ``tol`` (> 0).
