@@ -200,7 +200,7 @@ def monte_carlo(
     fm = FilterModel(model, SensorSuite.default().without("fuel_gauge"), process_noise=noise)
     truth = flight(model, t_end)
     dt = fm.suite.dt
-    ekf = EKF(fm, codegen=True) if kind == "ekf" else UKF(fm)
+    ekf = EKF(fm, codegen=True) if kind == "ekf" else UKF(fm, codegen=True)
     label = kind.upper()
     cap = model.params.tanks[0].capacity
     errs, sds, nees_runs, nis_runs, dof, stopped = [], [], [], [], None, []
@@ -274,7 +274,7 @@ def monte_carlo(
             f"mean NIS / dof = {s['mean_normalised']:.2f}",
         ),
     ]
-    how = "compiled EKF" if kind == "ekf" else "UKF in the VM"
+    how = "compiled EKF" if kind == "ekf" else "compiled UKF"
     runs = np.asarray(nees_runs) / fm.n
     edges = np.round(np.array([0.0, 0.05, 0.25, 0.5, 1.0]) * runs.shape[1]).astype(int)
     by_time = ", ".join(
