@@ -1,19 +1,23 @@
 """Extended Kalman filter on the one CasADi model: one compiled-able Function per step.
 
 Each step (filter period ``dt``, the IMU's) is a single CasADi SX Function of
-``(xa, P, u, wind, y)``:
+``(xa, P, u, wind, y)``, predict and update together:
 
 * predict: ``x⁻ = F(x)`` (RK4 on the model,
   :class:`~airship_casadi.estimation.filter_model.FilterModel`),
-  ``P⁻ = Φ P Φᵀ + Q`` with ``Φ = ∂F/∂x`` by CasADi's AD (exact, not finite differences);
-* update with the sensors that gave a sample: ``ν = y − h(x⁻)`` (angles wrapped),
-  ``H = ∂h/∂x`` (AD), ``S = H P⁻ Hᵀ + R``, ``K = P⁻ Hᵀ S⁻¹``, ``x = x⁻ + K ν`` and the Joseph form
-  ``P = (I − K H) P⁻ (I − K H)ᵀ + K R Kᵀ`` (positive semi-definite for any gain), multiplied out
-  as ``P⁻ − K H P⁻ − (K H P⁻)ᵀ + K S Kᵀ`` and symmetrised;
-  the NIS ``νᵀ S⁻¹ ν`` is an output.
+  ``P⁻ = Φ P Φᵀ + Q`` with ``Φ = ∂F/∂x`` by CasADi's AD through the RK4 step (the exact discrete
+  Jacobian, not finite differences);
+* update with the sensors that gave a sample, one channel at a time (``R`` is diagonal), ``h``
+  and ``H = ∂h/∂x`` (AD) linearised once at ``x⁻``: ``ν = y_c − h_c − H_c (x − x⁻)`` (angles
+  wrapped), ``b = P H_cᵀ``, ``s = H_c b + r_c``, ``x += b ν / s``, ``P −= b bᵀ / s`` — the batch
+  update ``K = P⁻Hᵀ S⁻¹`` without an inverse; for a scalar channel with this gain the Joseph
+  form ``(I − k h) P (I − k h)ᵀ + k r kᵀ`` is exactly ``P − b bᵀ / s``. The NIS
+  ``νᵀ S⁻¹ ν`` is the sum of the channels' ``ν² / s``.
 
-One Function per set of sensors present (IMU alone, IMU + GNSS, …), built on first use and, with
-``codegen``, compiled to C (:func:`airship_casadi.codegen.compiled`).
+``P`` is symmetric: only its lower triangle is read and only lower triangles are formed (the
+SX Function keeps just the operations its outputs need). One Function per set of sensors present
+(IMU alone, IMU + GNSS, …), built on first use and, with ``codegen``, compiled to C
+(:func:`airship_casadi.codegen.compiled`).
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ import numpy as np
 
 from ..codegen import compiled
 from ..settings import CodegenLike, CodegenOptions
-from .filter_model import FilterModel, FilterResult, run_steps
+from .filter_model import FilterModel, FilterResult, NumericFunction, run_steps
 from .sensors import Measurements
 
 __all__ = ["EKF"]
@@ -76,7 +80,7 @@ class EKF:
         self.codegen = CodegenOptions.of(codegen)
         self.Q = fm.process_covariance(self.dt)
         self._steps: dict[tuple[str, ...], ca.Function] = {}
-        self._buffers: dict[tuple[str, ...], tuple] = {}
+        self._buffers: dict[tuple[str, ...], NumericFunction] = {}
 
     def step_function(self, kinds: Sequence[str]) -> ca.Function:
         """``ekf_step(xa, P, u, wind, y) -> (xa, P, nis)`` with the sensors ``kinds`` (in the
@@ -87,47 +91,37 @@ class EKF:
         return self._steps[kinds]
 
     def _build(self, kinds: tuple[str, ...]) -> ca.Function:
-        fm = self.fm
+        fm, n = self.fm, self.fm.n
         xa, u, wind = fm.symbols()
-        P = ca.SX.sym("P", fm.n, fm.n)
-        x_next = fm.step_expression(xa, u, wind, self.dt)
-        Phi = ca.jacobian(x_next, xa)
-        P_pred = Phi @ P @ Phi.T + ca.DM(self.Q)
-        # evaluate h and H at the predicted state: substitute x⁻ into a fresh symbol's expression
-        xp = ca.SX.sym("xp", fm.n)
+        P = ca.SX.sym("P", n, n)
+        x_pred = fm.step_expression(xa, u, wind, self.dt)
+        Phi = ca.jacobian(x_pred, xa)  # the exact discrete Jacobian of the RK4 step (AD)
+        # P is symmetric: only its lower triangle is read, and only lower triangles are formed
+        # (an SX Function holds just the operations its outputs need)
+        P_pred = _symmetric(Phi @ _symmetric(P) @ Phi.T + ca.DM(self.Q))
+        # h and H at the predicted state: a fresh symbol's expression called at x⁻
+        xp = ca.SX.sym("xp", n)
         hp = fm.measurement_expression(kinds, xp, u, wind)
         m = hp.numel()
         y = ca.SX.sym("y", m)
-        if m == 0:
-            f = ca.Function(
-                "ekf_step",
-                [xa, P, u, wind, y],
-                [x_next, P_pred, ca.SX(np.nan)],
-                ["xa", "P", "u", "wind", "y"],
-                ["xa_next", "P_next", "nis"],
-            )
-            return f
-        Hp = ca.jacobian(hp, xp)
-        h_fun = ca.Function("h", [xp, u, wind], [hp, Hp])
-        h, H = h_fun(x_next, u, wind)
-        nu = y - h
+        h, H = ca.Function("h", [xp, u, wind], [hp, ca.jacobian(hp, xp)])(x_pred, u, wind)
+        r = fm.measurement_variance(kinds)
         angle = fm.angle_mask(kinds)
-        nu = ca.vertcat(
-            *(ca.atan2(ca.sin(nu[i]), ca.cos(nu[i])) if angle[i] else nu[i] for i in range(m))
-        )
-        R = ca.diag(ca.DM(fm.measurement_variance(kinds)))
-        PHt = P_pred @ H.T
-        S = H @ PHt + R
-        K = ca.solve(S, PHt.T).T
-        # the Joseph form (I − K H) P⁻ (I − K H)ᵀ + K R Kᵀ, multiplied out (valid for any gain;
-        # m·n² operations instead of n³): P⁻ − K (H P⁻) − (H P⁻)ᵀ Kᵀ + K S Kᵀ
-        KHP = K @ PHt.T
-        P_new = P_pred - KHP - KHP.T + K @ S @ K.T
-        nis = ca.dot(nu, ca.solve(S, nu))
+        dx, nis = ca.SX(n, 1), ca.SX(0.0) if m else ca.SX(np.nan)
+        for c in range(m):  # one scalar update per channel (R is diagonal), H linearised at x⁻
+            hc = H[c, :]
+            b = P_pred @ hc.T
+            s = hc @ b + r[c]
+            nu = y[c] - h[c] - hc @ dx
+            if angle[c]:
+                nu = ca.atan2(ca.sin(nu), ca.cos(nu))
+            dx = dx + b * (nu / s)
+            nis = nis + nu * nu / s
+            P_pred = _symmetric(P_pred - b @ (b.T / s))
         return ca.Function(
             "ekf_step",
             [xa, P, u, wind, y],
-            [x_next + K @ nu, 0.5 * (P_new + P_new.T), nis],
+            [x_pred + dx, ca.densify(P_pred), nis],
             ["xa", "P", "u", "wind", "y"],
             ["xa_next", "P_next", "nis"],
         )
@@ -139,21 +133,10 @@ class EKF:
         conversion of the covariance to a ``casadi.DM``)."""
         kinds = tuple(kinds)
         if kinds not in self._buffers:
-            f = self.step_function(kinds)
-            ins = [np.zeros(f.numel_in(i)) for i in range(f.n_in())]
-            outs = [np.zeros(f.numel_out(i)) for i in range(f.n_out())]
-            buf, evaluate = f.buffer()
-            for i, a in enumerate(ins):
-                buf.set_arg(i, memoryview(a))
-            for i, a in enumerate(outs):
-                buf.set_res(i, memoryview(a))
-            self._buffers[kinds] = (ins, outs, evaluate, buf)
-        ins, outs, evaluate, _ = self._buffers[kinds]
-        for a, v in zip(ins, (mean, cov, u, self.wind, y)):
-            a[:] = np.ravel(v, order="F")
-        evaluate()
+            self._buffers[kinds] = NumericFunction(self.step_function(kinds))
+        x, P, nis = self._buffers[kinds](mean, cov, u, self.wind, y)
         n = self.fm.n
-        return outs[0].copy(), outs[1].reshape(n, n, order="F").copy(), float(outs[2][0])
+        return x.copy(), P.reshape(n, n, order="F").copy(), float(nis[0])
 
     def run(self, meas: Measurements, mean0, cov0) -> FilterResult:
         """Filter ``meas`` from the prior mean ``mean0`` and covariance ``cov0`` at ``meas.t[0]``
@@ -169,3 +152,8 @@ class EKF:
             return self.step(mean, cov, meas.controls[k - 1], kinds, y)
 
         return run_steps(fm, meas, mean0, cov0, step, "ekf")
+
+
+def _symmetric(M):
+    """The symmetric matrix of ``M``'s lower triangle (its upper one is never evaluated)."""
+    return ca.tril2symm(ca.tril(M))

@@ -27,17 +27,26 @@ from ..settings import IntegratorLike, IntegratorOptions, rk4_step
 from ..trajectory import Trajectory
 from .sensors import Measurements, SensorSuite
 
-__all__ = ["FilterModel", "FilterResult", "PROCESS_NOISE", "DIVERGED_STEPS", "run_steps"]
+__all__ = [
+    "FilterModel",
+    "FilterResult",
+    "PROCESS_NOISE",
+    "DIVERGED_STEPS",
+    "run_steps",
+    "NumericFunction",
+]
 
 #: Steps in a row with the NEES beyond its ``1 − 1e-9`` chi-square quantile after which a run
 #: with a known truth stops as diverged (:func:`run_steps`).
 DIVERGED_STEPS = 50
 
 #: Default process-noise intensities of the model's state groups (unit of the state per
-#: sqrt(s)): what the model may miss between two steps. The filter's model is the flight's in
-#: calm air, so these are small (larger ones make the filter conservative: NEES below its
-#: bounds, ``docs/estimation.md``); raise them for wind and turbulence the filter does not
-#: model. The discrete covariance over ``dt`` is ``q² dt``.
+#: sqrt(s)): what the model may miss between two steps. A calm flight integrated like the
+#: filter's step has none, but with 0 the EKF's covariance collapses in the damped lateral
+#: directions within about 20 s (the run stops); these small values are a floor against that,
+#: and they make the filter conservative over long runs (NEES below its bounds, measured in
+#: ``docs/estimation.md``). Raise them for wind and turbulence the filter does not model. The
+#: discrete covariance over ``dt`` is ``q² dt``.
 PROCESS_NOISE: dict[str, float] = {
     "position": 1e-5,
     "attitude": 1e-6,
@@ -187,12 +196,13 @@ class FilterModel:
 
     def measurement_variance(self, kinds: Sequence[str]) -> np.ndarray:
         """Stacked measurement-noise variances of the sensors ``kinds``."""
-        return np.concatenate([self.suite[k].variance for k in kinds])
+        return np.concatenate([np.zeros(0)] + [self.suite[k].variance for k in kinds])
 
     def angle_mask(self, kinds: Sequence[str]) -> np.ndarray:
         """Stacked over the sensors ``kinds``: whether each channel is an angle (its innovation
         wraps)."""
-        return np.concatenate([np.asarray(self.suite[k].angles, dtype=bool) for k in kinds])
+        parts = [np.asarray(self.suite[k].angles, dtype=bool) for k in kinds]
+        return np.concatenate([np.zeros(0, dtype=bool)] + parts)
 
     def prior(
         self, x0, fuel_std: float | Sequence[float], state_std: Mapping[str, float] | None = None
@@ -400,3 +410,46 @@ def _problem(mean: np.ndarray, cov: np.ndarray) -> str:
 def _require_pd(cov: np.ndarray, what: str) -> None:
     if _problem(np.zeros(1), cov):
         raise InputError(f"{what} must be finite, symmetric and positive definite")
+
+
+class NumericFunction:
+    """A CasADi Function evaluated on NumPy arrays through its buffer: inputs copied into
+    pre-allocated arrays, outputs written into others (no ``casadi.DM`` conversion, which costs
+    more than a small Function's arithmetic).
+
+    Parameters
+    ----------
+    fn : casadi.Function
+        Its inputs are read in column-major order (a matrix input as
+        ``numpy.ravel(a, order="F")``); sparse outputs are returned dense (an MX wrapper
+        densifies them).
+
+    Examples
+    --------
+    >>> import casadi as ca
+    >>> x = ca.SX.sym("x", 2)
+    >>> f = NumericFunction(ca.Function("f", [x], [2 * x, ca.dot(x, x)]))
+    >>> [out.tolist() for out in f([1.0, 2.0])]
+    [[2.0, 4.0], [5.0]]
+    """
+
+    def __init__(self, fn: ca.Function):
+        if not all(fn.sparsity_out(i).is_dense() for i in range(fn.n_out())):
+            args = fn.mx_in()
+            fn = ca.Function(fn.name(), args, [ca.densify(o) for o in fn.call(args)])
+        self.function = fn
+        self._ins = [np.zeros(fn.numel_in(i)) for i in range(fn.n_in())]
+        self._outs = [np.zeros(fn.numel_out(i)) for i in range(fn.n_out())]
+        self._buffer, self._evaluate = fn.buffer()
+        for i, a in enumerate(self._ins):
+            self._buffer.set_arg(i, memoryview(a))
+        for i, a in enumerate(self._outs):
+            self._buffer.set_res(i, memoryview(a))
+
+    def __call__(self, *args) -> list[np.ndarray]:
+        """Evaluate at ``args`` (array-likes, one per input); returns the outputs, flat in
+        column-major order, as views of the buffer that the next call overwrites."""
+        for a, v in zip(self._ins, args, strict=True):
+            a[:] = np.ravel(v, order="F")
+        self._evaluate()
+        return self._outs
