@@ -81,7 +81,7 @@ class CruiseTask(TrackingTask):
 
     Parameters
     ----------
-    model, x0, u0, controls, limits, channels, hold, duration, name : see TrackingTask
+    model, x0, u0, controls, limits, channels, hold, duration, name, forecast : see TrackingTask
         As for :class:`~airship_casadi.control.task.TrackingTask`; the ``channels`` are
         :data:`ERROR_NAMES`.
     """
