@@ -41,7 +41,7 @@ import sys
 import time
 import uuid
 import warnings
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from functools import cache
 from pathlib import Path
 
@@ -125,7 +125,11 @@ def _fallback(reason: str, enabled: bool | str) -> None:
 
 # ----------------------------------------------------------------------------- public API
 def compiled(
-    fn: ca.Function, codegen: CodegenLike = False, *, with_jacobian: bool = False
+    fn: ca.Function,
+    codegen: CodegenLike = False,
+    *,
+    with_jacobian: bool = False,
+    test_point: Sequence | None = None,
 ) -> ca.Function:
     """A compiled equivalent of ``fn`` (same name, inputs and outputs), loaded with
     ``casadi.external``.
@@ -140,6 +144,9 @@ def compiled(
     with_jacobian : bool
         Also compile ``fn.jacobian()`` into the library, so that consumers that need first
         derivatives (CVODES, rootfinders, ``jacobian()`` calls) use compiled code for them too.
+    test_point : sequence, optional
+        The inputs at which the library is checked against ``fn`` (default pseudo-random in
+        [-1, 1]; give one where ``fn`` is defined, e.g. a QP that has a solution).
 
     Returns
     -------
@@ -155,7 +162,8 @@ def compiled(
     if with_jacobian:
         jac = fn.jacobian()
         refs[jac.name()] = jac
-    lib = _library(fn.name(), refs, [fn.serialize(), str(with_jacobian)], opts)
+    points = {} if test_point is None else {fn.name(): list(test_point)}
+    lib = _library(fn.name(), refs, [fn.serialize(), str(with_jacobian)], opts, points)
     return fn if lib is None else ca.external(fn.name(), str(lib))
 
 
@@ -225,7 +233,11 @@ def _named(fn: ca.Function, name: str) -> ca.Function:
 
 # ----------------------------------------------------------------------------- cache entries
 def _library(
-    stem: str, refs: Mapping[str, ca.Function], key_parts: Iterable[str], opts: CodegenOptions
+    stem: str,
+    refs: Mapping[str, ca.Function],
+    key_parts: Iterable[str],
+    opts: CodegenOptions,
+    points: Mapping[str, list] | None = None,
 ) -> Path | None:
     """Path of a verified library holding ``refs`` (built if needed), or None after a fallback."""
     enabled, flags, verbose = opts.enabled, opts.flags, opts.verbose
@@ -255,11 +267,11 @@ def _library(
         _fallback(str(exc), enabled)
         return None
     meta_path = directory / f"{stem}-{key[:16]}.json"
-    lib = _trusted(meta_path, key, refs)
+    lib = _trusted(meta_path, key, refs, points)
     if lib is not None:
         return lib
     try:
-        return _build(directory, meta_path, key, refs, compiler, flags, verbose, enabled)
+        return _build(directory, meta_path, key, refs, compiler, flags, verbose, enabled, points)
     except CompilationError as exc:
         _fallback(str(exc), enabled)
         return None
@@ -314,7 +326,9 @@ def _own_file(path: Path) -> bool:
     return stat.S_ISREG(st.st_mode) and st.st_uid == os.geteuid() and not st.st_mode & 0o022
 
 
-def _trusted(meta_path: Path, key: str, refs: Mapping[str, ca.Function]) -> Path | None:
+def _trusted(
+    meta_path: Path, key: str, refs: Mapping[str, ca.Function], points=None
+) -> Path | None:
     """The entry's library if its key, file hash and a test evaluation all check out."""
     try:
         if not _own_file(meta_path):
@@ -331,7 +345,7 @@ def _trusted(meta_path: Path, key: str, refs: Mapping[str, ca.Function]) -> Path
         )
     except (OSError, ValueError, KeyError, TypeError):
         return None
-    return lib if ok and _agrees(lib, refs) else None
+    return lib if ok and _agrees(lib, refs, points) else None
 
 
 def _build(
@@ -343,6 +357,7 @@ def _build(
     flags: tuple[str, ...],
     verbose: bool,
     enabled: bool | str = True,
+    points: Mapping[str, list] | None = None,
 ) -> Path:
     stem = meta_path.stem
     token = uuid.uuid4().hex[:12]
@@ -394,7 +409,7 @@ def _build(
             f"C compilation failed ({' '.join(cmd[:3])} …, exit {run.returncode}): {tail}"
         )
     os.replace(tmp, lib)
-    if not _agrees(lib, refs):
+    if not _agrees(lib, refs, points):
         lib.unlink(missing_ok=True)
         raise CompilationError(
             f"compiled {sorted(refs)} disagrees with the CasADi Function at the test point"
@@ -461,8 +476,9 @@ def _sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def _agrees(lib: Path, refs: Mapping[str, ca.Function]) -> bool:
-    """Every function of the library equals its reference at fixed pseudo-random inputs."""
+def _agrees(lib: Path, refs: Mapping[str, ca.Function], points=None) -> bool:
+    """Every function of the library equals its reference at fixed pseudo-random inputs (or at
+    ``points[name]``, the inputs given for it)."""
     rng = np.random.default_rng(20090735)
     for name, ref in refs.items():
         try:
@@ -475,6 +491,7 @@ def _agrees(lib: Path, refs: Mapping[str, ca.Function]) -> bool:
             ca.DM(ref.sparsity_in(i), rng.uniform(-1.0, 1.0, ref.nnz_in(i)))
             for i in range(ref.n_in())
         ]
+        args = (points or {}).get(name, args)
         try:
             got, want = ext.call(args), ref.call(args)
         except RuntimeError:

@@ -59,6 +59,6 @@ EFFORT_SCALES: dict[str, float] = {
     "delta_r": 0.1,
 }
 #: The controllers :func:`~.c_export.export_controller` writes as C.
-EXPORT_KINDS: tuple[str, ...] = ("scheduled-lqr",)
+EXPORT_KINDS: tuple[str, ...] = ("scheduled-lqr", "nmpc-rti")
 #: Largest RK4 step (s) of the exported plant.
 PLANT_STEP = 0.5

@@ -1,11 +1,13 @@
 """Real-time-iteration NMPC: one Gauss-Newton SQP step per sample, split into preparation and
-feedback.
+feedback, every phase one CasADi Function (compiled with ``codegen``, exported as C by
+:mod:`.c_export`).
 
 **The problem** is the converged NMPC's (:func:`~.nmpc.nmpc_problem`: the same horizon,
 objective, bounds and rate limits, transcribed by the same
-:class:`~airship_casadi.ocp.solver.OcpSolver` into one NLP in scaled variables ``w`` with the
-parameters ``p``). Instead of solving that NLP to convergence every sample, the controller takes
-one SQP step from the previous solution shifted by one interval (``OcpSolver.shift``), as the
+:class:`~airship_casadi.ocp.solver.OcpSolver` into one NLP in scaled variables ``w`` whose
+interval columns ``[s_k, u_k, z_k]`` hold the state at the interval's end node, its free
+controls and the collocation states). Instead of solving that NLP to convergence every sample,
+the controller takes one SQP step from the previous solution shifted by one interval, as the
 real-time iteration of Diehl, Bock and Schloeder (2005) does.
 
 **Gauss-Newton.** The objective is a sum of squares, ``f(w, p) = ||r(w, p)||^2`` with one
@@ -13,39 +15,47 @@ residual per tracking term and node and per effort term and interval (:meth:`RTI
 ``sqrt(weight / N) (q - ref) / scale``). The QP's Hessian is ``2 J_r' J_r`` (positive
 semi-definite by construction; no multipliers needed), its gradient ``2 J_r' r``.
 
+**Condensing, stage by stage** (the preparation's work, :attr:`RTI.functions` ``prepare``):
+every interval column is linearised by one SX Function mapped over the N intervals (the NLP's
+own constraint rows and residuals of that column, ``OcpSolver``'s column symbols). Its equality
+rows (continuity and collocation) are solved for the column's states,
+``d[s_k; z_k] = L_k [1; dx_k; du_k]`` (a dense solve of the column's 21 x 21 block, inside the
+column Function), so the step of every state is an affine function of the control steps
+``du = [du_0 … du_{N-1}]`` and of the feedback ``dp = [dx_0; du_prev]`` (the measured start state
+and control held before it, minus their predictions), found by the forward recursion
+``dx_{k+1} = s-part of L_k [1; dx_k; du_k]``. The residuals, the rate limits and the states'
+finite bounds (the fuel) then are affine in ``du`` and ``dp``: the QP in the ``nf N`` control
+steps ::
+
+    min  1/2 du' H du + (g0 + G_p dp)' du
+    s.t. lba - A_p dp <= A du <= uba - A_p dp,   lbx <= du <= ubx
+
+with ``H = 2 M' M`` from the condensed residual Jacobian ``M``.
+
 **Preparation** (after the command of sample k is out, before the state of sample k+1 arrives):
-at the shifted guess ``w_bar`` and the *predicted* parameters ``p_bar`` (the start state the
-plan predicts for t_{k+1}, the command just sent as the control held before it, the references
-at t_{k+1}) it evaluates the constraints, their Jacobians in ``w`` and in the feedback part
-``p_f = [x0; u_prev]`` of the parameters, and the Gauss-Newton Hessian and gradient, and builds
-the QP in the step ``dw``::
-
-    min  1/2 dw' H dw + (grad + H_wp dp_f)' dw
-    s.t. lbg - g - J_p dp_f <= J_w dw <= ubg - g - J_p dp_f,   lbw - w_bar <= dw <= ubw - w_bar
-
-(``H_wp``: the objective's mixed second derivative in w and p_f, zero for this objective).
-
-**Feedback** (when the state of sample k+1 arrives): ``dp_f`` (the measured start state and
-control held before it, minus their predictions) enters the QP's bounds and gradient only —
-the initial-value embedding, linearised — and the QP is solved once; the command is the first
-control of ``w_bar + dw``. The feedback latency (:attr:`RTI.feedback_times`) is timed alone; the
+the QP's step is expanded along the same recursion (``expand``), the solution shifted by one
+interval (``shift``: as :meth:`OcpSolver.shift` does it), and the condensed QP built at the
+shifted point with the *predicted* start (the plan's next node) and the command just sent as the
+control held before it (``prepare``). **Feedback** (when the state of sample k+1 arrives):
+``dp`` enters the QP's gradient and bounds only — the initial-value embedding, linearised — and
+the QP is solved once (``feedback``); the command is the first control of the linearisation
+point plus the step. The feedback latency (:attr:`RTI.feedback_times`) is timed alone; the
 preparation (:attr:`RTI.preparation_times`) runs after it within the same controller call, so the
 loop's per-sample time (``ControllerLog.solve_time``) is the whole step.
 
 **Start.** The first sample's guess is the converged NLP (Ipopt) at the task's start, solved
 when the controller is built (offline, as the real-time iteration's initialisation is).
 
-**Condensing** (default, ``condensed=True``): the continuity and collocation equations are
-solved for the state steps (sparse LU of their block), ``dw = Z du + z0 + Z_p dp_f``, leaving a
-dense QP in the free controls' steps with the rate limits and the states' finite bounds (the fuel
-masses) as its rows; ``condensed=False`` gives the QP solver the sparse QP in every variable.
+**Restrictions** (checked when the controller is built): the references are affine in time
+(:class:`~.task.Reference`; they are computed inside ``prepare`` from the sample time), the
+bounds do not change in time, the transcription's equality rows are one per column state, and
+there is no wind preview, free final time or defect correction.
 
-**QP solver by measurement** (``python bench/bench_rti.py --qp``, docs/control.md): every CasADi
-QP plugin on both forms; :data:`DEFAULT_QP_SOLVER`, DAQP on the condensed QP, has the shortest
-feedback with qpOASES (which prints a banner on first use).
+**QP solver by measurement** (``python bench/bench_rti.py --qp``, docs/control.md):
+:data:`DEFAULT_QP_SOLVER`. qrqp is the one whose code CasADi generates as plain C (the C export).
 
-**Failure.** A QP that fails (its status) is not used: the command is the shifted previous
-plan's first control and the log records the QP's status, as the NMPC's fallback does.
+**Failure.** A QP that fails is not used: the command is the shifted previous plan's first
+control and the log records the QP's message, as the NMPC's fallback does.
 """
 
 from __future__ import annotations
@@ -56,12 +66,12 @@ from collections.abc import Mapping
 
 import casadi as ca
 import numpy as np
-import scipy.sparse.linalg
 
 from ..codegen import compiled
 from ..errors import InputError
 from ..ocp.result import Plan
 from ..ocp.solver import OcpSolver
+from ..ocp.terms import profile_values
 from ..ocp.transcription import Transcription
 from ..settings import CodegenLike, CodegenOptions
 from ..validation import positive
@@ -71,27 +81,38 @@ from .loop import Controller
 from .nmpc import DEFAULT_TRANSCRIPTION, IPOPT_OPTIONS, NMPCWeights, nmpc_problem
 from .task import TrackingTask
 
-__all__ = ["RTI", "QP_SOLVERS", "DEFAULT_QP_SOLVER", "QP_OPTIONS", "DEFINITE_ONLY"]
+__all__ = ["RTI", "QP_SOLVERS", "DEFAULT_QP_SOLVER", "QP_OPTIONS", "GENERATED_QP_SOLVERS"]
 
 #: CasADi QP plugins the controller accepts (``qp_solver=``).
-QP_SOLVERS: tuple[str, ...] = ("qrqp", "osqp", "hpipm", "daqp", "proxqp", "qpoases", "highs")
+QP_SOLVERS: tuple[str, ...] = (
+    "qrqp",
+    "daqp",
+    "osqp",
+    "hpipm",
+    "fatrop",
+    "proxqp",
+    "qpoases",
+    "highs",
+)
 #: The QP solver chosen by measurement (docs/control.md).
-DEFAULT_QP_SOLVER = "daqp"
+DEFAULT_QP_SOLVER = "qrqp"
+#: QP plugins whose code CasADi generates (the feedback is then compiled with ``codegen``).
+GENERATED_QP_SOLVERS: tuple[str, ...] = ("qrqp",)
 #: Options of each QP plugin: silent, and tolerances fine enough that the command is the QP's
 #: solution to well below the actuators' resolution.
 QP_OPTIONS: dict[str, dict] = {
     "qrqp": {"print_iter": False, "print_header": False, "print_info": False},
+    "daqp": {},
     "osqp": {"osqp": {"verbose": False, "eps_abs": 1e-9, "eps_rel": 1e-9, "max_iter": 20000}},
     "hpipm": {},
-    "daqp": {},
+    "fatrop": {},
     "proxqp": {"proxqp": {"eps_abs": 1e-9}},
     "qpoases": {"printLevel": "none"},
     "highs": {"highs": {"output_flag": False}},
 }
-#: QP plugins that need a positive definite Hessian: the condensed QP's only (the sparse QP's
-#: Gauss-Newton Hessian is singular in the collocation's internal states).
-DEFINITE_ONLY: tuple[str, ...] = ("daqp",)
-#: Log status of a sample whose QP failed (the QP solver's own status follows it).
+#: Largest KKT residual of an accepted QP solution (:func:`_kkt_residual`, relative).
+KKT_TOL = 1e-6
+#: Log status of a sample whose QP failed (the QP solver's message follows it).
 STATUS_QP_FAILED = "qp failed"
 
 
@@ -114,25 +135,36 @@ class RTI(Controller):
         A CasADi QP plugin among :data:`QP_SOLVERS` (default :data:`DEFAULT_QP_SOLVER`).
     qp_options : mapping, optional
         Options of the QP plugin over :data:`QP_OPTIONS`.
-    condensed : bool
-        Condense the QP onto the free controls (default) or solve it sparse in every variable.
     codegen : CodegenOptions, bool or "auto"
-        Compile the preparation's Function (:class:`~airship_casadi.settings.CodegenOptions`).
+        Compile the phases' Functions (:class:`~airship_casadi.settings.CodegenOptions`; the
+        feedback only with a QP solver of :data:`GENERATED_QP_SOLVERS`).
 
     Attributes
     ----------
     solver : OcpSolver
         The NLP (its Ipopt solves the start's guess).
+    functions : dict of casadi.Function
+        The phases, uncompiled: ``feedback``, ``expand``, ``shift``, ``prepare``.
     feedback_times, preparation_times : list of float
         Wall time of every feedback and preparation phase of the current run (s).
-    plan : Plan or None
-        The last plan flown.
 
     Examples
     --------
-    >>> from airship_casadi.cases.cruise import cruise_task
-    >>> from airship_casadi.control import run_closed_loop
-    >>> task = cruise_task(duration=100.0)
+    A task of 100 s built from its parts (the cruise's start, references and limits are in
+    ``airship_casadi.cases.cruise``; any trimmed start works):
+
+    >>> from airship_casadi import AirshipModel, AirshipParams, Trimmer
+    >>> from airship_casadi.control import Channel, Reference, TrackingTask, run_closed_loop
+    >>> params = AirshipParams.as500()
+    >>> trim = Trimmer(params).steady_state({"T_main": 20.0}, fuel_fraction=1.0)
+    >>> task = TrackingTask(
+    ...     AirshipModel(params),
+    ...     trim.x,
+    ...     trim.u,
+    ...     ("T_main", "delta_e"),
+    ...     {"pitch": Channel("theta", Reference(float(trim.x[4])), scale=0.01)},
+    ...     duration=100.0,
+    ... )
     >>> rti = RTI(task, horizon=100.0)
     >>> res = run_closed_loop(task, rti)
     >>> res.log.statuses, len(rti.feedback_times)
@@ -150,111 +182,260 @@ class RTI(Controller):
         transcription: Transcription | None = None,
         qp_solver: str = DEFAULT_QP_SOLVER,
         qp_options: Mapping | None = None,
-        condensed: bool = True,
         codegen: CodegenLike = False,
     ):
         if qp_solver not in QP_SOLVERS:
             raise InputError(f"qp_solver must be one of {list(QP_SOLVERS)}, got {qp_solver!r}")
-        if not condensed and qp_solver in DEFINITE_ONLY:
-            raise InputError(
-                f"qp_solver {qp_solver!r} needs a positive definite Hessian: use it with "
-                "condensed=True (the sparse QP's Hessian is singular)"
-            )
         self.task, self.ts = task, positive("ts", ts, "s")
         self.problem = nmpc_problem(task, ts, horizon, weights)
         self.qp_solver = qp_solver
+        self.qp_options = {**QP_OPTIONS[qp_solver], **dict(qp_options or {})}
         self.codegen = CodegenOptions.of(codegen)
         self.solver = OcpSolver(
-            self.problem,
-            transcription or DEFAULT_TRANSCRIPTION,
-            expand=True,
-            ipopt=IPOPT_OPTIONS,
+            self.problem, transcription or DEFAULT_TRANSCRIPTION, expand=True, ipopt=IPOPT_OPTIONS
         )
-        s = self.solver
-        self._nf_p = s._na + s._nf  # the feedback part of the parameters: [x0; u_prev]
-        self._build_functions()
-        self._partition()
-        self.condensed = bool(condensed)
-        if self.condensed:
-            nu, rows = self._cu.size, self._ineq.size + self._bounded.size
-            sparsity = {"h": ca.Sparsity.dense(nu, nu), "a": ca.Sparsity.dense(rows, nu)}
-        else:
-            sparsity = {"h": self._H_sp, "a": self._A_sp}
-        self._qp = ca.conic(
-            "rti_qp",
-            qp_solver,
-            sparsity,
-            {**QP_OPTIONS[qp_solver], **dict(qp_options or {}), "error_on_fail": False},
-        )
-        self._start_plan = s.solve()  # the converged NLP at the task's start: the first guess
+        self._check_supported()
+        self.functions = fns = self._build_functions()
+        self._start_plan = self.solver.solve()  # the converged NLP at the task's start
+        self._fn = {k: compiled(fns[k], self.codegen) for k in ("prepare", "expand", "shift")}
+        self._fn["feedback"] = fns["feedback"]
+        if qp_solver in GENERATED_QP_SOLVERS and self.codegen.on:  # checked at the start's QP
+            w, pf = self._start_point()
+            qp = self._fn["prepare"](w, pf, 0.0)[:-1]
+            point = [*qp, w[self._u.tolist()], ca.DM.zeros(pf.numel())]
+            self._fn["feedback"] = compiled(fns["feedback"], self.codegen, test_point=point)
         self.feedback_times: list[float] = []
         self.preparation_times: list[float] = []
-        self.plan: Plan | None = None
+        self._last: tuple | None = None
         self._prepared: dict | None = None
+
+    # ------------------------------------------------------------------ checks
+    def _check_supported(self) -> None:
+        """Refuse what the stage-wise condensing does not handle (module docstring)."""
+        s, prob = self.solver, self.problem
+        if prob.free_final_time:
+            raise InputError("the RTI NMPC needs a fixed horizon (no free final time)")
+        if s.wind is not None or s.offset is not None or s._final:
+            raise InputError(
+                "the RTI NMPC needs a transcription without wind preview, defect correction "
+                "or final constraints"
+            )
+        if prob.smoothing_terms:
+            raise InputError("the RTI NMPC's Gauss-Newton residuals have no smoothing terms")
+        t_late = 1000.0 * self.ts + 0.5
+        for a, b in zip(s._bounds(0.0), s._bounds(t_late)):
+            if not np.array_equal(a, b):
+                raise InputError("the RTI NMPC needs bounds that do not change in time")
+        self._ref_value, self._ref_rate = [], []
+        tau = prob.node_times[1:]
+        for tr in prob.tracking_terms:
+            r0 = profile_values(tr.reference, tau, f"reference of {tr.name}")
+            rate = profile_values(tr.reference, tau + 1.0, f"reference of {tr.name}") - r0
+            late = profile_values(tr.reference, tau + t_late, f"reference of {tr.name}")
+            if not np.allclose(late, r0 + rate * t_late, rtol=1e-12, atol=1e-9):
+                raise InputError(f"the RTI NMPC needs an affine reference of {tr.name} in time")
+            self._ref_value.append(r0)
+            self._ref_rate.append(rate)
 
     # ------------------------------------------------------------------ the functions
     def residuals(self, w, p):
         """The Gauss-Newton residuals ``r(w, p)`` (``f = ||r||^2``) of the decision vector ``w``
-        and parameters ``p`` of the NLP (scaled, as :class:`OcpSolver` lays them out): the
-        tracking terms at the nodes 1 … N, then the effort terms on the intervals."""
-        s, prob = self.solver, self.problem
-        N, na, nf = prob.N, s._na, s._nf
+        and parameters ``p`` of the NLP (scaled, as :class:`OcpSolver` lays them out), column
+        by column: the tracking terms at the column's node, then its effort terms."""
+        s, N = self.solver, self.problem.N
+        column = ca.Function("rti_residuals", [s.cur, s.ref], [self._column_residuals()])
         W = ca.reshape(w[: s._rows_w * N], s._rows_w, N)
-        q = prob.quantity_function.map(N)(W[:na, :], W[na : na + nf, :])
-        n_track = len(prob.tracking_terms)
+        n_track = len(self.problem.tracking_terms)
+        na, nf = s._na, s._nf
         ref = ca.reshape(p[na + nf : na + nf + n_track * N], n_track, N)
+        return ca.vec(column.map(N)(W, ref))
+
+    def _column_residuals(self):
+        """The residuals of one interval column (``OcpSolver``'s column symbols)."""
+        s, prob = self.solver, self.problem
+        N, na = prob.N, s._na
         r = []
         for k, tr in enumerate(prob.tracking_terms):
-            row = q[prob.quantities.index(tr.name), :]
-            r.append(math.sqrt(tr.weight / N) * (row - ref[k, :]).T / tr.scale)
+            q = s.q[prob.quantities.index(tr.name)]
+            r.append(math.sqrt(tr.weight / N) * (q - s.ref[k]) / tr.scale)
         for ef in prob.effort_terms:
             i = prob.free_controls.index(ef.name)
-            u = W[na + i, :] * s._su[i]
-            r.append(math.sqrt(ef.weight / N) * (u - prob.u0[prob.free_indices[i]]).T / ef.scale)
+            u = s.cur[na + i] * s._su[i]
+            r.append(math.sqrt(ef.weight / N) * (u - prob.u0[prob.free_indices[i]]) / ef.scale)
         return ca.vertcat(*r)
 
-    def _build_functions(self) -> None:
-        """``rti_prepare(w, p) -> g, J_w, J_p, grad, H, H_wp``, expanded to SX (and compiled
-        when asked), and the sparsity of the QP."""
-        s = self.solver
-        nlp = s.nlp
-        w, p = nlp["x"], nlp["p"]
-        pf = ca.MX.sym("pf", self._nf_p)
-        p_sub = ca.vertcat(pf, p[self._nf_p :])
-        g = ca.substitute(nlp["g"], p, p_sub)
-        r = ca.substitute(self.residuals(w, p), p, p_sub)
-        Jr = ca.jacobian(r, w)
-        grad = 2 * ca.mtimes(Jr.T, r)
-        H = 2 * ca.mtimes(Jr.T, Jr)
-        outs = [g, ca.jacobian(g, w), ca.jacobian(g, pf), grad, H, ca.jacobian(grad, pf)]
-        names = ["g", "J_w", "J_p", "grad", "H", "H_wp"]
-        # the first entries of p (x0, u_prev) are replaced by pf, whatever their values
-        fn = ca.Function("rti_prepare", [w, pf, p], outs, ["w", "pf", "p"], names).expand()
-        self._prepare_fn = compiled(fn, self.codegen)
-        gn = ca.sumsqr(self.residuals(w, p))
-        self._gauss_newton_objective = ca.Function("rti_objective", [w, p], [gn])
-        self._H_sp, self._A_sp = fn.sparsity_out("H"), fn.sparsity_out("J_w")
-
-    def _partition(self) -> None:
-        """Indices of the free controls (``_cu``, interval after interval) and of the states
-        (``_cs``) in the decision vector; the equality rows (``_eq``: continuity and residuals)
-        and the others (``_ineq``: rate limits) of the constraints; the states with a finite
-        bound (``_bounded``: the fuel masses)."""
-        s, N = self.solver, self.problem.N
-        rows = np.arange(s.n_decision).reshape(N, s._rows_w)
-        is_u = np.zeros(s._rows_w, dtype=bool)
-        is_u[s._na : s._na + s._nf] = True
-        self._cu, self._cs = rows[:, is_u].ravel(), rows[:, ~is_u].ravel()
+    def _build_functions(self) -> dict[str, ca.Function]:
+        """The phases as CasADi Functions (module docstring); sizes and index sets on ``self``."""
+        s, prob = self.solver, self.problem
+        N, na, nf, rows = prob.N, s._na, s._nf, s._rows_w
+        ni = rows - na - nf
+        prev, cur, ref = s.prev, s.cur, s.ref
         lbw, ubw, lbg, ubg = s._bounds(0.0)
-        self._eq = np.flatnonzero(lbg == ubg)
-        self._ineq = np.flatnonzero(lbg != ubg)
-        finite = np.isfinite(lbw) | np.isfinite(ubw)
-        self._bounded = self._cs[finite[self._cs]]
-        if self._eq.size != self._cs.size:
+        n_rows = lbg.size // N
+        eq = (lbg == ubg).reshape(N, n_rows)
+        if not (eq == eq[0]).all():
+            raise InputError("the RTI NMPC needs the same equality rows in every column")
+        eq = eq[0]
+        y = np.r_[0:na, na + nf : rows]  # the column's states: [s_k; z_k]
+        uu = np.arange(na, na + nf)
+        g_col = ca.vertcat(*[r.expr for r in s._rows])
+        g_eq, g_in = g_col[np.flatnonzero(eq).tolist()], g_col[np.flatnonzero(~eq).tolist()]
+        if g_eq.shape[0] != y.size or ca.depends_on(g_eq, prev[na:]):
             raise InputError(
-                f"condensing needs one equality row per state variable, the NLP has "
-                f"{self._eq.size} for {self._cs.size}"
+                "the RTI NMPC needs one equality row per column state, depending on the "
+                "previous column's states only"
             )
+        r_col = self._column_residuals()
+        if ca.depends_on(r_col, prev):
+            raise InputError("the RTI NMPC needs residuals of one column each")
+        J_y = ca.jacobian(g_eq, cur[y.tolist()])
+        rhs = ca.horzcat(g_eq, ca.jacobian(g_eq, prev[:na]), ca.jacobian(g_eq, cur[uu.tolist()]))
+        L = -ca.solve(J_y, rhs)  # d[s; z] = L [1; dx_prev; du]
+        col_in = [prev, cur] + ([ref] if ref is not None else [])
+        column = ca.Function(
+            "rti_column",
+            col_in,
+            [
+                L,
+                g_in,
+                ca.jacobian(g_in, prev),
+                ca.jacobian(g_in, cur),
+                r_col,
+                ca.jacobian(r_col, cur),
+            ],
+        ).map(N)
+        self._column_fn = column
+        # ---- sizes, indices, constants
+        nv, npf = nf * N, na + nf
+        ncol = nv + npf + 1  # columns of a sensitivity: [du | dx0, du_prev | 1]
+        lbw_c, ubw_c = lbw.reshape(N, rows), ubw.reshape(N, rows)
+        bounded = np.flatnonzero(np.isfinite(lbw_c[0, y]) | np.isfinite(ubw_c[0, y]))
+        self._sizes = {"N": N, "na": na, "nf": nf, "ni": ni, "nv": nv, "np": npf}
+        self._y, self._u = y, uu
+
+        def unit(shape_rows, col):
+            e = np.zeros((shape_rows, ncol))
+            e[np.arange(shape_rows), col + np.arange(shape_rows)] = 1.0
+            return ca.DM(ca.sparsify(ca.DM(e)))
+
+        # ---- prepare(w, pf, t): the condensed QP at the point w with predicted pf at time t
+        w = ca.MX.sym("w", s.n_decision)
+        pf = ca.MX.sym("pf", npf)
+        t = ca.MX.sym("t")
+        W = ca.reshape(w, rows, N)
+        first = ca.vertcat(pf, ca.MX.zeros(ni))
+        args = [ca.horzcat(first, W[:, : N - 1]), W]
+        if ref is not None:
+            args.append(ca.DM(np.vstack(self._ref_value)) + t * ca.DM(np.vstack(self._ref_rate)))
+        Lm, Gin, Jinp, Jinc, R, JR = column(*args)
+        D = unit(na, nv)  # dx_0 = dp_x
+        prev_d = ca.vertcat(unit(na, nv), unit(nf, nv + na), ca.DM(ni, ncol))
+        Mr, Ci, Cb, Ls = [], [], [], []
+        one = ca.DM(ca.sparsify(ca.DM(np.eye(1, ncol, ncol - 1))))
+        for k in range(N):
+            Lk = Lm[:, k * (1 + npf) : (k + 1) * (1 + npf)]
+            Ls.append(Lk)
+            Eu = unit(nf, k * nf)
+            dy = ca.mtimes(Lk[:, 0], one) + ca.mtimes(Lk[:, 1 : 1 + na], D)
+            dy = dy + ca.mtimes(Lk[:, 1 + na :], Eu)
+            dcur = ca.vertcat(dy[:na, :], Eu, dy[na:, :])
+            sl = slice(k * rows, (k + 1) * rows)
+            Mr.append(ca.mtimes(JR[:, sl], dcur) + ca.mtimes(R[:, k], one))
+            Ci.append(
+                ca.mtimes(Jinp[:, sl], prev_d)
+                + ca.mtimes(Jinc[:, sl], dcur)
+                + ca.mtimes(Gin[:, k], one)
+            )
+            Cb.append(dy[bounded.tolist(), :] + ca.mtimes(W[y[bounded].tolist(), k], one))
+            D, prev_d = dy[:na, :], dcur
+        M, C = ca.vertcat(*Mr), ca.vertcat(*Ci, *Cb)
+        Mv, Mp, m0 = M[:, :nv], M[:, nv : nv + npf], M[:, ncol - 1]
+        H = 2 * ca.mtimes(Mv.T, Mv)
+        g0, Gp = 2 * ca.mtimes(Mv.T, m0), 2 * ca.mtimes(Mv.T, Mp)
+        lo_rows = np.concatenate(
+            [np.tile(lbg.reshape(N, n_rows)[0, ~eq], N), np.tile(lbw_c[0, y[bounded]], N)]
+        )
+        hi_rows = np.concatenate(
+            [np.tile(ubg.reshape(N, n_rows)[0, ~eq], N), np.tile(ubw_c[0, y[bounded]], N)]
+        )
+        Wu = ca.vec(W[uu.tolist(), :])
+        lbu = ca.DM(np.tile(lbw_c[0, uu], N)) - Wu
+        ubu = ca.DM(np.tile(ubw_c[0, uu], N)) - Wu
+        A, Ap, a0 = C[:, :nv], C[:, nv : nv + npf], C[:, ncol - 1]
+        # the unconstrained minimiser, affine in dp: the QP's solution wherever it is feasible
+        free = -ca.solve(H, ca.densify(ca.horzcat(g0, Gp)), "ldl")
+        qp_names = ["H", "g0", "Gp", "A", "Ap", "lba", "uba", "lbx", "ubx", "v0", "K"]
+        qp_outs = [H, g0, Gp, A, Ap, ca.DM(lo_rows) - a0, ca.DM(hi_rows) - a0, lbu, ubu]
+        qp_outs += [free[:, 0], free[:, 1:]]
+        qp_outs = [ca.densify(e) if i in (1, 5, 6, 7, 8) else e for i, e in enumerate(qp_outs)]
+        Lall = ca.horzcat(*Ls)
+        prepare = ca.Function(
+            "rti_prepare", [w, pf, t], [*qp_outs, Lall], ["w", "pf", "t"], [*qp_names, "L"]
+        )
+        # ---- feedback(qp, u_lin, dp): the QP solved once; the step and the command (SI)
+        qp_in = [ca.MX.sym(n, prepare.sparsity_out(n)) for n in qp_names]
+        u_lin, dp = ca.MX.sym("u_lin", nf), ca.MX.sym("dp", npf)
+        Hs, g0s, Gps, As, Aps, lbas, ubas, lbxs, ubxs, v0s, Ks = qp_in
+        conic = ca.conic(
+            "rti_qp",
+            self.qp_solver,
+            {"h": Hs.sparsity(), "a": As.sparsity()},
+            {**self.qp_options, "error_on_fail": False},
+        )
+        shift = ca.mtimes(Aps, dp)
+        g, lba, uba = g0s + ca.mtimes(Gps, dp), lbas - shift, ubas - shift
+        sol = conic(h=Hs, g=g, a=As, lba=lba, uba=uba, lbx=lbxs, ubx=ubxs)
+        solved = ca.vertcat(sol["x"], _kkt_residual(Hs, g, As, lba, uba, lbxs, ubxs, sol))
+        v_free = v0s + ca.mtimes(Ks, dp)
+        a_free = ca.mtimes(As, v_free)
+        feasible = (
+            ca.mmin(ca.vertcat(a_free - lba, uba - a_free, v_free - lbxs, ubxs - v_free)) >= 0
+        )
+        size = 1 + ca.fmax(ca.norm_inf(g), ca.norm_inf(ca.mtimes(Hs, v_free)))
+        unconstrained = ca.vertcat(v_free, ca.norm_inf(ca.mtimes(Hs, v_free) + g) / size)
+        out = ca.if_else(feasible, unconstrained, solved, True)  # the QP only when needed
+        dv = out[:nv]
+        command = (u_lin + dv[:nf]) * ca.DM(s._su)
+        feedback = ca.Function(
+            "rti_feedback",
+            [*qp_in, u_lin, dp],
+            [dv, command, out[nv], 1 - feasible],
+            [*qp_names, "u_lin", "dp"],
+            ["dv", "command", "kkt", "qp_solved"],
+        )
+        # ---- expand(w, L, dv, dp): the solution w + dw along the recursion
+        Lsym = ca.MX.sym("L", Lall.sparsity())
+        dvs, dps = ca.MX.sym("dv", nv), ca.MX.sym("dp", npf)
+        ws = ca.MX.sym("w", s.n_decision)
+        dx = dps[:na]
+        cols = []
+        for k in range(N):
+            Lk = Lsym[:, k * (1 + npf) : (k + 1) * (1 + npf)]
+            du = dvs[k * nf : (k + 1) * nf]
+            dyk = Lk[:, 0] + ca.mtimes(Lk[:, 1 : 1 + na], dx) + ca.mtimes(Lk[:, 1 + na :], du)
+            cols.append(ca.vertcat(dyk[:na], du, dyk[na:]))
+            dx = dyk[:na]
+        expand = ca.Function(
+            "rti_expand",
+            [ws, Lsym, dvs, dps],
+            [ws + ca.vertcat(*cols)],
+            ["w", "L", "dv", "dp"],
+            ["w_new"],
+        )
+        # ---- shift(w): one interval on (as OcpSolver.shift), and the next predicted pf
+        Wsh = ca.reshape(ws, rows, N)
+        states = np.zeros(rows)
+        states[y] = 1.0
+        last = Wsh[:, N - 1] + ca.DM(states) * (Wsh[:, N - 1] - Wsh[:, N - 2])
+        shifted = ca.vec(ca.horzcat(Wsh[:, 1:], last))
+        shift_fn = ca.Function(
+            "rti_shift",
+            [ws],
+            [shifted, ca.vertcat(Wsh[:na, 0], Wsh[na : na + nf, 0])],
+            ["w"],
+            ["w_next", "pf_next"],
+        )
+        return {"feedback": feedback, "expand": expand, "shift": shift_fn, "prepare": prepare}
 
     # ------------------------------------------------------------------ the controller
     def start(self, task: TrackingTask, ts: float) -> None:
@@ -269,130 +450,95 @@ class RTI(Controller):
         if not math.isclose(ts, self.ts, rel_tol=1e-12):
             raise InputError(f"the RTI NMPC is built for ts = {self.ts:g} s, not {ts:g} s")
         self.feedback_times, self.preparation_times = [], []
-        self.plan = None
-        plan = self._start_plan
-        self._prepare(0.0, plan, task.x0, task.u0)
-
-    def _prepare(self, t: float, guess: Plan, x0_pred: np.ndarray, u_prev_pred: np.ndarray):
-        """The preparation phase for the sample at ``t`` (s) from the plan ``guess`` (its
-        decision vector is the linearisation point), with the predicted start ``x0_pred`` and
-        control held before it ``u_prev_pred`` (full vectors, SI)."""
-        s = self.solver
+        self._last = None
         t0 = time.perf_counter()
-        w_bar = guess.decision
-        p_bar = s._parameters(x0_pred, u_prev_pred, t)
-        pf_bar = p_bar[: self._nf_p]
-        g, J_w, J_p, grad, H, H_wp = self._prepare_fn(w_bar, pf_bar, p_bar)
-        lbw, ubw, lbg, ubg = s._bounds(t)
-        g = np.asarray(g).ravel()
-        qp = {
-            "grad": np.asarray(grad).ravel(),
-            "J_p": np.asarray(ca.densify(J_p)),
-            "H_wp": np.asarray(ca.densify(H_wp)),
-            "lba": lbg - g,
-            "uba": ubg - g,
-            "lbx": lbw - w_bar,
-            "ubx": ubw - w_bar,
-        }
-        if self.condensed:
-            qp = self._condense(H.sparse(), J_w.sparse(), qp)
-        else:
-            qp.update(h=H, a=J_w)
-        self._prepared = {"t": t, "guess": guess, "pf": pf_bar, "qp": qp}
+        self._prepare(0.0, *self._start_point(), t0)
+
+    def _start_point(self) -> tuple[ca.DM, ca.DM]:
+        """The first linearisation point (the converged start plan) and its ``pf`` (scaled)."""
+        s, prob = self.solver, self.problem
+        pf = np.concatenate(
+            [prob.x0[prob.state_indices] / s._sx, prob.u0[prob.free_indices] / s._su]
+        )
+        return ca.DM(self._start_plan.decision), ca.DM(pf)
+
+    def _prepare(self, t: float, w, pf, t0: float) -> None:
+        """The condensed QP for the sample at ``t`` (s) at the point ``w`` with the predicted
+        ``pf`` (DM, scaled); the preparation's time is counted from ``t0``."""
+        out = self._fn["prepare"](w, pf, t)
+        self._prepared = {"t": t, "w": w, "pf": pf, "qp": out[:-1], "L": out[-1]}
         self.preparation_times.append(time.perf_counter() - t0)
 
-    def _condense(self, H, A, qp: dict) -> dict:
-        """The QP in the free controls' steps ``du`` alone: the equality rows (continuity and
-        the transcription's residuals) solved for the state steps,
-        ``dw = Z du + z0 + Z_p dp_f`` (sparse LU of their state block), the objective, the
-        inequality rows and the finite bounds of the states expressed in ``du``."""
-        cu, cs, eq = self._cu, self._cs, self._eq
-        A_eq = A[eq]
-        lu = scipy.sparse.linalg.splu(A_eq[:, cs].tocsc())
-        rhs = np.column_stack(
-            [qp["lba"][eq], -A_eq[:, cu].toarray(), -qp["J_p"][eq]]
-        )  # lba = uba on the equality rows
-        X = lu.solve(rhs)
-        n, nu = A.shape[1], cu.size
-        Z = np.zeros((n, nu + 1 + self._nf_p))
-        Z[cs] = X[:, [0, *range(1, nu + 1), *range(nu + 1, X.shape[1])]]
-        Z[cu, 1 : nu + 1] = np.eye(nu)
-        z0, Zu, Zp = Z[:, 0], Z[:, 1 : nu + 1], Z[:, nu + 1 :]
-        HZ = H @ Z
-        gu = Zu.T @ (HZ[:, 0] + qp["grad"])
-        gp = Zu.T @ (HZ[:, nu + 1 :] + qp["H_wp"])
-        Hc = Zu.T @ HZ[:, 1 : nu + 1]
-        ineq, bounded = self._ineq, self._bounded
-        A_in = A[ineq]
-        C = np.vstack([A_in @ Zu, Zu[bounded]])
-        c0 = np.concatenate([A_in @ z0, z0[bounded]])
-        Cp = np.vstack([A_in @ Zp + qp["J_p"][ineq], Zp[bounded]])
-        lo = np.concatenate([qp["lba"][ineq], qp["lbx"][bounded]]) - c0
-        hi = np.concatenate([qp["uba"][ineq], qp["ubx"][bounded]]) - c0
-        return {
-            "h": ca.DM(0.5 * (Hc + Hc.T)),
-            "grad": gu,
-            "H_wp": gp,
-            "a": ca.DM(C),
-            "J_p": Cp,
-            "lba": lo,
-            "uba": hi,
-            "lbx": qp["lbx"][cu],
-            "ubx": qp["ubx"][cu],
-            "expand": (z0, Zu, Zp),
-        }
+    @property
+    def plan(self) -> Plan | None:
+        """The last plan flown (the QP's step from the linearisation point; ``None`` before
+        the first sample)."""
+        if self._last is None:
+            return None
+        s = self.solver
+        w, x0, t = self._last
+        guess = self._start_plan
+        return s._plan(w, x0, t, guess.stats, 0.0, guess.lam_x, guess.lam_g, None)
 
     def __call__(self, t: float, x: np.ndarray, applied: np.ndarray) -> Command:
         """Feedback from the measured state ``x`` at ``t`` (s) and the free controls
         ``applied`` over the last sample, then the preparation of the next sample."""
-        task, s, prep = self.task, self.solver, self._prepared
+        s, prep = self.solver, self._prepared
         if prep is None or not math.isclose(prep["t"], t, abs_tol=1e-9 * self.ts):
             raise InputError(
                 f"the RTI NMPC was prepared for t = {prep['t'] if prep else None} s, called at "
                 f"t = {t:g} s: call it once per sample, in order, after start()"
             )
         t0 = time.perf_counter()
-        qp, guess = prep["qp"], prep["guess"]
-        idx = s.problem.state_indices
-        pf = np.concatenate(
-            [np.asarray(x, dtype=float)[idx] / s._sx, np.asarray(applied, dtype=float) / s._su]
-        )
-        dp = pf - prep["pf"]
-        shift = qp["J_p"] @ dp
-        sol = self._qp(
-            h=qp["h"],
-            g=qp["grad"] + qp["H_wp"] @ dp,
-            a=qp["a"],
-            lba=qp["lba"] - shift,
-            uba=qp["uba"] - shift,
-            lbx=qp["lbx"],
-            ubx=qp["ubx"],
-        )
-        step = np.asarray(sol["x"]).ravel()
-        first = self._cu[: s._nf]  # the first interval's controls
-        du = step[: s._nf] if self.condensed else step[first]
-        values = (guess.decision[first] + du) * s._su
+        idx = self.problem.state_indices
+        x = np.asarray(x, dtype=float)
+        pf = np.concatenate([x[idx] / s._sx, np.asarray(applied, dtype=float) / s._su])
+        dp = pf - np.asarray(prep["pf"]).ravel()
+        w_lin = prep["w"]
+        nf = self._sizes["nf"]
+        u_lin = w_lin[self._u.tolist()]
+        dv, cmd, kkt, solved = self._fn["feedback"](*prep["qp"], u_lin, dp)
+        kkt, solved = float(kkt), int(solved)
+        error = None if kkt <= KKT_TOL else f"KKT residual {kkt:.3g} > {KKT_TOL:g}"
         self.feedback_times.append(time.perf_counter() - t0)
-        stats = self._qp.stats()
-        iterations = int(stats.get("iter_count", 0))
-        x0 = s.problem.x0.copy()
-        x0[idx] = np.asarray(x, dtype=float)[idx]
-        if not stats["success"]:
-            self.plan = s.shift(self.plan) if self.plan is not None else guess
+        t1 = time.perf_counter()
+        x0 = self.problem.x0.copy()
+        x0[idx] = x[idx]
+        if error is None:
+            w_new = self._fn["expand"](w_lin, prep["L"], dv, dp)
+            command = Command(np.asarray(cmd).ravel(), STATUS_OK, solved)
+        else:
+            w_new = w_lin  # the shifted previous plan
             command = Command(
-                task.free_part(self.plan.u[0]),
-                f"{STATUS_QP_FAILED}: {stats.get('return_status', 'unknown')}",
-                iterations,
+                np.asarray(u_lin).ravel()[:nf] * s._su,
+                f"{STATUS_QP_FAILED}: {error}",
+                solved,
                 fallback=True,
                 message="QP failed; flying the shifted previous plan",
             )
-        else:
-            if self.condensed:
-                z0, Zu, Zp = qp["expand"]
-                step = Zu @ step + z0 + Zp @ dp
-            w = guess.decision + step
-            self.plan = s._plan(w, x0, t, guess.stats, 0.0, guess.lam_x, guess.lam_g, None)
-            command = Command(values, STATUS_OK, iterations)
-        nxt = s.shift(self.plan)
-        self._prepare(t + self.ts, nxt, nxt.x[0], task.full_controls(command.values))
+        self._last = (np.asarray(w_new).ravel(), x0, t)
+        w_next, pf_next = self._fn["shift"](w_new)
+        self._prepare(t + self.ts, w_next, pf_next, t1)
         return command
+
+
+def _kkt_residual(H, g, A, lba, uba, lbx, ubx, sol):
+    """The KKT residual of the QP solution ``sol`` (``x``, ``lam_a``, ``lam_x``, CasADi's signs:
+    positive at an upper bound): the largest of the stationarity residual relative to the
+    gradient's size, the bound violations, and the complementarity products (an infinite bound
+    counts as 1e20). It is the QP's verdict whatever the QP solver (NaN counts as failure)."""
+    x, la, lx = sol["x"], sol["lam_a"], sol["lam_x"]
+    ax = ca.mtimes(A, x)
+    stat = ca.mtimes(H, x) + g + ca.mtimes(A.T, la) + lx
+    size = 1 + ca.fmax(ca.norm_inf(g), ca.norm_inf(ca.mtimes(H, x)))
+    big = 1e20
+    lo_a, hi_a, lo_x, hi_x = (ca.fmax(ca.fmin(b, big), -big) for b in (lba, uba, lbx, ubx))
+    viol = ca.vertcat(lo_a - ax, ax - hi_a, lo_x - x, x - hi_x, 0)
+    comp = ca.vertcat(
+        ca.fmax(la, 0) * (hi_a - ax),
+        ca.fmin(la, 0) * (lo_a - ax),
+        ca.fmax(lx, 0) * (hi_x - x),
+        ca.fmin(lx, 0) * (lo_x - x),
+    )
+    res = ca.fmax(ca.fmax(ca.norm_inf(stat) / size, ca.mmax(viol)), ca.norm_inf(comp) / size)
+    return ca.if_else(res == res, res, big)  # NaN: failed
