@@ -1,29 +1,42 @@
-"""Real-time-iteration NMPC against the converged NMPC and do-mpc, side by side in one process.
+"""Real-time-iteration NMPC against the converged NMPC and do-mpc, side by side in one process,
+and the controllers exported as C.
 
-* The QP solver of the RTI by measurement: every CasADi QP plugin on the condensed QP (the free
-  controls only) and the best on the sparse QP, over a short flight: feedback median.
-* The 5000 s flight in calm air and through the gust: per-step median, p99 and maximum of the
-  RTI's feedback phase, its preparation and the whole step, against the converged NMPC's step and
-  do-mpc's (its iteration counts reported); the closed-loop errors of the RTI against the
-  converged NMPC's.
+* The QP solver by measurement (``--qp``): every CasADi QP plugin on the condensed QP (the
+  control steps only, as the RTI solves it) and on the full-space QP (every NLP variable, the
+  NLP's own constraint Jacobian, the same Gauss-Newton Hessian), at the QPs the RTI prepared
+  along a gust flight and with their feedback: median solve time, successes, and the first
+  control against qrqp's.
+* The flights, in calm air and through the gust: per-step median, p99 and maximum of the RTI's
+  feedback phase, its preparation and the whole step, in CasADi's virtual machine (VM) and
+  compiled (``codegen=True``), against the converged NMPC's step; the closed-loop errors of the
+  RTI against the converged NMPC's; do-mpc in calm air (its build, a user's cost, reported
+  beside its steps; its Ipopt iterations).
+* The C exports (scheduled LQR, RTI NMPC): built with the system compiler, the calm flight in
+  C: the loop's wall time, the per-step and feedback times (the harness's ``timing.csv``), the
+  objects' text/data/bss (``size``) and the controller state's bytes.
 
 The machine may be shared: the ratios, measured in one process, are what counts.
 
-    python bench/bench_rti.py [--quick]
+    python bench/bench_rti.py [--quick] [--qp]
 """
 
 from __future__ import annotations
 
+import subprocess
+import tempfile
 import time
+from pathlib import Path
 
+import casadi as ca
 import numpy as np
 from common import Row, cli
 from dompc_baseline import USER_IPOPT, DoMpcController, available
 
 from airship_casadi.cases.cruise import PAPER_GUST, cruise_task
-from airship_casadi.control import NMPC, Condition, run_closed_loop, run_metrics
+from airship_casadi.control import NMPC, Condition, run_closed_loop, run_metrics, scheduled_lqr
+from airship_casadi.control.c_export import export_controller
 from airship_casadi.control.defaults import DEFAULT_HORIZON
-from airship_casadi.control.rti import DEFINITE_ONLY, QP_SOLVERS, RTI
+from airship_casadi.control.rti import QP_OPTIONS, QP_SOLVERS, RTI
 
 TS = 10.0
 HORIZON = DEFAULT_HORIZON
@@ -34,36 +47,154 @@ def _stats(times_s) -> dict[str, float]:
     return {"median": float(np.median(ms)), "p99": float(np.percentile(ms, 99)), "max": ms.max()}
 
 
-def qp_solver_table(duration: float = 200.0) -> list[dict]:
-    """Feedback and preparation medians (ms) of every QP plugin, condensed and sparse, over a
-    ``duration`` s calm flight (plugins that fail are reported with their error)."""
+def _full_space_qp(rti: RTI):
+    """``qp(w, p) -> g, J, grad, H``: the Gauss-Newton QP of the whole NLP."""
+    s = rti.solver
+    wx, px = s.nlp["x"], s.nlp["p"]
+    r = rti.residuals(wx, px)
+    J_r = ca.jacobian(r, wx)
+    out = [s.nlp["g"], ca.jacobian(s.nlp["g"], wx), 2 * J_r.T @ r, 2 * J_r.T @ J_r]
+    return ca.Function("full_qp", [wx, px], out).expand()
+
+
+def qp_solver_table(duration: float = 1000.0, samples: int = 20) -> list[dict]:
+    """Median solve time (ms) of every QP plugin on the condensed and on the full-space QP at
+    ``samples`` QPs the RTI prepared through the gust (plugins that fail are reported)."""
     task = cruise_task(duration=duration)
+    rti = RTI(task, TS, HORIZON)
+    names = [rti.functions["prepare"].name_out(i) for i in range(9)]
+    captured = []
+    call = rti.__call__
+
+    def capture(t, x, applied):  # the prepared QP and the feedback it met
+        prep, s = rti._prepared, rti.solver
+        pf = np.concatenate([x[rti.problem.state_indices] / s._sx, applied / s._su])
+        captured.append((prep, pf - np.asarray(prep["pf"]).ravel(), t, x.copy(), applied.copy()))
+        return call(t, x, applied)
+
+    cond = Condition("gust", gust=PAPER_GUST)
+    run_closed_loop(task, _Wrapped(rti, capture), cond)
+    gust = [c for c in captured if 490.0 <= c[2] <= 700.0] or captured
+    picks = gust[:: max(1, len(gust) // samples)][:samples]
+    full_fn = _full_space_qp(rti)
+    s = rti.solver
     out = []
-    for condensed in (True, False):
-        for qp in QP_SOLVERS:
-            if not condensed and qp in (*DEFINITE_ONLY, "qpoases"):
-                continue  # dense solvers (DAQP: positive definite Hessians only)
-            row = {"qp_solver": qp, "condensed": condensed}
+    reference = {}
+    for form in ("condensed", "full-space"):
+        for qp_name in QP_SOLVERS:
+            row = {"qp_solver": qp_name, "form": form}
             try:
-                rti = RTI(task, TS, HORIZON, qp_solver=qp, condensed=condensed)
-                res = run_closed_loop(task, rti)
+                times, ok, first = [], 0, []
+                for prep, dp, t, x, applied in picks:
+                    if form == "condensed":
+                        d = dict(zip(names, prep["qp"][:9]))
+                        shift = np.asarray(d["Ap"] @ dp).ravel()
+                        args = {
+                            "h": d["H"],
+                            "g": np.asarray(d["g0"]).ravel() + d["Gp"] @ dp,
+                            "a": d["A"],
+                            "lba": np.asarray(d["lba"]).ravel() - shift,
+                            "uba": np.asarray(d["uba"]).ravel() - shift,
+                            "lbx": d["lbx"],
+                            "ubx": d["ubx"],
+                        }
+                    else:
+                        w = np.asarray(prep["w"]).ravel()
+                        x0 = rti.problem.x0.copy()
+                        x0[rti.problem.state_indices] = x[rti.problem.state_indices]
+                        p = s._parameters(x0, task.full_controls(applied), t)
+                        g, J, grad, H = full_fn(w, p)
+                        lbw, ubw, lbg, ubg = s._bounds(t)
+                        g = np.asarray(g).ravel()
+                        args = {
+                            "h": H,
+                            "g": grad,
+                            "a": J,
+                            "lba": lbg - g,
+                            "uba": ubg - g,
+                            "lbx": lbw - w,
+                            "ubx": ubw - w,
+                        }
+                    qp = ca.conic(
+                        "q",
+                        qp_name,
+                        {"h": args["h"].sparsity(), "a": args["a"].sparsity()},
+                        {**QP_OPTIONS[qp_name], "error_on_fail": False},
+                    )
+                    t0 = time.perf_counter()
+                    sol = qp(**args)
+                    times.append(time.perf_counter() - t0)
+                    ok += bool(qp.stats()["success"])
+                    xs = np.asarray(sol["x"]).ravel()
+                    u = xs[:2] if form == "condensed" else xs[rti._u]
+                    first.append(float(u[0]))
                 row.update(
-                    feedback_ms=_stats(rti.feedback_times[1:])["median"],
-                    preparation_ms=_stats(rti.preparation_times[1:])["median"],
-                    statuses=res.log.statuses,
-                    first_command=res.log.commanded[1].tolist(),
+                    solve_ms=float(np.median(times) * 1e3), ok=f"{ok}/{len(picks)}", first=first
                 )
+                if qp_name == "qrqp":
+                    reference[form] = np.array(first)
+                ref = reference.get(form)
+                if ref is not None:
+                    row["max_diff_first_step_vs_qrqp"] = float(np.abs(np.array(first) - ref).max())
             except Exception as exc:  # a plugin that cannot take this QP is reported, not fatal
-                row["error"] = f"{type(exc).__name__}: {str(exc).splitlines()[-1][:80]}"
+                row["error"] = f"{type(exc).__name__}: {str(exc).strip().splitlines()[-1][:90]}"
+            row.pop("first", None)
             out.append(row)
             print(row, flush=True)
     return out
 
 
-def _flight(task, ctrl, condition):
-    res = run_closed_loop(task, ctrl, condition)
-    m = run_metrics(res)
-    return res, m
+class _Wrapped:
+    """The RTI with its call intercepted (the QP table's capture); the loop's Controller API."""
+
+    def __init__(self, rti, call):
+        self.rti, self.call, self.name = rti, call, rti.name
+
+    def start(self, task, ts):
+        self.rti.start(task, ts)
+
+    def __call__(self, t, x, applied):
+        return self.call(t, x, applied)
+
+
+def _c_flight(task, kind: str, controller) -> dict:
+    """Export, build and fly ``controller`` in C; the timings (ms) and the memory footprint."""
+    folder = Path(tempfile.mkdtemp()) / kind
+    export_controller(task, kind, folder, controller=controller)
+    t0 = time.perf_counter()
+    subprocess.run(["make", "-s"], cwd=folder, check=True, capture_output=True, timeout=3600)
+    build = time.perf_counter() - t0
+    run = subprocess.run(
+        ["./closed_loop", "timing.csv"],
+        cwd=folder,
+        check=True,
+        capture_output=True,
+        text=True,
+        timeout=3600,
+    )
+    loop = float(run.stderr.split()[1])
+    timing = np.loadtxt(folder / "timing.csv", delimiter=",", ndmin=2)
+    objs = ["airship_controller.o"] + (["airship_rti.o"] if kind == "nmpc-rti" else [])
+    size = subprocess.run(
+        ["size", *objs, "closed_loop.o"], cwd=folder, capture_output=True, text=True
+    ).stdout.splitlines()[1:]
+    text = data = 0
+    bss = 0
+    for line in size:
+        f = line.split()
+        if f[-1] == "closed_loop.o":
+            bss = int(f[2])  # the harness's static controller state (and the plant's work)
+        else:
+            text, data = text + int(f[0]), data + int(f[1])
+    return {
+        "build_s": build,
+        "loop_s": loop,
+        "step": _stats(timing[:, 2]),
+        "feedback": _stats(timing[:, 1]),
+        "text": text,
+        "data": data,
+        "bss": bss,
+    }
 
 
 def run(quick: bool = False) -> list[Row]:
@@ -74,80 +205,142 @@ def run(quick: bool = False) -> list[Row]:
     rti = RTI(task, TS, HORIZON)
     rti_build = time.perf_counter() - t0
     t0 = time.perf_counter()
+    rtic = RTI(task, TS, HORIZON, codegen=True)
+    rtic_build = time.perf_counter() - t0
+    t0 = time.perf_counter()
     nmpc = NMPC(task, TS, HORIZON)
     nmpc_build = time.perf_counter() - t0
-    dompc = DoMpcController(task, TS, HORIZON, ipopt=USER_IPOPT) if available() else None
+    dompc, d_build = None, None
+    if available():
+        t0 = time.perf_counter()
+        dompc = DoMpcController(task, TS, HORIZON, ipopt=USER_IPOPT)
+        d_build = time.perf_counter() - t0
+    builds = (
+        f"build: RTI {rti_build:.1f} s (VM), {rtic_build:.1f} s (compiled, C cached), "
+        f"NMPC {nmpc_build:.1f} s" + (f", do-mpc {d_build:.1f} s" if d_build else "")
+    )
     for kind in ("calm", "gust"):
         cond = Condition(kind, gust=PAPER_GUST if kind == "gust" else None)
-        r_res, r_m = _flight(task, rti, cond)
-        fb, prep = _stats(rti.feedback_times), _stats(rti.preparation_times)
-        whole = _stats(r_res.log.solve_time)
-        n_res, n_m = _flight(task, nmpc, cond)
-        nm = _stats(n_res.log.solve_time)
-        d_m, d_iter = None, None
+        n_res = run_closed_loop(task, nmpc, cond)
+        n_m, nm = run_metrics(n_res), _stats(n_res.log.solve_time)
+        for label, ctrl in (("VM", rti), ("compiled", rtic)):
+            r_res = run_closed_loop(task, ctrl, cond)
+            fb, prep = _stats(ctrl.feedback_times), _stats(ctrl.preparation_times[1:])
+            whole = _stats(r_res.log.solve_time)
+            qps = int(np.sum(r_res.log.iterations))
+            fb_target = 5.0 if label == "VM" else {"median": 1.0, "p99": 3.0}
+            for stat in ("median", "p99", "max"):
+                tgt = fb_target if isinstance(fb_target, float) else fb_target.get(stat)
+                rows.append(
+                    Row(
+                        "rti",
+                        f"RTI feedback ({label}), {stat} ({kind})",
+                        "RTI feedback",
+                        fb[stat],
+                        "NMPC step",
+                        nm[stat],
+                        "ms",
+                        f"<= {tgt:g} ms" if tgt and stat != "max" else "",
+                        fb[stat] <= tgt if tgt and stat != "max" else None,
+                        f"QP solved on {qps} of {len(r_res.log)} samples"
+                        if stat == "median"
+                        else "",
+                    )
+                )
+                rows.append(
+                    Row(
+                        "rti",
+                        f"RTI whole step ({label}), {stat} ({kind})",
+                        "RTI step",
+                        whole[stat],
+                        "NMPC step",
+                        nm[stat],
+                        "ms",
+                        (">= 20x" + (", <= 5 ms" if label == "compiled" else ""))
+                        if stat == "median"
+                        else "",
+                        (nm[stat] / whole[stat] >= 20 and (label == "VM" or whole[stat] <= 5.0))
+                        if stat == "median"
+                        else None,
+                        f"preparation {prep[stat]:.3g} ms",
+                    )
+                )
+            if label == "compiled":
+                r_m = run_metrics(r_res)
+                for err in ("pitch_error_deg", "altitude_error_m"):
+                    ours, ref = r_m[f"max_{err}"], n_m[f"max_{err}"]
+                    rows.append(
+                        Row(
+                            "rti",
+                            f"max {err.replace('_', ' ')} ({kind})",
+                            "RTI",
+                            ours,
+                            "converged NMPC",
+                            ref,
+                            err.rsplit("_", 1)[1],
+                            "within 10%",
+                            abs(ours - ref) <= 0.1 * abs(ref),
+                            "inside the band" if kind == "calm" and r_m.get("within_band") else "",
+                        )
+                    )
         if dompc is not None and kind == "calm":
-            d_res, d_m = _flight(task, dompc, cond)
+            d_res = run_closed_loop(task, dompc, cond)
             d_st = _stats(d_res.log.solve_time)
-            d_iter = (int(d_res.log.iterations[0]), float(np.median(d_res.log.iterations[1:])))
+            its = (int(d_res.log.iterations[0]), float(np.median(d_res.log.iterations[1:])))
+            per_step_with_build = d_st["median"] + d_build * 1e3 / len(d_res.log)
+            for label, ours in (
+                ("RTI whole step (compiled)", whole["median"]),
+                ("converged NMPC step", nm["median"]),
+            ):
+                need = 50 if label.startswith("RTI") else 4
+                rows.append(
+                    Row(
+                        "rti",
+                        f"{label} vs do-mpc step, median ({kind})",
+                        label,
+                        ours,
+                        "do-mpc step",
+                        d_st["median"],
+                        "ms",
+                        f">= {need}x",
+                        d_st["median"] / ours >= need,
+                        f"do-mpc Ipopt iterations: first {its[0]}, then median {its[1]:g}; with "
+                        f"its build spread over the flight {per_step_with_build:.0f} ms a step",
+                    )
+                )
+    c_runs = {"scheduled-lqr": scheduled_lqr(task, TS), "nmpc-rti": rti}
+    for kind, ctrl in c_runs.items():
+        c = _c_flight(task, kind, ctrl)
         for stat in ("median", "p99", "max"):
             rows.append(
                 Row(
                     "rti",
-                    f"RTI feedback, {stat} ({kind})",
-                    "RTI feedback",
-                    fb[stat],
-                    "NMPC step",
-                    nm[stat],
+                    f"C {kind}: step / feedback, {stat}",
+                    "step",
+                    c["step"][stat],
+                    "feedback",
+                    c["feedback"][stat],
                     "ms",
-                    {"median": "<= 5 ms (VM)", "p99": "<= 5 ms (VM)"}.get(stat, ""),
-                    fb[stat] <= 5.0 if stat != "max" else None,
+                    "",
+                    None,
                 )
             )
-            rows.append(
-                Row(
-                    "rti",
-                    f"RTI whole step (feedback + preparation), {stat} ({kind})",
-                    "RTI step",
-                    whole[stat],
-                    "NMPC step",
-                    nm[stat],
-                    "ms",
-                    ">= 20x" if stat == "median" else "",
-                    nm[stat] / whole[stat] >= 20 if stat == "median" else None,
-                    f"preparation {prep[stat]:.3g} ms",
-                )
+        rows.append(
+            Row(
+                "rti",
+                f"C {kind}: {duration:g} s closed loop",
+                "C loop",
+                c["loop_s"],
+                "",
+                None,
+                "s",
+                "<= 0.5 s",
+                c["loop_s"] <= 0.5,
+                f"build {c['build_s']:.0f} s; text {c['text']} B, data {c['data']} B, harness bss "
+                f"(controller state + plant work) {c['bss']} B",
             )
-            if d_m is not None:
-                rows.append(
-                    Row(
-                        "rti",
-                        f"RTI whole step vs do-mpc step, {stat} ({kind})",
-                        "RTI step",
-                        whole[stat],
-                        "do-mpc step",
-                        d_st[stat],
-                        "ms",
-                        ">= 50x" if stat == "median" else "",
-                        d_st[stat] / whole[stat] >= 50 if stat == "median" else None,
-                        f"do-mpc iterations: first {d_iter[0]}, then median {d_iter[1]:g}",
-                    )
-                )
-        for err in ("pitch_error_deg", "altitude_error_m"):
-            ours, ref = r_m[f"max_{err}"], n_m[f"max_{err}"]
-            rows.append(
-                Row(
-                    "rti",
-                    f"max {err.replace('_', ' ')} ({kind})",
-                    "RTI",
-                    ours,
-                    "converged NMPC",
-                    ref,
-                    err.rsplit("_", 1)[1],
-                    "within 10%",
-                    abs(ours - ref) <= 0.1 * abs(ref),
-                )
-            )
-    rows[0].note = f"build: RTI {rti_build:.2f} s, NMPC {nmpc_build:.2f} s"
+        )
+    rows[0].note = builds
     return rows
 
 

@@ -141,6 +141,14 @@ def _controller_arguments(p: argparse.ArgumentParser) -> None:
         default=DEFAULT_TS,
         help=f"sample time of the controller (s), default {DEFAULT_TS:g}",
     )
+    from ..control.defaults import DEFAULT_HORIZON
+
+    p.add_argument(
+        "--horizon",
+        type=positive,
+        default=None,
+        help=f"prediction horizon of nmpc-rti (s), default {DEFAULT_HORIZON:g}",
+    )
     p.add_argument(
         "--duration",
         type=positive,
@@ -161,7 +169,7 @@ def run_controller(args: argparse.Namespace) -> int:
     Parameters
     ----------
     args : argparse.Namespace
-        ``kind``, ``out``, ``ts``, ``duration``, ``plant_step``.
+        ``kind``, ``out``, ``ts``, ``horizon``, ``duration``, ``plant_step``.
 
     Returns
     -------
@@ -170,11 +178,22 @@ def run_controller(args: argparse.Namespace) -> int:
     """
     from ..cases.cruise import CRUISE_DURATION, cruise_task
     from ..control.c_export import export_controller
+    from ..control.defaults import DEFAULT_HORIZON
+    from ..errors import InputError
 
+    if args.horizon is not None and args.kind != "nmpc-rti":
+        raise InputError(f"--horizon applies to --kind nmpc-rti only, not to {args.kind}")
     if args.duration is None:
         args.duration = CRUISE_DURATION
     task = cruise_task(duration=args.duration)
-    path = export_controller(task, args.kind, args.out, ts=args.ts, plant_step=args.plant_step)
+    path = export_controller(
+        task,
+        args.kind,
+        args.out,
+        ts=args.ts,
+        horizon=DEFAULT_HORIZON if args.horizon is None else args.horizon,
+        plant_step=args.plant_step,
+    )
     print(
         f"wrote {path}: the {args.kind} step in C with the RK4 plant and a closed-loop harness "
         f"({round(args.duration / args.ts)} samples); build with 'make -C {path}'"
@@ -195,7 +214,8 @@ EXPORTERS: dict[str, Exporter] = {
     "controller": Exporter(
         help="a controller of the cruise as dependency-free C, with the plant and a harness",
         description="Write a controller of the cruise as C99 sources needing only libm: the "
-        "controller step (state estimate and time in, commands out, no allocation), the burning "
+        "controller step (state estimate and time in, commands out, no allocation; for nmpc-rti "
+        "its preparation and feedback apart, the QP solver qrqp in plain C), the burning "
         "model's RK4 step for software-in-the-loop, a closed-loop harness and a Makefile "
         "(docs/control.md).",
         arguments=_controller_arguments,

@@ -471,7 +471,7 @@ int main(int argc, char **argv) {
 
 _MAKEFILE = """# Builds the closed-loop harness; needs a C99 compiler and libm only.
 CC ?= cc
-CFLAGS ?= -O2 -std=c99
+CFLAGS ?= -O1 -std=c99  # -O2 evaluates no faster and compiles the RTI much slower
 OBJECTS = closed_loop.o airship_controller.o airship_plant.o{extra}
 
 closed_loop: $(OBJECTS)

@@ -290,13 +290,13 @@ class RTI(Controller):
             raise InputError("the RTI NMPC needs residuals of one column each")
         J_y = ca.jacobian(g_eq, cur[y.tolist()])
         rhs = ca.horzcat(g_eq, ca.jacobian(g_eq, prev[:na]), ca.jacobian(g_eq, cur[uu.tolist()]))
-        L = -ca.solve(J_y, rhs)  # d[s; z] = L [1; dx_prev; du]
         col_in = [prev, cur] + ([ref] if ref is not None else [])
         column = ca.Function(
             "rti_column",
             col_in,
             [
-                L,
+                J_y,
+                rhs,
                 g_in,
                 ca.jacobian(g_in, prev),
                 ca.jacobian(g_in, cur),
@@ -304,7 +304,10 @@ class RTI(Controller):
                 ca.jacobian(r_col, cur),
             ],
         ).map(N)
-        self._column_fn = column
+        Jy_s, rhs_s = ca.MX.sym("J_y", J_y.sparsity()), ca.MX.sym("rhs", rhs.shape)
+        local = ca.Function(  # d[s; z] = L [1; dx_prev; du], by a sparse QR of the column's block
+            "rti_local", [Jy_s, rhs_s], [-ca.solve(Jy_s, rhs_s, "qr")]
+        ).map(N)
         # ---- sizes, indices, constants
         nv, npf = nf * N, na + nf
         ncol = nv + npf + 1  # columns of a sensitivity: [du | dx0, du_prev | 1]
@@ -327,7 +330,8 @@ class RTI(Controller):
         args = [ca.horzcat(first, W[:, : N - 1]), W]
         if ref is not None:
             args.append(ca.DM(np.vstack(self._ref_value)) + t * ca.DM(np.vstack(self._ref_rate)))
-        Lm, Gin, Jinp, Jinc, R, JR = column(*args)
+        Jy_all, rhs_all, Gin, Jinp, Jinc, R, JR = column(*args)
+        Lm = local(Jy_all, rhs_all)
         D = unit(na, nv)  # dx_0 = dp_x
         prev_d = ca.vertcat(unit(na, nv), unit(nf, nv + na), ca.DM(ni, ncol))
         Mr, Ci, Cb, Ls = [], [], [], []

@@ -19,10 +19,29 @@ from airship_casadi.control.c_export import (
     export_controller,
     plant_integrator,
 )
+from airship_casadi.control.rti import RTI
 from airship_casadi.errors import InputError
 
 needs_cc = pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
 ALLOCATORS = {"malloc", "calloc", "realloc", "free"}
+LIBM = {
+    "atan2",
+    "cos",
+    "sin",
+    "sincos",
+    "sqrt",
+    "tan",
+    "fmin",
+    "fmax",
+    "exp",
+    "log",
+    "pow",
+    "fabs",
+    "tanh",
+    "asin",
+    "acos",
+    "atan",
+}
 
 
 def _build(folder):
@@ -61,25 +80,7 @@ def test_scheduled_lqr_in_c_matches_the_python_loop(tmp_path):
         assert nm.returncode == 0
         undefined = {line.split()[-1] for line in nm.stdout.splitlines() if line.strip()}
         assert not undefined & ALLOCATORS, f"{obj} allocates: {undefined & ALLOCATORS}"
-        # libm only (no libc beyond it, no CasADi)
-        assert undefined <= {
-            "atan2",
-            "cos",
-            "sin",
-            "sincos",
-            "sqrt",
-            "tan",
-            "fmin",
-            "fmax",
-            "exp",
-            "log",
-            "pow",
-            "fabs",
-            "tanh",
-            "asin",
-            "acos",
-            "atan",
-        }
+        assert undefined <= LIBM  # libm only (no libc beyond it, no CasADi)
 
 
 @needs_cc
@@ -89,6 +90,57 @@ def test_the_c_export_flies_any_tracking_task(tmp_path):
     folder, _ = _compare(tmp_path, 500.0, level_flight_task(duration=500.0))
     source = (folder / "airship_controller.c").read_text()
     assert "sqrt(" in source  # the airspeed channel, integrated
+
+
+def _rti_compare(tmp_path, duration, horizon):
+    """The RTI NMPC exported, built, flown in C; its commands against the Python loop's."""
+    task = cruise_task(duration=duration)
+    ctrl = RTI(task, horizon=horizon, qp_solver="qrqp")
+    folder = export_controller(task, "nmpc-rti", tmp_path / "rti", controller=ctrl)
+    _build(folder)
+    run = subprocess.run(
+        ["./closed_loop", "timing.csv"], cwd=folder, capture_output=True, text=True, timeout=600
+    )
+    assert run.returncode == 0, run.stderr
+    rows = np.loadtxt(run.stdout.splitlines(), delimiter=",", ndmin=2)
+    ref = run_closed_loop(task, ctrl, integrator=plant_integrator())
+    assert ref.log.statuses == {"ok": len(ref.log)}
+    nf = len(task.controls)
+    np.testing.assert_array_equal(rows[:, 0], ref.log.t)
+    np.testing.assert_allclose(rows[:, 1 : 1 + nf], ref.log.commanded, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(rows[:, 1 + nf :], ref.log.applied, rtol=0, atol=1e-9)
+    assert np.ptp(ref.log.commanded, axis=0).max() > 1e-3
+    timing = np.loadtxt(folder / "timing.csv", delimiter=",", ndmin=2)
+    assert timing.shape == (len(ref.log), 3) and np.all(timing[:, 1] <= timing[:, 2])
+    return folder, run.stderr
+
+
+@needs_cc
+def test_rti_in_c_matches_the_python_loop(tmp_path):
+    """A short horizon (3 intervals) so that the generated C builds in seconds: the C loop's
+    commands are the Python loop's; the step's objects allocate nothing and need libm only
+    (memset/memmove: the compiler's own calls for clearing and copying loops, in every C
+    runtime, even a freestanding one)."""
+    folder, stderr = _rti_compare(tmp_path, 200.0, 30.0)
+    assert "0 fallbacks" in stderr
+    header = (folder / "airship_controller.h").read_text()
+    assert "AIRSHIP_RTI_SZ_W" in header and "airship_controller_feedback" in header
+    for obj in ("airship_controller.o", "airship_rti.o", "airship_plant.o"):
+        nm = subprocess.run(["nm", "-u", obj], cwd=folder, capture_output=True, text=True)
+        assert nm.returncode == 0
+        undefined = {line.split()[-1] for line in nm.stdout.splitlines() if line.strip()}
+        assert not undefined & ALLOCATORS, f"{obj} allocates: {undefined & ALLOCATORS}"
+        assert undefined <= LIBM | {"memset", "memmove", "memcpy"} | {
+            f"rti_{k}" for k in ("prepare", "feedback", "expand", "shift")
+        }, undefined
+
+
+@pytest.mark.slow
+@needs_cc
+def test_rti_in_c_5000_s(tmp_path):
+    """The RTI NMPC of the benchmark (600 s horizon) over the 5000 s cruise, in C."""
+    _, stderr = _rti_compare(tmp_path, 5000.0, 600.0)
+    assert "0 fallbacks" in stderr
 
 
 @pytest.mark.slow
@@ -105,6 +157,8 @@ def test_bad_kind_and_controller(tmp_path):
         export_controller(task, "pid", tmp_path / "x")
     with pytest.raises(InputError, match="LQRController"):
         export_controller(task, "scheduled-lqr", tmp_path / "x", controller=object())
+    with pytest.raises(InputError, match="must be an RTI"):
+        export_controller(task, "nmpc-rti", tmp_path / "x", controller=object())
     assert not (tmp_path / "x").exists()
 
 
@@ -136,3 +190,21 @@ def test_cli_export_controller(tmp_path, capsys):
     assert "10 samples" in capsys.readouterr().out
     assert (out / "airship_controller.h").read_text().count("typedef struct") == 1
     assert "#define AIRSHIP_N_SAMPLES 10" in (out / "airship_task.h").read_text()
+
+
+def test_cli_export_rti(tmp_path, capsys):
+    from airship_casadi.cli import main
+
+    out = tmp_path / "rti"
+    args = ["export", "controller", "--kind", "nmpc-rti", "--horizon", "30", "--duration", "100"]
+    assert main([*args, "--out", str(out)]) == 0
+    assert "10 samples" in capsys.readouterr().out
+    header = (out / "airship_controller.h").read_text()
+    assert "int airship_controller_feedback(" in header
+    assert "int airship_controller_prepare(" in header
+    assert "#define AIRSHIP_RTI_NV 6" in header  # 3 intervals of 2 free controls
+    assert "airship_rti.o" in (out / "Makefile").read_text()
+    assert "qrqp" in (out / "airship_rti.c").read_text()
+    lqr = ["export", "controller", "--kind", "scheduled-lqr", "--horizon", "30"]
+    assert main([*lqr, "--out", str(tmp_path / "x")]) == 2
+    assert "--horizon applies to --kind nmpc-rti only" in capsys.readouterr().err
