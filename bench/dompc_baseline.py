@@ -22,6 +22,7 @@ on the time-varying altitude reference).
 
 from __future__ import annotations
 
+import time
 import warnings
 
 import casadi as ca
@@ -61,6 +62,7 @@ class DoMpcController(Controller):
         weights: NMPCWeights | None = None,
         ipopt: dict | None = None,
     ):
+        started = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             import do_mpc
@@ -131,6 +133,8 @@ class DoMpcController(Controller):
         mpc.set_tvp_fun(tvp_fun)
         mpc.setup()
         self.mpc = mpc
+        #: Wall time of building the problem (s): do-mpc's model, collocation NLP and Ipopt.
+        self.build_time = time.perf_counter() - started
 
     def start(self, task, ts: float) -> None:
         """Reset do-mpc's time, start and initial guess."""

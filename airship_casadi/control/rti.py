@@ -154,16 +154,15 @@ class RTI(Controller):
     ``airship_casadi.cases.cruise``; any trimmed start works):
 
     >>> from airship_casadi import AirshipModel, AirshipParams, Trimmer
-    >>> from airship_casadi.control import Channel, Reference, TrackingTask, run_closed_loop
+    >>> from airship_casadi.control import ActuatorLimits, Channel, Reference, TrackingTask
+    >>> from airship_casadi.control import run_closed_loop
     >>> params = AirshipParams.as500()
     >>> trim = Trimmer(params).steady_state({"T_main": 20.0}, fuel_fraction=1.0)
+    >>> model, controls = AirshipModel(params), ("T_main", "delta_e")
+    >>> pitch = Channel("theta", Reference(float(trim.x[model.index("theta")])), scale=0.01)
     >>> task = TrackingTask(
-    ...     AirshipModel(params),
-    ...     trim.x,
-    ...     trim.u,
-    ...     ("T_main", "delta_e"),
-    ...     {"pitch": Channel("theta", Reference(float(trim.x[4])), scale=0.01)},
-    ...     duration=100.0,
+    ...     model, trim.x, trim.u, controls, ActuatorLimits.of(params, controls),
+    ...     {"pitch": pitch}, hold=(), duration=100.0,
     ... )
     >>> rti = RTI(task, horizon=100.0)
     >>> res = run_closed_loop(task, rti)
