@@ -126,8 +126,8 @@ def qp_solver_table(duration: float = 1000.0, samples: int = 20) -> list[dict]:
                     times.append(time.perf_counter() - t0)
                     ok += bool(qp.stats()["success"])
                     xs = np.asarray(sol["x"]).ravel()
-                    u = xs[:2] if form == "condensed" else xs[rti._u]
-                    first.append(float(u[0]))
+                    steps = xs[: len(rti._u)] if form == "condensed" else xs[rti._u]
+                    first.append(float(steps[0]))
                 row.update(
                     solve_ms=float(np.median(times) * 1e3), ok=f"{ok}/{len(picks)}", first=first
                 )

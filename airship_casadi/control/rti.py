@@ -324,9 +324,9 @@ class RTI(Controller):
         w = ca.MX.sym("w", s.n_decision)
         pf = ca.MX.sym("pf", npf)
         t = ca.MX.sym("t")
-        W = ca.reshape(w, rows, N)
+        cols_w = ca.reshape(w, rows, N)  # the interval columns
         first = ca.vertcat(pf, ca.MX.zeros(ni))
-        args = [ca.horzcat(first, W[:, : N - 1]), W]
+        args = [ca.horzcat(first, cols_w[:, : N - 1]), cols_w]
         if ref is not None:
             args.append(ca.DM(np.vstack(self._ref_value)) + t * ca.DM(np.vstack(self._ref_rate)))
         Jy_all, rhs_all, Gin, Jinp, Jinc, R, JR = column(*args)
@@ -349,7 +349,7 @@ class RTI(Controller):
                 + ca.mtimes(Jinc[:, sl], dcur)
                 + ca.mtimes(Gin[:, k], one)
             )
-            Cb.append(dy[bounded.tolist(), :] + ca.mtimes(W[y[bounded].tolist(), k], one))
+            Cb.append(dy[bounded.tolist(), :] + ca.mtimes(cols_w[y[bounded].tolist(), k], one))
             D, prev_d = dy[:na, :], dcur
         M, C = ca.vertcat(*Mr), ca.vertcat(*Ci, *Cb)
         Mv, Mp, m0 = M[:, :nv], M[:, nv : nv + npf], M[:, ncol - 1]
@@ -361,7 +361,7 @@ class RTI(Controller):
         hi_rows = np.concatenate(
             [np.tile(ubg.reshape(N, n_rows)[0, ~eq], N), np.tile(ubw_c[0, y[bounded]], N)]
         )
-        Wu = ca.vec(W[uu.tolist(), :])
+        Wu = ca.vec(cols_w[uu.tolist(), :])
         lbu = ca.DM(np.tile(lbw_c[0, uu], N)) - Wu
         ubu = ca.DM(np.tile(ubw_c[0, uu], N)) - Wu
         A, Ap, a0 = C[:, :nv], C[:, nv : nv + npf], C[:, ncol - 1]
