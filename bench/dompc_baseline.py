@@ -12,8 +12,8 @@ the task's rate limits to its commands, as to every controller's.
 
 :data:`USER_IPOPT` is what a do-mpc user adds to make the warm start work (do-mpc passes Ipopt the
 previous primal and dual solution, but without these options Ipopt restarts its barrier at 0.1
-every step): the benchmarks of the real-time iteration use it, and report do-mpc's iteration
-counts (first step, then the median).
+every step): :class:`DoMpcController` uses it unless told otherwise (``ipopt={}``: do-mpc's own
+defaults), and the benchmarks report do-mpc's iteration counts (first step, then the median).
 
 Differences that remain: do-mpc's stage cost is evaluated at the start of each interval
 (k = 0 … N-1), the project's tracking terms at the nodes 1 … N (do-mpc's Meyer term cannot depend
@@ -50,7 +50,8 @@ def available() -> bool:
 
 class DoMpcController(Controller):
     """do-mpc's MPC on the task (module docstring), as a closed-loop controller; ``ipopt``: extra
-    Ipopt options (without the ``ipopt.`` prefix)."""
+    Ipopt options (without the ``ipopt.`` prefix), default :data:`USER_IPOPT` (``{}``: do-mpc's
+    own defaults)."""
 
     name = "do-mpc"
 
@@ -117,7 +118,7 @@ class DoMpcController(Controller):
             "ipopt.print_level": 0,
             "print_time": 0,
             "ipopt.sb": "yes",
-            **{f"ipopt.{k}": v for k, v in (ipopt or {}).items()},
+            **{f"ipopt.{k}": v for k, v in (USER_IPOPT if ipopt is None else ipopt).items()},
         }
         mpc.set_objective(lterm=stage / n, mterm=ca.DM(0.0))
         mpc.bounds["lower", "_u", "u"] = task.limits.lower
