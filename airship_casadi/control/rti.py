@@ -52,7 +52,8 @@ bounds do not change in time, the transcription's equality rows are one per colu
 there is no wind preview, free final time or defect correction.
 
 **QP solver by measurement** (``python bench/bench_rti.py --qp``, docs/control.md):
-:data:`DEFAULT_QP_SOLVER`. qrqp is the one whose code CasADi generates as plain C (the C export).
+:data:`DEFAULT_QP_SOLVER` (DAQP, a dense active-set solver, on the condensed QP). qrqp is the one
+whose code CasADi generates as plain C (the C export, :data:`GENERATED_QP_SOLVERS`).
 
 **Failure.** A QP that fails is not used: the command is the shifted previous plan's first
 control and the log records the QP's message, as the NMPC's fallback does.
@@ -94,8 +95,9 @@ QP_SOLVERS: tuple[str, ...] = (
     "qpoases",
     "highs",
 )
-#: The QP solver chosen by measurement (docs/control.md).
-DEFAULT_QP_SOLVER = "qrqp"
+#: The QP solver chosen by measurement (docs/control.md): DAQP, the fastest on the condensed QP
+#: and the one that solved all of them (the C export flies qrqp, whose code CasADi generates).
+DEFAULT_QP_SOLVER = "daqp"
 #: QP plugins whose code CasADi generates (the feedback is then compiled with ``codegen``).
 GENERATED_QP_SOLVERS: tuple[str, ...] = ("qrqp",)
 #: Options of each QP plugin: silent, and tolerances fine enough that the command is the QP's
