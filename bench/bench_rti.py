@@ -198,7 +198,7 @@ def _c_flight(task, kind: str, controller) -> dict:
 
 
 def run(quick: bool = False) -> list[Row]:
-    duration = 500.0 if quick else 5000.0
+    duration = 1000.0 if quick else 5000.0  # the gust starts at 500 s
     task = cruise_task(duration=duration)
     rows: list[Row] = []
     t0 = time.perf_counter()
@@ -345,7 +345,7 @@ def run(quick: bool = False) -> list[Row]:
 
 
 def main() -> None:
-    cli(run, __doc__, "500 s flights")
+    cli(run, __doc__, "1000 s flights")
 
 
 if __name__ == "__main__":
