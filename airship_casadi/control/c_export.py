@@ -255,9 +255,9 @@ int airship_controller_feedback(airship_controller_state *s, double t, const dou
 _RTI_FUNCTIONS = ("prepare", "feedback", "expand", "shift")
 
 
-def _rti_sources(task: TrackingTask, rti: RTI, folder: Path) -> tuple[str, str, dict]:
+def _rti_sources(task: TrackingTask, rti: RTI, folder: Path) -> tuple[str, str]:
     """``airship_rti.c``/``.h`` (CasADi's code of the RTI's phases, the QP solver qrqp in it)
-    and the controller step around them; returns the header, the source and the sizes."""
+    and the controller step around them; returns the header and the source of the step."""
     if rti.qp_solver not in GENERATED_QP_SOLVERS:
         raise InputError(
             f"the C export needs a QP solver whose code CasADi generates "
@@ -393,11 +393,7 @@ int airship_controller_step(airship_controller_state *s, double t, const double 
   return airship_controller_prepare(s, t + TS) != 0 ? -1 : flag;
 }}
 """
-    return (
-        header,
-        source,
-        {"work": work, "state_doubles": nw * 2 + npf + sum(prep.nnz_out(n) for n in qp)},
-    )
+    return header, source
 
 
 _HARNESS = r"""/* The closed loop in C: controller, actuator limits, zero-order hold, RK4 plant.
@@ -592,7 +588,7 @@ def export_controller(
         if kind == "scheduled-lqr":
             header, source = _lqr_sources(task, controller)
         else:
-            header, source, _ = _rti_sources(task, controller, folder.path)
+            header, source = _rti_sources(task, controller, folder.path)
             extra = " airship_rti.o"
         plant = _plant_source(task, folder.path)
         (folder / "airship_task.h").write_text(_task_header(task, ts, n_sub, output_step, plant))

@@ -163,8 +163,14 @@ class RTI(Controller):
     >>> model, controls = AirshipModel(params), ("T_main", "delta_e")
     >>> pitch = Channel("theta", Reference(float(trim.x[model.index("theta")])), scale=0.01)
     >>> task = TrackingTask(
-    ...     model, trim.x, trim.u, controls, ActuatorLimits.of(params, controls),
-    ...     {"pitch": pitch}, hold=(), duration=100.0,
+    ...     model,
+    ...     trim.x,
+    ...     trim.u,
+    ...     controls,
+    ...     ActuatorLimits.of(params, controls),
+    ...     {"pitch": pitch},
+    ...     hold=(),
+    ...     duration=100.0,
     ... )
     >>> rti = RTI(task, horizon=100.0)
     >>> res = run_closed_loop(task, rti)

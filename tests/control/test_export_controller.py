@@ -159,6 +159,9 @@ def test_bad_kind_and_controller(tmp_path):
         export_controller(task, "scheduled-lqr", tmp_path / "x", controller=object())
     with pytest.raises(InputError, match="must be an RTI"):
         export_controller(task, "nmpc-rti", tmp_path / "x", controller=object())
+    daqp = RTI(task, horizon=30.0, qp_solver="daqp")
+    with pytest.raises(InputError, match="QP solver whose code CasADi generates"):
+        export_controller(task, "nmpc-rti", tmp_path / "x", controller=daqp)
     assert not (tmp_path / "x").exists()
 
 
