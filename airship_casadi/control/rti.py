@@ -82,7 +82,14 @@ from .loop import Controller
 from .nmpc import DEFAULT_TRANSCRIPTION, IPOPT_OPTIONS, NMPCWeights, nmpc_problem
 from .task import TrackingTask
 
-__all__ = ["RTI", "QP_SOLVERS", "DEFAULT_QP_SOLVER", "QP_OPTIONS", "GENERATED_QP_SOLVERS"]
+__all__ = [
+    "RTI",
+    "QP_SOLVERS",
+    "DEFAULT_QP_SOLVER",
+    "QP_OPTIONS",
+    "GENERATED_QP_SOLVERS",
+    "KKT_TOL",
+]
 
 #: CasADi QP plugins the controller accepts (``qp_solver=``).
 QP_SOLVERS: tuple[str, ...] = (
