@@ -12,8 +12,8 @@ the task's rate limits to its commands, as to every controller's.
 
 :data:`USER_IPOPT` is what a do-mpc user adds to make the warm start work (do-mpc passes Ipopt the
 previous primal and dual solution, but without these options Ipopt restarts its barrier at 0.1
-every step): the benchmarks of the real-time iteration use it, and report do-mpc's iteration
-counts (first step, then the median).
+every step): :class:`DoMpcController` uses it unless told otherwise (``ipopt={}``: do-mpc's own
+defaults), and the benchmarks report do-mpc's iteration counts (first step, then the median).
 
 Differences that remain: do-mpc's stage cost is evaluated at the start of each interval
 (k = 0 … N-1), the project's tracking terms at the nodes 1 … N (do-mpc's Meyer term cannot depend
@@ -22,6 +22,7 @@ on the time-varying altitude reference).
 
 from __future__ import annotations
 
+import time
 import warnings
 
 import casadi as ca
@@ -49,7 +50,8 @@ def available() -> bool:
 
 class DoMpcController(Controller):
     """do-mpc's MPC on the task (module docstring), as a closed-loop controller; ``ipopt``: extra
-    Ipopt options (without the ``ipopt.`` prefix)."""
+    Ipopt options (without the ``ipopt.`` prefix), default :data:`USER_IPOPT` (``{}``: do-mpc's
+    own defaults)."""
 
     name = "do-mpc"
 
@@ -61,6 +63,7 @@ class DoMpcController(Controller):
         weights: NMPCWeights | None = None,
         ipopt: dict | None = None,
     ):
+        started = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             import do_mpc
@@ -115,7 +118,7 @@ class DoMpcController(Controller):
             "ipopt.print_level": 0,
             "print_time": 0,
             "ipopt.sb": "yes",
-            **{f"ipopt.{k}": v for k, v in (ipopt or {}).items()},
+            **{f"ipopt.{k}": v for k, v in (USER_IPOPT if ipopt is None else ipopt).items()},
         }
         mpc.set_objective(lterm=stage / n, mterm=ca.DM(0.0))
         mpc.bounds["lower", "_u", "u"] = task.limits.lower
@@ -131,6 +134,8 @@ class DoMpcController(Controller):
         mpc.set_tvp_fun(tvp_fun)
         mpc.setup()
         self.mpc = mpc
+        #: Wall time of building the problem (s): do-mpc's model, collocation NLP and Ipopt.
+        self.build_time = time.perf_counter() - started
 
     def start(self, task, ts: float) -> None:
         """Reset do-mpc's time, start and initial guess."""
