@@ -46,6 +46,7 @@ Examples:
   airship-casadi control scheduled-lqr --wind-field "boundary_layer(speed=3)" --out runs/bl
   airship-casadi control nmpc --task level-flight --out runs/level
   airship-casadi control compare --seeds 20 --out runs/compare
+  airship-casadi control scheduled-lqr --estimator ekf --gauge-failed --duration 1000 --out runs/of
 """
 
 
@@ -149,6 +150,7 @@ def register(sub) -> None:
             "amplitude (m/s), start (s), length (s) as --gust=-10,500,20",
         )
         add_wind_field_argument(q, "the plant meets it at the airship's position")
+        _feedback_options(q)
         q.set_defaults(run=run)
     c = one_line_errors(
         which.add_parser(
@@ -192,6 +194,61 @@ def register(sub) -> None:
     c.set_defaults(run=run)
 
 
+def _feedback_options(p) -> None:
+    """The output-feedback options of a single controller's subcommand."""
+    from ..control.output_feedback import DEFAULT_FUEL_STD, ESTIMATORS
+
+    g = p.add_argument_group(
+        "output feedback",
+        "fly on the estimate of the sensors (read along the flight at their rates, the "
+        "estimator stepped at the IMU's) instead of the true state",
+    )
+    g.add_argument(
+        "--estimator",
+        choices=tuple(ESTIMATORS),
+        default=None,
+        help="the estimator the controller is given the state by; without it, the true state",
+    )
+    g.add_argument(
+        "--sensors",
+        default=None,
+        metavar="FILE.toml",
+        help="sensor file ([sensors.<kind>] sections, docs/estimation.md; default every sensor "
+        "with its defaults); only with --estimator",
+    )
+    g.add_argument(
+        "--gauge-failed",
+        action="store_true",
+        help="the fuel gauge has failed: the fuel is estimated from the motion alone; only "
+        "with --estimator",
+    )
+    g.add_argument(
+        "--fuel-std",
+        type=positive,
+        default=DEFAULT_FUEL_STD,
+        metavar="KG",
+        help=f"doubt of the fuel at the start (kg, 1 sigma), default {DEFAULT_FUEL_STD:g}; "
+        "only with --estimator",
+    )
+
+
+def _feedback(args, settings):
+    """The output feedback of ``args`` (``None`` without --estimator), its sensors checked."""
+    from ..control.output_feedback import FeedbackSettings
+
+    if getattr(args, "estimator", None) is None:
+        if args.controller != "compare":
+            refuse(args, ("sensors", "gauge_failed", "fuel_std"), "only with --estimator")
+        return None
+    fb = FeedbackSettings(
+        args.estimator, args.sensors, args.gauge_failed, args.fuel_std, settings.codegen
+    )
+    task = settings.task()
+    suite = fb.suite(task.model.params.n_tanks)  # a bad file fails here, in one line
+    suite.check_step(_condition(args).integrator.rk4_max_step)
+    return fb
+
+
 def _gust(text: str | None):
     """The ``(amplitude, start, length)`` of ``--gust`` (``None`` or ``paper``: the paper's)."""
     from ..cases.cruise import PAPER_GUST
@@ -230,7 +287,12 @@ def _condition(args):
         raise InputError(f"{' and '.join(given)}: choose one condition")
     if args.turbulence is not None:
         return Condition("turbulence", w20=args.turbulence)
-    refuse(args, ("seeds",), "turbulence realisations, only with --turbulence")
+    if getattr(args, "estimator", None) is None:
+        refuse(
+            args,
+            ("seeds",),
+            "turbulence or sensor-noise realisations, only with --turbulence or --estimator",
+        )
     if args.wind_field is not None:
         return Condition("field", field=args.wind_field)
     if args.gust is None:
@@ -324,13 +386,14 @@ def run(args: argparse.Namespace) -> int:
     else:
         keys, conditions = (args.controller,), (_condition(args),)
         flights = 2  # the controlled flight and the drift without control
+    feedback = _feedback(args, settings)
     trajectory_fits(
         f"--duration {args.duration:g} s, {flights} flights kept",
         flights * (args.duration / settings.output_step + 1),
         "shorten --duration",
     )
     _check(args, settings, keys)  # bad settings fail here, before any output
-    runs = sum(args.seeds if c.stochastic else 1 for c in conditions) * len(keys)
+    runs = sum(args.seeds if c.stochastic or feedback else 1 for c in conditions) * len(keys)
     within_memory(
         f"--seeds {args.seeds}, {runs} runs",
         runs,
@@ -341,6 +404,8 @@ def run(args: argparse.Namespace) -> int:
     with OutputFolder(args.out) as out:
         if args.controller == "compare":
             status = _compare(args, settings, out, keys, conditions)
+        elif feedback is not None:
+            status = _single_feedback(args, settings, out, conditions[0], feedback)
         else:
             status = _single(args, settings, out, conditions[0])
     print(f"  wrote {args.out}/")
@@ -392,6 +457,101 @@ def _single(args, settings, out, cond) -> int:
         _single_figures(out, comp, first, drift, task, cond, key, schedule, seeds)
     _report(comp.summary(), partial)
     return 1 if partial else 0
+
+
+def _single_feedback(args, settings, out, cond, feedback) -> int:
+    """A single controller on output feedback: ``--seeds`` runs (turbulence, sensor noise and
+    start drawn with each seed), the first one's flight, log and estimates written."""
+    import json
+    import os
+
+    import numpy as np
+
+    from ..control.output_feedback import fly_output_feedback
+    from ..outputs import write_text
+    from ..parallel import run_scenarios
+
+    key, task = args.controller, settings.task()
+    scenarios = [
+        {
+            "controller": key,
+            "condition": cond,
+            "seed": s,
+            "settings": settings,
+            "feedback": feedback,
+            "keep": s == 0,
+        }
+        for s in range(args.seeds)
+    ]
+    results = run_scenarios(
+        fly_output_feedback,
+        scenarios=scenarios,
+        workers=min(args.workers or os.cpu_count() or 1, args.seeds),
+        progress=args.seeds > 1,
+        label=f"control {key} on {feedback.label}",
+    )
+    outcomes = [r.value for r in results]
+    first = outcomes[0]
+    traj, est, log = first.trajectory, first.estimation, first.log
+    partial = any(o.metrics["partial"] for o in outcomes)
+    stem = "trajectory_PARTIAL" if traj.partial else "trajectory"
+    traj.to_csv(out / f"{stem}.csv")
+    traj.to_npz(out / f"{stem}.npz")
+    log.save(out / "log.csv")
+    log.save(out / "log.npz")
+    est.to_trajectory().to_npz(out / ("estimates_PARTIAL.npz" if est.partial else "estimates.npz"))
+    records = [o.metrics for o in outcomes]
+    summary = {
+        name: float(np.median([r[name] for r in records]))
+        for name, v in records[0].items()
+        if isinstance(v, (int, float)) and not isinstance(v, bool)
+    }
+    data = {
+        "task": task.describe(),
+        "condition": cond.describe(),
+        "controller": first.metrics["controller"],
+        "feedback": feedback.label,
+        "sensors": args.sensors or "defaults",
+        "partial": partial,
+        "message": traj.message,
+        "runs": records,
+        "median": summary,
+    }
+    write_text(out / "metrics.json", json.dumps(data, indent=1))
+    if args.plots:
+        _feedback_figures(out, first, task, cond, feedback)
+    m = first.metrics
+    print(
+        f"control {m['controller']} on {feedback.label} ({cond.label}, {len(records)} run(s), "
+        f"first seed): max |pitch error| {m['max_pitch_error_deg']:.3f} deg, max |altitude "
+        f"error| {m['max_altitude_error_m']:.3f} m; fuel estimate error at the end "
+        f"{m['final_fuel_error_kg']:+.5f} kg ({m['final_fuel_error_pct_tank']:.3f} % of the "
+        f"tank, {'inside' if m['fuel_within_3_sigma'] else 'OUTSIDE'} 3 sigma)"
+    )
+    if partial:
+        print(f"warning: partial run: {traj.message}", file=sys.stderr)
+    return 1 if partial else 0
+
+
+def _feedback_figures(out, first, task, cond, feedback) -> None:
+    """The figures of an output-feedback run: the flight, its estimates, their NEES."""
+    from ..plotting.control import closed_loop_comparison
+    from ..plotting.estimation import estimate_figure, nees_figure
+
+    traj, est = first.trajectory, first.estimation
+    label = f"{first.metrics['controller']} on {feedback.label}"
+    flag = " (PARTIAL)" if traj.partial else ""
+    closed_loop_comparison(
+        {label: traj},
+        {label: task.errors(traj)},
+        task.controls,
+        out / "closed_loop.png",
+        f"{label}: {cond.label}{flag}",
+        task.channels["pitch"].band if "pitch" in task.channels else None,
+        task.channels["altitude"].band if "altitude" in task.channels else None,
+    )
+    estimate_figure(est, traj, out / "estimates.png", f"{label}: estimate ± 3σ and truth{flag}")
+    nees_figure(est.t, est.nees, len(est.names), out / "nees.png", f"{label}: NEES{flag}")
 
 
 def _single_figures(out, comp, first, drift, task, cond, key, schedule, seeds) -> None:

@@ -8,6 +8,8 @@ field.
 * :mod:`.actuators` — :class:`ActuatorLimits`: bounds and rate limits, applied to every controller.
 * :mod:`.conditions` — :class:`Condition`: calm, gust, turbulence, a wind field.
 * :mod:`.loop` — :func:`run_closed_loop`: sampled controller, zero-order hold, CVODES plant.
+* :mod:`.output_feedback` — :class:`OutputFeedback`: the loop flown on an estimator's
+  estimate of the sensors (EKF, UKF, MHE).
 * :mod:`.log` — :class:`ControllerLog`: one record per sample.
 * :mod:`.operating_points` — the trims that hold the task along the fuel burn.
 * :mod:`.gains` — :class:`GainSchedule`: gains and feedforward over fuel, exports.
@@ -45,6 +47,8 @@ __all__ = [
     "ClosedLoopResult",
     "run_closed_loop",
     "replay_commands",
+    "OutputFeedback",
+    "FeedbackSettings",
     "OperatingPoints",
     "GainSchedule",
     "LQRWeights",
@@ -74,6 +78,8 @@ _WHERE = {
     "ClosedLoopResult": "loop",
     "run_closed_loop": "loop",
     "replay_commands": "loop",
+    "OutputFeedback": "output_feedback",
+    "FeedbackSettings": "output_feedback",
     "Command": "log",
     "ControllerLog": "log",
     "OperatingPoints": "operating_points",

@@ -7,6 +7,11 @@ status, its solver iterations and whether it fell back (an NMPC that failed or w
 shifted previous plan). :meth:`ControllerLog.check_complete` proves that the log accounts for
 every step of a run.
 
+On output feedback (the controller given an estimate, :mod:`~.output_feedback`) each record
+also holds the true state, the estimate (the estimator's augmented state: the model's state,
+the sensor biases …) and the diagonal of its covariance at the sample (:attr:`ControllerLog.truth`,
+:attr:`~ControllerLog.estimate`, :attr:`~ControllerLog.variance`).
+
 Exports: CSV (one row per sample, units in the header), NPZ and JSON (all fields and the labels);
 :meth:`ControllerLog.load` reads the NPZ and JSON back.
 """
@@ -43,6 +48,8 @@ _ARRAY_FIELDS = (
     "iterations",
     "fallback",
 )
+#: The numeric fields of a log on output feedback, besides :data:`_ARRAY_FIELDS`.
+_ESTIMATE_FIELDS = ("truth", "estimate", "variance")
 
 
 @dataclass(frozen=True)
@@ -81,6 +88,9 @@ class ControllerLog:
         The free controls, in the order of the command vectors.
     ts : float
         Sample time (s).
+    estimation : (tuple of str, tuple of str), optional
+        On output feedback: the names of the true state's entries (the model's states) and of
+        the estimate's (the estimator's augmented state); every record then holds them.
 
     Examples
     --------
@@ -94,18 +104,51 @@ class ControllerLog:
     (1, 0, {'ok': 1})
     """
 
-    def __init__(self, controller: str, controls: tuple[str, ...], ts: float):
+    def __init__(
+        self,
+        controller: str,
+        controls: tuple[str, ...],
+        ts: float,
+        estimation: tuple[tuple[str, ...], tuple[str, ...]] | None = None,
+    ):
         self.controller = str(controller)
         self.controls = tuple(controls)
         self.ts = float(ts)
+        self.state_names: tuple[str, ...] = () if estimation is None else tuple(estimation[0])
+        self.estimate_names: tuple[str, ...] = () if estimation is None else tuple(estimation[1])
         self._rows: list[tuple] = []
+        self._estimates: list[tuple] = []
+
+    @property
+    def output_feedback(self) -> bool:
+        """Whether the controller was given an estimate (the records hold truth and estimate)."""
+        return bool(self.estimate_names)
 
     def record(
-        self, t: float, command: Command, limited: LimitedCommand, solve_time: float
+        self,
+        t: float,
+        command: Command,
+        limited: LimitedCommand,
+        solve_time: float,
+        truth=None,
+        estimate=None,
+        variance=None,
     ) -> None:
         """Append the record of the sample at time ``t`` (s): the controller's ``command``, the
         result ``limited`` of the actuator limits and the wall time ``solve_time`` (s) of the
-        controller call."""
+        controller call; on output feedback also the true state ``truth``, the ``estimate``
+        and its covariance's diagonal ``variance`` (SI, rad)."""
+        if self.output_feedback:
+            parts = [np.asarray(v, dtype=float).ravel().copy() for v in (truth, estimate, variance)]
+            sizes = (len(self.state_names), len(self.estimate_names), len(self.estimate_names))
+            if any(p.size != n for p, n in zip(parts, sizes)):
+                raise InputError(
+                    f"controller log: truth, estimate and variance of {sizes} entries expected "
+                    f"at t = {t:g} s"
+                )
+            self._estimates.append(tuple(parts))
+        elif truth is not None or estimate is not None or variance is not None:
+            raise InputError("controller log: no estimation names given, so no estimate to record")
         self._rows.append(
             (
                 float(t),
@@ -180,6 +223,26 @@ class ControllerLog:
         """The controller's message of each sample (``""`` when none)."""
         return [r[9] for r in self._rows]
 
+    def _estimate_column(self, i: int, n: int) -> np.ndarray:
+        if not self._estimates:
+            return np.zeros((0, n))
+        return np.array([r[i] for r in self._estimates])
+
+    @property
+    def truth(self) -> np.ndarray:
+        """On output feedback: the true state at each sample, ``(n, len(state_names))``."""
+        return self._estimate_column(0, len(self.state_names))
+
+    @property
+    def estimate(self) -> np.ndarray:
+        """On output feedback: the estimate at each sample, ``(n, len(estimate_names))``."""
+        return self._estimate_column(1, len(self.estimate_names))
+
+    @property
+    def variance(self) -> np.ndarray:
+        """On output feedback: the diagonal of the estimate's covariance at each sample."""
+        return self._estimate_column(2, len(self.estimate_names))
+
     @property
     def fallbacks(self) -> int:
         """Number of samples that flew a fallback."""
@@ -221,10 +284,13 @@ class ControllerLog:
             "fallbacks": self.fallbacks,
             "statuses": self.statuses,
             "solve_time_ms": self.solve_time_percentiles(),
+            "state_names": list(self.state_names),
+            "estimate_names": list(self.estimate_names),
         }
 
     def _arrays(self) -> dict[str, np.ndarray]:
-        return {name: getattr(self, name) for name in _ARRAY_FIELDS}
+        fields = _ARRAY_FIELDS + (_ESTIMATE_FIELDS if self.output_feedback else ())
+        return {name: getattr(self, name) for name in fields}
 
     def save(self, path: str | Path) -> Path:
         """Write the log to ``path``, a ``.csv``, ``.npz`` or ``.json`` file chosen by the suffix
@@ -246,6 +312,9 @@ class ControllerLog:
         header += [f"at_bound_{c}" for c in self.controls]
         header += [f"rate_limited_{c}" for c in self.controls]
         header += ["solve_time [s]", "iterations", "fallback", "status", "message"]
+        header += [f"truth_{n} [{unit(n)}]" for n in self.state_names]
+        header += [f"estimate_{n} [{unit(n)}]" for n in self.estimate_names]
+        header += [f"variance_{n} [({unit(n)})^2]" for n in self.estimate_names]
         with path.open("w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(header)
@@ -263,16 +332,29 @@ class ControllerLog:
                         self.status[k],
                         self.messages[k],
                     ]
+                    + [
+                        repr(float(v))
+                        for name in (_ESTIMATE_FIELDS if self.output_feedback else ())
+                        for v in arrays[name][k]
+                    ]
                 )
 
     @classmethod
     def load(cls, path: str | Path) -> ControllerLog:
         """Read a log written by :meth:`save` as ``.npz`` or ``.json`` from ``path``."""
         data, meta = load_arrays(
-            path, ("status", "message", *_ARRAY_FIELDS), (".npz", ".json"), "a controller log"
+            path,
+            ("status", "message", *_ARRAY_FIELDS, *_ESTIMATE_FIELDS),
+            (".npz", ".json"),
+            "a controller log",
         )
-        log = cls(meta["controller"], tuple(meta["controls"]), meta["ts"])
+        names = (tuple(meta.get("state_names", ())), tuple(meta.get("estimate_names", ())))
+        feedback = bool(names[1])
+        log = cls(
+            meta["controller"], tuple(meta["controls"]), meta["ts"], names if feedback else None
+        )
         n_free = len(log.controls)
+        sizes = (len(names[0]), len(names[1]), len(names[1]))
         for k in range(len(data["t"])):
             values = np.asarray(data["commanded"], dtype=float).reshape(-1, n_free)[k]
             command = Command(
@@ -287,5 +369,11 @@ class ControllerLog:
                 np.asarray(data["at_bound"], dtype=bool).reshape(-1, n_free)[k],
                 np.asarray(data["rate_limited"], dtype=bool).reshape(-1, n_free)[k],
             )
-            log.record(float(data["t"][k]), command, limited, float(data["solve_time"][k]))
+            extra = {}
+            if feedback:
+                extra = {
+                    f: np.asarray(data[f], dtype=float).reshape(-1, n)[k]
+                    for f, n in zip(_ESTIMATE_FIELDS, sizes)
+                }
+            log.record(float(data["t"][k]), command, limited, float(data["solve_time"][k]), **extra)
         return log

@@ -1,20 +1,21 @@
 """Closed-loop simulation: a discrete-time controller flying the burning airship in the simulator.
 
 Every ``ts`` seconds the controller reads the time, the full state (perfect measurement, fuel
-mass included) and the controls applied over the last sample, and returns a :class:`~.log.Command`
-for the free controls. The command passes through the task's actuator limits
-(:class:`~.actuators.ActuatorLimits`: rate, then bounds — the same for every controller), is held
-for one sample (zero-order hold), and the plant — the task's fuel-burning model — is integrated
-over the sample by the project's simulator (:class:`~airship_casadi.simulation.Simulator`, CVODES)
-with the condition's wind (calm, gust, Dryden, or any wind field met at the airship's position).
-The result is a
+mass included — or, with an ``estimator`` (:class:`~.output_feedback.OutputFeedback`), the
+estimate of the sensors read along the flight) and the controls applied over the last sample,
+and returns a :class:`~.log.Command` for the free controls. The command passes through the
+task's actuator limits (:class:`~.actuators.ActuatorLimits`: rate, then bounds — the same for
+every controller), is held for one sample (zero-order hold), and the plant — the task's
+fuel-burning model — is integrated over the sample by the project's simulator
+(:class:`~airship_casadi.simulation.Simulator`, CVODES) with the condition's wind (calm, gust,
+Dryden, or any wind field met at the airship's position). The result is a
 :class:`~airship_casadi.trajectory.Trajectory` sampled every ``output_step`` seconds, plus the
 :class:`~.log.ControllerLog` of every sample.
 
-If the plant's integration fails (e.g. the pitch reaches the Euler singularity), the run stops
-there and the result is labelled partial (``result.partial``, the reason in ``result.message``)
-in the trajectory and in every export. :func:`replay_commands` re-simulates the applied commands
-open loop: a closed-loop trajectory must agree with it.
+If the plant's integration fails (e.g. the pitch reaches the Euler singularity) or the estimator
+diverges, the run stops there and the result is labelled partial (``result.partial``, the
+reason in ``result.message``) in the trajectory and in every export. :func:`replay_commands`
+re-simulates the applied commands open loop: a closed-loop trajectory must agree with it.
 """
 
 from __future__ import annotations
@@ -22,10 +23,12 @@ from __future__ import annotations
 import abc
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import InputError
+from ..estimation.filter_model import FilterResult
 from ..settings import CodegenLike, IntegratorLike, IntegratorOptions
 from ..simulation import simulate, simulator_for
 from ..trajectory import DENSE_STEP, Trajectory
@@ -36,6 +39,9 @@ from .conditions import Condition
 from .defaults import DEFAULT_OUTPUT_STEP, DEFAULT_TS
 from .log import Command, ControllerLog
 from .task import TrackingTask
+
+if TYPE_CHECKING:
+    from .output_feedback import OutputFeedback
 
 __all__ = [
     "Controller",
@@ -107,6 +113,9 @@ class ClosedLoopResult:
         The wind flown through (NED, m/s).
     wall_time : float
         Wall time of the whole run (s), plant and controller.
+    estimation : FilterResult or None
+        With output feedback: the estimator's every estimate (the IMU's rate), its standard
+        deviations, NIS and NEES against the true flight.
     """
 
     task: TrackingTask
@@ -118,10 +127,12 @@ class ClosedLoopResult:
     log: ControllerLog
     wind: WindProfile | WindField | None
     wall_time: float
+    estimation: FilterResult | None = None
 
     @property
     def partial(self) -> bool:
-        """Whether the run stopped early (the plant's integration failed)."""
+        """Whether the run stopped early (the plant's integration failed or the estimator
+        diverged)."""
         return self.trajectory.partial
 
     @property
@@ -148,6 +159,7 @@ def run_closed_loop(
     output_step: float = DEFAULT_OUTPUT_STEP,
     integrator: IntegratorLike = None,
     codegen: CodegenLike = False,
+    estimator: OutputFeedback | None = None,
 ) -> ClosedLoopResult:
     """Fly ``task`` with ``controller`` in ``condition`` (see the module docstring).
 
@@ -171,6 +183,11 @@ def run_closed_loop(
         The plant's integrator (default: the condition's, :attr:`.Condition.integrator`).
     codegen : CodegenOptions, bool or "auto"
         Compile the plant's right-hand side (:class:`~airship_casadi.settings.CodegenOptions`).
+    estimator : OutputFeedback, optional
+        Fly on the estimate of its sensors instead of the true state
+        (:mod:`~.output_feedback`): the plant is then sampled every IMU period, which must be a
+        whole number of the integrator's ``rk4_max_step`` and divide ``output_step``; noise and
+        start are drawn with ``seed``. ``None``: the true state.
 
     Returns
     -------
@@ -178,8 +195,22 @@ def run_closed_loop(
 
     Examples
     --------
-    >>> from airship_casadi.cases.cruise import cruise_task
-    >>> res = run_closed_loop(cruise_task(duration=100.0), HeldControls())
+    >>> from airship_casadi.control.actuators import ActuatorLimits
+    >>> from airship_casadi.control.task import Channel, Reference
+    >>> from airship_casadi.model import AirshipModel
+    >>> from airship_casadi.params import AirshipParams
+    >>> model = AirshipModel(AirshipParams.as500(), time_varying_mass=True)
+    >>> task = TrackingTask(
+    ...     model,
+    ...     model.hover_state(altitude=20.0),
+    ...     model.layout.control.vector(T_main=10.0),
+    ...     ("T_main",),
+    ...     ActuatorLimits(("T_main",), {"T_main": (0.0, 25.0)}),
+    ...     {"altitude": Channel("altitude", Reference(20.0), band=5.0)},
+    ...     hold=("altitude",),
+    ...     duration=100.0,
+    ... )
+    >>> res = run_closed_loop(task, HeldControls())
     >>> len(res.log), float(res.trajectory.t[-1]), res.partial
     (10, 100.0, False)
     """
@@ -193,18 +224,32 @@ def run_closed_loop(
     options = IntegratorOptions.of(integrator) if integrator is not None else condition.integrator
     sim = simulator_for(task.model, options, codegen)
     wind = condition.wind(task.start_altitude, task.start_airspeed, seed)
-    log = ControllerLog(controller.name, task.controls, ts)
+    feedback, every = None, 1
+    if estimator is not None:  # the plant sampled at the IMU's rate, the output every `every`
+        feedback = estimator.start(task, options.rk4_max_step, seed)
+        every = _whole_steps("output_step", output_step, feedback.dt)
+        m *= every
+    log = ControllerLog(
+        controller.name,
+        task.controls,
+        ts,
+        None if feedback is None else (task.model.state_names, feedback.fm.names),
+    )
     start = time.perf_counter()
     controller.start(task, ts)
     x, applied = task.x0.copy(), task.free_part(task.u0)
     pieces: list[Trajectory] = []
+    stopped = ""
     for k in range(n):
         t = k * ts
+        seen = x if feedback is None else feedback.state()
         t0 = time.perf_counter()
-        command = controller(t, x.copy(), applied.copy())
+        command = controller(t, seen.copy(), applied.copy())
         solve_time = time.perf_counter() - t0
         limited = task.limits.apply(command.values, applied, ts)
-        log.record(t, command, limited, solve_time)
+        log.record(
+            t, command, limited, solve_time, **({} if feedback is None else feedback.record(x))
+        )
         applied = limited.applied
         piece = sim.run(
             x,
@@ -213,11 +258,17 @@ def run_closed_loop(
             wind=wind,
             allow_partial=True,
         )
+        if feedback is not None:
+            if not piece.partial and not feedback.advance(piece):
+                stopped = feedback.message
+            piece = _every(piece, every)
         pieces.append(piece)
-        if piece.partial:
+        if piece.partial or stopped:
             break
         x = piece.matrix(task.model.state_names)[-1]
-    traj = _joined(pieces, meta={"controller": controller.name, "condition": condition.key})
+    traj = _joined(
+        pieces, meta={"controller": controller.name, "condition": condition.key}, stopped=stopped
+    )
     return ClosedLoopResult(
         task,
         controller.name,
@@ -228,12 +279,37 @@ def run_closed_loop(
         log,
         wind,
         time.perf_counter() - start,
+        None if feedback is None else feedback.result(),
     )
 
 
-def _joined(pieces: list[Trajectory], meta: dict) -> Trajectory:
+def _whole_steps(name: str, value: float, step: float) -> int:
+    n = round(value / step)
+    if n < 1 or abs(n * step - value) > 1e-9 * value:
+        raise InputError(
+            f"{name} ({value:g} s) must be a whole number >= 1 of the IMU's period ({step:g} s)"
+        )
+    return n
+
+
+def _every(piece: Trajectory, k: int) -> Trajectory:
+    """Every ``k``-th sample of ``piece``, its last included (a partial piece's last sample
+    too)."""
+    keep = np.arange(0, len(piece), k)
+    if keep[-1] != len(piece) - 1:
+        keep = np.r_[keep, len(piece) - 1]
+    return Trajectory(
+        piece.t[keep],
+        {name: piece[name][keep] for name in piece.names},
+        partial=piece.partial,
+        message=piece.message,
+        meta=piece.meta,
+    )
+
+
+def _joined(pieces: list[Trajectory], meta: dict, stopped: str = "") -> Trajectory:
     """One trajectory from the per-sample pieces (each piece's last sample is the next one's
-    first)."""
+    first); ``stopped``: why the estimator stopped the run (labelled partial)."""
     last = pieces[-1]
     cut = [len(p) - 1 for p in pieces[:-1]] + [len(last)]
     channels = {
@@ -242,8 +318,8 @@ def _joined(pieces: list[Trajectory], meta: dict) -> Trajectory:
     return Trajectory(
         np.concatenate([p.t[:c] for p, c in zip(pieces, cut)]),
         channels,
-        partial=last.partial,
-        message=last.message,
+        partial=last.partial or bool(stopped),
+        message=last.message or stopped,
         meta={**last.meta, **meta},
     )
 

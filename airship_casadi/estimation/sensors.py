@@ -260,6 +260,19 @@ class Sensor:
             return np.r_[[s["accel_bias_walk"]] * 3, [s["gyro_bias_walk"]] * 3]
         return np.zeros(len(self.bias_names))
 
+    def add_noise(self, clean: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """The readings of the noiseless outputs ``clean`` (``(samples, channels)``, biases
+        included): plus white noise drawn from ``rng``, quantised (the gauge) and wrapped
+        (angles)."""
+        noisy = clean + self.noise_std * rng.standard_normal(clean.shape)
+        quantum = self.settings.get("quantum", 0.0)
+        if quantum > 0:
+            noisy = quantum * np.round(noisy / quantum)
+        for c, is_angle in enumerate(self.angles):
+            if is_angle:
+                noisy[:, c] = wrap_angle(noisy[:, c])
+        return noisy
+
     # ------------------------------------------------------------------ the expression
     def expression(self, model: AirshipModel, x, u, wind, bias, p=None):
         """The noiseless output (bias included) as a CasADi expression.
@@ -629,15 +642,8 @@ class SensorSuite:
             h = self.function(model, s).map(t_s.size)
             args = [_at(t_s, t_all, states).T, ctl.T, _at(t_s, t_all, winds).T, bias[idx].T]
             clean = np.asarray(h(*args)).T.reshape(t_s.size, -1)
-            noisy = clean + s.noise_std * rng.standard_normal(clean.shape)
-            quantum = s.settings.get("quantum", 0.0)
-            if quantum > 0:
-                noisy = quantum * np.round(noisy / quantum)
-            for c, is_angle in enumerate(s.angles):
-                if is_angle:
-                    noisy[:, c] = wrap_angle(noisy[:, c])
             out = np.full((t.size, len(s.channels)), np.nan)
-            out[idx] = noisy
+            out[idx] = s.add_noise(clean, rng)
             values[s.kind] = out
             biases[s.kind] = bias
         return Measurements(t, values, controls[::stride], biases, truth, seed)
