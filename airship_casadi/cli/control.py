@@ -291,7 +291,8 @@ def _condition(args):
         refuse(
             args,
             ("seeds",),
-            "turbulence or sensor-noise realisations, only with --turbulence or --estimator",
+            "turbulence realisations (sensor noise with --estimator), only with --turbulence "
+            "or --estimator",
         )
     if args.wind_field is not None:
         return Condition("field", field=args.wind_field)

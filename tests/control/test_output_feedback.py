@@ -1,5 +1,7 @@
 """Output feedback: the closed loop flown on the estimate of sensors read along the flight."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -13,7 +15,7 @@ from airship_casadi.control.output_feedback import (
     estimation_metrics,
 )
 from airship_casadi.errors import InputError
-from airship_casadi.estimation import EKF, MHE, FilterModel, SensorSuite
+from airship_casadi.estimation import EKF, MHE, SENSOR_FIELDS, FilterModel, SensorSuite
 from airship_casadi.simulation import simulator_for
 
 
@@ -138,3 +140,47 @@ def test_bad_output_feedback_input_is_refused(task, ekf):
         OutputFeedback(ekf, fuel_std=-1.0)
     with pytest.raises(InputError, match="estimator must be one of"):
         FeedbackSettings("kalman")
+
+
+@pytest.mark.slow
+def test_the_command_line_flies_on_an_estimate_and_writes_it(tmp_path, capsys):
+    from airship_casadi.cli import main
+    from airship_casadi.outputs import read_manifest
+
+    out = tmp_path / "of"
+    argv = ["control", "fixed-lqr", "--estimator", "ekf", "--gauge-failed", "--duration", "20"]
+    assert main([*argv, "--out", str(out)]) == 0
+    files = set(read_manifest(out)["files"])
+    assert {"trajectory.npz", "log.npz", "estimates.npz", "metrics.json"} <= files
+    assert {"closed_loop.png", "estimates.png", "nees.png"} <= files
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["feedback"] == "EKF, gauge failed" and not metrics["partial"]
+    assert "gauge_1" not in ControllerLog.load(out / "log.npz").estimate_names
+    assert "fuel estimate error" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("[sensors.imu]\nrate = 20.0\n", "above the integrator's 10 Hz"),
+        ("[sensors.baro]\nrate = 10.0\n", "sensors.baro.altitude_std is missing"),
+        ("[sensors.baro]\naltitude_std = -0.5\n", "sensors.baro.altitude_std must be >= 0"),
+    ],
+)
+def test_a_bad_sensor_file_is_one_line(tmp_path, capsys, text, message):
+    imu = "".join(
+        f"{name} = {d!r}\n"
+        for name, (d, _, rule, _) in SENSOR_FIELDS["imu"].items()
+        if rule == "noise"
+    )
+    imu_given = text.startswith("[sensors.imu]")
+    body = text + imu if imu_given else f"[sensors.imu]\n{imu}\n{text}"
+    path = tmp_path / "sensors.toml"
+    path.write_text(body)
+    from airship_casadi.cli import main
+
+    argv = ["control", "scheduled-lqr", "--estimator", "ekf", "--sensors", str(path)]
+    assert main([*argv, "--out", str(tmp_path / "o")]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], lines
+    assert not (tmp_path / "o").exists()  # refused before any flight
