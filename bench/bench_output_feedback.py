@@ -57,24 +57,24 @@ def one(label, condition, seed, settings, feedback) -> dict:
 
 
 def plan(args) -> list[tuple]:
+    """The runs, most wanted first: the timed long loop, the gauge-failed fuel flights, then
+    seed by seed the true state and the EKFs (``--seeds``), the UKFs (``--ukf-seeds``) and the
+    MHEs (``--mhe-seeds``) in every condition."""
     conds = comparison_conditions((5.0,), (-10.0, args.gust_start, 20.0))
     settings = ComparisonSettings(duration=args.duration, codegen=True)
-    seeds = {"UKF": args.ukf_seeds, "MHE": args.mhe_seeds}
-    jobs = []
-    for label, fb in FEEDBACKS.items():
-        n = seeds.get(label.split(",")[0], args.seeds)
-        for s in range(n):  # seed-major: every configuration gets its first seeds first
-            for c in conds:
-                jobs.append((s, label, c, s, settings, fb))
-    jobs.sort(key=lambda j: j[0])
-    jobs = [j[1:] for j in jobs]
-    fuel = ComparisonSettings(duration=args.fuel_duration, codegen=True)
     gauge_failed = FEEDBACKS["EKF, gauge failed"]
-    for s in range(args.fuel_seeds):  # early in the queue, spread out
-        jobs.insert(3 * s, ("EKF, gauge failed", conds[0], s, fuel, gauge_failed))
-    if args.long > 0:  # the timed long loop first
+    jobs = []
+    if args.long > 0:
         long = ComparisonSettings(duration=args.long, codegen=True)
-        jobs.insert(0, ("EKF, gauge failed", conds[0], 0, long, gauge_failed))
+        jobs.append(("EKF, gauge failed", conds[0], 0, long, gauge_failed))
+    fuel = ComparisonSettings(duration=args.fuel_duration, codegen=True)
+    jobs += [("EKF, gauge failed", conds[0], s, fuel, gauge_failed) for s in range(args.fuel_seeds)]
+    seeds = {"UKF": args.ukf_seeds, "MHE": args.mhe_seeds}
+    n = {label: seeds.get(label.split(",")[0], args.seeds) for label in FEEDBACKS}
+    for s in range(max(n.values())):
+        for label, fb in FEEDBACKS.items():
+            if s < n[label]:
+                jobs += [(label, c, s, settings, fb) for c in conds]
     return jobs
 
 
@@ -91,11 +91,28 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--budget", type=float, default=3000.0, help="wall seconds for the runs")
     ap.add_argument("--out", default="output_feedback.jsonl")
+    ap.add_argument(
+        "--keep",
+        default=None,
+        help="a --out file of an earlier run: its records are kept, "
+        "their runs not flown again (those of --rerun labels excepted)",
+    )
+    ap.add_argument("--rerun", default="", help="labels to fly again, comma-separated")
     args = ap.parse_args()
     start = time.perf_counter()
     jobs = plan(args)
+    kept = []
+    if args.keep:
+        rerun = {label.strip() for label in args.rerun.split(",") if label.strip()}
+        with open(args.keep) as fh:
+            kept = [json.loads(line) for line in fh if line.strip()]
+        kept = [r for r in kept if "error" not in r and r["label"] not in rerun]
+        have = {(r["label"], r["condition"], r["seed"], r["duration"]) for r in kept}
+        jobs = [j for j in jobs if (j[0], j[1].key, j[2], j[3].duration) not in have]
     done, skipped = 0, 0
     with open(args.out, "w") as fh, ProcessPoolExecutor(args.workers) as pool:
+        for rec in kept:
+            fh.write(json.dumps(rec) + "\n")
         pending, queue = set(), list(jobs)
         while queue or pending:
             while queue and len(pending) < args.workers:

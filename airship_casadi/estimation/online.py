@@ -17,7 +17,10 @@ cannot run over a finished log (``EKF.run`` …). Here:
   :class:`~.filter_model.FilterResult`. As in a batch run, a covariance that is not positive
   definite, a non-finite estimate, or a NEES beyond the ``1 − 1e-9`` quantile of ``χ²(n)`` for
   :data:`~.filter_model.DIVERGED_STEPS` steps in a row stops it (``stopped``, the reason in
-  ``message``): its user must stop too and label the result partial. The MHE solves a window at
+  ``message``): its user must stop too and label the result partial. The MHE's NEES is
+  recorded but does not stop it: its covariance is optimistic by construction (the window's
+  data reused in the next prior, ``docs/estimation.md``), its estimates are what is checked;
+  a failed solve or a covariance that is not positive definite stops it. The MHE solves a window at
   each of its nodes once the first window is full; between the nodes (and before) its estimate
   is the last one carried forward by the filter model's step, its covariance grown by the
   process noise.
@@ -222,7 +225,7 @@ class OnlineEstimator:
             err = self.mean - truth
             nees = float(err @ np.linalg.solve(self.cov, err))
             self._beyond = self._beyond + 1 if nees > self._limit else 0
-            if self._beyond >= DIVERGED_STEPS:
+            if self._beyond >= DIVERGED_STEPS and self.name != "mhe":
                 self._stop(
                     f"diverged, NEES above {self._limit:.0f} (chi-square {self.fm.n} dof, "
                     f"1 - 1e-9) for {DIVERGED_STEPS} steps up to t = {self._t:g} s; stopped"
