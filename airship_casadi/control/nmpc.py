@@ -259,8 +259,9 @@ class NMPC(Controller):
 
     def measured(self, x: np.ndarray) -> np.ndarray:
         """The start state the NLP is given for the measured state ``x``: the states the NLP
-        holds (the lateral ones, zero in symmetric flight) at the task's start values — the
-        NMPC, like the LQRs, controls the longitudinal motion only."""
+        holds (the states outside the NLP — the lateral ones on a longitudinal task, zero in
+        symmetric flight) at the task's start values; a task that frees the lateral controls
+        keeps them all."""
         out = np.array(x, dtype=float)
         out[self._held] = self.problem.x0[self._held]
         return out
