@@ -16,6 +16,14 @@ def r_ib(phi, theta, psi):
     return Rotation.from_euler("ZYX", [psi, theta, phi]).as_matrix()
 
 
+def cross(a, b):
+    """``a x b`` of two 3-vectors: :func:`numpy.cross` without its axis handling, which costs
+    most of an integrand's time called thousands of times by an ODE solver."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
 def burn(burn_rate, thrust):
     """Fuel flow (kg/s, > 0) of an engine giving ``thrust`` N: the exact law ``b |T|`` (the
     model rounds ``|T|`` off only below ``thrust_smoothing``, where no test runs an engine)."""

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from notebooks import ROOT, execute
+from notebooks import MARKS, ROOT, execute
+
+pytestmark = MARKS
 
 
 def test_notebook_runs(monkeypatch):

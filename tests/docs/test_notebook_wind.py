@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from notebooks import execute
+from notebooks import MARKS, execute
+
+pytestmark = MARKS
 
 
 def test_notebook_runs(monkeypatch, tmp_path):

@@ -4,12 +4,11 @@ uncertainty and identifiability report, failures, and the command line."""
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import casadi as ca
 import numpy as np
 import pytest
+from inprocess import run_cli
 
 from airship_casadi import AirshipModel, AirshipParams, simulate
 from airship_casadi.errors import InputError, SolverError
@@ -364,21 +363,18 @@ def test_a_fit_that_does_not_converge_raises_with_the_status(cruise, tmp_path, s
 
 
 # ----------------------------------------------------------------------------- CLI
-def _cli(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "airship_casadi", "identify", *args],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+def _cli(capsys, *args):
+    return run_cli(capsys, "identify", *args)
 
 
-def test_cli_fits_and_writes_the_report(cruise, tmp_path):
+def test_cli_fits_and_writes_the_report(cruise, tmp_path, capsys):
     model, traj = cruise
     log = log_from_trajectory(traj, model, channels=("theta", "q", "u", "w", "z"), seed=4)
     path = log.write(tmp_path / "flight.npz")
     out = tmp_path / "fit"
-    run = _cli(str(path), "--free", "CM4,CZ4", "--out", str(out), "--no-plots", "--solver", "ipopt")
+    run = _cli(
+        capsys, str(path), "--free", "CM4,CZ4", "--out", str(out), "--no-plots", "--solver", "ipopt"
+    )
     assert run.returncode == 0, run.stderr
     assert json.loads((out / "summary.json").read_text())["solver"] == "ipopt"
     assert "| CM4 |" in run.stdout and "Identifiability" in run.stdout
@@ -389,15 +385,15 @@ def test_cli_fits_and_writes_the_report(cruise, tmp_path):
     }
 
 
-def test_cli_bad_input_is_one_line(tmp_path):
+def test_cli_bad_input_is_one_line(tmp_path, capsys):
     bad = tmp_path / "x.csv"
     bad.write_text("t,theta\n0,1\n")
-    run = _cli(str(bad), "--free", "CM4", "--out", str(tmp_path / "o"))
+    run = _cli(capsys, str(bad), "--free", "CM4", "--out", str(tmp_path / "o"))
     assert run.returncode == 2 and run.stderr.count("\n") == 1, run.stderr
     assert "not a flight log" in run.stderr
-    run = _cli(str(bad), "--free", "CM4,XX", "--out", str(tmp_path / "o"))
+    run = _cli(capsys, str(bad), "--free", "CM4,XX", "--out", str(tmp_path / "o"))
     assert run.returncode == 2 and run.stderr.count("\n") == 1
-    run = _cli(str(bad), "--free", "CM4", "--out", str(tmp_path / "o"), "--solver", "bfgs")
+    run = _cli(capsys, str(bad), "--free", "CM4", "--out", str(tmp_path / "o"), "--solver", "bfgs")
     assert run.returncode == 2 and run.stderr.count("\n") == 1 and "--solver" in run.stderr
 
 

@@ -32,8 +32,11 @@ T_GRID = np.linspace(0.0, 150.0, 301)
 
 
 @pytest.fixture(scope="module")
-def cache(tmp_path_factory):
-    return tmp_path_factory.mktemp("codegen-cache")
+def cache():
+    """The user's code cache (as the library uses it): compiled once, loaded on later runs. Its
+    keys hash the generated code and the flags, so a changed model is compiled anew; the cache's
+    own behaviour (hits, damage, permissions) is tested in fresh folders by test_codegen."""
+    return codegen.default_cache_dir()
 
 
 @pytest.fixture(autouse=True)

@@ -9,7 +9,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from reference_physics import fuel_cm, fuel_cm_rate, r_ib
+from reference_physics import cross, fuel_cm, fuel_cm_rate, r_ib
 from scipy.integrate import solve_ivp
 
 from airship_casadi import AirshipModel, AirshipParams, Ballonet
@@ -63,14 +63,14 @@ def momenta(params, x, wind_ned, mdot_fuel=None):
     w = x[lay.slice("rates")]
     M, c, I_M = params.rigid_mass, np.array(params.rigid_cm), np.array(params.rigid_inertia)
     mass, first_b = M, M * c
-    p_b = M * (V + np.cross(w, c))
-    h_b = I_M @ w + M * np.cross(c, V)
+    p_b = M * (V + cross(w, c))
+    h_b = I_M @ w + M * cross(c, V)
     for m, rho, rho_d in lumps(params, x, mdot_fuel):
-        v = V + np.cross(w, rho) + rho_d
+        v = V + cross(w, rho) + rho_d
         mass, first_b = mass + m, first_b + m * rho
-        p_b, h_b = p_b + m * v, h_b + m * np.cross(rho, v)
+        p_b, h_b = p_b + m * v, h_b + m * cross(rho, v)
     p = R @ p_b
-    return mass, mass * r_o + R @ first_b, p, R @ h_b + np.cross(r_o, p)
+    return mass, mass * r_o + R @ first_b, p, R @ h_b + cross(r_o, p)
 
 
 def integrate(model, x0, u, t_end, wind, extra, n_extra):
@@ -242,13 +242,13 @@ def test_ballonet_intake_and_exhaust_momentum_balance(dry_threshold):
         w = x[lay.slice("rates")]
         rate_in, rate_out = np.asarray(model.outputs(x=x, u=u, wind=wind(t))["air_flow"]).ravel()
         r_in, r_out = r_o + R @ fore, r_o + R @ aft
-        v_in, v_out = wind(t)[:3], R @ (V + np.cross(w, aft))
+        v_in, v_out = wind(t)[:3], R @ (V + cross(w, aft))
         assert rate_in >= 0 and rate_out <= 0
         return np.r_[
             rate_in * v_in,
-            rate_in * np.cross(r_in, v_in),
+            rate_in * cross(r_in, v_in),
             rate_out * v_out,
-            rate_out * np.cross(r_out, v_out),
+            rate_out * cross(r_out, v_out),
         ]
 
     t_end = 15.0
@@ -357,14 +357,14 @@ def test_ballonet_air_weight_and_lifting_gas(mode):
     mt = params.rigid_mass + sum(m for m, _, _ in lump)
     s = params.rigid_mass * np.array(params.rigid_cm) + sum(m * r for m, r, _ in lump)
     if mode == "neutral":
-        F, Mo = np.zeros(3), np.cross(s, g)  # B = weight, at the CV
+        F, Mo = np.zeros(3), cross(s, g)  # B = weight, at the CV
     else:
         B = (params.air_density - params.buoyancy.gas_density) * params.volume * params.gravity
         F = mt * g - np.array([0, 0, B])
         vol = air / params.air_density
         gas = params.buoyancy.gas_density * params.volume
         shift = -sum(v * r for v, r in zip(vol, rho)) / (params.volume - vol.sum())
-        Mo = np.cross(s, g) + gas * np.cross(shift, g)
+        Mo = cross(s, g) + gas * cross(shift, g)
         assert F[2] == pytest.approx((params.rigid_mass + 1.97 + air.sum()) * 9.81 - B)
     S = np.array([[0, -s[2], s[1]], [s[2], 0, -s[0]], [-s[1], s[0], 0]])
     J = np.array(params.rigid_inertia) + sum(

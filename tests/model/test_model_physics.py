@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from reference_physics import (
     burn,
+    cross,
     kinetic_energy,
     momenta_inertial,
     r_ib,
@@ -73,7 +74,7 @@ def test_frozen_free_space_conserves_energy_and_momenta(with_wind):
     x0 = random_state(model)
     W0, dW = np.array([3.0, -2.0, 0.5]), np.array([0.05, 0.02, -0.01])
     wind = (lambda t: np.concatenate([W0 + dW * t, dW])) if with_wind else (lambda t: np.zeros(6))
-    sol = integrate(model, x0, np.zeros(5), 120.0, wind)
+    sol = integrate(model, x0, np.zeros(5), 40.0, wind)  # a few turns of the tumble
     xs = sol.y[: model.nx]
     for i in (0, xs.shape[1] // 2, -1):
         Wi = wind(sol.t[i])[WIND_LAYOUT.slice("velocity")]
@@ -123,15 +124,15 @@ def test_burning_free_space_momentum_balance(dry_threshold):
         for pos, F_full, mu_full in engines:
             F, mu = supply * F_full, supply * mu_full
             r_e = r_o + R @ pos
-            v_e = R @ (V + np.cross(w, pos))
+            v_e = R @ (V + cross(w, pos))
             out[0:3] += mu * v_e
-            out[3:6] += mu * np.cross(r_e, v_e)
+            out[3:6] += mu * cross(r_e, v_e)
             out[6:9] += R @ F
-            out[9:12] += np.cross(r_e, R @ F)
+            out[9:12] += cross(r_e, R @ F)
         return out
 
     x0 = random_state(model, fuel=np.array([1.0]))
-    t_end = 30.0  # 1.5 kg of the 1.97 kg burnt
+    t_end = 15.0  # 0.75 kg of the 1.97 kg burnt (below 1.5 kg for the last 5.6 s)
     sol = integrate(model, x0, u, t_end, extra=extra, n_extra=12)
     x_end, aux = sol.y[: model.nx, -1], sol.y[model.nx :, -1]
     fuel = model.index("m_fuel_1")

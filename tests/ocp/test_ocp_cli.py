@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from airship_casadi.cli import main
+from notebooks import execute, notebook_test
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -102,9 +103,8 @@ def test_cli_climb_reports_its_own_measures(tmp_path, capsys):
     assert "max_pitch_deviation_deg" not in capsys.readouterr().out
 
 
+@notebook_test
 def test_notebook_executes(monkeypatch):
-    from notebooks import execute
-
     run = execute("03_optimal_control.ipynb", monkeypatch, ROOT, timeout=300)
     assert run.text.count("bands held: True") == 2  # collocation and shooting, both replayed
     assert "t0 =   150 s" in run.text

@@ -65,7 +65,12 @@ def small(burning_model, normal_start):
     return get
 
 
-@pytest.mark.parametrize("name", list(SMALL))
+@pytest.mark.parametrize(
+    "name",
+    # the climb's shooting reference alone is half a minute (free final time, 1 s RK4 steps): its
+    # solve and replay are pinned fast by test_ocp_cli's climb, the parity code by the others
+    [pytest.param(n, marks=pytest.mark.slow) if n == "climb" else n for n in SMALL],
+)
 @pytest.mark.parametrize(
     "transcription",
     [None, Collocation(degree=3, subintervals=2, refine=8)],

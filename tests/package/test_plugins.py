@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from inprocess import run_cli
 
 from airship_casadi.registry import PLUGIN_VARIABLE, load_plugin
 
@@ -31,6 +32,13 @@ def cli(*args: str, plugin: bool = True, **kw) -> subprocess.CompletedProcess:
         timeout=300,
         **kw,
     )
+
+
+def run_main(capsys, *args: str) -> tuple[int, str]:
+    """``airship-casadi --plugin toy_plugin.py ARGS`` in this process (the ``toy`` fixture
+    unregisters what the plug-in adds): the exit code and stderr."""
+    run = run_cli(capsys, "--plugin", str(PLUGIN), *args)
+    return run.returncode, run.stderr
 
 
 @pytest.fixture(scope="module")
@@ -60,28 +68,32 @@ def test_the_command_line_lists_what_the_plugin_adds():
     )
 
 
-def _ocp(tmp_path: Path, name: str, *transcription: str) -> dict:
-    run = cli(
-        "ocp", "cruise", "--horizon", "40", "--intervals", "4", "--no-plots",
+def _ocp(capsys, tmp_path: Path, name: str, *transcription: str) -> dict:
+    code, err = run_main(
+        capsys, "ocp", "cruise", "--horizon", "40", "--intervals", "4", "--no-plots",
         "--out", str(tmp_path / name), *transcription,
     )  # fmt: skip
-    assert run.returncode == 0, run.stderr
+    assert code == 0, err
     return json.loads((tmp_path / name / "summary.json").read_text())
 
 
-def test_a_plugin_transcription_through_the_command_line(tmp_path):
+def test_a_plugin_transcription_through_the_command_line(toy, tmp_path, capsys):
     """Ten fixed RK4 steps on 10 s intervals are the built-in shooting's steps (<= 1 s): the
     same plan, under the plug-in's name."""
-    toy = _ocp(tmp_path, "toy", "--transcription", "toy", "--transcription-option", "steps=10")
-    shooting = _ocp(tmp_path, "shooting", "--transcription", "shooting")
-    assert toy["transcription"] == "toy shooting, 10 RK4 steps per interval"
-    assert toy["solver"]["status"] == "Solve_Succeeded"
-    assert toy["solver"]["objective"] == pytest.approx(shooting["solver"]["objective"], rel=1e-8)
-    fine = _ocp(tmp_path, "fine", "--transcription", "toy", "--transcription-option", "steps=20")
+    fixed = _ocp(
+        capsys, tmp_path, "toy", "--transcription", "toy", "--transcription-option", "steps=10"
+    )
+    shooting = _ocp(capsys, tmp_path, "shooting", "--transcription", "shooting")
+    assert fixed["transcription"] == "toy shooting, 10 RK4 steps per interval"
+    assert fixed["solver"]["status"] == "Solve_Succeeded"
+    assert fixed["solver"]["objective"] == pytest.approx(shooting["solver"]["objective"], rel=1e-8)
+    fine = _ocp(
+        capsys, tmp_path, "fine", "--transcription", "toy", "--transcription-option", "steps=20"
+    )
     assert fine["transcription"] == "toy shooting, 20 RK4 steps per interval"
-    assert fine["solver"]["objective"] != pytest.approx(toy["solver"]["objective"], rel=1e-8)
-    bad = cli("ocp", "cruise", "--transcription", "toy", "--degree", "2")
-    assert bad.returncode == 2 and "--degree: not an option of --transcription toy" in bad.stderr
+    assert fine["solver"]["objective"] != pytest.approx(fixed["solver"]["objective"], rel=1e-8)
+    code, err = run_main(capsys, "ocp", "cruise", "--transcription", "toy", "--degree", "2")
+    assert code == 2 and "--degree: not an option of --transcription toy" in err
 
 
 def test_a_plugin_transcription_through_the_api(toy):
@@ -105,24 +117,28 @@ def _trajectory(path: Path) -> dict[str, np.ndarray]:
     return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
 
 
-def test_a_plugin_wind_field_through_the_command_line(tmp_path):
+def test_a_plugin_wind_field_through_the_command_line(toy, tmp_path, capsys):
     """The toy's vertical wind flies as the built-in steady wind of the same velocity: the
     airship rises with the air, 1.5 m/s above the calm flight."""
     common = ["simulate", "--duration", "30", "--thrust", "10", "--altitude", "50"]
-    toy = cli(*common, "--wind-field", "toy_vertical(up=1.5)", "--out", str(tmp_path / "t.csv"))
-    steady = cli(
-        *common, "--wind-field", "steady(velocity=[0, 0, -1.5])", "--out", str(tmp_path / "s.csv")
-    )
-    calm = cli(*common, "--out", str(tmp_path / "c.csv"), plugin=False)
-    assert toy.returncode == steady.returncode == calm.returncode == 0, toy.stderr + steady.stderr
+    runs = {
+        "t": [*common, "--wind-field", "toy_vertical(up=1.5)"],
+        "s": [*common, "--wind-field", "steady(velocity=[0, 0, -1.5])"],
+        "c": common,
+    }
+    for name, argv in runs.items():
+        code, err = run_main(capsys, *argv, "--out", str(tmp_path / f"{name}.csv"))
+        assert code == 0, err
     a, b = _trajectory(tmp_path / "t.csv"), _trajectory(tmp_path / "s.csv")
     assert np.all(a["Wz"] == -1.5) and np.all(a["Wx"] == 0.0)
     risen = _trajectory(tmp_path / "c.csv")["z"][-1] - a["z"][-1]
     assert risen == pytest.approx(1.5 * 30.0, rel=0.01)
     for key in a:
         np.testing.assert_allclose(a[key], b[key], rtol=1e-9, atol=1e-9, err_msg=key)
-    bad = cli(*common, "--wind-field", "toy_vertical(down=1)", "--out", str(tmp_path / "x.csv"))
-    assert bad.returncode == 2 and "unknown key(s) ['down']; keys are ['up']" in bad.stderr
+    code, err = run_main(
+        capsys, *common, "--wind-field", "toy_vertical(down=1)", "--out", str(tmp_path / "x.csv")
+    )
+    assert code == 2 and "unknown key(s) ['down']; keys are ['up']" in err
 
 
 def test_a_plugin_wind_field_through_the_api(toy, tmp_path):
@@ -160,14 +176,14 @@ def _check_cm_table(folder: Path) -> None:
     assert len({r["cm_x"] for r in rows}) == 5  # the empty tanks' two cases share their CM
 
 
-def test_a_plugin_study_job_through_the_command_line_on_worker_processes(tmp_path):
+def test_a_plugin_study_job_through_the_command_line_on_worker_processes(toy, tmp_path, capsys):
     (tmp_path / "cm.toml").write_text(CM_SPEC)
-    run = cli(
-        "study", str(tmp_path / "cm.toml"), "--out", str(tmp_path / "cm"), "--workers", "2",
-        "--no-progress",
+    code, err = run_main(
+        capsys, "study", str(tmp_path / "cm.toml"), "--out", str(tmp_path / "cm"),
+        "--workers", "2", "--no-progress",
     )  # fmt: skip
-    assert run.returncode == 0, run.stderr
-    assert "study toy_cm: 6 cases (6 ok" in run.stderr and "2 local processes" in run.stderr
+    assert code == 0, err
+    assert "study toy_cm: 6 cases (6 ok" in err and "2 local processes" in err
     _check_cm_table(tmp_path / "cm")
     workers = {r["worker"] for r in csv.DictReader((tmp_path / "cm" / "timings.csv").open())}
     assert workers  # the rows came from the workers

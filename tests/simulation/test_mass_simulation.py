@@ -1,11 +1,8 @@
 """The mass-flow controls in simulation and on the command line: schedules, ranges, channels."""
 
-import subprocess
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
+from inprocess import run_cli
 
 from airship_casadi import AirshipParams, ControlSchedule, InputError, Ramp, Step
 from airship_casadi.cases.scenarios import main_burn_rate
@@ -80,19 +77,14 @@ def test_ballonet_channels_in_the_trajectory(ballonets, tmp_path):
     np.testing.assert_allclose(back["m_air_1"], tr["m_air_1"])
 
 
-def _cli(*args, cwd):
-    return subprocess.run(
-        [sys.executable, "-m", "airship_casadi.cli", "simulate", *args],
-        capture_output=True,
-        text=True,
-        cwd=cwd,
-    )
+def _cli(capsys, *args):
+    return run_cli(capsys, "simulate", *args)
 
 
-def test_cli_flows_and_masses(tmp_path):
-    root = Path(__file__).resolve().parents[2]
+def test_cli_flows_and_masses(tmp_path, capsys):
     out = tmp_path / "run.csv"
     res = _cli(
+        capsys,
         "--params",
         "as500_ballonets",
         "--thrust",
@@ -107,7 +99,6 @@ def test_cli_flows_and_masses(tmp_path):
         "m_air_1=0.5",
         "--out",
         str(out),
-        cwd=root,
     )
     assert res.returncode == 0, res.stderr
     tr = load_trajectory(out)
@@ -119,6 +110,6 @@ def test_cli_flows_and_masses(tmp_path):
         (("--mass", "m_air_9=1"), "--mass: unknown tank or ballonet 'm_air_9'"),
         (("--flow", "valve_1=1"), "valve_1 must lie in [0, 0.03] kg/s"),
     ):
-        res = _cli("--params", "as500_ballonets", *args, "--out", str(out), cwd=root)
+        res = _cli(capsys, "--params", "as500_ballonets", *args, "--out", str(out))
         assert res.returncode == 2 and message in res.stderr, res.stderr
         assert len(res.stderr.strip().splitlines()) == 1

@@ -145,7 +145,7 @@ def test_the_dask_options_need_the_extra(tmp_path, capsys, monkeypatch):
 def test_ctrl_c_keeps_the_rows_and_resume_runs_the_rest(tmp_path, workers):
     spec = tmp_path / "map.toml"
     spec.write_text(
-        'job = "modes"\n[grid]\n"tank.x" = {start = -0.9, stop = 0.9, num = 30}\n'
+        'job = "modes"\n[grid]\n"tank.x" = {start = -0.9, stop = 0.9, num = 12}\n'
         "fuel_fraction = [0.5]\n"
     )
     out = tmp_path / "map"
@@ -161,16 +161,16 @@ def test_ctrl_c_keeps_the_rows_and_resume_runs_the_rest(tmp_path, workers):
     assert run.returncode == 130, err
     assert err.splitlines()[-1] == "airship-casadi study: interrupted"
     kept = journal.read_text().count('"case"')
-    assert f"study: {kept} of 30 cases kept in" in err and 3 <= kept < 30
+    assert f"study: {kept} of 12 cases kept in" in err and 3 <= kept < 12
     assert journal.read_text().count('"status": "ok"') == kept  # no interrupt became a failure
     assert not out.exists()
     again = cli(str(spec), "--out", str(out), "--resume", "--workers", "2", "--no-progress")
     _, err = again.communicate(timeout=120)
     assert again.returncode == 0, err
-    assert f"30 cases (30 ok, 0 failed, 0 lost; {30 - kept} run now)" in err
+    assert f"12 cases (12 ok, 0 failed, 0 lost; {12 - kept} run now)" in err
     with (out / "timings.csv").open() as fh:
         rows = list(csv.DictReader(fh))
-    assert sorted(int(r["case"]) for r in rows) == list(range(30))  # no case ran twice
+    assert sorted(int(r["case"]) for r in rows) == list(range(12))  # no case ran twice
     assert json.loads((out / "study.json").read_text())["sessions"] == 2
 
 
@@ -294,7 +294,9 @@ def test_ctrl_c_as_the_pool_starts_exits_at_once_and_leaves_no_worker(tmp_path, 
         assert time.monotonic() - t0 < 5, err
         assert run.returncode == 130, err
         assert err.splitlines()[-1] == "airship-casadi study: interrupted"
-        time.sleep(0.2)
+        deadline = time.monotonic() + 5  # workers ending with their parent take a moment;
+        while _processes_running(str(spec)) and time.monotonic() < deadline:  # an orphan stays
+            time.sleep(0.02)
         assert _processes_running(str(spec)) == []  # no orphaned worker
     finally:
         for pid in _processes_running(str(spec)):

@@ -15,7 +15,8 @@ import pytest
 
 pytest.importorskip("distributed")
 
-from test_studies_local import MAP, N, table_bytes
+from study_map import MAP, N
+from test_studies_local import table_bytes
 
 from airship_casadi.errors import AirshipError
 from airship_casadi.studies import run_study, study_executor
@@ -23,19 +24,19 @@ from airship_casadi.studies.table import journal_folder
 
 
 @pytest.fixture(scope="module")
-def cluster():
-    with study_executor(local_cluster=2) as ex:
-        yield ex
+def cluster(dask_cluster):
+    return dask_cluster
 
 
 @pytest.fixture(scope="module")
-def local_table(tmp_path_factory) -> bytes:
-    out = tmp_path_factory.mktemp("local") / "map"
-    run_study(MAP, out, workers=2, progress=False)
-    return table_bytes(out)
+def local_table(map_reference) -> bytes:
+    """The table of the map on local processes (the session's reference)."""
+    return table_bytes(map_reference)
 
 
-def test_a_dask_cluster_gives_the_table_of_local_processes(cluster, local_table, tmp_path):
+def test_a_dask_cluster_gives_the_table_of_local_processes(
+    cluster, local_table, tmp_path, no_figure
+):
     assert cluster.workers == 2 and "local Dask cluster of 2" in cluster.description
     result = run_study(
         MAP, tmp_path / "map", executor=cluster.executor, workers=cluster.workers, progress=False
@@ -44,7 +45,7 @@ def test_a_dask_cluster_gives_the_table_of_local_processes(cluster, local_table,
     assert table_bytes(tmp_path / "map") == local_table
 
 
-def test_a_killed_dask_worker_gets_its_cases_rerun(cluster, local_table, tmp_path):
+def test_a_killed_dask_worker_gets_its_cases_rerun(cluster, local_table, tmp_path, no_figure):
     killed: list[int] = []
 
     def kill_first_worker(row):

@@ -10,6 +10,7 @@ import signal
 from pathlib import Path
 
 import pytest
+from study_map import MAP, N
 
 from airship_casadi.errors import InputError
 from airship_casadi.outputs import read_manifest
@@ -17,24 +18,11 @@ from airship_casadi.studies import Field, Job, read_table, register_job, run_stu
 from airship_casadi.studies.jobs import JOBS
 from airship_casadi.studies.table import journal_folder
 
-#: A small stability map: 6 tank positions (each its own airship) x 3 fuel fractions; the empty
-#: tank and the aft tanks cannot be trimmed at 15 m/s, so failed rows are part of the table.
-MAP = {
-    "job": "modes",
-    "title": "test map",
-    "modes": {"airspeed": 15.0, "flight_path_angle": 0.0, "free": ["T_main", "delta_e"]},
-    "grid": {"tank.x": [0.95, 0.6, 0.3, 0.0, -0.3, -0.6], "fuel_fraction": [1.0, 0.5, 0.0]},
-}
-N = 18
-
 
 @pytest.fixture(scope="module")
-def reference(tmp_path_factory) -> Path:
-    """The map run in this process (no pool), default chunks."""
-    out = tmp_path_factory.mktemp("ref") / "map"
-    result = run_study(MAP, out, workers=1, progress=False)
-    assert result.ran == N and result.complete
-    return out
+def reference(map_reference) -> Path:
+    """The map run in this process (no pool), default chunks (the session's)."""
+    return map_reference
 
 
 def table_bytes(out: Path) -> bytes:
@@ -76,14 +64,14 @@ def test_parquet_holds_the_same_table(reference):
     assert json.loads(table.schema.metadata[b"units"])["pitch_pendulum.frequency"] == "rad/s"
 
 
-def test_processes_and_chunking_do_not_change_the_table(reference, tmp_path):
+def test_processes_and_chunking_do_not_change_the_table(reference, tmp_path, no_figure):
     result = run_study(MAP, tmp_path / "map", workers=2, chunk_size=1, progress=False)
     assert table_bytes(tmp_path / "map") == table_bytes(reference)
     assert len({t["worker"] for t in timings(tmp_path / "map")}) == 2
     assert result.counts == json.loads((reference / "study.json").read_text())["counts"]
 
 
-def test_a_killed_worker_gets_its_cases_rerun(reference, tmp_path):
+def test_a_killed_worker_gets_its_cases_rerun(reference, tmp_path, no_figure):
     killed: list[int] = []
 
     def kill_first_worker(row):
@@ -100,7 +88,7 @@ def test_a_killed_worker_gets_its_cases_rerun(reference, tmp_path):
     assert len(later) < N  # the killed worker did run some cases, the new ones the rest
 
 
-def test_interrupt_then_resume_runs_each_case_once(reference, tmp_path, capsys):
+def test_interrupt_then_resume_runs_each_case_once(reference, tmp_path, capsys, no_figure):
     out = tmp_path / "map"
 
     def interrupt_after_five(row, seen=[]):  # noqa: B006 - counts rows across calls
@@ -111,11 +99,11 @@ def test_interrupt_then_resume_runs_each_case_once(reference, tmp_path, capsys):
     with pytest.raises(KeyboardInterrupt):
         run_study(MAP, out, workers=2, chunk_size=1, progress=False, on_row=interrupt_after_five)
     journal = journal_folder(out) / "journal.jsonl"
-    assert " of 18 cases kept in " in capsys.readouterr().err and not out.exists()
+    assert f" of {N} cases kept in " in capsys.readouterr().err and not out.exists()
     kept = [json.loads(line) for line in journal.read_text().splitlines() if '"case"' in line]
     assert len(kept) >= 5
     with journal.open("a") as fh:  # the line a kill cut short is dropped on resume
-        fh.write('{"case": 17, "status": "o')
+        fh.write(f'{{"case": {N - 1}, "status": "o')
     with pytest.raises(InputError, match="holds the rows of an interrupted study"):
         run_study(MAP, out, workers=2, progress=False)
     other = {**MAP, "grid": {**MAP["grid"], "fuel_fraction": [1.0]}}

@@ -105,7 +105,7 @@ def test_an_edited_table_is_not_returned_as_the_study(tmp_path):
 
 
 def test_resuming_many_cases_gives_its_first_row_in_seconds(tmp_path):
-    n = 100_000
+    n = 30_000  # enough to tell linear (a second) from quadratic (many minutes)
     out = tmp_path / "sq"
     folder = journal_folder(out)
     run = interrupted_study(tmp_path, n, 2)  # writes the journal's header for this spec
@@ -138,7 +138,7 @@ def test_resuming_many_cases_gives_its_first_row_in_seconds(tmp_path):
     with pytest.raises(KeyboardInterrupt):
         run_study(spec(n), out, resume=True, workers=1, progress=False, on_row=on_row)
     print(f"resume of {n} cases: first row after {first[0]:.2f} s")
-    assert first and first[0] < 60.0, first  # 2-4 s on an idle machine; quadratic: hours
+    assert first and first[0] < 60.0, first  # 1 s on an idle machine; quadratic: many minutes
 
 
 def test_an_executor_gets_a_bounded_window_of_tasks(tmp_path):
