@@ -193,7 +193,8 @@ def test_local_workers_left_running_are_ended_in_bounded_time():
     t0 = time.monotonic()
     reap_children(before, timeout=2.0)
     assert time.monotonic() - t0 < 6
-    assert not any(p.is_alive() for p in procs) and not multiprocessing.active_children()
+    assert not any(p.is_alive() for p in procs)
+    assert executors.children() <= before  # only those from before (the session's Dask cluster)
 
 
 def _certificates(folder) -> dict:
