@@ -5,6 +5,7 @@ import sys
 
 import numpy as np
 import pytest
+from inprocess import run_cli
 
 from airship_casadi.cases.paper import FAILS, HOLDS
 from airship_casadi.cli import main
@@ -83,13 +84,8 @@ def test_simulate_partial_is_labelled(tmp_path):
         (["--method", "euler"], "invalid choice"),
     ],
 )
-def test_simulate_bad_options_one_line_exit_2(tmp_path, argv, match):
-    res = subprocess.run(
-        [sys.executable, "-m", "airship_casadi.cli", "simulate", "--out", str(tmp_path / "x.csv")]
-        + argv,
-        capture_output=True,
-        text=True,
-    )
+def test_simulate_bad_options_one_line_exit_2(tmp_path, argv, match, capsys):
+    res = run_cli(capsys, "simulate", "--out", str(tmp_path / "x.csv"), *argv)
     assert res.returncode == 2
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and match in lines[0] and "Traceback" not in res.stderr

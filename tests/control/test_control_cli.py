@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from inprocess import run_cli
 
 from airship_casadi.cases.cruise import cruise_task
 from airship_casadi.cli import main
@@ -71,13 +70,8 @@ def test_nmpc_writes_its_step_times(tmp_path):
         (["compare", "--controllers", "fixed-lqr,pid"], "--controllers"),
     ],
 )
-def test_bad_options_end_in_one_line_and_exit_2(tmp_path, args, message):
-    proc = subprocess.run(
-        [sys.executable, "-m", "airship_casadi.cli", "control", *args, "--out", str(tmp_path)],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-    )
+def test_bad_options_end_in_one_line_and_exit_2(tmp_path, args, message, capsys):
+    proc = run_cli(capsys, "control", *args, "--out", str(tmp_path))
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], proc.stderr

@@ -7,12 +7,10 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from inprocess import run_cli
 
 from airship_casadi.cases.level_flight import (
     LEVEL_ALTITUDE_BAND,
@@ -92,24 +90,20 @@ def test_nmpc_holds_level_flight_through_the_burn(task):
     assert metrics["max_altitude_error_m"] < 0.1 and metrics["fallbacks"] == 0
 
 
-def test_the_cli_flies_level_flight(tmp_path):
-    root = Path(__file__).resolve().parents[2]
+def test_the_cli_flies_level_flight(tmp_path, capsys):
     out = tmp_path / "level"
-    run = subprocess.run(
-        [sys.executable, "-m", "airship_casadi", "control", "scheduled-lqr", "--task",
-         "level-flight", "--duration", "200", "--no-plots", "--out", str(out)],
-        cwd=root, capture_output=True, text=True, timeout=600,
+    run = run_cli(
+        capsys, "control", "scheduled-lqr", "--task", "level-flight", "--duration", "200",
+        "--no-plots", "--out", str(out),
     )  # fmt: skip
     assert run.returncode == 0, run.stderr
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["task"]["task"] == "level flight"
     assert metrics["task"]["hold"] == ["altitude", "airspeed"]
     assert metrics["runs"][0]["within_band"] is True
-    bad = subprocess.run(
-        [sys.executable, "-m", "airship_casadi", "control", "nmpc", "--task", "level-flight",
-         "--gamma", "--out", str(tmp_path / "x")],
-        cwd=root, capture_output=True, text=True, timeout=120,
-    )  # fmt: skip
+    bad = run_cli(
+        capsys, "control", "nmpc", "--task", "level-flight", "--gamma", "--out", str(tmp_path / "x")
+    )
     assert bad.returncode == 2 and "level flight frees ['T_main', 'delta_e']" in bad.stderr
 
 

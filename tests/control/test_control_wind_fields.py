@@ -5,12 +5,11 @@ control --wind-field`` flies in one."""
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from inprocess import run_cli
 
 from airship_casadi.cases.cruise import cruise_task
 from airship_casadi.control import Condition, fixed_gain_lqr, replay_commands, run_closed_loop
@@ -73,22 +72,25 @@ def test_a_field_condition_needs_a_field_and_a_gust_a_gust():
         Condition("calm", gust=GUST)
 
 
-def test_the_cli_flies_in_a_wind_field(tmp_path):
+def test_the_cli_flies_in_a_wind_field(tmp_path, capsys):
     out = tmp_path / "shear"
-    run = subprocess.run(
-        [sys.executable, "-m", "airship_casadi", "control", "fixed-lqr", "--duration", "100",
-         "--wind-field", SHEAR, "--no-plots",
-         "--out", str(out)],
-        cwd=ROOT, capture_output=True, text=True, timeout=600,
+    run = run_cli(
+        capsys, "control", "fixed-lqr", "--duration", "100", "--wind-field", SHEAR, "--no-plots",
+        "--out", str(out),
     )  # fmt: skip
     assert run.returncode == 0, run.stderr
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["condition"]["kind"] == "field"
-    bad = subprocess.run(
-        [sys.executable, "-m", "airship_casadi", "control", "fixed-lqr", "--gust",
-         "--wind-field", SHEAR, "--out", str(tmp_path / "x")],
-        cwd=ROOT, capture_output=True, text=True, timeout=120,
-    )  # fmt: skip
+    bad = run_cli(
+        capsys,
+        "control",
+        "fixed-lqr",
+        "--gust",
+        "--wind-field",
+        SHEAR,
+        "--out",
+        str(tmp_path / "x"),
+    )
     assert bad.returncode == 2
     assert (
         bad.stderr.strip()

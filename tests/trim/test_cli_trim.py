@@ -5,11 +5,10 @@ from __future__ import annotations
 import csv
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from inprocess import run_cli
 
 from airship_casadi.cli import main
 from airship_casadi.linearize import LinearModel
@@ -103,10 +102,8 @@ def test_bounds_in_degrees_on_the_command_line(capsys):
         (["linearize", "--out", "a.txt"], "--out must end in one of"),
     ],
 )
-def test_bad_options_exit_2_without_traceback(argv, message):
-    r = subprocess.run(
-        [sys.executable, "-m", "airship_casadi.cli", *argv], capture_output=True, text=True
-    )
+def test_bad_options_exit_2_without_traceback(argv, message, capsys):
+    r = run_cli(capsys, *argv)
     assert r.returncode == 2 and message in r.stderr
     assert "Traceback" not in r.stderr and r.stderr.strip().count("\n") <= 1
 
