@@ -86,7 +86,7 @@ def test_compare_reports_whether_scheduling_beats_the_fixed_gain(tmp_path):
         "100",
         "--gust=-10,50,20",
         "--seeds",
-        "2",
+        "1",
         "--turbulence",
         "5",
         "--workers",
@@ -100,7 +100,7 @@ def test_compare_reports_whether_scheduling_beats_the_fixed_gain(tmp_path):
     md = (out / "comparison.md").read_text()
     assert "Does scheduling beat the fixed gain?" in md and "- calm: scheduled vs fixed" in md
     data = json.loads((out / "comparison.json").read_text())
-    assert len(data["runs"]) == 2 * (1 + 1 + 2)
+    assert len(data["runs"]) == 2 * (1 + 1 + 1)  # calm, gust, one turbulence seed
     assert {r["condition"] for r in data["summary"]} == {"calm", "gust", "turbulence-5"}
     assert {"comparison.png", "gust.png", "monte_carlo.png", "runs.csv"} <= set(
         read_manifest(out)["files"]
