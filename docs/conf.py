@@ -45,6 +45,9 @@ numpydoc_show_class_members = False  # members are documented in place by autodo
 # --- MyST pages and notebooks
 myst_heading_anchors = 3
 nb_execution_mode = "force"  # notebooks are stored without outputs
+# Each executed copy is kept in jupyter_execute/notebooks/ beside the output folder: .ci/run
+# passes that folder to the tests, which check its numbers instead of executing the notebooks
+# again (tests/notebooks.py).
 nb_execution_in_temp = True  # they write their figures and files to the working directory
 nb_execution_timeout = 600
 nb_execution_raise_on_error = True
