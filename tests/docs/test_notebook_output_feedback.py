@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import re
 
-from notebooks import execute
+from notebooks import MARKS, execute
+
+pytestmark = MARKS
 
 
 def test_notebook_runs(monkeypatch, tmp_path):
