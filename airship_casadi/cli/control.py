@@ -206,7 +206,7 @@ def register(sub) -> None:
 
 def _feedback_options(p) -> None:
     """The output-feedback options of a single controller's subcommand."""
-    from ..control.output_feedback import DEFAULT_FUEL_STD, ESTIMATORS
+    from ..control.defaults import DEFAULT_FUEL_STD, ESTIMATOR_NAMES
 
     g = p.add_argument_group(
         "output feedback",
@@ -215,7 +215,7 @@ def _feedback_options(p) -> None:
     )
     g.add_argument(
         "--estimator",
-        choices=tuple(ESTIMATORS),
+        choices=ESTIMATOR_NAMES,
         default=None,
         help="the estimator the controller is given the state by; without it, the true state",
     )

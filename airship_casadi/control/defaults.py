@@ -30,6 +30,8 @@ __all__ = [
     "DEFAULT_CONTROLLER",
     "EXPORT_KINDS",
     "PLANT_STEP",
+    "ESTIMATOR_NAMES",
+    "DEFAULT_FUEL_STD",
 ]
 
 _DEG = math.pi / 180.0
@@ -62,3 +64,7 @@ EFFORT_SCALES: dict[str, float] = {
 EXPORT_KINDS: tuple[str, ...] = ("scheduled-lqr", "nmpc-rti")
 #: Largest RK4 step (s) of the exported plant.
 PLANT_STEP = 0.5
+#: The estimators output feedback flies on (:data:`~.output_feedback.ESTIMATORS`), by name.
+ESTIMATOR_NAMES: tuple[str, ...] = ("ekf", "ukf", "mhe")
+#: Default doubt of the fuel at the start (kg, 1 sigma): a coarse reading before take-off.
+DEFAULT_FUEL_STD = 0.3

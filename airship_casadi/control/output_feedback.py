@@ -43,6 +43,7 @@ from ..estimation.ukf import UKF
 from ..settings import CodegenLike
 from ..trajectory import Trajectory
 from ..validation import positive
+from .defaults import DEFAULT_FUEL_STD, ESTIMATOR_NAMES
 from .log import ControllerLog
 from .task import TrackingTask
 
@@ -58,10 +59,8 @@ __all__ = [
     "fly_output_feedback",
 ]
 
-#: The estimators by name.
-ESTIMATORS: dict[str, type] = {"ekf": EKF, "ukf": UKF, "mhe": MHE}
-#: Default doubt of the fuel at the start (kg, 1 sigma): a coarse reading before take-off.
-DEFAULT_FUEL_STD = 0.3
+#: The estimators by name (:data:`.defaults.ESTIMATOR_NAMES`).
+ESTIMATORS: dict[str, type] = dict(zip(ESTIMATOR_NAMES, (EKF, UKF, MHE), strict=True))
 #: Default doubt of the other model states at the start (SI, rad, 1 sigma): an estimate aligned
 #: before the autopilot engages — position to the GNSS's 1 m, altitude to the barometer's
 #: 0.5 m, roll and pitch to 0.2 deg, heading to the magnetometer's 2 deg, velocities to
