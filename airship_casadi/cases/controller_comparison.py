@@ -1,26 +1,29 @@
-"""The controller comparison on the paper's cruise: every controller on the same conditions,
-Monte Carlo over turbulence seeds.
+"""The controller comparison on a named task: every controller on the same conditions, Monte
+Carlo over turbulence seeds.
 
 :func:`compare` flies each controller (by name, of :data:`~airship_casadi.control.registry.
-CONTROLLERS`; default :data:`COMPARED`: the uncontrolled drift, the fixed-gain LQR, the
-gain-scheduled LQR and the NMPC) in each :class:`~airship_casadi.control.conditions.Condition`
-(default :func:`comparison_conditions`: calm, the paper's gust, Dryden turbulence at W20 = 5 and
-10 m/s with ``seeds`` realisations, seeds 0 … seeds − 1, the same for every controller) on the
-cruise (:func:`~airship_casadi.cases.cruise.cruise_task`) through the project's parallel runner
-(:func:`airship_casadi.parallel.run_scenarios`, one process per core). Every controller is built
-from the task alone, with its own defaults: none is tuned on another's conditions.
+CONTROLLERS`; default :data:`COMPARED`: the uncontrolled drift, the fixed-gain LQR, the fixed
+gain with the scheduled trim feedforward, the gain-scheduled LQR and the NMPC) in each
+:class:`~airship_casadi.control.conditions.Condition` (default :func:`comparison_conditions`:
+calm, the paper's gust, Dryden turbulence at W20 = 5 and 10 m/s with ``seeds`` realisations,
+seeds 0 … seeds − 1, the same for every controller) on a task of
+:data:`~airship_casadi.cases.tasks.TASKS` (:attr:`ComparisonSettings.task_name`, default the
+paper's cruise, :func:`~airship_casadi.cases.cruise.cruise_task`) through the project's
+parallel runner (:func:`airship_casadi.parallel.run_scenarios`, one process per core). Every
+controller is built from the task alone, with its own defaults: none is tuned on another's
+conditions.
 
 The :class:`Comparison` holds one metric record per run
 (:func:`~airship_casadi.control.metrics.run_metrics`), the summary per condition and controller
 (the median over the seeds, and the worst seed), and the answer to *does scheduling beat the fixed
 gain?* per condition: the relative change of the median of each headline metric and, seed by
 seed, how often the scheduled LQR is the better one — whatever the answer. Exports:
-``comparison.md``/``.csv``/``.json`` and ``runs.csv``.
+``comparison.md``/``.csv``/``.json`` and the per-run table ``runs.csv`` (and ``runs.parquet``
+with pyarrow; :mod:`.comparison_results`, from which ``docs/control.md``'s results are made).
 """
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 import os
@@ -36,14 +39,16 @@ from ..control.conditions import Condition, standard_conditions
 from ..control.defaults import DEFAULT_HORIZON, DEFAULT_OUTPUT_STEP, DEFAULT_TS
 from ..control.log import ControllerLog
 from ..control.loop import Controller, run_closed_loop
-from ..control.metrics import metric_label, run_metrics
+from ..control.metrics import DEFAULT_SETTLING_TIME, metric_label, run_metrics
 from ..control.registry import CONTROLLERS, ControllerSettings, build_controller
 from ..control.task import TrackingTask
 from ..errors import InputError
-from ..outputs import atomic_file, write_text
+from ..outputs import write_text
 from ..parallel import run_scenarios
 from ..settings import CodegenLike
 from ..trajectory import Trajectory
+from ..validation import nonnegative
+from .comparison_results import write_csv, write_runs_table
 from .cruise import CRUISE_DURATION, HEADLINE_METRICS, PAPER_GUST
 from .tasks import TASKS
 
@@ -59,7 +64,13 @@ __all__ = [
 ]
 
 #: The controllers a comparison flies by default.
-COMPARED: tuple[str, ...] = ("uncontrolled", "fixed-lqr", "scheduled-lqr", "nmpc")
+COMPARED: tuple[str, ...] = (
+    "uncontrolled",
+    "fixed-lqr",
+    "lqr-scheduled-ff",
+    "scheduled-lqr",
+    "nmpc",
+)
 
 
 @dataclass(frozen=True)
@@ -83,6 +94,9 @@ class ComparisonSettings:
         Spacing of the trajectories' samples (s).
     task_name : str
         The task (a name of :data:`~airship_casadi.cases.tasks.TASKS`; default the cruise).
+    settling_time : float
+        The settling time splitting the transient from the steady-state metrics (s;
+        :func:`~airship_casadi.control.metrics.run_metrics`).
     """
 
     ts: float = DEFAULT_TS
@@ -92,6 +106,14 @@ class ComparisonSettings:
     codegen: CodegenLike = False
     output_step: float = DEFAULT_OUTPUT_STEP
     task_name: str = "cruise"
+    settling_time: float = DEFAULT_SETTLING_TIME
+
+    def __post_init__(self) -> None:
+        object.__setattr__(
+            self, "settling_time", nonnegative("settling time", self.settling_time, "s")
+        )
+        if self.task_name not in TASKS:
+            raise InputError(f"task must be one of {list(TASKS.names())}, got {self.task_name!r}")
 
     def task(self) -> TrackingTask:
         """The task of these settings."""
@@ -107,11 +129,12 @@ def _task(name: str, controls: tuple[str, ...], duration: float) -> TrackingTask
     return TASKS.get(name)(controls, duration)
 
 
-def comparison_conditions(w20s=(5.0, 10.0), gust=None) -> tuple[Condition, ...]:
+def comparison_conditions(w20s=(5.0, 10.0), gust=None, scales="start") -> tuple[Condition, ...]:
     """Calm, a gust (``gust``: amplitude m/s, start s, length s; default the paper's,
     :data:`~airship_casadi.cases.cruise.PAPER_GUST`) and Dryden turbulence at each W20 of ``w20s``
-    (m/s)."""
-    return standard_conditions(PAPER_GUST if gust is None else tuple(gust), w20s)
+    (m/s) with the scales ``scales`` (of the ``start`` altitude or the current ``altitude``,
+    :data:`~airship_casadi.control.conditions.DRYDEN_SCALES`)."""
+    return standard_conditions(PAPER_GUST if gust is None else tuple(gust), w20s, scales)
 
 
 @lru_cache(maxsize=8)
@@ -183,7 +206,12 @@ def fly(
         output_step=settings.output_step,
         codegen=settings.codegen,
     )
-    metrics = {**run_metrics(res), "controller_key": controller}
+    metrics = {
+        **run_metrics(res, settings.settling_time),
+        "controller_key": controller,
+        "task": settings.task_name,
+        "task_duration_s": settings.duration,
+    }
     return RunOutcome(
         controller,
         metrics,
@@ -193,7 +221,19 @@ def fly(
     )
 
 
-_SUMMARY = (*HEADLINE_METRICS, "solve_time_median_ms", "solve_time_p99_ms", "fallbacks")
+_TIMING = ("solve_time_median_ms", "solve_time_p99_ms", "fallbacks")
+
+
+def _summary_metrics(records: Sequence[dict]) -> tuple[str, ...]:
+    """The summary's metrics: the headline ones the runs have (a task without an airspeed
+    channel has no airspeed metrics), the transient and steady-state split, the timing."""
+    have = {k for r in records for k in r}
+    split = [
+        k
+        for k in dict.fromkeys(k for r in records for k in r)
+        if k.startswith(("transient_max_", "steady_max_"))
+    ]
+    return (*(m for m in HEADLINE_METRICS if m in have), *split, *_TIMING)
 
 
 @dataclass
@@ -254,6 +294,7 @@ class Comparison:
         """One row per condition and controller: run count, the median over the seeds and the
         worst seed of each summary metric, and the fraction of runs within the band."""
         rows = []
+        names = _summary_metrics(self.records)
         for cond in self.conditions:
             for key in self.controllers:
                 ms = [o.metrics for o in self.runs(key, cond)]
@@ -266,8 +307,8 @@ class Comparison:
                     "within_band": float(np.mean([m["within_band"] for m in ms])),
                     "partial": int(sum(m["partial"] for m in ms)),
                 }
-                for name in _SUMMARY:
-                    values = np.array([m[name] for m in ms], dtype=float)
+                for name in names:
+                    values = np.array([m.get(name, np.nan) for m in ms], dtype=float)
                     row[name] = float(np.median(values))
                     if name.startswith("max_"):
                         row[f"worst_{name}"] = float(values.max())
@@ -288,7 +329,7 @@ class Comparison:
             if not seeds:
                 continue
             for name in HEADLINE_METRICS:
-                if name == "fuel_used_kg":
+                if name == "fuel_used_kg" or name not in fixed[seeds[0]]:
                     continue
                 f = np.array([fixed[s][name] for s in seeds])
                 g = np.array([sched[s][name] for s in seeds])
@@ -310,7 +351,7 @@ class Comparison:
     def markdown(self) -> str:
         """The comparison as Markdown: the summary table, the scheduling verdict, the runner."""
         rows = self.summary()
-        cols = ["condition", "controller", "runs", "within_band", *_SUMMARY]
+        cols = ["condition", "controller", "runs", "within_band", *_summary_metrics(self.records)]
         lines = [
             "# Closed-loop control through the fuel burn",
             "",
@@ -377,16 +418,48 @@ class Comparison:
                 out.append(f"- {cond.label}: scheduled vs fixed — " + "; ".join(parts) + ".")
         return out
 
+    def command(self) -> str:
+        """The ``airship-casadi control compare`` command line that flies this comparison's
+        runs (its task, settings, conditions and controllers)."""
+        s, default = self.settings, ComparisonSettings()
+        parts = ["airship-casadi control compare", f"--task {s.task_name}"]
+        parts.append(f"--duration {s.duration:g}")
+        if s.ts != default.ts:
+            parts.append(f"--ts {s.ts:g}")
+        if "gamma" in s.controls:
+            parts.append("--gamma")
+        if s.settling_time != default.settling_time:
+            parts.append(f"--settling-time {s.settling_time:g}")
+        gusts = [c.gust for c in self.conditions if c.kind == "gust"]
+        if gusts and tuple(gusts[0]) != tuple(PAPER_GUST):
+            parts.append("--gust=" + ",".join(f"{v:g}" for v in gusts[0]))
+        turbulence = [c for c in self.conditions if c.kind == "turbulence"]
+        parts.append("--turbulence " + (",".join(f"{c.w20:g}" for c in turbulence) or "''"))
+        if any(c.scales == "altitude" for c in turbulence):
+            parts.append("--dryden-scales altitude")
+        if turbulence:
+            parts.append(f"--seeds {self.seeds}")
+        if any(k in ("nmpc", "rti") for k in self.controllers) and s.horizon != default.horizon:
+            parts.append(f"--horizon {s.horizon:g}")
+        parts.append("--controllers " + ",".join(self.controllers))
+        if s.codegen:
+            parts.append(f"--codegen {'auto' if s.codegen == 'auto' else 'on'}")
+        return " ".join(parts) + " --out DIR"
+
     def save(self, directory: str | Path) -> list[Path]:
         """Write ``comparison.md``, ``comparison.csv`` (the summary), ``comparison.json``
-        (settings, summary, scheduling gain, every run's metrics, the runner's timing) and
-        ``runs.csv`` (one row per run) into ``directory``. Returns the paths."""
+        (the command, settings, summary, scheduling gain, every run's metrics, the runner's
+        timing) and the per-run table ``runs.csv`` (and ``runs.parquet`` with pyarrow,
+        :func:`~.comparison_results.write_runs_table`) into ``directory``. Returns the paths."""
         d = Path(directory)
         paths = [write_text(d / "comparison.md", self.markdown())]
-        paths.append(_write_csv(d / "comparison.csv", self.summary()))
-        paths.append(_write_csv(d / "runs.csv", self.records))
+        paths.append(write_csv(d / "comparison.csv", self.summary()))
+        paths += write_runs_table(d, self.records)
         data = {
+            "command": self.command(),
             "settings": {
+                "task": self.settings.task_name,
+                "settling_time_s": self.settings.settling_time,
                 "ts_s": self.settings.ts,
                 "duration_s": self.settings.duration,
                 "controls": list(self.settings.controls),
@@ -435,16 +508,6 @@ def _cell(v) -> str:
             return "–"
         return f"{v:.4g}"
     return str(v)
-
-
-def _write_csv(path: Path, rows: Sequence[dict]) -> Path:
-    cols = list(dict.fromkeys(k for r in rows for k in r))
-    with atomic_file(path) as tmp, tmp.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=cols)
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: repr(v) if isinstance(v, float) else v for k, v in r.items()})
-    return path
 
 
 def compare(

@@ -17,6 +17,7 @@ from .options import (
     codegen_switch,
     integer_at_least,
     names,
+    number,
     numbers,
     once,
     one_line_errors,
@@ -76,6 +77,20 @@ def _common(p) -> None:
         help="the tracking task: "
         + "; ".join(f"{n} — {TASKS.help(n)}" for n in TASKS.names())
         + " (default cruise)",
+    )
+    p.add_argument(
+        "--settling-time",
+        type=number,
+        default=None,
+        help="settling time (s) splitting the transient metrics (the peak before it) from the "
+        "steady-state ones (the worst after it), default 1000",
+    )
+    p.add_argument(
+        "--dryden-scales",
+        choices=("start", "altitude"),
+        default=None,
+        help="the turbulence's intensities and scale lengths: of the start altitude, held "
+        "(default), or of the current altitude",
     )
     p.add_argument(
         "--gamma",
@@ -229,8 +244,9 @@ def _condition(args):
     if len(given) > 1:
         raise InputError(f"{' and '.join(given)}: choose one condition")
     if args.turbulence is not None:
-        return Condition("turbulence", w20=args.turbulence)
+        return Condition("turbulence", w20=args.turbulence, scales=args.dryden_scales or "start")
     refuse(args, ("seeds",), "turbulence realisations, only with --turbulence")
+    refuse(args, ("dryden_scales",), "the turbulence's scales, only with --turbulence")
     if args.wind_field is not None:
         return Condition("field", field=args.wind_field)
     if args.gust is None:
@@ -252,6 +268,7 @@ def _compare_plan(args):
     once("--turbulence", [f"{w:g}" for w in w20s])
     if not w20s:
         refuse(args, ("seeds",), "turbulence realisations, and --turbulence gives none")
+        refuse(args, ("dryden_scales",), "the turbulence's scales, and --turbulence gives none")
     names = list(CONTROLLERS.names())
     keys = COMPARED if args.controllers is None else args.controllers
     if not keys:
@@ -260,7 +277,7 @@ def _compare_plan(args):
     if unknown:
         raise InputError(f"--controllers: unknown {unknown}; choose among {names}")
     once("--controllers", keys)
-    conditions = comparison_conditions(w20s, args.gust)
+    conditions = comparison_conditions(w20s, args.gust, args.dryden_scales or "start")
     _within_flight(conditions[1], args.gust is None, args.duration)
     return keys, conditions
 
@@ -309,6 +326,7 @@ def _settings(args):
         horizon=args.horizon,
         codegen=codegen_switch(args),
         task_name=args.task,
+        **({} if args.settling_time is None else {"settling_time": args.settling_time}),
     )
 
 

@@ -4,11 +4,16 @@ field.
 * ``calm`` — no wind.
 * ``gust`` — a 1-cosine gust along north given by amplitude, start and length (the paper's is
   :data:`airship_casadi.cases.cruise.PAPER_GUST`: −10 m/s over 20 s, starting at 500 s).
-* ``turbulence`` — MIL-F-8785C low-altitude Dryden turbulence
-  (:meth:`~airship_casadi.wind.DrydenTurbulence.low_altitude`) for a wind speed at 20 ft W20, with
-  its scales taken at the start altitude (20 m; the low-altitude model is not defined for the
-  altitudes the cruise climbs to, so the turbulence is the one met at the start) and frozen at the
-  start airspeed; one realisation per ``seed``.
+* ``turbulence`` — MIL-F-8785C low-altitude Dryden turbulence for a wind speed at 20 ft W20,
+  frozen at the start airspeed, one realisation per ``seed``; its intensities and scale lengths
+  (:func:`~airship_casadi.wind.profiles.low_altitude_scales`) are, by ``scales``:
+
+  - ``"start"`` (the default) — those of the start altitude, held for the whole flight
+    (:meth:`~airship_casadi.wind.DrydenTurbulence.low_altitude`, a time profile);
+  - ``"altitude"`` — those of the current altitude
+    (:class:`~airship_casadi.wind.fields.DrydenField`, a field the plant meets at the airship's
+    position), within the band ``altitudes`` (m; default :func:`altitude_band` of the start
+    altitude: half to twice it, inside the model's 10–1000 ft), held at the band's ends beyond.
 * ``field`` — any wind field W(p, t) (:class:`~airship_casadi.wind.fields.WindField`; a time
   profile is the uniform field, :func:`~airship_casadi.wind.fields.as_field`), which the plant
   meets at the airship's position (:mod:`airship_casadi.simulation`).
@@ -25,14 +30,39 @@ from dataclasses import dataclass
 
 from ..errors import InputError
 from ..settings import IntegratorOptions
-from ..validation import finite, nonnegative, positive
-from ..wind.fields import WindField, as_field
-from ..wind.profiles import DrydenTurbulence, OneMinusCosineGust, WindProfile
+from ..validation import finite, nonnegative, positive, vector
+from ..wind.fields import DrydenField, WindField, as_field
+from ..wind.profiles import LOW_ALTITUDE_RANGE, DrydenTurbulence, OneMinusCosineGust, WindProfile
 
-__all__ = ["Condition", "CONDITION_KINDS", "TURBULENCE_TOLERANCE", "standard_conditions"]
+__all__ = [
+    "Condition",
+    "CONDITION_KINDS",
+    "DRYDEN_SCALES",
+    "TURBULENCE_TOLERANCE",
+    "altitude_band",
+    "standard_conditions",
+]
 
 #: The kinds of condition.
 CONDITION_KINDS: tuple[str, ...] = ("calm", "gust", "turbulence", "field")
+#: Where the turbulence takes its scales: the start altitude (held) or the current one.
+DRYDEN_SCALES: tuple[str, ...] = ("start", "altitude")
+
+
+def altitude_band(altitude: float) -> tuple[float, float]:
+    """The default altitude band (m) of turbulence with the current altitude's scales, for a
+    flight starting at ``altitude`` (m): half to twice it, within the low-altitude model's
+    10–1000 ft (:data:`~airship_casadi.wind.profiles.LOW_ALTITUDE_RANGE`).
+
+    Examples
+    --------
+    >>> altitude_band(20.0)
+    (10.0, 40.0)
+    """
+    lo, hi = LOW_ALTITUDE_RANGE
+    return max(lo, altitude / 2), min(hi, 2 * altitude)
+
+
 #: CVODES tolerance (relative and absolute) of the plant in turbulence.
 TURBULENCE_TOLERANCE = 1e-6
 
@@ -54,11 +84,18 @@ class Condition:
         takes it.
     name : str
         Field only: its short name in tables and file names (default ``field``).
+    scales : str
+        Turbulence only: ``"start"`` or ``"altitude"`` (:data:`DRYDEN_SCALES`, module docstring).
+    altitudes : (float, float), optional
+        Turbulence with ``scales="altitude"`` only: the altitude band (m) whose scales are
+        followed (default :func:`altitude_band` of the start altitude).
 
     Examples
     --------
     >>> Condition("turbulence", w20=5.0).key, Condition("gust", gust=(-10, 500, 20)).label
     ('turbulence-5', 'gust -10 m/s, 20 s at 500 s')
+    >>> Condition("turbulence", w20=5.0, scales="altitude").key
+    'turbulence-5-altitude'
     """
 
     kind: str
@@ -66,6 +103,8 @@ class Condition:
     gust: tuple[float, float, float] | None = None
     field: WindField | None = None
     name: str = "field"
+    scales: str = "start"
+    altitudes: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in CONDITION_KINDS:
@@ -78,6 +117,19 @@ class Condition:
                 f"w20 (m/s) must be > 0 for turbulence and 0 otherwise, got {w20} for {self.kind!r}"
             )
         object.__setattr__(self, "w20", w20)
+        if self.scales not in DRYDEN_SCALES:
+            raise InputError(
+                f"turbulence scales must be one of {list(DRYDEN_SCALES)}, got {self.scales!r}"
+            )
+        if self.scales != "start" and self.kind != "turbulence":
+            raise InputError("scales (of the Dryden turbulence) is for the turbulence condition")
+        if self.altitudes is not None:
+            if self.scales != "altitude":
+                raise InputError(
+                    "altitudes (the band of the turbulence's scales) needs scales='altitude'"
+                )
+            lo, hi = vector("turbulence altitudes (m)", self.altitudes, 2)
+            object.__setattr__(self, "altitudes", (float(lo), float(hi)))
         if (self.kind == "field") != (self.field is not None):
             raise InputError("field (a wind field) is required for the field condition only")
         if self.field is not None:
@@ -111,7 +163,7 @@ class Condition:
     def key(self) -> str:
         """A short name for tables and file names (``calm``, ``gust``, ``turbulence-5`` …)."""
         if self.kind == "turbulence":
-            return f"turbulence-{self.w20:g}"
+            return f"turbulence-{self.w20:g}" + ("-altitude" if self.scales == "altitude" else "")
         if self.kind == "field":
             return self.name
         return self.kind
@@ -120,7 +172,8 @@ class Condition:
     def label(self) -> str:
         """A readable name with the numbers."""
         if self.kind == "turbulence":
-            return f"Dryden W20 = {self.w20:g} m/s"
+            at = ", scales at the current altitude" if self.scales == "altitude" else ""
+            return f"Dryden W20 = {self.w20:g} m/s{at}"
         if self.kind == "gust":
             a, start, length = self.gust
             return f"gust {a:g} m/s, {length:g} s at {start:g} s"
@@ -143,7 +196,8 @@ class Condition:
         Parameters
         ----------
         altitude : float
-            Altitude whose Dryden scales are used (m).
+            The start altitude (m): whose Dryden scales are held (``scales="start"``) or the
+            centre of the default band (``"altitude"``).
         airspeed : float
             Speed through the frozen turbulence (m/s).
         seed : int
@@ -156,6 +210,9 @@ class Condition:
         if self.kind == "gust":
             a, start, length = self.gust
             return OneMinusCosineGust([a, 0.0, 0.0], start, length)
+        if self.scales == "altitude":
+            band = self.altitudes or altitude_band(altitude)
+            return DrydenField(self.w20, airspeed, band, seed=int(seed))
         return DrydenTurbulence.low_altitude(altitude, self.w20, airspeed, seed=int(seed))
 
     def describe(self) -> dict:
@@ -165,11 +222,14 @@ class Condition:
             out["gust_amplitude_m_s"], out["gust_start_s"], out["gust_length_s"] = self.gust
         if self.kind == "turbulence":
             out["w20_m_s"] = self.w20
+            out["scales"] = self.scales
+            if self.altitudes is not None:
+                out["altitudes_m"] = list(self.altitudes)
         return out
 
 
 def standard_conditions(
-    gust: tuple[float, float, float], w20s=(5.0, 10.0)
+    gust: tuple[float, float, float], w20s=(5.0, 10.0), scales: str = "start"
 ) -> tuple[Condition, ...]:
     """Calm, the gust ``gust`` (amplitude m/s, start s, length s) and Dryden turbulence at each
     W20 of ``w20s`` (m/s).
@@ -180,6 +240,8 @@ def standard_conditions(
         The gust condition's gust.
     w20s : sequence of float
         Wind speeds at 20 ft (m/s), one turbulence condition each.
+    scales : str
+        The turbulence's scales (:data:`DRYDEN_SCALES`): of the start altitude or the current one.
 
     Returns
     -------
@@ -188,5 +250,5 @@ def standard_conditions(
     return (
         Condition("calm"),
         Condition("gust", gust=tuple(gust)),
-        *(Condition("turbulence", w20=float(w)) for w in w20s),
+        *(Condition("turbulence", w20=float(w), scales=scales) for w in w20s),
     )

@@ -5,14 +5,14 @@ defaults (none is tuned on another's conditions)."""
 from __future__ import annotations
 
 from .loop import Controller, HeldControls
-from .lqr import fixed_gain_lqr
+from .lqr import fixed_gain_lqr, fixed_gain_scheduled_feedforward
 from .lqr import scheduled_lqr as _scheduled_lqr
 from .nmpc import NMPC
 from .registry import ControllerSettings
 from .rti import RTI
 from .task import TrackingTask
 
-__all__ = ["uncontrolled", "fixed_lqr", "scheduled_lqr", "nmpc", "rti"]
+__all__ = ["uncontrolled", "fixed_lqr", "scheduled_lqr", "nmpc", "rti", "lqr_scheduled_ff"]
 
 
 def uncontrolled(task: TrackingTask, settings: ControllerSettings) -> Controller:
@@ -38,3 +38,8 @@ def nmpc(task: TrackingTask, settings: ControllerSettings) -> Controller:
 def rti(task: TrackingTask, settings: ControllerSettings) -> Controller:
     """:class:`~.rti.RTI` of ``task`` at ``settings.ts`` over ``settings.horizon``."""
     return RTI(task, settings.ts, settings.horizon)
+
+
+def lqr_scheduled_ff(task: TrackingTask, settings: ControllerSettings) -> Controller:
+    """:func:`~.lqr.fixed_gain_scheduled_feedforward` of ``task`` at ``settings.ts``."""
+    return fixed_gain_scheduled_feedforward(task, settings.ts)

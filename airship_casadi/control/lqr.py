@@ -27,6 +27,7 @@ the fuel fractions the task burns through and interpolates on the measured fuel
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -55,6 +56,7 @@ __all__ = [
     "schedule_fuel_fractions",
     "fixed_gain_lqr",
     "scheduled_lqr",
+    "fixed_gain_scheduled_feedforward",
 ]
 
 _DEG = math.pi / 180.0
@@ -393,3 +395,28 @@ def scheduled_lqr(
         task, points, ts, weights, "gains and trim feedforward over fuel fraction"
     )
     return LQRController(schedule, "scheduled LQR")
+
+
+def fixed_gain_scheduled_feedforward(
+    task: TrackingTask,
+    ts: float = DEFAULT_TS,
+    weights: LQRWeights | None = None,
+    fuel_fractions: Sequence[float] | None = None,
+) -> LQRController:
+    """The fixed gain of :func:`fixed_gain_lqr` with the trim feedforward of
+    :func:`scheduled_lqr`: the schedule's operating points ``x_op(f)``, ``u_op(f)`` at every
+    point, the full-tank gain ``K`` throughout — what the scheduled trims buy without the
+    scheduled gains (arguments as :func:`scheduled_lqr`).
+
+    Returns
+    -------
+    LQRController
+    """
+    scheduled = scheduled_lqr(task, ts, weights, fuel_fractions).schedule
+    K = fixed_gain_lqr(task, ts, weights).schedule.K[0]
+    schedule = dataclasses.replace(
+        scheduled,
+        K=np.broadcast_to(K, scheduled.K.shape).copy(),
+        description="full-tank gain with the trim feedforward over fuel fraction",
+    )
+    return LQRController(schedule, "fixed gain, scheduled feedforward")

@@ -5,7 +5,8 @@ out), filled with the built-ins by path and by plug-ins.
 
 The built-ins (:mod:`.controllers`, imported on first use, so that listing the names — the command
 line's choices and ``--help`` — imports nothing heavy): ``uncontrolled`` (the start controls
-held), ``fixed-lqr``, ``scheduled-lqr``, ``nmpc`` and ``rti``. A plug-in adds one with
+held), ``fixed-lqr``, ``scheduled-lqr``, ``nmpc``, ``rti`` and ``lqr-scheduled-ff`` (the
+fixed gain with the scheduled trim feedforward). A plug-in adds one with
 ``CONTROLLERS.register("name", factory, help="...")`` (:mod:`airship_casadi.registry`).
 
 Examples
@@ -45,6 +46,10 @@ _BUILT_INS = {
         "re-solved every sample",
     ),
     "rti": ("rti", "real-time-iteration NMPC: one Gauss-Newton SQP step per sample"),
+    "lqr-scheduled-ff": (
+        "lqr_scheduled_ff",
+        "the fixed (full-tank) LQR gain with the scheduled trim feedforward over fuel fraction",
+    ),
 }
 for _name, (_attr, _help) in _BUILT_INS.items():
     CONTROLLERS.register_lazy(_name, f"airship_casadi.control.controllers:{_attr}", help=_help)

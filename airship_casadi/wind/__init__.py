@@ -15,6 +15,7 @@ from .fields import (
     BOUNDARY_LAWS,
     BoundaryLayer,
     Downburst,
+    DrydenField,
     LinearShear,
     ShearLine,
     SumField,
@@ -28,6 +29,7 @@ from .profiles import (
     DRYDEN_MAX_MODES,
     DRYDEN_MAX_W20,
     FT,
+    LOW_ALTITUDE_RANGE,
     DrydenTurbulence,
     OneMinusCosineGust,
     RampWind,
@@ -37,6 +39,8 @@ from .profiles import (
     WindProfile,
     as_wind,
     dryden_psd,
+    dryden_psd_of,
+    low_altitude_scales,
 )
 from .spec import FIELD_TYPES, FieldType, field_from_parts, load_field, parse_field
 
@@ -49,6 +53,9 @@ __all__ = [
     "SumWind",
     "DrydenTurbulence",
     "dryden_psd",
+    "dryden_psd_of",
+    "low_altitude_scales",
+    "LOW_ALTITUDE_RANGE",
     "as_wind",
     "FT",
     "DRYDEN_MAX_MODES",
@@ -58,6 +65,7 @@ __all__ = [
     "BoundaryLayer",
     "LinearShear",
     "ShearLine",
+    "DrydenField",
     "Downburst",
     "ThermalColumn",
     "SumField",

@@ -26,6 +26,9 @@ exactly). Fields add (``+``), with each other and with profiles.
   (NASA TM-100632, 1988): a downflow core spreading into a radial outflow near the ground;
   divergence-free.
 * :class:`ThermalColumn` — a vertical Gaussian updraft, uniform in height; divergence-free.
+* :class:`DrydenField` — MIL-F-8785C low-altitude Dryden turbulence whose intensities and scale
+  lengths follow the current altitude (the time profile
+  :class:`~airship_casadi.wind.DrydenTurbulence` holds those of one altitude).
 
 Every field keeps its numbers out of the expression as a parameter vector (as the time
 profiles do, :mod:`airship_casadi.profiles`): fields with equal :meth:`~WindField.structure` share
@@ -36,6 +39,7 @@ smooth except where a boundary layer meets its ``floor``.
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from collections.abc import Hashable, Sequence
 from functools import cached_property
@@ -45,7 +49,16 @@ import numpy as np
 
 from ..errors import InputError
 from ..validation import choice, finite, nonnegative, positive, vector
-from .profiles import WindProfile, as_wind
+from .profiles import (
+    DRYDEN_MAX_MODES,
+    DRYDEN_MAX_W20,
+    FT,
+    LOW_ALTITUDE_RANGE,
+    WindProfile,
+    as_wind,
+    dryden_psd_of,
+    low_altitude_scales,
+)
 
 __all__ = [
     "WindField",
@@ -55,6 +68,7 @@ __all__ = [
     "ShearLine",
     "Downburst",
     "ThermalColumn",
+    "DrydenField",
     "SumField",
     "as_field",
     "BOUNDARY_LAWS",
@@ -447,6 +461,159 @@ class ThermalColumn(WindField):
     def velocity(self, pos, t, p, tb):
         _, s = _radial(pos, p)
         return ca.vertcat(0, 0, -p[3] * ca.exp(-s))
+
+
+#: Sinusoids per decade of frequency of the frozen Dryden model (64 over its 5 decades), kept by
+#: :class:`DrydenField` over its wider range.
+_MODES_PER_DECADE = 64 / 5
+
+
+class DrydenField(WindField):
+    """MIL-F-8785C low-altitude Dryden turbulence whose intensities and scale lengths follow the
+    current altitude ``h = -z`` of the airship.
+
+    Per NED axis i (north: the longitudinal spectrum ``u``; east, down: ``v``, ``w``)::
+
+        W_i(p, t) = sum_k A_ik(h) cos(w_ik t + phi_ik)
+        A_ik(h)^2 = 2 Phi_i(w_ik; sigma_i(h), L_i(h), V) dw_ik
+
+    with ``sigma_i(h)``, ``L_i(h)`` of :func:`~airship_casadi.wind.profiles.low_altitude_scales`
+    and ``Phi_i`` the Dryden PSD (:func:`~airship_casadi.wind.dryden_psd`), frozen turbulence
+    flown through at ``airspeed`` V. The frequencies ``w_ik`` (log-spaced midpoints of bins of
+    width ``dw_ik``) and the seeded phases ``phi_ik`` are fixed; only the amplitudes depend on
+    the altitude. So at every altitude the wind is a realisation of the Dryden spectrum of that
+    altitude, and a change of altitude changes the spectrum's shape without a jump of phase (a
+    frequency that followed ``V / L(h)`` would turn its phase ``w(h) t`` by ever larger angles
+    per metre as ``t`` grows). The grid of axis i covers ``[1e-3 V / L_i(high), 1e2 V /
+    L_i(centre)]``, ``centre`` the band's geometric centre (the start altitude for the band of
+    :func:`~airship_casadi.control.conditions.altitude_band`): there and above it the frozen
+    model's normalised range ``[1e-3, 1e2] V / L``, below it up to ``1e2 L(h) / L(centre)`` —
+    so the highest frequency, which sets the integrator's step, is the frozen model's at the
+    centre (a grid up to ``1e2 V / L(low)`` doubled it and the run time for the default band).
+
+    The altitude is held within ``altitudes`` (the band, inside the low-altitude model's
+    :data:`~airship_casadi.wind.profiles.LOW_ALTITUDE_RANGE`, 10–1000 ft): outside it the
+    scales of its nearer end are used (the model is not defined outside 10–1000 ft, and the
+    grid would not cover the spectrum). The gradient ``∂W/∂z`` is CasADi's derivative of the
+    amplitudes in ``h`` (zero outside the band).
+
+    Parameters
+    ----------
+    wind_speed_20ft : float
+        W20, the wind speed at 20 ft (m/s, in (0, :data:`~airship_casadi.wind.DRYDEN_MAX_W20`]).
+    airspeed : float
+        Speed through the frozen turbulence (m/s, > 0).
+    altitudes : (float, float)
+        The altitude band (m) whose scales the field follows, ``low <= high``.
+    seed : int
+        Seed of the random phases (>= 0).
+    n_modes : int, optional
+        Sinusoids per axis (default: the frozen model's 12.8 per decade over the grid's range,
+        at most :data:`~airship_casadi.wind.DRYDEN_MAX_MODES`).
+
+    Examples
+    --------
+    >>> f = DrydenField(5.0, 20.0, (10.0, 40.0), seed=1)
+    >>> f.n_modes, [round(float(s), 3) for s in f.scales(20.0)[:2]]
+    (72, [0.899, 0.5])
+    """
+
+    def __init__(
+        self,
+        wind_speed_20ft: float,
+        airspeed: float,
+        altitudes: tuple[float, float],
+        seed: int = 0,
+        n_modes: int | None = None,
+    ):
+        self.w20 = positive("dryden wind_speed_20ft (W20)", wind_speed_20ft, "m/s")
+        if self.w20 > DRYDEN_MAX_W20:
+            raise InputError(
+                f"dryden wind_speed_20ft (W20) must be in (0, {DRYDEN_MAX_W20:g}] m/s, got "
+                f"{self.w20}"
+            )
+        self.airspeed = positive("dryden airspeed", airspeed, "m/s")
+        lo, hi = vector("dryden altitudes", altitudes, 2)
+        bottom, top = LOW_ALTITUDE_RANGE
+        if not bottom * (1 - 1e-12) <= lo <= hi <= top * (1 + 1e-12):
+            raise InputError(
+                f"dryden altitudes must be (low, high) with {bottom:.2f} m <= low <= high <= "
+                f"{top:.1f} m (the low-altitude model's 10-1000 ft), got {[lo, hi]}"
+            )
+        self.altitudes = (float(lo), float(hi))
+        if not (isinstance(seed, (int, np.integer)) and seed >= 0):
+            raise InputError(f"dryden seed must be an integer >= 0, got {seed!r}")
+        self.seed = int(seed)
+        centre = math.sqrt(lo * hi)
+        lengths = np.array([self.scales(h)[2:] for h in (centre, hi)])  # rows: centre, high
+        length = np.array([lengths[:, 0], lengths[:, 0], lengths[:, 1]])  # axes x (centre, high)
+        start = 1e-3 * self.airspeed / length[:, 1]
+        stop = 1e2 * self.airspeed / length[:, 0]
+        if n_modes is None:
+            decades = float(np.log10(stop / start).max())
+            n_modes = min(DRYDEN_MAX_MODES, math.ceil(_MODES_PER_DECADE * decades))
+        if not (isinstance(n_modes, (int, np.integer)) and 2 <= n_modes <= DRYDEN_MAX_MODES):
+            raise InputError(
+                f"dryden n_modes must be an integer in [2, {DRYDEN_MAX_MODES}], got {n_modes!r}"
+            )
+        self.n_modes = int(n_modes)
+        edges = np.array([np.geomspace(a, b, self.n_modes + 1) for a, b in zip(start, stop)])
+        self.frequencies = np.sqrt(edges[:, :-1] * edges[:, 1:])
+        self.widths = np.diff(edges, axis=1)
+        self.phases = np.random.default_rng(self.seed).uniform(0, 2 * np.pi, (3, self.n_modes))
+
+    def scales(self, altitude):
+        """``(sigma_u, sigma_w, L_u, L_w)`` (m/s, m) at ``altitude`` (m; a number or a CasADi
+        expression), held within the band."""
+        lo, hi = self.altitudes
+        if isinstance(altitude, (ca.SX, ca.MX)):
+            h = ca.fmin(ca.fmax(altitude, lo), hi)
+        else:
+            h = min(max(float(altitude), lo), hi)
+        return low_altitude_scales(h / FT, self.w20)
+
+    def amplitudes(self, altitude: float) -> np.ndarray:
+        """The amplitudes ``A_ik`` (m/s, ``(3, n_modes)``) at ``altitude`` (m)."""
+        su, sw, lu, lw = self.scales(altitude)
+        return np.array(
+            [
+                np.sqrt(2 * self._psd(i, self.frequencies[i], su, sw, lu, lw) * self.widths[i])
+                for i in range(3)
+            ]
+        )
+
+    def _psd(self, i, freq, su, sw, lu, lw):
+        sigma, length = (su, lu) if i < 2 else (sw, lw)
+        return dryden_psd_of(length * freq / self.airspeed, sigma, length, self.airspeed, "uvw"[i])
+
+    def params(self) -> np.ndarray:
+        return np.r_[
+            self.w20,
+            self.airspeed,
+            self.altitudes,
+            self.frequencies.ravel(),
+            self.widths.ravel(),
+            self.phases.ravel(),
+        ]
+
+    def structure(self) -> Hashable:
+        return ("dryden field", self.n_modes)
+
+    def velocity(self, pos, t, p, tb):
+        n = self.n_modes
+        w20, airspeed, lo, hi = p[0], p[1], p[2], p[3]
+        grid = [ca.reshape(p[4 + j * 3 * n : 4 + (j + 1) * 3 * n], n, 3).T for j in range(3)]
+        freq, width, phase = grid  # (3, n) each, row-major from the flat parameters
+        h = ca.fmin(ca.fmax(_altitude(pos), lo), hi)
+        su, sw, lu, lw = low_altitude_scales(h / FT, w20)
+        axes = []
+        for i, comp in enumerate("uvw"):
+            sigma, length = (su, lu) if i < 2 else (sw, lw)
+            f = freq[i, :]
+            psd = dryden_psd_of(length * f / airspeed, sigma, length, airspeed, comp)
+            amp = ca.sqrt(2 * psd * width[i, :])
+            axes.append(ca.sum2(amp * ca.cos(f * t + phase[i, :])))
+        return ca.vertcat(*axes)
 
 
 class SumField(WindField):

@@ -35,6 +35,9 @@ __all__ = [
     "SumWind",
     "DrydenTurbulence",
     "dryden_psd",
+    "dryden_psd_of",
+    "low_altitude_scales",
+    "LOW_ALTITUDE_RANGE",
     "as_wind",
     "FT",
     "DRYDEN_MAX_MODES",
@@ -203,10 +206,49 @@ def dryden_psd(omega, sigma: float, length: float, airspeed: float, component: s
     ``sigma^2 L/(pi V) (1 + 3 (L w/V)^2) / (1 + (L w/V)^2)^2``. Each integrates to ``sigma^2`` over
     [0, inf).
     """
-    a = length * np.asarray(omega, dtype=float) / airspeed
+    return dryden_psd_of(
+        length * np.asarray(omega, dtype=float) / airspeed, sigma, length, airspeed, component
+    )
+
+
+def dryden_psd_of(a, sigma, length, airspeed, component: str):
+    """The Dryden PSD of :func:`dryden_psd` at the normalised frequency ``a = length omega /
+    airspeed`` (NumPy arrays or CasADi expressions alike; ``sigma`` m/s, ``length`` m,
+    ``airspeed`` m/s), in (m/s)^2 per rad/s."""
     if component == "u":
         return sigma**2 * 2 * length / (np.pi * airspeed) / (1 + a**2)
     return sigma**2 * length / (np.pi * airspeed) * (1 + 3 * a**2) / (1 + a**2) ** 2
+
+
+#: Altitudes (m) of MIL-F-8785C's low-altitude Dryden model: 10 to 1000 ft.
+LOW_ALTITUDE_RANGE = (10.0 * FT, 1000.0 * FT)
+
+
+def low_altitude_scales(altitude_ft, wind_speed_20ft):
+    """MIL-F-8785C low-altitude Dryden intensities and scale lengths at ``altitude_ft`` (h, ft)
+    for the wind speed at 20 ft ``wind_speed_20ft`` (W20, m/s); NumPy numbers or CasADi
+    expressions alike.
+
+    ``sigma_w = 0.1 W20``, ``sigma_u = sigma_v = sigma_w / (0.177 + 0.000823 h)^0.4``,
+    ``L_w = h``, ``L_u = L_v = h / (0.177 + 0.000823 h)^1.2`` (MIL-HDBK-1797 writes the same
+    spectra with ``2 L_w = h`` and ``2 L_v = L_u``).
+
+    Returns
+    -------
+    (sigma_u, sigma_w, L_u, L_w)
+        Intensities (m/s) and scale lengths (m).
+
+    Examples
+    --------
+    >>> [round(float(v), 6) for v in low_altitude_scales(1000.0, 10.0)]  # c = 1 at 1000 ft
+    [1.0, 1.0, 304.8, 304.8]
+    """
+    h = altitude_ft
+    c = 0.177 + 0.000823 * h
+    sw = 0.1 * wind_speed_20ft
+    su = sw / c**0.4
+    lu = h / c**1.2 * FT
+    return su, sw, lu, h * FT
 
 
 #: Most sinusoids per axis of :class:`DrydenTurbulence` (64 times the default): the wind is
@@ -296,8 +338,9 @@ class DrydenTurbulence(WindProfile):
         [3.05, 304.8]) and ``wind_speed_20ft`` W20 (m/s, wind speed at 20 ft). ``airspeed`` (m/s),
         ``seed`` and ``n_modes`` as in the class; returns a :class:`DrydenTurbulence`.
 
-        ``L_w = h``, ``L_u = L_v = h / (0.177 + 0.000823 h)^1.2`` (h in ft), ``sigma_w = 0.1 W20``,
-        ``sigma_u = sigma_v = sigma_w / (0.177 + 0.000823 h)^0.4``.
+        The intensities and scales are those of :func:`low_altitude_scales` at ``altitude``, held
+        for the whole flight (:class:`~airship_casadi.wind.fields.DrydenField` follows the
+        current altitude instead).
         """
         h = finite("altitude", altitude) / FT
         if not 10.0 <= h <= 1000.0:
@@ -310,13 +353,10 @@ class DrydenTurbulence(WindProfile):
                 f"wind_speed_20ft (W20) must be in [0, {DRYDEN_MAX_W20:g}] m/s (MIL-F-8785C: light "
                 f"7.7, moderate 15.4, severe 23.2 m/s), got {w20}"
             )
-        c = 0.177 + 0.000823 * h
-        sw = 0.1 * w20
-        su = sw / c**0.4
-        lu = h / c**1.2 * FT
+        su, sw, lu, lw = low_altitude_scales(h, w20)
         return cls(
             sigma=(su, su, sw),
-            length=(lu, lu, h * FT),
+            length=(lu, lu, lw),
             airspeed=airspeed,
             seed=seed,
             n_modes=n_modes,

@@ -1,0 +1,141 @@
+"""The stored per-run table of a comparison and the results section generated from it."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from airship_casadi.cases.comparison_results import (
+    RESULTS_BEGIN,
+    RESULTS_END,
+    read_folders,
+    read_runs_table,
+    results_markdown,
+    results_summary,
+    update_results,
+    write_runs_table,
+)
+from airship_casadi.errors import InputError
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _record(controller, condition, seed, steady, transient=1.0, key=None):
+    return {
+        "controller": controller,
+        "condition": condition,
+        "seed": seed,
+        "task": "level-flight",
+        "task_duration_s": 600.0,
+        "duration_s": 600.0,
+        "partial": False,
+        "settling_time_s": 200.0,
+        "within_band": steady < 5,
+        "transient_max_altitude_error_m": transient,
+        "steady_max_altitude_error_m": steady,
+        "steady_rms_altitude_error_m": steady / 3,
+        "transient_max_airspeed_error_m_s": 0.1 * transient,
+        "steady_max_airspeed_error_m_s": math.nan,
+        "steady_rms_airspeed_error_m_s": math.nan,
+        "rms_T_main_effort_N": 0.25,
+        "fuel_used_kg": 0.1 + 1e-17 * seed,
+        "controller_key": key or controller,
+    }
+
+
+@pytest.fixture
+def records():
+    out = []
+    for seed, (f, s) in enumerate([(4.0, 2.0), (6.0, 3.0)]):
+        out.append(_record("fixed-gain LQR", "turbulence-5-altitude", seed, f, key="fixed-lqr"))
+        out.append(_record("scheduled LQR", "turbulence-5-altitude", seed, s, key="scheduled-lqr"))
+    out.append(_record("scheduled LQR", "calm", 0, 0.01, key="scheduled-lqr"))
+    return out
+
+
+def test_runs_table_round_trips_bit_for_bit(tmp_path, records):
+    paths = write_runs_table(tmp_path, records)
+    back = read_runs_table(tmp_path)
+    assert len(back) == len(records)
+    for a, b in zip(records, back):
+        assert a.keys() == b.keys()
+        for k in a:
+            if isinstance(a[k], float) and math.isnan(a[k]):
+                assert math.isnan(b[k])
+            else:
+                assert a[k] == b[k] and type(a[k]) is type(b[k]), k
+    if any(p.suffix == ".parquet" for p in paths):  # with pyarrow
+        parquet = read_runs_table(tmp_path / "runs.parquet")
+        assert [r["fuel_used_kg"] for r in parquet] == [r["fuel_used_kg"] for r in records]
+    with pytest.raises(InputError, match="runs table"):
+        read_runs_table(tmp_path / "nothing")
+
+
+def test_summary_medians_and_worst_seed(records):
+    rows = {(r["condition"], r["controller_key"]): r for r in results_summary(records)}
+    sched = rows[("turbulence-5-altitude", "scheduled-lqr")]
+    assert sched["runs"] == 2 and sched["steady_max_altitude_error_m"] == 2.5
+    assert sched["worst_steady_max_altitude_error_m"] == 3.0
+    assert (
+        sched["within_band"] == 1.0
+        and rows[("turbulence-5-altitude", "fixed-lqr")]["within_band"] == 0.5
+    )
+    assert math.isnan(sched["steady_max_airspeed_error_m_s"])
+
+
+def test_markdown_against_the_fixed_gain(records):
+    md = results_markdown([{**r, "command": "airship-casadi control compare X"} for r in records])
+    assert "    airship-casadi control compare X" in md
+    assert "### Task `level-flight`, 600 s" in md and "T_s = 200 s" in md
+    # scheduled: median 2.5 vs 5.0 m, better on both seeds
+    assert "| turbulence-5-altitude | scheduled LQR | -50 % (100 % of 2) | – |" in md
+    assert "| calm | scheduled LQR | 1 | 1 / 0.01 | 0.00333 |" in md
+    with pytest.raises(InputError, match="empty"):
+        results_markdown([])
+
+
+def test_document_block_is_regenerated_and_the_rest_kept(tmp_path, records):
+    doc = tmp_path / "doc.md"
+    doc.write_text(f"# Title\n\nhand text\n\n{RESULTS_BEGIN}\nold\n{RESULTS_END}\n\nafter\n")
+    update_results(doc, "new block")
+    text = doc.read_text()
+    block = f"{RESULTS_BEGIN}\n\nnew block\n\n{RESULTS_END}"
+    assert text == f"# Title\n\nhand text\n\n{block}\n\nafter\n"
+    update_results(doc, "new block")
+    assert doc.read_text() == text  # idempotent
+    doc.write_text("no markers\n")
+    with pytest.raises(InputError, match="markers"):
+        update_results(doc, "x")
+    doc.write_text(f"{RESULTS_END}\n{RESULTS_BEGIN}\n")
+    with pytest.raises(InputError, match="before"):
+        update_results(doc, "x")
+
+
+def test_tool_regenerates_the_block_from_folders_and_from_its_table(tmp_path, records):
+    folder = tmp_path / "cmp"
+    write_runs_table(folder, records)
+    (folder / "comparison.json").write_text('{"command": "airship-casadi control compare Y"}')
+    doc = tmp_path / "control.md"
+    doc.write_text(f"intro\n{RESULTS_BEGIN}\n{RESULTS_END}\n")
+    table = tmp_path / "runs.csv"
+    run = [sys.executable, str(ROOT / "tools" / "control_doc.py")]
+    out = subprocess.run(
+        [*run, str(folder), "--doc", str(doc), "--table", str(table)],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert "5 runs" in out.stdout
+    first = doc.read_text()
+    assert first.startswith("intro\n") and "compare Y" in first and "scheduled LQR" in first
+    # the stored table carries the command: the same block again from it alone
+    doc.write_text(f"intro\n{RESULTS_BEGIN}\n{RESULTS_END}\n")
+    subprocess.run([*run, str(table), "--doc", str(doc)], check=True, capture_output=True)
+    assert doc.read_text() == first
+    assert read_folders([table])[0]["command"] == "airship-casadi control compare Y"
+    bad = subprocess.run([*run, str(tmp_path / "none"), "--doc", str(doc)], capture_output=True)
+    assert bad.returncode == 2 and b"no runs table" in bad.stderr
