@@ -406,7 +406,18 @@ def fixed_gain_scheduled_feedforward(
     """The fixed gain of :func:`fixed_gain_lqr` with the trim feedforward of
     :func:`scheduled_lqr`: the schedule's operating points ``x_op(f)``, ``u_op(f)`` at every
     point, the full-tank gain ``K`` throughout — what the scheduled trims buy without the
-    scheduled gains (arguments as :func:`scheduled_lqr`).
+    scheduled gains.
+
+    Parameters
+    ----------
+    task : TrackingTask
+        The task.
+    ts : float
+        Sample time (s).
+    weights : LQRWeights, optional
+        The cost of both designs (default :class:`LQRWeights`).
+    fuel_fractions : sequence of float, optional
+        The feedforward's points (default :func:`schedule_fuel_fractions`).
 
     Returns
     -------

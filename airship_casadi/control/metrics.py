@@ -60,8 +60,21 @@ def metric_label(name: str) -> tuple[str, float]:
 
 
 def settling_time(t: np.ndarray, error: np.ndarray, tolerance: float) -> float:
-    """The first time of ``t`` (s) after which ``|error|`` stays within ``tolerance`` to the end
-    (``t[0]`` if it always does; NaN if its last sample is outside).
+    """The first time of ``t`` after which ``|error|`` stays within ``tolerance`` to the end.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Sample times (s), increasing.
+    error : numpy.ndarray
+        The error at those times (any unit).
+    tolerance : float
+        The settled band, in the error's unit.
+
+    Returns
+    -------
+    float
+        That time (s): ``t[0]`` if the error is always within, NaN if its last sample is outside.
 
     Examples
     --------

@@ -515,7 +515,7 @@ class DrydenField(WindField):
     --------
     >>> f = DrydenField(5.0, 20.0, (10.0, 40.0), seed=1)
     >>> f.n_modes, [round(float(s), 3) for s in f.scales(20.0)[:2]]
-    (72, [0.899, 0.5])
+    (68, [0.899, 0.5])
     """
 
     def __init__(

@@ -214,7 +214,8 @@ def dryden_psd(omega, sigma: float, length: float, airspeed: float, component: s
 def dryden_psd_of(a, sigma, length, airspeed, component: str):
     """The Dryden PSD of :func:`dryden_psd` at the normalised frequency ``a = length omega /
     airspeed`` (NumPy arrays or CasADi expressions alike; ``sigma`` m/s, ``length`` m,
-    ``airspeed`` m/s), in (m/s)^2 per rad/s."""
+    ``airspeed`` m/s) of the ``component`` ``"u"``, ``"v"`` or ``"w"``, in (m/s)^2 per
+    rad/s."""
     if component == "u":
         return sigma**2 * 2 * length / (np.pi * airspeed) / (1 + a**2)
     return sigma**2 * length / (np.pi * airspeed) * (1 + 3 * a**2) / (1 + a**2) ** 2

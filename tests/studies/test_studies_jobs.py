@@ -322,3 +322,31 @@ def test_a_bad_wind_field_setting_is_refused_naming_the_key(job, table, message)
 
     with pytest.raises(InputError, match="^" + message.replace("(", r"\(").replace("[", r"\[")):
         StudySpec.from_dict({"job": job, job: table})
+
+
+def test_closed_loop_flies_the_named_task():
+    from airship_casadi.cases.level_flight import level_task
+    from airship_casadi.control import build_controller, run_closed_loop, run_metrics
+
+    table = {"task": "level-flight", "duration": 100.0, "settling_time": 50.0}
+    spec = StudySpec.from_dict(
+        {"job": "closed_loop", "closed_loop": table, "grid": {"controller": ["fixed-lqr"]}}
+    )
+    (got,) = outcomes(spec).values()
+    task = level_task(duration=100.0)
+    metrics = run_metrics(run_closed_loop(task, build_controller("fixed-lqr", task)), 50.0)
+    assert got.status == "ok"
+    assert got.outputs["loop.steady_max_altitude_error_m"] == metrics["steady_max_altitude_error_m"]
+    assert got.outputs["loop.settling_time_s"] == 50.0
+    with pytest.raises(ValueError, match=r"^closed_loop\.task must be one of"):
+        StudySpec.from_dict({"job": "closed_loop", "closed_loop": {"task": "loop"}, "grid": {}})
+    # a builder without a model flies its own airship: a case that changes it fails, saying so
+    spec = StudySpec.from_dict(
+        {
+            "job": "closed_loop",
+            "closed_loop": {"task": "level-flight", "duration": 100.0},
+            "grid": {"tank.capacity": [3.0]},
+        }
+    )
+    (bad,) = outcomes(spec).values()
+    assert bad.status != "ok" and "flies its own airship" in bad.error

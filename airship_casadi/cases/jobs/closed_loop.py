@@ -1,15 +1,19 @@
-"""The ``closed_loop`` job: one controller flying the cruise task through the fuel burn.
+"""The ``closed_loop`` job: one controller flying a tracking task through the fuel burn.
 
-The settings table ``[closed_loop]`` names the ``controller`` (a name of
+The settings table ``[closed_loop]`` names the ``task`` (a name of
+:data:`airship_casadi.cases.tasks.TASKS`, default ``cruise``), the ``controller`` (a name of
 :data:`airship_casadi.control.registry.CONTROLLERS`: ``uncontrolled``, ``fixed-lqr``,
 ``scheduled-lqr``, ``nmpc``, ``rti`` or a plug-in's; default ``scheduled-lqr``), the
 ``condition`` (``calm``, ``gust`` or ``turbulence``, :class:`~airship_casadi.control.Condition`,
 with ``w20`` in m/s and ``gust`` as [amplitude m/s, start s, length s], default the paper's), the
 task's ``duration``, ``controls`` and the controller's
-sample time ``ts`` and NMPC ``horizon`` (s), the trajectory's ``output_step`` (s) and the
-turbulence ``seed``. Each case builds the cruise task of its own airship
-(:func:`~airship_casadi.cases.cruise.cruise_task`: its steady start, its no-burn path; cached in the
-worker with the controllers built for it), flies it with
+sample time ``ts`` and NMPC ``horizon`` (s), the trajectory's ``output_step`` (s), the
+turbulence ``seed`` and the ``settling_time`` (s) splitting the transient from the
+steady-state metrics. Each case builds the task of its own airship (the cruise,
+:func:`~airship_casadi.cases.cruise.cruise_task`: its steady start, its no-burn path; another
+task through its builder, given the airship's model when the builder takes a ``model``; a
+builder without one flies its own airship, and a job that changes the airship is refused for
+it), cached in the worker with the controllers built for it, flies it with
 :func:`~airship_casadi.control.run_closed_loop` and reports
 :func:`~airship_casadi.control.run_metrics`. A controller is reset at the start of every run,
 so no case depends on another — except where the NMPC misses its real-time deadline and falls
@@ -28,6 +32,7 @@ flight.
 
 from __future__ import annotations
 
+import inspect
 import json
 import re
 from collections.abc import Iterable, Mapping, Sequence
@@ -42,7 +47,7 @@ from ...control.defaults import (
     DEFAULT_TS,
 )
 from ...control.loop import run_closed_loop
-from ...control.metrics import run_metrics
+from ...control.metrics import DEFAULT_SETTLING_TIME, run_metrics
 from ...control.registry import CONTROLLERS, ControllerSettings, build_controller
 from ...errors import InputError
 from ...params import AirshipParams
@@ -51,8 +56,9 @@ from ...studies.fields import Field
 from ...studies.job import Job, names_list, settings_table
 from ...trajectory import DENSE_STEP
 from ...validation import is_number
-from ..cruise import CRUISE_DURATION, HEADLINE_METRICS, PAPER_GUST, TASK_CONTROLS, cruise_task
+from ..cruise import CRUISE_DURATION, HEADLINE_METRICS, PAPER_GUST, TASK_CONTROLS
 from ..problems import normal_model
+from ..tasks import TASKS
 
 __all__ = ["ClosedLoop", "WALL_CLOCK_METRICS", "MAX_SAMPLES", "CONDITION_KINDS"]
 
@@ -85,11 +91,14 @@ _DEFAULTS = {
     "horizon": DEFAULT_HORIZON,
     "output_step": DEFAULT_OUTPUT_STEP,
     "seed": 0,
+    "task": "cruise",
+    "settling_time": DEFAULT_SETTLING_TIME,
 }
 _GUST = ("gust.amplitude", "gust.start", "gust.length")
 #: The metric names of :func:`~airship_casadi.control.run_metrics`.
 _METRIC = re.compile(
-    r"(max|rms)_(pitch|altitude|airspeed)_error_\w+|final_north_error_m|within_band|"
+    r"((transient|steady)_)?(max|rms)_\w+_error_\w+|final_\w+_error_\w+|within_band|"
+    r"settled_\w+_s|settling_time_s|"
     r"fuel_used_kg|iterations_median|fallbacks|steps|ts_s|duration_s|partial|"
     r"rms_\w+_effort_\w+|\w+_variation_\w+|\w+_time_(on_bounds|rate_limited)_s"
 )
@@ -108,6 +117,22 @@ class _ControllerField(Field):
         return value
 
 
+def _task(settings: Mapping, params: AirshipParams):
+    """The task of the job's ``settings`` for the airship ``params`` (module docstring)."""
+    name = settings["task"]
+    builder = TASKS.get(name)
+    model = normal_model(params)
+    if "model" in inspect.signature(builder).parameters:
+        return builder(settings["controls"], settings["duration"], model=model)
+    task = builder(settings["controls"], settings["duration"])
+    if task.model.params != model.params:
+        raise InputError(
+            f"the task {name!r} flies its own airship (its builder takes no model): the job "
+            "cannot change the airship's parameters for it"
+        )
+    return task
+
+
 def _condition(settings: Mapping, values: Mapping[str, Any]) -> Condition:
     kind = settings["condition"]
     if kind == "turbulence":
@@ -122,7 +147,7 @@ class ClosedLoop(Job):
     """A closed-loop cruise per case (module docstring)."""
 
     name = "closed_loop"
-    description = "fly the cruise task with a controller through the fuel burn; its metrics"
+    description = "fly a tracking task with a controller through the fuel burn; its metrics"
     fields: ClassVar[dict[str, Field]] = {
         "controller": _ControllerField("controller", str, "", "controller name"),
         "turbulence.seed": Field("turbulence.seed", int, "", "seed of the Dryden turbulence"),
@@ -146,6 +171,10 @@ class ClosedLoop(Job):
             raise InputError(
                 f"{where}.controller must be one of {list(CONTROLLERS.names())}, got "
                 f"{s['controller']!r}"
+            )
+        if s["task"] not in TASKS:
+            raise InputError(
+                f"{where}.task must be one of {list(TASKS.names())}, got {s['task']!r}"
             )
         if s["condition"] not in CONDITION_KINDS:
             raise InputError(
@@ -181,6 +210,11 @@ class ClosedLoop(Job):
                 )
         s["w20"] = Field("w20", float, "m/s").coerce(s["w20"], f"{where}.w20")
         s["seed"] = Field("seed", int).coerce(s["seed"], f"{where}.seed")
+        s["settling_time"] = Field("settling_time", float, "s").coerce(
+            s["settling_time"], f"{where}.settling_time"
+        )
+        if s["settling_time"] < 0:
+            raise InputError(f"{where}.settling_time must be >= 0 s, got {s['settling_time']!r}")
         if s["condition"] == "gust":
             try:
                 self.check_values(s, {})
@@ -189,7 +223,7 @@ class ClosedLoop(Job):
         try:
             _condition(s, {})
             ControllerSettings(ts=s["ts"], horizon=s["horizon"])
-            cruise_task(s["controls"], s["duration"], normal_model(params))
+            _task(s, params)
         except (InputError, TypeError, ValueError) as exc:
             raise InputError(f"{where}: {exc}") from None
         return s
@@ -243,9 +277,9 @@ class ClosedLoop(Job):
     def prepare(
         self, params: AirshipParams, settings: Mapping, codegen: CodegenLike, context: Mapping
     ) -> dict:
-        """The cruise task of ``params`` and an empty cache of controllers built for it;
-        ``settings``, ``codegen`` and ``context`` as for :meth:`Job.prepare`."""
-        task = cruise_task(settings["controls"], settings["duration"], normal_model(params))
+        """The task of ``params`` (module docstring) and an empty cache of controllers built
+        for it; ``settings``, ``codegen`` and ``context`` as for :meth:`Job.prepare`."""
+        task = _task(settings, params)
         control = ControllerSettings(ts=settings["ts"], horizon=settings["horizon"])
         return {"task": task, "settings": control, "codegen": codegen, "controllers": {}}
 
@@ -265,7 +299,7 @@ class ClosedLoop(Job):
             output_step=settings["output_step"],
             codegen=prepared["codegen"],
         )
-        metrics = run_metrics(result)
+        metrics = run_metrics(result, settings["settling_time"])
         return {f"loop.{k}": v for k, v in metrics.items() if k not in WALL_CLOCK_METRICS}
 
     def unit(self, output: str) -> str:
