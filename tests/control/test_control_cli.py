@@ -111,6 +111,14 @@ def test_compare_reports_whether_scheduling_beats_the_fixed_gain(tmp_path):
     assert {"comparison.png", "gust.png", "monte_carlo.png", "runs.csv"} <= set(
         read_manifest(out)["files"]
     )
+    # the per-run table holds every run's metrics bit for bit, and the command that made them
+    from airship_casadi.cases.comparison_results import read_runs_table
+
+    table = read_runs_table(out)
+    assert [r["rms_pitch_error_deg"] for r in table] == [
+        r["rms_pitch_error_deg"] for r in data["runs"]
+    ]
+    assert data["command"].startswith("airship-casadi control compare --task cruise --duration 100")
 
 
 def test_task_description_names_the_reference():

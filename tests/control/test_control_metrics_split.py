@@ -69,3 +69,20 @@ def test_fixed_gain_with_the_scheduled_feedforward():
     for K in s.K:
         np.testing.assert_array_equal(K, fixed.K[0])
     assert np.all(s.spectral_radius() < 1)
+
+
+@pytest.mark.slow
+def test_turbulence_with_the_current_altitude_scales_replays():
+    """The loop flies the altitude-following Dryden field, and an open-loop replay of its
+    commands in the same field gives the same flight."""
+    from airship_casadi.control import Condition, replay_commands
+    from airship_casadi.wind import DrydenField
+
+    task = level_task(duration=200.0)
+    cond = Condition("turbulence", w20=5.0, scales="altitude")
+    res = run_closed_loop(task, build_controller("fixed-lqr", task), cond, seed=1)
+    assert isinstance(res.wind, DrydenField) and not res.partial
+    replay = replay_commands(res)
+    for name in ("z", "theta", "u", "w"):
+        np.testing.assert_allclose(replay[name], res.trajectory[name], atol=1e-5)
+    assert run_metrics(res, 100.0)["steady_max_altitude_error_m"] > 0
