@@ -170,7 +170,8 @@ def register(sub) -> None:
             "compare",
             help="every controller on calm, gust and turbulence",
             description="Fly every controller (the uncontrolled drift, fixed-gain LQR, "
-            "gain-scheduled LQR, NMPC) on the same conditions — calm air, the paper's gust and "
+            "fixed gain with the scheduled feedforward, gain-scheduled LQR, NMPC) on the same "
+            "conditions — calm air, the paper's gust and "
             "Dryden turbulence with --seeds realisations per wind speed — and compare the "
             "median and worst seed of each metric (comparison.md/.csv/.json, runs.csv).",
         )
@@ -201,8 +202,8 @@ def register(sub) -> None:
         type=names,
         default=None,
         help="controllers, comma-separated, among the registered ones "
-        f"({', '.join(CONTROLLERS.names())}); default uncontrolled, fixed-lqr, scheduled-lqr, "
-        "nmpc",
+        f"({', '.join(CONTROLLERS.names())}); default uncontrolled, fixed-lqr, "
+        "lqr-scheduled-ff, scheduled-lqr, nmpc",
     )
     c.set_defaults(run=run)
 
