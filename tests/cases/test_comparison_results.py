@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
+import importlib.util
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -115,27 +114,30 @@ def test_document_block_is_regenerated_and_the_rest_kept(tmp_path, records):
         update_results(doc, "x")
 
 
-def test_tool_regenerates_the_block_from_folders_and_from_its_table(tmp_path, records):
+def _tool():
+    """tools/control_doc.py as a module (run in this process: no interpreter start-up)."""
+    spec = importlib.util.spec_from_file_location("control_doc", ROOT / "tools" / "control_doc.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_tool_regenerates_the_block_from_folders_and_from_its_table(tmp_path, records, capsys):
     folder = tmp_path / "cmp"
     write_runs_table(folder, records)
     (folder / "comparison.json").write_text('{"command": "airship-casadi control compare Y"}')
     doc = tmp_path / "control.md"
     doc.write_text(f"intro\n{RESULTS_BEGIN}\n{RESULTS_END}\n")
     table = tmp_path / "runs.csv"
-    run = [sys.executable, str(ROOT / "tools" / "control_doc.py")]
-    out = subprocess.run(
-        [*run, str(folder), "--doc", str(doc), "--table", str(table)],
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    assert "5 runs" in out.stdout
+    tool = _tool()
+    assert tool.main([str(folder), "--doc", str(doc), "--table", str(table)]) == 0
+    assert "5 runs" in capsys.readouterr().out
     first = doc.read_text()
     assert first.startswith("intro\n") and "compare Y" in first and "scheduled LQR" in first
     # the stored table carries the command: the same block again from it alone
     doc.write_text(f"intro\n{RESULTS_BEGIN}\n{RESULTS_END}\n")
-    subprocess.run([*run, str(table), "--doc", str(doc)], check=True, capture_output=True)
+    assert tool.main([str(table), "--doc", str(doc)]) == 0
     assert doc.read_text() == first
     assert read_folders([table])[0]["command"] == "airship-casadi control compare Y"
-    bad = subprocess.run([*run, str(tmp_path / "none"), "--doc", str(doc)], capture_output=True)
-    assert bad.returncode == 2 and b"no runs table" in bad.stderr
+    assert tool.main([str(tmp_path / "none"), "--doc", str(doc)]) == 2
+    assert "no runs table" in capsys.readouterr().err

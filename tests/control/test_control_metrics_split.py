@@ -10,7 +10,11 @@ import pytest
 
 from airship_casadi.cases.level_flight import level_task
 from airship_casadi.control import HeldControls, build_controller, run_closed_loop, run_metrics
-from airship_casadi.control.lqr import fixed_gain_lqr, scheduled_lqr
+from airship_casadi.control.lqr import (
+    fixed_gain_lqr,
+    fixed_gain_scheduled_feedforward,
+    scheduled_lqr,
+)
 from airship_casadi.control.metrics import settling_time
 from airship_casadi.errors import InputError
 
@@ -60,15 +64,20 @@ def test_measured_settling_time_of_a_drift_that_grows(drift):
 
 def test_fixed_gain_with_the_scheduled_feedforward():
     task = level_task(duration=1000.0)
-    mixed = build_controller("lqr-scheduled-ff", task)
-    fixed, sched = fixed_gain_lqr(task).schedule, scheduled_lqr(task).schedule
-    s = mixed.schedule
-    assert len(s) == len(sched) > 1
+    grid = (1.0, 0.6)
+    s = fixed_gain_scheduled_feedforward(task, fuel_fractions=grid).schedule
+    fixed, sched = fixed_gain_lqr(task).schedule, scheduled_lqr(task, fuel_fractions=grid).schedule
+    assert len(s) == len(sched) == 2
     np.testing.assert_array_equal(s.u_op, sched.u_op)
     np.testing.assert_array_equal(s.x_op, sched.x_op)
     for K in s.K:
         np.testing.assert_array_equal(K, fixed.K[0])
     assert np.all(s.spectral_radius() < 1)
+    # the registered controller is this law (on the default schedule)
+    from airship_casadi.control.controllers import lqr_scheduled_ff
+    from airship_casadi.control.registry import CONTROLLERS
+
+    assert CONTROLLERS.get("lqr-scheduled-ff") is lqr_scheduled_ff
 
 
 @pytest.mark.slow
