@@ -174,12 +174,17 @@ def _flight(r: dict) -> tuple:
 
 
 def _groups(records: Sequence[dict]) -> dict[tuple, list[dict]]:
-    """The runs by ``(task, task duration, condition, controller key)``."""
+    """The runs by ``(task, task duration, condition, controller key)``, each in order of first
+    appearance (the conditions, then the controllers within each)."""
     groups: dict[tuple, list[dict]] = {}
     for r in records:
         key = (*_flight(r), r["condition"], r.get("controller_key", r["controller"]))
         groups.setdefault(key, []).append(r)
-    return groups
+    order = {part: {} for part in range(4)}
+    for key in groups:
+        for part, value in enumerate(key):
+            order[part].setdefault(value, len(order[part]))
+    return dict(sorted(groups.items(), key=lambda kv: [order[i][v] for i, v in enumerate(kv[0])]))
 
 
 def results_summary(records: Sequence[dict]) -> list[dict]:
