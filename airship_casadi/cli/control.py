@@ -17,6 +17,7 @@ from .options import (
     codegen_switch,
     integer_at_least,
     names,
+    number,
     numbers,
     once,
     one_line_errors,
@@ -87,6 +88,20 @@ def _common(p) -> None:
         metavar="NAME=VALUE",
         help="an option of the task's builder, SI units (repeatable), e.g. altitude=1000; the "
         "missions' options and ranges are in docs/control.md, Missions",
+    )
+    p.add_argument(
+        "--settling-time",
+        type=number,
+        default=None,
+        help="settling time (s) splitting the transient metrics (the peak before it) from the "
+        "steady-state ones (the worst after it), default 1000",
+    )
+    p.add_argument(
+        "--dryden-scales",
+        choices=("start", "altitude"),
+        default=None,
+        help="the turbulence's intensities and scale lengths: of the start altitude, held "
+        "(default), or of the current altitude",
     )
     p.add_argument(
         "--gamma",
@@ -167,7 +182,8 @@ def register(sub) -> None:
             "compare",
             help="every controller on calm, gust and turbulence",
             description="Fly every controller (the uncontrolled drift, fixed-gain LQR, "
-            "gain-scheduled LQR, NMPC) on the same conditions — calm air, the paper's gust and "
+            "fixed gain with the scheduled feedforward, gain-scheduled LQR, NMPC) on the same "
+            "conditions — calm air, the paper's gust and "
             "Dryden turbulence with --seeds realisations per wind speed — and compare the "
             "median and worst seed of each metric (comparison.md/.csv/.json, runs.csv).",
         )
@@ -198,8 +214,8 @@ def register(sub) -> None:
         type=names,
         default=None,
         help="controllers, comma-separated, among the registered ones "
-        f"({', '.join(CONTROLLERS.names())}); default uncontrolled, fixed-lqr, scheduled-lqr, "
-        "nmpc",
+        f"({', '.join(CONTROLLERS.names())}); default uncontrolled, fixed-lqr, "
+        "lqr-scheduled-ff, scheduled-lqr, nmpc",
     )
     c.set_defaults(run=run)
 
@@ -296,7 +312,8 @@ def _condition(args):
     if len(given) > 1:
         raise InputError(f"{' and '.join(given)}: choose one condition")
     if args.turbulence is not None:
-        return Condition("turbulence", w20=args.turbulence)
+        return Condition("turbulence", w20=args.turbulence, scales=args.dryden_scales or "start")
+    refuse(args, ("dryden_scales",), "the turbulence's scales, only with --turbulence")
     if getattr(args, "estimator", None) is None:
         refuse(
             args,
@@ -333,6 +350,7 @@ def _compare_plan(args):
     once("--turbulence", [f"{w:g}" for w in w20s])
     if not w20s:
         refuse(args, ("seeds",), "turbulence realisations, and --turbulence gives none")
+        refuse(args, ("dryden_scales",), "the turbulence's scales, and --turbulence gives none")
     names = list(CONTROLLERS.names())
     keys = COMPARED if args.controllers is None else args.controllers
     if not keys:
@@ -341,7 +359,7 @@ def _compare_plan(args):
     if unknown:
         raise InputError(f"--controllers: unknown {unknown}; choose among {names}")
     once("--controllers", keys)
-    conditions = comparison_conditions(w20s, args.gust)
+    conditions = comparison_conditions(w20s, args.gust, args.dryden_scales or "start")
     _within_flight(conditions[1], args.gust is None, args.duration)
     return keys, conditions
 
@@ -392,6 +410,7 @@ def _settings(args):
         codegen=codegen_switch(args),
         task_name=args.task,
         task_options=parse_task_options(args.task, args.task_option),
+        **({} if args.settling_time is None else {"settling_time": args.settling_time}),
     )
 
 
