@@ -3,7 +3,7 @@
 ``builder(controls, duration, **options) -> TrackingTask``, registered by path (listing the
 names — the command line's ``--task`` choices — imports nothing heavy).
 
-* ``cruise`` — the paper's cruise (the no-burn path),
+* ``cruise`` (also ``no-burn-path``) — the paper's cruise (the no-burn path),
   :func:`airship_casadi.cases.cruise.cruise_task`;
 * ``level-flight`` — level flight through the burn at 20 m,
   :func:`airship_casadi.cases.level_flight.level_task`;
@@ -22,8 +22,8 @@ without the attribute takes none.
 Examples
 --------
 >>> TASKS.names()
-('cruise', 'level-flight', 'heading-hold', 'crosswind-track', 'uneven-burn', 'level-cruise',
- 'station-keeping', 'climb')
+('cruise', 'no-burn-path', 'level-flight', 'heading-hold', 'crosswind-track', 'uneven-burn',
+ 'level-cruise', 'station-keeping', 'climb')
 >>> task_options("level-cruise")["altitude"].default
 1000.0
 >>> parse_task_options("level-cruise", ["altitude=500"])
@@ -47,6 +47,11 @@ TASKS.register_lazy(
     "cruise",
     "airship_casadi.cases.cruise:cruise_task",
     help="the paper's cruise: hold the no-burn path (pitch, altitude, airspeed)",
+)
+TASKS.register_lazy(
+    "no-burn-path",
+    "airship_casadi.cases.cruise:cruise_task",
+    help="the paper's cruise by the name of its reference: the same task as cruise",
 )
 TASKS.register_lazy(
     "level-flight",
