@@ -1,6 +1,6 @@
 """Fixtures of the study tests: the small stability map's reference table, run once per session
-(the local-process and the Dask tests compare their tables with it), one local Dask cluster, and
-a switch that leaves out the map's figure where a test compares tables only."""
+(the local-process and the Dask tests compare their tables with it) and a
+switch that leaves out the map's figure where a test compares tables only."""
 
 from __future__ import annotations
 
@@ -19,17 +19,6 @@ def map_reference(tmp_path_factory) -> Path:
     result = run_study(MAP, out, workers=1, progress=False)
     assert result.ran == N and result.complete
     return out
-
-
-@pytest.fixture(scope="session")
-def dask_cluster():
-    """One local Dask cluster of 2 worker processes for the session's tests that need one
-    (skipped without the dask extra); a test about starting a cluster starts its own."""
-    pytest.importorskip("distributed")
-    from airship_casadi.studies import study_executor
-
-    with study_executor(local_cluster=2) as ex:
-        yield ex
 
 
 @pytest.fixture

@@ -24,8 +24,13 @@ from airship_casadi.studies.table import journal_folder
 
 
 @pytest.fixture(scope="module")
-def cluster(dask_cluster):
-    return dask_cluster
+def cluster():
+    """One local Dask cluster of 2 worker processes for this module's tests (a test about
+    starting a cluster starts its own). Module-scoped, not session-scoped: the cluster's threads
+    must be gone before the tests of local pools, whose workers are forked (a fork taken while
+    another thread holds a lock deadlocks the child)."""
+    with study_executor(local_cluster=2) as ex:
+        yield ex
 
 
 @pytest.fixture(scope="module")
@@ -152,3 +157,14 @@ def test_a_scheduler_killed_mid_study_stops_it_resumably(tmp_path):
             p.wait(30)
     result = run_study(MAP, out, resume=True, workers=2, progress=False)
     assert result.complete and result.ran == N - len(cases)
+
+
+def test_a_local_cluster_keeps_off_the_dashboard_port_and_the_network(cluster):
+    client = cluster.executor._client  # started as study_executor(local_cluster=2)
+    info = client.scheduler_info()
+    assert client.scheduler.address.startswith("tcp://127.0.0.1:")
+    port = info["services"].get("dashboard")
+    assert port is None or port != 8787  # an HTTP server, if any, on a random port
+    assert "dashboard" not in cluster.description
+    with study_executor(local_cluster=1, dashboard=True) as ex:
+        assert "dashboard http://127.0.0.1:" in ex.description

@@ -168,17 +168,6 @@ def test_a_worker_that_cannot_import_the_package_is_named(monkeypatch):
         enter(local_cluster=1)
 
 
-def test_a_local_cluster_keeps_off_the_dashboard_port_and_the_network(dask_cluster):
-    client = dask_cluster.executor._client  # started as study_executor(local_cluster=2)
-    info = client.scheduler_info()
-    assert client.scheduler.address.startswith("tcp://127.0.0.1:")
-    port = info["services"].get("dashboard")
-    assert port is None or port != 8787  # an HTTP server, if any, on a random port
-    assert "dashboard" not in dask_cluster.description
-    with study_executor(local_cluster=1, dashboard=True) as ex:
-        assert "dashboard http://127.0.0.1:" in ex.description
-
-
 def _blocked_on_a_pipe(conn) -> None:
     conn.recv()  # as a pool worker waiting for its first task
 
