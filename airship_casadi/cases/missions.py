@@ -48,7 +48,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -460,7 +460,7 @@ class MissionCondition(Condition):
 
     Parameters
     ----------
-    kind, w20, gust, field, name : see Condition
+    kind, w20, gust, field, name, scales, altitudes : see Condition
         The condition flown on top of the ambient wind.
     ambient : WindField
         The mission's wind (NED, m/s).
@@ -499,5 +499,5 @@ def in_mission_wind(task: TrackingTask, condition: Condition) -> Condition:
     if wind is None or isinstance(condition, MissionCondition):
         return condition
     return MissionCondition(
-        condition.kind, condition.w20, condition.gust, condition.field, condition.name, wind
+        **{f.name: getattr(condition, f.name) for f in fields(condition)}, ambient=wind
     )
