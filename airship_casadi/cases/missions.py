@@ -213,6 +213,16 @@ def _controls(mission: str, controls) -> None:
         )
 
 
+def _mission_inputs(
+    mission: str, spec: Mapping[str, TaskOption], controls, given: Mapping
+) -> tuple[dict[str, float], AirshipParams]:
+    """A mission builder's checked controls and options, and its airship in the atmosphere
+    they give."""
+    _controls(mission, controls)
+    o = _options(mission, spec, given)
+    return o, mission_params(o["isa_offset"], o["pressure_height"])
+
+
 def _check_envelope(
     mission: str, params: AirshipParams, low: float, envelope: EnvelopeRule | None = None
 ) -> None:
@@ -253,9 +263,7 @@ def level_cruise_task(
     -------
     MissionTask
     """
-    _controls("level-cruise", controls)
-    o = _options("level-cruise", level_cruise_task.options, options)
-    params = mission_params(o["isa_offset"], o["pressure_height"])
+    o, params = _mission_inputs("level-cruise", level_cruise_task.options, controls, options)
     _check_envelope("level-cruise", params, o["altitude"])
     task = level_flight_task(
         o["airspeed"],
@@ -319,9 +327,7 @@ def station_keeping_task(
     -------
     MissionTask
     """
-    _controls("station-keeping", controls)
-    o = _options("station-keeping", station_keeping_task.options, options)
-    params = mission_params(o["isa_offset"], o["pressure_height"])
+    o, params = _mission_inputs("station-keeping", station_keeping_task.options, controls, options)
     _check_envelope("station-keeping", params, o["altitude"])
     wind = station_wind(o)
     W = float(np.linalg.norm(wind([0.0, 0.0, -o["altitude"]], 0.0)[0]))
@@ -401,9 +407,7 @@ def climb_task(
     -------
     MissionTask
     """
-    _controls("climb", controls)
-    o = _options("climb", climb_task.options, options)
-    params = mission_params(o["isa_offset"], o["pressure_height"])
+    o, params = _mission_inputs("climb", climb_task.options, controls, options)
     h0, ceiling, rate = o["start_altitude"], o["ceiling"], o["climb_rate"]
     hp = o["pressure_height"]
     if not h0 < ceiling < hp:
