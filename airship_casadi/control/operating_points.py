@@ -209,8 +209,9 @@ def operating_points(
     Examples
     --------
     >>> from airship_casadi.cases.cruise import cruise_task
-    >>> ops = operating_points(cruise_task(), [1.0, 0.5])
-    >>> [round(float(v), 2) for v in ops.x[:, 6]]  # u (m/s): the airspeed goes up
+    >>> task = cruise_task()
+    >>> ops = operating_points(task, [1.0, 0.5])
+    >>> [round(float(v), 2) for v in ops.x[:, task.model.index("u")]]  # m/s: the airspeed goes up
     [20.34, 21.09]
     """
     fractions = [float(f) for f in fuel_fractions]
