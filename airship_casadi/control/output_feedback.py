@@ -93,6 +93,10 @@ class OutputFeedback:
         is given; default :data:`ALIGNED_START_STD`.
     prior : (mean, cov), optional
         The start estimate and its covariance (``fm.n``); default drawn around the true start.
+    batched : bool
+        Step an EKF over a controller sample's sensor readings in one call
+        (:meth:`~airship_casadi.estimation.EKF.steps`); ``False``: one call per IMU period
+        (the same numbers to rounding, slower; UKF and MHE always so).
 
     Examples
     --------
@@ -108,6 +112,7 @@ class OutputFeedback:
     fuel_std: float = DEFAULT_FUEL_STD
     state_std: dict | None = None
     prior: tuple | None = None
+    batched: bool = True
 
     def __post_init__(self) -> None:
         filter_name(self.estimator)
@@ -142,7 +147,8 @@ class FeedbackRun:
         if fm.truth_model.layout.state.names != task.model.layout.state.names:
             raise InputError("estimator: its model's states are not the task's")
         self.fm, self.task = fm, task
-        self.stream = SensorStream(fm.suite, task.model, step, (int(seed), 1))
+        codegen = feedback.estimator.codegen
+        self.stream = SensorStream(fm.suite, task.model, step, (int(seed), 1), codegen)
         if feedback.prior is None:
             std = ALIGNED_START_STD if feedback.state_std is None else feedback.state_std
             mean, cov = fm.prior(task.x0, feedback.fuel_std, std)
@@ -151,7 +157,7 @@ class FeedbackRun:
             mean[sl] += np.linalg.cholesky(cov[sl, sl]) @ rng.standard_normal(fm.truth_model.nx)
         else:
             mean, cov = feedback.prior
-        self.online = OnlineEstimator(feedback.estimator, mean, cov)
+        self.online = OnlineEstimator(feedback.estimator, mean, cov, batched=feedback.batched)
         caps = np.asarray(task.model.params.capacities(), dtype=float)
         self._fuel = task.model.layout.state.slice("fuel")
         self._caps = caps

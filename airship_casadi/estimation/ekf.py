@@ -81,6 +81,7 @@ class EKF:
         self.Q = fm.process_covariance(self.dt)
         self._steps: dict[tuple[str, ...], ca.Function] = {}
         self._buffers: dict[tuple[str, ...], NumericFunction] = {}
+        self._windows: dict[int, NumericFunction] = {}
 
     def step_function(self, kinds: Sequence[str]) -> ca.Function:
         """``ekf_step(xa, P, u, wind, y) -> (xa, P, nis)`` with the sensors ``kinds`` (in the
@@ -90,7 +91,17 @@ class EKF:
             self._steps[kinds] = compiled(self._build(kinds), self.codegen)
         return self._steps[kinds]
 
-    def _build(self, kinds: tuple[str, ...]) -> ca.Function:
+    def masked_step_function(self) -> ca.Function:
+        """``ekf_masked_step(xa, P, u, wind, y, present) -> (xa, P, nis)``: every sensor of the
+        suite, channel ``c``'s update applied with weight ``present[c]`` — 1 where its sensor gave
+        a sample, 0 where not (``y[c]`` then any finite number). With 0 or 1 the result is
+        :meth:`step_function`'s for the sensors present, to the last bit: a skipped update is
+        multiplied by 0, a kept one by 1."""
+        if _MASKED not in self._steps:
+            self._steps[_MASKED] = compiled(self._build(self.fm.suite.kinds, True), self.codegen)
+        return self._steps[_MASKED]
+
+    def _build(self, kinds: tuple[str, ...], masked: bool = False) -> ca.Function:
         fm, n = self.fm, self.fm.n
         xa, u, wind = fm.symbols()
         P = ca.SX.sym("P", n, n)
@@ -104,6 +115,7 @@ class EKF:
         hp = fm.measurement_expression(kinds, xp, u, wind)
         m = hp.numel()
         y = ca.SX.sym("y", m)
+        present = ca.SX.sym("present", m) if masked else None
         h, H = ca.Function("h", [xp, u, wind], [hp, ca.jacobian(hp, xp)])(x_pred, u, wind)
         r = fm.measurement_variance(kinds)
         angle = fm.angle_mask(kinds)
@@ -115,14 +127,20 @@ class EKF:
             nu = y[c] - h[c] - hc @ dx
             if angle[c]:
                 nu = ca.atan2(ca.sin(nu), ca.cos(nu))
-            dx = dx + b * (nu / s)
-            nis = nis + nu * nu / s
-            P_pred = _symmetric(P_pred - b @ (b.T / s))
+            gain, nis_c, drop = b * (nu / s), nu * nu / s, b @ (b.T / s)
+            if masked:  # weight 0 or 1
+                gain, nis_c, drop = gain * present[c], nis_c * present[c], drop * present[c]
+            dx = dx + gain
+            nis = nis + nis_c
+            P_pred = _symmetric(P_pred - drop)
+        ins, names = [xa, P, u, wind, y], ["xa", "P", "u", "wind", "y"]
+        if masked:
+            ins, names = [*ins, present], [*names, "present"]
         return ca.Function(
-            "ekf_step",
-            [xa, P, u, wind, y],
+            "ekf_masked_step" if masked else "ekf_step",
+            ins,
             [x_pred + dx, ca.densify(P_pred), nis],
-            ["xa", "P", "u", "wind", "y"],
+            names,
             ["xa_next", "P_next", "nis"],
         )
 
@@ -138,6 +156,26 @@ class EKF:
         n = self.fm.n
         return x.copy(), P.reshape(n, n, order="F").copy(), float(nis[0])
 
+    def steps(self, mean, cov, controls, y, present) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``k`` steps in one call (:meth:`masked_step_function` accumulated over the steps,
+        ``mapaccum``): from ``mean`` and ``cov``, step ``j`` with the controls ``controls[j]``
+        (``(k, nu)``), the samples ``y[j]`` of every channel of the suite (``(k, m)``; any finite
+        number where absent) and ``present[j]`` (``(k, m)``, 1 where the channel gave a sample,
+        0 where not). Returns the means ``(k, n)``, the covariances ``(k, n, n)`` and the NIS
+        ``(k,)`` (0 for a step without samples) after each step: :meth:`step`'s, step by step,
+        to the last bit (``tests/estimation/test_filter_steps.py``)."""
+        controls = np.atleast_2d(np.asarray(controls, dtype=float))
+        k, n = controls.shape[0], self.fm.n
+        if k not in self._windows:
+            acc = self.masked_step_function().mapaccum("ekf_window", k, 2)
+            self._windows[k] = NumericFunction(acc)
+        x, P, nis = self._windows[k](
+            mean, cov, controls.T, np.tile(self.wind, (k, 1)).T, np.asarray(y).T, present.T
+        )
+        means = x.reshape(k, n)
+        covs = P.reshape(k, n, n).transpose(0, 2, 1)  # each column-major block
+        return means.copy(), covs.copy(), nis.copy()
+
     def run(self, meas: Measurements, mean0, cov0) -> FilterResult:
         """Filter ``meas`` from the prior mean ``mean0`` and covariance ``cov0`` at ``meas.t[0]``
         (:meth:`FilterModel.prior` builds one); returns a :class:`FilterResult` (partial if the
@@ -152,6 +190,9 @@ class EKF:
             return self.step(mean, cov, meas.controls[k - 1], kinds, y)
 
         return run_steps(fm, meas, mean0, cov0, step, "ekf")
+
+
+_MASKED = ("<masked>",)  # the key of the masked step among the per-sensor-set steps
 
 
 def _symmetric(M):

@@ -32,11 +32,20 @@ import math
 
 import numpy as np
 
+from ..codegen import compiled
 from ..errors import InputError, SolverError
 from ..model import AirshipModel
+from ..settings import CodegenLike, CodegenOptions
 from ..trajectory import Trajectory
 from .ekf import EKF
-from .filter_model import DIVERGED_STEPS, FilterModel, FilterResult, _nees_limit, _problem
+from .filter_model import (
+    DIVERGED_STEPS,
+    FilterModel,
+    FilterResult,
+    NumericFunction,
+    _nees_limit,
+    _problem,
+)
 from .mhe import MHE
 from .sensors import Measurements, SensorSuite
 from .ukf import UKF
@@ -68,6 +77,9 @@ class SensorStream:
         sensor's rate otherwise, :meth:`~.sensors.SensorSuite.check_step`).
     seed : int or sequence of int
         Seed of the noise and the biases.
+    codegen : CodegenOptions, bool or "auto"
+        Compile the sensors' Functions to C (they are evaluated on all of a piece's samples at
+        once, through their buffers, either way).
 
     Examples
     --------
@@ -81,7 +93,14 @@ class SensorStream:
     (11, 5)
     """
 
-    def __init__(self, suite: SensorSuite, model: AirshipModel, step: float, seed=0):
+    def __init__(
+        self,
+        suite: SensorSuite,
+        model: AirshipModel,
+        step: float,
+        seed=0,
+        codegen: CodegenLike = False,
+    ):
         suite.check_step(float(step))
         self.suite, self.model = suite, model
         self.stride = round(suite.dt / step)
@@ -89,7 +108,9 @@ class SensorStream:
         lay = model.layout
         self._names = (lay.state.names, lay.control.names, lay.wind.names)
         self._every = {s.kind: suite.every(s) for s in suite.sensors}
-        self._h = {s.kind: suite.function(model, s) for s in suite.sensors}
+        options = CodegenOptions.of(codegen)
+        self._h = {s.kind: compiled(suite.function(model, s), options) for s in suite.sensors}
+        self._mapped: dict[tuple[str, int], NumericFunction] = {}
         self._bias = {
             s.kind: s.bias_std * self.rng.standard_normal(len(s.bias_names)) for s in suite.sensors
         }
@@ -160,8 +181,7 @@ class SensorStream:
                 ctl = dense[2][np.minimum(held, ts_all.size - 2)]
                 x_s = _interp(t_s, ts_all, dense[1])
                 w_s = _interp(t_s, ts_all, dense[3])
-                h = self._h[s.kind].map(take.size)
-                clean = np.asarray(h(x_s.T, ctl.T, w_s.T, bias[take].T)).T
+                (clean,) = self._along(s.kind, take.size)(x_s.T, ctl.T, w_s.T, bias[take].T)
                 out[take] = s.add_noise(clean.reshape(take.size, -1), self.rng)
             values[s.kind] = out
             biases[s.kind] = bias
@@ -169,9 +189,41 @@ class SensorStream:
         self._previous = (t_all, states, controls, winds)
         return Measurements(t, values, controls[:: self.stride], biases, piece, None)
 
+    def _along(self, kind: str, size: int) -> NumericFunction:
+        """The sensor's Function mapped over ``size`` samples (built once per size)."""
+        key = (kind, size)
+        if key not in self._mapped:
+            self._mapped[key] = NumericFunction(self._h[kind].map(size))
+        return self._mapped[key]
+
+
+def _good_steps(means: np.ndarray, covs: np.ndarray) -> int:
+    """The number of leading steps whose estimate and covariance pass :func:`_problem`
+    (finite, positive definite), with one batched Cholesky factorisation when all do."""
+    finite = np.isfinite(means).all(axis=1) & np.isfinite(covs).all(axis=(1, 2))
+    ok = int(np.argmin(finite)) if not finite.all() else finite.size
+    try:
+        np.linalg.cholesky(covs[:ok])
+    except np.linalg.LinAlgError:
+        ok = next(j for j in range(ok) if _problem(means[j], covs[j]))
+    return ok
+
 
 def _interp(t_s: np.ndarray, t_all: np.ndarray, rows: np.ndarray) -> np.ndarray:
-    return np.column_stack([np.interp(t_s, t_all, col) for col in rows.T])
+    """``rows`` (one per time of ``t_all``, increasing) linearly interpolated at ``t_s`` (inside
+    ``t_all``; outside, the end's row), every column at once: ``numpy.interp``'s formula, its
+    value at a node exact."""
+    node = np.clip(np.searchsorted(t_all, t_s, side="right") - 1, 0, t_all.size - 1)
+    if np.all(t_s == t_all[node]):  # every time a node's (the sensors without latency)
+        return rows[node]
+    j = np.minimum(node, t_all.size - 2)
+    at = t_s == t_all[j]
+    slope = (rows[j + 1] - rows[j]) / (t_all[j + 1] - t_all[j])[:, None]
+    out = slope * (t_s - t_all[j])[:, None] + rows[j]
+    out[at] = rows[j[at]]
+    out[t_s <= t_all[0]] = rows[0]
+    out[t_s >= t_all[-1]] = rows[-1]
+    return out
 
 
 class OnlineEstimator:
@@ -185,9 +237,14 @@ class OnlineEstimator:
         The estimate at the start and its covariance (``fm.n``; positive definite).
     t0 : float
         The start's time (s).
+    batched : bool
+        An EKF steps over all the rows given to :meth:`advance` in one call
+        (:meth:`.EKF.steps`), the checks and records vectorised; ``False``: one
+        :meth:`.EKF.step` per row (the same numbers to rounding). A UKF and an MHE always step
+        row by row.
     """
 
-    def __init__(self, estimator, mean0, cov0, t0: float = 0.0):
+    def __init__(self, estimator, mean0, cov0, t0: float = 0.0, batched: bool = True):
         self.name = filter_name(estimator)
         self.estimator = estimator
         self.fm: FilterModel = estimator.fm
@@ -204,7 +261,8 @@ class OnlineEstimator:
         self.stopped, self.message = False, ""
         self._limit = _nees_limit(fm.n)
         self._beyond = 0
-        self._rows: list[tuple] = []
+        self._rows: list[tuple] = []  # chunks of records: (t, mean, std, nis, dof, nees) arrays
+        self.batched = bool(batched) and self.name == "ekf"
         self._kinds = fm.suite.kinds
         self._step_index = 0
         self._t = float(t0)
@@ -226,12 +284,22 @@ class OnlineEstimator:
             nees = float(err @ np.linalg.solve(self.cov, err))
             self._beyond = self._beyond + 1 if nees > self._limit else 0
             if self._beyond >= DIVERGED_STEPS and self.name != "mhe":
-                self._stop(
-                    f"diverged, NEES above {self._limit:.0f} (chi-square {self.fm.n} dof, "
-                    f"1 - 1e-9) for {DIVERGED_STEPS} steps up to t = {self._t:g} s; stopped"
-                )
+                self._stop_diverged()
         self._rows.append(
-            (self._t, self.mean.copy(), np.sqrt(np.diag(self.cov)), nis, abs(dof), nees)
+            (
+                np.array([self._t]),
+                self.mean[None, :].copy(),
+                np.sqrt(np.diag(self.cov))[None, :],
+                np.array([nis], dtype=float),
+                np.array([abs(dof)]),
+                np.array([nees]),
+            )
+        )
+
+    def _stop_diverged(self) -> None:
+        self._stop(
+            f"diverged, NEES above {self._limit:.0f} (chi-square {self.fm.n} dof, "
+            f"1 - 1e-9) for {DIVERGED_STEPS} steps up to t = {self._t:g} s; stopped"
         )
 
     def _stop(self, why: str) -> None:
@@ -257,6 +325,8 @@ class OnlineEstimator:
         if self.name == "mhe" and not self._Y:  # the start's node
             self._Y.append(np.concatenate([meas.values[k][0] for k in self.estimator.kinds]))
         present = {q: np.all(np.isfinite(meas.values[q]), axis=1) for q in self._kinds}
+        if self.batched:
+            return self._advance_batched(meas, present, truth)
         for j in range(1, meas.t.size):
             kinds = tuple(q for q in self._kinds if present[q][j])
             y = np.concatenate([meas.values[q][j] for q in kinds]) if kinds else np.zeros(0)
@@ -275,6 +345,58 @@ class OnlineEstimator:
             self._record(nis, dof, None if truth is None else truth[j])
             if self.stopped:
                 return False
+        return True
+
+    def _advance_batched(self, meas: Measurements, present: dict, truth) -> bool:
+        """:meth:`advance` for the EKF in one call of :meth:`.EKF.steps` over the rows, then
+        the same checks and records as step by step, vectorised."""
+        k = meas.t.size - 1
+        if k < 1:
+            return True
+        kinds = self._kinds
+        mask = np.hstack(
+            [np.repeat(present[q][1:, None], meas.values[q].shape[1], axis=1) for q in kinds]
+        )
+        y = np.where(mask, np.hstack([meas.values[q][1:] for q in kinds]), 0.0)
+        means, covs, nis = self.estimator.steps(
+            self.mean, self.cov, meas.controls[:-1], y, mask.astype(float)
+        )
+        covs = 0.5 * (covs + covs.transpose(0, 2, 1))
+        dof = mask.sum(axis=1)
+        nis[dof == 0] = np.nan
+        ok = _good_steps(means, covs)  # steps before the first with a problem
+        keep, diverged = ok, False
+        nees = np.full(k, np.nan)
+        if truth is not None and ok:
+            err = means[:ok] - truth[1 : ok + 1]
+            nees[:ok] = np.einsum(
+                "ij,ij->i", err, np.linalg.solve(covs[:ok], err[..., None])[..., 0]
+            )
+            for j in range(ok):  # the steps in a row beyond the limit, as step by step
+                self._beyond = self._beyond + 1 if nees[j] > self._limit else 0
+                if self._beyond >= DIVERGED_STEPS:
+                    keep, diverged = j + 1, True
+                    break
+        if keep:
+            self._rows.append(
+                (
+                    meas.t[1 : keep + 1].astype(float),
+                    means[:keep],
+                    np.sqrt(np.einsum("kii->ki", covs[:keep])),
+                    nis[:keep],
+                    dof[:keep],
+                    nees[:keep],
+                )
+            )
+        last = keep - 1 if diverged or ok == k else ok  # the step the run is at
+        self.mean, self.cov = means[last].copy(), covs[last].copy()
+        self._t = float(meas.t[last + 1])
+        if diverged:
+            self._stop_diverged()
+            return False
+        if ok < k:
+            self._stop(f"{_problem(means[ok], covs[ok])} at t = {self._t:g} s; the run stops there")
+            return False
         return True
 
     def _filter_step(self, u, kinds, y) -> tuple[float, int]:
@@ -316,7 +438,7 @@ class OnlineEstimator:
     # ------------------------------------------------------------------ the result
     def result(self) -> FilterResult:
         """Every estimate so far (from the start), labelled partial when stopped."""
-        t, mean, std, nis, dof, nees = (np.array(c) for c in zip(*self._rows))
+        t, mean, std, nis, dof, nees = (np.concatenate(c) for c in zip(*self._rows))
         fm = self.fm
         return FilterResult(
             t,

@@ -79,6 +79,19 @@ def test_the_log_holds_truth_estimate_and_variance_and_the_replay_holds(task, fl
     assert np.array_equal(est.mean[[0, 100]], log.estimate)
 
 
+def test_the_loop_on_the_ekf_in_one_call_per_sample_is_the_loop_row_by_row(task, sched, ekf, flown):
+    """The EKF stepped over a controller sample's readings in one call (the default) against
+    one call per IMU period: the same flight, commands and estimates to rounding."""
+    rows = run_closed_loop(task, sched, estimator=OutputFeedback(ekf, batched=False), seed=3)
+    names = task.model.state_names
+    np.testing.assert_allclose(
+        flown.trajectory.matrix(names), rows.trajectory.matrix(names), rtol=1e-12, atol=1e-12
+    )
+    np.testing.assert_allclose(flown.log.commanded, rows.log.commanded, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(flown.estimation.mean, rows.estimation.mean, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(flown.estimation.std, rows.estimation.std, rtol=1e-9, atol=0)
+
+
 def test_the_controller_is_given_the_estimate_scheduled_on_the_estimated_fuel(task, sched, ekf):
     fm = ekf.fm
     mean, cov = fm.prior(task.x0, 0.3)

@@ -112,6 +112,35 @@ def test_the_exact_jacobians_match_finite_differences(model, fm):
     np.testing.assert_allclose(got[1], want[1], rtol=1e-5, atol=1e-9)
 
 
+def test_the_ekf_steps_in_one_call_are_its_steps_one_by_one(model, fm):
+    """``EKF.steps`` (the masked step accumulated over the rows) against ``EKF.step`` row by
+    row with the sensors present: every sensor set (none, some, all) on one run; the absent
+    channels' samples (absurd here) are not read."""
+    ekf = EKF(fm)
+    x, _, u, kinds, _ = _point(fm, model)
+    _, P = fm.prior(x[fm.model_slice], 0.3)
+    rng = np.random.default_rng(3)
+    sizes = [len(fm.suite[k].channels) for k in kinds]
+    sets = [(), ("imu",), kinds, ("imu", "gnss", "magnetometer"), kinds[1:]]
+    controls = np.tile(u, (len(sets), 1))
+    y, mask = [], []
+    mean, cov, want = x, P, []
+    for kinds_j in sets:
+        here = np.repeat([k in kinds_j for k in kinds], sizes)
+        x_pred = fm.step_function(ekf.dt)(mean, u, ekf.wind)
+        y_pred = np.asarray(fm.measurement_function(kinds)(x_pred, u, ekf.wind)).ravel()
+        y_j = np.where(here, y_pred + 0.01 * rng.standard_normal(y_pred.size), 1e3)
+        mean, cov, nis = ekf.step(mean, cov, u, kinds_j, y_j[here])
+        want.append((mean, cov, nis))
+        y.append(y_j)
+        mask.append(here.astype(float))
+    means, covs, nis = ekf.steps(x, P, controls, np.array(y), np.array(mask))
+    for j, (m, c, v) in enumerate(want):
+        np.testing.assert_allclose(means[j], m, rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(covs[j], c, rtol=1e-12, atol=1e-15 * np.abs(c).max())
+        assert nis[j] == (0.0 if np.isnan(v) else pytest.approx(v, rel=1e-12))
+
+
 @pytest.fixture(scope="module")
 def window_data(model):
     fm = FilterModel(model, SensorSuite.default().without("fuel_gauge"))

@@ -122,3 +122,45 @@ def test_the_online_ekf_is_the_batch_ekf(model, flight):
     assert np.allclose(res.nees[1:], batch.nees[1:], rtol=1e-9)
     with pytest.raises(InputError, match="measurements start at"):
         online.advance(part, truth[keep])
+
+
+@pytest.mark.parametrize("fuel_off", [0.0, 0.5])
+def test_the_ekf_stepped_in_one_call_per_piece_is_the_ekf_row_by_row(model, flight, fuel_off):
+    """``batched`` (one ``EKF.steps`` per piece, checks vectorised) against one ``EKF.step``
+    per row on the same readings: the same estimates, NIS and NEES, and a filter sure of a
+    wrong fuel (``fuel_off`` kg) stopped at the same step with the same message."""
+    fm = FilterModel(model, SensorSuite.default().without("fuel_gauge"))
+    mean, cov = fm.prior(model.hover_state(20.0), fuel_std=1e-4 if fuel_off else 0.5)
+    mean[fm.index("m_fuel_1")] -= fuel_off
+    ekf = EKF(fm)
+    runs = {}
+    for batched in (False, True):
+        stream = SensorStream(fm.suite, model, step=0.1, seed=5)
+        online = OnlineEstimator(ekf, mean, cov, batched=batched)
+        for piece in _pieces(flight, [0, 25, 60]):
+            meas = stream.read(piece)
+            if not online.advance(meas, fm.truth(meas)):
+                break
+        runs[batched] = online
+    a, b = (runs[k].result() for k in (False, True))
+    assert a.t.size == b.t.size and np.array_equal(a.t, b.t)
+    assert np.allclose(b.mean, a.mean, rtol=1e-12, atol=1e-12)
+    assert np.allclose(b.std, a.std, rtol=1e-10, atol=1e-15)
+    assert np.allclose(b.nis, a.nis, rtol=1e-9, equal_nan=True)
+    assert np.array_equal(a.nis_dof, b.nis_dof) and a.nis_dof[1:].min() > 0
+    assert np.allclose(b.nees, a.nees, rtol=1e-9, equal_nan=True)
+    assert (a.partial, a.message) == (b.partial, b.message)
+    assert a.partial == bool(fuel_off) and (not fuel_off or "diverged" in b.message)
+    np.testing.assert_allclose(runs[True].cov, runs[False].cov, rtol=1e-10, atol=1e-15)
+
+
+def test_the_first_step_with_a_problem_is_found_in_a_batch():
+    from airship_casadi.estimation.online import _good_steps
+
+    covs = np.tile(np.eye(3), (5, 1, 1))
+    means = np.zeros((5, 3))
+    assert _good_steps(means, covs) == 5
+    covs[3, 0, 0] = -1.0  # not positive definite
+    assert _good_steps(means, covs) == 3
+    means[1, 2] = np.nan
+    assert _good_steps(means, covs) == 1
