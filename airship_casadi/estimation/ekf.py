@@ -5,8 +5,10 @@ Each step (filter period ``dt``, the IMU's) is a single CasADi SX Function of
 
 * predict: ``x⁻ = F(x)`` (RK4 on the model,
   :class:`~airship_casadi.estimation.filter_model.FilterModel`),
-  ``P⁻ = Φ P Φᵀ + Q`` with ``Φ = ∂F/∂x`` by CasADi's AD through the RK4 step (the exact discrete
-  Jacobian, not finite differences);
+  ``P⁻ = Φ P Φᵀ + Q`` with ``Φ = ∂F/∂x`` the exact discrete Jacobian of the RK4 step (not
+  finite differences): the same RK4 run on the variational equations ``J̇ = (∂f/∂x) J``
+  alongside the state, which is the derivative of the RK4 step in about two thirds of the
+  operations of AD through it;
 * update with the sensors that gave a sample, one channel at a time (``R`` is diagonal), ``h``
   and ``H = ∂h/∂x`` (AD) linearised once at ``x⁻``: ``ν = y_c − h_c − H_c (x − x⁻)`` (angles
   wrapped), ``b = P H_cᵀ``, ``s = H_c b + r_c``, ``x += b ν / s``, ``P −= b bᵀ / s`` — the batch
@@ -15,20 +17,22 @@ Each step (filter period ``dt``, the IMU's) is a single CasADi SX Function of
   ``νᵀ S⁻¹ ν`` is the sum of the channels' ``ν² / s``.
 
 ``P`` is symmetric: only its lower triangle is read and only lower triangles are formed (the
-SX Function keeps just the operations its outputs need). One Function per set of sensors present
+SX Function keeps just the operations its outputs need); common subexpressions are merged
+(``cse``). One Function per set of sensors present
 (IMU alone, IMU + GNSS, …), built on first use and, with ``codegen``, compiled to C
 (:func:`airship_casadi.codegen.compiled`).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import casadi as ca
 import numpy as np
 
 from ..codegen import compiled
-from ..settings import CodegenLike, CodegenOptions
+from ..settings import CodegenLike, CodegenOptions, rk4_step
 from .filter_model import FilterModel, FilterResult, NumericFunction, run_steps
 from .sensors import Measurements
 
@@ -105,8 +109,7 @@ class EKF:
         fm, n = self.fm, self.fm.n
         xa, u, wind = fm.symbols()
         P = ca.SX.sym("P", n, n)
-        x_pred = fm.step_expression(xa, u, wind, self.dt)
-        Phi = ca.jacobian(x_pred, xa)  # the exact discrete Jacobian of the RK4 step (AD)
+        x_pred, Phi = _step_and_jacobian(fm, xa, u, wind, self.dt)
         # P is symmetric: only its lower triangle is read, and only lower triangles are formed
         # (an SX Function holds just the operations its outputs need)
         P_pred = _symmetric(Phi @ _symmetric(P) @ Phi.T + ca.DM(self.Q))
@@ -142,6 +145,7 @@ class EKF:
             [x_pred + dx, ca.densify(P_pred), nis],
             names,
             ["xa_next", "P_next", "nis"],
+            {"cse": True},
         )
 
     def step(self, mean, cov, u, kinds: Sequence[str], y) -> tuple[np.ndarray, np.ndarray, float]:
@@ -190,6 +194,34 @@ class EKF:
             return self.step(mean, cov, meas.controls[k - 1], kinds, y)
 
         return run_steps(fm, meas, mean0, cov0, step, "ekf")
+
+
+def _step_and_jacobian(fm: FilterModel, xa, u, wind, dt: float):
+    """The filter model's step ``x⁻ = F(xa)`` over ``dt`` and its exact Jacobian
+    ``Φ = ∂F/∂xa``: the package's RK4 (:func:`~airship_casadi.settings.rk4_step`, the filter
+    model's sub-steps) on the model's states and parameters together with their variational
+    equations ``d/dt [z, J] = [f(z), (∂f/∂z) J]``, ``J(0) = I`` — the same stages as
+    :meth:`FilterModel.step_expression`, and the derivative of that step to rounding, in about
+    two thirds of the operations of AD through it. The biases are held: their block of ``Φ``
+    is the identity."""
+    xm, _, p = fm.split(xa)
+    nx, n_p = xm.numel(), p.numel()
+    z = ca.SX.sym("z", nx + n_p)
+    fz = ca.vertcat(fm.model.f(*fm._args(z[:nx], u, wind, z[nx:])), ca.SX(n_p, 1))
+    f_and_a = ca.Function("f_and_a", [z, u, wind], [fz, ca.jacobian(fz, z)])
+
+    def rhs(zj, _s):
+        f, a = f_and_a(zj[:, 0], u, wind)
+        return ca.horzcat(f, a @ zj[:, 1:])
+
+    n_sub = max(1, math.ceil(dt / fm.integrator.rk4_max_step - 1e-9))
+    zj = ca.horzcat(ca.vertcat(xm, p), ca.SX.eye(nx + n_p))
+    for _ in range(n_sub):
+        zj = rk4_step(rhs, zj, dt / n_sub)
+    moving = [*range(nx), *range(fm.parameter_slice.start, fm.parameter_slice.stop)]
+    Phi = ca.SX.eye(fm.n)
+    Phi[moving, moving] = zj[:, 1:]
+    return ca.vertcat(zj[:nx, 0], xa[nx:]), Phi
 
 
 _MASKED = ("<masked>",)  # the key of the masked step among the per-sensor-set steps
