@@ -1,11 +1,15 @@
-"""Estimation: the EKF step (one fused Function, sequential scalar updates) beside the previous
-route (batch update in the Joseph form, kept here as the baseline), compiled and in the CasADi
-VM; the MHE window solve (10 s window) by Gauss–Newton beside Ipopt on the same problem; and the
-fuel mass from motion alone (gauge failed) over seeds with NEES/NIS.
+"""Estimation: the EKF step (one fused Function, sequential scalar updates, the step's Jacobian
+by RK4 on the variational equations) beside the previous routes (the same fused step with the
+Jacobian by AD through the RK4 step; the batch update in the Joseph form), compiled and in the
+CasADi VM, wall and CPU time; the MHE window solve (10 s window) by Gauss–Newton beside Ipopt
+on the same problem; and the fuel mass from motion alone (gauge failed) over seeds with
+NEES/NIS.
 
 The filters run on the AS500's open-loop thrust run (20 N from hover, RK4 every 0.1 s) with the
 default sensors (``airship_casadi.estimation.SensorSuite.default()``). Timings are per step, the
-best of several rounds, measured side by side in one process; the load average is printed.
+best of several rounds, measured side by side in one process; the load average is printed, and
+the wall/CPU ratio of a single-threaded NumPy probe says how much of a wall time the load
+adds (on an idle machine it is 1).
 
     python bench/bench_estimation.py [--quick] [--seeds N] [--t-end S] [--q-scale S]
 
@@ -24,6 +28,7 @@ import casadi as ca
 import numpy as np
 from common import Row, best_time, rows_table
 
+import airship_casadi.estimation.ekf as ekf_module
 from airship_casadi import AirshipModel, AirshipParams, simulate
 from airship_casadi.estimation import (
     EKF,
@@ -88,6 +93,33 @@ class BatchEKF(EKF):
         )
 
 
+def _ad_step_and_jacobian(fm, xa, u, wind, dt):
+    x_next = fm.step_expression(xa, u, wind, dt)
+    return x_next, ca.jacobian(x_next, xa)
+
+
+class ADFusedEKF(EKF):
+    """The previous fused step: the same Function, its Jacobian by AD through the RK4 step."""
+
+    def _build(self, kinds, masked=False):
+        saved = ekf_module._step_and_jacobian
+        ekf_module._step_and_jacobian = _ad_step_and_jacobian
+        try:
+            return super()._build(kinds, masked)
+        finally:
+            ekf_module._step_and_jacobian = saved
+
+
+def wall_per_cpu() -> float:
+    """Wall over CPU time of a single-threaded NumPy loop (1 on an idle core; the factor the
+    machine's load puts on every wall time measured now)."""
+    a = np.random.default_rng(0).standard_normal(2000)
+    t0, c0 = time.perf_counter(), time.process_time()
+    for _ in range(20000):
+        a = np.sin(a)
+    return (time.perf_counter() - t0) / max(time.process_time() - c0, 1e-9)
+
+
 def load() -> str:
     return "load average {:.1f} / {:.1f} / {:.1f} (1 / 5 / 15 min), {} cores".format(
         *os.getloadavg(), os.cpu_count()
@@ -102,9 +134,10 @@ def timings(model: AirshipModel, quick: bool) -> list[Row]:
     k = 10  # every sensor gives a sample at t = 1 s
     y = np.concatenate([meas.values[q][k] for q in kinds])
     u = meas.controls[k - 1]
+    routes = (("fused", EKF), ("fused AD", ADFusedEKF), ("batch", BatchEKF))
     filters = {
         (route, label): cls(fm, codegen=cg)
-        for route, cls in (("fused", EKF), ("batch", BatchEKF))
+        for route, cls in routes
         for label, cg in (("VM", False), ("compiled", True))
     }
     build = {}
@@ -123,27 +156,42 @@ def timings(model: AirshipModel, quick: bool) -> list[Row]:
             c0 = time.process_time()
             per[key] = min(per[key], best_time(lambda e=ekf: e.step(mean, cov, u, kinds, y), 1, n))
             cpu[key] = min(cpu[key], (time.process_time() - c0) / (n + 1))
-    instr = {
-        r: cls(fm).step_function(kinds).n_instructions()
-        for r, cls in (("fused", EKF), ("batch", BatchEKF))
-    }
+    instr = {r: cls(fm).step_function(kinds).n_instructions() for r, cls in routes}
+    probe = wall_per_cpu()
+    # the output-feedback loop's route: 100 steps in one call (every channel present)
+    rows_y, mask = np.tile(y, (100, 1)), np.ones((100, y.size))
+    batched = filters["fused", "compiled"]
+    c0 = time.process_time()
+    per_row = best_time(lambda: batched.steps(mean, cov, np.tile(u, (100, 1)), rows_y, mask), 3)
+    per_row_cpu = (time.process_time() - c0) / 4
+    in_one = (
+        f"; EKF.steps (the loop's route), 100 in one call: {per_row * 1e4:.0f} us wall, "
+        f"{per_row_cpu * 1e4:.0f} us CPU per step"
+    )
     rows = []
     for label, target, limit in (("compiled", "<= 50 us", 50e-6), ("VM", "<= 500 us", 500e-6)):
+        new, old = ("fused", label), ("fused AD", label)
         rows.append(
             Row(
                 "estimation",
                 f"EKF step, all sensors (20 states, 16 channels), {label}",
-                "fused",
-                per["fused", label] * 1e6,
-                "batch (previous)",
-                per["batch", label] * 1e6,
+                "fused, variational Jacobian",
+                per[new] * 1e6,
+                "fused, AD Jacobian (previous)",
+                per[old] * 1e6,
                 "us",
                 target,
-                per["fused", label] <= limit,
-                f"CPU time {cpu['fused', label] * 1e6:.0f} vs {cpu['batch', label] * 1e6:.0f} us; "
-                f"{instr['fused']} vs {instr['batch']} SX instructions; build "
-                f"{build['fused', label]:.1f} s vs {build['batch', label]:.1f} s"
-                + (f"; largest relative difference {diff:.1e}" if label == "VM" else ""),
+                per[new] <= limit,
+                f"CPU time {cpu[new] * 1e6:.0f} vs {cpu[old] * 1e6:.0f} us (batch Joseph update: "
+                f"{per['batch', label] * 1e6:.0f} us wall, {cpu['batch', label] * 1e6:.0f} us "
+                f"CPU); {instr['fused']} vs {instr['fused AD']} SX instructions "
+                f"({instr['batch']} batch); build {build[new]:.1f} s vs {build[old]:.1f} s; "
+                f"wall/CPU of a single-threaded probe {probe:.1f}"
+                + (
+                    f"; largest relative difference to the batch {diff:.1e}"
+                    if label == "VM"
+                    else in_one
+                ),
             )
         )
     no_gauge = FilterModel(model, SensorSuite.default().without("fuel_gauge"))
@@ -185,7 +233,8 @@ def timings(model: AirshipModel, quick: bool) -> list[Row]:
             "ms",
             "<= 10 ms",
             mhe_times["gauss-newton"] <= 10e-3,
-            f"CPU time {mhe_cpu['gauss-newton'] * 1e3:.1f} vs {mhe_cpu['ipopt'] * 1e3:.1f} ms; "
+            f"CPU time {mhe_cpu['gauss-newton'] * 1e3:.1f} vs {mhe_cpu['ipopt'] * 1e3:.1f} ms "
+            f"(wall/CPU of a single-threaded probe {wall_per_cpu():.1f}: the gap is the load); "
             f"mean over the 21 windows of a 20 s run (warm start, covariance included); steps "
             f"per window {iters['gauss-newton']} vs Ipopt iterations {iters['ipopt']}",
         )

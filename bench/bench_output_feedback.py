@@ -9,9 +9,14 @@ estimate. Each seed draws the sensor noise, the start estimate (fuel 0.3 kg, 1 s
 in turbulence, the Dryden realisation. Runs are spread over ``--workers`` processes; the whole is
 time-boxed (``--budget`` seconds: the runs not started by then are skipped and counted).
 
+``--timing`` flies only the long loop (``--long`` seconds, gauge-failed EKF, calm), in this
+process, on the two routes side by side: the EKF stepped over each controller sample's readings
+in one call (the default) and one call per IMU period (the previous route); it prints both wall
+times, their largest differences and the replay error of each.
+
     python bench/bench_output_feedback.py [--duration S] [--seeds N] [--ukf-seeds N]
         [--mhe-seeds N] [--long S] [--fuel-duration S] [--fuel-seeds N] [--workers N]
-        [--budget S] [--out FILE.json]
+        [--budget S] [--out FILE.json] [--timing]
 """
 
 from __future__ import annotations
@@ -78,6 +83,57 @@ def plan(args) -> list[tuple]:
     return jobs
 
 
+def timing(long: float) -> None:
+    """The long loop on the batched route and on the previous one, in this process."""
+    from dataclasses import replace
+
+    from airship_casadi.control.loop import replay_commands, run_closed_loop
+    from airship_casadi.control.registry import build_controller
+
+    cond = comparison_conditions((5.0,), (-10.0, 100.0, 20.0))[0]
+    settings = ComparisonSettings(duration=long, codegen=True)
+    task = settings.task()
+    controller = build_controller(CONTROLLER, task, settings.controller())
+    new = FEEDBACKS["EKF, gauge failed"]
+    routes = {"batched": new, "per IMU period (previous)": replace(new, batched=False)}
+
+    def fly(fb, t):
+        return run_closed_loop(
+            t,
+            controller,
+            cond,
+            seed=0,
+            ts=settings.ts,
+            output_step=settings.output_step,
+            codegen=True,
+            estimator=fb.build(t),
+        )
+
+    short = replace(task, duration=20.0)  # the same model: the same estimator (built once)
+    for fb in routes.values():  # build and compile (cached) first: the walls are the loops'
+        fly(fb, short)
+    runs = {}
+    for label, fb in routes.items():
+        t0, c0 = time.perf_counter(), time.process_time()
+        res = fly(fb, task)
+        runs[label] = (res, time.perf_counter() - t0, time.process_time() - c0)
+    names = task.model.state_names
+    for label, (res, wall, cpu) in runs.items():
+        replay = np.abs(replay_commands(res).matrix(names) - res.trajectory.matrix(names)).max()
+        print(
+            f"{long:g} s output-feedback loop, {label}: {wall:.1f} s wall, {cpu:.1f} s CPU; "
+            f"partial {res.partial}; replay error {replay:.1e}"
+        )
+    (a, wall_a, cpu_a), (b, wall_b, cpu_b) = runs.values()
+    dx = np.abs(a.trajectory.matrix(names) - b.trajectory.matrix(names)).max()
+    de = np.abs(a.estimation.mean - b.estimation.mean).max()
+    print(f"largest difference of the routes: states {dx:.1e}, estimates {de:.1e}")
+    print(f"speed-up {wall_b / wall_a:.1f}x wall, {cpu_b / cpu_a:.1f}x CPU; target <= 20 s")
+    print(
+        "load average {:.1f} / {:.1f} / {:.1f}, {} cores".format(*os.getloadavg(), os.cpu_count())
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=300.0)
@@ -98,7 +154,11 @@ def main() -> None:
         "their runs not flown again (those of --rerun labels excepted)",
     )
     ap.add_argument("--rerun", default="", help="labels to fly again, comma-separated")
+    ap.add_argument("--timing", action="store_true", help="only the long loop, both routes")
     args = ap.parse_args()
+    if args.timing:
+        timing(args.long)
+        return
     start = time.perf_counter()
     jobs = plan(args)
     kept = []

@@ -209,6 +209,9 @@ class FeedbackSettings:
         Doubt of the fuel at the start (kg, 1 sigma).
     codegen : CodegenOptions, bool or "auto"
         Compile the filter's Functions to C.
+    batched : bool
+        An EKF steps over a controller sample's readings in one call
+        (:attr:`OutputFeedback.batched`).
     """
 
     estimator: str = "ekf"
@@ -216,6 +219,7 @@ class FeedbackSettings:
     gauge_failed: bool = False
     fuel_std: float = DEFAULT_FUEL_STD
     codegen: CodegenLike = False
+    batched: bool = True
 
     def __post_init__(self) -> None:
         if self.estimator not in ESTIMATORS:
@@ -244,7 +248,7 @@ class FeedbackSettings:
 def _built(settings: FeedbackSettings, model) -> OutputFeedback:
     fm = FilterModel(model, settings.suite(model.params.n_tanks))
     est = ESTIMATORS[settings.estimator](fm, codegen=settings.codegen)
-    return OutputFeedback(est, settings.fuel_std)
+    return OutputFeedback(est, settings.fuel_std, batched=settings.batched)
 
 
 def estimation_metrics(estimation: FilterResult, truth: Trajectory, capacity: float) -> dict:

@@ -17,8 +17,7 @@ Each step (filter period ``dt``, the IMU's) is a single CasADi SX Function of
   ``νᵀ S⁻¹ ν`` is the sum of the channels' ``ν² / s``.
 
 ``P`` is symmetric: only its lower triangle is read and only lower triangles are formed (the
-SX Function keeps just the operations its outputs need); common subexpressions are merged
-(``cse``). One Function per set of sensors present
+SX Function keeps just the operations its outputs need). One Function per set of sensors present
 (IMU alone, IMU + GNSS, …), built on first use and, with ``codegen``, compiled to C
 (:func:`airship_casadi.codegen.compiled`).
 """
@@ -145,7 +144,6 @@ class EKF:
             [x_pred + dx, ca.densify(P_pred), nis],
             names,
             ["xa_next", "P_next", "nis"],
-            {"cse": True},
         )
 
     def step(self, mean, cov, u, kinds: Sequence[str], y) -> tuple[np.ndarray, np.ndarray, float]:
