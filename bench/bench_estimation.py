@@ -161,8 +161,13 @@ def timings(model: AirshipModel, quick: bool) -> list[Row]:
     # the output-feedback loop's route: 100 steps in one call (every channel present)
     rows_y, mask = np.tile(y, (100, 1)), np.ones((100, y.size))
     batched = filters["fused", "compiled"]
+
+    def hundred():
+        return batched.steps(mean, cov, np.tile(u, (100, 1)), rows_y, mask)
+
+    hundred()  # built and compiled (cached) first
     c0 = time.process_time()
-    per_row = best_time(lambda: batched.steps(mean, cov, np.tile(u, (100, 1)), rows_y, mask), 3)
+    per_row = best_time(hundred, 3)
     per_row_cpu = (time.process_time() - c0) / 4
     in_one = (
         f"; EKF.steps (the loop's route), 100 in one call: {per_row * 1e4:.0f} us wall, "
