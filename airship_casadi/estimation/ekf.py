@@ -129,12 +129,15 @@ class EKF:
             nu = y[c] - h[c] - hc @ dx
             if angle[c]:
                 nu = ca.atan2(ca.sin(nu), ca.cos(nu))
-            gain, nis_c, drop = b * (nu / s), nu * nu / s, b @ (b.T / s)
-            if masked:  # weight 0 or 1
-                gain, nis_c, drop = gain * present[c], nis_c * present[c], drop * present[c]
-            dx = dx + gain
+            nis_c = nu * nu / s
+            if masked:  # weight 0 or 1 on b: the gain and the drop of P vanish or stay exact
+                nis_c = nis_c * present[c]
+                b_w = b * present[c]
+            else:
+                b_w = b
+            dx = dx + b_w * (nu / s)
             nis = nis + nis_c
-            P_pred = _symmetric(P_pred - drop)
+            P_pred = _symmetric(P_pred - b_w @ (b.T / s))
         ins, names = [xa, P, u, wind, y], ["xa", "P", "u", "wind", "y"]
         if masked:
             ins, names = [*ins, present], [*names, "present"]
