@@ -98,8 +98,9 @@ class EKF:
         """``ekf_masked_step(xa, P, u, wind, y, present) -> (xa, P, nis)``: every sensor of the
         suite, channel ``c``'s update applied with weight ``present[c]`` — 1 where its sensor gave
         a sample, 0 where not (``y[c]`` then any finite number). With 0 or 1 the result is
-        :meth:`step_function`'s for the sensors present, to the last bit: a skipped update is
-        multiplied by 0, a kept one by 1."""
+        :meth:`step_function`'s for the sensors present, to rounding: a skipped update is
+        multiplied by 0, a kept one by 1 (the expressions differ only in where exact zeros are
+        added)."""
         if _MASKED not in self._steps:
             self._steps[_MASKED] = compiled(self._build(self.fm.suite.kinds, True), self.codegen)
         return self._steps[_MASKED]
@@ -168,7 +169,7 @@ class EKF:
         number where absent) and ``present[j]`` (``(k, m)``, 1 where the channel gave a sample,
         0 where not). Returns the means ``(k, n)``, the covariances ``(k, n, n)`` and the NIS
         ``(k,)`` (0 for a step without samples) after each step: :meth:`step`'s, step by step,
-        to the last bit (``tests/estimation/test_filter_steps.py``)."""
+        to rounding (1e-13 relative, ``tests/estimation/test_filter_steps.py``)."""
         controls = np.atleast_2d(np.asarray(controls, dtype=float))
         k, n = controls.shape[0], self.fm.n
         if k not in self._windows:
