@@ -5,8 +5,10 @@ Each step (filter period ``dt``, the IMU's) is a single CasADi SX Function of
 
 * predict: ``x⁻ = F(x)`` (RK4 on the model,
   :class:`~airship_casadi.estimation.filter_model.FilterModel`),
-  ``P⁻ = Φ P Φᵀ + Q`` with ``Φ = ∂F/∂x`` by CasADi's AD through the RK4 step (the exact discrete
-  Jacobian, not finite differences);
+  ``P⁻ = Φ P Φᵀ + Q`` with ``Φ = ∂F/∂x`` the exact discrete Jacobian of the RK4 step (not
+  finite differences): the same RK4 run on the variational equations ``J̇ = (∂f/∂x) J``
+  alongside the state, which is the derivative of the RK4 step in about two thirds of the
+  operations of AD through it;
 * update with the sensors that gave a sample, one channel at a time (``R`` is diagonal), ``h``
   and ``H = ∂h/∂x`` (AD) linearised once at ``x⁻``: ``ν = y_c − h_c − H_c (x − x⁻)`` (angles
   wrapped), ``b = P H_cᵀ``, ``s = H_c b + r_c``, ``x += b ν / s``, ``P −= b bᵀ / s`` — the batch
@@ -22,13 +24,14 @@ SX Function keeps just the operations its outputs need). One Function per set of
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import casadi as ca
 import numpy as np
 
 from ..codegen import compiled
-from ..settings import CodegenLike, CodegenOptions
+from ..settings import CodegenLike, CodegenOptions, rk4_step
 from .filter_model import FilterModel, FilterResult, NumericFunction, run_steps
 from .sensors import Measurements
 
@@ -81,6 +84,7 @@ class EKF:
         self.Q = fm.process_covariance(self.dt)
         self._steps: dict[tuple[str, ...], ca.Function] = {}
         self._buffers: dict[tuple[str, ...], NumericFunction] = {}
+        self._windows: dict[int, NumericFunction] = {}
 
     def step_function(self, kinds: Sequence[str]) -> ca.Function:
         """``ekf_step(xa, P, u, wind, y) -> (xa, P, nis)`` with the sensors ``kinds`` (in the
@@ -90,12 +94,22 @@ class EKF:
             self._steps[kinds] = compiled(self._build(kinds), self.codegen)
         return self._steps[kinds]
 
-    def _build(self, kinds: tuple[str, ...]) -> ca.Function:
+    def masked_step_function(self) -> ca.Function:
+        """``ekf_masked_step(xa, P, u, wind, y, present) -> (xa, P, nis)``: every sensor of the
+        suite, channel ``c``'s update applied with weight ``present[c]`` — 1 where its sensor gave
+        a sample, 0 where not (``y[c]`` then any finite number). With 0 or 1 the result is
+        :meth:`step_function`'s for the sensors present, to rounding: a skipped update is
+        multiplied by 0, a kept one by 1 (the expressions differ only in where exact zeros are
+        added)."""
+        if _MASKED not in self._steps:
+            self._steps[_MASKED] = compiled(self._build(self.fm.suite.kinds, True), self.codegen)
+        return self._steps[_MASKED]
+
+    def _build(self, kinds: tuple[str, ...], masked: bool = False) -> ca.Function:
         fm, n = self.fm, self.fm.n
         xa, u, wind = fm.symbols()
         P = ca.SX.sym("P", n, n)
-        x_pred = fm.step_expression(xa, u, wind, self.dt)
-        Phi = ca.jacobian(x_pred, xa)  # the exact discrete Jacobian of the RK4 step (AD)
+        x_pred, Phi = _step_and_jacobian(fm, xa, u, wind, self.dt)
         # P is symmetric: only its lower triangle is read, and only lower triangles are formed
         # (an SX Function holds just the operations its outputs need)
         P_pred = _symmetric(Phi @ _symmetric(P) @ Phi.T + ca.DM(self.Q))
@@ -104,6 +118,7 @@ class EKF:
         hp = fm.measurement_expression(kinds, xp, u, wind)
         m = hp.numel()
         y = ca.SX.sym("y", m)
+        present = ca.SX.sym("present", m) if masked else None
         h, H = ca.Function("h", [xp, u, wind], [hp, ca.jacobian(hp, xp)])(x_pred, u, wind)
         r = fm.measurement_variance(kinds)
         angle = fm.angle_mask(kinds)
@@ -115,14 +130,23 @@ class EKF:
             nu = y[c] - h[c] - hc @ dx
             if angle[c]:
                 nu = ca.atan2(ca.sin(nu), ca.cos(nu))
-            dx = dx + b * (nu / s)
-            nis = nis + nu * nu / s
-            P_pred = _symmetric(P_pred - b @ (b.T / s))
+            nis_c = nu * nu / s
+            if masked:  # weight 0 or 1 on b: the gain and the drop of P vanish or stay exact
+                nis_c = nis_c * present[c]
+                b_w = b * present[c]
+            else:
+                b_w = b
+            dx = dx + b_w * (nu / s)
+            nis = nis + nis_c
+            P_pred = _symmetric(P_pred - b_w @ (b.T / s))
+        ins, names = [xa, P, u, wind, y], ["xa", "P", "u", "wind", "y"]
+        if masked:
+            ins, names = [*ins, present], [*names, "present"]
         return ca.Function(
-            "ekf_step",
-            [xa, P, u, wind, y],
+            "ekf_masked_step" if masked else "ekf_step",
+            ins,
             [x_pred + dx, ca.densify(P_pred), nis],
-            ["xa", "P", "u", "wind", "y"],
+            names,
             ["xa_next", "P_next", "nis"],
         )
 
@@ -138,6 +162,26 @@ class EKF:
         n = self.fm.n
         return x.copy(), P.reshape(n, n, order="F").copy(), float(nis[0])
 
+    def steps(self, mean, cov, controls, y, present) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``k`` steps in one call (:meth:`masked_step_function` accumulated over the steps,
+        ``mapaccum``): from ``mean`` and ``cov``, step ``j`` with the controls ``controls[j]``
+        (``(k, nu)``), the samples ``y[j]`` of every channel of the suite (``(k, m)``; any finite
+        number where absent) and ``present[j]`` (``(k, m)``, 1 where the channel gave a sample,
+        0 where not). Returns the means ``(k, n)``, the covariances ``(k, n, n)`` and the NIS
+        ``(k,)`` (0 for a step without samples) after each step: :meth:`step`'s, step by step,
+        to rounding (1e-13 relative, ``tests/estimation/test_filter_steps.py``)."""
+        controls = np.atleast_2d(np.asarray(controls, dtype=float))
+        k, n = controls.shape[0], self.fm.n
+        if k not in self._windows:
+            acc = self.masked_step_function().mapaccum("ekf_window", k, 2)
+            self._windows[k] = NumericFunction(acc)
+        x, P, nis = self._windows[k](
+            mean, cov, controls.T, np.tile(self.wind, (k, 1)).T, np.asarray(y).T, present.T
+        )
+        means = x.reshape(k, n)
+        covs = P.reshape(k, n, n).transpose(0, 2, 1)  # each column-major block
+        return means.copy(), covs.copy(), nis.copy()
+
     def run(self, meas: Measurements, mean0, cov0) -> FilterResult:
         """Filter ``meas`` from the prior mean ``mean0`` and covariance ``cov0`` at ``meas.t[0]``
         (:meth:`FilterModel.prior` builds one); returns a :class:`FilterResult` (partial if the
@@ -152,6 +196,37 @@ class EKF:
             return self.step(mean, cov, meas.controls[k - 1], kinds, y)
 
         return run_steps(fm, meas, mean0, cov0, step, "ekf")
+
+
+def _step_and_jacobian(fm: FilterModel, xa, u, wind, dt: float):
+    """The filter model's step ``x⁻ = F(xa)`` over ``dt`` and its exact Jacobian
+    ``Φ = ∂F/∂xa``: the package's RK4 (:func:`~airship_casadi.settings.rk4_step`, the filter
+    model's sub-steps) on the model's states and parameters together with their variational
+    equations ``d/dt [z, J] = [f(z), (∂f/∂z) J]``, ``J(0) = I`` — the same stages as
+    :meth:`FilterModel.step_expression`, and the derivative of that step to rounding, in about
+    two thirds of the operations of AD through it. The biases are held: their block of ``Φ``
+    is the identity."""
+    xm, _, p = fm.split(xa)
+    nx, n_p = xm.numel(), p.numel()
+    z = ca.SX.sym("z", nx + n_p)
+    fz = ca.vertcat(fm.model.f(*fm._args(z[:nx], u, wind, z[nx:])), ca.SX(n_p, 1))
+    f_and_a = ca.Function("f_and_a", [z, u, wind], [fz, ca.jacobian(fz, z)])
+
+    def rhs(zj, _s):
+        f, a = f_and_a(zj[:, 0], u, wind)
+        return ca.horzcat(f, a @ zj[:, 1:])
+
+    n_sub = max(1, math.ceil(dt / fm.integrator.rk4_max_step - 1e-9))
+    zj = ca.horzcat(ca.vertcat(xm, p), ca.SX.eye(nx + n_p))
+    for _ in range(n_sub):
+        zj = rk4_step(rhs, zj, dt / n_sub)
+    moving = [*range(nx), *range(fm.parameter_slice.start, fm.parameter_slice.stop)]
+    Phi = ca.SX.eye(fm.n)
+    Phi[moving, moving] = zj[:, 1:]
+    return ca.vertcat(zj[:nx, 0], xa[nx:]), Phi
+
+
+_MASKED = ("<masked>",)  # the key of the masked step among the per-sensor-set steps
 
 
 def _symmetric(M):
