@@ -2,11 +2,15 @@
 
 * **time** — 8 coefficients (:data:`FREE`) fitted to three flights (an elevator 3-2-1-1, a rudder
   doublet, both of them) of ``--duration`` seconds (600 s by default) at 10 Hz; target: <= 10 s.
-  Both solvers (the constrained Gauss–Newton method and Ipopt with the same Gauss–Newton
-  Hessian and sensitivities) on the same problem object, uncompiled and compiled. Reported: the
-  problem build and each solve (Ipopt's first solve includes building its ``nlpsol``, also timed
-  alone), wall-clock and CPU time of this process (on a shared machine the CPU time is the
-  figure to compare with the target).
+  Routes side by side in one process: uncompiled; compiled (the sample step of the model and its
+  sensitivities compiled once per airship and free-parameter set, the intervals mapped in the
+  virtual machine); and the previous compiled route (:class:`LayoutCompiledProblem`: each
+  shooting interval expanded to SX and compiled whole, once per log layout). A compiled route is
+  timed **cold** (an empty cache: the build includes the compilation) and **warm** (a second
+  problem object on the same cache). Reported per route: build, solve and their sum, wall-clock
+  and CPU time — the CPU time includes the compiler's (child processes); on a shared machine it
+  is the figure to compare with the target. Solvers (``--solvers``) on the same problem object;
+  Ipopt's first solve includes building its ``nlpsol``, also timed alone.
 * **coverage** — ``--seeds`` hidden truths, each free coefficient of the AS500 scaled by
   ``1 + U(−0.3, 0.3)`` (seeded), flown (the ``combined`` manoeuvre, ``--coverage-duration``
   seconds) with the default sensor noise, fitted from the nominal AS500; counted: the truth
@@ -22,18 +26,24 @@ shared: times are wall-clock of this one process.
 from __future__ import annotations
 
 import argparse
+import os
+import resource
+import tempfile
 import time
+from collections.abc import Sequence
 
 import casadi as ca
 import numpy as np
 from common import REPO  # noqa: F401  (puts the repository on sys.path)
 
 from airship_casadi import AirshipParams
+from airship_casadi.codegen import compiled
 from airship_casadi.identify import free_parameters, identify, with_values
 from airship_casadi.identify.design import manoeuvre_flight
 from airship_casadi.identify.ipopt import ipopt_solver
 from airship_casadi.identify.problem import OutputErrorProblem
 from airship_casadi.identify.sign import sign_experiment
+from airship_casadi.settings import CodegenOptions, rk4_step
 
 FREE = ("CX1", "CZ1", "CZ4", "CM1", "CM4", "CY4", "CN1", "CN4")
 FLIGHTS = ("elevator_3211", "rudder_doublet", "combined")
@@ -49,6 +59,113 @@ def perturbed(params: AirshipParams, seed: int, spread: float = 0.3) -> AirshipP
             for p in free_parameters(params, FREE)
         },
     )
+
+
+class LayoutCompiledProblem(OutputErrorProblem):
+    """The previous compiled route, for comparison: the sample steps one SX expression each (the
+    RK4 step with its variational sensitivities inlined, 22.7k instructions with 8 parameters)
+    and every shooting interval (``mapaccum`` of them) compiled whole, keyed by the log layout
+    (channels, noise, period, interval length) — compiled for about a minute once per layout."""
+
+    def __init__(self, *args, layout_codegen=True, **kwargs):
+        self.layout_codegen = CodegenOptions.of(layout_codegen)
+        super().__init__(*args, **kwargs)
+
+    def _steps(self, h: float, channels: Sequence[str], sigma: np.ndarray):
+        """The one-sample steps of a log's channels, built once per (period, channels, noise):
+
+        * ``step(x, u, θ̃, y_next) -> (x_next, r_next)``: RK4 over one sample, the weighted
+          residual of the next sample;
+        * ``sens_step(x, S, u, θ̃, y_next) -> (x_next, S_next, r_next, R_next)``: the same with
+          the sensitivities ``S = ∂x/∂(s_dyn, θ̃)`` carried along (RK4 on the variational
+          equation ``Ṡ = f_x S + [0 f_θ]``, which is the exact derivative of the RK4 map) and
+          ``R = ∂r/∂(s, θ̃)`` over every node state and parameter;
+        * ``resid(x, u, θ̃, y) -> (r, R)``: the residual of a sample at a node and its Jacobian.
+        """
+        key = (float(h), tuple(channels), tuple(map(float, sigma)))
+        cache = self.__dict__.setdefault("_old_step_cache", {})
+        if key in cache:
+            return cache[key]
+        m = self.model
+        x, u = ca.SX.sym("x", m.nx), ca.SX.sym("u", m.nu)
+        th = ca.SX.sym("th", self.n_free)
+        y = ca.SX.sym("y", len(channels))
+        S = ca.SX.sym("S", m.nx, self._P.shape[0])
+        pm = self._model_params(th)
+        extra = [pm] if self.model_free else []
+        xdot = m.f(x, u, ca.DM.zeros(m.nw), *extra)
+        rhs = ca.Function("rhs", [x, u, th], [xdot, ca.jacobian(xdot, x), ca.jacobian(xdot, th)])
+        zero = ca.DM.zeros(m.nx, len(self._dynamic))
+
+        def variational(z, _s):
+            fx, A, B = rhs(z[:, 0], u, th)
+            return ca.horzcat(fx, ca.mtimes(A, z[:, 1:]) + ca.horzcat(zero, B))
+
+        z = ca.horzcat(x, S)
+        for _ in range(self.substeps):
+            z = rk4_step(variational, z, h / self.substeps)
+        xs = ca.SX.sym("xs", m.nx)
+        p_all = th * ca.DM(self.scale)
+        B = ca.DM(self._bias_matrix(list(channels)))
+        r = (self._measure(channels)(xs, u, pm) + ca.mtimes(B, p_all) - y) / ca.DM(np.array(sigma))
+        resid = ca.Function(
+            "resid", [xs, u, th, y], [r, ca.horzcat(ca.jacobian(r, xs), ca.jacobian(r, th))]
+        )
+        x1, S1 = z[:, 0], z[:, 1:]
+        r1, R1 = resid(x1, u, th, y)
+        S1_full = ca.mtimes(S1, ca.DM(self._P)) + ca.DM(self._Q)
+        R1 = ca.mtimes(R1[:, : m.nx], S1_full) + ca.horzcat(
+            ca.DM.zeros(len(channels), m.nx), R1[:, m.nx :]
+        )
+        names = ["x", "u", "th", "y"]
+        step = ca.Function("step", [x, u, th, y], [x1, r1], names, ["x_next", "r"])
+        sens = ca.Function(
+            "sens_step",
+            [x, S, u, th, y],
+            [x1, S1, r1, R1],
+            ["x", "S", "u", "th", "y"],
+            ["x_next", "S_next", "r", "R"],
+        )
+        cache[key] = (step, sens, resid)
+        return cache[key]
+
+    def _interval(self, key, length: int, sensitivities: bool) -> ca.Function:
+        """One shooting interval of ``length`` samples from its node state ``s`` (the RK4 steps
+        chained by ``mapaccum``), compiled when code generation is on:
+        ``(s, U, θ̃, Y) -> (x_end, r)``, or with ``sensitivities``
+        ``-> (x_end, E, r, R)`` with ``E = ∂x_end/∂(s, θ̃)`` and ``R`` the residuals' Jacobian
+        (``ny × (nx + n_free)`` per sample, side by side)."""
+        cache = self.__dict__.setdefault("_old_interval_cache", {})
+        ckey = (key, length, sensitivities)
+        if ckey in cache:
+            return cache[ckey]
+        step, sens, _ = self._steps(*key)
+        m = self.model
+        ny = len(key[1])
+        s, th = ca.MX.sym("s", m.nx), ca.MX.sym("th", self.n_free)
+        U, Y = ca.MX.sym("U", m.nu, length), ca.MX.sym("Y", ny, length)
+        if sensitivities:
+            S0 = ca.DM(self._P.T[: m.nx])  # ∂s/∂(s_dyn, θ̃) at the node: unit columns
+            path, SS, r, R = sens.mapaccum(f"sens{length}", length, 2)(s, S0, U, th, Y)
+            E = ca.mtimes(SS[:, -self._P.shape[0] :], ca.DM(self._P)) + ca.DM(self._Q)
+            fn = ca.Function(
+                f"interval_sens{length}",
+                [s, U, th, Y],
+                [path[:, -1], E, r, R],
+                ["s", "U", "th", "Y"],
+                ["x_end", "E", "r", "R"],
+            )
+        else:
+            path, r = step.mapaccum(f"steps{length}", length)(s, U, th, Y)
+            fn = ca.Function(
+                f"interval{length}",
+                [s, U, th, Y],
+                [path[:, -1], r],
+                ["s", "U", "th", "Y"],
+                ["x_end", "r"],
+            )
+        cache[ckey] = compiled(fn, self.layout_codegen)
+        return cache[ckey]
 
 
 def previous_route(prob: OutputErrorProblem):
@@ -74,38 +191,63 @@ def previous_route(prob: OutputErrorProblem):
     )
 
 
+def _cpu() -> float:
+    """CPU seconds of this process and its finished children (the C compiler)."""
+    me, kids = (
+        resource.getrusage(resource.RUSAGE_SELF),
+        resource.getrusage(resource.RUSAGE_CHILDREN),
+    )
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
 def _timed(fn):
-    t0, c0 = time.perf_counter(), time.process_time()
+    t0, c0 = time.perf_counter(), _cpu()
     out = fn()
-    return out, time.perf_counter() - t0, time.process_time() - c0
+    return out, time.perf_counter() - t0, _cpu() - c0
 
 
-def bench_time(duration: float, codegen: bool, previous: bool, solvers) -> dict:
-    """Build and solve times (wall, CPU) of the fit by each of ``solvers``, compiled or not, on
-    the same problem object, and of the previous route; the estimates of the routes compared."""
+#: The routes of :func:`bench_time`: label -> (problem class, its codegen keyword, compiled?).
+ROUTES = {
+    "uncompiled": (OutputErrorProblem, "codegen", False),
+    "compiled": (OutputErrorProblem, "codegen", True),
+    "previous compiled (per log layout)": (LayoutCompiledProblem, "layout_codegen", True),
+}
+
+
+def bench_time(duration: float, routes: Sequence[str], previous: bool, solvers) -> dict:
+    """Build and solve times (wall, CPU) of the fit by each of ``solvers`` on each of ``routes``
+    (:data:`ROUTES`; a compiled one cold on an empty cache, then warm), and of the previous
+    Ipopt route; the estimates of the routes compared."""
     nominal = AirshipParams.as500()
     truth = perturbed(nominal, 0)
     logs = [manoeuvre_flight(truth, name, duration, seed=k) for k, name in enumerate(FLIGHTS)]
     out = {"samples": sum(lg.t.size for lg in logs)}
-    for cg in (False, True) if codegen else (False,):
-        prob, b_wall, b_cpu = _timed(
-            lambda cg=cg: OutputErrorProblem(nominal, logs, FREE, codegen=cg)
-        )
-        for solver in solvers:
-            label = solver + (", compiled" if cg else "")
-            if solver == "ipopt":
-                _, n_wall, n_cpu = _timed(lambda prob=prob: ipopt_solver(prob))
-                label += f" (nlpsol build {n_wall:.1f} / {n_cpu:.1f} s)"
-            sol, s_wall, s_cpu = _timed(lambda prob=prob, s=solver: prob.solve(solver=s))
-            out[label] = {
-                "build": (b_wall, b_cpu),
-                "solve": (s_wall, s_cpu),
-                "iterations": sol["iterations"],
-                "evaluations": sol["evaluations"],
-                "status": sol["status"],
-                "estimate": prob.values(sol["w"]),
-                "cost": sol["cost"],
-            }
+    for route in routes:
+        cls, keyword, cg = ROUTES[route]
+        with tempfile.TemporaryDirectory() as cache:
+            for state in ("cold", "warm") if cg else ("",):
+                opts = CodegenOptions(True, cache_dir=cache) if cg else False
+                prob, b_wall, b_cpu = _timed(
+                    lambda cls=cls, keyword=keyword, opts=opts: cls(
+                        nominal, logs, FREE, **{keyword: opts}
+                    )
+                )
+                for solver in solvers:
+                    label = f"{route}{', ' + state if state else ''}, {solver}"
+                    if solver == "ipopt":
+                        _, n_wall, n_cpu = _timed(lambda prob=prob: ipopt_solver(prob))
+                        label += f" (nlpsol build {n_wall:.1f} / {n_cpu:.1f} s)"
+                    sol, s_wall, s_cpu = _timed(lambda prob=prob, s=solver: prob.solve(solver=s))
+                    out[label] = {
+                        "build": (b_wall, b_cpu),
+                        "solve": (s_wall, s_cpu),
+                        "iterations": sol["iterations"],
+                        "evaluations": sol["evaluations"],
+                        "status": sol["status"],
+                        "estimate": prob.values(sol["w"]),
+                        "cost": sol["cost"],
+                    }
+                    print(f"  ... {label} done", flush=True)
     if previous:
         prob = OutputErrorProblem(nominal, logs, FREE)
         solver, b_wall, b_cpu = _timed(lambda: previous_route(prob))
@@ -198,7 +340,11 @@ def main() -> None:
         action="store_true",
         help="also time the previous route (Ipopt, AD Jacobian): slow beyond 60 s flights",
     )
-    ap.add_argument("--no-codegen", action="store_true", help="skip the compiled fit")
+    ap.add_argument(
+        "--routes",
+        default=",".join(ROUTES),
+        help=f"comma-separated routes to time side by side (default all: {list(ROUTES)})",
+    )
     ap.add_argument(
         "--solvers",
         default="gauss-newton,ipopt",
@@ -209,36 +355,44 @@ def main() -> None:
         args.duration, args.seeds = 60.0, 3
     if args.only in (None, "time"):
         solvers = tuple(args.solvers.split(","))
-        r = bench_time(args.duration, not args.no_codegen, args.previous, solvers)
+        r = bench_time(args.duration, args.routes.split(","), args.previous, solvers)
         print(
             f"time: {len(FREE)} coefficients, 3 x {args.duration:g} s at 10 Hz "
-            f"({r.pop('samples')} samples); wall / CPU seconds of this process:"
+            f"({r.pop('samples')} samples); wall / CPU seconds of this process (CPU with the "
+            f"compiler's), load average {' '.join(f'{v:.1f}' for v in os.getloadavg())}:"
         )
         ref = r[next(iter(r))]["estimate"]
         for label, v in r.items():
             diff = np.max(np.abs(v["estimate"] - ref) / np.abs(ref))
+            total = [v["build"][i] + v["solve"][i] for i in (0, 1)]
             print(
                 f"  {label}: build {v['build'][0]:.1f} / {v['build'][1]:.1f} s, solve "
-                f"{v['solve'][0]:.2f} / {v['solve'][1]:.2f} s ({v['iterations']} iterations, "
-                f"{v['evaluations']} Jacobian evaluations, {v['status']}); cost "
-                f"{v['cost']:.6f}; largest relative difference of the estimates from the "
-                f"first route {diff:.1e}",
+                f"{v['solve'][0]:.2f} / {v['solve'][1]:.2f} s, total {total[0]:.1f} / "
+                f"{total[1]:.1f} s ({v['iterations']} iterations, {v['evaluations']} Jacobian "
+                f"evaluations, {v['status']}); cost {v['cost']:.6f}; largest relative "
+                f"difference of the estimates from the first route {diff:.1e}",
                 flush=True,
             )
-        best = min(v["solve"][1] for k, v in r.items() if not k.startswith("previous"))
-        print(f"  target solve <= 10 s: {'met' if best <= 10 else 'NOT met'} (CPU {best:.2f} s)")
-        for cg in ("", ", compiled"):
-            gn = r.get("gauss-newton" + cg)
-            ip = [v for k, v in r.items() if k.startswith("ipopt" + cg + " (")]
-            if gn and ip:
+        for label, v in r.items():
+            if not label.startswith("previous (") and ", ipopt" not in label:
+                cpu = v["build"][1] + v["solve"][1]
                 print(
-                    f"  ipopt / gauss-newton solve{cg or ', uncompiled'} (CPU): "
-                    f"{ip[0]['solve'][1] / gn['solve'][1]:.2f}x",
-                    flush=True,
+                    f"  target build + solve <= 10 s CPU, {label}: {cpu:.1f} s, "
+                    f"{'met' if cpu <= 10 else 'NOT met'}"
                 )
+        for label, v in r.items():
+            if ", ipopt" in label:
+                gn = r.get(label.split(", ipopt")[0] + ", gauss-newton")
+                if gn:
+                    print(
+                        f"  ipopt / gauss-newton solve, {label.split(', ipopt')[0]} (CPU): "
+                        f"{v['solve'][1] / gn['solve'][1]:.2f}x",
+                        flush=True,
+                    )
         if args.previous:
+            best = min(v["solve"][1] for k, v in r.items() if not k.startswith("previous ("))
             prev = r["previous (Ipopt, AD Jacobian)"]["solve"][1]
-            print(f"  previous / fastest new solve (CPU): {prev / best:.1f}x", flush=True)
+            print(f"  previous Ipopt / fastest solve (CPU): {prev / best:.1f}x", flush=True)
     if args.only in (None, "coverage"):
         r = bench_coverage(args.seeds, args.coverage_duration)
         frac = r["inside"] / max(r["total"], 1)

@@ -274,54 +274,115 @@ class OutputErrorProblem:
         y = [x[m.index(c)] if c in m.state_names else outs[c] for c in channels]
         return ca.Function("measure", [x, u, p], [ca.vertcat(*y)])
 
-    def _steps(self, h: float, channels: Sequence[str], sigma: np.ndarray):
-        """The one-sample steps of a log's channels, built once per (period, channels, noise):
+    def _flows(self) -> tuple[ca.Function, ca.Function]:
+        """The sample step of the dynamics, built (and compiled) once per problem:
 
-        * ``step(x, u, θ̃, y_next) -> (x_next, r_next)``: RK4 over one sample, the weighted
-          residual of the next sample;
+        * ``flow(x, u, θ̃_m, h) -> x_next``: RK4 over one sample period ``h`` (``substeps``
+          steps);
+        * ``flow_sens(x, S, u, θ̃_m, h) -> (x_next, S_next)``: the same with the sensitivities
+          ``S = ∂x/∂(s_dyn, θ̃_m)`` carried along by RK4 on the variational equation
+          ``Ṡ = f_x S + [0 f_θ]`` (the exact derivative of the RK4 map),
+
+        with ``θ̃_m`` the scaled free parameters of the model (not the biases). Both are MX RK4
+        steps around one SX Function of the model, so the generated C holds the model once
+        (compiled in about a second each) and is keyed by the airship, its free parameters and
+        ``substeps`` only (the period is an input), not by a log's layout. Compiled, the SX
+        Function is the variational right-hand side ``(x, S) -> [f, f_x S + [0 f_θ]]``; in the
+        virtual machine it is ``(f, f_x, f_θ)`` and the products are MX (fewer instructions:
+        measured 1.5× faster there, slower compiled).
+        """
+        if "_flow_fns" in self.__dict__:
+            return self._flow_fns
+        m = self.model
+        nm, nd = len(self.model_free), len(self._dynamic)
+        x, u, th = ca.SX.sym("x", m.nx), ca.SX.sym("u", m.nu), ca.SX.sym("th", nm)
+        scale = np.array([s for p, s in zip(self.free, self.scale) if not p.is_bias])
+        extra = [th * ca.DM(scale)] if nm else []
+        xdot = m.f(x, u, ca.DM.zeros(m.nw), *extra)
+        A, B = ca.jacobian(xdot, x), ca.jacobian(xdot, th)
+        f = ca.Function("f", [x, u, th], [xdot])
+        X, U, TH = ca.MX.sym("x", m.nx), ca.MX.sym("u", m.nu), ca.MX.sym("th", nm)
+        S, H = ca.MX.sym("S", m.nx, nd + nm), ca.MX.sym("h")
+        zero = ca.DM.zeros(m.nx, nd)
+
+        def rk4(rhs, z0):
+            z = z0
+            for _ in range(self.substeps):
+                z = rk4_step(rhs, z, H / self.substeps)
+            return z
+
+        x1 = rk4(lambda z, _s: f(z, U, TH), X)
+        flow = ca.Function("flow", [X, U, TH, H], [x1], ["x", "u", "th", "h"], ["x_next"])
+
+        def flow_sens(variational):
+            z = rk4(variational, ca.horzcat(X, S))
+            names = ["x", "S", "u", "th", "h"]
+            return ca.Function(
+                "flow_sens", [X, S, U, TH, H], [z[:, 0], z[:, 1:]], names, ["x_next", "S_next"]
+            )
+
+        Sx = ca.SX.sym("S", m.nx, nd + nm)
+        var = ca.Function(
+            "variational",
+            [x, Sx, u, th],
+            [ca.horzcat(xdot, ca.mtimes(A, Sx) + ca.horzcat(zero, B))],
+        )
+        sens = flow_sens(lambda z, _s: var(z[:, 0], z[:, 1:], U, TH))
+        sens_c = compiled(sens, self.codegen)
+        if sens_c is sens:  # the virtual machine: the products as MX
+            rhs = ca.Function("rhs", [x, u, th], [xdot, A, B])
+
+            def variational(z, _s):
+                fx, A_, B_ = rhs(z[:, 0], U, TH)
+                return ca.horzcat(fx, ca.mtimes(A_, z[:, 1:]) + ca.horzcat(zero, B_))
+
+            sens_c = flow_sens(variational)
+        self._flow_fns = (compiled(flow, self.codegen), sens_c)
+        return self._flow_fns
+
+    def _steps(self, h: float, channels: Sequence[str], sigma: np.ndarray):
+        """The one-sample steps of a log's channels, built once per (period, channels, noise)
+        around :meth:`_flows`:
+
+        * ``step(x, u, θ̃, y_next) -> (x_next, r_next)``: one sample, the weighted residual of
+          the next sample;
         * ``sens_step(x, S, u, θ̃, y_next) -> (x_next, S_next, r_next, R_next)``: the same with
-          the sensitivities ``S = ∂x/∂(s_dyn, θ̃)`` carried along (RK4 on the variational
-          equation ``Ṡ = f_x S + [0 f_θ]``, which is the exact derivative of the RK4 map) and
-          ``R = ∂r/∂(s, θ̃)`` over every node state and parameter;
+          the sensitivities ``S = ∂x/∂(s_dyn, θ̃_m)`` and ``R = ∂r/∂(s, θ̃)`` over every node
+          state and parameter;
         * ``resid(x, u, θ̃, y) -> (r, R)``: the residual of a sample at a node and its Jacobian.
         """
         key = (float(h), tuple(channels), tuple(map(float, sigma)))
         cache = self.__dict__.setdefault("_step_cache", {})
         if key in cache:
             return cache[key]
+        flow, flow_sens = self._flows()
         m = self.model
-        x, u = ca.SX.sym("x", m.nx), ca.SX.sym("u", m.nu)
-        th = ca.SX.sym("th", self.n_free)
-        y = ca.SX.sym("y", len(channels))
-        S = ca.SX.sym("S", m.nx, self._P.shape[0])
-        pm = self._model_params(th)
-        extra = [pm] if self.model_free else []
-        xdot = m.f(x, u, ca.DM.zeros(m.nw), *extra)
-        rhs = ca.Function("rhs", [x, u, th], [xdot, ca.jacobian(xdot, x), ca.jacobian(xdot, th)])
-        zero = ca.DM.zeros(m.nx, len(self._dynamic))
-
-        def variational(z, _s):
-            fx, A, B = rhs(z[:, 0], u, th)
-            return ca.horzcat(fx, ca.mtimes(A, z[:, 1:]) + ca.horzcat(zero, B))
-
-        z = ca.horzcat(x, S)
-        for _ in range(self.substeps):
-            z = rk4_step(variational, z, h / self.substeps)
-        xs = ca.SX.sym("xs", m.nx)
-        p_all = th * ca.DM(self.scale)
+        ny = len(channels)
+        xs, us = ca.SX.sym("x", m.nx), ca.SX.sym("u", m.nu)
+        ths, ys = ca.SX.sym("th", self.n_free), ca.SX.sym("y", ny)
         B = ca.DM(self._bias_matrix(list(channels)))
-        r = (self._measure(channels)(xs, u, pm) + ca.mtimes(B, p_all) - y) / ca.DM(np.array(sigma))
-        resid = ca.Function(
-            "resid", [xs, u, th, y], [r, ca.horzcat(ca.jacobian(r, xs), ca.jacobian(r, th))]
-        )
-        x1, S1 = z[:, 0], z[:, 1:]
-        r1, R1 = resid(x1, u, th, y)
-        S1_full = ca.mtimes(S1, ca.DM(self._P)) + ca.DM(self._Q)
-        R1 = ca.mtimes(R1[:, : m.nx], S1_full) + ca.horzcat(
-            ca.DM.zeros(len(channels), m.nx), R1[:, m.nx :]
-        )
+        r = (
+            self._measure(channels)(xs, us, self._model_params(ths))
+            + ca.mtimes(B, ths * ca.DM(self.scale))
+            - ys
+        ) / ca.DM(np.array(sigma))
         names = ["x", "u", "th", "y"]
-        step = ca.Function("step", [x, u, th, y], [x1, r1], names, ["x_next", "r"])
+        res = ca.Function("res", [xs, us, ths, ys], [r], names, ["r"])
+        R = ca.horzcat(ca.jacobian(r, xs), ca.jacobian(r, ths))
+        resid = ca.Function("resid", [xs, us, ths, ys], [r, R], names, ["r", "R"])
+        # the residual's Jacobian over (s, θ̃) through the carried S, in SX (P, Q select)
+        Ss = ca.SX.sym("S", m.nx, self._P.shape[0])
+        S_full = ca.mtimes(Ss, ca.DM(self._P)) + ca.DM(self._Q)
+        R_chain = ca.mtimes(R[:, : m.nx], S_full) + ca.horzcat(ca.DM.zeros(ny, m.nx), R[:, m.nx :])
+        observe = ca.Function("observe", [xs, Ss, us, ths, ys], [r, R_chain])
+        x, u = ca.MX.sym("x", m.nx), ca.MX.sym("u", m.nu)
+        th, y = ca.MX.sym("th", self.n_free), ca.MX.sym("y", ny)
+        S = ca.MX.sym("S", m.nx, self._P.shape[0])
+        th_m = th[[i for i, p in enumerate(self.free) if not p.is_bias]]
+        x1 = flow(x, u, th_m, h)
+        step = ca.Function("step", [x, u, th, y], [x1, res(x1, u, th, y)], names, ["x_next", "r"])
+        x1, S1 = flow_sens(x, S, u, th_m, h)
+        r1, R1 = observe(x1, S1, u, th, y)
         sens = ca.Function(
             "sens_step",
             [x, S, u, th, y],
@@ -333,9 +394,9 @@ class OutputErrorProblem:
         return cache[key]
 
     def _interval(self, key, length: int, sensitivities: bool) -> ca.Function:
-        """One shooting interval of ``length`` samples from its node state ``s`` (the RK4 steps
-        chained by ``mapaccum``), compiled when code generation is on:
-        ``(s, U, θ̃, Y) -> (x_end, r)``, or with ``sensitivities``
+        """One shooting interval of ``length`` samples from its node state ``s`` (the sample
+        steps chained by ``mapaccum``, in the virtual machine around the compiled
+        :meth:`_flows`): ``(s, U, θ̃, Y) -> (x_end, r)``, or with ``sensitivities``
         ``-> (x_end, E, r, R)`` with ``E = ∂x_end/∂(s, θ̃)`` and ``R`` the residuals' Jacobian
         (``ny × (nx + n_free)`` per sample, side by side)."""
         cache = self.__dict__.setdefault("_interval_cache", {})
@@ -348,7 +409,7 @@ class OutputErrorProblem:
         s, th = ca.MX.sym("s", m.nx), ca.MX.sym("th", self.n_free)
         U, Y = ca.MX.sym("U", m.nu, length), ca.MX.sym("Y", ny, length)
         if sensitivities:
-            S0 = ca.DM(self._P.T[: m.nx])  # ∂s/∂(s_dyn, θ̃) at the node: unit columns
+            S0 = ca.DM(self._P.T[: m.nx])  # ∂s/∂(s_dyn, θ̃_m) at the node: unit columns
             path, SS, r, R = sens.mapaccum(f"sens{length}", length, 2)(s, S0, U, th, Y)
             E = ca.mtimes(SS[:, -self._P.shape[0] :], ca.DM(self._P)) + ca.DM(self._Q)
             fn = ca.Function(
@@ -367,8 +428,8 @@ class OutputErrorProblem:
                 ["s", "U", "th", "Y"],
                 ["x_end", "r"],
             )
-        cache[ckey] = compiled(fn, self.codegen)
-        return cache[ckey]
+        cache[ckey] = fn
+        return fn
 
     def _bias_matrix(self, channels: Sequence[str]) -> np.ndarray:
         """``B`` with ``y = h(x) + B p``: 1 where a free bias belongs to a channel."""
@@ -391,9 +452,10 @@ class OutputErrorProblem:
         colind = np.asarray(sp.colind())
         self._dynamic = tuple(int(j) for j in np.flatnonzero(np.diff(colind)))
         nd, nc = len(self._dynamic), m.nx + self.n_free
-        P = np.zeros((nd + self.n_free, nc))
+        model_free = [j for j, p in enumerate(self.free) if not p.is_bias]
+        P = np.zeros((nd + len(model_free), nc))
         P[np.arange(nd), list(self._dynamic)] = 1.0
-        P[nd + np.arange(self.n_free), m.nx + np.arange(self.n_free)] = 1.0
+        P[nd + np.arange(len(model_free)), m.nx + np.array(model_free, dtype=int)] = 1.0
         Q = np.zeros((m.nx, nc))
         for j in sorted(set(range(m.nx)) - set(self._dynamic)):
             Q[j, j] = 1.0

@@ -217,7 +217,16 @@ def test_fit_recovers_the_truth_within_its_intervals(fit):
     np.testing.assert_allclose(np.diag(fit.corr), 1.0)
 
 
-def test_ipopt_and_gauss_newton_give_the_same_fit(fit, cruise):
+@pytest.fixture(scope="module")
+def ipopt_fit(cruise):
+    """The fit of :func:`fit` by Ipopt (the Gauss–Newton Hessian, the same sensitivities)."""
+    model, traj = cruise
+    log = log_from_trajectory(traj, model, seed=5)
+    start = with_values(PARAMS, {"CZ4": -0.07, "CM4": 0.16, "CN4": -0.1})
+    return identify([log], start, ["CZ4", "CM4", "CN4", "bias_q"], solver="ipopt")
+
+
+def test_ipopt_and_gauss_newton_give_the_same_fit(fit, ipopt_fit):
     """Every solver, the same answer: Ipopt with the Gauss–Newton Hessian (nlpsol, the same
     sensitivities) and the constrained Gauss–Newton method reach the same optimum. Gauss–Newton
     stops when its remaining step is below 1e-5 σ (decrement 1e-10), Ipopt at a scaled dual
@@ -228,10 +237,8 @@ def test_ipopt_and_gauss_newton_give_the_same_fit(fit, cruise):
     from airship_casadi.identify.problem import SOLVERS
 
     assert CLI_SOLVERS == SOLVERS == ("gauss-newton", "ipopt")
-    model, traj = cruise
-    log = log_from_trajectory(traj, model, seed=5)
-    start = with_values(PARAMS, {"CZ4": -0.07, "CM4": 0.16, "CN4": -0.1})
-    ip = identify([log], start, fit.names, solver="ipopt")
+    ip = ipopt_fit
+    assert ip.names == fit.names
     assert ip.converged and ip.status == "converged" and ip.solver == "ipopt"
     assert fit.solver == "gauss-newton"
     assert np.all(np.abs(ip.estimate - fit.estimate) < 1e-4 * fit.std)
@@ -257,6 +264,21 @@ def test_sigma_matches_the_curvature_of_the_profile_cost(fit):
     curvature = (sp["cost"] + sm["cost"] - 2 * fit.cost) / (h * prob.scale[j]) ** 2
     # profile curvature of the cost (½χ²) = 1/σ² of the parameter
     assert curvature == pytest.approx(1 / fit.std[j] ** 2, rel=0.05)
+
+
+def test_ipopt_profile_agrees_with_the_gauss_newton_profile(fit, ipopt_fit):
+    """The profile likelihood of CM4 re-fitted by Ipopt (each point its own ``nlpsol`` solve
+    with CM4 held) is the Gauss–Newton one: the same grid, the same Δχ² at every point, the same
+    95% interval. The model is nearly linear in CM4 over ±2σ, so both are also the parabola
+    ``(Δ/σ)²`` of the Gauss–Newton σ, and the profile interval is the ±1.96σ one."""
+    gn = fit.profile("CM4", points=5, span=2.0)
+    ip = ipopt_fit.profile("CM4", points=5, span=2.0)
+    assert gn.statuses == ip.statuses == ("converged", "converged", "optimum") + ("converged",) * 2
+    np.testing.assert_allclose(ip.values, gn.values, rtol=1e-6)
+    np.testing.assert_allclose(ip.delta_chi2, gn.delta_chi2, rtol=1e-6, atol=1e-8)
+    np.testing.assert_allclose(ip.interval, gn.interval, rtol=1e-6)
+    np.testing.assert_allclose(gn.delta_chi2, [4.0, 1.0, 0.0, 1.0, 4.0], rtol=0.01, atol=1e-9)
+    np.testing.assert_allclose(gn.interval, fit.interval("CM4"), rtol=0.01)
 
 
 def test_parameter_the_flight_does_not_excite_is_reported(cruise):
