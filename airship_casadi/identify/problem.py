@@ -289,7 +289,8 @@ class OutputErrorProblem:
         ``substeps`` only (the period is an input), not by a log's layout. Compiled, the SX
         Function is the variational right-hand side ``(x, S) -> [f, f_x S + [0 f_θ]]``; in the
         virtual machine it is ``(f, f_x, f_θ)`` and the products are MX (fewer instructions:
-        measured 1.5× faster there, slower compiled).
+        measured 1.5× faster there, slower compiled), and ``flow`` is expanded to one SX
+        expression (faster there than four calls).
         """
         if "_flow_fns" in self.__dict__:
             return self._flow_fns
@@ -337,7 +338,8 @@ class OutputErrorProblem:
                 return ca.horzcat(fx, ca.mtimes(A_, z[:, 1:]) + ca.horzcat(zero, B_))
 
             sens_c = flow_sens(variational)
-        self._flow_fns = (compiled(flow, self.codegen), sens_c)
+        flow_c = compiled(flow, self.codegen)
+        self._flow_fns = (flow.expand() if flow_c is flow else flow_c, sens_c)
         return self._flow_fns
 
     def _steps(self, h: float, channels: Sequence[str], sigma: np.ndarray):
