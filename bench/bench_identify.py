@@ -211,6 +211,7 @@ ROUTES = {
     "uncompiled": (OutputErrorProblem, "codegen", False),
     "compiled": (OutputErrorProblem, "codegen", True),
     "previous compiled (per log layout)": (LayoutCompiledProblem, "layout_codegen", True),
+    "previous uncompiled": (LayoutCompiledProblem, "layout_codegen", False),
 }
 
 
@@ -342,8 +343,9 @@ def main() -> None:
     )
     ap.add_argument(
         "--routes",
-        default=",".join(ROUTES),
-        help=f"comma-separated routes to time side by side (default all: {list(ROUTES)})",
+        default=",".join(list(ROUTES)[:3]),
+        help=f"comma-separated routes to time side by side, of {list(ROUTES)} (default the "
+        "first three)",
     )
     ap.add_argument(
         "--solvers",

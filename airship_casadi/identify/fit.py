@@ -213,7 +213,8 @@ def identify(
     model_options : mapping, optional
         :class:`~airship_casadi.model.AirshipModel` switches.
     codegen : CodegenOptions, bool or "auto"
-        Compile the residual and sensitivity functions to C (:mod:`airship_casadi.codegen`).
+        Compile the model's sample step and its sensitivities to C
+        (:mod:`airship_casadi.codegen`; about 2 s once per airship and free-parameter set).
     solver : str
         ``"gauss-newton"`` (default, the faster: ``docs/identification.md``) or ``"ipopt"``
         (:mod:`~airship_casadi.identify.ipopt`: Ipopt with the Gauss–Newton Hessian from the same

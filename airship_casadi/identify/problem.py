@@ -15,22 +15,25 @@ decision variable, and continuity ``Φ(s_i; θ) = s_{i+1}`` is a constraint. The
 channels (states, or airspeed/alpha/beta/altitude) and ``b`` the sensor biases that are free.
 
 Sensitivities. Each sample step carries, besides the state, its sensitivity ``S = ∂x/∂(s_i, θ̃)``
-to the interval's node state and the parameters, by RK4 (:func:`~airship_casadi.settings.rk4_step`)
-on the variational equation ``Ṡ = f_x S + [0 f_θ]`` — the exact derivative of the RK4 map, with
-``f_x``, ``f_θ`` from CasADi's AD of the model (measured: 22.7k operations per sample with eight
-parameters, against 83.2k for forward AD through the step in the 21 directions). The state
-directions the dynamics do not depend on (the position) keep their unit sensitivity exactly and
-are not carried. An interval is one
-``mapaccum`` of that step, all intervals of a length one ``map``; :attr:`sensitivities` gives, in
-one call, the residuals, the defects and each interval's residual Jacobian (``ny × (nx + n_free)``
-per sample) and end-state Jacobian: an interval's defect depends only on its own node state and
-the parameters, so :meth:`linearize` assembles ``JᵀJ``, ``Jᵀr`` and ``∂g/∂w`` sparse from those
-blocks. With code generation on, the interval Functions (with and without sensitivities) are
-compiled to C (:func:`~airship_casadi.codegen.compiled`; the data are inputs, so one library
-serves every log of the same layout). Free parameters are scaled by the magnitude of their start
-values (a bias by its channel's noise). The solver is
-:func:`~airship_casadi.identify.gauss_newton.gauss_newton` or, on the same sensitivities,
-Ipopt (:mod:`~airship_casadi.identify.ipopt`).
+to the interval's node state and the model's parameters, by RK4
+(:func:`~airship_casadi.settings.rk4_step`) on the variational equation ``Ṡ = f_x S + [0 f_θ]``
+— the exact derivative of the RK4 map, with ``f_x``, ``f_θ`` from CasADi's AD of the model
+(measured: 22.7k operations per sample with eight parameters, against 83.2k for forward AD
+through the step in the 21 directions). The state directions the dynamics do not depend on (the
+position) keep their unit sensitivity exactly and are not carried, nor are the biases (the
+dynamics do not see them). The sample step is an MX RK4 around one SX Function of the model
+(``OutputErrorProblem._flows``), the same for every log: with code generation on it is what is
+compiled to C (:func:`~airship_casadi.codegen.compiled`; about 2 s of compiler CPU time, cached
+by the airship, the free parameters and ``substeps``; the period is an input). Per log layout,
+the residuals and their Jacobian (``ny × (nx + n_free)`` per sample) are a small SX Function of
+the stepped state and sensitivity; an interval is one ``mapaccum`` of the step, all intervals of
+a length one ``map``, evaluated by CasADi's virtual machine around the compiled step.
+:attr:`sensitivities` gives, in one call, the residuals, the defects and each interval's
+residual Jacobians and end-state Jacobian: an interval's defect depends only on its own node
+state and the parameters, so :meth:`linearize` assembles ``JᵀJ``, ``Jᵀr`` and ``∂g/∂w`` sparse
+from those blocks. Free parameters are scaled by the magnitude of their start values (a bias by
+its channel's noise). The solver is :func:`~airship_casadi.identify.gauss_newton.gauss_newton`
+or, on the same sensitivities, Ipopt (:mod:`~airship_casadi.identify.ipopt`).
 """
 
 from __future__ import annotations
@@ -167,8 +170,9 @@ class OutputErrorProblem:
     model_options : mapping, optional
         Further :class:`~airship_casadi.model.AirshipModel` switches (``time_varying_mass`` …).
     codegen : CodegenOptions, bool or "auto"
-        Compile the shooting intervals (with and without their sensitivities) to C
-        (:mod:`airship_casadi.codegen`; off by default).
+        Compile the sample step of the model, with and without its sensitivities, to C
+        (:mod:`airship_casadi.codegen`; off by default): about 2 s of compilation once per
+        airship, free-parameter set and ``substeps`` (cached), whatever the logs.
 
     Raises
     ------
@@ -444,8 +448,9 @@ class OutputErrorProblem:
     def _sensitivity_layout(self) -> None:
         """Which state directions the dynamics depend on (``_dynamic``), and the matrices
         ``P``, ``Q`` with ``∂x/∂(s, θ̃) = S P + Q`` from the carried sensitivities ``S`` (the
-        dynamic directions and the parameters): a direction the state derivative does not depend
-        on (the position) keeps its unit sensitivity exactly (``Ṡ_j = f_x e_j = 0``)."""
+        dynamic directions and the model's parameters; a bias has none): a direction the state
+        derivative does not depend on (the position) keeps its unit sensitivity exactly
+        (``Ṡ_j = f_x e_j = 0``)."""
         m = self.model
         x, u = ca.SX.sym("x", m.nx), ca.SX.sym("u", m.nu)
         p = ca.SX.sym("p", len(self.model_free))
