@@ -345,6 +345,23 @@ def test_compiled_fit_equals_the_uncompiled_one(cruise, tmp_path):
     )
     assert ip.converged
     np.testing.assert_allclose(ip.estimate, plain.estimate, rtol=1e-6)
+    # what is compiled is the model's sample step, keyed by the airship and the free
+    # parameters: a log of another layout (other channels, another period) compiles nothing
+    built = sorted(tmp_path.glob("*.so"))
+    assert {p.name.split("-")[0] for p in built} == {"flow", "flow_sens"}
+    keep = ("theta", "q", "u", "w", "psi", "r")
+    other = FlightLog(
+        log.t[::2],
+        {n: v[::2] for n, v in log.commands.items()},
+        {c: log.measured[c][::2] for c in keep},
+        {c: log.noise_std[c] for c in keep},
+        meta=log.meta,
+    )
+    prob = OutputErrorProblem(
+        start, [other], ["CM4"], codegen=CodegenOptions(True, cache_dir=tmp_path)
+    )
+    assert sorted(tmp_path.glob("*.so")) == built
+    assert prob._flows()[1].class_name() == "External"
 
 
 def test_bad_solver_choices_are_one_line_errors(cruise):
