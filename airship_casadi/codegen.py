@@ -4,7 +4,10 @@
 integrator step, a mapped batch …) into an equivalent Function backed by a shared library;
 :func:`compiled_nlpsol` does the same for the functions an ``nlpsol`` solver calls (objective,
 constraints, their derivatives, the Lagrangian Hessian). Both return the plain SX/MX version when
-code generation is switched off or impossible.
+code generation is switched off or impossible. With ``lookup=True`` and code generation off they
+only look: a library that an earlier run with code generation on left in the cache is used
+(checked as below), and nothing is compiled or written — the virtual machine's speed-up for a
+user who compiled once, without a compiler on the critical path.
 
 Cache. Libraries live in one directory: the ``cache_dir`` argument, else the environment variable
 ``AIRSHIP_CASADI_CACHE``, else ``$XDG_CACHE_HOME/airship_casadi/codegen`` (default
@@ -130,6 +133,7 @@ def compiled(
     *,
     with_jacobian: bool = False,
     test_point: Sequence | None = None,
+    lookup: bool = False,
 ) -> ca.Function:
     """A compiled equivalent of ``fn`` (same name, inputs and outputs), loaded with
     ``casadi.external``.
@@ -147,23 +151,38 @@ def compiled(
     test_point : sequence, optional
         The inputs at which the library is checked against ``fn`` (default pseudo-random in
         [-1, 1]; give one where ``fn`` is defined, e.g. a QP that has a solution).
+    lookup : bool
+        With code generation off: use the library already in the cache for ``fn`` (that a run
+        with code generation on compiled, same cache directory, flags and compiler), after the
+        same checks; never compile, write or warn. No entry, no compiler, or a cache folder not
+        safe to load from: ``fn``.
 
     Returns
     -------
     casadi.Function
-        The compiled Function, or ``fn`` when compiling is off or fell back.
+        The compiled Function, or ``fn`` when compiling is off (and nothing was found) or fell
+        back.
+
+    Examples
+    --------
+    >>> import casadi as ca
+    >>> x = ca.SX.sym("x")
+    >>> f = ca.Function("f_never_compiled", [x], [x**2])
+    >>> compiled(f, lookup=True) is f  # not in the cache: the Function itself, nothing compiled
+    True
     """
     opts = CodegenOptions.of(codegen)
     if not isinstance(fn, ca.Function):
         raise TypeError(f"fn must be a casadi.Function, got {type(fn).__name__}")
-    if not opts.on:
+    if not opts.on and not (lookup and _has_entry(fn.name(), opts)):
         return fn
     refs = {fn.name(): fn}
     if with_jacobian:
         jac = fn.jacobian()
         refs[jac.name()] = jac
     points = {} if test_point is None else {fn.name(): list(test_point)}
-    lib = _library(fn.name(), refs, [fn.serialize(), str(with_jacobian)], opts, points)
+    key_parts = [fn.serialize(), str(with_jacobian)]
+    lib = _library(fn.name(), refs, key_parts, opts, points, build=opts.on)
     return fn if lib is None else ca.external(fn.name(), str(lib))
 
 
@@ -173,6 +192,7 @@ def compiled_nlpsol(
     nlp: Mapping,
     opts: Mapping | None = None,
     codegen: CodegenLike = False,
+    lookup: bool = False,
 ) -> ca.Function:
     """``casadi.nlpsol(name, plugin, nlp, opts)`` whose NLP functions run as compiled C code.
 
@@ -189,6 +209,9 @@ def compiled_nlpsol(
         ``expand``) are part of the cache key.
     codegen : CodegenOptions, bool or "auto"
         As for :func:`compiled`; ``False`` (default) returns the plain solver.
+    lookup : bool
+        With code generation off: the functions from a library already in the cache, as for
+        :func:`compiled` (never compiled).
 
     Returns
     -------
@@ -198,7 +221,7 @@ def compiled_nlpsol(
     cg = CodegenOptions.of(codegen)
     opts = dict(opts or {})
     solver = ca.nlpsol(name, plugin, dict(nlp), opts)
-    if not cg.on:
+    if not cg.on and not (lookup and _has_entry(f"{name}_nlp", cg)):
         return solver
     refs = {"nlp": solver.oracle()}
     refs.update(
@@ -212,7 +235,7 @@ def compiled_nlpsol(
         plugin,
         repr(sorted(shaping.items(), key=lambda kv: kv[0])),
     ]
-    lib = _library(f"{name}_nlp", refs, key_parts, cg)
+    lib = _library(f"{name}_nlp", refs, key_parts, cg, build=cg.on)
     if lib is None:
         return solver
     # the library holds the (already expanded) functions; "expand" would wrap the external oracle in
@@ -238,15 +261,20 @@ def _library(
     key_parts: Iterable[str],
     opts: CodegenOptions,
     points: Mapping[str, list] | None = None,
+    build: bool = True,
 ) -> Path | None:
-    """Path of a verified library holding ``refs`` (built if needed), or None after a fallback."""
+    """Path of a verified library holding ``refs`` (built if needed), or None after a fallback;
+    with ``build`` False only an entry already in the cache, else None (no warning, nothing
+    written)."""
     enabled, flags, verbose = opts.enabled, opts.flags, opts.verbose
-    cache_dir = opts.cache_dir
+    directory = _directory(opts)
     compiler = opts.compiler or find_compiler()
     if compiler is None or shutil.which(compiler) is None:
-        _fallback(
-            "no C compiler found (set CC or install cc/gcc/clang): code generation is off", enabled
-        )
+        if build:
+            _fallback(
+                "no C compiler found (set CC or install cc/gcc/clang): code generation is off",
+                enabled,
+            )
         return None
     h = hashlib.sha256()
     for part in (
@@ -260,21 +288,31 @@ def _library(
         h.update(part.encode())
         h.update(b"\0")
     key = h.hexdigest()
-    directory = Path(cache_dir).expanduser() if cache_dir is not None else default_cache_dir()
     try:
         _private_folder(directory)
     except CompilationError as exc:
-        _fallback(str(exc), enabled)
+        if build:
+            _fallback(str(exc), enabled)
         return None
     meta_path = directory / f"{stem}-{key[:16]}.json"
     lib = _trusted(meta_path, key, refs, points)
-    if lib is not None:
+    if lib is not None or not build:
         return lib
     try:
         return _build(directory, meta_path, key, refs, compiler, flags, verbose, enabled, points)
     except CompilationError as exc:
         _fallback(str(exc), enabled)
         return None
+
+
+def _directory(opts: CodegenOptions) -> Path:
+    """The cache folder of ``opts``."""
+    return Path(opts.cache_dir).expanduser() if opts.cache_dir is not None else default_cache_dir()
+
+
+def _has_entry(stem: str, opts: CodegenOptions) -> bool:
+    """Whether the cache of ``opts`` holds any entry named ``stem`` (a look before hashing)."""
+    return any(_directory(opts).glob(f"{stem}-*.json"))
 
 
 def _private_folder(directory: Path) -> None:

@@ -36,9 +36,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..codegen import compiled
 from ..errors import InputError
 from ..model import AirshipModel
-from ..settings import IntegratorLike, IntegratorOptions, rk4_step
+from ..settings import CodegenLike, IntegratorLike, IntegratorOptions, rk4_step
 from ..wind_input import held_wind_input
 from .reduction import reduced_dynamics
 from .transcription import Intervals, Transcription
@@ -241,12 +242,22 @@ class IntervalIntegrator:
             "cvodes_interval", [xm, um, wm, dtm], [xf], ["x0", "u", "wind", "dt"], ["xf"]
         )
 
-    def mapped(self, n_intervals: int, threads: int = 1) -> ca.Function:
+    def mapped(
+        self, n_intervals: int, threads: int = 1, codegen: CodegenLike = False
+    ) -> ca.Function:
         """``step`` mapped over ``n_intervals`` (inputs as columns), evaluated serially or, with
-        ``threads`` > 1, on that many threads (the intervals are independent)."""
-        if threads > 1:
-            return self.step.map(int(n_intervals), "thread", int(threads))
-        return self.step.map(int(n_intervals))
+        ``threads`` > 1, on that many threads (the intervals are independent).
+
+        ``codegen``: the step compiled when code generation is on, and when it is off the
+        compiled step that an earlier run left in the cache, if any (never compiled then:
+        :func:`~airship_casadi.codegen.compiled` with ``lookup``); a compiled step is mapped
+        serially (it runs about five times faster than the virtual machine's on the threads).
+        The step, not the map, is compiled and checked: the cache's test evaluation costs one
+        interval, not N."""
+        step = compiled(self.step, codegen, lookup=True)
+        if threads > 1 and step is self.step:
+            return step.map(int(n_intervals), "thread", int(threads))
+        return step.map(int(n_intervals))
 
     def rollout(self, x0, controls, wind_samples, dt) -> np.ndarray:
         """Integrate interval by interval: kept states at the N+1 nodes, shape

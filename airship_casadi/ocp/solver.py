@@ -139,7 +139,9 @@ class OcpSolver:
     codegen : CodegenOptions, bool or "auto"
         Run the NLP functions as compiled C (:func:`airship_casadi.codegen.compiled_nlpsol`,
         cached on disk; the cache directory and flags come with the
-        :class:`~airship_casadi.settings.CodegenOptions`).
+        :class:`~airship_casadi.settings.CodegenOptions`). Off, the NLP functions and the
+        defect correction's integration step still run compiled when an earlier run with it
+        on left them in that cache (looked up, checked, never compiled here).
     hessian : str or None
         ``"exact"`` (Hessian of the Lagrangian) or ``"objective"`` (the objective's Hessian only,
         the constraints' curvature dropped: Gauss-Newton-like, cheaper per iteration on tracking
@@ -502,7 +504,7 @@ class OcpSolver:
 
     def _nlpsol(self, extra: dict) -> ca.Function:
         opts = {**self._options, **extra, **self._user_ipopt}
-        return compiled_nlpsol(self._name, "ipopt", self._nlp, opts, self.codegen)
+        return compiled_nlpsol(self._name, "ipopt", self._nlp, opts, self.codegen, lookup=True)
 
     @property
     def _name(self) -> str:
@@ -621,11 +623,12 @@ class OcpSolver:
         """Defect-correction offsets at the point ``w``: the reference integrator's end state of
         every interval minus the transcription's (na x N, scaled)."""
         prob, N, na, nf = self.problem, self.problem.N, self._na, self._nf
-        if self._ends is None:  # compiled along with the NLP when it is; else on the cores
+        if self._ends is None:  # compiled along with the NLP when it is; else on the cores,
+            # or the reference's step compiled from the cache when an earlier run left it there
             threads = 1 if self.codegen.on else _reference_threads()
             self._ends = (
                 compiled(self.intervals.mapped(N), self.codegen),
-                compiled(self._reference.mapped(N, threads), self.codegen),
+                self._reference.mapped(N, threads, self.codegen),
             )
         coll, ref = self._ends
         nodes, u, T = self._unpack(w)

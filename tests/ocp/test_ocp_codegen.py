@@ -1,14 +1,16 @@
 """The OCP with its NLP functions compiled (codegen=True) gives the same plan, from the cache
-too."""
+too; with codegen off, libraries already in the cache are looked up (never compiled)."""
 
 import shutil
 
+import casadi as ca
 import numpy as np
 import pytest
 
 from airship_casadi.cases import problems
-from airship_casadi.codegen import CACHE_ENV, find_compiler
+from airship_casadi.codegen import CACHE_ENV, compiled, find_compiler
 from airship_casadi.ocp import MultipleShooting
+from airship_casadi.settings import CodegenOptions
 
 pytestmark = pytest.mark.skipif(
     find_compiler() is None or shutil.which(find_compiler() or "") is None, reason="no C compiler"
@@ -22,10 +24,45 @@ def test_compiled_nlp_gives_the_same_plan(tmp_path, monkeypatch, capsys):
     assert "compiling" in capsys.readouterr().err  # the first use says it is compiling
     again = problems.cruise(horizon=20.0, n_intervals=10).solve(codegen=True)
     assert "compiling" not in capsys.readouterr().err  # ... and the second loads the cache
-    for plan in (first, again):
+    files = sorted(tmp_path.iterdir())
+    # codegen off, the same cache: the NLP functions and the correction's RK4 step are looked
+    # up and run compiled, nothing is compiled or written
+    solver = problems.cruise(horizon=20.0, n_intervals=10).solver()
+    looked_up = solver.solve()
+    assert "compiling" not in capsys.readouterr().err
+    assert solver._base.get_function("nlp_jac_g").is_a("External")
+    assert solver._ends[1].get_function("f").is_a("External")  # the mapped reference step
+    assert sorted(tmp_path.iterdir()) == files
+    for plan in (first, again, looked_up):
         assert plan.stats.iterations == ref.stats.iterations
         np.testing.assert_allclose(plan.decision, ref.decision, rtol=1e-8, atol=1e-10)
-    assert any(tmp_path.iterdir())
+    assert files
+
+
+def test_lookup_only_reads_the_cache(tmp_path):
+    """``lookup=True`` with codegen off: the Function itself while the cache has no entry
+    (nothing written), the checked library once a compiling run left one, and the Function
+    again when the entry fails its check or was built with other flags."""
+    x = ca.SX.sym("x", 2)
+    f = ca.Function("f_lookup", [x], [ca.sin(x) * x[0]])
+    off = CodegenOptions(enabled=False, cache_dir=tmp_path / "cache")
+    assert compiled(f, off, lookup=True) is f
+    assert not (tmp_path / "cache").exists()  # not even the folder
+    assert compiled(f, off) is f  # without lookup the cache is not read
+    on = CodegenOptions(enabled=True, cache_dir=tmp_path / "cache", verbose=False)
+    assert compiled(f, on).is_a("External")
+    files = sorted((tmp_path / "cache").iterdir())
+    found = compiled(f, off, lookup=True)
+    assert found.is_a("External")
+    np.testing.assert_allclose(np.array(found([0.3, -2.0])), np.array(f([0.3, -2.0])), rtol=1e-12)
+    other = CodegenOptions(enabled=False, cache_dir=tmp_path / "cache", flags=("-O2",))
+    assert compiled(f, other, lookup=True) is f  # the key holds the flags
+    (lib,) = [p for p in files if p.suffix == ".so"]
+    changed = tmp_path / "changed.so"  # replaced, not rewritten: the old one is loaded
+    changed.write_bytes(lib.read_bytes() + b"\0")
+    changed.replace(lib)  # no longer the library the entry names
+    assert compiled(f, off, lookup=True) is f
+    assert sorted((tmp_path / "cache").iterdir()) == files  # nothing rebuilt
 
 
 def test_codegen_picks_the_calling_interval_form():
