@@ -11,8 +11,11 @@ well as the shooting plan holds it (``ocp.replay.check``). Rows:
   Targets: N = 100 at parity <= 0.1 s, N = 500 <= 0.4 s.
 * cruise against a plain CasADi Radau-3 collocation (``plain_collocation.py``: the problem
   written as in CasADi's ``direct_collocation`` example, timed with its build), N = 100 and 500
-  (quick: 500 s, N = 20): target >= 3x faster, the project's plan at parity with the shooting
-  plan (replayed objective within 0.1 %, every band held on the 1 s replay).
+  (quick: 500 s, N = 20): target >= 3x faster and <= 0.1 s (N = 100), <= 0.4 s (N = 500), the
+  project's plan at parity with the shooting plan (replayed objective within 0.1 %, every band
+  held on the 1 s replay); the project in the virtual machine and with its compiled functions
+  looked up in a codegen cache that one run with code generation on filled (its time given).
+  Side by side in ``plain_table()``.
 * compiled (``codegen`` with a fresh cache, then the same cache again): cruise N = 100, target
   <= 0.1 s with a warm cache; the first run's compile time is reported.
 * climb and gust at their defaults against today's multiple shooting: target >= 5x.
@@ -41,6 +44,7 @@ _LAST: list[dict] = []  # the N sweep of the last run, for EXTRA_MARKDOWN
 _PLOT = HERE / "ocp_vs_N.png"
 _REPEAT = 3  # best of
 _CPU: dict[int, float] = {}  # process CPU time (s) of the best runs, by id of their plan
+_PLAIN: list[dict] = []  # the plain-collocation comparison of the last run, for EXTRA_MARKDOWN
 
 
 def _ocp():
@@ -170,19 +174,32 @@ def run(quick: bool = False) -> list[Row]:
 
 def _plain(problems, check, quick: bool) -> list[Row]:
     """The default cruise against a plain CasADi Radau-3 collocation of the same problem (build +
-    solve of both, best of the repeats), both replayed against the shooting plan."""
+    solve of both, best of the repeats), both replayed against the shooting plan; the project
+    in the virtual machine, and again with its compiled functions in the codegen cache (filled
+    by one run with code generation on, then looked up with it off). The side-by-side table is
+    ``_PLAIN`` (``EXTRA_MARKDOWN``)."""
     import plain_collocation
 
     from airship_casadi.ocp import MultipleShooting
+    from airship_casadi.settings import CodegenOptions
 
     rows = []
+    _PLAIN.clear()
     cases = ((500.0, 20),) if quick else ((5000.0, 100), (5000.0, 500))
+    repeat = 1 if quick else _REPEAT
     for horizon, N in cases:
 
         def make(horizon=horizon, N=N):
             return problems.cruise(horizon=horizon, n_intervals=N)
 
-        t_co, s_co, p_co = _timed(make, None, 1 if quick else _REPEAT)
+        t_co, s_co, p_co = _timed(make, None, repeat)
+        cached = None
+        if find_compiler() is not None:
+            with tempfile.TemporaryDirectory() as cache:
+                on = CodegenOptions(True, cache, verbose=False)
+                fill, _, _ = _timed(make, None, 1, codegen=on)
+                t_ca, s_ca, p_ca = _timed(make, None, repeat, codegen=CodegenOptions(False, cache))
+                cached = (t_ca, fill, s_ca, p_ca)
         prob = make()  # the plain collocation once: it takes seconds
         c0 = time.process_time()
         p_plain, t_plain = plain_collocation.solve(prob, problems.reference_guess(prob))
@@ -190,23 +207,48 @@ def _plain(problems, check, quick: bool) -> list[Row]:
         t_ms, s_ms, p_ms = _timed(make, MultipleShooting(), 1)
         ref = check(s_ms, p_ms)
         ok, note = _parity(check, ref, s_co, p_co, objective_tolerance=0.001)
-        _, plain_note = _parity(check, ref, s_ms, p_plain, objective_tolerance=0.001)
-        rows.append(
-            Row(
-                "ocp",
-                f"cruise {horizon:g} s, N = {N}, build + solve, against a plain collocation",
-                "collocation (default)",
-                t_co,
-                "plain CasADi Radau 3 (direct_collocation example)",
-                t_plain,
-                "s",
-                ">= 3x, at parity (0.1 %)",
-                ok and t_plain / t_co >= 3,
-                note=f"{p_co.transcription}; CPU {_CPU[id(p_co)]:.3f} vs {cpu_plain:.2f} s; "
-                f"{p_co.stats.iterations} vs {p_plain.stats.iterations} iterations; project: "
-                f"{note}; plain: {plain_note}; shooting {t_ms:.2f} s",
+        plain_ok, plain_note = _parity(check, ref, s_ms, p_plain, objective_tolerance=0.001)
+        limit = 0.1 if N == 100 else 0.4
+        target = ">= 3x, at parity (0.1 %)" + (f"; <= {limit:g} s" if horizon == 5000.0 else "")
+        entry = {
+            "N": N,
+            "project": (t_co, _CPU[id(p_co)], p_co.stats.iterations, note),
+            "plain": (t_plain, cpu_plain, p_plain.stats.iterations, plain_note, plain_ok),
+            "shooting": t_ms,
+        }
+        variants = [("collocation (default), VM", t_co, p_co, ok, note)]
+        if cached is not None:
+            t_ca, fill, s_ca, p_ca = cached
+            ok_ca, note_ca = _parity(check, ref, s_ca, p_ca, objective_tolerance=0.001)
+            entry["cached"] = (t_ca, _CPU[id(p_ca)], p_ca.stats.iterations, note_ca, fill)
+            variants.append(
+                (
+                    "collocation (default), compiled from the cache",
+                    t_ca,
+                    p_ca,
+                    ok_ca,
+                    f"{note_ca}; filling the cache (codegen on, compiling) {fill:.1f} s",
+                )
             )
-        )
+        _PLAIN.append(entry)
+        for label, t, plan, at_parity, text in variants:
+            met = at_parity and t_plain / t >= 3 and (horizon != 5000.0 or t <= limit)
+            rows.append(
+                Row(
+                    "ocp",
+                    f"cruise {horizon:g} s, N = {N}, build + solve, against a plain collocation",
+                    label,
+                    t,
+                    "plain CasADi Radau 3 (direct_collocation example)",
+                    t_plain,
+                    "s",
+                    target,
+                    met,
+                    note=f"{plan.transcription}; CPU {_CPU[id(plan)]:.3f} vs {cpu_plain:.2f} s; "
+                    f"{plan.stats.iterations} vs {p_plain.stats.iterations} iterations; project: "
+                    f"{text}; plain: {plain_note}; shooting {t_ms:.2f} s",
+                )
+            )
     return rows
 
 
@@ -398,10 +440,36 @@ def _plot(horizon: float) -> None:
     plt.close(fig)
 
 
-def EXTRA_MARKDOWN() -> str:
-    """The N sweep as its own table, with the plot."""
-    if not _LAST:
+def plain_table() -> str:
+    """The plain-collocation comparison of the last run side by side (Markdown; empty if none):
+    build + solve wall and CPU time, iterations, and the replay's verdict, per N."""
+    if not _PLAIN:
         return ""
+    lines = [
+        "| cruise | project, VM: wall / CPU (iterations) | project, from the cache: wall / CPU "
+        "| plain Radau 3: wall / CPU (iterations) | ratio (wall, VM / cache) | replay vs shooting "
+        "(project; plain) |",
+        "|---|---:|---:|---:|---:|---|",
+    ]
+    for r in _PLAIN:
+        t, cpu, it, note = r["project"]
+        tp, cpu_p, it_p, note_p, _ = r["plain"]
+        cache, ratio_cache = "–", ""
+        if "cached" in r:
+            tc, cpu_c, _, _, fill = r["cached"]
+            cache = f"{tc:.3f} s / {cpu_c:.3f} s (filling it: {fill:.1f} s)"
+            ratio_cache = f" / {tp / tc:.1f}x"
+        lines.append(
+            f"| N = {r['N']} | {t:.3f} s / {cpu:.3f} s ({it}) | {cache} | {tp:.2f} s / "
+            f"{cpu_p:.2f} s ({it_p}) | {tp / t:.1f}x{ratio_cache} | {note}; {note_p} |"
+        )
+    return "\n".join(lines)
+
+
+def EXTRA_MARKDOWN() -> str:
+    """The N sweep as its own table, with the plot, and the plain-collocation comparison."""
+    if not _LAST:
+        return plain_table()
     lines = [
         "| N | shooting (s) | iterations | collocation (s) | iterations | parity | ratio |",
         "|---:|---:|---:|---:|---:|---|---:|",
@@ -413,7 +481,7 @@ def EXTRA_MARKDOWN() -> str:
         for r in _LAST
     ]
     plot = f"\n\n![cruise vs N]({_PLOT.name})" if _LAST[-1].get("plotted") else ""
-    return "\n".join(lines) + plot
+    return "\n".join(lines) + plot + ("\n\n" + plain_table() if _PLAIN else "")
 
 
 def main() -> None:
