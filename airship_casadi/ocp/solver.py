@@ -68,6 +68,12 @@ _MARGIN = 0.5
 #: Ipopt options of the first solve of a corrected collocation: it is corrected anyway, so it
 #: stops at a looser tolerance (the corrected rounds solve to Ipopt's default 1e-8).
 _ROUGH_OPTIONS = {"ipopt.tol": 1e-3}
+#: MUMPS's fill-reducing ordering: approximate minimum degree (0) instead of its automatic choice
+#: (7). The same iterates (same plans, the same iteration counts on the cruise) at a cheaper
+#: analysis, which every Ipopt call repeats: the default cruise at N = 500 (five calls) 2.7-3.0 s
+#: CPU instead of 3.3-3.4 s (three runs each, interleaved, one process each), N = 100 equal or
+#: a little faster (0.65-0.75 s against 0.73-0.76 s).
+_MUMPS_ORDERING = {"ipopt.mumps_pivot_order": 0}
 #: Relative distance below which a free final time counts as on its bound (Ipopt's tolerance).
 _ON_BOUND = 1e-8
 #: Largest change of a held (lateral) state that a new start may bring.
@@ -442,6 +448,7 @@ class OcpSolver:
             "ipopt.sb": "yes",
             "ipopt.max_iter": 300,
             "ipopt.mu_strategy": "adaptive",
+            **_MUMPS_ORDERING,
             "expand": expand,
             "calc_lam_p": False,
         }
