@@ -6,8 +6,8 @@ integrator step, a mapped batch …) into an equivalent Function backed by a sha
 constraints, their derivatives, the Lagrangian Hessian). Both return the plain SX/MX version when
 code generation is switched off or impossible. With ``lookup=True`` and code generation off they
 only look: a library that an earlier run with code generation on left in the cache is used
-(checked as below), and nothing is compiled or written — the virtual machine's speed-up for a
-user who compiled once, without a compiler on the critical path.
+(checked as below), and nothing is compiled or written: who compiled once runs compiled code
+afterwards without asking for it, and no compiler ever runs on the critical path.
 
 Cache. Libraries live in one directory: the ``cache_dir`` argument, else the environment variable
 ``AIRSHIP_CASADI_CACHE``, else ``$XDG_CACHE_HOME/airship_casadi/codegen`` (default
