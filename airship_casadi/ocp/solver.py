@@ -68,6 +68,12 @@ _MARGIN = 0.5
 #: Ipopt options of the first solve of a corrected collocation: it is corrected anyway, so it
 #: stops at a looser tolerance (the corrected rounds solve to Ipopt's default 1e-8).
 _ROUGH_OPTIONS = {"ipopt.tol": 1e-3}
+#: MUMPS's fill-reducing ordering: approximate minimum degree (0) instead of its automatic choice
+#: (7). The same iterates (same plans, the same iteration counts on the cruise) at a cheaper
+#: analysis, which every Ipopt call repeats: the default cruise at N = 500 (five calls) 2.7-3.0 s
+#: CPU instead of 3.3-3.4 s (three runs each, interleaved, one process each), N = 100 equal or
+#: a little faster (0.65-0.75 s against 0.73-0.76 s).
+_MUMPS_ORDERING = {"ipopt.mumps_pivot_order": 0}
 #: Relative distance below which a free final time counts as on its bound (Ipopt's tolerance).
 _ON_BOUND = 1e-8
 #: Largest change of a held (lateral) state that a new start may bring.
@@ -139,7 +145,9 @@ class OcpSolver:
     codegen : CodegenOptions, bool or "auto"
         Run the NLP functions as compiled C (:func:`airship_casadi.codegen.compiled_nlpsol`,
         cached on disk; the cache directory and flags come with the
-        :class:`~airship_casadi.settings.CodegenOptions`).
+        :class:`~airship_casadi.settings.CodegenOptions`). Off, the NLP functions and the
+        defect correction's integration step still run compiled when an earlier run with it
+        on left them in that cache (looked up, checked, never compiled here).
     hessian : str or None
         ``"exact"`` (Hessian of the Lagrangian) or ``"objective"`` (the objective's Hessian only,
         the constraints' curvature dropped: Gauss-Newton-like, cheaper per iteration on tracking
@@ -440,6 +448,7 @@ class OcpSolver:
             "ipopt.sb": "yes",
             "ipopt.max_iter": 300,
             "ipopt.mu_strategy": "adaptive",
+            **_MUMPS_ORDERING,
             "expand": expand,
             "calc_lam_p": False,
         }
@@ -502,7 +511,7 @@ class OcpSolver:
 
     def _nlpsol(self, extra: dict) -> ca.Function:
         opts = {**self._options, **extra, **self._user_ipopt}
-        return compiled_nlpsol(self._name, "ipopt", self._nlp, opts, self.codegen)
+        return compiled_nlpsol(self._name, "ipopt", self._nlp, opts, self.codegen, lookup=True)
 
     @property
     def _name(self) -> str:
@@ -621,11 +630,12 @@ class OcpSolver:
         """Defect-correction offsets at the point ``w``: the reference integrator's end state of
         every interval minus the transcription's (na x N, scaled)."""
         prob, N, na, nf = self.problem, self.problem.N, self._na, self._nf
-        if self._ends is None:  # compiled along with the NLP when it is; else on the cores
+        if self._ends is None:  # compiled along with the NLP when it is; else on the cores,
+            # or the reference's step compiled from the cache when an earlier run left it there
             threads = 1 if self.codegen.on else _reference_threads()
             self._ends = (
                 compiled(self.intervals.mapped(N), self.codegen),
-                compiled(self._reference.mapped(N, threads), self.codegen),
+                self._reference.mapped(N, threads, self.codegen),
             )
         coll, ref = self._ends
         nodes, u, T = self._unpack(w)
