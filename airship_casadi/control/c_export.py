@@ -287,7 +287,7 @@ def _rti_sources(task: TrackingTask, rti: RTI, folder: Path) -> tuple[str, str]:
             f"#define AIRSHIP_CTRL_NX {task.model.nx}  /* the state estimate: the model's state */",
             f"#define AIRSHIP_RTI_NW {nw}  /* the NLP's decision vector (scaled) */",
             f"#define AIRSHIP_RTI_NP {npf}  /* the feedback parameters [x0; u_prev] (scaled) */",
-            f"#define AIRSHIP_RTI_NV {sz['nv']}  /* the QP's variables: the control steps */",
+            f"#define AIRSHIP_RTI_NV {sz['nv']}  /* the stage-wise QP's variables */",
             "/* work sizes of the generated functions (the largest of the four) */",
             *[f"#define AIRSHIP_RTI_SZ_{k.upper()} {v}" for k, v in work.items()],
             "typedef struct {",
@@ -378,7 +378,7 @@ int airship_controller_prepare(airship_controller_state *s, double t_next) {{
   if (s->failed) {{
     for (i = 0; i < AIRSHIP_RTI_NW; ++i) s->w_new[i] = s->w[i];
   }} else {{
-{call(fns["expand"], ["s->w", "s->L", "s->dv", "s->dp"], ["s->w_new"])}
+{call(fns["expand"], ["s->w", "s->L", "s->dv"], ["s->w_new"])}
     if (flag) return flag;
   }}
 {call(fns["shift"], ["s->w_new"], ["s->w", "s->pf"])}

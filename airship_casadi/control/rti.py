@@ -104,7 +104,7 @@ QP_SOLVERS: tuple[str, ...] = (
 )
 #: The QP solver chosen by measurement (docs/control.md): DAQP, the fastest on the condensed QP
 #: and the one that solved all of them (the C export flies qrqp, whose code CasADi generates).
-DEFAULT_QP_SOLVER = "daqp"
+DEFAULT_QP_SOLVER = "qrqp"
 #: QP plugins whose code CasADi generates (the feedback is then compiled with ``codegen``).
 GENERATED_QP_SOLVERS: tuple[str, ...] = ("qrqp",)
 #: Options of each QP plugin: silent, and tolerances fine enough that the command is the QP's
@@ -278,6 +278,94 @@ class RTI(Controller):
             r.append(math.sqrt(ef.weight / N) * (u - prob.u0[prob.free_indices[i]]) / ef.scale)
         return ca.vertcat(*r)
 
+    def _stage_function(self, col_in, J_y, rhs, g_in, r_col, y, bounded, lo, hi) -> ca.Function:
+        """One stage of the stage-wise QP from one interval column (MX, mapped over the N
+        intervals). Its maps act on ``[1; x_k; du_k]``, the stage state ``x_k = [dx_{k-1};
+        du_{k-1}]`` (the previous column's state and control steps) and the column's control
+        step: the column's states ``d[s_k; z_k] = L_k [1; dx_{k-1}; du_k]`` (its equality rows
+        solved by a sparse QR), the dynamics ``x_{k+1} = dyn_k [1; x_k; du_k]``, the
+        residuals ``res_k [1; x_k; du_k]``, and the QP's blocks on ``[x_k; du_k]``: Hessian
+        ``2 R' R``, gradient, the dynamics rows ``-dyn_k`` (the next state's ``+I`` is added
+        by the caller) and the inequality rows (the NLP's own, then the states' finite bounds)
+        with their bounds."""
+        s = self.solver
+        na, nf, prev, cur = s._na, s._nf, s.prev, s.cur
+        nx = na + nf
+        ne = 1 + nx + nf
+        solve_in = ca.Function("rti_column", col_in, [J_y, rhs])
+        Ls = ca.SX.sym("L", J_y.shape[0], 1 + na + nf)  # d[s; z] on [1; dx_{k-1}; du_k]
+        L = ca.horzcat(Ls[:, : 1 + na], ca.SX(Ls.shape[0], nf), Ls[:, 1 + na :])  # [1; x; du]
+        one = ca.DM(np.eye(1, ne))
+        u_rows = ca.DM(np.eye(nf, ne, 1 + nx))  # du_k
+        E = ca.vertcat(L[:na, :], u_rows, L[na:, :])  # d(column) on [1; x; du]
+        dyn = ca.vertcat(L[:na, :], u_rows)  # the next stage state [dx_k; du_k]
+        d_prev = ca.DM(np.eye(nx, ne, 1))  # d(previous column's states and controls) = x
+        res = ca.mtimes(ca.jacobian(r_col, cur), E) + ca.mtimes(r_col, one)
+        J_prev, J_cur = ca.jacobian(g_in, prev[:nx]), ca.jacobian(g_in, cur)
+        rows = ca.vertcat(
+            ca.mtimes(J_prev, d_prev) + ca.mtimes(J_cur, E) + ca.mtimes(g_in, one),
+            L[bounded.tolist(), :] + ca.mtimes(cur[y[bounded].tolist()], one),
+        )
+        R, r0 = res[:, 1:], res[:, 0]
+        outs = [
+            2 * ca.mtimes(R.T, R),
+            2 * ca.mtimes(R.T, r0),
+            ca.vertcat(-dyn[:, 1:], rows[:, 1:]),
+            ca.vertcat(dyn[:, 0], ca.DM(lo) - rows[:, 0]),
+            ca.vertcat(dyn[:, 0], ca.DM(hi) - rows[:, 0]),
+            dyn,
+            res,
+            E,
+        ]
+        names = ["H", "g", "A", "lba", "uba", "dyn", "res", "E"]
+        blocks = ca.Function("rti_blocks", [*col_in, Ls], [ca.densify(o) for o in outs])
+        args = [ca.MX.sym(solve_in.name_in(i), v.sparsity()) for i, v in enumerate(col_in)]
+        Jy, b = solve_in(*args)
+        return ca.Function(
+            "rti_stage", args, blocks(*args, -ca.solve(Jy, b, "qr")), solve_in.name_in(), names
+        )
+
+    def _riccati_functions(self, n_res: int) -> tuple[ca.Function, ca.Function]:
+        """The unconstrained stage-wise QP solved by a Riccati recursion over the stages, as an
+        affine function of the feedback ``dp``: ``backward`` (from the last stage, the value
+        function ``x' P x + 2 p' x`` and the stage's control law ``du = K [1; x]``) and
+        ``forward`` (from ``x_0 = dp``: each stage's ``[x_k; du_k]`` and the dynamics rows'
+        multipliers ``-2 (P_{k+1} x_{k+1} + p_{k+1})``, as maps of ``[1; dp]``); both
+        ``mapaccum`` over the N stages."""
+        N, na, nf = self.problem.N, self.solver._na, self.solver._nf
+        nx = na + nf
+        ne = 1 + nx + nf
+        P, p = ca.SX.sym("P", nx, nx), ca.SX.sym("p", nx)
+        dyn, res = ca.SX.sym("dyn", nx, ne), ca.SX.sym("res", n_res, ne)
+        c, Fx, Fu = dyn[:, 0], dyn[:, 1 : 1 + nx], dyn[:, 1 + nx :]
+        r0, Rx, Ru = res[:, 0], res[:, 1 : 1 + nx], res[:, 1 + nx :]
+        Pc = ca.mtimes(P, c) + p
+        PFx = ca.mtimes(P, Fx)
+        Qux = ca.mtimes(Ru.T, Rx) + ca.mtimes(Fu.T, PFx)
+        Quu = ca.mtimes(Ru.T, Ru) + ca.mtimes([Fu.T, P, Fu])
+        qu = ca.mtimes(Ru.T, r0) + ca.mtimes(Fu.T, Pc)
+        K = -ca.solve(Quu, ca.horzcat(qu, Qux))  # [k | K]: du = k + K x
+        P_new = ca.mtimes(Rx.T, Rx) + ca.mtimes(Fx.T, PFx) + ca.mtimes(Qux.T, K[:, 1:])
+        p_new = ca.mtimes(Rx.T, r0) + ca.mtimes(Fx.T, Pc) + ca.mtimes(Qux.T, K[:, 0])
+        step = ca.Function("rti_riccati_step", [P, p, dyn, res], [(P_new + P_new.T) / 2, p_new, K])
+        backward = step.mapaccum("rti_riccati", N, 2, {})
+        X, Kk = ca.SX.sym("x", nx, 1 + nx), ca.SX.sym("K", nf, 1 + nx)
+        P1, p1 = ca.SX.sym("P_next", nx, nx), ca.SX.sym("p_next", nx)
+        e = ca.DM(np.eye(1, 1 + nx))
+        du = ca.mtimes(Kk, ca.vertcat(e, X))
+        x_next = ca.mtimes(dyn, ca.vertcat(e, X, du))
+        lam = -2 * (ca.mtimes(P1, x_next) + ca.mtimes(p1, e))
+        roll = ca.Function(
+            "rti_rollout_step", [X, Kk, dyn, P1, p1], [x_next, ca.vertcat(X, du), lam]
+        )
+        return backward, roll.mapaccum("rti_rollout", N, 1, {})
+
+    def _qp_structure(self, N: int, nx: int, nf: int, ng: int) -> dict:
+        """HPIPM's stage structure of the QP (other QP solvers take none)."""
+        if self.qp_solver != "hpipm":
+            return {}
+        return {"N": N, "nx": [nx] * (N + 1), "nu": [nf] * N + [0], "ng": [ng] * N + [0]}
+
     def _build_functions(self) -> dict[str, ca.Function]:
         """The phases as CasADi Functions (module docstring); sizes and index sets on ``self``."""
         s, prob = self.solver, self.problem
@@ -302,40 +390,29 @@ class RTI(Controller):
         r_col = self._column_residuals()
         if ca.depends_on(r_col, prev):
             raise InputError("the RTI NMPC needs residuals of one column each")
+        if ca.depends_on(g_in, prev[na + nf :]):
+            raise InputError(
+                "the RTI NMPC needs inequality rows that depend on the previous column's states "
+                "and controls only"
+            )
         J_y = ca.jacobian(g_eq, cur[y.tolist()])
         rhs = ca.horzcat(g_eq, ca.jacobian(g_eq, prev[:na]), ca.jacobian(g_eq, cur[uu.tolist()]))
         col_in = [prev, cur] + ([ref] if ref is not None else [])
-        column = ca.Function(
-            "rti_column",
-            col_in,
-            [
-                J_y,
-                rhs,
-                g_in,
-                ca.jacobian(g_in, prev),
-                ca.jacobian(g_in, cur),
-                r_col,
-                ca.jacobian(r_col, cur),
-            ],
-        ).map(N)
-        Jy_s, rhs_s = ca.MX.sym("J_y", J_y.sparsity()), ca.MX.sym("rhs", rhs.shape)
-        local = ca.Function(  # d[s; z] = L [1; dx_prev; du], by a sparse QR of the column's block
-            "rti_local", [Jy_s, rhs_s], [-ca.solve(Jy_s, rhs_s, "qr")]
-        ).map(N)
         # ---- sizes, indices, constants
-        nv, npf = nf * N, na + nf
-        ncol = nv + npf + 1  # columns of a sensitivity: [du | dx0, du_prev | 1]
         lbw_c, ubw_c = lbw.reshape(N, rows), ubw.reshape(N, rows)
         bounded = np.flatnonzero(np.isfinite(lbw_c[0, y]) | np.isfinite(ubw_c[0, y]))
-        self._sizes = {"N": N, "na": na, "nf": nf, "ni": ni, "nv": nv, "np": npf}
+        lo = np.concatenate([lbg.reshape(N, n_rows)[0, ~eq], lbw_c[0, y[bounded]]])
+        hi = np.concatenate([ubg.reshape(N, n_rows)[0, ~eq], ubw_c[0, y[bounded]]])
+        nx = npf = na + nf  # the stage state [dx_{k-1}; du_{k-1}], at k = 0 the feedback dp
+        nb, ng, ne = nx + nf, lo.size, 1 + nx + nf  # a stage's variables, rows, map columns
+        m = nx + ng  # a stage's QP rows: its dynamics, then its inequalities
+        nz = nb * N + nx  # the QP's variables [x_0, du_0, x_1, du_1, ..., x_N]
+        self._sizes = {"N": N, "na": na, "nf": nf, "ni": ni, "nv": nz, "np": npf}
         self._y, self._u = y, uu
+        stage = self._stage_function(col_in, J_y, rhs, g_in, r_col, y, bounded, lo, hi)
+        backward, forward = self._riccati_functions(r_col.shape[0])
 
-        def unit(shape_rows, col):
-            e = np.zeros((shape_rows, ncol))
-            e[np.arange(shape_rows), col + np.arange(shape_rows)] = 1.0
-            return ca.DM(ca.sparsify(ca.DM(e)))
-
-        # ---- prepare(w, pf, t): the condensed QP at the point w with predicted pf at time t
+        # ---- prepare(w, pf, t): the stage-wise QP and its unconstrained solution at w
         w = ca.MX.sym("w", s.n_decision)
         pf = ca.MX.sym("pf", npf)
         t = ca.MX.sym("t")
@@ -344,101 +421,73 @@ class RTI(Controller):
         args = [ca.horzcat(first, cols_w[:, : N - 1]), cols_w]
         if ref is not None:
             args.append(ca.DM(np.vstack(self._ref_value)) + t * ca.DM(np.vstack(self._ref_rate)))
-        Jy_all, rhs_all, Gin, Jinp, Jinc, R, JR = column(*args)
-        Lm = local(Jy_all, rhs_all)
-        D = unit(na, nv)  # dx_0 = dp_x
-        prev_d = ca.vertcat(unit(na, nv), unit(nf, nv + na), ca.DM(ni, ncol))
-        Mr, Ci, Cb, Ls = [], [], [], []
-        one = ca.DM(ca.sparsify(ca.DM(np.eye(1, ncol, ncol - 1))))
+        Hs, gs, As, lbas, ubas, dyn, res, E = stage.map(N)(*args)
+        P, p, K = backward(ca.DM(nx, nx), ca.DM(nx, 1), _reversed(dyn, ne), _reversed(res, ne))
+        # stage k's gain is the backward pass's step N-1-k; P_{k+1} its step N-2-k, P_N = 0
+        P_next = ca.horzcat(_reversed(P, nx)[:, nx:], ca.DM(nx, nx))
+        p_next = ca.horzcat(_reversed(p, 1)[:, 1:], ca.DM(nx, 1))
+        x0_map = ca.DM(np.eye(nx, 1 + npf, 1))  # x_0 = dp
+        X, Zs, Lams = forward(x0_map, _reversed(K, 1 + nx), dyn, P_next, p_next)
+        Z = ca.vertcat(_stacked(Zs, 1 + npf), X[:, -(1 + npf) :])
+        Lam = _stacked(ca.vertcat(Lams, ca.DM(ng, (1 + npf) * N)), 1 + npf)
+        H = ca.MX(_block_diagonal(N, nb, nb, nx), ca.vec(Hs))
+        couple = np.zeros((m * N, nz))  # +I on the next stage state in every dynamics row
         for k in range(N):
-            Lk = Lm[:, k * (1 + npf) : (k + 1) * (1 + npf)]
-            Ls.append(Lk)
-            Eu = unit(nf, k * nf)
-            dy = ca.mtimes(Lk[:, 0], one) + ca.mtimes(Lk[:, 1 : 1 + na], D)
-            dy = dy + ca.mtimes(Lk[:, 1 + na :], Eu)
-            dcur = ca.vertcat(dy[:na, :], Eu, dy[na:, :])
-            sl = slice(k * rows, (k + 1) * rows)
-            Mr.append(ca.mtimes(JR[:, sl], dcur) + ca.mtimes(R[:, k], one))
-            Ci.append(
-                ca.mtimes(Jinp[:, sl], prev_d)
-                + ca.mtimes(Jinc[:, sl], dcur)
-                + ca.mtimes(Gin[:, k], one)
-            )
-            Cb.append(dy[bounded.tolist(), :] + ca.mtimes(cols_w[y[bounded].tolist(), k], one))
-            D, prev_d = dy[:na, :], dcur
-        M, C = ca.vertcat(*Mr), ca.vertcat(*Ci, *Cb)
-        Mv, Mp, m0 = M[:, :nv], M[:, nv : nv + npf], M[:, ncol - 1]
-        H = 2 * ca.mtimes(Mv.T, Mv)
-        g0, Gp = 2 * ca.mtimes(Mv.T, m0), 2 * ca.mtimes(Mv.T, Mp)
-        lo_rows = np.concatenate(
-            [np.tile(lbg.reshape(N, n_rows)[0, ~eq], N), np.tile(lbw_c[0, y[bounded]], N)]
-        )
-        hi_rows = np.concatenate(
-            [np.tile(ubg.reshape(N, n_rows)[0, ~eq], N), np.tile(ubw_c[0, y[bounded]], N)]
-        )
-        Wu = ca.vec(cols_w[uu.tolist(), :])
-        lbu = ca.DM(np.tile(lbw_c[0, uu], N)) - Wu
-        ubu = ca.DM(np.tile(ubw_c[0, uu], N)) - Wu
-        A, Ap, a0 = C[:, :nv], C[:, nv : nv + npf], C[:, ncol - 1]
-        # the unconstrained minimiser, affine in dp: the QP's solution wherever it is feasible
-        free = -ca.solve(H, ca.densify(ca.horzcat(g0, Gp)), "ldl")
-        qp_names = ["H", "g0", "Gp", "A", "Ap", "lba", "uba", "lbx", "ubx", "v0", "K"]
-        qp_outs = [H, g0, Gp, A, Ap, ca.DM(lo_rows) - a0, ca.DM(hi_rows) - a0, lbu, ubu]
-        qp_outs += [free[:, 0], free[:, 1:]]
-        qp_outs = [ca.densify(e) if i in (1, 5, 6, 7, 8) else e for i, e in enumerate(qp_outs)]
-        Lall = ca.horzcat(*Ls)
+            couple[k * m + np.arange(nx), nb * (k + 1) + np.arange(nx)] = 1.0
+        A = ca.MX(_block_diagonal(N, m, nb, 0), ca.vec(As))
+        A = ca.horzcat(A, ca.MX(m * N, nx)) + ca.DM(ca.sparsify(ca.DM(couple)))
+        Wu, free = cols_w[uu.tolist(), :], ca.DM(np.full((nx, N), np.inf))
+        bound_u = [ca.DM(np.tile(b[0, uu], (N, 1)).T) - Wu for b in (lbw_c, ubw_c)]
+        lbx = ca.vertcat(ca.vec(ca.vertcat(-free, bound_u[0])), -free[:, 0])[npf:]
+        ubx = ca.vertcat(ca.vec(ca.vertcat(free, bound_u[1])), free[:, 0])[npf:]
+        qp_names = ["H", "g", "A", "lba", "uba", "lbx", "ubx", "Z", "Lam"]
+        qp_outs = [H, ca.vertcat(ca.vec(gs), ca.DM(nx, 1)), A, ca.vec(lbas), ca.vec(ubas)]
+        qp_outs += [lbx, ubx, Z, Lam]
+        L_all = E
         prepare = ca.Function(
-            "rti_prepare", [w, pf, t], [*qp_outs, Lall], ["w", "pf", "t"], [*qp_names, "L"]
+            "rti_prepare", [w, pf, t], [*qp_outs, L_all], ["w", "pf", "t"], [*qp_names, "L"]
         )
-        # ---- feedback(qp, u_lin, dp): the QP solved once; the step and the command (SI)
+        # ---- feedback(qp, u_lin, dp): the unconstrained solution where feasible, else the QP
         qp_in = [ca.MX.sym(n, prepare.sparsity_out(n)) for n in qp_names]
         u_lin, dp = ca.MX.sym("u_lin", nf), ca.MX.sym("dp", npf)
-        Hs, g0s, Gps, As, Aps, lbas, ubas, lbxs, ubxs, v0s, Ks = qp_in
+        Hq, gq, Aq, lba, uba, lbx_r, ubx_r, Zq, Lq = qp_in
+        lbx_q, ubx_q = ca.vertcat(dp, lbx_r), ca.vertcat(dp, ubx_r)
         conic = ca.conic(
             "rti_qp",
             self.qp_solver,
-            {"h": Hs.sparsity(), "a": As.sparsity()},
-            {**self.qp_options, "error_on_fail": False},
+            {"h": Hq.sparsity(), "a": Aq.sparsity()},
+            {**self.qp_options, **self._qp_structure(N, nx, nf, ng), "error_on_fail": False},
         )
-        shift = ca.mtimes(Aps, dp)
-        g, lba, uba = g0s + ca.mtimes(Gps, dp), lbas - shift, ubas - shift
-        sol = conic(h=Hs, g=g, a=As, lba=lba, uba=uba, lbx=lbxs, ubx=ubxs)
-        solved = ca.vertcat(sol["x"], _kkt_residual(Hs, g, As, lba, uba, lbxs, ubxs, sol))
-        v_free = v0s + ca.mtimes(Ks, dp)
-        a_free = ca.mtimes(As, v_free)
-        feasible = (
-            ca.mmin(ca.vertcat(a_free - lba, uba - a_free, v_free - lbxs, ubxs - v_free)) >= 0
-        )
-        size = 1 + ca.fmax(ca.norm_inf(g), ca.norm_inf(ca.mtimes(Hs, v_free)))
-        unconstrained = ca.vertcat(v_free, ca.norm_inf(ca.mtimes(Hs, v_free) + g) / size)
-        out = ca.if_else(feasible, unconstrained, solved, True)  # the QP only when needed
-        dv = out[:nv]
-        command = (u_lin + dv[:nf]) * ca.DM(s._su)
+        sol = conic(h=Hq, g=gq, a=Aq, lba=lba, uba=uba, lbx=lbx_q, ubx=ubx_q)
+        solved = ca.vertcat(sol["x"], _kkt_residual(Hq, gq, Aq, lba, uba, lbx_q, ubx_q, sol))
+        aff = ca.vertcat(1, dp)
+        z, lam = ca.mtimes(Zq, aff), ca.mtimes(Lq, aff)
+        rows_in = (np.arange(N)[:, None] * m + nx + np.arange(ng)).ravel().tolist()
+        az = ca.mtimes(Aq, z)[rows_in]
+        gap = ca.vertcat(az - lba[rows_in], uba[rows_in] - az, z[npf:] - lbx_r, ubx_r - z[npf:])
+        feasible = ca.mmin(gap) >= 0
+        stat = ca.mtimes(Hq, z) + gq + ca.mtimes(Aq.T, lam)
+        lam_x = ca.vertcat(-stat[:npf], ca.DM(nz - npf, 1))  # the fixed start's multipliers
+        riccati = {"x": z, "lam_a": lam, "lam_x": lam_x}
+        kkt = _kkt_residual(Hq, gq, Aq, lba, uba, lbx_q, ubx_q, riccati)
+        out = ca.if_else(feasible, ca.vertcat(z, kkt), solved, True)  # the QP only when needed
+        dz = out[:nz]
+        command = (u_lin + dz[npf : npf + nf]) * ca.DM(s._su)
         feedback = ca.Function(
             "rti_feedback",
             [*qp_in, u_lin, dp],
-            [dv, command, out[nv], 1 - feasible],
+            [dz, command, out[nz], 1 - feasible],
             [*qp_names, "u_lin", "dp"],
             ["dv", "command", "kkt", "qp_solved"],
         )
-        # ---- expand(w, L, dv, dp): the solution w + dw along the recursion
-        Lsym = ca.MX.sym("L", Lall.sparsity())
-        dvs, dps = ca.MX.sym("dv", nv), ca.MX.sym("dp", npf)
-        ws = ca.MX.sym("w", s.n_decision)
-        dx = dps[:na]
-        cols = []
-        for k in range(N):
-            Lk = Lsym[:, k * (1 + npf) : (k + 1) * (1 + npf)]
-            du = dvs[k * nf : (k + 1) * nf]
-            dyk = Lk[:, 0] + ca.mtimes(Lk[:, 1 : 1 + na], dx) + ca.mtimes(Lk[:, 1 + na :], du)
-            cols.append(ca.vertcat(dyk[:na], du, dyk[na:]))
-            dx = dyk[:na]
+        # ---- expand(w, L, dv): the solution w + dw, stage by stage
+        Ls = ca.MX.sym("L", L_all.sparsity())
+        dvs, ws = ca.MX.sym("dv", nz), ca.MX.sym("w", s.n_decision)
+        Ek, zk = ca.MX.sym("E", rows, ne), ca.MX.sym("z", nb)
+        column_step = ca.Function("rti_expand_stage", [Ek, zk], [ca.mtimes(Ek, ca.vertcat(1, zk))])
+        steps = column_step.map(N)(Ls, ca.reshape(dvs[: nb * N], nb, N))
         expand = ca.Function(
-            "rti_expand",
-            [ws, Lsym, dvs, dps],
-            [ws + ca.vertcat(*cols)],
-            ["w", "L", "dv", "dp"],
-            ["w_new"],
+            "rti_expand", [ws, Ls, dvs], [ws + ca.vec(steps)], ["w", "L", "dv"], ["w_new"]
         )
         # ---- shift(w): one interval on (as OcpSolver.shift), and the next predicted pf
         Wsh = ca.reshape(ws, rows, N)
@@ -523,7 +572,7 @@ class RTI(Controller):
         x0 = self.problem.x0.copy()
         x0[idx] = x[idx]
         if error is None:
-            w_new = self._fn["expand"](w_lin, prep["L"], dv, dp)
+            w_new = self._fn["expand"](w_lin, prep["L"], dv)
             command = Command(np.asarray(cmd).ravel(), STATUS_OK, solved)
         else:
             w_new = w_lin  # the shifted previous plan
@@ -538,6 +587,27 @@ class RTI(Controller):
         w_next, pf_next = self._fn["shift"](w_new)
         self._prepare(t + self.ts, w_next, pf_next, t1)
         return command
+
+
+def _reversed(M, width: int):
+    """The blocks of ``width`` columns of ``M`` (a horizontal concatenation) in reverse order."""
+    n = M.shape[1] // width
+    return M[:, [k * width + j for k in reversed(range(n)) for j in range(width)]]
+
+
+def _stacked(M, width: int):
+    """The blocks of ``width`` columns of the dense ``M`` stacked vertically (one gather)."""
+    r, c = M.shape
+    n = c // width
+    index = np.arange(r * c).reshape(c, r).T  # column-major positions
+    target = index.reshape(r, n, width).transpose(1, 0, 2).reshape(n * r, width)
+    return ca.reshape(ca.vec(ca.densify(M))[target.ravel(order="F").tolist()], n * r, width)
+
+
+def _block_diagonal(n: int, rows: int, cols: int, tail: int) -> ca.Sparsity:
+    """``n`` dense ``rows x cols`` blocks on the diagonal, then an empty ``tail x tail`` block."""
+    blocks = [ca.Sparsity.dense(rows, cols)] * n + ([ca.Sparsity(tail, tail)] if tail else [])
+    return ca.diagcat(*blocks)
 
 
 def _kkt_residual(H, g, A, lba, uba, lbx, ubx, sol):

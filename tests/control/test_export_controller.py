@@ -205,7 +205,9 @@ def test_cli_export_rti(tmp_path, capsys):
     header = (out / "airship_controller.h").read_text()
     assert "int airship_controller_feedback(" in header
     assert "int airship_controller_prepare(" in header
-    assert "#define AIRSHIP_RTI_NV 6" in header  # 3 intervals of 2 free controls
+    # the stage-wise QP of 3 intervals: each its stage state (7 states, the 2 controls held) and
+    # its 2 control steps, then the final stage state
+    assert "#define AIRSHIP_RTI_NV 42" in header
     assert "airship_rti.o" in (out / "Makefile").read_text()
     assert "qrqp" in (out / "airship_rti.c").read_text()
     lqr = ["export", "controller", "--kind", "scheduled-lqr", "--horizon", "30"]

@@ -75,7 +75,7 @@ def test_the_condensed_step_is_the_full_space_step(rti, task):
     out = fn["prepare"](w, pf_pred, 0.0)
     dv, _, kkt, _ = fn["feedback"](*out[:-1], w[rti._u], pf - pf_pred)
     assert float(kkt) < KKT_TOL
-    ours = np.asarray(fn["expand"](w, out[-1], dv, pf - pf_pred)).ravel() - w
+    ours = np.asarray(fn["expand"](w, out[-1], dv)).ravel() - w
     full = _full_space_step(rti, w, x0, u_prev, 0.0)
     assert np.abs(full).max() > 1e-3  # a real step
     np.testing.assert_allclose(ours, full, rtol=0, atol=1e-8)
