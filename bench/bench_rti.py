@@ -1,19 +1,19 @@
 """Real-time-iteration NMPC against the converged NMPC and do-mpc, side by side in one process,
 and the controllers exported as C.
 
-* The QP solver by measurement (``--qp``): every CasADi QP plugin on the condensed QP (the
-  control steps only, as the RTI solves it) and on the full-space QP (every NLP variable, the
-  NLP's own constraint Jacobian, the same Gauss-Newton Hessian), at the QPs the RTI prepared
-  along a gust flight and with their feedback: median solve time, successes, and the first
-  control against qrqp's.
+* The QP solver by measurement (``--qp``): every CasADi QP plugin on the stage-wise QP as the
+  RTI solves it (HPIPM told its stage structure), at the QPs the RTI prepared along a gust
+  flight and with their feedback: median solve time, successes, and the first control step
+  against qrqp's.
 * The flights, in calm air and through the gust: per-step median, p99 and maximum of the RTI's
   feedback phase, its preparation and the whole step, in CasADi's virtual machine (VM) and
   compiled (``codegen=True``), against the converged NMPC's step; the closed-loop errors of the
   RTI against the converged NMPC's; do-mpc in calm air (its build, a user's cost, reported
   beside its steps; its Ipopt iterations).
-* The C exports (scheduled LQR, RTI NMPC): built with the system compiler, the calm flight in
-  C: the loop's wall time, the per-step and feedback times (the harness's ``timing.csv``), the
-  objects' text/data/bss (``size``) and the controller state's bytes.
+* The C exports (scheduled LQR, RTI NMPC): built with the system compiler, the 5000 s calm
+  flight in C: the loop's wall and CPU time, the per-step and feedback times (the harness's
+  ``timing.csv``), the generated sources' bytes, the objects' text/data/bss (``size``) and
+  the controller state's bytes.
 
 The machine may be shared: the ratios, measured in one process, are what counts.
 
@@ -22,6 +22,7 @@ The machine may be shared: the ratios, measured in one process, are what counts.
 
 from __future__ import annotations
 
+import resource
 import subprocess
 import tempfile
 import time
@@ -47,100 +48,76 @@ def _stats(times_s) -> dict[str, float]:
     return {"median": float(np.median(ms)), "p99": float(np.percentile(ms, 99)), "max": ms.max()}
 
 
-def _full_space_qp(rti: RTI):
-    """``qp(w, p) -> g, J, grad, H``: the Gauss-Newton QP of the whole NLP."""
-    s = rti.solver
-    wx, px = s.nlp["x"], s.nlp["p"]
-    r = rti.residuals(wx, px)
-    J_r = ca.jacobian(r, wx)
-    out = [s.nlp["g"], ca.jacobian(s.nlp["g"], wx), 2 * J_r.T @ r, 2 * J_r.T @ J_r]
-    return ca.Function("full_qp", [wx, px], out).expand()
-
-
 def qp_solver_table(duration: float = 1000.0, samples: int = 20) -> list[dict]:
-    """Median solve time (ms) of every QP plugin on the condensed and on the full-space QP at
-    ``samples`` QPs the RTI prepared through the gust (plugins that fail are reported)."""
+    """Median solve time (ms) of every QP plugin on the stage-wise QP as the RTI solves it, at
+    ``samples`` QPs the RTI prepared through the gust with their feedback (HPIPM told the
+    stage structure; plugins that fail are reported), and how often the feedback needed it."""
     task = cruise_task(duration=duration)
     rti = RTI(task, TS, HORIZON)
-    names = [rti.functions["prepare"].name_out(i) for i in range(9)]
+    prep_fn = rti.functions["prepare"]
+    names = [prep_fn.name_out(i) for i in range(7)]  # H, g, A, lba, uba, lbx, ubx (after x_0)
     captured = []
     call = rti.__call__
 
     def capture(t, x, applied):  # the prepared QP and the feedback it met
         prep, s = rti._prepared, rti.solver
         pf = np.concatenate([x[rti.problem.state_indices] / s._sx, applied / s._su])
-        captured.append((prep, pf - np.asarray(prep["pf"]).ravel(), t, x.copy(), applied.copy()))
+        captured.append((prep, pf - np.asarray(prep["pf"]).ravel(), t))
         return call(t, x, applied)
 
     cond = Condition("gust", gust=PAPER_GUST)
-    run_closed_loop(task, _Wrapped(rti, capture), cond)
+    res = run_closed_loop(task, _Wrapped(rti, capture), cond)
+    print(f"the feedback solved the QP on {int(np.sum(res.log.iterations))} of {len(res.log)}")
     gust = [c for c in captured if 490.0 <= c[2] <= 700.0] or captured
     picks = gust[:: max(1, len(gust) // samples)][:samples]
-    full_fn = _full_space_qp(rti)
-    s = rti.solver
-    out = []
-    reference = {}
-    for form in ("condensed", "full-space"):
-        for qp_name in QP_SOLVERS:
-            row = {"qp_solver": qp_name, "form": form}
-            try:
-                times, ok, first = [], 0, []
-                for prep, dp, t, x, applied in picks:
-                    if form == "condensed":
-                        d = dict(zip(names, prep["qp"][:9]))
-                        shift = np.asarray(d["Ap"] @ dp).ravel()
-                        args = {
-                            "h": d["H"],
-                            "g": np.asarray(d["g0"]).ravel() + d["Gp"] @ dp,
-                            "a": d["A"],
-                            "lba": np.asarray(d["lba"]).ravel() - shift,
-                            "uba": np.asarray(d["uba"]).ravel() - shift,
-                            "lbx": d["lbx"],
-                            "ubx": d["ubx"],
-                        }
-                    else:
-                        w = np.asarray(prep["w"]).ravel()
-                        x0 = rti.problem.x0.copy()
-                        x0[rti.problem.state_indices] = x[rti.problem.state_indices]
-                        p = s._parameters(x0, task.full_controls(applied), t)
-                        g, J, grad, H = full_fn(w, p)
-                        lbw, ubw, lbg, ubg = s._bounds(t)
-                        g = np.asarray(g).ravel()
-                        args = {
-                            "h": H,
-                            "g": grad,
-                            "a": J,
-                            "lba": lbg - g,
-                            "uba": ubg - g,
-                            "lbx": lbw - w,
-                            "ubx": ubw - w,
-                        }
-                    qp = ca.conic(
-                        "q",
-                        qp_name,
-                        {"h": args["h"].sparsity(), "a": args["a"].sparsity()},
-                        {**QP_OPTIONS[qp_name], "error_on_fail": False},
-                    )
-                    t0 = time.perf_counter()
-                    sol = qp(**args)
-                    times.append(time.perf_counter() - t0)
-                    ok += bool(qp.stats()["success"])
-                    xs = np.asarray(sol["x"]).ravel()
-                    steps = xs[: len(rti._u)] if form == "condensed" else xs[rti._u]
-                    first.append(float(steps[0]))
-                row.update(
-                    solve_ms=float(np.median(times) * 1e3), ok=f"{ok}/{len(picks)}", first=first
+    sz = rti._sizes
+    structure = {
+        "N": sz["N"],
+        "nx": [sz["np"]] * (sz["N"] + 1),
+        "nu": [sz["nf"]] * sz["N"] + [0],
+        "ng": [(prep_fn.size1_out("A") - sz["N"] * sz["np"]) // sz["N"]] * sz["N"] + [0],
+    }
+    out, reference = [], None
+    for qp_name in QP_SOLVERS:
+        row = {"qp_solver": qp_name, "form": "stage-wise"}
+        try:
+            times, ok, first = [], 0, []
+            for prep, dp, _t in picks:
+                d = dict(zip(names, prep["qp"][:7]))
+                args = {
+                    "h": d["H"],
+                    "g": d["g"],
+                    "a": d["A"],
+                    "lba": d["lba"],
+                    "uba": d["uba"],
+                    "lbx": np.r_[dp, np.asarray(d["lbx"]).ravel()],
+                    "ubx": np.r_[dp, np.asarray(d["ubx"]).ravel()],
+                }
+                qp = ca.conic(
+                    "q",
+                    qp_name,
+                    {"h": args["h"].sparsity(), "a": args["a"].sparsity()},
+                    {
+                        **QP_OPTIONS[qp_name],
+                        **(structure if qp_name == "hpipm" else {}),
+                        "error_on_fail": False,
+                    },
                 )
-                if qp_name == "qrqp":
-                    reference[form] = np.array(first)
-                ref = reference.get(form)
-                if ref is not None:
-                    row["max_diff_first_step_vs_qrqp"] = float(np.abs(np.array(first) - ref).max())
-            except Exception as exc:  # a plugin that cannot take this QP is reported, not fatal
-                row["error"] = f"{type(exc).__name__}: {str(exc).strip().splitlines()[-1][:90]}"
-            row.pop("first", None)
-            out.append(row)
-            print(row, flush=True)
+                t0 = time.perf_counter()
+                sol = qp(**args)
+                times.append(time.perf_counter() - t0)
+                ok += bool(qp.stats()["success"])
+                first.append(float(np.asarray(sol["x"]).ravel()[sz["np"]]))
+            row.update(solve_ms=float(np.median(times) * 1e3), ok=f"{ok}/{len(picks)}")
+            if qp_name == "qrqp":
+                reference = np.array(first)
+            if reference is not None:
+                diff = np.abs(np.array(first) - reference).max()
+                row["max_diff_first_step_vs_qrqp"] = float(diff)
+        except Exception as exc:  # a plugin that cannot take this QP is reported, not fatal
+            row["error"] = f"{type(exc).__name__}: {str(exc).strip().splitlines()[-1][:90]}"
+        out.append(row)
+        print(row, flush=True)
     return out
 
 
@@ -164,6 +141,7 @@ def _c_flight(task, kind: str, controller) -> dict:
     t0 = time.perf_counter()
     subprocess.run(["make", "-s"], cwd=folder, check=True, capture_output=True, timeout=3600)
     build = time.perf_counter() - t0
+    cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN).ru_utime
     run = subprocess.run(
         ["./closed_loop", "timing.csv"],
         cwd=folder,
@@ -173,6 +151,7 @@ def _c_flight(task, kind: str, controller) -> dict:
         timeout=3600,
     )
     loop = float(run.stderr.split()[1])
+    cpu = resource.getrusage(resource.RUSAGE_CHILDREN).ru_utime - cpu0
     timing = np.loadtxt(folder / "timing.csv", delimiter=",", ndmin=2)
     objs = ["airship_controller.o"] + (["airship_rti.o"] if kind == "nmpc-rti" else [])
     size = subprocess.run(
@@ -186,9 +165,12 @@ def _c_flight(task, kind: str, controller) -> dict:
             bss = int(f[2])  # the harness's static controller state (and the plant's work)
         else:
             text, data = text + int(f[0]), data + int(f[1])
+    sources = sum(f.stat().st_size for f in folder.glob("airship_*.c"))
     return {
+        "source": sources,
         "build_s": build,
         "loop_s": loop,
+        "cpu_s": cpu,
         "step": _stats(timing[:, 2]),
         "feedback": _stats(timing[:, 1]),
         "text": text,
@@ -308,9 +290,10 @@ def run(quick: bool = False) -> list[Row]:
                         f"its build spread over the flight {per_step_with_build:.0f} ms a step",
                     )
                 )
-    c_runs = {"scheduled-lqr": scheduled_lqr(task, TS), "nmpc-rti": rti}
+    c_task = cruise_task(duration=5000.0)  # the C flights are always the 5000 s cruise
+    c_runs = {"scheduled-lqr": scheduled_lqr(c_task, TS), "nmpc-rti": rti}
     for kind, ctrl in c_runs.items():
-        c = _c_flight(task, kind, ctrl)
+        c = _c_flight(c_task, kind, ctrl)
         for stat in ("median", "p99", "max"):
             rows.append(
                 Row(
@@ -328,7 +311,7 @@ def run(quick: bool = False) -> list[Row]:
         rows.append(
             Row(
                 "rti",
-                f"C {kind}: {duration:g} s closed loop",
+                f"C {kind}: 5000 s closed loop",
                 "C loop",
                 c["loop_s"],
                 "",
@@ -336,11 +319,13 @@ def run(quick: bool = False) -> list[Row]:
                 "s",
                 "<= 0.5 s",
                 c["loop_s"] <= 0.5,
-                f"build {c['build_s']:.0f} s; text {c['text']} B, data {c['data']} B, harness bss "
+                f"CPU {c['cpu_s']:.2f} s (user); build {c['build_s']:.0f} s; C sources "
+                f"{c['source']} B; text {c['text']} B, data {c['data']} B, harness bss "
                 f"(controller state + plant work) {c['bss']} B",
             )
         )
-    rows[0].note = builds
+    work = {k: f.sz_w() for k, f in rti.functions.items()}
+    rows[0].note = f"{builds}; work arrays (doubles) {work}"
     return rows
 
 

@@ -15,45 +15,58 @@ residual per tracking term and node and per effort term and interval (:meth:`RTI
 ``sqrt(weight / N) (q - ref) / scale``). The QP's Hessian is ``2 J_r' J_r`` (positive
 semi-definite by construction; no multipliers needed), its gradient ``2 J_r' r``.
 
-**Condensing, stage by stage** (the preparation's work, :attr:`RTI.functions` ``prepare``):
-every interval column is linearised by one SX Function mapped over the N intervals (the NLP's
-own constraint rows and residuals of that column, ``OcpSolver``'s column symbols). Its equality
-rows (continuity and collocation) are solved for the column's states,
-``d[s_k; z_k] = L_k [1; dx_k; du_k]`` (a dense solve of the column's 21 x 21 block, inside the
-column Function), so the step of every state is an affine function of the control steps
-``du = [du_0 … du_{N-1}]`` and of the feedback ``dp = [dx_0; du_prev]`` (the measured start state
-and control held before it, minus their predictions), found by the forward recursion
-``dx_{k+1} = s-part of L_k [1; dx_k; du_k]``. The residuals, the rate limits and the states'
-finite bounds (the fuel) then are affine in ``du`` and ``dp``: the QP in the ``nf N`` control
-steps ::
+**The stage-wise QP** (the preparation's work, :attr:`RTI.functions` ``prepare``; cost, code
+and memory O(N)): one stage Function, mapped over the N intervals, linearises one interval
+column (the NLP's own constraint rows and residuals of that column, ``OcpSolver``'s column
+symbols, in SX); its equality rows (continuity and collocation) are solved for the column's
+states by a sparse QR, ``d[s_k; z_k] = L_k [1; dx_{k-1}; du_k]``. With the stage state
+``x_k = [dx_{k-1}; du_{k-1}]`` (the previous column's state and control steps; ``x_0`` is the
+feedback ``dp = [dx_0; du_prev]``, the measured start state and the control held before it,
+minus their predictions) every stage is local: the dynamics ``x_{k+1} = c_k + F_k [x_k; du_k]``,
+the residuals ``r_k + R_k [x_k; du_k]``, the rate limits and the states' finite bounds (the
+fuel) affine in ``[x_k; du_k]``. The QP in ``z = [x_0, du_0, x_1, du_1, ..., x_N]`` ::
 
-    min  1/2 du' H du + (g0 + G_p dp)' du
-    s.t. lba - A_p dp <= A du <= uba - A_p dp,   lbx <= du <= ubx
+    min  1/2 z' H z + g' z
+    s.t. lba <= A z <= uba,   lbx <= z <= ubx,   x_0 = dp
 
-with ``H = 2 M' M`` from the condensed residual Jacobian ``M``.
+has the block-diagonal Hessian ``2 R_k' R_k`` and the dynamics and inequality rows stage by
+stage; only ``x_0``'s bounds depend on ``dp``.
+
+**Riccati.** Without its inequalities the QP is solved by a Riccati recursion over the stages
+(``mapaccum``): backward from the last stage the value function ``x' P_k x + 2 p_k' x`` and the
+control law ``du_k = k_k + K_k x_k``, forward from ``x_0 = dp`` every ``[x_k; du_k]`` and the
+dynamics rows' multipliers ``-2 (P_{k+1} x_{k+1} + p_{k+1})``, all as affine maps of
+``[1; dp]`` (the prepared ``Z`` and ``Lam``).
 
 **Preparation** (after the command of sample k is out, before the state of sample k+1 arrives):
-the QP's step is expanded along the same recursion (``expand``), the solution shifted by one
-interval (``shift``: as :meth:`OcpSolver.shift` does it), and the condensed QP built at the
-shifted point with the *predicted* start (the plan's next node) and the command just sent as the
-control held before it (``prepare``). **Feedback** (when the state of sample k+1 arrives):
-``dp`` enters the QP's gradient and bounds only — the initial-value embedding, linearised — and
-the QP is solved once (``feedback``); the command is the first control of the linearisation
-point plus the step. The feedback latency (:attr:`RTI.feedback_times`) is timed alone; the
-preparation (:attr:`RTI.preparation_times`) runs after it within the same controller call, so the
-loop's per-sample time (``ControllerLog.solve_time``) is the whole step.
+the QP's step is expanded stage by stage (``expand``), the solution shifted by one interval
+(``shift``: as :meth:`OcpSolver.shift` does it), and the stage-wise QP and its Riccati maps
+built at the shifted point with the *predicted* start (the plan's next node) and the command
+just sent as the control held before it (``prepare``). **Feedback** (when the state of sample
+k+1 arrives): ``dp`` enters as ``x_0`` — the initial-value embedding, linearised. The Riccati
+solution ``Z [1; dp]`` is the QP's solution wherever it satisfies the inequalities and bounds
+(a convex QP); otherwise the QP is solved once (``feedback``; a short-circuit ``if_else``, only
+the branch taken is evaluated). Either answer's KKT residual (with the Riccati multipliers, or
+the QP solver's) is checked against :data:`KKT_TOL`. The command is the first control of the
+linearisation point plus the step. The feedback latency (:attr:`RTI.feedback_times`) is timed
+alone; the preparation (:attr:`RTI.preparation_times`) runs after it within the same
+controller call, so the loop's per-sample time (``ControllerLog.solve_time``) is the whole step.
 
 **Start.** The first sample's guess is the converged NLP (Ipopt) at the task's start, solved
 when the controller is built (offline, as the real-time iteration's initialisation is).
 
 **Restrictions** (checked when the controller is built): the references are affine in time
 (:class:`~.task.Reference`; they are computed inside ``prepare`` from the sample time), the
-bounds do not change in time, the transcription's equality rows are one per column state, and
-there is no wind preview, free final time or defect correction.
+bounds do not change in time, the transcription's equality rows are one per column state, its
+inequality rows and residuals involve one column and the previous column's states and
+controls, and there is no wind preview, free final time or defect correction. (A stage whose
+control Hessian is singular, no effort term, makes the Riccati solution NaN: the feedback then
+solves the QP.)
 
 **QP solver by measurement** (``python bench/bench_rti.py --qp``, docs/control.md):
-:data:`DEFAULT_QP_SOLVER` (DAQP, a dense active-set solver, on the condensed QP). qrqp is the one
-whose code CasADi generates as plain C (the C export, :data:`GENERATED_QP_SOLVERS`).
+:data:`DEFAULT_QP_SOLVER` (qrqp, a sparse active-set solver, whose code CasADi generates as
+plain C: the C export flies it, :data:`GENERATED_QP_SOLVERS`). HPIPM is told the stage
+structure; the dense DAQP cannot take the stage-wise QP (its Hessian is only semi-definite).
 
 **Failure.** A QP that fails is not used: the command is the shifted previous plan's first
 control and the log records the QP's message, as the NMPC's fallback does.
@@ -102,8 +115,8 @@ QP_SOLVERS: tuple[str, ...] = (
     "qpoases",
     "highs",
 )
-#: The QP solver chosen by measurement (docs/control.md): DAQP, the fastest on the condensed QP
-#: and the one that solved all of them (the C export flies qrqp, whose code CasADi generates).
+#: The QP solver chosen by measurement on the stage-wise QP (docs/control.md): qrqp, the
+#: fastest there, and the one whose code CasADi generates (the C export flies it).
 DEFAULT_QP_SOLVER = "qrqp"
 #: QP plugins whose code CasADi generates (the feedback is then compiled with ``codegen``).
 GENERATED_QP_SOLVERS: tuple[str, ...] = ("qrqp",)
@@ -225,7 +238,7 @@ class RTI(Controller):
 
     # ------------------------------------------------------------------ checks
     def _check_supported(self) -> None:
-        """Refuse what the stage-wise condensing does not handle (module docstring)."""
+        """Refuse what the stage-wise QP does not handle (module docstring)."""
         s, prob = self.solver, self.problem
         if prob.free_final_time:
             raise InputError("the RTI NMPC needs a fixed horizon (no free final time)")
@@ -530,7 +543,7 @@ class RTI(Controller):
         return ca.DM(self._start_plan.decision), ca.DM(pf)
 
     def _prepare(self, t: float, w, pf, t0: float) -> None:
-        """The condensed QP for the sample at ``t`` (s) at the point ``w`` with the predicted
+        """The stage-wise QP for the sample at ``t`` (s) at the point ``w`` with the predicted
         ``pf`` (DM, scaled); the preparation's time is counted from ``t0``."""
         out = self._fn["prepare"](w, pf, t)
         self._prepared = {"t": t, "w": w, "pf": pf, "qp": out[:-1], "L": out[-1]}

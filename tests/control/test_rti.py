@@ -1,7 +1,8 @@
 """The real-time-iteration NMPC (``airship_casadi.control.rti``): its Gauss-Newton objective is the
-NMPC's, the stage-wise condensing gives the full-space QP's step, the feedback is the linearised
-initial-value embedding, the unconstrained shortcut and the QP agree, and its closed loop follows
-the converged NMPC's."""
+NMPC's, the stage-wise QP (collocation states eliminated, Riccati solution) gives the full-space
+QP's step, the feedback is the linearised initial-value embedding, the unconstrained shortcut
+and the QP agree, the phases grow linearly with the horizon, and its closed loop follows the
+converged NMPC's."""
 
 from __future__ import annotations
 
@@ -59,9 +60,10 @@ def test_gauss_newton_objective_is_the_nlp_objective(rti, task):
     assert ours > 0
 
 
-def test_the_condensed_step_is_the_full_space_step(rti, task):
+def test_the_stage_wise_step_is_the_full_space_step(rti, task):
     """Prepared at a point off the solution, fed back a measured state off the prediction: the
-    condensed QP's step, expanded along the stage recursion, is the full-space QP's step."""
+    stage-wise QP's step (its Riccati solution), expanded stage by stage, is the full-space
+    QP's step."""
     s, fn = rti.solver, rti._fn
     rng = np.random.default_rng(2)
     w = rti._start_plan.decision + 1e-5 * rng.standard_normal(s.n_decision)
@@ -158,3 +160,31 @@ def test_bad_inputs(task, rti):
         rti(10.0, task.x0, task.free_part(task.u0))
     with pytest.raises(InputError, match="built for ts"):
         rti.start(task, 5.0)
+
+
+def test_the_phases_grow_linearly_with_the_horizon(task, rti):
+    """The stage-wise QP: the preparation and feedback are the same instructions at any
+    horizon (one stage Function mapped, the Riccati recursion a ``mapaccum``), their work
+    arrays grow in proportion to the number of intervals (not its square)."""
+    longer = RTI(task, horizon=2 * HORIZON)
+    for name in ("prepare", "feedback", "expand"):
+        a, b = rti.functions[name], longer.functions[name]
+        assert a.n_instructions() == b.n_instructions(), name
+        assert b.sz_w() < 2.2 * a.sz_w(), (name, a.sz_w(), b.sz_w())
+    n = longer._sizes
+    assert n["nv"] == n["N"] * (n["np"] + n["nf"]) + n["np"]  # [x_0, du_0, ..., x_N]
+
+
+def test_hpipm_on_the_stage_structure_gives_qrqps_command(task, rti):
+    """HPIPM, told the QP's stage structure, solves the QP of a start 3 deg off in pitch (the
+    rate limits bind) to qrqp's command."""
+    x = task.x0.copy()
+    x[task.model.index("theta")] += np.radians(3.0)
+    u0 = task.free_part(task.u0)
+    commands = []
+    for ctrl in (rti, RTI(task, horizon=HORIZON, qp_solver="hpipm")):
+        ctrl.start(task, ctrl.ts)
+        cmd = ctrl(0.0, x, u0)
+        assert cmd.status == "ok" and cmd.iterations == 1
+        commands.append(cmd.values)
+    np.testing.assert_allclose(commands[1], commands[0], rtol=0, atol=1e-6)
