@@ -17,7 +17,7 @@ and the controllers exported as C.
 
 The machine may be shared: the ratios, measured in one process, are what counts.
 
-    python bench/bench_rti.py [--quick] [--qp]
+    python bench/bench_rti.py [--quick] [--qp [SOLVER ...]]
 """
 
 from __future__ import annotations
@@ -48,7 +48,9 @@ def _stats(times_s) -> dict[str, float]:
     return {"median": float(np.median(ms)), "p99": float(np.percentile(ms, 99)), "max": ms.max()}
 
 
-def qp_solver_table(duration: float = 1000.0, samples: int = 20) -> list[dict]:
+def qp_solver_table(
+    duration: float = 1000.0, samples: int = 20, solvers: tuple[str, ...] = QP_SOLVERS
+) -> list[dict]:
     """Median solve time (ms) of every QP plugin on the stage-wise QP as the RTI solves it, at
     ``samples`` QPs the RTI prepared through the gust with their feedback (HPIPM told the
     stage structure; plugins that fail are reported), and how often the feedback needed it."""
@@ -78,7 +80,7 @@ def qp_solver_table(duration: float = 1000.0, samples: int = 20) -> list[dict]:
         "ng": [(prep_fn.size1_out("A") - sz["N"] * sz["np"]) // sz["N"]] * sz["N"] + [0],
     }
     out, reference = [], None
-    for qp_name in QP_SOLVERS:
+    for qp_name in solvers:
         row = {"qp_solver": qp_name, "form": "stage-wise"}
         try:
             times, ok, first = [], 0, []
@@ -337,6 +339,7 @@ if __name__ == "__main__":
     import sys
 
     if "--qp" in sys.argv:
-        qp_solver_table()
+        chosen = tuple(sys.argv[sys.argv.index("--qp") + 1 :])
+        qp_solver_table(solvers=chosen or QP_SOLVERS)
     else:
         main()
