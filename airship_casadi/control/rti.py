@@ -479,8 +479,8 @@ class RTI(Controller):
         az = ca.mtimes(Aq, z)[rows_in]
         gap = ca.vertcat(az - lba[rows_in], uba[rows_in] - az, z[npf:] - lbx_r, ubx_r - z[npf:])
         feasible = ca.mmin(gap) >= 0
-        stat = ca.mtimes(Hq, z) + gq + ca.mtimes(Aq.T, lam)
-        lam_x = ca.vertcat(-stat[:npf], ca.DM(nz - npf, 1))  # the fixed start's multipliers
+        x0_rows = ca.mtimes(Hq[:npf, :], z) + gq[:npf] + ca.mtimes(lam.T, Aq[:, :npf]).T
+        lam_x = ca.vertcat(-x0_rows, ca.DM(nz - npf, 1))  # the fixed start's multipliers
         riccati = {"x": z, "lam_a": lam, "lam_x": lam_x}
         kkt = _kkt_residual(Hq, gq, Aq, lba, uba, lbx_q, ubx_q, riccati)
         out = ca.if_else(feasible, ca.vertcat(z, kkt), solved, True)  # the QP only when needed
@@ -492,11 +492,12 @@ class RTI(Controller):
             [dz, command, out[nz], 1 - feasible],
             [*qp_names, "u_lin", "dp"],
             ["dv", "command", "kkt", "qp_solved"],
+            {"cse": True},  # A z and H z once
         )
         # ---- expand(w, L, dv): the solution w + dw, stage by stage
         Ls = ca.MX.sym("L", L_all.sparsity())
         dvs, ws = ca.MX.sym("dv", nz), ca.MX.sym("w", s.n_decision)
-        Ek, zk = ca.MX.sym("E", rows, ne), ca.MX.sym("z", nb)
+        Ek, zk = ca.SX.sym("E", rows, ne), ca.SX.sym("z", nb)
         column_step = ca.Function("rti_expand_stage", [Ek, zk], [ca.mtimes(Ek, ca.vertcat(1, zk))])
         steps = column_step.map(N)(Ls, ca.reshape(dvs[: nb * N], nb, N))
         expand = ca.Function(
@@ -630,7 +631,7 @@ def _kkt_residual(H, g, A, lba, uba, lbx, ubx, sol):
     counts as 1e20). It is the QP's verdict whatever the QP solver (NaN counts as failure)."""
     x, la, lx = sol["x"], sol["lam_a"], sol["lam_x"]
     ax = ca.mtimes(A, x)
-    stat = ca.mtimes(H, x) + g + ca.mtimes(A.T, la) + lx
+    stat = ca.mtimes(H, x) + g + ca.mtimes(la.T, A).T + lx  # A' la without transposing A
     size = 1 + ca.fmax(ca.norm_inf(g), ca.norm_inf(ca.mtimes(H, x)))
     big = 1e20
     lo_a, hi_a, lo_x, hi_x = (ca.fmax(ca.fmin(b, big), -big) for b in (lba, uba, lbx, ubx))
