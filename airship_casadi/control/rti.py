@@ -456,9 +456,8 @@ class RTI(Controller):
         qp_names = ["H", "g", "A", "lba", "uba", "lbx", "ubx", "Z", "Lam"]
         qp_outs = [H, ca.vertcat(ca.vec(gs), ca.DM(nx, 1)), A, ca.vec(lbas), ca.vec(ubas)]
         qp_outs += [lbx, ubx, Z, Lam]
-        L_all = E
         prepare = ca.Function(
-            "rti_prepare", [w, pf, t], [*qp_outs, L_all], ["w", "pf", "t"], [*qp_names, "L"]
+            "rti_prepare", [w, pf, t], [*qp_outs, E], ["w", "pf", "t"], [*qp_names, "L"]
         )
         # ---- feedback(qp, u_lin, dp): the unconstrained solution where feasible, else the QP
         qp_in = [ca.MX.sym(n, prepare.sparsity_out(n)) for n in qp_names]
@@ -495,7 +494,7 @@ class RTI(Controller):
             {"cse": True},  # A z and H z once
         )
         # ---- expand(w, L, dv): the solution w + dw, stage by stage
-        Ls = ca.MX.sym("L", L_all.sparsity())
+        Ls = ca.MX.sym("L", E.sparsity())
         dvs, ws = ca.MX.sym("dv", nz), ca.MX.sym("w", s.n_decision)
         Ek, zk = ca.SX.sym("E", rows, ne), ca.SX.sym("z", nb)
         column_step = ca.Function("rti_expand_stage", [Ek, zk], [ca.mtimes(Ek, ca.vertcat(1, zk))])
