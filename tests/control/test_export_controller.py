@@ -44,8 +44,12 @@ LIBM = {
 }
 
 
-def _build(folder):
-    run = subprocess.run(["make", "-s"], cwd=folder, capture_output=True, text=True, timeout=600)
+def _build(folder, cflags: str | None = None):
+    """``make`` in ``folder`` (with ``CFLAGS`` if given)."""
+    flags = [f"CFLAGS={cflags}"] if cflags else []
+    run = subprocess.run(
+        ["make", "-s", *flags], cwd=folder, capture_output=True, text=True, timeout=600
+    )
     assert run.returncode == 0, run.stderr
 
 
@@ -92,12 +96,13 @@ def test_the_c_export_flies_any_tracking_task(tmp_path):
     assert "sqrt(" in source  # the airspeed channel, integrated
 
 
-def _rti_compare(tmp_path, duration, horizon):
-    """The RTI NMPC exported, built, flown in C; its commands against the Python loop's."""
+def _rti_compare(tmp_path, duration, horizon, cflags=None):
+    """The RTI NMPC exported, built (with ``cflags``, default the Makefile's), flown in C; its
+    commands against the Python loop's."""
     task = cruise_task(duration=duration)
     ctrl = RTI(task, horizon=horizon, qp_solver="qrqp")
     folder = export_controller(task, "nmpc-rti", tmp_path / "rti", controller=ctrl)
-    _build(folder)
+    _build(folder, cflags)
     run = subprocess.run(
         ["./closed_loop", "timing.csv"], cwd=folder, capture_output=True, text=True, timeout=600
     )
@@ -121,7 +126,7 @@ def test_rti_in_c_matches_the_python_loop(tmp_path):
     commands are the Python loop's; the step's objects allocate nothing and need libm only
     (memset/memmove: the compiler's own calls for clearing and copying loops, in every C
     runtime, even a freestanding one)."""
-    folder, stderr = _rti_compare(tmp_path, 200.0, 30.0)
+    folder, stderr = _rti_compare(tmp_path, 200.0, 30.0, "-O0 -std=c99")  # builds 3x faster
     assert "0 fallbacks" in stderr
     header = (folder / "airship_controller.h").read_text()
     assert "AIRSHIP_RTI_SZ_W" in header and "airship_controller_feedback" in header
