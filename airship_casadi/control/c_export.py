@@ -287,7 +287,7 @@ def _rti_sources(task: TrackingTask, rti: RTI, folder: Path) -> tuple[str, str]:
             f"#define AIRSHIP_CTRL_NX {task.model.nx}  /* the state estimate: the model's state */",
             f"#define AIRSHIP_RTI_NW {nw}  /* the NLP's decision vector (scaled) */",
             f"#define AIRSHIP_RTI_NP {npf}  /* the feedback parameters [x0; u_prev] (scaled) */",
-            f"#define AIRSHIP_RTI_NV {sz['nv']}  /* the QP's variables: the control steps */",
+            f"#define AIRSHIP_RTI_NV {sz['nv']}  /* the stage-wise QP's variables */",
             "/* work sizes of the generated functions (the largest of the four) */",
             *[f"#define AIRSHIP_RTI_SZ_{k.upper()} {v}" for k, v in work.items()],
             "typedef struct {",
@@ -295,7 +295,7 @@ def _rti_sources(task: TrackingTask, rti: RTI, folder: Path) -> tuple[str, str]:
             "  double pf[AIRSHIP_RTI_NP];  /* its predicted feedback parameters */",
             "  double w_new[AIRSHIP_RTI_NW];",
             "  double dv[AIRSHIP_RTI_NV], dp[AIRSHIP_RTI_NP], kkt, qp_solved;",
-            "  /* the condensed QP and the stage maps, written by the preparation */",
+            "  /* the stage-wise QP, its Riccati maps and the stage maps (the preparation's) */",
             *fields,
             "  double t_prepared;",
             "  int failed;  /* the last feedback's QP failed: the fallback was flown */",
@@ -313,7 +313,7 @@ def _rti_sources(task: TrackingTask, rti: RTI, folder: Path) -> tuple[str, str]:
             "int airship_controller_feedback(airship_controller_state *s, double t,",
             "                                const double *x, const double *applied,",
             "                                double *command);",
-            "/* preparation of the sample at t_next (s): expand, shift, linearise, condense */",
+            "/* preparation of the sample at t_next (s): expand, shift, linearise, Riccati */",
             "int airship_controller_prepare(airship_controller_state *s, double t_next);",
             "/* feedback, then the preparation of t + ts */",
             "int airship_controller_step(airship_controller_state *s, double t, const double *x,",
@@ -378,7 +378,7 @@ int airship_controller_prepare(airship_controller_state *s, double t_next) {{
   if (s->failed) {{
     for (i = 0; i < AIRSHIP_RTI_NW; ++i) s->w_new[i] = s->w[i];
   }} else {{
-{call(fns["expand"], ["s->w", "s->L", "s->dv", "s->dp"], ["s->w_new"])}
+{call(fns["expand"], ["s->w", "s->L", "s->dv"], ["s->w_new"])}
     if (flag) return flag;
   }}
 {call(fns["shift"], ["s->w_new"], ["s->w", "s->pf"])}
