@@ -43,8 +43,8 @@ def test_lookup_only_reads_the_cache(tmp_path):
     """``lookup=True`` with codegen off: the Function itself while the cache has no entry
     (nothing written), the checked library once a compiling run left one, and the Function
     again when the entry fails its check or was built with other flags."""
-    x = ca.SX.sym("x", 2)
-    f = ca.Function("f_lookup", [x], [ca.sin(x) * x[0]])
+    a = ca.SX.sym("a", 2)
+    f = ca.Function("f_lookup", [a], [ca.sin(a) * a[0]])
     off = CodegenOptions(enabled=False, cache_dir=tmp_path / "cache")
     assert compiled(f, off, lookup=True) is f
     assert not (tmp_path / "cache").exists()  # not even the folder
