@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import pytest
+from sources import parse_file, walk
 
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGE_NAME = "airship_casadi"
@@ -46,15 +47,15 @@ def imports_of(path: Path, root: Path, modules: set[str], strings: bool = True) 
     name = module_name(path, root)
     package = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
     found: set[str] = set()
-    module = ast.parse(path.read_text())
+    module = parse_file(path)
     typing_only = {
         id(inner)
-        for node in ast.walk(module)
+        for node in walk(module)
         if isinstance(node, ast.If) and ast.unparse(node.test).endswith("TYPE_CHECKING")
         for stmt in node.body
         for inner in ast.walk(stmt)
     }
-    for node in ast.walk(module):
+    for node in walk(module):
         if not strings and id(node) in typing_only:
             continue
         if isinstance(node, ast.ImportFrom):

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from sources import parse, walk
 
 from airship_casadi import AirshipParams, simulate
 from airship_casadi.errors import (
@@ -120,9 +121,9 @@ class Module:
 
     @classmethod
     def parse(cls, name: str, source: str, is_package: bool = False) -> Module:
-        mod = cls(name, ast.parse(source))
+        mod = cls(name, parse(source))
         package = name if is_package else name.rpartition(".")[0]
-        for node in ast.walk(mod.tree):
+        for node in walk(mod.tree):
             if isinstance(node, ast.ImportFrom):
                 base = node.module or ""
                 if node.level:
@@ -356,7 +357,7 @@ def violations(resolver: Resolver) -> list[str]:
         if not aliases:
             continue
         skip = set()  # caught (except ParameterError) or raised (checked above)
-        for node in ast.walk(mod.tree):
+        for node in walk(mod.tree):
             if isinstance(node, ast.ExceptHandler) and node.type is not None:
                 skip |= {id(n) for n in ast.walk(node.type)}
             elif isinstance(node, ast.Raise) and node.exc is not None:

@@ -9,6 +9,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 import pytest
+from sources import parse, walk
 
 from airship_casadi import AirshipModel, AirshipParams
 from airship_casadi.errors import InputError, StateError
@@ -142,7 +143,7 @@ def numeric_offsets(source: str) -> list[tuple[int, str]]:
     ``u[[0, 2]]`` (one vector), ``X[:, 3]`` (one column per entry); ``x[-1]`` (the last sample)
     is not an offset."""
     hits = []
-    for node in ast.walk(ast.parse(source)):
+    for node in walk(parse(source)):
         if not (isinstance(node, ast.Subscript) and isinstance(node.value, ast.Name)):
             continue
         name, sl = node.value.id, node.slice

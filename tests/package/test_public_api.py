@@ -18,6 +18,7 @@ import subprocess
 import sys
 
 import pytest
+from sources import parse_file
 
 # Modules whose public API is checked (listed explicitly; ocp, cli, codegen, batch and bench are
 # still being written and are added by the lead later).
@@ -429,7 +430,7 @@ def test_every_module_declares_all_before_its_first_definition():
     root = Path(__file__).resolve().parents[2] / "airship_casadi"
     late = []
     for path in sorted(root.rglob("*.py")):
-        body = ast.parse(path.read_text()).body
+        body = parse_file(path).body
         names = [
             n.targets[0].id if isinstance(n, ast.Assign) else n.target.id
             for n in body

@@ -142,7 +142,9 @@ def test_the_dask_options_need_the_extra(tmp_path, capsys, monkeypatch):
 
 
 @pytest.mark.parametrize("workers", ["2", "1"])
-def test_ctrl_c_keeps_the_rows_and_resume_runs_the_rest(tmp_path, workers):
+def test_ctrl_c_keeps_the_rows_and_resume_runs_the_rest(tmp_path, capsys, workers):
+    """Ctrl-C of a study child (one process, or a pool); the resume then runs in this process,
+    on the other kind of executor than the interrupted run."""
     spec = tmp_path / "map.toml"
     spec.write_text(
         'job = "modes"\n[grid]\n"tank.x" = {start = -0.9, stop = 0.9, num = 12}\n'
@@ -164,9 +166,12 @@ def test_ctrl_c_keeps_the_rows_and_resume_runs_the_rest(tmp_path, workers):
     assert f"study: {kept} of 12 cases kept in" in err and 3 <= kept < 12
     assert journal.read_text().count('"status": "ok"') == kept  # no interrupt became a failure
     assert not out.exists()
-    again = cli(str(spec), "--out", str(out), "--resume", "--workers", "2", "--no-progress")
-    _, err = again.communicate(timeout=120)
-    assert again.returncode == 0, err
+    other = {"1": "2", "2": "1"}[workers]
+    capsys.readouterr()
+    code = main(["study", str(spec), "--out", str(out), "--resume", "--workers", other,
+                 "--no-progress"])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == 0, err
     assert f"12 cases (12 ok, 0 failed, 0 lost; {12 - kept} run now)" in err
     with (out / "timings.csv").open() as fh:
         rows = list(csv.DictReader(fh))

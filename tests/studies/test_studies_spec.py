@@ -248,13 +248,14 @@ def test_the_plot_draws_names_as_categories_and_angles_in_degrees():
         (
             {
                 "job": "modes",
-                "grid": {
-                    "fuel_fraction": {"start": 0, "stop": 1, "num": 1000},
-                    "tank.x": {"start": -0.9, "stop": 0.9, "num": 1000},
-                    "rigid_cm.z": {"start": 0.0, "stop": 0.1, "num": 1000},
+                "max_cases": 999,
+                "grid": {  # the third axis crosses the limit (each value is checked: keep few)
+                    "fuel_fraction": {"start": 0, "stop": 1, "num": 10},
+                    "tank.x": {"start": -0.9, "stop": 0.9, "num": 10},
+                    "rigid_cm.z": {"start": 0.0, "stop": 0.1, "num": 10},
                 },
             },
-            r"^grid\.rigid_cm\.z: the study would have 1,000,000,000 cases",
+            r"^grid\.rigid_cm\.z: the study would have 1,000 cases, more than max_cases = 999",
         ),
         (
             {
