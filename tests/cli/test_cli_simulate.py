@@ -1,5 +1,7 @@
 """The ``simulate`` and ``figures`` subcommands."""
 
+import contextlib
+import io
 import subprocess
 import sys
 
@@ -104,15 +106,13 @@ def test_simulate_help_explains_units():
 
 @pytest.fixture(scope="module")
 def figures_dir(tmp_path_factory):
+    """``figures`` run once in this process (its own process is checked by the start-up and
+    interrupt tests): the folder and what it printed."""
     out = tmp_path_factory.mktemp("figures")
-    res = subprocess.run(
-        [sys.executable, "-m", "airship_casadi.cli", "figures", "--out", str(out)],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert res.returncode == 0, res.stderr
-    return out, res.stdout
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        assert main(["figures", "--out", str(out)]) == 0
+    return out, printed.getvalue()
 
 
 def test_figures_writes_every_png_and_the_table(figures_dir):

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from inprocess import run_cli
 
 pytest.importorskip("matplotlib")
 
@@ -78,14 +79,9 @@ def test_drawing_never_imports_pyplot(tmp_path):
     assert res.stdout.split() == ["False", "FigureCanvasAgg"]
 
 
-def test_figures_no_plots_writes_the_table_only(tmp_path):
+def test_figures_no_plots_writes_the_table_only(tmp_path, capsys):
     out = tmp_path / "numbers"
-    res = subprocess.run(
-        [sys.executable, "-m", "airship_casadi.cli", "figures", "--out", str(out), "--no-plots"],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    res = run_cli(capsys, "figures", "--out", str(out), "--no-plots")
     assert res.returncode == 0, res.stderr
     assert sorted(p.name for p in out.iterdir()) == [
         "MANIFEST.json",
