@@ -29,9 +29,9 @@ def test_readme_first_screen_has_the_two_setup_commands():
     lines = setup_commands()
     assert len(lines) == 2
     assert lines[0].endswith("airship-casadi figures --out figures")
-    assert lines[1].endswith("python -m pytest -q")
+    assert lines[1].endswith("python -m pytest -q -n auto")
     ci = CI.read_text()
-    assert 'pip install ".[test]"' in ci and "python -m pytest -q" in ci
+    assert 'pip install ".[test]"' in ci and "python -m pytest -q -n auto" in ci
 
 
 def test_ci_installs_and_tests_as_the_readme_says():
