@@ -16,6 +16,18 @@ from airship_casadi import AirshipModel, AirshipParams
 sys.path.insert(0, str(Path(__file__).parent))
 
 
+@pytest.hookimpl(optionalhook=True)  # a hook of pytest-xdist (the README's test command: -n auto)
+def pytest_xdist_make_scheduler(config, log):
+    """``-n`` sends whole files to the workers (unless ``--dist`` names another mode): a module's
+    shared build (a module-scoped fixture: a Dask cluster, the figures, an FMU) is made once, not
+    once per worker that runs one of its tests."""
+    if config.getoption("dist") != "load":
+        return None
+    from xdist.scheduler import LoadFileScheduling
+
+    return LoadFileScheduling(config, log)
+
+
 @pytest.fixture(scope="session")
 def airship():
     """A factory of shared models, cached by its arguments: ``airship()`` is the AS500 (figures
