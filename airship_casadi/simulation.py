@@ -355,7 +355,8 @@ class Simulator:
         tol = 1e-9 * max(1.0, float(np.max(np.abs(t))))
         inner = [b for b in breaks if t[0] + tol < b < t[-1] - tol]
         extra = [b for b in inner if np.min(np.abs(t - b)) > tol]
-        merged = np.unique(np.r_[t, extra])
+        merged = np.sort(np.r_[t, extra])  # not np.unique: it imports numpy.ma (0.1 s)
+        merged = merged[np.r_[True, merged[1:] != merged[:-1]]]
         is_break = np.zeros(merged.size, dtype=bool)
         for b in inner:
             is_break[int(np.argmin(np.abs(merged - b)))] = True
@@ -539,8 +540,9 @@ class Simulator:
         time, the piece that starts there)."""
         if not t.size:
             return np.zeros((0, self.model.nw))
-        fn = self._wind_input(wind).map(t.size)
-        return np.asarray(fn(states.T, t[None, :], t[None, :], wind.params())).T
+        key = ("wind_batch", wind.structure(), wind.params().size)
+        batch = self._cached(key, lambda: BatchEvaluator(self._wind_input(wind)))
+        return batch(states, t[:, None], t[:, None], wind.params())[0]
 
     def _trajectory(
         self, t, states, u_user, schedule, wind, meta, partial=False, message=""

@@ -335,6 +335,11 @@ def write_table(
 _CHUNK = 3
 
 
+#: What the plot workers import once, in their server
+#: (:class:`~airship_casadi.plotting.render.Renderer`).
+_PRELOAD = (draw_all.__module__,)
+
+
 def _workers(workers: int | None) -> int:
     """Plot workers for Figs. 2-12: ``workers``, default the cores, at most one per chunk."""
     chunks = sum(
@@ -396,7 +401,7 @@ def draw_figures(
     ``progress``, if given, is called with a one-line message after each figure. ``workers``:
     plot worker processes (default the cores, 0: in this process;
     :class:`~airship_casadi.plotting.render.Renderer`)."""
-    with Renderer(_workers(workers)) as renderer:
+    with Renderer(_workers(workers), _PRELOAD) as renderer:
         drawings = [
             d
             for name in dict.fromkeys(s.scenario for s in FIGURES)
@@ -438,10 +443,13 @@ def reproduce(
     timings: dict[str, float] = {}
     start = time.perf_counter()
     say = progress or (lambda message: None)
-    scenarios, runs, drawings = {}, {}, []
-    with OutputFolder(out_dir) as out, Renderer(_workers(workers) if plots else 0) as renderer:
+    scenarios, runs, drawings, models = {}, {}, [], {}
+    with (
+        OutputFolder(out_dir) as out,
+        Renderer(_workers(workers) if plots else 0, _PRELOAD) as renderer,
+    ):
         for k, name in enumerate(SCENARIO_NAMES, 1):
-            scenarios[name] = scenario(name, params, dt)
+            scenarios[name] = scenario(name, params, dt, models)  # cases share their models
             say(
                 f"simulating the {name} scenario ({k}/{len(SCENARIO_NAMES)}, "
                 f"{len(scenarios[name].cases)} cases)"

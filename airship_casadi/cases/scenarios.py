@@ -31,6 +31,7 @@ no tilt), and buoyancy equal to the current weight (the paper's assumption;
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -215,9 +216,19 @@ def aft_tank(params: AirshipParams, keep_fueled_cm: bool = True) -> AirshipParam
     return params.replace(tanks=tanks)
 
 
-def scenario(name: str, params: AirshipParams | None = None, dt: float = 1.0) -> Scenario:
+def scenario(
+    name: str,
+    params: AirshipParams | None = None,
+    dt: float = 1.0,
+    models: dict | None = None,
+) -> Scenario:
     """The scenario ``name`` (one of :data:`SCENARIO_NAMES`) for ``params`` (default AS500), output
-    every ``dt`` s (the gust window is always sampled every 0.1 s). Returns a :class:`Scenario`."""
+    every ``dt`` s (the gust window is always sampled every 0.1 s). Returns a :class:`Scenario`.
+
+    ``models``: a dict in which the models of the cases are kept, by the airship and the case
+    they are built for; scenarios given the same dict share their models (each built once, and
+    the integrators :func:`~airship_casadi.simulation.simulate` builds for it with it: the four
+    scenarios run on five models instead of eleven). Default: a dict of this call's own."""
     if name not in SCENARIO_NAMES:
         raise InputError(f"scenario must be one of {list(SCENARIO_NAMES)}, got {name!r}")
     if not (np.isfinite(dt) and dt > 0):
@@ -231,44 +242,44 @@ def scenario(name: str, params: AirshipParams | None = None, dt: float = 1.0) ->
         )
     grid = np.r_[np.arange(0.0, t_half, dt), t_half]
 
-    def hover(model: AirshipModel) -> np.ndarray:
-        return model.hover_state(START_ALTITUDE)
+    models = {} if models is None else models
 
-    normal = AirshipModel(params)
-    empty = params.with_fuel(np.zeros(params.n_tanks))
-    no_fuel = AirshipModel(empty, time_varying_mass=False)
+    def case(label: str, build: Callable[[], AirshipModel], controls, wind=None) -> Case:
+        key = (params, label)  # the case's airship: its model is the same in every scenario
+        if key not in models:
+            models[key] = build()
+        model = models[key]
+        return Case(label, model, model.hover_state(START_ALTITUDE), controls, wind)
+
+    def normal(controls, wind=None) -> Case:
+        return case("Normal", lambda: AirshipModel(params), controls, wind)
+
+    def no_fuel(controls, wind=None) -> Case:
+        empty = params.with_fuel(np.zeros(params.n_tanks))
+        return case("No fuel", lambda: AirshipModel(empty, time_varying_mass=False), controls, wind)
+
     if name == "thrust":
         thrust = ControlSchedule(T_main=THRUST)
         cases = (
-            Case("Normal", normal, hover(normal), thrust),
-            Case(
-                "No burn",
-                frozen := AirshipModel(params, time_varying_mass=False),
-                hover(frozen),
-                thrust,
-            ),
-            Case("Aft tank", aft := AirshipModel(aft_tank(params)), hover(aft), thrust),
+            normal(thrust),
+            case("No burn", lambda: AirshipModel(params, time_varying_mass=False), thrust),
+            case("Aft tank", lambda: AirshipModel(aft_tank(params)), thrust),
         )
-        rigid = AirshipModel(aft_tank(params, keep_fueled_cm=False))
-        variants = (Case(AFT_RIGID, rigid, hover(rigid), thrust),)
+        rigid = lambda: AirshipModel(aft_tank(params, keep_fueled_cm=False))  # noqa: E731
+        variants = (case(AFT_RIGID, rigid, thrust),)
         return Scenario(name, "Thrust to Steady-State", grid, cases, (0.0, t_half), variants)
     if name == "elevator":
         ctrl = ControlSchedule(T_main=THRUST, delta_e=Step(ELEVATOR_TIME, ELEVATOR))
-        cases = (
-            Case("Normal", normal, hover(normal), ctrl),
-            Case("No fuel", no_fuel, hover(no_fuel), ctrl),
+        return Scenario(
+            name, "Deflect Elevator", grid, (normal(ctrl), no_fuel(ctrl)), (0.0, t_half)
         )
-        return Scenario(name, "Deflect Elevator", grid, cases, (0.0, t_half))
     if name == "gust":
         ctrl = ControlSchedule(T_main=THRUST, delta_e=ELEVATOR)
         gust = OneMinusCosineGust([GUST_AMPLITUDE, 0.0, 0.0], GUST_START, GUST_LENGTH)
         t_grid = np.r_[np.arange(0.0, GUST_WINDOW[0], dt), np.linspace(*GUST_WINDOW, 1001)]
-        cases = (
-            Case("Normal", normal, hover(normal), ctrl, gust),
-            Case("No fuel", no_fuel, hover(no_fuel), ctrl, gust),
-        )
+        cases = (normal(ctrl, gust), no_fuel(ctrl, gust))
         return Scenario(name, "X-Direction Wind Gust", t_grid, cases, GUST_WINDOW)
-    cases = (Case("Normal", normal, hover(normal), ControlSchedule(T_main=THRUST)),)
+    cases = (normal(ControlSchedule(T_main=THRUST)),)
     return Scenario(
         name,
         "Thrust until the tank is empty",

@@ -10,6 +10,7 @@ import numpy as np
 
 from ..trajectory import Trajectory
 from . import save, stacked_axes
+from .render import kept
 
 __all__ = ["draw", "draw_all", "shown", "FigureSpec", "FIGURES", "PANELS"]
 
@@ -161,8 +162,9 @@ def draw_all(figures: Sequence[tuple]) -> list[Path]:
     Figures with the same number of panels are drawn on one Matplotlib figure, its curves,
     legend, labels and limits replaced between them: the axes and their ticks are made once
     (a third of the drawing time of a figure made anew), the pictures are those :func:`draw`
-    makes one by one."""
-    made: dict[int, tuple] = {}
+    makes one by one. In a plot worker the figures are kept for its next call
+    (:func:`~airship_casadi.plotting.render.kept`): made once per worker."""
+    made: dict[int, tuple] = kept("paper.draw_all")
     paths = []
     for spec, title, runs, window, path, relative_time in figures:
         panels = PANELS[spec.panels]

@@ -13,6 +13,13 @@ channels the figure shows. Without the ``fork`` start method (Windows, macOS), o
 a worker process already (a study) or with ``workers=0`` the figures are drawn in this process,
 when submitted. A worker that dies makes its figure be drawn here instead. Ctrl-C is the caller's:
 the workers ignore SIGINT, and leaving the renderer on an exception ends them.
+
+Several workers, each forked from the caller, would each import Matplotlib (a second of CPU on
+a loaded machine, as much as drawing three figures). Given the modules the figures need
+(``preload``), a renderer of two workers or more forks them from one server process instead
+(the ``forkserver`` start method) that imports Matplotlib and those modules once; the server is
+started, and the figures handed to it, by a thread of the renderer, so the caller never waits
+for that import.
 """
 
 from __future__ import annotations
@@ -22,12 +29,12 @@ import multiprocessing
 import os
 import signal
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from ..errors import InputError
 
-__all__ = ["Renderer", "Drawing", "plot_workers"]
+__all__ = ["Renderer", "Drawing", "plot_workers", "kept"]
 
 
 def plot_workers() -> int:
@@ -42,13 +49,44 @@ def plot_workers() -> int:
     return cores if (cores or 1) > 1 else 0
 
 
+#: In a plot worker, what drawing functions keep between the figures it draws (see
+#: :func:`kept`); ``None`` elsewhere.
+_KEPT: dict | None = None
+
+
+def kept(name: str) -> dict:
+    """A dict in which the drawing function ``name`` may keep Matplotlib objects from one figure
+    to the next, when this process is a plot worker (one thread, ended with its renderer):
+    e.g. a figure and its axes, made once per worker and redrawn. Elsewhere (a figure drawn in
+    the caller's process, perhaps in several threads) a new, empty dict each call."""
+    return {} if _KEPT is None else _KEPT.setdefault(name, {})
+
+
+#: What a worker imports before it draws: Matplotlib's figure, Agg canvas and tick locators.
+_MATPLOTLIB = ("matplotlib.figure", "matplotlib.backends.backend_agg", "matplotlib.ticker")
+
+
 def _prepare() -> None:
     """Worker initializer: Ctrl-C is the parent's; Matplotlib's figure and Agg canvas imported
-    now, while the parent computes."""
+    now, while the parent computes (already imported in a worker of the fork server)."""
+    global _KEPT
+    _KEPT = {}
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    import matplotlib.backends.backend_agg
-    import matplotlib.figure
-    import matplotlib.ticker  # noqa: F401
+    for module in _MATPLOTLIB:
+        __import__(module)
+
+
+def _context(workers: int, preload: Sequence[str]):
+    """The start method of ``workers`` plot workers: ``forkserver`` (Matplotlib and
+    ``preload`` imported once, by the server) for two or more with modules to preload where
+    it exists, else ``fork``."""
+    if workers > 1 and preload and "forkserver" in multiprocessing.get_all_start_methods():
+        context = multiprocessing.get_context("forkserver")
+        # the server is started once per process: a later renderer's preload is not imported
+        # by it (its workers import what they need when they unpickle their first figure)
+        context.set_forkserver_preload([*_MATPLOTLIB, __name__, *preload])
+        return context
+    return multiprocessing.get_context("fork")
 
 
 def _ready() -> bool:
@@ -69,7 +107,9 @@ class Drawing:
         """The drawing function's return value (e.g. the path written); its exception if it
         raised."""
         try:
-            return self._future.result()
+            value = self._future.result()
+            # handed over by the renderer's thread: the future of the worker's drawing
+            return value.result() if isinstance(value, cf.Future) else value
         except cf.process.BrokenProcessPool:
             fn, args, kwargs = self._call
             return fn(*args, **kwargs)
@@ -79,8 +119,10 @@ class Renderer:
     """Draw figures in ``workers`` processes forked on entering (default :func:`plot_workers`;
     0: in this process, when submitted).
 
-    Use as a context manager; leaving it waits for the figures still drawn (on an exception,
-    e.g. Ctrl-C, it ends the workers instead).
+    ``preload``: the modules of the drawing functions and of their arguments; given, two
+    workers or more are forked from a server process that imports them and Matplotlib once
+    (see the module docstring). Use as a context manager; leaving it waits for the figures
+    still drawn (on an exception, e.g. Ctrl-C, it ends the workers instead).
 
     Examples
     --------
@@ -91,20 +133,29 @@ class Renderer:
     3
     """
 
-    def __init__(self, workers: int | None = None):
+    def __init__(self, workers: int | None = None, preload: Sequence[str] = ()):
         if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)):
             raise InputError(f"workers must be an integer >= 0 or None, got {workers!r}")
         self.workers = plot_workers() if workers is None else max(0, workers)
+        self.preload = tuple(preload)
         self._pool: cf.ProcessPoolExecutor | None = None
+        # forkserver: the thread that starts the workers and hands them the figures
+        self._handover: cf.ThreadPoolExecutor | None = None
 
     def __enter__(self) -> Renderer:
         if self.workers:
+            context = _context(self.workers, self.preload)
             self._pool = cf.ProcessPoolExecutor(
-                max_workers=self.workers,
-                mp_context=multiprocessing.get_context("fork"),
-                initializer=_prepare,
+                max_workers=self.workers, mp_context=context, initializer=_prepare
             )
-            self._pool.submit(_ready)  # forks the workers now: they import while we compute
+            if context.get_start_method() == "fork":
+                self._pool.submit(_ready)  # forks the workers now: they import while we compute
+            else:
+                # a worker is started when a figure finds none idle, and starting the first
+                # waits until the server has imported Matplotlib: done by a thread, now
+                self._handover = cf.ThreadPoolExecutor(1, thread_name_prefix="plot-handover")
+                for _ in range(self.workers):
+                    self._handover.submit(self._pool.submit, _ready)
         return self
 
     def submit(self, fn: Callable[..., Any], *args, **kwargs) -> Drawing:
@@ -115,7 +166,10 @@ class Renderer:
             done.set_result(fn(*args, **kwargs))
             return Drawing(done, fn, args, kwargs)
         try:
-            future = self._pool.submit(fn, *args, **kwargs)
+            if self._handover is not None:
+                future = self._handover.submit(self._pool.submit, fn, *args, **kwargs)
+            else:
+                future = self._pool.submit(fn, *args, **kwargs)
         except cf.process.BrokenProcessPool:
             future = cf.Future()
             future.set_exception(cf.process.BrokenProcessPool("a plot worker died"))
@@ -123,17 +177,26 @@ class Renderer:
 
     def __exit__(self, exc_type, exc, tb) -> None:
         pool, self._pool = self._pool, None
+        handover, self._handover = self._handover, None
         if pool is None:
             return
-        processes = list((getattr(pool, "_processes", None) or {}).values())
-        if exc_type is None:
-            try:
+        running = _processes(pool)
+        try:
+            if handover is not None:  # every figure handed over (on an exception: cancelled)
+                handover.shutdown(wait=True, cancel_futures=exc_type is not None)
+                running = _processes(pool)
+            if exc_type is None:
                 pool.shutdown(wait=True)
                 return
-            except BaseException:  # Ctrl-C while waiting: end the workers, then go on
-                _end(pool, processes)
-                raise
-        _end(pool, processes)
+        except BaseException:  # Ctrl-C while waiting: end the workers, then go on
+            _end(pool, running or _processes(pool))
+            raise
+        _end(pool, running)
+
+
+def _processes(pool: cf.ProcessPoolExecutor) -> list:
+    """The worker processes ``pool`` has started."""
+    return list((getattr(pool, "_processes", None) or {}).values())
 
 
 #: Seconds to wait for a terminated worker to be gone (so that it writes nothing afterwards).
