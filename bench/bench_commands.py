@@ -81,6 +81,7 @@ COMMANDS = {
             "solve": ["airship_casadi.ocp.solver:OcpSolver.solve"],
             "replay check of the plan": ["airship_casadi.ocp.replay:check"],
             "replay with the controls held": ["airship_casadi.ocp.replay:replay"],
+            "make the figure ahead (worker)": ["airship_casadi.plotting.ocp:prepare_plan_figure"],
             "draw (worker)": ["airship_casadi.plotting.ocp:plan_vs_uncompensated"],
             "  of which: save (render + PNG)": ["airship_casadi.plotting:save"],
             "Matplotlib import (worker)": ["airship_casadi.plotting.render:_prepare"],
@@ -285,13 +286,21 @@ def table(command: str, m: dict) -> str:
     return "\n".join(lines)
 
 
+_TABLES: list[str] = []  # the phase tables of the last run()
+
+
+def EXTRA_MARKDOWN() -> str:  # the name bench/run_all.py looks for
+    """The phase tables of the commands measured by :func:`run`."""
+    return "\n\n".join(_TABLES)
+
+
 def run(quick: bool = False) -> list:
     from common import Row
 
     rows = []
     for command, target in TARGETS.items():
         m = measure(command, 1 if quick else 3)
-        print(table(command, m), end="\n\n", flush=True)
+        _TABLES.append(table(command, m))
         best = min(m["walls"])
         top = sorted(
             (c, k)
@@ -319,7 +328,7 @@ def run(quick: bool = False) -> list:
 def main() -> None:
     from common import cli
 
-    cli(run, __doc__, "one round")
+    cli(run, __doc__, "one round", EXTRA_MARKDOWN)
 
 
 if __name__ == "bench.bench_commands" and os.environ.get(_ENV):  # in the plot workers' server

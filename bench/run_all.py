@@ -43,6 +43,7 @@ BENCHMARKS: tuple[tuple[str, str], ...] = (
     ("bench_studies", "Parameter studies (local processes, Dask)"),
     ("bench_fmi", "The FMU in FMPy (model exchange, co-simulation)"),
     ("bench_startup", "Start-up of the command line"),
+    ("bench_commands", "The figures and ocp cruise commands, phase by phase"),
     ("bench_rti", "Real-time-iteration NMPC against the converged NMPC and do-mpc"),
     ("bench_estimation", "State estimation: EKF, UKF and MHE steps, fuel from motion"),
 )

@@ -419,9 +419,19 @@ def run(args: argparse.Namespace) -> int:
     else:
         prob = problems.gust(model, horizon=args.horizon, wind=wind, **common)
         guess = None
-    # the plot's worker forks now and imports Matplotlib while this process solves
+    # the plot's worker forks now, imports Matplotlib and makes the figure while this process
+    # solves
     with Renderer(min(1, plot_workers()) if args.out and args.plots else 0) as renderer:
+        if renderer.workers:
+            from ..plotting.ocp import prepare_plan_figure
+
+            renderer.submit(prepare_plan_figure, len(prob.free_controls), _title(args))
         return _solve_and_write(args, prob, model, guess, renderer)
+
+
+def _title(args: argparse.Namespace) -> str:
+    """The title of the plan's figure."""
+    return f"ocp {args.problem}: plan vs controls held"
 
 
 def _solve_and_write(
@@ -488,7 +498,7 @@ def _solve_and_write(
                     alt,
                     theta0,
                     out / "plan_vs_uncompensated.png",
-                    f"ocp {args.problem}: plan vs controls held",
+                    _title(args),
                 )
             plan.to_csv(out / "plan.csv")
             plan.to_npz(out / "plan.npz")

@@ -13,11 +13,34 @@ import numpy as np
 from ..layout import unit
 from ..trajectory import Trajectory
 from . import save, stacked_axes, symlog
+from .render import kept
 
-__all__ = ["plan_vs_uncompensated", "mass_trim_vs_elevator", "shown"]
+__all__ = ["plan_vs_uncompensated", "prepare_plan_figure", "mass_trim_vs_elevator", "shown"]
 
 #: The channels :func:`plan_vs_uncompensated` draws of a replay.
 _PLAN_CHANNELS = ("theta", "z")
+#: Major ticks made per axis of a prepared figure: more than its locators give (at most
+#: :data:`~airship_casadi.plotting.Y_TICKS` + 3 on a linear axis; the decades of the symlog
+#: altitude), so that drawing the curves makes none.
+_TICKS = 12
+
+
+def _plan_axes(n_controls: int, title: str):
+    return stacked_axes(2 + n_controls, title, "time [s]")
+
+
+def prepare_plan_figure(n_controls: int, title: str) -> None:
+    """Make the figure of :func:`plan_vs_uncompensated` for ``n_controls`` free controls and
+    the figure title ``title`` ahead of its data, in a plot worker while the caller solves:
+    its axes and their ticks, and one rendering of the empty figure (the fonts loaded). The
+    figure then drawn is the same, pixel for pixel; only its curves are left to draw. Kept in
+    the worker (:func:`~airship_casadi.plotting.render.kept`); nothing is kept elsewhere."""
+    ready = kept("ocp.plan_vs_uncompensated")
+    fig, axes = ready[(n_controls, title)] = _plan_axes(n_controls, title)
+    for ax in axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            axis.get_major_ticks(_TICKS)
+    fig.canvas.draw()
 
 
 def shown(replayed: Trajectory) -> Trajectory:
@@ -41,9 +64,11 @@ def plan_vs_uncompensated(
     ``replayed``/``held``: :class:`~airship_casadi.trajectory.Trajectory` replays of the plan and of
     the held controls; ``plan``: the :class:`~airship_casadi.ocp.Plan` (for the control schedule);
     ``theta0`` (rad): the start pitch; ``path``: the PNG file to write (returned); ``title``: the
-    figure title.
+    figure title. A figure made ahead by :func:`prepare_plan_figure` is used if there is one.
     """
-    fig, axes = stacked_axes(2 + len(plan.free_controls), title, "time [s]")
+    key = (len(plan.free_controls), title)
+    made = kept("ocp.plan_vs_uncompensated").pop(key, None)
+    fig, axes = made or _plan_axes(*key)
     for r, label, style in (
         (held, "uncompensated (controls held)", "--"),
         (replayed, "plan (replayed)", "-"),

@@ -19,7 +19,9 @@ a loaded machine, as much as drawing three figures). Given the modules the figur
 (``preload``), a renderer of two workers or more forks them from one server process instead
 (the ``forkserver`` start method) that imports Matplotlib and those modules once; the server is
 started, and the figures handed to it, by a thread of the renderer, so the caller never waits
-for that import.
+for that import. Where a worker of the server would run the program's main module again (a
+script: multiprocessing imports it in each worker), the workers are forked from the caller
+instead.
 """
 
 from __future__ import annotations
@@ -76,11 +78,27 @@ def _prepare() -> None:
         __import__(module)
 
 
+def _main_runs_again() -> bool:
+    """Whether a worker started by the fork server would run this program's main module again,
+    as multiprocessing prepares it (``__mp_main__``): a script or a module run by name, whose
+    unguarded code would run in every worker. Not: ``python -m package`` (its ``__main__``),
+    ``python -c``, an interactive session, or the ``airship-casadi`` command (its script runs
+    nothing unless it is ``__main__``)."""
+    main = sys.modules.get("__main__")
+    name = getattr(getattr(main, "__spec__", None), "name", None)
+    if name is not None:
+        return not (name == "__main__" or name.endswith(".__main__"))
+    path = getattr(main, "__file__", None)
+    return path is not None and os.path.basename(path) != "airship-casadi"
+
+
 def _context(workers: int, preload: Sequence[str]):
     """The start method of ``workers`` plot workers: ``forkserver`` (Matplotlib and
     ``preload`` imported once, by the server) for two or more with modules to preload where
-    it exists, else ``fork``."""
-    if workers > 1 and preload and "forkserver" in multiprocessing.get_all_start_methods():
+    it exists and does not run the main module again (:func:`_main_runs_again`), else
+    ``fork``."""
+    methods = multiprocessing.get_all_start_methods()
+    if workers > 1 and preload and "forkserver" in methods and not _main_runs_again():
         context = multiprocessing.get_context("forkserver")
         # the server is started once per process: a later renderer's preload is not imported
         # by it (its workers import what they need when they unpickle their first figure)

@@ -67,6 +67,21 @@ def test_cases_and_models():
             assert c.x0[c.model.index("z")] == -20.0 and np.all(c.x0[moving] == 0.0)  # hover
 
 
+def test_scenarios_given_one_dict_share_the_models_of_their_cases():
+    models = {}
+    scenarios = {name: scenario(name, models=models) for name in SCENARIO_NAMES}
+    normals = {id(sc.case("Normal").model) for sc in scenarios.values()}
+    no_fuel = {id(scenarios[n].case("No fuel").model) for n in ("elevator", "gust")}
+    assert len(normals) == 1 and len(no_fuel) == 1
+    # Normal, No fuel, No burn, Aft tank and the variant: five, each built for its own airship
+    assert len(models) == 5
+    assert scenarios["thrust"].case("Aft tank").model.params == aft_tank(P)
+    other = AirshipParams.as500().replace(rigid_mass=P.rigid_mass + 1.0)
+    assert scenario("thrust", other, models=models).case("Normal").model.params == other
+    # without a dict, each call builds its own
+    assert scenario("gust").case("Normal").model is not scenario("gust").case("Normal").model
+
+
 def test_thrust_scenario_physics():
     runs = run_scenario("thrust", dt=10.0)
     n, nb = runs["Normal"], runs["No burn"]

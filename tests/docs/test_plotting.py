@@ -204,3 +204,92 @@ def test_a_worker_draws_without_matplotlib_in_the_parent(tmp_path):
     assert res.returncode == 0, res.stderr
     assert res.stdout.split() == ["f.png", "False"]
     assert (tmp_path / "f.png").read_bytes()[:4] == b"\x89PNG"
+
+
+_SERVER = """
+import os, sys
+import numpy as np
+from airship_casadi.plotting.paper import FIGURES, draw_all, shown
+from airship_casadi.plotting.render import Renderer, kept
+from airship_casadi.trajectory import Trajectory
+
+t = np.linspace(0.0, 100.0, 101)
+runs = {"Normal": Trajectory(t, {"Wx": np.sin(t / 10.0), "airspeed": 20.0 + np.cos(t)})}
+figures = [
+    [(s, "Gust", shown(s, runs), (0.0, 100.0), os.path.join(sys.argv[1], name), False)]
+    for s in FIGURES
+    if s.number in (7, 10)  # one panel each: quick to draw
+    for name in (f"worker{s.number}.png",)
+]
+with Renderer(workers=2, preload=("airship_casadi.plotting.paper",)) as r:
+    parents = {r.submit(os.getppid).result() for _ in range(4)}
+    drawn = [r.submit(draw_all, f) for f in figures]
+    paths = [d.result()[0] for d in drawn]
+drawn_here = "matplotlib" in sys.modules
+for f, p in zip(figures, paths):
+    draw_all([(*f[0][:4], p.with_name(p.name.replace("worker", "here")), False)])
+print(os.getpid() in parents, len(parents), drawn_here, kept("paper.draw_all"))
+"""
+
+
+@pytest.mark.slow  # three Matplotlib imports (the caller's, the server's, the figures here)
+def test_plot_workers_of_one_server_draw_and_keep_their_figures(tmp_path):
+    """Two workers with modules to preload are forked from one server, not from the caller
+    (``python -c``: no main module to run again); their pictures are those drawn here."""
+    from matplotlib.image import imread
+
+    res = subprocess.run(
+        [sys.executable, "-c", _SERVER, str(tmp_path)], capture_output=True, text=True, timeout=120
+    )
+    assert res.returncode == 0, res.stderr
+    # one server; Matplotlib not imported by the caller, nothing kept there
+    assert res.stdout.split() == ["False", "1", "False", "{}"]
+    for n in (7, 10):
+        assert np.array_equal(
+            imread(tmp_path / f"worker{n}.png"), imread(tmp_path / f"here{n}.png")
+        )
+
+
+def test_plot_workers_are_forked_from_a_script_that_would_run_again(monkeypatch):
+    from airship_casadi.plotting import render
+
+    monkeypatch.setattr(sys.modules["__main__"], "__spec__", None)
+    monkeypatch.setattr(sys.modules["__main__"], "__file__", "/somewhere/script.py", raising=False)
+    assert render._context(2, ("x",)).get_start_method() == "fork"
+    monkeypatch.setattr(sys.modules["__main__"], "__file__", "/venv/bin/airship-casadi")
+    assert render._context(2, ("x",)).get_start_method() == "forkserver"
+    assert render._context(1, ("x",)).get_start_method() == "fork"
+    assert render._context(2, ()).get_start_method() == "fork"
+
+
+class _Plan:
+    """What the plan figure reads of a plan: node times, free controls and their values."""
+
+    free_controls = ("T_main", "delta_e")
+    t = np.linspace(0.0, 5000.0, 11)
+
+    def control(self, name: str) -> np.ndarray:
+        return np.linspace(20.0, 22.0, 10) if name == "T_main" else np.full(10, 0.01)
+
+
+def test_a_plan_figure_made_ahead_draws_the_same_picture(tmp_path, monkeypatch):
+    """The figure made in the worker before the plan exists (axes, ticks, one rendering of the
+    empty figure) gives the picture made from scratch, pixel for pixel."""
+    from matplotlib.image import imread
+
+    from airship_casadi.plotting import render
+    from airship_casadi.plotting.ocp import plan_vs_uncompensated, prepare_plan_figure
+    from airship_casadi.trajectory import Trajectory
+
+    t = np.linspace(0.0, 5000.0, 101)
+    held = Trajectory(t, {"theta": 0.1 + t / 3e4, "z": -20.0 - t / 10.0})
+    replayed = Trajectory(t, {"theta": 0.1 + 0.001 * np.sin(t / 500.0), "z": -20.0 - t / 1e3})
+    ref = lambda tt: 20.0 + 0.0 * tt  # noqa: E731
+    args = (replayed, held, _Plan(), ref, 0.1)
+    plan_vs_uncompensated(*args, tmp_path / "fresh.png", "ocp cruise")
+    monkeypatch.setattr(render, "_KEPT", {})  # as in a plot worker
+    prepare_plan_figure(2, "ocp cruise")
+    assert (2, "ocp cruise") in render.kept("ocp.plan_vs_uncompensated")
+    plan_vs_uncompensated(*args, tmp_path / "ahead.png", "ocp cruise")
+    assert render.kept("ocp.plan_vs_uncompensated") == {}  # used once
+    assert np.array_equal(imread(tmp_path / "fresh.png"), imread(tmp_path / "ahead.png"))
