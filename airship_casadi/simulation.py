@@ -542,7 +542,7 @@ class Simulator:
             return np.zeros((0, self.model.nw))
         key = ("wind_batch", wind.structure(), wind.params().size)
         batch = self._cached(key, lambda: BatchEvaluator(self._wind_input(wind)))
-        return batch(states, t[:, None], t[:, None], wind.params())[0]
+        return _in_chunks(batch, states, t[:, None], t[:, None], wind.params())[0]
 
     def _trajectory(
         self, t, states, u_user, schedule, wind, meta, partial=False, message=""
@@ -563,7 +563,7 @@ class Simulator:
         if n:
             if self._outputs is None:
                 self._outputs = BatchEvaluator(compiled(m.outputs, self.codegen))
-            res = self._outputs(states, controls, winds)  # (n, rows) or (n, rows, cols) each
+            res = _in_chunks(self._outputs, states, controls, winds)  # (n, rows[, cols]) each
             for label, name, r, c in self._channels:
                 arr = res[m.output_names.index(name)]
                 channels[label] = arr[:, r] if arr.ndim == 2 else arr[:, r, c]
@@ -595,6 +595,25 @@ class Simulator:
             t_dry = float(min(t[k], t[k - 1] + (fuel[k - 1] - thr) / rate))
             events.append({"event": "tank dry", "tank": tank.name, "state": name, "t": t_dry})
         return events
+
+
+#: Points per batch evaluation of the channels of a run: building a mapped Function costs in
+#: proportion to its size (3 us a point, as much as evaluating it), so a run's thousands of
+#: samples are evaluated in chunks of one size, its map built once per Function.
+_CHUNK = 1024
+
+
+def _in_chunks(batch: BatchEvaluator, *inputs: np.ndarray) -> list[np.ndarray]:
+    """``batch(*inputs)`` over the rows of the 2-D ``inputs`` (1-D ones: the same for every
+    row), :data:`_CHUNK` rows at a time."""
+    n = max(a.shape[0] for a in inputs if a.ndim == 2)
+    if n <= _CHUNK:
+        return batch(*inputs)
+    parts = [
+        batch(*(a[i : i + _CHUNK] if a.ndim == 2 else a for a in inputs))
+        for i in range(0, n, _CHUNK)
+    ]
+    return [np.concatenate(p) for p in zip(*parts)]
 
 
 #: Simulators reused by :func:`simulate`, per model and settings. This is the one piece of

@@ -340,6 +340,10 @@ _CHUNK = 3
 _PRELOAD = (draw_all.__module__,)
 
 
+#: The scenarios in the order :func:`reproduce` runs them: most figures first.
+_ORDER = sorted(SCENARIO_NAMES, key=lambda name: -sum(s.scenario == name for s in FIGURES))
+
+
 def _workers(workers: int | None) -> int:
     """Plot workers for Figs. 2-12: ``workers``, default the cores, at most one per chunk."""
     chunks = sum(
@@ -431,7 +435,8 @@ def reproduce(
 
     The figures are drawn by ``workers`` plot worker processes (default the cores; 0: in this
     process; :class:`~airship_casadi.plotting.render.Renderer`), each scenario's as soon as it
-    is run, while the next one is simulated.
+    is run, while the next one is simulated: the scenario of the most figures first, so that
+    what is left to draw when the last one is run is least.
 
     The folder is written as a whole (:class:`~airship_casadi.outputs.OutputFolder`): an
     interrupted run leaves an older set of figures untouched, never a mix of two runs."""
@@ -448,7 +453,7 @@ def reproduce(
         OutputFolder(out_dir) as out,
         Renderer(_workers(workers) if plots else 0, _PRELOAD) as renderer,
     ):
-        for k, name in enumerate(SCENARIO_NAMES, 1):
+        for k, name in enumerate(_ORDER, 1):
             scenarios[name] = scenario(name, params, dt, models)  # cases share their models
             say(
                 f"simulating the {name} scenario ({k}/{len(SCENARIO_NAMES)}, "
