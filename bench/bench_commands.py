@@ -147,9 +147,10 @@ def _install(command: str, log: Path) -> None:
 _ENV = "AIRSHIP_CASADI_BENCH_PHASES"
 
 
-def child(command: str, out: str, log: str, spawned: float) -> int:
-    """Run ``command`` into ``out`` with its phases timed into ``log``."""
-    started, cpu0 = time.time() - spawned, time.process_time()
+def child(command: str, out: str, log: str, spawned: str) -> int:
+    """Run ``command`` into ``out`` with its phases timed into ``log`` (``spawned``: the time
+    the process was started, ``time.time()``)."""
+    started, cpu0 = time.time() - float(spawned), time.process_time()
     spec = COMMANDS[command]
     t0 = time.perf_counter()
     for module in spec["imports"]:
@@ -174,7 +175,7 @@ def child(command: str, out: str, log: str, spawned: float) -> int:
         status = main([*spec["argv"], out])
     cpu = time.process_time()
     with path.open("a") as fh:
-        fh.write(f"{os.getpid()}\tmain process total\t{time.time() - spawned}\t{cpu}\n")
+        fh.write(f"{os.getpid()}\tmain process total\t{time.time() - float(spawned)}\t{cpu}\n")
     return status
 
 
@@ -220,7 +221,10 @@ def _phases(command: str) -> dict[str, tuple[float, float]]:
     """Wall and CPU seconds per phase of one timed run (summed over calls and processes)."""
     with tempfile.TemporaryDirectory() as tmp:
         log = Path(tmp) / "phases.tsv"
-        argv = [__file__, "--child", command, f"{tmp}/out", str(log), repr(time.time())]
+        # run by ``-c`` (no main module that multiprocessing would run again in the workers, as
+        # with ``python -m airship_casadi``): the plot workers come from their server there too
+        code = "import sys; from bench.bench_commands import child; sys.exit(child(*sys.argv[1:]))"
+        argv = ["-c", code, command, f"{tmp}/out", str(log), repr(time.time())]
         run = subprocess.run([sys.executable, *argv], env=ENV, capture_output=True, timeout=600)
         if run.returncode:
             raise RuntimeError(run.stderr.decode()[-2000:])
@@ -340,8 +344,6 @@ if __name__ == "bench.bench_commands" and os.environ.get(_ENV):  # in the plot w
     _install(_command, Path(_log))
 
 if __name__ == "__main__":
-    if len(sys.argv) > 1 and sys.argv[1] == "--child":
-        sys.exit(child(sys.argv[2], sys.argv[3], sys.argv[4], float(sys.argv[5])))
     if len(sys.argv) > 1 and sys.argv[1] == "--tree":
         sys.exit(tree(sys.argv[2:]))
     sys.path.insert(0, str(Path(__file__).resolve().parent))
