@@ -496,7 +496,7 @@ def _single(args, settings, out, cond) -> int:
             schedule.save(out / f"schedule{suffix}")
     if args.plots:
         _single_figures(out, comp, first, drift, task, cond, key, schedule, seeds)
-    _report(comp.summary(), partial)
+    _report(comp, partial, task)
     return 1 if partial else 0
 
 
@@ -564,8 +564,7 @@ def _single_feedback(args, settings, out, cond, feedback) -> int:
     m = first.metrics
     print(
         f"control {m['controller']} on {feedback.label} ({cond.label}, {len(records)} run(s), "
-        f"first seed): max |pitch error| {m['max_pitch_error_deg']:.3f} deg, max |altitude "
-        f"error| {m['max_altitude_error_m']:.3f} m; fuel estimate error at the end "
+        f"first seed): {_channel_errors(task, m)}; fuel estimate error at the end "
         f"{m['final_fuel_error_kg']:+.5f} kg ({m['final_fuel_error_pct_tank']:.3f} % of the "
         f"tank, {'inside' if m['fuel_within_3_sigma'] else 'OUTSIDE'} 3 sigma)"
     )
@@ -630,13 +629,37 @@ def _single_figures(out, comp, first, drift, task, cond, key, schedule, seeds) -
         )
 
 
-def _report(rows, partial: bool) -> None:
-    for r in rows:
+def _channel_errors(task, metrics: dict) -> str:
+    """``max |<channel> error| <value> <unit>`` for each of ``task``'s channels that has the
+    metric (a channel without a reference has none), in the task's order."""
+    from ..control.metrics import metric_label
+
+    parts = []
+    for name, c in task.channels.items():
+        label = metric_label(c.channel)[0]
+        key = f"max_{name}_error_{label}"
+        if key in metrics:
+            parts.append(f"max |{name} error| {metrics[key]:.3f} {label.replace('_', '/')}")
+    return ", ".join(parts)
+
+
+def _report(comp, partial: bool, task) -> None:
+    """One line per summary row: the task's channels' largest errors (medians over the runs),
+    the fuel, the step times, the fallbacks and the band."""
+    import numpy as np
+
+    for r in comp.summary():
+        runs = [
+            m
+            for m in comp.records
+            if m["condition"] == r["condition"] and m["controller"] == r["controller"]
+        ]
+        medians = {
+            k: float(np.median([m[k] for m in runs])) for k in runs[0] if k.startswith("max_")
+        }
         print(
             f"control {r['controller']} ({r['condition']}, {r['runs']} run(s), medians): "
-            f"max |pitch error| {r['max_pitch_error_deg']:.3f} deg, max |altitude error| "
-            f"{r['max_altitude_error_m']:.3f} m, max |airspeed error| "
-            f"{r['max_airspeed_error_m_s']:.3f} m/s, fuel {r['fuel_used_kg']:.4f} kg, "
+            f"{_channel_errors(task, medians)}, fuel {r['fuel_used_kg']:.4f} kg, "
             f"step median {r['solve_time_median_ms']:.3g} ms, p99 {r['solve_time_p99_ms']:.3g} ms, "
             f"fallbacks {r['fallbacks']:g}; within the band: {100 * r['within_band']:.0f} %"
         )

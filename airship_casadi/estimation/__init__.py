@@ -9,9 +9,15 @@ against their chi-square bounds; :mod:`~airship_casadi.estimation.online` runs t
 the filters sample by sample (a closed loop's flight computer). See ``docs/estimation.md``.
 """
 
-from .consistency import chi2_bounds, consistency_summary, nees, nis
+from .consistency import chi2_bounds, consistency_summary, nees, nis, observability
 from .ekf import EKF
-from .filter_model import PROCESS_NOISE, FilterModel, FilterResult
+from .filter_model import (
+    PROCESS_NOISE,
+    TURBULENCE_PROCESS_NOISE,
+    FilterModel,
+    FilterResult,
+    WindStates,
+)
 from .mhe import MHE
 from .online import OnlineEstimator, SensorStream
 from .sensors import SENSOR_FIELDS, SENSOR_KINDS, Measurements, Sensor, SensorSuite
@@ -26,6 +32,8 @@ __all__ = [
     "FilterModel",
     "FilterResult",
     "PROCESS_NOISE",
+    "TURBULENCE_PROCESS_NOISE",
+    "WindStates",
     "EKF",
     "UKF",
     "MHE",
@@ -35,4 +43,5 @@ __all__ = [
     "nis",
     "chi2_bounds",
     "consistency_summary",
+    "observability",
 ]

@@ -11,7 +11,7 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["nees", "nis", "chi2_bounds", "consistency_summary"]
+__all__ = ["nees", "nis", "chi2_bounds", "consistency_summary", "observability"]
 
 
 def nees(error, cov) -> float:
@@ -89,3 +89,52 @@ def consistency_summary(values, dof, alpha: float = 0.05) -> dict[str, float]:
         "times": int(ok.sum()),
         "runs": int(runs),
     }
+
+
+def observability(fm, xa, u, kinds, steps: int | None = None, wind=None) -> np.ndarray:
+    """Singular values of the filter model's discrete observability matrix at ``xa``:
+    ``[H; H Φ; H Φ²; …]`` over ``steps`` filter steps (default ``fm.n``), ``Φ`` the step's
+    exact Jacobian and ``H`` the sensors ``kinds``' (AD), each row divided by its channel's
+    noise standard deviation; the rank is the number of singular values above the largest
+    times ``1e-9``.
+
+    Parameters
+    ----------
+    fm : FilterModel
+        The augmented model.
+    xa : array_like
+        The augmented state (e.g. a point of a steady flight: a trim).
+    u : array_like
+        The controls, held.
+    kinds : sequence of str
+        The sensors read every step.
+    steps : int, optional
+        Steps stacked (>= 1).
+    wind : array_like, optional
+        The wind input (``fm.model.layout.wind``, default calm).
+
+    Returns
+    -------
+    numpy.ndarray
+        The singular values, largest first (``fm.n`` of them).
+    """
+    import casadi as ca
+
+    steps = fm.n if steps is None else int(steps)
+    if steps < 1:
+        raise InputError(f"steps must be >= 1, got {steps!r}")
+    lay = fm.model.layout.wind
+    w = lay.zeros() if wind is None else lay.check(wind)
+    x, us, ws = fm.symbols()
+    dt = fm.suite.dt
+    step = ca.Function("phi", [x, us, ws], [ca.jacobian(fm.step_expression(x, us, ws, dt), x)])
+    y = fm.measurement_expression(kinds, x, us, ws)
+    meas = ca.Function("H", [x, us, ws], [ca.jacobian(y, x)])
+    xa = np.asarray(xa, dtype=float)
+    phi = np.asarray(step(xa, u, w))
+    H = np.asarray(meas(xa, u, w)) / np.sqrt(fm.measurement_variance(kinds))[:, None]
+    rows, power = [], np.eye(fm.n)
+    for _ in range(steps):
+        rows.append(H @ power)
+        power = phi @ power
+    return np.linalg.svd(np.vstack(rows), compute_uv=False)

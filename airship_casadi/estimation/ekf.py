@@ -98,7 +98,10 @@ class EKF:
         Phi = ca.jacobian(x_pred, xa)  # the exact discrete Jacobian of the RK4 step (AD)
         # P is symmetric: only its lower triangle is read, and only lower triangles are formed
         # (an SX Function holds just the operations its outputs need)
-        P_pred = _symmetric(Phi @ _symmetric(P) @ Phi.T + ca.DM(self.Q))
+        Q = ca.DM(self.Q)
+        if fm.wind_states is not None:  # the wind's noise through the step: depends on xa
+            Q = fm.process_covariance_function(self.dt)(xa, u, wind)
+        P_pred = _symmetric(Phi @ _symmetric(P) @ Phi.T + Q)
         # h and H at the predicted state: a fresh symbol's expression called at x⁻
         xp = ca.SX.sym("xp", n)
         hp = fm.measurement_expression(kinds, xp, u, wind)
@@ -106,6 +109,8 @@ class EKF:
         y = ca.SX.sym("y", m)
         h, H = ca.Function("h", [xp, u, wind], [hp, ca.jacobian(hp, xp)])(x_pred, u, wind)
         r = fm.measurement_variance(kinds)
+        if fm.wind_states is not None:  # the IMU reads the wind's rate: r depends on x⁻
+            r = fm.measurement_variance_function(kinds, self.dt)(x_pred, u, wind)
         angle = fm.angle_mask(kinds)
         dx, nis = ca.SX(n, 1), ca.SX(0.0) if m else ca.SX(np.nan)
         for c in range(m):  # one scalar update per channel (R is diagonal), H linearised at x⁻

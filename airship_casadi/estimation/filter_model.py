@@ -6,10 +6,12 @@ Augmented state ``xa = [model state, sensor biases, parameters]``: the model's s
 through the model's tank geometry), the bias states of the suite's sensors
 (:attr:`~airship_casadi.estimation.sensors.Sensor.bias_names`: IMU biases walk, gauge offsets are
 constant) and, optionally, model parameters left symbolic by path (``"engines.0.burn_rate"``:
-constant, estimated). The step over ``dt`` is the package's RK4 formula
-(:func:`~airship_casadi.settings.rk4_step`) on the model's
+constant, estimated) and, optionally, the NED wind (:class:`WindStates`: ``Wx, Wy, Wz``, a
+first-order Gauss–Markov process or a random walk, off by default). The step over ``dt`` is the
+package's RK4 formula (:func:`~airship_casadi.settings.rk4_step`) on the model's
 :attr:`~airship_casadi.model.AirshipModel.f` in sub-steps of at most ``rk4_max_step``; biases and
-parameters are held.
+parameters are held; the wind states, when there, are integrated with the model in the same RK4
+step and feed its wind input.
 """
 
 from __future__ import annotations
@@ -30,7 +32,9 @@ from .sensors import Measurements, SensorSuite
 __all__ = [
     "FilterModel",
     "FilterResult",
+    "WindStates",
     "PROCESS_NOISE",
+    "TURBULENCE_PROCESS_NOISE",
     "DIVERGED_STEPS",
     "run_steps",
     "NumericFunction",
@@ -55,6 +59,138 @@ PROCESS_NOISE: dict[str, float] = {
     "mass": 1e-8,
 }
 
+#: Process-noise floor of the model states (unit per sqrt(s)) for a filter with
+#: :meth:`WindStates.dryden` states flying in the package's Dryden turbulence: the turbulence's
+#: sinusoids reach ``100 V / L`` (16 Hz for the vertical component at 20 m/s and 20 m), far
+#: above the filter's 5 Hz Nyquist frequency, and what they do to the attitude, rates and
+#: velocities within one step is not the held white rate the wind states model. Tuned, not
+#: derived: with the default floor the EKF's roll error leaves 3σ within 15-35 s (measured,
+#: ``docs/estimation.md``); with this one it does not.
+TURBULENCE_PROCESS_NOISE: dict[str, float] = {"attitude": 1e-4, "velocity": 1e-2, "rates": 3e-3}
+
+
+@dataclass(frozen=True)
+class WindStates:
+    """The NED wind ``W = (Wx, Wy, Wz)`` (m/s) as three filter states: per axis
+    ``Ẇ = −W / τ + q ξ`` (``ξ`` unit white noise), a first-order Gauss–Markov process, or a random
+    walk where ``τ`` is infinite.
+
+    The model's wind input in the filter is the filter's assumed wind plus ``W`` and the
+    expected rate ``−W / τ``; the white part ``q ξ`` of the rate enters the step through the
+    model's dependence on the wind and its rate, so its process noise is
+    ``Γ diag(q² / dt) Γᵀ`` with ``Γ`` the RK4 step's sensitivity to a rate held over the step
+    (AD, :meth:`FilterModel.process_covariance_expression`).
+
+    Parameters
+    ----------
+    intensity : 3 floats
+        ``q`` per axis (m/s per sqrt(s), >= 0): the driving noise's intensity.
+    tau : 3 floats
+        Correlation times (s, > 0; ``math.inf``: random walk).
+    start_std : 3 floats
+        Standard deviation of the wind at the start (m/s, > 0): the prior's.
+    rate_std : 3 floats, optional
+        Standard deviation of the wind's rate as the sensors read it at an instant (m/s², >= 0);
+        default ``q / sqrt(dt)``, the white part held over a filter step ``dt``.
+
+    Examples
+    --------
+    >>> ws = WindStates.dryden(altitude=20.0, wind_speed_20ft=5.0, airspeed=5.0)
+    >>> [round(v, 2) for v in ws.tau], [round(v, 3) for v in ws.start_std]
+    ([23.21, 23.21, 4.0], [0.899, 0.899, 0.5])
+    >>> WindStates.gust(10.0, 20.0).intensity
+    (2.23606797749979, 2.23606797749979, 2.23606797749979)
+    """
+
+    intensity: tuple[float, float, float]
+    tau: tuple[float, float, float] = (math.inf, math.inf, math.inf)
+    start_std: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    rate_std: tuple[float, float, float] | None = None
+
+    def __post_init__(self) -> None:
+        checks = (
+            ("intensity", lambda v: math.isfinite(v) and v >= 0, "finite numbers >= 0 m/s/sqrt(s)"),
+            ("tau", lambda v: v > 0 and not math.isnan(v), "numbers > 0 s (inf: random walk)"),
+            ("start_std", lambda v: math.isfinite(v) and v > 0, "finite numbers > 0 m/s"),
+        )
+        for name, ok, allowed in checks:
+            value = tuple(float(v) for v in np.broadcast_to(getattr(self, name), (3,)))
+            if not all(ok(v) for v in value):
+                raise InputError(f"wind_states.{name} must be 3 {allowed}, got {list(value)}")
+            object.__setattr__(self, name, value)
+        if self.rate_std is not None:
+            value = tuple(float(v) for v in np.broadcast_to(self.rate_std, (3,)))
+            if not all(math.isfinite(v) and v >= 0 for v in value):
+                raise InputError(
+                    f"wind_states.rate_std must be 3 finite numbers >= 0 m/s², got {list(value)}"
+                )
+            object.__setattr__(self, "rate_std", value)
+
+    def rate_variance(self, dt: float) -> np.ndarray:
+        """The variance of the wind's rate the sensors read (m²/s⁴): ``rate_std²``, by default
+        ``q² / dt`` for a filter step of ``dt`` s."""
+        if self.rate_std is None:
+            return np.asarray(self.intensity) ** 2 / dt
+        return np.asarray(self.rate_std) ** 2
+
+    @classmethod
+    def gauss_markov(cls, sigma, tau) -> WindStates:
+        """The first-order Gauss–Markov process of stationary standard deviation ``sigma``
+        (m/s, 1 or 3 numbers > 0) and correlation time ``tau`` (s): ``q = σ sqrt(2 / τ)``, the
+        prior's spread ``σ``."""
+        sigma = np.broadcast_to(np.asarray(sigma, dtype=float), (3,))
+        tau = np.broadcast_to(np.asarray(tau, dtype=float), (3,))
+        if not (np.all(sigma > 0) and np.all(np.isfinite(tau)) and np.all(tau > 0)):
+            raise InputError(
+                f"wind_states: sigma must be > 0 m/s and tau finite and > 0 s, got "
+                f"{sigma.tolist()}, {tau.tolist()}"
+            )
+        return cls(tuple(sigma * np.sqrt(2.0 / tau)), tuple(tau), tuple(sigma))
+
+    @classmethod
+    def dryden(cls, altitude: float, wind_speed_20ft: float, airspeed: float) -> WindStates:
+        """The Gauss–Markov process matching the MIL-F-8785C low-altitude Dryden turbulence at
+        ``altitude`` (m) for ``wind_speed_20ft`` (W20, m/s) flown at ``airspeed`` (m/s):
+        ``σ`` and ``τ = L / V`` per axis from
+        :func:`~airship_casadi.wind.profiles.low_altitude_scales` (north and east the
+        longitudinal ``σ_u, L_u``, down ``σ_w, L_w``). The longitudinal Dryden spectrum is this
+        process exactly; the vertical one is second order, here approximated by the first
+        order of the same ``σ`` and ``τ``."""
+        from ..wind.profiles import FT, low_altitude_scales
+
+        if not (math.isfinite(airspeed) and airspeed > 0):
+            raise InputError(f"wind_states: airspeed must be > 0 m/s, got {airspeed!r}")
+        su, sw, lu, lw = low_altitude_scales(float(altitude) / FT, float(wind_speed_20ft))
+        sigma, length = (su, su, sw), (lu, lu, lw)
+        gm = cls.gauss_markov(sigma, np.asarray(length) / airspeed)
+        rate = [
+            _dryden_rate_std(s, ln, airspeed, comp)
+            for s, ln, comp in zip(sigma, length, ("u", "v", "w"), strict=True)
+        ]
+        return cls(gm.intensity, gm.tau, gm.start_std, tuple(rate))
+
+    @classmethod
+    def gust(cls, amplitude: float, length: float) -> WindStates:
+        """A random walk for a discrete gust of ``amplitude`` (m/s) over ``length`` (s), of
+        unknown direction: ``q = |amplitude| / sqrt(length)`` on every axis (the walk's 1σ
+        spread over the gust's length is its amplitude), the prior's spread 1 m/s."""
+        if not (math.isfinite(length) and length > 0 and math.isfinite(amplitude)):
+            raise InputError(
+                f"wind_states: gust amplitude must be finite and length > 0 s, got "
+                f"{amplitude!r}, {length!r}"
+            )
+        q = abs(float(amplitude)) / math.sqrt(float(length))
+        return cls((q, q, q))
+
+    @property
+    def decay(self) -> np.ndarray:
+        """``1 / τ`` per axis (1/s; 0 for a random walk)."""
+        return 1.0 / np.asarray(self.tau)
+
+    def variance(self, dt: float) -> np.ndarray:
+        """The wind's own variance added over ``dt`` s per axis, ``q² dt`` (m²/s²)."""
+        return np.asarray(self.intensity) ** 2 * dt
+
 
 class FilterModel:
     """The augmented model the EKF, UKF and MHE run on.
@@ -73,6 +209,9 @@ class FilterModel:
         (unit per sqrt(s), >= 0).
     integrator : IntegratorOptions or mapping, optional
         Its ``rk4_max_step`` bounds the RK4 sub-steps of one filter step.
+    wind_states : WindStates, optional
+        Estimate the NED wind as the states ``Wx, Wy, Wz``, appended last; ``None`` (default):
+        no wind states, the filter assumes the wind input it is given.
 
     Examples
     --------
@@ -90,6 +229,7 @@ class FilterModel:
         parameters: Sequence[str] = (),
         process_noise: Mapping[str, float] | None = None,
         integrator: IntegratorLike = None,
+        wind_states: WindStates | None = None,
     ):
         if model.parameter_names:
             raise InputError("model: give the numeric model; name estimated parameters instead")
@@ -98,9 +238,15 @@ class FilterModel:
         self.suite = suite
         self.parameters = tuple(parameters)
         self.integrator = IntegratorOptions.of(integrator)
+        if wind_states is not None and not isinstance(wind_states, WindStates):
+            raise InputError(f"wind_states must be a WindStates or None, got {wind_states!r}")
+        self.wind_states = wind_states
         lay = model.layout.state
         bias_names = [b for s in suite.sensors for b in s.bias_names]
-        self.names: tuple[str, ...] = tuple(lay.names) + tuple(bias_names) + self.parameters
+        wind_names = model.layout.wind.group("velocity") if wind_states is not None else ()
+        self.names: tuple[str, ...] = (
+            tuple(lay.names) + tuple(bias_names) + self.parameters + tuple(wind_names)
+        )
         self.n = len(self.names)
         self._index = {name: i for i, name in enumerate(self.names)}
         self.model_slice = slice(0, model.nx)
@@ -109,7 +255,9 @@ class FilterModel:
             offsets[s.kind] = slice(start, start + len(s.bias_names))
             start += len(s.bias_names)
         self.bias_slices = offsets
-        self.parameter_slice = slice(start, self.n)
+        self.parameter_slice = slice(start, start + len(self.parameters))
+        #: The wind states' slice (empty without them).
+        self.wind_slice = slice(self.parameter_slice.stop, self.n)
         noise = dict(PROCESS_NOISE)
         for key, value in (process_noise or {}).items():
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
@@ -130,6 +278,8 @@ class FilterModel:
                 q[lay.index(key)] = value
         for s in suite.sensors:
             q[self.bias_slices[s.kind]] = s.bias_walk
+        if wind_states is not None:
+            q[self.wind_slice] = wind_states.intensity
         self.process_intensity = q
 
     def index(self, name: str) -> int:
@@ -148,23 +298,59 @@ class FilterModel:
     def _args(self, xm, u, wind, p):
         return (xm, u, wind) + ((p,) if self.parameters else ())
 
+    def _wind_input(self, wind, w, rate):
+        """``wind`` plus the wind velocity ``w`` and its ``rate`` (default ``−w / τ``) in the
+        wind layout's velocity and rate entries."""
+        lay = self.model.layout.wind
+        if rate is None:
+            rate = -ca.DM(self.wind_states.decay) * w
+        return (
+            wind
+            + _scatter(lay.size, lay.indices("velocity"), w)
+            + _scatter(lay.size, lay.indices("rate"), rate)
+        )
+
     def step_expression(self, xa, u, wind, dt: float, max_step: float | None = None):
         """The augmented state after one step of ``dt`` s from ``xa`` with controls ``u`` and
         wind input ``wind`` (SX): RK4 sub-steps of the model of
         at most ``max_step`` s (default the integrator's ``rk4_max_step``), biases and
         parameters held."""
+        return self._step(xa, u, wind, dt, max_step, None)
+
+    def _step(self, xa, u, wind, dt, max_step, noise):
+        """The step of :meth:`step_expression`; ``noise``: the wind rate's white part held over
+        the step (3, SX; ``None``: none)."""
         xm, _, p = self.split(xa)
         max_step = self.integrator.rk4_max_step if max_step is None else max_step
         n_sub = max(1, math.ceil(dt / max_step - 1e-9))
         h = dt / n_sub
-        for _ in range(n_sub):
-            xm = rk4_step(lambda xs, s: self.model.f(*self._args(xs, u, wind, p)), xm, h)
-        return ca.vertcat(xm, xa[self.model_slice.stop :])
+        if self.wind_states is None:
+            for _ in range(n_sub):
+                xm = rk4_step(lambda xs, s: self.model.f(*self._args(xs, u, wind, p)), xm, h)
+            return ca.vertcat(xm, xa[self.model_slice.stop :])
+        nx, decay = self.model.nx, ca.DM(self.wind_states.decay)
+        noise = ca.DM.zeros(3) if noise is None else noise
 
-    def measurement_expression(self, kinds: Sequence[str], xa, u, wind):
+        def rhs(z, s):
+            xs, w = z[:nx], z[nx:]
+            rate = -decay * w + noise
+            w_in = self._wind_input(wind, w, rate)
+            return ca.vertcat(self.model.f(*self._args(xs, u, w_in, p)), rate)
+
+        z = ca.vertcat(xm, xa[self.wind_slice])
+        for _ in range(n_sub):
+            z = rk4_step(rhs, z, h)
+        return ca.vertcat(z[:nx], xa[nx : self.wind_slice.start], z[nx:])
+
+    def measurement_expression(self, kinds: Sequence[str], xa, u, wind, rate_noise=None):
         """The stacked noiseless outputs of the sensors ``kinds`` at ``xa``, ``u``, ``wind``
-        (SX), latency compensated."""
+        (SX), latency compensated; with wind states, ``rate_noise`` (3, SX) is added to the
+        wind's expected rate (default none)."""
         xm, biases, p = self.split(xa)
+        if self.wind_states is not None:
+            w = xa[self.wind_slice]
+            rate = -ca.DM(self.wind_states.decay) * w + (0 if rate_noise is None else rate_noise)
+            wind = self._wind_input(wind, w, rate)
         parts = []
         for kind in kinds:
             s = self.suite[kind]
@@ -191,12 +377,60 @@ class FilterModel:
 
     # ------------------------------------------------------------------ numbers
     def process_covariance(self, dt: float) -> np.ndarray:
-        """Discrete process-noise covariance over ``dt`` s: ``diag(q² dt)``."""
+        """Discrete process-noise covariance over ``dt`` s: ``diag(q² dt)`` (the wind states'
+        own variance included, their coupling into the model states not:
+        :meth:`process_covariance_expression`)."""
         return np.diag(self.process_intensity**2 * dt)
+
+    def process_covariance_expression(self, xa, u, wind, dt: float):
+        """The process-noise covariance of the step of ``dt`` s from ``xa`` with controls ``u``
+        and wind input ``wind`` (SX, ``n x n``): without wind
+        states ``diag(q² dt)`` (:meth:`process_covariance`); with them the model states' and
+        biases' ``diag(q² dt)`` plus ``Γ diag(q_W² / dt) Γᵀ``, ``Γ`` the step's sensitivity
+        (AD) to the wind rate's white part held over the step — which moves the wind states
+        by ``dt`` per unit and the model states through the model's wind input."""
+        if self.wind_states is None:
+            return ca.DM(self.process_covariance(dt))
+        q = self.process_intensity.copy()
+        q[self.wind_slice] = 0.0
+        noise = ca.SX.sym("wind_noise", 3)
+        gamma = ca.jacobian(self._step(xa, u, wind, dt, None, noise), noise)
+        gamma = ca.substitute(gamma, noise, ca.DM.zeros(3))
+        held = ca.DM(np.asarray(self.wind_states.intensity) ** 2 / dt)
+        return ca.DM(np.diag(q**2 * dt)) + gamma @ ca.diag(held) @ gamma.T
+
+    def process_covariance_function(self, dt: float) -> ca.Function:
+        """``Q(xa, u, wind)`` over ``dt`` s (:meth:`process_covariance_expression`)."""
+        xa, u, wind = self.symbols()
+        q = self.process_covariance_expression(xa, u, wind, dt)
+        return ca.Function("filter_Q", [xa, u, wind], [ca.densify(q)])
 
     def measurement_variance(self, kinds: Sequence[str]) -> np.ndarray:
         """Stacked measurement-noise variances of the sensors ``kinds``."""
         return np.concatenate([np.zeros(0)] + [self.suite[k].variance for k in kinds])
+
+    def measurement_variance_expression(self, kinds: Sequence[str], xa, u, wind, dt: float):
+        """The measurement-noise variances of the sensors ``kinds`` at ``xa``, ``u``, ``wind``
+        (SX): without
+        wind states :meth:`measurement_variance`; with them plus what the white part of the
+        wind's rate, held over a filter step ``dt``, does to each channel (the IMU reads the
+        wind's acceleration through the model's added mass): ``Σⱼ (∂hᵢ/∂ηⱼ)² q_j² / dt``.
+        The channels' correlation through it, and with the step's process noise, is left out
+        (the update is channel by channel)."""
+        r = ca.DM(self.measurement_variance(kinds))
+        if self.wind_states is None:
+            return r
+        noise = ca.SX.sym("rate_noise", 3)
+        y = self.measurement_expression(kinds, xa, u, wind, noise)
+        jac = ca.substitute(ca.jacobian(y, noise), noise, ca.DM.zeros(3))
+        return r + (jac * jac) @ ca.DM(self.wind_states.rate_variance(dt))
+
+    def measurement_variance_function(self, kinds: Sequence[str], dt: float) -> ca.Function:
+        """``r(xa, u, wind)`` of the sensors ``kinds``, filter step ``dt`` s
+        (:meth:`measurement_variance_expression`)."""
+        xa, u, wind = self.symbols()
+        r = self.measurement_variance_expression(kinds, xa, u, wind, dt)
+        return ca.Function("filter_r", [xa, u, wind], [ca.densify(r)])
 
     def angle_mask(self, kinds: Sequence[str]) -> np.ndarray:
         """Stacked over the sensors ``kinds``: whether each channel is an angle (its innovation
@@ -228,6 +462,8 @@ class FilterModel:
         values = self.model.parameter_values
         mean[self.parameter_slice] = values
         std[self.parameter_slice] = 0.02 * np.abs(values)
+        if self.wind_states is not None:
+            std[self.wind_slice] = self.wind_states.start_std
         std[self.model_slice] = np.maximum(std[self.model_slice], 1e-6)
         return mean, np.diag(std**2)
 
@@ -250,6 +486,14 @@ class FilterModel:
         parts = [out] + [meas.biases[s.kind] for s in self.suite.sensors]
         if self.parameters:
             parts.append(np.tile(self.model.parameter_values, (meas.t.size, 1)))
+        if self.wind_states is not None:
+            zero = np.zeros(meas.t.size)
+            names = self.truth_model.layout.wind.group("velocity")
+            parts.append(
+                np.column_stack(
+                    [np.interp(meas.t, dense.t, dense[w]) if w in dense else zero for w in names]
+                )
+            )
         return np.hstack(parts)
 
 
@@ -389,6 +633,24 @@ def run_steps(
         message,
         cov,
     )
+
+
+def _dryden_rate_std(sigma: float, length: float, airspeed: float, component: str) -> float:
+    """Standard deviation of the rate of a Dryden component (m/s²) over the band
+    :class:`~airship_casadi.wind.profiles.DrydenTurbulence` holds, ``[1e-3, 1e2] V / L``:
+    ``sqrt(∫ ω² Φ(ω) dω)``."""
+    from ..wind.profiles import dryden_psd
+
+    omega = np.geomspace(1e-3, 1e2, 4001) * airspeed / length
+    density = omega**2 * dryden_psd(omega, sigma, length, airspeed, component)
+    return float(np.sqrt(np.trapezoid(density, omega)))
+
+
+def _scatter(size: int, rows: Sequence[int], values):
+    """A ``size`` vector (SX) holding ``values`` at ``rows``, 0 elsewhere."""
+    e = np.zeros((size, len(rows)))
+    e[list(rows), np.arange(len(rows))] = 1.0
+    return ca.mtimes(ca.sparsify(ca.DM(e)), values)
 
 
 def _nees_limit(n: int) -> float:

@@ -4,10 +4,12 @@ Scaled unscented transform with ``alpha = 1``, ``beta = 2``, ``kappa = 0`` (``2n
 ``mean ± sqrt(n) · columns of chol(P)``, all mean weights ``1 / 2n`` but the centre's 0, its
 covariance weight 2). Predict: every point through the model's step
 (:meth:`~airship_casadi.estimation.filter_model.FilterModel.step_function`, mapped over the
-points in one call), ``P⁻ = Σ Wc (χ − x⁻)(χ − x⁻)ᵀ + Q``. Update: fresh points from ``(x⁻, P⁻)``
-through the sensors' expressions, angles' residuals wrapped, ``K = C S⁻¹``,
-``P = P⁻ − K S Kᵀ`` symmetrised; the run stops, labelled partial, when it is not positive
-definite (:func:`~airship_casadi.estimation.filter_model.run_steps`).
+points in one call), ``P⁻ = Σ Wc (χ − x⁻)(χ − x⁻)ᵀ + Q`` (with wind states ``Q`` is
+evaluated at the mean: the wind's noise through the step,
+:meth:`~airship_casadi.estimation.filter_model.FilterModel.process_covariance_expression`).
+Update: fresh points from ``(x⁻, P⁻)`` through the sensors' expressions, angles' residuals
+wrapped, ``K = C S⁻¹``, ``P = P⁻ − K S Kᵀ`` symmetrised; the run stops, labelled partial,
+when it is not positive definite (:func:`~airship_casadi.estimation.filter_model.run_steps`).
 """
 
 from __future__ import annotations
@@ -59,6 +61,11 @@ class UKF:
             compiled(_over_points(fm.step_function(self.dt), self.points), self.codegen)
         )
         self._h: dict[tuple[str, ...], NumericFunction] = {}
+        self._Q = None
+        self._r: dict[tuple[str, ...], NumericFunction] = {}
+        if fm.wind_states is not None:  # the wind's noise through the step, at the mean
+            q = fm.process_covariance_function(self.dt)
+            self._Q = NumericFunction(compiled(q, self.codegen))
 
     def _sigma(self, mean: np.ndarray, cov: np.ndarray) -> np.ndarray:
         L = np.linalg.cholesky(cov) * self.spread
@@ -71,6 +78,16 @@ class UKF:
             self._h[kinds] = NumericFunction(compiled(h, self.codegen))
         return self._h[kinds]
 
+    def _variance(self, kinds: tuple[str, ...], x, u) -> np.ndarray:
+        """The measurement-noise variances at ``x`` (state dependent with wind states)."""
+        if self.fm.wind_states is None:
+            return self.fm.measurement_variance(kinds)
+        kinds = tuple(kinds)
+        if kinds not in self._r:
+            fn = self.fm.measurement_variance_function(kinds, self.dt)
+            self._r[kinds] = NumericFunction(compiled(fn, self.codegen))
+        return self._r[kinds](x, u, self.wind)[0].copy()
+
     def step(self, mean, cov, u, kinds: Sequence[str], y) -> tuple[np.ndarray, np.ndarray, float]:
         """One predict from ``mean`` and ``cov`` (controls ``u`` over the step) and update
         (sensors ``kinds``, samples ``y``); returns ``(mean, covariance, NIS)``."""
@@ -78,7 +95,8 @@ class UKF:
         chi = self._step(self._sigma(mean, cov), u, self.wind)[0].reshape(n, -1, order="F")
         x_pred = chi @ self.wm
         d = chi - x_pred[:, None]
-        P_pred = (d * self.wc) @ d.T + self.Q
+        Q = self.Q if self._Q is None else self._Q(mean, u, self.wind)[0].reshape(n, n)
+        P_pred = (d * self.wc) @ d.T + Q
         P_pred = 0.5 * (P_pred + P_pred.T)
         if not kinds:
             return x_pred, P_pred, float("nan")
@@ -89,7 +107,7 @@ class UKF:
         dy = Y - y_pred[:, None]
         dy[angle] = wrap_angle(dy[angle])
         dx = chi - x_pred[:, None]
-        S = (dy * self.wc) @ dy.T + np.diag(self.fm.measurement_variance(kinds))
+        S = (dy * self.wc) @ dy.T + np.diag(self._variance(kinds, x_pred, u))
         C = (dx * self.wc) @ dy.T
         nu = np.asarray(y, dtype=float) - y_pred
         nu[angle] = wrap_angle(nu[angle])

@@ -1,0 +1,120 @@
+"""Filter consistency with the wind estimated: NEES and NIS of the EKF or UKF with wind states
+over Monte Carlo runs, in calm air and in Dryden turbulence (W20 = 5 m/s).
+
+The flight is the AS500's open-loop thrust run (20 N from 20 m/s, RK4 every 0.1 s) with the
+default sensors, gauge failed; each seed its own sensor noise, its own start drawn from the
+prior around the truth and (in turbulence) its own Dryden realisation
+(``DrydenTurbulence.low_altitude(20 m, W20, 20 m/s, seed)``). The filter's wind states:
+calm, a random walk of 0.01 m/s/sqrt(s) (``--calm-walk``); turbulence,
+``WindStates.dryden(20 m, W20, 20 m/s)`` with ``TURBULENCE_PROCESS_NOISE``.
+
+    python bench/bench_wind_consistency.py --condition calm --filter ekf --seeds 50 --t-end 300
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import time
+
+import numpy as np
+from common import REPO  # noqa: F401  (puts the repository on the path)
+
+from airship_casadi import AirshipModel, AirshipParams, simulate
+from airship_casadi.estimation import EKF, UKF, FilterModel, SensorSuite, consistency_summary
+from airship_casadi.estimation.filter_model import TURBULENCE_PROCESS_NOISE, WindStates
+from airship_casadi.wind.profiles import DrydenTurbulence
+
+ALTITUDE, AIRSPEED = 20.0, 20.0
+
+
+def filter_model(model, condition: str, w20: float, wind_states: bool, calm_walk: float):
+    suite = SensorSuite.default().without("fuel_gauge")
+    if not wind_states:
+        return FilterModel(model, suite)
+    if condition == "calm":
+        return FilterModel(model, suite, wind_states=WindStates((calm_walk,) * 3))
+    ws = WindStates.dryden(ALTITUDE, w20, AIRSPEED)
+    return FilterModel(model, suite, wind_states=ws, process_noise=TURBULENCE_PROCESS_NOISE)
+
+
+def flight(model, t_end: float, wind):
+    return simulate(
+        model,
+        model.hover_state(AIRSPEED),
+        np.arange(0.0, t_end + 0.05, 0.1),
+        controls={"T_main": 20.0},
+        integrator={"method": "rk4"},
+        wind=wind,
+    )
+
+
+def monte_carlo(args) -> str:
+    model = AirshipModel(AirshipParams.as500())
+    fm = filter_model(model, args.condition, args.w20, not args.no_wind_states, args.calm_walk)
+    est = (EKF if args.filter == "ekf" else UKF)(fm, codegen=True)
+    calm = flight(model, args.t_end, None) if args.condition == "calm" else None
+    nees_runs, nis_runs, stopped, dof = [], [], [], None
+    t0 = time.perf_counter()
+    for seed in range(args.seeds):
+        truth = calm
+        if truth is None:
+            wind = DrydenTurbulence.low_altitude(ALTITUDE, args.w20, AIRSPEED, seed=seed)
+            truth = flight(model, args.t_end, wind)
+        meas = fm.suite.measure(model, truth, seed=seed)
+        x0 = fm.truth(meas)[0]
+        _, cov = fm.prior(x0[fm.model_slice], 0.3)
+        res = est.run(meas, fm.draw(x0, cov, 1000 + seed), cov)
+        if res.partial:
+            stopped.append(f"seed {seed}: {res.message}")
+            continue
+        nees_runs.append(res.nees[1:])
+        nis_runs.append(res.nis[1:])
+        dof = res.nis_dof[1:]
+        if (seed + 1) % 10 == 0 and seed + 1 < args.seeds:  # progress: the numbers so far
+            print(report(args, fm, seed + 1, t0, nees_runs, nis_runs, dof, stopped), flush=True)
+    return report(args, fm, args.seeds, t0, nees_runs, nis_runs, dof, stopped)
+
+
+def report(args, fm, seeds, t0, nees_runs, nis_runs, dof, stopped) -> str:
+    """The consistency over the runs so far."""
+    wall = time.perf_counter() - t0
+    head = (
+        f"{args.filter.upper()} {args.condition}"
+        + (f" W20 = {args.w20:g} m/s" if args.condition != "calm" else "")
+        + (", no wind states" if args.no_wind_states else f", wind states ({fm.n} states)")
+        + f": {seeds} seeds x {args.t_end:g} s in {wall:.0f} s; {len(stopped)} stopped"
+    )
+    if not nees_runs:
+        return head + f" (first: {stopped[0]})"
+    n = consistency_summary(nees_runs, fm.n)
+    s = consistency_summary(nis_runs, dof)
+    runs = np.asarray(nees_runs) / fm.n
+    edges = np.round(np.array([0.0, 0.05, 0.25, 0.5, 1.0]) * runs.shape[1]).astype(int)
+    by_time = ", ".join(
+        f"{a * 0.1:g}-{b * 0.1:g} s: {runs[:, a:b].mean():.2f}"
+        for a, b in itertools.pairwise(edges)
+        if b > a
+    )
+    return (
+        f"{head}\n  NEES inside 95 % bounds {100 * n['inside']:.1f} % of times, mean NEES / n "
+        f"{n['mean_normalised']:.2f} ({by_time})\n  NIS inside 95 % bounds "
+        f"{100 * s['inside']:.1f} %, mean NIS / dof {s['mean_normalised']:.2f}"
+        + (f"\n  stopped: {stopped[:3]}" if stopped else "")
+    )
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--condition", choices=("calm", "turbulence"), default="calm")
+    ap.add_argument("--filter", choices=("ekf", "ukf"), default="ekf")
+    ap.add_argument("--seeds", type=int, default=50)
+    ap.add_argument("--t-end", type=float, default=300.0, help="flight length (s)")
+    ap.add_argument("--w20", type=float, default=5.0, help="W20 of the turbulence (m/s)")
+    ap.add_argument("--calm-walk", type=float, default=0.01, help="calm wind walk (m/s/sqrt(s))")
+    ap.add_argument("--no-wind-states", action="store_true", help="the filter without them")
+    print(monte_carlo(ap.parse_args()), flush=True)
+
+
+if __name__ == "__main__":
+    main()
