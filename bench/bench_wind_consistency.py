@@ -5,8 +5,10 @@ The flight is the AS500's open-loop thrust run (20 N from 20 m/s, RK4 every 0.1 
 default sensors, gauge failed; each seed its own sensor noise, its own start drawn from the
 prior around the truth and (in turbulence) its own Dryden realisation
 (``DrydenTurbulence.low_altitude(20 m, W20, 20 m/s, seed)``). The filter's wind states:
-calm, a random walk of 0.01 m/s/sqrt(s) (``--calm-walk``); turbulence,
-``WindStates.dryden(20 m, W20, 20 m/s)`` with ``TURBULENCE_PROCESS_NOISE``.
+calm, a random walk of 0.01 m/s/sqrt(s) (``--calm-walk``; ``--calm-rate-std 0``: the IMU's
+variance not inflated by the walk's rate), the default ``PROCESS_NOISE`` floor; turbulence,
+``WindStates.dryden(20 m, W20, 20 m/s)`` with ``TURBULENCE_PROCESS_NOISE``. ``--q-scale``
+multiplies the floor of the model states.
 
     python bench/bench_wind_consistency.py --condition calm --filter ekf --seeds 50 --t-end 300
 """
@@ -22,20 +24,27 @@ from common import REPO  # noqa: F401  (puts the repository on the path)
 
 from airship_casadi import AirshipModel, AirshipParams, simulate
 from airship_casadi.estimation import EKF, UKF, FilterModel, SensorSuite, consistency_summary
-from airship_casadi.estimation.filter_model import TURBULENCE_PROCESS_NOISE, WindStates
+from airship_casadi.estimation.filter_model import (
+    PROCESS_NOISE,
+    TURBULENCE_PROCESS_NOISE,
+    WindStates,
+)
 from airship_casadi.wind.profiles import DrydenTurbulence
 
 ALTITUDE, AIRSPEED = 20.0, 20.0
 
 
-def filter_model(model, condition: str, w20: float, wind_states: bool, calm_walk: float):
+def filter_model(model, condition: str, args):
     suite = SensorSuite.default().without("fuel_gauge")
-    if not wind_states:
-        return FilterModel(model, suite)
+    floor = TURBULENCE_PROCESS_NOISE if condition == "turbulence" else PROCESS_NOISE
+    noise = {k: v * args.q_scale for k, v in (PROCESS_NOISE | floor).items()}
+    if args.no_wind_states:
+        return FilterModel(model, suite, process_noise=noise)
     if condition == "calm":
-        return FilterModel(model, suite, wind_states=WindStates((calm_walk,) * 3))
-    ws = WindStates.dryden(ALTITUDE, w20, AIRSPEED)
-    return FilterModel(model, suite, wind_states=ws, process_noise=TURBULENCE_PROCESS_NOISE)
+        ws = WindStates((args.calm_walk,) * 3, rate_std=args.calm_rate_std)
+    else:
+        ws = WindStates.dryden(ALTITUDE, args.w20, AIRSPEED)
+    return FilterModel(model, suite, wind_states=ws, process_noise=noise)
 
 
 def flight(model, t_end: float, wind):
@@ -51,7 +60,7 @@ def flight(model, t_end: float, wind):
 
 def monte_carlo(args) -> str:
     model = AirshipModel(AirshipParams.as500())
-    fm = filter_model(model, args.condition, args.w20, not args.no_wind_states, args.calm_walk)
+    fm = filter_model(model, args.condition, args)
     est = (EKF if args.filter == "ekf" else UKF)(fm, codegen=True)
     calm = flight(model, args.t_end, None) if args.condition == "calm" else None
     nees_runs, nis_runs, stopped, dof = [], [], [], None
@@ -83,6 +92,8 @@ def report(args, fm, seeds, t0, nees_runs, nis_runs, dof, stopped) -> str:
         f"{args.filter.upper()} {args.condition}"
         + (f" W20 = {args.w20:g} m/s" if args.condition != "calm" else "")
         + (", no wind states" if args.no_wind_states else f", wind states ({fm.n} states)")
+        + (f", model-state floor x {args.q_scale:g}" if args.q_scale != 1 else "")
+        + (f", calm rate std {args.calm_rate_std:g}" if args.calm_rate_std is not None else "")
         + f": {seeds} seeds x {args.t_end:g} s in {wall:.0f} s; {len(stopped)} stopped"
     )
     if not nees_runs:
@@ -113,6 +124,10 @@ def main() -> None:
     ap.add_argument("--w20", type=float, default=5.0, help="W20 of the turbulence (m/s)")
     ap.add_argument("--calm-walk", type=float, default=0.01, help="calm wind walk (m/s/sqrt(s))")
     ap.add_argument("--no-wind-states", action="store_true", help="the filter without them")
+    ap.add_argument(
+        "--calm-rate-std", type=float, default=None, help="calm: the wind rate the IMU reads"
+    )
+    ap.add_argument("--q-scale", type=float, default=1.0, help="factor on the model-state floor")
     print(monte_carlo(ap.parse_args()), flush=True)
 
 
