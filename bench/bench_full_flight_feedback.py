@@ -2,10 +2,11 @@
 crosswind track on the true state and on the EKF with wind states, in calm air, a crosswind step
 and Dryden turbulence (W20 = 5 m/s).
 
-The EKF (compiled) reads the default sensors (the fuel gauge included) and estimates the NED
-wind: in calm air and the crosswind step a random walk ``WindStates.gust(3 m/s, 10 s)`` (the
-step's amplitude over its rise time); in turbulence ``WindStates.dryden(20 m, W20, 20 m/s)``
-with ``TURBULENCE_PROCESS_NOISE``. Medians over the seeds, the worst seed in brackets.
+The EKF (CasADi VM: for a short flight compiling its steps costs more than it saves) reads
+the default sensors (the fuel gauge included) and estimates the NED wind: in calm air and the
+crosswind step a random walk ``WindStates.gust(3 m/s, 10 s)`` (the step's amplitude over its
+rise time); in turbulence ``WindStates.dryden(20 m, W20, 20 m/s)`` with
+``TURBULENCE_PROCESS_NOISE``. Medians over the seeds, the worst seed in brackets.
 
     python bench/bench_full_flight_feedback.py --duration 600 --seeds 5
 """
@@ -46,7 +47,7 @@ def feedback(task, condition: str) -> OutputFeedback:
         fm = FilterModel(task.model, suite, wind_states=ws, process_noise=TURBULENCE_PROCESS_NOISE)
     else:
         fm = FilterModel(task.model, suite, wind_states=WindStates.gust(3.0, 10.0))
-    return OutputFeedback(EKF(fm, codegen=True))
+    return OutputFeedback(EKF(fm))
 
 
 def fly(name: str, condition: str, seed: int, duration: float, estimated: bool) -> dict:
