@@ -93,6 +93,7 @@ def report(args, fm, seeds, t0, nees_runs, nis_runs, dof, stopped) -> str:
         + (f" W20 = {args.w20:g} m/s" if args.condition != "calm" else "")
         + (", no wind states" if args.no_wind_states else f", wind states ({fm.n} states)")
         + (f", model-state floor x {args.q_scale:g}" if args.q_scale != 1 else "")
+        + (f", calm walk {args.calm_walk:g}" if args.condition == "calm" else "")
         + (f", calm rate std {args.calm_rate_std:g}" if args.calm_rate_std is not None else "")
         + f": {seeds} seeds x {args.t_end:g} s in {wall:.0f} s; {len(stopped)} stopped"
     )
