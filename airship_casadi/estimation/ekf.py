@@ -206,15 +206,23 @@ class EKF:
 def _step_and_jacobian(fm: FilterModel, xa, u, wind, dt: float):
     """The filter model's step ``x⁻ = F(xa)`` over ``dt`` and its exact Jacobian
     ``Φ = ∂F/∂xa``: the package's RK4 (:func:`~airship_casadi.settings.rk4_step`, the filter
-    model's sub-steps) on the model's states and parameters together with their variational
-    equations ``d/dt [z, J] = [f(z), (∂f/∂z) J]``, ``J(0) = I`` — the same stages as
-    :meth:`FilterModel.step_expression`, and the derivative of that step to rounding, in about
-    two thirds of the operations of AD through it. The biases are held: their block of ``Φ``
-    is the identity."""
-    xm, _, p = fm.split(xa)
-    nx, n_p = xm.numel(), p.numel()
-    z = ca.SX.sym("z", nx + n_p)
-    fz = ca.vertcat(fm.model.f(*fm._args(z[:nx], u, wind, z[nx:])), ca.SX(n_p, 1))
+    model's sub-steps) on the moving states — the model's, its parameters and, where the filter
+    has them, the wind states (their rate ``−w/τ`` fed to the model as the wind input) —
+    together with their variational equations ``d/dt [z, J] = [f(z), (∂f/∂z) J]``, ``J(0) = I``:
+    the same stages as :meth:`FilterModel.step_expression`, and the derivative of that step to
+    rounding, in about two thirds of the operations of AD through it. The biases are held:
+    their block of ``Φ`` is the identity."""
+    nx, n_p = fm.model.nx, len(fm.parameters)
+    wind_rows = range(fm.wind_slice.start, fm.wind_slice.stop) if fm.wind_states else range(0)
+    moving = [*range(nx), *range(fm.parameter_slice.start, fm.parameter_slice.stop), *wind_rows]
+    z = ca.SX.sym("z", len(moving))
+    xs, p, w = z[:nx], z[nx : nx + n_p], z[nx + n_p :]
+    if fm.wind_states is None:
+        w_in, rate = wind, ca.SX(0, 1)
+    else:
+        rate = -ca.DM(fm.wind_states.decay) * w
+        w_in = fm._wind_input(wind, w, rate)
+    fz = ca.vertcat(fm.model.f(*fm._args(xs, u, w_in, p)), ca.SX(n_p, 1), rate)
     f_and_a = ca.Function("f_and_a", [z, u, wind], [fz, ca.jacobian(fz, z)])
 
     def rhs(zj, _s):
@@ -222,13 +230,13 @@ def _step_and_jacobian(fm: FilterModel, xa, u, wind, dt: float):
         return ca.horzcat(f, a @ zj[:, 1:])
 
     n_sub = max(1, math.ceil(dt / fm.integrator.rk4_max_step - 1e-9))
-    zj = ca.horzcat(ca.vertcat(xm, p), ca.SX.eye(nx + n_p))
+    zj = ca.horzcat(xa[moving], ca.SX.eye(len(moving)))
     for _ in range(n_sub):
         zj = rk4_step(rhs, zj, dt / n_sub)
-    moving = [*range(nx), *range(fm.parameter_slice.start, fm.parameter_slice.stop)]
-    Phi = ca.SX.eye(fm.n)
+    x_next, Phi = ca.SX(xa), ca.SX.eye(fm.n)
+    x_next[moving] = zj[:, 0]
     Phi[moving, moving] = zj[:, 1:]
-    return ca.vertcat(zj[:nx, 0], xa[nx:]), Phi
+    return x_next, Phi
 
 
 _MASKED = ("<masked>",)  # the key of the masked step among the per-sensor-set steps

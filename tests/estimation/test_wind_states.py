@@ -180,3 +180,20 @@ def test_bad_wind_states(model):
         WindStates.gust(3.0, 0.0)
     with pytest.raises(InputError, match="wind_states must be a WindStates or None"):
         FilterModel(model, SUITE, wind_states=(0.1, 0.1, 0.1))
+
+
+def test_the_ekf_step_and_its_jacobian_carry_the_wind_states(model):
+    """The EKF's variational RK4 step (``ekf._step_and_jacobian``) with wind states: the filter
+    model's step and its AD Jacobian, wind rows and columns included, to rounding."""
+    from airship_casadi.estimation.ekf import _step_and_jacobian
+
+    fm = FilterModel(model, SUITE, wind_states=WindStates.gauss_markov((1.0, 1.0, 0.5), 30.0))
+    xa, u, wind = fm.symbols()
+    x_var, phi_var = _step_and_jacobian(fm, xa, u, wind, 0.1)
+    x_ad = fm.step_expression(xa, u, wind, 0.1)
+    both = ca.Function("both", [xa, u, wind], [x_var, phi_var, x_ad, ca.jacobian(x_ad, xa)])
+    args = (_point(model, fm), model.layout.control.vector(T_main=20.0, delta_e=0.05), [0.0] * 6)
+    xv, pv, xd, pd = (np.asarray(a) for a in both(*args))
+    np.testing.assert_allclose(xv, xd, rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(pv, pd, rtol=1e-10, atol=1e-12)
+    assert np.abs(pv[fm.model_slice, fm.wind_slice]).max() > 1e-4  # the wind moves the airship
