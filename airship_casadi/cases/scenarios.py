@@ -236,11 +236,11 @@ def scenario(
     params = params or AirshipParams.as500()
     t_half = half_tank_time(params)
     t_end = 2.2 * t_half if name == "empty" else t_half  # past the dry time (2 t_half) by 10 %
-    if name != "gust":  # the gust's output step is at least 5 s
-        trajectory_fits(
-            f"scenario {name}: dt = {dt:g} s over {t_end:g} s", t_end / dt + 1, "raise dt (--dt)"
-        )
-    grid = np.r_[np.arange(0.0, t_half, dt), t_half]
+    span = GUST_WINDOW[0] if name == "gust" else t_end  # sampled every dt (the gust window: 0.1 s)
+    trajectory_fits(
+        f"scenario {name}: dt = {dt:g} s over {span:g} s", span / dt + 1, "raise dt (--dt)"
+    )
+    grid = np.r_[np.arange(0.0, t_half, dt), t_half] if name in ("thrust", "elevator") else None
 
     models = {} if models is None else models
 
