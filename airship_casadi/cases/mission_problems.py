@@ -2,7 +2,7 @@
 cruise at altitude and the climb to a ceiling, their altitude bands as path constraints
 (:func:`~airship_casadi.cases.missions.mission_bounds`, i.e.
 :func:`~airship_casadi.ocp.bounds.planning_bounds` with ``altitude``; ``docs/control.md``,
-"Missions").
+"Missions"), and :func:`mission_measures`, what a plan of either is judged by on its replay.
 
 Examples
 --------
@@ -15,6 +15,9 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
+from ..errors import InputError
 from ..ocp.problem import OptimalControlProblem
 from .missions import (
     CLIMB_ALTITUDE_BAND,
@@ -27,7 +30,7 @@ from .missions import (
 )
 from .problems import _finish, cruise_transcription
 
-__all__ = ["level_cruise_problem", "climb_problem"]
+__all__ = ["level_cruise_problem", "climb_problem", "mission_measures", "altitude_reference"]
 
 _DEG = math.pi / 180.0
 
@@ -142,3 +145,51 @@ def climb_problem(
     prob.track("altitude", ref, scale=5.0).track("airspeed", task.start_airspeed, scale=0.1)
     prob.path("altitude", *bounds["altitude"])
     return _finish(prob, bounds, effort_weight)
+
+
+def altitude_reference(prob: OptimalControlProblem, t) -> np.ndarray:
+    """The altitude (m) a mission problem ``prob`` tracks, at the times ``t`` (s from the start):
+    the level cruise's constant altitude, the climb's ramp to the ceiling."""
+    ref = next((term.reference for term in prob.tracking_terms if term.name == "altitude"), None)
+    if ref is None:
+        raise InputError(f"the problem {prob.name!r} tracks no altitude: not a mission problem")
+    t = np.asarray(t, dtype=float)
+    return np.asarray(ref(t), dtype=float) if callable(ref) else np.full(t.shape, float(ref))
+
+
+def mission_measures(prob: OptimalControlProblem, traj) -> dict[str, tuple[float, str]]:
+    """What a mission problem ``prob`` (:func:`level_cruise_problem`, :func:`climb_problem`) is
+    judged by on the flight ``traj`` (a replay :class:`~airship_casadi.trajectory.Trajectory`):
+    ``name -> (value, SI unit)`` — the largest altitude error from the tracked altitude
+    (:func:`altitude_reference`), the highest altitude, the largest airspeed error, the largest
+    pitch deviation from the start's, the final altitude and the fuel used.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from airship_casadi.ocp.replay import replay
+    >>> prob = level_cruise_problem(horizon=100.0, n_intervals=4)
+    >>> held = replay(prob.model, (np.linspace(0, 100, 5), np.tile(prob.u0, (4, 1))), prob.x0)
+    >>> m = mission_measures(prob, held)  # the start's controls held: the burn lifts it
+    >>> m["max_altitude_error"][1], round(m["final_altitude"][0])
+    ('m', 1002)
+    """
+    model = prob.model
+    tracked = {term.name: term.reference for term in prob.tracking_terms}
+    if "altitude" not in tracked or "airspeed" not in tracked:
+        raise InputError(
+            f"mission measures are for the mission problems (level_cruise, climb_to_ceiling), "
+            f"not {prob.name!r}"
+        )
+    altitude = -traj["z"]
+    theta0 = float(prob.x0[model.index("theta")])
+    fuel = model.layout.state.group("fuel")
+    error = altitude - altitude_reference(prob, traj.t - traj.t[0])
+    return {
+        "max_altitude_error": (float(np.abs(error).max()), "m"),
+        "highest_altitude": (float(altitude.max()), "m"),
+        "max_airspeed_error": (float(np.abs(traj["airspeed"] - tracked["airspeed"]).max()), "m/s"),
+        "max_pitch_deviation": (float(np.abs(traj["theta"] - theta0).max()), "rad"),
+        "final_altitude": (float(altitude[-1]), "m"),
+        "fuel_used": (float(sum(traj[n][0] - traj[n][-1] for n in fuel)), "kg"),
+    }

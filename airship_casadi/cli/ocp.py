@@ -1,8 +1,11 @@
-"""``airship-casadi ocp cruise|climb|gust|mass-trim``: solve a named optimal-control problem,
-replay the plan in the simulator next to the flight with the controls held, measure both as the
-problem is judged, and write plan, replays, plot and summary to ``--out DIR``. ``mass-trim``
-solves the elevator cruise as well, on the same airship, and compares the two
-(:mod:`airship_casadi.cases.plan_comparison`). Angles on the command line in degrees.
+"""``airship-casadi ocp cruise|climb|gust|mass-trim|level-cruise|climb-to-ceiling``: solve a named
+optimal-control problem, replay the plan in the simulator next to the flight with the controls
+held, measure both as the problem is judged, and write plan, replays, plot and summary to
+``--out DIR``. ``mass-trim`` solves the elevator cruise as well, on the same airship, and
+compares the two (:mod:`airship_casadi.cases.plan_comparison`); ``level-cruise`` and
+``climb-to-ceiling`` are the missions in the standard atmosphere
+(:mod:`airship_casadi.cases.mission_problems`; their options by ``--task-option NAME=VALUE``, as
+``control --task``). Angles on the command line in degrees.
 
 Every problem has its own options (``ocp PROBLEM --help``); an option of another problem is
 refused with a one-line error. The options common to all (intervals, controls and bounds,
@@ -55,11 +58,23 @@ DESCRIPTIONS = {
     "gust": "Gust: reject the paper's previewed 1-cosine gust (-10 m/s along north over 20 s, "
     "from --gust-start) with minimum deviation from the steady flight. Measured by the largest "
     "pitch, altitude and airspeed deviations.",
+    "level-cruise": "Level-cruise: the mission at altitude in the standard atmosphere (default "
+    "1000 m, 20 m/s) through the fuel burn: track the altitude and the airspeed, the start's "
+    "pitch softly, the altitude within --altitude-band as a path constraint; T_main and delta_e "
+    "free within the missions' bounds. Measured by the largest altitude, airspeed and pitch "
+    "errors of the replay and the fuel used.",
+    "climb-to-ceiling": "Climb-to-ceiling: the climb mission in the standard atmosphere (default "
+    "2 m/s from 20 m to a ceiling of 1000 m, then the ceiling): track its altitude ramp and the "
+    "airspeed, the altitude between the start and the ceiling + --altitude-band. Measured as "
+    "level-cruise, with the highest altitude.",
     "mass-trim": "Mass-trim: the cruise with the elevator held at 0 and the pitch held by moving "
     "mass only (fuel pumped between tanks, air blown into and let out of ballonets; --params, "
     "default the AS500 with ballonets). Solved with the elevator cruise on the same airship and "
     "compared: fuel, effort and tracking of the replayed flights.",
 }
+#: The missions' problems -> the mission (task) each plans.
+MISSION_TASKS = {"level-cruise": "level-cruise", "climb-to-ceiling": "climb"}
+_MISSIONS = tuple(MISSION_TASKS)
 #: Options of some problems only: flag -> (problem or problems, argparse keywords).
 _OWN = {
     "--horizon": None,  # every problem has one, with its own meaning (below)
@@ -107,6 +122,25 @@ _OWN = {
         "gust",
         dict(type=positive, default=50.0, help="start of the gust (s), default 50"),
     ),
+    "--task-option": (
+        _MISSIONS,
+        dict(
+            action="append",
+            default=None,
+            metavar="NAME=VALUE",
+            help="an option of the mission (SI units; repeatable), as control --task-option: "
+            "docs/control.md, 'Missions'",
+        ),
+    ),
+    "--altitude-band": (
+        _MISSIONS,
+        dict(
+            type=positive,
+            default=5.0,
+            help="altitude band of the plan (m) around the tracked altitude (climb: above the "
+            "ceiling), default 5",
+        ),
+    ),
     "--flow-limit": (
         "mass-trim",
         dict(type=positive, default=None, help="largest mass flow (kg/s), default 1e-3"),
@@ -133,6 +167,8 @@ _HORIZON = {
     "climb": dict(default=1000.0, help="largest final time (s), default 1000"),
     "gust": dict(default=120.0, help="horizon (s), default 120"),
     "mass-trim": dict(default=5000.0, help="horizon (s), default 5000"),
+    "level-cruise": dict(default=5000.0, help="horizon (s), default 5000"),
+    "climb-to-ceiling": dict(default=5000.0, help="horizon (s), default 5000"),
 }
 #: The options of some transcriptions that have a flag of their own (collocation's): the others
 #: are given as ``--transcription-option KEY=VALUE``.
@@ -175,7 +211,7 @@ def _common(p: argparse.ArgumentParser, suppress: bool) -> None:
         type=integer_at_least("--intervals", 2),
         default=None,
         help="control intervals N (default: per problem: cruise 100, climb 40, gust 60, "
-        "mass-trim 50)",
+        "mass-trim 50, level-cruise 100, climb-to-ceiling 250)",
     )
     add(
         "--controls",
@@ -342,7 +378,8 @@ def _transcription(args, default):
     if unknown:
         flags = ", ".join(f"--{k}" if k in _TRANSCRIPTION_FLAGS else k for k in unknown)
         raise InputError(f"{flags}: not an option of --transcription {name} (its: {list(known)})")
-    setting = {t.name: t for t in (SHOOTING[args.problem], default)}.get(name)
+    shooting = SHOOTING.get(args.problem)  # the missions have no shooting setting of their own
+    setting = {t.name: t for t in (shooting, default) if t is not None}.get(name)
     if setting is None or type(setting) is not TRANSCRIPTIONS.get(name):
         return make_transcription(name, **given)
     if given.get("scheme") == "legendre" and "refine" not in given:
@@ -368,6 +405,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.problem == "mass-trim":
         return _mass_trim(args)
+    if args.problem in MISSION_TASKS:
+        return _mission(args)
     controls = ("T_main", "delta_e") if args.controls is None else names(args.controls)
     if not controls or not set(controls) <= set(CONTROLS) or len(set(controls)) < len(controls):
         raise InputError(
@@ -424,6 +463,44 @@ def run(args: argparse.Namespace) -> int:
         return _solve_and_write(args, prob, model, guess, renderer)
 
 
+def _mission(args: argparse.Namespace) -> int:
+    """``ocp level-cruise|climb-to-ceiling``: the mission's problem (its options from
+    ``--task-option``), solved, replayed and written as the other problems."""
+    from ..cases import mission_problems
+    from ..cases.tasks import parse_task_options
+    from ..errors import InputError
+    from ..plotting.render import Renderer, plot_workers
+
+    fixed = [
+        f
+        for f, v in (
+            ("--controls", args.controls),
+            ("--thrust-max", args.thrust_max),
+            ("--elevator-limit", args.elevator_limit),
+            ("--gamma-limit", args.gamma_limit),
+        )
+        if v is not None
+    ]
+    if fixed:
+        raise InputError(
+            f"{', '.join(fixed)}: the missions fly T_main and delta_e within the missions' "
+            f"bounds (docs/control.md, 'Missions'); not an option of 'ocp {args.problem}'"
+        )
+    options = dict(parse_task_options(MISSION_TASKS[args.problem], args.task_option or ()))
+    build = {
+        "level-cruise": mission_problems.level_cruise_problem,
+        "climb-to-ceiling": mission_problems.climb_problem,
+    }[args.problem]
+    kw = {"horizon": args.horizon, "altitude_band": args.altitude_band}
+    if args.intervals:
+        kw["n_intervals"] = args.intervals
+    if args.effort_weight:
+        kw["effort_weight"] = args.effort_weight
+    prob = build(**kw, **options)
+    with Renderer(min(1, plot_workers()) if args.out and args.plots else 0) as renderer:
+        return _solve_and_write(args, prob, prob.model, None, renderer)
+
+
 def _solve_and_write(
     args: argparse.Namespace,
     prob: OptimalControlProblem,
@@ -438,18 +515,20 @@ def _solve_and_write(
 
     import numpy as np
 
-    from ..cases import problems
+    from ..cases import mission_problems, problems
     from ..ocp.replay import check, replay
     from ..outputs import OutputFolder, write_text
 
+    mission = args.problem in MISSION_TASKS
+    measures = mission_problems.mission_measures if mission else problems.measures
     solver = prob.solver(_transcription(args, prob.transcription), codegen=codegen_switch(args))
     plan = solver.solve(guess=guess)
     checked = check(solver, plan)
     rep = checked.trajectory
     held = replay(model, (plan.t, np.tile(prob.u0, (len(plan.u), 1))), prob.x0, prob.wind)
     measured = {
-        "replay": _si_to_cli(problems.measures(prob, rep)),
-        "uncompensated": _si_to_cli(problems.measures(prob, held)),
+        "replay": _si_to_cli(measures(prob, rep)),
+        "uncompensated": _si_to_cli(measures(prob, held)),
     }
     summary = {
         **plan.summary(),
@@ -477,7 +556,10 @@ def _solve_and_write(
                 from ..plotting.ocp import plan_vs_uncompensated, shown
 
                 alt = None
-                if args.problem != "climb":  # the reference path's altitude at the samples
+                if mission:  # the tracked altitude
+                    at = mission_problems.altitude_reference(prob, rep.t - rep.t[0])
+                    alt = functools.partial(np.interp, xp=rep.t, fp=at)
+                elif args.problem != "climb":  # the reference path's altitude at the samples
                     at = problems.reference_path(model, prob.x0, prob.wind)[1](rep.t)
                     alt = functools.partial(np.interp, xp=rep.t, fp=at)
                 drawing = renderer.submit(

@@ -16,7 +16,11 @@ from airship_casadi.cases import missions
 from airship_casadi.cases.cruise import PAPER_GUST
 from airship_casadi.cases.envelope import EnvelopeRule
 from airship_casadi.cases.level_flight import level_start
-from airship_casadi.cases.mission_problems import climb_problem, level_cruise_problem
+from airship_casadi.cases.mission_problems import (
+    climb_problem,
+    level_cruise_problem,
+    mission_measures,
+)
 from airship_casadi.cases.missions import (
     MissionCondition,
     Ramp,
@@ -31,6 +35,7 @@ from airship_casadi.cases.tasks import TASKS, parse_task_options, task_options
 from airship_casadi.control import build_controller, fixed_gain_lqr, scheduled_lqr
 from airship_casadi.control.conditions import Condition
 from airship_casadi.control.loop import replay_commands, run_closed_loop
+from airship_casadi.control.metrics import run_metrics
 from airship_casadi.control.nmpc import nmpc_problem
 from airship_casadi.conventions import rotation_body_from_ned
 from airship_casadi.errors import InputError
@@ -264,6 +269,12 @@ def test_the_climb_plan_stays_under_its_ceiling_in_the_simulator():
     flown = replay(prob.model, plan, prob.x0, output_step=1.0)
     h = -flown["z"]
     assert h.max() < 205.0 and h[-1] == pytest.approx(200.0, abs=5.0)
+    measured = mission_measures(prob, flown)  # what ocp climb-to-ceiling reports
+    ramp = np.minimum(20.0 + 2.0 * flown.t, 200.0)  # the climb's reference: 2 m/s from 20 m
+    assert measured["max_altitude_error"] == (pytest.approx(np.abs(h - ramp).max()), "m")
+    assert measured["highest_altitude"] == (h.max(), "m")
+    fuel = flown["m_fuel_1"][0] - flown["m_fuel_1"][-1]
+    assert measured["fuel_used"] == (pytest.approx(fuel), "kg") and fuel > 0
 
 
 def test_scheduled_lqr_designs_on_the_climb_trims():
@@ -384,3 +395,64 @@ def test_the_climb_reaches_its_ceiling_and_holds_it():
     assert 30.0 < np.abs(e).max() < 80.0  # the level-off overshoot (docs/control.md)
     assert np.abs(e[t >= 1000.0]).max() < 1.0
     assert -lqr.trajectory["z"][-1] == pytest.approx(1000.0, abs=1.0)
+
+
+# ----------------------------------------------------------------------------- the study job
+RESULTS = DOCS / "results" / "missions"
+
+
+def _job_case(task, condition, values, duration=40.0, **table):
+    """One case of the ``closed_loop`` job on the mission airship: its outputs."""
+    from airship_casadi.studies.jobs import get_job
+
+    job = get_job("closed_loop")
+    params = missions.mission_params()
+    settings = job.settings(
+        {"task": task, "duration": duration, "condition": condition, **table}, "t", params
+    )
+    job.check_values(settings, values)
+    return job.run(job.prepare(params, settings, False, {}), settings, values)
+
+
+def test_the_study_airship_is_the_missions_airship():
+    assert AirshipParams.load_toml(RESULTS / "mission_airship.toml") == missions.mission_params()
+
+
+def test_the_study_job_flies_station_keeping_in_its_own_wind(station):
+    got = _job_case("station-keeping", "calm", {"controller": "fixed-lqr"})
+    task = station_keeping_task(duration=40.0)
+    res = run_closed_loop(task, fixed_gain_lqr(task), in_mission_wind(task, Condition("calm")))
+    assert res.condition.key == "mission-wind"
+    assert got["loop.max_north_error_m"] == run_metrics(res)["max_north_error_m"]
+    assert got["loop.max_north_error_m"] < 0.05  # at rest over the point in the mean wind
+    still = run_closed_loop(task, fixed_gain_lqr(task), Condition("calm"))  # no wind: it drifts
+    assert run_metrics(still)["max_north_error_m"] > 10 * got["loop.max_north_error_m"]
+
+
+def test_the_study_job_takes_the_turbulence_scales_of_the_current_altitude():
+    values = {"controller": "fixed-lqr", "turbulence.seed": 3, "turbulence.w20": 5.0}
+    table = {"scales": "altitude", "altitudes": [25.0, 100.0]}
+    got = _job_case("station-keeping", "turbulence", values, duration=20.0, **table)
+    task = station_keeping_task(duration=20.0)
+    cond = Condition("turbulence", w20=5.0, scales="altitude", altitudes=(25.0, 100.0))
+    res = run_closed_loop(task, fixed_gain_lqr(task), in_mission_wind(task, cond), seed=3)
+    assert got["loop.max_altitude_error_m"] == run_metrics(res)["max_altitude_error_m"]
+    start = _job_case("station-keeping", "turbulence", values, duration=20.0)  # the start's scales
+    assert start["loop.max_altitude_error_m"] != got["loop.max_altitude_error_m"]
+
+
+@pytest.mark.parametrize(
+    "table, message",
+    [
+        ({"scales": "current"}, r"t\.scales must be one of \['start', 'altitude'\]"),
+        ({"scales": "altitude", "altitudes": [100.0]}, r"t\.altitudes must be \[\] or \[low"),
+        ({"altitudes": [25.0, 100.0]}, r"t\.altitudes needs scales = 'altitude'"),
+        ({"scales": "altitude", "altitudes": [25.0, 9000.0]}, r"dryden altitudes must be"),
+    ],
+)
+def test_the_study_job_refuses_bad_turbulence_scales(table, message):
+    from airship_casadi.studies.jobs import get_job
+
+    table = {"task": "station-keeping", "condition": "turbulence", "duration": 40.0, **table}
+    with pytest.raises(InputError, match=message):
+        get_job("closed_loop").settings(table, "t", missions.mission_params())

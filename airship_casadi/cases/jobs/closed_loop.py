@@ -5,7 +5,9 @@ The settings table ``[closed_loop]`` names the ``task`` (a name of
 :data:`airship_casadi.control.registry.CONTROLLERS`: ``uncontrolled``, ``fixed-lqr``,
 ``scheduled-lqr``, ``nmpc``, ``rti`` or a plug-in's; default ``scheduled-lqr``), the
 ``condition`` (``calm``, ``gust`` or ``turbulence``, :class:`~airship_casadi.control.Condition`,
-with ``w20`` in m/s and ``gust`` as [amplitude m/s, start s, length s], default the paper's), the
+with ``w20`` in m/s and ``gust`` as [amplitude m/s, start s, length s], default the paper's; the
+turbulence's ``scales``, ``"start"`` or ``"altitude"``, and for the latter ``altitudes``, the band
+[low m, high m] whose scales are followed, default ``[]``: the band of the start altitude), the
 task's ``duration``, ``controls`` and the controller's
 sample time ``ts`` and NMPC ``horizon`` (s), the trajectory's ``output_step`` (s), the
 turbulence ``seed`` and the ``settling_time`` (s) splitting the transient from the
@@ -13,7 +15,9 @@ steady-state metrics. Each case builds the task of its own airship (the cruise,
 :func:`~airship_casadi.cases.cruise.cruise_task`: its steady start, its no-burn path; another
 task through its builder, given the airship's model when the builder takes a ``model``; a
 builder without one flies its own airship, and a job that changes the airship is refused for
-it), cached in the worker with the controllers built for it, flies it with
+it), cached in the worker with the controllers built for it, flies it — in the task's own wind
+added to the condition where it has one (a mission's boundary layer,
+:func:`~airship_casadi.cases.missions.in_mission_wind`) — with
 :func:`~airship_casadi.control.run_closed_loop` and reports
 :func:`~airship_casadi.control.run_metrics`. A controller is reset at the start of every run,
 so no case depends on another — except where the NMPC misses its real-time deadline and falls
@@ -39,7 +43,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-from ...control.conditions import Condition
+from ...control.conditions import DRYDEN_SCALES, Condition
 from ...control.defaults import (
     DEFAULT_CONTROLLER,
     DEFAULT_HORIZON,
@@ -57,6 +61,7 @@ from ...studies.job import Job, names_list, settings_table
 from ...trajectory import DENSE_STEP
 from ...validation import is_number
 from ..cruise import CRUISE_DURATION, HEADLINE_METRICS, PAPER_GUST, TASK_CONTROLS
+from ..missions import in_mission_wind
 from ..problems import normal_model
 from ..tasks import TASKS
 
@@ -93,6 +98,8 @@ _DEFAULTS = {
     "seed": 0,
     "task": "cruise",
     "settling_time": DEFAULT_SETTLING_TIME,
+    "scales": "start",
+    "altitudes": [],
 }
 _GUST = ("gust.amplitude", "gust.start", "gust.length")
 #: The metric names of :func:`~airship_casadi.control.run_metrics`.
@@ -136,7 +143,9 @@ def _task(settings: Mapping, params: AirshipParams):
 def _condition(settings: Mapping, values: Mapping[str, Any]) -> Condition:
     kind = settings["condition"]
     if kind == "turbulence":
-        return Condition(kind, w20=values.get("turbulence.w20", settings["w20"]))
+        band = tuple(settings["altitudes"]) or None
+        w20 = values.get("turbulence.w20", settings["w20"])
+        return Condition(kind, w20=w20, scales=settings["scales"], altitudes=band)
     if kind == "gust":
         gust = [values.get(k, v) for k, v in zip(_GUST, settings["gust"])]
         return Condition(kind, gust=tuple(gust))
@@ -215,15 +224,31 @@ class ClosedLoop(Job):
         )
         if s["settling_time"] < 0:
             raise InputError(f"{where}.settling_time must be >= 0 s, got {s['settling_time']!r}")
+        if s["scales"] not in DRYDEN_SCALES:
+            raise InputError(
+                f"{where}.scales must be one of {list(DRYDEN_SCALES)}, got {s['scales']!r}"
+            )
+        if not isinstance(s["altitudes"], list) or len(s["altitudes"]) not in (0, 2):
+            raise InputError(
+                f"{where}.altitudes must be [] or [low m, high m], got {s['altitudes']!r}"
+            )
+        if s["altitudes"] and s["scales"] != "altitude":
+            raise InputError(f"{where}.altitudes needs scales = 'altitude'")
+        s["altitudes"] = [
+            Field(f"{where}.altitudes", float, "m").coerce(v, f"{where}.altitudes[{i}]")
+            for i, v in enumerate(s["altitudes"])
+        ]
         if s["condition"] == "gust":
             try:
                 self.check_values(s, {})
             except InputError as exc:
                 raise InputError(f"{where}.gust: {exc}") from None
         try:
-            _condition(s, {})
+            condition = _condition(s, {})
             ControllerSettings(ts=s["ts"], horizon=s["horizon"])
-            _task(s, params)
+            task = _task(s, params)
+            if condition.kind == "turbulence":  # its scales' band within the model's range
+                condition.wind(task.start_altitude, task.start_airspeed)
         except (InputError, TypeError, ValueError) as exc:
             raise InputError(f"{where}: {exc}") from None
         return s
@@ -244,6 +269,8 @@ class ClosedLoop(Job):
             "seed": (kind == "turbulence", "only the turbulence condition has a seed"),
             "w20": (kind == "turbulence", "only the turbulence condition has w20"),
             "gust": (kind == "gust", "only the gust condition has a gust"),
+            "scales": (kind == "turbulence", "only the turbulence condition has scales"),
+            "altitudes": (kind == "turbulence", "only the turbulence condition has altitudes"),
         }
         return {k: why for k, (used, why) in rules.items() if k in given and not used}
 
@@ -293,7 +320,7 @@ class ClosedLoop(Job):
         result = run_closed_loop(
             task,
             prepared["controllers"][key],
-            _condition(settings, values),
+            in_mission_wind(task, _condition(settings, values)),
             seed=values.get("turbulence.seed", settings["seed"]),
             ts=control.ts,
             output_step=settings["output_step"],
