@@ -41,6 +41,7 @@ __all__ = [
     "write_csv",
     "write_parquet",
     "read_table",
+    "parse_cell",
     "JOURNAL_FORMAT",
     "STATUSES",
 ]
@@ -345,11 +346,33 @@ def write_parquet(
     return Path(path)
 
 
-def _parse(text: str) -> Any:
+def parse_cell(text: str, booleans: tuple[str, str] = ("true", "false")) -> Any:
+    """A CSV cell back as the value written: ``""`` -> None, the spellings ``booleans``
+    (true, false; a study table's by default) -> bool, then int, float (``repr``, ``nan`` and
+    ``inf`` included) or the string itself.
+
+    Parameters
+    ----------
+    text : str
+        The cell.
+    booleans : (str, str)
+        How the table spells True and False (``("True", "False")`` for Python's ``str``).
+
+    Returns
+    -------
+    None, bool, int, float or str
+
+    Examples
+    --------
+    >>> [parse_cell(t) for t in ("", "true", "True", "3", "0.5", "nan", "ok")]
+    [None, True, 'True', 3, 0.5, nan, 'ok']
+    >>> parse_cell("True", ("True", "False"))
+    True
+    """
     if text == "":
         return None
-    if text in ("true", "false"):
-        return text == "true"
+    if text in booleans:
+        return text == booleans[0]
     for kind in (int, float):
         try:
             return kind(text)
@@ -389,4 +412,4 @@ def read_table(path: str | Path) -> list[dict]:
             raise InputError(
                 f"{path}:{number}: {len(row)} cells where the header has {len(header)}"
             )
-    return [{k: _parse(v) for k, v in zip(header, row)} for row in rows[1:]]
+    return [{k: parse_cell(v) for k, v in zip(header, row)} for row in rows[1:]]

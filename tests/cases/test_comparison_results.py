@@ -9,12 +9,14 @@ from pathlib import Path
 import pytest
 
 from airship_casadi.cases.comparison_results import (
+    NOT_RUN,
     RESULTS_BEGIN,
     RESULTS_END,
     read_folders,
     read_runs_table,
     results_markdown,
     results_summary,
+    study_records,
     update_results,
     write_runs_table,
 )
@@ -141,3 +143,106 @@ def test_tool_regenerates_the_block_from_folders_and_from_its_table(tmp_path, re
     assert read_folders([table])[0]["command"] == "airship-casadi control compare Y"
     assert tool.main([str(tmp_path / "none"), "--doc", str(doc)]) == 2
     assert "no runs table" in capsys.readouterr().err
+
+
+# ----------------------------------------------------------------------------- studies
+_STUDY = """job = "closed_loop"
+[closed_loop]
+duration = 20.0
+settling_time = 10.0
+[grid]
+controller = ["uncontrolled", "fixed-lqr"]
+"""
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    """A closed_loop study of two short runs in calm air: its spec and its table."""
+    from airship_casadi.studies import run_study
+
+    folder = tmp_path_factory.mktemp("study")
+    spec = folder / "turb.toml"
+    spec.write_text(_STUDY)
+    result = run_study(spec, folder / "turb", workers=1, progress=False)
+    return spec, result.records
+
+
+def test_a_complete_study_gives_the_records_of_a_comparison(study):
+    spec, table = study
+    got = study_records(spec)
+    assert [r["status"] for r in got] == ["ok", "ok"] and [r["seed"] for r in got] == [0, 0]
+    assert [r["controller_key"] for r in got] == ["uncontrolled", "fixed-lqr"]
+    assert {r["condition"] for r in got} == {"calm"} and got[0]["task"] == "cruise"
+    assert got[1]["max_pitch_error_deg"] == table[1]["loop.max_pitch_error_deg"]
+    assert got[0]["study_cases"] == 2 and "--resume" in got[0]["command"]
+    assert got[1]["max_pitch_error_deg"] < got[0]["max_pitch_error_deg"]  # the LQR holds it
+    rows = results_summary(got)
+    assert [(r["runs"], r["planned"], r["failed"]) for r in rows] == [(1, 1, 0)] * 2
+    assert "Partial" not in results_markdown(got)
+
+
+def test_a_partial_study_is_labelled_with_what_ran_of_what_was_planned(study, tmp_path):
+    """The journal of an interrupted study: its first case ran, the second not yet."""
+    import json
+    import shutil
+
+    from airship_casadi.studies import load_spec
+
+    spec, table = study
+    shutil.copy(spec, tmp_path / "turb.toml")
+    journal = tmp_path / "turb.partial" / "journal.jsonl"
+    journal.parent.mkdir()
+    row = {k.removeprefix("loop."): v for k, v in table[0].items()}
+    outputs = {f"loop.{k}": v for k, v in row.items() if f"loop.{k}" in table[0]}
+    lines = [
+        {"format": "airship_casadi-study-journal-1", "fingerprint": load_spec(spec).fingerprint},
+        {"session": 1, "started": "2026-01-01T00:00:00"},
+        {
+            "case": 0,
+            "status": "ok",
+            "error": None,
+            "outputs": outputs,
+            "seconds": 1.0,
+            "worker": "w",
+            "session": 1,
+        },
+    ]
+    journal.write_text("\n".join(json.dumps(x) for x in lines) + '\n{"case": 1, "sta')  # killed
+    got = study_records(tmp_path / "turb.toml")
+    assert [r["status"] for r in got] == ["ok", NOT_RUN]
+    text = results_markdown(got)
+    assert "**Partial: 1 of the 2 planned runs have finished**" in text
+    assert "| calm | uncontrolled | 1 |" in text and "| calm | fixed-lqr | 0 of 1 |" in text
+    # stored and read back, the block is the same: the label stays with the table
+    write_runs_table(tmp_path / "stored", got)
+    assert results_markdown(read_runs_table(tmp_path / "stored")) == text
+    (tmp_path / "turb.toml").write_text(_STUDY.replace("20.0", "30.0"))  # another study
+    with pytest.raises(InputError, match="not the journal of this study"):
+        study_records(tmp_path / "turb.toml")
+
+
+def test_a_study_that_has_not_started_or_is_not_closed_loop_is_refused(tmp_path):
+    spec = tmp_path / "none.toml"
+    spec.write_text(_STUDY)
+    with pytest.raises(InputError, match="no runs of"):
+        study_records(spec)
+    spec.write_text('job = "modes"\n[grid]\nfuel_fraction = [1.0]\n')
+    with pytest.raises(InputError, match="a study of the closed_loop job"):
+        study_records(spec)
+    with pytest.raises(InputError, match="no finished runs"):
+        results_markdown([{**_record("x", "calm", 0, 1.0), "status": NOT_RUN}])
+
+
+def test_tool_reads_studies_and_stores_their_table_only(study, tmp_path, capsys):
+    spec, _ = study
+    doc = tmp_path / "control.md"
+    doc.write_text(f"intro\n{RESULTS_BEGIN}\n{RESULTS_END}\n")
+    table = tmp_path / "runs.csv"
+    tool = _tool()
+    assert (
+        tool.main(["--study", str(spec), "--table", str(table), "--table-only", "--doc", str(doc)])
+        == 0
+    )
+    assert doc.read_text() == f"intro\n{RESULTS_BEGIN}\n{RESULTS_END}\n"  # left as it was
+    assert tool.main([str(table), "--doc", str(doc)]) == 0
+    assert "| calm | fixed-lqr | 1 |" in doc.read_text()

@@ -65,7 +65,14 @@ from ..missions import in_mission_wind
 from ..problems import normal_model
 from ..tasks import TASKS
 
-__all__ = ["ClosedLoop", "WALL_CLOCK_METRICS", "MAX_SAMPLES", "CONDITION_KINDS"]
+__all__ = [
+    "ClosedLoop",
+    "WALL_CLOCK_METRICS",
+    "MAX_SAMPLES",
+    "CONDITION_KINDS",
+    "job_task",
+    "case_condition",
+]
 
 #: Most controller steps or trajectory samples of one case (duration / ts, duration /
 #: output_step).
@@ -124,8 +131,21 @@ class _ControllerField(Field):
         return value
 
 
-def _task(settings: Mapping, params: AirshipParams):
-    """The task of the job's ``settings`` for the airship ``params`` (module docstring)."""
+def job_task(settings: Mapping, params: AirshipParams):
+    """The task the job's checked ``settings`` fly with the airship ``params`` (module
+    docstring: a builder without a ``model`` flies its own airship, which must be ``params``).
+
+    Parameters
+    ----------
+    settings : mapping
+        The job's settings (:meth:`ClosedLoop.settings`).
+    params : AirshipParams
+        The study's airship.
+
+    Returns
+    -------
+    TrackingTask
+    """
     name = settings["task"]
     builder = TASKS.get(name)
     model = normal_model(params)
@@ -150,6 +170,27 @@ def _condition(settings: Mapping, values: Mapping[str, Any]) -> Condition:
         gust = [values.get(k, v) for k, v in zip(_GUST, settings["gust"])]
         return Condition(kind, gust=tuple(gust))
     return Condition(kind)
+
+
+def case_condition(settings: Mapping, values: Mapping[str, Any], task) -> Condition:
+    """The condition a case flies: the job's ``settings`` with the case's ``values`` (its axis
+    fields), in the ambient wind of ``task`` where it has one
+    (:func:`~airship_casadi.cases.missions.in_mission_wind`).
+
+    Parameters
+    ----------
+    settings : mapping
+        The job's settings (:meth:`ClosedLoop.settings`).
+    values : mapping
+        The case's values (axis name -> value).
+    task : TrackingTask
+        The task flown (:func:`job_task`).
+
+    Returns
+    -------
+    Condition
+    """
+    return in_mission_wind(task, _condition(settings, values))
 
 
 class ClosedLoop(Job):
@@ -246,7 +287,7 @@ class ClosedLoop(Job):
         try:
             condition = _condition(s, {})
             ControllerSettings(ts=s["ts"], horizon=s["horizon"])
-            task = _task(s, params)
+            task = job_task(s, params)
             if condition.kind == "turbulence":  # its scales' band within the model's range
                 condition.wind(task.start_altitude, task.start_airspeed)
         except (InputError, TypeError, ValueError) as exc:
@@ -306,7 +347,7 @@ class ClosedLoop(Job):
     ) -> dict:
         """The task of ``params`` (module docstring) and an empty cache of controllers built
         for it; ``settings``, ``codegen`` and ``context`` as for :meth:`Job.prepare`."""
-        task = _task(settings, params)
+        task = job_task(settings, params)
         control = ControllerSettings(ts=settings["ts"], horizon=settings["horizon"])
         return {"task": task, "settings": control, "codegen": codegen, "controllers": {}}
 
@@ -320,7 +361,7 @@ class ClosedLoop(Job):
         result = run_closed_loop(
             task,
             prepared["controllers"][key],
-            in_mission_wind(task, _condition(settings, values)),
+            case_condition(settings, values, task),
             seed=values.get("turbulence.seed", settings["seed"]),
             ts=control.ts,
             output_step=settings["output_step"],
