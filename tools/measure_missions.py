@@ -4,6 +4,7 @@ in the simulator and print the numbers of docs/control.md, "Missions".
     python tools/measure_missions.py [--duration S] [--only NAME ...] [--controllers K ...]
     python tools/measure_missions.py --gust-scale    # held controls, NMPC knowing the gust
     python tools/measure_missions.py --ocp           # the level cruise planned, replayed
+    python tools/measure_missions.py --cost [--duration S]  # one run's cost per controller
 
 Every run is sampled every 1 s (the loop's dense output); the replay re-simulates the applied
 commands open loop from the start in the same wind and must give the same states.
@@ -116,6 +117,31 @@ def ocp() -> None:
         )
 
 
+#: The cost study's controllers (docs/results/missions/*.toml).
+STUDY_CONTROLLERS = ("fixed-lqr", "lqr-scheduled-ff", "scheduled-lqr", "nmpc")
+
+
+def cost(duration: float) -> None:
+    """One level-cruise run's cost per controller of the cost study, in calm air and in the
+    study's turbulence (W20 = 5 m/s, the scales of the low-altitude model's top, 1000 ft): the
+    controller's build and the run's wall time (a 5000 s study case costs about
+    5000 / ``duration`` times the run)."""
+    task = TASKS.get("level-cruise")(("T_main", "delta_e"), duration)
+    turbulence = Condition("turbulence", w20=5.0, scales="altitude", altitudes=(152.4, 304.8))
+    for key in STUDY_CONTROLLERS:
+        for cond in (Condition("calm"), turbulence):
+            start = time.perf_counter()
+            ctrl = build_controller(key, task, ControllerSettings())
+            built = time.perf_counter() - start
+            res = run_closed_loop(task, ctrl, cond, output_step=1.0)
+            ran = time.perf_counter() - start - built
+            print(
+                f"{key} / {cond.key}: build {built:.1f} s, run {ran:.1f} s for {duration:g} s "
+                f"(partial: {res.trajectory.partial})",
+                flush=True,
+            )
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--duration", type=float, default=5000.0)
@@ -123,7 +149,11 @@ def main() -> None:
     p.add_argument("--controllers", nargs="*", default=["scheduled-lqr"])
     p.add_argument("--gust-scale", action="store_true", help="the station keeping's gust scale")
     p.add_argument("--ocp", action="store_true", help="the level cruise as a plan")
+    p.add_argument("--cost", action="store_true", help="one run's cost per study controller")
     args = p.parse_args()
+    if args.cost:
+        cost(args.duration)
+        return
     if args.ocp:
         ocp()
         return

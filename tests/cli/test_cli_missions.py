@@ -89,6 +89,15 @@ def test_ocp_climb_to_ceiling_reaches_the_ceiling_in_the_replay(tmp_path):
     assert replayed["highest_altitude_m"] <= 205.0  # the ceiling + the band, a path constraint
 
 
+def test_ocp_level_cruise_takes_the_transcription_options(tmp_path):
+    out = tmp_path / "shooting"
+    argv = ["ocp", "level-cruise", "--horizon", "100", "--intervals", "4"]
+    assert main([*argv, "--transcription", "shooting", "--no-plots", "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["transcription"].startswith("multiple shooting")
+    assert summary["replay_check"]["bands_held"]
+
+
 @pytest.mark.parametrize(
     "argv, message",
     [
