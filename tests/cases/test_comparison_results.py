@@ -246,3 +246,35 @@ def test_tool_reads_studies_and_stores_their_table_only(study, tmp_path, capsys)
     assert doc.read_text() == f"intro\n{RESULTS_BEGIN}\n{RESULTS_END}\n"  # left as it was
     assert tool.main([str(table), "--doc", str(doc)]) == 0
     assert "| calm | fixed-lqr | 1 |" in doc.read_text()
+
+
+# ----------------------------------------------------------------------------- the stored runs
+RESULTS = ROOT / "docs" / "results"
+STORED = [RESULTS / "level_flight_runs.csv", RESULTS / "mission_runs.csv"]
+
+
+def test_the_results_block_of_the_control_docs_is_the_stored_tables():
+    """docs/control.md's generated block is what tools/control_doc.py makes of the stored
+    tables, as its "Results" section says."""
+    text = (ROOT / "docs" / "control.md").read_text()
+    block = text.split(RESULTS_BEGIN)[1].split(RESULTS_END)[0].strip()
+    assert block == results_markdown(read_folders(STORED)).strip()
+
+
+@pytest.mark.slow
+def test_the_stored_mission_runs_are_those_of_the_study_specs():
+    """docs/results/mission_runs.csv holds every planned run of the studies it names, finished
+    or not, as their tables and journals say (regenerate it after resuming a study)."""
+    stored = read_runs_table(RESULTS / "mission_runs.csv")
+    names = list(dict.fromkeys(r["study"] for r in stored))
+    expected = [r for name in names for r in study_records(RESULTS / "missions" / f"{name}.toml")]
+    clean = [{k: v for k, v in r.items() if v is not None} for r in expected]
+    assert len(stored) == len(clean)
+    for got, want in zip(stored, clean):
+        assert set(got) == set(want)
+        assert got["command"].startswith("nice -n 19 airship-casadi study docs/results/missions/")
+        for key, value in want.items():
+            if key == "command":  # the spec's path as it was given
+                continue
+            same = value == got[key] or (value != value and got[key] != got[key])  # NaN
+            assert same, (want["study"], key)

@@ -456,3 +456,29 @@ def test_the_study_job_refuses_bad_turbulence_scales(table, message):
     table = {"task": "station-keeping", "condition": "turbulence", "duration": 40.0, **table}
     with pytest.raises(InputError, match=message):
         get_job("closed_loop").settings(table, "t", missions.mission_params())
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mission", ["level_cruise", "station_keeping", "climb"])
+def test_the_cost_study_specs_fly_what_docs_control_says(mission):
+    """docs/control.md, "What the fuel burn costs on the missions": four controllers, 5000 s,
+    T_s = 1000 s, calm, the paper's gust, and turbulence at W20 = 5 and 10 m/s with 20 seeds,
+    the scales of the current altitude."""
+    from airship_casadi.studies import load_spec
+
+    controllers = ["fixed-lqr", "lqr-scheduled-ff", "scheduled-lqr", "nmpc"]
+    for condition in ("calm", "gust", "turbulence"):
+        spec = load_spec(RESULTS / f"{mission}_{condition}.toml")
+        s = spec.settings
+        assert (s["task"], s["duration"], s["settling_time"]) == (
+            mission.replace("_", "-"),
+            5000.0,
+            1000.0,
+        )
+        assert s["condition"] == condition and list(s["gust"]) == list(PAPER_GUST)
+        cases = spec.cases()
+        assert sorted({c["controller"] for c in cases}) == sorted(controllers)
+        if condition == "turbulence":
+            assert s["scales"] == "altitude"
+            assert {c["turbulence.w20"] for c in cases} == {5.0, 10.0}
+            assert {c["turbulence.seed"] for c in cases} == set(range(20)) and len(cases) == 160
