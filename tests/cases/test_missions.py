@@ -432,12 +432,12 @@ def test_the_study_job_flies_station_keeping_in_its_own_wind(station):
 def test_the_study_job_takes_the_turbulence_scales_of_the_current_altitude():
     values = {"controller": "fixed-lqr", "turbulence.seed": 3, "turbulence.w20": 5.0}
     table = {"scales": "altitude", "altitudes": [25.0, 100.0]}
-    got = _job_case("station-keeping", "turbulence", values, duration=20.0, **table)
-    task = station_keeping_task(duration=20.0)
+    got = _job_case("station-keeping", "turbulence", values, duration=10.0, **table)
+    task = station_keeping_task(duration=10.0)
     cond = Condition("turbulence", w20=5.0, scales="altitude", altitudes=(25.0, 100.0))
     res = run_closed_loop(task, fixed_gain_lqr(task), in_mission_wind(task, cond), seed=3)
     assert got["loop.max_altitude_error_m"] == run_metrics(res)["max_altitude_error_m"]
-    start = _job_case("station-keeping", "turbulence", values, duration=20.0)  # the start's scales
+    start = _job_case("station-keeping", "turbulence", values, duration=10.0)  # the start's scales
     assert start["loop.max_altitude_error_m"] != got["loop.max_altitude_error_m"]
 
 
