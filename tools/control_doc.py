@@ -1,6 +1,6 @@
 """Regenerate the results section of ``docs/control.md`` from stored comparison runs.
 
-    python tools/control_doc.py [DIR|TABLE ...] [--study SPEC.toml ...] [--doc docs/control.md]
+    python tools/control_doc.py [DIR|TABLE ...] [--study SPEC.toml [...]] [--doc docs/control.md]
                                 [--table FILE.csv [--table-only]]
 
 reads the per-run table (``runs.csv``) and the command line (``comparison.json``) of each
@@ -41,7 +41,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument(
         "--study",
-        action="append",
+        action="extend",
+        nargs="+",
         type=Path,
         default=[],
         metavar="SPEC.toml",

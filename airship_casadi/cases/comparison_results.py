@@ -321,13 +321,13 @@ def results_markdown(records: Sequence[dict]) -> str:
     if not _ran(records):
         raise InputError("no finished runs to summarise: every run failed or has not run yet")
     summary = results_summary(records)
-    channels = tracked_channels(records)
-    effort = _effort_metrics(records)
     lines = []
     if commands:
         lines += ["Made by", "", *(f"    {c}" for c in commands), ""]
     for task, duration in dict.fromkeys((r["task"], r["task_duration_s"]) for r in summary):
         rows = [r for r in summary if (r["task"], r["task_duration_s"]) == (task, duration)]
+        flown = [r for r in records if _flight(r) == (task, duration)]
+        channels, effort = tracked_channels(flown), _effort_metrics(flown)  # this task's own
         settling = next((r["settling_time_s"] for r in rows if r["runs"]), math.nan)
         runs, planned = sum(r["runs"] for r in rows), sum(r["planned"] for r in rows)
         failed = sum(r["failed"] for r in rows)
@@ -434,7 +434,8 @@ def study_records(spec: str | Path, out: str | Path | None = None) -> list[dict]
     job's metrics without their ``loop.`` prefix, ``status`` (``ok``, ``failed``, ``lost`` or
     :data:`NOT_RUN`), ``study`` (the spec's name), ``study_cases`` and the ``command`` that runs
     (and resumes) the study. They are read from the complete table in ``out`` or, while the study
-    is partial, from its journal ``out.partial``.
+    is partial, from its journal ``out.partial``; a study with neither has not started (every
+    case :data:`NOT_RUN`).
 
     Parameters
     ----------
@@ -461,8 +462,8 @@ def study_records(spec: str | Path, out: str | Path | None = None) -> list[dict]
         rows: Mapping[int, dict] = {r["case"]: r for r in read_table(out)}
     elif (journal_folder(out) / "journal.jsonl").is_file():
         rows = _journal_rows(journal_folder(out) / "journal.jsonl", study.fingerprint)
-    else:
-        raise InputError(f"no runs of {str(path)!r}: neither {str(out)!r} nor its journal")
+    else:  # not started: every case is planned, none has run
+        rows = {}
     settings = study.settings
     task = job_task(settings, AirshipParams.from_dict(study.params))
     command = (

@@ -145,6 +145,21 @@ def test_tool_regenerates_the_block_from_folders_and_from_its_table(tmp_path, re
     assert "no runs table" in capsys.readouterr().err
 
 
+def test_each_task_table_has_its_own_channels(records):
+    station = [
+        {
+            **r,
+            "task": "station",
+            "transient_max_north_error_m": 2.0,
+            "steady_max_north_error_m": 1.0,
+        }
+        for r in records
+    ]
+    text = results_markdown(records + station)
+    level, rest = text.split("### Task `station`")
+    assert "north" not in level and "north: transient / steady max (m)" in rest
+
+
 # ----------------------------------------------------------------------------- studies
 _STUDY = """job = "closed_loop"
 [closed_loop]
@@ -221,11 +236,10 @@ def test_a_partial_study_is_labelled_with_what_ran_of_what_was_planned(study, tm
         study_records(tmp_path / "turb.toml")
 
 
-def test_a_study_that_has_not_started_or_is_not_closed_loop_is_refused(tmp_path):
+def test_a_study_not_started_is_all_planned_and_another_job_is_refused(tmp_path):
     spec = tmp_path / "none.toml"
     spec.write_text(_STUDY)
-    with pytest.raises(InputError, match="no runs of"):
-        study_records(spec)
+    assert {r["status"] for r in study_records(spec)} == {NOT_RUN}  # not started: planned only
     spec.write_text('job = "modes"\n[grid]\nfuel_fraction = [1.0]\n')
     with pytest.raises(InputError, match="a study of the closed_loop job"):
         study_records(spec)
