@@ -5,7 +5,9 @@ The settings table ``[closed_loop]`` names the ``task`` (a name of
 :data:`airship_casadi.control.registry.CONTROLLERS`: ``uncontrolled``, ``fixed-lqr``,
 ``scheduled-lqr``, ``nmpc``, ``rti`` or a plug-in's; default ``scheduled-lqr``), the
 ``condition`` (``calm``, ``gust`` or ``turbulence``, :class:`~airship_casadi.control.Condition`,
-with ``w20`` in m/s and ``gust`` as [amplitude m/s, start s, length s], default the paper's), the
+with ``w20`` in m/s and ``gust`` as [amplitude m/s, start s, length s], default the paper's; the
+turbulence's ``scales``, ``"start"`` or ``"altitude"``, and for the latter ``altitudes``, the band
+[low m, high m] whose scales are followed, default ``[]``: the band of the start altitude), the
 task's ``duration``, ``controls`` and the controller's
 sample time ``ts`` and NMPC ``horizon`` (s), the trajectory's ``output_step`` (s), the
 turbulence ``seed`` and the ``settling_time`` (s) splitting the transient from the
@@ -13,7 +15,9 @@ steady-state metrics. Each case builds the task of its own airship (the cruise,
 :func:`~airship_casadi.cases.cruise.cruise_task`: its steady start, its no-burn path; another
 task through its builder, given the airship's model when the builder takes a ``model``; a
 builder without one flies its own airship, and a job that changes the airship is refused for
-it), cached in the worker with the controllers built for it, flies it with
+it), cached in the worker with the controllers built for it, flies it — in the task's own wind
+added to the condition where it has one (a mission's boundary layer,
+:func:`~airship_casadi.cases.missions.in_mission_wind`) — with
 :func:`~airship_casadi.control.run_closed_loop` and reports
 :func:`~airship_casadi.control.run_metrics`. A controller is reset at the start of every run,
 so no case depends on another — except where the NMPC misses its real-time deadline and falls
@@ -39,7 +43,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-from ...control.conditions import Condition
+from ...control.conditions import DRYDEN_SCALES, Condition
 from ...control.defaults import (
     DEFAULT_CONTROLLER,
     DEFAULT_HORIZON,
@@ -57,10 +61,18 @@ from ...studies.job import Job, names_list, settings_table
 from ...trajectory import DENSE_STEP
 from ...validation import is_number
 from ..cruise import CRUISE_DURATION, HEADLINE_METRICS, PAPER_GUST, TASK_CONTROLS
+from ..missions import in_mission_wind
 from ..problems import normal_model
 from ..tasks import TASKS
 
-__all__ = ["ClosedLoop", "WALL_CLOCK_METRICS", "MAX_SAMPLES", "CONDITION_KINDS"]
+__all__ = [
+    "ClosedLoop",
+    "WALL_CLOCK_METRICS",
+    "MAX_SAMPLES",
+    "CONDITION_KINDS",
+    "job_task",
+    "case_condition",
+]
 
 #: Most controller steps or trajectory samples of one case (duration / ts, duration /
 #: output_step).
@@ -93,6 +105,8 @@ _DEFAULTS = {
     "seed": 0,
     "task": "cruise",
     "settling_time": DEFAULT_SETTLING_TIME,
+    "scales": "start",
+    "altitudes": [],
 }
 _GUST = ("gust.amplitude", "gust.start", "gust.length")
 #: The metric names of :func:`~airship_casadi.control.run_metrics`.
@@ -117,8 +131,21 @@ class _ControllerField(Field):
         return value
 
 
-def _task(settings: Mapping, params: AirshipParams):
-    """The task of the job's ``settings`` for the airship ``params`` (module docstring)."""
+def job_task(settings: Mapping, params: AirshipParams):
+    """The task the job's checked ``settings`` fly with the airship ``params`` (module
+    docstring: a builder without a ``model`` flies its own airship, which must be ``params``).
+
+    Parameters
+    ----------
+    settings : mapping
+        The job's settings (:meth:`ClosedLoop.settings`).
+    params : AirshipParams
+        The study's airship.
+
+    Returns
+    -------
+    TrackingTask
+    """
     name = settings["task"]
     builder = TASKS.get(name)
     model = normal_model(params)
@@ -136,11 +163,34 @@ def _task(settings: Mapping, params: AirshipParams):
 def _condition(settings: Mapping, values: Mapping[str, Any]) -> Condition:
     kind = settings["condition"]
     if kind == "turbulence":
-        return Condition(kind, w20=values.get("turbulence.w20", settings["w20"]))
+        band = tuple(settings["altitudes"]) or None
+        w20 = values.get("turbulence.w20", settings["w20"])
+        return Condition(kind, w20=w20, scales=settings["scales"], altitudes=band)
     if kind == "gust":
         gust = [values.get(k, v) for k, v in zip(_GUST, settings["gust"])]
         return Condition(kind, gust=tuple(gust))
     return Condition(kind)
+
+
+def case_condition(settings: Mapping, values: Mapping[str, Any], task) -> Condition:
+    """The condition a case flies: the job's ``settings`` with the case's ``values`` (its axis
+    fields), in the ambient wind of ``task`` where it has one
+    (:func:`~airship_casadi.cases.missions.in_mission_wind`).
+
+    Parameters
+    ----------
+    settings : mapping
+        The job's settings (:meth:`ClosedLoop.settings`).
+    values : mapping
+        The case's values (axis name -> value).
+    task : TrackingTask
+        The task flown (:func:`job_task`).
+
+    Returns
+    -------
+    Condition
+    """
+    return in_mission_wind(task, _condition(settings, values))
 
 
 class ClosedLoop(Job):
@@ -215,15 +265,31 @@ class ClosedLoop(Job):
         )
         if s["settling_time"] < 0:
             raise InputError(f"{where}.settling_time must be >= 0 s, got {s['settling_time']!r}")
+        if s["scales"] not in DRYDEN_SCALES:
+            raise InputError(
+                f"{where}.scales must be one of {list(DRYDEN_SCALES)}, got {s['scales']!r}"
+            )
+        if not isinstance(s["altitudes"], list) or len(s["altitudes"]) not in (0, 2):
+            raise InputError(
+                f"{where}.altitudes must be [] or [low m, high m], got {s['altitudes']!r}"
+            )
+        if s["altitudes"] and s["scales"] != "altitude":
+            raise InputError(f"{where}.altitudes needs scales = 'altitude'")
+        s["altitudes"] = [
+            Field(f"{where}.altitudes", float, "m").coerce(v, f"{where}.altitudes[{i}]")
+            for i, v in enumerate(s["altitudes"])
+        ]
         if s["condition"] == "gust":
             try:
                 self.check_values(s, {})
             except InputError as exc:
                 raise InputError(f"{where}.gust: {exc}") from None
         try:
-            _condition(s, {})
+            condition = _condition(s, {})
             ControllerSettings(ts=s["ts"], horizon=s["horizon"])
-            _task(s, params)
+            task = job_task(s, params)
+            if condition.kind == "turbulence":  # its scales' band within the model's range
+                condition.wind(task.start_altitude, task.start_airspeed)
         except (InputError, TypeError, ValueError) as exc:
             raise InputError(f"{where}: {exc}") from None
         return s
@@ -244,6 +310,8 @@ class ClosedLoop(Job):
             "seed": (kind == "turbulence", "only the turbulence condition has a seed"),
             "w20": (kind == "turbulence", "only the turbulence condition has w20"),
             "gust": (kind == "gust", "only the gust condition has a gust"),
+            "scales": (kind == "turbulence", "only the turbulence condition has scales"),
+            "altitudes": (kind == "turbulence", "only the turbulence condition has altitudes"),
         }
         return {k: why for k, (used, why) in rules.items() if k in given and not used}
 
@@ -279,7 +347,7 @@ class ClosedLoop(Job):
     ) -> dict:
         """The task of ``params`` (module docstring) and an empty cache of controllers built
         for it; ``settings``, ``codegen`` and ``context`` as for :meth:`Job.prepare`."""
-        task = _task(settings, params)
+        task = job_task(settings, params)
         control = ControllerSettings(ts=settings["ts"], horizon=settings["horizon"])
         return {"task": task, "settings": control, "codegen": codegen, "controllers": {}}
 
@@ -293,7 +361,7 @@ class ClosedLoop(Job):
         result = run_closed_loop(
             task,
             prepared["controllers"][key],
-            _condition(settings, values),
+            case_condition(settings, values, task),
             seed=values.get("turbulence.seed", settings["seed"]),
             ts=control.ts,
             output_step=settings["output_step"],
