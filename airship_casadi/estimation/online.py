@@ -239,9 +239,9 @@ class OnlineEstimator:
         The start's time (s).
     batched : bool
         An EKF steps over all the rows given to :meth:`advance` in one call
-        (:meth:`.EKF.steps`), the checks and records vectorised; ``False``: one
-        :meth:`.EKF.step` per row (the same numbers to rounding). A UKF and an MHE always step
-        row by row.
+        (:meth:`~airship_casadi.estimation.ekf.EKF.steps`), the checks and records vectorised;
+        ``False``: one :meth:`~airship_casadi.estimation.ekf.EKF.step` per row (the same numbers
+        to rounding). A UKF and an MHE always step row by row.
     """
 
     def __init__(self, estimator, mean0, cov0, t0: float = 0.0, batched: bool = True):
@@ -348,8 +348,9 @@ class OnlineEstimator:
         return True
 
     def _advance_batched(self, meas: Measurements, present: dict, truth) -> bool:
-        """:meth:`advance` for the EKF in one call of :meth:`.EKF.steps` over the rows, then
-        the same checks and records as step by step, vectorised."""
+        """:meth:`advance` for the EKF in one call of
+        :meth:`~airship_casadi.estimation.ekf.EKF.steps` over the rows, then the same checks and
+        records as step by step, vectorised."""
         k = meas.t.size - 1
         if k < 1:
             return True
