@@ -11,7 +11,9 @@ decorator) or as a ``"module:attribute"`` path imported on first use
 registries load the plug-ins once, on their first lookup:
 
 * the entry points of the group :data:`ENTRY_POINT_GROUP` of the installed distributions (the
-  package itself declares its cases there: ``airship_casadi.cases.registrations``);
+  package itself declares its cases there: ``airship_casadi.cases.registrations``), read from
+  the distributions' ``entry_points.txt`` without importing :mod:`importlib.metadata` (a tenth
+  of a second at start-up) where the interpreter finds distributions only in folders;
 * the files named in the environment variable :data:`PLUGIN_VARIABLE` (paths separated by
   :data:`os.pathsep`), which child processes inherit (the study workers see the same plug-ins);
 * the files given to :func:`load_plugin` (the command line's ``--plugin FILE``).
@@ -20,6 +22,11 @@ A plug-in file is imported as the module ``airship_casadi_plugin_<stem>``, the s
 process, so the objects it defines pickle by reference: a worker process (a spawned one, a Dask
 worker) that unpickles one imports that module from the files of :data:`PLUGIN_VARIABLE` (a
 finder on :data:`sys.meta_path` knows them), and fork-started workers have it already.
+
+**Declared entries.** A plug-in that only names entries by their paths need not import the
+modules that hold the registries: :func:`declare` keeps the entry under the registry's kind
+until that registry is first used (the package's own plug-in declares the study jobs so, and
+listing the transcriptions does not import the studies).
 
 Examples
 --------
@@ -41,12 +48,10 @@ airship_casadi.errors.InputError: shape must be one of ['square'], got 'circle'
 from __future__ import annotations
 
 import importlib
-import importlib.abc
-import importlib.util
 import os
+import re
 import sys
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -56,6 +61,8 @@ __all__ = [
     "Registry",
     "ENTRY_POINT_GROUP",
     "PLUGIN_VARIABLE",
+    "declare",
+    "installed_entry_points",
     "load_plugin",
     "load_plugins",
 ]
@@ -69,13 +76,19 @@ PLUGIN_VARIABLE = "AIRSHIP_CASADI_PLUGINS"
 _PREFIX = "airship_casadi_plugin_"
 _loaded = False  # the entry points and the variable's files are loaded once per process
 _files: dict[Path, str] = {}  # plug-in file -> its module name
+_declared: dict[str, list[tuple[str, str, str]]] = {}  # kind -> (name, path, help), by declare
+#: An entry point's value: ``module``, ``module:attribute``, optional ``[extras]``.
+_POINT = re.compile(r"(?P<module>[\w.]+)\s*(:\s*(?P<attr>[\w.]+)\s*)?(\[.*\]\s*)?$")
 
 
-@dataclass
 class _Entry:
-    help: str
-    value: Any = None
-    path: str | None = None  # "module:attribute", imported on first use
+    """An entry's help, and the entry or its ``"module:attribute"`` path (imported on first
+    use). A plain class: :mod:`dataclasses` is not imported for it."""
+
+    __slots__ = ("help", "path", "value")
+
+    def __init__(self, help: str, value: Any = None, path: str | None = None) -> None:
+        self.help, self.value, self.path = help, value, path
 
 
 class Registry:
@@ -91,7 +104,17 @@ class Registry:
         self.kind = kind
         self._entries: dict[str, _Entry] = {}
 
+    def _take_declared(self) -> None:
+        """Register the entries :func:`declare` keeps for this registry's kind."""
+        for name, path, help in _declared.pop(self.kind, ()):
+            self.register_lazy(name, path, help=help, replace=True)
+
+    def _load(self) -> None:
+        load_plugins()
+        self._take_declared()
+
     def _check_new(self, name: str, replace: bool) -> None:
+        self._take_declared()  # not the plug-ins: a registry's own module may still be importing
         if not isinstance(name, str) or not name:
             raise InputError(f"a {self.kind} name must be a non-empty string, got {name!r}")
         if name in self._entries and not replace:
@@ -135,7 +158,7 @@ class Registry:
     def get(self, name: str) -> Any:
         """The entry ``name``; an :class:`~airship_casadi.errors.InputError` naming the choices
         if there is none."""
-        load_plugins()
+        self._load()
         entry = self._entries.get(name) if isinstance(name, str) else None
         if entry is None:
             raise InputError(f"{self.kind} must be one of {list(self.names())}, got {name!r}")
@@ -147,14 +170,14 @@ class Registry:
 
     def help(self, name: str) -> str:
         """The one-line help of ``name``."""
-        load_plugins()
+        self._load()
         if name not in self._entries:
             self.get(name)  # the error naming the choices
         return self._entries[name].help
 
     def names(self) -> tuple[str, ...]:
         """The registered names, in the order they were registered."""
-        load_plugins()
+        self._load()
         return tuple(self._entries)
 
     def items(self) -> Iterator[tuple[str, str]]:
@@ -163,6 +186,7 @@ class Registry:
 
     def unregister(self, name: str) -> None:
         """Remove ``name`` (a plug-in's tests clean up with it)."""
+        self._take_declared()
         self._entries.pop(name, None)
 
     def __contains__(self, name: object) -> bool:
@@ -176,6 +200,30 @@ class Registry:
 
     def __repr__(self) -> str:
         return f"Registry({self.kind!r}, names={list(self._entries)})"
+
+
+def declare(kind: str, name: str, path: str, *, help: str) -> None:
+    """Register ``path`` (``"module:attribute"``) as ``name`` in the registry of ``kind`` when
+    that registry is first used, without importing the module that holds it.
+
+    Parameters
+    ----------
+    kind : str
+        The registry's :attr:`Registry.kind` (``"study job"``).
+    name, path, help : str
+        As :meth:`Registry.register_lazy` takes them; a name the registry holds already is
+        replaced (a plug-in declares after the package).
+
+    Examples
+    --------
+    >>> declare("colour", "red", "builtins:str", help="a warm one")
+    >>> colours = Registry("colour")
+    >>> colours.names(), colours.help("red")
+    (('red',), 'a warm one')
+    """
+    if path.count(":") != 1:
+        raise InputError(f"a lazy {kind} path must be 'module:attribute', got {path!r}")
+    _declared.setdefault(kind, []).append((name, path, help))
 
 
 def _module_name(file: Path) -> str:
@@ -218,8 +266,10 @@ def load_plugin(path: str | os.PathLike) -> str:
             )
         _files[file] = name
         return name
-    spec = importlib.util.spec_from_file_location(name, file)
-    module = importlib.util.module_from_spec(spec)
+    from importlib.util import module_from_spec, spec_from_file_location
+
+    spec = spec_from_file_location(name, file)
+    module = module_from_spec(spec)
     sys.modules[name] = module
     _files[file] = name
     try:
@@ -238,24 +288,90 @@ def load_plugins(*, entry_points: Callable[..., Any] | None = None) -> None:
     if _loaded:
         return
     _loaded = True
-    if entry_points is None:
-        from importlib.metadata import entry_points
-    for point in entry_points(group=ENTRY_POINT_GROUP):
-        point.load()
+    if entry_points is not None:
+        for point in entry_points(group=ENTRY_POINT_GROUP):
+            point.load()
+    else:
+        for value in installed_entry_points(ENTRY_POINT_GROUP):
+            found = _POINT.match(value)
+            if found is None:
+                raise InputError(
+                    f"entry point {value!r} of {ENTRY_POINT_GROUP} is not 'module:attr'"
+                )
+            module = importlib.import_module(found["module"])
+            for attribute in filter(None, (found["attr"] or "").split(".")):
+                module = getattr(module, attribute)
     for file in _variable_files():
         load_plugin(file)
 
 
-class _PluginFinder(importlib.abc.MetaPathFinder):
+def installed_entry_points(group: str) -> list[str]:
+    """The values of the entry points of ``group`` of the installed distributions, in the order
+    of :data:`sys.path` (the first distribution of a name counts, as for
+    :func:`importlib.metadata.distributions`).
+
+    Read from the ``entry_points.txt`` of the ``*.dist-info`` and ``*.egg-info`` folders on
+    :data:`sys.path`; where distributions may also come from elsewhere (a zip file on the path,
+    a finder on :data:`sys.meta_path` that finds distributions), from
+    :func:`importlib.metadata.entry_points`.
+    """
+    from importlib.machinery import PathFinder
+
+    elsewhere = any(
+        hasattr(f, "find_distributions") and f is not PathFinder for f in sys.meta_path
+    ) or any(os.path.isfile(folder) for folder in sys.path)
+    if elsewhere:
+        from importlib.metadata import entry_points
+
+        return [point.value for point in entry_points(group=group)]
+    seen: set[str] = set()
+    values: list[str] = []
+    for folder in sys.path:
+        try:
+            with os.scandir(folder or ".") as entries:
+                # in the folder's order, as importlib.metadata lists them
+                infos = [e.name for e in entries if e.name.endswith((".dist-info", ".egg-info"))]
+        except OSError:  # not a folder
+            continue
+        for info in infos:
+            name = re.sub(r"[-_.]+", "_", info.rpartition(".")[0].partition("-")[0]).lower()
+            if name in seen:
+                continue
+            seen.add(name)
+            values += _group_values(os.path.join(folder or ".", info, "entry_points.txt"), group)
+    return values
+
+
+def _group_values(file: str, group: str) -> list[str]:
+    """The values of the section ``[group]`` of the INI file ``file`` (none if it is absent)."""
+    try:
+        with open(file, encoding="utf-8") as stream:
+            lines = stream.read().splitlines()
+    except OSError:
+        return []
+    values, inside = [], False
+    for line in map(str.strip, lines):
+        if line.startswith("[") and line.endswith("]"):
+            inside = line[1:-1].strip() == group
+        elif inside and "=" in line and not line.startswith(("#", ";")):
+            values.append(line.partition("=")[2].strip())
+    return values
+
+
+class _PluginFinder:
     """Finds ``airship_casadi_plugin_<stem>`` among the files of :data:`PLUGIN_VARIABLE` (a
-    worker unpickling a plug-in's object imports its module by that name)."""
+    worker unpickling a plug-in's object imports its module by that name). A meta path finder
+    by its ``find_spec`` alone: :mod:`importlib.abc` (which imports :mod:`importlib.resources`
+    and :mod:`tempfile`) is not imported for it."""
 
     def find_spec(self, name, path=None, target=None):
         if not name.startswith(_PREFIX):
             return None
         for file in _variable_files():
             if _module_name(file) == name and file.is_file():
-                return importlib.util.spec_from_file_location(name, file)
+                from importlib.util import spec_from_file_location
+
+                return spec_from_file_location(name, file)
         return None
 
 

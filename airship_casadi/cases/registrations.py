@@ -2,30 +2,40 @@
 plug-in, declared in ``pyproject.toml`` under the entry-point group ``airship_casadi.plugins``
 and loaded by the registries on their first lookup.
 
-Every entry is registered by its ``"module:attribute"`` path, so loading this module imports
-nothing heavy: the study jobs of :mod:`airship_casadi.cases.jobs`.
+Every entry is declared by its ``"module:attribute"`` path and its registry's kind
+(:func:`~airship_casadi.registry.declare`), so loading this module imports neither the entries
+nor the registries they go to: the study jobs of :mod:`airship_casadi.cases.jobs` join
+:data:`airship_casadi.studies.jobs.JOBS` when a study first looks a job up, and listing the
+transcriptions or the controllers imports no study.
 """
 
-from ..studies.jobs import JOBS
+from ..registry import declare
 
 __all__: list[str] = []
 
-JOBS.register_lazy(
+#: The kind of the registry of study jobs (:data:`airship_casadi.studies.jobs.JOBS`).
+_JOB = "study job"
+
+declare(
+    _JOB,
     "modes",
     "airship_casadi.cases.jobs.modes:TrimModes",
     help="trim, linearise the burning model there and name its modes",
 )
-JOBS.register_lazy(
+declare(
+    _JOB,
     "scenario",
     "airship_casadi.cases.jobs.scenario:ScenarioMetrics",
     help="fly a case of one of the paper's scenarios; summarise channels over the window",
 )
-JOBS.register_lazy(
+declare(
+    _JOB,
     "ocp",
     "airship_casadi.cases.jobs.ocp:OcpPlans",
     help="solve a named optimal-control problem and replay the plan in the simulator",
 )
-JOBS.register_lazy(
+declare(
+    _JOB,
     "closed_loop",
     "airship_casadi.cases.jobs.closed_loop:ClosedLoop",
     help="fly the cruise task with a controller through the fuel burn; its metrics",

@@ -528,11 +528,13 @@ def _solve_and_write(
 
     import numpy as np
 
-    from ..cases import mission_problems, problems
+    from ..cases import problems
     from ..ocp.replay import check, replay
     from ..outputs import OutputFolder, write_text
 
     mission = args.problem in MISSION_TASKS
+    if mission:  # the missions' modules only for a mission (a tenth of a second of imports)
+        from ..cases import mission_problems
     measures = mission_problems.mission_measures if mission else problems.measures
     solver = prob.solver(_transcription(args, prob.transcription), codegen=codegen_switch(args))
     plan = solver.solve(guess=guess)

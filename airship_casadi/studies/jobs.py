@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from ..errors import InputError
-from ..parallel import interrupted
+from ..interrupts import interrupted
 from ..registry import Registry
 
 if TYPE_CHECKING:

@@ -3,6 +3,7 @@ built without CasADi, NumPy, matplotlib, SciPy or Dask; those come with the work
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -12,43 +13,154 @@ import pytest
 from airship_casadi.cases.scenarios import SCENARIO_NAMES
 from airship_casadi.cli import build_parser
 from airship_casadi.cli.options import SCENARIO_CHOICES
+from airship_casadi.errors import InputError
+from airship_casadi.registry import ENTRY_POINT_GROUP, installed_entry_points
 
 ROOT = Path(__file__).resolve().parents[2]
 HEAVY = ("casadi", "numpy", "matplotlib", "scipy", "distributed", "dask", "hypothesis")
+#: What no ``--help`` imports besides :data:`HEAVY`: the entry points are read without
+#: importlib.metadata, the study machinery and the cases' modules come with the work (the
+#: package's own plug-in only declares its entries), the process pools with a study.
+LIGHT = (
+    "importlib.metadata",
+    "multiprocessing",
+    "concurrent.futures",
+    "airship_casadi.parallel",
+    "airship_casadi.studies.run",
+    "airship_casadi.studies.spec",
+    "airship_casadi.cases.jobs",
+    "airship_casadi.cases.problems",
+    "airship_casadi.cases.missions",
+    "airship_casadi.cases.scenarios",
+    "airship_casadi.ocp.problem",
+    "airship_casadi.model",
+)
+#: Each ``--help`` (and ``--version``) and what it imports of :data:`LIGHT` besides nothing:
+#: the registry a help lists is imported with it (``study --help`` lists the jobs).
+HELPS = {
+    ("--help",): (),
+    ("--version",): (),
+    ("ocp", "--help"): (),
+    ("ocp", "cruise", "--help"): (),
+    ("study", "--help"): (),
+    ("control", "--help"): (),
+    ("control", "nmpc", "--help"): (),
+    ("figures", "--help"): (),
+    ("simulate", "--help"): (),
+    ("trim", "--help"): (),
+    ("export", "--help"): (),
+    ("identify", "--help"): (),
+    ("estimate", "--help"): (),
+}
+#: Registries whose modules a help may import, and those it must not (``ocp cruise --help``
+#: lists the transcriptions, not the study jobs).
+NOT_BY = {
+    ("ocp", "cruise", "--help"): ("airship_casadi.studies.jobs", "airship_casadi.control.registry"),
+    ("control", "nmpc", "--help"): ("airship_casadi.studies.jobs",),
+    ("--help",): ("airship_casadi.registry",),
+}
 
+# One interpreter forks a child per command line: each child starts with nothing of the package
+# imported, runs it and reports the modules it imported (a process each would cost ~0.2 s).
 _PROBE = """
-import sys
-from airship_casadi.cli import main
-try:
-    main({argv!r})
-except SystemExit:
-    pass
-print("heavy:", ",".join(m for m in {heavy!r} if m in sys.modules))
+import json, os, sys
+for argv in json.loads(sys.argv[1]):
+    sys.stdout.flush()
+    if os.fork() == 0:
+        import contextlib, io
+        with contextlib.redirect_stdout(io.StringIO()):
+            from airship_casadi.cli import main
+            try:
+                status = main(argv)
+            except SystemExit as exc:
+                status = exc.code
+        print(json.dumps([argv, status, sorted(sys.modules)]))
+        sys.stdout.flush()
+        os._exit(0)
+    os.wait()
 """
 
 
-@pytest.mark.parametrize(
-    "argv",
-    [
-        ["--help"],
-        ["--version"],
-        ["study", "--help"],
-        ["control", "nmpc", "--help"],
-        ["ocp", "--help"],
-        ["ocp", "cruise", "--help"],
-        ["figures", "--help"],
-    ],
-)
-def test_help_and_version_import_nothing_heavy(argv):
+@pytest.fixture(scope="module")
+def imported() -> dict[tuple[str, ...], tuple[int, set[str]]]:
+    """Each command line of :data:`HELPS`: its exit status and the modules it imported."""
     run = subprocess.run(
-        [sys.executable, "-c", _PROBE.format(argv=argv, heavy=HEAVY)],
+        [sys.executable, "-c", _PROBE, json.dumps([list(a) for a in HELPS])],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert run.returncode == 0, run.stderr
+    rows = [json.loads(line) for line in run.stdout.splitlines()]
+    return {tuple(argv): (status, set(modules)) for argv, status, modules in rows}
+
+
+@pytest.mark.parametrize("argv", list(HELPS), ids=" ".join)
+def test_help_and_version_import_nothing_heavy(imported, argv):
+    status, modules = imported[argv]
+    assert status in (0, None)
+    assert [m for m in HEAVY if m in modules] == []
+    allowed = HELPS[argv]
+    light = [m for m in LIGHT if m not in allowed and any(n.startswith(m) for n in modules)]
+    assert light == [], light
+    assert [m for m in NOT_BY.get(argv, ()) if m in modules] == []
+
+
+def test_the_study_help_lists_the_declared_jobs_without_their_modules(imported):
+    """``study --help`` names the package's jobs and their help from their declarations."""
+    run = subprocess.run(
+        [sys.executable, "-m", "airship_casadi", "study", "--help"],
         cwd=ROOT,
         capture_output=True,
         text=True,
         timeout=60,
     )
-    assert run.returncode == 0, run.stderr
-    assert run.stdout.splitlines()[-1] == "heavy: ", run.stdout.splitlines()[-1]
+    text = " ".join(run.stdout.split())
+    assert run.returncode == 0 and "modes: trim, linearise the burning model" in text
+    assert "closed_loop: fly the cruise task" in text
+    assert not any(
+        m.startswith("airship_casadi.cases.jobs") for m in imported["study", "--help"][1]
+    )
+
+
+def test_the_entry_points_are_read_as_importlib_metadata_reads_them():
+    from importlib.metadata import entry_points
+
+    for group in (ENTRY_POINT_GROUP, "console_scripts"):
+        assert installed_entry_points(group) == [p.value for p in entry_points(group=group)]
+    assert "airship_casadi.cases.registrations" in installed_entry_points(ENTRY_POINT_GROUP)
+
+
+def test_an_installed_plugin_is_found_once_by_its_first_distribution(tmp_path, monkeypatch):
+    """A distribution's ``entry_points.txt`` on the path counts; a second copy of the same
+    distribution further down the path does not (as for importlib.metadata); another group of
+    the same file is left out."""
+    first, second = tmp_path / "a", tmp_path / "b"
+    for folder, value in ((first, "toy_first"), (second, "toy_second")):
+        info = folder / "Toy.Plugin-1.0.dist-info"
+        info.mkdir(parents=True)
+        (info / "entry_points.txt").write_text(
+            f"[console_scripts]\ntoy = toy:main\n\n[{ENTRY_POINT_GROUP}]\n# a comment\n"
+            f"toy = {value}\n"
+        )
+    monkeypatch.setattr(sys, "path", [str(first), str(second)])
+    assert installed_entry_points(ENTRY_POINT_GROUP) == ["toy_first"]
+    assert installed_entry_points("console_scripts") == ["toy:main"]
+
+
+def test_declared_entries_join_their_registry_on_first_use():
+    from airship_casadi.registry import Registry, declare
+
+    declare("startup probe", "late", "json:dumps", help="declared before the registry")
+    probes = Registry("startup probe")
+    assert repr(probes) == "Registry('startup probe', names=[])"  # nothing registered yet
+    assert probes.names() == ("late",) and probes.help("late") == "declared before the registry"
+    assert probes.get("late") is json.dumps
+    with pytest.raises(InputError, match=r"startup probe must be one of \['late'\], got 'x'"):
+        probes.get("x")
+    declare("startup probe", "late", "json:loads", help="a plug-in declares it again")
+    assert probes.get("late") is json.loads  # the later declaration replaces the entry
 
 
 def test_the_parser_lists_the_scenarios_of_the_model():
