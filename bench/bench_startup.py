@@ -6,7 +6,13 @@ Each command runs as a fresh process (``python -m airship_casadi ...``), best of
 (wall clock, spawn to exit; the CPU time of the process and its plot workers in the note).
 Targets: ``airship-casadi --help`` <= 0.2 s; ``figures`` says what it does within 1 s;
 ``figures --out DIR`` <= 4 s, against the same run drawing its figures in its own process
-(``reproduce(workers=0)``); ``ocp cruise --out DIR`` <= 1.5 s. Run:
+(``reproduce(workers=0)``); ``ocp cruise --out DIR`` <= 1.5 s.
+
+The CPU time of the subcommands' ``--help`` and of the imports of ``ocp cruise --out DIR
+--no-plots`` (``-X importtime``, the main process) against the same command run after what the
+plug-ins' loading imported before the registries read the entry points themselves and the
+package's plug-in declared its entries (:data:`_EAGER`: importlib.metadata's scan of the entry
+points, the study jobs' registry, the missions' problems). Run:
 ``python bench/bench_startup.py``.
 """
 
@@ -100,6 +106,87 @@ def _commands(repeats: int) -> list[Row]:
     ]
 
 
+#: What a command imported before it needed it: importlib.metadata scanning the entry points,
+#: then the package's plug-in importing the study jobs' registry (and its process pools); ``ocp``
+#: imported the missions' problems for every problem.
+_EAGER = (
+    "import importlib.metadata as m; m.entry_points(group='airship_casadi.plugins'); "
+    "import airship_casadi.parallel, airship_casadi.studies.jobs"
+)
+_MISSIONS = "; import airship_casadi.cases.mission_problems"
+_RUN = "; import sys; from airship_casadi.cli import entry; sys.argv[1:] = {argv!r}; entry()"
+
+
+def _cpu(argv: list[str], repeats: int) -> float:
+    """Least CPU time (s, user + system) of ``python argv`` over ``repeats`` runs."""
+    best = float("inf")
+    for _ in range(repeats):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        subprocess.run([sys.executable, *argv], env=ENV, capture_output=True, timeout=120)
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        best = min(
+            best, sum(getattr(after, f) - getattr(before, f) for f in ("ru_utime", "ru_stime"))
+        )
+    return best
+
+
+def _import_time(argv: list[str], repeats: int) -> float:
+    """Least total import time (s) of the main process of ``python -X importtime argv`` (the
+    top-level imports' cumulative times)."""
+    best = float("inf")
+    for _ in range(repeats):
+        with tempfile.TemporaryDirectory() as tmp:
+            run = subprocess.run(
+                [sys.executable, "-X", "importtime", *[a.replace("DIR", tmp) for a in argv]],
+                env=ENV,
+                capture_output=True,
+                text=True,
+                timeout=600,
+            )
+        lines = [ln.split("|") for ln in run.stderr.splitlines() if ln.startswith("import time:")]
+        total = sum(int(c) for _, c, name in lines[1:] if not name.startswith("  "))
+        best = min(best, total * 1e-6)
+    return best
+
+
+def _imports(repeats: int) -> list[Row]:
+    """The CPU time of each ``--help`` and the import time of ``ocp cruise``, against the same
+    run after the imports that were eager (:data:`_EAGER`)."""
+    load = os.getloadavg()[0]
+    rows = []
+    for argv in (["ocp", "cruise", "--help"], ["study", "--help"], ["control", "nmpc", "--help"]):
+        now = _cpu(["-c", _RUN.format(argv=argv).lstrip("; ")], repeats)
+        eager = _cpu(["-c", _EAGER + _RUN.format(argv=argv)], repeats)
+        rows.append(
+            Row(
+                "startup",
+                f"CPU of airship-casadi {' '.join(argv)}",
+                "plug-ins declared, entry points read",
+                now,
+                "with the eager plug-in imports",
+                eager,
+                "s",
+                note=f"best of {repeats}; load average {load:.1f}",
+            )
+        )
+    cruise = ["ocp", "cruise", "--out", "DIR/o", "--no-plots"]
+    now = _import_time(["-c", _RUN.format(argv=cruise).lstrip("; ")], repeats)
+    eager = _import_time(["-c", _EAGER + _MISSIONS + _RUN.format(argv=cruise)], repeats)
+    rows.append(
+        Row(
+            "startup",
+            "imports of ocp cruise --out DIR --no-plots (main process, -X importtime)",
+            "what it uses",
+            now,
+            "with the eager imports",
+            eager,
+            "s",
+            note=f"best of {repeats}; load average {load:.1f}",
+        )
+    )
+    return rows
+
+
 def _first_line(repeats: int) -> float:
     """Seconds from spawning ``figures`` to its first line on stderr (then it is stopped)."""
     best = float("inf")
@@ -161,7 +248,7 @@ def run(quick: bool = False) -> list[Row]:
             first <= 1.0,
         )
     )
-    return rows + _commands(1 if quick else 2)
+    return rows + _imports(repeats) + _commands(1 if quick else 2)
 
 
 def main() -> None:
