@@ -12,7 +12,7 @@ registries load the plug-ins once, on their first lookup:
 
 * the entry points of the group :data:`ENTRY_POINT_GROUP` of the installed distributions (the
   package itself declares its cases there: ``airship_casadi.cases.registrations``), read from
-  the distributions' ``entry_points.txt`` without importing :mod:`importlib.metadata` (a tenth
+  the distributions' ``entry_points.txt`` without importing ``importlib.metadata`` (a tenth
   of a second at start-up) where the interpreter finds distributions only in folders;
 * the files named in the environment variable :data:`PLUGIN_VARIABLE` (paths separated by
   :data:`os.pathsep`), which child processes inherit (the study workers see the same plug-ins);
@@ -83,7 +83,7 @@ _POINT = re.compile(r"(?P<module>[\w.]+)\s*(:\s*(?P<attr>[\w.]+)\s*)?(\[.*\]\s*)
 
 class _Entry:
     """An entry's help, and the entry or its ``"module:attribute"`` path (imported on first
-    use). A plain class: :mod:`dataclasses` is not imported for it."""
+    use). A plain class: ``dataclasses`` is not imported for it."""
 
     __slots__ = ("help", "path", "value")
 
@@ -308,12 +308,12 @@ def load_plugins(*, entry_points: Callable[..., Any] | None = None) -> None:
 def installed_entry_points(group: str) -> list[str]:
     """The values of the entry points of ``group`` of the installed distributions, in the order
     of :data:`sys.path` (the first distribution of a name counts, as for
-    :func:`importlib.metadata.distributions`).
+    ``importlib.metadata.distributions``).
 
     Read from the ``entry_points.txt`` of the ``*.dist-info`` and ``*.egg-info`` folders on
     :data:`sys.path`; where distributions may also come from elsewhere (a zip file on the path,
     a finder on :data:`sys.meta_path` that finds distributions), from
-    :func:`importlib.metadata.entry_points`.
+    ``importlib.metadata.entry_points``.
     """
     from importlib.machinery import PathFinder
 
@@ -361,8 +361,8 @@ def _group_values(file: str, group: str) -> list[str]:
 class _PluginFinder:
     """Finds ``airship_casadi_plugin_<stem>`` among the files of :data:`PLUGIN_VARIABLE` (a
     worker unpickling a plug-in's object imports its module by that name). A meta path finder
-    by its ``find_spec`` alone: :mod:`importlib.abc` (which imports :mod:`importlib.resources`
-    and :mod:`tempfile`) is not imported for it."""
+    by its ``find_spec`` alone: ``importlib.abc`` (which imports ``importlib.resources``
+    and ``tempfile``) is not imported for it."""
 
     def find_spec(self, name, path=None, target=None):
         if not name.startswith(_PREFIX):
