@@ -11,9 +11,8 @@ decorator) or as a ``"module:attribute"`` path imported on first use
 registries load the plug-ins once, on their first lookup:
 
 * the entry points of the group :data:`ENTRY_POINT_GROUP` of the installed distributions (the
-  package itself declares its cases there: ``airship_casadi.cases.registrations``), read from
-  the distributions' ``entry_points.txt`` without importing ``importlib.metadata`` (a tenth
-  of a second at start-up) where the interpreter finds distributions only in folders;
+  package itself declares its cases there: ``airship_casadi.cases.registrations``), found by
+  ``importlib.metadata``;
 * the files named in the environment variable :data:`PLUGIN_VARIABLE` (paths separated by
   :data:`os.pathsep`), which child processes inherit (the study workers see the same plug-ins);
 * the files given to :func:`load_plugin` (the command line's ``--plugin FILE``).
@@ -49,7 +48,6 @@ from __future__ import annotations
 
 import importlib
 import os
-import re
 import sys
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -62,7 +60,6 @@ __all__ = [
     "ENTRY_POINT_GROUP",
     "PLUGIN_VARIABLE",
     "declare",
-    "installed_entry_points",
     "load_plugin",
     "load_plugins",
 ]
@@ -77,8 +74,6 @@ _PREFIX = "airship_casadi_plugin_"
 _loaded = False  # the entry points and the variable's files are loaded once per process
 _files: dict[Path, str] = {}  # plug-in file -> its module name
 _declared: dict[str, list[tuple[str, str, str]]] = {}  # kind -> (name, path, help), by declare
-#: An entry point's value: ``module``, ``module:attribute``, optional ``[extras]``.
-_POINT = re.compile(r"(?P<module>[\w.]+)\s*(:\s*(?P<attr>[\w.]+)\s*)?(\[.*\]\s*)?$")
 
 
 class _Entry:
@@ -288,74 +283,12 @@ def load_plugins(*, entry_points: Callable[..., Any] | None = None) -> None:
     if _loaded:
         return
     _loaded = True
-    if entry_points is not None:
-        for point in entry_points(group=ENTRY_POINT_GROUP):
-            point.load()
-    else:
-        for value in installed_entry_points(ENTRY_POINT_GROUP):
-            found = _POINT.match(value)
-            if found is None:
-                raise InputError(
-                    f"entry point {value!r} of {ENTRY_POINT_GROUP} is not 'module:attr'"
-                )
-            module = importlib.import_module(found["module"])
-            for attribute in filter(None, (found["attr"] or "").split(".")):
-                module = getattr(module, attribute)
+    if entry_points is None:
+        from importlib.metadata import entry_points
+    for point in entry_points(group=ENTRY_POINT_GROUP):
+        point.load()
     for file in _variable_files():
         load_plugin(file)
-
-
-def installed_entry_points(group: str) -> list[str]:
-    """The values of the entry points of ``group`` of the installed distributions, in the order
-    of :data:`sys.path` (the first distribution of a name counts, as for
-    ``importlib.metadata.distributions``).
-
-    Read from the ``entry_points.txt`` of the ``*.dist-info`` and ``*.egg-info`` folders on
-    :data:`sys.path`; where distributions may also come from elsewhere (a zip file on the path,
-    a finder on :data:`sys.meta_path` that finds distributions), from
-    ``importlib.metadata.entry_points``.
-    """
-    from importlib.machinery import PathFinder
-
-    elsewhere = any(
-        hasattr(f, "find_distributions") and f is not PathFinder for f in sys.meta_path
-    ) or any(os.path.isfile(folder) for folder in sys.path)
-    if elsewhere:
-        from importlib.metadata import entry_points
-
-        return [point.value for point in entry_points(group=group)]
-    seen: set[str] = set()
-    values: list[str] = []
-    for folder in sys.path:
-        try:
-            with os.scandir(folder or ".") as entries:
-                # in the folder's order, as importlib.metadata lists them
-                infos = [e.name for e in entries if e.name.endswith((".dist-info", ".egg-info"))]
-        except OSError:  # not a folder
-            continue
-        for info in infos:
-            name = re.sub(r"[-_.]+", "_", info.rpartition(".")[0].partition("-")[0]).lower()
-            if name in seen:
-                continue
-            seen.add(name)
-            values += _group_values(os.path.join(folder or ".", info, "entry_points.txt"), group)
-    return values
-
-
-def _group_values(file: str, group: str) -> list[str]:
-    """The values of the section ``[group]`` of the INI file ``file`` (none if it is absent)."""
-    try:
-        with open(file, encoding="utf-8") as stream:
-            lines = stream.read().splitlines()
-    except OSError:
-        return []
-    values, inside = [], False
-    for line in map(str.strip, lines):
-        if line.startswith("[") and line.endswith("]"):
-            inside = line[1:-1].strip() == group
-        elif inside and "=" in line and not line.startswith(("#", ";")):
-            values.append(line.partition("=")[2].strip())
-    return values
 
 
 class _PluginFinder:

@@ -10,9 +10,8 @@ Targets: ``airship-casadi --help`` <= 0.2 s; ``figures`` says what it does withi
 
 The CPU time of the subcommands' ``--help`` and of the imports of ``ocp cruise --out DIR
 --no-plots`` (``-X importtime``, the main process) against the same command run after what the
-plug-ins' loading imported before the registries read the entry points themselves and the
-package's plug-in declared its entries (:data:`_EAGER`: importlib.metadata's scan of the entry
-points, the study jobs' registry, the missions' problems). Run:
+plug-ins' loading imported before the package's plug-in declared its entries (:data:`_EAGER`:
+the study jobs' registry and its process pools, the missions' problems). Run:
 ``python bench/bench_startup.py``.
 """
 
@@ -106,13 +105,9 @@ def _commands(repeats: int) -> list[Row]:
     ]
 
 
-#: What a command imported before it needed it: importlib.metadata scanning the entry points,
-#: then the package's plug-in importing the study jobs' registry (and its process pools); ``ocp``
-#: imported the missions' problems for every problem.
-_EAGER = (
-    "import importlib.metadata as m; m.entry_points(group='airship_casadi.plugins'); "
-    "import airship_casadi.parallel, airship_casadi.studies.jobs"
-)
+#: What a command imported before it needed it: the package's plug-in importing the study jobs'
+#: registry (and its process pools); ``ocp`` imported the missions' problems for every problem.
+_EAGER = "import airship_casadi.parallel, airship_casadi.studies.jobs"
 _MISSIONS = "; import airship_casadi.cases.mission_problems"
 _RUN = "; import sys; from airship_casadi.cli import entry; sys.argv[1:] = {argv!r}; entry()"
 

@@ -14,15 +14,13 @@ from airship_casadi.cases.scenarios import SCENARIO_NAMES
 from airship_casadi.cli import build_parser
 from airship_casadi.cli.options import SCENARIO_CHOICES
 from airship_casadi.errors import InputError
-from airship_casadi.registry import ENTRY_POINT_GROUP, installed_entry_points
 
 ROOT = Path(__file__).resolve().parents[2]
 HEAVY = ("casadi", "numpy", "matplotlib", "scipy", "distributed", "dask", "hypothesis")
-#: What no ``--help`` imports besides :data:`HEAVY`: the entry points are read without
-#: importlib.metadata, the study machinery and the cases' modules come with the work (the
-#: package's own plug-in only declares its entries), the process pools with a study.
+#: What no ``--help`` imports besides :data:`HEAVY`: the study machinery and the cases' modules
+#: come with the work (the package's own plug-in only declares its entries), the process pools
+#: with a study.
 LIGHT = (
-    "importlib.metadata",
     "multiprocessing",
     "concurrent.futures",
     "airship_casadi.parallel",
@@ -122,31 +120,6 @@ def test_the_study_help_lists_the_declared_jobs_without_their_modules(imported):
     assert not any(
         m.startswith("airship_casadi.cases.jobs") for m in imported["study", "--help"][1]
     )
-
-
-def test_the_entry_points_are_read_as_importlib_metadata_reads_them():
-    from importlib.metadata import entry_points
-
-    for group in (ENTRY_POINT_GROUP, "console_scripts"):
-        assert installed_entry_points(group) == [p.value for p in entry_points(group=group)]
-    assert "airship_casadi.cases.registrations" in installed_entry_points(ENTRY_POINT_GROUP)
-
-
-def test_an_installed_plugin_is_found_once_by_its_first_distribution(tmp_path, monkeypatch):
-    """A distribution's ``entry_points.txt`` on the path counts; a second copy of the same
-    distribution further down the path does not (as for importlib.metadata); another group of
-    the same file is left out."""
-    first, second = tmp_path / "a", tmp_path / "b"
-    for folder, value in ((first, "toy_first"), (second, "toy_second")):
-        info = folder / "Toy.Plugin-1.0.dist-info"
-        info.mkdir(parents=True)
-        (info / "entry_points.txt").write_text(
-            f"[console_scripts]\ntoy = toy:main\n\n[{ENTRY_POINT_GROUP}]\n# a comment\n"
-            f"toy = {value}\n"
-        )
-    monkeypatch.setattr(sys, "path", [str(first), str(second)])
-    assert installed_entry_points(ENTRY_POINT_GROUP) == ["toy_first"]
-    assert installed_entry_points("console_scripts") == ["toy:main"]
 
 
 def test_declared_entries_join_their_registry_on_first_use():
