@@ -16,7 +16,13 @@ flag before raising, and
   :func:`check`.
 
 Without :func:`handling` (a library user, a notebook) the flag is never set and :func:`check`
-does nothing: Ctrl-C behaves as Python's default.
+does nothing: Ctrl-C behaves as Python's default. A command that starts with SIGINT ignored
+keeps it ignored, as every Unix tool does: a shell without job control (a script, a tool running
+``command &``) starts its background commands so, and ``kill -INT`` then does nothing at all.
+Stop such a run with SIGTERM (a study's journal keeps every finished case), or start it with
+SIGINT reset (``env --default-signal=INT airship-casadi …``, or from a script that begins with
+``set -m``); on Linux, ``/proc/PID/status`` shows ``0x2`` set in its ``SigIgn`` mask when SIGINT
+is ignored.
 
 :func:`ready` prints ``airship-casadi: ready: EVENT`` on stderr when the environment variable
 :data:`READY_ENV` is ``1`` — for supervisors and tests that must know when a command started or

@@ -16,6 +16,10 @@ If the plant's integration fails (e.g. the pitch reaches the Euler singularity) 
 diverges, the run stops there and the result is labelled partial (``result.partial``, the
 reason in ``result.message``) in the trajectory and in every export. :func:`replay_commands`
 re-simulates the applied commands open loop: a closed-loop trajectory must agree with it.
+
+Ctrl-C (:mod:`airship_casadi.interrupts`) stops the run after the controller's call of the sample
+(the command is neither logged nor flown): an interrupt that CasADi turned into a failed solve,
+which the controller then covered with a fallback, is not flown for another sample.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .. import interrupts
 from ..errors import InputError
 from ..estimation.filter_model import FilterResult
 from ..settings import CodegenLike, IntegratorLike, IntegratorOptions
@@ -246,6 +251,7 @@ def run_closed_loop(
         t0 = time.perf_counter()
         command = controller(t, seen.copy(), applied.copy())
         solve_time = time.perf_counter() - t0
+        interrupts.check()  # Ctrl-C that a solver turned into a failure the controller fell back on
         limited = task.limits.apply(command.values, applied, ts)
         log.record(
             t, command, limited, solve_time, **({} if feedback is None else feedback.record(x))

@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import interrupts
 from ..errors import InputError, SolverError
 from ..ocp.collocation import Collocation
 from ..ocp.problem import OptimalControlProblem
@@ -255,7 +256,7 @@ class NMPC(Controller):
             shifted = self.solver.shift(plan)
             self.solver.solve(x0=plan.x[1], t0=plan.t[1], u_prev=plan.u[0], guess=shifted)
         except SolverError:
-            pass
+            interrupts.check()  # a solve that Ctrl-C stopped is not a failure to build past
 
     def measured(self, x: np.ndarray) -> np.ndarray:
         """The start state the NLP is given for the measured state ``x``: the states the NLP

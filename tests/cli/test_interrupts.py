@@ -469,3 +469,50 @@ def _running(pid: int) -> bool:
         except ProcessLookupError:
             return False
         return True
+
+
+def test_an_interrupt_a_controller_fell_back_on_is_not_flown(monkeypatch, slow_redelivery):
+    """A solve that Ctrl-C stopped inside CasADi comes back as a failed solve, and the NMPC
+    flies a fallback: the closed loop stops after that call, before the plant flies it."""
+    from airship_casadi.control import loop
+    from airship_casadi.control.actuators import ActuatorLimits
+    from airship_casadi.control.log import Command
+    from airship_casadi.control.task import Channel, Reference, TrackingTask
+    from airship_casadi.model import AirshipModel
+    from airship_casadi.params import AirshipParams
+
+    model = AirshipModel(AirshipParams.as500(), time_varying_mass=True)
+    task = TrackingTask(
+        model,
+        model.hover_state(altitude=20.0),
+        model.layout.control.vector(T_main=10.0),
+        ("T_main",),
+        ActuatorLimits(("T_main",), {"T_main": (0.0, 25.0)}),
+        {"altitude": Channel("altitude", Reference(20.0), band=5.0)},
+        hold=("altitude",),
+        duration=100.0,
+    )
+
+    class InterruptedSolve(loop.HeldControls):
+        def __call__(self, t, x, applied):
+            if t == 0.0:
+                return super().__call__(t, x, applied)
+            with contextlib.suppress(KeyboardInterrupt):  # CasADi: the solve "failed"
+                signal.raise_signal(signal.SIGINT)
+            return Command(applied.copy(), "User_Requested_Stop", 3, fallback=True)
+
+    flown = []
+
+    class Plant:
+        def __init__(self, sim):
+            self.sim = sim
+
+        def run(self, x, t, **kwargs):
+            flown.append(float(t[0]))
+            return self.sim.run(x, t, **kwargs)
+
+    real = loop.simulator_for
+    monkeypatch.setattr(loop, "simulator_for", lambda *a: Plant(real(*a)))
+    with interrupts.handling(), pytest.raises(KeyboardInterrupt):
+        loop.run_closed_loop(task, InterruptedSolve())
+    assert flown == [0.0]
