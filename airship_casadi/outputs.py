@@ -339,7 +339,12 @@ class OutputFolder:
         _writable_parent(self.target)
         _remove_stale(self.target)
         self.path = _temp_beside(self.target, "staging")
-        self.path.mkdir()
+        try:  # a Ctrl-C while the folder is made waits for it, then removes it: no __exit__ yet
+            with interrupts.deferred():
+                self.path.mkdir()
+        except BaseException:
+            shutil.rmtree(self.path, ignore_errors=True)
+            raise
         return self
 
     def __exit__(self, exc_type, exc, tb) -> None:

@@ -142,11 +142,6 @@ def _install(command: str, log: Path) -> None:
             _wrap(target, label, log)
 
 
-#: Environment variable naming the command and the log of a timed run, for the plot workers'
-#: server.
-_ENV = "AIRSHIP_CASADI_BENCH_PHASES"
-
-
 def child(command: str, out: str, log: str, spawned: str) -> int:
     """Run ``command`` into ``out`` with its phases timed into ``log`` (``spawned``: the time
     the process was started, ``time.time()``)."""
@@ -160,14 +155,7 @@ def child(command: str, out: str, log: str, spawned: str) -> int:
     with path.open("a") as fh:
         fh.write(f"{os.getpid()}\tinterpreter start-up\t{started}\t{cpu0}\n")
         fh.write(f"{os.getpid()}\timports\t{imports}\t{time.process_time() - cpu0}\n")
-    _install(command, path)
-    # plot workers forked from a server (not from this process) get the wrappers from it:
-    # it imports this module as well, which installs them there (below)
-    os.environ[_ENV] = f"{command}\t{path}"
-    from airship_casadi.plotting import render
-
-    context = render._context
-    render._context = lambda workers, preload: context(workers, (*preload, "bench.bench_commands"))
+    _install(command, path)  # the plot workers, forked from this process, inherit the wrappers
     from airship_casadi.cli import main
 
     with open(os.devnull, "w") as null:
@@ -182,7 +170,7 @@ def child(command: str, out: str, log: str, spawned: str) -> int:
 # ----------------------------------------------------------------------------- the parent
 def tree(argv: list[str]) -> int:
     """Run ``argv`` and print its wall time (until it exits) and the CPU time (s) of it and of
-    every process it started, the plot workers' server included: this process adopts the
+    every process it started, the plot workers included: this process adopts the
     orphans (a child subreaper, Linux) and waits for all of them."""
     import ctypes
 
@@ -191,7 +179,7 @@ def tree(argv: list[str]) -> int:
     proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     _, err = proc.communicate(timeout=600)
     wall = time.perf_counter() - t0
-    while True:  # the server and its workers, once the command is gone
+    while True:  # the plot workers, once the command is gone
         try:
             os.wait()
         except ChildProcessError:
@@ -221,8 +209,6 @@ def _phases(command: str) -> dict[str, tuple[float, float]]:
     """Wall and CPU seconds per phase of one timed run (summed over calls and processes)."""
     with tempfile.TemporaryDirectory() as tmp:
         log = Path(tmp) / "phases.tsv"
-        # run by ``-c`` (no main module that multiprocessing would run again in the workers, as
-        # with ``python -m airship_casadi``): the plot workers come from their server there too
         code = "import sys; from bench.bench_commands import child; sys.exit(child(*sys.argv[1:]))"
         argv = ["-c", code, command, f"{tmp}/out", str(log), repr(time.time())]
         run = subprocess.run([sys.executable, *argv], env=ENV, capture_output=True, timeout=600)
@@ -257,7 +243,6 @@ def measure(command: str, rounds: int) -> dict:
         "interpreter start-up",
         "imports",
         *COMMANDS[command]["phases"],
-        "plot server start-up",
     ]
     labels = dict.fromkeys([*first, "rest (main process)", "main process total"])
     return {
@@ -334,14 +319,6 @@ def main() -> None:
 
     cli(run, __doc__, "one round", EXTRA_MARKDOWN)
 
-
-if __name__ == "bench.bench_commands" and os.environ.get(_ENV):  # in the plot workers' server
-    _command, _log = os.environ[_ENV].split("\t")
-    with open(_log, "a") as _fh:  # its start-up: the interpreter, Matplotlib, the drawing modules
-        _fh.write(
-            f"{os.getpid()}\tplot server start-up\t{time.process_time()}\t{time.process_time()}\n"
-        )
-    _install(_command, Path(_log))
 
 if __name__ == "__main__":
     if len(sys.argv) > 1 and sys.argv[1] == "--tree":

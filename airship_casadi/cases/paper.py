@@ -335,11 +335,6 @@ def write_table(
 _CHUNK = 3
 
 
-#: What the plot workers import once, in their server
-#: (:class:`~airship_casadi.plotting.render.Renderer`).
-_PRELOAD = (draw_all.__module__,)
-
-
 #: The scenarios in the order :func:`reproduce` runs them: most figures first.
 _ORDER = sorted(SCENARIO_NAMES, key=lambda name: -sum(s.scenario == name for s in FIGURES))
 
@@ -405,7 +400,7 @@ def draw_figures(
     ``progress``, if given, is called with a one-line message after each figure. ``workers``:
     plot worker processes (default the cores, 0: in this process;
     :class:`~airship_casadi.plotting.render.Renderer`)."""
-    with Renderer(_workers(workers), _PRELOAD) as renderer:
+    with Renderer(_workers(workers)) as renderer:
         drawings = [
             d
             for name in dict.fromkeys(s.scenario for s in FIGURES)
@@ -451,7 +446,7 @@ def reproduce(
     scenarios, runs, drawings, models = {}, {}, [], {}
     with (
         OutputFolder(out_dir) as out,
-        Renderer(_workers(workers) if plots else 0, _PRELOAD) as renderer,
+        Renderer(_workers(workers) if plots else 0) as renderer,
     ):
         for k, name in enumerate(_ORDER, 1):
             scenarios[name] = scenario(name, params, dt, models)  # cases share their models

@@ -14,14 +14,6 @@ a worker process already (a study) or with ``workers=0`` the figures are drawn i
 when submitted. A worker that dies makes its figure be drawn here instead. Ctrl-C is the caller's:
 the workers ignore SIGINT, and leaving the renderer on an exception ends them.
 
-Several workers, each forked from the caller, would each import Matplotlib (a second of CPU on
-a loaded machine, as much as drawing three figures). Given the modules the figures need
-(``preload``), a renderer of two workers or more forks them from one server process instead
-(the ``forkserver`` start method) that imports Matplotlib and those modules once; the server is
-started, and the figures handed to it, by a thread of the renderer, so the caller never waits
-for that import. Where a worker of the server would run the program's main module again (a
-script: multiprocessing imports it in each worker), the workers are forked from the caller
-instead.
 """
 
 from __future__ import annotations
@@ -31,7 +23,7 @@ import multiprocessing
 import os
 import signal
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from typing import Any
 
 from ..errors import InputError
@@ -70,41 +62,12 @@ _MATPLOTLIB = ("matplotlib.figure", "matplotlib.backends.backend_agg", "matplotl
 
 def _prepare() -> None:
     """Worker initializer: Ctrl-C is the parent's; Matplotlib's figure and Agg canvas imported
-    now, while the parent computes (already imported in a worker of the fork server)."""
+    now, while the parent computes."""
     global _KEPT
     _KEPT = {}
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     for module in _MATPLOTLIB:
         __import__(module)
-
-
-def _main_runs_again() -> bool:
-    """Whether a worker started by the fork server would run this program's main module again,
-    as multiprocessing prepares it (``__mp_main__``): a script or a module run by name, whose
-    unguarded code would run in every worker. Not: ``python -m package`` (its ``__main__``),
-    ``python -c``, an interactive session, or the ``airship-casadi`` command (its script runs
-    nothing unless it is ``__main__``)."""
-    main = sys.modules.get("__main__")
-    name = getattr(getattr(main, "__spec__", None), "name", None)
-    if name is not None:
-        return not (name == "__main__" or name.endswith(".__main__"))
-    path = getattr(main, "__file__", None)
-    return path is not None and os.path.basename(path) != "airship-casadi"
-
-
-def _context(workers: int, preload: Sequence[str]):
-    """The start method of ``workers`` plot workers: ``forkserver`` (Matplotlib and
-    ``preload`` imported once, by the server) for two or more with modules to preload where
-    it exists and does not run the main module again (:func:`_main_runs_again`), else
-    ``fork``."""
-    methods = multiprocessing.get_all_start_methods()
-    if workers > 1 and preload and "forkserver" in methods and not _main_runs_again():
-        context = multiprocessing.get_context("forkserver")
-        # the server is started once per process: a later renderer's preload is not imported
-        # by it (its workers import what they need when they unpickle their first figure)
-        context.set_forkserver_preload([*_MATPLOTLIB, __name__, *preload])
-        return context
-    return multiprocessing.get_context("fork")
 
 
 def _ready() -> bool:
@@ -125,9 +88,7 @@ class Drawing:
         """The drawing function's return value (e.g. the path written); its exception if it
         raised."""
         try:
-            value = self._future.result()
-            # handed over by the renderer's thread: the future of the worker's drawing
-            return value.result() if isinstance(value, cf.Future) else value
+            return self._future.result()
         except cf.process.BrokenProcessPool:
             fn, args, kwargs = self._call
             return fn(*args, **kwargs)
@@ -137,9 +98,7 @@ class Renderer:
     """Draw figures in ``workers`` processes forked on entering (default :func:`plot_workers`;
     0: in this process, when submitted).
 
-    ``preload``: the modules of the drawing functions and of their arguments; given, two
-    workers or more are forked from a server process that imports them and Matplotlib once
-    (see the module docstring). Use as a context manager; leaving it waits for the figures
+    Use as a context manager; leaving it waits for the figures
     still drawn (on an exception, e.g. Ctrl-C, it ends the workers instead).
 
     Examples
@@ -151,29 +110,20 @@ class Renderer:
     3
     """
 
-    def __init__(self, workers: int | None = None, preload: Sequence[str] = ()):
+    def __init__(self, workers: int | None = None):
         if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)):
             raise InputError(f"workers must be an integer >= 0 or None, got {workers!r}")
         self.workers = plot_workers() if workers is None else max(0, workers)
-        self.preload = tuple(preload)
         self._pool: cf.ProcessPoolExecutor | None = None
-        # forkserver: the thread that starts the workers and hands them the figures
-        self._handover: cf.ThreadPoolExecutor | None = None
 
     def __enter__(self) -> Renderer:
         if self.workers:
-            context = _context(self.workers, self.preload)
             self._pool = cf.ProcessPoolExecutor(
-                max_workers=self.workers, mp_context=context, initializer=_prepare
+                max_workers=self.workers,
+                mp_context=multiprocessing.get_context("fork"),
+                initializer=_prepare,
             )
-            if context.get_start_method() == "fork":
-                self._pool.submit(_ready)  # forks the workers now: they import while we compute
-            else:
-                # a worker is started when a figure finds none idle, and starting the first
-                # waits until the server has imported Matplotlib: done by a thread, now
-                self._handover = cf.ThreadPoolExecutor(1, thread_name_prefix="plot-handover")
-                for _ in range(self.workers):
-                    self._handover.submit(self._pool.submit, _ready)
+            self._pool.submit(_ready)  # forks the workers now: they import while we compute
         return self
 
     def submit(self, fn: Callable[..., Any], *args, **kwargs) -> Drawing:
@@ -184,10 +134,7 @@ class Renderer:
             done.set_result(fn(*args, **kwargs))
             return Drawing(done, fn, args, kwargs)
         try:
-            if self._handover is not None:
-                future = self._handover.submit(self._pool.submit, fn, *args, **kwargs)
-            else:
-                future = self._pool.submit(fn, *args, **kwargs)
+            future = self._pool.submit(fn, *args, **kwargs)
         except cf.process.BrokenProcessPool:
             future = cf.Future()
             future.set_exception(cf.process.BrokenProcessPool("a plot worker died"))
@@ -195,14 +142,10 @@ class Renderer:
 
     def __exit__(self, exc_type, exc, tb) -> None:
         pool, self._pool = self._pool, None
-        handover, self._handover = self._handover, None
         if pool is None:
             return
         running = _processes(pool)
         try:
-            if handover is not None:  # every figure handed over (on an exception: cancelled)
-                handover.shutdown(wait=True, cancel_futures=exc_type is not None)
-                running = _processes(pool)
             if exc_type is None:
                 pool.shutdown(wait=True)
                 return

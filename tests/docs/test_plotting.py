@@ -217,7 +217,7 @@ figures = [
     if s.number in (7, 10)  # one panel each: quick to draw
     for name in (f"worker{s.number}.png",)
 ]
-with Renderer(workers=2, preload=("airship_casadi.plotting.paper",)) as r:
+with Renderer(workers=2) as r:
     parents = {r.submit(os.getppid).result() for _ in range(4)}
     drawn = [r.submit(draw_all, f) for f in figures]
     paths = [d.result()[0] for d in drawn]
@@ -228,34 +228,22 @@ print(os.getpid() in parents, len(parents), drawn_here, kept("paper.draw_all"))
 """
 
 
-@pytest.mark.slow  # three Matplotlib imports (the caller's, the server's, the figures here)
-def test_plot_workers_of_one_server_draw_and_keep_their_figures(tmp_path):
-    """Two workers with modules to preload are forked from one server, not from the caller
-    (``python -c``: no main module to run again); their pictures are those drawn here."""
+@pytest.mark.slow  # three Matplotlib imports (the two workers', the figures here)
+def test_plot_workers_draw_and_keep_their_figures(tmp_path):
+    """Two workers forked from the caller keep their figures between drawings (nothing kept in
+    the caller, which never imports Matplotlib); their pictures are those drawn here."""
     from matplotlib.image import imread
 
     res = subprocess.run(
         [sys.executable, "-c", _SERVER, str(tmp_path)], capture_output=True, text=True, timeout=120
     )
     assert res.returncode == 0, res.stderr
-    # one server; Matplotlib not imported by the caller, nothing kept there
-    assert res.stdout.split() == ["False", "1", "False", "{}"]
+    # forked from the caller; Matplotlib not imported by the caller, nothing kept there
+    assert res.stdout.split() == ["True", "1", "False", "{}"]
     for n in (7, 10):
         assert np.array_equal(
             imread(tmp_path / f"worker{n}.png"), imread(tmp_path / f"here{n}.png")
         )
-
-
-def test_plot_workers_are_forked_from_a_script_that_would_run_again(monkeypatch):
-    from airship_casadi.plotting import render
-
-    monkeypatch.setattr(sys.modules["__main__"], "__spec__", None)
-    monkeypatch.setattr(sys.modules["__main__"], "__file__", "/somewhere/script.py", raising=False)
-    assert render._context(2, ("x",)).get_start_method() == "fork"
-    monkeypatch.setattr(sys.modules["__main__"], "__file__", "/venv/bin/airship-casadi")
-    assert render._context(2, ("x",)).get_start_method() == "forkserver"
-    assert render._context(1, ("x",)).get_start_method() == "fork"
-    assert render._context(2, ()).get_start_method() == "fork"
 
 
 class _Plan:
