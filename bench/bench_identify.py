@@ -137,34 +137,9 @@ class LayoutCompiledProblem(OutputErrorProblem):
         (``ny × (nx + n_free)`` per sample, side by side)."""
         cache = self.__dict__.setdefault("_old_interval_cache", {})
         ckey = (key, length, sensitivities)
-        if ckey in cache:
-            return cache[ckey]
-        step, sens, _ = self._steps(*key)
-        m = self.model
-        ny = len(key[1])
-        s, th = ca.MX.sym("s", m.nx), ca.MX.sym("th", self.n_free)
-        U, Y = ca.MX.sym("U", m.nu, length), ca.MX.sym("Y", ny, length)
-        if sensitivities:
-            S0 = ca.DM(self._P.T[: m.nx])  # ∂s/∂(s_dyn, θ̃) at the node: unit columns
-            path, SS, r, R = sens.mapaccum(f"sens{length}", length, 2)(s, S0, U, th, Y)
-            E = ca.mtimes(SS[:, -self._P.shape[0] :], ca.DM(self._P)) + ca.DM(self._Q)
-            fn = ca.Function(
-                f"interval_sens{length}",
-                [s, U, th, Y],
-                [path[:, -1], E, r, R],
-                ["s", "U", "th", "Y"],
-                ["x_end", "E", "r", "R"],
-            )
-        else:
-            path, r = step.mapaccum(f"steps{length}", length)(s, U, th, Y)
-            fn = ca.Function(
-                f"interval{length}",
-                [s, U, th, Y],
-                [path[:, -1], r],
-                ["s", "U", "th", "Y"],
-                ["x_end", "r"],
-            )
-        cache[ckey] = compiled(fn, self.layout_codegen)
+        if ckey not in cache:  # the package's interval, on this route's steps, compiled whole
+            interval = super()._interval(key, length, sensitivities)
+            cache[ckey] = compiled(interval, self.layout_codegen)
         return cache[ckey]
 
 
