@@ -4,8 +4,8 @@ seeds, and the runs that must stop or refuse."""
 
 import numpy as np
 import pytest
+from flights import thrust_flight
 
-from airship_casadi import simulate
 from airship_casadi.errors import InputError
 from airship_casadi.estimation import (
     EKF,
@@ -22,19 +22,9 @@ from airship_casadi.estimation.filter_model import DIVERGED_STEPS, run_steps
 FUEL = "m_fuel_1"
 
 
-def _flight(model, t_end):
-    return simulate(
-        model,
-        model.hover_state(20.0),
-        np.arange(0.0, t_end + 0.05, 0.1),
-        controls={"T_main": 20.0},
-        integrator={"method": "rk4"},
-    )
-
-
 @pytest.fixture(scope="module")
 def flight(model):
-    return _flight(model, 120.0)
+    return thrust_flight(model, 120.0)
 
 
 @pytest.fixture(scope="module")
@@ -82,7 +72,7 @@ def test_ekf_with_the_gauge_estimates_the_gauge_offset(model, flight):
 
 
 def test_ukf_agrees_with_the_ekf(model, no_gauge):
-    flight = _flight(model, 30.0)
+    flight = thrust_flight(model, 30.0)
     meas = no_gauge.suite.measure(model, flight, seed=5)
     start = _start(no_gauge, meas, seed=5)
     u = UKF(no_gauge).run(meas, *start)
@@ -95,7 +85,7 @@ def test_ukf_agrees_with_the_ekf(model, no_gauge):
 
 
 def test_nees_and_nis_inside_their_bounds_over_seeds(model, no_gauge):
-    flight = _flight(model, 30.0)
+    flight = thrust_flight(model, 30.0)
     nees_runs, nis_runs = [], []
     ekf = EKF(no_gauge)
     for seed in range(3):
@@ -123,7 +113,7 @@ def test_chi2_bounds_and_nees():
 
 
 def test_mhe_converges_on_the_same_data(model, no_gauge):
-    flight = _flight(model, 20.0)
+    flight = thrust_flight(model, 20.0)
     meas = no_gauge.suite.measure(model, flight, seed=6)
     start = _start(no_gauge, meas, seed=6)
     res = MHE(no_gauge, window=10.0).run(meas, *start)
@@ -136,7 +126,7 @@ def test_mhe_converges_on_the_same_data(model, no_gauge):
 
 
 def test_bad_inputs_and_a_diverging_filter_are_labelled(model, no_gauge):
-    flight = _flight(model, 12.0)
+    flight = thrust_flight(model, 12.0)
     meas = no_gauge.suite.measure(model, flight, seed=0)
     mean, cov = no_gauge.prior(model.hover_state(20.0), 0.3)
     bad = cov.copy()
@@ -193,7 +183,7 @@ def test_fuel_from_motion_over_seeds_1000_s(model):
     """The target: gauge failed, 1000 s of the thrust run, within 2 % of the tank and inside 3
     sigma in at least 95 % of the seeds."""
     fm = FilterModel(model, SensorSuite.default().without("fuel_gauge"))
-    flight = _flight(model, 1000.0)
+    flight = thrust_flight(model, 1000.0)
     cap = _capacity(model)
     errors, sigmas = [], []
     ekf = EKF(fm)

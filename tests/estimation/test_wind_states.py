@@ -7,8 +7,8 @@ import math
 import casadi as ca
 import numpy as np
 import pytest
+from flights import thrust_flight
 
-from airship_casadi import simulate
 from airship_casadi.errors import InputError
 from airship_casadi.estimation import EKF, UKF, FilterModel, SensorSuite
 from airship_casadi.estimation.consistency import observability
@@ -18,17 +18,6 @@ from airship_casadi.wind.profiles import SteadyWind
 
 SUITE = SensorSuite.default().without("fuel_gauge")
 WALK = WindStates((0.05, 0.05, 0.02))
-
-
-def _flight(model, t_end, wind=None):
-    return simulate(
-        model,
-        model.hover_state(20.0),
-        np.arange(0.0, t_end + 0.05, 0.1),
-        controls={"T_main": 20.0},
-        integrator={"method": "rk4"},
-        wind=wind,
-    )
 
 
 def _point(model, fm):
@@ -120,7 +109,7 @@ def test_the_dryden_wind_states():
 
 
 def test_air_data_and_gnss_make_the_wind_observable(model):
-    truth = _flight(model, 60.0)
+    truth = thrust_flight(model, 60.0)
     x = np.array([truth[n][-1] for n in model.layout.state.names])
     u = model.layout.control.vector(T_main=20.0)
 
@@ -141,7 +130,7 @@ def test_air_data_and_gnss_make_the_wind_observable(model):
 
 @pytest.mark.parametrize("kind", ["ekf", pytest.param("ukf", marks=pytest.mark.slow)])
 def test_the_filters_find_a_steady_crosswind(model, kind):
-    flight = _flight(model, 20.0, SteadyWind((0.0, 3.0, 0.0)))
+    flight = thrust_flight(model, 20.0, SteadyWind((0.0, 3.0, 0.0)))
     fm = FilterModel(model, SUITE, wind_states=WALK)
     meas = SUITE.measure(model, flight, seed=2)
     truth = fm.truth(meas)
