@@ -234,7 +234,8 @@ class RTI(Controller):
         self.feedback_times: list[float] = []
         self.preparation_times: list[float] = []
         self._last: tuple | None = None
-        self._prepared: dict | None = None
+        self._t_prepared: float | None = None
+        self._bind()
 
     # ------------------------------------------------------------------ checks
     def _check_supported(self) -> None:
@@ -305,7 +306,7 @@ class RTI(Controller):
         na, nf, prev, cur = s._na, s._nf, s.prev, s.cur
         nx = na + nf
         ne = 1 + nx + nf
-        solve_in = ca.Function("rti_column", col_in, [J_y, rhs])
+        in_names = ca.Function("rti_column", col_in, [J_y]).name_in()
         Ls = ca.SX.sym("L", J_y.shape[0], 1 + na + nf)  # d[s; z] on [1; dx_{k-1}; du_k]
         L = ca.horzcat(Ls[:, : 1 + na], ca.SX(Ls.shape[0], nf), Ls[:, 1 + na :])  # [1; x; du]
         one = ca.DM(np.eye(1, ne))
@@ -332,11 +333,12 @@ class RTI(Controller):
         ]
         names = ["H", "g", "A", "lba", "uba", "dyn", "res", "E"]
         blocks = ca.Function("rti_blocks", [*col_in, Ls], [ca.densify(o) for o in outs])
-        args = [ca.MX.sym(solve_in.name_in(i), v.sparsity()) for i, v in enumerate(col_in)]
-        Jy, b = solve_in(*args)
-        return ca.Function(
-            "rti_stage", args, blocks(*args, -ca.solve(Jy, b, "qr")), solve_in.name_in(), names
-        )
+        # the column's equality rows solved symbolically by a sparse Householder QR (the
+        # Jacobian's 80 of 441 nonzeros, an approximate-minimum-degree column order): unrolled
+        # at build time, no factorisation left for run time
+        V, R_qr, beta, prinv, pc = ca.qr_sparse(J_y, True)
+        L_val = -ca.qr_solve(rhs, V, R_qr, beta, prinv, pc)
+        return ca.Function("rti_stage", col_in, blocks(*col_in, L_val), in_names, names)
 
     def _riccati_functions(self, n_res: int) -> tuple[ca.Function, ca.Function]:
         """The unconstrained stage-wise QP solved by a Riccati recursion over the stages, as an
@@ -518,6 +520,38 @@ class RTI(Controller):
         return {"feedback": feedback, "expand": expand, "shift": shift_fn, "prepare": prepare}
 
     # ------------------------------------------------------------------ the controller
+    def _bind(self) -> None:
+        """The phases bound to preallocated arrays (``Function.buffer``), as the C export
+        lays them out: every call reads and writes the arrays in place, no argument is
+        converted (``self._arrays``: the linearisation point ``w``, its ``pf``, the time
+        ``t``, the prepared QP's arrays by name, the feedback's ``dp``, ``dv``, ``command``,
+        ``kkt``, ``qp_solved`` and the expanded ``w_new``)."""
+        fns, prep = self._fn, self.functions["prepare"]
+        na, nf = self._sizes["na"], self._sizes["nf"]
+        arr = {"w": np.zeros(self.solver.n_decision), "pf": np.zeros(self._sizes["np"])}
+        arr["t"] = np.zeros(1)
+        qp = [prep.name_out(i) for i in range(prep.n_out())]
+        arr.update({n: np.zeros(prep.nnz_out(n)) for n in qp})
+        arr.update(dp=np.zeros(self._sizes["np"]), dv=np.zeros(self._sizes["nv"]))
+        arr.update(command=np.zeros(nf), kkt=np.zeros(1), qp_solved=np.zeros(1))
+        arr["w_new"] = np.zeros(self.solver.n_decision)
+        u_lin = arr["w"][na : na + nf]  # the linearisation point's first controls (a view)
+        io = {
+            "prepare": (["w", "pf", "t"], qp),
+            "feedback": ([*qp[:-1], u_lin, "dp"], ["dv", "command", "kkt", "qp_solved"]),
+            "expand": (["w", "L", "dv"], ["w_new"]),
+            "shift": (["w_new"], ["w", "pf"]),
+        }
+        self._arrays, self._calls, self._buffers = arr, {}, []
+        for name, (ins, outs) in io.items():
+            buf, call = fns[name].buffer()
+            for i, a in enumerate(ins):
+                buf.set_arg(i, memoryview(arr[a] if isinstance(a, str) else a))
+            for i, a in enumerate(outs):
+                buf.set_res(i, memoryview(arr[a]))
+            self._buffers.append(buf)  # keeps the buffer (and its arrays) alive
+            self._calls[name] = call
+
     def start(self, task: TrackingTask, ts: float) -> None:
         """Check that ``task`` and ``ts`` (s) are those the NLP was built for; prepare the
         first sample from the converged start plan."""
@@ -532,7 +566,10 @@ class RTI(Controller):
         self.feedback_times, self.preparation_times = [], []
         self._last = None
         t0 = time.perf_counter()
-        self._prepare(0.0, *self._start_point(), t0)
+        w, pf = self._start_point()
+        self._arrays["w"][:] = np.asarray(w).ravel()
+        self._arrays["pf"][:] = np.asarray(pf).ravel()
+        self._prepare(0.0, t0)
 
     def _start_point(self) -> tuple[ca.DM, ca.DM]:
         """The first linearisation point (the converged start plan) and its ``pf`` (scaled)."""
@@ -542,12 +579,30 @@ class RTI(Controller):
         )
         return ca.DM(self._start_plan.decision), ca.DM(pf)
 
-    def _prepare(self, t: float, w, pf, t0: float) -> None:
+    def _prepare(self, t: float, t0: float) -> None:
         """The stage-wise QP for the sample at ``t`` (s) at the point ``w`` with the predicted
-        ``pf`` (DM, scaled); the preparation's time is counted from ``t0``."""
-        out = self._fn["prepare"](w, pf, t)
-        self._prepared = {"t": t, "w": w, "pf": pf, "qp": out[:-1], "L": out[-1]}
+        ``pf`` (both in ``self._arrays``); the preparation's time is counted from ``t0``."""
+        self._arrays["t"][0] = t
+        self._calls["prepare"]()
+        self._t_prepared = t
         self.preparation_times.append(time.perf_counter() - t0)
+
+    @property
+    def prepared(self) -> dict[str, np.ndarray]:
+        """A copy of the prepared sample: its time ``t`` (s), the linearisation point ``w``,
+        its predicted ``pf`` and the prepared QP's arrays by name (the nonzeros of
+        ``functions["prepare"]``'s outputs); :meth:`restore` puts it back."""
+        if self._t_prepared is None:
+            raise InputError("the RTI NMPC is not prepared: call start() first")
+        names = ["w", "pf", *self.functions["prepare"].name_out()]
+        return {"t": self._t_prepared, **{n: self._arrays[n].copy() for n in names}}
+
+    def restore(self, prepared: Mapping) -> None:
+        """Make ``prepared`` (from :attr:`prepared`) the prepared sample again."""
+        for name, values in prepared.items():
+            if name != "t":
+                self._arrays[name][:] = values
+        self._t_prepared = float(prepared["t"])
 
     @property
     def plan(self) -> Plan | None:
@@ -563,43 +618,43 @@ class RTI(Controller):
     def __call__(self, t: float, x: np.ndarray, applied: np.ndarray) -> Command:
         """Feedback from the measured state ``x`` at ``t`` (s) and the free controls
         ``applied`` over the last sample, then the preparation of the next sample."""
-        s, prep = self.solver, self._prepared
-        if prep is None or not math.isclose(prep["t"], t, abs_tol=1e-9 * self.ts):
-            raise InputError(
-                f"the RTI NMPC was prepared for t = {prep['t'] if prep else None} s, called at "
-                f"t = {t:g} s: call it once per sample, in order, after start()"
-            )
         t0 = time.perf_counter()
-        idx = self.problem.state_indices
+        tp, arr, s = self._t_prepared, self._arrays, self.solver
+        if tp is None or not math.isclose(tp, t, abs_tol=1e-9 * self.ts):
+            raise InputError(
+                f"the RTI NMPC was prepared for t = {tp} s, called at t = {t:g} s: call it once "
+                "per sample, in order, after start()"
+            )
+        na, idx = self._sizes["na"], self.problem.state_indices
         x = np.asarray(x, dtype=float)
-        pf = np.concatenate([x[idx] / s._sx, np.asarray(applied, dtype=float) / s._su])
-        dp = pf - np.asarray(prep["pf"]).ravel()
-        w_lin = prep["w"]
-        nf = self._sizes["nf"]
-        u_lin = w_lin[self._u.tolist()]
-        dv, cmd, kkt, solved = self._fn["feedback"](*prep["qp"], u_lin, dp)
-        kkt, solved = float(kkt), int(solved)
-        error = None if kkt <= KKT_TOL else f"KKT residual {kkt:.3g} > {KKT_TOL:g}"
+        dp = arr["dp"]
+        dp[:na] = x[idx] / s._sx
+        dp[na:] = np.asarray(applied, dtype=float) / s._su
+        dp -= arr["pf"]
+        self._calls["feedback"]()
+        kkt, solved = float(arr["kkt"][0]), int(arr["qp_solved"][0])
+        ok = kkt <= KKT_TOL
+        command = arr["command"].copy() if ok else arr["w"][na : na + len(s._su)] * s._su
         self.feedback_times.append(time.perf_counter() - t0)
         t1 = time.perf_counter()
-        x0 = self.problem.x0.copy()
-        x0[idx] = x[idx]
-        if error is None:
-            w_new = self._fn["expand"](w_lin, prep["L"], dv)
-            command = Command(np.asarray(cmd).ravel(), STATUS_OK, solved)
+        if ok:
+            self._calls["expand"]()
+            status = Command(command, STATUS_OK, solved)
         else:
-            w_new = w_lin  # the shifted previous plan
-            command = Command(
-                np.asarray(u_lin).ravel()[:nf] * s._su,
-                f"{STATUS_QP_FAILED}: {error}",
+            arr["w_new"][:] = arr["w"]  # the shifted previous plan
+            status = Command(
+                command,
+                f"{STATUS_QP_FAILED}: KKT residual {kkt:.3g} > {KKT_TOL:g}",
                 solved,
                 fallback=True,
                 message="QP failed; flying the shifted previous plan",
             )
-        self._last = (np.asarray(w_new).ravel(), x0, t)
-        w_next, pf_next = self._fn["shift"](w_new)
-        self._prepare(t + self.ts, w_next, pf_next, t1)
-        return command
+        x0 = self.problem.x0.copy()
+        x0[idx] = x[idx]
+        self._last = (arr["w_new"].copy(), x0, t)
+        self._calls["shift"]()
+        self._prepare(t + self.ts, t1)
+        return status
 
 
 def _reversed(M, width: int):

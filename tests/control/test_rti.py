@@ -90,15 +90,15 @@ def test_feedback_is_the_linearised_embedding(task, rti):
     rti.start(task, rti.ts)
     u0 = task.free_part(task.u0)
     base = rti(0.0, task.x0, u0).values
-    prepared = rti._prepared
+    prepared = rti.prepared
     s, fn, idx = rti.solver, rti._fn, rti.problem.state_indices
-    x_pred = prepared["pf"][: len(idx)].full().ravel() * s._sx
+    x_pred = prepared["pf"][: len(idx)] * s._sx
     moved = []
     for eps in (1e-3, 2e-3):
         x = task.x0.copy()
         x[idx] = x_pred
         x[task.model.index("theta")] += eps
-        rti._prepared = prepared
+        rti.restore(prepared)
         fb = rti(10.0, x, base).values
         pf = np.concatenate([x[idx] / s._sx, base / s._su])
         out = fn["prepare"](prepared["w"], pf, 10.0)
