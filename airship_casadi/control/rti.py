@@ -88,7 +88,7 @@ from ..ocp.solver import OcpSolver
 from ..ocp.terms import profile_values
 from ..ocp.transcription import Transcription
 from ..settings import CodegenLike, CodegenOptions
-from ..validation import positive
+from ..validation import nonnegative, positive
 from .defaults import DEFAULT_HORIZON, DEFAULT_TS
 from .log import STATUS_OK, Command
 from .loop import Controller
@@ -102,6 +102,7 @@ __all__ = [
     "QP_OPTIONS",
     "GENERATED_QP_SOLVERS",
     "KKT_TOL",
+    "ACTIVE_SET_ITERATIONS",
 ]
 
 #: CasADi QP plugins the controller accepts (``qp_solver=``).
@@ -132,6 +133,16 @@ QP_OPTIONS: dict[str, dict] = {
     "qpoases": {"printLevel": "none"},
     "highs": {"highs": {"output_flag": False}},
 }
+#: Most iterations of the active-set Riccati (``RTI(active_set=)``): each adds the broken
+#: constraints and drops those whose multiplier has the wrong sign; the gust's QPs take 2-3.
+ACTIVE_SET_ITERATIONS = 8
+#: The first stages whose constraints the active-set Riccati makes active (2 minutes at the
+#: 10 s sample time; a QP with a constraint active later goes to the QP solver).
+ACTIVE_SET_STAGES = 12
+#: Regularisation of the active-set Riccati's stage KKT systems (scaled units).
+ACTIVE_SET_REGULARISATION = 1e-12
+#: Largest constraint violation (scaled) the active-set Riccati leaves.
+VIOLATION_TOL = 1e-9
 #: Largest KKT residual of an accepted QP solution (:func:`_kkt_residual`, relative).
 KKT_TOL = 1e-6
 #: Log status of a sample whose QP failed (the QP solver's message follows it).
@@ -157,6 +168,10 @@ class RTI(Controller):
         A CasADi QP plugin among :data:`QP_SOLVERS` (default :data:`DEFAULT_QP_SOLVER`).
     qp_options : mapping, optional
         Options of the QP plugin over :data:`QP_OPTIONS`.
+    active_set : int
+        Most iterations of the active-set Riccati that solves the QP where the Riccati
+        solution breaks a constraint (default :data:`ACTIVE_SET_ITERATIONS`; 0: the QP solver
+        solves it).
     codegen : CodegenOptions, bool or "auto"
         Compile the phases' Functions (:class:`~airship_casadi.settings.CodegenOptions`; the
         feedback only with a QP solver of :data:`GENERATED_QP_SOLVERS`).
@@ -210,12 +225,16 @@ class RTI(Controller):
         qp_solver: str = DEFAULT_QP_SOLVER,
         qp_options: Mapping | None = None,
         codegen: CodegenLike = False,
+        active_set: int = ACTIVE_SET_ITERATIONS,
     ):
         if qp_solver not in QP_SOLVERS:
             raise InputError(f"qp_solver must be one of {list(QP_SOLVERS)}, got {qp_solver!r}")
         self.task, self.ts = task, positive("ts", ts, "s")
         self.problem = nmpc_problem(task, ts, horizon, weights)
         self.qp_solver = qp_solver
+        if isinstance(active_set, bool) or not isinstance(active_set, (int, np.integer)):
+            raise InputError(f"active_set must be a whole number >= 0, got {active_set!r}")
+        self.active_set = int(nonnegative("active_set", active_set))
         self.qp_options = {**QP_OPTIONS[qp_solver], **dict(qp_options or {})}
         self.codegen = CodegenOptions.of(codegen)
         self.solver = OcpSolver(
@@ -292,7 +311,9 @@ class RTI(Controller):
             r.append(math.sqrt(ef.weight / N) * (u - prob.u0[prob.free_indices[i]]) / ef.scale)
         return ca.vertcat(*r)
 
-    def _stage_function(self, col_in, J_y, rhs, g_in, r_col, y, bounded, lo, hi) -> ca.Function:
+    def _stage_function(
+        self, col_in, J_y, rhs, g_in, r_col, y, bounded, lo, hi, u_lo, u_hi
+    ) -> ca.Function:
         """One stage of the stage-wise QP from one interval column (MX, mapped over the N
         intervals). Its maps act on ``[1; x_k; du_k]``, the stage state ``x_k = [dx_{k-1};
         du_{k-1}]`` (the previous column's state and control steps) and the column's control
@@ -301,7 +322,9 @@ class RTI(Controller):
         residuals ``res_k [1; x_k; du_k]``, and the QP's blocks on ``[x_k; du_k]``: Hessian
         ``2 R' R``, gradient, the dynamics rows ``-dyn_k`` (the next state's ``+I`` is added
         by the caller) and the inequality rows (the NLP's own, then the states' finite bounds)
-        with their bounds."""
+        with their bounds; and the stage's constraints ``C_k [x_k; du_k]`` in ``[clo_k,
+        chi_k]`` (those inequality rows, then the control steps' bounds ``u_lo - u_k``,
+        ``u_hi - u_k``, scaled) for the active-set solver."""
         s = self.solver
         na, nf, prev, cur = s._na, s._nf, s.prev, s.cur
         nx = na + nf
@@ -321,6 +344,7 @@ class RTI(Controller):
             L[bounded.tolist(), :] + ca.mtimes(cur[y[bounded].tolist()], one),
         )
         R, r0 = res[:, 1:], res[:, 0]
+        u_cur = cur[na : na + nf]
         outs = [
             2 * ca.mtimes(R.T, R),
             2 * ca.mtimes(R.T, r0),
@@ -330,8 +354,11 @@ class RTI(Controller):
             dyn,
             res,
             E,
+            ca.vertcat(rows[:, 1:], u_rows[:, 1:]),  # the stage's constraints on [x_k; du_k]
+            ca.vertcat(ca.DM(lo) - rows[:, 0], ca.DM(u_lo) - u_cur),
+            ca.vertcat(ca.DM(hi) - rows[:, 0], ca.DM(u_hi) - u_cur),
         ]
-        names = ["H", "g", "A", "lba", "uba", "dyn", "res", "E"]
+        names = ["H", "g", "A", "lba", "uba", "dyn", "res", "E", "C", "clo", "chi"]
         blocks = ca.Function("rti_blocks", [*col_in, Ls], [ca.densify(o) for o in outs])
         # the column's equality rows solved symbolically by a sparse Householder QR (the
         # Jacobian's 80 of 441 nonzeros, an approximate-minimum-degree column order): unrolled
@@ -374,6 +401,168 @@ class RTI(Controller):
             "rti_rollout_step", [X, Kk, dyn, P1, p1], [x_next, ca.vertcat(X, du), lam]
         )
         return backward, roll.mapaccum("rti_rollout", N, 1, {})
+
+    def _constraint_values(self, C, z):
+        """The stages' constraints ``C_k [x_k; du_k]`` at the QP variables ``z`` (nc x N)."""
+        N, nb = self.problem.N, self._sizes["np"] + self._sizes["nf"]
+        Ck, zk = ca.SX.sym("C", self._sizes["nc"], nb), ca.SX.sym("z", nb)
+        rows = ca.Function("rti_constraint_rows", [Ck, zk], [ca.mtimes(Ck, zk)])
+        return rows.map(N)(C, ca.reshape(z[: nb * N], nb, N))
+
+    def _active_set_function(self, n_res: int) -> ca.Function:
+        """The stage-wise QP with its inequalities, solved by a primal-dual active-set method
+        over the Riccati recursion: ``(dyn, res, C, clo, chi, dp, upper, lower) -> (z, lam_a,
+        lam_u)``, from the active sets ``upper`` and ``lower`` (0/1, nc x N: the constraints
+        the Riccati solution breaks). Every iteration solves the QP with the active
+        constraints as equalities by a Riccati recursion whose stages eliminate them (each
+        stage's KKT system in its control steps and active constraints' multipliers, fixed size
+        with the inactive ones masked, solved by a symbolic Householder QR), then keeps the
+        active constraints whose multiplier has the right sign and adds the broken ones; it
+        stops when the active sets repeat (a switch skips the remaining iterations), at most
+        :attr:`RTI.active_set` iterations. The answer is the last iterate's: ``z``, the rows'
+        multipliers ``lam_a`` (dynamics, then inequality rows, as the QP's ``A``) and the
+        control steps' bounds' ``lam_u`` (nf x N); its KKT residual decides (the caller)."""
+        N, na, nf, nc = self.problem.N, self._sizes["na"], self._sizes["nf"], self._sizes["nc"]
+        nx = na + nf
+        nb, ng = nx + nf, nc - nf
+        ne, nz = 1 + nb, self._sizes["nv"]
+        P, p = ca.SX.sym("P", nx, nx), ca.SX.sym("p", nx)
+        dyn, res = ca.SX.sym("dyn", nx, ne), ca.SX.sym("res", n_res, ne)
+        Ck = ca.SX.sym("C", nc, nb)
+        lo, hi, up, low = (ca.SX.sym(n, nc) for n in ("lo", "hi", "upper", "lower"))
+        c, Fx, Fu = dyn[:, 0], dyn[:, 1 : 1 + nx], dyn[:, 1 + nx :]
+        r0, Rx, Ru = res[:, 0], res[:, 1 : 1 + nx], res[:, 1 + nx :]
+        Pc, PFx = ca.mtimes(P, c) + p, ca.mtimes(P, Fx)
+        Qxx = ca.mtimes(Rx.T, Rx) + ca.mtimes(Fx.T, PFx)
+        Qux = ca.mtimes(Ru.T, Rx) + ca.mtimes(Fu.T, PFx)
+        Quu = ca.mtimes(Ru.T, Ru) + ca.mtimes([Fu.T, P, Fu])
+        qx = ca.mtimes(Rx.T, r0) + ca.mtimes(Fx.T, Pc)
+        qu = ca.mtimes(Ru.T, r0) + ca.mtimes(Fu.T, Pc)
+        on = up + low  # the active constraints (0/1)
+        target = ca.if_else(up, hi, 0) + ca.if_else(low, lo, 0)  # 0 * inf would be NaN
+        Cx, Cu = Ck[:, :nx], Ck[:, nx:]
+        # the stage's KKT system in [du; nu] by its Schur complement in the multipliers,
+        # S = M Cu Quu^-1 Cu' M + eps M + (1 - M) (M: the active rows), symmetric positive
+        # definite: two active rows that fix the same control step (a rate limit and a bound)
+        # give a huge multiplier of the wrong sign, not a singular system, and the iteration
+        # drops one of them (eps: ACTIVE_SET_REGULARISATION)
+        Mc = ca.diag(on)
+        QiC = ca.solve(Quu, ca.mtimes(Cu.T, Mc))  # Quu^-1 Cu' M
+        Qiq = ca.solve(Quu, ca.horzcat(qu, Qux))  # Quu^-1 [qu, Qux]
+        S = ca.mtimes(ca.mtimes(Mc, Cu), QiC) + ca.diag(ACTIVE_SET_REGULARISATION * on + 1 - on)
+        rhs = -ca.mtimes(ca.mtimes(Mc, Cu), Qiq) - ca.horzcat(on * target, -ca.mtimes(Mc, Cx))
+        V, R_qr, beta, prinv, pc = ca.qr_sparse(S, True)
+        nu_law = ca.qr_solve(rhs, V, R_qr, beta, prinv, pc)  # nu on [1; x]
+        law = ca.vertcat(-Qiq - ca.mtimes(QiC, nu_law), nu_law)  # [du; nu] on [1; x]
+        k, K = law[:nf, 0], law[:nf, 1:]
+        KQ = ca.mtimes(K.T, Quu)
+        P_new = Qxx + ca.mtimes(Qux.T, K) + ca.mtimes(K.T, Qux) + ca.mtimes(KQ, K)
+        p_new = qx + ca.mtimes(K.T, qu) + ca.mtimes(Qux.T, k) + ca.mtimes(KQ, k)
+        step = ca.Function(
+            "rti_active_riccati_step",
+            [P, p, dyn, res, Ck, lo, hi, up, low],
+            [(P_new + P_new.T) / 2, p_new, law[:nf, :], law[nf:, :]],
+        )
+        X, Ku, Kv = ca.SX.sym("x", nx), ca.SX.sym("Ku", nf, 1 + nx), ca.SX.sym("Kv", nc, 1 + nx)
+        P1, p1 = ca.SX.sym("P_next", nx, nx), ca.SX.sym("p_next", nx)
+        du = ca.mtimes(Ku, ca.vertcat(1, X))
+        x_next = ca.mtimes(dyn, ca.vertcat(1, X, du))
+        roll = ca.Function(
+            "rti_active_rollout_step",
+            [X, Ku, Kv, dyn, P1, p1, Ck],
+            [
+                x_next,
+                ca.vertcat(X, du),
+                -2 * (ca.mtimes(P1, x_next) + p1),
+                2 * ca.mtimes(Kv, ca.vertcat(1, X)),  # the constraints' multipliers (QP's)
+                ca.mtimes(Ck, ca.vertcat(X, du)),
+            ],
+        )
+        forward = roll.mapaccum("rti_active_rollout", N, 1, {})
+        # ---- one dual active-set iteration (Goldfarb and Idnani) on the MX level
+        data = [
+            ca.MX.sym("dyn", nx, ne * N),
+            ca.MX.sym("res", n_res, ne * N),
+            ca.MX.sym("C", nc, nb * N),
+            ca.MX.sym("clo", nc, N),
+            ca.MX.sym("chi", nc, N),
+            ca.MX.sym("P_next", nx, nx * N),
+            ca.MX.sym("p_next", nx, N),
+            ca.MX.sym("K", nf, (1 + nx) * N),
+            ca.MX.sym("dp", nx),
+        ]
+        dyn_m, res_m, C_m, clo_m, chi_m, Pn_m, pn_m, K_m, dp_m = data
+        Ka = min(ACTIVE_SET_STAGES, N)  # the stages whose constraints it makes active
+        head = step.mapaccum("rti_active_riccati", Ka, 2, {})
+
+        def solve(mu, ml):
+            """The QP with the active sets ``mu`` (upper) and ``ml`` (lower) as equalities: the
+            backward recursion over the first ``Ka`` stages from the prepared value function
+            (the later stages' are the unconstrained Riccati's), the rollout over all."""
+            P_end, p_end = Pn_m[:, (Ka - 1) * nx : Ka * nx], pn_m[:, Ka - 1]
+            first = [(dyn_m, ne), (res_m, ne), (C_m, nb), (clo_m, 1), (chi_m, 1), (mu, 1)]
+            Pk, pk, Kus, Kvs = head(
+                P_end,
+                p_end,
+                *[_reversed(a[:, : Ka * w], w) for a, w in [*first, (ml, 1)]],
+            )
+            P_next = ca.horzcat(_reversed(Pk, nx)[:, nx:], P_end, Pn_m[:, Ka * nx :])
+            p_next = ca.horzcat(_reversed(pk, 1)[:, 1:], p_end, pn_m[:, Ka:])
+            Ku = ca.horzcat(_reversed(Kus, 1 + nx), K_m[:, Ka * (1 + nx) :])
+            Kv = ca.horzcat(_reversed(Kvs, 1 + nx), ca.DM(nc, (1 + nx) * (N - Ka)))
+            Xs, XU, lams, nus, cv = forward(dp_m, Ku, Kv, dyn_m, P_next, p_next, C_m)
+            return [ca.vertcat(ca.vec(XU), Xs[:, -1]), lams, nus, cv]
+
+        def broken(act_up, act_lo, cv):
+            """How far each constraint outside the active sets is broken, above and below."""
+            free = (1 - act_up) * (1 - act_lo)
+            return ca.if_else(free, cv - chi_m, -ca.inf), ca.if_else(free, clo_m - cv, -ca.inf)
+
+        names = ["upper", "lower", "p_upper", "p_lower", "done", "z", "lam", "nu", "c"]
+        shapes = [(nc, N)] * 4 + [(1, 1), (nz, 1), (nx, N), (nc, N), (nc, N)]
+        state = [ca.MX.sym(n, *sh) for n, sh in zip(names, shapes)]
+        act_up, act_lo, pend_up, pend_lo = state[:4]
+        nu0, cv0 = state[7:]
+        v_up, v_lo = broken(act_up, act_lo, cv0)
+        v_max = ca.mmax(ca.fmax(v_up, v_lo))
+        new_up = (v_up == v_max) * (v_max > VIOLATION_TOL)
+        new_lo = (v_lo == v_max) * (v_max > VIOLATION_TOL) * (1 - new_up)
+        pending = ca.sum1(ca.sum2(pend_up + pend_lo)) > 0  # a partial step's constraint
+        p_up, p_lo = ca.if_else(pending, pend_up, new_up), ca.if_else(pending, pend_lo, new_lo)
+        mu, ml = act_up + p_up, act_lo + p_lo
+        full_point = solve(mu, ml)  # the constraint p added at its bound
+        sign = act_up - act_lo
+        g, g_full = sign * nu0, sign * full_point[2]  # active multipliers, sign-corrected
+        blocked = (sign != 0) * (g_full < 0)
+        t_drop = ca.if_else(blocked, g / (g - g_full), ca.inf)
+        t_min = ca.mmin(t_drop)
+        full = t_min >= 1  # else: a partial step to where the first active multiplier is 0
+        t = ca.fmin(t_min, 1)
+        point = [ca.if_else(full, b, a + t * (b - a)) for a, b in zip(state[5:], full_point)]
+        drop = (t_drop == t_min) * (1 - full)
+        up_new = ca.if_else(full, mu, act_up * (1 - drop))
+        lo_new = ca.if_else(full, ml, act_lo * (1 - drop))
+        b_up, b_lo = broken(up_new, lo_new, point[3])
+        done = full * (ca.mmax(ca.fmax(b_up, b_lo)) <= VIOLATION_TOL)
+        zero = ca.DM(nc, N)
+        after = [up_new, lo_new, (1 - full) * p_up, (1 - full) * p_lo, done, *point]
+        io_names = [*names, "dyn", "res", "C", "clo", "chi", "P_next", "p_next", "K", "dp"]
+        new_names = [f"{n}_new" for n in names]
+        iterate = ca.Function("rti_active_set_step", [*state, *data], after, io_names, new_names)
+        keep = ca.Function("rti_active_set_keep", [*state, *data], state, io_names, new_names)
+        switch = ca.Function.if_else("rti_active_set_iteration", keep, iterate)  # done: keep
+        start = [ca.MX.sym("z", nz), ca.MX.sym("lam", nx, N), ca.MX.sym("c", nc, N)]
+        current = [zero, zero, zero, zero, ca.MX(0), start[0], start[1], ca.MX(nc, N), start[2]]
+        for _ in range(self.active_set):
+            current = switch(current[4], *current, *data)
+        z, lams, nus = current[5:8]
+        return ca.Function(
+            "rti_active_set",
+            [*data, *start],
+            [z, ca.vec(ca.vertcat(lams, nus[:ng, :])), nus[ng:, :]],
+            [*io_names[len(names) :], "z", "lam", "c"],
+            ["z_opt", "lam_a", "lam_u"],
+        )
 
     def _qp_structure(self, N: int, nx: int, nf: int, ng: int) -> dict:
         """HPIPM's stage structure of the QP (other QP solvers take none)."""
@@ -424,8 +613,11 @@ class RTI(Controller):
         nz = nb * N + nx  # the QP's variables [x_0, du_0, x_1, du_1, ..., x_N]
         self._sizes = {"N": N, "na": na, "nf": nf, "ni": ni, "nv": nz, "np": npf}
         self._y, self._u = y, uu
-        stage = self._stage_function(col_in, J_y, rhs, g_in, r_col, y, bounded, lo, hi)
+        u_lo, u_hi = lbw_c[0, uu], ubw_c[0, uu]
+        stage = self._stage_function(col_in, J_y, rhs, g_in, r_col, y, bounded, lo, hi, u_lo, u_hi)
         backward, forward = self._riccati_functions(r_col.shape[0])
+        nc = ng + nf  # a stage's constraints: its inequality rows, its control steps' bounds
+        self._sizes["nc"] = nc
 
         # ---- prepare(w, pf, t): the stage-wise QP and its unconstrained solution at w
         w = ca.MX.sym("w", s.n_decision)
@@ -436,7 +628,7 @@ class RTI(Controller):
         args = [ca.horzcat(first, cols_w[:, : N - 1]), cols_w]
         if ref is not None:
             args.append(ca.DM(np.vstack(self._ref_value)) + t * ca.DM(np.vstack(self._ref_rate)))
-        Hs, gs, As, lbas, ubas, dyn, res, E = stage.map(N)(*args)
+        Hs, gs, As, lbas, ubas, dyn, res, E, Cs, clo, chi = stage.map(N)(*args)
         P, p, K = backward(ca.DM(nx, nx), ca.DM(nx, 1), _reversed(dyn, ne), _reversed(res, ne))
         # stage k's gain is the backward pass's step N-1-k; P_{k+1} its step N-2-k, P_N = 0
         P_next = ca.horzcat(_reversed(P, nx)[:, nx:], ca.DM(nx, nx))
@@ -458,13 +650,17 @@ class RTI(Controller):
         qp_names = ["H", "g", "A", "lba", "uba", "lbx", "ubx", "Z", "Lam"]
         qp_outs = [H, ca.vertcat(ca.vec(gs), ca.DM(nx, 1)), A, ca.vec(lbas), ca.vec(ubas)]
         qp_outs += [lbx, ubx, Z, Lam]
+        qp_names += ["dyn", "res", "C", "clo", "chi", "P_next", "p_next", "K"]  # active set's
+        qp_outs += [dyn, res, Cs, clo, chi, P_next, p_next, _reversed(K, 1 + nx)]
         prepare = ca.Function(
             "rti_prepare", [w, pf, t], [*qp_outs, E], ["w", "pf", "t"], [*qp_names, "L"]
         )
         # ---- feedback(qp, u_lin, dp): the unconstrained solution where feasible, else the QP
         qp_in = [ca.MX.sym(n, prepare.sparsity_out(n)) for n in qp_names]
         u_lin, dp = ca.MX.sym("u_lin", nf), ca.MX.sym("dp", npf)
-        Hq, gq, Aq, lba, uba, lbx_r, ubx_r, Zq, Lq = qp_in
+        Hq, gq, Aq, lba, uba, lbx_r, ubx_r, Zq, Lq = qp_in[:9]
+        stages = qp_in[9:]  # dyn, res, C, clo, chi, P_next, p_next, K
+        C_q, clo_q, chi_q = stages[2:5]
         lbx_q, ubx_q = ca.vertcat(dp, lbx_r), ca.vertcat(dp, ubx_r)
         conic = ca.conic(
             "rti_qp",
@@ -472,25 +668,38 @@ class RTI(Controller):
             {"h": Hq.sparsity(), "a": Aq.sparsity()},
             {**self.qp_options, **self._qp_structure(N, nx, nf, ng), "error_on_fail": False},
         )
+        qp_args = (Hq, gq, Aq, lba, uba, lbx_q, ubx_q)
         sol = conic(h=Hq, g=gq, a=Aq, lba=lba, uba=uba, lbx=lbx_q, ubx=ubx_q)
-        solved = ca.vertcat(sol["x"], _kkt_residual(Hq, gq, Aq, lba, uba, lbx_q, ubx_q, sol))
+        solved = ca.vertcat(sol["x"], _kkt_residual(*qp_args, sol), 2)
+
+        def with_start_multipliers(z, lam, lam_u):
+            """The solution with the bounds' multipliers: the fixed start's from its
+            stationarity rows, the control steps' ``lam_u`` (nf x N)."""
+            x0_rows = ca.mtimes(Hq[:npf, :], z) + gq[:npf] + ca.mtimes(lam.T, Aq[:, :npf]).T
+            tail = ca.vec(ca.vertcat(ca.DM(nx, N), lam_u))[npf:]
+            return {"x": z, "lam_a": lam, "lam_x": ca.vertcat(-x0_rows, tail, ca.DM(nx, 1))}
+
         aff = ca.vertcat(1, dp)
         z, lam = ca.mtimes(Zq, aff), ca.mtimes(Lq, aff)
-        rows_in = (np.arange(N)[:, None] * m + nx + np.arange(ng)).ravel().tolist()
-        az = ca.mtimes(Aq, z)[rows_in]
-        gap = ca.vertcat(az - lba[rows_in], uba[rows_in] - az, z[npf:] - lbx_r, ubx_r - z[npf:])
-        feasible = ca.mmin(gap) >= 0
-        x0_rows = ca.mtimes(Hq[:npf, :], z) + gq[:npf] + ca.mtimes(lam.T, Aq[:, :npf]).T
-        lam_x = ca.vertcat(-x0_rows, ca.DM(nz - npf, 1))  # the fixed start's multipliers
-        riccati = {"x": z, "lam_a": lam, "lam_x": lam_x}
-        kkt = _kkt_residual(Hq, gq, Aq, lba, uba, lbx_q, ubx_q, riccati)
-        out = ca.if_else(feasible, ca.vertcat(z, kkt), solved, True)  # the QP only when needed
+        c_val = self._constraint_values(C_q, z)
+        feasible = ca.mmin(ca.vertcat(c_val - clo_q, chi_q - c_val)) >= 0
+        riccati = with_start_multipliers(z, lam, ca.DM(nf, N))
+        kkt = _kkt_residual(*qp_args, riccati)
+        # the active-set Riccati from the broken constraints; the QP solver if it fails
+        constrained = solved
+        if self.active_set:
+            active = self._active_set_function(stages[1].shape[0])
+            lam_dyn = ca.reshape(lam, m, N)[:nx, :]
+            z_a, lam_a, lam_u = active(*stages, dp, z, lam_dyn, c_val)
+            kkt_a = _kkt_residual(*qp_args, with_start_multipliers(z_a, lam_a, lam_u))
+            constrained = ca.if_else(kkt_a <= KKT_TOL, ca.vertcat(z_a, kkt_a, 1), solved, True)
+        out = ca.if_else(feasible, ca.vertcat(z, kkt, 0), constrained, True)  # only if needed
         dz = out[:nz]
         command = (u_lin + dz[npf : npf + nf]) * ca.DM(s._su)
         feedback = ca.Function(
             "rti_feedback",
             [*qp_in, u_lin, dp],
-            [dz, command, out[nz], 1 - feasible],
+            [dz, command, out[nz], out[nz + 1]],
             [*qp_names, "u_lin", "dp"],
             ["dv", "command", "kkt", "qp_solved"],
             {"cse": True},  # A z and H z once
@@ -697,4 +906,5 @@ def _kkt_residual(H, g, A, lba, uba, lbx, ubx, sol):
         ca.fmin(lx, 0) * (lo_x - x),
     )
     res = ca.fmax(ca.fmax(ca.norm_inf(stat) / size, ca.mmax(viol)), ca.norm_inf(comp) / size)
-    return ca.if_else(res == res, res, big)  # NaN: failed
+    total = ca.sum1(x) + ca.sum1(la) + ca.sum1(lx)  # NaN or inf in the solution propagates here
+    return ca.if_else(ca.fabs(total) < big, res, big)  # (fmax and norm_inf skip a NaN)
