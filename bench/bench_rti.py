@@ -62,14 +62,16 @@ def qp_solver_table(
     call = rti.__call__
 
     def capture(t, x, applied):  # the prepared QP and the feedback it met
-        prep, s = rti._prepared, rti.solver
+        prep, s = rti.prepared, rti.solver
         pf = np.concatenate([x[rti.problem.state_indices] / s._sx, applied / s._su])
-        captured.append((prep, pf - np.asarray(prep["pf"]).ravel(), t))
+        qp = [ca.DM(prep_fn.sparsity_out(n), prep[n]) for n in names]
+        captured.append(({"qp": qp}, pf - prep["pf"], t))
         return call(t, x, applied)
 
     cond = Condition("gust", gust=PAPER_GUST)
     res = run_closed_loop(task, _Wrapped(rti, capture), cond)
-    print(f"the feedback solved the QP on {int(np.sum(res.log.iterations))} of {len(res.log)}")
+    n_qp = int(np.count_nonzero(res.log.iterations))
+    print(f"the feedback solved the QP on {n_qp} of {len(res.log)}")
     gust = [c for c in captured if 490.0 <= c[2] <= 700.0] or captured
     picks = gust[:: max(1, len(gust) // samples)][:samples]
     sz = rti._sizes
@@ -211,7 +213,13 @@ def run(quick: bool = False) -> list[Row]:
             r_res = run_closed_loop(task, ctrl, cond)
             fb, prep = _stats(ctrl.feedback_times), _stats(ctrl.preparation_times[1:])
             whole = _stats(r_res.log.solve_time)
-            qps = int(np.sum(r_res.log.iterations))
+            its = np.asarray(r_res.log.iterations)
+            qps = int(np.count_nonzero(its))
+            fb_qp = np.asarray(ctrl.feedback_times)[its > 0] * 1e3
+            qp_note = (
+                f"QP solved on {qps} of {len(r_res.log)} samples ({int(np.sum(its == 2))} by "
+                f"the QP solver), its feedback {', '.join(f'{v:.2f}' for v in fb_qp)} ms"
+            )
             fb_target = 5.0 if label == "VM" else {"median": 1.0, "p99": 3.0}
             for stat in ("median", "p99", "max"):
                 tgt = fb_target if isinstance(fb_target, float) else fb_target.get(stat)
@@ -226,9 +234,7 @@ def run(quick: bool = False) -> list[Row]:
                         "ms",
                         f"<= {tgt:g} ms" if tgt and stat != "max" else "",
                         fb[stat] <= tgt if tgt and stat != "max" else None,
-                        f"QP solved on {qps} of {len(r_res.log)} samples"
-                        if stat == "median"
-                        else "",
+                        qp_note if stat == "median" else "",
                     )
                 )
                 rows.append(

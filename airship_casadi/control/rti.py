@@ -88,7 +88,7 @@ from ..ocp.solver import OcpSolver
 from ..ocp.terms import profile_values
 from ..ocp.transcription import Transcription
 from ..settings import CodegenLike, CodegenOptions
-from ..validation import nonnegative, positive
+from ..validation import positive
 from .defaults import DEFAULT_HORIZON, DEFAULT_TS
 from .log import STATUS_OK, Command
 from .loop import Controller
@@ -184,6 +184,9 @@ class RTI(Controller):
         The phases, uncompiled: ``feedback``, ``expand``, ``shift``, ``prepare``.
     feedback_times, preparation_times : list of float
         Wall time of every feedback and preparation phase of the current run (s).
+    feedback_cpu_times, preparation_cpu_times : list of float
+        Their CPU time (the thread's, s): what the phases cost apart from a loaded machine's
+        scheduler.
 
     Examples
     --------
@@ -232,9 +235,10 @@ class RTI(Controller):
         self.task, self.ts = task, positive("ts", ts, "s")
         self.problem = nmpc_problem(task, ts, horizon, weights)
         self.qp_solver = qp_solver
-        if isinstance(active_set, bool) or not isinstance(active_set, (int, np.integer)):
+        whole = isinstance(active_set, (int, np.integer)) and not isinstance(active_set, bool)
+        if not whole or active_set < 0:
             raise InputError(f"active_set must be a whole number >= 0, got {active_set!r}")
-        self.active_set = int(nonnegative("active_set", active_set))
+        self.active_set = int(active_set)
         self.qp_options = {**QP_OPTIONS[qp_solver], **dict(qp_options or {})}
         self.codegen = CodegenOptions.of(codegen)
         self.solver = OcpSolver(
@@ -252,6 +256,8 @@ class RTI(Controller):
             self._fn["feedback"] = compiled(fns["feedback"], self.codegen, test_point=point)
         self.feedback_times: list[float] = []
         self.preparation_times: list[float] = []
+        self.feedback_cpu_times: list[float] = []
+        self.preparation_cpu_times: list[float] = []
         self._last: tuple | None = None
         self._t_prepared: float | None = None
         self._bind()
@@ -391,25 +397,26 @@ class RTI(Controller):
         p_new = ca.mtimes(Rx.T, r0) + ca.mtimes(Fx.T, Pc) + ca.mtimes(Qux.T, K[:, 0])
         step = ca.Function("rti_riccati_step", [P, p, dyn, res], [(P_new + P_new.T) / 2, p_new, K])
         backward = step.mapaccum("rti_riccati", N, 2, {})
-        X, Kk = ca.SX.sym("x", nx, 1 + nx), ca.SX.sym("K", nf, 1 + nx)
+        nc = self._sizes["nc"]
+        X, Ku, Kv = ca.SX.sym("x", nx), ca.SX.sym("Ku", nf, 1 + nx), ca.SX.sym("Kv", nc, 1 + nx)
         P1, p1 = ca.SX.sym("P_next", nx, nx), ca.SX.sym("p_next", nx)
-        e = ca.DM(np.eye(1, 1 + nx))
-        du = ca.mtimes(Kk, ca.vertcat(e, X))
-        x_next = ca.mtimes(dyn, ca.vertcat(e, X, du))
-        lam = -2 * (ca.mtimes(P1, x_next) + ca.mtimes(p1, e))
+        Ck = ca.SX.sym("C", nc, nx + nf)
+        du = ca.mtimes(Ku, ca.vertcat(1, X))
+        x_next = ca.mtimes(dyn, ca.vertcat(1, X, du))
         roll = ca.Function(
-            "rti_rollout_step", [X, Kk, dyn, P1, p1], [x_next, ca.vertcat(X, du), lam]
+            "rti_rollout_step",
+            [X, Ku, Kv, dyn, P1, p1, Ck],
+            [
+                x_next,
+                ca.vertcat(X, du),
+                -2 * (ca.mtimes(P1, x_next) + p1),
+                2 * ca.mtimes(Kv, ca.vertcat(1, X)),  # the constraints' multipliers (QP's)
+                ca.mtimes(Ck, ca.vertcat(X, du)),
+            ],
         )
         return backward, roll.mapaccum("rti_rollout", N, 1, {})
 
-    def _constraint_values(self, C, z):
-        """The stages' constraints ``C_k [x_k; du_k]`` at the QP variables ``z`` (nc x N)."""
-        N, nb = self.problem.N, self._sizes["np"] + self._sizes["nf"]
-        Ck, zk = ca.SX.sym("C", self._sizes["nc"], nb), ca.SX.sym("z", nb)
-        rows = ca.Function("rti_constraint_rows", [Ck, zk], [ca.mtimes(Ck, zk)])
-        return rows.map(N)(C, ca.reshape(z[: nb * N], nb, N))
-
-    def _active_set_function(self, n_res: int) -> ca.Function:
+    def _active_set_function(self, n_res: int, forward: ca.Function) -> ca.Function:
         """The stage-wise QP with its inequalities, solved by a primal-dual active-set method
         over the Riccati recursion: ``(dyn, res, C, clo, chi, dp, upper, lower) -> (z, lam_a,
         lam_u)``, from the active sets ``upper`` and ``lower`` (0/1, nc x N: the constraints
@@ -463,22 +470,6 @@ class RTI(Controller):
             [P, p, dyn, res, Ck, lo, hi, up, low],
             [(P_new + P_new.T) / 2, p_new, law[:nf, :], law[nf:, :]],
         )
-        X, Ku, Kv = ca.SX.sym("x", nx), ca.SX.sym("Ku", nf, 1 + nx), ca.SX.sym("Kv", nc, 1 + nx)
-        P1, p1 = ca.SX.sym("P_next", nx, nx), ca.SX.sym("p_next", nx)
-        du = ca.mtimes(Ku, ca.vertcat(1, X))
-        x_next = ca.mtimes(dyn, ca.vertcat(1, X, du))
-        roll = ca.Function(
-            "rti_active_rollout_step",
-            [X, Ku, Kv, dyn, P1, p1, Ck],
-            [
-                x_next,
-                ca.vertcat(X, du),
-                -2 * (ca.mtimes(P1, x_next) + p1),
-                2 * ca.mtimes(Kv, ca.vertcat(1, X)),  # the constraints' multipliers (QP's)
-                ca.mtimes(Ck, ca.vertcat(X, du)),
-            ],
-        )
-        forward = roll.mapaccum("rti_active_rollout", N, 1, {})
         # ---- one dual active-set iteration (Goldfarb and Idnani) on the MX level
         data = [
             ca.MX.sym("dyn", nx, ne * N),
@@ -615,9 +606,9 @@ class RTI(Controller):
         self._y, self._u = y, uu
         u_lo, u_hi = lbw_c[0, uu], ubw_c[0, uu]
         stage = self._stage_function(col_in, J_y, rhs, g_in, r_col, y, bounded, lo, hi, u_lo, u_hi)
-        backward, forward = self._riccati_functions(r_col.shape[0])
         nc = ng + nf  # a stage's constraints: its inequality rows, its control steps' bounds
         self._sizes["nc"] = nc
+        backward, forward = self._riccati_functions(r_col.shape[0])
 
         # ---- prepare(w, pf, t): the stage-wise QP and its unconstrained solution at w
         w = ca.MX.sym("w", s.n_decision)
@@ -633,10 +624,6 @@ class RTI(Controller):
         # stage k's gain is the backward pass's step N-1-k; P_{k+1} its step N-2-k, P_N = 0
         P_next = ca.horzcat(_reversed(P, nx)[:, nx:], ca.DM(nx, nx))
         p_next = ca.horzcat(_reversed(p, 1)[:, 1:], ca.DM(nx, 1))
-        x0_map = ca.DM(np.eye(nx, 1 + npf, 1))  # x_0 = dp
-        X, Zs, Lams = forward(x0_map, _reversed(K, 1 + nx), dyn, P_next, p_next)
-        Z = ca.vertcat(_stacked(Zs, 1 + npf), X[:, -(1 + npf) :])
-        Lam = _stacked(ca.vertcat(Lams, ca.DM(ng, (1 + npf) * N)), 1 + npf)
         H = ca.MX(_block_diagonal(N, nb, nb, nx), ca.vec(Hs))
         couple = np.zeros((m * N, nz))  # +I on the next stage state in every dynamics row
         for k in range(N):
@@ -647,10 +634,10 @@ class RTI(Controller):
         bound_u = [ca.DM(np.tile(b[0, uu], (N, 1)).T) - Wu for b in (lbw_c, ubw_c)]
         lbx = ca.vertcat(ca.vec(ca.vertcat(-free, bound_u[0])), -free[:, 0])[npf:]
         ubx = ca.vertcat(ca.vec(ca.vertcat(free, bound_u[1])), free[:, 0])[npf:]
-        qp_names = ["H", "g", "A", "lba", "uba", "lbx", "ubx", "Z", "Lam"]
+        qp_names = ["H", "g", "A", "lba", "uba", "lbx", "ubx"]
         qp_outs = [H, ca.vertcat(ca.vec(gs), ca.DM(nx, 1)), A, ca.vec(lbas), ca.vec(ubas)]
-        qp_outs += [lbx, ubx, Z, Lam]
-        qp_names += ["dyn", "res", "C", "clo", "chi", "P_next", "p_next", "K"]  # active set's
+        qp_outs += [lbx, ubx]
+        qp_names += ["dyn", "res", "C", "clo", "chi", "P_next", "p_next", "K"]  # the stages'
         qp_outs += [dyn, res, Cs, clo, chi, P_next, p_next, _reversed(K, 1 + nx)]
         prepare = ca.Function(
             "rti_prepare", [w, pf, t], [*qp_outs, E], ["w", "pf", "t"], [*qp_names, "L"]
@@ -658,9 +645,9 @@ class RTI(Controller):
         # ---- feedback(qp, u_lin, dp): the unconstrained solution where feasible, else the QP
         qp_in = [ca.MX.sym(n, prepare.sparsity_out(n)) for n in qp_names]
         u_lin, dp = ca.MX.sym("u_lin", nf), ca.MX.sym("dp", npf)
-        Hq, gq, Aq, lba, uba, lbx_r, ubx_r, Zq, Lq = qp_in[:9]
-        stages = qp_in[9:]  # dyn, res, C, clo, chi, P_next, p_next, K
-        C_q, clo_q, chi_q = stages[2:5]
+        Hq, gq, Aq, lba, uba, lbx_r, ubx_r = qp_in[:7]
+        stages = qp_in[7:]  # dyn, res, C, clo, chi, P_next, p_next, K
+        dyn_q, _, C_q, clo_q, chi_q, Pn_q, pn_q, K_q = stages
         lbx_q, ubx_q = ca.vertcat(dp, lbx_r), ca.vertcat(dp, ubx_r)
         conic = ca.conic(
             "rti_qp",
@@ -679,17 +666,19 @@ class RTI(Controller):
             tail = ca.vec(ca.vertcat(ca.DM(nx, N), lam_u))[npf:]
             return {"x": z, "lam_a": lam, "lam_x": ca.vertcat(-x0_rows, tail, ca.DM(nx, 1))}
 
-        aff = ca.vertcat(1, dp)
-        z, lam = ca.mtimes(Zq, aff), ca.mtimes(Lq, aff)
-        c_val = self._constraint_values(C_q, z)
+        # the Riccati solution: the prepared control laws rolled out from x_0 = dp
+        Xs, XU, lam_dyn, _, c_val = forward(
+            dp, K_q, ca.DM(nc, (1 + nx) * N), dyn_q, Pn_q, pn_q, C_q
+        )
+        z = ca.vertcat(ca.vec(XU), Xs[:, -1])
+        lam = ca.vec(ca.vertcat(lam_dyn, ca.DM(ng, N)))
         feasible = ca.mmin(ca.vertcat(c_val - clo_q, chi_q - c_val)) >= 0
         riccati = with_start_multipliers(z, lam, ca.DM(nf, N))
         kkt = _kkt_residual(*qp_args, riccati)
         # the active-set Riccati from the broken constraints; the QP solver if it fails
         constrained = solved
         if self.active_set:
-            active = self._active_set_function(stages[1].shape[0])
-            lam_dyn = ca.reshape(lam, m, N)[:nx, :]
+            active = self._active_set_function(stages[1].shape[0], forward)
             z_a, lam_a, lam_u = active(*stages, dp, z, lam_dyn, c_val)
             kkt_a = _kkt_residual(*qp_args, with_start_multipliers(z_a, lam_a, lam_u))
             constrained = ca.if_else(kkt_a <= KKT_TOL, ca.vertcat(z_a, kkt_a, 1), solved, True)
@@ -773,12 +762,13 @@ class RTI(Controller):
         if not math.isclose(ts, self.ts, rel_tol=1e-12):
             raise InputError(f"the RTI NMPC is built for ts = {self.ts:g} s, not {ts:g} s")
         self.feedback_times, self.preparation_times = [], []
+        self.feedback_cpu_times, self.preparation_cpu_times = [], []
         self._last = None
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         w, pf = self._start_point()
         self._arrays["w"][:] = np.asarray(w).ravel()
         self._arrays["pf"][:] = np.asarray(pf).ravel()
-        self._prepare(0.0, t0)
+        self._prepare(0.0, t0, c0)
 
     def _start_point(self) -> tuple[ca.DM, ca.DM]:
         """The first linearisation point (the converged start plan) and its ``pf`` (scaled)."""
@@ -788,13 +778,15 @@ class RTI(Controller):
         )
         return ca.DM(self._start_plan.decision), ca.DM(pf)
 
-    def _prepare(self, t: float, t0: float) -> None:
+    def _prepare(self, t: float, t0: float, c0: float) -> None:
         """The stage-wise QP for the sample at ``t`` (s) at the point ``w`` with the predicted
-        ``pf`` (both in ``self._arrays``); the preparation's time is counted from ``t0``."""
+        ``pf`` (both in ``self._arrays``); the preparation's wall and CPU times are counted
+        from ``t0`` and ``c0``."""
         self._arrays["t"][0] = t
         self._calls["prepare"]()
         self._t_prepared = t
         self.preparation_times.append(time.perf_counter() - t0)
+        self.preparation_cpu_times.append(time.thread_time() - c0)
 
     @property
     def prepared(self) -> dict[str, np.ndarray]:
@@ -827,7 +819,7 @@ class RTI(Controller):
     def __call__(self, t: float, x: np.ndarray, applied: np.ndarray) -> Command:
         """Feedback from the measured state ``x`` at ``t`` (s) and the free controls
         ``applied`` over the last sample, then the preparation of the next sample."""
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         tp, arr, s = self._t_prepared, self._arrays, self.solver
         if tp is None or not math.isclose(tp, t, abs_tol=1e-9 * self.ts):
             raise InputError(
@@ -845,7 +837,8 @@ class RTI(Controller):
         ok = kkt <= KKT_TOL
         command = arr["command"].copy() if ok else arr["w"][na : na + len(s._su)] * s._su
         self.feedback_times.append(time.perf_counter() - t0)
-        t1 = time.perf_counter()
+        self.feedback_cpu_times.append(time.thread_time() - c0)
+        t1, c1 = time.perf_counter(), time.thread_time()
         if ok:
             self._calls["expand"]()
             status = Command(command, STATUS_OK, solved)
@@ -862,7 +855,7 @@ class RTI(Controller):
         x0[idx] = x[idx]
         self._last = (arr["w_new"].copy(), x0, t)
         self._calls["shift"]()
-        self._prepare(t + self.ts, t1)
+        self._prepare(t + self.ts, t1, c1)
         return status
 
 
@@ -870,15 +863,6 @@ def _reversed(M, width: int):
     """The blocks of ``width`` columns of ``M`` (a horizontal concatenation) in reverse order."""
     n = M.shape[1] // width
     return M[:, [k * width + j for k in reversed(range(n)) for j in range(width)]]
-
-
-def _stacked(M, width: int):
-    """The blocks of ``width`` columns of the dense ``M`` stacked vertically (one gather)."""
-    r, c = M.shape
-    n = c // width
-    index = np.arange(r * c).reshape(c, r).T  # column-major positions
-    target = index.reshape(r, n, width).transpose(1, 0, 2).reshape(n * r, width)
-    return ca.reshape(ca.vec(ca.densify(M))[target.ravel(order="F").tolist()], n * r, width)
 
 
 def _block_diagonal(n: int, rows: int, cols: int, tail: int) -> ca.Sparsity:

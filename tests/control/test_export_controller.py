@@ -44,13 +44,23 @@ LIBM = {
 }
 
 
+#: The compiled plant objects of this module's builds, by source and flags: every export of
+#: the same model writes the same ``airship_plant.c``, compiled once (its object copied in,
+#: newer than the source, so that ``make`` keeps it).
+_PLANTS: dict[tuple[str, str], bytes] = {}
+
+
 def _build(folder, cflags: str | None = None):
-    """``make`` in ``folder`` (with ``CFLAGS`` if given)."""
+    """``make`` in ``folder`` (with ``CFLAGS`` if given), the plant's object reused."""
     flags = [f"CFLAGS={cflags}"] if cflags else []
+    key = ((folder / "airship_plant.c").read_text(), cflags or "")
+    if key in _PLANTS:
+        (folder / "airship_plant.o").write_bytes(_PLANTS[key])
     run = subprocess.run(
         ["make", "-s", *flags], cwd=folder, capture_output=True, text=True, timeout=600
     )
     assert run.returncode == 0, run.stderr
+    _PLANTS[key] = (folder / "airship_plant.o").read_bytes()
 
 
 def _fly(folder) -> tuple[np.ndarray, str]:

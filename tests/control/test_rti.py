@@ -137,6 +137,8 @@ def test_kkt_residual_tells_a_solution_from_a_wrong_one():
     assert float(_kkt_residual(H, g, A, lba, uba, lbx, ubx, wrong)) > 0.1
     sign = {**sol, "lam_a": -sol["lam_a"]}  # a multiplier of the wrong sign
     assert float(_kkt_residual(H, g, A, lba, uba, lbx, ubx, sign)) > 0.1
+    nan = {**sol, "x": ca.DM([np.nan, 0.5])}  # fmax and norm_inf would skip the NaN
+    assert float(_kkt_residual(H, g, A, lba, uba, lbx, ubx, nan)) >= 1e20
 
 
 def test_rti_follows_the_converged_nmpc(task, rti):
@@ -155,6 +157,9 @@ def test_rti_follows_the_converged_nmpc(task, rti):
 def test_bad_inputs(task, rti):
     with pytest.raises(InputError, match="qp_solver must be one of"):
         RTI(task, horizon=HORIZON, qp_solver="gurobi")
+    for bad in (-1, 2.5):
+        with pytest.raises(InputError, match="active_set must be a whole number >= 0"):
+            RTI(task, horizon=HORIZON, active_set=bad)
     rti.start(task, rti.ts)
     with pytest.raises(InputError, match="prepared for t = 0"):
         rti(10.0, task.x0, task.free_part(task.u0))
@@ -175,16 +180,36 @@ def test_the_phases_grow_linearly_with_the_horizon(task, rti):
     assert n["nv"] == n["N"] * (n["np"] + n["nf"]) + n["np"]  # [x_0, du_0, ..., x_N]
 
 
-def test_hpipm_on_the_stage_structure_gives_qrqps_command(task, rti):
-    """HPIPM, told the QP's stage structure, solves the QP of a start 3 deg off in pitch (the
-    rate limits bind) to qrqp's command."""
+def test_hpipm_on_the_stage_structure_gives_the_active_sets_command(task, rti):
+    """Without the active-set Riccati (``active_set=0``) the QP solver solves the QP of a start
+    3 deg off in pitch (the rate limits bind): HPIPM, told the QP's stage structure, gives the
+    active-set Riccati's command."""
     x = task.x0.copy()
     x[task.model.index("theta")] += np.radians(3.0)
     u0 = task.free_part(task.u0)
     commands = []
-    for ctrl in (rti, RTI(task, horizon=HORIZON, qp_solver="hpipm")):
+    for ctrl, method in (
+        (rti, 1),
+        (RTI(task, horizon=HORIZON, qp_solver="hpipm", active_set=0), 2),
+    ):
         ctrl.start(task, ctrl.ts)
         cmd = ctrl(0.0, x, u0)
-        assert cmd.status == "ok" and cmd.iterations == 1
+        assert cmd.status == "ok" and cmd.iterations == method
         commands.append(cmd.values)
     np.testing.assert_allclose(commands[1], commands[0], rtol=0, atol=1e-6)
+
+
+@pytest.mark.parametrize("offset_deg", [6.0, -8.0])
+def test_the_active_set_solves_qps_with_bounds_and_rate_limits(task, rti, offset_deg):
+    """Large pitch offsets: several rate limits and control bounds bind (the active-set
+    Riccati takes 3 and 5 iterations, measured: with fewer the QP solver takes over); its
+    command is the full-space QP's."""
+    rti.start(task, rti.ts)
+    x = task.x0.copy()
+    x[task.model.index("theta")] += np.radians(offset_deg)
+    u0 = task.free_part(task.u0)
+    cmd = rti(0.0, x, u0)
+    assert cmd.status == "ok" and cmd.iterations == 1  # the active set, not the QP solver
+    full = _full_space_step(rti, rti._start_plan.decision, x, task.u0, 0.0)
+    w = rti._start_plan.decision
+    np.testing.assert_allclose(cmd.values, (w + full)[rti._u] * rti.solver._su, rtol=0, atol=1e-8)
