@@ -19,7 +19,9 @@ semi-definite by construction; no multipliers needed), its gradient ``2 J_r' r``
 and memory O(N)): one stage Function, mapped over the N intervals, linearises one interval
 column (the NLP's own constraint rows and residuals of that column, ``OcpSolver``'s column
 symbols, in SX); its equality rows (continuity and collocation) are solved for the column's
-states by a sparse QR, ``d[s_k; z_k] = L_k [1; dx_{k-1}; du_k]``. With the stage state
+states by a sparse Householder QR written out symbolically when the controller is built (the
+Jacobian's structure is known then: no factorisation at run time),
+``d[s_k; z_k] = L_k [1; dx_{k-1}; du_k]``. With the stage state
 ``x_k = [dx_{k-1}; du_{k-1}]`` (the previous column's state and control steps; ``x_0`` is the
 feedback ``dp = [dx_0; du_prev]``, the measured start state and the control held before it,
 minus their predictions) every stage is local: the dynamics ``x_{k+1} = c_k + F_k [x_k; du_k]``,
@@ -34,23 +36,42 @@ stage; only ``x_0``'s bounds depend on ``dp``.
 
 **Riccati.** Without its inequalities the QP is solved by a Riccati recursion over the stages
 (``mapaccum``): backward from the last stage the value function ``x' P_k x + 2 p_k' x`` and the
-control law ``du_k = k_k + K_k x_k``, forward from ``x_0 = dp`` every ``[x_k; du_k]`` and the
-dynamics rows' multipliers ``-2 (P_{k+1} x_{k+1} + p_{k+1})``, all as affine maps of
-``[1; dp]`` (the prepared ``Z`` and ``Lam``).
+control law ``du_k = k_k + K_k x_k`` (prepared), forward from ``x_0 = dp`` every
+``[x_k; du_k]``, the dynamics rows' multipliers ``-2 (P_{k+1} x_{k+1} + p_{k+1})`` and the
+stages' constraint values (in the feedback: a rollout of 60 small matrix-vector products).
+
+**Active set.** Where the Riccati solution breaks an inequality (a rate limit or a control
+bound binds) the QP is solved by a dual active-set method (Goldfarb and Idnani) over the same
+recursion: from the Riccati solution (the unconstrained minimiser, dual feasible) each
+iteration takes the most broken constraint, solves the QP with it and the active ones as
+equalities (a Riccati recursion whose stages eliminate them: each stage's KKT system in its
+control steps and active multipliers, fixed size with the inactive ones masked, reduced to its
+Schur complement in the multipliers, regularised by :data:`ACTIVE_SET_REGULARISATION`), and
+steps to it, or part of the way when an active multiplier would change sign, dropping that
+constraint; it stops when nothing is broken, at most :attr:`RTI.active_set` iterations (a
+switch skips the rest). Only the first :data:`ACTIVE_SET_STAGES` stages' constraints are made
+active (the later stages keep the prepared value function). If its answer fails the KKT check
+(more iterations needed, a constraint active later, degenerate sets) the QP solver solves the QP
+(:attr:`RTI.qp_solver`). The log's iteration count says which: 0 Riccati, 1 active set, 2 QP
+solver.
 
 **Preparation** (after the command of sample k is out, before the state of sample k+1 arrives):
 the QP's step is expanded stage by stage (``expand``), the solution shifted by one interval
-(``shift``: as :meth:`OcpSolver.shift` does it), and the stage-wise QP and its Riccati maps
-built at the shifted point with the *predicted* start (the plan's next node) and the command
-just sent as the control held before it (``prepare``). **Feedback** (when the state of sample
-k+1 arrives): ``dp`` enters as ``x_0`` — the initial-value embedding, linearised. The Riccati
-solution ``Z [1; dp]`` is the QP's solution wherever it satisfies the inequalities and bounds
-(a convex QP); otherwise the QP is solved once (``feedback``; a short-circuit ``if_else``, only
-the branch taken is evaluated). Either answer's KKT residual (with the Riccati multipliers, or
-the QP solver's) is checked against :data:`KKT_TOL`. The command is the first control of the
+(``shift``: as :meth:`OcpSolver.shift` does it), and the stage-wise QP and its Riccati
+recursion built at the shifted point with the *predicted* start (the plan's next node) and the
+command just sent as the control held before it (``prepare``). **Feedback** (when the state of
+sample k+1 arrives): ``dp`` enters as ``x_0`` — the initial-value embedding, linearised. The
+Riccati solution is the QP's solution wherever it satisfies the inequalities and bounds (a
+convex QP); otherwise the active set, then the QP solver, solve it (``feedback``; short-circuit
+``if_else``: only the branch taken is evaluated). The active set's and the QP solver's answers
+are checked by their KKT residual (with their multipliers) against :data:`KKT_TOL`; the
+Riccati solution satisfies the dynamics and its stationarity by construction, so only its
+finiteness is checked there (a singular stage). The command is the first control of the
 linearisation point plus the step. The feedback latency (:attr:`RTI.feedback_times`) is timed
 alone; the preparation (:attr:`RTI.preparation_times`) runs after it within the same
 controller call, so the loop's per-sample time (``ControllerLog.solve_time``) is the whole step.
+The phases run on preallocated arrays (``casadi.Function.buffer``: nothing is converted or
+allocated per call), laid out as the C export's state struct.
 
 **Start.** The first sample's guess is the converged NLP (Ipopt) at the task's start, solved
 when the controller is built (offline, as the real-time iteration's initialisation is).
@@ -60,13 +81,14 @@ when the controller is built (offline, as the real-time iteration's initialisati
 bounds do not change in time, the transcription's equality rows are one per column state, its
 inequality rows and residuals involve one column and the previous column's states and
 controls, and there is no wind preview, free final time or defect correction. (A stage whose
-control Hessian is singular, no effort term, makes the Riccati solution NaN: the feedback then
-solves the QP.)
+control Hessian is singular, no effort term, makes the Riccati solution NaN: the KKT check
+fails and the feedback solves the QP.)
 
 **QP solver by measurement** (``python bench/bench_rti.py --qp``, docs/control.md):
 :data:`DEFAULT_QP_SOLVER` (qrqp, a sparse active-set solver, whose code CasADi generates as
-plain C: the C export flies it, :data:`GENERATED_QP_SOLVERS`). HPIPM is told the stage
-structure; the dense DAQP cannot take the stage-wise QP (its Hessian is only semi-definite).
+plain C: the C export flies it, :data:`GENERATED_QP_SOLVERS`) for the samples the active set
+leaves. HPIPM is told the stage structure; the dense DAQP cannot take the stage-wise QP (its
+Hessian is only semi-definite).
 
 **Failure.** A QP that fails is not used: the command is the shifted previous plan's first
 control and the log records the QP's message, as the NMPC's fallback does.
@@ -374,11 +396,12 @@ class RTI(Controller):
         return ca.Function("rti_stage", col_in, blocks(*col_in, L_val), in_names, names)
 
     def _riccati_functions(self, n_res: int) -> tuple[ca.Function, ca.Function]:
-        """The unconstrained stage-wise QP solved by a Riccati recursion over the stages, as an
-        affine function of the feedback ``dp``: ``backward`` (from the last stage, the value
-        function ``x' P x + 2 p' x`` and the stage's control law ``du = K [1; x]``) and
-        ``forward`` (from ``x_0 = dp``: each stage's ``[x_k; du_k]`` and the dynamics rows'
-        multipliers ``-2 (P_{k+1} x_{k+1} + p_{k+1})``, as maps of ``[1; dp]``); both
+        """The unconstrained stage-wise QP solved by a Riccati recursion over the stages:
+        ``backward`` (from the last stage, the value function ``x' P x + 2 p' x`` and the
+        stage's control law ``du = K [1; x]``) and ``forward`` (from ``x_0 = dp``, with the
+        laws ``Ku`` of the control steps and ``Kv`` of the active constraints' multipliers:
+        each stage's ``[x_k; du_k]``, the dynamics rows' multipliers ``-2 (P_{k+1} x_{k+1} +
+        p_{k+1})``, the constraints' multipliers and values ``C_k [x_k; du_k]``); both
         ``mapaccum`` over the N stages."""
         N, na, nf = self.problem.N, self.solver._na, self.solver._nf
         nx = na + nf
@@ -673,8 +696,9 @@ class RTI(Controller):
         z = ca.vertcat(ca.vec(XU), Xs[:, -1])
         lam = ca.vec(ca.vertcat(lam_dyn, ca.DM(ng, N)))
         feasible = ca.mmin(ca.vertcat(c_val - clo_q, chi_q - c_val)) >= 0
-        riccati = with_start_multipliers(z, lam, ca.DM(nf, N))
-        kkt = _kkt_residual(*qp_args, riccati)
+        # the Riccati solution satisfies the dynamics and stationarity by construction (a
+        # test checks its step against the full-space QP's): a singular stage (NaN, inf) fails
+        kkt = ca.if_else(ca.fabs(ca.sum1(z) + ca.sum1(lam)) < 1e20, 0, 1e20)
         # the active-set Riccati from the broken constraints; the QP solver if it fails
         constrained = solved
         if self.active_set:
