@@ -138,6 +138,24 @@ class _Wrapped:
         return self.call(t, x, applied)
 
 
+class _CpuTimed(_Wrapped):
+    """A controller whose every call's CPU time (the thread's, s) is recorded in ``cpu``."""
+
+    def __init__(self, ctrl):
+        super().__init__(ctrl, ctrl)
+        self.cpu: list[float] = []
+
+    def start(self, task, ts):
+        self.cpu = []
+        super().start(task, ts)
+
+    def __call__(self, t, x, applied):
+        c0 = time.thread_time()
+        command = self.rti(t, x, applied)
+        self.cpu.append(time.thread_time() - c0)
+        return command
+
+
 def _c_flight(task, kind: str, controller) -> dict:
     """Export, build and fly ``controller`` in C; the timings (ms) and the memory footprint."""
     folder = Path(tempfile.mkdtemp()) / kind
@@ -207,8 +225,9 @@ def run(quick: bool = False) -> list[Row]:
     )
     for kind in ("calm", "gust"):
         cond = Condition(kind, gust=PAPER_GUST if kind == "gust" else None)
-        n_res = run_closed_loop(task, nmpc, cond)
-        n_m, nm = run_metrics(n_res), _stats(n_res.log.solve_time)
+        timed = _CpuTimed(nmpc)
+        n_res = run_closed_loop(task, timed, cond)
+        n_m, nm, nm_cpu = run_metrics(n_res), _stats(n_res.log.solve_time), _stats(timed.cpu)
         for label, ctrl in (("VM", rti), ("compiled", rtic)):
             r_res = run_closed_loop(task, ctrl, cond)
             fb, prep = _stats(ctrl.feedback_times), _stats(ctrl.preparation_times[1:])
@@ -216,10 +235,15 @@ def run(quick: bool = False) -> list[Row]:
             its = np.asarray(r_res.log.iterations)
             qps = int(np.count_nonzero(its))
             fb_qp = np.asarray(ctrl.feedback_times)[its > 0] * 1e3
+            fb_qp_cpu = np.asarray(ctrl.feedback_cpu_times)[its > 0] * 1e3
             qp_note = (
                 f"QP solved on {qps} of {len(r_res.log)} samples ({int(np.sum(its == 2))} by "
-                f"the QP solver), its feedback {', '.join(f'{v:.2f}' for v in fb_qp)} ms"
+                f"the QP solver), its feedback {', '.join(f'{v:.2f}' for v in fb_qp)} ms "
+                f"(CPU {', '.join(f'{v:.2f}' for v in fb_qp_cpu)} ms); "
             )
+            # CPU times (the thread's): the phases apart from the scheduler of a loaded machine
+            fb_cpu = _stats(ctrl.feedback_cpu_times)
+            whole_cpu = _stats(np.add(ctrl.feedback_cpu_times, ctrl.preparation_cpu_times[1:]))
             fb_target = 5.0 if label == "VM" else {"median": 1.0, "p99": 3.0}
             for stat in ("median", "p99", "max"):
                 tgt = fb_target if isinstance(fb_target, float) else fb_target.get(stat)
@@ -234,7 +258,7 @@ def run(quick: bool = False) -> list[Row]:
                         "ms",
                         f"<= {tgt:g} ms" if tgt and stat != "max" else "",
                         fb[stat] <= tgt if tgt and stat != "max" else None,
-                        qp_note if stat == "median" else "",
+                        (qp_note if stat == "median" else "") + f"CPU {fb_cpu[stat]:.3g} ms",
                     )
                 )
                 rows.append(
@@ -252,7 +276,9 @@ def run(quick: bool = False) -> list[Row]:
                         (nm[stat] / whole[stat] >= 20 and (label == "VM" or whole[stat] <= 5.0))
                         if stat == "median"
                         else None,
-                        f"preparation {prep[stat]:.3g} ms",
+                        f"preparation {prep[stat]:.3g} ms; CPU: whole step "
+                        f"{whole_cpu[stat]:.3g} ms, NMPC step {nm_cpu[stat]:.3g} ms "
+                        f"({nm_cpu[stat] / whole_cpu[stat]:.1f}x)",
                     )
                 )
             if label == "compiled":
