@@ -3,6 +3,7 @@ the same commands as the Python loop, with no allocation in the step and libm on
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 
 import numpy as np
@@ -106,10 +107,15 @@ def test_the_c_export_flies_any_tracking_task(tmp_path):
     assert "sqrt(" in source  # the airspeed channel, integrated
 
 
-def _rti_compare(tmp_path, duration, horizon, cflags=None):
-    """The RTI NMPC exported, built (with ``cflags``, default the Makefile's), flown in C; its
-    commands against the Python loop's."""
+def _rti_compare(tmp_path, duration, horizon, cflags=None, pitch_offset=0.0):
+    """The RTI NMPC exported, built (with ``cflags``, default the Makefile's), flown in C from
+    the cruise's start ``pitch_offset`` (rad) off in pitch; its commands against the Python
+    loop's, and the Python loop's log."""
     task = cruise_task(duration=duration)
+    if pitch_offset:
+        x0 = task.x0.copy()
+        x0[task.model.index("theta")] += pitch_offset
+        task = dataclasses.replace(task, x0=x0)
     ctrl = RTI(task, horizon=horizon, qp_solver="qrqp")
     folder = export_controller(task, "nmpc-rti", tmp_path / "rti", controller=ctrl)
     _build(folder, cflags)
@@ -127,17 +133,21 @@ def _rti_compare(tmp_path, duration, horizon, cflags=None):
     assert np.ptp(ref.log.commanded, axis=0).max() > 1e-3
     timing = np.loadtxt(folder / "timing.csv", delimiter=",", ndmin=2)
     assert timing.shape == (len(ref.log), 3) and np.all(timing[:, 1] <= timing[:, 2])
-    return folder, run.stderr
+    return folder, run.stderr, ref.log
 
 
 @needs_cc
 def test_rti_in_c_matches_the_python_loop(tmp_path):
-    """A short horizon (3 intervals) so that the generated C builds in seconds: the C loop's
-    commands are the Python loop's; the step's objects allocate nothing and need libm only
-    (memset/memmove: the compiler's own calls for clearing and copying loops, in every C
-    runtime, even a freestanding one)."""
-    folder, stderr = _rti_compare(tmp_path, 200.0, 30.0, "-O0 -std=c99")  # builds 3x faster
+    """A short horizon (3 intervals) so that the generated C builds in seconds, from a start
+    5 deg off in pitch so that constraints bind on the first sample (the active-set Riccati
+    solves its QP, in C as in Python): the C loop's commands are the Python loop's; the
+    step's objects allocate nothing and need libm only (memset/memmove: the compiler's own
+    calls for clearing and copying loops, in every C runtime, even a freestanding one)."""
+    folder, stderr, log = _rti_compare(
+        tmp_path, 200.0, 30.0, "-O0 -std=c99", pitch_offset=np.radians(5.0)
+    )  # -O0 builds 3x faster
     assert "0 fallbacks" in stderr
+    assert np.count_nonzero(np.asarray(log.iterations) == 1) >= 1, log.iterations
     header = (folder / "airship_controller.h").read_text()
     assert "AIRSHIP_RTI_SZ_W" in header and "airship_controller_feedback" in header
     for obj in ("airship_controller.o", "airship_rti.o", "airship_plant.o"):
@@ -154,7 +164,7 @@ def test_rti_in_c_matches_the_python_loop(tmp_path):
 @needs_cc
 def test_rti_in_c_5000_s(tmp_path):
     """The RTI NMPC of the benchmark (600 s horizon) over the 5000 s cruise, in C."""
-    _, stderr = _rti_compare(tmp_path, 5000.0, 600.0)
+    _, stderr, _ = _rti_compare(tmp_path, 5000.0, 600.0)
     assert "0 fallbacks" in stderr
 
 
