@@ -534,9 +534,9 @@ class RTI(Controller):
 
         names = ["upper", "lower", "p_upper", "p_lower", "done", "z", "lam", "nu", "c"]
         shapes = [(nc, N)] * 4 + [(1, 1), (nz, 1), (nx, N), (nc, N), (nc, N)]
-        state = [ca.MX.sym(n, *sh) for n, sh in zip(names, shapes)]
-        act_up, act_lo, pend_up, pend_lo = state[:4]
-        nu0, cv0 = state[7:]
+        carry = [ca.MX.sym(n, *sh) for n, sh in zip(names, shapes)]
+        act_up, act_lo, pend_up, pend_lo = carry[:4]
+        nu0, cv0 = carry[7:]
         v_up, v_lo = broken(act_up, act_lo, cv0)
         v_max = ca.mmax(ca.fmax(v_up, v_lo))
         new_up = (v_up == v_max) * (v_max > VIOLATION_TOL)
@@ -552,7 +552,7 @@ class RTI(Controller):
         t_min = ca.mmin(t_drop)
         full = t_min >= 1  # else: a partial step to where the first active multiplier is 0
         t = ca.fmin(t_min, 1)
-        point = [ca.if_else(full, b, a + t * (b - a)) for a, b in zip(state[5:], full_point)]
+        point = [ca.if_else(full, b, a + t * (b - a)) for a, b in zip(carry[5:], full_point)]
         drop = (t_drop == t_min) * (1 - full)
         up_new = ca.if_else(full, mu, act_up * (1 - drop))
         lo_new = ca.if_else(full, ml, act_lo * (1 - drop))
@@ -562,8 +562,8 @@ class RTI(Controller):
         after = [up_new, lo_new, (1 - full) * p_up, (1 - full) * p_lo, done, *point]
         io_names = [*names, "dyn", "res", "C", "clo", "chi", "P_next", "p_next", "K", "dp"]
         new_names = [f"{n}_new" for n in names]
-        iterate = ca.Function("rti_active_set_step", [*state, *data], after, io_names, new_names)
-        keep = ca.Function("rti_active_set_keep", [*state, *data], state, io_names, new_names)
+        iterate = ca.Function("rti_active_set_step", [*carry, *data], after, io_names, new_names)
+        keep = ca.Function("rti_active_set_keep", [*carry, *data], carry, io_names, new_names)
         switch = ca.Function.if_else("rti_active_set_iteration", keep, iterate)  # done: keep
         start = [ca.MX.sym("z", nz), ca.MX.sym("lam", nx, N), ca.MX.sym("c", nc, N)]
         current = [zero, zero, zero, zero, ca.MX(0), start[0], start[1], ca.MX(nc, N), start[2]]
