@@ -359,7 +359,7 @@ def run(quick: bool = False) -> list[Row]:
             )
         )
     work = {k: f.sz_w() for k, f in rti.functions.items()}
-    rows[0].note = f"{builds}; work arrays (doubles) {work}"
+    rows[0].note = f"{builds}; work arrays (doubles) {work}; {rows[0].note}"
     return rows
 
 
