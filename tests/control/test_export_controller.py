@@ -70,11 +70,16 @@ def _fly(folder) -> tuple[np.ndarray, str]:
     return np.loadtxt(run.stdout.splitlines(), delimiter=",", ndmin=2), run.stderr
 
 
-def _compare(tmp_path, duration, task=None):
+#: The default set's build flags: -O0 compiles fastest (and the module's builds share the
+#: plant's object); the slow tests build with the Makefile's own.
+QUICK_CFLAGS = "-O0 -std=c99"
+
+
+def _compare(tmp_path, duration, task=None, cflags=QUICK_CFLAGS):
     task = task or cruise_task(duration=duration)
     ctrl = scheduled_lqr(task)
     folder = export_controller(task, "scheduled-lqr", tmp_path / "lqr", controller=ctrl)
-    _build(folder)
+    _build(folder, cflags)
     rows, timing = _fly(folder)
     ref = run_closed_loop(task, ctrl, integrator=plant_integrator())
     assert rows.shape == (len(ref.log), 1 + 2 * len(task.controls))
@@ -144,8 +149,8 @@ def test_rti_in_c_matches_the_python_loop(tmp_path):
     step's objects allocate nothing and need libm only (memset/memmove: the compiler's own
     calls for clearing and copying loops, in every C runtime, even a freestanding one)."""
     folder, stderr, log = _rti_compare(
-        tmp_path, 200.0, 30.0, "-O0 -std=c99", pitch_offset=np.radians(5.0)
-    )  # -O0 builds 3x faster
+        tmp_path, 200.0, 30.0, QUICK_CFLAGS, pitch_offset=np.radians(5.0)
+    )
     assert "0 fallbacks" in stderr
     assert np.count_nonzero(np.asarray(log.iterations) == 1) >= 1, log.iterations
     header = (folder / "airship_controller.h").read_text()
@@ -171,7 +176,7 @@ def test_rti_in_c_5000_s(tmp_path):
 @pytest.mark.slow
 @needs_cc
 def test_scheduled_lqr_in_c_5000_s(tmp_path):
-    _, timing = _compare(tmp_path, 5000.0)
+    _, timing = _compare(tmp_path, 5000.0, cflags=None)
     loop = float(timing.split()[1])
     assert loop <= 0.5, timing
 
