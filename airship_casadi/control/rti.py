@@ -155,9 +155,10 @@ QP_OPTIONS: dict[str, dict] = {
     "qpoases": {"printLevel": "none"},
     "highs": {"highs": {"output_flag": False}},
 }
-#: Most iterations of the active-set Riccati (``RTI(active_set=)``): each adds the broken
-#: constraints and drops those whose multiplier has the wrong sign; the gust's QPs take 2-3.
-ACTIVE_SET_ITERATIONS = 8
+#: Most iterations of the active-set Riccati (``RTI(active_set=)``): each adds the most broken
+#: constraint, or drops one whose multiplier would change sign; the paper's gust's QPs take 5-6,
+#: a gust three times as strong needs more than 8 on some samples (they went to the QP solver).
+ACTIVE_SET_ITERATIONS = 16
 #: The first stages whose constraints the active-set Riccati makes active (2 minutes at the
 #: 10 s sample time; a QP with a constraint active later goes to the QP solver).
 ACTIVE_SET_STAGES = 12
