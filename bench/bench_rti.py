@@ -62,14 +62,16 @@ def qp_solver_table(
     call = rti.__call__
 
     def capture(t, x, applied):  # the prepared QP and the feedback it met
-        prep, s = rti._prepared, rti.solver
+        prep, s = rti.prepared, rti.solver
         pf = np.concatenate([x[rti.problem.state_indices] / s._sx, applied / s._su])
-        captured.append((prep, pf - np.asarray(prep["pf"]).ravel(), t))
+        qp = [ca.DM(prep_fn.sparsity_out(n), prep[n]) for n in names]
+        captured.append(({"qp": qp}, pf - prep["pf"], t))
         return call(t, x, applied)
 
     cond = Condition("gust", gust=PAPER_GUST)
     res = run_closed_loop(task, _Wrapped(rti, capture), cond)
-    print(f"the feedback solved the QP on {int(np.sum(res.log.iterations))} of {len(res.log)}")
+    n_qp = int(np.count_nonzero(res.log.iterations))
+    print(f"the feedback solved the QP on {n_qp} of {len(res.log)}")
     gust = [c for c in captured if 490.0 <= c[2] <= 700.0] or captured
     picks = gust[:: max(1, len(gust) // samples)][:samples]
     sz = rti._sizes
@@ -134,6 +136,24 @@ class _Wrapped:
 
     def __call__(self, t, x, applied):
         return self.call(t, x, applied)
+
+
+class _CpuTimed(_Wrapped):
+    """A controller whose every call's CPU time (the thread's, s) is recorded in ``cpu``."""
+
+    def __init__(self, ctrl):
+        super().__init__(ctrl, ctrl)
+        self.cpu: list[float] = []
+
+    def start(self, task, ts):
+        self.cpu = []
+        super().start(task, ts)
+
+    def __call__(self, t, x, applied):
+        c0 = time.thread_time()
+        command = self.rti(t, x, applied)
+        self.cpu.append(time.thread_time() - c0)
+        return command
 
 
 def _c_flight(task, kind: str, controller) -> dict:
@@ -205,13 +225,25 @@ def run(quick: bool = False) -> list[Row]:
     )
     for kind in ("calm", "gust"):
         cond = Condition(kind, gust=PAPER_GUST if kind == "gust" else None)
-        n_res = run_closed_loop(task, nmpc, cond)
-        n_m, nm = run_metrics(n_res), _stats(n_res.log.solve_time)
+        timed = _CpuTimed(nmpc)
+        n_res = run_closed_loop(task, timed, cond)
+        n_m, nm, nm_cpu = run_metrics(n_res), _stats(n_res.log.solve_time), _stats(timed.cpu)
         for label, ctrl in (("VM", rti), ("compiled", rtic)):
             r_res = run_closed_loop(task, ctrl, cond)
             fb, prep = _stats(ctrl.feedback_times), _stats(ctrl.preparation_times[1:])
             whole = _stats(r_res.log.solve_time)
-            qps = int(np.sum(r_res.log.iterations))
+            its = np.asarray(r_res.log.iterations)
+            qps = int(np.count_nonzero(its))
+            fb_qp = np.asarray(ctrl.feedback_times)[its > 0] * 1e3
+            fb_qp_cpu = np.asarray(ctrl.feedback_cpu_times)[its > 0] * 1e3
+            qp_note = (
+                f"QP solved on {qps} of {len(r_res.log)} samples ({int(np.sum(its == 2))} by "
+                f"the QP solver), its feedback {', '.join(f'{v:.2f}' for v in fb_qp)} ms "
+                f"(CPU {', '.join(f'{v:.2f}' for v in fb_qp_cpu)} ms); "
+            )
+            # CPU times (the thread's): the phases apart from the scheduler of a loaded machine
+            fb_cpu = _stats(ctrl.feedback_cpu_times)
+            whole_cpu = _stats(np.add(ctrl.feedback_cpu_times, ctrl.preparation_cpu_times[1:]))
             fb_target = 5.0 if label == "VM" else {"median": 1.0, "p99": 3.0}
             for stat in ("median", "p99", "max"):
                 tgt = fb_target if isinstance(fb_target, float) else fb_target.get(stat)
@@ -226,9 +258,7 @@ def run(quick: bool = False) -> list[Row]:
                         "ms",
                         f"<= {tgt:g} ms" if tgt and stat != "max" else "",
                         fb[stat] <= tgt if tgt and stat != "max" else None,
-                        f"QP solved on {qps} of {len(r_res.log)} samples"
-                        if stat == "median"
-                        else "",
+                        (qp_note if stat == "median" else "") + f"CPU {fb_cpu[stat]:.3g} ms",
                     )
                 )
                 rows.append(
@@ -246,7 +276,9 @@ def run(quick: bool = False) -> list[Row]:
                         (nm[stat] / whole[stat] >= 20 and (label == "VM" or whole[stat] <= 5.0))
                         if stat == "median"
                         else None,
-                        f"preparation {prep[stat]:.3g} ms",
+                        f"preparation {prep[stat]:.3g} ms; CPU: whole step "
+                        f"{whole_cpu[stat]:.3g} ms, NMPC step {nm_cpu[stat]:.3g} ms "
+                        f"({nm_cpu[stat] / whole_cpu[stat]:.1f}x)",
                     )
                 )
             if label == "compiled":
@@ -327,7 +359,7 @@ def run(quick: bool = False) -> list[Row]:
             )
         )
     work = {k: f.sz_w() for k, f in rti.functions.items()}
-    rows[0].note = f"{builds}; work arrays (doubles) {work}"
+    rows[0].note = f"{builds}; work arrays (doubles) {work}; {rows[0].note}"
     return rows
 
 

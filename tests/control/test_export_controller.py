@@ -3,6 +3,7 @@ the same commands as the Python loop, with no allocation in the step and libm on
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 
 import numpy as np
@@ -44,13 +45,23 @@ LIBM = {
 }
 
 
+#: The compiled plant objects of this module's builds, by source and flags: every export of
+#: the same model writes the same ``airship_plant.c``, compiled once (its object copied in,
+#: newer than the source, so that ``make`` keeps it).
+_PLANTS: dict[tuple[str, str], bytes] = {}
+
+
 def _build(folder, cflags: str | None = None):
-    """``make`` in ``folder`` (with ``CFLAGS`` if given)."""
+    """``make`` in ``folder`` (with ``CFLAGS`` if given), the plant's object reused."""
     flags = [f"CFLAGS={cflags}"] if cflags else []
+    key = ((folder / "airship_plant.c").read_text(), cflags or "")
+    if key in _PLANTS:
+        (folder / "airship_plant.o").write_bytes(_PLANTS[key])
     run = subprocess.run(
         ["make", "-s", *flags], cwd=folder, capture_output=True, text=True, timeout=600
     )
     assert run.returncode == 0, run.stderr
+    _PLANTS[key] = (folder / "airship_plant.o").read_bytes()
 
 
 def _fly(folder) -> tuple[np.ndarray, str]:
@@ -59,11 +70,16 @@ def _fly(folder) -> tuple[np.ndarray, str]:
     return np.loadtxt(run.stdout.splitlines(), delimiter=",", ndmin=2), run.stderr
 
 
-def _compare(tmp_path, duration, task=None):
+#: The default set's build flags: -O0 compiles fastest (and the module's builds share the
+#: plant's object); the slow tests build with the Makefile's own.
+QUICK_CFLAGS = "-O0 -std=c99"
+
+
+def _compare(tmp_path, duration, task=None, cflags=QUICK_CFLAGS):
     task = task or cruise_task(duration=duration)
     ctrl = scheduled_lqr(task)
     folder = export_controller(task, "scheduled-lqr", tmp_path / "lqr", controller=ctrl)
-    _build(folder)
+    _build(folder, cflags)
     rows, timing = _fly(folder)
     ref = run_closed_loop(task, ctrl, integrator=plant_integrator())
     assert rows.shape == (len(ref.log), 1 + 2 * len(task.controls))
@@ -96,10 +112,15 @@ def test_the_c_export_flies_any_tracking_task(tmp_path):
     assert "sqrt(" in source  # the airspeed channel, integrated
 
 
-def _rti_compare(tmp_path, duration, horizon, cflags=None):
-    """The RTI NMPC exported, built (with ``cflags``, default the Makefile's), flown in C; its
-    commands against the Python loop's."""
+def _rti_compare(tmp_path, duration, horizon, cflags=None, pitch_offset=0.0):
+    """The RTI NMPC exported, built (with ``cflags``, default the Makefile's), flown in C from
+    the cruise's start ``pitch_offset`` (rad) off in pitch; its commands against the Python
+    loop's, and the Python loop's log."""
     task = cruise_task(duration=duration)
+    if pitch_offset:
+        x0 = task.x0.copy()
+        x0[task.model.index("theta")] += pitch_offset
+        task = dataclasses.replace(task, x0=x0)
     ctrl = RTI(task, horizon=horizon, qp_solver="qrqp")
     folder = export_controller(task, "nmpc-rti", tmp_path / "rti", controller=ctrl)
     _build(folder, cflags)
@@ -117,17 +138,21 @@ def _rti_compare(tmp_path, duration, horizon, cflags=None):
     assert np.ptp(ref.log.commanded, axis=0).max() > 1e-3
     timing = np.loadtxt(folder / "timing.csv", delimiter=",", ndmin=2)
     assert timing.shape == (len(ref.log), 3) and np.all(timing[:, 1] <= timing[:, 2])
-    return folder, run.stderr
+    return folder, run.stderr, ref.log
 
 
 @needs_cc
 def test_rti_in_c_matches_the_python_loop(tmp_path):
-    """A short horizon (3 intervals) so that the generated C builds in seconds: the C loop's
-    commands are the Python loop's; the step's objects allocate nothing and need libm only
-    (memset/memmove: the compiler's own calls for clearing and copying loops, in every C
-    runtime, even a freestanding one)."""
-    folder, stderr = _rti_compare(tmp_path, 200.0, 30.0, "-O0 -std=c99")  # builds 3x faster
+    """A short horizon (3 intervals) so that the generated C builds in seconds, from a start
+    5 deg off in pitch so that constraints bind on the first sample (the active-set Riccati
+    solves its QP, in C as in Python): the C loop's commands are the Python loop's; the
+    step's objects allocate nothing and need libm only (memset/memmove: the compiler's own
+    calls for clearing and copying loops, in every C runtime, even a freestanding one)."""
+    folder, stderr, log = _rti_compare(
+        tmp_path, 200.0, 30.0, QUICK_CFLAGS, pitch_offset=np.radians(5.0)
+    )
     assert "0 fallbacks" in stderr
+    assert np.count_nonzero(np.asarray(log.iterations) == 1) >= 1, log.iterations
     header = (folder / "airship_controller.h").read_text()
     assert "AIRSHIP_RTI_SZ_W" in header and "airship_controller_feedback" in header
     for obj in ("airship_controller.o", "airship_rti.o", "airship_plant.o"):
@@ -144,14 +169,14 @@ def test_rti_in_c_matches_the_python_loop(tmp_path):
 @needs_cc
 def test_rti_in_c_5000_s(tmp_path):
     """The RTI NMPC of the benchmark (600 s horizon) over the 5000 s cruise, in C."""
-    _, stderr = _rti_compare(tmp_path, 5000.0, 600.0)
+    _, stderr, _ = _rti_compare(tmp_path, 5000.0, 600.0)
     assert "0 fallbacks" in stderr
 
 
 @pytest.mark.slow
 @needs_cc
 def test_scheduled_lqr_in_c_5000_s(tmp_path):
-    _, timing = _compare(tmp_path, 5000.0)
+    _, timing = _compare(tmp_path, 5000.0, cflags=None)
     loop = float(timing.split()[1])
     assert loop <= 0.5, timing
 
