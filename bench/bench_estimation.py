@@ -1,6 +1,8 @@
 """Estimation: the EKF step (one fused Function, sequential scalar updates, the step's Jacobian
-by RK4 on the variational equations) beside the previous routes (the same fused step with the
-Jacobian by AD through the RK4 step; the batch update in the Joseph form), compiled and in the
+by RK4 on the variational equations, common subexpressions merged, one call through its
+pre-allocated buffers) beside the previous routes (the same step without the merge through the
+generic wrapper; the fused step with the Jacobian by AD through the RK4 step; the batch update
+in the Joseph form), compiled and in the
 CasADi VM, wall and CPU time; the MHE window solve (10 s window) by Gauss–Newton beside Ipopt
 on the same problem; and the fuel mass from motion alone (gauge failed) over seeds with
 NEES/NIS.
@@ -39,6 +41,7 @@ from airship_casadi.estimation import (
     SensorSuite,
     consistency_summary,
 )
+from airship_casadi.estimation.filter_model import NumericFunction
 
 FUEL = "m_fuel_1"
 
@@ -110,6 +113,28 @@ class ADFusedEKF(EKF):
             ekf_module._step_and_jacobian = saved
 
 
+class PreviousStepEKF(EKF):
+    """The previous single step: the same fused Function without its common subexpressions
+    merged, evaluated through the generic buffer wrapper (every input reordered column-major by
+    ``numpy.ravel``, the outputs reshaped and copied)."""
+
+    def _build(self, kinds, masked=False):
+        saved = ekf_module._merged
+        ekf_module._merged = list
+        try:
+            return super()._build(kinds, masked)
+        finally:
+            ekf_module._merged = saved
+
+    def step(self, mean, cov, u, kinds, y):
+        kinds = tuple(kinds)
+        if kinds not in self._buffers:
+            self._buffers[kinds] = NumericFunction(self.step_function(kinds))
+        x, P, nis = self._buffers[kinds](mean, cov, u, self.wind, y)
+        n = self.fm.n
+        return x.copy(), P.reshape(n, n, order="F").copy(), float(nis[0])
+
+
 def wall_per_cpu() -> float:
     """Wall over CPU time of a single-threaded NumPy loop (1 on an idle core; the factor the
     machine's load puts on every wall time measured now)."""
@@ -134,7 +159,12 @@ def timings(model: AirshipModel, quick: bool) -> list[Row]:
     k = 10  # every sensor gives a sample at t = 1 s
     y = np.concatenate([meas.values[q][k] for q in kinds])
     u = meas.controls[k - 1]
-    routes = (("fused", EKF), ("fused AD", ADFusedEKF), ("batch", BatchEKF))
+    routes = (
+        ("fused", EKF),
+        ("previous", PreviousStepEKF),
+        ("fused AD", ADFusedEKF),
+        ("batch", BatchEKF),
+    )
     filters = {
         (route, label): cls(fm, codegen=cg)
         for route, cls in routes
@@ -147,7 +177,16 @@ def timings(model: AirshipModel, quick: bool) -> list[Row]:
         build[key] = time.perf_counter() - t0
     same = filters["fused", "VM"].step(mean, cov, u, kinds, y)
     ref = filters["batch", "VM"].step(mean, cov, u, kinds, y)
-    diff = max(float(np.max(np.abs(a - b)) / np.max(np.abs(b))) for a, b in zip(same[:2], ref[:2]))
+
+    def rel(a, b):
+        return max(float(np.max(np.abs(p - q)) / np.max(np.abs(q))) for p, q in zip(a[:2], b[:2]))
+
+    diff = rel(same, ref)
+    # the step against the previous one, compiled: the same numbers to rounding
+    to_previous = rel(
+        filters["fused", "compiled"].step(mean, cov, u, kinds, y),
+        filters["previous", "compiled"].step(mean, cov, u, kinds, y),
+    )
     per = {key: float("inf") for key in filters}
     cpu = dict(per)  # the process's CPU time per step: what the load's waiting leaves out
     for _ in range(10):  # interleaved rounds: the load hits every variant alike
@@ -175,27 +214,28 @@ def timings(model: AirshipModel, quick: bool) -> list[Row]:
     )
     rows = []
     for label, target, limit in (("compiled", "<= 50 us", 50e-6), ("VM", "<= 500 us", 500e-6)):
-        new, old = ("fused", label), ("fused AD", label)
+        new, old = ("fused", label), ("previous", label)
         rows.append(
             Row(
                 "estimation",
                 f"EKF step, all sensors (20 states, 16 channels), {label}",
-                "fused, variational Jacobian",
+                "one call through its buffers, CSE",
                 per[new] * 1e6,
-                "fused, AD Jacobian (previous)",
+                "previous (generic wrapper, no CSE)",
                 per[old] * 1e6,
                 "us",
                 target,
                 per[new] <= limit,
-                f"CPU time {cpu[new] * 1e6:.0f} vs {cpu[old] * 1e6:.0f} us (batch Joseph update: "
-                f"{per['batch', label] * 1e6:.0f} us wall, {cpu['batch', label] * 1e6:.0f} us "
-                f"CPU); {instr['fused']} vs {instr['fused AD']} SX instructions "
-                f"({instr['batch']} batch); build {build[new]:.1f} s vs {build[old]:.1f} s; "
+                f"CPU time {cpu[new] * 1e6:.0f} vs {cpu[old] * 1e6:.0f} us; fused step with the "
+                f"AD Jacobian {per['fused AD', label] * 1e6:.0f} us, batch Joseph update "
+                f"{per['batch', label] * 1e6:.0f} us; {instr['fused']} vs {instr['previous']} "
+                f"SX instructions ({instr['fused AD']} AD Jacobian, {instr['batch']} batch); "
+                f"build {build[new]:.1f} s vs {build[old]:.1f} s; "
                 f"wall/CPU of a single-threaded probe {probe:.1f}"
                 + (
                     f"; largest relative difference to the batch {diff:.1e}"
                     if label == "VM"
-                    else in_one
+                    else f"; to the previous step {to_previous:.1e}" + in_one
                 ),
             )
         )

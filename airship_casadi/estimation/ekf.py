@@ -147,10 +147,13 @@ class EKF:
         ins, names = [xa, P, u, wind, y], ["xa", "P", "u", "wind", "y"]
         if masked:
             ins, names = [*ins, present], [*names, "present"]
+        # common subexpressions merged (the sequential updates repeat products of P and H):
+        # the same operations on the same operands, about a tenth fewer of them
+        outs = _merged([x_pred + dx, ca.densify(P_pred), nis])
         return ca.Function(
             "ekf_masked_step" if masked else "ekf_step",
             ins,
-            [x_pred + dx, ca.densify(P_pred), nis],
+            outs,
             names,
             ["xa_next", "P_next", "nis"],
         )
@@ -158,14 +161,16 @@ class EKF:
     def step(self, mean, cov, u, kinds: Sequence[str], y) -> tuple[np.ndarray, np.ndarray, float]:
         """One predict from ``mean`` and ``cov`` (controls ``u``) and update (sensors
         ``kinds``, samples ``y``):
-        ``(mean, covariance, NIS)`` as new arrays. Evaluated through the Function's buffer (no
-        conversion of the covariance to a ``casadi.DM``)."""
+        ``(mean, covariance, NIS)`` as new arrays. One call of the step's Function through its
+        pre-allocated buffers (the inputs copied in, no ``casadi.DM`` and no reordering copy of
+        the covariance); the checks of a run (positive definite, finite, the NEES's divergence
+        stop) are its caller's (:func:`~.filter_model.run_steps`,
+        :class:`~.online.OnlineEstimator`)."""
         kinds = tuple(kinds)
-        if kinds not in self._buffers:
-            self._buffers[kinds] = NumericFunction(self.step_function(kinds))
-        x, P, nis = self._buffers[kinds](mean, cov, u, self.wind, y)
-        n = self.fm.n
-        return x.copy(), P.reshape(n, n, order="F").copy(), float(nis[0])
+        buf = self._buffers.get(kinds)
+        if buf is None:
+            buf = self._buffers[kinds] = _StepBuffer(self.step_function(kinds), self.fm.n)
+        return buf(mean, cov, u, self.wind, y)
 
     def steps(self, mean, cov, controls, y, present) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``k`` steps in one call (:meth:`masked_step_function` accumulated over the steps,
@@ -237,6 +242,34 @@ def _step_and_jacobian(fm: FilterModel, xa, u, wind, dt: float):
     x_next[moving] = zj[:, 0]
     Phi[moving, moving] = zj[:, 1:]
     return x_next, Phi
+
+
+class _StepBuffer:
+    """``ekf_step`` evaluated on NumPy arrays through its buffer: the inputs copied into
+    pre-allocated arrays (the covariance straight into a column-major view of its input, as
+    :class:`~.filter_model.NumericFunction` would after a reordering copy), the outputs copied
+    out of others."""
+
+    def __init__(self, fn: ca.Function, n: int):
+        self._fn = NumericFunction(fn)
+        self._x, self._P, self._u, self._w, self._y = self._fn._ins
+        self._P_in = self._P.reshape(n, n, order="F")  # a view: column-major, as CasADi reads
+        self._x_out, P_out, self._nis = self._fn._outs
+        self._P_out = P_out.reshape(n, n, order="F")
+
+    def __call__(self, mean, cov, u, wind, y) -> tuple[np.ndarray, np.ndarray, float]:
+        self._x[:] = mean
+        self._P_in[:] = cov
+        self._u[:] = u
+        self._w[:] = wind
+        self._y[:] = y
+        self._fn._evaluate()
+        return self._x_out.copy(), self._P_out.copy(), float(self._nis[0])
+
+
+def _merged(outputs: list) -> list:
+    """``outputs`` with their common subexpressions merged (``casadi.cse``)."""
+    return ca.cse(outputs)
 
 
 _MASKED = ("<masked>",)  # the key of the masked step among the per-sensor-set steps
