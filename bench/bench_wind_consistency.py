@@ -29,6 +29,7 @@ from airship_casadi.estimation.filter_model import (
     TURBULENCE_PROCESS_NOISE,
     WindStates,
 )
+from airship_casadi.settings import IntegratorOptions
 from airship_casadi.wind.profiles import DrydenTurbulence
 
 ALTITUDE, AIRSPEED = 20.0, 20.0
@@ -36,7 +37,8 @@ ALTITUDE, AIRSPEED = 20.0, 20.0
 
 def filter_model(model, condition: str, args):
     suite = SensorSuite.default().without("fuel_gauge")
-    floor = TURBULENCE_PROCESS_NOISE if condition == "turbulence" else PROCESS_NOISE
+    turbulent = condition == "turbulence" and args.floor == "turbulence"
+    floor = TURBULENCE_PROCESS_NOISE if turbulent else PROCESS_NOISE
     noise = {k: v * args.q_scale for k, v in (PROCESS_NOISE | floor).items()}
     if args.no_wind_states:
         return FilterModel(model, suite, process_noise=noise)
@@ -44,14 +46,29 @@ def filter_model(model, condition: str, args):
         ws = WindStates((args.calm_walk,) * 3, rate_std=args.calm_rate_std)
     else:
         ws = WindStates.dryden(ALTITUDE, args.w20, AIRSPEED)
+        return FilterModel(
+            model, suite, wind_states=ws, process_noise=noise, turbulence_steps=flight_steps()
+        )
     return FilterModel(model, suite, wind_states=ws, process_noise=noise)
+
+
+def grid(t_end: float) -> np.ndarray:
+    """The flight's output grid (s)."""
+    return np.arange(0.0, t_end + 0.05, 0.1)
+
+
+def flight_steps(t_end: float = 60.0) -> int:
+    """The RK4 steps per output interval of the flight, as the simulator splits them
+    (``ceil(max interval / rk4_max_step)``): 2, the grid's intervals exceeding 0.1 s by
+    rounding."""
+    return int(np.ceil(np.max(np.diff(grid(t_end))) / IntegratorOptions().rk4_max_step))
 
 
 def flight(model, t_end: float, wind):
     return simulate(
         model,
         model.hover_state(AIRSPEED),
-        np.arange(0.0, t_end + 0.05, 0.1),
+        grid(t_end),
         controls={"T_main": 20.0},
         integrator={"method": "rk4"},
         wind=wind,
@@ -64,6 +81,8 @@ def monte_carlo(args) -> str:
     est = (EKF if args.filter == "ekf" else UKF)(fm, codegen=True)
     calm = flight(model, args.t_end, None) if args.condition == "calm" else None
     nees_runs, nis_runs, stopped, dof = [], [], [], None
+    channel_runs: list[dict] = []  # per run: channel -> normalised innovations squared
+    state_runs: list[np.ndarray] = []  # per run: (times, n) error squared over variance
     t0 = time.perf_counter()
     for seed in range(args.seeds):
         truth = calm
@@ -73,16 +92,71 @@ def monte_carlo(args) -> str:
         meas = fm.suite.measure(model, truth, seed=seed)
         x0 = fm.truth(meas)[0]
         _, cov = fm.prior(x0[fm.model_slice], 0.3)
-        res = est.run(meas, fm.draw(x0, cov, 1000 + seed), cov)
+        if args.channels:
+            res = channel_run(fm, est, meas, fm.draw(x0, cov, 1000 + seed), cov, channel_runs)
+        else:
+            res = est.run(meas, fm.draw(x0, cov, 1000 + seed), cov)
         if res.partial:
             stopped.append(f"seed {seed}: {res.message}")
             continue
         nees_runs.append(res.nees[1:])
+        state_runs.append(((res.mean - fm.truth(meas)) / res.std)[1:] ** 2)
         nis_runs.append(res.nis[1:])
         dof = res.nis_dof[1:]
         if (seed + 1) % 10 == 0 and seed + 1 < args.seeds:  # progress: the numbers so far
             print(report(args, fm, seed + 1, t0, nees_runs, nis_runs, dof, stopped), flush=True)
-    return report(args, fm, args.seeds, t0, nees_runs, nis_runs, dof, stopped)
+    out = report(args, fm, args.seeds, t0, nees_runs, nis_runs, dof, stopped)
+    if state_runs:
+        per_state = np.mean(state_runs, axis=(0, 1))
+        out += "\n  mean e^2 / P per state: " + ", ".join(
+            f"{name} {v:.2f}" for name, v in zip(fm.names, per_state, strict=True)
+        )
+    if channel_runs:
+        names = [c for s in fm.suite.sensors for c in s.channels]
+        means = {c: np.mean(np.concatenate([r[c] for r in channel_runs])) for c in names}
+        out += "\n  mean nu^2 / S per channel (the batch innovation at the prediction): " + (
+            ", ".join(f"{c} {v:.2f}" for c, v in means.items())
+        )
+    return out
+
+
+def channel_run(fm, est, meas, mean0, cov0, channel_runs):
+    """The filter run with every channel's normalised innovation squared recorded: ``ν_c² /
+    S_cc`` of the batch innovation at the prediction (``S = H P⁻ Hᵀ + R``, ``H`` at ``x⁻``),
+    appended to ``channel_runs`` as one dict per run."""
+    import casadi as ca
+
+    from airship_casadi.estimation.filter_model import run_steps
+    from airship_casadi.estimation.sensors import wrap_angle
+
+    record = {c: [] for s in fm.suite.sensors for c in s.channels}
+    jac: dict = {}
+
+    def parts(kinds):
+        if kinds not in jac:
+            xs, us, ws = fm.symbols()
+            h = fm.measurement_expression(kinds, xs, us, ws)
+            r = fm.measurement_variance_expression(kinds, xs, us, ws, fm.suite.dt)
+            jac[kinds] = ca.Function("hHr", [xs, us, ws], [h, ca.jacobian(h, xs), r])
+        return jac[kinds]
+
+    def step(k, mean, cov, kinds, y):
+        u = meas.controls[k - 1]
+        x_pred, P_pred, _ = est.step(mean, cov, u, (), np.zeros(0))
+        if kinds:
+            h, H, r = (np.asarray(a) for a in parts(kinds)(x_pred, u, est.wind))
+            nu = y - h.ravel()
+            angle = fm.angle_mask(kinds)
+            nu[angle] = wrap_angle(nu[angle])
+            S = np.einsum("ij,jk,ik->i", H, P_pred, H) + r.ravel()
+            names = [c for q in kinds for c in fm.suite[q].channels]
+            for c, v in zip(names, nu**2 / S, strict=True):
+                record[c].append(v)
+        return est.step(mean, cov, u, kinds, y)
+
+    res = run_steps(fm, meas, mean0, cov0, step, "ekf")
+    channel_runs.append({c: np.asarray(v) for c, v in record.items()})
+    return res
 
 
 def report(args, fm, seeds, t0, nees_runs, nis_runs, dof, stopped) -> str:
@@ -92,6 +166,7 @@ def report(args, fm, seeds, t0, nees_runs, nis_runs, dof, stopped) -> str:
         f"{args.filter.upper()} {args.condition}"
         + (f" W20 = {args.w20:g} m/s" if args.condition != "calm" else "")
         + (", no wind states" if args.no_wind_states else f", wind states ({fm.n} states)")
+        + (", default floor" if args.floor == "default" else "")
         + (f", model-state floor x {args.q_scale:g}" if args.q_scale != 1 else "")
         + (f", calm walk {args.calm_walk:g}" if args.condition == "calm" else "")
         + (f", calm rate std {args.calm_rate_std:g}" if args.calm_rate_std is not None else "")
@@ -129,6 +204,15 @@ def main() -> None:
         "--calm-rate-std", type=float, default=None, help="calm: the wind rate the IMU reads"
     )
     ap.add_argument("--q-scale", type=float, default=1.0, help="factor on the model-state floor")
+    ap.add_argument(
+        "--floor",
+        choices=("turbulence", "default"),
+        default="turbulence",
+        help="turbulence: TURBULENCE_PROCESS_NOISE or the default PROCESS_NOISE",
+    )
+    ap.add_argument(
+        "--channels", action="store_true", help="also the NIS per channel (slower: per step)"
+    )
     print(monte_carlo(ap.parse_args()), flush=True)
 
 

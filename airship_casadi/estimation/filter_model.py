@@ -92,6 +92,13 @@ class WindStates:
     rate_std : 3 floats, optional
         Standard deviation of the wind's rate as the sensors read it at an instant (m/s², >= 0);
         default ``q / sqrt(dt)``, the white part held over a filter step ``dt``.
+    spectra : 3 tuples ``(sigma, length, airspeed, component)``, optional
+        The Dryden spectrum of each axis (:func:`~airship_casadi.wind.profiles.dryden_psd`,
+        over the band ``[1e-3, 1e2] V / L`` the package's
+        :class:`~airship_casadi.wind.profiles.DrydenTurbulence` holds): when given, the wind's
+        change within a filter step (:meth:`stage_covariance`) and over a sensor's latency
+        (:meth:`increment_variance`) take their variances from it instead of from ``q``. Set
+        by :meth:`dryden`.
 
     Examples
     --------
@@ -106,6 +113,7 @@ class WindStates:
     tau: tuple[float, float, float] = (math.inf, math.inf, math.inf)
     start_std: tuple[float, float, float] = (1.0, 1.0, 1.0)
     rate_std: tuple[float, float, float] | None = None
+    spectra: tuple[tuple[float, float, float, str], ...] | None = None
 
     def __post_init__(self) -> None:
         checks = (
@@ -125,6 +133,47 @@ class WindStates:
                     f"wind_states.rate_std must be 3 finite numbers >= 0 m/s², got {list(value)}"
                 )
             object.__setattr__(self, "rate_std", value)
+
+    def stage_covariance(self, dt: float, n_sub: int) -> np.ndarray:
+        """With :attr:`spectra`: per axis, the covariance of the wind and its rate at the
+        stage times of ``n_sub`` RK4 sub-steps over ``dt`` s, given the wind at the start —
+        ``[W(τ₁), …, W(τ_m), Ẇ(τ₀), …, Ẇ(τ_m)]``, ``τ_j = j dt / (2 n_sub)``, ``m = 2 n_sub``
+        (``(3, 2m + 1, 2m + 1)``, m/s and m/s²): what the simulator's RK4 reads of the
+        turbulence within a step beyond the filter's prediction. From the band-limited spectra
+        ``Φ``: ``Cov(W(a), W(b)) = ∫ Φ cos ω(a − b)``, ``Cov(Ẇ(a), Ẇ(b)) = ∫ ω² Φ cos ω(a − b)``,
+        ``Cov(W(a), Ẇ(b)) = ∫ ω Φ sin ω(a − b)``, conditioned on ``W(τ₀)``."""
+        from ..wind.profiles import dryden_psd
+
+        if self.spectra is None:
+            raise InputError("wind_states: no spectra (WindStates.dryden gives them)")
+        tau = np.arange(2 * n_sub + 1) * dt / (2 * n_sub)
+        lag = tau[:, None] - tau[None, :]
+        out = []
+        for sigma, length, airspeed, comp in self.spectra:
+            omega = np.geomspace(1e-3, 1e2, 20001) * airspeed / length
+            phi = dryden_psd(omega, sigma, length, airspeed, comp)
+            arg = np.multiply.outer(lag, omega)
+            ww = np.trapezoid(phi * np.cos(arg), omega)
+            rr = np.trapezoid(phi * omega**2 * np.cos(arg), omega)
+            wr = np.trapezoid(phi * omega * np.sin(arg), omega)
+            joint = np.block([[ww, wr], [wr.T, rr]])
+            rest = np.r_[1 : tau.size, tau.size : 2 * tau.size]
+            cond = joint[np.ix_(rest, rest)] - np.outer(joint[rest, 0], joint[0, rest]) / ww[0, 0]
+            out.append(0.5 * (cond + cond.T))
+        return np.asarray(out)
+
+    def increment_variance(self, lag: float) -> np.ndarray:
+        """The variance of the wind's change over ``lag`` s, ``E[(W(t) − W(t − lag))²]``
+        (m²/s², per axis; ``lag`` > 0): of the model, ``q² τ (1 − exp(−lag / τ))`` (``q² lag``
+        for a random walk); from the band-limited spectra, ``2 (σ_b² − R(lag))``."""
+        if self.spectra is not None:
+            var, corr = _band_moments(self.spectra, float(lag))
+            return 2 * (var - corr)
+        q2, tau = np.asarray(self.intensity) ** 2, np.asarray(self.tau)
+        finite = np.isfinite(tau)
+        out = q2 * lag
+        out[finite] = q2[finite] * tau[finite] * -np.expm1(-lag / tau[finite])
+        return out
 
     def rate_variance(self, dt: float) -> np.ndarray:
         """The variance of the wind's rate the sensors read (m²/s⁴): ``rate_std²``, by default
@@ -155,7 +204,9 @@ class WindStates:
         :func:`~airship_casadi.wind.profiles.low_altitude_scales` (north and east the
         longitudinal ``σ_u, L_u``, down ``σ_w, L_w``). The longitudinal Dryden spectrum is this
         process exactly; the vertical one is second order, here approximated by the first
-        order of the same ``σ`` and ``τ``."""
+        order of the same ``σ`` and ``τ``. The variances of the wind's change over a filter
+        step and over a latency, and of its rate read by the IMU, are the spectra's over the
+        band the package's turbulence holds (:attr:`spectra`)."""
         from ..wind.profiles import FT, low_altitude_scales
 
         if not (math.isfinite(airspeed) and airspeed > 0):
@@ -167,7 +218,11 @@ class WindStates:
             _dryden_rate_std(s, ln, airspeed, comp)
             for s, ln, comp in zip(sigma, length, ("u", "v", "w"), strict=True)
         ]
-        return cls(gm.intensity, gm.tau, gm.start_std, tuple(rate))
+        spectra = tuple(
+            (float(sg), float(ln), float(airspeed), comp)
+            for sg, ln, comp in zip(sigma, length, ("u", "v", "w"), strict=True)
+        )
+        return cls(gm.intensity, gm.tau, gm.start_std, tuple(rate), spectra)
 
     @classmethod
     def gust(cls, amplitude: float, length: float) -> WindStates:
@@ -212,6 +267,10 @@ class FilterModel:
     wind_states : WindStates, optional
         Estimate the NED wind as the states ``Wx, Wy, Wz``, appended last; ``None`` (default):
         no wind states, the filter assumes the wind input it is given.
+    turbulence_steps : int, optional
+        With the wind's spectra (:meth:`WindStates.dryden`): the RK4 steps per filter step of
+        the flight's integration, whose stages read the turbulence (the process noise,
+        :meth:`process_covariance_expression`); default the filter's own sub-steps.
 
     Examples
     --------
@@ -230,6 +289,7 @@ class FilterModel:
         process_noise: Mapping[str, float] | None = None,
         integrator: IntegratorLike = None,
         wind_states: WindStates | None = None,
+        turbulence_steps: int | None = None,
     ):
         if model.parameter_names:
             raise InputError("model: give the numeric model; name estimated parameters instead")
@@ -241,6 +301,13 @@ class FilterModel:
         if wind_states is not None and not isinstance(wind_states, WindStates):
             raise InputError(f"wind_states must be a WindStates or None, got {wind_states!r}")
         self.wind_states = wind_states
+        if turbulence_steps is not None and not (
+            isinstance(turbulence_steps, int) and turbulence_steps >= 1
+        ):
+            raise InputError(f"turbulence_steps must be an integer >= 1, got {turbulence_steps!r}")
+        #: RK4 steps per filter step in which the flight reads the turbulence
+        #: (:meth:`process_covariance_expression` with the wind's spectra).
+        self.turbulence_steps = turbulence_steps
         lay = model.layout.state
         bias_names = [b for s in suite.sensors for b in s.bias_names]
         wind_names = model.layout.wind.group("velocity") if wind_states is not None else ()
@@ -317,9 +384,12 @@ class FilterModel:
         parameters held."""
         return self._step(xa, u, wind, dt, max_step, None)
 
-    def _step(self, xa, u, wind, dt, max_step, noise):
+    def _step(self, xa, u, wind, dt, max_step, noise, stages=None):
         """The step of :meth:`step_expression`; ``noise``: the wind rate's white part held over
-        the step (3, SX; ``None``: none)."""
+        the step (3, SX; ``None``: none); ``stages``: perturbations of the wind and its rate at
+        the RK4 stage times (``(2m + 1, 3)`` SX, rows as in
+        :meth:`WindStates.stage_covariance`; ``None``: none), added to the model's wind input
+        there and, for the wind at the step's end, to the wind states."""
         xm, _, p = self.split(xa)
         max_step = self.integrator.rk4_max_step if max_step is None else max_step
         n_sub = max(1, math.ceil(dt / max_step - 1e-9))
@@ -330,17 +400,24 @@ class FilterModel:
             return ca.vertcat(xm, xa[self.model_slice.stop :])
         nx, decay = self.model.nx, ca.DM(self.wind_states.decay)
         noise = ca.DM.zeros(3) if noise is None else noise
+        m = 2 * n_sub
 
-        def rhs(z, s):
+        def rhs(z, s, i):
             xs, w = z[:nx], z[nx:]
             rate = -decay * w + noise
-            w_in = self._wind_input(wind, w, rate)
+            w_model, r_model = w, rate
+            if stages is not None:  # the turbulence at this stage time beyond the prediction
+                j = round((i + s) * 2)
+                w_model = w + (stages[j - 1, :].T if j else 0)
+                r_model = rate + stages[m + j, :].T
+            w_in = self._wind_input(wind, w_model, r_model)
             return ca.vertcat(self.model.f(*self._args(xs, u, w_in, p)), rate)
 
         z = ca.vertcat(xm, xa[self.wind_slice])
-        for _ in range(n_sub):
-            z = rk4_step(rhs, z, h)
-        return ca.vertcat(z[:nx], xa[nx : self.wind_slice.start], z[nx:])
+        for i in range(n_sub):
+            z = rk4_step(lambda zs, s, i=i: rhs(zs, s, i), z, h)
+        w_end = z[nx:] if stages is None else z[nx:] + stages[m - 1, :].T
+        return ca.vertcat(z[:nx], xa[nx : self.wind_slice.start], w_end)
 
     def measurement_expression(self, kinds: Sequence[str], xa, u, wind, rate_noise=None):
         """The stacked noiseless outputs of the sensors ``kinds`` at ``xa``, ``u``, ``wind``
@@ -388,16 +465,43 @@ class FilterModel:
         states ``diag(q² dt)`` (:meth:`process_covariance`); with them the model states' and
         biases' ``diag(q² dt)`` plus ``Γ diag(q_W² / dt) Γᵀ``, ``Γ`` the step's sensitivity
         (AD) to the wind rate's white part held over the step — which moves the wind states
-        by ``dt`` per unit and the model states through the model's wind input."""
+        by ``dt`` per unit and the model states through the model's wind input. With the
+        wind's spectra (:meth:`WindStates.dryden`) the wind's part is instead that of the wind
+        and its rate at the RK4 stages (:meth:`WindStates.stage_covariance`), the turbulence
+        as the simulator's RK4 reads it within the step."""
         if self.wind_states is None:
             return ca.DM(self.process_covariance(dt))
         q = self.process_intensity.copy()
         q[self.wind_slice] = 0.0
+        if self.wind_states.spectra is not None:
+            return ca.DM(np.diag(q**2 * dt)) + self._stage_noise(xa, u, wind, dt)
         noise = ca.SX.sym("wind_noise", 3)
         gamma = ca.jacobian(self._step(xa, u, wind, dt, None, noise), noise)
         gamma = ca.substitute(gamma, noise, ca.DM.zeros(3))
         held = ca.DM(np.asarray(self.wind_states.intensity) ** 2 / dt)
         return ca.DM(np.diag(q**2 * dt)) + gamma @ ca.diag(held) @ gamma.T
+
+    def _stage_noise(self, xa, u, wind, dt: float):
+        """``Γ C Γᵀ``: the process noise of the step from the turbulence's wind and rate at the
+        RK4 stages beyond the filter's prediction (:meth:`WindStates.stage_covariance`, ``C``),
+        ``Γ`` the step's sensitivity to them (AD; the wind states' end value moves with the
+        wind at the step's end)."""
+        ws = self.wind_states
+        n_sub = self.turbulence_steps
+        if n_sub is None:
+            n_sub = max(1, math.ceil(dt / self.integrator.rk4_max_step - 1e-9))
+        m = 2 * n_sub
+        pert = ca.SX.sym("stage_wind", 2 * m + 1, 3)
+        step = self._step(xa, u, wind, dt, dt / n_sub, None, pert)
+        flat = ca.vec(pert)
+        gamma = ca.substitute(ca.jacobian(step, flat), flat, ca.DM.zeros(flat.numel()))
+        blocks = ws.stage_covariance(dt, n_sub)
+        C = np.zeros((flat.numel(), flat.numel()))
+        size = 2 * m + 1
+        for axis in range(3):  # ca.vec stacks the columns: axis by axis
+            sl = slice(axis * size, (axis + 1) * size)
+            C[sl, sl] = blocks[axis]
+        return gamma @ ca.DM(C) @ gamma.T
 
     def process_covariance_function(self, dt: float) -> ca.Function:
         """``Q(xa, u, wind)`` over ``dt`` s (:meth:`process_covariance_expression`)."""
@@ -411,19 +515,43 @@ class FilterModel:
 
     def measurement_variance_expression(self, kinds: Sequence[str], xa, u, wind, dt: float):
         """The measurement-noise variances of the sensors ``kinds`` at ``xa``, ``u``, ``wind``
-        (SX): without
-        wind states :meth:`measurement_variance`; with them plus what the white part of the
-        wind's rate, held over a filter step ``dt``, does to each channel (the IMU reads the
-        wind's acceleration through the model's added mass): ``Σⱼ (∂hᵢ/∂ηⱼ)² q_j² / dt``.
+        (SX): without wind states :meth:`measurement_variance`; with them plus what the wind's
+        unpredicted change does to each channel, ``Σⱼ (∂hᵢ/∂ηⱼ)² σⱼ²``:
+
+        * a sensor read at an instant (the IMU reads the wind's acceleration through the
+          model's added mass): ``η`` the white part of the rate,
+          ``σ² =`` :meth:`WindStates.rate_variance` ``(dt)``;
+        * a sensor with a latency ``L`` (the GNSS): ``η`` the wind's mean rate over the
+          latency, ``σ² =`` :meth:`WindStates.increment_variance` ``(L) / L²``, through the
+          model's state rate in the latency compensation and through the wind's own change,
+          which the compensation leaves out: ``∂h/∂η = ∂h_L/∂η − L ∂h₀/∂W`` (``h_L`` the
+          compensated output, ``h₀`` the output at the instant).
+
         The channels' correlation through it, and with the step's process noise, is left out
         (the update is channel by channel)."""
         r = ca.DM(self.measurement_variance(kinds))
         if self.wind_states is None:
             return r
+        ws = self.wind_states
         noise = ca.SX.sym("rate_noise", 3)
-        y = self.measurement_expression(kinds, xa, u, wind, noise)
-        jac = ca.substitute(ca.jacobian(y, noise), noise, ca.DM.zeros(3))
-        return r + (jac * jac) @ ca.DM(self.wind_states.rate_variance(dt))
+        extra = []
+        for kind in kinds:
+            sensor = self.suite[kind]
+            y = self.measurement_expression((kind,), xa, u, wind, noise)
+            jac = ca.substitute(ca.jacobian(y, noise), noise, ca.DM.zeros(3))
+            if sensor.latency > 0:
+                xm, biases, p = self.split(xa)
+                w, shift = xa[self.wind_slice], ca.SX.sym("wind_shift", 3)
+                w_in = self._wind_input(wind, w + shift, -ca.DM(ws.decay) * w)
+                raw = self.suite.function(self.model, sensor)
+                h0 = raw(xm, u, w_in, biases[kind], *((p,) if self.parameters else ()))
+                direct = ca.substitute(ca.jacobian(h0, shift), shift, ca.DM.zeros(3))
+                jac = jac - sensor.latency * direct
+                variance = ws.increment_variance(sensor.latency) / sensor.latency**2
+            else:
+                variance = ws.rate_variance(dt)
+            extra.append((jac * jac) @ ca.DM(variance))
+        return r + ca.vertcat(*extra)
 
     def measurement_variance_function(self, kinds: Sequence[str], dt: float) -> ca.Function:
         """``r(xa, u, wind)`` of the sensors ``kinds``, filter step ``dt`` s
@@ -644,6 +772,22 @@ def _dryden_rate_std(sigma: float, length: float, airspeed: float, component: st
     omega = np.geomspace(1e-3, 1e2, 4001) * airspeed / length
     density = omega**2 * dryden_psd(omega, sigma, length, airspeed, component)
     return float(np.sqrt(np.trapezoid(density, omega)))
+
+
+def _band_moments(spectra, lag: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per axis of ``spectra`` (``(sigma, length, airspeed, component)``): the variance
+    ``∫ Φ dω`` and the autocorrelation ``∫ Φ cos(ω lag) dω`` at ``lag`` (s) of the Dryden
+    spectrum over the band :class:`~airship_casadi.wind.profiles.DrydenTurbulence` holds,
+    ``[1e-3, 1e2] V / L`` (m²/s²)."""
+    from ..wind.profiles import dryden_psd
+
+    var, corr = np.zeros(len(spectra)), np.zeros(len(spectra))
+    for i, (sigma, length, airspeed, comp) in enumerate(spectra):
+        omega = np.geomspace(1e-3, 1e2, 20001) * airspeed / length
+        density = dryden_psd(omega, sigma, length, airspeed, comp)
+        var[i] = np.trapezoid(density, omega)
+        corr[i] = np.trapezoid(density * np.cos(omega * lag), omega)
+    return var, corr
 
 
 def _scatter(size: int, rows: Sequence[int], values):
