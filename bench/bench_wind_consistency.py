@@ -7,10 +7,15 @@ prior around the truth and (in turbulence) its own Dryden realisation
 (``DrydenTurbulence.low_altitude(20 m, W20, 20 m/s, seed)``). The filter's wind states:
 calm, a random walk of 0.01 m/s/sqrt(s) (``--calm-walk``; ``--calm-rate-std 0``: the IMU's
 variance not inflated by the walk's rate), the default ``PROCESS_NOISE`` floor; turbulence,
-``WindStates.dryden(20 m, W20, 20 m/s)`` with ``TURBULENCE_PROCESS_NOISE``. ``--q-scale``
-multiplies the floor of the model states.
+``WindStates.dryden(20 m, W20, 20 m/s)``, its noise from the spectra read at the flight's RK4
+stages (``turbulence_steps``: the simulator's steps per interval), with the default floor
+(``--floor default``, the default) or the tuned ``TURBULENCE_PROCESS_NOISE``
+(``--floor turbulence``). ``--q-scale`` multiplies the floor of the model states. ``--channels``
+also prints the NIS per channel (the batch innovation at each prediction over its variance)
+and every run's mean squared error over variance per state.
 
-    python bench/bench_wind_consistency.py --condition calm --filter ekf --seeds 50 --t-end 300
+    python bench/bench_wind_consistency.py --condition turbulence --filter ekf --seeds 50 \
+        --t-end 60
 """
 
 from __future__ import annotations
@@ -166,7 +171,7 @@ def report(args, fm, seeds, t0, nees_runs, nis_runs, dof, stopped) -> str:
         f"{args.filter.upper()} {args.condition}"
         + (f" W20 = {args.w20:g} m/s" if args.condition != "calm" else "")
         + (", no wind states" if args.no_wind_states else f", wind states ({fm.n} states)")
-        + (", default floor" if args.floor == "default" else "")
+        + (", tuned floor" if args.floor == "turbulence" and args.condition != "calm" else "")
         + (f", model-state floor x {args.q_scale:g}" if args.q_scale != 1 else "")
         + (f", calm walk {args.calm_walk:g}" if args.condition == "calm" else "")
         + (f", calm rate std {args.calm_rate_std:g}" if args.calm_rate_std is not None else "")
@@ -207,8 +212,8 @@ def main() -> None:
     ap.add_argument(
         "--floor",
         choices=("turbulence", "default"),
-        default="turbulence",
-        help="turbulence: TURBULENCE_PROCESS_NOISE or the default PROCESS_NOISE",
+        default="default",
+        help="turbulence: the default PROCESS_NOISE or the tuned TURBULENCE_PROCESS_NOISE",
     )
     ap.add_argument(
         "--channels", action="store_true", help="also the NIS per channel (slower: per step)"

@@ -59,13 +59,12 @@ PROCESS_NOISE: dict[str, float] = {
     "mass": 1e-8,
 }
 
-#: Process-noise floor of the model states (unit per sqrt(s)) for a filter with
-#: :meth:`WindStates.dryden` states flying in the package's Dryden turbulence: the turbulence's
-#: sinusoids reach ``100 V / L`` (16 Hz for the vertical component at 20 m/s and 20 m), far
-#: above the filter's 5 Hz Nyquist frequency, and what they do to the attitude, rates and
-#: velocities within one step is not the held white rate the wind states model. Tuned, not
-#: derived: with the default floor the EKF's roll error leaves 3σ within 15-35 s (measured,
-#: ``docs/estimation.md``); with this one it does not.
+#: Process-noise floor of the model states (unit per sqrt(s)) for a filter whose wind states
+#: carry a held white rate (``q``) in turbulence: what the turbulence's sinusoids (up to
+#: ``100 V / L``, far above the filter's 5 Hz Nyquist frequency) do within a step is not that
+#: rate, and with the default floor such a filter's roll error left 3σ within 15-35 s. Tuned,
+#: not derived. Not needed with :meth:`WindStates.dryden`'s spectra, whose process noise is
+#: the turbulence's at the flight's RK4 stages (measured, ``docs/estimation.md``).
 TURBULENCE_PROCESS_NOISE: dict[str, float] = {"attitude": 1e-4, "velocity": 1e-2, "rates": 3e-3}
 
 
@@ -79,7 +78,8 @@ class WindStates:
     expected rate ``−W / τ``; the white part ``q ξ`` of the rate enters the step through the
     model's dependence on the wind and its rate, so its process noise is
     ``Γ diag(q² / dt) Γᵀ`` with ``Γ`` the RK4 step's sensitivity to a rate held over the step
-    (AD, :meth:`FilterModel.process_covariance_expression`).
+    (AD, :meth:`FilterModel.process_covariance_expression`) — or, with :attr:`spectra`, that
+    of the wind and its rate at the RK4 stages (:meth:`stage_covariance`).
 
     Parameters
     ----------
@@ -515,8 +515,9 @@ class FilterModel:
 
     def measurement_variance_expression(self, kinds: Sequence[str], xa, u, wind, dt: float):
         """The measurement-noise variances of the sensors ``kinds`` at ``xa``, ``u``, ``wind``
-        (SX): without wind states :meth:`measurement_variance`; with them plus what the wind's
-        unpredicted change does to each channel, ``Σⱼ (∂hᵢ/∂ηⱼ)² σⱼ²``:
+        (SX) for a filter step of ``dt`` s: without wind states :meth:`measurement_variance`;
+        with them plus what the wind's unpredicted change does to each channel,
+        ``Σⱼ (∂hᵢ/∂ηⱼ)² σⱼ²``:
 
         * a sensor read at an instant (the IMU reads the wind's acceleration through the
           model's added mass): ``η`` the white part of the rate,
