@@ -1,10 +1,9 @@
 """Estimation: the EKF step (one fused Function, sequential scalar updates, the step's Jacobian
-by RK4 on the variational equations, common subexpressions merged, one call through its
-pre-allocated buffers) beside the previous routes (the same step without the merge through the
-generic wrapper; the fused step with the Jacobian by AD through the RK4 step; the batch update
-in the Joseph form), compiled and in the
-CasADi VM, wall and CPU time; the MHE window solve (10 s window) by Gauss–Newton beside Ipopt
-on the same problem; and the fuel mass from motion alone (gauge failed) over seeds with
+by RK4 on the variational equations, one call through its pre-allocated buffers) beside the
+previous routes (the same step through the generic wrapper; the fused step with the Jacobian
+by AD through the RK4 step; the batch update in the Joseph form), compiled and in the CasADi
+VM, wall and CPU time; the MHE window solve (10 s window) by Gauss–Newton beside Ipopt on the
+same problem; and the fuel mass from motion alone (gauge failed) over seeds with
 NEES/NIS.
 
 The filters run on the AS500's open-loop thrust run (20 N from hover, RK4 every 0.1 s) with the
@@ -114,17 +113,9 @@ class ADFusedEKF(EKF):
 
 
 class PreviousStepEKF(EKF):
-    """The previous single step: the same fused Function without its common subexpressions
-    merged, evaluated through the generic buffer wrapper (every input reordered column-major by
-    ``numpy.ravel``, the outputs reshaped and copied)."""
-
-    def _build(self, kinds, masked=False):
-        saved = ekf_module._merged
-        ekf_module._merged = list
-        try:
-            return super()._build(kinds, masked)
-        finally:
-            ekf_module._merged = saved
+    """The previous single step: the same fused Function evaluated through the generic buffer
+    wrapper (every input reordered column-major by ``numpy.ravel``, the outputs reshaped and
+    copied)."""
 
     def step(self, mean, cov, u, kinds, y):
         kinds = tuple(kinds)
@@ -219,17 +210,17 @@ def timings(model: AirshipModel, quick: bool) -> list[Row]:
             Row(
                 "estimation",
                 f"EKF step, all sensors (20 states, 16 channels), {label}",
-                "one call through its buffers, CSE",
+                "one call through its buffers",
                 per[new] * 1e6,
-                "previous (generic wrapper, no CSE)",
+                "previous (generic wrapper)",
                 per[old] * 1e6,
                 "us",
                 target,
                 per[new] <= limit,
                 f"CPU time {cpu[new] * 1e6:.0f} vs {cpu[old] * 1e6:.0f} us; fused step with the "
                 f"AD Jacobian {per['fused AD', label] * 1e6:.0f} us, batch Joseph update "
-                f"{per['batch', label] * 1e6:.0f} us; {instr['fused']} vs {instr['previous']} "
-                f"SX instructions ({instr['fused AD']} AD Jacobian, {instr['batch']} batch); "
+                f"{per['batch', label] * 1e6:.0f} us; {instr['fused']} SX instructions "
+                f"({instr['fused AD']} AD Jacobian, {instr['batch']} batch); "
                 f"build {build[new]:.1f} s vs {build[old]:.1f} s; "
                 f"wall/CPU of a single-threaded probe {probe:.1f}"
                 + (

@@ -147,13 +147,10 @@ class EKF:
         ins, names = [xa, P, u, wind, y], ["xa", "P", "u", "wind", "y"]
         if masked:
             ins, names = [*ins, present], [*names, "present"]
-        # common subexpressions merged (the sequential updates repeat products of P and H):
-        # the same operations on the same operands, about a tenth fewer of them
-        outs = _merged([x_pred + dx, ca.densify(P_pred), nis])
         return ca.Function(
             "ekf_masked_step" if masked else "ekf_step",
             ins,
-            outs,
+            [x_pred + dx, ca.densify(P_pred), nis],
             names,
             ["xa_next", "P_next", "nis"],
         )
@@ -265,11 +262,6 @@ class _StepBuffer:
         self._y[:] = y
         self._fn._evaluate()
         return self._x_out.copy(), self._P_out.copy(), float(self._nis[0])
-
-
-def _merged(outputs: list) -> list:
-    """``outputs`` with their common subexpressions merged (``casadi.cse``)."""
-    return ca.cse(outputs)
 
 
 _MASKED = ("<masked>",)  # the key of the masked step among the per-sensor-set steps

@@ -195,3 +195,22 @@ def test_mhe_solver_settings_and_a_solve_that_does_not_converge(window_data):
     far[fm.index("m_fuel_1")] -= 1.0  # a cold start far off: one step is not enough
     with pytest.raises(SolverError, match="did not converge in 1 steps"):
         mhe.solve(far, cov, *_window(mhe, meas))
+
+
+def test_the_step_through_its_buffers_is_the_functions(fm, model):
+    """``EKF.step`` (one call through pre-allocated buffers, the covariance copied into a
+    column-major view) equals the step Function called with ``casadi.DM`` arguments bit for
+    bit, for a covariance whose two triangles differ too (the Function reads the lower one),
+    and returns new arrays (a later step does not overwrite them)."""
+    ekf = EKF(fm)
+    x, P, u, kinds, y = _point(fm, model)
+    P_odd = P + np.triu(np.full((fm.n, fm.n), 1e-3), 1)  # the upper triangle off
+    for cov in (P, P_odd):
+        mean, cov_next, nis = ekf.step(x, cov, u, kinds, y)
+        ref = ekf.step_function(kinds)(x, cov, u, ekf.wind, y)
+        assert np.array_equal(mean, np.asarray(ref[0]).ravel())
+        assert np.array_equal(cov_next, np.asarray(ref[1]))
+        assert nis == float(ref[2])
+    kept = mean.copy(), cov_next.copy()
+    ekf.step(x + 0.01, P, u, kinds, y)
+    assert np.array_equal(mean, kept[0]) and np.array_equal(cov_next, kept[1])
