@@ -2,8 +2,6 @@
 
 import contextlib
 import io
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -93,12 +91,8 @@ def test_simulate_bad_options_one_line_exit_2(tmp_path, argv, match, capsys):
     assert len(lines) == 1 and match in lines[0] and "Traceback" not in res.stderr
 
 
-def test_simulate_help_explains_units():
-    res = subprocess.run(
-        [sys.executable, "-m", "airship_casadi.cli", "simulate", "--help"],
-        capture_output=True,
-        text=True,
-    )
+def test_simulate_help_explains_units(capsys):
+    res = run_cli(capsys, "simulate", "--help")
     assert res.returncode == 0
     for text in ("(N)", "(deg)", "(m/s)", "(s)", "(kg)", "--scenario", "radians"):
         assert text in res.stdout
@@ -145,10 +139,6 @@ def test_figures_table_verdicts(figures_dir):
     assert all(v in (HOLDS, "partly", FAILS) for v in verdict.values())
 
 
-def test_figures_bad_option():
-    res = subprocess.run(
-        [sys.executable, "-m", "airship_casadi.cli", "figures", "--out", "x", "--dt", "0"],
-        capture_output=True,
-        text=True,
-    )
+def test_figures_bad_option(capsys):
+    res = run_cli(capsys, "figures", "--out", "x", "--dt", "0")
     assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1

@@ -1,11 +1,10 @@
 """The ``ocp`` subcommand: option errors (exit 2, one line) and a small full run; the notebook."""
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from inprocess import run_cli
 
 from airship_casadi.cli import main
 from notebooks import execute, notebook_test
@@ -37,14 +36,8 @@ ROOT = Path(__file__).resolve().parents[2]
         (["ocp", "cruise", "--transcription", "spline"], "invalid choice"),
     ],
 )
-def test_bad_options_exit_2_with_one_line(argv, text):
-    proc = subprocess.run(
-        [sys.executable, "-m", "airship_casadi.cli", *argv],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        env={"PYTHONPATH": str(ROOT), "PATH": ""},
-    )
+def test_bad_options_exit_2_with_one_line(argv, text, capsys):
+    proc = run_cli(capsys, *argv)
     assert proc.returncode == 2
     assert text in proc.stderr and "Traceback" not in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1

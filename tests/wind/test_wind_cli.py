@@ -3,11 +3,10 @@ its position, bad specifications are one-line errors naming the key, and ``--hel
 field type with its keys."""
 
 import re
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from inprocess import run_cli
 
 from airship_casadi.cli import main
 from airship_casadi.trajectory import load_trajectory
@@ -69,13 +68,10 @@ def test_refused_with_a_scenario(tmp_path, capsys):
     assert "--hull-gradient: only for a user-given run" in capsys.readouterr().err
 
 
-def test_help_lists_every_field_type_and_key():
-    text = subprocess.run(
-        [sys.executable, "-m", "airship_casadi", "simulate", "--help"],
-        capture_output=True,
-        text=True,
-        check=True,
-    ).stdout
+def test_help_lists_every_field_type_and_key(capsys):
+    run = run_cli(capsys, "simulate", "--help")
+    assert run.returncode == 0
+    text = run.stdout
     block = text[text.index("Types and keys") :]
     for kind in FIELD_TYPES:
         required, optional = FIELD_TYPES.get(kind).required, FIELD_TYPES.get(kind).optional
