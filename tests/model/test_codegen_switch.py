@@ -16,6 +16,7 @@ from airship_casadi.codegen import CompilationError
 from airship_casadi.errors import InputError
 from airship_casadi.linearize import Linearizer
 from airship_casadi.schedules import ControlSchedule, Step
+from airship_casadi.settings import CodegenOptions
 from airship_casadi.simulation import Simulator, simulate
 from airship_casadi.trim import Trimmer, TrimSpec
 from airship_casadi.wind import OneMinusCosineGust
@@ -97,12 +98,15 @@ def test_compiled_simulation_equals_sx(method):
 
 @needs_cc
 def test_compiled_trim_equals_sx(cache):
+    """Compiled unoptimised (-O0: half the compiling time of the default flags, which the other
+    tests here compile with; the flags only key the cache)."""
     params = AirshipParams.as500()
     specs = [
         TrimSpec(fuel_fraction=0.5, controls={"T_main": 20.0}),  # Newton
         TrimSpec(fuel_fraction=0.3, airspeed=15.0, free=("T_main", "delta_e")),
     ]  # Ipopt
-    sx, cg = Trimmer(params), Trimmer(params, codegen=True)
+    sx = Trimmer(params)
+    cg = Trimmer(params, codegen=CodegenOptions(True, flags=("-O0",)))
     for spec in specs:
         a, b = cg.solve(spec), sx.solve(spec)
         assert a.solver == b.solver

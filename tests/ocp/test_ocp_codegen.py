@@ -17,17 +17,24 @@ pytestmark = pytest.mark.skipif(
 )
 
 
+#: Unoptimised C: half the compiling time of the default -O1 (the flags are part of the cache
+#: key, test_lookup_only_reads_the_cache; the default flags compile in test_codegen).
+FAST_COMPILE = ("-O0",)
+
+
 def test_compiled_nlp_gives_the_same_plan(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv(CACHE_ENV, str(tmp_path))
+    on = CodegenOptions(enabled=True, flags=FAST_COMPILE)
     ref = problems.cruise(horizon=20.0, n_intervals=10).solve()
-    first = problems.cruise(horizon=20.0, n_intervals=10).solve(codegen=True)
+    first = problems.cruise(horizon=20.0, n_intervals=10).solve(codegen=on)
     assert "compiling" in capsys.readouterr().err  # the first use says it is compiling
-    again = problems.cruise(horizon=20.0, n_intervals=10).solve(codegen=True)
+    again = problems.cruise(horizon=20.0, n_intervals=10).solve(codegen=on)
     assert "compiling" not in capsys.readouterr().err  # ... and the second loads the cache
     files = sorted(tmp_path.iterdir())
     # codegen off, the same cache: the NLP functions and the correction's RK4 step are looked
     # up and run compiled, nothing is compiled or written
-    solver = problems.cruise(horizon=20.0, n_intervals=10).solver()
+    off = CodegenOptions(enabled=False, flags=FAST_COMPILE)
+    solver = problems.cruise(horizon=20.0, n_intervals=10).solver(codegen=off)
     looked_up = solver.solve()
     assert "compiling" not in capsys.readouterr().err
     assert solver._base.get_function("nlp_jac_g").is_a("External")
