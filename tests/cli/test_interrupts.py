@@ -281,8 +281,9 @@ def run_plan(tmp_path):
 
 
 def test_interrupts_at_random_moments_of_every_command(run_plan):
-    outcomes = [what for what, _ in run_plan(_random_runs(seed=2009, n=16, latest=3.0), 2)]
-    assert outcomes.count("interrupted") >= 12, outcomes
+    """Each command once at a seeded random moment (the 300 moments under load are slow)."""
+    outcomes = [what for what, _ in run_plan(_random_runs(seed=2009, n=8, latest=3.0), 2)]
+    assert outcomes.count("interrupted") >= 6, outcomes
 
 
 @pytest.mark.slow

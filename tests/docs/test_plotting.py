@@ -96,7 +96,7 @@ def test_figures_no_plots_writes_the_table_only(tmp_path, capsys):
     "argv",
     [
         ["ocp", "cruise", "--horizon", "400", "--intervals", "8"],
-        ["control", "scheduled-lqr", "--duration", "100"],
+        ["control", "fixed-lqr", "--duration", "100"],
     ],
     ids=["ocp", "control"],
 )

@@ -141,7 +141,9 @@ def test_the_dask_options_need_the_extra(tmp_path, capsys, monkeypatch):
     assert exc.value.code == 2 and "not allowed with argument" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("workers", ["2", "1"])
+# the pool's Ctrl-C in the default set; the one-process child's (its Ctrl-C is the interrupt
+# tests' too, the resume on a pool the resume tests') is slow
+@pytest.mark.parametrize("workers", ["2", pytest.param("1", marks=pytest.mark.slow)])
 def test_ctrl_c_keeps_the_rows_and_resume_runs_the_rest(tmp_path, capsys, workers):
     """Ctrl-C of a study child (one process, or a pool); the resume then runs in this process,
     on the other kind of executor than the interrupted run."""
