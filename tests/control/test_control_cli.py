@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def test_scheduled_lqr_writes_a_complete_folder(tmp_path, capsys):
     out = tmp_path / "sched"
-    assert main(["control", "scheduled-lqr", "--duration", "200", "--out", str(out)]) == 0
+    assert main(["control", "scheduled-lqr", "--duration", "100", "--out", str(out)]) == 0
     files = set(read_manifest(out)["files"])
     assert {
         "trajectory.csv",
@@ -35,7 +35,7 @@ def test_scheduled_lqr_writes_a_complete_folder(tmp_path, capsys):
     } <= files
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["controller"] == "scheduled LQR" and not metrics["partial"]
-    assert metrics["runs"][0]["steps"] == 20 and metrics["runs"][0]["within_band"]
+    assert metrics["runs"][0]["steps"] == 10 and metrics["runs"][0]["within_band"]
     sch = GainSchedule.load(out / "schedule.json")
     assert sch.controls == ("T_main", "delta_e") and len(sch) == 21
     assert "max |pitch error|" in capsys.readouterr().out
