@@ -87,10 +87,10 @@ def test_schedule_and_fixed_gain_differ_away_from_full_tank(scheduled, fixed):
     assert np.abs(K_s - K_f).max() > 1e-3 * np.abs(K_f).max()
 
 
-def test_dlqr_agrees_with_python_control(fixed):
+def test_dlqr_agrees_with_python_control(task, fixed):
     control = pytest.importorskip("control")
     sch = fixed.schedule
-    Q, R = LQRWeights().for_task(cruise_task()).matrices(sch.outputs, sch.controls)
+    Q, R = LQRWeights().for_task(task).matrices(sch.outputs, sch.controls)
     K, _, _ = control.dlqr(sch.Phi[0], sch.Gamma[0], Q, R)
     np.testing.assert_allclose(sch.K[0], K, rtol=1e-6)
 
