@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from inprocess import run_cli
 
+from airship_casadi.errors import InputError
 from airship_casadi.registry import PLUGIN_VARIABLE, load_plugin
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -207,7 +208,7 @@ CM_SPEC_DICT = {
 }
 
 
-def test_plugin_files_load_once_under_a_stable_name(tmp_path):
+def test_plugin_files_load_once_under_a_stable_name(toy, tmp_path):
     """The variable's files load in a fresh process on the first lookup; a second file of the
     same module name is refused, naming both; a plug-in that fails is one line naming it."""
     import os
@@ -223,12 +224,9 @@ def test_plugin_files_load_once_under_a_stable_name(tmp_path):
     )
     assert run.stdout.strip() == "('shooting', 'collocation', 'toy') True", run.stderr
     (tmp_path / "toy_plugin.py").write_text("raise ZeroDivisionError('on purpose')\n")
-    same = subprocess.run(
-        [sys.executable, "-c", f"from airship_casadi.registry import load_plugin\n"
-         f"load_plugin({str(PLUGIN)!r})\nload_plugin({str(tmp_path / 'toy_plugin.py')!r})"],
-        cwd=ROOT, capture_output=True, text=True,
-    )  # fmt: skip
-    assert "has its module name 'airship_casadi_plugin_toy_plugin'; rename one" in same.stderr
+    assert load_plugin(PLUGIN) == toy.__name__  # loaded here by the fixture: the same module
+    with pytest.raises(InputError, match="has its module name 'airship_casadi_plugin_toy_plugin'"):
+        load_plugin(tmp_path / "toy_plugin.py")
     broken = cli("--plugin", str(tmp_path / "toy_plugin.py"), "demo", plugin=False)
     assert broken.returncode == 2
     assert broken.stderr.strip().endswith("toy_plugin.py: ZeroDivisionError: on purpose")
