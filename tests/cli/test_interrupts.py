@@ -454,7 +454,10 @@ def test_a_stopped_pool_ends_its_workers_at_once():
     while any(_running(pid) for pid in pids) and time.monotonic() - start < 5:
         time.sleep(0.02)
     assert not any(_running(pid) for pid in pids) and time.monotonic() - start < 5
-    assert all(f.done() for f in futures)
+    # the pool's own thread marks the futures as it reaps its workers: a moment after, on a
+    # loaded machine
+    done, _ = cf.wait(futures, timeout=5)
+    assert len(done) == len(futures)
 
 
 def _running(pid: int) -> bool:
