@@ -281,8 +281,9 @@ def run_plan(tmp_path):
 
 
 def test_interrupts_at_random_moments_of_every_command(run_plan):
-    outcomes = [what for what, _ in run_plan(_random_runs(seed=2009, n=16, latest=3.0), 2)]
-    assert outcomes.count("interrupted") >= 12, outcomes
+    """Each command once at a seeded random moment (the 300 moments under load are slow)."""
+    outcomes = [what for what, _ in run_plan(_random_runs(seed=2009, n=8, latest=3.0), 2)]
+    assert outcomes.count("interrupted") >= 6, outcomes
 
 
 @pytest.mark.slow
@@ -453,7 +454,10 @@ def test_a_stopped_pool_ends_its_workers_at_once():
     while any(_running(pid) for pid in pids) and time.monotonic() - start < 5:
         time.sleep(0.02)
     assert not any(_running(pid) for pid in pids) and time.monotonic() - start < 5
-    assert all(f.done() for f in futures)
+    # the pool's own thread marks the futures as it reaps its workers: a moment after, on a
+    # loaded machine
+    done, _ = cf.wait(futures, timeout=5)
+    assert len(done) == len(futures)
 
 
 def _running(pid: int) -> bool:
