@@ -399,13 +399,12 @@ def _si_to_cli(values: dict) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..cases import problems
     from ..errors import InputError
 
     if args.problem == "mass-trim":
         return _mass_trim(args)
     if args.problem in MISSION_TASKS:
-        return _mission(args)
+        return _with_renderer(args, _mission)
     controls = ("T_main", "delta_e") if args.controls is None else names(args.controls)
     if not controls or not set(controls) <= set(CONTROLS) or len(set(controls)) < len(controls):
         raise InputError(
@@ -415,6 +414,23 @@ def run(args: argparse.Namespace) -> int:
         within_run(
             "--gust-start", "the gust's start", args.gust_start, args.horizon, "--horizon", True
         )
+    return _with_renderer(args, _problem, controls)
+
+
+def _with_renderer(args: argparse.Namespace, solve, *extra) -> int:
+    """``solve(args, *extra, renderer)`` with the plot's worker forked first, before CasADi and
+    the problem are imported: it imports Matplotlib while this process imports, builds and
+    solves (the figure is drawn on the worker's path, which starts here)."""
+    from ..plotting.render import Renderer, plot_workers
+
+    with Renderer(min(1, plot_workers()) if args.out and args.plots else 0) as renderer:
+        return solve(args, *extra, renderer)
+
+
+def _problem(args: argparse.Namespace, controls: tuple[str, ...], renderer: Renderer) -> int:
+    """``ocp cruise|climb|gust``: the problem built from the options, solved and written."""
+    from ..cases import problems
+
     bounds = {}  # what is not given is the problem's default (cases.problems)
     if args.thrust_max is not None:
         bounds["T_main"] = (0.0, args.thrust_max)
@@ -457,20 +473,17 @@ def run(args: argparse.Namespace) -> int:
     else:
         prob = problems.gust(model, horizon=args.horizon, wind=wind, **common)
         guess = None
-    return _solve_with_plot(args, prob, model, guess)
+    return _solve_with_plot(args, prob, model, guess, renderer)
 
 
-def _solve_with_plot(args: argparse.Namespace, prob, model, guess) -> int:
-    """:func:`_solve_and_write` with the plot's worker forked first: it imports Matplotlib and
-    makes the figure while this process solves."""
-    from ..plotting.render import Renderer, plot_workers
+def _solve_with_plot(args: argparse.Namespace, prob, model, guess, renderer: Renderer) -> int:
+    """:func:`_solve_and_write` with the plot's figure made ahead by ``renderer``'s worker
+    while this process solves."""
+    if renderer.workers:
+        from ..plotting.ocp import prepare_plan_figure
 
-    with Renderer(min(1, plot_workers()) if args.out and args.plots else 0) as renderer:
-        if renderer.workers:
-            from ..plotting.ocp import prepare_plan_figure
-
-            renderer.submit(prepare_plan_figure, len(prob.free_controls), _title(args))
-        return _solve_and_write(args, prob, model, guess, renderer)
+        renderer.submit(prepare_plan_figure, len(prob.free_controls), _title(args))
+    return _solve_and_write(args, prob, model, guess, renderer)
 
 
 def _title(args: argparse.Namespace) -> str:
@@ -478,7 +491,7 @@ def _title(args: argparse.Namespace) -> str:
     return f"ocp {args.problem}: plan vs controls held"
 
 
-def _mission(args: argparse.Namespace) -> int:
+def _mission(args: argparse.Namespace, renderer: Renderer) -> int:
     """``ocp level-cruise|climb-to-ceiling``: the mission's problem (its options from
     ``--task-option``), solved, replayed and written as the other problems."""
     from ..cases import mission_problems
@@ -511,7 +524,7 @@ def _mission(args: argparse.Namespace) -> int:
     if args.effort_weight:
         kw["effort_weight"] = args.effort_weight
     prob = build(**kw, **options)
-    return _solve_with_plot(args, prob, prob.model, None)
+    return _solve_with_plot(args, prob, prob.model, None, renderer)
 
 
 def _solve_and_write(

@@ -23,6 +23,7 @@ import multiprocessing
 import os
 import signal
 import sys
+import warnings
 from collections.abc import Callable
 from typing import Any
 
@@ -58,16 +59,24 @@ def kept(name: str) -> dict:
 
 #: What a worker imports before it draws: Matplotlib's figure, Agg canvas and tick locators.
 _MATPLOTLIB = ("matplotlib.figure", "matplotlib.backends.backend_agg", "matplotlib.ticker")
+#: What Matplotlib would import in a worker and no drawing function of the package uses: the 3-D
+#: axes (``mpl_toolkits.mplot3d``, which ``matplotlib.projections`` registers if it can; a tenth
+#: of the worker's import of Matplotlib, measured by ``bench/bench_commands.py``).
+_UNUSED = ("mpl_toolkits.mplot3d",)
 
 
 def _prepare() -> None:
     """Worker initializer: Ctrl-C is the parent's; Matplotlib's figure and Agg canvas imported
-    now, while the parent computes."""
+    now, while the parent computes, without the 3-D axes (:data:`_UNUSED`)."""
     global _KEPT
     _KEPT = {}
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    for module in _MATPLOTLIB:
-        __import__(module)
+    for module in _UNUSED:
+        sys.modules.setdefault(module, None)  # an import of it fails: Matplotlib goes without
+    with warnings.catch_warnings():  # "Unable to import Axes3D": none is wanted
+        warnings.simplefilter("ignore")
+        for module in _MATPLOTLIB:
+            __import__(module)
 
 
 def _ready() -> bool:
