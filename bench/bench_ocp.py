@@ -24,6 +24,9 @@ well as the shooting plan holds it (``ocp.replay.check``). Rows:
 * the replay check of the default cruise plan (``ocp.replay.check``, outputs every 1 s) at the
   CVODES tolerances 1e-6 ... 1e-9 against 1e-11: the largest pitch and altitude differences on
   the dense samples, the replayed objective, the band excursion, the CVODES steps and the time.
+* the same dense replay by fixed-step RK4 (steps 1, 0.5, 0.25 s; ``replay_rk4``) against the
+  CVODES check, in the virtual machine and compiled from a warm cache: its accuracy against the
+  band's tolerance and its CPU time.
 
 Run: ``python bench/bench_ocp.py [--quick]``.
 """
@@ -167,6 +170,7 @@ def run(quick: bool = False) -> list[Row]:
     rows += _others(problems, check, quick)
     rows += _warm_resolves(problems, quick)
     rows += _replay_tolerance(problems, check, quick)
+    rows += _replay_rk4(problems, check, quick)
     if find_compiler() is not None and not quick:
         rows += _compiled(problems)
     return rows
@@ -374,6 +378,94 @@ def _replay_tolerance(problems, check, quick: bool) -> list[Row]:
                 "–",
                 None,
                 "s",
+            )
+        )
+    return rows
+
+
+def replay_rk4(problems, check, quick: bool = False, steps=(1.0, 0.5, 0.25)):
+    """The default cruise plan's dense replay (outputs every 1 s) by fixed-step RK4 at each step
+    of ``steps`` (s) against the replay check at ``REPLAY_TOL`` (CVODES): per step (step, CPU s
+    in the virtual machine, CPU s compiled from a warm cache, max |pitch difference| (rad) from
+    a replay at 1e-11, relative objective difference, the band's tolerance (rad)), then the
+    CVODES check's own (None, CPU s, compiled CPU s, pitch difference, objective difference,
+    tolerance). CPU: process time, best of 2; the compiled step's compile (a first call, in a
+    fresh cache) is not timed."""
+    import numpy as np
+
+    from airship_casadi.settings import CodegenOptions, IntegratorOptions
+    from airship_casadi.simulation import simulate
+    from airship_casadi.trajectory import dense_times
+
+    prob = problems.cruise(**({"horizon": 500.0, "n_intervals": 20} if quick else {}))
+    solver = prob.solver()
+    plan = solver.solve(guess=problems.reference_guess(prob))
+    ref = check(solver, plan, tol=1e-11)
+    t_grid, nodes = dense_times(plan.t)
+    controls = np.repeat(plan.u, np.diff(nodes), axis=0)
+    names = prob.model.state_names
+
+    def cpu(run) -> tuple[float, object]:
+        best, out = float("inf"), None
+        for _ in range(2):
+            c0 = time.process_time()
+            out = run()
+            best = min(best, time.process_time() - c0)
+        return best, out
+
+    def measured(integrator, cache) -> tuple[float, float, float, float]:
+        def run(codegen=False):
+            return simulate(
+                prob.model,
+                plan.x[0],
+                t_grid,
+                controls,
+                prob.wind,
+                integrator=integrator,
+                codegen=codegen,
+            )
+
+        vm, rep = cpu(run)
+        cg = CodegenOptions(enabled=True, cache_dir=cache, verbose=False)
+        compiled = cpu(lambda: run(cg))[0]
+        objective = solver.objective(plan.t, rep.matrix(names)[nodes], plan.u)
+        return (
+            vm,
+            compiled,
+            float(np.max(np.abs(rep["theta"] - ref.trajectory["theta"]))),
+            objective / ref.objective - 1.0,
+        )
+
+    out = []
+    with tempfile.TemporaryDirectory() as cache:
+        for h in steps:
+            out.append(
+                (
+                    h,
+                    *measured(IntegratorOptions(method="rk4", rk4_max_step=h), cache),
+                    ref.tolerance["theta"],
+                )
+            )
+        out.append((None, *measured(None, cache), ref.tolerance["theta"]))
+    return out
+
+
+def _replay_rk4(problems, check, quick: bool) -> list[Row]:
+    rows = []
+    *rk4, (_, cv_vm, cv_cg, cv_dth, cv_dobj, allowed) = replay_rk4(problems, check, quick)
+    for h, vm, cg, dth, dobj, _ in rk4:
+        rows.append(
+            Row(
+                "ocp",
+                f"cruise dense replay by RK4, step {h:g} s (vs 1e-11: pitch {dth:.1e} rad of the "
+                f"band's {allowed:.1e}, objective {dobj:+.1e}; compiled from a warm cache "
+                f"{cg:.3f} s vs CVODES {cv_cg:.3f} s)",
+                f"RK4 {h:g} s (VM)",
+                vm,
+                "CVODES at REPLAY_TOL (VM)",
+                cv_vm,
+                "s",
+                note=f"CVODES: pitch {cv_dth:.1e} rad, objective {cv_dobj:+.1e}",
             )
         )
     return rows
