@@ -137,16 +137,26 @@ class Simulator:
     codegen : CodegenOptions, bool or "auto"
         Compile the right-hand side, its Jacobian and the outputs
         (:class:`~airship_casadi.settings.CodegenOptions`; default off).
+    lookup : bool
+        With code generation off: the integrator's functions (the right-hand side and its
+        Jacobian, the RK4 step) compiled where an earlier run with code generation on left them
+        in the cache (:func:`~airship_casadi.codegen.compiled` ``lookup``); nothing is compiled.
+        Default off.
     """
 
     def __init__(
-        self, model: AirshipModel, integrator: IntegratorLike = None, codegen: CodegenLike = False
+        self,
+        model: AirshipModel,
+        integrator: IntegratorLike = None,
+        codegen: CodegenLike = False,
+        lookup: bool = False,
     ):
         if not isinstance(model, AirshipModel):
             raise TypeError(f"model must be an AirshipModel, got {type(model).__name__}")
         self.model = model
         self.options = IntegratorOptions.of(integrator)
         self.codegen = CodegenOptions.of(codegen)
+        self.lookup = bool(lookup)
         # integrators and the (compiled) Functions they call, by input structure
         self._integrators: dict[Hashable, object] = {}
         self._channels = output_channels(model)
@@ -162,7 +172,7 @@ class Simulator:
         """``fn`` compiled as the ``codegen`` option says, and the symbol type to call it with: MX
         for a compiled (external) Function, SX otherwise (then the call inlines ``fn``, as without
         codegen)."""
-        fc = compiled(fn, self.codegen, with_jacobian=with_jacobian)
+        fc = compiled(fn, self.codegen, with_jacobian=with_jacobian, lookup=self.lookup)
         return fc, (ca.MX if fc.class_name() == "External" else ca.SX)
 
     @staticmethod
@@ -291,6 +301,17 @@ class Simulator:
             return ca.Function("rk4_interval", [xs, qs, ps], [xk]).mapaccum("sim", n_intervals)
 
         return self._cached(("rk4", n_intervals, n_sub, *self._inputs_key(control, wind)), build)
+
+    def compiled_rk4(self, controls=None, wind=None, t_grid=(0.0, 1.0)) -> bool:
+        """Whether a run of this fixed-step RK4 simulator with ``controls`` and ``wind`` (as for
+        :meth:`run`; ``t_grid``: its output times, for an array of controls) takes compiled
+        steps: code generation on, or the step found in the cache with ``lookup``. False for
+        CVODES."""
+        if self.options.method != "rk4":
+            return False
+        _, schedule = self._control_parts(controls, _as_grid(t_grid))
+        step, _ = self._rk4_step(schedule, as_field(wind))
+        return step.class_name() == "External"
 
     # ------------------------------------------------------------------ inputs
     def _controls(self, controls, t: np.ndarray) -> tuple[np.ndarray, ControlSchedule]:
@@ -624,11 +645,15 @@ _SIMULATORS: weakref.WeakKeyDictionary[AirshipModel, dict] = weakref.WeakKeyDict
 
 
 def simulator_for(
-    model: AirshipModel, integrator: IntegratorLike = None, codegen: CodegenLike = False
+    model: AirshipModel,
+    integrator: IntegratorLike = None,
+    codegen: CodegenLike = False,
+    lookup: bool = False,
 ) -> Simulator:
-    """The shared :class:`Simulator` of ``model`` for the settings ``integrator`` and ``codegen``
-    (as for :class:`Simulator`), built on first use and dropped with the model."""
-    key = (IntegratorOptions.of(integrator), CodegenOptions.of(codegen))
+    """The shared :class:`Simulator` of ``model`` for the settings ``integrator``, ``codegen``
+    and ``lookup`` (as for :class:`Simulator`), built on first use and dropped with the
+    model."""
+    key = (IntegratorOptions.of(integrator), CodegenOptions.of(codegen), bool(lookup))
     cache = _SIMULATORS.setdefault(model, {})
     if key not in cache:
         cache[key] = Simulator(model, *key)

@@ -549,9 +549,10 @@ def _solve_and_write(
     if mission:  # the missions' modules only for a mission (a tenth of a second of imports)
         from ..cases import mission_problems
     measures = mission_problems.mission_measures if mission else problems.measures
-    solver = prob.solver(_transcription(args, prob.transcription), codegen=codegen_switch(args))
+    codegen = codegen_switch(args)
+    solver = prob.solver(_transcription(args, prob.transcription), codegen=codegen)
     plan = solver.solve(guess=guess)
-    checked = check(solver, plan)
+    checked = check(solver, plan, codegen=codegen)  # compiled RK4 where the cache has it
     rep = checked.trajectory
     held = replay(model, (plan.t, np.tile(prob.u0, (len(plan.u), 1))), prob.x0, prob.wind)
     measured = {

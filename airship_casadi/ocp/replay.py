@@ -9,6 +9,12 @@ control samples. :func:`check` replays a plan once, densely, and measures it
 against its problem: the violation of every path band on the dense replay, of every terminal
 constraint at its end, and the problem's objective on the replayed nodes — the same measures for
 every transcription, so plans of different transcriptions compare on equal terms.
+
+Asked to (``codegen``, as ``airship-casadi ocp`` does), a replay takes compiled fixed RK4 steps
+of :data:`REPLAY_RK4_STEP` instead, where its step is compiled code: code generation on, or its
+library in the cache from an earlier such run. Accurate to the bands' tolerance with a margin
+(measured against CVODES), it costs a sixth of the CVODES replay; in the virtual machine it
+would cost as much, so a replay without the compiled step is CVODES's.
 """
 
 from __future__ import annotations
@@ -19,21 +25,29 @@ import numpy as np
 
 from ..errors import InputError
 from ..model import AirshipModel
-from ..settings import IntegratorOptions
-from ..simulation import simulate
+from ..settings import CodegenLike, IntegratorOptions
+from ..simulation import Simulator, simulator_for
 from ..trajectory import DENSE_STEP, Trajectory, dense_times
 from ..wind.fields import WindField
 from ..wind.profiles import WindProfile
 from .result import Plan
 from .terms import profile_values
 
-__all__ = ["replay", "check", "ReplayCheck", "BAND_TOLERANCE", "REPLAY_TOL"]
+__all__ = ["replay", "check", "ReplayCheck", "BAND_TOLERANCE", "REPLAY_TOL", "REPLAY_RK4_STEP"]
 
 #: CVODES tolerance (relative and absolute) of the replays: against 1e-10 it moves no band or
 #: terminal violation of the named problems by more than 1e-3 of its tolerance, nor a replayed
 #: objective by more than 1e-5 of itself (1e-8 moves the mass-trim objectives, ~1e-5, by 2e-4);
 #: measured by ``bench/bench_replay.py`` (docs/ocp.md).
 REPLAY_TOL = 1e-9
+
+#: Fixed step (s) of a replay by compiled RK4 (``replay(codegen=...)``): on the default cruise
+#: plan its pitch is within 2.5e-8 rad of a CVODES replay at 1e-11 (CVODES at ``REPLAY_TOL``:
+#: 1.1e-8), 60x inside the band's tolerance (1.6e-6 rad), its objective within 1.1e-8; 0.5 s
+#: is only 2.3x inside (6.8e-7 rad), 1 s outside (2.9e-5 rad). Compiled, it costs a sixth of the
+#: CVODES replay (0.12 s against 0.72 s); in the virtual machine as much (0.81 s), so it is
+#: taken compiled only: ``replay_rk4`` in ``bench/bench_ocp.py`` (docs/ocp.md).
+REPLAY_RK4_STEP = 0.25
 
 #: A path band counts as held on the replay when no sample leaves it by more than this fraction
 #: of its width (one-sided bands: of the bound's magnitude, at least 1 in its unit); a terminal
@@ -48,6 +62,7 @@ def replay(
     wind: WindProfile | WindField | None = None,
     output_step: float = DENSE_STEP,
     tol: float = REPLAY_TOL,
+    codegen: CodegenLike | None = None,
 ) -> Trajectory:
     """Simulate ``model`` from ``x0`` under ``plan_or_schedule``: a :class:`Plan`, or a schedule
     ``(t, u)`` of node times (N+1,) in s and full controls (N, nu) in SI/rad, held on each interval.
@@ -69,6 +84,11 @@ def replay(
         is a sample.
     tol : float
         CVODES relative and absolute tolerance (default :data:`REPLAY_TOL`).
+    codegen : CodegenOptions, bool, "auto" or None
+        ``None`` (default): CVODES in the virtual machine. Otherwise the replay takes compiled
+        fixed RK4 steps of :data:`REPLAY_RK4_STEP` where it can — code generation on (the step
+        compiled, or taken from the cache), or off and the step found in the cache that such a
+        run left — and is CVODES's where it cannot (no compiler, nothing in the cache).
 
     Returns
     -------
@@ -81,15 +101,16 @@ def replay(
     else:
         t_nodes, u = (np.asarray(a, dtype=float) for a in plan_or_schedule)
     t_grid, nodes = dense_times(t_nodes, output_step)
-    return simulate(
-        model,
-        x0,
-        t_grid,
-        controls=np.repeat(u, np.diff(nodes), axis=0),
-        wind=wind,
-        integrator=IntegratorOptions(method="cvodes", rtol=tol, atol=tol),
-        meta={"replay_of": "ocp plan"},
-    )
+    controls = np.repeat(u, np.diff(nodes), axis=0)
+    sim = None
+    if codegen is not None:  # the compiled RK4 if there is one (a fresh look in the cache)
+        rk4 = IntegratorOptions(method="rk4", rk4_max_step=REPLAY_RK4_STEP)
+        sim = Simulator(model, rk4, codegen, lookup=True)
+        if not sim.compiled_rk4(controls, wind, t_grid):
+            sim = None
+    if sim is None:
+        sim = simulator_for(model, IntegratorOptions(method="cvodes", rtol=tol, atol=tol))
+    return sim.run(x0, t_grid, controls=controls, wind=wind, meta={"replay_of": "ocp plan"})
 
 
 @dataclass(frozen=True)
@@ -143,7 +164,11 @@ def _tolerance(lo: np.ndarray, hi: np.ndarray) -> float:
 
 
 def check(
-    solver, plan: Plan, output_step: float = DENSE_STEP, tol: float = REPLAY_TOL
+    solver,
+    plan: Plan,
+    output_step: float = DENSE_STEP,
+    tol: float = REPLAY_TOL,
+    codegen: CodegenLike | None = None,
 ) -> ReplayCheck:
     """Replay ``plan`` (from its first node state, at its node times) with outputs every
     ``output_step`` s or finer, and measure it against the problem of ``solver`` (an
@@ -160,6 +185,8 @@ def check(
         bands are measured on them).
     tol : float
         CVODES tolerance of the replay.
+    codegen : CodegenOptions, bool, "auto" or None
+        As for :func:`replay`: ``None``, CVODES; otherwise compiled RK4 steps where it can.
 
     Returns
     -------
@@ -171,7 +198,9 @@ def check(
             f"replay's samples; got {output_step!r}"
         )
     prob = solver.problem
-    rep = replay(prob.model, plan, plan.x[0], wind=prob.wind, output_step=output_step, tol=tol)
+    rep = replay(
+        prob.model, plan, plan.x[0], prob.wind, output_step=output_step, tol=tol, codegen=codegen
+    )
     x_nodes = rep.matrix(prob.model.state_names)[dense_times(plan.t, output_step)[1]]
     objective = solver.objective(plan.t, x_nodes, plan.u)
     after = rep.t > plan.t[0]

@@ -92,3 +92,35 @@ def test_codegen_defaults_to_the_calling_interval(tmp_path, monkeypatch, capsys)
     assert solver.intervals.function.is_a("MXFunction")  # the calling form, default under codegen
     assert plan.stats.iterations == ref.stats.iterations
     np.testing.assert_allclose(plan.decision, ref.decision, rtol=1e-8, atol=1e-10)
+
+
+def test_a_replay_takes_the_compiled_rk4_step_where_the_cache_has_it(tmp_path):
+    """``check(codegen=...)``: CVODES (the replay of ``check()`` itself) while the cache holds
+    no compiled RK4 step; RK4 steps of ``REPLAY_RK4_STEP``, compiled, once a run with code
+    generation on left the step there (looked up with code generation off, nothing written);
+    the compiled RK4 replay agrees with CVODES at 1e-11 far inside the bands' tolerance."""
+    from airship_casadi.ocp.replay import REPLAY_RK4_STEP, check
+
+    prob = problems.cruise(horizon=300.0, n_intervals=6)
+    solver = prob.solver()
+    plan = solver.solve(guess=problems.reference_guess(prob))
+    off = CodegenOptions(enabled=False, cache_dir=tmp_path / "cache")
+    cvodes = check(solver, plan)
+    nothing = check(solver, plan, codegen=off)
+    assert nothing.trajectory.meta["method"] == cvodes.trajectory.meta["method"]
+    assert "CVODES" in cvodes.trajectory.meta["method"].upper()
+    np.testing.assert_array_equal(nothing.trajectory["theta"], cvodes.trajectory["theta"])
+    assert not (tmp_path / "cache").exists()
+    on = CodegenOptions(enabled=True, cache_dir=tmp_path / "cache", verbose=False)
+    built = check(solver, plan, codegen=on)
+    files = sorted((tmp_path / "cache").iterdir())
+    found = check(solver, plan, codegen=off)
+    assert sorted((tmp_path / "cache").iterdir()) == files  # looked up: nothing written
+    for rk4 in (built, found):
+        assert f"RK4 with steps <= {REPLAY_RK4_STEP:g} s" in rk4.trajectory.meta["method"]
+    np.testing.assert_allclose(found.trajectory["theta"], built.trajectory["theta"], rtol=1e-12)
+    exact = check(solver, plan, tol=1e-11)
+    pitch = np.max(np.abs(found.trajectory["theta"] - exact.trajectory["theta"]))
+    assert pitch < 0.05 * found.tolerance["theta"]
+    assert abs(found.objective / exact.objective - 1.0) < 1e-6
+    assert found.bands_held == exact.bands_held
