@@ -66,6 +66,7 @@ __all__ = [
     "STALE_AFTER",
     "AUTO_COMPILE_BUDGET",
     "compile_estimate",
+    "in_cache",
 ]
 
 CACHE_ENV = "AIRSHIP_CASADI_CACHE"
@@ -308,6 +309,19 @@ def _library(
 def _directory(opts: CodegenOptions) -> Path:
     """The cache folder of ``opts``."""
     return Path(opts.cache_dir).expanduser() if opts.cache_dir is not None else default_cache_dir()
+
+
+def in_cache(name: str, codegen: CodegenLike = False) -> bool:
+    """Whether the cache of ``codegen`` holds an entry for a Function named ``name`` (of any
+    key): the cheap look before building a Function only to look it up with
+    :func:`compiled` ``lookup=True``, which then checks the entry.
+
+    Examples
+    --------
+    >>> in_cache("f_never_compiled")
+    False
+    """
+    return _has_entry(name, CodegenOptions.of(codegen))
 
 
 def _has_entry(stem: str, opts: CodegenOptions) -> bool:

@@ -56,7 +56,7 @@ import numpy as np
 
 from . import interrupts
 from .batch import BatchEvaluator
-from .codegen import compiled
+from .codegen import compiled, in_cache
 from .errors import InputError, SolverError
 from .model import FLOW_ROUNDOFF, AirshipModel
 from .schedules import ControlSchedule
@@ -73,6 +73,8 @@ _OUT_OF_RANGE = (
     "the altitude left the atmosphere's range: -z = {altitude:.6g} m outside [{lo:g}, {hi:g}] m "
     "(no number is extrapolated)"
 )
+#: The name of the (compiled) RK4 step Function: its libraries in the codegen cache.
+_RK4_STEP = "rk4_step"
 #: Outputs with one column per tank (or per ballonet, ``air_flow``).
 _PER_TANK = ("fuel_cm", "fuel_cm_dot", "fuel_cm_ddot", "fuel_flow", "air_flow")
 
@@ -238,7 +240,7 @@ class Simulator:
             ti, dt, tb, u_pc = q[0], q[1], q[2], q[3:]
             f = lambda xx, s: rhs(xx, ti + s * dt, tb, u_pc, p[:nc], p[nc:])  # noqa: E731
             return self._compiled(
-                ca.Function("rk4_step", [x, q, p], [rk4_step(f, x, dt)]),
+                ca.Function(_RK4_STEP, [x, q, p], [rk4_step(f, x, dt)]),
                 with_jacobian=False,
             )
 
@@ -309,6 +311,8 @@ class Simulator:
         CVODES."""
         if self.options.method != "rk4":
             return False
+        if not self.codegen.on and not (self.lookup and in_cache(_RK4_STEP, self.codegen)):
+            return False  # not built only to be looked up in vain
         _, schedule = self._control_parts(controls, _as_grid(t_grid))
         step, _ = self._rk4_step(schedule, as_field(wind))
         return step.class_name() == "External"

@@ -418,9 +418,12 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _with_renderer(args: argparse.Namespace, solve, *extra) -> int:
-    """``solve(args, *extra, renderer)`` with the plot's worker forked first, before CasADi and
-    the problem are imported: it imports Matplotlib while this process imports, builds and
-    solves (the figure is drawn on the worker's path, which starts here)."""
+    """``solve(args, *extra, renderer)`` with the plot's worker forked first, once NumPy and
+    CasADi are imported (both processes need them: imported once) and before the problem's
+    modules are: it imports Matplotlib while this process imports, builds and solves (the
+    figure is drawn on the worker's path, which starts here)."""
+    import casadi  # noqa: F401  (and NumPy with it)
+
     from ..plotting.render import Renderer, plot_workers
 
     with Renderer(min(1, plot_workers()) if args.out and args.plots else 0) as renderer:
