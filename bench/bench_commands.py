@@ -8,7 +8,14 @@ a child process that imports what the command imports (timed), wraps the functio
 and saving into a shared file) and runs the command's ``main``. The phases of a command sum to
 less than its wall time where they overlap (the workers draw while the main process simulates or
 solves); "rest" is the main process's time outside every phase (argument parsing, file writes,
-waiting for the workers).
+waiting for the workers). The timed child imports the command's modules before its ``main``
+(to time them): the plot workers fork after them there, while the command itself forks its
+workers earlier (``ocp``: once NumPy and CasADi are imported); the whole-command rounds time
+that. Matplotlib is imported by the first worker only (it forks the others from itself), so the
+"Matplotlib import" phase is one import.
+
+Run the rounds from a folder without an ``airship_casadi`` package in it: ``python -m`` puts
+the working directory first on ``sys.path`` (``run`` starts the command in this file's folder).
 
 Targets: ``figures --out DIR`` <= 4 s, ``ocp cruise --out DIR`` <= 1.5 s wall. Run:
 ``python bench/bench_commands.py [--quick]`` (3 rounds, 1 with ``--quick``); the phase table is
@@ -176,7 +183,9 @@ def tree(argv: list[str]) -> int:
 
     ctypes.CDLL(None).prctl(36, 1)  # PR_SET_CHILD_SUBREAPER
     t0 = time.perf_counter()
-    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=Path(__file__).parent
+    )
     _, err = proc.communicate(timeout=600)
     wall = time.perf_counter() - t0
     while True:  # the plot workers, once the command is gone
@@ -211,7 +220,13 @@ def _phases(command: str) -> dict[str, tuple[float, float]]:
         log = Path(tmp) / "phases.tsv"
         code = "import sys; from bench.bench_commands import child; sys.exit(child(*sys.argv[1:]))"
         argv = ["-c", code, command, f"{tmp}/out", str(log), repr(time.time())]
-        run = subprocess.run([sys.executable, *argv], env=ENV, capture_output=True, timeout=600)
+        run = subprocess.run(
+            [sys.executable, *argv],
+            env=ENV,
+            capture_output=True,
+            timeout=600,
+            cwd=Path(__file__).parent,
+        )
         if run.returncode:
             raise RuntimeError(run.stderr.decode()[-2000:])
         rows = [line.split("\t") for line in log.read_text().splitlines()]
