@@ -11,8 +11,7 @@ solves); "rest" is the main process's time outside every phase (argument parsing
 waiting for the workers). The timed child imports the command's modules before its ``main``
 (to time them): the plot workers fork after them there, while the command itself forks its
 workers earlier (``ocp``: once NumPy and CasADi are imported); the whole-command rounds time
-that. Matplotlib is imported by the first worker only (it forks the others from itself), so the
-"Matplotlib import" phase is one import.
+that.
 
 Run the rounds from a folder without an ``airship_casadi`` package in it: ``python -m`` puts
 the working directory first on ``sys.path`` (``run`` starts the command in this file's folder).
