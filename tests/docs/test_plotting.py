@@ -1,5 +1,6 @@
 """The plotting layer: one rendering per figure, no pyplot, bounded ticks, no plots on request."""
 
+import json
 import os
 import subprocess
 import sys
@@ -65,18 +66,95 @@ def test_other_figures_use_the_constrained_layout_without_tight_layout(tmp_path,
     assert isinstance(fig.get_layout_engine(), ConstrainedLayoutEngine)
 
 
-def test_drawing_never_imports_pyplot(tmp_path):
-    code = (
-        "import sys, numpy as np\n"
-        "from airship_casadi.plotting import save, stacked_axes\n"
-        "fig, axes = stacked_axes(2, 't', 'x')\n"
-        "axes[0].plot(np.arange(3), np.arange(3))\n"
-        f"save(fig, {str(tmp_path / 'c.png')!r})\n"
-        "print('matplotlib.pyplot' in sys.modules, type(fig.canvas).__name__)\n"
+#: The checks that need a fresh interpreter (what a command or a drawing imports), run in ONE
+#: subprocess in this order (Matplotlib-free ones first, pyplot's last: it imports Matplotlib).
+#: Each reports its own outcome; one that finds Matplotlib already imported by an earlier one
+#: says so instead of passing or failing on the other's defect.
+_FRESH = """
+import contextlib, io, json, os, sys, traceback
+import numpy as np
+
+out, checks = sys.argv[1], {}
+
+def check(name, mpl_free=True):
+    def run(fn):
+        buf = io.StringIO()
+        if mpl_free and "matplotlib" in sys.modules:
+            checks[name] = {"ok": False, "error": "matplotlib already imported by an earlier check"}
+            return fn
+        try:
+            with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(buf):
+                value = fn()
+            checks[name] = {"ok": True, "value": value, "output": buf.getvalue()}
+        except BaseException:  # SystemExit of argparse included
+            checks[name] = {"ok": False, "error": buf.getvalue() + traceback.format_exc()}
+        return fn
+    return run
+
+ARGV = {
+    "ocp": ["ocp", "cruise", "--horizon", "400", "--intervals", "8"],
+    "control": ["control", "fixed-lqr", "--duration", "100"],
+}
+for key, argv in ARGV.items():
+    @check("no-plots-" + key)
+    def no_plots(argv=argv, key=key):
+        from airship_casadi.cli import main
+
+        rc = main([*argv, "--out", os.path.join(out, key), "--no-plots"])
+        assert rc == 0, f"exit code {rc}"
+        assert "matplotlib" not in sys.modules, "matplotlib imported"
+        return rc
+
+@check("worker")
+def worker():
+    from airship_casadi.plotting.paper import FIGURES, draw
+    from airship_casadi.plotting.render import Renderer
+    from airship_casadi.trajectory import Trajectory
+
+    t = np.linspace(0, 5000, 51)
+    runs = {"Normal": Trajectory(t, {c: np.sin(t) for c in ("psi", "theta", "phi")})}
+    with Renderer(workers=1) as r:
+        d = r.submit(draw, FIGURES[0], "T", runs, (0, 5000), os.path.join(out, "f.png"))
+        return [d.result().name, "matplotlib" in sys.modules]
+
+@check("pyplot", mpl_free=False)
+def pyplot():
+    from airship_casadi.plotting import save, stacked_axes
+
+    fig, axes = stacked_axes(2, "t", "x")
+    axes[0].plot(np.arange(3), np.arange(3))
+    save(fig, os.path.join(out, "c.png"))
+    return ["matplotlib.pyplot" in sys.modules, type(fig.canvas).__name__]
+
+print(json.dumps(checks))
+"""
+
+
+@pytest.fixture(scope="module")
+def fresh(tmp_path_factory) -> tuple[Path, dict]:
+    """The folder and the outcome of each check of :data:`_FRESH` (one interpreter start)."""
+    out = tmp_path_factory.mktemp("fresh")
+    res = subprocess.run(
+        [sys.executable, "-c", _FRESH, str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=ROOT,
     )
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert res.returncode == 0, res.stderr
-    assert res.stdout.split() == ["False", "FigureCanvasAgg"]
+    return out, json.loads(res.stdout.splitlines()[-1])
+
+
+def _outcome(fresh, name: str):
+    check = fresh[1][name]
+    assert check["ok"], check["error"]
+    return check["value"]
+
+
+def test_drawing_never_imports_pyplot(fresh):
+    out, _ = fresh
+    assert _outcome(fresh, "pyplot") == [False, "FigureCanvasAgg"]
+    assert (out / "c.png").read_bytes()[:4] == b"\x89PNG"
 
 
 def test_figures_no_plots_writes_the_table_only(tmp_path, capsys):
@@ -92,31 +170,15 @@ def test_figures_no_plots_writes_the_table_only(tmp_path, capsys):
     assert "figures and" not in res.stderr
 
 
-@pytest.mark.parametrize(
-    "argv",
-    [
-        ["ocp", "cruise", "--horizon", "400", "--intervals", "8"],
-        ["control", "fixed-lqr", "--duration", "100"],
-    ],
-    ids=["ocp", "control"],
-)
-def test_no_plots_writes_every_number_and_no_figure(argv, tmp_path):
-    """``--no-plots``: the same folder as with figures, less the PNG files, and no Matplotlib."""
-    code = (
-        "import sys; from airship_casadi.cli import main; rc = main(sys.argv[1:]); "
-        "assert 'matplotlib' not in sys.modules, 'matplotlib imported'; sys.exit(rc)"
-    )
-    out = tmp_path / "out"
-    res = subprocess.run(
-        [sys.executable, "-c", code, *argv, "--out", str(out), "--no-plots"],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert res.returncode == 0, res.stderr
-    files = set(read_manifest(out)["files"])
+@pytest.mark.parametrize("command", ["ocp", "control"])
+def test_no_plots_writes_every_number_and_no_figure(command, fresh):
+    """``--no-plots`` (``ocp cruise``, ``control fixed-lqr``): the same folder as with figures,
+    less the PNG files, and no Matplotlib imported (checked in a fresh interpreter)."""
+    _outcome(fresh, "no-plots-" + command)
+    files = set(read_manifest(fresh[0] / command)["files"])
     assert files and not any(f.endswith(".png") for f in files)
-    assert any(f.endswith(".npz") for f in files) and ".png" not in res.stdout
+    assert any(f.endswith(".npz") for f in files)
+    assert ".png" not in fresh[1]["no-plots-" + command]["output"]
 
 
 def _synthetic_runs(scale: float) -> dict:
@@ -180,26 +242,10 @@ def test_renderer_draws_in_a_worker_or_here():
         Renderer(workers=1.5)
 
 
-def test_a_worker_draws_without_matplotlib_in_the_parent(tmp_path):
+def test_a_worker_draws_without_matplotlib_in_the_parent(fresh):
     """The parent hands the figure over and never imports Matplotlib; the PNG is written."""
-    code = (
-        "import sys\n"
-        "import numpy as np\n"
-        "from airship_casadi.plotting.paper import FIGURES, draw\n"
-        "from airship_casadi.plotting.render import Renderer\n"
-        "from airship_casadi.trajectory import Trajectory\n"
-        "t = np.linspace(0, 5000, 51)\n"
-        "runs = {'Normal': Trajectory(t, {c: np.sin(t) for c in ('psi', 'theta', 'phi')})}\n"
-        "with Renderer(workers=1) as r:\n"
-        f"    d = r.submit(draw, FIGURES[0], 'T', runs, (0, 5000), {str(tmp_path / 'f.png')!r})\n"
-        "    print(d.result().name, 'matplotlib' in sys.modules)\n"
-    )
-    res = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, cwd=ROOT
-    )
-    assert res.returncode == 0, res.stderr
-    assert res.stdout.split() == ["f.png", "False"]
-    assert (tmp_path / "f.png").read_bytes()[:4] == b"\x89PNG"
+    assert _outcome(fresh, "worker") == ["f.png", False]
+    assert (fresh[0] / "f.png").read_bytes()[:4] == b"\x89PNG"
 
 
 _SERVER = """
