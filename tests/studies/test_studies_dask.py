@@ -28,8 +28,10 @@ def cluster():
     """One local Dask cluster of 2 worker processes for this module's tests (a test about
     starting a cluster starts its own). Module-scoped, not session-scoped: the cluster's threads
     must be gone before the tests of local pools, whose workers are forked (a fork taken while
-    another thread holds a lock deadlocks the child)."""
-    with study_executor(local_cluster=2) as ex:
+    another thread holds a lock deadlocks the child). It serves its dashboard: the only cluster of
+    the module, it is also the one whose dashboard is checked (the default's switch is checked
+    without starting another)."""
+    with study_executor(local_cluster=2, dashboard=True) as ex:
         yield ex
 
 
@@ -160,11 +162,32 @@ def test_a_scheduler_killed_mid_study_stops_it_resumably(tmp_path):
 
 
 def test_a_local_cluster_keeps_off_the_dashboard_port_and_the_network(cluster):
-    client = cluster.executor._client  # started as study_executor(local_cluster=2)
+    client = cluster.executor._client  # started as study_executor(local_cluster=2, dashboard=True)
     info = client.scheduler_info()
     assert client.scheduler.address.startswith("tcp://127.0.0.1:")
-    port = info["services"].get("dashboard")
-    assert port is None or port != 8787  # an HTTP server, if any, on a random port
-    assert "dashboard" not in cluster.description
-    with study_executor(local_cluster=1, dashboard=True) as ex:
-        assert "dashboard http://127.0.0.1:" in ex.description
+    port = info["services"]["dashboard"]
+    assert port != 8787  # on a random port, on the loopback interface
+    assert f"dashboard http://127.0.0.1:{port}/" in cluster.description
+
+
+class _Started(Exception):
+    """Raised by the spy of :func:`test_the_dashboard_is_off_unless_asked` once it has seen the
+    cluster's arguments: no second cluster is started for them."""
+
+
+def test_the_dashboard_is_off_unless_asked(monkeypatch):
+    import distributed
+
+    seen = []
+
+    def spy(**kwargs):
+        seen.append(kwargs)
+        raise _Started
+
+    monkeypatch.setattr(distributed, "LocalCluster", spy)
+    for asked in ({}, {"dashboard": True}):
+        with pytest.raises(_Started), study_executor(local_cluster=1, **asked):
+            pass
+    assert [k["scheduler_kwargs"] for k in seen] == [{"dashboard": False}, {"dashboard": True}]
+    assert {k["dashboard_address"] for k in seen} == {"127.0.0.1:0"}
+    assert {k["host"] for k in seen} == {"127.0.0.1"}
