@@ -30,6 +30,9 @@ needs_cc = pytest.mark.skipif(
 CONTROLS = ControlSchedule(T_main=20.0, delta_e=Step(40.0, np.radians(8.0)))
 GUST = OneMinusCosineGust([-6.0, 0.0, 2.0], 60.0, 20.0)
 T_GRID = np.linspace(0.0, 150.0, 301)
+#: Compiled unoptimised: -O0 compiles in about half the time of the default flags (which
+#: test_batch and test_identify compile with); the flags only key the cache, the code is the same.
+QUICK = CodegenOptions(True, flags=("-O0",))
 
 
 @pytest.fixture(scope="module")
@@ -89,24 +92,23 @@ def test_switch_rejects_anything_but_true_false_auto(airship, bad):
 @needs_cc
 @pytest.mark.parametrize("method", ["cvodes", "rk4"])
 def test_compiled_simulation_equals_sx(method):
-    sim = Simulator(AirshipModel(AirshipParams.as500()), {"method": method}, codegen=True)
+    sim = Simulator(AirshipModel(AirshipParams.as500()), {"method": method}, codegen=QUICK)
     assert "codegen=True" in sim.describe()
-    compiled_states = _run(method, True)
+    compiled_states = _run(method, QUICK)
     _assert_same(compiled_states, _run(method, False))
     assert np.ptp(compiled_states[:, 4]) > 0.05  # the run does move (theta changes)
 
 
 @needs_cc
 def test_compiled_trim_equals_sx(cache):
-    """Compiled unoptimised (-O0: half the compiling time of the default flags, which the other
-    tests here compile with; the flags only key the cache)."""
+    """Newton and Ipopt, compiled (:data:`QUICK`)."""
     params = AirshipParams.as500()
     specs = [
         TrimSpec(fuel_fraction=0.5, controls={"T_main": 20.0}),  # Newton
         TrimSpec(fuel_fraction=0.3, airspeed=15.0, free=("T_main", "delta_e")),
     ]  # Ipopt
     sx = Trimmer(params)
-    cg = Trimmer(params, codegen=CodegenOptions(True, flags=("-O0",)))
+    cg = Trimmer(params, codegen=QUICK)
     for spec in specs:
         a, b = cg.solve(spec), sx.solve(spec)
         assert a.solver == b.solver
@@ -127,7 +129,7 @@ def test_compiled_linearization_equals_sx():
     X[:, model.index("m_fuel_1")] = rng.uniform(0.0, model.params.capacities()[0], 40)
     U = rng.uniform(-10, 20, (40, model.nu))
     W = rng.normal(size=(40, model.nw))
-    a, b = Linearizer(model, codegen=True).at(X, U, W), Linearizer(model).at(X, U, W)
+    a, b = Linearizer(model, codegen=QUICK).at(X, U, W), Linearizer(model).at(X, U, W)
     for name in ("A", "B", "E", "xdot0"):
         np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=1e-10, atol=1e-12)
     # and the batched path equals the Jacobian Function point by point
