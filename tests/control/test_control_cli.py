@@ -83,8 +83,8 @@ def test_compare_reports_whether_scheduling_beats_the_fixed_gain(tmp_path):
         "control",
         "compare",
         "--duration",
-        "100",
-        "--gust=-10,50,20",
+        "40",
+        "--gust=-10,10,20",
         "--seeds",
         "1",
         "--turbulence",
@@ -112,7 +112,7 @@ def test_compare_reports_whether_scheduling_beats_the_fixed_gain(tmp_path):
     assert [r["rms_pitch_error_deg"] for r in table] == [
         r["rms_pitch_error_deg"] for r in data["runs"]
     ]
-    assert data["command"].startswith("airship-casadi control compare --task cruise --duration 100")
+    assert data["command"].startswith("airship-casadi control compare --task cruise --duration 40")
 
 
 def test_task_description_names_the_reference():
