@@ -12,7 +12,8 @@ command line and the user do.
 * :mod:`.plan_comparison` — the mass-trim plan against the elevator plan, replayed and measured;
 * :mod:`.missions` — level cruise, station keeping and a climb in the standard atmosphere;
   :mod:`.envelope` — the envelope rule of their climb rate; :mod:`.mission_problems` — the
-  missions as optimal-control problems.
+  missions as optimal-control problems; :mod:`.station_bound` — the least distance any
+  controller can keep the station-keeping airship at through a gust.
 """
 
 __all__: list[str] = []

@@ -339,8 +339,9 @@ def station_keeping_task(
         bounds=_control_bounds(params),
         name=f"station keeping at {o['altitude']:g} m in {o['wind_speed']:g} m/s wind",
     )
-    if o["forecast"] not in (0.0, 1.0):
-        raise InputError(f"station-keeping option forecast must be 0 or 1, got {o['forecast']:g}")
+    for flag in ("forecast", "hold_position"):
+        if o[flag] not in (0.0, 1.0):
+            raise InputError(f"station-keeping option {flag} must be 0 or 1, got {o[flag]:g}")
     r = o["radius"]
     ch = task.channels
     channels = {
@@ -353,7 +354,8 @@ def station_keeping_task(
         "east": Channel("y", Reference(0.0), band=r, tracked=False),
     }
     forecast = wind if o["forecast"] else None
-    return _mission(task, wind, o, channels=channels, forecast=forecast)
+    hold = ("altitude", "north") if o["hold_position"] else task.hold
+    return _mission(task, wind, o, channels=channels, forecast=forecast, hold=hold)
 
 
 station_keeping_task.options = {
@@ -363,6 +365,9 @@ station_keeping_task.options = {
     "reference_height": TaskOption(10.0, 1.0, 1000.0, "m", "reference height of the wind"),
     "exponent": TaskOption(1.0 / 7.0, 0.0, 0.5, "", "power-law exponent of the wind profile"),
     "forecast": TaskOption(1.0, 0.0, 1.0, "", "1: the predictive controllers know the wind"),
+    "hold_position": TaskOption(
+        0.0, 0.0, 1.0, "", "1: the LQRs hold the north position (else the airspeed)"
+    ),
     **_atmosphere_options(),
 }
 

@@ -4,7 +4,9 @@
 linearised (:class:`~airship_casadi.linearize.Linearizer`) and reduced to the longitudinal states
 without the north position (:data:`LQR_STATES`: z, theta, u, w, q — the lateral states stay zero
 in symmetric flight, the north position feeds nothing back, and the fuel is the scheduling
-variable) or, when the task frees a lateral control (T_tail, delta_r), to the coupled 6-DOF
+variable; the north position x is added when a held channel measures it — a station, whose
+scale is that channel's unless the weights give one) or, when the task frees a lateral control
+(T_tail, delta_r), to the coupled 6-DOF
 states (:func:`design_states`: also phi, psi, v, p, r, and the east position y when a held
 channel measures it — a ground track along north), then discretised with a zero-order hold at
 the sample time ``ts`` and augmented with the integrals of the errors that must vanish in steady
@@ -103,9 +105,10 @@ def _default_controls() -> dict[str, float]:
 
 
 def design_states(task: TrackingTask) -> tuple[str, ...]:
-    """The design model's states of ``task``, in the model's order: :data:`LQR_STATES`, and
-    with a lateral control free (the control group ``lateral``: T_tail, delta_r) also
-    :data:`LATERAL_LQR_STATES` and, if a held channel measures it, the east position y.
+    """The design model's states of ``task``, in the model's order: :data:`LQR_STATES` (and the
+    north position x if a held channel measures it: a station), and with a lateral control free
+    (the control group ``lateral``: T_tail, delta_r) also :data:`LATERAL_LQR_STATES` and, if a
+    held channel measures it, the east position y.
 
     Parameters
     ----------
@@ -122,10 +125,12 @@ def design_states(task: TrackingTask) -> tuple[str, ...]:
     >>> design_states(cruise_task())
     ('z', 'theta', 'u', 'w', 'q')
     """
-    if not set(task.controls) & set(task.model.layout.control.group("lateral")):
-        return LQR_STATES
     held = {task.channels[n].channel for n in task.hold}
-    keep = set(LQR_STATES) | set(LATERAL_LQR_STATES) | ({"y"} & held)
+    if not set(task.controls) & set(task.model.layout.control.group("lateral")):
+        if "x" not in held:
+            return LQR_STATES
+        return tuple(n for n in task.model.state_names if n in {"x", *LQR_STATES})
+    keep = set(LQR_STATES) | set(LATERAL_LQR_STATES) | ({"x", "y"} & held)
     return tuple(n for n in task.model.state_names if n in keep)
 
 
@@ -179,9 +184,13 @@ class LQRWeights:
         return np.diag(1.0 / np.square(q)), np.diag(1.0 / np.square(r))
 
     def for_task(self, task: TrackingTask) -> LQRWeights:
-        """These weights with the integral scales of ``task``'s held channels where not given."""
+        """These weights with the integral scales of ``task``'s held channels where not given,
+        and the scale of a held north position x (a station) from its channel's where the
+        states give none."""
         scales = {n: task.channels[n].lqr_integral_scale for n in task.hold}
-        return LQRWeights(self.states, {**scales, **self.integrals}, self.controls)
+        held = [task.channels[n] for n in task.hold]
+        station = {c.channel: c.scale for c in held if c.channel == "x" and "x" not in self.states}
+        return LQRWeights({**station, **self.states}, {**scales, **self.integrals}, self.controls)
 
     def describe(self) -> dict:
         """The scales as a JSON-ready dict."""
@@ -228,12 +237,14 @@ def _altitude_reference(task: TrackingTask) -> Reference:
     return ref
 
 
-def _track_reference(task: TrackingTask) -> float:
-    """The constant east position (m) of ``task``'s held channel on y (its ground track)."""
-    name = next(n for n in task.hold if task.channels[n].channel == "y")
+def _position_reference(task: TrackingTask, position: str) -> float:
+    """The constant position (m) of ``task``'s held channel on ``position``: y (east, its
+    ground track along north) or x (north, its station)."""
+    name = next(n for n in task.hold if task.channels[n].channel == position)
     ref = task.channels[name].reference
     if not isinstance(ref, Reference) or not ref.constant:
-        raise InputError(f"the LQR needs a constant reference of {name} (a track along north)")
+        what = "a track along north" if position == "y" else "a station"
+        raise InputError(f"the LQR needs a constant reference of {name} ({what})")
     return ref.value
 
 
@@ -323,8 +334,8 @@ def design_schedule(
     B = lm.B[:, :, task.free_index]
     x_op = lm.x0.copy()
     x_op[:, states.index("z")] = 0.0  # on the reference path
-    if "y" in states:  # on the held ground track
-        x_op[:, states.index("y")] = _track_reference(task)
+    for position in {"x", "y"} & set(states):  # on the held ground track or station
+        x_op[:, states.index(position)] = _position_reference(task, position)
     Ks, Phis, Gammas = [], [], []
     for A_i, B_i, x_i in zip(lm.A, B, lm.x0):
         C = _output_matrix(task, outputs, x_i, states)

@@ -26,7 +26,9 @@ With a lateral control free (T_tail, delta_r) the operating point is a straight 
 ``v`` its sideslip ``asin(v / V)``, a held east position ``y`` (a ground track along north) needs
 no request of its own; the roll angle, the sideslip (unless held) and the lateral controls are the
 trim's unknowns — the bank and the rudder or tail thrust that hold a CM moved sideways (the
-twin-engine airship with an uneven burn). A longitudinal task's trims are unchanged.
+twin-engine airship with an uneven burn). A longitudinal task's trims are unchanged. A held
+north position ``x`` (a station) needs no request either: the trim flies at the start's airspeed,
+which over a station is the wind's.
 """
 
 from __future__ import annotations
@@ -96,11 +98,11 @@ class _Request:
     @classmethod
     def of(cls, task: TrackingTask) -> _Request:
         held = {task.channels[n].channel: task.channels[n].reference for n in task.hold}
-        allowed = {"altitude", "airspeed", "theta", *LATERAL_HELD}
+        allowed = {"altitude", "airspeed", "theta", "x", *LATERAL_HELD}
         if len(held) != len(task.hold) or not set(held) <= allowed:
             raise InputError(
-                "the operating points hold distinct altitude, airspeed and theta channels, and "
-                f"{list(LATERAL_HELD)} in straight flight; the task holds "
+                "the operating points hold distinct altitude, airspeed and theta channels, a "
+                f"station's x, and {list(LATERAL_HELD)} in straight flight; the task holds "
                 f"{[task.channels[n].channel for n in task.hold]}"
             )
         if "altitude" not in held:

@@ -137,6 +137,49 @@ def test_station_keeping_holds_its_point_in_its_wind_for_a_short_flight(station)
     )
 
 
+@pytest.fixture(scope="module")
+def station_hold():
+    return station_keeping_task(duration=400.0, hold_position=1.0)
+
+
+def test_the_position_hold_designs_the_lqrs_on_the_north_position(station, station_hold):
+    assert station.hold == ("altitude", "airspeed")  # the default: the airspeed of the wind
+    assert station_hold.hold == ("altitude", "north")
+    sch = fixed_gain_lqr(station_hold).schedule
+    assert sch.states == ("x", "z", "theta", "u", "w", "q")
+    assert sch.outputs == ("altitude", "north")
+    assert sch.x_op[0, 0] == 0.0  # over the point
+    # the operating point is the start: the trim at the wind's airspeed over the point
+    u = station_hold.model.index("u")
+    assert sch.x_op[0, sch.states.index("u")] == pytest.approx(station_hold.x0[u], rel=1e-9)
+    assert sch.weights["states"]["x"] == station_hold.options["radius"]  # its channel's scale
+    assert sch.weights["integrals"]["north"] == pytest.approx(100.0 * 10.0)  # m s
+    assert sch.spectral_radius()[0] < 1.0
+    K = sch.K[0]
+    assert abs(K[0, 0]) > 0.0 and abs(K[0, -1]) > 0.0  # thrust on north and its integral
+    with pytest.raises(InputError, match="hold_position must be 0 or 1"):
+        station_keeping_task(duration=100.0, hold_position=0.5)
+
+
+def test_the_position_hold_brings_the_airship_back_after_a_gust(station_hold):
+    # the paper's gust from 50 s on a 400 s flight: the airspeed hold is blown back and stays
+    # there; the position hold comes back to the point
+    gust = (PAPER_GUST[0], 50.0, PAPER_GUST[2])
+
+    def flight(task):
+        res = run_closed_loop(
+            task, fixed_gain_lqr(task), in_mission_wind(task, Condition("gust", gust=gust))
+        )
+        return res.trajectory.t, station_distance(task, res.trajectory)
+
+    t, held = flight(station_hold)
+    assert held[t < 50.0].max() < 0.05  # m: over the point before the gust
+    assert held.max() > station_hold.options["radius"]  # the gust blows it out of the radius
+    assert held[t >= 300.0].max() < 3.0 and held[-1] < 1.0  # m: back over the point
+    t, airspeed = flight(station_keeping_task(duration=400.0))
+    assert airspeed[-1] > 40.0  # m: holding the airspeed, it stays where the gust left it
+
+
 def test_the_predictive_controllers_know_the_mean_wind_not_the_gust(station):
     assert station.forecast is station.wind
     assert nmpc_problem(station, 10.0, 100.0).wind is station.wind

@@ -63,9 +63,15 @@ def test_the_operating_points_say_what_they_cannot_hold(cruise):
     one = dataclasses.replace(cruise, hold=("altitude",))
     with pytest.raises(InputError, match="holds 1 channels"):
         operating_points(one, [1.0])
-    north = dataclasses.replace(cruise, hold=("altitude", "north"))
-    with pytest.raises(InputError, match="hold distinct altitude, airspeed and theta"):
+    north = dataclasses.replace(cruise, hold=("altitude", "north"))  # a moving station
+    with pytest.raises(InputError, match="need a constant reference of x"):
         scheduled_lqr(north)
+    forward = Channel("u", 20.0, band=1.0)
+    surge = dataclasses.replace(
+        cruise, channels={**cruise.channels, "surge": forward}, hold=("altitude", "surge")
+    )
+    with pytest.raises(InputError, match="hold distinct altitude, airspeed and theta"):
+        operating_points(surge, [1.0])
 
 
 def test_a_task_is_any_airship_and_any_reference():
