@@ -22,7 +22,10 @@ by keyword (``docs/control.md``, "Missions"; their ranges in the builders' ``opt
   wind is the task's own (:attr:`MissionTask.wind`): :func:`in_mission_wind` adds it to any
   condition (calm, the paper's gust, turbulence, a field); the predictive controllers know it
   (the task's :attr:`~airship_casadi.control.task.TrackingTask.forecast`; ``forecast=0``: they
-  predict calm air), not the gusts or turbulence on top of it.
+  predict calm air), not the gusts or turbulence on top of it. With ``hold_position=1`` the
+  LQRs hold the north position (with its integral) instead of the airspeed, so they come back
+  to the point after a gust; :mod:`airship_casadi.cases.station_bound` computes how close any
+  controller can stay.
 * :func:`climb_task` (``climb``) — from the steady climb at ``start_altitude`` climb at
   ``climb_rate`` to ``ceiling`` (below the pressure height), then hold it; the rate must be one
   the envelope allows (:class:`~airship_casadi.cases.envelope.EnvelopeRule`).
@@ -309,8 +312,12 @@ def station_keeping_task(
     the airspeed of the mean wind (held, scale 0.5 m/s: in the mean wind that is ground speed 0)
     and the north position (band ``radius``: the NMPC tracks it at the radius as its scale; the
     LQR's design states have no position); the east position is measured (band ``radius``), the
-    pitch is free (weight 0.1 at a 5 deg scale in the NMPC). :func:`station_distance` is the
-    distance from the point.
+    pitch is free (weight 0.1 at a 5 deg scale in the NMPC). With ``hold_position=1`` the held
+    channels are the altitude and the north position instead: the LQRs' design states include
+    the north position x (scale ``radius``) and they integrate its error (scale ``radius`` times
+    100 s), the operating points are the trims at the start's airspeed over the point, and the
+    airspeed is free (still tracked by the NMPC). :func:`station_distance` is the distance from
+    the point.
 
     Parameters
     ----------
@@ -320,8 +327,8 @@ def station_keeping_task(
         Length of the flight (s).
     **options : float
         ``altitude`` (m), ``radius`` (m), ``wind_speed`` (m/s), ``reference_height`` (m),
-        ``exponent``, ``forecast`` (1 or 0), ``isa_offset`` (K), ``pressure_height`` (m); ranges in
-        ``station_keeping_task.options``.
+        ``exponent``, ``forecast`` (1 or 0), ``hold_position`` (0 or 1), ``isa_offset`` (K),
+        ``pressure_height`` (m); ranges in ``station_keeping_task.options``.
 
     Returns
     -------

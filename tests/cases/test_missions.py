@@ -329,10 +329,10 @@ def test_scheduled_lqr_designs_on_the_climb_trims():
 
 # ----------------------------------------------------------------------------- the targets
 @functools.cache
-def _flight(task_name: str, controller: str, condition: str):
-    """A full-duration closed loop of a mission on 1 s samples, checked against the replay of
-    its logged commands: ``(task, result)``."""
-    task = TASKS.get(task_name)(("T_main", "delta_e"), 5000.0)
+def _flight(task_name: str, controller: str, condition: str, **options):
+    """A full-duration closed loop of a mission (its ``options``) on 1 s samples, checked
+    against the replay of its logged commands: ``(task, result)``."""
+    task = TASKS.get(task_name)(("T_main", "delta_e"), 5000.0, **options)
     gust = PAPER_GUST if condition == "gust" else None
     cond = in_mission_wind(task, Condition(condition, gust=gust))
     res = run_closed_loop(task, build_controller(controller, task), cond, output_step=1.0)
@@ -355,6 +355,18 @@ _ROWS = {
         "gust",
     ),
     ("station keeping, mean wind + the paper's gust", "NMPC"): ("station-keeping", "nmpc", "gust"),
+    ("station keeping, mean wind, position held", "scheduled LQR"): (
+        "station-keeping",
+        "scheduled-lqr",
+        "calm",
+        {"hold_position": 1.0},
+    ),
+    ("station keeping, mean wind + the paper's gust, position held", "scheduled LQR"): (
+        "station-keeping",
+        "scheduled-lqr",
+        "gust",
+        {"hold_position": 1.0},
+    ),
     ("climb to 1000 m", "scheduled LQR"): ("climb", "scheduled-lqr", "calm"),
     ("climb to 1000 m", "NMPC"): ("climb", "nmpc", "calm"),
 }
@@ -367,7 +379,8 @@ def test_the_missions_table_of_the_control_docs():
     assert {(r[0], r[1]) for r in rows} == set(_ROWS)
     pairs = []
     for row in rows:
-        task, res = _flight(*_ROWS[(row[0], row[1])])
+        task_name, controller, condition, *options = _ROWS[(row[0], row[1])]
+        task, res = _flight(task_name, controller, condition, **(options[0] if options else {}))
         traj, e = res.trajectory, task.errors(res.trajectory)
         late = traj.t >= 1000.0
         pitch, alt = np.degrees(np.abs(e["pitch"])), np.abs(e["altitude"])
@@ -411,7 +424,8 @@ def test_station_keeping_nmpc_returns_to_its_point_after_the_paper_gust():
 @pytest.mark.xfail(
     strict=True,
     reason="the paper's gust blows the airship 50 m back (NMPC; 76 m with the scheduled LQR): "
-    "the thrust answers at 0.5 N/s after a 10 s sample, docs/control.md, Missions",
+    "a controller that learns of the gust at its onset cannot stay within 12.9 m with the "
+    "thrust's 0.5 N/s (cases.station_bound), docs/control.md, Missions",
 )
 def test_station_keeping_within_its_radius_through_the_paper_gust():
     task, res = _flight("station-keeping", "nmpc", "gust")
@@ -425,6 +439,10 @@ def test_scheduled_lqr_keeps_the_station_in_the_mean_wind_and_loses_it_in_the_gu
     _, gust = _flight("station-keeping", "scheduled-lqr", "gust")
     d = station_distance(task, gust.trajectory)
     assert d.max() > 50.0 and d[-1] > 40.0  # no position feedback: it does not come back
+    held, back = _flight("station-keeping", "scheduled-lqr", "gust", hold_position=1.0)
+    d, t = station_distance(held, back.trajectory), back.trajectory.t
+    assert d.max() > held.options["radius"]  # the gust still blows it out of the radius
+    assert d[t >= 600.0].max() < held.options["radius"] and d[t >= 1000.0].max() < 0.1
 
 
 @pytest.mark.slow
