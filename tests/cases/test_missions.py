@@ -159,6 +159,7 @@ def test_the_position_hold_designs_the_lqrs_on_the_north_position(station, stati
     assert abs(K[0, 0]) > 0.0 and abs(K[0, -1]) > 0.0  # thrust on north and its integral
     with pytest.raises(InputError, match="hold_position must be 0 or 1"):
         station_keeping_task(duration=100.0, hold_position=0.5)
+    assert parse_task_options("station-keeping", ["hold_position=1"]) == (("hold_position", 1.0),)
 
 
 def test_the_position_hold_brings_the_airship_back_after_a_gust(station_hold):
@@ -424,7 +425,7 @@ def test_station_keeping_nmpc_returns_to_its_point_after_the_paper_gust():
 @pytest.mark.xfail(
     strict=True,
     reason="the paper's gust blows the airship 50 m back (NMPC; 76 m with the scheduled LQR): "
-    "a controller that learns of the gust at its onset cannot stay within 12.9 m with the "
+    "a controller that learns of the gust at its onset stays no closer than 12.95 m with the "
     "thrust's 0.5 N/s (cases.station_bound), docs/control.md, Missions",
 )
 def test_station_keeping_within_its_radius_through_the_paper_gust():
