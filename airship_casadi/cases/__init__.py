@@ -13,7 +13,8 @@ command line and the user do.
 * :mod:`.missions` — level cruise, station keeping and a climb in the standard atmosphere;
   :mod:`.envelope` — the envelope rule of their climb rate; :mod:`.mission_problems` — the
   missions as optimal-control problems; :mod:`.station_bound` — the least distance any
-  controller can keep the station-keeping airship at through a gust.
+  controller can keep the station-keeping airship at through a gust;
+  :mod:`.station_control` — a station keeper that sees the gust (``station-lqr``).
 """
 
 __all__: list[str] = []

@@ -56,7 +56,9 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from ..atmosphere import MAX_OFFSET, AtmosphereSpec
+from ..control.actuators import ActuatorLimits
 from ..control.conditions import Condition
+from ..control.defaults import DEFAULT_RATES
 from ..control.task import Channel, Reference, TrackingTask
 from ..errors import InputError
 from ..ocp.bounds import planning_bounds
@@ -327,7 +329,8 @@ def station_keeping_task(
         Length of the flight (s).
     **options : float
         ``altitude`` (m), ``radius`` (m), ``wind_speed`` (m/s), ``reference_height`` (m),
-        ``exponent``, ``forecast`` (1 or 0), ``hold_position`` (0 or 1), ``isa_offset`` (K),
+        ``exponent``, ``forecast`` (1 or 0), ``hold_position`` (0 or 1), ``thrust_rate`` (N/s,
+        the main thrust's rate limit; default the missions' 0.5), ``isa_offset`` (K),
         ``pressure_height`` (m); ranges in ``station_keeping_task.options``.
 
     Returns
@@ -362,7 +365,10 @@ def station_keeping_task(
     }
     forecast = wind if o["forecast"] else None
     hold = ("altitude", "north") if o["hold_position"] else task.hold
-    return _mission(task, wind, o, channels=channels, forecast=forecast, hold=hold)
+    limits = ActuatorLimits(
+        task.limits.controls, task.limits.bounds, {**task.limits.rates, "T_main": o["thrust_rate"]}
+    )
+    return _mission(task, wind, o, channels=channels, forecast=forecast, hold=hold, limits=limits)
 
 
 station_keeping_task.options = {
@@ -374,6 +380,9 @@ station_keeping_task.options = {
     "forecast": TaskOption(1.0, 0.0, 1.0, "", "1: the predictive controllers know the wind"),
     "hold_position": TaskOption(
         0.0, 0.0, 1.0, "", "1: the LQRs hold the north position (else the airspeed)"
+    ),
+    "thrust_rate": TaskOption(
+        DEFAULT_RATES["T_main"], 0.01, 100.0, "N/s", "rate limit of the main thrust"
     ),
     **_atmosphere_options(),
 }

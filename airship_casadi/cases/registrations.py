@@ -40,3 +40,11 @@ declare(
     "airship_casadi.cases.jobs.closed_loop:ClosedLoop",
     help="fly the cruise task with a controller through the fuel burn; its metrics",
 )
+declare(
+    "controller",
+    "station-lqr",
+    "airship_casadi.cases.station_control:station_lqr",
+    help="station keeping: the position-hold LQR on the velocity relative to the mean wind (from "
+    "the ground velocity) with the gust's drag fed forward (--task station-keeping --task-option "
+    "hold_position=1)",
+)
