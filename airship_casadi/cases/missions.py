@@ -22,7 +22,10 @@ by keyword (``docs/control.md``, "Missions"; their ranges in the builders' ``opt
   wind is the task's own (:attr:`MissionTask.wind`): :func:`in_mission_wind` adds it to any
   condition (calm, the paper's gust, turbulence, a field); the predictive controllers know it
   (the task's :attr:`~airship_casadi.control.task.TrackingTask.forecast`; ``forecast=0``: they
-  predict calm air), not the gusts or turbulence on top of it.
+  predict calm air), not the gusts or turbulence on top of it. With ``hold_position=1`` the
+  LQRs hold the north position (with its integral) instead of the airspeed, so they come back
+  to the point after a gust; :mod:`airship_casadi.cases.station_bound` computes how close any
+  controller can stay.
 * :func:`climb_task` (``climb``) — from the steady climb at ``start_altitude`` climb at
   ``climb_rate`` to ``ceiling`` (below the pressure height), then hold it; the rate must be one
   the envelope allows (:class:`~airship_casadi.cases.envelope.EnvelopeRule`).
@@ -53,7 +56,9 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from ..atmosphere import MAX_OFFSET, AtmosphereSpec
+from ..control.actuators import ActuatorLimits
 from ..control.conditions import Condition
+from ..control.defaults import DEFAULT_RATES
 from ..control.task import Channel, Reference, TrackingTask
 from ..errors import InputError
 from ..ocp.bounds import planning_bounds
@@ -309,8 +314,12 @@ def station_keeping_task(
     the airspeed of the mean wind (held, scale 0.5 m/s: in the mean wind that is ground speed 0)
     and the north position (band ``radius``: the NMPC tracks it at the radius as its scale; the
     LQR's design states have no position); the east position is measured (band ``radius``), the
-    pitch is free (weight 0.1 at a 5 deg scale in the NMPC). :func:`station_distance` is the
-    distance from the point.
+    pitch is free (weight 0.1 at a 5 deg scale in the NMPC). With ``hold_position=1`` the held
+    channels are the altitude and the north position instead: the LQRs' design states include
+    the north position x (scale ``radius``) and they integrate its error (scale ``radius`` times
+    100 s), the operating points are the trims at the start's airspeed over the point, and the
+    airspeed is free (still tracked by the NMPC). :func:`station_distance` is the distance from
+    the point.
 
     Parameters
     ----------
@@ -320,8 +329,9 @@ def station_keeping_task(
         Length of the flight (s).
     **options : float
         ``altitude`` (m), ``radius`` (m), ``wind_speed`` (m/s), ``reference_height`` (m),
-        ``exponent``, ``forecast`` (1 or 0), ``isa_offset`` (K), ``pressure_height`` (m); ranges in
-        ``station_keeping_task.options``.
+        ``exponent``, ``forecast`` (1 or 0), ``hold_position`` (0 or 1), ``thrust_rate`` (N/s,
+        the main thrust's rate limit; default the missions' 0.5), ``isa_offset`` (K),
+        ``pressure_height`` (m); ranges in ``station_keeping_task.options``.
 
     Returns
     -------
@@ -339,8 +349,9 @@ def station_keeping_task(
         bounds=_control_bounds(params),
         name=f"station keeping at {o['altitude']:g} m in {o['wind_speed']:g} m/s wind",
     )
-    if o["forecast"] not in (0.0, 1.0):
-        raise InputError(f"station-keeping option forecast must be 0 or 1, got {o['forecast']:g}")
+    for flag in ("forecast", "hold_position"):
+        if o[flag] not in (0.0, 1.0):
+            raise InputError(f"station-keeping option {flag} must be 0 or 1, got {o[flag]:g}")
     r = o["radius"]
     ch = task.channels
     channels = {
@@ -353,7 +364,11 @@ def station_keeping_task(
         "east": Channel("y", Reference(0.0), band=r, tracked=False),
     }
     forecast = wind if o["forecast"] else None
-    return _mission(task, wind, o, channels=channels, forecast=forecast)
+    hold = ("altitude", "north") if o["hold_position"] else task.hold
+    limits = ActuatorLimits(
+        task.limits.controls, task.limits.bounds, {**task.limits.rates, "T_main": o["thrust_rate"]}
+    )
+    return _mission(task, wind, o, channels=channels, forecast=forecast, hold=hold, limits=limits)
 
 
 station_keeping_task.options = {
@@ -363,6 +378,12 @@ station_keeping_task.options = {
     "reference_height": TaskOption(10.0, 1.0, 1000.0, "m", "reference height of the wind"),
     "exponent": TaskOption(1.0 / 7.0, 0.0, 0.5, "", "power-law exponent of the wind profile"),
     "forecast": TaskOption(1.0, 0.0, 1.0, "", "1: the predictive controllers know the wind"),
+    "hold_position": TaskOption(
+        0.0, 0.0, 1.0, "", "1: the LQRs hold the north position (else the airspeed)"
+    ),
+    "thrust_rate": TaskOption(
+        DEFAULT_RATES["T_main"], 0.01, 100.0, "N/s", "rate limit of the main thrust"
+    ),
     **_atmosphere_options(),
 }
 

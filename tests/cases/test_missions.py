@@ -137,6 +137,50 @@ def test_station_keeping_holds_its_point_in_its_wind_for_a_short_flight(station)
     )
 
 
+@pytest.fixture(scope="module")
+def station_hold():
+    return station_keeping_task(duration=400.0, hold_position=1.0)
+
+
+def test_the_position_hold_designs_the_lqrs_on_the_north_position(station, station_hold):
+    assert station.hold == ("altitude", "airspeed")  # the default: the airspeed of the wind
+    assert station_hold.hold == ("altitude", "north")
+    sch = fixed_gain_lqr(station_hold).schedule
+    assert sch.states == ("x", "z", "theta", "u", "w", "q")
+    assert sch.outputs == ("altitude", "north")
+    assert sch.x_op[0, 0] == 0.0  # over the point
+    # the operating point is the start: the trim at the wind's airspeed over the point
+    u = station_hold.model.index("u")
+    assert sch.x_op[0, sch.states.index("u")] == pytest.approx(station_hold.x0[u], rel=1e-9)
+    assert sch.weights["states"]["x"] == station_hold.options["radius"]  # its channel's scale
+    assert sch.weights["integrals"]["north"] == pytest.approx(100.0 * 10.0)  # m s
+    assert sch.spectral_radius()[0] < 1.0
+    K = sch.K[0]
+    assert abs(K[0, 0]) > 0.0 and abs(K[0, -1]) > 0.0  # thrust on north and its integral
+    with pytest.raises(InputError, match="hold_position must be 0 or 1"):
+        station_keeping_task(duration=100.0, hold_position=0.5)
+    assert parse_task_options("station-keeping", ["hold_position=1"]) == (("hold_position", 1.0),)
+
+
+def test_the_position_hold_brings_the_airship_back_after_a_gust(station_hold):
+    # the paper's gust from 50 s on a 400 s flight: the airspeed hold is blown back and stays
+    # there; the position hold comes back to the point
+    gust = (PAPER_GUST[0], 50.0, PAPER_GUST[2])
+
+    def flight(task):
+        res = run_closed_loop(
+            task, fixed_gain_lqr(task), in_mission_wind(task, Condition("gust", gust=gust))
+        )
+        return res.trajectory.t, station_distance(task, res.trajectory)
+
+    t, held = flight(station_hold)
+    assert held[t < 50.0].max() < 0.05  # m: over the point before the gust
+    assert held.max() > station_hold.options["radius"]  # the gust blows it out of the radius
+    assert held[t >= 300.0].max() < 3.0 and held[-1] < 1.0  # m: back over the point
+    t, airspeed = flight(station_keeping_task(duration=400.0))
+    assert airspeed[-1] > 40.0  # m: holding the airspeed, it stays where the gust left it
+
+
 def test_the_predictive_controllers_know_the_mean_wind_not_the_gust(station):
     assert station.forecast is station.wind
     assert nmpc_problem(station, 10.0, 100.0).wind is station.wind
@@ -286,10 +330,10 @@ def test_scheduled_lqr_designs_on_the_climb_trims():
 
 # ----------------------------------------------------------------------------- the targets
 @functools.cache
-def _flight(task_name: str, controller: str, condition: str):
-    """A full-duration closed loop of a mission on 1 s samples, checked against the replay of
-    its logged commands: ``(task, result)``."""
-    task = TASKS.get(task_name)(("T_main", "delta_e"), 5000.0)
+def _flight(task_name: str, controller: str, condition: str, **options):
+    """A full-duration closed loop of a mission (its ``options``) on 1 s samples, checked
+    against the replay of its logged commands: ``(task, result)``."""
+    task = TASKS.get(task_name)(("T_main", "delta_e"), 5000.0, **options)
     gust = PAPER_GUST if condition == "gust" else None
     cond = in_mission_wind(task, Condition(condition, gust=gust))
     res = run_closed_loop(task, build_controller(controller, task), cond, output_step=1.0)
@@ -312,6 +356,18 @@ _ROWS = {
         "gust",
     ),
     ("station keeping, mean wind + the paper's gust", "NMPC"): ("station-keeping", "nmpc", "gust"),
+    ("station keeping, mean wind, position held", "scheduled LQR"): (
+        "station-keeping",
+        "scheduled-lqr",
+        "calm",
+        {"hold_position": 1.0},
+    ),
+    ("station keeping, mean wind + the paper's gust, position held", "scheduled LQR"): (
+        "station-keeping",
+        "scheduled-lqr",
+        "gust",
+        {"hold_position": 1.0},
+    ),
     ("climb to 1000 m", "scheduled LQR"): ("climb", "scheduled-lqr", "calm"),
     ("climb to 1000 m", "NMPC"): ("climb", "nmpc", "calm"),
 }
@@ -324,7 +380,8 @@ def test_the_missions_table_of_the_control_docs():
     assert {(r[0], r[1]) for r in rows} == set(_ROWS)
     pairs = []
     for row in rows:
-        task, res = _flight(*_ROWS[(row[0], row[1])])
+        task_name, controller, condition, *options = _ROWS[(row[0], row[1])]
+        task, res = _flight(task_name, controller, condition, **(options[0] if options else {}))
         traj, e = res.trajectory, task.errors(res.trajectory)
         late = traj.t >= 1000.0
         pitch, alt = np.degrees(np.abs(e["pitch"])), np.abs(e["altitude"])
@@ -368,7 +425,8 @@ def test_station_keeping_nmpc_returns_to_its_point_after_the_paper_gust():
 @pytest.mark.xfail(
     strict=True,
     reason="the paper's gust blows the airship 50 m back (NMPC; 76 m with the scheduled LQR): "
-    "the thrust answers at 0.5 N/s after a 10 s sample, docs/control.md, Missions",
+    "a controller that learns of the gust at its onset stays no closer than 12.95 m with the "
+    "thrust's 0.5 N/s (cases.station_bound), docs/control.md, Missions",
 )
 def test_station_keeping_within_its_radius_through_the_paper_gust():
     task, res = _flight("station-keeping", "nmpc", "gust")
@@ -382,6 +440,10 @@ def test_scheduled_lqr_keeps_the_station_in_the_mean_wind_and_loses_it_in_the_gu
     _, gust = _flight("station-keeping", "scheduled-lqr", "gust")
     d = station_distance(task, gust.trajectory)
     assert d.max() > 50.0 and d[-1] > 40.0  # no position feedback: it does not come back
+    held, back = _flight("station-keeping", "scheduled-lqr", "gust", hold_position=1.0)
+    d, t = station_distance(held, back.trajectory), back.trajectory.t
+    assert d.max() > held.options["radius"]  # the gust still blows it out of the radius
+    assert d[t >= 600.0].max() < held.options["radius"] and d[t >= 1000.0].max() < 0.1
 
 
 @pytest.mark.slow
