@@ -11,8 +11,9 @@ variance not inflated by the walk's rate), the default ``PROCESS_NOISE`` floor; 
 stages (``turbulence_steps``: the simulator's steps per interval), with the default floor
 (``--floor default``, the default) or the tuned ``TURBULENCE_PROCESS_NOISE``
 (``--floor turbulence``). ``--q-scale`` multiplies the floor of the model states. ``--channels``
-also prints the NIS per channel (the batch innovation at each prediction over its variance)
-and every run's mean squared error over variance per state.
+also prints the NIS per channel (the batch innovation at each prediction over its variance;
+a fix one step old, the GNSS's, at the step's start where the filters update it) and every
+run's mean squared error over variance per state.
 
     python bench/bench_wind_consistency.py --condition turbulence --filter ekf --seeds 50 \
         --t-end 60
@@ -127,7 +128,8 @@ def monte_carlo(args) -> str:
 
 def channel_run(fm, est, meas, mean0, cov0, channel_runs):
     """The filter run with every channel's normalised innovation squared recorded: ``ν_c² /
-    S_cc`` of the batch innovation at the prediction (``S = H P⁻ Hᵀ + R``, ``H`` at ``x⁻``),
+    S_cc`` of the batch innovation at the prediction (``S = H P⁻ Hᵀ + R``, ``H`` at ``x⁻``;
+    a fix of the step's start, ``FilterModel.delayed``: at the step's start ``x``, ``P``),
     appended to ``channel_runs`` as one dict per run."""
     import casadi as ca
 
@@ -137,26 +139,38 @@ def channel_run(fm, est, meas, mean0, cov0, channel_runs):
     record = {c: [] for s in fm.suite.sensors for c in s.channels}
     jac: dict = {}
 
-    def parts(kinds):
-        if kinds not in jac:
+    def parts(kinds, compensate):
+        if (kinds, compensate) not in jac:
             xs, us, ws = fm.symbols()
-            h = fm.measurement_expression(kinds, xs, us, ws)
-            r = fm.measurement_variance_expression(kinds, xs, us, ws, fm.suite.dt)
-            jac[kinds] = ca.Function("hHr", [xs, us, ws], [h, ca.jacobian(h, xs), r])
-        return jac[kinds]
+            h = fm.measurement_expression(kinds, xs, us, ws, compensate=compensate)
+            r = fm.measurement_variance_expression(kinds, xs, us, ws, fm.suite.dt, compensate)
+            fn = ca.Function("hHr", [xs, us, ws], [h, ca.jacobian(h, xs), r])
+            jac[kinds, compensate] = fn
+        return jac[kinds, compensate]
+
+    def normalised(kinds, y, compensate, x, P, u):
+        h, H, r = (np.asarray(a) for a in parts(kinds, compensate)(x, u, est.wind))
+        nu = y - h.ravel()
+        angle = fm.angle_mask(kinds)
+        nu[angle] = wrap_angle(nu[angle])
+        S = np.einsum("ij,jk,ik->i", H, P, H) + r.ravel()
+        names = [c for q in kinds for c in fm.suite[q].channels]
+        for c, v in zip(names, nu**2 / S, strict=True):
+            record[c].append(v)
 
     def step(k, mean, cov, kinds, y):
         u = meas.controls[k - 1]
-        x_pred, P_pred, _ = est.step(mean, cov, u, (), np.zeros(0))
-        if kinds:
-            h, H, r = (np.asarray(a) for a in parts(kinds)(x_pred, u, est.wind))
-            nu = y - h.ravel()
-            angle = fm.angle_mask(kinds)
-            nu[angle] = wrap_angle(nu[angle])
-            S = np.einsum("ij,jk,ik->i", H, P_pred, H) + r.ravel()
-            names = [c for q in kinds for c in fm.suite[q].channels]
-            for c, v in zip(names, nu**2 / S, strict=True):
-                record[c].append(v)
+        delayed = fm.delayed(kinds, est.dt)  # fixes of the step's start: at the prior
+        if delayed:
+            normalised(
+                delayed, np.concatenate([meas.values[q][k] for q in delayed]), False, mean, cov, u
+            )
+        now = tuple(q for q in kinds if q not in delayed)
+        if now:
+            x_pred, P_pred, _ = est.step(mean, cov, u, (), np.zeros(0))
+            normalised(
+                now, np.concatenate([meas.values[q][k] for q in now]), True, x_pred, P_pred, u
+            )
         return est.step(mean, cov, u, kinds, y)
 
     res = run_steps(fm, meas, mean0, cov0, step, "ekf")

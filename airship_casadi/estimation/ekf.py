@@ -109,51 +109,77 @@ class EKF:
         fm, n = self.fm, self.fm.n
         xa, u, wind = fm.symbols()
         P = ca.SX.sym("P", n, n)
-        x_pred, Phi = _step_and_jacobian(fm, xa, u, wind, self.dt)
+        rows, m = {}, 0  # each sensor's rows of y
+        for kind in kinds:
+            size = len(fm.suite[kind].channels)
+            rows[kind], m = list(range(m, m + size)), m + size
+        y = ca.SX.sym("y", m)
+        present = ca.SX.sym("present", m) if masked else None
+        delayed = fm.delayed(kinds, self.dt)
+        x_start, P_start, nis = xa, P, ca.SX(0.0) if m else ca.SX(np.nan)
+        if delayed:  # fixes of the step's start: updated there, before the predict
+            x_start, P_start, nis = self._update(
+                xa, _symmetric(P), delayed, rows, y, present, u, wind, nis, False
+            )
+        x_pred, Phi = _step_and_jacobian(fm, x_start, u, wind, self.dt)
         # P is symmetric: only its lower triangle is read, and only lower triangles are formed
         # (an SX Function holds just the operations its outputs need)
         Q = ca.DM(self.Q)
         if fm.wind_states is not None:  # the wind's noise through the step: depends on xa
-            Q = fm.process_covariance_function(self.dt)(xa, u, wind)
-        P_pred = _symmetric(Phi @ _symmetric(P) @ Phi.T + Q)
-        # h and H at the predicted state: a fresh symbol's expression called at x⁻
-        xp = ca.SX.sym("xp", n)
-        hp = fm.measurement_expression(kinds, xp, u, wind)
-        m = hp.numel()
-        y = ca.SX.sym("y", m)
-        present = ca.SX.sym("present", m) if masked else None
-        h, H = ca.Function("h", [xp, u, wind], [hp, ca.jacobian(hp, xp)])(x_pred, u, wind)
-        r = fm.measurement_variance(kinds)
-        if fm.wind_states is not None:  # the IMU reads the wind's rate: r depends on x⁻
-            r = fm.measurement_variance_function(kinds, self.dt)(x_pred, u, wind)
-        angle = fm.angle_mask(kinds)
-        dx, nis = ca.SX(n, 1), ca.SX(0.0) if m else ca.SX(np.nan)
-        for c in range(m):  # one scalar update per channel (R is diagonal), H linearised at x⁻
-            hc = H[c, :]
-            b = P_pred @ hc.T
-            s = hc @ b + r[c]
-            nu = y[c] - h[c] - hc @ dx
-            if angle[c]:
-                nu = ca.atan2(ca.sin(nu), ca.cos(nu))
-            nis_c = nu * nu / s
-            if masked:  # weight 0 or 1 on b: the gain and the drop of P vanish or stay exact
-                nis_c = nis_c * present[c]
-                b_w = b * present[c]
-            else:
-                b_w = b
-            dx = dx + b_w * (nu / s)
-            nis = nis + nis_c
-            P_pred = _symmetric(P_pred - b_w @ (b.T / s))
+            Q = fm.process_covariance_function(self.dt)(x_start, u, wind)
+        P_pred = _symmetric(Phi @ _symmetric(P_start) @ Phi.T + Q)
+        now = tuple(k for k in kinds if k not in delayed)
+        x_next, P_next, nis = self._update(
+            x_pred, P_pred, now, rows, y, present, u, wind, nis, True
+        )
         ins, names = [xa, P, u, wind, y], ["xa", "P", "u", "wind", "y"]
         if masked:
             ins, names = [*ins, present], [*names, "present"]
         return ca.Function(
             "ekf_masked_step" if masked else "ekf_step",
             ins,
-            [x_pred + dx, ca.densify(P_pred), nis],
+            [x_next, ca.densify(P_next), nis],
             names,
             ["xa_next", "P_next", "nis"],
         )
+
+    def _update(self, x_lin, P, kinds, rows, y, present, u, wind, nis, compensate):
+        """The sequential scalar update of ``(x_lin, P)`` (SX) with the sensors ``kinds``
+        (their samples at ``rows`` of ``y``; ``present``: the masked step's weights or
+        ``None``), ``h`` and ``H`` linearised once at ``x_lin``; ``compensate``: latency
+        compensated outputs (:meth:`FilterModel.measurement_expression`). Returns the
+        updated mean, covariance and ``nis`` plus the channels' NIS."""
+        fm, n = self.fm, self.fm.n
+        if not kinds:
+            return x_lin, P, nis
+        # h and H at x_lin: a fresh symbol's expression called there
+        xp = ca.SX.sym("xp", n)
+        hp = fm.measurement_expression(kinds, xp, u, wind, compensate=compensate)
+        h, H = ca.Function("h", [xp, u, wind], [hp, ca.jacobian(hp, xp)])(x_lin, u, wind)
+        r = fm.measurement_variance(kinds)
+        if fm.wind_states is not None:  # the IMU reads the wind's rate: r depends on x_lin
+            r_fn = fm.measurement_variance_function(kinds, self.dt, compensate)
+            r = r_fn(x_lin, u, wind)
+        angle = fm.angle_mask(kinds)
+        idx = [i for k in kinds for i in rows[k]]
+        dx = ca.SX(n, 1)
+        for c, i in enumerate(idx):  # one scalar update per channel (R is diagonal)
+            hc = H[c, :]
+            b = P @ hc.T
+            s = hc @ b + r[c]
+            nu = y[i] - h[c] - hc @ dx
+            if angle[c]:
+                nu = ca.atan2(ca.sin(nu), ca.cos(nu))
+            nis_c = nu * nu / s
+            if present is not None:  # weight 0 or 1 on b: the gain and the drop of P vanish
+                nis_c = nis_c * present[i]
+                b_w = b * present[i]
+            else:
+                b_w = b
+            dx = dx + b_w * (nu / s)
+            nis = nis + nis_c
+            P = _symmetric(P - b_w @ (b.T / s))
+        return x_lin + dx, P, nis
 
     def step(self, mean, cov, u, kinds: Sequence[str], y) -> tuple[np.ndarray, np.ndarray, float]:
         """One predict from ``mean`` and ``cov`` (controls ``u``) and update (sensors

@@ -419,10 +419,13 @@ class FilterModel:
         w_end = z[nx:] if stages is None else z[nx:] + stages[m - 1, :].T
         return ca.vertcat(z[:nx], xa[nx : self.wind_slice.start], w_end)
 
-    def measurement_expression(self, kinds: Sequence[str], xa, u, wind, rate_noise=None):
+    def measurement_expression(
+        self, kinds: Sequence[str], xa, u, wind, rate_noise=None, compensate: bool = True
+    ):
         """The stacked noiseless outputs of the sensors ``kinds`` at ``xa``, ``u``, ``wind``
-        (SX), latency compensated; with wind states, ``rate_noise`` (3, SX) is added to the
-        wind's expected rate (default none)."""
+        (SX), latency compensated (``compensate=False``: the outputs at ``xa``'s instant, for
+        a fix measured against the state of its own time, :meth:`delayed`); with wind states,
+        ``rate_noise`` (3, SX) is added to the wind's expected rate (default none)."""
         xm, biases, p = self.split(xa)
         if self.wind_states is not None:
             w = xa[self.wind_slice]
@@ -431,7 +434,7 @@ class FilterModel:
         parts = []
         for kind in kinds:
             s = self.suite[kind]
-            h = self.suite.function(self.model, s, latency=True)
+            h = self.suite.function(self.model, s, latency=compensate)
             extra = (p,) if self.parameters else ()
             parts.append(h(xm, u, wind, biases[kind], *extra))
         return ca.vertcat(*parts)
@@ -441,11 +444,27 @@ class FilterModel:
         xa, u, wind = self.symbols()
         return ca.Function("filter_step", [xa, u, wind], [self.step_expression(xa, u, wind, dt)])
 
-    def measurement_function(self, kinds: Sequence[str]) -> ca.Function:
-        """``h(xa, u, wind) -> y`` of the sensors ``kinds``, stacked in that order."""
+    def measurement_function(self, kinds: Sequence[str], compensate: bool = True) -> ca.Function:
+        """``h(xa, u, wind) -> y`` of the sensors ``kinds``, stacked in that order
+        (``compensate``: :meth:`measurement_expression`)."""
         xa, u, wind = self.symbols()
-        y = self.measurement_expression(kinds, xa, u, wind)
+        y = self.measurement_expression(kinds, xa, u, wind, compensate=compensate)
         return ca.Function("filter_h_" + "_".join(kinds), [xa, u, wind], [y])
+
+    def delayed(self, kinds: Sequence[str], dt: float) -> tuple[str, ...]:
+        """The sensors of ``kinds`` whose fix a filter of step ``dt`` s measures against the
+        state at the step's start: with wind states, those whose latency is the step (to
+        1e-9 relative) — their sample at ``t`` is the flight at ``t − dt``, the state the
+        step starts from. Updated there, before the predict, the fix is exact (no latency
+        compensation) and its error independent of the step's process noise; compensated to
+        the step's end instead, the wind's change over the latency would enter both the
+        fix's variance and the prediction's ``Q`` (measured, ``docs/estimation.md``).
+        Without wind states (their floor's ``H Q Hᵀ`` ~1e-11 against the GNSS's ~1e-2) and for
+        other latencies: none, the first-order compensation
+        (:meth:`measurement_expression`)."""
+        if self.wind_states is None:
+            return ()
+        return tuple(k for k in kinds if abs(self.suite[k].latency - dt) <= 1e-9 * dt)
 
     def symbols(self):
         """Fresh SX symbols ``(xa, u, wind)``."""
@@ -513,7 +532,9 @@ class FilterModel:
         """Stacked measurement-noise variances of the sensors ``kinds``."""
         return np.concatenate([np.zeros(0)] + [self.suite[k].variance for k in kinds])
 
-    def measurement_variance_expression(self, kinds: Sequence[str], xa, u, wind, dt: float):
+    def measurement_variance_expression(
+        self, kinds: Sequence[str], xa, u, wind, dt: float, compensate: bool = True
+    ):
         """The measurement-noise variances of the sensors ``kinds`` at ``xa``, ``u``, ``wind``
         (SX) for a filter step of ``dt`` s: without wind states :meth:`measurement_variance`;
         with them plus what the wind's unpredicted change does to each channel,
@@ -526,7 +547,8 @@ class FilterModel:
           latency, ``σ² =`` :meth:`WindStates.increment_variance` ``(L) / L²``, through the
           model's state rate in the latency compensation and through the wind's own change,
           which the compensation leaves out: ``∂h/∂η = ∂h_L/∂η − L ∂h₀/∂W`` (``h_L`` the
-          compensated output, ``h₀`` the output at the instant).
+          compensated output, ``h₀`` the output at the instant); ``compensate=False`` (a fix
+          measured at its own time, :meth:`delayed`): none.
 
         The channels' correlation through it, and with the step's process noise, is left out
         (the update is channel by channel)."""
@@ -538,9 +560,9 @@ class FilterModel:
         extra = []
         for kind in kinds:
             sensor = self.suite[kind]
-            y = self.measurement_expression((kind,), xa, u, wind, noise)
+            y = self.measurement_expression((kind,), xa, u, wind, noise, compensate)
             jac = ca.substitute(ca.jacobian(y, noise), noise, ca.DM.zeros(3))
-            if sensor.latency > 0:
+            if compensate and sensor.latency > 0:
                 xm, biases, p = self.split(xa)
                 w, shift = xa[self.wind_slice], ca.SX.sym("wind_shift", 3)
                 w_in = self._wind_input(wind, w + shift, -ca.DM(ws.decay) * w)
@@ -554,11 +576,13 @@ class FilterModel:
             extra.append((jac * jac) @ ca.DM(variance))
         return r + ca.vertcat(*extra)
 
-    def measurement_variance_function(self, kinds: Sequence[str], dt: float) -> ca.Function:
+    def measurement_variance_function(
+        self, kinds: Sequence[str], dt: float, compensate: bool = True
+    ) -> ca.Function:
         """``r(xa, u, wind)`` of the sensors ``kinds``, filter step ``dt`` s
         (:meth:`measurement_variance_expression`)."""
         xa, u, wind = self.symbols()
-        r = self.measurement_variance_expression(kinds, xa, u, wind, dt)
+        r = self.measurement_variance_expression(kinds, xa, u, wind, dt, compensate)
         return ca.Function("filter_r", [xa, u, wind], [ca.densify(r)])
 
     def angle_mask(self, kinds: Sequence[str]) -> np.ndarray:
