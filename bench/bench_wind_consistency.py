@@ -87,6 +87,7 @@ def monte_carlo(args) -> str:
     est = (EKF if args.filter == "ekf" else UKF)(fm, codegen=True)
     calm = flight(model, args.t_end, None) if args.condition == "calm" else None
     nees_runs, nis_runs, stopped, dof = [], [], [], None
+    start_nees = []  # per run: the NEES of the drawn start against the prior covariance
     channel_runs: list[dict] = []  # per run: channel -> normalised innovations squared
     state_runs: list[np.ndarray] = []  # per run: (times, n) error squared over variance
     t0 = time.perf_counter()
@@ -105,6 +106,7 @@ def monte_carlo(args) -> str:
         if res.partial:
             stopped.append(f"seed {seed}: {res.message}")
             continue
+        start_nees.append(res.nees[0])
         nees_runs.append(res.nees[1:])
         state_runs.append(((res.mean - fm.truth(meas)) / res.std)[1:] ** 2)
         nis_runs.append(res.nis[1:])
@@ -112,6 +114,14 @@ def monte_carlo(args) -> str:
         if (seed + 1) % 10 == 0 and seed + 1 < args.seeds:  # progress: the numbers so far
             print(report(args, fm, seed + 1, t0, nees_runs, nis_runs, dof, stopped), flush=True)
     out = report(args, fm, args.seeds, t0, nees_runs, nis_runs, dof, stopped)
+    if nees_runs:  # the prior against the draw, and the first seconds step by step
+        spread = np.sqrt(2.0 / (fm.n * len(start_nees)))
+        early = np.mean(nees_runs, axis=0)[:30] / fm.n
+        out += (
+            f"\n  NEES / n of the drawn start {np.mean(start_nees) / fm.n:.3f} (chi-square: 1 "
+            f"+- {spread:.3f}); first 3 s per 0.5 s: "
+            + ", ".join(f"{v:.2f}" for v in early.reshape(6, 5).mean(axis=1))
+        )
     if state_runs:
         per_state = np.mean(state_runs, axis=(0, 1))
         out += "\n  mean e^2 / P per state: " + ", ".join(

@@ -14,7 +14,12 @@ Each step (filter period ``dt``, the IMU's) is a single CasADi SX Function of
   wrapped), ``b = P H_cᵀ``, ``s = H_c b + r_c``, ``x += b ν / s``, ``P −= b bᵀ / s`` — the batch
   update ``K = P⁻Hᵀ S⁻¹`` without an inverse; for a scalar channel with this gain the Joseph
   form ``(I − k h) P (I − k h)ᵀ + k r kᵀ`` is exactly ``P − b bᵀ / s``. The NIS
-  ``νᵀ S⁻¹ ν`` is the sum of the channels' ``ν² / s``.
+  ``νᵀ S⁻¹ ν`` is the sum of the channels' ``ν² / s``;
+* a fix of the step's start
+  (:meth:`~airship_casadi.estimation.filter_model.FilterModel.delayed`: with wind states, a
+  GNSS whose latency is the step) is updated the same way at the step's start, before the
+  predict, its output uncompensated: the delayed-state update with the delayed state still at
+  hand, so its error is independent of the step's process noise.
 
 ``P`` is symmetric: only its lower triangle is read and only lower triangles are formed (the
 SX Function keeps just the operations its outputs need). One Function per set of sensors present

@@ -93,8 +93,9 @@ class UKF:
     def step(self, mean, cov, u, kinds: Sequence[str], y) -> tuple[np.ndarray, np.ndarray, float]:
         """One predict from ``mean`` and ``cov`` (controls ``u`` over the step) and update
         (sensors ``kinds``, samples ``y``); returns ``(mean, covariance, NIS)``. The fixes of
-        the step's start (:meth:`FilterModel.delayed`) update ``mean`` and ``cov`` before the
-        predict."""
+        the step's start
+        (:meth:`~airship_casadi.estimation.filter_model.FilterModel.delayed`) update ``mean``
+        and ``cov`` before the predict."""
         n, fm = self.fm.n, self.fm
         kinds = tuple(kinds)
         y = np.asarray(y, dtype=float)
