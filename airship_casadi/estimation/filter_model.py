@@ -579,8 +579,8 @@ class FilterModel:
     def measurement_variance_function(
         self, kinds: Sequence[str], dt: float, compensate: bool = True
     ) -> ca.Function:
-        """``r(xa, u, wind)`` of the sensors ``kinds``, filter step ``dt`` s
-        (:meth:`measurement_variance_expression`)."""
+        """``r(xa, u, wind)`` of the sensors ``kinds``, filter step ``dt`` s, ``compensate``:
+        latency compensated outputs or not (:meth:`measurement_variance_expression`)."""
         xa, u, wind = self.symbols()
         r = self.measurement_variance_expression(kinds, xa, u, wind, dt, compensate)
         return ca.Function("filter_r", [xa, u, wind], [ca.densify(r)])
