@@ -96,3 +96,36 @@ def test_the_compensated_fix_counted_the_steps_noise_twice(setting):
     # across the flight (north) the wind's change moves the ground velocity
     east_down = [fm.suite["gnss"].channels.index(c) for c in ("gnss_ve", "gnss_vd")]
     assert np.all(double[east_down] > 0.08 * np.diag(S_batch)[east_down])
+
+
+def test_the_masked_step_updates_the_fix_at_the_start_too(setting):
+    """The masked step (all the suite's channels, weights 0 or 1: the online and batched
+    route) with the fix present: the per-sensor step's numbers, the delayed fix included."""
+    fm, mean, cov, u = setting
+    ekf = EKF(fm)
+    kinds = ("imu", "gnss")
+    y_all, present, y = [], [], []
+    for kind in fm.suite.kinds:
+        h = np.asarray(fm.measurement_function((kind,))(mean, u, ekf.wind)).ravel() + 0.01
+        y_all.append(h)
+        present.append(np.full(h.size, 1.0 if kind in kinds else 0.0))
+        if kind in kinds:
+            y.append(h)
+    masked = ekf.masked_step_function()(
+        mean, cov, u, ekf.wind, np.concatenate(y_all), np.concatenate(present)
+    )
+    plain = ekf.step(mean, cov, u, kinds, np.concatenate(y))
+    np.testing.assert_allclose(np.asarray(masked[0]).ravel(), plain[0], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(np.asarray(masked[1]), plain[1], rtol=1e-9, atol=1e-14)
+    assert float(masked[2]) == pytest.approx(plain[2], rel=1e-12)
+
+
+def test_which_fixes_are_delayed(model, setting):
+    """Only with wind states, and only a latency equal to the filter's step: without wind
+    states, or at another step, the fix stays compensated (those filters unchanged)."""
+    fm = setting[0]
+    dt = fm.suite.dt
+    assert fm.delayed(fm.suite.kinds, dt) == ("gnss",)
+    assert fm.delayed(fm.suite.kinds, 2 * dt) == ()
+    assert fm.delayed(("imu", "baro"), dt) == ()
+    assert FilterModel(model, SUITE).delayed(SUITE.kinds, dt) == ()
