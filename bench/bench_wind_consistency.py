@@ -11,8 +11,9 @@ variance not inflated by the walk's rate), the default ``PROCESS_NOISE`` floor; 
 stages (``turbulence_steps``: the simulator's steps per interval), with the default floor
 (``--floor default``, the default) or the tuned ``TURBULENCE_PROCESS_NOISE``
 (``--floor turbulence``). ``--q-scale`` multiplies the floor of the model states. ``--channels``
-also prints the NIS per channel (the batch innovation at each prediction over its variance)
-and every run's mean squared error over variance per state.
+also prints the NIS per channel (the batch innovation at each prediction over its variance;
+a fix one step old, the GNSS's, at the step's start where the filters update it) and every
+run's mean squared error over variance per state.
 
     python bench/bench_wind_consistency.py --condition turbulence --filter ekf --seeds 50 \
         --t-end 60
@@ -86,6 +87,7 @@ def monte_carlo(args) -> str:
     est = (EKF if args.filter == "ekf" else UKF)(fm, codegen=True)
     calm = flight(model, args.t_end, None) if args.condition == "calm" else None
     nees_runs, nis_runs, stopped, dof = [], [], [], None
+    start_nees = []  # per run: the NEES of the drawn start against the prior covariance
     channel_runs: list[dict] = []  # per run: channel -> normalised innovations squared
     state_runs: list[np.ndarray] = []  # per run: (times, n) error squared over variance
     t0 = time.perf_counter()
@@ -104,6 +106,7 @@ def monte_carlo(args) -> str:
         if res.partial:
             stopped.append(f"seed {seed}: {res.message}")
             continue
+        start_nees.append(res.nees[0])
         nees_runs.append(res.nees[1:])
         state_runs.append(((res.mean - fm.truth(meas)) / res.std)[1:] ** 2)
         nis_runs.append(res.nis[1:])
@@ -111,6 +114,14 @@ def monte_carlo(args) -> str:
         if (seed + 1) % 10 == 0 and seed + 1 < args.seeds:  # progress: the numbers so far
             print(report(args, fm, seed + 1, t0, nees_runs, nis_runs, dof, stopped), flush=True)
     out = report(args, fm, args.seeds, t0, nees_runs, nis_runs, dof, stopped)
+    if nees_runs:  # the prior against the draw, and the first seconds step by step
+        spread = np.sqrt(2.0 / (fm.n * len(start_nees)))
+        early = np.mean(nees_runs, axis=0)[:30] / fm.n
+        out += (
+            f"\n  NEES / n of the drawn start {np.mean(start_nees) / fm.n:.3f} (chi-square: 1 "
+            f"+- {spread:.3f}); first 3 s per 0.5 s: "
+            + ", ".join(f"{v:.2f}" for v in early.reshape(6, 5).mean(axis=1))
+        )
     if state_runs:
         per_state = np.mean(state_runs, axis=(0, 1))
         out += "\n  mean e^2 / P per state: " + ", ".join(
@@ -127,7 +138,8 @@ def monte_carlo(args) -> str:
 
 def channel_run(fm, est, meas, mean0, cov0, channel_runs):
     """The filter run with every channel's normalised innovation squared recorded: ``ν_c² /
-    S_cc`` of the batch innovation at the prediction (``S = H P⁻ Hᵀ + R``, ``H`` at ``x⁻``),
+    S_cc`` of the batch innovation at the prediction (``S = H P⁻ Hᵀ + R``, ``H`` at ``x⁻``;
+    a fix of the step's start, ``FilterModel.delayed``: at the step's start ``x``, ``P``),
     appended to ``channel_runs`` as one dict per run."""
     import casadi as ca
 
@@ -137,26 +149,38 @@ def channel_run(fm, est, meas, mean0, cov0, channel_runs):
     record = {c: [] for s in fm.suite.sensors for c in s.channels}
     jac: dict = {}
 
-    def parts(kinds):
-        if kinds not in jac:
+    def parts(kinds, compensate):
+        if (kinds, compensate) not in jac:
             xs, us, ws = fm.symbols()
-            h = fm.measurement_expression(kinds, xs, us, ws)
-            r = fm.measurement_variance_expression(kinds, xs, us, ws, fm.suite.dt)
-            jac[kinds] = ca.Function("hHr", [xs, us, ws], [h, ca.jacobian(h, xs), r])
-        return jac[kinds]
+            h = fm.measurement_expression(kinds, xs, us, ws, compensate=compensate)
+            r = fm.measurement_variance_expression(kinds, xs, us, ws, fm.suite.dt, compensate)
+            fn = ca.Function("hHr", [xs, us, ws], [h, ca.jacobian(h, xs), r])
+            jac[kinds, compensate] = fn
+        return jac[kinds, compensate]
+
+    def normalised(kinds, y, compensate, x, P, u):
+        h, H, r = (np.asarray(a) for a in parts(kinds, compensate)(x, u, est.wind))
+        nu = y - h.ravel()
+        angle = fm.angle_mask(kinds)
+        nu[angle] = wrap_angle(nu[angle])
+        S = np.einsum("ij,jk,ik->i", H, P, H) + r.ravel()
+        names = [c for q in kinds for c in fm.suite[q].channels]
+        for c, v in zip(names, nu**2 / S, strict=True):
+            record[c].append(v)
 
     def step(k, mean, cov, kinds, y):
         u = meas.controls[k - 1]
-        x_pred, P_pred, _ = est.step(mean, cov, u, (), np.zeros(0))
-        if kinds:
-            h, H, r = (np.asarray(a) for a in parts(kinds)(x_pred, u, est.wind))
-            nu = y - h.ravel()
-            angle = fm.angle_mask(kinds)
-            nu[angle] = wrap_angle(nu[angle])
-            S = np.einsum("ij,jk,ik->i", H, P_pred, H) + r.ravel()
-            names = [c for q in kinds for c in fm.suite[q].channels]
-            for c, v in zip(names, nu**2 / S, strict=True):
-                record[c].append(v)
+        delayed = fm.delayed(kinds, est.dt)  # fixes of the step's start: at the prior
+        if delayed:
+            normalised(
+                delayed, np.concatenate([meas.values[q][k] for q in delayed]), False, mean, cov, u
+            )
+        now = tuple(q for q in kinds if q not in delayed)
+        if now:
+            x_pred, P_pred, _ = est.step(mean, cov, u, (), np.zeros(0))
+            normalised(
+                now, np.concatenate([meas.values[q][k] for q in now]), True, x_pred, P_pred, u
+            )
         return est.step(mean, cov, u, kinds, y)
 
     res = run_steps(fm, meas, mean0, cov0, step, "ekf")
