@@ -8,12 +8,16 @@ air) and the ground velocity differ by that wind only. In a gust they do not: th
 while the airship has not moved yet, and an LQR fed the air-relative velocity reads the jump as
 flying forward — it cuts the thrust the moment the headwind rises. :class:`GroundSpeedLQR`
 feeds it instead the body velocity the airship would have in the mean wind with its measured
-ground velocity (the position's change over the last sample, NED: what a GPS gives)::
+ground velocity (the position's change over the last sample, NED: what a GPS gives):
+
+.. code-block:: text
 
     v_mean = R(phi, theta, psi) (dp/dt - W_mean(p)),
 
 and adds to the main thrust the drag the gust adds, the trim's thrust scaled with the airspeed
-squared (drag ~ V^2 at the small angles of level flight)::
+squared (drag ~ V^2 at the small angles of level flight):
+
+.. code-block:: text
 
     T_main += (T_0 / V_0^2) (|v|^2 - |v_mean|^2)
 
