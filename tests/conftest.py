@@ -130,3 +130,31 @@ def normal_start(burning_model):
     from airship_casadi.cases import problems
 
     return problems.steady_start(burning_model)
+
+
+TOY_PLUGIN = Path(__file__).resolve().parent / "plugins" / "toy_plugin.py"
+
+
+@pytest.fixture(scope="module")
+def toy_plugin():
+    """``tests/plugins/toy_plugin.py`` loaded in this process (its module); afterwards what it
+    adds is removed and the file forgotten, so that no later test module of this worker sees its
+    entries (a command's listing, a registry's names) and one that needs it loads it afresh."""
+    from airship_casadi import registry
+    from airship_casadi.control.registry import CONTROLLERS
+    from airship_casadi.ocp.transcription import TRANSCRIPTIONS
+    from airship_casadi.studies.jobs import JOBS
+    from airship_casadi.wind.spec import FIELD_TYPES
+
+    name = registry.load_plugin(TOY_PLUGIN)
+    yield sys.modules[name]
+    for entries, entry in (
+        (TRANSCRIPTIONS, "toy"),
+        (FIELD_TYPES, "toy_vertical"),
+        (JOBS, "toy_cm"),
+        (CONTROLLERS, "toy"),
+    ):
+        if entry in entries.names():
+            entries.unregister(entry)
+    registry._files.pop(TOY_PLUGIN, None)  # a later load_plugin executes the file again
+    sys.modules.pop(name, None)

@@ -29,9 +29,9 @@ DURATION = 100.0
 
 
 @pytest.fixture(scope="module")
-def toy():
-    registry.load_plugin(PLUGIN)
-    yield CONTROLLERS.get("toy")
+def toy(toy_plugin):
+    """The plug-in's controller (``toy_plugin`` in conftest: its entries removed afterwards)."""
+    return CONTROLLERS.get("toy")
 
 
 @pytest.fixture(scope="module")

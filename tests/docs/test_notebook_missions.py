@@ -15,5 +15,5 @@ def test_notebook_runs(monkeypatch, tmp_path):
     diffs = re.findall(r"replay: largest state difference (\S+)", run.text)
     assert len(diffs) == 3 and all(float(d) == 0.0 for d in diffs)
     assert "Solve_Succeeded" in run.text and "plan replayed: max altitude error" in run.text
-    assert re.search(r"turbulence-5-altitude\s+fixed-lqr\s+runs \d+ of 20", run.text)
+    assert re.search(r"turbulence-5-altitude\s+fixed-lqr\s+runs 20 +steady", run.text)  # complete
     assert run.images >= 1

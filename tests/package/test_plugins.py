@@ -43,17 +43,10 @@ def run_main(capsys, *args: str) -> tuple[int, str]:
 
 
 @pytest.fixture(scope="module")
-def toy():
-    """The plug-in loaded in this process; its entries removed afterwards."""
-    from airship_casadi.ocp.transcription import TRANSCRIPTIONS
-    from airship_casadi.studies.jobs import JOBS
-    from airship_casadi.wind.spec import FIELD_TYPES
-
-    module = sys.modules[load_plugin(PLUGIN)]
-    yield module
-    TRANSCRIPTIONS.unregister("toy")
-    FIELD_TYPES.unregister("toy_vertical")
-    JOBS.unregister("toy_cm")
+def toy(toy_plugin):
+    """The plug-in loaded in this process (``toy_plugin`` in conftest: its entries removed
+    afterwards)."""
+    return toy_plugin
 
 
 def test_the_command_line_lists_what_the_plugin_adds():
